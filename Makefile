@@ -1,0 +1,36 @@
+# Quick start: `make report` and `make test`. Each creates .venv when missing.
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+CONFIG ?=
+
+.PHONY: install test test-fast report bench lint clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+# The whole suite, slow validation runs included.
+test: $(STAMP)
+	$(PY) -m pytest -q -n 2 tests
+
+# The quick suite, without the slow validation runs.
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -n 2 -m "not slow" tests
+
+report: $(STAMP)
+	$(PY) -m reports.build $(if $(CONFIG),--config $(CONFIG),)
+
+bench: $(STAMP)
+	$(PY) -m benchmarks.run
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+clean:
+	rm -rf reports/out .pytest_cache

@@ -1,0 +1,1 @@
+"""Builds the design PDF from toolkit results."""

@@ -1,0 +1,79 @@
+"""Unit conversions at the edges of the toolkit.
+
+Everything inside is SI: rad, rad/s, N m, N, s, Hz. These helpers convert to and from
+the units servo engineers quote (mdeg, arcsec, deg/s, mdeg/s, lb-in), and parse
+quantities written with their unit, as on the command line (``"0.3mdeg/s"``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+DEG = math.pi / 180.0  #: one degree in rad
+MDEG = DEG * 1e-3  #: one millidegree in rad
+ARCSEC = DEG / 3600.0  #: one arcsecond in rad
+LBF_IN = 4.4482216152605 * 0.0254  #: one pound-force inch in N m (exact by definition)
+
+#: unit name -> (dimension, factor to SI)
+UNITS: dict[str, tuple[str, float]] = {
+    "rad": ("angle", 1.0),
+    "deg": ("angle", DEG),
+    "mdeg": ("angle", MDEG),
+    "arcsec": ("angle", ARCSEC),
+    "rad/s": ("rate", 1.0),
+    "deg/s": ("rate", DEG),
+    "mdeg/s": ("rate", MDEG),
+    "arcsec/s": ("rate", ARCSEC),
+    "deg/min": ("rate", DEG / 60.0),
+    "Hz": ("frequency", 1.0),
+    "rad/s_freq": ("angular_frequency", 1.0),
+    "s": ("time", 1.0),
+    "ms": ("time", 1e-3),
+    "Nm": ("torque", 1.0),
+    "N m": ("torque", 1.0),
+    "kNm": ("torque", 1e3),
+    "lb-in": ("torque", LBF_IN),
+    "lbf-in": ("torque", LBF_IN),
+}
+
+
+def to_si(value: float, unit: str) -> float:
+    """Convert ``value`` in ``unit`` to SI."""
+    if unit not in UNITS:
+        raise ValueError(f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
+    return value * UNITS[unit][1]
+
+
+def from_si(value: float, unit: str) -> float:
+    """Convert an SI ``value`` to ``unit``."""
+    if unit not in UNITS:
+        raise ValueError(f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
+    return value / UNITS[unit][1]
+
+
+_QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/\- ]+?)\s*$")
+
+
+def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> float:
+    """Parse ``"0.3mdeg/s"``-style text of the given dimension into SI.
+
+    Raises ``ValueError`` naming ``name`` when the text has no unit, an unknown unit, or
+    a unit of another dimension.
+    """
+    m = _QUANTITY.match(str(text))
+    if not m:
+        raise ValueError(f"{name}: cannot read {text!r}; write a number followed by its unit, "
+                         f"for example {_EXAMPLE.get(dimension, '1s')!r}")
+    number, unit = float(m.group(1)), m.group(2).strip()
+    allowed = sorted(u for u, (dim, _) in UNITS.items() if dim == dimension)
+    if unit not in UNITS or UNITS[unit][0] != dimension:
+        raise ValueError(f"{name}: unknown unit {unit!r} in {text!r}; "
+                         f"allowed: {', '.join(allowed)}")
+    if not math.isfinite(number):
+        raise ValueError(f"{name}: value must be finite, got {text!r}")
+    return number * UNITS[unit][1]
+
+
+_EXAMPLE = {"rate": "0.3mdeg/s", "angle": "1.4mdeg", "frequency": "30Hz", "time": "40s",
+            "torque": "5642Nm"}
