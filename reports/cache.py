@@ -1,0 +1,166 @@
+"""Disk cache of expensive report computations, keyed by a hash of their inputs.
+
+A simulation for the report is identified by everything that determines its result:
+the plant matrices and signal names, the friction law, the inputs, the step and the
+duration, and the code that computes it. :func:`fingerprint` turns such inputs into a
+SHA-256 digest; :class:`Cache` stores a pickled result under that digest and returns it
+on the next build with the same inputs, so that an unchanged rebuild skips the
+simulations. The code identity is the installed distribution's version plus a digest of
+the source files of ``toolkit/`` and ``theory/``, so editing the code invalidates every
+entry, as a version number alone would not during development.
+
+Entries are written atomically (temporary file, then rename); an unreadable entry is
+recomputed, never trusted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import os
+import pickle
+import tempfile
+from collections.abc import Callable
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@lru_cache(maxsize=1)
+def code_identity() -> str:
+    """Version of the toolkit plus a digest of the sources of ``toolkit/`` and ``theory/``."""
+    try:
+        from importlib.metadata import version
+
+        ver = version("dither-toolkit")
+    except Exception:  # not installed: the source digest still identifies the code
+        ver = "unknown"
+    h = hashlib.sha256()
+    for pkg in ("toolkit", "theory"):
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            h.update(str(path.relative_to(ROOT)).encode())
+            h.update(path.read_bytes())
+    return f"{ver}+{h.hexdigest()[:16]}"
+
+
+def _feed(h, obj) -> None:
+    """Feed a canonical byte form of ``obj`` to the hash ``h``."""
+    if obj is None or isinstance(obj, bool | int | str):
+        h.update(f"{type(obj).__name__}:{obj!r};".encode())
+    elif isinstance(obj, float | np.floating):
+        h.update(f"float:{float(obj).hex()};".encode())
+    elif isinstance(obj, np.integer):
+        h.update(f"int:{int(obj)};".encode())
+    elif isinstance(obj, bytes):
+        h.update(b"bytes:" + obj + b";")
+    elif isinstance(obj, np.ndarray):
+        arr = np.ascontiguousarray(obj)
+        h.update(f"ndarray:{arr.dtype.str}:{arr.shape};".encode())
+        h.update(arr.tobytes())
+    elif isinstance(obj, list | tuple):
+        h.update(f"{type(obj).__name__}[{len(obj)}];".encode())
+        for item in obj:
+            _feed(h, item)
+    elif isinstance(obj, dict):
+        h.update(f"dict[{len(obj)}];".encode())
+        for key in sorted(obj, key=repr):
+            _feed(h, key)
+            _feed(h, obj[key])
+    elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        h.update(f"dataclass:{type(obj).__qualname__};".encode())
+        for f in dataclasses.fields(obj):
+            _feed(h, f.name)
+            _feed(h, getattr(obj, f.name))
+    elif _is_statespace(obj):
+        h.update(b"StateSpace;")
+        for m in (obj.A, obj.B, obj.C, obj.D):
+            _feed(h, np.asarray(m, dtype=float))
+        _feed(h, list(obj.input_labels))
+        _feed(h, list(obj.output_labels))
+        _feed(h, obj.dt)
+    else:
+        raise TypeError(f"cannot fingerprint an object of type {type(obj).__name__}; "
+                        "pass its defining numbers instead")
+
+
+def _is_statespace(obj) -> bool:
+    return all(hasattr(obj, a) for a in ("A", "B", "C", "D", "input_labels", "output_labels"))
+
+
+def fingerprint(*parts) -> str:
+    """SHA-256 hex digest of ``parts`` (numbers, strings, arrays, containers, dataclasses,
+    ``control.StateSpace``) together with :func:`code_identity`.
+
+    Raises
+    ------
+    TypeError
+        For an object it cannot reduce to numbers, rather than hashing its ``repr``.
+    """
+    h = hashlib.sha256()
+    _feed(h, code_identity())
+    for part in parts:
+        _feed(h, part)
+    return h.hexdigest()
+
+
+def default_dir() -> Path:
+    """``reports/out/cache`` beside the report output."""
+    return ROOT / "reports" / "out" / "cache"
+
+
+class Cache:
+    """Pickled results on disk under ``root``, one file per key.
+
+    Parameters
+    ----------
+    root : path-like
+        Folder of the entries (created when needed).
+    enabled : bool
+        ``False`` computes every time and stores nothing (``--no-cache``).
+
+    Attributes
+    ----------
+    hits, misses : int
+        Entries found and computed in this process.
+    """
+
+    def __init__(self, root: str | os.PathLike | None = None, enabled: bool = True):
+        self.root = Path(root) if root is not None else default_dir()
+        self.enabled = enabled
+        self.hits = 0
+        self.misses = 0
+
+    def path(self, name: str, key: str) -> Path:
+        return self.root / f"{name}-{key[:24]}.pkl"
+
+    def get(self, name: str, parts: tuple, compute: Callable[[], object]):
+        """Return the cached value for ``(name, *parts)``, computing and storing it if absent."""
+        if not self.enabled:
+            self.misses += 1
+            return compute()
+        key = fingerprint(name, *parts)
+        path = self.path(name, key)
+        if path.exists():
+            try:
+                with path.open("rb") as fh:
+                    stored_key, value = pickle.load(fh)
+                if stored_key == key:
+                    self.hits += 1
+                    return value
+            except Exception:  # unreadable or written by other code: recompute below
+                pass
+        value = compute()
+        self.misses += 1
+        self.root.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=self.root, prefix=f".{name}-", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "wb") as fh:
+                pickle.dump((key, value), fh, protocol=pickle.HIGHEST_PROTOCOL)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return value
