@@ -1,0 +1,822 @@
+"""Parameter sweeps and Monte Carlo robustness studies on the reference simulator.
+
+A sweep runs many 40-second tracking simulations (paper section IV) of one telescope
+model, each with its own dither (amplitude, frequency, waveform), tracking rate and
+friction parameters (mu, a, vc of paper eq. 1-3), and collects the pointing statistics
+of the paper's window 35-40 s into a tidy :class:`Table`: one row per case, one column
+per parameter or statistic.
+
+Cases run in parallel on any :class:`concurrent.futures.Executor`: a local process pool
+by default, or a ``dask.distributed.Client`` for a cluster (dask is an optional extra,
+imported only when such a client is passed). Finished cases are cached on disk, one
+small JSON file per case keyed by a hash of the case and the model, so an interrupted
+sweep resumes without recomputing.
+
+Everything is SI: rad, rad/s, Hz, s. Friction parameters mu and a are dimensionless.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997: eq. 1a-1b (friction law), eq. 2 (Tc = mu r F), eq. 3 (Ts = a Tc),
+   eq. 8 (dither), section IV (30 Hz, 0.18 deg/s, statistics over 35-40 s, Fig. 8 and 10).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import io
+import itertools
+import json
+import math
+import os
+import tempfile
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from toolkit import _validate as check
+from toolkit.units import MDEG
+
+#: bump when the meaning of a cached row changes, so that old cache files are not reused
+CACHE_VERSION = 1
+
+#: grid axes and what they hold (SI)
+AXES: dict[str, str] = {
+    "amplitude": "commanded dither amplitude, azimuth rate, rad/s (0 = no dither)",
+    "frequency": "dither frequency, Hz",
+    "waveform": "dither waveform: sine, triangle, square or gaussian",
+    "rate": "tracking rate, azimuth, rad/s",
+    "mu": "rolling friction coefficient, dimensionless (paper eq. 2)",
+    "a": "stiction ratio Ts/Tc, dimensionless (paper eq. 3)",
+    "vc": "wheel-rate threshold of the friction law, rad/s (paper eq. 1)",
+    "seed": "seed of the gaussian dither, integer",
+}
+
+#: statistics recorded per case (all over the window ``t0 <= t <= t1``)
+STATISTICS: dict[str, str] = {
+    "max_el": "maximum |elevation error|, rad",
+    "max_xel": "maximum |cross-elevation error|, rad",
+    "pp_el": "peak-to-peak elevation error, rad",
+    "pp_xel": "peak-to-peak cross-elevation error, rad",
+    "stuck_fraction": "fraction of steps with the wheels stuck, 0-1",
+}
+
+_UNITS = {"amplitude": "rad/s", "frequency": "Hz", "waveform": "", "rate": "rad/s", "mu": "1",
+          "a": "1", "vc": "rad/s", "seed": "1", "duration": "s", "dt": "s", "t0": "s",
+          "t1": "s", "ramp": "s", "max_el": "rad", "max_xel": "rad", "pp_el": "rad",
+          "pp_xel": "rad", "stuck_fraction": "1"}
+
+_WAVEFORMS = ("sine", "triangle", "square", "gaussian")
+
+
+# ---------------------------------------------------------------------------------------
+# the table
+# ---------------------------------------------------------------------------------------
+
+@dataclass
+class Table:
+    """A tidy table: one row per case, one column per parameter or statistic.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The rows; every row has the same keys, in the order of ``columns``.
+    columns : tuple of str
+        Column names, in order.
+    units : dict
+        Column name -> unit (SI; ``"1"`` for dimensionless, ``""`` for text).
+
+    Notes
+    -----
+    ``table["max_xel"]`` returns a column as a numpy array (text columns as an object
+    array); ``table[i]`` returns row ``i`` as a dict. pandas is deliberately not needed.
+    """
+
+    rows: list[dict]
+    columns: tuple[str, ...]
+    units: dict[str, str] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    def __getitem__(self, key):
+        if isinstance(key, str):
+            if key not in self.columns:
+                raise KeyError(f"column must be one of {', '.join(self.columns)}, got {key!r}")
+            values = [row[key] for row in self.rows]
+            if all(isinstance(v, bool | np.bool_) for v in values) and values:
+                return np.asarray(values, dtype=bool)
+            if all(isinstance(v, int | float | np.integer | np.floating) for v in values):
+                return np.asarray(values, dtype=float)
+            return np.asarray(values, dtype=object)
+        return self.rows[key]
+
+    def __iter__(self):
+        return iter(self.rows)
+
+    def to_csv(self, path=None) -> str:
+        """Write the table as CSV (header = column names; SI units, see ``units``).
+
+        Floats are written with ``repr`` so that reading them back gives the same
+        bits. The file is written atomically (temporary file, then ``os.replace``).
+        Returns the CSV text.
+        """
+        buf = io.StringIO()
+        writer = csv.writer(buf, lineterminator="\n")
+        writer.writerow(self.columns)
+        for row in self.rows:
+            writer.writerow([_cell(row[c]) for c in self.columns])
+        text = buf.getvalue()
+        if path is not None:
+            atomic_write(Path(path), text)
+        return text
+
+    @classmethod
+    def from_csv(cls, path) -> Table:
+        """Read a table written by :meth:`to_csv` (numbers come back as floats)."""
+        with open(path, newline="") as fh:
+            reader = csv.reader(fh)
+            header = tuple(next(reader))
+            rows = [{c: _parse_cell(v) for c, v in zip(header, line, strict=True)}
+                    for line in reader]
+        return cls(rows=rows, columns=header, units={c: _UNITS.get(c, "") for c in header})
+
+    def plot(self, x: str, y: str, *, hue: str | None = None, ax=None, scale: float = 1.0,
+             ylabel: str | None = None):
+        """Plot column ``y`` (times ``scale``) against ``x``, one line per value of ``hue``.
+
+        Returns the list of matplotlib ``Line2D`` artists.
+        """
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        groups = {None: list(range(len(self)))} if hue is None else {}
+        if hue is not None:
+            for i, row in enumerate(self.rows):
+                groups.setdefault(row[hue], []).append(i)
+        xs, ys = self[x], self[y] * scale
+        lines = []
+        for key, idx in groups.items():
+            order = sorted(idx, key=lambda i: xs[i])
+            label = None if key is None else f"{hue} = {key:g}" if isinstance(key, float) \
+                else f"{hue} = {key}"
+            lines += ax.plot(xs[order], ys[order], marker="o", label=label)
+        ax.set_xlabel(f"{x} [{self.units.get(x, '')}]")
+        ax.set_ylabel(ylabel or f"{y} [{self.units.get(y, '')}]")
+        if hue is not None:
+            ax.legend()
+        return lines
+
+
+def _cell(v):
+    if v is None:
+        return ""
+    if isinstance(v, bool | np.bool_):
+        return "true" if v else "false"
+    if isinstance(v, float | np.floating):
+        return repr(float(v))
+    return v
+
+
+def _parse_cell(text: str):
+    if text == "":
+        return None
+    if text in ("true", "false"):
+        return text == "true"
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and
+    ``os.replace``, so that a reader never sees a half-written file."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+# ---------------------------------------------------------------------------------------
+# cases
+# ---------------------------------------------------------------------------------------
+
+def _nominal(model) -> dict:
+    """The model's own friction parameters mu, a, vc (the defaults of a sweep).
+
+    mu is read from ``model.params`` (None when the model does not state it; a grid
+    cannot then vary mu)."""
+    fr = model.friction
+    params = getattr(model, "params", None) or {}
+    return {"mu": _param_value(params, "mu"), "a": fr.Ts / fr.Tc, "vc": fr.vc}
+
+
+def _param_value(params, key):
+    value = params.get(key) if isinstance(params, Mapping) else getattr(params, key, None)
+    if isinstance(value, Mapping):
+        value = value.get("value")
+    elif value is not None and hasattr(value, "value"):
+        value = value.value
+    try:
+        return None if value is None else float(value)
+    except (TypeError, ValueError):
+        return None
+
+
+def expand_grid(grid) -> list[dict]:
+    """The list of cases of a grid.
+
+    Parameters
+    ----------
+    grid : dict or sequence of dict
+        A dict maps axis names (see :data:`AXES`) to a value or a sequence of values; the
+        cases are the Cartesian product, last axis varying fastest. A sequence of dicts
+        lists the cases explicitly (as a Monte Carlo study does).
+
+    Returns
+    -------
+    list of dict
+        One dict per case, holding only the axes given.
+    """
+    if isinstance(grid, Mapping):
+        names = list(grid)
+        for name in names:
+            _check_axis(name)
+        values = []
+        for name in names:
+            v = grid[name]
+            if isinstance(v, str) or not isinstance(v, Iterable):
+                v = [v]
+            v = list(np.asarray(v).tolist()) if not isinstance(v, list | tuple) else list(v)
+            if not v:
+                raise ValueError(f"grid[{name!r}] must hold at least one value, got {grid[name]!r}")
+            values.append(v)
+        cases = [dict(zip(names, combo, strict=True)) for combo in itertools.product(*values)]
+    elif isinstance(grid, Sequence) and not isinstance(grid, str):
+        cases = []
+        for i, case in enumerate(grid):
+            if not isinstance(case, Mapping):
+                raise TypeError(f"grid[{i}] must be a dict of axis -> value, got {case!r}")
+            for name in case:
+                _check_axis(name)
+            cases.append(dict(case))
+    else:
+        raise TypeError(f"grid must be a dict of axis -> values or a list of dicts, got {grid!r}")
+    if not cases:
+        raise ValueError("grid must hold at least one case, got none")
+    return cases
+
+
+def _check_axis(name):
+    if name not in AXES:
+        raise ValueError(f"grid axis must be one of {', '.join(AXES)}, got {name!r}")
+
+
+def _complete(case: dict, nominal: dict, settings: dict) -> dict:
+    """Fill in the defaults and check every value; returns the full case."""
+    full = {"amplitude": 0.0, "frequency": 30.0, "waveform": "sine",
+            "rate": 0.3 * MDEG, **nominal, "seed": 0}
+    full.update(case)
+    full["amplitude"] = check.nonnegative("amplitude", _num(full["amplitude"]))
+    full["frequency"] = check.positive("frequency", _num(full["frequency"]))
+    full["waveform"] = check.choice("waveform", full["waveform"], _WAVEFORMS)
+    full["rate"] = check.positive("rate", _num(full["rate"]))
+    if full["mu"] is None:
+        if "mu" in case:
+            raise ValueError(f"mu: the model states no friction coefficient mu in its params, "
+                             f"so mu cannot be varied (got mu={case['mu']!r})")
+    else:
+        full["mu"] = check.positive("mu", _num(full["mu"]))
+    full["a"] = check.real_scalar("a", _num(full["a"]))
+    if full["a"] < 1.0:
+        raise ValueError(f"a must be >= 1 (stiction at least Coulomb), got {full['a']!r}")
+    full["vc"] = check.positive("vc", _num(full["vc"]))
+    seed = full["seed"]
+    if isinstance(seed, float) and seed.is_integer():
+        seed = int(seed)
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {full['seed']!r}")
+    full["seed"] = int(seed)
+    full.update(settings)
+    return full
+
+
+def _num(v):
+    return float(v) if isinstance(v, np.floating | np.integer) else v
+
+
+def _settings(duration, dt, window, ramp) -> dict:
+    duration = check.positive("duration", duration)
+    dt = check.positive("dt", dt)
+    if dt >= duration:
+        raise ValueError(f"dt must be < duration = {duration!r} s, got {dt!r}")
+    try:
+        t0, t1 = (float(w) for w in window)
+    except (TypeError, ValueError):
+        raise TypeError(f"window must be a pair (t0, t1) in s, got {window!r}") from None
+    if not (0.0 <= t0 < t1 <= duration):
+        raise ValueError(f"window must satisfy 0 <= t0 < t1 <= duration = {duration!r} s, "
+                         f"got {window!r}")
+    ramp = check.nonnegative("ramp", ramp)
+    return {"duration": duration, "dt": dt, "t0": t0, "t1": t1, "ramp": ramp}
+
+
+def model_fingerprint(model) -> str:
+    """A hash of what determines a simulation: plant matrices and signal names, the
+    friction law, and the model's parameters. Stable across processes and runs."""
+    h = hashlib.sha256()
+    plant = model.plant
+    for m in (plant.A, plant.B, plant.C, plant.D):
+        arr = np.ascontiguousarray(np.asarray(m, dtype=float))
+        h.update(repr(arr.shape).encode())
+        h.update(arr.tobytes())
+    h.update(json.dumps([list(plant.input_labels), list(plant.output_labels)]).encode())
+    fr = model.friction
+    h.update(json.dumps([type(fr).__name__, float(fr.Tc), float(fr.Ts), float(fr.vc)]).encode())
+    params = getattr(model, "params", None)
+    h.update(json.dumps(params, sort_keys=True, default=repr).encode())
+    h.update(type(model).__qualname__.encode())
+    return h.hexdigest()
+
+
+def case_key(case: dict, fingerprint: str) -> str:
+    """The cache key of a completed case on a model of the given fingerprint."""
+    text = json.dumps({"v": CACHE_VERSION, "model": fingerprint, "case": case}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+# ---------------------------------------------------------------------------------------
+# running one case (in a worker)
+# ---------------------------------------------------------------------------------------
+
+def friction_for(model, mu: float, a: float, vc: float):
+    """The model's friction law with mu, a and vc replaced (paper eq. 2-3).
+
+    Tc = mu r F scales linearly with mu at fixed wheel radius r and normal force F, so
+    ``Tc' = Tc mu' / mu``; ``Ts' = a' Tc'``.
+    """
+    from toolkit.karnopp import Karnopp
+
+    fr = model.friction
+    nominal = _nominal(model)
+    if mu == nominal["mu"] and a == nominal["a"] and vc == nominal["vc"]:
+        return fr  # exactly the model's law, not a rounded copy
+    Tc = fr.Tc if mu is None or mu == nominal["mu"] else fr.Tc * (mu / nominal["mu"])
+    Ts = fr.Ts if Tc == fr.Tc and a == nominal["a"] else a * Tc
+    return Karnopp(Tc=Tc, Ts=Ts, vc=vc)
+
+
+def run_case(model, case: dict) -> dict:
+    """Simulate one completed case and return its window statistics (SI).
+
+    The friction law is the model's with mu, a, vc of the case; the run is the model's
+    own tracking run (``model.track``) at the case's rate and dither.
+    """
+    from toolkit.dither import Dither
+
+    friction = friction_for(model, case["mu"], case["a"], case["vc"])
+    run_model = dataclasses.replace(model, friction=friction) \
+        if dataclasses.is_dataclass(model) else _with_friction(model, friction)
+    dither = None
+    if case["amplitude"] > 0.0:
+        dither = Dither(case["amplitude"], case["frequency"], waveform=case["waveform"],
+                        ramp=case["ramp"], seed=case["seed"])
+    res = run_model.track(case["rate"], dither=dither, duration=case["duration"], dt=case["dt"])
+    t0, t1 = case["t0"], case["t1"]
+    return {
+        "max_el": float(res.max_abs("elevation_error", t0, t1)),
+        "max_xel": float(res.max_abs("cross_elevation_error", t0, t1)),
+        "pp_el": float(res.peak_to_peak("elevation_error", t0, t1)),
+        "pp_xel": float(res.peak_to_peak("cross_elevation_error", t0, t1)),
+        "stuck_fraction": float(res.stuck_fraction(t0, t1)),
+    }
+
+
+def _with_friction(model, friction):
+    import copy
+
+    new = copy.copy(model)
+    new.friction = friction
+    return new
+
+
+def _run_chunk(model, cases: list[dict]) -> list[dict]:
+    return [run_case(model, case) for case in cases]
+
+
+# ---------------------------------------------------------------------------------------
+# the sweep
+# ---------------------------------------------------------------------------------------
+
+def _resolve_executor(executor, workers: int):
+    """(executor, owned): a ClientExecutor for a dask Client, a new pool for None."""
+    if executor is None:
+        return ProcessPoolExecutor(max_workers=workers), True
+    if isinstance(executor, Executor):
+        return executor, False
+    mod = type(executor).__module__ or ""
+    if mod.startswith("distributed") and hasattr(executor, "get_executor"):
+        # dask.distributed.Client: its concurrent.futures view (dask imported by the caller)
+        return executor.get_executor(pure=False), False
+    raise TypeError("executor must be None, a concurrent.futures.Executor or a "
+                    f"dask.distributed.Client, got {executor!r}")
+
+
+def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
+          duration: float = 40.0, dt: float = 1e-3, window=(35.0, 40.0), ramp: float = 0.0,
+          workers: int = 2, chunksize: int | None = None) -> Table:
+    """Run the reference simulator over a grid of cases in parallel; a tidy table.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The telescope (``toolkit.telescope.gbt()`` or ``from_toml``): its ``plant``,
+        ``friction`` (a Karnopp law) and ``params`` (which must hold ``mu`` when the grid
+        varies ``mu``), and ``track(rate, dither, duration, dt)``.
+    grid : dict or list of dict
+        Axes (see :data:`AXES`) to values, crossed; or an explicit list of cases. Axes
+        left out take defaults: no dither (amplitude 0), 30 Hz sine, rate 0.3 mdeg/s, the
+        model's mu, a and vc, seed 0.
+    executor : concurrent.futures.Executor or dask.distributed.Client, optional
+        Where cases run. Default: a local process pool of ``workers`` processes, created
+        and shut down here.
+    cache_dir : path, optional
+        Folder for finished cases, one JSON file per case named by a hash of the case,
+        the run settings and the model (:func:`model_fingerprint`). Cases found there are
+        not recomputed; each finished case is written as soon as it arrives (atomically),
+        so an interrupted sweep resumes where it stopped.
+    progress : bool, optional
+        Show a tqdm progress bar. Default: only when more than 4 cases remain to run (at
+        about 0.1-1 s a case, a sweep longer than about a second).
+    duration, dt : float
+        Length and step of each run, s (paper: 40 s; step 1 ms).
+    window : (float, float)
+        Window of the statistics, s (paper Fig. 10: 35-40 s, after the transient).
+    ramp : float
+        Ramp-in of the dither, s (0 = switched on at t = 0 as in the paper).
+    workers : int
+        Size of the default process pool (ignored when ``executor`` is given).
+    chunksize : int, optional
+        Cases per task; default so that each worker gets about 4 tasks.
+
+    Returns
+    -------
+    Table
+        Columns: the axes (amplitude, frequency, waveform, rate, mu, a, vc, seed), the
+        run settings (duration, dt, t0, t1, ramp), then :data:`STATISTICS` (max_el,
+        max_xel, pp_el, pp_xel, stuck_fraction), in grid order, SI units.
+
+    Notes
+    -----
+    Results do not depend on the executor or the chunking: each case is one
+    deterministic call of the simulator, so a dask cluster and the local pool give
+    bitwise equal tables. Cache files hold floats as JSON (shortest repr, exact round
+    trip).
+    """
+    settings = _settings(duration, dt, window, ramp)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if chunksize is not None and (isinstance(chunksize, bool) or not isinstance(chunksize, int)
+                                  or chunksize < 1):
+        raise ValueError(f"chunksize must be an integer >= 1, got {chunksize!r}")
+    nominal = _nominal(model)
+    cases = [_complete(c, nominal, settings) for c in expand_grid(grid)]
+    fingerprint = model_fingerprint(model)
+    keys = [case_key(c, fingerprint) for c in cases]
+    cache = None
+    if cache_dir is not None:
+        cache = Path(cache_dir)
+        try:
+            cache.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ValueError(f"cache_dir: cannot create {str(cache)!r}: {exc.strerror}") from None
+
+    stats: list[dict | None] = [None] * len(cases)
+    if cache is not None:
+        for i, key in enumerate(keys):
+            stats[i] = _read_cached(cache / f"{key}.json")
+    todo = [i for i, s in enumerate(stats) if s is None]
+
+    if todo:
+        show = progress if progress is not None else len(todo) > 4
+        _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show)
+
+    columns = tuple(cases[0]) + tuple(STATISTICS)
+    rows = [{**case, **st} for case, st in zip(cases, stats, strict=True)]
+    return Table(rows=rows, columns=columns, units={c: _UNITS.get(c, "") for c in columns})
+
+
+def _read_cached(path: Path):
+    try:
+        data = json.loads(path.read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+    st = data.get("stats") if isinstance(data, dict) else None
+    if not isinstance(st, dict) or set(st) != set(STATISTICS):
+        return None
+    return {k: float(st[k]) for k in STATISTICS}
+
+
+def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show):
+    pool, owned = _resolve_executor(executor, workers)
+    n_workers = getattr(pool, "_max_workers", None) or workers
+    if chunksize is None:
+        chunksize = max(1, math.ceil(len(todo) / (4 * n_workers)))
+    chunks = [todo[i:i + chunksize] for i in range(0, len(todo), chunksize)]
+    bar = None
+    if show:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(todo), unit="case", desc="sweep", leave=False)
+    futures = {}
+    try:
+        for chunk in chunks:
+            fut = pool.submit(_run_chunk, model, [cases[i] for i in chunk])
+            futures[fut] = chunk
+        for fut in as_completed(futures):
+            chunk = futures[fut]
+            for i, st in zip(chunk, fut.result(), strict=True):
+                stats[i] = st
+                if cache is not None:
+                    record = {"case": cases[i], "stats": st, "written": time.time()}
+                    atomic_write(cache / f"{keys[i]}.json", json.dumps(record))
+            if bar is not None:
+                bar.update(len(chunk))
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+        if owned:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+# ---------------------------------------------------------------------------------------
+# Monte Carlo robustness
+# ---------------------------------------------------------------------------------------
+
+#: default uncertainty of the Monte Carlo study (paper eq. 2-3 and section IV)
+MU_RANGE = (0.0012, 0.002)  #: hard steel on steel, paper eq. 2 (published range)
+A_RANGE = (1.2, 1.3)  #: stiction ratio, paper eq. 3 (published range)
+RATE_RANGE = (0.06 * MDEG, 0.4 * MDEG)  #: low tracking rates, rad/s (paper section I, IV)
+VC_SCALE = (0.5, 1.5)  #: vc range as multiples of the model's vc (assumed; not published)
+
+
+@dataclass
+class Robustness:
+    """Outcome of :func:`robustness`: how often a dither quenches the limit cycle.
+
+    Attributes
+    ----------
+    table : Table
+        One row per random case: ``rate``, ``mu``, ``a``, ``vc``, the statistics of the
+        dithered run (``max_el``, ``max_xel``, ``pp_el``, ``pp_xel``, ``stuck_fraction``),
+        the same of the undithered run with suffix ``_off``, and the verdicts
+        ``cycling`` and ``quenched`` (bool). SI units.
+    quenched_fraction : float or None
+        Quenched cases / limit-cycling cases (None when no case limit-cycles).
+    n_cycling : int
+        Cases in which the undithered axis limit-cycles (see Notes).
+    worst_max_el, worst_max_xel : float
+        Largest max |elevation| and |cross-elevation| error with the dither over all
+        cases, rad; ``worst_case`` is the row of the worst cross-elevation error.
+    criteria : dict
+        The thresholds used: ``max_stuck_fraction``, ``max_pp_ratio``.
+    dither : dict
+        amplitude (rad/s), frequency (Hz), waveform, ramp (s) of the dither tested.
+    n, seed : int
+        Number of cases and the seed of the draw.
+
+    Notes
+    -----
+    A case *limit-cycles* when, without dither, the wheels are stuck in more than
+    ``max_stuck_fraction`` of the steps of the window (stick-slip after the transient).
+    It is *quenched* when, with the dither, the wheels are stuck in at most
+    ``max_stuck_fraction`` of the window's steps **and** the peak-to-peak
+    cross-elevation error is at most ``max_pp_ratio`` times that without dither.
+    """
+
+    table: Table
+    quenched_fraction: float | None
+    n_cycling: int
+    worst_max_el: float
+    worst_max_xel: float
+    worst_case: dict
+    criteria: dict
+    dither: dict
+    n: int
+    seed: int
+
+    def summary(self) -> dict:
+        """The headline figures as a JSON-ready dict (SI, with a ``units`` map)."""
+        return {"n": self.n, "seed": self.seed, "dither": self.dither,
+                "criteria": self.criteria, "n_cycling": self.n_cycling,
+                "n_quenched": int(np.sum(self.table["quenched"])),
+                "quenched_fraction": self.quenched_fraction,
+                "worst_max_el": self.worst_max_el, "worst_max_xel": self.worst_max_xel,
+                "worst_case": self.worst_case,
+                "units": {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
+                          "vc": "rad/s", "worst_max_el": "rad", "worst_max_xel": "rad"}}
+
+    def describe(self) -> str:
+        """A few lines of text for a terminal (mdeg, deg/s)."""
+        d, c = self.dither, self.criteria
+        w = self.worst_case
+        frac = ("no case limit-cycles without dither" if self.quenched_fraction is None else
+                f"{int(np.sum(self.table['quenched']))} of {self.n_cycling} limit-cycling "
+                f"cases quenched ({100 * self.quenched_fraction:.1f} %)")
+        lines = [
+            f"robustness of a {d['waveform']} dither {d['amplitude'] / (MDEG * 1e3):.4g} deg/s "
+            f"at {d['frequency']:g} Hz over {self.n} random cases (seed {self.seed}):",
+            f"  {self.n_cycling} of {self.n} cases limit-cycle without dither",
+            f"  {frac}",
+            f"  worst max |cross-elevation error| with dither {self.worst_max_xel / MDEG:.4g} "
+            f"mdeg (rate {w['rate'] / MDEG:.3g} mdeg/s, mu {w['mu']:.4g}, a {w['a']:.3g})",
+            f"  worst max |elevation error| with dither {self.worst_max_el / MDEG:.4g} mdeg",
+            f"  quenched = stuck fraction <= {c['max_stuck_fraction']:g} and p-p "
+            f"cross-elevation <= {c['max_pp_ratio']:g} x undithered, over "
+            f"{self.table[0]['t0']:g}-{self.table[0]['t1']:g} s",
+        ]
+        return "\n".join(lines)
+
+    def plot(self, ax=None):
+        """Cases in the (rate, mu) plane, quenched ones filled; returns the artists."""
+        import matplotlib.pyplot as plt
+
+        if ax is None:
+            _, ax = plt.subplots()
+        rate, mu = self.table["rate"] / MDEG, self.table["mu"]
+        q, cyc = self.table["quenched"], self.table["cycling"]
+        arts = [ax.scatter(rate[q], mu[q], marker="o", label="quenched"),
+                ax.scatter(rate[cyc & ~q], mu[cyc & ~q], marker="x", label="not quenched"),
+                ax.scatter(rate[~cyc], mu[~cyc], marker=".", label="no cycle without dither")]
+        ax.set_xlabel("tracking rate [mdeg/s]")
+        ax.set_ylabel("friction coefficient mu [1]")
+        ax.legend()
+        return arts
+
+
+def _range(name, value, lo_min=None):
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a pair (lo, hi), got {value!r}") from None
+    for v in (lo, hi):
+        if not math.isfinite(v) or (lo_min is not None and v < lo_min):
+            raise ValueError(f"{name} must hold finite values >= {lo_min}, got {value!r}")
+    if lo > hi:
+        raise ValueError(f"{name} must have lo <= hi, got {value!r}")
+    return lo, hi
+
+
+def _dither_spec(design_or_dither) -> dict:
+    d = design_or_dither
+    try:
+        spec = {"amplitude": float(d.amplitude), "frequency": float(d.frequency),
+                "waveform": str(getattr(d, "waveform", "sine")),
+                "ramp": float(getattr(d, "ramp", 0.0) or 0.0)}
+    except (AttributeError, TypeError, ValueError):
+        raise TypeError("design_or_dither must be a DitherDesign or a Dither (with amplitude "
+                        f"and frequency), got {d!r}") from None
+    seed = getattr(d, "seed", None)
+    spec["seed"] = 0 if seed is None else int(seed)
+    check.positive("amplitude", spec["amplitude"])
+    check.positive("frequency", spec["frequency"])
+    check.choice("waveform", spec["waveform"], _WAVEFORMS)
+    return spec
+
+
+def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
+               rate_range=RATE_RANGE, mu_range=MU_RANGE, a_range=A_RANGE, vc_range=None,
+               max_stuck_fraction: float = 0.01, max_pp_ratio: float = 0.2,
+               executor=None, cache_dir=None, progress=None, duration: float = 40.0,
+               dt: float = 1e-3, window=(35.0, 40.0), workers: int = 2) -> Robustness:
+    """Monte Carlo robustness of one dither over friction uncertainty and tracking rate.
+
+    Each of ``n`` cases draws, independently and uniformly, a tracking rate, mu, a and vc
+    from their ranges, and runs the reference simulator twice (with and without the
+    dither) through :func:`sweep`.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The telescope; its ``params`` must state ``mu``.
+    design_or_dither : DitherDesign or Dither
+        The dither under test (its amplitude, rad/s; frequency, Hz; waveform; ramp, s).
+    n : int
+        Number of random cases, >= 1.
+    seed : int
+        Seed of the draw (``numpy.random.default_rng``). Case ``i`` depends only on
+        ``seed`` and ``i``, so a larger ``n`` extends a smaller study (and reuses its
+        cache).
+    rate_range : (float, float)
+        Azimuth tracking rate, rad/s; default 0.06-0.4 mdeg/s.
+    mu_range, a_range : (float, float)
+        Friction coefficient (paper eq. 2: 0.0012-0.002) and stiction ratio (paper eq. 3:
+        1.2-1.3), both published ranges.
+    vc_range : (float, float), optional
+        Wheel-rate threshold, rad/s; default 0.5-1.5 x the model's vc (assumed: the paper
+        gives a single value, 0.67 mdeg/s).
+    max_stuck_fraction : float
+        Largest stuck fraction over the window counted as continuous motion (0.01).
+    max_pp_ratio : float
+        Largest ratio of dithered to undithered p-p cross-elevation error counted as
+        quenched (0.2; the paper's dither achieves 1/18 in max cross-elevation error).
+    executor, cache_dir, progress, duration, dt, window, workers
+        As for :func:`sweep`.
+
+    Returns
+    -------
+    Robustness
+        See its Notes for the precise definitions of "limit-cycles" and "quenched".
+
+    References
+    ----------
+    .. [1] Gawronski and Parvin 1997, eq. 2-3 (ranges of mu and a), section IV (window
+       35-40 s; 14 x and 18 x reduction of the maximum errors at 0.3 mdeg/s).
+    """
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise ValueError(f"n must be an integer >= 1, got {n!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+    spec = _dither_spec(design_or_dither)
+    rate_lo, rate_hi = _range("rate_range", rate_range, 0.0)
+    if rate_lo <= 0.0:
+        raise ValueError(f"rate_range must be > 0, got {rate_range!r}")
+    mu_lo, mu_hi = _range("mu_range", mu_range, 0.0)
+    if mu_lo <= 0.0:
+        raise ValueError(f"mu_range must be > 0, got {mu_range!r}")
+    a_lo, a_hi = _range("a_range", a_range, 1.0)
+    vc0 = model.friction.vc
+    if vc_range is None:
+        vc_range = (VC_SCALE[0] * vc0, VC_SCALE[1] * vc0)
+    vc_lo, vc_hi = _range("vc_range", vc_range, 0.0)
+    if vc_lo <= 0.0:
+        raise ValueError(f"vc_range must be > 0, got {vc_range!r}")
+    max_stuck_fraction = check.in_range("max_stuck_fraction", max_stuck_fraction, 0.0, 1.0)
+    max_pp_ratio = check.positive("max_pp_ratio", max_pp_ratio)
+    if _nominal(model)["mu"] is None:
+        raise ValueError("model: its params state no friction coefficient mu, so mu_range "
+                         "cannot be applied")
+
+    samples = []
+    for i in range(int(n)):
+        rng = np.random.default_rng([int(seed), i])
+        u = rng.random(4)
+        samples.append({"rate": rate_lo + (rate_hi - rate_lo) * u[0],
+                        "mu": mu_lo + (mu_hi - mu_lo) * u[1],
+                        "a": a_lo + (a_hi - a_lo) * u[2],
+                        "vc": vc_lo + (vc_hi - vc_lo) * u[3]})
+    on = {"amplitude": spec["amplitude"], "frequency": spec["frequency"],
+          "waveform": spec["waveform"], "seed": spec["seed"]}
+    cases = []
+    for s in samples:
+        cases.append({**s, **on})
+        cases.append({**s, "amplitude": 0.0, "frequency": spec["frequency"]})
+    table = sweep(model, cases, executor=executor, cache_dir=cache_dir, progress=progress,
+                  duration=duration, dt=dt, window=window, ramp=spec["ramp"], workers=workers)
+    rows = []
+    for i, s in enumerate(samples):
+        with_d, without = table.rows[2 * i], table.rows[2 * i + 1]
+        row = {**s, "t0": with_d["t0"], "t1": with_d["t1"]}
+        row.update({k: with_d[k] for k in STATISTICS})
+        row.update({f"{k}_off": without[k] for k in STATISTICS})
+        cycling = without["stuck_fraction"] > max_stuck_fraction
+        quenched = bool(cycling and with_d["stuck_fraction"] <= max_stuck_fraction
+                        and with_d["pp_xel"] <= max_pp_ratio * without["pp_xel"])
+        row["cycling"] = bool(cycling)
+        row["quenched"] = quenched
+        rows.append(row)
+    columns = tuple(rows[0])
+    units = {c: _UNITS.get(c.removesuffix("_off"), "") for c in columns}
+    units.update({"cycling": "", "quenched": ""})
+    out = Table(rows=rows, columns=columns, units=units)
+    n_cycling = int(np.sum(out["cycling"]))
+    n_quenched = int(np.sum(out["quenched"]))
+    worst = int(np.argmax(out["max_xel"]))
+    return Robustness(
+        table=out,
+        quenched_fraction=None if n_cycling == 0 else n_quenched / n_cycling,
+        n_cycling=n_cycling, worst_max_el=float(np.max(out["max_el"])),
+        worst_max_xel=float(out["max_xel"][worst]), worst_case=dict(rows[worst]),
+        criteria={"max_stuck_fraction": max_stuck_fraction, "max_pp_ratio": max_pp_ratio},
+        dither={k: spec[k] for k in ("amplitude", "frequency", "waveform", "ramp")},
+        n=int(n), seed=int(seed))
