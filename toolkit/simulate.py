@@ -1,0 +1,710 @@
+"""Reference nonlinear simulator: any continuous plant with the raw friction law.
+
+The simulator integrates the paper's dry-friction law (eq. 1a-1b) exactly as a
+discrete law held over each step, on a plant discretised exactly with a zero-order hold
+(eq. 4), with the stick computation of eq. 5-7. It never uses a smooth image or a
+describing function, so it can validate them.
+
+The plant
+---------
+A continuous ``control.StateSpace`` with named signals (shared/DESIGN.md): one input
+named ``friction`` (the torque or force T the law produces), one output named
+``velocity`` (the rate v the law reads), any other inputs exogenous (rate command,
+dither, set-point, ...) and any other outputs reported. Feedthrough from exogenous inputs
+to ``velocity`` is allowed (dither added at the law's input); feedthrough from
+``friction`` to ``velocity`` is rejected, and the friction must reach the velocity
+within one step (``g = Cv Bdf > 0``, relative degree one, friction acting in the sense
+of positive velocity), or the stick torque of eq. 6 does not exist.
+
+The step
+--------
+With x_i the state at t_i = i dt, u_i the exogenous inputs and T_i the friction held
+over [t_i, t_i + dt)::
+
+    x_{i+1} = Ad x_i + Bde u_i + Bdf T_i                       (eq. 4a, zero-order hold)
+    v_i     = Cv x_i + Dve u_i                                 (eq. 4b with feedthrough)
+    v0      = Cv (Ad x_i + Bde u_i) + Dve u_{i+1}   velocity at t_{i+1} if T_i = 0
+    g       = Cv Bdf                                 velocity at t_{i+1} per unit T_i
+    Td_i    = v0 / g                                 applied torque (eq. 7)
+
+and v_{i+1} = v0 + g T_i (eq. 5). The law then decides T_i:
+
+1. Sliding: ``|v_i| > vc`` and Coulomb friction ``-Tc sgn(v_i)`` held over the step
+   leaves the velocity with the same sign: ``T_i = -Tc sgn(v_i)``.
+2. Otherwise the velocity is at zero: it is in the band ``|v_i| <= vc`` (the paper's
+   numerical zero), or the sliding motion would reach or cross zero within the step
+   (it has passed through the band and is never allowed to jump over it). Then
+   (eq. 1a, 6-7):
+
+   - stuck if ``|Td_i| <= Ts``: ``T_i = -Td_i``, and v_{i+1} is set to exactly 0;
+   - otherwise breakaway: ``T_i = -Tb sgn(Td_i)``, where ``Tb = Tc`` by default
+     (``breakaway="coulomb"``) or ``Tb = Ts`` (``breakaway="stiction"``, eq. 1a read
+     literally: ``-min(|Td|, Ts) sgn(Td)`` in the band).
+
+This is the same test whether the motion starts from rest (breakaway) or arrives at
+zero while sliding and the applied torque exceeds the stiction (reversal: the motion
+turns round within the step and the friction already opposes the new direction).
+
+Why ``Tb = Tc`` by default: eq. 1a keeps the friction at Ts for as long as the velocity
+stays inside the band after breakaway, so the impulse lost to the band, and with it the
+result, grows like the square root of vc (the time a slowly loaded axis needs to
+accelerate through the band). In continuous time the band has zero width and the
+friction falls to Tc the instant motion starts; with ``Tb = Tc`` the results do not
+depend on vc once it is below the velocity reached in one step (tests/test_simulate.py
+shows it to 1e-12). With ``Tc = Ts`` the two choices coincide.
+
+Consequences that the tests check: ``|T_i| <= Ts``; a stuck step gives v_{i+1} = 0
+exactly; ``T_i v_{i+1} <= 0`` at every step (the friction impulse opposes the motion it
+leaves, as in an implicit time-stepping scheme); ``T_i v_i <= 0`` at every step with
+``|v_i| > vc`` and no zero crossing in it; the friction does no net positive work. The
+step is first-order accurate at the stick-slip events (their instants are resolved to
+one step) and exact between them.
+
+Arrays and lengths
+------------------
+``n_steps = duration / dt`` (rounded when within 1e-9 of an integer, otherwise rounded
+down). The result holds samples at t_0 .. t_{n_steps - 1}; T_i is the friction held over
+[t_i, t_{i+1}). An input array may have length ``n_steps`` (its last value is held for
+the one-step look-ahead of the stick prediction) or ``n_steps + 1`` (values at t_0 ..
+t_{n_steps}).
+
+Batch runs
+----------
+:func:`simulate_batch` runs many cases (each a dict with optional keys ``"friction"``,
+``"inputs"`` and ``"x0"``) on one plant, discretised once, on ``workers`` threads (the
+compiled loop releases the GIL). It returns a list of :class:`SimulationResult`, or,
+with ``summary=(t_start, t_end)``, a compact :class:`BatchSummary` of window statistics
+computed inside the loop without storing any time series.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997: eq. 1a-1b (law), eq. 4 (discrete plant), eq. 5-7 (stick torque).
+.. [2] D. Karnopp, "Computer simulation of stick-slip friction in mechanical dynamic
+   systems", ASME J. Dyn. Syst. Meas. Control 107, 1985 (the zero-velocity band).
+
+Notes
+-----
+Paper errata applied: the band test of eq. 5-7, printed ``|v(i+1)| <= v``, is
+``<= vc``; eq. 6 divides by the scalar ``Cd Bdf``. The paper's eq. 5-7 have no
+exogenous feedthrough; here the look-ahead uses ``u_{i+1}`` in the feedthrough term, so
+that a dither added at the law's input is seen at the instant the velocity is tested.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from toolkit import _validate as check
+from toolkit.dither import Dither
+from toolkit.karnopp import Karnopp
+
+FRICTION = "friction"
+VELOCITY = "velocity"
+MIN_STEPS_PER_DITHER_PERIOD = 8
+BREAKAWAY = ("coulomb", "stiction")
+_EXTRA_SIGNALS = ("friction", "applied")
+
+
+class DivergenceError(ArithmeticError):
+    """A state became non-finite or left the bound: the plant or the loop is unstable."""
+
+
+# --------------------------------------------------------------------------- plant
+
+
+@dataclass(frozen=True)
+class DiscretePlant:
+    """A plant discretised for the simulator (zero-order hold at ``dt``, eq. 4)."""
+
+    dt: float
+    Ad: np.ndarray
+    Bdf: np.ndarray
+    Bde: np.ndarray
+    C: np.ndarray
+    De: np.ndarray
+    Df: np.ndarray
+    i_velocity: int
+    g: float
+    input_labels: tuple[str, ...]
+    exo_labels: tuple[str, ...]
+    output_labels: tuple[str, ...]
+    state_labels: tuple[str, ...]
+    name: str = ""
+    kernel_arrays: tuple = field(default=(), repr=False)
+
+    @property
+    def nstates(self) -> int:
+        return self.Ad.shape[0]
+
+
+def _labels(plant, attr: str, n: int, default: str) -> tuple[str, ...]:
+    labels = getattr(plant, attr, None)
+    if labels is None or len(labels) != n:
+        return tuple(f"{default}[{k}]" for k in range(n))
+    return tuple(str(s) for s in labels)
+
+
+def discretize(plant, dt: float) -> DiscretePlant:
+    """Check ``plant`` and discretise it exactly with a zero-order hold (paper eq. 4).
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous plant with an input named ``friction`` and an output named
+        ``velocity`` (see the module docstring).
+    dt : float
+        Step, s, > 0.
+
+    Returns
+    -------
+    DiscretePlant
+
+    Notes
+    -----
+    ``[Ad Bd; 0 I] = expm([A B; 0 0] dt)``: exact for inputs held over the step.
+    """
+    import control as ct
+
+    dt = check.positive("dt", dt)
+    if not isinstance(plant, ct.StateSpace):
+        raise ValueError(f"plant must be a continuous control.StateSpace with an input named "
+                         f"'friction' and an output named 'velocity', got "
+                         f"{type(plant).__name__}")
+    if plant.isdtime(strict=True):
+        raise ValueError(f"plant must be continuous (dt = 0), got a discrete system with "
+                         f"dt={plant.dt!r}; the simulator discretises it itself")
+    A = np.asarray(plant.A, dtype=float)
+    B = np.asarray(plant.B, dtype=float)
+    C = np.asarray(plant.C, dtype=float)
+    D = np.asarray(plant.D, dtype=float)
+    n = A.shape[0]
+    if n == 0:
+        raise ValueError("plant must have at least one state, got a static gain")
+    for nm, M in (("A", A), ("B", B), ("C", C), ("D", D)):
+        if not np.all(np.isfinite(M)):
+            raise ValueError(f"plant.{nm} must be finite, got a {M.shape[0]}x{M.shape[1]} "
+                             f"matrix containing NaN or inf")
+    ins = _labels(plant, "input_labels", B.shape[1], "u")
+    outs = _labels(plant, "output_labels", C.shape[0], "y")
+    sts = _labels(plant, "state_labels", n, "x")
+    if ins.count(FRICTION) != 1:
+        raise ValueError(f"plant inputs must include exactly one named 'friction', got "
+                         f"inputs {list(ins)!r}")
+    if outs.count(VELOCITY) != 1:
+        raise ValueError(f"plant outputs must include exactly one named 'velocity', got "
+                         f"outputs {list(outs)!r}")
+    jf = ins.index(FRICTION)
+    iv = outs.index(VELOCITY)
+    if D[iv, jf] != 0.0:
+        raise ValueError(f"plant D['velocity', 'friction'] must be 0 (no feedthrough from the "
+                         f"friction to the velocity it reads), got {D[iv, jf]!r}")
+    m = B.shape[1]
+    M = np.zeros((n + m, n + m))
+    M[:n, :n] = A * dt
+    M[:n, n:] = B * dt
+    E = scipy.linalg.expm(M)
+    Ad = E[:n, :n]
+    Bd = E[:n, n:]
+    exo = [k for k in range(m) if k != jf]
+    Bdf = np.ascontiguousarray(Bd[:, jf])
+    Bde = np.ascontiguousarray(Bd[:, exo])
+    if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd))):
+        raise ValueError(f"dt={dt!r} is too long for this plant: exp(A dt) overflows")
+    g = float(C[iv] @ Bdf)
+    if not g > 0.0:
+        raise ValueError(
+            f"plant must let the friction act on the velocity within one step: Cv Bdf "
+            f"(velocity at t + dt per unit friction held over dt) must be > 0, got {g!r} at "
+            f"dt={dt!r}. Check that 'velocity' has relative degree one from 'friction' and "
+            f"that a positive friction input accelerates positive velocity")
+    De = np.ascontiguousarray(D[:, exo])
+    Df = np.ascontiguousarray(D[:, jf])
+    karr = (np.ascontiguousarray(Ad.T), Bdf, np.ascontiguousarray(Bde.T),
+            np.ascontiguousarray(C[iv]), np.ascontiguousarray(De[iv]),
+            np.ascontiguousarray(C.T), np.ascontiguousarray(De.T), Df, iv)
+    return DiscretePlant(dt=dt, Ad=Ad, Bdf=Bdf, Bde=Bde, C=C, De=De, Df=Df, i_velocity=iv,
+                         g=g, input_labels=ins, exo_labels=tuple(ins[k] for k in exo),
+                         output_labels=outs, state_labels=sts,
+                         name=str(getattr(plant, "name", "") or ""), kernel_arrays=karr)
+
+
+# --------------------------------------------------------------------------- inputs
+
+
+def n_steps_for(duration: float, dt: float) -> int:
+    """Number of steps of a run of ``duration`` at ``dt`` (see the module docstring)."""
+    duration = check.positive("duration", duration)
+    dt = check.positive("dt", dt)
+    if duration < dt:
+        raise ValueError(f"duration must be >= dt={dt!r}, got {duration!r}")
+    r = duration / dt
+    k = round(r)
+    return int(k) if abs(r - k) <= 1e-9 * r else int(math.floor(r))
+
+
+def _dither_check(name: str, d: Dither, dt: float) -> None:
+    if d.period / dt < MIN_STEPS_PER_DITHER_PERIOD:
+        raise ValueError(
+            f"inputs[{name!r}]: a dither of frequency {d.frequency!r} Hz has "
+            f"{d.period / dt:.3g} steps per period at dt={dt!r}; at least "
+            f"{MIN_STEPS_PER_DITHER_PERIOD} are needed (dt <= {d.period / 8:.3g} s)")
+
+
+def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.ndarray:
+    """Exogenous input samples at t_0 .. t_n as an (n + 1, m) array (validated)."""
+    m = len(dplant.exo_labels)
+    U = np.zeros((n + 1, m))
+    if inputs is None:
+        return U
+    if not isinstance(inputs, Mapping):
+        raise TypeError(f"inputs must be a mapping of input name to value, got "
+                        f"{type(inputs).__name__}")
+    tt = np.arange(n + 1) * dplant.dt
+    for name, spec in inputs.items():
+        if name not in dplant.exo_labels:
+            what = ("the friction input is produced by the law, not given"
+                    if name == FRICTION else f"allowed: {list(dplant.exo_labels)!r}")
+            raise ValueError(f"inputs has an unknown input name {name!r}; {what}")
+        j = dplant.exo_labels.index(name)
+        if isinstance(spec, Dither):
+            _dither_check(name, spec, dplant.dt)
+            col = spec(tt)
+        elif callable(spec):
+            try:
+                col = np.asarray(spec(tt), dtype=float)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"inputs[{name!r}]: the callable must take an array of "
+                                 f"times and return numbers: {exc}") from None
+            if col.ndim == 0:
+                col = np.full(n + 1, float(col))
+            if col.shape != (n + 1,):
+                raise ValueError(f"inputs[{name!r}]: the callable returned shape {col.shape} "
+                                 f"for {n + 1} times; a vectorised callable of t is needed")
+        elif isinstance(spec, int | float | np.integer | np.floating) and not isinstance(
+                spec, bool):
+            col = np.full(n + 1, float(spec))
+        else:
+            try:
+                col = np.asarray(spec, dtype=float)
+            except (TypeError, ValueError):
+                raise ValueError(f"inputs[{name!r}] must be a number, an array, a callable "
+                                 f"of t or a Dither, got {type(spec).__name__}") from None
+            if col.ndim != 1 or col.shape[0] not in (n, n + 1):
+                raise ValueError(f"inputs[{name!r}] has shape {col.shape}; an array input "
+                                 f"must have length n_steps={n} or n_steps + 1={n + 1}")
+            if col.shape[0] == n:
+                col = np.append(col, col[-1])
+        if not np.all(np.isfinite(col)):
+            raise ValueError(f"inputs[{name!r}] must be finite, got values containing NaN "
+                             f"or inf")
+        U[:, j] = col
+    return U
+
+
+def _initial_state(dplant: DiscretePlant, x0) -> np.ndarray:
+    n = dplant.nstates
+    if x0 is None:
+        return np.zeros(n)
+    x = check.finite_array("x0", x0)
+    if x.shape != (n,):
+        raise ValueError(f"x0 must have shape ({n},) (the plant's states), got shape {x.shape}")
+    return np.ascontiguousarray(x)
+
+
+def _law_array(friction, breakaway: str) -> np.ndarray:
+    if not isinstance(friction, Karnopp):
+        raise TypeError(f"friction must be a toolkit.karnopp.Karnopp law, got "
+                        f"{type(friction).__name__}")
+    check.choice("breakaway", breakaway, BREAKAWAY)
+    Tb = friction.Tc if breakaway == "coulomb" else friction.Ts
+    return np.array([friction.Tc, friction.Ts, friction.vc, Tb])
+
+
+# --------------------------------------------------------------------------- results
+
+
+def _window(t: np.ndarray, dt: float, t_start, t_end) -> slice:
+    lo = 0 if t_start is None else int(np.searchsorted(
+        t, check.real_scalar("t_start", t_start) - 1e-9 * dt, "left"))
+    hi = t.size if t_end is None else int(np.searchsorted(
+        t, check.real_scalar("t_end", t_end) - 1e-9 * dt, "left"))
+    if hi <= lo:
+        raise ValueError(f"the window [t_start={t_start!r}, t_end={t_end!r}) holds no samples "
+                         f"of the run (t = {t[0]:g} .. {t[-1]:g} s)")
+    return slice(lo, hi)
+
+
+@dataclass
+class SimulationResult:
+    """One run of :func:`simulate`. Arrays have one entry per step, at t_i = i dt.
+
+    Attributes
+    ----------
+    t : ndarray
+        Sample times, s.
+    outputs : dict of str to ndarray
+        Every named plant output (``velocity`` is the law's exact velocity, 0 exactly
+        after a stuck step).
+    velocity : ndarray
+        The rate the law reads, v_i (unit of the plant's ``velocity`` output).
+    friction : ndarray
+        Friction torque T_i held over [t_i, t_i + dt) (N m, or the plant's unit).
+    applied : ndarray
+        Applied torque Td_i of eq. 7: the torque the friction must balance to give
+        v_{i+1} = 0. It includes the momentum term (about J v_i / dt); it is the
+        physical applied torque only while the velocity is zero.
+    stuck : ndarray of bool
+        The law took its stick branch over [t_i, t_i + dt): v_{i+1} = 0 exactly.
+    states : ndarray or None
+        States x_i, shape (n_steps, n_states), when asked for.
+    dt : float
+        Step, s.
+    inputs : dict of str to ndarray
+        The exogenous input samples used (zero where not given).
+    law : Karnopp
+        The friction law.
+    state_labels, input_labels : tuple of str
+        The plant's labels (for :meth:`to_timeresponse`).
+    """
+
+    t: np.ndarray
+    outputs: dict
+    velocity: np.ndarray
+    friction: np.ndarray
+    applied: np.ndarray
+    stuck: np.ndarray
+    states: np.ndarray | None
+    dt: float
+    inputs: dict
+    law: Karnopp | None = None
+    state_labels: tuple = ()
+    input_labels: tuple = ()
+    name: str = ""
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.signal(name)
+
+    def signal(self, name: str) -> np.ndarray:
+        """An output by name, or ``"friction"`` / ``"applied"``."""
+        if name in self.outputs:
+            return self.outputs[name]
+        if name == "friction":
+            return self.friction
+        if name == "applied":
+            return self.applied
+        raise KeyError(f"no signal named {name!r}; outputs are {list(self.outputs)!r}, "
+                       f"plus 'friction' and 'applied'")
+
+    def _sig(self, name: str, t_start, t_end) -> np.ndarray:
+        try:
+            x = self.signal(name)
+        except KeyError as exc:
+            raise ValueError(str(exc.args[0])) from None
+        return x[_window(self.t, self.dt, t_start, t_end)]
+
+    def peak_to_peak(self, name: str, t_start=None, t_end=None) -> float:
+        """max - min of a signal over samples with t_start <= t < t_end."""
+        x = self._sig(name, t_start, t_end)
+        return float(x.max() - x.min())
+
+    def max_abs(self, name: str, t_start=None, t_end=None) -> float:
+        """max |x| of a signal over samples with t_start <= t < t_end."""
+        return float(np.abs(self._sig(name, t_start, t_end)).max())
+
+    def stuck_fraction(self, t_start=None, t_end=None) -> float:
+        """Fraction of the steps in [t_start, t_end) that the law spent stuck."""
+        return float(self.stuck[_window(self.t, self.dt, t_start, t_end)].mean())
+
+    def plot(self, names: Sequence[str] | None = None, *, scale: Mapping | None = None):
+        """Plot signals against time; returns a ``matplotlib.figure.Figure``.
+
+        Parameters
+        ----------
+        names : list of str, optional
+            Signals to plot, one axis each; default every output plus ``friction``.
+        scale : dict of str to (factor, unit), optional
+            Display scaling, e.g. ``{"velocity": (1 / MDEG, "mdeg/s")}``.
+        """
+        from matplotlib.figure import Figure
+
+        names = list(self.outputs) + ["friction"] if names is None else list(names)
+        scale = dict(scale or {})
+        fig = Figure(figsize=(7.0, 1.6 * len(names) + 0.8), layout="constrained")
+        axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
+        for ax, nm in zip(axes, names, strict=True):
+            f, unit = scale.get(nm, (1.0, ""))
+            ax.plot(self.t, self.signal(nm) * f, lw=0.8)
+            ax.set_ylabel(f"{nm}\n[{unit}]" if unit else nm)
+            ax.grid(True, alpha=0.3)
+        axes[-1].set_xlabel("time [s]")
+        return fig
+
+    def to_timeresponse(self):
+        """The run as a ``control.TimeResponseData`` (inputs include ``friction``)."""
+        import control as ct
+
+        in_labels = list(self.input_labels) or [FRICTION, *self.inputs]
+        u = np.vstack([self.friction if nm == FRICTION else self.inputs[nm]
+                       for nm in in_labels])
+        y = np.vstack([self.outputs[nm] for nm in self.outputs])
+        x = None if self.states is None else self.states.T
+        return ct.TimeResponseData(
+            self.t, y, x, u, output_labels=list(self.outputs),
+            state_labels=list(self.state_labels) if x is not None else None,
+            input_labels=in_labels, sysname=self.name or None,
+            title="Reference simulation with dry friction")
+
+
+@dataclass
+class BatchSummary:
+    """Window statistics of a batch, one entry per case, without time series.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Signals summarised: the plant outputs, then ``friction`` and ``applied``.
+    minimum, maximum : dict of str to ndarray
+        Per-case extremes over the window, shape (n_cases,).
+    stuck_fraction : ndarray
+        Per-case fraction of window steps spent stuck.
+    t_start, t_end : float
+        The window actually used, [t_start, t_end) in s.
+    """
+
+    names: tuple
+    minimum: dict
+    maximum: dict
+    stuck_fraction: np.ndarray
+    t_start: float
+    t_end: float
+
+    def peak_to_peak(self, name: str) -> np.ndarray:
+        return self.maximum[name] - self.minimum[name]
+
+    def max_abs(self, name: str) -> np.ndarray:
+        return np.maximum(np.abs(self.minimum[name]), np.abs(self.maximum[name]))
+
+
+# --------------------------------------------------------------------------- running
+
+
+def _run(dplant: DiscretePlant, U, x0, law, bound, store, lo, hi):
+    from toolkit import _kernel
+
+    AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv = dplant.kernel_arrays
+    N = U.shape[0] - 1
+    p = CyT.shape[1]
+    n = AdT.shape[0]
+    if store:
+        Y = np.empty((N, p))
+        V = np.empty(N)
+        T = np.empty(N)
+        TD = np.empty(N)
+        S = np.empty(N, dtype=np.bool_)
+        X = np.empty((N, n)) if store > 1 else np.empty((1, n))
+    else:
+        Y = np.empty((1, p))
+        V = T = TD = np.empty(1)
+        S = np.empty(1, dtype=np.bool_)
+        X = np.empty((1, n))
+    stats = np.empty((p + 2, 2))
+    info = np.zeros(4, dtype=np.int64)
+    _kernel.run_case(AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv, U, x0, law, bound,
+                     Y, V, T, TD, S, X, store, lo, hi, stats, info)
+    return Y, V, T, TD, S, X, stats, info
+
+
+def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "") -> None:
+    i, k = int(info[1]), int(info[2])
+    raise DivergenceError(
+        f"{where}simulation diverged: state {k} ({dplant.state_labels[k]!r}) exceeded "
+        f"{bound:g} in magnitude or became NaN at t = {(i + 1) * dplant.dt:.9g} s "
+        f"(step {i + 1}); the plant or its closed loop is unstable")
+
+
+def _bound(bound) -> float:
+    return check.positive("bound", bound)
+
+
+def _result(dplant, U, n, law_obj, Y, V, T, TD, S, X, states) -> SimulationResult:
+    t = np.arange(n) * dplant.dt
+    outputs = {nm: np.ascontiguousarray(Y[:, k]) for k, nm in enumerate(dplant.output_labels)}
+    outputs[VELOCITY] = V
+    ins = {nm: np.ascontiguousarray(U[:n, j]) for j, nm in enumerate(dplant.exo_labels)}
+    return SimulationResult(t=t, outputs=outputs, velocity=V, friction=T, applied=TD, stuck=S,
+                            states=X if states else None, dt=dplant.dt, inputs=ins,
+                            law=law_obj, state_labels=dplant.state_labels,
+                            input_labels=dplant.input_labels, name=dplant.name)
+
+
+def simulate(plant, friction: Karnopp, duration: float, dt: float,
+             inputs: Mapping[str, float | np.ndarray | Callable | Dither] | None = None,
+             x0=None, states: bool = False, *, breakaway: str = "coulomb",
+             bound: float = 1e30) -> SimulationResult:
+    """Simulate ``plant`` with the raw friction law (paper eq. 1, 4-7).
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous plant with input ``friction`` and output ``velocity`` (module
+        docstring). Units are the plant's; SI (rad, rad/s, N m) throughout the toolkit.
+    friction : Karnopp
+        The law: Coulomb torque Tc, stiction Ts, band vc, in the coordinate of the
+        plant's ``friction`` input and ``velocity`` output.
+    duration : float
+        Length of the run, s, >= dt. The run has ``n_steps = duration / dt`` samples.
+    dt : float
+        Step, s, > 0: the zero-order-hold discretisation step and the law's sampling.
+    inputs : dict, optional
+        Exogenous input name -> constant, array of length n_steps or n_steps + 1,
+        vectorised callable of t (s), or :class:`~toolkit.dither.Dither` (at least 8
+        steps per period). Inputs not given are 0.
+    x0 : array_like, optional
+        Initial state (n_states,); default zeros.
+    states : bool
+        Keep the state trajectory in ``result.states``.
+    breakaway : {"coulomb", "stiction"}
+        Friction over a step that leaves zero velocity: ``Tc`` (default) or ``Ts`` (eq.
+        1a literally). See the module docstring.
+    bound : float
+        A state beyond ``bound`` in magnitude (or NaN) stops the run with
+        :class:`DivergenceError`.
+
+    Returns
+    -------
+    SimulationResult
+
+    Raises
+    ------
+    ValueError
+        Bad plant, law, times or inputs, before anything is computed.
+    DivergenceError
+        A state overflowed: the message gives the time and the state.
+    """
+    dplant = discretize(plant, dt)
+    n = n_steps_for(duration, dplant.dt)
+    law = _law_array(friction, breakaway)
+    U = input_samples(dplant, inputs, n)
+    x = _initial_state(dplant, x0)
+    bound = _bound(bound)
+    if not isinstance(states, bool | np.bool_):
+        raise TypeError(f"states must be True or False, got {states!r}")
+    store = 2 if states else 1
+    Y, V, T, TD, S, X, _, info = _run(dplant, U, x, law, bound, store, 0, 0)
+    if info[0] != 0:
+        _raise_divergence(dplant, info, bound)
+    return _result(dplant, U, n, friction, Y, V, T, TD, S, X, states)
+
+
+_CASE_KEYS = ("friction", "inputs", "x0")
+
+
+def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, x0=None,
+                   workers: int = 2, *, friction: Karnopp | None = None,
+                   summary: tuple | None = None, states: bool = False,
+                   breakaway: str = "coulomb", bound: float = 1e30):
+    """Run many parameter sets on one plant, on ``workers`` threads.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        As for :func:`simulate`; discretised once.
+    cases : sequence of dict
+        One dict per case with optional keys ``"friction"`` (a Karnopp; default the
+        ``friction`` argument), ``"inputs"`` (as for :func:`simulate`) and ``"x0"``
+        (default the ``x0`` argument).
+    duration, dt : float
+        As for :func:`simulate`, s.
+    x0 : array_like, optional
+        Initial state for cases without their own.
+    workers : int
+        Threads, >= 1. The compiled loop releases the GIL, so 2 threads use 2 cores.
+    friction : Karnopp, optional
+        Law for cases without their own.
+    summary : (t_start, t_end) or None
+        ``None``: return full results. A window (either end may be None): return a
+        :class:`BatchSummary` of per-case window statistics, storing no time series.
+    states, breakaway, bound
+        As for :func:`simulate` (``states`` only without ``summary``).
+
+    Returns
+    -------
+    list of SimulationResult, or BatchSummary
+        Each result is bitwise identical to the :func:`simulate` call of the same case.
+    """
+    dplant = discretize(plant, dt)
+    n = n_steps_for(duration, dplant.dt)
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    bound = _bound(bound)
+    if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
+        raise ValueError(f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
+    prepared = []
+    for c, case in enumerate(cases):
+        if not isinstance(case, Mapping):
+            raise ValueError(f"cases[{c}] must be a dict, got {type(case).__name__}")
+        unknown = set(case) - set(_CASE_KEYS)
+        if unknown:
+            raise ValueError(f"cases[{c}] has unknown keys {sorted(unknown)!r}; allowed: "
+                             f"{list(_CASE_KEYS)!r}")
+        law_obj = case.get("friction", friction)
+        if law_obj is None:
+            raise ValueError(f"cases[{c}] has no 'friction' and no default friction= was given")
+        try:
+            law = _law_array(law_obj, breakaway)
+            U = input_samples(dplant, case.get("inputs"), n)
+            x = _initial_state(dplant, case.get("x0", x0))
+        except (ValueError, TypeError) as exc:
+            raise type(exc)(f"cases[{c}]: {exc}") from None
+        prepared.append((law_obj, law, U, x))
+    if summary is None:
+        lo = hi = 0
+        store = 2 if states else 1
+    else:
+        if not isinstance(summary, tuple | list) or len(summary) != 2:
+            raise ValueError(f"summary must be None or a (t_start, t_end) pair, got {summary!r}")
+        t = np.arange(n) * dplant.dt
+        w = _window(t, dplant.dt, summary[0], summary[1])
+        lo, hi, store = w.start, w.stop, 0
+    out: list = [None] * len(prepared)
+
+    def work(indices):
+        for c in indices:
+            _, law, U, x = prepared[c]
+            out[c] = _run(dplant, U, x, law, bound, store, lo, hi)
+
+    from toolkit import _kernel
+
+    todo = list(range(len(prepared)))
+    if not _kernel.run_case.signatures:  # compile once, before the threads start
+        work(todo[:1])
+        todo = todo[1:]
+    chunks = [todo[k::workers] for k in range(min(workers, len(todo)))]
+    if len(chunks) == 1:
+        work(chunks[0])
+    elif chunks:
+        with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
+            for f in [pool.submit(work, ch) for ch in chunks]:
+                f.result()
+    for c, res in enumerate(out):
+        if res[-1][0] != 0:
+            _raise_divergence(dplant, res[-1], bound, where=f"cases[{c}]: ")
+    if summary is None:
+        return [_result(dplant, prepared[c][2], n, prepared[c][0], *res[:6], states)
+                for c, res in enumerate(out)]
+    names = (*dplant.output_labels, *_EXTRA_SIGNALS)
+    stats = np.stack([res[6] for res in out])  # (cases, p + 2, 2)
+    counts = np.array([res[7][3] for res in out], dtype=float)
+    t = np.arange(n) * dplant.dt
+    return BatchSummary(names=names,
+                        minimum={nm: stats[:, k, 0].copy() for k, nm in enumerate(names)},
+                        maximum={nm: stats[:, k, 1].copy() for k, nm in enumerate(names)},
+                        stuck_fraction=counts / (hi - lo), t_start=float(t[lo]),
+                        t_end=float(t[hi - 1] + dplant.dt))
