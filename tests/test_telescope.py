@@ -1,0 +1,184 @@
+"""The GBT-like azimuth model: structure of the plant, parameters, linear loop, bad input."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import control as ct
+import numpy as np
+import pytest
+
+from toolkit.telescope import GBT_TOML, INPUTS, OUTPUTS, SCHEMA, from_toml, gbt
+from toolkit.units import DEG, LBF_IN, MDEG
+
+
+@pytest.fixture(scope="module")
+def model():
+    return gbt()
+
+
+def test_plant_signals(model):
+    P = model.plant
+    assert isinstance(P, ct.StateSpace)
+    assert list(P.input_labels) == list(INPUTS)
+    assert list(P.output_labels) == list(OUTPUTS)
+    iv, jf = P.output_labels.index("velocity"), P.input_labels.index("friction")
+    # relative degree one from friction to the wheel rate, no feedthrough
+    assert P.D[iv, jf] == 0.0
+    assert (P.C @ P.B)[iv, jf] > 0.0
+    assert np.all(P.D == 0.0)
+
+
+def test_every_parameter_documented(model):
+    assert set(model.params) == set(SCHEMA)
+    for name, p in model.params.items():
+        assert p.provenance in ("published", "assumed", "calibrated"), name
+        assert p.coordinate in ("azimuth", "wheel", "motor", "none"), name
+        assert p.unit, name
+        assert len(p.note) > 10, f"{name} has no source or reason"
+    # the published facts
+    assert model.params["moving_mass"].provenance == "published"
+    assert model.params["track_radius"].value == 32.0
+    assert model.params["vc"].value == pytest.approx(0.67 * MDEG, rel=1e-15)
+
+
+def test_friction_from_eq_2_3(model):
+    v = {k: p.value for k, p in model.params.items()}
+    Tc = v["mu"] * v["wheel_radius"] * v["moving_mass"] * v["gravity"]
+    assert model.friction.Tc == pytest.approx(Tc, rel=1e-15)
+    assert model.friction.Ts == pytest.approx(v["a"] * Tc, rel=1e-15)
+    assert 0.0012 <= v["mu"] <= 0.002 and 1.2 <= v["a"] <= 1.3  # published ranges
+    # the paper's check: friction below 5642 N m (50,000 lb-in) at the pinion
+    Tc_pinion, Ts_pinion = model.pinion_friction
+    assert Ts_pinion < 50_000 * LBF_IN
+    assert model.wheel_ratio == pytest.approx(32.0 / v["wheel_radius"], rel=1e-15)
+
+
+def test_linear_loop_stable_with_margins(model):
+    m = model.margins()
+    assert m.stable
+    assert np.all(np.linalg.eigvals(model.plant.A).real < 0)
+    # a well-damped design: 6 dB gain margin and 40 deg phase margin on both loops,
+    # and no closed-loop pole with less than 1 % damping
+    assert m.rate_gain_margin > 2.0 and m.rate_phase_margin > 40.0
+    assert m.position_gain_margin > 2.0 and m.position_phase_margin > 40.0
+    assert m.min_damping > 0.01
+    assert m.position_crossover < m.rate_crossover
+
+
+def test_steady_state_is_equilibrium(model):
+    r = 0.3 * MDEG
+    x = model.steady_state(r)
+    u = np.array([-model.friction.Tc, r, 0.0])
+    dx = model.plant.A @ x + model.plant.B @ u
+    assert np.max(np.abs(dx)) < 1e-12 * max(1.0, np.max(np.abs(x)))
+    y = model.plant.C @ x
+    out = dict(zip(OUTPUTS, y, strict=True))
+    # every rate at the commanded one, no pointing error, pinion carries Coulomb friction
+    assert out["velocity"] == pytest.approx(model.wheel_ratio * r, rel=1e-9)
+    assert abs(out["encoder_error"]) < 1e-12
+    assert abs(out["cross_elevation_error"]) < 1e-12
+    assert out["pinion_torque"] == pytest.approx(model.friction.Tc / model.drives, rel=1e-9)
+
+
+def test_constant_rate_states_bounded(model):
+    """Relative coordinates: under a constant rate the friction-free response settles."""
+    r = 1.0 * MDEG
+    resp = ct.forced_response(model.linear_loop()[:, "rate"], T=np.linspace(0, 200, 4001),
+                              U=r)
+    x_end = resp.states[:, -1]
+    x_ss = np.linalg.solve(model.plant.A, -model.plant.B[:, 1] * r)
+    assert np.allclose(x_end, x_ss, rtol=1e-6, atol=1e-9 * np.abs(x_ss).max())
+
+
+def test_overrides_and_unknown_key():
+    m = gbt(mu=0.002, a=1.3)
+    assert m.friction.ratio == pytest.approx(1.3)
+    assert m.params["mu"].value == 0.002
+    with pytest.raises(ValueError, match="nope"):
+        gbt(nope=1.0)
+    with pytest.raises(ValueError, match="gear_damping"):
+        gbt(gear_damping=1.0)
+    with pytest.raises(ValueError, match="azimuth_inertia"):
+        gbt(azimuth_inertia=-1.0)
+
+
+def test_commanded_angle(model):
+    t = np.array([0.0, 10.0])
+    assert model.commanded_angle(t, 0.3 * MDEG)[1] == pytest.approx(3 * MDEG)
+    assert model.commanded_angle(t, 0.3 * MDEG, "wheel")[1] == pytest.approx(
+        3 * MDEG * model.wheel_ratio)
+
+
+# ---------------------------------------------------------------- from_toml bad input
+def _write(tmp_path, table):
+    lines = []
+    for key, entry in table.items():
+        lines.append(f"[{key}]")
+        for k, v in entry.items():
+            if isinstance(v, str):
+                lines.append(f'{k} = "{v}"')
+            else:
+                lines.append(f"{k} = {v!r}")
+    path = tmp_path / "model.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.fixture()
+def table():
+    with open(GBT_TOML, "rb") as fh:
+        return tomllib.load(fh)
+
+
+def test_from_toml_roundtrip(tmp_path, table, model):
+    m = from_toml(_write(tmp_path, table))
+    assert np.array_equal(m.plant.A, model.plant.A)
+
+
+def test_from_toml_units_converted(tmp_path, table):
+    table["vc"] = dict(table["vc"], value=0.67e-3, unit="deg/s")
+    table["elevation"] = dict(table["elevation"], value=math.pi / 4, unit="rad")
+    m = from_toml(_write(tmp_path, table))
+    assert m.friction.vc == pytest.approx(0.67 * MDEG, rel=1e-12)
+    assert m.params["elevation"].value == pytest.approx(45 * DEG, rel=1e-12)
+
+
+@pytest.mark.parametrize("key, change, match", [
+    ("bogus", {"value": 1.0, "unit": "1", "coordinate": "none", "provenance": "assumed"},
+     "bogus"),
+    ("azimuth_inertia", {"value": -4e9}, "azimuth_inertia"),
+    ("wheel_inertia", {"value": 0.0}, "wheel_inertia"),
+    ("gear_stiffness", {"value": -1.0}, "gear_stiffness"),
+    ("truck_stiffness", {"value": -5e8}, "truck_stiffness"),
+    ("gear_damping", {"value": 1.0}, "gear_damping"),
+    ("truck_damping", {"value": -0.1}, "truck_damping"),
+    ("mode_damping", {"value": [0.02, 1.5, 0.02, 0.02]}, r"mode_damping\[1\]"),
+    ("mode_frequency", {"value": [1.0, 2.0]}, "same length"),
+    ("mu", {"unit": "kg"}, "mu"),
+    ("vc", {"unit": "mdeg"}, "vc"),
+    ("mu", {"provenance": "guessed"}, "mu.provenance"),
+    ("mu", {"coordinate": "sky"}, "mu.coordinate"),
+])
+def test_from_toml_bad(tmp_path, table, key, change, match):
+    table[key] = dict(table.get(key, {}), **change)
+    with pytest.raises(ValueError, match=match):
+        from_toml(_write(tmp_path, table))
+
+
+def test_from_toml_missing_unit(tmp_path, table):
+    del table["azimuth_inertia"]["unit"]
+    with pytest.raises(ValueError, match="azimuth_inertia.*unit"):
+        from_toml(_write(tmp_path, table))
+
+
+def test_from_toml_missing_key(tmp_path, table):
+    del table["gear_ratio"]
+    with pytest.raises(ValueError, match="gear_ratio"):
+        from_toml(_write(tmp_path, table))
+
+
+def test_from_toml_not_a_file(tmp_path):
+    with pytest.raises(ValueError, match="path"):
+        from_toml(tmp_path / "absent.toml")

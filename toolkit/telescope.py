@@ -1,0 +1,630 @@
+"""A representative GBT-like azimuth axis: structure, drives, friction and servo loops.
+
+The paper [1]_ rests on a model of the Green Bank Telescope (GBT) azimuth servo that it
+never publishes. This module builds a representative one from published GBT facts, from
+Gawronski's standard antenna servo [2]_ and from assumptions stated parameter by
+parameter; a few free parameters are calibrated (:mod:`toolkit.calibrate`) so that the
+paper's headline numbers come out of the reference simulator. The parameters live in
+``toolkit/data/gbt.toml``; :func:`from_toml` loads a user's model of the same schema.
+
+The closed loop (structure, drives and both controllers) is one continuous
+``control.StateSpace`` with the inputs and outputs of shared/DESIGN.md:
+
+========================  =====================================================  =====
+signal                    meaning                                                unit
+========================  =====================================================  =====
+input ``friction``        total friction torque at the wheels (all 16), wheel    N m
+                          coordinate; the Karnopp law of :attr:`friction` sets it
+input ``rate``            azimuth rate command, azimuth coordinate                rad/s
+input ``dither``          added to the drives' rate-loop command, wheel           rad/s
+                          coordinate (see Notes)
+output ``velocity``       wheel angular rate, the rate the friction law reads     rad/s
+output ``elevation_error``        beam elevation error                            rad
+output ``cross_elevation_error``  beam cross-elevation error (actual - commanded)  rad
+output ``encoder_error``  azimuth encoder angle minus commanded angle             rad
+output ``pinion_torque``  torque one drive's gearbox/pinion puts on its wheel     N m
+                          (per drive, wheel coordinate)
+output ``pinion_angle``   pinion (= wheel) angle minus the commanded wheel angle  rad
+output ``pinion_rate``    pinion (= wheel) rate, wheel coordinate                 rad/s
+========================  =====================================================  =====
+
+State coordinates are relative to the commanded trajectory (see :func:`state_names`), so
+that under a constant rate command every state stays bounded and a limit cycle is a
+truly periodic orbit of the state.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997: eq. 1-3 (friction), eq. 4-7 (plant and stick torque), eq. 8
+   (dither), section IV (30 Hz, 0.18 deg/s, headline results).
+.. [2] W. Gawronski, "Modeling and Control of Antennas and Telescopes", Springer 2008,
+   ch. 2-4 (modal structure, drives, PI rate and position loops).
+.. [3] D. Ranka et al., "Structural model of the Green Bank Telescope", JATIS 2(1)
+   014001 (2016): reduced FE model keeping modes up to 2 Hz.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+import control as ct
+import numpy as np
+
+from toolkit import _validate as check
+from toolkit.karnopp import Karnopp
+from toolkit.units import UNITS
+
+__all__ = ["Parameter", "TelescopeModel", "gbt", "from_toml", "GBT_TOML", "SCHEMA",
+           "state_names", "INPUTS", "OUTPUTS"]
+
+GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
+
+INPUTS = ("friction", "rate", "dither")
+OUTPUTS = ("velocity", "elevation_error", "cross_elevation_error", "encoder_error",
+           "pinion_torque", "pinion_angle", "pinion_rate")
+
+PROVENANCES = ("published", "assumed", "calibrated")
+COORDINATES = ("azimuth", "wheel", "motor", "none")
+
+# name -> (SI unit, kind). Kinds: "pos" > 0, "nonneg" >= 0, "damp" in [0, 1), "count"
+# positive integer, "frac" in (0, 1), "angle" in [0, pi/2), "real" any finite; a
+# leading "*" means an array with one entry per structural mode.
+SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
+    "moving_mass": ("kg", "pos"),
+    "gravity": ("m/s^2", "pos"),
+    "track_radius": ("m", "pos"),
+    "wheel_radius": ("m", "pos"),
+    "wheels": ("1", "count"),
+    "mu": ("1", "pos"),
+    "a": ("1", "stiction"),
+    "vc": ("rad/s", "pos"),
+    "azimuth_inertia": ("kg m^2", "pos"),
+    "wheel_inertia": ("kg m^2", "pos"),
+    "motor_inertia": ("kg m^2", "pos"),
+    "gear_ratio": ("1", "pos"),
+    "gear_stiffness": ("N m/rad", "pos"),
+    "gear_damping": ("1", "damp"),
+    "truck_stiffness": ("N m/rad", "pos"),
+    "truck_damping": ("1", "damp"),
+    "elevation": ("rad", "angle"),
+    "mode_frequency": ("Hz", "*pos"),
+    "mode_damping": ("1", "*damp"),
+    "mode_participation": ("1", "*pos"),
+    "mode_encoder_gain": ("1", "*real"),
+    "mode_cross_elevation_gain": ("1", "*real"),
+    "mode_elevation_gain": ("1", "*real"),
+    "rate_bandwidth": ("Hz", "pos"),
+    "rate_integral": ("Hz", "nonneg"),
+    "position_bandwidth": ("Hz", "pos"),
+    "position_integral": ("Hz", "nonneg"),
+    "sample_rate": ("Hz", "pos"),
+})
+
+# Units a TOML file may use besides the SI one, with the factor to SI.
+_EXTRA_UNITS = {"kg m2": ("kg m^2", 1.0), "kg*m^2": ("kg m^2", 1.0),
+                "Nm/rad": ("N m/rad", 1.0), "-": ("1", 1.0), "": ("1", 1.0)}
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One model parameter with its unit, coordinate and provenance.
+
+    Attributes
+    ----------
+    value : float or tuple of float
+        The value in SI (the unit below); a tuple for per-mode parameters.
+    unit : str
+        SI unit of ``value``.
+    coordinate : str
+        ``"azimuth"``, ``"wheel"``, ``"motor"`` or ``"none"``.
+    provenance : str
+        ``"published"``, ``"assumed"`` or ``"calibrated"``.
+    note : str
+        The source (published), the reason (assumed) or the calibration target.
+    """
+
+    value: float | tuple[float, ...]
+    unit: str
+    coordinate: str
+    provenance: str
+    note: str = ""
+
+
+def _convert(key: str, raw, unit: str) -> tuple[object, str]:
+    """Convert ``raw`` given in ``unit`` to the SI unit the schema expects for ``key``."""
+    si_unit, _ = SCHEMA[key]
+    if unit == si_unit:
+        return raw, si_unit
+    if unit in _EXTRA_UNITS and _EXTRA_UNITS[unit][0] == si_unit:
+        factor = _EXTRA_UNITS[unit][1]
+    elif unit in UNITS and si_unit in ("rad", "rad/s") and \
+            UNITS[unit][0] == ("angle" if si_unit == "rad" else "rate"):
+        factor = UNITS[unit][1]
+    else:
+        raise ValueError(f"{key}: unit {unit!r} is not allowed; expected {si_unit!r}"
+                         + (" or another angle unit" if si_unit == "rad" else "")
+                         + (" or another rate unit" if si_unit == "rad/s" else ""))
+    if isinstance(raw, list | tuple):
+        return [v * factor for v in raw], si_unit
+    return raw * factor, si_unit
+
+
+def _check_value(key: str, value):
+    """Validate a value (already SI) against the schema; return float or tuple."""
+    _, kind = SCHEMA[key]
+    if kind.startswith("*"):
+        if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
+            raise ValueError(f"{key} must be a non-empty list with one entry per mode, "
+                             f"got {value!r}")
+        return tuple(_check_scalar(f"{key}[{i}]", v, kind[1:]) for i, v in enumerate(value))
+    return _check_scalar(key, value, kind)
+
+
+def _check_scalar(name: str, value, kind: str) -> float:
+    if kind == "pos":
+        return check.positive(name, value)
+    if kind == "nonneg":
+        return check.nonnegative(name, value)
+    if kind == "damp":
+        return check.in_range(name, value, 0.0, 1.0, hi_open=True)
+    if kind == "angle":
+        return check.in_range(name, value, 0.0, math.pi / 2, hi_open=True)
+    if kind == "stiction":
+        x = check.real_scalar(name, value)
+        if x < 1.0:
+            raise ValueError(f"{name} must be >= 1 (stiction at least Coulomb), got {value!r}")
+        return x
+    if kind == "count":
+        x = check.positive(name, value)
+        if x != int(x):
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+        return float(int(x))
+    return check.real_scalar(name, value)
+
+
+def parse_parameters(table: Mapping) -> dict[str, Parameter]:
+    """Validate a parsed TOML table (name -> {value, unit, coordinate, provenance, ...}).
+
+    Raises
+    ------
+    ValueError
+        On an unknown or missing key, a missing unit, a unit of the wrong kind, a
+        negative inertia or stiffness, a damping outside [0, 1), an unknown provenance
+        or coordinate, or per-mode lists of unequal length; the message names the key.
+    """
+    unknown = sorted(set(table) - set(SCHEMA))
+    if unknown:
+        raise ValueError(f"unknown parameter {unknown[0]!r}; allowed: {', '.join(SCHEMA)}")
+    missing = [k for k in SCHEMA if k not in table]
+    if missing:
+        raise ValueError(f"missing parameter {missing[0]!r}")
+    params = {}
+    for key in SCHEMA:
+        entry = table[key]
+        if not isinstance(entry, Mapping):
+            raise ValueError(f"{key} must be a table with value, unit, coordinate and "
+                             f"provenance, got {entry!r}")
+        extra = sorted(set(entry) - {"value", "unit", "coordinate", "provenance", "source",
+                                     "reason", "target"})
+        if extra:
+            raise ValueError(f"{key}: unknown field {extra[0]!r}; allowed: value, unit, "
+                             f"coordinate, provenance, source, reason, target")
+        for fld in ("value", "unit", "coordinate", "provenance"):
+            if fld not in entry:
+                raise ValueError(f"{key}: missing {fld!r}")
+        if not isinstance(entry["unit"], str):
+            raise ValueError(f"{key}: unit must be a string, got {entry['unit']!r}")
+        coordinate = check.choice(f"{key}.coordinate", entry["coordinate"], COORDINATES)
+        provenance = check.choice(f"{key}.provenance", entry["provenance"], PROVENANCES)
+        raw, unit = _convert(key, entry["value"], entry["unit"].strip())
+        value = _check_value(key, raw)
+        note = str(entry.get("source", entry.get("reason", entry.get("target", ""))))
+        params[key] = Parameter(value, unit, coordinate, provenance, note)
+    _check_modes(params)
+    return params
+
+
+def _check_modes(params: Mapping[str, Parameter]) -> None:
+    lengths = {k: len(p.value) for k, p in params.items() if SCHEMA[k][1].startswith("*")}
+    if len(set(lengths.values())) > 1:
+        raise ValueError("per-mode parameters must all have the same length, got "
+                         + ", ".join(f"{k}={n}" for k, n in lengths.items()))
+
+
+@functools.lru_cache(maxsize=16)
+def _load(path: str, mtime: float) -> dict[str, Parameter]:
+    with open(path, "rb") as fh:
+        try:
+            table = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise ValueError(f"path: {path} is not valid TOML ({exc})") from None
+    return parse_parameters(table)
+
+
+def state_names(n_modes: int) -> list[str]:
+    """Names of the plant states, in order.
+
+    ``position_integral`` (rad s, azimuth): integral of the encoder error fed to the
+    position PI. ``rate_integral`` (rad, wheel): integral of the rate-loop error.
+    ``motor_angle``, ``wheel_angle``, ``structure_angle`` (rad, wheel coordinate):
+    angles of the motors (divided by the gear ratio), of the wheels and of the rigid
+    azimuth body (times track_radius / wheel_radius), each *minus the commanded wheel
+    angle* ``wheel_ratio * integral of rate``. ``motor_rate``, ``wheel_rate``,
+    ``structure_rate`` (rad/s, wheel coordinate): absolute rates. ``mode<i>`` (rad,
+    wheel coordinate): contribution of flexible mode i to the rotation of the wheel
+    attachment point, and ``mode<i>_rate`` its rate.
+    """
+    names = ["position_integral", "rate_integral", "motor_angle", "motor_rate",
+             "wheel_angle", "wheel_rate", "structure_angle", "structure_rate"]
+    for i in range(1, n_modes + 1):
+        names += [f"mode{i}", f"mode{i}_rate"]
+    return names
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of the friction-free loops.
+
+    Attributes
+    ----------
+    rate_gain_margin, position_gain_margin : float
+        Gain margins (factor; inf when the phase never crosses -180 deg).
+    rate_phase_margin, position_phase_margin : float
+        Phase margins, deg.
+    rate_crossover, position_crossover : float
+        Gain-crossover frequencies, Hz.
+    min_damping : float
+        Smallest damping ratio among the closed-loop poles.
+    poles : numpy.ndarray
+        Closed-loop poles, rad/s.
+    stable : bool
+        True when every closed-loop pole has a negative real part.
+    """
+
+    rate_gain_margin: float
+    rate_phase_margin: float
+    rate_crossover: float
+    position_gain_margin: float
+    position_phase_margin: float
+    position_crossover: float
+    min_damping: float
+    poles: np.ndarray = field(repr=False)
+    stable: bool = True
+
+
+class TelescopeModel:
+    """The azimuth closed loop of a wheel-and-track telescope, with its friction law.
+
+    Build it with :func:`gbt` or :func:`from_toml`; the constructor takes the validated
+    parameter mapping.
+
+    Attributes
+    ----------
+    params : Mapping[str, Parameter]
+        Every parameter with value (SI), unit, coordinate and provenance.
+    plant : control.StateSpace
+        The closed loop with inputs ``friction``, ``rate``, ``dither`` and the outputs
+        listed in the module docstring.
+    friction : toolkit.karnopp.Karnopp
+        The total wheel friction law (paper eq. 1-3), wheel coordinate, all wheels.
+    wheel_ratio : float
+        Wheel rate per azimuth rate, ``track_radius / wheel_radius``.
+    sample_rate : float
+        Assumed controller sample rate, Hz (the model itself is continuous; a design
+        keeps its dither below the Nyquist frequency of this rate).
+    """
+
+    def __init__(self, params: Mapping[str, Parameter]):
+        self.params = MappingProxyType(dict(params))
+        v = {k: p.value for k, p in self.params.items()}
+        self.wheel_ratio = v["track_radius"] / v["wheel_radius"]
+        self.sample_rate = v["sample_rate"]
+        self.drives = int(v["wheels"])
+        self.normal_force = v["moving_mass"] * v["gravity"]
+        self.friction = Karnopp.from_rolling(v["mu"], v["wheel_radius"], self.normal_force,
+                                             a=v["a"], vc=v["vc"])
+        self._build(v)
+
+    # ------------------------------------------------------------------ structure
+    def _build(self, v):
+        n = self.wheel_ratio
+        nm = len(v["mode_frequency"])
+        Js = v["azimuth_inertia"] / n**2  # rigid azimuth body at the wheel
+        Jw = v["wheel_inertia"]
+        Jm = v["motor_inertia"] * v["gear_ratio"] ** 2 * self.drives
+        kg = v["gear_stiffness"] * self.drives
+        kt = v["truck_stiffness"]
+        # Damping ratios of the two local compliances, each taken on its own two-mass
+        # oscillator (motor against wheel, wheel against the rigid body).
+        cg = 2 * v["gear_damping"] * math.sqrt(kg * Jm * Jw / (Jm + Jw))
+        ct_ = 2 * v["truck_damping"] * math.sqrt(kt * Jw * Js / (Jw + Js))
+        wi = 2 * math.pi * np.asarray(v["mode_frequency"])
+        zi = np.asarray(v["mode_damping"])
+        Ji = Js / np.asarray(v["mode_participation"])  # effective modal inertias
+        self.inertias = {"motor": Jm, "wheel": Jw, "structure": Js}
+        self.stiffnesses = {"gear": kg, "truck": kt}
+        Jtot = Jm + Jw + Js
+        Kv = 2 * math.pi * v["rate_bandwidth"] * Jtot
+        Kvi = Kv * 2 * math.pi * v["rate_integral"]
+        Kp = 2 * math.pi * v["position_bandwidth"]
+        Kpi = Kp * 2 * math.pi * v["position_integral"]
+        self.gains = {"rate_p": Kv, "rate_i": Kvi, "position_p": Kp, "position_i": Kpi}
+
+        nx = 8 + 2 * nm
+        iE, iZ, iDm, iWm, iDw, iWw, iDs, iWs = range(8)
+        iq = 8 + 2 * np.arange(nm)
+        iqd = iq + 1
+        # Mechanics without the controllers: M x'' + ... in first-order form.
+        # Torque rows (coefficients on the state vector):
+        Tg = np.zeros(nx)  # gear torque on the wheel (total)
+        Tg[[iDm, iDw, iWm, iWw]] = [kg, -kg, cg, -cg]
+        Tt = np.zeros(nx)  # truck torque from wheel on the structure attachment
+        Tt[[iDw, iDs, iWw, iWs]] = [kt, -kt, ct_, -ct_]
+        Tt[iq] -= kt
+        Tt[iqd] -= ct_
+        cos_el = math.cos(v["elevation"])
+        genc = np.asarray(v["mode_encoder_gain"])
+        gx = np.asarray(v["mode_cross_elevation_gain"])
+        gel = np.asarray(v["mode_elevation_gain"])
+        enc = np.zeros(nx)  # encoder angle minus commanded, azimuth rad
+        enc[iDs] = 1.0 / n
+        enc[iq] = genc / n
+        # Controller: u = rate + Kp e + Kpi E (azimuth), e = -enc;
+        # rate-loop error eps = n u + dither - motor_rate; motor torque Kv eps + Kvi Z.
+        eps = -n * (Kp * enc)
+        eps[iE] += n * Kpi
+        eps[iWm] -= 1.0
+        eps_rate, eps_dither = n, n
+        Tm = Kv * eps
+        Tm[iZ] += Kvi
+
+        A = np.zeros((nx, nx))
+        B = np.zeros((nx, 3))  # friction, rate, dither
+        A[iE] = -enc
+        A[iZ] = eps
+        B[iZ, 1], B[iZ, 2] = eps_rate, eps_dither
+        for iang, irate in ((iDm, iWm), (iDw, iWw), (iDs, iWs)):
+            A[iang, irate] = 1.0
+            B[iang, 1] = -n  # relative to the commanded wheel angle
+        A[iWm] = (Tm - Tg) / Jm
+        B[iWm, 1], B[iWm, 2] = Kv * eps_rate / Jm, Kv * eps_dither / Jm
+        A[iWw] = (Tg - Tt) / Jw
+        B[iWw, 0] = 1.0 / Jw
+        A[iWs] = Tt / Js
+        for k in range(nm):
+            A[iq[k], iqd[k]] = 1.0
+            A[iqd[k]] = Tt / Ji[k]
+            A[iqd[k], iq[k]] -= wi[k] ** 2
+            A[iqd[k], iqd[k]] -= 2 * zi[k] * wi[k]
+
+        C = np.zeros((len(OUTPUTS), nx))
+        C[0, iWw] = 1.0
+        C[1, iq] = gel / n
+        C[2, iDs] = cos_el / n
+        C[2, iq] = cos_el * gx / n
+        C[3] = enc
+        C[4] = Tg / self.drives
+        C[5, iDw] = 1.0
+        C[6, iWw] = 1.0
+        D = np.zeros((len(OUTPUTS), 3))
+        self._A, self._B, self._C = A, B, C
+        self._idx = {"motor_rate": iWm, "motor_torque_row": Tm, "enc": enc}
+        self.plant = ct.ss(A, B, C, D, inputs=list(INPUTS), outputs=list(OUTPUTS),
+                           states=state_names(nm), name="gbt_azimuth")
+
+    # ------------------------------------------------------------------ API
+    def __repr__(self):
+        cal = [k for k, p in self.params.items() if p.provenance == "calibrated"]
+        return (f"TelescopeModel({self.plant.nstates} states, wheel_ratio="
+                f"{self.wheel_ratio:.4g}, Tc={self.friction.Tc:.5g} N m, "
+                f"Ts={self.friction.Ts:.5g} N m, calibrated={cal})")
+
+    def value(self, name: str):
+        """The SI value of parameter ``name``."""
+        if name not in self.params:
+            raise ValueError(f"name must be one of {', '.join(self.params)}, got {name!r}")
+        return self.params[name].value
+
+    @property
+    def pinion_friction(self) -> tuple[float, float]:
+        """(Coulomb, stiction) friction torque per drive at the pinion, N m (wheel coord).
+
+        The paper (section IV) bounds the friction torque at the pinion by 5642 N m
+        (50,000 lb-in).
+        """
+        return self.friction.Tc / self.drives, self.friction.Ts / self.drives
+
+    def linear_loop(self) -> ct.StateSpace:
+        """The friction-free closed loop: the plant with its ``friction`` input removed."""
+        return self.plant[:, ["rate", "dither"]]
+
+    def steady_state(self, rate: float) -> np.ndarray:
+        """State of steady sliding at a constant azimuth ``rate`` (rad/s), friction = -Tc sgn.
+
+        With both integrators the equilibrium is unique: all rates equal
+        ``wheel_ratio * rate``, no encoder error, the gear twisted by the Coulomb torque.
+        """
+        rate = check.real_scalar("rate", rate)
+        u = np.array([-self.friction.Tc * np.sign(rate), rate, 0.0])
+        return np.linalg.solve(self._A, -self._B @ u)
+
+    def track(self, rate: float, dither=None, duration: float = 40.0, dt: float = 1e-3,
+              x0=None, start: str = "rest"):
+        """Simulate tracking at a constant azimuth rate with the reference simulator.
+
+        Parameters
+        ----------
+        rate : float
+            Azimuth rate command, rad/s (azimuth coordinate), e.g. ``0.3 * MDEG``.
+        dither : toolkit.dither.Dither or None
+            Signal added to the drives' rate command, wheel coordinate, rad/s.
+        duration, dt : float
+            Simulated time and step, s.
+        x0 : array_like or None
+            Initial state; overrides ``start``.
+        start : {"rest", "steady"}
+            ``"rest"`` (default, as in the paper): the axis stands still at t = 0 on the
+            commanded angle with every state zero, and tracking starts then.
+            ``"steady"``: start from steady sliding (:meth:`steady_state`).
+
+        Returns
+        -------
+        toolkit.simulate.SimulationResult
+        """
+        from toolkit.simulate import simulate
+
+        rate = check.real_scalar("rate", rate)
+        check.choice("start", start, ("rest", "steady"))
+        if x0 is None:
+            x0 = self.steady_state(rate) if start == "steady" else np.zeros(self.plant.nstates)
+        inputs = {"rate": rate}
+        if dither is not None:
+            inputs["dither"] = dither
+        return simulate(self.plant, self.friction, duration, dt, inputs=inputs, x0=x0)
+
+    def commanded_angle(self, t, rate: float, coordinate: str = "azimuth"):
+        """Commanded angle at times ``t`` (s) for a constant ``rate`` (rad/s, azimuth).
+
+        The absolute angle of anything whose output is given relative to the command
+        (``pinion_angle``, ``encoder_error``) is ``commanded_angle(t) + output``;
+        ``coordinate="wheel"`` gives the commanded wheel (pinion) angle.
+        """
+        t = check.finite_array("t", t)
+        rate = check.real_scalar("rate", rate)
+        check.choice("coordinate", coordinate, ("azimuth", "wheel"))
+        scale = self.wheel_ratio if coordinate == "wheel" else 1.0
+        return scale * rate * t
+
+    def margins(self) -> Margins:
+        """Gain and phase margins of the rate and position loops, and closed-loop poles.
+
+        The rate loop is opened at the motor torque with the position loop open; the
+        position loop is opened at the position-PI output with the rate loop closed.
+        Friction is removed (its input held at zero).
+        """
+        rate_L, pos_L = self._loop_transfers()
+        gm_r, pm_r, wc_r = _margins(rate_L)
+        gm_p, pm_p, wc_p = _margins(pos_L)
+        poles = np.linalg.eigvals(self._A)
+        zeta = -poles.real / np.abs(poles)
+        return Margins(gm_r, pm_r, wc_r, gm_p, pm_p, wc_p, float(zeta.min()), poles,
+                       bool(np.all(poles.real < 0)))
+
+    def _loop_transfers(self):
+        """Rate-loop and position-loop open-loop transfer functions (state space)."""
+        A = self._A
+        nx = A.shape[0]
+        iE, iZ, iWm = 0, 1, 3
+        Jm = self.inertias["motor"]
+        Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]
+        Kp, Kpi = self.gains["position_p"], self.gains["position_i"]
+        n = self.wheel_ratio
+        enc = self._idx["enc"]
+        mech = [i for i in range(nx) if i not in (iE, iZ)]
+        # Mechanics alone: input motor torque, output motor rate and encoder angle.
+        Am = A.copy()
+        Am[iWm] = A[iWm] - (self._idx["motor_torque_row"]) / Jm
+        Am = Am[np.ix_(mech, mech)]
+        Bm = np.zeros((len(mech), 1))
+        Bm[mech.index(iWm), 0] = 1.0 / Jm
+        Cm = np.zeros((2, len(mech)))
+        Cm[0, mech.index(iWm)] = 1.0
+        Cm[1] = enc[mech]
+        G = ct.ss(Am, Bm, Cm, np.zeros((2, 1)))
+        Cv = ct.ss([[0.0]], [[1.0]], [[Kvi]], [[Kv]])  # PI: Kv + Kvi / s
+        rate_L = Cv * G[0, 0]
+        # Rate loop closed, from its command (wheel rate) to the encoder angle.
+        Tcl = ct.feedback(G * Cv, ct.ss([], [], [], [[1.0, 0.0]]), sign=-1)
+        Cp = ct.ss([[0.0]], [[1.0]], [[Kpi]], [[Kp]])
+        pos_L = Cp * n * Tcl[1, 0]
+        return rate_L, pos_L
+
+
+def _margins(L, f_lo: float = 1e-3, f_hi: float = 300.0, n: int = 6000):
+    """Worst gain margin, phase margin (deg) and the gain crossover (Hz) of loop ``L``.
+
+    Evaluated on a log grid from ``f_lo`` to ``f_hi`` Hz. The loops hold integrators, so
+    the phase tends to -180 deg as f -> 0 where the gain is unbounded; only phase
+    crossings with ``|L| < 1`` count for the gain margin (the ones a gain increase
+    reaches), and the phase margin is the smallest over all gain crossovers.
+    """
+    f = np.logspace(math.log10(f_lo), math.log10(f_hi), n)
+    H = np.asarray(L(2j * math.pi * f)).reshape(-1)
+    mag = np.abs(H)
+    ph = np.unwrap(np.angle(H))
+    ph = ph - 2 * math.pi * np.round((ph[-1] + math.pi) / (2 * math.pi))  # end near -180
+    # phase crossings of -180 deg (mod 360)
+    k = (ph + math.pi) / (2 * math.pi)
+    cross_p = np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]
+    gms = [1.0 / mag[i] for i in cross_p if mag[i] < 1.0]
+    gm = float(min(gms)) if gms else math.inf
+    cross_g = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0) | (mag[:-1] < 1.0)
+                         & (mag[1:] >= 1.0))[0]
+    if cross_g.size == 0:
+        return gm, math.inf, math.nan
+    # phase margin: the angle between L(j w_c) and -1 (closed-loop stability itself is
+    # checked on the poles)
+    pms = [(abs(math.degrees((ph[i] + 2 * math.pi) % (2 * math.pi) - math.pi)), f[i])
+           for i in cross_g]
+    pm, fc = min(pms)
+    return gm, float(pm), float(min(f[i] for i in cross_g))
+
+
+def _make(params: dict[str, Parameter], overrides: Mapping) -> TelescopeModel:
+    params = dict(params)
+    for key, val in overrides.items():
+        if key not in SCHEMA:
+            raise ValueError(f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
+        old = params[key]
+        params[key] = Parameter(_check_value(key, val), old.unit, old.coordinate, "assumed",
+                                "set by the caller")
+    _check_modes(params)
+    return TelescopeModel(params)
+
+
+def from_toml(path, **overrides) -> TelescopeModel:
+    """Load a telescope model from a TOML file of the schema of ``toolkit/data/gbt.toml``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file. Each top-level table is one parameter of :data:`SCHEMA` with keys
+        ``value``, ``unit``, ``coordinate``, ``provenance`` and optionally ``source``,
+        ``reason`` or ``target``.
+    **overrides
+        Parameter values in SI that replace the file's (see :func:`gbt`).
+
+    Raises
+    ------
+    ValueError
+        Naming the key, for an unknown or missing parameter, a missing or wrong unit,
+        a negative inertia or stiffness, a damping outside [0, 1), and so on.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ValueError(f"path must be an existing TOML file, got {str(path)!r}")
+    return _make(_load(str(p.resolve()), p.stat().st_mtime), overrides)
+
+
+def gbt(**overrides) -> TelescopeModel:
+    """The representative, calibrated GBT-like azimuth model.
+
+    Parameters
+    ----------
+    **overrides
+        Parameter values in SI by name (see :data:`SCHEMA` and ``toolkit/data/gbt.toml``),
+        e.g. ``gbt(mu=0.002, a=1.3)``; an overridden parameter's provenance becomes
+        ``"assumed"`` with the note "set by the caller".
+
+    Raises
+    ------
+    ValueError
+        For an unknown parameter name (naming it) or an invalid value.
+    """
+    return from_toml(GBT_TOML, **overrides)
