@@ -44,7 +44,7 @@ from toolkit import _validate as check
 from toolkit.units import MDEG
 
 #: bump when the meaning of a cached row changes, so that old cache files are not reused
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 
 #: grid axes and what they hold (SI)
 AXES: dict[str, str] = {
@@ -65,12 +65,13 @@ STATISTICS: dict[str, str] = {
     "pp_el": "peak-to-peak elevation error, rad",
     "pp_xel": "peak-to-peak cross-elevation error, rad",
     "stuck_fraction": "fraction of steps with the wheels stuck, 0-1",
+    "max_stuck_time": "longest uninterrupted stuck interval, s",
 }
 
 _UNITS = {"amplitude": "rad/s", "frequency": "Hz", "waveform": "", "rate": "rad/s", "mu": "1",
           "a": "1", "vc": "rad/s", "seed": "1", "duration": "s", "dt": "s", "t0": "s",
           "t1": "s", "ramp": "s", "max_el": "rad", "max_xel": "rad", "pp_el": "rad",
-          "pp_xel": "rad", "stuck_fraction": "1"}
+          "pp_xel": "rad", "stuck_fraction": "1", "max_stuck_time": "s"}
 
 _WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
@@ -196,14 +197,22 @@ def _parse_cell(text: str):
         return text
 
 
-def atomic_write(path: Path, text: str) -> None:
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write(path: Path, text: str | bytes) -> None:
     """Write ``text`` to ``path`` through a temporary file in the same folder and
-    ``os.replace``, so that a reader never sees a half-written file."""
+    ``os.replace``, so that a reader never sees a half-written file. The file gets the
+    usual permissions (0666 less the umask), not the temporary file's 0600."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        with os.fdopen(fd, "w") as fh:
+        with os.fdopen(fd, "wb" if isinstance(text, bytes) else "w") as fh:
             fh.write(text)
+        os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -405,7 +414,27 @@ def run_case(model, case: dict) -> dict:
         "pp_el": float(res.peak_to_peak("elevation_error", t0, t1)),
         "pp_xel": float(res.peak_to_peak("cross_elevation_error", t0, t1)),
         "stuck_fraction": float(res.stuck_fraction(t0, t1)),
+        "max_stuck_time": longest_stuck_time(res, t0, t1),
     }
+
+
+def longest_stuck_time(res, t0: float, t1: float) -> float:
+    """The longest run of consecutive stuck steps in the window ``t0 <= t < t1``, s.
+
+    Under dither the wheel velocity passes through zero twice per dither period and the
+    law holds it for a step or so at each crossing; stick-slip instead holds it for a
+    large part of the limit cycle. The longest stuck run tells the two apart where the
+    stuck fraction cannot.
+    """
+    t = np.asarray(res.t)
+    dt = float(res.dt)
+    sel = (t >= t0 - 1e-9 * dt) & (t < t1 - 1e-9 * dt)
+    stuck = np.asarray(res.stuck)[sel].astype(np.int8)
+    if not stuck.any():
+        return 0.0
+    edges = np.diff(np.concatenate(([0], stuck, [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return float((ends - starts).max() * dt)
 
 
 def _with_friction(model, friction):
@@ -416,8 +445,45 @@ def _with_friction(model, friction):
     return new
 
 
-def _run_chunk(model, cases: list[dict]) -> list[dict]:
+def _run_chunk(parcel, cases: list[dict]) -> list[dict]:
+    model = _unparcel(parcel)
     return [run_case(model, case) for case in cases]
+
+
+# A model travels to the workers as a "parcel": pickled as it is when it can be, else as
+# its class and parameter mapping, rebuilt once per worker process (a TelescopeModel
+# keeps its params in a read-only mapping proxy, which pickle refuses). The rebuilt model
+# must have the same fingerprint, or the worker refuses to run it.
+_WORKER_MODELS: dict[str, object] = {}
+
+
+def _parcel(model, fingerprint: str):
+    import pickle
+
+    try:
+        return ("pickle", fingerprint, pickle.dumps(model))
+    except (TypeError, AttributeError, pickle.PicklingError):
+        pass
+    params = getattr(model, "params", None)
+    if not isinstance(params, Mapping):
+        raise TypeError(f"model must be picklable or rebuildable from its params, got {model!r}")
+    return ("params", fingerprint, type(model), dict(params))
+
+
+def _unparcel(parcel):
+    import pickle
+
+    kind, fingerprint = parcel[0], parcel[1]
+    model = _WORKER_MODELS.get(fingerprint)
+    if model is None:
+        model = pickle.loads(parcel[2]) if kind == "pickle" else parcel[2](parcel[3])
+        if model_fingerprint(model) != fingerprint:
+            raise RuntimeError("the model rebuilt in a worker differs from the caller's "
+                               "(fingerprint mismatch); refusing to run it")
+        if len(_WORKER_MODELS) >= 4:
+            _WORKER_MODELS.clear()
+        _WORKER_MODELS[fingerprint] = model
+    return model
 
 
 # ---------------------------------------------------------------------------------------
@@ -462,8 +528,8 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
         not recomputed; each finished case is written as soon as it arrives (atomically),
         so an interrupted sweep resumes where it stopped.
     progress : bool, optional
-        Show a tqdm progress bar. Default: only when more than 4 cases remain to run (at
-        about 0.1-1 s a case, a sweep longer than about a second).
+        Show a tqdm progress bar (on stderr). Default (None): shown once the sweep has
+        run for more than a second; False: never; True: from the start.
     duration, dt : float
         Length and step of each run, s (paper: 40 s; step 1 ms).
     window : (float, float)
@@ -480,7 +546,7 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     Table
         Columns: the axes (amplitude, frequency, waveform, rate, mu, a, vc, seed), the
         run settings (duration, dt, t0, t1, ramp), then :data:`STATISTICS` (max_el,
-        max_xel, pp_el, pp_xel, stuck_fraction), in grid order, SI units.
+        max_xel, pp_el, pp_xel, stuck_fraction, max_stuck_time), in grid order, SI units.
 
     Notes
     -----
@@ -514,8 +580,9 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     todo = [i for i, s in enumerate(stats) if s is None]
 
     if todo:
-        show = progress if progress is not None else len(todo) > 4
-        _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show)
+        show = True if progress is None else bool(progress)
+        _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
+                  progress)
 
     columns = tuple(cases[0]) + tuple(STATISTICS)
     rows = [{**case, **st} for case, st in zip(cases, stats, strict=True)]
@@ -533,7 +600,9 @@ def _read_cached(path: Path):
     return {k: float(st[k]) for k in STATISTICS}
 
 
-def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show):
+def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
+              progress):
+    parcel = _parcel(model, model_fingerprint(model))
     pool, owned = _resolve_executor(executor, workers)
     n_workers = getattr(pool, "_max_workers", None) or workers
     if chunksize is None:
@@ -543,11 +612,13 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
     if show:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(todo), unit="case", desc="sweep", leave=False)
+        # delay: the bar appears only once the sweep has run for a second
+        bar = tqdm(total=len(todo), unit="case", desc="sweep", leave=False,
+                   delay=1.0 if progress is None else 0.0)
     futures = {}
     try:
         for chunk in chunks:
-            fut = pool.submit(_run_chunk, model, [cases[i] for i in chunk])
+            fut = pool.submit(_run_chunk, parcel, [cases[i] for i in chunk])
             futures[fut] = chunk
         for fut in as_completed(futures):
             chunk = futures[fut]
@@ -588,7 +659,8 @@ class Robustness:
     ----------
     table : Table
         One row per random case: ``rate``, ``mu``, ``a``, ``vc``, the statistics of the
-        dithered run (``max_el``, ``max_xel``, ``pp_el``, ``pp_xel``, ``stuck_fraction``),
+        dithered run (``max_el``, ``max_xel``, ``pp_el``, ``pp_xel``, ``stuck_fraction``,
+        ``max_stuck_time``),
         the same of the undithered run with suffix ``_off``, and the verdicts
         ``cycling`` and ``quenched`` (bool). SI units.
     quenched_fraction : float or None
@@ -599,7 +671,7 @@ class Robustness:
         Largest max |elevation| and |cross-elevation| error with the dither over all
         cases, rad; ``worst_case`` is the row of the worst cross-elevation error.
     criteria : dict
-        The thresholds used: ``max_stuck_fraction``, ``max_pp_ratio``.
+        The thresholds used: ``max_stuck_time`` (s), ``max_pp_ratio``.
     dither : dict
         amplitude (rad/s), frequency (Hz), waveform, ramp (s) of the dither tested.
     n, seed : int
@@ -607,11 +679,17 @@ class Robustness:
 
     Notes
     -----
-    A case *limit-cycles* when, without dither, the wheels are stuck in more than
-    ``max_stuck_fraction`` of the steps of the window (stick-slip after the transient).
-    It is *quenched* when, with the dither, the wheels are stuck in at most
-    ``max_stuck_fraction`` of the window's steps **and** the peak-to-peak
-    cross-elevation error is at most ``max_pp_ratio`` times that without dither.
+    A case *limit-cycles* when, without dither, the wheels stay stuck for longer than
+    ``max_stuck_time`` at a stretch somewhere in the window (stick-slip after the
+    transient). It is *quenched* when, with the dither, no stuck stretch in the window
+    is longer than ``max_stuck_time`` (the wheels reverse with the dither instead of
+    sticking) **and** the peak-to-peak cross-elevation error is at most
+    ``max_pp_ratio`` times that without dither.
+
+    The stuck *fraction* does not serve here: at every reversal under dither the law
+    holds the wheel for about a step, so a 30 Hz dither at dt = 1 ms gives a stuck
+    fraction near 0.04 even when the motion is continuous, while stick-slip holds the
+    wheels for seconds.
     """
 
     table: Table
@@ -634,7 +712,8 @@ class Robustness:
                 "worst_max_el": self.worst_max_el, "worst_max_xel": self.worst_max_xel,
                 "worst_case": self.worst_case,
                 "units": {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
-                          "vc": "rad/s", "worst_max_el": "rad", "worst_max_xel": "rad"}}
+                          "vc": "rad/s", "worst_max_el": "rad", "worst_max_xel": "rad",
+                          "max_stuck_time": "s"}}
 
     def describe(self) -> str:
         """A few lines of text for a terminal (mdeg, deg/s)."""
@@ -651,7 +730,7 @@ class Robustness:
             f"  worst max |cross-elevation error| with dither {self.worst_max_xel / MDEG:.4g} "
             f"mdeg (rate {w['rate'] / MDEG:.3g} mdeg/s, mu {w['mu']:.4g}, a {w['a']:.3g})",
             f"  worst max |elevation error| with dither {self.worst_max_el / MDEG:.4g} mdeg",
-            f"  quenched = stuck fraction <= {c['max_stuck_fraction']:g} and p-p "
+            f"  quenched = no stuck stretch over {1e3 * c['max_stuck_time']:.3g} ms and p-p "
             f"cross-elevation <= {c['max_pp_ratio']:g} x undithered, over "
             f"{self.table[0]['t0']:g}-{self.table[0]['t1']:g} s",
         ]
@@ -689,6 +768,8 @@ def _range(name, value, lo_min=None):
 
 def _dither_spec(design_or_dither) -> dict:
     d = design_or_dither
+    if callable(getattr(d, "dither", None)):  # a DitherDesign: its own Dither (with ramp)
+        d = d.dither()
     try:
         spec = {"amplitude": float(d.amplitude), "frequency": float(d.frequency),
                 "waveform": str(getattr(d, "waveform", "sine")),
@@ -706,7 +787,7 @@ def _dither_spec(design_or_dither) -> dict:
 
 def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
                rate_range=RATE_RANGE, mu_range=MU_RANGE, a_range=A_RANGE, vc_range=None,
-               max_stuck_fraction: float = 0.01, max_pp_ratio: float = 0.2,
+               max_stuck_time: float | None = None, max_pp_ratio: float = 0.1,
                executor=None, cache_dir=None, progress=None, duration: float = 40.0,
                dt: float = 1e-3, window=(35.0, 40.0), workers: int = 2) -> Robustness:
     """Monte Carlo robustness of one dither over friction uncertainty and tracking rate.
@@ -735,11 +816,13 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
     vc_range : (float, float), optional
         Wheel-rate threshold, rad/s; default 0.5-1.5 x the model's vc (assumed: the paper
         gives a single value, 0.67 mdeg/s).
-    max_stuck_fraction : float
-        Largest stuck fraction over the window counted as continuous motion (0.01).
+    max_stuck_time : float, optional
+        Longest stuck stretch (s) still counted as continuous motion; default a quarter
+        of the dither period (8.3 ms at 30 Hz).
     max_pp_ratio : float
         Largest ratio of dithered to undithered p-p cross-elevation error counted as
-        quenched (0.2; the paper's dither achieves 1/18 in max cross-elevation error).
+        quenched: 0.1, "ten times smaller", the GBT model's calibration target after the
+        paper's 14 x and 18 x reductions of the maximum errors.
     executor, cache_dir, progress, duration, dt, window, workers
         As for :func:`sweep`.
 
@@ -771,7 +854,9 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
     vc_lo, vc_hi = _range("vc_range", vc_range, 0.0)
     if vc_lo <= 0.0:
         raise ValueError(f"vc_range must be > 0, got {vc_range!r}")
-    max_stuck_fraction = check.in_range("max_stuck_fraction", max_stuck_fraction, 0.0, 1.0)
+    if max_stuck_time is None:
+        max_stuck_time = 0.25 / spec["frequency"]
+    max_stuck_time = check.nonnegative("max_stuck_time", max_stuck_time)
     max_pp_ratio = check.positive("max_pp_ratio", max_pp_ratio)
     if _nominal(model)["mu"] is None:
         raise ValueError("model: its params state no friction coefficient mu, so mu_range "
@@ -799,8 +884,8 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         row = {**s, "t0": with_d["t0"], "t1": with_d["t1"]}
         row.update({k: with_d[k] for k in STATISTICS})
         row.update({f"{k}_off": without[k] for k in STATISTICS})
-        cycling = without["stuck_fraction"] > max_stuck_fraction
-        quenched = bool(cycling and with_d["stuck_fraction"] <= max_stuck_fraction
+        cycling = without["max_stuck_time"] > max_stuck_time
+        quenched = bool(cycling and with_d["max_stuck_time"] <= max_stuck_time
                         and with_d["pp_xel"] <= max_pp_ratio * without["pp_xel"])
         row["cycling"] = bool(cycling)
         row["quenched"] = quenched
@@ -817,6 +902,6 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         quenched_fraction=None if n_cycling == 0 else n_quenched / n_cycling,
         n_cycling=n_cycling, worst_max_el=float(np.max(out["max_el"])),
         worst_max_xel=float(out["max_xel"][worst]), worst_case=dict(rows[worst]),
-        criteria={"max_stuck_fraction": max_stuck_fraction, "max_pp_ratio": max_pp_ratio},
+        criteria={"max_stuck_time": max_stuck_time, "max_pp_ratio": max_pp_ratio},
         dither={k: spec[k] for k in ("amplitude", "frequency", "waveform", "ramp")},
         n=int(n), seed=int(seed))

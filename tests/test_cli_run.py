@@ -1,0 +1,156 @@
+"""The command line doing its work: files written, JSON output, user configurations, and
+bad configurations rejected with one line naming the key."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from toolkit import cli
+from toolkit.sweep import Table
+from toolkit.units import DEG, MDEG
+
+GBT_TOML = Path(cli.__file__).parent / "data" / "gbt.toml"
+SHORT = ["--duration", "6s", "--window", "4s", "6s"]
+
+
+def run_main(argv, capsys):
+    try:
+        status = cli.main(argv)
+    except SystemExit as exc:
+        status = exc.code
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def assert_usage_error(status, out, err, *names):
+    assert status == 2, (status, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for name in names:
+        assert name in lines[0], (name, lines[0])
+    assert out == ""
+
+
+@pytest.fixture(scope="module")
+def reference():
+    """The run that `dither simulate` should reproduce, made through the API."""
+    from toolkit.dither import Dither
+    from toolkit.telescope import gbt
+
+    return gbt().track(0.3 * MDEG, dither=Dither(0.18 * DEG, 30.0), duration=6.0, dt=1e-3)
+
+
+def test_simulate_json_matches_the_api(capsys, reference):
+    status, out, err = run_main(["simulate", "--rate", "0.3mdeg/s", "--amplitude", "0.18deg/s",
+                                 "--frequency", "30Hz", *SHORT, "--json"], capsys)
+    assert status == 0, err
+    data = json.loads(out)
+    assert data["rate"] == 0.3 * MDEG and data["amplitude"] == 0.18 * DEG
+    assert data["max_xel"] == reference.max_abs("cross_elevation_error", 4.0, 6.0)
+    assert data["pp_xel"] == reference.peak_to_peak("cross_elevation_error", 4.0, 6.0)
+    assert data["stuck_fraction"] == reference.stuck_fraction(4.0, 6.0)
+    assert data["units"]["max_xel"] == "rad"
+
+
+def test_simulate_writes_csv_npz_and_png(tmp_path, capsys, reference):
+    csv_path, npz_path, png = tmp_path / "run.csv", tmp_path / "run.npz", tmp_path / "run.png"
+    args = ["simulate", "--amplitude", "0.18deg/s", *SHORT]
+    status, out, err = run_main([*args, "--out", str(csv_path), "--plot", str(png)], capsys)
+    assert status == 0, err
+    assert f"wrote {csv_path}" in out and "max |cross-elevation error|" in out
+    table = Table.from_csv(csv_path)
+    assert len(table) == len(reference.t)
+    assert np.array_equal(table["t"], reference.t)
+    assert np.array_equal(table["cross_elevation_error"], reference["cross_elevation_error"])
+    assert np.array_equal(table["stuck"].astype(bool), reference.stuck)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    status, _, err = run_main([*args, "--out", str(npz_path)], capsys)
+    assert status == 0, err
+    with np.load(npz_path) as z:
+        assert np.array_equal(z["pinion_torque"], reference["pinion_torque"])
+        assert np.array_equal(z["friction"], reference.friction)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv", "run.npz", "run.png"]
+
+
+def test_user_config_gives_the_same_run_as_the_built_in_model(tmp_path, capsys):
+    cfg = tmp_path / "model.toml"
+    cfg.write_text(GBT_TOML.read_text())
+    base = ["simulate", *SHORT, "--json"]
+    s1, out1, _ = run_main(base, capsys)
+    s2, out2, _ = run_main([*base, "--config", str(cfg)], capsys)
+    assert s1 == s2 == 0 and json.loads(out1)["max_xel"] == json.loads(out2)["max_xel"]
+
+
+def _edited(tmp_path, edit) -> str:
+    cfg = tmp_path / "model.toml"
+    cfg.write_text(edit(GBT_TOML.read_text()))
+    return str(cfg)
+
+
+BAD_CONFIGS = {
+    "unknown key": (lambda t: t + '\n[dish_colour]\nvalue = 1.0\nunit = "1"\n'
+                    'coordinate = "none"\nprovenance = "assumed"\n', ["dish_colour"]),
+    "malformed TOML": (lambda t: t.replace("[mu]", "[mu", 1), ["--config", "TOML"]),
+    "missing unit": (lambda t: re.sub(r'(\[mu\]\nvalue = [^\n]*\n)unit = "1"\n', r"\1", t),
+                     ["mu", "unit"]),
+    "negative value": (lambda t: re.sub(r"(\[moving_mass\]\nvalue = )7.7e6", r"\g<1>-7.7e6",
+                                        t), ["moving_mass"]),
+    "empty file": (lambda t: "", ["--config", "missing parameter"]),
+    "binary garbage": (lambda t: "\x00\x01\x02", ["--config"]),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_CONFIGS))
+def test_bad_config_exits_2_naming_the_key(case, tmp_path, capsys):
+    edit, names = BAD_CONFIGS[case]
+    path = _edited(tmp_path, edit)
+    status, out, err = run_main(["simulate", "--config", path, *SHORT], capsys)
+    assert_usage_error(status, out, err, *names)
+
+
+def test_sweep_writes_a_csv_and_resumes_from_its_cache(tmp_path, capsys):
+    out_csv, cache = tmp_path / "sweep.csv", tmp_path / "cache"
+    argv = ["sweep", "--amplitude", "0,0.18deg/s", "--rate", "0.1,0.3mdeg/s", *SHORT,
+            "--cache", str(cache), "--out", str(out_csv), "--workers", "1"]
+    status, out, err = run_main(argv, capsys)
+    assert status == 0, err
+    table = Table.from_csv(out_csv)
+    assert len(table) == 4 and len(list(cache.iterdir())) == 4
+    assert list(table["amplitude"]) == [0.0, 0.0, 0.18 * DEG, 0.18 * DEG]
+    assert list(table["rate"]) == [0.1 * MDEG, 0.3 * MDEG] * 2
+    assert "wrote" in out
+    status, out, err = run_main([*argv, "--json"], capsys)
+    assert status == 0, err
+    data = json.loads(out)
+    assert data["cases"] == 4 and data["rows"] == table.rows
+
+
+def test_sweep_range_syntax(capsys):
+    status, out, err = run_main(["sweep", "--amplitude", "0:0.2:3deg/s", *SHORT, "--json",
+                                 "--workers", "1"], capsys)
+    assert status == 0, err
+    amps = [r["amplitude"] for r in json.loads(out)["rows"]]
+    assert amps == [0.0, 0.1 * DEG, 0.2 * DEG]
+
+
+def test_monte_carlo_from_the_command_line(tmp_path, capsys):
+    from toolkit.dither import Dither
+    from toolkit.sweep import robustness
+    from toolkit.telescope import gbt
+
+    out_csv = tmp_path / "mc.csv"
+    status, out, err = run_main(["sweep", "--monte-carlo", "3", "--seed", "5", "--amplitude",
+                                 "0.18deg/s", "--frequency", "30Hz", *SHORT, "--workers", "1",
+                                 "--out", str(out_csv), "--json"], capsys)
+    assert status == 0, err
+    data = json.loads(out)
+    ref = robustness(gbt(), Dither(0.18 * DEG, 30.0), n=3, seed=5, duration=6.0,
+                     window=(4.0, 6.0), workers=1, progress=False)
+    assert data["n"] == 3 and data["worst_max_xel"] == ref.worst_max_xel
+    assert data["n_cycling"] == ref.n_cycling
+    assert Table.from_csv(out_csv).rows == ref.table.rows

@@ -1,0 +1,33 @@
+"""The same sweep on a real dask.distributed cluster (worker processes on loopback) and
+on the local process pool gives bitwise equal tables."""
+
+from __future__ import annotations
+
+import pytest
+
+from toolkit import sweep as sw
+from toolkit.telescope import gbt
+from toolkit.units import DEG, MDEG
+
+distributed = pytest.importorskip("dask.distributed")
+
+RUN = {"duration": 6.0, "dt": 1e-3, "window": (4.0, 6.0)}
+GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG],
+        "mu": [0.0012, 0.002], "a": [1.2, 1.3]}
+
+
+@pytest.mark.slow
+def test_dask_local_cluster_equals_local_pool(tmp_path):
+    model = gbt()
+    local = sw.sweep(model, GRID, workers=2, progress=False, **RUN)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None,
+                                  local_directory=str(tmp_path)) as cluster, \
+            distributed.Client(cluster) as client:
+        assert len(client.scheduler_info()["workers"]) == 2
+        on_dask = sw.sweep(model, GRID, executor=client, progress=False, **RUN)
+        # the work ran in the cluster's worker processes, not here
+        pids = client.run(lambda: __import__("os").getpid())
+        assert len(set(pids.values())) == 2
+    assert len(on_dask) == 16
+    assert on_dask.rows == local.rows  # bitwise equal floats

@@ -1,0 +1,225 @@
+"""Sweeps on the reference simulator: parallel results equal serial ones bit for bit, the
+disk cache resumes an interrupted sweep, and the Monte Carlo study is reproducible."""
+
+from __future__ import annotations
+
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+from toolkit import sweep as sw
+from toolkit.dither import Dither
+from toolkit.telescope import gbt
+from toolkit.units import DEG, MDEG
+
+# Short runs keep the tests fast; the statistics window is the last 2 s of 6 s. The
+# engine's properties (order, bitwise equality, caching) do not depend on the length.
+RUN = {"duration": 6.0, "dt": 1e-3, "window": (4.0, 6.0)}
+GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG], "mu": [0.0012, 0.002]}
+
+
+@pytest.fixture(scope="module")
+def model():
+    return gbt()
+
+
+def _direct(model, case):
+    """The statistics of one case computed here, without the engine."""
+    run_model = gbt(mu=case["mu"], a=case["a"], vc=case["vc"])
+    dither = Dither(case["amplitude"], case["frequency"]) if case["amplitude"] > 0 else None
+    res = run_model.track(case["rate"], dither=dither, duration=RUN["duration"], dt=RUN["dt"])
+    t0, t1 = RUN["window"]
+    return {"max_el": res.max_abs("elevation_error", t0, t1),
+            "max_xel": res.max_abs("cross_elevation_error", t0, t1),
+            "pp_xel": res.peak_to_peak("cross_elevation_error", t0, t1),
+            "stuck_fraction": res.stuck_fraction(t0, t1),
+            "max_stuck_time": sw.longest_stuck_time(res, t0, t1)}
+
+
+class CountingExecutor(ThreadPoolExecutor):
+    """A thread pool that counts the cases it is given (and can fail on request)."""
+
+    def __init__(self, fail_after_chunks=None):
+        super().__init__(max_workers=1)
+        self.cases = 0
+        self.chunks = 0
+        self.fail_after = fail_after_chunks
+        self._lock = threading.Lock()
+
+    def submit(self, fn, parcel, cases):
+        with self._lock:
+            self.chunks += 1
+            index = self.chunks
+        if self.fail_after is not None and index > self.fail_after:
+            def interrupted(*_):
+                raise KeyboardInterrupt
+            return super().submit(interrupted)
+        self.cases += len(cases)
+        return super().submit(fn, parcel, cases)
+
+
+def test_sweep_table_layout_and_order(model):
+    table = sw.sweep(model, GRID, executor=CountingExecutor(), **RUN)
+    assert len(table) == 8
+    assert table.columns[:8] == ("amplitude", "frequency", "waveform", "rate", "mu", "a", "vc",
+                                 "seed")
+    assert table.columns[-len(sw.STATISTICS):] == tuple(sw.STATISTICS)
+    assert list(table["mu"]) == [0.0012, 0.002] * 4  # last axis fastest
+    assert table.units["rate"] == "rad/s" and table.units["max_xel"] == "rad"
+    assert np.all(table["a"] == model.friction.Ts / model.friction.Tc)
+    assert np.all(table["vc"] == model.friction.vc)
+
+
+def test_sweep_matches_runs_of_the_model_built_with_that_friction(model):
+    """The engine's friction override (Tc scaled by mu, Ts = a Tc) is the model's own
+    eq. 2-3: the same statistics as gbt(mu=..., a=..., vc=...) within 1e-9 relative
+    (the two laws differ only in the last bits of Tc = mu r F)."""
+    grid = {"amplitude": [0.0, 0.18 * DEG], "mu": [0.0012, 0.002], "a": [1.2],
+            "vc": [0.5 * MDEG]}
+    table = sw.sweep(model, grid, executor=CountingExecutor(), **RUN)
+    for row in table:
+        ref = _direct(model, row)
+        for k, v in ref.items():
+            assert row[k] == pytest.approx(v, rel=1e-9, abs=1e-15), (k, row)
+
+
+def test_process_pool_and_threads_give_bitwise_equal_tables(model):
+    local = sw.sweep(model, GRID, workers=2, progress=False, **RUN)
+    threads = sw.sweep(model, GRID, executor=CountingExecutor(), chunksize=3, **RUN)
+    assert local.rows == threads.rows  # == on floats: bitwise (no NaN can occur)
+
+
+def test_cache_skips_finished_cases(model, tmp_path):
+    first = CountingExecutor()
+    t1 = sw.sweep(model, GRID, executor=first, cache_dir=tmp_path, **RUN)
+    assert first.cases == 8 and len(os.listdir(tmp_path)) == 8
+    again = CountingExecutor()
+    t2 = sw.sweep(model, GRID, executor=again, cache_dir=tmp_path, **RUN)
+    assert again.cases == 0 and t2.rows == t1.rows
+    # a larger grid computes only its new cases
+    bigger = dict(GRID, rate=[0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG])
+    more = CountingExecutor()
+    t3 = sw.sweep(model, bigger, executor=more, cache_dir=tmp_path, **RUN)
+    assert more.cases == 4 and len(t3) == 12
+    # another model (other loop, same grid) shares no cache file
+    other = CountingExecutor()
+    sw.sweep(gbt(mu=0.0016), GRID, executor=other, cache_dir=tmp_path, **RUN)
+    assert other.cases == 8
+
+
+def test_interrupted_sweep_resumes_without_recomputing(model, tmp_path):
+    full = sw.sweep(model, GRID, executor=CountingExecutor(), **RUN)
+    broken = CountingExecutor(fail_after_chunks=3)
+    with pytest.raises(KeyboardInterrupt):
+        sw.sweep(model, GRID, executor=broken, cache_dir=tmp_path, chunksize=1, **RUN)
+    done = len(os.listdir(tmp_path))
+    assert 0 < done <= 3
+    assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
+    resume = CountingExecutor()
+    resumed = sw.sweep(model, GRID, executor=resume, cache_dir=tmp_path, chunksize=1, **RUN)
+    assert resume.cases == 8 - done
+    assert resumed.rows == full.rows
+
+
+def test_corrupt_cache_file_is_recomputed(model, tmp_path):
+    sw.sweep(model, {"rate": [0.3 * MDEG]}, executor=CountingExecutor(), cache_dir=tmp_path,
+             **RUN)
+    (name,) = os.listdir(tmp_path)
+    (tmp_path / name).write_text("{ half a file")
+    redo = CountingExecutor()
+    sw.sweep(model, {"rate": [0.3 * MDEG]}, executor=redo, cache_dir=tmp_path, **RUN)
+    assert redo.cases == 1
+
+
+def test_model_rebuilt_in_a_worker_is_the_callers(model):
+    fp = sw.model_fingerprint(model)
+    parcel = sw._parcel(model, fp)
+    sw._WORKER_MODELS.clear()
+    rebuilt = sw._unparcel(parcel)
+    assert rebuilt is not model and sw.model_fingerprint(rebuilt) == fp
+    assert sw.model_fingerprint(gbt(mu=0.0016)) != fp
+
+
+def test_sweep_rejects_bad_arguments(model, tmp_path):
+    with pytest.raises(ValueError, match="amplitdue"):
+        sw.sweep(model, {"amplitdue": [1.0]})
+    with pytest.raises(ValueError, match="rate"):
+        sw.sweep(model, {"rate": [-1e-6]})
+    with pytest.raises(ValueError, match="workers"):
+        sw.sweep(model, {"rate": [1e-6]}, workers=0)
+    with pytest.raises(TypeError, match="executor"):
+        sw.sweep(model, {"rate": [1e-6]}, executor="tcp://127.0.0.1:8786", **RUN)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(ValueError, match="cache_dir"):
+        sw.sweep(model, {"rate": [1e-6]}, cache_dir=blocker / "sub", **RUN)
+
+
+# --------------------------------------------------------------------------- Monte Carlo
+
+MC = {"n": 6, "seed": 3, **RUN}
+
+
+def test_robustness_is_seeded_and_reproducible(model):
+    d = Dither(0.18 * DEG, 30.0)
+    a = sw.robustness(model, d, executor=CountingExecutor(), **MC)
+    b = sw.robustness(model, d, executor=CountingExecutor(), **MC)
+    assert a.table.rows == b.table.rows
+    c = sw.robustness(model, d, executor=CountingExecutor(), **{**MC, "seed": 4})
+    assert not np.array_equal(a.table["mu"], c.table["mu"])
+    # case i depends only on (seed, i): a smaller study is a prefix of a larger one
+    small = sw.robustness(model, d, executor=CountingExecutor(), **{**MC, "n": 3})
+    assert small.table.rows == a.table.rows[:3]
+
+
+def test_robustness_draws_within_the_ranges_and_applies_its_definitions(model):
+    d = Dither(0.18 * DEG, 30.0)
+    r = sw.robustness(model, d, executor=CountingExecutor(), **MC)
+    t = r.table
+    assert len(t) == 6
+    assert np.all((t["rate"] >= 0.06 * MDEG) & (t["rate"] <= 0.4 * MDEG))
+    assert np.all((t["mu"] >= 0.0012) & (t["mu"] <= 0.002))
+    assert np.all((t["a"] >= 1.2) & (t["a"] <= 1.3))
+    vc0 = model.friction.vc
+    assert np.all((t["vc"] >= 0.5 * vc0) & (t["vc"] <= 1.5 * vc0))
+    crit = r.criteria
+    assert crit["max_stuck_time"] == 0.25 / 30.0  # a quarter of the dither period
+    cycling = t["max_stuck_time_off"] > crit["max_stuck_time"]
+    quenched = cycling & (t["max_stuck_time"] <= crit["max_stuck_time"]) & (
+        t["pp_xel"] <= crit["max_pp_ratio"] * t["pp_xel_off"])
+    assert np.array_equal(t["cycling"], cycling) and np.array_equal(t["quenched"], quenched)
+    assert r.n_cycling == int(cycling.sum())
+    if r.n_cycling:
+        assert r.quenched_fraction == quenched.sum() / cycling.sum()
+    else:
+        assert r.quenched_fraction is None
+    assert r.worst_max_xel == t["max_xel"].max() and r.worst_max_el == t["max_el"].max()
+    assert r.worst_case["max_xel"] == r.worst_max_xel
+    # the undithered twin of each case is the same friction and rate without dither
+    off = sw.sweep(model, [{k: row[k] for k in ("rate", "mu", "a", "vc")} for row in t],
+                   executor=CountingExecutor(), **RUN)
+    assert np.array_equal(off["pp_xel"], t["pp_xel_off"])
+    summary = r.summary()
+    assert summary["n"] == 6 and summary["dither"]["amplitude"] == 0.18 * DEG
+    assert "quenched" in r.describe()
+
+
+@pytest.mark.parametrize("kw, name", [
+    ({"n": 0}, "n"), ({"seed": -1}, "seed"), ({"mu_range": (0.002, 0.0012)}, "mu_range"),
+    ({"a_range": (0.8, 1.3)}, "a_range"), ({"rate_range": (0.0, 1e-6)}, "rate_range"),
+    ({"vc_range": (1.0,)}, "vc_range"), ({"max_pp_ratio": 0.0}, "max_pp_ratio"),
+    ({"max_stuck_time": -1e-3}, "max_stuck_time"),
+])
+def test_robustness_rejects_bad_arguments(model, kw, name):
+    with pytest.raises((ValueError, TypeError), match=name):
+        sw.robustness(model, Dither(0.18 * DEG, 30.0), **{"n": 2, **kw})
+
+
+def test_robustness_needs_a_dither(model):
+    with pytest.raises(TypeError, match="design_or_dither"):
+        sw.robustness(model, 0.18 * DEG, n=2)
+    with pytest.raises(ValueError, match="amplitude"):
+        sw.robustness(model, Dither(0.0, 30.0), n=2)

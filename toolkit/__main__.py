@@ -1,0 +1,5 @@
+"""``python -m toolkit``: the ``dither`` command line."""
+
+from toolkit.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,869 @@
+"""The ``dither`` command line.
+
+Subcommands (each with ``--help``)::
+
+    dither select       the chosen dither for a tracking rate, with its reasoning
+    dither limit-cycle  the predicted friction limit cycle at a rate (exact and DF)
+    dither simulate     one reference simulation, written as CSV or NPZ (+ PNG plot)
+    dither sweep        a grid or Monte Carlo study on the reference simulator (CSV)
+    dither report       the design PDF
+
+Every subcommand uses the built-in GBT-like model unless ``--config model.toml`` names a
+model of the user's. Quantities carry their unit (``--rate 0.3mdeg/s``,
+``--amplitude 0.18deg/s``, ``--frequency 30Hz``, ``--duration 40s``); ``--json`` prints
+one JSON object (SI values, with a ``units`` map) instead of text.
+
+Exit status: 0 on success; 2 on bad input (unknown unit or option, a value out of
+range, a missing or malformed configuration, an unwritable output path, ...), with one
+line on stderr naming the option or key; 1 on an internal failure, also one line.
+
+Imports are lazy so that ``dither select`` starts fast: matplotlib only when plotting,
+sympy never.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+from toolkit.units import MDEG, UNITS, parse_quantity
+
+__all__ = ["main", "build_parser", "UsageError"]
+
+
+class UsageError(Exception):
+    """Bad input found by the command line (exit status 2)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage dump) and exit status 2; options must be
+    spelled out (no abbreviations, so that ``--a`` never means ``--amplitude``)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        raise UsageError(f"{self.prog}: error: {message}")
+
+
+# ---------------------------------------------------------------------------------------
+# option types
+# ---------------------------------------------------------------------------------------
+
+def _quantity(dimension: str, *, minimum: str = "positive"):
+    """An argparse type: text with a unit -> SI float, checked against ``minimum``."""
+
+    def parse(text: str) -> float:
+        try:
+            value = parse_quantity(text, dimension, name="value")
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(_strip(str(exc))) from None
+        if minimum == "positive" and not value > 0.0:
+            raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+        if minimum == "nonnegative" and not value >= 0.0:
+            raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+        return value
+
+    parse.__name__ = dimension
+    return parse
+
+
+def _strip(msg: str) -> str:
+    return msg[len("value: "):] if msg.startswith("value: ") else msg
+
+
+def _number(*, lo: float | None = None, hi: float | None = None, integer: bool = False):
+    """An argparse type: a plain (dimensionless) number, optionally bounded."""
+
+    def parse(text: str):
+        try:
+            value = int(text) if integer else float(text)
+        except ValueError:
+            kind = "an integer" if integer else "a number"
+            raise argparse.ArgumentTypeError(f"must be {kind}, got {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+        if lo is not None and value < lo:
+            raise argparse.ArgumentTypeError(f"must be >= {lo:g}, got {text!r}")
+        if hi is not None and value > hi:
+            raise argparse.ArgumentTypeError(f"must be <= {hi:g}, got {text!r}")
+        return value
+
+    parse.__name__ = "integer" if integer else "number"
+    return parse
+
+
+def _values(dimension: str | None, *, minimum: str = "positive", lo=None):
+    """An argparse type for a list of values.
+
+    ``a,b,c<unit>`` (a trailing unit applies to the bare numbers before it; each value may
+    also carry its own) or ``start:stop:count<unit>`` (evenly spaced, ends included).
+    ``dimension`` None for dimensionless lists (mu, a).
+    """
+    import re
+
+    one = (_quantity(dimension, minimum=minimum) if dimension is not None
+           else _number(lo=lo))
+    unit_re = re.compile(r"^(.*?\d\.?)\s*([A-Za-z][A-Za-z/\- ]*)$")
+
+    def parse(text: str) -> list[float]:
+        text = text.strip()
+        unit = ""
+        m = unit_re.match(text)
+        if dimension is not None and m:
+            unit = m.group(2)
+        if ":" in text:
+            body = text[: len(text) - len(unit)] if unit else text
+            parts = body.split(":")
+            if len(parts) != 3:
+                raise argparse.ArgumentTypeError(
+                    f"a range is start:stop:count, got {text!r}")
+            try:
+                count = int(parts[2])
+            except ValueError:
+                raise argparse.ArgumentTypeError(
+                    f"the count of start:stop:count must be an integer, got {text!r}") from None
+            if count < 1:
+                raise argparse.ArgumentTypeError(f"the count must be >= 1, got {text!r}")
+            start, stop = (one(p + unit) for p in parts[:2])
+            if count == 1:
+                return [start]
+            return [start + (stop - start) * k / (count - 1) for k in range(count)]
+        items = [p.strip() for p in text.split(",")]
+        if any(not p for p in items):
+            raise argparse.ArgumentTypeError(f"empty value in list {text!r}")
+        out = []
+        for p in items:
+            if dimension is not None and not re.search(r"[A-Za-z]\s*$", p) and unit:
+                p = p + unit
+            out.append(one(p))
+        return out
+
+    parse.__name__ = "list"
+    return parse
+
+
+def _positive_int(name: str):
+    return _number(lo=1, integer=True)
+
+
+# ---------------------------------------------------------------------------------------
+# paths
+# ---------------------------------------------------------------------------------------
+
+def _config_path(text: str) -> Path:
+    path = Path(text)
+    if not path.exists():
+        raise argparse.ArgumentTypeError(f"no such file {text!r}")
+    if not path.is_file():
+        raise argparse.ArgumentTypeError(f"not a file: {text!r}")
+    if not os.access(path, os.R_OK):
+        raise argparse.ArgumentTypeError(f"cannot read {text!r} (permission denied)")
+    return path
+
+
+def _output_path(suffixes: tuple[str, ...]):
+    """An argparse type: a file path to write, with one of ``suffixes``, in an existing,
+    writable folder (checked before any computing)."""
+
+    def parse(text: str) -> Path:
+        path = Path(text)
+        if suffixes and path.suffix.lower() not in suffixes:
+            raise argparse.ArgumentTypeError(
+                f"must end in {' or '.join(suffixes)}, got {text!r}")
+        if path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file")
+        parent = path.parent if str(path.parent) else Path(".")
+        if not parent.is_dir():
+            raise argparse.ArgumentTypeError(f"folder {str(parent)!r} does not exist")
+        if not os.access(parent, os.W_OK):
+            raise argparse.ArgumentTypeError(f"folder {str(parent)!r} is not writable")
+        return path
+
+    parse.__name__ = "path"
+    return parse
+
+
+def _output_dir(text: str) -> Path:
+    path = Path(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
+    base = path if path.exists() else path.parent
+    if not base.exists():
+        raise argparse.ArgumentTypeError(f"folder {str(base)!r} does not exist")
+    if not os.access(base, os.W_OK):
+        raise argparse.ArgumentTypeError(f"folder {str(base)!r} is not writable")
+    return path
+
+
+# ---------------------------------------------------------------------------------------
+# the model
+# ---------------------------------------------------------------------------------------
+
+def _load_model(args):
+    """The built-in GBT model, or the user's ``--config``; errors name the file and key."""
+    from toolkit import telescope
+
+    if getattr(args, "config", None) is None:
+        return telescope.gbt()
+    try:
+        return telescope.from_toml(args.config)
+    except (ValueError, TypeError, KeyError) as exc:
+        raise UsageError(f"--config {args.config}: {_one_line(exc)}") from None
+    except OSError as exc:
+        raise UsageError(f"--config {args.config}: {exc.strerror or exc}") from None
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc) if str(exc) else type(exc).__name__
+    if isinstance(exc, KeyError) and exc.args:
+        text = f"key {exc.args[0]!r}"
+    return " ".join(text.split())
+
+
+# ---------------------------------------------------------------------------------------
+# output helpers
+# ---------------------------------------------------------------------------------------
+
+def _jsonable(obj):
+    """numpy scalars and arrays, dataclasses, tuples -> plain JSON values."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: _jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if not f.name.startswith("_")}
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if hasattr(obj, "tolist") and hasattr(obj, "dtype"):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
+    if obj is None or isinstance(obj, bool | int | float | str):
+        return obj
+    return repr(obj)
+
+
+def _emit_json(data: dict) -> None:
+    sys.stdout.write(json.dumps(_jsonable(data), indent=2) + "\n")
+
+
+def _fmt(value: float | None, unit: str, digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if not math.isfinite(value):
+        return f"{value} {unit}"
+    return f"{value / UNITS[unit][1]:.{digits}g} {unit}"
+
+
+def _atomic_save_npz(path: Path, arrays: dict) -> None:
+    import io
+
+    import numpy as np
+
+    from toolkit.sweep import atomic_write
+
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    atomic_write(path, buf.getvalue())
+
+
+def _atomic_save_csv(path: Path, columns: dict) -> None:
+    """Columns of equal length as CSV: a header of names, floats to 17 significant digits
+    (they read back to the same bits), booleans as 0/1."""
+    import io
+
+    import numpy as np
+
+    from toolkit.sweep import atomic_write
+
+    data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
+    buf = io.StringIO()
+    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(columns), comments="")
+    atomic_write(path, buf.getvalue())
+
+
+def _save_figure(fig, path: Path) -> None:
+    import io
+
+    from toolkit.sweep import atomic_write
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=120)
+    atomic_write(path, buf.getvalue())
+
+
+# ---------------------------------------------------------------------------------------
+# subcommands
+# ---------------------------------------------------------------------------------------
+
+def _cmd_select(args) -> int:
+    from toolkit.design import select_dither
+
+    model = _load_model(args)
+    kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
+          "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period}
+    if args.frequency is not None:
+        kw["frequencies"] = [args.frequency]
+    if args.budget is not None:
+        kw["budget"] = args.budget
+    if args.sample_rate is not None:
+        kw["sample_rate"] = args.sample_rate
+    design = select_dither(model, rate=args.rate, **kw)
+    data = _jsonable(design)
+    data["units"] = {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
+                     "predicted_cross_elevation_error": "rad",
+                     "predicted_elevation_error": "rad", "wheel_amplitude": "rad/s",
+                     "dither_leakage": "rad", "harmonic_leakage": "rad", "residual": "rad"}
+    if args.json:
+        _emit_json(data)
+        return 0 if design.feasible else 1
+    print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
+    if not design.feasible:
+        print(f"no feasible dither: {design.reason}")
+        print(design.table())
+        return 1
+    print(f"chosen dither: {design.waveform}, {_fmt(design.amplitude, 'deg/s')} at "
+          f"{design.frequency:.4g} Hz (commanded, azimuth rate)")
+    print(f"  wheel dither amplitude        {_fmt(design.wheel_amplitude, 'deg/s')}")
+    print(f"  predicted max |cross-elev.|   {_fmt(design.predicted_cross_elevation_error, 'mdeg')}")
+    print(f"  predicted max |elevation|     {_fmt(design.predicted_elevation_error, 'mdeg')}")
+    print(f"why: {design.reason}")
+    print(design.table())
+    for c in design.constraints:
+        print(f"  {c.name}: {c.explanation}")
+    for w in design.waveforms:
+        print(f"  waveform {w.waveform}: {w.explanation}")
+    return 0
+
+
+def _cmd_limit_cycle(args) -> int:
+    from toolkit.limitcycle import critical_rate, predict_limit_cycle
+
+    model = _load_model(args)
+    methods = ("exact", "df") if args.method == "both" else (args.method,)
+    results = {}
+    for m in methods:
+        results[m] = predict_limit_cycle(model.plant, model.friction,
+                                         inputs={"rate": args.rate}, method=m)
+    crit = None
+    if args.critical:
+        crit = critical_rate(model.plant, model.friction, method=methods[0])
+    if args.json:
+        data = {"rate": args.rate, "units": {"rate": "rad/s", "period": "s",
+                                             "frequency": "rad/s", "peak_to_peak": "rad",
+                                             "amplitude": "rad/s (wheel)"}}
+        for m, lc in results.items():
+            d = _jsonable({k: getattr(lc, k) for k in (
+                "exists", "period", "frequency", "amplitude", "peak_to_peak",
+                "stuck_fraction", "stable", "reason", "intersections", "events_per_period",
+                "sliding_velocity", "sliding_stable")})
+            d["multipliers_abs"] = [abs(complex(z)) for z in lc.multipliers]
+            data[m] = d
+        if crit is not None:
+            data["critical_rate"] = _jsonable({k: getattr(crit, k) for k in (
+                "rate", "lower", "upper", "method", "sliding_stable", "reason")})
+        _emit_json(data)
+        return 0
+    print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
+    for m, lc in results.items():
+        name = {"exact": "exact stick-slip orbit", "df": "describing function"}[m]
+        if not lc.exists:
+            print(f"{name}: no limit cycle ({lc.reason})")
+            continue
+        pp = lc.peak_to_peak
+        stable = {True: "stable", False: "unstable", None: "stability undecided"}[lc.stable]
+        print(f"{name}: limit cycle, period {lc.period:.4g} s, {stable}")
+        for key, label in (("cross_elevation_error", "p-p cross-elevation error"),
+                           ("elevation_error", "p-p elevation error")):
+            if key in pp:
+                print(f"  {label:<28}{_fmt(pp[key], 'mdeg')}")
+        if m == "exact":
+            print(f"  {'stuck fraction':<28}{lc.stuck_fraction:.3f}")
+        else:
+            print(f"  {'wheel-rate amplitude':<28}{_fmt(lc.amplitude, 'mdeg/s')}")
+        if lc.reason:
+            print(f"  note: {lc.reason}")
+    if crit is not None:
+        print(f"critical rate ({crit.method}): {_fmt(crit.rate, 'mdeg/s')}, "
+              f"stick-slip below ({crit.reason})")
+    return 0
+
+
+def _cmd_report(args) -> int:
+    import subprocess
+
+    root = Path(__file__).resolve().parents[1]
+    if not (root / "reports" / "build.py").is_file():
+        raise UsageError("dither report: error: the report builder (reports/build.py) is not "
+                         "part of this installation; run from a checkout of dither-toolkit")
+    if args.config is not None:
+        _load_model(args)  # a bad configuration is bad input: one line, status 2
+    argv = [sys.executable, "-m", "reports.build", "--rate", f"{args.rate!r}rad/s"]
+    if args.out is not None:
+        argv += ["--out", str(args.out.resolve())]
+    if args.config is not None:
+        argv += ["--config", str(args.config.resolve())]
+    if args.quick:
+        argv.append("--quick")
+    if args.no_cache:
+        argv.append("--no-cache")
+    proc = subprocess.run(argv, cwd=root)
+    return 0 if proc.returncode == 0 else 1
+
+
+def _cmd_simulate(args) -> int:
+    import numpy as np
+
+    model = _load_model(args)
+    dither = None
+    if args.amplitude > 0.0:
+        from toolkit.dither import Dither
+
+        dither = Dither(args.amplitude, args.frequency, waveform=args.waveform,
+                        ramp=args.ramp, seed=args.seed)
+    res = model.track(args.rate, dither=dither, duration=args.duration, dt=args.dt)
+    names = list(res.outputs)
+    columns = {"t": np.asarray(res.t)}
+    for name in names:
+        columns[name] = np.asarray(res[name])
+    for extra in ("velocity", "friction", "applied", "stuck"):
+        if extra not in columns:
+            columns[extra] = np.asarray(getattr(res, extra))
+    if args.out is not None:
+        if args.out.suffix.lower() == ".npz":
+            _atomic_save_npz(args.out, columns)
+        else:
+            _atomic_save_csv(args.out, columns)
+    if args.plot is not None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        artists = res.plot()
+        fig = _figure_of(artists)
+        _save_figure(fig, args.plot)
+    t0, t1 = args.window
+    summary = {
+        "rate": args.rate, "amplitude": args.amplitude, "frequency": args.frequency,
+        "waveform": args.waveform, "duration": args.duration, "dt": args.dt,
+        "window": [t0, t1],
+        "max_el": float(res.max_abs("elevation_error", t0, t1)),
+        "max_xel": float(res.max_abs("cross_elevation_error", t0, t1)),
+        "pp_el": float(res.peak_to_peak("elevation_error", t0, t1)),
+        "pp_xel": float(res.peak_to_peak("cross_elevation_error", t0, t1)),
+        "stuck_fraction": float(res.stuck_fraction(t0, t1)),
+        "samples": int(len(columns["t"])),
+        "out": None if args.out is None else str(args.out),
+        "plot": None if args.plot is None else str(args.plot),
+        "units": {"rate": "rad/s", "amplitude": "rad/s", "frequency": "Hz", "duration": "s",
+                  "dt": "s", "window": "s", "max_el": "rad", "max_xel": "rad",
+                  "pp_el": "rad", "pp_xel": "rad", "stuck_fraction": "1"},
+    }
+    if args.json:
+        _emit_json(summary)
+        return 0
+    dith = ("no dither" if dither is None else
+            f"{args.waveform} dither {_fmt(args.amplitude, 'deg/s')} at {args.frequency:g} Hz")
+    print(f"tracking at {_fmt(args.rate, 'mdeg/s')}, {dith}, {args.duration:g} s at "
+          f"dt = {args.dt * 1e3:g} ms")
+    print(f"window {t0:g}-{t1:g} s:")
+    print(f"  max |elevation error|        {_fmt(summary['max_el'], 'mdeg')}")
+    print(f"  max |cross-elevation error|  {_fmt(summary['max_xel'], 'mdeg')}")
+    print(f"  p-p cross-elevation error    {_fmt(summary['pp_xel'], 'mdeg')}")
+    print(f"  stuck fraction               {summary['stuck_fraction']:.3f}")
+    if args.out is not None:
+        print(f"wrote {args.out} ({summary['samples']} samples)")
+    if args.plot is not None:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _figure_of(artists):
+    """The matplotlib Figure holding whatever ``.plot()`` returned."""
+    import matplotlib.pyplot as plt
+
+    stack = [artists]
+    while stack:
+        a = stack.pop()
+        if hasattr(a, "savefig"):
+            return a
+        fig = getattr(a, "figure", None) or getattr(a, "get_figure", lambda: None)()
+        if fig is not None and hasattr(fig, "savefig"):
+            return fig
+        if isinstance(a, dict):
+            stack.extend(a.values())
+        elif isinstance(a, list | tuple):
+            stack.extend(a)
+        elif hasattr(a, "flat"):
+            stack.extend(a.flat)
+    return plt.gcf()
+
+
+def _sweep_grid(args) -> dict | None:
+    """The grid of ``dither sweep`` (None for a Monte Carlo study), checked before any
+    model is loaded."""
+    if args.monte_carlo is not None:
+        for axis in ("rate", "mu", "a", "vc"):
+            if getattr(args, axis) is not None:
+                raise UsageError(f"dither sweep: error: --{axis} is a grid axis; with "
+                                 f"--monte-carlo use --{axis}-range LO,HI")
+        if args.amplitude is None or len(args.amplitude) != 1 or args.amplitude[0] <= 0:
+            raise UsageError("dither sweep: error: --monte-carlo needs one --amplitude > 0 "
+                             "(the dither under test)")
+        if args.frequency is not None and len(args.frequency) != 1:
+            raise UsageError("dither sweep: error: --monte-carlo takes one --frequency")
+        return None
+    for axis in ("rate", "mu", "a", "vc"):
+        if getattr(args, f"{axis}_range") is not None:
+            raise UsageError(f"dither sweep: error: --{axis}-range needs --monte-carlo N")
+    grid = {}
+    for axis in ("amplitude", "frequency", "rate", "mu", "a", "vc"):
+        value = getattr(args, axis)
+        if value is not None:
+            grid[axis] = value
+    if not grid:
+        raise UsageError("dither sweep: error: give at least one axis to sweep "
+                         "(--amplitude, --frequency, --rate, --mu, --a or --vc), "
+                         "or --monte-carlo N")
+    if args.waveform is not None:
+        grid["waveform"] = [args.waveform]
+    return grid
+
+
+def _cmd_sweep(args) -> int:
+    from toolkit import sweep as sw
+
+    grid = _sweep_grid(args)
+    model = _load_model(args)
+    executor = None
+    if args.scheduler is not None:
+        executor = _dask_client(args.scheduler)
+    try:
+        if grid is None:
+            return _monte_carlo(args, model, executor)
+        table = sw.sweep(model, grid, executor=executor, cache_dir=args.cache,
+                         progress=_progress(args), duration=args.duration,
+                         dt=args.dt, window=tuple(args.window), ramp=args.ramp,
+                         workers=args.workers)
+    finally:
+        if executor is not None:
+            executor.close()
+    if args.out is not None:
+        table.to_csv(args.out)
+    if args.json:
+        _emit_json({"cases": len(table), "columns": list(table.columns), "units": table.units,
+                    "rows": table.rows, "out": None if args.out is None else str(args.out)})
+        return 0
+    _print_table(table)
+    if args.out is not None:
+        print(f"wrote {args.out} ({len(table)} cases)")
+    return 0
+
+
+def _progress(args):
+    """None (a bar after a second) on a terminal, False otherwise or with --no-progress."""
+    return None if args.progress and sys.stderr.isatty() else False
+
+
+def _print_table(table) -> None:
+    heads = ["amplitude", "frequency", "rate", "mu", "a", "vc", "max_el", "max_xel", "pp_xel",
+             "stuck"]
+    units = ["deg/s", "Hz", "mdeg/s", "", "", "mdeg/s", "mdeg", "mdeg", "mdeg", ""]
+    print("  ".join(f"{h:>10}" for h in heads))
+    print("  ".join(f"{u:>10}" for u in units))
+    for row in table.rows:
+        cells = [row["amplitude"] / UNITS["deg/s"][1], row["frequency"], row["rate"] / MDEG,
+                 row["mu"], row["a"], row["vc"] / MDEG, row["max_el"] / MDEG,
+                 row["max_xel"] / MDEG, row["pp_xel"] / MDEG, row["stuck_fraction"]]
+        print("  ".join("         -" if c is None else f"{c:>10.4g}" for c in cells))
+
+
+def _monte_carlo(args, model, executor) -> int:
+    from toolkit import sweep as sw
+    from toolkit.dither import Dither
+
+    amp = args.amplitude[0]
+    freq = args.frequency[0] if args.frequency else 30.0
+
+    dither = Dither(amp, freq, waveform=args.waveform or "sine", ramp=args.ramp,
+                    seed=args.seed)
+    kw = {}
+    for axis in ("rate", "mu", "a", "vc"):
+        rng = getattr(args, f"{axis}_range")
+        if rng is not None:
+            kw[f"{axis}_range"] = tuple(rng)
+    result = sw.robustness(model, dither, n=args.monte_carlo, seed=args.seed,
+                           executor=executor, cache_dir=args.cache,
+                           progress=_progress(args),
+                           duration=args.duration, dt=args.dt, window=tuple(args.window),
+                           workers=args.workers, **kw)
+    if args.out is not None:
+        result.table.to_csv(args.out)
+    summary = result.summary()
+    if args.json:
+        summary["out"] = None if args.out is None else str(args.out)
+        _emit_json(summary)
+        return 0
+    print(result.describe())
+    if args.out is not None:
+        print(f"wrote {args.out} ({len(result.table)} cases)")
+    return 0
+
+
+def _dask_client(address: str):
+    try:
+        from dask.distributed import Client
+    except ImportError:
+        raise UsageError("--scheduler: dask.distributed is not installed "
+                         "(pip install 'dither-toolkit[dask]')") from None
+    try:
+        return Client(address, timeout=10)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise UsageError(f"--scheduler: cannot connect to {address!r}: {_one_line(exc)}") \
+            from None
+
+
+# ---------------------------------------------------------------------------------------
+# the parser
+# ---------------------------------------------------------------------------------------
+
+#: subcommands whose implementation is wired in; the others are not offered
+_COMMANDS = ("simulate", "sweep")
+
+
+def _common(p, *, json_: bool = True):
+    p.add_argument("--config", type=_config_path, metavar="MODEL.toml",
+                   help="telescope model file (default: the built-in GBT-like model)")
+    if json_:
+        p.add_argument("--json", action="store_true", help="print machine-readable JSON")
+
+
+def _run_options(p, *, window: bool = True):
+    p.add_argument("--duration", type=_quantity("time"), default=40.0, metavar="T",
+                   help="simulated time, e.g. 40s (default 40s)")
+    p.add_argument("--dt", type=_quantity("time"), default=1e-3, metavar="DT",
+                   help="simulation step, e.g. 1ms (default 1ms)")
+    if window:
+        p.add_argument("--window", type=_quantity("time", minimum="nonnegative"), nargs=2,
+                       default=[35.0, 40.0], metavar=("T0", "T1"),
+                       help="window of the statistics, e.g. 35s 40s (default, the paper's)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``dither`` (subcommands as wired in)."""
+    from toolkit import __version__
+
+    parser = _Parser(prog="dither", description="Dither against dry-friction limit cycles "
+                     "of wheel-and-track telescopes (Gawronski & Parvin 1997).")
+    parser.add_argument("--version", action="version", version=f"dither-toolkit {__version__}")
+    parser.add_argument("--traceback", action="store_true",
+                        help="show the Python traceback of an internal failure")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+
+    if "select" in _COMMANDS:
+        p = sub.add_parser("select", help="the chosen dither and its reasoning",
+                           description="Choose the dither amplitude and frequency for a "
+                           "tracking rate from linear analysis (no simulation), and print "
+                           "the constraints that bound the choice.")
+        _common(p)
+        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
+                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        p.add_argument("--waveform", choices=("sine", "triangle", "square"), default="sine",
+                       help="dither waveform (default sine)")
+        p.add_argument("--choose-waveform", action="store_true",
+                       help="compare sine, triangle, square and gaussian and pick the best")
+        p.add_argument("--frequency", type=_quantity("frequency"), metavar="F",
+                       help="fix the dither frequency, e.g. 30Hz (default: searched)")
+        p.add_argument("--budget", type=_quantity("angle"), metavar="ERR",
+                       help="pointing budget on the max errors, e.g. 0.1mdeg or 0.5arcsec")
+        p.add_argument("--sample-rate", type=_quantity("frequency"), metavar="FS",
+                       help="controller sample rate, e.g. 200Hz (default: the model's)")
+        p.add_argument("--min-mode-ratio", type=_number(lo=1.0), default=3.0, metavar="R",
+                       help="dither frequency over the highest structural mode (default 3)")
+        p.add_argument("--samples-per-period", type=_number(lo=2.0), default=10.0,
+                       metavar="N", help="controller samples per dither period (default 10)")
+        p.set_defaults(func=_cmd_select)
+
+    if "limit-cycle" in _COMMANDS:
+        p = sub.add_parser("limit-cycle", help="the predicted limit cycle at a rate",
+                           description="Predict the friction limit cycle of the undithered "
+                           "axis at a tracking rate: the exact stick-slip orbit and the "
+                           "describing-function estimate.")
+        _common(p)
+        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
+                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        p.add_argument("--method", choices=("exact", "df", "both"), default="both",
+                       help="prediction method (default both)")
+        p.add_argument("--critical", action="store_true",
+                       help="also find the critical rate below which stick-slip appears")
+        p.set_defaults(func=_cmd_limit_cycle)
+
+    if "simulate" in _COMMANDS:
+        p = sub.add_parser("simulate", help="one reference simulation, CSV or NPZ, PNG plot",
+                           description="Run the reference simulator (raw friction law, paper "
+                           "eq. 1-7) on the model tracking at a constant rate, with or "
+                           "without dither; print window statistics and write the run.")
+        _common(p)
+        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
+                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        p.add_argument("--amplitude", type=_quantity("rate", minimum="nonnegative"),
+                       default=0.0, metavar="AMP",
+                       help="commanded dither amplitude, e.g. 0.18deg/s (default 0: none)")
+        p.add_argument("--frequency", type=_quantity("frequency"), default=30.0, metavar="F",
+                       help="dither frequency, e.g. 30Hz (default)")
+        p.add_argument("--waveform", choices=("sine", "triangle", "square", "gaussian"),
+                       default="sine", help="dither waveform (default sine)")
+        p.add_argument("--ramp", type=_quantity("time", minimum="nonnegative"), default=0.0,
+                       metavar="T", help="ramp-in time of the dither, e.g. 2s (default 0s)")
+        p.add_argument("--seed", type=_number(lo=0, integer=True), default=0,
+                       help="seed of a gaussian dither (default 0)")
+        _run_options(p)
+        p.add_argument("--out", type=_output_path((".csv", ".npz")), metavar="FILE",
+                       help="write the run: .csv or .npz (t, every output, velocity, "
+                       "friction, applied, stuck; SI)")
+        p.add_argument("--plot", type=_output_path((".png",)), metavar="FILE.png",
+                       help="draw the run to a PNG file")
+        p.set_defaults(func=_cmd_simulate)
+
+    if "sweep" in _COMMANDS:
+        p = sub.add_parser("sweep", help="grid or Monte Carlo study, CSV",
+                           description="Run the reference simulator over a grid of dither "
+                           "amplitude x frequency x tracking rate x friction (mu, a, vc), or a "
+                           "seeded Monte Carlo robustness study of one dither over friction "
+                           "uncertainty and tracking rate. Lists: a,b,c<unit> or "
+                           "start:stop:count<unit>, e.g. --amplitude 0:0.3:7deg/s.")
+        _common(p)
+        p.add_argument("--amplitude", type=_values("rate", minimum="nonnegative"),
+                       metavar="LIST", help="dither amplitudes, e.g. 0,0.1,0.18deg/s")
+        p.add_argument("--frequency", type=_values("frequency"), metavar="LIST",
+                       help="dither frequencies, e.g. 20,30,40Hz")
+        p.add_argument("--waveform", choices=("sine", "triangle", "square", "gaussian"),
+                       help="dither waveform (default sine)")
+        p.add_argument("--rate", type=_values("rate"), metavar="LIST",
+                       help="tracking rates, e.g. 0.1,0.3mdeg/s")
+        p.add_argument("--mu", type=_values(None, lo=0.0), metavar="LIST",
+                       help="friction coefficients, e.g. 0.0012:0.002:3")
+        p.add_argument("--a", type=_values(None, lo=1.0), metavar="LIST",
+                       help="stiction ratios Ts/Tc, e.g. 1.2,1.3")
+        p.add_argument("--vc", type=_values("rate"), metavar="LIST",
+                       help="wheel-rate thresholds, e.g. 0.67mdeg/s")
+        p.add_argument("--monte-carlo", type=_number(lo=1, integer=True), metavar="N",
+                       help="Monte Carlo robustness of the dither --amplitude/--frequency "
+                       "over N random friction and rate cases")
+        p.add_argument("--rate-range", type=_values("rate"), metavar="LO,HI",
+                       help="Monte Carlo rate range (default 0.06,0.4mdeg/s)")
+        p.add_argument("--mu-range", type=_values(None, lo=0.0), metavar="LO,HI",
+                       help="Monte Carlo mu range (default 0.0012,0.002)")
+        p.add_argument("--a-range", type=_values(None, lo=1.0), metavar="LO,HI",
+                       help="Monte Carlo stiction ratio range (default 1.2,1.3)")
+        p.add_argument("--vc-range", type=_values("rate"), metavar="LO,HI",
+                       help="Monte Carlo vc range (default 0.5 to 1.5 x the model's)")
+        p.add_argument("--seed", type=_number(lo=0, integer=True), default=0,
+                       help="seed of the Monte Carlo draw and of a gaussian dither (default 0)")
+        p.add_argument("--ramp", type=_quantity("time", minimum="nonnegative"), default=0.0,
+                       metavar="T", help="ramp-in time of the dither (default 0s)")
+        _run_options(p)
+        p.add_argument("--workers", type=_number(lo=1, integer=True), default=2,
+                       help="local worker processes (default 2)")
+        p.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on a dask.distributed scheduler, e.g. tcp://127.0.0.1:8786")
+        p.add_argument("--cache", type=_output_dir, metavar="DIR",
+                       help="cache finished cases here; a rerun resumes without recomputing")
+        p.add_argument("--no-progress", dest="progress", action="store_false",
+                       help="no progress bar")
+        p.add_argument("--out", type=_output_path((".csv",)), metavar="FILE.csv",
+                       help="write the table as CSV (SI units)")
+        p.set_defaults(func=_cmd_sweep)
+
+    if "report" in _COMMANDS:
+        p = sub.add_parser("report", help="the design PDF",
+                           description="Build the dither design document (PDF) for the "
+                           "model: verdict, chosen dither, predictions against simulation.")
+        _common(p, json_=False)
+        p.add_argument("--out", type=_output_dir, metavar="DIR",
+                       help="output folder (default reports/out of the checkout)")
+        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
+                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        p.add_argument("--quick", action="store_true",
+                       help="shortened runs and sweeps (a draft; marked in the document)")
+        p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
+        p.set_defaults(func=_cmd_report)
+    return parser
+
+
+def _check_ranges(args) -> None:
+    for name in ("rate_range", "mu_range", "a_range", "vc_range"):
+        rng = getattr(args, name, None)
+        if rng is not None and (len(rng) != 2 or not rng[0] <= rng[1]):
+            raise UsageError(f"dither {args.command}: error: --{name.replace('_', '-')}: "
+                             f"give LO,HI with LO <= HI, got {rng}")
+    window = getattr(args, "window", None)
+    if window is not None:
+        t0, t1 = window
+        if not (t0 < t1 <= args.duration):
+            raise UsageError(f"dither {args.command}: error: --window: need T0 < T1 <= "
+                             f"--duration ({args.duration:g} s), got {t0:g} s {t1:g} s")
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--rate -0.3mdeg/s`` -> ``--rate=-0.3mdeg/s``, so that a negative quantity is read
+    as the option's value (and then rejected with a clear reason) instead of as an
+    unknown option."""
+    import re
+
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if (tok.startswith("--") and "=" not in tok and i + 1 < len(argv)
+                and re.match(r"^-(\d|\.\d)", argv[i + 1])):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``dither`` console script; returns the exit status."""
+    argv = _join_negative_values(sys.argv[1:] if argv is None else list(argv))
+    show_tb = "--traceback" in argv
+    try:
+        args = build_parser().parse_args(argv)
+        _check_ranges(args)
+        return args.func(args)
+    except UsageError as exc:
+        _error(str(exc))
+        return 2
+    except (ValueError, TypeError) as exc:
+        # the toolkit's boundary checks: the message names the parameter and its value
+        prog = f"dither {argv[0]}" if argv and not argv[0].startswith("-") else "dither"
+        _error(f"{prog}: error: {_one_line(exc)}")
+        return 2
+    except KeyboardInterrupt:
+        _error("dither: interrupted")
+        return 130
+    except SystemExit:
+        raise
+    except Exception as exc:  # an internal failure: still one line unless asked
+        if show_tb:
+            raise
+        _error(f"dither: internal error: {type(exc).__name__}: {_one_line(exc)} "
+               "(rerun with --traceback for details)")
+        return 1
+
+
+def _error(line: str) -> None:
+    sys.stderr.write(" ".join(line.split()) + "\n")
+    sys.stderr.flush()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
