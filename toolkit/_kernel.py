@@ -4,19 +4,26 @@ Nothing here validates its input: :mod:`toolkit.simulate` builds the dense array
 calls these functions. Importing this module compiles nothing; the first call does (and
 writes the cache next to this file).
 
-Arrays (n states, m exogenous inputs, p plant outputs, N steps):
+Arrays (n states, m exogenous inputs, p plant outputs, N steps). The state update,
+the zero-friction velocity prediction and the outputs come from one stacked matrix, so
+that each step is a single pass of contiguous axpy operations (which vectorise without
+reassociating any sum: every element is summed in the same order, j = 0 .. n-1)::
 
-- ``AdT`` (n, n): transpose of the discrete state matrix, so that row j is column j of
-  Ad and the product Ad x is a sequence of contiguous axpy operations (which vectorise
-  without reassociating any sum: every element is summed in the same order j = 0..n-1).
-- ``bdf`` (n,): friction input column of Bd; ``BeT`` (m, n): exogenous columns of Bd,
-  transposed.
-- ``cv`` (n,), ``dv`` (m,): velocity row of C and its exogenous feedthrough.
-- ``CyT`` (n, p), ``DyT`` (m, p), ``dyf`` (p,): all outputs, transposed, and the
-  friction feedthrough into them.
+    z = [Ad; Cv Ad; Cy; 0] x_i + [Bde; Cv Bde; Dye; 0] u_i        (R rows, R = n + 1 + p
+                                                                   rounded up to 4)
+    x_{i+1} = z[:n] + Bdf T_i
+    v0      = z[n] + Dve u_{i+1}
+    y_i     = z[n+1 : n+1+p] + Dyf T_i
+
+- ``MT`` (n, R): the transpose of the stacked state/velocity/output matrix;
+  ``NT`` (m, R): the same for the exogenous inputs; ``bdf`` (n,): friction column of
+  Bd; ``dv`` (m,): velocity feedthrough of the exogenous inputs; ``dyf`` (p,): friction
+  feedthrough into the outputs; ``iv``: index of the velocity among the outputs (its
+  value is replaced by the law's exact one).
 - ``U`` (N + 1, m): exogenous inputs at t_0 .. t_N (the stick prediction at step i needs
   the input at i + 1).
-- ``law`` (4,): Tc, Ts, vc, Tb (friction after breakaway from the band).
+- ``params`` (6,): Tc, Ts, vc, Tb (friction after breakaway from the band), g = Cv Bdf
+  (> 0) and the velocity at t_0.
 
 Status codes written to ``info[0]``: 0 finished; 1 a state left ``[-bound, bound]`` or
 became NaN, at step ``info[1]`` (the state at t_{info[1] + 1}), state index ``info[2]``.
@@ -56,27 +63,26 @@ def friction_step(v, v0, g, Tc, Ts, vc, Tb):
 
 
 @njit(cache=True, nogil=True, fastmath=False)
-def run_case(AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv, U, x0, law, bound,
+def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
              Y, V, T, TD, STUCK_OUT, X, store, lo, hi, stats, info):
-    """Integrate one case. ``store`` 1 writes Y, V, T, TD, STUCK_OUT (length N); 2 also X.
+    """Integrate one case. ``store`` 1 writes Y (p, N), V, T, TD, STUCK_OUT (N); 2 also X.
 
     ``stats`` (p + 2, 2) receives min and max over steps lo <= i < hi of every output
     (velocity being the exact carried one), of T and of Td; ``info[3]`` counts stuck
     steps in that window.
     """
-    n = AdT.shape[0]
-    m = BeT.shape[0]
-    p = CyT.shape[1]
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = dyf.shape[0]
     N = U.shape[0] - 1
-    Tc = law[0]
-    Ts = law[1]
-    vc = law[2]
-    Tb = law[3]
-    g = 0.0
-    for k in range(n):
-        g += cv[k] * bdf[k]
+    Tc = params[0]
+    Ts = params[1]
+    vc = params[2]
+    Tb = params[3]
+    g = params[4]  # Cv Bdf
     x = x0.copy()
-    z = np.empty(n)
+    z = np.empty(R)
     y = np.empty(p)
     for q in range(p + 2):
         stats[q, 0] = np.inf
@@ -85,48 +91,31 @@ def run_case(AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv, U, x0, law, bound,
     info[0] = 0
     info[1] = -1
     info[2] = -1
-    # velocity at t_0
-    v = 0.0
-    for k in range(n):
-        v += cv[k] * x[k]
-    for j in range(m):
-        v += dv[j] * U[0, j]
+    v = params[5]  # velocity at t_0
     for i in range(N):
-        # z = Ad x + Bde u(i)
-        for k in range(n):
+        for k in range(R):
             z[k] = 0.0
         for j in range(n):
             xj = x[j]
-            for k in range(n):
-                z[k] += AdT[j, k] * xj
+            for k in range(R):
+                z[k] += MT[j, k] * xj
         for j in range(m):
             uj = U[i, j]
-            for k in range(n):
-                z[k] += BeT[j, k] * uj
-        # velocity at t_{i+1} with zero friction
-        v0 = 0.0
-        for k in range(n):
-            v0 += cv[k] * z[k]
+            for k in range(R):
+                z[k] += NT[j, k] * uj
+        v0 = z[n]
         for j in range(m):
             v0 += dv[j] * U[i + 1, j]
         Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
-        # outputs at t_i
-        if store > 0 or (i >= lo and i < hi):
+        inwin = i >= lo and i < hi
+        if store > 0 or inwin:
             for k in range(p):
-                y[k] = dyf[k] * Ti
-            for j in range(n):
-                xj = x[j]
-                for k in range(p):
-                    y[k] += CyT[j, k] * xj
-            for j in range(m):
-                uj = U[i, j]
-                for k in range(p):
-                    y[k] += DyT[j, k] * uj
+                y[k] = z[n + 1 + k] + dyf[k] * Ti
             if iv >= 0:
                 y[iv] = v
             if store > 0:
                 for k in range(p):
-                    Y[i, k] = y[k]
+                    Y[k, i] = y[k]
                 V[i] = v
                 T[i] = Ti
                 TD[i] = Tdi
@@ -134,7 +123,7 @@ def run_case(AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv, U, x0, law, bound,
                 if store > 1:
                     for k in range(n):
                         X[i, k] = x[k]
-            if i >= lo and i < hi:
+            if inwin:
                 for k in range(p):
                     if y[k] < stats[k, 0]:
                         stats[k, 0] = y[k]
@@ -154,56 +143,49 @@ def run_case(AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv, U, x0, law, bound,
         bad = False
         for k in range(n):
             xk = z[k] + bdf[k] * Ti
-            z[k] = xk
+            x[k] = xk
             if not abs(xk) <= bound:
                 bad = True
         if bad:
             info[0] = 1
             info[1] = i
             for k in range(n):
-                if not abs(z[k]) <= bound:
+                if not abs(x[k]) <= bound:
                     info[2] = k
                     break
             info[3] = nstuck
             return
-        x, z = z, x
         v = vn
     info[3] = nstuck
 
 
 @njit(cache=True, nogil=True, fastmath=False)
-def run_linear(AdT, bdf, BeT, CyT, DyT, U, x0, Y):
+def run_linear(MT, NT, U, x0, Y):
     """Linear simulation of the same plant with the friction input held at zero.
 
-    The floor the friction branch is measured against in the benchmark: the same
-    arithmetic as :func:`run_case` without the law.
+    The floor the friction branch is measured against in the benchmark: the same stacked
+    product as :func:`run_case` (states, velocity prediction, outputs), no law.
     """
-    n = AdT.shape[0]
-    m = BeT.shape[0]
-    p = CyT.shape[1]
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = Y.shape[0]
     N = U.shape[0] - 1
     x = x0.copy()
-    z = np.empty(n)
+    z = np.empty(R)
     for i in range(N):
-        for k in range(p):
-            Y[i, k] = 0.0
-        for j in range(n):
-            xj = x[j]
-            for k in range(p):
-                Y[i, k] += CyT[j, k] * xj
-        for j in range(m):
-            uj = U[i, j]
-            for k in range(p):
-                Y[i, k] += DyT[j, k] * uj
-        for k in range(n):
+        for k in range(R):
             z[k] = 0.0
         for j in range(n):
             xj = x[j]
-            for k in range(n):
-                z[k] += AdT[j, k] * xj
+            for k in range(R):
+                z[k] += MT[j, k] * xj
         for j in range(m):
             uj = U[i, j]
-            for k in range(n):
-                z[k] += BeT[j, k] * uj
-        x, z = z, x
+            for k in range(R):
+                z[k] += NT[j, k] * uj
+        for k in range(p):
+            Y[k, i] = z[n + 1 + k]
+        for k in range(n):
+            x[k] = z[k]
     return x

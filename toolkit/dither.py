@@ -100,11 +100,12 @@ class Dither:
 
     def envelope(self, t) -> np.ndarray:
         """Ramp-in envelope in [0, 1] at times ``t`` (s): raised cosine over ``ramp``."""
-        t = np.asarray(t, dtype=float)
-        if self.ramp == 0.0:
-            return np.where(t >= 0.0, 1.0, 0.0)
-        x = np.clip(t / self.ramp, 0.0, 1.0)
-        return np.where(t >= 0.0, 0.5 * (1.0 - np.cos(np.pi * x)), 0.0)
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        env = (t >= 0.0).astype(float)
+        if self.ramp > 0.0:
+            rising = (t >= 0.0) & (t < self.ramp)
+            env[rising] = 0.5 * (1.0 - np.cos(np.pi * (t[rising] / self.ramp)))
+        return env
 
     def _gaussian_samples(self, kmax: int) -> np.ndarray:
         if kmax >= self._normals.size:
@@ -115,6 +116,8 @@ class Dither:
     def __call__(self, t) -> np.ndarray:
         """Dither value at times ``t`` (s), vectorised; returns an array shaped like t."""
         t_arr = check.finite_array("t", t)
+        shape = t_arr.shape
+        t_arr = t_arr.reshape(-1)
         cycles = self.frequency * t_arr + self.phase / (2.0 * math.pi)
         if self.waveform == "sine":
             wave = np.sin(2.0 * math.pi * self.frequency * t_arr + self.phase)
@@ -129,5 +132,5 @@ class Dither:
                 wave = np.where(s < 0.5, 1.0, -1.0)
             else:
                 wave = np.where(s < 0.25, 4.0 * s, np.where(s < 0.75, 2.0 - 4.0 * s, 4.0 * s - 4.0))
-        out = self.amplitude * wave * self.envelope(t_arr)
+        out = (self.amplitude * wave * self.envelope(t_arr)).reshape(shape)
         return out[()] if out.ndim == 0 else out

@@ -151,6 +151,10 @@ def _labels(plant, attr: str, n: int, default: str) -> tuple[str, ...]:
     return tuple(str(s) for s in labels)
 
 
+_CACHE: dict = {}
+_CACHE_SIZE = 32
+
+
 def discretize(plant, dt: float) -> DiscretePlant:
     """Check ``plant`` and discretise it exactly with a zero-order hold (paper eq. 4).
 
@@ -168,7 +172,9 @@ def discretize(plant, dt: float) -> DiscretePlant:
 
     Notes
     -----
-    ``[Ad Bd; 0 I] = expm([A B; 0 0] dt)``: exact for inputs held over the step.
+    ``[Ad Bd; 0 I] = expm([A B; 0 0] dt)``: exact for inputs held over the step. The last
+    32 discretisations are kept, keyed by the matrices, the labels and dt, so that a sweep
+    over inputs or laws on one plant pays for the matrix exponential once.
     """
     import control as ct
 
@@ -205,6 +211,21 @@ def discretize(plant, dt: float) -> DiscretePlant:
     if D[iv, jf] != 0.0:
         raise ValueError(f"plant D['velocity', 'friction'] must be 0 (no feedthrough from the "
                          f"friction to the velocity it reads), got {D[iv, jf]!r}")
+    key = (A.tobytes(), B.tobytes(), C.tobytes(), D.tobytes(), A.shape, B.shape, C.shape,
+           ins, outs, sts, float(dt))
+    hit = _CACHE.get(key)
+    if hit is not None:
+        return hit
+    dplant = _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv,
+                         str(getattr(plant, "name", "") or ""))
+    if len(_CACHE) >= _CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = dplant
+    return dplant
+
+
+def _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv, name) -> DiscretePlant:
+    n = A.shape[0]
     m = B.shape[1]
     M = np.zeros((n + m, n + m))
     M[:n, :n] = A * dt
@@ -226,13 +247,18 @@ def discretize(plant, dt: float) -> DiscretePlant:
             f"that a positive friction input accelerates positive velocity")
     De = np.ascontiguousarray(D[:, exo])
     Df = np.ascontiguousarray(D[:, jf])
-    karr = (np.ascontiguousarray(Ad.T), Bdf, np.ascontiguousarray(Bde.T),
-            np.ascontiguousarray(C[iv]), np.ascontiguousarray(De[iv]),
-            np.ascontiguousarray(C.T), np.ascontiguousarray(De.T), Df, iv)
+    p = C.shape[0]
+    R = -(-(n + 1 + p) // 4) * 4
+    stacked = np.zeros((R, n + len(exo)))
+    stacked[:n, :n], stacked[:n, n:] = Ad, Bde
+    stacked[n, :n], stacked[n, n:] = C[iv] @ Ad, C[iv] @ Bde
+    stacked[n + 1:n + 1 + p, :n], stacked[n + 1:n + 1 + p, n:] = C, De
+    karr = (np.ascontiguousarray(stacked[:, :n].T), np.ascontiguousarray(stacked[:, n:].T),
+            Bdf, np.ascontiguousarray(De[iv]), Df, iv)
     return DiscretePlant(dt=dt, Ad=Ad, Bdf=Bdf, Bde=Bde, C=C, De=De, Df=Df, i_velocity=iv,
                          g=g, input_labels=ins, exo_labels=tuple(ins[k] for k in exo),
                          output_labels=outs, state_labels=sts,
-                         name=str(getattr(plant, "name", "") or ""), kernel_arrays=karr)
+                         name=name, kernel_arrays=karr)
 
 
 # --------------------------------------------------------------------------- inputs
@@ -498,25 +524,26 @@ class BatchSummary:
 def _run(dplant: DiscretePlant, U, x0, law, bound, store, lo, hi):
     from toolkit import _kernel
 
-    AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv = dplant.kernel_arrays
+    MT, NT, bdf, dv, dyf, iv = dplant.kernel_arrays
     N = U.shape[0] - 1
-    p = CyT.shape[1]
-    n = AdT.shape[0]
+    n, p = dplant.nstates, len(dplant.output_labels)
+    v_start = float(dplant.C[iv] @ x0 + dv @ U[0])
+    params = np.concatenate([law, [dplant.g, v_start]])
     if store:
-        Y = np.empty((N, p))
+        Y = np.empty((p, N))
         V = np.empty(N)
         T = np.empty(N)
         TD = np.empty(N)
         S = np.empty(N, dtype=np.bool_)
         X = np.empty((N, n)) if store > 1 else np.empty((1, n))
     else:
-        Y = np.empty((1, p))
+        Y = np.empty((p, 1))
         V = T = TD = np.empty(1)
         S = np.empty(1, dtype=np.bool_)
         X = np.empty((1, n))
     stats = np.empty((p + 2, 2))
     info = np.zeros(4, dtype=np.int64)
-    _kernel.run_case(AdT, bdf, BeT, cv, dv, CyT, DyT, dyf, iv, U, x0, law, bound,
+    _kernel.run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
                      Y, V, T, TD, S, X, store, lo, hi, stats, info)
     return Y, V, T, TD, S, X, stats, info
 
@@ -535,7 +562,7 @@ def _bound(bound) -> float:
 
 def _result(dplant, U, n, law_obj, Y, V, T, TD, S, X, states) -> SimulationResult:
     t = np.arange(n) * dplant.dt
-    outputs = {nm: np.ascontiguousarray(Y[:, k]) for k, nm in enumerate(dplant.output_labels)}
+    outputs = {nm: Y[k] for k, nm in enumerate(dplant.output_labels)}
     outputs[VELOCITY] = V
     ins = {nm: np.ascontiguousarray(U[:n, j]) for j, nm in enumerate(dplant.exo_labels)}
     return SimulationResult(t=t, outputs=outputs, velocity=V, friction=T, applied=TD, stuck=S,
