@@ -1,0 +1,636 @@
+"""The eight sections of the dither design document.
+
+Each function takes the build's :class:`reports.build.Context` and returns a
+:class:`reports.build.Section` (typst markup and figures). A section reads every number it
+prints from the toolkit's results through the context; a missing result raises
+:class:`reports.build.ReportError`, which fails the build.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from reports.build import (
+    DEG,
+    MDEG,
+    PAPER,
+    ReportError,
+    Section,
+    equation,
+    esc,
+    file_sha256,
+    git_commit,
+    mdeg,
+    need,
+    num,
+    pretty_unit,
+    table,
+)
+from reports.cache import code_identity
+
+XEL, EL = "cross_elevation_error", "elevation_error"
+
+
+def _fig(name: str, caption: str, width: str = "100%") -> str:
+    return (f'#figure(image("{name}.svg", width: {width}),\n  caption: [{caption}]) '
+            f"<{name}>\n")
+
+
+def _figures():
+    return need("toolkit.figures", "figures", lambda: __import__("toolkit.figures",
+                                                                   fromlist=["x"]))
+
+
+def _stats(res, ctx) -> dict:
+    t0, t1 = ctx.window
+    return {"max_el": res.max_abs(EL, t0, t1), "max_xel": res.max_abs(XEL, t0, t1),
+            "pp_xel": res.peak_to_peak(XEL, t0, t1), "pp_el": res.peak_to_peak(EL, t0, t1),
+            "stuck": res.stuck_fraction(t0, t1)}
+
+
+def _ratio(a, b) -> str:
+    if b is None or a is None or not (b > 0):
+        raise ReportError(f"ratio of {a!r} to {b!r} is undefined")
+    return f"{a / b:.3g} ×"
+
+
+def _rate(x) -> str:
+    return num(x, "mdeg/s", factor=MDEG, what="a rate")
+
+
+def _amp(x) -> str:
+    return num(x, "deg/s", factor=DEG, what="a dither amplitude")
+
+
+def _moves(stuck: float) -> str:
+    return "limit-cycles" if stuck > 0.01 else "moves continuously"
+
+
+def _cycling(stuck: float) -> str:
+    return "stick-slip limit cycle" if stuck > 0.01 else "continuous motion"
+
+
+# ---------------------------------------------------------------------------------------
+# 1. Summary
+# ---------------------------------------------------------------------------------------
+def summary(ctx) -> Section:
+    d = ctx.design
+    off, on, pap = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx), _stats(ctx.run_paper, ctx)
+    exact = ctx.predictions["exact"]
+    t0, t1 = ctx.window
+    verdict_sim = _cycling(off["stuck"])
+    pred_cycle = _lc_exists(exact)
+    verdict = (
+        f"Without dither the azimuth axis *{_moves(off['stuck'])}* "
+        f"at {_rate(ctx.rate)}: the wheels are stuck {100 * off['stuck']:.0f} % of the time "
+        f"over {t0:g}-{t1:g} s in the reference simulation"
+        + (f", and the exact stick-slip analysis predicts a cycle of period "
+           f"{num(exact.period, 's')} and peak-to-peak cross-elevation error "
+           f"{mdeg(_pp(exact, XEL))}." if pred_cycle else
+           f"; the exact stick-slip analysis finds no limit cycle ({esc(_lc_reason(exact))}).")
+    )
+    rows = []
+    for label, key in (("max elevation error", "max_el"),
+                       ("max cross-elevation error", "max_xel"),
+                       ("peak-to-peak cross-elevation error", "pp_xel")):
+        p_off = PAPER.get(f"{key}_off")
+        p_on = PAPER.get(f"{key}_on")
+        rows.append([
+            label,
+            mdeg(p_off) if p_off else "—", mdeg(p_on) if p_on else "—",
+            _ratio(p_off, p_on) if (p_off and p_on) else "—",
+            mdeg(off[key]), mdeg(pap[key]), mdeg(on[key]), _ratio(off[key], on[key]),
+        ])
+    tab = table(
+        ["", "paper, no dither", "paper, 0.18 deg/s", "paper ratio", "ours, no dither",
+         "ours, paper's dither", "ours, chosen dither", "our ratio"],
+        rows,
+        caption=(f"Pointing over {t0:g}-{t1:g} s, tracking at {_rate(ctx.rate)}: the paper's "
+                 "section IV against the reference simulator of this model. Paper's dither: "
+                 f"sine, {_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}; chosen "
+                 f"dither: {esc(d.waveform)}, {_amp(d.amplitude)}, {num(d.frequency, 'Hz')}."),
+        label="tab-summary")
+    body = f"""
+#keybox[
+*Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
+*Verdict:* {verdict} \\
+*Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
+{_amp(d.amplitude)}, frequency {num(d.frequency, 'Hz')}*, added to the azimuth rate
+command. \\
+*Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s falls from
+{mdeg(off['max_xel'])} to {mdeg(on['max_xel'])} ({_ratio(off['max_xel'], on['max_xel'])}),
+the maximum elevation error from {mdeg(off['max_el'])} to {mdeg(on['max_el'])}
+({_ratio(off['max_el'], on['max_el'])}); with the dither the wheels are stuck
+{100 * on['stuck']:.1f} % of the time.
+]
+
+The paper (Gawronski and Parvin, 1997) found for the Green Bank Telescope that tracking at
+0.3 mdeg/s makes the azimuth wheels stick and slip, with 1.4 mdeg peak-to-peak
+cross-elevation error, and that a 30 Hz, 0.18 deg/s sine dither on the rate command
+reduces the maximum elevation and cross-elevation errors 14 and 18 times. It chose the
+amplitude by a sweep of simulations (its Fig. 8). This document reproduces those results
+on a documented model (@tab-summary), predicts the limit cycle without simulation
+(section 4), chooses the dither from linear analysis (section 6), and checks every
+prediction against the reference simulator of the raw friction law (section 7).
+Simulated verdict without dither: {esc(verdict_sim)}.
+
+{tab}
+"""
+    return Section("Summary", body)
+
+
+def _model_name(ctx) -> str:
+    if ctx.opts.config is None:
+        return "the built-in GBT-like model"
+    return f"the model of {ctx.opts.config.name}"
+
+
+def _lc_exists(lc) -> bool:
+    for attr in ("exists", "cycle", "has_cycle"):
+        if hasattr(lc, attr):
+            return bool(getattr(lc, attr))
+    return getattr(lc, "period", None) is not None and np.isfinite(lc.period)
+
+
+def _lc_reason(lc) -> str:
+    return str(getattr(lc, "reason", "") or getattr(lc, "verdict", "") or "no reason given")
+
+
+def _pp(lc, name):
+    pp = getattr(lc, "peak_to_peak", None)
+    if not pp or name not in pp:
+        raise ReportError(f"limit-cycle prediction has no peak-to-peak {name}")
+    return pp[name]
+
+
+# ---------------------------------------------------------------------------------------
+# 2. The model
+# ---------------------------------------------------------------------------------------
+def _param_value(p) -> str:
+    """The value in the unit an engineer reads: small angles and rates in mdeg."""
+    vals = p.value if isinstance(p.value, tuple) else (p.value,)
+    unit, f = p.unit, 1.0
+    if unit in ("rad", "rad/s"):
+        small = all(abs(v) < 0.01 for v in vals)
+        unit, f = ("m" if small else "") + "deg" + unit[3:], MDEG if small else DEG
+    shown = ", ".join(num(v, digits=4, factor=f) for v in vals)
+    return shown + (f" {esc(pretty_unit(unit))}" if unit not in ("1", "") else "")
+
+
+def model(ctx) -> Section:
+    m = ctx.model
+    params = getattr(m, "params", None)
+    if not params:
+        raise ReportError("the model states no parameters")
+    rows = []
+    counts = {"published": 0, "assumed": 0, "calibrated": 0}
+    for name, p in params.items():
+        counts[p.provenance] = counts.get(p.provenance, 0) + 1
+        note = esc(getattr(p, "note", "") or getattr(p, "source", ""))
+        rows.append([esc(name.replace("_", " ")), _param_value(p), esc(p.coordinate),
+                     f"*{esc(p.provenance)}*" if p.provenance != "published" else "published",
+                     f"#text(size: 7.5pt)[{note}]"])
+    tab = table(["parameter", "value (SI)", "coordinate", "provenance", "source, reason or target"],
+                rows, caption="Parameters of the model, with units, coordinates and provenance.",
+                label="tab-params", align="(left, right, left, left, left)")
+    mg = m.margins()
+    if not mg.stable:
+        raise ReportError("the linear loop (friction removed) is unstable; no design is "
+                          "possible until it is stabilised")
+    mrows = [
+        ["rate loop (motor tachometer, PI)", _gm(mg.rate_gain_margin),
+         num(mg.rate_phase_margin, "deg"), num(mg.rate_crossover, "Hz")],
+        ["position loop (azimuth encoder, PI)", _gm(mg.position_gain_margin),
+         num(mg.position_phase_margin, "deg"), num(mg.position_crossover, "Hz")],
+    ]
+    mtab = table(["loop", "gain margin", "phase margin", "crossover"], mrows,
+                 caption="Stability margins of the linear loops (friction removed).",
+                 label="tab-margins")
+    nstates = m.plant.nstates
+    fr = m.friction
+    body = f"""
+The model is the azimuth axis of a wheel-and-track telescope as one continuous
+state-space system with {nstates} states: the structure in modal coordinates, the drives
+(motors, gearboxes with their stiffness, wheels and a local wheel compliance), a PI rate
+loop on the motor tachometers into whose command the dither is added, and a PI position
+loop on the azimuth encoder with rate feed-forward. The friction law reads the wheel rate.
+The simulator discretises the system exactly (zero-order hold) at the step
+{num(ctx.dt * 1e3, 'ms')}, the paper's eq. 4.
+
+Of its {len(params)} parameters, {counts.get('published', 0)} are published (the paper or
+GBT sources), {counts.get('assumed', 0)} assumed (with the reason) and
+{counts.get('calibrated', 0)} calibrated so that the reference simulator reproduces the
+paper's headline numbers (@tab-params). The total friction at the wheels is
+$T_c$ = {num(fr.Tc, 'N m', digits=4)} and $T_s$ = {num(fr.Ts, 'N m', digits=4)}, with the
+band $v_c$ = {_rate(fr.vc)} of wheel rate; one wheel rate is
+{num(getattr(m, 'wheel_ratio', float('nan')), digits=4)} times the azimuth rate.
+
+The linear loop is stable: every closed-loop pole lies in the left half-plane, the
+smallest damping ratio is {num(mg.min_damping, digits=3)} (@tab-margins).
+
+{mtab}
+
+{tab}
+"""
+    return Section("The model", body)
+
+
+def _gm(g) -> str:
+    if g is None or not np.isfinite(g):
+        return "∞ (no phase crossover)"
+    return f"{num(g, digits=3)} ({num(20 * math.log10(g), 'dB', digits=3)})"
+
+
+# ---------------------------------------------------------------------------------------
+# 3. Friction
+# ---------------------------------------------------------------------------------------
+def friction(ctx) -> Section:
+    figs = _figures()
+    fr = ctx.model.friction
+    stick = need("theory.stick (stick torque, eq. 5-7)", "eq. 5-7",
+                 lambda: __import__("theory.stick", fromlist=["x"]))
+    eqs = _stick_equations(stick)
+    pin_c, pin_s = getattr(ctx.model, "pinion_friction", (None, None))
+    body = f"""
+The friction law is the paper's eq. 1: constant Coulomb friction $T_c$ against the motion
+when the wheel rate exceeds the numerical zero $v_c$; inside the band the friction
+balances the applied torque $T_d$ up to the stiction $T_s = a T_c$ (eq. 3), and the
+wheels stick (@fig2). With rolling friction coefficient $mu$, wheel radius $r$ and normal
+force $F$, $T_c = mu r F$ (eq. 2). Per drive this model's friction at the pinion is
+{num(pin_c, 'N m', digits=4)} Coulomb and {num(pin_s, 'N m', digits=4)} stiction; the paper
+bounds it by {num(PAPER['friction_bound'], 'N m', digits=4)} (50,000 lb-in).
+
+{_fig('fig2', 'Friction torque against wheel rate, the law of eq. 1 (Fig. 2 of the paper), '
+      'for this model.')}
+
+*Stick torque (eq. 5-7).* The simulator advances the discrete plant (eq. 4) one step and
+asks whether the wheel rate would leave the band. If not, it applies the friction torque
+that makes the next wheel rate exactly zero. Left-multiplying eq. 4a by $C_d$ and setting
+$v(i+1) = 0$ gives, by sympy from theory/:
+
+{eqs}
+The divisor $C_d B_(d f)$ is a scalar (the paper's eq. 6 writes it as a matrix fraction).
+If $|T_d| > T_s$ the wheels break away and the friction is $-T_s "sgn" T_d$.
+"""
+    return Section("Friction", body, {"fig2": figs.fig2_friction(fr)})
+
+
+def _stick_equations(stick) -> str:
+    from reports.typstmath import typst_math
+
+    out = []
+    for fname, label in (("stick_torque", "eq-stick"), ("applied_torque", "eq-applied")):
+        fn = getattr(stick, fname, None)
+        if fn is None:
+            raise ReportError(f"theory.stick has no {fname}()")
+        out.append(equation(typst_math(fn()), label))
+    return "\n".join(out)
+
+
+# ---------------------------------------------------------------------------------------
+# 4. Without dither
+# ---------------------------------------------------------------------------------------
+def without_dither(ctx) -> Section:
+    figs = _figures()
+    res = ctx.run_off
+    off = _stats(res, ctx)
+    t0, t1 = ctx.window
+    pred = ctx.predictions
+    ex, df = pred["exact"], pred["df"]
+    sim_period = _simulated_period(res, ctx)
+    rows = [["simulated (reference)", num(sim_period, "s"), mdeg(off["pp_xel"]),
+             mdeg(off["pp_el"]), f"{100 * off['stuck']:.1f} %"]]
+    for name, lc in (("exact stick-slip orbit", ex), ("describing function", df)):
+        if _lc_exists(lc):
+            rows.append([name, num(lc.period, "s"), mdeg(_pp(lc, XEL)),
+                         mdeg(_pp(lc, EL)) if EL in (lc.peak_to_peak or {}) else "—",
+                         f"{100 * lc.stuck_fraction:.1f} %"
+                         if getattr(lc, "stuck_fraction", None) is not None else "—"])
+        else:
+            rows.append([name, "no cycle", "—", "—", esc(_lc_reason(lc))])
+    tab = table(["", "period", "p-p cross-elevation", "p-p elevation", "stuck"], rows,
+                caption=f"The limit cycle at {_rate(ctx.rate)} without dither: predicted "
+                        f"and simulated (simulation over {t0:g}-{t1:g} s).",
+                label="tab-lc")
+    fig_lc = figs.fig_limit_cycle(res, peak_to_peak=getattr(ex, "peak_to_peak", None),
+                                  period=getattr(ex, "period", None), t0=t0, t1=t1,
+                                  label="exact")
+    body = f"""
+Tracking at {_rate(ctx.rate)} from rest without dither, the drives wind up against the
+stiction, the wheels break away, slip, and stick again (@fig4, @fig5). Over
+{t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck']:.0f} % of the time, the
+peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} (paper: 1.4 mdeg) and the
+maximum elevation error {mdeg(off['max_el'])} (paper: 0.19 mdeg).
+
+{_fig('fig4', f'Tracking at {_rate(ctx.rate)} without dither (Fig. 4 of the paper): a) '
+      'cross-elevation pointing error, b) pinion torque.')}
+
+{_fig('fig5', 'Tracking without dither (Fig. 5 of the paper): a) pinion angle, b) pinion rate.')}
+
+The stick-slip cycle is predicted without simulation in two ways (@tab-lc, @fig-lc). The
+exact method finds the periodic orbit of the piecewise-linear system by shooting on the
+return map between stick events (matrix exponentials, no time stepping). The describing
+function treats the friction as a relay with the tracking rate as a bias; it ignores
+stiction and the stuck phases, so its error is shown as it is.
+
+{tab}
+
+{_fig('fig-lc', 'Simulated limit cycle over the last five seconds, with the peak-to-peak '
+      'band and period of the exact prediction.')}
+"""
+    return Section("Without dither", body, {"fig4": figs.fig4_no_dither(res),
+                                             "fig5": figs.fig5_pinion_motion(res),
+                                             "fig-lc": fig_lc})
+
+
+def _simulated_period(res, ctx):
+    """Mean time between breakaways (stuck -> moving) over the window, s."""
+    t0, t1 = ctx.window
+    t = np.asarray(res.t)
+    s = np.asarray(res.stuck, dtype=bool)
+    m = (t >= t0 - 10.0) & (t <= t1)
+    tt, ss = t[m], s[m]
+    starts = tt[1:][ss[:-1] & ~ss[1:]]
+    if starts.size < 2:
+        raise ReportError("the simulation without dither shows fewer than two breakaways in "
+                          "its last 15 s; no period can be measured")
+    return float(np.mean(np.diff(starts)))
+
+
+# ---------------------------------------------------------------------------------------
+# 5. Theory
+# ---------------------------------------------------------------------------------------
+def theory(ctx) -> Section:
+    from reports.typstmath import typst_math
+
+    figs = _figures()
+    si = need("theory.smooth_image", "the theory",
+              lambda: __import__("theory.smooth_image", fromlist=["x"]))
+    li = need("theory.linearisation", "the theory",
+              lambda: __import__("theory.linearisation", fromlist=["x"]))
+    import sympy as sp
+
+    that = sp.Symbol("That")
+    parts = []
+    for wf in si.WAVEFORMS:
+        img = si.smooth_image(wf)
+        g = li.linear_gain(wf)
+        parts.append(f"*{wf.capitalize()} dither*"
+                     + (" (amplitude $d_0$ is the standard deviation)" if wf == "gaussian"
+                        else "") + ":\n"
+                     + equation(typst_math(sp.Eq(that, img, evaluate=False)), f"eq-si-{wf}")
+                     + "with slope at $v = 0$ "
+                     + f"$ lr(frac(dif hat(T), dif v) |)_(v = 0) = {typst_math(g)} $.\n")
+    b5 = float(li.linear_band("sine", 0.05))
+    b10 = float(li.linear_band("sine", 0.10))
+    avg = need("theory averaged system (eq. 15)", "the theory",
+               lambda: __import__("theory.averaged", fromlist=["x"]))
+    eq15 = "\n".join(equation(typst_math(e)) for e in avg.averaged_system())
+    time_avg = typst_math(si.sine_by_time_average().args[0][0])
+    body = f"""
+With a dither $w(t)$ added to the slow wheel rate $v$ the friction is
+$T = -T_c op("sgn")(v + w)$ (eq. 11). Averaged over one dither period it becomes the
+*smooth image* $hat(T)(v)$ (eq. 10-12; the paper's eq. 12 writes the average as
+$1/T_c integral_(t_0)^(t_0+T_c)$, a typo for $1/t_0 integral_t^(t+t_0)$). Since a
+period average depends only on how often $w$ takes each value, the smooth image is the
+friction averaged over the dither's amplitude distribution (Zames and Shneydor, 1976).
+The expressions below are derived by sympy in theory/ and printed from it; for the sine
+the time average and the amplitude-distribution average are proved equal, giving
+${time_avg}$ for $|v| < d_0$.
+
+{"".join(parts)}
+
+The sine's linearisation $hat(T) approx -2 T_c v \\/ (pi d_0)$ (eq. 13) is within 5 % of
+the smooth image for $|v| < {b5:.4f} d_0$ and within 10 % for $|v| < {b10:.4f} d_0$ (the
+paper: "good for $v < 0.5 d_0$"). The square wave's image is zero inside the band: a
+square dither leaves a dead zone, not a viscous slope, which is why it is not the choice
+for smoothing the motion.
+
+{_fig('fig7', 'Smooth image of dry friction under dither (Fig. 7 of the paper), for the '
+      'four waveforms, with the linearisation of the sine (dashed) and its 10 % band.')}
+
+*Averaged system (eq. 15).* Replacing the friction by its linearised smooth image makes
+the loop linear in the slow rate, with the friction input folded into the rate input:
+
+{eq15}
+(the paper's $B_n$ in eq. 15b is the friction input matrix $B_f$.) The toolkit builds
+this system numerically for the design of section 6.
+"""
+    fig7 = figs.fig7_smooth_image(tuple(si.WAVEFORMS), band=b10)
+    return Section("Theory", body, {"fig7": fig7})
+
+
+# ---------------------------------------------------------------------------------------
+# 6. Dither design
+# ---------------------------------------------------------------------------------------
+def dither_design(ctx) -> Section:
+    figs = _figures()
+    d = ctx.design
+    cons = getattr(d, "constraints", None)
+    if not cons:
+        raise ReportError("the dither design states no constraints")
+    rows = []
+    for c in cons:
+        rows.append([esc(getattr(c, "name", str(c))), esc(_cval(c, "value")),
+                     esc(_cval(c, "limit")), "yes" if getattr(c, "satisfied", True) else "*no*",
+                     f"#text(size: 7.5pt)[{esc(getattr(c, 'note', '') or '')}]"])
+    ctab = table(["constraint", "value", "bound", "met", "meaning"], rows,
+                 caption="The constraints that bound the choice of the dither, at the chosen "
+                         "point.", label="tab-constraints",
+                 align="(left, right, right, center, left)")
+    chart = ctx.chart
+    val = ctx.validation
+    fig_chart = figs.fig_design_chart(chart.amplitudes, chart.frequencies, chart.error,
+                                      chosen=(d.amplitude, d.frequency),
+                                      feasible=getattr(chart, "feasible", None))
+    fig8 = figs.fig8_amplitude_sweep(val.amplitudes, val.simulated, predicted=val.predicted,
+                                     chosen=d.amplitude)
+    t0, t1 = ctx.window
+    body = f"""
+The dither is chosen from linear analysis, without a simulation sweep: the friction is
+replaced by its smooth image at the wheel's own dither amplitude (the commanded dither
+passes through the rate loop and drives before it reaches the wheels), and the pointing
+error is predicted from the averaged system and the dither's leakage through the linear
+loop. The chosen dither is *{esc(d.waveform)}, {_amp(d.amplitude)} at
+{num(d.frequency, 'Hz')}*; @tab-constraints lists what bounds it.
+
+{ctab}
+
+{_fig('fig-chart', 'Design chart: predicted maximum cross-elevation error over commanded '
+      'amplitude and frequency, from linear analysis; hatched where a constraint fails; the '
+      'star is the chosen dither.')}
+
+The paper chose its amplitude from a sweep of simulations (its Fig. 8); @fig8 repeats that
+sweep with the reference simulator and draws the prediction on it.
+
+{_fig('fig8', f'Maximum cross-elevation error over {t0:g}-{t1:g} s against commanded dither '
+      'amplitude (Fig. 8 of the paper): simulated sweep and prediction.')}
+
+{_fig('fig6', 'Pinion torque with the chosen dither (Fig. 6 of the paper): a) the run, '
+      'b) its last 0.2 s.')}
+
+{_fig('fig9', 'Tracking with the chosen dither (Fig. 9 of the paper): a) cross-elevation '
+      'error, b) pinion angle.')}
+
+{_fig('fig10', f'Elevation and cross-elevation errors over {t0:g}-{t1:g} s without and with '
+      'the chosen dither (Fig. 10 of the paper).')}
+"""
+    return Section("Dither design", body, {
+        "fig-chart": fig_chart, "fig8": fig8,
+        "fig6": figs.fig6_dither_torque(ctx.run_on),
+        "fig9": figs.fig9_with_dither(ctx.run_on),
+        "fig10": figs.fig10_window(ctx.run_off, ctx.run_on, t0=t0, t1=t1)})
+
+
+def _cval(c, attr) -> str:
+    v = getattr(c, attr, None)
+    if v is None:
+        return "—"
+    unit = getattr(c, "unit", "")
+    if isinstance(v, float | int | np.floating):
+        return f"{v:.4g} {unit}".strip()
+    return str(v)
+
+
+# ---------------------------------------------------------------------------------------
+# 7. Validation
+# ---------------------------------------------------------------------------------------
+def validation(ctx) -> Section:
+    figs = _figures()
+    d = ctx.design
+    on, off = _stats(ctx.run_on, ctx), _stats(ctx.run_off, ctx)
+    ex = ctx.predictions["exact"]
+    df = ctx.predictions["df"]
+    names, pred, sim, rows = [], [], [], []
+
+    def add(name, p, s, unit="mdeg", factor=MDEG):
+        err = (p - s) / s
+        rows.append([esc(name), num(p, unit, factor=factor, what=f"predicted {name}"),
+                     num(s, unit, factor=factor, what=f"simulated {name}"),
+                     f"{100 * err:+.1f} %".replace("-", "−")])
+        if unit == "mdeg":
+            names.append(name)
+            pred.append(p)
+            sim.append(s)
+
+    if _lc_exists(ex):
+        add("limit cycle p-p cross-elevation (exact)", _pp(ex, XEL), off["pp_xel"])
+        add("limit cycle period (exact)", ex.period, _simulated_period(ctx.run_off, ctx),
+            "s", 1.0)
+    if _lc_exists(df):
+        add("limit cycle p-p cross-elevation (DF)", _pp(df, XEL), off["pp_xel"])
+        add("limit cycle period (DF)", df.period, _simulated_period(ctx.run_off, ctx), "s", 1.0)
+    for attr, key, label in (("predicted_max_xel", "max_xel", "max cross-elevation, dither"),
+                             ("predicted_max_el", "max_el", "max elevation, dither")):
+        p = _predicted(d, attr)
+        if p is not None:
+            add(label, p, on[key])
+    if not rows:
+        raise ReportError("no prediction to compare with the simulation")
+    tab = table(["quantity", "predicted", "simulated", "error"], rows,
+                caption="Every prediction of this document against the reference simulator.",
+                label="tab-validation")
+    rob = ctx.robustness
+    rsum = rob.summary()
+    qf = rob.quenched_fraction
+    rob_text = (
+        f"Over {rob.n} random cases (rate {_rate(0.06 * MDEG)}-{_rate(0.4 * MDEG)}, "
+        f"$mu$ 0.0012-0.002, $a$ 1.2-1.3, $v_c$ ±50 %), {rob.n_cycling} limit-cycle without "
+        "dither; the chosen dither quenches "
+        + (f"{rsum['n_quenched']} of them ({100 * qf:.0f} %)" if qf is not None else
+           "— (no case limit-cycles)")
+        + f". The worst maximum cross-elevation error with the dither is "
+        f"{mdeg(rob.worst_max_xel)}, the worst elevation error {mdeg(rob.worst_max_el)}.")
+    fig_pv = figs.fig_prediction_vs_simulation(names, pred, sim) if names else None
+    body = f"""
+@tab-validation sets every prediction of the linear and stick-slip analyses beside the
+reference simulation at the same conditions; the error is (predicted − simulated) /
+simulated.
+
+{tab}
+
+{_fig('fig-pv', 'Predicted against simulated pointing errors.') if fig_pv else ''}
+
+*Robustness over friction uncertainty.* The friction is known only within the paper's
+ranges. {rob_text} A case counts as limit-cycling when its wheels are stuck more than
+{100 * rob.criteria['max_stuck_fraction']:.0f} % of the window without dither, and as
+quenched when with the dither they are stuck at most that long and the peak-to-peak
+cross-elevation error is at most {rob.criteria['max_pp_ratio']:g} times the undithered one.
+"""
+    return Section("Validation", body, {"fig-pv": fig_pv} if fig_pv else {})
+
+
+def _predicted(d, attr):
+    v = getattr(d, attr, None)
+    if v is None:
+        errs = getattr(d, "predicted", None) or getattr(d, "predicted_errors", None)
+        if isinstance(errs, dict):
+            v = errs.get(attr.replace("predicted_", ""))
+    return v
+
+
+# ---------------------------------------------------------------------------------------
+# 8. Errata, assumptions, reproducibility
+# ---------------------------------------------------------------------------------------
+ERRATA = [
+    ("eq. 5-7", "the band test reads $|v(i+1)| <= v$; it means $<= v_c$."),
+    ("eq. 6", "divides by the scalar $C_d B_(d f)$; the paper prints it as a matrix fraction."),
+    ("eq. 12", "the average is over one dither period, $1/t_0 integral_t^(t+t_0)$; the "
+               "paper writes $1/T_c integral_(t_0)^(t_0+T_c)$."),
+    ("eq. 14", "$v = k_r r$: the slow wheel rate is proportional to the commanded rate."),
+    ("eq. 15b", "$B_n$ is $B_f$, the friction input matrix."),
+    ("section III", "the pointing “(-VW)” due to the input $r$ is $y_(a r)$; “rndeg” is mdeg; "
+                    "“gee-synchronous” is geosynchronous."),
+    ("units", "the paper gives no coordinates. Here $v$, $v_c$ = 0.67 mdeg/s and $T_c$ are "
+              "wheel quantities; the dither amplitude is an azimuth rate command. Read as an "
+              "azimuth rate, $v_c$ would exceed the 0.3 mdeg/s tracking rate and no limit "
+              "cycle would appear."),
+]
+
+
+def reproducibility(ctx) -> Section:
+    m = ctx.model
+    assumed = [(k, p) for k, p in m.params.items() if p.provenance in ("assumed", "calibrated")]
+    arows = [[esc(k.replace("_", " ")), esc(p.provenance),
+              f"#text(size: 8pt)[{esc(getattr(p, 'note', ''))}]"] for k, p in assumed]
+    atab = table(["parameter", "provenance", "reason or target"], arows,
+                 caption="Parameters not published for the GBT, with the reason for each.",
+                 label="tab-assumed", align="(left, left, left)") if arows else ""
+    errata = "\n".join(f"- *{esc(where)}*: {what}" for where, what in ERRATA)
+    cfg = ctx.config_path
+    sha = file_sha256(cfg)
+    commit = git_commit()
+    import datetime as _dt
+
+    rows = [
+        ["toolkit version", esc(code_identity())],
+        ["git commit", esc(commit) if commit else "not in a git checkout"],
+        ["parameter file", esc(str(cfg.name) if cfg else "—")],
+        ["parameter file SHA-256", f"#text(size: 7.5pt)[{esc(sha) if sha else '—'}]"],
+        ["date", esc(_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC"))],
+        ["simulation", f"step {num(ctx.dt * 1e3, 'ms')}, duration {num(ctx.duration, 's')}, "
+                       f"statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s"],
+        ["rebuild with", f"`{ctx.opts.command}`"],
+    ]
+    rtab = table(["", ""], rows, caption="How this document was made.", label="tab-repro",
+                 align="(left, left)")
+    body = f"""
+*Errata of the paper* and how the toolkit reads them:
+
+{errata}
+
+*Assumptions.* Beyond the parameters in @tab-assumed: the structure has no significant
+dynamics above 10 Hz (the paper); the friction of all wheels is lumped into one law at
+the wheel rate; the dither is added to the rate command of every drive alike; the
+simulations start from rest on the commanded angle.
+
+{atab}
+
+*Reproducibility.* Every number in this document was computed by the build that wrote
+it; the simulations are cached on disk by a hash of their inputs and of the code.
+
+{rtab}
+"""
+    return Section("Errata, assumptions and reproducibility", body)

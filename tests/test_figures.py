@@ -1,0 +1,134 @@
+"""The paper's figures drawn from the GBT model: each a Figure with labelled axes in units."""
+
+from __future__ import annotations
+
+import re
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from toolkit import figures as F
+from toolkit.dither import Dither
+from toolkit.telescope import gbt
+from toolkit.units import DEG, MDEG
+
+UNIT = re.compile(r"\((mdeg|mdeg/s|deg/s|deg|N m|s|Hz|1)\)")
+
+
+@pytest.fixture(scope="module")
+def runs():
+    """Short runs (4 s at 1 ms) of the GBT model at 0.3 mdeg/s, without and with dither."""
+    m = gbt()
+    off = m.track(0.3 * MDEG, duration=4.0, dt=1e-3)
+    on = m.track(0.3 * MDEG, dither=Dither(0.18 * DEG, 30.0, ramp=0.5), duration=4.0, dt=1e-3)
+    return m, off, on
+
+
+def _labelled(fig: Figure, xunits: set[str], yunits: set[str]) -> None:
+    """Every axes of ``fig`` with data has x and y labels carrying one of the units."""
+    assert isinstance(fig, Figure)
+    axes = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    assert axes
+    for ax in axes:
+        if not (ax.lines or ax.collections):
+            continue
+        y = ax.get_ylabel()
+        assert UNIT.search(y) and UNIT.search(y).group(1) in yunits, y
+        shares_x = ax.get_shared_x_axes().get_siblings(ax)
+        x_labels = [a.get_xlabel() for a in shares_x if a.get_xlabel()]
+        assert x_labels, "no x label on the axes or its shared siblings"
+        assert any(UNIT.search(x) and UNIT.search(x).group(1) in xunits for x in x_labels), \
+            x_labels
+
+
+def test_fig2_friction_law(runs):
+    m, _, _ = runs
+    fig = F.fig2_friction(m.friction)
+    _labelled(fig, {"mdeg/s"}, {"N m"})
+    ax = fig.axes[0]
+    # the sliding branch sits at -Tc (friction opposes motion), the stuck range reaches Ts
+    ys = np.concatenate([ln.get_ydata() for ln in ax.lines if len(ln.get_ydata()) > 2])
+    assert np.isclose(ys.min(), -m.friction.Tc) and np.isclose(ys.max(), m.friction.Tc)
+    assert ax.get_ylim()[1] > m.friction.Ts
+
+
+def test_fig4_and_fig5_without_dither(runs):
+    _, off, _ = runs
+    fig4 = F.fig4_no_dither(off)
+    _labelled(fig4, {"s"}, {"mdeg", "N m"})
+    assert "cross-elevation" in fig4.axes[0].get_ylabel()
+    assert "torque" in fig4.axes[1].get_ylabel()
+    # the plotted curve is the simulated error in mdeg, not in rad
+    line = fig4.axes[0].lines[0]
+    assert np.allclose(line.get_ydata(), off["cross_elevation_error"] / MDEG)
+    fig5 = F.fig5_pinion_motion(off)
+    _labelled(fig5, {"s"}, {"mdeg", "deg", "mdeg/s", "deg/s"})
+    assert "angle" in fig5.axes[0].get_ylabel() and "rate" in fig5.axes[1].get_ylabel()
+
+
+def test_fig6_fig9_fig10_with_dither(runs):
+    _, off, on = runs
+    _labelled(F.fig6_dither_torque(on, zoom=0.2), {"s"}, {"N m"})
+    _labelled(F.fig9_with_dither(on), {"s"}, {"mdeg", "deg"})
+    fig10 = F.fig10_window(off, on, t0=3.0, t1=4.0)
+    _labelled(fig10, {"s"}, {"mdeg"})
+    for ax in fig10.axes:
+        assert len(ax.lines) == 2  # without and with dither
+        for ln in ax.lines:
+            assert ln.get_xdata().min() >= 3.0 and ln.get_xdata().max() <= 4.0
+    with pytest.raises(ValueError, match="t1 > t0"):
+        F.fig10_window(off, on, t0=4.0, t1=3.0)
+
+
+def test_fig7_smooth_image():
+    fig = F.fig7_smooth_image(("sine", "triangle", "square", "gaussian"), band=0.7)
+    _labelled(fig, {"1"}, {"1"})
+    ax = fig.axes[0]
+    sine = [ln for ln in ax.lines if "sine dither" in ln.get_label()][0]
+    x, y = sine.get_xdata(), sine.get_ydata()
+    i = np.argmin(np.abs(x - 0.5))
+    # eq. 12 with Tc = 1 at v = d0/2: -(2/pi) asin(1/2) = -1/3
+    assert np.isclose(y[i], -(2 / np.pi) * np.arcsin(x[i]), rtol=1e-12)
+
+
+def test_fig8_sweep_and_design_chart():
+    a = np.linspace(0.05, 0.3, 6) * DEG
+    sim = np.array([0.5, 0.2, 0.08, 0.07, 0.09, 0.12]) * MDEG
+    fig = F.fig8_amplitude_sweep(a, sim, predicted=sim * 1.2, chosen=0.18 * DEG)
+    _labelled(fig, {"deg/s"}, {"mdeg"})
+    with pytest.raises(ValueError, match="one length"):
+        F.fig8_amplitude_sweep(a, sim[:-1])
+    f = np.array([10.0, 20.0, 30.0, 40.0])
+    err = np.outer(f / 30.0, sim)
+    chart = F.fig_design_chart(a, f, err, chosen=(0.18 * DEG, 30.0),
+                               feasible=err < 0.3 * MDEG)
+    _labelled(chart, {"deg/s"}, {"Hz"})
+    with pytest.raises(ValueError, match="shape"):
+        F.fig_design_chart(a, f, err.T)
+
+
+def test_limit_cycle_and_parity_figures(runs):
+    _, off, _ = runs
+    fig = F.fig_limit_cycle(off, peak_to_peak={"cross_elevation_error": 1e-5}, period=1.0,
+                            t0=2.0, t1=4.0)
+    _labelled(fig, {"s"}, {"mdeg"})
+    fig = F.fig_prediction_vs_simulation(["a", "b"], [1e-5, 2e-5], [1.1e-5, 1.5e-5])
+    _labelled(fig, {"mdeg"}, {"mdeg"})
+    with pytest.raises(ValueError, match="> 0"):
+        F.fig_prediction_vs_simulation(["a"], [0.0], [1.0])
+
+
+def test_missing_signal_is_named(runs):
+    class Bare:
+        t = np.arange(3.0)
+
+        def __getitem__(self, name):
+            raise KeyError(name)
+
+    with pytest.raises(ValueError, match="cross_elevation_error"):
+        F.fig4_no_dither(Bare())

@@ -1,0 +1,143 @@
+"""`make report`: a quick build in a temporary folder, its contents, and failed builds."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import unicodedata
+from pathlib import Path
+
+import pypdf
+import pytest
+
+from reports import build as rb
+from reports.build import SECTION_TITLES, Options, ReportError, Section, build
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: Sections still allowed to be missing while the pieces they need are being written.
+#: Empty once every piece exists: then the default (strict) build is what is tested.
+ALLOW_MISSING = True
+
+
+def _text(pdf: Path) -> str:
+    reader = pypdf.PdfReader(pdf)
+    text = "\n".join(p.extract_text() for p in reader.pages)
+    return unicodedata.normalize("NFKC", text)
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    result = build(Options(out=out, quick=True, allow_missing=ALLOW_MISSING),
+                   progress=lambda s: None)
+    return result, _text(result.path)
+
+
+def test_quick_build_writes_a_pdf_with_every_section(quick):
+    result, text = quick
+    assert result.path.name == "dither-design.pdf" and result.path.stat().st_size > 10_000
+    for i, title in enumerate(SECTION_TITLES, start=1):
+        assert f"{i} {title}" in text, title
+    if not ALLOW_MISSING:
+        assert not result.missing
+        assert "Not yet available" not in text and "INCOMPLETE" not in text
+    else:  # a partial document says so on its first page
+        assert not result.missing or "Incomplete document" in text
+
+
+def test_no_temporary_files_are_left(quick):
+    result, _ = quick
+    leftovers = [p.name for p in result.path.parent.iterdir()
+                 if p.name.startswith(".build-") or p.suffix == ".tmp"]
+    assert leftovers == []
+
+
+def test_reproducibility_facts_are_printed(quick):
+    _, text = quick
+    assert "toolkit version" in text and "parameter file SHA-256" in text
+    assert "rebuild with" in text and "python -m reports.build" in text
+    sha = rb.file_sha256(ROOT / "toolkit" / "data" / "gbt.toml")
+    # the hash may be broken across lines by the table cell; compare without whitespace
+    assert sha in "".join(text.split())
+
+
+def test_model_section_prints_parameters_with_provenance(quick):
+    result, text = quick
+    if any(m.startswith("section 2 ") for m in result.missing):
+        pytest.skip("the model is not available yet")
+    assert "moving mass" in text and "published" in text and "assumed" in text
+    assert "Stability margins" in text
+
+
+def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):
+    good = (ROOT / "toolkit" / "data" / "gbt.toml").read_text()
+    bad = tmp_path / "bad.toml"
+    bad.write_text(good.replace("value = 7.7e6", "value = -7.7e6", 1))
+    assert bad.read_text() != good
+    out = tmp_path / "out"
+    out.mkdir()
+    stale = out / "dither-design.pdf"
+    stale.write_bytes(b"%PDF-1.7 an older build")
+    proc = subprocess.run([sys.executable, "-m", "reports.build", "--config", str(bad),
+                           "--out", str(out), "--quick"], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 1
+    assert "report build FAILED" in proc.stderr and "moving_mass" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert not stale.exists()  # the older document is gone, not left looking current
+    assert not list(out.glob("*.pdf"))
+
+
+def test_bad_command_line_is_refused(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "reports.build", "--rate", "0.3 parsec",
+                           "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 2 and "--rate" in proc.stderr
+
+
+def _only(section_fn, title="Summary"):
+    return lambda: [("1", title, section_fn)]
+
+
+def test_failed_typesetting_leaves_no_pdf(tmp_path, monkeypatch):
+    monkeypatch.setattr(rb, "_sections", _only(
+        lambda ctx: Section("Summary", "#this-function-does-not-exist()")))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "dither-design.pdf").write_bytes(b"%PDF-1.7 an older build")
+    with pytest.raises(ReportError, match="typesetting failed.*unknown variable"):
+        build(Options(out=out, quick=True), progress=lambda s: None)
+    assert not (out / "dither-design.pdf").exists()
+    assert (out / "dither-design.failed.typ").exists()  # the source, to find the fault
+
+
+def test_a_failing_section_fails_the_strict_build(tmp_path, monkeypatch):
+    def broken(ctx):
+        raise ReportError("the number of the day is missing")
+
+    monkeypatch.setattr(rb, "_sections", _only(broken))
+    with pytest.raises(ReportError, match=r"section 1 \(Summary\): the number of the day"):
+        build(Options(out=tmp_path, quick=True), progress=lambda s: None)
+    assert not (tmp_path / "dither-design.pdf").exists()
+
+
+def test_an_exception_inside_a_section_is_reported_with_its_place(tmp_path, monkeypatch):
+    def broken(ctx):
+        return {}["no such result"]
+
+    monkeypatch.setattr(rb, "_sections", _only(broken))
+    with pytest.raises(ReportError, match=r"section 1 \(Summary\): KeyError.*test_report_build"):
+        build(Options(out=tmp_path, quick=True), progress=lambda s: None)
+    assert not (tmp_path / "dither-design.pdf").exists()
+
+
+def test_numbers_never_print_nan():
+    with pytest.raises(ReportError, match="not finite"):
+        rb.num(float("nan"), "mdeg", what="the error")
+    with pytest.raises(ReportError, match="missing"):
+        rb.num(None, "mdeg", what="the error")
+    assert rb.num(0.18 * rb.DEG, "deg/s", factor=rb.DEG) == "0.18 deg/s"
+    assert rb.fmt(51785.58, 4) == "51786"
+    assert rb.fmt(-0.0123, 3) == "−0.0123"
+    assert rb.fmt(4.0e7, 3) == "4 × 10#super[7]"

@@ -1,0 +1,517 @@
+"""The paper's figures, drawn from the toolkit's models and results.
+
+One function per figure of Gawronski and Parvin (1997), named after it, plus the figures
+the design document adds (the design chart, the predicted limit cycle against the
+simulated one, predictions against simulation). Each returns a
+:class:`matplotlib.figure.Figure` (created without pyplot, so no global state and no
+display is touched) with labelled axes in the units servo engineers quote: mdeg for
+pointing errors and angles, mdeg/s or deg/s for rates, N m for torques, s for time.
+
+The functions read simulation results by output name (``result["cross_elevation_error"]``
+or ``result.friction``), so they work with any :class:`toolkit.simulate.SimulationResult`
+whose plant has the named outputs of the GBT model (``toolkit.telescope``).
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997: Fig. 2 (friction law, eq. 1), Fig. 4-5 (tracking at 0.3 mdeg/s
+   without dither), Fig. 6 (pinion torque with dither), Fig. 7 (smooth image, eq. 12,
+   and its linearisation, eq. 13), Fig. 8 (cross-elevation error against dither
+   amplitude), Fig. 9 (tracking with the chosen dither), Fig. 10 (errors over 35-40 s).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from toolkit import _validate as check
+from toolkit.units import DEG, MDEG
+
+#: width of a figure in the design document, inches (the text width of an A4 page)
+WIDTH = 6.3
+
+_NO = "#b2182b"  # without dither
+_YES = "#2166ac"  # with dither
+_PRED = "#1b7837"  # predictions
+
+
+def _figure(rows: int = 1, cols: int = 1, height: float = 2.3, sharex: bool = True):
+    fig = Figure(figsize=(WIDTH, height * rows), layout="constrained")
+    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
+    for ax in axes.flat:
+        ax.grid(True, lw=0.4, alpha=0.5)
+    return fig, axes
+
+
+def _signal(result, name: str) -> np.ndarray:
+    """An output or recorded signal of a simulation result, by name."""
+    for get in (lambda: result[name], lambda: getattr(result, name),
+                lambda: result.outputs[name]):
+        try:
+            value = get()
+        except (KeyError, AttributeError, TypeError, IndexError):
+            continue
+        if value is not None:
+            return np.asarray(value, dtype=float)
+    raise ValueError(f"result has no signal named {name!r}; the figure needs a simulation "
+                     f"of a plant with an output {name!r}")
+
+
+def _time(result) -> np.ndarray:
+    t = getattr(result, "t", None)
+    if t is None:
+        raise ValueError("result has no time vector t; pass a simulation result")
+    return np.asarray(t, dtype=float)
+
+
+def _angle_unit(values) -> tuple[float, str]:
+    """mdeg for small angles, deg once they exceed 10 deg."""
+    peak = float(np.max(np.abs(values))) if np.size(values) else 0.0
+    return (DEG, "deg") if peak > 10.0 * DEG else (MDEG, "mdeg")
+
+
+def _rate_unit(values) -> tuple[float, str]:
+    """mdeg/s for small rates, deg/s once they exceed 0.1 deg/s."""
+    peak = float(np.max(np.abs(values))) if np.size(values) else 0.0
+    return (DEG, "deg/s") if peak > 0.1 * DEG else (MDEG, "mdeg/s")
+
+
+def _window(t, t0, t1):
+    t0 = t[0] if t0 is None else t0
+    t1 = t[-1] if t1 is None else t1
+    if not t1 > t0:
+        raise ValueError(f"the time window must have t1 > t0, got t0={t0!r}, t1={t1!r}")
+    return (t >= t0) & (t <= t1)
+
+
+def _panel_letter(ax, letter: str) -> None:
+    ax.text(0.005, 0.97, f"{letter})", transform=ax.transAxes, va="top", ha="left",
+            fontsize=9, fontweight="bold")
+
+
+def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wheel") -> Figure:
+    """Fig. 2: friction torque against rate, the law of eq. 1a-1b.
+
+    Parameters
+    ----------
+    friction : toolkit.karnopp.Karnopp
+        The law (``Tc``, ``Ts`` in N m, ``vc`` in rad/s).
+    v_max : float, optional
+        Largest rate shown, rad/s; default 4 vc.
+    coordinate : str
+        Name of the rate's coordinate for the axis label (the GBT model's law reads the
+        wheel rate).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Sliding branches ``-Tc sgn v`` outside the band ``|v| <= vc``; inside it the
+        friction balances the applied torque up to the stiction ``Ts`` (drawn as the
+        range it may take).
+    """
+    Tc, Ts, vc = float(friction.Tc), float(friction.Ts), float(friction.vc)
+    v_max = 4.0 * vc if v_max is None else check.positive("v_max", v_max)
+    if v_max <= vc:
+        raise ValueError(f"v_max must exceed the band vc = {vc:g} rad/s, got {v_max!r}")
+    fig, axes = _figure(height=2.8)
+    ax = axes[0, 0]
+    v = np.linspace(vc, v_max, 50)
+    u = MDEG
+    ax.plot(v / u, -Tc * np.ones_like(v), color="k", lw=1.6, label=r"sliding: $-T_c$ sgn $v$")
+    ax.plot(-v / u, Tc * np.ones_like(v), color="k", lw=1.6)
+    ax.fill_between([-vc / u, vc / u], -Ts, Ts, color="0.85",
+                    label=r"$|v| \leq v_c$: $T = -\min(|T_d|, T_s)$ sgn $T_d$")
+    ax.plot([0, 0], [-Ts, Ts], color="k", lw=1.6)
+    ax.axhline(0, color="0.4", lw=0.6)
+    for level, name in ((Tc, "T_c"), (Ts, "T_s")):
+        ax.axhline(level, color="0.5", lw=0.6, ls=":")
+        ax.axhline(-level, color="0.5", lw=0.6, ls=":")
+        ax.annotate(rf"$\pm {name}$ = {level:,.0f} N m", (v_max / u, level), ha="right",
+                    va="bottom", fontsize=8)
+    ax.set_xlabel(f"{coordinate} rate v (mdeg/s)")
+    ax.set_ylabel("friction torque T (N m)")
+    ax.set_ylim(-1.35 * Ts, 1.35 * Ts)
+    ax.legend(loc="lower left", fontsize=8, framealpha=0.9)
+    return fig
+
+
+def fig4_no_dither(result, *, title: str | None = None) -> Figure:
+    """Fig. 4: (a) cross-elevation pointing error and (b) pinion torque, without dither.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A tracking run with outputs ``cross_elevation_error`` (rad) and ``pinion_torque``
+        (N m).
+    title : str, optional
+        Figure title.
+    """
+    t = _time(result)
+    fig, axes = _figure(2, 1)
+    xel = _signal(result, "cross_elevation_error")
+    axes[0, 0].plot(t, xel / MDEG, color=_NO, lw=0.8)
+    axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
+    axes[1, 0].plot(t, _signal(result, "pinion_torque"), color=_NO, lw=0.8)
+    axes[1, 0].set_ylabel("pinion torque (N m)")
+    axes[1, 0].set_xlabel("time (s)")
+    _panel_letter(axes[0, 0], "a")
+    _panel_letter(axes[1, 0], "b")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def fig5_pinion_motion(result, *, title: str | None = None) -> Figure:
+    """Fig. 5: (a) pinion angle and (b) pinion rate, without dither.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A tracking run with outputs ``pinion_angle`` (rad) and ``pinion_rate`` (rad/s).
+        The angle is shown relative to its start.
+    """
+    t = _time(result)
+    fig, axes = _figure(2, 1)
+    ang = _signal(result, "pinion_angle")
+    ang = ang - ang[0]
+    fa, ua = _angle_unit(ang)
+    axes[0, 0].plot(t, ang / fa, color=_NO, lw=0.9)
+    axes[0, 0].set_ylabel(f"pinion angle,\nfrom start ({ua})")
+    rate = _signal(result, "pinion_rate")
+    fr, ur = _rate_unit(rate)
+    axes[1, 0].plot(t, rate / fr, color=_NO, lw=0.8)
+    axes[1, 0].set_ylabel(f"pinion rate ({ur})")
+    axes[1, 0].set_xlabel("time (s)")
+    _panel_letter(axes[0, 0], "a")
+    _panel_letter(axes[1, 0], "b")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def fig6_dither_torque(result, *, zoom: float = 0.2, title: str | None = None) -> Figure:
+    """Fig. 6: pinion torque with dither, (a) the whole run and (b) a zoom on its end.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A tracking run with dither, with output ``pinion_torque`` (N m).
+    zoom : float
+        Length of the zoomed window at the end of the run, s (0.2 s shows six periods
+        of a 30 Hz dither).
+    """
+    zoom = check.positive("zoom", zoom)
+    t = _time(result)
+    tq = _signal(result, "pinion_torque")
+    fig, axes = _figure(2, 1, sharex=False)
+    axes[0, 0].plot(t, tq, color=_YES, lw=0.4)
+    axes[0, 0].set_ylabel("pinion torque (N m)")
+    axes[0, 0].set_xlabel("time (s)")
+    m = t >= t[-1] - zoom
+    axes[1, 0].plot(t[m], tq[m], color=_YES, lw=0.9)
+    axes[1, 0].set_ylabel("pinion torque (N m)")
+    axes[1, 0].set_xlabel(f"time (s), last {zoom:g} s")
+    _panel_letter(axes[0, 0], "a")
+    _panel_letter(axes[1, 0], "b")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def fig7_smooth_image(waveforms: Sequence[str] = ("sine",), *, x_max: float = 1.5,
+                      band: float | None = None) -> Figure:
+    """Fig. 7: smooth image of dry friction (eq. 12) and its linearisation (eq. 13).
+
+    Drawn for ``Tc = 1`` against the normalised rate ``v / d0``, as in the paper, for each
+    waveform (the paper's is the sine), with the raw law ``-sgn v`` for reference.
+
+    Parameters
+    ----------
+    waveforms : sequence of str
+        Dither waveforms, any of ``toolkit.friction.smooth_image``'s.
+    x_max : float
+        Largest ``|v| / d0`` shown, > 0.
+    band : float, optional
+        Edge of the linear band as a fraction of d0 (shaded), for example the ``v/d0``
+        at which the linearisation error reaches 10 %.
+    """
+    from toolkit.friction import linear_gain, smooth_image
+
+    x_max = check.positive("x_max", x_max)
+    fig, axes = _figure(height=3.0)
+    ax = axes[0, 0]
+    x = np.linspace(-x_max, x_max, 601)
+    ax.plot(x, -np.sign(x), color="0.6", lw=1.0, label=r"raw law $-T_c$ sgn $v$")
+    styles = ["-", "-.", (0, (5, 1)), (0, (1, 1))]
+    colors = ["k", "#762a83", "#e08214", "#1b7837"]
+    for i, wf in enumerate(waveforms):
+        ax.plot(x, smooth_image(x, 1.0, 1.0, waveform=wf), color=colors[i % 4],
+                ls=styles[i % 4], lw=1.5, label=f"smooth image, {wf} dither")
+    k = linear_gain(1.0, 1.0, waveform=waveforms[0])
+    xl = np.linspace(-1.0, 1.0, 3)
+    ax.plot(xl, k * xl, color="k", ls="--", lw=1.0,
+            label=f"linearised ({waveforms[0]}), slope {k:.4f}")
+    if band is not None:
+        band = check.positive("band", band)
+        ax.axvspan(-band, band, color=_PRED, alpha=0.12,
+                   label=f"linear band |v| < {band:.2f} $d_0$")
+    ax.set_xlabel(r"normalised wheel rate $v / d_0$ (1)")
+    ax.set_ylabel(r"friction $\hat T / T_c$ (1)")
+    ax.set_ylim(-1.3, 1.3)
+    ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
+    return fig
+
+
+def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amplitudes=None,
+                         chosen: float | None = None, paper: float | None = 0.18 * DEG,
+                         statistic: str = "maximum cross-elevation error, 35-40 s") -> Figure:
+    """Fig. 8: cross-elevation error against dither amplitude, with the prediction.
+
+    Parameters
+    ----------
+    amplitudes : array_like
+        Commanded dither amplitudes of the simulated sweep, rad/s (azimuth rate).
+    simulated : array_like
+        The simulated statistic at each amplitude, rad.
+    predicted : array_like, optional
+        The predicted statistic, rad, at ``predicted_amplitudes`` (default: the same
+        amplitudes).
+    chosen : float, optional
+        The amplitude the design selected, rad/s (marked).
+    paper : float or None
+        The paper's amplitude, rad/s (0.18 deg/s, marked); ``None`` to omit.
+    """
+    a = check.finite_array("amplitudes", amplitudes, nonneg=True)
+    s = check.finite_array("simulated", simulated, nonneg=True)
+    if a.shape != s.shape or a.ndim != 1:
+        raise ValueError(f"amplitudes and simulated must be 1-D of one length, got shapes "
+                         f"{a.shape} and {s.shape}")
+    fig, axes = _figure(height=3.0)
+    ax = axes[0, 0]
+    ax.plot(a / DEG, s / MDEG, "o-", color=_YES, ms=4, lw=1.2, label="simulated")
+    if predicted is not None:
+        pa = a if predicted_amplitudes is None else check.finite_array(
+            "predicted_amplitudes", predicted_amplitudes, nonneg=True)
+        p = check.finite_array("predicted", predicted, nonneg=True)
+        if p.shape != pa.shape:
+            raise ValueError(f"predicted must match predicted_amplitudes in shape, got "
+                             f"{p.shape} and {pa.shape}")
+        ax.plot(pa / DEG, p / MDEG, "--", color=_PRED, lw=1.5, label="predicted")
+    if chosen is not None:
+        ax.axvline(chosen / DEG, color=_PRED, lw=1.0,
+                   label=f"chosen {chosen / DEG:.3g} deg/s")
+    if paper is not None:
+        ax.axvline(paper / DEG, color="0.4", lw=1.0, ls=":",
+                   label=f"paper {paper / DEG:.3g} deg/s")
+    ax.set_yscale("log")
+    ax.set_xlabel("dither amplitude, commanded (deg/s)")
+    ax.set_ylabel(f"{statistic.split(',')[0]}\n(mdeg)")
+    ax.set_title(statistic, fontsize=9)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def fig9_with_dither(result, *, title: str | None = None) -> Figure:
+    """Fig. 9: (a) cross-elevation error and (b) pinion angle with the chosen dither.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A tracking run with dither, with outputs ``cross_elevation_error`` (rad) and
+        ``pinion_angle`` (rad, shown relative to its start).
+    """
+    t = _time(result)
+    fig, axes = _figure(2, 1)
+    axes[0, 0].plot(t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
+    axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
+    ang = _signal(result, "pinion_angle")
+    ang = ang - ang[0]
+    fa, ua = _angle_unit(ang)
+    axes[1, 0].plot(t, ang / fa, color=_YES, lw=0.9)
+    axes[1, 0].set_ylabel(f"pinion angle,\nfrom start ({ua})")
+    axes[1, 0].set_xlabel("time (s)")
+    _panel_letter(axes[0, 0], "a")
+    _panel_letter(axes[1, 0], "b")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) -> Figure:
+    """Fig. 10: (a) elevation and (b) cross-elevation errors over ``[t0, t1]``, without
+    and with dither.
+
+    Parameters
+    ----------
+    without, with_dither : SimulationResult
+        Tracking runs with outputs ``elevation_error`` and ``cross_elevation_error``
+        (rad).
+    t0, t1 : float
+        The window, s (the paper's 35-40 s, once the motion is stationary).
+    """
+    fig, axes = _figure(2, 1)
+    for res, color, label in ((without, _NO, "without dither"),
+                              (with_dither, _YES, "with dither")):
+        t = _time(res)
+        m = _window(t, t0, t1)
+        for row, name in enumerate(("elevation_error", "cross_elevation_error")):
+            y = _signal(res, name)[m] / MDEG
+            axes[row, 0].plot(t[m], y, color=color, lw=0.8,
+                              label=f"{label} (max |e| {np.max(np.abs(y)):.3g} mdeg)")
+    axes[0, 0].set_ylabel("elevation\nerror (mdeg)")
+    axes[1, 0].set_ylabel("cross-elevation\nerror (mdeg)")
+    axes[1, 0].set_xlabel("time (s)")
+    for ax, letter in ((axes[0, 0], "a"), (axes[1, 0], "b")):
+        ax.legend(fontsize=7.5, loc="lower right", framealpha=0.9)
+        _panel_letter(ax, letter)
+    return fig
+
+
+def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, float] | None = None,
+                     feasible=None, budget: float | None = None) -> Figure:
+    """The design chart: predicted maximum cross-elevation error over amplitude and
+    frequency, from linear analysis, with the chosen point.
+
+    Parameters
+    ----------
+    amplitudes : array_like, shape (n,)
+        Commanded dither amplitudes, rad/s.
+    frequencies : array_like, shape (m,)
+        Dither frequencies, Hz.
+    error : array_like, shape (m, n)
+        Predicted maximum cross-elevation error, rad (NaN where the method has no
+        prediction, drawn blank).
+    chosen : (amplitude, frequency), optional
+        The design point, rad/s and Hz.
+    feasible : array_like of bool, shape (m, n), optional
+        Where every constraint holds (the rest is hatched).
+    budget : float, optional
+        Pointing budget, rad (drawn as a contour).
+    """
+    a = check.finite_array("amplitudes", amplitudes, positive_=True)
+    f = check.finite_array("frequencies", frequencies, positive_=True)
+    e = np.asarray(error, dtype=float)
+    if e.shape != (f.size, a.size):
+        raise ValueError(f"error must have shape (len(frequencies), len(amplitudes)) = "
+                         f"{(f.size, a.size)}, got {e.shape}")
+    fig, axes = _figure(height=3.4)
+    ax = axes[0, 0]
+    ax.grid(False)
+    emd = np.ma.masked_invalid(e / MDEG)
+    if emd.count() == 0:
+        raise ValueError("error holds no finite prediction to draw")
+    lo, hi = float(emd.min()), float(emd.max())
+    lo = max(lo, hi * 1e-4) if hi > 0 else 1e-6
+    levels = np.geomspace(lo, max(hi, lo * 1.01), 12)
+    from matplotlib.colors import LogNorm
+
+    cs = ax.contourf(a / DEG, f, np.ma.maximum(emd, lo), levels=levels, cmap="viridis",
+                     norm=LogNorm(lo, levels[-1]))
+    cb = fig.colorbar(cs, ax=ax, format="%.2g")
+    cb.set_label("predicted max cross-elevation\nerror (mdeg)", fontsize=8)
+    if feasible is not None:
+        ok = np.asarray(feasible, dtype=bool)
+        if ok.shape != e.shape:
+            raise ValueError(f"feasible must have shape {e.shape}, got {ok.shape}")
+        ax.contourf(a / DEG, f, (~ok).astype(float), levels=[0.5, 1.5], colors="none",
+                    hatches=["////"])
+        ax.contour(a / DEG, f, ok.astype(float), levels=[0.5], colors="w", linewidths=1.0)
+    if budget is not None:
+        c = ax.contour(a / DEG, f, emd.filled(np.nan), levels=[budget / MDEG], colors="r",
+                       linewidths=1.0)
+        ax.clabel(c, fmt=f"budget {budget / MDEG:.3g} mdeg", fontsize=7)
+    if chosen is not None:
+        ax.plot(chosen[0] / DEG, chosen[1], "*", color="r", ms=12, mec="w",
+                label=f"chosen: {chosen[0] / DEG:.3g} deg/s, {chosen[1]:.3g} Hz")
+        ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
+    ax.set_xlabel("dither amplitude, commanded (deg/s)")
+    ax.set_ylabel("dither frequency (Hz)")
+    return fig
+
+
+def fig_limit_cycle(result, *, peak_to_peak: Mapping[str, float] | None = None,
+                    period: float | None = None, t0: float = 35.0, t1: float = 40.0,
+                    output: str = "cross_elevation_error", label: str = "predicted") -> Figure:
+    """The simulated limit cycle with the predicted peak-to-peak band and period.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A tracking run without dither.
+    peak_to_peak : mapping of output name to float, optional
+        Predicted peak-to-peak values, rad (drawn as a band centred on the simulated
+        mean over the window).
+    period : float, optional
+        Predicted period, s (drawn as a bracket from the first maximum in the window).
+    t0, t1 : float
+        The window, s.
+    output : str
+        The output shown (rad).
+    """
+    t = _time(result)
+    m = _window(t, t0, t1)
+    y = _signal(result, output)[m] / MDEG
+    tt = t[m]
+    fig, axes = _figure(height=2.8)
+    ax = axes[0, 0]
+    ax.plot(tt, y, color=_NO, lw=0.9,
+            label=f"simulated (peak-to-peak {np.ptp(y):.3g} mdeg)")
+    if peak_to_peak is not None and output in peak_to_peak:
+        pp = float(peak_to_peak[output]) / MDEG
+        mid = 0.5 * (y.max() + y.min())
+        ax.axhspan(mid - pp / 2, mid + pp / 2, color=_PRED, alpha=0.15,
+                   label=f"{label} peak-to-peak {pp:.3g} mdeg")
+    if period is not None and np.isfinite(period) and period > 0:
+        i = int(np.argmax(y))
+        ta = tt[i]
+        ymax = y.max()
+        ax.annotate("", (ta + period, ymax), (ta, ymax),
+                    arrowprops={"arrowstyle": "<->", "color": _PRED})
+        ax.text(ta + period / 2, ymax, f"{label} period {period:.3g} s", ha="center",
+                va="bottom", fontsize=8, color=_PRED)
+        ax.set_ylim(top=ymax + 0.25 * max(np.ptp(y), 1e-9))
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(f"{output.replace('_', ' ')}\n(mdeg)")
+    ax.legend(fontsize=8, loc="lower right", framealpha=0.9)
+    return fig
+
+
+def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
+                                 unit: str = "mdeg", factor: float = MDEG) -> Figure:
+    """Predicted against simulated values on log-log axes, with the line of equality and
+    a factor-2 band.
+
+    Parameters
+    ----------
+    names : sequence of str
+        One label per quantity.
+    predicted, simulated : array_like
+        The values, in SI (divided by ``factor`` for display).
+    unit, factor : str, float
+        Display unit and its size in SI (default mdeg).
+    """
+    p = check.finite_array("predicted", predicted, positive_=True) / factor
+    s = check.finite_array("simulated", simulated, positive_=True) / factor
+    if not (len(names) == p.size == s.size):
+        raise ValueError(f"names, predicted and simulated must have one length, got "
+                         f"{len(names)}, {p.size}, {s.size}")
+    fig, axes = _figure(height=3.2)
+    ax = axes[0, 0]
+    lo, hi = min(p.min(), s.min()) / 2.5, max(p.max(), s.max()) * 2.5
+    xs = np.geomspace(lo, hi, 3)
+    ax.fill_between(xs, xs / 2, xs * 2, color="0.9", label="within a factor 2")
+    ax.plot(xs, xs, color="0.4", lw=0.8, label="prediction = simulation")
+    for i, name in enumerate(names):
+        ax.plot(s[i], p[i], "o", ms=5)
+        ax.annotate(name, (s[i], p[i]), textcoords="offset points", xytext=(5, 3), fontsize=7)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
+    ax.set_xlabel(f"simulated ({unit})")
+    ax.set_ylabel(f"predicted ({unit})")
+    ax.legend(fontsize=8, loc="upper left")
+    return fig
