@@ -224,7 +224,7 @@ def parse_parameters(table: Mapping) -> dict[str, Parameter]:
         provenance = check.choice(f"{key}.provenance", entry["provenance"], PROVENANCES)
         raw, unit = _convert(key, entry["value"], entry["unit"].strip())
         value = _check_value(key, raw)
-        note = str(entry.get("source", entry.get("reason", entry.get("target", ""))))
+        note = "; ".join(str(entry[k]) for k in ("source", "reason", "target") if k in entry)
         params[key] = Parameter(value, unit, coordinate, provenance, note)
     _check_modes(params)
     return params

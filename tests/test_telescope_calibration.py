@@ -1,0 +1,88 @@
+"""Calibration targets of the GBT-like model on the reference simulator (paper section IV).
+
+Every run starts at rest at t = 0 (the paper's start) and tracks at a constant azimuth
+rate for 40 s at dt = 1 ms; statistics are over 35-40 s unless said otherwise. The
+tolerances are the ones the model was calibrated to (toolkit/calibrate.py): the paper
+gives one simulated number per figure, from a model it does not publish, so a
+representative model can only be asked to land within a stated band of it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit import calibrate
+from toolkit.telescope import gbt
+from toolkit.units import DEG, MDEG
+
+
+@pytest.fixture(scope="module")
+def ev():
+    return calibrate.evaluate(gbt())
+
+
+@pytest.mark.slow
+def test_stick_slip_amplitude_at_0p3(ev):
+    # paper: 1.4 mdeg peak-to-peak cross-elevation error, within 30 %
+    assert ev.pp_mdeg == pytest.approx(1.4, rel=0.3)
+    # paper Fig. 10: max elevation error 0.19 mdeg, within 50 %
+    assert ev.el_max_mdeg == pytest.approx(0.19, rel=0.5)
+
+
+@pytest.mark.slow
+def test_onset_between_0p3_and_0p5(ev):
+    for r in calibrate.STICK_RATES_MDEG_S:  # stick-slip: both stuck and slipping
+        assert 0.0 < ev.stuck_fraction[r] < 1.0, r
+    for r in calibrate.SMOOTH_RATES_MDEG_S:  # smooth: never stuck after the transient
+        assert ev.stuck_fraction[r] == 0.0, r
+
+
+@pytest.mark.slow
+def test_dither_amplitude_and_reduction(ev):
+    assert 0.12 <= ev.best_amplitude <= 0.27
+    assert ev.xel_ratio_018 >= 10.0
+    assert ev.el_ratio_018 >= 10.0
+    a = ev.amplitudes
+    # the property behind the choice: the dither frees the wheels between 0.12 and
+    # 0.18 deg/s. Below 0.12 deg/s stick-slip survives (errors above a tenth of the
+    # undithered cycle's); from 0.18 deg/s up the error stays 10 x below it.
+    assert np.all(ev.xel_max_dither_mdeg[(a >= 0.045) & (a < 0.12)] > 0.1 * ev.xel_max_mdeg)
+    assert np.all(ev.xel_max_dither_mdeg[a >= 0.18] < 0.1 * ev.xel_max_mdeg)
+
+
+@pytest.mark.slow
+def test_linear_loop_targets(ev):
+    assert ev.met, {k: v for k, v in ev.targets().items() if not v[0]}
+
+
+@pytest.mark.slow
+def test_track_from_rest_and_steady():
+    """track(): the natural start (rest) and the steady start reach the same smooth motion
+    at 1 mdeg/s. At 0.3 mdeg/s two attractors coexist: stick-slip from rest (the paper's
+    start, track()'s default) and steady sliding, which is locally stable, from the steady
+    start (the linear loop is stable and sliding never returns the wheel rate to zero)."""
+    m = gbt()
+    rest = m.track(1.0 * MDEG)
+    steady = m.track(1.0 * MDEG, start="steady")
+    for res in (rest, steady):
+        assert res.stuck_fraction(20.0, 40.0) == 0.0
+        # settled: wheel rate at the commanded one within 1e-6 relative
+        assert np.allclose(res.velocity[-1000:], m.wheel_ratio * 1.0 * MDEG, rtol=1e-6)
+    slow = m.track(0.3 * MDEG, start="steady")
+    assert slow.stuck_fraction() == 0.0
+    assert m.track(0.3 * MDEG).stuck_fraction(20.0, 40.0) > 0.5
+
+
+def test_track_dither_is_azimuth_rate():
+    """The dither input is an azimuth rate: a 30 Hz dither of 0.18 deg/s reaches the wheel
+    rate command multiplied by the wheel ratio (checked on the friction-free loop)."""
+    m = gbt()
+    P = m.plant
+    iz = list(P.state_labels).index("rate_integral")
+    assert P.B[iz, P.input_labels.index("dither")] == pytest.approx(m.wheel_ratio)
+    assert P.B[iz, P.input_labels.index("rate")] == pytest.approx(m.wheel_ratio)
+    res = m.track(0.3 * MDEG, calibrate.dither(0.18), duration=1.0)
+    assert np.isfinite(res["cross_elevation_error"]).all()
+    assert res.t[-1] == pytest.approx(1.0 - 1e-3)
+    _ = DEG

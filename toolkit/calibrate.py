@@ -1,0 +1,326 @@
+"""Calibration of the GBT-like azimuth model to the paper's headline results.
+
+Run ``python -m toolkit.calibrate`` to rerun the procedure and print every target with
+the value reached; ``--write`` stores the calibrated values in ``toolkit/data/gbt.toml``
+(tagged ``provenance = "calibrated"``); ``--check`` only evaluates the current model.
+
+The targets (paper [1]_ section IV and Figs. 4, 8, 10; statistics over the window
+35-40 s of a run that starts at rest at t = 0 and tracks at a constant azimuth rate, on
+the reference simulator :func:`toolkit.simulate.simulate`):
+
+1. at 0.3 mdeg/s without dither: stick-slip; peak-to-peak cross-elevation error
+   1.4 mdeg (within 30 %); maximum elevation error 0.19 mdeg (within 50 %);
+2. stick-slip at 0.3 mdeg/s and below, smooth tracking (no sticking after the initial
+   transient) at 0.5 mdeg/s and above;
+3. with a 30 Hz sine dither (ramped in over 2 s): the amplitude that minimises the
+   maximum cross-elevation error lies in 0.12-0.27 deg/s, and at 0.18 deg/s the maximum
+   cross-elevation and elevation errors are both at least 10 x smaller than without;
+4. the friction-free closed loop is stable, with gain margins >= 2 and phase margins
+   >= 40 deg on the rate and position loops.
+
+The procedure, in three stages, each a grid that anyone can rerun:
+
+A. Servo tuning (``rate_bandwidth``, ``rate_integral``, ``position_bandwidth``): the
+   stick-slip amplitude scales like (Ts - Tc) over the servo stiffness and the onset rate
+   like (Ts - Tc) over the loop's impedance, so these three set targets 1-2. Among the
+   grid points that meet the margins of target 4 and the onset of target 2, take the one
+   whose peak-to-peak cross-elevation error at 0.3 mdeg/s is closest to 1.4 mdeg
+   (in log ratio).
+B. Elevation coupling (``mode_elevation_gain``): the elevation error is an output only,
+   linear in these gains, so one scale factor puts the maximum elevation error at
+   0.3 mdeg/s on 0.19 mdeg exactly (for the run of stage A's model).
+C. Dither path (``gear_stiffness``): the gear compliance between the motors and the
+   wheels sets how much of the 30 Hz drive torque reaches the wheels, and with it the
+   amplitude at which the dither frees them. Sweep the dither amplitude for each grid
+   value and take the stiffness whose best amplitude is closest to the paper's
+   0.18 deg/s among those meeting the 10 x reductions of target 3.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997, section IV, Figs. 4, 8 and 10.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import sys
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from toolkit.dither import Dither
+from toolkit.simulate import simulate_batch
+from toolkit.telescope import GBT_TOML, TelescopeModel, gbt
+from toolkit.units import DEG, MDEG
+
+#: the paper's numbers (section IV)
+PAPER = {"cross_elevation_pp_mdeg": 1.4, "elevation_max_mdeg": 0.19,
+         "dither_amplitude_deg_s": 0.18, "dither_frequency_hz": 30.0,
+         "cross_elevation_max_dither_mdeg": 0.08, "elevation_max_dither_mdeg": 0.014}
+WINDOW = (35.0, 40.0)
+DURATION = 40.0
+DT = 1e-3
+RAMP = 2.0
+STICK_RATES_MDEG_S = (0.1, 0.2, 0.3)
+SMOOTH_RATES_MDEG_S = (0.5, 0.7, 1.0, 2.0)
+#: dither amplitudes of the sweep, deg/s (azimuth rate command)
+AMPLITUDES_DEG_S = tuple(np.round(np.arange(0.03, 0.4501, 0.015), 4))
+TRANSIENT_END = 20.0  # s; sticking after this counts as sticking in steady state
+
+
+@dataclass
+class Evaluation:
+    """Every calibration figure of one model (units in the names)."""
+
+    pp_mdeg: float
+    xel_max_mdeg: float
+    el_max_mdeg: float
+    stuck_fraction: dict  # rate (mdeg/s) -> fraction of steps stuck after TRANSIENT_END
+    amplitudes: np.ndarray  # deg/s
+    xel_max_dither_mdeg: np.ndarray
+    el_max_dither_mdeg: np.ndarray
+    best_amplitude: float  # deg/s
+    xel_ratio_018: float
+    el_ratio_018: float
+    margins: object = field(repr=False, default=None)
+
+    def targets(self) -> dict[str, tuple[bool, str]]:
+        """Target name -> (met, description with the value reached)."""
+        m = self.margins
+        stick = [self.stuck_fraction[r] for r in STICK_RATES_MDEG_S]
+        smooth = [self.stuck_fraction[r] for r in SMOOTH_RATES_MDEG_S]
+        lo, hi = 0.7 * PAPER["cross_elevation_pp_mdeg"], 1.3 * PAPER["cross_elevation_pp_mdeg"]
+        elo, ehi = 0.5 * PAPER["elevation_max_mdeg"], 1.5 * PAPER["elevation_max_mdeg"]
+        return {
+            "pp_cross_elevation": (lo <= self.pp_mdeg <= hi,
+                                   f"p-p cross-el at 0.3 mdeg/s {self.pp_mdeg:.3f} mdeg "
+                                   f"(paper 1.4, allowed {lo:.2f}-{hi:.2f})"),
+            "max_elevation": (elo <= self.el_max_mdeg <= ehi,
+                              f"max elevation at 0.3 mdeg/s {self.el_max_mdeg:.4f} mdeg "
+                              f"(paper 0.19, allowed {elo:.3f}-{ehi:.3f})"),
+            "stick_slip_low_rates": (all(0.0 < s < 1.0 for s in stick),
+                                     "stuck fraction after 20 s at "
+                                     + ", ".join(f"{r} mdeg/s: {s:.3f}"
+                                                 for r, s in zip(STICK_RATES_MDEG_S, stick,
+                                                                 strict=True))),
+            "smooth_high_rates": (all(s == 0.0 for s in smooth),
+                                  "stuck fraction after 20 s at "
+                                  + ", ".join(f"{r} mdeg/s: {s:.3f}"
+                                              for r, s in zip(SMOOTH_RATES_MDEG_S, smooth,
+                                                              strict=True))),
+            "best_dither_amplitude": (0.12 <= self.best_amplitude <= 0.27,
+                                      f"amplitude minimising max cross-el "
+                                      f"{self.best_amplitude:.3f} deg/s (paper 0.18, "
+                                      f"allowed 0.12-0.27)"),
+            "dither_reduction": (self.xel_ratio_018 >= 10 and self.el_ratio_018 >= 10,
+                                 f"at 0.18 deg/s max cross-el {self.xel_ratio_018:.1f} x "
+                                 f"and max el {self.el_ratio_018:.1f} x smaller "
+                                 f"(paper 18 x and 14 x, required >= 10 x)"),
+            "linear_loop": (bool(m.stable and m.rate_gain_margin >= 2
+                                 and m.position_gain_margin >= 2
+                                 and m.rate_phase_margin >= 40
+                                 and m.position_phase_margin >= 40),
+                            f"stable={m.stable}, rate loop GM {m.rate_gain_margin:.3g} "
+                            f"PM {m.rate_phase_margin:.1f} deg at {m.rate_crossover:.3f} Hz, "
+                            f"position loop GM {m.position_gain_margin:.3g} "
+                            f"PM {m.position_phase_margin:.1f} deg at "
+                            f"{m.position_crossover:.3f} Hz, min damping "
+                            f"{m.min_damping:.3f}"),
+        }
+
+    @property
+    def met(self) -> bool:
+        return all(ok for ok, _ in self.targets().values())
+
+
+def dither(amplitude_deg_s: float) -> Dither:
+    """The paper's 30 Hz sine dither of the given amplitude (deg/s), ramped in over 2 s."""
+    return Dither(amplitude_deg_s * DEG, PAPER["dither_frequency_hz"], ramp=RAMP)
+
+
+def no_dither_runs(model: TelescopeModel, rates_mdeg_s, window=WINDOW):
+    """Window statistics of runs from rest at the given rates (mdeg/s), no dither."""
+    cases = [{"inputs": {"rate": r * MDEG}} for r in rates_mdeg_s]
+    return simulate_batch(model.plant, cases, DURATION, DT, friction=model.friction,
+                          summary=window)
+
+
+def evaluate(model: TelescopeModel, amplitudes=AMPLITUDES_DEG_S, *,
+             dither_sweep: bool = True) -> Evaluation:
+    """Run every calibration case on ``model`` and collect the figures."""
+    rates = sorted(set(STICK_RATES_MDEG_S) | set(SMOOTH_RATES_MDEG_S))
+    main = no_dither_runs(model, [0.3])
+    late = no_dither_runs(model, rates, window=(TRANSIENT_END, DURATION))
+    stuck = {r: float(late.stuck_fraction[i]) for i, r in enumerate(rates)}
+    pp = float(main.peak_to_peak("cross_elevation_error")[0]) / MDEG
+    xmax = float(main.max_abs("cross_elevation_error")[0]) / MDEG
+    emax = float(main.max_abs("elevation_error")[0]) / MDEG
+    amps = np.asarray(amplitudes if dither_sweep else (), dtype=float)
+    amps_all = np.concatenate([amps, [PAPER["dither_amplitude_deg_s"]]])
+    cases = [{"inputs": {"rate": 0.3 * MDEG, "dither": dither(a)}} for a in amps_all]
+    S = simulate_batch(model.plant, cases, DURATION, DT, friction=model.friction,
+                       summary=WINDOW)
+    xd = S.max_abs("cross_elevation_error") / MDEG
+    ed = S.max_abs("elevation_error") / MDEG
+    best = float(amps[int(np.argmin(xd[:-1]))]) if amps.size else math.nan
+    return Evaluation(pp, xmax, emax, stuck, amps, xd[:-1], ed[:-1], best,
+                      xmax / xd[-1], emax / ed[-1], model.margins())
+
+
+# ---------------------------------------------------------------------------- stages
+RATE_BANDWIDTHS = (0.35, 0.4, 0.45, 0.5, 0.55)
+RATE_INTEGRALS = (0.08, 0.1, 0.12, 0.15)
+POSITION_BANDWIDTHS = (0.12, 0.15, 0.18)
+GEAR_STIFFNESSES = (6e7, 7e7, 8e7, 9e7, 1.0e8, 1.15e8, 1.3e8)
+
+
+def stage_a(base: dict, verbose=True) -> dict:
+    """Servo tuning: closest p-p to 1.4 mdeg among stable, well-margined grid points
+    with stick-slip at 0.3 mdeg/s and none at 0.5 mdeg/s and above."""
+    best, best_cost = None, math.inf
+    for fv in RATE_BANDWIDTHS:
+        for fi in RATE_INTEGRALS:
+            for fp in POSITION_BANDWIDTHS:
+                kw = dict(base, rate_bandwidth=fv, rate_integral=fi, position_bandwidth=fp)
+                m = gbt(**kw)
+                mg = m.margins()
+                if not (mg.stable and mg.rate_gain_margin >= 2 and mg.position_gain_margin >= 2
+                        and mg.rate_phase_margin >= 40 and mg.position_phase_margin >= 40):
+                    continue
+                rates = (0.3,) + SMOOTH_RATES_MDEG_S
+                late = no_dither_runs(m, rates, window=(TRANSIENT_END, DURATION))
+                main = no_dither_runs(m, [0.3])
+                if late.stuck_fraction[0] == 0.0 or np.any(late.stuck_fraction[1:] > 0.0):
+                    continue
+                pp = float(main.peak_to_peak("cross_elevation_error")[0]) / MDEG
+                cost = abs(math.log(pp / PAPER["cross_elevation_pp_mdeg"]))
+                if verbose:
+                    print(f"  A: rate {fv} Hz, rate PI {fi} Hz, position {fp} Hz: "
+                          f"p-p {pp:.3f} mdeg")
+                if cost < best_cost:
+                    best, best_cost = kw, cost
+    if best is None:
+        raise RuntimeError("stage A: no grid point meets the onset and margin targets")
+    return best
+
+
+def stage_b(base: dict) -> dict:
+    """Scale the elevation gains so that the max elevation error is 0.19 mdeg."""
+    m = gbt(**base)
+    main = no_dither_runs(m, [0.3])
+    emax = float(main.max_abs("elevation_error")[0]) / MDEG
+    scale = PAPER["elevation_max_mdeg"] / emax
+    gains = [round(g * scale, 4) for g in m.value("mode_elevation_gain")]
+    return dict(base, mode_elevation_gain=gains)
+
+
+def stage_c(base: dict, verbose=True) -> dict:
+    """Gear stiffness whose best dither amplitude is closest to 0.18 deg/s."""
+    best, best_cost = None, math.inf
+    for kg in GEAR_STIFFNESSES:
+        kw = dict(base, gear_stiffness=kg)
+        ev = evaluate(gbt(**kw))
+        ok = ev.xel_ratio_018 >= 10 and ev.el_ratio_018 >= 10
+        cost = abs(ev.best_amplitude - PAPER["dither_amplitude_deg_s"])
+        if verbose:
+            print(f"  C: gear stiffness {kg:.3g} N m/rad: best amplitude "
+                  f"{ev.best_amplitude:.3f} deg/s, reductions {ev.xel_ratio_018:.1f} x, "
+                  f"{ev.el_ratio_018:.1f} x")
+        if ok and cost < best_cost:
+            best, best_cost = kw, cost
+    if best is None:
+        raise RuntimeError("stage C: no gear stiffness meets the dither targets")
+    return best
+
+
+CALIBRATED = ("rate_bandwidth", "rate_integral", "position_bandwidth", "mode_elevation_gain",
+              "gear_stiffness")
+
+
+def calibrate(verbose=True) -> dict:
+    """Run stages A-C from the file's assumed values; return the calibrated values."""
+    base: dict = {}
+    if verbose:
+        print("stage A: servo tuning")
+    base = stage_a(base, verbose)
+    if verbose:
+        print("stage B: elevation coupling")
+    base = stage_b(base)
+    if verbose:
+        print("stage C: dither path")
+    base = stage_c(base, verbose)
+    return {k: base[k] for k in CALIBRATED if k in base}
+
+
+_TARGETS = {
+    "rate_bandwidth": "stage A: stick-slip amplitude and onset (targets 1-2)",
+    "rate_integral": "stage A: stick-slip amplitude and onset (targets 1-2)",
+    "position_bandwidth": "stage A: stick-slip amplitude and onset (targets 1-2)",
+    "mode_elevation_gain": "stage B: max elevation error 0.19 mdeg at 0.3 mdeg/s",
+    "gear_stiffness": "stage C: best dither amplitude near 0.18 deg/s (target 3)",
+}
+
+
+def write(values: dict, path=GBT_TOML) -> None:
+    """Store ``values`` in the TOML file, tagged ``provenance = "calibrated"`` with the
+    target that set them; the parameter's reason (what it means) is kept."""
+    text = path.read_text()
+    for key, val in values.items():
+        sval = (f"[{', '.join(repr(float(v)) for v in val)}]" if isinstance(val, list | tuple)
+                else repr(float(val)))
+        pat = re.compile(rf"(?m)^\[{key}\]\n(?:[^\[\n][^\n]*\n?)*")
+        mt = pat.search(text)
+        if mt is None:
+            raise RuntimeError(f"cannot find parameter {key} in {path}")
+        lines = [ln for ln in mt.group(0).splitlines() if not ln.startswith("target =")
+                 and ln.strip()]
+        out = []
+        for ln in lines:
+            if ln.startswith("value ="):
+                ln = f"value = {sval}"
+            elif ln.startswith("provenance ="):
+                ln = 'provenance = "calibrated"'
+            out.append(ln)
+        out.append(f'target = "{_TARGETS[key]} (python -m toolkit.calibrate)"')
+        text = text[:mt.start()] + "\n".join(out) + "\n\n" + text[mt.end():].lstrip("\n")
+    path.write_text(text.rstrip("\n") + "\n")
+
+
+def report(ev: Evaluation, out=sys.stdout) -> None:
+    for name, (ok, text) in ev.targets().items():
+        print(f"  [{'met' if ok else 'MISSED'}] {name}: {text}", file=out)
+    print("  dither sweep at 0.3 mdeg/s (amplitude deg/s: max cross-el, max el, mdeg):",
+          file=out)
+    for a, x, e in zip(ev.amplitudes, ev.xel_max_dither_mdeg, ev.el_max_dither_mdeg,
+                       strict=True):
+        print(f"    {a:6.3f}: {x:8.4f} {e:8.4f}", file=out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m toolkit.calibrate", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--check", action="store_true", help="only evaluate the current model")
+    ap.add_argument("--write", action="store_true", help="store the result in gbt.toml")
+    args = ap.parse_args(argv)
+    if not args.check:
+        values = calibrate()
+        print("calibrated values:")
+        for k, v in values.items():
+            print(f"  {k} = {v}")
+        if args.write:
+            write(values)
+            print(f"written to {GBT_TOML}")
+        model = gbt(**values)
+    else:
+        model = gbt()
+    ev = evaluate(model)
+    print("targets:")
+    report(ev)
+    return 0 if ev.met else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
