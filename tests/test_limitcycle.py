@@ -1,0 +1,241 @@
+"""Limit-cycle prediction (toolkit.limitcycle): exact orbits, describing functions, errors.
+
+The exact relay cycle is derived here independently of the toolkit's return-map code:
+for a symmetric relay cycle of half-period tau starting at v = 0 with slip sign +1,
+``x(tau) = -x0`` under ``x' = A x - Tc b`` gives
+``x0 = Tc (I + e^{A tau})^{-1} G(tau) b``, ``G(tau) = int_0^tau e^{A s} ds``, and the
+switching condition ``c x0 = 0`` fixes tau (the half-period condition).
+"""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+import numpy as np
+import pytest
+import scipy.linalg as la
+from scipy.optimize import brentq
+
+from toolkit.karnopp import Karnopp
+from toolkit.limitcycle import critical_rate, predict_limit_cycle
+
+
+# ------------------------------------------------------------------------------ plants
+def relay_plant(p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
+    """Third-order plant of relative degree one whose phase dips below -180 deg.
+
+    H(s) = (s^2 + 2 zz wz s + wz^2) / ((s + p)(s^2 + 2 zp wp s + wp^2)), friction to
+    velocity; under T = -Tc sgn v it is relay feedback.
+    """
+    num = [1.0, 2 * zz * wz, wz**2]
+    den = np.polymul([1.0, p], [1.0, 2 * zp * wp, wp**2])
+    s = ct.tf2ss(ct.tf(num, den))
+    return ct.ss(s.A, s.B, s.C, s.D, inputs=["friction"], outputs=["velocity"])
+
+
+def pid_mass(m=1.0, kp=4.0, kd=2.0, ki=2.0):
+    """Mass m (kg) positioned by a PID loop; states position, velocity, error integral."""
+    A = np.array([[0, 1, 0], [-kp / m, -kd / m, -ki / m], [1, 0, 0]], dtype=float)
+    B = np.array([[0, 0], [1 / m, kp / m], [0, -1]], dtype=float)
+    C = np.array([[0, 1, 0], [1, 0, 0], [-kp, -kd, -ki]], dtype=float)
+    D = np.array([[0, 0], [0, 0], [0, kp]], dtype=float)
+    return ct.ss(A, B, C, D, inputs=["friction", "setpoint"],
+                 outputs=["velocity", "position", "control"])
+
+
+def two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0,
+             ki_p=0.2):
+    """Telescope-like axis: drive inertia J1 (with the friction) on a spring k to the
+    load J2; PI rate loop on the drive rate, PI position loop on the load angle with
+    rate feedforward, tracking a constant rate r. States: reference angle, drive angle
+    and rate, load angle and rate, rate-loop and position-loop integrals. The absolute
+    angles ramp (one invariant direction); the error output is bounded."""
+    n = 7
+    I = np.eye(n)
+    TR, T1, W1, T2, W2, ZV, ZP = range(n)
+    A, B = np.zeros((n, n)), np.zeros((n, 2))
+    B[TR, 1] = 1.0
+    A[T1, W1] = A[T2, W2] = 1.0
+    wc = kp * (I[TR] - I[T2]) + ki_p * I[ZP]  # rate command, plus r (feedforward)
+    u = kv * (wc - I[W1]) + ki_v * I[ZV]
+    spring = k * (I[T1] - I[T2]) + cdamp * (I[W1] - I[W2])
+    A[W1] = (u - spring) / J1
+    B[W1] = [1.0 / J1, kv / J1]
+    A[W2] = spring / J2
+    A[ZV] = wc - I[W1]
+    B[ZV, 1] = 1.0
+    A[ZP] = I[TR] - I[T2]
+    C = np.vstack([I[W1], I[TR] - I[T2], I[T2]])
+    return ct.ss(A, B, C, np.zeros((3, 2)), inputs=["friction", "rate"],
+                 outputs=["velocity", "error", "angle"])
+
+
+def exact_relay_cycles(plant, Tc):
+    """Half-periods tau and start states x0 of the symmetric relay cycles (derived above).
+
+    Uses scipy's expm (independent of the toolkit's exponentials)."""
+    A, b, c = plant.A, plant.B[:, 0], plant.C[0]
+    n = A.shape[0]
+
+    def aug(w):
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n] = A
+        M[:n, n] = w
+        return M
+
+    def x0_of(E):  # E = expm([[A, b], [0, 0]] tau): e^{A tau} and G(tau) b
+        return Tc * np.linalg.solve(np.eye(n) + E[:n, :n], E[:n, n])
+
+    taus = np.linspace(0.0, 10.0, 401)
+    step = la.expm(aug(b) * (taus[1] - taus[0]))
+    E, f = np.eye(n + 1), []
+    for _ in taus:
+        f.append(c @ x0_of(E))
+        E = step @ E
+    f = np.array(f)
+    found = []
+    for i in np.flatnonzero(np.sign(f[1:-1]) != np.sign(f[2:])) + 1:
+        tau = brentq(lambda t: c @ x0_of(la.expm(aug(b) * t)), taus[i], taus[i + 1],
+                     xtol=1e-15)
+        x0 = x0_of(la.expm(aug(b) * tau))
+        # v > 0 inside the half period (slip +1 from x0 with T = -Tc) ...
+        Es = la.expm(aug(-Tc * b) * (tau / 400))
+        xa, v = np.append(x0, 1.0), []
+        for _ in range(399):
+            xa = Es @ xa
+            v.append(c @ xa[:n])
+        # ... and the relay reverses at tau: with T = +Tc after the switch, v' < 0 at -x0
+        reverses = c @ (A @ -x0) + Tc * (c @ b) < 0
+        if min(v) > 0 and reverses:
+            found.append((tau, x0))
+    return found
+
+
+RELAY_X0 = [0.0, 0.0, 1.0]
+
+
+# --------------------------------------------------------------------- exact method
+def test_relay_exact_matches_half_period_condition():
+    P = relay_plant()
+    Tc = 0.7
+    cycles = exact_relay_cycles(P, Tc)
+    lc = predict_limit_cycle(P, Karnopp(Tc, Tc, 1e-6), x0=RELAY_X0)
+    assert lc.exists and lc.stable
+    # two symmetric cycles satisfy the half-period condition (the Nyquist curve crosses
+    # the negative real axis twice); the attracting one is found
+    assert len(cycles) == 2
+    tau, x0 = min(cycles, key=lambda tx: abs(2 * tx[0] - lc.period))
+    assert lc.events_per_period == 2 and lc.stuck_fraction == 0.0
+    # period from event times located by Brent's method on the exact solution to ~1e-13;
+    # 1e-9 leaves room for the shooting tolerance.
+    assert lc.period == pytest.approx(2 * tau, rel=1e-9)
+    # peak-to-peak velocity from the derived cycle, densely sampled with parabolic peaks
+    n = x0.size
+    M = np.zeros((n + 1, n + 1))
+    M[:n, :n] = P.A
+    M[:n, n] = -Tc * P.B[:, 0]
+    ts = np.linspace(0, tau, 20001)
+    E = la.expm(M * (ts[1] - ts[0]))
+    xa, vmax = np.append(x0, 1.0), 0.0
+    for _ in ts:
+        vmax = max(vmax, P.C[0] @ xa[:n])
+        xa = E @ xa
+    # the exact method's p-p is 2 vmax by symmetry; 1e-6 covers the sampling of both.
+    assert lc.peak_to_peak["velocity"] == pytest.approx(2 * vmax, rel=1e-6)
+    assert np.all(np.abs(lc.multipliers) < 1)
+
+
+def test_relay_exact_scales_with_Tc():
+    # the loop is linear between switchings: the cycle scales with Tc, period unchanged
+    P = relay_plant()
+    a = predict_limit_cycle(P, Karnopp(1.0, 1.0, 1e-6), x0=RELAY_X0)
+    b = predict_limit_cycle(P, Karnopp(3.0, 3.0, 1e-6), x0=RELAY_X0)
+    assert b.period == pytest.approx(a.period, rel=1e-9)
+    assert b.peak_to_peak["velocity"] == pytest.approx(3 * a.peak_to_peak["velocity"],
+                                                       rel=1e-7)
+
+
+def test_relay_from_rest_stays_stuck():
+    lc = predict_limit_cycle(relay_plant(), Karnopp(1.0, 1.0, 1e-6))
+    assert not lc.exists and "sticks" in lc.reason
+
+
+def test_pid_hunting_is_symmetric_two_stick_cycle():
+    P = pid_mass()
+    lc = predict_limit_cycle(P, Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0})
+    assert lc.exists and lc.stable and lc.events_per_period == 2
+    o = lc.orbit
+    # stuck implies zero velocity; friction never exceeds Ts
+    assert np.all(o["velocity"][o.stuck] == 0.0)
+    assert np.abs(o.friction).max() <= 0.8 * (1 + 1e-12)
+    # hunting is symmetric about the set-point: position mean ~ 1
+    pos = o["position"]
+    assert 0.5 * (pos.max() + pos.min()) == pytest.approx(1.0, abs=1e-6)
+    # the stick phase gives one trivial zero multiplier of the return map
+    assert np.abs(lc.multipliers).min() < 1e-6
+
+
+def test_tracking_axis_unidirectional_stick_slip_and_drift():
+    P = two_mass()
+    r = 1e-4
+    lc = predict_limit_cycle(P, Karnopp(1.0, 1.3, 1e-6), {"rate": r})
+    assert lc.exists and lc.stable and lc.events_per_period == 1
+    assert 0 < lc.stuck_fraction < 1
+    # the absolute angle ramps at the tracking rate (the invariant direction)
+    assert lc.drift["angle"] == pytest.approx(r, rel=1e-9)
+    assert "error" not in lc.drift
+    assert lc.sliding_stable and lc.sliding_velocity == pytest.approx(r, rel=1e-9)
+
+
+# ------------------------------------------------------------------------- bad input
+def test_bad_plants_and_inputs():
+    fr = Karnopp(1.0, 1.3, 1e-6)
+    P = two_mass()
+    with pytest.raises(ValueError, match="rate"):
+        predict_limit_cycle(P, fr, {"rate": 0.0})
+    with pytest.raises(ValueError, match="rate"):
+        predict_limit_cycle(P, fr, {"rate": -1e-4})
+    with pytest.raises(ValueError, match="unknown key"):
+        predict_limit_cycle(P, fr, {"speed": 1e-4})
+    with pytest.raises(ValueError, match="method"):
+        predict_limit_cycle(P, fr, {"rate": 1e-4}, method="magic")
+    no_fr = ct.ss(P.A, P.B, P.C, P.D, inputs=["torque", "rate"],
+                  outputs=["velocity", "error", "angle"])
+    with pytest.raises(ValueError, match="friction"):
+        predict_limit_cycle(no_fr, fr, {"rate": 1e-4})
+    unstable = two_mass(kp=5.0, kv=2.0)
+    with pytest.raises(ValueError, match="unstable"):
+        predict_limit_cycle(unstable, fr, {"rate": 1e-4})
+    D = np.zeros((3, 2))
+    D[0, 0] = 0.1
+    feed = ct.ss(P.A, P.B, P.C, D, inputs=["friction", "rate"],
+                 outputs=["velocity", "error", "angle"])
+    with pytest.raises(ValueError, match="feedthrough"):
+        predict_limit_cycle(feed, fr, {"rate": 1e-4})
+    with pytest.raises(ValueError, match="relative degree"):
+        predict_limit_cycle(ct.ss(-np.eye(2), [[1.0], [0.0]], [[0.0, 1.0]], 0,
+                                  inputs=["friction"], outputs=["velocity"]), fr)
+    with pytest.raises(ValueError, match="continuous"):
+        predict_limit_cycle(ct.c2d(relay_plant(), 0.01), fr)
+    with pytest.raises(ValueError, match="x0"):
+        predict_limit_cycle(relay_plant(), fr, x0=[1.0, 2.0])
+    # a free mass (velocity a pure integrator of the torque): no periodic orbit
+    integ = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [1.0]], [[0.0, 1.0]], 0,
+                  inputs=["friction"], outputs=["velocity"])
+    with pytest.raises(ValueError, match="integrator"):
+        predict_limit_cycle(integ, fr)
+    with pytest.raises(ValueError, match="bracket"):
+        critical_rate(P, fr, bracket=(0.0, 1e-3))
+    with pytest.raises(ValueError, match="rate_input"):
+        critical_rate(P, fr, rate_input="speed", bracket=(1e-5, 1e-3))
+
+
+def test_plot_exact():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4})
+    arts = lc.plot(("velocity", "error"))
+    assert len(arts) == 2
+    assert math.isfinite(lc.frequency)

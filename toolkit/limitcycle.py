@@ -1,0 +1,758 @@
+"""Friction limit cycles of a linear loop: exact stick-slip orbits and describing functions.
+
+Two predictions of the cycle a dry-friction law drives in a linear loop whose exogenous
+inputs are held constant (a telescope tracking at a constant rate, a positioning loop
+at a fixed set-point):
+
+- :func:`predict_limit_cycle` with ``method="exact"``: the periodic orbit of the
+  piecewise-linear system (slip with ``T = -Tc sgn v``, stick with the friction
+  balancing the applied torque up to ``Ts``), found by shooting on the return map at
+  zero-velocity events, with matrix exponentials and root-finding for the event times;
+- ``method="df"``: harmonic balance with the describing function of Coulomb friction,
+  the tracking rate entering as a bias (bias-plus-sinusoid describing function);
+- :func:`critical_rate`: the tracking rate below which stick-slip appears.
+
+The plant follows the toolkit's convention (shared DESIGN): a continuous
+``control.StateSpace`` with an input named ``friction`` (the friction torque T) and an
+output named ``velocity`` (the rate v the law reads); every other input is exogenous.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997: eq. 1a-1b (friction law), eq. 3 (stiction Ts = a Tc), eq. 4
+   (plant), eq. 5-7 (stick torque; its continuous form is used here).
+.. [2] A. Gelb and W. E. Vander Velde, "Multiple-Input Describing Functions and
+   Nonlinear System Design", McGraw-Hill 1968: sinusoidal and bias-plus-sinusoid
+   describing functions, the Loeb stability criterion.
+.. [3] H. Olsson and K. J. Astrom, "Friction generated limit cycles", IEEE TCST 9(4),
+   2001: stick-slip orbits of friction loops computed from the hybrid flow.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import control as ct
+import numpy as np
+from scipy.optimize import brentq, root
+
+from toolkit import _validate as check
+from toolkit._orbit import HybridLoop, Loop, invariant_directions, sample_segment
+
+__all__ = ["LimitCycle", "Orbit", "CriticalRate", "predict_limit_cycle", "critical_rate"]
+
+_ZERO_TOL = 1e-9  # relative size below which an eigenvalue of A counts as zero
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass
+class Orbit:
+    """One period of an exact limit cycle, sampled densely.
+
+    Attributes
+    ----------
+    t : ndarray
+        Time from the start of the cycle, s.
+    states : ndarray, shape (len(t), n)
+        Plant state along the cycle.
+    outputs : dict of str to ndarray
+        Every named output of the plant along the cycle (its own unit).
+    friction : ndarray
+        Friction torque T along the cycle, N m (or the plant's friction unit).
+    stuck : ndarray of bool
+        True where the velocity is held at zero.
+    """
+
+    t: np.ndarray
+    states: np.ndarray
+    outputs: dict
+    friction: np.ndarray
+    stuck: np.ndarray
+
+    def __getitem__(self, name):
+        return self.outputs[name]
+
+
+@dataclass
+class LimitCycle:
+    """A predicted friction limit cycle, or the verdict that there is none.
+
+    Attributes
+    ----------
+    exists : bool
+        True when a limit cycle was found (for ``"df"``: a stable intersection).
+    period : float
+        Period, s (NaN when there is no cycle).
+    frequency : float
+        Angular frequency 2 pi / period, rad/s.
+    amplitude : float
+        Velocity amplitude (half the peak-to-peak velocity; for ``"df"`` the amplitude
+        of the fundamental), in the velocity's unit.
+    peak_to_peak : dict of str to float
+        Every named output to its peak-to-peak value over one cycle. Outputs that drift
+        (absolute angles of a tracking axis) are detrended first: see ``drift``.
+    stuck_fraction : float
+        Fraction of the period spent stuck (``"exact"`` only; NaN for ``"df"``).
+    stable : bool or None
+        Orbit stability: all non-trivial return-map multipliers inside the unit circle
+        (``"exact"``), or the Loeb criterion (``"df"``). None when undecided.
+    method : str
+        ``"exact"`` or ``"df"``.
+    reason : str
+        Why there is no cycle, or what the method assumed.
+    intersections : list of dict
+        ``"df"``: every harmonic-balance solution, with ``amplitude``, ``frequency``,
+        ``bias`` and ``stable``.
+    orbit : Orbit or None
+        ``"exact"``: one period of the cycle.
+    multipliers : ndarray
+        ``"exact"``: eigenvalues of the return map's Jacobian, largest first.
+    events_per_period : int
+        ``"exact"``: zero-velocity events (ends of slip phases) in one period.
+    drift : dict of str to float
+        Outputs that ramp along the invariant directions, to their mean rate (unit/s).
+    sliding_velocity : float
+        Velocity of steady sliding (the linear loop with ``T = -Tc sgn v``), NaN if no
+        consistent sliding state exists.
+    sliding_stable : bool
+        Whether steady sliding exists and is locally stable (the linear loop is stable
+        and the sliding velocity is not zero). Sliding and stick-slip may coexist.
+    """
+
+    exists: bool
+    period: float = math.nan
+    frequency: float = math.nan
+    amplitude: float = math.nan
+    peak_to_peak: dict = field(default_factory=dict)
+    stuck_fraction: float = math.nan
+    stable: bool | None = None
+    method: str = "exact"
+    reason: str = ""
+    intersections: list = field(default_factory=list)
+    orbit: Orbit | None = None
+    multipliers: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    events_per_period: int = 0
+    drift: dict = field(default_factory=dict)
+    sliding_velocity: float = math.nan
+    sliding_stable: bool = False
+    _df: object = field(default=None, repr=False)
+
+    def plot(self, outputs=("velocity",), ax=None):
+        """Draw the cycle.
+
+        ``"exact"``: the named outputs over one period (one axes each); ``"df"``: the
+        Nyquist curve of the linear part with the -1/N locus and the intersections.
+        Returns the list of matplotlib artists drawn.
+        """
+        import matplotlib.pyplot as plt
+
+        if self.method == "df":
+            if self._df is None:
+                raise ValueError("plot: this describing-function result has no curves")
+            cplt = self._df.plot(ax=ax) if ax is not None else self._df.plot()
+            return [a for row in np.atleast_1d(cplt.lines).ravel() for a in np.atleast_1d(row)]
+        if self.orbit is None:
+            raise ValueError(f"plot: no orbit to draw ({self.reason})")
+        names = [outputs] if isinstance(outputs, str) else list(outputs)
+        for nm in names:
+            if nm not in self.orbit.outputs:
+                raise ValueError(f"outputs must name outputs of the plant, got {nm!r}; "
+                                 f"allowed: {', '.join(self.orbit.outputs)}")
+        if ax is None:
+            _, axes = plt.subplots(len(names), 1, sharex=True, squeeze=False)
+            axes = axes[:, 0]
+        else:
+            axes = np.atleast_1d(ax)
+        artists = []
+        for a, nm in zip(axes, names, strict=False):
+            artists += a.plot(self.orbit.t, self.orbit.outputs[nm], label=nm)
+            a.set_ylabel(nm)
+        axes[-1].set_xlabel("time in cycle (s)")
+        return artists
+
+
+@dataclass
+class CriticalRate:
+    """The tracking rate below which a friction limit cycle appears.
+
+    Attributes
+    ----------
+    rate : float
+        Boundary found by bisection, in the rate input's unit (rad/s); NaN if undecided.
+    lower, upper : float
+        Final bracket: a stable limit cycle at ``lower``, none at ``upper``.
+    method : str
+        Prediction method used (``"exact"`` or ``"df"``).
+    evaluations : list of tuple
+        (rate, exists) for every rate tried.
+    sliding_stable : bool
+        Whether steady sliding is locally stable at ``lower`` too (coexistence).
+    reason : str
+        What the boundary means, or why it is undecided.
+    """
+
+    rate: float
+    lower: float
+    upper: float
+    method: str
+    evaluations: list
+    sliding_stable: bool
+    reason: str = ""
+
+
+# ------------------------------------------------------------------------ the boundary
+def _friction_levels(friction):
+    Tc = getattr(friction, "Tc", None)
+    if Tc is None:
+        raise TypeError(f"friction must have a Coulomb level Tc (a Karnopp law or a "
+                        f"CoulombFriction), got {friction!r}")
+    Tc = check.positive("friction.Tc", Tc)
+    Ts = getattr(friction, "Ts", None)
+    Ts = Tc if Ts is None else check.positive("friction.Ts", Ts)
+    if Ts < Tc:
+        raise ValueError(f"friction.Ts must be >= friction.Tc, got Ts={Ts!r} < Tc={Tc!r}")
+    return Tc, Ts
+
+
+def _loop_from_plant(plant, inputs):
+    """Check the plant against the convention and split it for the friction law."""
+    if not isinstance(plant, ct.StateSpace):
+        raise TypeError(f"plant must be a control.StateSpace, got {type(plant).__name__}")
+    if not plant.isctime(strict=True):
+        raise ValueError(f"plant must be continuous-time (dt=0), got dt={plant.dt!r}")
+    ins, outs = list(plant.input_labels), list(plant.output_labels)
+    if "friction" not in ins:
+        raise ValueError(f"plant must have an input named 'friction', got inputs {ins}")
+    if "velocity" not in outs:
+        raise ValueError(f"plant must have an output named 'velocity', got outputs {outs}")
+    A, B, C, D = (np.array(m, dtype=float) for m in (plant.A, plant.B, plant.C, plant.D))
+    for nm, m in (("A", A), ("B", B), ("C", C), ("D", D)):
+        if not np.all(np.isfinite(m)):
+            raise ValueError(f"plant.{nm} must be finite, got a matrix containing NaN or inf")
+    i_f, i_v = ins.index("friction"), outs.index("velocity")
+    if D[i_v, i_f] != 0.0:
+        raise ValueError(f"plant must have no feedthrough from friction to velocity, got "
+                         f"D[velocity, friction] = {D[i_v, i_f]!r}")
+    cb = float(C[i_v] @ B[:, i_f])
+    scale = np.linalg.norm(C[i_v]) * np.linalg.norm(B[:, i_f])
+    if not cb > 1e-12 * scale or scale == 0.0:
+        raise ValueError(f"plant must have relative degree one from friction to velocity "
+                         f"with C_v B_f > 0 (friction decelerates the velocity it reads), "
+                         f"got C_v B_f = {cb!r}")
+    inputs = {} if inputs is None else inputs
+    if not isinstance(inputs, dict):
+        raise TypeError(f"inputs must be a dict of input name to constant, got "
+                        f"{type(inputs).__name__}")
+    u = np.zeros(len(ins))
+    for k, val in inputs.items():
+        if k not in ins or k == "friction":
+            allowed = [x for x in ins if x != "friction"]
+            raise ValueError(f"inputs has unknown key {k!r}; allowed: {allowed}")
+        u[ins.index(k)] = check.real_scalar(f"inputs[{k!r}]", val)
+    if "rate" in inputs and u[ins.index("rate")] <= 0.0:
+        raise ValueError(f"inputs['rate'] must be > 0 (a tracking rate; the mirror image "
+                         f"covers negative rates), got {inputs['rate']!r}")
+    c = C[i_v]
+    nullA, N0, n_zero, lam = invariant_directions(A, c, _ZERO_TOL)
+    if n_zero != nullA.shape[1] or N0.shape[1] != nullA.shape[1]:
+        raise ValueError(
+            f"plant has {n_zero} zero eigenvalue(s) of A but {N0.shape[1]} direction(s) "
+            f"that neither feed back nor move the velocity; a pure integrator that feeds "
+            f"the loop or the velocity (or a repeated one) has no periodic orbit. Use "
+            f"bounded (error) coordinates")
+    nz = lam[np.abs(lam) > _ZERO_TOL * max(1.0, np.abs(lam).max())]
+    if nz.size and nz.real.max() > 1e-9 * max(1.0, np.abs(nz).max()):
+        worst = nz[np.argmax(nz.real)]
+        raise ValueError(f"plant: the linear loop (friction removed) is unstable, "
+                         f"eigenvalue {worst:.6g} of A has positive real part")
+    return Loop(A, B, C, D, ins, outs, i_f, i_v, u, N0)
+
+
+def _sliding(loop, Tc):
+    """Steady sliding velocity (consistent sign) and its local stability."""
+    for s in (1, -1):
+        x, _ = loop.steady_ramp(loop.g - s * Tc * loop.b)
+        v = loop.velocity(x)
+        if s * v > 0:
+            lam = np.linalg.eigvals(loop.A)
+            nz = lam[np.abs(lam) > _ZERO_TOL * max(1.0, np.abs(lam).max())]
+            return v, bool(nz.size == 0 or nz.real.max() < 0)
+    return math.nan, False
+
+
+# ----------------------------------------------------------------------- exact method
+def _reduced_basis(loop):
+    """Orthonormal coordinates on the section v = 0, modulo the invariant directions."""
+    n = loop.n
+    c = loop.c / np.linalg.norm(loop.c)
+    K = np.column_stack([c[:, None], loop.N0]) if loop.N0.size else c[:, None]
+    Q, _ = np.linalg.qr(np.column_stack([K, np.eye(n)]))
+    U = Q[:, K.shape[1]:n]
+    xc = -loop.dv * loop.c / (loop.c @ loop.c)
+    return U, xc
+
+
+def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples):
+    hyb = HybridLoop(loop, Tc, Ts, grid_step, max_phase_time)
+    v_sl, sl_stable = _sliding(loop, Tc)
+    base = dict(method="exact", sliding_velocity=v_sl, sliding_stable=sl_stable)
+    U, xc = _reduced_basis(loop)
+    x = np.zeros(loop.n) if x0 is None else x0
+    x, _ = hyb.start(x)
+    if isinstance(x, str):
+        return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start"), **base)
+    zs, kmax = [U.T @ x], 6
+    k_found = None
+    for _j in range(max_events):
+        x, _ = hyb.advance(x)
+        if isinstance(x, str):
+            return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start x0"), **base)
+        zs.append(U.T @ x)
+        if len(zs) > 2 * kmax + 2:
+            recent = np.array(zs[-(2 * kmax + 2):])
+            scale = np.abs(recent).max() + np.ptp(recent, axis=0).max() + 1e-300
+            for k in range(1, kmax + 1):
+                if np.linalg.norm(zs[-1] - zs[-1 - k]) <= 1e-7 * scale:
+                    k_found = k
+                    break
+            if k_found:
+                break
+    if k_found is None:
+        # no convergence by plain iteration: try shooting with the best period guess
+        recent = np.array(zs[-(2 * kmax + 2):])
+        scale = np.abs(recent).max() + 1e-300
+        res = [np.linalg.norm(zs[-1] - zs[-1 - k]) for k in range(1, kmax + 1)]
+        k_found = int(np.argmin(res)) + 1
+        if res[k_found - 1] > 1e-2 * scale:
+            return LimitCycle(False, reason=(
+                f"orbit not found: the zero-velocity states did not settle to a cycle of "
+                f"at most {kmax} events in {max_events} events"), stable=None, **base)
+
+    def gmap(z):
+        xx = xc + U @ z
+        for _ in range(k_found):
+            xx, _ = hyb.advance(xx)
+            if isinstance(xx, str):
+                return None
+        return U.T @ xx
+
+    def resid(z):
+        out = gmap(z)
+        if out is None:
+            return np.full(z.size, 1e3 * (np.abs(z).max() + 1.0))
+        return out - z
+
+    z = zs[-1]
+    scale = np.abs(np.array(zs[-(2 * kmax + 2):])).max() + 1e-300
+    sol = root(resid, z, method="hybr", options={"xtol": 1e-13, "eps": 1e-7})
+    zr = sol.x
+    err = np.linalg.norm(resid(zr))
+    if not np.isfinite(err) or err > 1e-8 * scale:
+        if np.linalg.norm(resid(z)) <= 1e-7 * scale:
+            zr, err = z, np.linalg.norm(resid(z))
+        else:
+            return LimitCycle(False, reason=(
+                f"orbit not found: shooting did not converge (residual {err:.3g} relative "
+                f"to state scale {scale:.3g})"), stable=None, **base)
+    # return-map Jacobian by central differences (reduced coordinates)
+    m = zr.size
+    J = np.empty((m, m))
+    dz = 1e-6 * scale
+    for i in range(m):
+        e = np.zeros(m)
+        e[i] = dz
+        gp, gm = gmap(zr + e), gmap(zr - e)
+        if gp is None or gm is None:
+            J[:, i] = np.nan
+        else:
+            J[:, i] = (gp - gm) / (2 * dz)
+    if np.all(np.isfinite(J)):
+        mult = np.linalg.eigvals(J)
+        mult = mult[np.argsort(-np.abs(mult))]
+        stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
+    else:
+        mult, stable = np.full(m, np.nan), None
+    # one period, sampled
+    xx = xc + U @ zr
+    segs = []
+    for _ in range(k_found):
+        xx, sg = hyb.advance(xx)
+        segs += sg
+    orbit, ptp, drift, period, stuck_t = _sample_orbit(hyb, segs, samples)
+    v = orbit.outputs["velocity"]
+    reason = "stable stick-slip cycle" if stable else "orbit unstable (it does not attract)"
+    if stuck_t == 0.0:
+        reason = ("stable cycle without sticking (relay-like reversals)" if stable
+                  else "cycle without sticking, unstable")
+    return LimitCycle(
+        exists=bool(stable), period=period, frequency=2 * math.pi / period,
+        amplitude=0.5 * float(v.max() - v.min()), peak_to_peak=ptp,
+        stuck_fraction=stuck_t / period, stable=stable, reason=reason, orbit=orbit,
+        multipliers=mult, events_per_period=k_found, drift=drift, **base)
+
+
+def _why(status, v_sl, hyb, start):
+    if status == "sliding":
+        return (f"no limit cycle: steady sliding attracts from {start} (a slip phase did "
+                f"not return to zero velocity within {hyb.tmax:.4g} s; steady sliding "
+                f"velocity {v_sl:.6g})")
+    return (f"no limit cycle: the axis sticks for good from {start} (the applied torque "
+            f"stays below Ts for {hyb.tmax:.4g} s)")
+
+
+def _sample_orbit(hyb, segs, samples):
+    loop = hyb.loop
+    total = sum(s.duration for s in segs)
+    ts, Xs, Ts_, stk = [], [], [], []
+    t0 = 0.0
+    for sg in segs:
+        npts = max(32, int(math.ceil(samples * sg.duration / total)) + 1)
+        t, X = sample_segment(hyb.flow_of(sg), sg.x0, sg.duration, npts)
+        ts.append(t0 + t)
+        Xs.append(X)
+        Ts_.append(hyb.friction_along(sg, X))
+        stk.append(np.full(t.size, sg.kind == "stick"))
+        t0 += sg.duration
+    t, X, T, stuck = (np.concatenate(a) for a in (ts, Xs, Ts_, stk))
+    U_in = np.tile(loop.u_e, (t.size, 1))
+    U_in[:, loop.i_f] = T
+    Y = X @ loop.C.T + U_in @ loop.D.T
+    Y[stuck, loop.i_v] = 0.0  # held at zero (removes rounding of the constrained flow)
+    shift = loop.N0 @ (loop.N0.T @ (segs[-1].x0 - segs[0].x0)) if loop.N0.size else 0.0
+    # total invariant-direction shift over the period: rerun the last segment's end
+    x_end = sample_segment(hyb.flow_of(segs[-1]), segs[-1].x0, segs[-1].duration, 2)[1][-1]
+    if loop.N0.size:
+        shift = loop.N0 @ (loop.N0.T @ (x_end - segs[0].x0))
+    else:
+        shift = np.zeros(loop.n)
+    outputs, ptp, drift = {}, {}, {}
+    dy = loop.C @ shift
+    for j, nm in enumerate(loop.output_names):
+        y = Y[:, j]
+        scale = max(np.abs(y).max(), 1e-300)
+        if abs(dy[j]) > 1e-9 * scale:
+            rate = dy[j] / total
+            drift[nm] = float(rate)
+            y = y - rate * t
+        outputs[nm] = Y[:, j]
+        ptp[nm] = _refined_ptp(t, y)
+    orbit = Orbit(t=t, states=X, outputs=outputs, friction=T, stuck=stuck)
+    stuck_time = sum(s.duration for s in segs if s.kind == "stick")
+    return orbit, ptp, drift, total, stuck_time
+
+
+def _refined_ptp(t, y):
+    """Peak-to-peak with a parabolic refinement of interior extrema."""
+
+    def ext(i, sgn):
+        if 0 < i < y.size - 1 and t[i + 1] > t[i] > t[i - 1]:
+            y0, y1, y2 = y[i - 1], y[i], y[i + 1]
+            den = y0 - 2 * y1 + y2
+            if den != 0.0:
+                return y1 - 0.125 * (y2 - y0) ** 2 / den
+        return y[i]
+
+    return float(ext(int(np.argmax(y)), 1) - ext(int(np.argmin(y)), -1))
+
+
+# -------------------------------------------------------------------------- DF method
+def _coulomb_bias_df(A, B, Tc):
+    from toolkit.friction import bias_describing_function
+
+    NA, NB = bias_describing_function(A, B, Tc)
+    return float(NA), float(NB)
+
+
+def _predict_df(loop, Tc, Ts, omega):
+    from toolkit.friction import CoulombFriction
+
+    n = loop.n
+    H = ct.ss(loop.A, loop.b[:, None], loop.c[None, :], np.zeros((1, 1)))
+    # DC balance of the mean velocity: B = v_e0 + h0 * mean(T), mean(T) = -N_B B
+    x_e, _ = loop.steady_ramp(loop.g)
+    v_e0 = loop.velocity(x_e)
+    x_1, _ = loop.steady_ramp(loop.b)
+    h0 = float(loop.c @ x_1)
+    v_sl, sl_stable = _sliding(loop, Tc)
+    base = dict(method="df", sliding_velocity=v_sl, sliding_stable=sl_stable)
+
+    def bias(Aa):
+        if abs(h0) < 1e-14 * (abs(v_e0) + 1e-300) or v_e0 == 0.0 and h0 == 0.0:
+            return v_e0
+
+        def f(B):
+            NA, NB = _coulomb_bias_df(Aa, B, Tc)
+            return B + h0 * NB * B - v_e0
+
+        if v_e0 == 0.0:
+            return 0.0
+        lo, hi = 0.0, v_e0
+        return brentq(f, lo, hi, xtol=1e-15 * abs(v_e0)) if f(hi) != 0 else hi
+
+    # phase crossovers: Im H(jw) = 0 with Re H(jw) < 0
+    lam = np.linalg.eigvals(loop.A)
+    mag = np.abs(lam[np.abs(lam) > 1e-12])
+    wlo = 1e-3 * (mag.min() if mag.size else 1.0)
+    whi = 1e3 * (mag.max() if mag.size else 1.0)
+    w = np.geomspace(wlo, whi, 4000) if omega is None else np.asarray(omega, float)
+    Hw = H(1j * w)
+    im = Hw.imag
+    cands = []
+    for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
+        wc = brentq(lambda ww: H(1j * ww).imag, w[i], w[i + 1], xtol=1e-14 * w[i])
+        Hc = H(1j * wc)
+        if Hc.real < 0:
+            cands.append((wc, -1.0 / Hc.real))  # required N_A
+    inter = []
+    for wc, Nreq in cands:
+        Bguess = abs(bias(1.0))
+        a_lo = max(Bguess, 1e-300)
+        grid = a_lo * np.geomspace(1.0 + 1e-9, 1e9, 3000) if Bguess > 0 else \
+            np.geomspace(1e-12, 1e12, 3000) * (4 * Tc / (math.pi * Nreq))
+        vals = np.array([_coulomb_bias_df(a, bias(a), Tc)[0] - Nreq for a in grid])
+        for i in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0):
+            a = brentq(lambda aa, Nreq=Nreq: _coulomb_bias_df(aa, bias(aa), Tc)[0] - Nreq,
+                       grid[i], grid[i + 1], xtol=1e-15 * grid[i], rtol=1e-14)
+            B = bias(a)
+            st = _loeb(loop, a, wc, Tc, bias)
+            inter.append(dict(amplitude=a, frequency=wc, bias=B, stable=st))
+    # response object for the plot (curves only; the numbers above are refined)
+    Bref = bias(1.0)
+    amps = (np.geomspace(max(abs(Bref), 1e-12) * 1.0001, max(abs(Bref), 1e-6) * 1e4, 200)
+            if Bref != 0 else np.geomspace(1e-6, 1e6, 200) * 4 * Tc / math.pi)
+    nl = _BiasedCoulomb(Tc, bias) if Bref != 0 else CoulombFriction(Tc)
+    try:
+        resp = ct.describing_function_response(H, nl, amps, omega=w, refine=False)
+    except Exception:  # plotting aid only
+        resp = None
+    stable_ones = [d for d in inter if d["stable"]]
+    note = ("stiction is not representable in a describing function: Coulomb level Tc "
+            f"used (Ts/Tc = {Ts / Tc:.4g} ignored)")
+    if not stable_ones:
+        why = ("no intersection of the Nyquist curve with -1/N" if not inter
+               else "no stable intersection (Loeb criterion)")
+        return LimitCycle(False, reason=f"no limit cycle: {why}; {note}", stable=False if inter
+                          else None, intersections=inter, _df=resp, **base)
+    best = max(stable_ones, key=lambda d: d["amplitude"])
+    a, wc = best["amplitude"], best["frequency"]
+    NA = _coulomb_bias_df(a, best["bias"], Tc)[0]
+    # fundamental of each output: y1 = G_y(jw) * T1, T1 = -N_A * v1, |v1| = a
+    ptp = {}
+    Gall = ct.ss(loop.A, loop.B, loop.C, loop.D)
+    Gw = Gall(1j * wc)
+    for j, nm in enumerate(loop.output_names):
+        ptp[nm] = float(2 * a * NA * abs(Gw[j, loop.i_f])) if nm != "velocity" else 2 * a
+    del n
+    return LimitCycle(True, period=2 * math.pi / wc, frequency=wc, amplitude=a,
+                      peak_to_peak=ptp, stable=True, reason=note, intersections=inter,
+                      _df=resp, **base)
+
+
+def _loeb(loop, a, wc, Tc, bias):
+    """Loeb criterion via the equivalent-gain loop: the pair near j wc must move into the
+    left half-plane as the amplitude grows (and out of it as it shrinks)."""
+    re = []
+    for f in (1 + 1e-4, 1 - 1e-4):
+        aa = a * f
+        N = _coulomb_bias_df(aa, bias(aa), Tc)[0]
+        lam = np.linalg.eigvals(loop.A - N * np.outer(loop.b, loop.c))
+        re.append(lam[np.argmin(np.abs(lam - 1j * wc))].real)
+    return bool(re[0] < 0 < re[1])
+
+
+class _BiasedCoulomb(ct.DescribingFunctionNonlinearity):
+    """Coulomb element seen by the sinusoidal part of B(A) + A sin(theta) (for plotting)."""
+
+    def __init__(self, Tc, bias):
+        self.Tc, self.bias = Tc, bias
+
+    def __call__(self, x):
+        return self.Tc * np.sign(x)
+
+    def _isstatic(self):
+        return True
+
+    def describing_function(self, A):
+        A = float(A)
+        return _coulomb_bias_df(A, self.bias(A), self.Tc)[0]
+
+
+# --------------------------------------------------------------------------- public API
+def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None,
+                        max_events=400, grid_step=None, max_phase_time=None, samples=4000,
+                        omega=None):
+    """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous linear loop (controller included, friction removed) with an input
+        ``friction`` (torque T, N m) and an output ``velocity`` (rad/s) that the law
+        reads; relative degree one from friction to velocity (``C_v B_f > 0``), no
+        feedthrough between them. Other inputs are exogenous.
+    friction : Karnopp or CoulombFriction
+        The law: Coulomb level ``Tc`` (N m) and stiction ``Ts`` (N m, ``Ts = Tc`` when
+        absent, which makes it a relay). The band ``vc`` of a Karnopp law is not used:
+        the exact method is the continuous limit ``vc -> 0``.
+    inputs : dict of str to float, optional
+        Constant exogenous inputs, e.g. ``{"rate": 5.2e-6}`` (rad/s) for a telescope
+        tracking, ``{"setpoint": 1.0}`` for a positioning loop; missing ones are zero.
+        A ``rate`` must be > 0.
+    method : {"exact", "df"}
+        Exact stick-slip orbit, or describing-function harmonic balance.
+    x0 : array_like, optional
+        Start of the search for the exact orbit (default: at rest, x = 0, as the
+        reference simulator). The orbit found is the one that attracts from there.
+    max_events : int
+        Zero-velocity events iterated before shooting (exact).
+    grid_step : float, optional
+        Grid step (s) on which event functions are bracketed; default pi / (8 w_max)
+        with w_max the fastest oscillation of the slip and stick dynamics, and at most
+        0.1 / |lambda|_min.
+    max_phase_time : float, optional
+        Longest phase (s) before the verdict "sticks for good" / "sliding attracts";
+        default 60 / (slowest decay rate of the dynamics).
+    samples : int
+        Samples of the analytic solution over one period (exact).
+    omega : array_like, optional
+        Frequency grid (rad/s) for the Nyquist curve (df).
+
+    Returns
+    -------
+    LimitCycle
+
+    Notes
+    -----
+    Exact method. In slip with sign s the flow is ``x' = A x + B_e u_e - Tc s B_f``; a
+    slip ends at the first ``t > 0`` with ``v = 0``. There the applied torque
+    ``Td = C_v (A x + B_e u_e) / (C_v B_f)`` (the continuous analogue of the paper's
+    eq. 6, the torque the friction must cancel to hold ``v' = 0``) decides: stick if
+    ``|Td| <= Ts``, otherwise immediate reversal. In stick, ``x' = P (A x + B_e u_e)``
+    with ``P = I - B_f C_v / (C_v B_f)``, which keeps ``v = 0``; breakaway when
+    ``|Td| = Ts``, then slip in the direction of ``Td``. Each phase is an affine flow
+    solved by the exponential of ``[[A, w], [0, 0]]``; event times are bracketed on a
+    grid of the exact solution and located with Brent's method to about 1e-13 relative.
+    The return map from one zero-velocity event to the next, ``k`` times (``k`` found
+    by iterating from ``x0``), is solved for its fixed point with a Powell hybrid
+    Newton method in coordinates on the section ``v = 0`` modulo the invariant
+    directions (``A d = 0``, ``C_v d = 0``: absolute angles of a tracking axis, which
+    ramp). The multipliers are the eigenvalues of that map's Jacobian (central
+    differences); a stick phase makes one of them exactly zero (a shift of the
+    stick-onset state along the stick flow only changes when the stick began), which
+    does not affect stability. The invariant directions (multiplier 1) are excluded by
+    the coordinates.
+
+    Describing function. The fundamental of ``Tc sgn(B + a sin theta)`` (bias ``B``:
+    the mean velocity, fixed by the DC balance of the loop with the mean friction),
+    ``1 + N_A(a, B) H(j w) = 0`` with ``H`` the transfer function from friction to
+    velocity. Stiction cannot be represented by a describing function of a static law;
+    ``Tc`` is used and the result says so. Stability by the Loeb criterion.
+
+    References
+    ----------
+    Gawronski and Parvin (1997), eq. 1a-1b, 4, 5-7; Gelb and Vander Velde (1968);
+    Olsson and Astrom (2001). See the module docstring.
+    """
+    method = check.choice("method", method, ("exact", "df"))
+    Tc, Ts = _friction_levels(friction)
+    loop = _loop_from_plant(plant, inputs)
+    if method == "df":
+        return _predict_df(loop, Tc, Ts, omega)
+    if x0 is not None:
+        x0 = check.finite_array("x0", x0).ravel()
+        if x0.size != loop.n:
+            raise ValueError(f"x0 must have {loop.n} entries (the plant's states), got "
+                             f"{x0.size}")
+    if isinstance(max_events, bool) or not isinstance(max_events, int) or max_events < 10:
+        raise ValueError(f"max_events must be an integer >= 10, got {max_events!r}")
+    if grid_step is not None:
+        grid_step = check.positive("grid_step", grid_step)
+    if max_phase_time is not None:
+        max_phase_time = check.positive("max_phase_time", max_phase_time)
+    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 100:
+        raise ValueError(f"samples must be an integer >= 100, got {samples!r}")
+    return _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples)
+
+
+def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
+                  inputs=None, method="exact", rtol=1e-3, **options):
+    """The tracking rate below which a friction limit cycle appears.
+
+    Bisection on the existence of a stable limit cycle found from rest (exact) or a
+    stable harmonic-balance solution (df), between a rate with a cycle and one without.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        As for :func:`predict_limit_cycle`.
+    friction : Karnopp or CoulombFriction
+        The law.
+    rate_input : str
+        Name of the plant input that carries the tracking rate.
+    bracket : (float, float)
+        Rates (rad/s), ``0 < lo < hi``: a cycle is expected at ``lo`` and none at ``hi``.
+    inputs : dict, optional
+        Other constant inputs.
+    method : {"exact", "df"}
+    rtol : float
+        Relative width of the final bracket.
+    **options
+        Passed to :func:`predict_limit_cycle`.
+
+    Returns
+    -------
+    CriticalRate
+
+    Notes
+    -----
+    With the exact method the boundary is where the stick-slip orbit reached from rest
+    stops existing: its slip phase no longer returns to zero velocity (a grazing
+    bifurcation). Steady sliding is locally stable at every rate when the linear loop is
+    stable and the sliding velocity is not zero, so below the boundary sliding and
+    stick-slip coexist and the start decides; the result reports ``sliding_stable``.
+    The boundary is assumed unique in the bracket.
+    """
+    if not isinstance(rate_input, str):
+        raise TypeError(f"rate_input must be an input name, got {rate_input!r}")
+    try:
+        lo, hi = bracket
+    except (TypeError, ValueError):
+        raise ValueError(f"bracket must be a pair (lo, hi) of rates, got {bracket!r}") from None
+    lo = check.positive("bracket[0]", lo)
+    hi = check.positive("bracket[1]", hi)
+    if not lo < hi:
+        raise ValueError(f"bracket must satisfy lo < hi, got {bracket!r}")
+    rtol = check.in_range("rtol", rtol, 0.0, 0.5, lo_open=True)
+    base = dict(inputs or {})
+    if rate_input in base:
+        raise ValueError(f"inputs must not contain the rate input {rate_input!r}")
+    if not isinstance(plant, ct.StateSpace) or rate_input not in list(plant.input_labels):
+        names = list(getattr(plant, "input_labels", []))
+        raise ValueError(f"rate_input must name an input of the plant, got {rate_input!r}; "
+                         f"inputs: {names}")
+    evals = []
+
+    def has_cycle(r):
+        lc = predict_limit_cycle(plant, friction, {**base, rate_input: r}, method, **options)
+        ok = bool(lc.exists and lc.stable)
+        evals.append((r, ok))
+        return ok, lc
+
+    ok_lo, lc_lo = has_cycle(lo)
+    ok_hi, _ = has_cycle(hi)
+    if not ok_lo or ok_hi:
+        return CriticalRate(math.nan, lo, hi, method, evals, lc_lo.sliding_stable, reason=(
+            f"undecided: bracket must have a cycle at lo and none at hi, got cycle at "
+            f"lo={ok_lo}, at hi={ok_hi}"))
+    while hi - lo > rtol * lo:
+        mid = math.sqrt(lo * hi)
+        ok, lc = has_cycle(mid)
+        if ok:
+            lo, lc_lo = mid, lc
+        else:
+            hi = mid
+    return CriticalRate(math.sqrt(lo * hi), lo, hi, method, evals, lc_lo.sliding_stable,
+                        reason=("rate above which no stable limit cycle is reached from "
+                                "rest" if method == "exact" else
+                                "rate above which harmonic balance has no stable solution"))
