@@ -95,10 +95,8 @@ def registry() -> list[tuple[str, tuple[sp.Symbol, ...], sp.Expr, str]]:
         out.append((f"linearisation_error_{wf}", (xp,), lin.relative_error(wf),
                     f"Relative error of the tangent at x = |v|/d0 > 0: "
                     f"theory.linearisation.relative_error({wf!r})."))
-    try:
-        from theory import describing
-    except ImportError:  # pragma: no cover - during bootstrapping only
-        return out
+    from theory import describing
+
     out.extend(describing.registry())
     return out
 

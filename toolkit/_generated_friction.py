@@ -83,6 +83,48 @@ def linearisation_error_gaussian(x):
         return abs(numpy.sqrt(2)*x - numpy.sqrt(numpy.pi)*scipy.special.erf((1/2)*numpy.sqrt(2)*x))/(numpy.sqrt(numpy.pi)*scipy.special.erf((1/2)*numpy.sqrt(2)*x))
 
 
+def describing_function_coulomb(A, T_c):
+    """DF of F = Tc sgn, 4 Tc/(pi A): theory.describing.coulomb_describing_function()."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return 4*T_c/(numpy.pi*A)
+
+
+def bias_describing_function_amplitude(A, B, T_c):
+    """N_A of Tc sgn(B + A sin): theory.describing.bias_describing_function()[0]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.equal(B, 0),numpy.greater(A, abs(B)),True], [4*T_c/(numpy.pi*A),4*T_c*numpy.sqrt(A**2 - B**2)/(numpy.pi*A**2),0], default=numpy.nan)
+
+
+def bias_describing_function_bias(A, B, T_c):
+    """N_B of Tc sgn(B + A sin): theory.describing.bias_describing_function()[1]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.equal(B, 0),numpy.greater(A, abs(B)),True], [2*T_c/(numpy.pi*A),2*T_c*numpy.arcsin(B/A)/(numpy.pi*B),numpy.select([numpy.equal(B, 0),True], [0,T_c/abs(B)], default=numpy.nan)], default=numpy.nan)
+
+
+def describing_function_sine(A, T_c, d_0):
+    """DF of the sine-dithered law: theory.describing.dithered_describing_function('sine')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.less(A, d_0),True], [8*T_c*(-(scipy.special.elliprd(0, 1 - (A**2/d_0**2), 1)/3) + scipy.special.ellipk(A**2/d_0**2))/(numpy.pi**2*d_0),8*T_c*scipy.special.ellipe(d_0**2/A**2)/(numpy.pi**2*A)], default=numpy.nan)
+
+
+def describing_function_triangle(A, T_c, d_0):
+    """DF of the triangle-dithered law: theory.describing.dithered_describing_function('triangle')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.less_equal(A, d_0),True], [T_c/d_0,2*T_c*(A**2*numpy.arcsin(d_0/A) + d_0*numpy.sqrt(A**2 - d_0**2))/(numpy.pi*A**2*d_0)], default=numpy.nan)
+
+
+def describing_function_square(A, T_c, d_0):
+    """DF of the square-dithered law: theory.describing.dithered_describing_function('square')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.less_equal(A, d_0),True], [0,4*T_c*numpy.sqrt(A**2 - d_0**2)/(numpy.pi*A**2)], default=numpy.nan)
+
+
+def describing_function_gaussian(A, T_c, d_0):
+    """DF of the gaussian-dithered law: theory.describing.dithered_describing_function('gaussian')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.sqrt(2)*T_c*(scipy.special.i0e((1/4)*A**2/d_0**2) + scipy.special.i1e((1/4)*A**2/d_0**2))/(numpy.sqrt(numpy.pi)*d_0)
+
+
 __all__ = [
     "smooth_image_sine",
     "smooth_image_triangle",
@@ -96,4 +138,11 @@ __all__ = [
     "linearisation_error_triangle",
     "linearisation_error_square",
     "linearisation_error_gaussian",
+    "describing_function_coulomb",
+    "bias_describing_function_amplitude",
+    "bias_describing_function_bias",
+    "describing_function_sine",
+    "describing_function_triangle",
+    "describing_function_square",
+    "describing_function_gaussian",
 ]

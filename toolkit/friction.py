@@ -21,6 +21,7 @@ References
 
 from __future__ import annotations
 
+import control as ct
 import numpy as np
 
 from toolkit import _generated_friction as gen
@@ -30,7 +31,8 @@ from toolkit.karnopp import Karnopp
 WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
-           "linear_band"]
+           "linear_band", "coulomb_describing_function", "dithered_describing_function",
+           "bias_describing_function", "CoulombFriction", "DitheredFriction"]
 
 
 def _waveform(waveform) -> str:
@@ -179,3 +181,195 @@ def linear_band(tol=0.05, waveform="sine") -> float:
     lo, hi = float(_BAND_GRID[idx - 1]), float(_BAND_GRID[idx])
     return float(brentq(lambda s: float(fn(np.float64(s))) - tol, lo, hi, xtol=1e-14,
                         rtol=4 * np.finfo(float).eps))
+
+
+# ------------------------------------------------------------------- describing functions
+def coulomb_describing_function(A, Tc):
+    """Describing function of the relay ``F(u) = Tc sgn(u)``: ``4 Tc/(pi A)``.
+
+    Parameters
+    ----------
+    A : float or array_like
+        Amplitude of the sinusoid at the law's input, rad/s, >= 0.
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        Gain, N m per rad/s; ``inf`` at ``A = 0`` (the relay has infinite small-signal
+        gain).
+
+    References
+    ----------
+    Gelb and Vander Velde (1968); derivation in
+    :func:`theory.describing.coulomb_describing_function`.
+    """
+    A = check.finite_array("A", A, nonneg=True)
+    Tc = check.positive("Tc", Tc)
+    return _out(gen.describing_function_coulomb(A, Tc))
+
+
+def dithered_describing_function(A, Tc, d0, waveform="sine"):
+    """Describing function of the dithered friction (the smooth image as a static law).
+
+    The odd element is ``F_hat = -smooth_image``; its first-harmonic gain under a slow
+    sinusoid ``A sin(theta)`` is ``N(A) = (4/(pi A)) int_0^{pi/2} F_hat(A sin) sin``.
+
+    Parameters
+    ----------
+    A : float or array_like
+        Amplitude of the slow sinusoid (the limit cycle) at the law's input, rad/s, >= 0.
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+    d0 : float
+        Dither amplitude at the law's input (sigma for "gaussian"), rad/s, > 0.
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        Dither shape.
+
+    Returns
+    -------
+    float or numpy.ndarray
+        ``N(A)``, N m per rad/s, real and >= 0:
+
+        - sine: ``(8 Tc/(pi^2 d0)) (K(m) - D(m))``, ``m = (A/d0)^2``, for ``A < d0``;
+          ``(8 Tc/(pi^2 A)) E(d0^2/A^2)`` for ``A >= d0`` (complete elliptic integrals,
+          parameter convention ``m = k^2``; ``D = (K - E)/m``);
+        - triangle: ``Tc/d0`` for ``A <= d0``, else
+          ``(2 Tc/(pi d0)) (asin(d0/A) + (d0/A) sqrt(1 - (d0/A)^2))``;
+        - square: ``0`` for ``A <= d0``, else ``(4 Tc/(pi A)) sqrt(1 - (d0/A)^2)``;
+        - gaussian: ``sqrt(2/pi) (Tc/d0) e^{-z} (I0(z) + I1(z))``, ``z = A^2/(4 d0^2)``.
+
+        ``A -> 0`` gives minus the linear gain of eq. 13 (``2 Tc/(pi d0)`` for the sine),
+        ``A >> d0`` the relay's ``4 Tc/(pi A)``.
+
+    References
+    ----------
+    Paper eq. 11-13; Gelb and Vander Velde (1968), two-sinusoid DF of the relay;
+    derivation in :func:`theory.describing.dithered_describing_function`.
+
+    Notes
+    -----
+    This is the DF of the *averaged* law: it assumes the dither is much faster than the
+    slow sinusoid, so that the friction sees the smooth image (paper section III). The
+    sine branch ``A < d0`` is evaluated through Carlson's ``R_D`` (``D(m) =
+    R_D(0, 1-m, 1)/3``) because the textbook ``E - (1-m) K`` cancels near ``A = 0``.
+    """
+    A = check.finite_array("A", A, nonneg=True)
+    Tc = check.positive("Tc", Tc)
+    d0 = check.positive("d0", d0)
+    fn = getattr(gen, f"describing_function_{_waveform(waveform)}")
+    return _out(fn(A, Tc, d0))
+
+
+def bias_describing_function(A, B, Tc):
+    """Bias-plus-sinusoid describing function of ``F(u) = Tc sgn(u)``, u = B + A sin.
+
+    Parameters
+    ----------
+    A : float or array_like
+        Amplitude of the sinusoid, rad/s, >= 0.
+    B : float or array_like
+        Bias at the law's input (the tracking rate), rad/s, any sign.
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+
+    Returns
+    -------
+    N_A, N_B : float or numpy.ndarray
+        Gains (N m per rad/s) of the fundamental and of the bias, broadcast over A and
+        B: for ``|B| < A``, ``N_A = (4 Tc/(pi A)) sqrt(1 - (B/A)^2)`` and
+        ``N_B = (2 Tc/(pi B)) asin(B/A)`` (its limit ``2 Tc/(pi A)`` at ``B = 0``); for
+        ``|B| >= A`` the law never switches, ``N_A = 0`` and ``N_B = Tc/|B|``. At
+        ``A = B = 0`` both are ``inf``.
+
+    References
+    ----------
+    Gelb and Vander Velde (1968), bias-plus-sinusoid DF of the ideal relay; derivation
+    in :func:`theory.describing.bias_describing_function`.
+    """
+    A = check.finite_array("A", A, nonneg=True)
+    B = check.finite_array("B", B)
+    Tc = check.positive("Tc", Tc)
+    A, B = np.broadcast_arrays(A, B)
+    n_a = gen.bias_describing_function_amplitude(A, B, Tc)
+    n_b = gen.bias_describing_function_bias(A, B, Tc)
+    return _out(n_a), _out(n_b)
+
+
+class CoulombFriction(ct.DescribingFunctionNonlinearity):
+    """Coulomb friction as the odd element ``F(u) = Tc sgn(u)`` (friction torque = -F).
+
+    For python-control's describing-function analysis
+    (``control.describing_function_response(H, CoulombFriction(Tc), amplitudes)``),
+    where the nonlinearity sits in negative feedback around ``H``.
+
+    Parameters
+    ----------
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+    """
+
+    def __init__(self, Tc):
+        super().__init__()
+        self.Tc = check.positive("Tc", Tc)
+
+    def __call__(self, u):
+        """The static law ``Tc sgn(u)``, N m, for a rate ``u`` (rad/s)."""
+        u = check.finite_array("u", u)
+        return _out(self.Tc * np.sign(u))
+
+    def _isstatic(self):
+        return True
+
+    def describing_function(self, A):
+        """``4 Tc/(pi A)`` (vectorised over ``A``, rad/s, >= 0; ``inf`` at 0)."""
+        return coulomb_describing_function(A, self.Tc)
+
+    def __repr__(self):
+        return f"CoulombFriction(Tc={self.Tc!r})"
+
+
+class DitheredFriction(ct.DescribingFunctionNonlinearity):
+    """Dithered Coulomb friction: the odd element ``F_hat = -smooth_image``.
+
+    Parameters
+    ----------
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+    d0 : float
+        Dither amplitude at the friction law's input (sigma for "gaussian"), rad/s, > 0.
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        Dither shape.
+
+    Notes
+    -----
+    ``__call__`` is the averaged (smooth-image) law, not the raw relay; the class
+    describes the friction as a slow loop sees it when the dither is fast (paper
+    section III). See :func:`dithered_describing_function`.
+    """
+
+    def __init__(self, Tc, d0, waveform="sine"):
+        super().__init__()
+        self.Tc = check.positive("Tc", Tc)
+        self.d0 = check.positive("d0", d0)
+        self.waveform = _waveform(waveform)
+
+    def __call__(self, u):
+        """The smooth-image law ``-T_hat(u)``, N m, for a slow rate ``u`` (rad/s)."""
+        return -smooth_image(u, self.Tc, self.d0, self.waveform)
+
+    def _isstatic(self):
+        return True
+
+    def describing_function(self, A):
+        """Analytic DF at amplitudes ``A`` (rad/s, >= 0), vectorised; see
+        :func:`dithered_describing_function`."""
+        return dithered_describing_function(A, self.Tc, self.d0, self.waveform)
+
+    def linear_gain(self) -> float:
+        """``dF_hat/du`` at 0 = ``-linear_gain(Tc, d0, waveform)``, N m per rad/s."""
+        return -linear_gain(self.Tc, self.d0, self.waveform)
+
+    def __repr__(self):
+        return f"DitheredFriction(Tc={self.Tc!r}, d0={self.d0!r}, waveform={self.waveform!r})"

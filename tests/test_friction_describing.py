@@ -1,0 +1,207 @@
+"""Describing functions: closed forms against quadrature, python-control numerics, limits."""
+
+import math
+
+import control as ct
+import mpmath
+import numpy as np
+import pytest
+from scipy import integrate
+from scipy.optimize import brentq
+
+from toolkit import friction
+
+TC, D0 = 2.0, 0.5
+AMPS = np.array([1e-3, 0.11, 0.37, 0.49, 0.5, 0.51, 0.8, 1.7, 6.0, 75.0])
+
+
+def _quarter_wave(F, A, breaks=()):
+    """(4/(pi A)) int_0^{pi/2} F(A sin) sin by adaptive quadrature split at ``breaks``."""
+    pts = sorted(b for b in breaks if 0 < b < np.pi / 2)
+    edges = [0.0, *pts, np.pi / 2]
+    total = 0.0
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        total += integrate.quad(lambda th: F(A * np.sin(th)) * np.sin(th), lo, hi,
+                                epsabs=0, epsrel=1e-13, limit=200)[0]
+    return 4 / (np.pi * A) * total
+
+
+@pytest.mark.parametrize("wave", friction.WAVEFORMS)
+def test_dithered_df_equals_quadrature_of_the_smooth_image(wave):
+    law = friction.DitheredFriction(TC, D0, wave)
+    closed = law.describing_function(AMPS)
+    for A, n in zip(AMPS, closed, strict=True):
+        breaks = [math.asin(D0 / A)] if A > D0 else []
+        quad = _quarter_wave(lambda u: float(law(u)), A, breaks)
+        # quad to 1e-13 on pieces where the law is smooth; 1e-10 leaves room for the
+        # square-root kink of the sine's image at |u| = d0
+        assert n == pytest.approx(quad, rel=1e-10, abs=1e-13), (wave, A)
+
+
+def test_coulomb_df_equals_quadrature_and_formula():
+    law = friction.CoulombFriction(TC)
+    A = AMPS[1:]
+    np.testing.assert_allclose(law.describing_function(A), 4 * TC / (np.pi * A), rtol=1e-15)
+    for a in A[:3]:
+        assert law.describing_function(a) == pytest.approx(
+            _quarter_wave(lambda u: float(law(u)), a), rel=1e-12)
+    assert law.describing_function(0.0) == np.inf
+
+
+# python-control's numeric DF (rectangle rule on N phases) converges like N^-2 for the
+# relay, N^-1.5 for the sine's square-root kinks and N^-1 for the square wave's jumps;
+# the bounds below are ~3x the errors measured at N = 2001 (gaussian: smooth, exact).
+# N is odd so that no phase lands on theta = pi, where sin(pi) = 1.2e-16 > 0 would give
+# the relay the wrong sign and a spurious imaginary part of order 1/N.
+PC_TOL = {"coulomb": 6e-7, "sine": 3e-5, "triangle": 4e-7, "square": 3.5e-3, "gaussian": 1e-12}
+
+
+@pytest.mark.parametrize("name", list(PC_TOL))
+def test_analytic_df_matches_python_control_numeric_df(name):
+    law = friction.CoulombFriction(TC) if name == "coulomb" else \
+        friction.DitheredFriction(TC, D0, name)
+    # the raw laws without input checks, so that 2001 scalar calls per amplitude stay cheap
+    image = getattr(friction.gen, f"smooth_image_{name}", None)
+    fast = (lambda u: TC * np.sign(u)) if name == "coulomb" else \
+        (lambda u: -float(image(u, TC, D0)))
+    A = np.array([0.23, 0.61, 2.4])
+    numeric = ct.describing_function(fast, A, num_points=2001, try_method=False)
+    analytic = law.describing_function(A)
+    assert np.max(np.abs(numeric.imag)) < 1e-12  # static odd law: no phase
+    np.testing.assert_allclose(numeric.real, analytic, rtol=PC_TOL[name])
+    # and python-control picks up the analytic method by itself
+    np.testing.assert_allclose(ct.describing_function(law, A), analytic, rtol=1e-15)
+
+
+def test_sine_df_limits_and_continuity():
+    lin = 2 * TC / (np.pi * D0)
+    # A -> 0: the slope of the smooth image, to the last digits (no cancellation)
+    for a in (0.0, 1e-12, 1e-8):
+        assert friction.dithered_describing_function(a, TC, D0) == pytest.approx(lin, rel=1e-14)
+    # d0 -> 0: the relay
+    for d in (1e-10, 1e-7):
+        assert friction.dithered_describing_function(1.0, TC, d) == pytest.approx(
+            4 * TC / np.pi, rel=1e-12)
+    # A = d0: both branches give 8 Tc/(pi^2 d0) (E(1) = 1)
+    peak = 8 * TC / (np.pi**2 * D0)
+    below = friction.dithered_describing_function(D0 * (1 - 1e-13), TC, D0)
+    assert below == pytest.approx(peak, rel=1e-9)
+    assert friction.dithered_describing_function(D0, TC, D0) == pytest.approx(peak, rel=1e-15)
+
+
+def test_other_waveform_limits():
+    for wave in ("triangle", "gaussian", "square"):
+        slope = -friction.linear_gain(TC, D0, wave)
+        assert friction.dithered_describing_function(1e-9, TC, D0, wave) == pytest.approx(
+            slope, rel=1e-12, abs=1e-300)
+        relay = 4 * TC / (np.pi * 1.0)
+        # gaussian: e^-z(I0 + I1)(z) = 2/sqrt(2 pi z) (1 + O(1/z)), z = 2.5e11 here
+        assert friction.dithered_describing_function(1.0, TC, 1e-6, wave) == pytest.approx(
+            relay, rel=1e-9)
+
+
+def test_gaussian_df_against_mpmath_at_large_argument():
+    # the scaled Bessel form does not overflow where exp(-z) I_n(z) would (z > 700)
+    A, sigma = 100.0, 1.0
+    z = mpmath.mpf(A) ** 2 / (4 * sigma**2)
+    ref = mpmath.sqrt(2 / mpmath.pi) * TC / sigma * mpmath.exp(-z) * (
+        mpmath.besseli(0, z) + mpmath.besseli(1, z))
+    got = friction.dithered_describing_function(A, TC, sigma, "gaussian")
+    assert got == pytest.approx(float(ref), rel=1e-13)
+
+
+def test_bias_df_against_quadrature():
+    def numeric(A, B):
+        th0 = [t for t in (-math.asin(B / A), math.pi + math.asin(B / A))] if abs(B) < A else []
+        edges = [-np.pi / 2, *sorted(th0), 3 * np.pi / 2]
+        na = nb = 0.0
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            s = np.sign(B + A * np.sin(0.5 * (lo + hi)))
+            na += s * TC * integrate.quad(np.sin, lo, hi, epsabs=1e-13, epsrel=1e-13)[0]
+            nb += s * TC * (hi - lo)
+        return na / (np.pi * A), nb / (2 * np.pi * B)
+
+    for A, B in [(1.0, 0.3), (1.0, -0.8), (0.4, 0.39), (0.5, 0.7), (2.0, -5.0), (1.0, 1.0)]:
+        na, nb = friction.bias_describing_function(A, B, TC)
+        qa, qb = numeric(A, B)
+        assert na == pytest.approx(qa, rel=1e-12, abs=1e-14)
+        assert nb == pytest.approx(qb, rel=1e-12)
+
+
+def test_bias_df_limits_and_shapes():
+    na, nb = friction.bias_describing_function(np.array([0.5, 1.0, 2.0]), 0.0, TC)
+    np.testing.assert_allclose(na, 4 * TC / (np.pi * np.array([0.5, 1.0, 2.0])), rtol=1e-15)
+    np.testing.assert_allclose(nb, 2 * TC / (np.pi * np.array([0.5, 1.0, 2.0])), rtol=1e-15)
+    # continuity of N_B at B -> 0
+    assert friction.bias_describing_function(1.0, 1e-9, TC)[1] == pytest.approx(
+        2 * TC / np.pi, rel=1e-12)
+    # |B| >= A: no switching
+    na, nb = friction.bias_describing_function(1.0, np.array([-3.0, 1.5]), TC)
+    np.testing.assert_array_equal(na, [0.0, 0.0])
+    np.testing.assert_allclose(nb, TC / np.array([3.0, 1.5]), rtol=1e-15)
+    # A = 0: the bias alone
+    assert friction.bias_describing_function(0.0, 0.2, TC) == pytest.approx((0.0, TC / 0.2))
+    assert friction.bias_describing_function(np.zeros((2, 1)), np.ones(3), TC)[0].shape == (2, 3)
+
+
+def _plant():
+    # rate response to the friction input: negative feedback through F, |H(j sqrt2)| = 1
+    return ct.tf([6.0], [1.0, 3.0, 2.0, 0.0])
+
+
+def test_describing_function_response_with_coulomb_friction():
+    amps = np.linspace(0.5, 6.0, 200)
+    resp = ct.describing_function_response(_plant(), friction.CoulombFriction(TC), amps,
+                                           omega=np.logspace(-1, 1, 400))
+    assert len(resp.intersections) == 1
+    a, w = resp.intersections[0]
+    # relay: 4 Tc/(pi A) |H(j w180)| = 1 with w180 = sqrt(2), |H| = 1
+    assert a == pytest.approx(4 * TC / np.pi, rel=1e-4)
+    assert w == pytest.approx(np.sqrt(2), rel=1e-4)
+
+
+def test_describing_function_response_with_dither_and_quenching():
+    amps = np.logspace(-3, 1, 400)
+    omega = np.logspace(-1, 1, 400)
+    law = friction.DitheredFriction(TC, D0)
+    resp = ct.describing_function_response(_plant(), law, amps, omega=omega)
+    # N(A) = 1 on the falling branch (N > 1 below: 2 Tc/(pi d0) = 2.55 at A = 0)
+    expected = brentq(lambda a: law.describing_function(a) - 1.0, 1.0, 10.0, xtol=1e-14)
+    assert len(resp.intersections) == 1
+    assert resp.intersections[0][0] == pytest.approx(expected, rel=1e-4)
+    # a dither whose peak DF is below 1/|H(j w180)| = 1 leaves no intersection (quenched)
+    big = friction.DitheredFriction(TC, 10.0)
+    assert big.describing_function(amps).max() < 1.0
+    assert len(ct.describing_function_response(_plant(), big, amps, omega=omega)
+               .intersections) == 0
+
+
+@pytest.mark.parametrize(
+    ("call", "match"),
+    [
+        (lambda: friction.DitheredFriction(0.0, 1.0), "Tc must be > 0"),
+        (lambda: friction.DitheredFriction(1.0, -1.0), "d0 must be > 0"),
+        (lambda: friction.DitheredFriction(1.0, 1.0, "pink"), "waveform must be one of"),
+        (lambda: friction.DitheredFriction(1.0, 1.0).describing_function(-0.1),
+         "A must be >= 0"),
+        (lambda: friction.DitheredFriction(1.0, 1.0).describing_function([1.0, np.nan]),
+         "A must be finite"),
+        (lambda: friction.CoulombFriction(np.inf), "Tc must be finite"),
+        (lambda: friction.CoulombFriction(1.0)(np.nan), "u must be finite"),
+        (lambda: friction.bias_describing_function(1.0, np.inf, 1.0), "B must be finite"),
+        (lambda: friction.bias_describing_function(-1.0, 0.0, 1.0), "A must be >= 0"),
+        (lambda: friction.dithered_describing_function(1.0, 1.0, 0.0), "d0 must be > 0"),
+    ],
+)
+def test_bad_input_is_rejected(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_static_law_and_repr():
+    law = friction.DitheredFriction(TC, D0)
+    assert law(0.25) == pytest.approx(2 * TC / np.pi * math.asin(0.5), rel=1e-15)
+    assert law._isstatic() and friction.CoulombFriction(TC)._isstatic()
+    assert law.linear_gain() == pytest.approx(2 * TC / (np.pi * D0), rel=1e-15)
+    assert "DitheredFriction" in repr(law)
+    assert friction.CoulombFriction(TC)(-3.0) == -TC

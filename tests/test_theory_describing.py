@@ -1,0 +1,70 @@
+"""Symbolic checks of the describing functions (relay, bias, dithered)."""
+
+import sympy as sp
+
+from theory import describing as df
+from theory.special import besseli_scaled, elliptic_d
+from theory.symbols import A, B, Tc, d0, theta
+
+
+def test_every_derivation_step_has_zero_residual():
+    checks = df.derivation_checks()
+    assert len(checks) >= 10
+    for name, residual in checks.items():
+        assert sp.simplify(residual) == 0, name
+
+
+def test_limits_a_to_zero_and_d0_to_zero():
+    lims = df.limits()
+    assert len(lims) == 8
+    for name, (got, expected) in lims.items():
+        assert sp.simplify(got - expected) == 0, name
+
+
+def test_relay_and_bias_forms():
+    assert sp.simplify(df.coulomb_describing_function() - 4 * Tc / (sp.pi * A)) == 0
+    N_A, N_B = df.bias_describing_function()
+    half = {B: A / 2}
+    assert sp.simplify(N_A.subs(half) - 4 * Tc / (sp.pi * A) * sp.sqrt(3) / 2) == 0
+    assert sp.simplify(N_B.subs(half) - 2 * Tc / (3 * A)) == 0  # asin(1/2) = pi/6
+    assert N_A.subs(B, 2 * A) == 0
+    assert sp.simplify(N_B.subs(B, -2 * A) - Tc / (2 * A)) == 0
+    assert sp.simplify(N_B.subs(B, 0) - 2 * Tc / (sp.pi * A)) == 0
+    assert sp.simplify(N_A.subs(B, 0) - df.coulomb_describing_function()) == 0
+    # the bias-zero branch is the limit of the inner one
+    assert sp.simplify(sp.limit(N_B.args[1][0], B, 0) - N_B.args[0][0]) == 0
+
+
+def test_exact_values_of_dithered_dfs():
+    at = {A: 2 * d0}
+    tri = df.dithered_describing_function("triangle").subs(at)
+    assert sp.simplify(tri - 2 * Tc / (sp.pi * d0) * (sp.pi / 6 + sp.sqrt(3) / 4)) == 0
+    sq = df.dithered_describing_function("square").subs(at)
+    assert sp.simplify(sq - sp.sqrt(3) * Tc / (sp.pi * d0)) == 0
+    sine = df.dithered_describing_function("sine")
+    assert sp.simplify(sine.subs(A, d0) - 8 * Tc / (sp.pi**2 * d0)) == 0  # E(1) = 1
+    assert df.dithered_describing_function("triangle").subs(A, d0 / 3) == Tc / d0
+    assert df.dithered_describing_function("square").subs(A, d0) == 0
+
+
+def test_named_integrands_are_the_special_functions():
+    # K, D, E as sympy evaluates them equal the integrals the derivation recognises
+    m = sp.Rational(1, 3)
+    for integrand, fn in [(df._k(m), sp.elliptic_k(m)), (df._d(m), elliptic_d(m)),
+                          (df._e(m), sp.elliptic_e(m))]:
+        quad = sp.Integral(integrand, (theta, 0, sp.pi / 2)).evalf(30)
+        assert abs(quad - fn.evalf(30)) < 1e-25
+    assert sp.simplify(elliptic_d(m).rewrite(sp.elliptic_k)
+                       - (sp.elliptic_k(m) - sp.elliptic_e(m)) / m) == 0
+    z = sp.Rational(7, 5)
+    quad = sp.Integral(sp.exp(z * sp.cos(theta)) * sp.cos(theta), (theta, 0, sp.pi)) / sp.pi
+    assert abs(quad.evalf(30) - sp.besseli(1, z).evalf(30)) < 1e-25  # DLMF 10.32.3
+    assert abs(besseli_scaled(0, z).evalf(30) - (sp.exp(-z) * sp.besseli(0, z)).evalf(30)) \
+        < 1e-25
+
+
+def test_textbook_and_stable_forms_agree_numerically():
+    point = {A: sp.Rational(3, 10), d0: sp.Rational(1, 2), Tc: 2}
+    stable = df.dithered_describing_function("sine").args[0][0].subs(point).evalf(40)
+    textbook = df.sine_textbook_form().subs(point).evalf(40)
+    assert abs(stable - textbook) < 1e-35
