@@ -263,14 +263,15 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
         return 0.0, []
 
     def g(a):
-        return a * abs(1.0 + h_fv * float(_friction_df(a, b, Tc))) - target
+        return a * np.abs(1.0 + h_fv * _friction_df(a, b, Tc)) - target
 
     hi = target + abs(h_fv) * 4.0 * Tc / math.pi + b
     lo = max(b, 1e-12 * hi)
     grid = np.geomspace(lo, hi, 200) if b == 0 else b + np.geomspace(1e-9 * hi, hi, 200)
-    vals = np.array([g(x) for x in grid])
+    vals = g(grid)
     idx = np.nonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) <= 0)[0]
-    roots = [brentq(g, grid[i], grid[i + 1], xtol=1e-14 * hi, rtol=1e-13) for i in idx]
+    roots = [brentq(lambda x: float(g(x)), grid[i], grid[i + 1], xtol=1e-14 * hi,
+                    rtol=1e-13) for i in idx]
     if not roots:
         return 0.0, []
     return roots[0], roots
@@ -298,7 +299,8 @@ class AveragedSystem:
     wheel_amplitude : float
         Amplitude of the dither's fundamental in the wheel rate, rad/s.
     wheel_phasor : complex
-        Wheel-rate phasor per the commanded fundamental (sine reference), rad/s.
+        Phasor of the wheel rate's dither fundamental (sine reference: the wheel rate is
+        ``Im(wheel_phasor exp(j w0 t))``), rad/s; ``|wheel_phasor| = wheel_amplitude``.
     frequency : float
         Dither frequency, Hz.
     waveform : str
@@ -443,7 +445,7 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
             linear_band_ratio=math.inf, linear_band_limit=band, in_linear_band=False,
             roots=())
     n_a = float(_friction_df(a, v_s, Tc))
-    phasor = h_dv / (1.0 + h_fv * n_a)
+    phasor = h_dv * d0 / (1.0 + h_fv * n_a)
     ratio = abs(v_s) / a
     A, B, C, D = closed
     sys = ct.ss(A, B, C, D, inputs=list(loop.inputs), outputs=list(loop.outputs),

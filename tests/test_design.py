@@ -1,0 +1,177 @@
+"""Dither selection and the design chart from linear analysis (toolkit.design)."""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+import matplotlib
+import numpy as np
+import pytest
+from test_design_plants import two_mass_plant
+
+from toolkit.design import (
+    DesignChart,
+    DitherDesign,
+    design_chart,
+    select_dither,
+    structural_mode_frequency,
+)
+from toolkit.dither import Dither
+from toolkit.karnopp import Karnopp
+from toolkit.telescope import gbt
+from toolkit.units import DEG, MDEG
+
+matplotlib.use("Agg")
+RATE = 0.3 * MDEG
+
+
+@pytest.fixture(scope="module")
+def model():
+    return gbt()
+
+
+@pytest.fixture(scope="module")
+def design(model):
+    return select_dither(model, rate=RATE)
+
+
+def test_gbt_design_meets_every_constraint(model, design):
+    assert isinstance(design, DitherDesign) and design.feasible
+    names = {c.name for c in design.constraints}
+    assert {"breakaway", "linear_band", "structure", "settling", "delivery",
+            "sampling"} <= names
+    assert all(c.satisfied for c in design.constraints)
+    # the structure constraint reads the model's modes: 3 x its highest listed mode
+    f_mode = max(model.params["mode_frequency"].value)
+    assert design.frequency >= 3.0 * f_mode
+    assert model.sample_rate / design.frequency >= 10.0
+    # the breakaway record is consistent with its own definition
+    br = next(c for c in design.constraints if c.name == "breakaway")
+    Tc, Ts = model.friction.Tc, model.friction.Ts
+    assert br.bound == pytest.approx(math.hypot(Ts, math.pi * Tc / 2), rel=1e-12)
+    # predicted errors are positive, finite and far below the stick-slip error
+    assert 0 < design.predicted_cross_elevation_error < 0.1 * MDEG
+    assert 0 < design.predicted_elevation_error < 0.1 * MDEG
+    assert design.averaged is not None and design.averaged.in_linear_band
+    # the wheel amplitude of the design and of averaged_system are the same calculation
+    assert design.averaged.wheel_amplitude == pytest.approx(design.wheel_amplitude, rel=1e-6)
+    assert "breakaway" in design.table()
+
+
+def test_design_is_the_minimum_of_its_own_prediction(model, design):
+    # halving or doubling the amplitude at the chosen frequency predicts more error (or
+    # breaks a constraint): the choice is the bottom of the predicted Fig. 8 curve
+    for factor in (0.5, 2.0):
+        other = select_dither(model, rate=RATE, frequencies=[design.frequency],
+                              amplitudes=[factor * design.amplitude])
+        if other.feasible:
+            assert other.predicted_cross_elevation_error > design.predicted_cross_elevation_error
+
+
+def test_design_dither_object(design):
+    d = design.dither(ramp=2.0)
+    assert isinstance(d, Dither)
+    assert (d.amplitude, d.frequency, d.waveform, d.ramp) == (
+        design.amplitude, design.frequency, "sine", 2.0)
+
+
+def test_budget_too_tight_is_infeasible_verdict(model):
+    d = select_dither(model, rate=RATE, budget=1e-12)
+    assert not d.feasible
+    assert "budget" in d.reason
+    assert d.amplitude is None and d.predicted_cross_elevation_error is None
+    with pytest.raises(ValueError, match="not feasible"):
+        d.dither()
+
+
+def test_amplitudes_too_small_is_infeasible_verdict(model):
+    d = select_dither(model, rate=RATE, frequencies=[30.0], amplitudes=[1e-4 * DEG])
+    assert not d.feasible and d.amplitude is None
+    assert "breakaway" in d.reason
+
+
+def test_choose_waveform_compares_all_four(model):
+    d = select_dither(model, rate=RATE, choose_waveform=True)
+    assert d.feasible
+    assert [v.waveform for v in d.waveforms] == ["sine", "triangle", "square", "gaussian"]
+    gauss = d.waveforms[3]
+    assert not gauss.feasible and "not assessed" in gauss.explanation
+    assert "Waveform:" in d.reason
+    # the fundamental per unit peak is read from the Dither signals: sine 1, square 4/pi,
+    # triangle 8/pi^2 (FFT of 4096 samples: exact to 1e-6)
+    ratios = {v.waveform: v.fundamental_ratio for v in d.waveforms[:3]}
+    assert ratios["sine"] == pytest.approx(1.0, abs=1e-6)
+    assert ratios["square"] == pytest.approx(4 / math.pi, abs=1e-3)
+    assert ratios["triangle"] == pytest.approx(8 / math.pi ** 2, abs=1e-6)
+
+
+def test_design_chart(model, design):
+    chart = design_chart(model, rate=RATE)
+    assert isinstance(chart, DesignChart)
+    nf, na = chart.frequencies.size, chart.amplitudes.size
+    assert chart.cross_elevation_error.shape == (nf, na) == chart.feasible.shape
+    assert np.all(np.isfinite(chart.cross_elevation_error[chart.predicted]))
+    assert np.any(chart.feasible) and not np.all(chart.feasible)
+    assert not np.any(chart.feasible & ~chart.predicted)
+    assert chart.design.amplitude == pytest.approx(design.amplitude)
+    artists = chart.plot()
+    assert artists["contour"] is not None and artists["chosen"] is not None
+
+
+def test_structural_modes_of_a_bare_plant():
+    # the two-mass plant has a 2 Hz dish mode (2 % damping) and a 12 Hz wheel-against-
+    # structure mode that the rate loop damps heavily (closed-loop damping ratio 0.75):
+    # only the dish mode is lightly damped; its closed-loop pole is -0.251 + 12.564j
+    f, source = structural_mode_frequency(two_mass_plant())
+    assert f == pytest.approx(abs(complex(-0.2513, 12.5639)) / (2 * math.pi), rel=1e-3)
+    assert "poles" in source
+
+
+def test_bare_plant_design():
+    p = two_mass_plant()
+    Tc = 1e8
+    law = Karnopp(Tc, 1.25 * Tc, 0.67 * MDEG / 50)
+    d = select_dither(p, law, RATE, sample_rate=1000.0)
+    assert d.feasible, d.reason
+    assert all(c.satisfied for c in d.constraints)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"rate": 0.0}, "rate must be > 0"),
+    ({"rate": -RATE}, "rate must be > 0"),
+    ({"frequencies": [600.0]}, "frequency 600 Hz is at or above the controller's Nyquist"),
+    ({"frequencies": [30.0, 500.0]}, "frequency 500 Hz"),
+    ({"waveform": "gaussian"}, "waveform must be one of"),
+    ({"min_mode_ratio": 0.5}, "min_mode_ratio must be >= 1"),
+    ({"samples_per_period": 1}, "samples_per_period must be >= 2"),
+    ({"budget": -1.0}, "budget must be > 0"),
+    ({"amplitudes": [np.nan]}, "amplitudes must be finite"),
+    ({"frequencies": [-3.0]}, "frequencies must be > 0"),
+    ({"transient_time": 0.0}, "transient_time must be > 0"),
+])
+def test_bad_input(model, kw, match):
+    args = {"rate": RATE}
+    args.update(kw)
+    with pytest.raises(ValueError, match=match):
+        select_dither(model, **args)
+
+
+def test_missing_rate_and_friction():
+    p = two_mass_plant()
+    with pytest.raises(ValueError, match="friction must be given"):
+        select_dither(p, rate=RATE)
+    with pytest.raises(ValueError, match="rate must be given"):
+        select_dither(p, Karnopp(1e8, 1.25e8, 1e-5))
+
+
+def test_unstable_loop_and_convention():
+    p = two_mass_plant()
+    A = np.array(p.A)
+    A[7, 7] = +1.0  # negative damping on the dish mode
+    bad = ct.ss(A, p.B, p.C, p.D, inputs=p.input_labels, outputs=p.output_labels)
+    with pytest.raises(ValueError, match="model_or_plant: the linear loop"):
+        select_dither(bad, Karnopp(1e8, 1.25e8, 1e-5), RATE)
+    nod = p[:, ["friction", "rate"]]
+    with pytest.raises(ValueError, match="input named 'dither'"):
+        select_dither(nod, Karnopp(1e8, 1.25e8, 1e-5), RATE)

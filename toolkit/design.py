@@ -1,0 +1,940 @@
+"""Choose a dither (amplitude, frequency, waveform) from linear analysis, without a sweep.
+
+The paper chose its 0.18 deg/s, 30 Hz dither by sweeping nonlinear simulations (its Fig.
+8). This module predicts the same choice from the linear loop: the wheel's dither motion
+by harmonic balance with the friction's describing function (:mod:`toolkit.averaged`),
+the slow motion from the averaged system of eq. 15, and the pointing error that the
+dither leaves behind: the dither's own leakage through the loop plus the friction's
+harmonics at the dither frequency. The amplitude and frequency minimise the predicted
+maximum cross-elevation error subject to the constraints of continuous motion, the
+smooth image's linear band, the structure, the drives and the controller's sampling.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997, eq. 8 (dither), eq. 12-15 (smooth image, averaged system), section
+   IV (choice of 30 Hz above the structure, and of 0.18 deg/s by the Fig. 8 sweep).
+.. [2] J. P. Den Hartog, "Forced vibrations with combined Coulomb and viscous
+   friction", Trans. ASME 53 (1931) 107-115: steady non-stop motion of a mass under a
+   harmonic force and dry friction.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from toolkit import _validate as check
+from toolkit.averaged import (
+    WAVEFORMS,
+    LinearLoop,
+    as_loop,
+    averaged_system,
+    coulomb_torque,
+    exogenous_vector,
+)
+
+#: odd harmonics of the dither frequency carried in the leakage prediction
+HARMONICS = np.arange(1, 16, 2)
+#: phase samples per dither period for the maximum of the periodic error
+N_PHASE = 128
+PERIODIC = ("sine", "triangle", "square")
+
+
+@dataclass(frozen=True)
+class Constraint:
+    """One bound on the dither choice, evaluated at the chosen point.
+
+    Attributes
+    ----------
+    name : str
+        Short identifier (``"breakaway"``, ``"linear_band"``, ...).
+    value : float
+        The quantity, in the unit stated in ``explanation``.
+    bound : float
+        Its limit.
+    kind : str
+        ``">="`` or ``"<="``: ``value kind bound`` is required.
+    satisfied : bool
+    explanation : str
+        What it is, why it matters, and the unit.
+    """
+
+    name: str
+    value: float
+    bound: float
+    kind: str
+    satisfied: bool
+    explanation: str
+
+
+@dataclass(frozen=True)
+class WaveformVerdict:
+    """How one waveform fares at its own best amplitude (``choose_waveform=True``)."""
+
+    waveform: str
+    feasible: bool
+    amplitude: float | None
+    predicted_cross_elevation_error: float | None
+    fundamental_ratio: float | None
+    explanation: str
+
+
+@dataclass(frozen=True)
+class DitherDesign:
+    """A chosen dither and the reasoning behind it, as data.
+
+    Attributes
+    ----------
+    feasible : bool
+        False when no amplitude and frequency meets every constraint; the numbers are
+        then None and ``reason`` says why.
+    reason : str
+    amplitude : float or None
+        Commanded dither amplitude at the plant's ``dither`` input, rad/s (peak; the
+        standard deviation for gaussian).
+    frequency : float or None
+        Dither frequency, Hz.
+    waveform : str
+    rate : float or None
+        Tracking rate the design is for, rad/s.
+    predicted_cross_elevation_error, predicted_elevation_error : float or None
+        Predicted maximum absolute errors in steady tracking, rad.
+    wheel_amplitude : float or None
+        Dither amplitude of the wheel rate (fundamental), rad/s.
+    dither_leakage, harmonic_leakage, residual : float or None
+        Parts of the cross-elevation prediction, rad: the amplitude of the dither's own
+        response (fundamental through the loop with the friction's fundamental), the
+        maximum of the friction harmonics' response, and the steady offset of the
+        averaged system.
+    constraints : tuple of Constraint
+    waveforms : tuple of WaveformVerdict
+        The comparison made when ``choose_waveform=True``, else empty.
+    averaged : AveragedSystem or None
+        The averaged system at the chosen point.
+    settings : dict
+        The options the constraints were evaluated with (``min_mode_ratio``,
+        ``f_mode`` in Hz, ``min_delivery``, ``sr`` in Hz or None, ``spp``, ``budget``).
+    """
+
+    feasible: bool
+    reason: str
+    amplitude: float | None
+    frequency: float | None
+    waveform: str
+    rate: float | None
+    predicted_cross_elevation_error: float | None
+    predicted_elevation_error: float | None
+    wheel_amplitude: float | None
+    dither_leakage: float | None
+    harmonic_leakage: float | None
+    residual: float | None
+    constraints: tuple = ()
+    waveforms: tuple = ()
+    averaged: object = field(default=None, repr=False)
+    settings: dict = field(default_factory=dict, repr=False)
+
+    def dither(self, ramp: float = 5.0):
+        """The chosen dither as a ``toolkit.dither.Dither`` with a ramp-in of ``ramp`` s."""
+        if not self.feasible:
+            raise ValueError(f"design is not feasible ({self.reason}); there is no dither")
+        from toolkit.dither import Dither
+        return Dither(self.amplitude, self.frequency, self.waveform, ramp=ramp)
+
+    def table(self) -> str:
+        """The constraints as a plain-text table."""
+        rows = [f"{'constraint':<22} {'value':>12} {'':>2} {'bound':>12}  ok"]
+        for c in self.constraints:
+            rows.append(f"{c.name:<22} {c.value:>12.4g} {c.kind:>2} {c.bound:>12.4g}  "
+                        f"{'yes' if c.satisfied else 'NO'}")
+        return "\n".join(rows)
+
+
+# ---------------------------------------------------------------------------------------
+# the vectorised predictor
+# ---------------------------------------------------------------------------------------
+def _waveform_coefficients(waveform: str) -> np.ndarray:
+    """Complex Fourier coefficients (sine reference) of a unit dither, odd harmonics.
+
+    Computed from the ``toolkit.dither.Dither`` signal itself by FFT of one period, so
+    that the waveform definitions have one source.
+    """
+    from toolkit.dither import Dither
+    m = 4096
+    t = np.arange(m) / m
+    x = Dither(1.0, 1.0, waveform)(t)
+    X = np.fft.rfft(x) / m
+    # signal = sum Im(c_k e^{j k theta}) -> c_k = 2j X_k
+    return 2j * X[HARMONICS]
+
+
+class _Predictor:
+    """Frequency responses evaluated once, predictions vectorised over a grid."""
+
+    def __init__(self, loop: LinearLoop, Tc: float, Ts: float, u: np.ndarray,
+                 frequencies: np.ndarray, waveform: str):
+        self.loop, self.Tc, self.Ts, self.u = loop, Tc, Ts, u
+        self.f = np.asarray(frequencies, dtype=float)
+        self.waveform = waveform
+        self.coef = _waveform_coefficients(waveform)
+        outs = ["velocity"] + [o for o in ("cross_elevation_error", "elevation_error")
+                               if o in loop.outputs]
+        self.outs = outs
+        w = 2.0 * math.pi * self.f[:, None] * HARMONICS[None, :]
+        H = loop.freqresp(w.ravel(), ["dither", "friction"], outs)
+        self.H = H.reshape(self.f.size, HARMONICS.size, len(outs), 2)
+        # steady responses: to the exogenous inputs and per unit friction torque
+        self.y_exo = loop.steady_outputs(u)[[loop.out(o) for o in outs]]
+        e_f = np.zeros(len(loop.inputs))
+        e_f[loop.i_f] = 1.0
+        self.y_f = loop.steady_outputs(e_f)[[loop.out(o) for o in outs]]
+        self.delivery = None
+        self.start_error = None
+        from toolkit.friction import linear_band
+        self.band = float(linear_band(0.05, "sine"))
+        #: applied torque at the wheel needed to reverse it without sticking, N m
+        self.torque_required = math.hypot(Ts, math.pi * Tc / 2.0)
+
+    # -- the start: error left by sticking -----------------------------------------------
+    def first_breakaway_error(self, outputs, horizon: float = 120.0, step: float = 0.01):
+        """Error on ``outputs`` when the wheel, held from rest, first breaks away.
+
+        From rest, tracking at the given inputs, with the wheel held (``v = 0``, the
+        friction balancing the applied torque, the continuous form of eq. 6-7) until the
+        applied torque reaches Ts. Returns ``(time s, dict of |output| at breakaway)``;
+        ``(inf, zeros)`` when it never breaks away within ``horizon`` or the friction
+        does not act directly on the velocity (``C_v B_f = 0``).
+        """
+        import scipy.linalg as sla
+        loop = self.loop
+        Bf = loop.B[:, loop.i_f]
+        Cv = loop.C[loop.o_v]
+        cb = float(Cv @ Bf)
+        idx = [loop.out(o) for o in outputs]
+        if cb == 0.0:
+            return math.inf, {o: 0.0 for o in outputs}
+        # held wheel: T = -(Cv A x + Cv B u) / cb; applied torque Td = -T
+        P = np.eye(loop.n) - np.outer(Bf, Cv) / cb
+        As = P @ loop.A
+        bs = P @ (loop.B @ self.u)
+        n = loop.n
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n] = As * step
+        M[:n, n] = bs * step
+        E = sla.expm(M)
+        Ad, bd = E[:n, :n], E[:n, n]
+        x = np.zeros(n)
+        row = Cv @ loop.A / cb
+        c0 = float(Cv @ (loop.B @ self.u)) / cb
+        prev = x.copy()
+        for i in range(int(horizon / step)):
+            x = Ad @ x + bd
+            if abs(row @ x + c0) >= self.Ts:
+                xb = prev + (x - prev) * 0.5  # within one 10 ms step of the breakaway
+                y = loop.C[idx] @ xb + loop.D[idx] @ self.u
+                return (i + 0.5) * step, {o: float(abs(v)) for o, v in zip(outputs, y, strict=True)}
+            prev = x
+        return math.inf, {o: 0.0 for o in outputs}
+
+    # -- the averaged slow loop ---------------------------------------------------------
+    def slowest_decay(self, k) -> np.ndarray:
+        """Largest real part (1/s) among the poles of the averaged loop ``T = k v`` that
+        the velocity or pointing outputs see, for each gain in ``k`` (N m s/rad)."""
+        loop = self.loop
+        k = np.atleast_1d(np.asarray(k, dtype=float))
+        Bf = loop.B[:, loop.i_f]
+        Cv = loop.C[loop.o_v]
+        Cw = loop.C[loop.watched_outputs()]
+        norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
+        out = np.empty(k.size)
+        for i, ki in enumerate(k):
+            lam, V = np.linalg.eig(loop.A + ki * np.outer(Bf, Cv))
+            V = V / np.linalg.norm(V, axis=0)
+            seen = (np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-9
+            out[i] = lam.real[seen].max() if np.any(seen) else -np.inf
+        return out
+
+    def decay_on_grid(self, k: np.ndarray) -> np.ndarray:
+        """``slowest_decay`` on a whole grid, through 64 gains spanning it (log-spaced,
+        linear interpolation in log |k|)."""
+        kk = np.abs(k[k != 0])
+        if kk.size == 0:
+            return np.full(k.shape, -np.inf)
+        ref = np.geomspace(kk.min(), kk.max(), 64) if kk.max() > kk.min() else kk[:1]
+        sig = self.slowest_decay(-ref)
+        out = np.interp(np.log(np.where(k != 0, np.abs(k), kk.min())), np.log(ref), sig)
+        return np.where(k != 0, out, np.inf)
+
+    # -- building blocks ---------------------------------------------------------------
+    @property
+    def h_dv(self):
+        return self.H[:, 0, 0, 0]
+
+    @property
+    def h_fv(self):
+        return self.H[:, 0, 0, 1]
+
+    def blocked_torque_per_unit(self) -> np.ndarray:
+        """|H_dv / H_fv| |c_1|: fundamental applied torque at the held wheel per d0."""
+        return np.abs(self.h_dv / self.h_fv) * abs(self.coef[0])
+
+    def predict(self, d0: np.ndarray) -> dict:
+        """Predictions on the grid ``frequencies x d0`` (arrays of shape (nf, na))."""
+        from toolkit.averaged import _friction_df
+        from toolkit.friction import linear_gain
+        Tc = self.Tc
+        d0 = np.asarray(d0, dtype=float)[None, :]
+        h_dv = self.h_dv[:, None]
+        h_fv = self.h_fv[:, None]
+        drive = abs(self.coef[0]) * d0
+        target = np.abs(h_dv) * drive
+        iv = 0
+        k_unit = float(linear_gain(Tc, 1.0, "sine"))
+        v_s = np.full(target.shape, self.y_exo[iv])
+        a = np.zeros(target.shape)
+        k = np.zeros(target.shape)
+        for _ in range(20):
+            b = np.abs(v_s)
+            ok = target > b
+            lo = b[ok]
+            hi = (target + np.abs(h_fv) * 4.0 * Tc / math.pi + b)[ok]
+            hf = np.broadcast_to(h_fv, target.shape)[ok]
+            tg, bb = target[ok], b[ok]
+            # g(a) = a |1 + H N(a)| - target, increasing for a passive wheel; bisection
+            # to 2^-50 of the bracket
+            for _ in range(50):
+                mid = 0.5 * (lo + hi)
+                g = mid * np.abs(1.0 + hf * _friction_df(mid, bb, Tc)) - tg
+                neg = g < 0
+                lo = np.where(neg, mid, lo)
+                hi = np.where(neg, hi, mid)
+            a = np.zeros(target.shape)
+            a[ok] = 0.5 * (lo + hi)
+            # the smooth image is Tc phi(v / d0), so its slope scales as 1 / d0
+            k = np.where(a > 0, k_unit / np.where(a > 0, a, 1.0), 0.0)
+            v_new = self.y_exo[iv] / (1.0 - k * self.y_f[iv])
+            done = np.all(np.abs(v_new - v_s) <= 1e-12 * np.maximum(np.abs(v_new), 1e-300))
+            v_s = v_new
+            if done:
+                break
+        valid = a > np.abs(v_s)
+        N = _friction_df(np.where(valid, a, 1.0), np.abs(v_s), Tc)
+        c1 = self.coef[0]
+        V1 = h_dv * c1 * d0 / (1.0 + h_fv * N)
+        T1 = -N * V1
+        phi = np.angle(V1)
+        out = {"a": a, "v_s": v_s, "k": k, "valid": valid}
+        theta = np.linspace(0.0, 2.0 * math.pi, N_PHASE, endpoint=False)
+        for j, name in enumerate(self.outs[1:], start=1):
+            Hd = self.H[:, :, j, 0][:, None, :]  # (nf, 1, K)
+            Hf = self.H[:, :, j, 1][:, None, :]
+            Y = np.empty(a.shape + (HARMONICS.size,), dtype=complex)
+            Y[..., 0] = Hd[..., 0] * c1 * d0 + Hf[..., 0] * T1
+            kk = HARMONICS[1:]
+            Tk = -(4.0 * Tc / (math.pi * kk)) * np.exp(1j * kk * phi[..., None])
+            Dk = self.coef[1:] * d0[..., None]
+            Y[..., 1:] = Hf[..., 1:] * Tk + Hd[..., 1:] * Dk
+            dc = self.y_exo[j] + self.y_f[j] * k * v_s
+            E = np.exp(1j * HARMONICS[:, None] * theta[None, :])  # (K, P)
+            flat = Y.reshape(-1, HARMONICS.size)  # one 2-D product: BLAS, not a batch loop
+            wave = np.imag(flat @ E).reshape(a.shape + (N_PHASE,)) + dc[..., None]
+            out[name] = np.abs(wave).max(axis=-1)
+            if name == "cross_elevation_error":
+                out["dither_leakage"] = np.abs(Y[..., 0])
+                harm = np.imag(flat[:, 1:] @ E[1:]).reshape(a.shape + (N_PHASE,))
+                out["harmonic_leakage"] = np.abs(harm).max(axis=-1)
+                out["residual"] = np.abs(dc)
+        out["breakaway"] = self.blocked_torque_per_unit()[:, None] * d0
+        out["band_ratio"] = np.where(valid, np.abs(v_s) / np.where(a > 0, a, 1.0), np.inf)
+        return out
+
+
+# ---------------------------------------------------------------------------------------
+# structural modes and sampling
+# ---------------------------------------------------------------------------------------
+def structural_mode_frequency(model_or_plant, significance: float = 0.05) -> tuple[float, str]:
+    """Highest significant structural mode, Hz, and where it was read from.
+
+    A model with a ``params`` mapping holding ``mode_frequency`` (the GBT model) gives
+    its highest listed structural mode. For a bare plant, the lightly damped poles
+    (damping ratio < 0.2) of the friction-free loop are ranked by their peak contribution
+    to the pointing outputs from the friction torque (modal residue / |Re pole|), and
+    the highest frequency whose contribution is at least ``significance`` times the
+    largest counts.
+    """
+    params = getattr(model_or_plant, "params", None)
+    if params is not None and "mode_frequency" in params:
+        val = params["mode_frequency"]
+        val = getattr(val, "value", val)
+        f = float(np.max(np.atleast_1d(val)))
+        return f, "the model's structural modes (params['mode_frequency'])"
+    loop = as_loop(model_or_plant)
+    lam, V = np.linalg.eig(loop.A)
+    outs = [loop.outputs.index(o) for o in ("cross_elevation_error", "elevation_error")
+            if o in loop.outputs] or [loop.o_v]
+    W = np.linalg.solve(V, loop.B[:, [loop.i_f]])[:, 0]
+    zeta = -lam.real / np.maximum(np.abs(lam), 1e-300)
+    peak = (np.abs(loop.C[outs] @ V).max(axis=0) * np.abs(W)
+            / np.maximum(np.abs(lam.real), 1e-300))
+    sel = (lam.imag > 0) & (zeta < 0.2)
+    if not np.any(sel):
+        return 0.0, "no lightly damped pole in the loop"
+    top = peak[sel].max()
+    keep = sel & (peak >= significance * top)
+    return float(np.abs(lam[keep]).max() / (2 * math.pi)), (
+        "lightly damped loop poles seen by the pointing outputs")
+
+
+def delivery(loop: LinearLoop, frequencies, f_struct: float, points: int = 400) -> np.ndarray:
+    """Roll-off of the dither's delivery to the wheel, per candidate frequency.
+
+    ``|H_dv(j w0)| / max |H_dv(j w)|`` for ``w`` from ``2 pi f_struct`` up to ``w0``
+    (1 at and below ``f_struct``), on a fine log grid.
+    """
+    f = np.asarray(frequencies, dtype=float)
+    lo = max(f_struct, 1e-3)
+    top = max(f.max(), lo)
+    fine = np.unique(np.concatenate([np.geomspace(lo, top, points), f[f >= lo]]))
+    h = np.abs(loop.freqresp(2 * math.pi * fine, ["dither"], ["velocity"])[:, 0, 0])
+    run = np.maximum.accumulate(h)
+    ref = np.interp(f, fine, run, left=h[0], right=run[-1])
+    h0 = np.abs(loop.freqresp(2 * math.pi * f, ["dither"], ["velocity"])[:, 0, 0])
+    return np.where(f <= lo, 1.0, h0 / np.maximum(ref, 1e-300))
+
+
+def _sample_rate(model_or_plant, sample_rate):
+    if sample_rate is not None:
+        return check.positive("sample_rate", sample_rate)
+    sr = getattr(model_or_plant, "sample_rate", None)
+    return None if sr is None else check.positive("sample_rate", sr)
+
+
+# ---------------------------------------------------------------------------------------
+# select_dither
+# ---------------------------------------------------------------------------------------
+def _resolve(model_or_plant, friction, rate):
+    loop = as_loop(model_or_plant, "model_or_plant")
+    if friction is None:
+        friction = getattr(model_or_plant, "friction", None)
+        if friction is None:
+            raise ValueError("friction must be given (a Karnopp law) for a bare plant")
+    Tc, Ts = coulomb_torque(friction)
+    if "dither" not in loop.inputs:
+        raise ValueError(f"model_or_plant must have an input named 'dither', got inputs "
+                         f"{list(loop.inputs)}")
+    if "cross_elevation_error" not in loop.outputs:
+        raise ValueError(f"model_or_plant must have an output named 'cross_elevation_error' "
+                         f"(rad), got outputs {list(loop.outputs)}")
+    if rate is None and "rate" in loop.inputs:
+        raise ValueError("rate must be given (tracking rate, rad/s, > 0)")
+    u = exogenous_vector(loop, rate)
+    return loop, friction, Tc, Ts, u
+
+
+def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
+    if frequencies is not None:
+        f = check.finite_array("frequencies", frequencies, positive_=True).ravel()
+        if f.size == 0:
+            raise ValueError("frequencies must not be empty")
+        if nyquist is not None and np.any(f >= nyquist):
+            raise ValueError(f"frequency {f.max():g} Hz is at or above the controller's "
+                             f"Nyquist frequency {nyquist:g} Hz; allowed: below it")
+        return np.unique(f)
+    hi = f_hi if f_hi is not None else 10.0 * f_lo
+    if hi <= f_lo:
+        hi = 2.0 * f_lo
+    return np.geomspace(f_lo, hi, 25)
+
+
+def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
+                  frequencies=None, amplitudes=None, budget=None, min_mode_ratio=3.0,
+                  samples_per_period=10, sample_rate=None, choose_waveform=False,
+                  min_delivery=0.1, transient_time=30.0) -> DitherDesign:
+    """Choose dither amplitude and frequency from linear analysis (no simulation).
+
+    Parameters
+    ----------
+    model_or_plant : TelescopeModel or control.StateSpace
+        A model (``.plant``, ``.friction``, ``.sample_rate``, ``.params``) or a plant
+        following shared/DESIGN.md with an exogenous input ``dither`` (rad/s, added to
+        the rate command) and the outputs ``cross_elevation_error`` and, if present,
+        ``elevation_error`` (rad).
+    friction : Karnopp, optional
+        Friction law (N m); default the model's.
+    rate : float
+        Tracking rate at the input ``rate``, rad/s, > 0.
+    waveform : {"sine", "triangle", "square"}
+        Dither waveform (``"gaussian"`` only through ``choose_waveform``).
+    frequencies : array_like, optional
+        Candidate frequencies, Hz. Default: 25 log-spaced from ``min_mode_ratio`` times
+        the highest structural mode to ``sample_rate / samples_per_period``.
+    amplitudes : array_like, optional
+        Candidate commanded amplitudes, rad/s. Default: a log grid from half the
+        smallest breakaway amplitude to 30 times the largest, refined at the chosen
+        frequency.
+    budget : float, optional
+        Pointing budget, rad: the predicted maximum cross-elevation and elevation errors
+        must not exceed it.
+    min_mode_ratio : float
+        Dither frequency over the highest significant structural mode, >= 1 (paper: 30
+        Hz against "no significant dynamics above 10 Hz").
+    samples_per_period : float
+        Controller samples per dither period, >= 2 (default 10).
+    sample_rate : float, optional
+        Controller sample rate, Hz; default the model's ``sample_rate``; without one the
+        sampling constraints are not applied.
+    choose_waveform : bool
+        Compare sine, triangle, square and gaussian and pick the best.
+    min_delivery : float
+        Smallest allowed delivery ``|H_dv(j w0)| / max |H_dv(j w)|``, the maximum taken
+        over ``w`` from the structural limit (``min_mode_ratio`` x the highest mode) up
+        to ``w0``: how far the rate loop and drives have rolled off at the dither
+        frequency compared with the lowest admissible frequencies (assumed default 0.1,
+        i.e. -20 dB; the model has no drive torque or rate limit to do better).
+
+    transient_time : float
+        Time from the dither reaching full amplitude to the start of the assessment
+        window, s (default 30: the paper's window starts at 35 s; a 5 s ramp-in).
+
+    Returns
+    -------
+    DitherDesign
+
+    Notes
+    -----
+    For each candidate (amplitude d0, frequency f0), with friction removed, the loop's
+    responses H at the odd harmonics of f0 from the ``dither`` and ``friction`` inputs to
+    velocity and pointing are evaluated once (one batched complex solve).
+
+    1. *Wheel motion*: the wheel-rate fundamental ``a`` solves
+       ``a |1 + H_fv N(a, v_s)| = |H_dv| |c_1| d0`` (``c_1`` the waveform's fundamental
+       per unit amplitude, N the bias-plus-sinusoid DF of the Coulomb relay, v_s the slow
+       wheel rate of the averaged system); see :func:`toolkit.averaged.averaged_system`.
+    2. *Continuous motion*: the wheel must reverse every dither cycle without sticking.
+       The fundamental applied torque on the held wheel is ``|H_dv / H_fv| |c_1| d0``.
+       For a wheel that acts as an inertia at f0, driven by an applied torque of
+       amplitude A_T against Coulomb friction Tc, the periodic non-stop motion reverses
+       at a phase where the applied torque is ``sqrt(A_T^2 - (pi Tc / 2)^2)`` (half-period
+       balance of the impulse, after [2]_); it must exceed Ts there, so
+       ``A_T >= sqrt(Ts^2 + (pi Tc / 2)^2)`` (constraint ``breakaway``). And the slow
+       wheel rate must stay in the smooth image's 5 % linear band, ``v_s / a <=
+       linear_band(0.05)`` (``linear_band``).
+    3. *Leakage*: the pointing error is synthesised over one period from the dither's
+       harmonics through ``H_d->y``, the friction's fundamental ``-N V_1`` and its odd
+       harmonics ``-(4 Tc / (pi k)) e^{j k phi}`` (a square wave in phase with the wheel
+       motion) through ``H_f->y`` at ``k f0``, plus the steady output of the averaged
+       system at the tracking rate; the prediction is the maximum of its magnitude.
+    4. *Settling*: the smooth image acts on the slow motion as a viscous gain
+       ``k = linear_gain(Tc, a)`` (eq. 13), large when the wheel amplitude is small. The
+       averaged loop (eq. 15) must be stable (constraint ``settling``), and the error a
+       stick-slip start leaves, estimated as the error when the wheel, held from rest,
+       first breaks away (continuous eq. 6-7), decays with its slowest pole seen by the
+       outputs over ``transient_time``; that remainder is added to the prediction. A
+       dither too weak for this leaves a slow, poorly damped (or growing) error, the
+       left branch of the paper's Fig. 8.
+    5. *Frequency*: ``f0 >= min_mode_ratio`` times the highest significant structural
+       mode (:func:`structural_mode_frequency`), a delivery (roll-off)
+       ``|H_dv(j w0)| / max |H_dv| >= min_delivery``, and
+       ``sample_rate / f0 >= samples_per_period``; a candidate at or above the Nyquist
+       frequency is a ValueError.
+
+    Among the candidates that meet every constraint, the one with the smallest predicted
+    maximum cross-elevation error is chosen (with a budget, the budget is one more
+    constraint); predictions within 1 % of the best are ties, broken towards the
+    smallest amplitude, then the lowest frequency. The predicted error has the shape of
+    the paper's Fig. 8: the start-up transient falls steeply with the amplitude (a
+    larger wheel amplitude, a smaller viscous gain, a faster slow loop) and the leakage
+    grows with it, so the optimum is interior. Assumptions: a single-harmonic wheel
+    motion for the switching of the friction, a slow rate treated as a constant bias,
+    the odd harmonics of an unbiased square wave for the friction torque, and a
+    continuous-time loop (the reference simulator's friction switches are quantised to
+    its step; see :func:`toolkit.validation.validate`).
+
+    Raises
+    ------
+    ValueError
+        Unstable linear loop, rate <= 0, a candidate frequency at or above the Nyquist
+        frequency (naming ``frequency``), a plant not following the convention, or an
+        unknown waveform.
+    """
+    loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
+    check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC)
+    min_mode_ratio = check.real_scalar("min_mode_ratio", min_mode_ratio)
+    if min_mode_ratio < 1.0:
+        raise ValueError(f"min_mode_ratio must be >= 1, got {min_mode_ratio!r}")
+    spp = check.real_scalar("samples_per_period", samples_per_period)
+    if spp < 2.0:
+        raise ValueError(f"samples_per_period must be >= 2, got {samples_per_period!r}")
+    min_delivery = check.in_range("min_delivery", min_delivery, 0.0, 1e6)
+    if budget is not None:
+        budget = check.positive("budget", budget)
+    sr = _sample_rate(model_or_plant, sample_rate)
+    f_mode, mode_source = structural_mode_frequency(model_or_plant)
+    nyquist = None if sr is None else sr / 2.0
+    f_lo = max(min_mode_ratio * f_mode, 1e-3)
+    f_hi = None if sr is None else sr / spp
+    freqs = _frequency_grid(frequencies, f_lo, f_hi, nyquist)
+    ctx = dict(loop=loop, Tc=Tc, Ts=Ts, u=u, freqs=freqs, amplitudes=amplitudes,
+               budget=budget, f_mode=f_mode, mode_source=mode_source,
+               min_mode_ratio=min_mode_ratio, spp=spp, sr=sr, min_delivery=min_delivery,
+               rate=None if rate is None else float(rate),
+               transient_time=check.positive("transient_time", transient_time))
+    if not choose_waveform:
+        return _design_one(waveform, ctx, model_or_plant, friction)
+    designs, verdicts = {}, []
+    for wf in WAVEFORMS:
+        if wf == "gaussian":
+            verdicts.append(WaveformVerdict(
+                "gaussian", False, None, None, None,
+                "not assessed: a held Gaussian sequence has no line spectrum (its power "
+                "spectrum A^2/f sinc^2(F/f) reaches down to 0 Hz), so part of it passes "
+                "the position loop to the pointing, and the wheel's rate distribution, "
+                "which its smooth image needs, is not Gaussian after the drive filters "
+                "it; a periodic waveform is predictable and leaks nothing below f0"))
+            continue
+        d = _design_one(wf, ctx, model_or_plant, friction)
+        designs[wf] = d
+        coef = abs(_waveform_coefficients(wf)[0])
+        verdicts.append(WaveformVerdict(
+            wf, d.feasible, d.amplitude, d.predicted_cross_elevation_error, coef,
+            (f"fundamental {coef:.3f} of the peak; predicted max cross-elevation error "
+             f"{d.predicted_cross_elevation_error:.3g} rad at {d.amplitude:.3g} rad/s, "
+             f"{d.frequency:.3g} Hz" if d.feasible else d.reason)))
+    ok = [d for d in designs.values() if d.feasible]
+    if not ok:
+        return _replace(designs["sine"], waveforms=tuple(verdicts))
+    best = min(ok, key=lambda d: d.predicted_cross_elevation_error)
+    sine = designs["sine"]
+    if sine.feasible and sine.predicted_cross_elevation_error <= (
+            best.predicted_cross_elevation_error * TIE):
+        best = sine
+        why = ("sine: the periodic waveforms tie within 1 % in predicted error (only the "
+               "fundamental breaks the wheel free and the wheel's inertia and the structure "
+               "filter the harmonics), so the sine wins by having no harmonics to leak and "
+               "by the simplest smooth image")
+    else:
+        why = (f"{best.waveform}: smallest predicted maximum cross-elevation error")
+    e_best = best.predicted_cross_elevation_error
+    ratios = ", ".join(
+        f"{v.waveform} {v.predicted_cross_elevation_error / e_best:.4g}x "
+        f"at peak {v.amplitude / best.amplitude:.3g}x"
+        for v in verdicts if v.feasible and v.waveform != best.waveform)
+    if ratios:
+        why += f" (relative error and amplitude: {ratios})"
+    why += "; gaussian not assessed"
+    return _replace(best, waveforms=tuple(verdicts), reason=best.reason + ". Waveform: " + why)
+
+
+def _replace(d: DitherDesign, **kw) -> DitherDesign:
+    from dataclasses import replace
+    return replace(d, **kw)
+
+
+def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
+    loop, Tc, Ts, freqs = ctx["loop"], ctx["Tc"], ctx["Ts"], ctx["freqs"]
+    pred = _Predictor(loop, Tc, Ts, ctx["u"], freqs, waveform)
+    per_unit = pred.blocked_torque_per_unit()
+    d_break = pred.torque_required / per_unit
+    if ctx["amplitudes"] is not None:
+        amps = np.unique(check.finite_array("amplitudes", ctx["amplitudes"],
+                                            positive_=True).ravel())
+        if amps.size == 0:
+            raise ValueError("amplitudes must not be empty")
+        refine = False
+    else:
+        amps = np.geomspace(0.5 * d_break.min(), 30.0 * d_break.max(), 120)
+        refine = True
+    grid = _evaluate(pred, amps, ctx)
+    feas = grid["feasible"]
+    if not np.any(feas):
+        return _infeasible(waveform, ctx, grid, pred, amps)
+    score = np.where(feas, grid["cross_elevation_error"], np.inf)
+    i_f, i_a = _pick(score, amps)
+    f0 = float(freqs[i_f])
+    d0 = float(amps[i_a])
+    if refine:
+        # fine search at the chosen frequency between the neighbouring grid amplitudes
+        p1 = _Predictor(loop, Tc, Ts, ctx["u"], np.array([f0]), waveform)
+        lo = amps[max(i_a - 1, 0)]
+        hi = amps[min(i_a + 1, amps.size - 1)]
+        fine = np.geomspace(lo, hi, 101)
+        g1 = _evaluate(p1, fine, ctx)
+        s1 = np.where(g1["feasible"], g1["cross_elevation_error"], np.inf)
+        if np.isfinite(s1.min()):
+            d0 = float(fine[_pick(s1, fine)[1]])
+        pred, freqs_sel, row = p1, np.array([f0]), 0
+    else:
+        freqs_sel, row = freqs, i_f
+    one = _evaluate(pred, np.array([d0]), ctx)
+    cons = _constraints(pred, one, row, 0, ctx, waveform)
+    from types import SimpleNamespace
+    av = None
+    if waveform == "sine":
+        av = averaged_system(loop, friction, SimpleNamespace(
+            amplitude=d0, frequency=f0, waveform="sine"), rate=ctx["rate"])
+    xel = float(one["cross_elevation_error"][row, 0])
+    el = float(one["elevation_error"][row, 0]) if "elevation_error" in one else None
+    binding = [c.name for c in cons if c.satisfied and _tight(c)]
+    reason = (f"minimum predicted cross-elevation error over {freqs.size} frequencies x "
+              f"{amps.size} amplitudes; binding: {', '.join(binding) or 'none'}")
+    del freqs_sel
+    return DitherDesign(
+        feasible=True, reason=reason, amplitude=d0, frequency=f0, waveform=waveform,
+        rate=ctx["rate"], predicted_cross_elevation_error=xel, predicted_elevation_error=el,
+        wheel_amplitude=float(one["a"][row, 0]),
+        dither_leakage=float(one["dither_leakage"][row, 0]),
+        harmonic_leakage=float(one["harmonic_leakage"][row, 0]),
+        residual=float(one["residual"][row, 0]), constraints=tuple(cons), averaged=av,
+        settings=_settings(ctx))
+
+
+def _settings(ctx) -> dict:
+    return {k: ctx[k] for k in ("min_mode_ratio", "f_mode", "min_delivery", "sr", "spp",
+                                "budget", "transient_time")}
+
+
+#: predictions within this factor of the best count as ties (below the accuracy)
+TIE = 1.01
+
+
+def _pick(score: np.ndarray, amps: np.ndarray) -> tuple[int, int]:
+    """Grid index of the best score; ties within ``TIE`` go to the smallest amplitude,
+    then to the lowest frequency."""
+    best = score.min()
+    cand = np.argwhere(score <= best * TIE)
+    order = np.lexsort((cand[:, 0], amps[cand[:, 1]]))
+    i_f, i_a = cand[order[0]]
+    return int(i_f), int(i_a)
+
+
+def _tight(c: Constraint) -> bool:
+    if c.bound == 0:
+        return False
+    return abs(c.value / c.bound - 1.0) < 0.02
+
+
+def _evaluate(pred: _Predictor, amps, ctx) -> dict:
+    """Predictions and the feasibility mask on the grid (nf, na)."""
+    out = pred.predict(amps)
+    f = pred.f[:, None]
+    shape = out["a"].shape
+    masks = {
+        "valid": out["valid"],
+        "breakaway": out["breakaway"] >= pred.torque_required,
+        "linear_band": out["band_ratio"] <= pred.band,
+        "structure": np.broadcast_to(f >= ctx["min_mode_ratio"] * ctx["f_mode"], shape),
+    }
+    out["decay"] = pred.decay_on_grid(out["k"])
+    masks["settling"] = out["decay"] < 0.0
+    if pred.start_error is None:
+        pred.start_error = pred.first_breakaway_error(pred.outs[1:])[1]
+    with np.errstate(over="ignore"):
+        decay = np.exp(np.minimum(out["decay"], 0.0) * ctx["transient_time"])
+    out["transient"] = pred.start_error.get("cross_elevation_error", 0.0) * decay
+    for name in pred.outs[1:]:
+        out[name] = out[name] + pred.start_error[name] * decay
+    if pred.delivery is None:
+        pred.delivery = delivery(pred.loop, pred.f, ctx["min_mode_ratio"] * ctx["f_mode"])
+    deliv = pred.delivery
+    masks["delivery"] = np.broadcast_to(deliv[:, None] >= ctx["min_delivery"], shape)
+    if ctx["sr"] is not None:
+        masks["sampling"] = np.broadcast_to(ctx["sr"] / f >= ctx["spp"], shape)
+    if ctx["budget"] is not None:
+        b = out["cross_elevation_error"] <= ctx["budget"]
+        if "elevation_error" in out:
+            b &= out["elevation_error"] <= ctx["budget"]
+        masks["budget"] = b
+    feas = np.ones(shape, dtype=bool)
+    for m in masks.values():
+        feas &= m
+    out["masks"] = masks
+    out["feasible"] = feas
+    return out
+
+
+def _constraints(pred, one, row, col, ctx, waveform) -> list[Constraint]:
+    f0 = float(pred.f[row])
+    a = float(one["a"][row, col])
+    cons = [
+        Constraint("breakaway", float(one["breakaway"][row, col]), pred.torque_required, ">=",
+                   bool(one["masks"]["breakaway"][row, col]),
+                   "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 (N m), "
+                   "against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an inertial "
+                   "wheel every cycle without sticking"),
+        Constraint("linear_band", float(one["band_ratio"][row, col]), pred.band, "<=",
+                   bool(one["masks"]["linear_band"][row, col]),
+                   f"slow wheel rate / wheel dither amplitude ({a:.4g} rad/s): the "
+                   f"linearised smooth image is within 5 % below the bound"),
+        Constraint("structure", f0, ctx["min_mode_ratio"] * ctx["f_mode"], ">=",
+                   bool(one["masks"]["structure"][row, col]),
+                   f"dither frequency (Hz) against {ctx['min_mode_ratio']:g} x the highest "
+                   f"significant structural mode, {ctx['f_mode']:.4g} Hz, from "
+                   f"{ctx['mode_source']}"),
+    ]
+    sig = float(pred.slowest_decay([float(one["k"][row, col])])[0])
+    cons.append(Constraint(
+        "settling", sig, 0.0, "<", bool(sig < 0.0),
+        f"slowest pole of the averaged loop (eq. 15, friction as the viscous gain k = "
+        f"{float(one['k'][row, col]):.4g} N m s/rad), real part in 1/s: the slow loop must "
+        f"be stable; the start-up error {pred.start_error.get('cross_elevation_error', 0):.3g}"
+        f" rad decays to {float(one['transient'][row, col]):.3g} rad in "
+        f"{ctx['transient_time']:g} s, which the prediction includes. Too small a dither "
+        f"makes k so large that it slows or destabilises the position loop"))
+    if "delivery" in one["masks"]:
+        cons.append(Constraint(
+            "delivery", float(pred.delivery[row]), ctx["min_delivery"], ">=",
+            bool(one["masks"]["delivery"][row, col]),
+            "|H_dv(j w0)| / max |H_dv| over [structural limit, w0]: roll-off of the wheel "
+            "rate per commanded dither, i.e. what the rate loop and drives still deliver "
+            "at the dither frequency compared with the lowest admissible frequencies"))
+    if "sampling" in one["masks"]:
+        cons.append(Constraint(
+            "sampling", ctx["sr"] / f0, ctx["spp"], ">=",
+            bool(one["masks"]["sampling"][row, col]),
+            f"controller samples per dither period at {ctx['sr']:g} Hz"))
+    if "budget" in one["masks"]:
+        cons.append(Constraint(
+            "budget", float(one["cross_elevation_error"][row, col]), ctx["budget"], "<=",
+            bool(one["masks"]["budget"][row, col]),
+            "predicted maximum cross-elevation (and elevation) error, rad"))
+    return cons
+
+
+def _infeasible(waveform, ctx, grid, pred, amps) -> DitherDesign:
+    counts = {k: int(np.count_nonzero(m)) for k, m in grid["masks"].items()}
+    total = grid["feasible"].size
+    failing = [k for k, n in counts.items() if n == 0]
+    if not failing:
+        failing = [k for k, n in sorted(counts.items(), key=lambda kv: kv[1])][:2]
+        why = ("no candidate meets all constraints together (fewest met: "
+               + ", ".join(f"{k} {counts[k]}/{total}" for k in failing) + ")")
+    else:
+        why = "no candidate meets: " + ", ".join(failing)
+    return DitherDesign(
+        feasible=False, reason=why, amplitude=None, frequency=None, waveform=waveform,
+        rate=ctx["rate"], predicted_cross_elevation_error=None,
+        predicted_elevation_error=None, wheel_amplitude=None, dither_leakage=None,
+        harmonic_leakage=None, residual=None, constraints=(), settings=_settings(ctx))
+
+
+# ---------------------------------------------------------------------------------------
+# design chart
+# ---------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class DesignChart:
+    """Predicted maximum cross-elevation error over an (amplitude, frequency) grid.
+
+    Attributes
+    ----------
+    amplitudes : numpy.ndarray
+        Commanded amplitudes, rad/s, shape (na,).
+    frequencies : numpy.ndarray
+        Frequencies, Hz, shape (nf,).
+    cross_elevation_error : numpy.ndarray
+        Predicted maximum error, rad, shape (nf, na); NaN where ``predicted`` is False.
+    predicted : numpy.ndarray of bool
+        Where the prediction applies (the dither reverses the wheel).
+    feasible : numpy.ndarray of bool
+        Where every constraint holds.
+    masks : dict of str to numpy.ndarray of bool
+        Each constraint's own region.
+    design : DitherDesign
+        The chosen point.
+    """
+
+    amplitudes: np.ndarray
+    frequencies: np.ndarray
+    cross_elevation_error: np.ndarray
+    predicted: np.ndarray
+    feasible: np.ndarray
+    masks: dict
+    design: DitherDesign
+
+    def plot(self, ax=None, unit_amplitude=None, unit_error=None):
+        """Contour map of the predicted error (log scales), feasible region, chosen point.
+
+        Returns the matplotlib artists as a dict (``contour``, ``feasible``, ``chosen``).
+        """
+        import matplotlib.pyplot as plt
+
+        from toolkit.units import DEG, MDEG
+        ua = DEG if unit_amplitude is None else unit_amplitude
+        ue = MDEG if unit_error is None else unit_error
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6, 4.5))
+        A, F = np.meshgrid(self.amplitudes / ua, self.frequencies)
+        Z = np.where(self.predicted, self.cross_elevation_error / ue, np.nan)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logz = np.log10(Z)
+        cs = ax.contourf(A, F, logz, levels=20, cmap="viridis")
+        cb = ax.figure.colorbar(cs, ax=ax)
+        cb.set_label("log10 predicted max cross-elevation error (mdeg)"
+                     if unit_error is None else "log10 predicted max cross-elevation error")
+        fe = ax.contour(A, F, self.feasible.astype(float), levels=[0.5], colors="w",
+                        linewidths=1.5)
+        chosen = None
+        if self.design.feasible:
+            (chosen,) = ax.plot([self.design.amplitude / ua], [self.design.frequency],
+                                "r*", ms=14, label="chosen")
+            ax.legend(loc="upper left")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("commanded dither amplitude (deg/s)" if unit_amplitude is None
+                      else "commanded dither amplitude")
+        ax.set_ylabel("dither frequency (Hz)")
+        ax.set_title("predicted max cross-elevation error; white: feasible boundary")
+        return {"contour": cs, "feasible": fe, "chosen": chosen, "colorbar": cb}
+
+
+def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
+                 frequencies=None, **options) -> DesignChart:
+    """Predicted maximum cross-elevation error over an (amplitude, frequency) grid.
+
+    Parameters
+    ----------
+    model_or_plant, friction, rate
+        As for :func:`select_dither`.
+    amplitudes : array_like, optional
+        Commanded amplitudes, rad/s; default 60 log-spaced around the breakaway
+        amplitudes.
+    frequencies : array_like, optional
+        Frequencies, Hz; default 40 log-spaced from half the structural limit to the
+        sampling limit (or 20 x the structural limit).
+    **options
+        Passed to :func:`select_dither` (``waveform``, ``budget``, ``min_mode_ratio``,
+        ``samples_per_period``, ``sample_rate``, ``min_delivery``).
+
+    Returns
+    -------
+    DesignChart
+    """
+    loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
+    design = select_dither(model_or_plant, friction, rate, **options)
+    waveform = options.get("waveform", "sine")
+    sr = _sample_rate(model_or_plant, options.get("sample_rate"))
+    spp = options.get("samples_per_period", 10)
+    mmr = options.get("min_mode_ratio", 3.0)
+    f_mode, mode_source = structural_mode_frequency(model_or_plant)
+    if frequencies is None:
+        lo = max(0.5 * mmr * f_mode, 0.5)
+        hi = sr / 2.0 * 0.99 if sr is not None else 20.0 * max(mmr * f_mode, 1.0)
+        freqs = np.geomspace(lo, hi, 40)
+    else:
+        freqs = _frequency_grid(frequencies, None, None, None if sr is None else sr / 2.0)
+    pred = _Predictor(loop, Tc, Ts, u, freqs, waveform)
+    if amplitudes is None:
+        d_break = pred.torque_required / pred.blocked_torque_per_unit()
+        amps = np.geomspace(0.2 * d_break.min(), 20.0 * d_break.max(), 60)
+    else:
+        amps = np.unique(check.finite_array("amplitudes", amplitudes, positive_=True).ravel())
+    ctx = dict(min_mode_ratio=mmr, f_mode=f_mode, min_delivery=options.get("min_delivery", 0.1),
+               sr=sr, spp=spp, budget=options.get("budget"),
+               transient_time=options.get("transient_time", 30.0))
+    grid = _evaluate(pred, amps, ctx)
+    xel = np.where(grid["valid"], grid["cross_elevation_error"], np.nan)
+    return DesignChart(amplitudes=amps, frequencies=freqs, cross_elevation_error=xel,
+                       predicted=grid["valid"], feasible=grid["feasible"],
+                       masks={k: np.asarray(v) for k, v in grid["masks"].items()},
+                       design=design)

@@ -1,0 +1,244 @@
+"""Check a dither design against the reference simulator (the paper's Fig. 8 sweep).
+
+:func:`toolkit.design.select_dither` predicts the dither from linear analysis; here the
+reference simulator (:mod:`toolkit.simulate`, the raw friction law of eq. 1, 4-7, no
+averaging) runs the chosen point and an amplitude sweep at the chosen frequency, and
+the predicted errors are set against the simulated ones.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997, section IV and Fig. 8 (cross-elevation error against dither
+   amplitude over the window 35-40 s), Fig. 10 (maximum errors over 35-40 s).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from toolkit import _validate as check
+
+
+@dataclass(frozen=True)
+class Validation:
+    """Predicted against simulated errors of a dither design.
+
+    All errors are maxima of the absolute value over ``window`` (rad); amplitudes are
+    commanded dither amplitudes (rad/s) at the design's frequency.
+
+    Attributes
+    ----------
+    amplitudes : numpy.ndarray
+        The sweep, shape (n,), sorted; it contains the chosen amplitude.
+    simulated_cross_elevation_error, simulated_elevation_error : numpy.ndarray
+        Reference simulator, shape (n,).
+    simulated_stuck_fraction : numpy.ndarray
+        Fraction of window steps with the wheel stuck, shape (n,).
+    predicted_cross_elevation_error : numpy.ndarray
+        Linear prediction, shape (n,); NaN where the prediction does not apply (the
+        dither cannot reverse the wheel).
+    predicted_feasible : numpy.ndarray of bool
+        Where the design constraints hold.
+    chosen_amplitude, frequency : float
+        The design's amplitude (rad/s) and frequency (Hz).
+    chosen_simulated_cross_elevation_error, chosen_simulated_elevation_error : float
+    chosen_predicted_cross_elevation_error, chosen_predicted_elevation_error : float
+    undithered_cross_elevation_error, undithered_elevation_error : float
+        The same run without dither.
+    sweep_minimum : float
+        Smallest simulated cross-elevation error over the sweep.
+    sweep_best_amplitude : float
+        Where it occurs, rad/s.
+    ratio_to_sweep_minimum : float
+        ``chosen_simulated / sweep_minimum`` (>= 1; the target is <= 1.5).
+    prediction_ratio : float
+        ``chosen_predicted / chosen_simulated`` (the target is within [1/2, 2]).
+    window : tuple of float
+    """
+
+    amplitudes: np.ndarray
+    simulated_cross_elevation_error: np.ndarray
+    simulated_elevation_error: np.ndarray
+    simulated_stuck_fraction: np.ndarray
+    predicted_cross_elevation_error: np.ndarray
+    predicted_feasible: np.ndarray
+    chosen_amplitude: float
+    frequency: float
+    chosen_simulated_cross_elevation_error: float
+    chosen_simulated_elevation_error: float
+    chosen_predicted_cross_elevation_error: float
+    chosen_predicted_elevation_error: float
+    undithered_cross_elevation_error: float
+    undithered_elevation_error: float
+    sweep_minimum: float
+    sweep_best_amplitude: float
+    ratio_to_sweep_minimum: float
+    prediction_ratio: float
+    window: tuple = field(default=(35.0, 40.0))
+
+    def plot(self, ax=None):
+        """The paper's Fig. 8: max cross-elevation error against dither amplitude.
+
+        Simulated points, the predicted curve (dashed where a constraint fails) and the
+        chosen amplitude, on log scales in deg/s and mdeg. Returns a dict of artists.
+        """
+        import matplotlib.pyplot as plt
+
+        from toolkit.units import DEG, MDEG
+        if ax is None:
+            _, ax = plt.subplots(figsize=(6, 4))
+        a = self.amplitudes / DEG
+        (sim,) = ax.plot(a, self.simulated_cross_elevation_error / MDEG, "o-", color="C0",
+                         label="reference simulator")
+        pred_all = np.where(np.isfinite(self.predicted_cross_elevation_error),
+                            self.predicted_cross_elevation_error / MDEG, np.nan)
+        (pred_out,) = ax.plot(a, pred_all, "--", color="C1", alpha=0.6,
+                              label="prediction (constraint not met)")
+        (pred,) = ax.plot(a, np.where(self.predicted_feasible, pred_all, np.nan), "-",
+                          color="C1", lw=2, label="prediction (feasible)")
+        (chosen,) = ax.plot([self.chosen_amplitude / DEG],
+                            [self.chosen_simulated_cross_elevation_error / MDEG], "r*",
+                            ms=14, label="chosen")
+        base = ax.axhline(self.undithered_cross_elevation_error / MDEG, color="0.5", ls=":",
+                          label="no dither")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"commanded dither amplitude (deg/s), {self.frequency:.3g} Hz")
+        ax.set_ylabel(f"max |cross-elevation error|, {self.window[0]:g}-{self.window[1]:g} s "
+                      f"(mdeg)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        return {"simulated": sim, "predicted": pred, "predicted_infeasible": pred_out,
+                "chosen": chosen, "undithered": base}
+
+    def table(self) -> str:
+        """Predicted against simulated at the chosen point, as plain text (mdeg)."""
+        from toolkit.units import DEG, MDEG
+        return "\n".join([
+            f"dither {self.chosen_amplitude / DEG:.4g} deg/s at {self.frequency:.4g} Hz",
+            f"{'':28}{'predicted':>12}{'simulated':>12}{'no dither':>12}",
+            f"{'max cross-elevation (mdeg)':28}"
+            f"{self.chosen_predicted_cross_elevation_error / MDEG:>12.4g}"
+            f"{self.chosen_simulated_cross_elevation_error / MDEG:>12.4g}"
+            f"{self.undithered_cross_elevation_error / MDEG:>12.4g}",
+            f"{'max elevation (mdeg)':28}"
+            f"{self.chosen_predicted_elevation_error / MDEG:>12.4g}"
+            f"{self.chosen_simulated_elevation_error / MDEG:>12.4g}"
+            f"{self.undithered_elevation_error / MDEG:>12.4g}",
+            f"sweep minimum {self.sweep_minimum / MDEG:.4g} mdeg at "
+            f"{self.sweep_best_amplitude / DEG:.4g} deg/s; chosen / minimum = "
+            f"{self.ratio_to_sweep_minimum:.3f}; predicted / simulated = "
+            f"{self.prediction_ratio:.3f}",
+        ])
+
+
+def validate(design, model, amplitudes=None, duration=40.0, dt=1e-3, window=(35.0, 40.0),
+             *, friction=None, ramp=5.0, workers=2) -> Validation:
+    """Run the reference simulator at a design's point and over an amplitude sweep.
+
+    Parameters
+    ----------
+    design : DitherDesign
+        A feasible result of :func:`toolkit.design.select_dither` (it carries the rate).
+    model : TelescopeModel or control.StateSpace
+        The model the design was made for (``.plant`` and ``.friction``) or its plant.
+    amplitudes : array_like, optional
+        Commanded amplitudes of the sweep, rad/s; default 17 log-spaced from 1/4 to 4
+        times the chosen one. The chosen amplitude is always added.
+    duration, dt : float
+        Simulated time and step, s (the paper: 40 s).
+    window : (float, float)
+        Window of the statistics, s (the paper: 35-40 s).
+    friction : Karnopp, optional
+        Friction law for a bare plant; default the model's.
+    ramp : float
+        Raised-cosine ramp-in of the dither, s (avoids exciting the structure by
+        switching it on abruptly; NOTES.md, pitfalls), < window[0].
+    workers : int
+        Threads for :func:`toolkit.simulate.simulate_batch` (both cores by default).
+
+    Returns
+    -------
+    Validation
+
+    Notes
+    -----
+    Every run starts at rest on the commanded trajectory (all states zero), as in the
+    paper, tracks at ``design.rate`` and has the dither ramped in over ``ramp`` s; the
+    window must start after the ramp has ended.
+    """
+    import control as ct
+
+    from toolkit.design import DitherDesign, _evaluate, _Predictor
+    from toolkit.dither import Dither
+    from toolkit.simulate import simulate_batch
+
+    if not isinstance(design, DitherDesign):
+        raise TypeError(f"design must be a DitherDesign from select_dither, got "
+                        f"{type(design).__name__}")
+    if not design.feasible:
+        raise ValueError(f"design is not feasible ({design.reason}); nothing to validate")
+    if design.rate is None:
+        raise ValueError("design has no tracking rate; select_dither needs rate=")
+    plant = model if isinstance(model, ct.StateSpace) else getattr(model, "plant", None)
+    if plant is None:
+        raise TypeError(f"model must be a TelescopeModel or a control.StateSpace, got "
+                        f"{type(model).__name__}")
+    law = friction if friction is not None else getattr(model, "friction", None)
+    if law is None:
+        raise ValueError("friction must be given for a bare plant")
+    duration = check.positive("duration", duration)
+    dt = check.positive("dt", dt)
+    ramp = check.nonnegative("ramp", ramp)
+    if not isinstance(window, tuple | list) or len(window) != 2:
+        raise ValueError(f"window must be a (t_start, t_end) pair in s, got {window!r}")
+    t0 = check.in_range("window[0]", window[0], ramp, duration)
+    t1 = check.in_range("window[1]", window[1], t0, duration, lo_open=True)
+    d_chosen = float(design.amplitude)
+    if amplitudes is None:
+        amps = d_chosen * np.geomspace(0.25, 4.0, 17)
+    else:
+        amps = check.finite_array("amplitudes", amplitudes, positive_=True).ravel()
+    amps = np.unique(np.append(amps, d_chosen))
+    i_chosen = int(np.argmin(np.abs(amps - d_chosen)))
+
+    cases = [{"inputs": {"rate": design.rate}}]
+    cases += [{"inputs": {"rate": design.rate,
+                          "dither": Dither(float(a), design.frequency, design.waveform,
+                                           ramp=ramp)}} for a in amps]
+    summ = simulate_batch(plant, cases, duration, dt, workers=workers, friction=law,
+                          summary=(t0, t1))
+    xel = summ.max_abs("cross_elevation_error")
+    el = (summ.max_abs("elevation_error") if "elevation_error" in summ.names
+          else np.zeros_like(xel))
+    stuck = np.asarray(summ.stuck_fraction)
+
+    # the prediction over the same amplitudes, with the design's own constraints
+    from toolkit.averaged import as_loop, coulomb_torque, exogenous_vector
+    loop = as_loop(plant)
+    Tc, Ts = coulomb_torque(law)
+    u = exogenous_vector(loop, design.rate)
+    pred = _Predictor(loop, Tc, Ts, u, np.array([design.frequency]), design.waveform)
+    ctx = dict(design.settings)
+    ctx["sr"] = None  # the frequency is fixed: sampling was checked at design time
+    grid = _evaluate(pred, amps, ctx)
+    pxel = np.where(grid["valid"][0], grid["cross_elevation_error"][0], np.nan)
+
+    sw = xel[1:]
+    j = int(np.argmin(sw))
+    c_sim = float(sw[i_chosen])
+    return Validation(
+        amplitudes=amps, simulated_cross_elevation_error=sw, simulated_elevation_error=el[1:],
+        simulated_stuck_fraction=stuck[1:], predicted_cross_elevation_error=pxel,
+        predicted_feasible=grid["feasible"][0], chosen_amplitude=d_chosen,
+        frequency=float(design.frequency), chosen_simulated_cross_elevation_error=c_sim,
+        chosen_simulated_elevation_error=float(el[1:][i_chosen]),
+        chosen_predicted_cross_elevation_error=float(design.predicted_cross_elevation_error),
+        chosen_predicted_elevation_error=float(design.predicted_elevation_error or 0.0),
+        undithered_cross_elevation_error=float(xel[0]),
+        undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
+        sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
+        prediction_ratio=float(design.predicted_cross_elevation_error) / c_sim,
+        window=(t0, t1))
