@@ -182,3 +182,38 @@ def test_from_toml_missing_key(tmp_path, table):
 def test_from_toml_not_a_file(tmp_path):
     with pytest.raises(ValueError, match="path"):
         from_toml(tmp_path / "absent.toml")
+
+
+def test_loop_responses_against_python_control(model):
+    """The rate-loop and position-loop responses behind margins(), against the same loops
+    assembled independently with python-control from the closed-loop plant: the rate loop
+    broken at the motor torque, the position loop at the position-PI output."""
+    P = model.plant
+    labels = list(P.state_labels)
+    iE, iZ, iWm = (labels.index(k) for k in ("position_integral", "rate_integral",
+                                               "motor_rate"))
+    Kv, Kvi = model.gains["rate_p"], model.gains["rate_i"]
+    Kp, Kpi = model.gains["position_p"], model.gains["position_i"]
+    Jm, n = model.inertias["motor"], model.wheel_ratio
+    mech = [i for i in range(P.nstates) if i not in (iE, iZ)]
+    # Recover the mechanics: remove the motor-torque terms the controller put in row iWm.
+    A = P.A.copy()
+    tm = np.zeros(P.nstates)
+    tm[iWm] = -Kv
+    tm[iZ] = Kvi
+    tm[iE] = Kv * n * Kpi
+    enc = P.C[list(P.output_labels).index("encoder_error")]
+    tm -= Kv * n * Kp * enc
+    A[iWm] -= tm / Jm
+    G = ct.ss(A[np.ix_(mech, mech)], (np.eye(P.nstates)[mech, iWm] / Jm)[:, None],
+              np.vstack([np.eye(P.nstates)[iWm, mech], enc[mech]]), np.zeros((2, 1)))
+    f = np.array([0.01, 0.2, 1.0, 3.0, 7.0, 30.0])
+    s = 2j * np.pi * f
+    g = np.array([G(x) for x in s])[:, :, 0]  # python-control's own evaluation
+    c_rate = Kv + Kvi / s
+    ref_rate = c_rate * g[:, 0]
+    ref_pos = (Kp + Kpi / s) * n * c_rate * g[:, 1] / (1 + ref_rate)
+    L_rate, L_pos = model.loop_responses(f)
+    # the same rational functions evaluated by two linear solves: agreement to rounding
+    assert np.allclose(L_rate, ref_rate, rtol=1e-9, atol=0)
+    assert np.allclose(L_pos, ref_pos, rtol=1e-9, atol=0)

@@ -299,11 +299,77 @@ def report(ev: Evaluation, out=sys.stdout) -> None:
         print(f"    {a:6.3f}: {x:8.4f} {e:8.4f}", file=out)
 
 
+def _fmt(v) -> str:
+    if isinstance(v, tuple | list):
+        return "[" + ", ".join(f"{x:.4g}" for x in v) + "]"
+    return f"{v:.6g}"
+
+
+def markdown(model: TelescopeModel, ev: Evaluation) -> str:
+    """The parameter table, loop margins and the headline table, as Markdown."""
+    lines = ["| parameter | value | unit | coordinate | provenance | source, reason or target |",
+             "|---|---|---|---|---|---|"]
+    for row in model.parameter_rows():
+        val, unit = row["value"], row["unit"]
+        if unit == "rad/s":
+            val, unit = val / MDEG, "mdeg/s"
+        elif unit == "rad":
+            val, unit = val / DEG, "deg"
+        note = row["note"].replace("|", "/")
+        lines.append(f"| `{row['name']}` | {_fmt(val)} | {unit} | {row['coordinate']} | "
+                     f"{row['provenance']} | {note} |")
+    fr = model.friction
+    tc, ts = model.pinion_friction
+    lines += ["", "Derived: wheel ratio (wheel rate per azimuth rate) "
+              f"{model.wheel_ratio:.4f}; total wheel friction Tc = {fr.Tc:.5g} N m, "
+              f"Ts = {fr.Ts:.5g} N m; per drive at the pinion Tc = {tc:.5g} N m, "
+              f"Ts = {ts:.5g} N m (paper: below 5642 N m); inertias at the wheel "
+              + ", ".join(f"{k} {v:.4g} kg m^2" for k, v in model.inertias.items())
+              + "; gains " + ", ".join(f"{k} {v:.4g}" for k, v in model.gains.items())
+              + " (SI)."]
+    m = ev.margins
+    lines += ["", "| loop | gain margin | phase margin (deg) | crossover (Hz) |",
+              "|---|---|---|---|",
+              f"| rate (opened at the motor torque) | {m.rate_gain_margin:.3g} | "
+              f"{m.rate_phase_margin:.1f} | {m.rate_crossover:.3f} |",
+              f"| position (opened at the position-PI output) | {m.position_gain_margin:.3g} | "
+              f"{m.position_phase_margin:.1f} | {m.position_crossover:.3f} |"]
+    p = m.poles
+    p = p[p.imag >= 0]
+    order = np.argsort(np.abs(p))
+    lines += ["", "Closed-loop poles (friction removed), frequency (Hz) / damping: "
+              + "; ".join(f"{abs(z) / (2 * math.pi):.3g} / {-z.real / abs(z):.3f}"
+                          for z in p[order]) + "."]
+    ix = int(np.argmin(np.abs(ev.amplitudes - PAPER["dither_amplitude_deg_s"])))
+    lines += ["", "| result at 0.3 mdeg/s (window 35-40 s) | paper | this model |",
+              "|---|---|---|",
+              f"| peak-to-peak cross-elevation error, no dither | 1.4 mdeg | "
+              f"{ev.pp_mdeg:.3f} mdeg |",
+              f"| max cross-elevation error, no dither | 1.4 mdeg | {ev.xel_max_mdeg:.3f} mdeg |",
+              f"| max elevation error, no dither | 0.19 mdeg | {ev.el_max_mdeg:.4f} mdeg |",
+              f"| max cross-elevation error, 30 Hz 0.18 deg/s dither | 0.08 mdeg | "
+              f"{ev.xel_max_dither_mdeg[ix]:.4f} mdeg |",
+              f"| max elevation error, 30 Hz 0.18 deg/s dither | 0.014 mdeg | "
+              f"{ev.el_max_dither_mdeg[ix]:.4f} mdeg |",
+              f"| reduction of max cross-elevation error | 18 x | {ev.xel_ratio_018:.0f} x |",
+              f"| reduction of max elevation error | 14 x | {ev.el_ratio_018:.0f} x |",
+              f"| dither amplitude minimising max cross-elevation error | 0.18 deg/s | "
+              f"{ev.best_amplitude:.3f} deg/s |",
+              "| stick-slip onset | below about 0.3 mdeg/s | stick-slip at "
+              + ", ".join(f"{r}" for r in STICK_RATES_MDEG_S) + "; smooth at "
+              + ", ".join(f"{r}" for r in SMOOTH_RATES_MDEG_S) + " mdeg/s |",
+              f"| max friction torque per drive at the pinion | below 5642 N m | "
+              f"{ts:.0f} N m (Ts) |"]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m toolkit.calibrate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the current model")
     ap.add_argument("--write", action="store_true", help="store the result in gbt.toml")
+    ap.add_argument("--markdown", action="store_true",
+                    help="also print the parameter, margin and headline tables as Markdown")
     args = ap.parse_args(argv)
     if not args.check:
         values = calibrate()
@@ -319,6 +385,9 @@ def main(argv=None) -> int:
     ev = evaluate(model)
     print("targets:")
     report(ev)
+    if args.markdown:
+        print()
+        print(markdown(model, ev))
     return 0 if ev.met else 1
 
 

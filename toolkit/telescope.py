@@ -3,34 +3,84 @@
 The paper [1]_ rests on a model of the Green Bank Telescope (GBT) azimuth servo that it
 never publishes. This module builds a representative one from published GBT facts, from
 Gawronski's standard antenna servo [2]_ and from assumptions stated parameter by
-parameter; a few free parameters are calibrated (:mod:`toolkit.calibrate`) so that the
+parameter; five free parameters are calibrated (:mod:`toolkit.calibrate`) so that the
 paper's headline numbers come out of the reference simulator. The parameters live in
 ``toolkit/data/gbt.toml``; :func:`from_toml` loads a user's model of the same schema.
 
 The closed loop (structure, drives and both controllers) is one continuous
 ``control.StateSpace`` with the inputs and outputs of shared/DESIGN.md:
 
-========================  =====================================================  =====
-signal                    meaning                                                unit
-========================  =====================================================  =====
-input ``friction``        total friction torque at the wheels (all 16), wheel    N m
-                          coordinate; the Karnopp law of :attr:`friction` sets it
-input ``rate``            azimuth rate command, azimuth coordinate                rad/s
-input ``dither``          added to the drives' rate-loop command, wheel           rad/s
-                          coordinate (see Notes)
-output ``velocity``       wheel angular rate, the rate the friction law reads     rad/s
+================================  ==============================================  =====
+signal                            meaning                                         unit
+================================  ==============================================  =====
+input ``friction``                total friction torque at the 16 wheels, wheel   N m
+                                  coordinate (the Karnopp law :attr:`friction`)
+input ``rate``                    azimuth rate command, azimuth coordinate        rad/s
+input ``dither``                  added to the rate command at the drives'        rad/s
+                                  rate loop, azimuth coordinate (paper eq. 8)
+output ``velocity``               wheel angular rate, the rate the law reads      rad/s
 output ``elevation_error``        beam elevation error                            rad
-output ``cross_elevation_error``  beam cross-elevation error (actual - commanded)  rad
-output ``encoder_error``  azimuth encoder angle minus commanded angle             rad
-output ``pinion_torque``  torque one drive's gearbox/pinion puts on its wheel     N m
-                          (per drive, wheel coordinate)
-output ``pinion_angle``   pinion (= wheel) angle minus the commanded wheel angle  rad
-output ``pinion_rate``    pinion (= wheel) rate, wheel coordinate                 rad/s
-========================  =====================================================  =====
+output ``cross_elevation_error``  beam cross-elevation error, actual - commanded  rad
+output ``encoder_error``          encoder azimuth minus commanded azimuth         rad
+output ``pinion_torque``          torque one drive's pinion puts on its wheel     N m
+                                  (per drive, wheel coordinate)
+output ``pinion_angle``           pinion angle minus the commanded pinion angle   rad
+                                  (pinion = wheel coordinate)
+output ``pinion_rate``            pinion rate (= wheel rate), absolute            rad/s
+================================  ==============================================  =====
 
-State coordinates are relative to the commanded trajectory (see :func:`state_names`), so
-that under a constant rate command every state stays bounded and a limit cycle is a
-truly periodic orbit of the state.
+The model, in the wheel coordinate (angles of the wheels' rolling; an azimuth angle is
+``wheel_ratio = track_radius / wheel_radius`` times smaller, a torque on the azimuth
+axis ``wheel_ratio`` times larger):
+
+- *Motors* (all 16 lumped, inertia ``Jm = 16 motor_inertia gear_ratio^2``) drive the
+  *wheels* through the gearbox and pinion, a spring ``16 gear_stiffness`` with damping.
+- *Wheels* (with the trucks and the local base of the alidade, inertia
+  ``wheel_inertia``) carry the friction and push the structure through the local truck
+  compliance ``truck_stiffness``.
+- *Structure*: the rigid azimuth body ``azimuth_inertia / wheel_ratio^2`` plus flexible
+  modes, driven at the truck attachment: mode i adds ``q_i`` to the attachment rotation,
+  ``q_i'' + 2 zeta_i w_i q_i' + w_i^2 q_i = T_truck / J_i`` with effective modal inertia
+  ``J_i = J_structure / mode_participation_i``, so the driving-point receptance is
+  ``1 / (J s^2) + sum 1 / (J_i (s^2 + 2 zeta_i w_i s + w_i^2))`` (passive).
+- *Outputs*: encoder angle ``(structure + sum mode_encoder_gain_i q_i) / wheel_ratio``;
+  beam cross-elevation ``cos(elevation) (structure + sum mode_cross_elevation_gain_i
+  q_i) / wheel_ratio``; beam elevation ``sum mode_elevation_gain_i q_i / wheel_ratio``
+  (the offset dish couples azimuth motion into elevation, paper Fig. 10).
+- *Control* (continuous; the simulator holds inputs over each step, zero-order hold):
+  position PI on the encoder error ``e``, ``u = rate + Kp e + Kpi int(e)`` with the rate
+  feedforward; rate PI on the motor tachometers,
+  ``T_motor = Kv (wheel_ratio (u + dither) - w_motor) + Kvi int(...)``, with
+  ``Kv = 2 pi rate_bandwidth J_total`` (J_total = motors + wheels + rigid body),
+  ``Kvi = Kv 2 pi rate_integral``, ``Kp = 2 pi position_bandwidth``,
+  ``Kpi = Kp 2 pi position_integral``.
+
+State coordinates are relative to the commanded trajectory (see :func:`state_names`):
+under a constant rate command every state stays bounded, with no free integrator of
+absolute angle, so a limit cycle is a truly periodic orbit of the state. The absolute
+angle of anything given relative to the command is
+``commanded_angle(t, rate) + output`` (:meth:`TelescopeModel.commanded_angle`).
+
+Notes
+-----
+Assumptions and readings, each also stated in the parameter file:
+
+- The 16 wheel drives (4 trucks of 4, published) are lumped into one equivalent drive:
+  at tracking rates the trucks move together (the alidade is far stiffer between trucks
+  than the local compliances) and the paper's friction law is written for the total
+  wheel torque. ``pinion_torque`` is reported per drive (total / 16), the quantity the
+  paper bounds by 5642 N m (50,000 lb-in); the pinion is taken in the wheel coordinate
+  (its gear ratio to the wheel folded into ``gear_ratio``).
+- Friction (paper eq. 2-3): ``Tc = mu wheel_radius moving_mass gravity`` for all wheels
+  together, ``Ts = a Tc``; ``vc`` = 0.67 mdeg/s is a wheel rate (NOTES.md).
+- The dither is an azimuth rate command added to the rate command at the drives (the
+  paper: "added to the feed-forward command generated by the controller computer"). At
+  30 Hz the rate loop passes it as a motor torque ``Kv wheel_ratio d``; most of it
+  shakes the motors against the gear compliance (mode near 11 Hz), the rest reaches the
+  wheels, whose local mode (near 20 Hz) lies below 30 Hz, so the wheels move and the
+  dish barely does (the paper's explanation of why dither works).
+- No controller sampling: the loops are continuous; ``sample_rate`` (assumed 1 kHz)
+  only bounds the dither frequency a design may choose (Nyquist).
 
 References
 ----------
@@ -419,6 +469,16 @@ class TelescopeModel:
                            states=state_names(nm), name="gbt_azimuth")
 
     # ------------------------------------------------------------------ API
+    def __reduce__(self):
+        # rebuilt from its parameters (the mapping proxy itself does not pickle)
+        return (TelescopeModel, (dict(self.params),))
+
+    def parameter_rows(self) -> list[dict]:
+        """One dict per parameter: name, value (SI, as in the file's order), unit,
+        coordinate, provenance and note (source, reason or calibration target)."""
+        return [{"name": k, "value": p.value, "unit": p.unit, "coordinate": p.coordinate,
+                 "provenance": p.provenance, "note": p.note} for k, p in self.params.items()]
+
     def __repr__(self):
         cal = [k for k, p in self.params.items() if p.provenance == "calibrated"]
         return (f"TelescopeModel({self.plant.nstates} states, wheel_ratio="
@@ -463,7 +523,8 @@ class TelescopeModel:
         rate : float
             Azimuth rate command, rad/s (azimuth coordinate), e.g. ``0.3 * MDEG``.
         dither : toolkit.dither.Dither or None
-            Signal added to the drives' rate command, wheel coordinate, rad/s.
+            Signal added to the rate command at the drives, azimuth rate, rad/s (the
+            paper's 30 Hz, 0.18 deg/s is ``Dither(0.18 * DEG, 30.0, ramp=2.0)``).
         duration, dt : float
             Simulated time and step, s.
         x0 : array_like or None
@@ -508,57 +569,64 @@ class TelescopeModel:
         position loop is opened at the position-PI output with the rate loop closed.
         Friction is removed (its input held at zero).
         """
-        rate_L, pos_L = self._loop_transfers()
-        gm_r, pm_r, wc_r = _margins(rate_L)
-        gm_p, pm_p, wc_p = _margins(pos_L)
+        f = np.logspace(-3, math.log10(300.0), 6000)  # 0.2 % steps in frequency
+        L_rate, L_pos = self.loop_responses(f)
+        gm_r, pm_r, wc_r = _margins(f, L_rate)
+        gm_p, pm_p, wc_p = _margins(f, L_pos)
         poles = np.linalg.eigvals(self._A)
         zeta = -poles.real / np.abs(poles)
         return Margins(gm_r, pm_r, wc_r, gm_p, pm_p, wc_p, float(zeta.min()), poles,
                        bool(np.all(poles.real < 0)))
 
-    def _loop_transfers(self):
-        """Rate-loop and position-loop open-loop transfer functions (state space)."""
+    def loop_responses(self, f) -> tuple[np.ndarray, np.ndarray]:
+        """Open-loop frequency responses of the rate and position loops at ``f`` (Hz).
+
+        The rate loop ``L_rate = C_rate(s) G_motor(s)`` is opened at the motor torque with
+        the position loop open (``G_motor``: motor torque to motor rate, wheel
+        coordinate); the position loop ``L_pos = C_pos(s) wheel_ratio T(s)`` is opened at
+        the position-PI output with the rate loop closed (``T``: rate-loop command to
+        encoder angle). Friction removed. Returns two complex arrays shaped like ``f``.
+        """
+        f = check.finite_array("f", f, positive_=True)
         A = self._A
         nx = A.shape[0]
         iE, iZ, iWm = 0, 1, 3
         Jm = self.inertias["motor"]
         Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]
         Kp, Kpi = self.gains["position_p"], self.gains["position_i"]
-        n = self.wheel_ratio
-        enc = self._idx["enc"]
         mech = [i for i in range(nx) if i not in (iE, iZ)]
-        # Mechanics alone: input motor torque, output motor rate and encoder angle.
+        # mechanics alone (the controller's motor torque row taken out)
         Am = A.copy()
-        Am[iWm] = A[iWm] - (self._idx["motor_torque_row"]) / Jm
+        Am[iWm] = A[iWm] - self._idx["motor_torque_row"] / Jm
         Am = Am[np.ix_(mech, mech)]
-        Bm = np.zeros((len(mech), 1))
-        Bm[mech.index(iWm), 0] = 1.0 / Jm
-        Cm = np.zeros((2, len(mech)))
-        Cm[0, mech.index(iWm)] = 1.0
-        Cm[1] = enc[mech]
-        G = ct.ss(Am, Bm, Cm, np.zeros((2, 1)))
-        Cv = ct.ss([[0.0]], [[1.0]], [[Kvi]], [[Kv]])  # PI: Kv + Kvi / s
-        rate_L = Cv * G[0, 0]
-        # Rate loop closed, from its command (wheel rate) to the encoder angle.
-        Tcl = ct.feedback(G * Cv, ct.ss([], [], [], [[1.0, 0.0]]), sign=-1)
-        Cp = ct.ss([[0.0]], [[1.0]], [[Kpi]], [[Kp]])
-        pos_L = Cp * n * Tcl[1, 0]
-        return rate_L, pos_L
+        b = np.zeros(len(mech))
+        b[mech.index(iWm)] = 1.0 / Jm
+        c_motor = np.zeros(len(mech))
+        c_motor[mech.index(iWm)] = 1.0
+        c_enc = self._idx["enc"][mech]
+        s = 2j * math.pi * f.reshape(-1)
+        M = s[:, None, None] * np.eye(len(mech)) - Am
+        X = np.linalg.solve(M, np.broadcast_to(b, (s.size, len(mech)))[..., None])[..., 0]
+        G_motor, G_enc = X @ c_motor, X @ c_enc
+        C_rate = Kv + Kvi / s
+        L_rate = C_rate * G_motor
+        T = C_rate * G_enc / (1.0 + L_rate)
+        L_pos = (Kp + Kpi / s) * self.wheel_ratio * T
+        return L_rate.reshape(f.shape), L_pos.reshape(f.shape)
 
 
-def _margins(L, f_lo: float = 1e-3, f_hi: float = 300.0, n: int = 6000):
-    """Worst gain margin, phase margin (deg) and the gain crossover (Hz) of loop ``L``.
+def _margins(f: np.ndarray, H: np.ndarray):
+    """Worst gain margin, phase margin (deg) and the gain crossover (Hz) of a loop.
 
-    Evaluated on a log grid from ``f_lo`` to ``f_hi`` Hz. The loops hold integrators, so
-    the phase tends to -180 deg as f -> 0 where the gain is unbounded; only phase
-    crossings with ``|L| < 1`` count for the gain margin (the ones a gain increase
-    reaches), and the phase margin is the smallest over all gain crossovers.
+    ``H`` is the loop's frequency response on the increasing grid ``f`` (Hz). The loops
+    hold integrators, so the phase tends to -180 deg as f -> 0 where the gain is
+    unbounded; only phase crossings with ``|L| < 1`` count for the gain margin (the ones
+    a gain increase reaches), and the phase margin is the smallest angle between ``L``
+    and -1 over all gain crossovers. The crossover reported is the lowest one (the loop
+    bandwidth).
     """
-    f = np.logspace(math.log10(f_lo), math.log10(f_hi), n)
-    H = np.asarray(L(2j * math.pi * f)).reshape(-1)
     mag = np.abs(H)
     ph = np.unwrap(np.angle(H))
-    ph = ph - 2 * math.pi * np.round((ph[-1] + math.pi) / (2 * math.pi))  # end near -180
     # phase crossings of -180 deg (mod 360)
     k = (ph + math.pi) / (2 * math.pi)
     cross_p = np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]
@@ -570,10 +638,9 @@ def _margins(L, f_lo: float = 1e-3, f_hi: float = 300.0, n: int = 6000):
         return gm, math.inf, math.nan
     # phase margin: the angle between L(j w_c) and -1 (closed-loop stability itself is
     # checked on the poles)
-    pms = [(abs(math.degrees((ph[i] + 2 * math.pi) % (2 * math.pi) - math.pi)), f[i])
-           for i in cross_g]
-    pm, fc = min(pms)
-    return gm, float(pm), float(min(f[i] for i in cross_g))
+    pm = min(abs(math.degrees((ph[i] + 2 * math.pi) % (2 * math.pi) - math.pi))
+             for i in cross_g)
+    return gm, float(pm), float(f[cross_g[0]])
 
 
 def _make(params: dict[str, Parameter], overrides: Mapping) -> TelescopeModel:
