@@ -23,7 +23,9 @@ import numpy as np
 import scipy.linalg as la
 from scipy.optimize import brentq
 
-_CHUNK = 128  # grid points tested per vectorised step of the event search
+_CHUNK = 256  # grid points tested per vectorised step of the event search
+_SUB = 64  # sub-grid points per grid step when a crossing is bracketed
+_TAYLOR = 32  # Taylor terms of the exact solution on a sub-interval
 _BITS = 48  # binary digits of a fraction of the grid step (resolution h / 2**48)
 
 
@@ -153,6 +155,39 @@ class Flow:
         self.powers = pw  # powers[k] = Eh^(k+1)
         self.R = np.einsum("mi,kij->kmj", self.rows, pw)  # rows @ Eh^(k+1)
         self.EK = pw[-1]
+        self.delta = h / _SUB
+        Ed = expm(M * self.delta)
+        sub = np.empty((_SUB, n + 1, n + 1))
+        cur = np.eye(n + 1)
+        for k in range(_SUB):
+            cur = Ed @ cur
+            sub[k] = cur
+        self.sub = sub  # sub[k] = expm(M (k+1) delta)
+        # Taylor series on a sub-interval: with ||A|| delta <= 2, 32 terms leave < 1e-25
+        # (the drive column w only enters linearly: the A block decides)
+        self.taylor_ok = np.abs(A).sum(axis=0).max() * self.delta <= 2.0
+
+    def _root_in(self, xl, row, width):
+        """First root of row @ x(tau) in (0, width] from state xl, row @ xl > 0."""
+        if self.taylor_ok and width <= self.delta * (1 + 1e-12):
+            vk = np.empty((_TAYLOR, xl.size))
+            vk[0] = xl
+            for k in range(1, _TAYLOR):
+                vk[k] = self.M @ vk[k - 1] / k
+            coef = vk @ row
+            powers = np.arange(_TAYLOR)
+
+            def f(tau):
+                return (tau**powers) @ coef
+
+            tau = brentq(f, 0.0, width, xtol=1e-14 * width, rtol=4 * np.finfo(float).eps)
+            return tau, (tau ** np.arange(_TAYLOR)) @ vk
+
+        def g(tau):
+            return row @ self.at(xl, tau)
+
+        tau = brentq(g, 0.0, width, xtol=1e-13 * width, rtol=4 * np.finfo(float).eps)
+        return tau, self.at(xl, tau)
 
     def at(self, xa, t):
         """Exact state [x, 1] after time t >= 0 from xa.
@@ -208,19 +243,26 @@ class Flow:
                         tprev = tau
                     if not found:
                         return t0, xa, int(np.argmin(self.rows @ xa))
-                xr = self.at(xl, tr - tl)
+                # sub-grid of the bracket, then the root on the first sub-interval hit
+                # (the first crossing after tl lies within tl + h: the sub-grid covers it)
+                width = tr - tl
+                X = self.sub @ xl  # states at tl + (k+1) delta
+                Gs = X @ self.rows.T
+                khit = np.flatnonzero((Gs <= 0.0).any(axis=1))
+                if khit.size and (khit[0] + 1) * self.delta <= width * (1 + 1e-9) + self.delta:
+                    k = int(khit[0])
+                    if k > 0:
+                        xl, tl = X[k - 1], tl + k * self.delta
+                    width, gr = self.delta, Gs[k]
+                else:
+                    gr = self.rows @ self.at(xl, width)
                 best = None
-                for i in np.flatnonzero(self.rows @ xr <= 0.0):
-                    row = self.rows[i]
-
-                    def f(tau, row=row, xl=xl):
-                        return row @ (self.at(xl, tau))
-
-                    tau = brentq(f, 0.0, tr - tl, xtol=1e-13 * h, rtol=4 * np.finfo(float).eps)
+                for i in np.flatnonzero(gr <= 0.0):
+                    tau, xe = self._root_in(xl, self.rows[i], width)
                     if best is None or tau < best[0]:
-                        best = (tau, int(i))
-                tau, i = best
-                return t0 + tl + tau, self.at(xl, tau), i
+                        best = (tau, xe, int(i))
+                tau, xe, i = best
+                return t0 + tl + tau, xe, i
             xa = self.EK @ xa
             t0 += _CHUNK * h
             first = False

@@ -345,29 +345,49 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
 
     z = zs[-1]
     scale = np.abs(np.array(zs[-(2 * kmax + 2):])).max() + 1e-300
-    sol = root(resid, z, method="hybr", options={"xtol": 1e-13, "eps": 1e-7})
-    zr = sol.x
-    err = np.linalg.norm(resid(zr))
-    if not np.isfinite(err) or err > 1e-8 * scale:
-        if np.linalg.norm(resid(z)) <= 1e-7 * scale:
-            zr, err = z, np.linalg.norm(resid(z))
-        else:
-            return LimitCycle(False, reason=(
-                f"orbit not found: shooting did not converge (residual {err:.3g} relative "
-                f"to state scale {scale:.3g})"), stable=None, **base)
-    # return-map Jacobian by central differences (reduced coordinates)
-    m = zr.size
-    J = np.empty((m, m))
-    dz = 1e-6 * scale
-    for i in range(m):
-        e = np.zeros(m)
-        e[i] = dz
-        gp, gm = gmap(zr + e), gmap(zr - e)
-        if gp is None or gm is None:
-            J[:, i] = np.nan
-        else:
+    m = z.size
+
+    def jacobian(z):
+        """Return-map Jacobian by central differences in the reduced coordinates."""
+        J = np.empty((m, m))
+        dz = 1e-6 * scale
+        for i in range(m):
+            e = np.zeros(m)
+            e[i] = dz
+            gp, gm = gmap(z + e), gmap(z - e)
+            if gp is None or gm is None:
+                return None
             J[:, i] = (gp - gm) / (2 * dz)
-    if np.all(np.isfinite(J)):
+        return J
+
+    # Newton on G^k(z) - z = 0 with the central-difference Jacobian (recomputed when the
+    # step does not shrink the residual enough); the last Jacobian gives the multipliers
+    J, err = None, math.inf
+    for _it in range(12):
+        F = resid(z)
+        err = np.linalg.norm(F)
+        if err <= 1e-11 * scale:
+            break
+        if J is None or _it % 3 == 2:
+            J = jacobian(z)
+            if J is None:
+                break
+        try:
+            z = z - np.linalg.solve(J - np.eye(m), F)
+        except np.linalg.LinAlgError:
+            break
+    if not err <= 1e-9 * scale:
+        sol = root(resid, z, method="hybr", options={"xtol": 1e-13, "eps": 1e-7})
+        z, err = sol.x, np.linalg.norm(resid(sol.x))
+        J = None
+    zr = z
+    if not np.isfinite(err) or err > 1e-8 * scale:
+        return LimitCycle(False, reason=(
+            f"orbit not found: shooting did not converge (residual {err:.3g} relative "
+            f"to state scale {scale:.3g})"), stable=None, **base)
+    if J is None:
+        J = jacobian(zr)
+    if J is not None and np.all(np.isfinite(J)):
         mult = np.linalg.eigvals(J)
         mult = mult[np.argsort(-np.abs(mult))]
         stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
