@@ -217,3 +217,58 @@ def test_loop_responses_against_python_control(model):
     # the same rational functions evaluated by two linear solves: agreement to rounding
     assert np.allclose(L_rate, ref_rate, rtol=1e-9, atol=0)
     assert np.allclose(L_pos, ref_pos, rtol=1e-9, atol=0)
+
+
+def test_dither_moves_wheels_not_dish(model):
+    """The paper's explanation, as a property of the friction-free loop at 30 Hz: the
+    0.18 deg/s dither moves the wheels at 20 x the slow wheel rate of 0.3 mdeg/s tracking
+    (so they reverse every cycle and the smooth image's linear band v < 0.5 d0 holds), the
+    rigid dish 50 x less than the wheels, the beam by under 0.001 mdeg, and puts about 3 x
+    the stiction torque on each pinion (enough to break away in both directions)."""
+    P = model.plant
+    s = 2j * np.pi * 30.0
+    d0 = 0.18 * DEG
+    x = np.linalg.solve(s * np.eye(P.nstates) - P.A, P.B[:, 2]) * d0
+    lab = list(P.state_labels)
+    wheel, dish = abs(x[lab.index("wheel_rate")]), abs(x[lab.index("structure_rate")])
+    slow = model.wheel_ratio * 0.3 * MDEG
+    assert wheel > 10 * slow
+    assert dish < wheel / 20
+    y = P.C @ x
+    out = dict(zip(P.output_labels, np.abs(y), strict=True))
+    assert out["cross_elevation_error"] < 0.001 * MDEG
+    assert out["elevation_error"] < 0.001 * MDEG
+    assert out["pinion_torque"] > 2 * model.pinion_friction[1]
+
+
+def test_user_model_with_other_modes(tmp_path, table):
+    """A user's file with two modes and other drives builds and stays consistent."""
+    for key in ("mode_frequency", "mode_damping", "mode_participation", "mode_encoder_gain",
+                "mode_cross_elevation_gain", "mode_elevation_gain"):
+        table[key] = dict(table[key], value=table[key]["value"][:2])
+    table["wheels"] = dict(table["wheels"], value=8)
+    m = from_toml(_write(tmp_path, table))
+    assert m.plant.nstates == 12
+    assert m.drives == 8
+    assert m.margins().stable
+    x = m.steady_state(1.0 * MDEG)
+    y = dict(zip(m.plant.output_labels, m.plant.C @ x, strict=True))
+    assert y["pinion_torque"] == pytest.approx(m.friction.Tc / 8, rel=1e-9)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"rate": float("nan")}, "rate"),
+    ({"rate": 1e-6, "start": "moving"}, "start"),
+    ({"rate": "fast"}, "rate"),
+])
+def test_track_bad_input(model, kw, match):
+    with pytest.raises((ValueError, TypeError), match=match):
+        model.track(**kw)
+
+
+def test_pickle_roundtrip(model):
+    import pickle
+
+    m2 = pickle.loads(pickle.dumps(model))
+    assert np.array_equal(m2.plant.A, model.plant.A)
+    assert m2.friction == model.friction
