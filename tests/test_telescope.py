@@ -272,3 +272,18 @@ def test_pickle_roundtrip(model):
     m2 = pickle.loads(pickle.dumps(model))
     assert np.array_equal(m2.plant.A, model.plant.A)
     assert m2.friction == model.friction
+
+
+def test_absolute_angle_from_run(model):
+    r = 0.5 * MDEG
+    res = model.track(r, duration=2.0, states=True)
+    ang = model.absolute(res, "pinion_angle", r)
+    assert np.allclose(ang, model.wheel_ratio * r * res.t + res["pinion_angle"], rtol=0,
+                       atol=1e-15)
+    # pinion_angle is the wheel-angle state, relative to the commanded wheel angle
+    iw = list(model.plant.state_labels).index("wheel_angle")
+    assert np.array_equal(res["pinion_angle"], res.states[:, iw])
+    # starting at rest, the absolute pinion angle is 0 until the wheels break away
+    assert ang[0] == 0.0
+    with pytest.raises(ValueError, match="output"):
+        model.absolute(res, "velocity", r)

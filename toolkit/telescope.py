@@ -515,7 +515,7 @@ class TelescopeModel:
         return np.linalg.solve(self._A, -self._B @ u)
 
     def track(self, rate: float, dither=None, duration: float = 40.0, dt: float = 1e-3,
-              x0=None, start: str = "rest"):
+              x0=None, start: str = "rest", **kw):
         """Simulate tracking at a constant azimuth rate with the reference simulator.
 
         Parameters
@@ -532,7 +532,12 @@ class TelescopeModel:
         start : {"rest", "steady"}
             ``"rest"`` (default, as in the paper): the axis stands still at t = 0 on the
             commanded angle with every state zero, and tracking starts then.
-            ``"steady"``: start from steady sliding (:meth:`steady_state`).
+            ``"steady"``: start from steady sliding (:meth:`steady_state`). Below the
+            stick-slip onset both attract: from rest the axis limit-cycles, from steady
+            sliding it keeps sliding (the law has no Stribeck drop).
+        **kw
+            Passed to :func:`toolkit.simulate.simulate` (``states=True``,
+            ``breakaway=...``).
 
         Returns
         -------
@@ -547,7 +552,7 @@ class TelescopeModel:
         inputs = {"rate": rate}
         if dither is not None:
             inputs["dither"] = dither
-        return simulate(self.plant, self.friction, duration, dt, inputs=inputs, x0=x0)
+        return simulate(self.plant, self.friction, duration, dt, inputs=inputs, x0=x0, **kw)
 
     def commanded_angle(self, t, rate: float, coordinate: str = "azimuth"):
         """Commanded angle at times ``t`` (s) for a constant ``rate`` (rad/s, azimuth).
@@ -561,6 +566,17 @@ class TelescopeModel:
         check.choice("coordinate", coordinate, ("azimuth", "wheel"))
         scale = self.wheel_ratio if coordinate == "wheel" else 1.0
         return scale * rate * t
+
+    def absolute(self, result, output: str, rate: float) -> np.ndarray:
+        """Absolute angle from a run's relative output, for plots (rad).
+
+        ``output`` is ``"pinion_angle"`` (wheel coordinate: commanded wheel angle plus the
+        deviation) or ``"encoder_error"`` (azimuth: commanded azimuth plus the error);
+        ``rate`` is the run's constant azimuth rate (rad/s), the command starting at 0.
+        """
+        coord = {"pinion_angle": "wheel", "encoder_error": "azimuth"}
+        check.choice("output", output, tuple(coord))
+        return self.commanded_angle(result.t, rate, coord[output]) + result[output]
 
     def margins(self) -> Margins:
         """Gain and phase margins of the rate and position loops, and closed-loop poles.
