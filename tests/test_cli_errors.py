@@ -83,6 +83,11 @@ CASES = {
     "sweep output not csv": (["sweep", "--rate", "0.3mdeg/s", "--out", "{tmp}/t.npz"],
                              ["--out"]),
     "option without its value": (["simulate", "--rate"], ["--rate"]),
+    "limit-cycle unknown method": (["limit-cycle", "--method", "fourier"], ["--method"]),
+    "limit-cycle rate without unit": (["limit-cycle", "--rate", "0.3"], ["--rate"]),
+    "report output under a file": (["report", "--out", "{tmp}/adir.toml/x/y"], ["--out"]),
+    "report missing config": (["report", "--config", "{tmp}/nope.toml"], ["--config"]),
+    "report rate as a frequency": (["report", "--rate", "1Hz"], ["--rate"]),
 }
 
 

@@ -154,3 +154,54 @@ def test_monte_carlo_from_the_command_line(tmp_path, capsys):
     assert data["n"] == 3 and data["worst_max_xel"] == ref.worst_max_xel
     assert data["n_cycling"] == ref.n_cycling
     assert Table.from_csv(out_csv).rows == ref.table.rows
+
+
+MODEL_ERRORS = {
+    # the simulator needs >= 8 steps per dither period: 200 Hz at 1 ms has 5
+    "dither too fast for the step": (["simulate", "--amplitude", "0.18deg/s", "--frequency",
+                                      "200Hz", *SHORT], ["--frequency"]),
+    "sweep dither too fast for the step": (["sweep", "--amplitude", "0.18deg/s",
+                                            "--frequency", "200Hz", *SHORT, "--workers", "1",
+                                            "--no-progress"], ["--frequency"]),
+}
+
+
+@pytest.mark.parametrize("case", list(MODEL_ERRORS))
+def test_bad_input_found_by_the_toolkit_names_the_option(case, capsys):
+    argv, names = MODEL_ERRORS[case]
+    status, out, err = run_main(argv, capsys)
+    assert_usage_error(status, out, err, *names)
+
+
+def test_limit_cycle_json_matches_the_api(capsys):
+    from toolkit.limitcycle import predict_limit_cycle
+    from toolkit.telescope import gbt
+
+    status, out, err = run_main(["limit-cycle", "--rate", "0.3mdeg/s", "--method", "exact",
+                                 "--json"], capsys)
+    assert status == 0, err
+    data = json.loads(out)
+    model = gbt()
+    ref = predict_limit_cycle(model.plant, model.friction, inputs={"rate": 0.3 * MDEG},
+                              method="exact")
+    assert data["exact"]["exists"] == ref.exists
+    assert data["exact"]["period"] == ref.period
+    assert data["exact"]["peak_to_peak"]["cross_elevation_error"] == \
+        ref.peak_to_peak["cross_elevation_error"]
+    assert "df" not in data
+
+
+@pytest.mark.slow
+def test_limit_cycle_text_reports_both_methods(capsys):
+    status, out, err = run_main(["limit-cycle", "--rate", "0.3mdeg/s"], capsys)
+    assert status == 0, err
+    assert "exact stick-slip orbit" in out and "describing function" in out
+    assert "p-p cross-elevation error" in out
+
+
+def test_report_rejects_a_bad_config_before_building(tmp_path, capsys):
+    path = _edited(tmp_path, BAD_CONFIGS["unknown key"][0])
+    status, out, err = run_main(["report", "--config", path, "--out", str(tmp_path / "o")],
+                                capsys)
+    assert_usage_error(status, out, err, "dish_colour")
+    assert not (tmp_path / "o").exists()

@@ -148,10 +148,6 @@ def _values(dimension: str | None, *, minimum: str = "positive", lo=None):
     return parse
 
 
-def _positive_int(name: str):
-    return _number(lo=1, integer=True)
-
-
 # ---------------------------------------------------------------------------------------
 # paths
 # ---------------------------------------------------------------------------------------
@@ -571,17 +567,22 @@ def _progress(args):
     return None if args.progress and sys.stderr.isatty() else False
 
 
-def _print_table(table) -> None:
+def _print_table(table, limit: int = 40) -> None:
     heads = ["amplitude", "frequency", "rate", "mu", "a", "vc", "max_el", "max_xel", "pp_xel",
-             "stuck"]
-    units = ["deg/s", "Hz", "mdeg/s", "", "", "mdeg/s", "mdeg", "mdeg", "mdeg", ""]
+             "stuck", "max_stuck"]
+    units = ["deg/s", "Hz", "mdeg/s", "", "", "mdeg/s", "mdeg", "mdeg", "mdeg", "fraction",
+             "ms"]
     print("  ".join(f"{h:>10}" for h in heads))
     print("  ".join(f"{u:>10}" for u in units))
-    for row in table.rows:
+    shown = table.rows if len(table) <= limit else table.rows[:limit]
+    for row in shown:
         cells = [row["amplitude"] / UNITS["deg/s"][1], row["frequency"], row["rate"] / MDEG,
                  row["mu"], row["a"], row["vc"] / MDEG, row["max_el"] / MDEG,
-                 row["max_xel"] / MDEG, row["pp_xel"] / MDEG, row["stuck_fraction"]]
+                 row["max_xel"] / MDEG, row["pp_xel"] / MDEG, row["stuck_fraction"],
+                 1e3 * row["max_stuck_time"]]
         print("  ".join("         -" if c is None else f"{c:>10.4g}" for c in cells))
+    if len(shown) < len(table):
+        print(f"... {len(table) - len(shown)} more cases (all of them with --out FILE.csv)")
 
 
 def _monte_carlo(args, model, executor) -> int:
@@ -634,7 +635,7 @@ def _dask_client(address: str):
 # ---------------------------------------------------------------------------------------
 
 #: subcommands whose implementation is wired in; the others are not offered
-_COMMANDS = ("simulate", "sweep")
+_COMMANDS = ("limit-cycle", "simulate", "sweep", "report")
 
 
 def _common(p, *, json_: bool = True):
@@ -811,6 +812,28 @@ def _check_ranges(args) -> None:
                              f"--duration ({args.duration:g} s), got {t0:g} s {t1:g} s")
 
 
+#: parameter names of the toolkit's messages -> the option they come from, first match wins
+_PARAM_OPTIONS = (
+    ("inputs['dither']", "--frequency"), ("frequency", "--frequency"),
+    ("amplitude", "--amplitude"), ("budget", "--budget"), ("sample_rate", "--sample-rate"),
+    ("samples_per_period", "--samples-per-period"), ("min_mode_ratio", "--min-mode-ratio"),
+    ("rate", "--rate"), ("duration", "--duration"), ("dt", "--dt"), ("window", "--window"),
+    ("ramp", "--ramp"), ("seed", "--seed"), ("mu", "--mu"), ("vc", "--vc"),
+)
+
+
+def _option_for(message: str) -> str | None:
+    """The command-line option that a toolkit error message is about, if any."""
+    import re
+
+    head = message.split(":", 1)[0] if ":" in message else message
+    for text in (head, message):
+        for name, option in _PARAM_OPTIONS:
+            if re.search(rf"(?<![\w-]){re.escape(name)}(?![\w])", text):
+                return option
+    return None
+
+
 def _join_negative_values(argv: list[str]) -> list[str]:
     """``--rate -0.3mdeg/s`` -> ``--rate=-0.3mdeg/s``, so that a negative quantity is read
     as the option's value (and then rejected with a clear reason) instead of as an
@@ -843,9 +866,12 @@ def main(argv: list[str] | None = None) -> int:
         _error(str(exc))
         return 2
     except (ValueError, TypeError) as exc:
-        # the toolkit's boundary checks: the message names the parameter and its value
+        # the toolkit's boundary checks: the message names the parameter and its value;
+        # say which option of the command line that parameter came from
         prog = f"dither {argv[0]}" if argv and not argv[0].startswith("-") else "dither"
-        _error(f"{prog}: error: {_one_line(exc)}")
+        msg = _one_line(exc)
+        opt = _option_for(msg)
+        _error(f"{prog}: error: {opt + ': ' if opt else ''}{msg}")
         return 2
     except KeyboardInterrupt:
         _error("dither: interrupted")
