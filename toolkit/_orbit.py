@@ -281,8 +281,10 @@ class Segment:
 class HybridLoop:
     """The stick-slip hybrid system of one loop and one friction law."""
 
-    def __init__(self, loop: Loop, Tc: float, Ts: float, grid_step=None, max_phase_time=None):
+    def __init__(self, loop: Loop, Tc: float, Ts: float, grid_step=None, max_phase_time=None,
+                 band=0.0):
         self.loop = loop
+        self.band = float(band)
         self.Tc, self.Ts = float(Tc), float(Ts)
         A, b, c, cb, g = loop.A, loop.b, loop.c, loop.cb, loop.g
         n = loop.n
@@ -310,9 +312,11 @@ class HybridLoop:
             max_phase_time = 60.0 / slowest
         self.h = float(grid_step)
         self.tmax = float(max_phase_time)
-        sv = np.append(c, loop.dv)
+        # a slip ends when s v falls to the band (0 in the continuous limit)
         self.slip = {
-            s: Flow(A, g - s * self.Tc * b, (s * sv)[None, :], self.h) for s in (1, -1)
+            s: Flow(A, g - s * self.Tc * b, np.append(s * c, s * loop.dv - self.band)[None, :],
+                    self.h)
+            for s in (1, -1)
         }
         rows = np.array([np.append(-cA, self.Ts - cg), np.append(cA, self.Ts + cg)])
         self.stick = Flow(self.A_stick, self.w_stick, rows, self.h)

@@ -31,6 +31,7 @@ References
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import control as ct
@@ -118,6 +119,11 @@ class LimitCycle:
     sliding_stable : bool
         Whether steady sliding exists and is locally stable (the linear loop is stable
         and the sliding velocity is not zero). Sliding and stick-slip may coexist.
+    motion : str
+        ``"exact"``: what the hybrid flow does from ``x0``: ``"cycle"`` (a stable
+        periodic orbit), ``"irregular"`` (it keeps sticking and slipping but no stable
+        orbit of at most 6 events was found: an unstable orbit, a long period or
+        chaos), ``"sliding"`` (a slip never returns to zero) or ``"stuck"``.
     """
 
     exists: bool
@@ -136,6 +142,7 @@ class LimitCycle:
     drift: dict = field(default_factory=dict)
     sliding_velocity: float = math.nan
     sliding_stable: bool = False
+    motion: str = ""
     _df: object = field(default=None, repr=False)
 
     def plot(self, outputs=("velocity",), ax=None):
@@ -148,9 +155,11 @@ class LimitCycle:
         import matplotlib.pyplot as plt
 
         if self.method == "df":
-            if self._df is None:
-                raise ValueError("plot: this describing-function result has no curves")
-            cplt = self._df.plot(ax=ax) if ax is not None else self._df.plot()
+            H, nl, amps, w = self._df
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                resp = ct.describing_function_response(H, nl, amps, omega=w, refine=False)
+            cplt = resp.plot(ax=ax) if ax is not None else resp.plot()
             return [a for row in np.atleast_1d(cplt.lines).ravel() for a in np.atleast_1d(row)]
         if self.orbit is None:
             raise ValueError(f"plot: no orbit to draw ({self.reason})")
@@ -293,21 +302,23 @@ def _reduced_basis(loop):
     return U, xc
 
 
-def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples):
-    hyb = HybridLoop(loop, Tc, Ts, grid_step, max_phase_time)
+def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples,
+                   band=0.0):
+    hyb = HybridLoop(loop, Tc, Ts, grid_step, max_phase_time, band)
     v_sl, sl_stable = _sliding(loop, Tc)
     base = dict(method="exact", sliding_velocity=v_sl, sliding_stable=sl_stable)
     U, xc = _reduced_basis(loop)
     x = np.zeros(loop.n) if x0 is None else x0
     x, _ = hyb.start(x)
     if isinstance(x, str):
-        return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start"), **base)
+        return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start"), motion=x, **base)
     zs, kmax = [U.T @ x], 6
     k_found = None
     for _j in range(max_events):
         x, _ = hyb.advance(x)
         if isinstance(x, str):
-            return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start x0"), **base)
+            return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start x0"), motion=x,
+                              **base)
         zs.append(U.T @ x)
         if len(zs) > 2 * kmax + 2:
             recent = np.array(zs[-(2 * kmax + 2):])
@@ -327,7 +338,8 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         if res[k_found - 1] > 1e-2 * scale:
             return LimitCycle(False, reason=(
                 f"orbit not found: the zero-velocity states did not settle to a cycle of "
-                f"at most {kmax} events in {max_events} events"), stable=None, **base)
+                f"at most {kmax} events in {max_events} events"), stable=None,
+                motion="irregular", **base)
 
     def gmap(z):
         xx = xc + U @ z
@@ -384,7 +396,7 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     if not np.isfinite(err) or err > 1e-8 * scale:
         return LimitCycle(False, reason=(
             f"orbit not found: shooting did not converge (residual {err:.3g} relative "
-            f"to state scale {scale:.3g})"), stable=None, **base)
+            f"to state scale {scale:.3g})"), stable=None, motion="irregular", **base)
     if J is None:
         J = jacobian(zr)
     if J is not None and np.all(np.isfinite(J)):
@@ -406,7 +418,8 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         reason = ("stable cycle without sticking (relay-like reversals)" if stable
                   else "cycle without sticking, unstable")
     return LimitCycle(
-        exists=bool(stable), period=period, frequency=2 * math.pi / period,
+        exists=bool(stable), motion="cycle" if stable else "irregular",
+        period=period, frequency=2 * math.pi / period,
         amplitude=0.5 * float(v.max() - v.min()), peak_to_peak=ptp,
         stuck_fraction=stuck_t / period, stable=stable, reason=reason, orbit=orbit,
         multipliers=mult, events_per_period=k_found, drift=drift, **base)
@@ -477,10 +490,23 @@ def _refined_ptp(t, y):
 
 
 # -------------------------------------------------------------------------- DF method
-def _coulomb_bias_df(A, B, Tc):
+def _freqresp(A, b, c, w):
+    """c (j w I - A)^{-1} b for every w (batched solves)."""
+    w = np.atleast_1d(np.asarray(w, dtype=float))
+    n = A.shape[0]
+    M = 1j * w[:, None, None] * np.eye(n)[None] - A[None]
+    x = np.linalg.solve(M, np.broadcast_to(b.astype(complex), (w.size, n))[..., None])
+    return x[..., 0] @ c
+
+
+def _bias_df(A, B, Tc):
     from toolkit.friction import bias_describing_function
 
-    NA, NB = bias_describing_function(A, B, Tc)
+    return bias_describing_function(A, B, Tc)
+
+
+def _coulomb_bias_df(A, B, Tc):
+    NA, NB = _bias_df(A, B, Tc)
     return float(NA), float(NB)
 
 
@@ -516,36 +542,44 @@ def _predict_df(loop, Tc, Ts, omega):
     wlo = 1e-3 * (mag.min() if mag.size else 1.0)
     whi = 1e3 * (mag.max() if mag.size else 1.0)
     w = np.geomspace(wlo, whi, 4000) if omega is None else np.asarray(omega, float)
-    Hw = H(1j * w)
-    im = Hw.imag
+    def Hjw(ww):
+        return _freqresp(loop.A, loop.b, loop.c, ww)
+
+    im = Hjw(w).imag
     cands = []
     for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
-        wc = brentq(lambda ww: H(1j * ww).imag, w[i], w[i + 1], xtol=1e-14 * w[i])
-        Hc = H(1j * wc)
+        wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])
+        Hc = Hjw(wc)[0]
         if Hc.real < 0:
             cands.append((wc, -1.0 / Hc.real))  # required N_A
+    const_bias = abs(h0) < 1e-14 or v_e0 == 0.0
+    B0 = bias(1.0)
+
+    def NA_of(amps):
+        amps = np.asarray(amps, dtype=float)
+        if const_bias:
+            return np.asarray(_bias_df(amps, np.full(amps.shape, B0), Tc)[0], dtype=float)
+        return np.array([_coulomb_bias_df(a, bias(a), Tc)[0] for a in amps.ravel()])
+
     inter = []
     for wc, Nreq in cands:
-        Bguess = abs(bias(1.0))
-        a_lo = max(Bguess, 1e-300)
-        grid = a_lo * np.geomspace(1.0 + 1e-9, 1e9, 3000) if Bguess > 0 else \
-            np.geomspace(1e-12, 1e12, 3000) * (4 * Tc / (math.pi * Nreq))
-        vals = np.array([_coulomb_bias_df(a, bias(a), Tc)[0] - Nreq for a in grid])
+        a_lo = abs(B0)
+        grid = (a_lo * np.geomspace(1.0 + 1e-9, 1e9, 600) if a_lo > 0 else
+                np.geomspace(1e-9, 1e9, 600) * (4 * Tc / (math.pi * Nreq)))
+        vals = NA_of(grid) - Nreq
         for i in np.flatnonzero(np.sign(vals[:-1]) * np.sign(vals[1:]) < 0):
             a = brentq(lambda aa, Nreq=Nreq: _coulomb_bias_df(aa, bias(aa), Tc)[0] - Nreq,
                        grid[i], grid[i + 1], xtol=1e-15 * grid[i], rtol=1e-14)
             B = bias(a)
             st = _loeb(loop, a, wc, Tc, bias)
             inter.append(dict(amplitude=a, frequency=wc, bias=B, stable=st))
-    # response object for the plot (curves only; the numbers above are refined)
-    Bref = bias(1.0)
-    amps = (np.geomspace(max(abs(Bref), 1e-12) * 1.0001, max(abs(Bref), 1e-6) * 1e4, 200)
-            if Bref != 0 else np.geomspace(1e-6, 1e6, 200) * 4 * Tc / math.pi)
-    nl = _BiasedCoulomb(Tc, bias) if Bref != 0 else CoulombFriction(Tc)
-    try:
-        resp = ct.describing_function_response(H, nl, amps, omega=w, refine=False)
-    except Exception:  # plotting aid only
-        resp = None
+    # python-control's describing-function response draws the curves in .plot() (built
+    # there, as its polyline intersection search costs more than the analysis above)
+    amps = (np.geomspace(abs(B0) * 1.0001, abs(B0) * 1e4, 60) if B0 != 0 else
+            np.geomspace(1e-6, 1e6, 60) * 4 * Tc / math.pi)
+    nl = _BiasedCoulomb(Tc, bias) if B0 != 0 else CoulombFriction(Tc)
+    w_plot = np.geomspace(wlo, whi, 400) if omega is None else w
+    resp = (H, nl, amps, w_plot)
     stable_ones = [d for d in inter if d["stable"]]
     note = ("stiction is not representable in a describing function: Coulomb level Tc "
             f"used (Ts/Tc = {Ts / Tc:.4g} ignored)")
@@ -601,7 +635,7 @@ class _BiasedCoulomb(ct.DescribingFunctionNonlinearity):
 # --------------------------------------------------------------------------- public API
 def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None,
                         max_events=400, grid_step=None, max_phase_time=None, samples=4000,
-                        omega=None):
+                        omega=None, band=0.0):
     """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
 
     Parameters
@@ -637,6 +671,12 @@ def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None
         Samples of the analytic solution over one period (exact).
     omega : array_like, optional
         Frequency grid (rad/s) for the Nyquist curve (df).
+    band : float or "law"
+        Velocity band (rad/s) at which a slip ends (exact). 0 (default) is the
+        continuous law; ``"law"`` takes the Karnopp band ``vc``, as the discrete law of
+        the paper (eq. 1a) and the reference simulator do: a slip that enters
+        ``|v| <= vc`` sticks and the velocity is set to zero (the state is projected
+        onto ``v = 0`` along the friction input, the impulse of that step).
 
     Returns
     -------
@@ -692,15 +732,24 @@ def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None
         max_phase_time = check.positive("max_phase_time", max_phase_time)
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 100:
         raise ValueError(f"samples must be an integer >= 100, got {samples!r}")
-    return _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples)
+    if isinstance(band, str):
+        check.choice("band", band, ("law",))
+        band = getattr(friction, "vc", None)
+        if band is None:
+            raise ValueError("band='law' needs a friction law with a band vc (Karnopp)")
+    band = check.nonnegative("band", band)
+    return _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples,
+                          band)
 
 
 def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
                   inputs=None, method="exact", rtol=1e-3, **options):
     """The tracking rate below which a friction limit cycle appears.
 
-    Bisection on the existence of a stable limit cycle found from rest (exact) or a
-    stable harmonic-balance solution (df), between a rate with a cycle and one without.
+    Bisection on the persistence of stick-slip from rest (exact: the hybrid flow from
+    rest keeps returning to zero velocity, as a stable cycle or irregularly) or on a
+    stable harmonic-balance solution (df), between a rate with stick-slip and one
+    without.
 
     Parameters
     ----------
@@ -726,9 +775,12 @@ def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
 
     Notes
     -----
-    With the exact method the boundary is where the stick-slip orbit reached from rest
-    stops existing: its slip phase no longer returns to zero velocity (a grazing
-    bifurcation). Steady sliding is locally stable at every rate when the linear loop is
+    With the exact method the boundary is where the stick-slip motion reached from rest
+    stops: its slip phase no longer returns to zero velocity (a grazing bifurcation).
+    Near it the orbit may change period or lose stability without the motion becoming
+    smooth (seen on the GBT-like model), so persistence, not the stability of one orbit,
+    is bisected; pass ``band="law"`` to end slips at the law's band as the simulator
+    does. Steady sliding is locally stable at every rate when the linear loop is
     stable and the sliding velocity is not zero, so below the boundary sliding and
     stick-slip coexist and the start decides; the result reports ``sliding_stable``.
     The boundary is assumed unique in the bracket.
@@ -755,7 +807,7 @@ def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
 
     def has_cycle(r):
         lc = predict_limit_cycle(plant, friction, {**base, rate_input: r}, method, **options)
-        ok = bool(lc.exists and lc.stable)
+        ok = (lc.motion in ("cycle", "irregular")) if method == "exact" else bool(lc.exists)
         evals.append((r, ok))
         return ok, lc
 
