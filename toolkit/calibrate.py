@@ -18,7 +18,9 @@ the reference simulator :func:`toolkit.simulate.simulate`):
 4. the friction-free closed loop is stable, with gain margins >= 2 and phase margins
    >= 40 deg on the rate and position loops.
 
-The procedure, in three stages, each a grid that anyone can rerun:
+The procedure, in three stages run in the order A, C, B, each a grid that anyone can
+rerun (from the current file's values, it returns them: the procedure is at its fixed
+point):
 
 A. Servo tuning (``rate_bandwidth``, ``rate_integral``, ``position_bandwidth``): the
    stick-slip amplitude scales like (Ts - Tc) over the servo stiffness and the onset rate
@@ -241,17 +243,20 @@ CALIBRATED = ("rate_bandwidth", "rate_integral", "position_bandwidth", "mode_ele
 
 
 def calibrate(verbose=True) -> dict:
-    """Run stages A-C from the file's assumed values; return the calibrated values."""
+    """Run stages A, C, B (in that order) from the file's values; return the calibrated
+    values. Stage B goes last because the elevation gains enter no dynamics: scaling them
+    scales every elevation error, leaving stage C's elevation reduction unchanged."""
     base: dict = {}
     if verbose:
         print("stage A: servo tuning")
     base = stage_a(base, verbose)
     if verbose:
-        print("stage B: elevation coupling")
-    base = stage_b(base)
-    if verbose:
         print("stage C: dither path")
     base = stage_c(base, verbose)
+    if verbose:
+        print("stage B: elevation coupling (last: it changes no dynamics, and every elevation")
+        print("  figure, so the 10 x elevation reduction of stage C, scales with it)")
+    base = stage_b(base)
     return {k: base[k] for k in CALIBRATED if k in base}
 
 
