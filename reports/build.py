@@ -42,6 +42,8 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
+import numpy as np
+
 from reports.cache import ROOT, Cache, code_identity
 
 HERE = Path(__file__).resolve().parent
@@ -50,6 +52,10 @@ PDF_NAME = "dither-design.pdf"
 
 MDEG = math.pi / 180.0 * 1e-3
 DEG = math.pi / 180.0
+
+#: Raised-cosine ramp-in of every dither, s: switching a dither on abruptly rings the
+#: lightly damped structure (NOTES.md, pitfalls); 5 s ends well before the 35-40 s window.
+RAMP = 5.0
 
 #: The paper's headline numbers (section IV, tracking at 0.3 mdeg/s), SI.
 PAPER = {
@@ -130,8 +136,8 @@ def mdeg(value, what="an angle", digits=3) -> str:
 
 
 def table(header: list[str], rows: list[list[str]], *, caption: str, label: str = "",
-          align: str | None = None) -> str:
-    """A typst table in a figure (cells are markup)."""
+          align: str | None = None, columns: str | None = None) -> str:
+    """A typst table in a figure (cells are markup; ``columns`` a typst column spec)."""
     cols = len(header)
     for r in rows:
         if len(r) != cols:
@@ -139,13 +145,18 @@ def table(header: list[str], rows: list[list[str]], *, caption: str, label: str 
     al = align or "(" + ", ".join(["left"] + ["right"] * (cols - 1)) + ")"
     cells = ", ".join(f"[{c}]" for c in header + [c for r in rows for c in r])
     lab = f" <{label}>" if label else ""
-    return (f"#figure(table(columns: {cols}, align: {al}, {cells}),\n"
+    return (f"#figure(table(columns: {columns or cols}, align: {al}, {cells}),\n"
             f"  caption: [{caption}], kind: table){lab}\n")
 
 
-def equation(markup: str, label: str = "") -> str:
+def equation(markup: str, label: str = "", tag: str | None = None) -> str:
+    """A display equation; ``tag`` (for example "eq. 6") is printed at the right, so
+    the document's equations carry the paper's numbers."""
     lab = f" <{label}>" if label else ""
-    return f"$ {markup} ${lab}\n"
+    if tag is None:
+        return f"$ {markup} ${lab}\n"
+    return (f'#math.equation(block: true, numbering: _ => "({esc(tag)})", '
+            f"$ {markup} $){lab}\n")
 
 
 # ---------------------------------------------------------------------------------------
@@ -272,20 +283,25 @@ class Context:
 
     @cached_property
     def design(self):
-        design = need("toolkit.design.select_dither", "the dither design",
+        select = need("toolkit.design.select_dither", "the dither design",
                       lambda: __import__("toolkit.design", fromlist=["x"]).select_dither)
         m = self.model
-        return self.step("selecting the dither (linear analysis, no simulation)",
-                         lambda: design(m, m.friction, self.rate))
+        d = self.step("selecting the dither (linear analysis, no simulation)",
+                      lambda: select(m, m.friction, self.rate))
+        if not d.feasible:
+            raise ReportError(f"the design found no dither that meets every constraint: "
+                              f"{d.reason}")
+        return d
+
+    @cached_property
+    def stuck_threshold(self) -> float:
+        """Longest stuck stretch still counted as continuous motion, s: a quarter period
+        of the chosen dither, as in toolkit.sweep.robustness."""
+        return 0.25 / self.design.frequency
 
     @cached_property
     def chosen_dither(self):
-        d = self.design
-        ramp = getattr(d, "ramp", None)
-        Dither = need("toolkit.dither.Dither", "the dither design",
-                      lambda: __import__("toolkit.dither", fromlist=["x"]).Dither)
-        return Dither(d.amplitude, d.frequency, d.waveform,
-                      ramp=2.0 if ramp is None else ramp, seed=0)
+        return self.design.dither(ramp=RAMP)
 
     @cached_property
     def run_on(self):
@@ -294,8 +310,7 @@ class Context:
     @cached_property
     def run_paper(self):
         Dither = type(self.chosen_dither)
-        d = Dither(PAPER["amplitude"], PAPER["frequency"], "sine",
-                   ramp=self.chosen_dither.ramp, seed=0)
+        d = Dither(PAPER["amplitude"], PAPER["frequency"], "sine", ramp=RAMP)
         return self.track("tracking with the paper's dither (0.18 deg/s, 30 Hz)", d)
 
     @cached_property
@@ -322,14 +337,19 @@ class Context:
 
     @cached_property
     def validation(self):
-        validate = need("toolkit.design.validate", "the validation",
-                        lambda: __import__("toolkit.design", fromlist=["x"]).validate)
+        validate = need("toolkit.validation.validate", "the validation",
+                        lambda: __import__("toolkit.validation", fromlist=["x"]).validate)
         m, d = self.model, self.design
-        kwargs = {"n_amplitudes": 7, "duration": self.duration} if self.opts.quick else {}
-        key = (m.plant, m.friction, self.rate, _design_key(d), sorted(kwargs.items()))
-        return self.step("validating the design against the simulator (Fig. 8 sweep)",
-                         lambda: self.cache.get("validation", key,
-                                                lambda: validate(d, m, **kwargs)))
+        kwargs = {"duration": self.duration, "dt": self.dt, "window": self.window,
+                  "ramp": RAMP}
+        if self.opts.quick:
+            kwargs["amplitudes"] = d.amplitude * np.geomspace(0.25, 4.0, 7)
+        key = (m.plant, m.friction, self.rate, _design_key(d),
+               sorted((k, v) for k, v in kwargs.items()))
+        label = (f"validating the design: simulated amplitude sweep "
+                 f"({len(kwargs.get('amplitudes', range(18)))} runs, Fig. 8)")
+        return self.step(label, lambda: self.cache.get("validation", key,
+                                                       lambda: validate(d, m, **kwargs)))
 
     @cached_property
     def robustness(self):
@@ -482,7 +502,8 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
             f'#show: report.with(title: [Dither design for low-rate tracking], '
             f'subtitle: [{esc(_subtitle(ctx))}], '
             f'meta: ({", ".join(f"[{m}]" for m in meta)},), '
-            f'draft: {"none" if draft is None else "[" + esc(draft) + "]"})\n\n'
+            f'draft: {"none" if draft is None else "[" + esc(draft) + "]"}, '
+            f'mark: "{"INCOMPLETE" if missing else "QUICK BUILD"}")\n\n'
             + "\n".join(bodies))
         (work / "main.typ").write_text(main)
         progress("typesetting")
@@ -503,7 +524,9 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
         shutil.rmtree(work, ignore_errors=True)
     total = time.perf_counter() - t_start
     progress(f"wrote {target} in {total:.1f} s (cache: {ctx.cache.hits} hits, "
-             f"{ctx.cache.misses} computed)")
+             f"{ctx.cache.misses} computed"
+             + (f"; not cacheable: {', '.join(ctx.cache.unstorable)})" if ctx.cache.unstorable
+                else ")"))
     return BuildResult(target, total, ctx.cache.hits, ctx.cache.misses, missing, ctx.timings)
 
 

@@ -125,6 +125,8 @@ class Cache:
     ----------
     hits, misses : int
         Entries found and computed in this process.
+    unstorable : list of str
+        Names of values that could not be pickled (computed again on every build).
     """
 
     def __init__(self, root: str | os.PathLike | None = None, enabled: bool = True):
@@ -132,6 +134,7 @@ class Cache:
         self.enabled = enabled
         self.hits = 0
         self.misses = 0
+        self.unstorable: list[str] = []
 
     def path(self, name: str, key: str) -> Path:
         return self.root / f"{name}-{key[:24]}.pkl"
@@ -154,11 +157,16 @@ class Cache:
                 pass
         value = compute()
         self.misses += 1
+        try:
+            blob = pickle.dumps((key, value), protocol=pickle.HIGHEST_PROTOCOL)
+        except (pickle.PicklingError, TypeError, AttributeError):
+            self.unstorable.append(name)  # computed each build; the result is still right
+            return value
         self.root.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=self.root, prefix=f".{name}-", suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as fh:
-                pickle.dump((key, value), fh, protocol=pickle.HIGHEST_PROTOCOL)
+                fh.write(blob)
             os.replace(tmp, path)
         except BaseException:
             Path(tmp).unlink(missing_ok=True)

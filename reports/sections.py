@@ -44,10 +44,17 @@ def _figures():
 
 
 def _stats(res, ctx) -> dict:
+    """Statistics over the window; ``cycling`` when a stuck stretch outlasts a quarter
+    of the chosen dither's period (the criterion of toolkit.sweep.robustness: under
+    dither the wheels rest a step or so at each reversal, in stick-slip for seconds)."""
+    from toolkit.sweep import longest_stuck_time
+
     t0, t1 = ctx.window
+    longest = longest_stuck_time(res, t0, t1)
     return {"max_el": res.max_abs(EL, t0, t1), "max_xel": res.max_abs(XEL, t0, t1),
             "pp_xel": res.peak_to_peak(XEL, t0, t1), "pp_el": res.peak_to_peak(EL, t0, t1),
-            "stuck": res.stuck_fraction(t0, t1)}
+            "stuck": res.stuck_fraction(t0, t1), "longest_stuck": longest,
+            "cycling": longest > ctx.stuck_threshold}
 
 
 def _ratio(a, b) -> str:
@@ -64,12 +71,12 @@ def _amp(x) -> str:
     return num(x, "deg/s", factor=DEG, what="a dither amplitude")
 
 
-def _moves(stuck: float) -> str:
-    return "limit-cycles" if stuck > 0.01 else "moves continuously"
+def _moves(st: dict) -> str:
+    return "limit-cycles" if st["cycling"] else "moves continuously"
 
 
-def _cycling(stuck: float) -> str:
-    return "stick-slip limit cycle" if stuck > 0.01 else "continuous motion"
+def _cycling(st: dict) -> str:
+    return "stick-slip limit cycle" if st["cycling"] else "continuous motion"
 
 
 # ---------------------------------------------------------------------------------------
@@ -80,10 +87,10 @@ def summary(ctx) -> Section:
     off, on, pap = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx), _stats(ctx.run_paper, ctx)
     exact = ctx.predictions["exact"]
     t0, t1 = ctx.window
-    verdict_sim = _cycling(off["stuck"])
+    verdict_sim = _cycling(off)
     pred_cycle = _lc_exists(exact)
     verdict = (
-        f"Without dither the azimuth axis *{_moves(off['stuck'])}* "
+        f"Without dither the azimuth axis *{_moves(off)}* "
         f"at {_rate(ctx.rate)}: the wheels are stuck {100 * off['stuck']:.0f} % of the time "
         f"over {t0:g}-{t1:g} s in the reference simulation"
         + (f", and the exact stick-slip analysis predicts a cycle of period "
@@ -111,19 +118,20 @@ def summary(ctx) -> Section:
                  "section IV against the reference simulator of this model. Paper's dither: "
                  f"sine, {_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}; chosen "
                  f"dither: {esc(d.waveform)}, {_amp(d.amplitude)}, {num(d.frequency, 'Hz')}."),
-        label="tab-summary")
+        label="tab-summary", columns="(1.6fr,) + (1fr,) * 7")
     body = f"""
 #keybox[
 *Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
 *Verdict:* {verdict} \\
 *Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
-{_amp(d.amplitude)}, frequency {num(d.frequency, 'Hz')}*, added to the azimuth rate
-command. \\
+{num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*
+({num(d.amplitude, 'rad/s', digits=4)} peak), added to the azimuth rate command. \\
 *Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s falls from
 {mdeg(off['max_xel'])} to {mdeg(on['max_xel'])} ({_ratio(off['max_xel'], on['max_xel'])}),
 the maximum elevation error from {mdeg(off['max_el'])} to {mdeg(on['max_el'])}
-({_ratio(off['max_el'], on['max_el'])}); with the dither the wheels are stuck
-{100 * on['stuck']:.1f} % of the time.
+({_ratio(off['max_el'], on['max_el'])}). With the dither the motion is
+{esc(_cycling(on))}: the longest stuck stretch is {num(on['longest_stuck'] * 1e3, 'ms')}
+(without: {num(off['longest_stuck'], 's')}).
 ]
 
 The paper (Gawronski and Parvin, 1997) found for the Green Bank Telescope that tracking at
@@ -249,7 +257,7 @@ def _gm(g) -> str:
 def friction(ctx) -> Section:
     figs = _figures()
     fr = ctx.model.friction
-    stick = need("theory.stick (stick torque, eq. 5-7)", "eq. 5-7",
+    stick = need("theory.stick (stick torque, eq. 5-7)", "the friction section",
                  lambda: __import__("theory.stick", fromlist=["x"]))
     eqs = _stick_equations(stick)
     pin_c, pin_s = getattr(ctx.model, "pinion_friction", (None, None))
@@ -271,22 +279,32 @@ that makes the next wheel rate exactly zero. Left-multiplying eq. 4a by $C_d$ an
 $v(i+1) = 0$ gives, by sympy from theory/:
 
 {eqs}
-The divisor $C_d B_(d f)$ is a scalar (the paper's eq. 6 writes it as a matrix fraction).
-If $|T_d| > T_s$ the wheels break away and the friction is $-T_s "sgn" T_d$.
+The divisor is a scalar (the paper's eq. 6 prints it as a matrix fraction). If
+$|T_d| > T_s$ the wheels break away and the friction is $-T_s op("sgn") T_d$.
 """
     return Section("Friction", body, {"fig2": figs.fig2_friction(fr)})
 
 
 def _stick_equations(stick) -> str:
+    """Eq. 6-7 as theory/ derives them (a two-state plant written out), checked here."""
+    import sympy as sp
+
     from reports.typstmath import typst_math
 
-    out = []
-    for fname, label in (("stick_torque", "eq-stick"), ("applied_torque", "eq-applied")):
-        fn = getattr(stick, fname, None)
-        if fn is None:
-            raise ReportError(f"theory.stick has no {fname}()")
-        out.append(equation(typst_math(fn()), label))
-    return "\n".join(out)
+    st = stick.stick_torque(2)
+    if sp.simplify(st["T"] - st["paper"]) != 0:
+        raise ReportError("theory.stick: the solution of v(i+1) = 0 differs from eq. 6")
+    if sp.simplify(stick.general_dimension_check(4)) != 0:
+        raise ReportError("theory.stick: eq. 6 does not give v(i+1) = 0 for n = 4")
+    T, Td = sp.Symbol("T"), sp.Symbol("T_d")
+    return (equation(typst_math(sp.Eq(T, st["paper"], evaluate=False)), "eq-stick", "eq. 6")
+            + equation(typst_math(sp.Eq(Td, -st["paper"], evaluate=False)), "eq-applied",
+                       "eq. 7")
+            + f"with divisor $C_d B_(d f) = {typst_math(st['divisor'])}$, written out for a "
+            "two-state plant ($a_(i j)$, $b_(r i)$, $b_(f i)$, $c_j$ the entries of $A_d$, "
+            "$B_(d r)$, $B_(d f)$, $C_d$). sympy's solution of $v(i+1) = 0$ equals the "
+            "paper's eq. 6, and substituting eq. 6 with matrix symbols of a four-state plant "
+            "gives $v(i+1) = 0$ identically; both checks ran for this document.\n")
 
 
 # ---------------------------------------------------------------------------------------
@@ -300,14 +318,15 @@ def without_dither(ctx) -> Section:
     pred = ctx.predictions
     ex, df = pred["exact"], pred["df"]
     sim_period = _simulated_period(res, ctx)
-    rows = [["simulated (reference)", num(sim_period, "s"), mdeg(off["pp_xel"]),
+    rows = [["simulated (reference)",
+             num(sim_period, "s") if sim_period else "no cycle", mdeg(off["pp_xel"]),
              mdeg(off["pp_el"]), f"{100 * off['stuck']:.1f} %"]]
     for name, lc in (("exact stick-slip orbit", ex), ("describing function", df)):
         if _lc_exists(lc):
             rows.append([name, num(lc.period, "s"), mdeg(_pp(lc, XEL)),
                          mdeg(_pp(lc, EL)) if EL in (lc.peak_to_peak or {}) else "—",
                          f"{100 * lc.stuck_fraction:.1f} %"
-                         if getattr(lc, "stuck_fraction", None) is not None else "—"])
+                         if np.isfinite(getattr(lc, "stuck_fraction", np.nan)) else "—"])
         else:
             rows.append([name, "no cycle", "—", "—", esc(_lc_reason(lc))])
     tab = table(["", "period", "p-p cross-elevation", "p-p elevation", "stuck"], rows,
@@ -340,22 +359,23 @@ stiction and the stuck phases, so its error is shown as it is.
 {_fig('fig-lc', 'Simulated limit cycle over the last five seconds, with the peak-to-peak '
       'band and period of the exact prediction.')}
 """
+    cmd = ctx.model.commanded_angle(res.t, ctx.rate, "wheel")
     return Section("Without dither", body, {"fig4": figs.fig4_no_dither(res),
-                                             "fig5": figs.fig5_pinion_motion(res),
+                                             "fig5": figs.fig5_pinion_motion(res, commanded=cmd),
                                              "fig-lc": fig_lc})
 
 
 def _simulated_period(res, ctx):
-    """Mean time between breakaways (stuck -> moving) over the window, s."""
+    """Mean time between breakaways (stuck -> moving) over the last 15 s, s; None when
+    the wheels break away fewer than three times there (no cycle to measure)."""
     t0, t1 = ctx.window
     t = np.asarray(res.t)
     s = np.asarray(res.stuck, dtype=bool)
     m = (t >= t0 - 10.0) & (t <= t1)
     tt, ss = t[m], s[m]
     starts = tt[1:][ss[:-1] & ~ss[1:]]
-    if starts.size < 2:
-        raise ReportError("the simulation without dither shows fewer than two breakaways in "
-                          "its last 15 s; no period can be measured")
+    if starts.size < 3:
+        return None
     return float(np.mean(np.diff(starts)))
 
 
@@ -380,14 +400,20 @@ def theory(ctx) -> Section:
         parts.append(f"*{wf.capitalize()} dither*"
                      + (" (amplitude $d_0$ is the standard deviation)" if wf == "gaussian"
                         else "") + ":\n"
-                     + equation(typst_math(sp.Eq(that, img, evaluate=False)), f"eq-si-{wf}")
-                     + "with slope at $v = 0$ "
-                     + f"$ lr(frac(dif hat(T), dif v) |)_(v = 0) = {typst_math(g)} $.\n")
+                     + equation(typst_math(sp.Eq(that, img, evaluate=False)), f"eq-si-{wf}",
+                                "eq. 12" if wf == "sine" else "derived")
+                     + f"Its slope at $v = 0$ is ${typst_math(g)}$.\n\n")
     b5 = float(li.linear_band("sine", 0.05))
     b10 = float(li.linear_band("sine", 0.10))
-    avg = need("theory averaged system (eq. 15)", "the theory",
+    avg = need("theory.averaged (averaged system, eq. 15)", "the theory",
                lambda: __import__("theory.averaged", fromlist=["x"]))
-    eq15 = "\n".join(equation(typst_math(e)) for e in avg.averaged_system())
+    if not avg.eq15_holds(3):
+        raise ReportError("theory.averaged: eq. 15 does not follow from eq. 9 and 13-14")
+    A_fb, _ = avg.feedback_form(2)
+    eq15 = (equation("dot(x)_a = " + typst_math(avg.averaged_rhs_paper(2)), "eq-15", "eq. 15")
+            + "and, keeping the slow rate as $v = C x_a$ instead of $v = k_r r$, the feedback "
+            "form the toolkit builds, with system matrix\n"
+            + equation("A + g B_f C = " + typst_math(A_fb), "eq-15-fb"))
     time_avg = typst_math(si.sine_by_time_average().args[0][0])
     body = f"""
 With a dither $w(t)$ added to the slow wheel rate $v$ the friction is
@@ -411,12 +437,17 @@ for smoothing the motion.
 {_fig('fig7', 'Smooth image of dry friction under dither (Fig. 7 of the paper), for the '
       'four waveforms, with the linearisation of the sine (dashed) and its 10 % band.')}
 
-*Averaged system (eq. 15).* Replacing the friction by its linearised smooth image makes
-the loop linear in the slow rate, with the friction input folded into the rate input:
+*Averaged system (eq. 15).* Replacing the friction by its linearised smooth image
+$hat(T) approx g v$ (eq. 13, $g$ the slope above) makes the loop linear in the slow rate.
+With $v = k_r r$ (eq. 14, $k_o = g k_r$) the friction input folds into the rate input,
+$B_(r o) = B_r + k_o B_f$ (eq. 15b; the paper's $B_n$ is the friction input matrix $B_f$).
+Written out by theory/ for a two-state plant ($A_(i j)$, $B_(r i)$, $B_(f i)$, $C_j$ the
+entries of $A$, $B_r$, $B_f$, $C$; sympy proves eq. 15 from eq. 9 and 13-14 for three
+states):
 
 {eq15}
-(the paper's $B_n$ in eq. 15b is the friction input matrix $B_f$.) The toolkit builds
-this system numerically for the design of section 6.
+The dithered friction acts as viscous damping $g$. The two forms share the steady state;
+the design of section 6 builds the feedback form numerically.
 """
     fig7 = figs.fig7_smooth_image(tuple(si.WAVEFORMS), band=b10)
     return Section("Theory", body, {"fig7": fig7})
@@ -433,21 +464,29 @@ def dither_design(ctx) -> Section:
         raise ReportError("the dither design states no constraints")
     rows = []
     for c in cons:
-        rows.append([esc(getattr(c, "name", str(c))), esc(_cval(c, "value")),
-                     esc(_cval(c, "limit")), "yes" if getattr(c, "satisfied", True) else "*no*",
-                     f"#text(size: 7.5pt)[{esc(getattr(c, 'note', '') or '')}]"])
-    ctab = table(["constraint", "value", "bound", "met", "meaning"], rows,
+        rows.append([esc(c.name.replace("_", " ")), num(c.value, digits=4, what=c.name),
+                     f"{_KIND.get(c.kind, esc(c.kind))} "
+                     f"{num(c.bound, digits=4, what=c.name + ' bound')}",
+                     "yes" if c.satisfied else "*no*",
+                     f"#text(size: 7.5pt)[{esc(c.explanation)}]"])
+    ctab = table(["constraint", "value", "required", "met", "meaning and unit"], rows,
                  caption="The constraints that bound the choice of the dither, at the chosen "
                          "point.", label="tab-constraints",
                  align="(left, right, right, center, left)")
     chart = ctx.chart
     val = ctx.validation
-    fig_chart = figs.fig_design_chart(chart.amplitudes, chart.frequencies, chart.error,
+    fig_chart = figs.fig_design_chart(chart.amplitudes, chart.frequencies,
+                                      chart.cross_elevation_error,
                                       chosen=(d.amplitude, d.frequency),
                                       feasible=getattr(chart, "feasible", None))
-    fig8 = figs.fig8_amplitude_sweep(val.amplitudes, val.simulated, predicted=val.predicted,
-                                     chosen=d.amplitude)
     t0, t1 = ctx.window
+    fig8 = figs.fig8_amplitude_sweep(val.amplitudes, val.simulated_cross_elevation_error,
+                                     predicted=_finite(val.predicted_cross_elevation_error),
+                                     predicted_amplitudes=_finite_x(
+                                         val.amplitudes, val.predicted_cross_elevation_error),
+                                     chosen=d.amplitude,
+                                     statistic=f"maximum cross-elevation error, "
+                                               f"{t0:g}-{t1:g} s")
     body = f"""
 The dither is chosen from linear analysis, without a simulation sweep: the friction is
 replaced by its smooth image at the wheel's own dither amplitude (the commanded dither
@@ -480,18 +519,21 @@ sweep with the reference simulator and draws the prediction on it.
     return Section("Dither design", body, {
         "fig-chart": fig_chart, "fig8": fig8,
         "fig6": figs.fig6_dither_torque(ctx.run_on),
-        "fig9": figs.fig9_with_dither(ctx.run_on),
+        "fig9": figs.fig9_with_dither(
+            ctx.run_on, commanded=ctx.model.commanded_angle(ctx.run_on.t, ctx.rate, "wheel")),
         "fig10": figs.fig10_window(ctx.run_off, ctx.run_on, t0=t0, t1=t1)})
 
 
-def _cval(c, attr) -> str:
-    v = getattr(c, attr, None)
-    if v is None:
-        return "—"
-    unit = getattr(c, "unit", "")
-    if isinstance(v, float | int | np.floating):
-        return f"{v:.4g} {unit}".strip()
-    return str(v)
+_KIND = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}
+
+
+def _finite(y):
+    y = np.asarray(y, dtype=float)
+    return y[np.isfinite(y)]
+
+
+def _finite_x(x, y):
+    return np.asarray(x, dtype=float)[np.isfinite(np.asarray(y, dtype=float))]
 
 
 # ---------------------------------------------------------------------------------------
@@ -515,23 +557,31 @@ def validation(ctx) -> Section:
             pred.append(p)
             sim.append(s)
 
-    if _lc_exists(ex):
-        add("limit cycle p-p cross-elevation (exact)", _pp(ex, XEL), off["pp_xel"])
-        add("limit cycle period (exact)", ex.period, _simulated_period(ctx.run_off, ctx),
-            "s", 1.0)
-    if _lc_exists(df):
-        add("limit cycle p-p cross-elevation (DF)", _pp(df, XEL), off["pp_xel"])
-        add("limit cycle period (DF)", df.period, _simulated_period(ctx.run_off, ctx), "s", 1.0)
-    for attr, key, label in (("predicted_max_xel", "max_xel", "max cross-elevation, dither"),
-                             ("predicted_max_el", "max_el", "max elevation, dither")):
-        p = _predicted(d, attr)
-        if p is not None:
-            add(label, p, on[key])
+    sim_period = _simulated_period(ctx.run_off, ctx)
+    sim_cycle = off["cycling"] and sim_period is not None
+    verdicts = []
+    for tag, lc in (("exact", ex), ("DF", df)):
+        pc = _lc_exists(lc)
+        verdicts.append([f"limit cycle ({tag})", "yes" if pc else "no",
+                         "yes" if sim_cycle else "no",
+                         "agrees" if pc == sim_cycle else "*disagrees*"])
+        if pc and sim_cycle:
+            add(f"limit cycle p-p cross-elevation ({tag})", _pp(lc, XEL), off["pp_xel"])
+            add(f"limit cycle period ({tag})", lc.period, sim_period, "s", 1.0)
+    for p, key, label in ((d.predicted_cross_elevation_error, "max_xel",
+                           "max cross-elevation, chosen dither"),
+                          (d.predicted_elevation_error, "max_el", "max elevation, chosen dither")):
+        if p is None:
+            raise ReportError(f"the design predicts no {label}")
+        add(label, p, on[key])
     if not rows:
         raise ReportError("no prediction to compare with the simulation")
     tab = table(["quantity", "predicted", "simulated", "error"], rows,
                 caption="Every prediction of this document against the reference simulator.",
                 label="tab-validation")
+    vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
+                 caption=f"Does the axis limit-cycle at {_rate(ctx.rate)} without dither?",
+                 label="tab-verdicts")
     rob = ctx.robustness
     rsum = rob.summary()
     qf = rob.quenched_fraction
@@ -547,28 +597,23 @@ def validation(ctx) -> Section:
     body = f"""
 @tab-validation sets every prediction of the linear and stick-slip analyses beside the
 reference simulation at the same conditions; the error is (predicted − simulated) /
-simulated.
+simulated. The verdicts come first (@tab-verdicts): a number is compared only where
+prediction and simulation agree that there is a cycle.
+
+{vtab}
 
 {tab}
 
 {_fig('fig-pv', 'Predicted against simulated pointing errors.') if fig_pv else ''}
 
 *Robustness over friction uncertainty.* The friction is known only within the paper's
-ranges. {rob_text} A case counts as limit-cycling when its wheels are stuck more than
-{100 * rob.criteria['max_stuck_fraction']:.0f} % of the window without dither, and as
-quenched when with the dither they are stuck at most that long and the peak-to-peak
-cross-elevation error is at most {rob.criteria['max_pp_ratio']:g} times the undithered one.
+ranges. {rob_text} A case counts as limit-cycling when without dither its wheels stay
+stuck longer than {num(rob.criteria['max_stuck_time'] * 1e3, 'ms')} at a stretch in the
+window, and as quenched when with the dither no stuck stretch is that long and the
+peak-to-peak cross-elevation error is at most {num(rob.criteria['max_pp_ratio'])} times the
+undithered one.
 """
     return Section("Validation", body, {"fig-pv": fig_pv} if fig_pv else {})
-
-
-def _predicted(d, attr):
-    v = getattr(d, attr, None)
-    if v is None:
-        errs = getattr(d, "predicted", None) or getattr(d, "predicted_errors", None)
-        if isinstance(errs, dict):
-            v = errs.get(attr.replace("predicted_", ""))
-    return v
 
 
 # ---------------------------------------------------------------------------------------

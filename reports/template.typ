@@ -1,6 +1,6 @@
 // Page layout of the dither design document. reports/build.py writes the body.
 
-#let report(title: "", subtitle: "", meta: (), draft: none, body) = {
+#let report(title: "", subtitle: "", meta: (), draft: none, mark: "INCOMPLETE", body) = {
   set document(title: title)
   set page(
     paper: "a4",
@@ -18,7 +18,7 @@
       #h(1fr) page #counter(page).display() of #counter(page).final().first()
     ],
     background: if draft != none {
-      rotate(-35deg, text(size: 60pt, fill: red.lighten(80%), weight: "bold")[INCOMPLETE])
+      rotate(-35deg, text(size: 60pt, fill: red.lighten(80%), weight: "bold", mark))
     },
   )
   set text(font: ("Libertinus Serif", "New Computer Modern", "DejaVu Serif"), size: 10.5pt,
@@ -36,7 +36,6 @@
     text(size: 11.5pt, weight: "bold", it)
     v(0.15em)
   }
-  set math.equation(numbering: "(1)")
   show figure.caption: set text(size: 9pt)
   show figure: set block(breakable: false)
   set table(stroke: (x, y) => (
@@ -44,6 +43,7 @@
     bottom: 0.8pt,
   ), inset: (x: 5pt, y: 3.5pt))
   show table: set text(size: 9pt)
+  show table: set par(justify: false)
   show table.cell.where(y: 0): set text(weight: "bold")
 
   // title block
@@ -59,7 +59,7 @@
   if draft != none {
     v(0.5em)
     block(fill: red.lighten(85%), inset: 8pt, width: 100%, stroke: 0.6pt + red)[
-      *Incomplete document.* #draft
+      *Not a final design document.* #draft
     ]
   }
   v(0.6em)

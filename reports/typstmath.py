@@ -76,7 +76,8 @@ class TypstPrinter(Printer):
     Symbol names follow sympy's convention for subscripts, superscripts and accents
     (``T_c``, ``d0``, ``B_ro``, ``x^*``, ``That``): the base is one letter or a Greek name, printed
     in italics; a one-letter or numeric subscript is italic or numeric; a longer one is
-    printed upright, as a label. Names typst would not know are printed as upright text,
+    printed upright, as a label. A two-letter base (``Bf_1``, ``Tc``) is read as a letter
+    with a label (B with subscript f1). Names typst would not know are printed as upright text,
     never as a bare identifier (which typst would reject as an unknown variable).
     """
 
@@ -103,6 +104,11 @@ class TypstPrinter(Printer):
             if base.endswith(mod) and len(base) > len(mod):
                 accent, base = _ACCENTS[mod], base[: -len(mod)]
                 break
+        if (len(base) == 2 and base.isascii() and base.isalpha() and base not in _GREEK
+                and base[1].islower()):
+            # a two-letter base such as ``Bf`` or ``br`` is a letter with a label
+            subs = [base[1], *subs]
+            base = base[0]
         head = _word(base)
         if accent:
             head = f"{accent}({head})"

@@ -15,9 +15,12 @@ from reports.build import SECTION_TITLES, Options, ReportError, Section, build
 
 ROOT = Path(__file__).resolve().parent.parent
 
-#: Sections still allowed to be missing while the pieces they need are being written.
-#: Empty once every piece exists: then the default (strict) build is what is tested.
-ALLOW_MISSING = True
+#: Every piece of the toolkit exists, so the default (strict) build is what is tested.
+ALLOW_MISSING = False
+
+#: The figures of the document: the paper's Figs. 2 and 4-10 and the document's own.
+PAPER_FIGURES = (2, 4, 5, 6, 7, 8, 9, 10)
+N_FIGURES = len(PAPER_FIGURES) + 3  # + the limit cycle, the design chart, the parity plot
 
 
 def _text(pdf: Path) -> str:
@@ -44,6 +47,39 @@ def test_quick_build_writes_a_pdf_with_every_section(quick):
         assert "Not yet available" not in text and "INCOMPLETE" not in text
     else:  # a partial document says so on its first page
         assert not result.missing or "Incomplete document" in text
+
+
+def test_printed_amplitude_is_what_select_dither_returns(quick):
+    from toolkit.design import select_dither
+    from toolkit.telescope import gbt
+    from toolkit.units import DEG, MDEG
+
+    _, text = quick
+    m = gbt()
+    d = select_dither(m, m.friction, 0.3 * MDEG)
+    assert d.feasible
+    shown = rb.num(d.amplitude, "deg/s", factor=DEG, digits=4).replace("\\/", "/")
+    assert f"amplitude {shown}" in " ".join(text.split()), shown
+    assert f"frequency {rb.num(d.frequency, 'Hz', digits=4)}" in " ".join(text.split())
+
+
+def test_every_figure_is_present(quick):
+    result, text = quick
+    flat = " ".join(text.split())
+    for k in range(1, N_FIGURES + 1):
+        assert f"Figure {k}:" in flat, k
+    assert f"Figure {N_FIGURES + 1}:" not in flat
+    for n in PAPER_FIGURES:
+        assert f"(Fig. {n} of the paper)" in flat, n
+    # each figure is embedded as vector graphics (a form XObject), not left as a caption
+    reader = pypdf.PdfReader(result.path)
+    forms = 0
+    for page in reader.pages:
+        xobjects = (page.get("/Resources") or {}).get("/XObject")
+        if xobjects:
+            xobjects = xobjects.get_object()
+            forms += sum(xobjects[k].get_object().get("/Subtype") == "/Form" for k in xobjects)
+    assert forms >= N_FIGURES
 
 
 def test_no_temporary_files_are_left(quick):

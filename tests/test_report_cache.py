@@ -69,3 +69,10 @@ def test_disabled_cache_always_computes(tmp_path):
     c.get("run", (1,), lambda: calls.append(1))
     c.get("run", (1,), lambda: calls.append(1))
     assert len(calls) == 2 and not list(tmp_path.iterdir())
+
+
+def test_unpicklable_value_is_returned_and_not_stored(tmp_path):
+    c = Cache(tmp_path)
+    value = c.get("lc", (1,), lambda: (lambda: 42))
+    assert value() == 42 and c.unstorable == ["lc"]
+    assert not list(tmp_path.glob("*.pkl")) and not list(tmp_path.glob("*.tmp"))

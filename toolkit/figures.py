@@ -164,22 +164,37 @@ def fig4_no_dither(result, *, title: str | None = None) -> Figure:
     return fig
 
 
-def fig5_pinion_motion(result, *, title: str | None = None) -> Figure:
+def _pinion_angle(result, commanded):
+    """The pinion angle, absolute when the commanded angle is given, and its label."""
+    ang = _signal(result, "pinion_angle")
+    if commanded is None:
+        return ang - ang[0], "pinion angle,\nfrom start"
+    c = check.finite_array("commanded", commanded)
+    if c.shape != ang.shape:
+        raise ValueError(f"commanded must have the shape of the run's time vector "
+                         f"{ang.shape}, got {c.shape}")
+    return ang + c, "pinion angle"
+
+
+def fig5_pinion_motion(result, *, commanded=None, title: str | None = None) -> Figure:
     """Fig. 5: (a) pinion angle and (b) pinion rate, without dither.
 
     Parameters
     ----------
     result : SimulationResult
         A tracking run with outputs ``pinion_angle`` (rad) and ``pinion_rate`` (rad/s).
-        The angle is shown relative to its start.
+    commanded : array_like, optional
+        The commanded pinion angle at the run's times, rad, when ``pinion_angle`` is an
+        error relative to it (as in ``toolkit.telescope``: pass
+        ``model.commanded_angle(result.t, rate, "wheel")``); the absolute angle is then
+        drawn. Without it the angle is drawn relative to its start.
     """
     t = _time(result)
     fig, axes = _figure(2, 1)
-    ang = _signal(result, "pinion_angle")
-    ang = ang - ang[0]
+    ang, label = _pinion_angle(result, commanded)
     fa, ua = _angle_unit(ang)
     axes[0, 0].plot(t, ang / fa, color=_NO, lw=0.9)
-    axes[0, 0].set_ylabel(f"pinion angle,\nfrom start ({ua})")
+    axes[0, 0].set_ylabel(f"{label} ({ua})")
     rate = _signal(result, "pinion_rate")
     fr, ur = _rate_unit(rate)
     axes[1, 0].plot(t, rate / fr, color=_NO, lw=0.8)
@@ -261,7 +276,8 @@ def fig7_smooth_image(waveforms: Sequence[str] = ("sine",), *, x_max: float = 1.
     ax.set_xlabel(r"normalised wheel rate $v / d_0$ (1)")
     ax.set_ylabel(r"friction $\hat T / T_c$ (1)")
     ax.set_ylim(-1.3, 1.3)
-    ax.legend(fontsize=7.5, loc="upper right", framealpha=0.9)
+    ax.legend(fontsize=7.5, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3,
+              frameon=False)
     return fig
 
 
@@ -314,24 +330,25 @@ def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amp
     return fig
 
 
-def fig9_with_dither(result, *, title: str | None = None) -> Figure:
+def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Figure:
     """Fig. 9: (a) cross-elevation error and (b) pinion angle with the chosen dither.
 
     Parameters
     ----------
     result : SimulationResult
         A tracking run with dither, with outputs ``cross_elevation_error`` (rad) and
-        ``pinion_angle`` (rad, shown relative to its start).
+        ``pinion_angle`` (rad).
+    commanded : array_like, optional
+        The commanded pinion angle, rad, as for :func:`fig5_pinion_motion`.
     """
     t = _time(result)
     fig, axes = _figure(2, 1)
     axes[0, 0].plot(t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
     axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
-    ang = _signal(result, "pinion_angle")
-    ang = ang - ang[0]
+    ang, label = _pinion_angle(result, commanded)
     fa, ua = _angle_unit(ang)
     axes[1, 0].plot(t, ang / fa, color=_YES, lw=0.9)
-    axes[1, 0].set_ylabel(f"pinion angle,\nfrom start ({ua})")
+    axes[1, 0].set_ylabel(f"{label} ({ua})")
     axes[1, 0].set_xlabel("time (s)")
     _panel_letter(axes[0, 0], "a")
     _panel_letter(axes[1, 0], "b")
@@ -365,7 +382,7 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
     axes[1, 0].set_ylabel("cross-elevation\nerror (mdeg)")
     axes[1, 0].set_xlabel("time (s)")
     for ax, letter in ((axes[0, 0], "a"), (axes[1, 0], "b")):
-        ax.legend(fontsize=7.5, loc="lower right", framealpha=0.9)
+        ax.legend(fontsize=7.5, loc="best", framealpha=0.9)
         _panel_letter(ax, letter)
     return fig
 
@@ -416,8 +433,11 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         ok = np.asarray(feasible, dtype=bool)
         if ok.shape != e.shape:
             raise ValueError(f"feasible must have shape {e.shape}, got {ok.shape}")
-        ax.contourf(a / DEG, f, (~ok).astype(float), levels=[0.5, 1.5], colors="none",
-                    hatches=["////"])
+        import matplotlib
+
+        with matplotlib.rc_context({"hatch.linewidth": 0.4, "hatch.color": "0.8"}):
+            ax.contourf(a / DEG, f, (~ok).astype(float), levels=[0.5, 1.5], colors="none",
+                        hatches=["///"])
         ax.contour(a / DEG, f, ok.astype(float), levels=[0.5], colors="w", linewidths=1.0)
     if budget is not None:
         c = ax.contour(a / DEG, f, emd.filled(np.nan), levels=[budget / MDEG], colors="r",
@@ -427,6 +447,13 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         ax.plot(chosen[0] / DEG, chosen[1], "*", color="r", ms=12, mec="w",
                 label=f"chosen: {chosen[0] / DEG:.3g} deg/s, {chosen[1]:.3g} Hz")
         ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
+    from matplotlib.ticker import LogFormatter
+
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
+        axis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
     ax.set_xlabel("dither amplitude, commanded (deg/s)")
     ax.set_ylabel("dither frequency (Hz)")
     return fig
@@ -464,8 +491,11 @@ def fig_limit_cycle(result, *, peak_to_peak: Mapping[str, float] | None = None,
         mid = 0.5 * (y.max() + y.min())
         ax.axhspan(mid - pp / 2, mid + pp / 2, color=_PRED, alpha=0.15,
                    label=f"{label} peak-to-peak {pp:.3g} mdeg")
-    if period is not None and np.isfinite(period) and period > 0:
-        i = int(np.argmax(y))
+    if period is not None and np.isfinite(period) and period > 0.8 * (tt[-1] - tt[0]):
+        ax.text(0.01, 0.97, f"{label} period {period:.3g} s (longer than the window)",
+                transform=ax.transAxes, ha="left", va="top", fontsize=8, color=_PRED)
+    elif period is not None and np.isfinite(period) and period > 0:
+        i = int(np.argmax(y[: max(1, int(np.searchsorted(tt, tt[-1] - period)))]))
         ta = tt[i]
         ymax = y.max()
         ax.annotate("", (ta + period, ymax), (ta, ymax),
@@ -504,9 +534,12 @@ def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
     xs = np.geomspace(lo, hi, 3)
     ax.fill_between(xs, xs / 2, xs * 2, color="0.9", label="within a factor 2")
     ax.plot(xs, xs, color="0.4", lw=0.8, label="prediction = simulation")
+    mid = np.sqrt(lo * hi)
     for i, name in enumerate(names):
         ax.plot(s[i], p[i], "o", ms=5)
-        ax.annotate(name, (s[i], p[i]), textcoords="offset points", xytext=(5, 3), fontsize=7)
+        right = s[i] > mid
+        ax.annotate(name, (s[i], p[i]), textcoords="offset points",
+                    xytext=(-5 if right else 5, 3), ha="right" if right else "left", fontsize=7)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlim(lo, hi)
