@@ -86,3 +86,23 @@ def test_track_dither_is_azimuth_rate():
     assert np.isfinite(res["cross_elevation_error"]).all()
     assert res.t[-1] == pytest.approx(1.0 - 1e-3)
     _ = DEG
+
+
+def test_write_tags_calibrated(tmp_path):
+    """calibrate.write stores values in a parameter file, tags them calibrated with the
+    target that set them and keeps the reason; the file still loads."""
+    from toolkit.telescope import GBT_TOML, from_toml
+
+    path = tmp_path / "gbt.toml"
+    path.write_text(GBT_TOML.read_text())
+    calibrate.write({"gear_stiffness": 9e7, "mode_elevation_gain": [1.0, 2.0, 3.0, 4.0]},
+                    path)
+    m = from_toml(path)
+    assert m.params["gear_stiffness"].value == 9e7
+    assert m.params["gear_stiffness"].provenance == "calibrated"
+    assert "gearbox" in m.params["gear_stiffness"].note  # reason kept
+    assert "stage C" in m.params["gear_stiffness"].note
+    assert m.params["mode_elevation_gain"].value == (1.0, 2.0, 3.0, 4.0)
+    assert m.params["mu"].provenance == "published"  # others untouched
+    with pytest.raises(ValueError, match="mu"):
+        calibrate.write({"mu": 0.001}, path)  # not a calibration parameter

@@ -272,6 +272,10 @@ _TARGETS = {
 def write(values: dict, path=GBT_TOML) -> None:
     """Store ``values`` in the TOML file, tagged ``provenance = "calibrated"`` with the
     target that set them; the parameter's reason (what it means) is kept."""
+    bad = sorted(set(values) - set(_TARGETS))
+    if bad:
+        raise ValueError(f"values: {bad[0]!r} is not a calibration parameter; allowed: "
+                         f"{', '.join(_TARGETS)}")
     text = path.read_text()
     for key, val in values.items():
         sval = (f"[{', '.join(repr(float(v)) for v in val)}]" if isinstance(val, list | tuple)

@@ -123,8 +123,8 @@ PROVENANCES = ("published", "assumed", "calibrated")
 COORDINATES = ("azimuth", "wheel", "motor", "none")
 
 # name -> (SI unit, kind). Kinds: "pos" > 0, "nonneg" >= 0, "damp" in [0, 1), "count"
-# positive integer, "frac" in (0, 1), "angle" in [0, pi/2), "real" any finite; a
-# leading "*" means an array with one entry per structural mode.
+# positive integer, "stiction" >= 1, "angle" in [0, pi/2), "real" any finite; a leading
+# "*" means a list with one entry per structural mode.
 SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "moving_mass": ("kg", "pos"),
     "gravity": ("m/s^2", "pos"),
