@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from toolkit.karnopp import Karnopp
 from toolkit.simulate import simulate
@@ -176,12 +176,18 @@ def relay_cycle(Tc):
 
     h = brentq(lambda h: C3 @ x0_of(h), 1.0, 3.0, xtol=1e-14)
     x0 = x0_of(h)
-    tt = np.linspace(0.0, h, 4001)
-    v = [C3 @ (scipy.linalg.expm(A3 * s) @ x0
-               - Tc * np.linalg.solve(A3, (scipy.linalg.expm(A3 * s) - I3) @ B3)) for s in tt]
-    v = np.array(v)
-    assert np.all(v[1:-1] > 0)  # a genuine half cycle: no other zero of v inside
-    return 2 * h, v.max(), x0
+
+    def v_at(s):
+        E = scipy.linalg.expm(A3 * s)
+        return C3 @ (E @ x0 - Tc * np.linalg.solve(A3, (E - I3) @ B3))
+
+    coarse = np.array([v_at(s) for s in np.linspace(0.0, h, 201)])
+    assert np.all(coarse[1:-1] > 0)  # a genuine half cycle: no other zero of v inside
+    k = int(np.argmax(coarse))
+    peak = minimize_scalar(lambda s: -v_at(s), bounds=(h * (k - 1) / 200, h * (k + 1) / 200),
+                           method="bounded", options={"xatol": 1e-10})
+    vmax = -peak.fun
+    return 2 * h, vmax, x0
 
 
 def relay_plant():

@@ -63,6 +63,40 @@ def friction_step(v, v0, g, Tc, Ts, vc, Tb):
 
 
 @njit(cache=True, nogil=True, fastmath=False)
+def stacked_product(MT, NT, x, U, i, z):
+    """z = M x + N u_i, column by column in the order j = 0 .. n-1, then the inputs.
+
+    Four columns are fused per pass (each element keeps its running sum in a register
+    across them); the additions are the same, in the same order, as one axpy per
+    column, so the result is bitwise that of the plain loop.
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    n4 = n - n % 4
+    for k in range(R):
+        z[k] = 0.0
+    for j in range(0, n4, 4):
+        x0 = x[j]
+        x1 = x[j + 1]
+        x2 = x[j + 2]
+        x3 = x[j + 3]
+        for k in range(R):
+            acc = z[k] + MT[j, k] * x0
+            acc = acc + MT[j + 1, k] * x1
+            acc = acc + MT[j + 2, k] * x2
+            z[k] = acc + MT[j + 3, k] * x3
+    for j in range(n4, n):
+        xj = x[j]
+        for k in range(R):
+            z[k] += MT[j, k] * xj
+    for j in range(m):
+        uj = U[i, j]
+        for k in range(R):
+            z[k] += NT[j, k] * uj
+
+
+@njit(cache=True, nogil=True, fastmath=False)
 def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
              Y, V, T, TD, STUCK_OUT, X, store, lo, hi, stats, info):
     """Integrate one case. ``store`` 1 writes Y (p, N), V, T, TD, STUCK_OUT (N); 2 also X.
@@ -93,16 +127,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
     info[2] = -1
     v = params[5]  # velocity at t_0
     for i in range(N):
-        for k in range(R):
-            z[k] = 0.0
-        for j in range(n):
-            xj = x[j]
-            for k in range(R):
-                z[k] += MT[j, k] * xj
-        for j in range(m):
-            uj = U[i, j]
-            for k in range(R):
-                z[k] += NT[j, k] * uj
+        stacked_product(MT, NT, x, U, i, z)
         v0 = z[n]
         for j in range(m):
             v0 += dv[j] * U[i + 1, j]
@@ -168,22 +193,12 @@ def run_linear(MT, NT, U, x0, Y):
     """
     n = MT.shape[0]
     R = MT.shape[1]
-    m = NT.shape[0]
     p = Y.shape[0]
     N = U.shape[0] - 1
     x = x0.copy()
     z = np.empty(R)
     for i in range(N):
-        for k in range(R):
-            z[k] = 0.0
-        for j in range(n):
-            xj = x[j]
-            for k in range(R):
-                z[k] += MT[j, k] * xj
-        for j in range(m):
-            uj = U[i, j]
-            for k in range(R):
-                z[k] += NT[j, k] * uj
+        stacked_product(MT, NT, x, U, i, z)
         for k in range(p):
             Y[k, i] = z[n + 1 + k]
         for k in range(n):

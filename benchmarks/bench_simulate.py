@@ -1,0 +1,279 @@
+"""Speed of the reference simulator on a GBT-sized plant (15 states), 40 s at dt = 1 ms.
+
+The plant is built here (the benchmark must not depend on the telescope model): a
+motor, a gearbox spring, the wheel (where the friction acts and the law reads the
+rate), a truck spring, the structure's rigid body and three flexible modes (2, 3.5 and
+6 Hz), a PI rate loop on the motor tachometer and a PI position loop on the structure
+angle with rate feed-forward: 15 states, exogenous inputs ``rate`` and ``dither`` (30 Hz
+sine, 1 s ramp), six outputs. At the benchmark rate the wheel sticks and slips (about
+90 % of the steps stuck without dither, 80 % with it: the drive filters a dither at the
+rate command), so both branches of the law are exercised. If ``toolkit.telescope.gbt`` is importable, its plant is timed too.
+
+Figures, all measured in the same run:
+
+- ``median_ms``: median wall time of a warm ``simulate()`` call (validation, exact
+  discretisation, input sampling, compiled loop, result arrays), 40 s at 1 ms.
+- ``kernel_ms`` and ``linear_ms``: the compiled loop alone, and a compiled linear
+  simulation of the same plant with the same arithmetic but no friction branch (the
+  practical floor); ``kernel_vs_linear`` is their ratio. ``linear_call_ms`` is the
+  linear loop with the same pipeline around it as ``simulate()`` (input sampling, output
+  arrays), and ``vs_linear`` = median_ms / linear_call_ms.
+- ``python_control_s_per_40s``: ``control.nlsys`` with the same law (continuous
+  Karnopp: ``-Tc sgn v`` outside the band, the stick torque clipped to Ts inside) and
+  ``control.input_output_response`` with ``solve_ivp_kwargs={"max_step": dt}``, timed on
+  2 s and scaled by 20 (it is linear in the span at a fixed max_step); ``speedup_vs_python
+  _control`` = that / median.
+- ``batch_per_set_ms`` vs ``sequential_per_set_ms``: 64 parameter sets (8 dither
+  amplitudes x 8 friction levels) by ``simulate_batch(..., workers=2)`` against 64
+  ``simulate()`` calls; ``batch_speedup`` is their ratio (target >= 1.6). The summary
+  mode (window statistics only) is timed as well.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import numpy as np
+
+TARGETS = {
+    "median_ms": ("<", 10.0),
+    "speedup_vs_python_control": (">=", 500.0),
+    "vs_linear": ("<=", 1.5),
+    "kernel_vs_linear": ("<=", 1.5),
+    "batch_speedup": (">=", 1.6),
+}
+
+DT = 1e-3
+DURATION = 40.0
+
+
+def bench_plant(kv=40.0, kiv=200.0, kp=0.7, kip=0.1):
+    """15-state closed loop: drive, wheel with friction, structure with 3 modes, PI loops.
+
+    Normalised units (inertias in kg m^2 of order 1, wheel coordinates): this is a test
+    load of the right size and stiffness spread, not a model of a telescope.
+    """
+    import control as ct
+
+    Jm, Jw, Jb = 1.0, 0.5, 20.0
+    km = 0.4 * Jm * (2 * math.pi * 8) ** 2
+    kt = Jw * (2 * math.pi * 12) ** 2
+    cm, ctr = 0.02 * 2 * math.sqrt(km * Jm), 0.05 * 2 * math.sqrt(kt * Jw)
+    modes = [(2.0, 2.0), (1.0, 3.5), (0.5, 6.0)]  # (modal mass, Hz)
+    names = (["th_m", "w_m", "th_w", "w_w", "th_b", "w_b"]
+             + [f"{s}{i}" for i in range(3) for s in ("q", "dq")] + ["int_w", "int_p", "th_ref"])
+    n = len(names)
+    ix = {s: i for i, s in enumerate(names)}
+    A = np.zeros((n, n))
+    B = np.zeros((n, 3))  # friction, rate, dither
+
+    def add(row, col, val):
+        A[ix[row], ix[col]] += val
+
+    for a, b in (("th_m", "w_m"), ("th_w", "w_w"), ("th_b", "w_b")):
+        add(a, b, 1.0)
+    for pos, vel, k, c, pairs in (("th_m", "th_w", km, cm, (("w_m", Jm, 1), ("w_w", Jw, -1))),
+                                  ("th_w", "th_b", kt, ctr, (("w_w", Jw, 1), ("w_b", Jb, -1)))):
+        va, vb = "w" + pos[2:], "w" + vel[2:]
+        for v, J, s in pairs:
+            add(v, pos, -s * k / J)
+            add(v, vel, s * k / J)
+            add(v, va, -s * c / J)
+            add(v, vb, s * c / J)
+    for i, (mi, f) in enumerate(modes):
+        k = mi * (2 * math.pi * f) ** 2
+        c = 0.02 * 2 * math.sqrt(k * mi)
+        add(f"q{i}", f"dq{i}", 1.0)
+        add(f"dq{i}", f"q{i}", -k / mi)
+        add(f"dq{i}", f"dq{i}", -c / mi)
+        add("w_b", f"q{i}", k / Jb)
+        add("w_b", f"dq{i}", c / Jb)
+    B[ix["w_w"], 0] = 1 / Jw
+    wref_x = np.zeros(n)
+    wref_x[ix["th_ref"]] = kp
+    wref_x[ix["th_b"]] = -kp
+    wref_x[ix["int_p"]] = kip
+    wref_u = np.array([0.0, 1.0, 1.0])
+    add("int_p", "th_ref", 1.0)
+    add("int_p", "th_b", -1.0)
+    B[ix["th_ref"], 1] = 1.0
+    A[ix["int_w"]] += wref_x
+    add("int_w", "w_m", -1.0)
+    B[ix["int_w"]] += wref_u
+    tq_x = kv * wref_x
+    tq_x[ix["w_m"]] -= kv
+    tq_x[ix["int_w"]] += kiv
+    A[ix["w_m"]] += tq_x / Jm
+    B[ix["w_m"]] += kv * wref_u / Jm
+    C = np.zeros((6, n))
+    D = np.zeros((6, 3))
+    C[0, ix["w_w"]] = 1.0
+    C[1, ix["th_ref"]], C[1, ix["th_b"]] = 1.0, -1.0
+    for i in range(3):
+        C[2, ix[f"q{i}"]] = 0.3 * (i + 1)
+        C[3, ix[f"q{i}"]] = 0.1
+    C[2] += 0.5 * C[1]
+    C[4], D[4] = tq_x, kv * wref_u
+    C[5, ix["th_w"]] = 1.0
+    return ct.ss(A, B, C, D, inputs=["friction", "rate", "dither"],
+                 outputs=["velocity", "encoder_error", "cross_elevation_error",
+                          "elevation_error", "motor_torque", "pinion_angle"],
+                 states=names, name="bench15")
+
+
+def _median_time(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def _python_control_seconds(plant, law, inputs, span):
+    """Wall time of control.input_output_response on the same loop over ``span`` s."""
+    import control as ct
+
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (plant.A, plant.B, plant.C, plant.D))
+    jf = plant.input_labels.index("friction")
+    iv = plant.output_labels.index("velocity")
+    exo = [k for k in range(B.shape[1]) if k != jf]
+    Bf, Be, cv, dv = B[:, jf], B[:, exo], C[iv], D[iv, exo]
+    g = cv @ Bf
+    Tc, Ts, vc = law.Tc, law.Ts, law.vc
+
+    def torque(x, u):
+        v = cv @ x + dv @ u
+        if abs(v) > vc:
+            return -Tc * math.copysign(1.0, v)
+        Td = (cv @ (A @ x + Be @ u)) / g  # torque the friction must balance: dv/dt = 0
+        return -min(abs(Td), Ts) * math.copysign(1.0, Td)
+
+    def upd(t, x, u, params):
+        return A @ x + Be @ u + Bf * torque(x, u)
+
+    def out(t, x, u, params):
+        return C @ x + D[:, exo] @ u + D[:, jf] * torque(x, u)
+
+    sys = ct.nlsys(upd, out, inputs=[plant.input_labels[k] for k in exo],
+                   outputs=list(plant.output_labels), states=plant.nstates, name="nl")
+    t = np.arange(0.0, span, DT)
+    U = np.vstack([np.broadcast_to(np.asarray(inputs[plant.input_labels[k]](t)
+                                              if callable(inputs[plant.input_labels[k]])
+                                              else inputs[plant.input_labels[k]], float),
+                                   t.shape) for k in exo])
+    t0 = time.perf_counter()
+    resp = ct.input_output_response(sys, t, U, np.zeros(plant.nstates),
+                                    solve_ivp_kwargs={"max_step": DT})
+    elapsed = time.perf_counter() - t0
+    if not resp.success:
+        raise RuntimeError(f"python-control run failed: {resp.message}")
+    return elapsed
+
+
+def run() -> dict:
+    from toolkit import _kernel
+    from toolkit.dither import Dither
+    from toolkit.karnopp import Karnopp
+    from toolkit.simulate import discretize, input_samples, simulate, simulate_batch
+
+    plant = bench_plant()
+    rate = 1e-3  # rad/s at the wheel: stick-slip (about 90 % stuck) for this law
+    law = Karnopp(Tc=2.0, Ts=2.5, vc=1e-6)
+    dither = Dither(0.3, 30.0, ramp=1.0)
+    inputs = {"rate": rate, "dither": dither}
+    figures: dict = {"plant_states": plant.nstates, "steps": int(DURATION / DT)}
+
+    t0 = time.perf_counter()
+    r = simulate(plant, law, DURATION, DT, inputs=inputs)
+    figures["first_call_s"] = round(time.perf_counter() - t0, 3)
+    plain = simulate(plant, law, DURATION, DT, inputs={"rate": rate})
+    figures["stuck_fraction_no_dither"] = round(plain.stuck_fraction(35, 40), 4)
+    figures["stuck_fraction_dither"] = round(r.stuck_fraction(35, 40), 4)
+
+    dp = discretize(plant, DT)
+    n = int(DURATION / DT)
+    U = input_samples(dp, inputs, n)
+    MT, NT, bdf, dv, dyf, iv = dp.kernel_arrays
+    x0 = np.zeros(plant.nstates)
+    p = dyf.shape[0]
+    bufs = dict(Y=np.empty((p, n)), V=np.empty(n), T=np.empty(n), TD=np.empty(n),
+                S=np.empty(n, dtype=np.bool_), X=np.empty((1, x0.size)))
+    params = np.array([law.Tc, law.Ts, law.vc, law.Tc, dp.g, 0.0])
+    stats, info = np.empty((p + 2, 2)), np.zeros(4, dtype=np.int64)
+
+    def kern():
+        _kernel.run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, 1e30, bufs["Y"], bufs["V"],
+                         bufs["T"], bufs["TD"], bufs["S"], bufs["X"], 1, 0, 0, stats, info)
+
+    Ylin = np.empty((p, n))
+
+    def lin():
+        _kernel.run_linear(MT, NT, U, x0, Ylin)
+
+    def lin_call():  # the same pipeline as simulate() without the law: inputs, loop, arrays
+        Ul = input_samples(discretize(plant, DT), inputs, n)
+        _kernel.run_linear(MT, NT, Ul, x0, np.empty((p, n)))
+
+    def call():
+        simulate(plant, law, DURATION, DT, inputs=inputs)
+
+    kern()
+    lin()
+    lin_call()
+    samples = {f: [] for f in ("kern", "lin", "lin_call", "call")}
+    fns = {"kern": kern, "lin": lin, "lin_call": lin_call, "call": call}
+    for _ in range(9):  # interleaved, so that load on the machine hits all alike
+        for name, fn in fns.items():
+            samples[name].append(_median_time(fn, 3))
+    med = statistics.median(samples["call"])
+    figures["median_ms"] = round(med * 1e3, 3)
+    figures["kernel_ms"] = round(statistics.median(samples["kern"]) * 1e3, 3)
+    figures["linear_ms"] = round(statistics.median(samples["lin"]) * 1e3, 3)
+    figures["linear_call_ms"] = round(statistics.median(samples["lin_call"]) * 1e3, 3)
+    figures["kernel_vs_linear"] = round(figures["kernel_ms"] / figures["linear_ms"], 3)
+    figures["vs_linear"] = round(figures["median_ms"] / figures["linear_call_ms"], 3)
+
+    span = 2.0
+    pc = _python_control_seconds(plant, law, inputs, span)
+    figures["python_control_span_s"] = span
+    figures["python_control_s_per_40s"] = round(pc * DURATION / span, 3)
+    figures["speedup_vs_python_control"] = round(pc * DURATION / span / med, 1)
+
+    amps = np.linspace(0.0, 0.3, 8)
+    laws = [Karnopp(Tc=Tc, Ts=1.25 * Tc, vc=1e-6) for Tc in np.linspace(0.5, 4.0, 8)]
+    cases = [{"friction": lw, "inputs": {"rate": rate, "dither": Dither(a, 30.0, ramp=1.0)}}
+             for a in amps for lw in laws]
+    simulate_batch(plant, cases[:2], DURATION, DT, workers=2)
+
+    def seq():
+        for c in cases:
+            simulate(plant, c["friction"], DURATION, DT, inputs=c["inputs"])
+
+    t_seq = _median_time(seq, 3)
+    t_bat = _median_time(lambda: simulate_batch(plant, cases, DURATION, DT, workers=2), 3)
+    t_sum = _median_time(lambda: simulate_batch(plant, cases, DURATION, DT, workers=2,
+                                                summary=(35.0, 40.0)), 3)
+    figures["sequential_per_set_ms"] = round(t_seq / len(cases) * 1e3, 3)
+    figures["batch_per_set_ms"] = round(t_bat / len(cases) * 1e3, 3)
+    figures["batch_summary_per_set_ms"] = round(t_sum / len(cases) * 1e3, 3)
+    figures["batch_speedup"] = round(t_seq / t_bat, 3)
+    figures["batch_summary_speedup"] = round(t_seq / t_sum, 3)
+
+    try:
+        from toolkit.telescope import gbt
+    except ImportError:
+        figures["gbt_median_ms"] = "toolkit.telescope not available"
+    else:
+        model = gbt()
+        g_in = {"rate": 0.3e-3 * math.pi / 180}
+        simulate(model.plant, model.friction, DURATION, DT, inputs=g_in)
+        figures["gbt_states"] = model.plant.nstates
+        figures["gbt_median_ms"] = round(_median_time(
+            lambda: simulate(model.plant, model.friction, DURATION, DT, inputs=g_in), 11) * 1e3, 3)
+
+    for k, v in figures.items():
+        print(f"  {k}: {v}")
+    return figures
