@@ -7,7 +7,8 @@ rate), a truck spring, the structure's rigid body and three flexible modes (2, 3
 angle with rate feed-forward: 15 states, exogenous inputs ``rate`` and ``dither`` (30 Hz
 sine, 1 s ramp), six outputs. At the benchmark rate the wheel sticks and slips (about
 90 % of the steps stuck without dither, 80 % with it: the drive filters a dither at the
-rate command), so both branches of the law are exercised. If ``toolkit.telescope.gbt`` is importable, its plant is timed too.
+rate command), so both branches of the law are exercised. If ``toolkit.telescope.gbt``
+is importable, its plant is timed too.
 
 Figures, all measured in the same run:
 
