@@ -265,7 +265,9 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
     def g(a):
         return a * np.abs(1.0 + h_fv * _friction_df(a, b, Tc)) - target
 
-    hi = target + abs(h_fv) * 4.0 * Tc / math.pi + b
+    from toolkit.friction import bias_describing_function
+    relay = float(bias_describing_function(1.0, 0.0, Tc)[0])  # a N(a, 0), N m
+    hi = target + abs(h_fv) * relay + b
     lo = max(b, 1e-12 * hi)
     grid = np.geomspace(lo, hi, 200) if b == 0 else b + np.geomspace(1e-9 * hi, hi, 200)
     vals = g(grid)

@@ -194,6 +194,11 @@ class _Predictor:
         self.start_error = None
         from toolkit.friction import linear_band
         self.band = float(linear_band(0.05, "sine"))
+        from toolkit.friction import bias_describing_function
+        #: a N(a, 0) of the relay Tc sgn (N m), from the library's describing function
+        self.relay = float(bias_describing_function(1.0, 0.0, Tc)[0])
+        #: odd harmonics (sine reference) of the friction torque -Tc sgn(sin theta)
+        self.friction_harmonics = -Tc * _waveform_coefficients("square")
         #: applied torque at the wheel needed to reverse it without sticking, N m
         self.torque_required = math.hypot(Ts, math.pi * Tc / 2.0)
 
@@ -257,12 +262,12 @@ class _Predictor:
         return out
 
     def decay_on_grid(self, k: np.ndarray) -> np.ndarray:
-        """``slowest_decay`` on a whole grid, through 64 gains spanning it (log-spaced,
+        """``slowest_decay`` on a whole grid, through 24 gains spanning it (log-spaced,
         linear interpolation in log |k|)."""
         kk = np.abs(k[k != 0])
         if kk.size == 0:
             return np.full(k.shape, -np.inf)
-        ref = np.geomspace(kk.min(), kk.max(), 64) if kk.max() > kk.min() else kk[:1]
+        ref = np.geomspace(kk.min(), kk.max(), 24) if kk.max() > kk.min() else kk[:1]
         sig = self.slowest_decay(-ref)
         out = np.interp(np.log(np.where(k != 0, np.abs(k), kk.min())), np.log(ref), sig)
         return np.where(k != 0, out, np.inf)
@@ -297,21 +302,8 @@ class _Predictor:
         k = np.zeros(target.shape)
         for _ in range(20):
             b = np.abs(v_s)
-            ok = target > b
-            lo = b[ok]
-            hi = (target + np.abs(h_fv) * 4.0 * Tc / math.pi + b)[ok]
-            hf = np.broadcast_to(h_fv, target.shape)[ok]
-            tg, bb = target[ok], b[ok]
-            # g(a) = a |1 + H N(a)| - target, increasing for a passive wheel; bisection
-            # to 2^-50 of the bracket
-            for _ in range(50):
-                mid = 0.5 * (lo + hi)
-                g = mid * np.abs(1.0 + hf * _friction_df(mid, bb, Tc)) - tg
-                neg = g < 0
-                lo = np.where(neg, mid, lo)
-                hi = np.where(neg, hi, mid)
-            a = np.zeros(target.shape)
-            a[ok] = 0.5 * (lo + hi)
+            a = _wheel_amplitudes(np.broadcast_to(h_fv, target.shape), target, b, Tc,
+                                  self.relay)
             # the smooth image is Tc phi(v / d0), so its slope scales as 1 / d0
             k = np.where(a > 0, k_unit / np.where(a > 0, a, 1.0), 0.0)
             v_new = self.y_exo[iv] / (1.0 - k * self.y_f[iv])
@@ -333,7 +325,7 @@ class _Predictor:
             Y = np.empty(a.shape + (HARMONICS.size,), dtype=complex)
             Y[..., 0] = Hd[..., 0] * c1 * d0 + Hf[..., 0] * T1
             kk = HARMONICS[1:]
-            Tk = -(4.0 * Tc / (math.pi * kk)) * np.exp(1j * kk * phi[..., None])
+            Tk = self.friction_harmonics[1:] * np.exp(1j * kk * phi[..., None])
             Dk = self.coef[1:] * d0[..., None]
             Y[..., 1:] = Hf[..., 1:] * Tk + Hd[..., 1:] * Dk
             dc = self.y_exo[j] + self.y_f[j] * k * v_s
@@ -349,6 +341,48 @@ class _Predictor:
         out["breakaway"] = self.blocked_torque_per_unit()[:, None] * d0
         out["band_ratio"] = np.where(valid, np.abs(v_s) / np.where(a > 0, a, 1.0), np.inf)
         return out
+
+
+def _wheel_amplitudes(h_fv, target, b, Tc, relay):
+    """Vectorised root of ``a |1 + H_fv N(a, b)| = target`` with ``a > b`` (0 if none).
+
+    Writing ``a N(a, b) = relay * s(a)`` with ``s`` in [0, 1] (1 without bias), the
+    balance is ``|a + H_fv relay s| = target``: for fixed s a quadratic in a. Iterate on
+    s from s = 1; where that does not settle, bisect ``g(a) = a |1 + H N| - target``
+    (increasing for a passive wheel) on ``[b, target + |H| relay + b]``.
+    """
+    from toolkit.averaged import _friction_df
+    a = np.zeros(target.shape)
+    ok = target > b
+    hf, tg, bb = h_fv[ok], target[ok], b[ok]
+    s = np.ones(tg.shape)
+    x = np.zeros(tg.shape)
+    conv = np.zeros(tg.shape, dtype=bool)
+    for _ in range(30):
+        z = hf * relay * s
+        disc = tg ** 2 - z.imag ** 2
+        x_new = -z.real + np.sqrt(np.maximum(disc, 0.0))
+        good = (disc >= 0) & (x_new > bb)
+        s_new = np.where(good, np.where(good, x_new, 1.0)
+                         * _friction_df(np.where(good, x_new, 1.0), bb, Tc) / relay, 1.0)
+        conv = good & (np.abs(x_new - x) <= 1e-13 * np.abs(x_new))
+        x, s = x_new, s_new
+        if np.all(conv):
+            break
+    bad = ~conv
+    if np.any(bad):
+        lo = bb[bad]
+        hi = tg[bad] + np.abs(hf[bad]) * relay + bb[bad]
+        hb, tb = hf[bad], tg[bad]
+        for _ in range(50):
+            mid = 0.5 * (lo + hi)
+            g = mid * np.abs(1.0 + hb * _friction_df(mid, bb[bad], Tc)) - tb
+            neg = g < 0
+            lo = np.where(neg, mid, lo)
+            hi = np.where(neg, hi, mid)
+        x[bad] = 0.5 * (lo + hi)
+    a[ok] = x
+    return a
 
 
 # ---------------------------------------------------------------------------------------
@@ -657,6 +691,7 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
     if refine:
         # fine search at the chosen frequency between the neighbouring grid amplitudes
         p1 = _Predictor(loop, Tc, Ts, ctx["u"], np.array([f0]), waveform)
+        p1.start_error = pred.start_error  # same start, same inputs
         lo = amps[max(i_a - 1, 0)]
         hi = amps[min(i_a + 1, amps.size - 1)]
         fine = np.geomspace(lo, hi, 101)

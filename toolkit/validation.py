@@ -14,6 +14,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -56,6 +57,8 @@ class Validation:
     prediction_ratio : float
         ``chosen_predicted / chosen_simulated`` (the target is within [1/2, 2]).
     window : tuple of float
+    dt : float
+        The simulator step used, s.
     """
 
     amplitudes: np.ndarray
@@ -77,6 +80,7 @@ class Validation:
     ratio_to_sweep_minimum: float
     prediction_ratio: float
     window: tuple = field(default=(35.0, 40.0))
+    dt: float = 1e-3
 
     def plot(self, ax=None):
         """The paper's Fig. 8: max cross-elevation error against dither amplitude.
@@ -134,7 +138,12 @@ class Validation:
         ])
 
 
-def validate(design, model, amplitudes=None, duration=40.0, dt=1e-3, window=(35.0, 40.0),
+#: reference-simulator steps per dither period when ``dt`` is not given: about 160, with
+#: the golden ratio's fractional part so that the step never locks to the dither period
+STEPS_PER_PERIOD = 160.0 + (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.0, 40.0),
              *, friction=None, ramp=5.0, workers=2) -> Validation:
     """Run the reference simulator at a design's point and over an amplitude sweep.
 
@@ -147,8 +156,11 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=1e-3, window=(35.
     amplitudes : array_like, optional
         Commanded amplitudes of the sweep, rad/s; default 17 log-spaced from 1/4 to 4
         times the chosen one. The chosen amplitude is always added.
-    duration, dt : float
-        Simulated time and step, s (the paper: 40 s).
+    duration : float
+        Simulated time, s (the paper: 40 s).
+    dt : float, optional
+        Simulator step, s. Default: 1 ms, shortened to ``STEPS_PER_PERIOD`` (160.618)
+        steps per dither period (see Notes).
     window : (float, float)
         Window of the statistics, s (the paper: 35-40 s).
     friction : Karnopp, optional
@@ -168,6 +180,21 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=1e-3, window=(35.
     Every run starts at rest on the commanded trajectory (all states zero), as in the
     paper, tracks at ``design.rate`` and has the dither ramped in over ``ramp`` s; the
     window must start after the ramp has ended.
+
+    *Step.* The simulator switches the friction only at its steps, and treats a sign
+    change within a step as reaching zero (eq. 5-7): at each of the dither's velocity
+    reversals the wheel may then be held for one step, depending on where in the step
+    the reversal falls. At 1 ms and 30 Hz (33 steps per period) these one-step sticks
+    add a slow, erratic error that is an artefact of the step: on the GBT model at 0.3
+    mdeg/s and 0.28 deg/s, 30.7 Hz, the maximum cross-elevation error over 35-40 s was
+    2.80, 2.13, 1.14 and 1.10 udeg at dt = 1, 0.5, 0.25 and 0.1 ms, against 1.09 udeg
+    predicted. When a whole number of steps nearly fits one dither period, the reversals
+    fall at the same place in their steps cycle after cycle, the one-step sticks lock in
+    and can sustain a slow oscillation: at 256.02 steps per period (dt = 0.127 ms) the
+    same case gave 5.24 udeg, against 1.18 and 1.22 udeg at 166.8 and 320.04 steps per
+    period. The default step therefore resolves the period with about 160 steps and a
+    golden-ratio fraction (160.618), so that the reversals sample every position in
+    their steps evenly.
     """
     import control as ct
 
@@ -190,6 +217,8 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=1e-3, window=(35.
     if law is None:
         raise ValueError("friction must be given for a bare plant")
     duration = check.positive("duration", duration)
+    if dt is None:
+        dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * float(design.frequency)))
     dt = check.positive("dt", dt)
     ramp = check.nonnegative("ramp", ramp)
     if not isinstance(window, tuple | list) or len(window) != 2:
@@ -241,4 +270,4 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=1e-3, window=(35.
         undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
         sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
         prediction_ratio=float(design.predicted_cross_elevation_error) / c_sim,
-        window=(t0, t1))
+        window=(t0, t1), dt=dt)

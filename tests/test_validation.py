@@ -1,0 +1,111 @@
+"""Dither designs against the reference simulator (toolkit.validation)."""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pytest
+
+from toolkit.design import select_dither
+from toolkit.telescope import gbt
+from toolkit.units import DEG, MDEG
+from toolkit.validation import Validation, validate
+
+matplotlib.use("Agg")
+RATE = 0.3 * MDEG
+
+
+@pytest.fixture(scope="module")
+def model():
+    return gbt()
+
+
+@pytest.fixture(scope="module")
+def design(model):
+    return select_dither(model, rate=RATE)
+
+
+def test_short_validation_run_and_plot(model, design):
+    # a short run only to exercise the bookkeeping (not the accuracy: see the slow tests)
+    v = validate(design, model, amplitudes=[0.5 * design.amplitude, 2 * design.amplitude],
+                 duration=8.0, window=(6.0, 8.0), ramp=1.0, dt=1e-3)
+    assert isinstance(v, Validation)
+    assert v.amplitudes.size == 3 and design.amplitude in v.amplitudes
+    assert np.all(np.diff(v.amplitudes) > 0)
+    assert v.sweep_minimum == v.simulated_cross_elevation_error.min()
+    assert v.ratio_to_sweep_minimum >= 1.0
+    assert v.prediction_ratio == pytest.approx(
+        v.chosen_predicted_cross_elevation_error / v.chosen_simulated_cross_elevation_error)
+    assert v.dt == 1e-3 and v.window == (6.0, 8.0)
+    assert "predicted" in v.table()
+    artists = v.plot()
+    assert artists["simulated"] is not None and artists["chosen"] is not None
+
+
+def test_default_step_resolves_the_dither(model, design):
+    v = validate(design, model, amplitudes=[design.amplitude], duration=2.0,
+                 window=(1.5, 2.0), ramp=1.0)
+    assert v.dt == pytest.approx(1.0 / (160.618034 * design.frequency))
+
+
+@pytest.mark.parametrize("kw, exc, match", [
+    ({"design": "x"}, TypeError, "design must be a DitherDesign"),
+    ({"model": 3.0}, TypeError, "model must be a TelescopeModel"),
+    ({"window": (36.0, 50.0)}, ValueError, "window\\[1\\] must lie in"),
+    ({"window": (2.0, 10.0)}, ValueError, "window\\[0\\] must lie in"),
+    ({"window": (35.0,)}, ValueError, "window must be a"),
+    ({"dt": 0.0}, ValueError, "dt must be > 0"),
+    ({"amplitudes": [-1.0]}, ValueError, "amplitudes must be > 0"),
+])
+def test_bad_input(model, design, kw, exc, match):
+    args = {"design": design, "model": model}
+    args.update(kw)
+    with pytest.raises(exc, match=match):
+        validate(**args)
+
+
+def test_infeasible_design_is_refused(model):
+    d = select_dither(model, rate=RATE, budget=1e-12)
+    with pytest.raises(ValueError, match="not feasible"):
+        validate(d, model)
+
+
+def _check_targets(v: Validation):
+    # issue 5: the chosen amplitude's simulated maximum cross-elevation error within
+    # 1.5 x of the sweep's minimum, and the prediction within 2 x of the simulation
+    assert v.ratio_to_sweep_minimum <= 1.5, v.table()
+    assert 0.5 <= v.prediction_ratio <= 2.0, v.table()
+    # and the dither does its job: at least 10 x below the undithered error
+    assert v.chosen_simulated_cross_elevation_error < 0.1 * v.undithered_cross_elevation_error
+
+
+@pytest.mark.slow
+def test_gbt_design_against_simulator(model, design):
+    v = validate(design, model)
+    _check_targets(v)
+    # the sweep is the paper's Fig. 8: too small a dither leaves stick-slip errors
+    small = v.amplitudes < 0.5 * design.amplitude
+    assert np.all(v.simulated_cross_elevation_error[small] > 10 * v.sweep_minimum)
+    # and the prediction follows the simulated right branch within 2 x
+    big = (v.amplitudes >= design.amplitude) & v.predicted_feasible
+    ratio = v.predicted_cross_elevation_error[big] / v.simulated_cross_elevation_error[big]
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("overrides", [
+    {"a": 1.3},  # stiction 30 % above Coulomb instead of 25 %
+    {"mu": 0.0016},  # another friction level
+    {"position_bandwidth": 0.2},  # another position-loop gain
+])
+def test_other_plants_against_simulator(overrides):
+    m = gbt(**overrides)
+    d = select_dither(m, rate=RATE)
+    assert d.feasible, d.reason
+    _check_targets(validate(d, m))
+
+
+def test_amplitude_units_in_table(model, design):
+    v = validate(design, model, amplitudes=[design.amplitude], duration=2.0,
+                 window=(1.5, 2.0), ramp=1.0, dt=1e-3)
+    assert f"{design.amplitude / DEG:.4g} deg/s" in v.table()
