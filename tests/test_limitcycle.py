@@ -239,3 +239,15 @@ def test_plot_exact():
     arts = lc.plot(("velocity", "error"))
     assert len(arts) == 2
     assert math.isfinite(lc.frequency)
+
+
+def test_exact_return_map_jacobian_matches_differences():
+    # the saltation-matrix Jacobian against central differences of the return map; the
+    # differences carry ~1e-6 relative truncation and event-location noise
+    from toolkit.limitcycle import _loop_from_plant, _predict_exact
+
+    loop = _loop_from_plant(two_mass(), {"rate": 1e-4})
+    a = _predict_exact(loop, 1.0, 1.3, None, 400, None, None, 1000, 0.0, "exact")
+    b = _predict_exact(loop, 1.0, 1.3, None, 400, None, None, 1000, 0.0, "fd")
+    assert a.period == pytest.approx(b.period, rel=1e-12)
+    assert np.abs(a.multipliers) == pytest.approx(np.abs(b.multipliers), rel=1e-4, abs=1e-6)

@@ -368,6 +368,42 @@ class HybridLoop:
         tau, xa_e, _ = ev
         return self.to_section(xa_e[:-1]), [Segment("slip", s, x0, tau)]
 
+    def jacobian(self, segs):
+        """Jacobian of the map from the first segment's start to the last one's end.
+
+        Exact (no differencing): each phase contributes its transition matrix
+        ``e^{A_i tau_i}``; each event at which the flow changes contributes the saltation
+        matrix ``S = R + (f+ - R f-) grad g^T / (grad g . f-)`` (``R`` the Jacobian of the
+        reset: the projection onto ``v = 0`` at the end of a slip, the identity at a
+        breakaway; ``f-``, ``f+`` the vector fields before and after; ``g`` the event
+        function). The last event ends the map on the section: there the variation of
+        the event time projects onto it, ``S = R (I - f- grad g^T / (grad g . f-))``.
+        """
+        lp = self.loop
+        n = lp.n
+        Pr = np.eye(n) - np.outer(lp.b, lp.c) / lp.cb
+        J = np.eye(n)
+        for i, sg in enumerate(segs):
+            fl = self.flow_of(sg)
+            E = expm(fl.M * sg.duration)
+            A, w = fl.M[:n, :n], fl.M[:n, n]
+            xm = E[:n, :n] @ sg.x0 + E[:n, n]
+            fm = A @ xm + w
+            if sg.kind == "slip":
+                grad, R = sg.sign * lp.c, Pr
+            else:
+                grad, R = (-self.q if self.q @ xm + self.q0 > 0 else self.q), np.eye(n)
+            den = grad @ fm
+            if i + 1 < len(segs):
+                nx = segs[i + 1]
+                fn = self.flow_of(nx)
+                fp = fn.M[:n, :n] @ nx.x0 + fn.M[:n, n]
+                S = R + np.outer(fp - R @ fm, grad) / den
+            else:
+                S = R @ (np.eye(n) - np.outer(fm, grad) / den)
+            J = S @ E[:n, :n] @ J
+        return J
+
     def flow_of(self, seg):
         return self.stick if seg.kind == "stick" else self.slip[seg.sign]
 

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import control as ct
 import numpy as np
-from scipy.optimize import brentq, root
+from scipy.optimize import brentq
 
 from toolkit import _validate as check
 from toolkit._orbit import HybridLoop, Loop, invariant_directions, sample_segment
@@ -303,7 +303,7 @@ def _reduced_basis(loop):
 
 
 def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples,
-                   band=0.0):
+                   band=0.0, jacobian="exact"):
     hyb = HybridLoop(loop, Tc, Ts, grid_step, max_phase_time, band)
     v_sl, sl_stable = _sliding(loop, Tc)
     base = dict(method="exact", sliding_velocity=v_sl, sliding_stable=sl_stable)
@@ -324,7 +324,7 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
             recent = np.array(zs[-(2 * kmax + 2):])
             scale = np.abs(recent).max() + np.ptp(recent, axis=0).max() + 1e-300
             for k in range(1, kmax + 1):
-                if np.linalg.norm(zs[-1] - zs[-1 - k]) <= 1e-7 * scale:
+                if np.linalg.norm(zs[-1] - zs[-1 - k]) <= 1e-6 * scale:
                     k_found = k
                     break
             if k_found:
@@ -341,26 +341,26 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
                 f"at most {kmax} events in {max_events} events"), stable=None,
                 motion="irregular", **base)
 
-    def gmap(z):
+    def gmap(z, with_jacobian=False):
         xx = xc + U @ z
+        segs = []
         for _ in range(k_found):
-            xx, _ = hyb.advance(xx)
+            xx, sg = hyb.advance(xx)
+            segs += sg
             if isinstance(xx, str):
-                return None
-        return U.T @ xx
-
-    def resid(z):
-        out = gmap(z)
-        if out is None:
-            return np.full(z.size, 1e3 * (np.abs(z).max() + 1.0))
-        return out - z
+                return (None, None) if with_jacobian else None
+        if not with_jacobian:
+            return U.T @ xx
+        if jacobian == "fd":
+            return U.T @ xx, jacobian_fd(z)
+        return U.T @ xx, U.T @ hyb.jacobian(segs) @ U
 
     z = zs[-1]
     scale = np.abs(np.array(zs[-(2 * kmax + 2):])).max() + 1e-300
     m = z.size
 
-    def jacobian(z):
-        """Return-map Jacobian by central differences in the reduced coordinates."""
+    def jacobian_fd(z):
+        """Return-map Jacobian by central differences (a check of the exact one)."""
         J = np.empty((m, m))
         dz = 1e-6 * scale
         for i in range(m):
@@ -372,39 +372,30 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
             J[:, i] = (gp - gm) / (2 * dz)
         return J
 
-    # Newton on G^k(z) - z = 0 with the central-difference Jacobian (recomputed when the
-    # step does not shrink the residual enough); the last Jacobian gives the multipliers
+    # Newton on G^k(z) - z = 0 with the exact Jacobian of the return map
     J, err = None, math.inf
-    for _it in range(12):
-        F = resid(z)
+    for _it in range(20):
+        gz, J = gmap(z, with_jacobian=True)
+        if gz is None or J is None or not np.all(np.isfinite(J)):
+            J, err = None, math.inf
+            break
+        F = gz - z
         err = np.linalg.norm(F)
         if err <= 1e-11 * scale:
             break
-        if J is None or _it % 3 == 2:
-            J = jacobian(z)
-            if J is None:
-                break
         try:
             z = z - np.linalg.solve(J - np.eye(m), F)
         except np.linalg.LinAlgError:
+            J, err = None, math.inf
             break
-    if not err <= 1e-9 * scale:
-        sol = root(resid, z, method="hybr", options={"xtol": 1e-13, "eps": 1e-7})
-        z, err = sol.x, np.linalg.norm(resid(sol.x))
-        J = None
     zr = z
     if not np.isfinite(err) or err > 1e-8 * scale:
         return LimitCycle(False, reason=(
             f"orbit not found: shooting did not converge (residual {err:.3g} relative "
             f"to state scale {scale:.3g})"), stable=None, motion="irregular", **base)
-    if J is None:
-        J = jacobian(zr)
-    if J is not None and np.all(np.isfinite(J)):
-        mult = np.linalg.eigvals(J)
-        mult = mult[np.argsort(-np.abs(mult))]
-        stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
-    else:
-        mult, stable = np.full(m, np.nan), None
+    mult = np.linalg.eigvals(J)
+    mult = mult[np.argsort(-np.abs(mult))]
+    stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
     # one period, sampled
     xx = xc + U @ zr
     segs = []
