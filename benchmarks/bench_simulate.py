@@ -203,7 +203,7 @@ def run() -> dict:
     bufs = dict(Y=np.empty((p, n)), V=np.empty(n), T=np.empty(n), TD=np.empty(n),
                 S=np.empty(n, dtype=np.bool_), X=np.empty((1, x0.size)))
     params = np.array([law.Tc, law.Ts, law.vc, law.Tc, dp.g, 0.0])
-    stats, info = np.empty((p + 2, 2)), np.zeros(4, dtype=np.int64)
+    stats, info = np.empty((p + 2, 2)), np.zeros(5, dtype=np.int64)
 
     def kern():
         _kernel.run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, 1e30, bufs["Y"], bufs["V"],

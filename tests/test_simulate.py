@@ -250,6 +250,11 @@ def test_batch_matches_single_runs_bitwise_and_summary():
         assert summ.max_abs("velocity")[c] == r.max_abs("velocity", 1.0, 2.0)
         assert summ.max_abs("friction")[c] == r.max_abs("friction", 1.0, 2.0)
         assert summ.stuck_fraction[c] == r.stuck_fraction(1.0, 2.0)
+        w = r.stuck[(r.t >= 1.0) & (r.t < 2.0)].astype(int)
+        edges = np.diff(np.concatenate(([0], w, [0])))
+        longest = (np.flatnonzero(edges == -1) - np.flatnonzero(edges == 1)).max(initial=0)
+        assert summ.longest_stuck[c] == pytest.approx(longest * 1e-3, rel=1e-12)
+    assert summ.longest_stuck.max() > 0.1 and summ.t_start == 1.0 and summ.t_end == 2.0
 
 
 def test_divergence_reports_time_and_state():

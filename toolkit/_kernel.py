@@ -25,8 +25,9 @@ reassociating any sum: every element is summed in the same order, j = 0 .. n-1):
 - ``params`` (6,): Tc, Ts, vc, Tb (friction after breakaway from the band), g = Cv Bdf
   (> 0) and the velocity at t_0.
 
-Status codes written to ``info[0]``: 0 finished; 1 a state left ``[-bound, bound]`` or
-became NaN, at step ``info[1]`` (the state at t_{info[1] + 1}), state index ``info[2]``.
+Status codes written to ``info[0]`` (an int64 array of 5): 0 finished; 1 a state left
+``[-bound, bound]`` or became NaN, at step ``info[1]`` (the state at t_{info[1] + 1}),
+state index ``info[2]``.
 """
 
 from __future__ import annotations
@@ -103,7 +104,8 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
 
     ``stats`` (p + 2, 2) receives min and max over steps lo <= i < hi of every output
     (velocity being the exact carried one), of T and of Td; ``info[3]`` counts stuck
-    steps in that window.
+    steps in that window and ``info[4]`` is the longest run of consecutive stuck steps
+    in it.
     """
     n = MT.shape[0]
     R = MT.shape[1]
@@ -122,6 +124,8 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
         stats[q, 0] = np.inf
         stats[q, 1] = -np.inf
     nstuck = 0
+    run = 0
+    longest = 0
     info[0] = 0
     info[1] = -1
     info[2] = -1
@@ -164,6 +168,11 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
                     stats[p + 1, 1] = Tdi
                 if mode == STUCK:
                     nstuck += 1
+                    run += 1
+                    if run > longest:
+                        longest = run
+                else:
+                    run = 0
         # state at t_{i+1}
         bad = False
         for k in range(n):
@@ -179,9 +188,11 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
                     info[2] = k
                     break
             info[3] = nstuck
+            info[4] = longest
             return
         v = vn
     info[3] = nstuck
+    info[4] = longest
 
 
 @njit(cache=True, nogil=True, fastmath=False)

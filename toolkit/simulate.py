@@ -500,6 +500,11 @@ class BatchSummary:
         Per-case extremes over the window, shape (n_cases,).
     stuck_fraction : ndarray
         Per-case fraction of window steps spent stuck.
+    longest_stuck : ndarray
+        Per-case longest run of consecutive stuck steps in the window, s. Under dither
+        the wheel is held for a step or so at each zero crossing; stick-slip holds it
+        for a large part of the cycle: this tells the two apart where the fraction
+        cannot.
     t_start, t_end : float
         The window actually used, [t_start, t_end) in s.
     """
@@ -508,6 +513,7 @@ class BatchSummary:
     minimum: dict
     maximum: dict
     stuck_fraction: np.ndarray
+    longest_stuck: np.ndarray
     t_start: float
     t_end: float
 
@@ -542,7 +548,7 @@ def _run(dplant: DiscretePlant, U, x0, law, bound, store, lo, hi):
         S = np.empty(1, dtype=np.bool_)
         X = np.empty((1, n))
     stats = np.empty((p + 2, 2))
-    info = np.zeros(4, dtype=np.int64)
+    info = np.zeros(5, dtype=np.int64)
     _kernel.run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
                      Y, V, T, TD, S, X, store, lo, hi, stats, info)
     return Y, V, T, TD, S, X, stats, info
@@ -733,5 +739,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
     return BatchSummary(names=names,
                         minimum={nm: stats[:, k, 0].copy() for k, nm in enumerate(names)},
                         maximum={nm: stats[:, k, 1].copy() for k, nm in enumerate(names)},
-                        stuck_fraction=counts / (hi - lo), t_start=float(t[lo]),
+                        stuck_fraction=counts / (hi - lo),
+                        longest_stuck=np.array([res[7][4] for res in out]) * dplant.dt,
+                        t_start=float(t[lo]),
                         t_end=float(t[hi - 1] + dplant.dt))
