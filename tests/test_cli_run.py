@@ -157,6 +157,9 @@ def test_monte_carlo_from_the_command_line(tmp_path, capsys):
 
 
 MODEL_ERRORS = {
+    # the built-in model's controller samples at 1 kHz: 600 Hz is above its Nyquist
+    "dither above the controller's Nyquist": (["select", "--frequency", "600Hz"],
+                                              ["--frequency", "Nyquist"]),
     # the simulator needs >= 8 steps per dither period: 200 Hz at 1 ms has 5
     "dither too fast for the step": (["simulate", "--amplitude", "0.18deg/s", "--frequency",
                                       "200Hz", *SHORT], ["--frequency"]),
@@ -205,3 +208,26 @@ def test_report_rejects_a_bad_config_before_building(tmp_path, capsys):
                                 capsys)
     assert_usage_error(status, out, err, "dish_colour")
     assert not (tmp_path / "o").exists()
+
+
+def test_select_json_matches_the_api(capsys):
+    from toolkit.design import select_dither
+    from toolkit.telescope import gbt
+
+    status, out, err = run_main(["select", "--rate", "0.3mdeg/s", "--json"], capsys)
+    assert status == 0, err
+    data = json.loads(out)
+    ref = select_dither(gbt(), rate=0.3 * MDEG)
+    assert data["feasible"] is True
+    assert (data["amplitude"], data["frequency"], data["waveform"]) == \
+        (ref.amplitude, ref.frequency, ref.waveform)
+    assert data["predicted_cross_elevation_error"] == ref.predicted_cross_elevation_error
+    assert [c["name"] for c in data["constraints"]] == [c.name for c in ref.constraints]
+    assert data["units"]["amplitude"] == "rad/s"
+
+
+def test_select_text_gives_the_choice_and_its_reasons(capsys):
+    status, out, err = run_main(["select", "--frequency", "30Hz"], capsys)
+    assert status == 0, err
+    assert "chosen dither: sine" in out and "at 30 Hz" in out
+    assert "constraint" in out and "breakaway" in out

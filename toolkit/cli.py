@@ -635,7 +635,7 @@ def _dask_client(address: str):
 # ---------------------------------------------------------------------------------------
 
 #: subcommands whose implementation is wired in; the others are not offered
-_COMMANDS = ("limit-cycle", "simulate", "sweep", "report")
+_COMMANDS = ("select", "limit-cycle", "simulate", "sweep", "report")
 
 
 def _common(p, *, json_: bool = True):
