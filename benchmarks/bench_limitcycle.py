@@ -16,6 +16,12 @@ in the same run on `toolkit.telescope.gbt()` at 0.3 mdeg/s, no dither:
   same run);
 - accuracy: ``period_err`` and ``ptp_cross_el_err``, relative differences of the exact
   cycle and the settled simulation (last whole period).
+
+The accuracy table (``table``, printed and recorded) compares, on five cases, the exact
+and describing-function predictions with the simulator at dt = 1 ms (settled, last whole
+period): relay feedback of a third-order plant (Ts = Tc), a PID-positioned mass with
+stiction, a telescope-like two-mass axis tracking at 1e-4 rad/s (the plants of
+tests/test_limitcycle.py, rebuilt here), and the GBT-like model at 0.1 and 0.3 mdeg/s.
 """
 
 from __future__ import annotations
@@ -41,6 +47,112 @@ def _median_time(fn, repeat):
         out = fn()
         ts.append(time.perf_counter() - t0)
     return statistics.median(ts), out
+
+
+def _relay_plant():
+    import control as ct
+
+    num = [1.0, 3.6, 36.0]
+    den = np.polymul([1.0, 1.0], [1.0, 0.4, 4.0])
+    s = ct.tf2ss(ct.tf(num, den))
+    return ct.ss(s.A, s.B, s.C, s.D, inputs=["friction"], outputs=["velocity"])
+
+
+def _pid_mass(m=1.0, kp=4.0, kd=2.0, ki=2.0):
+    import control as ct
+
+    A = np.array([[0, 1, 0], [-kp / m, -kd / m, -ki / m], [1, 0, 0]], dtype=float)
+    B = np.array([[0, 0], [1 / m, kp / m], [0, -1]], dtype=float)
+    C = np.array([[0, 1, 0], [1, 0, 0], [-kp, -kd, -ki]], dtype=float)
+    D = np.array([[0, 0], [0, 0], [0, kp]], dtype=float)
+    return ct.ss(A, B, C, D, inputs=["friction", "setpoint"],
+                 outputs=["velocity", "position", "control"])
+
+
+def _two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0,
+              ki_p=0.2):
+    import control as ct
+
+    n = 7
+    I = np.eye(n)
+    TR, T1, W1, T2, W2, ZV, ZP = range(n)
+    A, B = np.zeros((n, n)), np.zeros((n, 2))
+    B[TR, 1] = 1.0
+    A[T1, W1] = A[T2, W2] = 1.0
+    wc = kp * (I[TR] - I[T2]) + ki_p * I[ZP]
+    u = kv * (wc - I[W1]) + ki_v * I[ZV]
+    spring = k * (I[T1] - I[T2]) + cdamp * (I[W1] - I[W2])
+    A[W1] = (u - spring) / J1
+    B[W1] = [1.0 / J1, kv / J1]
+    A[W2] = spring / J2
+    A[ZV] = wc - I[W1]
+    B[ZV, 1] = 1.0
+    A[ZP] = I[TR] - I[T2]
+    C = np.vstack([I[W1], I[TR] - I[T2], I[T2]])
+    return ct.ss(A, B, C, np.zeros((3, 2)), inputs=["friction", "rate"],
+                 outputs=["velocity", "error", "angle"])
+
+
+def _simulated(plant, law, inputs, lc, output, x0=None, relay=False):
+    """Period and peak-to-peak of `output` over the last whole period of a settled run."""
+    from toolkit.simulate import simulate
+
+    dur = 10 * lc.period + 40.0
+    res = simulate(plant, law, dur, 1e-3, inputs=inputs, x0=x0)
+    v = res.velocity
+    if relay:
+        idx = np.flatnonzero((v[:-1] > 0) & (v[1:] <= 0)) + 1
+        k = max(1, lc.events_per_period // 2)
+    else:
+        idx = np.flatnonzero(np.diff(res.stuck.astype(int)) == 1) + 1
+        k = lc.events_per_period
+    i0, i1 = idx[-1 - k], idx[-1]
+    return float(res.t[i1] - res.t[i0]), float(np.ptp(res[output][i0:i1]))
+
+
+def accuracy_table():
+    from toolkit.karnopp import Karnopp
+    from toolkit.limitcycle import predict_limit_cycle
+    from toolkit.telescope import gbt
+    from toolkit.units import MDEG
+
+    m = gbt()
+    cases = [
+        ("relay, 3rd order, Ts = Tc", _relay_plant(), Karnopp(0.7, 0.7, 1e-7), {},
+         [0.0, 0.0, 1.0], "velocity", 1.0, "rad/s"),
+        ("PID mass, Ts/Tc = 1.6", _pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0},
+         None, "position", 1.0, "m"),
+        ("two-mass axis, 1e-4 rad/s", _two_mass(), Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4},
+         None, "error", 1.0, "rad"),
+        ("GBT-like, 0.1 mdeg/s", m.plant, m.friction, {"rate": 0.1 * MDEG}, None,
+         "cross_elevation_error", MDEG, "mdeg"),
+        ("GBT-like, 0.3 mdeg/s", m.plant, m.friction, {"rate": 0.3 * MDEG}, None,
+         "cross_elevation_error", MDEG, "mdeg"),
+    ]
+    rows = []
+    for name, plant, law, inputs, x0, out, unit, uname in cases:
+        ex = predict_limit_cycle(plant, law, inputs, x0=x0)
+        df = predict_limit_cycle(plant, law, inputs, method="df")
+        T_sim, p_sim = _simulated(plant, law, inputs, ex, out, x0, relay=law.Ts == law.Tc)
+        row = {
+            "case": name, "output": out, "unit": uname,
+            "events_per_period": ex.events_per_period,
+            "period_sim": T_sim, "period_exact": ex.period,
+            "period_exact_err": ex.period / T_sim - 1,
+            "ptp_sim": p_sim / unit, "ptp_exact": ex.peak_to_peak[out] / unit,
+            "ptp_exact_err": ex.peak_to_peak[out] / p_sim - 1,
+            "stuck_sim_exact": ex.stuck_fraction,
+            "df_exists": df.exists,
+            "period_df": df.period if df.exists else float("nan"),
+            "ptp_df": df.peak_to_peak[out] / unit if df.exists else float("nan"),
+            "ptp_df_err": df.peak_to_peak[out] / p_sim - 1 if df.exists else float("nan"),
+        }
+        rows.append(row)
+        print(f"  {name:28s} T sim {T_sim:9.5g} exact {ex.period:9.5g} "
+              f"({row['period_exact_err']:+.1e}) df {row['period_df']:8.4g} | p-p {out} "
+              f"sim {row['ptp_sim']:.5g} exact {row['ptp_exact']:.5g} "
+              f"({row['ptp_exact_err']:+.1e}) df {row['ptp_df']:.4g} {uname}")
+    return rows
 
 
 def run() -> dict:
@@ -87,4 +199,5 @@ def run() -> dict:
     }
     for k, v in figures.items():
         print(f"  {k:24s} {v:.6g}" if isinstance(v, float) else f"  {k:24s} {v}")
+    figures["table"] = accuracy_table()
     return figures
