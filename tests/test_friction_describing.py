@@ -6,7 +6,7 @@ import control as ct
 import mpmath
 import numpy as np
 import pytest
-from scipy import integrate
+from scipy import integrate, special
 from scipy.optimize import brentq
 
 from toolkit import friction
@@ -176,6 +176,24 @@ def test_describing_function_response_with_dither_and_quenching():
                .intersections) == 0
 
 
+@pytest.mark.parametrize("wave", friction.WAVEFORMS)
+def test_describing_function_peak_is_the_maximum(wave):
+    law = friction.DitheredFriction(TC, D0, wave)
+    a_peak, n_peak = law.peak()
+    grid = np.linspace(0.0, 20 * D0, 400_001)  # step 2.5e-5 d0
+    values = law.describing_function(grid)
+    # nothing on the grid exceeds the peak (up to rounding) and the grid's best is within
+    # the quadratic error of a grid step around a smooth maximum
+    assert values.max() <= n_peak * (1 + 1e-14)
+    assert values.max() == pytest.approx(n_peak, rel=1e-8)
+    assert law.describing_function(a_peak) == pytest.approx(n_peak, rel=1e-14)
+    if wave == "sine":
+        # K(m) = 2 E(m) at m = (d0/A_peak)^2; the peak is 1.343 x the eq. 13 slope
+        m = (D0 / a_peak) ** 2
+        assert special.ellipk(m) == pytest.approx(2 * special.ellipe(m), rel=1e-13)
+        assert n_peak / law.linear_gain() == pytest.approx(1.3430270547532, rel=1e-12)
+
+
 @pytest.mark.parametrize(
     ("call", "match"),
     [
@@ -191,6 +209,7 @@ def test_describing_function_response_with_dither_and_quenching():
         (lambda: friction.bias_describing_function(1.0, np.inf, 1.0), "B must be finite"),
         (lambda: friction.bias_describing_function(-1.0, 0.0, 1.0), "A must be >= 0"),
         (lambda: friction.dithered_describing_function(1.0, 1.0, 0.0), "d0 must be > 0"),
+        (lambda: friction.describing_function_peak(1.0, 1.0, "sin"), "waveform must be"),
     ],
 )
 def test_bad_input_is_rejected(call, match):

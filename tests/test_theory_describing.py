@@ -68,3 +68,14 @@ def test_textbook_and_stable_forms_agree_numerically():
     stable = df.dithered_describing_function("sine").args[0][0].subs(point).evalf(40)
     textbook = df.sine_textbook_form().subs(point).evalf(40)
     assert abs(stable - textbook) < 1e-35
+
+
+def test_peaks_of_the_dithered_dfs():
+    a_peak, n_peak = df.describing_function_peak("sine")
+    m = (d0 / a_peak) ** 2
+    # the stationarity condition K(m) = 2 E(m), to 25 digits
+    assert abs((sp.elliptic_k(m) - 2 * sp.elliptic_e(m)).evalf(30)) < 1e-25
+    assert sp.simplify(df.describing_function_peak("square")[0] - sp.sqrt(2) * d0) == 0
+    assert sp.simplify(df.describing_function_peak("square")[1] - 2 * Tc / (sp.pi * d0)) == 0
+    assert df.describing_function_peak("triangle") == (0, Tc / d0)
+    assert df.gaussian_df_decreases() == 0

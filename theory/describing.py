@@ -233,6 +233,66 @@ def dithered_describing_function(waveform: str = "sine") -> sp.Expr:
                      f"got {waveform!r}")
 
 
+@lru_cache
+def describing_function_peak(waveform: str = "sine", digits: int = 30):
+    """Largest value of the dithered DF over all amplitudes, and where it occurs.
+
+    A dither quenches every describing-function limit cycle of a loop ``H`` when the
+    peak of ``N(A)`` is below ``1/|H(j w180)|``; the peak is not always the small-signal
+    slope of eq. 13.
+
+    Returns
+    -------
+    (A_peak, N_peak) : tuple of sympy.Expr
+        - sine: ``N = (8 Tc/(pi^2 d0)) sqrt(m) E(m)`` on ``A >= d0`` with
+          ``m = d0^2/A^2``; ``d/dm = (2 E - K)/(2 sqrt m)`` vanishes where
+          ``K(m) = 2 E(m)``, solved to ``digits`` digits: ``m* = 0.826115``,
+          ``A_peak = 1.100221 d0``, ``N_peak = 0.854998 Tc/d0`` (1.343 times the
+          slope ``2 Tc/(pi d0)``). On ``A < d0`` the DF rises (``K - D`` is the integral of
+          ``cos^2/sqrt(1 - m sin^2)``, increasing in ``m``).
+        - triangle: ``(0, Tc/d0)`` (constant up to ``d0``, falling beyond);
+        - square: ``(sqrt(2) d0, 2 Tc/(pi d0))`` (stationary point solved by sympy);
+        - gaussian: ``(0, sqrt(2/pi) Tc/d0)``: ``d/dz [e^-z (I0 + I1)] = -e^-z I1/z < 0``.
+    """
+    n = dithered_describing_function(waveform)
+    if waveform == "sine":
+        mm = sp.Symbol("m", positive=True)
+        outer = n.args[-1][0]
+        form = 8 * Tc / (sp.pi**2 * d0) * sp.sqrt(mm) * sp.elliptic_e(mm)
+        if sp.simplify(outer.subs(A, d0 / sp.sqrt(mm)) - form) != 0:  # pragma: no cover
+            raise RuntimeError("outer branch is not (8 Tc/(pi^2 d0)) sqrt(m) E(m)")
+        slope = sp.simplify(sp.diff(form, mm) * 2 * sp.sqrt(mm) * sp.pi**2 * d0 / (8 * Tc))
+        import mpmath
+
+        f = sp.lambdify(mm, slope, modules="mpmath")
+        with mpmath.workdps(digits + 10):
+            root = mpmath.findroot(f, mpmath.mpf("0.8"))
+        m_star = sp.Float(mpmath.re(root), digits + 5)
+        a_peak = d0 / sp.sqrt(m_star)
+        n_peak = form.subs(mm, m_star)
+        return sp.N(a_peak, digits), sp.N(n_peak, digits)
+    if waveform == "triangle":
+        return sp.Integer(0), n.args[0][0]
+    if waveform == "square":
+        outer = n.args[-1][0]
+        crit = [r for r in sp.solve(sp.diff(outer, A), A) if r.is_positive]
+        if len(crit) != 1:  # pragma: no cover
+            raise RuntimeError("no unique stationary point of the square-wave DF")
+        return crit[0], sp.simplify(outer.subs(A, crit[0]))
+    if waveform == "gaussian":
+        return sp.Integer(0), sp.limit(n, A, 0, "+")
+    raise ValueError(f"waveform must be one of {', '.join(map(repr, WAVEFORMS))}, "
+                     f"got {waveform!r}")
+
+
+def gaussian_df_decreases() -> sp.Expr:
+    """``d/dz [e^-z (I0 + I1)(z)] + e^-z I1(z)/z`` (== 0), with DLMF 10.29.1."""
+    z = sp.Symbol("z", positive=True)
+    deriv = sp.diff(sp.exp(-z) * (sp.besseli(0, z) + sp.besseli(1, z)), z)
+    deriv = deriv.subs(sp.besseli(2, z), sp.besseli(0, z) - 2 * sp.besseli(1, z) / z)
+    return sp.simplify(deriv + sp.exp(-z) * sp.besseli(1, z) / z)
+
+
 def sine_textbook_form() -> sp.Expr:
     """The ``A < d0`` branch in textbook form ``(8 Tc d0/(pi^2 A^2))(E - (1-m)K)``.
 
@@ -291,4 +351,10 @@ def registry():
         out.append((f"describing_function_{wf}", (A, Tc, d0), dithered_describing_function(wf),
                     f"DF of the {wf}-dithered law: "
                     f"theory.describing.dithered_describing_function({wf!r})."))
+    for wf in WAVEFORMS:
+        a_peak, n_peak = describing_function_peak(wf)
+        out.append((f"describing_function_peak_amplitude_{wf}", (Tc, d0), a_peak,
+                    f"Amplitude of the DF's peak, rad/s: describing_function_peak({wf!r})[0]."))
+        out.append((f"describing_function_peak_{wf}", (Tc, d0), n_peak,
+                    f"Peak of the DF, N m s/rad: describing_function_peak({wf!r})[1]."))
     return out

@@ -125,6 +125,54 @@ def describing_function_gaussian(A, T_c, d_0):
         return numpy.sqrt(2)*T_c*(scipy.special.i0e((1/4)*A**2/d_0**2) + scipy.special.i1e((1/4)*A**2/d_0**2))/(numpy.sqrt(numpy.pi)*d_0)
 
 
+def describing_function_peak_amplitude_sine(T_c, d_0):
+    """Amplitude of the DF's peak, rad/s: describing_function_peak('sine')[0]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return 1.10022068963366940390944608304*d_0
+
+
+def describing_function_peak_sine(T_c, d_0):
+    """Peak of the DF, N m s/rad: describing_function_peak('sine')[1]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return 0.854997577880549437154239223443*T_c/d_0
+
+
+def describing_function_peak_amplitude_triangle(T_c, d_0):
+    """Amplitude of the DF's peak, rad/s: describing_function_peak('triangle')[0]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.zeros(numpy.broadcast(T_c, d_0).shape) + (0)
+
+
+def describing_function_peak_triangle(T_c, d_0):
+    """Peak of the DF, N m s/rad: describing_function_peak('triangle')[1]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return T_c/d_0
+
+
+def describing_function_peak_amplitude_square(T_c, d_0):
+    """Amplitude of the DF's peak, rad/s: describing_function_peak('square')[0]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.sqrt(2)*d_0
+
+
+def describing_function_peak_square(T_c, d_0):
+    """Peak of the DF, N m s/rad: describing_function_peak('square')[1]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return 2*T_c/(numpy.pi*d_0)
+
+
+def describing_function_peak_amplitude_gaussian(T_c, d_0):
+    """Amplitude of the DF's peak, rad/s: describing_function_peak('gaussian')[0]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.zeros(numpy.broadcast(T_c, d_0).shape) + (0)
+
+
+def describing_function_peak_gaussian(T_c, d_0):
+    """Peak of the DF, N m s/rad: describing_function_peak('gaussian')[1]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.sqrt(2)*T_c/(numpy.sqrt(numpy.pi)*d_0)
+
+
 __all__ = [
     "smooth_image_sine",
     "smooth_image_triangle",
@@ -145,4 +193,12 @@ __all__ = [
     "describing_function_triangle",
     "describing_function_square",
     "describing_function_gaussian",
+    "describing_function_peak_amplitude_sine",
+    "describing_function_peak_sine",
+    "describing_function_peak_amplitude_triangle",
+    "describing_function_peak_triangle",
+    "describing_function_peak_amplitude_square",
+    "describing_function_peak_square",
+    "describing_function_peak_amplitude_gaussian",
+    "describing_function_peak_gaussian",
 ]

@@ -32,7 +32,8 @@ WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",
-           "bias_describing_function", "CoulombFriction", "DitheredFriction"]
+           "describing_function_peak", "bias_describing_function", "CoulombFriction",
+           "DitheredFriction"]
 
 
 def _waveform(waveform) -> str:
@@ -262,6 +263,43 @@ def dithered_describing_function(A, Tc, d0, waveform="sine"):
     return _out(fn(A, Tc, d0))
 
 
+def describing_function_peak(Tc, d0, waveform="sine") -> tuple[float, float]:
+    """Largest value of :func:`dithered_describing_function` over all amplitudes.
+
+    A dither quenches every describing-function limit cycle of a loop whose friction
+    sees ``H(j w)`` when ``N_peak |H(j w180)| < 1``. The peak is the small-signal slope
+    of eq. 13 only for triangle and Gaussian dither.
+
+    Parameters
+    ----------
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+    d0 : float
+        Dither amplitude (sigma for "gaussian"), rad/s, > 0.
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        Dither shape.
+
+    Returns
+    -------
+    A_peak, N_peak : float
+        Amplitude (rad/s) where the DF peaks, and the peak (N m per rad/s):
+        sine ``1.100221 d0``, ``0.854998 Tc/d0`` (where ``K(m) = 2 E(m)``,
+        ``m = (d0/A)^2 = 0.826115``; 1.343 times ``2 Tc/(pi d0)``); triangle
+        ``0``, ``Tc/d0``; square ``sqrt(2) d0``, ``2 Tc/(pi d0)``; gaussian ``0``,
+        ``sqrt(2/pi) Tc/d0``.
+
+    References
+    ----------
+    Derivation in :func:`theory.describing.describing_function_peak`.
+    """
+    Tc = check.positive("Tc", Tc)
+    d0 = check.positive("d0", d0)
+    wf = _waveform(waveform)
+    a_peak = getattr(gen, f"describing_function_peak_amplitude_{wf}")(Tc, d0)
+    n_peak = getattr(gen, f"describing_function_peak_{wf}")(Tc, d0)
+    return float(a_peak), float(n_peak)
+
+
 def bias_describing_function(A, B, Tc):
     """Bias-plus-sinusoid describing function of ``F(u) = Tc sgn(u)``, u = B + A sin.
 
@@ -370,6 +408,10 @@ class DitheredFriction(ct.DescribingFunctionNonlinearity):
     def linear_gain(self) -> float:
         """``dF_hat/du`` at 0 = ``-linear_gain(Tc, d0, waveform)``, N m per rad/s."""
         return -linear_gain(self.Tc, self.d0, self.waveform)
+
+    def peak(self) -> tuple[float, float]:
+        """``(A_peak, N_peak)`` of the DF; see :func:`describing_function_peak`."""
+        return describing_function_peak(self.Tc, self.d0, self.waveform)
 
     def __repr__(self):
         return f"DitheredFriction(Tc={self.Tc!r}, d0={self.d0!r}, waveform={self.waveform!r})"

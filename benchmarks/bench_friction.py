@@ -1,0 +1,96 @@
+"""Speed of the friction numerics and the cost of importing them.
+
+Figures:
+
+- ``df_10k_median_ms``: ``DitheredFriction(Tc, d0).describing_function`` on 10,000
+  amplitudes spanning both elliptic branches (sine dither), median of repeats, ms;
+  also the other waveforms and the relay for comparison.
+- ``import_friction_s`` / ``import_control_s``: medians of cold interpreter runs of
+  ``python -c "import toolkit.friction"`` and ``python -c "import control"``, wall
+  time, s, measured alternately in the same run; ``import_overhead_s`` is their
+  difference. The ``*_cpu_s`` figures are the same for the child's CPU time (user +
+  system), which a loaded machine disturbs less than the wall clock.
+- ``import_after_control_s``: what ``import toolkit.friction`` adds once control is
+  loaded, from ``python -X importtime`` (cumulative time of that module), median, s.
+- ``sympy_loaded``: 1 if importing toolkit.friction loaded sympy (it must not).
+"""
+
+from __future__ import annotations
+
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+# The import target (<= 0.5 s over control) is checked on CPU time and on the -X importtime
+# increment: with several jobs sharing two cores the wall-clock difference of two ~5 s
+# cold starts scatters by more than the 0.5 s bound, so it is recorded but not judged.
+TARGETS = {"df_10k_median_ms": ("<", 10.0), "import_overhead_cpu_s": ("<=", 0.5),
+           "import_after_control_s": ("<=", 0.5), "sympy_loaded": ("<=", 0)}
+
+REPEATS = 50
+IMPORT_REPEATS = 7
+
+
+def _median_ms(fn, arg, repeats=REPEATS):
+    fn(arg)  # warm
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn(arg)
+        times.append(time.perf_counter() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def _cold(code: str) -> tuple[float, float]:
+    """Wall and CPU time of a fresh interpreter running ``code``, s."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def run() -> dict:
+    from toolkit.friction import CoulombFriction, DitheredFriction
+
+    Tc, d0 = 5642.0, 0.18 * np.pi / 180.0
+    amps = np.linspace(0.0, 10.0 * d0, 10_000)
+    fig = {}
+    fig["df_10k_median_ms"] = _median_ms(DitheredFriction(Tc, d0).describing_function, amps)
+    for wf in ("triangle", "square", "gaussian"):
+        fig[f"df_10k_{wf}_median_ms"] = _median_ms(
+            DitheredFriction(Tc, d0, wf).describing_function, amps)
+    fig["df_10k_coulomb_median_ms"] = _median_ms(CoulombFriction(Tc).describing_function,
+                                                 amps)
+    t_fr, t_ct = [], []
+    for _ in range(IMPORT_REPEATS):  # alternate, so that load drifts hit both alike
+        t_ct.append(_cold("import control"))
+        t_fr.append(_cold("import toolkit.friction"))
+    for i, kind in enumerate(("s", "cpu_s")):
+        fig[f"import_control_{kind}"] = statistics.median(t[i] for t in t_ct)
+        fig[f"import_friction_{kind}"] = statistics.median(t[i] for t in t_fr)
+        fig[f"import_overhead_{kind}"] = (fig[f"import_friction_{kind}"]
+                                          - fig[f"import_control_{kind}"])
+    inc = []
+    for _ in range(IMPORT_REPEATS):
+        err = subprocess.run([sys.executable, "-X", "importtime", "-c",
+                              "import control, toolkit.friction"], check=True,
+                             capture_output=True, text=True).stderr
+        line = [ln for ln in err.splitlines() if ln.endswith("| toolkit.friction")][-1]
+        inc.append(int(line.split("|")[1]) * 1e-6)
+    fig["import_after_control_s"] = statistics.median(inc)
+    out = subprocess.run([sys.executable, "-c",
+                          "import sys, toolkit.friction; print(int('sympy' in sys.modules))"],
+                         check=True, capture_output=True, text=True)
+    fig["sympy_loaded"] = int(out.stdout.strip())
+    fig["load_average_1min"] = os.getloadavg()[0]
+    for k, v in fig.items():
+        print(f"  {k:28s} {v:.4g}")
+    return fig
