@@ -1,7 +1,8 @@
 """Calibration targets of the GBT-like model on the reference simulator (paper section IV).
 
 Every run starts at rest at t = 0 (the paper's start) and tracks at a constant azimuth
-rate for 40 s at dt = 1 ms; statistics are over 35-40 s unless said otherwise. The
+rate for 40 s at dt = 1 ms (0.25 ms with dither, calibrate.DT_DITHER); statistics are
+over 35-40 s unless said otherwise. The
 tolerances are the ones the model was calibrated to (toolkit/calibrate.py): the paper
 gives one simulated number per figure, from a model it does not publish, so a
 representative model can only be asked to land within a stated band of it.

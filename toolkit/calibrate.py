@@ -8,6 +8,8 @@ The targets (paper [1]_ section IV and Figs. 4, 8, 10; statistics over the windo
 35-40 s of a run that starts at rest at t = 0 and tracks at a constant azimuth rate, on
 the reference simulator :func:`toolkit.simulate.simulate`):
 
+Steps: 1 ms without dither, 0.25 ms with it (:data:`DT_DITHER`).
+
 1. at 0.3 mdeg/s without dither: stick-slip; peak-to-peak cross-elevation error
    1.4 mdeg (within 30 %); maximum elevation error 0.19 mdeg (within 50 %);
 2. stick-slip at 0.3 mdeg/s and below, smooth tracking (no sticking after the initial
@@ -64,7 +66,12 @@ PAPER = {"cross_elevation_pp_mdeg": 1.4, "elevation_max_mdeg": 0.19,
          "cross_elevation_max_dither_mdeg": 0.08, "elevation_max_dither_mdeg": 0.014}
 WINDOW = (35.0, 40.0)
 DURATION = 40.0
-DT = 1e-3
+DT = 1e-3  # s, runs without dither (converged: halving it moves p-p by 0.03 %)
+#: s, runs with the 30 Hz dither: 133 steps per dither period. At 1 ms (33 steps) the
+#: stick events within each dither period are resolved too coarsely and the error floor
+#: above the quench amplitude carries step artifacts of up to 0.009 mdeg; at 0.25 ms it
+#: is the smooth linear leakage of the dither (0.0006-0.0018 mdeg).
+DT_DITHER = 2.5e-4
 RAMP = 2.0
 STICK_RATES_MDEG_S = (0.1, 0.2, 0.3)
 SMOOTH_RATES_MDEG_S = (0.5, 0.7, 1.0, 2.0)
@@ -163,7 +170,7 @@ def evaluate(model: TelescopeModel, amplitudes=AMPLITUDES_DEG_S, *,
     amps = np.asarray(amplitudes if dither_sweep else (), dtype=float)
     amps_all = np.concatenate([amps, [PAPER["dither_amplitude_deg_s"]]])
     cases = [{"inputs": {"rate": 0.3 * MDEG, "dither": dither(a)}} for a in amps_all]
-    S = simulate_batch(model.plant, cases, DURATION, DT, friction=model.friction,
+    S = simulate_batch(model.plant, cases, DURATION, DT_DITHER, friction=model.friction,
                        summary=WINDOW)
     xd = S.max_abs("cross_elevation_error") / MDEG
     ed = S.max_abs("elevation_error") / MDEG
