@@ -526,7 +526,10 @@ class TelescopeModel:
             Signal added to the rate command at the drives, azimuth rate, rad/s (the
             paper's 30 Hz, 0.18 deg/s is ``Dither(0.18 * DEG, 30.0, ramp=2.0)``).
         duration, dt : float
-            Simulated time and step, s.
+            Simulated time and step, s. 1 ms resolves the undithered stick-slip (halving
+            it moves the peak-to-peak error by 0.03 %); with a 30 Hz dither use 0.25 ms
+            for the small residual errors: at 1 ms (33 steps per dither period) they
+            carry step artifacts of up to 0.009 mdeg (toolkit/calibrate.py).
         x0 : array_like or None
             Initial state; overrides ``start``.
         start : {"rest", "steady"}
