@@ -120,3 +120,22 @@ def test_unstable_plant_is_rejected():
               outputs=["velocity"])
     with pytest.raises(ValueError, match="plant: the linear loop .* not asymptotically stable"):
         averaged_system(p, Karnopp(3.0, 3.75, 1e-6), Dither(0.2, 5.0))
+
+
+@pytest.mark.slow
+def test_wheel_amplitude_matches_simulator_on_gbt_model():
+    from toolkit.telescope import gbt
+    m = gbt()
+    r = 0.3 * MDEG
+    f0 = 30.7
+    for d0, tol in ((0.283 * DEG, 0.05), (0.5 * DEG, 0.03)):
+        d = Dither(d0, f0, ramp=5.0)
+        av = averaged_system(m, m.friction, d, rate=r)
+        res = m.track(r, dither=d, dt=1.0 / (160.618 * f0))
+        t = res.t
+        sel = (t >= 35.0) & (t < 35.0 + np.floor(5.0 * f0) / f0)  # whole periods
+        fund = 2 * abs(np.mean(res["velocity"][sel] * np.exp(-2j * math.pi * f0 * t[sel])))
+        # measured +2.9 % and +1.0 %: the single-harmonic balance overestimates the
+        # motion as the wheel approaches sticking; the tolerances leave 2 % of margin
+        assert av.wheel_amplitude == pytest.approx(fund, rel=tol)
+        assert av.in_linear_band
