@@ -165,6 +165,32 @@ def test_results_do_not_depend_on_vc_once_small():
         np.testing.assert_allclose(r["position"], runs[0]["position"], rtol=0, atol=1e-12)
 
 
+def test_literal_stiction_breakaway_depends_on_vc_like_its_square_root():
+    """Why breakaway="coulomb" is the default (module docstring of toolkit.simulate).
+
+    Read literally, eq. 1a holds the friction at Ts while the velocity is inside the
+    band after breakaway. The spring force rises at kV, so the velocity grows like
+    (kV / m) t^2 / 2 and leaves the band after sqrt(2 m vc / (kV)): the slip starts
+    late by a time, and the period is long by an amount, proportional to sqrt(vc)
+    (ratio sqrt(10) per decade). With Tc at breakaway the period error is the same
+    O(dt) for every vc up to 1e-3.
+    """
+    m, k, V, Tc, Ts, dt = 1.0, 4 * math.pi**2, 0.1, 1.0, 1.5, 1e-4
+    P, _ = stick_slip_exact(m, k, V, Tc, Ts)
+
+    def period_error(vc, breakaway):
+        r = simulate(spring_mass(m, k), Karnopp(Tc, Ts, vc), 6.0, dt,
+                     inputs={"drive_rate": V}, x0=[Ts / k, 0.0, 0.0], breakaway=breakaway)
+        starts = np.flatnonzero(np.diff(r.stuck.astype(int)) == -1) + 1
+        return np.mean(np.diff(r.t[starts])) - P
+
+    literal = np.array([period_error(vc, "stiction") for vc in (1e-3, 1e-4, 1e-5)])
+    assert np.all(literal > 0)
+    np.testing.assert_allclose(literal[:-1] / literal[1:], math.sqrt(10), rtol=0.1)
+    default = [period_error(vc, "coulomb") for vc in (1e-3, 1e-5)]
+    assert default[0] == default[1] and abs(default[0]) < dt
+
+
 # ----------------------------------------------------------------- API and results
 
 
