@@ -287,3 +287,21 @@ def test_absolute_angle_from_run(model):
     assert ang[0] == 0.0
     with pytest.raises(ValueError, match="output"):
         model.absolute(res, "velocity", r)
+
+
+def test_from_toml_invalid_syntax_and_values(tmp_path, table):
+    bad = tmp_path / "broken.toml"
+    bad.write_text("[mu\nvalue = 1\n")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        from_toml(bad)
+    table["gear_ratio"] = dict(table["gear_ratio"], value="large")
+    with pytest.raises(TypeError, match="gear_ratio"):
+        from_toml(_write(tmp_path, table))
+
+
+def test_override_mode_lengths_checked():
+    with pytest.raises(ValueError, match="same length"):
+        gbt(mode_frequency=[1.0, 2.0])
+    m = gbt(mode_frequency=[1.3, 2.0, 3.5, 8.0])
+    assert m.params["mode_frequency"].provenance == "assumed"
+    assert m.margins().stable
