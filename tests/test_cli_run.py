@@ -110,7 +110,7 @@ def test_bad_config_exits_2_naming_the_key(case, tmp_path, capsys):
     edit, names = BAD_CONFIGS[case]
     path = _edited(tmp_path, edit)
     status, out, err = run_main(["simulate", "--config", path, *SHORT], capsys)
-    assert_usage_error(status, out, err, *names)
+    assert_usage_error(status, out, err, "dither simulate: error: --config", *names)
 
 
 def test_sweep_writes_a_csv_and_resumes_from_its_cache(tmp_path, capsys):

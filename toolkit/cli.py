@@ -207,12 +207,13 @@ def _load_model(args):
 
     if getattr(args, "config", None) is None:
         return telescope.gbt()
+    prog = f"dither {args.command}: error: --config {args.config}"
     try:
         return telescope.from_toml(args.config)
     except (ValueError, TypeError, KeyError) as exc:
-        raise UsageError(f"--config {args.config}: {_one_line(exc)}") from None
+        raise UsageError(f"{prog}: {_one_line(exc)}") from None
     except OSError as exc:
-        raise UsageError(f"--config {args.config}: {exc.strerror or exc}") from None
+        raise UsageError(f"{prog}: {exc.strerror or exc}") from None
 
 
 def _one_line(exc: BaseException) -> str:
@@ -384,7 +385,7 @@ def _cmd_limit_cycle(args) -> int:
             print(f"  {'stuck fraction':<28}{lc.stuck_fraction:.3f}")
         else:
             print(f"  {'wheel-rate amplitude':<28}{_fmt(lc.amplitude, 'mdeg/s')}")
-        if lc.reason:
+        if lc.reason and lc.reason != "stable stick-slip cycle":
             print(f"  note: {lc.reason}")
     if crit is not None:
         print(f"critical rate ({crit.method}): {_fmt(crit.rate, 'mdeg/s')}, "
