@@ -24,6 +24,10 @@ Figures, all measured in the same run:
   ``control.input_output_response`` with ``solve_ivp_kwargs={"max_step": dt}``, timed on
   2 s and scaled by 20 (it is linear in the span at a fixed max_step); ``speedup_vs_python
   _control`` = that / median.
+- ``median_cpu_ms``, ``kernel_cpu_ms``, ``linear_cpu_ms``: CPU time of the same calls
+  (single-threaded, so the compute cost whatever else runs on the machine); the load
+  average at the start and the end is recorded beside them, since the wall-time
+  figures, the batch speed-up most of all, need two idle cores.
 - ``batch_per_set_ms`` vs ``sequential_per_set_ms``: 64 parameter sets (8 dither
   amplitudes x 8 friction levels) by ``simulate_batch(..., workers=2)`` against 64
   ``simulate()`` calls; ``batch_speedup`` is their ratio (target >= 1.6). The summary
@@ -33,6 +37,7 @@ Figures, all measured in the same run:
 from __future__ import annotations
 
 import math
+import os
 import statistics
 import time
 
@@ -124,12 +129,16 @@ def bench_plant(kv=40.0, kiv=200.0, kp=0.7, kip=0.1):
                  states=names, name="bench15")
 
 
-def _median_time(fn, repeats):
+def _median_time(fn, repeats, cpu=None):
+    """Median wall time of ``fn()``; with a list ``cpu``, its CPU times are appended."""
     times = []
     for _ in range(repeats):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn()
         times.append(time.perf_counter() - t0)
+        if cpu is not None:
+            cpu.append(time.process_time() - c0)
     return statistics.median(times)
 
 
@@ -185,7 +194,8 @@ def run() -> dict:
     law = Karnopp(Tc=2.0, Ts=2.5, vc=1e-6)
     dither = Dither(0.3, 30.0, ramp=1.0)
     inputs = {"rate": rate, "dither": dither}
-    figures: dict = {"plant_states": plant.nstates, "steps": int(DURATION / DT)}
+    figures: dict = {"plant_states": plant.nstates, "steps": int(DURATION / DT),
+                     "load_average_1min_at_start": round(os.getloadavg()[0], 2)}
 
     t0 = time.perf_counter()
     r = simulate(plant, law, DURATION, DT, inputs=inputs)
@@ -225,10 +235,11 @@ def run() -> dict:
     lin()
     lin_call()
     samples = {f: [] for f in ("kern", "lin", "lin_call", "call")}
+    cpu = {f: [] for f in samples}
     fns = {"kern": kern, "lin": lin, "lin_call": lin_call, "call": call}
     for _ in range(9):  # interleaved, so that load on the machine hits all alike
         for name, fn in fns.items():
-            samples[name].append(_median_time(fn, 3))
+            samples[name].append(_median_time(fn, 3, cpu[name]))
     med = statistics.median(samples["call"])
     figures["median_ms"] = round(med * 1e3, 3)
     figures["kernel_ms"] = round(statistics.median(samples["kern"]) * 1e3, 3)
@@ -236,6 +247,10 @@ def run() -> dict:
     figures["linear_call_ms"] = round(statistics.median(samples["lin_call"]) * 1e3, 3)
     figures["kernel_vs_linear"] = round(figures["kernel_ms"] / figures["linear_ms"], 3)
     figures["vs_linear"] = round(figures["median_ms"] / figures["linear_call_ms"], 3)
+    # CPU time of the same single-threaded calls: what the run costs, whatever the load
+    for name, key in (("call", "median_cpu_ms"), ("kern", "kernel_cpu_ms"),
+                      ("lin", "linear_cpu_ms")):
+        figures[key] = round(statistics.median(cpu[name]) * 1e3, 3)
 
     span = 2.0
     pc = _python_control_seconds(plant, law, inputs, span)
@@ -275,6 +290,7 @@ def run() -> dict:
         figures["gbt_median_ms"] = round(_median_time(
             lambda: simulate(model.plant, model.friction, DURATION, DT, inputs=g_in), 11) * 1e3, 3)
 
+    figures["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     for k, v in figures.items():
         print(f"  {k}: {v}")
     return figures
