@@ -95,6 +95,7 @@ class Evaluation:
     xel_ratio_018: float
     el_ratio_018: float
     margins: object = field(repr=False, default=None)
+    pinion_max_Nm: float = math.nan  # per drive, 35-40 s, 0.3 mdeg/s, no dither
 
     def targets(self) -> dict[str, tuple[bool, str]]:
         """Target name -> (met, description with the value reached)."""
@@ -176,7 +177,8 @@ def evaluate(model: TelescopeModel, amplitudes=AMPLITUDES_DEG_S, *,
     ed = S.max_abs("elevation_error") / MDEG
     best = float(amps[int(np.argmin(xd[:-1]))]) if amps.size else math.nan
     return Evaluation(pp, xmax, emax, stuck, amps, xd[:-1], ed[:-1], best,
-                      xmax / xd[-1], emax / ed[-1], model.margins())
+                      xmax / xd[-1], emax / ed[-1], model.margins(),
+                      float(main.max_abs("pinion_torque")[0]))
 
 
 # ---------------------------------------------------------------------------- stages
@@ -374,8 +376,8 @@ def markdown(model: TelescopeModel, ev: Evaluation) -> str:
               "| stick-slip onset | below about 0.3 mdeg/s | stick-slip at "
               + ", ".join(f"{r}" for r in STICK_RATES_MDEG_S) + "; smooth at "
               + ", ".join(f"{r}" for r in SMOOTH_RATES_MDEG_S) + " mdeg/s |",
-              f"| max friction torque per drive at the pinion | below 5642 N m | "
-              f"{ts:.0f} N m (Ts) |"]
+              f"| max torque per drive at the pinion, no dither | below 5642 N m | "
+              f"{ev.pinion_max_Nm:.0f} N m (Ts = {ts:.0f} N m) |"]
     return "\n".join(lines) + "\n"
 
 
