@@ -251,3 +251,19 @@ def test_exact_return_map_jacobian_matches_differences():
     b = _predict_exact(loop, 1.0, 1.3, None, 400, None, None, 1000, 0.0, "fd")
     assert a.period == pytest.approx(b.period, rel=1e-12)
     assert np.abs(a.multipliers) == pytest.approx(np.abs(b.multipliers), rel=1e-4, abs=1e-6)
+
+
+def test_results_pickle_for_caches():
+    import pickle
+
+    P, fr = two_mass(), Karnopp(1.0, 1.3, 1e-6)
+    for method in ("exact", "df"):
+        lc = predict_limit_cycle(P, fr, {"rate": 1e-4}, method=method)
+        back = pickle.loads(pickle.dumps(lc))
+        assert back.period == lc.period and back.peak_to_peak == lc.peak_to_peak
+
+
+def test_df_bad_omega():
+    with pytest.raises(ValueError, match="omega"):
+        predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4},
+                            method="df", omega=[1.0, -2.0, 3.0])

@@ -155,10 +155,16 @@ class LimitCycle:
         import matplotlib.pyplot as plt
 
         if self.method == "df":
-            H, nl, amps, w = self._df
+            from toolkit.friction import CoulombFriction
+
+            d = self._df
+            H = ct.ss(d["A"], d["b"][:, None], d["c"][None, :], np.zeros((1, 1)))
+            nl = (_BiasedCoulomb(d["Tc"], d["v_e0"], d["h0"]) if d["biased"]
+                  else CoulombFriction(d["Tc"]))
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                resp = ct.describing_function_response(H, nl, amps, omega=w, refine=False)
+                resp = ct.describing_function_response(H, nl, d["amps"], omega=d["omega"],
+                                                       refine=False)
             cplt = resp.plot(ax=ax) if ax is not None else resp.plot()
             return [a for row in np.atleast_1d(cplt.lines).ravel() for a in np.atleast_1d(row)]
         if self.orbit is None:
@@ -502,10 +508,6 @@ def _coulomb_bias_df(A, B, Tc):
 
 
 def _predict_df(loop, Tc, Ts, omega):
-    from toolkit.friction import CoulombFriction
-
-    n = loop.n
-    H = ct.ss(loop.A, loop.b[:, None], loop.c[None, :], np.zeros((1, 1)))
     # DC balance of the mean velocity: B = v_e0 + h0 * mean(T), mean(T) = -N_B B
     x_e, _ = loop.steady_ramp(loop.g)
     v_e0 = loop.velocity(x_e)
@@ -515,24 +517,20 @@ def _predict_df(loop, Tc, Ts, omega):
     base = dict(method="df", sliding_velocity=v_sl, sliding_stable=sl_stable)
 
     def bias(Aa):
-        if abs(h0) < 1e-14 * (abs(v_e0) + 1e-300) or v_e0 == 0.0 and h0 == 0.0:
-            return v_e0
+        return _dc_bias(Aa, Tc, v_e0, h0)
 
-        def f(B):
-            NA, NB = _coulomb_bias_df(Aa, B, Tc)
-            return B + h0 * NB * B - v_e0
-
-        if v_e0 == 0.0:
-            return 0.0
-        lo, hi = 0.0, v_e0
-        return brentq(f, lo, hi, xtol=1e-15 * abs(v_e0)) if f(hi) != 0 else hi
+    try:
+        bias(1.0)
+    except _NoBalance as e:
+        return LimitCycle(False, reason=f"describing function undecided: {e}", **base)
 
     # phase crossovers: Im H(jw) = 0 with Re H(jw) < 0
     lam = np.linalg.eigvals(loop.A)
     mag = np.abs(lam[np.abs(lam) > 1e-12])
     wlo = 1e-3 * (mag.min() if mag.size else 1.0)
     whi = 1e3 * (mag.max() if mag.size else 1.0)
-    w = np.geomspace(wlo, whi, 4000) if omega is None else np.asarray(omega, float)
+    w = np.geomspace(wlo, whi, 4000) if omega is None else omega
+
     def Hjw(ww):
         return _freqresp(loop.A, loop.b, loop.c, ww)
 
@@ -568,9 +566,9 @@ def _predict_df(loop, Tc, Ts, omega):
     # there, as its polyline intersection search costs more than the analysis above)
     amps = (np.geomspace(abs(B0) * 1.0001, abs(B0) * 1e4, 60) if B0 != 0 else
             np.geomspace(1e-6, 1e6, 60) * 4 * Tc / math.pi)
-    nl = _BiasedCoulomb(Tc, bias) if B0 != 0 else CoulombFriction(Tc)
     w_plot = np.geomspace(wlo, whi, 400) if omega is None else w
-    resp = (H, nl, amps, w_plot)
+    resp = dict(A=loop.A, b=loop.b, c=loop.c, Tc=Tc, v_e0=v_e0, h0=h0, biased=B0 != 0,
+                amps=amps, omega=w_plot)  # plain data: the result pickles
     stable_ones = [d for d in inter if d["stable"]]
     note = ("stiction is not representable in a describing function: Coulomb level Tc "
             f"used (Ts/Tc = {Ts / Tc:.4g} ignored)")
@@ -588,7 +586,6 @@ def _predict_df(loop, Tc, Ts, omega):
     Gw = Gall(1j * wc)
     for j, nm in enumerate(loop.output_names):
         ptp[nm] = float(2 * a * NA * abs(Gw[j, loop.i_f])) if nm != "velocity" else 2 * a
-    del n
     return LimitCycle(True, period=2 * math.pi / wc, frequency=wc, amplitude=a,
                       peak_to_peak=ptp, stable=True, reason=note, intersections=inter,
                       _df=resp, **base)
@@ -606,11 +603,39 @@ def _loeb(loop, a, wc, Tc, bias):
     return bool(re[0] < 0 < re[1])
 
 
+class _NoBalance(ValueError):
+    pass
+
+
+def _dc_bias(A, Tc, v_e0, h0):
+    """Mean velocity B with B = v_e0 + h0 * mean(T), mean(T) = -N_B(A, B) B.
+
+    ``v_e0`` is the steady velocity the exogenous inputs give without friction, ``h0``
+    the DC gain from a constant friction torque to the velocity (0 with integral
+    action: then B = v_e0 exactly).
+    """
+    if v_e0 == 0.0 or abs(h0) < 1e-14:
+        return v_e0
+
+    def f(B):
+        _, NB = _coulomb_bias_df(A, B, Tc)
+        return B + h0 * NB * B - v_e0
+
+    lo, hi = sorted((0.0, v_e0))
+    flo, fhi = f(lo if lo != 0.0 else 1e-300 * np.sign(v_e0)), f(hi)
+    if fhi == 0.0:
+        return hi
+    if np.sign(flo) == np.sign(fhi):
+        raise _NoBalance(f"the DC balance of the mean velocity has no solution between 0 "
+                         f"and {v_e0:.6g} (DC gain from friction to velocity {h0:.6g})")
+    return brentq(f, lo, hi, xtol=1e-15 * abs(v_e0))
+
+
 class _BiasedCoulomb(ct.DescribingFunctionNonlinearity):
     """Coulomb element seen by the sinusoidal part of B(A) + A sin(theta) (for plotting)."""
 
-    def __init__(self, Tc, bias):
-        self.Tc, self.bias = Tc, bias
+    def __init__(self, Tc, v_e0, h0):
+        self.Tc, self.v_e0, self.h0 = Tc, v_e0, h0
 
     def __call__(self, x):
         return self.Tc * np.sign(x)
@@ -620,7 +645,7 @@ class _BiasedCoulomb(ct.DescribingFunctionNonlinearity):
 
     def describing_function(self, A):
         A = float(A)
-        return _coulomb_bias_df(A, self.bias(A), self.Tc)[0]
+        return _coulomb_bias_df(A, _dc_bias(A, self.Tc, self.v_e0, self.h0), self.Tc)[0]
 
 
 # --------------------------------------------------------------------------- public API
@@ -708,6 +733,10 @@ def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None
     method = check.choice("method", method, ("exact", "df"))
     Tc, Ts = _friction_levels(friction)
     loop = _loop_from_plant(plant, inputs)
+    if omega is not None:
+        omega = np.sort(check.finite_array("omega", omega, positive_=True).ravel())
+        if omega.size < 10:
+            raise ValueError(f"omega must hold at least 10 frequencies, got {omega.size}")
     if method == "df":
         return _predict_df(loop, Tc, Ts, omega)
     if x0 is not None:
@@ -816,6 +845,7 @@ def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
         else:
             hi = mid
     return CriticalRate(math.sqrt(lo * hi), lo, hi, method, evals, lc_lo.sliding_stable,
-                        reason=("rate above which no stable limit cycle is reached from "
-                                "rest" if method == "exact" else
+                        reason=("rate above which stick-slip from rest stops (its slip "
+                                "phase no longer returns to zero velocity)"
+                                if method == "exact" else
                                 "rate above which harmonic balance has no stable solution"))
