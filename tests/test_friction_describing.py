@@ -224,3 +224,58 @@ def test_static_law_and_repr():
     assert law.linear_gain() == pytest.approx(2 * TC / (np.pi * D0), rel=1e-15)
     assert "DitheredFriction" in repr(law)
     assert friction.CoulombFriction(TC)(-3.0) == -TC
+
+
+def _phase_average(u, wave, d0):
+    """(1/2pi) int Tc sgn(u + w(phi)) d phi of the raw relay over one dither period.
+
+    The sign changes are located by bisection (1e-15 rad) on a 2048-cell scan whose
+    nodes include the waveform's extrema (multiples of pi/2), so that two changes close
+    to an extremum fall in different cells; between them the integrand is constant, so
+    the average is exact up to the bisection and rounding.
+    """
+    f = lambda ph: u + wave(ph, d0)  # noqa: E731
+    ph = np.arange(2049) * (2 * np.pi / 2048)
+    s = np.sign(f(ph))
+    edges = [0.0]
+    for k in np.nonzero((s[1:] != s[:-1]) & (s[1:] != 0) & (s[:-1] != 0))[0]:
+        lo, hi = ph[k], ph[k + 1]
+        for _ in range(55):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if np.sign(f(mid)) == s[k] else (lo, mid)
+        edges.append(0.5 * (lo + hi))
+    edges.extend(ph[1:-1][s[1:-1] == 0])  # a change exactly at a scan node
+    edges.append(2 * np.pi)
+    edges = np.sort(np.array(edges))
+    mids = 0.5 * (edges[1:] + edges[:-1])
+    return TC * np.sum(np.sign(f(mids)) * np.diff(edges)) / (2 * np.pi)
+
+
+RAW_WAVES = {
+    "sine": lambda ph, d0: d0 * np.sin(ph),
+    "triangle": lambda ph, d0: d0 * (2 / np.pi) * np.arcsin(np.sin(ph)),
+    "square": lambda ph, d0: d0 * np.sign(np.sin(ph)),
+}
+
+
+@pytest.mark.parametrize("wave", list(RAW_WAVES))
+def test_dithered_df_equals_two_phase_average_of_the_raw_relay(wave):
+    # N(A) = (4/(pi A)) int_0^{pi/2} <Tc sgn(A sin(theta) + w(phi))>_phi sin(theta) d theta:
+    # the raw relay averaged over dither phases phi (exactly, between bisected sign
+    # changes), then over the slow phase theta by Gauss-Legendre on the pieces split at
+    # the band edge, with the map theta = lo + (hi - lo)(1 - cos(pi s))/2 that smooths the
+    # square-root kinks; with 80 nodes per piece the two agree to ~4e-15 (as with 160),
+    # so 1e-12 leaves room for rounding only
+    nodes, weights = np.polynomial.legendre.leggauss(80)
+    s, ws = 0.5 * (nodes + 1), 0.5 * weights
+    for A in (0.3, 0.8, 2.0):
+        edges = [0.0, math.asin(D0 / A), np.pi / 2] if A > D0 else [0.0, np.pi / 2]
+        total = 0.0
+        for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            th = lo + (hi - lo) * (1 - np.cos(np.pi * s)) / 2
+            dth = (hi - lo) * np.pi / 2 * np.sin(np.pi * s)
+            avg = np.array([_phase_average(A * np.sin(t), RAW_WAVES[wave], D0) for t in th])
+            total += np.sum(ws * dth * avg * np.sin(th))
+        brute = 4 / (np.pi * A) * total
+        closed = friction.dithered_describing_function(A, TC, D0, wave)
+        assert closed == pytest.approx(brute, rel=1e-12, abs=1e-14), (wave, A)
