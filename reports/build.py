@@ -364,10 +364,12 @@ class Context:
 
 
 def _dither_key(d):
+    """What determines a dither signal (the seed only for the random waveform)."""
     if d is None:
         return None
-    return (float(d.amplitude), float(d.frequency), str(d.waveform), float(d.ramp),
-            int(getattr(d, "seed", 0) or 0), float(getattr(d, "phase", 0.0)))
+    seed = int(getattr(d, "seed", 0) or 0) if d.waveform == "gaussian" else 0
+    return (float(d.amplitude), float(d.frequency), str(d.waveform), float(d.ramp), seed,
+            float(getattr(d, "phase", 0.0)))
 
 
 def _design_key(d):

@@ -34,8 +34,9 @@ XEL, EL = "cross_elevation_error", "elevation_error"
 
 
 def _fig(name: str, caption: str, width: str = "100%") -> str:
-    return (f'#figure(image("{name}.svg", width: {width}),\n  caption: [{caption}]) '
-            f"<{name}>\n")
+    """A figure that floats to the top or bottom of a page (no half-empty pages)."""
+    return (f'#figure(image("{name}.svg", width: {width}), placement: auto,\n'
+            f"  caption: [{caption}]) <{name}>\n")
 
 
 def _figures():
@@ -318,9 +319,11 @@ def without_dither(ctx) -> Section:
     pred = ctx.predictions
     ex, df = pred["exact"], pred["df"]
     sim_period = _simulated_period(res, ctx)
+    cyc = _cycle_stats(res, ctx)
+    c0, c1 = _cycle_window(ctx)
     rows = [["simulated (reference)",
-             num(sim_period, "s") if sim_period else "no cycle", mdeg(off["pp_xel"]),
-             mdeg(off["pp_el"]), f"{100 * off['stuck']:.1f} %"]]
+             num(sim_period, "s") if sim_period else "no cycle", mdeg(cyc["pp_xel"]),
+             mdeg(cyc["pp_el"]), f"{100 * cyc['stuck']:.1f} %"]]
     for name, lc in (("exact stick-slip orbit", ex), ("describing function", df)):
         if _lc_exists(lc):
             rows.append([name, num(lc.period, "s"), mdeg(_pp(lc, XEL)),
@@ -331,10 +334,11 @@ def without_dither(ctx) -> Section:
             rows.append([name, "no cycle", "—", "—", esc(_lc_reason(lc))])
     tab = table(["", "period", "p-p cross-elevation", "p-p elevation", "stuck"], rows,
                 caption=f"The limit cycle at {_rate(ctx.rate)} without dither: predicted "
-                        f"and simulated (simulation over {t0:g}-{t1:g} s).",
+                        f"and simulated (simulation over {c0:g}-{c1:g} s; period from the "
+                        "breakaways there).",
                 label="tab-lc")
     fig_lc = figs.fig_limit_cycle(res, peak_to_peak=getattr(ex, "peak_to_peak", None),
-                                  period=getattr(ex, "period", None), t0=t0, t1=t1,
+                                  period=getattr(ex, "period", None), t0=c0, t1=c1,
                                   label="exact")
     body = f"""
 Tracking at {_rate(ctx.rate)} from rest without dither, the drives wind up against the
@@ -356,7 +360,7 @@ stiction and the stuck phases, so its error is shown as it is.
 
 {tab}
 
-{_fig('fig-lc', 'Simulated limit cycle over the last five seconds, with the peak-to-peak '
+{_fig('fig-lc', f'Simulated limit cycle over {c0:g}-{c1:g} s, with the peak-to-peak '
       'band and period of the exact prediction.')}
 """
     cmd = ctx.model.commanded_angle(res.t, ctx.rate, "wheel")
@@ -365,18 +369,31 @@ stiction and the stuck phases, so its error is shown as it is.
                                              "fig-lc": fig_lc})
 
 
+def _cycle_window(ctx) -> tuple[float, float]:
+    """The window over which a limit cycle is measured: the last 20 s (a few cycles of
+    the paper's), never the first quarter of the run (the start-up transient)."""
+    t1 = ctx.duration
+    return max(t1 - 20.0, t1 / 4.0), t1
+
+
 def _simulated_period(res, ctx):
-    """Mean time between breakaways (stuck -> moving) over the last 15 s, s; None when
-    the wheels break away fewer than three times there (no cycle to measure)."""
-    t0, t1 = ctx.window
+    """Mean time between breakaways (stuck -> moving) in the cycle window, s; None when
+    the wheels break away fewer than twice there (no period to measure)."""
+    t0, t1 = _cycle_window(ctx)
     t = np.asarray(res.t)
     s = np.asarray(res.stuck, dtype=bool)
-    m = (t >= t0 - 10.0) & (t <= t1)
+    m = (t >= t0) & (t <= t1)
     tt, ss = t[m], s[m]
     starts = tt[1:][ss[:-1] & ~ss[1:]]
-    if starts.size < 3:
+    if starts.size < 2:
         return None
     return float(np.mean(np.diff(starts)))
+
+
+def _cycle_stats(res, ctx) -> dict:
+    t0, t1 = _cycle_window(ctx)
+    return {"pp_xel": res.peak_to_peak(XEL, t0, t1), "pp_el": res.peak_to_peak(EL, t0, t1),
+            "stuck": res.stuck_fraction(t0, t1)}
 
 
 # ---------------------------------------------------------------------------------------
@@ -566,7 +583,8 @@ def validation(ctx) -> Section:
                          "yes" if sim_cycle else "no",
                          "agrees" if pc == sim_cycle else "*disagrees*"])
         if pc and sim_cycle:
-            add(f"limit cycle p-p cross-elevation ({tag})", _pp(lc, XEL), off["pp_xel"])
+            add(f"limit cycle p-p cross-elevation ({tag})", _pp(lc, XEL),
+                _cycle_stats(ctx.run_off, ctx)["pp_xel"])
             add(f"limit cycle period ({tag})", lc.period, sim_period, "s", 1.0)
     for p, key, label in ((d.predicted_cross_elevation_error, "max_xel",
                            "max cross-elevation, chosen dither"),

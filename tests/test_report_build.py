@@ -82,6 +82,17 @@ def test_every_figure_is_present(quick):
     assert forms >= N_FIGURES
 
 
+def test_unchanged_rebuild_reads_simulations_from_the_cache(tmp_path):
+    opts = Options(out=tmp_path, quick=True)
+    first = rb.Context(opts, progress=lambda s: None)
+    a = first.run_off
+    assert first.cache.misses == 1 and first.cache.hits == 0
+    second = rb.Context(opts, progress=lambda s: None)
+    b = second.run_off
+    assert second.cache.hits == 1 and second.cache.misses == 0
+    assert (a.t == b.t).all() and (a["cross_elevation_error"] == b["cross_elevation_error"]).all()
+
+
 def test_no_temporary_files_are_left(quick):
     result, _ = quick
     leftovers = [p.name for p in result.path.parent.iterdir()
