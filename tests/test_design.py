@@ -57,6 +57,14 @@ def test_gbt_design_meets_every_constraint(model, design):
     # the wheel amplitude of the design and of averaged_system are the same calculation
     assert design.averaged.wheel_amplitude == pytest.approx(design.wheel_amplitude, rel=1e-6)
     assert "breakaway" in design.table()
+    # the prediction is the maximum over a period of the synthesised error plus the
+    # decayed start-up error: bounded by the sum of its parts (triangle inequality) and
+    # by the fundamental's amplitude below (the harmonics are orthogonal to it)
+    parts = (design.dither_leakage + design.harmonic_leakage + design.residual
+             + design.transient)
+    assert design.predicted_cross_elevation_error <= parts * (1 + 1e-12)
+    assert design.predicted_cross_elevation_error >= design.transient + 0.99 * (
+        design.dither_leakage - design.harmonic_leakage - design.residual)
 
 
 def test_design_is_the_minimum_of_its_own_prediction(model, design):

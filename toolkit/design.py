@@ -104,11 +104,11 @@ class DitherDesign:
         Predicted maximum absolute errors in steady tracking, rad.
     wheel_amplitude : float or None
         Dither amplitude of the wheel rate (fundamental), rad/s.
-    dither_leakage, harmonic_leakage, residual : float or None
+    dither_leakage, harmonic_leakage, residual, transient : float or None
         Parts of the cross-elevation prediction, rad: the amplitude of the dither's own
         response (fundamental through the loop with the friction's fundamental), the
-        maximum of the friction harmonics' response, and the steady offset of the
-        averaged system.
+        maximum of the friction harmonics' response, the steady offset of the averaged
+        system, and what is left of the start-up error after ``transient_time``.
     constraints : tuple of Constraint
     waveforms : tuple of WaveformVerdict
         The comparison made when ``choose_waveform=True``, else empty.
@@ -131,6 +131,7 @@ class DitherDesign:
     dither_leakage: float | None
     harmonic_leakage: float | None
     residual: float | None
+    transient: float | None = None
     constraints: tuple = ()
     waveforms: tuple = ()
     averaged: object = field(default=None, repr=False)
@@ -699,9 +700,9 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
         s1 = np.where(g1["feasible"], g1["cross_elevation_error"], np.inf)
         if np.isfinite(s1.min()):
             d0 = float(fine[_pick(s1, fine)[1]])
-        pred, freqs_sel, row = p1, np.array([f0]), 0
+        pred, row = p1, 0
     else:
-        freqs_sel, row = freqs, i_f
+        row = i_f
     one = _evaluate(pred, np.array([d0]), ctx)
     cons = _constraints(pred, one, row, 0, ctx, waveform)
     from types import SimpleNamespace
@@ -714,14 +715,14 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
     binding = [c.name for c in cons if c.satisfied and _tight(c)]
     reason = (f"minimum predicted cross-elevation error over {freqs.size} frequencies x "
               f"{amps.size} amplitudes; binding: {', '.join(binding) or 'none'}")
-    del freqs_sel
     return DitherDesign(
         feasible=True, reason=reason, amplitude=d0, frequency=f0, waveform=waveform,
         rate=ctx["rate"], predicted_cross_elevation_error=xel, predicted_elevation_error=el,
         wheel_amplitude=float(one["a"][row, 0]),
         dither_leakage=float(one["dither_leakage"][row, 0]),
         harmonic_leakage=float(one["harmonic_leakage"][row, 0]),
-        residual=float(one["residual"][row, 0]), constraints=tuple(cons), averaged=av,
+        residual=float(one["residual"][row, 0]),
+        transient=float(one["transient"][row, 0]), constraints=tuple(cons), averaged=av,
         settings=_settings(ctx))
 
 
