@@ -44,6 +44,7 @@ from toolkit._orbit import HybridLoop, Loop, invariant_directions, sample_segmen
 __all__ = ["LimitCycle", "Orbit", "CriticalRate", "predict_limit_cycle", "critical_rate"]
 
 _ZERO_TOL = 1e-9  # relative size below which an eigenvalue of A counts as zero
+_KMAX = 12  # longest cycle searched, in zero-velocity events per period
 
 
 # ----------------------------------------------------------------------------- results
@@ -122,7 +123,7 @@ class LimitCycle:
     motion : str
         ``"exact"``: what the hybrid flow does from ``x0``: ``"cycle"`` (a stable
         periodic orbit), ``"irregular"`` (it keeps sticking and slipping but no stable
-        orbit of at most 6 events was found: an unstable orbit, a long period or
+        orbit of at most 12 events was found: an unstable orbit, a long period or
         chaos), ``"sliding"`` (a slip never returns to zero) or ``"stuck"``.
     """
 
@@ -318,7 +319,7 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     x, _ = hyb.start(x)
     if isinstance(x, str):
         return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start"), motion=x, **base)
-    zs, kmax = [U.T @ x], 6
+    zs, kmax = [U.T @ x], _KMAX
     k_found = None
     for _j in range(max_events):
         x, _ = hyb.advance(x)
@@ -449,8 +450,7 @@ def _sample_orbit(hyb, segs, samples):
     U_in[:, loop.i_f] = T
     Y = X @ loop.C.T + U_in @ loop.D.T
     Y[stuck, loop.i_v] = 0.0  # held at zero (removes rounding of the constrained flow)
-    shift = loop.N0 @ (loop.N0.T @ (segs[-1].x0 - segs[0].x0)) if loop.N0.size else 0.0
-    # total invariant-direction shift over the period: rerun the last segment's end
+    # total shift along the invariant directions over the period (ramping outputs)
     x_end = sample_segment(hyb.flow_of(segs[-1]), segs[-1].x0, segs[-1].duration, 2)[1][-1]
     if loop.N0.size:
         shift = loop.N0 @ (loop.N0.T @ (x_end - segs[0].x0))
