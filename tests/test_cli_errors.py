@@ -80,6 +80,8 @@ CASES = {
                                     "--mu-range", "0.002,0.0012"], ["--mu-range"]),
     "monte carlo with a grid axis": (["sweep", "--monte-carlo", "4", "--amplitude",
                                       "0.18deg/s", "--rate", "0.3mdeg/s"], ["--rate"]),
+    "sweep scheduler address without port": (["sweep", "--rate", "0.3mdeg/s", "--scheduler",
+                                              "nonsense"], ["--scheduler"]),
     "sweep output not csv": (["sweep", "--rate", "0.3mdeg/s", "--out", "{tmp}/t.npz"],
                              ["--out"]),
     "option without its value": (["simulate", "--rate"], ["--rate"]),

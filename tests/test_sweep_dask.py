@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import pytest
 
+from toolkit import cli
 from toolkit import sweep as sw
+from toolkit.sweep import Table
 from toolkit.telescope import gbt
 from toolkit.units import DEG, MDEG
 
@@ -26,8 +28,16 @@ def test_dask_local_cluster_equals_local_pool(tmp_path):
             distributed.Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2
         on_dask = sw.sweep(model, GRID, executor=client, progress=False, **RUN)
+        # the command line on the same cluster, through its scheduler address
+        out_csv = tmp_path / "dask.csv"
+        status = cli.main(["sweep", "--amplitude", "0,0.18deg/s", "--rate", "0.1,0.3mdeg/s",
+                           "--mu", "0.0012,0.002", "--a", "1.2,1.3", "--duration", "6s",
+                           "--window", "4s", "6s", "--scheduler", cluster.scheduler_address,
+                           "--no-progress", "--out", str(out_csv)])
+        assert status == 0
         # the work ran in the cluster's worker processes, not here
         pids = client.run(lambda: __import__("os").getpid())
         assert len(set(pids.values())) == 2
     assert len(on_dask) == 16
     assert on_dask.rows == local.rows  # bitwise equal floats
+    assert Table.from_csv(out_csv).rows == local.rows

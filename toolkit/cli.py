@@ -537,11 +537,11 @@ def _cmd_sweep(args) -> int:
     from toolkit import sweep as sw
 
     grid = _sweep_grid(args)
-    model = _load_model(args)
     executor = None
     if args.scheduler is not None:
         executor = _dask_client(args.scheduler)
     try:
+        model = _load_model(args)
         if grid is None:
             return _monte_carlo(args, model, executor)
         table = sw.sweep(model, grid, executor=executor, cache_dir=args.cache,
@@ -622,13 +622,13 @@ def _dask_client(address: str):
     try:
         from dask.distributed import Client
     except ImportError:
-        raise UsageError("--scheduler: dask.distributed is not installed "
+        raise UsageError("dither sweep: error: --scheduler: dask.distributed is not installed "
                          "(pip install 'dither-toolkit[dask]')") from None
     try:
         return Client(address, timeout=10)
     except (OSError, TimeoutError, ValueError) as exc:
-        raise UsageError(f"--scheduler: cannot connect to {address!r}: {_one_line(exc)}") \
-            from None
+        raise UsageError(f"dither sweep: error: --scheduler: cannot connect to {address!r}: "
+                         f"{_one_line(exc)}") from None
 
 
 # ---------------------------------------------------------------------------------------
