@@ -679,7 +679,6 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
     bound = _bound(bound)
     if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
         raise ValueError(f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
-    prepared = []
     for c, case in enumerate(cases):
         if not isinstance(case, Mapping):
             raise ValueError(f"cases[{c}] must be a dict, got {type(case).__name__}")
@@ -687,16 +686,30 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
         if unknown:
             raise ValueError(f"cases[{c}] has unknown keys {sorted(unknown)!r}; allowed: "
                              f"{list(_CASE_KEYS)!r}")
-        law_obj = case.get("friction", friction)
-        if law_obj is None:
+        if case.get("friction", friction) is None:
             raise ValueError(f"cases[{c}] has no 'friction' and no default friction= was given")
+
+    def prepare(c):
+        case = cases[c]
+        law_obj = case.get("friction", friction)
         try:
             law = _law_array(law_obj, breakaway)
             U = input_samples(dplant, case.get("inputs"), n)
             x = _initial_state(dplant, case.get("x0", x0))
         except (ValueError, TypeError) as exc:
-            raise type(exc)(f"cases[{c}]: {exc}") from None
-        prepared.append((law_obj, law, U, x))
+            return type(exc)(f"cases[{c}]: {exc}")
+        return (law_obj, law, U, x)
+
+    # Input sampling (numpy, which releases the GIL in its loops) runs on the workers
+    # too; every case is checked before any of them is simulated.
+    if workers > 1 and len(cases) > 1:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            prepared = list(pool.map(prepare, range(len(cases))))
+    else:
+        prepared = [prepare(c) for c in range(len(cases))]
+    for item in prepared:
+        if isinstance(item, Exception):
+            raise item
     if summary is None:
         lo = hi = 0
         store = 2 if states else 1
