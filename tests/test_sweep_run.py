@@ -223,3 +223,10 @@ def test_robustness_needs_a_dither(model):
         sw.robustness(model, 0.18 * DEG, n=2)
     with pytest.raises(ValueError, match="amplitude"):
         sw.robustness(model, Dither(0.0, 30.0), n=2)
+
+
+def test_one_worker_runs_here_and_matches_the_pool(model, tmp_path):
+    pool = sw.sweep(model, GRID, workers=2, progress=False, **RUN)
+    here = sw.sweep(model, GRID, workers=1, progress=False, cache_dir=tmp_path, **RUN)
+    assert here.rows == pool.rows
+    assert len(os.listdir(tmp_path)) == 8

@@ -34,7 +34,7 @@ import os
 import tempfile
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -490,9 +490,24 @@ def _unparcel(parcel):
 # the sweep
 # ---------------------------------------------------------------------------------------
 
+class _InlineExecutor(Executor):
+    """Runs the cases in this process (one worker: no pool to start); the sweep calls
+    its chunks one after the other and never submits to it."""
+
+    _max_workers = 1
+
+    def submit(self, fn, /, *args, **kwargs):
+        fut = Future()
+        fut.set_result(fn(*args, **kwargs))
+        return fut
+
+
 def _resolve_executor(executor, workers: int):
-    """(executor, owned): a ClientExecutor for a dask Client, a new pool for None."""
+    """(executor, owned): a ClientExecutor for a dask Client, a new pool for None (or
+    this process itself for one worker)."""
     if executor is None:
+        if workers == 1:
+            return _InlineExecutor(), True
         return ProcessPoolExecutor(max_workers=workers), True
     if isinstance(executor, Executor):
         return executor, False
@@ -537,7 +552,8 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     ramp : float
         Ramp-in of the dither, s (0 = switched on at t = 0 as in the paper).
     workers : int
-        Size of the default process pool (ignored when ``executor`` is given).
+        Size of the default process pool (ignored when ``executor`` is given); 1 runs
+        the cases in this process.
     chunksize : int, optional
         Cases per task; default so that each worker gets about 4 tasks.
 
@@ -615,20 +631,26 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
         # delay: the bar appears only once the sweep has run for a second
         bar = tqdm(total=len(todo), unit="case", desc="sweep", leave=False,
                    delay=1.0 if progress is None else 0.0)
+    def finished(chunk, results):
+        for i, st in zip(chunk, results, strict=True):
+            stats[i] = st
+            if cache is not None:
+                record = {"case": cases[i], "stats": st, "written": time.time()}
+                atomic_write(cache / f"{keys[i]}.json", json.dumps(record))
+        if bar is not None:
+            bar.update(len(chunk))
+
     futures = {}
     try:
+        if isinstance(pool, _InlineExecutor):  # one chunk after the other, cached as it ends
+            for chunk in chunks:
+                finished(chunk, _run_chunk(parcel, [cases[i] for i in chunk]))
+            return
         for chunk in chunks:
             fut = pool.submit(_run_chunk, parcel, [cases[i] for i in chunk])
             futures[fut] = chunk
         for fut in as_completed(futures):
-            chunk = futures[fut]
-            for i, st in zip(chunk, fut.result(), strict=True):
-                stats[i] = st
-                if cache is not None:
-                    record = {"case": cases[i], "stats": st, "written": time.time()}
-                    atomic_write(cache / f"{keys[i]}.json", json.dumps(record))
-            if bar is not None:
-                bar.update(len(chunk))
+            finished(futures[fut], fut.result())
     except BaseException:
         for fut in futures:
             fut.cancel()
