@@ -224,6 +224,8 @@ def test_result_api_windows_plot_and_timeresponse():
         r.peak_to_peak("position", 5.0, 6.0)
     with pytest.raises(ValueError, match="no signal named 'nope'"):
         r.max_abs("nope")
+    with pytest.raises(ValueError, match="no signal named 'nope'"):
+        r.plot(["velocity", "nope"])
 
 
 def test_input_forms_agree():

@@ -461,6 +461,8 @@ class SimulationResult:
         from matplotlib.figure import Figure
 
         names = list(self.outputs) + ["friction"] if names is None else list(names)
+        for nm in names:
+            self._sig(nm, None, None)  # ValueError naming an unknown signal
         scale = dict(scale or {})
         fig = Figure(figsize=(7.0, 1.6 * len(names) + 0.8), layout="constrained")
         axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
