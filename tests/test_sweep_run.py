@@ -230,3 +230,15 @@ def test_one_worker_runs_here_and_matches_the_pool(model, tmp_path):
     here = sw.sweep(model, GRID, workers=1, progress=False, cache_dir=tmp_path, **RUN)
     assert here.rows == pool.rows
     assert len(os.listdir(tmp_path)) == 8
+
+
+def test_robustness_plot_draws_every_case(model):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r = sw.robustness(model, Dither(0.18 * DEG, 30.0), executor=CountingExecutor(), **MC)
+    artists = r.plot()
+    assert sum(len(a.get_offsets()) for a in artists) == len(r.table)
+    plt.close("all")
