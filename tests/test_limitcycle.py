@@ -15,6 +15,8 @@ import control as ct
 import numpy as np
 import pytest
 import scipy.linalg as la
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 from toolkit.karnopp import Karnopp
@@ -267,3 +269,29 @@ def test_df_bad_omega():
     with pytest.raises(ValueError, match="omega"):
         predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4},
                             method="df", omega=[1.0, -2.0, 3.0])
+
+
+@settings(max_examples=12, deadline=None, derandomize=True)
+@given(kp=st.floats(2.0, 8.0), kd=st.floats(1.5, 4.0), ki_ratio=st.floats(0.1, 0.6),
+       a=st.floats(1.1, 2.0))
+def test_exact_orbit_invariants_on_random_pid_loops(kp, kd, ki_ratio, a):
+    """On any PID-positioned mass with stiction: a cycle found closes on itself, the
+    friction never exceeds Ts, a stuck state has zero velocity, and the friction
+    dissipates over the cycle (its work is negative)."""
+    ki = ki_ratio * kp * kd  # Routh: ki < kp kd keeps the linear loop stable
+    P = pid_mass(kp=kp, kd=kd, ki=ki)
+    law = Karnopp(1.0, a, 1e-6)
+    lc = predict_limit_cycle(P, law, {"setpoint": 1.0})
+    assume(lc.exists)
+    o = lc.orbit
+    assert lc.stable and np.all(np.abs(lc.multipliers) < 1)
+    # closes: the state at the end of the period equals the start (to the shooting
+    # tolerance, 1e-9 of the state scale, and the sampling's exact propagation)
+    scale = np.abs(o.states).max()
+    assert np.abs(o.states[-1] - o.states[0]).max() <= 1e-7 * scale
+    assert np.abs(o.friction).max() <= a * (1 + 1e-12)
+    assert np.all(o["velocity"][o.stuck] == 0.0)
+    v = o["velocity"]
+    work = np.sum(0.5 * (o.friction[1:] * v[1:] + o.friction[:-1] * v[:-1]) * np.diff(o.t))
+    assert work < 0
+    assert 0 < lc.stuck_fraction < 1

@@ -316,16 +316,17 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     base = dict(method="exact", sliding_velocity=v_sl, sliding_stable=sl_stable)
     U, xc = _reduced_basis(loop)
     x = np.zeros(loop.n) if x0 is None else x0
-    x, _ = hyb.start(x)
+    x, segs = hyb.start(x)
     if isinstance(x, str):
-        return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start"), motion=x, **base)
+        motion, why = _why(x, v_sl, hyb, "the start x0", segs)
+        return LimitCycle(False, reason=why, motion=motion, **base)
     zs, kmax = [U.T @ x], _KMAX
     k_found = None
     for _j in range(max_events):
-        x, _ = hyb.advance(x)
+        x, segs = hyb.advance(x)
         if isinstance(x, str):
-            return LimitCycle(False, reason=_why(x, v_sl, hyb, "the start x0"), motion=x,
-                              **base)
+            motion, why = _why(x, v_sl, hyb, "the start x0", segs)
+            return LimitCycle(False, reason=why, motion=motion, **base)
         zs.append(U.T @ x)
         if len(zs) > 2 * kmax + 2:
             recent = np.array(zs[-(2 * kmax + 2):])
@@ -411,10 +412,15 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         segs += sg
     orbit, ptp, drift, period, stuck_t = _sample_orbit(hyb, segs, samples)
     v = orbit.outputs["velocity"]
-    reason = "stable stick-slip cycle" if stable else "orbit unstable (it does not attract)"
-    if stuck_t == 0.0:
-        reason = ("stable cycle without sticking (relay-like reversals)" if stable
-                  else "cycle without sticking, unstable")
+    rho = float(np.abs(mult).max(initial=0.0))
+    if stable:
+        reason = ("stable stick-slip cycle" if stuck_t > 0.0 else
+                  "stable cycle without sticking (relay-like reversals)")
+        reason += f" (largest multiplier {rho:.3g})"
+    else:
+        reason = (f"orbit unstable (it does not attract): the {k_found}-event cycle has a "
+                  f"multiplier of modulus {rho:.3g} > 1, and the motion from x0 keeps "
+                  f"sticking and slipping without settling to it")
     return LimitCycle(
         exists=bool(stable), motion="cycle" if stable else "irregular",
         period=period, frequency=2 * math.pi / period,
@@ -423,13 +429,27 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         multipliers=mult, events_per_period=k_found, drift=drift, **base)
 
 
-def _why(status, v_sl, hyb, start):
+def _why(status, v_sl, hyb, start, segs):
+    """(motion, reason) for a run that left the stick-slip regime."""
     if status == "sliding":
-        return (f"no limit cycle: steady sliding attracts from {start} (a slip phase did "
-                f"not return to zero velocity within {hyb.tmax:.4g} s; steady sliding "
-                f"velocity {v_sl:.6g})")
-    return (f"no limit cycle: the axis sticks for good from {start} (the applied torque "
-            f"stays below Ts for {hyb.tmax:.4g} s)")
+        loop, s = hyb.loop, segs[-1].sign
+        x_eq, dx = loop.steady_ramp(loop.g - s * hyb.Tc * loop.b)
+        v_eq = loop.velocity(x_eq)
+        v_scale = max(abs(loop.velocity(sg.x0)) for sg in segs) + abs(v_sl if v_sl == v_sl
+                                                                        else 0.0)
+        if abs(v_eq) <= 1e-9 * max(v_scale, 1e-300) and not np.any(dx):
+            td = loop.applied(x_eq)
+            sticks = abs(td) <= hyb.Ts
+            return ("stuck" if sticks else "sliding"), (
+                f"no limit cycle: from {start} the slip approaches zero velocity without "
+                f"reaching it (its equilibrium has v = 0 and applied torque {td:.6g}"
+                + (" <= Ts: the axis comes to rest there)" if sticks else ")"))
+        return "sliding", (
+            f"no limit cycle: steady sliding attracts from {start} (a slip phase did not "
+            f"return to zero velocity within {hyb.tmax:.4g} s; steady sliding velocity "
+            f"{v_sl:.6g})")
+    return "stuck", (f"no limit cycle: the axis sticks for good from {start} (the applied "
+                     f"torque stays below Ts for {hyb.tmax:.4g} s)")
 
 
 def _sample_orbit(hyb, segs, samples):
