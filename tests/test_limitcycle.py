@@ -295,3 +295,18 @@ def test_exact_orbit_invariants_on_random_pid_loops(kp, kd, ki_ratio, a):
     work = np.sum(0.5 * (o.friction[1:] * v[1:] + o.friction[:-1] * v[:-1]) * np.diff(o.t))
     assert work < 0
     assert 0 < lc.stuck_fraction < 1
+
+
+def test_verdicts_without_cycle():
+    # a weakly integrating PID loop: the slip creeps into the set-point, v -> 0 without
+    # crossing, where the applied torque (Tc, held by the integrator) is below Ts
+    lc = predict_limit_cycle(pid_mass(kp=2.0, kd=1.5, ki=0.3), Karnopp(1.0, 1.1, 1e-6),
+                             {"setpoint": 1.0})
+    assert not lc.exists and lc.motion == "stuck" and "comes to rest" in lc.reason
+    # a fast-tracking axis: steady sliding attracts, and is locally stable
+    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 2e-3})
+    assert not lc.exists and lc.motion == "sliding" and lc.sliding_stable
+    assert np.isnan(lc.period) and lc.peak_to_peak == {}
+    # a bracket without the boundary is a verdict, not a number
+    cr = critical_rate(two_mass(), Karnopp(1.0, 1.3, 1e-6), bracket=(2e-3, 3e-3))
+    assert np.isnan(cr.rate) and "undecided" in cr.reason
