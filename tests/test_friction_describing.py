@@ -279,3 +279,81 @@ def test_dithered_df_equals_two_phase_average_of_the_raw_relay(wave):
         brute = 4 / (np.pi * A) * total
         closed = friction.dithered_describing_function(A, TC, D0, wave)
         assert closed == pytest.approx(brute, rel=1e-12, abs=1e-14), (wave, A)
+
+
+def _quad_bias(A, B, wave):
+    """N_A, N_B of the dithered law under B + A sin by adaptive quadrature (scipy quad)."""
+    law = friction.DitheredFriction(TC, D0, wave)
+    pts = [np.pi / 2]
+    for level in ((-6, -3, 0, 3, 6) if wave == "gaussian" else (-1, 1)):
+        s = (level * D0 - B) / A
+        if abs(s) < 1:
+            pts += [math.asin(s), math.pi - math.asin(s)]
+    edges = [-np.pi / 2, *sorted(pts), 1.5 * np.pi]
+    na = nb = 0.0
+    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+        kw = dict(epsabs=1e-13, epsrel=1e-13, limit=200)
+        na += integrate.quad(lambda t: float(law(B + A * np.sin(t))) * np.sin(t), lo, hi,
+                             **kw)[0]
+        nb += integrate.quad(lambda t: float(law(B + A * np.sin(t))), lo, hi, **kw)[0]
+    return na / (np.pi * A), nb / (2 * np.pi * B)
+
+
+@pytest.mark.parametrize("wave", friction.WAVEFORMS)
+def test_dithered_bias_df_equals_adaptive_quadrature(wave):
+    cases = [(0.3, 0.1), (0.8, -0.35), (2.0, 1.0), (0.2, 0.9), (1.0, 0.5), (50.0, 0.3)]
+    A = np.array([c[0] for c in cases])
+    B = np.array([c[1] for c in cases])
+    n_a, n_b = friction.dithered_bias_describing_function(A, B, TC, D0, wave)
+    for k, (a, b) in enumerate(cases):
+        qa, qb = _quad_bias(a, b, wave)
+        # two independent quadratures of the same integral (measured agreement ~1e-14)
+        assert n_a[k] == pytest.approx(qa, rel=1e-11, abs=1e-12 * TC), (wave, a, b)
+        assert n_b[k] == pytest.approx(qb, rel=1e-11), (wave, a, b)
+
+
+@pytest.mark.parametrize("wave", friction.WAVEFORMS)
+def test_dithered_bias_df_limits(wave):
+    A = np.array([0.2, 0.37, 0.9, 3.0])
+    n_a, n_b = friction.dithered_bias_describing_function(A, 0.0, TC, D0, wave)
+    # B = 0: N_A is the closed-form dithered DF, N_B the closed-form zero-bias gain
+    np.testing.assert_allclose(n_a, friction.dithered_describing_function(A, TC, D0, wave),
+                               rtol=1e-12, atol=1e-14)
+    # ... which is the B -> 0 limit of the quadrature (N_B is even in B: O(B^2) error,
+    # plus cancellation ~ eps Tc/B; both < 1e-8 at B = 1e-5 d0, A away from d0)
+    _, n_b_small = friction.dithered_bias_describing_function(A, 1e-5 * D0, TC, D0, wave)
+    np.testing.assert_allclose(n_b_small, n_b, rtol=1e-7, atol=1e-12)
+    # d0 -> 0: the relay's bias-plus-sinusoid DF
+    c_a, c_b = friction.bias_describing_function(A, 0.3, TC)
+    t_a, t_b = friction.dithered_bias_describing_function(A, 0.3, TC, 1e-9, wave)
+    np.testing.assert_allclose(t_a, c_a, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(t_b, c_b, rtol=1e-8)
+    if wave != "gaussian":
+        # the law saturated over the whole cycle (|B| > A + d0): N_A = 0, N_B = Tc/|B|
+        s_a, s_b = friction.dithered_bias_describing_function(0.2, -0.9, TC, D0, wave)
+        assert abs(s_a) < 1e-14 * TC and s_b == pytest.approx(TC / 0.9, rel=1e-14)
+
+
+def test_zero_bias_gain_closed_forms():
+    gen = friction.gen
+    A = np.array([1e-9, 0.2, 0.9])
+    # A -> 0: the eq. 13 slope; d0 -> 0: the relay's 2 Tc/(pi A)
+    for wave in friction.WAVEFORMS:
+        fn = getattr(gen, f"zero_bias_gain_{wave}")
+        assert fn(1e-9, TC, D0) == pytest.approx(-friction.linear_gain(TC, D0, wave),
+                                                 rel=1e-12, abs=1e-300)
+        np.testing.assert_allclose(fn(A[1:], TC, 1e-9), 2 * TC / (np.pi * A[1:]), rtol=1e-8)
+    # the sine's and the square's mean slope diverge at A = d0
+    assert gen.zero_bias_gain_sine(D0, TC, D0) == np.inf
+    assert gen.zero_bias_gain_square(D0, TC, D0) == np.inf
+
+
+def test_dithered_bias_df_rejects_bad_input():
+    with pytest.raises(ValueError, match="A must be > 0"):
+        friction.dithered_bias_describing_function(0.0, 0.1, TC, D0)
+    with pytest.raises(ValueError, match="B must be finite"):
+        friction.dithered_bias_describing_function(1.0, np.nan, TC, D0)
+    with pytest.raises(ValueError, match="waveform"):
+        friction.dithered_bias_describing_function(1.0, 0.1, TC, D0, "saw")
+    assert friction.dithered_bias_describing_function(np.ones((2, 1)), np.zeros(3), TC,
+                                                      D0)[0].shape == (2, 3)

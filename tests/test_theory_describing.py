@@ -79,3 +79,19 @@ def test_peaks_of_the_dithered_dfs():
     assert sp.simplify(df.describing_function_peak("square")[1] - 2 * Tc / (sp.pi * d0)) == 0
     assert df.describing_function_peak("triangle") == (0, Tc / d0)
     assert df.gaussian_df_decreases() == 0
+
+
+def test_zero_bias_gains():
+    relay_bias = 2 * Tc / (sp.pi * A)
+    from theory.linearisation import linear_gain
+
+    for wf in df.WAVEFORMS:
+        n = df.zero_bias_gain(wf)
+        small = n.args[0][0] if isinstance(n, sp.Piecewise) else n
+        assert sp.simplify(sp.limit(small, A, 0, "+") + linear_gain(wf)) == 0, wf
+        if wf != "gaussian":
+            assert sp.simplify(sp.limit(n.args[-1][0], d0, 0, "+") - relay_bias) == 0, wf
+    assert sp.simplify(df.zero_bias_gain("square").args[-1][0].subs(A, 2 * d0)
+                       - 2 * Tc / (sp.sqrt(3) * sp.pi * d0)) == 0
+    tri = df.zero_bias_gain("triangle").args[-1][0].subs(A, 2 * d0)
+    assert sp.simplify(tri - Tc / (3 * d0)) == 0  # (2/pi) asin(1/2) = 1/3

@@ -293,6 +293,82 @@ def gaussian_df_decreases() -> sp.Expr:
     return sp.simplify(deriv + sp.exp(-z) * sp.besseli(1, z) / z)
 
 
+def _law_slope(waveform):
+    """``F_hat'(u)`` inside the band, from the derived smooth image (``F_hat = -T_hat``)."""
+    from theory.smooth_image import inner_branch
+    from theory.symbols import v
+
+    return sp.diff(-inner_branch(waveform), v), v
+
+
+@lru_cache
+def _mean_slope_steps():
+    """Sine dither: ``(2/pi) int_0^{pi/2} F_hat'(A sin theta) d theta`` in K, with checks."""
+    slope, v = _law_slope("sine")
+    integrand = slope.subs(v, a * d0 * sp.sin(theta))  # A = a d0
+    recog_in = sp.simplify(integrand - 2 * Tc / (sp.pi * d0) * _k(a**2))
+    inner = 2 / sp.pi * 2 * Tc / (sp.pi * d0) * sp.elliptic_k(a**2)
+    # A > d0: the slope is zero beyond theta1 = asin(1/a); sin(theta) = sin(phi)/a
+    th_of_phi = sp.asin(sp.sin(phi) / a)
+    moved = integrand.subs(theta, th_of_phi) * sp.diff(th_of_phi, phi)
+    moved = moved.subs(sp.sqrt(1 - sp.sin(phi) ** 2), sp.cos(phi))  # phi in [0, pi/2]
+    recog_out = sp.simplify(moved - 2 * Tc / (sp.pi * d0 * a) / _e(1 / a**2, phi))
+    outer = 2 / sp.pi * 2 * Tc / (sp.pi * d0 * a) * sp.elliptic_k(1 / a**2)
+    residuals = {"inner slope integrand is K(a^2)'s": recog_in,
+                 "outer slope integrand is K(1/a^2)'s": recog_out}
+    return (sp.simplify(inner.subs(a, A / d0)), sp.simplify(outer.subs(a, A / d0)), residuals)
+
+
+@lru_cache
+def _gaussian_mean_slope_steps():
+    slope, v = _law_slope("gaussian")
+    integrand = slope.subs(v, A * sp.sin(theta))
+    z = A**2 / (4 * d0**2)
+    # half-angle: e^{-A^2 sin^2/(2 d0^2)} = e^{-z} e^{z cos 2 theta}; DLMF 10.32.3 then gives
+    # (2/pi) int_0^{pi/2} e^{z cos 2theta} d theta = I0(z)
+    half = sp.sqrt(2 / sp.pi) * Tc / d0 * sp.exp(-z) * sp.exp(z * sp.cos(2 * theta))
+    recog = sp.simplify((integrand - half).subs(sp.cos(2 * theta), 1 - 2 * sp.sin(theta) ** 2))
+    return sp.sqrt(2 / sp.pi) * Tc / d0 * besseli_scaled(0, z), {"half-angle form": recog}
+
+
+@lru_cache
+def zero_bias_gain(waveform: str = "sine") -> sp.Expr:
+    """Bias gain ``N_B(A, B -> 0)`` of the dithered law: its mean slope under the sinusoid.
+
+    ``N_B(A, 0) = (1/(2 pi)) int_0^{2 pi} F_hat'(A sin theta) d theta``, N m per rad/s:
+
+    - sine: ``(4 Tc/(pi^2 d0)) K(A^2/d0^2)`` for ``A < d0``,
+      ``(4 Tc/(pi^2 A)) K(d0^2/A^2)`` for ``A >= d0`` (infinite at ``A = d0``);
+    - triangle: ``Tc/d0`` for ``A <= d0``, ``(2 Tc/(pi d0)) asin(d0/A)`` beyond;
+    - square: ``0`` for ``A < d0``, ``2 Tc/(pi sqrt(A^2 - d0^2))`` for ``A >= d0`` (the
+      derivative in ``B`` of the mean, as the law has jumps);
+    - gaussian: ``sqrt(2/pi) (Tc/d0) e^-z I0(z)``, ``z = A^2/(4 d0^2)``.
+
+    ``A -> 0`` gives the eq. 13 slope; ``d0 -> 0`` gives the relay's ``2 Tc/(pi A)``.
+    """
+    if waveform == "sine":
+        inner, outer, _ = _mean_slope_steps()
+        return sp.Piecewise((inner, A < d0), (outer, True))
+    if waveform == "triangle":
+        slope, _v = _law_slope("triangle")
+        inner = 2 / sp.pi * sp.integrate(slope, (theta, 0, sp.pi / 2))
+        outer = 2 / sp.pi * sp.integrate(slope, (theta, 0, sp.asin(d0 / A)))
+        return sp.Piecewise((sp.simplify(inner), A <= d0), (sp.simplify(outer), True))
+    if waveform == "square":
+        # mean of F_hat(B + A sin) for small |B| and A > d0 is
+        # (Tc/(2 pi)) (|{u > d0}| - |{u < -d0}|), with |{sin > s}| = pi - 2 asin(s)
+        s_ = sp.Symbol("s", real=True)
+        length = sp.integrate(1, (theta, sp.asin(s_), sp.pi - sp.asin(s_)))
+        mean = Tc / (2 * sp.pi) * (length.subs(s_, (d0 - B) / A)
+                                   - length.subs(s_, (d0 + B) / A))
+        outer = sp.simplify(sp.diff(mean, B).subs(B, 0))
+        return sp.Piecewise((sp.Integer(0), A < d0), (outer, True))
+    if waveform == "gaussian":
+        return _gaussian_mean_slope_steps()[0]
+    raise ValueError(f"waveform must be one of {', '.join(map(repr, WAVEFORMS))}, "
+                     f"got {waveform!r}")
+
+
 def sine_textbook_form() -> sp.Expr:
     """The ``A < d0`` branch in textbook form ``(8 Tc d0/(pi^2 A^2))(E - (1-m)K)``.
 
@@ -307,6 +383,9 @@ def derivation_checks() -> dict[str, sp.Expr]:
     """Residuals of every derivation step (each must simplify to 0)."""
     out = {f"sine: {k}": v for k, v in _sine_steps()[2].items()}
     out.update({f"gaussian: {k}": v for k, v in _gaussian_steps()[1].items()})
+    out.update({f"sine N_B(A, 0): {k}": v for k, v in _mean_slope_steps()[2].items()})
+    out.update({f"gaussian N_B(A, 0): {k}": v
+                for k, v in _gaussian_mean_slope_steps()[1].items()})
     inner = dithered_describing_function("sine").args[0][0]
     out["sine: K - D form equals textbook form"] = sp.simplify(
         inner.rewrite(sp.elliptic_k) - sine_textbook_form())
@@ -351,6 +430,10 @@ def registry():
         out.append((f"describing_function_{wf}", (A, Tc, d0), dithered_describing_function(wf),
                     f"DF of the {wf}-dithered law: "
                     f"theory.describing.dithered_describing_function({wf!r})."))
+    for wf in WAVEFORMS:
+        out.append((f"zero_bias_gain_{wf}", (A, Tc, d0), zero_bias_gain(wf),
+                    f"N_B(A, B -> 0) of the {wf}-dithered law, N m s/rad: "
+                    f"theory.describing.zero_bias_gain({wf!r})."))
     for wf in WAVEFORMS:
         a_peak, n_peak = describing_function_peak(wf)
         out.append((f"describing_function_peak_amplitude_{wf}", (Tc, d0), a_peak,

@@ -125,6 +125,30 @@ def describing_function_gaussian(A, T_c, d_0):
         return numpy.sqrt(2)*T_c*(scipy.special.i0e((1/4)*A**2/d_0**2) + scipy.special.i1e((1/4)*A**2/d_0**2))/(numpy.sqrt(numpy.pi)*d_0)
 
 
+def zero_bias_gain_sine(A, T_c, d_0):
+    """N_B(A, B -> 0) of the sine-dithered law, N m s/rad: theory.describing.zero_bias_gain('sine')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.less(A, d_0),True], [4*T_c*scipy.special.ellipk(A**2/d_0**2)/(numpy.pi**2*d_0),4*T_c*scipy.special.ellipk(d_0**2/A**2)/(numpy.pi**2*A)], default=numpy.nan)
+
+
+def zero_bias_gain_triangle(A, T_c, d_0):
+    """N_B(A, B -> 0) of the triangle-dithered law, N m s/rad: theory.describing.zero_bias_gain('triangle')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.less_equal(A, d_0),True], [T_c/d_0,2*T_c*numpy.arcsin(d_0/A)/(numpy.pi*d_0)], default=numpy.nan)
+
+
+def zero_bias_gain_square(A, T_c, d_0):
+    """N_B(A, B -> 0) of the square-dithered law, N m s/rad: theory.describing.zero_bias_gain('square')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.select([numpy.less(A, d_0),True], [0,2*T_c/(numpy.pi*numpy.sqrt(A**2 - d_0**2))], default=numpy.nan)
+
+
+def zero_bias_gain_gaussian(A, T_c, d_0):
+    """N_B(A, B -> 0) of the gaussian-dithered law, N m s/rad: theory.describing.zero_bias_gain('gaussian')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.sqrt(2)*T_c*scipy.special.i0e((1/4)*A**2/d_0**2)/(numpy.sqrt(numpy.pi)*d_0)
+
+
 def describing_function_peak_amplitude_sine(T_c, d_0):
     """Amplitude of the DF's peak, rad/s: describing_function_peak('sine')[0]."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -193,6 +217,10 @@ __all__ = [
     "describing_function_triangle",
     "describing_function_square",
     "describing_function_gaussian",
+    "zero_bias_gain_sine",
+    "zero_bias_gain_triangle",
+    "zero_bias_gain_square",
+    "zero_bias_gain_gaussian",
     "describing_function_peak_amplitude_sine",
     "describing_function_peak_sine",
     "describing_function_peak_amplitude_triangle",

@@ -32,8 +32,8 @@ WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",
-           "describing_function_peak", "bias_describing_function", "CoulombFriction",
-           "DitheredFriction"]
+           "describing_function_peak", "bias_describing_function",
+           "dithered_bias_describing_function", "CoulombFriction", "DitheredFriction"]
 
 
 def _waveform(waveform) -> str:
@@ -333,6 +333,88 @@ def bias_describing_function(A, B, Tc):
     n_a = gen.bias_describing_function_amplitude(A, B, Tc)
     n_b = gen.bias_describing_function_bias(A, B, Tc)
     return _out(n_a), _out(n_b)
+
+
+_GL_S, _GL_W = np.polynomial.legendre.leggauss(48)
+_GL_S, _GL_W = 0.5 * (_GL_S + 1.0), 0.5 * _GL_W  # on (0, 1)
+#: law values u where the dithered law is not smooth (in units of d0), per waveform; the
+#: Gaussian's levels only cut its steep middle into well-resolved pieces
+_KINKS = {"sine": (-1.0, 1.0), "triangle": (-1.0, 1.0), "square": (-1.0, 1.0),
+          "gaussian": (-6.0, -3.0, 0.0, 3.0, 6.0)}
+
+
+def dithered_bias_describing_function(A, B, Tc, d0, waveform="sine"):
+    """Bias-plus-sinusoid describing function of the dithered law, by quadrature.
+
+    The input of the smooth-image law ``F_hat = -smooth_image`` is ``B + A sin(theta)``
+    (a slow limit cycle of amplitude ``A`` about the tracking rate ``B``, with a fast
+    dither of amplitude ``d0`` on top); ``N_A = (1/(pi A)) int F_hat sin``,
+    ``N_B = (1/(2 pi B)) int F_hat`` over one period.
+
+    Parameters
+    ----------
+    A : float or array_like
+        Amplitude of the slow sinusoid, rad/s, > 0.
+    B : float or array_like
+        Bias (tracking rate) at the law's input, rad/s.
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+    d0 : float
+        Dither amplitude (sigma for "gaussian"), rad/s, > 0.
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        Dither shape.
+
+    Returns
+    -------
+    N_A, N_B : float or numpy.ndarray
+        Gains, N m per rad/s, broadcast over ``A`` and ``B``.
+
+    Notes
+    -----
+    This is numerical quadrature, not a closed form: the period is cut where
+    ``B + A sin(theta)`` crosses the law's kinks (``+-d0``; for the Gaussian
+    ``0, +-3 d0, +-6 d0``) and at the turning points, and each piece gets 48
+    Gauss-Legendre nodes after the map ``theta = lo + (hi - lo)(1 - cos(pi s))/2``,
+    which removes the square-root behaviour of the sine's image at ``+-d0``. The tests
+    find it within 1e-12 of adaptive quadrature, and equal to the closed forms where
+    they exist: ``B = 0`` gives :func:`dithered_describing_function` for ``N_A`` and
+    :func:`theory.describing.zero_bias_gain` (closed form, used at ``B = 0``) for
+    ``N_B``; ``d0 -> 0`` gives :func:`bias_describing_function`.
+    """
+    A = check.finite_array("A", A, positive_=True)
+    B = check.finite_array("B", B)
+    Tc = check.positive("Tc", Tc)
+    d0 = check.positive("d0", d0)
+    wf = _waveform(waveform)
+    A, B = np.broadcast_arrays(A, B)
+    shape = A.shape
+    a, b = A.ravel(), B.ravel()
+    image = getattr(gen, f"smooth_image_{wf}")
+    n_a = np.empty(a.size)
+    n_b = np.empty(a.size)
+    chunk = 4096
+    for k in range(0, a.size, chunk):
+        aa, bb = a[k:k + chunk, None], b[k:k + chunk, None]
+        edges = [np.full(aa.shape, -np.pi / 2), np.full(aa.shape, np.pi / 2),
+                 np.full(aa.shape, 1.5 * np.pi)]
+        for level in _KINKS[wf]:
+            sn = (level * d0 - bb) / aa
+            inside = np.abs(sn) < 1.0
+            rise = np.arcsin(np.where(inside, sn, 0.0))
+            edges.append(np.where(inside, rise, 1.5 * np.pi))
+            edges.append(np.where(inside, np.pi - rise, 1.5 * np.pi))
+        e = np.sort(np.concatenate(edges, axis=1), axis=1)
+        lo, hi = e[:, :-1, None], e[:, 1:, None]
+        th = lo + (hi - lo) * 0.5 * (1.0 - np.cos(np.pi * _GL_S))
+        dth = (hi - lo) * (0.5 * np.pi) * np.sin(np.pi * _GL_S) * _GL_W
+        f = -image(bb[:, :, None] + aa[:, :, None] * np.sin(th), Tc, d0)
+        n_a[k:k + chunk] = np.sum(f * np.sin(th) * dth, axis=(1, 2)) / (np.pi * aa[:, 0])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            n_b[k:k + chunk] = np.sum(f * dth, axis=(1, 2)) / (2 * np.pi * bb[:, 0])
+    zero = b == 0
+    if np.any(zero):
+        n_b[zero] = getattr(gen, f"zero_bias_gain_{wf}")(a[zero], Tc, d0)
+    return _out(n_a.reshape(shape)), _out(n_b.reshape(shape))
 
 
 class CoulombFriction(ct.DescribingFunctionNonlinearity):
