@@ -729,21 +729,28 @@ def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None
     ``|Td| = Ts``, then slip in the direction of ``Td``. Each phase is an affine flow
     solved by the exponential of ``[[A, w], [0, 0]]``; event times are bracketed on a
     grid of the exact solution and located with Brent's method to about 1e-13 relative.
-    The return map from one zero-velocity event to the next, ``k`` times (``k`` found
-    by iterating from ``x0``), is solved for its fixed point with a Powell hybrid
-    Newton method in coordinates on the section ``v = 0`` modulo the invariant
-    directions (``A d = 0``, ``C_v d = 0``: absolute angles of a tracking axis, which
-    ramp). The multipliers are the eigenvalues of that map's Jacobian (central
-    differences); a stick phase makes one of them exactly zero (a shift of the
-    stick-onset state along the stick flow only changes when the stick began), which
-    does not affect stability. The invariant directions (multiplier 1) are excluded by
-    the coordinates.
+    The return map from one zero-velocity event to the next, ``k`` times (``k`` <= 12
+    found by iterating from ``x0`` until the events repeat), is solved for its fixed
+    point by Newton's method in orthonormal coordinates on the section ``v = 0`` modulo
+    the invariant directions (``A d = 0``, ``C_v d = 0``: absolute angles of a tracking
+    axis, which ramp; their multiplier 1 is excluded by the coordinates). The
+    Jacobian is exact: transition matrices ``e^{A_i tau_i}`` of the phases and
+    saltation matrices at the events. Its eigenvalues are the multipliers; a stick
+    phase makes one of them exactly zero (a shift of the stick-onset state along the
+    stick flow only changes when the stick began), which does not affect stability.
+
+    Near a critical rate the motion may settle to no cycle of at most 12 events (an
+    unstable or quasi-periodic cycle, chaos); the result is then ``motion ==
+    "irregular"``, ``exists`` False, with the reason.
 
     Describing function. The fundamental of ``Tc sgn(B + a sin theta)`` (bias ``B``:
     the mean velocity, fixed by the DC balance of the loop with the mean friction),
     ``1 + N_A(a, B) H(j w) = 0`` with ``H`` the transfer function from friction to
     velocity. Stiction cannot be represented by a describing function of a static law;
-    ``Tc`` is used and the result says so. Stability by the Loeb criterion.
+    ``Tc`` is used and the result says so. Stability by the Loeb criterion, applied to
+    the equivalent-gain loop ``A - N_A B_f C_v``: its pair near ``j w`` must move into
+    the left half-plane as the amplitude grows. Each output's peak-to-peak is that of
+    its fundamental, ``2 a N_A |G_y(j w)|`` (``G_y`` from friction to the output).
 
     References
     ----------
