@@ -104,8 +104,10 @@ def test_choose_waveform_compares_all_four(model):
     assert d.feasible
     assert [v.waveform for v in d.waveforms] == ["sine", "triangle", "square", "gaussian"]
     gauss = d.waveforms[3]
-    assert not gauss.feasible and "not assessed" in gauss.explanation
-    assert "Waveform:" in d.reason
+    assert gauss.feasible and "reaches 0 Hz" in gauss.explanation
+    # the held Gaussian sequence leaks its low-frequency content: far worse than a sine
+    assert gauss.predicted_cross_elevation_error > 100 * d.predicted_cross_elevation_error
+    assert d.waveform == "sine" and "Waveform:" in d.reason
     # the fundamental per unit peak is read from the Dither signals: sine 1, square 4/pi,
     # triangle 8/pi^2 (FFT of 4096 samples: exact to 1e-6)
     ratios = {v.waveform: v.fundamental_ratio for v in d.waveforms[:3]}

@@ -109,3 +109,19 @@ def test_amplitude_units_in_table(model, design):
     v = validate(design, model, amplitudes=[design.amplitude], duration=2.0,
                  window=(1.5, 2.0), ramp=1.0, dt=1e-3)
     assert f"{design.amplitude / DEG:.4g} deg/s" in v.table()
+
+
+@pytest.mark.slow
+def test_gaussian_verdict_against_simulator(model):
+    from toolkit.dither import Dither
+    d = select_dither(model, rate=RATE, choose_waveform=True)
+    g = d.waveforms[3]
+    assert g.waveform == "gaussian" and g.feasible
+    hold = g.frequency
+    for seed in (1, 2, 3):
+        res = model.track(RATE, dither=Dither(g.amplitude, hold, "gaussian", ramp=5.0,
+                                              seed=seed), dt=1e-4)
+        sim = res.max_abs("cross_elevation_error", 35.0, 40.0)
+        # the expected maximum of a Gaussian error (Rice) against one realisation of it;
+        # measured 0.70, 1.38 and 1.37 for seeds 1-3
+        assert 0.5 <= g.predicted_cross_elevation_error / sim <= 2.0

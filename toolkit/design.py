@@ -72,7 +72,12 @@ class Constraint:
 
 @dataclass(frozen=True)
 class WaveformVerdict:
-    """How one waveform fares at its own best amplitude (``choose_waveform=True``)."""
+    """How one waveform fares at its own best amplitude (``choose_waveform=True``).
+
+    ``amplitude`` in rad/s (peak; standard deviation for gaussian), ``frequency`` in Hz
+    (the hold rate for gaussian), ``predicted_cross_elevation_error`` in rad,
+    ``fundamental_ratio`` the fundamental per unit peak of a periodic waveform.
+    """
 
     waveform: str
     feasible: bool
@@ -80,6 +85,7 @@ class WaveformVerdict:
     predicted_cross_elevation_error: float | None
     fundamental_ratio: float | None
     explanation: str
+    frequency: float | None = None
 
 
 @dataclass(frozen=True)
@@ -521,7 +527,9 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         Controller sample rate, Hz; default the model's ``sample_rate``; without one the
         sampling constraints are not applied.
     choose_waveform : bool
-        Compare sine, triangle, square and gaussian and pick the best.
+        Compare sine, triangle, square and a held Gaussian sequence (see
+        :func:`_gaussian_design`) and pick the smallest predicted error; ties within 1 %
+        go to the sine. The comparison is in ``DitherDesign.waveforms``.
     min_delivery : float
         Smallest allowed delivery ``|H_dv(j w0)| / max |H_dv(j w)|``, the maximum taken
         over ``w`` from the structural limit (``min_mode_ratio`` x the highest mode) up
@@ -621,13 +629,18 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
     designs, verdicts = {}, []
     for wf in WAVEFORMS:
         if wf == "gaussian":
+            sine = designs.get("sine")
+            scale = sine.amplitude if sine is not None and sine.feasible else 1e-3
+            d = _gaussian_design(ctx, scale)
+            designs[wf] = d
             verdicts.append(WaveformVerdict(
-                "gaussian", False, None, None, None,
-                "not assessed: a held Gaussian sequence has no line spectrum (its power "
-                "spectrum A^2/f sinc^2(F/f) reaches down to 0 Hz), so part of it passes "
-                "the position loop to the pointing, and the wheel's rate distribution, "
-                "which its smooth image needs, is not Gaussian after the drive filters "
-                "it; a periodic waveform is predictable and leaks nothing below f0"))
+                "gaussian", d.feasible, d.amplitude, d.predicted_cross_elevation_error, None,
+                (f"held Gaussian sequence (standard deviation {d.amplitude:.3g} rad/s, "
+                 f"new sample at {d.frequency:.3g} Hz): predicted max cross-elevation error "
+                 f"{d.predicted_cross_elevation_error:.3g} rad (Rice peak of a Gaussian "
+                 f"error); its spectrum A^2/f sinc^2(F/f) reaches 0 Hz, so part of it "
+                 f"passes the loop to the pointing" if d.feasible else d.reason),
+                d.frequency))
             continue
         d = _design_one(wf, ctx, model_or_plant, friction)
         designs[wf] = d
@@ -636,7 +649,7 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
             wf, d.feasible, d.amplitude, d.predicted_cross_elevation_error, coef,
             (f"fundamental {coef:.3f} of the peak; predicted max cross-elevation error "
              f"{d.predicted_cross_elevation_error:.3g} rad at {d.amplitude:.3g} rad/s, "
-             f"{d.frequency:.3g} Hz" if d.feasible else d.reason)))
+             f"{d.frequency:.3g} Hz" if d.feasible else d.reason), d.frequency))
     ok = [d for d in designs.values() if d.feasible]
     if not ok:
         return _replace(designs["sine"], waveforms=tuple(verdicts))
@@ -648,7 +661,8 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         why = ("sine: the periodic waveforms tie within 1 % in predicted error (only the "
                "fundamental breaks the wheel free and the wheel's inertia and the structure "
                "filter the harmonics), so the sine wins by having no harmonics to leak and "
-               "by the simplest smooth image")
+               "by the simplest smooth image; the Gaussian sequence leaks its low-frequency "
+               "content")
     else:
         why = (f"{best.waveform}: smallest predicted maximum cross-elevation error")
     e_best = best.predicted_cross_elevation_error
@@ -658,8 +672,100 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         for v in verdicts if v.feasible and v.waveform != best.waveform)
     if ratios:
         why += f" (relative error and amplitude: {ratios})"
-    why += "; gaussian not assessed"
     return _replace(best, waveforms=tuple(verdicts), reason=best.reason + ". Waveform: " + why)
+
+
+def _gaussian_design(ctx, scale: float) -> DitherDesign:
+    """Best held Gaussian dither by linear (equivalent-gain) analysis.
+
+    The held sequence of standard deviation A and hold rate f has the two-sided power
+    spectrum ``S(F) = A^2 / f sinc^2(F / f)`` (toolkit.dither). Passed through the loop it
+    stays Gaussian, and for a Gaussian wheel rate the friction's equivalent gain
+    (Bussgang) equals the slope of its Gaussian smooth image, ``N = -linear_gain(Tc,
+    sigma_w, "gaussian")``. The wheel's standard deviation solves
+    ``sigma_w^2 = int |H_dv / (1 + H_fv N(sigma_w))|^2 S dF``; the pointing error is
+    Gaussian with ``sigma_y^2 = int |H_dy - H_fy N H_dv / (1 + H_fv N)|^2 S dF``, and its
+    expected maximum over the 5 s window is ``sigma_y sqrt(2 ln(nu T))`` (Rice, with
+    ``nu`` twice the rms bandwidth). Added: the decayed start-up error, as for the
+    periodic waveforms. The search covers every third candidate hold rate and 40
+    standard deviations from 0.05 to 20 times ``scale`` (rad/s). Assumed: the friction's
+    distortion beyond its equivalent gain
+    is neglected, the slow rate is small against sigma_w (checked by the linear band),
+    and breakaway at reversals, which a random dither does not have, is not checked.
+    """
+    from toolkit.friction import linear_band, linear_gain
+    loop, Tc = ctx["loop"], ctx["Tc"]
+    outs = ["velocity"] + [o for o in ("cross_elevation_error", "elevation_error")
+                           if o in loop.outputs]
+    freqs = ctx["freqs"][::3]
+    n_unit = -float(linear_gain(Tc, 1.0, "gaussian"))  # N = n_unit / sigma_w
+    pred = _Predictor(loop, Tc, ctx["Ts"], ctx["u"], freqs[:1], "sine")
+    start = pred.first_breakaway_error(outs[1:])[1]
+    band = float(linear_band(0.05, "gaussian"))
+    v_s = abs(float(pred.y_exo[0]))
+    window = 5.0
+    best = None
+    for f_h in freqs:
+        F = np.concatenate([np.geomspace(1e-3, 0.999 * f_h, 200),
+                            np.linspace(f_h, 20.0 * f_h, 400)])
+        H = loop.freqresp(2 * math.pi * F, ["dither", "friction"], outs)
+        # spectrum per unit variance; np.sinc(x) is sin(pi x) / (pi x)
+        S1 = np.sinc(F / f_h) ** 2 / f_h
+        w2 = 2.0 * S1  # two-sided density folded onto F >= 0
+        hdv, hfv = H[:, 0, 0], H[:, 0, 1]
+        amps = scale * np.geomspace(0.05, 20.0, 40)
+        # wheel: sigma_w^2 = A^2 int |H_dv / (1 + H_fv N)|^2 w2 dF, N = n_unit / sigma_w;
+        # with sigma_w = A x, x solves x^2 = int |H_dv / (1 + H_fv n_unit / (A x))|^2 w2
+        # dF, whose right side / x^2 falls with x: bisection in log x, for all A at once
+        x_free = math.sqrt(np.trapezoid(np.abs(hdv) ** 2 * w2, F))
+
+        def excess(x, amps=amps, hdv=hdv, hfv=hfv, w2=w2, F=F):
+            N = n_unit / (amps * x)[:, None]
+            return np.trapezoid(np.abs(hdv / (1 + hfv * N)) ** 2 * w2, F, axis=1) / x ** 2
+
+        lo = np.full(amps.size, 1e-9 * x_free)
+        hi = np.full(amps.size, x_free)
+        moves = excess(lo) > 1.0
+        for _ in range(40):  # 40 halvings of a 1e9 range in log: 1e-11 relative
+            mid = np.sqrt(lo * hi)
+            up = excess(mid) > 1.0
+            lo = np.where(up, mid, lo)
+            hi = np.where(up, hi, mid)
+        sig_all = amps * np.sqrt(lo * hi)
+        for A, sig_w, ok in zip(amps, sig_all, moves, strict=True):
+            if not ok or v_s / sig_w > band:
+                continue  # the wheel does not move, or the slow rate leaves the band
+            N = n_unit / sig_w
+            decay = float(pred.slowest_decay([-N])[0])
+            if decay >= 0.0:
+                continue
+            res = {}
+            for j, name in enumerate(outs[1:], start=1):
+                Y = H[:, j, 0] - H[:, j, 1] * N * hdv / (1 + hfv * N)
+                p_y = np.abs(Y) ** 2 * w2 * A ** 2
+                var = np.trapezoid(p_y, F)
+                bw = math.sqrt(np.trapezoid(F ** 2 * p_y, F) / max(var, 1e-300))
+                crest = math.sqrt(2.0 * math.log(max(2.0 * bw * window, math.e)))
+                res[name] = (math.sqrt(var) * crest
+                             + start[name] * math.exp(decay * ctx["transient_time"]))
+            xel = res["cross_elevation_error"]
+            if best is None or xel < best[0]:
+                best = (xel, float(A), float(f_h), float(sig_w), res)
+    if best is None:
+        return DitherDesign(
+            feasible=False, reason="no Gaussian dither on the grid moves the wheel with a "
+            "stable averaged loop inside the linear band", amplitude=None, frequency=None,
+            waveform="gaussian", rate=ctx["rate"], predicted_cross_elevation_error=None,
+            predicted_elevation_error=None, wheel_amplitude=None, dither_leakage=None,
+            harmonic_leakage=None, residual=None, settings=_settings(ctx))
+    xel, A, f_h, sig_w, res = best
+    return DitherDesign(
+        feasible=True, reason="equivalent-gain prediction of a held Gaussian dither",
+        amplitude=float(A), frequency=float(f_h), waveform="gaussian", rate=ctx["rate"],
+        predicted_cross_elevation_error=float(xel),
+        predicted_elevation_error=res.get("elevation_error"), wheel_amplitude=sig_w,
+        dither_leakage=None, harmonic_leakage=None, residual=None,
+        settings=_settings(ctx))
 
 
 def _replace(d: DitherDesign, **kw) -> DitherDesign:
