@@ -555,7 +555,7 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
         Size of the default process pool (ignored when ``executor`` is given); 1 runs
         the cases in this process.
     chunksize : int, optional
-        Cases per task; default so that each worker gets about 4 tasks.
+        Cases per task; default about 4 tasks per worker, at most 8 cases per task.
 
     Returns
     -------
@@ -622,7 +622,9 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
     pool, owned = _resolve_executor(executor, workers)
     n_workers = getattr(pool, "_max_workers", None) or workers
     if chunksize is None:
-        chunksize = max(1, math.ceil(len(todo) / (4 * n_workers)))
+        # about 4 tasks per worker, but at most 8 cases (a fraction of a second) each, so
+        # that an interrupted sweep has cached nearly everything it computed
+        chunksize = max(1, min(8, math.ceil(len(todo) / (4 * n_workers))))
     chunks = [todo[i:i + chunksize] for i in range(0, len(todo), chunksize)]
     bar = None
     if show:
