@@ -357,3 +357,6 @@ def test_dithered_bias_df_rejects_bad_input():
         friction.dithered_bias_describing_function(1.0, 0.1, TC, D0, "saw")
     assert friction.dithered_bias_describing_function(np.ones((2, 1)), np.zeros(3), TC,
                                                       D0)[0].shape == (2, 3)
+    law = friction.DitheredFriction(TC, D0, "triangle")
+    assert law.bias_describing_function(0.7, 0.2) == friction.dithered_bias_describing_function(
+        0.7, 0.2, TC, D0, "triangle")

@@ -1,5 +1,6 @@
 """Symbolic checks of the smooth images and their linearisation (paper eq. 10-14)."""
 
+import pytest
 import sympy as sp
 
 from theory import linearisation as lin
@@ -86,3 +87,5 @@ def test_linear_band_solves_its_equation():
     assert 0.70 < lin.linear_band("sine", 0.10) < 0.71
     assert lin.linear_band("triangle", sp.Rational(1, 20)) == sp.Rational(21, 20)
     assert lin.linear_band("square", 0.3) == 1
+    with pytest.raises(ValueError, match="below e"):
+        lin.linear_band("sine", 0.5)

@@ -21,13 +21,15 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.numpy import SciPyPrinter
 
-from theory import special
-
 TARGET = Path(__file__).resolve().parent.parent / "toolkit" / "_generated_friction.py"
 
 
 class _Printer(SciPyPrinter):
-    """SciPy printer with the project's special functions and no scipy.constants."""
+    """SciPy printer with the project's special functions and no scipy.constants.
+
+    ``_print_elliptic_d`` and ``_print_besseli_scaled`` are found by the class names of
+    :class:`theory.special.elliptic_d` and :class:`theory.special.besseli_scaled`.
+    """
 
     def __init__(self):
         super().__init__({"fully_qualified_modules": True, "inline": True,
@@ -131,8 +133,6 @@ def write(path: Path = TARGET) -> Path:
     path.write_text(generate())
     return path
 
-
-_ = special  # the printer methods above are named after these classes
 
 if __name__ == "__main__":
     print(write())

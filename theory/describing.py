@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import mpmath
 import sympy as sp
 
 from theory.special import besseli_scaled, elliptic_d
@@ -262,8 +263,6 @@ def describing_function_peak(waveform: str = "sine", digits: int = 30):
         if sp.simplify(outer.subs(A, d0 / sp.sqrt(mm)) - form) != 0:  # pragma: no cover
             raise RuntimeError("outer branch is not (8 Tc/(pi^2 d0)) sqrt(m) E(m)")
         slope = sp.simplify(sp.diff(form, mm) * 2 * sp.sqrt(mm) * sp.pi**2 * d0 / (8 * Tc))
-        import mpmath
-
         f = sp.lambdify(mm, slope, modules="mpmath")
         with mpmath.workdps(digits + 10):
             root = mpmath.findroot(f, mpmath.mpf("0.8"))

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import mpmath
 import sympy as sp
 
 from theory.smooth_image import WAVEFORMS, inner_branch, smooth_image
@@ -112,10 +113,13 @@ def linear_band(waveform: str = "sine", tolerance=0.05, digits: int = 30):
         return sp.Integer(1)
     if waveform == "triangle":
         return 1 + tolerance
+    if not 0 < tolerance < 1:
+        raise ValueError(f"tolerance must lie in (0, 1), got {tolerance!r}")
+    if waveform == "sine" and tolerance >= 1 - 2 / sp.pi:
+        raise ValueError(f"tolerance must be below e(1) = 1 - 2/pi = 0.3634 for the sine's "
+                         f"inner branch, got {tolerance!r}")
     eq = band_equation(waveform).subs(tol, tolerance)
     lam = sp.lambdify(xp, eq.lhs - eq.rhs, modules="mpmath")
-    import mpmath
-
     with mpmath.workdps(digits + 10):
         lo, hi = mpmath.mpf("1e-6"), mpmath.mpf(1) if waveform == "sine" else mpmath.mpf(10)
         root = mpmath.findroot(lam, (lo, hi), solver="anderson")

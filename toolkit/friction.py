@@ -495,5 +495,10 @@ class DitheredFriction(ct.DescribingFunctionNonlinearity):
         """``(A_peak, N_peak)`` of the DF; see :func:`describing_function_peak`."""
         return describing_function_peak(self.Tc, self.d0, self.waveform)
 
+    def bias_describing_function(self, A, B):
+        """``(N_A, N_B)`` under ``B + A sin`` (quadrature); see
+        :func:`dithered_bias_describing_function`."""
+        return dithered_bias_describing_function(A, B, self.Tc, self.d0, self.waveform)
+
     def __repr__(self):
         return f"DitheredFriction(Tc={self.Tc!r}, d0={self.d0!r}, waveform={self.waveform!r})"
