@@ -324,7 +324,8 @@ class Context:
                 f"predicting the limit cycle ({method})",
                 lambda method=method: self.cache.get(
                     "limitcycle", (m.plant, m.friction, self.rate, method),
-                    lambda: lc(m.plant, m.friction, {"rate": self.rate}, method=method)))
+                    lambda: _storable(lc(m.plant, m.friction, {"rate": self.rate},
+                                         method=method))))
         return out
 
     @cached_property
@@ -356,11 +357,24 @@ class Context:
         rob = need("toolkit.sweep.robustness", "the validation",
                    lambda: __import__("toolkit.sweep", fromlist=["x"]).robustness)
         n = 8 if self.opts.quick else 48
+        m, d = self.model, self.chosen_dither
+        key = (m.plant, m.friction, _dither_key(d), n, 1, self.duration, self.dt, self.window)
         return self.step(
-            f"robustness over friction uncertainty ({n} cases)",
-            lambda: rob(self.model, self.chosen_dither, n=n, seed=1,
-                        cache_dir=self.cache_dir / "sweep", duration=self.duration,
-                        dt=self.dt, window=self.window, progress=False))
+            f"robustness over friction uncertainty ({n} cases, {2 * n} runs)",
+            lambda: self.cache.get("robustness", key, lambda: rob(
+                m, d, n=n, seed=1, cache_dir=self.cache_dir / "sweep",
+                duration=self.duration, dt=self.dt, window=self.window, progress=False)))
+
+
+def _storable(result):
+    """The result without its plotting handle (a python-control response holding
+    closures, which cannot be pickled); the document reads numbers, not that handle."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(result) and any(f.name == "_df" for f in
+                                                dataclasses.fields(result)):
+        return dataclasses.replace(result, _df=None)
+    return result
 
 
 def _dither_key(d):

@@ -260,7 +260,8 @@ def friction(ctx) -> Section:
     fr = ctx.model.friction
     stick = need("theory.stick (stick torque, eq. 5-7)", "the friction section",
                  lambda: __import__("theory.stick", fromlist=["x"]))
-    eqs = _stick_equations(stick)
+    eqs = ctx.step("deriving the stick torque (sympy)",
+                   lambda: ctx.cache.get("stick", (), lambda: _stick_equations(stick)))
     pin_c, pin_s = getattr(ctx.model, "pinion_friction", (None, None))
     body = f"""
 The friction law is the paper's eq. 1: constant Coulomb friction $T_c$ against the motion
@@ -399,16 +400,24 @@ def _cycle_stats(res, ctx) -> dict:
 # ---------------------------------------------------------------------------------------
 # 5. Theory
 # ---------------------------------------------------------------------------------------
-def theory(ctx) -> Section:
+def _theory_markup() -> dict:
+    """The theory section's equations as typst markup, from theory/'s sympy expressions,
+    with the proofs the text claims run here (a failed one fails the build)."""
+    import sympy as sp
+
     from reports.typstmath import typst_math
 
-    figs = _figures()
     si = need("theory.smooth_image", "the theory",
               lambda: __import__("theory.smooth_image", fromlist=["x"]))
     li = need("theory.linearisation", "the theory",
               lambda: __import__("theory.linearisation", fromlist=["x"]))
-    import sympy as sp
-
+    avg = need("theory.averaged (averaged system, eq. 15)", "the theory",
+               lambda: __import__("theory.averaged", fromlist=["x"]))
+    if not si.sine_derivations_agree():
+        raise ReportError("theory.smooth_image: the time average and the amplitude "
+                          "distribution give different smooth images of the sine")
+    if not avg.eq15_holds(3):
+        raise ReportError("theory.averaged: eq. 15 does not follow from eq. 9 and 13-14")
     that = sp.Symbol("That")
     parts = []
     for wf in si.WAVEFORMS:
@@ -420,18 +429,24 @@ def theory(ctx) -> Section:
                      + equation(typst_math(sp.Eq(that, img, evaluate=False)), f"eq-si-{wf}",
                                 "eq. 12" if wf == "sine" else "derived")
                      + f"Its slope at $v = 0$ is ${typst_math(g)}$.\n\n")
-    b5 = float(li.linear_band("sine", 0.05))
-    b10 = float(li.linear_band("sine", 0.10))
-    avg = need("theory.averaged (averaged system, eq. 15)", "the theory",
-               lambda: __import__("theory.averaged", fromlist=["x"]))
-    if not avg.eq15_holds(3):
-        raise ReportError("theory.averaged: eq. 15 does not follow from eq. 9 and 13-14")
     A_fb, _ = avg.feedback_form(2)
     eq15 = (equation("dot(x)_a = " + typst_math(avg.averaged_rhs_paper(2)), "eq-15", "eq. 15")
             + "and, keeping the slow rate as $v = C x_a$ instead of $v = k_r r$, the feedback "
             "form the toolkit builds, with system matrix\n"
             + equation("A + g B_f C = " + typst_math(A_fb), "eq-15-fb"))
-    time_avg = typst_math(si.sine_by_time_average().args[0][0])
+    return {"parts": "".join(parts), "b5": float(li.linear_band("sine", 0.05)),
+            "b10": float(li.linear_band("sine", 0.10)), "eq15": eq15,
+            "time_avg": typst_math(si.sine_by_time_average().args[0][0]),
+            "waveforms": tuple(si.WAVEFORMS)}
+
+
+def theory(ctx) -> Section:
+    figs = _figures()
+    # cached: the key holds the digest of theory/'s sources, so an edit there re-derives
+    tm = ctx.step("deriving the theory's equations (sympy)",
+                  lambda: ctx.cache.get("theory", (), _theory_markup))
+    parts, b5, b10, eq15, time_avg = (tm["parts"], tm["b5"], tm["b10"], tm["eq15"],
+                                      tm["time_avg"])
     body = f"""
 With a dither $w(t)$ added to the slow wheel rate $v$ the friction is
 $T = -T_c op("sgn")(v + w)$ (eq. 11). Averaged over one dither period it becomes the
@@ -443,7 +458,7 @@ The expressions below are derived by sympy in theory/ and printed from it; for t
 the time average and the amplitude-distribution average are proved equal, giving
 ${time_avg}$ for $|v| < d_0$.
 
-{"".join(parts)}
+{parts}
 
 The sine's linearisation $hat(T) approx -2 T_c v \\/ (pi d_0)$ (eq. 13) is within 5 % of
 the smooth image for $|v| < {b5:.4f} d_0$ and within 10 % for $|v| < {b10:.4f} d_0$ (the
@@ -466,7 +481,7 @@ states):
 The dithered friction acts as viscous damping $g$. The two forms share the steady state;
 the design of section 6 builds the feedback form numerically.
 """
-    fig7 = figs.fig7_smooth_image(tuple(si.WAVEFORMS), band=b10)
+    fig7 = figs.fig7_smooth_image(tm["waveforms"], band=b10)
     return Section("Theory", body, {"fig7": fig7})
 
 

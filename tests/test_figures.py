@@ -123,6 +123,24 @@ def test_limit_cycle_and_parity_figures(runs):
         F.fig_prediction_vs_simulation(["a"], [0.0], [1.0])
 
 
+def test_decimation_keeps_the_envelope():
+    # a 30 Hz sine over 40 s at 1 ms: 40,001 samples thinned to MAX_POINTS (+ the tail)
+    t = np.arange(40001) * 1e-3
+    y = np.sin(2 * np.pi * 30.0 * t) * (1 + t / 40)
+    tt, yy = F._decimate(t, y)
+    assert tt.size <= F.MAX_POINTS + 40001 // (F.MAX_POINTS // 2)
+    assert np.all(np.diff(tt) >= 0)  # still a function of time
+    assert yy.max() == y.max() and yy.min() == y.min()
+    # every kept point is a sample of the trace, and each bin's extremes survive
+    assert np.allclose(np.interp(tt, t, y), yy)
+    bins = F.MAX_POINTS // 2
+    k = 40001 // bins
+    blocks = y[: bins * k].reshape(bins, k)
+    kept = yy[: 2 * bins].reshape(bins, 2)
+    assert np.array_equal(kept.max(axis=1), blocks.max(axis=1))
+    assert np.array_equal(kept.min(axis=1), blocks.min(axis=1))
+
+
 def test_missing_signal_is_named(runs):
     class Bare:
         t = np.arange(3.0)

@@ -87,6 +87,38 @@ def _window(t, t0, t1):
     return (t >= t0) & (t <= t1)
 
 
+#: Longest trace drawn point for point; longer ones keep each bin's minimum and maximum.
+MAX_POINTS = 4000
+
+
+def _decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
+    """Thin a long trace for vector output without changing what it looks like.
+
+    The trace is cut into ``max_points / 2`` bins; each keeps its minimum and maximum in
+    time order, so the envelope of a 30 Hz dither over 40 s (40,001 samples) is drawn
+    exactly at any printable resolution, with a tenth of the points.
+    """
+    n = t.size
+    if n <= max_points:
+        return t, y
+    bins = max_points // 2
+    k = n // bins
+    m = bins * k
+    tb, yb = t[:m].reshape(bins, k), y[:m].reshape(bins, k)
+    i_lo, i_hi = np.argmin(yb, axis=1), np.argmax(yb, axis=1)
+    first = np.minimum(i_lo, i_hi)
+    second = np.maximum(i_lo, i_hi)
+    rows = np.arange(bins)
+    tt = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
+    yy = np.column_stack([yb[rows, first], yb[rows, second]]).ravel()
+    return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])
+
+
+def _trace(ax, t, y, **kw):
+    tt, yy = _decimate(np.asarray(t, dtype=float), np.asarray(y, dtype=float))
+    return ax.plot(tt, yy, **kw)
+
+
 def _panel_letter(ax, letter: str) -> None:
     ax.text(0.005, 0.97, f"{letter})", transform=ax.transAxes, va="top", ha="left",
             fontsize=9, fontweight="bold")
@@ -152,9 +184,9 @@ def fig4_no_dither(result, *, title: str | None = None) -> Figure:
     t = _time(result)
     fig, axes = _figure(2, 1)
     xel = _signal(result, "cross_elevation_error")
-    axes[0, 0].plot(t, xel / MDEG, color=_NO, lw=0.8)
+    _trace(axes[0, 0], t, xel / MDEG, color=_NO, lw=0.8)
     axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
-    axes[1, 0].plot(t, _signal(result, "pinion_torque"), color=_NO, lw=0.8)
+    _trace(axes[1, 0], t, _signal(result, "pinion_torque"), color=_NO, lw=0.8)
     axes[1, 0].set_ylabel("pinion torque (N m)")
     axes[1, 0].set_xlabel("time (s)")
     _panel_letter(axes[0, 0], "a")
@@ -193,11 +225,11 @@ def fig5_pinion_motion(result, *, commanded=None, title: str | None = None) -> F
     fig, axes = _figure(2, 1)
     ang, label = _pinion_angle(result, commanded)
     fa, ua = _angle_unit(ang)
-    axes[0, 0].plot(t, ang / fa, color=_NO, lw=0.9)
+    _trace(axes[0, 0], t, ang / fa, color=_NO, lw=0.9)
     axes[0, 0].set_ylabel(f"{label} ({ua})")
     rate = _signal(result, "pinion_rate")
     fr, ur = _rate_unit(rate)
-    axes[1, 0].plot(t, rate / fr, color=_NO, lw=0.8)
+    _trace(axes[1, 0], t, rate / fr, color=_NO, lw=0.8)
     axes[1, 0].set_ylabel(f"pinion rate ({ur})")
     axes[1, 0].set_xlabel("time (s)")
     _panel_letter(axes[0, 0], "a")
@@ -222,7 +254,7 @@ def fig6_dither_torque(result, *, zoom: float = 0.2, title: str | None = None) -
     t = _time(result)
     tq = _signal(result, "pinion_torque")
     fig, axes = _figure(2, 1, sharex=False)
-    axes[0, 0].plot(t, tq, color=_YES, lw=0.4)
+    _trace(axes[0, 0], t, tq, color=_YES, lw=0.4)
     axes[0, 0].set_ylabel("pinion torque (N m)")
     axes[0, 0].set_xlabel("time (s)")
     m = t >= t[-1] - zoom
@@ -343,11 +375,11 @@ def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Fig
     """
     t = _time(result)
     fig, axes = _figure(2, 1)
-    axes[0, 0].plot(t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
+    _trace(axes[0, 0], t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
     axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
     ang, label = _pinion_angle(result, commanded)
     fa, ua = _angle_unit(ang)
-    axes[1, 0].plot(t, ang / fa, color=_YES, lw=0.9)
+    _trace(axes[1, 0], t, ang / fa, color=_YES, lw=0.9)
     axes[1, 0].set_ylabel(f"{label} ({ua})")
     axes[1, 0].set_xlabel("time (s)")
     _panel_letter(axes[0, 0], "a")
@@ -376,7 +408,7 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
         m = _window(t, t0, t1)
         for row, name in enumerate(("elevation_error", "cross_elevation_error")):
             y = _signal(res, name)[m] / MDEG
-            axes[row, 0].plot(t[m], y, color=color, lw=0.8,
+            _trace(axes[row, 0], t[m], y, color=color, lw=0.8,
                               label=f"{label} (max |e| {np.max(np.abs(y)):.3g} mdeg)")
     axes[0, 0].set_ylabel("elevation\nerror (mdeg)")
     axes[1, 0].set_ylabel("cross-elevation\nerror (mdeg)")
@@ -484,7 +516,7 @@ def fig_limit_cycle(result, *, peak_to_peak: Mapping[str, float] | None = None,
     tt = t[m]
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
-    ax.plot(tt, y, color=_NO, lw=0.9,
+    _trace(ax, tt, y, color=_NO, lw=0.9,
             label=f"simulated (peak-to-peak {np.ptp(y):.3g} mdeg)")
     if peak_to_peak is not None and output in peak_to_peak:
         pp = float(peak_to_peak[output]) / MDEG
