@@ -492,7 +492,7 @@ def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
 def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
                   frequencies=None, amplitudes=None, budget=None, min_mode_ratio=3.0,
                   samples_per_period=10, sample_rate=None, choose_waveform=False,
-                  min_delivery=0.1, transient_time=30.0) -> DitherDesign:
+                  min_delivery=0.1, transient_time=30.0, start_error=None) -> DitherDesign:
     """Choose dither amplitude and frequency from linear analysis (no simulation).
 
     Parameters
@@ -540,6 +540,12 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
     transient_time : float
         Time from the dither reaching full amplitude to the start of the assessment
         window, s (default 30: the paper's window starts at 35 s; a 5 s ramp-in).
+    start_error : float, optional
+        Cross-elevation error (rad) the dither has to remove when it comes on. Default:
+        the error at the first breakaway from rest, from linear analysis (on the GBT
+        model it equals the stick-slip cycle's peak-to-peak). Where the undithered
+        stick-slip cycle grows well beyond the first breakaway, pass its amplitude (for
+        example from :func:`toolkit.limitcycle.predict_limit_cycle`).
 
     Returns
     -------
@@ -623,7 +629,9 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
                budget=budget, f_mode=f_mode, mode_source=mode_source,
                min_mode_ratio=min_mode_ratio, spp=spp, sr=sr, min_delivery=min_delivery,
                rate=None if rate is None else float(rate),
-               transient_time=check.positive("transient_time", transient_time))
+               transient_time=check.positive("transient_time", transient_time),
+               start_error=None if start_error is None else check.nonnegative(
+                   "start_error", start_error))
     if not choose_waveform:
         return _design_one(waveform, ctx, model_or_plant, friction)
     designs, verdicts = {}, []
@@ -700,7 +708,7 @@ def _gaussian_design(ctx, scale: float) -> DitherDesign:
     freqs = ctx["freqs"][::3]
     n_unit = -float(linear_gain(Tc, 1.0, "gaussian"))  # N = n_unit / sigma_w
     pred = _Predictor(loop, Tc, ctx["Ts"], ctx["u"], freqs[:1], "sine")
-    start = pred.first_breakaway_error(outs[1:])[1]
+    start = _start_error(pred, ctx.get("start_error"))
     band = float(linear_band(0.05, "gaussian"))
     v_s = abs(float(pred.y_exo[0]))
     window = 5.0
@@ -834,7 +842,7 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
 
 def _settings(ctx) -> dict:
     return {k: ctx[k] for k in ("min_mode_ratio", "f_mode", "min_delivery", "sr", "spp",
-                                "budget", "transient_time")}
+                                "budget", "transient_time", "start_error")}
 
 
 #: predictions within this factor of the best count as ties (below the accuracy)
@@ -849,6 +857,18 @@ def _pick(score: np.ndarray, amps: np.ndarray) -> tuple[int, int]:
     order = np.lexsort((cand[:, 0], amps[cand[:, 1]]))
     i_f, i_a = cand[order[0]]
     return int(i_f), int(i_a)
+
+
+def _start_error(pred: _Predictor, given) -> dict:
+    """Start-up error per pointing output, rad: the first breakaway from rest, or
+    scaled so that its cross-elevation part is the ``given`` value."""
+    first = pred.first_breakaway_error(pred.outs[1:])[1]
+    if given is None:
+        return first
+    ref = first.get("cross_elevation_error", 0.0)
+    if ref > 0.0:
+        return {k: v * given / ref for k, v in first.items()}
+    return {k: given for k in first}
 
 
 def _tight(c: Constraint) -> bool:
@@ -871,7 +891,7 @@ def _evaluate(pred: _Predictor, amps, ctx) -> dict:
     out["decay"] = pred.decay_on_grid(out["k"])
     masks["settling"] = out["decay"] < 0.0
     if pred.start_error is None:
-        pred.start_error = pred.first_breakaway_error(pred.outs[1:])[1]
+        pred.start_error = _start_error(pred, ctx.get("start_error"))
     with np.errstate(over="ignore"):
         decay = np.exp(np.minimum(out["decay"], 0.0) * ctx["transient_time"])
     out["transient"] = pred.start_error.get("cross_elevation_error", 0.0) * decay
@@ -1073,7 +1093,8 @@ def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
         amps = np.unique(check.finite_array("amplitudes", amplitudes, positive_=True).ravel())
     ctx = dict(min_mode_ratio=mmr, f_mode=f_mode, min_delivery=options.get("min_delivery", 0.1),
                sr=sr, spp=spp, budget=options.get("budget"),
-               transient_time=options.get("transient_time", 30.0))
+               transient_time=options.get("transient_time", 30.0),
+               start_error=options.get("start_error"))
     grid = _evaluate(pred, amps, ctx)
     xel = np.where(grid["valid"], grid["cross_elevation_error"], np.nan)
     return DesignChart(amplitudes=amps, frequencies=freqs, cross_elevation_error=xel,
