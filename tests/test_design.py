@@ -91,6 +91,13 @@ def test_start_error_override(model, design):
     assert big.predicted_cross_elevation_error > base.predicted_cross_elevation_error
 
 
+def test_design_to_dict_is_json(design):
+    import json
+    d = json.loads(json.dumps(design.to_dict()))
+    assert d["amplitude"] == design.amplitude and d["feasible"] is True
+    assert [c["name"] for c in d["constraints"]] == [c.name for c in design.constraints]
+
+
 def test_design_dither_object(design):
     d = design.dither(ramp=2.0)
     assert isinstance(d, Dither)

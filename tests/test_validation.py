@@ -125,3 +125,17 @@ def test_gaussian_verdict_against_simulator(model):
         # the expected maximum of a Gaussian error (Rice) against one realisation of it;
         # measured 0.70, 1.38 and 1.37 for seeds 1-3
         assert 0.5 <= g.predicted_cross_elevation_error / sim <= 2.0
+
+
+def test_bare_plant_validation():
+    from test_design_plants import two_mass_plant
+
+    from toolkit.karnopp import Karnopp
+    p = two_mass_plant()
+    law = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
+    d = select_dither(p, law, RATE, sample_rate=1000.0)
+    v = validate(d, p, friction=law, amplitudes=[d.amplitude], duration=4.0,
+                 window=(3.0, 4.0), ramp=1.0)
+    assert v.amplitudes.size == 1 and v.frequency == d.frequency
+    with pytest.raises(ValueError, match="friction must be given"):
+        validate(d, p)

@@ -150,6 +150,29 @@ class DitherDesign:
         from toolkit.dither import Dither
         return Dither(self.amplitude, self.frequency, self.waveform, ramp=ramp)
 
+    def to_dict(self) -> dict:
+        """Plain data (numbers in SI, strings, lists) for JSON output."""
+        keys = ("feasible", "reason", "amplitude", "frequency", "waveform", "rate",
+                "predicted_cross_elevation_error", "predicted_elevation_error",
+                "wheel_amplitude", "dither_leakage", "harmonic_leakage", "residual",
+                "transient")
+        out = {k: (None if getattr(self, k) is None else
+                   getattr(self, k) if isinstance(getattr(self, k), bool | str)
+                   else float(getattr(self, k))) for k in keys}
+        out["constraints"] = [
+            {"name": c.name, "value": float(c.value), "bound": float(c.bound),
+             "kind": c.kind, "satisfied": bool(c.satisfied), "explanation": c.explanation}
+            for c in self.constraints]
+        out["waveforms"] = [
+            {"waveform": v.waveform, "feasible": bool(v.feasible),
+             "amplitude": None if v.amplitude is None else float(v.amplitude),
+             "frequency": None if v.frequency is None else float(v.frequency),
+             "predicted_cross_elevation_error": (
+                 None if v.predicted_cross_elevation_error is None
+                 else float(v.predicted_cross_elevation_error)),
+             "explanation": v.explanation} for v in self.waveforms]
+        return out
+
     def table(self) -> str:
         """The constraints as a plain-text table."""
         rows = [f"{'constraint':<22} {'value':>12} {'':>2} {'bound':>12}  ok"]
