@@ -242,3 +242,14 @@ def test_robustness_plot_draws_every_case(model):
     artists = r.plot()
     assert sum(len(a.get_offsets()) for a in artists) == len(r.table)
     plt.close("all")
+
+
+def test_robustness_of_a_design_uses_its_own_dither(model):
+    from toolkit.design import select_dither
+
+    design = select_dither(model, rate=0.3 * MDEG)
+    r = sw.robustness(model, design, n=2, executor=CountingExecutor(), **RUN)
+    d = design.dither()
+    assert r.dither == {"amplitude": d.amplitude, "frequency": d.frequency,
+                        "waveform": d.waveform, "ramp": d.ramp}
+    assert r.criteria["max_stuck_time"] == 0.25 / d.frequency
