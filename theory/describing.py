@@ -149,10 +149,10 @@ def _sine_steps():
     limits = (sp.simplify(th_of_phi.subs(phi, 0)), sp.simplify(th_of_phi.subs(phi, sp.pi / 2)
                                                                  - theta1))
     outer_integral = sp.elliptic_e(1 / a**2)
-    scale = 4 / (sp.pi * A) * 2 * Tc / sp.pi
-    inner = (scale * inner_integral).subs(a, A / d0)
-    outer = (scale * outer_integral + 4 / (sp.pi * A) * (2 * Tc / sp.pi * b_out + outside
-                                                         - cancel)).subs(a, A / d0)
+    # N = (4/(pi A)) [ (2 Tc/pi) (boundary + int remainder) + saturated part ]
+    inner = (4 / (sp.pi * A) * (2 * Tc / sp.pi) * inner_integral).subs(a, A / d0)
+    outer = (4 / (sp.pi * A) * ((2 * Tc / sp.pi) * (b_out + outer_integral) + outside)
+             ).subs(a, A / d0)
     residuals = {"inner boundary term": b_in, "inner integrand is a(K - D)": recog_in,
                  "outer boundary cancels the saturated part": cancel,
                  "outer integrand is E(1/a^2)": recog_out,
