@@ -310,3 +310,22 @@ def test_verdicts_without_cycle():
     # a bracket without the boundary is a verdict, not a number
     cr = critical_rate(two_mass(), Karnopp(1.0, 1.3, 1e-6), bracket=(2e-3, 3e-3))
     assert np.isnan(cr.rate) and "undecided" in cr.reason
+
+
+def test_band_option_and_model_argument():
+    P, law = two_mass(), Karnopp(1.0, 1.3, 1e-6)
+    a = predict_limit_cycle(P, law, {"rate": 1e-4})
+    b = predict_limit_cycle(P, law, {"rate": 1e-4}, band="law")
+    # ending slips at |v| = vc instead of 0 moves this cycle by O(vc / slip velocity)
+    assert b.exists and b.period == pytest.approx(a.period, rel=1e-3)
+    assert b.period != a.period
+    with pytest.raises(ValueError, match="band"):
+        predict_limit_cycle(P, law, {"rate": 1e-4}, band=-1.0)
+
+    class Model:  # anything with .plant and .friction, as a TelescopeModel
+        plant, friction = P, law
+
+    c = predict_limit_cycle(Model(), inputs={"rate": 1e-4})
+    assert c.period == a.period
+    with pytest.raises(TypeError, match="friction"):
+        predict_limit_cycle(P, inputs={"rate": 1e-4})

@@ -218,6 +218,16 @@ class CriticalRate:
 
 
 # ------------------------------------------------------------------------ the boundary
+def _model_parts(plant, friction):
+    """(plant, friction), taken from a model with ``.plant`` and ``.friction`` if needed."""
+    if friction is None:
+        if hasattr(plant, "plant") and hasattr(plant, "friction"):
+            return plant.plant, plant.friction
+        raise TypeError("friction is required unless plant is a model with .plant and "
+                        ".friction (toolkit.telescope.gbt())")
+    return plant, friction
+
+
 def _friction_levels(friction):
     Tc = getattr(friction, "Tc", None)
     if Tc is None:
@@ -669,18 +679,20 @@ class _BiasedCoulomb(ct.DescribingFunctionNonlinearity):
 
 
 # --------------------------------------------------------------------------- public API
-def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None,
+def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0=None,
                         max_events=400, grid_step=None, max_phase_time=None, samples=4000,
                         omega=None, band=0.0):
     """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
 
     Parameters
     ----------
-    plant : control.StateSpace
+    plant : control.StateSpace or TelescopeModel
         Continuous linear loop (controller included, friction removed) with an input
         ``friction`` (torque T, N m) and an output ``velocity`` (rad/s) that the law
         reads; relative degree one from friction to velocity (``C_v B_f > 0``), no
-        feedthrough between them. Other inputs are exogenous.
+        feedthrough between them. Other inputs are exogenous. A model with ``.plant``
+        and ``.friction`` (``toolkit.telescope.gbt()``) may be given instead, with
+        ``friction`` omitted.
     friction : Karnopp or CoulombFriction
         The law: Coulomb level ``Tc`` (N m) and stiction ``Ts`` (N m, ``Ts = Tc`` when
         absent, which makes it a relay). The band ``vc`` of a Karnopp law is not used:
@@ -758,6 +770,7 @@ def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None
     Olsson and Astrom (2001). See the module docstring.
     """
     method = check.choice("method", method, ("exact", "df"))
+    plant, friction = _model_parts(plant, friction)
     Tc, Ts = _friction_levels(friction)
     loop = _loop_from_plant(plant, inputs)
     if omega is not None:
@@ -789,7 +802,7 @@ def predict_limit_cycle(plant, friction, inputs=None, method="exact", *, x0=None
                           band)
 
 
-def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
+def critical_rate(plant, friction=None, rate_input="rate", bracket=(1e-7, 1e-4), *,
                   inputs=None, method="exact", rtol=1e-3, **options):
     """The tracking rate below which a friction limit cycle appears.
 
@@ -800,10 +813,10 @@ def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
 
     Parameters
     ----------
-    plant : control.StateSpace
+    plant : control.StateSpace or TelescopeModel
         As for :func:`predict_limit_cycle`.
-    friction : Karnopp or CoulombFriction
-        The law.
+    friction : Karnopp or CoulombFriction, optional
+        The law (omitted with a model).
     rate_input : str
         Name of the plant input that carries the tracking rate.
     bracket : (float, float)
@@ -832,6 +845,7 @@ def critical_rate(plant, friction, rate_input="rate", bracket=(1e-7, 1e-4), *,
     stick-slip coexist and the start decides; the result reports ``sliding_stable``.
     The boundary is assumed unique in the bracket.
     """
+    plant, friction = _model_parts(plant, friction)
     if not isinstance(rate_input, str):
         raise TypeError(f"rate_input must be an input name, got {rate_input!r}")
     try:
