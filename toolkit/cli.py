@@ -418,6 +418,8 @@ def _cmd_report(args) -> int:
 def _cmd_simulate(args) -> int:
     import numpy as np
 
+    from toolkit.sweep import longest_stuck_time
+
     model = _load_model(args)
     dither = None
     if args.amplitude > 0.0:
@@ -425,7 +427,8 @@ def _cmd_simulate(args) -> int:
 
         dither = Dither(args.amplitude, args.frequency, waveform=args.waveform,
                         ramp=args.ramp, seed=args.seed)
-    res = model.track(args.rate, dither=dither, duration=args.duration, dt=args.dt)
+    res = model.track(args.rate, dither=dither, duration=args.duration, dt=args.dt,
+                      start=args.start)
     names = list(res.outputs)
     columns = {"t": np.asarray(res.t)}
     for name in names:
@@ -455,12 +458,15 @@ def _cmd_simulate(args) -> int:
         "pp_el": float(res.peak_to_peak("elevation_error", t0, t1)),
         "pp_xel": float(res.peak_to_peak("cross_elevation_error", t0, t1)),
         "stuck_fraction": float(res.stuck_fraction(t0, t1)),
+        "max_stuck_time": longest_stuck_time(res, t0, t1),
+        "start": args.start,
         "samples": int(len(columns["t"])),
         "out": None if args.out is None else str(args.out),
         "plot": None if args.plot is None else str(args.plot),
         "units": {"rate": "rad/s", "amplitude": "rad/s", "frequency": "Hz", "duration": "s",
                   "dt": "s", "window": "s", "max_el": "rad", "max_xel": "rad",
-                  "pp_el": "rad", "pp_xel": "rad", "stuck_fraction": "1"},
+                  "pp_el": "rad", "pp_xel": "rad", "stuck_fraction": "1",
+                  "max_stuck_time": "s"},
     }
     if args.json:
         _emit_json(summary)
@@ -474,6 +480,7 @@ def _cmd_simulate(args) -> int:
     print(f"  max |cross-elevation error|  {_fmt(summary['max_xel'], 'mdeg')}")
     print(f"  p-p cross-elevation error    {_fmt(summary['pp_xel'], 'mdeg')}")
     print(f"  stuck fraction               {summary['stuck_fraction']:.3f}")
+    print(f"  longest stuck stretch        {1e3 * summary['max_stuck_time']:.4g} ms")
     if args.out is not None:
         print(f"wrote {args.out} ({summary['samples']} samples)")
     if args.plot is not None:
@@ -725,6 +732,9 @@ def build_parser() -> argparse.ArgumentParser:
                        metavar="T", help="ramp-in time of the dither, e.g. 2s (default 0s)")
         p.add_argument("--seed", type=_number(lo=0, integer=True), default=0,
                        help="seed of a gaussian dither (default 0)")
+        p.add_argument("--start", choices=("rest", "steady"), default="rest",
+                       help="initial state: at rest on the commanded angle (default, as in "
+                       "the paper) or in steady sliding")
         _run_options(p)
         p.add_argument("--out", type=_output_path((".csv", ".npz")), metavar="FILE",
                        help="write the run: .csv or .npz (t, every output, velocity, "
