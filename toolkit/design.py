@@ -911,7 +911,12 @@ def _evaluate(pred: _Predictor, amps, ctx) -> dict:
         "linear_band": out["band_ratio"] <= pred.band,
         "structure": np.broadcast_to(f >= ctx["min_mode_ratio"] * ctx["f_mode"], shape),
     }
-    out["decay"] = pred.decay_on_grid(out["k"])
+    if ctx.get("exact_decay"):
+        kk = out["k"]
+        out["decay"] = np.where(kk != 0, pred.slowest_decay(kk.ravel()).reshape(kk.shape),
+                                np.inf)
+    else:
+        out["decay"] = pred.decay_on_grid(out["k"])
     masks["settling"] = out["decay"] < 0.0
     if pred.start_error is None:
         pred.start_error = _start_error(pred, ctx.get("start_error"))

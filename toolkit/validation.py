@@ -46,6 +46,9 @@ class Validation:
         The design's amplitude (rad/s) and frequency (Hz).
     chosen_simulated_cross_elevation_error, chosen_simulated_elevation_error : float
     chosen_predicted_cross_elevation_error, chosen_predicted_elevation_error : float
+        The prediction for this protocol (the start-up error decayed over
+        ``window[0] - ramp``; equal to the design's own when that is its
+        ``transient_time``).
     undithered_cross_elevation_error, undithered_elevation_error : float
         The same run without dither.
     sweep_minimum : float
@@ -252,8 +255,12 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     pred = _Predictor(loop, Tc, Ts, u, np.array([design.frequency]), design.waveform)
     ctx = dict(design.settings)
     ctx["sr"] = None  # the frequency is fixed: sampling was checked at design time
+    ctx["exact_decay"] = True  # few amplitudes: the averaged loop's poles for each
+    ctx["transient_time"] = t0 - ramp  # this protocol's time from full dither to window
     grid = _evaluate(pred, amps, ctx)
     pxel = np.where(grid["valid"][0], grid["cross_elevation_error"][0], np.nan)
+    pel = (grid["elevation_error"][0] if "elevation_error" in grid
+           else np.zeros(amps.size))
 
     sw = xel[1:]
     j = int(np.argmin(sw))
@@ -264,10 +271,10 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
         predicted_feasible=grid["feasible"][0], chosen_amplitude=d_chosen,
         frequency=float(design.frequency), chosen_simulated_cross_elevation_error=c_sim,
         chosen_simulated_elevation_error=float(el[1:][i_chosen]),
-        chosen_predicted_cross_elevation_error=float(design.predicted_cross_elevation_error),
-        chosen_predicted_elevation_error=float(design.predicted_elevation_error or 0.0),
+        chosen_predicted_cross_elevation_error=float(pxel[i_chosen]),
+        chosen_predicted_elevation_error=float(pel[i_chosen]),
         undithered_cross_elevation_error=float(xel[0]),
         undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
         sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
-        prediction_ratio=float(design.predicted_cross_elevation_error) / c_sim,
+        prediction_ratio=float(pxel[i_chosen]) / c_sim,
         window=(t0, t1), dt=dt)
