@@ -125,3 +125,26 @@ def test_critical_rate_two_mass_against_simulator():
     above = simulate(plant, law, 200.0, DT, inputs={"rate": 1.05 * cr.rate})
     assert below.stuck_fraction(150, 200) > 0.2
     assert above.stuck_fraction(150, 200) == 0.0
+
+
+def test_df_bias_balances_the_mean_velocity():
+    """A loop whose mean velocity depends on the friction (no integral action): the DF
+    bias B must satisfy the DC balance B = H(0) (u - mean F(B + a sin)), with the mean
+    friction computed here by quadrature of the raw sgn law (independent of the DF)."""
+    import control as ct
+
+    base = relay_plant()
+    b = base.B[:, 0]
+    P = ct.ss(base.A, np.column_stack([b, b]), base.C, [[0.0, 0.0]],
+              inputs=["friction", "rate"], outputs=["velocity"])
+    Tc, u = 0.7, 0.2  # a constant drive of 0.2 torque units
+    df = predict_limit_cycle(P, Karnopp(Tc, Tc, 1e-7), {"rate": u}, method="df")
+    H0 = float((base.C @ np.linalg.solve(-base.A, b))[0])
+    assert df.intersections
+    theta = (np.arange(200000) + 0.5) * (2 * np.pi / 200000)  # midpoint rule
+    for d in df.intersections:
+        B, a = d["bias"], d["amplitude"]
+        mean_F = Tc * np.mean(np.sign(B + a * np.sin(theta)))
+        # quadrature of a step function: error ~ 1/200000 of Tc
+        assert B == pytest.approx(H0 * (u - mean_F), rel=1e-4)
+        assert 0 < B < a
