@@ -360,3 +360,17 @@ def test_dithered_bias_df_rejects_bad_input():
     law = friction.DitheredFriction(TC, D0, "triangle")
     assert law.bias_describing_function(0.7, 0.2) == friction.dithered_bias_describing_function(
         0.7, 0.2, TC, D0, "triangle")
+
+
+def test_closed_forms_stay_finite_far_from_unit_scale():
+    # the generated code squares ratios (B/A)^2, (d0/A)^2, never A^2 alone, so amplitudes
+    # of 1e-200 rad/s (whose squares underflow) still give the scale-free answers
+    tiny, big = 1e-200, 1e150
+    n_a, n_b = friction.bias_describing_function(tiny, 0.5 * tiny, TC)
+    assert n_a * tiny == pytest.approx(4 * TC / np.pi * np.sqrt(0.75), rel=1e-14)
+    assert n_b * tiny == pytest.approx(4 * TC / np.pi * np.arcsin(0.5), rel=1e-14)
+    for wave in friction.WAVEFORMS:
+        for scale in (tiny, big):
+            got = friction.dithered_describing_function(2 * scale, TC, scale, wave) * scale
+            ref = friction.dithered_describing_function(2.0, TC, 1.0, wave)
+            assert got == pytest.approx(ref, rel=1e-13), (wave, scale)

@@ -61,6 +61,30 @@ def _d(mm):
     return sp.sin(theta) ** 2 / sp.sqrt(1 - mm * sp.sin(theta) ** 2)
 
 
+def _ratio(num, den):
+    """``num/den`` kept as one quotient, so that generated code squares the ratio rather
+    than forming ``num**2`` and ``den**2`` (which under- or overflow far from 1)."""
+    return sp.Mul(num, sp.Pow(den, -1), evaluate=False)
+
+
+def _stable(derived, form):
+    """Return ``form`` after sympy proves it equal to the ``derived`` expression."""
+    if sp.simplify(derived - form) != 0:  # pragma: no cover
+        raise RuntimeError(f"{form} is not equal to {derived}")
+    return form
+
+
+def _sq(r):
+    return sp.Pow(r, 2, evaluate=False)
+
+
+def _scale_free(expr):
+    """Write ``A**2/d0**2``-type arguments as squared ratios (``(A/d0)**2``), proved equal."""
+    swap = {A**2 / d0**2: _sq(_ratio(A, d0)), d0**2 / A**2: _sq(_ratio(d0, A)),
+            A**2 / (4 * d0**2): _sq(_ratio(A, 2 * d0))}
+    return _stable(expr, expr.xreplace(swap))
+
+
 def _by_parts(u, lo, hi):
     """``int_lo^hi u sin(theta) d theta = boundary + int_lo^hi remainder d theta``."""
     vv = sp.integrate(sp.sin(theta), theta)  # -cos(theta)
@@ -113,7 +137,8 @@ def bias_describing_function() -> tuple[sp.Piecewise, sp.Piecewise]:
     pieces = _pieces_of_sign(law, -sp.pi / 2, 3 * sp.pi / 2, {B: sp.Rational(1, 3), A: 1})
     n_a = sum(s * sp.integrate(Tc * sp.sin(theta), (theta, p, q)) for p, q, s in pieces)
     n_b = sum(s * Tc * (q - p) for p, q, s in pieces)
-    n_a_in = sp.simplify(n_a / (sp.pi * A))
+    n_a_in = _stable(n_a / (sp.pi * A),
+                     4 * Tc / (sp.pi * A) * sp.sqrt(1 - _sq(_ratio(B, A))))
     n_b_in = sp.simplify(n_b / (2 * sp.pi * B))
     # |B| >= A: sgn(B + A sin) = sgn(B) except at one phase
     n_a_out = sp.simplify(sp.sign(B) * sp.integrate(Tc * sp.sin(theta), (theta, 0, 2 * sp.pi))
@@ -216,9 +241,9 @@ def dithered_describing_function(waveform: str = "sine") -> sp.Expr:
     """
     if waveform == "sine":
         inner, outer, _ = _sine_steps()
-        return sp.Piecewise((inner, A < d0), (outer, True))
+        return sp.Piecewise((_scale_free(inner), A < d0), (_scale_free(outer), True))
     if waveform == "gaussian":
-        return _gaussian_steps()[0]
+        return _scale_free(_gaussian_steps()[0])
     theta1 = sp.asin(d0 / A)
     if waveform == "triangle":
         inner = 4 / (sp.pi * A) * sp.integrate(Tc * A * sp.sin(theta) ** 2 / d0,
@@ -226,10 +251,13 @@ def dithered_describing_function(waveform: str = "sine") -> sp.Expr:
         outer = 4 / (sp.pi * A) * (
             sp.integrate(Tc * A * sp.sin(theta) ** 2 / d0, (theta, 0, theta1))
             + sp.integrate(Tc * sp.sin(theta), (theta, theta1, sp.pi / 2)))
-        return sp.Piecewise((sp.simplify(inner), A <= d0), (sp.simplify(outer), True))
+        r = _ratio(d0, A)
+        outer = _stable(outer, 2 * Tc / (sp.pi * d0) * (sp.asin(r) + r * sp.sqrt(1 - _sq(r))))
+        return sp.Piecewise((sp.simplify(inner), A <= d0), (outer, True))
     if waveform == "square":
         outer = 4 / (sp.pi * A) * sp.integrate(Tc * sp.sin(theta), (theta, theta1, sp.pi / 2))
-        return sp.Piecewise((sp.Integer(0), A <= d0), (sp.simplify(outer), True))
+        outer = _stable(outer, 4 * Tc / (sp.pi * A) * sp.sqrt(1 - _sq(_ratio(d0, A))))
+        return sp.Piecewise((sp.Integer(0), A <= d0), (outer, True))
     raise ValueError(f"waveform must be one of {', '.join(map(repr, WAVEFORMS))}, "
                      f"got {waveform!r}")
 
@@ -347,7 +375,7 @@ def zero_bias_gain(waveform: str = "sine") -> sp.Expr:
     """
     if waveform == "sine":
         inner, outer, _ = _mean_slope_steps()
-        return sp.Piecewise((inner, A < d0), (outer, True))
+        return sp.Piecewise((_scale_free(inner), A < d0), (_scale_free(outer), True))
     if waveform == "triangle":
         slope, _v = _law_slope("triangle")
         inner = 2 / sp.pi * sp.integrate(slope, (theta, 0, sp.pi / 2))
@@ -360,10 +388,11 @@ def zero_bias_gain(waveform: str = "sine") -> sp.Expr:
         length = sp.integrate(1, (theta, sp.asin(s_), sp.pi - sp.asin(s_)))
         mean = Tc / (2 * sp.pi) * (length.subs(s_, (d0 - B) / A)
                                    - length.subs(s_, (d0 + B) / A))
-        outer = sp.simplify(sp.diff(mean, B).subs(B, 0))
+        outer = _stable(sp.diff(mean, B).subs(B, 0),
+                        2 * Tc / (sp.pi * A) / sp.sqrt(1 - _sq(_ratio(d0, A))))
         return sp.Piecewise((sp.Integer(0), A < d0), (outer, True))
     if waveform == "gaussian":
-        return _gaussian_mean_slope_steps()[0]
+        return _scale_free(_gaussian_mean_slope_steps()[0])
     raise ValueError(f"waveform must be one of {', '.join(map(repr, WAVEFORMS))}, "
                      f"got {waveform!r}")
 

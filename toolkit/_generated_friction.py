@@ -92,7 +92,7 @@ def describing_function_coulomb(A, T_c):
 def bias_describing_function_amplitude(A, B, T_c):
     """N_A of Tc sgn(B + A sin): theory.describing.bias_describing_function()[0]."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.equal(B, 0),numpy.greater(A, abs(B)),True], [4*T_c/(numpy.pi*A),4*T_c*numpy.sqrt(A**2 - B**2)/(numpy.pi*A**2),0], default=numpy.nan)
+        return numpy.select([numpy.equal(B, 0),numpy.greater(A, abs(B)),True], [4*T_c/(numpy.pi*A),4*T_c*numpy.sqrt(1 - (B/A)**2)/(numpy.pi*A),0], default=numpy.nan)
 
 
 def bias_describing_function_bias(A, B, T_c):
@@ -104,31 +104,31 @@ def bias_describing_function_bias(A, B, T_c):
 def describing_function_sine(A, T_c, d_0):
     """DF of the sine-dithered law: theory.describing.dithered_describing_function('sine')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(A, d_0),True], [8*T_c*(-(scipy.special.elliprd(0, 1 - (A**2/d_0**2), 1)/3) + scipy.special.ellipk(A**2/d_0**2))/(numpy.pi**2*d_0),8*T_c*scipy.special.ellipe(d_0**2/A**2)/(numpy.pi**2*A)], default=numpy.nan)
+        return numpy.select([numpy.less(A, d_0),True], [8*T_c*(-(scipy.special.elliprd(0, 1 - ((A/d_0)**2), 1)/3) + scipy.special.ellipk((A/d_0)**2))/(numpy.pi**2*d_0),8*T_c*scipy.special.ellipe((d_0/A)**2)/(numpy.pi**2*A)], default=numpy.nan)
 
 
 def describing_function_triangle(A, T_c, d_0):
     """DF of the triangle-dithered law: theory.describing.dithered_describing_function('triangle')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less_equal(A, d_0),True], [T_c/d_0,2*T_c*(A**2*numpy.arcsin(d_0/A) + d_0*numpy.sqrt(A**2 - d_0**2))/(numpy.pi*A**2*d_0)], default=numpy.nan)
+        return numpy.select([numpy.less_equal(A, d_0),True], [T_c/d_0,2*T_c*(numpy.arcsin(d_0/A) + d_0*numpy.sqrt(1 - (d_0/A)**2)/A)/(numpy.pi*d_0)], default=numpy.nan)
 
 
 def describing_function_square(A, T_c, d_0):
     """DF of the square-dithered law: theory.describing.dithered_describing_function('square')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less_equal(A, d_0),True], [0,4*T_c*numpy.sqrt(A**2 - d_0**2)/(numpy.pi*A**2)], default=numpy.nan)
+        return numpy.select([numpy.less_equal(A, d_0),True], [0,4*T_c*numpy.sqrt(1 - (d_0/A)**2)/(numpy.pi*A)], default=numpy.nan)
 
 
 def describing_function_gaussian(A, T_c, d_0):
     """DF of the gaussian-dithered law: theory.describing.dithered_describing_function('gaussian')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.sqrt(2)*T_c*(scipy.special.i0e((1/4)*A**2/d_0**2) + scipy.special.i1e((1/4)*A**2/d_0**2))/(numpy.sqrt(numpy.pi)*d_0)
+        return numpy.sqrt(2)*T_c*(scipy.special.i0e((A*((1/2)/d_0))**2) + scipy.special.i1e((A*((1/2)/d_0))**2))/(numpy.sqrt(numpy.pi)*d_0)
 
 
 def zero_bias_gain_sine(A, T_c, d_0):
     """N_B(A, B -> 0) of the sine-dithered law, N m s/rad: theory.describing.zero_bias_gain('sine')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(A, d_0),True], [4*T_c*scipy.special.ellipk(A**2/d_0**2)/(numpy.pi**2*d_0),4*T_c*scipy.special.ellipk(d_0**2/A**2)/(numpy.pi**2*A)], default=numpy.nan)
+        return numpy.select([numpy.less(A, d_0),True], [4*T_c*scipy.special.ellipk((A/d_0)**2)/(numpy.pi**2*d_0),4*T_c*scipy.special.ellipk((d_0/A)**2)/(numpy.pi**2*A)], default=numpy.nan)
 
 
 def zero_bias_gain_triangle(A, T_c, d_0):
@@ -140,13 +140,13 @@ def zero_bias_gain_triangle(A, T_c, d_0):
 def zero_bias_gain_square(A, T_c, d_0):
     """N_B(A, B -> 0) of the square-dithered law, N m s/rad: theory.describing.zero_bias_gain('square')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(A, d_0),True], [0,2*T_c/(numpy.pi*numpy.sqrt(A**2 - d_0**2))], default=numpy.nan)
+        return numpy.select([numpy.less(A, d_0),True], [0,2*T_c/(numpy.pi*A*numpy.sqrt(1 - (d_0/A)**2))], default=numpy.nan)
 
 
 def zero_bias_gain_gaussian(A, T_c, d_0):
     """N_B(A, B -> 0) of the gaussian-dithered law, N m s/rad: theory.describing.zero_bias_gain('gaussian')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.sqrt(2)*T_c*scipy.special.i0e((1/4)*A**2/d_0**2)/(numpy.sqrt(numpy.pi)*d_0)
+        return numpy.sqrt(2)*T_c*scipy.special.i0e((A*((1/2)/d_0))**2)/(numpy.sqrt(numpy.pi)*d_0)
 
 
 def describing_function_peak_amplitude_sine(T_c, d_0):
