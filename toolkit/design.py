@@ -1047,13 +1047,13 @@ class DesignChart:
 
         Returns the matplotlib artists as a dict (``contour``, ``feasible``, ``chosen``).
         """
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
 
         from toolkit.units import DEG, MDEG
         ua = DEG if unit_amplitude is None else unit_amplitude
         ue = MDEG if unit_error is None else unit_error
         if ax is None:
-            _, ax = plt.subplots(figsize=(6, 4.5))
+            ax = Figure(figsize=(6, 4.5), layout="constrained").subplots()
         A, F = np.meshgrid(self.amplitudes / ua, self.frequencies)
         Z = np.where(self.predicted, self.cross_elevation_error / ue, np.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -1087,8 +1087,8 @@ def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
     model_or_plant, friction, rate
         As for :func:`select_dither`.
     amplitudes : array_like, optional
-        Commanded amplitudes, rad/s; default 60 log-spaced around the breakaway
-        amplitudes.
+        Commanded amplitudes, rad/s; default 60 log-spaced from 1/20 to 20 times the
+        chosen one (around the breakaway amplitudes when nothing is feasible).
     frequencies : array_like, optional
         Frequencies, Hz; default 40 log-spaced from half the structural limit to the
         sampling limit (or 20 x the structural limit).
@@ -1115,8 +1115,11 @@ def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
         freqs = _frequency_grid(frequencies, None, None, None if sr is None else sr / 2.0)
     pred = _Predictor(loop, Tc, Ts, u, freqs, waveform)
     if amplitudes is None:
-        d_break = pred.torque_required / pred.blocked_torque_per_unit()
-        amps = np.geomspace(0.2 * d_break.min(), 20.0 * d_break.max(), 60)
+        if design.feasible:
+            amps = design.amplitude * np.geomspace(0.05, 20.0, 60)
+        else:
+            d_break = pred.torque_required / pred.blocked_torque_per_unit()
+            amps = np.geomspace(0.2 * d_break.min(), 20.0 * d_break.max(), 60)
     else:
         amps = np.unique(check.finite_array("amplitudes", amplitudes, positive_=True).ravel())
     ctx = dict(min_mode_ratio=mmr, f_mode=f_mode, min_delivery=options.get("min_delivery", 0.1),

@@ -91,11 +91,11 @@ class Validation:
         Simulated points, the predicted curve (dashed where a constraint fails) and the
         chosen amplitude, on log scales in deg/s and mdeg. Returns a dict of artists.
         """
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
 
         from toolkit.units import DEG, MDEG
         if ax is None:
-            _, ax = plt.subplots(figsize=(6, 4))
+            ax = Figure(figsize=(6, 4), layout="constrained").subplots()
         a = self.amplitudes / DEG
         (sim,) = ax.plot(a, self.simulated_cross_elevation_error / MDEG, "o-", color="C0",
                          label="reference simulator")
