@@ -374,3 +374,24 @@ def test_closed_forms_stay_finite_far_from_unit_scale():
             got = friction.dithered_describing_function(2 * scale, TC, scale, wave) * scale
             ref = friction.dithered_describing_function(2.0, TC, 1.0, wave)
             assert got == pytest.approx(ref, rel=1e-13), (wave, scale)
+
+
+def test_gaussian_dithered_df_equals_average_of_the_raw_relay_over_gaussian_samples():
+    # a deterministic Gaussian dither: 2^22 values at equally spaced probabilities. For
+    # each slow phase, the mean of Tc sgn(u + w) over them is a count (exact), which errs
+    # from the Gaussian average by at most 2 Tc/n; over theta (Gauss-Legendre, the
+    # integrand being smooth) that bounds |N_brute - N| by (4/(pi A)) 2 Tc/n. Measured:
+    # 6e-8 relative at A = 0.6 d0, less above; the computation is deterministic.
+    n = 2**22
+    w = D0 * special.ndtri((np.arange(n) + 0.5) / n)  # already sorted
+    nodes, weights = np.polynomial.legendre.leggauss(200)
+    th = np.pi / 4 * (nodes + 1)
+    for A in (0.3, 0.8, 2.0):
+        u = A * np.sin(th)
+        below = np.searchsorted(w, -u, side="left")
+        above = n - np.searchsorted(w, -u, side="right")
+        avg = TC * (above - below) / n
+        brute = 4 / (np.pi * A) * np.sum(np.pi / 4 * weights * avg * np.sin(th))
+        closed = friction.dithered_describing_function(A, TC, D0, "gaussian")
+        assert abs(brute - closed) <= 4 / (np.pi * A) * 2 * TC / n
+        assert brute == pytest.approx(closed, rel=1e-6)
