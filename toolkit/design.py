@@ -826,6 +826,7 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
     i_f, i_a = _pick(score, amps)
     f0 = float(freqs[i_f])
     d0 = float(amps[i_a])
+    bounds = _neighbour_bounds(grid["masks"], i_f, i_a)
     if refine:
         # fine search at the chosen frequency between the neighbouring grid amplitudes
         p1 = _Predictor(loop, Tc, Ts, ctx["u"], np.array([f0]), waveform)
@@ -851,7 +852,8 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
     el = float(one["elevation_error"][row, 0]) if "elevation_error" in one else None
     binding = [c.name for c in cons if c.satisfied and _tight(c)]
     reason = (f"minimum predicted cross-elevation error over {freqs.size} frequencies x "
-              f"{amps.size} amplitudes; binding: {', '.join(binding) or 'none'}")
+              f"{amps.size} amplitudes; binding: {', '.join(binding) or 'none'}; "
+              f"neighbouring candidates excluded by: {bounds or 'none'}")
     return DitherDesign(
         feasible=True, reason=reason, amplitude=d0, frequency=f0, waveform=waveform,
         rate=ctx["rate"], predicted_cross_elevation_error=xel, predicted_elevation_error=el,
@@ -866,6 +868,22 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
 def _settings(ctx) -> dict:
     return {k: ctx[k] for k in ("min_mode_ratio", "f_mode", "min_delivery", "sr", "spp",
                                 "budget", "transient_time", "start_error")}
+
+
+def _neighbour_bounds(masks: dict, i_f: int, i_a: int) -> str:
+    """Which constraints exclude the grid neighbours of the chosen point."""
+    shape = next(iter(masks.values())).shape
+    out = []
+    for label, (j_f, j_a) in (("lower frequency", (i_f - 1, i_a)),
+                              ("higher frequency", (i_f + 1, i_a)),
+                              ("smaller amplitude", (i_f, i_a - 1)),
+                              ("larger amplitude", (i_f, i_a + 1))):
+        if not (0 <= j_f < shape[0] and 0 <= j_a < shape[1]):
+            continue
+        failed = [k for k, m in masks.items() if not m[j_f, j_a]]
+        if failed:
+            out.append(f"{', '.join(failed)} ({label})")
+    return "; ".join(out)
 
 
 #: predictions within this factor of the best count as ties (below the accuracy)
