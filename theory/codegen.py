@@ -119,12 +119,15 @@ import scipy.special
 
 def generate() -> str:
     """Source text of ``toolkit/_generated_friction.py``."""
-    chunks = [HEADER]
+    from theory.smooth_image import WAVEFORMS
+
+    chunks = [HEADER, f"\nWAVEFORMS = {tuple(WAVEFORMS)!r}\n"]
     names = []
     for name, args, expr, doc in registry():
         chunks.append("\n\n" + _function_source(name, args, expr, doc))
         names.append(name)
-    chunks.append("\n\n__all__ = [\n" + "".join(f'    "{n}",\n' for n in names) + "]\n")
+    chunks.append("\n\n__all__ = [\n    \"WAVEFORMS\",\n"
+                  + "".join(f'    "{n}",\n' for n in names) + "]\n")
     return "".join(chunks)
 
 

@@ -10,6 +10,8 @@ discarded, so their floating-point warnings are silenced.
 import numpy
 import scipy.special
 
+WAVEFORMS = ('sine', 'triangle', 'square', 'gaussian')
+
 
 def smooth_image_sine(v, T_c, d_0):
     """Friction torque T_hat(v), N m: theory.smooth_image.smooth_image('sine')."""
@@ -198,6 +200,7 @@ def describing_function_peak_gaussian(T_c, d_0):
 
 
 __all__ = [
+    "WAVEFORMS",
     "smooth_image_sine",
     "smooth_image_triangle",
     "smooth_image_square",

@@ -7,9 +7,10 @@ nothing is typed a second time and sympy is never imported on this path.
 Sign convention: :func:`smooth_image` and :func:`linear_gain` describe the friction
 *torque* ``T`` (negative for positive rate). The describing-function classes describe the
 odd element ``F(v) = Tc sgn(v)`` with ``T = -F``, which is python-control's
-negative-feedback convention, so that
+negative-feedback convention: with ``H`` the transfer function from the friction-torque
+input to the rate the law reads, ``v = H T = -H F(v)``, so that
 ``control.describing_function_response(H, DitheredFriction(Tc, d0), amplitudes)`` works
-for a plant ``H`` from the friction torque input to the rate, with the sign flipped.
+as it stands.
 
 References
 ----------
@@ -28,7 +29,8 @@ from toolkit import _generated_friction as gen
 from toolkit import _validate as check
 from toolkit.karnopp import Karnopp
 
-WAVEFORMS = ("sine", "triangle", "square", "gaussian")
+#: dither shapes with a derived smooth image (theory.smooth_image.WAVEFORMS)
+WAVEFORMS = gen.WAVEFORMS
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",
