@@ -107,12 +107,12 @@ def num(value, unit: str = "", *, digits: int = 3, what: str = "a number",
 
 
 def fmt(x: float, digits: int = 3) -> str:
-    """``x`` to ``digits`` significant digits: fixed point from 1e-3 to 1e6, else
+    """``x`` to ``digits`` significant digits: fixed point from 1e-4 to 1e6, else
     ``m × 10^e``; trailing zeros dropped; a true minus sign."""
     if x == 0:
         return "0"
     e = math.floor(math.log10(abs(x)))
-    if -3 <= e < 6:
+    if -4 <= e < 6:
         text = f"{x:.{max(digits - 1 - e, 0)}f}"
         if "." in text:
             text = text.rstrip("0").rstrip(".")
@@ -137,16 +137,23 @@ def mdeg(value, what="an angle", digits=3) -> str:
 
 def table(header: list[str], rows: list[list[str]], *, caption: str, label: str = "",
           align: str | None = None, columns: str | None = None) -> str:
-    """A typst table in a figure (cells are markup; ``columns`` a typst column spec)."""
+    """A typst table in a figure (cells are markup; ``columns`` a typst column spec).
+
+    A table of more than 12 rows may break across pages (its header repeats); a shorter
+    one stays in one piece."""
     cols = len(header)
     for r in rows:
         if len(r) != cols:
             raise ValueError(f"table row {r!r} has {len(r)} cells, header has {cols}")
     al = align or "(" + ", ".join(["left"] + ["right"] * (cols - 1)) + ")"
-    cells = ", ".join(f"[{c}]" for c in header + [c for r in rows for c in r])
     lab = f" <{label}>" if label else ""
-    return (f"#figure(table(columns: {columns or cols}, align: {al}, {cells}),\n"
-            f"  caption: [{caption}], kind: table){lab}\n")
+    fig = (f"#figure(table(columns: {columns or cols}, align: {al}, "
+           f"table.header(..({', '.join(f'[{c}]' for c in header)},)), "
+           f"{', '.join(f'[{c}]' for r in rows for c in r)}),\n"
+           f"  caption: [{caption}], kind: table){lab}\n")
+    if len(rows) > 12:
+        return "#[#show figure: set block(breakable: true)\n" + fig + "]\n"
+    return fig
 
 
 def equation(markup: str, label: str = "", tag: str | None = None) -> str:
@@ -470,6 +477,7 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     out.mkdir(parents=True, exist_ok=True)
     target = out / PDF_NAME
     target.unlink(missing_ok=True)  # a failed build must not leave the old one looking current
+    shutil.rmtree(out / "figures", ignore_errors=True)
     ctx = Context(opts, progress)
     progress("[0/8] model")
     try:
@@ -503,7 +511,8 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
                 if fig is None:
                     raise ReportError(f"section {number} ({title}): figure {name} is missing")
                 _save_figure(fig, work / f"{name}.svg")
-            bodies.append(f"= {sec.title}\n\n{sec.body}\n")
+            # floats of a section are placed before the next section starts
+            bodies.append(f"#place.flush()\n= {sec.title}\n\n{sec.body}\n")
         draft = None
         if missing:
             draft = (f"{len(missing)} of 8 sections are missing (built with --allow-missing); "
@@ -534,6 +543,12 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
         if not tmp_pdf.exists() or tmp_pdf.stat().st_size == 0:
             raise ReportError("typesetting produced no PDF")
         (out / "dither-design.failed.typ").unlink(missing_ok=True)
+        # the figures (SVG) and the typst source beside the PDF, for reuse and review
+        figdir = out / "figures"
+        shutil.rmtree(figdir, ignore_errors=True)
+        figdir.mkdir()
+        for svg in work.glob("*.svg"):
+            shutil.copy(svg, figdir / svg.name)
         shutil.copy(work / "main.typ", out / "dither-design.typ")
         os.replace(tmp_pdf, target)
     finally:

@@ -88,32 +88,40 @@ def summary(ctx) -> Section:
     off, on, pap = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx), _stats(ctx.run_paper, ctx)
     exact = ctx.predictions["exact"]
     t0, t1 = ctx.window
-    verdict_sim = _cycling(off)
     pred_cycle = _lc_exists(exact)
+    sim_period = _simulated_period(ctx.run_off, ctx)
+    cyc = _cycle_stats(ctx.run_off, ctx)
+    sim_cycle = (f" (period {num(sim_period, 's')}, peak-to-peak cross-elevation error "
+                 f"{mdeg(cyc['pp_xel'])})" if off["cycling"] and sim_period else "")
     verdict = (
         f"Without dither the azimuth axis *{_moves(off)}* "
-        f"at {_rate(ctx.rate)}: the wheels are stuck {100 * off['stuck']:.0f} % of the time "
-        f"over {t0:g}-{t1:g} s in the reference simulation"
-        + (f", and the exact stick-slip analysis predicts a cycle of period "
+        f"at {_rate(ctx.rate)} in the reference simulation{sim_cycle}; the wheels are stuck "
+        f"{100 * off['stuck']:.0f} % of the time over {t0:g}-{t1:g} s. "
+        + (f"The exact stick-slip analysis predicts a cycle of period "
            f"{num(exact.period, 's')} and peak-to-peak cross-elevation error "
-           f"{mdeg(_pp(exact, XEL))}." if pred_cycle else
-           f"; the exact stick-slip analysis finds no limit cycle ({esc(_lc_reason(exact))}).")
+           f"{mdeg(_pp(exact, XEL))} (section 4)." if pred_cycle else
+           f"The exact stick-slip analysis finds no limit cycle ({esc(_lc_reason(exact))}).")
     )
     rows = []
-    for label, key in (("max elevation error", "max_el"),
-                       ("max cross-elevation error", "max_xel"),
-                       ("peak-to-peak cross-elevation error", "pp_xel")):
+
+    def md(x, what):
+        return num(x, factor=MDEG, what=what)
+
+    for label, key in (("max elevation error (mdeg)", "max_el"),
+                       ("max cross-elevation error (mdeg)", "max_xel"),
+                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
         p_off = PAPER.get(f"{key}_off")
         p_on = PAPER.get(f"{key}_on")
         rows.append([
             label,
-            mdeg(p_off) if p_off else "—", mdeg(p_on) if p_on else "—",
+            md(p_off, label) if p_off else "—", md(p_on, label) if p_on else "—",
             _ratio(p_off, p_on) if (p_off and p_on) else "—",
-            mdeg(off[key]), mdeg(pap[key]), mdeg(on[key]), _ratio(off[key], on[key]),
+            md(off[key], label), md(pap[key], label), md(on[key], label),
+            _ratio(off[key], on[key]),
         ])
     tab = table(
-        ["", "paper, no dither", "paper, 0.18 deg/s", "paper ratio", "ours, no dither",
-         "ours, paper's dither", "ours, chosen dither", "our ratio"],
+        ["", "paper, no dither", "paper, 0.18 deg/s", "paper: ratio", "ours, no dither",
+         "ours, paper's dither", "ours, chosen dither", "ours: ratio"],
         rows,
         caption=(f"Pointing over {t0:g}-{t1:g} s, tracking at {_rate(ctx.rate)}: the paper's "
                  "section IV against the reference simulator of this model. Paper's dither: "
@@ -143,7 +151,6 @@ amplitude by a sweep of simulations (its Fig. 8). This document reproduces those
 on a documented model (@tab-summary), predicts the limit cycle without simulation
 (section 4), chooses the dither from linear analysis (section 6), and checks every
 prediction against the reference simulator of the raw friction law (section 7).
-Simulated verdict without dither: {esc(verdict_sim)}.
 
 {tab}
 """
@@ -201,9 +208,10 @@ def model(ctx) -> Section:
         rows.append([esc(name.replace("_", " ")), _param_value(p), esc(p.coordinate),
                      f"*{esc(p.provenance)}*" if p.provenance != "published" else "published",
                      f"#text(size: 7.5pt)[{note}]"])
-    tab = table(["parameter", "value (SI)", "coordinate", "provenance", "source, reason or target"],
+    tab = table(["parameter", "value", "coordinate", "provenance", "source, reason or target"],
                 rows, caption="Parameters of the model, with units, coordinates and provenance.",
-                label="tab-params", align="(left, right, left, left, left)")
+                label="tab-params", align="(left, right, left, left, left)",
+                columns="(auto, auto, auto, auto, 1fr)")
     mg = m.margins()
     if not mg.stable:
         raise ReportError("the linear loop (friction removed) is unstable; no design is "

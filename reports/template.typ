@@ -38,7 +38,6 @@
   }
   show figure.caption: set text(size: 9pt)
   show figure: set block(breakable: false)
-  show figure.where(kind: table): set block(breakable: true)
   set table(stroke: (x, y) => (
     top: if y == 0 { 0.8pt } else if y == 1 { 0.5pt } else { 0pt },
     bottom: 0.8pt,

@@ -29,16 +29,27 @@ def _text(pdf: Path) -> str:
     return unicodedata.normalize("NFKC", text)
 
 
+def _user_model(folder: Path) -> Path:
+    """A user's model file: the built-in one observing at 30 deg elevation."""
+    text = (ROOT / "toolkit" / "data" / "gbt.toml").read_text()
+    head, tail = text.split("[elevation]\nvalue = 45.0", 1)
+    path = folder / "my-telescope.toml"
+    path.write_text(head + "[elevation]\nvalue = 30.0" + tail)
+    return path
+
+
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("report")
-    result = build(Options(out=out, quick=True, allow_missing=ALLOW_MISSING),
-                   progress=lambda s: None)
-    return result, _text(result.path)
+    """A quick build (shortened runs) for a user's model file, as ``make report CONFIG=``."""
+    folder = tmp_path_factory.mktemp("report")
+    config = _user_model(folder)
+    result = build(Options(config=config, out=folder / "out", quick=True,
+                           allow_missing=ALLOW_MISSING), progress=lambda s: None)
+    return result, _text(result.path), config
 
 
 def test_quick_build_writes_a_pdf_with_every_section(quick):
-    result, text = quick
+    result, text, config = quick
     assert result.path.name == "dither-design.pdf" and result.path.stat().st_size > 10_000
     for i, title in enumerate(SECTION_TITLES, start=1):
         assert f"{i} {title}" in text, title
@@ -51,11 +62,11 @@ def test_quick_build_writes_a_pdf_with_every_section(quick):
 
 def test_printed_amplitude_is_what_select_dither_returns(quick):
     from toolkit.design import select_dither
-    from toolkit.telescope import gbt
+    from toolkit.telescope import from_toml
     from toolkit.units import DEG, MDEG
 
-    _, text = quick
-    m = gbt()
+    _, text, config = quick
+    m = from_toml(config)
     d = select_dither(m, m.friction, 0.3 * MDEG)
     assert d.feasible
     shown = rb.num(d.amplitude, "deg/s", factor=DEG, digits=4).replace("\\/", "/")
@@ -64,22 +75,22 @@ def test_printed_amplitude_is_what_select_dither_returns(quick):
 
 
 def test_every_figure_is_present(quick):
-    result, text = quick
+    result, text, config = quick
     flat = " ".join(text.split())
     for k in range(1, N_FIGURES + 1):
         assert f"Figure {k}:" in flat, k
     assert f"Figure {N_FIGURES + 1}:" not in flat
     for n in PAPER_FIGURES:
         assert f"(Fig. {n} of the paper)" in flat, n
-    # each figure is embedded as vector graphics (a form XObject), not left as a caption
-    reader = pypdf.PdfReader(result.path)
-    forms = 0
-    for page in reader.pages:
-        xobjects = (page.get("/Resources") or {}).get("/XObject")
-        if xobjects:
-            xobjects = xobjects.get_object()
-            forms += sum(xobjects[k].get_object().get("/Subtype") == "/Form" for k in xobjects)
-    assert forms >= N_FIGURES
+    # each figure was drawn (a non-trivial SVG, kept beside the PDF) and placed in the
+    # typeset source, one image per figure
+    out = result.path.parent
+    svgs = sorted((out / "figures").glob("*.svg"))
+    assert len(svgs) == N_FIGURES
+    source = (out / "dither-design.typ").read_text()
+    for svg in svgs:
+        assert svg.stat().st_size > 5_000 and "<path" in svg.read_text()
+        assert source.count(f'image("{svg.name}"') == 1, svg.name
 
 
 def test_unchanged_rebuild_reads_simulations_from_the_cache(tmp_path):
@@ -94,27 +105,29 @@ def test_unchanged_rebuild_reads_simulations_from_the_cache(tmp_path):
 
 
 def test_no_temporary_files_are_left(quick):
-    result, _ = quick
+    result, _, _ = quick
     leftovers = [p.name for p in result.path.parent.iterdir()
                  if p.name.startswith(".build-") or p.suffix == ".tmp"]
     assert leftovers == []
 
 
 def test_reproducibility_facts_are_printed(quick):
-    _, text = quick
+    _, text, config = quick
     assert "toolkit version" in text and "parameter file SHA-256" in text
-    assert "rebuild with" in text and "python -m reports.build" in text
-    sha = rb.file_sha256(ROOT / "toolkit" / "data" / "gbt.toml")
+    assert "rebuild with" in text and "python -m reports.build --config" in text
+    assert config.name in text
+    sha = rb.file_sha256(config)
+    assert sha != rb.file_sha256(ROOT / "toolkit" / "data" / "gbt.toml")
     # the hash may be broken across lines by the table cell; compare without whitespace
     assert sha in "".join(text.split())
 
 
 def test_model_section_prints_parameters_with_provenance(quick):
-    result, text = quick
-    if any(m.startswith("section 2 ") for m in result.missing):
-        pytest.skip("the model is not available yet")
+    _, text, _ = quick
     assert "moving mass" in text and "published" in text and "assumed" in text
     assert "Stability margins" in text
+    assert "30 deg" in text  # the user's elevation, not the built-in 45 deg
+    assert "my-telescope.toml" in text
 
 
 def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):

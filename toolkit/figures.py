@@ -566,17 +566,14 @@ def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
     xs = np.geomspace(lo, hi, 3)
     ax.fill_between(xs, xs / 2, xs * 2, color="0.9", label="within a factor 2")
     ax.plot(xs, xs, color="0.4", lw=0.8, label="prediction = simulation")
-    mid = np.sqrt(lo * hi)
+    markers = "osD^v<>ph*"
     for i, name in enumerate(names):
-        ax.plot(s[i], p[i], "o", ms=5)
-        right = s[i] > mid
-        ax.annotate(name, (s[i], p[i]), textcoords="offset points",
-                    xytext=(-5 if right else 5, 3), ha="right" if right else "left", fontsize=7)
+        ax.plot(s[i], p[i], markers[i % len(markers)], ms=6, label=name)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlim(lo, hi)
     ax.set_ylim(lo, hi)
     ax.set_xlabel(f"simulated ({unit})")
     ax.set_ylabel(f"predicted ({unit})")
-    ax.legend(fontsize=8, loc="upper left")
+    ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     return fig
