@@ -45,7 +45,7 @@ def test_short_validation_run_and_plot(model, design):
 def test_default_step_resolves_the_dither(model, design):
     v = validate(design, model, amplitudes=[design.amplitude], duration=2.0,
                  window=(1.5, 2.0), ramp=1.0)
-    assert v.dt == pytest.approx(1.0 / (160.618034 * design.frequency))
+    assert v.dt == pytest.approx(1.0 / (320.618034 * design.frequency))
 
 
 @pytest.mark.parametrize("kw, exc, match", [
@@ -95,7 +95,7 @@ def test_gbt_design_against_simulator(model, design):
 @pytest.mark.slow
 @pytest.mark.parametrize("overrides", [
     {"a": 1.3},  # stiction 30 % above Coulomb instead of 25 %
-    {"mu": 0.0016},  # another friction level
+    {"mu": 0.002},  # the paper's highest friction coefficient instead of 0.0015
     {"position_bandwidth": 0.2},  # another position-loop gain
 ])
 def test_other_plants_against_simulator(overrides):

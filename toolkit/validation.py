@@ -141,9 +141,9 @@ class Validation:
         ])
 
 
-#: reference-simulator steps per dither period when ``dt`` is not given: about 160, with
+#: reference-simulator steps per dither period when ``dt`` is not given: about 320, with
 #: the golden ratio's fractional part so that the step never locks to the dither period
-STEPS_PER_PERIOD = 160.0 + (math.sqrt(5.0) - 1.0) / 2.0
+STEPS_PER_PERIOD = 320.0 + (math.sqrt(5.0) - 1.0) / 2.0
 
 
 def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.0, 40.0),
@@ -162,7 +162,7 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     duration : float
         Simulated time, s (the paper: 40 s).
     dt : float, optional
-        Simulator step, s. Default: 1 ms, shortened to ``STEPS_PER_PERIOD`` (160.618)
+        Simulator step, s. Default: 1 ms, shortened to ``STEPS_PER_PERIOD`` (320.618)
         steps per dither period (see Notes).
     window : (float, float)
         Window of the statistics, s (the paper: 35-40 s).
@@ -195,9 +195,11 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     fall at the same place in their steps cycle after cycle, the one-step sticks lock in
     and can sustain a slow oscillation: at 256.02 steps per period (dt = 0.127 ms) the
     same case gave 5.24 udeg, against 1.18 and 1.22 udeg at 166.8 and 320.04 steps per
-    period. The default step therefore resolves the period with about 160 steps and a
-    golden-ratio fraction (160.618), so that the reversals sample every position in
-    their steps evenly.
+    period. The default step therefore resolves the period with about 320 steps and a
+    golden-ratio fraction (320.618), so that the reversals sample every position in
+    their steps evenly; with 160.618 steps (0.203 ms) one of seven GBT variants
+    (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
+    x).
     """
     import control as ct
 
