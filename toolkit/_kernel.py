@@ -20,7 +20,7 @@ reassociating any sum: every element is summed in the same order, j = 0 .. n-1):
   Bd; ``dv`` (m,): velocity feedthrough of the exogenous inputs; ``dyf`` (p,): friction
   feedthrough into the outputs; ``iv``: index of the velocity among the outputs (its
   value is replaced by the law's exact one).
-- ``U`` (N + 1, m): exogenous inputs at t_0 .. t_N (the stick prediction at step i needs
+- ``U`` (m, N + 1): exogenous inputs at t_0 .. t_N (the stick prediction at step i needs
   the input at i + 1).
 - ``params`` (6,): Tc, Ts, vc, Tb (friction after breakaway from the band), g = Cv Bdf
   (> 0) and the velocity at t_0.
@@ -92,7 +92,7 @@ def stacked_product(MT, NT, x, U, i, z):
         for k in range(R):
             z[k] += MT[j, k] * xj
     for j in range(m):
-        uj = U[i, j]
+        uj = U[j, i]
         for k in range(R):
             z[k] += NT[j, k] * uj
 
@@ -111,7 +111,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
     R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
-    N = U.shape[0] - 1
+    N = U.shape[1] - 1
     Tc = params[0]
     Ts = params[1]
     vc = params[2]
@@ -134,7 +134,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
         stacked_product(MT, NT, x, U, i, z)
         v0 = z[n]
         for j in range(m):
-            v0 += dv[j] * U[i + 1, j]
+            v0 += dv[j] * U[j, i + 1]
         Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
         inwin = i >= lo and i < hi
         if store > 0 or inwin:
@@ -205,7 +205,7 @@ def run_linear(MT, NT, U, x0, Y):
     n = MT.shape[0]
     R = MT.shape[1]
     p = Y.shape[0]
-    N = U.shape[0] - 1
+    N = U.shape[1] - 1
     x = x0.copy()
     z = np.empty(R)
     for i in range(N):

@@ -284,9 +284,9 @@ def _dither_check(name: str, d: Dither, dt: float) -> None:
 
 
 def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.ndarray:
-    """Exogenous input samples at t_0 .. t_n as an (n + 1, m) array (validated)."""
+    """Exogenous input samples at t_0 .. t_n as an (m, n + 1) array (validated)."""
     m = len(dplant.exo_labels)
-    U = np.zeros((n + 1, m))
+    U = np.zeros((m, n + 1))
     if inputs is None:
         return U
     if not isinstance(inputs, Mapping):
@@ -330,7 +330,7 @@ def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.n
         if not np.all(np.isfinite(col)):
             raise ValueError(f"inputs[{name!r}] must be finite, got values containing NaN "
                              f"or inf")
-        U[:, j] = col
+        U[j] = col
     return U
 
 
@@ -529,21 +529,31 @@ class BatchSummary:
 # --------------------------------------------------------------------------- running
 
 
-def _run(dplant: DiscretePlant, U, x0, law, bound, store, lo, hi):
+def _buffers(n_cases: int, N: int, p: int, n: int, store: int):
+    """Output storage for ``n_cases`` runs in three blocks (few large allocations, made
+    before any thread starts): per case, rows 0..p-1 the outputs, p the friction, p + 1
+    the applied torque; the stuck flags; the states."""
+    if not store:
+        return None
+    F = np.empty((n_cases, p + 2, N))
+    S = np.empty((n_cases, N), dtype=np.bool_)
+    X = np.empty((n_cases, N, n)) if store > 1 else np.empty((n_cases, 1, n))
+    return F, S, X
+
+
+def _run(dplant: DiscretePlant, U, x0, law, bound, store, lo, hi, bufs=None, c=0):
     from toolkit import _kernel
 
     MT, NT, bdf, dv, dyf, iv = dplant.kernel_arrays
-    N = U.shape[0] - 1
+    N = U.shape[1] - 1
     n, p = dplant.nstates, len(dplant.output_labels)
-    v_start = float(dplant.C[iv] @ x0 + dv @ U[0])
+    v_start = float(dplant.C[iv] @ x0 + dv @ U[:, 0])
     params = np.concatenate([law, [dplant.g, v_start]])
     if store:
-        Y = np.empty((p, N))
-        V = np.empty(N)
-        T = np.empty(N)
-        TD = np.empty(N)
-        S = np.empty(N, dtype=np.bool_)
-        X = np.empty((N, n)) if store > 1 else np.empty((1, n))
+        F, S_all, X_all = bufs if bufs is not None else _buffers(1, N, p, n, store)
+        Y, T, TD = F[c, :p], F[c, p], F[c, p + 1]
+        V = Y[iv]  # the kernel writes the exact velocity into its output row
+        S, X = S_all[c], X_all[c]
     else:
         Y = np.empty((p, 1))
         V = T = TD = np.empty(1)
@@ -572,7 +582,7 @@ def _result(dplant, U, n, law_obj, Y, V, T, TD, S, X, states) -> SimulationResul
     t = np.arange(n) * dplant.dt
     outputs = {nm: Y[k] for k, nm in enumerate(dplant.output_labels)}
     outputs[VELOCITY] = V
-    ins = {nm: np.ascontiguousarray(U[:n, j]) for j, nm in enumerate(dplant.exo_labels)}
+    ins = {nm: U[j, :n] for j, nm in enumerate(dplant.exo_labels)}
     return SimulationResult(t=t, outputs=outputs, velocity=V, friction=T, applied=TD, stuck=S,
                             states=X if states else None, dt=dplant.dt, inputs=ins,
                             law=law_obj, state_labels=dplant.state_labels,
@@ -722,11 +732,12 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
         w = _window(t, dplant.dt, summary[0], summary[1])
         lo, hi, store = w.start, w.stop, 0
     out: list = [None] * len(prepared)
+    bufs = _buffers(len(prepared), n, len(dplant.output_labels), dplant.nstates, store)
 
     def work(indices):
         for c in indices:
             _, law, U, x = prepared[c]
-            out[c] = _run(dplant, U, x, law, bound, store, lo, hi)
+            out[c] = _run(dplant, U, x, law, bound, store, lo, hi, bufs, c)
 
     from toolkit import _kernel
 
