@@ -6,8 +6,8 @@ duration, and the code that computes it. :func:`fingerprint` turns such inputs i
 SHA-256 digest; :class:`Cache` stores a pickled result under that digest and returns it
 on the next build with the same inputs, so that an unchanged rebuild skips the
 simulations. The code identity is the installed distribution's version plus a digest of
-the source files of ``toolkit/`` and ``theory/``, so editing the code invalidates every
-entry, as a version number alone would not during development.
+the source files of ``toolkit/``, ``theory/`` and ``reports/``, so editing the code
+invalidates every entry, as a version number alone would not during development.
 
 Entries are written atomically (temporary file, then rename); an unreadable entry is
 recomputed, never trusted.
@@ -31,7 +31,8 @@ ROOT = Path(__file__).resolve().parent.parent
 
 @lru_cache(maxsize=1)
 def code_identity() -> str:
-    """Version of the toolkit plus a digest of the sources of ``toolkit/`` and ``theory/``."""
+    """Version of the toolkit plus a digest of the sources of ``toolkit/``, ``theory/`` and
+    ``reports/`` (the last because cached markup is printed by reports' own code)."""
     try:
         from importlib.metadata import version
 
@@ -39,7 +40,7 @@ def code_identity() -> str:
     except Exception:  # not installed: the source digest still identifies the code
         ver = "unknown"
     h = hashlib.sha256()
-    for pkg in ("toolkit", "theory"):
+    for pkg in ("toolkit", "theory", "reports"):
         for path in sorted((ROOT / pkg).rglob("*.py")):
             h.update(str(path.relative_to(ROOT)).encode())
             h.update(path.read_bytes())

@@ -437,12 +437,26 @@ def _theory_markup() -> dict:
                      + equation(typst_math(sp.Eq(that, img, evaluate=False)), f"eq-si-{wf}",
                                 "eq. 12" if wf == "sine" else "derived")
                      + f"Its slope at $v = 0$ is ${typst_math(g)}$.\n\n")
+    de = need("theory.describing (describing functions)", "the theory",
+              lambda: __import__("theory.describing", fromlist=["x"]))
+    n_a, n_b = de.bias_describing_function()
+    N, NA, NB = sp.Symbol("N"), sp.Symbol("N_A"), sp.Symbol("N_B")
+    df = (equation(typst_math(sp.Eq(N, de.coulomb_describing_function(), evaluate=False)),
+                   "eq-df", "relay")
+          + "With the tracking rate as a bias $B$ under a sinusoid $A sin theta$ the "
+          "friction's fundamental and mean have the gains\n"
+          + equation(typst_math(sp.Eq(NA, n_a, evaluate=False)), "eq-df-a", "bias, A")
+          + equation(typst_math(sp.Eq(NB, n_b, evaluate=False)), "eq-df-b", "bias, B")
+          + "and under a sine dither of amplitude $d_0$ (the smooth image under a sinusoid) "
+          "the gain is, in complete elliptic integrals $K$, $E$ and $D = (K - E) \\/ m$,\n"
+          + equation(typst_math(sp.Eq(N, de.dithered_describing_function("sine"),
+                                      evaluate=False)), "eq-df-sine", "sine dither"))
     A_fb, _ = avg.feedback_form(2)
     eq15 = (equation("dot(x)_a = " + typst_math(avg.averaged_rhs_paper(2)), "eq-15", "eq. 15")
             + "and, keeping the slow rate as $v = C x_a$ instead of $v = k_r r$, the feedback "
             "form the toolkit builds, with system matrix\n"
             + equation("A + g B_f C = " + typst_math(A_fb), "eq-15-fb"))
-    return {"parts": "".join(parts), "b5": float(li.linear_band("sine", 0.05)),
+    return {"parts": "".join(parts), "df": df, "b5": float(li.linear_band("sine", 0.05)),
             "b10": float(li.linear_band("sine", 0.10)), "eq15": eq15,
             "time_avg": typst_math(si.sine_by_time_average().args[0][0]),
             "waveforms": tuple(si.WAVEFORMS)}
@@ -488,6 +502,13 @@ states):
 {eq15}
 The dithered friction acts as viscous damping $g$. The two forms share the steady state;
 the design of section 6 builds the feedback form numerically.
+
+*Describing functions.* The describing-function prediction of section 4 treats the
+friction as the odd element $F(v) = T_c op("sgn") v$ (friction torque $-F$) with the
+sinusoidal-input gain
+
+{tm["df"]}
+all derived by sympy in theory/ (Gelb and Vander Velde, 1968).
 """
     fig7 = figs.fig7_smooth_image(tm["waveforms"], band=b10)
     return Section("Theory", body, {"fig7": fig7})

@@ -84,6 +84,18 @@ class TypstPrinter(Printer):
     printmethod = "_typst"
     _default_settings = {"order": None, "float_digits": 6}
 
+    def __init__(self, settings=None):
+        super().__init__(settings)
+        self._inline = 0  # > 0 inside function arguments: fractions as a / b
+
+    def _inner(self, expr) -> str:
+        """Print ``expr`` as a function argument, where stacked fractions get too small."""
+        self._inline += 1
+        try:
+            return self._print(expr)
+        finally:
+            self._inline -= 1
+
     # -- atoms ---------------------------------------------------------------------------
     def _print_Symbol(self, expr):
         return self._symbol_name(expr.name)
@@ -199,6 +211,10 @@ class TypstPrinter(Printer):
     # -- arithmetic ----------------------------------------------------------------------
     def _print_Add(self, expr, order=None):
         terms = list(expr.as_ordered_terms()) if order is None else list(expr.args)
+        if self._is_negative(terms[0]):  # read "K - D", not "- D + K"
+            first = next((i for i, t in enumerate(terms) if not self._is_negative(t)), None)
+            if first is not None:
+                terms.insert(0, terms.pop(first))
         out = []
         for i, term in enumerate(terms):
             if self._is_negative(term):
@@ -213,7 +229,12 @@ class TypstPrinter(Printer):
         if self._is_negative(expr):
             return "-" + self._wrap(-expr, PRECEDENCE["Mul"], strict=False)
         num, den = [], []
-        for f in expr.as_ordered_factors():
+
+        def flat(e):  # unevaluated products nest; print them as one
+            for f in e.as_ordered_factors():
+                yield from (flat(f) if f.is_Mul else (f,))
+
+        for f in flat(expr):
             if f.is_Rational and f.q != 1:
                 if f.p != 1:
                     num.append(sp.Integer(f.p))
@@ -225,6 +246,12 @@ class TypstPrinter(Printer):
         if den:
             n = self._product(num) if num else "1"
             d = self._product(den)
+            if self._inline:
+                if len(num) > 1 or (num and num[0].is_Add):
+                    n = self.parens(n)
+                if len(den) > 1 or den[0].is_Add:
+                    d = self.parens(d)
+                return f"{n} slash {d}"
             return f"frac({n}, {d})"
         return self._product(num)
 
@@ -251,18 +278,19 @@ class TypstPrinter(Printer):
         if e.is_Rational and e.is_negative:
             return f"frac(1, {self._print(b ** (-e))})"
         if b == sp.E:
-            return f"e^({self._print(e)})"
+            return f"e^({self._inner(e)})"
         base = self._print(b)
-        if not (b.is_Symbol or isinstance(b, sp.MatrixSymbol) or (b.is_Integer and b >= 0)):
+        if not (b.is_Symbol or b.is_NumberSymbol or isinstance(b, sp.MatrixSymbol)
+                or (b.is_Integer and b >= 0)):
             base = self.parens(base)
-        return f"{base}^({self._print(e)})"
+        return f"{base}^({self._inner(e)})"
 
     def _print_exp(self, expr):
-        return f"e^({self._print(expr.args[0])})"
+        return f"e^({self._inner(expr.args[0])})"
 
     # -- functions -----------------------------------------------------------------------
     def _args(self, expr) -> str:
-        return ", ".join(self._print(a) for a in expr.args)
+        return ", ".join(self._inner(a) for a in expr.args)
 
     def _print_Function(self, expr):
         name = type(expr).__name__
@@ -279,28 +307,42 @@ class TypstPrinter(Printer):
         return f"max {self.parens(self._args(expr))}"
 
     def _print_Abs(self, expr):
-        return f"abs({self._print(expr.args[0])})"
+        return f"abs({self._inner(expr.args[0])})"
 
     def _print_elliptic_k(self, expr):
-        return f"K {self.parens(self._print(expr.args[0]))}"
+        return f"K {self.parens(self._inner(expr.args[0]))}"
 
     def _print_elliptic_e(self, expr):
         if len(expr.args) == 1:
-            return f"E {self.parens(self._print(expr.args[0]))}"
+            return f"E {self.parens(self._inner(expr.args[0]))}"
         phi, m = expr.args
-        return f"E {self.parens(self._print(phi) + ' | ' + self._print(m))}"
+        return f"E {self.parens(self._inner(phi) + ' | ' + self._inner(m))}"
 
     def _print_elliptic_f(self, expr):
         phi, m = expr.args
-        return f"F {self.parens(self._print(phi) + ' | ' + self._print(m))}"
+        return f"F {self.parens(self._inner(phi) + ' | ' + self._inner(m))}"
+
+    def _print_elliptic_d(self, expr):
+        # theory.special.elliptic_d: D(m) = (K(m) - E(m)) / m
+        return f"D {self.parens(self._inner(expr.args[0]))}"
+
+    def _print_besseli_scaled(self, expr):
+        # theory.special.besseli_scaled: exp(-z) I_n(z), printed as its definition
+        n, z = expr.args
+        self._inline += 1
+        try:
+            return (f"e^(-{self._wrap(z, PRECEDENCE['Mul'])}) I_({self._print(n)}) "
+                    f"{self.parens(self._print(z))}")
+        finally:
+            self._inline -= 1
 
     def _print_besseli(self, expr):
         nu, z = expr.args
-        return f"I_({self._print(nu)}) {self.parens(self._print(z))}"
+        return f"I_({self._print(nu)}) {self.parens(self._inner(z))}"
 
     def _print_besselj(self, expr):
         nu, z = expr.args
-        return f"J_({self._print(nu)}) {self.parens(self._print(z))}"
+        return f"J_({self._print(nu)}) {self.parens(self._inner(z))}"
 
     def _print_Heaviside(self, expr):
         return f"H {self.parens(self._print(expr.args[0]))}"
@@ -317,7 +359,7 @@ class TypstPrinter(Printer):
         rows = []
         for e, c in expr.args:
             cond = '"otherwise"' if c == sp.true else f'"if" {self._print(c)}'
-            rows.append(f"{self._print(e)} & {cond}")
+            rows.append(f"display({self._print(e)}) & {cond}")
         return "cases(" + ", ".join(rows) + ")"
 
     _REL = {"==": "=", "!=": "!=", "<": "<", "<=": "<=", ">": ">", ">=": ">="}

@@ -96,3 +96,39 @@ def test_arithmetic_structure():
 def test_unknown_type_is_rejected_by_name():
     with pytest.raises(TypeError, match="cannot print an expression of type"):
         typst_math(sp.FiniteSet(1, 2))
+
+
+def _theory_cases():
+    """The expressions of theory/ that the design document prints, with the fragments
+    each must render (NFKC-normalised PDF text)."""
+    from theory import averaged, describing, linearisation, smooth_image, stick
+
+    cases = []
+    fragments = {"sine": ["arcsin", "otherwise"], "triangle": ["otherwise"],
+                 "square": ["otherwise"], "gaussian": ["erf("]}
+    for wf in smooth_image.WAVEFORMS:
+        cases.append((smooth_image.smooth_image(wf), ["Tc", *fragments[wf]]))
+        cases.append((linearisation.linear_gain(wf), []))
+        cases.append((linearisation.relative_error(wf), []))
+    cases.append((describing.coulomb_describing_function(), ["4Tc", "πA"]))
+    for n in describing.bias_describing_function():
+        cases.append((n, ["Tc", "otherwise"]))
+    dfrag = {"sine": ["K(", "D(", "E("], "triangle": ["arcsin"], "square": ["√"],
+             "gaussian": ["I0(", "I1(", "e−"]}
+    for wf in smooth_image.WAVEFORMS:
+        cases.append((describing.dithered_describing_function(wf), dfrag[wf]))
+    st = stick.stick_torque(2)
+    cases.append((sp.Eq(sp.Symbol("T"), st["paper"], evaluate=False), ["T =", "a11", "bf1"]))
+    cases.append((averaged.averaged_rhs_paper(2), ["A11x1", "gkr"]))
+    cases.append((averaged.feedback_form(2)[0], ["Bf1C1g"]))
+    return cases
+
+
+def test_theory_expressions_compile_and_render(tmp_path):
+    cases = _theory_cases()
+    markups = [typst_math(e) for e, _ in cases]
+    squeezed = _render(markups, tmp_path).replace("\n", "").replace(" ", "")
+    for (expr, fragments), markup in zip(cases, markups, strict=True):
+        assert '"elliptic' not in markup and '"besseli' not in markup, markup
+        for frag in fragments:
+            assert frag.replace(" ", "") in squeezed, (frag, markup, expr)
