@@ -10,9 +10,12 @@ benchmark times:
   2 worker threads at the paper's 1 ms step (the cheapest step; the validation uses a
   finer one), giving the cost per simulated case ``per_case_ms``;
 - ``sweep_full_grid_s``: that cost times the 3000 cases of the full grid, an estimate
-  (running all 3000 would occupy both cores for about a minute);
+  (running all 3000 would occupy both cores for a while);
+  ``speedup_full_grid_resolved`` the same at the resolved step below;
 - ``fig8_sweep_s``: a real 17-amplitude sweep at the chosen frequency only, the paper's
-  Fig. 8, at 1 ms.
+  Fig. 8, at 1 ms; ``fig8_sweep_resolved_s`` the same at the step
+  :func:`toolkit.validation.validate` uses to resolve the dither (320.618 steps per
+  period).
 
 Speed-ups are ratios of times measured in this run.
 """
@@ -63,6 +66,12 @@ def run() -> dict:
     simulate_batch(m.plant, cases([d.frequency], d.amplitude * np.geomspace(0.25, 4.0, 17)),
                    40.0, 1e-3, friction=m.friction, summary=(35.0, 40.0))
     fig8_s = time.perf_counter() - t0
+    from toolkit.validation import STEPS_PER_PERIOD
+    dt_fine = 1.0 / (STEPS_PER_PERIOD * d.frequency)
+    t0 = time.perf_counter()
+    simulate_batch(m.plant, cases([d.frequency], d.amplitude * np.geomspace(0.25, 4.0, 17)),
+                   40.0, dt_fine, friction=m.friction, summary=(35.0, 40.0))
+    fig8_fine_s = time.perf_counter() - t0
     figures = {
         "select_ms": 1e3 * select_s,
         "select_min_ms": 1e3 * min(times),
@@ -75,9 +84,13 @@ def run() -> dict:
         "sweep_full_grid_s": per_case * full_cases,
         "fig8_sweep_cases": 17,
         "fig8_sweep_s": fig8_s,
+        "fig8_sweep_resolved_dt_ms": 1e3 * dt_fine,
+        "fig8_sweep_resolved_s": fig8_fine_s,
         "speedup_full_grid": per_case * full_cases / select_s,
         "speedup_subgrid": sub_s / select_s,
         "speedup_fig8_sweep": fig8_s / select_s,
+        "speedup_fig8_sweep_resolved": fig8_fine_s / select_s,
+        "speedup_full_grid_resolved": fig8_fine_s / 17 * full_cases / select_s,
     }
     for k, v in figures.items():
         print(f"  {k:24s} {v:.4g}" if isinstance(v, float) else f"  {k:24s} {v}")

@@ -388,17 +388,22 @@ def _wheel_amplitudes(h_fv, target, b, Tc, relay):
     s = np.ones(tg.shape)
     x = np.zeros(tg.shape)
     conv = np.zeros(tg.shape, dtype=bool)
+    active = np.ones(tg.shape, dtype=bool)
     for _ in range(30):
-        z = hf * relay * s
-        disc = tg ** 2 - z.imag ** 2
-        x_new = -z.real + np.sqrt(np.maximum(disc, 0.0))
-        good = (disc >= 0) & (x_new > bb)
-        s_new = np.where(good, np.where(good, x_new, 1.0)
-                         * _friction_df(np.where(good, x_new, 1.0), bb, Tc) / relay, 1.0)
-        conv = good & (np.abs(x_new - x) <= 1e-13 * np.abs(x_new))
-        x, s = x_new, s_new
-        if np.all(conv):
+        ia = np.nonzero(active)[0]
+        if ia.size == 0:
             break
+        z = hf[ia] * relay * s[ia]
+        disc = tg[ia] ** 2 - z.imag ** 2
+        x_new = -z.real + np.sqrt(np.maximum(disc, 0.0))
+        good = (disc >= 0) & (x_new > bb[ia])
+        ig = ia[good]
+        done = np.abs(x_new[good] - x[ig]) <= 1e-13 * np.abs(x_new[good])
+        x[ia] = x_new
+        s[ig] = x_new[good] * _friction_df(x_new[good], bb[ig], Tc) / relay
+        conv[ig[done]] = True
+        active[ig[done]] = False
+        active[ia[~good]] = False  # no fixed point from s = 1: bisect below
     bad = ~conv
     if np.any(bad):
         lo = bb[bad]
