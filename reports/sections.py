@@ -16,6 +16,7 @@ from reports.build import (
     DEG,
     MDEG,
     PAPER,
+    RAMP,
     ReportError,
     Section,
     equation,
@@ -602,7 +603,6 @@ def _finite_x(x, y):
 # ---------------------------------------------------------------------------------------
 def validation(ctx) -> Section:
     figs = _figures()
-    d = ctx.design
     on, off = _stats(ctx.run_on, ctx), _stats(ctx.run_off, ctx)
     ex = ctx.predictions["exact"]
     df = ctx.predictions["df"]
@@ -630,12 +630,21 @@ def validation(ctx) -> Section:
             add(f"limit cycle p-p cross-elevation ({tag})", _pp(lc, XEL),
                 _cycle_stats(ctx.run_off, ctx)["pp_xel"])
             add(f"limit cycle period ({tag})", lc.period, sim_period, "s", 1.0)
-    for p, key, label in ((d.predicted_cross_elevation_error, "max_xel",
+    val = ctx.validation
+    for p, key, label in ((val.chosen_predicted_cross_elevation_error, "max_xel",
                            "max cross-elevation, chosen dither"),
-                          (d.predicted_elevation_error, "max_el", "max elevation, chosen dither")):
-        if p is None:
-            raise ReportError(f"the design predicts no {label}")
+                          (val.chosen_predicted_elevation_error, "max_el",
+                           "max elevation, chosen dither")):
+        if p is None or not np.isfinite(p):
+            raise ReportError(f"the validation has no predicted {label}")
         add(label, p, on[key])
+    # the validation sweep simulates the chosen point itself: it must agree with ours
+    if not math.isclose(val.chosen_simulated_cross_elevation_error, on["max_xel"],
+                        rel_tol=1e-9):
+        raise ReportError(f"the validation sweep's run at the chosen dither "
+                          f"({val.chosen_simulated_cross_elevation_error!r} rad) differs from "
+                          f"the document's ({on['max_xel']!r} rad): the two runs are not the "
+                          "same protocol")
     if not rows:
         raise ReportError("no prediction to compare with the simulation")
     tab = table(["quantity", "predicted", "simulated", "error"], rows,
@@ -665,6 +674,17 @@ prediction and simulation agree that there is a cycle.
 {vtab}
 
 {tab}
+
+*Without a sweep, how good is the chosen amplitude?* The simulated sweep of @fig8
+({len(val.amplitudes)} amplitudes at {num(val.frequency, 'Hz', digits=4)}) has its smallest
+maximum cross-elevation error, {mdeg(val.sweep_minimum)}, at
+{_amp(val.sweep_best_amplitude)}; at the chosen {_amp(val.chosen_amplitude)} the simulated
+error is {mdeg(val.chosen_simulated_cross_elevation_error)},
+{num(val.ratio_to_sweep_minimum, digits=3)} times the sweep's minimum (the design target:
+at most 1.5 times). The predicted error at the chosen point is
+{num(val.prediction_ratio, digits=3)} times the simulated one. The predictions for the
+chosen dither are made for this document's protocol: the dither ramped in over
+{num(RAMP, 's')} from rest, statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s.
 
 {_fig('fig-pv', 'Predicted against simulated pointing errors.') if fig_pv else ''}
 

@@ -38,7 +38,7 @@ _YES = "#2166ac"  # with dither
 _PRED = "#1b7837"  # predictions
 
 
-def _figure(rows: int = 1, cols: int = 1, height: float = 2.3, sharex: bool = True):
+def _figure(rows: int = 1, cols: int = 1, height: float = 2.0, sharex: bool = True):
     fig = Figure(figsize=(WIDTH, height * rows), layout="constrained")
     axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
     for ax in axes.flat:
