@@ -1,10 +1,10 @@
 """Speed of sweeps and of the command line.
 
-- The same sweep (64 cases of 40 s at dt = 1 ms on the GBT-like model: 4 dither
-  amplitudes x 4 tracking rates x 4 friction coefficients) on a local process pool of 1
-  worker and of 2 workers,
+- The same sweep (256 cases of 40 s at dt = 1 ms on the GBT-like model: 4 dither
+  amplitudes x 4 tracking rates x 4 friction coefficients x 4 stiction ratios) on a
+  local process pool of 1 worker and of 2 workers,
   both warmed first (each worker process loads the compiled simulator and the model
-  once), timed alternately in the same run, best of 5; their ratio is the parallel
+  once), timed alternately in the same run, best of 9; their ratio is the parallel
   speed-up. The two tables must be bitwise equal. The machine is shared: the 1-minute
   load average before and after is recorded with the figures.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
@@ -37,7 +37,7 @@ def _warm(parcel):
     return os.getpid()
 
 
-def _time_sweeps(model, grid, repeats: int = 5):
+def _time_sweeps(model, grid, repeats: int = 9):
     """Best wall time of the sweep on a warmed pool of 1 and of 2 workers; the two are
     run alternately so that a change in the machine's load hits both alike."""
     from toolkit import sweep as sw
@@ -75,7 +75,7 @@ def run() -> dict:
     model = gbt()
     grid = {"amplitude": [0.0, 0.1 * DEG, 0.18 * DEG, 0.25 * DEG],
             "rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
-            "mu": [0.0012, 0.0015, 0.0018, 0.002]}
+            "mu": [0.0012, 0.0015, 0.0018, 0.002], "a": [1.2, 1.23, 1.27, 1.3]}
     load_before = os.getloadavg()[0]
     times, tables, pids = _time_sweeps(model, grid)
     t1, t2 = times[1], times[2]
