@@ -479,16 +479,29 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         ax.plot(chosen[0] / DEG, chosen[1], "*", color="r", ms=12, mec="w",
                 label=f"chosen: {chosen[0] / DEG:.3g} deg/s, {chosen[1]:.3g} Hz")
         ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
-    from matplotlib.ticker import LogFormatter
-
     ax.set_xscale("log")
     ax.set_yscale("log")
-    for axis in (ax.xaxis, ax.yaxis):
-        axis.set_major_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
-        axis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(2, 0.4)))
+    _plain_log_ticks(ax.xaxis, a / DEG)
+    _plain_log_ticks(ax.yaxis, f)
     ax.set_xlabel("dither amplitude, commanded (deg/s)")
     ax.set_ylabel("dither frequency (Hz)")
     return fig
+
+
+def _plain_log_ticks(axis, values) -> None:
+    """Log-axis tick labels as plain numbers (0.02, 30, 400), the minor ones at 2 and 5
+    only when the axis spans less than two decades, so that labels never collide."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    span = np.log10(np.max(values) / np.min(values))
+    axis.set_major_locator(LogLocator(base=10.0))
+    axis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
+    if span < 2.0:
+        axis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
+        axis.set_minor_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
+    else:
+        axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(2, 10)))
+        axis.set_minor_formatter(NullFormatter())
 
 
 def fig_limit_cycle(result, *, peak_to_peak: Mapping[str, float] | None = None,
