@@ -566,10 +566,21 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
 
     Notes
     -----
+    A case's friction is the model's law with mu, a and vc replaced (:func:`friction_for`):
+    Tc = mu r F scales with mu at the model's wheel radius and normal force (eq. 2), Ts =
+    a Tc (eq. 3); the loop itself is unchanged. Each run starts at rest on the commanded
+    angle (``model.track``), and the statistics cover the samples with t0 <= t < t1.
+
     Results do not depend on the executor or the chunking: each case is one
     deterministic call of the simulator, so a dask cluster and the local pool give
     bitwise equal tables. Cache files hold floats as JSON (shortest repr, exact round
-    trip).
+    trip). The default pool forks this process (Linux), so workers start with whatever
+    is already compiled and imported here.
+
+    References
+    ----------
+    .. [1] Gawronski and Parvin 1997, eq. 1-3 (friction law and its parameters), section
+       IV (40 s runs, window 35-40 s, 30 Hz dither, the amplitude sweep of Fig. 8).
     """
     settings = _settings(duration, dt, window, ramp)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
