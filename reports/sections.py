@@ -77,10 +77,6 @@ def _moves(st: dict) -> str:
     return "limit-cycles" if st["cycling"] else "moves continuously"
 
 
-def _cycling(st: dict) -> str:
-    return "stick-slip limit cycle" if st["cycling"] else "continuous motion"
-
-
 # ---------------------------------------------------------------------------------------
 # 1. Summary
 # ---------------------------------------------------------------------------------------
@@ -125,7 +121,10 @@ def summary(ctx) -> Section:
          "ours, paper's dither", "ours, chosen dither", "ours: ratio"],
         rows,
         caption=(f"Pointing over {t0:g}-{t1:g} s, tracking at {_rate(ctx.rate)}: the paper's "
-                 "section IV against the reference simulator of this model. Paper's dither: "
+                 "section IV"
+                 + ("" if math.isclose(ctx.rate, PAPER["rate"], rel_tol=1e-9) else
+                    f" (its numbers are for {_rate(PAPER['rate'])}, not this rate)")
+                 + " against the reference simulator of this model. Paper's dither: "
                  f"sine, {_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}; chosen "
                  f"dither: {esc(d.waveform)}, {_amp(d.amplitude)}, {num(d.frequency, 'Hz')}."),
         label="tab-summary", columns="(1.6fr,) + (1fr,) * 7")
@@ -139,9 +138,10 @@ def summary(ctx) -> Section:
 *Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s falls from
 {mdeg(off['max_xel'])} to {mdeg(on['max_xel'])} ({_ratio(off['max_xel'], on['max_xel'])}),
 the maximum elevation error from {mdeg(off['max_el'])} to {mdeg(on['max_el'])}
-({_ratio(off['max_el'], on['max_el'])}). With the dither the motion is
-{esc(_cycling(on))}: the longest stuck stretch is {num(on['longest_stuck'] * 1e3, 'ms')}
-(without: {num(off['longest_stuck'], 's')}).
+({_ratio(off['max_el'], on['max_el'])}).
+{"With the dither the wheels still stick and slip" if on["cycling"] else
+ "With the dither the wheels move continuously"}: the longest stuck stretch is
+{num(on['longest_stuck'] * 1e3, 'ms')} (without: {num(off['longest_stuck'], 's')}).
 ]
 
 The paper (Gawronski and Parvin, 1997) found for the Green Bank Telescope that tracking at
