@@ -363,14 +363,23 @@ class Context:
     def robustness(self):
         rob = need("toolkit.sweep.robustness", "the validation",
                    lambda: __import__("toolkit.sweep", fromlist=["x"]).robustness)
+        sw = __import__("toolkit.sweep", fromlist=["x"])
         n = 8 if self.opts.quick else 48
         m, d = self.model, self.chosen_dither
-        key = (m.plant, m.friction, _dither_key(d), n, 1, self.duration, self.dt, self.window)
-        return self.step(
+        # the published ranges (paper eq. 2-3, the low rates of its introduction) and
+        # +-50 % of the model's vc, passed explicitly so the document prints what ran
+        ranges = {"rate_range": sw.RATE_RANGE, "mu_range": sw.MU_RANGE,
+                  "a_range": sw.A_RANGE,
+                  "vc_range": tuple(f * m.friction.vc for f in sw.VC_SCALE)}
+        key = (m.plant, m.friction, _dither_key(d), n, 1, self.duration, self.dt, self.window,
+               sorted(ranges.items()))
+        result = self.step(
             f"robustness over friction uncertainty ({n} cases, {2 * n} runs)",
             lambda: self.cache.get("robustness", key, lambda: rob(
                 m, d, n=n, seed=1, cache_dir=self.cache_dir / "sweep",
-                duration=self.duration, dt=self.dt, window=self.window, progress=False)))
+                duration=self.duration, dt=self.dt, window=self.window, progress=False,
+                **ranges)))
+        return result, ranges
 
 
 def _storable(result):

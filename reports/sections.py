@@ -653,18 +653,23 @@ def validation(ctx) -> Section:
     vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
                  caption=f"Does the axis limit-cycle at {_rate(ctx.rate)} without dither?",
                  label="tab-verdicts")
-    rob = ctx.robustness
+    rob, ranges = ctx.robustness
     rsum = rob.summary()
     qf = rob.quenched_fraction
+    (r0, r1), (m0, m1), (a0, a1), (v0, v1) = (ranges["rate_range"], ranges["mu_range"],
+                                              ranges["a_range"], ranges["vc_range"])
     rob_text = (
-        f"Over {rob.n} random cases (rate {_rate(0.06 * MDEG)}-{_rate(0.4 * MDEG)}, "
-        f"$mu$ 0.0012-0.002, $a$ 1.2-1.3, $v_c$ ±50 %), {rob.n_cycling} limit-cycle without "
+        f"Over {rob.n} random cases drawn uniformly (rate {_rate(r0)}-{_rate(r1)}, "
+        f"$mu$ {num(m0, digits=4)}-{num(m1, digits=4)}, $a$ {num(a0)}-{num(a1)}, "
+        f"$v_c$ {_rate(v0)}-{_rate(v1)}; seed {rob.seed}), {rob.n_cycling} limit-cycle without "
         "dither; the chosen dither quenches "
         + (f"{rsum['n_quenched']} of them ({100 * qf:.0f} %)" if qf is not None else
            "— (no case limit-cycles)")
         + f". The worst maximum cross-elevation error with the dither is "
         f"{mdeg(rob.worst_max_xel)}, the worst elevation error {mdeg(rob.worst_max_el)}.")
     fig_pv = figs.fig_prediction_vs_simulation(names, pred, sim) if names else None
+    tb = rob.table
+    fig_rob = figs.fig_robustness(tb["rate"], tb["mu"], tb["cycling"], tb["quenched"])
     body = f"""
 @tab-validation sets every prediction of the linear and stick-slip analyses beside the
 reference simulation at the same conditions; the error is (predicted − simulated) /
@@ -693,9 +698,15 @@ ranges. {rob_text} A case counts as limit-cycling when without dither its wheels
 stuck longer than {num(rob.criteria['max_stuck_time'] * 1e3, 'ms')} at a stretch in the
 window, and as quenched when with the dither no stuck stretch is that long and the
 peak-to-peak cross-elevation error is at most {num(rob.criteria['max_pp_ratio'])} times the
-undithered one.
+undithered one (@fig-rob).
+
+{_fig('fig-rob', 'Robustness of the chosen dither over friction uncertainty and tracking '
+      'rate: every random case, by its verdict.')}
 """
-    return Section("Validation", body, {"fig-pv": fig_pv} if fig_pv else {})
+    figures = {"fig-rob": fig_rob}
+    if fig_pv:
+        figures["fig-pv"] = fig_pv
+    return Section("Validation", body, figures)
 
 
 # ---------------------------------------------------------------------------------------

@@ -123,6 +123,19 @@ def test_limit_cycle_and_parity_figures(runs):
         F.fig_prediction_vs_simulation(["a"], [0.0], [1.0])
 
 
+def test_robustness_figure():
+    rate = np.array([0.1, 0.2, 0.3, 0.35]) * MDEG
+    mu = np.array([0.0012, 0.0015, 0.0018, 0.002])
+    cyc = np.array([True, True, False, True])
+    q = np.array([True, False, False, True])
+    fig = F.fig_robustness(rate, mu, cyc, q)
+    _labelled(fig, {"mdeg/s"}, {"1"})
+    counts = sorted(len(c.get_offsets()) for c in fig.axes[0].collections)
+    assert counts == [1, 1, 2]  # quenched 2, not quenched 1, no cycle 1
+    with pytest.raises(ValueError, match="one length"):
+        F.fig_robustness(rate, mu[:3], cyc, q)
+
+
 def test_decimation_keeps_the_envelope():
     # a 30 Hz sine over 40 s at 1 ms: 40,001 samples thinned to MAX_POINTS (+ the tail)
     t = np.arange(40001) * 1e-3

@@ -20,7 +20,8 @@ ALLOW_MISSING = False
 
 #: The figures of the document: the paper's Figs. 2 and 4-10 and the document's own.
 PAPER_FIGURES = (2, 4, 5, 6, 7, 8, 9, 10)
-N_FIGURES = len(PAPER_FIGURES) + 3  # + the limit cycle, the design chart, the parity plot
+#: + the limit cycle, the design chart, the parity plot, the robustness study
+N_FIGURES = len(PAPER_FIGURES) + 4
 
 
 def _text(pdf: Path) -> str:

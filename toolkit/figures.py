@@ -590,3 +590,39 @@ def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
     ax.set_ylabel(f"predicted ({unit})")
     ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     return fig
+
+
+def fig_robustness(rate, mu, cycling, quenched, max_xel=None) -> Figure:
+    """Monte Carlo robustness of a dither: each random case in the (tracking rate, mu)
+    plane, marked by whether it limit-cycles without dither and is quenched with it.
+
+    Parameters
+    ----------
+    rate : array_like
+        Tracking rate of each case, rad/s (azimuth).
+    mu : array_like
+        Friction coefficient of each case (1), paper eq. 2.
+    cycling, quenched : array_like of bool
+        Whether the case limit-cycles without dither, and is quenched with it.
+    max_xel : array_like, optional
+        Maximum cross-elevation error with the dither, rad (the marker size).
+    """
+    r = check.finite_array("rate", rate, positive_=True)
+    m = check.finite_array("mu", mu, positive_=True)
+    cyc = np.asarray(cycling, dtype=bool)
+    q = np.asarray(quenched, dtype=bool)
+    if not (r.shape == m.shape == cyc.shape == q.shape) or r.ndim != 1:
+        raise ValueError(f"rate, mu, cycling and quenched must be 1-D of one length, got "
+                         f"shapes {r.shape}, {m.shape}, {cyc.shape}, {q.shape}")
+    fig, axes = _figure(height=2.8)
+    ax = axes[0, 0]
+    groups = ((cyc & q, "o", _YES, "limit-cycles without dither, quenched"),
+              (cyc & ~q, "X", _NO, "limit-cycles without dither, not quenched"),
+              (~cyc, ".", "0.5", "no limit cycle without dither"))
+    for sel, marker, color, label in groups:
+        ax.scatter(r[sel] / MDEG, m[sel], marker=marker, color=color, s=28,
+                   label=f"{label} ({int(sel.sum())})")
+    ax.set_xlabel("tracking rate (mdeg/s)")
+    ax.set_ylabel("friction coefficient $\\mu$ (1)")
+    ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
+    return fig
