@@ -280,10 +280,11 @@ def run() -> dict:
 
     try:
         from toolkit.telescope import gbt
-    except ImportError:
-        figures["gbt_median_ms"] = "toolkit.telescope not available"
-    else:
+
         model = gbt()
+    except Exception as exc:  # the model is optional here; say why it was not timed
+        figures["gbt_median_ms"] = f"toolkit.telescope.gbt not available: {exc!r:.80}"
+    else:
         g_in = {"rate": 0.3e-3 * math.pi / 180}
         simulate(model.plant, model.friction, DURATION, DT, inputs=g_in)
         figures["gbt_states"] = model.plant.nstates

@@ -683,6 +683,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
     -------
     list of SimulationResult, or BatchSummary
         Each result is bitwise identical to the :func:`simulate` call of the same case.
+        The results' arrays are views into a few blocks allocated for the whole batch
+        (before the threads start), which stay alive while any result does.
     """
     dplant = discretize(plant, dt)
     n = n_steps_for(duration, dplant.dt)
