@@ -229,8 +229,15 @@ class _Predictor:
         self.relay = float(bias_describing_function(1.0, 0.0, Tc)[0])
         #: odd harmonics (sine reference) of the friction torque -Tc sgn(sin theta)
         self.friction_harmonics = -Tc * _waveform_coefficients("square")
-        #: applied torque at the wheel needed to reverse it without sticking, N m
+        cb = float(loop.C[loop.o_v] @ loop.B[:, loop.i_f])
+        #: instantaneous inertia at the friction point, 1 / (C_v B_f), kg m^2 (or None
+        #: when the friction does not act directly on the velocity)
+        self.inertia = 1.0 / cb if cb > 0 else None
+        #: torque on an inertial wheel needed to reverse it without sticking, N m
         self.torque_required = math.hypot(Ts, math.pi * Tc / 2.0)
+        #: the fundamental of the inertial torque at reversal needed for the same, N m:
+        #: for an inertial wheel (omega J a)^2 = A_T^2 - relay^2, so both bounds agree
+        self.reversal_required = math.sqrt(self.torque_required ** 2 - self.relay ** 2)
 
     # -- the start: error left by sticking -----------------------------------------------
     def first_breakaway_error(self, outputs, horizon: float = 120.0, step: float = 0.01):
@@ -368,7 +375,15 @@ class _Predictor:
                 harm = np.imag(flat[:, 1:] @ E[1:]).reshape(a.shape + (N_PHASE,))
                 out["harmonic_leakage"] = np.abs(harm).max(axis=-1)
                 out["residual"] = np.abs(dc)
-        out["breakaway"] = self.blocked_torque_per_unit()[:, None] * d0
+        if self.inertia is not None:
+            # torque at the velocity reversal, from the fundamentals: the applied torque
+            # is T_a = J v' - T, with phasor (j w J + N) V, whose value where the wheel's
+            # oscillation crosses zero is w J a
+            w = 2.0 * math.pi * self.f[:, None]
+            out["breakaway"] = w * self.inertia * a * self.torque_required / (
+                self.reversal_required)
+        else:
+            out["breakaway"] = self.blocked_torque_per_unit()[:, None] * d0
         out["band_ratio"] = np.where(valid, np.abs(v_s) / np.where(a > 0, a, 1.0), np.inf)
         return out
 
@@ -590,12 +605,18 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
        per unit amplitude, N the bias-plus-sinusoid DF of the Coulomb relay, v_s the slow
        wheel rate of the averaged system); see :func:`toolkit.averaged.averaged_system`.
     2. *Continuous motion*: the wheel must reverse every dither cycle without sticking.
-       The fundamental applied torque on the held wheel is ``|H_dv / H_fv| |c_1| d0``.
        For a wheel that acts as an inertia at f0, driven by an applied torque of
        amplitude A_T against Coulomb friction Tc, the periodic non-stop motion reverses
        at a phase where the applied torque is ``sqrt(A_T^2 - (pi Tc / 2)^2)`` (half-period
        balance of the impulse, after [2]_); it must exceed Ts there, so
-       ``A_T >= sqrt(Ts^2 + (pi Tc / 2)^2)`` (constraint ``breakaway``). And the slow
+       ``A_T >= sqrt(Ts^2 + (pi Tc / 2)^2)`` (constraint ``breakaway``). For a general
+       loop the applied torque ``T_a = J v' - T`` (J = 1/(C_v B_f), the continuous form of
+       eq. 7) has the fundamental ``(j w0 J + N) V``, worth ``w0 J a`` where the wheel's
+       oscillation crosses zero; for an inertia ``(w0 J a)^2 = A_T^2 - (4 Tc/pi)^2``, so
+       the constraint compares ``w0 J a`` scaled by
+       ``sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2 - (4 Tc/pi)^2)``; this is
+       exact for the inertia and also counts the damping of the rate loop and drives,
+       which the held-wheel torque ``|H_dv / H_fv| d0`` does not. And the slow
        wheel rate must stay in the smooth image's 5 % linear band, ``v_s / a <=
        linear_band(0.05)`` (``linear_band``).
     3. *Leakage*: the pointing error is synthesised over one period from the dither's
@@ -973,9 +994,15 @@ def _constraints(pred, one, row, col, ctx, waveform) -> list[Constraint]:
     cons = [
         Constraint("breakaway", float(one["breakaway"][row, col]), pred.torque_required, ">=",
                    bool(one["masks"]["breakaway"][row, col]),
-                   "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 (N m), "
-                   "against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an inertial "
-                   "wheel every cycle without sticking"),
+                   ("torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "
+                    "amplitude), scaled by sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2"
+                    " - (4 Tc/pi)^2) to the applied-torque amplitude of an inertial wheel "
+                    "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
+                    "inertial wheel every cycle without sticking"
+                    if pred.inertia is not None else
+                    "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 "
+                    "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
+                    "inertial wheel every cycle without sticking")),
         Constraint("linear_band", float(one["band_ratio"][row, col]), pred.band, "<=",
                    bool(one["masks"]["linear_band"][row, col]),
                    f"slow wheel rate / wheel dither amplitude ({a:.4g} rad/s): the "
