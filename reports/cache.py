@@ -10,7 +10,8 @@ the source files of ``toolkit/``, ``theory/`` and ``reports/``, so editing the c
 invalidates every entry, as a version number alone would not during development.
 
 Entries are written atomically (temporary file, then rename); an unreadable entry is
-recomputed, never trusted.
+recomputed, never trusted. Entries written by other code are deleted when a new one of
+the same name is stored, so the cache does not grow with every edit.
 """
 
 from __future__ import annotations
@@ -137,8 +138,20 @@ class Cache:
         self.misses = 0
         self.unstorable: list[str] = []
 
+    @staticmethod
+    def _code_tag() -> str:
+        return hashlib.sha256(code_identity().encode()).hexdigest()[:8]
+
     def path(self, name: str, key: str) -> Path:
-        return self.root / f"{name}-{key[:24]}.pkl"
+        """``<name>-<code tag>-<key>.pkl``: the code tag lets old entries be pruned."""
+        return self.root / f"{name}-{self._code_tag()}-{key[:24]}.pkl"
+
+    def _prune(self, name: str) -> None:
+        """Remove the entries of ``name`` written by other code: they can never hit."""
+        keep = f"{name}-{self._code_tag()}-"
+        for old in self.root.glob(f"{name}-*.pkl"):
+            if not old.name.startswith(keep):
+                old.unlink(missing_ok=True)
 
     def get(self, name: str, parts: tuple, compute: Callable[[], object]):
         """Return the cached value for ``(name, *parts)``, computing and storing it if absent."""
@@ -164,6 +177,7 @@ class Cache:
             self.unstorable.append(name)  # computed each build; the result is still right
             return value
         self.root.mkdir(parents=True, exist_ok=True)
+        self._prune(name)
         fd, tmp = tempfile.mkstemp(dir=self.root, prefix=f".{name}-", suffix=".tmp")
         try:
             with os.fdopen(fd, "wb") as fh:

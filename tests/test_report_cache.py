@@ -76,3 +76,18 @@ def test_unpicklable_value_is_returned_and_not_stored(tmp_path):
     value = c.get("lc", (1,), lambda: (lambda: 42))
     assert value() == 42 and c.unstorable == ["lc"]
     assert not list(tmp_path.glob("*.pkl")) and not list(tmp_path.glob("*.tmp"))
+
+
+def test_entries_of_other_code_are_pruned(tmp_path, monkeypatch):
+    from reports import cache as rc
+
+    Cache(tmp_path).get("run", (1,), lambda: 1)
+    Cache(tmp_path).get("other", (1,), lambda: 1)
+    assert len(list(tmp_path.glob("run-*.pkl"))) == 1
+    # the code changes: a new entry replaces the old one, other names are left alone
+    monkeypatch.setattr(rc, "code_identity", lambda: "0.0.0+edited")
+    c = Cache(tmp_path)
+    c.get("run", (1,), lambda: 2)
+    assert c.misses == 1
+    assert len(list(tmp_path.glob("run-*.pkl"))) == 1
+    assert len(list(tmp_path.glob("other-*.pkl"))) == 1
