@@ -2,13 +2,21 @@
 
 - The same sweep (256 cases of 40 s at dt = 1 ms on the GBT-like model: 4 dither
   amplitudes x 4 tracking rates x 4 friction coefficients x 4 stiction ratios) on a
-  local process pool of 1 worker and of 2 workers,
-  both warmed first (each worker process loads the compiled simulator and the model
-  once), timed alternately in the same run, best of 9; their ratio is the parallel
-  speed-up. The two tables must be bitwise equal. The machine is shared: the 1-minute
-  load average before and after is recorded with the figures.
+  local process pool of 1 worker and of 2 workers, both warmed first (each worker
+  process loads the compiled simulator and the model once), timed alternately in the
+  same run; the ratio of the best times is the parallel speed-up. The tables must be
+  bitwise equal.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
-  compiled kernels come from numba's disk cache after the first run ever).
+  compiled kernels come from numba's disk cache after the first run ever), median of 3.
+
+The machine is shared with other work, and a sweep on 2 workers cannot be 2 x faster
+while something else holds one of the 2 cores. So for every timed sweep the CPU time
+used by *other* processes meanwhile is measured (``/proc/stat`` less this process and
+its workers, Linux), and the speed-up is taken over the runs during which the others
+used less than ``QUIET`` of a core; the runs are repeated (up to ``MAX_PAIRS``) until
+``WANT_QUIET`` such pairs exist. The figures say how many runs were quiet and how busy
+the others were; with too few quiet runs the speed-up is over all runs and
+``quiet_runs_used`` is False.
 """
 
 from __future__ import annotations
@@ -24,6 +32,10 @@ from pathlib import Path
 TARGETS = {"speedup_2_vs_1": (">=", 1.7), "select_cold_s": ("<", 3.0)}
 
 ROOT = Path(__file__).resolve().parents[1]
+QUIET = 0.1  #: largest CPU use of other processes (cores) for a run to count as quiet
+WANT_QUIET = 3  #: quiet runs wanted of each pool size
+MAX_PAIRS = 30  #: most alternations (1 worker, 2 workers) tried
+_TICK = os.sysconf("SC_CLK_TCK")
 
 
 def _warm(parcel):
@@ -37,23 +49,48 @@ def _warm(parcel):
     return os.getpid()
 
 
-def _time_sweeps(model, grid, repeats: int = 9):
-    """Best wall time of the sweep on a warmed pool of 1 and of 2 workers; the two are
-    run alternately so that a change in the machine's load hits both alike."""
+def _busy_ticks() -> int:
+    """CPU ticks spent busy by the whole machine so far (all cores)."""
+    with open("/proc/stat") as fh:
+        fields = [int(x) for x in fh.readline().split()[1:]]
+    idle = fields[3] + (fields[4] if len(fields) > 4 else 0)
+    return sum(fields[:8]) - idle
+
+
+def _own_ticks(pids) -> int:
+    """CPU ticks (user + system) used so far by the given processes."""
+    total = 0
+    for pid in pids:
+        try:
+            with open(f"/proc/{pid}/stat") as fh:
+                parts = fh.read().rsplit(")", 1)[1].split()
+            total += int(parts[11]) + int(parts[12])
+        except (FileNotFoundError, ProcessLookupError, IndexError):
+            pass
+    return total
+
+
+def _time_sweeps(model, grid):
     from toolkit import sweep as sw
 
     parcel = sw._parcel(model, sw.model_fingerprint(model))
-    times = {1: [], 2: []}
+    runs = {1: [], 2: []}  # (wall s, CPU of other processes in cores)
     tables = {}
     with ProcessPoolExecutor(max_workers=1) as one, ProcessPoolExecutor(max_workers=2) as two:
         pools = {1: one, 2: two}
         pids = {w: set(p.map(_warm, [parcel] * (2 * w))) for w, p in pools.items()}
-        for _ in range(repeats):
+        ours = {w: [os.getpid(), *pids[w]] for w in pools}
+        for _ in range(MAX_PAIRS):
             for w, pool in pools.items():
+                b0, o0 = _busy_ticks(), _own_ticks(ours[w])
                 t0 = time.perf_counter()
                 tables[w] = sw.sweep(model, grid, executor=pool, progress=False)
-                times[w].append(time.perf_counter() - t0)
-    return times, tables, {w: len(p) for w, p in pids.items()}
+                wall = time.perf_counter() - t0
+                other = (_busy_ticks() - b0 - (_own_ticks(ours[w]) - o0)) / _TICK / wall
+                runs[w].append((wall, max(other, 0.0)))
+            if all(sum(o < QUIET for _, o in runs[w]) >= WANT_QUIET for w in pools):
+                break
+    return runs, tables, {w: len(p) for w, p in pids.items()}
 
 
 def _cold(argv, repeats: int = 3):
@@ -77,13 +114,18 @@ def run() -> dict:
             "rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
             "mu": [0.0012, 0.0015, 0.0018, 0.002], "a": [1.2, 1.23, 1.27, 1.3]}
     load_before = os.getloadavg()[0]
-    times, tables, pids = _time_sweeps(model, grid)
-    t1, t2 = times[1], times[2]
+    runs, tables, pids = _time_sweeps(model, grid)
     identical = tables[1].rows == tables[2].rows
-    best1, best2 = min(t1), min(t2)
+    quiet = {w: [t for t, o in r if o < QUIET] for w, r in runs.items()}
+    use_quiet = all(len(q) >= WANT_QUIET for q in quiet.values())
+    pick = quiet if use_quiet else {w: [t for t, _ in r] for w, r in runs.items()}
+    best1, best2 = min(pick[1]), min(pick[2])
     cases = len(tables[1])
-    print(f"sweep of {cases} cases x 40 s: 1 worker {best1:.3f} s, 2 workers {best2:.3f} s "
-          f"(best of {len(t1)}); speed-up {best1 / best2:.2f}; tables identical: {identical}")
+    busy = [o for r in runs.values() for _, o in r]
+    print(f"sweep of {cases} cases x 40 s: 1 worker {best1:.3f} s, 2 workers {best2:.3f} s; "
+          f"speed-up {best1 / best2:.2f} (best of {len(pick[1])} and {len(pick[2])} "
+          f"{'quiet ' if use_quiet else ''}runs of {len(runs[1])} pairs; other processes "
+          f"used {min(busy):.2f}-{max(busy):.2f} cores); tables identical: {identical}")
     sel = _cold(["select"])
     print(f"dither select cold: first {sel[0]:.2f} s, median {statistics.median(sel):.2f} s")
     return {
@@ -93,6 +135,13 @@ def run() -> dict:
         "sweep_2_workers_s": best2,
         "per_case_1_worker_ms": 1e3 * best1 / cases,
         "speedup_2_vs_1": best1 / best2,
+        "speedup_all_runs": min(t for t, _ in runs[1]) / min(t for t, _ in runs[2]),
+        "quiet_runs_used": use_quiet,
+        "quiet_runs_1_worker": len(quiet[1]),
+        "quiet_runs_2_workers": len(quiet[2]),
+        "pairs_run": len(runs[1]),
+        "other_processes_cores_min": min(busy),
+        "other_processes_cores_median": statistics.median(busy),
         "worker_processes_used": pids[2],
         "tables_identical": identical,
         "select_cold_first_s": sel[0],
