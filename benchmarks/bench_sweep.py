@@ -7,7 +7,8 @@
   same run; the ratio of the best times is the parallel speed-up. The tables must be
   bitwise equal.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
-  compiled kernels come from numba's disk cache after the first run ever), median of 3.
+  compiled kernels come from numba's disk cache after the first run ever), median of 3
+  quiet runs (same rule as below).
 
 The machine is shared with other work, and a sweep on 2 workers cannot be 2 x faster
 while something else holds one of the 2 cores. So for every timed sweep the CPU time
@@ -93,16 +94,28 @@ def _time_sweeps(model, grid):
     return runs, tables, {w: len(p) for w, p in pids.items()}
 
 
-def _cold(argv, repeats: int = 3):
-    times = []
-    for _ in range(repeats):
+def _cold(argv, want: int = 3, most: int = 10):
+    """Wall times of ``dither <argv>`` in a fresh process, with the CPU that other
+    processes used meanwhile (cores); repeated until ``want`` quiet runs or ``most``."""
+    import resource
+
+    runs = []
+    for _ in range(most):
+        b0 = _busy_ticks()
+        c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         proc = subprocess.run([sys.executable, "-m", "toolkit", *argv], cwd=ROOT,
                               capture_output=True, text=True)
-        times.append(time.perf_counter() - t0)
+        wall = time.perf_counter() - t0
+        c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        child = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+        other = ((_busy_ticks() - b0) / _TICK - child) / wall
         if proc.returncode != 0:
             raise RuntimeError(f"dither {' '.join(argv)} failed: {proc.stderr.strip()}")
-    return times
+        runs.append((wall, max(other, 0.0)))
+        if sum(o < QUIET for _, o in runs) >= want:
+            break
+    return runs
 
 
 def run() -> dict:
@@ -126,8 +139,13 @@ def run() -> dict:
           f"speed-up {best1 / best2:.2f} (best of {len(pick[1])} and {len(pick[2])} "
           f"{'quiet ' if use_quiet else ''}runs of {len(runs[1])} pairs; other processes "
           f"used {min(busy):.2f}-{max(busy):.2f} cores); tables identical: {identical}")
-    sel = _cold(["select"])
-    print(f"dither select cold: first {sel[0]:.2f} s, median {statistics.median(sel):.2f} s")
+    sel_runs = _cold(["select"])
+    sel_quiet = [t for t, o in sel_runs if o < QUIET]
+    sel_use_quiet = len(sel_quiet) >= 3
+    sel = sel_quiet if sel_use_quiet else [t for t, _ in sel_runs]
+    print(f"dither select cold: median {statistics.median(sel):.2f} s over {len(sel)} "
+          f"{'quiet ' if sel_use_quiet else ''}runs of {len(sel_runs)} (first "
+          f"{sel_runs[0][0]:.2f} s)")
     return {
         "cases": cases,
         "case_duration_s": 40.0,
@@ -144,8 +162,11 @@ def run() -> dict:
         "other_processes_cores_median": statistics.median(busy),
         "worker_processes_used": pids[2],
         "tables_identical": identical,
-        "select_cold_first_s": sel[0],
+        "select_cold_first_s": sel_runs[0][0],
         "select_cold_s": statistics.median(sel),
+        "select_cold_max_s": max(sel),
+        "select_quiet_runs_used": sel_use_quiet,
+        "select_runs": len(sel_runs),
         "load_average_1min_before": load_before,
         "load_average_1min_after": os.getloadavg()[0],
     }
