@@ -427,15 +427,30 @@ def _theory_markup() -> dict:
                           "distribution give different smooth images of the sine")
     if not avg.eq15_holds(3):
         raise ReportError("theory.averaged: eq. 15 does not follow from eq. 9 and 13-14")
-    that = sp.Symbol("That")
+    from theory.symbols import Tc, d0, v, w
+
     parts = []
     for wf in si.WAVEFORMS:
         img = si.smooth_image(wf)
         g = li.linear_gain(wf)
-        parts.append(f"*{wf.capitalize()} dither*"
-                     + (" (amplitude $d_0$ is the standard deviation)" if wf == "gaussian"
-                        else "") + ":\n"
-                     + equation(typst_math(sp.Eq(that, img, evaluate=False)), f"eq-si-{wf}",
+        if wf == "gaussian":
+            how = ("a Gaussian dither of standard deviation $d_0$ has the amplitude density "
+                   f"$p(w) = {typst_math(si.amplitude_density(wf))}$")
+            lim = (w, -sp.oo, sp.oo)
+        elif wf == "square":
+            how = (f"the dither $w = {typst_math(si.dither_waveform(wf))}$ takes the values "
+                   "$plus.minus d_0$ half of the time each; averaged over its two half periods")
+            lim = None
+        else:
+            shape = (f"$w = {typst_math(si.dither_waveform(wf))}$, $theta = 2 pi t slash t_0$,"
+                     if wf == "sine" else "of amplitude $d_0$ (a symmetric triangle wave)")
+            how = (f"the dither {shape} has the amplitude density "
+                   f"$p(w) = {typst_math(si.amplitude_density(wf))}$ on $|w| < d_0$")
+            lim = (w, -d0, d0)
+        integral = ("" if lim is None else typst_math(sp.Integral(
+            -Tc * sp.sign(v + w) * si.amplitude_density(wf), lim)) + " = ")
+        parts.append(f"*{wf.capitalize()} dither*: {how},\n"
+                     + equation(f"hat(T)(v) = {integral}" + typst_math(img), f"eq-si-{wf}",
                                 "eq. 12" if wf == "sine" else "derived")
                      + f"Its slope at $v = 0$ is ${typst_math(g)}$.\n\n")
     de = need("theory.describing (describing functions)", "the theory",
