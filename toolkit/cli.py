@@ -314,6 +314,9 @@ def _cmd_select(args) -> int:
         kw["sample_rate"] = args.sample_rate
     design = select_dither(model, rate=args.rate, **kw)
     data = _jsonable(design)
+    averaged = data.get("averaged")
+    if isinstance(averaged, dict):  # its scalars; the averaged StateSpace stays in Python
+        averaged.pop("sys", None)
     data["units"] = {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
                      "predicted_cross_elevation_error": "rad",
                      "predicted_elevation_error": "rad", "wheel_amplitude": "rad/s",
