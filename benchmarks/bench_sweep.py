@@ -118,6 +118,16 @@ def _cold(argv, want: int = 3, most: int = 10):
     return runs
 
 
+def _import_time(module: str) -> float:
+    """Wall time of ``import module`` in a fresh interpreter, less an empty start."""
+    def once(code):
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-c", code], check=True)
+        return time.perf_counter() - t0
+
+    return min(once(f"import {module}") for _ in range(3)) - min(once("") for _ in range(3))
+
+
 def run() -> dict:
     from toolkit.telescope import gbt
     from toolkit.units import DEG, MDEG
@@ -139,6 +149,13 @@ def run() -> dict:
           f"speed-up {best1 / best2:.2f} (best of {len(pick[1])} and {len(pick[2])} "
           f"{'quiet ' if use_quiet else ''}runs of {len(runs[1])} pairs; other processes "
           f"used {min(busy):.2f}-{max(busy):.2f} cores); tables identical: {identical}")
+    from toolkit.design import select_dither
+
+    select_dither(model, rate=0.3 * MDEG)  # warm
+    t0 = time.perf_counter()
+    select_dither(model, rate=0.3 * MDEG)
+    select_warm = time.perf_counter() - t0
+    print(f"select_dither warm: {select_warm:.3f} s")
     sel_runs = _cold(["select"])
     sel_quiet = [t for t, o in sel_runs if o < QUIET]
     sel_use_quiet = len(sel_quiet) >= 3
@@ -162,6 +179,8 @@ def run() -> dict:
         "other_processes_cores_median": statistics.median(busy),
         "worker_processes_used": pids[2],
         "tables_identical": identical,
+        "select_warm_s": select_warm,
+        "import_control_cold_s": _import_time("control"),
         "select_cold_first_s": sel_runs[0][0],
         "select_cold_s": statistics.median(sel),
         "select_cold_max_s": max(sel),
