@@ -105,6 +105,29 @@ def test_unchanged_rebuild_reads_simulations_from_the_cache(tmp_path):
     assert (a.t == b.t).all() and (a["cross_elevation_error"] == b["cross_elevation_error"]).all()
 
 
+def test_equations_are_printed_from_theory(quick):
+    _, text, _ = quick
+    flat = "".join(text.split())
+    for tag in ("(eq.6)", "(eq.7)", "(eq.12)", "(eq.15)"):
+        assert tag in flat, tag
+    # the sine's smooth image, the Gaussian's, and the elliptic-integral describing function
+    assert "arcsin(v/d0)" in flat and "erf(" in flat
+    assert "K((A/d0)2)" in flat and "D((A/d0)2)" in flat
+
+
+def test_allow_missing_marks_the_document_incomplete(tmp_path, monkeypatch):
+    def missing(ctx):
+        raise ReportError("needs toolkit.nothing, which is not available")
+
+    monkeypatch.setattr(rb, "_sections", _only(missing))
+    result = build(Options(out=tmp_path, quick=True, allow_missing=True),
+                   progress=lambda s: None)
+    text = _text(result.path)
+    assert result.missing == ["section 1 (Summary): needs toolkit.nothing, which is not "
+                              "available"]
+    assert "INCOMPLETE" in text and "Not yet available" in text and "toolkit.nothing" in text
+
+
 def test_no_temporary_files_are_left(quick):
     result, _, _ = quick
     leftovers = [p.name for p in result.path.parent.iterdir()
