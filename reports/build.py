@@ -543,7 +543,9 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
         progress("typesetting")
         tmp_pdf = work / PDF_NAME
         try:
-            typst.compile(str(work / "main.typ"), output=str(tmp_pdf), root=str(work))
+            # typst's embedded fonts only, so the document looks the same on every machine
+            typst.compile(str(work / "main.typ"), output=str(tmp_pdf), root=str(work),
+                          ignore_system_fonts=True)
         except Exception as exc:  # typst.TypstError carries the diagnostic
             detail = getattr(exc, "diagnostic", "") or str(exc)
             shutil.copy(work / "main.typ", out / "dither-design.failed.typ")
