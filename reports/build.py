@@ -354,8 +354,7 @@ class Context:
             kwargs["amplitudes"] = d.amplitude * np.geomspace(0.25, 4.0, 7)
         key = (m.plant, m.friction, self.rate, _design_key(d),
                sorted((k, v) for k, v in kwargs.items()))
-        label = (f"validating the design: simulated amplitude sweep "
-                 f"({len(kwargs.get('amplitudes', range(18)))} runs, Fig. 8)")
+        label = "validating the design: simulated amplitude sweep (Fig. 8)"
         return self.step(label, lambda: self.cache.get("validation", key,
                                                        lambda: validate(d, m, **kwargs)))
 
