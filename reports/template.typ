@@ -62,7 +62,10 @@
       *Not a final design document.* #draft
     ]
   }
-  v(0.6em)
+  v(0.4em)
+  block(width: 55%, inset: (x: 4pt), text(size: 9pt,
+    outline(title: none, depth: 1, indent: 0pt)))
+  v(0.4em)
   body
 }
 
