@@ -231,3 +231,18 @@ def test_select_text_gives_the_choice_and_its_reasons(capsys):
     assert status == 0, err
     assert "chosen dither: sine" in out and "at 30 Hz" in out
     assert "constraint" in out and "breakaway" in out
+
+
+@pytest.mark.slow
+def test_report_builds_the_pdf_at_the_rate_given(tmp_path, capsys):
+    """`dither report` hands its options to the report builder: a quick build at a rate
+    written in arcsec/s (1.08 arcsec/s = 0.3 mdeg/s) gives a PDF titled with that rate."""
+    pypdf = pytest.importorskip("pypdf")
+    out = tmp_path / "out"
+    status, _, err = run_main(["report", "--quick", "--rate", "1.08arcsec/s", "--out",
+                               str(out)], capsys)
+    assert status == 0, err
+    pdf = out / "dither-design.pdf"
+    assert pdf.read_bytes()[:5] == b"%PDF-"
+    first = pypdf.PdfReader(pdf).pages[0].extract_text()
+    assert "azimuth tracking at 0.3 mdeg/s" in first
