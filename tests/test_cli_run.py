@@ -130,6 +130,15 @@ def test_sweep_writes_a_csv_and_resumes_from_its_cache(tmp_path, capsys):
     assert data["cases"] == 4 and data["rows"] == table.rows
 
 
+def test_sweep_over_waveforms(capsys):
+    status, out, err = run_main(["sweep", "--amplitude", "0.18deg/s", "--waveform",
+                                 "sine,square", *SHORT, "--json", "--workers", "1"], capsys)
+    assert status == 0, err
+    rows = json.loads(out)["rows"]
+    assert [r["waveform"] for r in rows] == ["sine", "square"]
+    assert rows[0]["max_xel"] != rows[1]["max_xel"]
+
+
 def test_sweep_range_syntax(capsys):
     status, out, err = run_main(["sweep", "--amplitude", "0:0.2:3deg/s", *SHORT, "--json",
                                  "--workers", "1"], capsys)

@@ -148,6 +148,17 @@ def _values(dimension: str | None, *, minimum: str = "positive", lo=None):
     return parse
 
 
+def _waveforms(text: str) -> list[str]:
+    """An argparse type: a comma-separated list of dither waveforms."""
+    allowed = ("sine", "triangle", "square", "gaussian")
+    items = [w.strip() for w in text.split(",")]
+    for w in items:
+        if w not in allowed:
+            raise argparse.ArgumentTypeError(
+                f"waveform must be one of {', '.join(allowed)}, got {w!r}")
+    return items
+
+
 # ---------------------------------------------------------------------------------------
 # paths
 # ---------------------------------------------------------------------------------------
@@ -525,6 +536,8 @@ def _sweep_grid(args) -> dict | None:
                              "(the dither under test)")
         if args.frequency is not None and len(args.frequency) != 1:
             raise UsageError("dither sweep: error: --monte-carlo takes one --frequency")
+        if args.waveform is not None and len(args.waveform) != 1:
+            raise UsageError("dither sweep: error: --monte-carlo takes one --waveform")
         return None
     for axis in ("rate", "mu", "a", "vc"):
         if getattr(args, f"{axis}_range") is not None:
@@ -539,7 +552,7 @@ def _sweep_grid(args) -> dict | None:
                          "(--amplitude, --frequency, --rate, --mu, --a or --vc), "
                          "or --monte-carlo N")
     if args.waveform is not None:
-        grid["waveform"] = [args.waveform]
+        grid["waveform"] = args.waveform
     return grid
 
 
@@ -603,7 +616,7 @@ def _monte_carlo(args, model, executor) -> int:
     amp = args.amplitude[0]
     freq = args.frequency[0] if args.frequency else 30.0
 
-    dither = Dither(amp, freq, waveform=args.waveform or "sine", ramp=args.ramp,
+    dither = Dither(amp, freq, waveform=(args.waveform or ["sine"])[0], ramp=args.ramp,
                     seed=args.seed)
     kw = {}
     for axis in ("rate", "mu", "a", "vc"):
@@ -758,8 +771,9 @@ def build_parser() -> argparse.ArgumentParser:
                        metavar="LIST", help="dither amplitudes, e.g. 0,0.1,0.18deg/s")
         p.add_argument("--frequency", type=_values("frequency"), metavar="LIST",
                        help="dither frequencies, e.g. 20,30,40Hz")
-        p.add_argument("--waveform", choices=("sine", "triangle", "square", "gaussian"),
-                       help="dither waveform (default sine)")
+        p.add_argument("--waveform", type=_waveforms, metavar="LIST",
+                       help="dither waveforms, e.g. sine,square (default sine; one with "
+                       "--monte-carlo)")
         p.add_argument("--rate", type=_values("rate"), metavar="LIST",
                        help="tracking rates, e.g. 0.1,0.3mdeg/s")
         p.add_argument("--mu", type=_values(None, lo=0.0), metavar="LIST",
