@@ -333,16 +333,19 @@ def without_dither(ctx) -> Section:
     c0, c1 = _cycle_window(ctx)
     rows = [["simulated (reference)",
              num(sim_period, "s") if sim_period else "no cycle", mdeg(cyc["pp_xel"]),
-             mdeg(cyc["pp_el"]), f"{100 * cyc['stuck']:.1f} %"]]
+             mdeg(cyc["pp_el"]), f"{100 * cyc['stuck']:.1f} %", "(attracts)"]]
     for name, lc in (("exact stick-slip orbit", ex), ("describing function", df)):
         if _lc_exists(lc):
             rows.append([name, num(lc.period, "s"), mdeg(_pp(lc, XEL)),
                          mdeg(_pp(lc, EL)) if EL in (lc.peak_to_peak or {}) else "—",
                          f"{100 * lc.stuck_fraction:.1f} %"
-                         if np.isfinite(getattr(lc, "stuck_fraction", np.nan)) else "—"])
+                         if np.isfinite(getattr(lc, "stuck_fraction", np.nan)) else "—",
+                         {True: "yes", False: "*no*"}.get(getattr(lc, "stable", None),
+                                                          "undecided")])
         else:
-            rows.append([name, "no cycle", "—", "—", esc(_lc_reason(lc))])
-    tab = table(["", "period", "p-p cross-elevation", "p-p elevation", "stuck"], rows,
+            rows.append([name, "no cycle", "—", "—", "—", esc(_lc_reason(lc))])
+    tab = table(["", "period", "p-p cross-elevation", "p-p elevation", "stuck",
+                 "stable"], rows,
                 caption=f"The limit cycle at {_rate(ctx.rate)} without dither: predicted "
                         f"and simulated (simulation over {c0:g}-{c1:g} s; period from the "
                         "breakaways there).",
@@ -366,7 +369,9 @@ The stick-slip cycle is predicted without simulation in two ways (@tab-lc, @fig-
 exact method finds the periodic orbit of the piecewise-linear system by shooting on the
 return map between stick events (matrix exponentials, no time stepping). The describing
 function treats the friction as a relay with the tracking rate as a bias; it ignores
-stiction and the stuck phases, so its error is shown as it is.
+stiction and the stuck phases, so its error is shown as it is. "Stable" is the orbit's
+stability: the multipliers of the return map inside the unit circle (exact), the Loeb
+criterion (describing function).
 
 {tab}
 
