@@ -253,3 +253,16 @@ def test_robustness_of_a_design_uses_its_own_dither(model):
     assert r.dither == {"amplitude": d.amplitude, "frequency": d.frequency,
                         "waveform": d.waveform, "ramp": d.ramp}
     assert r.criteria["max_stuck_time"] == 0.25 / d.frequency
+
+
+def test_progress_bar_on_request_and_silence_otherwise(model, capsys):
+    sw.sweep(model, {"rate": [0.1 * MDEG, 0.3 * MDEG]}, executor=CountingExecutor(),
+             progress=True, **RUN)
+    err = capsys.readouterr().err
+    assert "sweep" in err and "0/2" in err and "case/s" in err
+    sw.sweep(model, {"rate": [0.1 * MDEG, 0.2 * MDEG]}, executor=CountingExecutor(),
+             progress=False, **RUN)
+    assert capsys.readouterr().err == ""
+    # default: the bar waits a second before it appears, so a short sweep stays silent
+    sw.sweep(model, {"rate": [0.15 * MDEG]}, executor=CountingExecutor(), **RUN)
+    assert capsys.readouterr().err == ""
