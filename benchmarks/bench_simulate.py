@@ -268,10 +268,17 @@ def run() -> dict:
         for c in cases:
             simulate(plant, c["friction"], DURATION, DT, inputs=c["inputs"])
 
-    t_seq = _median_time(seq, 3)
-    t_bat = _median_time(lambda: simulate_batch(plant, cases, DURATION, DT, workers=2), 3)
-    t_sum = _median_time(lambda: simulate_batch(plant, cases, DURATION, DT, workers=2,
-                                                summary=(35.0, 40.0)), 3)
+    def bat():
+        simulate_batch(plant, cases, DURATION, DT, workers=2)
+
+    def summ():
+        simulate_batch(plant, cases, DURATION, DT, workers=2, summary=(35.0, 40.0))
+
+    runs = {"seq": [], "bat": [], "sum": []}
+    for _ in range(3):  # interleaved, so that load on the machine hits all alike
+        for name, fn in (("seq", seq), ("bat", bat), ("sum", summ)):
+            runs[name].append(_median_time(fn, 1))
+    t_seq, t_bat, t_sum = (statistics.median(runs[k]) for k in ("seq", "bat", "sum"))
     figures["sequential_per_set_ms"] = round(t_seq / len(cases) * 1e3, 3)
     figures["batch_per_set_ms"] = round(t_bat / len(cases) * 1e3, 3)
     figures["batch_summary_per_set_ms"] = round(t_sum / len(cases) * 1e3, 3)

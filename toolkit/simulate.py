@@ -211,13 +211,13 @@ def discretize(plant, dt: float) -> DiscretePlant:
     if D[iv, jf] != 0.0:
         raise ValueError(f"plant D['velocity', 'friction'] must be 0 (no feedthrough from the "
                          f"friction to the velocity it reads), got {D[iv, jf]!r}")
+    name = str(getattr(plant, "name", "") or "")
     key = (A.tobytes(), B.tobytes(), C.tobytes(), D.tobytes(), A.shape, B.shape, C.shape,
-           ins, outs, sts, float(dt))
+           ins, outs, sts, name, float(dt))
     hit = _CACHE.get(key)
     if hit is not None:
         return hit
-    dplant = _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv,
-                         str(getattr(plant, "name", "") or ""))
+    dplant = _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv, name)
     if len(_CACHE) >= _CACHE_SIZE:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = dplant
