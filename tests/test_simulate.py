@@ -285,6 +285,29 @@ def test_batch_matches_single_runs_bitwise_and_summary():
     assert summ.longest_stuck.max() > 0.1 and summ.t_start == 1.0 and summ.t_end == 2.0
 
 
+def test_batch_states_and_one_worker_agree_with_two():
+    P = spring_mass()
+    law = Karnopp(1.0, 1.5, 1e-9)
+    cases = [{"inputs": {"drive_rate": V}} for V in (0.05, 0.1, 0.2)]
+    one = simulate_batch(P, cases, 1.0, 1e-3, workers=1, friction=law, states=True)
+    two = simulate_batch(P, cases, 1.0, 1e-3, workers=2, friction=law, states=True)
+    for a, b, case in zip(one, two, cases, strict=True):
+        assert a.states.tobytes() == b.states.tobytes()
+        s = simulate(P, law, 1.0, 1e-3, inputs=case["inputs"], states=True)
+        assert s.states.tobytes() == a.states.tobytes()
+        assert a.states.shape == (1000, 3)
+
+
+def test_discretisation_cache_keeps_plants_apart():
+    """Same matrices under another name or another dt are not confused."""
+    a, b = mass(), mass()
+    b.name = "other"
+    ra = simulate(a, Karnopp(1.0, 1.5, 1e-9), 0.1, 1e-3, inputs={"force": 2.0})
+    rb = simulate(b, Karnopp(1.0, 1.5, 1e-9), 0.1, 2e-3, inputs={"force": 2.0})
+    assert ra.name == "mass" and rb.name == "other"
+    assert rb.t.size == 50 and rb.velocity[1] == pytest.approx(2 * ra.velocity[1], rel=1e-12)
+
+
 def test_divergence_reports_time_and_state():
     """An unstable plant stops with DivergenceError naming the state and the time."""
     P = ct.ss([[1.0, 0.0], [0.0, 0.0]], [[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0]], 0.0,
