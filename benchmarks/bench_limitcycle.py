@@ -11,7 +11,7 @@ in the same run on `toolkit.telescope.gbt()` at 0.3 mdeg/s, no dither:
 - ``sim40_s``: a warm 40 s `simulate()` at dt = 1 ms (which shows the cycle's first
   period only: the exact cycle's period is about 52 s, six stick-slip events), and
   ``sim_settled_s``: the simulation needed to measure the settled cycle the exact method
-  returns (8 periods + 40 s, as in the validation test);
+  returns (8 periods + 40 s, run and measured by `compare_with_simulation`);
 - ``exact_vs_sim40`` and ``exact_vs_settled``: exact_s divided by those (ratios of the
   same run);
 - accuracy: ``period_err`` and ``ptp_cross_el_err``, relative differences of the exact
@@ -93,21 +93,14 @@ def _two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.
                  outputs=["velocity", "error", "angle"])
 
 
-def _simulated(plant, law, inputs, lc, output, x0=None, relay=False):
-    """Period and peak-to-peak of `output` over the last whole period of a settled run."""
-    from toolkit.simulate import simulate
+def _simulated(plant, law, inputs, lc, output, x0=None):
+    """Period and peak-to-peak of `output` over the last whole period of a settled run
+    (10 periods + 40 s at 1 ms), measured by `toolkit.limitcycle.compare_with_simulation`."""
+    from toolkit.limitcycle import compare_with_simulation
 
-    dur = 10 * lc.period + 40.0
-    res = simulate(plant, law, dur, 1e-3, inputs=inputs, x0=x0)
-    v = res.velocity
-    if relay:
-        idx = np.flatnonzero((v[:-1] > 0) & (v[1:] <= 0)) + 1
-        k = max(1, lc.events_per_period // 2)
-    else:
-        idx = np.flatnonzero(np.diff(res.stuck.astype(int)) == 1) + 1
-        k = lc.events_per_period
-    i0, i1 = idx[-1 - k], idx[-1]
-    return float(res.t[i1] - res.t[i0]), float(np.ptp(res[output][i0:i1]))
+    sim = compare_with_simulation(lc, plant, law, inputs, x0=x0,
+                                  duration=10 * lc.period + 40.0, dt=1e-3, outputs=[output])
+    return sim.period, sim.peak_to_peak[output]
 
 
 def accuracy_table():
@@ -133,7 +126,7 @@ def accuracy_table():
     for name, plant, law, inputs, x0, out, unit, uname in cases:
         ex = predict_limit_cycle(plant, law, inputs, x0=x0)
         df = predict_limit_cycle(plant, law, inputs, method="df")
-        T_sim, p_sim = _simulated(plant, law, inputs, ex, out, x0, relay=law.Ts == law.Tc)
+        T_sim, p_sim = _simulated(plant, law, inputs, ex, out, x0)
         row = {
             "case": name, "output": out, "unit": uname,
             "events_per_period": ex.events_per_period,
@@ -156,7 +149,7 @@ def accuracy_table():
 
 
 def run() -> dict:
-    from toolkit.limitcycle import critical_rate, predict_limit_cycle
+    from toolkit.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
     from toolkit.simulate import simulate
     from toolkit.telescope import gbt
     from toolkit.units import MDEG
@@ -172,11 +165,10 @@ def run() -> dict:
         lambda: critical_rate(P, law, bracket=(0.25 * MDEG, 0.5 * MDEG), rtol=0.01), 1)
     sim40_s, _ = _median_time(lambda: simulate(P, law, 40.0, 1e-3, inputs=inputs), 5)
     dur = 8 * lc.period + 40.0
-    settled_s, res = _median_time(lambda: simulate(P, law, dur, 1e-3, inputs=inputs), 3)
-    on = np.flatnonzero(np.diff(res.stuck.astype(int)) == 1) + 1
-    i0, i1 = on[-1 - lc.events_per_period], on[-1]
-    T_sim = res.t[i1] - res.t[i0]
-    ptp_sim = float(np.ptp(res["cross_elevation_error"][i0:i1]))
+    settled_s, sim = _median_time(lambda: compare_with_simulation(
+        lc, P, law, inputs, duration=dur, dt=1e-3, outputs=["cross_elevation_error"]), 3)
+    T_sim = sim.period
+    ptp_sim = sim.peak_to_peak["cross_elevation_error"]
     figures = {
         "exact_s": exact_s,
         "df_s": df_s,

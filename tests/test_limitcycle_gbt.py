@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit.limitcycle import critical_rate, predict_limit_cycle
+from toolkit.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
 from toolkit.simulate import simulate
 from toolkit.telescope import gbt
 from toolkit.units import MDEG
@@ -30,16 +30,19 @@ def test_gbt_exact_cycle_matches_simulator(model, exact):
     assert np.all(np.abs(lc.multipliers) < 1)
     # the simulator from rest, long enough for the transient (multiplier ~0.35 per
     # period) to die out: compare the last whole period (events_per_period stick onsets)
-    res = simulate(model.plant, model.friction, 8 * lc.period + 40.0, 1e-3,
-                   inputs={"rate": RATE})
-    onsets = np.flatnonzero(np.diff(res.stuck.astype(int)) == 1) + 1
-    i0, i1 = onsets[-1 - lc.events_per_period], onsets[-1]
-    period = res.t[i1] - res.t[i0]
-    # 2 % is the design requirement; the measured differences are ~1e-4 (dt = 1 ms)
-    assert period == pytest.approx(lc.period, rel=0.02)
+    sim = compare_with_simulation(lc, model, inputs={"rate": RATE})
+    assert sim.duration >= 5 * lc.period and sim.t_end <= sim.duration
+    # an orbit holds the predicted number of stick onsets, not one (the interval between
+    # consecutive onsets, ~8.6 s, is not the period)
+    assert sim.events_per_period == lc.events_per_period == 6
+    # 2 % is the design requirement; the measured differences are ~3e-4 (dt = 1 ms)
+    assert sim.period == pytest.approx(lc.period, rel=0.02)
+    assert abs(sim.period_error) < 0.02
     for name in ("cross_elevation_error", "elevation_error", "encoder_error"):
-        sim_ptp = np.ptp(res[name][i0:i1])
-        assert sim_ptp == pytest.approx(lc.peak_to_peak[name], rel=0.02), name
+        assert sim.peak_to_peak[name] == pytest.approx(lc.peak_to_peak[name], rel=0.02), name
+        assert abs(sim.peak_to_peak_error[name]) < 0.02
+    assert sim.stuck_fraction == pytest.approx(lc.stuck_fraction, abs=0.01)
+    assert sim.settling < 0.01  # the last two orbits agree: the run has settled
     # the model's coordinates are relative to the command: nothing drifts over a cycle
     assert lc.drift == {}
 
@@ -68,3 +71,32 @@ def test_gbt_df_prediction_and_its_error(model, exact):
     ratio = df.peak_to_peak["cross_elevation_error"] / exact.peak_to_peak[
         "cross_elevation_error"]
     assert 2.0 < ratio < 10.0
+
+
+def test_compare_with_simulation_rejects_what_it_cannot_measure(model, exact):
+    df = predict_limit_cycle(model.plant, model.friction, {"rate": RATE}, method="df")
+    with pytest.raises(ValueError, match="prediction has no exact cycle"):
+        compare_with_simulation(df, model, inputs={"rate": RATE})
+    with pytest.raises(TypeError, match="prediction must be a LimitCycle"):
+        compare_with_simulation({"period": 1.0}, model, inputs={"rate": RATE})
+    with pytest.raises(ValueError, match="fewer than two whole orbits"):
+        compare_with_simulation(exact, model, inputs={"rate": RATE}, duration=120.0)
+    with pytest.raises(ValueError, match="dt must resolve the cycle"):
+        compare_with_simulation(exact, model, inputs={"rate": RATE}, dt=5.0)
+    with pytest.raises(ValueError, match="outputs must name"):
+        compare_with_simulation(exact, model, inputs={"rate": RATE}, outputs=["nope"])
+
+
+def test_simulated_cycle_plot_overlays_the_exact_orbit(model, exact):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    sim = compare_with_simulation(exact, model, inputs={"rate": RATE},
+                                  outputs=["velocity", "cross_elevation_error"])
+    artists = sim.plot(("velocity", "cross_elevation_error"))
+    assert len(artists) == 4  # simulated and exact, in each of the two panels
+    t_exact, y_exact = artists[1].get_data()
+    # the exact orbit, started at its best-matching stick onset, lies on the simulated one
+    # (events quantised to dt = 1 ms: a few per cent of the velocity's peak at most)
+    v_sim = np.interp(t_exact, sim.t, sim.outputs["velocity"])
+    assert np.median(np.abs(v_sim - y_exact)) < 0.01 * np.ptp(y_exact)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import critical_rate, predict_limit_cycle
+from toolkit.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
 from toolkit.simulate import simulate
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -25,18 +25,11 @@ DT = 1e-3
 TOL = 0.01  # see the module docstring
 
 
-def simulated_cycle(plant, law, inputs, events, duration, names, x0=None, relay=False):
-    """Period, peak-to-peak values and stuck fraction of the last `events` events of a run."""
-    res = simulate(plant, law, duration, DT, inputs=inputs, x0=x0)
-    v = res.velocity
-    if relay:  # ends of slips are downward zero crossings, one per period
-        idx = np.flatnonzero((v[:-1] > 0) & (v[1:] <= 0)) + 1
-        events = max(1, events // 2)
-    else:  # stick onsets
-        idx = np.flatnonzero(np.diff(res.stuck.astype(int)) == 1) + 1
-    i0, i1 = idx[-1 - events], idx[-1]
-    period = res.t[i1] - res.t[i0]
-    return period, {n: float(np.ptp(res[n][i0:i1])) for n in names}, res.stuck[i0:i1].mean()
+def simulated_cycle(lc, plant, law, inputs, duration, names, x0=None):
+    """Period, peak-to-peak values and stuck fraction of the last whole orbit of a run."""
+    sim = compare_with_simulation(lc, plant, law, inputs, x0=x0, duration=duration, dt=DT,
+                                  outputs=names)
+    return sim.period, sim.peak_to_peak, sim.stuck_fraction
 
 
 CASES = {
@@ -53,8 +46,7 @@ def test_exact_against_simulator(name):
     plant, law, inputs, x0, duration, names = CASES[name]
     lc = predict_limit_cycle(plant, law, inputs, x0=x0)
     assert lc.exists and lc.stable
-    T, ptp, stuck = simulated_cycle(plant, law, inputs, lc.events_per_period, duration,
-                                    names, x0, relay=name == "relay")
+    T, ptp, stuck = simulated_cycle(lc, plant, law, inputs, duration, names, x0)
     assert T == pytest.approx(lc.period, rel=TOL)
     for n in names:
         assert ptp[n] == pytest.approx(lc.peak_to_peak[n], rel=TOL), n
