@@ -30,8 +30,9 @@ Figures, all measured in the same run:
   figures, the batch speed-up most of all, need two idle cores.
 - ``batch_per_set_ms`` vs ``sequential_per_set_ms``: 64 parameter sets (8 dither
   amplitudes x 8 friction levels) by ``simulate_batch(..., workers=2)`` against 64
-  ``simulate()`` calls; ``batch_speedup`` is their ratio (target >= 1.6). The summary
-  mode (window statistics only) is timed as well.
+  ``simulate()`` calls whose 64 results are kept, as the batch keeps them (so both pay
+  for 64 sets of fresh output memory); ``batch_speedup`` is their ratio (target >= 1.6).
+  The summary mode (window statistics only) is timed as well.
 """
 
 from __future__ import annotations
@@ -264,9 +265,9 @@ def run() -> dict:
              for a in amps for lw in laws]
     simulate_batch(plant, cases[:2], DURATION, DT, workers=2)
 
-    def seq():
-        for c in cases:
-            simulate(plant, c["friction"], DURATION, DT, inputs=c["inputs"])
+    def seq():  # keeps the 64 results, as the batch does, until the timing ends
+        return [simulate(plant, c["friction"], DURATION, DT, inputs=c["inputs"])
+                for c in cases]
 
     def bat():
         simulate_batch(plant, cases, DURATION, DT, workers=2)
