@@ -3,9 +3,11 @@
 - The same sweep (256 cases of 40 s at dt = 1 ms on the GBT-like model: 4 dither
   amplitudes x 4 tracking rates x 4 friction coefficients x 4 stiction ratios) on a
   local process pool of 1 worker and of 2 workers, both warmed first (each worker
-  process loads the compiled simulator and the model once), timed alternately in the
-  same run; the ratio of the best times is the parallel speed-up. The tables must be
-  bitwise equal.
+  process loads the compiled simulator and the model once), timed alternately, in
+  pairs seconds apart. The speed of this virtual machine drifts by up to 2 x over
+  minutes, so the parallel speed-up is the median over pairs of the ratio of the pair's
+  two times (the ratio of the best times is recorded too). The tables must be bitwise
+  equal.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
   compiled kernels come from numba's disk cache after the first run ever), median of 3
   quiet runs (same rule as below).
@@ -13,10 +15,10 @@
 The machine is shared with other work, and a sweep on 2 workers cannot be 2 x faster
 while something else holds one of the 2 cores. So for every timed sweep the CPU time
 used by *other* processes meanwhile is measured (``/proc/stat`` less this process and
-its workers, Linux), and the speed-up is taken over the runs during which the others
-used less than ``QUIET`` of a core; the runs are repeated (up to ``MAX_PAIRS``) until
-``WANT_QUIET`` such pairs exist. The figures say how many runs were quiet and how busy
-the others were; with too few quiet runs the speed-up is over all runs and
+its workers, Linux), and the speed-up is taken over the pairs during which the others
+used less than ``QUIET`` of a core; the pairs are repeated (up to ``MAX_PAIRS``) until
+``WANT_QUIET`` such pairs exist. The figures say how many pairs were quiet and how busy
+the others were; with too few quiet pairs the speed-up is over all pairs and
 ``quiet_runs_used`` is False.
 """
 
@@ -34,7 +36,7 @@ TARGETS = {"speedup_2_vs_1": (">=", 1.7), "select_cold_s": ("<", 3.0)}
 
 ROOT = Path(__file__).resolve().parents[1]
 QUIET = 0.1  #: largest CPU use of other processes (cores) for a run to count as quiet
-WANT_QUIET = 3  #: quiet runs wanted of each pool size
+WANT_QUIET = 5  #: quiet runs wanted of each pool size
 MAX_PAIRS = 30  #: most alternations (1 worker, 2 workers) tried
 _TICK = os.sysconf("SC_CLK_TCK")
 
@@ -89,7 +91,8 @@ def _time_sweeps(model, grid):
                 wall = time.perf_counter() - t0
                 other = (_busy_ticks() - b0 - (_own_ticks(ours[w]) - o0)) / _TICK / wall
                 runs[w].append((wall, max(other, 0.0)))
-            if all(sum(o < QUIET for _, o in runs[w]) >= WANT_QUIET for w in pools):
+            if sum(a[1] < QUIET and b[1] < QUIET
+                   for a, b in zip(runs[1], runs[2], strict=True)) >= WANT_QUIET:
                 break
     return runs, tables, {w: len(p) for w, p in pids.items()}
 
@@ -140,15 +143,23 @@ def run() -> dict:
     runs, tables, pids = _time_sweeps(model, grid)
     identical = tables[1].rows == tables[2].rows
     quiet = {w: [t for t, o in r if o < QUIET] for w, r in runs.items()}
-    use_quiet = all(len(q) >= WANT_QUIET for q in quiet.values())
+    n_quiet_pairs = sum(a[1] < QUIET and b[1] < QUIET
+                        for a, b in zip(runs[1], runs[2], strict=True))
+    use_quiet = n_quiet_pairs >= WANT_QUIET
     pick = quiet if use_quiet else {w: [t for t, _ in r] for w, r in runs.items()}
     best1, best2 = min(pick[1]), min(pick[2])
+    # the speed of this (virtual) machine drifts over minutes, so the speed-up is the
+    # median of the ratios of the two runs of each pair, which ran seconds apart
+    pairs = [(a[0] / b[0]) for a, b in zip(runs[1], runs[2], strict=True)
+             if not use_quiet or (a[1] < QUIET and b[1] < QUIET)]
+    speedup = statistics.median(pairs)
     cases = len(tables[1])
     busy = [o for r in runs.values() for _, o in r]
-    print(f"sweep of {cases} cases x 40 s: 1 worker {best1:.3f} s, 2 workers {best2:.3f} s; "
-          f"speed-up {best1 / best2:.2f} (best of {len(pick[1])} and {len(pick[2])} "
-          f"{'quiet ' if use_quiet else ''}runs of {len(runs[1])} pairs; other processes "
-          f"used {min(busy):.2f}-{max(busy):.2f} cores); tables identical: {identical}")
+    print(f"sweep of {cases} cases x 40 s: 1 worker {best1:.3f} s, 2 workers {best2:.3f} s "
+          f"(best runs); speed-up {speedup:.2f} (median over {len(pairs)} "
+          f"{'quiet ' if use_quiet else ''}pairs of {len(runs[1])}, range {min(pairs):.2f}-"
+          f"{max(pairs):.2f}; other processes used {min(busy):.2f}-{max(busy):.2f} cores); "
+          f"tables identical: {identical}")
     from toolkit.design import select_dither
 
     select_dither(model, rate=0.3 * MDEG)  # warm
@@ -169,11 +180,12 @@ def run() -> dict:
         "sweep_1_worker_s": best1,
         "sweep_2_workers_s": best2,
         "per_case_1_worker_ms": 1e3 * best1 / cases,
-        "speedup_2_vs_1": best1 / best2,
-        "speedup_all_runs": min(t for t, _ in runs[1]) / min(t for t, _ in runs[2]),
+        "speedup_2_vs_1": speedup,
+        "speedup_pairs_min": min(pairs),
+        "speedup_pairs_max": max(pairs),
+        "speedup_best_times": best1 / best2,
         "quiet_runs_used": use_quiet,
-        "quiet_runs_1_worker": len(quiet[1]),
-        "quiet_runs_2_workers": len(quiet[2]),
+        "quiet_pairs": n_quiet_pairs,
         "pairs_run": len(runs[1]),
         "other_processes_cores_min": min(busy),
         "other_processes_cores_median": statistics.median(busy),
