@@ -14,7 +14,9 @@ dither, set-point, ...) and any other outputs reported. Feedthrough from exogeno
 to ``velocity`` is allowed (dither added at the law's input); feedthrough from
 ``friction`` to ``velocity`` is rejected, and the friction must reach the velocity
 within one step (``g = Cv Bdf > 0``, relative degree one, friction acting in the sense
-of positive velocity), or the stick torque of eq. 6 does not exist.
+of positive velocity), or the stick torque of eq. 6 does not exist. With feedthrough,
+``velocity`` is what the law reads (for the paper's eq. 11, the wheel rate plus the
+dither), and a stuck step holds that sum at zero.
 
 The step
 --------
