@@ -13,8 +13,11 @@ named ``friction`` (the torque or force T the law produces), one output named
 dither, set-point, ...) and any other outputs reported. Feedthrough from exogenous inputs
 to ``velocity`` is allowed (dither added at the law's input); feedthrough from
 ``friction`` to ``velocity`` is rejected, and the friction must reach the velocity
-within one step (``g = Cv Bdf > 0``, relative degree one, friction acting in the sense
-of positive velocity), or the stick torque of eq. 6 does not exist. With feedthrough,
+within one step, in the sense of positive velocity (``g = Cv Bdf > 0``), or the stick
+torque of eq. 6 does not exist. With relative degree one (the friction acts on the
+inertia whose rate is read, the physical case) g is about dt / J; with a higher
+relative degree r it is O(dt^r), the stick torque O(1 / dt^(r-1)), and the law sticks
+only where the velocity's derivatives vanish too (the relay test uses r = 3). With feedthrough,
 ``velocity`` is what the law reads (for the paper's eq. 11, the wheel rate plus the
 dither), and a stuck step holds that sum at zero.
 
