@@ -171,3 +171,10 @@ def test_cached_record_is_read_back_only_when_complete(tmp_path: Path):
     bad.write_text('{"stats": {"max_el": 1.0}')  # truncated
     assert sw._read_cached(bad) is None
     assert sw._read_cached(tmp_path / "missing.json") is None
+
+
+def test_case_key_changes_with_the_code(monkeypatch):
+    c = _full()
+    key = sw.case_key(c, "model-A")
+    monkeypatch.setattr(sw, "code_digest", lambda: "other-code")
+    assert sw.case_key(c, "model-A") != key

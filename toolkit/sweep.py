@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import hashlib
 import io
 import itertools
@@ -364,9 +365,28 @@ def model_fingerprint(model) -> str:
     return h.hexdigest()
 
 
+#: modules whose code decides a case's statistics; their sources are part of every key
+_CODE = ("sweep.py", "simulate.py", "_kernel.py", "dither.py", "karnopp.py", "telescope.py")
+
+
+@functools.lru_cache(maxsize=1)
+def code_digest() -> str:
+    """A digest of the sources that compute a case (:data:`_CODE`), so that a cache
+    written by other code (a fixed bug, a changed law) is never reused."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in _CODE:
+        path = here / name
+        h.update(name.encode())
+        h.update(path.read_bytes() if path.is_file() else b"missing")
+    return h.hexdigest()[:16]
+
+
 def case_key(case: dict, fingerprint: str) -> str:
-    """The cache key of a completed case on a model of the given fingerprint."""
-    text = json.dumps({"v": CACHE_VERSION, "model": fingerprint, "case": case}, sort_keys=True)
+    """The cache key of a completed case on a model of the given fingerprint, by the
+    code of this checkout (:func:`code_digest`)."""
+    text = json.dumps({"v": CACHE_VERSION, "code": code_digest(), "model": fingerprint,
+                       "case": case}, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
@@ -539,7 +559,8 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
         and shut down here.
     cache_dir : path, optional
         Folder for finished cases, one JSON file per case named by a hash of the case,
-        the run settings and the model (:func:`model_fingerprint`). Cases found there are
+        the run settings, the model (:func:`model_fingerprint`) and the code that
+        computes it (:func:`code_digest`). Cases found there are
         not recomputed; each finished case is written as soon as it arrives (atomically),
         so an interrupted sweep resumes where it stopped.
     progress : bool, optional
