@@ -57,6 +57,9 @@ DEG = math.pi / 180.0
 #: lightly damped structure (NOTES.md, pitfalls); 5 s ends well before the 35-40 s window.
 RAMP = 5.0
 
+#: Samples of the exact limit-cycle orbit (see Context.predictions).
+LC_SAMPLES = 40000
+
 #: The paper's headline numbers (section IV, tracking at 0.3 mdeg/s), SI.
 PAPER = {
     "rate": 0.3 * MDEG,
@@ -232,6 +235,8 @@ class Context:
         # runs: full length as in the paper, shortened with --quick (tests, drafts)
         self.duration = 16.0 if opts.quick else 40.0
         self.window = (self.duration - 5.0, self.duration)
+        #: step of every run without dither, s: 1 ms resolves the stick-slip (halving it
+        #: moves the peak-to-peak error by 0.03 %, toolkit.telescope)
         self.dt = 1e-3
         self.timings: list[tuple[str, float]] = []
 
@@ -274,12 +279,24 @@ class Context:
         return self.opts.rate
 
     # -- simulations (cached) ----------------------------------------------------------
-    def track(self, label: str, dither=None):
+    def dither_dt(self, dither) -> float:
+        """Step of a run with ``dither``, s: the validation's (toolkit.validation's
+        default, ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms). At 1 ms a
+        30 Hz dither has 33 steps per period, and the wheel held for one step at each
+        reversal adds a slow error that is an artefact of the step."""
+        if dither is None:
+            return self.dt
+        val = need("toolkit.validation.STEPS_PER_PERIOD", "the dithered runs",
+                   lambda: __import__("toolkit.validation", fromlist=["x"]))
+        return min(self.dt, 1.0 / (val.STEPS_PER_PERIOD * float(dither.frequency)))
+
+    def track(self, label: str, dither=None, dt=None):
         m = self.model
-        key = (m.plant, m.friction, self.rate, _dither_key(dither), self.duration, self.dt)
+        dt = self.dither_dt(dither) if dt is None else dt
+        key = (m.plant, m.friction, self.rate, _dither_key(dither), self.duration, dt)
 
         def run():
-            return m.track(self.rate, dither=dither, duration=self.duration, dt=self.dt)
+            return m.track(self.rate, dither=dither, duration=self.duration, dt=dt)
 
         return self.step(f"simulating {label}",
                          lambda: self.cache.get("track", key, run))
@@ -315,10 +332,20 @@ class Context:
         return self.track("tracking with the chosen dither", self.chosen_dither)
 
     @cached_property
-    def run_paper(self):
+    def run_on_coarse(self):
+        """The chosen dither at the undithered step (1 ms), to show what the step does."""
+        return self.track("tracking with the chosen dither at 1 ms (step check)",
+                          self.chosen_dither, dt=self.dt)
+
+    @cached_property
+    def run_paper_dither(self):
         Dither = type(self.chosen_dither)
-        d = Dither(PAPER["amplitude"], PAPER["frequency"], "sine", ramp=RAMP)
-        return self.track("tracking with the paper's dither (0.18 deg/s, 30 Hz)", d)
+        return Dither(PAPER["amplitude"], PAPER["frequency"], "sine", ramp=RAMP)
+
+    @cached_property
+    def run_paper(self):
+        return self.track("tracking with the paper's dither (0.18 deg/s, 30 Hz)",
+                          self.run_paper_dither)
 
     @cached_property
     def predictions(self):
@@ -326,14 +353,43 @@ class Context:
                   lambda: __import__("toolkit.limitcycle", fromlist=["x"]).predict_limit_cycle)
         m = self.model
         out = {}
+        # the exact orbit sampled at 40000 points: the pinion torque rings during each slip
+        # and the default 4000 points miss 3 % of its peak-to-peak (the pointing outputs
+        # are the same to 1e-5 either way)
+        opts = {"exact": {"samples": LC_SAMPLES}, "df": {}}
         for method in ("exact", "df"):
             out[method] = self.step(
                 f"predicting the limit cycle ({method})",
                 lambda method=method: self.cache.get(
-                    "limitcycle", (m.plant, m.friction, self.rate, method),
+                    "limitcycle", (m.plant, m.friction, self.rate, method,
+                                   sorted(opts[method].items())),
                     lambda: _storable(lc(m.plant, m.friction, {"rate": self.rate},
-                                         method=method))))
+                                         method=method, **opts[method]))))
         return out
+
+    @cached_property
+    def settled(self):
+        """The settled simulated cycle beside the exact one
+        (:func:`toolkit.limitcycle.compare_with_simulation`, its default run of at least
+        200 s and 5 periods, at the undithered step), or the reason there is none."""
+        ex = self.predictions["exact"]
+        if not getattr(ex, "exists", False):
+            return None, f"no exact cycle to compare ({getattr(ex, 'reason', '')})"
+        cmp = need("toolkit.limitcycle.compare_with_simulation", "the limit-cycle comparison",
+                   lambda: __import__("toolkit.limitcycle",
+                                      fromlist=["x"]).compare_with_simulation)
+        m = self.model
+        key = (m.plant, m.friction, self.rate, self.dt, float(ex.period),
+               int(ex.events_per_period), LC_SAMPLES)
+
+        def run():
+            try:
+                return cmp(ex, m.plant, m.friction, {"rate": self.rate}, dt=self.dt), ""
+            except ValueError as exc:
+                return None, str(exc)
+
+        return self.step("simulating the settled limit cycle (several orbits)",
+                         lambda: self.cache.get("settled", key, run))
 
     @cached_property
     def chart(self):
@@ -348,8 +404,8 @@ class Context:
         validate = need("toolkit.validation.validate", "the validation",
                         lambda: __import__("toolkit.validation", fromlist=["x"]).validate)
         m, d = self.model, self.design
-        kwargs = {"duration": self.duration, "dt": self.dt, "window": self.window,
-                  "ramp": RAMP}
+        # dt not given: the validation's own step (STEPS_PER_PERIOD per dither period)
+        kwargs = {"duration": self.duration, "window": self.window, "ramp": RAMP}
         if self.opts.quick:
             kwargs["amplitudes"] = d.amplitude * np.geomspace(0.25, 4.0, 7)
         key = (m.plant, m.friction, self.rate, _design_key(d),
@@ -370,13 +426,14 @@ class Context:
         ranges = {"rate_range": sw.RATE_RANGE, "mu_range": sw.MU_RANGE,
                   "a_range": sw.A_RANGE,
                   "vc_range": tuple(f * m.friction.vc for f in sw.VC_SCALE)}
-        key = (m.plant, m.friction, _dither_key(d), n, 1, self.duration, self.dt, self.window,
+        dt = self.dither_dt(d)  # each case runs with and without the dither, one step
+        key = (m.plant, m.friction, _dither_key(d), n, 1, self.duration, dt, self.window,
                sorted(ranges.items()))
         result = self.step(
             f"robustness over friction uncertainty ({n} cases, {2 * n} runs)",
             lambda: self.cache.get("robustness", key, lambda: rob(
                 m, d, n=n, seed=1, cache_dir=self.cache_dir / "sweep",
-                duration=self.duration, dt=self.dt, window=self.window, progress=False,
+                duration=self.duration, dt=dt, window=self.window, progress=False,
                 **ranges)))
         return result, ranges
 

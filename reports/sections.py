@@ -86,19 +86,36 @@ def summary(ctx) -> Section:
     exact = ctx.predictions["exact"]
     t0, t1 = ctx.window
     pred_cycle = _lc_exists(exact)
-    sim_period = _simulated_period(ctx.run_off, ctx)
-    cyc = _cycle_stats(ctx.run_off, ctx)
-    sim_cycle = (f" (period {num(sim_period, 's')}, peak-to-peak cross-elevation error "
-                 f"{mdeg(cyc['pp_xel'])})" if off["cycling"] and sim_period else "")
-    verdict = (
-        f"Without dither the azimuth axis *{_moves(off)}* "
-        f"at {_rate(ctx.rate)} in the reference simulation{sim_cycle}; the wheels are stuck "
-        f"{100 * off['stuck']:.0f} % of the time over {t0:g}-{t1:g} s. "
-        + (f"The exact stick-slip analysis predicts a cycle of period "
-           f"{num(exact.period, 's')} and peak-to-peak cross-elevation error "
-           f"{mdeg(_pp(exact, XEL))} (section 4)." if pred_cycle else
-           f"The exact stick-slip analysis finds no limit cycle ({esc(_lc_reason(exact))}).")
-    )
+    cyc, why = ctx.settled
+    if off["cycling"] and cyc is not None:
+        sim_cycle = (f": once settled, an orbit of {num(cyc.period, 's', digits=4)} with "
+                     f"{cyc.events_per_period} stick-slips and "
+                     f"{mdeg(cyc.peak_to_peak[XEL], digits=4)} peak-to-peak cross-elevation "
+                     f"error, the wheels stuck {100 * cyc.stuck_fraction:.0f} % of it")
+    else:
+        sim_cycle = (f"; the wheels are stuck {100 * off['stuck']:.0f} % of the time over "
+                     f"{t0:g}-{t1:g} s")
+    if pred_cycle and cyc is not None:
+        pred_text = (f"The exact stick-slip analysis predicts that orbit without simulation, "
+                     f"period {num(exact.period, 's', digits=4)} and peak-to-peak "
+                     f"{mdeg(_pp(exact, XEL), digits=4)}, within "
+                     f"{_pct_abs(cyc.period_error)} and "
+                     f"{_pct_abs(cyc.peak_to_peak_error[XEL])} of the settled simulation "
+                     f"(section 4). Over the paper's window, {t0:g}-{t1:g} s of a run from "
+                     f"rest, which holds part of one orbit, the peak-to-peak is "
+                     f"{mdeg(off['pp_xel'])} (paper: 1.4 mdeg).")
+    elif pred_cycle:
+        pred_text = (f"The exact stick-slip analysis predicts a cycle of period "
+                     f"{num(exact.period, 's', digits=4)} and peak-to-peak cross-elevation "
+                     f"error {mdeg(_pp(exact, XEL))}; the simulation gives none to compare "
+                     f"({esc(why)}).")
+    else:
+        pred_text = (f"The exact stick-slip analysis finds no limit cycle "
+                     f"({esc(_lc_reason(exact))}).")
+    verdict = (f"Without dither the azimuth axis *{_moves(off)}* at {_rate(ctx.rate)} in the "
+               f"reference simulation{sim_cycle}. {pred_text}")
+    one_step = (" (one simulator step)" if math.isclose(
+        on["longest_stuck"], ctx.dither_dt(ctx.chosen_dither), rel_tol=1e-6) else "")
     rows = []
 
     def md(x, what):
@@ -124,7 +141,10 @@ def summary(ctx) -> Section:
                  "section IV"
                  + ("" if math.isclose(ctx.rate, PAPER["rate"], rel_tol=1e-9) else
                     f" (its numbers are for {_rate(PAPER['rate'])}, not this rate)")
-                 + " against the reference simulator of this model. Paper's dither: "
+                 + " against the reference simulator of this model (40 s runs from rest; "
+                 f"step {_ms(ctx.dt)} without dither, {_ms(ctx.dither_dt(ctx.run_paper_dither))}"
+                 f" and {_ms(ctx.dither_dt(ctx.chosen_dither))} with the paper's and the "
+                 "chosen dither, see section 8). Paper's dither: "
                  f"sine, {_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}; chosen "
                  f"dither: {esc(d.waveform)}, {_amp(d.amplitude)}, {num(d.frequency, 'Hz')}."),
         label="tab-summary", columns="(1.6fr,) + (1fr,) * 7")
@@ -136,12 +156,13 @@ def summary(ctx) -> Section:
 {num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*
 ({num(d.amplitude, 'rad/s', digits=4)} peak), added to the azimuth rate command. \\
 *Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s falls from
-{mdeg(off['max_xel'])} to {mdeg(on['max_xel'])} ({_ratio(off['max_xel'], on['max_xel'])}),
-the maximum elevation error from {mdeg(off['max_el'])} to {mdeg(on['max_el'])}
-({_ratio(off['max_el'], on['max_el'])}).
+{mdeg(off['max_xel'])} to {_udeg(on['max_xel'])} ({_ratio(off['max_xel'], on['max_xel'])}),
+the maximum elevation error from {mdeg(off['max_el'])} to {_udeg(on['max_el'])}
+({_ratio(off['max_el'], on['max_el'])}); 1 μdeg = 0.001 mdeg.
 {"With the dither the wheels still stick and slip" if on["cycling"] else
  "With the dither the wheels move continuously"}: the longest stuck stretch is
-{num(on['longest_stuck'] * 1e3, 'ms')} (without: {num(off['longest_stuck'], 's')}).
+{num(on['longest_stuck'] * 1e3, 'ms')}{one_step}; without dither it is
+{num(off['longest_stuck'], 's')}.
 ]
 
 The paper (Gawronski and Parvin, 1997) found for the Green Bank Telescope that tracking at
@@ -149,11 +170,26 @@ The paper (Gawronski and Parvin, 1997) found for the Green Bank Telescope that t
 cross-elevation error, and that a 30 Hz, 0.18 deg/s sine dither on the rate command
 reduces the maximum elevation and cross-elevation errors 14 and 18 times. It chose the
 amplitude by a sweep of simulations (its Fig. 8). This document reproduces those results
-on a documented model (@tab-summary), predicts the limit cycle without simulation
+on a documented model (@tab-summary; how its numbers compare with the paper's is said
+under the table), predicts the limit cycle without simulation
 (section 4), chooses the dither from linear analysis (section 6), and checks every
 prediction against the reference simulator of the raw friction law (section 7).
 
 {tab}
+
+*Reading @tab-summary.* Without dither the model reproduces the paper: peak-to-peak
+cross-elevation error {mdeg(off['pp_xel'])} against 1.4 mdeg, maximum elevation error
+{mdeg(off['max_el'])} against 0.19 mdeg (both calibrated to these targets, section 2). The
+paper prints 1.4 mdeg both as the peak-to-peak and as the maximum cross-elevation error;
+this model's error swings about zero, so its maximum, {mdeg(off['max_xel'])}, is half its
+peak-to-peak. With a dither the model's errors, a few μdeg, are far below the paper's
+0.014 and 0.08 mdeg, so its ratios (hundreds) far exceed the paper's 14 and 18: the model
+has no error source beside the friction and the dither's own leakage through the loop (no
+sensor noise, quantisation or wind), and the paper does not say what sets its residual.
+The ratios therefore compare the two models, not the two dithers; the dithers are compared
+on one model in the last three columns: the chosen dither leaves
+{_ratio(pap['max_xel'], on['max_xel'])} less maximum cross-elevation error than the
+paper's 0.18 deg/s on this model.
 """
     return Section("Summary", body)
 
@@ -234,8 +270,9 @@ state-space system with {nstates} states: the structure in modal coordinates, th
 (motors, gearboxes with their stiffness, wheels and a local wheel compliance), a PI rate
 loop on the motor tachometers into whose command the dither is added, and a PI position
 loop on the azimuth encoder with rate feed-forward. The friction law reads the wheel rate.
-The simulator discretises the system exactly (zero-order hold) at the step
-{num(ctx.dt * 1e3, 'ms')}, the paper's eq. 4.
+The simulator discretises the system exactly (zero-order hold, the paper's eq. 4) at
+{_ms(ctx.dt)} without dither and at {_ms(ctx.dither_dt(ctx.chosen_dither))} with the
+chosen dither (section 8 says why).
 
 Of its {len(params)} parameters, {counts.get('published', 0)} are published (the paper or
 GBT sources), {counts.get('assumed', 0)} assumed (with the reason) and
@@ -291,7 +328,9 @@ $v(i+1) = 0$ gives, by sympy from theory/:
 
 {eqs}
 The divisor is a scalar (the paper's eq. 6 prints it as a matrix fraction). If
-$|T_d| > T_s$ the wheels break away and the friction is $-T_s op("sgn") T_d$.
+$|T_d| > T_s$ the wheels break away and the friction falls at once to the Coulomb level,
+$-T_c op("sgn") T_d$ (the continuous-time reading: eq. 1a read literally would hold $T_s$
+while the rate is still inside the band, which makes the result depend on $v_c$).
 """
     return Section("Friction", body, {"fig2": figs.fig2_friction(fr)})
 
@@ -328,87 +367,162 @@ def without_dither(ctx) -> Section:
     t0, t1 = ctx.window
     pred = ctx.predictions
     ex, df = pred["exact"], pred["df"]
-    sim_period = _simulated_period(res, ctx)
-    cyc = _cycle_stats(res, ctx)
-    c0, c1 = _cycle_window(ctx)
-    rows = [["simulated (reference)",
-             num(sim_period, "s") if sim_period else "no cycle", mdeg(cyc["pp_xel"]),
-             mdeg(cyc["pp_el"]), f"{100 * cyc['stuck']:.1f} %", "(attracts)"]]
-    for name, lc in (("exact stick-slip orbit", ex), ("describing function", df)):
-        if _lc_exists(lc):
-            rows.append([name, num(lc.period, "s"), mdeg(_pp(lc, XEL)),
-                         mdeg(_pp(lc, EL)) if EL in (lc.peak_to_peak or {}) else "—",
-                         f"{100 * lc.stuck_fraction:.1f} %"
-                         if np.isfinite(getattr(lc, "stuck_fraction", np.nan)) else "—",
-                         {True: "yes", False: "*no*"}.get(getattr(lc, "stable", None),
-                                                          "undecided")])
-        else:
-            rows.append([name, "no cycle", "—", "—", "—", esc(_lc_reason(lc))])
-    tab = table(["", "period", "p-p cross-elevation", "p-p elevation", "stuck",
-                 "stable"], rows,
-                caption=f"The limit cycle at {_rate(ctx.rate)} without dither: predicted "
-                        f"and simulated (simulation over {c0:g}-{c1:g} s; period from the "
-                        "breakaways there).",
-                label="tab-lc")
-    fig_lc = figs.fig_limit_cycle(res, peak_to_peak=getattr(ex, "peak_to_peak", None),
-                                  period=getattr(ex, "period", None), t0=c0, t1=c1,
-                                  label="exact")
+    cyc, why = ctx.settled
     body = f"""
-Tracking at {_rate(ctx.rate)} from rest without dither, the drives wind up against the
-stiction, the wheels break away, slip, and stick again (@fig4, @fig5). Over
-{t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck']:.0f} % of the time, the
-peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} (paper: 1.4 mdeg) and the
-maximum elevation error {mdeg(off['max_el'])} (paper: 0.19 mdeg).
+Tracking at {_rate(ctx.rate)} from rest without dither (step {_ms(ctx.dt)}), the drives
+wind up against the stiction, the wheels break away, slip, and stick again (@fig4,
+@fig5). Over {t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck']:.0f} % of the
+time, the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} (paper: 1.4 mdeg)
+and the maximum elevation error {mdeg(off['max_el'])} (paper: 0.19 mdeg).
 
 {_fig('fig4', f'Tracking at {_rate(ctx.rate)} without dither (Fig. 4 of the paper): a) '
       'cross-elevation pointing error, b) pinion torque.')}
 
 {_fig('fig5', 'Tracking without dither (Fig. 5 of the paper): a) pinion angle, b) pinion rate.')}
 
-The stick-slip cycle is predicted without simulation in two ways (@tab-lc, @fig-lc). The
+*The limit cycle.* The stick-slip cycle is predicted without simulation in two ways. The
 exact method finds the periodic orbit of the piecewise-linear system by shooting on the
-return map between stick events (matrix exponentials, no time stepping). The describing
-function treats the friction as a relay with the tracking rate as a bias; it ignores
-stiction and the stuck phases, so its error is shown as it is. "Stable" is the orbit's
-stability: the multipliers of the return map inside the unit circle (exact), the Loeb
-criterion (describing function).
+return map between zero-velocity events (matrix exponentials, no time stepping); its
+stability is that of the return map (all multipliers inside the unit circle). The
+describing function treats the friction as a relay with the tracking rate as a bias; it
+ignores stiction and the stuck phases (Loeb criterion for stability).
+"""
+    figures = {"fig4": figs.fig4_no_dither(res),
+               "fig5": figs.fig5_pinion_motion(
+                   res, commanded=ctx.model.commanded_angle(res.t, ctx.rate, "wheel"))}
+    if cyc is None:
+        body += (f"\nNo settled cycle to compare: {esc(why)}. The exact method: "
+                 f"{esc(_lc_reason(ex))}; the describing function: "
+                 f"{esc(_lc_reason(df))}.\n")
+        body += _window_table(ctx, off, None)
+        return Section("Without dither", body, figures)
+    k = cyc.events_per_period
+    err_df = cyc.relative_errors(df)
+    rows = [["period", num(cyc.period, "s", digits=5), num(ex.period, "s", digits=5),
+             _pct(cyc.period_error), _df_cell(df, df.period, "s"),
+             _pct(err_df["period"]) if df.exists else "—"],
+            ["stick-slips per period", str(k), str(ex.events_per_period), "", "—", ""]]
+    for name, label in ((XEL, "p-p cross-elevation error"), (EL, "p-p elevation error"),
+                        ("encoder_error", "p-p encoder error")):
+        if name not in cyc.peak_to_peak or name not in ex.peak_to_peak:
+            continue
+        rows.append([label, mdeg(cyc.peak_to_peak[name], digits=5),
+                     mdeg(ex.peak_to_peak[name], digits=5), _pct(cyc.peak_to_peak_error[name]),
+                     _df_cell(df, df.peak_to_peak.get(name) if df.exists else None, "mdeg"),
+                     _pct(err_df["peak_to_peak"][name])
+                     if name in err_df["peak_to_peak"] else "—"])
+    rows.append(["stuck fraction", f"{100 * cyc.stuck_fraction:.2f} %",
+                 f"{100 * ex.stuck_fraction:.2f} %",
+                 f"{100 * cyc.stuck_fraction_error:+.2f} points".replace("-", "−"),
+                 "not modelled", ""])
+    mult = float(np.max(np.abs(ex.multipliers))) if np.size(ex.multipliers) else math.nan
+    rows.append(["stable", "attracts from rest",
+                 f"yes, multiplier {num(mult, digits=3)}" if ex.stable else "*no*", "",
+                 {True: "yes (Loeb)", False: "*no* (Loeb)"}.get(getattr(df, "stable", None),
+                                                              "undecided"), ""])
+    tab = table(["quantity (one whole orbit)", "settled simulation", "exact orbit",
+                 "exact error", "describing function", "DF error"], rows,
+                caption=f"The limit cycle at {_rate(ctx.rate)} without dither, every row the "
+                        f"statistic of one whole orbit: the settled simulation is one run of "
+                        f"{num(cyc.duration, 's', digits=4)} from rest at {_ms(cyc.dt)}, "
+                        f"measured over its last {k} stick onsets "
+                        f"({num(cyc.t_start, 's', digits=5)} to "
+                        f"{num(cyc.t_end, 's', digits=5)}); error = predicted / simulated − 1 "
+                        "(stuck fraction: predicted − simulated).",
+                label="tab-lc", columns="(1.5fr, 1.05fr, 1.05fr, 0.85fr, 1fr, 0.75fr)")
+    lc_caption = ("The limit cycle without dither: a) wheel rate and b) cross-elevation error "
+                  "over the last whole orbit of the settled "
+                  f"{num(cyc.duration, 's', digits=4)} run (solid) and the exact orbit "
+                  f"(dashed); c) the {num(ctx.duration, 's')} run from rest, with the "
+                  "paper's window shaded.")
+    body += f"""
+A limit cycle's period and peak-to-peak belong to one whole orbit. On this model the
+orbit holds {k} stick-slips, so the interval between two consecutive breakaways (about
+{num(cyc.period / k, 's', digits=3)}) is not its period, and the paper's {t1 - t0:g} s
+window of a {num(ctx.duration, 's')} run from rest holds
+{100 * (t1 - t0) / cyc.period:.0f} % of one orbit, still in its start-up transient. The
+predictions are therefore measured against the *settled* simulation: a run from rest long
+enough to hold several orbits, measured over its last whole one (@tab-lc, @fig-lc); that
+orbit differs from the one before it by at most {_pct_abs(cyc.settling)}, so the run has
+settled. The exact period differs from the settled simulation's by
+{_pct(cyc.period_error)}, its peak-to-peak cross-elevation error by
+{_pct(cyc.peak_to_peak_error.get(XEL, math.nan))}: the simulator's own discretisation
+error (its stick-slip events fall on {_ms(cyc.dt)} steps). The describing function, which
+cannot represent the stuck phases, is off by
+{_pct(err_df['period']) if df.exists else '—'} in period and
+{_pct(err_df['peak_to_peak'].get(XEL, math.nan)) if df.exists else '—'} in
+peak-to-peak cross-elevation error against the same orbit.
 
 {tab}
 
-{_fig('fig-lc', f'Simulated limit cycle over {c0:g}-{c1:g} s, with the peak-to-peak '
-      'band and period of the exact prediction.')}
+{_fig('fig-lc', lc_caption)}
+
+What the paper's window shows is a different statistic (@tab-window): the peak-to-peak
+over {t0:g}-{t1:g} s of the {num(ctx.duration, 's')} run from rest. It is what the paper
+reports and what the dither is judged by (section 6), but it is not the size of the
+settled cycle.
+
+{_window_table(ctx, off, cyc)}
 """
-    cmd = ctx.model.commanded_angle(res.t, ctx.rate, "wheel")
-    return Section("Without dither", body, {"fig4": figs.fig4_no_dither(res),
-                                             "fig5": figs.fig5_pinion_motion(res, commanded=cmd),
-                                             "fig-lc": fig_lc})
+    figures["fig-lc"] = figs.fig_limit_cycle(cyc, run=res, window=ctx.window)
+    return Section("Without dither", body, figures)
 
 
-def _cycle_window(ctx) -> tuple[float, float]:
-    """The window over which a limit cycle is measured: the last 20 s (a few cycles of
-    the paper's), never the first quarter of the run (the start-up transient)."""
-    t1 = ctx.duration
-    return max(t1 - 20.0, t1 / 4.0), t1
+def _window_table(ctx, off, cyc) -> str:
+    t0, t1 = ctx.window
+    default = math.isclose(ctx.rate, PAPER["rate"], rel_tol=1e-9) and not ctx.opts.quick
+    rows = [["p-p cross-elevation error", mdeg(PAPER["pp_xel_off"]) if default else "—",
+             mdeg(off["pp_xel"]),
+             mdeg(cyc.peak_to_peak[XEL]) if cyc is not None and XEL in cyc.peak_to_peak
+             else "—"],
+            ["p-p elevation error", "—", mdeg(off["pp_el"]),
+             mdeg(cyc.peak_to_peak[EL]) if cyc is not None and EL in cyc.peak_to_peak
+             else "—"],
+            ["max elevation error", mdeg(PAPER["max_el_off"]) if default else "—",
+             mdeg(off["max_el"]), "—"],
+            ["max cross-elevation error", (mdeg(PAPER["max_xel_off"]) + " (as printed)")
+             if default else "—", mdeg(off["max_xel"]), "—"],
+            ["stuck fraction", "—", f"{100 * off['stuck']:.1f} %",
+             f"{100 * cyc.stuck_fraction:.1f} %" if cyc is not None else "—"]]
+    return table(["statistic", f"paper, {t0:g}-{t1:g} s", f"this model, {t0:g}-{t1:g} s",
+                  "settled orbit (for contrast)"], rows,
+                 caption=f"Without dither, over the paper's window {t0:g}-{t1:g} s of a "
+                         f"{num(ctx.duration, 's')} run from rest at {_ms(ctx.dt)}: a "
+                         "different statistic from the orbit's of @tab-lc, shown beside it "
+                         "for contrast. The paper prints 1.4 mdeg both as the peak-to-peak "
+                         "and as the maximum cross-elevation error; this model's error "
+                         "swings about zero, so its maximum is half its peak-to-peak."
+                         + ("" if default else " (The paper's numbers are for 0.3 mdeg/s "
+                            "and 35-40 s; not shown.)"),
+                 label="tab-window")
 
 
-def _simulated_period(res, ctx):
-    """Mean time between breakaways (stuck -> moving) in the cycle window, s; None when
-    the wheels break away fewer than twice there (no period to measure)."""
-    t0, t1 = _cycle_window(ctx)
-    t = np.asarray(res.t)
-    s = np.asarray(res.stuck, dtype=bool)
-    m = (t >= t0) & (t <= t1)
-    tt, ss = t[m], s[m]
-    starts = tt[1:][ss[:-1] & ~ss[1:]]
-    if starts.size < 2:
-        return None
-    return float(np.mean(np.diff(starts)))
+def _ms(dt) -> str:
+    return num(dt * 1e3, "ms", digits=3, what="a simulator step")
 
 
-def _cycle_stats(res, ctx) -> dict:
-    t0, t1 = _cycle_window(ctx)
-    return {"pp_xel": res.peak_to_peak(XEL, t0, t1), "pp_el": res.peak_to_peak(EL, t0, t1),
-            "stuck": res.stuck_fraction(t0, t1)}
+def _udeg(x) -> str:
+    return num(x, "μdeg", factor=MDEG * 1e-3, digits=3, what="a small angle")
+
+
+def _pct(err) -> str:
+    """A relative error as a signed percentage, three significant digits."""
+    if err is None or not np.isfinite(err):
+        return "—"
+    text = num(100 * err, digits=3, what="an error")
+    return ("+" + text if err > 0 else text) + " %"
+
+
+def _pct_abs(err) -> str:
+    return num(100 * abs(err), digits=2, what="an error") + " %"
+
+
+def _df_cell(df, value, unit) -> str:
+    if not df.exists or value is None:
+        return "no cycle"
+    if unit == "mdeg":
+        return mdeg(value, digits=4)
+    return num(value, unit, digits=4)
 
 
 # ---------------------------------------------------------------------------------------
@@ -557,6 +671,7 @@ def dither_design(ctx) -> Section:
                  align="(left, right, right, center, left)")
     chart = ctx.chart
     val = ctx.validation
+    dt_on = ctx.dither_dt(ctx.chosen_dither)
     fig_chart = figs.fig_design_chart(chart.amplitudes, chart.frequencies,
                                       chart.cross_elevation_error,
                                       chosen=(d.amplitude, d.frequency),
@@ -587,16 +702,17 @@ The paper chose its amplitude from a sweep of simulations (its Fig. 8); @fig8 re
 sweep with the reference simulator and draws the prediction on it.
 
 {_fig('fig8', f'Maximum cross-elevation error over {t0:g}-{t1:g} s against commanded dither '
-      'amplitude (Fig. 8 of the paper): simulated sweep and prediction.')}
+      f'amplitude (Fig. 8 of the paper): simulated sweep (step {_ms(val.dt)}) and '
+      'prediction.')}
 
 {_fig('fig6', 'Pinion torque with the chosen dither (Fig. 6 of the paper): a) the run, '
-      'b) its last 0.2 s.')}
+      f'b) its last 0.2 s. Step {_ms(dt_on)}.')}
 
 {_fig('fig9', 'Tracking with the chosen dither (Fig. 9 of the paper): a) cross-elevation '
-      'error, b) pinion angle.')}
+      f'error, b) pinion angle. Step {_ms(dt_on)}.')}
 
 {_fig('fig10', f'Elevation and cross-elevation errors over {t0:g}-{t1:g} s without and with '
-      'the chosen dither (Fig. 10 of the paper).')}
+      f'the chosen dither (Fig. 10 of the paper); steps {_ms(ctx.dt)} and {_ms(dt_on)}.')}
 """
     return Section("Dither design", body, {
         "fig-chart": fig_chart, "fig8": fig8,
@@ -628,36 +744,47 @@ def validation(ctx) -> Section:
     df = ctx.predictions["df"]
     names, pred, sim, rows = [], [], [], []
 
-    def add(name, p, s, unit="mdeg", factor=MDEG):
-        err = (p - s) / s
-        rows.append([esc(name), num(p, unit, factor=factor, what=f"predicted {name}"),
-                     num(s, unit, factor=factor, what=f"simulated {name}"),
-                     f"{100 * err:+.1f} %".replace("-", "−")])
-        if unit == "mdeg":
+    def add(name, stat, p, s, unit="mdeg", factor=MDEG):
+        err = p / s - 1
+        rows.append([esc(name), stat, num(p, unit, factor=factor, what=f"predicted {name}",
+                                          digits=4),
+                     num(s, unit, factor=factor, what=f"simulated {name}", digits=4),
+                     _pct(err)])
+        if unit in ("mdeg", "μdeg"):
             names.append(name)
             pred.append(p)
             sim.append(s)
 
-    sim_period = _simulated_period(ctx.run_off, ctx)
-    sim_cycle = off["cycling"] and sim_period is not None
+    cyc, why = ctx.settled
+    sim_cycle = bool(off["cycling"])
+    orbit = (f"one whole orbit (last {cyc.events_per_period} stick onsets of a "
+             f"{num(cyc.duration, 's', digits=3)} run, {_ms(cyc.dt)})" if cyc is not None
+             else "")
     verdicts = []
     for tag, lc in (("exact", ex), ("DF", df)):
         pc = _lc_exists(lc)
         verdicts.append([f"limit cycle ({tag})", "yes" if pc else "no",
                          "yes" if sim_cycle else "no",
                          "agrees" if pc == sim_cycle else "*disagrees*"])
-        if pc and sim_cycle:
-            add(f"limit cycle p-p cross-elevation ({tag})", _pp(lc, XEL),
-                _cycle_stats(ctx.run_off, ctx)["pp_xel"])
-            add(f"limit cycle period ({tag})", lc.period, sim_period, "s", 1.0)
+        if pc and sim_cycle and cyc is not None:
+            add(f"limit-cycle period ({tag})", orbit, lc.period, cyc.period, "s", 1.0)
+            add(f"limit-cycle p-p cross-elevation error ({tag})", orbit, _pp(lc, XEL),
+                cyc.peak_to_peak[XEL])
     val = ctx.validation
+    dt_on = ctx.dither_dt(ctx.chosen_dither)
+    if not math.isclose(val.dt, dt_on, rel_tol=1e-12):
+        raise ReportError(f"the validation ran at dt = {val.dt!r} s, the document's dithered "
+                          f"runs at {dt_on!r} s: not the same protocol")
+    t0, t1 = ctx.window
+    window = (f"max over {t0:g}-{t1:g} s of a {num(ctx.duration, 's')} run from rest, "
+              f"{_ms(dt_on)}")
     for p, key, label in ((val.chosen_predicted_cross_elevation_error, "max_xel",
-                           "max cross-elevation, chosen dither"),
+                           "max cross-elevation error, chosen dither"),
                           (val.chosen_predicted_elevation_error, "max_el",
-                           "max elevation, chosen dither")):
+                           "max elevation error, chosen dither")):
         if p is None or not np.isfinite(p):
             raise ReportError(f"the validation has no predicted {label}")
-        add(label, p, on[key])
+        add(label, window, p, on[key], "μdeg", MDEG * 1e-3)
     # the validation sweep simulates the chosen point itself: it must agree with ours
     if not math.isclose(val.chosen_simulated_cross_elevation_error, on["max_xel"],
                         rel_tol=1e-9):
@@ -667,9 +794,12 @@ def validation(ctx) -> Section:
                           "same protocol")
     if not rows:
         raise ReportError("no prediction to compare with the simulation")
-    tab = table(["quantity", "predicted", "simulated", "error"], rows,
-                caption="Every prediction of this document against the reference simulator.",
-                label="tab-validation")
+    tab = table(["quantity", "statistic (simulated and predicted alike)", "predicted",
+                 "simulated", "error"], rows,
+                caption="Every prediction of this document against the reference simulator; "
+                        "error = predicted / simulated − 1.",
+                label="tab-validation", columns="(1.5fr, 1.6fr, 0.8fr, 0.8fr, 0.7fr)",
+                align="(left, left, right, right, right)")
     vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
                  caption=f"Does the axis limit-cycle at {_rate(ctx.rate)} without dither?",
                  label="tab-verdicts")
@@ -692,9 +822,10 @@ def validation(ctx) -> Section:
     fig_rob = figs.fig_robustness(tb["rate"], tb["mu"], tb["cycling"], tb["quenched"])
     body = f"""
 @tab-validation sets every prediction of the linear and stick-slip analyses beside the
-reference simulation at the same conditions; the error is (predicted − simulated) /
-simulated. The verdicts come first (@tab-verdicts): a number is compared only where
-prediction and simulation agree that there is a cycle.
+reference simulation, each with the statistic it is: a limit cycle is compared over one
+whole settled orbit (section 4), a dithered error over the paper's window. The verdicts
+come first (@tab-verdicts): a number is compared only where prediction and simulation
+agree that there is a cycle.
 
 {vtab}
 
@@ -707,9 +838,14 @@ maximum cross-elevation error, {mdeg(val.sweep_minimum)}, at
 error is {mdeg(val.chosen_simulated_cross_elevation_error)},
 {num(val.ratio_to_sweep_minimum, digits=3)} times the sweep's minimum (the design target:
 at most 1.5 times). The predicted error at the chosen point is
-{num(val.prediction_ratio, digits=3)} times the simulated one. The predictions for the
+{num(val.prediction_ratio, digits=3)} times the simulated one (the design target: within
+a factor of 2); for the maximum elevation error, which the design does not minimise, the
+ratio is {num(val.chosen_predicted_elevation_error / on['max_el'], digits=3)}. The
+predictions for the
 chosen dither are made for this document's protocol: the dither ramped in over
-{num(RAMP, 's')} from rest, statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s.
+{num(RAMP, 's')} from rest, statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s, the
+simulator at {_ms(val.dt)} ({num(1 / (val.dt * val.frequency), digits=4)} steps per
+dither period; at 1 ms the step itself adds a slow error, section 8).
 
 {_fig('fig-pv', 'Predicted against simulated pointing errors.') if fig_pv else ''}
 
@@ -762,17 +898,30 @@ def reproducibility(ctx) -> Section:
     commit = git_commit()
     import datetime as _dt
 
+    cyc, why = ctx.settled
+    dt_on = ctx.dither_dt(ctx.chosen_dither)
+    dt_paper = ctx.dither_dt(ctx.run_paper_dither)
+    coarse, fine = _stats(ctx.run_on_coarse, ctx), _stats(ctx.run_on, ctx)
+    pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
+    steps = 1.0 / (dt_on * ctx.chosen_dither.frequency)
     rows = [
         ["toolkit version", esc(code_identity())],
         ["git commit", esc(commit) if commit else "not in a git checkout"],
         ["parameter file", esc(str(cfg.name) if cfg else "—")],
         ["parameter file SHA-256", f"#text(size: 7.5pt)[{esc(sha) if sha else '—'}]"],
         ["date", esc(_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC"))],
-        ["simulation", f"step {num(ctx.dt * 1e3, 'ms')}, duration {num(ctx.duration, 's')}, "
-                       f"statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s"],
+        ["runs without dither", f"step {_ms(ctx.dt)}, {num(ctx.duration, 's')} from rest, "
+                                f"statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s"],
+        ["settled limit cycle", (f"step {_ms(cyc.dt)}, {num(cyc.duration, 's', digits=4)} "
+                                 f"from rest, last {cyc.events_per_period} stick onsets")
+         if cyc is not None else esc(why)],
+        ["runs with a dither", f"step {_ms(dt_on)} for the chosen dither (validation sweep, "
+                               f"Figs. 6, 8-10, robustness), {_ms(dt_paper)} for the paper's; "
+                               f"{num(ctx.duration, 's')} from rest, ramp {num(RAMP, 's')}"],
         ["rebuild with", f"`{ctx.opts.command}`"],
     ]
-    rtab = table(["", ""], rows, caption="How this document was made.", label="tab-repro",
+    rtab = table(["item", "value"], rows, caption="How this document was made.",
+                 label="tab-repro",
                  align="(left, left)")
     body = f"""
 *Errata of the paper* and how the toolkit reads them:
@@ -785,6 +934,20 @@ the wheel rate; the dither is added to the rate command of every drive alike; th
 simulations start from rest on the commanded angle.
 
 {atab}
+
+*Simulator steps.* The reference simulator switches the friction only at its steps. Without
+dither {_ms(ctx.dt)} resolves the stick-slip: its events fall on the steps, so the settled
+cycle carries relative errors of the order of the step over the period (@tab-lc). With a
+dither, a
+reversal of the wheel inside a step can hold it for that step; at 1 ms a 30 Hz dither has
+33 steps per period, and these one-step sticks add a slow error that is an artefact of
+the step (the chosen dither in this model: maximum cross-elevation error over
+{ctx.window[0]:g}-{ctx.window[1]:g} s {_udeg(coarse['max_xel'])} at {_ms(ctx.dt)}, against
+{_udeg(fine['max_xel'])} at {_ms(dt_on)} and {_udeg(pred_xel)} predicted). Every
+dithered run therefore uses the validation's step,
+{num(steps, digits=6)} steps per dither period (toolkit.validation.STEPS_PER_PERIOD, a
+golden-ratio fraction so that the reversals do not lock to the steps). The robustness
+cases run at the same step with and without the dither.
 
 *Reproducibility.* Every number in this document was computed by the build that wrote
 it; the simulations are cached on disk by a hash of their inputs and of the code.

@@ -114,9 +114,20 @@ def test_fig8_sweep_and_design_chart():
 
 def test_limit_cycle_and_parity_figures(runs):
     _, off, _ = runs
-    fig = F.fig_limit_cycle(off, peak_to_peak={"cross_elevation_error": 1e-5}, period=1.0,
-                            t0=2.0, t1=4.0)
-    _labelled(fig, {"s"}, {"mdeg"})
+    from toolkit.limitcycle import compare_with_simulation, predict_limit_cycle
+    from toolkit.telescope import gbt
+
+    m = gbt()
+    lc = predict_limit_cycle(m.plant, m.friction, {"rate": 0.3 * MDEG})
+    cyc = compare_with_simulation(lc, m, inputs={"rate": 0.3 * MDEG},
+                                  outputs=["velocity", "cross_elevation_error"])
+    fig = F.fig_limit_cycle(cyc, run=off, window=(2.0, 4.0))
+    assert len(fig.axes) == 3
+    _labelled(fig, {"s"}, {"mdeg", "mdeg/s"})
+    # the orbit panels span one settled period, not the short run
+    assert fig.axes[0].get_xlim()[1] == pytest.approx(cyc.period, rel=1e-3)
+    with pytest.raises(ValueError, match="must hold the outputs"):
+        F.fig_limit_cycle(cyc, output="pinion_torque")
     fig = F.fig_prediction_vs_simulation(["a", "b"], [1e-5, 2e-5], [1.1e-5, 1.5e-5])
     _labelled(fig, {"mdeg"}, {"mdeg"})
     with pytest.raises(ValueError, match="> 0"):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import unicodedata
@@ -225,3 +226,47 @@ def test_numbers_never_print_nan():
     assert rb.fmt(51785.58, 4) == "51786"
     assert rb.fmt(-0.0123, 3) == "−0.0123"
     assert rb.fmt(4.0e7, 3) == "4 × 10#super[7]"
+
+
+def _flat(text: str) -> str:
+    return " ".join(text.split()).replace("−", "-")
+
+
+def test_limit_cycle_is_compared_over_one_settled_orbit(quick):
+    """The printed exact-vs-simulated period error is that of one whole settled orbit.
+
+    Measured over the last events_per_period stick onsets of a run of several orbits the
+    two agree to the simulator's step error (~1e-4, docs/sections/limitcycle.md); the
+    design requirement is 2 %. The interval between consecutive stick onsets (about a
+    sixth of the period on this model) must not be taken for the period."""
+    _, text, _ = quick
+    flat = _flat(text)
+    m = re.search(r"The exact period differs from the settled simulation.s by "
+                  r"([-+]?[\d.]+) %", flat)
+    assert m, "the exact-vs-simulated period error is not printed"
+    assert abs(float(m.group(1))) < 2.0
+    # the DF error is stated against the same orbit, and the window statistic is labelled
+    # as a different one
+    assert re.search(r"is off by [-+]?[\d.]+ % in period and [-+]?[\d.]+ % in peak-to-peak "
+                     r"cross-elevation error against the same orbit", flat)
+    assert "a different statistic" in flat
+    assert re.search(r"measured over its last \d+ stick onsets", flat)
+
+
+def test_dithered_runs_use_the_validation_step(quick):
+    """Figs. 6, 8, 9 and 10 state the step toolkit.validation uses by default
+    (STEPS_PER_PERIOD steps per dither period), not the 1 ms of the undithered runs."""
+    from toolkit.design import select_dither
+    from toolkit.telescope import from_toml
+    from toolkit.units import MDEG
+    from toolkit.validation import STEPS_PER_PERIOD
+
+    _, text, config = quick
+    m = from_toml(config)
+    d = select_dither(m, m.friction, 0.3 * MDEG)
+    dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * d.frequency))
+    shown = rb.num(dt * 1e3, "ms", digits=3)
+    flat = _flat(text)
+    assert f"simulated sweep (step {shown})" in flat  # Fig. 8
+    assert flat.count(f"Step {shown}.") >= 2  # Figs. 6 and 9
+    assert f"steps 1 ms and {shown}" in flat  # Fig. 10: without and with dither

@@ -22,7 +22,7 @@ References
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -504,53 +504,69 @@ def _plain_log_ticks(axis, values) -> None:
         axis.set_minor_formatter(NullFormatter())
 
 
-def fig_limit_cycle(result, *, peak_to_peak: Mapping[str, float] | None = None,
-                    period: float | None = None, t0: float = 35.0, t1: float = 40.0,
-                    output: str = "cross_elevation_error", label: str = "predicted") -> Figure:
-    """The simulated limit cycle with the predicted peak-to-peak band and period.
+def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.0),
+                    output: str = "cross_elevation_error") -> Figure:
+    """The settled limit cycle, simulated and exact, and what a short window shows of it.
 
     Parameters
     ----------
-    result : SimulationResult
-        A tracking run without dither.
-    peak_to_peak : mapping of output name to float, optional
-        Predicted peak-to-peak values, rad (drawn as a band centred on the simulated
-        mean over the window).
-    period : float, optional
-        Predicted period, s (drawn as a bracket from the first maximum in the window).
-    t0, t1 : float
-        The window, s.
+    cycle : toolkit.limitcycle.SimulatedCycle
+        From :func:`toolkit.limitcycle.compare_with_simulation`: the last whole orbit of
+        a settled run and the exact orbit aligned on it.
+    run : SimulationResult, optional
+        A run from rest (the paper's 40 s); drawn in a second panel with ``window``
+        shaded and its peak-to-peak stated, beside the orbit's.
+    window : (float, float)
+        The window of ``run``, s.
     output : str
         The output shown (rad).
+
+    Panel a) the wheel rate (mdeg/s) and b) ``output`` (mdeg) over one orbit; c) with
+    ``run``, the run from rest and its window.
     """
-    t = _time(result)
-    m = _window(t, t0, t1)
-    y = _signal(result, output)[m] / MDEG
-    tt = t[m]
-    fig, axes = _figure(height=2.8)
-    ax = axes[0, 0]
-    _trace(ax, tt, y, color=_NO, lw=0.9,
-            label=f"simulated (peak-to-peak {np.ptp(y):.3g} mdeg)")
-    if peak_to_peak is not None and output in peak_to_peak:
-        pp = float(peak_to_peak[output]) / MDEG
-        mid = 0.5 * (y.max() + y.min())
-        ax.axhspan(mid - pp / 2, mid + pp / 2, color=_PRED, alpha=0.15,
-                   label=f"{label} peak-to-peak {pp:.3g} mdeg")
-    if period is not None and np.isfinite(period) and period > 0.8 * (tt[-1] - tt[0]):
-        ax.text(0.01, 0.97, f"{label} period {period:.3g} s (longer than the window)",
-                transform=ax.transAxes, ha="left", va="top", fontsize=8, color=_PRED)
-    elif period is not None and np.isfinite(period) and period > 0:
-        i = int(np.argmax(y[: max(1, int(np.searchsorted(tt, tt[-1] - period)))]))
-        ta = tt[i]
-        ymax = y.max()
-        ax.annotate("", (ta + period, ymax), (ta, ymax),
-                    arrowprops={"arrowstyle": "<->", "color": _PRED})
-        ax.text(ta + period / 2, ymax, f"{label} period {period:.3g} s", ha="center",
-                va="bottom", fontsize=8, color=_PRED)
-        ax.set_ylim(top=ymax + 0.25 * max(np.ptp(y), 1e-9))
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(f"{output.replace('_', ' ')}\n(mdeg)")
-    ax.legend(fontsize=8, loc="lower right", framealpha=0.9)
+    if output not in cycle.outputs or "velocity" not in cycle.outputs:
+        raise ValueError(f"cycle must hold the outputs 'velocity' and {output!r}, has "
+                         f"{', '.join(cycle.outputs)}")
+    exact = cycle.aligned_prediction()
+    rows = 3 if run is not None else 2
+    fig = Figure(figsize=(WIDTH, 1.75 * rows + 0.3), layout="constrained")
+    axes = fig.subplots(rows, 1, squeeze=False)[:, 0]
+    for ax in axes:
+        ax.grid(True, lw=0.4, alpha=0.5)
+    name = output.replace("_", " ")
+    pp_sim = cycle.peak_to_peak[output] / MDEG
+    for ax, nm, f, unit in ((axes[0], "velocity", MDEG, "mdeg/s"), (axes[1], output, MDEG,
+                                                                        "mdeg")):
+        _trace(ax, cycle.t, cycle.outputs[nm] / f, color=_NO, lw=1.0,
+               label=f"simulated, last orbit of a {cycle.duration:.0f} s run")
+        if exact is not None:
+            ax.plot(exact[0], exact[1][nm] / f, "--", color=_PRED, lw=1.0,
+                    label="exact orbit (no time stepping)")
+        ax.set_ylabel(("wheel rate" if nm == "velocity" else name.replace(
+            "cross elevation", "cross-elevation")) + f"\n({unit})")
+        ax.set_xlim(0, cycle.t[-1])
+    axes[0].legend(fontsize=7.5, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2,
+                   frameon=False)
+    axes[0].set_xlabel("time in orbit (s)")
+    axes[1].set_xlabel(f"time in orbit (s); period {cycle.period:.4g} s, "
+                       f"{cycle.events_per_period} stick-slips")
+    axes[1].set_title(f"peak-to-peak over the orbit {pp_sim:.3g} mdeg", loc="right",
+                      fontsize=7.5, pad=2)
+    _panel_letter(axes[0], "a")
+    _panel_letter(axes[1], "b")
+    if run is not None:
+        ax = axes[2]
+        t = _time(run)
+        y = _signal(run, output) / MDEG
+        _trace(ax, t, y, color=_NO, lw=0.9, label="run from rest")
+        m = _window(t, *window)
+        ax.axvspan(window[0], window[1], color="0.85", zorder=0)
+        ax.set_title(f"run from rest; shaded {window[0]:g}-{window[1]:g} s: peak-to-peak "
+                     f"{np.ptp(y[m]):.3g} mdeg", loc="right", fontsize=7.5, pad=2)
+        ax.set_xlim(t[0], t[-1])
+        ax.set_xlabel("time from rest (s)")
+        ax.set_ylabel(name.replace("cross elevation", "cross-elevation") + "\n(mdeg)")
+        _panel_letter(ax, "c")
     return fig
 
 

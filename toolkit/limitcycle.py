@@ -985,7 +985,7 @@ class SimulatedCycle:
                 len(names), 1, sharex=True, squeeze=False)[:, 0]
         else:
             axes = np.atleast_1d(ax)
-        shifted = self._aligned_orbit()
+        shifted = self.aligned_prediction()
         artists = []
         for a, nm in zip(axes, names, strict=False):
             artists += a.plot(self.t, self.outputs[nm], label="simulated, last orbit")
@@ -996,7 +996,14 @@ class SimulatedCycle:
         axes[-1].set_xlabel("time in orbit (s)")
         return artists
 
-    def _aligned_orbit(self):
+    def aligned_prediction(self):
+        """The predicted orbit in the simulated orbit's time, ``(t, outputs)``.
+
+        The exact orbit is started at whichever of its stick onsets (downward zero
+        crossings for a relay) brings its velocity closest, in the mean square, to the
+        simulated last orbit; ``t`` runs over one period from there (s) and ``outputs``
+        maps every output name to its values. None when the prediction has no orbit.
+        """
         orb = getattr(self.prediction, "orbit", None)
         if orb is None or "velocity" not in self.outputs:
             return None
