@@ -187,9 +187,10 @@ peak-to-peak. With a dither the model's errors, a few μdeg, are far below the p
 has no error source beside the friction and the dither's own leakage through the loop (no
 sensor noise, quantisation or wind), and the paper does not say what sets its residual.
 The ratios therefore compare the two models, not the two dithers; the dithers are compared
-on one model in the last three columns: the chosen dither leaves
-{_ratio(pap['max_xel'], on['max_xel'])} less maximum cross-elevation error than the
-paper's 0.18 deg/s on this model.
+on one model in the last three columns: with the chosen dither the maximum
+cross-elevation and elevation errors are {num(on['max_xel'] / pap['max_xel'], digits=3)}
+and {num(on['max_el'] / pap['max_el'], digits=3)} times those with the paper's
+0.18 deg/s (the design minimises the cross-elevation error).
 """
     return Section("Summary", body)
 
