@@ -19,6 +19,8 @@ stick
     Torque that holds a stuck wheel (eq. 5-7).
 averaged
     Averaged linear system (eq. 9, 14-15).
+breakaway
+    Torque that keeps an inertial wheel moving through every reversal (section III).
 special
     Stable special-function combinations (Carlson D, scaled Bessel I) for code generation.
 codegen

@@ -100,6 +100,9 @@ def registry() -> list[tuple[str, tuple[sp.Symbol, ...], sp.Expr, str]]:
     from theory import describing
 
     out.extend(describing.registry())
+    from theory import breakaway
+
+    out.extend(breakaway.registry())
     return out
 
 

@@ -199,6 +199,18 @@ def describing_function_peak_gaussian(T_c, d_0):
         return numpy.sqrt(2)*T_c/(numpy.sqrt(numpy.pi)*d_0)
 
 
+def reversal_torque(T_c, T_s):
+    """Smallest applied-torque amplitude reversing an inertial wheel without sticking, N m: theory.breakaway.reversal_torque()."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return (1/2)*numpy.sqrt(numpy.pi**2*T_c**2 + 4*T_s**2)
+
+
+def reversal_fundamental(T_c, T_s):
+    """omega J a of the DF model of the inertia at that amplitude, N m: theory.breakaway.reversal_fundamental()."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.sqrt(-16*T_c**2/numpy.pi**2 + (1/4)*numpy.pi**2*T_c**2 + T_s**2)
+
+
 __all__ = [
     "WAVEFORMS",
     "smooth_image_sine",
@@ -232,4 +244,6 @@ __all__ = [
     "describing_function_peak_square",
     "describing_function_peak_amplitude_gaussian",
     "describing_function_peak_gaussian",
+    "reversal_torque",
+    "reversal_fundamental",
 ]

@@ -35,7 +35,8 @@ WAVEFORMS = gen.WAVEFORMS
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",
            "describing_function_peak", "bias_describing_function",
-           "dithered_bias_describing_function", "CoulombFriction", "DitheredFriction"]
+           "dithered_bias_describing_function", "reversal_torque", "reversal_fundamental",
+           "CoulombFriction", "DitheredFriction"]
 
 
 def _waveform(waveform) -> str:
@@ -417,6 +418,89 @@ def dithered_bias_describing_function(A, B, Tc, d0, waveform="sine"):
     if np.any(zero):
         n_b[zero] = getattr(gen, f"zero_bias_gain_{wf}")(a[zero], Tc, d0)
     return _out(n_a.reshape(shape)), _out(n_b.reshape(shape))
+
+
+# ------------------------------------------------------------ reversal without sticking
+def _coulomb_and_stiction(Tc, Ts) -> tuple[float, float]:
+    Tc = check.positive("Tc", Tc)
+    Ts = check.positive("Ts", Ts)
+    if Ts < Tc:
+        raise ValueError(f"Ts must be >= Tc (paper eq. 3, Ts = a Tc with a >= 1), got "
+                         f"Ts={Ts!r} < Tc={Tc!r}")
+    return Tc, Ts
+
+
+def reversal_torque(Tc, Ts) -> float:
+    """Smallest sinusoidal applied torque that reverses an inertial wheel without sticking.
+
+    An inertia driven by ``A_T sin(omega t + phi)`` against Coulomb friction ``Tc`` and
+    stiction ``Ts`` (paper eq. 1) moves continuously, reversing every half period without
+    being held, if and only if ``A_T > sqrt(Ts^2 + (pi Tc/2)^2)``.
+
+    Parameters
+    ----------
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+    Ts : float
+        Stiction torque, N m, >= Tc.
+
+    Returns
+    -------
+    float
+        The bound on the amplitude ``A_T``, N m, whatever the inertia and frequency.
+
+    References
+    ----------
+    Paper eq. 1a-1b, eq. 8, section III ("If the amplitude of the driving torque T_d
+    exceeds the friction torque, the telescope is moving continuously"); derivation in
+    :func:`theory.breakaway.reversal_torque`.
+
+    Notes
+    -----
+    On the non-stop orbit the half-period impulse balance puts a reversal at the phase
+    ``cos phi = pi Tc / (2 A_T)``, where the applied torque is
+    ``sqrt(A_T^2 - (pi Tc/2)^2)``; it must exceed ``Ts`` there. Assumes a pure inertia (no
+    stiffness or damping besides the friction), one sinusoid and no slow bias; the paper's
+    condition in words is the weaker ``A_T > Ts``.
+    """
+    Tc, Ts = _coulomb_and_stiction(Tc, Ts)
+    return float(gen.reversal_torque(Tc, Ts))
+
+
+def reversal_fundamental(Tc, Ts) -> float:
+    """The bound of :func:`reversal_torque` on the inertial torque's fundamental, N m.
+
+    In the describing-function model of the inertia (wheel rate ``a sin``, the relay's
+    fundamental ``4 Tc/pi`` in phase with it) the amplitudes satisfy
+    ``(omega J a)^2 = A_T^2 - (4 Tc/pi)^2``, so ``A_T > reversal_torque(Tc, Ts)`` is
+    ``omega J a > sqrt(Ts^2 + (pi Tc/2)^2 - (4 Tc/pi)^2)``.
+
+    Parameters
+    ----------
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+    Ts : float
+        Stiction torque, N m, >= Tc.
+
+    Returns
+    -------
+    float
+        The bound on ``omega J a``, N m (J the inertia in kg m^2, omega rad/s, a the
+        wheel-rate fundamental in rad/s).
+
+    References
+    ----------
+    Paper eq. 8, section III; Gelb and Vander Velde (1968), relay DF; derivation in
+    :func:`theory.breakaway.reversal_fundamental`.
+
+    Notes
+    -----
+    Exact only within the describing-function model: on the exact orbit the rate's
+    fundamental is not quite in phase with the friction's square wave. Used with the
+    describing function's own ``a``, it gives back exactly the bound on ``A_T``.
+    """
+    Tc, Ts = _coulomb_and_stiction(Tc, Ts)
+    return float(gen.reversal_fundamental(Tc, Ts))
 
 
 class CoulombFriction(ct.DescribingFunctionNonlinearity):
