@@ -233,11 +233,14 @@ class _Predictor:
         #: instantaneous inertia at the friction point, 1 / (C_v B_f), kg m^2 (or None
         #: when the friction does not act directly on the velocity)
         self.inertia = 1.0 / cb if cb > 0 else None
+        from toolkit.friction import reversal_fundamental, reversal_torque
         #: torque on an inertial wheel needed to reverse it without sticking, N m
-        self.torque_required = math.hypot(Ts, math.pi * Tc / 2.0)
+        #: (theory.breakaway: sqrt(Ts^2 + (pi Tc/2)^2))
+        self.torque_required = reversal_torque(Tc, Ts)
         #: the fundamental of the inertial torque at reversal needed for the same, N m:
-        #: for an inertial wheel (omega J a)^2 = A_T^2 - relay^2, so both bounds agree
-        self.reversal_required = math.sqrt(self.torque_required ** 2 - self.relay ** 2)
+        #: in the DF model of an inertial wheel (omega J a)^2 = A_T^2 - relay^2, so both
+        #: bounds agree
+        self.reversal_required = reversal_fundamental(Tc, Ts)
 
     # -- the start: error left by sticking -----------------------------------------------
     def first_breakaway_error(self, outputs, horizon: float = 120.0, step: float = 0.01):
@@ -609,16 +612,19 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
        amplitude A_T against Coulomb friction Tc, the periodic non-stop motion reverses
        at a phase where the applied torque is ``sqrt(A_T^2 - (pi Tc / 2)^2)`` (half-period
        balance of the impulse, after [2]_); it must exceed Ts there, so
-       ``A_T >= sqrt(Ts^2 + (pi Tc / 2)^2)`` (constraint ``breakaway``). For a general
-       loop the applied torque ``T_a = J v' - T`` (J = 1/(C_v B_f), the continuous form of
-       eq. 7) has the fundamental ``(j w0 J + N) V``, worth ``w0 J a`` where the wheel's
-       oscillation crosses zero; for an inertia ``(w0 J a)^2 = A_T^2 - (4 Tc/pi)^2``, so
-       the constraint compares ``w0 J a`` scaled by
-       ``sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2 - (4 Tc/pi)^2)``; this is
-       exact for the inertia and also counts the damping of the rate loop and drives,
-       which the held-wheel torque ``|H_dv / H_fv| d0`` does not. And the slow
-       wheel rate must stay in the smooth image's 5 % linear band, ``v_s / a <=
-       linear_band(0.05)`` (``linear_band``).
+       ``A_T >= sqrt(Ts^2 + (pi Tc / 2)^2)`` (constraint ``breakaway``;
+       :func:`toolkit.friction.reversal_torque`, derived in :mod:`theory.breakaway`).
+       For a general loop the applied torque ``T_a = J v' - T`` (J = 1/(C_v B_f), the
+       continuous form of eq. 7) has the fundamental ``(j w0 J + N) V``, worth
+       ``w0 J a`` where the wheel's oscillation crosses zero; for an inertia the
+       describing-function balance gives ``(w0 J a)^2 = A_T^2 - (4 Tc/pi)^2``, so the
+       constraint compares ``w0 J a`` scaled by ``reversal_torque / reversal_fundamental``
+       (:func:`toolkit.friction.reversal_fundamental`,
+       ``sqrt(Ts^2 + (pi Tc/2)^2 - (4 Tc/pi)^2)``). With the describing function's ``a``
+       this is exactly the bound on ``A_T`` for the inertia, and it also counts the
+       damping of the rate loop and drives, which the held-wheel torque
+       ``|H_dv / H_fv| d0`` does not. And the slow wheel rate must stay in the smooth
+       image's 5 % linear band, ``v_s / a <= linear_band(0.05)`` (``linear_band``).
     3. *Leakage*: the pointing error is synthesised over one period from the dither's
        harmonics through ``H_d->y``, the friction's fundamental ``-N V_1`` and its odd
        harmonics ``-(4 Tc / (pi k)) e^{j k phi}`` (a square wave in phase with the wheel
