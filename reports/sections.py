@@ -817,7 +817,7 @@ def validation(ctx) -> Section:
         + (f"{rsum['n_quenched']} of them ({100 * qf:.0f} %)" if qf is not None else
            "— (no case limit-cycles)")
         + f". The worst maximum cross-elevation error with the dither is "
-        f"{mdeg(rob.worst_max_xel)}, the worst elevation error {mdeg(rob.worst_max_el)}.")
+        f"{_udeg(rob.worst_max_xel)}, the worst elevation error {_udeg(rob.worst_max_el)}.")
     fig_pv = figs.fig_prediction_vs_simulation(names, pred, sim) if names else None
     tb = rob.table
     fig_rob = figs.fig_robustness(tb["rate"], tb["mu"], tb["cycling"], tb["quenched"])
@@ -834,9 +834,9 @@ agree that there is a cycle.
 
 *Without a sweep, how good is the chosen amplitude?* The simulated sweep of @fig8
 ({len(val.amplitudes)} amplitudes at {num(val.frequency, 'Hz', digits=4)}) has its smallest
-maximum cross-elevation error, {mdeg(val.sweep_minimum)}, at
+maximum cross-elevation error, {_udeg(val.sweep_minimum)}, at
 {_amp(val.sweep_best_amplitude)}; at the chosen {_amp(val.chosen_amplitude)} the simulated
-error is {mdeg(val.chosen_simulated_cross_elevation_error)},
+error is {_udeg(val.chosen_simulated_cross_elevation_error)},
 {num(val.ratio_to_sweep_minimum, digits=3)} times the sweep's minimum (the design target:
 at most 1.5 times). The predicted error at the chosen point is
 {num(val.prediction_ratio, digits=3)} times the simulated one (the design target: within
