@@ -43,6 +43,11 @@ def _waveform(waveform) -> str:
     return check.choice("waveform", waveform, WAVEFORMS)
 
 
+def _dithered(Tc, d0, waveform) -> tuple[float, float, str]:
+    """``(Tc, d0, waveform)`` of a dithered law, checked: Tc > 0, d0 > 0, a known shape."""
+    return check.positive("Tc", Tc), check.positive("d0", d0), _waveform(waveform)
+
+
 def _out(arr):
     arr = np.asarray(arr, dtype=float)
     return arr[()] if arr.ndim == 0 else arr
@@ -90,9 +95,8 @@ def smooth_image(v, Tc, d0, waveform="sine"):
     ``d0``; the paper equates this with the commanded rate dither.
     """
     v = check.finite_array("v", v)
-    Tc = check.positive("Tc", Tc)
-    d0 = check.positive("d0", d0)
-    fn = getattr(gen, f"smooth_image_{_waveform(waveform)}")
+    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    fn = getattr(gen, f"smooth_image_{wf}")
     return _out(fn(v, Tc, d0))
 
 
@@ -115,9 +119,8 @@ def linear_gain(Tc, d0, waveform="sine") -> float:
         ``-sqrt(2/pi) Tc/d0`` (gaussian). Negative: the dithered friction acts as viscous
         damping of this coefficient. Eq. 14's ``k_o`` is this times ``k_r``.
     """
-    Tc = check.positive("Tc", Tc)
-    d0 = check.positive("d0", d0)
-    fn = getattr(gen, f"linear_gain_{_waveform(waveform)}")
+    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    fn = getattr(gen, f"linear_gain_{wf}")
     return float(fn(Tc, d0))
 
 
@@ -260,9 +263,8 @@ def dithered_describing_function(A, Tc, d0, waveform="sine"):
     R_D(0, 1-m, 1)/3``) because the textbook ``E - (1-m) K`` cancels near ``A = 0``.
     """
     A = check.finite_array("A", A, nonneg=True)
-    Tc = check.positive("Tc", Tc)
-    d0 = check.positive("d0", d0)
-    fn = getattr(gen, f"describing_function_{_waveform(waveform)}")
+    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    fn = getattr(gen, f"describing_function_{wf}")
     return _out(fn(A, Tc, d0))
 
 
@@ -295,9 +297,7 @@ def describing_function_peak(Tc, d0, waveform="sine") -> tuple[float, float]:
     ----------
     Derivation in :func:`theory.describing.describing_function_peak`.
     """
-    Tc = check.positive("Tc", Tc)
-    d0 = check.positive("d0", d0)
-    wf = _waveform(waveform)
+    Tc, d0, wf = _dithered(Tc, d0, waveform)
     a_peak = getattr(gen, f"describing_function_peak_amplitude_{wf}")(Tc, d0)
     n_peak = getattr(gen, f"describing_function_peak_{wf}")(Tc, d0)
     return float(a_peak), float(n_peak)
@@ -386,9 +386,7 @@ def dithered_bias_describing_function(A, B, Tc, d0, waveform="sine"):
     """
     A = check.finite_array("A", A, positive_=True)
     B = check.finite_array("B", B)
-    Tc = check.positive("Tc", Tc)
-    d0 = check.positive("d0", d0)
-    wf = _waveform(waveform)
+    Tc, d0, wf = _dithered(Tc, d0, waveform)
     A, B = np.broadcast_arrays(A, B)
     shape = A.shape
     a, b = A.ravel(), B.ravel()
@@ -557,9 +555,7 @@ class DitheredFriction(ct.DescribingFunctionNonlinearity):
 
     def __init__(self, Tc, d0, waveform="sine"):
         super().__init__()
-        self.Tc = check.positive("Tc", Tc)
-        self.d0 = check.positive("d0", d0)
-        self.waveform = _waveform(waveform)
+        self.Tc, self.d0, self.waveform = _dithered(Tc, d0, waveform)
 
     def __call__(self, u):
         """The smooth-image law ``-T_hat(u)``, N m, for a slow rate ``u`` (rad/s)."""
