@@ -681,7 +681,7 @@ class _BiasedCoulomb(ct.DescribingFunctionNonlinearity):
 
 # --------------------------------------------------------------------------- public API
 def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0=None,
-                        max_events=400, grid_step=None, max_phase_time=None, samples=4000,
+                        max_events=400, grid_step=None, max_phase_time=None, samples=40000,
                         omega=None, band=0.0):
     """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
 
@@ -717,7 +717,10 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
         Longest phase (s) before the verdict "sticks for good" / "sliding attracts";
         default 60 / (slowest decay rate of the dynamics).
     samples : int
-        Samples of the analytic solution over one period (exact).
+        Samples of the analytic solution over one period (exact). The default 40000
+        resolves the ringing of the pinion torque in each slip of the GBT model (4000
+        left its peak-to-peak 3 % low); the cost is dominated by the shooting, not by
+        the sampling.
     omega : array_like, optional
         Frequency grid (rad/s) for the Nyquist curve (df).
     band : float or "law"
