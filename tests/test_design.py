@@ -19,21 +19,10 @@ from toolkit.design import (
 )
 from toolkit.dither import Dither
 from toolkit.karnopp import Karnopp
-from toolkit.telescope import gbt
 from toolkit.units import DEG, MDEG
 
 matplotlib.use("Agg")
 RATE = 0.3 * MDEG
-
-
-@pytest.fixture(scope="module")
-def model():
-    return gbt()
-
-
-@pytest.fixture(scope="module")
-def design(model):
-    return select_dither(model, rate=RATE)
 
 
 def test_gbt_design_meets_every_constraint(model, design):

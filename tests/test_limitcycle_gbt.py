@@ -7,15 +7,9 @@ import pytest
 
 from toolkit.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
 from toolkit.simulate import simulate
-from toolkit.telescope import gbt
 from toolkit.units import MDEG
 
 RATE = 0.3 * MDEG
-
-
-@pytest.fixture(scope="module")
-def model():
-    return gbt()
 
 
 @pytest.fixture(scope="module")

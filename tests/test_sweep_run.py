@@ -21,11 +21,6 @@ RUN = {"duration": 6.0, "dt": 1e-3, "window": (4.0, 6.0)}
 GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG], "mu": [0.0012, 0.002]}
 
 
-@pytest.fixture(scope="module")
-def model():
-    return gbt()
-
-
 def _direct(model, case):
     """The statistics of one case computed here, without the engine."""
     run_model = gbt(mu=case["mu"], a=case["a"], vc=case["vc"])

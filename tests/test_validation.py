@@ -15,16 +15,6 @@ matplotlib.use("Agg")
 RATE = 0.3 * MDEG
 
 
-@pytest.fixture(scope="module")
-def model():
-    return gbt()
-
-
-@pytest.fixture(scope="module")
-def design(model):
-    return select_dither(model, rate=RATE)
-
-
 def test_short_validation_run_and_plot(model, design):
     # a short run only to exercise the bookkeeping (not the accuracy: see the slow tests)
     v = validate(design, model, amplitudes=[0.5 * design.amplitude, 2 * design.amplitude],

@@ -1,0 +1,31 @@
+"""Fixtures shared by the test modules: the GBT-like model and its chosen dither.
+
+Session scope: each test process (one per pytest-xdist worker) builds them once and
+hands the same objects to every module; nothing crosses a process boundary, so they are
+never pickled. Both are frozen dataclasses and the tests only read them.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from toolkit.units import MDEG
+
+#: tracking rate of the paper's results (section IV), azimuth, rad/s
+GBT_RATE = 0.3 * MDEG
+
+
+@pytest.fixture(scope="session")
+def model():
+    """The GBT-like model, ``toolkit.telescope.gbt()`` with its defaults."""
+    from toolkit.telescope import gbt
+
+    return gbt()
+
+
+@pytest.fixture(scope="session")
+def design(model):
+    """``toolkit.design.select_dither(model, rate=GBT_RATE)`` (``design.rate`` holds it)."""
+    from toolkit.design import select_dither
+
+    return select_dither(model, rate=GBT_RATE)
