@@ -9,30 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_helpers import assert_usage_error, run_main
 
 from toolkit import cli
 
 GOOD_TOML_KEY = "not_a_parameter"
-
-
-def run_main(argv, capsys):
-    """Call ``main(argv)`` in-process; return (status, stdout, stderr)."""
-    try:
-        status = cli.main(argv)
-    except SystemExit as exc:  # only --help / --version exit this way
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_usage_error(status, out, err, *names):
-    assert status == 2, (status, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    for name in names:
-        assert name in lines[0], (name, lines[0])
-    assert out == ""
 
 
 def _tmp_dir_file(tmp_path):

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_helpers import assert_usage_error, run_main
 
 from toolkit import cli
 from toolkit.sweep import Table
@@ -16,24 +17,6 @@ from toolkit.units import DEG, MDEG
 
 GBT_TOML = Path(cli.__file__).parent / "data" / "gbt.toml"
 SHORT = ["--duration", "6s", "--window", "4s", "6s"]
-
-
-def run_main(argv, capsys):
-    try:
-        status = cli.main(argv)
-    except SystemExit as exc:
-        status = exc.code
-    out, err = capsys.readouterr()
-    return status, out, err
-
-
-def assert_usage_error(status, out, err, *names):
-    assert status == 2, (status, err)
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err, err
-    for name in names:
-        assert name in lines[0], (name, lines[0])
-    assert out == ""
 
 
 @pytest.fixture(scope="module")
