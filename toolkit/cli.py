@@ -432,7 +432,7 @@ def _cmd_report(args) -> int:
 def _cmd_simulate(args) -> int:
     import numpy as np
 
-    from toolkit.sweep import longest_stuck_time
+    from toolkit.sweep import window_statistics
 
     model = _load_model(args)
     dither = None
@@ -467,12 +467,7 @@ def _cmd_simulate(args) -> int:
         "rate": args.rate, "amplitude": args.amplitude, "frequency": args.frequency,
         "waveform": args.waveform, "duration": args.duration, "dt": args.dt,
         "window": [t0, t1],
-        "max_el": float(res.max_abs("elevation_error", t0, t1)),
-        "max_xel": float(res.max_abs("cross_elevation_error", t0, t1)),
-        "pp_el": float(res.peak_to_peak("elevation_error", t0, t1)),
-        "pp_xel": float(res.peak_to_peak("cross_elevation_error", t0, t1)),
-        "stuck_fraction": float(res.stuck_fraction(t0, t1)),
-        "max_stuck_time": longest_stuck_time(res, t0, t1),
+        **window_statistics(res, t0, t1),
         "start": args.start,
         "samples": int(len(columns["t"])),
         "out": None if args.out is None else str(args.out),

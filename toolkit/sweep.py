@@ -427,7 +427,25 @@ def run_case(model, case: dict) -> dict:
         dither = Dither(case["amplitude"], case["frequency"], waveform=case["waveform"],
                         ramp=case["ramp"], seed=case["seed"])
     res = run_model.track(case["rate"], dither=dither, duration=case["duration"], dt=case["dt"])
-    t0, t1 = case["t0"], case["t1"]
+    return window_statistics(res, case["t0"], case["t1"])
+
+
+def window_statistics(res, t0: float, t1: float) -> dict:
+    """The :data:`STATISTICS` of a tracking run over the window ``t0 <= t <= t1``.
+
+    Parameters
+    ----------
+    res : toolkit.simulate.SimulationResult
+        A run with outputs ``elevation_error`` and ``cross_elevation_error`` (rad).
+    t0, t1 : float
+        Window, s.
+
+    Returns
+    -------
+    dict
+        ``max_el``, ``max_xel``, ``pp_el``, ``pp_xel`` (rad), ``stuck_fraction`` (0-1),
+        ``max_stuck_time`` (s), as floats, in the order of :data:`STATISTICS`.
+    """
     return {
         "max_el": float(res.max_abs("elevation_error", t0, t1)),
         "max_xel": float(res.max_abs("cross_elevation_error", t0, t1)),
