@@ -664,6 +664,19 @@ def _common(p, *, json_: bool = True):
         p.add_argument("--json", action="store_true", help="print machine-readable JSON")
 
 
+def _subcommand(sub, name: str, help_: str, description: str, *, json_: bool = True):
+    """A subcommand's parser with the options every one takes (:func:`_common`)."""
+    p = sub.add_parser(name, help=help_, description=description)
+    _common(p, json_=json_)
+    return p
+
+
+def _rate_option(p):
+    """``--rate``: one azimuth tracking rate, default the paper's 0.3 mdeg/s."""
+    p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
+                   help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+
+
 def _run_options(p, *, window: bool = True):
     p.add_argument("--duration", type=_quantity("time"), default=40.0, metavar="T",
                    help="simulated time, e.g. 40s (default 40s)")
@@ -687,13 +700,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     if "select" in _COMMANDS:
-        p = sub.add_parser("select", help="the chosen dither and its reasoning",
-                           description="Choose the dither amplitude and frequency for a "
-                           "tracking rate from linear analysis (no simulation), and print "
-                           "the constraints that bound the choice.")
-        _common(p)
-        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
-                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        p = _subcommand(sub, "select", "the chosen dither and its reasoning",
+                        "Choose the dither amplitude and frequency for a tracking rate from "
+                        "linear analysis (no simulation), and print the constraints that bound "
+                        "the choice.")
+        _rate_option(p)
         p.add_argument("--waveform", choices=("sine", "triangle", "square"), default="sine",
                        help="dither waveform (default sine)")
         p.add_argument("--choose-waveform", action="store_true",
@@ -711,13 +722,10 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=_cmd_select)
 
     if "limit-cycle" in _COMMANDS:
-        p = sub.add_parser("limit-cycle", help="the predicted limit cycle at a rate",
-                           description="Predict the friction limit cycle of the undithered "
-                           "axis at a tracking rate: the exact stick-slip orbit and the "
-                           "describing-function estimate.")
-        _common(p)
-        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
-                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        p = _subcommand(sub, "limit-cycle", "the predicted limit cycle at a rate",
+                        "Predict the friction limit cycle of the undithered axis at a tracking "
+                        "rate: the exact stick-slip orbit and the describing-function estimate.")
+        _rate_option(p)
         p.add_argument("--method", choices=("exact", "df", "both"), default="both",
                        help="prediction method (default both)")
         p.add_argument("--critical", action="store_true",
@@ -725,13 +733,11 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=_cmd_limit_cycle)
 
     if "simulate" in _COMMANDS:
-        p = sub.add_parser("simulate", help="one reference simulation, CSV or NPZ, PNG plot",
-                           description="Run the reference simulator (raw friction law, paper "
-                           "eq. 1-7) on the model tracking at a constant rate, with or "
-                           "without dither; print window statistics and write the run.")
-        _common(p)
-        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
-                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        p = _subcommand(sub, "simulate", "one reference simulation, CSV or NPZ, PNG plot",
+                        "Run the reference simulator (raw friction law, paper eq. 1-7) on the "
+                        "model tracking at a constant rate, with or without dither; print window "
+                        "statistics and write the run.")
+        _rate_option(p)
         p.add_argument("--amplitude", type=_quantity("rate", minimum="nonnegative"),
                        default=0.0, metavar="AMP",
                        help="commanded dither amplitude, e.g. 0.18deg/s (default 0: none)")
@@ -755,13 +761,12 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=_cmd_simulate)
 
     if "sweep" in _COMMANDS:
-        p = sub.add_parser("sweep", help="grid or Monte Carlo study, CSV",
-                           description="Run the reference simulator over a grid of dither "
-                           "amplitude x frequency x tracking rate x friction (mu, a, vc), or a "
-                           "seeded Monte Carlo robustness study of one dither over friction "
-                           "uncertainty and tracking rate. Lists: a,b,c<unit> or "
-                           "start:stop:count<unit>, e.g. --amplitude 0:0.3:7deg/s.")
-        _common(p)
+        p = _subcommand(sub, "sweep", "grid or Monte Carlo study, CSV",
+                        "Run the reference simulator over a grid of dither amplitude x frequency "
+                        "x tracking rate x friction (mu, a, vc), or a seeded Monte Carlo "
+                        "robustness study of one dither over friction uncertainty and tracking "
+                        "rate. Lists: a,b,c<unit> or start:stop:count<unit>, e.g. --amplitude "
+                        "0:0.3:7deg/s.")
         p.add_argument("--amplitude", type=_values("rate", minimum="nonnegative"),
                        metavar="LIST", help="dither amplitudes, e.g. 0,0.1,0.18deg/s")
         p.add_argument("--frequency", type=_values("frequency"), metavar="LIST",
@@ -806,14 +811,12 @@ def build_parser() -> argparse.ArgumentParser:
         p.set_defaults(func=_cmd_sweep)
 
     if "report" in _COMMANDS:
-        p = sub.add_parser("report", help="the design PDF",
-                           description="Build the dither design document (PDF) for the "
-                           "model: verdict, chosen dither, predictions against simulation.")
-        _common(p, json_=False)
+        p = _subcommand(sub, "report", "the design PDF",
+                        "Build the dither design document (PDF) for the model: verdict, chosen "
+                        "dither, predictions against simulation.", json_=False)
         p.add_argument("--out", type=_output_dir, metavar="DIR",
                        help="output folder (default reports/out of the checkout)")
-        p.add_argument("--rate", type=_quantity("rate"), default=0.3 * MDEG, metavar="RATE",
-                       help="azimuth tracking rate, e.g. 0.3mdeg/s (default)")
+        _rate_option(p)
         p.add_argument("--quick", action="store_true",
                        help="shortened runs and sweeps (a draft; marked in the document)")
         p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
