@@ -38,17 +38,13 @@ from functools import lru_cache
 
 import sympy as sp
 
+from theory.symbols import state_space
+
 
 @lru_cache
 def continuous_plant(n: int = 3):
     """All-symbolic continuous plant of state dimension ``n`` (paper eq. 9)."""
-    if not isinstance(n, int) or n < 1:
-        raise ValueError(f"n must be a positive integer, got {n!r}")
-    Am = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"A_{i + 1}{j + 1}", real=True))
-    Br = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"Br_{i + 1}", real=True))
-    Bf = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"Bf_{i + 1}", real=True))
-    C = sp.Matrix(1, n, lambda _, j: sp.Symbol(f"C_{j + 1}", real=True))
-    x = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"x_{i + 1}", real=True))
+    Am, Br, Bf, C, x = state_space(n, ("A", "Br", "Bf", "C", "x"))
     r, d = sp.symbols("r d", real=True)
     g = sp.Symbol("g", negative=True)  # dT_hat/dv at 0 (eq. 13), N m s/rad
     k_r = sp.Symbol("k_r", real=True)

@@ -30,6 +30,8 @@ from functools import lru_cache
 
 import sympy as sp
 
+from theory.symbols import state_space
+
 
 @lru_cache
 def discrete_plant(n: int = 3):
@@ -42,13 +44,7 @@ def discrete_plant(n: int = 3):
         rate command ``r`` (rad/s) and friction torque ``T`` (N m), all sympy, entries
         real.
     """
-    if not isinstance(n, int) or n < 1:
-        raise ValueError(f"n must be a positive integer, got {n!r}")
-    Ad = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"a_{i + 1}{j + 1}", real=True))
-    Bdr = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"br_{i + 1}", real=True))
-    Bdf = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"bf_{i + 1}", real=True))
-    Cd = sp.Matrix(1, n, lambda _, j: sp.Symbol(f"c_{j + 1}", real=True))
-    x = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"x_{i + 1}", real=True))
+    Ad, Bdr, Bdf, Cd, x = state_space(n, ("a", "br", "bf", "c", "x"))
     r = sp.Symbol("r", real=True)
     T = sp.Symbol("T", real=True)
     return {"Ad": Ad, "Bdr": Bdr, "Bdf": Bdf, "Cd": Cd, "x": x, "r": r, "T": T}

@@ -1,4 +1,6 @@
-"""The sympy symbols shared by the derivations, with their assumptions and units.
+"""The sympy symbols shared by the derivations, with their assumptions and units, and the
+symbolic state-space plant (:func:`state_space`) that the stick and averaging derivations
+share.
 
 All quantities are SI, in the coordinate of the rate the friction law reads (the paper's
 wheel rate v; see shared notes on coordinates).
@@ -34,3 +36,31 @@ tol = sp.Symbol("tol", positive=True)
 xp = sp.Symbol("x", positive=True)
 #: stiction (breakaway) torque (paper eq. 1a, 3: Ts = a Tc, a >= 1), N m
 Ts = sp.Symbol("T_s", positive=True)
+
+
+def state_space(n: int, stems: tuple[str, str, str, str, str]):
+    """All-symbolic real state-space matrices of state dimension ``n`` (paper eq. 4, 9).
+
+    Parameters
+    ----------
+    n : int
+        State dimension, >= 1.
+    stems : (str, str, str, str, str)
+        Symbol stems of the state matrix, the rate-command and friction input columns,
+        the rate output row and the state, e.g. ``("a", "br", "bf", "c", "x")``.
+
+    Returns
+    -------
+    A, B_r, B_f, C, x : sympy.Matrix
+        ``n x n`` with entries ``A_ij``, ``n x 1`` ``B_i``, ``n x 1``, ``1 x n`` ``C_j``,
+        ``n x 1`` ``x_i`` (indices from 1), every entry real.
+    """
+    if not isinstance(n, int) or n < 1:
+        raise ValueError(f"n must be a positive integer, got {n!r}")
+    a, br, bf, c, xs = stems
+    A_ = sp.Matrix(n, n, lambda i, j: sp.Symbol(f"{a}_{i + 1}{j + 1}", real=True))
+    Br = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"{br}_{i + 1}", real=True))
+    Bf = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"{bf}_{i + 1}", real=True))
+    C = sp.Matrix(1, n, lambda _, j: sp.Symbol(f"{c}_{j + 1}", real=True))
+    X = sp.Matrix(n, 1, lambda i, _: sp.Symbol(f"{xs}_{i + 1}", real=True))
+    return A_, Br, Bf, C, X
