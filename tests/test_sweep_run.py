@@ -12,7 +12,7 @@ import pytest
 
 from toolkit import sweep as sw
 from toolkit.dither import Dither
-from toolkit.telescope import gbt
+from toolkit.telescope import TelescopeModel, gbt
 from toolkit.units import DEG, MDEG
 
 # Short runs keep the tests fast; the statistics window is the last 2 s of 6 s. The
@@ -132,6 +132,8 @@ def test_corrupt_cache_file_is_recomputed(model, tmp_path):
 def test_model_rebuilt_in_a_worker_is_the_callers(model):
     fp = sw.model_fingerprint(model)
     parcel = sw._parcel(model, fp)
+    # the GBT-like model travels as its class and parameters, whether or not it pickles
+    assert parcel[0] == "params"
     sw._WORKER_MODELS.clear()
     rebuilt = sw._unparcel(parcel)
     assert rebuilt is not model and sw.model_fingerprint(rebuilt) == fp
@@ -261,3 +263,22 @@ def test_progress_bar_on_request_and_silence_otherwise(model, capsys):
     # default: the bar waits a second before it appears, so a short sweep stays silent
     sw.sweep(model, {"rate": [0.15 * MDEG]}, executor=CountingExecutor(), **RUN)
     assert capsys.readouterr().err == ""
+
+
+class _Unpicklable(TelescopeModel):
+    def __reduce__(self):
+        raise TypeError("this model does not pickle")
+
+
+def test_a_model_that_does_not_pickle_still_travels_and_takes_its_friction(model):
+    # neither the parcel to the workers nor the per-case friction copy goes through pickle
+    m = _Unpicklable(dict(model.params))
+    fp = sw.model_fingerprint(m)
+    parcel = sw._parcel(m, fp)
+    assert parcel[0] == "params"
+    sw._WORKER_MODELS.clear()
+    assert sw.model_fingerprint(sw._unparcel(parcel)) == fp
+    fr = sw.friction_for(m, 0.0016, 1.3, m.friction.vc)
+    run = sw._with_friction(m, fr)
+    assert type(run) is _Unpicklable and run.friction is fr and m.friction is not fr
+    assert run.plant is m.plant

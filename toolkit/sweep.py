@@ -476,9 +476,20 @@ def longest_stuck_time(res, t0: float, t1: float) -> float:
 
 
 def _with_friction(model, friction):
-    import copy
+    """A shallow copy of a (non-dataclass) ``model`` with its ``friction`` replaced.
 
-    new = copy.copy(model)
+    The instance dictionary is copied directly rather than through the copy protocol, so a
+    class's ``__reduce__`` (how it pickles) plays no part; objects without one fall back
+    to ``copy.copy``.
+    """
+    if hasattr(model, "__dict__"):
+        cls = type(model)
+        new = cls.__new__(cls)
+        new.__dict__.update(model.__dict__)
+    else:
+        import copy
+
+        new = copy.copy(model)
     new.friction = friction
     return new
 
@@ -488,24 +499,30 @@ def _run_chunk(parcel, cases: list[dict]) -> list[dict]:
     return [run_case(model, case) for case in cases]
 
 
-# A model travels to the workers as a "parcel": pickled as it is when it can be, else as
-# its class and parameter mapping, rebuilt once per worker process (a TelescopeModel
-# keeps its params in a read-only mapping proxy, which pickle refuses). The rebuilt model
-# must have the same fingerprint, or the worker refuses to run it.
+# A model travels to the workers as a "parcel": as its class and parameter mapping when
+# rebuilding it from them gives the same model (a TelescopeModel), else pickled as it is;
+# so whether a model class pickles matters only for models without such a mapping. The
+# model is rebuilt once per worker process and must have the caller's fingerprint, or
+# the worker refuses to run it.
 _WORKER_MODELS: dict[str, object] = {}
 
 
 def _parcel(model, fingerprint: str):
     import pickle
 
+    params = getattr(model, "params", None)
+    if isinstance(params, Mapping):
+        try:
+            same = model_fingerprint(type(model)(dict(params))) == fingerprint
+        except (TypeError, ValueError):  # the class is not built from its params alone
+            same = False
+        if same:
+            return ("params", fingerprint, type(model), dict(params))
     try:
         return ("pickle", fingerprint, pickle.dumps(model))
     except (TypeError, AttributeError, pickle.PicklingError):
-        pass
-    params = getattr(model, "params", None)
-    if not isinstance(params, Mapping):
-        raise TypeError(f"model must be picklable or rebuildable from its params, got {model!r}")
-    return ("params", fingerprint, type(model), dict(params))
+        raise TypeError(f"model must be picklable or rebuildable from its params, got "
+                        f"{model!r}") from None
 
 
 def _unparcel(parcel):
