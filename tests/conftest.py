@@ -1,8 +1,9 @@
 """Fixtures shared by the test modules: the GBT-like model and its chosen dither.
 
 Session scope: each test process (one per pytest-xdist worker) builds them once and
-hands the same objects to every module; nothing crosses a process boundary, so they are
-never pickled. Both are frozen dataclasses and the tests only read them.
+hands the same objects to every module; nothing crosses a process boundary, so whether
+they pickle does not matter. The tests only read them (the model keeps its parameters in
+a read-only mapping; the design is a frozen dataclass).
 """
 
 from __future__ import annotations
