@@ -47,3 +47,23 @@ def test_reversal_fundamental_is_real_for_every_positive_friction():
 def test_registry_names_and_arguments():
     names = {name: args for name, args, _e, _d in bk.registry()}
     assert names == {"reversal_torque": (Tc, Ts), "reversal_fundamental": (Tc, Ts)}
+
+
+@pytest.mark.parametrize(("factor", "ratio"), [(1.0, 1.208), (1.5, 1.055)])
+def test_describing_function_overestimates_the_exact_orbits_fundamental(factor, ratio):
+    # the figures quoted in the module's Assumptions: a_DF / a_exact for Ts = 1.25 Tc,
+    # the exact fundamental by quadrature of the half-period solution (half-wave
+    # symmetry: c1 = (2/pi) int_0^pi v e^{-j theta}); 2e5 points make the trapezoid
+    # error ~1e-10, so the 5e-4 tolerance is the rounding of the quoted figure
+    import math
+
+    import numpy as np
+
+    vals = {Tc: 1.0, Ts: 1.25, bk.J: 2.0, bk.omega: 2 * math.pi}
+    A = factor * float(bk.reversal_torque().subs(vals))
+    vals[bk.A_T] = A
+    v = sp.lambdify(bk.theta, bk.wheel_rate().subs(bk.phi, bk.reversal_phase()).subs(vals))
+    th = np.linspace(0.0, math.pi, 200_001)
+    a_exact = abs(2 / math.pi * np.trapezoid(v(th) * np.exp(-1j * th), th))
+    a_df = float(bk.inertial_fundamental().subs(vals)) / (vals[bk.omega] * vals[bk.J])
+    assert a_df / a_exact == pytest.approx(ratio, abs=5e-4)

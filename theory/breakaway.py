@@ -39,8 +39,11 @@ Assumptions
   from rest is checked numerically (tests), not proved here.
 - :func:`reversal_fundamental` is exact only inside the describing-function model (it
   takes the relay's fundamental in phase with the rate's fundamental); on the exact orbit
-  the rate's fundamental lags the square wave by a small angle. Using the describing
-  function's ``a`` in it gives back exactly the bound on ``A_T``.
+  the rate's fundamental is not in phase with the square wave, and is smaller: at the
+  bound the describing function's ``a`` is 1.208 times the exact orbit's fundamental,
+  at 1.5 times the bound 1.055 times (Ts = 1.25 Tc; quadrature of :func:`wheel_rate`,
+  tests/test_theory_breakaway.py). Using the describing function's own ``a`` in it gives
+  back exactly the bound on ``A_T``.
 
 References
 ----------
