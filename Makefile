@@ -15,6 +15,10 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# One BLAS thread per process: the matrices are small, and two test workers (or the
+# simulator's batch threads) already use both cores.
+export OPENBLAS_NUM_THREADS ?= 1
+
 # The whole suite, slow validation runs included.
 test: $(STAMP)
 	$(PY) -m pytest -q -n 2 tests
