@@ -60,7 +60,7 @@ def test_gbt_df_prediction_and_its_error(model, exact):
     # the bias is the mean wheel rate: tracking rate x wheel ratio (integral action)
     assert df.intersections[0]["bias"] == pytest.approx(RATE * model.wheel_ratio, rel=1e-9)
     # the DF misses the stick phases: it over-predicts the pointing cycle several-fold
-    # (measured 5.5 x, docs/sections/limitcycle.md); assert the direction and size so a
+    # (measured 5.5 x, README.md, limit-cycle section); assert the direction and size so a
     # change in either is noticed
     ratio = df.peak_to_peak["cross_elevation_error"] / exact.peak_to_peak[
         "cross_elevation_error"]

@@ -2,7 +2,7 @@
 
 Simulator tolerances: the simulator's events are quantised to its step (dt = 1 ms) and its
 law sticks in the band |v| <= vc; on these plants both effects change periods and
-peak-to-peak values by at most ~2e-3 (measured as dt halves, docs/sections/limitcycle.md).
+peak-to-peak values by at most ~2e-3 (measured as dt halves, README.md, limit-cycle section).
 The tests allow 1 %, five times that, and inside the 2 % the design requires.
 """
 

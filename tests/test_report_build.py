@@ -236,7 +236,7 @@ def test_limit_cycle_is_compared_over_one_settled_orbit(quick):
     """The printed exact-vs-simulated period error is that of one whole settled orbit.
 
     Measured over the last events_per_period stick onsets of a run of several orbits the
-    two agree to the simulator's step error (~1e-4, docs/sections/limitcycle.md); the
+    two agree to the simulator's step error (~1e-4, README.md, limit-cycle section); the
     design requirement is 2 %. The interval between consecutive stick onsets (about a
     sixth of the period on this model) must not be taken for the period."""
     _, text, _ = quick
