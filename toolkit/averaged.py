@@ -30,6 +30,7 @@ import scipy.linalg as sla
 from scipy.optimize import brentq
 
 from toolkit import _validate as check
+from toolkit.plant import check_plant
 
 #: outputs whose stability the linear checks require, when the plant has them
 POINTING_OUTPUTS = ("cross_elevation_error", "elevation_error", "encoder_error")
@@ -54,43 +55,23 @@ class LinearLoop:
     Raises
     ------
     TypeError
-        If ``plant`` is not a ``control.StateSpace``.
+        If ``plant`` is not a ``control.StateSpace`` (``toolkit.plant.PlantTypeError``).
     ValueError
-        If the plant is discrete, has NaN or inf entries, lacks the ``friction`` input or
-        the ``velocity`` output, has feedthrough from ``friction`` to ``velocity``, or if
-        its linear loop (friction removed) is unstable in a mode that the velocity or a
-        pointing output sees.
+        If the plant breaks the convention (see ``toolkit.plant.check_plant``: discrete,
+        no state, NaN or inf entries, no single ``friction`` input or ``velocity``
+        output, feedthrough from ``friction`` to ``velocity``), or if its linear loop
+        (friction removed) is unstable in a mode that the velocity or a pointing output
+        sees.
     """
 
     def __init__(self, plant, name: str = "plant"):
-        if not isinstance(plant, ct.StateSpace):
-            raise TypeError(f"{name} must be a control.StateSpace following the plant "
-                            f"convention (input 'friction', output 'velocity'), got "
-                            f"{type(plant).__name__}")
-        if plant.isdtime(strict=True):
-            raise ValueError(f"{name} must be a continuous-time StateSpace, got one with "
-                             f"dt={plant.dt!r}")
-        A, B, C, D = (np.asarray(m, dtype=float) for m in (plant.A, plant.B, plant.C, plant.D))
-        for label, m in (("A", A), ("B", B), ("C", C), ("D", D)):
-            if not np.all(np.isfinite(m)):
-                raise ValueError(f"{name}.{label} must be finite, got NaN or inf entries")
-        self.inputs = tuple(plant.input_labels)
-        self.outputs = tuple(plant.output_labels)
-        if "friction" not in self.inputs:
-            raise ValueError(f"{name} must have an input named 'friction' (the friction "
-                             f"torque), got inputs {list(self.inputs)}")
-        if "velocity" not in self.outputs:
-            raise ValueError(f"{name} must have an output named 'velocity' (the rate the "
-                             f"friction law reads), got outputs {list(self.outputs)}")
-        self.A, self.B, self.C, self.D = A, B, C, D
-        self.i_f = self.inputs.index("friction")
-        self.o_v = self.outputs.index("velocity")
-        if D[self.o_v, self.i_f] != 0.0:
-            raise ValueError(f"{name} has direct feedthrough from 'friction' to 'velocity' "
-                             f"(D = {D[self.o_v, self.i_f]!r}); the convention requires 0")
+        pm = check_plant(plant, name)
+        self.inputs, self.outputs = pm.inputs, pm.outputs
+        self.A, self.B, self.C, self.D = pm.A, pm.B, pm.C, pm.D
+        self.i_f, self.o_v = pm.friction, pm.velocity
         self.name = name
         self.plant = plant
-        self.n = A.shape[0]
+        self.n = pm.n
         self._check_stable()
 
     # -- indices -----------------------------------------------------------------------

@@ -40,6 +40,7 @@ from scipy.optimize import brentq
 
 from toolkit import _validate as check
 from toolkit._orbit import HybridLoop, Loop, invariant_directions, sample_segment
+from toolkit.plant import check_plant
 
 __all__ = ["LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle", "predict_limit_cycle",
            "critical_rate", "compare_with_simulation"]
@@ -244,23 +245,10 @@ def _friction_levels(friction):
 
 def _loop_from_plant(plant, inputs):
     """Check the plant against the convention and split it for the friction law."""
-    if not isinstance(plant, ct.StateSpace):
-        raise TypeError(f"plant must be a control.StateSpace, got {type(plant).__name__}")
-    if not plant.isctime(strict=True):
-        raise ValueError(f"plant must be continuous-time (dt=0), got dt={plant.dt!r}")
-    ins, outs = list(plant.input_labels), list(plant.output_labels)
-    if "friction" not in ins:
-        raise ValueError(f"plant must have an input named 'friction', got inputs {ins}")
-    if "velocity" not in outs:
-        raise ValueError(f"plant must have an output named 'velocity', got outputs {outs}")
-    A, B, C, D = (np.array(m, dtype=float) for m in (plant.A, plant.B, plant.C, plant.D))
-    for nm, m in (("A", A), ("B", B), ("C", C), ("D", D)):
-        if not np.all(np.isfinite(m)):
-            raise ValueError(f"plant.{nm} must be finite, got a matrix containing NaN or inf")
-    i_f, i_v = ins.index("friction"), outs.index("velocity")
-    if D[i_v, i_f] != 0.0:
-        raise ValueError(f"plant must have no feedthrough from friction to velocity, got "
-                         f"D[velocity, friction] = {D[i_v, i_f]!r}")
+    pm = check_plant(plant, "plant")
+    ins, outs = list(pm.inputs), list(pm.outputs)
+    A, B, C, D = pm.A, pm.B, pm.C, pm.D
+    i_f, i_v = pm.friction, pm.velocity
     cb = float(C[i_v] @ B[:, i_f])
     scale = np.linalg.norm(C[i_v]) * np.linalg.norm(B[:, i_f])
     if not cb > 1e-12 * scale or scale == 0.0:

@@ -109,9 +109,8 @@ import scipy.linalg
 from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.karnopp import Karnopp
+from toolkit.plant import FRICTION, VELOCITY, check_plant
 
-FRICTION = "friction"
-VELOCITY = "velocity"
 MIN_STEPS_PER_DITHER_PERIOD = 8
 BREAKAWAY = ("coulomb", "stiction")
 _EXTRA_SIGNALS = ("friction", "applied")
@@ -149,13 +148,6 @@ class DiscretePlant:
         return self.Ad.shape[0]
 
 
-def _labels(plant, attr: str, n: int, default: str) -> tuple[str, ...]:
-    labels = getattr(plant, attr, None)
-    if labels is None or len(labels) != n:
-        return tuple(f"{default}[{k}]" for k in range(n))
-    return tuple(str(s) for s in labels)
-
-
 _CACHE: dict = {}
 _CACHE_SIZE = 32
 
@@ -181,42 +173,11 @@ def discretize(plant, dt: float) -> DiscretePlant:
     32 discretisations are kept, keyed by the matrices, the labels and dt, so that a sweep
     over inputs or laws on one plant pays for the matrix exponential once.
     """
-    import control as ct
-
     dt = check.positive("dt", dt)
-    if not isinstance(plant, ct.StateSpace):
-        raise ValueError(f"plant must be a continuous control.StateSpace with an input named "
-                         f"'friction' and an output named 'velocity', got "
-                         f"{type(plant).__name__}")
-    if plant.isdtime(strict=True):
-        raise ValueError(f"plant must be continuous (dt = 0), got a discrete system with "
-                         f"dt={plant.dt!r}; the simulator discretises it itself")
-    A = np.asarray(plant.A, dtype=float)
-    B = np.asarray(plant.B, dtype=float)
-    C = np.asarray(plant.C, dtype=float)
-    D = np.asarray(plant.D, dtype=float)
-    n = A.shape[0]
-    if n == 0:
-        raise ValueError("plant must have at least one state, got a static gain")
-    for nm, M in (("A", A), ("B", B), ("C", C), ("D", D)):
-        if not np.all(np.isfinite(M)):
-            raise ValueError(f"plant.{nm} must be finite, got a {M.shape[0]}x{M.shape[1]} "
-                             f"matrix containing NaN or inf")
-    ins = _labels(plant, "input_labels", B.shape[1], "u")
-    outs = _labels(plant, "output_labels", C.shape[0], "y")
-    sts = _labels(plant, "state_labels", n, "x")
-    if ins.count(FRICTION) != 1:
-        raise ValueError(f"plant inputs must include exactly one named 'friction', got "
-                         f"inputs {list(ins)!r}")
-    if outs.count(VELOCITY) != 1:
-        raise ValueError(f"plant outputs must include exactly one named 'velocity', got "
-                         f"outputs {list(outs)!r}")
-    jf = ins.index(FRICTION)
-    iv = outs.index(VELOCITY)
-    if D[iv, jf] != 0.0:
-        raise ValueError(f"plant D['velocity', 'friction'] must be 0 (no feedthrough from the "
-                         f"friction to the velocity it reads), got {D[iv, jf]!r}")
-    name = str(getattr(plant, "name", "") or "")
+    pm = check_plant(plant, "plant")
+    A, B, C, D = pm.A, pm.B, pm.C, pm.D
+    ins, outs, sts = pm.inputs, pm.outputs, pm.states
+    jf, iv, name = pm.friction, pm.velocity, pm.name
     key = (A.tobytes(), B.tobytes(), C.tobytes(), D.tobytes(), A.shape, B.shape, C.shape,
            ins, outs, sts, name, float(dt))
     hit = _CACHE.get(key)

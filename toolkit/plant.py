@@ -1,0 +1,152 @@
+"""The plant convention of shared/DESIGN.md, checked in one place.
+
+A plant is a continuous ``control.StateSpace`` with one input named ``friction`` (the
+friction torque or force that the friction law produces, N m or N) and one output named
+``velocity`` (the rate the law reads, rad/s or m/s). Every other input is exogenous
+(rate command, dither, wind ...). Feedthrough from an exogenous input to ``velocity`` is
+allowed (a dither added at the friction law's input); feedthrough from ``friction`` to
+``velocity`` is not, since the law would then read a velocity that depends on the
+torque it is producing in the same instant (an algebraic loop through a discontinuity).
+
+:func:`check_plant` is the one check of that convention used by the simulator
+(:mod:`toolkit.simulate`), the linear loop of the averaged analysis
+(:mod:`toolkit.averaged`) and the limit-cycle predictor (:mod:`toolkit.limitcycle`); each
+of those adds the checks only it needs (the simulator's one-step relative-degree test,
+the linear loop's stability test, the predictor's integrator test).
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997, eq. 1-3 (the plant with the friction torque as an input and the
+   wheel rate as the output the friction law reads).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: name of the plant input that the friction law drives
+FRICTION = "friction"
+#: name of the plant output that the friction law reads
+VELOCITY = "velocity"
+
+
+class PlantTypeError(TypeError, ValueError):
+    """A plant that is not a ``control.StateSpace``.
+
+    A ``TypeError`` by nature; also a ``ValueError`` so that callers that catch the
+    ``ValueError`` of every other plant rejection catch this one too.
+    """
+
+
+@dataclass(frozen=True)
+class PlantMatrices:
+    """A plant that follows the convention, as float arrays and labels.
+
+    Attributes
+    ----------
+    A, B, C, D : numpy.ndarray
+        State-space matrices (copies, float64), shapes (n, n), (n, m), (p, n), (p, m).
+    inputs, outputs, states : tuple of str
+        Signal labels; ``inputs[friction] == "friction"`` and
+        ``outputs[velocity] == "velocity"``.
+    friction : int
+        Index of the ``friction`` input (column of B and D).
+    velocity : int
+        Index of the ``velocity`` output (row of C and D).
+    exogenous : tuple of int
+        Indices of the other inputs, in order.
+    name : str
+        The system's name (``""`` if it has none).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    inputs: tuple[str, ...]
+    outputs: tuple[str, ...]
+    states: tuple[str, ...]
+    friction: int
+    velocity: int
+    exogenous: tuple[int, ...]
+    name: str = ""
+
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return self.A.shape[0]
+
+
+def _labels(plant, attr: str, n: int, default: str) -> tuple[str, ...]:
+    labels = getattr(plant, attr, None)
+    if labels is None or len(labels) != n:
+        return tuple(f"{default}[{k}]" for k in range(n))
+    return tuple(str(s) for s in labels)
+
+
+def check_plant(plant, name: str = "plant") -> PlantMatrices:
+    """Check ``plant`` against the plant convention and return its matrices.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous plant (dt = 0) with at least one state, finite matrices, exactly one
+        input named ``friction`` (N m), exactly one output named ``velocity`` (rad/s),
+        and ``D[velocity, friction] == 0``.
+    name : str
+        The parameter name used in error messages (``"plant"``, ``"model_or_plant"``).
+
+    Returns
+    -------
+    PlantMatrices
+
+    Raises
+    ------
+    PlantTypeError
+        (a ``TypeError`` and a ``ValueError``) if ``plant`` is not a
+        ``control.StateSpace``.
+    ValueError
+        If the plant is discrete, has no state, has NaN or inf entries, lacks the
+        ``friction`` input or the ``velocity`` output (or has either twice), or has
+        feedthrough from ``friction`` to ``velocity``.
+    """
+    import control as ct
+
+    if not isinstance(plant, ct.StateSpace):
+        raise PlantTypeError(
+            f"{name} must be a control.StateSpace (continuous, with an input named "
+            f"'friction' and an output named 'velocity'), got {type(plant).__name__}")
+    if plant.isdtime(strict=True):
+        raise ValueError(f"{name} must be continuous (dt = 0), got a discrete system with "
+                         f"dt={plant.dt!r}")
+    A = np.array(plant.A, dtype=float)
+    B = np.array(plant.B, dtype=float)
+    C = np.array(plant.C, dtype=float)
+    D = np.array(plant.D, dtype=float)
+    n = A.shape[0]
+    if n == 0:
+        raise ValueError(f"{name} must have at least one state, got a static gain")
+    for nm, M in (("A", A), ("B", B), ("C", C), ("D", D)):
+        if not np.all(np.isfinite(M)):
+            raise ValueError(f"{name}.{nm} must be finite, got a {M.shape[0]}x{M.shape[1]} "
+                             f"matrix containing NaN or inf")
+    ins = _labels(plant, "input_labels", B.shape[1], "u")
+    outs = _labels(plant, "output_labels", C.shape[0], "y")
+    sts = _labels(plant, "state_labels", n, "x")
+    if ins.count(FRICTION) != 1:
+        raise ValueError(f"{name} inputs must include exactly one named 'friction' (the "
+                         f"friction torque), got inputs {list(ins)!r}")
+    if outs.count(VELOCITY) != 1:
+        raise ValueError(f"{name} outputs must include exactly one named 'velocity' (the "
+                         f"rate the friction law reads), got outputs {list(outs)!r}")
+    jf = ins.index(FRICTION)
+    iv = outs.index(VELOCITY)
+    if D[iv, jf] != 0.0:
+        raise ValueError(f"{name} D['velocity', 'friction'] must be 0 (no feedthrough from "
+                         f"the friction to the velocity it reads), got {float(D[iv, jf])!r}")
+    exo = tuple(k for k in range(len(ins)) if k != jf)
+    return PlantMatrices(A, B, C, D, ins, outs, sts, jf, iv, exo,
+                         str(getattr(plant, "name", "") or ""))
