@@ -160,6 +160,9 @@ def test_bare_plant_design():
     d = select_dither(p, law, RATE, sample_rate=1000.0)
     assert d.feasible, d.reason
     assert all(c.satisfied for c in d.constraints)
+    # the exact stick-slip analysis rejects this plant's integrators: the need for a
+    # dither is then reported as undecided, with the reason, and the design still comes
+    assert d.needed is None and d.undithered.startswith("not decided: plant has")
 
 
 @pytest.mark.parametrize("kw, match", [
@@ -200,3 +203,31 @@ def test_unstable_loop_and_convention():
     nod = p[:, ["friction", "rate"]]
     with pytest.raises(ValueError, match="input named 'dither'"):
         select_dither(nod, Karnopp(1e8, 1.25e8, 1e-5), RATE)
+
+
+@pytest.mark.parametrize(("overrides", "rate_mdeg_s", "needed"), [
+    ({}, 0.3, True),                 # the paper's case: stick-slip without dither
+    ({"mu": 0.0012}, 0.3, False),    # the lightest published friction: slides from rest
+    ({}, 0.5, False),                # above the onset (about 0.35 mdeg/s from rest)
+])
+def test_dither_needed_agrees_with_the_simulator(overrides, rate_mdeg_s, needed):
+    """The design says whether a dither is needed at all, and the reference simulator
+    agrees: from rest (the paper's start), with the wheel held for more than 10 % of the
+    time after the 20 s start-up exactly when stick-slip is predicted. (Measured: 0.79
+    stuck at 0.3 mdeg/s on the GBT model, 0 in the sliding cases.)"""
+    from toolkit.telescope import gbt
+
+    m = gbt(**overrides)
+    d = select_dither(m, rate=rate_mdeg_s * MDEG)
+    assert d.needed is needed
+    assert d.undithered.startswith("dither needed" if needed else "no dither needed")
+    assert d.feasible  # the design is computed either way
+    run = m.track(rate_mdeg_s * MDEG)
+    assert (run.stuck_fraction(20.0, 40.0) > 0.1) is needed
+
+
+def test_dither_needed_can_be_skipped(model):
+    d = select_dither(model, rate=0.3 * MDEG, check_need=False)
+    assert d.needed is None and d.undithered == ""
+    with pytest.raises(TypeError, match="check_need"):
+        select_dither(model, rate=0.3 * MDEG, check_need="yes")

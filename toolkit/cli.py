@@ -336,6 +336,8 @@ def _cmd_select(args) -> int:
         _emit_json(data)
         return 0 if design.feasible else 1
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
+    if design.undithered:
+        print(f"without dither: {design.undithered}")
     if not design.feasible:
         print(f"no feasible dither: {design.reason}")
         print(design.table())
@@ -902,6 +904,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         _error("dither: interrupted")
         return 130
+    except BrokenPipeError:
+        # the reader went away (``dither select | head``): stop quietly, as shell tools
+        # do; point stdout at devnull so the interpreter's final flush does not fail too
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except SystemExit:
         raise
     except Exception as exc:  # an internal failure: still one line unless asked

@@ -22,7 +22,7 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -123,6 +123,14 @@ class DitherDesign:
     settings : dict
         The options the constraints were evaluated with (``min_mode_ratio``,
         ``f_mode`` in Hz, ``min_delivery``, ``sr`` in Hz or None, ``spp``, ``budget``).
+    needed : bool or None
+        Whether the axis needs a dither at all: False when, without dither, steady
+        sliding attracts from rest at this rate (the exact stick-slip analysis of
+        :func:`toolkit.limitcycle.predict_limit_cycle`); True when it stick-slips
+        (periodically or not) or stays stuck; None when that analysis cannot decide or
+        was not asked for (``check_need=False``). The design is computed either way.
+    undithered : str
+        The verdict of that analysis, in words.
     """
 
     feasible: bool
@@ -142,6 +150,8 @@ class DitherDesign:
     waveforms: tuple = ()
     averaged: object = field(default=None, repr=False)
     settings: dict = field(default_factory=dict, repr=False)
+    needed: bool | None = None
+    undithered: str = ""
 
     def dither(self, ramp: float = 5.0):
         """The chosen dither as a ``toolkit.dither.Dither`` with a ramp-in of ``ramp`` s."""
@@ -155,7 +165,7 @@ class DitherDesign:
         keys = ("feasible", "reason", "amplitude", "frequency", "waveform", "rate",
                 "predicted_cross_elevation_error", "predicted_elevation_error",
                 "wheel_amplitude", "dither_leakage", "harmonic_leakage", "residual",
-                "transient")
+                "transient", "needed", "undithered")
         out = {k: (None if getattr(self, k) is None else
                    getattr(self, k) if isinstance(getattr(self, k), bool | str)
                    else float(getattr(self, k))) for k in keys}
@@ -538,7 +548,8 @@ def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
 def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
                   frequencies=None, amplitudes=None, budget=None, min_mode_ratio=3.0,
                   samples_per_period=10, sample_rate=None, choose_waveform=False,
-                  min_delivery=0.1, transient_time=30.0, start_error=None) -> DitherDesign:
+                  min_delivery=0.1, transient_time=30.0, start_error=None,
+                  check_need=True) -> DitherDesign:
     """Choose dither amplitude and frequency from linear analysis (no simulation).
 
     Parameters
@@ -592,6 +603,10 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         model it equals the stick-slip cycle's peak-to-peak). Where the undithered
         stick-slip cycle grows well beyond the first breakaway, pass its amplitude (for
         example from :func:`toolkit.limitcycle.predict_limit_cycle`).
+    check_need : bool
+        Also decide whether a dither is needed at all (:func:`dither_needed`, the exact
+        stick-slip analysis without dither; about 0.1 s on the GBT model). The answer is
+        in ``DitherDesign.needed`` and ``undithered``; the design is returned either way.
 
     Returns
     -------
@@ -663,6 +678,66 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         frequency (naming ``frequency``), a plant not following the convention, or an
         unknown waveform.
     """
+    design = _select_dither(model_or_plant, friction, rate, waveform=waveform,
+                            frequencies=frequencies, amplitudes=amplitudes, budget=budget,
+                            min_mode_ratio=min_mode_ratio,
+                            samples_per_period=samples_per_period, sample_rate=sample_rate,
+                            choose_waveform=choose_waveform, min_delivery=min_delivery,
+                            transient_time=transient_time, start_error=start_error)
+    if not isinstance(check_need, bool):
+        raise TypeError(f"check_need must be True or False, got {check_need!r}")
+    if not check_need:
+        return design
+    needed, verdict = dither_needed(model_or_plant, friction, rate)
+    return replace(design, needed=needed, undithered=verdict)
+
+
+def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None, str]:
+    """Whether the axis, tracking at ``rate`` without dither, needs one at all.
+
+    Runs the exact stick-slip analysis (:func:`toolkit.limitcycle.predict_limit_cycle`,
+    from rest, the paper's start) with every exogenous input but ``rate`` at zero.
+
+    Returns
+    -------
+    needed : bool or None
+        False when steady sliding attracts; True when the axis stick-slips (a stable
+        cycle, or irregular stick-slip with no stable cycle of few events) or stays
+        stuck; None when the analysis cannot decide (for example a plant without a
+        ``rate`` input, or an orbit that is not found).
+    verdict : str
+        The analysis's verdict in words.
+
+    Notes
+    -----
+    Sliding and stick-slip can coexist below the onset (shared/paper/NOTES.md): the
+    answer is for the start at rest. A plant whose own limit-cycle analysis rejects it
+    gives ``None`` with the reason, never an exception, so that the design still comes
+    back.
+    """
+    from toolkit.limitcycle import predict_limit_cycle
+    plant = getattr(model_or_plant, "plant", model_or_plant)
+    if friction is None:
+        friction = getattr(model_or_plant, "friction", None)
+    try:
+        inputs = {"rate": rate} if rate is not None else None
+        lc = predict_limit_cycle(plant, friction, inputs=inputs)
+    except ValueError as exc:
+        return None, f"not decided: {exc}"
+    if lc.motion == "sliding":
+        return False, f"no dither needed: {lc.reason}"
+    if lc.motion in ("cycle", "irregular", "stuck"):
+        what = {"cycle": "stick-slip limit cycle", "irregular": "irregular stick-slip",
+                "stuck": "the axis stays stuck"}[lc.motion]
+        detail = f" ({lc.reason})" if lc.reason else ""
+        return True, f"dither needed: {what} without it{detail}"
+    return None, f"not decided: {lc.reason}"
+
+
+def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amplitudes,
+                   budget, min_mode_ratio, samples_per_period, sample_rate,
+                   choose_waveform, min_delivery, transient_time, start_error):
+    """The linear-analysis design behind :func:`select_dither`."""
     loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
     check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC)
     min_mode_ratio = check.real_scalar("min_mode_ratio", min_mode_ratio)
