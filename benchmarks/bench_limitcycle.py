@@ -21,7 +21,7 @@ The accuracy table (``table``, printed and recorded) compares, on five cases, th
 and describing-function predictions with the simulator at dt = 1 ms (settled, last whole
 period): relay feedback of a third-order plant (Ts = Tc), a PID-positioned mass with
 stiction, a telescope-like two-mass axis tracking at 1e-4 rad/s (the plants of
-tests/test_limitcycle.py, rebuilt here), and the GBT-like model at 0.1 and 0.3 mdeg/s.
+`toolkit.examples`, as in tests/test_limitcycle.py), and the GBT-like model at 0.1 and 0.3 mdeg/s.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from __future__ import annotations
 import statistics
 import time
 
-import numpy as np
+from toolkit.examples import pid_mass, relay_plant, two_mass
 
 TARGETS = {
     "exact_s": ("<", 1.0),
@@ -47,50 +47,6 @@ def _median_time(fn, repeat):
         out = fn()
         ts.append(time.perf_counter() - t0)
     return statistics.median(ts), out
-
-
-def _relay_plant():
-    import control as ct
-
-    num = [1.0, 3.6, 36.0]
-    den = np.polymul([1.0, 1.0], [1.0, 0.4, 4.0])
-    s = ct.tf2ss(ct.tf(num, den))
-    return ct.ss(s.A, s.B, s.C, s.D, inputs=["friction"], outputs=["velocity"])
-
-
-def _pid_mass(m=1.0, kp=4.0, kd=2.0, ki=2.0):
-    import control as ct
-
-    A = np.array([[0, 1, 0], [-kp / m, -kd / m, -ki / m], [1, 0, 0]], dtype=float)
-    B = np.array([[0, 0], [1 / m, kp / m], [0, -1]], dtype=float)
-    C = np.array([[0, 1, 0], [1, 0, 0], [-kp, -kd, -ki]], dtype=float)
-    D = np.array([[0, 0], [0, 0], [0, kp]], dtype=float)
-    return ct.ss(A, B, C, D, inputs=["friction", "setpoint"],
-                 outputs=["velocity", "position", "control"])
-
-
-def _two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0,
-              ki_p=0.2):
-    import control as ct
-
-    n = 7
-    I = np.eye(n)
-    TR, T1, W1, T2, W2, ZV, ZP = range(n)
-    A, B = np.zeros((n, n)), np.zeros((n, 2))
-    B[TR, 1] = 1.0
-    A[T1, W1] = A[T2, W2] = 1.0
-    wc = kp * (I[TR] - I[T2]) + ki_p * I[ZP]
-    u = kv * (wc - I[W1]) + ki_v * I[ZV]
-    spring = k * (I[T1] - I[T2]) + cdamp * (I[W1] - I[W2])
-    A[W1] = (u - spring) / J1
-    B[W1] = [1.0 / J1, kv / J1]
-    A[W2] = spring / J2
-    A[ZV] = wc - I[W1]
-    B[ZV, 1] = 1.0
-    A[ZP] = I[TR] - I[T2]
-    C = np.vstack([I[W1], I[TR] - I[T2], I[T2]])
-    return ct.ss(A, B, C, np.zeros((3, 2)), inputs=["friction", "rate"],
-                 outputs=["velocity", "error", "angle"])
 
 
 def _simulated(plant, law, inputs, lc, output, x0=None):
@@ -111,11 +67,11 @@ def accuracy_table():
 
     m = gbt()
     cases = [
-        ("relay, 3rd order, Ts = Tc", _relay_plant(), Karnopp(0.7, 0.7, 1e-7), {},
+        ("relay, 3rd order, Ts = Tc", relay_plant(), Karnopp(0.7, 0.7, 1e-7), {},
          [0.0, 0.0, 1.0], "velocity", 1.0, "rad/s"),
-        ("PID mass, Ts/Tc = 1.6", _pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0},
+        ("PID mass, Ts/Tc = 1.6", pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0},
          None, "position", 1.0, "m"),
-        ("two-mass axis, 1e-4 rad/s", _two_mass(), Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4},
+        ("two-mass axis, 1e-4 rad/s", two_mass(), Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4},
          None, "error", 1.0, "rad"),
         ("GBT-like, 0.1 mdeg/s", m.plant, m.friction, {"rate": 0.1 * MDEG}, None,
          "cross_elevation_error", MDEG, "mdeg"),
