@@ -188,12 +188,7 @@ def fig4_no_dither(result, *, title: str | None = None) -> Figure:
     axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
     _trace(axes[1, 0], t, _signal(result, "pinion_torque"), color=_NO, lw=0.8)
     axes[1, 0].set_ylabel("pinion torque (N m)")
-    axes[1, 0].set_xlabel("time (s)")
-    _panel_letter(axes[0, 0], "a")
-    _panel_letter(axes[1, 0], "b")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return fig
+    return _finish_two_panels(fig, axes, title)
 
 
 def _pinion_angle(result, commanded):
@@ -223,15 +218,24 @@ def fig5_pinion_motion(result, *, commanded=None, title: str | None = None) -> F
     """
     t = _time(result)
     fig, axes = _figure(2, 1)
-    ang, label = _pinion_angle(result, commanded)
-    fa, ua = _angle_unit(ang)
-    _trace(axes[0, 0], t, ang / fa, color=_NO, lw=0.9)
-    axes[0, 0].set_ylabel(f"{label} ({ua})")
+    _pinion_angle_panel(axes[0, 0], t, result, commanded, _NO)
     rate = _signal(result, "pinion_rate")
     fr, ur = _rate_unit(rate)
     _trace(axes[1, 0], t, rate / fr, color=_NO, lw=0.8)
     axes[1, 0].set_ylabel(f"pinion rate ({ur})")
-    axes[1, 0].set_xlabel("time (s)")
+    return _finish_two_panels(fig, axes, title)
+
+
+def _pinion_angle_panel(ax, t, result, commanded, color) -> None:
+    ang, label = _pinion_angle(result, commanded)
+    fa, ua = _angle_unit(ang)
+    _trace(ax, t, ang / fa, color=color, lw=0.9)
+    ax.set_ylabel(f"{label} ({ua})")
+
+
+def _finish_two_panels(fig, axes, title, xlabel="time (s)"):
+    """Label panels a and b of a two-row figure, its lower x axis and its title."""
+    axes[1, 0].set_xlabel(xlabel)
     _panel_letter(axes[0, 0], "a")
     _panel_letter(axes[1, 0], "b")
     if title:
@@ -260,12 +264,7 @@ def fig6_dither_torque(result, *, zoom: float = 0.2, title: str | None = None) -
     m = t >= t[-1] - zoom
     axes[1, 0].plot(t[m], tq[m], color=_YES, lw=0.9)
     axes[1, 0].set_ylabel("pinion torque (N m)")
-    axes[1, 0].set_xlabel(f"time (s), last {zoom:g} s")
-    _panel_letter(axes[0, 0], "a")
-    _panel_letter(axes[1, 0], "b")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return fig
+    return _finish_two_panels(fig, axes, title, xlabel=f"time (s), last {zoom:g} s")
 
 
 def fig7_smooth_image(waveforms: Sequence[str] = ("sine",), *, x_max: float = 1.5,
@@ -377,16 +376,8 @@ def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Fig
     fig, axes = _figure(2, 1)
     _trace(axes[0, 0], t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
     axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
-    ang, label = _pinion_angle(result, commanded)
-    fa, ua = _angle_unit(ang)
-    _trace(axes[1, 0], t, ang / fa, color=_YES, lw=0.9)
-    axes[1, 0].set_ylabel(f"{label} ({ua})")
-    axes[1, 0].set_xlabel("time (s)")
-    _panel_letter(axes[0, 0], "a")
-    _panel_letter(axes[1, 0], "b")
-    if title:
-        fig.suptitle(title, fontsize=10)
-    return fig
+    _pinion_angle_panel(axes[1, 0], t, result, commanded, _YES)
+    return _finish_two_panels(fig, axes, title)
 
 
 def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) -> Figure:
