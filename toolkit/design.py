@@ -678,14 +678,14 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         frequency (naming ``frequency``), a plant not following the convention, or an
         unknown waveform.
     """
+    if not isinstance(check_need, bool):
+        raise TypeError(f"check_need must be True or False, got {check_need!r}")
     design = _select_dither(model_or_plant, friction, rate, waveform=waveform,
                             frequencies=frequencies, amplitudes=amplitudes, budget=budget,
                             min_mode_ratio=min_mode_ratio,
                             samples_per_period=samples_per_period, sample_rate=sample_rate,
                             choose_waveform=choose_waveform, min_delivery=min_delivery,
                             transient_time=transient_time, start_error=start_error)
-    if not isinstance(check_need, bool):
-        raise TypeError(f"check_need must be True or False, got {check_need!r}")
     if not check_need:
         return design
     needed, verdict = dither_needed(model_or_plant, friction, rate)
