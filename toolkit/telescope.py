@@ -95,9 +95,7 @@ References
 
 from __future__ import annotations
 
-import functools
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -119,7 +117,7 @@ INPUTS = ("friction", "rate", "dither")
 OUTPUTS = ("velocity", "elevation_error", "cross_elevation_error", "encoder_error",
            "pinion_torque", "pinion_angle", "pinion_rate")
 
-PROVENANCES = ("published", "assumed", "calibrated")
+PROVENANCES = ("published", "measured", "assumed", "calibrated")
 COORDINATES = ("azimuth", "wheel", "motor", "none")
 
 # name -> (SI unit, kind). Kinds: "pos" > 0, "nonneg" >= 0, "damp" in [0, 1), "count"
@@ -174,9 +172,14 @@ class Parameter:
     coordinate : str
         ``"azimuth"``, ``"wheel"``, ``"motor"`` or ``"none"``.
     provenance : str
-        ``"published"``, ``"assumed"`` or ``"calibrated"``.
+        ``"published"``, ``"measured"``, ``"assumed"`` or ``"calibrated"``.
     note : str
-        The source (published), the reason (assumed) or the calibration target.
+        The source (published, measured), the reason (assumed) or the calibration target.
+    origin : str
+        Where the value was set: the file's name, ``"base <file>"`` for a value inherited
+        from a base, or ``"caller"`` for an override in Python ("" when unknown).
+    given : str
+        The value as written in the file, with its unit (e.g. ``"8e4 kN m/rad"``).
     """
 
     value: float | tuple[float, ...]
@@ -184,6 +187,8 @@ class Parameter:
     coordinate: str
     provenance: str
     note: str = ""
+    origin: str = ""
+    given: str = ""
 
 
 def _convert(key: str, raw, unit: str) -> tuple[object, str]:
@@ -287,16 +292,6 @@ def _check_modes(params: Mapping[str, Parameter]) -> None:
                          + ", ".join(f"{k}={n}" for k, n in lengths.items()))
 
 
-@functools.lru_cache(maxsize=16)
-def _load(path: str, mtime: float) -> dict[str, Parameter]:
-    with open(path, "rb") as fh:
-        try:
-            table = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"path: {path} is not valid TOML ({exc})") from None
-    return parse_parameters(table)
-
-
 def state_names(n_modes: int) -> list[str]:
     """Names of the plant states, in order.
 
@@ -368,9 +363,22 @@ class TelescopeModel:
     sample_rate : float
         Assumed controller sample rate, Hz (the model itself is continuous; a design
         keeps its dither below the Nyquist frequency of this rate).
+    name : str
+        The axis's name (an axis file's ``name``; ``"GBT-like azimuth"`` for the
+        built-in model).
+    path : pathlib.Path or None
+        The file the model was read from (None when built in Python).
+    description : str
+        The file's ``description`` ("" when none).
     """
 
-    def __init__(self, params: Mapping[str, Parameter]):
+    def __init__(self, params: Mapping[str, Parameter], name: str = "unnamed axis",
+                 path: Path | None = None, description: str = ""):
+        if not isinstance(name, str) or not name.strip():
+            raise ValueError(f"name must be a non-empty text, got {name!r}")
+        self.name = name.strip()
+        self.path = None if path is None else Path(path)
+        self.description = description
         self.params = MappingProxyType(dict(params))
         v = {k: p.value for k, p in self.params.items()}
         self.wheel_ratio = v["track_radius"] / v["wheel_radius"]
@@ -471,7 +479,7 @@ class TelescopeModel:
     # ------------------------------------------------------------------ API
     def __reduce__(self):
         # rebuilt from its parameters (the mapping proxy itself does not pickle)
-        return (TelescopeModel, (dict(self.params),))
+        return (TelescopeModel, (dict(self.params), self.name, self.path, self.description))
 
     def parameter_rows(self) -> list[dict]:
         """One dict per parameter: name, value (SI, as in the file's order), unit,
@@ -481,7 +489,7 @@ class TelescopeModel:
 
     def __repr__(self):
         cal = [k for k, p in self.params.items() if p.provenance == "calibrated"]
-        return (f"TelescopeModel({self.plant.nstates} states, wheel_ratio="
+        return (f"TelescopeModel({self.name!r}, {self.plant.nstates} states, wheel_ratio="
                 f"{self.wheel_ratio:.4g}, Tc={self.friction.Tc:.5g} N m, "
                 f"Ts={self.friction.Ts:.5g} N m, calibrated={cal})")
 
@@ -662,40 +670,46 @@ def _margins(f: np.ndarray, H: np.ndarray):
     return gm, float(pm), float(f[cross_g[0]])
 
 
-def _make(params: dict[str, Parameter], overrides: Mapping) -> TelescopeModel:
+def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeModel:
     params = dict(params)
     for key, val in overrides.items():
         if key not in SCHEMA:
             raise ValueError(f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
         old = params[key]
         params[key] = Parameter(_check_value(key, val), old.unit, old.coordinate, "assumed",
-                                "set by the caller")
+                                "set by the caller", origin="caller")
     _check_modes(params)
-    return TelescopeModel(params)
+    return TelescopeModel(params, **kw)
 
 
 def from_toml(path, **overrides) -> TelescopeModel:
-    """Load a telescope model from a TOML file of the schema of ``toolkit/data/gbt.toml``.
+    """Load a telescope model from an axis file.
 
     Parameters
     ----------
     path : str or os.PathLike
-        The file. Each top-level table is one parameter of :data:`SCHEMA` with keys
-        ``value``, ``unit``, ``coordinate``, ``provenance`` and optionally ``source``,
-        ``reason`` or ``target``.
+        The file: either an axis file (``name``, ``base``, ``[parameters]`` with units,
+        see :mod:`toolkit.axisfile`) or a complete file of the schema of
+        ``toolkit/data/gbt.toml`` (each top-level table one parameter of :data:`SCHEMA`
+        with ``value``, ``unit``, ``coordinate``, ``provenance`` and optionally
+        ``source``, ``reason`` or ``target``).
     **overrides
         Parameter values in SI that replace the file's (see :func:`gbt`).
 
     Raises
     ------
     ValueError
-        Naming the key, for an unknown or missing parameter, a missing or wrong unit,
-        a negative inertia or stiffness, a damping outside [0, 1), and so on.
+        Naming the key, for an unknown or missing parameter, a unit of the wrong
+        dimension, a non-finite value, a negative inertia or stiffness, a damping outside
+        [0, 1), an unknown provenance, a wrong coordinate, and so on.
     """
+    from toolkit import axisfile
+
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"path must be an existing TOML file, got {str(path)!r}")
-    return _make(_load(str(p.resolve()), p.stat().st_mtime), overrides)
+    name, params, description = axisfile.load(p)
+    return _make(params, overrides, name=name, path=p.resolve(), description=description)
 
 
 def gbt(**overrides) -> TelescopeModel:
