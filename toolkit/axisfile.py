@@ -436,7 +436,9 @@ def template(base: str = "gbt") -> str:
         par = model.params[key]
         coord = COORDINATES[key]
         where = "" if coord == "none" else f", {coord} coordinate"
-        lines.append(f"# {DESCRIPTIONS[key]} [{display_unit(si_unit)[0]}{where}]; "
+        shown = display_unit(si_unit)[0].replace("1", "number") if si_unit == "1" \
+            else display_unit(si_unit)[0]
+        lines.append(f"# {DESCRIPTIONS[key]} [{shown}{where}]; "
                      f"base: {par.provenance}")
         text = format_value(par.value, si_unit)
         if isinstance(par.value, tuple):

@@ -7,6 +7,8 @@ Subcommands (each with ``--help``)::
     dither simulate     one reference simulation, written as CSV or NPZ (+ PNG plot)
     dither sweep        a grid or Monte Carlo study on the reference simulator (CSV)
     dither report       the design PDF
+    dither config       check an axis file (``config check FILE``) or write a starter one
+                        (``config template``)
 
 Every subcommand uses the built-in GBT-like model unless ``--config model.toml`` names a
 model of the user's. Quantities carry their unit (``--rate 0.3mdeg/s``,
@@ -219,6 +221,8 @@ def _load_model(args):
     if getattr(args, "config", None) is None:
         return telescope.gbt()
     prog = f"dither {args.command}: error: --config {args.config}"
+    if getattr(args, "action", None) == "check":
+        prog = f"dither config check: error: {args.config}"
     try:
         return telescope.from_toml(args.config)
     except (ValueError, TypeError, KeyError) as exc:
@@ -651,12 +655,85 @@ def _dask_client(address: str):
                          f"{_one_line(exc)}") from None
 
 
+def _cmd_config_check(args) -> int:
+    from toolkit.axisfile import DESCRIPTIONS, format_value
+
+    args.config = args.file
+    model = _load_model(args)
+    rows = model.parameter_rows()
+    m = model.margins()
+    tc, ts = model.pinion_friction
+    if args.json:
+        _emit_json({
+            "name": model.name, "file": str(args.file), "parameters": [
+                {**{k: r[k] for k in ("name", "value", "unit", "coordinate", "provenance",
+                                      "note")},
+                 "origin": model.params[r["name"]].origin,
+                 "given": model.params[r["name"]].given} for r in rows],
+            "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
+            "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
+            "stiction_torque_per_drive": ts, "margins": m,
+            "units": {"value": "the unit of each row", "coulomb_torque_total": "N m",
+                      "stiction_torque_total": "N m", "coulomb_torque_per_drive": "N m",
+                      "stiction_torque_per_drive": "N m", "wheel_ratio": "1",
+                      "margins.*_gain_margin": "1", "margins.*_phase_margin": "deg",
+                      "margins.*_crossover": "Hz", "margins.poles": "rad/s"}})
+        return 0
+    print(f"axis: {model.name}  ({args.file})")
+    if model.description:
+        print(f"  {model.description}")
+    head = f"{'parameter':<26} {'value':<34} {'provenance':<11} {'from':<22} as written"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        p = model.params[r["name"]]
+        given = "" if p.origin.startswith("base ") else p.given
+        print(f"{r['name']:<26} {format_value(r['value'], r['unit']):<34} "
+              f"{r['provenance']:<11} {p.origin:<22} {given}")
+    if args.verbose:
+        print()
+        for r in rows:
+            print(f"{r['name']}: {DESCRIPTIONS[r['name']]}; {r['note']}")
+    print()
+    print(f"derived: wheel ratio {model.wheel_ratio:.4g} (wheel rate per azimuth rate); "
+          f"friction, all wheels, Tc = {model.friction.Tc:.4g} N m, Ts = "
+          f"{model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} N m, "
+          f"Ts = {ts:.4g} N m")
+    print(f"linear loop (friction removed): {'stable' if m.stable else 'UNSTABLE'}, "
+          f"lowest closed-loop damping ratio {m.min_damping:.3g}")
+    for loop, gm, pm, fc in (("rate", m.rate_gain_margin, m.rate_phase_margin,
+                              m.rate_crossover),
+                             ("position", m.position_gain_margin, m.position_phase_margin,
+                              m.position_crossover)):
+        gm_text = ("inf (the phase never reaches -180 deg)" if not math.isfinite(gm)
+                   else f"{gm:.3g} ({20 * math.log10(gm):.1f} dB)")
+        print(f"  {loop + ' loop:':<15}gain margin {gm_text}, phase margin {pm:.1f} deg, "
+              f"crossover {fc:.3g} Hz")
+    return 0
+
+
+def _cmd_config_template(args) -> int:
+    from toolkit.axisfile import template
+    from toolkit.sweep import atomic_write
+
+    text = template()
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    if args.out.exists() and not args.force:
+        raise UsageError(f"dither config template: error: --out: {str(args.out)!r} exists; "
+                         f"choose another name or add --force")
+    atomic_write(args.out, text.encode())
+    print(f"wrote {args.out} (check it with: dither config check {args.out})")
+    return 0
+
+
 # ---------------------------------------------------------------------------------------
 # the parser
 # ---------------------------------------------------------------------------------------
 
 #: subcommands whose implementation is wired in; the others are not offered
-_COMMANDS = ("select", "limit-cycle", "simulate", "sweep", "report")
+_COMMANDS = ("select", "limit-cycle", "simulate", "sweep", "report", "config")
 
 
 def _common(p, *, json_: bool = True):
@@ -823,6 +900,29 @@ def build_parser() -> argparse.ArgumentParser:
                        help="shortened runs and sweeps (a draft; marked in the document)")
         p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
         p.set_defaults(func=_cmd_report)
+
+    if "config" in _COMMANDS:
+        p = sub.add_parser("config", help="check an axis file or write a starter one",
+                           description="Axis files: check one (the resolved parameters with "
+                           "units, provenance and origin, and the linear loop's stability "
+                           "and margins) or write an annotated starter file.")
+        csub = p.add_subparsers(dest="action", metavar="ACTION", required=True)
+        c = csub.add_parser("check", help="print the resolved parameters and the margins",
+                            description="Read an axis file (and its base), print every "
+                            "parameter with its unit, provenance and where it came from, "
+                            "and the friction-free loop's stability and margins.")
+        c.add_argument("file", type=_config_path, metavar="FILE.toml", help="the axis file")
+        c.add_argument("--verbose", action="store_true",
+                       help="also print what each parameter is and its source or reason")
+        c.add_argument("--json", action="store_true", help="print machine-readable JSON")
+        c.set_defaults(func=_cmd_config_check)
+        t = csub.add_parser("template", help="write an annotated starter axis file",
+                            description="Write a starter axis file on the built-in base: "
+                            "every parameter listed, commented out, with its unit.")
+        t.add_argument("--out", type=_output_path((".toml",)), metavar="FILE.toml",
+                       help="write here (default: print to the terminal)")
+        t.add_argument("--force", action="store_true", help="overwrite an existing --out")
+        t.set_defaults(func=_cmd_config_template)
     return parser
 
 
