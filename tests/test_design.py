@@ -11,6 +11,7 @@ import pytest
 from test_design_plants import two_mass_plant
 
 from toolkit.design import (
+    MARGIN,
     DesignChart,
     DitherDesign,
     design_chart,
@@ -36,13 +37,17 @@ def test_gbt_design_meets_every_constraint(model, design):
     assert design.frequency >= 3.0 * f_mode
     assert model.sample_rate / design.frequency >= 10.0
     # the breakaway record is consistent with its own definition: w J a, scaled to the
-    # applied-torque amplitude of an inertial wheel, against sqrt(Ts^2 + (pi Tc / 2)^2)
+    # applied-torque amplitude of an inertial wheel, against the design margin times
+    # sqrt(Ts^2 + (pi Tc / 2)^2)
     br = next(c for c in design.constraints if c.name == "breakaway")
     Tc, Ts = model.friction.Tc, model.friction.Ts
-    assert br.bound == pytest.approx(math.hypot(Ts, math.pi * Tc / 2), rel=1e-12)
+    margin = design.settings["margin"]
+    assert margin == MARGIN
+    assert br.bound == pytest.approx(margin * math.hypot(Ts, math.pi * Tc / 2), rel=1e-12)
     J = 1.0 / float(model.plant.C[0] @ model.plant.B[:, 0])  # velocity row, friction column
     w = 2 * math.pi * design.frequency
-    scale = br.bound / math.sqrt(br.bound ** 2 - (4 * Tc / math.pi) ** 2)
+    bare = br.bound / margin
+    scale = bare / math.sqrt(bare ** 2 - (4 * Tc / math.pi) ** 2)
     assert br.value == pytest.approx(w * J * design.wheel_amplitude * scale, rel=1e-9)
     # predicted errors are positive, finite and far below the stick-slip error
     assert 0 < design.predicted_cross_elevation_error < 0.1 * MDEG

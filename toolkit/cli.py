@@ -15,7 +15,9 @@ model of the user's. Quantities carry their unit (``--rate 0.3mdeg/s``,
 ``--amplitude 0.18deg/s``, ``--frequency 30Hz``, ``--duration 40s``); ``--json`` prints
 one JSON object (SI values, with a ``units`` map) instead of text.
 
-Exit status: 0 on success; 2 on bad input (unknown unit or option, a value out of
+Exit status: 0 on success, including a decided verdict that no dither is feasible
+(``dither select`` then names the conflicting constraints and the options that relax
+them; ``--json`` says ``"verdict": "infeasible"``); 2 on bad input (unknown unit or option, a value out of
 range, a missing or malformed configuration, an unwritable output path, ...), with one
 line on stderr naming the option or key; 1 on an internal failure, also one line.
 
@@ -320,7 +322,10 @@ def _cmd_select(args) -> int:
 
     model = _load_model(args)
     kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
-          "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period}
+          "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period,
+          "min_delivery": args.min_delivery}
+    if args.margin is not None:
+        kw["margin"] = args.margin
     if args.frequency is not None:
         kw["frequencies"] = [args.frequency]
     if args.budget is not None:
@@ -332,26 +337,33 @@ def _cmd_select(args) -> int:
     averaged = data.get("averaged")
     if isinstance(averaged, dict):  # its scalars; the averaged StateSpace stays in Python
         averaged.pop("sys", None)
+    data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
+    data["margin"] = design.settings.get("margin")
     data["units"] = {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
                      "predicted_cross_elevation_error": "rad",
                      "predicted_elevation_error": "rad", "wheel_amplitude": "rad/s",
-                     "dither_leakage": "rad", "harmonic_leakage": "rad", "residual": "rad"}
+                     "dither_leakage": "rad", "harmonic_leakage": "rad", "residual": "rad",
+                     "transient": "rad", "margin": "1",
+                     "constraints": "each constraint's own unit field",
+                     "conflicts": "each conflict's own unit field"}
     if args.json:
         _emit_json(data)
-        return 0 if design.feasible else 1
+        return 0
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
     if design.undithered:
         print(f"without dither: {design.undithered}")
     if not design.feasible:
-        print(f"no feasible dither: {design.reason}")
+        print("verdict: no feasible dither")
         print(design.table())
-        return 1
+        return 0
     print(f"chosen dither: {design.waveform}, {_fmt(design.amplitude, 'deg/s')} at "
           f"{design.frequency:.4g} Hz (commanded, azimuth rate)")
     print(f"  wheel dither amplitude        {_fmt(design.wheel_amplitude, 'deg/s')}")
     print(f"  predicted max |cross-elev.|   {_fmt(design.predicted_cross_elevation_error, 'mdeg')}")
     print(f"  predicted max |elevation|     {_fmt(design.predicted_elevation_error, 'mdeg')}")
     print(f"why: {design.reason}")
+    print(f"binding constraint: {', '.join(design.binding) or 'none'}; design margin "
+          f"{design.settings.get('margin', 1.0):g} x on the breakaway bound")
     print(design.table())
     for c in design.constraints:
         print(f"  {c.name}: {c.explanation}")
@@ -798,6 +810,12 @@ def build_parser() -> argparse.ArgumentParser:
                        help="dither frequency over the highest structural mode (default 3)")
         p.add_argument("--samples-per-period", type=_number(lo=2.0), default=10.0,
                        metavar="N", help="controller samples per dither period (default 10)")
+        p.add_argument("--margin", type=_number(lo=1.0), metavar="M",
+                       help="design margin: factor >= 1 on the breakaway bound (default "
+                       "toolkit.design.MARGIN, 1.5)")
+        p.add_argument("--min-delivery", type=_number(lo=0.0), default=0.1, metavar="R",
+                       help="smallest delivery of the dither to the wheel, relative to the "
+                       "lowest admissible frequencies (default 0.1)")
         p.set_defaults(func=_cmd_select)
 
     if "limit-cycle" in _COMMANDS:
@@ -945,6 +963,7 @@ _PARAM_OPTIONS = (
     ("inputs['dither']", "--frequency"), ("frequency", "--frequency"),
     ("amplitude", "--amplitude"), ("budget", "--budget"), ("sample_rate", "--sample-rate"),
     ("samples_per_period", "--samples-per-period"), ("min_mode_ratio", "--min-mode-ratio"),
+    ("margin", "--margin"), ("min_delivery", "--min-delivery"),
     ("rate", "--rate"), ("duration", "--duration"), ("dt", "--dt"), ("window", "--window"),
     ("ramp", "--ramp"), ("seed", "--seed"), ("mu", "--mu"), ("vc", "--vc"),
 )

@@ -60,6 +60,8 @@ class Constraint:
     satisfied : bool
     explanation : str
         What it is, why it matters, and the unit.
+    unit : str
+        Unit of ``value`` and ``bound`` (``"1"`` for a ratio).
     """
 
     name: str
@@ -68,6 +70,62 @@ class Constraint:
     kind: str
     satisfied: bool
     explanation: str
+    unit: str = ""
+
+
+@dataclass(frozen=True)
+class Relaxation:
+    """An option that relaxes a constraint of an infeasible design.
+
+    Attributes
+    ----------
+    keyword : str
+        Keyword of :func:`select_dither`.
+    flag : str or None
+        Option of ``dither select`` (None when only the API offers it).
+    advice : str
+        What to set it to, with the number and its unit.
+    """
+
+    keyword: str
+    flag: str | None
+    advice: str
+
+
+@dataclass(frozen=True)
+class Conflict:
+    """One constraint that, with the others, leaves no feasible dither.
+
+    Attributes
+    ----------
+    constraint : str
+        Name of the constraint (as in ``Constraint.name``).
+    kind : str
+        ``">="`` (the constraint needs at least ``limit``) or ``"<="`` (it allows at
+        most ``limit``).
+    limit : float
+        The limit, in ``unit``.
+    unit : str
+        Unit of ``limit`` (SI: ``"Hz"``, ``"N m"``, ``"rad"``, ``"rad/s"``, ``"1"``).
+    text : str
+        The statement in words with its numbers in readable units, for example
+        ``"structure needs >= 22.5 Hz (3 x the highest structural mode, 7.5 Hz)"``.
+    relax : tuple of Relaxation
+        The options that relax it.
+    """
+
+    constraint: str
+    kind: str
+    limit: float
+    unit: str
+    text: str
+    relax: tuple = ()
+
+    def to_dict(self) -> dict:
+        return {"constraint": self.constraint, "kind": self.kind, "limit": float(self.limit),
+                "unit": self.unit, "text": self.text,
+                "relax": [{"keyword": r.keyword, "flag": r.flag, "advice": r.advice}
+                          for r in self.relax]}
 
 
 @dataclass(frozen=True)
@@ -131,6 +189,13 @@ class DitherDesign:
         was not asked for (``check_need=False``). The design is computed either way.
     undithered : str
         The verdict of that analysis, in words.
+    conflicts : tuple of Conflict
+        For an infeasible design, the constraints that conflict, each with its limit in
+        units and the options that relax it; empty for a feasible one.
+    binding : tuple of str
+        For a feasible design, the constraints within 2 % of their bound at the chosen
+        point (empty when the minimum of the predicted error lies inside the feasible
+        region); ``reason`` also names the nearest constraint then.
     """
 
     feasible: bool
@@ -152,6 +217,13 @@ class DitherDesign:
     settings: dict = field(default_factory=dict, repr=False)
     needed: bool | None = None
     undithered: str = ""
+    conflicts: tuple = ()
+    binding: tuple = ()
+
+    @property
+    def verdict(self) -> str:
+        """``"feasible"`` or ``"infeasible"``: the design's decided verdict."""
+        return "feasible" if self.feasible else "infeasible"
 
     def dither(self, ramp: float = 5.0):
         """The chosen dither as a ``toolkit.dither.Dither`` with a ramp-in of ``ramp`` s."""
@@ -171,8 +243,13 @@ class DitherDesign:
                    else float(getattr(self, k))) for k in keys}
         out["constraints"] = [
             {"name": c.name, "value": float(c.value), "bound": float(c.bound),
-             "kind": c.kind, "satisfied": bool(c.satisfied), "explanation": c.explanation}
+             "kind": c.kind, "satisfied": bool(c.satisfied), "explanation": c.explanation,
+             "unit": c.unit}
             for c in self.constraints]
+        out["verdict"] = self.verdict
+        out["conflicts"] = [c.to_dict() for c in self.conflicts]
+        out["binding"] = list(self.binding)
+        out["margin"] = self.settings.get("margin")
         out["waveforms"] = [
             {"waveform": v.waveform, "feasible": bool(v.feasible),
              "amplitude": None if v.amplitude is None else float(v.amplitude),
@@ -184,12 +261,38 @@ class DitherDesign:
         return out
 
     def table(self) -> str:
-        """The constraints as a plain-text table."""
-        rows = [f"{'constraint':<22} {'value':>12} {'':>2} {'bound':>12}  ok"]
+        """The constraints as a plain-text table with a unit column (angles in mdeg);
+        for an infeasible design, the conflicting constraints and what relaxes them."""
+        if not self.feasible:
+            rows = ["conflicting constraints:"]
+            for c in self.conflicts:
+                rows.append(f"  {c.text}")
+                for r in c.relax:
+                    how = f"{r.flag} / {r.keyword}=" if r.flag else f"{r.keyword}= (API only)"
+                    rows.append(f"    relax with {how}: {r.advice}")
+            return "\n".join(rows)
+        rows = [f"{'constraint':<14} {'value':>11} {'':>2} {'bound':>11}  {'unit':<9} ok"]
         for c in self.constraints:
-            rows.append(f"{c.name:<22} {c.value:>12.4g} {c.kind:>2} {c.bound:>12.4g}  "
-                        f"{'yes' if c.satisfied else 'NO'}")
+            value, bound, unit = _readable(c.value, c.bound, c.unit)
+            rows.append(f"{c.name:<14} {value:>11.4g} {c.kind:>2} {bound:>11.4g}  "
+                        f"{unit:<9} {'yes' if c.satisfied else 'NO'}")
         return "\n".join(rows)
+
+
+def _readable(value: float, bound: float, unit: str) -> tuple[float, float, str]:
+    """SI value and bound in the unit an engineer reads (angles in mdeg, ratios as 1)."""
+    from toolkit.units import MDEG
+    if unit == "rad":
+        return value / MDEG, bound / MDEG, "mdeg"
+    return value, bound, unit or "1"
+
+
+#: Default design margin: the factor on the breakaway bound that a chosen dither must
+#: meet (``select_dither(margin=...)``, ``dither select --margin``). The bound
+#: ``sqrt(Ts^2 + (pi Tc/2)^2)`` comes from a one-harmonic (describing-function) wheel
+#: motion, an approximation; 1.5 keeps the choice a clear step inside it. Assumed, not
+#: calibrated.
+MARGIN = 1.5
 
 
 # ---------------------------------------------------------------------------------------
@@ -549,7 +652,7 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
                   frequencies=None, amplitudes=None, budget=None, min_mode_ratio=3.0,
                   samples_per_period=10, sample_rate=None, choose_waveform=False,
                   min_delivery=0.1, transient_time=30.0, start_error=None,
-                  check_need=True) -> DitherDesign:
+                  check_need=True, margin=MARGIN) -> DitherDesign:
     """Choose dither amplitude and frequency from linear analysis (no simulation).
 
     Parameters
@@ -607,6 +710,11 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         Also decide whether a dither is needed at all (:func:`dither_needed`, the exact
         stick-slip analysis without dither; about 0.1 s on the GBT model). The answer is
         in ``DitherDesign.needed`` and ``undithered``; the design is returned either way.
+    margin : float
+        Design margin, >= 1: the factor on the breakaway bound that the chosen dither
+        must meet (default :data:`MARGIN`, 1.5, assumed), so that the choice stays off
+        that constraint's edge; it is reported in ``settings["margin"]`` and in the
+        breakaway constraint's bound.
 
     Returns
     -------
@@ -685,7 +793,8 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
                             min_mode_ratio=min_mode_ratio,
                             samples_per_period=samples_per_period, sample_rate=sample_rate,
                             choose_waveform=choose_waveform, min_delivery=min_delivery,
-                            transient_time=transient_time, start_error=start_error)
+                            transient_time=transient_time, start_error=start_error,
+                            margin=margin)
     if not check_need:
         return design
     needed, verdict = dither_needed(model_or_plant, friction, rate)
@@ -736,8 +845,12 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
 
 def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amplitudes,
                    budget, min_mode_ratio, samples_per_period, sample_rate,
-                   choose_waveform, min_delivery, transient_time, start_error):
+                   choose_waveform, min_delivery, transient_time, start_error, margin):
     """The linear-analysis design behind :func:`select_dither`."""
+    margin = check.real_scalar("margin", margin)
+    if margin < 1.0:
+        raise ValueError(f"margin must be >= 1 (a factor on the breakaway bound), got "
+                         f"{margin!r}")
     loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
     check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC)
     min_mode_ratio = check.real_scalar("min_mode_ratio", min_mode_ratio)
@@ -758,7 +871,9 @@ def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amp
     ctx = dict(loop=loop, Tc=Tc, Ts=Ts, u=u, freqs=freqs, amplitudes=amplitudes,
                budget=budget, f_mode=f_mode, mode_source=mode_source,
                min_mode_ratio=min_mode_ratio, spp=spp, sr=sr, min_delivery=min_delivery,
-               rate=None if rate is None else float(rate),
+               rate=None if rate is None else float(rate), margin=margin,
+               user_frequencies=frequencies is not None,
+               user_amplitudes=amplitudes is not None,
                transient_time=check.positive("transient_time", transient_time),
                start_error=None if start_error is None else check.nonnegative(
                    "start_error", start_error))
@@ -958,8 +1073,14 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
     xel = float(one["cross_elevation_error"][row, 0])
     el = float(one["elevation_error"][row, 0]) if "elevation_error" in one else None
     binding = [c.name for c in cons if c.satisfied and _tight(c)]
+    if binding:
+        binds = "binds: " + ", ".join(binding)
+    else:
+        near = _nearest(cons)
+        binds = ("no constraint binds (the minimum of the predicted error lies inside the "
+                 "feasible region)" + (f"; nearest: {near}" if near else ""))
     reason = (f"minimum predicted cross-elevation error over {freqs.size} frequencies x "
-              f"{amps.size} amplitudes; binding: {', '.join(binding) or 'none'}; "
+              f"{amps.size} amplitudes; {binds}; "
               f"neighbouring candidates excluded by: {bounds or 'none'}")
     return DitherDesign(
         feasible=True, reason=reason, amplitude=d0, frequency=f0, waveform=waveform,
@@ -969,12 +1090,27 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
         harmonic_leakage=float(one["harmonic_leakage"][row, 0]),
         residual=float(one["residual"][row, 0]),
         transient=float(one["transient"][row, 0]), constraints=tuple(cons), averaged=av,
-        settings=_settings(ctx))
+        settings=_settings(ctx), binding=tuple(binding))
+
+
+def _nearest(cons) -> str:
+    """The satisfied constraint closest to its bound, as ``"name (value/bound = r)"``."""
+    best = None
+    for c in cons:
+        if c.bound == 0 or not c.satisfied:
+            continue
+        r = c.value / c.bound
+        slack = abs(math.log(r)) if r > 0 else math.inf
+        if best is None or slack < best[0]:
+            best = (slack, c.name, r)
+    return "" if best is None else f"{best[1]} (value/bound = {best[2]:.3g})"
 
 
 def _settings(ctx) -> dict:
-    return {k: ctx[k] for k in ("min_mode_ratio", "f_mode", "min_delivery", "sr", "spp",
-                                "budget", "transient_time", "start_error")}
+    out = {k: ctx[k] for k in ("min_mode_ratio", "f_mode", "min_delivery", "sr", "spp",
+                               "budget", "transient_time", "start_error")}
+    out["margin"] = ctx.get("margin", 1.0)
+    return out
 
 
 def _neighbour_bounds(masks: dict, i_f: int, i_a: int) -> str:
@@ -1032,7 +1168,7 @@ def _evaluate(pred: _Predictor, amps, ctx) -> dict:
     shape = out["a"].shape
     masks = {
         "valid": out["valid"],
-        "breakaway": out["breakaway"] >= pred.torque_required,
+        "breakaway": out["breakaway"] >= ctx.get("margin", 1.0) * pred.torque_required,
         "linear_band": out["band_ratio"] <= pred.band,
         "structure": np.broadcast_to(f >= ctx["min_mode_ratio"] * ctx["f_mode"], shape),
     }
@@ -1072,10 +1208,13 @@ def _evaluate(pred: _Predictor, amps, ctx) -> dict:
 def _constraints(pred, one, row, col, ctx, waveform) -> list[Constraint]:
     f0 = float(pred.f[row])
     a = float(one["a"][row, col])
+    margin = ctx.get("margin", 1.0)
     cons = [
-        Constraint("breakaway", float(one["breakaway"][row, col]), pred.torque_required, ">=",
+        Constraint("breakaway", float(one["breakaway"][row, col]),
+                   margin * pred.torque_required, ">=",
                    bool(one["masks"]["breakaway"][row, col]),
-                   ("torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "
+                   (f"design margin {margin:g} x: " if margin != 1.0 else "") + (
+                    "torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "
                     "amplitude), scaled by sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2"
                     " - (4 Tc/pi)^2) to the applied-torque amplitude of an inertial wheel "
                     "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
@@ -1083,16 +1222,16 @@ def _constraints(pred, one, row, col, ctx, waveform) -> list[Constraint]:
                     if pred.inertia is not None else
                     "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 "
                     "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
-                    "inertial wheel every cycle without sticking")),
+                    "inertial wheel every cycle without sticking"), "N m"),
         Constraint("linear_band", float(one["band_ratio"][row, col]), pred.band, "<=",
                    bool(one["masks"]["linear_band"][row, col]),
                    f"slow wheel rate / wheel dither amplitude ({a:.4g} rad/s): the "
-                   f"linearised smooth image is within 5 % below the bound"),
+                   f"linearised smooth image is within 5 % below the bound", "1"),
         Constraint("structure", f0, ctx["min_mode_ratio"] * ctx["f_mode"], ">=",
                    bool(one["masks"]["structure"][row, col]),
                    f"dither frequency (Hz) against {ctx['min_mode_ratio']:g} x the highest "
                    f"significant structural mode, {ctx['f_mode']:.4g} Hz, from "
-                   f"{ctx['mode_source']}"),
+                   f"{ctx['mode_source']}", "Hz"),
     ]
     sig = float(pred.slowest_decay([float(one["k"][row, col])])[0])
     cons.append(Constraint(
@@ -1102,42 +1241,171 @@ def _constraints(pred, one, row, col, ctx, waveform) -> list[Constraint]:
         f"be stable; the start-up error {pred.start_error.get('cross_elevation_error', 0):.3g}"
         f" rad decays to {float(one['transient'][row, col]):.3g} rad in "
         f"{ctx['transient_time']:g} s, which the prediction includes. Too small a dither "
-        f"makes k so large that it slows or destabilises the position loop"))
+        f"makes k so large that it slows or destabilises the position loop", "1/s"))
     if "delivery" in one["masks"]:
         cons.append(Constraint(
             "delivery", float(pred.delivery[row]), ctx["min_delivery"], ">=",
             bool(one["masks"]["delivery"][row, col]),
             "|H_dv(j w0)| / max |H_dv| over [structural limit, w0]: roll-off of the wheel "
             "rate per commanded dither, i.e. what the rate loop and drives still deliver "
-            "at the dither frequency compared with the lowest admissible frequencies"))
+            "at the dither frequency compared with the lowest admissible frequencies", "1"))
     if "sampling" in one["masks"]:
         cons.append(Constraint(
             "sampling", ctx["sr"] / f0, ctx["spp"], ">=",
             bool(one["masks"]["sampling"][row, col]),
-            f"controller samples per dither period at {ctx['sr']:g} Hz"))
+            f"controller samples per dither period at {ctx['sr']:g} Hz", "1"))
     if "budget" in one["masks"]:
         cons.append(Constraint(
             "budget", float(one["cross_elevation_error"][row, col]), ctx["budget"], "<=",
             bool(one["masks"]["budget"][row, col]),
-            "predicted maximum cross-elevation (and elevation) error, rad"))
+            "predicted maximum cross-elevation (and elevation) error, rad", "rad"))
     return cons
 
 
 def _infeasible(waveform, ctx, grid, pred, amps) -> DitherDesign:
-    counts = {k: int(np.count_nonzero(m)) for k, m in grid["masks"].items()}
-    total = grid["feasible"].size
-    failing = [k for k, n in counts.items() if n == 0]
-    if not failing:
-        failing = [k for k, n in sorted(counts.items(), key=lambda kv: kv[1])][:2]
-        why = ("no candidate meets all constraints together (fewest met: "
-               + ", ".join(f"{k} {counts[k]}/{total}" for k in failing) + ")")
-    else:
-        why = "no candidate meets: " + ", ".join(failing)
+    conflicts = _conflicts(ctx, grid, pred, amps)
+    why = "; ".join(c.text for c in conflicts)
     return DitherDesign(
         feasible=False, reason=why, amplitude=None, frequency=None, waveform=waveform,
         rate=ctx["rate"], predicted_cross_elevation_error=None,
         predicted_elevation_error=None, wheel_amplitude=None, dither_leakage=None,
-        harmonic_leakage=None, residual=None, constraints=(), settings=_settings(ctx))
+        harmonic_leakage=None, residual=None, constraints=(), settings=_settings(ctx),
+        conflicts=tuple(conflicts))
+
+
+def _g(x: float) -> str:
+    return f"{x:.4g}"
+
+
+def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
+    """Why no candidate is feasible: the conflicting constraints with their limits in
+    units and the options that relax each.
+
+    The frequency constraints are checked as intervals first (the structure's lower
+    bound against the sampling's upper bound, independently of the candidate grid),
+    then the constraints that no candidate at an admissible frequency meets, then the
+    budget against the smallest error predicted where every other constraint holds.
+    When each constraint holds somewhere but never all together, the two met least
+    often are named.
+    """
+    from toolkit.units import DEG, MDEG
+    masks = grid["masks"]
+    f = pred.f
+    sr, spp, mmr, f_mode = ctx["sr"], ctx["spp"], ctx["min_mode_ratio"], ctx["f_mode"]
+    f_struct = mmr * f_mode
+    f_samp = None if sr is None else sr / spp
+    out: list[Conflict] = []
+
+    def structure(f_avail, extra=()):
+        relax = list(extra)
+        if f_avail is not None and f_mode > 0 and f_avail / f_mode >= 1.0:
+            relax.append(Relaxation(
+                "min_mode_ratio", "--min-mode-ratio",
+                f"lower it to <= {_g(f_avail / f_mode)} (now {_g(mmr)}), accepting a dither "
+                f"closer to the structure"))
+        return Conflict("structure", ">=", f_struct, "Hz",
+                        f"structure needs >= {_g(f_struct)} Hz ({_g(mmr)} x the highest "
+                        f"structural mode, {_g(f_mode)} Hz)", tuple(relax))
+
+    def sampling(f_need, extra=()):
+        relax = list(extra)
+        if sr / f_need >= 2.0:
+            relax.append(Relaxation(
+                "samples_per_period", "--samples-per-period",
+                f"lower it to <= {_g(sr / f_need)} (now {_g(spp)})"))
+        relax.append(Relaxation("sample_rate", "--sample-rate",
+                                f"a controller at >= {_g(spp * f_need)} Hz (now {_g(sr)} Hz)"))
+        return Conflict("sampling", "<=", f_samp, "Hz",
+                        f"sampling allows <= {_g(f_samp)} Hz at {_g(sr)} Hz "
+                        f"({_g(spp)} samples per period)", tuple(relax))
+
+    if f_samp is not None and f_struct > f_samp:
+        return [structure(f_samp), sampling(f_struct)]
+    if ctx.get("user_frequencies"):
+        if not masks["structure"].any():
+            out.append(structure(float(f.max()), (Relaxation(
+                "frequencies", "--frequency",
+                f"a frequency >= {_g(f_struct)} Hz (given: at most {_g(f.max())} Hz)"),)))
+        if "sampling" in masks and not masks["sampling"].any():
+            out.append(sampling(float(f.min()), (Relaxation(
+                "frequencies", "--frequency",
+                f"a frequency <= {_g(f_samp)} Hz (given: at least {_g(f.min())} Hz)"),)))
+    deliv = pred.delivery
+    if not masks["delivery"].any():
+        j = int(np.argmax(deliv))
+        out.append(Conflict(
+            "delivery", ">=", ctx["min_delivery"], "1",
+            f"delivery needs >= {_g(ctx['min_delivery'])} of the rate loop's response; the "
+            f"best candidate frequency, {_g(f[j])} Hz, delivers {_g(deliv[j])}",
+            (Relaxation("min_delivery", "--min-delivery",
+                        f"lower it to <= {_g(deliv[j])} (now {_g(ctx['min_delivery'])})"),)))
+    if out:
+        return out
+    rows = np.ones(f.size, dtype=bool)
+    for name in ("structure", "sampling", "delivery"):
+        if name in masks:
+            rows &= masks[name][:, 0]
+    more = (Relaxation("amplitudes", None,
+                       f"include larger amplitudes (given: at most {_g(amps.max() / DEG)} "
+                       f"deg/s)"),) if ctx.get("user_amplitudes") else ()
+    margin = ctx.get("margin", 1.0)
+    bound = margin * pred.torque_required
+    if not masks["valid"][rows].any():
+        return [Conflict(
+            "breakaway", ">=", bound, "N m",
+            f"breakaway needs >= {_g(bound)} N m at the wheel's reversal ({_g(margin)} x "
+            f"{_g(pred.torque_required)} N m); no candidate amplitude reverses the wheel at "
+            f"all (its dither amplitude stays below the slow wheel rate)", more)]
+    if not masks["breakaway"][rows].any():
+        best = float(np.max(grid["breakaway"][rows]))
+        relax = list(more)
+        if best >= pred.torque_required:
+            relax.append(Relaxation("margin", "--margin",
+                                    f"lower it to <= {_g(best / pred.torque_required)} "
+                                    f"(now {_g(margin)})"))
+        out.append(Conflict(
+            "breakaway", ">=", bound, "N m",
+            f"breakaway needs >= {_g(bound)} N m at the wheel's reversal ({_g(margin)} x "
+            f"{_g(pred.torque_required)} N m); the candidates reach at most {_g(best)} N m",
+            tuple(relax)))
+    if not masks["linear_band"][rows].any():
+        best = float(np.min(grid["band_ratio"][rows]))
+        out.append(Conflict(
+            "linear_band", "<=", pred.band, "1",
+            f"linear band allows slow / dither wheel rate <= {_g(pred.band)}; the candidates "
+            f"reach at best {_g(best)}", more))
+    if not masks["settling"][rows].any():
+        best = float(np.min(grid["decay"][rows]))
+        out.append(Conflict(
+            "settling", "<=", 0.0, "1/s",
+            f"settling needs a stable averaged loop; its slowest pole is at "
+            f"{_g(best)} 1/s or slower on every candidate", more))
+    if out:
+        return out
+    others = np.ones(grid["feasible"].shape, dtype=bool)
+    for name, m in masks.items():
+        if name != "budget":
+            others &= m
+    if "budget" in masks and others.any():
+        best = float(np.min(grid["cross_elevation_error"][others]))
+        if "elevation_error" in grid:
+            best = float(np.min(np.maximum(grid["cross_elevation_error"],
+                                           grid["elevation_error"])[others]))
+        return [Conflict(
+            "budget", "<=", ctx["budget"], "rad",
+            f"budget allows <= {_g(ctx['budget'] / MDEG)} mdeg; the smallest predicted "
+            f"maximum error of a dither meeting every other constraint is "
+            f"{_g(best / MDEG)} mdeg",
+            (Relaxation("budget", "--budget",
+                        f"raise it to >= {_g(best / MDEG)} mdeg (now "
+                        f"{_g(ctx['budget'] / MDEG)} mdeg)"),))]
+    total = grid["feasible"].size
+    counts = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
+    least = sorted(counts, key=counts.get)[:2]
+    return [Conflict(
+        k, "", 0.0, "1",
+        f"{k} holds on {counts[k]} of {total} candidates, never together with the others",
+        more) for k in least]
 
 
 # ---------------------------------------------------------------------------------------
@@ -1256,7 +1524,8 @@ def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
     ctx = dict(min_mode_ratio=mmr, f_mode=f_mode, min_delivery=options.get("min_delivery", 0.1),
                sr=sr, spp=spp, budget=options.get("budget"),
                transient_time=options.get("transient_time", 30.0),
-               start_error=options.get("start_error"))
+               start_error=options.get("start_error"),
+               margin=options.get("margin", MARGIN))
     grid = _evaluate(pred, amps, ctx)
     xel = np.where(grid["valid"], grid["cross_elevation_error"], np.nan)
     return DesignChart(amplitudes=amps, frequencies=freqs, cross_elevation_error=xel,
