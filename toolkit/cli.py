@@ -17,9 +17,10 @@ one JSON object (SI values, with a ``units`` map) instead of text.
 
 Exit status: 0 on success, including a decided verdict that no dither is feasible
 (``dither select`` then names the conflicting constraints and the options that relax
-them; ``--json`` says ``"verdict": "infeasible"``); 2 on bad input (unknown unit or option, a value out of
-range, a missing or malformed configuration, an unwritable output path, ...), with one
-line on stderr naming the option or key; 1 on an internal failure, also one line.
+them; ``--json`` says ``"verdict": "infeasible"``); 2 on bad input (unknown unit or
+option, a value out of range, a missing or malformed configuration, an unwritable
+output path, ...), with one line on stderr naming the option or key; 1 on an internal
+failure, also one line.
 
 Imports are lazy so that ``dither select`` starts fast: matplotlib only when plotting,
 sympy never.
