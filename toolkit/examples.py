@@ -60,3 +60,17 @@ def two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0
     C = np.vstack([I[W1], I[TR] - I[T2], I[T2]])
     return ct.ss(A, B, C, np.zeros((3, 2)), inputs=["friction", "rate"],
                  outputs=["velocity", "error", "angle"])
+
+
+def pulled_mass(m=1.0, k=2.0):
+    """Mass m (kg) on a spring k (N/m) whose far end moves at the input rate ``pull``.
+
+    The stick-slip example of the LuGre paper (Canudas de Wit et al., IEEE TAC 40(3),
+    1995, section IV: unit mass, k = 2 N/m, pulled at 0.1 m/s). States: spring
+    extension e (m) and mass velocity v (m/s); outputs velocity and spring_force = k e.
+    """
+    A = np.array([[0.0, -1.0], [k / m, 0.0]])
+    B = np.array([[0.0, 1.0], [1.0 / m, 0.0]])
+    C = np.array([[0.0, 1.0], [k, 0.0]])
+    return ct.ss(A, B, C, np.zeros((2, 2)), inputs=["friction", "pull"],
+                 outputs=["velocity", "spring_force"], states=["extension", "velocity"])

@@ -310,10 +310,17 @@ def _initial_state(dplant: DiscretePlant, x0) -> np.ndarray:
     return np.ascontiguousarray(x)
 
 
+def _is_other_law(friction) -> bool:
+    from toolkit.laws import LuGre, Stribeck
+
+    return isinstance(friction, Stribeck | LuGre)
+
+
 def _law_array(friction, breakaway: str) -> np.ndarray:
     if not isinstance(friction, Karnopp):
-        raise TypeError(f"friction must be a toolkit.karnopp.Karnopp law, got "
-                        f"{type(friction).__name__}")
+        raise TypeError(f"friction must be a toolkit.karnopp.Karnopp law (or, in simulate and "
+                        f"in simulate_batch with summary=, a toolkit.laws.Stribeck or "
+                        f"LuGre law), got {type(friction).__name__}")
     check.choice("breakaway", breakaway, BREAKAWAY)
     Tb = friction.Tc if breakaway == "coulomb" else friction.Ts
     return np.array([friction.Tc, friction.Ts, friction.vc, Tb])
@@ -566,9 +573,11 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
     plant : control.StateSpace
         Continuous plant with input ``friction`` and output ``velocity`` (module
         docstring). Units are the plant's; SI (rad, rad/s, N m) throughout the toolkit.
-    friction : Karnopp
+    friction : Karnopp, Stribeck or LuGre
         The law: Coulomb torque Tc, stiction Ts, band vc, in the coordinate of the
-        plant's ``friction`` input and ``velocity`` output.
+        plant's ``friction`` input and ``velocity`` output. A
+        :class:`~toolkit.laws.Stribeck` or :class:`~toolkit.laws.LuGre` law is run by
+        :func:`toolkit.simulate_laws.simulate_law` (``breakaway`` then does not apply).
     duration : float
         Length of the run, s, >= dt. The run has ``n_steps = duration / dt`` samples.
     dt : float
@@ -599,6 +608,11 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
     DivergenceError
         A state overflowed: the message gives the time and the state.
     """
+    if _is_other_law(friction):  # Stribeck or LuGre: toolkit.simulate_laws
+        from toolkit.simulate_laws import simulate_law
+
+        check.choice("breakaway", breakaway, BREAKAWAY)
+        return simulate_law(plant, friction, duration, dt, inputs, x0, states, bound=bound)
     dplant = discretize(plant, dt)
     n = n_steps_for(duration, dplant.dt)
     law = _law_array(friction, breakaway)
@@ -652,6 +666,13 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
         The results' arrays are views into a few blocks allocated for the whole batch
         (before the threads start), which stay alive while any result does.
     """
+    if summary is not None and isinstance(cases, Sequence) and not isinstance(cases, Mapping) \
+            and any(isinstance(c, Mapping) and _is_other_law(c.get("friction", friction))
+                    for c in cases):  # Stribeck or LuGre laws: toolkit.simulate_laws
+        from toolkit.simulate_laws import simulate_law_batch
+
+        return simulate_law_batch(plant, cases, duration, dt, x0, workers, friction=friction,
+                                  summary=summary, bound=bound)
     dplant = discretize(plant, dt)
     n = n_steps_for(duration, dplant.dt)
     if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:

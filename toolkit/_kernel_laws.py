@@ -1,0 +1,219 @@
+"""Compiled step loops for the Stribeck and LuGre laws (numba, cached, fastmath off).
+
+The same discretisation as :mod:`toolkit._kernel` (one stacked product per step, the
+plant exact under a zero-order hold, the friction held over each step); only the law
+differs. Nothing here validates input: :mod:`toolkit.simulate_laws` prepares it.
+
+``kind`` selects the law: 1 Stribeck, 2 LuGre. ``params``:
+
+- Stribeck (8): Tc, Ts, vs, delta, sigma2, vc, g = Cv Bdf, v at t_0;
+- LuGre (10): sigma0, sigma1, sigma2, Tc, Ts, vs, delta, vc, g, v at t_0;
+  ``z0`` the bristle deflection at t_0.
+
+Status codes in ``info`` as in :mod:`toolkit._kernel`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from toolkit._kernel import BREAKAWAY, SLIDING, STUCK, stacked_product
+
+STRIBECK = 1
+LUGRE = 2
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def curve(av, Tc, Ts, vs, delta):
+    """Stribeck curve g at speed ``av`` >= 0."""
+    r = av / vs
+    if delta == 2.0:
+        e = r * r
+    else:
+        e = r ** delta
+    return Tc + (Ts - Tc) * math.exp(-e)
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def stribeck_step(v, v0, g, Tc, Ts, vs, delta, sigma2, vc):
+    """One step of the Stribeck law. Returns (T, Td, v_next, mode).
+
+    Sliding: the curve is read at the velocity at t_i, the viscous term implicitly at
+    t_{i+1} (stable for any sigma2): ``v' = (v0 - g s g(v)) / (1 + g sigma2)``. A
+    motion that would reach or cross zero within the step has entered the band, as in
+    :func:`toolkit._kernel.friction_step`; there the stick test uses Ts, and breakaway
+    holds ``-Ts sgn(Td)`` (the curve at zero speed) over the step.
+    """
+    Td = v0 / g
+    if abs(v) > vc:
+        s = 1.0 if v > 0.0 else -1.0
+        gs = curve(abs(v), Tc, Ts, vs, delta)
+        vn = (v0 - g * s * gs) / (1.0 + g * sigma2)
+        if vn * s > 0.0:
+            return -(s * gs + sigma2 * vn), Td, vn, SLIDING
+    if abs(Td) <= Ts:
+        return -Td, Td, 0.0, STUCK
+    T = -Ts if Td > 0.0 else Ts
+    return T, Td, v0 + g * T, BREAKAWAY
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def _lugre_pass(vref, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
+    """Friction held over a step and end velocity with the bristle rate frozen at vref."""
+    av = abs(vref)
+    a = s0 * av / curve(av, Tc, Ts, vs, delta)
+    ad = a * dt
+    if ad > 1e-6:
+        e = math.exp(-ad)
+        phi = (1.0 - e) / a  # int_0^dt exp(-a s) ds
+        psi = (dt - phi) / a  # int_0^dt (1 - exp(-a s)) / a ds
+    else:  # series, relative error below 1e-18
+        e = 1.0 - ad + 0.5 * ad * ad
+        phi = dt * (1.0 - 0.5 * ad + ad * ad / 6.0)
+        psi = dt * dt * (0.5 - ad / 6.0 + ad * ad / 24.0)
+    # F = F0 + K v' with v' the velocity held for the bristle over the step
+    F0 = (s0 * phi + s1 * (e - 1.0)) * z / dt
+    K = (s0 * psi + s1 * phi) / dt + s2
+    vn = (v0 - g * F0) / (1.0 + g * K)
+    return -(F0 + K * vn), vn, e * z + phi * vn
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def lugre_step(v, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
+    """One step of the LuGre law. Returns (T, v_next, z_next).
+
+    Over the step the bristle equation dz/dt = v' - a z (a = sigma0 |v'| / g(v')) is
+    solved exactly for the velocity held at its end value v' (exponential update, stable
+    for any a dt), and the friction held over the step is the step's average of
+    ``sigma0 z + sigma1 dz/dt + sigma2 v'``, which is linear in v'; v' = v0 + g T then
+    gives v' in closed form (the contact spring and dampers are implicit: no step limit).
+    ``a`` is first frozen at v_i, then recomputed once at the v' this gives; the
+    bristle is finally advanced with ``a`` at the final v', so that z_{i+1} is a convex
+    combination of z_i and the steady deflection ``g(v') sgn(v') / sigma0`` and
+    ``|z| <= Ts / sigma0`` holds at every step (as in the continuous model, [1] of
+    :mod:`toolkit.laws`, property 1).
+    """
+    T, vn, zn = _lugre_pass(v, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta)
+    T, vn, zn = _lugre_pass(vn, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta)
+    av = abs(vn)
+    if av > 0.0:
+        a = s0 * av / curve(av, Tc, Ts, vs, delta)
+        e = math.exp(-a * dt)
+        zn = e * z + (1.0 - e) * (vn / a)
+    return T, vn, zn
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
+                 Y, V, T, TD, Z, STUCK_OUT, X, store, lo, hi, every, stats, info):
+    """Integrate one case with the Stribeck (kind 1) or LuGre (kind 2) law.
+
+    Arguments as :func:`toolkit._kernel.run_case`, plus ``Z`` (N,) the bristle
+    deflection at t_i (zeros for Stribeck) and ``every``: the window statistics read
+    only steps lo, lo + every, ... (the reported samples when the law is sub-stepped).
+    ``stats`` rows: the outputs, T, Td.
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = dyf.shape[0]
+    N = U.shape[1] - 1
+    if kind == STRIBECK:
+        Tc, Ts, vs, delta, s2, vc, g = (params[0], params[1], params[2], params[3],
+                                        params[4], params[5], params[6])
+        s0 = 0.0
+        s1 = 0.0
+        v = params[7]
+    else:
+        s0, s1, s2, Tc, Ts, vs, delta, vc, g = (params[0], params[1], params[2], params[3],
+                                                params[4], params[5], params[6], params[7],
+                                                params[8])
+        v = params[9]
+    zb = z0
+    x = x0.copy()
+    z = np.empty(R)
+    y = np.empty(p)
+    for q in range(p + 2):
+        stats[q, 0] = np.inf
+        stats[q, 1] = -np.inf
+    nstuck = 0
+    run = 0
+    longest = 0
+    info[0] = 0
+    info[1] = -1
+    info[2] = -1
+    for i in range(N):
+        stacked_product(MT, NT, x, U, i, z)
+        v0 = z[n]
+        for j in range(m):
+            v0 += dv[j] * U[j, i + 1]
+        Tdi = v0 / g
+        if kind == STRIBECK:
+            Ti, Tdi, vn, mode = stribeck_step(v, v0, g, Tc, Ts, vs, delta, s2, vc)
+            zn = 0.0
+            stuck = mode == STUCK
+        else:
+            Ti, vn, zn = lugre_step(v, zb, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta)
+            stuck = abs(vn) <= vc
+        inwin = i >= lo and i < hi and (i - lo) % every == 0
+        if store > 0 or inwin:
+            for k in range(p):
+                y[k] = z[n + 1 + k] + dyf[k] * Ti
+            if iv >= 0:
+                y[iv] = v
+            if store > 0:
+                for k in range(p):
+                    Y[k, i] = y[k]
+                V[i] = v
+                T[i] = Ti
+                TD[i] = Tdi
+                Z[i] = zb
+                STUCK_OUT[i] = stuck
+                if store > 1:
+                    for k in range(n):
+                        X[i, k] = x[k]
+            if inwin:
+                for k in range(p):
+                    if y[k] < stats[k, 0]:
+                        stats[k, 0] = y[k]
+                    if y[k] > stats[k, 1]:
+                        stats[k, 1] = y[k]
+                if Ti < stats[p, 0]:
+                    stats[p, 0] = Ti
+                if Ti > stats[p, 1]:
+                    stats[p, 1] = Ti
+                if Tdi < stats[p + 1, 0]:
+                    stats[p + 1, 0] = Tdi
+                if Tdi > stats[p + 1, 1]:
+                    stats[p + 1, 1] = Tdi
+                if stuck:
+                    nstuck += 1
+                    run += 1
+                    if run > longest:
+                        longest = run
+                else:
+                    run = 0
+        bad = False
+        for k in range(n):
+            xk = z[k] + bdf[k] * Ti
+            x[k] = xk
+            if not abs(xk) <= bound:
+                bad = True
+        if bad or not abs(zn) <= bound:
+            info[0] = 1
+            info[1] = i
+            info[2] = 0
+            for k in range(n):
+                if not abs(x[k]) <= bound:
+                    info[2] = k
+                    break
+            info[3] = nstuck
+            info[4] = longest
+            return
+        v = vn
+        zb = zn
+    info[3] = nstuck
+    info[4] = longest

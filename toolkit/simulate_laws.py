@@ -1,0 +1,424 @@
+"""Simulation with the Stribeck and LuGre laws on any plant of the convention.
+
+The plant side is that of :mod:`toolkit.simulate` (exact zero-order-hold
+discretisation, eq. 4; the friction held over each step; the same inputs, results and
+batch summaries); only the law differs (:mod:`toolkit._kernel_laws`).
+:func:`toolkit.simulate.simulate` and :func:`toolkit.simulate.simulate_batch` call
+these functions when given a :class:`~toolkit.laws.Stribeck` or
+:class:`~toolkit.laws.LuGre` law.
+
+The LuGre step
+--------------
+LuGre is stiff: the bristle relaxes at a rate ``sigma0 |v| / g(v)`` and the contact is
+a spring ``sigma0`` against the inertia (for the LuGre paper's unit mass a 50 Hz mode
+and a relaxation rate of 1e5 1/s at 1 m/s). Over each step the bristle equation is
+solved exactly for the velocity held at its end value (exponential update of z: stable
+for any relaxation rate), and the friction held over the step is the step's average of
+``sigma0 z + sigma1 dz/dt + sigma2 v``, linear in that end velocity, which the plant's
+one-step response ``v_{i+1} = v0 + g T_i`` then fixes in closed form. The contact
+spring and dampers are therefore implicit (for a mass on the bristle spring the step is
+dissipative at any dt: the update matrix has determinant ``1 / (1 + dt^2 sigma0 / 2m)``
+without damping), so no step blows up; accuracy needs the step to resolve the
+pre-sliding mode, ``dt <= 2 pi / (steps_per_contact_period * omega_b)`` with
+``omega_b = sqrt(sigma0 g / dt)`` (g / dt is the inverse inertia seen by the friction).
+A coarser step is resolved by sub-stepping: the plant is discretised at ``dt / k`` and
+the result sampled back at ``dt`` (``substeps="auto"``, the default, picks k; an integer
+forces it). First-order accurate in dt (the bristle reads the end-of-step velocity);
+tests/test_laws_simulate.py shows convergence as dt halves and the agreement with an
+independent stiff solution (scipy Radau).
+
+The Stribeck step
+-----------------
+As the Karnopp step of :mod:`toolkit.simulate` (stick test with Ts, a motion reaching
+zero within a step enters the band), with the sliding friction ``g(v_i) sgn(v_i) +
+sigma2 v_{i+1}`` (curve at the start of the step, viscous term implicit) and the
+breakaway friction ``Ts`` (the curve's value at zero speed).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolkit import _validate as check
+from toolkit.laws import LuGre, Stribeck
+from toolkit.simulate import (
+    BatchSummary,
+    DivergenceError,
+    SimulationResult,
+    _initial_state,
+    _raise_divergence,
+    _window,
+    discretize,
+    input_samples,
+    n_steps_for,
+)
+
+__all__ = ["LawSimulationResult", "simulate_law", "simulate_law_batch", "lugre_substeps",
+           "STEPS_PER_CONTACT_PERIOD", "DivergenceError"]
+
+#: steps per period of the LuGre pre-sliding mode below which a step is sub-divided
+STEPS_PER_CONTACT_PERIOD = 20.0
+_MAX_SUBSTEPS = 1000
+
+
+@dataclass
+class LawSimulationResult(SimulationResult):
+    """A :class:`~toolkit.simulate.SimulationResult` with the LuGre bristle state.
+
+    Attributes
+    ----------
+    bristle : ndarray
+        Bristle deflection z_i at t_i (rad or m; zeros for the Stribeck law).
+    substeps : int
+        Law steps per reported step.
+    """
+
+    bristle: np.ndarray | None = None
+    substeps: int = 1
+
+
+def _check_law(law):
+    if not isinstance(law, Stribeck | LuGre):
+        raise TypeError(f"friction must be a toolkit.laws.Stribeck or LuGre law, got "
+                        f"{type(law).__name__}")
+    return law
+
+
+def lugre_substeps(law, dplant_g: float, dt: float) -> int:
+    """Sub-steps that resolve the LuGre pre-sliding mode at step ``dt`` (1 for Stribeck).
+
+    ``omega_b = sqrt(sigma0 g / dt)``, with ``g = Cv Bdf`` the plant's one-step velocity
+    gain per unit friction (``g / dt`` is the inverse of the inertia seen by the
+    friction); k is the least integer with ``dt / k <= 2 pi / (20 omega_b)``.
+    """
+    if not isinstance(law, LuGre):
+        return 1
+    wb = math.sqrt(law.sigma0 * dplant_g / dt)
+    k = math.ceil(dt * wb * STEPS_PER_CONTACT_PERIOD / (2.0 * math.pi) - 1e-12)
+    return max(1, k)
+
+
+def _params(law, g, v_start):
+    if isinstance(law, Stribeck):
+        return 1, np.array([law.Tc, law.Ts, law.vs, law.delta, law.sigma2, law.vc, g, v_start])
+    return 2, np.array([law.sigma0, law.sigma1, law.sigma2, law.Tc, law.Ts, law.vs,
+                        law.delta, law.vc, g, v_start])
+
+
+def _resolve_substeps(plant, law, dt, substeps):
+    dplant = discretize(plant, dt)
+    if substeps == "auto":
+        k = lugre_substeps(law, dplant.g, dplant.dt)
+    elif isinstance(substeps, int | np.integer) and not isinstance(substeps, bool) \
+            and substeps >= 1:
+        k = int(substeps)
+    else:
+        raise ValueError(f"substeps must be 'auto' or an integer >= 1, got {substeps!r}")
+    if k > _MAX_SUBSTEPS:
+        raise ValueError(
+            f"dt={dt!r} is too coarse for the LuGre bristle dynamics of this plant: the "
+            f"pre-sliding mode needs {k} sub-steps per step (more than {_MAX_SUBSTEPS}); "
+            f"use dt <= {dt * _MAX_SUBSTEPS / k:.3g} s")
+    return dplant, k
+
+
+def _fine_inputs(dplant, dfine, inputs, n, k):
+    """Input samples at the fine step: arrays given per coarse step are held over it."""
+    if k == 1:
+        return input_samples(dplant, inputs, n)
+    coarse = input_samples(dplant, inputs, n)  # validates everything
+    nf = n * k
+    U = input_samples(dfine, {nm: s for nm, s in (inputs or {}).items()
+                              if callable(s) or np.ndim(s) == 0}, nf)
+    for nm, s in (inputs or {}).items():
+        if not (callable(s) or np.ndim(s) == 0):
+            j = dplant.exo_labels.index(nm)
+            U[j] = np.append(np.repeat(coarse[j, :n], k), coarse[j, n])
+    return U
+
+
+def _run(dfine, U, x0, law, z0, bound, store, lo, hi, every=1):
+    from toolkit import _kernel_laws
+
+    MT, NT, bdf, dv, dyf, iv = dfine.kernel_arrays
+    N = U.shape[1] - 1
+    n, p = dfine.nstates, len(dfine.output_labels)
+    v_start = float(dfine.C[iv] @ x0 + dv @ U[:, 0])
+    kind, params = _params(law, dfine.g, v_start)
+    if store:
+        Y = np.empty((p, N))
+        T, TD, Z = np.empty(N), np.empty(N), np.empty(N)
+        V = Y[iv]
+        S = np.empty(N, dtype=np.bool_)
+        X = np.empty((N, n)) if store > 1 else np.empty((1, n))
+    else:
+        Y = np.empty((p, 1))
+        V = T = TD = Z = np.empty(1)
+        S = np.empty(1, dtype=np.bool_)
+        X = np.empty((1, n))
+    stats = np.empty((p + 2, 2))
+    info = np.zeros(5, dtype=np.int64)
+    _kernel_laws.run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, float(z0),
+                              dfine.dt, bound, Y, V, T, TD, Z, S, X, store, lo, hi, every,
+                              stats, info)
+    return Y, V, T, TD, Z, S, X, stats, info
+
+
+def _z0(law, z0):
+    if z0 is None:
+        return 0.0
+    z = check.real_scalar("z0", z0)
+    if isinstance(law, Stribeck) and z != 0.0:
+        raise ValueError(f"z0 is the LuGre bristle state; the Stribeck law has none, got "
+                         f"z0={z0!r}")
+    if isinstance(law, LuGre) and abs(z) > law.breakaway_deflection:
+        raise ValueError(f"z0 must satisfy |z0| <= Ts / sigma0 = {law.breakaway_deflection:g} "
+                         f"(the largest bristle deflection), got {z0!r}")
+    return z
+
+
+def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=None,
+                 states: bool = False, *, z0=None, substeps="auto",
+                 bound: float = 1e30) -> LawSimulationResult:
+    """Simulate ``plant`` with a Stribeck or LuGre law (module docstring).
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Continuous plant of the convention (input ``friction``, output ``velocity``).
+    friction : Stribeck or LuGre
+        The law, in the plant's coordinate and units.
+    duration, dt : float
+        Run length and reporting step, s (as for :func:`toolkit.simulate.simulate`).
+    inputs, x0, states
+        As for :func:`toolkit.simulate.simulate`.
+    z0 : float, optional
+        Initial LuGre bristle deflection (rad or m), ``|z0| <= Ts / sigma0``; default 0.
+    substeps : "auto" or int
+        Law steps per reported step (LuGre: ``"auto"`` resolves the pre-sliding mode
+        with 20 steps per period, :func:`lugre_substeps`; Stribeck: 1).
+    bound : float
+        Divergence bound on the states and the bristle, as for ``simulate``.
+
+    Returns
+    -------
+    LawSimulationResult
+        ``friction`` is T_i held over [t_i, t_i + dt) (the mean over the sub-steps),
+        ``stuck`` says that the law stuck (Stribeck) or that the velocity at the step's
+        end was within ``vc`` of zero (LuGre, which has no true stick).
+    """
+    law = _check_law(friction)
+    dplant, k = _resolve_substeps(plant, law, dt, substeps)
+    n = n_steps_for(duration, dplant.dt)
+    bound = check.positive("bound", bound)
+    if not isinstance(states, bool | np.bool_):
+        raise TypeError(f"states must be True or False, got {states!r}")
+    zi = _z0(law, z0)
+    dfine = dplant if k == 1 else discretize(plant, dplant.dt / k)
+    U = _fine_inputs(dplant, dfine, inputs, n, k)
+    x = _initial_state(dplant, x0)
+    store = 2 if states else 1
+    Y, V, T, TD, Z, S, X, _, info = _run(dfine, U, x, law, zi, bound, store, 0, 0)
+    if info[0] != 0:
+        _raise_divergence(dfine, info, bound)
+    if k > 1:
+        Y, V, TD, Z, S = Y[:, ::k], V[::k], TD[::k], Z[::k], S[::k]
+        T = T.reshape(n, k).mean(axis=1)
+        X = X[::k] if states else X
+    t = np.arange(n) * dplant.dt
+    outputs = {nm: Y[j] for j, nm in enumerate(dplant.output_labels)}
+    ins = {nm: U[j, ::k][:n] for j, nm in enumerate(dplant.exo_labels)}
+    return LawSimulationResult(
+        t=t, outputs=outputs, velocity=outputs["velocity"], friction=T, applied=TD, stuck=S,
+        states=X if states else None, dt=dplant.dt, inputs=ins, law=law,
+        state_labels=dplant.state_labels, input_labels=dplant.input_labels,
+        name=dplant.name, bristle=Z, substeps=k)
+
+
+def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: float,
+                       x0=None, workers: int = 2, *, friction=None, summary=(None, None),
+                       substeps="auto", bound: float = 1e30) -> BatchSummary:
+    """Window statistics of many cases with Stribeck or LuGre laws, on threads.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        As for :func:`simulate_law`.
+    cases : sequence of dict
+        Keys ``"friction"`` (a Stribeck or LuGre law; default ``friction``), ``"inputs"``
+        and ``"x0"``, as for :func:`toolkit.simulate.simulate_batch`.
+    duration, dt, x0, workers, friction
+        As for :func:`toolkit.simulate.simulate_batch`.
+    summary : (t_start, t_end)
+        Window of the statistics, s (either end may be None).
+    substeps, bound
+        As for :func:`simulate_law` (``"auto"``: each case its own count).
+
+    Returns
+    -------
+    BatchSummary
+        Statistics over the reported samples (every ``substeps``-th law step), as the
+        results of :func:`simulate_law` would give them.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
+        raise ValueError(f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
+    if not isinstance(summary, tuple | list) or len(summary) != 2:
+        raise ValueError(f"summary must be a (t_start, t_end) pair, got {summary!r}")
+    bound = check.positive("bound", bound)
+    laws = []
+    for c, case in enumerate(cases):
+        if not isinstance(case, Mapping):
+            raise ValueError(f"cases[{c}] must be a dict, got {type(case).__name__}")
+        unknown = set(case) - {"friction", "inputs", "x0"}
+        if unknown:
+            raise ValueError(f"cases[{c}] has unknown keys {sorted(unknown)!r}")
+        try:
+            laws.append(_check_law(case.get("friction", friction)))
+        except TypeError as exc:
+            raise TypeError(f"cases[{c}]: {exc}") from None
+    dplant = discretize(plant, dt)
+    ks = [_resolve_substeps(plant, law, dt, substeps)[1] for law in laws]
+    n = n_steps_for(duration, dplant.dt)
+    fine = {k: dplant if k == 1 else discretize(plant, dplant.dt / k) for k in set(ks)}
+    t = np.arange(n) * dplant.dt
+    w = _window(t, dplant.dt, summary[0], summary[1])
+    prepared = []
+    for c, case in enumerate(cases):
+        try:
+            U = _fine_inputs(dplant, fine[ks[c]], case.get("inputs"), n, ks[c])
+            x = _initial_state(dplant, case.get("x0", x0))
+        except (ValueError, TypeError) as exc:
+            raise type(exc)(f"cases[{c}]: {exc}") from None
+        prepared.append((U, x))
+    out: list = [None] * len(cases)
+
+    def work(indices):
+        for c in indices:
+            U, x = prepared[c]
+            k = ks[c]
+            out[c] = _run(fine[k], U, x, laws[c], 0.0, bound, 0, w.start * k, w.stop * k, k)
+
+    from toolkit import _kernel_laws
+
+    todo = list(range(len(cases)))
+    if not _kernel_laws.run_law_case.signatures:
+        work(todo[:1])
+        todo = todo[1:]
+    chunks = [todo[j::workers] for j in range(min(workers, len(todo)))]
+    if len(chunks) == 1:
+        work(chunks[0])
+    elif chunks:
+        with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
+            for f in [pool.submit(work, ch) for ch in chunks]:
+                f.result()
+    for c, res in enumerate(out):
+        if res[-1][0] != 0:
+            _raise_divergence(fine[ks[c]], res[-1], bound, where=f"cases[{c}]: ")
+    names = (*dplant.output_labels, "friction", "applied")
+    stats = np.stack([res[7] for res in out])
+    counts = np.array([res[8][3] for res in out], dtype=float)
+    return BatchSummary(names=names,
+                        minimum={nm: stats[:, j, 0].copy() for j, nm in enumerate(names)},
+                        maximum={nm: stats[:, j, 1].copy() for j, nm in enumerate(names)},
+                        stuck_fraction=counts / (w.stop - w.start),
+                        longest_stuck=np.array([res[8][4] for res in out]) * dplant.dt,
+                        t_start=float(t[w.start]), t_end=float(t[w.stop - 1] + dplant.dt))
+
+
+def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
+                    rtol: float = 1e-9, atol: float = 1e-12):
+    """Independent stiff solution of a plant with the LuGre law (scipy Radau).
+
+    The continuous equations of :class:`~toolkit.laws.LuGre` on the continuous plant,
+    ``x' = A x + B_f T + B_e u``, ``T = -(sigma0 z + sigma1 z' + sigma2 v)``, with
+    constant exogenous inputs, integrated by ``scipy.integrate.solve_ivp(method="Radau")``
+    with the analytic Jacobian. It shares nothing with the stepping of
+    :func:`simulate_law` and is the reference of its tests and benchmark.
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        Plant of the convention, no feedthrough from exogenous inputs to ``velocity``.
+    friction : LuGre
+    duration : float
+        s.
+    inputs : dict of str to float, optional
+        Constant exogenous inputs.
+    x0 : array_like, optional
+        Initial plant state (default zeros); the bristle starts at z = 0.
+    rtol, atol : float
+        Tolerances of the solver (atol applies to the plant states and, scaled by
+        ``Tc / sigma0``, to the bristle).
+
+    Returns
+    -------
+    (sol, C, labels)
+        ``sol`` the ``OdeResult`` (``dense_output``; state = plant states then z),
+        ``C`` the plant's output matrix, ``labels`` its output labels.
+    """
+    from scipy.integrate import solve_ivp
+
+    from toolkit.plant import check_plant
+
+    if not isinstance(friction, LuGre):
+        raise TypeError(f"friction must be a toolkit.laws.LuGre law, got "
+                        f"{type(friction).__name__}")
+    pm = check_plant(plant)
+    A, B, C, D = pm.A, pm.B, pm.C, pm.D
+    ex = list(pm.exogenous)
+    u = np.zeros(len(ex))
+    for nm, val in (inputs or {}).items():
+        if nm not in [pm.inputs[j] for j in ex]:
+            raise ValueError(f"inputs has an unknown input name {nm!r}")
+        u[[pm.inputs[j] for j in ex].index(nm)] = check.real_scalar(f"inputs[{nm!r}]", val)
+    if np.any(D[pm.velocity, ex] != 0.0):
+        raise ValueError("plant must have no feedthrough from exogenous inputs to velocity")
+    bf, be, cv = B[:, pm.friction], B[:, ex] @ u, C[pm.velocity]
+    L = friction
+    s0, s1, s2 = L.sigma0, L.sigma1, L.sigma2
+    n = A.shape[0]
+
+    def parts(x, z):
+        v = cv @ x
+        r = v / L.vs
+        e = math.exp(-abs(r) ** L.delta)
+        g = L.Tc + (L.Ts - L.Tc) * e
+        dg = -(L.Ts - L.Tc) * e * L.delta * abs(r) ** (L.delta - 1) * np.sign(v) / L.vs
+        return v, g, dg
+
+    def rhs(t, y):
+        x, z = y[:n], y[n]
+        v, g, _ = parts(x, z)
+        zd = v - s0 * abs(v) * z / g
+        return np.append(A @ x - bf * (s0 * z + s1 * zd + s2 * v) + be, zd)
+
+    def jac(t, y):
+        x, z = y[:n], y[n]
+        v, g, dg = parts(x, z)
+        dzd_dv = 1.0 - s0 * z * (np.sign(v) * g - abs(v) * dg) / g**2
+        dzd_dz = -s0 * abs(v) / g
+        J = np.zeros((n + 1, n + 1))
+        J[n, :n] = dzd_dv * cv
+        J[n, n] = dzd_dz
+        dF_dx = (s1 * dzd_dv + s2) * cv
+        J[:n, :n] = A - np.outer(bf, dF_dx)
+        J[:n, n] = -bf * (s0 + s1 * dzd_dz)
+        return J
+
+    y0 = np.zeros(n + 1)
+    if x0 is not None:
+        y0[:n] = check.finite_array("x0", x0)
+    scale = np.full(n + 1, atol)
+    scale[n] = atol * L.Tc / L.sigma0
+    sol = solve_ivp(rhs, (0.0, check.positive("duration", duration)), y0, method="Radau",
+                    rtol=rtol, atol=scale, jac=jac, dense_output=True)
+    if sol.status != 0:
+        raise ArithmeticError(f"Radau reference failed: {sol.message}")
+    return sol, C, pm.outputs
