@@ -9,9 +9,12 @@ simulations. The code identity is the installed distribution's version plus a di
 the source files of ``toolkit/``, ``theory/`` and ``reports/``, so editing the code
 invalidates every entry, as a version number alone would not during development.
 
-Entries are written atomically (temporary file, then rename); an unreadable entry is
-recomputed, never trusted. Entries written by other code are deleted when a new one of
-the same name is stored, so the cache does not grow with every edit.
+Entries are written atomically (temporary file, then rename). Each starts with a header
+line holding its full key and the SHA-256 of its pickled payload; an entry whose header,
+key or checksum does not match (or that is not a readable regular file) is reported
+once, as a :class:`CacheEntryWarning` naming the file, and recomputed, never trusted.
+Entries written by other code are deleted when a new one of the same name is stored,
+so the cache does not grow with every edit.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import hashlib
 import os
 import pickle
 import tempfile
+import warnings
 from collections.abc import Callable
 from functools import lru_cache
 from pathlib import Path
@@ -28,6 +32,13 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+
+#: first word of every entry's header line (bump the number when the layout changes)
+_SCHEMA = b"dither-report-cache/2"
+
+
+class CacheEntryWarning(UserWarning):
+    """A report cache entry that was not used or could not be stored (file named)."""
 
 
 @lru_cache(maxsize=1)
@@ -153,37 +164,72 @@ class Cache:
             if not old.name.startswith(keep):
                 old.unlink(missing_ok=True)
 
+    def _read(self, path: Path, key: str):
+        """(True, value) for a valid entry; (False, None) for none; (False, reason) for
+        an entry that must not be used. The header line holds the schema, the full key
+        and the SHA-256 of the pickled payload; the payload is unpickled only when both
+        match, so damaged bytes are never unpickled."""
+        try:
+            if not path.exists():
+                return False, None
+            if not path.is_file():
+                return False, "not a regular file"
+            blob = path.read_bytes()
+        except OSError as exc:
+            return False, f"cannot be read ({exc.strerror or exc})"
+        head, sep, payload = blob.partition(b"\n")
+        fields = head.split(b" ")
+        if not sep or len(fields) != 3 or fields[0] != _SCHEMA:
+            return False, "not a cache entry of this format"
+        if fields[1].decode("ascii", "replace") != key:
+            return False, "holds another key"
+        if fields[2].decode("ascii", "replace") != hashlib.sha256(payload).hexdigest():
+            return False, "checksum does not match its contents"
+        try:
+            return True, pickle.loads(payload)
+        except Exception as exc:  # written by other code (a class that moved): recompute
+            return False, f"cannot be unpickled ({type(exc).__name__})"
+
     def get(self, name: str, parts: tuple, compute: Callable[[], object]):
-        """Return the cached value for ``(name, *parts)``, computing and storing it if absent."""
+        """Return the cached value for ``(name, *parts)``, computing and storing it if absent.
+
+        An entry that fails its checks (see :meth:`_read`) is reported once as a
+        :class:`CacheEntryWarning` naming the file, and recomputed; an entry that cannot
+        be stored is reported too, and the computed value is returned all the same.
+        """
         if not self.enabled:
             self.misses += 1
             return compute()
         key = fingerprint(name, *parts)
         path = self.path(name, key)
-        if path.exists():
-            try:
-                with path.open("rb") as fh:
-                    stored_key, value = pickle.load(fh)
-                if stored_key == key:
-                    self.hits += 1
-                    return value
-            except Exception:  # unreadable or written by other code: recompute below
-                pass
+        ok, value = self._read(path, key)
+        if ok:
+            self.hits += 1
+            return value
+        if value is not None:
+            warnings.warn(CacheEntryWarning(f"report cache entry {str(path)!r} not used: "
+                                            f"{value}; recomputed"), stacklevel=2)
         value = compute()
         self.misses += 1
         try:
-            blob = pickle.dumps((key, value), protocol=pickle.HIGHEST_PROTOCOL)
+            blob = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
         except (pickle.PicklingError, TypeError, AttributeError):
             self.unstorable.append(name)  # computed each build; the result is still right
             return value
-        self.root.mkdir(parents=True, exist_ok=True)
-        self._prune(name)
-        fd, tmp = tempfile.mkstemp(dir=self.root, prefix=f".{name}-", suffix=".tmp")
+        record = b" ".join((_SCHEMA, key.encode(), hashlib.sha256(blob).hexdigest().encode()))
         try:
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(blob)
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+            self.root.mkdir(parents=True, exist_ok=True)
+            self._prune(name)
+            fd, tmp = tempfile.mkstemp(dir=self.root, prefix=f".{name}-", suffix=".tmp")
+            try:
+                with os.fdopen(fd, "wb") as fh:
+                    fh.write(record + b"\n" + blob)
+                os.replace(tmp, path)
+            except BaseException:
+                Path(tmp).unlink(missing_ok=True)
+                raise
+        except OSError as exc:
+            warnings.warn(CacheEntryWarning(f"report cache entry {str(path)!r} could not be "
+                                            f"written ({exc.strerror or exc}); not cached"),
+                          stacklevel=2)
         return value

@@ -309,14 +309,19 @@ def test_discretisation_cache_keeps_plants_apart():
 
 
 def test_divergence_reports_time_and_state():
-    """An unstable plant stops with DivergenceError naming the state and the time."""
+    """An unstable plant is refused unless asked for; run anyway, it stops with
+    DivergenceError naming the state and the time."""
     P = ct.ss([[1.0, 0.0], [0.0, 0.0]], [[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0]], 0.0,
               inputs=["friction", "push"], outputs=["velocity"], states=["runaway", "v"])
-    with pytest.raises(DivergenceError, match=r"state 0 \('runaway'\).*t = 6\d\.\d+ s"):
+    with pytest.raises(ValueError, match="unstable: eigenvalue 1\\+0j") as info:
         simulate(P, Karnopp(1.0, 1.0, 1e-9), 100.0, 0.01, inputs={"push": 1.0})
+    assert info.value.parameter == "plant"
+    with pytest.raises(DivergenceError, match=r"state 0 \('runaway'\).*t = 6\d\.\d+ s"):
+        simulate(P, Karnopp(1.0, 1.0, 1e-9), 100.0, 0.01, inputs={"push": 1.0},
+                 allow_unstable=True)
     with pytest.raises(DivergenceError, match="cases\\[1\\]"):
         simulate_batch(P, [{"inputs": {"push": 0.0}}, {"inputs": {"push": 1.0}}], 100.0,
-                       0.01, friction=Karnopp(1.0, 1.0, 1e-9))
+                       0.01, friction=Karnopp(1.0, 1.0, 1e-9), allow_unstable=True)
 
 
 # ----------------------------------------------------------------- bad input

@@ -163,14 +163,16 @@ def test_executor_resolution():
 
 
 def test_cached_record_is_read_back_only_when_complete(tmp_path: Path):
+    case, key = _full(), "k" * 32
     good = tmp_path / "good.json"
     stats = {k: 0.5 for k in sw.STATISTICS}
-    sw.atomic_write(good, __import__("json").dumps({"stats": stats}))
-    assert sw._read_cached(good) == stats
+    sw.atomic_write(good, sw.cache_record(key, case, stats))
+    assert sw.read_cache_record(good, key, case) == (stats, None)
     bad = tmp_path / "bad.json"
     bad.write_text('{"stats": {"max_el": 1.0}')  # truncated
-    assert sw._read_cached(bad) is None
-    assert sw._read_cached(tmp_path / "missing.json") is None
+    got, reason = sw.read_cache_record(bad, key, case)
+    assert got is None and "JSON" in reason
+    assert sw.read_cache_record(tmp_path / "missing.json", key, case) == (None, None)
 
 
 def test_case_key_changes_with_the_code(monkeypatch):

@@ -1,8 +1,10 @@
 """Checks of user input at the public boundary.
 
-Every check raises ``ValueError`` (or ``TypeError``) whose message names the parameter,
-the value received and what is allowed, so that nothing downstream sees NaN or an
-out-of-range number.
+Every check raises :class:`ParameterError` (a ``ValueError``; :class:`ParameterTypeError`
+is also a ``TypeError``) whose message names the parameter, the value received and what
+is allowed, and whose ``.parameter`` holds the parameter's API name, so that nothing
+downstream sees NaN or an out-of-range number and a caller (the command line) can tell
+bad input from a failure of the program without reading the message.
 """
 
 from __future__ import annotations
@@ -11,6 +13,36 @@ import math
 from collections.abc import Iterable
 
 import numpy as np
+
+
+class ParameterError(ValueError):
+    """Bad input: a parameter outside what is allowed.
+
+    Parameters
+    ----------
+    parameter : str
+        The API name of the parameter (``"rate"``, ``"dt"``, ``"inputs['dither']"``,
+        ``"mode_frequency[0]"``); :attr:`name` is its base name (``"inputs"``,
+        ``"mode_frequency"``).
+    message : str
+        The whole message: the parameter, the value received and what is allowed.
+    """
+
+    def __init__(self, parameter: str, message: str):
+        super().__init__(message)
+        self.parameter = str(parameter)
+
+    @property
+    def name(self) -> str:
+        """The parameter's base name: the part before any index or field."""
+        return self.parameter.split("[", 1)[0].split(".", 1)[0]
+
+    def __reduce__(self):  # picklable across process pools
+        return (type(self), (self.parameter, str(self)))
+
+
+class ParameterTypeError(ParameterError, TypeError):
+    """Bad input of the wrong type (also a ``TypeError``)."""
 
 
 def _show(value) -> str:
@@ -23,11 +55,11 @@ def _show(value) -> str:
 def real_scalar(name: str, value) -> float:
     """Return ``value`` as a finite float, or raise naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise TypeError(f"{name} must be a real number, got {value!r} of type "
-                        f"{type(value).__name__}")
+        raise ParameterTypeError(name, f"{name} must be a real number, got {value!r} of "
+                                       f"type {type(value).__name__}")
     x = float(value)
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ParameterError(name, f"{name} must be finite, got {value!r}")
     return x
 
 
@@ -35,7 +67,7 @@ def positive(name: str, value) -> float:
     """A finite number > 0."""
     x = real_scalar(name, value)
     if x <= 0.0:
-        raise ValueError(f"{name} must be > 0, got {value!r}")
+        raise ParameterError(name, f"{name} must be > 0, got {value!r}")
     return x
 
 
@@ -43,7 +75,7 @@ def nonnegative(name: str, value) -> float:
     """A finite number >= 0."""
     x = real_scalar(name, value)
     if x < 0.0:
-        raise ValueError(f"{name} must be >= 0, got {value!r}")
+        raise ParameterError(name, f"{name} must be >= 0, got {value!r}")
     return x
 
 
@@ -55,7 +87,8 @@ def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=F
     if bad_lo or bad_hi:
         left = "(" if lo_open else "["
         right = ")" if hi_open else "]"
-        raise ValueError(f"{name} must lie in {left}{lo:g}, {hi:g}{right}, got {value!r}")
+        raise ParameterError(name, f"{name} must lie in {left}{lo:g}, {hi:g}{right}, "
+                                   f"got {value!r}")
     return x
 
 
@@ -63,7 +96,8 @@ def choice(name: str, value, allowed: Iterable[str]) -> str:
     """One of a fixed set of strings."""
     allowed = tuple(allowed)
     if not isinstance(value, str) or value not in allowed:
-        raise ValueError(f"{name} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+        raise ParameterError(name, f"{name} must be one of "
+                                   f"{', '.join(map(repr, allowed))}, got {value!r}")
     return value
 
 
@@ -72,11 +106,15 @@ def finite_array(name: str, value, *, nonneg: bool = False, positive_: bool = Fa
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a real number or array of them, got {value!r}") from None
+        raise ParameterTypeError(name, f"{name} must be a real number or array of them, "
+                                       f"got {value!r}") from None
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {_show(value)} containing NaN or inf")
+        raise ParameterError(name, f"{name} must be finite, got {_show(value)} containing "
+                                   "NaN or inf")
     if nonneg and np.any(arr < 0):
-        raise ValueError(f"{name} must be >= 0, got {_show(value)} with minimum {arr.min():g}")
+        raise ParameterError(name, f"{name} must be >= 0, got {_show(value)} with minimum "
+                                   f"{arr.min():g}")
     if positive_ and np.any(arr <= 0):
-        raise ValueError(f"{name} must be > 0, got {_show(value)} with minimum {arr.min():g}")
+        raise ParameterError(name, f"{name} must be > 0, got {_show(value)} with minimum "
+                                   f"{arr.min():g}")
     return arr

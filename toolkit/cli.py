@@ -19,8 +19,10 @@ Exit status: 0 on success, including a decided verdict that no dither is feasibl
 (``dither select`` then names the conflicting constraints and the options that relax
 them; ``--json`` says ``"verdict": "infeasible"``); 2 on bad input (unknown unit or
 option, a value out of range, a missing or malformed configuration, an unwritable
-output path, ...), with one line on stderr naming the option or key; 1 on an internal
-failure, also one line.
+output path, ...), with one line on stderr naming the option or key; 1 on any other
+failure (a run that diverged, a resource limit, a bug), also one line (``--traceback``
+for the details); 130 when interrupted. Warnings and dask logs stay off stderr unless
+``--verbose``.
 
 Imports are lazy so that ``dither select`` starts fast: matplotlib only when plotting,
 sympy never.
@@ -29,6 +31,7 @@ sympy never.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -789,6 +792,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"dither-toolkit {__version__}")
     parser.add_argument("--traceback", action="store_true",
                         help="show the Python traceback of an internal failure")
+    parser.add_argument("--verbose", action="store_true",
+                        help="show warnings and the logs of dask.distributed on stderr")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
     if "select" in _COMMANDS:
@@ -959,27 +964,30 @@ def _check_ranges(args) -> None:
                              f"--duration ({args.duration:g} s), got {t0:g} s {t1:g} s")
 
 
-#: parameter names of the toolkit's messages -> the option they come from, first match wins
-_PARAM_OPTIONS = (
-    ("inputs['dither']", "--frequency"), ("frequency", "--frequency"),
-    ("amplitude", "--amplitude"), ("budget", "--budget"), ("sample_rate", "--sample-rate"),
-    ("samples_per_period", "--samples-per-period"), ("min_mode_ratio", "--min-mode-ratio"),
-    ("margin", "--margin"), ("min_delivery", "--min-delivery"),
-    ("rate", "--rate"), ("duration", "--duration"), ("dt", "--dt"), ("window", "--window"),
-    ("ramp", "--ramp"), ("seed", "--seed"), ("mu", "--mu"), ("vc", "--vc"),
-)
+#: the toolkit's parameter names (ParameterError.parameter, base name) -> the option
+#: of the command line that sets them
+_PARAM_OPTIONS = {
+    "inputs['dither']": "--frequency", "inputs['rate']": "--rate",
+    "frequency": "--frequency", "frequencies": "--frequency", "amplitude": "--amplitude",
+    "budget": "--budget", "sample_rate": "--sample-rate",
+    "samples_per_period": "--samples-per-period", "min_mode_ratio": "--min-mode-ratio",
+    "rate": "--rate", "duration": "--duration", "dt": "--dt", "window": "--window",
+    "t_start": "--window", "t_end": "--window", "ramp": "--ramp", "seed": "--seed",
+    "mu": "--mu", "a": "--a", "vc": "--vc", "waveform": "--waveform",
+    "n": "--monte-carlo", "workers": "--workers", "cache_dir": "--cache",
+    "rate_range": "--rate-range", "mu_range": "--mu-range", "a_range": "--a-range",
+    "vc_range": "--vc-range", "max_cases": "--max-cases", "max_memory": "--max-memory",
+    "margin": "--margin", "min_delivery": "--min-delivery",
+}
 
 
-def _option_for(message: str) -> str | None:
-    """The command-line option that a toolkit error message is about, if any."""
-    import re
-
-    head = message.split(":", 1)[0] if ":" in message else message
-    for text in (head, message):
-        for name, option in _PARAM_OPTIONS:
-            if re.search(rf"(?<![\w-]){re.escape(name)}(?![\w])", text):
-                return option
-    return None
+def _option_for(exc) -> str | None:
+    """The command-line option that a :class:`ParameterError` is about, if any: looked
+    up by the parameter's API name (``exc.parameter``, then its base name)."""
+    parameter = getattr(exc, "parameter", None)
+    if parameter is None:
+        return None
+    return _PARAM_OPTIONS.get(parameter) or _PARAM_OPTIONS.get(exc.name)
 
 
 def _join_negative_values(argv: list[str]) -> list[str]:
@@ -1003,41 +1011,100 @@ def _join_negative_values(argv: list[str]) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``dither`` console script; returns the exit status."""
+    """Entry point of the ``dither`` console script; returns the exit status.
+
+    Exit status 2 for bad input (a :class:`UsageError` of the command line, or a
+    :class:`~toolkit._validate.ParameterError` of the toolkit's input checks, reported
+    with the option it belongs to); 1 for every other failure (a simulation that
+    diverged, an exhausted resource, a bug), in one line unless ``--traceback``; 130
+    when interrupted. Warnings and the logs of dask.distributed stay off stderr unless
+    ``--verbose``; the cache's reports of damaged records are always shown, one line
+    each.
+    """
+    import warnings
+
+    from toolkit._validate import ParameterError
+
     argv = _join_negative_values(sys.argv[1:] if argv is None else list(argv))
     show_tb = "--traceback" in argv
-    try:
-        args = build_parser().parse_args(argv)
-        _check_ranges(args)
-        return args.func(args)
-    except UsageError as exc:
-        _error(str(exc))
-        return 2
-    except (ValueError, TypeError) as exc:
-        # the toolkit's boundary checks: the message names the parameter and its value;
-        # say which option of the command line that parameter came from
-        prog = f"dither {argv[0]}" if argv and not argv[0].startswith("-") else "dither"
-        msg = _one_line(exc)
-        opt = _option_for(msg)
-        _error(f"{prog}: error: {opt + ': ' if opt else ''}{msg}")
-        return 2
-    except KeyboardInterrupt:
-        _error("dither: interrupted")
-        return 130
-    except BrokenPipeError:
-        # the reader went away (``dither select | head``): stop quietly, as shell tools
-        # do; point stdout at devnull so the interpreter's final flush does not fail too
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 141
-    except SystemExit:
-        raise
-    except Exception as exc:  # an internal failure: still one line unless asked
-        if show_tb:
+    verbose = "--verbose" in argv
+    prog = f"dither {argv[0]}" if argv and not argv[0].startswith("-") else "dither"
+    with warnings.catch_warnings():
+        warnings.simplefilter("always" if verbose else "ignore")
+        for category in _reported_warnings():
+            warnings.simplefilter("always", category)
+        warnings.showwarning = functools.partial(_show_warning, prog, verbose)
+        if not verbose:
+            _quiet_logs()
+        try:
+            args = build_parser().parse_args(argv)
+            _check_ranges(args)
+            return args.func(args)
+        except UsageError as exc:
+            _error(str(exc))
+            return 2
+        except ParameterError as exc:
+            # the toolkit's boundary checks: the message names the parameter and its
+            # value; say which option of the command line that parameter came from
+            opt = _option_for(exc)
+            _error(f"{prog}: error: {opt + ': ' if opt else ''}{_one_line(exc)}")
+            return 2
+        except KeyboardInterrupt:
+            _error(f"{prog}: interrupted")
+            return 130
+        except BrokenPipeError:
+            # the reader went away (``dither select | head``): stop quietly, as shell
+            # tools do; point stdout at devnull so the interpreter's final flush does
+            # not fail too
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return 141
+        except SystemExit:
             raise
-        _error(f"dither: internal error: {type(exc).__name__}: {_one_line(exc)} "
-               "(rerun with --traceback for details)")
-        return 1
+        except Exception as exc:  # a failure of the program: one line unless asked
+            if show_tb:
+                raise
+            _error(f"{prog}: {_failure(exc)} (rerun with --traceback for details)")
+            return 1
+
+
+def _failure(exc: BaseException) -> str:
+    """One line for a failure that is not bad input."""
+    from toolkit.simulate import DivergenceError
+
+    if isinstance(exc, DivergenceError):
+        return f"error: {_one_line(exc)}"
+    if isinstance(exc, MemoryError):
+        return ("error: out of memory (lower --duration, raise --dt or use fewer cases; "
+                "--max-memory bounds what a command may plan to use)")
+    name = type(exc).__name__
+    if name in ("CancelledError", "CommClosedError", "FutureCancelledError"):
+        return (f"error: the dask cluster went away while the sweep ran ({name}); "
+                "cases finished so far are in --cache, if given")
+    return f"internal error: {name}: {_one_line(exc)}"
+
+
+def _reported_warnings() -> tuple:
+    """Warning classes always shown (one line each): the caches' reports of records
+    that were not used or not stored."""
+    from toolkit.sweep import CacheRecordWarning
+
+    return (CacheRecordWarning,)
+
+
+def _show_warning(prog, verbose, message, category, filename, lineno, file=None,
+                  line=None) -> None:
+    if verbose or issubclass(category, _reported_warnings()):
+        _error(f"{prog}: warning: {message}")
+
+
+def _quiet_logs() -> None:
+    """dask.distributed logs (connection retries, worker deaths) off stderr: the sweep
+    reports the failure that matters itself."""
+    import logging
+
+    for name in ("distributed", "tornado", "asyncio", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
 def _error(line: str) -> None:

@@ -619,16 +619,19 @@ def _resolve(model_or_plant, friction, rate):
     if friction is None:
         friction = getattr(model_or_plant, "friction", None)
         if friction is None:
-            raise ValueError("friction must be given (a Karnopp law) for a bare plant")
+            raise check.ParameterError(
+                "friction", "friction must be given (a Karnopp law) for a bare plant")
     Tc, Ts = coulomb_torque(friction)
     if "dither" not in loop.inputs:
-        raise ValueError(f"model_or_plant must have an input named 'dither', got inputs "
-                         f"{list(loop.inputs)}")
+        raise check.ParameterError(
+            "model_or_plant", f"model_or_plant must have an input named 'dither', got inputs "
+                              f"{list(loop.inputs)}")
     if "cross_elevation_error" not in loop.outputs:
-        raise ValueError(f"model_or_plant must have an output named 'cross_elevation_error' "
-                         f"(rad), got outputs {list(loop.outputs)}")
+        raise check.ParameterError(
+            "model_or_plant", f"model_or_plant must have an output named 'cross_elevation_error' "
+                              f"(rad), got outputs {list(loop.outputs)}")
     if rate is None and "rate" in loop.inputs:
-        raise ValueError("rate must be given (tracking rate, rad/s, > 0)")
+        raise check.ParameterError("rate", "rate must be given (tracking rate, rad/s, > 0)")
     u = exogenous_vector(loop, rate)
     return loop, friction, Tc, Ts, u
 
@@ -637,9 +640,10 @@ def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
     if frequencies is not None:
         f = check.finite_array("frequencies", frequencies, positive_=True).ravel()
         if f.size == 0:
-            raise ValueError("frequencies must not be empty")
+            raise check.ParameterError("frequencies", "frequencies must not be empty")
         if nyquist is not None and np.any(f >= nyquist):
-            raise ValueError(f"frequency {f.max():g} Hz is at or above the controller's "
+            raise check.ParameterError(
+                "frequency", f"frequency {f.max():g} Hz is at or above the controller's "
                              f"Nyquist frequency {nyquist:g} Hz; allowed: below it")
         return np.unique(f)
     hi = f_hi if f_hi is not None else 10.0 * f_lo
@@ -787,7 +791,8 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         unknown waveform.
     """
     if not isinstance(check_need, bool):
-        raise TypeError(f"check_need must be True or False, got {check_need!r}")
+        raise check.ParameterTypeError(
+            "check_need", f"check_need must be True or False, got {check_need!r}")
     design = _select_dither(model_or_plant, friction, rate, waveform=waveform,
                             frequencies=frequencies, amplitudes=amplitudes, budget=budget,
                             min_mode_ratio=min_mode_ratio,
@@ -855,10 +860,12 @@ def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amp
     check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC)
     min_mode_ratio = check.real_scalar("min_mode_ratio", min_mode_ratio)
     if min_mode_ratio < 1.0:
-        raise ValueError(f"min_mode_ratio must be >= 1, got {min_mode_ratio!r}")
+        raise check.ParameterError(
+            "min_mode_ratio", f"min_mode_ratio must be >= 1, got {min_mode_ratio!r}")
     spp = check.real_scalar("samples_per_period", samples_per_period)
     if spp < 2.0:
-        raise ValueError(f"samples_per_period must be >= 2, got {samples_per_period!r}")
+        raise check.ParameterError(
+            "samples_per_period", f"samples_per_period must be >= 2, got {samples_per_period!r}")
     min_delivery = check.in_range("min_delivery", min_delivery, 0.0, 1e6)
     if budget is not None:
         budget = check.positive("budget", budget)
@@ -1035,7 +1042,7 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
         amps = np.unique(check.finite_array("amplitudes", ctx["amplitudes"],
                                             positive_=True).ravel())
         if amps.size == 0:
-            raise ValueError("amplitudes must not be empty")
+            raise check.ParameterError("amplitudes", "amplitudes must not be empty")
         refine = False
     else:
         amps = np.geomspace(0.5 * d_break.min(), 30.0 * d_break.max(), 120)

@@ -84,7 +84,8 @@ class Dither:
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (2**63))
         elif isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise ValueError(f"seed must be a non-negative integer or None, got {seed!r}")
+            raise check.ParameterError(
+                "seed", f"seed must be a non-negative integer or None, got {seed!r}")
         self.seed = int(seed)
         self._normals = np.empty(0)
 

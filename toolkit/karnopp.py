@@ -45,8 +45,9 @@ class Karnopp:
         Ts = check.positive("Ts", self.Ts)
         vc = check.positive("vc", self.vc)
         if Ts < Tc:
-            raise ValueError(f"Ts must be >= Tc (stiction at least Coulomb), got Ts={self.Ts!r} "
-                             f"< Tc={self.Tc!r}")
+            raise check.ParameterError(
+                "Ts", f"Ts must be >= Tc (stiction at least Coulomb), got Ts={self.Ts!r} "
+                      f"< Tc={self.Tc!r}")
         object.__setattr__(self, "Tc", Tc)
         object.__setattr__(self, "Ts", Ts)
         object.__setattr__(self, "vc", vc)
@@ -79,7 +80,8 @@ class Karnopp:
         F = check.positive("normal_force", normal_force)
         a = check.real_scalar("a", a)
         if a < 1.0:
-            raise ValueError(f"a must be >= 1 (stiction at least Coulomb), got {a!r}")
+            raise check.ParameterError(
+                "a", f"a must be >= 1 (stiction at least Coulomb), got {a!r}")
         Tc = mu * r * F
         return cls(Tc=Tc, Ts=a * Tc, vc=vc)
 

@@ -175,8 +175,9 @@ class LimitCycle:
         names = [outputs] if isinstance(outputs, str) else list(outputs)
         for nm in names:
             if nm not in self.orbit.outputs:
-                raise ValueError(f"outputs must name outputs of the plant, got {nm!r}; "
-                                 f"allowed: {', '.join(self.orbit.outputs)}")
+                raise check.ParameterError(
+                    "outputs", f"outputs must name outputs of the plant, got {nm!r}; "
+                               f"allowed: {', '.join(self.orbit.outputs)}")
         if ax is None:
             _, axes = plt.subplots(len(names), 1, sharex=True, squeeze=False)
             axes = axes[:, 0]
@@ -225,7 +226,8 @@ def _model_parts(plant, friction):
     if friction is None:
         if hasattr(plant, "plant") and hasattr(plant, "friction"):
             return plant.plant, plant.friction
-        raise TypeError("friction is required unless plant is a model with .plant and "
+        raise check.ParameterTypeError(
+            "friction", "friction is required unless plant is a model with .plant and "
                         ".friction (toolkit.telescope.gbt())")
     return plant, friction
 
@@ -233,13 +235,15 @@ def _model_parts(plant, friction):
 def _friction_levels(friction):
     Tc = getattr(friction, "Tc", None)
     if Tc is None:
-        raise TypeError(f"friction must have a Coulomb level Tc (a Karnopp law or a "
+        raise check.ParameterTypeError(
+            "friction", f"friction must have a Coulomb level Tc (a Karnopp law or a "
                         f"CoulombFriction), got {friction!r}")
     Tc = check.positive("friction.Tc", Tc)
     Ts = getattr(friction, "Ts", None)
     Ts = Tc if Ts is None else check.positive("friction.Ts", Ts)
     if Ts < Tc:
-        raise ValueError(f"friction.Ts must be >= friction.Tc, got Ts={Ts!r} < Tc={Tc!r}")
+        raise check.ParameterError(
+            "friction", f"friction.Ts must be >= friction.Tc, got Ts={Ts!r} < Tc={Tc!r}")
     return Tc, Ts
 
 
@@ -252,26 +256,31 @@ def _loop_from_plant(plant, inputs):
     cb = float(C[i_v] @ B[:, i_f])
     scale = np.linalg.norm(C[i_v]) * np.linalg.norm(B[:, i_f])
     if not cb > 1e-12 * scale or scale == 0.0:
-        raise ValueError(f"plant must have relative degree one from friction to velocity "
-                         f"with C_v B_f > 0 (friction decelerates the velocity it reads), "
-                         f"got C_v B_f = {cb!r}")
+        raise check.ParameterError(
+            "plant", f"plant must have relative degree one from friction to velocity "
+                     f"with C_v B_f > 0 (friction decelerates the velocity it reads), "
+                     f"got C_v B_f = {cb!r}")
     inputs = {} if inputs is None else inputs
     if not isinstance(inputs, dict):
-        raise TypeError(f"inputs must be a dict of input name to constant, got "
-                        f"{type(inputs).__name__}")
+        raise check.ParameterTypeError(
+            "inputs", f"inputs must be a dict of input name to constant, got "
+                      f"{type(inputs).__name__}")
     u = np.zeros(len(ins))
     for k, val in inputs.items():
         if k not in ins or k == "friction":
             allowed = [x for x in ins if x != "friction"]
-            raise ValueError(f"inputs has unknown key {k!r}; allowed: {allowed}")
+            raise check.ParameterError(
+                "inputs", f"inputs has unknown key {k!r}; allowed: {allowed}")
         u[ins.index(k)] = check.real_scalar(f"inputs[{k!r}]", val)
     if "rate" in inputs and u[ins.index("rate")] <= 0.0:
-        raise ValueError(f"inputs['rate'] must be > 0 (a tracking rate; the mirror image "
-                         f"covers negative rates), got {inputs['rate']!r}")
+        raise check.ParameterError(
+            "inputs", f"inputs['rate'] must be > 0 (a tracking rate; the mirror image "
+                      f"covers negative rates), got {inputs['rate']!r}")
     c = C[i_v]
     nullA, N0, n_zero, lam = invariant_directions(A, c, _ZERO_TOL)
     if n_zero != nullA.shape[1] or N0.shape[1] != nullA.shape[1]:
-        raise ValueError(
+        raise check.ParameterError(
+            "plant",
             f"plant has {n_zero} zero eigenvalue(s) of A but {N0.shape[1]} direction(s) "
             f"that neither feed back nor move the velocity; a pure integrator that feeds "
             f"the loop or the velocity (or a repeated one) has no periodic orbit. Use "
@@ -279,8 +288,9 @@ def _loop_from_plant(plant, inputs):
     nz = lam[np.abs(lam) > _ZERO_TOL * max(1.0, np.abs(lam).max())]
     if nz.size and nz.real.max() > 1e-9 * max(1.0, np.abs(nz).max()):
         worst = nz[np.argmax(nz.real)]
-        raise ValueError(f"plant: the linear loop (friction removed) is unstable, "
-                         f"eigenvalue {worst:.6g} of A has positive real part")
+        raise check.ParameterError(
+            "plant", f"plant: the linear loop (friction removed) is unstable, "
+                     f"eigenvalue {worst:.6g} of A has positive real part")
     return Loop(A, B, C, D, ins, outs, i_f, i_v, u, N0)
 
 
@@ -768,27 +778,31 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     if omega is not None:
         omega = np.sort(check.finite_array("omega", omega, positive_=True).ravel())
         if omega.size < 10:
-            raise ValueError(f"omega must hold at least 10 frequencies, got {omega.size}")
+            raise check.ParameterError(
+                "omega", f"omega must hold at least 10 frequencies, got {omega.size}")
     if method == "df":
         return _predict_df(loop, Tc, Ts, omega)
     if x0 is not None:
         x0 = check.finite_array("x0", x0).ravel()
         if x0.size != loop.n:
-            raise ValueError(f"x0 must have {loop.n} entries (the plant's states), got "
-                             f"{x0.size}")
+            raise check.ParameterError(
+                "x0", f"x0 must have {loop.n} entries (the plant's states), got "
+                      f"{x0.size}")
     if isinstance(max_events, bool) or not isinstance(max_events, int) or max_events < 10:
-        raise ValueError(f"max_events must be an integer >= 10, got {max_events!r}")
+        raise check.ParameterError(
+            "max_events", f"max_events must be an integer >= 10, got {max_events!r}")
     if grid_step is not None:
         grid_step = check.positive("grid_step", grid_step)
     if max_phase_time is not None:
         max_phase_time = check.positive("max_phase_time", max_phase_time)
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 100:
-        raise ValueError(f"samples must be an integer >= 100, got {samples!r}")
+        raise check.ParameterError("samples", f"samples must be an integer >= 100, got {samples!r}")
     if isinstance(band, str):
         check.choice("band", band, ("law",))
         band = getattr(friction, "vc", None)
         if band is None:
-            raise ValueError("band='law' needs a friction law with a band vc (Karnopp)")
+            raise check.ParameterError(
+                "band", "band='law' needs a friction law with a band vc (Karnopp)")
     band = check.nonnegative("band", band)
     return _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples,
                           band)
@@ -839,23 +853,27 @@ def critical_rate(plant, friction=None, rate_input="rate", bracket=(1e-7, 1e-4),
     """
     plant, friction = _model_parts(plant, friction)
     if not isinstance(rate_input, str):
-        raise TypeError(f"rate_input must be an input name, got {rate_input!r}")
+        raise check.ParameterTypeError(
+            "rate_input", f"rate_input must be an input name, got {rate_input!r}")
     try:
         lo, hi = bracket
     except (TypeError, ValueError):
-        raise ValueError(f"bracket must be a pair (lo, hi) of rates, got {bracket!r}") from None
+        raise check.ParameterError(
+            "bracket", f"bracket must be a pair (lo, hi) of rates, got {bracket!r}") from None
     lo = check.positive("bracket[0]", lo)
     hi = check.positive("bracket[1]", hi)
     if not lo < hi:
-        raise ValueError(f"bracket must satisfy lo < hi, got {bracket!r}")
+        raise check.ParameterError("bracket", f"bracket must satisfy lo < hi, got {bracket!r}")
     rtol = check.in_range("rtol", rtol, 0.0, 0.5, lo_open=True)
     base = dict(inputs or {})
     if rate_input in base:
-        raise ValueError(f"inputs must not contain the rate input {rate_input!r}")
+        raise check.ParameterError(
+            "inputs", f"inputs must not contain the rate input {rate_input!r}")
     if not isinstance(plant, ct.StateSpace) or rate_input not in list(plant.input_labels):
         names = list(getattr(plant, "input_labels", []))
-        raise ValueError(f"rate_input must name an input of the plant, got {rate_input!r}; "
-                         f"inputs: {names}")
+        raise check.ParameterError(
+            "rate_input", f"rate_input must name an input of the plant, got {rate_input!r}; "
+                          f"inputs: {names}")
     evals = []
 
     def has_cycle(r):
@@ -969,8 +987,9 @@ class SimulatedCycle:
         names = [outputs] if isinstance(outputs, str) else list(outputs)
         for nm in names:
             if nm not in self.outputs:
-                raise ValueError(f"outputs must name measured outputs, got {nm!r}; "
-                                 f"allowed: {', '.join(self.outputs)}")
+                raise check.ParameterError(
+                    "outputs", f"outputs must name measured outputs, got {nm!r}; "
+                               f"allowed: {', '.join(self.outputs)}")
         if ax is None:
             axes = Figure(figsize=(6, 1.8 * len(names)), layout="constrained").subplots(
                 len(names), 1, sharex=True, squeeze=False)[:, 0]
@@ -1088,15 +1107,17 @@ def compare_with_simulation(prediction, plant, friction=None, inputs=None, *, x0
     duration = (max(200.0, 5.0 * T) if duration is None
                 else check.positive("duration", duration))
     if dt > T / 20:
-        raise ValueError(f"dt must resolve the cycle (<= period / 20 = {T / 20:.4g} s), "
-                         f"got {dt!r}")
+        raise check.ParameterError(
+            "dt", f"dt must resolve the cycle (<= period / 20 = {T / 20:.4g} s), "
+                  f"got {dt!r}")
     res = simulate(plant, friction, duration, dt, inputs=inputs, x0=x0)
     names = list(res.outputs) if outputs is None else (
         [outputs] if isinstance(outputs, str) else list(outputs))
     for nm in names:
         if nm not in res.outputs:
-            raise ValueError(f"outputs must name outputs of the plant, got {nm!r}; "
-                             f"allowed: {', '.join(res.outputs)}")
+            raise check.ParameterError(
+                "outputs", f"outputs must name outputs of the plant, got {nm!r}; "
+                           f"allowed: {', '.join(res.outputs)}")
     relay = not prediction.stuck_fraction > 0
     v = res.velocity
     if relay:  # no stick: ends of slips are downward zero crossings, one per period

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from toolkit._validate import ParameterError
+
 #: name of the plant input that the friction law drives
 FRICTION = "friction"
 #: name of the plant output that the friction law reads
@@ -120,33 +122,36 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
             f"{name} must be a control.StateSpace (continuous, with an input named "
             f"'friction' and an output named 'velocity'), got {type(plant).__name__}")
     if plant.isdtime(strict=True):
-        raise ValueError(f"{name} must be continuous (dt = 0), got a discrete system with "
-                         f"dt={plant.dt!r}")
+        raise ParameterError(
+            name, f"{name} must be continuous (dt = 0), got a discrete system with "
+                  f"dt={plant.dt!r}")
     A = np.array(plant.A, dtype=float)
     B = np.array(plant.B, dtype=float)
     C = np.array(plant.C, dtype=float)
     D = np.array(plant.D, dtype=float)
     n = A.shape[0]
     if n == 0:
-        raise ValueError(f"{name} must have at least one state, got a static gain")
+        raise ParameterError(name, f"{name} must have at least one state, got a static gain")
     for nm, M in (("A", A), ("B", B), ("C", C), ("D", D)):
         if not np.all(np.isfinite(M)):
-            raise ValueError(f"{name}.{nm} must be finite, got a {M.shape[0]}x{M.shape[1]} "
-                             f"matrix containing NaN or inf")
+            raise ParameterError(
+                name, f"{name}.{nm} must be finite, got a {M.shape[0]}x{M.shape[1]} "
+                      f"matrix containing NaN or inf")
     ins = _labels(plant, "input_labels", B.shape[1], "u")
     outs = _labels(plant, "output_labels", C.shape[0], "y")
     sts = _labels(plant, "state_labels", n, "x")
     if ins.count(FRICTION) != 1:
-        raise ValueError(f"{name} inputs must include exactly one named 'friction' (the "
+        raise ParameterError(name, f"{name} inputs must include exactly one named 'friction' (the "
                          f"friction torque), got inputs {list(ins)!r}")
     if outs.count(VELOCITY) != 1:
-        raise ValueError(f"{name} outputs must include exactly one named 'velocity' (the "
+        raise ParameterError(name, f"{name} outputs must include exactly one named 'velocity' (the "
                          f"rate the friction law reads), got outputs {list(outs)!r}")
     jf = ins.index(FRICTION)
     iv = outs.index(VELOCITY)
     if D[iv, jf] != 0.0:
-        raise ValueError(f"{name} D['velocity', 'friction'] must be 0 (no feedthrough from "
-                         f"the friction to the velocity it reads), got {float(D[iv, jf])!r}")
+        raise ParameterError(
+            name, f"{name} D['velocity', 'friction'] must be 0 (no feedthrough from "
+                  f"the friction to the velocity it reads), got {float(D[iv, jf])!r}")
     exo = tuple(k for k in range(len(ins)) if k != jf)
     return PlantMatrices(A, B, C, D, ins, outs, sts, jf, iv, exo,
                          str(getattr(plant, "name", "") or ""))

@@ -142,6 +142,7 @@ class DiscretePlant:
     state_labels: tuple[str, ...]
     name: str = ""
     kernel_arrays: tuple = field(default=(), repr=False)
+    eigenvalues: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
 
     @property
     def nstates(self) -> int:
@@ -203,10 +204,12 @@ def _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv, name) -> DiscretePlant:
     Bdf = np.ascontiguousarray(Bd[:, jf])
     Bde = np.ascontiguousarray(Bd[:, exo])
     if not (np.all(np.isfinite(Ad)) and np.all(np.isfinite(Bd))):
-        raise ValueError(f"dt={dt!r} is too long for this plant: exp(A dt) overflows")
+        raise check.ParameterError(
+            "dt", f"dt={dt!r} is too long for this plant: exp(A dt) overflows")
     g = float(C[iv] @ Bdf)
     if not g > 0.0:
-        raise ValueError(
+        raise check.ParameterError(
+            "plant",
             f"plant must let the friction act on the velocity within one step: Cv Bdf "
             f"(velocity at t + dt per unit friction held over dt) must be > 0, got {g!r} at "
             f"dt={dt!r}. Check that 'velocity' has relative degree one from 'friction' and "
@@ -224,7 +227,98 @@ def _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv, name) -> DiscretePlant:
     return DiscretePlant(dt=dt, Ad=Ad, Bdf=Bdf, Bde=Bde, C=C, De=De, Df=Df, i_velocity=iv,
                          g=g, input_labels=ins, exo_labels=tuple(ins[k] for k in exo),
                          output_labels=outs, state_labels=sts,
-                         name=name, kernel_arrays=karr)
+                         name=name, kernel_arrays=karr, eigenvalues=np.linalg.eigvals(A))
+
+
+#: the step must give the fastest mode of the plant at least this many steps per period
+MIN_STEPS_PER_MODE_PERIOD = 4
+#: a stuck flag that changes at more than this fraction of the steps is chatter
+MAX_STICK_TRANSITIONS_PER_STEP = 0.75
+
+
+def unstable_mode(eigenvalues) -> complex | None:
+    """The eigenvalue of largest real part if it is unstable (real part > 1e-9 times the
+    largest magnitude, or 1e-9 when all are smaller), else None. Eigenvalues on the
+    imaginary axis (an undamped spring, the integrator of a free mass) count as
+    stable: their motion stays bounded or grows only polynomially."""
+    lam = np.asarray(eigenvalues, dtype=complex)
+    if lam.size == 0:
+        return None
+    worst = lam[np.argmax(lam.real)]
+    tol = 1e-9 * max(1.0, float(np.abs(lam).max()))
+    return complex(worst) if worst.real > tol else None
+
+
+def check_loop(dplant: DiscretePlant, *, allow_unstable: bool = False,
+               check_step: bool = True) -> None:
+    """Refuse a run whose numbers cannot be right, before it starts.
+
+    Parameters
+    ----------
+    dplant : DiscretePlant
+        The discretised plant (its continuous eigenvalues and step).
+    allow_unstable : bool
+        Run a plant whose linear loop (friction removed, the matrix ``A``) has an
+        eigenvalue with positive real part. Refused by default: such a run grows
+        without bound, and a statistic of it says nothing about the axis.
+    check_step : bool
+        Refuse a step that gives the fastest mode of ``A`` (largest ``|lambda|``, rad/s)
+        fewer than :data:`MIN_STEPS_PER_MODE_PERIOD` steps per period, i.e. require
+        ``dt <= 2 pi / (4 |lambda|max)``. The friction law is sampled once per step
+        (eq. 5-7), so a step that cannot follow the loop's fastest motion cannot place
+        its stick and slip events either (the GBT-like model at 0.5 s reports 0.00007
+        mdeg of stick-slip where 1 ms gives 1.42 mdeg). The zero-order hold itself is
+        exact at any step; pass ``False`` for a plant whose fast modes are known to play
+        no part (an overdamped sensor filter, say).
+
+    Raises
+    ------
+    ParameterError
+        ``parameter="plant"`` for an unstable loop (giving the eigenvalue), ``"dt"``
+        for a step too long for the fastest mode (giving it and the largest step that
+        passes).
+    """
+    lam = dplant.eigenvalues
+    if not allow_unstable:
+        worst = unstable_mode(lam)
+        if worst is not None:
+            raise check.ParameterError(
+                "plant",
+                f"plant: the linear loop (friction removed) is unstable: eigenvalue "
+                f"{worst.real:.6g}{worst.imag:+.6g}j rad/s of A has a positive real part "
+                f"(growth time {1.0 / worst.real:.4g} s); its simulation only grows "
+                f"without bound. Stabilise the loop (every real part <= 0), or pass "
+                f"allow_unstable=True to run it anyway")
+    if check_step and lam.size:
+        rho = float(np.abs(lam).max())
+        dt_max = 2.0 * math.pi / (MIN_STEPS_PER_MODE_PERIOD * rho) if rho > 0 else math.inf
+        if dplant.dt > dt_max * (1.0 + 1e-12):
+            raise check.ParameterError(
+                "dt",
+                f"dt={dplant.dt!r} s cannot resolve the plant's fastest mode, |lambda| = "
+                f"{rho:.6g} rad/s ({rho / (2 * math.pi):.4g} Hz): "
+                f"{2 * math.pi / (rho * dplant.dt):.3g} steps per period, at least "
+                f"{MIN_STEPS_PER_MODE_PERIOD} are needed (dt <= {dt_max:.4g} s), or the "
+                f"stick and slip events are misplaced")
+
+
+def _check_stick_events(dplant: DiscretePlant, stuck: np.ndarray, where: str = "") -> None:
+    """Refuse a run whose stuck flag chatters: changing at more than
+    :data:`MAX_STICK_TRANSITIONS_PER_STEP` of its steps means the step is as long as the
+    stick and slip phases themselves, so their durations (and every statistic built
+    on them) are artefacts of the step. A dither at the minimum of
+    :data:`MIN_STEPS_PER_DITHER_PERIOD` steps per period, sticking for a step at each of
+    its two reversals, changes the flag at half of the steps."""
+    n = stuck.size
+    if n < 16:
+        return
+    flips = int(np.count_nonzero(stuck[1:] != stuck[:-1]))
+    if flips > MAX_STICK_TRANSITIONS_PER_STEP * (n - 1):
+        raise check.ParameterError(
+            "dt",
+            f"{where}dt={dplant.dt!r} s does not resolve the friction's stick events: the "
+            f"wheels stick or break away at {flips} of {n - 1} steps (at most "
+            f"{MAX_STICK_TRANSITIONS_PER_STEP:g} of them would pass); use a shorter step")
 
 
 # --------------------------------------------------------------------------- inputs
@@ -235,7 +329,7 @@ def n_steps_for(duration: float, dt: float) -> int:
     duration = check.positive("duration", duration)
     dt = check.positive("dt", dt)
     if duration < dt:
-        raise ValueError(f"duration must be >= dt={dt!r}, got {duration!r}")
+        raise check.ParameterError("duration", f"duration must be >= dt={dt!r}, got {duration!r}")
     r = duration / dt
     k = round(r)
     return int(k) if abs(r - k) <= 1e-9 * r else int(math.floor(r))
@@ -243,7 +337,8 @@ def n_steps_for(duration: float, dt: float) -> int:
 
 def _dither_check(name: str, d: Dither, dt: float) -> None:
     if d.period / dt < MIN_STEPS_PER_DITHER_PERIOD:
-        raise ValueError(
+        raise check.ParameterError(
+            f"inputs[{name!r}]",
             f"inputs[{name!r}]: a dither of frequency {d.frequency!r} Hz has "
             f"{d.period / dt:.3g} steps per period at dt={dt!r}; at least "
             f"{MIN_STEPS_PER_DITHER_PERIOD} are needed (dt <= {d.period / 8:.3g} s)")
@@ -256,14 +351,16 @@ def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.n
     if inputs is None:
         return U
     if not isinstance(inputs, Mapping):
-        raise TypeError(f"inputs must be a mapping of input name to value, got "
-                        f"{type(inputs).__name__}")
+        raise check.ParameterTypeError(
+            "inputs", f"inputs must be a mapping of input name to value, got "
+                      f"{type(inputs).__name__}")
     tt = np.arange(n + 1) * dplant.dt
     for name, spec in inputs.items():
         if name not in dplant.exo_labels:
             what = ("the friction input is produced by the law, not given"
                     if name == FRICTION else f"allowed: {list(dplant.exo_labels)!r}")
-            raise ValueError(f"inputs has an unknown input name {name!r}; {what}")
+            raise check.ParameterError(
+                "inputs", f"inputs has an unknown input name {name!r}; {what}")
         j = dplant.exo_labels.index(name)
         if isinstance(spec, Dither):
             _dither_check(name, spec, dplant.dt)
@@ -272,13 +369,16 @@ def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.n
             try:
                 col = np.asarray(spec(tt), dtype=float)
             except (TypeError, ValueError) as exc:
-                raise ValueError(f"inputs[{name!r}]: the callable must take an array of "
-                                 f"times and return numbers: {exc}") from None
+                raise check.ParameterError(
+                    f"inputs[{name!r}]", f"inputs[{name!r}]: the callable must take an array of "
+                                         f"times and return numbers: {exc}") from None
             if col.ndim == 0:
                 col = np.full(n + 1, float(col))
             if col.shape != (n + 1,):
-                raise ValueError(f"inputs[{name!r}]: the callable returned shape {col.shape} "
-                                 f"for {n + 1} times; a vectorised callable of t is needed")
+                raise check.ParameterError(
+                    f"inputs[{name!r}]",
+                    f"inputs[{name!r}]: the callable returned shape {col.shape} "
+                    f"for {n + 1} times; a vectorised callable of t is needed")
         elif isinstance(spec, int | float | np.integer | np.floating) and not isinstance(
                 spec, bool):
             col = np.full(n + 1, float(spec))
@@ -286,16 +386,19 @@ def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.n
             try:
                 col = np.asarray(spec, dtype=float)
             except (TypeError, ValueError):
-                raise ValueError(f"inputs[{name!r}] must be a number, an array, a callable "
-                                 f"of t or a Dither, got {type(spec).__name__}") from None
+                raise check.ParameterError(
+                    f"inputs[{name!r}]", f"inputs[{name!r}] must be a number, an array, a callable "
+                                         f"of t or a Dither, got {type(spec).__name__}") from None
             if col.ndim != 1 or col.shape[0] not in (n, n + 1):
-                raise ValueError(f"inputs[{name!r}] has shape {col.shape}; an array input "
-                                 f"must have length n_steps={n} or n_steps + 1={n + 1}")
+                raise check.ParameterError(
+                    f"inputs[{name!r}]", f"inputs[{name!r}] has shape {col.shape}; an array input "
+                                         f"must have length n_steps={n} or n_steps + 1={n + 1}")
             if col.shape[0] == n:
                 col = np.append(col, col[-1])
         if not np.all(np.isfinite(col)):
-            raise ValueError(f"inputs[{name!r}] must be finite, got values containing NaN "
-                             f"or inf")
+            raise check.ParameterError(
+                f"inputs[{name!r}]", f"inputs[{name!r}] must be finite, got values containing NaN "
+                                     f"or inf")
         U[j] = col
     return U
 
@@ -306,7 +409,8 @@ def _initial_state(dplant: DiscretePlant, x0) -> np.ndarray:
         return np.zeros(n)
     x = check.finite_array("x0", x0)
     if x.shape != (n,):
-        raise ValueError(f"x0 must have shape ({n},) (the plant's states), got shape {x.shape}")
+        raise check.ParameterError(
+            "x0", f"x0 must have shape ({n},) (the plant's states), got shape {x.shape}")
     return np.ascontiguousarray(x)
 
 
@@ -318,8 +422,9 @@ def _is_other_law(friction) -> bool:
 
 def _law_array(friction, breakaway: str) -> np.ndarray:
     if not isinstance(friction, Karnopp):
-        raise TypeError(f"friction must be a toolkit.karnopp.Karnopp law (or, in simulate and "
-                        f"in simulate_batch with summary=, a toolkit.laws.Stribeck or "
+        raise check.ParameterTypeError(
+            "friction", f"friction must be a toolkit.karnopp.Karnopp law (or, in simulate "
+                        f"and in simulate_batch with summary=, a toolkit.laws.Stribeck or "
                         f"LuGre law), got {type(friction).__name__}")
     check.choice("breakaway", breakaway, BREAKAWAY)
     Tb = friction.Tc if breakaway == "coulomb" else friction.Ts
@@ -335,8 +440,9 @@ def _window(t: np.ndarray, dt: float, t_start, t_end) -> slice:
     hi = t.size if t_end is None else int(np.searchsorted(
         t, check.real_scalar("t_end", t_end) - 1e-9 * dt, "left"))
     if hi <= lo:
-        raise ValueError(f"the window [t_start={t_start!r}, t_end={t_end!r}) holds no samples "
-                         f"of the run (t = {t[0]:g} .. {t[-1]:g} s)")
+        raise check.ParameterError(
+            "window", f"the window [t_start={t_start!r}, t_end={t_end!r}) holds no samples "
+                      f"of the run (t = {t[0]:g} .. {t[-1]:g} s)")
     return slice(lo, hi)
 
 
@@ -539,12 +645,27 @@ def _run(dplant: DiscretePlant, U, x0, law, bound, store, lo, hi, bufs=None, c=0
     return Y, V, T, TD, S, X, stats, info
 
 
-def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "") -> None:
+def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "", U=None,
+                      stable: bool = False) -> None:
     i, k = int(info[1]), int(info[2])
+    if stable:  # the loop passed check_loop: large inputs, not an unstable loop
+        peak = "" if U is None or U.size == 0 else (
+            f"; the largest input is {float(np.abs(U).max()):.4g} in magnitude")
+        why = (f"the linear loop is stable, so the inputs drove it beyond the bound{peak}; "
+               f"check their size and units")
+    else:
+        why = "the plant or its closed loop is unstable"
     raise DivergenceError(
         f"{where}simulation diverged: state {k} ({dplant.state_labels[k]!r}) exceeded "
         f"{bound:g} in magnitude or became NaN at t = {(i + 1) * dplant.dt:.9g} s "
-        f"(step {i + 1}); the plant or its closed loop is unstable")
+        f"(step {i + 1}); {why}")
+
+
+def _check_flags(allow_unstable, check_step) -> None:
+    for name, value in (("allow_unstable", allow_unstable), ("check_step", check_step)):
+        if not isinstance(value, bool | np.bool_):
+            raise check.ParameterTypeError(name, f"{name} must be True or False, got "
+                                                 f"{value!r}")
 
 
 def _bound(bound) -> float:
@@ -565,7 +686,8 @@ def _result(dplant, U, n, law_obj, Y, V, T, TD, S, X, states) -> SimulationResul
 def simulate(plant, friction: Karnopp, duration: float, dt: float,
              inputs: Mapping[str, float | np.ndarray | Callable | Dither] | None = None,
              x0=None, states: bool = False, *, breakaway: str = "coulomb",
-             bound: float = 1e30) -> SimulationResult:
+             bound: float = 1e30, allow_unstable: bool = False,
+             check_step: bool = True) -> SimulationResult:
     """Simulate ``plant`` with the raw friction law (paper eq. 1, 4-7).
 
     Parameters
@@ -596,6 +718,9 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
     bound : float
         A state beyond ``bound`` in magnitude (or NaN) stops the run with
         :class:`DivergenceError`.
+    allow_unstable, check_step : bool
+        See :func:`check_loop`: by default an unstable linear loop and a step that
+        cannot resolve the plant's fastest mode are refused before the run.
 
     Returns
     -------
@@ -604,7 +729,10 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
     Raises
     ------
     ValueError
-        Bad plant, law, times or inputs, before anything is computed.
+        Bad plant, law, times or inputs, before anything is computed
+        (:class:`~toolkit._validate.ParameterError`, naming the parameter); an unstable
+        loop or too long a step (:func:`check_loop`); a run whose stuck flag chatters,
+        changing at most steps (the step does not resolve the stick events).
     DivergenceError
         A state overflowed: the message gives the time and the state.
     """
@@ -614,17 +742,21 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
         check.choice("breakaway", breakaway, BREAKAWAY)
         return simulate_law(plant, friction, duration, dt, inputs, x0, states, bound=bound)
     dplant = discretize(plant, dt)
+    _check_flags(allow_unstable, check_step)
+    check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
     law = _law_array(friction, breakaway)
     U = input_samples(dplant, inputs, n)
     x = _initial_state(dplant, x0)
     bound = _bound(bound)
     if not isinstance(states, bool | np.bool_):
-        raise TypeError(f"states must be True or False, got {states!r}")
+        raise check.ParameterTypeError("states", f"states must be True or False, got {states!r}")
     store = 2 if states else 1
     Y, V, T, TD, S, X, _, info = _run(dplant, U, x, law, bound, store, 0, 0)
     if info[0] != 0:
-        _raise_divergence(dplant, info, bound)
+        _raise_divergence(dplant, info, bound, U=U, stable=not allow_unstable)
+    if check_step:
+        _check_stick_events(dplant, S)
     return _result(dplant, U, n, friction, Y, V, T, TD, S, X, states)
 
 
@@ -634,7 +766,8 @@ _CASE_KEYS = ("friction", "inputs", "x0")
 def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, x0=None,
                    workers: int = 2, *, friction: Karnopp | None = None,
                    summary: tuple | None = None, states: bool = False,
-                   breakaway: str = "coulomb", bound: float = 1e30):
+                   breakaway: str = "coulomb", bound: float = 1e30,
+                   allow_unstable: bool = False, check_step: bool = True):
     """Run many parameter sets on one plant, on ``workers`` threads.
 
     Parameters
@@ -656,8 +789,9 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
     summary : (t_start, t_end) or None
         ``None``: return full results. A window (either end may be None): return a
         :class:`BatchSummary` of per-case window statistics, storing no time series.
-    states, breakaway, bound
-        As for :func:`simulate` (``states`` only without ``summary``).
+    states, breakaway, bound, allow_unstable, check_step
+        As for :func:`simulate` (``states`` only without ``summary``; the stuck-flag
+        chatter test of ``check_step`` only on full results).
 
     Returns
     -------
@@ -674,21 +808,27 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
         return simulate_law_batch(plant, cases, duration, dt, x0, workers, friction=friction,
                                   summary=summary, bound=bound)
     dplant = discretize(plant, dt)
+    _check_flags(allow_unstable, check_step)
+    check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
     if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        raise check.ParameterError("workers", f"workers must be an integer >= 1, got {workers!r}")
     bound = _bound(bound)
     if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
-        raise ValueError(f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
+        raise check.ParameterError(
+            "cases", f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
     for c, case in enumerate(cases):
         if not isinstance(case, Mapping):
-            raise ValueError(f"cases[{c}] must be a dict, got {type(case).__name__}")
+            raise check.ParameterError(
+                f"cases[{c}]", f"cases[{c}] must be a dict, got {type(case).__name__}")
         unknown = set(case) - set(_CASE_KEYS)
         if unknown:
-            raise ValueError(f"cases[{c}] has unknown keys {sorted(unknown)!r}; allowed: "
-                             f"{list(_CASE_KEYS)!r}")
+            raise check.ParameterError(
+                f"cases[{c}]", f"cases[{c}] has unknown keys {sorted(unknown)!r}; allowed: "
+                               f"{list(_CASE_KEYS)!r}")
         if case.get("friction", friction) is None:
-            raise ValueError(f"cases[{c}] has no 'friction' and no default friction= was given")
+            raise check.ParameterError(
+                f"cases[{c}]", f"cases[{c}] has no 'friction' and no default friction= was given")
 
     def prepare(c):
         case = cases[c]
@@ -697,6 +837,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
             law = _law_array(law_obj, breakaway)
             U = input_samples(dplant, case.get("inputs"), n)
             x = _initial_state(dplant, case.get("x0", x0))
+        except check.ParameterError as exc:
+            return type(exc)(exc.parameter, f"cases[{c}]: {exc}")
         except (ValueError, TypeError) as exc:
             return type(exc)(f"cases[{c}]: {exc}")
         return (law_obj, law, U, x)
@@ -716,7 +858,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
         store = 2 if states else 1
     else:
         if not isinstance(summary, tuple | list) or len(summary) != 2:
-            raise ValueError(f"summary must be None or a (t_start, t_end) pair, got {summary!r}")
+            raise check.ParameterError(
+                "summary", f"summary must be None or a (t_start, t_end) pair, got {summary!r}")
         t = np.arange(n) * dplant.dt
         w = _window(t, dplant.dt, summary[0], summary[1])
         lo, hi, store = w.start, w.stop, 0
@@ -743,7 +886,10 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
                 f.result()
     for c, res in enumerate(out):
         if res[-1][0] != 0:
-            _raise_divergence(dplant, res[-1], bound, where=f"cases[{c}]: ")
+            _raise_divergence(dplant, res[-1], bound, where=f"cases[{c}]: ",
+                              U=prepared[c][2], stable=not allow_unstable)
+        if check_step and summary is None:
+            _check_stick_events(dplant, res[4], where=f"cases[{c}]: ")
     if summary is None:
         return [_result(dplant, prepared[c][2], n, prepared[c][0], *res[:6], states)
                 for c, res in enumerate(out)]

@@ -10,7 +10,11 @@ Cases run in parallel on any :class:`concurrent.futures.Executor`: a local proce
 by default, or a ``dask.distributed.Client`` for a cluster (dask is an optional extra,
 imported only when such a client is passed). Finished cases are cached on disk, one
 small JSON file per case keyed by a hash of the case and the model, so an interrupted
-sweep resumes without recomputing.
+sweep resumes without recomputing. Each record carries its full key, its case and a
+SHA-256 of both with the statistics; a record that fails any check (unreadable, not
+JSON, another key or case, a wrong checksum, a statistic that is not finite or out of
+range) is reported once as a :class:`CacheRecordWarning` naming the file and
+recomputed, never used.
 
 Everything is SI: rad, rad/s, Hz, s. Friction parameters mu and a are dimensionless.
 
@@ -34,6 +38,7 @@ import math
 import os
 import tempfile
 import time
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
@@ -45,7 +50,7 @@ from toolkit import _validate as check
 from toolkit.units import MDEG
 
 #: bump when the meaning of a cached row changes, so that old cache files are not reused
-CACHE_VERSION = 2
+CACHE_VERSION = 3
 
 #: grid axes and what they hold (SI)
 AXES: dict[str, str] = {
@@ -275,27 +280,32 @@ def expand_grid(grid) -> list[dict]:
                 v = [v]
             v = list(np.asarray(v).tolist()) if not isinstance(v, list | tuple) else list(v)
             if not v:
-                raise ValueError(f"grid[{name!r}] must hold at least one value, got {grid[name]!r}")
+                raise check.ParameterError(
+                    f"grid[{name!r}]",
+                    f"grid[{name!r}] must hold at least one value, got {grid[name]!r}")
             values.append(v)
         cases = [dict(zip(names, combo, strict=True)) for combo in itertools.product(*values)]
     elif isinstance(grid, Sequence) and not isinstance(grid, str):
         cases = []
         for i, case in enumerate(grid):
             if not isinstance(case, Mapping):
-                raise TypeError(f"grid[{i}] must be a dict of axis -> value, got {case!r}")
+                raise check.ParameterTypeError(
+                    f"grid[{i}]", f"grid[{i}] must be a dict of axis -> value, got {case!r}")
             for name in case:
                 _check_axis(name)
             cases.append(dict(case))
     else:
-        raise TypeError(f"grid must be a dict of axis -> values or a list of dicts, got {grid!r}")
+        raise check.ParameterTypeError(
+            "grid", f"grid must be a dict of axis -> values or a list of dicts, got {grid!r}")
     if not cases:
-        raise ValueError("grid must hold at least one case, got none")
+        raise check.ParameterError("grid", "grid must hold at least one case, got none")
     return cases
 
 
 def _check_axis(name):
     if name not in AXES:
-        raise ValueError(f"grid axis must be one of {', '.join(AXES)}, got {name!r}")
+        raise check.ParameterError(
+            "grid", f"grid axis must be one of {', '.join(AXES)}, got {name!r}")
 
 
 def _complete(case: dict, nominal: dict, settings: dict) -> dict:
@@ -309,19 +319,22 @@ def _complete(case: dict, nominal: dict, settings: dict) -> dict:
     full["rate"] = check.positive("rate", _num(full["rate"]))
     if full["mu"] is None:
         if "mu" in case:
-            raise ValueError(f"mu: the model states no friction coefficient mu in its params, "
-                             f"so mu cannot be varied (got mu={case['mu']!r})")
+            raise check.ParameterError(
+                "mu", f"mu: the model states no friction coefficient mu in its params, "
+                      f"so mu cannot be varied (got mu={case['mu']!r})")
     else:
         full["mu"] = check.positive("mu", _num(full["mu"]))
     full["a"] = check.real_scalar("a", _num(full["a"]))
     if full["a"] < 1.0:
-        raise ValueError(f"a must be >= 1 (stiction at least Coulomb), got {full['a']!r}")
+        raise check.ParameterError(
+            "a", f"a must be >= 1 (stiction at least Coulomb), got {full['a']!r}")
     full["vc"] = check.positive("vc", _num(full["vc"]))
     seed = full["seed"]
     if isinstance(seed, float) and seed.is_integer():
         seed = int(seed)
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {full['seed']!r}")
+        raise check.ParameterError(
+            "seed", f"seed must be a non-negative integer, got {full['seed']!r}")
     full["seed"] = int(seed)
     full.update(settings)
     return full
@@ -335,14 +348,16 @@ def _settings(duration, dt, window, ramp) -> dict:
     duration = check.positive("duration", duration)
     dt = check.positive("dt", dt)
     if dt >= duration:
-        raise ValueError(f"dt must be < duration = {duration!r} s, got {dt!r}")
+        raise check.ParameterError("dt", f"dt must be < duration = {duration!r} s, got {dt!r}")
     try:
         t0, t1 = (float(w) for w in window)
     except (TypeError, ValueError):
-        raise TypeError(f"window must be a pair (t0, t1) in s, got {window!r}") from None
+        raise check.ParameterTypeError(
+            "window", f"window must be a pair (t0, t1) in s, got {window!r}") from None
     if not (0.0 <= t0 < t1 <= duration):
-        raise ValueError(f"window must satisfy 0 <= t0 < t1 <= duration = {duration!r} s, "
-                         f"got {window!r}")
+        raise check.ParameterError(
+            "window", f"window must satisfy 0 <= t0 < t1 <= duration = {duration!r} s, "
+                      f"got {window!r}")
     ramp = check.nonnegative("ramp", ramp)
     return {"duration": duration, "dt": dt, "t0": t0, "t1": t1, "ramp": ramp}
 
@@ -521,8 +536,9 @@ def _parcel(model, fingerprint: str):
     try:
         return ("pickle", fingerprint, pickle.dumps(model))
     except (TypeError, AttributeError, pickle.PicklingError):
-        raise TypeError(f"model must be picklable or rebuildable from its params, got "
-                        f"{model!r}") from None
+        raise check.ParameterTypeError(
+            "model", f"model must be picklable or rebuildable from its params, got "
+                     f"{model!r}") from None
 
 
 def _unparcel(parcel):
@@ -570,7 +586,8 @@ def _resolve_executor(executor, workers: int):
     if mod.startswith("distributed") and hasattr(executor, "get_executor"):
         # dask.distributed.Client: its concurrent.futures view (dask imported by the caller)
         return executor.get_executor(pure=False), False
-    raise TypeError("executor must be None, a concurrent.futures.Executor or a "
+    raise check.ParameterTypeError(
+        "executor", "executor must be None, a concurrent.futures.Executor or a "
                     f"dask.distributed.Client, got {executor!r}")
 
 
@@ -597,7 +614,9 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
         the run settings, the model (:func:`model_fingerprint`) and the code that
         computes it (:func:`code_digest`). Cases found there are
         not recomputed; each finished case is written as soon as it arrives (atomically),
-        so an interrupted sweep resumes where it stopped.
+        so an interrupted sweep resumes where it stopped. A record that fails
+        :func:`read_cache_record` is reported (:class:`CacheRecordWarning`, naming the
+        file) and recomputed.
     progress : bool, optional
         Show a tqdm progress bar (on stderr). Default (None): shown once the sweep has
         run for more than a second; False: never; True: from the start.
@@ -640,10 +659,11 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     """
     settings = _settings(duration, dt, window, ramp)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        raise check.ParameterError("workers", f"workers must be an integer >= 1, got {workers!r}")
     if chunksize is not None and (isinstance(chunksize, bool) or not isinstance(chunksize, int)
                                   or chunksize < 1):
-        raise ValueError(f"chunksize must be an integer >= 1, got {chunksize!r}")
+        raise check.ParameterError(
+            "chunksize", f"chunksize must be an integer >= 1, got {chunksize!r}")
     nominal = _nominal(model)
     cases = [_complete(c, nominal, settings) for c in expand_grid(grid)]
     fingerprint = model_fingerprint(model)
@@ -654,12 +674,18 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
         try:
             cache.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise ValueError(f"cache_dir: cannot create {str(cache)!r}: {exc.strerror}") from None
+            raise check.ParameterError(
+                "cache_dir", f"cache_dir: cannot create {str(cache)!r}: {exc.strerror}") from None
 
     stats: list[dict | None] = [None] * len(cases)
     if cache is not None:
         for i, key in enumerate(keys):
-            stats[i] = _read_cached(cache / f"{key}.json")
+            path = cache / f"{key}.json"
+            stats[i], reason = read_cache_record(path, key, cases[i])
+            if reason is not None:
+                warnings.warn(CacheRecordWarning(f"cache record {str(path)!r} not used: "
+                                                 f"{reason}; the case is recomputed"),
+                              stacklevel=2)
     todo = [i for i, s in enumerate(stats) if s is None]
 
     if todo:
@@ -672,15 +698,92 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     return Table(rows=rows, columns=columns, units={c: _UNITS.get(c, "") for c in columns})
 
 
-def _read_cached(path: Path):
+class CacheRecordWarning(UserWarning):
+    """A cache record that was not used (unreadable, damaged or not of this case), or
+    could not be written; the message names the file and the reason. The case is
+    computed again, so the result is right either way."""
+
+
+#: what every sweep cache record declares itself to be
+CACHE_SCHEMA = "dither-toolkit sweep case"
+
+
+def _payload_digest(key: str, case: dict, stats: dict) -> str:
+    """SHA-256 of the canonical JSON of a record's payload (its key, case and statistics)."""
+    text = json.dumps({"key": key, "case": case, "stats": stats}, sort_keys=True,
+                      allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def cache_record(key: str, case: dict, stats: dict) -> str:
+    """The JSON text of the cache record of a finished case: the schema and version, the
+    full key, the full case, the statistics and the SHA-256 of key, case and statistics
+    (:func:`read_cache_record` checks all of them)."""
+    return json.dumps({"schema": CACHE_SCHEMA, "v": CACHE_VERSION, "key": key, "case": case,
+                       "stats": stats, "sha256": _payload_digest(key, case, stats),
+                       "written": time.time()}, allow_nan=False)
+
+
+def read_cache_record(path: Path, key: str, case: dict) -> tuple[dict | None, str | None]:
+    """Read and validate the cache record of ``case`` (cache key ``key``) at ``path``.
+
+    Returns
+    -------
+    (stats, reason)
+        ``(stats, None)`` for a record that passes every check; ``(None, None)`` when
+        there is no record; ``(None, reason)`` for a record that must not be used: not
+        a regular readable file, not UTF-8 JSON, another schema or version, another key
+        or case, a checksum that does not match the payload, or statistics that are
+        missing, not finite or out of their range (negative, a fraction above 1).
+    """
+    path = Path(path)
     try:
-        data = json.loads(path.read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-    st = data.get("stats") if isinstance(data, dict) else None
+        if not path.exists():
+            return None, None
+        if not path.is_file():
+            return None, "not a regular file"
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except PermissionError:
+        return None, "cannot be read (permission denied)"
+    except OSError as exc:
+        return None, f"cannot be read ({exc.strerror or exc})"
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
+        return None, "not a JSON record"
+    if not isinstance(data, dict):
+        return None, f"not a JSON object (got {type(data).__name__})"
+    if data.get("schema") != CACHE_SCHEMA or data.get("v") != CACHE_VERSION:
+        return None, "of another schema or version"
+    if data.get("key") != key:
+        return None, "holds another key"
+    if data.get("case") != case:
+        return None, "holds another case"
+    st = data.get("stats")
     if not isinstance(st, dict) or set(st) != set(STATISTICS):
-        return None
-    return {k: float(st[k]) for k in STATISTICS}
+        return None, "statistics missing or incomplete"
+    for k in STATISTICS:
+        v = st[k]
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            return None, f"statistic {k} is not a finite number (got {v!r})"
+        if v < 0 or (k == "stuck_fraction" and v > 1):
+            return None, f"statistic {k} is out of range (got {v!r})"
+    try:
+        digest = _payload_digest(key, case, st)
+    except (TypeError, ValueError):
+        return None, "payload cannot be checked"
+    if data.get("sha256") != digest:
+        return None, "checksum does not match its contents"
+    return {k: float(st[k]) for k in STATISTICS}, None
+
+
+def _write_record(path: Path, key: str, case: dict, stats: dict) -> None:
+    """Store a finished case atomically; a failure to store is reported, never fatal."""
+    try:
+        atomic_write(path, cache_record(key, case, stats))
+    except (OSError, ValueError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        warnings.warn(CacheRecordWarning(f"cache record {str(path)!r} could not be "
+                                         f"written ({reason}); the case is not cached"),
+                      stacklevel=3)
 
 
 def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
@@ -704,8 +807,7 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
         for i, st in zip(chunk, results, strict=True):
             stats[i] = st
             if cache is not None:
-                record = {"case": cases[i], "stats": st, "written": time.time()}
-                atomic_write(cache / f"{keys[i]}.json", json.dumps(record))
+                _write_record(cache / f"{keys[i]}.json", keys[i], cases[i], st)
         if bar is not None:
             bar.update(len(chunk))
 
@@ -848,12 +950,14 @@ def _range(name, value, lo_min=None):
     try:
         lo, hi = (float(v) for v in value)
     except (TypeError, ValueError):
-        raise TypeError(f"{name} must be a pair (lo, hi), got {value!r}") from None
+        raise check.ParameterTypeError(
+            name, f"{name} must be a pair (lo, hi), got {value!r}") from None
     for v in (lo, hi):
         if not math.isfinite(v) or (lo_min is not None and v < lo_min):
-            raise ValueError(f"{name} must hold finite values >= {lo_min}, got {value!r}")
+            raise check.ParameterError(
+                name, f"{name} must hold finite values >= {lo_min}, got {value!r}")
     if lo > hi:
-        raise ValueError(f"{name} must have lo <= hi, got {value!r}")
+        raise check.ParameterError(name, f"{name} must have lo <= hi, got {value!r}")
     return lo, hi
 
 
@@ -866,8 +970,10 @@ def _dither_spec(design_or_dither) -> dict:
                 "waveform": str(getattr(d, "waveform", "sine")),
                 "ramp": float(getattr(d, "ramp", 0.0) or 0.0)}
     except (AttributeError, TypeError, ValueError):
-        raise TypeError("design_or_dither must be a DitherDesign or a Dither (with amplitude "
-                        f"and frequency), got {d!r}") from None
+        raise check.ParameterTypeError(
+            "design_or_dither",
+            "design_or_dither must be a DitherDesign or a Dither (with amplitude "
+            f"and frequency), got {d!r}") from None
     seed = getattr(d, "seed", None)
     spec["seed"] = 0 if seed is None else int(seed)
     check.positive("amplitude", spec["amplitude"])
@@ -928,30 +1034,31 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
        35-40 s; 14 x and 18 x reduction of the maximum errors at 0.3 mdeg/s).
     """
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise ValueError(f"n must be an integer >= 1, got {n!r}")
+        raise check.ParameterError("n", f"n must be an integer >= 1, got {n!r}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
+        raise check.ParameterError("seed", f"seed must be a non-negative integer, got {seed!r}")
     spec = _dither_spec(design_or_dither)
     rate_lo, rate_hi = _range("rate_range", rate_range, 0.0)
     if rate_lo <= 0.0:
-        raise ValueError(f"rate_range must be > 0, got {rate_range!r}")
+        raise check.ParameterError("rate_range", f"rate_range must be > 0, got {rate_range!r}")
     mu_lo, mu_hi = _range("mu_range", mu_range, 0.0)
     if mu_lo <= 0.0:
-        raise ValueError(f"mu_range must be > 0, got {mu_range!r}")
+        raise check.ParameterError("mu_range", f"mu_range must be > 0, got {mu_range!r}")
     a_lo, a_hi = _range("a_range", a_range, 1.0)
     vc0 = model.friction.vc
     if vc_range is None:
         vc_range = (VC_SCALE[0] * vc0, VC_SCALE[1] * vc0)
     vc_lo, vc_hi = _range("vc_range", vc_range, 0.0)
     if vc_lo <= 0.0:
-        raise ValueError(f"vc_range must be > 0, got {vc_range!r}")
+        raise check.ParameterError("vc_range", f"vc_range must be > 0, got {vc_range!r}")
     if max_stuck_time is None:
         max_stuck_time = 0.25 / spec["frequency"]
     max_stuck_time = check.nonnegative("max_stuck_time", max_stuck_time)
     max_pp_ratio = check.positive("max_pp_ratio", max_pp_ratio)
     if _nominal(model)["mu"] is None:
-        raise ValueError("model: its params state no friction coefficient mu, so mu_range "
-                         "cannot be applied")
+        raise check.ParameterError(
+            "model", "model: its params state no friction coefficient mu, so mu_range "
+                     "cannot be applied")
 
     samples = []
     for i in range(int(n)):
