@@ -74,11 +74,22 @@ def _quantity(dimension: str, *, minimum: str = "positive"):
         if minimum == "positive" and not value > 0.0:
             raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
         if minimum == "nonnegative" and not value >= 0.0:
-            raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+            raise argparse.ArgumentTypeError(f"must be >= 0, got {text.strip()!r}")
+        if dimension in _MAXIMUM and abs(value) > _MAXIMUM[dimension][0]:
+            raise argparse.ArgumentTypeError(
+                f"must be <= {_MAXIMUM[dimension][1]}, got {text!r}")
         return value
 
     parse.__name__ = dimension
     return parse
+
+
+#: largest magnitude a quantity of the command line may have (SI, as written): a rate
+#: of 1000 deg/s is over 1000 times the azimuth slew rate of a large wheel-and-track
+#: telescope (the GBT's is 0.59 deg/s); far beyond it the friction, 16 orders of
+#: magnitude below the drive torques, is lost in rounding and the predictions divide
+#: by zero (the GBT-like model's exact predictor fails between 1e15 and 1e18 deg/s).
+_MAXIMUM = {"rate": (1000.0 * math.pi / 180.0, "1000deg/s")}
 
 
 def _strip(msg: str) -> str:
@@ -956,6 +967,10 @@ def _check_ranges(args) -> None:
         if rng is not None and (len(rng) != 2 or not rng[0] <= rng[1]):
             raise UsageError(f"dither {args.command}: error: --{name.replace('_', '-')}: "
                              f"give LO,HI with LO <= HI, got {rng}")
+    dt, duration = getattr(args, "dt", None), getattr(args, "duration", None)
+    if dt is not None and duration is not None and not dt < duration:
+        raise UsageError(f"dither {args.command}: error: --dt: must be < --duration "
+                         f"({duration:g} s), got {dt:g} s")
     window = getattr(args, "window", None)
     if window is not None:
         t0, t1 = window
@@ -990,18 +1005,30 @@ def _option_for(exc) -> str | None:
     return _PARAM_OPTIONS.get(parameter) or _PARAM_OPTIONS.get(exc.name)
 
 
+#: options that take two values
+_PAIR_OPTIONS = ("--window",)
+
+
 def _join_negative_values(argv: list[str]) -> list[str]:
     """``--rate -0.3mdeg/s`` -> ``--rate=-0.3mdeg/s``, so that a negative quantity is read
     as the option's value (and then rejected with a clear reason) instead of as an
     unknown option."""
     import re
 
+    negative = re.compile(r"^-(\d|\.\d)")
     out: list[str] = []
     i = 0
     while i < len(argv):
         tok = argv[i]
+        if tok in _PAIR_OPTIONS and i + 2 < len(argv) + 1:
+            # a pair cannot take --opt=value; a leading space keeps argparse from taking
+            # a negative value for an option (the value's parser strips it)
+            out.append(tok)
+            out.extend(f" {a}" if negative.match(a) else a for a in argv[i + 1:i + 3])
+            i += 3
+            continue
         if (tok.startswith("--") and "=" not in tok and i + 1 < len(argv)
-                and re.match(r"^-(\d|\.\d)", argv[i + 1])):
+                and negative.match(argv[i + 1])):
             out.append(f"{tok}={argv[i + 1]}")
             i += 2
             continue

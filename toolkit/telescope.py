@@ -96,6 +96,7 @@ References
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -387,7 +388,26 @@ class TelescopeModel:
         self.normal_force = v["moving_mass"] * v["gravity"]
         self.friction = Karnopp.from_rolling(v["mu"], v["wheel_radius"], self.normal_force,
                                              a=v["a"], vc=v["vc"])
-        self._build(v)
+        with np.errstate(all="ignore"):  # an overflow is reported below, by name
+            self._build(v)
+        self._check_finite()
+
+    def _check_finite(self) -> None:
+        """Refuse parameters whose model overflows: the loop gains or the state-space
+        matrices hold inf or NaN (e.g. ``gbt(rate_bandwidth=1e300)``)."""
+        bad = [k for k, g in self.gains.items() if not math.isfinite(g)]
+        bad += [nm for nm, M in (("A", self._A), ("B", self._B), ("C", self._C))
+                if not np.all(np.isfinite(M))]
+        if not bad:
+            return
+        largest = max(((k, p.value) for k, p in self.params.items()
+                       if isinstance(p.value, float) and k != "gravity"),
+                      key=lambda kv: abs(math.log10(abs(kv[1]))) if kv[1] else 0.0)
+        raise check.ParameterError(
+            largest[0],
+            f"the model's {', '.join(bad)} are not finite (overflow): parameters of no "
+            f"physical scale, the most extreme being {largest[0]}={largest[1]!r}; every "
+            f"gain and matrix entry must be a finite float (below 1.8e308)")
 
     # ------------------------------------------------------------------ structure
     def _build(self, v):
@@ -705,9 +725,14 @@ def from_toml(path, **overrides) -> TelescopeModel:
     """
     from toolkit import axisfile
 
+    if not isinstance(path, str | os.PathLike):
+        raise check.ParameterTypeError(
+            "path", f"path must be a file path (str or os.PathLike), got {path!r} of type "
+                    f"{type(path).__name__}")
     p = Path(path)
     if not p.is_file():
-        raise ValueError(f"path must be an existing TOML file, got {str(path)!r}")
+        raise check.ParameterError(
+            "path", f"path must be an existing TOML file, got {str(path)!r}")
     name, params, description = axisfile.load(p)
     return _make(params, overrides, name=name, path=p.resolve(), description=description)
 

@@ -1,0 +1,347 @@
+"""No silently wrong number, no hang, no orphan: damaged caches, models that cannot be
+simulated, resource limits, killed sweeps and the classes of failure of the command line.
+
+The models are small or short: a smaller axis than the GBT (another track, mass and
+friction), the example plants of toolkit.examples, and 2-second runs. Each case asserts
+the property that matters (the number is right or refused), not only an exit status.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import control as ct
+import numpy as np
+import pytest
+from cli_helpers import assert_usage_error, run_main
+
+from toolkit import cli
+from toolkit import sweep as sw
+from toolkit._validate import ParameterError
+from toolkit.examples import two_mass
+from toolkit.karnopp import Karnopp
+from toolkit.simulate import DivergenceError, simulate
+from toolkit.telescope import from_toml, gbt
+from toolkit.units import DEG, MDEG
+
+#: 2 s runs, statistics over the last second: enough for the cache and error paths
+RUN = {"duration": 2.0, "dt": 1e-3, "window": (1.0, 2.0)}
+
+
+@pytest.fixture(scope="module")
+def small_axis():
+    """An axis that is not the GBT: a 19.8 m track, 2.7e6 kg on the wheels, mu 0.0018."""
+    return gbt(track_radius=19.8, moving_mass=2.7e6, mu=0.0018)
+
+
+def _axis_file(tmp_path: Path, **parameters) -> Path:
+    path = tmp_path / "axis.toml"
+    body = "\n".join(f"{k} = {json.dumps(v)}" for k, v in parameters.items())
+    path.write_text(f'name = "test axis"\nbase = "gbt"\n\n[parameters]\n{body}\n')
+    return path
+
+
+class CountingExecutor(ThreadPoolExecutor):
+    """One thread; counts the cases it is given."""
+
+    def __init__(self):
+        super().__init__(max_workers=1)
+        self.cases = 0
+
+    def submit(self, fn, parcel, cases):
+        self.cases += len(cases)
+        return super().submit(fn, parcel, cases)
+
+
+# --------------------------------------------------------------------------- cache
+
+
+def _nan_stat(path: Path):
+    rec = json.loads(path.read_text())
+    rec["stats"]["max_xel"] = float("nan")
+    path.write_text(json.dumps(rec))  # json writes NaN unless told not to
+
+
+def _scaled_stat(path: Path):
+    rec = json.loads(path.read_text())
+    rec["stats"]["max_xel"] *= 1000.0
+    path.write_text(json.dumps(rec))
+
+
+def _changed_case(path: Path):
+    rec = json.loads(path.read_text())
+    rec["case"]["rate"] *= 2.0
+    path.write_text(json.dumps(rec))
+
+
+def _changed_case_consistently(path: Path):
+    """Another case, its checksum recomputed: the full case in the record gives it away."""
+    rec = json.loads(path.read_text())
+    rec["case"]["mu"] = 0.002
+    rec["sha256"] = sw._payload_digest(rec["key"], rec["case"], rec["stats"])
+    path.write_text(json.dumps(rec))
+
+
+def _garbage(path: Path):
+    path.write_bytes(bytes(range(256)) * 4)
+
+
+def _null(path: Path):
+    path.write_text("null")
+
+
+def _directory(path: Path):
+    path.unlink()
+    path.mkdir()
+
+
+def _mode_000(path: Path):
+    path.chmod(0)
+
+
+DAMAGE = {"NaN statistic": _nan_stat, "statistic times 1000": _scaled_stat,
+          "changed case": _changed_case, "changed case, checksum redone":
+          _changed_case_consistently, "binary garbage": _garbage, "null": _null,
+          "a directory": _directory, "mode 000": _mode_000}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGE))
+def test_damaged_sweep_record_is_reported_once_and_recomputed(damage, small_axis, tmp_path):
+    grid = {"rate": [0.3 * MDEG]}
+    fresh = sw.sweep(small_axis, grid, executor=CountingExecutor(), cache_dir=tmp_path, **RUN)
+    (record,) = tmp_path.iterdir()
+    DAMAGE[damage](record)
+    readable_anyway = damage == "mode 000" and os.geteuid() == 0  # root reads mode 000
+    redo = CountingExecutor()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        again = sw.sweep(small_axis, grid, executor=redo, cache_dir=tmp_path, **RUN)
+    notes = [w for w in caught if issubclass(w.category, sw.CacheRecordWarning)]
+    # the number is the freshly computed one, bit for bit, whatever the damage
+    assert again.rows == fresh.rows
+    if readable_anyway:  # then the record is intact and rightly used
+        assert redo.cases == 0 and not notes
+        return
+    assert redo.cases == 1
+    assert notes and all(record.name in str(w.message) for w in notes)
+    not_used = [w for w in notes if "not used" in str(w.message)]
+    assert len(not_used) == 1  # reported once
+    if damage != "a directory":  # the record was replaced by a good one: no report next
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            third = CountingExecutor()
+            sw.sweep(small_axis, grid, executor=third, cache_dir=tmp_path, **RUN)
+        assert third.cases == 0
+        assert not [w for w in caught if issubclass(w.category, sw.CacheRecordWarning)]
+
+
+def test_cache_record_checks_each_field(tmp_path):
+    case = sw._complete({}, {"mu": 0.0015, "a": 1.25, "vc": 0.67 * MDEG},
+                        sw._settings(2.0, 1e-3, (1.0, 2.0), 0.0))
+    key = sw.case_key(case, "model")
+    stats = {k: 0.25 for k in sw.STATISTICS}
+    path = tmp_path / "r.json"
+    sw.atomic_write(path, sw.cache_record(key, case, stats))
+    assert sw.read_cache_record(path, key, case) == (stats, None)
+    assert sw.read_cache_record(path, "other", case)[1] == "holds another key"
+    for field, value, words in (("stuck_fraction", 1.5, "out of range"),
+                                ("max_el", -1.0, "out of range"),
+                                ("pp_xel", True, "not a finite number")):
+        rec = json.loads(sw.cache_record(key, case, stats))
+        rec["stats"][field] = value
+        rec["sha256"] = sw._payload_digest(key, case, rec["stats"])
+        path.write_text(json.dumps(rec))
+        got, reason = sw.read_cache_record(path, key, case)
+        assert got is None and words in reason
+    rec["schema"] = "something else"
+    path.write_text(json.dumps(rec))
+    assert "schema" in sw.read_cache_record(path, key, case)[1]
+
+
+def test_garbage_in_the_report_cache_is_recomputed(tmp_path):
+    from reports.cache import Cache, CacheEntryWarning
+
+    calls = []
+
+    def compute():
+        calls.append(1)
+        return {"pp": 1.25}
+
+    c = Cache(tmp_path)
+    assert c.get("run", (1,), compute) == {"pp": 1.25}
+    (entry,) = tmp_path.glob("*.pkl")
+    for damage in (_garbage, _null, _scaled_pickle, _directory):
+        damage(entry)
+        with pytest.warns(CacheEntryWarning, match=entry.name):
+            assert Cache(tmp_path).get("run", (1,), compute) == {"pp": 1.25}
+    assert len(calls) == 5  # the first build, then once after each damage
+
+
+def _scaled_pickle(path: Path):
+    """Flip one byte of the payload (keeping the header): the checksum catches it."""
+    blob = bytearray(path.read_bytes())
+    blob[-3] ^= 0x01
+    path.write_bytes(bytes(blob))
+
+
+# --------------------------------------------------------------------------- models
+
+
+def test_unstable_loop_is_refused_unless_asked_for(tmp_path, capsys):
+    unstable = gbt(position_bandwidth=50.0)
+    with pytest.raises(ParameterError, match=r"unstable: eigenvalue 9\.19\d+\+30\.5\d+j") as e:
+        unstable.track(0.3 * MDEG, duration=1.0)
+    assert e.value.parameter == "plant" and "allow_unstable=True" in str(e.value)
+    with pytest.raises(DivergenceError, match=r"t = \d"):
+        unstable.track(0.3 * MDEG, duration=40.0, allow_unstable=True)
+    # the command line: bad input (the file's loop), one line, status 2, no number printed
+    path = _axis_file(tmp_path, position_bandwidth="50 Hz")
+    status, out, err = run_main(["simulate", "--config", str(path), "--duration", "2s",
+                                 "--window", "1s", "2s"], capsys)
+    assert status == 2 and out == "" and err.count("\n") == 1 and "unstable" in err
+
+
+def test_step_that_cannot_resolve_the_fastest_mode_is_refused():
+    plant = two_mass()
+    rho = float(np.abs(np.linalg.eigvals(plant.A)).max())
+    dt_max = 2 * math.pi / (4 * rho)
+    law = Karnopp(1.0, 1.2, 1e-4)
+    simulate(plant, law, 1.0, 0.9 * dt_max, inputs={"rate": 0.01})  # passes
+    with pytest.raises(ParameterError, match=f"dt <= {dt_max:.4g} s") as e:
+        simulate(plant, law, 1.0, 1.1 * dt_max, inputs={"rate": 0.01})
+    assert e.value.parameter == "dt" and f"{rho:.6g} rad/s" in str(e.value)
+    # the GBT-like model: 0.5 s misplaces the stick-slip (1.4 mdeg at 1 ms; see check_loop)
+    with pytest.raises(ParameterError, match="fastest mode"):
+        gbt().track(0.3 * MDEG, duration=40.0, dt=0.5)
+
+
+def test_chattering_stuck_flag_is_refused():
+    """A step as long as the stick and slip phases: a spring-held mass pushed by 1.5 Ts
+    on every other step sticks and breaks away at every step."""
+    P = ct.ss([[0.0, 1.0], [-1.0, -0.2]], [[0.0, 0.0], [1.0, 1.0]], [[0.0, 1.0]], 0.0,
+              inputs=["friction", "push"], outputs=["velocity"])
+    dt = 0.1
+    push = 1.5 * (np.arange(201) % 2)  # on for one step, off for the next
+    with pytest.raises(ParameterError, match="does not resolve the friction's stick events"):
+        simulate(P, Karnopp(1.0, 1.0, 1e-6), 20.0, dt, inputs={"push": push})
+    res = simulate(P, Karnopp(1.0, 1.0, 1e-6), 20.0, dt, inputs={"push": push},
+                   check_step=False)
+    assert np.count_nonzero(np.diff(res.stuck.astype(int))) > 0.75 * (res.stuck.size - 1)
+
+
+def test_non_finite_model_and_bad_path_are_refused():
+    with pytest.raises(ParameterError, match="not finite") as e:
+        gbt(rate_bandwidth=1e300)
+    assert e.value.parameter == "rate_bandwidth"
+    with pytest.raises(TypeError, match="path must be a file path") as e:
+        from_toml(None)
+    assert e.value.parameter == "path"
+
+
+def test_divergence_of_a_stable_loop_blames_the_inputs(small_axis):
+    with pytest.raises(DivergenceError, match="linear loop is stable.*largest input"):
+        small_axis.track(1e40, duration=1.0)
+
+
+# --------------------------------------------------------------------------- CLI
+
+
+CLI_BAD = {
+    "rate 1e30 deg/s": (["simulate", "--rate", "1e30deg/s"], ["--rate", "1000deg/s"]),
+    "amplitude 1e300 deg/s": (["simulate", "--amplitude", "1e300deg/s"], ["--amplitude"]),
+    "select at 1e30 deg/s": (["select", "--rate", "1e30deg/s"], ["--rate"]),
+    "limit cycle at 1e30 deg/s": (["limit-cycle", "--rate", "1e30deg/s"], ["--rate"]),
+    "negative window start": (["simulate", "--window", "-1s", "40s"], ["--window", ">= 0"]),
+    "step longer than the run": (["simulate", "--dt", "100s"], ["--dt", "--duration"]),
+    "sweep vc too large": (["sweep", "--vc", "1e9deg/s"], ["--vc"]),
+}
+
+
+@pytest.mark.parametrize("case", list(CLI_BAD))
+def test_issue_inputs_give_one_line_and_status_2(case, capsys, monkeypatch):
+    argv, names = CLI_BAD[case]
+    monkeypatch.setattr(cli, "_load_model", _no_model)
+    status, out, err = run_main(argv, capsys)
+    assert_usage_error(status, out, err, *names)
+
+
+def _no_model(args):
+    raise AssertionError("the model was loaded before the input was checked")
+
+
+def test_step_too_long_for_the_model_names_dt(capsys):
+    status, out, err = run_main(["simulate", "--dt", "1s"], capsys)
+    assert_usage_error(status, out, err, "--dt", "fastest mode", "0.01175 s")
+
+
+def test_a_bug_is_a_program_failure_not_bad_input(capsys, monkeypatch):
+    def broken(args):
+        raise ValueError("math domain error")  # a ValueError that no input check raised
+
+    monkeypatch.setattr(cli, "_cmd_select", broken)
+    monkeypatch.setattr(cli, "_load_model", _no_model)
+    parser = cli.build_parser
+    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", broken))
+    status, out, err = run_main(["select"], capsys)
+    assert status == 1 and out == ""
+    assert err.count("\n") == 1 and "internal error: ValueError: math domain error" in err
+    assert "--traceback" in err
+    with pytest.raises(ValueError, match="math domain error"):
+        cli.main(["--traceback", "select"])
+
+
+def _with_func(parser, name, func):
+    parser._subparsers._group_actions[0].choices[name].set_defaults(func=func)
+    return parser
+
+
+def test_parameter_error_maps_to_its_option_by_name(capsys, monkeypatch):
+    def reject(args):
+        raise ParameterError("samples_per_period", "no words here name the option")
+
+    parser = cli.build_parser
+    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", reject))
+    status, out, err = run_main(["select"], capsys)
+    assert_usage_error(status, out, err, "--samples-per-period", "no words here")
+
+
+def test_warnings_stay_off_stderr_unless_verbose(capsys, monkeypatch):
+    def noisy(args):
+        warnings.warn("overflow encountered in multiply", RuntimeWarning, stacklevel=1)
+        warnings.warn(sw.CacheRecordWarning("cache record 'x.json' not used: null"),
+                      stacklevel=1)
+        return 0
+
+    parser = cli.build_parser
+    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", noisy))
+    status, _, err = run_main(["select"], capsys)
+    assert status == 0 and err.splitlines() == [
+        "dither select: warning: cache record 'x.json' not used: null"]
+    status, _, err = run_main(["--verbose", "select"], capsys)
+    assert status == 0 and "overflow encountered" in err
+
+
+def test_sweep_cli_reports_a_damaged_record_and_prints_the_right_number(tmp_path, capsys):
+    cache = tmp_path / "cache"
+    argv = ["sweep", "--rate", "0.3mdeg/s", "--duration", "2s", "--window", "1s", "2s",
+            "--workers", "1", "--no-progress", "--cache", str(cache), "--json"]
+    status, out, _ = run_main(argv, capsys)
+    assert status == 0
+    first = json.loads(out)["rows"]
+    (record,) = cache.iterdir()
+    _scaled_stat(record)
+    status, out, err = run_main(argv, capsys)
+    assert status == 0 and json.loads(out)["rows"] == first
+    assert err.count("\n") == 1 and record.name in err and "checksum" in err
+
+
+def test_dither_amplitude_far_beyond_the_loop_is_not_blamed_on_stability(small_axis):
+    from toolkit.dither import Dither
+
+    with pytest.raises(DivergenceError, match="linear loop is stable"):
+        small_axis.track(0.3 * MDEG, dither=Dither(1e40 * DEG, 30.0), duration=1.0)
