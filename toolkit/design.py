@@ -854,8 +854,8 @@ def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amp
     """The linear-analysis design behind :func:`select_dither`."""
     margin = check.real_scalar("margin", margin)
     if margin < 1.0:
-        raise ValueError(f"margin must be >= 1 (a factor on the breakaway bound), got "
-                         f"{margin!r}")
+        raise check.ParameterError(
+            "margin", f"margin must be >= 1 (a factor on the breakaway bound), got {margin!r}")
     loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
     check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC)
     min_mode_ratio = check.real_scalar("min_mode_ratio", min_mode_ratio)
