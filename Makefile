@@ -3,9 +3,10 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+DOCS_STAMP := $(VENV)/.docs-installed
 CONFIG ?=
 
-.PHONY: install test test-fast report bench lint clean
+.PHONY: install test test-fast report bench lint docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -14,6 +15,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 install: $(STAMP)
+
+$(DOCS_STAMP): $(STAMP) pyproject.toml
+	$(PY) -m pip install --quiet -e '.[dev,docs]'
+	touch $(DOCS_STAMP)
 
 # One BLAS thread per process: the matrices are small, and two test workers (or the
 # simulator's batch threads) already use both cores.
@@ -33,8 +38,13 @@ report: $(STAMP)
 bench: $(STAMP)
 	$(PY) -m benchmarks.run
 
+# The documentation site (docs/_build/html): offline, warnings are errors, the examples
+# gallery runs and the performance page is generated from benchmarks/results/*.json.
+docs: $(DOCS_STAMP)
+	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 clean:
-	rm -rf reports/out .pytest_cache
+	rm -rf reports/out .pytest_cache docs/_build docs/api docs/gallery docs/performance.md

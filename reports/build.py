@@ -54,7 +54,7 @@ MDEG = math.pi / 180.0 * 1e-3
 DEG = math.pi / 180.0
 
 #: Raised-cosine ramp-in of every dither, s: switching a dither on abruptly rings the
-#: lightly damped structure (NOTES.md, pitfalls); 5 s ends well before the 35-40 s window.
+#: lightly damped structure (docs/paper.md, pitfalls); 5 s ends well before the 35-40 s window.
 RAMP = 5.0
 
 #: Samples of the exact limit-cycle orbit (see Context.predictions).

@@ -5,7 +5,7 @@ friction torque and the wheel rate are azimuth quantities): the drive/wheel iner
 ``Jw`` on a local compliance ``kw`` to the structure inertia ``Js``, one flexible dish
 mode driven by the structure's acceleration, a PI rate loop on the wheel (motor
 tachometer) rate and a PI position loop on the encoder error with rate feedforward. It
-follows shared/DESIGN.md: input ``friction`` (torque at the wheel, N m), output
+follows docs/conventions.md: input ``friction`` (torque at the wheel, N m), output
 ``velocity`` (wheel rate, rad/s), exogenous inputs ``rate`` and ``dither`` (rad/s).
 
 All values are assumed (round numbers of the size of a 100-m class antenna), chosen so

@@ -2,7 +2,7 @@
 
 The smooth image is replaced near ``v = 0`` by its tangent ``T_lin = g v`` with
 ``g = dT_hat/dv`` at 0 (paper eq. 13: ``g = -2 Tc/(pi d0)`` for sine dither). The
-relative error of that line,
+relative error of that line::
 
     e(x) = |T_lin - T_hat| / |T_hat|,   x = v / d0 >= 0 (e is even in x),
 

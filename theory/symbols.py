@@ -32,7 +32,7 @@ A = sp.Symbol("A", positive=True)
 B = sp.Symbol("B", real=True)
 #: tolerance on the relative error of the linearisation, dimensionless
 tol = sp.Symbol("tol", positive=True)
-#: normalised rate magnitude |v| / d0 > 0, dimensionless (the relative error is even in v)
+#: normalised rate magnitude ``|v| / d0 > 0``, dimensionless (the relative error is even in v)
 xp = sp.Symbol("x", positive=True)
 #: stiction (breakaway) torque (paper eq. 1a, 3: Ts = a Tc, a >= 1), N m
 Ts = sp.Symbol("T_s", positive=True)

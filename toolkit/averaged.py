@@ -41,7 +41,7 @@ WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 # the linear loop: convention checks, frequency responses, steady state
 # ---------------------------------------------------------------------------------------
 class LinearLoop:
-    """The plant of shared/DESIGN.md as matrices, with the linear analysis the design uses.
+    """The plant (docs/conventions.md) as matrices, with the linear analysis the design uses.
 
     Parameters
     ----------
@@ -341,7 +341,7 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
     Parameters
     ----------
     plant : control.StateSpace or model
-        Continuous plant following shared/DESIGN.md (input ``friction``, output
+        Continuous plant following docs/conventions.md (input ``friction``, output
         ``velocity``, exogenous input ``dither``), or a model with ``.plant``.
     friction : Karnopp
         The friction law; its Coulomb torque ``Tc`` (N m) gives the smooth image.

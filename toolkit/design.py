@@ -560,7 +560,7 @@ def structural_mode_frequency(model_or_plant, significance: float = 0.05) -> tup
     A model with a ``params`` mapping holding ``mode_frequency`` (the GBT model) gives
     its highest listed structural mode. For a bare plant, the lightly damped poles
     (damping ratio < 0.2) of the friction-free loop are ranked by their peak contribution
-    to the pointing outputs from the friction torque (modal residue / |Re pole|), and
+    to the pointing outputs from the friction torque (modal residue / ``|Re pole|``), and
     the highest frequency whose contribution is at least ``significance`` times the
     largest counts.
     """
@@ -663,9 +663,9 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
     ----------
     model_or_plant : TelescopeModel or control.StateSpace
         A model (``.plant``, ``.friction``, ``.sample_rate``, ``.params``) or a plant
-        following shared/DESIGN.md with an exogenous input ``dither`` (rad/s, added to
-        the rate command) and the outputs ``cross_elevation_error`` and, if present,
-        ``elevation_error`` (rad).
+        following the plant convention (docs/conventions.md) with an exogenous input
+        ``dither`` (rad/s, added to the rate command) and the outputs
+        ``cross_elevation_error`` and, if present, ``elevation_error`` (rad).
     friction : Karnopp, optional
         Friction law (N m); default the model's.
     rate : float
@@ -738,7 +738,7 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
        For a wheel that acts as an inertia at f0, driven by an applied torque of
        amplitude A_T against Coulomb friction Tc, the periodic non-stop motion reverses
        at a phase where the applied torque is ``sqrt(A_T^2 - (pi Tc / 2)^2)`` (half-period
-       balance of the impulse, after [2]_); it must exceed Ts there, so
+       balance of the impulse, after Den Hartog, 1931); it must exceed Ts there, so
        ``A_T >= sqrt(Ts^2 + (pi Tc / 2)^2)`` (constraint ``breakaway``;
        :func:`toolkit.friction.reversal_torque`, derived in :mod:`theory.breakaway`).
        For a general loop the applied torque ``T_a = J v' - T`` (J = 1/(C_v B_f), the
@@ -824,7 +824,7 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
 
     Notes
     -----
-    Sliding and stick-slip can coexist below the onset (shared/paper/NOTES.md): the
+    Sliding and stick-slip can coexist below the onset (docs/paper.md, pitfalls): the
     answer is for the start at rest. A plant whose own limit-cycle analysis rejects it
     gives ``None`` with the reason, never an exception, so that the design still comes
     back.

@@ -1,4 +1,4 @@
-"""Small example plants following the plant convention of shared/DESIGN.md.
+"""Small example plants following the plant convention (docs/conventions.md).
 
 They are the exact cases of the limit-cycle tests and benchmarks, and small enough to
 try the toolkit on: relay feedback of a third-order plant, a PID-positioned mass, and a

@@ -710,7 +710,7 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     grid_step : float, optional
         Grid step (s) on which event functions are bracketed; default pi / (8 w_max)
         with w_max the fastest oscillation of the slip and stick dynamics, and at most
-        0.1 / |lambda|_min.
+        ``0.1 / |lambda|_min``.
     max_phase_time : float, optional
         Longest phase (s) before the verdict "sticks for good" / "sliding attracts";
         default 60 / (slowest decay rate of the dynamics).

@@ -1,4 +1,4 @@
-"""The plant convention of shared/DESIGN.md, checked in one place.
+"""The plant convention (documented in docs/conventions.md), checked in one place.
 
 A plant is a continuous ``control.StateSpace`` with one input named ``friction`` (the
 friction torque or force that the friction law produces, N m or N) and one output named

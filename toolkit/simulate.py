@@ -7,7 +7,7 @@ describing function, so it can validate them.
 
 The plant
 ---------
-A continuous ``control.StateSpace`` with named signals (shared/DESIGN.md): one input
+A continuous ``control.StateSpace`` with named signals (docs/conventions.md): one input
 named ``friction`` (the torque or force T the law produces), one output named
 ``velocity`` (the rate v the law reads), any other inputs exogenous (rate command,
 dither, set-point, ...) and any other outputs reported. Feedthrough from exogenous inputs
@@ -520,7 +520,7 @@ class SimulationResult:
         return float(x.max() - x.min())
 
     def max_abs(self, name: str, t_start=None, t_end=None) -> float:
-        """max |x| of a signal over samples with t_start <= t < t_end."""
+        """max ``|x|`` of a signal over samples with t_start <= t < t_end."""
         return float(np.abs(self._sig(name, t_start, t_end)).max())
 
     def stuck_fraction(self, t_start=None, t_end=None) -> float:

@@ -861,7 +861,7 @@ class Robustness:
     n_cycling : int
         Cases in which the undithered axis limit-cycles (see Notes).
     worst_max_el, worst_max_xel : float
-        Largest max |elevation| and |cross-elevation| error with the dither over all
+        Largest max ``|elevation|`` and ``|cross-elevation|`` error with the dither over all
         cases, rad; ``worst_case`` is the row of the worst cross-elevation error.
     criteria : dict
         The thresholds used: ``max_stuck_time`` (s), ``max_pp_ratio``.

@@ -170,7 +170,7 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
         Friction law for a bare plant; default the model's.
     ramp : float
         Raised-cosine ramp-in of the dither, s (avoids exciting the structure by
-        switching it on abruptly; NOTES.md, pitfalls), < window[0].
+        switching it on abruptly; docs/paper.md, pitfalls), < window[0].
     workers : int
         Threads for :func:`toolkit.simulate.simulate_batch` (both cores by default).
 
