@@ -39,6 +39,8 @@ extensions = [
     "numpydoc",
     "sphinx_gallery.gen_gallery",
     "benchresults",
+    "modeltables",
+    "clihelp",
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}

@@ -123,6 +123,12 @@ def reversal_torque() -> sp.Expr:
     """Smallest amplitude ``A_T`` (N m) for which the wheel reverses without sticking.
 
     Solves ``torque_at_reversal = Ts`` for ``A_T > 0``: ``sqrt(Ts^2 + (pi Tc/2)^2)``.
+
+    Examples
+    --------
+    >>> from theory.breakaway import reversal_torque
+    >>> reversal_torque()
+    sqrt(pi**2*T_c**2 + 4*T_s**2)/2
     """
     sols = sp.solve(sp.Eq(torque_at_reversal(), Ts), A_T)
     if len(sols) != 1:  # pragma: no cover

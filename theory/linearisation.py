@@ -48,6 +48,12 @@ def linear_gain(waveform: str = "sine") -> sp.Expr:
 
     sine ``-2 Tc/(pi d0)``; triangle ``-Tc/d0``; square ``0``; gaussian
     ``-sqrt(2/pi) Tc/d0`` (``d0`` = sigma).
+
+    Examples
+    --------
+    >>> from theory.linearisation import linear_gain
+    >>> linear_gain("sine")
+    -2*T_c/(pi*d_0)
     """
     _check(waveform)
     return sp.simplify(sp.diff(inner_branch(waveform), v).subs(v, 0))

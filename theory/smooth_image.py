@@ -232,6 +232,16 @@ def smooth_image(waveform: str = "sine") -> sp.Expr:
     References
     ----------
     Paper eq. 10-12; Zames and Shneydor (1976).
+
+    Examples
+    --------
+    >>> import sympy as sp
+    >>> from theory.smooth_image import smooth_image
+    >>> from theory.symbols import Tc, d0, v
+    >>> smooth_image("sine")
+    Piecewise((-2*T_c*asin(v/d_0)/pi, d_0 > Abs(v)), (-T_c*sign(v), True))
+    >>> smooth_image("sine").subs(v, d0 / 2).simplify()
+    -T_c/3
     """
     if waveform == "sine":
         return sine_by_amplitude_distribution()

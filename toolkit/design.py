@@ -789,6 +789,17 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         Unstable linear loop, rate <= 0, a candidate frequency at or above the Nyquist
         frequency (naming ``frequency``), a plant not following the convention, or an
         unknown waveform.
+
+    Examples
+    --------
+    >>> from toolkit.design import select_dither
+    >>> from toolkit.telescope import gbt
+    >>> from toolkit.units import DEG, MDEG
+    >>> d = select_dither(gbt(), rate=0.3 * MDEG)
+    >>> d.feasible, d.waveform, f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
+    (True, 'sine', '0.283 deg/s at 30.7 Hz')
+    >>> [c.name for c in d.constraints]
+    ['breakaway', 'linear_band', 'structure', 'settling', 'delivery', 'sampling']
     """
     if not isinstance(check_need, bool):
         raise check.ParameterTypeError(

@@ -72,6 +72,13 @@ class Dither:
 
     ``period`` is ``1 / frequency`` (for ``gaussian``, the hold interval); the simulator
     asks for at least 8 steps per period.
+
+    Examples
+    --------
+    >>> from toolkit.dither import Dither
+    >>> d = Dither(2.0, 10.0)                    # 2 (rad/s) sine at 10 Hz, no ramp
+    >>> [round(float(x), 12) for x in d([0.0, 0.025, 0.05, -1.0])]   # zero before t = 0
+    [0.0, 2.0, 0.0, 0.0]
     """
 
     def __init__(self, amplitude: float, frequency: float, waveform: str = "sine",

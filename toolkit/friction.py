@@ -93,6 +93,14 @@ def smooth_image(v, Tc, d0, waveform="sine"):
     period ``(1/t0) int_t^{t+t0}``. The zero band ``vc`` of eq. 1 is taken as zero
     (eq. 11). The image assumes the dither reaches the friction law with amplitude
     ``d0``; the paper equates this with the commanded rate dither.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from toolkit.friction import smooth_image
+    >>> T = smooth_image(np.array([-2.0, -0.5, 0.5, 2.0]), Tc=1.0, d0=1.0)  # N m, rad/s
+    >>> np.round(T, 6).tolist()      # -(2 Tc/pi) asin(v/d0) inside, -Tc sgn v beyond d0
+    [1.0, 0.333333, -0.333333, -1.0]
     """
     v = check.finite_array("v", v)
     Tc, d0, wf = _dithered(Tc, d0, waveform)
@@ -118,6 +126,16 @@ def linear_gain(Tc, d0, waveform="sine") -> float:
         ``-2 Tc/(pi d0)`` (sine, paper eq. 13), ``-Tc/d0`` (triangle), ``0`` (square),
         ``-sqrt(2/pi) Tc/d0`` (gaussian). Negative: the dithered friction acts as viscous
         damping of this coefficient. Eq. 14's ``k_o`` is this times ``k_r``.
+
+    Examples
+    --------
+    >>> import math
+    >>> from toolkit.friction import linear_gain
+    >>> g = linear_gain(Tc=5642.0, d0=0.01)      # N m, rad/s at the wheel
+    >>> round(g), round(-2 * 5642.0 / (math.pi * 0.01))   # eq. 13: -2 Tc/(pi d0), N m s/rad
+    (-359181, -359181)
+    >>> linear_gain(1.0, 1.0, "square")          # the dead-zone relay is flat at zero
+    0.0
     """
     Tc, d0, wf = _dithered(Tc, d0, waveform)
     fn = getattr(gen, f"linear_gain_{wf}")
@@ -261,6 +279,13 @@ def dithered_describing_function(A, Tc, d0, waveform="sine"):
     slow sinusoid, so that the friction sees the smooth image (paper section III). The
     sine branch ``A < d0`` is evaluated through Carlson's ``R_D`` (``D(m) =
     R_D(0, 1-m, 1)/3``) because the textbook ``E - (1-m) K`` cancels near ``A = 0``.
+
+    Examples
+    --------
+    >>> from toolkit.friction import dithered_describing_function
+    >>> N = dithered_describing_function([1e-6, 1.0, 10.0], Tc=1.0, d0=1.0)
+    >>> [round(float(n), 6) for n in N]   # 2 Tc/(pi d0), 8 Tc/(pi^2 d0), then falling
+    [0.63662, 0.810569, 0.127005]
     """
     A = check.finite_array("A", A, nonneg=True)
     Tc, d0, wf = _dithered(Tc, d0, waveform)
@@ -460,6 +485,12 @@ def reversal_torque(Tc, Ts) -> float:
     ``sqrt(A_T^2 - (pi Tc/2)^2)``; it must exceed ``Ts`` there. Assumes a pure inertia (no
     stiffness or damping besides the friction), one sinusoid and no slow bias; the paper's
     condition in words is the weaker ``A_T > Ts``.
+
+    Examples
+    --------
+    >>> from toolkit.friction import reversal_torque
+    >>> round(reversal_torque(Tc=1.0, Ts=1.25), 6)   # sqrt(Ts^2 + (pi Tc / 2)^2), N m
+    2.007461
     """
     Tc, Ts = _coulomb_and_stiction(Tc, Ts)
     return float(gen.reversal_torque(Tc, Ts))

@@ -34,6 +34,17 @@ class Karnopp:
     Notes
     -----
     The paper writes the band test of eq. 5-7 as ``|v(i+1)| <= v``; it means ``<= vc``.
+
+    Examples
+    --------
+    >>> from toolkit.karnopp import Karnopp
+    >>> law = Karnopp(Tc=200.0, Ts=250.0, vc=1e-7)   # N, N, m/s
+    >>> law.ratio
+    1.25
+    >>> Karnopp(Tc=200.0, Ts=150.0, vc=1e-7)
+    Traceback (most recent call last):
+    ...
+    ValueError: ...
     """
 
     Tc: float

@@ -770,6 +770,20 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     ----------
     Gawronski and Parvin (1997), eq. 1a-1b, 4, 5-7; Gelb and Vander Velde (1968);
     Olsson and Astrom (2001). See the module docstring.
+
+    Examples
+    --------
+    A PID-positioned mass with stiction 60 % above its Coulomb friction hunts about the
+    set-point (the plant of :func:`toolkit.examples.pid_mass`):
+
+    >>> from toolkit.examples import pid_mass
+    >>> from toolkit.karnopp import Karnopp
+    >>> from toolkit.limitcycle import predict_limit_cycle
+    >>> lc = predict_limit_cycle(pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0})
+    >>> lc.exists, lc.stable, lc.events_per_period
+    (True, True, 2)
+    >>> f"period {lc.period:.3f} s, position p-p {lc.peak_to_peak['position'] * 1e3:.2f} mm"
+    'period 28.735 s, position p-p 94.83 mm'
     """
     method = check.choice("method", method, ("exact", "df"))
     plant, friction = _model_parts(plant, friction)

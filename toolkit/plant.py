@@ -114,6 +114,20 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
         If the plant is discrete, has no state, has NaN or inf entries, lacks the
         ``friction`` input or the ``velocity`` output (or has either twice), or has
         feedthrough from ``friction`` to ``velocity``.
+
+    Examples
+    --------
+    >>> import control as ct
+    >>> from toolkit.plant import check_plant
+    >>> mass = ct.ss([[0.0]], [[0.5, 0.5]], [[1.0]], 0.0, inputs=["friction", "push"],
+    ...              outputs=["velocity"])        # a 2 kg mass: v' = (T + push) / m
+    >>> p = check_plant(mass)
+    >>> p.friction, p.velocity, p.exogenous
+    (0, 0, (1,))
+    >>> check_plant(ct.ss([[0.0]], [[0.5]], [[1.0]], 0.0, inputs=["u"], outputs=["velocity"]))
+    Traceback (most recent call last):
+    ...
+    ValueError: plant inputs must include exactly one named 'friction' ... got inputs ['u']
     """
     import control as ct
 

@@ -735,6 +735,22 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
         changing at most steps (the step does not resolve the stick events).
     DivergenceError
         A state overflowed: the message gives the time and the state.
+
+    Examples
+    --------
+    A 2 kg mass sliding at 1 m/s against 4 N of Coulomb friction stops after
+    ``m v0 / Tc = 0.5`` s and stays stuck (stiction 5 N, nothing pushes it):
+
+    >>> import control as ct
+    >>> from toolkit.karnopp import Karnopp
+    >>> from toolkit.simulate import simulate
+    >>> mass = ct.ss([[0.0]], [[0.5]], [[1.0]], 0.0, inputs=["friction"], outputs=["velocity"])
+    >>> run = simulate(mass, Karnopp(Tc=4.0, Ts=5.0, vc=1e-9), 1.0, 1e-3, x0=[1.0])
+    >>> i = int(run.stuck.argmax())   # the first stuck step: v reaches zero within it
+    >>> round(float(run.t[i]) + 1e-3, 12)   # ... and it ends at m v0 / Tc, s
+    0.5
+    >>> run.stuck_fraction(0.6, 1.0), float(abs(run.velocity[-1]))
+    (1.0, 0.0)
     """
     if _is_other_law(friction):  # Stribeck or LuGre: toolkit.simulate_laws
         from toolkit.simulate_laws import simulate_law

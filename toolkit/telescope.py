@@ -753,5 +753,16 @@ def gbt(**overrides) -> TelescopeModel:
     ------
     ValueError
         For an unknown parameter name (naming it) or an invalid value.
+
+    Examples
+    --------
+    >>> from toolkit.telescope import gbt
+    >>> model = gbt()
+    >>> model.name, model.plant.nstates
+    ('GBT-like azimuth', 16)
+    >>> f"Tc = {model.friction.Tc:.0f} N m at the wheels, Ts/Tc = {model.friction.ratio:.2f}"
+    'Tc = 51786 N m at the wheels, Ts/Tc = 1.25'
+    >>> gbt(mu=0.002).friction.Tc > model.friction.Tc
+    True
     """
     return from_toml(GBT_TOML, **overrides)

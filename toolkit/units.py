@@ -60,6 +60,16 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
 
     Raises ``ValueError`` naming ``name`` when the text has no unit, an unknown unit, or
     a unit of another dimension.
+
+    Examples
+    --------
+    >>> from toolkit.units import MDEG, parse_quantity
+    >>> round(parse_quantity("0.3mdeg/s", "rate") / MDEG, 12)
+    0.3
+    >>> parse_quantity("0.3", "rate", name="--rate")
+    Traceback (most recent call last):
+    ...
+    ValueError: --rate: cannot read '0.3'; write a number followed by its unit, ...
     """
     m = _QUANTITY.match(str(text))
     if not m:
