@@ -49,9 +49,11 @@ def test_docstring_examples(name):
     runner = doctest.DocTestRunner(
         optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, verbose=False)
     tests = [t for t in finder.find(module, name) if t.examples]
+    report: list[str] = []
     for test in tests:
-        runner.run(test, out=lambda text: print(text, end=""))
+        runner.run(test, out=report.append)
     result = runner.summarize(verbose=False)
-    assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed in {name}"
+    assert result.failed == 0, (f"{result.failed} of {result.attempted} examples failed in "
+                                f"{name}:\n" + "".join(report))
     if name in DOCUMENTED:
         assert result.attempted > 0, f"{name} lost its docstring examples"

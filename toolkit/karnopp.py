@@ -41,10 +41,11 @@ class Karnopp:
     >>> law = Karnopp(Tc=200.0, Ts=250.0, vc=1e-7)   # N, N, m/s
     >>> law.ratio
     1.25
-    >>> Karnopp(Tc=200.0, Ts=150.0, vc=1e-7)
-    Traceback (most recent call last):
-    ...
-    ValueError: ...
+    >>> try:
+    ...     Karnopp(Tc=200.0, Ts=150.0, vc=1e-7)
+    ... except ValueError as exc:            # a bad law is refused, naming the parameter
+    ...     print(exc)
+    Ts must be >= Tc (stiction at least Coulomb), got Ts=150.0 < Tc=200.0
     """
 
     Tc: float

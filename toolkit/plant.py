@@ -124,10 +124,12 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
     >>> p = check_plant(mass)
     >>> p.friction, p.velocity, p.exogenous
     (0, 0, (1,))
-    >>> check_plant(ct.ss([[0.0]], [[0.5]], [[1.0]], 0.0, inputs=["u"], outputs=["velocity"]))
-    Traceback (most recent call last):
-    ...
-    ValueError: plant inputs must include exactly one named 'friction' ... got inputs ['u']
+    >>> try:
+    ...     check_plant(ct.ss([[0.0]], [[0.5]], [[1.0]], 0.0, inputs=["u"],
+    ...                       outputs=["velocity"]))
+    ... except ValueError as exc:
+    ...     print(exc)
+    plant inputs must include exactly one named 'friction' ... got inputs ['u']
     """
     import control as ct
 

@@ -66,10 +66,11 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
     >>> from toolkit.units import MDEG, parse_quantity
     >>> round(parse_quantity("0.3mdeg/s", "rate") / MDEG, 12)
     0.3
-    >>> parse_quantity("0.3", "rate", name="--rate")
-    Traceback (most recent call last):
-    ...
-    ValueError: --rate: cannot read '0.3'; write a number followed by its unit, ...
+    >>> try:
+    ...     parse_quantity("0.3", "rate", name="--rate")
+    ... except ValueError as exc:
+    ...     print(exc)
+    --rate: cannot read '0.3'; write a number followed by its unit, ...
     """
     m = _QUANTITY.match(str(text))
     if not m:
