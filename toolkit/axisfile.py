@@ -117,6 +117,7 @@ _SI = {
     "N m/rad": ("N*m/rad", (-1, 0), "a torsional stiffness (N m/rad, kN m/rad, lbf ft/rad)"),
     "rad": ("rad", (1,), "an angle (rad, deg, mdeg, arcsec)"),
     "Hz": ("Hz", (0,), "a frequency in cycles per second (Hz, kHz)"),
+    "N m": ("N*m", (0,), "a torque (N m, kN m, lbf ft, lbf in)"),
 }
 
 #: units shown by `config check` and the template (SI ones except angles)
@@ -206,7 +207,7 @@ def _finite(key: str, value: float, text) -> float:
 def _example(si_unit: str) -> str:
     return {"kg": "2.7e6 kg", "m/s^2": "9.81 m/s^2", "m": "19.8 m", "1": "0.0015",
             "rad/s": "0.67 mdeg/s", "kg m^2": "4e9 kg m^2", "N m/rad": "8e4 kN m/rad",
-            "rad": "45 deg", "Hz": "200 Hz"}[si_unit]
+            "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m"}[si_unit]
 
 
 def _number_in(key: str, raw, unit: str | None, si_unit: str):

@@ -1,8 +1,14 @@
 """Calibration of the GBT-like azimuth model to the paper's headline results.
 
 Run ``python -m toolkit.calibrate`` to rerun the procedure and print every target with
-the value reached; ``--write`` stores the calibrated values in ``toolkit/data/gbt.toml``
-(tagged ``provenance = "calibrated"``); ``--check`` only evaluates the current model.
+the value reached; ``--out FILE.toml`` writes the calibrated values as an axis file on
+the built-in base (tagged ``provenance = "calibrated"``; the built-in
+``toolkit/data/gbt.toml`` is never written); ``--check`` only evaluates the current
+model. Stages A and B are uses of the general mechanism of :mod:`toolkit.calibration`
+(``dither calibrate`` for any axis): stage A a grid search of
+:func:`toolkit.calibration.fit` with the targets of :func:`stage_a_targets`, stage B a
+measurement by :func:`toolkit.calibration.measure`; stage C sweeps the dither
+amplitude, a quantity the general mechanism does not offer.
 
 The targets (paper [1]_ section IV and Figs. 4, 8, 10; statistics over the window
 35-40 s of a run that starts at rest at t = 0 and tracks at a constant azimuth rate, on
@@ -188,41 +194,60 @@ POSITION_BANDWIDTHS = (0.12, 0.15, 0.18)
 GEAR_STIFFNESSES = (6e7, 7e7, 8e7, 9e7, 1.0e8, 1.15e8, 1.3e8)
 
 
+def stage_a_targets() -> list:
+    """Stage A as targets of :func:`toolkit.calibration.fit`: the p-p cross-elevation
+    error at 0.3 mdeg/s near 1.4 mdeg (cost in log ratio), subject to target 4's margins
+    and target 2's onset (stuck after 20 s at 0.3 mdeg/s, never at 0.5 mdeg/s and
+    above)."""
+    from toolkit.calibration import Target
+
+    lin = [Target(q, bounds={"at_least": b}) for q, b in (
+        ("min_damping", 0.0), ("rate_gain_margin", 2.0), ("position_gain_margin", 2.0),
+        ("rate_phase_margin", math.radians(40.0)), ("position_phase_margin",
+                                                     math.radians(40.0)))]
+    lin[0] = Target("min_damping", bounds={"above": 0.0})
+    onset = [Target("stuck_fraction", rate=0.3 * MDEG, bounds={"above": 0.0})]
+    onset += [Target("stuck_fraction", rate=r * MDEG, bounds={"at_most": 0.0})
+              for r in SMOOTH_RATES_MDEG_S]
+    pp = Target("cross_elevation_pp", value=PAPER["cross_elevation_pp_mdeg"] * MDEG,
+                rate=0.3 * MDEG, tolerance=0.3)
+    return lin + onset + [pp]
+
+
+#: the runs of stage A (those of :func:`evaluate` without dither)
+STAGE_A_SETTINGS = dict(duration=DURATION, window=WINDOW, transient=TRANSIENT_END, dt=DT,
+                        method="grid")
+
+
 def stage_a(base: dict, verbose=True) -> dict:
     """Servo tuning: closest p-p to 1.4 mdeg among stable, well-margined grid points
-    with stick-slip at 0.3 mdeg/s and none at 0.5 mdeg/s and above."""
-    best, best_cost = None, math.inf
-    for fv in RATE_BANDWIDTHS:
-        for fi in RATE_INTEGRALS:
-            for fp in POSITION_BANDWIDTHS:
-                kw = dict(base, rate_bandwidth=fv, rate_integral=fi, position_bandwidth=fp)
-                m = gbt(**kw)
-                mg = m.margins()
-                if not (mg.stable and mg.rate_gain_margin >= 2 and mg.position_gain_margin >= 2
-                        and mg.rate_phase_margin >= 40 and mg.position_phase_margin >= 40):
-                    continue
-                rates = (0.3,) + SMOOTH_RATES_MDEG_S
-                late = no_dither_runs(m, rates, window=(TRANSIENT_END, DURATION))
-                main = no_dither_runs(m, [0.3])
-                if late.stuck_fraction[0] == 0.0 or np.any(late.stuck_fraction[1:] > 0.0):
-                    continue
-                pp = float(main.peak_to_peak("cross_elevation_error")[0]) / MDEG
-                cost = abs(math.log(pp / PAPER["cross_elevation_pp_mdeg"]))
-                if verbose:
-                    print(f"  A: rate {fv} Hz, rate PI {fi} Hz, position {fp} Hz: "
-                          f"p-p {pp:.3f} mdeg")
-                if cost < best_cost:
-                    best, best_cost = kw, cost
-    if best is None:
-        raise RuntimeError("stage A: no grid point meets the onset and margin targets")
-    return best
+    with stick-slip at 0.3 mdeg/s and none at 0.5 mdeg/s and above; a grid search of
+    :func:`toolkit.calibration.fit` (the first point of the lowest cost wins)."""
+    from toolkit.calibration import FreeParameter, Settings, fit
+
+    free = [FreeParameter("rate_bandwidth", values=RATE_BANDWIDTHS),
+            FreeParameter("rate_integral", values=RATE_INTEGRALS),
+            FreeParameter("position_bandwidth", values=POSITION_BANDWIDTHS)]
+    try:
+        res = fit(gbt(**base), free, stage_a_targets(), Settings(**STAGE_A_SETTINGS),
+                  verbose=verbose)
+    except ValueError:
+        raise RuntimeError("stage A: no grid point meets the onset and margin "
+                           "targets") from None
+    return dict(base, **res.values)
 
 
 def stage_b(base: dict) -> dict:
-    """Scale the elevation gains so that the max elevation error is 0.19 mdeg."""
+    """Scale the elevation gains so that the max elevation error is 0.19 mdeg.
+
+    The elevation error is an output only, linear in these gains, so one factor,
+    measured by :func:`toolkit.calibration.measure`, puts it on target exactly."""
+    from toolkit.calibration import Settings, Target, measure
+
     m = gbt(**base)
-    main = no_dither_runs(m, [0.3])
-    emax = float(main.max_abs("elevation_error")[0]) / MDEG
+    target = Target("elevation_max", value=PAPER["elevation_max_mdeg"] * MDEG,
+                    rate=0.3 * MDEG)
+    emax = measure(m, [target], Settings(**STAGE_A_SETTINGS))[0] / MDEG
     scale = PAPER["elevation_max_mdeg"] / emax
     gains = [round(g * scale, 4) for g in m.value("mode_elevation_gain")]
     return dict(base, mode_elevation_gain=gains)
@@ -278,9 +303,17 @@ _TARGETS = {
 }
 
 
-def write(values: dict, path=GBT_TOML) -> None:
-    """Store ``values`` in the TOML file, tagged ``provenance = "calibrated"`` with the
-    target that set them; the parameter's reason (what it means) is kept."""
+def write(values: dict, path) -> None:
+    """Store ``values`` in a complete parameter file of the schema of gbt.toml (a copy),
+    tagged ``provenance = "calibrated"`` with the target that set them; the parameter's
+    reason (what it means) is kept. The built-in file itself is never written: use
+    ``--out`` (:func:`write_out`) for an axis file on the built-in base."""
+    from pathlib import Path
+
+    path = Path(path)
+    if path.resolve() == GBT_TOML.resolve():
+        raise ValueError("path: the built-in toolkit/data/gbt.toml is never written; "
+                         "write a copy or an axis file (--out)")
     bad = sorted(set(values) - set(_TARGETS))
     if bad:
         raise ValueError(f"values: {bad[0]!r} is not a calibration parameter; allowed: "
@@ -305,6 +338,18 @@ def write(values: dict, path=GBT_TOML) -> None:
         out.append(f'target = "{_TARGETS[key]} (python -m toolkit.calibrate)"')
         text = text[:mt.start()] + "\n".join(out) + "\n\n" + text[mt.end():].lstrip("\n")
     path.write_text(text.rstrip("\n") + "\n")
+
+
+def write_out(values: dict, out) -> None:
+    """Write ``values`` as an axis file on the built-in base (``base = "gbt"``), each
+    tagged calibrated with the stage and target that set it."""
+    from toolkit.calibration import write_axis_file
+
+    write_axis_file(out, values, {k: f"{_TARGETS[k]} (python -m toolkit.calibrate)"
+                                  for k in values},
+                    base=None, name="GBT-like azimuth (recalibrated)",
+                    source="python -m toolkit.calibrate",
+                    header="the paper's targets, section IV (python -m toolkit.calibrate)")
 
 
 def report(ev: Evaluation, out=sys.stdout) -> None:
@@ -385,7 +430,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m toolkit.calibrate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the current model")
-    ap.add_argument("--write", action="store_true", help="store the result in gbt.toml")
+    ap.add_argument("--out", metavar="FILE.toml",
+                    help="write the calibrated values as an axis file on the built-in base "
+                    "(the built-in file itself is never written)")
     ap.add_argument("--markdown", action="store_true",
                     help="also print the parameter, margin and headline tables as Markdown")
     args = ap.parse_args(argv)
@@ -394,9 +441,9 @@ def main(argv=None) -> int:
         print("calibrated values:")
         for k, v in values.items():
             print(f"  {k} = {v}")
-        if args.write:
-            write(values)
-            print(f"written to {GBT_TOML}")
+        if args.out:
+            write_out(values, args.out)
+            print(f"written to {args.out}")
         model = gbt(**values)
     else:
         model = gbt()

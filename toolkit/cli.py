@@ -7,6 +7,7 @@ Subcommands (each with ``--help``)::
     dither simulate     one reference simulation, written as CSV or NPZ (+ PNG plot)
     dither sweep        a grid or Monte Carlo study on the reference simulator (CSV)
     dither report       the design PDF
+    dither calibrate    fit named parameters of an axis file to measured numbers
     dither config       check an axis file (``config check FILE``) or write a starter one
                         (``config template``)
 
@@ -682,6 +683,64 @@ def _dask_client(address: str):
                          f"{_one_line(exc)}") from None
 
 
+def _cmd_calibrate(args) -> int:
+    from toolkit import calibration as cal
+    from toolkit.axisfile import format_value
+    from toolkit.telescope import GBT_TOML, SCHEMA
+
+    out = args.out
+    if out.resolve() == GBT_TOML.resolve():
+        raise UsageError("dither calibrate: error: --out: the built-in model file is never "
+                         "written; choose another file")
+    if args.config is not None and out.resolve() == args.config.resolve():
+        raise UsageError(f"dither calibrate: error: --out: {str(out)!r} is the --config "
+                         f"file itself; write the calibration to another file")
+    if out.exists() and not args.force:
+        raise UsageError(f"dither calibrate: error: --out: {str(out)!r} exists; choose "
+                         f"another name or add --force")
+    try:
+        free, targets, settings, name = cal.read_targets(args.targets)
+    except (ValueError, TypeError) as exc:
+        raise UsageError(f"dither calibrate: error: --targets {args.targets}: "
+                         f"{_one_line(exc)}") from None
+    model = _load_model(args)
+    if not args.json:
+        print(f"calibrating {model.name} ({args.config or 'built-in'}): "
+              f"{len(free)} parameter(s), {len(targets)} target(s)")
+        sys.stdout.flush()
+    try:
+        result = cal.fit(model, free, targets, settings, verbose=args.verbose)
+    except ValueError as exc:
+        raise UsageError(f"dither calibrate: error: --targets {args.targets}: "
+                         f"{_one_line(exc)}") from None
+    source = f"dither calibrate --targets {Path(args.targets).name}"
+    cal.write_calibrated(result, out, base=args.config, name=name, source=source)
+    if args.json:
+        _emit_json({"name": result.model.name, "values": result.values,
+                    "units": {k: SCHEMA[k][0] for k in result.values},
+                    "targets": [{"target": t.describe(), "quantity": t.quantity,
+                                 "unit": cal.QUANTITIES[t.quantity][0], "value": t.value,
+                                 "before": b, "after": a, "met": t.met(a)}
+                                for t, b, a in zip(result.targets, result.before,
+                                                   result.after, strict=True)],
+                    "met": result.met, "evaluations": result.evaluations,
+                    "out": str(out)})
+        return 0
+    print(f"fitted ({result.evaluations} models evaluated):")
+    for k, v in result.values.items():
+        unit = SCHEMA[k][0]
+        print(f"  {k:<26} {format_value(model.params[k].value, unit)} -> "
+              f"{format_value(v, unit)}")
+    print("targets:")
+    for line in result.lines():
+        print(f"  {line}")
+    if not result.met:
+        print("  some targets are not met: widen the bounds, free another parameter, or "
+              "check the measurement")
+    print(f"wrote {out} (check it with: dither config check {out})")
+    return 0
+
+
 def _cmd_config_check(args) -> int:
     from toolkit.axisfile import DESCRIPTIONS, format_value
 
@@ -760,7 +819,7 @@ def _cmd_config_template(args) -> int:
 # ---------------------------------------------------------------------------------------
 
 #: subcommands whose implementation is wired in; the others are not offered
-_COMMANDS = ("select", "limit-cycle", "simulate", "sweep", "report", "config")
+_COMMANDS = ("select", "limit-cycle", "simulate", "sweep", "report", "calibrate", "config")
 
 
 def _common(p, *, json_: bool = True):
@@ -935,6 +994,21 @@ def build_parser() -> argparse.ArgumentParser:
                        help="shortened runs and sweeps (a draft; marked in the document)")
         p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
         p.set_defaults(func=_cmd_report)
+
+    if "calibrate" in _COMMANDS:
+        p = _subcommand(sub, "calibrate", "fit an axis file's parameters to measurements",
+                        "Fit the parameters named in a targets file (with bounds) to the "
+                        "measured numbers it lists (peak-to-peak cross-elevation error at a "
+                        "rate, stick-slip onset rate, breakaway torque, rate-loop bandwidth, "
+                        "...), and write a new axis file on the --config file whose fitted "
+                        "parameters are marked calibrated.")
+        p.add_argument("--targets", type=_config_path, required=True, metavar="TARGETS.toml",
+                       help="the parameters to fit and the measured numbers")
+        p.add_argument("--out", type=_output_path((".toml",)), required=True,
+                       metavar="FILE.toml", help="the calibrated axis file to write")
+        p.add_argument("--force", action="store_true", help="overwrite an existing --out")
+        p.add_argument("--verbose", action="store_true", help="print every model evaluated")
+        p.set_defaults(func=_cmd_calibrate)
 
     if "config" in _COMMANDS:
         p = sub.add_parser("config", help="check an axis file or write a starter one",
