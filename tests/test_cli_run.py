@@ -192,6 +192,11 @@ def test_limit_cycle_text_reports_both_methods(capsys):
     assert status == 0, err
     assert "exact stick-slip orbit" in out and "describing function" in out
     assert "p-p cross-elevation error" in out
+    # a plain stable stick-slip cycle from rest carries no note; the DF states its
+    # Coulomb-level assumption
+    exact_part, df_part = out.split("describing function:", 1)
+    assert "note:" not in exact_part
+    assert "note: stiction is not representable" in df_part
 
 
 def test_report_rejects_a_bad_config_before_building(tmp_path, capsys):

@@ -165,9 +165,9 @@ def test_bare_plant_design():
     d = select_dither(p, law, RATE, sample_rate=1000.0)
     assert d.feasible, d.reason
     assert all(c.satisfied for c in d.constraints)
-    # the exact stick-slip analysis rejects this plant's integrators: the need for a
-    # dither is then reported as undecided, with the reason, and the design still comes
-    assert d.needed is None and d.undithered.startswith("not decided: plant has")
+    # the exact stick-slip analysis decides the need (this plant has no integrator; its
+    # cycle agrees with the simulator, tests/test_limitcycle_loops.py)
+    assert d.needed is True and "stick-slip" in d.undithered
 
 
 @pytest.mark.parametrize("kw, match", [

@@ -110,9 +110,21 @@ def test_relay_exact_scales_with_Tc():
                                                        rel=1e-7)
 
 
-def test_relay_from_rest_stays_stuck():
-    lc = predict_limit_cycle(relay_plant(), Karnopp(1.0, 1.0, 1e-6))
-    assert not lc.exists and "sticks" in lc.reason
+def test_autonomous_relay_starts_on_the_describing_function_cycle():
+    # rest is an equilibrium of a loop without exogenous input: started there the relay
+    # sticks for good, which is true and says so ...
+    P, law = relay_plant(), Karnopp(1.0, 1.0, 1e-6)
+    rest = predict_limit_cycle(P, law, x0=np.zeros(3))
+    assert not rest.exists and rest.motion == "stuck" and "sticks" in rest.reason
+    # ... while the default start (the harmonic-balance cycle) finds the cycle that
+    # exists, the one reached from RELAY_X0, and the result names its start
+    lc = predict_limit_cycle(P, law)
+    ref = predict_limit_cycle(P, law, x0=RELAY_X0)
+    assert lc.exists and lc.motion == "cycle"
+    assert any("describing function's cycle" in n for n in lc.notes)
+    assert lc.period == pytest.approx(ref.period, rel=1e-9)
+    assert lc.peak_to_peak["velocity"] == pytest.approx(ref.peak_to_peak["velocity"],
+                                                        rel=1e-9)
 
 
 def test_pid_hunting_is_symmetric_two_stick_cycle():

@@ -18,9 +18,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
-import scipy.linalg as la
 from scipy.optimize import brentq
 
 _CHUNK = 256  # grid points tested per vectorised step of the event search
@@ -69,6 +69,9 @@ class Loop:
     i_v: int  # index of the velocity output
     u_e: np.ndarray  # constant input vector, friction entry zero
     N0: np.ndarray  # orthonormal basis of the translation-invariant directions
+    #: diagonal of the state scaling: the plant's state is ``scale * x`` (see
+    #: :func:`balance`); the loop's matrices are those of the balanced realisation
+    scale: np.ndarray | None = None
 
     @property
     def n(self):
@@ -103,28 +106,56 @@ class Loop:
     def velocity(self, x):
         return self.c @ x + self.dv
 
+    @property
+    def autonomous(self):
+        """True when no exogenous input drives the loop (rest is an equilibrium)."""
+        return not np.any(self.g) and self.dv == 0.0
+
     def steady_ramp(self, w):
-        """Steady solution of x' = A x + w: x' constant in N0. Returns (x, x')."""
+        """Steady solution of x' = A x + w: x' constant in N0. Returns (x, x').
+
+        Raises ``numpy.linalg.LinAlgError`` when there is none (a zero eigenvalue of A
+        outside N0 that ``w`` drives: the velocity itself ramps).
+        """
         n, d0 = self.n, self.N0.shape[1]
-        if d0 == 0:
-            x = np.linalg.solve(self.A, -w)
-            return x, np.zeros(n)
-        M = np.hstack([self.A, -self.N0])
+        M = np.hstack([self.A, -self.N0]) if d0 else self.A
         sol = np.linalg.lstsq(M, -w, rcond=None)[0]
+        resid = M @ sol + w
+        if np.abs(resid).max(initial=0.0) > 1e-9 * (np.abs(M) @ np.abs(sol) + np.abs(w)).max():
+            raise np.linalg.LinAlgError("no steady state: the input drives an integrator")
         x = sol[:n]
+        if d0 == 0:
+            return x, np.zeros(n)
         x = x - self.N0 @ (self.N0.T @ x)
         return x, self.N0 @ sol[n:]
 
 
-def invariant_directions(A, c, tol):
-    """Directions d with A d = 0 and c d = 0, and the count of zero eigenvalues of A."""
+def balance(A, B, C, sweeps=30):
+    """Diagonal state scaling that balances the realisation, in powers of two.
+
+    Returns ``t`` such that ``A' = A * t / t[:, None]`` (``T^-1 A T``, ``T = diag(t)``),
+    ``B' = B / t[:, None]``, ``C' = C * t`` has, state by state, the row of ``[A', B']``
+    as large as the column of ``[A'; C']`` (Osborne's iteration, off-diagonal 2-norms).
+    Powers of two keep the transformation exact, so a realisation differing only by a
+    diagonal similarity gives the same balanced matrices up to powers of two.
+    """
     n = A.shape[0]
-    scale = max(1.0, np.linalg.norm(A, 2))
-    lam = np.linalg.eigvals(A)
-    n_zero = int(np.sum(np.abs(lam) <= tol * scale))
-    nullA = la.null_space(A, rcond=tol)
-    nullAc = la.null_space(np.vstack([A, c[None, :]]), rcond=tol)
-    return nullA.reshape(n, -1), nullAc.reshape(n, -1), n_zero, lam
+    t = np.ones(n)
+    absA = np.abs(A) * (1.0 - np.eye(n))
+    for _ in range(sweeps):
+        done = True
+        for i in range(n):
+            r = math.hypot(np.linalg.norm(absA[i] * t / t[i]), np.linalg.norm(B[i]) / t[i])
+            c = math.hypot(np.linalg.norm(absA[:, i] * t[i] / t), np.linalg.norm(C[:, i]) * t[i])
+            if r == 0.0 or c == 0.0:
+                continue
+            f = 2.0 ** round(0.5 * math.log2(r / c))
+            if f != 1.0:
+                t[i] *= f
+                done = False
+        if done:
+            break
+    return t
 
 
 class Flow:
@@ -270,6 +301,21 @@ class Flow:
         return None
 
 
+class PhaseEnd(Enum):
+    """How one step of the hybrid flow (:meth:`HybridLoop.advance`) ended."""
+
+    #: the slip returned to zero velocity: the state is on the section ``v = 0``
+    SECTION = "section"
+    #: the stick phase never ended: the applied torque stayed within ``Ts``
+    STUCK = "stuck"
+    #: the slip phase never returned to zero velocity
+    SLIDING = "sliding"
+    #: the switching is not transversal: the slip that should follow a zero crossing
+    #: cannot leave ``v = 0`` (a grazing contact or a sliding mode of a loop whose
+    #: friction does not act directly on the velocity)
+    GRAZING = "grazing"
+
+
 @dataclass
 class Segment:
     kind: str  # "stick" or "slip"
@@ -282,19 +328,30 @@ class HybridLoop:
     """The stick-slip hybrid system of one loop and one friction law."""
 
     def __init__(self, loop: Loop, Tc: float, Ts: float, grid_step=None, max_phase_time=None,
-                 band=0.0):
+                 band=0.0, switching=False):
         self.loop = loop
         self.band = float(band)
         self.Tc, self.Ts = float(Tc), float(Ts)
-        A, b, c, cb, g = loop.A, loop.b, loop.c, loop.cb, loop.g
+        #: True for a relay whose output does not act directly on the velocity (relative
+        #: degree above one, or ``C_v B_f < 0``): every zero crossing reverses the slip and
+        #: nothing sticks. False: the stick-slip flow of a relative-degree-one loop.
+        self.switching = bool(switching)
+        A, b, c, g = loop.A, loop.b, loop.c, loop.g
         n = loop.n
-        P = np.eye(n) - np.outer(b, c) / cb
-        self.A_stick = P @ A
-        self.w_stick = P @ g
-        cA = c @ A / cb
-        cg = float(c @ g) / cb
-        self.q = cA  # Td = q x + q0
-        self.q0 = cg
+        if self.switching:
+            # no stick phase; the section reset is the orthogonal projection onto v = 0
+            self.reset = np.eye(n) - np.outer(c, c) / (c @ c)
+            self.A_stick, self.w_stick = A, g
+            self.q, self.q0 = np.zeros(n), 0.0
+        else:
+            cb = loop.cb
+            P = np.eye(n) - np.outer(b, c) / cb
+            self.reset = P
+            self.A_stick = P @ A
+            self.w_stick = P @ g
+            self.q = c @ A / cb  # Td = q x + q0
+            self.q0 = float(c @ g) / cb
+        cA, cg = self.q, self.q0
         lam = np.concatenate([np.linalg.eigvals(A), np.linalg.eigvals(self.A_stick)])
         mag = np.abs(lam)
         nz = lam[mag > 1e-9 * max(1.0, mag.max())]
@@ -323,50 +380,89 @@ class HybridLoop:
 
     # --- one event: from a zero-velocity state to the next zero-velocity state ---------
     def to_section(self, x):
-        """Project onto the stuck manifold v = 0 along the friction input direction."""
+        """Project onto the section v = 0: along the friction input direction (the stuck
+        manifold of a relative-degree-one loop), orthogonally for a switching relay."""
         lp = self.loop
+        if self.switching:
+            return x - lp.c * ((lp.velocity(x)) / (lp.c @ lp.c))
         return x - lp.b * (lp.velocity(x) / lp.cb)
 
-    def advance(self, x):
+    def leaving_sign(self, x):
+        """Direction of the slip that leaves the section at x (switching relay), or 0.
+
+        The sign s for which the velocity under the flow of slip s starts with the sign
+        s: the first of its time derivatives that is not rounding noise decides (the
+        relative degree of the loop, at most n). 0 when neither or both signs qualify.
+        """
+        lp = self.loop
+        ok = []
+        for s in (1, -1):
+            M = self.slip[s].M
+            y = np.append(x, 1.0)
+            sgn = 0
+            for _ in range(lp.n + 1):
+                y_next = M @ y
+                val = lp.c @ y_next[:-1]
+                noise = np.abs(lp.c) @ (np.abs(M[:-1]) @ np.abs(y))
+                y = y_next
+                if abs(val) > 1e-9 * noise:
+                    sgn = 1 if val > 0 else -1
+                    break
+            if sgn == s:
+                ok.append(s)
+        return ok[0] if len(ok) == 1 else 0
+
+    def advance(self, x, prev=0):
         """From x on v = 0 to the end of the next slip.
 
-        Returns ``(x_next, segments)`` or ``(status, segments)`` with status
-        ``"stuck"`` (the applied torque never reaches Ts) or ``"sliding"`` (the slip never
-        returns to zero velocity).
+        ``prev`` is the direction of the slip that ended at x (0 if none): a switching
+        relay reverses it. Returns ``(end, x_next, segments)``: ``end`` a
+        :class:`PhaseEnd`; ``x_next`` the state on the section when ``end`` is
+        ``PhaseEnd.SECTION``, else the last state reached.
         """
         segs = []
-        td = self.loop.applied(x)
         xa = np.append(x, 1.0)
-        if abs(td) <= self.Ts:
-            ev = self.stick.first_event(xa, self.tmax)
-            if ev is None:
-                segs.append(Segment("stick", 0, x, self.tmax))
-                return "stuck", segs
-            tau, xa_b, _ = ev
-            if tau > 0:
-                segs.append(Segment("stick", 0, x, tau))
-            xa = xa_b
-            td = self.loop.applied(xa[:-1])
-        s = 1 if td > 0 else -1
+        if self.switching:
+            s = -prev if prev else self.leaving_sign(x)
+            if s == 0:
+                return PhaseEnd.GRAZING, x, segs
+        else:
+            td = self.loop.applied(x)
+            if abs(td) <= self.Ts:
+                ev = self.stick.first_event(xa, self.tmax)
+                if ev is None:
+                    segs.append(Segment("stick", 0, x, self.tmax))
+                    return PhaseEnd.STUCK, x, segs
+                tau, xa_b, _ = ev
+                if tau > 0:
+                    segs.append(Segment("stick", 0, x, tau))
+                xa = xa_b
+                td = self.loop.applied(xa[:-1])
+            s = 1 if td > 0 else -1
         ev = self.slip[s].first_event(xa, self.tmax)
         if ev is None:
             segs.append(Segment("slip", s, xa[:-1], self.tmax))
-            return "sliding", segs
+            return PhaseEnd.SLIDING, xa[:-1], segs
         tau, xa_e, _ = ev
+        if self.switching and not tau > 0:
+            return PhaseEnd.GRAZING, xa[:-1], segs
         segs.append(Segment("slip", s, xa[:-1], tau))
-        return self.to_section(xa_e[:-1]), segs
+        return PhaseEnd.SECTION, self.to_section(xa_e[:-1]), segs
 
     def start(self, x0):
-        """From an arbitrary state to the first zero-velocity state."""
+        """From an arbitrary state to the first zero-velocity state.
+
+        Returns ``(end, x, segments)`` as :meth:`advance`.
+        """
         v = self.loop.velocity(x0)
         if v == 0.0:
-            return x0, []
+            return PhaseEnd.SECTION, x0, []
         s = 1 if v > 0 else -1
         ev = self.slip[s].first_event(np.append(x0, 1.0), self.tmax)
         if ev is None:
-            return "sliding", [Segment("slip", s, x0, self.tmax)]
+            return PhaseEnd.SLIDING, x0, [Segment("slip", s, x0, self.tmax)]
         tau, xa_e, _ = ev
-        return self.to_section(xa_e[:-1]), [Segment("slip", s, x0, tau)]
+        return PhaseEnd.SECTION, self.to_section(xa_e[:-1]), [Segment("slip", s, x0, tau)]
 
     def jacobian(self, segs):
         """Jacobian of the map from the first segment's start to the last one's end.
@@ -381,7 +477,7 @@ class HybridLoop:
         """
         lp = self.loop
         n = lp.n
-        Pr = np.eye(n) - np.outer(lp.b, lp.c) / lp.cb
+        Pr = self.reset
         J = np.eye(n)
         for i, sg in enumerate(segs):
             fl = self.flow_of(sg)

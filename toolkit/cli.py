@@ -408,7 +408,7 @@ def _cmd_limit_cycle(args) -> int:
             d = _jsonable({k: getattr(lc, k) for k in (
                 "exists", "period", "frequency", "amplitude", "peak_to_peak",
                 "stuck_fraction", "stable", "reason", "intersections", "events_per_period",
-                "sliding_velocity", "sliding_stable")})
+                "sliding_velocity", "sliding_stable", "motion", "notes")})
             d["multipliers_abs"] = [abs(complex(z)) for z in lc.multipliers]
             data[m] = d
         if crit is not None:
@@ -433,8 +433,8 @@ def _cmd_limit_cycle(args) -> int:
             print(f"  {'stuck fraction':<28}{lc.stuck_fraction:.3f}")
         else:
             print(f"  {'wheel-rate amplitude':<28}{_fmt(lc.amplitude, 'mdeg/s')}")
-        if lc.reason and lc.reason != "stable stick-slip cycle":
-            print(f"  note: {lc.reason}")
+        for note in lc.notes:
+            print(f"  note: {note}")
     if crit is not None:
         print(f"critical rate ({crit.method}): {_fmt(crit.rate, 'mdeg/s')}, "
               f"stick-slip below ({crit.reason})")

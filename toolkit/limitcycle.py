@@ -33,23 +33,47 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
+from enum import StrEnum
 
 import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
 from toolkit import _validate as check
-from toolkit._orbit import HybridLoop, Loop, invariant_directions, sample_segment
+from toolkit._orbit import HybridLoop, Loop, PhaseEnd, balance, sample_segment
 from toolkit.plant import check_plant
 
-__all__ = ["LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle", "predict_limit_cycle",
+__all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle", "predict_limit_cycle",
            "critical_rate", "compare_with_simulation"]
 
 _ZERO_TOL = 1e-9  # relative size below which an eigenvalue of A counts as zero
 _KMAX = 12  # longest cycle searched, in zero-velocity events per period
+_NO_BALANCE = False
 
 
 # ----------------------------------------------------------------------------- results
+class Motion(StrEnum):
+    """What the hybrid flow does from the start (``LimitCycle.motion``, exact method).
+
+    A ``str`` enum: each member compares equal to its value (``Motion.CYCLE ==
+    "cycle"``).
+    """
+
+    #: a stable periodic orbit attracts
+    CYCLE = "cycle"
+    #: it keeps sticking and slipping (or switching) but no stable orbit of at most 12
+    #: events was found: an unstable orbit, a long period or chaos
+    IRREGULAR = "irregular"
+    #: a slip never returns to zero velocity (steady sliding, or a ramping velocity)
+    SLIDING = "sliding"
+    #: the velocity stays at zero
+    STUCK = "stuck"
+    #: outside what the method covers, or a non-transversal switching; the reason says
+    UNDECIDED = "undecided"
+    #: not computed (``method="df"``)
+    NONE = ""
+
+
 @dataclass
 class Orbit:
     """One period of an exact limit cycle, sampled densely.
@@ -122,11 +146,15 @@ class LimitCycle:
     sliding_stable : bool
         Whether steady sliding exists and is locally stable (the linear loop is stable
         and the sliding velocity is not zero). Sliding and stick-slip may coexist.
-    motion : str
-        ``"exact"``: what the hybrid flow does from ``x0``: ``"cycle"`` (a stable
-        periodic orbit), ``"irregular"`` (it keeps sticking and slipping but no stable
-        orbit of at most 12 events was found: an unstable orbit, a long period or
-        chaos), ``"sliding"`` (a slip never returns to zero) or ``"stuck"``.
+    motion : Motion
+        ``"exact"``: what the hybrid flow does from the start: ``Motion.CYCLE`` (a
+        stable periodic orbit), ``IRREGULAR`` (it keeps sticking and slipping but no
+        stable orbit of at most 12 events was found: an unstable orbit, a long period or
+        chaos), ``SLIDING`` (a slip never returns to zero), ``STUCK`` or ``UNDECIDED``
+        (outside the method, see ``reason``); ``Motion.NONE`` for ``"df"``.
+    notes : tuple of str
+        What the method assumed or chose, beside the verdict: the start of an
+        autonomous loop, a switching relay, the Coulomb level used for stiction (df).
     """
 
     exists: bool
@@ -145,7 +173,8 @@ class LimitCycle:
     drift: dict = field(default_factory=dict)
     sliding_velocity: float = math.nan
     sliding_stable: bool = False
-    motion: str = ""
+    motion: Motion = Motion.NONE
+    notes: tuple = ()
     _df: object = field(default=None, repr=False)
 
     def plot(self, outputs=("velocity",), ax=None):
@@ -248,18 +277,22 @@ def _friction_levels(friction):
 
 
 def _loop_from_plant(plant, inputs):
-    """Check the plant against the convention and split it for the friction law."""
+    """Check the plant against the convention and split it for the friction law.
+
+    The realisation is balanced first (a diagonal state scaling in powers of two,
+    :func:`toolkit._orbit.balance`), and every threshold below is relative to a scale
+    that the same transfer function has in any realisation (the spectral radius of A)
+    or to the rounding noise of the quantity tested, so that the verdicts do not depend
+    on the state coordinates.
+    """
     pm = check_plant(plant, "plant")
     ins, outs = list(pm.inputs), list(pm.outputs)
-    A, B, C, D = pm.A, pm.B, pm.C, pm.D
+    t = np.ones(pm.A.shape[0]) if _NO_BALANCE else balance(pm.A, pm.B, pm.C)
+    A = pm.A * t[None, :] / t[:, None]
+    B = pm.B / t[:, None]
+    C = pm.C * t[None, :]
+    D = pm.D
     i_f, i_v = pm.friction, pm.velocity
-    cb = float(C[i_v] @ B[:, i_f])
-    scale = np.linalg.norm(C[i_v]) * np.linalg.norm(B[:, i_f])
-    if not cb > 1e-12 * scale or scale == 0.0:
-        raise check.ParameterError(
-            "plant", f"plant must have relative degree one from friction to velocity "
-                     f"with C_v B_f > 0 (friction decelerates the velocity it reads), "
-                     f"got C_v B_f = {cb!r}")
     inputs = {} if inputs is None else inputs
     if not isinstance(inputs, dict):
         raise check.ParameterTypeError(
@@ -277,32 +310,78 @@ def _loop_from_plant(plant, inputs):
             "inputs", f"inputs['rate'] must be > 0 (a tracking rate; the mirror image "
                       f"covers negative rates), got {inputs['rate']!r}")
     c = C[i_v]
-    nullA, N0, n_zero, lam = invariant_directions(A, c, _ZERO_TOL)
-    if n_zero != nullA.shape[1] or N0.shape[1] != nullA.shape[1]:
+    if _relative_degree(A, B[:, i_f], c) > A.shape[0]:
         raise check.ParameterError(
-            "plant",
-            f"plant has {n_zero} zero eigenvalue(s) of A but {N0.shape[1]} direction(s) "
-            f"that neither feed back nor move the velocity; a pure integrator that feeds "
-            f"the loop or the velocity (or a repeated one) has no periodic orbit. Use "
-            f"bounded (error) coordinates")
-    nz = lam[np.abs(lam) > _ZERO_TOL * max(1.0, np.abs(lam).max())]
-    if nz.size and nz.real.max() > 1e-9 * max(1.0, np.abs(nz).max()):
+            "plant", "plant has no relative degree from friction to velocity: every "
+                     "Markov parameter C_v A^k B_f is zero, so the friction never reaches "
+                     "the velocity it reads (a zero transfer function)")
+    N0, lam, rho = _invariant_directions(A, c)
+    nz = lam[np.abs(lam) > _ZERO_TOL * rho]
+    if nz.size and nz.real.max() > 1e-9 * rho:
         worst = nz[np.argmax(nz.real)]
         raise check.ParameterError(
             "plant", f"plant: the linear loop (friction removed) is unstable, "
                      f"eigenvalue {worst:.6g} of A has positive real part")
-    return Loop(A, B, C, D, ins, outs, i_f, i_v, u, N0)
+    return Loop(A, B, C, D, ins, outs, i_f, i_v, u, N0, t)
+
+
+def _invariant_directions(A, c):
+    """Orthonormal basis of the directions d with ``A d = 0`` and ``c d = 0``.
+
+    Shifting the state along such a direction changes neither the flow nor the velocity:
+    the absolute angles of a tracking axis, which ramp. Zero eigenvalues are those below
+    ``_ZERO_TOL`` times the spectral radius; their eigenvectors are the right singular
+    vectors of A for its smallest singular values. Returns ``(N0, eigenvalues, rho)``.
+
+    Raises
+    ------
+    ValueError
+        For a zero eigenvalue with fewer eigenvectors than its multiplicity (a chain of
+        integrators, e.g. a double integrator of the torque).
+    """
+    n = A.shape[0]
+    lam = np.linalg.eigvals(A)
+    rho = float(np.abs(lam).max(initial=0.0)) or 1.0
+    n_zero = int(np.sum(np.abs(lam) <= _ZERO_TOL * rho))
+    if n_zero == 0:
+        return np.zeros((n, 0)), lam, rho
+    _, sv, Vh = np.linalg.svd(A)
+    small = sv[n - n_zero:]
+    if small.max() > 1e-6 * sv[0]:
+        raise check.ParameterError(
+            "plant",
+            f"plant: A has a zero eigenvalue of multiplicity {n_zero} (|eigenvalue| <= "
+            f"{_ZERO_TOL:g} x spectral radius {rho:.6g}) but only "
+            f"{int(np.sum(sv <= 1e-6 * sv[0]))} independent null vector(s): a chain of "
+            f"integrators (a repeated integrator, such as a free mass whose velocity "
+            f"integrates the torque and whose position integrates the velocity); the "
+            f"exact method needs an eigenvector for every zero eigenvalue. Use bounded "
+            f"(error) coordinates")
+    nullA = Vh[n - n_zero:].T
+    cn = c @ nullA
+    if np.linalg.norm(cn) <= 1e-9 * np.linalg.norm(c):  # nullA is orthonormal
+        return nullA, lam, rho
+    # the directions of the null space that the velocity does not see
+    q, _ = np.linalg.qr(np.column_stack([cn, np.eye(n_zero)]))
+    return nullA @ q[:, 1:n_zero], lam, rho
 
 
 def _sliding(loop, Tc):
     """Steady sliding velocity (consistent sign) and its local stability."""
     for s in (1, -1):
-        x, _ = loop.steady_ramp(loop.g - s * Tc * loop.b)
+        try:
+            x, _ = loop.steady_ramp(loop.g - s * Tc * loop.b)
+        except np.linalg.LinAlgError:
+            return math.nan, False
         v = loop.velocity(x)
-        if s * v > 0:
+        if s * v > 1e-9 * (np.linalg.norm(loop.c) * np.linalg.norm(x) + abs(loop.dv)):
             lam = np.linalg.eigvals(loop.A)
-            nz = lam[np.abs(lam) > _ZERO_TOL * max(1.0, np.abs(lam).max())]
-            return v, bool(nz.size == 0 or nz.real.max() < 0)
+            rho = np.abs(lam).max(initial=0.0)
+            nz = lam[np.abs(lam) > _ZERO_TOL * rho]
+            stable = bool(nz.size == 0 or nz.real.max() < 0)
+            # a zero eigenvalue the velocity sees (not an invariant direction) is not
+            # asymptotically stable either
+            return v, stable and int(np.sum(np.abs(lam) <= _ZERO_TOL * rho)) == loop.N0.shape[1]
     return math.nan, False
 
 
@@ -318,30 +397,114 @@ def _reduced_basis(loop):
     return U, xc
 
 
+def _friction_gain_class(loop):
+    """+1, 0 or -1: the sign of ``C_v B_f`` (the first Markov parameter from friction to
+    velocity), 0 when it is rounding noise (relative degree above one)."""
+    cb = loop.cb
+    noise = float(np.abs(loop.c) @ np.abs(loop.b))
+    if noise == 0.0 or abs(cb) <= 1e-12 * noise:
+        return 0
+    return 1 if cb > 0 else -1
+
+
+def _relative_degree(A, b, c):
+    """Relative degree from friction to velocity: the first Markov parameter
+    ``c A^(r-1) b`` above its rounding noise (``n + 1`` for a zero transfer function)."""
+    y = np.array(b, dtype=float)
+    for r in range(1, A.shape[0] + 1):
+        if abs(c @ y) > 1e-12 * (np.abs(c) @ np.abs(y)):
+            return r
+        y = A @ y
+    return A.shape[0] + 1
+
+
+def _df_start(loop, Tc, Ts):
+    """Start of an autonomous loop on the describing function's cycle, or None.
+
+    The state of the harmonic-balance oscillation ``v = a sin(w t)``,
+    ``T = -N_A a sin(w t)`` at its upward zero crossing: ``x0 = Im((j w I - A)^{-1}
+    B_f (-N_A a))``, on the section ``v = 0`` (``C_v x0 = Im(-H(j w) N_A a) = 0``). The
+    intersection chosen is the stable one of largest amplitude, else the largest.
+    Returns ``(x0, amplitude, frequency)`` or None when harmonic balance has no solution.
+    """
+    df = _predict_df(loop, Tc, Ts, None)
+    inter = df.intersections
+    if not inter:
+        return None
+    stable = [d for d in inter if d["stable"]]
+    best = max(stable or inter, key=lambda d: d["amplitude"])
+    a, w = best["amplitude"], best["frequency"]
+    NA = _coulomb_bias_df(a, 0.0, Tc)[0]
+    X = np.linalg.solve(1j * w * np.eye(loop.n) - loop.A, loop.b.astype(complex))
+    x0 = np.imag(X * (-NA * a))
+    return x0 - loop.c * (loop.velocity(x0) / (loop.c @ loop.c)), a, w
+
+
 def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples,
                    band=0.0, jacobian="exact"):
-    hyb = HybridLoop(loop, Tc, Ts, grid_step, max_phase_time, band)
+    gain = _friction_gain_class(loop)
     v_sl, sl_stable = _sliding(loop, Tc)
     base = dict(method="exact", sliding_velocity=v_sl, sliding_stable=sl_stable)
+    switching = gain <= 0
+    notes = []
+    if switching:
+        r = _relative_degree(loop.A, loop.b, loop.c)
+        what = (f"relative degree {r} from friction to velocity" if gain == 0 else
+                "C_v B_f < 0 (the friction's first effect on the velocity it reads is to "
+                "speed it up)")
+        if Ts != Tc:
+            return LimitCycle(False, motion=Motion.UNDECIDED, reason=(
+                f"outside the exact method: with {what} the friction cannot hold the "
+                f"velocity at zero, so stiction (Ts = {Ts:.6g} > Tc = {Tc:.6g}) has no "
+                f"stick phase to act in; the exact method covers Coulomb-only relay "
+                f"loops (Ts = Tc) of any relative degree and stick-slip loops of relative "
+                f"degree one with C_v B_f > 0. Use method='df' (Coulomb level)"), **base)
+        if band != 0.0:
+            raise check.ParameterError(
+                "band", f"band must be 0 for a loop with {what}: a slip cannot end in a "
+                        f"band it crosses without sticking, got {band!r}")
+        notes.append(f"switching relay ({what}): every zero crossing reverses the "
+                     f"friction, nothing sticks")
+    hyb = HybridLoop(loop, Tc, Ts, grid_step, max_phase_time, band, switching=switching)
     U, xc = _reduced_basis(loop)
-    x = np.zeros(loop.n) if x0 is None else x0
-    x, segs = hyb.start(x)
-    if isinstance(x, str):
-        motion, why = _why(x, v_sl, hyb, "the start x0", segs)
-        return LimitCycle(False, reason=why, motion=motion, **base)
-    zs, kmax = [U.T @ x], _KMAX
+    start = "the start x0"
+    if x0 is None:
+        x = np.zeros(loop.n)
+        start = "rest (x = 0)"
+        if loop.autonomous:
+            found = _df_start(loop, Tc, Ts)
+            if found is not None:
+                x, a_df, w_df = found
+                start = (f"the describing function's cycle (amplitude {a_df:.6g}, "
+                         f"frequency {w_df:.6g} rad/s) at its upward zero crossing, since "
+                         f"rest is an equilibrium of a loop without exogenous input")
+            else:
+                notes.append("rest is an equilibrium of this loop without exogenous input "
+                             "and harmonic balance has no solution to start from")
+            notes.append(f"started from {start}")
+    else:
+        x = x0
+    end, x, segs = hyb.start(x)
+    if end is not PhaseEnd.SECTION:
+        motion, why = _why(end, v_sl, hyb, start, segs)
+        return LimitCycle(False, reason=why, motion=motion, notes=tuple(notes), **base)
+    prev = segs[-1].sign if segs else 0
+    zs, prevs, kmax = [U.T @ x], [prev], _KMAX
     k_found = None
     for _j in range(max_events):
-        x, segs = hyb.advance(x)
-        if isinstance(x, str):
-            motion, why = _why(x, v_sl, hyb, "the start x0", segs)
-            return LimitCycle(False, reason=why, motion=motion, **base)
+        end, x, segs = hyb.advance(x, prev)
+        if end is not PhaseEnd.SECTION:
+            motion, why = _why(end, v_sl, hyb, start, segs)
+            return LimitCycle(False, reason=why, motion=motion, notes=tuple(notes), **base)
+        prev = segs[-1].sign
         zs.append(U.T @ x)
+        prevs.append(prev)
         if len(zs) > 2 * kmax + 2:
             recent = np.array(zs[-(2 * kmax + 2):])
             scale = np.abs(recent).max() + np.ptp(recent, axis=0).max() + 1e-300
             for k in range(1, kmax + 1):
-                if np.linalg.norm(zs[-1] - zs[-1 - k]) <= 1e-6 * scale:
+                if (prevs[-1] == prevs[-1 - k]
+                        and np.linalg.norm(zs[-1] - zs[-1 - k]) <= 1e-6 * scale):
                     k_found = k
                     break
             if k_found:
@@ -350,22 +513,25 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         # no convergence by plain iteration: try shooting with the best period guess
         recent = np.array(zs[-(2 * kmax + 2):])
         scale = np.abs(recent).max() + 1e-300
-        res = [np.linalg.norm(zs[-1] - zs[-1 - k]) for k in range(1, kmax + 1)]
-        k_found = int(np.argmin(res)) + 1
-        if res[k_found - 1] > 1e-2 * scale:
+        ks = [k for k in range(1, kmax + 1) if prevs[-1] == prevs[-1 - k]]
+        res = [np.linalg.norm(zs[-1] - zs[-1 - k]) for k in ks]
+        k_found = ks[int(np.argmin(res))]
+        if min(res) > 1e-2 * scale:
             return LimitCycle(False, reason=(
                 f"orbit not found: the zero-velocity states did not settle to a cycle of "
-                f"at most {kmax} events in {max_events} events"), stable=None,
-                motion="irregular", **base)
+                f"at most {kmax} events in {max_events} events from {start}"), stable=None,
+                motion=Motion.IRREGULAR, notes=tuple(notes), **base)
+    prev0 = prevs[-1]
 
     def gmap(z, with_jacobian=False):
         xx = xc + U @ z
-        segs = []
+        segs, pv = [], prev0
         for _ in range(k_found):
-            xx, sg = hyb.advance(xx)
+            end, xx, sg = hyb.advance(xx, pv)
             segs += sg
-            if isinstance(xx, str):
+            if end is not PhaseEnd.SECTION:
                 return (None, None) if with_jacobian else None
+            pv = sg[-1].sign
         if not with_jacobian:
             return U.T @ xx
         if jacobian == "fd":
@@ -409,16 +575,18 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     if not np.isfinite(err) or err > 1e-8 * scale:
         return LimitCycle(False, reason=(
             f"orbit not found: shooting did not converge (residual {err:.3g} relative "
-            f"to state scale {scale:.3g})"), stable=None, motion="irregular", **base)
+            f"to state scale {scale:.3g})"), stable=None, motion=Motion.IRREGULAR,
+            notes=tuple(notes), **base)
     mult = np.linalg.eigvals(J)
     mult = mult[np.argsort(-np.abs(mult))]
     stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
     # one period, sampled
     xx = xc + U @ zr
-    segs = []
+    segs, pv = [], prev0
     for _ in range(k_found):
-        xx, sg = hyb.advance(xx)
+        _end, xx, sg = hyb.advance(xx, pv)
         segs += sg
+        pv = sg[-1].sign
     orbit, ptp, drift, period, stuck_t = _sample_orbit(hyb, segs, samples)
     v = orbit.outputs["velocity"]
     rho = float(np.abs(mult).max(initial=0.0))
@@ -428,37 +596,52 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         reason += f" (largest multiplier {rho:.3g})"
     else:
         reason = (f"orbit unstable (it does not attract): the {k_found}-event cycle has a "
-                  f"multiplier of modulus {rho:.3g} > 1, and the motion from x0 keeps "
+                  f"multiplier of modulus {rho:.3g} > 1, and the motion from {start} keeps "
                   f"sticking and slipping without settling to it")
     return LimitCycle(
-        exists=bool(stable), motion="cycle" if stable else "irregular",
+        exists=bool(stable), motion=Motion.CYCLE if stable else Motion.IRREGULAR,
         period=period, frequency=2 * math.pi / period,
         amplitude=0.5 * float(v.max() - v.min()), peak_to_peak=ptp,
         stuck_fraction=stuck_t / period, stable=stable, reason=reason, orbit=orbit,
-        multipliers=mult, events_per_period=k_found, drift=drift, **base)
+        multipliers=mult, events_per_period=k_found, drift=drift, notes=tuple(notes),
+        **base)
 
 
-def _why(status, v_sl, hyb, start, segs):
-    """(motion, reason) for a run that left the stick-slip regime."""
-    if status == "sliding":
+def _why(end, v_sl, hyb, start, segs):
+    """(motion, reason) for a run that left the stick-slip regime (a :class:`PhaseEnd`)."""
+    if end is PhaseEnd.GRAZING:
+        return Motion.UNDECIDED, (
+            f"undecided: from {start} the flow reaches zero velocity where no slip can "
+            f"leave it (a non-transversal switching: grazing, or a sliding mode of a loop "
+            f"whose friction does not act directly on the velocity)")
+    if end is PhaseEnd.SLIDING:
         loop, s = hyb.loop, segs[-1].sign
-        x_eq, dx = loop.steady_ramp(loop.g - s * hyb.Tc * loop.b)
+        try:
+            x_eq, dx = loop.steady_ramp(loop.g - s * hyb.Tc * loop.b)
+        except np.linalg.LinAlgError:
+            return Motion.SLIDING, (
+                f"no limit cycle: from {start} a slip phase did not return to zero "
+                f"velocity within {hyb.tmax:.4g} s, and the loop has no steady sliding "
+                f"state (the velocity ramps)")
         v_eq = loop.velocity(x_eq)
         v_scale = max(abs(loop.velocity(sg.x0)) for sg in segs) + abs(v_sl if v_sl == v_sl
                                                                         else 0.0)
-        if abs(v_eq) <= 1e-9 * max(v_scale, 1e-300) and not np.any(dx):
-            td = loop.applied(x_eq)
+        v_scale = max(v_scale, np.linalg.norm(loop.c) * np.linalg.norm(x_eq) + abs(loop.dv),
+                      1e-300)
+        if abs(v_eq) <= 1e-9 * v_scale and not np.any(dx):
+            td = loop.applied(x_eq) if not hyb.switching else math.inf
             sticks = abs(td) <= hyb.Ts
-            return ("stuck" if sticks else "sliding"), (
+            return (Motion.STUCK if sticks else Motion.SLIDING), (
                 f"no limit cycle: from {start} the slip approaches zero velocity without "
-                f"reaching it (its equilibrium has v = 0 and applied torque {td:.6g}"
-                + (" <= Ts: the axis comes to rest there)" if sticks else ")"))
-        return "sliding", (
+                f"reaching it (its equilibrium has v = 0"
+                + (f" and applied torque {td:.6g} <= Ts: the axis comes to rest there)"
+                   if sticks else ")"))
+        return Motion.SLIDING, (
             f"no limit cycle: steady sliding attracts from {start} (a slip phase did not "
             f"return to zero velocity within {hyb.tmax:.4g} s; steady sliding velocity "
             f"{v_sl:.6g})")
-    return "stuck", (f"no limit cycle: the axis sticks for good from {start} (the applied "
-                     f"torque stays below Ts for {hyb.tmax:.4g} s)")
+    return Motion.STUCK, (f"no limit cycle: the axis sticks for good from {start} (the "
+                          f"applied torque stays below Ts for {hyb.tmax:.4g} s)")
 
 
 def _sample_orbit(hyb, segs, samples):
@@ -496,7 +679,8 @@ def _sample_orbit(hyb, segs, samples):
             y = y - rate * t
         outputs[nm] = Y[:, j]
         ptp[nm] = _refined_ptp(t, y)
-    orbit = Orbit(t=t, states=X, outputs=outputs, friction=T, stuck=stuck)
+    states = X * loop.scale[None, :] if loop.scale is not None else X
+    orbit = Orbit(t=t, states=states, outputs=outputs, friction=T, stuck=stuck)
     stuck_time = sum(s.duration for s in segs if s.kind == "stick")
     return orbit, ptp, drift, total, stuck_time
 
@@ -538,12 +722,21 @@ def _coulomb_bias_df(A, B, Tc):
 
 def _predict_df(loop, Tc, Ts, omega):
     # DC balance of the mean velocity: B = v_e0 + h0 * mean(T), mean(T) = -N_B B
-    x_e, _ = loop.steady_ramp(loop.g)
-    v_e0 = loop.velocity(x_e)
-    x_1, _ = loop.steady_ramp(loop.b)
-    h0 = float(loop.c @ x_1)
     v_sl, sl_stable = _sliding(loop, Tc)
     base = dict(method="df", sliding_velocity=v_sl, sliding_stable=sl_stable)
+    if loop.autonomous:  # no exogenous input: the odd law's cycle has no bias
+        v_e0, h0 = 0.0, 0.0
+    else:
+        try:
+            x_e, _ = loop.steady_ramp(loop.g)
+            x_1, _ = loop.steady_ramp(loop.b)
+        except np.linalg.LinAlgError:
+            return LimitCycle(False, reason=(
+                "describing function undecided: the exogenous inputs drive an integrator "
+                "that the velocity sees, so the loop has no DC balance for the bias"),
+                **base)
+        v_e0 = loop.velocity(x_e)
+        h0 = float(loop.c @ x_1)
 
     def bias(Aa):
         return _dc_bias(Aa, Tc, v_e0, h0)
@@ -555,7 +748,7 @@ def _predict_df(loop, Tc, Ts, omega):
 
     # phase crossovers: Im H(jw) = 0 with Re H(jw) < 0
     lam = np.linalg.eigvals(loop.A)
-    mag = np.abs(lam[np.abs(lam) > 1e-12])
+    mag = np.abs(lam[np.abs(lam) > _ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
     wlo = 1e-3 * (mag.min() if mag.size else 1.0)
     whi = 1e3 * (mag.max() if mag.size else 1.0)
     w = np.geomspace(wlo, whi, 4000) if omega is None else omega
@@ -605,7 +798,7 @@ def _predict_df(loop, Tc, Ts, omega):
         why = ("no intersection of the Nyquist curve with -1/N" if not inter
                else "no stable intersection (Loeb criterion)")
         return LimitCycle(False, reason=f"no limit cycle: {why}; {note}", stable=False if inter
-                          else None, intersections=inter, _df=resp, **base)
+                          else None, intersections=inter, _df=resp, notes=(note,), **base)
     best = max(stable_ones, key=lambda d: d["amplitude"])
     a, wc = best["amplitude"], best["frequency"]
     NA = _coulomb_bias_df(a, best["bias"], Tc)[0]
@@ -617,7 +810,7 @@ def _predict_df(loop, Tc, Ts, omega):
         ptp[nm] = float(2 * a * NA * abs(Gw[j, loop.i_f])) if nm != "velocity" else 2 * a
     return LimitCycle(True, period=2 * math.pi / wc, frequency=wc, amplitude=a,
                       peak_to_peak=ptp, stable=True, reason=note, intersections=inter,
-                      _df=resp, **base)
+                      _df=resp, notes=(note,) if Ts != Tc else (), **base)
 
 
 def _loeb(loop, a, wc, Tc, bias):
@@ -688,8 +881,8 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     plant : control.StateSpace or TelescopeModel
         Continuous linear loop (controller included, friction removed) with an input
         ``friction`` (torque T, N m) and an output ``velocity`` (rad/s) that the law
-        reads; relative degree one from friction to velocity (``C_v B_f > 0``), no
-        feedthrough between them. Other inputs are exogenous. A model with ``.plant``
+        reads, no feedthrough between them, of any relative degree (see Notes for what
+        each method covers). Other inputs are exogenous. A model with ``.plant``
         and ``.friction`` (``toolkit.telescope.gbt()``) may be given instead, with
         ``friction`` omitted.
     friction : Karnopp or CoulombFriction
@@ -703,8 +896,12 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     method : {"exact", "df"}
         Exact stick-slip orbit, or describing-function harmonic balance.
     x0 : array_like, optional
-        Start of the search for the exact orbit (default: at rest, x = 0, as the
-        reference simulator). The orbit found is the one that attracts from there.
+        Start of the search for the exact orbit, in the plant's state coordinates. The
+        default is rest, x = 0, as the reference simulator, except for an autonomous
+        loop (every exogenous input zero), for which rest is an equilibrium: there the
+        default is the describing function's cycle at its upward zero crossing, so that
+        an existing cycle is found. The orbit found is the one that attracts from the
+        start; ``notes`` says which start was used.
     max_events : int
         Zero-velocity events iterated before shooting (exact).
     grid_step : float, optional
@@ -757,6 +954,19 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     unstable or quasi-periodic cycle, chaos); the result is then ``motion ==
     "irregular"``, ``exists`` False, with the reason.
 
+    What the exact method covers. The flow above needs ``C_v B_f > 0`` (relative degree
+    one, the friction decelerating the velocity it reads): only then can the friction
+    hold ``v = 0``. For a Coulomb-only law (``Ts = Tc``, a relay) the exact method also
+    covers every other loop, of any relative degree and either sign of ``C_v B_f``:
+    nothing sticks, every zero crossing of ``v`` reverses the relay (the switching
+    orbit of Tsypkin and Hamel), the reset at a crossing is the identity, and the
+    saltation matrices give the exact Jacobian as before. A loop with stiction
+    (``Ts > Tc``) and ``C_v B_f <= 0`` is outside the method: the result says so
+    (``motion == "undecided"``) and ``method="df"`` applies. All decisions are
+    independent of the realisation: the state is balanced by a diagonal scaling,
+    zero eigenvalues are judged against the spectral radius, and ``C_v B_f`` against
+    its own rounding noise.
+
     Describing function. The fundamental of ``Tc sgn(B + a sin theta)`` (bias ``B``:
     the mean velocity, fixed by the DC balance of the loop with the mean friction),
     ``1 + N_A(a, B) H(j w) = 0`` with ``H`` the transfer function from friction to
@@ -802,6 +1012,7 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
             raise check.ParameterError(
                 "x0", f"x0 must have {loop.n} entries (the plant's states), got "
                       f"{x0.size}")
+        x0 = x0 / loop.scale  # into the balanced coordinates
     if isinstance(max_events, bool) or not isinstance(max_events, int) or max_events < 10:
         raise check.ParameterError(
             "max_events", f"max_events must be an integer >= 10, got {max_events!r}")
