@@ -38,6 +38,7 @@ extensions = [
     "sphinx.ext.mathjax",
     "numpydoc",
     "sphinx_gallery.gen_gallery",
+    "citations",
     "benchresults",
     "modeltables",
     "clihelp",
