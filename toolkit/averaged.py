@@ -30,6 +30,7 @@ import scipy.linalg as sla
 from scipy.optimize import brentq
 
 from toolkit import _validate as check
+from toolkit._freqresp import HessenbergForm, frequency_response, use_hessenberg
 from toolkit.plant import check_plant
 
 #: outputs whose stability the linear checks require, when the plant has them
@@ -72,6 +73,7 @@ class LinearLoop:
         self.name = name
         self.plant = plant
         self.n = pm.n
+        self._hessenberg = None     # reduction of A for frequency scans, made on first use
         self._check_stable()
 
     # -- indices -----------------------------------------------------------------------
@@ -134,9 +136,13 @@ class LinearLoop:
         w = np.atleast_1d(np.asarray(w, dtype=float))
         ii = [self.inp(i) if isinstance(i, str) else i for i in inputs]
         oo = [self.out(o) if isinstance(o, str) else o for o in outputs]
-        M = 1j * w[:, None, None] * np.eye(self.n)[None] - A[None]
-        X = np.linalg.solve(M, np.broadcast_to(B[:, ii], (w.size, self.n, len(ii))))
-        return np.einsum("on,wni->woi", C[oo], X) + D[np.ix_(oo, ii)][None]
+        form = None
+        if A is self.A and use_hessenberg(self.n, w.size):
+            if self._hessenberg is None:
+                self._hessenberg = HessenbergForm(A)
+            form = self._hessenberg
+        H = frequency_response(A, B[:, ii], C[oo], w, form=form)
+        return H + D[np.ix_(oo, ii)][None]
 
     # -- steady state ------------------------------------------------------------------
     def steady_outputs(self, u: np.ndarray, A=None, B=None, C=None, D=None) -> np.ndarray:

@@ -74,3 +74,36 @@ def pulled_mass(m=1.0, k=2.0):
     C = np.array([[0.0, 1.0], [k, 0.0]])
     return ct.ss(A, B, C, np.zeros((2, 2)), inputs=["friction", "pull"],
                  outputs=["velocity", "spring_force"], states=["extension", "velocity"])
+
+
+def gbt_with_modes(n_states: int = 64, f_hi: float = 9.5, damping: float = 0.02):
+    """The built-in GBT-like model with extra lightly damped structural modes, so that it
+    has ``n_states`` states: the scale of a finite-element reduction of a large antenna.
+
+    The model's own four modes are kept; ``(n_states - 16) / 2`` more are spread
+    geometrically from just above its highest mode up to ``f_hi`` (Hz) with damping
+    ratio ``damping`` and a participation of ``0.02 / k`` each (k extra modes), so that
+    together they add 2 % to the structure's modal participation and the linear loop
+    stays stable; their output gains repeat those of the model's modes in turn. The
+    extra modes are illustrative, not a model of any telescope. Returns a
+    :class:`toolkit.telescope.TelescopeModel`.
+    """
+    from toolkit.telescope import gbt
+
+    base = gbt()
+    n_base = base.plant.nstates
+    if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or (
+            n_states < n_base or (n_states - n_base) % 2):
+        raise ValueError(f"n_states must be an integer >= {n_base} with n_states - "
+                         f"{n_base} even, got {n_states!r}")
+    k = (n_states - n_base) // 2
+    if k == 0:
+        return base
+    f0 = np.asarray(base.value("mode_frequency"), dtype=float)
+    over = {"mode_frequency": list(f0) + list(np.geomspace(f0[-1] * 1.05, f_hi, k)),
+            "mode_damping": list(base.value("mode_damping")) + [damping] * k,
+            "mode_participation": list(base.value("mode_participation")) + [0.02 / k] * k}
+    for name in ("mode_encoder_gain", "mode_cross_elevation_gain", "mode_elevation_gain"):
+        g = list(np.atleast_1d(base.value(name)))
+        over[name] = g + list(np.resize(g, k))
+    return gbt(**over)

@@ -40,6 +40,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from toolkit import _validate as check
+from toolkit._freqresp import frequency_response
 from toolkit._orbit import HybridLoop, Loop, PhaseEnd, balance, sample_segment
 from toolkit.plant import check_plant
 
@@ -701,12 +702,9 @@ def _refined_ptp(t, y):
 
 # -------------------------------------------------------------------------- DF method
 def _freqresp(A, b, c, w):
-    """c (j w I - A)^{-1} b for every w (batched solves)."""
-    w = np.atleast_1d(np.asarray(w, dtype=float))
-    n = A.shape[0]
-    M = 1j * w[:, None, None] * np.eye(n)[None] - A[None]
-    x = np.linalg.solve(M, np.broadcast_to(b.astype(complex), (w.size, n))[..., None])
-    return x[..., 0] @ c
+    """c (j w I - A)^{-1} b for every w: O(n^2) Hessenberg solves for a scan, a dense
+    solve for a few frequencies (the refinement steps)."""
+    return frequency_response(A, b, c, w)[:, 0, 0]
 
 
 def _bias_df(A, B, Tc):

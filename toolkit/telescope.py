@@ -108,6 +108,7 @@ import control as ct
 import numpy as np
 
 from toolkit import _validate as check
+from toolkit._freqresp import frequency_response
 from toolkit.karnopp import Karnopp
 from toolkit.units import UNITS
 
@@ -654,9 +655,8 @@ class TelescopeModel:
         c_motor[mech.index(iWm)] = 1.0
         c_enc = self._idx["enc"][mech]
         s = 2j * math.pi * f.reshape(-1)
-        M = s[:, None, None] * np.eye(len(mech)) - Am
-        X = np.linalg.solve(M, np.broadcast_to(b, (s.size, len(mech)))[..., None])[..., 0]
-        G_motor, G_enc = X @ c_motor, X @ c_enc
+        G = frequency_response(Am, b, np.vstack([c_motor, c_enc]), s.imag)[:, :, 0]
+        G_motor, G_enc = G[:, 0], G[:, 1]
         C_rate = Kv + Kvi / s
         L_rate = C_rate * G_motor
         T = C_rate * G_enc / (1.0 + L_rate)

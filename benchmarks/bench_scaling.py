@@ -1,0 +1,125 @@
+"""Scaling with the size of the structural model: time and peak memory against n.
+
+The GBT-like model with extra lightly damped structural modes
+(`toolkit.examples.gbt_with_modes`), n = 16 to 256 states, tracking at 0.3 mdeg/s. For
+each n, one fresh process (so that its peak resident memory is the step's own) measures,
+after one warm-up call:
+
+- ``simulate``: a 40 s run at dt = 1 ms (`TelescopeModel.track`, no dither);
+- ``exact``: `predict_limit_cycle(..., method="exact")`;
+- ``df``: `predict_limit_cycle(..., method="df")`;
+- ``select``: `select_dither` at that rate;
+- ``scan_dense`` / ``scan_hessenberg``: the describing-function method's frequency scan
+  (4000 frequencies, velocity per friction) by one dense LU per frequency and by the
+  Hessenberg reduction of `toolkit._freqresp`, on the same matrices; their ratio
+  ``scan_speedup`` is measured in the same process.
+
+Peak memory (``*_mb``) is the process's maximum resident set (``ru_maxrss``) minus its
+resident set after the imports and the model's construction, i.e. what the step's calls
+added (the warm-up's compilation included); ``*_rss_mb`` is the maximum itself. Fitted exponents
+are least-squares slopes of log(time) against log(n) over n >= 64, where the O(n^3) and
+O(n^2) parts dominate fixed costs.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+
+SIZES = (16, 32, 64, 128, 256)
+STEPS = ("simulate", "exact", "df", "select")
+
+TARGETS = {
+    "scan_speedup_256": (">=", 5.0),
+    "df_over_dense_scan_256": ("<", 0.5),
+}
+
+_CHILD = r"""
+import json, resource, statistics, sys, time
+import numpy as np
+from toolkit.examples import gbt_with_modes
+from toolkit.units import MDEG
+from toolkit.limitcycle import predict_limit_cycle
+from toolkit.design import select_dither
+from toolkit._freqresp import HessenbergForm, dense_response
+from toolkit.averaged import as_loop
+
+n = int(sys.argv[1]); step = sys.argv[2]
+rate = 0.3 * MDEG
+model = gbt_with_modes(n)
+
+def call():
+    if step == "simulate":
+        return model.track(rate, duration=40.0, dt=1e-3)
+    if step in ("exact", "df"):
+        return predict_limit_cycle(model.plant, model.friction, inputs={"rate": rate},
+                                   method=step)
+    if step == "select":
+        return select_dither(model, rate=rate)
+    loop = as_loop(model.plant)
+    b, c = loop.B[:, loop.i_f], loop.C[loop.o_v]
+    w = np.geomspace(1e-3, 1e4, 4000)
+    if step == "scan_dense":
+        return dense_response(loop.A, b, c, w)
+    return HessenbergForm(loop.A).response(w, b, c)
+
+rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+call()
+ts = []
+for _ in range(int(sys.argv[3])):
+    t0 = time.perf_counter(); call(); ts.append(time.perf_counter() - t0)
+rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"time": statistics.median(ts), "peak_mb": (rss1 - rss0) / 1024,
+                  "rss_mb": rss1 / 1024}))
+"""
+
+
+def _measure(n: int, step: str, repeat: int) -> dict:
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(n), step, str(repeat)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _slope(ns, ts) -> float:
+    x = np.log([n for n in ns if n >= 64])
+    y = np.log([t for n, t in zip(ns, ts, strict=True) if n >= 64])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def run() -> dict:
+    figures: dict = {}
+    rows = []
+    print(f"{'n':>5} " + " ".join(f"{s + ' s':>12} {s + ' MB':>11}" for s in STEPS)
+          + f" {'scan dense s':>13} {'scan hess s':>12}")
+    for n in SIZES:
+        repeat = 3 if n <= 64 else 1
+        row = {"n": n}
+        for step in STEPS + ("scan_dense", "scan_hessenberg"):
+            r = _measure(n, step, repeat)
+            row[f"{step}_s"] = r["time"]
+            row[f"{step}_mb"] = r["peak_mb"]
+            row[f"{step}_rss_mb"] = r["rss_mb"]
+        row["scan_speedup"] = row["scan_dense_s"] / row["scan_hessenberg_s"]
+        rows.append(row)
+        print(f"{n:>5} " + " ".join(f"{row[s + '_s']:>12.4g} {row[s + '_mb']:>11.1f}"
+                                     for s in STEPS)
+              + f" {row['scan_dense_s']:>13.4g} {row['scan_hessenberg_s']:>12.4g}",
+              flush=True)
+    figures["table"] = rows
+    for step in STEPS + ("scan_dense", "scan_hessenberg"):
+        figures[f"{step}_exponent"] = _slope(SIZES, [r[f"{step}_s"] for r in rows])
+    last = rows[-1]
+    figures["scan_speedup_256"] = last["scan_speedup"]
+    figures["df_over_dense_scan_256"] = last["df_s"] / last["scan_dense_s"]
+    figures["peak_mb_256"] = max(last[f"{s}_rss_mb"] for s in STEPS)
+    print("fitted exponents (n >= 64): " + ", ".join(
+        f"{s} {figures[f'{s}_exponent']:.2f}" for s in STEPS + ("scan_dense", "scan_hessenberg")))
+    print(f"n = 256: Hessenberg scan {last['scan_speedup']:.1f} x faster than the dense one; "
+          f"the whole df method takes {figures['df_over_dense_scan_256']:.2f} x the dense "
+          f"scan alone; largest resident set {figures['peak_mb_256']:.0f} MB")
+    assert all(math.isfinite(r["scan_speedup"]) for r in rows)
+    return figures
