@@ -345,3 +345,122 @@ def test_dither_amplitude_far_beyond_the_loop_is_not_blamed_on_stability(small_a
 
     with pytest.raises(DivergenceError, match="linear loop is stable"):
         small_axis.track(0.3 * MDEG, dither=Dither(1e40 * DEG, 30.0), duration=1.0)
+
+
+# --------------------------------------------------------------------------- resources
+
+
+RESOURCE_CASES = {
+    "monte carlo of 1e12 cases": (["sweep", "--monte-carlo", "1000000000000", "--amplitude",
+                                   "0.18deg/s"], ["--monte-carlo", "2e+12", "--max-cases"]),
+    "grid of 1e8 amplitudes": (["sweep", "--amplitude", "0:0.3:100000000deg/s"],
+                               ["1e+08", "--max-cases"]),
+    "grid of 1e8 amplitudes, cases allowed": (
+        ["sweep", "--amplitude", "0:0.3:100000000deg/s", "--max-cases", "1000000000"],
+        ["191 GiB", "--max-memory"]),
+    "sweep of 1e9 s": (["sweep", "--rate", "0.3mdeg/s", "--duration", "1e9s", "--window",
+                        "0s", "1s"], ["--duration", "TiB", "--max-memory"]),
+    "simulate of 1e9 s": (["simulate", "--duration", "1e9s", "--window", "0s", "1s"],
+                          ["--duration", "88.2 TiB"]),
+    "simulate at 1 ns": (["simulate", "--dt", "1e-9s"], ["dt=1e-09", "3.53 TiB"]),
+    "simulate over a given memory": (["simulate", "--dt", "1e-4s", "--max-memory", "1MB"],
+                                     ["37 MiB", "977 KiB"]),
+}
+
+
+@pytest.mark.parametrize("case", list(RESOURCE_CASES))
+def test_resource_limits_refuse_with_the_figure_before_work(case, capsys):
+    """Refused at once: each of these ran for minutes into MemoryError before. The
+    figures are the estimates of toolkit.resources for the GBT-like model (16 states,
+    7 outputs, 2 exogenous inputs: 97 bytes a step; 2 KiB a sweep case)."""
+    import time
+
+    argv, names = RESOURCE_CASES[case]
+    t0 = time.monotonic()
+    status, out, err = run_main([*argv, "--no-progress"] if argv[0] == "sweep" else argv,
+                                capsys)
+    assert_usage_error(status, out, err, *names)
+    assert time.monotonic() - t0 < 30.0  # a model load, no simulation
+
+
+def test_sweep_api_refuses_too_many_cases_before_building_them(small_axis):
+    from toolkit.resources import ResourceLimitError
+
+    huge = {"amplitude": range(10**6), "rate": range(10**6)}  # 1e12, never materialised
+    with pytest.raises(ResourceLimitError, match="1e\\+12 simulation runs") as e:
+        sw.sweep(small_axis, huge, **RUN)
+    assert e.value.parameter == "grid"
+    with pytest.raises(ResourceLimitError, match="n=60 cases has 120"):
+        sw.robustness(small_axis, _Dither(), n=60, max_cases=100, **RUN)
+
+
+class _Dither:
+    amplitude, frequency, waveform, ramp, seed = 0.18 * DEG, 30.0, "sine", 0.0, 0
+
+
+@pytest.mark.slow
+def test_dask_sweep_without_workers_fails_within_its_timeout(small_axis, tmp_path):
+    import time
+
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=0, processes=True, host="127.0.0.1",
+                                  dashboard_address=None,
+                                  local_directory=str(tmp_path)) as cluster, \
+            distributed.Client(cluster) as client:
+        t0 = time.monotonic()
+        with pytest.raises(sw.NoWorkerError, match="no live worker for 2 s"):
+            sw.sweep(small_axis, {"rate": [0.3 * MDEG]}, executor=client, worker_timeout=2.0,
+                     progress=False, **RUN)
+        assert time.monotonic() - t0 < 10.0
+
+
+# --------------------------------------------------------------------------- orphans
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        text = Path(f"/proc/{pid}/task/{pid}/children").read_text()
+    except OSError:
+        return []
+    return [int(c) for c in text.split()]
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")  # a zombie has exited: only its exit status is left
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
+def test_kill_9_of_a_sweep_leaves_no_worker(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    env = {**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[1])}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "toolkit", "sweep", "--amplitude", "0:0.18:200deg/s",
+         "--duration", "400s", "--window", "395s", "400s", "--workers", "2",
+         "--no-progress"], cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60.0
+        workers: list[int] = []
+        while time.monotonic() < deadline and len(workers) < 2:
+            time.sleep(0.2)
+            workers = [c for c in _children(proc.pid) if _alive(c)]
+            assert proc.poll() is None, "the sweep ended before its workers were seen"
+        assert len(workers) == 2
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.1)
+        assert not [w for w in workers if _alive(w)], "workers outlived the killed sweep"
+    finally:
+        if proc.poll() is None:
+            proc.kill()

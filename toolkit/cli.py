@@ -37,6 +37,7 @@ import json
 import math
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 from toolkit.units import MDEG, UNITS, parse_quantity
@@ -153,7 +154,8 @@ def _values(dimension: str | None, *, minimum: str = "positive", lo=None):
             start, stop = (one(p + unit) for p in parts[:2])
             if count == 1:
                 return [start]
-            return [start + (stop - start) * k / (count - 1) for k in range(count)]
+            span = _Span(start, stop, count)
+            return list(span) if count <= 10_000 else span  # a long one is checked first
         items = [p.strip() for p in text.split(",")]
         if any(not p for p in items):
             raise argparse.ArgumentTypeError(f"empty value in list {text!r}")
@@ -166,6 +168,28 @@ def _values(dimension: str | None, *, minimum: str = "positive", lo=None):
 
     parse.__name__ = "list"
     return parse
+
+
+class _Span(Sequence):
+    """``start:stop:count`` as a lazy sequence, so that a count of 1e8 costs nothing
+    until the sweep's case limit (``--max-cases``) has been checked."""
+
+    def __init__(self, start: float, stop: float, count: int):
+        self.start, self.stop, self.count = start, stop, count
+
+    def __len__(self) -> int:
+        return self.count
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self[i] for i in range(*k.indices(self.count))]
+        if not -self.count <= k < self.count:
+            raise IndexError(k)
+        k %= self.count
+        return self.start + (self.stop - self.start) * k / (self.count - 1)
+
+    def __repr__(self) -> str:
+        return f"{self.start!r}:{self.stop!r}:{self.count}"
 
 
 def _waveforms(text: str) -> list[str]:
@@ -476,7 +500,7 @@ def _cmd_simulate(args) -> int:
         dither = Dither(args.amplitude, args.frequency, waveform=args.waveform,
                         ramp=args.ramp, seed=args.seed)
     res = model.track(args.rate, dither=dither, duration=args.duration, dt=args.dt,
-                      start=args.start)
+                      start=args.start, max_memory=args.max_memory)
     names = list(res.outputs)
     columns = {"t": np.asarray(res.t)}
     for name in names:
@@ -599,7 +623,8 @@ def _cmd_sweep(args) -> int:
         table = sw.sweep(model, grid, executor=executor, cache_dir=args.cache,
                          progress=_progress(args), duration=args.duration,
                          dt=args.dt, window=tuple(args.window), ramp=args.ramp,
-                         workers=args.workers)
+                         workers=args.workers, max_cases=args.max_cases,
+                         max_memory=args.max_memory)
     finally:
         if executor is not None:
             executor.close()
@@ -656,7 +681,8 @@ def _monte_carlo(args, model, executor) -> int:
                            executor=executor, cache_dir=args.cache,
                            progress=_progress(args),
                            duration=args.duration, dt=args.dt, window=tuple(args.window),
-                           workers=args.workers, **kw)
+                           workers=args.workers, max_cases=args.max_cases,
+                           max_memory=args.max_memory, **kw)
     if args.out is not None:
         result.table.to_csv(args.out)
     summary = result.summary()
@@ -822,6 +848,21 @@ def _cmd_config_template(args) -> int:
 _COMMANDS = ("select", "limit-cycle", "simulate", "sweep", "report", "calibrate", "config")
 
 
+def _max_memory_option(p):
+    p.add_argument("--max-memory", type=_size, metavar="SIZE",
+                   help="memory the runs may take, e.g. 4GiB (default: half of what is "
+                   "available); a larger run is refused before it starts")
+
+
+def _size(text: str) -> float:
+    from toolkit.resources import parse_bytes
+
+    try:
+        return parse_bytes(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _common(p, *, json_: bool = True):
     p.add_argument("--config", type=_config_path, metavar="MODEL.toml",
                    help="telescope model file (default: the built-in GBT-like model)")
@@ -931,6 +972,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "friction, applied, stuck; SI)")
         p.add_argument("--plot", type=_output_path((".png",)), metavar="FILE.png",
                        help="draw the run to a PNG file")
+        _max_memory_option(p)
         p.set_defaults(func=_cmd_simulate)
 
     if "sweep" in _COMMANDS:
@@ -979,6 +1021,10 @@ def build_parser() -> argparse.ArgumentParser:
                        help="cache finished cases here; a rerun resumes without recomputing")
         p.add_argument("--no-progress", dest="progress", action="store_false",
                        help="no progress bar")
+        p.add_argument("--max-cases", type=_number(lo=1, integer=True), metavar="N",
+                       help="largest number of simulation runs (default 100000); a larger "
+                       "study is refused before it starts")
+        _max_memory_option(p)
         p.add_argument("--out", type=_output_path((".csv",)), metavar="FILE.csv",
                        help="write the table as CSV (SI units)")
         p.set_defaults(func=_cmd_sweep)
@@ -1066,6 +1112,7 @@ _PARAM_OPTIONS = {
     "n": "--monte-carlo", "workers": "--workers", "cache_dir": "--cache",
     "rate_range": "--rate-range", "mu_range": "--mu-range", "a_range": "--a-range",
     "vc_range": "--vc-range", "max_cases": "--max-cases", "max_memory": "--max-memory",
+    "grid": "--amplitude/--frequency/--waveform/--rate/--mu/--a/--vc",
     "margin": "--margin", "min_delivery": "--min-delivery",
 }
 
@@ -1172,8 +1219,9 @@ def main(argv: list[str] | None = None) -> int:
 def _failure(exc: BaseException) -> str:
     """One line for a failure that is not bad input."""
     from toolkit.simulate import DivergenceError
+    from toolkit.sweep import NoWorkerError
 
-    if isinstance(exc, DivergenceError):
+    if isinstance(exc, DivergenceError | NoWorkerError):
         return f"error: {_one_line(exc)}"
     if isinstance(exc, MemoryError):
         return ("error: out of memory (lower --duration, raise --dt or use fewer cases; "

@@ -302,6 +302,16 @@ def check_loop(dplant: DiscretePlant, *, allow_unstable: bool = False,
                 f"stick and slip events are misplaced")
 
 
+def run_memory(dplant: DiscretePlant, n_steps: int, states: bool = False,
+               cases: int = 1) -> int:
+    """Bytes the arrays of ``cases`` runs of ``n_steps`` steps take: inputs (exogenous,
+    n_steps + 1 samples), outputs, friction, applied torque, stuck flags, the time axis
+    and, with ``states=True``, the state trajectory."""
+    n_exo, p, nx = len(dplant.exo_labels), len(dplant.output_labels), dplant.nstates
+    per_step = 8 * n_exo + 8 * (p + 2) + 1 + 8 + (8 * nx if states else 0)
+    return int(cases * per_step * (n_steps + 1))
+
+
 def _check_stick_events(dplant: DiscretePlant, stuck: np.ndarray, where: str = "") -> None:
     """Refuse a run whose stuck flag chatters: changing at more than
     :data:`MAX_STICK_TRANSITIONS_PER_STEP` of its steps means the step is as long as the
@@ -661,6 +671,17 @@ def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "", U=Non
         f"(step {i + 1}); {why}")
 
 
+def _check_run_memory(dplant, n, states, cases, max_memory, duration, stored=True) -> None:
+    from toolkit.resources import check_memory
+
+    needed = run_memory(dplant, n, states, cases)
+    if not stored:  # a summary keeps the inputs only
+        needed = cases * 8 * (len(dplant.exo_labels) + 1) * (n + 1)
+    what = (f"a run of duration {duration!r} s at dt={dplant.dt!r} s ({n} steps"
+            f"{f', {cases} cases' if cases > 1 else ''})")
+    check_memory(needed, max_memory, what, "duration")
+
+
 def _check_flags(allow_unstable, check_step) -> None:
     for name, value in (("allow_unstable", allow_unstable), ("check_step", check_step)):
         if not isinstance(value, bool | np.bool_):
@@ -687,7 +708,7 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
              inputs: Mapping[str, float | np.ndarray | Callable | Dither] | None = None,
              x0=None, states: bool = False, *, breakaway: str = "coulomb",
              bound: float = 1e30, allow_unstable: bool = False,
-             check_step: bool = True) -> SimulationResult:
+             check_step: bool = True, max_memory: float | None = None) -> SimulationResult:
     """Simulate ``plant`` with the raw friction law (paper eq. 1, 4-7).
 
     Parameters
@@ -721,6 +742,10 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
     allow_unstable, check_step : bool
         See :func:`check_loop`: by default an unstable linear loop and a step that
         cannot resolve the plant's fastest mode are refused before the run.
+    max_memory : float, optional
+        Bytes the run's arrays may take (:func:`run_memory`); default half of the
+        memory available (:func:`toolkit.resources.memory_limit`). A longer run is
+        refused before anything is allocated.
 
     Returns
     -------
@@ -761,6 +786,7 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
     _check_flags(allow_unstable, check_step)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
+    _check_run_memory(dplant, n, bool(states), 1, max_memory, duration)
     law = _law_array(friction, breakaway)
     U = input_samples(dplant, inputs, n)
     x = _initial_state(dplant, x0)
@@ -783,7 +809,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
                    workers: int = 2, *, friction: Karnopp | None = None,
                    summary: tuple | None = None, states: bool = False,
                    breakaway: str = "coulomb", bound: float = 1e30,
-                   allow_unstable: bool = False, check_step: bool = True):
+                   allow_unstable: bool = False, check_step: bool = True,
+                   max_memory: float | None = None):
     """Run many parameter sets on one plant, on ``workers`` threads.
 
     Parameters
@@ -805,9 +832,10 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
     summary : (t_start, t_end) or None
         ``None``: return full results. A window (either end may be None): return a
         :class:`BatchSummary` of per-case window statistics, storing no time series.
-    states, breakaway, bound, allow_unstable, check_step
+    states, breakaway, bound, allow_unstable, check_step, max_memory
         As for :func:`simulate` (``states`` only without ``summary``; the stuck-flag
-        chatter test of ``check_step`` only on full results).
+        chatter test of ``check_step`` only on full results; ``max_memory`` bounds the
+        arrays of all cases together).
 
     Returns
     -------
@@ -833,6 +861,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
     if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
         raise check.ParameterError(
             "cases", f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
+    _check_run_memory(dplant, n, bool(states) and summary is None, len(cases), max_memory,
+                      duration, stored=summary is None)
     for c, case in enumerate(cases):
         if not isinstance(case, Mapping):
             raise check.ParameterError(

@@ -28,6 +28,7 @@ References
 from __future__ import annotations
 
 import csv
+import ctypes
 import dataclasses
 import functools
 import hashlib
@@ -36,11 +37,21 @@ import itertools
 import json
 import math
 import os
+import signal
+import sys
 import tempfile
+import threading
 import time
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import (
+    FIRST_COMPLETED,
+    Executor,
+    Future,
+    ProcessPoolExecutor,
+    as_completed,
+    wait,
+)
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -300,6 +311,37 @@ def expand_grid(grid) -> list[dict]:
     if not cases:
         raise check.ParameterError("grid", "grid must hold at least one case, got none")
     return cases
+
+
+def grid_size(grid) -> int:
+    """Number of cases of a grid (see :func:`expand_grid`), computed without building
+    them."""
+    if isinstance(grid, Mapping):
+        size = 1
+        for v in grid.values():
+            size *= 1 if isinstance(v, str) or not isinstance(v, Iterable) else len(v)
+        return size
+    return len(grid) if isinstance(grid, Sequence) and not isinstance(grid, str) else 1
+
+
+#: bytes a case takes in the sweep's own lists (case, key, statistics, row): 1.54 KB
+#: measured with tracemalloc over 20 000 cases, rounded up
+CASE_BYTES = 2048
+
+
+def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memory) -> None:
+    """Memory of the sweep's case lists (:data:`CASE_BYTES` per case) and of the runs in
+    flight at once (one per local worker), from the model's plant at the sweep's step;
+    refused before any case is built."""
+    from toolkit.resources import check_memory
+    from toolkit.simulate import discretize, n_steps_for, run_memory
+
+    dplant = discretize(model.plant, settings["dt"])
+    n = n_steps_for(settings["duration"], settings["dt"])
+    what = (f"a sweep of {n_cases} cases, {concurrent} run(s) at once of duration "
+            f"{settings['duration']!r} s at dt={settings['dt']!r} s ({n} steps each),")
+    needed = concurrent * run_memory(dplant, n) + n_cases * CASE_BYTES
+    check_memory(needed, max_memory, what, "duration")
 
 
 def _check_axis(name):
@@ -573,13 +615,50 @@ class _InlineExecutor(Executor):
         return fut
 
 
+#: PR_SET_PDEATHSIG of <linux/prctl.h>: the signal a process gets when its parent dies
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent: int) -> None:
+    """Initializer of the local pool's worker processes: never outlive the sweep.
+
+    On Linux the kernel sends the worker SIGKILL when its parent dies (``prctl
+    PR_SET_PDEATHSIG``), so ``kill -9`` of ``dither sweep`` leaves no worker blocked on
+    its pipe; elsewhere (or if prctl fails) a daemon thread polls ``os.getppid()``
+    every 0.5 s. A parent that died before this ran is caught by the first check.
+    Workers hold nothing worth saving: the parent writes every cache record.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) == 0:
+                parent_watched = True
+            else:
+                parent_watched = False
+        except (OSError, AttributeError):
+            parent_watched = False
+    else:
+        parent_watched = False
+    if os.getppid() != parent:
+        os._exit(1)
+    if not parent_watched:
+        def watch():
+            while os.getppid() == parent:
+                time.sleep(0.5)
+            os._exit(1)
+
+        threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
+
+
 def _resolve_executor(executor, workers: int):
     """(executor, owned): a ClientExecutor for a dask Client, a new pool for None (or
-    this process itself for one worker)."""
+    this process itself for one worker). The pool's workers die with this process
+    (:func:`_die_with_parent`)."""
     if executor is None:
         if workers == 1:
             return _InlineExecutor(), True
-        return ProcessPoolExecutor(max_workers=workers), True
+        return ProcessPoolExecutor(max_workers=workers, initializer=_die_with_parent,
+                                   initargs=(os.getpid(),)), True
     if isinstance(executor, Executor):
         return executor, False
     mod = type(executor).__module__ or ""
@@ -593,7 +672,8 @@ def _resolve_executor(executor, workers: int):
 
 def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
           duration: float = 40.0, dt: float = 1e-3, window=(35.0, 40.0), ramp: float = 0.0,
-          workers: int = 2, chunksize: int | None = None) -> Table:
+          workers: int = 2, chunksize: int | None = None, max_cases: int | None = None,
+          max_memory: float | None = None, worker_timeout: float = 30.0) -> Table:
     """Run the reference simulator over a grid of cases in parallel; a tidy table.
 
     Parameters
@@ -631,6 +711,15 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
         the cases in this process.
     chunksize : int, optional
         Cases per task; default about 4 tasks per worker, at most 8 cases per task.
+    max_cases : int, optional
+        Largest number of cases (default :data:`toolkit.resources.MAX_CASES`, 100 000);
+        a larger grid is refused before any case is built.
+    max_memory : float, optional
+        Bytes that the runs in flight at once (one per worker) may take; default half
+        the memory available (:func:`toolkit.resources.memory_limit`).
+    worker_timeout : float
+        With a dask client: seconds the cluster may have no live worker before the
+        sweep fails with :class:`NoWorkerError` (default 30 s).
 
     Returns
     -------
@@ -664,6 +753,12 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
                                   or chunksize < 1):
         raise check.ParameterError(
             "chunksize", f"chunksize must be an integer >= 1, got {chunksize!r}")
+    from toolkit.resources import check_cases
+
+    size = grid_size(grid)
+    check_cases(size, max_cases, "the grid", "grid")
+    worker_timeout = check.positive("worker_timeout", worker_timeout)
+    _check_sweep_memory(model, settings, workers if executor is None else 1, size, max_memory)
     nominal = _nominal(model)
     cases = [_complete(c, nominal, settings) for c in expand_grid(grid)]
     fingerprint = model_fingerprint(model)
@@ -691,7 +786,7 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     if todo:
         show = True if progress is None else bool(progress)
         _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
-                  progress)
+                  progress, worker_timeout)
 
     columns = tuple(cases[0]) + tuple(STATISTICS)
     rows = [{**case, **st} for case, st in zip(cases, stats, strict=True)]
@@ -786,8 +881,36 @@ def _write_record(path: Path, key: str, case: dict, stats: dict) -> None:
                       stacklevel=3)
 
 
+class NoWorkerError(RuntimeError):
+    """A dask.distributed sweep whose cluster has had no live worker for the timeout."""
+
+
+def _dask_client_of(executor):
+    mod = type(executor).__module__ or ""
+    return executor if mod.startswith("distributed") and hasattr(executor, "nthreads") \
+        else None
+
+
+def _wait_for_workers(client, timeout: float) -> None:
+    """Return once the cluster has a live worker; raise :class:`NoWorkerError` when it
+    has none for ``timeout`` seconds (a cluster whose workers all died would otherwise
+    hold the sweep's tasks forever)."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            if client.nthreads():
+                return
+        except Exception as exc:  # the scheduler itself is gone
+            raise NoWorkerError(f"the dask scheduler does not answer "
+                                f"({type(exc).__name__}); cannot run the sweep") from None
+        if time.monotonic() >= deadline:
+            raise NoWorkerError(f"the dask cluster has had no live worker for "
+                                f"{timeout:g} s (worker_timeout); the sweep cannot run")
+        time.sleep(min(0.5, max(0.0, deadline - time.monotonic())))
+
+
 def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
-              progress):
+              progress, worker_timeout=30.0):
     parcel = _parcel(model, model_fingerprint(model))
     pool, owned = _resolve_executor(executor, workers)
     n_workers = getattr(pool, "_max_workers", None) or workers
@@ -817,11 +940,23 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
             for chunk in chunks:
                 finished(chunk, _run_chunk(parcel, [cases[i] for i in chunk]))
             return
+        client = _dask_client_of(executor)
+        if client is not None:
+            _wait_for_workers(client, worker_timeout)
         for chunk in chunks:
             fut = pool.submit(_run_chunk, parcel, [cases[i] for i in chunk])
             futures[fut] = chunk
-        for fut in as_completed(futures):
-            finished(futures[fut], fut.result())
+        if client is None:
+            for fut in as_completed(futures):
+                finished(futures[fut], fut.result())
+            return
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+            for fut in done:
+                finished(futures[fut], fut.result())
+            if not done and pending:
+                _wait_for_workers(client, worker_timeout)
     except BaseException:
         for fut in futures:
             fut.cancel()
@@ -986,7 +1121,9 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
                rate_range=RATE_RANGE, mu_range=MU_RANGE, a_range=A_RANGE, vc_range=None,
                max_stuck_time: float | None = None, max_pp_ratio: float = 0.1,
                executor=None, cache_dir=None, progress=None, duration: float = 40.0,
-               dt: float = 1e-3, window=(35.0, 40.0), workers: int = 2) -> Robustness:
+               dt: float = 1e-3, window=(35.0, 40.0), workers: int = 2,
+               max_cases: int | None = None, max_memory: float | None = None,
+               worker_timeout: float = 30.0) -> Robustness:
     """Monte Carlo robustness of one dither over friction uncertainty and tracking rate.
 
     Each of ``n`` cases draws, independently and uniformly, a tracking rate, mu, a and vc
@@ -1022,6 +1159,9 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         paper's 14 x and 18 x reductions of the maximum errors.
     executor, cache_dir, progress, duration, dt, window, workers
         As for :func:`sweep`.
+    max_cases, max_memory, worker_timeout
+        As for :func:`sweep`; the study has ``2 n`` runs (with and without the dither),
+        checked against ``max_cases`` before any case is drawn.
 
     Returns
     -------
@@ -1037,6 +1177,9 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         raise check.ParameterError("n", f"n must be an integer >= 1, got {n!r}")
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise check.ParameterError("seed", f"seed must be a non-negative integer, got {seed!r}")
+    from toolkit.resources import check_cases
+
+    check_cases(2 * int(n), max_cases, f"a Monte Carlo study of n={int(n)} cases", "n")
     spec = _dither_spec(design_or_dither)
     rate_lo, rate_hi = _range("rate_range", rate_range, 0.0)
     if rate_lo <= 0.0:
@@ -1075,7 +1218,8 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         cases.append({**s, **on})
         cases.append({**s, "amplitude": 0.0, "frequency": spec["frequency"]})
     table = sweep(model, cases, executor=executor, cache_dir=cache_dir, progress=progress,
-                  duration=duration, dt=dt, window=window, ramp=spec["ramp"], workers=workers)
+                  duration=duration, dt=dt, window=window, ramp=spec["ramp"], workers=workers,
+                  max_cases=max_cases, max_memory=max_memory, worker_timeout=worker_timeout)
     rows = []
     for i, s in enumerate(samples):
         with_d, without = table.rows[2 * i], table.rows[2 * i + 1]
