@@ -464,3 +464,185 @@ def test_kill_9_of_a_sweep_leaves_no_worker(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+# --------------------------------------------------------------------------- fuzz
+#
+# Every generated input ends in exit 0 with finite numbers, or exit 2 with one line on
+# stderr, or (the API) a ValueError / TypeError with a one-line message: never a
+# traceback, a hang or a non-finite number. Runs are kept short (at most 2 s of
+# simulated time at a step of at least 0.5 ms) so that some 600 cases take about a
+# minute; the values include NaN, inf, 1e300, negative and zero, and wrong units.
+
+from hypothesis import HealthCheck, event, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+FUZZ = settings(max_examples=300, deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                       HealthCheck.too_slow])
+
+_NUMBERS = st.sampled_from(["0", "-1", "1e300", "-1e300", "1e-300", "nan", "inf", "-inf",
+                            "0.3", "0.18", "30", "1e30", "2", "-0.3", "abc", "", "1e400",
+                            "0x10", "1_000"])
+_UNITS = st.sampled_from(["mdeg/s", "deg/s", "Hz", "s", "ms", "mdeg", "arcsec", "", "kg",
+                          "furlong", " deg/s", "rad/s", "deg/min", "%"])
+_QUANTITY = st.builds(lambda n, u: n + u, _NUMBERS, _UNITS)
+_GOOD_RATE = st.sampled_from(["0.3mdeg/s", "0.1mdeg/s", "1mdeg/s", "0.06mdeg/s"])
+_GOOD_AMPLITUDE = st.sampled_from(["0deg/s", "0.18deg/s", "0.05deg/s"])
+_GOOD_FREQUENCY = st.sampled_from(["30Hz", "20Hz", "60Hz"])
+_DURATION = st.sampled_from(["1s", "2s", "0.5s", "0s", "-1s", "1e9s", "nans", "2Hz"])
+_DT = st.sampled_from(["1ms", "2ms", "0.5ms", "1e-9s", "100s", "0s", "20ms", "1mdeg"])
+_WINDOW = st.sampled_from([["0s", "1s"], ["0.5s", "1s"], ["1s", "2s"], ["-1s", "1s"],
+                           ["1s", "0.5s"], ["35s", "40s"], ["0s", "infs"]])
+
+
+_GOOD_RUN = st.sampled_from([["--duration", "1s", "--dt", "1ms", "--window", "0.5s", "1s"],
+                             ["--duration", "2s", "--dt", "2ms", "--window", "1s", "2s"],
+                             ["--duration", "0.5s", "--dt", "0.5ms", "--window", "0s",
+                              "0.5s"]])
+
+
+def _opt(name, good, bad=_QUANTITY):
+    """An option with a good value mostly, any value sometimes, or left out."""
+    return st.one_of(st.just([]), st.builds(lambda v: [name, v], good),
+                     st.builds(lambda v: [name, v], bad))
+
+
+def _run_options(draw):
+    """Good run settings half of the time (so that runs happen), any the other half."""
+    if draw(st.booleans()):
+        return draw(_GOOD_RUN)
+    return ["--duration", draw(_DURATION), "--dt", draw(_DT), "--window", *draw(_WINDOW)]
+
+
+@st.composite
+def _simulate_argv(draw):
+    argv = ["simulate", "--json"]
+    good = draw(st.booleans())
+    argv += draw(_opt("--rate", _GOOD_RATE, _GOOD_RATE if good else _QUANTITY))
+    argv += draw(_opt("--amplitude", _GOOD_AMPLITUDE, _GOOD_AMPLITUDE if good else _QUANTITY))
+    argv += draw(_opt("--frequency", _GOOD_FREQUENCY, _GOOD_FREQUENCY if good else _QUANTITY))
+    argv += draw(st.sampled_from([[], ["--waveform", "square"], ["--waveform", "saw"],
+                                  ["--start", "steady"], ["--ramp", "0.5s"], ["--seed", "-2"],
+                                  ["--waveform", "gaussian", "--seed", "3"]]))
+    argv += _run_options(draw)
+    return argv
+
+
+@st.composite
+def _limit_cycle_argv(draw):
+    argv = ["limit-cycle", "--json"]
+    argv += draw(_opt("--rate", _GOOD_RATE))
+    argv += draw(st.sampled_from([[], ["--method", "exact"], ["--method", "df"],
+                                  ["--method", "fourier"]]))
+    return argv
+
+
+@st.composite
+def _sweep_argv(draw):
+    argv = ["sweep", "--json", "--workers", "1", "--no-progress"]
+    if draw(st.booleans()):
+        argv += ["--monte-carlo", draw(st.sampled_from(["1", "2", "0", "-3", "1e12", "x"]))]
+        argv += draw(_opt("--amplitude", _GOOD_AMPLITUDE))
+        argv += draw(st.sampled_from([[], ["--mu-range", "0.0012,0.002"],
+                                      ["--mu-range", "0.002,0.0012"], ["--a-range", "0.5,2"],
+                                      ["--rate-range", "0.1,0.3mdeg/s"]]))
+    else:
+        argv += draw(st.sampled_from([["--rate", "0.3mdeg/s"], ["--amplitude", "0,0.18deg/s"],
+                                      ["--mu", "0.0012,0.002"], ["--a", "1.2"],
+                                      ["--amplitude", "0:0.3:1e9deg/s"], ["--vc", "nanmdeg/s"],
+                                      ["--rate", "0.3mdeg/s", "--mu", "-1"], []]))
+    argv += _run_options(draw)
+    return argv
+
+
+def _finite_json(value, where="output") -> None:
+    """Every number of a JSON document finite (the CLI writes NaN as null, inf as text)."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _finite_json(v, f"{where}.{k}")
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _finite_json(v, f"{where}[{i}]")
+    elif isinstance(value, float):
+        assert math.isfinite(value), where
+    elif isinstance(value, str):
+        assert value not in ("inf", "-inf", "nan"), where
+
+
+# statistics a successful run must report as numbers (None is how NaN would show up)
+_MUST_BE_NUMBERS = ("max_el", "max_xel", "pp_el", "pp_xel", "stuck_fraction",
+                    "max_stuck_time")
+
+
+def _check_outcome(argv, status, out, err):
+    assert "Traceback" not in err, (argv, err)
+    assert status in (0, 2), (argv, status, err)
+    if status == 2:
+        assert err.count("\n") == 1 and out == "", (argv, err, out)
+        return
+    data = json.loads(out)
+    _finite_json(data)
+    rows = data.get("rows", [data]) if argv[0] in ("simulate", "sweep") else []
+    for row in rows:
+        for k in _MUST_BE_NUMBERS:
+            if k in row:
+                assert isinstance(row[k], float | int), (argv, k, row[k])
+
+
+@FUZZ
+@given(argv=st.one_of(_simulate_argv(), _simulate_argv(), _limit_cycle_argv(),
+                      _sweep_argv()))
+def test_fuzz_command_line(argv, capsys):
+    status, out, err = run_main(argv, capsys)
+    event(f"{argv[0]} exit {status}")
+    _check_outcome(argv, status, out, err)
+
+
+_PARAM_NAMES = ["moving_mass", "track_radius", "wheel_radius", "mu", "a", "vc",
+                "rate_bandwidth", "position_bandwidth", "gear_stiffness", "wheels",
+                "mode_frequency", "mode_damping", "elevation", "sample_rate", "no_such"]
+_TOML_VALUES = st.one_of(
+    st.sampled_from(['"2.7e6 kg"', '"19.8 m"', '"0.67 mdeg/s"', '"1 Hz"', '"2 rad/s"',
+                     '"50 Hz"', '"1e300 Hz"', '"-3 m"', '"nan kg"', '"0.3 furlong"', "0",
+                     "-1", "1e300", "nan", "inf", "true", '"x"', "[1.0, 2.0]", "[]",
+                     '{ value = "20 m", provenance = "measured" }',
+                     '{ value = 1, provenance = "guessed" }', '{ unit = "m" }',
+                     '"0.0018"', "0.0018", "1.25", "16", "16.5", '"30 deg"']),
+    st.floats(allow_nan=True, allow_infinity=True).map(
+        lambda x: repr(x) if math.isfinite(x) else ("nan" if x != x else
+                                                     ("inf" if x > 0 else "-inf"))))
+_HEADS = st.sampled_from(['name = "fuzz axis"\nbase = "gbt"\n', 'base = "gbt"\n',
+                          'name = "fuzz axis"\n', 'name = 3\nbase = "gbt"\n',
+                          'name = "fuzz axis"\nbase = "nosuch.toml"\n',
+                          'name = "fuzz axis"\nbase = "gbt"\nextra = 1\n', "", "[[[",
+                          'name = "a"\nbase = "gbt"\n[parameters]\n[parameters]\n'])
+
+
+_GOOD_TOML = st.sampled_from([("track_radius", '"19.8 m"'), ("moving_mass", '"2.7e6 kg"'),
+                              ("mu", "0.0018"), ("a", "1.3"), ("vc", '"0.5 mdeg/s"'),
+                              ("wheels", "8"), ("sample_rate", '"200 Hz"'),
+                              ("position_bandwidth", '"0.3 Hz"'),
+                              ("gear_stiffness", '"8e4 kN m/rad"'),
+                              ("track_radius", '{ value = "20 m", provenance = "measured" }')])
+_BODY = st.one_of(st.lists(st.tuples(st.sampled_from(_PARAM_NAMES), _TOML_VALUES), max_size=4),
+                  st.lists(_GOOD_TOML, max_size=4))
+
+
+@FUZZ
+@given(head=st.one_of(_HEADS, st.just('name = "fuzz axis"\nbase = "gbt"\n')), body=_BODY)
+def test_fuzz_toml_loader(head, body, tmp_path_factory):
+    path = tmp_path_factory.mktemp("toml") / "axis.toml"
+    lines = [f"{k} = {v}" for k, v in dict(body).items()]
+    path.write_text(head + "[parameters]\n" + "\n".join(lines) + "\n")
+    try:
+        model = from_toml(path)
+    except (ValueError, TypeError) as exc:  # a refusal: one line naming the problem
+        text = " ".join(str(exc).split())
+        assert text and "Traceback" not in text
+        event("refused")
+        return
+    event("loaded")
+    for m in (model.plant.A, model.plant.B, model.plant.C, model.plant.D):
+        assert np.all(np.isfinite(np.asarray(m, dtype=float)))
+    assert all(math.isfinite(g) for g in model.gains.values())

@@ -392,7 +392,10 @@ class TelescopeModel:
         self.friction = Karnopp.from_rolling(v["mu"], v["wheel_radius"], self.normal_force,
                                              a=v["a"], vc=v["vc"])
         with np.errstate(all="ignore"):  # an overflow is reported below, by name
-            self._build(v)
+            try:
+                self._build(v)
+            except (OverflowError, ZeroDivisionError):  # float arithmetic of Python
+                self._refuse_overflow(["matrices"])
         self._check_finite()
 
     def _check_finite(self) -> None:
@@ -401,8 +404,10 @@ class TelescopeModel:
         bad = [k for k, g in self.gains.items() if not math.isfinite(g)]
         bad += [nm for nm, M in (("A", self._A), ("B", self._B), ("C", self._C))
                 if not np.all(np.isfinite(M))]
-        if not bad:
-            return
+        if bad:
+            self._refuse_overflow(bad)
+
+    def _refuse_overflow(self, bad: list[str]) -> None:
         largest = max(((k, p.value) for k, p in self.params.items()
                        if isinstance(p.value, float) and k != "gravity"),
                       key=lambda kv: abs(math.log10(abs(kv[1]))) if kv[1] else 0.0)
