@@ -34,7 +34,17 @@ def curve(av, Tc, Ts, vs, delta):
         e = r * r
     else:
         e = r ** delta
+    if e > 745.0:  # exp underflows to 0 (and is slow there)
+        return Tc
     return Tc + (Ts - Tc) * math.exp(-e)
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def _decay(av, dt, s0, Tc, Ts, vs, delta):
+    """Bristle relaxation rate a = sigma0 |v| / g(v) and exp(-a dt)."""
+    a = s0 * av / curve(av, Tc, Ts, vs, delta)
+    ad = a * dt
+    return a, (math.exp(-ad) if ad < 745.0 else 0.0)
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -61,13 +71,11 @@ def stribeck_step(v, v0, g, Tc, Ts, vs, delta, sigma2, vc):
 
 
 @njit(cache=True, nogil=True, fastmath=False)
-def _lugre_pass(vref, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
-    """Friction held over a step and end velocity with the bristle rate frozen at vref."""
-    av = abs(vref)
-    a = s0 * av / curve(av, Tc, Ts, vs, delta)
+def _lugre_pass(a, e, z, v0, g, dt, s0, s1, s2):
+    """Friction held over a step and end velocity with the bristle rate frozen at a
+    (e = exp(-a dt))."""
     ad = a * dt
     if ad > 1e-6:
-        e = math.exp(-ad)
         phi = (1.0 - e) / a  # int_0^dt exp(-a s) ds
         psi = (dt - phi) / a  # int_0^dt (1 - exp(-a s)) / a ds
     else:  # series, relative error below 1e-18
@@ -78,32 +86,34 @@ def _lugre_pass(vref, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
     F0 = (s0 * phi + s1 * (e - 1.0)) * z / dt
     K = (s0 * psi + s1 * phi) / dt + s2
     vn = (v0 - g * F0) / (1.0 + g * K)
-    return -(F0 + K * vn), vn, e * z + phi * vn
+    return -(F0 + K * vn), vn
 
 
 @njit(cache=True, nogil=True, fastmath=False)
-def lugre_step(v, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
-    """One step of the LuGre law. Returns (T, v_next, z_next).
+def lugre_step(a, e, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
+    """One step of the LuGre law. Returns (T, v_next, z_next, a_next, e_next).
 
     Over the step the bristle equation dz/dt = v' - a z (a = sigma0 |v'| / g(v')) is
     solved exactly for the velocity held at its end value v' (exponential update, stable
     for any a dt), and the friction held over the step is the step's average of
     ``sigma0 z + sigma1 dz/dt + sigma2 v'``, which is linear in v'; v' = v0 + g T then
     gives v' in closed form (the contact spring and dampers are implicit: no step limit).
-    ``a`` is first frozen at v_i, then recomputed once at the v' this gives; the
-    bristle is finally advanced with ``a`` at the final v', so that z_{i+1} is a convex
-    combination of z_i and the steady deflection ``g(v') sgn(v') / sigma0`` and
-    ``|z| <= Ts / sigma0`` holds at every step (as in the continuous model, [1] of
-    :mod:`toolkit.laws`, property 1).
+    ``a`` is first frozen at v_i (``a``, ``e`` from the previous step), then recomputed
+    once at the v' this gives; the bristle is finally advanced with ``a`` at the final
+    v', so that z_{i+1} is a convex combination of z_i and the steady deflection
+    ``g(v') sgn(v') / sigma0`` and ``|z| <= Ts / sigma0`` holds at every step (as in the
+    continuous model, [1] of :mod:`toolkit.laws`, property 1). That last ``a`` is the
+    next step's first.
     """
-    T, vn, zn = _lugre_pass(v, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta)
-    T, vn, zn = _lugre_pass(vn, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta)
-    av = abs(vn)
-    if av > 0.0:
-        a = s0 * av / curve(av, Tc, Ts, vs, delta)
-        e = math.exp(-a * dt)
-        zn = e * z + (1.0 - e) * (vn / a)
-    return T, vn, zn
+    T, vn = _lugre_pass(a, e, z, v0, g, dt, s0, s1, s2)
+    a1, e1 = _decay(abs(vn), dt, s0, Tc, Ts, vs, delta)
+    T, vn = _lugre_pass(a1, e1, z, v0, g, dt, s0, s1, s2)
+    an, en = _decay(abs(vn), dt, s0, Tc, Ts, vs, delta)
+    if an * dt > 1e-6:
+        zn = en * z + (1.0 - en) * (vn / an)
+    else:
+        zn = z + vn * dt * (1.0 - 0.5 * an * dt) - an * dt * z
+    return T, vn, zn, an, en
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -133,6 +143,7 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
                                                 params[8])
         v = params[9]
     zb = z0
+    a_b, e_b = _decay(abs(v), dt, s0, Tc, Ts, vs, delta)
     x = x0.copy()
     z = np.empty(R)
     y = np.empty(p)
@@ -156,7 +167,8 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
             zn = 0.0
             stuck = mode == STUCK
         else:
-            Ti, vn, zn = lugre_step(v, zb, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta)
+            Ti, vn, zn, a_b, e_b = lugre_step(a_b, e_b, zb, v0, g, dt, s0, s1, s2, Tc, Ts,
+                                              vs, delta)
             stuck = abs(vn) <= vc
         inwin = i >= lo and i < hi and (i - lo) % every == 0
         if store > 0 or inwin:

@@ -337,8 +337,8 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
     """Independent stiff solution of a plant with the LuGre law (scipy Radau).
 
     The continuous equations of :class:`~toolkit.laws.LuGre` on the continuous plant,
-    ``x' = A x + B_f T + B_e u``, ``T = -(sigma0 z + sigma1 z' + sigma2 v)``, with
-    constant exogenous inputs, integrated by ``scipy.integrate.solve_ivp(method="Radau")``
+    ``x' = A x + B_f T + B_e u(t)``, ``T = -(sigma0 z + sigma1 z' + sigma2 v)``,
+    integrated by ``scipy.integrate.solve_ivp(method="Radau")``
     with the analytic Jacobian. It shares nothing with the stepping of
     :func:`simulate_law` and is the reference of its tests and benchmark.
 
@@ -349,8 +349,9 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
     friction : LuGre
     duration : float
         s.
-    inputs : dict of str to float, optional
-        Constant exogenous inputs.
+    inputs : dict of str to float or callable, optional
+        Exogenous inputs: constants, or vectorised callables of t (s) such as a
+        :class:`~toolkit.dither.Dither`.
     x0 : array_like, optional
         Initial plant state (default zeros); the bristle starts at z = 0.
     rtol, atol : float
@@ -373,14 +374,25 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
     pm = check_plant(plant)
     A, B, C, D = pm.A, pm.B, pm.C, pm.D
     ex = list(pm.exogenous)
+    names = [pm.inputs[j] for j in ex]
     u = np.zeros(len(ex))
+    funcs = []
     for nm, val in (inputs or {}).items():
-        if nm not in [pm.inputs[j] for j in ex]:
-            raise ValueError(f"inputs has an unknown input name {nm!r}")
-        u[[pm.inputs[j] for j in ex].index(nm)] = check.real_scalar(f"inputs[{nm!r}]", val)
+        if nm not in names:
+            raise ValueError(f"inputs has an unknown input name {nm!r}; allowed: {names!r}")
+        if callable(val):
+            funcs.append((B[:, ex[names.index(nm)]], val))
+        else:
+            u[names.index(nm)] = check.real_scalar(f"inputs[{nm!r}]", val)
     if np.any(D[pm.velocity, ex] != 0.0):
         raise ValueError("plant must have no feedthrough from exogenous inputs to velocity")
-    bf, be, cv = B[:, pm.friction], B[:, ex] @ u, C[pm.velocity]
+    bf, be0, cv = B[:, pm.friction], B[:, ex] @ u, C[pm.velocity]
+
+    def be(t):
+        out = be0
+        for col, f in funcs:
+            out = out + col * float(np.asarray(f(np.array([t])))[0])
+        return out
     L = friction
     s0, s1, s2 = L.sigma0, L.sigma1, L.sigma2
     n = A.shape[0]
@@ -397,7 +409,7 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
         x, z = y[:n], y[n]
         v, g, _ = parts(x, z)
         zd = v - s0 * abs(v) * z / g
-        return np.append(A @ x - bf * (s0 * z + s1 * zd + s2 * v) + be, zd)
+        return np.append(A @ x - bf * (s0 * z + s1 * zd + s2 * v) + be(t), zd)
 
     def jac(t, y):
         x, z = y[:n], y[n]
