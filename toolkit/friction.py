@@ -28,6 +28,7 @@ import numpy as np
 from toolkit import _generated_friction as gen
 from toolkit import _validate as check
 from toolkit.karnopp import Karnopp
+from toolkit.laws import LuGre, Stribeck
 
 #: dither shapes with a derived smooth image (theory.smooth_image.WAVEFORMS)
 WAVEFORMS = gen.WAVEFORMS
@@ -37,6 +38,8 @@ __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation
            "describing_function_peak", "bias_describing_function",
            "dithered_bias_describing_function", "reversal_torque", "reversal_fundamental",
            "CoulombFriction", "DitheredFriction"]
+# the laws beyond the paper's (toolkit.laws; their analysis is toolkit.law_analysis)
+__all__ += ["Stribeck", "LuGre"]
 
 
 def _waveform(waveform) -> str:
