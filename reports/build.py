@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import hashlib
+import importlib
 import math
 import os
 import shutil
@@ -472,6 +473,7 @@ SECTIONS = [
     ("6", "Dither design", "dither_design"),
     ("7", "Validation", "validation"),
     ("8", "Errata, assumptions and reproducibility", "reproducibility"),
+    ("9", "Friction model", "reports.friction_model:friction_model"),
 ]
 SECTION_TITLES = [title for _, title, _ in SECTIONS]
 
@@ -479,7 +481,13 @@ SECTION_TITLES = [title for _, title, _ in SECTIONS]
 def _sections():
     from reports import sections
 
-    return [(n, title, getattr(sections, fn)) for n, title, fn in SECTIONS]
+    def resolve(fn):  # "module:function" for a section kept in its own module
+        if ":" in fn:
+            mod, name = fn.split(":")
+            return getattr(importlib.import_module(mod), name)
+        return getattr(sections, fn)
+
+    return [(n, title, resolve(fn)) for n, title, fn in SECTIONS]
 
 
 # ---------------------------------------------------------------------------------------

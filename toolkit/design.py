@@ -656,7 +656,7 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
                   frequencies=None, amplitudes=None, budget=None, min_mode_ratio=3.0,
                   samples_per_period=10, sample_rate=None, choose_waveform=False,
                   min_delivery=0.1, transient_time=30.0, start_error=None,
-                  check_need=True, margin=MARGIN) -> DitherDesign:
+                  check_need=True, margin=MARGIN, law=None) -> DitherDesign:
     """Choose dither amplitude and frequency from linear analysis (no simulation).
 
     Parameters
@@ -719,6 +719,12 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         must meet (default :data:`MARGIN`, 1.5, assumed), so that the choice stays off
         that constraint's edge; it is reported in ``settings["margin"]`` and in the
         breakaway constraint's bound.
+    law : Karnopp, Stribeck or LuGre, optional
+        Design for this friction law where it changes the answer
+        (:func:`toolkit.law_validation.design_for_law`): with a LuGre law the dither
+        must also slide the contact (a ``"lugre_sliding"`` constraint: wheel amplitude
+        at least 3 times ``2 pi f Ts / sigma0``), and the amplitude is raised when it
+        does not. The linear analysis itself uses the Tc and Ts of ``friction``.
 
     Returns
     -------
@@ -811,6 +817,15 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
                             choose_waveform=choose_waveform, min_delivery=min_delivery,
                             transient_time=transient_time, start_error=start_error,
                             margin=margin)
+    if law is not None:  # a friction law that changes the answer (toolkit.law_validation)
+        from toolkit.law_validation import design_for_law
+
+        design = design_for_law(design, law, lambda amps: _select_dither(
+            model_or_plant, friction, rate, waveform=waveform, frequencies=frequencies,
+            amplitudes=amps, budget=budget, min_mode_ratio=min_mode_ratio,
+            samples_per_period=samples_per_period, sample_rate=sample_rate,
+            choose_waveform=choose_waveform, min_delivery=min_delivery,
+            transient_time=transient_time, start_error=start_error, margin=margin))
     if not check_need:
         return design
     needed, verdict = dither_needed(model_or_plant, friction, rate)

@@ -62,6 +62,9 @@ class Validation:
     window : tuple of float
     dt : float
         The simulator step used, s.
+    law : Karnopp, Stribeck, LuGre or None
+        The law the runs were simulated with when ``validate(..., law=...)`` was given
+        (the prediction is the design's, for the paper's law); None: the model's.
     """
 
     amplitudes: np.ndarray
@@ -84,6 +87,7 @@ class Validation:
     prediction_ratio: float
     window: tuple = field(default=(35.0, 40.0))
     dt: float = 1e-3
+    law: object = None
 
     def plot(self, ax=None):
         """The paper's Fig. 8: max cross-elevation error against dither amplitude.
@@ -147,7 +151,7 @@ STEPS_PER_PERIOD = 320.0 + (math.sqrt(5.0) - 1.0) / 2.0
 
 
 def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.0, 40.0),
-             *, friction=None, ramp=5.0, workers=2) -> Validation:
+             *, friction=None, ramp=5.0, workers=2, law=None) -> Validation:
     """Run the reference simulator at a design's point and over an amplitude sweep.
 
     Parameters
@@ -173,6 +177,12 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
         switching it on abruptly; docs/paper.md, pitfalls), < window[0].
     workers : int
         Threads for :func:`toolkit.simulate.simulate_batch` (both cores by default).
+    law : Stribeck, LuGre or Karnopp, optional
+        Simulate with this law instead (:mod:`toolkit.laws`, e.g.
+        ``toolkit.laws.lugre_gbt_like(model)``), to check a design made for the paper's
+        law under another one; the prediction stays the design's (made with the Tc and
+        Ts of ``friction`` or the model's law). :func:`toolkit.law_validation.
+        check_laws` does this over a set of variants.
 
     Returns
     -------
@@ -204,6 +214,8 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     import control as ct
 
     from toolkit.design import DitherDesign, _evaluate, _Predictor
+
+    law_sim = law
     from toolkit.dither import Dither
     from toolkit.simulate import simulate_batch
 
@@ -242,8 +254,15 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     cases += [{"inputs": {"rate": design.rate,
                           "dither": Dither(float(a), design.frequency, design.waveform,
                                            ramp=ramp)}} for a in amps]
-    summ = simulate_batch(plant, cases, duration, dt, workers=workers, friction=law,
-                          summary=(t0, t1))
+    if law_sim is not None:
+        from toolkit.karnopp import Karnopp as _Karnopp
+        from toolkit.laws import LuGre, Stribeck
+
+        if not isinstance(law_sim, _Karnopp | Stribeck | LuGre):
+            raise TypeError(f"law must be a Karnopp, Stribeck or LuGre law, got "
+                            f"{type(law_sim).__name__}")
+    summ = simulate_batch(plant, cases, duration, dt, workers=workers,
+                          friction=law if law_sim is None else law_sim, summary=(t0, t1))
     xel = summ.max_abs("cross_elevation_error")
     el = (summ.max_abs("elevation_error") if "elevation_error" in summ.names
           else np.zeros_like(xel))
@@ -279,4 +298,4 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
         undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
         sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
         prediction_ratio=float(pxel[i_chosen]) / c_sim,
-        window=(t0, t1), dt=dt)
+        window=(t0, t1), dt=dt, law=law_sim)

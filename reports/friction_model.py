@@ -1,0 +1,135 @@
+"""Report section "Friction model": the chosen dither under Karnopp, Stribeck and LuGre.
+
+Every number comes from :func:`toolkit.law_validation.check_laws` (the reference
+simulator with each law, the document's protocol) and, for a LuGre variant whose
+contact the chosen dither barely slides, from a design made for that law
+(``select_dither(..., law=...)``) checked the same way.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from reports.build import MDEG, RAMP, ReportError, Section, esc, need, num, table
+
+
+def _udeg(x) -> str:
+    return num(x / (1e-3 * MDEG), "μdeg", digits=3)
+
+
+def _law_cell(law) -> str:
+    from toolkit.laws import LuGre, Stribeck
+
+    if isinstance(law, LuGre):
+        return (f"$sigma_0$ = {num(law.sigma0, 'N m/rad', digits=3)}, "
+                f"$sigma_1$ = {num(law.sigma1, 'N m s/rad', digits=3)}, "
+                f"$v_s$ = {num(law.vs, 'rad/s', digits=3)}")
+    if isinstance(law, Stribeck):
+        return f"$v_s$ = {num(law.vs, 'rad/s', digits=3)}, $delta$ = {num(law.delta)}"
+    return f"$T_c$ = {num(law.Tc, 'N m', digits=4)}, $T_s$ = {num(law.Ts, 'N m', digits=4)}"
+
+
+def _checks(ctx):
+    lv = need("toolkit.law_validation", "the friction-model check",
+              lambda: __import__("toolkit.law_validation", fromlist=["x"]))
+    from reports.build import _design_key
+
+    m, d = ctx.model, ctx.design
+    kw = {"duration": ctx.duration, "window": ctx.window, "ramp": RAMP}
+    key = (m.plant, m.friction, ctx.rate, _design_key(d), sorted(kw.items()))
+    res = ctx.step("checking the design under Stribeck and LuGre friction (14 runs)",
+                   lambda: ctx.cache.get("friction_model", key,
+                                         lambda: lv.check_laws(d, m, **kw)))
+    # the most compliant LuGre variant the chosen dither slides least: design for it
+    lugre = [k for k, s in enumerate(res.sliding_amplitude) if np.isfinite(s)]
+    redesign = None
+    if lugre:
+        k = min(lugre, key=lambda j: res.wheel_amplitude / res.sliding_amplitude[j])
+        if res.wheel_amplitude < lv.SLIDE_MARGIN * res.sliding_amplitude[k]:
+            from toolkit.design import select_dither
+
+            law = res.laws[k]
+
+            def run():  # plain data: the design itself holds unpicklable parts
+                d2 = select_dither(m, m.friction, ctx.rate, law=law, check_need=False)
+                chk = lv.check_laws(d2, m, {res.names[k]: law}, **kw) if d2.feasible else None
+                return (d2.amplitude, d2.reason), chk
+
+            redesign = (res.names[k], *ctx.step(
+                f"designing for {res.names[k]}",
+                lambda: ctx.cache.get("friction_model_design", (key, res.names[k]), run)))
+    return lv, res, redesign
+
+
+def friction_model(ctx) -> Section:
+    lv, res, redesign = _checks(ctx)
+    if not np.all(np.isfinite(res.max_xel)):
+        raise ReportError("a friction-model run gave no finite cross-elevation error")
+    rows = []
+    for k, nm in enumerate(res.names):
+        sl = res.sliding_amplitude[k]
+        slides = "—" if not np.isfinite(sl) else num(res.wheel_amplitude / sl, "×",
+                                                     digits=2)
+        verdict = ("quenched" if res.quenched[k] else "not quenched") if res.cycling[k] \
+            else "no cycle"
+        rows.append([esc(nm), _law_cell(res.laws[k]), verdict, _udeg(res.max_xel_off[k]),
+                     _udeg(res.max_xel[k]), num(res.prediction_ratio[k], digits=3), slides])
+    tab = table(["law", "parameters (wheel coordinate)", "without dither",
+                 "max xel, no dither", "max xel, dither", "predicted / simulated",
+                 "wheel dither / sliding amplitude"], rows,
+                caption="The chosen dither simulated under each friction law (maximum "
+                        f"cross-elevation error over {ctx.window[0]:g}-{ctx.window[1]:g} s; "
+                        f"prediction {_udeg(res.predicted_xel)}, made for the paper's law).",
+                label="tab-friction-model",
+                columns="(1.3fr, 2.2fr, 0.9fr, 0.9fr, 0.9fr, 0.8fr, 0.9fr)")
+    n_cyc = int(np.sum(res.cycling))
+    n_q = int(np.sum(res.quenched))
+    worst = int(np.argmax(res.max_xel))
+    calm = [esc(nm) for k, nm in enumerate(res.names) if not res.cycling[k]]
+    steady = ("" if not calm else
+              f"{', '.join(calm)} slide steadily from rest even without dither: with a "
+              "Stribeck speed well above the slip rates of the stick-slip, the friction "
+              "hardly drops when the wheels break away.")
+    text_redesign = ""
+    if redesign is not None:
+        name, (amp2, reason2), chk = redesign
+        if chk is None:
+            text_redesign = (f"No dither meets every constraint when designed for "
+                             f"{esc(name)}: {esc(reason2)}.")
+        else:
+            text_redesign = (
+                f"Designed for {esc(name)} (`select_dither(..., law=...)`), the amplitude "
+                f"rises to {num(amp2 / (MDEG * 1e3), 'deg/s', digits=3)} so that "
+                f"the wheel's dither is {num(lv.SLIDE_MARGIN, digits=2)} times the sliding "
+                f"amplitude; under that law the maximum cross-elevation error is then "
+                f"{_udeg(chk.max_xel[0])} (predicted {_udeg(chk.predicted_xel)}), against "
+                f"{_udeg(res.max_xel[res.names.index(name)])} with the dither chosen for the "
+                "paper's law.")
+    body = f"""
+The design rests on the paper's law (Coulomb friction with stiction). Real rolling
+friction also has a Stribeck curve, $g(v) = T_c + (T_s - T_c) e^(-(v slash v_s)^2)$,
+falling from the stiction level at rest to the Coulomb level over a Stribeck speed
+$v_s$, and an elastic pre-sliding regime, which the LuGre law (Canudas de Wit, Olsson,
+Åström, Lischinsky, IEEE TAC 40(3), 1995) models with a bristle deflection $z$:
+$dot(z) = v - sigma_0 |v| z slash g(v)$, $T = -(sigma_0 z + sigma_1 dot(z) + sigma_2 v)$.
+Here every variant keeps the model's $T_c$ and $T_s$; the Stribeck speeds
+{", ".join(num(v * 1e3, "mm/s") for v in lv.STRIBECK_SPEEDS)} at the wheel rim and the
+micro-slip distances {", ".join(num(z * 1e6, "μm") for z in lv.MICROSLIPS)}
+($sigma_0 = T_c r slash z$) span plausible ranges for steel on steel (assumed, not
+measured on this axis). A LuGre contact slides only when the dither's deflection
+amplitude exceeds the breakaway deflection: the last column is the design's wheel
+dither amplitude over $2 pi f T_s slash sigma_0$.
+
+{tab}
+
+Without dither {n_cyc} of the {len(res.names)} variants limit-cycle from rest; the chosen
+dither quenches {n_q} of them. {steady} The largest error with the dither,
+{_udeg(res.max_xel[worst])}, is under {esc(res.names[worst])}. {text_redesign}
+Runs: {num(res.duration, 's')} from rest at {num(res.dt * 1e3, 'ms', digits=3)}, the
+dither ramped in over {num(res.ramp, 's')}; a cycle is a stuck stretch longer than
+{num(res.criteria['max_stuck_time'] * 1e3, 'ms', digits=3)} without dither, quenched
+when with it none is that long and the peak-to-peak error is at most
+{num(res.criteria['max_pp_ratio'])} times the undithered one (a LuGre step counts as
+stuck when the wheel rate is within the model's $v_c$ of zero).
+"""
+    return Section("Friction model", body, {})
