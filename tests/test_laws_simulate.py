@@ -54,8 +54,9 @@ def reference(plant, inputs, duration, name, window):
 def test_lugre_examples_match_stiff_reference(case):
     """Within 0.5 % in period, extremes and peak velocity at dt = 1 ms (the documented
     step; the default sub-stepping halves it for these plants). The scheme is first
-    order: measured errors at 1 ms were 0.18 % (period) and 0.25 % (peak velocity)
-    for the hunting, 0.14 % and 0.17 % for the spring."""
+    order: measured errors at 1 ms were -0.114 % (period), 0.010 % (extremes) and
+    0.064 % (peak velocity) for the hunting, 0.052 %, 0.023 % and 0.027 % for the
+    spring (docs/guide/friction-laws.md)."""
     if case == "hunting":
         # the cycle settles within ~60 s (period 24.4 s); two periods in the window
         plant, inputs, T, name, win = hunting_plant(), {"setpoint": 1.0}, 110.0, "position", \

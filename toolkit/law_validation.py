@@ -257,8 +257,8 @@ def check_laws(design, model, laws=None, *, duration: float = 40.0, dt: float | 
 
 #: a design for a LuGre law needs the wheel's dither amplitude at least this many times
 #: the sliding amplitude (toolkit.law_analysis.lugre_sliding_amplitude). Measured on the
-#: GBT-like model (docs/guide/friction-laws.md): at 4 times the simulated error was the
-#: predicted one (ratio 1.00), at 1 time it was 5.9 times larger.
+#: GBT-like model (docs/guide/friction-laws.md): at 3.6 times the simulated error was the
+#: predicted one (ratio 1.00), at 0.89 times it was 5.9 times larger.
 SLIDE_MARGIN = 3.0
 
 
