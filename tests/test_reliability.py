@@ -248,6 +248,16 @@ def test_divergence_of_a_stable_loop_blames_the_inputs(small_axis):
         small_axis.track(1e40, duration=1.0)
 
 
+def test_unstable_loop_is_refused_for_the_other_friction_laws_too():
+    from toolkit.laws import Stribeck
+
+    P = ct.ss([[0.5, 0.0], [0.0, -1.0]], [[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0]], 0.0,
+              inputs=["friction", "push"], outputs=["velocity"])
+    law = Stribeck(Tc=1.0, Ts=1.2, vs=0.01)
+    with pytest.raises(ParameterError, match=r"unstable: eigenvalue 0\.5\+0j"):
+        simulate(P, law, 1.0, 1e-3, inputs={"push": 0.1})
+
+
 # --------------------------------------------------------------------------- CLI
 
 
@@ -298,6 +308,19 @@ def test_a_bug_is_a_program_failure_not_bad_input(capsys, monkeypatch):
 def _with_func(parser, name, func):
     parser._subparsers._group_actions[0].choices[name].set_defaults(func=func)
     return parser
+
+
+def test_lost_dask_cluster_is_one_line_and_status_1(capsys, monkeypatch):
+    from concurrent.futures import CancelledError
+
+    def cancelled(args):
+        raise CancelledError()
+
+    parser = cli.build_parser
+    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", cancelled))
+    status, out, err = run_main(["select"], capsys)
+    assert status == 1 and out == "" and err.count("\n") == 1
+    assert "dask cluster went away" in err and "internal error" not in err
 
 
 def test_parameter_error_maps_to_its_option_by_name(capsys, monkeypatch):

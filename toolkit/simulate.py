@@ -280,15 +280,7 @@ def check_loop(dplant: DiscretePlant, *, allow_unstable: bool = False,
     """
     lam = dplant.eigenvalues
     if not allow_unstable:
-        worst = unstable_mode(lam)
-        if worst is not None:
-            raise check.ParameterError(
-                "plant",
-                f"plant: the linear loop (friction removed) is unstable: eigenvalue "
-                f"{worst.real:.6g}{worst.imag:+.6g}j rad/s of A has a positive real part "
-                f"(growth time {1.0 / worst.real:.4g} s); its simulation only grows "
-                f"without bound. Stabilise the loop (every real part <= 0), or pass "
-                f"allow_unstable=True to run it anyway")
+        _refuse_unstable(lam)
     if check_step and lam.size:
         rho = float(np.abs(lam).max())
         dt_max = 2.0 * math.pi / (MIN_STEPS_PER_MODE_PERIOD * rho) if rho > 0 else math.inf
@@ -310,6 +302,18 @@ def run_memory(dplant: DiscretePlant, n_steps: int, states: bool = False,
     n_exo, p, nx = len(dplant.exo_labels), len(dplant.output_labels), dplant.nstates
     per_step = 8 * n_exo + 8 * (p + 2) + 1 + 8 + (8 * nx if states else 0)
     return int(cases * per_step * (n_steps + 1))
+
+
+def _refuse_unstable(eigenvalues) -> None:
+    worst = unstable_mode(eigenvalues)
+    if worst is not None:
+        raise check.ParameterError(
+            "plant",
+            f"plant: the linear loop (friction removed) is unstable: eigenvalue "
+            f"{worst.real:.6g}{worst.imag:+.6g}j rad/s of A has a positive real part "
+            f"(growth time {1.0 / worst.real:.4g} s); its simulation only grows "
+            f"without bound. Stabilise the loop (every real part <= 0), or pass "
+            f"allow_unstable=True to run it anyway")
 
 
 def _check_stick_events(dplant: DiscretePlant, stuck: np.ndarray, where: str = "") -> None:
@@ -781,6 +785,9 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
         from toolkit.simulate_laws import simulate_law
 
         check.choice("breakaway", breakaway, BREAKAWAY)
+        _check_flags(allow_unstable, check_step)
+        if not allow_unstable:  # the step of these laws is sub-divided: stability only
+            _refuse_unstable(np.linalg.eigvals(check_plant(plant, "plant").A))
         return simulate_law(plant, friction, duration, dt, inputs, x0, states, bound=bound)
     dplant = discretize(plant, dt)
     _check_flags(allow_unstable, check_step)
@@ -849,6 +856,9 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
                     for c in cases):  # Stribeck or LuGre laws: toolkit.simulate_laws
         from toolkit.simulate_laws import simulate_law_batch
 
+        _check_flags(allow_unstable, check_step)
+        if not allow_unstable:
+            _refuse_unstable(np.linalg.eigvals(check_plant(plant, "plant").A))
         return simulate_law_batch(plant, cases, duration, dt, x0, workers, friction=friction,
                                   summary=summary, bound=bound)
     dplant = discretize(plant, dt)
