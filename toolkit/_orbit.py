@@ -21,12 +21,14 @@ from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
+from scipy.linalg import expm as _scipy_expm
 from scipy.optimize import brentq
 
 _CHUNK = 256  # grid points tested per vectorised step of the event search
 _SUB = 64  # sub-grid points per grid step when a crossing is bracketed
 _TAYLOR = 32  # Taylor terms of the exact solution on a sub-interval
 _BITS = 48  # binary digits of a fraction of the grid step (resolution h / 2**48)
+_PADE_FROM = 64  # states from which expm uses scipy's Pade approximant
 
 
 def expm(M):
@@ -36,9 +38,13 @@ def expm(M):
     error below 1e-25; then squared back. Used instead of ``scipy.linalg.expm`` so that
     the many small exponentials of the event search run in numpy's matrix product
     without the threaded LAPACK overhead of the Pade solver (milliseconds per call on a
-    loaded machine against microseconds here).
+    loaded machine against microseconds here). From ``_PADE_FROM`` states on, where
+    the matrix products dominate, SciPy's Pade approximant (about a third of the
+    products) is used.
     """
     M = np.asarray(M, dtype=float)
+    if M.shape[0] > _PADE_FROM:
+        return _scipy_expm(M)
     nrm = np.abs(M).sum(axis=0).max() if M.size else 0.0
     s = max(0, int(math.ceil(math.log2(nrm / 0.5)))) if nrm > 0.5 else 0
     X = M / 2.0**s
@@ -177,15 +183,21 @@ class Flow:
         self.h = float(h)
         self.rows = np.atleast_2d(np.asarray(rows, dtype=float))
         Eh = expm(M * h)
-        self.fine = np.array([expm(M * (h * 2.0**-j)) for j in range(1, _BITS + 1)])
-        pw = np.empty((_CHUNK, n + 1, n + 1))
-        cur = np.eye(n + 1)
+        self._fine = None  # expm(M h 2^-j), j = 1.._BITS: made when first needed
+        # Eh^(2^j) for the binary digits of a whole number of grid steps below _CHUNK,
+        # and Eh^_CHUNK; the event rows are carried along the grid on their own
+        # (rows @ Eh^(k+1), m rows of n + 1), so no power of Eh is stored for each step
+        bp = [Eh]
+        while 2 ** len(bp) < _CHUNK:
+            bp.append(bp[-1] @ bp[-1])
+        self.binary = np.array(bp)
+        self.EK = bp[-1] @ bp[-1]
+        R = np.empty((_CHUNK,) + self.rows.shape)
+        cur = self.rows @ Eh
         for k in range(_CHUNK):
-            cur = Eh @ cur
-            pw[k] = cur
-        self.powers = pw  # powers[k] = Eh^(k+1)
-        self.R = np.einsum("mi,kij->kmj", self.rows, pw)  # rows @ Eh^(k+1)
-        self.EK = pw[-1]
+            R[k] = cur
+            cur = cur @ Eh
+        self.R = R  # R[k] = rows @ Eh^(k+1)
         self.delta = h / _SUB
         Ed = expm(M * self.delta)
         sub = np.empty((_SUB, n + 1, n + 1))
@@ -194,6 +206,7 @@ class Flow:
             cur = Ed @ cur
             sub[k] = cur
         self.sub = sub  # sub[k] = expm(M (k+1) delta)
+        self.Rsub = np.einsum("mi,kij->kmj", self.rows, sub)  # rows @ sub[k]
         # Taylor series on a sub-interval: with ||A|| delta <= 2, 32 terms leave < 1e-25
         # (the drive column w only enters linearly: the A block decides)
         self.taylor_ok = np.abs(A).sum(axis=0).max() * self.delta <= 2.0
@@ -220,11 +233,42 @@ class Flow:
         tau = brentq(g, 0.0, width, xtol=1e-13 * width, rtol=4 * np.finfo(float).eps)
         return tau, self.at(xl, tau)
 
+    def steps(self, xa, k):
+        """``Eh^k @ xa`` for 0 <= k < _CHUNK grid steps, by the binary digits of k."""
+        j = 0
+        while k:
+            if k & 1:
+                xa = self.binary[j] @ xa
+            k >>= 1
+            j += 1
+        return xa
+
+    @property
+    def fine(self):
+        if self._fine is None:
+            self._fine = np.array([expm(self.M * (self.h * 2.0**-j))
+                                   for j in range(1, _BITS + 1)])
+        return self._fine
+
+    def taylor(self, xa, tau):
+        """``expm(M tau) @ xa`` by its Taylor series, for ``||A|| tau <= 2`` (32 terms
+        leave < 1e-25 of the state)."""
+        out = np.array(xa, dtype=float)
+        v = out
+        for k in range(1, _TAYLOR):
+            v = (self.M @ v) * (tau / k)
+            out = out + v
+            if np.abs(v).max() <= 1e-18 * np.abs(out).max():
+                break
+        return out
+
     def at(self, xa, t):
         """Exact state [x, 1] after time t >= 0 from xa.
 
-        Composed from the precomputed exponentials: whole chunks, whole grid steps, then
-        the binary digits of the remaining fraction of a step (resolution h 2**-48).
+        Composed from the precomputed exponentials: whole chunks and whole grid steps;
+        then whole sub-steps ``delta`` and the Taylor series of the rest when the
+        series converges on a sub-step, or else the binary digits of the remaining
+        fraction of a step (resolution h 2**-48).
         """
         q = t / self.h
         nfull = int(math.floor(q))
@@ -232,8 +276,14 @@ class Flow:
         xa = np.asarray(xa, dtype=float)
         for _ in range(nfull // _CHUNK):
             xa = self.EK @ xa
-        if nfull % _CHUNK:
-            xa = self.powers[nfull % _CHUNK - 1] @ xa
+        xa = self.steps(xa, nfull % _CHUNK)
+        if self.taylor_ok:
+            rem = max(0.0, frac * self.h)
+            k = min(_SUB - 1, int(rem // self.delta))
+            if k:
+                xa = self.sub[k - 1] @ xa
+            tau = rem - k * self.delta
+            return self.taylor(xa, tau) if tau > 0.0 else xa
         for j in range(_BITS):
             frac *= 2.0
             if frac >= 1.0:
@@ -259,7 +309,7 @@ class Flow:
                     xl, tl = xa, 0.0
                     gl = self.rows @ xa
                 else:
-                    xl, tl = self.powers[j - 1] @ xa, j * h
+                    xl, tl = self.steps(xa, j), j * h
                     gl = vals[j - 1]
                 tr = (j + 1) * h
                 if np.any(gl <= 0.0):  # only possible at the very start (G = 0 at t = 0)
@@ -277,13 +327,12 @@ class Flow:
                 # sub-grid of the bracket, then the root on the first sub-interval hit
                 # (the first crossing after tl lies within tl + h: the sub-grid covers it)
                 width = tr - tl
-                X = self.sub @ xl  # states at tl + (k+1) delta
-                Gs = X @ self.rows.T
+                Gs = self.Rsub @ xl  # G at tl + (k+1) delta
                 khit = np.flatnonzero((Gs <= 0.0).any(axis=1))
                 if khit.size and (khit[0] + 1) * self.delta <= width * (1 + 1e-9) + self.delta:
                     k = int(khit[0])
                     if k > 0:
-                        xl, tl = X[k - 1], tl + k * self.delta
+                        xl, tl = self.sub[k - 1] @ xl, tl + k * self.delta
                     width, gr = self.delta, Gs[k]
                 else:
                     gr = self.rows @ self.at(xl, width)
@@ -518,17 +567,23 @@ def sample_segment(flow, x0, duration, npts):
         return t[:1], np.append(x0, 1.0)[None, :-1]
     dt = t[1] - t[0]
     E = expm(flow.M * dt)
-    blk = 64
+    # blk powers of E cost blk (n+1)^3, the block starts npts / blk (n+1)^2: balanced
+    # near blk = sqrt(npts / (n+1)); the samples are one product of (n+1)^2 npts
+    blk = int(min(64, max(1, round(math.sqrt(npts / n1)))))
     pw = np.empty((blk, n1, n1))
     cur = np.eye(n1)
     for k in range(blk):
         pw[k] = cur
         cur = E @ cur
     Eblk = cur
-    out = np.empty((npts, n1))
+    # the state at the start of every block first (one matrix-vector product each),
+    # then all the samples at once as one matrix-matrix product: E^k x_b for k < blk
+    nb = -(-npts // blk)
+    starts = np.empty((n1, nb))
     xa = np.append(x0, 1.0)
-    for i0 in range(0, npts, blk):
-        m = min(blk, npts - i0)
-        out[i0:i0 + m] = pw[:m] @ xa
+    for b in range(nb):
+        starts[:, b] = xa
         xa = Eblk @ xa
+    out = (pw.reshape(blk * n1, n1) @ starts).reshape(blk, n1, nb)
+    out = out.transpose(2, 0, 1).reshape(nb * blk, n1)[:npts]
     return t, out[:, :-1]
