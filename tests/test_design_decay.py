@@ -1,0 +1,63 @@
+"""The averaged loop's slowest seen pole, computed on the observed modes only, against
+the direct computation with eigenvectors of every closed loop.
+
+Closing T = k v is an output injection (the velocity is a watched output), so the modes
+the watched outputs do not see are the same for every k; the design removes them once.
+The reference below classifies the eigenvectors of each closed loop instead. Both give
+eigenvalues of the same matrices, so they agree to rounding (1e-9 of the spectral
+radius, the classification threshold's order).
+"""
+
+from __future__ import annotations
+
+import control as ct
+import numpy as np
+import pytest
+
+from toolkit.averaged import as_loop
+from toolkit.design import _Predictor
+from toolkit.examples import gbt_with_modes, two_mass
+
+
+def _direct(loop, k):
+    Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
+    Cw = loop.C[loop.watched_outputs()]
+    norms = np.linalg.norm(Cw, axis=1)
+    out = []
+    for ki in k:
+        lam, V = np.linalg.eig(loop.A + ki * np.outer(Bf, Cv))
+        V = V / np.linalg.norm(V, axis=0)
+        seen = (np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-9
+        out.append(lam.real[seen].max())
+    return np.array(out)
+
+
+def _two_mass_with_pointing():
+    """The two-mass axis (one mode, the common angle, unseen by rate and error), its
+    error output named as a pointing output so that it is watched, and a dither input
+    added to the rate command."""
+    p = two_mass()
+    B = np.hstack([p.B, p.B[:, 1:2]])
+    D = np.hstack([p.D, p.D[:, 1:2]])
+    return ct.ss(p.A, B, p.C, D, inputs=["friction", "rate", "dither"],
+                 outputs=["velocity", "cross_elevation_error", "angle"])
+
+
+@pytest.mark.parametrize("plant", [_two_mass_with_pointing(), gbt_with_modes(48).plant],
+                         ids=["two-mass", "gbt-48"])
+def test_seen_block_matches_direct_eigenvectors(plant):
+    loop = as_loop(plant)
+    u = np.zeros(len(loop.inputs))
+    pred = _Predictor(loop, 1.0, 1.2, u, np.array([30.0]), "sine")
+    k = -np.geomspace(1e-3, 1e6, 12) * abs(1.0 / float(loop.C[loop.o_v] @ loop.B[:, loop.i_f]))
+    got = pred.slowest_decay(k)
+    ref = _direct(loop, k)
+    radius = np.abs(np.linalg.eigvals(loop.A)).max()
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * radius)
+
+
+def test_two_mass_has_an_unseen_mode():
+    """The case above exercises the projection: one mode is removed."""
+    loop = as_loop(_two_mass_with_pointing())
+    pred = _Predictor(loop, 1.0, 1.2, np.zeros(len(loop.inputs)), np.array([30.0]), "sine")
+    assert pred._seen_block()[0].shape[0] == loop.n - 1
