@@ -114,9 +114,11 @@ def test_table_csv_round_trip_is_bitwise(tmp_path):
     path = tmp_path / "t.csv"
     text = t.to_csv(path)
     assert path.read_text() == text
-    assert text.splitlines()[0] == "rate,waveform,max_xel,quenched,mu"
+    # a column with a unit is named with it; the others (here without one) bare
+    assert text.splitlines()[0] == "rate [rad/s],waveform,max_xel,quenched,mu"
     back = sw.Table.from_csv(path)
     assert back.columns == t.columns
+    assert back.units["rate"] == "rad/s"
     for a, b in zip(back.rows, t.rows, strict=True):
         assert a == b  # repr of a float reads back to the same bits
 

@@ -308,6 +308,18 @@ def _emit_json(data: dict) -> None:
     sys.stdout.write(json.dumps(_jsonable(data), indent=2) + "\n")
 
 
+def _angle_unit(args) -> str:
+    """The unit of printed angles (pointing errors): ``--units``, default mdeg."""
+    return getattr(args, "units", None) or "mdeg"
+
+
+def _units_option(p):
+    """``--units``: the unit of printed pointing errors."""
+    p.add_argument("--units", choices=("mdeg", "arcsec"), default="mdeg",
+                   help="unit of the printed pointing errors (default mdeg); JSON and CSV "
+                   "stay SI")
+
+
 def _fmt(value: float | None, unit: str, digits: int = 4) -> str:
     if value is None:
         return "-"
@@ -328,18 +340,27 @@ def _atomic_save_npz(path: Path, arrays: dict) -> None:
     atomic_write(path, buf.getvalue())
 
 
+#: SI unit of each column of a simulated run (CSV headers name it: ``t [s]``)
+_RUN_UNITS = {"t": "s", "velocity": "rad/s", "elevation_error": "rad",
+              "cross_elevation_error": "rad", "encoder_error": "rad", "pinion_torque": "N m",
+              "pinion_angle": "rad", "pinion_rate": "rad/s", "friction": "N m",
+              "applied": "N m", "stuck": "0/1"}
+
+
 def _atomic_save_csv(path: Path, columns: dict) -> None:
-    """Columns of equal length as CSV: a header of names, floats to 17 significant digits
-    (they read back to the same bits), booleans as 0/1."""
+    """Columns of equal length as CSV: a header of names with their SI unit
+    (``cross_elevation_error [rad]``), floats to 17 significant digits (they read back to
+    the same bits), booleans as 0/1."""
     import io
 
     import numpy as np
 
-    from toolkit.sweep import atomic_write
+    from toolkit.sweep import atomic_write, column_header
 
     data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
     buf = io.StringIO()
-    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=",".join(columns), comments="")
+    header = ",".join(column_header(c, _RUN_UNITS.get(c, "")) for c in columns)
+    np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=header, comments="")
     atomic_write(path, buf.getvalue())
 
 
@@ -399,8 +420,9 @@ def _cmd_select(args) -> int:
     print(f"chosen dither: {design.waveform}, {_fmt(design.amplitude, 'deg/s')} at "
           f"{design.frequency:.4g} Hz (commanded, azimuth rate)")
     print(f"  wheel dither amplitude        {_fmt(design.wheel_amplitude, 'deg/s')}")
-    print(f"  predicted max |cross-elev.|   {_fmt(design.predicted_cross_elevation_error, 'mdeg')}")
-    print(f"  predicted max |elevation|     {_fmt(design.predicted_elevation_error, 'mdeg')}")
+    ang = _angle_unit(args)
+    print(f"  predicted max |cross-elev.|   {_fmt(design.predicted_cross_elevation_error, ang)}")
+    print(f"  predicted max |elevation|     {_fmt(design.predicted_elevation_error, ang)}")
     print(f"why: {design.reason}")
     print(f"binding constraint: {', '.join(design.binding) or 'none'}; design margin "
           f"{design.settings.get('margin', 1.0):g} x on the breakaway bound")
@@ -452,9 +474,9 @@ def _cmd_limit_cycle(args) -> int:
         for key, label in (("cross_elevation_error", "p-p cross-elevation error"),
                            ("elevation_error", "p-p elevation error")):
             if key in pp:
-                print(f"  {label:<28}{_fmt(pp[key], 'mdeg')}")
+                print(f"  {label:<28}{_fmt(pp[key], _angle_unit(args))}")
         if m == "exact":
-            print(f"  {'stuck fraction':<28}{lc.stuck_fraction:.3f}")
+            print(f"  {'stuck fraction':<28}{lc.stuck_fraction:.3f} (of the period)")
         else:
             print(f"  {'wheel-rate amplitude':<28}{_fmt(lc.amplitude, 'mdeg/s')}")
         for note in lc.notes:
@@ -517,8 +539,7 @@ def _cmd_simulate(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        artists = res.plot()
-        fig = _figure_of(artists)
+        fig = _plot_run(res, model, args, dither)
         _save_figure(fig, args.plot)
     t0, t1 = args.window
     summary = {
@@ -543,16 +564,46 @@ def _cmd_simulate(args) -> int:
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}, {dith}, {args.duration:g} s at "
           f"dt = {args.dt * 1e3:g} ms")
     print(f"window {t0:g}-{t1:g} s:")
-    print(f"  max |elevation error|        {_fmt(summary['max_el'], 'mdeg')}")
-    print(f"  max |cross-elevation error|  {_fmt(summary['max_xel'], 'mdeg')}")
-    print(f"  p-p cross-elevation error    {_fmt(summary['pp_xel'], 'mdeg')}")
-    print(f"  stuck fraction               {summary['stuck_fraction']:.3f}")
+    ang = _angle_unit(args)
+    print(f"  max |elevation error|        {_fmt(summary['max_el'], ang)}")
+    print(f"  max |cross-elevation error|  {_fmt(summary['max_xel'], ang)}")
+    print(f"  p-p cross-elevation error    {_fmt(summary['pp_xel'], ang)}")
+    print(f"  stuck fraction               {summary['stuck_fraction']:.3f} (of the steps)")
     print(f"  longest stuck stretch        {1e3 * summary['max_stuck_time']:.4g} ms")
     if args.out is not None:
         print(f"wrote {args.out} ({summary['samples']} samples)")
     if args.plot is not None:
         print(f"wrote {args.plot}")
     return 0
+
+
+def _plot_run(res, model, args, dither):
+    """The figure of ``dither simulate --plot``: pointing errors (in ``--units``), wheel
+    rate and friction torque against time, titled with the axis and the run."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    ang = _angle_unit(args)
+    af = UNITS[ang][1]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True, constrained_layout=True)
+    t = np.asarray(res.t)
+    ax = axes[0]
+    ax.plot(t, np.asarray(res["cross_elevation_error"]) / af, label="cross-elevation")
+    ax.plot(t, np.asarray(res["elevation_error"]) / af, label="elevation")
+    ax.set_ylabel(f"pointing error [{ang}]")
+    ax.legend(loc="upper right")
+    axes[1].plot(t, np.asarray(res.velocity) / MDEG, color="C2")
+    axes[1].set_ylabel("wheel rate [mdeg/s]")
+    axes[2].plot(t, np.asarray(res.friction) / 1e3, color="C3")
+    axes[2].set_ylabel("friction torque,\nall wheels [kN m]")
+    axes[2].set_xlabel("time [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    dith = ("no dither" if dither is None else
+            f"{args.waveform} dither {_fmt(args.amplitude, 'deg/s')} at {args.frequency:g} Hz")
+    fig.suptitle(f"{model.name}: tracking at {_fmt(args.rate, 'mdeg/s')}, {dith}, "
+                 f"step {args.dt * 1e3:g} ms")
+    return fig
 
 
 def _figure_of(artists):
@@ -634,7 +685,7 @@ def _cmd_sweep(args) -> int:
         _emit_json({"cases": len(table), "columns": list(table.columns), "units": table.units,
                     "rows": table.rows, "out": None if args.out is None else str(args.out)})
         return 0
-    _print_table(table)
+    _print_table(table, angle=_angle_unit(args))
     if args.out is not None:
         print(f"wrote {args.out} ({len(table)} cases)")
     return 0
@@ -645,18 +696,19 @@ def _progress(args):
     return None if args.progress and sys.stderr.isatty() else False
 
 
-def _print_table(table, limit: int = 40) -> None:
+def _print_table(table, limit: int = 40, angle: str = "mdeg") -> None:
     heads = ["amplitude", "frequency", "rate", "mu", "a", "vc", "max_el", "max_xel", "pp_xel",
              "stuck", "max_stuck"]
-    units = ["deg/s", "Hz", "mdeg/s", "", "", "mdeg/s", "mdeg", "mdeg", "mdeg", "fraction",
+    units = ["deg/s", "Hz", "mdeg/s", "1", "1", "mdeg/s", angle, angle, angle, "fraction",
              "ms"]
+    af = UNITS[angle][1]
     print("  ".join(f"{h:>10}" for h in heads))
     print("  ".join(f"{u:>10}" for u in units))
     shown = table.rows if len(table) <= limit else table.rows[:limit]
     for row in shown:
         cells = [row["amplitude"] / UNITS["deg/s"][1], row["frequency"], row["rate"] / MDEG,
-                 row["mu"], row["a"], row["vc"] / MDEG, row["max_el"] / MDEG,
-                 row["max_xel"] / MDEG, row["pp_xel"] / MDEG, row["stuck_fraction"],
+                 row["mu"], row["a"], row["vc"] / MDEG, row["max_el"] / af,
+                 row["max_xel"] / af, row["pp_xel"] / af, row["stuck_fraction"],
                  1e3 * row["max_stuck_time"]]
         print("  ".join("         -" if c is None else f"{c:>10.4g}" for c in cells))
     if len(shown) < len(table):
@@ -690,7 +742,7 @@ def _monte_carlo(args, model, executor) -> int:
         summary["out"] = None if args.out is None else str(args.out)
         _emit_json(summary)
         return 0
-    print(result.describe())
+    print(result.describe(angle_unit=_angle_unit(args)))
     if args.out is not None:
         print(f"wrote {args.out} ({len(result.table)} cases)")
     return 0
@@ -933,6 +985,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--min-delivery", type=_number(lo=0.0), default=0.1, metavar="R",
                        help="smallest delivery of the dither to the wheel, relative to the "
                        "lowest admissible frequencies (default 0.1)")
+        _units_option(p)
         p.set_defaults(func=_cmd_select)
 
     if "limit-cycle" in _COMMANDS:
@@ -944,6 +997,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="prediction method (default both)")
         p.add_argument("--critical", action="store_true",
                        help="also find the critical rate below which stick-slip appears")
+        _units_option(p)
         p.set_defaults(func=_cmd_limit_cycle)
 
     if "simulate" in _COMMANDS:
@@ -973,6 +1027,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--plot", type=_output_path((".png",)), metavar="FILE.png",
                        help="draw the run to a PNG file")
         _max_memory_option(p)
+        _units_option(p)
         p.set_defaults(func=_cmd_simulate)
 
     if "sweep" in _COMMANDS:
@@ -1027,6 +1082,7 @@ def build_parser() -> argparse.ArgumentParser:
         _max_memory_option(p)
         p.add_argument("--out", type=_output_path((".csv",)), metavar="FILE.csv",
                        help="write the table as CSV (SI units)")
+        _units_option(p)
         p.set_defaults(func=_cmd_sweep)
 
     if "report" in _COMMANDS:

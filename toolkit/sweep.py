@@ -139,7 +139,8 @@ class Table:
         return iter(self.rows)
 
     def to_csv(self, path=None) -> str:
-        """Write the table as CSV (header = column names; SI units, see ``units``).
+        """Write the table as CSV (header = column names with their SI unit, as
+        ``max_xel [rad]``; text and boolean columns without; see ``units``).
 
         Floats are written with ``repr`` so that reading them back gives the same
         bits. The file is written atomically (temporary file, then ``os.replace``).
@@ -147,7 +148,7 @@ class Table:
         """
         buf = io.StringIO()
         writer = csv.writer(buf, lineterminator="\n")
-        writer.writerow(self.columns)
+        writer.writerow([column_header(c, self.units.get(c, "")) for c in self.columns])
         for row in self.rows:
             writer.writerow([_cell(row[c]) for c in self.columns])
         text = buf.getvalue()
@@ -157,13 +158,19 @@ class Table:
 
     @classmethod
     def from_csv(cls, path) -> Table:
-        """Read a table written by :meth:`to_csv` (numbers come back as floats)."""
+        """Read a table written by :meth:`to_csv` (numbers come back as floats).
+
+        Headers with a unit (``max_xel [rad]``) and without (files of earlier versions,
+        SI by the column's documented unit) both read; ``units`` comes from the header
+        when it has one."""
         with open(path, newline="") as fh:
             reader = csv.reader(fh)
-            header = tuple(next(reader))
+            parsed = [split_header(h) for h in next(reader)]
+            header = tuple(name for name, _ in parsed)
             rows = [{c: _parse_cell(v) for c, v in zip(header, line, strict=True)}
                     for line in reader]
-        return cls(rows=rows, columns=header, units={c: _UNITS.get(c, "") for c in header})
+        units = {c: (u if u is not None else _UNITS.get(c, "")) for c, u in parsed}
+        return cls(rows=rows, columns=header, units=units)
 
     def plot(self, x: str, y: str, *, hue: str | None = None, ax=None, scale: float = 1.0,
              ylabel: str | None = None):
@@ -191,6 +198,22 @@ class Table:
         if hue is not None:
             ax.legend()
         return lines
+
+
+def column_header(name: str, unit: str) -> str:
+    """A CSV column header with its unit: ``"max_xel [rad]"`` (``name`` alone for text
+    or boolean columns, whose unit is "")."""
+    return f"{name} [{unit}]" if unit else name
+
+
+def split_header(text: str) -> tuple[str, str | None]:
+    """``"max_xel [rad]"`` -> ``("max_xel", "rad")``; a header without a unit gives
+    ``(name, None)``."""
+    text = text.strip()
+    if text.endswith("]") and " [" in text:
+        name, _, unit = text[:-1].rpartition(" [")
+        return name.strip(), unit
+    return text, None
 
 
 def _cell(v):
@@ -1043,8 +1066,13 @@ class Robustness:
                           "vc": "rad/s", "worst_max_el": "rad", "worst_max_xel": "rad",
                           "max_stuck_time": "s"}}
 
-    def describe(self) -> str:
-        """A few lines of text for a terminal (mdeg, deg/s)."""
+    def describe(self, angle_unit: str = "mdeg") -> str:
+        """A few lines of text for a terminal: pointing errors in ``angle_unit``
+        (``"mdeg"`` or ``"arcsec"``), rates in mdeg/s, the dither in deg/s."""
+        from toolkit.units import UNITS
+
+        check.choice("angle_unit", angle_unit, ("mdeg", "arcsec"))
+        af = UNITS[angle_unit][1]
         d, c = self.dither, self.criteria
         w = self.worst_case
         frac = ("no case limit-cycles without dither" if self.quenched_fraction is None else
@@ -1055,9 +1083,11 @@ class Robustness:
             f"at {d['frequency']:g} Hz over {self.n} random cases (seed {self.seed}):",
             f"  {self.n_cycling} of {self.n} cases limit-cycle without dither",
             f"  {frac}",
-            f"  worst max |cross-elevation error| with dither {self.worst_max_xel / MDEG:.4g} "
-            f"mdeg (rate {w['rate'] / MDEG:.3g} mdeg/s, mu {w['mu']:.4g}, a {w['a']:.3g})",
-            f"  worst max |elevation error| with dither {self.worst_max_el / MDEG:.4g} mdeg",
+            f"  worst max |cross-elevation error| with dither {self.worst_max_xel / af:.4g} "
+            f"{angle_unit} (rate {w['rate'] / MDEG:.3g} mdeg/s, mu {w['mu']:.4g}, "
+            f"a {w['a']:.3g})",
+            f"  worst max |elevation error| with dither {self.worst_max_el / af:.4g} "
+            f"{angle_unit}",
             f"  quenched = no stuck stretch over {1e3 * c['max_stuck_time']:.3g} ms and p-p "
             f"cross-elevation <= {c['max_pp_ratio']:g} x undithered, over "
             f"{self.table[0]['t0']:g}-{self.table[0]['t1']:g} s",

@@ -1,0 +1,113 @@
+"""Units where a person reads: --units on printed angles, CSV headers with units (old
+headers still read), titled and labelled CLI plots; on a 70-m class axis file."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import numpy as np
+import pytest
+from cli_helpers import run_main
+
+from toolkit import cli
+from toolkit import sweep as sw
+from toolkit.units import ARCSEC, MDEG
+
+AXIS = """name = "70-m azimuth"
+base = "gbt"
+[parameters]
+moving_mass = "2700 t"
+track_radius = "19.8 m"
+wheel_radius = "350 mm"
+azimuth_inertia = "1.1e9 kg m^2"
+wheel_inertia = "6e4 kg m^2"
+gear_stiffness = "8e4 kN m/rad"
+truck_stiffness = "3e5 kN m/rad"
+sample_rate = "200 Hz"
+"""
+SHORT = ["--rate", "0.2mdeg/s", "--duration", "10s", "--window", "5s", "10s"]
+
+
+@pytest.fixture()
+def axis(tmp_path):
+    path = tmp_path / "axis70.toml"
+    path.write_text(AXIS)
+    return str(path)
+
+
+def _number(out: str, label: str, unit: str) -> float:
+    m = re.search(rf"{re.escape(label)}\s+([-+0-9.e]+) {re.escape(unit)}\b", out)
+    assert m, (label, unit, out)
+    return float(m.group(1))
+
+
+@pytest.mark.parametrize("unit, factor", [("mdeg", MDEG), ("arcsec", ARCSEC)])
+def test_simulate_prints_errors_in_the_chosen_unit(axis, capsys, unit, factor):
+    status, out, err = run_main(["simulate", "--config", axis, *SHORT, "--json"], capsys)
+    assert status == 0, err
+    si = json.loads(out)
+    status, out, err = run_main(["simulate", "--config", axis, *SHORT, "--units", unit],
+                                capsys)
+    assert status == 0, err
+    # 4 significant digits printed: agreement to half a unit in the 4th digit
+    for label, key in (("max |cross-elevation error|", "max_xel"),
+                       ("p-p cross-elevation error", "pp_xel")):
+        assert _number(out, label, unit) == pytest.approx(si[key] / factor, rel=5e-4)
+    assert "(of the steps)" in out
+
+
+def test_limit_cycle_and_select_take_units(axis, capsys):
+    status, out, err = run_main(["limit-cycle", "--config", axis, "--method", "exact",
+                                 "--units", "arcsec"], capsys)
+    assert status == 0, err
+    assert "mdeg " not in out.replace("mdeg/s", "")
+    status, out, err = run_main(["select", "--config", axis, "--units", "arcsec"], capsys)
+    assert status == 0, err
+    status, out, err = run_main(["select", "--units", "degrees"], capsys)
+    assert status == 2 and "--units" in err
+
+
+def test_csv_headers_carry_units_and_old_headers_read(axis, tmp_path, capsys):
+    csv_path = tmp_path / "run.csv"
+    status, _, err = run_main(["simulate", "--config", axis, *SHORT, "--out", str(csv_path)],
+                              capsys)
+    assert status == 0, err
+    header = csv_path.read_text().splitlines()[0].split(",")
+    assert header[:4] == ["t [s]", "velocity [rad/s]", "elevation_error [rad]",
+                          "cross_elevation_error [rad]"]
+    assert "pinion_torque [N m]" in header
+    run = sw.Table.from_csv(csv_path)
+    assert run.units["pinion_torque"] == "N m"
+    # a file of the earlier format (bare names) reads to the same table
+    old = tmp_path / "old.csv"
+    old.write_text("\n".join([",".join(sw.split_header(h)[0] for h in header)]
+                             + csv_path.read_text().splitlines()[1:]) + "\n")
+    back = sw.Table.from_csv(old)
+    assert back.columns == run.columns and back.rows == run.rows
+    np.testing.assert_array_equal(back["cross_elevation_error"], run["cross_elevation_error"])
+    # the sweep's CSV: every numeric column with its unit, read back bitwise
+    out = tmp_path / "sweep.csv"
+    status, _, err = run_main(["sweep", "--config", axis, "--rate", "0.2mdeg/s", *SHORT[2:],
+                               "--workers", "1", "--no-progress", "--out", str(out)], capsys)
+    assert status == 0, err
+    head = out.read_text().splitlines()[0]
+    assert "max_xel [rad]" in head and "rate [rad/s]" in head and ",waveform," in head
+    assert sw.Table.from_csv(out).units["max_xel"] == "rad"
+    assert sw.split_header("max_xel [rad]") == ("max_xel", "rad")
+    assert sw.split_header("waveform") == ("waveform", None)
+
+
+def test_plot_has_title_labels_and_units(axis, tmp_path, capsys, monkeypatch):
+    figs = []
+    monkeypatch.setattr(cli, "_save_figure", lambda fig, path: figs.append(fig))
+    status, _, err = run_main(["simulate", "--config", axis, *SHORT, "--units", "arcsec",
+                               "--amplitude", "0.1deg/s", "--plot",
+                               str(tmp_path / "run.png")], capsys)
+    assert status == 0, err
+    (fig,) = figs
+    assert fig._suptitle.get_text().startswith("70-m azimuth: tracking at 0.2 mdeg/s")
+    labels = [ax.get_ylabel() for ax in fig.axes] + [fig.axes[-1].get_xlabel()]
+    assert labels[0] == "pointing error [arcsec]" and labels[-1] == "time [s]"
+    for text in labels:
+        assert "_" not in text and re.search(r"\[[^\]]+\]$", text), text
