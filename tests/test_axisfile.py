@@ -218,3 +218,26 @@ def test_pickle_keeps_name(tmp_path):
     m2 = pickle.loads(pickle.dumps(m))
     assert m2.name == "70-m azimuth"
     np.testing.assert_array_equal(m2.plant.A, m.plant.A)
+
+
+def test_another_axis_on_the_gbt_base_inherits_assumptions(tmp_path):
+    """The GBT's published facts and calibrated values are assumptions for another axis;
+    the paper's general friction law and gravity keep their provenance; a file on the
+    user's own file passes provenance on unchanged."""
+    m = from_toml(_metric_file(tmp_path))
+    rb = m.params["rate_bandwidth"]
+    assert rb.provenance == "assumed" and "calibrated for the GBT" in rb.note
+    assert m.params["wheels"].provenance == "assumed"  # the GBT's 16, published there
+    assert m.params["mu"].provenance == "published"
+    assert m.params["track_radius"].provenance == "measured"  # as the file says
+    assert not [k for k, p in m.params.items() if p.provenance == "calibrated"]
+    child = _write(tmp_path / "cal.toml", 'name = "70-m azimuth (calibrated)"\n'
+                   'base = "metric.toml"\n[parameters]\n'
+                   'rate_bandwidth = { value = "0.3 Hz", provenance = "calibrated" }\n')
+    c = from_toml(child)
+    assert c.params["rate_bandwidth"].provenance == "calibrated"
+    assert c.params["track_radius"].provenance == "measured"
+    # the GBT's own name keeps the GBT's provenance (a variant of the same axis)
+    same = from_toml(_write(tmp_path / "gbt-variant.toml", 'name = "GBT-like azimuth"\n'
+                            'base = "gbt"\n[parameters]\nelevation = "60 deg"\n'))
+    assert same.params["rate_bandwidth"].provenance == "calibrated"

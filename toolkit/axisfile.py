@@ -30,6 +30,12 @@ expected, raised while the file is read):
   second, so ``"2 rad/s"`` for a bandwidth (or ``"1 Hz"`` for an angular rate) is
   rejected rather than silently read as the other. A stiffness may be written per
   radian (``"N m/rad"``) or without the radian (``"N m"``, per radian implied).
+- A file with a ``name`` other than the built-in model's, on a built-in base, is
+  another axis: what it inherits as published or calibrated *for the GBT* (its mass,
+  track, servo tuning, ...) becomes ``assumed`` for it, with the GBT's provenance kept
+  in the note; only the general friction law (``mu``, ``a``, ``vc``, from the paper's
+  ranges for hard steel) and ``gravity`` keep theirs. A base that is a file passes its
+  provenance on unchanged (a calibrated file on the user's own file).
 - Without ``base`` the file must give every parameter. Per-mode lists must keep one
   length: changing the number of modes means giving all six ``mode_*`` lists.
 
@@ -50,7 +56,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 __all__ = ["load", "COORDINATES", "DESCRIPTIONS", "PROVENANCES", "template", "BUILTIN_BASES",
-           "format_value", "display_unit"]
+           "GENERAL", "format_value", "display_unit"]
 
 #: provenance a parameter may declare
 PROVENANCES = ("published", "measured", "assumed", "calibrated")
@@ -102,6 +108,11 @@ DESCRIPTIONS: Mapping[str, str] = {
 
 #: names a ``base`` may use for the built-in models
 BUILTIN_BASES = ("gbt",)
+
+#: parameters of the built-in model that hold for any steel wheel-and-track axis (the
+#: paper's friction law and standard gravity); a file of another name on a built-in base
+#: inherits every other published or calibrated value as "assumed" (see :func:`load`)
+GENERAL = ("gravity", "mu", "a", "vc")
 
 _TOP_KEYS = ("name", "base", "description", "parameters")
 _ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target")
@@ -325,7 +336,8 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
         The file's ``name`` (its file name without suffix when it has none).
     params : dict of str -> toolkit.telescope.Parameter
         Every parameter, SI, in schema order; ``origin`` says where each value was set
-        (the file's name, or ``base <file>`` for one inherited).
+        (the file's name, or ``base <file>`` for one inherited); provenance as the
+        module docstring says for a file of another axis on a built-in base.
     description : str
         The file's ``description`` ("" when it has none).
 
@@ -389,12 +401,18 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
                 raise ValueError(f"base = {base!r}: no such file {str(bpath)!r} (a path is "
                                  f"relative to the file that names it; built-in bases: "
                                  f"{', '.join(BUILTIN_BASES)})")
-        _, inherited, _ = load(bpath, _chain=(*_chain, str(p)))
+        base_name, inherited, _ = load(bpath, _chain=(*_chain, str(p)))
         blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
+        other_axis = base in BUILTIN_BASES and name.strip() != base_name
         for k, par in inherited.items():
             origin = par.origin if par.origin.startswith("base ") else f"base {blabel}"
-            params[k] = type(par)(par.value, par.unit, par.coordinate, par.provenance,
-                                  par.note, origin=origin, given=par.given)
+            provenance, note = par.provenance, par.note
+            if other_axis and k not in GENERAL and provenance != "assumed":
+                # the GBT's published facts and calibrated values are, for another axis,
+                # assumptions
+                provenance, note = "assumed", f"GBT-like value ({provenance} for the GBT: {note})"
+            params[k] = type(par)(par.value, par.unit, par.coordinate, provenance,
+                                  note, origin=origin, given=par.given)
     for k in SCHEMA:
         if k in body:
             params[k] = _entry(k, body[k], label, legacy=False)
