@@ -241,3 +241,16 @@ def test_another_axis_on_the_gbt_base_inherits_assumptions(tmp_path):
     same = from_toml(_write(tmp_path / "gbt-variant.toml", 'name = "GBT-like azimuth"\n'
                             'base = "gbt"\n[parameters]\nelevation = "60 deg"\n'))
     assert same.params["rate_bandwidth"].provenance == "calibrated"
+
+
+def test_builtin_model_loads_without_pint():
+    """Cold start stays light: the built-in file uses only units the toolkit knows, so
+    pint is imported only for a file that needs it."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from toolkit.telescope import gbt; gbt(); "
+            "print('pint' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
