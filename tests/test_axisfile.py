@@ -241,6 +241,9 @@ def test_another_axis_on_the_gbt_base_inherits_assumptions(tmp_path):
     same = from_toml(_write(tmp_path / "gbt-variant.toml", 'name = "GBT-like azimuth"\n'
                             'base = "gbt"\n[parameters]\nelevation = "60 deg"\n'))
     assert same.params["rate_bandwidth"].provenance == "calibrated"
+    variant = from_toml(_write(tmp_path / "gbt-cal.toml", 'name = "GBT-like azimuth (re'
+                               'calibrated)"\nbase = "gbt"\n[parameters]\nmu = 0.0016\n'))
+    assert variant.params["moving_mass"].provenance == "published"
 
 
 def test_builtin_model_loads_without_pint():

@@ -30,7 +30,8 @@ expected, raised while the file is read):
   second, so ``"2 rad/s"`` for a bandwidth (or ``"1 Hz"`` for an angular rate) is
   rejected rather than silently read as the other. A stiffness may be written per
   radian (``"N m/rad"``) or without the radian (``"N m"``, per radian implied).
-- A file with a ``name`` other than the built-in model's, on a built-in base, is
+- A file on a built-in base whose ``name`` does not start with the built-in model's
+  (``"GBT-like azimuth"``; a name that extends it names a variant of the GBT) is
   another axis: what it inherits as published or calibrated *for the GBT* (its mass,
   track, servo tuning, ...) becomes ``assumed`` for it, with the GBT's provenance kept
   in the note; only the general friction law (``mu``, ``a``, ``vc``, from the paper's
@@ -403,7 +404,9 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
                                  f"{', '.join(BUILTIN_BASES)})")
         base_name, inherited, _ = load(bpath, _chain=(*_chain, str(p)))
         blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
-        other_axis = base in BUILTIN_BASES and name.strip() != base_name
+        # a name that extends the base's ("GBT-like azimuth (recalibrated)") names a
+        # variant of the same axis; any other name, another axis
+        other_axis = base in BUILTIN_BASES and not name.strip().startswith(base_name)
         for k, par in inherited.items():
             origin = par.origin if par.origin.startswith("base ") else f"base {blabel}"
             provenance, note = par.provenance, par.note
