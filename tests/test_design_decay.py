@@ -1,11 +1,11 @@
-"""The averaged loop's slowest seen pole, computed on the observed modes only, against
-the direct computation with eigenvectors of every closed loop.
+"""The averaged loop's slowest seen pole against the direct computation with
+eigenvectors of every closed loop.
 
-Closing T = k v is an output injection (the velocity is a watched output), so the modes
-the watched outputs do not see are the same for every k; the design removes them once.
-The reference below classifies the eigenvectors of each closed loop instead. Both give
-eigenvalues of the same matrices, so they agree to rounding (1e-9 of the spectral
-radius, the classification threshold's order).
+When the watched outputs see every open-loop mode clearly, the design takes the
+eigenvalues alone (closing T = k v is an output injection, which creates no unobservable
+mode); otherwise it classifies each closed loop's eigenvectors as the reference below
+does. Both give eigenvalues of the same matrices, so they agree to rounding (1e-9 of
+the spectral radius).
 """
 
 from __future__ import annotations
@@ -56,8 +56,10 @@ def test_seen_block_matches_direct_eigenvectors(plant):
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-9 * radius)
 
 
-def test_two_mass_has_an_unseen_mode():
-    """The case above exercises the projection: one mode is removed."""
-    loop = as_loop(_two_mass_with_pointing())
-    pred = _Predictor(loop, 1.0, 1.2, np.zeros(len(loop.inputs)), np.array([30.0]), "sine")
-    assert pred._seen_block()[0].shape[0] == loop.n - 1
+def test_each_path_is_exercised():
+    """The two-mass axis has an unobservable mode (its common angle): classified path;
+    the telescope sees every mode: eigenvalues alone."""
+    for plant, all_seen in ((_two_mass_with_pointing(), False), (gbt_with_modes(48).plant, True)):
+        loop = as_loop(plant)
+        pred = _Predictor(loop, 1.0, 1.2, np.zeros(len(loop.inputs)), np.array([30.0]), "sine")
+        assert pred._all_seen() is all_seen

@@ -335,7 +335,7 @@ class _Predictor:
         self.y_f = loop.steady_outputs(e_f)[[loop.out(o) for o in outs]]
         self.delivery = None
         self.start_error = None
-        self._seen = None  # the loop on its observed modes (see _seen_block)
+        self._seen = None  # whether every mode is clearly seen (see _all_seen)
         from toolkit.friction import linear_band
         self.band = float(linear_band(0.05, "sine"))
         from toolkit.friction import bias_describing_function
@@ -401,41 +401,41 @@ class _Predictor:
     def slowest_decay(self, k) -> np.ndarray:
         """Largest real part (1/s) among the poles of the averaged loop ``T = k v`` that
         the velocity or pointing outputs see, for each gain in ``k`` (N m s/rad)."""
+        loop = self.loop
         k = np.atleast_1d(np.asarray(k, dtype=float))
-        A0, bf, cv = self._seen_block()
+        Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
         out = np.empty(k.size)
-        if A0.shape[0] == 0:
-            out[:] = -np.inf
+        if self._all_seen():
+            for i, ki in enumerate(k):
+                out[i] = np.linalg.eigvals(loop.A + ki * np.outer(Bf, Cv)).real.max()
             return out
+        Cw = loop.C[loop.watched_outputs()]
+        norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
         for i, ki in enumerate(k):
-            out[i] = np.linalg.eigvals(A0 + ki * np.outer(bf, cv)).real.max()
+            lam, V = np.linalg.eig(loop.A + ki * np.outer(Bf, Cv))
+            V = V / np.linalg.norm(V, axis=0)
+            seen = (np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-9
+            out[i] = lam.real[seen].max() if np.any(seen) else -np.inf
         return out
 
-    def _seen_block(self):
-        """``(A_o, b_o, c_o)``: the loop restricted to the modes the watched outputs see.
+    def _all_seen(self) -> bool:
+        """Whether the watched outputs see every mode of the open loop clearly
+        (``|C_w v| > 1e-6 |C_w|`` for every unit eigenvector v, a thousand times the
+        threshold of :meth:`slowest_decay`).
 
-        The velocity is one of the watched outputs, so closing ``T = k v`` is an output
-        injection and leaves the unobserved subspace (the modes with ``|C_w v| <= 1e-9
-        |C_w|`` for their unit eigenvector v, found once at k = 0) unchanged for every
-        k: in an orthonormal basis that starts with that subspace the closed loop is
-        block triangular, and the seen poles are the eigenvalues of the other block.
-        So each gain costs one eigenvalue computation, without eigenvectors.
+        Closing ``T = k v`` is an output injection (the velocity is watched), which
+        leaves the unobservable modes as they are; when there are none, and no mode is
+        near the threshold, every closed-loop pole counts and one eigenvalue computation
+        per gain, without eigenvectors, gives the answer. Otherwise each closed loop's
+        eigenvectors are classified.
         """
         if self._seen is None:
             loop = self.loop
-            Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
             Cw = loop.C[loop.watched_outputs()]
             norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
             lam, V = np.linalg.eig(loop.A)
             V = V / np.linalg.norm(V, axis=0)
-            unseen = (np.abs(Cw @ V) / norms[:, None]).max(axis=0) <= 1e-9
-            r = int(unseen.sum())
-            if r == 0:
-                self._seen = (loop.A, Bf, Cv)
-            else:
-                W = np.hstack([V[:, unseen].real, V[:, unseen].imag])
-                U = np.linalg.svd(W, full_matrices=True)[0][:, r:]  # complement
-                self._seen = (U.T @ loop.A @ U, U.T @ Bf, Cv @ U)
+            self._seen = bool(((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
         return self._seen
 
     def decay_on_grid(self, k: np.ndarray) -> np.ndarray:
