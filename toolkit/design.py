@@ -856,6 +856,9 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
     return replace(design, needed=needed, undithered=verdict)
 
 
+_NEED_SAMPLES = 512  # orbit samples of the no-dither check (its verdict needs none)
+
+
 def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None, str]:
     """Whether the axis, tracking at ``rate`` without dither, needs one at all.
 
@@ -885,7 +888,9 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
         friction = getattr(model_or_plant, "friction", None)
     try:
         inputs = {"rate": rate} if rate is not None else None
-        lc = predict_limit_cycle(plant, friction, inputs=inputs)
+        # the verdict only: the orbit is sampled coarsely (its samples give the
+        # peak-to-peak figures, which are not used here)
+        lc = predict_limit_cycle(plant, friction, inputs=inputs, samples=_NEED_SAMPLES)
     except ValueError as exc:
         return None, f"not decided: {exc}"
     if lc.motion == "sliding":
