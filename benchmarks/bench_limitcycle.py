@@ -17,6 +17,16 @@ in the same run on `toolkit.telescope.gbt()` at 0.3 mdeg/s, no dither:
 - accuracy: ``period_err`` and ``ptp_cross_el_err``, relative differences of the exact
   cycle and the settled simulation (last whole period).
 
+Describing functions of the friction classes, numeric (one amplitude, 10^4 phases, the
+projection `control.describing_function(F, A, 10_000, try_method=False)` computes):
+
+- ``numeric_df_10k_s``: `DitheredFriction.numeric_describing_function` (the vectorised
+  `__call__`, once per amplitude), median; ``numeric_df_10k_100amps_s`` the same for 100
+  amplitudes;
+- ``numeric_df_10k_pc_loop_s``: python-control's own loop over the phases (one scalar
+  `__call__` each), and ``numeric_df_speedup`` the ratio of the two (same run);
+- ``call_scalar_us``: one scalar `__call__` of `DitheredFriction` (sine), microseconds.
+
 The accuracy table (``table``, printed and recorded) compares, on five cases, the exact
 and describing-function predictions with the simulator at dt = 1 ms (settled, last whole
 period): relay feedback of a third-order plant (Ts = Tc), a PID-positioned mass with
@@ -36,7 +46,36 @@ TARGETS = {
     "df_s": ("<", 0.5),
     "period_err": ("<", 0.02),
     "ptp_cross_el_err": ("<", 0.02),
+    "numeric_df_10k_s": ("<", 0.1),
 }
+
+
+def describing_function_speed() -> dict:
+    import control as ct
+    import numpy as np
+
+    from toolkit.friction import DitheredFriction
+
+    F = DitheredFriction(1.0, 0.5, "sine")
+    F.numeric_describing_function(0.7, 10_000)  # warm
+    vec_s, n_vec = _median_time(lambda: F.numeric_describing_function(0.7, 10_000), 7)
+    amps = np.linspace(0.1, 5.0, 100)
+    vec100_s, _ = _median_time(lambda: F.numeric_describing_function(amps, 10_000), 3)
+    loop_s, n_loop = _median_time(
+        lambda: ct.describing_function(F, [0.7], 10_000, try_method=False), 1)
+    xs = np.linspace(-1.0, 1.0, 2000)
+    call_s, _ = _median_time(lambda: [F(float(x)) for x in xs], 3)
+    figures = {
+        "numeric_df_10k_s": vec_s,
+        "numeric_df_10k_100amps_s": vec100_s,
+        "numeric_df_10k_pc_loop_s": loop_s,
+        "numeric_df_speedup": loop_s / vec_s,
+        "numeric_df_same_value": bool(abs(complex(n_vec) - complex(n_loop[0])) < 1e-12),
+        "call_scalar_us": call_s / xs.size * 1e6,
+    }
+    for k, v in figures.items():
+        print(f"  {k:24s} {v:.6g}" if isinstance(v, float) else f"  {k:24s} {v}")
+    return figures
 
 
 def _median_time(fn, repeat):
@@ -147,5 +186,6 @@ def run() -> dict:
     }
     for k, v in figures.items():
         print(f"  {k:24s} {v:.6g}" if isinstance(v, float) else f"  {k:24s} {v}")
+    figures.update(describing_function_speed())
     figures["table"] = accuracy_table()
     return figures

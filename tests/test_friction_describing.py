@@ -202,10 +202,12 @@ def test_describing_function_peak_is_the_maximum(wave):
         (lambda: friction.DitheredFriction(1.0, 1.0, "pink"), "waveform must be one of"),
         (lambda: friction.DitheredFriction(1.0, 1.0).describing_function(-0.1),
          "A must be >= 0"),
-        (lambda: friction.DitheredFriction(1.0, 1.0).describing_function([1.0, np.nan]),
+        # the classes follow python-control (NaN in, NaN out: tests/test_friction_descfcn.py);
+        # the module functions reject NaN
+        (lambda: friction.dithered_describing_function([1.0, np.nan], 1.0, 1.0),
          "A must be finite"),
         (lambda: friction.CoulombFriction(np.inf), "Tc must be finite"),
-        (lambda: friction.CoulombFriction(1.0)(np.nan), "u must be finite"),
+        (lambda: friction.CoulombFriction(1.0)("fast"), "u must be a real number"),
         (lambda: friction.bias_describing_function(1.0, np.inf, 1.0), "B must be finite"),
         (lambda: friction.bias_describing_function(-1.0, 0.0, 1.0), "A must be >= 0"),
         (lambda: friction.dithered_describing_function(1.0, 1.0, 0.0), "d0 must be > 0"),

@@ -42,6 +42,7 @@ from scipy.optimize import brentq
 from toolkit import _validate as check
 from toolkit._freqresp import frequency_response
 from toolkit._orbit import HybridLoop, Loop, PhaseEnd, balance, sample_segment
+from toolkit.friction import CoulombFriction, bias_describing_function
 from toolkit.plant import check_plant
 
 __all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle", "predict_limit_cycle",
@@ -188,8 +189,6 @@ class LimitCycle:
         import matplotlib.pyplot as plt
 
         if self.method == "df":
-            from toolkit.friction import CoulombFriction
-
             d = self._df
             H = ct.ss(d["A"], d["b"][:, None], d["c"][None, :], np.zeros((1, 1)))
             nl = (_BiasedCoulomb(d["Tc"], d["v_e0"], d["h0"]) if d["biased"]
@@ -708,8 +707,6 @@ def _freqresp(A, b, c, w):
 
 
 def _bias_df(A, B, Tc):
-    from toolkit.friction import bias_describing_function
-
     return bias_describing_function(A, B, Tc)
 
 
@@ -851,21 +848,20 @@ def _dc_bias(A, Tc, v_e0, h0):
     return brentq(f, lo, hi, xtol=1e-15 * abs(v_e0))
 
 
-class _BiasedCoulomb(ct.DescribingFunctionNonlinearity):
+class _BiasedCoulomb(CoulombFriction):
     """Coulomb element seen by the sinusoidal part of B(A) + A sin(theta) (for plotting)."""
 
     def __init__(self, Tc, v_e0, h0):
-        self.Tc, self.v_e0, self.h0 = Tc, v_e0, h0
+        super().__init__(Tc)
+        self.v_e0, self.h0 = v_e0, h0
 
-    def __call__(self, x):
-        return self.Tc * np.sign(x)
+    def _describing_function(self, A):
+        def one(a):
+            if not a > 0:  # NaN stays NaN; A = 0 is the relay's infinite gain
+                return math.inf if a == 0 else math.nan
+            return _coulomb_bias_df(a, _dc_bias(a, self.Tc, self.v_e0, self.h0), self.Tc)[0]
 
-    def _isstatic(self):
-        return True
-
-    def describing_function(self, A):
-        A = float(A)
-        return _coulomb_bias_df(A, _dc_bias(A, self.Tc, self.v_e0, self.h0), self.Tc)[0]
+        return np.vectorize(one, otypes=[float])(A)
 
 
 # --------------------------------------------------------------------------- public API
