@@ -47,5 +47,5 @@ def test_bias_df_bounds(Tc, A, b):
     assert 0 <= n_a <= 4 * Tc / (np.pi * A) * (1 + 1e-15)
     # the bias gain of a relay: mean output / bias, between Tc/|B| and 2 Tc/(pi A)
     assert n_b > 0
-    if b != 0:
+    if b * A != 0:  # b * A underflows to 0 for subnormal b
         assert n_b <= Tc / abs(b * A) * (1 + 1e-12)
