@@ -177,7 +177,7 @@ def test_pade_delay_relay_loop_in_two_realisations(order):
     assert_same(a, b, order)
     if order == 10:
         # the true dead-time loop: half period 1 + ln(2 - 1/e) (Astrom and Hagglund);
-        # Pade[10/10] is within 0.2 % of it (measured 1.05e-3)
+        # Pade[10/10] is within 0.2 % of it (measured 1.25e-3)
         assert a.period == pytest.approx(2 * (1 + math.log(2 - math.exp(-1.0))), rel=2e-3)
 
 
