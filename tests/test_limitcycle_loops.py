@@ -282,3 +282,22 @@ def test_typed_verdicts():
     # a plain stick-slip cycle from rest has nothing to note; the DF notes its Coulomb level
     ex = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4})
     assert ex.notes == () and len(df.notes) == 1 and "Coulomb level" in df.notes[0]
+
+
+def test_simulator_relay_period_is_within_four_steps_of_the_exact_one():
+    """The simulator holds the friction over each step, so a relay switches at a step
+    boundary: its discrete cycles have whole-step periods, and two of them coexist on
+    8/(s+1)^3 (measured at dt = 1 ms: -1.75 dt and -3.75 dt from twelve random starts;
+    docs/guide/limit-cycles.md). Four steps bound both; O(dt), not O(dt^2)."""
+    from toolkit.simulate import simulate
+
+    P, law = cubic(), Karnopp(1.0, 1.0, 1e-9)
+    exact = predict_limit_cycle(P, law).period
+    rng = np.random.default_rng(0)
+    dt, errors = 1e-3, set()
+    for _ in range(6):
+        r = simulate(P, law, 40.0, dt, x0=0.5 * rng.standard_normal(3))
+        v = r.velocity
+        up = np.flatnonzero((v[:-1] <= 0) & (v[1:] > 0))
+        errors.update(np.round((np.diff(r.t[up])[-4:] - exact) / dt, 6))
+    assert errors and all(-4.0 < e < 0.0 for e in errors), errors
