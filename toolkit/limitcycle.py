@@ -865,9 +865,22 @@ class _BiasedCoulomb(CoulombFriction):
 
 
 # --------------------------------------------------------------------------- public API
+def _flip_friction_input(plant):
+    """The plant with its ``friction`` input negated (same signals, same names)."""
+    i = list(plant.input_labels).index("friction") if "friction" in plant.input_labels \
+        else None
+    if i is None:
+        return plant  # check_plant names what is missing
+    B, D = np.array(plant.B, dtype=float), np.array(plant.D, dtype=float)
+    B[:, i] *= -1.0
+    D[:, i] *= -1.0
+    return ct.ss(plant.A, B, plant.C, D, plant.dt, inputs=list(plant.input_labels),
+                 outputs=list(plant.output_labels), states=list(plant.state_labels))
+
+
 def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0=None,
                         max_events=400, grid_step=None, max_phase_time=None, samples=40000,
-                        omega=None, band=0.0):
+                        omega=None, band=0.0, feedback=-1):
     """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
 
     Parameters
@@ -918,6 +931,14 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
         the paper (eq. 1a) and the reference simulator do: a slip that enters
         ``|v| <= vc`` sticks and the velocity is set to zero (the state is projected
         onto ``v = 0`` along the friction input, the impulse of that step).
+    feedback : {-1, 1}
+        How the plant's ``friction`` input is connected. -1 (default): the input
+        receives the friction torque ``T = -F(v)``, ``F(v) = Tc sgn v`` the odd law,
+        which is the toolkit's convention and python-control's negative feedback
+        ``u = -F(y)`` of ``describing_function_response``. 1: the input receives
+        ``+F(v)`` (a plant that subtracts the friction itself, or a positive-feedback
+        loop); the analysis then flips the sign of that input, and every number is that
+        of the plant as given.
 
     Returns
     -------
@@ -990,7 +1011,13 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     'period 28.735 s, position p-p 94.83 mm'
     """
     method = check.choice("method", method, ("exact", "df"))
+    if isinstance(feedback, bool) or feedback not in (-1, 1):
+        raise check.ParameterError(
+            "feedback", f"feedback must be -1 (the input receives T = -F(v)) or 1 (it "
+                        f"receives +F(v)), got {feedback!r}")
     plant, friction = _model_parts(plant, friction)
+    if feedback == 1:
+        plant = _flip_friction_input(plant)
     Tc, Ts = _friction_levels(friction)
     loop = _loop_from_plant(plant, inputs)
     if omega is not None:
