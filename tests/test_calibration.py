@@ -12,7 +12,7 @@ from cli_helpers import assert_usage_error, run_main
 
 from toolkit import calibration as cal
 from toolkit.telescope import GBT_TOML, from_toml
-from toolkit.units import MDEG
+from toolkit.units import ARCSEC, MDEG
 
 AXIS = """name = "70-m azimuth"
 base = "gbt"
@@ -49,6 +49,9 @@ def test_recover_rate_bandwidth_from_pp(axis):
                   [target])
     assert res.values["rate_bandwidth"] == pytest.approx(0.3, rel=0.01)
     assert res.met and res.after[0] == pytest.approx(pp, rel=0.01)
+    # the report of the fit in arcsec: the same numbers, 3.6 x larger than in mdeg
+    (line,) = res.lines("arcsec")
+    assert f"{res.after[0] / ARCSEC:.4g} arcsec after" in line and "mdeg " not in line
     assert res.model.params["rate_bandwidth"].provenance == "calibrated"
 
 

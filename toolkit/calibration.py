@@ -157,20 +157,21 @@ class Target:
         if not self.name:
             object.__setattr__(self, "name", self.describe())
 
-    def describe(self, measured: float | None = None) -> str:
+    def describe(self, measured: float | None = None, angle_unit: str = "mdeg") -> str:
         """Text of the target with units, e.g. ``cross_elevation_pp 1.4 mdeg at 0.3
-        mdeg/s``; with ``measured``, the value reached too."""
+        mdeg/s``; with ``measured``, the value reached too. Angles in ``angle_unit``
+        (``"mdeg"`` or ``"arcsec"``), rates in mdeg/s."""
         unit = _unit_shown(self.quantity)
         parts = [self.quantity]
         if self.value is not None:
-            parts.append(_show(self.value, unit))
+            parts.append(_show(self.value, unit, angle_unit))
         for k, v in self.bounds.items():
-            parts.append(f"{k.replace('_', ' ')} {_show(v, unit)}")
+            parts.append(f"{k.replace('_', ' ')} {_show(v, unit, angle_unit)}")
         if self.rate is not None:
             parts.append(f"at {_show(self.rate, 'rad/s')}")
         text = " ".join(parts)
         if measured is not None:
-            text += f" (reached {_show(measured, unit)})"
+            text += f" (reached {_show(measured, unit, angle_unit)})"
         return text
 
     def cost(self, measured: float) -> float:
@@ -286,13 +287,13 @@ def _unit_shown(quantity: str) -> str:
     return "rad-deg" if quantity.endswith("phase_margin") else QUANTITIES[quantity][0]
 
 
-def _show(value: float, unit: str) -> str:
-    from toolkit.units import MDEG
+def _show(value: float, unit: str, angle_unit: str = "mdeg") -> str:
+    from toolkit.units import MDEG, UNITS
 
     if unit == "rad-deg":
         return f"{math.degrees(value):.4g} deg"
     if unit == "rad":
-        return f"{value / MDEG:.4g} mdeg"
+        return f"{value / UNITS[angle_unit][1]:.4g} {angle_unit}"
     if unit == "rad/s":
         return f"{value / MDEG:.4g} mdeg/s"
     if unit == "1":
@@ -456,13 +457,18 @@ class FitResult:
     def met(self) -> bool:
         return all(t.met(v) for t, v in zip(self.targets, self.after, strict=True))
 
-    def lines(self) -> list[str]:
-        """One line per target: met or missed, the target and the values reached."""
+    def lines(self, angle_unit: str = "mdeg") -> list[str]:
+        """One line per target: met or missed, the target and the values reached
+        (angles in ``angle_unit``, ``"mdeg"`` or ``"arcsec"``)."""
+        from toolkit import _validate as check
+
+        check.choice("angle_unit", angle_unit, ("mdeg", "arcsec"))
         out = []
         for t, b, a in zip(self.targets, self.before, self.after, strict=True):
             unit = _unit_shown(t.quantity)
-            out.append(f"[{'met' if t.met(a) else 'MISSED'}] {t.describe()}: "
-                       f"{_show(b, unit)} before, {_show(a, unit)} after")
+            out.append(f"[{'met' if t.met(a) else 'MISSED'}] {t.describe(None, angle_unit)}"
+                       f": {_show(b, unit, angle_unit)} before, "
+                       f"{_show(a, unit, angle_unit)} after")
         return out
 
 

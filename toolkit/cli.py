@@ -810,7 +810,7 @@ def _cmd_calibrate(args) -> int:
         print(f"  {k:<26} {format_value(model.params[k].value, unit)} -> "
               f"{format_value(v, unit)}")
     print("targets:")
-    for line in result.lines():
+    for line in result.lines(_angle_unit(args)):
         print(f"  {line}")
     if not result.met:
         print("  some targets are not met: widen the bounds, free another parameter, or "
@@ -1110,6 +1110,7 @@ def build_parser() -> argparse.ArgumentParser:
                        metavar="FILE.toml", help="the calibrated axis file to write")
         p.add_argument("--force", action="store_true", help="overwrite an existing --out")
         p.add_argument("--verbose", action="store_true", help="print every model evaluated")
+        _units_option(p)
         p.set_defaults(func=_cmd_calibrate)
 
     if "config" in _COMMANDS:
