@@ -669,3 +669,37 @@ def test_fuzz_toml_loader(head, body, tmp_path_factory):
     for m in (model.plant.A, model.plant.B, model.plant.C, model.plant.D):
         assert np.all(np.isfinite(np.asarray(m, dtype=float)))
     assert all(math.isfinite(g) for g in model.gains.values())
+
+
+@pytest.mark.slow
+def test_killed_scheduler_is_one_line_and_status_1(tmp_path):
+    """The scheduler goes away mid-sweep: one line (no distributed logs), status 1."""
+    import subprocess
+    import sys
+    import time
+
+    distributed = pytest.importorskip("dask.distributed")
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                       host="127.0.0.1", dashboard_address=None,
+                                       local_directory=str(tmp_path))
+    env = {**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[1])}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "toolkit", "sweep", "--amplitude", "0:0.18:40deg/s",
+         "--duration", "200s", "--window", "195s", "200s", "--scheduler",
+         cluster.scheduler_address, "--no-progress"], cwd=tmp_path, env=env,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60.0
+        while time.monotonic() < deadline and not cluster.scheduler.tasks:
+            time.sleep(0.2)
+        assert cluster.scheduler.tasks, "the sweep never reached the scheduler"
+    finally:
+        cluster.close()
+    try:
+        out, err = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err
+    assert err.count("\n") == 1 and "Traceback" not in err and "internal error" not in err
+    assert "dask" in err

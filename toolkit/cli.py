@@ -751,6 +751,9 @@ def _monte_carlo(args, model, executor) -> int:
 def _dask_client(address: str):
     try:
         from dask.distributed import Client
+
+        if not _VERBOSE[0]:
+            _quiet_logs()  # again: importing distributed set its loggers' own levels
     except ImportError:
         raise UsageError("dither sweep: error: --scheduler: dask.distributed is not installed "
                          "(pip install 'dither-toolkit[dask]')") from None
@@ -1233,6 +1236,7 @@ def main(argv: list[str] | None = None) -> int:
     argv = _join_negative_values(sys.argv[1:] if argv is None else list(argv))
     show_tb = "--traceback" in argv
     verbose = "--verbose" in argv
+    _VERBOSE[0] = verbose
     prog = f"dither {argv[0]}" if argv and not argv[0].startswith("-") else "dither"
     with warnings.catch_warnings():
         warnings.simplefilter("always" if verbose else "ignore")
@@ -1273,6 +1277,10 @@ def main(argv: list[str] | None = None) -> int:
             return 1
 
 
+#: whether this run of main() was given --verbose
+_VERBOSE = [False]
+
+
 def _failure(exc: BaseException) -> str:
     """One line for a failure that is not bad input."""
     from toolkit.simulate import DivergenceError
@@ -1309,7 +1317,9 @@ def _quiet_logs() -> None:
     reports the failure that matters itself."""
     import logging
 
-    for name in ("distributed", "tornado", "asyncio", "bokeh"):
+    prefixes = ("distributed", "tornado", "asyncio", "bokeh")
+    names = [n for n in logging.root.manager.loggerDict if n.split(".", 1)[0] in prefixes]
+    for name in (*prefixes, *names):
         logging.getLogger(name).setLevel(logging.CRITICAL)
 
 
