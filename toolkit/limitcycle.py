@@ -12,7 +12,7 @@ at a fixed set-point):
   the tracking rate entering as a bias (bias-plus-sinusoid describing function);
 - :func:`critical_rate`: the tracking rate below which stick-slip appears.
 
-The plant follows the toolkit's convention (shared DESIGN): a continuous
+The plant follows the toolkit's convention (docs/conventions.md): a continuous
 ``control.StateSpace`` with an input named ``friction`` (the friction torque T) and an
 output named ``velocity`` (the rate v the law reads); every other input is exogenous.
 
