@@ -1,6 +1,6 @@
 """Stribeck friction and LuGre pre-sliding: describing functions and smooth images.
 
-The Stribeck law's odd element (friction torque ``T = -F``) is
+The Stribeck law's odd element (friction torque ``T = -F``) is::
 
     F(u) = g(u) sgn(u) + sigma2 u,   g(u) = Tc + (Ts - Tc) exp(-(|u| / vs)^2)
          = Tc sgn(u) + (Ts - Tc) e(u) + sigma2 u,   e(u) = exp(-u^2 / vs^2) sgn(u)

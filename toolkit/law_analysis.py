@@ -219,7 +219,7 @@ def stribeck_smooth_image(v, law, d0, waveform="sine"):
         N m, negative for v > 0. With Ts = Tc it is the paper's image (eq. 12 for the
         sine); the Stribeck drop makes the slope at v = 0 steeper (more damping) when
         vs is small against d0 and can make it positive nowhere: the image is odd and
-        increasing in |T| with |v|.
+        increasing in ``|T|`` with ``|v|``.
     """
     law = _law(law)
     v = check.finite_array("v", v)

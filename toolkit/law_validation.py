@@ -76,9 +76,9 @@ class LawCheck:
     cycling, quenched : numpy.ndarray of bool
         The verdicts (module docstring).
     max_xel, max_el : numpy.ndarray
-        Max |cross-elevation| and |elevation| error with the dither over the window, rad.
+        Max ``|cross-elevation|`` and ``|elevation|`` error with the dither over the window, rad.
     max_xel_off, pp_xel, pp_xel_off : numpy.ndarray
-        Without the dither: max |cross-elevation| error; peak-to-peak cross-elevation
+        Without the dither: max ``|cross-elevation|`` error; peak-to-peak cross-elevation
         error with and without the dither, rad.
     stuck_on, stuck_off : numpy.ndarray
         Longest stuck stretch in the window with and without the dither, s.
