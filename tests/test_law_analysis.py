@@ -165,3 +165,43 @@ def test_bad_input():
         lugre_presliding_describing_function(-1.0, LAW)
     with pytest.raises(ValueError, match="periods"):
         lugre_describing_function(1e-3, 10.0, LAW, periods=1)
+
+
+def test_stribeck_bias_df_reduces_to_coulomb_and_matches_quadrature():
+    from toolkit.friction import bias_describing_function
+    from toolkit.law_analysis import stribeck_bias_describing_function
+
+    A, B = np.array([1e-3, 1e-2, 1.0, 0.2]), np.array([0.0, 5e-3, 0.5, 0.3])
+    flat = Stribeck(1.0, 1.0, 1e-3)
+    for got, ref in zip(stribeck_bias_describing_function(A, B, flat),
+                        bias_describing_function(A, B, 1.0), strict=True):
+        np.testing.assert_allclose(got, ref, rtol=1e-6)  # B = 0 is taken at 1e-9 A
+    law = LAW.stribeck
+    NA, NB = stribeck_bias_describing_function(2e-3, 1e-3, law)
+    f = lambda t: law.steady(1e-3 + 2e-3 * math.sin(t))  # noqa: E731
+    ts = [0, math.pi + math.asin(0.5), 2 * math.pi - math.asin(0.5), 2 * math.pi]
+    ra = mpmath.quad(lambda t: f(float(t)) * math.sin(float(t)), ts) / (math.pi * 2e-3)
+    rb = mpmath.quad(lambda t: f(float(t)), ts) / (2 * math.pi * 1e-3)
+    assert NA == pytest.approx(float(ra), rel=1e-7) and NB == pytest.approx(float(rb),
+                                                                              rel=1e-7)
+
+
+@pytest.mark.parametrize("vs, simulated", [(3.0, 15.39), (10.0, 16.91), (30.0, 20.91)])
+def test_df_limit_cycle_with_the_stribeck_curve(vs, simulated):
+    """Relay feedback of toolkit.examples.relay_plant with a Stribeck law (Tc = 1,
+    Ts = 1.5): predict_limit_cycle(method="df") with the Stribeck DF against the
+    simulated cycle amplitude (200 s at 1 ms from v = 15; the velocity extremes after
+    100 s, listed here and re-simulated below). Measured errors 1.0-1.5 %, where the
+    Coulomb DF, blind to vs, gives 15.48 for all three (up to 26 % off)."""
+    from toolkit.examples import relay_plant
+    from toolkit.limitcycle import predict_limit_cycle
+    from toolkit.simulate import simulate
+
+    p = relay_plant()
+    law = Stribeck(1.0, 1.5, vs, vc=1e-6)
+    lc = predict_limit_cycle(p, law, None, method="df")
+    C = np.asarray(p.C)[0]
+    r = simulate(p, law, 200.0, 1e-3, x0=15.0 * C / (C @ C))
+    amp = np.abs(r.velocity[r.t > 100.0]).max()
+    assert amp == pytest.approx(simulated, rel=2e-3)
+    assert lc.exists and lc.amplitude == pytest.approx(amp, rel=0.03)

@@ -15,7 +15,10 @@ For the Stribeck law (:class:`toolkit.laws.Stribeck`, odd element
   ``sigma2 v``;
 - :func:`stribeck_dithered_describing_function`: the DF of that smooth image as a static
   law (the slow limit cycle under a fast dither), and the python-control nonlinearities
-  :class:`StribeckFriction` and :class:`DitheredStribeckFriction`.
+  :class:`StribeckFriction` and :class:`DitheredStribeckFriction`;
+- :func:`stribeck_bias_describing_function`: the bias-plus-sinusoid DF, which
+  :func:`toolkit.limitcycle.predict_limit_cycle` uses with ``method="df"`` when given a
+  Stribeck or LuGre law (through :class:`StribeckLevel`).
 
 For LuGre (:class:`toolkit.laws.LuGre`):
 
@@ -57,7 +60,8 @@ from toolkit.laws import LuGre, Stribeck
 __all__ = ["stribeck_describing_function", "stribeck_smooth_image",
            "stribeck_dithered_describing_function", "StribeckFriction",
            "DitheredStribeckFriction", "lugre_presliding_describing_function",
-           "lugre_sliding_amplitude", "lugre_describing_function", "excess_image"]
+           "lugre_sliding_amplitude", "lugre_describing_function", "excess_image",
+           "stribeck_bias_describing_function", "StribeckLevel"]
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(24)
 
@@ -410,3 +414,71 @@ def lugre_describing_function(A, omega, law, periods: int = 6, steps: int = 4000
     # v = A sin = Im(A e^{j w t}): its first harmonic coefficient is -j A
     N = (2 / T) * F1 / (-1j * a)
     return _out(N.reshape(shape))
+
+
+def stribeck_bias_describing_function(A, B, law):
+    """Bias-plus-sinusoid describing function of the Stribeck law, for ``B + A sin``.
+
+    ``N_A = (1/(pi A)) int_0^{2 pi} F(B + A sin t) sin t dt`` and
+    ``N_B = (1/(2 pi B)) int_0^{2 pi} F(B + A sin t) dt`` (mean force = N_B B): the
+    Coulomb part from :func:`toolkit.friction.bias_describing_function` (closed form),
+    the viscous part ``sigma2`` in both, the Stribeck excess by composite Gauss-Legendre
+    quadrature split where ``B + A sin t = 0`` and graded there in steps of ``vs / A``.
+    At ``B = 0``, ``N_B`` is the limit, computed at ``|B| = 1e-9 A``.
+
+    Parameters
+    ----------
+    A : float or array_like
+        Sinusoid amplitude, rad/s, > 0.
+    B : float or array_like
+        Bias (mean rate), rad/s; broadcast with A.
+    law : Stribeck or LuGre
+
+    Returns
+    -------
+    N_A, N_B : float or ndarray
+        N m per rad/s.
+    """
+    from toolkit.friction import bias_describing_function
+
+    law = _law(law)
+    A = check.finite_array("A", A, positive_=True)
+    B = check.finite_array("B", B)
+    A, B = np.broadcast_arrays(A, B)
+    shape = A.shape
+    a, b = A.ravel().astype(float), B.ravel().astype(float)
+    bq = np.where(np.abs(b) < 1e-9 * a, np.where(b < 0, -1e-9, 1e-9) * a, b)
+    t1 = np.arcsin(np.clip(-bq / a, -1.0, 1.0))
+    t1 = np.where(t1 < 0, t1 + 2 * math.pi, t1)
+    t2 = np.mod(math.pi - t1, 2 * math.pi)
+    steps = np.array([-16.0, -4.0, -1.0, -0.25, 0.25, 1.0, 4.0, 16.0])
+    scale = (law.vs / a)[:, None]
+    brk = np.concatenate([t1[:, None], t2[:, None], t1[:, None] + steps * scale,
+                          t2[:, None] + steps * scale], axis=1)
+    th, wt = _composite(0.0, 2 * math.pi, np.mod(brk, 2 * math.pi))
+    ex = _excess(bq[:, None] + a[:, None] * np.sin(th), law.vs, law.delta)
+    NA_e = (ex * np.sin(th) * wt).sum(axis=1) / (math.pi * a)
+    NB_e = (ex * wt).sum(axis=1) / (2 * math.pi * bq)
+    NA_c, NB_c = bias_describing_function(a, bq, law.Tc)
+    NA = np.asarray(NA_c) + (law.Ts - law.Tc) * NA_e + law.sigma2
+    NB = np.asarray(NB_c) + (law.Ts - law.Tc) * NB_e + law.sigma2
+    return _out(NA.reshape(shape)), _out(NB.reshape(shape))
+
+
+class StribeckLevel(float):
+    """The Coulomb level Tc of a Stribeck law, carrying the law.
+
+    The describing-function limit-cycle method (:func:`toolkit.limitcycle.
+    predict_limit_cycle` with ``method="df"``) works with the Coulomb level as a number
+    (scales, the sliding equilibrium); given this instead, its bias-plus-sinusoid DF is
+    the Stribeck law's (:func:`stribeck_bias_describing_function`).
+    """
+
+    def __new__(cls, law):
+        law = _law(law)
+        obj = super().__new__(cls, law.Tc)
+        obj.law = law
+        return obj
+
+    def bias_df(self, A, B):
+        return stribeck_bias_describing_function(A, B, self.law)

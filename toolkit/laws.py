@@ -63,8 +63,8 @@ def _common(Tc, Ts, vs, delta, sigma2):
     Tc = check.positive("Tc", Tc)
     Ts = check.positive("Ts", Ts)
     if Ts < Tc:
-        raise ValueError(f"Ts must be >= Tc (stiction at least Coulomb), got Ts={Ts!r} < "
-                         f"Tc={Tc!r}")
+        raise check.ParameterError("Ts", f"Ts must be >= Tc (stiction at least Coulomb), got "
+                                         f"Ts={Ts!r} < Tc={Tc!r}")
     vs = check.positive("vs", vs)
     delta = check.positive("delta", delta)
     sigma2 = check.nonnegative("sigma2", sigma2)

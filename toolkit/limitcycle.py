@@ -707,6 +707,8 @@ def _freqresp(A, b, c, w):
 
 
 def _bias_df(A, B, Tc):
+    if hasattr(Tc, "bias_df"):  # a Stribeck law's level (toolkit.law_analysis.StribeckLevel)
+        return Tc.bias_df(A, B)
     return bias_describing_function(A, B, Tc)
 
 
@@ -1026,6 +1028,12 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
             raise check.ParameterError(
                 "omega", f"omega must hold at least 10 frequencies, got {omega.size}")
     if method == "df":
+        from toolkit.laws import LuGre, Stribeck
+
+        if isinstance(friction, Stribeck | LuGre):  # the Stribeck curve's DF
+            from toolkit.law_analysis import StribeckLevel
+
+            Tc = StribeckLevel(friction)
         return _predict_df(loop, Tc, Ts, omega)
     if x0 is not None:
         x0 = check.finite_array("x0", x0).ravel()

@@ -118,10 +118,11 @@ def _resolve_substeps(plant, law, dt, substeps):
             and substeps >= 1:
         k = int(substeps)
     else:
-        raise ValueError(f"substeps must be 'auto' or an integer >= 1, got {substeps!r}")
+        raise check.ParameterError("substeps", f"substeps must be 'auto' or an integer >= 1, "
+                                               f"got {substeps!r}")
     if k > _MAX_SUBSTEPS:
-        raise ValueError(
-            f"dt={dt!r} is too coarse for the LuGre bristle dynamics of this plant: the "
+        raise check.ParameterError(
+            "dt", f"dt={dt!r} is too coarse for the LuGre bristle dynamics of this plant: the "
             f"pre-sliding mode needs {k} sub-steps per step (more than {_MAX_SUBSTEPS}); "
             f"use dt <= {dt * _MAX_SUBSTEPS / k:.3g} s")
     return dplant, k
@@ -174,11 +175,12 @@ def _z0(law, z0):
         return 0.0
     z = check.real_scalar("z0", z0)
     if isinstance(law, Stribeck) and z != 0.0:
-        raise ValueError(f"z0 is the LuGre bristle state; the Stribeck law has none, got "
-                         f"z0={z0!r}")
+        raise check.ParameterError("z0", f"z0 is the LuGre bristle state; the Stribeck law has "
+                                         f"none, got z0={z0!r}")
     if isinstance(law, LuGre) and abs(z) > law.breakaway_deflection:
-        raise ValueError(f"z0 must satisfy |z0| <= Ts / sigma0 = {law.breakaway_deflection:g} "
-                         f"(the largest bristle deflection), got {z0!r}")
+        raise check.ParameterError(
+            "z0", f"z0 must satisfy |z0| <= Ts / sigma0 = {law.breakaway_deflection:g} (the "
+                  f"largest bristle deflection), got {z0!r}")
     return z
 
 
