@@ -1,6 +1,7 @@
 """Designs checked under the Stribeck and LuGre laws: validate(law=), check_laws and
 select_dither(law=), on the GBT-like model and on a small two-mass plant."""
 
+import numpy as np
 import pytest
 from test_design_plants import two_mass_plant
 
@@ -49,7 +50,11 @@ def test_validate_with_a_law_runs_that_law(plant_design):
 
 def test_select_dither_slides_the_lugre_contact_on_a_small_plant(plant_design):
     p, d = plant_design
-    law = plant_lugre(z=2e-6)  # compliant: 2 urad of steady deflection
+    # a contact compliant enough that the paper-law design's wheel amplitude is half of
+    # what sliding it needs: SLIDE_MARGIN 2 pi f Ts z / Tc = 2 wheel_amplitude
+    z = 2 * d.wheel_amplitude * KARNOPP.Tc / (SLIDE_MARGIN * 2 * np.pi * d.frequency
+                                              * KARNOPP.Ts)
+    law = plant_lugre(z=z)
     need = SLIDE_MARGIN * lugre_sliding_amplitude(law, d.frequency)
     assert d.wheel_amplitude < need  # the paper-law design would only deflect it
     d2 = select_dither(p, KARNOPP, RATE, sample_rate=1000.0, check_need=False, law=law)
