@@ -49,7 +49,51 @@ from reports.cache import ROOT, Cache, code_identity
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "out"
+#: The document of the built-in GBT-like model keeps this stable name; a model of the
+#: user's is written to ``<slug of its name>.pdf`` beside it (:func:`document_stem`).
 PDF_NAME = "dither-design.pdf"
+BUILT_IN_STEM = "dither-design"
+
+
+def slug(text: str) -> str:
+    """``"70-m Azimuth (site B)"`` -> ``"70-m-azimuth-site-b"``: lower case, runs of
+    anything but letters, digits, ``.`` and ``-`` as one ``-``."""
+    import re
+
+    s = re.sub(r"[^a-z0-9.\-]+", "-", str(text).lower()).strip("-.")
+    return s or "axis"
+
+
+def _toml_name(path) -> str | None:
+    """The ``name`` of an axis file, read without building the model (None when the
+    file cannot be read or names nothing)."""
+    import tomllib
+
+    try:
+        with open(path, "rb") as fh:
+            name = tomllib.load(fh).get("name")
+    except (OSError, ValueError):
+        return None
+    return name if isinstance(name, str) and name.strip() else None
+
+
+def document_stem(config, model=None) -> str:
+    """The file name (without suffix) of the document: ``dither-design`` for the
+    built-in model, else the slug of the model's name (its ``name``, which defaults to
+    the file's stem); a configuration that cannot be loaded is named by its file's
+    ``name`` entry or stem, so that a failed build removes only its own document."""
+    if config is None:
+        return BUILT_IN_STEM
+    name = getattr(model, "name", None) if model is not None else None
+    stem = slug(name or _toml_name(config) or Path(config).stem)
+    return f"axis-{stem}" if stem == BUILT_IN_STEM else stem
+
+
+def remove_outputs(out: Path, stem: str) -> None:
+    """Remove the PDF and typst sources of an earlier build under the final names, so
+    that a failed build never leaves an older document looking current."""
+    for name in (f"{stem}.pdf", f"{stem}.typ", f"{stem}.failed.typ"):
+        (Path(out) / name).unlink(missing_ok=True)
 
 MDEG = math.pi / 180.0 * 1e-3
 DEG = math.pi / 180.0
@@ -281,15 +325,18 @@ class Context:
 
     # -- simulations (cached) ----------------------------------------------------------
     def dither_dt(self, dither) -> float:
-        """Step of a run with ``dither``, s: the validation's (toolkit.validation's
-        default, ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms). At 1 ms a
-        30 Hz dither has 33 steps per period, and the wheel held for one step at each
-        reversal adds a slow error that is an artefact of the step."""
+        """Step of a run with ``dither``, s: the one that resolves it
+        (:func:`toolkit.steps.resolving_step`, also the validation's default; at least
+        ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms). At 1 ms a 30 Hz
+        dither has 33 steps per period, and the wheel held for one step at each reversal
+        adds a slow error that is an artefact of the step."""
         if dither is None:
             return self.dt
-        val = need("toolkit.validation.STEPS_PER_PERIOD", "the dithered runs",
-                   lambda: __import__("toolkit.validation", fromlist=["x"]))
-        return min(self.dt, 1.0 / (val.STEPS_PER_PERIOD * float(dither.frequency)))
+        steps = need("toolkit.steps.resolving_step", "the dithered runs",
+                     lambda: __import__("toolkit.steps", fromlist=["x"]))
+        m = self.model
+        return steps.resolving_step(m.plant, m.friction,
+                                    {"rate": self.rate, "dither": dither})[0]
 
     def track(self, label: str, dither=None, dt=None):
         m = self.model
@@ -297,7 +344,11 @@ class Context:
         key = (m.plant, m.friction, self.rate, _dither_key(dither), self.duration, dt)
 
         def run():
-            return m.track(self.rate, dither=dither, duration=self.duration, dt=dt)
+            import warnings
+
+            with warnings.catch_warnings():  # the 1 ms step check is coarse on purpose
+                warnings.simplefilter("ignore", UserWarning)
+                return m.track(self.rate, dither=dither, duration=self.duration, dt=dt)
 
         return self.step(f"simulating {label}",
                          lambda: self.cache.get("track", key, run))
@@ -535,8 +586,10 @@ class BuildResult:
 
 
 def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult:
-    """Build the PDF. Raises :class:`ReportError` naming what failed; then no PDF exists
-    at ``opts.out / PDF_NAME``."""
+    """Build the PDF ``opts.out / (document_stem + ".pdf")``. Raises
+    :class:`ReportError` naming what failed; then neither that PDF nor an earlier
+    build's typst source exists under the final names (the source of a failed
+    typesetting is kept as ``<stem>.failed.typ``). Other axes' documents are left."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -548,17 +601,20 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     t_start = time.perf_counter()
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
-    target = out / PDF_NAME
-    target.unlink(missing_ok=True)  # a failed build must not leave the old one looking current
-    shutil.rmtree(out / "figures", ignore_errors=True)
     ctx = Context(opts, progress)
     progress("[0/8] model")
     try:
         _ = ctx.model  # a broken configuration fails first, naming the file and key
-    except ReportError:
-        raise
     except Exception as exc:
+        remove_outputs(out, document_stem(opts.config))
+        if isinstance(exc, ReportError):
+            raise
         raise ReportError(f"model: {type(exc).__name__}: {exc}") from None
+    stem = document_stem(opts.config, ctx.model)
+    target = out / f"{stem}.pdf"
+    remove_outputs(out, stem)  # a failed build must not leave the old one looking current
+    figdir = out / ("figures" if stem == BUILT_IN_STEM else f"{stem}.figures")
+    shutil.rmtree(figdir, ignore_errors=True)
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=out))
     try:
         bodies, missing = [], []
@@ -605,26 +661,24 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
             + "\n".join(bodies))
         (work / "main.typ").write_text(main)
         progress("typesetting")
-        tmp_pdf = work / PDF_NAME
+        tmp_pdf = work / f"{stem}.pdf"
         try:
             # typst's embedded fonts only, so the document looks the same on every machine
             typst.compile(str(work / "main.typ"), output=str(tmp_pdf), root=str(work),
                           ignore_system_fonts=True)
         except Exception as exc:  # typst.TypstError carries the diagnostic
             detail = getattr(exc, "diagnostic", "") or str(exc)
-            shutil.copy(work / "main.typ", out / "dither-design.failed.typ")
+            shutil.copy(work / "main.typ", out / f"{stem}.failed.typ")
             raise ReportError(f"typesetting failed: {detail} (source kept in "
-                              f"{out / 'dither-design.failed.typ'})") from None
+                              f"{out / (stem + '.failed.typ')})") from None
         if not tmp_pdf.exists() or tmp_pdf.stat().st_size == 0:
             raise ReportError("typesetting produced no PDF")
-        (out / "dither-design.failed.typ").unlink(missing_ok=True)
         # the figures (SVG) and the typst source beside the PDF, for reuse and review
-        figdir = out / "figures"
         shutil.rmtree(figdir, ignore_errors=True)
         figdir.mkdir()
         for svg in work.glob("*.svg"):
             shutil.copy(svg, figdir / svg.name)
-        shutil.copy(work / "main.typ", out / "dither-design.typ")
+        shutil.copy(work / "main.typ", out / f"{stem}.typ")
         os.replace(tmp_pdf, target)
     finally:
         shutil.rmtree(work, ignore_errors=True)
@@ -671,16 +725,31 @@ def _parse(argv) -> Options:
                    help="development only: write unavailable sections as notices and mark "
                         "the document incomplete instead of failing")
     a = p.parse_args(argv)
+    if a.out.exists() and not a.out.is_dir():
+        _usage(f"--out: {str(a.out)!r} exists and is not a folder")
+    base = a.out
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not os.access(base, os.W_OK):
+        _usage(f"--out: folder {str(base)!r} is not writable")
+    if a.config is not None and not a.config.is_file():
+        if a.out.is_dir():
+            remove_outputs(a.out, document_stem(a.config))
+        _usage(f"--config: no such file {str(a.config)!r}")
     try:
         rate = parse_quantity(a.rate, "rate", name="--rate")
     except ValueError as exc:
-        p.error(str(exc))
+        _usage(str(exc))
     if rate <= 0:
-        p.error(f"--rate must be > 0, got {a.rate!r}")
-    if a.config is not None and not a.config.is_file():
-        p.error(f"--config: no such file {str(a.config)!r}")
+        _usage(f"--rate must be > 0, got {a.rate!r}")
     return Options(config=a.config, out=a.out, rate=rate, quick=a.quick,
                    cache=not a.no_cache, allow_missing=a.allow_missing)
+
+
+def _usage(message: str):
+    """Bad input: one line on stderr, exit status 2."""
+    sys.stderr.write(f"python -m reports.build: error: {' '.join(str(message).split())}\n")
+    raise SystemExit(2)
 
 
 def main(argv=None) -> int:
@@ -689,9 +758,12 @@ def main(argv=None) -> int:
     try:
         build(opts, progress=lambda s: print(s, flush=True))
     except ReportError as exc:
-        print(f"report build FAILED: {exc}\nno PDF written ({Path(opts.out) / PDF_NAME} "
-              "removed)", file=sys.stderr)
+        stem = document_stem(opts.config)
+        print(f"report build FAILED: {exc}\nno PDF written ({Path(opts.out) / stem}.pdf and "
+              "its source removed, if any)", file=sys.stderr)
         return 1
+    except OSError as exc:  # the output folder refused a write
+        _usage(f"--out {opts.out}: cannot write: {exc.strerror or exc}")
     return 0
 
 

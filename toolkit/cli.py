@@ -328,6 +328,23 @@ def _fmt(value: float | None, unit: str, digits: int = 4) -> str:
     return f"{value / UNITS[unit][1]:.{digits}g} {unit}"
 
 
+class _writing:
+    """A write to an output path: an ``OSError`` (read-only folder, full disk, a
+    directory in the way) is bad input of ``option``, one line, exit status 2."""
+
+    def __init__(self, args, option: str, path):
+        self.prog, self.option, self.path = f"dither {args.command}", option, path
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        if exc is not None and isinstance(exc, OSError):
+            raise UsageError(f"{self.prog}: error: {self.option}: cannot write "
+                             f"{str(self.path)!r}: {exc.strerror or exc}") from None
+        return False
+
+
 def _atomic_save_npz(path: Path, arrays: dict) -> None:
     import io
 
@@ -521,8 +538,25 @@ def _cmd_simulate(args) -> int:
 
         dither = Dither(args.amplitude, args.frequency, waveform=args.waveform,
                         ramp=args.ramp, seed=args.seed)
-    res = model.track(args.rate, dither=dither, duration=args.duration, dt=args.dt,
-                      start=args.start, max_memory=args.max_memory)
+    from toolkit.steps import resolving_step
+
+    inputs = {"rate": args.rate} if dither is None else {"rate": args.rate, "dither": dither}
+    need, rule = resolving_step(model.plant, model.friction, inputs)
+    note = None
+    if args.dt is None:
+        dt, how = need, f"chosen to resolve the dither: {rule}" if dither else rule
+    else:
+        dt, how = args.dt, "given by --dt"
+        if dither is not None and args.dt > need * (1.0 + 1e-9):
+            note = (f"note: --dt {_fmt(args.dt, 'ms')} cannot resolve the dither; it needs "
+                    f"--dt {need * 1e3:.4g}ms or less ({rule}); leave --dt out to use it")
+    import warnings
+
+    from toolkit.steps import StepWarning
+    with warnings.catch_warnings():  # said once, as the note below
+        warnings.simplefilter("ignore", StepWarning)
+        res = model.track(args.rate, dither=dither, duration=args.duration, dt=dt,
+                          start=args.start, max_memory=args.max_memory)
     names = list(res.outputs)
     columns = {"t": np.asarray(res.t)}
     for name in names:
@@ -530,21 +564,25 @@ def _cmd_simulate(args) -> int:
     for extra in ("velocity", "friction", "applied", "stuck"):
         if extra not in columns:
             columns[extra] = np.asarray(getattr(res, extra))
+    columns["dt"] = np.full(len(columns["t"]), float(res.dt))  # the step, in every row
     if args.out is not None:
-        if args.out.suffix.lower() == ".npz":
-            _atomic_save_npz(args.out, columns)
-        else:
-            _atomic_save_csv(args.out, columns)
+        with _writing(args, "--out", args.out):
+            if args.out.suffix.lower() == ".npz":
+                _atomic_save_npz(args.out, columns)
+            else:
+                _atomic_save_csv(args.out, columns)
     if args.plot is not None:
         import matplotlib
 
         matplotlib.use("Agg")
         fig = _plot_run(res, model, args, dither)
-        _save_figure(fig, args.plot)
+        with _writing(args, "--plot", args.plot):
+            _save_figure(fig, args.plot)
     t0, t1 = args.window
     summary = {
         "rate": args.rate, "amplitude": args.amplitude, "frequency": args.frequency,
-        "waveform": args.waveform, "duration": args.duration, "dt": args.dt,
+        "waveform": args.waveform, "duration": args.duration, "dt": float(res.dt),
+        "dt_rule": how, "dt_needed": need, "dt_note": note,
         "window": [t0, t1],
         **window_statistics(res, t0, t1),
         "start": args.start,
@@ -552,7 +590,7 @@ def _cmd_simulate(args) -> int:
         "out": None if args.out is None else str(args.out),
         "plot": None if args.plot is None else str(args.plot),
         "units": {"rate": "rad/s", "amplitude": "rad/s", "frequency": "Hz", "duration": "s",
-                  "dt": "s", "window": "s", "max_el": "rad", "max_xel": "rad",
+                  "dt": "s", "dt_needed": "s", "window": "s", "max_el": "rad", "max_xel": "rad",
                   "pp_el": "rad", "pp_xel": "rad", "stuck_fraction": "1",
                   "max_stuck_time": "s"},
     }
@@ -562,7 +600,9 @@ def _cmd_simulate(args) -> int:
     dith = ("no dither" if dither is None else
             f"{args.waveform} dither {_fmt(args.amplitude, 'deg/s')} at {args.frequency:g} Hz")
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}, {dith}, {args.duration:g} s at "
-          f"dt = {args.dt * 1e3:g} ms")
+          f"dt = {res.dt * 1e3:.4g} ms ({how})")
+    if note:
+        print(note)
     print(f"window {t0:g}-{t1:g} s:")
     ang = _angle_unit(args)
     print(f"  max |elevation error|        {_fmt(summary['max_el'], ang)}")
@@ -671,24 +711,51 @@ def _cmd_sweep(args) -> int:
         model = _load_model(args)
         if grid is None:
             return _monte_carlo(args, model, executor)
-        table = sw.sweep(model, grid, executor=executor, cache_dir=args.cache,
-                         progress=_progress(args), duration=args.duration,
-                         dt=args.dt, window=tuple(args.window), ramp=args.ramp,
-                         workers=args.workers, max_cases=args.max_cases,
-                         max_memory=args.max_memory)
+        with _step_notes() as notes:
+            table = sw.sweep(model, grid, executor=executor, cache_dir=args.cache,
+                             progress=_progress(args), duration=args.duration,
+                             dt=args.dt, window=tuple(args.window), ramp=args.ramp,
+                             workers=args.workers, max_cases=args.max_cases,
+                             max_memory=args.max_memory)
     finally:
         if executor is not None:
             executor.close()
     if args.out is not None:
-        table.to_csv(args.out)
+        with _writing(args, "--out", args.out):
+            table.to_csv(args.out)
     if args.json:
         _emit_json({"cases": len(table), "columns": list(table.columns), "units": table.units,
-                    "rows": table.rows, "out": None if args.out is None else str(args.out)})
+                    "rows": table.rows, "out": None if args.out is None else str(args.out),
+                    "dt_notes": notes})
         return 0
+    for line in notes:
+        print(line)
     _print_table(table, angle=_angle_unit(args))
     if args.out is not None:
         print(f"wrote {args.out} ({len(table)} cases)")
     return 0
+
+
+class _step_notes:
+    """Collect the toolkit's step warnings as notes (a list of lines) for the output,
+    instead of Python warnings on stderr."""
+
+    def __enter__(self):
+        import warnings
+
+        self._ctx = warnings.catch_warnings(record=True)
+        self._log = self._ctx.__enter__()
+        from toolkit.steps import StepWarning
+        warnings.simplefilter("ignore")
+        warnings.simplefilter("always", StepWarning)
+        self.notes: list[str] = []
+        return self.notes
+
+    def __exit__(self, *exc):
+        from toolkit.steps import StepWarning
+        self.notes.extend(f"note: {w.message}".replace("dt=", "--dt ") for w in self._log
+                          if issubclass(w.category, StepWarning))
+        return self._ctx.__exit__(*exc)
 
 
 def _progress(args):
@@ -697,17 +764,17 @@ def _progress(args):
 
 
 def _print_table(table, limit: int = 40, angle: str = "mdeg") -> None:
-    heads = ["amplitude", "frequency", "rate", "mu", "a", "vc", "max_el", "max_xel", "pp_xel",
-             "stuck", "max_stuck"]
-    units = ["deg/s", "Hz", "mdeg/s", "1", "1", "mdeg/s", angle, angle, angle, "fraction",
-             "ms"]
+    heads = ["amplitude", "frequency", "rate", "mu", "a", "vc", "dt", "max_el", "max_xel",
+             "pp_xel", "stuck", "max_stuck"]
+    units = ["deg/s", "Hz", "mdeg/s", "1", "1", "mdeg/s", "ms", angle, angle, angle,
+             "fraction", "ms"]
     af = UNITS[angle][1]
     print("  ".join(f"{h:>10}" for h in heads))
     print("  ".join(f"{u:>10}" for u in units))
     shown = table.rows if len(table) <= limit else table.rows[:limit]
     for row in shown:
         cells = [row["amplitude"] / UNITS["deg/s"][1], row["frequency"], row["rate"] / MDEG,
-                 row["mu"], row["a"], row["vc"] / MDEG, row["max_el"] / af,
+                 row["mu"], row["a"], row["vc"] / MDEG, 1e3 * row["dt"], row["max_el"] / af,
                  row["max_xel"] / af, row["pp_xel"] / af, row["stuck_fraction"],
                  1e3 * row["max_stuck_time"]]
         print("  ".join("         -" if c is None else f"{c:>10.4g}" for c in cells))
@@ -729,19 +796,24 @@ def _monte_carlo(args, model, executor) -> int:
         rng = getattr(args, f"{axis}_range")
         if rng is not None:
             kw[f"{axis}_range"] = tuple(rng)
-    result = sw.robustness(model, dither, n=args.monte_carlo, seed=args.seed,
-                           executor=executor, cache_dir=args.cache,
-                           progress=_progress(args),
-                           duration=args.duration, dt=args.dt, window=tuple(args.window),
-                           workers=args.workers, max_cases=args.max_cases,
-                           max_memory=args.max_memory, **kw)
+    with _step_notes() as notes:
+        result = sw.robustness(model, dither, n=args.monte_carlo, seed=args.seed,
+                               executor=executor, cache_dir=args.cache,
+                               progress=_progress(args),
+                               duration=args.duration, dt=args.dt, window=tuple(args.window),
+                               workers=args.workers, max_cases=args.max_cases,
+                               max_memory=args.max_memory, **kw)
     if args.out is not None:
-        result.table.to_csv(args.out)
+        with _writing(args, "--out", args.out):
+            result.table.to_csv(args.out)
     summary = result.summary()
     if args.json:
         summary["out"] = None if args.out is None else str(args.out)
+        summary["dt_notes"] = notes
         _emit_json(summary)
         return 0
+    for line in notes:
+        print(line)
     print(result.describe(angle_unit=_angle_unit(args)))
     if args.out is not None:
         print(f"wrote {args.out} ({len(result.table)} cases)")
@@ -941,8 +1013,9 @@ def _rate_option(p):
 def _run_options(p, *, window: bool = True):
     p.add_argument("--duration", type=_quantity("time"), default=40.0, metavar="T",
                    help="simulated time, e.g. 40s (default 40s)")
-    p.add_argument("--dt", type=_quantity("time"), default=1e-3, metavar="DT",
-                   help="simulation step, e.g. 1ms (default 1ms)")
+    p.add_argument("--dt", type=_quantity("time"), default=None, metavar="DT",
+                   help="simulation step, e.g. 1ms (default: 1ms without dither, else a step "
+                   "that resolves the dither, toolkit.steps)")
     if window:
         p.add_argument("--window", type=_quantity("time", minimum="nonnegative"), nargs=2,
                        default=[35.0, 40.0], metavar=("T0", "T1"),

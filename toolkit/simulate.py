@@ -708,7 +708,7 @@ def _result(dplant, U, n, law_obj, Y, V, T, TD, S, X, states) -> SimulationResul
                             input_labels=dplant.input_labels, name=dplant.name)
 
 
-def simulate(plant, friction: Karnopp, duration: float, dt: float,
+def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
              inputs: Mapping[str, float | np.ndarray | Callable | Dither] | None = None,
              x0=None, states: bool = False, *, breakaway: str = "coulomb",
              bound: float = 1e30, allow_unstable: bool = False,
@@ -727,8 +727,12 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
         :func:`toolkit.simulate_laws.simulate_law` (``breakaway`` then does not apply).
     duration : float
         Length of the run, s, >= dt. The run has ``n_steps = duration / dt`` samples.
-    dt : float
+    dt : float, optional
         Step, s, > 0: the zero-order-hold discretisation step and the law's sampling.
+        Default: :func:`toolkit.steps.resolving_step`, 1 ms without a dither and a step
+        that resolves every dither among ``inputs`` otherwise; a longer step given with
+        a dither gets a :class:`toolkit.steps.StepWarning` naming the step needed. The
+        step used is ``result.dt``.
     inputs : dict, optional
         Exogenous input name -> constant, array of length n_steps or n_steps + 1,
         vectorised callable of t (s), or :class:`~toolkit.dither.Dither` (at least 8
@@ -781,6 +785,9 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
     >>> run.stuck_fraction(0.6, 1.0), float(abs(run.velocity[-1]))
     (1.0, 0.0)
     """
+    from toolkit.steps import step_for
+
+    dt = step_for(dt, plant, friction, inputs)
     if _is_other_law(friction):  # Stribeck or LuGre: toolkit.simulate_laws
         from toolkit.simulate_laws import simulate_law
 
@@ -812,7 +819,28 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float,
 _CASE_KEYS = ("friction", "inputs", "x0")
 
 
-def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, x0=None,
+def _batch_step(plant, cases, dt, friction):
+    """The step of a batch: ``dt``, or the shortest step resolving every case's dither;
+    one warning for the case that needs the shortest when ``dt`` is longer."""
+    from toolkit.steps import resolving_step, step_for
+
+    if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
+        return step_for(dt)  # the case checks below give the error
+    best = None
+    for case in cases:
+        if not isinstance(case, Mapping):
+            return step_for(dt)
+        law = case.get("friction", friction)
+        need = resolving_step(plant, law, case.get("inputs"))[0]
+        if best is None or need < best[0]:
+            best = (need, law, case.get("inputs"))
+    if dt is None:
+        return best[0]
+    return step_for(dt, plant, best[1], best[2], stacklevel=4)
+
+
+def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float | None = None,
+                   x0=None,
                    workers: int = 2, *, friction: Karnopp | None = None,
                    summary: tuple | None = None, states: bool = False,
                    breakaway: str = "coulomb", bound: float = 1e30,
@@ -829,7 +857,9 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
         ``friction`` argument), ``"inputs"`` (as for :func:`simulate`) and ``"x0"``
         (default the ``x0`` argument).
     duration, dt : float
-        As for :func:`simulate`, s.
+        As for :func:`simulate`, s; the default step resolves the dither of every case
+        (the shortest of their :func:`toolkit.steps.resolving_step`), and a longer step
+        given gets one :class:`toolkit.steps.StepWarning`.
     x0 : array_like, optional
         Initial state for cases without their own.
     workers : int
@@ -851,6 +881,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float, 
         The results' arrays are views into a few blocks allocated for the whole batch
         (before the threads start), which stay alive while any result does.
     """
+    dt = _batch_step(plant, cases, dt, friction)
     if summary is not None and isinstance(cases, Sequence) and not isinstance(cases, Mapping) \
             and any(isinstance(c, Mapping) and _is_other_law(c.get("friction", friction))
                     for c in cases):  # Stribeck or LuGre laws: toolkit.simulate_laws

@@ -352,17 +352,22 @@ def grid_size(grid) -> int:
 CASE_BYTES = 2048
 
 
-def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memory) -> None:
+def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memory,
+                        dt=None) -> None:
     """Memory of the sweep's case lists (:data:`CASE_BYTES` per case) and of the runs in
-    flight at once (one per local worker), from the model's plant at the sweep's step;
-    refused before any case is built."""
+    flight at once (one per local worker), from the model's plant at the sweep's step
+    (``dt``, else the settings', else the undithered default); refused before any case
+    is built, and again at the shortest per-case step once the steps are known."""
     from toolkit.resources import check_memory
     from toolkit.simulate import discretize, n_steps_for, run_memory
+    from toolkit.steps import UNDITHERED_STEP
 
-    dplant = discretize(model.plant, settings["dt"])
-    n = n_steps_for(settings["duration"], settings["dt"])
+    if dt is None:
+        dt = settings["dt"] if settings["dt"] is not None else UNDITHERED_STEP
+    dplant = discretize(model.plant, dt)
+    n = n_steps_for(settings["duration"], dt)
     what = (f"a sweep of {n_cases} cases, {concurrent} run(s) at once of duration "
-            f"{settings['duration']!r} s at dt={settings['dt']!r} s ({n} steps each),")
+            f"{settings['duration']!r} s at dt={dt!r} s ({n} steps each),")
     needed = concurrent * run_memory(dplant, n) + n_cases * CASE_BYTES
     check_memory(needed, max_memory, what, "duration")
 
@@ -405,14 +410,52 @@ def _complete(case: dict, nominal: dict, settings: dict) -> dict:
     return full
 
 
+def _case_dither(case: dict):
+    from toolkit.dither import Dither
+    if case["amplitude"] <= 0.0:
+        return None
+    return Dither(case["amplitude"], case["frequency"], waveform=case["waveform"],
+                  ramp=case["ramp"], seed=case["seed"])
+
+
+def _case_steps(model, cases: list[dict], dt) -> None:
+    """Fill in each case's step (``dt`` None: the one resolving its dither), or warn
+    once, for the case needing the shortest, when a given ``dt`` is too long."""
+    import warnings
+
+    from toolkit.steps import StepWarning, resolving_step, step_for
+    needs = {}
+    worst = None
+    for case in cases:
+        dither = _case_dither(case)
+        if dither is None:
+            need = resolving_step()[0]
+        else:
+            key = (case["amplitude"], case["frequency"], case["waveform"], case["rate"],
+                   case["mu"], case["a"], case["vc"])
+            if key not in needs:
+                law = friction_for(model, case["mu"], case["a"], case["vc"])
+                needs[key] = (resolving_step(model.plant, law,
+                                             {"rate": case["rate"], "dither": dither})[0], law)
+            need, law = needs[key]
+            if worst is None or need < worst[0]:
+                worst = (need, law, {"rate": case["rate"], "dither": dither})
+        if dt is None:
+            case["dt"] = need
+    if dt is not None and worst is not None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", StepWarning)
+            step_for(dt, model.plant, worst[1], worst[2], stacklevel=4)
+
+
 def _num(v):
     return float(v) if isinstance(v, np.floating | np.integer) else v
 
 
 def _settings(duration, dt, window, ramp) -> dict:
     duration = check.positive("duration", duration)
-    dt = check.positive("dt", dt)
-    if dt >= duration:
+    dt = None if dt is None else check.positive("dt", dt)
+    if dt is not None and dt >= duration:
         raise check.ParameterError("dt", f"dt must be < duration = {duration!r} s, got {dt!r}")
     try:
         t0, t1 = (float(w) for w in window)
@@ -497,16 +540,17 @@ def run_case(model, case: dict) -> dict:
     The friction law is the model's with mu, a, vc of the case; the run is the model's
     own tracking run (``model.track``) at the case's rate and dither.
     """
-    from toolkit.dither import Dither
-
     friction = friction_for(model, case["mu"], case["a"], case["vc"])
     run_model = dataclasses.replace(model, friction=friction) \
         if dataclasses.is_dataclass(model) else _with_friction(model, friction)
-    dither = None
-    if case["amplitude"] > 0.0:
-        dither = Dither(case["amplitude"], case["frequency"], waveform=case["waveform"],
-                        ramp=case["ramp"], seed=case["seed"])
-    res = run_model.track(case["rate"], dither=dither, duration=case["duration"], dt=case["dt"])
+    import warnings
+
+    from toolkit.steps import StepWarning
+    dither = _case_dither(case)
+    with warnings.catch_warnings():  # the sweep warned once, before running any case
+        warnings.simplefilter("ignore", StepWarning)
+        res = run_model.track(case["rate"], dither=dither, duration=case["duration"],
+                              dt=case["dt"])
     return window_statistics(res, case["t0"], case["t1"])
 
 
@@ -694,9 +738,10 @@ def _resolve_executor(executor, workers: int):
 
 
 def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
-          duration: float = 40.0, dt: float = 1e-3, window=(35.0, 40.0), ramp: float = 0.0,
-          workers: int = 2, chunksize: int | None = None, max_cases: int | None = None,
-          max_memory: float | None = None, worker_timeout: float = 30.0) -> Table:
+          duration: float = 40.0, dt: float | None = None, window=(35.0, 40.0),
+          ramp: float = 0.0, workers: int = 2, chunksize: int | None = None,
+          max_cases: int | None = None, max_memory: float | None = None,
+          worker_timeout: float = 30.0, _pair_steps: bool = False) -> Table:
     """Run the reference simulator over a grid of cases in parallel; a tidy table.
 
     Parameters
@@ -724,7 +769,12 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
         Show a tqdm progress bar (on stderr). Default (None): shown once the sweep has
         run for more than a second; False: never; True: from the start.
     duration, dt : float
-        Length and step of each run, s (paper: 40 s; step 1 ms).
+        Length and step of each run, s (paper: 40 s). Default step: per case, the one
+        that resolves its dither (:func:`toolkit.steps.resolving_step` at the case's
+        rate and friction; 1 ms without dither). A step given applies to every case;
+        one :class:`toolkit.steps.StepWarning` names the step needed when it is too
+        long for a dithered case. The step used is the ``dt`` column and part of each
+        case's cache key.
     window : (float, float)
         Window of the statistics, s (paper Fig. 10: 35-40 s, after the transient).
     ramp : float
@@ -784,6 +834,13 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     _check_sweep_memory(model, settings, workers if executor is None else 1, size, max_memory)
     nominal = _nominal(model)
     cases = [_complete(c, nominal, settings) for c in expand_grid(grid)]
+    _case_steps(model, cases, dt)
+    if _pair_steps:  # robustness: each undithered run at its dithered partner's step
+        for k in range(0, len(cases) - 1, 2):
+            cases[k + 1]["dt"] = cases[k]["dt"]
+    if dt is None:
+        _check_sweep_memory(model, settings, workers if executor is None else 1, size,
+                            max_memory, dt=min(c["dt"] for c in cases))
     fingerprint = model_fingerprint(model)
     keys = [case_key(c, fingerprint) for c in cases]
     cache = None
@@ -1088,6 +1145,8 @@ class Robustness:
             f"a {w['a']:.3g})",
             f"  worst max |elevation error| with dither {self.worst_max_el / af:.4g} "
             f"{angle_unit}",
+            f"  simulator step {1e3 * min(self.table['dt']):.4g}-"
+            f"{1e3 * max(self.table['dt']):.4g} ms (each case's with and without dither)",
             f"  quenched = no stuck stretch over {1e3 * c['max_stuck_time']:.3g} ms and p-p "
             f"cross-elevation <= {c['max_pp_ratio']:g} x undithered, over "
             f"{self.table[0]['t0']:g}-{self.table[0]['t1']:g} s",
@@ -1151,7 +1210,7 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
                rate_range=RATE_RANGE, mu_range=MU_RANGE, a_range=A_RANGE, vc_range=None,
                max_stuck_time: float | None = None, max_pp_ratio: float = 0.1,
                executor=None, cache_dir=None, progress=None, duration: float = 40.0,
-               dt: float = 1e-3, window=(35.0, 40.0), workers: int = 2,
+               dt: float | None = None, window=(35.0, 40.0), workers: int = 2,
                max_cases: int | None = None, max_memory: float | None = None,
                worker_timeout: float = 30.0) -> Robustness:
     """Monte Carlo robustness of one dither over friction uncertainty and tracking rate.
@@ -1187,11 +1246,16 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         Largest ratio of dithered to undithered p-p cross-elevation error counted as
         quenched: 0.1, "ten times smaller", the GBT model's calibration target after the
         paper's 14 x and 18 x reductions of the maximum errors.
-    executor, cache_dir, progress, duration, dt, window, workers
+    executor, cache_dir, progress, duration, window, workers
         As for :func:`sweep`.
     max_cases, max_memory, worker_timeout
         As for :func:`sweep`; the study has ``2 n`` runs (with and without the dither),
         checked against ``max_cases`` before any case is drawn.
+    dt : float, optional
+        Step, s. Default: per case, the step resolving the dither at that case's rate
+        and friction (:func:`toolkit.steps.resolving_step`), used for both of its runs,
+        with and without the dither, so that the two compare at one step. The step of
+        each case is the table's ``dt`` column.
 
     Returns
     -------
@@ -1249,11 +1313,12 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         cases.append({**s, "amplitude": 0.0, "frequency": spec["frequency"]})
     table = sweep(model, cases, executor=executor, cache_dir=cache_dir, progress=progress,
                   duration=duration, dt=dt, window=window, ramp=spec["ramp"], workers=workers,
-                  max_cases=max_cases, max_memory=max_memory, worker_timeout=worker_timeout)
+                  max_cases=max_cases, max_memory=max_memory, worker_timeout=worker_timeout,
+                  _pair_steps=dt is None)
     rows = []
     for i, s in enumerate(samples):
         with_d, without = table.rows[2 * i], table.rows[2 * i + 1]
-        row = {**s, "t0": with_d["t0"], "t1": with_d["t1"]}
+        row = {**s, "dt": with_d["dt"], "t0": with_d["t0"], "t1": with_d["t1"]}
         row.update({k: with_d[k] for k in STATISTICS})
         row.update({f"{k}_off": without[k] for k in STATISTICS})
         cycling = without["max_stuck_time"] > max_stuck_time

@@ -550,7 +550,7 @@ class TelescopeModel:
         u = np.array([-self.friction.Tc * np.sign(rate), rate, 0.0])
         return np.linalg.solve(self._A, -self._B @ u)
 
-    def track(self, rate: float, dither=None, duration: float = 40.0, dt: float = 1e-3,
+    def track(self, rate: float, dither=None, duration: float = 40.0, dt: float | None = None,
               x0=None, start: str = "rest", **kw):
         """Simulate tracking at a constant azimuth rate with the reference simulator.
 
@@ -562,10 +562,13 @@ class TelescopeModel:
             Signal added to the rate command at the drives, azimuth rate, rad/s (the
             paper's 30 Hz, 0.18 deg/s is ``Dither(0.18 * DEG, 30.0, ramp=2.0)``).
         duration, dt : float
-            Simulated time and step, s. 1 ms resolves the undithered stick-slip (halving
-            it moves the peak-to-peak error by 0.03 %); with a 30 Hz dither use 0.25 ms
-            for the small residual errors: at 1 ms (33 steps per dither period) they
-            carry step artifacts of up to 0.009 mdeg (toolkit/calibrate.py).
+            Simulated time and step, s. The default step is
+            :func:`toolkit.steps.resolving_step`: 1 ms without dither (it resolves the
+            undithered stick-slip; halving it moves the peak-to-peak error by 0.03 %),
+            and with a dither a step that resolves it (0.1016 ms for a 30.7 Hz dither
+            on this model: at 1 ms, 33 steps per period, the residual error carries a
+            step artefact of several times its size). A longer step given with a dither
+            gets a :class:`toolkit.steps.StepWarning`; ``result.dt`` is the step used.
         x0 : array_like or None
             Initial state; overrides ``start``.
         start : {"rest", "steady"}
@@ -591,7 +594,14 @@ class TelescopeModel:
         inputs = {"rate": rate}
         if dither is not None:
             inputs["dither"] = dither
-        return simulate(self.plant, self.friction, duration, dt, inputs=inputs, x0=x0, **kw)
+        import warnings
+
+        from toolkit.steps import StepWarning, step_for
+        dt = step_for(dt, self.plant, self.friction, inputs)  # warns at the caller's line
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", StepWarning)
+            return simulate(self.plant, self.friction, duration, dt, inputs=inputs, x0=x0,
+                            **kw)
 
     def commanded_angle(self, t, rate: float, coordinate: str = "azimuth"):
         """Commanded angle at times ``t`` (s) for a constant ``rate`` (rad/s, azimuth).

@@ -14,12 +14,13 @@ References
 
 from __future__ import annotations
 
-import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from toolkit import _validate as check
+from toolkit import steps as _steps
 
 
 @dataclass(frozen=True)
@@ -145,9 +146,9 @@ class Validation:
         ])
 
 
-#: reference-simulator steps per dither period when ``dt`` is not given: about 320, with
-#: the golden ratio's fractional part so that the step never locks to the dither period
-STEPS_PER_PERIOD = 320.0 + (math.sqrt(5.0) - 1.0) / 2.0
+#: reference-simulator steps per dither period, at least, when ``dt`` is not given
+#: (:data:`toolkit.steps.STEPS_PER_PERIOD`)
+STEPS_PER_PERIOD = _steps.STEPS_PER_PERIOD
 
 
 def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.0, 40.0),
@@ -166,8 +167,10 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     duration : float
         Simulated time, s (the paper: 40 s).
     dt : float, optional
-        Simulator step, s. Default: 1 ms, shortened to ``STEPS_PER_PERIOD`` (320.618)
-        steps per dither period (see Notes).
+        Simulator step, s, of every run of the sweep. Default: the step that resolves the
+        chosen dither (:func:`toolkit.steps.resolving_step`: 1 ms, shortened to at least
+        ``STEPS_PER_PERIOD`` (320.618) steps per dither period and to the band-ratio
+        rule; see Notes). The larger amplitudes of the sweep run at the same step.
     window : (float, float)
         Window of the statistics, s (the paper: 35-40 s).
     friction : Karnopp, optional
@@ -234,9 +237,9 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     if law is None:
         raise ValueError("friction must be given for a bare plant")
     duration = check.positive("duration", duration)
-    if dt is None:
-        dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * float(design.frequency)))
-    dt = check.positive("dt", dt)
+    chosen = {"rate": design.rate, "dither": Dither(float(design.amplitude), design.frequency,
+                                                     design.waveform)}
+    dt = _steps.step_for(dt, plant, law, chosen)
     ramp = check.nonnegative("ramp", ramp)
     if not isinstance(window, tuple | list) or len(window) != 2:
         raise ValueError(f"window must be a (t_start, t_end) pair in s, got {window!r}")
@@ -261,8 +264,12 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
         if not isinstance(law_sim, _Karnopp | Stribeck | LuGre):
             raise TypeError(f"law must be a Karnopp, Stribeck or LuGre law, got "
                             f"{type(law_sim).__name__}")
-    summ = simulate_batch(plant, cases, duration, dt, workers=workers,
-                          friction=law if law_sim is None else law_sim, summary=(t0, t1))
+    with warnings.catch_warnings():
+        # one step for the whole sweep, the chosen point's (checked above): the larger
+        # amplitudes would ask for finer steps by the band-ratio rule
+        warnings.simplefilter("ignore", _steps.StepWarning)
+        summ = simulate_batch(plant, cases, duration, dt, workers=workers,
+                              friction=law if law_sim is None else law_sim, summary=(t0, t1))
     xel = summ.max_abs("cross_elevation_error")
     el = (summ.max_abs("elevation_error") if "elevation_error" in summ.names
           else np.zeros_like(xel))
