@@ -25,7 +25,8 @@ def reference():
     from toolkit.dither import Dither
     from toolkit.telescope import gbt
 
-    return gbt().track(0.3 * MDEG, dither=Dither(0.18 * DEG, 30.0), duration=6.0, dt=1e-3)
+    # the default step (one that resolves the dither), as the command line's
+    return gbt().track(0.3 * MDEG, dither=Dither(0.18 * DEG, 30.0), duration=6.0)
 
 
 def test_simulate_json_matches_the_api(capsys, reference):
@@ -154,9 +155,10 @@ MODEL_ERRORS = {
                                               ["--frequency", "Nyquist"]),
     # the simulator needs >= 8 steps per dither period: 200 Hz at 1 ms has 5
     "dither too fast for the step": (["simulate", "--amplitude", "0.18deg/s", "--frequency",
-                                      "200Hz", *SHORT], ["--frequency"]),
+                                      "200Hz", "--dt", "1ms", *SHORT], ["--frequency"]),
     "sweep dither too fast for the step": (["sweep", "--amplitude", "0.18deg/s",
-                                            "--frequency", "200Hz", *SHORT, "--workers", "1",
+                                            "--frequency", "200Hz", "--dt", "1ms", *SHORT,
+                                            "--workers", "1",
                                             "--no-progress"], ["--frequency"]),
 }
 

@@ -13,7 +13,7 @@ from toolkit.units import DEG, MDEG
 
 distributed = pytest.importorskip("dask.distributed")
 
-RUN = {"duration": 6.0, "dt": 1e-3, "window": (4.0, 6.0)}
+RUN = {"duration": 6.0, "window": (4.0, 6.0)}  # the default step, as the CLI's
 GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG],
         "mu": [0.0012, 0.002], "a": [1.2, 1.3]}
 

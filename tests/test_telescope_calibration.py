@@ -10,6 +10,8 @@ representative model can only be asked to land within a stated band of it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -85,7 +87,9 @@ def test_track_dither_is_azimuth_rate():
     assert P.B[iz, P.input_labels.index("rate")] == pytest.approx(m.wheel_ratio)
     res = m.track(0.3 * MDEG, calibrate.dither(0.18), duration=1.0)
     assert np.isfinite(res["cross_elevation_error"]).all()
-    assert res.t[-1] == pytest.approx(1.0 - 1e-3)
+    # n_steps = floor(duration / dt) samples from t = 0
+    assert res.t[-1] == pytest.approx((math.floor(1.0 / res.dt) - 1) * res.dt, rel=1e-12)
+    assert res.dt < 1e-3  # the default step resolves the 30 Hz dither
     _ = DEG
 
 
