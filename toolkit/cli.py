@@ -746,16 +746,21 @@ class _step_notes:
         self._ctx = warnings.catch_warnings(record=True)
         self._log = self._ctx.__enter__()
         from toolkit.steps import StepWarning
-        warnings.simplefilter("ignore")
         warnings.simplefilter("always", StepWarning)
         self.notes: list[str] = []
         return self.notes
 
     def __exit__(self, *exc):
+        import warnings
+
         from toolkit.steps import StepWarning
         self.notes.extend(f"note: {w.message}".replace("dt=", "--dt ") for w in self._log
                           if issubclass(w.category, StepWarning))
-        return self._ctx.__exit__(*exc)
+        out = self._ctx.__exit__(*exc)
+        for w in self._log:  # every other warning goes on as it came
+            if not issubclass(w.category, StepWarning):
+                warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+        return out
 
 
 def _progress(args):

@@ -19,7 +19,8 @@ that is an artefact of the step. Two rules keep it small:
    :data:`BAND_STEPS` = 10, i.e. at least ``10 a / v_s`` steps per period. ``a`` and
    ``v_s`` come from the averaged system (:func:`toolkit.averaged.averaged_system`) at
    the run's constant ``rate``; where that analysis does not apply (no constant rate
-   input, a non-sine waveform, a plant it rejects) only rule 1 is used.
+   input, a non-sine waveform, a plant it rejects) only rule 1 is used. The rule asks
+   for at most :data:`MAX_STEPS_PER_PERIOD` (10260) steps per period.
 
 Without a dither the default step is :data:`UNDITHERED_STEP` (1 ms), which resolves
 the stick-slip of the GBT-like model (halving it moves the peak-to-peak error by
@@ -64,6 +65,10 @@ STEPS_PER_PERIOD = 320.0 + (math.sqrt(5.0) - 1.0) / 2.0
 BAND_STEPS = 10.0
 #: default step of a run without dither, s
 UNDITHERED_STEP = 1e-3
+#: the band-ratio rule never asks for more steps per dither period than this (32 x
+#: STEPS_PER_PERIOD, a wheel swinging over 1000 times its slow rate): a dither that
+#: large is far outside any design, and the step must stay affordable
+MAX_STEPS_PER_PERIOD = 32.0 * STEPS_PER_PERIOD
 
 
 class StepWarning(UserWarning):
@@ -128,9 +133,11 @@ def resolving_step(plant=None, friction=None, inputs: Mapping | None = None) -> 
         why = f"{STEPS_PER_PERIOD:.6g} steps per period of the {f:.4g} Hz dither"
         ratio = _band_ratio(plant, friction, d, rate) if plant is not None else None
         if ratio is not None and BAND_STEPS * ratio > n:
-            n = math.floor(BAND_STEPS * ratio) + STEPS_PER_PERIOD % 1.0
+            n = min(math.floor(BAND_STEPS * ratio) + STEPS_PER_PERIOD % 1.0,
+                    MAX_STEPS_PER_PERIOD)
             why = (f"{n:.6g} steps per period of the {f:.4g} Hz dither ({BAND_STEPS:g} x the "
-                   f"wheel's dither amplitude / slow rate, {ratio:.4g})")
+                   f"wheel's dither amplitude / slow rate, {ratio:.4g}"
+                   + (", capped" if n == MAX_STEPS_PER_PERIOD else "") + ")")
         step = 1.0 / (n * f)
         if step < dt:
             dt, rule = step, why
