@@ -478,8 +478,11 @@ class Context:
         ranges = {"rate_range": sw.RATE_RANGE, "mu_range": sw.MU_RANGE,
                   "a_range": sw.A_RANGE,
                   "vc_range": tuple(f * m.friction.vc for f in sw.VC_SCALE)}
-        dt = self.dither_dt(d)  # each case runs with and without the dither, one step
-        key = (m.plant, m.friction, _dither_key(d), n, 1, self.duration, dt, self.window,
+        # dt unset: each case at the step resolving the dither at its own rate and
+        # friction (toolkit.steps), with and without the dither alike
+        dt = None
+        key = (m.plant, m.friction, _dither_key(d), n, 1, self.duration, "resolving",
+               self.window,
                sorted(ranges.items()))
         result = self.step(
             f"robustness over friction uncertainty ({n} cases, {2 * n} runs)",

@@ -917,7 +917,9 @@ def reproducibility(ctx) -> Section:
                                  f"from rest, last {cyc.events_per_period} stick onsets")
          if cyc is not None else esc(why)],
         ["runs with a dither", f"step {_ms(dt_on)} for the chosen dither (validation sweep, "
-                               f"Figs. 6, 8-10, robustness), {_ms(dt_paper)} for the paper's; "
+                               f"Figs. 6, 8-10), {_ms(dt_paper)} for the paper's; robustness "
+                               "cases each at the step resolving the dither at their own rate "
+                               "and friction (toolkit.steps), with and without it alike; "
                                f"{num(ctx.duration, 's')} from rest, ramp {num(RAMP, 's')}"],
         ["rebuild with", f"`{ctx.opts.command}`"],
     ]
@@ -947,8 +949,10 @@ the step (the chosen dither in this model: maximum cross-elevation error over
 {_udeg(fine['max_xel'])} at {_ms(dt_on)} and {_udeg(pred_xel)} predicted). Every
 dithered run therefore uses the validation's step,
 {num(steps, digits=6)} steps per dither period (toolkit.validation.STEPS_PER_PERIOD, a
-golden-ratio fraction so that the reversals do not lock to the steps). The robustness
-cases run at the same step with and without the dither.
+golden-ratio fraction so that the reversals do not lock to the steps), or finer where the
+wheel's dither amplitude exceeds a tenth of its slow rate times that count
+(toolkit.steps). Each robustness case runs at the step its own rate and friction need,
+the same with and without the dither.
 
 *Reproducibility.* Every number in this document was computed by the build that wrote
 it; the simulations are cached on disk by a hash of their inputs and of the code.

@@ -52,7 +52,8 @@ def quick(tmp_path_factory):
 
 def test_quick_build_writes_a_pdf_with_every_section(quick):
     result, text, config = quick
-    assert result.path.name == "dither-design.pdf" and result.path.stat().st_size > 10_000
+    # a model of the user's is named after the axis (its name: the file's stem here)
+    assert result.path.name == "my-telescope.pdf" and result.path.stat().st_size > 10_000
     for i, title in enumerate(SECTION_TITLES, start=1):
         assert f"{i} {title}" in text, title
     if not ALLOW_MISSING:
@@ -87,9 +88,9 @@ def test_every_figure_is_present(quick):
     # each figure was drawn (a non-trivial SVG, kept beside the PDF) and placed in the
     # typeset source, one image per figure
     out = result.path.parent
-    svgs = sorted((out / "figures").glob("*.svg"))
+    svgs = sorted((out / "my-telescope.figures").glob("*.svg"))
     assert len(svgs) == N_FIGURES
-    source = (out / "dither-design.typ").read_text()
+    source = (out / "my-telescope.typ").read_text()
     for svg in svgs:
         assert svg.stat().st_size > 5_000 and "<path" in svg.read_text()
         assert source.count(f'image("{svg.name}"') == 1, svg.name
@@ -162,8 +163,10 @@ def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):
     assert bad.read_text() != good
     out = tmp_path / "out"
     out.mkdir()
-    stale = out / "dither-design.pdf"
+    stale = out / "bad.pdf"  # this axis's document (named after the file's stem)
     stale.write_bytes(b"%PDF-1.7 an older build")
+    gbt_doc = out / "dither-design.pdf"  # another axis's: it stays
+    gbt_doc.write_bytes(b"%PDF-1.7 the GBT document")
     proc = subprocess.run([sys.executable, "-m", "reports.build", "--config", str(bad),
                            "--out", str(out), "--quick"], cwd=ROOT, capture_output=True,
                           text=True, timeout=120)
@@ -171,7 +174,7 @@ def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):
     assert "report build FAILED" in proc.stderr and "moving_mass" in proc.stderr
     assert "Traceback" not in proc.stderr
     assert not stale.exists()  # the older document is gone, not left looking current
-    assert not list(out.glob("*.pdf"))
+    assert [p.name for p in out.glob("*.pdf")] == ["dither-design.pdf"]
 
 
 def test_bad_command_line_is_refused(tmp_path):
@@ -270,3 +273,56 @@ def test_dithered_runs_use_the_validation_step(quick):
     assert f"simulated sweep (step {shown})" in flat  # Fig. 8
     assert flat.count(f"Step {shown}.") >= 2  # Figs. 6 and 9
     assert f"steps 1 ms and {shown}" in flat  # Fig. 10: without and with dither
+
+
+def test_document_names_follow_the_axis(tmp_path):
+    assert rb.slug("70-m Azimuth (site B)") == "70-m-azimuth-site-b"
+    assert rb.document_stem(None) == "dither-design"  # the built-in model's stable name
+    cfg = tmp_path / "file-stem.toml"
+    cfg.write_text('name = "70-m azimuth"\nbase = "gbt"\n')
+    assert rb.document_stem(cfg) == "70-m-azimuth"  # read without building the model
+    assert rb.document_stem(tmp_path / "nosuch.toml") == "nosuch"
+    (tmp_path / "x.toml").write_text('name = "dither design"\n')
+    assert rb.document_stem(tmp_path / "x.toml") == "axis-dither-design"  # never the GBT's
+
+
+def test_missing_config_removes_only_its_own_stale_outputs(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    mine = [out / "nosuch.pdf", out / "nosuch.typ"]
+    other = [out / "dither-design.pdf", out / "dither-design.typ", out / "other-axis.pdf"]
+    for p in mine + other:
+        p.write_text("an older build")
+    proc = subprocess.run([sys.executable, "-m", "reports.build", "--config",
+                           str(tmp_path / "nosuch.toml"), "--out", str(out), "--quick"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and "nosuch.toml" in proc.stderr
+    assert not any(p.exists() for p in mine)
+    assert all(p.exists() for p in other)  # a build never removes another axis's document
+
+
+def test_failed_model_removes_the_stale_source_too(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "Bad axis"\nbase = "gbt"\n[parameters]\nmoving_mass = "-1 kg"\n')
+    out = tmp_path / "out"
+    out.mkdir()
+    for name in ("bad-axis.pdf", "bad-axis.typ", "dither-design.pdf"):
+        (out / name).write_text("an older build")
+    with pytest.raises(ReportError, match="moving_mass"):
+        build(Options(config=bad, out=out, quick=True), progress=lambda s: None)
+    assert not (out / "bad-axis.pdf").exists() and not (out / "bad-axis.typ").exists()
+    assert (out / "dither-design.pdf").exists()
+
+
+@pytest.mark.parametrize("where", ["file", "unwritable"])
+def test_unwritable_output_folder_is_bad_input(tmp_path, where):
+    if where == "file":
+        target = tmp_path / "a-file"
+        target.write_text("not a folder")
+    else:
+        target = Path("/proc/dither-report")  # no one, not even root, creates files here
+    proc = subprocess.run([sys.executable, "-m", "reports.build", "--out", str(target),
+                           "--quick"], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "--out" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
