@@ -5,6 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 DOCS_STAMP := $(VENV)/.docs-installed
 CONFIG ?=
+RATE ?=
 
 .PHONY: install test test-fast report bench lint docs clean
 
@@ -33,7 +34,7 @@ test-fast: $(STAMP)
 	$(PY) -m pytest -q -n 2 -m "not slow" tests
 
 report: $(STAMP)
-	$(PY) -m reports.build $(if $(CONFIG),--config $(CONFIG),)
+	$(PY) -m reports.build $(if $(CONFIG),--config $(CONFIG),) $(if $(RATE),--rate $(RATE),)
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.run

@@ -362,21 +362,40 @@ class Context:
         select = need("toolkit.design.select_dither", "the dither design",
                       lambda: __import__("toolkit.design", fromlist=["x"]).select_dither)
         m = self.model
-        d = self.step("selecting the dither (linear analysis, no simulation)",
-                      lambda: select(m, m.friction, self.rate))
-        if not d.feasible:
-            raise ReportError(f"the design found no dither that meets every constraint: "
-                              f"{d.reason}")
-        return d
+        return self.step("selecting the dither (linear analysis, no simulation)",
+                         lambda: select(m, m.friction, self.rate))
+
+    @property
+    def feasible(self) -> bool:
+        """Whether a dither meets every constraint; the document is written either way
+        (an infeasible design says which constraints conflict and what relaxes them)."""
+        return bool(self.design.feasible)
+
+    @property
+    def paper_case(self) -> bool:
+        """Whether the document is the paper's case, the built-in GBT-like model at the
+        paper's 0.3 mdeg/s: only then does it set the paper's numbers beside the model's."""
+        return self.opts.config is None and math.isclose(self.rate, PAPER["rate"],
+                                                          rel_tol=1e-9)
+
+    @property
+    def calibrated(self) -> list:
+        """Names of the model's parameters whose provenance is calibrated."""
+        return [k for k, p in getattr(self.model, "params", {}).items()
+                if getattr(p, "provenance", "") == "calibrated"]
 
     @cached_property
     def stuck_threshold(self) -> float:
         """Longest stuck stretch still counted as continuous motion, s: a quarter period
-        of the chosen dither, as in toolkit.sweep.robustness."""
-        return 0.25 / self.design.frequency
+        of the chosen dither, as in toolkit.sweep.robustness (of the paper's 30 Hz
+        when no dither is feasible)."""
+        f = self.design.frequency if self.feasible else PAPER["frequency"]
+        return 0.25 / f
 
     @cached_property
     def chosen_dither(self):
+        if not self.feasible:
+            raise ReportError(f"no feasible dither ({self.design.reason})")
         return self.design.dither(ramp=RAMP)
 
     @cached_property

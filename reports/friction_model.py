@@ -62,6 +62,9 @@ def _checks(ctx):
 
 
 def friction_model(ctx) -> Section:
+    if not ctx.feasible:
+        return Section("Friction model", "\nWith no feasible dither (section 6) there is no "
+                       "chosen dither to check under the Stribeck and LuGre laws.\n")
     lv, res, redesign = _checks(ctx)
     if not np.all(np.isfinite(res.max_xel)):
         raise ReportError("a friction-model run gave no finite cross-elevation error")

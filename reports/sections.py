@@ -80,8 +80,53 @@ def _moves(st: dict) -> str:
 # ---------------------------------------------------------------------------------------
 # 1. Summary
 # ---------------------------------------------------------------------------------------
+def _conflicts_table(d) -> str:
+    """The conflicting constraints of an infeasible design and what relaxes each."""
+    rows = []
+    for c in d.conflicts:
+        # flags and keywords are [a-z_-]: raw text needs no escaping
+        relax = "; ".join(
+            f"`{r.flag}` / `{r.keyword}`: {esc(r.advice)}" if r.flag else
+            f"`{r.keyword}` (API): {esc(r.advice)}" for r in c.relax) or "—"
+        rows.append([esc(c.constraint.replace("_", " ")), esc(c.text),
+                     f"#text(size: 8pt)[{relax}]"])
+    return table(["constraint", "what it needs or allows", "relaxed by (command line / API)"],
+                 rows, caption="Why no dither is feasible: the constraints that conflict, "
+                               "with their limits, and the options that relax each.",
+                 label="tab-conflicts", align="(left, left, left)",
+                 columns="(auto, 1.2fr, 1fr)")
+
+
+def _summary_infeasible(ctx) -> Section:
+    d = ctx.design
+    off = _stats(ctx.run_off, ctx)
+    t0, t1 = ctx.window
+    body = f"""
+#keybox[
+*Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
+*Without dither* the axis *{_moves(off)}* in the reference simulation: over
+{t0:g}-{t1:g} s the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} and the
+wheels are stuck {100 * off['stuck']:.0f} % of the time. {esc(d.undithered or '')} \\
+*Verdict of the design: no feasible dither.* {esc(d.reason)}.
+]
+
+No dither amplitude and frequency meets every constraint of the design (section 6) for
+this axis at this rate. @tab-conflicts names the conflicting constraints with their
+numbers and the options of `dither select` (and of `toolkit.design.select_dither`) that
+relax each; a rebuild after the change gives the design, its validation and the
+dithered runs.
+
+{_conflicts_table(d)}
+"""
+    return Section("Summary", body)
+
+
 def summary(ctx) -> Section:
     d = ctx.design
+    if not ctx.feasible:
+        return _summary_infeasible(ctx)
+    if not ctx.paper_case:
+        return _summary_own_axis(ctx)
     off, on, pap = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx), _stats(ctx.run_paper, ctx)
     exact = ctx.predictions["exact"]
     t0, t1 = ctx.window
@@ -179,7 +224,7 @@ prediction against the reference simulator of the raw friction law (section 7).
 
 *Reading @tab-summary.* Without dither the model reproduces the paper: peak-to-peak
 cross-elevation error {mdeg(off['pp_xel'])} against 1.4 mdeg, maximum elevation error
-{mdeg(off['max_el'])} against 0.19 mdeg (both calibrated to these targets, section 2). The
+{mdeg(off['max_el'])} against 0.19 mdeg{_calibrated_note(ctx)}. The
 paper prints 1.4 mdeg both as the peak-to-peak and as the maximum cross-elevation error;
 this model's error swings about zero, so its maximum, {mdeg(off['max_xel'])}, is half its
 peak-to-peak. With a dither the model's errors, a few μdeg, are far below the paper's
@@ -195,10 +240,64 @@ and {num(on['max_el'] / pap['max_el'], digits=3)} times those with the paper's
     return Section("Summary", body)
 
 
+def _calibrated_note(ctx) -> str:
+    """``" (calibrated to these targets, section 2)"`` only when the model has
+    calibrated parameters: the document claims a calibration only where one was made."""
+    return " (calibrated to these targets, section 2)" if ctx.calibrated else ""
+
+
+def _summary_own_axis(ctx) -> Section:
+    """The summary of a model that is not the paper's case: its own numbers only."""
+    d = ctx.design
+    off, on = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx)
+    t0, t1 = ctx.window
+    needed = {True: "a dither is needed", False: "no dither is needed (the axis slides "
+              "steadily without one)", None: "whether a dither is needed is not decided"}[
+        d.needed]
+    rows = []
+    for label, key in (("max elevation error (mdeg)", "max_el"),
+                       ("max cross-elevation error (mdeg)", "max_xel"),
+                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
+        rows.append([label, num(off[key], factor=MDEG, what=label),
+                     num(on[key], factor=MDEG, what=label),
+                     _ratio(off[key], on[key]) if on[key] > 0 else "—"])
+    tab = table(["", "no dither", "chosen dither", "ratio"], rows,
+                caption=(f"Pointing over {t0:g}-{t1:g} s of {num(ctx.duration, 's')} runs "
+                         f"from rest at {_rate(ctx.rate)} (steps {_ms(ctx.dt)} without "
+                         f"dither, {_ms(ctx.dither_dt(ctx.chosen_dither))} with it)."),
+                label="tab-summary", columns="(2fr, 1fr, 1fr, 0.8fr)")
+    body = f"""
+#keybox[
+*Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
+*Without dither* the axis *{_moves(off)}* in the reference simulation (wheels stuck
+{100 * off['stuck']:.0f} % of {t0:g}-{t1:g} s); the exact stick-slip analysis says
+{esc(needed)} ({esc(d.undithered or 'not asked')}). \\
+*Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
+{num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*,
+added to the azimuth rate command; binding constraint:
+{esc(', '.join(d.binding) or 'none')}. \\
+*Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s is {mdeg(off['max_xel'])}
+without and {_udeg(on['max_xel'])} with the dither; the longest stuck stretch with it is
+{num(on['longest_stuck'] * 1e3, 'ms')}.
+]
+
+This document applies the method of Gawronski and Parvin (1997), which the paper showed
+on the Green Bank Telescope, to this axis: it predicts the undithered motion without
+simulation (section 4), chooses the dither from linear analysis (section 6) and checks
+every prediction against the reference simulator of the raw friction law (section 7).
+The paper's own numbers belong to its telescope and are not compared here.
+
+{tab}
+"""
+    return Section("Summary", body)
+
+
 def _model_name(ctx) -> str:
+    name = getattr(ctx.model, "name", None)
     if ctx.opts.config is None:
         return "the built-in GBT-like model"
-    return f"the model of {ctx.opts.config.name}"
+    return (f"{name} ({ctx.opts.config.name})" if name else
+            f"the model of {ctx.opts.config.name}")
 
 
 def _lc_exists(lc) -> bool:
@@ -265,6 +364,14 @@ def model(ctx) -> Section:
                  label="tab-margins")
     nstates = m.plant.nstates
     fr = m.friction
+    dithered_step = (f" and at {_ms(ctx.dither_dt(ctx.chosen_dither))} with the chosen "
+                     "dither (section 8 says why)" if ctx.feasible else "")
+    n_cal = counts.get("calibrated", 0)
+    calibrated_text = (
+        "none calibrated" if n_cal == 0 else
+        f"{n_cal} calibrated so that the reference simulator reproduces the paper's headline "
+        "numbers" if ctx.paper_case else
+        f"{n_cal} calibrated (each to the target named in its row)")
     body = f"""
 The model is the azimuth axis of a wheel-and-track telescope as one continuous
 state-space system with {nstates} states: the structure in modal coordinates, the drives
@@ -272,13 +379,11 @@ state-space system with {nstates} states: the structure in modal coordinates, th
 loop on the motor tachometers into whose command the dither is added, and a PI position
 loop on the azimuth encoder with rate feed-forward. The friction law reads the wheel rate.
 The simulator discretises the system exactly (zero-order hold, the paper's eq. 4) at
-{_ms(ctx.dt)} without dither and at {_ms(ctx.dither_dt(ctx.chosen_dither))} with the
-chosen dither (section 8 says why).
+{_ms(ctx.dt)} without dither{dithered_step}.
 
-Of its {len(params)} parameters, {counts.get('published', 0)} are published (the paper or
-GBT sources), {counts.get('assumed', 0)} assumed (with the reason) and
-{counts.get('calibrated', 0)} calibrated so that the reference simulator reproduces the
-paper's headline numbers (@tab-params). The total friction at the wheels is
+Of its {len(params)} parameters, {counts.get('published', 0)} are published,
+{counts.get('measured', 0)} measured, {counts.get('assumed', 0)} assumed (with the reason)
+and {calibrated_text} (@tab-params). The total friction at the wheels is
 $T_c$ = {num(fr.Tc, 'N m', digits=4)} and $T_s$ = {num(fr.Ts, 'N m', digits=4)}, with the
 band $v_c$ = {_rate(fr.vc)} of wheel rate; one wheel rate is
 {num(getattr(m, 'wheel_ratio', float('nan')), digits=4)} times the azimuth rate.
@@ -310,14 +415,15 @@ def friction(ctx) -> Section:
     eqs = ctx.step("deriving the stick torque (sympy)",
                    lambda: ctx.cache.get("stick", (), lambda: _stick_equations(stick)))
     pin_c, pin_s = getattr(ctx.model, "pinion_friction", (None, None))
+    paper_bound = (f"; the paper bounds it by {num(PAPER['friction_bound'], 'N m', digits=4)} "
+                   "(50,000 lb-in) for its telescope" if ctx.paper_case else "")
     body = f"""
 The friction law is the paper's eq. 1: constant Coulomb friction $T_c$ against the motion
 when the wheel rate exceeds the numerical zero $v_c$; inside the band the friction
 balances the applied torque $T_d$ up to the stiction $T_s = a T_c$ (eq. 3), and the
 wheels stick (@fig2). With rolling friction coefficient $mu$, wheel radius $r$ and normal
 force $F$, $T_c = mu r F$ (eq. 2). Per drive this model's friction at the pinion is
-{num(pin_c, 'N m', digits=4)} Coulomb and {num(pin_s, 'N m', digits=4)} stiction; the paper
-bounds it by {num(PAPER['friction_bound'], 'N m', digits=4)} (50,000 lb-in).
+{num(pin_c, 'N m', digits=4)} Coulomb and {num(pin_s, 'N m', digits=4)} stiction{paper_bound}.
 
 {_fig('fig2', 'Friction torque against wheel rate, the law of eq. 1 (Fig. 2 of the paper), '
       'for this model.')}
@@ -369,12 +475,13 @@ def without_dither(ctx) -> Section:
     pred = ctx.predictions
     ex, df = pred["exact"], pred["df"]
     cyc, why = ctx.settled
+    p_pp, p_el = (" (paper: 1.4 mdeg)", " (paper: 0.19 mdeg)") if ctx.paper_case else ("", "")
     body = f"""
 Tracking at {_rate(ctx.rate)} from rest without dither (step {_ms(ctx.dt)}), the drives
 wind up against the stiction, the wheels break away, slip, and stick again (@fig4,
 @fig5). Over {t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck']:.0f} % of the
-time, the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} (paper: 1.4 mdeg)
-and the maximum elevation error {mdeg(off['max_el'])} (paper: 0.19 mdeg).
+time, the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])}{p_pp}
+and the maximum elevation error {mdeg(off['max_el'])}{p_el}.
 
 {_fig('fig4', f'Tracking at {_rate(ctx.rate)} without dither (Fig. 4 of the paper): a) '
       'cross-elevation pointing error, b) pinion torque.')}
@@ -471,7 +578,8 @@ settled cycle.
 
 def _window_table(ctx, off, cyc) -> str:
     t0, t1 = ctx.window
-    default = math.isclose(ctx.rate, PAPER["rate"], rel_tol=1e-9) and not ctx.opts.quick
+    default = (ctx.paper_case and math.isclose(ctx.rate, PAPER["rate"], rel_tol=1e-9)
+               and not ctx.opts.quick)
     rows = [["p-p cross-elevation error", mdeg(PAPER["pp_xel_off"]) if default else "—",
              mdeg(off["pp_xel"]),
              mdeg(cyc.peak_to_peak[XEL]) if cyc is not None and XEL in cyc.peak_to_peak
@@ -485,17 +593,21 @@ def _window_table(ctx, off, cyc) -> str:
              if default else "—", mdeg(off["max_xel"]), "—"],
             ["stuck fraction", "—", f"{100 * off['stuck']:.1f} %",
              f"{100 * cyc.stuck_fraction:.1f} %" if cyc is not None else "—"]]
-    return table(["statistic", f"paper, {t0:g}-{t1:g} s", f"this model, {t0:g}-{t1:g} s",
-                  "settled orbit (for contrast)"], rows,
-                 caption=f"Without dither, over the paper's window {t0:g}-{t1:g} s of a "
-                         f"{num(ctx.duration, 's')} run from rest at {_ms(ctx.dt)}: a "
-                         "different statistic from the orbit's of @tab-lc, shown beside it "
-                         "for contrast. The paper prints 1.4 mdeg both as the peak-to-peak "
-                         "and as the maximum cross-elevation error; this model's error "
-                         "swings about zero, so its maximum is half its peak-to-peak."
-                         + ("" if default else " (The paper's numbers are for 0.3 mdeg/s "
-                            "and 35-40 s; not shown.)"),
-                 label="tab-window")
+    head = ["statistic", f"paper, {t0:g}-{t1:g} s", f"this model, {t0:g}-{t1:g} s",
+            "settled orbit (for contrast)"]
+    keep = [i for i in range(4) if (i != 1 or ctx.paper_case) and (i != 3 or cyc is not None)]
+    rows = [[r[i] for i in keep] for r in rows]
+    caption = (f"Without dither, over the window {t0:g}-{t1:g} s of a "
+               f"{num(ctx.duration, 's')} run from rest at {_ms(ctx.dt)}"
+               + (": a different statistic from the orbit's of @tab-lc, shown beside it for "
+                  "contrast." if cyc is not None else " (no settled cycle: section 4)."))
+    if ctx.paper_case:
+        caption += (" The paper prints 1.4 mdeg both as the peak-to-peak and as the maximum "
+                    "cross-elevation error; this model's error swings about zero, so its "
+                    "maximum is half its peak-to-peak."
+                    + ("" if default else " (The paper's numbers are for 0.3 mdeg/s and "
+                       "35-40 s; not shown.)"))
+    return table([head[i] for i in keep], rows, caption=caption, label="tab-window")
 
 
 def _ms(dt) -> str:
@@ -653,23 +765,69 @@ all derived by sympy in theory/ (Gelb and Vander Velde, 1968).
 # ---------------------------------------------------------------------------------------
 # 6. Dither design
 # ---------------------------------------------------------------------------------------
+#: each constraint as typeset math and in words (toolkit.design.select_dither, Notes)
+_CONDITION = {
+    "breakaway": ("$omega_0 J a >= m sqrt(T_s^2 + (pi T_c \\/ 2)^2)$",
+                  "the wheel reverses every dither cycle without sticking ($m$ the design "
+                  "margin)"),
+    "linear_band": ("$v_s \\/ a <= b_(5 %)$",
+                    "the slow wheel rate stays in the smooth image's 5 % linear band"),
+    "structure": ("$f_0 >= r f_\"mode\"$", "the dither stays above the structure"),
+    "settling": ("$max op(\"Re\") lambda < 0$", "the averaged slow loop (eq. 15) is stable"),
+    "delivery": ("$|H_(d v)(j omega_0)| \\/ max|H_(d v)| >= delta$",
+                 "the rate loop still delivers the dither to the wheel"),
+    "sampling": ("$f_s \\/ f_0 >= N$", "controller samples per dither period"),
+    "budget": ("$max |e| <= E$", "the predicted pointing error meets the budget"),
+}
+
+
+def _constraint_cells(c) -> list[str]:
+    from toolkit.design import _readable
+
+    value, bound, unit = _readable(c.value, c.bound, c.unit)
+    math_, words = _CONDITION.get(c.name, (esc(c.kind), esc(c.explanation)))
+    return [esc(c.name.replace("_", " ")), f"{math_} #text(size: 7.5pt)[{words}]",
+            num(value, digits=4, what=c.name),
+            f"{_KIND.get(c.kind, esc(c.kind))} {num(bound, digits=4, what=c.name + ' bound')}",
+            esc(pretty_unit(unit)) if unit != "1" else "—", "yes" if c.satisfied else "*no*"]
+
+
+def _dither_design_infeasible(ctx) -> Section:
+    d = ctx.design
+    s = d.settings
+    body = f"""
+The design searches dither frequencies from {num(s['min_mode_ratio'], digits=3)} times the
+highest structural mode ({num(s['f_mode'], 'Hz', digits=4)}) up to the controller's sample
+rate ({'no sampling limit' if s['sr'] is None else num(s['sr'], 'Hz', digits=4)}) over
+{num(s['spp'], digits=3)} samples per period, and amplitudes
+around the breakaway amplitude, with the design margin {num(s['margin'], digits=3)} on the
+breakaway bound. At {_rate(ctx.rate)} no candidate meets every constraint:
+
+{_conflicts_table(d).replace("<tab-conflicts>", "<tab-conflicts-6>")}
+
+Without a feasible dither this document shows no dithered runs, no design chart and no
+validation of a dither; sections 4 and 7 still give the undithered motion and its
+prediction.
+"""
+    return Section("Dither design", body)
+
+
 def dither_design(ctx) -> Section:
     figs = _figures()
     d = ctx.design
+    if not ctx.feasible:
+        return _dither_design_infeasible(ctx)
     cons = getattr(d, "constraints", None)
     if not cons:
         raise ReportError("the dither design states no constraints")
-    rows = []
-    for c in cons:
-        rows.append([esc(c.name.replace("_", " ")), num(c.value, digits=4, what=c.name),
-                     f"{_KIND.get(c.kind, esc(c.kind))} "
-                     f"{num(c.bound, digits=4, what=c.name + ' bound')}",
-                     "yes" if c.satisfied else "*no*",
-                     f"#text(size: 7.5pt)[{esc(c.explanation)}]"])
-    ctab = table(["constraint", "value", "required", "met", "meaning and unit"], rows,
+    rows = [_constraint_cells(c) for c in cons]
+    ctab = table(["constraint", "condition", "value", "required", "unit", "met"], rows,
                  caption="The constraints that bound the choice of the dither, at the chosen "
-                         "point.", label="tab-constraints",
-                 align="(left, right, right, center, left)")
+                         f"point; binding: {esc(', '.join(d.binding) or 'none')}; design "
+                         f"margin {num(d.settings.get('margin', 1.0), digits=3)} on the "
+                         "breakaway bound.", label="tab-constraints",
+                 align="(left, left, right, right, left, center)",
+                 columns="(auto, 1fr, auto, auto, auto, auto)")
     chart = ctx.chart
     val = ctx.validation
     dt_on = ctx.dither_dt(ctx.chosen_dither)
@@ -738,8 +896,31 @@ def _finite_x(x, y):
 # ---------------------------------------------------------------------------------------
 # 7. Validation
 # ---------------------------------------------------------------------------------------
+def _validation_infeasible(ctx) -> Section:
+    off = _stats(ctx.run_off, ctx)
+    ex, df = ctx.predictions["exact"], ctx.predictions["df"]
+    sim_cycle = bool(off["cycling"])
+    verdicts = [[f"limit cycle ({tag})", "yes" if _lc_exists(lc) else "no",
+                 "yes" if sim_cycle else "no",
+                 "agrees" if _lc_exists(lc) == sim_cycle else "*disagrees*"]
+                for tag, lc in (("exact", ex), ("DF", df))]
+    vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
+                 caption=f"Does the axis limit-cycle at {_rate(ctx.rate)} without dither?",
+                 label="tab-verdicts")
+    body = f"""
+With no feasible dither (section 6) there is no dithered prediction to validate; the
+predictions of the undithered motion are checked against the reference simulator here
+(@tab-verdicts) and, where a cycle exists, over one settled orbit in section 4.
+
+{vtab}
+"""
+    return Section("Validation", body)
+
+
 def validation(ctx) -> Section:
     figs = _figures()
+    if not ctx.feasible:
+        return _validation_infeasible(ctx)
     on, off = _stats(ctx.run_on, ctx), _stats(ctx.run_off, ctx)
     ex = ctx.predictions["exact"]
     df = ctx.predictions["df"]
@@ -887,12 +1068,7 @@ ERRATA = [
 
 def reproducibility(ctx) -> Section:
     m = ctx.model
-    assumed = [(k, p) for k, p in m.params.items() if p.provenance in ("assumed", "calibrated")]
-    arows = [[esc(k.replace("_", " ")), esc(p.provenance),
-              f"#text(size: 8pt)[{esc(getattr(p, 'note', ''))}]"] for k, p in assumed]
-    atab = table(["parameter", "provenance", "reason or target"], arows,
-                 caption="Parameters not published for the GBT, with the reason for each.",
-                 label="tab-assumed", align="(left, left, left)") if arows else ""
+    n_unpublished = sum(1 for p in m.params.values() if p.provenance != "published")
     errata = "\n".join(f"- *{esc(where)}*: {what}" for where, what in ERRATA)
     cfg = ctx.config_path
     sha = file_sha256(cfg)
@@ -900,11 +1076,34 @@ def reproducibility(ctx) -> Section:
     import datetime as _dt
 
     cyc, why = ctx.settled
-    dt_on = ctx.dither_dt(ctx.chosen_dither)
-    dt_paper = ctx.dither_dt(ctx.run_paper_dither)
-    coarse, fine = _stats(ctx.run_on_coarse, ctx), _stats(ctx.run_on, ctx)
-    pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
-    steps = 1.0 / (dt_on * ctx.chosen_dither.frequency)
+    if ctx.feasible:
+        dt_on = ctx.dither_dt(ctx.chosen_dither)
+        coarse, fine = _stats(ctx.run_on_coarse, ctx), _stats(ctx.run_on, ctx)
+        pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
+        steps = 1.0 / (dt_on * ctx.chosen_dither.frequency)
+        paper_runs = (f", {_ms(ctx.dither_dt(ctx.run_paper_dither))} for the paper's"
+                      if ctx.paper_case else "")
+        dithered_row = (f"step {_ms(dt_on)} for the chosen dither (validation sweep, "
+                        f"Figs. 6, 8-10){paper_runs}; robustness cases each at the step "
+                        "resolving the dither at their own rate and friction "
+                        "(toolkit.steps), with and without it alike; "
+                        f"{num(ctx.duration, 's')} from rest, ramp {num(RAMP, 's')}")
+        step_text = f"""With a dither, a
+reversal of the wheel inside a step can hold it for that step; at 1 ms a 30 Hz dither has
+33 steps per period, and these one-step sticks add a slow error that is an artefact of
+the step (the chosen dither in this model: maximum cross-elevation error over
+{ctx.window[0]:g}-{ctx.window[1]:g} s {_udeg(coarse['max_xel'])} at {_ms(ctx.dt)}, against
+{_udeg(fine['max_xel'])} at {_ms(dt_on)} and {_udeg(pred_xel)} predicted). Every
+dithered run therefore uses the validation's step,
+{num(steps, digits=6)} steps per dither period (toolkit.validation.STEPS_PER_PERIOD, a
+golden-ratio fraction so that the reversals do not lock to the steps), or finer where the
+wheel's dither amplitude exceeds a tenth of its slow rate times that count
+(toolkit.steps). Each robustness case runs at the step its own rate and friction need,
+the same with and without the dither."""
+    else:
+        dithered_row = "none (no feasible dither)"
+        step_text = "No dithered run was made (no feasible dither)."
+    lc_ref = " (@tab-lc)" if cyc is not None else ""
     rows = [
         ["toolkit version", esc(code_identity())],
         ["git commit", esc(commit) if commit else "not in a git checkout"],
@@ -916,11 +1115,7 @@ def reproducibility(ctx) -> Section:
         ["settled limit cycle", (f"step {_ms(cyc.dt)}, {num(cyc.duration, 's', digits=4)} "
                                  f"from rest, last {cyc.events_per_period} stick onsets")
          if cyc is not None else esc(why)],
-        ["runs with a dither", f"step {_ms(dt_on)} for the chosen dither (validation sweep, "
-                               f"Figs. 6, 8-10), {_ms(dt_paper)} for the paper's; robustness "
-                               "cases each at the step resolving the dither at their own rate "
-                               "and friction (toolkit.steps), with and without it alike; "
-                               f"{num(ctx.duration, 's')} from rest, ramp {num(RAMP, 's')}"],
+        ["runs with a dither", dithered_row],
         ["rebuild with", f"`{ctx.opts.command}`"],
     ]
     rtab = table(["item", "value"], rows, caption="How this document was made.",
@@ -931,28 +1126,16 @@ def reproducibility(ctx) -> Section:
 
 {errata}
 
-*Assumptions.* Beyond the parameters in @tab-assumed: the structure has no significant
-dynamics above 10 Hz (the paper); the friction of all wheels is lumped into one law at
-the wheel rate; the dither is added to the rate command of every drive alike; the
-simulations start from rest on the commanded angle.
-
-{atab}
+*Assumptions.* Beyond the {n_unpublished} parameters not published, each with its reason
+in @tab-params: the structure has no significant dynamics above the modes of the model;
+the friction of all wheels is lumped into one law at the wheel rate; the dither is added
+to the rate command of every drive alike; the simulations start from rest on the
+commanded angle.
 
 *Simulator steps.* The reference simulator switches the friction only at its steps. Without
-dither {_ms(ctx.dt)} resolves the stick-slip: its events fall on the steps, so the settled
-cycle carries relative errors of the order of the step over the period (@tab-lc). With a
-dither, a
-reversal of the wheel inside a step can hold it for that step; at 1 ms a 30 Hz dither has
-33 steps per period, and these one-step sticks add a slow error that is an artefact of
-the step (the chosen dither in this model: maximum cross-elevation error over
-{ctx.window[0]:g}-{ctx.window[1]:g} s {_udeg(coarse['max_xel'])} at {_ms(ctx.dt)}, against
-{_udeg(fine['max_xel'])} at {_ms(dt_on)} and {_udeg(pred_xel)} predicted). Every
-dithered run therefore uses the validation's step,
-{num(steps, digits=6)} steps per dither period (toolkit.validation.STEPS_PER_PERIOD, a
-golden-ratio fraction so that the reversals do not lock to the steps), or finer where the
-wheel's dither amplitude exceeds a tenth of its slow rate times that count
-(toolkit.steps). Each robustness case runs at the step its own rate and friction need,
-the same with and without the dither.
+dither {_ms(ctx.dt)} resolves the stick-slip: its events fall on the steps, so a settled
+cycle carries relative errors of the order of the step over the period{lc_ref}.
+{step_text}
 
 *Reproducibility.* Every number in this document was computed by the build that wrote
 it; the simulations are cached on disk by a hash of their inputs and of the code.

@@ -357,7 +357,12 @@ class TypstPrinter(Printer):
     # -- piecewise, relations, logic -----------------------------------------------------
     def _print_Piecewise(self, expr):
         rows = []
-        for e, c in expr.args:
+        args = list(expr.args)
+        # a piecewise in the last ("otherwise") branch continues this one: its branches
+        # are spliced in, so that nested cases never read "otherwise otherwise"
+        while args and args[-1][1] == sp.true and isinstance(args[-1][0], sp.Piecewise):
+            args = args[:-1] + list(args[-1][0].args)
+        for e, c in args:
             cond = '"otherwise"' if c == sp.true else f'"if" {self._print(c)}'
             rows.append(f"display({self._print(e)}) & {cond}")
         return "cases(" + ", ".join(rows) + ")"

@@ -17,7 +17,7 @@ from toolkit.dither import Dither
 from toolkit.telescope import gbt
 from toolkit.units import DEG, MDEG
 
-UNIT = re.compile(r"\((mdeg|mdeg/s|deg/s|deg|N m|s|Hz|1)\)")
+UNIT = re.compile(r"\((mdeg|mdeg/s|deg/s|deg|μdeg|N m|s|Hz|1)\)")
 
 
 @pytest.fixture(scope="module")
@@ -76,11 +76,17 @@ def test_fig6_fig9_fig10_with_dither(runs):
     _labelled(F.fig6_dither_torque(on, zoom=0.2), {"s"}, {"N m"})
     _labelled(F.fig9_with_dither(on), {"s"}, {"mdeg", "deg"})
     fig10 = F.fig10_window(off, on, t0=3.0, t1=4.0)
-    _labelled(fig10, {"s"}, {"mdeg"})
+    _labelled(fig10, {"s"}, {"mdeg", "μdeg"})
+    assert sum(len(ax.lines) for ax in fig10.axes) == 4  # without and with, two panels
     for ax in fig10.axes:
-        assert len(ax.lines) == 2  # without and with dither
         for ln in ax.lines:
             assert ln.get_xdata().min() >= 3.0 and ln.get_xdata().max() <= 4.0
+        # a trace far smaller than its neighbour is not drawn flat on the neighbour's
+        # scale: every trace spans at least a tenth of its own axis
+        lo, hi = ax.get_ylim()
+        for ln in ax.lines:
+            assert np.max(np.abs(ln.get_ydata())) > 0.05 * max(abs(lo), abs(hi)), \
+                ax.get_ylabel()
     with pytest.raises(ValueError, match="t1 > t0"):
         F.fig10_window(off, on, t0=4.0, t1=3.0)
 

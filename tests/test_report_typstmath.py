@@ -132,3 +132,12 @@ def test_theory_expressions_compile_and_render(tmp_path):
         assert '"elliptic' not in markup and '"besseli' not in markup, markup
         for frag in fragments:
             assert frag.replace(" ", "") in squeezed, (frag, markup, expr)
+
+
+def test_nested_piecewise_reads_otherwise_once():
+    x = sp.Symbol("x")
+    inner = sp.Piecewise((1, x < 1), (2, True))
+    outer = sp.Piecewise((x, x < 0), (inner, True), evaluate=False)
+    out = typst_math(outer)
+    assert out.count('"otherwise"') == 1 and out.count('"if"') == 2
+    assert "cases(" in out and out.count("cases(") == 1

@@ -13,12 +13,12 @@ from cli_helpers import run_main
 from test_design_plants import two_mass_plant
 
 from toolkit import sweep as sw
-from toolkit.design import select_dither
 from toolkit.dither import Dither
 from toolkit.karnopp import Karnopp
 from toolkit.simulate import simulate
 from toolkit.steps import (
     BAND_STEPS,
+    MAX_STEPS_PER_PERIOD,
     STEPS_PER_PERIOD,
     UNDITHERED_STEP,
     StepWarning,
@@ -28,6 +28,8 @@ from toolkit.units import MDEG
 
 RATE = 0.3 * MDEG
 TWO_MASS_LAW = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
+#: the dither of the two-mass axis measured in toolkit.steps: 0.2807 deg/s at 100 Hz
+TWO_MASS_DITHER = (0.0048990694893579585, 100.0)
 
 
 def _chosen(design, ramp=5.0):
@@ -50,11 +52,11 @@ def test_default_step_matches_a_fine_reference_on_gbt(model, design):
 @pytest.mark.slow
 def test_default_step_matches_a_fine_reference_on_the_two_mass_axis():
     p = two_mass_plant()
-    d = select_dither(p, TWO_MASS_LAW, RATE, sample_rate=1000.0, check_need=False)
-    inputs = {"rate": RATE, "dither": _chosen(d, ramp=2.0)}
+    amp, freq = TWO_MASS_DITHER
+    inputs = {"rate": RATE, "dither": Dither(amp, freq, ramp=2.0)}
     run = simulate(p, TWO_MASS_LAW, 20.0, inputs=inputs)
     # this axis's wheel swings 283 times its slow rate: the band-ratio rule decides
-    assert 1.0 / (run.dt * d.frequency) > 8 * STEPS_PER_PERIOD
+    assert 1.0 / (run.dt * freq) > 8 * STEPS_PER_PERIOD
     fine = simulate(p, TWO_MASS_LAW, 20.0, run.dt / 4, inputs=inputs)
     a = run.max_abs("cross_elevation_error", 15.0, 20.0)
     b = fine.max_abs("cross_elevation_error", 15.0, 20.0)
@@ -74,13 +76,17 @@ def test_the_rule(model, design):
     # the two-mass axis: at least BAND_STEPS x a / v_s steps per period
     from toolkit.averaged import averaged_system
     p = two_mass_plant()
-    d = select_dither(p, TWO_MASS_LAW, RATE, sample_rate=1000.0, check_need=False)
-    av = averaged_system(p, TWO_MASS_LAW, _chosen(d), rate=RATE)
-    dt2, rule2 = resolving_step(p, TWO_MASS_LAW, {"rate": RATE, "dither": _chosen(d)})
-    n = 1.0 / (dt2 * d.frequency)
-    ratio = av.wheel_amplitude / abs(av.slow_wheel_rate)
-    assert BAND_STEPS * ratio <= n <= BAND_STEPS * ratio + 1
-    assert "slow rate" in rule2
+    for amp, freq in (TWO_MASS_DITHER, (10 * TWO_MASS_DITHER[0], 100.0)):
+        d2 = Dither(amp, freq)
+        av = averaged_system(p, TWO_MASS_LAW, d2, rate=RATE)
+        dt2, rule2 = resolving_step(p, TWO_MASS_LAW, {"rate": RATE, "dither": d2})
+        n = 1.0 / (dt2 * freq)
+        ratio = av.wheel_amplitude / abs(av.slow_wheel_rate)
+        if BAND_STEPS * ratio < MAX_STEPS_PER_PERIOD:
+            assert BAND_STEPS * ratio <= n <= BAND_STEPS * ratio + 1
+        else:  # a wheel swinging thousands of times its slow rate: the cap
+            assert n == pytest.approx(MAX_STEPS_PER_PERIOD, rel=1e-12) and "capped" in rule2
+        assert "slow rate" in rule2
 
 
 def test_a_step_too_long_warns_with_the_step_needed(model, design):
@@ -143,8 +149,8 @@ def test_cli_simulate_reports_the_step_everywhere(capsys, tmp_path, design):
     assert data["dt"] == pytest.approx(need, rel=1e-12) and data["dt_note"] is None
     assert "resolve the dither" in data["dt_rule"]
     header = out_csv.read_text().splitlines()[0].split(",")
-    assert "dt" in header
-    col = np.loadtxt(out_csv, delimiter=",", skiprows=1)[:, header.index("dt")]
+    assert "dt [s]" in header
+    col = np.loadtxt(out_csv, delimiter=",", skiprows=1)[:, header.index("dt [s]")]
     assert np.all(col == data["dt"])
     status, out, err = run_main(["simulate", "--amplitude", amp, "--frequency", freq,
                                  "--duration", "2s", "--window", "1s", "2s", "--dt", "1ms"],

@@ -361,7 +361,7 @@ def _atomic_save_npz(path: Path, arrays: dict) -> None:
 _RUN_UNITS = {"t": "s", "velocity": "rad/s", "elevation_error": "rad",
               "cross_elevation_error": "rad", "encoder_error": "rad", "pinion_torque": "N m",
               "pinion_angle": "rad", "pinion_rate": "rad/s", "friction": "N m",
-              "applied": "N m", "stuck": "0/1"}
+              "applied": "N m", "stuck": "0/1", "dt": "s"}
 
 
 def _atomic_save_csv(path: Path, columns: dict) -> None:
@@ -642,7 +642,7 @@ def _plot_run(res, model, args, dither):
     dith = ("no dither" if dither is None else
             f"{args.waveform} dither {_fmt(args.amplitude, 'deg/s')} at {args.frequency:g} Hz")
     fig.suptitle(f"{model.name}: tracking at {_fmt(args.rate, 'mdeg/s')}, {dith}, "
-                 f"step {args.dt * 1e3:g} ms")
+                 f"step {res.dt * 1e3:.4g} ms")
     return fig
 
 

@@ -120,8 +120,14 @@ def _trace(ax, t, y, **kw):
 
 
 def _panel_letter(ax, letter: str) -> None:
-    ax.text(0.005, 0.97, f"{letter})", transform=ax.transAxes, va="top", ha="left",
+    """The panel's letter above its top-left corner, outside the plotting area, so that
+    it never covers a curve."""
+    ax.text(0.0, 1.015, f"{letter})", transform=ax.transAxes, va="bottom", ha="left",
             fontsize=9, fontweight="bold")
+
+
+#: a trace this many times smaller than its neighbour gets its own axis (fig10_window)
+OWN_AXIS_RATIO = 100.0
 
 
 def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wheel") -> Figure:
@@ -393,19 +399,34 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
         The window, s (the paper's 35-40 s, once the motion is stationary).
     """
     fig, axes = _figure(2, 1)
-    for res, color, label in ((without, _NO, "without dither"),
-                              (with_dither, _YES, "with dither")):
-        t = _time(res)
-        m = _window(t, t0, t1)
-        for row, name in enumerate(("elevation_error", "cross_elevation_error")):
-            y = _signal(res, name)[m] / MDEG
-            _trace(axes[row, 0], t[m], y, color=color, lw=0.8,
-                              label=f"{label} (max |e| {np.max(np.abs(y)):.3g} mdeg)")
-    axes[0, 0].set_ylabel("elevation\nerror (mdeg)")
-    axes[1, 0].set_ylabel("cross-elevation\nerror (mdeg)")
+    t_off, t_on = _time(without), _time(with_dither)
+    m_off, m_on = _window(t_off, t0, t1), _window(t_on, t0, t1)
+    for row, (name, what) in enumerate((("elevation_error", "elevation"),
+                                         ("cross_elevation_error", "cross-elevation"))):
+        ax = axes[row, 0]
+        traces = [(t_off[m_off], _signal(without, name)[m_off] / MDEG, _NO, "without dither"),
+                  (t_on[m_on], _signal(with_dither, name)[m_on] / MDEG, _YES, "with dither")]
+        peaks = [float(np.max(np.abs(y))) if y.size else 0.0 for _, y, _, _ in traces]
+        # a trace far smaller than the other would be a flat line on its scale: it gets
+        # its own axis (right, in udeg, coloured as the trace)
+        own = int(np.argmin(peaks)) if min(peaks) * OWN_AXIS_RATIO < max(peaks) else None
+        lines = []
+        for k, (tt, y, color, label) in enumerate(traces):
+            if k == own:
+                ax2 = ax.twinx()
+                lines += _trace(ax2, tt, y * 1e3, color=color, lw=0.8,
+                                label=f"{label} (max |e| {1e3 * peaks[k]:.3g} μdeg, right "
+                                      "axis)")
+                ax2.set_ylabel(f"{what} error\n{label} (μdeg)", color=color)
+                ax2.tick_params(axis="y", colors=color)
+            else:
+                lines += _trace(ax, tt, y, color=color, lw=0.8,
+                                label=f"{label} (max |e| {peaks[k]:.3g} mdeg)")
+        ax.set_ylabel(f"{what}\nerror (mdeg)")
+        ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7.5, loc="best",
+                  framealpha=0.9)
     axes[1, 0].set_xlabel("time (s)")
     for ax, letter in ((axes[0, 0], "a"), (axes[1, 0], "b")):
-        ax.legend(fontsize=7.5, loc="best", framealpha=0.9)
         _panel_letter(ax, letter)
     return fig
 
