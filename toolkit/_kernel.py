@@ -64,6 +64,26 @@ def friction_step(v, v0, g, Tc, Ts, vc, Tb):
 
 
 @njit(cache=True, nogil=True, fastmath=False)
+def window_update(stats, y, p, Ti, Tdi):
+    """Running minimum (column 0) and maximum (column 1) of the outputs ``y[:p]``
+    (rows 0 .. p-1), the friction ``Ti`` (row p) and the applied torque ``Tdi`` (row
+    p + 1) over the statistics window."""
+    for k in range(p):
+        if y[k] < stats[k, 0]:
+            stats[k, 0] = y[k]
+        if y[k] > stats[k, 1]:
+            stats[k, 1] = y[k]
+    if Ti < stats[p, 0]:
+        stats[p, 0] = Ti
+    if Ti > stats[p, 1]:
+        stats[p, 1] = Ti
+    if Tdi < stats[p + 1, 0]:
+        stats[p + 1, 0] = Tdi
+    if Tdi > stats[p + 1, 1]:
+        stats[p + 1, 1] = Tdi
+
+
+@njit(cache=True, nogil=True, fastmath=False)
 def stacked_product(MT, NT, x, U, i, z):
     """z = M x + N u_i, column by column in the order j = 0 .. n-1, then the inputs.
 
@@ -153,19 +173,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
                     for k in range(n):
                         X[i, k] = x[k]
             if inwin:
-                for k in range(p):
-                    if y[k] < stats[k, 0]:
-                        stats[k, 0] = y[k]
-                    if y[k] > stats[k, 1]:
-                        stats[k, 1] = y[k]
-                if Ti < stats[p, 0]:
-                    stats[p, 0] = Ti
-                if Ti > stats[p, 1]:
-                    stats[p, 1] = Ti
-                if Tdi < stats[p + 1, 0]:
-                    stats[p + 1, 0] = Tdi
-                if Tdi > stats[p + 1, 1]:
-                    stats[p + 1, 1] = Tdi
+                window_update(stats, y, p, Ti, Tdi)
                 if mode == STUCK:
                     nstuck += 1
                     run += 1

@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
-from toolkit._kernel import BREAKAWAY, SLIDING, STUCK, stacked_product
+from toolkit._kernel import BREAKAWAY, SLIDING, STUCK, stacked_product, window_update
 
 STRIBECK = 1
 LUGRE = 2
@@ -188,19 +188,7 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
                     for k in range(n):
                         X[i, k] = x[k]
             if inwin:
-                for k in range(p):
-                    if y[k] < stats[k, 0]:
-                        stats[k, 0] = y[k]
-                    if y[k] > stats[k, 1]:
-                        stats[k, 1] = y[k]
-                if Ti < stats[p, 0]:
-                    stats[p, 0] = Ti
-                if Ti > stats[p, 1]:
-                    stats[p, 1] = Ti
-                if Tdi < stats[p + 1, 0]:
-                    stats[p + 1, 0] = Tdi
-                if Tdi > stats[p + 1, 1]:
-                    stats[p + 1, 1] = Tdi
+                window_update(stats, y, p, Ti, Tdi)
                 if stuck:
                     nstuck += 1
                     run += 1

@@ -839,6 +839,24 @@ def _batch_step(plant, cases, dt, friction):
     return step_for(dt, plant, best[1], best[2], stacklevel=4)
 
 
+def run_threaded(work, n_cases: int, workers: int, *, compiled: bool) -> None:
+    """Run ``work(indices)`` over cases ``0 .. n_cases - 1`` on ``workers`` threads (the
+    compiled kernels release the GIL), each thread taking every ``workers``-th case. When
+    the kernel is not ``compiled`` yet, the first case runs alone first, so that it
+    compiles once, before the threads start."""
+    todo = list(range(n_cases))
+    if not compiled and todo:
+        work(todo[:1])
+        todo = todo[1:]
+    chunks = [todo[k::workers] for k in range(min(workers, len(todo)))]
+    if len(chunks) == 1:
+        work(chunks[0])
+    elif chunks:
+        with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
+            for f in [pool.submit(work, ch) for ch in chunks]:
+                f.result()
+
+
 def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float | None = None,
                    x0=None,
                    workers: int = 2, *, friction: Karnopp | None = None,
@@ -960,17 +978,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
 
     from toolkit import _kernel
 
-    todo = list(range(len(prepared)))
-    if not _kernel.run_case.signatures:  # compile once, before the threads start
-        work(todo[:1])
-        todo = todo[1:]
-    chunks = [todo[k::workers] for k in range(min(workers, len(todo)))]
-    if len(chunks) == 1:
-        work(chunks[0])
-    elif chunks:
-        with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
-            for f in [pool.submit(work, ch) for ch in chunks]:
-                f.result()
+    run_threaded(work, len(prepared), workers, compiled=bool(_kernel.run_case.signatures))
     for c, res in enumerate(out):
         if res[-1][0] != 0:
             _raise_divergence(dplant, res[-1], bound, where=f"cases[{c}]: ",

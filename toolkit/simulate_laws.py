@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,6 +55,7 @@ from toolkit.simulate import (
     discretize,
     input_samples,
     n_steps_for,
+    run_threaded,
 )
 
 __all__ = ["LawSimulationResult", "simulate_law", "simulate_law_batch", "lugre_substeps",
@@ -309,17 +309,8 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
 
     from toolkit import _kernel_laws
 
-    todo = list(range(len(cases)))
-    if not _kernel_laws.run_law_case.signatures:
-        work(todo[:1])
-        todo = todo[1:]
-    chunks = [todo[j::workers] for j in range(min(workers, len(todo)))]
-    if len(chunks) == 1:
-        work(chunks[0])
-    elif chunks:
-        with ThreadPoolExecutor(max_workers=len(chunks)) as pool:
-            for f in [pool.submit(work, ch) for ch in chunks]:
-                f.result()
+    run_threaded(work, len(cases), workers,
+                 compiled=bool(_kernel_laws.run_law_case.signatures))
     for c, res in enumerate(out):
         if res[-1][0] != 0:
             _raise_divergence(fine[ks[c]], res[-1], bound, where=f"cases[{c}]: ")
