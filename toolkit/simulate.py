@@ -840,10 +840,10 @@ def _batch_step(plant, cases, dt, friction):
 
 
 def run_threaded(work, n_cases: int, workers: int, *, compiled: bool) -> None:
-    """Run ``work(indices)`` over cases ``0 .. n_cases - 1`` on ``workers`` threads (the
-    compiled kernels release the GIL), each thread taking every ``workers``-th case. When
-    the kernel is not ``compiled`` yet, the first case runs alone first, so that it
-    compiles once, before the threads start."""
+    """Run ``work(indices)`` over the cases numbered 0 to ``n_cases - 1`` on up to
+    ``workers`` threads (the compiled kernels release the GIL); thread j takes the cases
+    j, j + workers, and so on. When the kernel is not ``compiled`` yet, the first case
+    runs alone first, so that it compiles once, before the threads start."""
     todo = list(range(n_cases))
     if not compiled and todo:
         work(todo[:1])
