@@ -641,7 +641,7 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     try:
         bodies, missing = [], []
         for number, title, fn in _sections():
-            progress(f"[{number}/8] {title}")
+            progress(f"[{number}/{len(SECTIONS)}] {title}")
             try:
                 sec = fn(ctx)
             except Exception as exc:  # any failure of a section fails the build, named
