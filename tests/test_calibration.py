@@ -9,19 +9,13 @@ import math
 
 import pytest
 from cli_helpers import assert_usage_error, run_main
+from example_axes import AXIS_70M
 
 from toolkit import calibration as cal
 from toolkit.telescope import GBT_TOML, from_toml
 from toolkit.units import ARCSEC, MDEG
 
-AXIS = """name = "70-m azimuth"
-base = "gbt"
-[parameters]
-moving_mass = "2.7e6 kg"
-track_radius = { value = "19.8 m", provenance = "measured", source = "site drawing" }
-gear_stiffness = "8e4 kN m/rad"
-sample_rate = "200 Hz"
-"""
+AXIS = AXIS_70M
 #: short runs, for quantities linear in the parameter fitted (elevation gains)
 FAST = cal.Settings(duration=20.0, window=(15.0, 20.0), transient=10.0)
 

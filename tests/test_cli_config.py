@@ -5,17 +5,11 @@ from __future__ import annotations
 import json
 
 from cli_helpers import assert_usage_error, run_main
+from example_axes import AXIS_70M
 
 from toolkit.telescope import from_toml, gbt
 
-AXIS = """name = "70-m azimuth"
-base = "gbt"
-[parameters]
-moving_mass = "2.7e6 kg"
-track_radius = { value = "19.8 m", provenance = "measured", source = "site drawing" }
-gear_stiffness = "8e4 kN m/rad"
-sample_rate = "200 Hz"
-"""
+AXIS = AXIS_70M
 
 
 def test_check_prints_table_and_margins(tmp_path, capsys):
