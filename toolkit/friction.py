@@ -535,6 +535,17 @@ def reversal_fundamental(Tc, Ts) -> float:
     return float(gen.reversal_fundamental(Tc, Ts))
 
 
+def _real_array(name: str, value, what: str) -> np.ndarray:
+    """``value`` as a float array; anything that is not real numbers is a
+    ``ParameterTypeError`` naming ``name`` and ``what`` it must be. NaN passes (the
+    python-control classes give NaN for NaN)."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise check.ParameterTypeError(
+            name, f"{name} must be {what}, got {value!r}") from None
+
+
 class FrictionElement(ct.DescribingFunctionNonlinearity):
     """A static odd friction element ``F(u)`` (friction torque ``-F``), python-control style.
 
@@ -564,12 +575,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
 
     def __call__(self, u):
         """The static law ``F(u)``, N m, at rates ``u`` (rad/s): float or array like ``u``."""
-        try:
-            x = np.asarray(u, dtype=float)
-        except (TypeError, ValueError):
-            raise check.ParameterTypeError(
-                "u", f"u must be a real number or array of them (a rate, rad/s), got "
-                     f"{u!r}") from None
+        x = _real_array("u", u, "a real number or array of them (a rate, rad/s)")
         with np.errstate(invalid="ignore"):
             y = self._law(x)
         return float(y) if y.ndim == 0 else y
@@ -582,12 +588,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
 
         Vectorised; NaN where ``A`` is NaN. Raises ``ValueError`` for ``A < 0``.
         """
-        try:
-            a = np.asarray(A, dtype=float)
-        except (TypeError, ValueError):
-            raise check.ParameterTypeError(
-                "A", f"A must be a real amplitude or array of them (rad/s), got "
-                     f"{A!r}") from None
+        a = _real_array("A", A, "a real amplitude or array of them (rad/s)")
         if np.any(a < 0):
             raise check.ParameterError(
                 "A", f"cannot evaluate describing function for A < 0: A must be >= 0 (the "
