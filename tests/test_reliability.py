@@ -703,3 +703,85 @@ def test_killed_scheduler_is_one_line_and_status_1(tmp_path):
     assert proc.returncode == 1, err
     assert err.count("\n") == 1 and "Traceback" not in err and "internal error" not in err
     assert "dask" in err
+
+
+# ------------------------------------------------------- input checks raise ParameterError
+
+
+def _write(tmp_path: Path, text: str | bytes) -> Path:
+    path = tmp_path / "bad.toml"
+    if isinstance(text, bytes):
+        path.write_bytes(text)
+    else:
+        path.write_text(text)
+    return path
+
+
+def _bad_inputs():
+    """Bad input to each module's public functions -> the ``.parameter`` it must name."""
+    from toolkit import examples, units
+    from toolkit.laws import Stribeck, as_karnopp
+    from toolkit.simulate_laws import simulate_law_batch
+
+    head = 'name = "test axis"\nbase = "gbt"\n[parameters]\n'
+    return {
+        "axis file: wrong dimension": (
+            lambda t: from_toml(_write(t, head + 'track_radius = "19.8 kg"\n')),
+            "track_radius"),
+        "axis file: unknown parameter": (
+            lambda t: from_toml(_write(t, head + 'track_radus = "19.8 m"\n')), "track_radus"),
+        "axis file: wrong coordinate": (
+            lambda t: from_toml(_write(t, head + 'track_radius = { value = "19.8 m", '
+                                       'coordinate = "motor" }\n')),
+            "track_radius.coordinate"),
+        "axis file: not UTF-8": (lambda t: from_toml(_write(t, b"\xff\xfe\x00garbage")), "path"),
+        "axis file: missing base": (
+            lambda t: from_toml(_write(t, 'name = "x"\nbase = "nosuch.toml"\n')), "base"),
+        "axis file: per-mode list where one value goes": (
+            lambda t: from_toml(_write(t, head + 'moving_mass = [1.0, 2.0]\n')),
+            "moving_mass"),
+        "gbt(): unknown override": (lambda t: gbt(nosuch=1.0), "nosuch"),
+        "gbt(): stiction below Coulomb": (lambda t: gbt(a=0.5), "a"),
+        "units: unknown unit": (
+            lambda t: units.parse_quantity("3 furlong/s", "rate", name="rate"), "rate"),
+        "units: to_si": (lambda t: units.to_si(1.0, "furlong"), "unit"),
+        "laws: not a law": (lambda t: as_karnopp(3.0), "law"),
+        "laws: from_karnopp of a number": (lambda t: Stribeck.from_karnopp(3.0, 1e-4), "law"),
+        "simulate_laws: no workers": (
+            lambda t: simulate_law_batch(two_mass(), [{}], 1.0, 1e-3, workers=0), "workers"),
+        "examples: odd state count": (lambda t: examples.gbt_with_modes(17), "n_states"),
+    }
+
+
+@pytest.mark.parametrize("case", list(_bad_inputs()))
+def test_input_checks_raise_parameter_error_naming_the_parameter(case, tmp_path):
+    call, parameter = _bad_inputs()[case]
+    with pytest.raises(ParameterError) as info:
+        call(tmp_path)
+    assert info.value.parameter == parameter, str(info.value)
+
+
+def test_bad_axis_file_is_status_2_naming_file_and_key(tmp_path, capsys):
+    # the 70-m axis of tests/example_axes.py with one key of the wrong dimension
+    from example_axes import AXIS_70M
+
+    path = tmp_path / "axis70.toml"
+    path.write_text(AXIS_70M.replace('value = "19.8 m"', 'value = "3 kg"'))
+    status, out, err = run_main(["select", "--config", str(path)], capsys)
+    assert_usage_error(status, out, err, "--config", "axis70.toml", "track_radius", "kg")
+
+
+def test_a_value_error_inside_the_loader_is_a_program_failure(tmp_path, capsys,
+                                                              monkeypatch):
+    # a ValueError that no input check raised (a bug in the loader) is status 1, not
+    # blamed on the file
+    from toolkit import axisfile
+
+    def broken(path, **kw):
+        raise ValueError("could not broadcast input array from shape (3,) into shape (2,)")
+
+    monkeypatch.setattr(axisfile, "load", broken)
+    path = _axis_file(tmp_path, track_radius="19.8 m")
+    status, out, err = run_main(["select", "--config", str(path)], capsys)
+    assert status == 1 and out == "" and err.count("\n") == 1
+    assert "internal error: ValueError: could not broadcast" in err

@@ -79,14 +79,16 @@ class LinearLoop:
     # -- indices -----------------------------------------------------------------------
     def inp(self, label: str) -> int:
         if label not in self.inputs:
-            raise ValueError(f"{self.name} has no input named {label!r}; inputs are "
-                             f"{list(self.inputs)}")
+            raise check.ParameterError(
+                "inputs", f"{self.name} has no input named {label!r}; inputs are "
+                          f"{list(self.inputs)}")
         return self.inputs.index(label)
 
     def out(self, label: str) -> int:
         if label not in self.outputs:
-            raise ValueError(f"{self.name} has no output named {label!r}; outputs are "
-                             f"{list(self.outputs)}")
+            raise check.ParameterError(
+                "outputs", f"{self.name} has no output named {label!r}; outputs are "
+                           f"{list(self.outputs)}")
         return self.outputs.index(label)
 
     def watched_outputs(self) -> list[int]:
@@ -116,7 +118,8 @@ class LinearLoop:
         bad = seen > 1e-6
         if np.any(bad):
             worst = lam[bad][np.argmax(lam[bad].real)]
-            raise ValueError(
+            raise check.ParameterError(
+                "plant",
                 f"{self.name}: the linear loop (friction removed) is not asymptotically "
                 f"stable: eigenvalue {worst.real:.4g}{worst.imag:+.4g}j (rad/s) is seen by "
                 f"the velocity or pointing outputs; stabilise the loop before designing "
@@ -183,8 +186,9 @@ def as_loop(plant, name: str = "plant") -> LinearLoop:
 def coulomb_torque(friction, name: str = "friction") -> tuple[float, float]:
     """``(Tc, Ts)`` of a friction law (``Karnopp`` or anything with ``Tc`` and ``Ts``)."""
     if not hasattr(friction, "Tc"):
-        raise TypeError(f"{name} must be a friction law with attributes Tc and Ts (for "
-                        f"example toolkit.karnopp.Karnopp), got {type(friction).__name__}")
+        raise check.ParameterTypeError(
+            name, f"{name} must be a friction law with attributes Tc and Ts (for "
+                  f"example toolkit.karnopp.Karnopp), got {type(friction).__name__}")
     Tc = check.positive(f"{name}.Tc", friction.Tc)
     Ts = check.positive(f"{name}.Ts", getattr(friction, "Ts", Tc))
     return Tc, Ts
@@ -197,15 +201,18 @@ def exogenous_vector(loop: LinearLoop, rate=None, inputs=None, *, need_rate=Fals
     if rate is not None:
         r = check.positive("rate", rate)
         if "rate" not in loop.inputs:
-            raise ValueError(f"rate was given ({rate!r}) but {loop.name} has no input named "
-                             f"'rate'; inputs are {list(loop.inputs)}")
+            raise check.ParameterError(
+                "rate", f"rate was given ({rate!r}) but {loop.name} has no input named "
+                        f"'rate'; inputs are {list(loop.inputs)}")
         inputs["rate"] = r
     elif need_rate and "rate" in loop.inputs and "rate" not in inputs:
-        raise ValueError("rate must be given (tracking rate, rad/s, > 0) for a plant with "
-                         "a 'rate' input")
+        raise check.ParameterError(
+            "rate", "rate must be given (tracking rate, rad/s, > 0) for a plant with "
+                    "a 'rate' input")
     for key, val in inputs.items():
         if key == "friction":
-            raise ValueError("inputs must not set 'friction'; the friction law drives it")
+            raise check.ParameterError(
+                "inputs", "inputs must not set 'friction'; the friction law drives it")
         u[loop.inp(key)] = check.real_scalar(f"inputs[{key!r}]", val)
     return u
 
@@ -332,9 +339,10 @@ def dither_parameters(dither, name: str = "dither") -> tuple[float, float, str]:
     """``(amplitude rad/s, frequency Hz, waveform)`` of a dither object."""
     for attr in ("amplitude", "frequency"):
         if not hasattr(dither, attr):
-            raise TypeError(f"{name} must have attributes amplitude (rad/s), frequency (Hz) "
-                            f"and waveform, for example toolkit.dither.Dither; got "
-                            f"{type(dither).__name__}")
+            raise check.ParameterTypeError(
+                name, f"{name} must have attributes amplitude (rad/s), frequency (Hz) "
+                      f"and waveform, for example toolkit.dither.Dither; got "
+                      f"{type(dither).__name__}")
     d0 = check.positive(f"{name}.amplitude", dither.amplitude)
     f0 = check.positive(f"{name}.frequency", dither.frequency)
     wf = check.choice(f"{name}.waveform", getattr(dither, "waveform", "sine"), WAVEFORMS)
@@ -397,8 +405,9 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
     Tc, _ = coulomb_torque(friction)
     d0, f0, wf = dither_parameters(dither)
     if wf != "sine":
-        raise ValueError(f"dither.waveform must be 'sine' for averaged_system (the wheel "
-                         f"motion of other waveforms is not a single harmonic), got {wf!r}")
+        raise check.ParameterError(
+            "dither.waveform", f"dither.waveform must be 'sine' for averaged_system (the wheel "
+                               f"motion of other waveforms is not a single harmonic), got {wf!r}")
     i_d = loop.inp("dither")
     u = exogenous_vector(loop, rate, inputs)
     w0 = 2.0 * math.pi * f0

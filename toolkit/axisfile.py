@@ -56,6 +56,8 @@ import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
+from toolkit._validate import ParameterError, ParameterTypeError
+
 __all__ = ["load", "COORDINATES", "DESCRIPTIONS", "PROVENANCES", "template", "BUILTIN_BASES",
            "GENERAL", "format_value", "display_unit"]
 
@@ -185,14 +187,14 @@ def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
     try:
         q = ureg.Quantity(stripped)
     except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError) as exc:
-        raise ValueError(f"{key} = {text!r}: unknown unit ({exc}); {expected}") from None
+        raise ParameterError(key, f"{key} = {text!r}: unknown unit ({exc}); {expected}") from None
     except Exception:  # pint's parser raises assorted errors on malformed text
-        raise ValueError(f"{key} = {text!r}: cannot read it as a number with a unit; "
+        raise ParameterError(key, f"{key} = {text!r}: cannot read it as a number with a unit; "
                          f"{expected}, e.g. {_example(si_unit)!r}") from None
     if not isinstance(q, ureg.Quantity):
         q = ureg.Quantity(q)
     if not isinstance(q.magnitude, int | float) or isinstance(q.magnitude, bool):
-        raise ValueError(f"{key} = {text!r}: not a single number with a unit; {expected}")
+        raise ParameterError(key, f"{key} = {text!r}: not a single number with a unit; {expected}")
     root = dict(ureg.get_root_units(q.units)[1]._units)
     if root.get("radian", 0) not in rad_exp:
         hint = ""
@@ -200,19 +202,20 @@ def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
             hint = " (an angular frequency in rad/s is 2 pi times the frequency in Hz)"
         elif si_unit in ("rad", "rad/s"):
             hint = " (give the angle unit explicitly)"
-        raise ValueError(f"{key} = {text!r}: unit {str(q.units)!r} is not {what[2:]}; "
+        raise ParameterError(key, f"{key} = {text!r}: unit {str(q.units)!r} is not {what[2:]}; "
                          f"{expected}{hint}")
     try:
         value = q.to(pint_unit).magnitude
     except pint.errors.DimensionalityError:
-        raise ValueError(f"{key} = {text!r}: unit {str(q.units)!r} has the wrong dimension "
-                         f"({q.dimensionality}); {expected}") from None
+        raise ParameterError(
+            key, f"{key} = {text!r}: unit {str(q.units)!r} has the wrong dimension "
+                 f"({q.dimensionality}); {expected}") from None
     return _finite(key, float(value), text)
 
 
 def _finite(key: str, value: float, text) -> float:
     if not math.isfinite(value):
-        raise ValueError(f"{key} = {text!r}: must be finite")
+        raise ParameterError(key, f"{key} = {text!r}: must be finite")
     return value
 
 
@@ -225,15 +228,16 @@ def _example(si_unit: str) -> str:
 def _number_in(key: str, raw, unit: str | None, si_unit: str):
     """One scalar of a parameter (number, or text with a unit) -> SI float, unchecked."""
     if isinstance(raw, bool):
-        raise TypeError(f"{key} must be a number or a text with a unit, got {raw!r}")
+        raise ParameterTypeError(key, f"{key} must be a number or a text with a unit, got {raw!r}")
     if isinstance(raw, str):
         if unit is not None:
-            raise TypeError(f"{key}: value {raw!r} is text although unit = {unit!r} is "
-                            f"given; write a plain number with the unit, or the unit in "
-                            f"the text alone")
+            raise ParameterTypeError(
+                key, f"{key}: value {raw!r} is text although unit = {unit!r} is "
+                     f"given; write a plain number with the unit, or the unit in "
+                     f"the text alone")
         return _quantity_to_si(key, raw, si_unit)
     if not isinstance(raw, int | float):
-        raise TypeError(f"{key} must be a number or a text with a unit, got {raw!r}")
+        raise ParameterTypeError(key, f"{key} must be a number or a text with a unit, got {raw!r}")
     if unit is None or unit.strip() == si_unit:
         return _finite(key, float(raw), raw)
     from toolkit.telescope import _EXTRA_UNITS
@@ -251,11 +255,11 @@ def _value(key: str, raw, unit: str | None):
     si_unit, kind = SCHEMA[key]
     if isinstance(raw, list):
         if not kind.startswith("*"):
-            raise ValueError(f"{key} = {raw!r}: takes one value, not a list")
+            raise ParameterError(key, f"{key} = {raw!r}: takes one value, not a list")
         vals = [_number_in(f"{key}[{i}]", r, unit, si_unit) for i, r in enumerate(raw)]
         return _check_value(key, vals)
     if kind.startswith("*"):
-        raise ValueError(f"{key} = {raw!r}: must be a non-empty list with one entry per "
+        raise ParameterError(key, f"{key} = {raw!r}: must be a non-empty list with one entry per "
                          f"structural mode, e.g. [1.2, 1.9] or [\"1.2 Hz\", \"1.9 Hz\"]")
     return _check_value(key, _number_in(key, raw, unit, si_unit))
 
@@ -278,28 +282,29 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
     if isinstance(entry, Mapping):
         extra = sorted(set(entry) - set(_ENTRY_KEYS))
         if extra:
-            raise ValueError(f"{key}: unknown field {extra[0]!r}; allowed: "
+            raise ParameterError(key, f"{key}: unknown field {extra[0]!r}; allowed: "
                              f"{', '.join(_ENTRY_KEYS)}")
         required = ("value", "unit", "coordinate", "provenance") if legacy else ("value",)
         for fld in required:
             if fld not in entry:
-                raise ValueError(f"{key}: missing {fld!r}")
+                raise ParameterError(key, f"{key}: missing {fld!r}")
         unit = entry.get("unit")
         if unit is not None and not isinstance(unit, str):
-            raise ValueError(f"{key}: unit must be a text, got {unit!r}")
+            raise ParameterError(key, f"{key}: unit must be a text, got {unit!r}")
         raw = entry["value"]
         provenance = check.choice(f"{key}.provenance", entry.get("provenance", "assumed"),
                                   PROVENANCES)
         coordinate = entry.get("coordinate", COORDINATES[key])
         check.choice(f"{key}.coordinate", coordinate, ("azimuth", "wheel", "motor", "none"))
         if coordinate != COORDINATES[key]:
-            raise ValueError(f"{key}.coordinate = {coordinate!r}: {key} is given in the "
-                             f"{COORDINATES[key]!r} coordinate ({DESCRIPTIONS[key]}); "
-                             f"convert the value instead")
+            raise ParameterError(
+                f"{key}.coordinate", f"{key}.coordinate = {coordinate!r}: {key} is given in the "
+                                     f"{COORDINATES[key]!r} coordinate ({DESCRIPTIONS[key]}); "
+                                     f"convert the value instead")
         notes = [str(entry[k]) for k in ("source", "reason", "target") if k in entry]
     else:
         if legacy:
-            raise ValueError(f"{key} must be a table with value, unit, coordinate and "
+            raise ParameterError(key, f"{key} must be a table with value, unit, coordinate and "
                              f"provenance, got {entry!r}")
         raw, unit, provenance, notes = entry, None, "assumed", []
     value = _value(key, raw, unit)
@@ -313,8 +318,8 @@ def _read_toml(path: str, mtime: float) -> dict:
     with open(path, "rb") as fh:
         try:
             return tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"path: {path} is not valid TOML ({exc})") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ParameterError("path", f"path: {path} is not valid TOML ({exc})") from None
 
 
 def _builtin(name: str) -> Path:
@@ -351,28 +356,30 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
 
     p = Path(path).resolve()
     if not p.is_file():
-        raise ValueError(f"path must be an existing TOML file, got {str(path)!r}")
+        raise ParameterError("path", f"path must be an existing TOML file, got {str(path)!r}")
     if str(p) in _chain:
-        raise ValueError(f"base: {str(path)!r} is its own base (cycle "
+        raise ParameterError("base", f"base: {str(path)!r} is its own base (cycle "
                          + " -> ".join(Path(c).name for c in (*_chain, str(p))) + ")")
     table = _read_toml(str(p), p.stat().st_mtime)
     label = "gbt (built-in)" if p == GBT_TOML.resolve() else p.name
     name = table.get("name", "GBT-like azimuth" if p == GBT_TOML.resolve() else p.stem)
     if not isinstance(name, str) or not name.strip():
-        raise ValueError(f"name must be a non-empty text, got {name!r}")
+        raise ParameterError("name", f"name must be a non-empty text, got {name!r}")
     description = table.get("description", "")
     if not isinstance(description, str):
-        raise ValueError(f"description must be a text, got {description!r}")
+        raise ParameterError("description", f"description must be a text, got {description!r}")
     legacy = "parameters" not in table and "base" not in table
     if legacy:
         body = {k: v for k, v in table.items() if k not in ("name", "description")}
         stray = sorted(k for k in body if k not in SCHEMA)
         if stray:
-            raise ValueError(f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
+            raise ParameterError(
+                stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
         missing = [k for k in SCHEMA if k not in body]
         if missing:
-            raise ValueError(f"missing parameter {missing[0]!r} (a file without base must "
-                             f"give every parameter; or start from base = \"gbt\")")
+            raise ParameterError(
+                missing[0], f"missing parameter {missing[0]!r} (a file without base must "
+                            f"give every parameter; or start from base = \"gbt\")")
         params = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
         _check_modes(params)
         return name.strip(), params, description
@@ -380,28 +387,31 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
     if unknown:
         k = unknown[0]
         hint = " (parameters go under [parameters])" if k in SCHEMA else ""
-        raise ValueError(f"unknown key {k!r} at the top level{hint}; allowed: "
+        raise ParameterError(k, f"unknown key {k!r} at the top level{hint}; allowed: "
                          f"{', '.join(_TOP_KEYS)}")
     body = table.get("parameters", {})
     if not isinstance(body, Mapping):
-        raise ValueError(f"parameters must be a table, got {body!r}")
+        raise ParameterError("parameters", f"parameters must be a table, got {body!r}")
     stray = sorted(k for k in body if k not in SCHEMA)
     if stray:
-        raise ValueError(f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
+        raise ParameterError(
+            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
     params: dict = {}
     if "base" in table:
         base = table["base"]
         if not isinstance(base, str) or not base.strip():
-            raise ValueError(f"base must be \"gbt\" or a path to an axis file, got {base!r}")
+            raise ParameterError(
+                "base", f"base must be \"gbt\" or a path to an axis file, got {base!r}")
         base = base.strip()
         if base in BUILTIN_BASES:
             bpath = _builtin(base)
         else:
             bpath = (p.parent / base)
             if not bpath.is_file():
-                raise ValueError(f"base = {base!r}: no such file {str(bpath)!r} (a path is "
-                                 f"relative to the file that names it; built-in bases: "
-                                 f"{', '.join(BUILTIN_BASES)})")
+                raise ParameterError(
+                    "base", f"base = {base!r}: no such file {str(bpath)!r} (a path is "
+                            f"relative to the file that names it; built-in bases: "
+                            f"{', '.join(BUILTIN_BASES)})")
         base_name, inherited, _ = load(bpath, _chain=(*_chain, str(p)))
         blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
         # a name that extends the base's ("GBT-like azimuth (recalibrated)") names a
@@ -421,8 +431,9 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
             params[k] = _entry(k, body[k], label, legacy=False)
     missing = [k for k in SCHEMA if k not in params]
     if missing:
-        raise ValueError(f"missing parameter {missing[0]!r} (a file without base must give "
-                         f"every parameter; or start from base = \"gbt\")")
+        raise ParameterError(
+            missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
+                        f"every parameter; or start from base = \"gbt\")")
     params = {k: params[k] for k in SCHEMA}
     _check_modes(params)
     return name.strip(), params, description

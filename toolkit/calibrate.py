@@ -61,6 +61,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.simulate import simulate_batch
 from toolkit.telescope import GBT_TOML, TelescopeModel, gbt
@@ -312,12 +313,14 @@ def write(values: dict, path) -> None:
 
     path = Path(path)
     if path.resolve() == GBT_TOML.resolve():
-        raise ValueError("path: the built-in toolkit/data/gbt.toml is never written; "
-                         "write a copy or an axis file (--out)")
+        raise check.ParameterError(
+            "path", "path: the built-in toolkit/data/gbt.toml is never written; "
+                    "write a copy or an axis file (--out)")
     bad = sorted(set(values) - set(_TARGETS))
     if bad:
-        raise ValueError(f"values: {bad[0]!r} is not a calibration parameter; allowed: "
-                         f"{', '.join(_TARGETS)}")
+        raise check.ParameterError(
+            "values", f"values: {bad[0]!r} is not a calibration parameter; allowed: "
+                      f"{', '.join(_TARGETS)}")
     text = path.read_text()
     for key, val in values.items():
         sval = (f"[{', '.join(repr(float(v)) for v in val)}]" if isinstance(val, list | tuple)

@@ -81,6 +81,8 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit import _validate as check
+
 __all__ = ["Target", "FreeParameter", "Settings", "FitResult", "QUANTITIES", "measure",
            "fit", "read_targets", "write_calibrated", "write_axis_file", "stick_slip_onset"]
 
@@ -138,15 +140,18 @@ class Target:
         check.choice("quantity", self.quantity, QUANTITIES)
         unit, needs_rate, _ = QUANTITIES[self.quantity]
         if needs_rate and self.rate is None:
-            raise ValueError(f"target {self.quantity}: needs a rate (the tracking rate of "
-                             f"the measurement, e.g. rate = \"0.3 mdeg/s\")")
+            raise check.ParameterError(
+                "target", f"target {self.quantity}: needs a rate (the tracking rate of "
+                          f"the measurement, e.g. rate = \"0.3 mdeg/s\")")
         if not needs_rate and self.rate is not None:
-            raise ValueError(f"target {self.quantity}: takes no rate, got {self.rate!r}")
+            raise check.ParameterError(
+                "target", f"target {self.quantity}: takes no rate, got {self.rate!r}")
         if self.rate is not None:
             check.positive(f"target {self.quantity}: rate", self.rate)
         if self.value is None and not self.bounds:
-            raise ValueError(f"target {self.quantity}: give value, or a bound "
-                             f"({', '.join(_BOUNDS)})")
+            raise check.ParameterError(
+                "target", f"target {self.quantity}: give value, or a bound "
+                          f"({', '.join(_BOUNDS)})")
         if self.value is not None:
             check.positive(f"target {self.quantity}: value", self.value)
         check.in_range(f"target {self.quantity}: tolerance", self.tolerance, 0.0, 10.0,
@@ -225,16 +230,21 @@ class FreeParameter:
         from toolkit.telescope import SCHEMA
 
         if self.name not in SCHEMA:
-            raise ValueError(f"parameters: unknown parameter {self.name!r}; allowed: "
-                             f"{', '.join(SCHEMA)}")
+            raise check.ParameterError(
+                "parameters", f"parameters: unknown parameter {self.name!r}; allowed: "
+                              f"{', '.join(SCHEMA)}")
         if self.bounds is None and self.values is None:
-            raise ValueError(f"parameters.{self.name}: give bounds = [lo, hi] (or values "
-                             f"for a grid)")
+            raise check.ParameterError(
+                f"parameters.{self.name}",
+                f"parameters.{self.name}: give bounds = [lo, hi] (or values "
+                f"for a grid)")
         if self.bounds is not None:
             lo, hi = self.bounds
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-                raise ValueError(f"parameters.{self.name}: bounds must be finite with "
-                                 f"lo < hi, got {self.bounds!r}")
+                raise check.ParameterError(
+                    f"parameters.{self.name}",
+                    f"parameters.{self.name}: bounds must be finite with "
+                    f"lo < hi, got {self.bounds!r}")
 
     @property
     def is_list(self) -> bool:
@@ -267,19 +277,24 @@ class Settings:
         check.positive("settings.dt", self.dt)
         t0, t1 = self.window
         if not 0.0 <= t0 < t1 <= self.duration:
-            raise ValueError(f"settings.window must satisfy 0 <= t0 < t1 <= duration "
-                             f"({self.duration:g} s), got {self.window!r} s")
+            raise check.ParameterError(
+                "settings.window", f"settings.window must satisfy 0 <= t0 < t1 <= duration "
+                                   f"({self.duration:g} s), got {self.window!r} s")
         if not 0.0 <= self.transient < self.duration:
-            raise ValueError(f"settings.transient must lie in [0, duration), got "
-                             f"{self.transient!r} s")
+            raise check.ParameterError(
+                "settings.transient", f"settings.transient must lie in [0, duration), got "
+                                      f"{self.transient!r} s")
         lo, hi = self.onset_bracket
         if not 0.0 < lo < hi:
-            raise ValueError(f"settings.onset_bracket must satisfy 0 < lo < hi, got "
-                             f"{self.onset_bracket!r} rad/s")
+            raise check.ParameterError(
+                "settings.onset_bracket", f"settings.onset_bracket must satisfy 0 < lo < hi, got "
+                                          f"{self.onset_bracket!r} rad/s")
         check.choice("settings.method", self.method, ("auto", "grid"))
         if not isinstance(self.max_evaluations, int) or self.max_evaluations < 1:
-            raise ValueError(f"settings.max_evaluations must be an integer >= 1, got "
-                             f"{self.max_evaluations!r}")
+            raise check.ParameterError(
+                "settings.max_evaluations",
+                f"settings.max_evaluations must be an integer >= 1, got "
+                f"{self.max_evaluations!r}")
 
 
 def _unit_shown(quantity: str) -> str:
@@ -515,12 +530,15 @@ def fit(model, free: Sequence[FreeParameter], targets: Sequence[Target],
     """
     free, targets = list(free), list(targets)
     if not free:
-        raise ValueError("parameters: name at least one parameter to fit")
+        raise check.ParameterError(
+            "parameters", "parameters: name at least one parameter to fit")
     if not targets:
-        raise ValueError("target: give at least one target")
+        raise check.ParameterError(
+            "target", "target: give at least one target")
     names = [p.name for p in free]
     if len(set(names)) != len(names):
-        raise ValueError(f"parameters: each parameter once, got {names}")
+        raise check.ParameterError(
+            "parameters", f"parameters: each parameter once, got {names}")
     count = [0]
     cache: dict = {}
 
@@ -549,19 +567,23 @@ def fit(model, free: Sequence[FreeParameter], targets: Sequence[Target],
     if settings.method == "grid":
         if any(p.values is None for p in free):
             bad = next(p.name for p in free if p.values is None)
-            raise ValueError(f"parameters.{bad}: method \"grid\" needs values = [...]")
+            raise check.ParameterError(
+                f"parameters.{bad}", f"parameters.{bad}: method \"grid\" needs values = [...]")
         best, best_cost = None, math.inf
         for x in itertools.product(*(p.values for p in free)):
             c, _ = evaluate(x, skip=True)
             if c < best_cost:
                 best, best_cost = x, c
         if best is None:
-            raise ValueError("no grid point meets the constraints of the targets")
+            raise check.ParameterError(
+                "parameters", "no grid point meets the constraints of the targets")
         xbest = list(best)
     else:
         for p in free:
             if p.bounds is None:
-                raise ValueError(f"parameters.{p.name}: the search needs bounds = [lo, hi]")
+                raise check.ParameterError(
+                    f"parameters.{p.name}",
+                    f"parameters.{p.name}: the search needs bounds = [lo, hi]")
         logs = [p.bounds[0] > 0 for p in free]
         lo = np.array([math.log(p.bounds[0]) if lg else p.bounds[0]
                        for p, lg in zip(free, logs, strict=True)])
@@ -639,34 +661,41 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
 
     p = Path(path)
     if not p.is_file():
-        raise ValueError(f"--targets must be an existing TOML file, got {str(path)!r}")
+        raise check.ParameterError(
+            "path", f"--targets must be an existing TOML file, got {str(path)!r}")
     with open(p, "rb") as fh:
         try:
             table = tomllib.load(fh)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"{p.name} is not valid TOML ({exc})") from None
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise check.ParameterError(
+                "path", f"{p.name} is not valid TOML ({exc})") from None
     unknown = sorted(set(table) - {"parameters", "target", "settings", "name"})
     if unknown:
-        raise ValueError(f"unknown key {unknown[0]!r}; allowed: name, [parameters.NAME], "
-                         f"[[target]], [settings]")
+        raise check.ParameterError(
+            unknown[0], f"unknown key {unknown[0]!r}; allowed: name, [parameters.NAME], "
+                        f"[[target]], [settings]")
     pars = table.get("parameters", {})
     if not isinstance(pars, Mapping) or not pars:
-        raise ValueError("parameters: name the parameters to fit, e.g. "
-                         "[parameters.rate_bandwidth] bounds = [\"0.1 Hz\", \"2 Hz\"]")
+        raise check.ParameterError(
+            "parameters", "parameters: name the parameters to fit, e.g. "
+                          "[parameters.rate_bandwidth] bounds = [\"0.1 Hz\", \"2 Hz\"]")
     free = []
     for name, spec in pars.items():
         if name not in SCHEMA:
-            raise ValueError(f"parameters: unknown parameter {name!r}; allowed: "
-                             f"{', '.join(SCHEMA)}")
+            raise check.ParameterError(
+                "parameters", f"parameters: unknown parameter {name!r}; allowed: "
+                              f"{', '.join(SCHEMA)}")
         if not isinstance(spec, Mapping):
-            raise ValueError(f"parameters.{name} must be a table with bounds = [lo, hi], "
-                             f"got {spec!r}")
+            raise check.ParameterError(
+                f"parameters.{name}", f"parameters.{name} must be a table with bounds = [lo, hi], "
+                                      f"got {spec!r}")
         is_list = SCHEMA[name][1].startswith("*")
         allowed = {"scale", "values"} if is_list else {"bounds", "values"}
         extra = sorted(set(spec) - allowed)
         if extra:
-            raise ValueError(f"parameters.{name}: unknown field {extra[0]!r}; allowed: "
-                             f"{', '.join(sorted(allowed))}"
+            raise check.ParameterError(
+                f"parameters.{name}", f"parameters.{name}: unknown field {extra[0]!r}; allowed: "
+                                      f"{', '.join(sorted(allowed))}"
                              + (" (a per-mode list is fitted as one factor: scale = "
                                 "[lo, hi])" if is_list and extra[0] == "bounds" else ""))
         unit = "1" if is_list else SCHEMA[name][0]
@@ -675,35 +704,43 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
         if bkey in spec:
             b = spec[bkey]
             if not isinstance(b, list) or len(b) != 2:
-                raise ValueError(f"parameters.{name}.{bkey} must be [lo, hi], got {b!r}")
+                raise check.ParameterError(
+                    f"parameters.{name}.{bkey}",
+                    f"parameters.{name}.{bkey} must be [lo, hi], got {b!r}")
             bounds = (_si(f"parameters.{name}.{bkey}[0]", b[0], unit),
                       _si(f"parameters.{name}.{bkey}[1]", b[1], unit))
         values = None
         if "values" in spec:
             v = spec["values"]
             if not isinstance(v, list) or not v:
-                raise ValueError(f"parameters.{name}.values must be a non-empty list, "
-                                 f"got {v!r}")
+                raise check.ParameterError(
+                    f"parameters.{name}.values",
+                    f"parameters.{name}.values must be a non-empty list, "
+                    f"got {v!r}")
             values = tuple(_si(f"parameters.{name}.values[{i}]", x, unit)
                            for i, x in enumerate(v))
         free.append(FreeParameter(name, bounds, values))
     raw_targets = table.get("target", [])
     if not isinstance(raw_targets, list) or not raw_targets:
-        raise ValueError("target: give at least one [[target]] with quantity and value")
+        raise check.ParameterError(
+            "target", "target: give at least one [[target]] with quantity and value")
     targets = []
     for i, t in enumerate(raw_targets):
         key = f"target[{i}]"
         if not isinstance(t, Mapping):
-            raise ValueError(f"{key} must be a table, got {t!r}")
+            raise check.ParameterError(
+                key, f"{key} must be a table, got {t!r}")
         extra = sorted(set(t) - {"quantity", "value", "rate", "tolerance", "name",
                                  *_BOUNDS})
         if extra:
-            raise ValueError(f"{key}: unknown field {extra[0]!r}; allowed: quantity, value, "
-                             f"rate, tolerance, name, {', '.join(_BOUNDS)}")
+            raise check.ParameterError(
+                key, f"{key}: unknown field {extra[0]!r}; allowed: quantity, value, "
+                     f"rate, tolerance, name, {', '.join(_BOUNDS)}")
         q = t.get("quantity")
         if q not in QUANTITIES:
-            raise ValueError(f"{key}.quantity must be one of {', '.join(QUANTITIES)}, "
-                             f"got {q!r}")
+            raise check.ParameterError(
+                f"{key}.quantity", f"{key}.quantity must be one of {', '.join(QUANTITIES)}, "
+                                   f"got {q!r}")
         unit = QUANTITIES[q][0]
         kw = {}
         if "value" in t:
@@ -714,21 +751,25 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
             kw["tolerance"] = _tolerance(f"{key}.tolerance", t["tolerance"])
         if "name" in t:
             if not isinstance(t["name"], str):
-                raise ValueError(f"{key}.name must be a text, got {t['name']!r}")
+                raise check.ParameterError(
+                    f"{key}.name", f"{key}.name must be a text, got {t['name']!r}")
             kw["name"] = t["name"]
         kw["bounds"] = {b: _si(f"{key}.{b}", t[b], unit) for b in _BOUNDS if b in t}
         try:
             targets.append(Target(q, **kw))
         except (ValueError, TypeError) as exc:
-            raise ValueError(f"{key}: {exc}") from None
+            raise check.ParameterError(
+                key, f"{key}: {exc}") from None
     s = table.get("settings", {})
     if not isinstance(s, Mapping):
-        raise ValueError(f"settings must be a table, got {s!r}")
+        raise check.ParameterError(
+            "settings", f"settings must be a table, got {s!r}")
     fields = {"duration": "s", "transient": "s", "dt": "s"}
     extra = sorted(set(s) - {*fields, "window", "onset_bracket", "method", "max_evaluations"})
     if extra:
-        raise ValueError(f"settings: unknown field {extra[0]!r}; allowed: duration, window, "
-                         f"transient, dt, onset_bracket, method, max_evaluations")
+        raise check.ParameterError(
+            "settings", f"settings: unknown field {extra[0]!r}; allowed: duration, window, "
+                        f"transient, dt, onset_bracket, method, max_evaluations")
     kw = {k: _time(f"settings.{k}", s[k]) for k in fields if k in s}
     if "window" in s:
         kw["window"] = _pair("settings.window", s["window"], _time)
@@ -741,7 +782,8 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
     settings = Settings(**kw)
     name = table.get("name")
     if name is not None and (not isinstance(name, str) or not name.strip()):
-        raise ValueError(f"name must be a non-empty text, got {name!r}")
+        raise check.ParameterError(
+            "name", f"name must be a non-empty text, got {name!r}")
     return free, targets, settings, name
 
 
@@ -749,7 +791,8 @@ def _time(key: str, raw) -> float:
     from toolkit.units import parse_quantity
 
     if isinstance(raw, bool) or not isinstance(raw, int | float | str):
-        raise ValueError(f"{key} must be a time such as \"40 s\", got {raw!r}")
+        raise check.ParameterError(
+            key, f"{key} must be a time such as \"40 s\", got {raw!r}")
     if isinstance(raw, str):
         return parse_quantity(raw, "time", name=key)
     return float(raw)
@@ -757,7 +800,8 @@ def _time(key: str, raw) -> float:
 
 def _pair(key: str, raw, conv) -> tuple[float, float]:
     if not isinstance(raw, list) or len(raw) != 2:
-        raise ValueError(f"{key} must be [lo, hi], got {raw!r}")
+        raise check.ParameterError(
+            key, f"{key} must be [lo, hi], got {raw!r}")
     return conv(f"{key}[0]", raw[0]), conv(f"{key}[1]", raw[1])
 
 
@@ -804,14 +848,16 @@ def write_axis_file(out, values: Mapping, targets: Mapping, *, base=None, name: 
 
     out = Path(out)
     if out.resolve() == GBT_TOML.resolve():
-        raise ValueError(f"out: {str(out)!r} is the built-in model file, which is never "
-                         f"written; choose another file")
+        raise check.ParameterError(
+            "out", f"out: {str(out)!r} is the built-in model file, which is never "
+                   f"written; choose another file")
     if base is None or Path(base).resolve() == GBT_TOML.resolve():
         base_text = "gbt"
     else:
         if Path(base).resolve() == out.resolve():
-            raise ValueError(f"out: {str(out)!r} is the model being calibrated; write the "
-                             f"calibration to another file (it names this one as base)")
+            raise check.ParameterError(
+                "out", f"out: {str(out)!r} is the model being calibrated; write the "
+                       f"calibration to another file (it names this one as base)")
         base_text = os.path.relpath(Path(base).resolve(), out.resolve().parent)
     lines = [f"# Calibrated axis: the fitted parameters on base {base_text}."]
     if header:

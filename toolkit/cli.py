@@ -265,9 +265,11 @@ def _load_model(args):
     prog = f"dither {args.command}: error: --config {args.config}"
     if getattr(args, "action", None) == "check":
         prog = f"dither config check: error: {args.config}"
+    from toolkit._validate import ParameterError
+
     try:
         return telescope.from_toml(args.config)
-    except (ValueError, TypeError, KeyError) as exc:
+    except ParameterError as exc:  # bad input; any other exception is a program failure
         raise UsageError(f"{prog}: {_one_line(exc)}") from None
     except OSError as exc:
         raise UsageError(f"{prog}: {exc.strerror or exc}") from None
@@ -856,9 +858,11 @@ def _cmd_calibrate(args) -> int:
     if out.exists() and not args.force:
         raise UsageError(f"dither calibrate: error: --out: {str(out)!r} exists; choose "
                          f"another name or add --force")
+    from toolkit._validate import ParameterError
+
     try:
         free, targets, settings, name = cal.read_targets(args.targets)
-    except (ValueError, TypeError) as exc:
+    except ParameterError as exc:
         raise UsageError(f"dither calibrate: error: --targets {args.targets}: "
                          f"{_one_line(exc)}") from None
     model = _load_model(args)
@@ -868,7 +872,7 @@ def _cmd_calibrate(args) -> int:
         sys.stdout.flush()
     try:
         result = cal.fit(model, free, targets, settings, verbose=args.verbose)
-    except ValueError as exc:
+    except ParameterError as exc:
         raise UsageError(f"dither calibrate: error: --targets {args.targets}: "
                          f"{_one_line(exc)}") from None
     source = f"dither calibrate --targets {Path(args.targets).name}"

@@ -12,6 +12,8 @@ from __future__ import annotations
 import control as ct
 import numpy as np
 
+from toolkit import _validate as check
+
 
 def relay_plant(p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
     """Third-order plant of relative degree one whose phase dips below -180 deg.
@@ -94,8 +96,9 @@ def gbt_with_modes(n_states: int = 64, f_hi: float = 9.5, damping: float = 0.02)
     n_base = base.plant.nstates
     if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or (
             n_states < n_base or (n_states - n_base) % 2):
-        raise ValueError(f"n_states must be an integer >= {n_base} with n_states - "
-                         f"{n_base} even, got {n_states!r}")
+        raise check.ParameterError(
+            "n_states", f"n_states must be an integer >= {n_base} with n_states - "
+                        f"{n_base} even, got {n_states!r}")
     k = (n_states - n_base) // 2
     if k == 0:
         return base

@@ -56,14 +56,16 @@ def _signal(result, name: str) -> np.ndarray:
             continue
         if value is not None:
             return np.asarray(value, dtype=float)
-    raise ValueError(f"result has no signal named {name!r}; the figure needs a simulation "
-                     f"of a plant with an output {name!r}")
+    raise check.ParameterError(
+        "result", f"result has no signal named {name!r}; the figure needs a simulation "
+                  f"of a plant with an output {name!r}")
 
 
 def _time(result) -> np.ndarray:
     t = getattr(result, "t", None)
     if t is None:
-        raise ValueError("result has no time vector t; pass a simulation result")
+        raise check.ParameterError(
+            "result", "result has no time vector t; pass a simulation result")
     return np.asarray(t, dtype=float)
 
 
@@ -83,7 +85,8 @@ def _window(t, t0, t1):
     t0 = t[0] if t0 is None else t0
     t1 = t[-1] if t1 is None else t1
     if not t1 > t0:
-        raise ValueError(f"the time window must have t1 > t0, got t0={t0!r}, t1={t1!r}")
+        raise check.ParameterError(
+            "window", f"the time window must have t1 > t0, got t0={t0!r}, t1={t1!r}")
     return (t >= t0) & (t <= t1)
 
 
@@ -153,7 +156,8 @@ def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wh
     Tc, Ts, vc = float(friction.Tc), float(friction.Ts), float(friction.vc)
     v_max = 4.0 * vc if v_max is None else check.positive("v_max", v_max)
     if v_max <= vc:
-        raise ValueError(f"v_max must exceed the band vc = {vc:g} rad/s, got {v_max!r}")
+        raise check.ParameterError(
+            "v_max", f"v_max must exceed the band vc = {vc:g} rad/s, got {v_max!r}")
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
     v = np.linspace(vc, v_max, 50)
@@ -204,7 +208,8 @@ def _pinion_angle(result, commanded):
         return ang - ang[0], "pinion angle,\nfrom start"
     c = check.finite_array("commanded", commanded)
     if c.shape != ang.shape:
-        raise ValueError(f"commanded must have the shape of the run's time vector "
+        raise check.ParameterError(
+            "commanded", f"commanded must have the shape of the run's time vector "
                          f"{ang.shape}, got {c.shape}")
     return ang + c, "pinion angle"
 
@@ -340,8 +345,9 @@ def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amp
     a = check.finite_array("amplitudes", amplitudes, nonneg=True)
     s = check.finite_array("simulated", simulated, nonneg=True)
     if a.shape != s.shape or a.ndim != 1:
-        raise ValueError(f"amplitudes and simulated must be 1-D of one length, got shapes "
-                         f"{a.shape} and {s.shape}")
+        raise check.ParameterError(
+            "amplitudes", f"amplitudes and simulated must be 1-D of one length, got shapes "
+                          f"{a.shape} and {s.shape}")
     fig, axes = _figure(height=3.0)
     ax = axes[0, 0]
     ax.plot(a / DEG, s / MDEG, "o-", color=_YES, ms=4, lw=1.2, label="simulated")
@@ -350,7 +356,8 @@ def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amp
             "predicted_amplitudes", predicted_amplitudes, nonneg=True)
         p = check.finite_array("predicted", predicted, nonneg=True)
         if p.shape != pa.shape:
-            raise ValueError(f"predicted must match predicted_amplitudes in shape, got "
+            raise check.ParameterError(
+                "predicted", f"predicted must match predicted_amplitudes in shape, got "
                              f"{p.shape} and {pa.shape}")
         ax.plot(pa / DEG, p / MDEG, "--", color=_PRED, lw=1.5, label="predicted")
     if chosen is not None:
@@ -456,14 +463,16 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
     f = check.finite_array("frequencies", frequencies, positive_=True)
     e = np.asarray(error, dtype=float)
     if e.shape != (f.size, a.size):
-        raise ValueError(f"error must have shape (len(frequencies), len(amplitudes)) = "
-                         f"{(f.size, a.size)}, got {e.shape}")
+        raise check.ParameterError(
+            "error", f"error must have shape (len(frequencies), len(amplitudes)) = "
+                     f"{(f.size, a.size)}, got {e.shape}")
     fig, axes = _figure(height=3.4)
     ax = axes[0, 0]
     ax.grid(False)
     emd = np.ma.masked_invalid(e / MDEG)
     if emd.count() == 0:
-        raise ValueError("error holds no finite prediction to draw")
+        raise check.ParameterError(
+            "error", "error holds no finite prediction to draw")
     lo, hi = float(emd.min()), float(emd.max())
     lo = max(lo, hi * 1e-4) if hi > 0 else 1e-6
     levels = np.geomspace(lo, max(hi, lo * 1.01), 12)
@@ -476,7 +485,8 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
     if feasible is not None:
         ok = np.asarray(feasible, dtype=bool)
         if ok.shape != e.shape:
-            raise ValueError(f"feasible must have shape {e.shape}, got {ok.shape}")
+            raise check.ParameterError(
+                "feasible", f"feasible must have shape {e.shape}, got {ok.shape}")
         import matplotlib
 
         with matplotlib.rc_context({"hatch.linewidth": 0.4, "hatch.color": "0.8"}):
@@ -537,8 +547,9 @@ def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.
     ``run``, the run from rest and its window.
     """
     if output not in cycle.outputs or "velocity" not in cycle.outputs:
-        raise ValueError(f"cycle must hold the outputs 'velocity' and {output!r}, has "
-                         f"{', '.join(cycle.outputs)}")
+        raise check.ParameterError(
+            "cycle", f"cycle must hold the outputs 'velocity' and {output!r}, has "
+                     f"{', '.join(cycle.outputs)}")
     exact = cycle.aligned_prediction()
     rows = 3 if run is not None else 2
     fig = Figure(figsize=(WIDTH, 1.75 * rows + 0.3), layout="constrained")
@@ -599,8 +610,9 @@ def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
     p = check.finite_array("predicted", predicted, positive_=True) / factor
     s = check.finite_array("simulated", simulated, positive_=True) / factor
     if not (len(names) == p.size == s.size):
-        raise ValueError(f"names, predicted and simulated must have one length, got "
-                         f"{len(names)}, {p.size}, {s.size}")
+        raise check.ParameterError(
+            "names", f"names, predicted and simulated must have one length, got "
+                     f"{len(names)}, {p.size}, {s.size}")
     fig, axes = _figure(height=3.2)
     ax = axes[0, 0]
     lo, hi = min(p.min(), s.min()) / 2.5, max(p.max(), s.max()) * 2.5
@@ -640,8 +652,9 @@ def fig_robustness(rate, mu, cycling, quenched, max_xel=None) -> Figure:
     cyc = np.asarray(cycling, dtype=bool)
     q = np.asarray(quenched, dtype=bool)
     if not (r.shape == m.shape == cyc.shape == q.shape) or r.ndim != 1:
-        raise ValueError(f"rate, mu, cycling and quenched must be 1-D of one length, got "
-                         f"shapes {r.shape}, {m.shape}, {cyc.shape}, {q.shape}")
+        raise check.ParameterError(
+            "rate", f"rate, mu, cycling and quenched must be 1-D of one length, got "
+                    f"shapes {r.shape}, {m.shape}, {cyc.shape}, {q.shape}")
     fig, axes = _figure(height=2.8)
     ax = axes[0, 0]
     groups = ((cyc & q, "o", _YES, "limit-cycles without dither, quenched"),

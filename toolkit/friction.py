@@ -451,8 +451,9 @@ def _coulomb_and_stiction(Tc, Ts) -> tuple[float, float]:
     Tc = check.positive("Tc", Tc)
     Ts = check.positive("Ts", Ts)
     if Ts < Tc:
-        raise ValueError(f"Ts must be >= Tc (paper eq. 3, Ts = a Tc with a >= 1), got "
-                         f"Ts={Ts!r} < Tc={Tc!r}")
+        raise check.ParameterError(
+            "Ts", f"Ts must be >= Tc (paper eq. 3, Ts = a Tc with a >= 1), got "
+                  f"Ts={Ts!r} < Tc={Tc!r}")
     return Tc, Ts
 
 

@@ -70,8 +70,9 @@ def _law(law, name="law") -> Stribeck:
     if isinstance(law, LuGre):
         return law.stribeck
     if not isinstance(law, Stribeck):
-        raise TypeError(f"{name} must be a toolkit.laws.Stribeck or LuGre law, got "
-                        f"{type(law).__name__}")
+        raise check.ParameterTypeError(
+            name, f"{name} must be a toolkit.laws.Stribeck or LuGre law, got "
+                  f"{type(law).__name__}")
     return law
 
 
@@ -332,7 +333,8 @@ def lugre_presliding_describing_function(omega, law):
     law : LuGre
     """
     if not isinstance(law, LuGre):
-        raise TypeError(f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
+        raise check.ParameterTypeError(
+            "law", f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
     w = check.finite_array("omega", omega, positive_=True)
     return _out(np.asarray(_lambdified("presliding")(w, law.sigma0, law.sigma1, law.sigma2),
                            dtype=complex))
@@ -355,7 +357,8 @@ def lugre_sliding_amplitude(law, frequency) -> float:
         Hz, > 0.
     """
     if not isinstance(law, LuGre):
-        raise TypeError(f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
+        raise check.ParameterTypeError(
+            "law", f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
     f = check.positive("frequency", frequency)
     return 2 * math.pi * f * law.Ts / law.sigma0
 
@@ -386,13 +389,16 @@ def lugre_describing_function(A, omega, law, periods: int = 6, steps: int = 4000
         large A: nearly real, the Stribeck law's DF.
     """
     if not isinstance(law, LuGre):
-        raise TypeError(f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
+        raise check.ParameterTypeError(
+            "law", f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
     A = check.finite_array("A", A, positive_=True)
     w = check.positive("omega", omega)
     if isinstance(periods, bool) or not isinstance(periods, int) or periods < 2:
-        raise ValueError(f"periods must be an integer >= 2, got {periods!r}")
+        raise check.ParameterError(
+            "periods", f"periods must be an integer >= 2, got {periods!r}")
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 200:
-        raise ValueError(f"steps must be an integer >= 200, got {steps!r}")
+        raise check.ParameterError(
+            "steps", f"steps must be an integer >= 200, got {steps!r}")
     shape = np.shape(A)
     a = np.ravel(A)
     h = 2 * math.pi / w / steps

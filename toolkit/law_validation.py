@@ -193,26 +193,32 @@ def check_laws(design, model, laws=None, *, duration: float = 40.0, dt: float | 
     from toolkit.validation import STEPS_PER_PERIOD
 
     if not isinstance(design, DitherDesign):
-        raise TypeError(f"design must be a DitherDesign, got {type(design).__name__}")
+        raise check.ParameterTypeError(
+            "design", f"design must be a DitherDesign, got {type(design).__name__}")
     if not design.feasible or design.rate is None:
-        raise ValueError(f"design must be feasible and carry a rate, got: {design.reason}")
+        raise check.ParameterError(
+            "design", f"design must be feasible and carry a rate, got: {design.reason}")
     plant = getattr(model, "plant", None)
     if plant is None:
-        raise TypeError(f"model must be a TelescopeModel, got {type(model).__name__}")
+        raise check.ParameterTypeError(
+            "model", f"model must be a TelescopeModel, got {type(model).__name__}")
     laws = friction_variants(model) if laws is None else dict(laws)
     if not laws:
-        raise ValueError("laws must name at least one law")
+        raise check.ParameterError(
+            "laws", "laws must name at least one law")
     for nm, law in laws.items():
         if not isinstance(law, Karnopp | Stribeck | LuGre):
-            raise TypeError(f"laws[{nm!r}] must be a Karnopp, Stribeck or LuGre law, got "
-                            f"{type(law).__name__}")
+            raise check.ParameterTypeError(
+                f"laws[{nm!r}]", f"laws[{nm!r}] must be a Karnopp, Stribeck or LuGre law, got "
+                                 f"{type(law).__name__}")
     duration = check.positive("duration", duration)
     if dt is None:
         dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * float(design.frequency)))
     dt = check.positive("dt", dt)
     ramp = check.nonnegative("ramp", ramp)
     if not isinstance(window, tuple | list) or len(window) != 2:
-        raise ValueError(f"window must be a (t_start, t_end) pair in s, got {window!r}")
+        raise check.ParameterError(
+            "window", f"window must be a (t_start, t_end) pair in s, got {window!r}")
     t0 = check.in_range("window[0]", window[0], ramp, duration)
     t1 = check.in_range("window[1]", window[1], t0, duration, lo_open=True)
     stuck_max = (0.25 / float(design.frequency) if max_stuck_time is None
@@ -287,8 +293,9 @@ def design_for_law(design, law, redesign, max_rounds: int = 4):
     from toolkit.law_analysis import lugre_sliding_amplitude
 
     if not isinstance(law, Karnopp | Stribeck | LuGre):
-        raise TypeError(f"law must be a Karnopp, Stribeck or LuGre law, got "
-                        f"{type(law).__name__}")
+        raise check.ParameterTypeError(
+            "law", f"law must be a Karnopp, Stribeck or LuGre law, got "
+                   f"{type(law).__name__}")
     if not isinstance(law, LuGre) or not design.feasible:
         return design
     d = design

@@ -152,7 +152,8 @@ class Stribeck:
                      sigma2: float = 0.0) -> Stribeck:
         """The Stribeck variant of a Karnopp law: same Tc, Ts and band vc."""
         if not isinstance(law, Karnopp):
-            raise TypeError(f"law must be a toolkit.karnopp.Karnopp, got {type(law).__name__}")
+            raise check.ParameterTypeError(
+                "law", f"law must be a toolkit.karnopp.Karnopp, got {type(law).__name__}")
         return cls(Tc=law.Tc, Ts=law.Ts, vs=vs, delta=delta, sigma2=sigma2, vc=law.vc)
 
     @property
@@ -291,7 +292,8 @@ def as_karnopp(law) -> Karnopp:
         return law
     if isinstance(law, Stribeck | LuGre):
         return law.karnopp
-    raise TypeError(f"law must be a Karnopp, Stribeck or LuGre law, got {type(law).__name__}")
+    raise check.ParameterTypeError(
+        "law", f"law must be a Karnopp, Stribeck or LuGre law, got {type(law).__name__}")
 
 
 def lugre_canudas1995() -> LuGre:
@@ -307,8 +309,9 @@ def _gbt_geometry(model):
     from toolkit.telescope import TelescopeModel
 
     if not isinstance(model, TelescopeModel):
-        raise TypeError(f"model must be a toolkit.telescope.TelescopeModel, got "
-                        f"{type(model).__name__}")
+        raise check.ParameterTypeError(
+            "model", f"model must be a toolkit.telescope.TelescopeModel, got "
+                     f"{type(model).__name__}")
     r = float(model.value("wheel_radius"))
     J = float(model.value("wheel_inertia"))
     return model.friction, r, J

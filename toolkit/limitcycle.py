@@ -1351,11 +1351,13 @@ def compare_with_simulation(prediction, plant, friction=None, inputs=None, *, x0
 
     plant, friction = _model_parts(plant, friction)
     if not isinstance(prediction, LimitCycle):
-        raise TypeError(f"prediction must be a LimitCycle from predict_limit_cycle, got "
-                        f"{type(prediction).__name__}")
+        raise check.ParameterTypeError(
+            "prediction", f"prediction must be a LimitCycle from predict_limit_cycle, got "
+                          f"{type(prediction).__name__}")
     if not prediction.exists or prediction.events_per_period < 1:
-        raise ValueError(f"prediction has no exact cycle to compare "
-                         f"({prediction.reason or prediction.method})")
+        raise check.ParameterError(
+            "prediction", f"prediction has no exact cycle to compare "
+                          f"({prediction.reason or prediction.method})")
     T = float(prediction.period)
     dt = check.positive("dt", dt)
     duration = (max(200.0, 5.0 * T) if duration is None
@@ -1382,10 +1384,11 @@ def compare_with_simulation(prediction, plant, friction=None, inputs=None, *, x0
         k = prediction.events_per_period
     idx = idx[res.t[idx] >= duration / 4]  # never the start-up transient
     if idx.size < 2 * k + 1:
-        raise ValueError(f"the run of {duration:g} s holds {idx.size} "
-                         f"{'zero crossings' if relay else 'stick onsets'} after its first "
-                         f"quarter, fewer than two whole orbits ({2 * k + 1}): the cycle "
-                         "did not persist, or duration is too short")
+        raise check.ParameterError(
+            "duration", f"the run of {duration:g} s holds {idx.size} "
+                        f"{'zero crossings' if relay else 'stick onsets'} after its first "
+                        f"quarter, fewer than two whole orbits ({2 * k + 1}): the cycle "
+                        "did not persist, or duration is too short")
 
     def orbit(i0, i1):
         tt = res.t[i0:i1]

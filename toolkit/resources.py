@@ -84,14 +84,17 @@ def parse_bytes(text: str) -> float:
     m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*([A-Za-z]*)\s*", str(text))
     unit = m.group(2) if m else ""
     if not m or (unit and unit not in _UNITS):
-        raise ValueError(f"a size is a number and a unit ({', '.join(_UNITS)}), got "
-                         f"{text!r}")
+        raise ParameterError(
+            "text", f"a size is a number and a unit ({', '.join(_UNITS)}), got "
+                    f"{text!r}")
     try:
         value = float(m.group(1)) * _UNITS.get(unit, 1)
     except ValueError:
-        raise ValueError(f"a size is a number and a unit, got {text!r}") from None
+        raise ParameterError(
+            "text", f"a size is a number and a unit, got {text!r}") from None
     if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"a size must be finite and > 0, got {text!r}")
+        raise ParameterError(
+            "text", f"a size must be finite and > 0, got {text!r}")
     return value
 
 

@@ -525,7 +525,8 @@ class SimulationResult:
         try:
             x = self.signal(name)
         except KeyError as exc:
-            raise ValueError(str(exc.args[0])) from None
+            raise check.ParameterError(
+                "name", str(exc.args[0])) from None
         return x[_window(self.t, self.dt, t_start, t_end)]
 
     def peak_to_peak(self, name: str, t_start=None, t_end=None) -> float:

@@ -84,7 +84,8 @@ class LawSimulationResult(SimulationResult):
 
 def _check_law(law):
     if not isinstance(law, Stribeck | LuGre):
-        raise TypeError(f"friction must be a toolkit.laws.Stribeck or LuGre law, got "
+        raise check.ParameterTypeError(
+            "friction", f"friction must be a toolkit.laws.Stribeck or LuGre law, got "
                         f"{type(law).__name__}")
     return law
 
@@ -219,7 +220,8 @@ def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=No
     n = n_steps_for(duration, dplant.dt)
     bound = check.positive("bound", bound)
     if not isinstance(states, bool | np.bool_):
-        raise TypeError(f"states must be True or False, got {states!r}")
+        raise check.ParameterTypeError(
+            "states", f"states must be True or False, got {states!r}")
     zi = _z0(law, z0)
     dfine = dplant if k == 1 else discretize(plant, dplant.dt / k)
     U = _fine_inputs(dplant, dfine, inputs, n, k)
@@ -268,23 +270,29 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
         results of :func:`simulate_law` would give them.
     """
     if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+        raise check.ParameterError(
+            "workers", f"workers must be an integer >= 1, got {workers!r}")
     if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
-        raise ValueError(f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
+        raise check.ParameterError(
+            "cases", f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
     if not isinstance(summary, tuple | list) or len(summary) != 2:
-        raise ValueError(f"summary must be a (t_start, t_end) pair, got {summary!r}")
+        raise check.ParameterError(
+            "summary", f"summary must be a (t_start, t_end) pair, got {summary!r}")
     bound = check.positive("bound", bound)
     laws = []
     for c, case in enumerate(cases):
         if not isinstance(case, Mapping):
-            raise ValueError(f"cases[{c}] must be a dict, got {type(case).__name__}")
+            raise check.ParameterError(
+                f"cases[{c}]", f"cases[{c}] must be a dict, got {type(case).__name__}")
         unknown = set(case) - {"friction", "inputs", "x0"}
         if unknown:
-            raise ValueError(f"cases[{c}] has unknown keys {sorted(unknown)!r}")
+            raise check.ParameterError(
+                f"cases[{c}]", f"cases[{c}] has unknown keys {sorted(unknown)!r}")
         try:
             laws.append(_check_law(case.get("friction", friction)))
         except TypeError as exc:
-            raise TypeError(f"cases[{c}]: {exc}") from None
+            raise check.ParameterTypeError(
+                f"cases[{c}]", f"cases[{c}]: {exc}") from None
     dplant = discretize(plant, dt)
     ks = [_resolve_substeps(plant, law, dt, substeps)[1] for law in laws]
     n = n_steps_for(duration, dplant.dt)
@@ -362,7 +370,8 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
     from toolkit.plant import check_plant
 
     if not isinstance(friction, LuGre):
-        raise TypeError(f"friction must be a toolkit.laws.LuGre law, got "
+        raise check.ParameterTypeError(
+            "friction", f"friction must be a toolkit.laws.LuGre law, got "
                         f"{type(friction).__name__}")
     pm = check_plant(plant)
     A, B, C, D = pm.A, pm.B, pm.C, pm.D
@@ -372,13 +381,15 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
     funcs = []
     for nm, val in (inputs or {}).items():
         if nm not in names:
-            raise ValueError(f"inputs has an unknown input name {nm!r}; allowed: {names!r}")
+            raise check.ParameterError(
+                "inputs", f"inputs has an unknown input name {nm!r}; allowed: {names!r}")
         if callable(val):
             funcs.append((B[:, ex[names.index(nm)]], val))
         else:
             u[names.index(nm)] = check.real_scalar(f"inputs[{nm!r}]", val)
     if np.any(D[pm.velocity, ex] != 0.0):
-        raise ValueError("plant must have no feedthrough from exogenous inputs to velocity")
+        raise check.ParameterError(
+            "plant", "plant must have no feedthrough from exogenous inputs to velocity")
     bf, be0, cv = B[:, pm.friction], B[:, ex] @ u, C[pm.velocity]
 
     def be(t):

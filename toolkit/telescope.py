@@ -206,7 +206,7 @@ def _convert(key: str, raw, unit: str) -> tuple[object, str]:
             UNITS[unit][0] == ("angle" if si_unit == "rad" else "rate"):
         factor = UNITS[unit][1]
     else:
-        raise ValueError(f"{key}: unit {unit!r} is not allowed; expected {si_unit!r}"
+        raise check.ParameterError(key, f"{key}: unit {unit!r} is not allowed; expected {si_unit!r}"
                          + (" or another angle unit" if si_unit == "rad" else "")
                          + (" or another rate unit" if si_unit == "rad/s" else ""))
     if isinstance(raw, list | tuple):
@@ -219,8 +219,9 @@ def _check_value(key: str, value):
     _, kind = SCHEMA[key]
     if kind.startswith("*"):
         if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
-            raise ValueError(f"{key} must be a non-empty list with one entry per mode, "
-                             f"got {value!r}")
+            raise check.ParameterError(
+                key, f"{key} must be a non-empty list with one entry per mode, "
+                     f"got {value!r}")
         return tuple(_check_scalar(f"{key}[{i}]", v, kind[1:]) for i, v in enumerate(value))
     return _check_scalar(key, value, kind)
 
@@ -237,12 +238,13 @@ def _check_scalar(name: str, value, kind: str) -> float:
     if kind == "stiction":
         x = check.real_scalar(name, value)
         if x < 1.0:
-            raise ValueError(f"{name} must be >= 1 (stiction at least Coulomb), got {value!r}")
+            raise check.ParameterError(
+                name, f"{name} must be >= 1 (stiction at least Coulomb), got {value!r}")
         return x
     if kind == "count":
         x = check.positive(name, value)
         if x != int(x):
-            raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            raise check.ParameterError(name, f"{name} must be a positive integer, got {value!r}")
         return float(int(x))
     return check.real_scalar(name, value)
 
@@ -259,26 +261,29 @@ def parse_parameters(table: Mapping) -> dict[str, Parameter]:
     """
     unknown = sorted(set(table) - set(SCHEMA))
     if unknown:
-        raise ValueError(f"unknown parameter {unknown[0]!r}; allowed: {', '.join(SCHEMA)}")
+        raise check.ParameterError(
+            unknown[0], f"unknown parameter {unknown[0]!r}; allowed: {', '.join(SCHEMA)}")
     missing = [k for k in SCHEMA if k not in table]
     if missing:
-        raise ValueError(f"missing parameter {missing[0]!r}")
+        raise check.ParameterError(missing[0], f"missing parameter {missing[0]!r}")
     params = {}
     for key in SCHEMA:
         entry = table[key]
         if not isinstance(entry, Mapping):
-            raise ValueError(f"{key} must be a table with value, unit, coordinate and "
-                             f"provenance, got {entry!r}")
+            raise check.ParameterError(
+                key, f"{key} must be a table with value, unit, coordinate and "
+                     f"provenance, got {entry!r}")
         extra = sorted(set(entry) - {"value", "unit", "coordinate", "provenance", "source",
                                      "reason", "target"})
         if extra:
-            raise ValueError(f"{key}: unknown field {extra[0]!r}; allowed: value, unit, "
-                             f"coordinate, provenance, source, reason, target")
+            raise check.ParameterError(
+                key, f"{key}: unknown field {extra[0]!r}; allowed: value, unit, "
+                     f"coordinate, provenance, source, reason, target")
         for fld in ("value", "unit", "coordinate", "provenance"):
             if fld not in entry:
-                raise ValueError(f"{key}: missing {fld!r}")
+                raise check.ParameterError(key, f"{key}: missing {fld!r}")
         if not isinstance(entry["unit"], str):
-            raise ValueError(f"{key}: unit must be a string, got {entry['unit']!r}")
+            raise check.ParameterError(key, f"{key}: unit must be a string, got {entry['unit']!r}")
         coordinate = check.choice(f"{key}.coordinate", entry["coordinate"], COORDINATES)
         provenance = check.choice(f"{key}.provenance", entry["provenance"], PROVENANCES)
         raw, unit = _convert(key, entry["value"], entry["unit"].strip())
@@ -292,8 +297,9 @@ def parse_parameters(table: Mapping) -> dict[str, Parameter]:
 def _check_modes(params: Mapping[str, Parameter]) -> None:
     lengths = {k: len(p.value) for k, p in params.items() if SCHEMA[k][1].startswith("*")}
     if len(set(lengths.values())) > 1:
-        raise ValueError("per-mode parameters must all have the same length, got "
-                         + ", ".join(f"{k}={n}" for k, n in lengths.items()))
+        raise check.ParameterError(
+            next(iter(lengths)), "per-mode parameters must all have the same length, got "
+                                 + ", ".join(f"{k}={n}" for k, n in lengths.items()))
 
 
 def state_names(n_modes: int) -> list[str]:
@@ -379,7 +385,7 @@ class TelescopeModel:
     def __init__(self, params: Mapping[str, Parameter], name: str = "unnamed axis",
                  path: Path | None = None, description: str = ""):
         if not isinstance(name, str) or not name.strip():
-            raise ValueError(f"name must be a non-empty text, got {name!r}")
+            raise check.ParameterError("name", f"name must be a non-empty text, got {name!r}")
         self.name = name.strip()
         self.path = None if path is None else Path(path)
         self.description = description
@@ -524,7 +530,8 @@ class TelescopeModel:
     def value(self, name: str):
         """The SI value of parameter ``name``."""
         if name not in self.params:
-            raise ValueError(f"name must be one of {', '.join(self.params)}, got {name!r}")
+            raise check.ParameterError(
+                "name", f"name must be one of {', '.join(self.params)}, got {name!r}")
         return self.params[name].value
 
     @property
@@ -711,7 +718,8 @@ def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeMo
     params = dict(params)
     for key, val in overrides.items():
         if key not in SCHEMA:
-            raise ValueError(f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
+            raise check.ParameterError(
+                key, f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
         old = params[key]
         params[key] = Parameter(_check_value(key, val), old.unit, old.coordinate, "assumed",
                                 "set by the caller", origin="caller")

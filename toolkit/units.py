@@ -41,14 +41,20 @@ UNITS: dict[str, tuple[str, float]] = {
 def to_si(value: float, unit: str) -> float:
     """Convert ``value`` in ``unit`` to SI."""
     if unit not in UNITS:
-        raise ValueError(f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
+        from toolkit._validate import ParameterError
+
+        raise ParameterError(
+            "unit", f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
     return value * UNITS[unit][1]
 
 
 def from_si(value: float, unit: str) -> float:
     """Convert an SI ``value`` to ``unit``."""
     if unit not in UNITS:
-        raise ValueError(f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
+        from toolkit._validate import ParameterError
+
+        raise ParameterError(
+            "unit", f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
     return value / UNITS[unit][1]
 
 
@@ -74,15 +80,24 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
     """
     m = _QUANTITY.match(str(text))
     if not m:
-        raise ValueError(f"{name}: cannot read {text!r}; write a number followed by its unit, "
-                         f"for example {_EXAMPLE.get(dimension, '1s')!r}")
+        from toolkit._validate import ParameterError
+
+        raise ParameterError(
+            name, f"{name}: cannot read {text!r}; write a number followed by its unit, "
+                  f"for example {_EXAMPLE.get(dimension, '1s')!r}")
     number, unit = float(m.group(1)), m.group(2).strip()
     allowed = sorted(u for u, (dim, _) in UNITS.items() if dim == dimension)
     if unit not in UNITS or UNITS[unit][0] != dimension:
-        raise ValueError(f"{name}: unknown unit {unit!r} in {text!r}; "
-                         f"allowed: {', '.join(allowed)}")
+        from toolkit._validate import ParameterError
+
+        raise ParameterError(
+            name, f"{name}: unknown unit {unit!r} in {text!r}; "
+                  f"allowed: {', '.join(allowed)}")
     if not math.isfinite(number):
-        raise ValueError(f"{name}: value must be finite, got {text!r}")
+        from toolkit._validate import ParameterError
+
+        raise ParameterError(
+            name, f"{name}: value must be finite, got {text!r}")
     return number * UNITS[unit][1]
 
 

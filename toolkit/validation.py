@@ -223,26 +223,32 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     from toolkit.simulate import simulate_batch
 
     if not isinstance(design, DitherDesign):
-        raise TypeError(f"design must be a DitherDesign from select_dither, got "
-                        f"{type(design).__name__}")
+        raise check.ParameterTypeError(
+            "design", f"design must be a DitherDesign from select_dither, got "
+                      f"{type(design).__name__}")
     if not design.feasible:
-        raise ValueError(f"design is not feasible ({design.reason}); nothing to validate")
+        raise check.ParameterError(
+            "design", f"design is not feasible ({design.reason}); nothing to validate")
     if design.rate is None:
-        raise ValueError("design has no tracking rate; select_dither needs rate=")
+        raise check.ParameterError(
+            "design", "design has no tracking rate; select_dither needs rate=")
     plant = model if isinstance(model, ct.StateSpace) else getattr(model, "plant", None)
     if plant is None:
-        raise TypeError(f"model must be a TelescopeModel or a control.StateSpace, got "
-                        f"{type(model).__name__}")
+        raise check.ParameterTypeError(
+            "model", f"model must be a TelescopeModel or a control.StateSpace, got "
+                     f"{type(model).__name__}")
     law = friction if friction is not None else getattr(model, "friction", None)
     if law is None:
-        raise ValueError("friction must be given for a bare plant")
+        raise check.ParameterError(
+            "friction", "friction must be given for a bare plant")
     duration = check.positive("duration", duration)
     chosen = {"rate": design.rate, "dither": Dither(float(design.amplitude), design.frequency,
                                                      design.waveform)}
     dt = _steps.step_for(dt, plant, law, chosen)
     ramp = check.nonnegative("ramp", ramp)
     if not isinstance(window, tuple | list) or len(window) != 2:
-        raise ValueError(f"window must be a (t_start, t_end) pair in s, got {window!r}")
+        raise check.ParameterError(
+            "window", f"window must be a (t_start, t_end) pair in s, got {window!r}")
     t0 = check.in_range("window[0]", window[0], ramp, duration)
     t1 = check.in_range("window[1]", window[1], t0, duration, lo_open=True)
     d_chosen = float(design.amplitude)
@@ -262,8 +268,9 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
         from toolkit.laws import LuGre, Stribeck
 
         if not isinstance(law_sim, _Karnopp | Stribeck | LuGre):
-            raise TypeError(f"law must be a Karnopp, Stribeck or LuGre law, got "
-                            f"{type(law_sim).__name__}")
+            raise check.ParameterTypeError(
+                "law", f"law must be a Karnopp, Stribeck or LuGre law, got "
+                       f"{type(law_sim).__name__}")
     with warnings.catch_warnings():
         # one step for the whole sweep, the chosen point's (checked above): the larger
         # amplitudes would ask for finer steps by the band-ratio rule
