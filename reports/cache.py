@@ -31,14 +31,18 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit.sweep import CacheRecordWarning
+
 ROOT = Path(__file__).resolve().parent.parent
 
 #: first word of every entry's header line (bump the number when the layout changes)
 _SCHEMA = b"dither-report-cache/2"
 
 
-class CacheEntryWarning(UserWarning):
-    """A report cache entry that was not used or could not be stored (file named)."""
+class CacheEntryWarning(CacheRecordWarning):
+    """A report cache entry that was not used or could not be stored (file named); a
+    :class:`toolkit.sweep.CacheRecordWarning`, so ``dither report`` shows it as the
+    other commands show theirs."""
 
 
 @lru_cache(maxsize=1)

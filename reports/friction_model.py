@@ -10,7 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from reports.build import MDEG, RAMP, ReportError, Section, esc, need, num, table
+from reports.context import RAMP, design_key
+from reports.markup import ReportError, Section, esc, num, table
+from toolkit import law_validation as lv
+from toolkit.design import select_dither
+from toolkit.laws import LuGre, Stribeck
+from toolkit.units import MDEG
 
 
 def _udeg(x) -> str:
@@ -18,8 +23,6 @@ def _udeg(x) -> str:
 
 
 def _law_cell(law) -> str:
-    from toolkit.laws import LuGre, Stribeck
-
     if isinstance(law, LuGre):
         return (f"$sigma_0$ = {num(law.sigma0, 'N m/rad', digits=3)}, "
                 f"$sigma_1$ = {num(law.sigma1, 'N m s/rad', digits=3)}, "
@@ -30,13 +33,9 @@ def _law_cell(law) -> str:
 
 
 def _checks(ctx):
-    lv = need("toolkit.law_validation", "the friction-model check",
-              lambda: __import__("toolkit.law_validation", fromlist=["x"]))
-    from reports.build import _design_key
-
     m, d = ctx.model, ctx.design
     kw = {"duration": ctx.duration, "window": ctx.window, "ramp": RAMP}
-    key = (m.plant, m.friction, ctx.rate, _design_key(d), sorted(kw.items()))
+    key = (m.plant, m.friction, ctx.rate, design_key(d), sorted(kw.items()))
     res = ctx.step("checking the design under Stribeck and LuGre friction (14 runs)",
                    lambda: ctx.cache.get("friction_model", key,
                                          lambda: lv.check_laws(d, m, **kw)))
@@ -46,8 +45,6 @@ def _checks(ctx):
     if lugre:
         k = min(lugre, key=lambda j: res.wheel_amplitude / res.sliding_amplitude[j])
         if res.wheel_amplitude < lv.SLIDE_MARGIN * res.sliding_amplitude[k]:
-            from toolkit.design import select_dither
-
             law = res.laws[k]
 
             def run():  # plain data: the design itself holds unpicklable parts

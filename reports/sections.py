@@ -1,9 +1,9 @@
 """The eight sections of the dither design document.
 
-Each function takes the build's :class:`reports.build.Context` and returns a
-:class:`reports.build.Section` (typst markup and figures). A section reads every number it
+Each function takes the build's :class:`reports.context.Context` and returns a
+:class:`reports.markup.Section` (typst markup and figures). A section reads every number it
 prints from the toolkit's results through the context; a missing result raises
-:class:`reports.build.ReportError`, which fails the build.
+:class:`reports.markup.ReportError`, which fails the build.
 """
 
 from __future__ import annotations
@@ -11,25 +11,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import sympy as sp
 
-from reports.build import (
-    DEG,
-    MDEG,
-    PAPER,
-    RAMP,
-    ReportError,
-    Section,
-    equation,
-    esc,
-    file_sha256,
-    git_commit,
-    mdeg,
-    need,
-    num,
-    pretty_unit,
-    table,
-)
 from reports.cache import code_identity
+from reports.context import PAPER, RAMP, file_sha256, git_commit
+from reports.markup import ReportError, Section, equation, esc, mdeg, num, pretty_unit, table
+from reports.typstmath import typst_math
+from theory import averaged as _averaged
+from theory import describing as _describing
+from theory import linearisation as _linearisation
+from theory import smooth_image as _smooth_image
+from theory import stick as _stick
+from theory.symbols import Tc, d0, v, w
+from toolkit import figures as figs
+from toolkit.design import _readable
+from toolkit.sweep import window_statistics
+from toolkit.units import DEG, MDEG
 
 XEL, EL = "cross_elevation_error", "elevation_error"
 
@@ -40,23 +37,14 @@ def _fig(name: str, caption: str, width: str = "100%") -> str:
             f"  caption: [{caption}]) <{name}>\n")
 
 
-def _figures():
-    return need("toolkit.figures", "figures", lambda: __import__("toolkit.figures",
-                                                                   fromlist=["x"]))
-
-
 def _stats(res, ctx) -> dict:
-    """Statistics over the window; ``cycling`` when a stuck stretch outlasts a quarter
-    of the chosen dither's period (the criterion of toolkit.sweep.robustness: under
-    dither the wheels rest a step or so at each reversal, in stick-slip for seconds)."""
-    from toolkit.sweep import longest_stuck_time
-
-    t0, t1 = ctx.window
-    longest = longest_stuck_time(res, t0, t1)
-    return {"max_el": res.max_abs(EL, t0, t1), "max_xel": res.max_abs(XEL, t0, t1),
-            "pp_xel": res.peak_to_peak(XEL, t0, t1), "pp_el": res.peak_to_peak(EL, t0, t1),
-            "stuck": res.stuck_fraction(t0, t1), "longest_stuck": longest,
-            "cycling": longest > ctx.stuck_threshold}
+    """:func:`toolkit.sweep.window_statistics` over the document's window, with
+    ``cycling`` when a stuck stretch outlasts a quarter of the chosen dither's period
+    (the criterion of toolkit.sweep.robustness: under dither the wheels rest a step or
+    so at each reversal, in stick-slip for seconds)."""
+    st = window_statistics(res, *ctx.window)
+    st["cycling"] = st["max_stuck_time"] > ctx.stuck_threshold
+    return st
 
 
 def _ratio(a, b) -> str:
@@ -106,7 +94,7 @@ def _summary_infeasible(ctx) -> Section:
 *Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
 *Without dither* the axis *{_moves(off)}* in the reference simulation: over
 {t0:g}-{t1:g} s the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} and the
-wheels are stuck {100 * off['stuck']:.0f} % of the time. {esc(d.undithered or '')} \\
+wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time. {esc(d.undithered or '')} \\
 *Verdict of the design: no feasible dither.* {esc(d.reason)}.
 ]
 
@@ -138,7 +126,7 @@ def summary(ctx) -> Section:
                      f"{mdeg(cyc.peak_to_peak[XEL], digits=4)} peak-to-peak cross-elevation "
                      f"error, the wheels stuck {100 * cyc.stuck_fraction:.0f} % of it")
     else:
-        sim_cycle = (f"; the wheels are stuck {100 * off['stuck']:.0f} % of the time over "
+        sim_cycle = (f"; the wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time over "
                      f"{t0:g}-{t1:g} s")
     if pred_cycle and cyc is not None:
         pred_text = (f"The exact stick-slip analysis predicts that orbit without simulation, "
@@ -160,7 +148,7 @@ def summary(ctx) -> Section:
     verdict = (f"Without dither the azimuth axis *{_moves(off)}* at {_rate(ctx.rate)} in the "
                f"reference simulation{sim_cycle}. {pred_text}")
     one_step = (" (one simulator step)" if math.isclose(
-        on["longest_stuck"], ctx.dither_dt(ctx.chosen_dither), rel_tol=1e-6) else "")
+        on["max_stuck_time"], ctx.dither_dt(ctx.chosen_dither), rel_tol=1e-6) else "")
     rows = []
 
     def md(x, what):
@@ -206,8 +194,8 @@ the maximum elevation error from {mdeg(off['max_el'])} to {_udeg(on['max_el'])}
 ({_ratio(off['max_el'], on['max_el'])}); 1 μdeg = 0.001 mdeg.
 {"With the dither the wheels still stick and slip" if on["cycling"] else
  "With the dither the wheels move continuously"}: the longest stuck stretch is
-{num(on['longest_stuck'] * 1e3, 'ms')}{one_step}; without dither it is
-{num(off['longest_stuck'], 's')}.
+{num(on['max_stuck_time'] * 1e3, 'ms')}{one_step}; without dither it is
+{num(off['max_stuck_time'], 's')}.
 ]
 
 The paper (Gawronski and Parvin, 1997) found for the Green Bank Telescope that tracking at
@@ -270,7 +258,7 @@ def _summary_own_axis(ctx) -> Section:
 #keybox[
 *Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
 *Without dither* the axis *{_moves(off)}* in the reference simulation (wheels stuck
-{100 * off['stuck']:.0f} % of {t0:g}-{t1:g} s); the exact stick-slip analysis says
+{100 * off['stuck_fraction']:.0f} % of {t0:g}-{t1:g} s); the exact stick-slip analysis says
 {esc(needed)} ({esc(d.undithered or 'not asked')}). \\
 *Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
 {num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*,
@@ -278,7 +266,7 @@ added to the azimuth rate command; binding constraint:
 {esc(', '.join(d.binding) or 'none')}. \\
 *Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s is {mdeg(off['max_xel'])}
 without and {_udeg(on['max_xel'])} with the dither; the longest stuck stretch with it is
-{num(on['longest_stuck'] * 1e3, 'ms')}.
+{num(on['max_stuck_time'] * 1e3, 'ms')}.
 ]
 
 This document applies the method of Gawronski and Parvin (1997), which the paper showed
@@ -408,10 +396,8 @@ def _gm(g) -> str:
 # 3. Friction
 # ---------------------------------------------------------------------------------------
 def friction(ctx) -> Section:
-    figs = _figures()
     fr = ctx.model.friction
-    stick = need("theory.stick (stick torque, eq. 5-7)", "the friction section",
-                 lambda: __import__("theory.stick", fromlist=["x"]))
+    stick = _stick
     eqs = ctx.step("deriving the stick torque (sympy)",
                    lambda: ctx.cache.get("stick", (), lambda: _stick_equations(stick)))
     pin_c, pin_s = getattr(ctx.model, "pinion_friction", (None, None))
@@ -444,10 +430,6 @@ while the rate is still inside the band, which makes the result depend on $v_c$)
 
 def _stick_equations(stick) -> str:
     """Eq. 6-7 as theory/ derives them (a two-state plant written out), checked here."""
-    import sympy as sp
-
-    from reports.typstmath import typst_math
-
     st = stick.stick_torque(2)
     if sp.simplify(st["T"] - st["paper"]) != 0:
         raise ReportError("theory.stick: the solution of v(i+1) = 0 differs from eq. 6")
@@ -468,7 +450,6 @@ def _stick_equations(stick) -> str:
 # 4. Without dither
 # ---------------------------------------------------------------------------------------
 def without_dither(ctx) -> Section:
-    figs = _figures()
     res = ctx.run_off
     off = _stats(res, ctx)
     t0, t1 = ctx.window
@@ -479,7 +460,7 @@ def without_dither(ctx) -> Section:
     body = f"""
 Tracking at {_rate(ctx.rate)} from rest without dither (step {_ms(ctx.dt)}), the drives
 wind up against the stiction, the wheels break away, slip, and stick again (@fig4,
-@fig5). Over {t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck']:.0f} % of the
+@fig5). Over {t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck_fraction']:.0f} % of the
 time, the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])}{p_pp}
 and the maximum elevation error {mdeg(off['max_el'])}{p_el}.
 
@@ -591,7 +572,7 @@ def _window_table(ctx, off, cyc) -> str:
              mdeg(off["max_el"]), "—"],
             ["max cross-elevation error", (mdeg(PAPER["max_xel_off"]) + " (as printed)")
              if default else "—", mdeg(off["max_xel"]), "—"],
-            ["stuck fraction", "—", f"{100 * off['stuck']:.1f} %",
+            ["stuck fraction", "—", f"{100 * off['stuck_fraction']:.1f} %",
              f"{100 * cyc.stuck_fraction:.1f} %" if cyc is not None else "—"]]
     head = ["statistic", f"paper, {t0:g}-{t1:g} s", f"this model, {t0:g}-{t1:g} s",
             "settled orbit (for contrast)"]
@@ -644,23 +625,12 @@ def _df_cell(df, value, unit) -> str:
 def _theory_markup() -> dict:
     """The theory section's equations as typst markup, from theory/'s sympy expressions,
     with the proofs the text claims run here (a failed one fails the build)."""
-    import sympy as sp
-
-    from reports.typstmath import typst_math
-
-    si = need("theory.smooth_image", "the theory",
-              lambda: __import__("theory.smooth_image", fromlist=["x"]))
-    li = need("theory.linearisation", "the theory",
-              lambda: __import__("theory.linearisation", fromlist=["x"]))
-    avg = need("theory.averaged (averaged system, eq. 15)", "the theory",
-               lambda: __import__("theory.averaged", fromlist=["x"]))
+    si, li, avg = _smooth_image, _linearisation, _averaged
     if not si.sine_derivations_agree():
         raise ReportError("theory.smooth_image: the time average and the amplitude "
                           "distribution give different smooth images of the sine")
     if not avg.eq15_holds(3):
         raise ReportError("theory.averaged: eq. 15 does not follow from eq. 9 and 13-14")
-    from theory.symbols import Tc, d0, v, w
-
     parts = []
     for wf in si.WAVEFORMS:
         img = si.smooth_image(wf)
@@ -685,8 +655,7 @@ def _theory_markup() -> dict:
                      + equation(f"hat(T)(v) = {integral}" + typst_math(img), f"eq-si-{wf}",
                                 "eq. 12" if wf == "sine" else "derived")
                      + f"Its slope at $v = 0$ is ${typst_math(g)}$.\n\n")
-    de = need("theory.describing (describing functions)", "the theory",
-              lambda: __import__("theory.describing", fromlist=["x"]))
+    de = _describing
     n_a, n_b = de.bias_describing_function()
     N, NA, NB = sp.Symbol("N"), sp.Symbol("N_A"), sp.Symbol("N_B")
     df = (equation(typst_math(sp.Eq(N, de.coulomb_describing_function(), evaluate=False)),
@@ -711,7 +680,6 @@ def _theory_markup() -> dict:
 
 
 def theory(ctx) -> Section:
-    figs = _figures()
     # cached: the key holds the digest of theory/'s sources, so an edit there re-derives
     tm = ctx.step("deriving the theory's equations (sympy)",
                   lambda: ctx.cache.get("theory", (), _theory_markup))
@@ -782,7 +750,6 @@ _CONDITION = {
 
 
 def _constraint_cells(c) -> list[str]:
-    from toolkit.design import _readable
 
     value, bound, unit = _readable(c.value, c.bound, c.unit)
     math_, words = _CONDITION.get(c.name, (esc(c.kind), esc(c.explanation)))
@@ -813,7 +780,6 @@ prediction.
 
 
 def dither_design(ctx) -> Section:
-    figs = _figures()
     d = ctx.design
     if not ctx.feasible:
         return _dither_design_infeasible(ctx)
@@ -918,7 +884,6 @@ predictions of the undithered motion are checked against the reference simulator
 
 
 def validation(ctx) -> Section:
-    figs = _figures()
     if not ctx.feasible:
         return _validation_infeasible(ctx)
     on, off = _stats(ctx.run_on, ctx), _stats(ctx.run_off, ctx)

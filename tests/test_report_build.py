@@ -12,7 +12,11 @@ import pypdf
 import pytest
 
 from reports import build as rb
-from reports.build import SECTION_TITLES, Options, ReportError, Section, build
+from reports import markup
+from reports.build import SECTION_TITLES, Options, build
+from reports.context import Context, file_sha256
+from reports.markup import ReportError, Section
+from toolkit.units import DEG
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -72,9 +76,9 @@ def test_printed_amplitude_is_what_select_dither_returns(quick):
     m = from_toml(config)
     d = select_dither(m, m.friction, 0.3 * MDEG)
     assert d.feasible
-    shown = rb.num(d.amplitude, "deg/s", factor=DEG, digits=4).replace("\\/", "/")
+    shown = markup.num(d.amplitude, "deg/s", factor=DEG, digits=4).replace("\\/", "/")
     assert f"amplitude {shown}" in " ".join(text.split()), shown
-    assert f"frequency {rb.num(d.frequency, 'Hz', digits=4)}" in " ".join(text.split())
+    assert f"frequency {markup.num(d.frequency, 'Hz', digits=4)}" in " ".join(text.split())
 
 
 def test_every_figure_is_present(quick):
@@ -98,10 +102,10 @@ def test_every_figure_is_present(quick):
 
 def test_unchanged_rebuild_reads_simulations_from_the_cache(tmp_path):
     opts = Options(out=tmp_path, quick=True)
-    first = rb.Context(opts, progress=lambda s: None)
+    first = Context(opts, progress=lambda s: None)
     a = first.run_off
     assert first.cache.misses == 1 and first.cache.hits == 0
-    second = rb.Context(opts, progress=lambda s: None)
+    second = Context(opts, progress=lambda s: None)
     b = second.run_off
     assert second.cache.hits == 1 and second.cache.misses == 0
     assert (a.t == b.t).all() and (a["cross_elevation_error"] == b["cross_elevation_error"]).all()
@@ -142,8 +146,8 @@ def test_reproducibility_facts_are_printed(quick):
     assert "toolkit version" in text and "parameter file SHA-256" in text
     assert "rebuild with" in text and "python -m reports.build --config" in text
     assert config.name in text
-    sha = rb.file_sha256(config)
-    assert sha != rb.file_sha256(ROOT / "toolkit" / "data" / "gbt.toml")
+    sha = file_sha256(config)
+    assert sha != file_sha256(ROOT / "toolkit" / "data" / "gbt.toml")
     # the hash may be broken across lines by the table cell; compare without whitespace
     assert sha in "".join(text.split())
 
@@ -222,13 +226,13 @@ def test_an_exception_inside_a_section_is_reported_with_its_place(tmp_path, monk
 
 def test_numbers_never_print_nan():
     with pytest.raises(ReportError, match="not finite"):
-        rb.num(float("nan"), "mdeg", what="the error")
+        markup.num(float("nan"), "mdeg", what="the error")
     with pytest.raises(ReportError, match="missing"):
-        rb.num(None, "mdeg", what="the error")
-    assert rb.num(0.18 * rb.DEG, "deg/s", factor=rb.DEG) == "0.18 deg/s"
-    assert rb.fmt(51785.58, 4) == "51786"
-    assert rb.fmt(-0.0123, 3) == "−0.0123"
-    assert rb.fmt(4.0e7, 3) == "4 × 10#super[7]"
+        markup.num(None, "mdeg", what="the error")
+    assert markup.num(0.18 * DEG, "deg/s", factor=DEG) == "0.18 deg/s"
+    assert markup.fmt(51785.58, 4) == "51786"
+    assert markup.fmt(-0.0123, 3) == "−0.0123"
+    assert markup.fmt(4.0e7, 3) == "4 × 10#super[7]"
 
 
 def _flat(text: str) -> str:
@@ -268,7 +272,7 @@ def test_dithered_runs_use_the_validation_step(quick):
     m = from_toml(config)
     d = select_dither(m, m.friction, 0.3 * MDEG)
     dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * d.frequency))
-    shown = rb.num(dt * 1e3, "ms", digits=3)
+    shown = markup.num(dt * 1e3, "ms", digits=3)
     flat = _flat(text)
     assert f"simulated sweep (step {shown})" in flat  # Fig. 8
     assert flat.count(f"Step {shown}.") >= 2  # Figs. 6 and 9

@@ -507,15 +507,15 @@ def _cmd_limit_cycle(args) -> int:
 
 
 def _cmd_report(args) -> int:
-    import subprocess
-
-    root = Path(__file__).resolve().parents[1]
-    if not (root / "reports" / "build.py").is_file():
-        raise UsageError("dither report: error: the report builder (reports/build.py) is not "
-                         "part of this installation; run from a checkout of dither-toolkit")
+    try:
+        from reports.build import main as build_report
+    except ImportError:
+        raise UsageError("dither report: error: the report builder (package reports) is not "
+                         "part of this installation; run from a checkout of dither-toolkit"
+                         ) from None
     if args.config is not None:
         _load_model(args)  # a bad configuration is bad input: one line, status 2
-    argv = [sys.executable, "-m", "reports.build", "--rate", f"{args.rate!r}rad/s"]
+    argv = ["--rate", f"{args.rate!r}rad/s"]
     if args.out is not None:
         argv += ["--out", str(args.out.resolve())]
     if args.config is not None:
@@ -524,8 +524,11 @@ def _cmd_report(args) -> int:
         argv.append("--quick")
     if args.no_cache:
         argv.append("--no-cache")
-    proc = subprocess.run(argv, cwd=root)
-    return 0 if proc.returncode == 0 else 1
+    try:  # the entry point of `make report`, in this process
+        status = build_report(argv)
+    except SystemExit as exc:  # its bad input (status 2), said on stderr already
+        status = exc.code
+    return 0 if status == 0 else 1
 
 
 def _cmd_simulate(args) -> int:

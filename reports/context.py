@@ -1,0 +1,350 @@
+"""The computed context of the design document: the model and every result computed from
+it, each once, on first use, cached on disk (:class:`Context`), and the build's options.
+
+Imports the toolkit and :mod:`reports.markup` (for :class:`~reports.markup.ReportError`);
+the sections (:mod:`reports.sections`) read their numbers from here, and the build
+(:mod:`reports.build`) runs them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import subprocess
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+from reports.cache import ROOT, Cache
+from reports.markup import ReportError
+from toolkit import steps, sweep, telescope
+from toolkit.design import design_chart, select_dither
+from toolkit.limitcycle import compare_with_simulation, predict_limit_cycle
+from toolkit.units import DEG, MDEG
+from toolkit.validation import validate
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_OUT = HERE / "out"
+
+#: Raised-cosine ramp-in of every dither, s: switching a dither on abruptly rings the
+#: lightly damped structure (docs/paper.md, pitfalls); 5 s ends well before the 35-40 s window.
+RAMP = 5.0
+
+#: Samples of the exact limit-cycle orbit (see Context.predictions).
+LC_SAMPLES = 40000
+
+#: The paper's headline numbers (section IV, tracking at 0.3 mdeg/s), SI.
+PAPER = {
+    "rate": 0.3 * MDEG,
+    "frequency": 30.0,
+    "amplitude": 0.18 * DEG,
+    "pp_xel_off": 1.4 * MDEG,
+    "max_el_off": 0.19 * MDEG,
+    "max_el_on": 0.014 * MDEG,
+    "max_xel_off": 1.4 * MDEG,
+    "max_xel_on": 0.08 * MDEG,
+    "friction_bound": 5642.0,
+}
+
+
+@dataclass
+class Options:
+    config: Path | None = None
+    out: Path = DEFAULT_OUT
+    rate: float = PAPER["rate"]
+    quick: bool = False
+    cache: bool = True
+    allow_missing: bool = False
+    cache_dir: Path | None = None  # default: <out>/cache
+
+    @property
+    def command(self) -> str:
+        """The command that rebuilds this document."""
+        default_rate = abs(self.rate - PAPER["rate"]) <= 1e-12 * PAPER["rate"]
+        if default_rate and not self.quick and Path(self.out) == DEFAULT_OUT:
+            return "make report" + (f" CONFIG={self.config}" if self.config else "")
+        parts = ["python -m reports.build"]
+        if self.config:
+            parts.append(f"--config {self.config}")
+        if not default_rate:
+            parts.append(f"--rate {self.rate / MDEG:.6g}mdeg/s")
+        if Path(self.out) != DEFAULT_OUT:
+            parts.append(f"--out {self.out}")
+        if self.quick:
+            parts.append("--quick")
+        return " ".join(parts)
+
+
+class Context:
+    """The model and everything computed from it, each item once, on first use."""
+
+    def __init__(self, opts: Options, progress: Callable[[str], None] = print):
+        self.opts = opts
+        self.progress = progress
+        self.cache_dir = Path(opts.cache_dir) if opts.cache_dir else Path(opts.out) / "cache"
+        self.cache = Cache(self.cache_dir, enabled=opts.cache)
+        # runs: full length as in the paper, shortened with --quick (tests, drafts)
+        self.duration = 16.0 if opts.quick else 40.0
+        self.window = (self.duration - 5.0, self.duration)
+        #: step of every run without dither, s: 1 ms resolves the stick-slip (halving it
+        #: moves the peak-to-peak error by 0.03 %, toolkit.telescope)
+        self.dt = 1e-3
+        self.timings: list[tuple[str, float]] = []
+
+    def step(self, label: str, fn: Callable):
+        t0 = time.perf_counter()
+        self.progress(f"  {label} ...")
+        value = fn()
+        dt = time.perf_counter() - t0
+        self.timings.append((label, dt))
+        self.progress(f"  {label}: {dt:.2f} s")
+        return value
+
+    # -- the model ---------------------------------------------------------------------
+    @cached_property
+    def model(self):
+        if self.opts.config is None:
+            return self.step("building the built-in GBT model", telescope.gbt)
+        path = self.opts.config
+        try:
+            return self.step(f"loading the model {path}", lambda: telescope.from_toml(path))
+        except (ValueError, TypeError, OSError) as exc:
+            raise ReportError(f"configuration {path}: {exc}") from None
+
+    @cached_property
+    def config_path(self) -> Path | None:
+        """The parameter file the model came from (the package's own for the built-in)."""
+        if self.opts.config is not None:
+            return Path(self.opts.config)
+        data = ROOT / "toolkit" / "data" / "gbt.toml"
+        return data if data.exists() else None
+
+    @property
+    def rate(self) -> float:
+        return self.opts.rate
+
+    # -- simulations (cached) ----------------------------------------------------------
+    def dither_dt(self, dither) -> float:
+        """Step of a run with ``dither``, s: the one that resolves it
+        (:func:`toolkit.steps.resolving_step`, also the validation's default; at least
+        ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms). At 1 ms a 30 Hz
+        dither has 33 steps per period, and the wheel held for one step at each reversal
+        adds a slow error that is an artefact of the step."""
+        if dither is None:
+            return self.dt
+        m = self.model
+        return steps.resolving_step(m.plant, m.friction,
+                                    {"rate": self.rate, "dither": dither})[0]
+
+    def track(self, label: str, dither=None, dt=None):
+        m = self.model
+        dt = self.dither_dt(dither) if dt is None else dt
+        key = (m.plant, m.friction, self.rate, dither_key(dither), self.duration, dt)
+
+        def run():
+            with warnings.catch_warnings():  # the 1 ms step check is coarse on purpose
+                warnings.simplefilter("ignore", UserWarning)
+                return m.track(self.rate, dither=dither, duration=self.duration, dt=dt)
+
+        return self.step(f"simulating {label}",
+                         lambda: self.cache.get("track", key, run))
+
+    @cached_property
+    def run_off(self):
+        return self.track("tracking without dither")
+
+    @cached_property
+    def design(self):
+        m = self.model
+        return self.step("selecting the dither (linear analysis, no simulation)",
+                         lambda: select_dither(m, m.friction, self.rate))
+
+    @property
+    def feasible(self) -> bool:
+        """Whether a dither meets every constraint; the document is written either way
+        (an infeasible design says which constraints conflict and what relaxes them)."""
+        return bool(self.design.feasible)
+
+    @property
+    def paper_case(self) -> bool:
+        """Whether the document is the paper's case, the built-in GBT-like model at the
+        paper's 0.3 mdeg/s: only then does it set the paper's numbers beside the model's."""
+        return self.opts.config is None and math.isclose(self.rate, PAPER["rate"],
+                                                          rel_tol=1e-9)
+
+    @property
+    def calibrated(self) -> list:
+        """Names of the model's parameters whose provenance is calibrated."""
+        return [k for k, p in getattr(self.model, "params", {}).items()
+                if getattr(p, "provenance", "") == "calibrated"]
+
+    @cached_property
+    def stuck_threshold(self) -> float:
+        """Longest stuck stretch still counted as continuous motion, s: a quarter period
+        of the chosen dither, as in toolkit.sweep.robustness (of the paper's 30 Hz
+        when no dither is feasible)."""
+        f = self.design.frequency if self.feasible else PAPER["frequency"]
+        return 0.25 / f
+
+    @cached_property
+    def chosen_dither(self):
+        if not self.feasible:
+            raise ReportError(f"no feasible dither ({self.design.reason})")
+        return self.design.dither(ramp=RAMP)
+
+    @cached_property
+    def run_on(self):
+        return self.track("tracking with the chosen dither", self.chosen_dither)
+
+    @cached_property
+    def run_on_coarse(self):
+        """The chosen dither at the undithered step (1 ms), to show what the step does."""
+        return self.track("tracking with the chosen dither at 1 ms (step check)",
+                          self.chosen_dither, dt=self.dt)
+
+    @cached_property
+    def run_paper_dither(self):
+        Dither = type(self.chosen_dither)
+        return Dither(PAPER["amplitude"], PAPER["frequency"], "sine", ramp=RAMP)
+
+    @cached_property
+    def run_paper(self):
+        return self.track("tracking with the paper's dither (0.18 deg/s, 30 Hz)",
+                          self.run_paper_dither)
+
+    @cached_property
+    def predictions(self):
+        m = self.model
+        out = {}
+        # the exact orbit sampled at 40000 points: the pinion torque rings during each slip
+        # and the default 4000 points miss 3 % of its peak-to-peak (the pointing outputs
+        # are the same to 1e-5 either way)
+        opts = {"exact": {"samples": LC_SAMPLES}, "df": {}}
+        for method in ("exact", "df"):
+            out[method] = self.step(
+                f"predicting the limit cycle ({method})",
+                lambda method=method: self.cache.get(
+                    "limitcycle", (m.plant, m.friction, self.rate, method,
+                                   sorted(opts[method].items())),
+                    lambda: _storable(predict_limit_cycle(
+                        m.plant, m.friction, {"rate": self.rate}, method=method,
+                        **opts[method]))))
+        return out
+
+    @cached_property
+    def settled(self):
+        """The settled simulated cycle beside the exact one
+        (:func:`toolkit.limitcycle.compare_with_simulation`, its default run of at least
+        200 s and 5 periods, at the undithered step), or the reason there is none."""
+        ex = self.predictions["exact"]
+        if not getattr(ex, "exists", False):
+            return None, f"no exact cycle to compare ({getattr(ex, 'reason', '')})"
+        m = self.model
+        key = (m.plant, m.friction, self.rate, self.dt, float(ex.period),
+               int(ex.events_per_period), LC_SAMPLES)
+
+        def run():
+            try:
+                return compare_with_simulation(ex, m.plant, m.friction, {"rate": self.rate},
+                                               dt=self.dt), ""
+            except ValueError as exc:
+                return None, str(exc)
+
+        return self.step("simulating the settled limit cycle (several orbits)",
+                         lambda: self.cache.get("settled", key, run))
+
+    @cached_property
+    def chart(self):
+        m = self.model
+        return self.step("design chart (linear analysis)",
+                         lambda: design_chart(m, m.friction, self.rate))
+
+    @cached_property
+    def validation(self):
+        m, d = self.model, self.design
+        # dt not given: the validation's own step (STEPS_PER_PERIOD per dither period)
+        kwargs = {"duration": self.duration, "window": self.window, "ramp": RAMP}
+        if self.opts.quick:
+            kwargs["amplitudes"] = d.amplitude * np.geomspace(0.25, 4.0, 7)
+        key = (m.plant, m.friction, self.rate, design_key(d),
+               sorted((k, v) for k, v in kwargs.items()))
+        label = "validating the design: simulated amplitude sweep (Fig. 8)"
+        return self.step(label, lambda: self.cache.get("validation", key,
+                                                       lambda: validate(d, m, **kwargs)))
+
+    @cached_property
+    def robustness(self):
+        sw = sweep
+        n = 8 if self.opts.quick else 48
+        m, d = self.model, self.chosen_dither
+        # the published ranges (paper eq. 2-3, the low rates of its introduction) and
+        # +-50 % of the model's vc, passed explicitly so the document prints what ran
+        ranges = {"rate_range": sw.RATE_RANGE, "mu_range": sw.MU_RANGE,
+                  "a_range": sw.A_RANGE,
+                  "vc_range": tuple(f * m.friction.vc for f in sw.VC_SCALE)}
+        # dt unset: each case at the step resolving the dither at its own rate and
+        # friction (toolkit.steps), with and without the dither alike
+        dt = None
+        key = (m.plant, m.friction, dither_key(d), n, 1, self.duration, "resolving",
+               self.window,
+               sorted(ranges.items()))
+        result = self.step(
+            f"robustness over friction uncertainty ({n} cases, {2 * n} runs)",
+            lambda: self.cache.get("robustness", key, lambda: sw.robustness(
+                m, d, n=n, seed=1, cache_dir=self.cache_dir / "sweep",
+                duration=self.duration, dt=dt, window=self.window, progress=False,
+                **ranges)))
+        return result, ranges
+
+
+def _storable(result):
+    """The result without its plotting handle (a python-control response holding
+    closures, which cannot be pickled); the document reads numbers, not that handle."""
+    if dataclasses.is_dataclass(result) and any(f.name == "_df" for f in
+                                                dataclasses.fields(result)):
+        return dataclasses.replace(result, _df=None)
+    return result
+
+
+def dither_key(d):
+    """What determines a dither signal (the seed only for the random waveform)."""
+    if d is None:
+        return None
+    seed = int(getattr(d, "seed", 0) or 0) if d.waveform == "gaussian" else 0
+    return (float(d.amplitude), float(d.frequency), str(d.waveform), float(d.ramp), seed,
+            float(getattr(d, "phase", 0.0)))
+
+
+def design_key(d):
+    return (float(d.amplitude), float(d.frequency), str(d.waveform))
+
+
+# ---------------------------------------------------------------------------------------
+# reproducibility facts
+# ---------------------------------------------------------------------------------------
+def git_commit() -> str | None:
+    """The checkout's commit, with ``-dirty`` when tracked files differ from it."""
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
+                              text=True, timeout=10)
+        if head.returncode != 0:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=ROOT, capture_output=True, text=True, timeout=10)
+        return head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def file_sha256(path: Path | None) -> str | None:
+    if path is None or not Path(path).exists():
+        return None
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
