@@ -61,6 +61,17 @@ def expm(M):
     return E
 
 
+def _binary_power(powers, xa, k):
+    """``E^k @ xa`` from ``powers[j] = E^(2^j)``, by the binary digits of k."""
+    j = 0
+    while k:
+        if k & 1:
+            xa = powers[j] @ xa
+        k >>= 1
+        j += 1
+    return xa
+
+
 @dataclass
 class Loop:
     """The plant's matrices split for the friction law (see :func:`loop_from_plant`)."""
@@ -200,13 +211,19 @@ class Flow:
         self.R = R  # R[k] = rows @ Eh^(k+1)
         self.delta = h / _SUB
         Ed = expm(M * self.delta)
-        sub = np.empty((_SUB, n + 1, n + 1))
-        cur = np.eye(n + 1)
+        # Ed^(2^j) for the binary digits of a whole number of sub-steps below _SUB (a few
+        # squarings instead of every power: n^3 each), and the event rows carried along
+        # the sub-grid on their own, as on the grid
+        sp = [Ed]
+        while 2 ** len(sp) < _SUB:
+            sp.append(sp[-1] @ sp[-1])
+        self.sub_binary = np.array(sp)
+        Rsub = np.empty((_SUB,) + self.rows.shape)
+        cur = self.rows @ Ed
         for k in range(_SUB):
-            cur = Ed @ cur
-            sub[k] = cur
-        self.sub = sub  # sub[k] = expm(M (k+1) delta)
-        self.Rsub = np.einsum("mi,kij->kmj", self.rows, sub)  # rows @ sub[k]
+            Rsub[k] = cur
+            cur = cur @ Ed
+        self.Rsub = Rsub  # Rsub[k] = rows @ expm(M (k+1) delta)
         # Taylor series on a sub-interval: with ||A|| delta <= 2, 32 terms leave < 1e-25
         # (the drive column w only enters linearly: the A block decides)
         self.taylor_ok = np.abs(A).sum(axis=0).max() * self.delta <= 2.0
@@ -235,13 +252,11 @@ class Flow:
 
     def steps(self, xa, k):
         """``Eh^k @ xa`` for 0 <= k < _CHUNK grid steps, by the binary digits of k."""
-        j = 0
-        while k:
-            if k & 1:
-                xa = self.binary[j] @ xa
-            k >>= 1
-            j += 1
-        return xa
+        return _binary_power(self.binary, xa, k)
+
+    def sub_steps(self, xa, k):
+        """``expm(M k delta) @ xa`` for 0 <= k < _SUB sub-steps, by the binary digits of k."""
+        return _binary_power(self.sub_binary, xa, k)
 
     @property
     def fine(self):
@@ -281,7 +296,7 @@ class Flow:
             rem = max(0.0, frac * self.h)
             k = min(_SUB - 1, int(rem // self.delta))
             if k:
-                xa = self.sub[k - 1] @ xa
+                xa = self.sub_steps(xa, k)
             tau = rem - k * self.delta
             return self.taylor(xa, tau) if tau > 0.0 else xa
         for j in range(_BITS):
@@ -332,7 +347,7 @@ class Flow:
                 if khit.size and (khit[0] + 1) * self.delta <= width * (1 + 1e-9) + self.delta:
                     k = int(khit[0])
                     if k > 0:
-                        xl, tl = self.sub[k - 1] @ xl, tl + k * self.delta
+                        xl, tl = self.sub_steps(xl, k), tl + k * self.delta
                     width, gr = self.delta, Gs[k]
                 else:
                     gr = self.rows @ self.at(xl, width)

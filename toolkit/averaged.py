@@ -74,6 +74,10 @@ class LinearLoop:
         self.plant = plant
         self.n = pm.n
         self._hessenberg = None     # reduction of A for frequency scans, made on first use
+        self._steady_split = None   # balanced A and its ordered Schur form, on first use
+        #: results of the design's eigenvalue analyses of this loop, by their arguments
+        #: (see toolkit.design._Predictor), shared by every predictor made on it
+        self.memo = {}
         self._check_stable()
 
     # -- indices -----------------------------------------------------------------------
@@ -98,11 +102,23 @@ class LinearLoop:
 
     # -- stability ---------------------------------------------------------------------
     def _marginal_split(self, A):
-        """Ordered complex Schur form with the eigenvalues of Re >= -tol first."""
-        scale = max(1.0, float(np.max(np.abs(np.linalg.eigvals(A))))) if self.n else 1.0
+        """Ordered complex Schur form with the eigenvalues of Re >= -tol first.
+
+        One Schur decomposition: its diagonal gives the eigenvalues (and the tolerance,
+        relative to the largest), and the marginal ones are moved to the front by
+        reordering it (LAPACK ``trsen``, what a sorted ``schur`` does internally).
+        """
+        T, Z = sla.schur(A.astype(complex), output="complex")
+        lam = np.diag(T)
+        scale = max(1.0, float(np.max(np.abs(lam)))) if self.n else 1.0
         tol = 1e-9 * scale
-        T, Z, k = sla.schur(A.astype(complex), output="complex",
-                            sort=lambda lam: lam.real >= -tol)
+        select = lam.real >= -tol
+        k = int(select.sum())
+        if 0 < k < self.n and not select[:k].all():
+            T, Z, _, _, _, _, info = sla.lapack.ztrsen(select.astype(np.int32), T, Z,
+                                                       job="N")
+            if info != 0:
+                raise np.linalg.LinAlgError(f"Schur reordering failed (ztrsen info={info})")
         return T, Z, k, tol
 
     def _check_stable(self):
@@ -162,9 +178,15 @@ class LinearLoop:
             return D @ u
         # balance first: telescope matrices mix torques of 1e10 N m with rates of 1e-5
         # rad/s, and the Schur form loses digits on the unbalanced matrix
-        Ab, (sc, perm) = sla.matrix_balance(A, permute=False, separate=True)
+        if A is self.A:  # the open loop's split, made once
+            if self._steady_split is None:
+                Ab, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
+                self._steady_split = (Ab, sc) + self._marginal_split(Ab)[:3]
+            Ab, sc, T, Z, k = self._steady_split
+        else:
+            Ab, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
+            T, Z, k, _ = self._marginal_split(Ab)
         bu = (B @ u) / sc
-        T, Z, k, _ = self._marginal_split(Ab)
         if k == 0:
             xb = np.linalg.solve(Ab, -bu)
             return C @ (sc * xb) + D @ u

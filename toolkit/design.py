@@ -22,6 +22,7 @@ References
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -404,19 +405,23 @@ class _Predictor:
         loop = self.loop
         k = np.atleast_1d(np.asarray(k, dtype=float))
         Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
-        out = np.empty(k.size)
-        if self._all_seen():
-            for i, ki in enumerate(k):
-                out[i] = np.linalg.eigvals(loop.A + ki * np.outer(Bf, Cv)).real.max()
-            return out
-        Cw = loop.C[loop.watched_outputs()]
-        norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
-        for i, ki in enumerate(k):
-            lam, V = np.linalg.eig(loop.A + ki * np.outer(Bf, Cv))
-            V = V / np.linalg.norm(V, axis=0)
-            seen = (np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-9
-            out[i] = lam.real[seen].max() if np.any(seen) else -np.inf
-        return out
+        memo = loop.memo.setdefault("slowest_decay", {})  # per gain, shared by predictors
+        todo = [ki for ki in dict.fromkeys(k.tolist()) if ki not in memo]
+        if todo and self._all_seen():
+            def decay(ki):
+                return np.linalg.eigvals(loop.A + ki * np.outer(Bf, Cv)).real.max()
+        elif todo:
+            Cw = loop.C[loop.watched_outputs()]
+            norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
+
+            def decay(ki):
+                lam, V = np.linalg.eig(loop.A + ki * np.outer(Bf, Cv))
+                V = V / np.linalg.norm(V, axis=0)
+                seen = (np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-9
+                return lam.real[seen].max() if np.any(seen) else -np.inf
+        if todo:
+            memo.update(zip(todo, _map_eigen(decay, todo, loop.n), strict=True))
+        return np.array([memo[ki] for ki in k.tolist()], dtype=float)
 
     def _all_seen(self) -> bool:
         """Whether the watched outputs see every mode of the open loop clearly
@@ -431,11 +436,14 @@ class _Predictor:
         """
         if self._seen is None:
             loop = self.loop
-            Cw = loop.C[loop.watched_outputs()]
-            norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
-            lam, V = np.linalg.eig(loop.A)
-            V = V / np.linalg.norm(V, axis=0)
-            self._seen = bool(((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
+            if "all_seen" not in loop.memo:
+                Cw = loop.C[loop.watched_outputs()]
+                norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
+                lam, V = np.linalg.eig(loop.A)
+                V = V / np.linalg.norm(V, axis=0)
+                loop.memo["all_seen"] = bool(
+                    ((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
+            self._seen = loop.memo["all_seen"]
         return self._seen
 
     def decay_on_grid(self, k: np.ndarray) -> np.ndarray:
@@ -526,6 +534,20 @@ class _Predictor:
             out["breakaway"] = self.blocked_torque_per_unit()[:, None] * d0
         out["band_ratio"] = np.where(valid, np.abs(v_s) / np.where(a > 0, a, 1.0), np.inf)
         return out
+
+
+#: states from which the eigenvalue problems of several gains run on two threads (LAPACK
+#: releases the interpreter; below this the threads cost more than they save)
+_THREADED_EIGEN_FROM = 64
+
+
+def _map_eigen(fn, gains, n):
+    """``[fn(k) for k in gains]``, on two threads for large models (``n`` states)."""
+    if n < _THREADED_EIGEN_FROM or len(gains) < 2 or (os.cpu_count() or 1) < 2:
+        return [fn(ki) for ki in gains]
+    from concurrent.futures import ThreadPoolExecutor
+    with ThreadPoolExecutor(2) as pool:
+        return list(pool.map(fn, gains))
 
 
 def _wheel_amplitudes(h_fv, target, b, Tc, relay):
