@@ -785,3 +785,147 @@ def test_a_value_error_inside_the_loader_is_a_program_failure(tmp_path, capsys,
     status, out, err = run_main(["select", "--config", str(path)], capsys)
     assert status == 1 and out == "" and err.count("\n") == 1
     assert "internal error: ValueError: could not broadcast" in err
+
+
+# ------------------------------------------- extreme finite floats at the API entry points
+
+#: any finite double, with the edges drawn often: zero, subnormals, the smallest normal,
+#: 1e+-15 to 1e+-18 (where the limit-cycle predictor used to divide by zero), the largest
+_EDGES = [0.0, -0.0, 5e-324, 2.2250738585072014e-308, 1e-300, 1e-18, 1e-15, 1e15, 1e16,
+          1e17, 1e18, 1e300, 1.7976931348623157e308, -1e18, -1.7976931348623157e308]
+_EXTREME = st.one_of(st.floats(allow_nan=False, allow_infinity=False),
+                     st.sampled_from(_EDGES), st.sampled_from(_EDGES).map(lambda x: x * 0.7))
+_SENSIBLE = st.floats(1e-7, 1e2)  # so that some of the runs and predictions happen
+_ANY = st.one_of(_EXTREME, _SENSIBLE)
+API_FUZZ = settings(max_examples=200, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.function_scoped_fixture,
+                                           HealthCheck.too_slow])
+
+
+def _api_outcome(call):
+    """Run ``call`` with every warning an error: it returns a result, or raises a
+    ParameterError (bad input) or a DivergenceError (a run that left the state bound,
+    naming the time and the largest input). Anything else fails the test."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.simplefilter("ignore", DeprecationWarning)  # third-party import noise
+        try:
+            return call()
+        except (ParameterError, DivergenceError):
+            return None
+
+
+def _law(tc, ratio):
+    return _api_outcome(lambda: Karnopp(tc, tc * ratio, 1e-7))
+
+
+@API_FUZZ
+@given(tc=_ANY, ratio=st.floats(1.0, 3.0), rate=_ANY, method=st.sampled_from(["exact", "df"]))
+def test_fuzz_predict_limit_cycle_extreme_floats(tc, ratio, rate, method):
+    from toolkit.limitcycle import predict_limit_cycle
+
+    law = _law(tc, ratio)
+    lc = law and _api_outcome(lambda: predict_limit_cycle(two_mass(), law, {"rate": rate},
+                                                          method=method))
+    event(f"{method}: {'refused' if lc is None else 'cycle' if lc.exists else 'no cycle'}")
+    if lc is None:
+        return
+    assert not math.isinf(lc.sliding_velocity)  # nan: no steady sliding
+    if lc.exists:  # the numbers of a cycle: finite and positive
+        numbers = [lc.period, lc.frequency, lc.amplitude, *lc.peak_to_peak.values()]
+        assert all(math.isfinite(x) and x >= 0 for x in numbers), (tc, rate, numbers)
+
+
+@API_FUZZ
+@given(rate=_ANY, budget=st.one_of(st.none(), _ANY), margin=st.one_of(st.none(), _ANY),
+       frequency=st.one_of(st.none(), _ANY), samples=st.one_of(st.none(), _ANY))
+def test_fuzz_select_dither_extreme_floats(rate, budget, margin, frequency, samples,
+                                           small_axis):
+    from toolkit.design import select_dither
+
+    kw = {k: v for k, v in (("budget", budget), ("margin", margin),
+                            ("samples_per_period", samples)) if v is not None}
+    if frequency is not None:
+        kw["frequencies"] = [frequency]
+    d = _api_outcome(lambda: select_dither(small_axis, rate=rate, **kw))
+    event("refused" if d is None else "feasible" if d.feasible else "infeasible")
+    if d is not None and d.feasible:
+        numbers = [d.amplitude, d.frequency, d.predicted_cross_elevation_error]
+        assert all(math.isfinite(x) for x in numbers), (rate, kw, numbers)
+
+
+@API_FUZZ
+@given(duration=st.one_of(_EXTREME, st.floats(0.01, 0.5)),
+       dt=st.one_of(st.none(), _EXTREME, st.floats(1e-4, 1e-2)), rate=_ANY, tc=_ANY)
+def test_fuzz_simulate_extreme_floats(duration, dt, rate, tc):
+    law = _law(tc, 1.2)
+    res = law and _api_outcome(lambda: simulate(two_mass(), law, duration, dt,
+                                                inputs={"rate": rate}, max_memory=2**27))
+    event("refused" if res is None else "ran")
+    if res is not None:
+        for name, y in res.outputs.items():
+            assert np.all(np.isfinite(y)), (name, duration, dt, rate, tc)
+        assert np.all(np.isfinite(res.friction))
+
+
+@pytest.mark.parametrize("method", ["exact", "df"])
+def test_rates_that_swamp_the_friction_are_refused_not_divided_by_zero(method, small_axis):
+    from toolkit.design import select_dither
+    from toolkit.limitcycle import predict_limit_cycle
+
+    plant, law = small_axis.plant, small_axis.friction
+    for rate in (1e15, 1e16, 1e17, 1e18):  # deg/s: the predictor divided by zero here
+        with pytest.raises(ParameterError, match="lost in rounding") as info:
+            predict_limit_cycle(plant, law, {"rate": rate * DEG}, method=method)
+        assert info.value.parameter == "inputs['rate']"
+        limit = float(str(info.value).rsplit("<= ", 1)[1])
+        assert 1.0 < limit < rate * DEG  # rad/s: far above any slew rate, below the input
+    # 1000 deg/s, the command line's cap, is decided: the axis slides steadily
+    lc = predict_limit_cycle(plant, law, {"rate": 1000 * DEG}, method=method)
+    assert not lc.exists and math.isfinite(lc.sliding_velocity)
+    with pytest.raises(ParameterError) as info:
+        select_dither(small_axis, rate=1e18 * DEG)
+    assert info.value.parameter == "rate"
+
+
+# ------------------------------------------------------------------ messages and progress
+
+
+class SlowExecutor(ThreadPoolExecutor):
+    """One thread; each chunk of cases takes 2.5 s more (a slow case)."""
+
+    def __init__(self):
+        super().__init__(max_workers=1)
+
+    def submit(self, fn, parcel, cases):
+        import time
+
+        def slow(parcel, cases):
+            time.sleep(2.5)
+            return fn(parcel, cases)
+
+        return super().submit(slow, parcel, cases)
+
+
+def test_progress_of_one_slow_case_shows_while_it_runs(small_axis, capsys):
+    # tqdm draws a bar only when a case finishes; the sweep redraws it every 0.5 s from
+    # its first second on, so a single 2.5 s case shows "0/1" with its elapsed time
+    # before it ends (not drawn at all without the redraws, the bar being cleared at the
+    # end)
+    sw.sweep(small_axis, {"rate": [0.3 * MDEG]}, executor=SlowExecutor(), progress=None,
+             **RUN)
+    err = capsys.readouterr().err
+    assert "0/1" in err and "00:01" in err, err
+
+
+def test_counts_take_their_plural(small_axis, capsys, tmp_path):
+    from toolkit.units import counted
+
+    assert [counted(n, "case") for n in (0, 1, 2)] == ["0 cases", "1 case", "2 cases"]
+    out = tmp_path / "one.csv"
+    status, text, err = run_main(["sweep", "--config", str(_axis_file(tmp_path, mu=0.0018)),
+                                  "--rate", "0.3mdeg/s", "--duration", "2s", "--dt", "1ms",
+                                  "--window", "1s", "2s", "--workers", "1", "--out",
+                                  str(out)], capsys)
+    assert status == 0, err
+    assert "(1 case)" in text and "1 cases" not in text

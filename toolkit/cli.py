@@ -40,7 +40,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from toolkit.units import MDEG, UNITS, parse_quantity
+from toolkit.units import MDEG, UNITS, counted, parse_quantity
 
 __all__ = ["main", "build_parser", "UsageError"]
 
@@ -616,7 +616,7 @@ def _cmd_simulate(args) -> int:
     print(f"  stuck fraction               {summary['stuck_fraction']:.3f} (of the steps)")
     print(f"  longest stuck stretch        {1e3 * summary['max_stuck_time']:.4g} ms")
     if args.out is not None:
-        print(f"wrote {args.out} ({summary['samples']} samples)")
+        print(f"wrote {args.out} ({counted(summary['samples'], 'sample')})")
     if args.plot is not None:
         print(f"wrote {args.plot}")
     return 0
@@ -737,7 +737,7 @@ def _cmd_sweep(args) -> int:
         print(line)
     _print_table(table, angle=_angle_unit(args))
     if args.out is not None:
-        print(f"wrote {args.out} ({len(table)} cases)")
+        print(f"wrote {args.out} ({counted(len(table), 'case')})")
     return 0
 
 
@@ -789,7 +789,8 @@ def _print_table(table, limit: int = 40, angle: str = "mdeg") -> None:
                  1e3 * row["max_stuck_time"]]
         print("  ".join("         -" if c is None else f"{c:>10.4g}" for c in cells))
     if len(shown) < len(table):
-        print(f"... {len(table) - len(shown)} more cases (all of them with --out FILE.csv)")
+        print(f"... {counted(len(table) - len(shown), 'more case')} (all of them with --out "
+              f"FILE.csv)")
 
 
 def _monte_carlo(args, model, executor) -> int:
@@ -826,7 +827,7 @@ def _monte_carlo(args, model, executor) -> int:
         print(line)
     print(result.describe(angle_unit=_angle_unit(args)))
     if args.out is not None:
-        print(f"wrote {args.out} ({len(result.table)} cases)")
+        print(f"wrote {args.out} ({counted(len(result.table), 'case')})")
     return 0
 
 
@@ -871,7 +872,7 @@ def _cmd_calibrate(args) -> int:
     model = _load_model(args)
     if not args.json:
         print(f"calibrating {model.name} ({args.config or 'built-in'}): "
-              f"{len(free)} parameter(s), {len(targets)} target(s)")
+              f"{counted(len(free), 'parameter')}, {counted(len(targets), 'target')}")
         sys.stdout.flush()
     try:
         result = cal.fit(model, free, targets, settings, verbose=args.verbose)
@@ -891,7 +892,7 @@ def _cmd_calibrate(args) -> int:
                     "met": result.met, "evaluations": result.evaluations,
                     "out": str(out)})
         return 0
-    print(f"fitted ({result.evaluations} models evaluated):")
+    print(f"fitted ({counted(result.evaluations, 'model')} evaluated):")
     for k, v in result.values.items():
         unit = SCHEMA[k][0]
         print(f"  {k:<26} {format_value(model.params[k].value, unit)} -> "

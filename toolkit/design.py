@@ -36,6 +36,7 @@ from toolkit.averaged import (
     coulomb_torque,
     exogenous_vector,
 )
+from toolkit.units import counted
 
 #: odd harmonics of the dither frequency carried in the leakage prediction
 HARMONICS = np.arange(1, 16, 2)
@@ -679,7 +680,30 @@ def _resolve(model_or_plant, friction, rate):
     if rate is None and "rate" in loop.inputs:
         raise check.ParameterError("rate", "rate must be given (tracking rate, rad/s, > 0)")
     u = exogenous_vector(loop, rate)
+    if rate is not None:
+        _check_rate_resolves_friction(model_or_plant, friction, rate)
     return loop, friction, Tc, Ts, u
+
+
+def _check_rate_resolves_friction(model_or_plant, friction, rate) -> None:
+    """The limit-cycle predictor's rule: a rate whose drive of the loop swamps the
+    friction in rounding (about 1e6 times any slew rate) is refused, naming ``rate``."""
+    from toolkit.limitcycle import check_friction_resolved
+
+    plant = getattr(model_or_plant, "plant", model_or_plant)
+    try:
+        check_friction_resolved(plant, friction, {"rate": rate})
+    except check.ParameterError as exc:
+        if exc.parameter == "inputs['rate']":
+            raise check.ParameterError("rate", str(exc).replace("inputs['rate']", "rate")) \
+                from None
+        # a plant outside the exact method's convention: the design's own checks decide
+
+
+#: lowest dither frequency a design accepts, Hz: a period of 11.6 days, far below any
+#: servo dynamics (assumed); lower ones make the loop's responses at the dither
+#: frequency round to their DC values (zero for a loop with integral action), 0 / 0
+MIN_FREQUENCY = 1e-6
 
 
 def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
@@ -687,6 +711,11 @@ def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
         f = check.finite_array("frequencies", frequencies, positive_=True).ravel()
         if f.size == 0:
             raise check.ParameterError("frequencies", "frequencies must not be empty")
+        if np.any(f < MIN_FREQUENCY):
+            raise check.ParameterError(
+                "frequencies", f"frequency {f.min():g} Hz is below {MIN_FREQUENCY:g} Hz "
+                               f"(a period of {1 / MIN_FREQUENCY / 86400:.3g} days), where "
+                               f"no dither acts; allowed: >= {MIN_FREQUENCY:g} Hz")
         if nyquist is not None and np.any(f >= nyquist):
             raise check.ParameterError(
                 "frequency", f"frequency {f.max():g} Hz is at or above the controller's "
@@ -1163,8 +1192,9 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
         near = _nearest(cons)
         binds = ("no constraint binds (the minimum of the predicted error lies inside the "
                  "feasible region)" + (f"; nearest: {near}" if near else ""))
-    reason = (f"minimum predicted cross-elevation error over {freqs.size} frequencies x "
-              f"{amps.size} amplitudes; {binds}; "
+    reason = (f"minimum predicted cross-elevation error over "
+              f"{counted(freqs.size, 'frequency', 'frequencies')} x "
+              f"{counted(amps.size, 'amplitude')}; {binds}; "
               f"neighbouring candidates excluded by: {bounds or 'none'}")
     return DitherDesign(
         feasible=True, reason=reason, amplitude=d0, frequency=f0, waveform=waveform,

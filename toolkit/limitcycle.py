@@ -325,6 +325,90 @@ def _loop_from_plant(plant, inputs):
     return Loop(A, B, C, D, ins, outs, i_f, i_v, u, N0, t)
 
 
+#: largest ratio of an input's share of the steady state to the friction's share that
+#: a prediction accepts: 1e-6 / (double-precision epsilon), about 4.5e9, so that the
+#: friction's part of the state stays a million roundings above the rounding of the
+#: state (assumed: the event searches and Newton steps lose a few digits each)
+_MAX_DRIVE_RATIO = 1e-6 / float(np.finfo(float).eps)
+
+
+#: range of the friction's share of the steady state (``|c|max |x_f|max``, the velocity
+#: scale of the balanced state that ``Tc`` alone moves) in which a prediction keeps its
+#: digits. Measured on the two-mass example scaled by powers of ten: the exact period is
+#: the same to 4 digits from 1e-300 up to 3e12, and drifts beyond 3e13 (event searches
+#: with absolute tolerances); 1e9 keeps a factor 1000 of margin, 1e-200 keeps clear of
+#: subnormal numbers. The GBT-like model at 0.3 mdeg/s has 1.0e-3.
+_FRICTION_SCALE = (1e-200, 1e9)
+
+
+def check_friction_resolved(plant, friction=None, inputs=None) -> None:
+    """Refuse constant inputs that drive ``plant`` so hard that ``friction`` is lost in
+    rounding (the rule of :func:`predict_limit_cycle`; see :data:`_MAX_DRIVE_RATIO`).
+
+    Raises
+    ------
+    ParameterError
+        ``parameter="inputs['NAME']"`` for the input that drives the loop hardest, with
+        the ratio and the largest value accepted. A plant that the exact method cannot
+        split (no friction-to-velocity path, an unstable loop) raises its own
+        ParameterError.
+    """
+    plant, friction = _model_parts(plant, friction)
+    Tc, _ = _friction_levels(friction)
+    _check_friction_resolved(_loop_from_plant(plant, inputs), Tc)
+
+
+def _check_friction_resolved(loop, Tc: float) -> None:
+    """Refuse exogenous inputs so large that the friction is lost in rounding.
+
+    The steady state of the loop is linear in its drives: ``x_k u_k`` from each
+    exogenous input and ``x_f`` from the Coulomb friction ``Tc``. When an input's share
+    exceeds the friction's by more than :data:`_MAX_DRIVE_RATIO`, the events that decide
+    stick and slip (``v = 0``, ``|Td| = Ts``) are differences of numbers equal to within
+    rounding, and any verdict would be noise; the input is refused (ParameterError
+    naming it, with the ratio and the largest value accepted). Loops whose friction or
+    input has no steady state (it drives an integrator) are left to the methods.
+    """
+    try:
+        xf, _ = loop.steady_ramp(Tc * loop.b)
+    except np.linalg.LinAlgError:
+        return
+    # max-norms: a 2-norm squares its entries, which underflows for Tc ~ 1e-300
+    cn = float(np.abs(loop.c).max(initial=0.0))
+    friction_share = cn * float(np.abs(xf).max(initial=0.0))
+    lo, hi = _FRICTION_SCALE
+    if not lo <= friction_share <= hi:
+        raise check.ParameterError(
+            "friction",
+            f"friction: Tc = {Tc!r} N m moves the loop's steady velocity scale by "
+            f"{friction_share:.3g} (balanced state), outside [{lo:g}, {hi:g}], where the "
+            f"exact event searches keep their digits; express the model in units that "
+            f"bring the friction's effect nearer 1 (SI for a telescope axis gives ~1e-3)")
+    worst = None
+    for k, name in enumerate(loop.input_names):
+        u = float(loop.u_e[k])
+        if k == loop.i_f or u == 0.0:
+            continue
+        try:
+            xk, _ = loop.steady_ramp(loop.B[:, k])  # unit input: no overflow
+        except np.linalg.LinAlgError:
+            continue
+        per_unit = cn * float(np.abs(xk).max(initial=0.0)) + abs(float(loop.D[loop.i_v, k]))
+        ratio = abs(u) * (per_unit / friction_share)  # Python floats: inf, never a warning
+        if worst is None or ratio > worst[0]:
+            worst = (ratio, name, u, per_unit)
+    if worst is None or worst[0] <= _MAX_DRIVE_RATIO:
+        return
+    ratio, name, u, per_unit = worst
+    limit = _MAX_DRIVE_RATIO * friction_share / per_unit
+    raise check.ParameterError(
+        f"inputs[{name!r}]",
+        f"inputs[{name!r}] = {u!r} drives the loop's steady state {ratio:.3g} times more "
+        f"than the Coulomb friction Tc = {Tc:.6g} N m, beyond {_MAX_DRIVE_RATIO:.3g} "
+        f"(1e-6 / machine epsilon): the friction is lost in rounding and no stick or slip "
+        f"event can be decided; |inputs[{name!r}]| must be <= {limit:.4g}")
+
+
 def _invariant_directions(A, c):
     """Orthonormal basis of the directions d with ``A d = 0`` and ``c d = 0``.
 
@@ -1022,6 +1106,7 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
         plant = _flip_friction_input(plant)
     Tc, Ts = _friction_levels(friction)
     loop = _loop_from_plant(plant, inputs)
+    _check_friction_resolved(loop, Tc)
     if omega is not None:
         omega = np.sort(check.finite_array("omega", omega, positive_=True).ravel())
         if omega.size < 10:

@@ -110,6 +110,7 @@ from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.karnopp import Karnopp
 from toolkit.plant import FRICTION, VELOCITY, check_plant
+from toolkit.units import counted
 
 MIN_STEPS_PER_DITHER_PERIOD = 8
 BREAKAWAY = ("coulomb", "stiction")
@@ -195,9 +196,17 @@ def _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv, name) -> DiscretePlant:
     n = A.shape[0]
     m = B.shape[1]
     M = np.zeros((n + m, n + m))
-    M[:n, :n] = A * dt
-    M[:n, n:] = B * dt
-    E = scipy.linalg.expm(M)
+    with np.errstate(all="ignore"):  # an overflow is refused below, with its reason
+        M[:n, :n] = A * dt
+        M[:n, n:] = B * dt
+        E = scipy.linalg.expm(M) if np.all(np.isfinite(M)) else M
+    if not np.all(np.isfinite(E)):
+        rho = float(np.abs(np.linalg.eigvals(A)).max(initial=0.0))
+        dt_max = 2 * math.pi / (MIN_STEPS_PER_MODE_PERIOD * rho) if rho else math.inf
+        raise check.ParameterError(
+            "dt", f"dt={dt!r} s: the zero-order hold of the plant over one step overflows "
+                  f"(largest |lambda| x dt = {rho * dt:.3g}); allowed: a step that resolves "
+                  f"the plant, dt <= {dt_max:.4g} s")
     Ad = E[:n, :n]
     Bd = E[:n, n:]
     exo = [k for k in range(m) if k != jf]
@@ -345,6 +354,10 @@ def n_steps_for(duration: float, dt: float) -> int:
     if duration < dt:
         raise check.ParameterError("duration", f"duration must be >= dt={dt!r}, got {duration!r}")
     r = duration / dt
+    if not r < 2.0**53:  # beyond exact step counts (and an overflow of duration / dt)
+        raise check.ParameterError(
+            "duration", f"duration={duration!r} s at dt={dt!r} s has {r:.3g} steps, more "
+                        f"than any run can hold (2**53); shorten it or lengthen dt")
     k = round(r)
     return int(k) if abs(r - k) <= 1e-9 * r else int(math.floor(r))
 
@@ -682,7 +695,7 @@ def _check_run_memory(dplant, n, states, cases, max_memory, duration, stored=Tru
     needed = run_memory(dplant, n, states, cases)
     if not stored:  # a summary keeps the inputs only
         needed = cases * 8 * (len(dplant.exo_labels) + 1) * (n + 1)
-    what = (f"a run of duration {duration!r} s at dt={dplant.dt!r} s ({n} steps"
+    what = (f"a run of duration {duration!r} s at dt={dplant.dt!r} s ({counted(n, 'step')}"
             f"{f', {cases} cases' if cases > 1 else ''})")
     check_memory(needed, max_memory, what, "duration")
 
@@ -789,6 +802,7 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
     from toolkit.steps import step_for
 
     dt = step_for(dt, plant, friction, inputs)
+    check.positive("duration", duration)  # before any work on the plant
     if _is_other_law(friction):  # Stribeck or LuGre: toolkit.simulate_laws
         from toolkit.simulate_laws import simulate_law
 

@@ -58,7 +58,7 @@ from pathlib import Path
 import numpy as np
 
 from toolkit import _validate as check
-from toolkit.units import MDEG
+from toolkit.units import MDEG, counted
 
 #: bump when the meaning of a cached row changes, so that old cache files are not reused
 CACHE_VERSION = 3
@@ -366,7 +366,8 @@ def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memo
         dt = settings["dt"] if settings["dt"] is not None else UNDITHERED_STEP
     dplant = discretize(model.plant, dt)
     n = n_steps_for(settings["duration"], dt)
-    what = (f"a sweep of {n_cases} cases, {concurrent} run(s) at once of duration "
+    what = (f"a sweep of {counted(n_cases, 'case')}, {counted(concurrent, 'run')} at once of "
+            f"duration "
             f"{settings['duration']!r} s at dt={dt!r} s ({n} steps each),")
     needed = concurrent * run_memory(dplant, n) + n_cases * CASE_BYTES
     check_memory(needed, max_memory, what, "duration")
@@ -989,6 +990,36 @@ def _wait_for_workers(client, timeout: float) -> None:
         time.sleep(min(0.5, max(0.0, deadline - time.monotonic())))
 
 
+#: seconds between redraws of a sweep's progress bar while no case finishes
+TICK = 0.5
+
+
+def _tick(bar, delay: float):
+    """Redraw ``bar`` every :data:`TICK` s from ``delay`` on, so that its elapsed time
+    runs while the first cases (or one slow case) compute: tqdm itself draws only when
+    a case finishes. Returns the function that stops the redraws."""
+    import threading
+
+    stop = threading.Event()
+
+    def run():
+        if stop.wait(delay):
+            return
+        while True:
+            bar.refresh()
+            if stop.wait(TICK):
+                return
+
+    thread = threading.Thread(target=run, name="sweep-progress", daemon=True)
+    thread.start()
+
+    def halt():
+        stop.set()
+        thread.join()
+
+    return halt
+
+
 def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
               progress, worker_timeout=30.0):
     parcel = _parcel(model, model_fingerprint(model))
@@ -999,13 +1030,15 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
         # that an interrupted sweep has cached nearly everything it computed
         chunksize = max(1, min(8, math.ceil(len(todo) / (4 * n_workers))))
     chunks = [todo[i:i + chunksize] for i in range(0, len(todo), chunksize)]
-    bar = None
+    bar = stop_ticks = None
     if show:
         from tqdm import tqdm
 
         # delay: the bar appears only once the sweep has run for a second
-        bar = tqdm(total=len(todo), unit="case", desc="sweep", leave=False,
-                   delay=1.0 if progress is None else 0.0)
+        delay = 1.0 if progress is None else 0.0
+        bar = tqdm(total=len(todo), unit="case", desc="sweep", leave=False, delay=delay)
+        stop_ticks = _tick(bar, delay)
+
     def finished(chunk, results):
         for i, st in zip(chunk, results, strict=True):
             stats[i] = st
@@ -1043,6 +1076,7 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
         raise
     finally:
         if bar is not None:
+            stop_ticks()
             bar.close()
         if owned:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -1137,8 +1171,9 @@ class Robustness:
                 f"cases quenched ({100 * self.quenched_fraction:.1f} %)")
         lines = [
             f"robustness of a {d['waveform']} dither {d['amplitude'] / (MDEG * 1e3):.4g} deg/s "
-            f"at {d['frequency']:g} Hz over {self.n} random cases (seed {self.seed}):",
-            f"  {self.n_cycling} of {self.n} cases limit-cycle without dither",
+            f"at {d['frequency']:g} Hz over {counted(self.n, 'random case')} (seed "
+            f"{self.seed}):",
+            f"  {self.n_cycling} of {counted(self.n, 'case')} limit-cycle without dither",
             f"  {frac}",
             f"  worst max |cross-elevation error| with dither {self.worst_max_xel / af:.4g} "
             f"{angle_unit} (rate {w['rate'] / MDEG:.3g} mdeg/s, mu {w['mu']:.4g}, "
@@ -1273,7 +1308,8 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         raise check.ParameterError("seed", f"seed must be a non-negative integer, got {seed!r}")
     from toolkit.resources import check_cases
 
-    check_cases(2 * int(n), max_cases, f"a Monte Carlo study of n={int(n)} cases", "n")
+    check_cases(2 * int(n), max_cases, f"a Monte Carlo study of n={counted(int(n), 'case')}",
+                "n")
     spec = _dither_spec(design_or_dither)
     rate_lo, rate_hi = _range("rate_range", rate_range, 0.0)
     if rate_lo <= 0.0:

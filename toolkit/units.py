@@ -101,5 +101,18 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
     return number * UNITS[unit][1]
 
 
+def counted(n, noun: str, plural: str | None = None) -> str:
+    """``"1 case"``, ``"3 cases"``, ``"1 frequency"`` (with ``plural="frequencies"``): a
+    count with its noun in the number it takes.
+
+    Examples
+    --------
+    >>> from toolkit.units import counted
+    >>> counted(1, "case"), counted(2, "case"), counted(0, "frequency", "frequencies")
+    ('1 case', '2 cases', '0 frequencies')
+    """
+    return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
 _EXAMPLE = {"rate": "0.3mdeg/s", "angle": "1.4mdeg", "frequency": "30Hz", "time": "40s",
             "torque": "5642Nm"}
