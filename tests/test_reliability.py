@@ -744,7 +744,6 @@ def _bad_inputs():
         "gbt(): stiction below Coulomb": (lambda t: gbt(a=0.5), "a"),
         "units: unknown unit": (
             lambda t: units.parse_quantity("3 furlong/s", "rate", name="rate"), "rate"),
-        "units: to_si": (lambda t: units.to_si(1.0, "furlong"), "unit"),
         "laws: not a law": (lambda t: as_karnopp(3.0), "law"),
         "laws: from_karnopp of a number": (lambda t: Stribeck.from_karnopp(3.0, 1e-4), "law"),
         "simulate_laws: no workers": (

@@ -35,10 +35,9 @@ from functools import lru_cache
 import mpmath
 import sympy as sp
 
+from theory.smooth_image import WAVEFORMS
 from theory.special import besseli_scaled, elliptic_d
 from theory.symbols import A, B, Tc, d0, theta
-
-WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
 a = sp.Symbol("a", positive=True)  #: amplitude ratio A/d0, dimensionless
 phi = sp.Symbol("phi", real=True)  #: substituted phase, rad

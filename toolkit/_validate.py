@@ -118,3 +118,31 @@ def finite_array(name: str, value, *, nonneg: bool = False, positive_: bool = Fa
         raise ParameterError(name, f"{name} must be > 0, got {_show(value)} with minimum "
                                    f"{arr.min():g}")
     return arr
+
+
+def integer(name: str, value, minimum: int | None = None, *, what: str = "an integer") -> int:
+    """An integer (Python ``int`` or numpy integer, never ``bool``), ``>= minimum``.
+
+    Floats are refused even when whole (``3.0``): a count given as a float is usually a
+    unit mistake. ``what`` names the kind in the message (``"a non-negative integer"``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from toolkit._validate import integer
+    >>> integer("workers", np.int64(2), 1)
+    2
+    >>> try:
+    ...     integer("workers", True, 1)
+    ... except ValueError as exc:
+    ...     print(exc)
+    workers must be an integer >= 1, got True of type bool
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        bound = "" if minimum is None or what != "an integer" else f" >= {minimum}"
+        raise ParameterTypeError(name, f"{name} must be {what}{bound}, got {value!r} of type "
+                                       f"{type(value).__name__}")
+    if minimum is not None and value < minimum:
+        bound = "" if what != "an integer" else f" >= {minimum}"
+        raise ParameterError(name, f"{name} must be {what}{bound}, got {value!r}")
+    return int(value)

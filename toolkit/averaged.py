@@ -32,10 +32,10 @@ from scipy.optimize import brentq
 from toolkit import _validate as check
 from toolkit._freqresp import HessenbergForm, frequency_response, use_hessenberg
 from toolkit.plant import check_plant
+from toolkit.waveforms import WAVEFORMS
 
 #: outputs whose stability the linear checks require, when the plant has them
 POINTING_OUTPUTS = ("cross_elevation_error", "elevation_error", "encoder_error")
-WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
 
 # ---------------------------------------------------------------------------------------

@@ -57,6 +57,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from toolkit._validate import ParameterError, ParameterTypeError
+from toolkit.units import UNITS
 
 __all__ = ["load", "COORDINATES", "DESCRIPTIONS", "PROVENANCES", "template", "BUILTIN_BASES",
            "GENERAL", "format_value", "display_unit"]
@@ -135,7 +136,7 @@ _SI = {
 }
 
 #: units shown by `config check` and the template (SI ones except angles)
-_DISPLAY = {"rad/s": ("mdeg/s", math.pi / 180e3), "rad": ("deg", math.pi / 180.0)}
+_DISPLAY = {"rad/s": ("mdeg/s", UNITS["mdeg/s"][1]), "rad": ("deg", UNITS["deg"][1])}
 
 
 def display_unit(si_unit: str) -> tuple[str, float]:
@@ -162,8 +163,6 @@ def _registry():
 
 def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
     """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise."""
-    from toolkit.units import UNITS
-
     pint_unit, rad_exp, what = _SI[si_unit]
     expected = f"expected {what}"
     stripped = text.strip()

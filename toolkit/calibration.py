@@ -290,11 +290,7 @@ class Settings:
                 "settings.onset_bracket", f"settings.onset_bracket must satisfy 0 < lo < hi, got "
                                           f"{self.onset_bracket!r} rad/s")
         check.choice("settings.method", self.method, ("auto", "grid"))
-        if not isinstance(self.max_evaluations, int) or self.max_evaluations < 1:
-            raise check.ParameterError(
-                "settings.max_evaluations",
-                f"settings.max_evaluations must be an integer >= 1, got "
-                f"{self.max_evaluations!r}")
+        check.integer("settings.max_evaluations", self.max_evaluations, 1)
 
 
 def _unit_shown(quantity: str) -> str:
@@ -476,8 +472,9 @@ class FitResult:
         """One line per target: met or missed, the target and the values reached
         (angles in ``angle_unit``, ``"mdeg"`` or ``"arcsec"``)."""
         from toolkit import _validate as check
+        from toolkit.units import ANGLE_UNITS
 
-        check.choice("angle_unit", angle_unit, ("mdeg", "arcsec"))
+        check.choice("angle_unit", angle_unit, ANGLE_UNITS)
         out = []
         for t, b, a in zip(self.targets, self.before, self.after, strict=True):
             unit = _unit_shown(t.quantity)

@@ -40,13 +40,40 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from toolkit.units import MDEG, UNITS, counted, parse_quantity
+from toolkit.units import ANGLE_UNITS, MDEG, SIGNAL_UNITS, UNITS, counted, parse_quantity
+from toolkit.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
 __all__ = ["main", "build_parser", "UsageError"]
 
 
 class UsageError(Exception):
     """Bad input found by the command line (exit status 2)."""
+
+
+class _HelpFormatter(argparse.HelpFormatter):
+    """Help whose ``{monte_carlo}`` field is the default range of the option's Monte Carlo
+    axis, read from :mod:`toolkit.sweep` when help is printed (so that the defaults have
+    one source and a plain command never loads the sweep module)."""
+
+    def _get_help_string(self, action):
+        text = super()._get_help_string(action)
+        if text and "{monte_carlo}" in text:
+            text = text.replace("{monte_carlo}", _monte_carlo_default(action.dest))
+        return text
+
+
+def _monte_carlo_default(dest: str) -> str:
+    """The default range of a Monte Carlo axis (``rate_range``, ``mu_range``, ...) as the
+    option would be written."""
+    from toolkit import sweep
+
+    if dest == "rate_range":
+        lo, hi = (x / MDEG for x in sweep.RATE_RANGE)
+        return f"{lo:g},{hi:g}mdeg/s"
+    if dest == "vc_range":
+        return f"{sweep.VC_SCALE[0]:g} to {sweep.VC_SCALE[1]:g} x the model's"
+    lo, hi = {"mu_range": sweep.MU_RANGE, "a_range": sweep.A_RANGE}[dest]
+    return f"{lo:g},{hi:g}"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -194,12 +221,11 @@ class _Span(Sequence):
 
 def _waveforms(text: str) -> list[str]:
     """An argparse type: a comma-separated list of dither waveforms."""
-    allowed = ("sine", "triangle", "square", "gaussian")
     items = [w.strip() for w in text.split(",")]
     for w in items:
-        if w not in allowed:
+        if w not in WAVEFORMS:
             raise argparse.ArgumentTypeError(
-                f"waveform must be one of {', '.join(allowed)}, got {w!r}")
+                f"waveform must be one of {', '.join(WAVEFORMS)}, got {w!r}")
     return items
 
 
@@ -317,7 +343,7 @@ def _angle_unit(args) -> str:
 
 def _units_option(p):
     """``--units``: the unit of printed pointing errors."""
-    p.add_argument("--units", choices=("mdeg", "arcsec"), default="mdeg",
+    p.add_argument("--units", choices=ANGLE_UNITS, default="mdeg",
                    help="unit of the printed pointing errors (default mdeg); JSON and CSV "
                    "stay SI")
 
@@ -359,13 +385,6 @@ def _atomic_save_npz(path: Path, arrays: dict) -> None:
     atomic_write(path, buf.getvalue())
 
 
-#: SI unit of each column of a simulated run (CSV headers name it: ``t [s]``)
-_RUN_UNITS = {"t": "s", "velocity": "rad/s", "elevation_error": "rad",
-              "cross_elevation_error": "rad", "encoder_error": "rad", "pinion_torque": "N m",
-              "pinion_angle": "rad", "pinion_rate": "rad/s", "friction": "N m",
-              "applied": "N m", "stuck": "0/1", "dt": "s"}
-
-
 def _atomic_save_csv(path: Path, columns: dict) -> None:
     """Columns of equal length as CSV: a header of names with their SI unit
     (``cross_elevation_error [rad]``), floats to 17 significant digits (they read back to
@@ -378,7 +397,7 @@ def _atomic_save_csv(path: Path, columns: dict) -> None:
 
     data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
     buf = io.StringIO()
-    header = ",".join(column_header(c, _RUN_UNITS.get(c, "")) for c in columns)
+    header = ",".join(column_header(c, SIGNAL_UNITS.get(c, "")) for c in columns)
     np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=header, comments="")
     atomic_write(path, buf.getvalue())
 
@@ -1012,7 +1031,8 @@ def _common(p, *, json_: bool = True):
 
 def _subcommand(sub, name: str, help_: str, description: str, *, json_: bool = True):
     """A subcommand's parser with the options every one takes (:func:`_common`)."""
-    p = sub.add_parser(name, help=help_, description=description)
+    p = sub.add_parser(name, help=help_, description=description,
+                       formatter_class=_HelpFormatter)
     _common(p, json_=json_)
     return p
 
@@ -1054,7 +1074,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "linear analysis (no simulation), and print the constraints that bound "
                         "the choice.")
         _rate_option(p)
-        p.add_argument("--waveform", choices=("sine", "triangle", "square"), default="sine",
+        p.add_argument("--waveform", choices=PERIODIC_WAVEFORMS, default="sine",
                        help="dither waveform (default sine)")
         p.add_argument("--choose-waveform", action="store_true",
                        help="compare sine, triangle, square and gaussian and pick the best")
@@ -1100,7 +1120,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="commanded dither amplitude, e.g. 0.18deg/s (default 0: none)")
         p.add_argument("--frequency", type=_quantity("frequency"), default=30.0, metavar="F",
                        help="dither frequency, e.g. 30Hz (default)")
-        p.add_argument("--waveform", choices=("sine", "triangle", "square", "gaussian"),
+        p.add_argument("--waveform", choices=WAVEFORMS,
                        default="sine", help="dither waveform (default sine)")
         p.add_argument("--ramp", type=_quantity("time", minimum="nonnegative"), default=0.0,
                        metavar="T", help="ramp-in time of the dither, e.g. 2s (default 0s)")
@@ -1145,13 +1165,13 @@ def build_parser() -> argparse.ArgumentParser:
                        help="Monte Carlo robustness of the dither --amplitude/--frequency "
                        "over N random friction and rate cases")
         p.add_argument("--rate-range", type=_values("rate"), metavar="LO,HI",
-                       help="Monte Carlo rate range (default 0.06,0.4mdeg/s)")
+                       help="Monte Carlo rate range (default {monte_carlo})")
         p.add_argument("--mu-range", type=_values(None, lo=0.0), metavar="LO,HI",
-                       help="Monte Carlo mu range (default 0.0012,0.002)")
+                       help="Monte Carlo mu range (default {monte_carlo})")
         p.add_argument("--a-range", type=_values(None, lo=1.0), metavar="LO,HI",
-                       help="Monte Carlo stiction ratio range (default 1.2,1.3)")
+                       help="Monte Carlo stiction ratio range (default {monte_carlo})")
         p.add_argument("--vc-range", type=_values("rate"), metavar="LO,HI",
-                       help="Monte Carlo vc range (default 0.5 to 1.5 x the model's)")
+                       help="Monte Carlo vc range (default {monte_carlo})")
         p.add_argument("--seed", type=_number(lo=0, integer=True), default=0,
                        help="seed of the Monte Carlo draw and of a gaussian dither (default 0)")
         p.add_argument("--ramp", type=_quantity("time", minimum="nonnegative"), default=0.0,

@@ -37,12 +37,12 @@ from toolkit.averaged import (
     exogenous_vector,
 )
 from toolkit.units import counted
+from toolkit.waveforms import PERIODIC_WAVEFORMS
 
 #: odd harmonics of the dither frequency carried in the leakage prediction
 HARMONICS = np.arange(1, 16, 2)
 #: phase samples per dither period for the maximum of the periodic error
 N_PHASE = 128
-PERIODIC = ("sine", "triangle", "square")
 
 
 @dataclass(frozen=True)
@@ -963,7 +963,7 @@ def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amp
         raise check.ParameterError(
             "margin", f"margin must be >= 1 (a factor on the breakaway bound), got {margin!r}")
     loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
-    check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC)
+    check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC_WAVEFORMS)
     min_mode_ratio = check.real_scalar("min_mode_ratio", min_mode_ratio)
     if min_mode_ratio < 1.0:
         raise check.ParameterError(

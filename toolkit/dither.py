@@ -20,8 +20,7 @@ import math
 import numpy as np
 
 from toolkit import _validate as check
-
-WAVEFORMS = ("sine", "triangle", "square", "gaussian")
+from toolkit.waveforms import WAVEFORMS
 
 
 class Dither:
@@ -90,10 +89,7 @@ class Dither:
         self.phase = check.real_scalar("phase", phase)
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (2**63))
-        elif isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise check.ParameterError(
-                "seed", f"seed must be a non-negative integer or None, got {seed!r}")
-        self.seed = int(seed)
+        self.seed = check.integer("seed", seed, 0, what="a non-negative integer or None")
         self._normals = np.empty(0)
 
     @property

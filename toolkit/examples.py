@@ -94,11 +94,10 @@ def gbt_with_modes(n_states: int = 64, f_hi: float = 9.5, damping: float = 0.02)
 
     base = gbt()
     n_base = base.plant.nstates
-    if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or (
-            n_states < n_base or (n_states - n_base) % 2):
-        raise check.ParameterError(
-            "n_states", f"n_states must be an integer >= {n_base} with n_states - "
-                        f"{n_base} even, got {n_states!r}")
+    n_states = check.integer("n_states", n_states, n_base)
+    if (n_states - n_base) % 2:
+        raise check.ParameterError("n_states", f"n_states must be an integer >= {n_base} "
+                                               f"with n_states - {n_base} even, got {n_states!r}")
     k = (n_states - n_base) // 2
     if k == 0:
         return base

@@ -29,9 +29,9 @@ from toolkit import _generated_friction as gen
 from toolkit import _validate as check
 from toolkit.karnopp import Karnopp
 from toolkit.laws import LuGre, Stribeck
+from toolkit.waveforms import WAVEFORMS
 
 #: dither shapes with a derived smooth image (theory.smooth_image.WAVEFORMS)
-WAVEFORMS = gen.WAVEFORMS
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",
@@ -620,10 +620,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
             ``N(A)``, N m per rad/s, shaped like ``A``.
         """
         a = check.finite_array("A", A, positive_=True)
-        if isinstance(num_points, bool) or not isinstance(num_points, int | np.integer) \
-                or num_points < 4:
-            raise check.ParameterError(
-                "num_points", f"num_points must be an integer >= 4, got {num_points!r}")
+        num_points = check.integer("num_points", num_points, 4)
         theta, dtheta = np.linspace(0.0, 2 * np.pi, int(num_points), endpoint=False,
                                     retstep=True)
         sc = np.stack([np.sin(theta), np.cos(theta)], axis=1)

@@ -393,12 +393,8 @@ def lugre_describing_function(A, omega, law, periods: int = 6, steps: int = 4000
             "law", f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
     A = check.finite_array("A", A, positive_=True)
     w = check.positive("omega", omega)
-    if isinstance(periods, bool) or not isinstance(periods, int) or periods < 2:
-        raise check.ParameterError(
-            "periods", f"periods must be an integer >= 2, got {periods!r}")
-    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 200:
-        raise check.ParameterError(
-            "steps", f"steps must be an integer >= 200, got {steps!r}")
+    periods = check.integer("periods", periods, 2)
+    steps = check.integer("steps", steps, 200)
     shape = np.shape(A)
     a = np.ravel(A)
     h = 2 * math.pi / w / steps

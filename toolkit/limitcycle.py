@@ -1127,15 +1127,12 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
                 "x0", f"x0 must have {loop.n} entries (the plant's states), got "
                       f"{x0.size}")
         x0 = x0 / loop.scale  # into the balanced coordinates
-    if isinstance(max_events, bool) or not isinstance(max_events, int) or max_events < 10:
-        raise check.ParameterError(
-            "max_events", f"max_events must be an integer >= 10, got {max_events!r}")
+    max_events = check.integer("max_events", max_events, 10)
     if grid_step is not None:
         grid_step = check.positive("grid_step", grid_step)
     if max_phase_time is not None:
         max_phase_time = check.positive("max_phase_time", max_phase_time)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 100:
-        raise check.ParameterError("samples", f"samples must be an integer >= 100, got {samples!r}")
+    samples = check.integer("samples", samples, 100)
     if isinstance(band, str):
         check.choice("band", band, ("law",))
         band = getattr(friction, "vc", None)

@@ -24,6 +24,7 @@ import math
 import os
 import re
 
+from toolkit import _validate as check
 from toolkit._validate import ParameterError
 
 __all__ = ["MAX_CASES", "ResourceLimitError", "available_memory", "memory_limit",
@@ -114,9 +115,7 @@ def check_memory(needed: float, max_memory: float | None, what: str,
 def check_cases(n: float, max_cases: int | None, what: str, parameter: str) -> int:
     """Refuse more than ``max_cases`` (default :data:`MAX_CASES`) simulation runs."""
     limit = MAX_CASES if max_cases is None else max_cases
-    if isinstance(limit, bool) or not isinstance(limit, int) or limit < 1:
-        raise ParameterError("max_cases", f"max_cases must be an integer >= 1, got "
-                                          f"{max_cases!r}")
+    limit = check.integer("max_cases", limit, 1)
     if n > limit:
         raise ResourceLimitError(
             parameter, f"{what} has {n:.4g} simulation runs, more than max_cases = {limit} "

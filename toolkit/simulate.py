@@ -929,8 +929,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
     _check_flags(allow_unstable, check_step)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise check.ParameterError("workers", f"workers must be an integer >= 1, got {workers!r}")
+    workers = check.integer("workers", workers, 1)
     bound = _bound(bound)
     if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
         raise check.ParameterError(

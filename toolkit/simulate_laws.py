@@ -115,12 +115,8 @@ def _resolve_substeps(plant, law, dt, substeps):
     dplant = discretize(plant, dt)
     if substeps == "auto":
         k = lugre_substeps(law, dplant.g, dplant.dt)
-    elif isinstance(substeps, int | np.integer) and not isinstance(substeps, bool) \
-            and substeps >= 1:
-        k = int(substeps)
     else:
-        raise check.ParameterError("substeps", f"substeps must be 'auto' or an integer >= 1, "
-                                               f"got {substeps!r}")
+        k = check.integer("substeps", substeps, 1, what="'auto' or an integer >= 1")
     if k > _MAX_SUBSTEPS:
         raise check.ParameterError(
             "dt", f"dt={dt!r} is too coarse for the LuGre bristle dynamics of this plant: the "
@@ -269,9 +265,7 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
         Statistics over the reported samples (every ``substeps``-th law step), as the
         results of :func:`simulate_law` would give them.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int | np.integer) or workers < 1:
-        raise check.ParameterError(
-            "workers", f"workers must be an integer >= 1, got {workers!r}")
+    workers = check.integer("workers", workers, 1)
     if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
         raise check.ParameterError(
             "cases", f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")

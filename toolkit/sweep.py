@@ -58,7 +58,8 @@ from pathlib import Path
 import numpy as np
 
 from toolkit import _validate as check
-from toolkit.units import MDEG, counted
+from toolkit.units import MDEG, SIGNAL_UNITS, counted
+from toolkit.waveforms import WAVEFORMS
 
 #: bump when the meaning of a cached row changes, so that old cache files are not reused
 CACHE_VERSION = 3
@@ -85,12 +86,7 @@ STATISTICS: dict[str, str] = {
     "max_stuck_time": "longest uninterrupted stuck interval, s",
 }
 
-_UNITS = {"amplitude": "rad/s", "frequency": "Hz", "waveform": "", "rate": "rad/s", "mu": "1",
-          "a": "1", "vc": "rad/s", "seed": "1", "duration": "s", "dt": "s", "t0": "s",
-          "t1": "s", "ramp": "s", "max_el": "rad", "max_xel": "rad", "pp_el": "rad",
-          "pp_xel": "rad", "stuck_fraction": "1", "max_stuck_time": "s"}
 
-_WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
 
 # ---------------------------------------------------------------------------------------
@@ -169,7 +165,7 @@ class Table:
             header = tuple(name for name, _ in parsed)
             rows = [{c: _parse_cell(v) for c, v in zip(header, line, strict=True)}
                     for line in reader]
-        units = {c: (u if u is not None else _UNITS.get(c, "")) for c, u in parsed}
+        units = {c: (u if u is not None else SIGNAL_UNITS.get(c, "")) for c, u in parsed}
         return cls(rows=rows, columns=header, units=units)
 
     def plot(self, x: str, y: str, *, hue: str | None = None, ax=None, scale: float = 1.0,
@@ -386,7 +382,7 @@ def _complete(case: dict, nominal: dict, settings: dict) -> dict:
     full.update(case)
     full["amplitude"] = check.nonnegative("amplitude", _num(full["amplitude"]))
     full["frequency"] = check.positive("frequency", _num(full["frequency"]))
-    full["waveform"] = check.choice("waveform", full["waveform"], _WAVEFORMS)
+    full["waveform"] = check.choice("waveform", full["waveform"], WAVEFORMS)
     full["rate"] = check.positive("rate", _num(full["rate"]))
     if full["mu"] is None:
         if "mu" in case:
@@ -403,9 +399,7 @@ def _complete(case: dict, nominal: dict, settings: dict) -> dict:
     seed = full["seed"]
     if isinstance(seed, float) and seed.is_integer():
         seed = int(seed)
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise check.ParameterError(
-            "seed", f"seed must be a non-negative integer, got {full['seed']!r}")
+    seed = check.integer("seed", seed, 0, what="a non-negative integer")
     full["seed"] = int(seed)
     full.update(settings)
     return full
@@ -821,12 +815,9 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
        IV (40 s runs, window 35-40 s, 30 Hz dither, the amplitude sweep of Fig. 8).
     """
     settings = _settings(duration, dt, window, ramp)
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise check.ParameterError("workers", f"workers must be an integer >= 1, got {workers!r}")
-    if chunksize is not None and (isinstance(chunksize, bool) or not isinstance(chunksize, int)
-                                  or chunksize < 1):
-        raise check.ParameterError(
-            "chunksize", f"chunksize must be an integer >= 1, got {chunksize!r}")
+    workers = check.integer("workers", workers, 1)
+    if chunksize is not None:
+        chunksize = check.integer("chunksize", chunksize, 1)
     from toolkit.resources import check_cases
 
     size = grid_size(grid)
@@ -871,7 +862,7 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
 
     columns = tuple(cases[0]) + tuple(STATISTICS)
     rows = [{**case, **st} for case, st in zip(cases, stats, strict=True)]
-    return Table(rows=rows, columns=columns, units={c: _UNITS.get(c, "") for c in columns})
+    return Table(rows=rows, columns=columns, units={c: SIGNAL_UNITS.get(c, "") for c in columns})
 
 
 class CacheRecordWarning(UserWarning):
@@ -1160,9 +1151,9 @@ class Robustness:
     def describe(self, angle_unit: str = "mdeg") -> str:
         """A few lines of text for a terminal: pointing errors in ``angle_unit``
         (``"mdeg"`` or ``"arcsec"``), rates in mdeg/s, the dither in deg/s."""
-        from toolkit.units import UNITS
+        from toolkit.units import ANGLE_UNITS, UNITS
 
-        check.choice("angle_unit", angle_unit, ("mdeg", "arcsec"))
+        check.choice("angle_unit", angle_unit, ANGLE_UNITS)
         af = UNITS[angle_unit][1]
         d, c = self.dither, self.criteria
         w = self.worst_case
@@ -1237,7 +1228,7 @@ def _dither_spec(design_or_dither) -> dict:
     spec["seed"] = 0 if seed is None else int(seed)
     check.positive("amplitude", spec["amplitude"])
     check.positive("frequency", spec["frequency"])
-    check.choice("waveform", spec["waveform"], _WAVEFORMS)
+    check.choice("waveform", spec["waveform"], WAVEFORMS)
     return spec
 
 
@@ -1302,10 +1293,8 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
     .. [1] Gawronski and Parvin 1997, eq. 2-3 (ranges of mu and a), section IV (window
        35-40 s; 14 x and 18 x reduction of the maximum errors at 0.3 mdeg/s).
     """
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
-        raise check.ParameterError("n", f"n must be an integer >= 1, got {n!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise check.ParameterError("seed", f"seed must be a non-negative integer, got {seed!r}")
+    n = check.integer("n", n, 1)
+    seed = check.integer("seed", seed, 0, what="a non-negative integer")
     from toolkit.resources import check_cases
 
     check_cases(2 * int(n), max_cases, f"a Monte Carlo study of n={counted(int(n), 'case')}",
@@ -1364,7 +1353,7 @@ def robustness(model, design_or_dither, n: int = 100, seed: int = 0, *,
         row["quenched"] = quenched
         rows.append(row)
     columns = tuple(rows[0])
-    units = {c: _UNITS.get(c.removesuffix("_off"), "") for c in columns}
+    units = {c: SIGNAL_UNITS.get(c.removesuffix("_off"), "") for c in columns}
     units.update({"cycling": "", "quenched": ""})
     out = Table(rows=rows, columns=columns, units=units)
     n_cycling = int(np.sum(out["cycling"]))

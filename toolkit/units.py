@@ -38,24 +38,27 @@ UNITS: dict[str, tuple[str, float]] = {
 }
 
 
-def to_si(value: float, unit: str) -> float:
-    """Convert ``value`` in ``unit`` to SI."""
-    if unit not in UNITS:
-        from toolkit._validate import ParameterError
+#: units the printed pointing errors may take (``--units``, ``describe(angle_unit=...)``)
+ANGLE_UNITS: tuple[str, ...] = ("mdeg", "arcsec")
 
-        raise ParameterError(
-            "unit", f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
-    return value * UNITS[unit][1]
-
-
-def from_si(value: float, unit: str) -> float:
-    """Convert an SI ``value`` to ``unit``."""
-    if unit not in UNITS:
-        from toolkit._validate import ParameterError
-
-        raise ParameterError(
-            "unit", f"unit must be one of {', '.join(sorted(UNITS))}, got {unit!r}")
-    return value / UNITS[unit][1]
+#: SI unit of every named signal, table column and statistic the toolkit writes (CSV
+#: headers ``max_xel [rad]``, JSON ``units`` maps): outputs of the GBT model, the
+#: simulator's recorded signals, the sweep's parameters and window statistics. ``"1"``
+#: is dimensionless, ``""`` text or a flag.
+SIGNAL_UNITS: dict[str, str] = {
+    # time and the simulator's signals
+    "t": "s", "dt": "s", "duration": "s", "t0": "s", "t1": "s", "ramp": "s",
+    "velocity": "rad/s", "friction": "N m", "applied": "N m", "stuck": "0/1",
+    # outputs of the telescope model
+    "elevation_error": "rad", "cross_elevation_error": "rad", "encoder_error": "rad",
+    "pinion_torque": "N m", "pinion_angle": "rad", "pinion_rate": "rad/s",
+    # sweep parameters
+    "amplitude": "rad/s", "frequency": "Hz", "waveform": "", "rate": "rad/s", "mu": "1",
+    "a": "1", "vc": "rad/s", "seed": "1",
+    # window statistics
+    "max_el": "rad", "max_xel": "rad", "pp_el": "rad", "pp_xel": "rad",
+    "stuck_fraction": "1", "max_stuck_time": "s",
+}
 
 
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/\- ]+?)\s*$")
