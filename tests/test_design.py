@@ -145,8 +145,15 @@ def test_design_chart(model, design):
     assert np.any(chart.feasible) and not np.all(chart.feasible)
     assert not np.any(chart.feasible & ~chart.predicted)
     assert chart.design.amplitude == pytest.approx(design.amplitude)
-    artists = chart.plot()
-    assert artists["contour"] is not None and artists["chosen"] is not None
+    from plot_checks import assert_result_figure
+
+    fig = chart.plot(error_unit="arcsec")
+    assert_result_figure(fig, "Design chart", "sine dither")
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "commanded dither amplitude [deg/s]"
+    (star,) = [ln for ln in ax.lines if ln.get_marker() == "*"]
+    assert star.get_xdata()[0] == pytest.approx(chart.design.amplitude / DEG)
+    assert "[arcsec]" in fig.axes[1].get_ylabel()  # the colour bar
 
 
 def test_structural_modes_of_a_bare_plant():

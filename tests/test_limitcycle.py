@@ -198,12 +198,14 @@ def test_bad_plants_and_inputs():
 
 
 def test_plot_exact():
-    import matplotlib
+    from plot_checks import assert_result_figure
 
-    matplotlib.use("Agg")
     lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4})
-    arts = lc.plot(("velocity", "error"))
-    assert len(arts) == 2
+    fig = lc.plot(("velocity", "error"))
+    assert_result_figure(fig, "Exact limit cycle of two-mass rate loop", "period")
+    assert [ax.get_ylabel() for ax in fig.axes] == ["velocity\n[plant units]",
+                                                   "error\n[plant units]"]
+    np.testing.assert_array_equal(fig.axes[1].lines[0].get_ydata(), lc.orbit["error"])
     assert math.isfinite(lc.frequency)
 
 

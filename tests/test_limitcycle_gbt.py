@@ -87,9 +87,11 @@ def test_simulated_cycle_plot_overlays_the_exact_orbit(model, exact):
     matplotlib.use("Agg")
     sim = compare_with_simulation(exact, model, inputs={"rate": RATE},
                                   outputs=["velocity", "cross_elevation_error"])
-    artists = sim.plot(("velocity", "cross_elevation_error"))
-    assert len(artists) == 4  # simulated and exact, in each of the two panels
-    t_exact, y_exact = artists[1].get_data()
+    fig = sim.plot(("velocity", "cross_elevation_error"))
+    lines = [ln for ax in fig.axes for ln in ax.lines]
+    assert len(lines) == 4  # simulated and exact, in each of the two panels
+    assert fig.axes[1].get_ylabel() == "cross elevation error\n[mdeg]"
+    t_exact, y_exact = lines[1].get_data()
     # the exact orbit, started at its best-matching stick onset, lies on the simulated one
     # (events quantised to dt = 1 ms: a few per cent of the velocity's peak at most)
     v_sim = np.interp(t_exact, sim.t, sim.outputs["velocity"])

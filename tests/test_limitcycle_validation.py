@@ -104,7 +104,9 @@ def test_df_plot_draws_nyquist_and_locus():
     df = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4},
                              method="df")
     assert df.exists
-    assert len(df.plot()) >= 2
+    from plot_checks import assert_result_figure
+
+    assert_result_figure(df.plot(), "Describing function of two-mass rate loop")
 
 
 def test_critical_rate_two_mass_against_simulator():

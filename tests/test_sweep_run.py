@@ -230,15 +230,12 @@ def test_one_worker_runs_here_and_matches_the_pool(model, tmp_path):
 
 
 def test_robustness_plot_draws_every_case(model):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from plot_checks import assert_result_figure
 
     r = sw.robustness(model, Dither(0.18 * DEG, 30.0), executor=CountingExecutor(), **MC)
-    artists = r.plot()
-    assert sum(len(a.get_offsets()) for a in artists) == len(r.table)
-    plt.close("all")
+    fig = r.plot()
+    assert_result_figure(fig, "Robustness", "30 Hz")
+    assert sum(len(c.get_offsets()) for c in fig.axes[0].collections) == len(r.table)
 
 
 def test_robustness_of_a_design_uses_its_own_dither(model):

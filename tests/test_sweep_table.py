@@ -123,15 +123,16 @@ def test_table_csv_round_trip_is_bitwise(tmp_path):
         assert a == b  # repr of a float reads back to the same bits
 
 
-def test_table_plot_returns_lines():
-    import matplotlib
+def test_table_plot_returns_a_figure():
+    from plot_checks import assert_result_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    lines = _table().plot("rate", "max_xel", hue="waveform")
-    assert len(lines) == 2
-    plt.close("all")
+    fig = _table().plot("rate", "max_xel", hue="waveform", unit="mdeg")
+    assert_result_figure(fig, "max_xel against rate, by waveform")
+    (ax,) = fig.axes
+    assert len(ax.lines) == 2 and ax.get_ylabel() == "max_xel [mdeg]"
+    assert ax.get_xlabel() == "rate [rad/s]"
+    with pytest.raises(ValueError, match="columns are"):
+        _table().plot("rate", "nope")
 
 
 def test_atomic_write_leaves_no_temporary_files(tmp_path):

@@ -5,10 +5,11 @@ from __future__ import annotations
 import matplotlib
 import numpy as np
 import pytest
+from plot_checks import assert_result_figure
 
 from toolkit.design import select_dither
 from toolkit.telescope import gbt
-from toolkit.units import DEG, MDEG
+from toolkit.units import ARCSEC, DEG, MDEG
 from toolkit.validation import Validation, validate
 
 matplotlib.use("Agg")
@@ -28,8 +29,13 @@ def test_short_validation_run_and_plot(model, design):
         v.chosen_predicted_cross_elevation_error / v.chosen_simulated_cross_elevation_error)
     assert v.dt == 1e-3 and v.window == (6.0, 8.0)
     assert "predicted" in v.table()
-    artists = v.plot()
-    assert artists["simulated"] is not None and artists["chosen"] is not None
+    fig = v.plot(error_unit="arcsec")
+    assert_result_figure(fig, "Validation", "Hz")
+    (ax,) = fig.axes
+    assert ax.get_ylabel() == "max |cross-elevation error| [arcsec]"
+    # the simulated points, drawn in arcsec
+    np.testing.assert_allclose(ax.lines[0].get_ydata(),
+                               v.simulated_cross_elevation_error / ARCSEC)
 
 
 def test_default_step_resolves_the_dither(model, design):

@@ -84,6 +84,11 @@ PLANT_OWN = ("velocity", "friction", "applied")
 PLANT_UNITS = "plant units"
 
 
+def display_unit(si_unit: str) -> str:
+    """The unit an SI quantity is shown in: mdeg for rad, mdeg/s for rad/s, else itself."""
+    return _DISPLAY.get(si_unit, si_unit)
+
+
 def signal_unit(name: str) -> str:
     """The unit a named signal is shown in: mdeg and mdeg/s for the telescope model's
     angles and rates (:data:`toolkit.units.SIGNAL_UNITS`), ``"plant units"`` for the
@@ -92,8 +97,16 @@ def signal_unit(name: str) -> str:
 
     if name in PLANT_OWN or name not in SIGNAL_UNITS:
         return PLANT_UNITS
-    si = SIGNAL_UNITS[name]
-    return _DISPLAY.get(si, si)
+    return display_unit(SIGNAL_UNITS[name])
+
+
+def display_name(name) -> str:
+    """A system's name as a title may show it: ``""`` for none and for python-control's
+    generated ``sys[7]``, which names nothing."""
+    import re
+
+    name = name if isinstance(name, str) else ""
+    return "" if re.fullmatch(r"sys\[\d+\]", name.strip()) else name.strip()
 
 
 def _cells(rows: Sequence[Row]) -> list[tuple[str, str, str]]:

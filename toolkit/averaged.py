@@ -29,6 +29,7 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import brentq
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit._freqresp import HessenbergForm, frequency_response, use_hessenberg
 from toolkit.plant import check_plant
@@ -298,8 +299,8 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
 # ---------------------------------------------------------------------------------------
 # averaged system
 # ---------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class AveragedSystem:
+@dataclass(frozen=True, repr=False)
+class AveragedSystem(_summary.Summary):
     """The averaged linear system of eq. 15 and the quantities it was built from.
 
     Attributes
@@ -355,6 +356,20 @@ class AveragedSystem:
     linear_band_limit: float
     in_linear_band: bool
     roots: tuple = field(default=())
+
+    def _summary(self):
+        title = (f"AveragedSystem: {self.waveform} dither at {self.frequency:.4g} Hz, "
+                 f"{'valid' if self.valid else 'not valid'}")
+        return title, [
+            ("commanded amplitude", self.commanded_amplitude, "deg/s"),
+            ("wheel amplitude", self.wheel_amplitude, "deg/s"),
+            ("gain k (eq. 13)", self.k, "N m s/rad"), ("gain k_o (eq. 14)", self.k_o, "N m s/rad"),
+            ("slow wheel rate", self.slow_wheel_rate, "mdeg/s"),
+            ("linear band ratio", self.linear_band_ratio, "1"),
+            ("linear band limit", self.linear_band_limit, "1"),
+            ("in linear band", self.in_linear_band, ""),
+            ("states", None if self.sys is None else int(self.sys.nstates), ""),
+            ("reason", self.reason, "")]
 
 
 def dither_parameters(dither, name: str = "dither") -> tuple[float, float, str]:

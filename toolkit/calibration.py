@@ -81,6 +81,7 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 
 __all__ = ["Target", "FreeParameter", "Settings", "FitResult", "QUANTITIES", "measure",
@@ -437,8 +438,8 @@ def stick_slip_onset(model, settings: Settings = Settings(), rounds: int = 4,
 
 
 # ----------------------------------------------------------------------------- fitting
-@dataclass
-class FitResult:
+@dataclass(repr=False)
+class FitResult(_summary.Summary):
     """The outcome of :func:`fit`.
 
     Attributes
@@ -467,6 +468,17 @@ class FitResult:
     @property
     def met(self) -> bool:
         return all(t.met(v) for t, v in zip(self.targets, self.after, strict=True))
+
+    def _summary(self):
+        met = sum(bool(t.met(v)) for t, v in zip(self.targets, self.after, strict=True))
+        rows = [("targets met", f"{met} of {len(self.targets)}", ""), ("cost", self.cost, "1"),
+                ("evaluations", self.evaluations, ""),
+                ("model", getattr(self.model, "name", None), "")]
+        from toolkit.telescope import SCHEMA
+
+        rows += [(f"fitted {k}", v, _summary.display_unit(SCHEMA[k][0]) if k in SCHEMA else "")
+                 for k, v in self.values.items()]
+        return f"FitResult: {'every target met' if self.met else 'targets missed'}", rows
 
     def lines(self, angle_unit: str = "mdeg") -> list[str]:
         """One line per target: met or missed, the target and the values reached

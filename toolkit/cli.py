@@ -644,12 +644,13 @@ def _cmd_simulate(args) -> int:
 def _plot_run(res, model, args, dither):
     """The figure of ``dither simulate --plot``: pointing errors (in ``--units``), wheel
     rate and friction torque against time, titled with the axis and the run."""
-    import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.figure import Figure
 
     ang = _angle_unit(args)
     af = UNITS[ang][1]
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7.5), sharex=True, constrained_layout=True)
+    fig = Figure(figsize=(8, 7.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
     t = np.asarray(res.t)
     ax = axes[0]
     ax.plot(t, np.asarray(res["cross_elevation_error"]) / af, label="cross-elevation")
@@ -668,27 +669,6 @@ def _plot_run(res, model, args, dither):
     fig.suptitle(f"{model.name}: tracking at {_fmt(args.rate, 'mdeg/s')}, {dith}, "
                  f"step {res.dt * 1e3:.4g} ms")
     return fig
-
-
-def _figure_of(artists):
-    """The matplotlib Figure holding whatever ``.plot()`` returned."""
-    import matplotlib.pyplot as plt
-
-    stack = [artists]
-    while stack:
-        a = stack.pop()
-        if hasattr(a, "savefig"):
-            return a
-        fig = getattr(a, "figure", None) or getattr(a, "get_figure", lambda: None)()
-        if fig is not None and hasattr(fig, "savefig"):
-            return fig
-        if isinstance(a, dict):
-            stack.extend(a.values())
-        elif isinstance(a, list | tuple):
-            stack.extend(a)
-        elif hasattr(a, "flat"):
-            stack.extend(a.flat)
-    return plt.gcf()
 
 
 def _sweep_grid(args) -> dict | None:

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.averaged import (
     WAVEFORMS,
@@ -148,8 +149,8 @@ class WaveformVerdict:
     frequency: float | None = None
 
 
-@dataclass(frozen=True)
-class DitherDesign:
+@dataclass(frozen=True, repr=False)
+class DitherDesign(_summary.Summary):
     """A chosen dither and the reasoning behind it, as data.
 
     Attributes
@@ -226,6 +227,23 @@ class DitherDesign:
     def verdict(self) -> str:
         """``"feasible"`` or ``"infeasible"``: the design's decided verdict."""
         return "feasible" if self.feasible else "infeasible"
+
+    def _summary(self):
+        rate = _summary.show(self.rate, "mdeg/s")
+        title = f"DitherDesign: {self.verdict} {self.waveform} dither at {rate} mdeg/s"
+        if not self.feasible:
+            return title, [("reason", self.reason, ""), ("needs a dither", self.needed, "")] + [
+                (f"conflict {c.constraint}", c.text, "") for c in self.conflicts]
+        failed = tuple(c.name for c in self.constraints if not c.satisfied)
+        return title, [
+            ("amplitude", self.amplitude, "deg/s"), ("frequency", self.frequency, "Hz"),
+            ("predicted max |cross-el|", self.predicted_cross_elevation_error, "mdeg"),
+            ("predicted max |elevation|", self.predicted_elevation_error, "mdeg"),
+            ("wheel amplitude", self.wheel_amplitude, "deg/s"),
+            ("needs a dither", self.needed, ""),
+            ("constraints met", f"{len(self.constraints) - len(failed)} of "
+                                f"{len(self.constraints)}", ""),
+            ("binding", self.binding or None, ""), ("reason", self.reason, "")]
 
     def dither(self, ramp: float = 5.0):
         """The chosen dither as a ``toolkit.dither.Dither`` with a ramp-in of ``ramp`` s."""
@@ -1525,8 +1543,8 @@ def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
 # ---------------------------------------------------------------------------------------
 # design chart
 # ---------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class DesignChart:
+@dataclass(frozen=True, repr=False)
+class DesignChart(_summary.Summary):
     """Predicted maximum cross-elevation error over an (amplitude, frequency) grid.
 
     Attributes
@@ -1555,40 +1573,62 @@ class DesignChart:
     masks: dict
     design: DitherDesign
 
-    def plot(self, ax=None, unit_amplitude=None, unit_error=None):
-        """Contour map of the predicted error (log scales), feasible region, chosen point.
+    def _summary(self):
+        finite = self.cross_elevation_error[np.isfinite(self.cross_elevation_error)]
+        best = float(finite.min()) if finite.size else None
+        return (f"DesignChart: {self.frequencies.size} x {self.amplitudes.size} "
+                f"(frequency x amplitude) grid, {self.design.waveform} dither", [
+                    ("amplitudes", self.amplitudes, "deg/s"),
+                    ("frequencies", self.frequencies, "Hz"),
+                    ("predicted points", int(np.count_nonzero(self.predicted)), ""),
+                    ("feasible points", int(np.count_nonzero(self.feasible)), ""),
+                    ("least predicted max |cross-el|", best, "mdeg"),
+                    ("chosen amplitude", self.design.amplitude, "deg/s"),
+                    ("chosen frequency", self.design.frequency, "Hz"),
+                    ("constraints", tuple(self.masks), "")])
 
-        Returns the matplotlib artists as a dict (``contour``, ``feasible``, ``chosen``).
+    def plot(self, ax=None, *, amplitude_unit: str = "deg/s", error_unit: str = "mdeg"):
+        """Contour map of the predicted error (log scales), feasible region, chosen point;
+        returns a ``matplotlib.figure.Figure``.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Draw there instead of on a new figure.
+        amplitude_unit : {"deg/s", "mdeg/s", "arcsec/s", "rad/s"}
+            Unit of the amplitude axis.
+        error_unit : {"mdeg", "arcsec", "deg", "rad"}
+            Unit of the error (``dither --units``).
         """
-        from matplotlib.figure import Figure
+        from toolkit import figures
 
-        from toolkit.units import DEG, MDEG
-        ua = DEG if unit_amplitude is None else unit_amplitude
-        ue = MDEG if unit_error is None else unit_error
-        if ax is None:
-            ax = Figure(figsize=(6, 4.5), layout="constrained").subplots()
+        ua = figures.unit_factor("amplitude_unit", amplitude_unit,
+                                 ("deg/s", "mdeg/s", "arcsec/s", "rad/s"))
+        ue = figures.unit_factor("error_unit", error_unit, ("mdeg", "arcsec", "deg", "rad"))
+        fig, (a,) = figures.result_axes(ax, 1, height=4.2)
+        a.grid(False)
         A, F = np.meshgrid(self.amplitudes / ua, self.frequencies)
         Z = np.where(self.predicted, self.cross_elevation_error / ue, np.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
             logz = np.log10(Z)
-        cs = ax.contourf(A, F, logz, levels=20, cmap="viridis")
-        cb = ax.figure.colorbar(cs, ax=ax)
-        cb.set_label("log10 predicted max cross-elevation error (mdeg)"
-                     if unit_error is None else "log10 predicted max cross-elevation error")
-        fe = ax.contour(A, F, self.feasible.astype(float), levels=[0.5], colors="w",
-                        linewidths=1.5)
-        chosen = None
+        cs = a.contourf(A, F, logz, levels=20, cmap="viridis")
+        cb = fig.colorbar(cs, ax=a)
+        cb.set_label(f"log10 predicted max |cross-elevation error| [{error_unit}]")
+        a.contour(A, F, self.feasible.astype(float), levels=[0.5], colors="w", linewidths=1.5)
         if self.design.feasible:
-            (chosen,) = ax.plot([self.design.amplitude / ua], [self.design.frequency],
-                                "r*", ms=14, label="chosen")
-            ax.legend(loc="upper left")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("commanded dither amplitude (deg/s)" if unit_amplitude is None
-                      else "commanded dither amplitude")
-        ax.set_ylabel("dither frequency (Hz)")
-        ax.set_title("predicted max cross-elevation error; white: feasible boundary")
-        return {"contour": cs, "feasible": fe, "chosen": chosen, "colorbar": cb}
+            a.plot([self.design.amplitude / ua], [self.design.frequency], "r*", ms=14,
+                   label=f"chosen: {self.design.amplitude / ua:.3g} {amplitude_unit}, "
+                         f"{self.design.frequency:.3g} Hz")
+            a.legend(loc="upper left", fontsize=8)
+        a.set_xscale("log")
+        a.set_yscale("log")
+        a.set_xlabel(f"commanded dither amplitude [{amplitude_unit}]")
+        a.set_ylabel("dither frequency [Hz]")
+        rate = self.design.rate
+        at = "" if rate is None else f" at {_summary.show(rate, 'mdeg/s')} mdeg/s"
+        return figures.titled(fig, f"Design chart, {self.design.waveform} dither{at}: "
+                                   f"predicted max cross-elevation error; white: edge of "
+                                   f"the feasible region", ax)
 
 
 def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,

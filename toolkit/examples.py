@@ -24,7 +24,8 @@ def relay_plant(p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
     num = [1.0, 2 * zz * wz, wz**2]
     den = np.polymul([1.0, p], [1.0, 2 * zp * wp, wp**2])
     s = ct.tf2ss(ct.tf(num, den))
-    return ct.ss(s.A, s.B, s.C, s.D, inputs=["friction"], outputs=["velocity"])
+    return ct.ss(s.A, s.B, s.C, s.D, inputs=["friction"], outputs=["velocity"],
+                 name="relay plant")
 
 
 def pid_mass(m=1.0, kp=4.0, kd=2.0, ki=2.0):
@@ -34,7 +35,7 @@ def pid_mass(m=1.0, kp=4.0, kd=2.0, ki=2.0):
     C = np.array([[0, 1, 0], [1, 0, 0], [-kp, -kd, -ki]], dtype=float)
     D = np.array([[0, 0], [0, 0], [0, kp]], dtype=float)
     return ct.ss(A, B, C, D, inputs=["friction", "setpoint"],
-                 outputs=["velocity", "position", "control"])
+                 outputs=["velocity", "position", "control"], name="PID-positioned mass")
 
 
 def two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0,
@@ -61,7 +62,7 @@ def two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0
     A[ZP] = I[TR] - I[T2]
     C = np.vstack([I[W1], I[TR] - I[T2], I[T2]])
     return ct.ss(A, B, C, np.zeros((3, 2)), inputs=["friction", "rate"],
-                 outputs=["velocity", "error", "angle"])
+                 outputs=["velocity", "error", "angle"], name="two-mass rate loop")
 
 
 def pulled_mass(m=1.0, k=2.0):
@@ -75,7 +76,8 @@ def pulled_mass(m=1.0, k=2.0):
     B = np.array([[0.0, 1.0], [1.0 / m, 0.0]])
     C = np.array([[0.0, 1.0], [k, 0.0]])
     return ct.ss(A, B, C, np.zeros((2, 2)), inputs=["friction", "pull"],
-                 outputs=["velocity", "spring_force"], states=["extension", "velocity"])
+                 outputs=["velocity", "spring_force"], states=["extension", "velocity"],
+                 name="spring-pulled mass")
 
 
 def gbt_with_modes(n_states: int = 64, f_hi: float = 9.5, damping: float = 0.02):

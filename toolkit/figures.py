@@ -667,3 +667,50 @@ def fig_robustness(rate, mu, cycling, quenched, max_xel=None) -> Figure:
     ax.set_ylabel("friction coefficient $\\mu$ (1)")
     ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     return fig
+
+
+# ---------------------------------------------------------------- results' .plot()
+def result_axes(ax=None, rows: int = 1, *, height: float = 2.0, sharex: bool = True):
+    """The figure and axes a result's ``.plot()`` draws on.
+
+    Without ``ax``: a new :class:`~matplotlib.figure.Figure` (no pyplot) with ``rows``
+    axes stacked. With ``ax`` (one axes, or a sequence of at least ``rows`` axes): those
+    and the figure holding them, so that ``.plot(ax=...)`` returns the caller's figure.
+    """
+    if ax is None:
+        fig, axes = _figure(rows, 1, height=height, sharex=sharex)
+        return fig, list(axes[:, 0])
+    axes = list(np.ravel(np.asarray(ax, dtype=object)))
+    if len(axes) < rows or not all(hasattr(a, "plot") for a in axes):
+        raise check.ParameterError(
+            "ax", f"ax must be a matplotlib Axes or a sequence of {rows}, got {ax!r}")
+    return axes[0].figure, axes[:rows]
+
+
+def titled(fig: Figure, title: str, ax=None) -> Figure:
+    """Give a result's figure its title: the figure's own (``suptitle``) when the plot
+    made it, the first axes' when it drew on the caller's ``ax``."""
+    if ax is None:
+        fig.suptitle(title, fontsize=10)
+    else:
+        np.ravel(np.asarray(ax, dtype=object))[0].set_title(title, fontsize=9)
+    return fig
+
+
+def signal_scale(name: str) -> tuple[float, str]:
+    """``(factor, unit)`` a named signal is drawn in (its SI value / factor is in unit):
+    mdeg and mdeg/s for the telescope model's angles and rates, the plant's own unit
+    for ``velocity``, ``friction`` and outputs the toolkit does not know."""
+    from toolkit._summary import signal_unit
+    from toolkit.units import UNITS
+
+    unit = signal_unit(name)
+    return (UNITS[unit][1] if unit in UNITS else 1.0), unit
+
+
+def unit_factor(name: str, unit: str, allowed: Sequence[str]) -> float:
+    """The size in SI of a display unit chosen by a ``.plot()`` keyword (``unit`` must be
+    one of ``allowed``, all in :data:`toolkit.units.UNITS`)."""
+    from toolkit.units import UNITS
+
+    return UNITS[check.choice(name, unit, allowed)][1]

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.karnopp import Karnopp
 from toolkit.laws import LuGre, Stribeck, lugre_gbt_like, stribeck_gbt_like
@@ -65,8 +66,8 @@ def friction_variants(model) -> dict:
     return out
 
 
-@dataclass(frozen=True)
-class LawCheck:
+@dataclass(frozen=True, repr=False)
+class LawCheck(_summary.Summary):
     """Outcome of :func:`check_laws`: one entry per law, SI units (rad, rad/s, s).
 
     Attributes
@@ -120,6 +121,19 @@ class LawCheck:
     def prediction_ratio(self) -> np.ndarray:
         """Predicted / simulated max cross-elevation error with the dither, per law."""
         return self.predicted_xel / self.max_xel
+
+    def _summary(self):
+        n = len(self.names)
+        return (f"LawCheck: {n} friction laws, {int(np.sum(self.quenched))} quenched of "
+                f"{int(np.sum(self.cycling))} limit-cycling", [
+                    ("laws", tuple(self.names), ""),
+                    ("max |cross-el| with dither", self.max_xel, "mdeg"),
+                    ("max |cross-el| without", self.max_xel_off, "mdeg"),
+                    ("predicted max |cross-el|", self.predicted_xel, "mdeg"),
+                    ("prediction ratio", self.prediction_ratio, "1"),
+                    ("longest stuck with dither", self.stuck_on, "ms"),
+                    ("window", f"{self.window[0]:g}-{self.window[1]:g}", "s"),
+                    ("step", self.dt, "ms")])
 
     def table(self) -> str:
         """Plain-text table (udeg, ms)."""

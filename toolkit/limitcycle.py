@@ -39,6 +39,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit._freqresp import frequency_response
 from toolkit._orbit import HybridLoop, Loop, PhaseEnd, balance, sample_segment
@@ -76,8 +77,8 @@ class Motion(StrEnum):
     NONE = ""
 
 
-@dataclass
-class Orbit:
+@dataclass(repr=False)
+class Orbit(_summary.Summary):
     """One period of an exact limit cycle, sampled densely.
 
     Attributes
@@ -103,9 +104,18 @@ class Orbit:
     def __getitem__(self, name):
         return self.outputs[name]
 
+    def _summary(self):
+        period = float(self.t[-1] - self.t[0]) if self.t.size else math.nan
+        rows = [("period", period, "s"), ("samples", int(self.t.size), ""),
+                ("stuck fraction", float(np.mean(self.stuck)) if self.stuck.size else None,
+                 "%"), ("states", int(self.states.shape[1]) if self.states.ndim == 2 else 0, "")]
+        rows += [(f"p-p {nm}", float(np.ptp(y)), _summary.signal_unit(nm))
+                 for nm, y in self.outputs.items()]
+        return "Orbit: one period of an exact limit cycle", rows
 
-@dataclass
-class LimitCycle:
+
+@dataclass(repr=False)
+class LimitCycle(_summary.Summary):
     """A predicted friction limit cycle, or the verdict that there is none.
 
     Attributes
@@ -157,6 +167,9 @@ class LimitCycle:
     notes : tuple of str
         What the method assumed or chose, beside the verdict: the start of an
         autonomous loop, a switching relay, the Coulomb level used for stiction (df).
+    name : str
+        The loop's name, for titles: the model's, or the plant's own (``""`` when the
+        plant has only python-control's generated ``sys[7]``).
     """
 
     exists: bool
@@ -177,51 +190,146 @@ class LimitCycle:
     sliding_stable: bool = False
     motion: Motion = Motion.NONE
     notes: tuple = ()
+    name: str = ""
     _df: object = field(default=None, repr=False)
 
-    def plot(self, outputs=("velocity",), ax=None):
-        """Draw the cycle.
+    def _summary(self):
+        if self.exists:
+            verdict = "stable limit cycle"
+        elif self.method == "exact" and self.motion != Motion.NONE:
+            verdict = f"no limit cycle ({self.motion.value})"
+        else:
+            verdict = "no limit cycle"
+        rows = [("period", self.period, "s"), ("angular frequency", self.frequency, "rad/s"),
+                ("velocity amplitude", self.amplitude, _summary.PLANT_UNITS)]
+        if self.method == "exact":
+            rows += [("stuck fraction", self.stuck_fraction, "%"),
+                     ("events per period", self.events_per_period, ""),
+                     ("largest multiplier", float(np.abs(self.multipliers).max())
+                      if self.multipliers.size else None, "1")]
+        else:
+            rows.append(("intersections", len(self.intersections), ""))
+        rows.append(("steady sliding stable", self.sliding_stable, ""))
+        rows += [(f"p-p {nm}", v, _summary.signal_unit(nm))
+                 for nm, v in list(self.peak_to_peak.items())[:4]]
+        rows.append(("reason" if not self.exists else "note", self.reason, ""))
+        of = f" of {self.name}" if self.name else ""
+        return f"LimitCycle ({self.method}){of}: {verdict}", rows
 
-        ``"exact"``: the named outputs over one period (one axes each); ``"df"``: the
-        Nyquist curve of the linear part with the -1/N locus and the intersections.
-        Returns the list of matplotlib artists drawn.
+    def plot(self, outputs=("velocity",), ax=None):
+        """Draw the cycle; returns a ``matplotlib.figure.Figure``.
+
+        ``"exact"``: the named outputs over one period, one axes each (the telescope
+        model's angles in mdeg and rates in mdeg/s, the rest in the plant's units).
+        ``"df"``: the Nyquist curve ``H(j w)`` of the loop from friction to velocity and
+        the locus ``-1/N(A)`` of the describing function, zoomed on where they meet;
+        each intersection is marked, filled when stable (Loeb), with its amplitude and
+        frequency. ``ax``: an axes (a sequence, one per output) to draw on instead.
         """
-        import matplotlib.pyplot as plt
+        from toolkit import figures
 
         if self.method == "df":
-            d = self._df
-            H = ct.ss(d["A"], d["b"][:, None], d["c"][None, :], np.zeros((1, 1)))
-            nl = (_BiasedCoulomb(d["Tc"], d["v_e0"], d["h0"]) if d["biased"]
-                  else CoulombFriction(d["Tc"]))
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                resp = ct.describing_function_response(H, nl, d["amps"], omega=d["omega"],
-                                                       refine=False)
-            cplt = resp.plot(ax=ax) if ax is not None else resp.plot()
-            return [a for row in np.atleast_1d(cplt.lines).ravel() for a in np.atleast_1d(row)]
+            return self._plot_df(ax)
         if self.orbit is None:
-            raise ValueError(f"plot: no orbit to draw ({self.reason})")
+            raise check.ParameterError(
+                "self", f"plot: no orbit to draw ({self.reason or self.motion.value})")
         names = [outputs] if isinstance(outputs, str) else list(outputs)
         for nm in names:
             if nm not in self.orbit.outputs:
                 raise check.ParameterError(
                     "outputs", f"outputs must name outputs of the plant, got {nm!r}; "
                                f"allowed: {', '.join(self.orbit.outputs)}")
-        if ax is None:
-            _, axes = plt.subplots(len(names), 1, sharex=True, squeeze=False)
-            axes = axes[:, 0]
-        else:
-            axes = np.atleast_1d(ax)
-        artists = []
+        fig, axes = figures.result_axes(ax, len(names), height=1.8)
         for a, nm in zip(axes, names, strict=False):
-            artists += a.plot(self.orbit.t, self.orbit.outputs[nm], label=nm)
-            a.set_ylabel(nm)
-        axes[-1].set_xlabel("time in cycle (s)")
-        return artists
+            size, unit = figures.signal_scale(nm)
+            a.plot(self.orbit.t, self.orbit.outputs[nm] / size, label=nm)
+            a.set_ylabel(f"{nm.replace('_', ' ')}\n[{unit}]")
+        axes[-1].set_xlabel("time in cycle [s]")
+        of = f" of {self.name}" if self.name else ""
+        return figures.titled(fig, f"Exact limit cycle{of}: period {self.period:.4g} s, "
+                                   f"{self.events_per_period} stick-slips, stuck "
+                                   f"{100 * self.stuck_fraction:.3g} %", ax)
+
+    def describing_function_response(self):
+        """The ``"df"`` analysis as python-control's ``DescribingFunctionResponse``
+        (Nyquist response of the loop and the describing function over the amplitudes
+        drawn), for ``control.describing_function_plot`` and its ``ControlPlot``."""
+        if self._df is None:
+            raise check.ParameterError(
+                "self", "describing_function_response needs a result of method='df'")
+        d = self._df
+        H = ct.ss(d["A"], d["b"][:, None], d["c"][None, :], np.zeros((1, 1)),
+                  name=self.name or "friction loop")
+        nl = (_BiasedCoulomb(d["Tc"], d["v_e0"], d["h0"]) if d["biased"]
+              else CoulombFriction(d["Tc"]))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return ct.describing_function_response(H, nl, d["amps"], omega=d["omega"],
+                                                   refine=False)
+
+    def _df_curves(self):
+        """``H(j w)`` over the frequencies drawn, the amplitudes and ``-1/N`` at each."""
+        d = self._df
+        w = np.asarray(d["omega"], dtype=float)
+        w = np.geomspace(w.min(), w.max(), max(w.size, 4000))  # smooth at resonances
+        H = _freqresp(d["A"], d["b"], d["c"], w)
+        N = np.array([_coulomb_bias_df(a, _dc_bias(a, d["Tc"], d["v_e0"], d["h0"]),
+                                       d["Tc"])[0] for a in d["amps"]])
+        return H, d["amps"], -1.0 / N
+
+    def _plot_df(self, ax):
+        from toolkit import figures
+
+        d = self._df
+        H, amps, locus = self._df_curves()
+        fig, (a,) = figures.result_axes(ax, 1, height=3.6)
+        a.axhline(0.0, color="0.6", lw=0.5)
+        a.axvline(0.0, color="0.6", lw=0.5)
+        a.plot(H.real, H.imag, color="C0", lw=1.3, label=r"Nyquist curve $H(j\omega)$, "
+                                                          r"$\omega > 0$")
+        a.plot(H.real, -H.imag, color="C0", lw=0.7, ls=":", label=r"$\omega < 0$")
+        a.plot(locus.real, np.zeros_like(locus.real), color="C1", lw=2.5, alpha=0.8,
+               label=f"$-1/N(A)$, A = {amps[0]:.3g} to {amps[-1]:.3g}")
+        pts = []
+        # unstable ones first and larger: a stable one at the same point stays visible
+        for x in sorted(self.intersections, key=lambda x: bool(x["stable"])):
+            p = complex(_freqresp(d["A"], d["b"], d["c"], np.array([x["frequency"]]))[0])
+            pts.append(p)
+            st = bool(x["stable"])
+            a.plot([p.real], [p.imag], "o", ms=7 if st else 11, color="C3",
+                   mfc="C3" if st else "white", zorder=3,
+                   label=f"{'stable' if st else 'unstable'}: A = {x['amplitude']:.3g}, "
+                         f"{x['frequency'] / (2 * math.pi):.3g} Hz")
+        R = _zoom_radius(H, pts)
+        a.set_xlim(-2.5 * R, 1.0 * R)
+        a.set_ylim(-1.5 * R, 1.5 * R)
+        a.set_xlabel(r"Re $H(j\omega)$ [velocity per unit friction, plant units]")
+        a.set_ylabel(r"Im $H(j\omega)$ [plant units]")
+        a.legend(fontsize=7.5, loc="upper left", framealpha=0.9)
+        verdict = (f"limit cycle of amplitude {self.amplitude:.3g} at "
+                   f"{self.frequency / (2 * math.pi):.3g} Hz" if self.exists else
+                   "no stable intersection: no limit cycle")
+        name = self.name or "the friction loop"
+        return figures.titled(fig, f"Describing function of {name}: Nyquist curve and "
+                                   f"-1/N locus\n{verdict}", ax)
 
 
-@dataclass
-class CriticalRate:
+def _zoom_radius(H, points) -> float:
+    """Half-width of the window on the Nyquist plane that shows where the curve meets
+    the -1/N locus: the farthest intersection, else the farthest crossing of the
+    negative real axis, else the median distance of the curve from the origin."""
+    if points:
+        return max(abs(p) for p in points)
+    im = H.imag
+    cross = np.flatnonzero((np.sign(im[:-1]) * np.sign(im[1:]) < 0) & (H.real[:-1] < 0))
+    if cross.size:
+        return float(np.max(np.abs(H.real[cross])))
+    r = np.abs(H[np.isfinite(H)])
+    return float(np.median(r)) if r.size and np.median(r) > 0 else 1.0
+
+
+@dataclass(repr=False)
+class CriticalRate(_summary.Summary):
     """The tracking rate below which a friction limit cycle appears.
 
     Attributes
@@ -247,6 +355,14 @@ class CriticalRate:
     evaluations: list
     sliding_stable: bool
     reason: str = ""
+
+    def _summary(self):
+        rate = _summary.show(self.rate, "mdeg/s")
+        return (f"CriticalRate ({self.method}): stick-slip below {rate} mdeg/s",
+                [("rate", self.rate, "mdeg/s"), ("lower", self.lower, "mdeg/s"),
+                 ("upper", self.upper, "mdeg/s"), ("evaluations", len(self.evaluations), ""),
+                 ("sliding stable at lower", self.sliding_stable, ""),
+                 ("meaning", self.reason, "")])
 
 
 # ------------------------------------------------------------------------ the boundary
@@ -1101,6 +1217,7 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
         raise check.ParameterError(
             "feedback", f"feedback must be -1 (the input receives T = -F(v)) or 1 (it "
                         f"receives +F(v)), got {feedback!r}")
+    name = _loop_name(plant)
     plant, friction = _model_parts(plant, friction)
     if feedback == 1:
         plant = _flip_friction_input(plant)
@@ -1119,7 +1236,7 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
             from toolkit.law_analysis import StribeckLevel
 
             Tc = StribeckLevel(friction)
-        return _predict_df(loop, Tc, Ts, omega)
+        return _named(_predict_df(loop, Tc, Ts, omega), name)
     if x0 is not None:
         x0 = check.finite_array("x0", x0).ravel()
         if x0.size != loop.n:
@@ -1140,8 +1257,20 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
             raise check.ParameterError(
                 "band", "band='law' needs a friction law with a band vc (Karnopp)")
     band = check.nonnegative("band", band)
-    return _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samples,
-                          band)
+    return _named(_predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time,
+                                 samples, band), name)
+
+
+def _loop_name(plant) -> str:
+    """The name titles give the loop: a model's, else the plant's own (not the generated
+    ``sys[7]`` of python-control)."""
+    return _summary.display_name(getattr(plant, "name", "")) or _summary.display_name(
+        getattr(getattr(plant, "plant", None), "name", ""))
+
+
+def _named(result: LimitCycle, name: str) -> LimitCycle:
+    result.name = name
+    return result
 
 
 def critical_rate(plant, friction=None, rate_input="rate", bracket=(1e-7, 1e-4), *,
@@ -1239,8 +1368,8 @@ def critical_rate(plant, friction=None, rate_input="rate", bracket=(1e-7, 1e-4),
 
 
 # ------------------------------------------------------------- against the simulator
-@dataclass
-class SimulatedCycle:
+@dataclass(repr=False)
+class SimulatedCycle(_summary.Summary):
     """The settled limit cycle of the reference simulator, beside a prediction.
 
     Measured over the last whole orbit of one long run from ``x0``: the interval between
@@ -1297,6 +1426,20 @@ class SimulatedCycle:
     outputs: dict = field(repr=False, default_factory=dict)
     prediction: LimitCycle | None = field(repr=False, default=None)
 
+    def _summary(self):
+        rows = [("period", self.period, "s"), ("period error", self.period_error, "%"),
+                ("stuck fraction", self.stuck_fraction, "%"),
+                ("stuck fraction error", self.stuck_fraction_error, "%"),
+                ("events per period", self.events_per_period, ""),
+                ("run", self.duration, "s"), ("step", self.dt, "ms"),
+                ("settling", self.settling, "%")]
+        rows += [(f"p-p {nm}", v, _summary.signal_unit(nm))
+                 for nm, v in list(self.peak_to_peak.items())[:2]]
+        rows += [(f"p-p {nm} error", v, "%")
+                 for nm, v in list(self.peak_to_peak_error.items())[:2]]
+        return (f"SimulatedCycle: last orbit {self.t_start:.4g}-{self.t_end:.4g} s of a "
+                f"{self.duration:.4g} s run"), rows
+
     def relative_errors(self, prediction):
         """Errors of another prediction (e.g. ``method="df"``) against this cycle.
 
@@ -1313,12 +1456,14 @@ class SimulatedCycle:
                 "stuck_fraction": prediction.stuck_fraction - self.stuck_fraction}
 
     def plot(self, outputs=("velocity",), ax=None):
-        """The simulated last orbit of the named outputs, and the predicted orbit over it.
+        """The simulated last orbit of the named outputs, and the predicted orbit over it;
+        returns a ``matplotlib.figure.Figure``.
 
         The exact orbit is started at whichever of its stick onsets (zero crossings for a
-        relay) makes it closest to the simulated one in velocity. Returns the artists.
+        relay) makes it closest to the simulated one in velocity. Units as in
+        :meth:`LimitCycle.plot`; ``ax``: axes to draw on (one per output).
         """
-        from matplotlib.figure import Figure
+        from toolkit import figures
 
         names = [outputs] if isinstance(outputs, str) else list(outputs)
         for nm in names:
@@ -1326,21 +1471,21 @@ class SimulatedCycle:
                 raise check.ParameterError(
                     "outputs", f"outputs must name measured outputs, got {nm!r}; "
                                f"allowed: {', '.join(self.outputs)}")
-        if ax is None:
-            axes = Figure(figsize=(6, 1.8 * len(names)), layout="constrained").subplots(
-                len(names), 1, sharex=True, squeeze=False)[:, 0]
-        else:
-            axes = np.atleast_1d(ax)
+        fig, axes = figures.result_axes(ax, len(names), height=1.8)
         shifted = self.aligned_prediction()
-        artists = []
         for a, nm in zip(axes, names, strict=False):
-            artists += a.plot(self.t, self.outputs[nm], label="simulated, last orbit")
+            size, unit = figures.signal_scale(nm)
+            a.plot(self.t, self.outputs[nm] / size, label="simulated, last orbit")
             if shifted is not None and nm in shifted[1]:
-                artists += a.plot(shifted[0], shifted[1][nm], "--", label="exact orbit")
-            a.set_ylabel(nm)
+                a.plot(shifted[0], shifted[1][nm] / size, "--", label="exact orbit")
+            a.set_ylabel(f"{nm.replace('_', ' ')}\n[{unit}]")
         axes[0].legend(fontsize=8)
-        axes[-1].set_xlabel("time in orbit (s)")
-        return artists
+        axes[-1].set_xlabel("time in orbit [s]")
+        name = getattr(self.prediction, "name", "")
+        return figures.titled(fig, f"Simulated limit cycle{f' of {name}' if name else ''}: "
+                                   f"period {self.period:.4g} s (predicted error "
+                                   f"{100 * self.period_error:+.2g} %), step "
+                                   f"{self.dt * 1e3:.3g} ms", ax)
 
     def aligned_prediction(self):
         """The predicted orbit in the simulated orbit's time, ``(t, outputs)``.

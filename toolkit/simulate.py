@@ -106,6 +106,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.karnopp import Karnopp
@@ -473,8 +474,8 @@ def _window(t: np.ndarray, dt: float, t_start, t_end) -> slice:
     return slice(lo, hi)
 
 
-@dataclass
-class SimulationResult:
+@dataclass(repr=False)
+class SimulationResult(_summary.Summary):
     """One run of :func:`simulate`. Arrays have one entry per step, at t_i = i dt.
 
     Attributes
@@ -523,6 +524,20 @@ class SimulationResult:
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signal(name)
 
+    def _summary(self):
+        n = int(self.t.size)
+        duration = float(self.t[-1] - self.t[0]) if n else 0.0
+        rows = [("duration", duration, "s"), ("step", self.dt, "ms"), ("steps", n, ""),
+                ("law", type(self.law).__name__ if self.law is not None else None, ""),
+                ("stuck fraction", float(np.mean(self.stuck)) if n else None, "%"),
+                ("max |friction|", float(np.abs(self.friction).max()) if n else None,
+                 _summary.PLANT_UNITS),
+                ("outputs", tuple(self.outputs), "")]
+        rows += [(f"p-p {nm}", float(np.ptp(y)) if n else None, _summary.signal_unit(nm))
+                 for nm, y in list(self.outputs.items())[:4]]
+        name = _summary.display_name(self.name)
+        return f"{type(self).__name__}: {duration:.4g} s{f' of {name}' if name else ''}", rows
+
     def signal(self, name: str) -> np.ndarray:
         """An output by name, or ``"friction"`` / ``"applied"``."""
         if name in self.outputs:
@@ -555,31 +570,43 @@ class SimulationResult:
         """Fraction of the steps in [t_start, t_end) that the law spent stuck."""
         return float(self.stuck[_window(self.t, self.dt, t_start, t_end)].mean())
 
-    def plot(self, names: Sequence[str] | None = None, *, scale: Mapping | None = None):
-        """Plot signals against time; returns a ``matplotlib.figure.Figure``.
+    def plot(self, names: Sequence[str] | None = None, *, scale: Mapping | None = None,
+             ax=None):
+        """Plot signals against time, one axes each; returns a ``matplotlib.figure.Figure``.
 
         Parameters
         ----------
         names : list of str, optional
             Signals to plot, one axis each; default every output plus ``friction``.
         scale : dict of str to (factor, unit), optional
-            Display scaling, e.g. ``{"velocity": (1 / MDEG, "mdeg/s")}``.
+            Display scaling, e.g. ``{"velocity": (1 / MDEG, "mdeg/s")}``. Without it the
+            telescope model's angles are drawn in mdeg and its rates in mdeg/s, and the
+            convention's ``velocity`` and ``friction`` in the plant's own units.
+        ax : matplotlib Axes or sequence of them, optional
+            Draw there (one per name) instead of on a new figure.
         """
-        from matplotlib.figure import Figure
+        from toolkit import figures
 
         names = list(self.outputs) + ["friction"] if names is None else list(names)
         for nm in names:
             self._sig(nm, None, None)  # ValueError naming an unknown signal
         scale = dict(scale or {})
-        fig = Figure(figsize=(7.0, 1.6 * len(names) + 0.8), layout="constrained")
-        axes = fig.subplots(len(names), 1, sharex=True, squeeze=False)[:, 0]
-        for ax, nm in zip(axes, names, strict=True):
-            f, unit = scale.get(nm, (1.0, ""))
-            ax.plot(self.t, self.signal(nm) * f, lw=0.8)
-            ax.set_ylabel(f"{nm}\n[{unit}]" if unit else nm)
-            ax.grid(True, alpha=0.3)
+        fig, axes = figures.result_axes(ax, len(names), height=1.6)
+        for a, nm in zip(axes, names, strict=True):
+            if nm in scale:
+                f, unit = scale[nm]
+            else:
+                size, unit = figures.signal_scale(nm)
+                f = 1.0 / size
+            figures._trace(a, self.t, self.signal(nm) * f, lw=0.8)
+            a.set_ylabel(f"{nm.replace('_', ' ')}\n[{unit}]")
         axes[-1].set_xlabel("time [s]")
-        return fig
+        n = self.t.size
+        name = _summary.display_name(self.name)
+        law = "" if self.law is None else f", {type(self.law).__name__} friction"
+        return figures.titled(fig, f"Simulation{f' of {name}' if name else ''}: "
+                                   f"{self.t[-1] - self.t[0] if n else 0:.4g} s at a "
+                                   f"{self.dt * 1e3:.4g} ms step{law}", ax)
 
     def to_timeresponse(self):
         """The run as a ``control.TimeResponseData`` (inputs include ``friction``)."""
@@ -597,8 +624,8 @@ class SimulationResult:
             title="Reference simulation with dry friction")
 
 
-@dataclass
-class BatchSummary:
+@dataclass(repr=False)
+class BatchSummary(_summary.Summary):
     """Window statistics of a batch, one entry per case, without time series.
 
     Attributes
@@ -628,6 +655,15 @@ class BatchSummary:
 
     def peak_to_peak(self, name: str) -> np.ndarray:
         return self.maximum[name] - self.minimum[name]
+
+    def _summary(self):
+        rows = [("cases", int(np.size(self.stuck_fraction)), ""),
+                ("window start", self.t_start, "s"), ("window end", self.t_end, "s"),
+                ("stuck fraction", self.stuck_fraction, "%"),
+                ("longest stuck", self.longest_stuck, "s"), ("signals", tuple(self.names), "")]
+        rows += [(f"p-p {nm}", self.peak_to_peak(nm), _summary.signal_unit(nm))
+                 for nm in list(self.names)[:4]]
+        return f"BatchSummary: {np.size(self.stuck_fraction)} cases", rows
 
     def max_abs(self, name: str) -> np.ndarray:
         return np.maximum(np.abs(self.minimum[name]), np.abs(self.maximum[name]))

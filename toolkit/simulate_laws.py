@@ -66,7 +66,7 @@ STEPS_PER_CONTACT_PERIOD = 20.0
 _MAX_SUBSTEPS = 1000
 
 
-@dataclass
+@dataclass(repr=False)
 class LawSimulationResult(SimulationResult):
     """A :class:`~toolkit.simulate.SimulationResult` with the LuGre bristle state.
 

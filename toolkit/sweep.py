@@ -57,6 +57,7 @@ from pathlib import Path
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.units import MDEG, SIGNAL_UNITS, counted
 from toolkit.waveforms import WAVEFORMS
@@ -93,8 +94,8 @@ STATISTICS: dict[str, str] = {
 # the table
 # ---------------------------------------------------------------------------------------
 
-@dataclass
-class Table:
+@dataclass(repr=False)
+class Table(_summary.Summary):
     """A tidy table: one row per case, one column per parameter or statistic.
 
     Parameters
@@ -134,6 +135,20 @@ class Table:
     def __iter__(self):
         return iter(self.rows)
 
+    def _summary(self):
+        rows = []
+        for c in self.columns:
+            col = self[c]
+            si = self.units.get(c, "")
+            if col.dtype == bool:
+                rows.append((c, f"{int(col.sum())} of {col.size} true", ""))
+            elif col.dtype == object:
+                rows.append((c, tuple(dict.fromkeys(str(v) for v in col)), ""))
+            else:
+                unit = "deg/s" if c == "amplitude" else _summary.display_unit(si)
+                rows.append((c, col, unit))
+        return f"Table: {len(self)} rows x {len(self.columns)} columns", rows
+
     def to_csv(self, path=None) -> str:
         """Write the table as CSV (header = column names with their SI unit, as
         ``max_xel [rad]``; text and boolean columns without; see ``units``).
@@ -169,31 +184,42 @@ class Table:
         return cls(rows=rows, columns=header, units=units)
 
     def plot(self, x: str, y: str, *, hue: str | None = None, ax=None, scale: float = 1.0,
-             ylabel: str | None = None):
-        """Plot column ``y`` (times ``scale``) against ``x``, one line per value of ``hue``.
+             ylabel: str | None = None, unit: str | None = None):
+        """Plot column ``y`` against ``x``, one line per value of ``hue``; returns a
+        ``matplotlib.figure.Figure``.
 
-        Returns the list of matplotlib ``Line2D`` artists.
+        ``unit`` draws ``y`` in that unit of :data:`toolkit.units.UNITS` (``"mdeg"`` for
+        ``max_xel``); else ``y`` is multiplied by ``scale`` and labelled ``ylabel`` (by
+        default with the column's SI unit). ``ax``: an axes to draw on.
         """
-        import matplotlib.pyplot as plt
+        from toolkit import figures
+        from toolkit.units import UNITS
 
-        if ax is None:
-            _, ax = plt.subplots()
+        for c in (x, y) + (() if hue is None else (hue,)):
+            if c not in self.columns:
+                raise check.ParameterError(
+                    "x" if c == x else "y" if c == y else "hue",
+                    f"columns are {', '.join(self.columns)}; got {c!r}")
+        if unit is not None:
+            check.choice("unit", unit, tuple(UNITS))
+            scale, ylabel = 1.0 / UNITS[unit][1], ylabel or f"{y} [{unit}]"
+        fig, (a,) = figures.result_axes(ax, 1, height=3.2)
         groups = {None: list(range(len(self)))} if hue is None else {}
         if hue is not None:
             for i, row in enumerate(self.rows):
                 groups.setdefault(row[hue], []).append(i)
         xs, ys = self[x], self[y] * scale
-        lines = []
         for key, idx in groups.items():
             order = sorted(idx, key=lambda i: xs[i])
             label = None if key is None else f"{hue} = {key:g}" if isinstance(key, float) \
                 else f"{hue} = {key}"
-            lines += ax.plot(xs[order], ys[order], marker="o", label=label)
-        ax.set_xlabel(f"{x} [{self.units.get(x, '')}]")
-        ax.set_ylabel(ylabel or f"{y} [{self.units.get(y, '')}]")
+            a.plot(xs[order], ys[order], marker="o", label=label)
+        a.set_xlabel(f"{x} [{self.units.get(x, '') or '1'}]")
+        a.set_ylabel(ylabel or f"{y} [{self.units.get(y, '') or '1'}]")
         if hue is not None:
-            ax.legend()
-        return lines
+            a.legend()
+        by = "" if hue is None else f", by {hue}"
+        return figures.titled(fig, f"{y} against {x}{by} ({len(self)} cases)", ax)
 
 
 def column_header(name: str, unit: str) -> str:
@@ -1084,8 +1110,8 @@ RATE_RANGE = (0.06 * MDEG, 0.4 * MDEG)  #: low tracking rates, rad/s (paper sect
 VC_SCALE = (0.5, 1.5)  #: vc range as multiples of the model's vc (assumed; not published)
 
 
-@dataclass
-class Robustness:
+@dataclass(repr=False)
+class Robustness(_summary.Summary):
     """Outcome of :func:`robustness`: how often a dither quenches the limit cycle.
 
     Attributes
@@ -1136,6 +1162,20 @@ class Robustness:
     n: int
     seed: int
 
+    def _summary(self):
+        d = self.dither
+        return (f"Robustness: {d['waveform']} dither over {self.n} random cases "
+                f"(seed {self.seed})", [
+                    ("amplitude", d["amplitude"], "deg/s"), ("frequency", d["frequency"], "Hz"),
+                    ("limit-cycling without dither", f"{self.n_cycling} of {self.n}", ""),
+                    ("quenched", self.quenched_fraction, "%"),
+                    ("worst max |cross-el|", self.worst_max_xel, "mdeg"),
+                    ("worst max |elevation|", self.worst_max_el, "mdeg"),
+                    ("worst case rate", self.worst_case.get("rate"), "mdeg/s"),
+                    ("worst case mu", self.worst_case.get("mu"), "1"),
+                    ("max stuck stretch allowed", self.criteria.get("max_stuck_time"), "ms"),
+                    ("max p-p ratio allowed", self.criteria.get("max_pp_ratio"), "1")])
+
     def summary(self) -> dict:
         """The headline figures as a JSON-ready dict (SI, with a ``units`` map)."""
         return {"n": self.n, "seed": self.seed, "dither": self.dither,
@@ -1180,20 +1220,25 @@ class Robustness:
         return "\n".join(lines)
 
     def plot(self, ax=None):
-        """Cases in the (rate, mu) plane, quenched ones filled; returns the artists."""
-        import matplotlib.pyplot as plt
+        """Cases in the (rate, mu) plane, marked by their verdict; returns a
+        ``matplotlib.figure.Figure`` (``ax``: an axes to draw on)."""
+        from toolkit import figures
 
-        if ax is None:
-            _, ax = plt.subplots()
+        fig, (a,) = figures.result_axes(ax, 1, height=3.2)
         rate, mu = self.table["rate"] / MDEG, self.table["mu"]
         q, cyc = self.table["quenched"], self.table["cycling"]
-        arts = [ax.scatter(rate[q], mu[q], marker="o", label="quenched"),
-                ax.scatter(rate[cyc & ~q], mu[cyc & ~q], marker="x", label="not quenched"),
-                ax.scatter(rate[~cyc], mu[~cyc], marker=".", label="no cycle without dither")]
-        ax.set_xlabel("tracking rate [mdeg/s]")
-        ax.set_ylabel("friction coefficient mu [1]")
-        ax.legend()
-        return arts
+        a.scatter(rate[q], mu[q], marker="o", label=f"quenched ({int(q.sum())})")
+        a.scatter(rate[cyc & ~q], mu[cyc & ~q], marker="x",
+                  label=f"not quenched ({int((cyc & ~q).sum())})")
+        a.scatter(rate[~cyc], mu[~cyc], marker=".",
+                  label=f"no cycle without dither ({int((~cyc).sum())})")
+        a.set_xlabel("tracking rate [mdeg/s]")
+        a.set_ylabel("friction coefficient mu [1]")
+        a.legend(fontsize=8)
+        d = self.dither
+        return figures.titled(fig, f"Robustness of a {d['waveform']} dither "
+                                   f"{d['amplitude'] / (1e3 * MDEG):.3g} deg/s at "
+                                   f"{d['frequency']:g} Hz over {self.n} cases", ax)
 
 
 def _range(name, value, lo_min=None):

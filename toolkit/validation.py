@@ -19,12 +19,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit import steps as _steps
 
 
-@dataclass(frozen=True)
-class Validation:
+@dataclass(frozen=True, repr=False)
+class Validation(_summary.Summary):
     """Predicted against simulated errors of a dither design.
 
     All errors are maxima of the absolute value over ``window`` (rad); amplitudes are
@@ -90,40 +91,61 @@ class Validation:
     dt: float = 1e-3
     law: object = None
 
-    def plot(self, ax=None):
-        """The paper's Fig. 8: max cross-elevation error against dither amplitude.
+    def _summary(self):
+        w = f"{self.window[0]:g}-{self.window[1]:g} s"
+        return (f"Validation: max errors over {w}, {self.amplitudes.size} amplitudes at "
+                f"{self.frequency:.4g} Hz", [
+                    ("chosen amplitude", self.chosen_amplitude, "deg/s"),
+                    ("simulated max |cross-el|", self.chosen_simulated_cross_elevation_error,
+                     "mdeg"),
+                    ("predicted max |cross-el|", self.chosen_predicted_cross_elevation_error,
+                     "mdeg"),
+                    ("prediction ratio", self.prediction_ratio, "1"),
+                    ("simulated max |elevation|", self.chosen_simulated_elevation_error, "mdeg"),
+                    ("without dither, max |cross-el|", self.undithered_cross_elevation_error,
+                     "mdeg"),
+                    ("sweep minimum", self.sweep_minimum, "mdeg"),
+                    ("at amplitude", self.sweep_best_amplitude, "deg/s"),
+                    ("ratio to sweep minimum", self.ratio_to_sweep_minimum, "1"),
+                    ("step", self.dt, "ms"),
+                    ("law", None if self.law is None else type(self.law).__name__, "")])
+
+    def plot(self, ax=None, *, error_unit: str = "mdeg"):
+        """The paper's Fig. 8: max cross-elevation error against dither amplitude;
+        returns a ``matplotlib.figure.Figure``.
 
         Simulated points, the predicted curve (dashed where a constraint fails) and the
-        chosen amplitude, on log scales in deg/s and mdeg. Returns a dict of artists.
+        chosen amplitude, on log scales: amplitudes in deg/s, errors in ``error_unit``
+        (``"mdeg"`` or ``"arcsec"``, ``dither --units``). ``ax``: an axes to draw on.
         """
-        from matplotlib.figure import Figure
+        from toolkit import figures
+        from toolkit.units import ANGLE_UNITS, DEG
 
-        from toolkit.units import DEG, MDEG
-        if ax is None:
-            ax = Figure(figsize=(6, 4), layout="constrained").subplots()
-        a = self.amplitudes / DEG
-        (sim,) = ax.plot(a, self.simulated_cross_elevation_error / MDEG, "o-", color="C0",
-                         label="reference simulator")
+        ue = figures.unit_factor("error_unit", error_unit, ANGLE_UNITS)
+        fig, (a,) = figures.result_axes(ax, 1, height=4.0)
+        amp = self.amplitudes / DEG
+        a.plot(amp, self.simulated_cross_elevation_error / ue, "o-", color="C0",
+               label="reference simulator")
         pred_all = np.where(np.isfinite(self.predicted_cross_elevation_error),
-                            self.predicted_cross_elevation_error / MDEG, np.nan)
-        (pred_out,) = ax.plot(a, pred_all, "--", color="C1", alpha=0.6,
-                              label="prediction (constraint not met)")
-        (pred,) = ax.plot(a, np.where(self.predicted_feasible, pred_all, np.nan), "-",
-                          color="C1", lw=2, label="prediction (feasible)")
-        (chosen,) = ax.plot([self.chosen_amplitude / DEG],
-                            [self.chosen_simulated_cross_elevation_error / MDEG], "r*",
-                            ms=14, label="chosen")
-        base = ax.axhline(self.undithered_cross_elevation_error / MDEG, color="0.5", ls=":",
-                          label="no dither")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel(f"commanded dither amplitude (deg/s), {self.frequency:.3g} Hz")
-        ax.set_ylabel(f"max |cross-elevation error|, {self.window[0]:g}-{self.window[1]:g} s "
-                      f"(mdeg)")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-        return {"simulated": sim, "predicted": pred, "predicted_infeasible": pred_out,
-                "chosen": chosen, "undithered": base}
+                            self.predicted_cross_elevation_error / ue, np.nan)
+        a.plot(amp, pred_all, "--", color="C1", alpha=0.6,
+               label="prediction (constraint not met)")
+        a.plot(amp, np.where(self.predicted_feasible, pred_all, np.nan), "-", color="C1",
+               lw=2, label="prediction (feasible)")
+        a.plot([self.chosen_amplitude / DEG], [self.chosen_simulated_cross_elevation_error / ue],
+               "r*", ms=14, label=f"chosen {self.chosen_amplitude / DEG:.3g} deg/s")
+        a.axhline(self.undithered_cross_elevation_error / ue, color="0.5", ls=":",
+                  label="no dither")
+        a.set_xscale("log")
+        a.set_yscale("log")
+        a.set_xlabel("commanded dither amplitude [deg/s]")
+        a.set_ylabel(f"max |cross-elevation error| [{error_unit}]")
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=8)
+        w = f"{self.window[0]:g}-{self.window[1]:g} s"
+        return figures.titled(fig, f"Validation at {self.frequency:.3g} Hz: max "
+                                   f"cross-elevation error over {w}, predicted against "
+                                   f"simulated (step {self.dt * 1e3:.3g} ms)", ax)
 
     def table(self) -> str:
         """Predicted against simulated at the chosen point, as plain text (mdeg)."""

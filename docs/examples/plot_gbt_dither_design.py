@@ -27,8 +27,7 @@ print(design.table())
 # The predicted error over amplitude and frequency, with the feasible region and the
 # chosen point.
 chart = design_chart(model, rate=rate)
-artists = chart.plot()
-fig_chart = artists["chosen"].figure
+fig_chart = chart.plot()
 
 # %%
 # The simulator with the chosen dither, without dither, and with the paper's dither.

@@ -31,6 +31,7 @@ df = predict_limit_cycle(model.plant, model.friction, {"rate": rate}, method="df
 print(f"describing function: period {df.period:.2f} s, p-p cross-elevation "
       f"{df.peak_to_peak['cross_elevation_error'] / MDEG:.3f} mdeg")
 print(df.reason)
+fig_df = df.plot()
 
 # %%
 # The paper's run: 40 s from rest at dt = 1 ms, statistics over 35-40 s.

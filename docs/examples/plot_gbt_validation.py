@@ -31,5 +31,4 @@ print(f"sweep minimum {check.sweep_minimum / udeg:.3f} udeg at "
       f"{check.sweep_best_amplitude / DEG:.3f} deg/s: chosen / minimum "
       f"{chosen / check.sweep_minimum:.2f}")
 print(f"without dither {check.undithered_cross_elevation_error / udeg:.1f} udeg")
-artists = check.plot()
-fig = artists["chosen"].figure
+fig = check.plot()

@@ -35,5 +35,9 @@ print(f"simulated period {sim.period:.4f} s, position p-p "
       f"{sim.peak_to_peak['position']:.6f} m")
 print(f"relative errors of the exact prediction: period {sim.period_error:+.1e}, "
       f"p-p {sim.peak_to_peak_error['position']:+.1e}")
-lines = sim.plot(("velocity", "position"))
-fig = lines[0].figure
+fig = sim.plot(("velocity", "position"))
+
+# %%
+# Every result prints as a short summary with units (and renders as a table in a
+# notebook).
+print(exact)

@@ -1,0 +1,27 @@
+"""What every result's ``.plot()`` must give: a Figure, titled, with units on its axes."""
+
+from __future__ import annotations
+
+import re
+
+from matplotlib.figure import Figure
+
+_UNIT = re.compile(r"\[[^\]]+\]$")
+
+
+def assert_result_figure(fig, *title_words):
+    """A matplotlib Figure whose title holds ``title_words`` and whose labelled axes end
+    their labels with a unit in brackets; returns the title."""
+    assert isinstance(fig, Figure), type(fig)
+    title = fig._suptitle.get_text() if fig._suptitle is not None else fig.axes[0].get_title()
+    assert "sys[" not in title, title
+    for word in title_words:
+        assert word in title, (word, title)
+    labelled = [ax for ax in fig.axes if ax.get_ylabel()]
+    assert labelled, "no axes has a label"
+    for ax in labelled:
+        assert _UNIT.search(ax.get_ylabel().strip()), ax.get_ylabel()
+        if ax.get_xlabel():
+            assert _UNIT.search(ax.get_xlabel().strip()), ax.get_xlabel()
+    assert any(ax.get_xlabel() for ax in fig.axes), "no axes has an x label"
+    return title
