@@ -11,11 +11,12 @@
   limit-cycle`` processes (interpreter start included) with a filled cache;
 - ``*_over_import_control``: the cold commands as multiples of ``import control``.
 
-Each process figure is the median of three runs, interleaved, so that a drift of the
-machine's speed affects all alike. No target is set: both commands import
-python-control (the model is a ``control.StateSpace``), so they cannot start in less
-than ``import control`` does, and the compilation cost is a figure to state, not to
-bound.
+Each process figure is the median of five runs, interleaved, so that a drift of the
+machine's speed affects all alike. Targets: both commands in under half the time of
+``import control`` (they need no python-control object: the model keeps its plant as
+matrices, and python-control, scipy.signal, scipy.optimize, matplotlib and numba are
+imported only by the paths that use them). The compilation cost is a figure to state,
+not to bound.
 """
 
 from __future__ import annotations
@@ -27,6 +28,9 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+TARGETS = {"select_over_import_control": ("<", 0.5),
+           "limit_cycle_over_import_control": ("<", 0.5)}
 
 _SIM = ("from toolkit.telescope import gbt; from toolkit.units import MDEG; "
         "gbt().track(0.3 * MDEG, duration=40.0, dt=1e-3)")
@@ -43,11 +47,12 @@ def run() -> dict:
     dither = str(exe.with_name("dither"))
     figures: dict = {"load_average_1min_at_start": round(os.getloadavg()[0], 2)}
     comp, cached, imp, sel, lc = [], [], [], [], []
-    for _ in range(3):
-        with tempfile.TemporaryDirectory() as cache:
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
-            comp.append(_wall([sys.executable, "-c", _SIM], env))
-            cached.append(_wall([sys.executable, "-c", _SIM], env))
+    for i in range(5):
+        if i < 3:  # the compilation: three runs (each takes seconds)
+            with tempfile.TemporaryDirectory() as cache:
+                env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+                comp.append(_wall([sys.executable, "-c", _SIM], env))
+                cached.append(_wall([sys.executable, "-c", _SIM], env))
         imp.append(_wall([sys.executable, "-c", "import control"]))
         sel.append(_wall([dither, "select", "--rate", "0.3mdeg/s"]))
         lc.append(_wall([dither, "limit-cycle", "--rate", "0.3mdeg/s"]))

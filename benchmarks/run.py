@@ -2,9 +2,15 @@
 
 Each module defines ``run() -> dict``: it prints what it measures and returns the
 figures (plain numbers, strings, booleans), which are written to
-``benchmarks/results/<name>.json`` together with the machine and the date. A module may
-define ``TARGETS``, a dict of figure name -> (comparison, bound) such as
-``{"median_ms": ("<", 10.0)}``; a missed target makes the run exit non-zero.
+``benchmarks/results/<name>.json`` together with the machine, the date and the
+machine's load (``os.getloadavg()`` before and after the module ran: these machines are
+shared, and a timing means little without it). A module may define ``TARGETS``, a dict
+of figure name -> (comparison, bound) such as ``{"sweep_over_select": (">=", 10.0)}``.
+Targets are ratios of times measured in the same run (against the floor, against
+python-control, against the sweep a design replaces, against ``import control``), so
+that they hold on a loaded machine as on an idle one; the few absolute bounds that
+remain are marked in the module. Every missed target is listed at the end, with its
+value, bound and the load, and the run exits non-zero.
 
 Usage: ``python -m benchmarks.run [name ...]`` (``make bench``).
 """
@@ -36,15 +42,23 @@ def _check(figures: dict, targets: dict) -> list[str]:
     return missed
 
 
+def _load() -> list[float]:
+    """The 1, 5 and 15 minute load averages (runnable processes; the machine's cores
+    are ``os.cpu_count()``)."""
+    return [round(x, 2) for x in os.getloadavg()]
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     names = argv or sorted(p.stem[len("bench_"):] for p in HERE.glob("bench_*.py"))
     RESULTS.mkdir(exist_ok=True)
-    failed = []
+    missed_all = []
     for name in names:
         mod = importlib.import_module(f"benchmarks.bench_{name}")
         print(f"== {name} ==", flush=True)
+        load_start = _load()
         figures = mod.run()
+        load_end = _load()
         targets = getattr(mod, "TARGETS", {})
         missed = _check(figures, targets)
         record = {
@@ -52,19 +66,25 @@ def main(argv: list[str] | None = None) -> int:
             "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
             "machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
                         "processor": platform.machine()},
+            "load": {"start": load_start, "end": load_end,
+                     "meaning": "os.getloadavg(): 1, 5, 15 minute averages"},
             "figures": figures,
             "targets": {k: f"{op} {b}" for k, (op, b) in targets.items()},
             "met": not missed,
+            "missed": missed,
         }
         tmp = RESULTS / f"{name}.json.tmp"
         tmp.write_text(json.dumps(record, indent=2, default=float) + "\n")
         tmp.replace(RESULTS / f"{name}.json")
+        print(f"  load {load_start[0]:g} -> {load_end[0]:g} (1 min, {os.cpu_count()} cpus)")
         for line in missed:
             print(f"  TARGET MISSED: {line}")
-        if missed:
-            failed.append(name)
-    if failed:
-        print(f"targets missed in: {', '.join(failed)}")
+        missed_all += [f"{name}: {line} (load {load_start[0]:g} -> {load_end[0]:g})"
+                       for line in missed]
+    if missed_all:
+        print(f"{len(missed_all)} target(s) missed:", file=sys.stderr)
+        for line in missed_all:
+            print(f"  {line}", file=sys.stderr)
         return 1
     print("all targets met")
     return 0

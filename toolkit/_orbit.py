@@ -22,7 +22,8 @@ from enum import Enum
 
 import numpy as np
 from scipy.linalg import expm as _scipy_expm
-from scipy.optimize import brentq
+
+from toolkit._roots import brentq
 
 _CHUNK = 256  # grid points tested per vectorised step of the event search
 _SUB = 64  # sub-grid points per grid step when a crossing is bracketed

@@ -23,16 +23,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
-import control as ct
 import numpy as np
 import scipy.linalg as sla
-from scipy.optimize import brentq
 
 from toolkit import _summary
 from toolkit import _validate as check
 from toolkit._freqresp import HessenbergForm, frequency_response, use_hessenberg
-from toolkit.plant import check_plant
+from toolkit._roots import brentq
+from toolkit.plant import PlantMatrices, check_plant, plant_matrices, plant_of
 from toolkit.waveforms import WAVEFORMS
 
 #: outputs whose stability the linear checks require, when the plant has them
@@ -47,7 +47,7 @@ class LinearLoop:
 
     Parameters
     ----------
-    plant : control.StateSpace
+    plant : control.StateSpace or toolkit.plant.PlantMatrices
         Continuous plant with an input named ``friction`` (friction torque at the wheel,
         N m) and an output named ``velocity`` (the wheel rate the friction law reads,
         rad/s); every other input is exogenous.
@@ -73,6 +73,7 @@ class LinearLoop:
         self.i_f, self.o_v = pm.friction, pm.velocity
         self.name = name
         self.plant = plant
+        self.states = pm.states
         self.n = pm.n
         self._hessenberg = None     # reduction of A for frequency scans, made on first use
         self._steady_split = None   # balanced A and its ordered Schur form, on first use
@@ -201,9 +202,7 @@ def as_loop(plant, name: str = "plant") -> LinearLoop:
     """A ``LinearLoop`` from a plant or from a model with a ``.plant`` attribute."""
     if isinstance(plant, LinearLoop):
         return plant
-    if not isinstance(plant, ct.StateSpace) and hasattr(plant, "plant"):
-        plant = plant.plant
-    return LinearLoop(plant, name)
+    return LinearLoop(plant_of(plant), name)
 
 
 def coulomb_torque(friction, name: str = "friction") -> tuple[float, float]:
@@ -244,11 +243,18 @@ def exogenous_vector(loop: LinearLoop, rate=None, inputs=None, *, need_rate=Fals
 # the wheel's dither motion: single-harmonic balance with the friction's DF
 # ---------------------------------------------------------------------------------------
 def _friction_df(a, bias, Tc):
-    """Fundamental gain of F(v) = Tc sgn(v) under v = bias + a sin(theta)."""
-    from toolkit.friction import bias_describing_function
+    """Fundamental gain of F(v) = Tc sgn(v) under v = bias + a sin(theta).
+
+    The generated N_A of :func:`toolkit.friction.bias_describing_function` itself,
+    without that function's input checks and its bias gain N_B (the design's inner
+    loops call this on whole grids, with arguments that are finite by construction).
+    """
+    from toolkit import _generated_friction as gen
     a = np.asarray(a, dtype=float)
-    n_a, _ = bias_describing_function(np.maximum(a, 1e-300), np.abs(bias), Tc)
-    return np.where(a > np.abs(bias), n_a, 0.0)
+    b = np.abs(np.asarray(bias, dtype=float))
+    n_a = gen.bias_describing_function_amplitude(
+        *np.broadcast_arrays(np.maximum(a, 1e-300), b), Tc)
+    return np.where(a > b, n_a, 0.0)
 
 
 def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
@@ -308,7 +314,10 @@ class AveragedSystem(_summary.Summary):
     sys : control.StateSpace or None
         The plant with its friction input closed by the linearised smooth image
         ``T = k v`` (inputs: the plant's inputs, ``friction`` now an extra torque; outputs:
-        the plant's outputs). ``None`` when ``valid`` is False.
+        the plant's outputs), built on first use from ``matrices``. ``None`` when
+        ``valid`` is False.
+    matrices : toolkit.plant.PlantMatrices or None
+        The same system as arrays and labels (no python-control object).
     valid : bool
         False when the averaging does not apply (the dither cannot reverse the wheel).
     reason : str
@@ -341,7 +350,7 @@ class AveragedSystem(_summary.Summary):
         All wheel amplitudes satisfying the harmonic balance (one when unambiguous).
     """
 
-    sys: ct.StateSpace | None
+    matrices: PlantMatrices | None = field(repr=False)
     valid: bool
     reason: str
     commanded_amplitude: float
@@ -357,6 +366,11 @@ class AveragedSystem(_summary.Summary):
     in_linear_band: bool
     roots: tuple = field(default=())
 
+    @cached_property
+    def sys(self):
+        """The averaged system as a ``control.StateSpace`` (None when not valid)."""
+        return None if self.matrices is None else self.matrices.statespace()
+
     def _summary(self):
         title = (f"AveragedSystem: {self.waveform} dither at {self.frequency:.4g} Hz, "
                  f"{'valid' if self.valid else 'not valid'}")
@@ -368,7 +382,7 @@ class AveragedSystem(_summary.Summary):
             ("linear band ratio", self.linear_band_ratio, "1"),
             ("linear band limit", self.linear_band_limit, "1"),
             ("in linear band", self.in_linear_band, ""),
-            ("states", None if self.sys is None else int(self.sys.nstates), ""),
+            ("states", None if self.matrices is None else self.matrices.n, ""),
             ("reason", self.reason, "")]
 
 
@@ -470,7 +484,7 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
     k_o = k * v_s / k_r_rate if (k_r_rate and a > 0.0) else None
     if a <= 0.0:
         return AveragedSystem(
-            sys=None, valid=False,
+            matrices=None, valid=False,
             reason=(f"the commanded dither ({d0:.4g} rad/s at {f0:g} Hz) cannot carry the "
                     f"wheel through zero rate against Coulomb friction Tc={Tc:.4g} N m "
                     f"(|H_dv| d0 = {abs(h_dv) * d0:.4g} rad/s, slow wheel rate "
@@ -483,8 +497,8 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
     phasor = h_dv * d0 / (1.0 + h_fv * n_a)
     ratio = abs(v_s) / a
     A, B, C, D = closed
-    sys = ct.ss(A, B, C, D, inputs=list(loop.inputs), outputs=list(loop.outputs),
-                states=list(loop.plant.state_labels), name="averaged")
+    averaged = plant_matrices(A, B, C, D, loop.inputs, loop.outputs, loop.states,
+                              "averaged")
     inside = ratio <= band
     reason = ("averaging applies; slow wheel rate inside the linear band" if inside else
               f"slow wheel rate / wheel amplitude = {ratio:.3g} exceeds the 5 % linear band "
@@ -492,7 +506,7 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
     if len(roots) > 1:
         reason += f"; the harmonic balance has {len(roots)} roots, the smallest is used"
     return AveragedSystem(
-        sys=sys, valid=True, reason=reason, commanded_amplitude=d0, wheel_amplitude=a,
+        matrices=averaged, valid=True, reason=reason, commanded_amplitude=d0, wheel_amplitude=a,
         wheel_phasor=phasor, frequency=f0, waveform=wf, k=k, k_o=k_o, slow_wheel_rate=v_s,
         linear_band_ratio=ratio, linear_band_limit=band, in_linear_band=inside,
         roots=tuple(roots))
@@ -500,7 +514,9 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
 
 def _close(loop: LinearLoop, k: float):
     """Matrices of the plant with ``friction = k velocity + friction_extra`` (feedback)."""
-    K = np.zeros((len(loop.inputs), len(loop.outputs)))
-    K[loop.i_f, loop.o_v] = k
-    fb = ct.feedback(ct.ss(loop.A, loop.B, loop.C, loop.D), K, sign=1)
-    return tuple(np.asarray(m, dtype=float) for m in (fb.A, fb.B, fb.C, fb.D))
+    # u = r + K y with K = k e_f e_v^T: as D[v, f] = 0, (I - K D)^{-1} = I + K D and
+    # (I + K D) K = K, so the loop closes without a solve
+    bf, dv = loop.B[:, loop.i_f], loop.D[loop.o_v]
+    cv, df = loop.C[loop.o_v], loop.D[:, loop.i_f]
+    return (loop.A + k * np.outer(bf, cv), loop.B + k * np.outer(bf, dv),
+            loop.C + k * np.outer(df, cv), loop.D + k * np.outer(df, dv))

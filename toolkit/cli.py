@@ -434,8 +434,8 @@ def _cmd_select(args) -> int:
     design = select_dither(model, rate=args.rate, **kw)
     data = _jsonable(design)
     averaged = data.get("averaged")
-    if isinstance(averaged, dict):  # its scalars; the averaged StateSpace stays in Python
-        averaged.pop("sys", None)
+    if isinstance(averaged, dict):  # its scalars; the averaged system stays in Python
+        averaged.pop("matrices", None)
     data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
     data["margin"] = design.settings.get("margin")
     data["units"] = {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
@@ -474,16 +474,18 @@ def _cmd_select(args) -> int:
 
 def _cmd_limit_cycle(args) -> int:
     from toolkit.limitcycle import critical_rate, predict_limit_cycle
+    from toolkit.plant import plant_of
 
     model = _load_model(args)
+    plant = plant_of(model)  # the model's matrices: no python-control object needed
     methods = ("exact", "df") if args.method == "both" else (args.method,)
     results = {}
     for m in methods:
-        results[m] = predict_limit_cycle(model.plant, model.friction,
+        results[m] = predict_limit_cycle(plant, model.friction,
                                          inputs={"rate": args.rate}, method=m)
     crit = None
     if args.critical:
-        crit = critical_rate(model.plant, model.friction, method=methods[0])
+        crit = critical_rate(plant, model.friction, method=methods[0])
     if args.json:
         data = {"rate": args.rate, "units": {"rate": "rad/s", "period": "s",
                                              "frequency": "rad/s", "peak_to_peak": "rad",

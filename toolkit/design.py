@@ -952,7 +952,8 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
     back.
     """
     from toolkit.limitcycle import predict_limit_cycle
-    plant = getattr(model_or_plant, "plant", model_or_plant)
+    from toolkit.plant import plant_of
+    plant = plant_of(model_or_plant)
     if friction is None:
         friction = getattr(model_or_plant, "friction", None)
     try:

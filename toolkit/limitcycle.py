@@ -35,16 +35,15 @@ import warnings
 from dataclasses import dataclass, field
 from enum import StrEnum
 
-import control as ct
 import numpy as np
-from scipy.optimize import brentq
 
 from toolkit import _summary
 from toolkit import _validate as check
 from toolkit._freqresp import frequency_response
 from toolkit._orbit import HybridLoop, Loop, PhaseEnd, balance, sample_segment
-from toolkit.friction import CoulombFriction, bias_describing_function
-from toolkit.plant import check_plant
+from toolkit._roots import brentq
+from toolkit.friction import bias_describing_function
+from toolkit.plant import PlantMatrices, check_plant, plant_of
 
 __all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle", "predict_limit_cycle",
            "critical_rate", "compare_with_simulation"]
@@ -257,10 +256,14 @@ class LimitCycle(_summary.Summary):
         if self._df is None:
             raise check.ParameterError(
                 "self", "describing_function_response needs a result of method='df'")
+        import control as ct
+
+        from toolkit.friction import CoulombFriction
+
         d = self._df
         H = ct.ss(d["A"], d["b"][:, None], d["c"][None, :], np.zeros((1, 1)),
                   name=self.name or "friction loop")
-        nl = (_BiasedCoulomb(d["Tc"], d["v_e0"], d["h0"]) if d["biased"]
+        nl = (_biased_coulomb(d["Tc"], d["v_e0"], d["h0"]) if d["biased"]
               else CoulombFriction(d["Tc"]))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -370,7 +373,7 @@ def _model_parts(plant, friction):
     """(plant, friction), taken from a model with ``.plant`` and ``.friction`` if needed."""
     if friction is None:
         if hasattr(plant, "plant") and hasattr(plant, "friction"):
-            return plant.plant, plant.friction
+            return plant_of(plant), plant.friction
         raise check.ParameterTypeError(
             "friction", "friction is required unless plant is a model with .plant and "
                         ".friction (toolkit.telescope.gbt())")
@@ -1001,8 +1004,7 @@ def _predict_df(loop, Tc, Ts, omega):
     NA = _coulomb_bias_df(a, best["bias"], Tc)[0]
     # fundamental of each output: y1 = G_y(jw) * T1, T1 = -N_A * v1, |v1| = a
     ptp = {}
-    Gall = ct.ss(loop.A, loop.B, loop.C, loop.D)
-    Gw = Gall(1j * wc)
+    Gw = frequency_response(loop.A, loop.B, loop.C, [wc])[0] + loop.D
     for j, nm in enumerate(loop.output_names):
         ptp[nm] = float(2 * a * NA * abs(Gw[j, loop.i_f])) if nm != "velocity" else 2 * a
     return LimitCycle(True, period=2 * math.pi / wc, frequency=wc, amplitude=a,
@@ -1050,25 +1052,41 @@ def _dc_bias(A, Tc, v_e0, h0):
     return brentq(f, lo, hi, xtol=1e-15 * abs(v_e0))
 
 
-class _BiasedCoulomb(CoulombFriction):
-    """Coulomb element seen by the sinusoidal part of B(A) + A sin(theta) (for plotting)."""
+def _biased_coulomb(Tc, v_e0, h0):
+    """Coulomb element seen by the sinusoidal part of B(A) + A sin(theta) (for plotting).
 
-    def __init__(self, Tc, v_e0, h0):
-        super().__init__(Tc)
-        self.v_e0, self.h0 = v_e0, h0
+    The class is made on first use: its base, ``toolkit.friction.CoulombFriction``,
+    imports python-control, which the predictions themselves do not need.
+    """
+    from toolkit.friction import CoulombFriction
 
-    def _describing_function(self, A):
-        def one(a):
-            if not a > 0:  # NaN stays NaN; A = 0 is the relay's infinite gain
-                return math.inf if a == 0 else math.nan
-            return _coulomb_bias_df(a, _dc_bias(a, self.Tc, self.v_e0, self.h0), self.Tc)[0]
+    class _BiasedCoulomb(CoulombFriction):
+        def __init__(self, Tc, v_e0, h0):
+            super().__init__(Tc)
+            self.v_e0, self.h0 = v_e0, h0
 
-        return np.vectorize(one, otypes=[float])(A)
+        def _describing_function(self, A):
+            def one(a):
+                if not a > 0:  # NaN stays NaN; A = 0 is the relay's infinite gain
+                    return math.inf if a == 0 else math.nan
+                return _coulomb_bias_df(a, _dc_bias(a, self.Tc, self.v_e0, self.h0),
+                                        self.Tc)[0]
+
+            return np.vectorize(one, otypes=[float])(A)
+
+    return _BiasedCoulomb(Tc, v_e0, h0)
 
 
 # --------------------------------------------------------------------------- public API
 def _flip_friction_input(plant):
     """The plant with its ``friction`` input negated (same signals, same names)."""
+    if isinstance(plant, PlantMatrices):
+        from dataclasses import replace
+
+        flip = np.where(np.arange(len(plant.inputs)) == plant.friction, -1.0, 1.0)
+        return replace(plant, B=plant.B * flip, D=plant.D * flip)
+    import control as ct
+
     i = list(plant.input_labels).index("friction") if "friction" in plant.input_labels \
         else None
     if i is None:
@@ -1334,8 +1352,9 @@ def critical_rate(plant, friction=None, rate_input="rate", bracket=(1e-7, 1e-4),
     if rate_input in base:
         raise check.ParameterError(
             "inputs", f"inputs must not contain the rate input {rate_input!r}")
-    if not isinstance(plant, ct.StateSpace) or rate_input not in list(plant.input_labels):
-        names = list(getattr(plant, "input_labels", []))
+    names = list(plant.inputs if isinstance(plant, PlantMatrices)
+                 else getattr(plant, "input_labels", None) or [])
+    if not hasattr(plant, "A") or rate_input not in names:
         raise check.ParameterError(
             "rate_input", f"rate_input must name an input of the plant, got {rate_input!r}; "
                           f"inputs: {names}")

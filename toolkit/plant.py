@@ -81,6 +81,69 @@ class PlantMatrices:
         """Number of states."""
         return self.A.shape[0]
 
+    def statespace(self):
+        """The plant as a continuous ``control.StateSpace`` with these labels.
+
+        Analyses that take a plant accept a ``PlantMatrices`` as it is; this builds the
+        python-control object (and imports python-control) for the code that wants one.
+        """
+        import control as ct
+
+        return ct.ss(self.A, self.B, self.C, self.D, inputs=list(self.inputs),
+                     outputs=list(self.outputs), states=list(self.states),
+                     name=self.name or None)
+
+
+def plant_matrices(A, B, C, D, inputs, outputs, states, name: str = "",
+                   parameter: str = "plant") -> PlantMatrices:
+    """A continuous plant given by its matrices and labels, checked against the plant
+    convention as :func:`check_plant` checks a ``control.StateSpace`` (without building
+    one, so without importing python-control).
+
+    Parameters
+    ----------
+    A, B, C, D : array_like
+        State-space matrices, shapes (n, n), (n, m), (p, n), (p, m); n >= 1.
+    inputs, outputs, states : sequence of str
+        Labels of the m inputs, p outputs and n states.
+    name : str
+        The system's name.
+    parameter : str
+        The parameter name used in error messages.
+
+    Returns
+    -------
+    PlantMatrices
+    """
+    A, B, C, D = (np.atleast_2d(np.array(M, dtype=float)) for M in (A, B, C, D))
+    ins, outs, sts = (tuple(str(x) for x in labels) for labels in (inputs, outputs, states))
+    n = A.shape[0]
+    if (A.shape != (n, n) or B.shape[0] != n or C.shape[1:] != (n,)
+            or D.shape != (C.shape[0], B.shape[1])
+            or (len(ins), len(outs), len(sts)) != (B.shape[1], C.shape[0], n)):
+        raise ParameterError(
+            parameter, f"{parameter} matrices and labels must agree in shape: A (n, n), "
+                       f"B (n, m), C (p, n), D (p, m), m inputs, p outputs, n states; got "
+                       f"A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}, {len(ins)} "
+                       f"inputs, {len(outs)} outputs, {len(sts)} states")
+    return _checked(A, B, C, D, ins, outs, sts, str(name or ""), parameter)
+
+
+def plant_of(model_or_plant):
+    """The plant of a model, or the plant itself.
+
+    A model that keeps its plant as checked matrices (``plant_matrices``, as
+    :class:`toolkit.telescope.TelescopeModel` does) gives those, so that no
+    python-control object is built; another model gives its ``.plant``; anything else
+    (a ``control.StateSpace``, a :class:`PlantMatrices`) is returned as it is.
+    """
+    pm = getattr(model_or_plant, "plant_matrices", None)
+    if isinstance(pm, PlantMatrices):
+        return pm
+    if isinstance(model_or_plant, PlantMatrices) or hasattr(model_or_plant, "A"):
+        return model_or_plant
+    return getattr(model_or_plant, "plant", model_or_plant)
+
 
 def _labels(plant, attr: str, n: int, default: str) -> tuple[str, ...]:
     labels = getattr(plant, attr, None)
@@ -94,7 +157,7 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
 
     Parameters
     ----------
-    plant : control.StateSpace
+    plant : control.StateSpace or PlantMatrices
         Continuous plant (dt = 0) with at least one state, finite matrices, exactly one
         input named ``friction`` (N m), exactly one output named ``velocity`` (rad/s),
         and ``D[velocity, friction] == 0``.
@@ -104,6 +167,8 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
     Returns
     -------
     PlantMatrices
+        A ``PlantMatrices`` given is returned as it is (it was checked when made, by
+        :func:`plant_matrices` or by this function).
 
     Raises
     ------
@@ -131,6 +196,8 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
     ...     print(exc)
     plant inputs must include exactly one named 'friction' ... got inputs ['u']
     """
+    if isinstance(plant, PlantMatrices):  # checked when it was made
+        return plant
     import control as ct
 
     if not isinstance(plant, ct.StateSpace):
@@ -145,6 +212,14 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
     B = np.array(plant.B, dtype=float)
     C = np.array(plant.C, dtype=float)
     D = np.array(plant.D, dtype=float)
+    ins = _labels(plant, "input_labels", B.shape[1], "u")
+    outs = _labels(plant, "output_labels", C.shape[0], "y")
+    sts = _labels(plant, "state_labels", A.shape[0], "x")
+    return _checked(A, B, C, D, ins, outs, sts, str(getattr(plant, "name", "") or ""), name)
+
+
+def _checked(A, B, C, D, ins, outs, sts, sysname, name) -> PlantMatrices:
+    """The convention's checks of the matrices and labels (see :func:`check_plant`)."""
     n = A.shape[0]
     if n == 0:
         raise ParameterError(name, f"{name} must have at least one state, got a static gain")
@@ -153,9 +228,6 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
             raise ParameterError(
                 name, f"{name}.{nm} must be finite, got a {M.shape[0]}x{M.shape[1]} "
                       f"matrix containing NaN or inf")
-    ins = _labels(plant, "input_labels", B.shape[1], "u")
-    outs = _labels(plant, "output_labels", C.shape[0], "y")
-    sts = _labels(plant, "state_labels", n, "x")
     if ins.count(FRICTION) != 1:
         raise ParameterError(name, f"{name} inputs must include exactly one named 'friction' (the "
                          f"friction torque), got inputs {list(ins)!r}")
@@ -169,5 +241,4 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
             name, f"{name} D['velocity', 'friction'] must be 0 (no feedthrough from "
                   f"the friction to the velocity it reads), got {float(D[iv, jf])!r}")
     exo = tuple(k for k in range(len(ins)) if k != jf)
-    return PlantMatrices(A, B, C, D, ins, outs, sts, jf, iv, exo,
-                         str(getattr(plant, "name", "") or ""))
+    return PlantMatrices(A, B, C, D, ins, outs, sts, jf, iv, exo, sysname)

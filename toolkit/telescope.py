@@ -103,14 +103,18 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
 
 from toolkit import _validate as check
 from toolkit._freqresp import frequency_response
 from toolkit.karnopp import Karnopp
+from toolkit.plant import plant_matrices
 from toolkit.units import UNITS
+
+if TYPE_CHECKING:
+    import control as ct
 
 __all__ = ["Parameter", "TelescopeModel", "gbt", "from_toml", "GBT_TOML", "SCHEMA",
            "state_names", "INPUTS", "OUTPUTS"]
@@ -365,7 +369,10 @@ class TelescopeModel:
         Every parameter with value (SI), unit, coordinate and provenance.
     plant : control.StateSpace
         The closed loop with inputs ``friction``, ``rate``, ``dither`` and the outputs
-        listed in the module docstring.
+        listed in the module docstring (built on first use).
+    plant_matrices : toolkit.plant.PlantMatrices
+        The same loop as checked arrays and labels: what the analyses use, so that a
+        design or a limit-cycle prediction of the model needs no python-control object.
     friction : toolkit.karnopp.Karnopp
         The total wheel friction law (paper eq. 1-3), wheel coordinate, all wheels.
     wheel_ratio : float
@@ -507,8 +514,17 @@ class TelescopeModel:
         D = np.zeros((len(OUTPUTS), 3))
         self._A, self._B, self._C = A, B, C
         self._idx = {"motor_rate": iWm, "motor_torque_row": Tm, "enc": enc}
-        self.plant = ct.ss(A, B, C, D, inputs=list(INPUTS), outputs=list(OUTPUTS),
-                           states=state_names(nm), name="gbt_azimuth")
+        self.plant_matrices = plant_matrices(A, B, C, D, INPUTS, OUTPUTS, state_names(nm),
+                                             "gbt_azimuth")
+        self._plant = None
+
+    @property
+    def plant(self):
+        """The closed loop as a ``control.StateSpace`` (built from
+        :attr:`plant_matrices` on first use)."""
+        if self._plant is None:
+            self._plant = self.plant_matrices.statespace()
+        return self._plant
 
     # ------------------------------------------------------------------ API
     def __reduce__(self):
@@ -523,7 +539,7 @@ class TelescopeModel:
 
     def __repr__(self):
         cal = [k for k, p in self.params.items() if p.provenance == "calibrated"]
-        return (f"TelescopeModel({self.name!r}, {self.plant.nstates} states, wheel_ratio="
+        return (f"TelescopeModel({self.name!r}, {self.plant_matrices.n} states, wheel_ratio="
                 f"{self.wheel_ratio:.4g}, Tc={self.friction.Tc:.5g} N m, "
                 f"Ts={self.friction.Ts:.5g} N m, calibrated={cal})")
 
@@ -597,7 +613,7 @@ class TelescopeModel:
         rate = check.real_scalar("rate", rate)
         check.choice("start", start, ("rest", "steady"))
         if x0 is None:
-            x0 = self.steady_state(rate) if start == "steady" else np.zeros(self.plant.nstates)
+            x0 = self.steady_state(rate) if start == "steady" else np.zeros(self.plant_matrices.n)
         inputs = {"rate": rate}
         if dither is not None:
             inputs["dither"] = dither

@@ -72,6 +72,15 @@ def _section(record: dict, bench_dir: Path) -> str:
         f"{machine.get('cpus', '?')} {machine.get('processor', '?')} cores; "
         f"all targets met: **{_fmt(bool(record.get('met')))}**.\n"
     )
+    load = record.get("load")
+    if load:
+        out.append(
+            f"Load of the machine (`os.getloadavg()`, 1/5/15-minute averages of runnable "
+            f"processes): {' / '.join(_fmt(x) for x in load.get('start', []))} before the "
+            f"run, {' / '.join(_fmt(x) for x in load.get('end', []))} after it.\n")
+    missed = record.get("missed")
+    if missed:
+        out.append("Missed targets:\n\n" + "".join(f"- {_fmt(m)}\n" for m in missed))
     out.append(_description(bench_dir / f"bench_{name}.py"))
     if targets:
         rows = [[f"`{k}`", _fmt(figures.get(k, "not measured")), f"{t}"] for k, t in
