@@ -707,8 +707,9 @@ def _check_rate_resolves_friction(model_or_plant, friction, rate) -> None:
     """The limit-cycle predictor's rule: a rate whose drive of the loop swamps the
     friction in rounding (about 1e6 times any slew rate) is refused, naming ``rate``."""
     from toolkit.limitcycle import check_friction_resolved
+    from toolkit.plant import plant_of
 
-    plant = getattr(model_or_plant, "plant", model_or_plant)
+    plant = plant_of(model_or_plant)
     try:
         check_friction_resolved(plant, friction, {"rate": rate})
     except check.ParameterError as exc:
