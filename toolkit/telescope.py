@@ -514,9 +514,17 @@ class TelescopeModel:
         D = np.zeros((len(OUTPUTS), 3))
         self._A, self._B, self._C = A, B, C
         self._idx = {"motor_rate": iWm, "motor_torque_row": Tm, "enc": enc}
-        self.plant_matrices = plant_matrices(A, B, C, D, INPUTS, OUTPUTS, state_names(nm),
-                                             "gbt_azimuth")
-        self._plant = None
+        self._D, self._states = D, state_names(nm)
+        self._matrices = self._plant = None
+
+    @property
+    def plant_matrices(self):
+        """The closed loop as checked arrays and labels (made on first use, after the
+        model's own finiteness check has named any parameter that overflows)."""
+        if self._matrices is None:
+            self._matrices = plant_matrices(self._A, self._B, self._C, self._D, INPUTS,
+                                            OUTPUTS, self._states, "gbt_azimuth")
+        return self._matrices
 
     @property
     def plant(self):
