@@ -13,7 +13,10 @@ def assert_result_figure(fig, *title_words):
     """A matplotlib Figure whose title holds ``title_words`` and whose labelled axes end
     their labels with a unit in brackets; returns the title."""
     assert isinstance(fig, Figure), type(fig)
-    title = fig._suptitle.get_text() if fig._suptitle is not None else fig.axes[0].get_title()
+    raw = fig._suptitle.get_text() if fig._suptitle is not None else fig.axes[0].get_title()
+    # wrapped to the figure's width (about 12 characters of 10 pt text per inch)
+    assert max(len(line) for line in raw.splitlines()) <= 12 * fig.get_figwidth(), raw
+    title = " ".join(raw.split())
     assert "sys[" not in title, title
     for word in title_words:
         assert word in title, (word, title)

@@ -1624,6 +1624,8 @@ class DesignChart(_summary.Summary):
             a.legend(loc="upper left", fontsize=8)
         a.set_xscale("log")
         a.set_yscale("log")
+        figures._plain_log_ticks(a.xaxis, self.amplitudes / ua)
+        figures._plain_log_ticks(a.yaxis, self.frequencies)
         a.set_xlabel(f"commanded dither amplitude [{amplitude_unit}]")
         a.set_ylabel("dither frequency [Hz]")
         rate = self.design.rate

@@ -689,11 +689,16 @@ def result_axes(ax=None, rows: int = 1, *, height: float = 2.0, sharex: bool = T
 
 def titled(fig: Figure, title: str, ax=None) -> Figure:
     """Give a result's figure its title: the figure's own (``suptitle``) when the plot
-    made it, the first axes' when it drew on the caller's ``ax``."""
+    made it, the first axes' when it drew on the caller's ``ax``; wrapped to the
+    figure's width, so that no part of it is cut off."""
+    import textwrap
+
+    width = max(int(fig.get_figwidth() * 12), 40)  # characters of 10 pt text per line
+    text = "\n".join(textwrap.fill(line, width) for line in title.split("\n"))
     if ax is None:
-        fig.suptitle(title, fontsize=10)
+        fig.suptitle(text, fontsize=10)
     else:
-        np.ravel(np.asarray(ax, dtype=object))[0].set_title(title, fontsize=9)
+        np.ravel(np.asarray(ax, dtype=object))[0].set_title(text, fontsize=9)
     return fig
 
 

@@ -138,6 +138,7 @@ class Validation(_summary.Summary):
                   label="no dither")
         a.set_xscale("log")
         a.set_yscale("log")
+        figures._plain_log_ticks(a.xaxis, amp)
         a.set_xlabel("commanded dither amplitude [deg/s]")
         a.set_ylabel(f"max |cross-elevation error| [{error_unit}]")
         a.grid(True, which="both", alpha=0.3)
