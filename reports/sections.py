@@ -763,11 +763,11 @@ def _dither_design_infeasible(ctx) -> Section:
     d = ctx.design
     s = d.settings
     body = f"""
-The design searches dither frequencies from {num(s['min_mode_ratio'], digits=3)} times the
-highest structural mode ({num(s['f_mode'], 'Hz', digits=4)}) up to the controller's sample
-rate ({'no sampling limit' if s['sr'] is None else num(s['sr'], 'Hz', digits=4)}) over
-{num(s['spp'], digits=3)} samples per period, and amplitudes
-around the breakaway amplitude, with the design margin {num(s['margin'], digits=3)} on the
+The design searches dither frequencies from {num(s.min_mode_ratio, digits=3)} times the
+highest structural mode ({num(d.mode_frequency, 'Hz', digits=4)}) up to the controller's sample
+rate ({'no sampling limit' if d.sample_rate is None else num(d.sample_rate, 'Hz', digits=4)})
+over {num(s.samples_per_period, digits=3)} samples per period, and amplitudes
+around the breakaway amplitude, with the design margin {num(s.margin, digits=3)} on the
 breakaway bound. At {_rate(ctx.rate)} no candidate meets every constraint:
 
 {_conflicts_table(d).replace("<tab-conflicts>", "<tab-conflicts-6>")}
@@ -790,7 +790,7 @@ def dither_design(ctx) -> Section:
     ctab = table(["constraint", "condition", "value", "required", "unit", "met"], rows,
                  caption="The constraints that bound the choice of the dither, at the chosen "
                          f"point; binding: {esc(', '.join(d.binding) or 'none')}; design "
-                         f"margin {num(d.settings.get('margin', 1.0), digits=3)} on the "
+                         f"margin {num(d.settings.margin, digits=3)} on the "
                          "breakaway bound.", label="tab-constraints",
                  align="(left, left, right, right, left, center)",
                  columns="(auto, 1fr, auto, auto, auto, auto)")

@@ -41,7 +41,7 @@ def test_gbt_design_meets_every_constraint(model, design):
     # sqrt(Ts^2 + (pi Tc / 2)^2)
     br = next(c for c in design.constraints if c.name == "breakaway")
     Tc, Ts = model.friction.Tc, model.friction.Ts
-    margin = design.settings["margin"]
+    margin = design.settings.margin
     assert margin == MARGIN
     assert br.bound == pytest.approx(margin * math.hypot(Ts, math.pi * Tc / 2), rel=1e-12)
     J = 1.0 / float(model.plant.C[0] @ model.plant.B[:, 0])  # velocity row, friction column
@@ -188,7 +188,7 @@ def test_bare_plant_design():
     ({"budget": -1.0}, "budget must be > 0"),
     ({"amplitudes": [np.nan]}, "amplitudes must be finite"),
     ({"frequencies": [-3.0]}, "frequencies must be > 0"),
-    ({"transient_time": 0.0}, "transient_time must be > 0"),
+    ({"transient_time": -1.0}, "transient_time must be >= 0"),
 ])
 def test_bad_input(model, kw, match):
     args = {"rate": RATE}

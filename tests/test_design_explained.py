@@ -78,7 +78,7 @@ def test_budget_conflict_on_a_non_gbt_plant():
 
 
 def test_feasible_design_says_what_binds_and_applies_the_margin(model, design):
-    assert design.settings["margin"] == MARGIN
+    assert design.settings.margin == MARGIN
     br = next(c for c in design.constraints if c.name == "breakaway")
     # the GBT optimum lies inside the region: nothing binds, the reason names the nearest
     assert design.binding == () and "nearest:" in design.reason

@@ -437,7 +437,7 @@ def _cmd_select(args) -> int:
     if isinstance(averaged, dict):  # its scalars; the averaged system stays in Python
         averaged.pop("matrices", None)
     data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
-    data["margin"] = design.settings.get("margin")
+    data["margin"] = design.settings.margin
     data["units"] = {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
                      "predicted_cross_elevation_error": "rad",
                      "predicted_elevation_error": "rad", "wheel_amplitude": "rad/s",
@@ -463,7 +463,7 @@ def _cmd_select(args) -> int:
     print(f"  predicted max |elevation|     {_fmt(design.predicted_elevation_error, ang)}")
     print(f"why: {design.reason}")
     print(f"binding constraint: {', '.join(design.binding) or 'none'}; design margin "
-          f"{design.settings.get('margin', 1.0):g} x on the breakaway bound")
+          f"{design.settings.margin:g} x on the breakaway bound")
     print(design.table())
     for c in design.constraints:
         print(f"  {c.name}: {c.explanation}")

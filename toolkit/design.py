@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import os
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 
 import numpy as np
 
@@ -44,6 +45,159 @@ from toolkit.waveforms import PERIODIC_WAVEFORMS
 HARMONICS = np.arange(1, 16, 2)
 #: phase samples per dither period for the maximum of the periodic error
 N_PHASE = 128
+
+
+#: Default design margin: the factor on the breakaway bound that a chosen dither must
+#: meet (``DesignSettings.margin``, ``dither select --margin``). The bound
+#: ``sqrt(Ts^2 + (pi Tc/2)^2)`` comes from a one-harmonic (describing-function) wheel
+#: motion, an approximation; 1.5 keeps the choice a clear step inside it. Assumed, not
+#: calibrated.
+MARGIN = 1.5
+
+
+@dataclass(frozen=True)
+class DesignSettings:
+    """Every option of the dither design, each with its default, checked when made.
+
+    :func:`select_dither`, :func:`design_chart`, :class:`DitherPredictor` and
+    :func:`toolkit.validation.validate` (through ``DitherDesign.settings``) read them from
+    here; ``select_dither(..., margin=2.0)`` is ``select_dither(...,
+    settings=DesignSettings(margin=2.0))``. A bad field raises
+    :class:`~toolkit._validate.ParameterError` naming it (``.parameter`` is the field's
+    name). Derive a variant with :func:`dataclasses.replace`.
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square"}
+        Dither waveform (``"gaussian"`` only with ``choose_waveform``).
+    frequencies : array_like, optional
+        Candidate frequencies, Hz, > 0 (stored as a tuple). Default: 25 log-spaced from
+        ``min_mode_ratio`` times the highest structural mode to ``sample_rate /
+        samples_per_period``.
+    amplitudes : array_like, optional
+        Candidate commanded amplitudes, rad/s, > 0 (stored as a tuple). Default: a log
+        grid from half the smallest breakaway amplitude to 30 times the largest, refined
+        at the chosen frequency.
+    budget : float, optional
+        Pointing budget, rad, > 0: the predicted maximum cross-elevation and elevation
+        errors must not exceed it.
+    min_mode_ratio : float
+        Dither frequency over the highest significant structural mode, >= 1 (default 3,
+        assumed; the paper: 30 Hz against "no significant dynamics above 10 Hz").
+    samples_per_period : float
+        Controller samples per dither period, >= 2 (default 10, assumed).
+    sample_rate : float, optional
+        Controller sample rate, Hz, > 0; default the model's ``sample_rate``; without one
+        the sampling constraints are not applied.
+    choose_waveform : bool
+        Compare sine, triangle, square and a held Gaussian sequence and pick the
+        smallest predicted error; ties within 1 % go to the sine.
+    min_delivery : float
+        Smallest allowed delivery ``|H_dv(j w0)| / max |H_dv(j w)|``, in [0, 1e6], the
+        maximum taken over ``w`` from the structural limit (``min_mode_ratio`` x the
+        highest mode) up to ``w0``: how far the rate loop and drives have rolled off at
+        the dither frequency compared with the lowest admissible frequencies (assumed
+        default 0.1, i.e. -20 dB; the model has no drive torque or rate limit to do
+        better).
+    transient_time : float
+        Time from the dither reaching full amplitude to the start of the assessment
+        window, s, >= 0 (default 30: the paper's window starts at 35 s; a 5 s ramp-in).
+    start_error : float, optional
+        Cross-elevation error (rad, >= 0) the dither has to remove when it comes on.
+        Default: the error at the first breakaway from rest, from linear analysis (on the
+        GBT model it equals the stick-slip cycle's peak-to-peak). Where the undithered
+        stick-slip cycle grows well beyond the first breakaway, pass its amplitude (for
+        example from :func:`toolkit.limitcycle.predict_limit_cycle`).
+    check_need : bool
+        Also decide whether a dither is needed at all (:func:`dither_needed`, the exact
+        stick-slip analysis without dither; about 0.1 s on the GBT model).
+    margin : float
+        Design margin, >= 1: the factor on the breakaway bound that the chosen dither
+        must meet (default :data:`MARGIN`, 1.5, assumed), so that the choice stays off
+        that constraint's edge.
+    law : Karnopp, Stribeck or LuGre, optional
+        Design for this friction law where it changes the answer
+        (:func:`toolkit.law_validation.design_for_law`): with a LuGre law the dither
+        must also slide the contact (a ``"lugre_sliding"`` constraint: wheel amplitude
+        at least 3 times ``2 pi f Ts / sigma0``), and the amplitude is raised when it
+        does not. The linear analysis itself uses the Tc and Ts of the friction law.
+
+    Examples
+    --------
+    >>> from toolkit.design import DesignSettings
+    >>> DesignSettings(margin=2.0).samples_per_period
+    10.0
+    >>> DesignSettings(min_mode_ratio=0.5)
+    Traceback (most recent call last):
+    ...
+    toolkit._validate.ParameterError: min_mode_ratio must be >= 1, got 0.5
+    """
+
+    waveform: str = "sine"
+    frequencies: tuple | None = None
+    amplitudes: tuple | None = None
+    budget: float | None = None
+    min_mode_ratio: float = 3.0
+    samples_per_period: float = 10.0
+    sample_rate: float | None = None
+    choose_waveform: bool = False
+    min_delivery: float = 0.1
+    transient_time: float = 30.0
+    start_error: float | None = None
+    check_need: bool = True
+    margin: float = MARGIN
+    law: object = None
+
+    def __post_init__(self):
+        def put(name, value):
+            object.__setattr__(self, name, value)
+
+        for name in ("choose_waveform", "check_need"):
+            if not isinstance(getattr(self, name), bool):
+                raise check.ParameterTypeError(
+                    name, f"{name} must be True or False, got {getattr(self, name)!r}")
+        check.choice("waveform", self.waveform,
+                     WAVEFORMS if self.choose_waveform else PERIODIC_WAVEFORMS)
+        for name in ("frequencies", "amplitudes"):
+            if getattr(self, name) is not None:
+                arr = check.finite_array(name, getattr(self, name), positive_=True).ravel()
+                if arr.size == 0:
+                    raise check.ParameterError(name, f"{name} must not be empty")
+                put(name, tuple(float(x) for x in arr))
+        mmr = check.real_scalar("min_mode_ratio", self.min_mode_ratio)
+        if mmr < 1.0:
+            raise check.ParameterError(
+                "min_mode_ratio", f"min_mode_ratio must be >= 1, got {self.min_mode_ratio!r}")
+        put("min_mode_ratio", mmr)
+        spp = check.real_scalar("samples_per_period", self.samples_per_period)
+        if spp < 2.0:
+            raise check.ParameterError(
+                "samples_per_period",
+                f"samples_per_period must be >= 2, got {self.samples_per_period!r}")
+        put("samples_per_period", spp)
+        margin = check.real_scalar("margin", self.margin)
+        if margin < 1.0:
+            raise check.ParameterError(
+                "margin", f"margin must be >= 1 (a factor on the breakaway bound), got "
+                          f"{self.margin!r}")
+        put("margin", margin)
+        put("min_delivery", check.in_range("min_delivery", self.min_delivery, 0.0, 1e6))
+        put("transient_time", check.nonnegative("transient_time", self.transient_time))
+        for name in ("budget", "sample_rate"):
+            if getattr(self, name) is not None:
+                put(name, check.positive(name, getattr(self, name)))
+        if self.start_error is not None:
+            put("start_error", check.nonnegative("start_error", self.start_error))
+
+
+def _settings_of(settings, options: dict) -> DesignSettings:
+    """``settings`` (default :class:`DesignSettings`) with the keyword ``options`` set."""
+    if settings is None:
+        return DesignSettings(**options)
+    if not isinstance(settings, DesignSettings):
+        raise check.ParameterTypeError(
+            "settings", f"settings must be a DesignSettings, got {type(settings).__name__}")
+    return replace(settings, **options) if options else settings
 
 
 @dataclass(frozen=True)
@@ -181,9 +335,8 @@ class DitherDesign(_summary.Summary):
         The comparison made when ``choose_waveform=True``, else empty.
     averaged : AveragedSystem or None
         The averaged system at the chosen point.
-    settings : dict
-        The options the constraints were evaluated with (``min_mode_ratio``,
-        ``f_mode`` in Hz, ``min_delivery``, ``sr`` in Hz or None, ``spp``, ``budget``).
+    settings : DesignSettings
+        The options the design was made with.
     needed : bool or None
         Whether the axis needs a dither at all: False when, without dither, steady
         sliding attracts from rest at this rate (the exact stick-slip analysis of
@@ -199,6 +352,10 @@ class DitherDesign(_summary.Summary):
         For a feasible design, the constraints within 2 % of their bound at the chosen
         point (empty when the minimum of the predicted error lies inside the feasible
         region); ``reason`` also names the nearest constraint then.
+    mode_frequency : float or None
+        Highest significant structural mode the structure constraint used, Hz.
+    sample_rate : float or None
+        Controller sample rate the sampling constraint used, Hz (None: not applied).
     """
 
     feasible: bool
@@ -217,11 +374,13 @@ class DitherDesign(_summary.Summary):
     constraints: tuple = ()
     waveforms: tuple = ()
     averaged: object = field(default=None, repr=False)
-    settings: dict = field(default_factory=dict, repr=False)
+    settings: DesignSettings = field(default_factory=DesignSettings, repr=False)
     needed: bool | None = None
     undithered: str = ""
     conflicts: tuple = ()
     binding: tuple = ()
+    mode_frequency: float | None = None
+    sample_rate: float | None = None
 
     @property
     def verdict(self) -> str:
@@ -269,7 +428,7 @@ class DitherDesign(_summary.Summary):
         out["verdict"] = self.verdict
         out["conflicts"] = [c.to_dict() for c in self.conflicts]
         out["binding"] = list(self.binding)
-        out["margin"] = self.settings.get("margin")
+        out["margin"] = self.settings.margin
         out["waveforms"] = [
             {"waveform": v.waveform, "feasible": bool(v.feasible),
              "amplitude": None if v.amplitude is None else float(v.amplitude),
@@ -305,14 +464,6 @@ def _readable(value: float, bound: float, unit: str) -> tuple[float, float, str]
     if unit == "rad":
         return value / MDEG, bound / MDEG, "mdeg"
     return value, bound, unit or "1"
-
-
-#: Default design margin: the factor on the breakaway bound that a chosen dither must
-#: meet (``select_dither(margin=...)``, ``dither select --margin``). The bound
-#: ``sqrt(Ts^2 + (pi Tc/2)^2)`` comes from a one-harmonic (describing-function) wheel
-#: motion, an approximation; 1.5 keeps the choice a clear step inside it. Assumed, not
-#: calibrated.
-MARGIN = 1.5
 
 
 # ---------------------------------------------------------------------------------------
@@ -353,9 +504,6 @@ class _Predictor:
         e_f = np.zeros(len(loop.inputs))
         e_f[loop.i_f] = 1.0
         self.y_f = loop.steady_outputs(e_f)[[loop.out(o) for o in outs]]
-        self.delivery = None
-        self.start_error = None
-        self._seen = None  # whether every mode is clearly seen (see _all_seen)
         from toolkit.friction import linear_band
         self.band = float(linear_band(0.05, "sine"))
         from toolkit.friction import bias_describing_function
@@ -451,19 +599,17 @@ class _Predictor:
         leaves the unobservable modes as they are; when there are none, and no mode is
         near the threshold, every closed-loop pole counts and one eigenvalue computation
         per gain, without eigenvectors, gives the answer. Otherwise each closed loop's
-        eigenvectors are classified.
+        eigenvectors are classified. Computed once per loop (kept in ``loop.memo``).
         """
-        if self._seen is None:
-            loop = self.loop
-            if "all_seen" not in loop.memo:
-                Cw = loop.C[loop.watched_outputs()]
-                norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
-                lam, V = np.linalg.eig(loop.A)
-                V = V / np.linalg.norm(V, axis=0)
-                loop.memo["all_seen"] = bool(
-                    ((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
-            self._seen = loop.memo["all_seen"]
-        return self._seen
+        loop = self.loop
+        if "all_seen" not in loop.memo:
+            Cw = loop.C[loop.watched_outputs()]
+            norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
+            lam, V = np.linalg.eig(loop.A)
+            V = V / np.linalg.norm(V, axis=0)
+            loop.memo["all_seen"] = bool(
+                ((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
+        return loop.memo["all_seen"]
 
     def decay_on_grid(self, k: np.ndarray) -> np.ndarray:
         """``slowest_decay`` on a whole grid, through 24 gains spanning it (log-spaced,
@@ -616,6 +762,278 @@ def _wheel_amplitudes(h_fv, target, b, Tc, relay):
     return a
 
 
+@dataclass(frozen=True, repr=False)
+class Evaluation(_summary.Summary):
+    """Predictions and constraint regions of dithers on a (frequency, amplitude) grid.
+
+    Returned by :meth:`DitherPredictor.evaluate`; every array has the shape
+    ``(frequencies.size, amplitudes.size)`` unless stated, and is read-only.
+
+    Attributes
+    ----------
+    amplitudes : numpy.ndarray
+        Commanded dither amplitudes, rad/s, shape (na,).
+    frequencies : numpy.ndarray
+        Dither frequencies, Hz, shape (nf,).
+    cross_elevation_error : numpy.ndarray
+        Predicted maximum cross-elevation error, rad (leakage, offset and the decayed
+        start-up error).
+    elevation_error : numpy.ndarray or None
+        The same for the elevation error, rad (None without that output).
+    wheel_amplitude : numpy.ndarray
+        Fundamental of the wheel's dither motion, rad/s.
+    slow_rate : numpy.ndarray
+        Slow wheel rate of the averaged system, rad/s.
+    viscous_gain : numpy.ndarray
+        Slope of the smooth image at the slow rate, N m s/rad.
+    predicted : numpy.ndarray of bool
+        Where the prediction applies (the dither reverses the wheel).
+    dither_leakage, harmonic_leakage, residual, transient : numpy.ndarray
+        Parts of the cross-elevation prediction, rad (see :class:`DitherDesign`).
+    breakaway : numpy.ndarray
+        Torque at the wheel's reversal, N m (the breakaway constraint's value).
+    band_ratio : numpy.ndarray
+        Slow over dither wheel rate (the linear-band constraint's value).
+    decay : numpy.ndarray
+        Slowest real part of the averaged loop's poles, 1/s.
+    delivery : numpy.ndarray
+        Roll-off of the dither's delivery per frequency, shape (nf,).
+    masks : dict of str to numpy.ndarray of bool
+        Each constraint's region (``valid`` is ``predicted``).
+    feasible : numpy.ndarray of bool
+        Where every constraint holds.
+    """
+
+    amplitudes: np.ndarray
+    frequencies: np.ndarray
+    cross_elevation_error: np.ndarray
+    elevation_error: np.ndarray | None
+    wheel_amplitude: np.ndarray
+    slow_rate: np.ndarray
+    viscous_gain: np.ndarray
+    predicted: np.ndarray
+    dither_leakage: np.ndarray
+    harmonic_leakage: np.ndarray
+    residual: np.ndarray
+    transient: np.ndarray
+    breakaway: np.ndarray
+    band_ratio: np.ndarray
+    decay: np.ndarray
+    delivery: np.ndarray
+    masks: dict
+    feasible: np.ndarray
+
+    def _summary(self):
+        feas = np.asarray(self.feasible)
+        best = (float(np.min(self.cross_elevation_error[feas])) if feas.any() else None)
+        return (f"Evaluation: {self.frequencies.size} x {self.amplitudes.size} (frequency x "
+                f"amplitude) grid", [
+                    ("amplitudes", self.amplitudes, "deg/s"),
+                    ("frequencies", self.frequencies, "Hz"),
+                    ("predicted points", int(np.count_nonzero(self.predicted)), ""),
+                    ("feasible points", int(np.count_nonzero(feas)), ""),
+                    ("least feasible max |cross-el|", best, "mdeg"),
+                    ("constraints", tuple(self.masks), "")])
+
+
+def _read_only(x):
+    """A read-only copy-free view of an array (None passes)."""
+    if x is None:
+        return None
+    view = np.asarray(x).view()
+    view.flags.writeable = False
+    return view
+
+
+class DitherPredictor:
+    """The linear prediction of dithers on one axis at one tracking rate.
+
+    Built once (the loop's frequency responses at the candidate frequencies and their
+    odd harmonics, the start-up error, the delivery), then :meth:`evaluate` gives the
+    predicted errors and every constraint's region for any amplitudes, and changes
+    nothing: the same predictor serves :func:`select_dither`, :func:`design_chart` and
+    :func:`toolkit.validation.validate`.
+
+    Parameters
+    ----------
+    model_or_plant : TelescopeModel or control.StateSpace
+        As for :func:`select_dither`.
+    settings : DesignSettings, optional
+        The design's options; default ``DesignSettings()``.
+    friction : Karnopp, optional
+        Friction law (N m); default the model's.
+    rate : float
+        Tracking rate, rad/s.
+
+    Attributes
+    ----------
+    settings : DesignSettings
+    frequencies : numpy.ndarray
+        The candidate frequencies, Hz (``settings.frequencies``, or the default grid).
+    mode_frequency : float
+        Highest significant structural mode, Hz (:func:`structural_mode_frequency`).
+    mode_source : str
+        Where it was read from.
+    sample_rate : float or None
+        Controller sample rate, Hz.
+    rate : float or None
+        Tracking rate, rad/s.
+    start_error : dict of str to float
+        Start-up error per pointing output, rad (see ``DesignSettings.start_error``).
+    delivery : numpy.ndarray
+        Delivery at each candidate frequency (:func:`delivery`).
+    torque_required : float
+        Torque that reverses an inertial wheel without sticking, N m.
+    band : float
+        Largest slow-to-dither wheel-rate ratio of the smooth image's 5 % linear band.
+    inertia : float or None
+        Instantaneous inertia at the friction point, kg m^2 (None when the friction does
+        not act directly on the velocity).
+
+    Examples
+    --------
+    >>> from toolkit.design import DesignSettings, DitherPredictor
+    >>> from toolkit.telescope import gbt
+    >>> from toolkit.units import DEG, MDEG
+    >>> p = DitherPredictor(gbt(), DesignSettings(margin=2.0), rate=0.3 * MDEG)
+    >>> ev = p.evaluate([0.1 * DEG, 0.3 * DEG], 30.0)  # one frequency, two amplitudes
+    >>> ev.cross_elevation_error.shape, ev.feasible.tolist()
+    ((1, 2), [[False, True]])
+    >>> f"{ev.cross_elevation_error[0, 1] / MDEG:.2g} mdeg"
+    '0.0013 mdeg'
+    """
+
+    def __init__(self, model_or_plant, settings: DesignSettings | None = None, *,
+                 friction=None, rate=None):
+        settings = _settings_of(settings, {})
+        loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
+        self.settings = settings
+        self.loop, self.friction, self.Tc, self.Ts, self.u = loop, friction, Tc, Ts, u
+        self.rate = None if rate is None else float(rate)
+        self.sample_rate = _sample_rate(model_or_plant, settings.sample_rate)
+        self.mode_frequency, self.mode_source = structural_mode_frequency(model_or_plant)
+        sr, spp = self.sample_rate, settings.samples_per_period
+        self.frequencies = _frequency_grid(
+            settings.frequencies, max(self.f_struct, 1e-3), None if sr is None else sr / spp,
+            self.nyquist)
+        self._engine = _Predictor(loop, Tc, Ts, u, self.frequencies, settings.waveform)
+        self.start_error = _start_error(self._engine, settings.start_error)
+        self.delivery = delivery(loop, self.frequencies, self.f_struct)
+        self.torque_required = self._engine.torque_required
+        self.band = self._engine.band
+        self.inertia = self._engine.inertia
+
+    def __repr__(self) -> str:
+        rate = ("no rate" if self.rate is None
+                else f"rate {_summary.show(self.rate, 'mdeg/s')} mdeg/s")
+        return (f"DitherPredictor({self.settings.waveform}, {rate}, "
+                f"{self.frequencies.size} candidate frequencies "
+                f"{self.frequencies[0]:.4g}-{self.frequencies[-1]:.4g} Hz)")
+
+    @property
+    def f_struct(self) -> float:
+        """The structure constraint's lowest frequency, Hz: ``min_mode_ratio`` times
+        the highest significant structural mode."""
+        return self.settings.min_mode_ratio * self.mode_frequency
+
+    @property
+    def nyquist(self) -> float | None:
+        """Half the controller's sample rate, Hz (None without one)."""
+        return None if self.sample_rate is None else self.sample_rate / 2.0
+
+    def breakaway_amplitudes(self) -> np.ndarray:
+        """Commanded amplitude, rad/s, whose held-wheel torque reaches the reversal
+        torque, at each candidate frequency: where the candidate amplitudes start."""
+        return self.torque_required / self._engine.blocked_torque_per_unit()
+
+    def slowest_decay(self, k) -> np.ndarray:
+        """Slowest pole (1/s) of the averaged loop for each viscous gain ``k``
+        (N m s/rad) that the outputs see."""
+        return self._engine.slowest_decay(k)
+
+    def evaluate(self, amplitudes, frequencies=None, *, exact_decay: bool = False
+                 ) -> Evaluation:
+        """Predictions and constraint regions on the grid ``frequencies x amplitudes``.
+
+        Parameters
+        ----------
+        amplitudes : float or array_like
+            Commanded dither amplitudes, rad/s, > 0.
+        frequencies : float or array_like, optional
+            Dither frequencies, Hz, below the controller's Nyquist frequency (sorted);
+            default the predictor's candidates.
+        exact_decay : bool
+            The averaged loop's poles for every grid point (few amplitudes) instead of
+            an interpolation through 24 gains spanning the grid.
+
+        Returns
+        -------
+        Evaluation
+        """
+        amps = check.finite_array("amplitudes", amplitudes, positive_=True).ravel()
+        return self._grid(*self._at(frequencies), amps, exact_decay)
+
+    def _at(self, frequencies):
+        """The frequency responses and delivery at ``frequencies`` (None: the
+        candidates'), for :meth:`_grid`."""
+        if frequencies is None:
+            return self._engine, self.delivery
+        f = _frequency_grid(np.atleast_1d(frequencies), None, None, self.nyquist)
+        return (_Predictor(self.loop, self.Tc, self.Ts, self.u, f, self.settings.waveform),
+                delivery(self.loop, f, self.f_struct))
+
+    def _grid(self, engine, deliv, amps, exact_decay) -> Evaluation:
+        """:meth:`evaluate` with the responses of :meth:`_at` (reused by the design's
+        refinement at one frequency)."""
+        s = self.settings
+        out = engine.predict(amps)
+        f = engine.f[:, None]
+        shape = out["a"].shape
+        masks = {
+            "valid": out["valid"],
+            "breakaway": out["breakaway"] >= s.margin * self.torque_required,
+            "linear_band": out["band_ratio"] <= self.band,
+            "structure": np.broadcast_to(f >= self.f_struct, shape),
+        }
+        if exact_decay:
+            kk = out["k"]
+            decay_rate = np.where(kk != 0, engine.slowest_decay(kk.ravel()).reshape(kk.shape),
+                                  np.inf)
+        else:
+            decay_rate = engine.decay_on_grid(out["k"])
+        masks["settling"] = decay_rate < 0.0
+        with np.errstate(over="ignore"):
+            decay = np.exp(np.minimum(decay_rate, 0.0) * s.transient_time)
+        start = self.start_error
+        errors = {name: out[name] + start[name] * decay for name in engine.outs[1:]}
+        masks["delivery"] = np.broadcast_to(deliv[:, None] >= s.min_delivery, shape)
+        if self.sample_rate is not None:
+            masks["sampling"] = np.broadcast_to(
+                self.sample_rate / f >= s.samples_per_period, shape)
+        if s.budget is not None:
+            b = errors["cross_elevation_error"] <= s.budget
+            if "elevation_error" in errors:
+                b &= errors["elevation_error"] <= s.budget
+            masks["budget"] = b
+        feas = np.ones(shape, dtype=bool)
+        for m in masks.values():
+            feas &= m
+        ro = _read_only
+        return Evaluation(
+            amplitudes=ro(amps), frequencies=ro(engine.f),
+            cross_elevation_error=ro(errors["cross_elevation_error"]),
+            elevation_error=ro(errors.get("elevation_error")),
+            wheel_amplitude=ro(out["a"]), slow_rate=ro(out["v_s"]),
+            viscous_gain=ro(out["k"]), predicted=ro(out["valid"]),
+            dither_leakage=ro(out["dither_leakage"]),
+            harmonic_leakage=ro(out["harmonic_leakage"]), residual=ro(out["residual"]),
+            transient=ro(start.get("cross_elevation_error", 0.0) * decay),
+            breakaway=ro(out["breakaway"]), band_ratio=ro(out["band_ratio"]),
+            decay=ro(decay_rate), delivery=ro(deliv),
+            masks=MappingProxyType({k: ro(v) for k, v in masks.items()}),
+            feasible=ro(feas))
+
+
 # ---------------------------------------------------------------------------------------
 # structural modes and sampling
 # ---------------------------------------------------------------------------------------
@@ -746,11 +1164,8 @@ def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
     return np.geomspace(f_lo, hi, 25)
 
 
-def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
-                  frequencies=None, amplitudes=None, budget=None, min_mode_ratio=3.0,
-                  samples_per_period=10, sample_rate=None, choose_waveform=False,
-                  min_delivery=0.1, transient_time=30.0, start_error=None,
-                  check_need=True, margin=MARGIN, law=None) -> DitherDesign:
+def select_dither(model_or_plant, friction=None, rate=None, *,
+                  settings: DesignSettings | None = None, **options) -> DitherDesign:
     """Choose dither amplitude and frequency from linear analysis (no simulation).
 
     Parameters
@@ -764,61 +1179,18 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
         Friction law (N m); default the model's.
     rate : float
         Tracking rate at the input ``rate``, rad/s, > 0.
-    waveform : {"sine", "triangle", "square"}
-        Dither waveform (``"gaussian"`` only through ``choose_waveform``).
-    frequencies : array_like, optional
-        Candidate frequencies, Hz. Default: 25 log-spaced from ``min_mode_ratio`` times
-        the highest structural mode to ``sample_rate / samples_per_period``.
-    amplitudes : array_like, optional
-        Candidate commanded amplitudes, rad/s. Default: a log grid from half the
-        smallest breakaway amplitude to 30 times the largest, refined at the chosen
-        frequency.
-    budget : float, optional
-        Pointing budget, rad: the predicted maximum cross-elevation and elevation errors
-        must not exceed it.
-    min_mode_ratio : float
-        Dither frequency over the highest significant structural mode, >= 1 (paper: 30
-        Hz against "no significant dynamics above 10 Hz").
-    samples_per_period : float
-        Controller samples per dither period, >= 2 (default 10).
-    sample_rate : float, optional
-        Controller sample rate, Hz; default the model's ``sample_rate``; without one the
-        sampling constraints are not applied.
-    choose_waveform : bool
-        Compare sine, triangle, square and a held Gaussian sequence (see
-        :func:`_gaussian_design`) and pick the smallest predicted error; ties within 1 %
-        go to the sine. The comparison is in ``DitherDesign.waveforms``.
-    min_delivery : float
-        Smallest allowed delivery ``|H_dv(j w0)| / max |H_dv(j w)|``, the maximum taken
-        over ``w`` from the structural limit (``min_mode_ratio`` x the highest mode) up
-        to ``w0``: how far the rate loop and drives have rolled off at the dither
-        frequency compared with the lowest admissible frequencies (assumed default 0.1,
-        i.e. -20 dB; the model has no drive torque or rate limit to do better).
-
-    transient_time : float
-        Time from the dither reaching full amplitude to the start of the assessment
-        window, s (default 30: the paper's window starts at 35 s; a 5 s ramp-in).
-    start_error : float, optional
-        Cross-elevation error (rad) the dither has to remove when it comes on. Default:
-        the error at the first breakaway from rest, from linear analysis (on the GBT
-        model it equals the stick-slip cycle's peak-to-peak). Where the undithered
-        stick-slip cycle grows well beyond the first breakaway, pass its amplitude (for
-        example from :func:`toolkit.limitcycle.predict_limit_cycle`).
-    check_need : bool
-        Also decide whether a dither is needed at all (:func:`dither_needed`, the exact
-        stick-slip analysis without dither; about 0.1 s on the GBT model). The answer is
-        in ``DitherDesign.needed`` and ``undithered``; the design is returned either way.
-    margin : float
-        Design margin, >= 1: the factor on the breakaway bound that the chosen dither
-        must meet (default :data:`MARGIN`, 1.5, assumed), so that the choice stays off
-        that constraint's edge; it is reported in ``settings["margin"]`` and in the
-        breakaway constraint's bound.
-    law : Karnopp, Stribeck or LuGre, optional
-        Design for this friction law where it changes the answer
-        (:func:`toolkit.law_validation.design_for_law`): with a LuGre law the dither
-        must also slide the contact (a ``"lugre_sliding"`` constraint: wheel amplitude
-        at least 3 times ``2 pi f Ts / sigma0``), and the amplitude is raised when it
-        does not. The linear analysis itself uses the Tc and Ts of ``friction``.
+    settings : DesignSettings, optional
+        The design's options (waveform, candidate frequencies and amplitudes, budget,
+        margins, sampling, ``check_need``, ``law``); default ``DesignSettings()``.
+    **options
+        Fields of :class:`DesignSettings` by keyword (``margin=2.0``,
+        ``waveform="square"``, ...), set on ``settings``. With
+        ``choose_waveform=True`` the sine, triangle, square and held Gaussian designs
+        are compared (see :func:`_gaussian_design`), the comparison in
+        ``DitherDesign.waveforms``; with ``check_need`` the answer of
+        :func:`dither_needed` is in ``DitherDesign.needed`` and ``undithered`` (the
+        design is returned either way); with ``law`` a LuGre law adds the
+        ``"lugre_sliding"`` constraint.
 
     Returns
     -------
@@ -901,26 +1273,14 @@ def select_dither(model_or_plant, friction=None, rate=None, *, waveform="sine",
     >>> [c.name for c in d.constraints]
     ['breakaway', 'linear_band', 'structure', 'settling', 'delivery', 'sampling']
     """
-    if not isinstance(check_need, bool):
-        raise check.ParameterTypeError(
-            "check_need", f"check_need must be True or False, got {check_need!r}")
-    design = _select_dither(model_or_plant, friction, rate, waveform=waveform,
-                            frequencies=frequencies, amplitudes=amplitudes, budget=budget,
-                            min_mode_ratio=min_mode_ratio,
-                            samples_per_period=samples_per_period, sample_rate=sample_rate,
-                            choose_waveform=choose_waveform, min_delivery=min_delivery,
-                            transient_time=transient_time, start_error=start_error,
-                            margin=margin)
-    if law is not None:  # a friction law that changes the answer (toolkit.law_validation)
+    settings = _settings_of(settings, options)
+    design = _select_dither(model_or_plant, friction, rate, settings)
+    if settings.law is not None:  # a law that changes the answer (toolkit.law_validation)
         from toolkit.law_validation import design_for_law
 
-        design = design_for_law(design, law, lambda amps: _select_dither(
-            model_or_plant, friction, rate, waveform=waveform, frequencies=frequencies,
-            amplitudes=amps, budget=budget, min_mode_ratio=min_mode_ratio,
-            samples_per_period=samples_per_period, sample_rate=sample_rate,
-            choose_waveform=choose_waveform, min_delivery=min_delivery,
-            transient_time=transient_time, start_error=start_error, margin=margin))
-    if not check_need:
+        design = design_for_law(design, settings.law, lambda amps: _select_dither(
+            model_or_plant, friction, rate, replace(settings, amplitudes=amps)))
+    if not settings.check_need:
         return design
     needed, verdict = dither_needed(model_or_plant, friction, rate)
     return replace(design, needed=needed, undithered=verdict)
@@ -974,50 +1334,17 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
     return None, f"not decided: {lc.reason}"
 
 
-def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amplitudes,
-                   budget, min_mode_ratio, samples_per_period, sample_rate,
-                   choose_waveform, min_delivery, transient_time, start_error, margin):
+def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> DitherDesign:
     """The linear-analysis design behind :func:`select_dither`."""
-    margin = check.real_scalar("margin", margin)
-    if margin < 1.0:
-        raise check.ParameterError(
-            "margin", f"margin must be >= 1 (a factor on the breakaway bound), got {margin!r}")
-    loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
-    check.choice("waveform", waveform, WAVEFORMS if choose_waveform else PERIODIC_WAVEFORMS)
-    min_mode_ratio = check.real_scalar("min_mode_ratio", min_mode_ratio)
-    if min_mode_ratio < 1.0:
-        raise check.ParameterError(
-            "min_mode_ratio", f"min_mode_ratio must be >= 1, got {min_mode_ratio!r}")
-    spp = check.real_scalar("samples_per_period", samples_per_period)
-    if spp < 2.0:
-        raise check.ParameterError(
-            "samples_per_period", f"samples_per_period must be >= 2, got {samples_per_period!r}")
-    min_delivery = check.in_range("min_delivery", min_delivery, 0.0, 1e6)
-    if budget is not None:
-        budget = check.positive("budget", budget)
-    sr = _sample_rate(model_or_plant, sample_rate)
-    f_mode, mode_source = structural_mode_frequency(model_or_plant)
-    nyquist = None if sr is None else sr / 2.0
-    f_lo = max(min_mode_ratio * f_mode, 1e-3)
-    f_hi = None if sr is None else sr / spp
-    freqs = _frequency_grid(frequencies, f_lo, f_hi, nyquist)
-    ctx = dict(loop=loop, Tc=Tc, Ts=Ts, u=u, freqs=freqs, amplitudes=amplitudes,
-               budget=budget, f_mode=f_mode, mode_source=mode_source,
-               min_mode_ratio=min_mode_ratio, spp=spp, sr=sr, min_delivery=min_delivery,
-               rate=None if rate is None else float(rate), margin=margin,
-               user_frequencies=frequencies is not None,
-               user_amplitudes=amplitudes is not None,
-               transient_time=check.positive("transient_time", transient_time),
-               start_error=None if start_error is None else check.nonnegative(
-                   "start_error", start_error))
-    if not choose_waveform:
-        return _design_one(waveform, ctx, model_or_plant, friction)
-    designs, verdicts = {}, []
+    if not settings.choose_waveform:
+        return _design_one(DitherPredictor(model_or_plant, settings, friction=friction,
+                                           rate=rate))
+    designs, verdicts, predictors = {}, [], {}
     for wf in WAVEFORMS:
         if wf == "gaussian":
             sine = designs.get("sine")
             scale = sine.amplitude if sine is not None and sine.feasible else 1e-3
-            d = _gaussian_design(ctx, scale)
+            d = _gaussian_design(predictors["sine"], scale)
             designs[wf] = d
             verdicts.append(WaveformVerdict(
                 "gaussian", d.feasible, d.amplitude, d.predicted_cross_elevation_error, None,
@@ -1028,7 +1355,9 @@ def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amp
                  f"passes the loop to the pointing" if d.feasible else d.reason),
                 d.frequency))
             continue
-        d = _design_one(wf, ctx, model_or_plant, friction)
+        predictors[wf] = DitherPredictor(model_or_plant, replace(settings, waveform=wf),
+                                         friction=friction, rate=rate)
+        d = _design_one(predictors[wf])
         designs[wf] = d
         coef = abs(_waveform_coefficients(wf)[0])
         verdicts.append(WaveformVerdict(
@@ -1038,7 +1367,7 @@ def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amp
              f"{d.frequency:.3g} Hz" if d.feasible else d.reason), d.frequency))
     ok = [d for d in designs.values() if d.feasible]
     if not ok:
-        return _replace(designs["sine"], waveforms=tuple(verdicts))
+        return replace(designs["sine"], waveforms=tuple(verdicts))
     best = min(ok, key=lambda d: d.predicted_cross_elevation_error)
     sine = designs["sine"]
     if sine.feasible and sine.predicted_cross_elevation_error <= (
@@ -1058,10 +1387,10 @@ def _select_dither(model_or_plant, friction, rate, *, waveform, frequencies, amp
         for v in verdicts if v.feasible and v.waveform != best.waveform)
     if ratios:
         why += f" (relative error and amplitude: {ratios})"
-    return _replace(best, waveforms=tuple(verdicts), reason=best.reason + ". Waveform: " + why)
+    return replace(best, waveforms=tuple(verdicts), reason=best.reason + ". Waveform: " + why)
 
 
-def _gaussian_design(ctx, scale: float) -> DitherDesign:
+def _gaussian_design(predictor: DitherPredictor, scale: float) -> DitherDesign:
     """Best held Gaussian dither by linear (equivalent-gain) analysis.
 
     The held sequence of standard deviation A and hold rate f has the two-sided power
@@ -1078,15 +1407,17 @@ def _gaussian_design(ctx, scale: float) -> DitherDesign:
     distortion beyond its equivalent gain
     is neglected, the slow rate is small against sigma_w (checked by the linear band),
     and breakaway at reversals, which a random dither does not have, is not checked.
+    ``predictor`` is that of a periodic design on the same axis and settings (its
+    frequency responses are not used, its start-up error and averaged loop are).
     """
     from toolkit.friction import linear_band, linear_gain
-    loop, Tc = ctx["loop"], ctx["Tc"]
+    loop, Tc = predictor.loop, predictor.Tc
     outs = ["velocity"] + [o for o in ("cross_elevation_error", "elevation_error")
                            if o in loop.outputs]
-    freqs = ctx["freqs"][::3]
+    freqs = predictor.frequencies[::3]
     n_unit = -float(linear_gain(Tc, 1.0, "gaussian"))  # N = n_unit / sigma_w
-    pred = _Predictor(loop, Tc, ctx["Ts"], ctx["u"], freqs[:1], "sine")
-    start = _start_error(pred, ctx.get("start_error"))
+    pred = predictor._engine
+    start = predictor.start_error
     band = float(linear_band(0.05, "gaussian"))
     v_s = abs(float(pred.y_exo[0]))
     window = 5.0
@@ -1133,7 +1464,8 @@ def _gaussian_design(ctx, scale: float) -> DitherDesign:
                 bw = math.sqrt(np.trapezoid(F ** 2 * p_y, F) / max(var, 1e-300))
                 crest = math.sqrt(2.0 * math.log(max(2.0 * bw * window, math.e)))
                 res[name] = (math.sqrt(var) * crest
-                             + start[name] * math.exp(decay * ctx["transient_time"]))
+                             + start[name] * math.exp(
+                                 decay * predictor.settings.transient_time))
             xel = res["cross_elevation_error"]
             if best is None or xel < best[0]:
                 best = (xel, float(A), float(f_h), float(sig_w), res)
@@ -1141,70 +1473,58 @@ def _gaussian_design(ctx, scale: float) -> DitherDesign:
         return DitherDesign(
             feasible=False, reason="no Gaussian dither on the grid moves the wheel with a "
             "stable averaged loop inside the linear band", amplitude=None, frequency=None,
-            waveform="gaussian", rate=ctx["rate"], predicted_cross_elevation_error=None,
+            waveform="gaussian", rate=predictor.rate, predicted_cross_elevation_error=None,
             predicted_elevation_error=None, wheel_amplitude=None, dither_leakage=None,
-            harmonic_leakage=None, residual=None, settings=_settings(ctx))
+            harmonic_leakage=None, residual=None, **_record(predictor))
     xel, A, f_h, sig_w, res = best
     return DitherDesign(
         feasible=True, reason="equivalent-gain prediction of a held Gaussian dither",
-        amplitude=float(A), frequency=float(f_h), waveform="gaussian", rate=ctx["rate"],
+        amplitude=float(A), frequency=float(f_h), waveform="gaussian", rate=predictor.rate,
         predicted_cross_elevation_error=float(xel),
         predicted_elevation_error=res.get("elevation_error"), wheel_amplitude=sig_w,
-        dither_leakage=None, harmonic_leakage=None, residual=None,
-        settings=_settings(ctx))
+        dither_leakage=None, harmonic_leakage=None, residual=None, **_record(predictor))
 
 
-def _replace(d: DitherDesign, **kw) -> DitherDesign:
-    from dataclasses import replace
-    return replace(d, **kw)
-
-
-def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
-    loop, Tc, Ts, freqs = ctx["loop"], ctx["Tc"], ctx["Ts"], ctx["freqs"]
-    pred = _Predictor(loop, Tc, Ts, ctx["u"], freqs, waveform)
-    per_unit = pred.blocked_torque_per_unit()
-    d_break = pred.torque_required / per_unit
-    if ctx["amplitudes"] is not None:
-        amps = np.unique(check.finite_array("amplitudes", ctx["amplitudes"],
-                                            positive_=True).ravel())
-        if amps.size == 0:
-            raise check.ParameterError("amplitudes", "amplitudes must not be empty")
+def _design_one(predictor: DitherPredictor) -> DitherDesign:
+    """The best periodic dither of ``predictor``'s waveform over its candidates."""
+    waveform, freqs = predictor.settings.waveform, predictor.frequencies
+    d_break = predictor.breakaway_amplitudes()
+    if predictor.settings.amplitudes is not None:
+        amps = np.unique(predictor.settings.amplitudes)
         refine = False
     else:
         amps = np.geomspace(0.5 * d_break.min(), 30.0 * d_break.max(), 120)
         refine = True
-    grid = _evaluate(pred, amps, ctx)
-    feas = grid["feasible"]
+    grid = predictor.evaluate(amps)
+    feas = grid.feasible
     if not np.any(feas):
-        return _infeasible(waveform, ctx, grid, pred, amps)
-    score = np.where(feas, grid["cross_elevation_error"], np.inf)
+        return _infeasible(predictor, grid)
+    score = np.where(feas, grid.cross_elevation_error, np.inf)
     i_f, i_a = _pick(score, amps)
     f0 = float(freqs[i_f])
     d0 = float(amps[i_a])
-    bounds = _neighbour_bounds(grid["masks"], i_f, i_a)
+    bounds = _neighbour_bounds(grid.masks, i_f, i_a)
     if refine:
         # fine search at the chosen frequency between the neighbouring grid amplitudes
-        p1 = _Predictor(loop, Tc, Ts, ctx["u"], np.array([f0]), waveform)
-        p1.start_error = pred.start_error  # same start, same inputs
         lo = amps[max(i_a - 1, 0)]
         hi = amps[min(i_a + 1, amps.size - 1)]
         fine = np.geomspace(lo, hi, 101)
-        g1 = _evaluate(p1, fine, ctx)
-        s1 = np.where(g1["feasible"], g1["cross_elevation_error"], np.inf)
+        at_f0 = predictor._at([f0])  # one frequency's responses for both evaluations
+        g1 = predictor._grid(*at_f0, fine, False)
+        s1 = np.where(g1.feasible, g1.cross_elevation_error, np.inf)
         if np.isfinite(s1.min()):
             d0 = float(fine[_pick(s1, fine)[1]])
-        pred, row = p1, 0
+        one, row = predictor._grid(*at_f0, np.array([d0]), False), 0
     else:
-        row = i_f
-    one = _evaluate(pred, np.array([d0]), ctx)
-    cons = _constraints(pred, one, row, 0, ctx, waveform)
+        one, row = predictor.evaluate([d0]), i_f
+    cons = _constraints(predictor, one, row, 0)
     from types import SimpleNamespace
     av = None
     if waveform == "sine":
-        av = averaged_system(loop, friction, SimpleNamespace(
-            amplitude=d0, frequency=f0, waveform="sine"), rate=ctx["rate"])
-    xel = float(one["cross_elevation_error"][row, 0])
-    el = float(one["elevation_error"][row, 0]) if "elevation_error" in one else None
+        av = averaged_system(predictor.loop, predictor.friction, SimpleNamespace(
+            amplitude=d0, frequency=f0, waveform="sine"), rate=predictor.rate)
+    xel = float(one.cross_elevation_error[row, 0])
+    el = None if one.elevation_error is None else float(one.elevation_error[row, 0])
     binding = [c.name for c in cons if c.satisfied and _tight(c)]
     if binding:
         binds = "binds: " + ", ".join(binding)
@@ -1218,13 +1538,13 @@ def _design_one(waveform, ctx, model_or_plant, friction) -> DitherDesign:
               f"neighbouring candidates excluded by: {bounds or 'none'}")
     return DitherDesign(
         feasible=True, reason=reason, amplitude=d0, frequency=f0, waveform=waveform,
-        rate=ctx["rate"], predicted_cross_elevation_error=xel, predicted_elevation_error=el,
-        wheel_amplitude=float(one["a"][row, 0]),
-        dither_leakage=float(one["dither_leakage"][row, 0]),
-        harmonic_leakage=float(one["harmonic_leakage"][row, 0]),
-        residual=float(one["residual"][row, 0]),
-        transient=float(one["transient"][row, 0]), constraints=tuple(cons), averaged=av,
-        settings=_settings(ctx), binding=tuple(binding))
+        rate=predictor.rate, predicted_cross_elevation_error=xel, predicted_elevation_error=el,
+        wheel_amplitude=float(one.wheel_amplitude[row, 0]),
+        dither_leakage=float(one.dither_leakage[row, 0]),
+        harmonic_leakage=float(one.harmonic_leakage[row, 0]),
+        residual=float(one.residual[row, 0]),
+        transient=float(one.transient[row, 0]), constraints=tuple(cons), averaged=av,
+        binding=tuple(binding), **_record(predictor))
 
 
 def _nearest(cons) -> str:
@@ -1240,11 +1560,10 @@ def _nearest(cons) -> str:
     return "" if best is None else f"{best[1]} (value/bound = {best[2]:.3g})"
 
 
-def _settings(ctx) -> dict:
-    out = {k: ctx[k] for k in ("min_mode_ratio", "f_mode", "min_delivery", "sr", "spp",
-                               "budget", "transient_time", "start_error")}
-    out["margin"] = ctx.get("margin", 1.0)
-    return out
+def _record(predictor: DitherPredictor) -> dict:
+    """What a design records of the settings it was made with."""
+    return {"settings": predictor.settings, "mode_frequency": predictor.mode_frequency,
+            "sample_rate": predictor.sample_rate}
 
 
 def _neighbour_bounds(masks: dict, i_f: int, i_a: int) -> str:
@@ -1295,58 +1614,16 @@ def _tight(c: Constraint) -> bool:
     return abs(c.value / c.bound - 1.0) < 0.02
 
 
-def _evaluate(pred: _Predictor, amps, ctx) -> dict:
-    """Predictions and the feasibility mask on the grid (nf, na)."""
-    out = pred.predict(amps)
-    f = pred.f[:, None]
-    shape = out["a"].shape
-    masks = {
-        "valid": out["valid"],
-        "breakaway": out["breakaway"] >= ctx.get("margin", 1.0) * pred.torque_required,
-        "linear_band": out["band_ratio"] <= pred.band,
-        "structure": np.broadcast_to(f >= ctx["min_mode_ratio"] * ctx["f_mode"], shape),
-    }
-    if ctx.get("exact_decay"):
-        kk = out["k"]
-        out["decay"] = np.where(kk != 0, pred.slowest_decay(kk.ravel()).reshape(kk.shape),
-                                np.inf)
-    else:
-        out["decay"] = pred.decay_on_grid(out["k"])
-    masks["settling"] = out["decay"] < 0.0
-    if pred.start_error is None:
-        pred.start_error = _start_error(pred, ctx.get("start_error"))
-    with np.errstate(over="ignore"):
-        decay = np.exp(np.minimum(out["decay"], 0.0) * ctx["transient_time"])
-    out["transient"] = pred.start_error.get("cross_elevation_error", 0.0) * decay
-    for name in pred.outs[1:]:
-        out[name] = out[name] + pred.start_error[name] * decay
-    if pred.delivery is None:
-        pred.delivery = delivery(pred.loop, pred.f, ctx["min_mode_ratio"] * ctx["f_mode"])
-    deliv = pred.delivery
-    masks["delivery"] = np.broadcast_to(deliv[:, None] >= ctx["min_delivery"], shape)
-    if ctx["sr"] is not None:
-        masks["sampling"] = np.broadcast_to(ctx["sr"] / f >= ctx["spp"], shape)
-    if ctx["budget"] is not None:
-        b = out["cross_elevation_error"] <= ctx["budget"]
-        if "elevation_error" in out:
-            b &= out["elevation_error"] <= ctx["budget"]
-        masks["budget"] = b
-    feas = np.ones(shape, dtype=bool)
-    for m in masks.values():
-        feas &= m
-    out["masks"] = masks
-    out["feasible"] = feas
-    return out
-
-
-def _constraints(pred, one, row, col, ctx, waveform) -> list[Constraint]:
-    f0 = float(pred.f[row])
-    a = float(one["a"][row, col])
-    margin = ctx.get("margin", 1.0)
+def _constraints(pred: DitherPredictor, one: Evaluation, row, col) -> list[Constraint]:
+    st = pred.settings
+    m = one.masks
+    f0 = float(one.frequencies[row])
+    a = float(one.wheel_amplitude[row, col])
+    margin = st.margin
     cons = [
-        Constraint("breakaway", float(one["breakaway"][row, col]),
+        Constraint("breakaway", float(one.breakaway[row, col]),
                    margin * pred.torque_required, ">=",
-                   bool(one["masks"]["breakaway"][row, col]),
+                   bool(m["breakaway"][row, col]),
                    (f"design margin {margin:g} x: " if margin != 1.0 else "") + (
                     "torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "
                     "amplitude), scaled by sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2"
@@ -1357,61 +1634,62 @@ def _constraints(pred, one, row, col, ctx, waveform) -> list[Constraint]:
                     "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 "
                     "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
                     "inertial wheel every cycle without sticking"), "N m"),
-        Constraint("linear_band", float(one["band_ratio"][row, col]), pred.band, "<=",
-                   bool(one["masks"]["linear_band"][row, col]),
+        Constraint("linear_band", float(one.band_ratio[row, col]), pred.band, "<=",
+                   bool(m["linear_band"][row, col]),
                    f"slow wheel rate / wheel dither amplitude ({a:.4g} rad/s): the "
                    f"linearised smooth image is within 5 % below the bound", "1"),
-        Constraint("structure", f0, ctx["min_mode_ratio"] * ctx["f_mode"], ">=",
-                   bool(one["masks"]["structure"][row, col]),
-                   f"dither frequency (Hz) against {ctx['min_mode_ratio']:g} x the highest "
-                   f"significant structural mode, {ctx['f_mode']:.4g} Hz, from "
-                   f"{ctx['mode_source']}", "Hz"),
+        Constraint("structure", f0, pred.f_struct, ">=",
+                   bool(m["structure"][row, col]),
+                   f"dither frequency (Hz) against {st.min_mode_ratio:g} x the highest "
+                   f"significant structural mode, {pred.mode_frequency:.4g} Hz, from "
+                   f"{pred.mode_source}", "Hz"),
     ]
-    sig = float(pred.slowest_decay([float(one["k"][row, col])])[0])
+    k = float(one.viscous_gain[row, col])
+    sig = float(pred.slowest_decay([k])[0])
     cons.append(Constraint(
         "settling", sig, 0.0, "<", bool(sig < 0.0),
         f"slowest pole of the averaged loop (eq. 15, friction as the viscous gain k = "
-        f"{float(one['k'][row, col]):.4g} N m s/rad), real part in 1/s: the slow loop must "
+        f"{k:.4g} N m s/rad), real part in 1/s: the slow loop must "
         f"be stable; the start-up error {pred.start_error.get('cross_elevation_error', 0):.3g}"
-        f" rad decays to {float(one['transient'][row, col]):.3g} rad in "
-        f"{ctx['transient_time']:g} s, which the prediction includes. Too small a dither "
+        f" rad decays to {float(one.transient[row, col]):.3g} rad in "
+        f"{st.transient_time:g} s, which the prediction includes. Too small a dither "
         f"makes k so large that it slows or destabilises the position loop", "1/s"))
-    if "delivery" in one["masks"]:
+    if "delivery" in m:
         cons.append(Constraint(
-            "delivery", float(pred.delivery[row]), ctx["min_delivery"], ">=",
-            bool(one["masks"]["delivery"][row, col]),
+            "delivery", float(one.delivery[row]), st.min_delivery, ">=",
+            bool(m["delivery"][row, col]),
             "|H_dv(j w0)| / max |H_dv| over [structural limit, w0]: roll-off of the wheel "
             "rate per commanded dither, i.e. what the rate loop and drives still deliver "
             "at the dither frequency compared with the lowest admissible frequencies", "1"))
-    if "sampling" in one["masks"]:
+    if "sampling" in m:
         cons.append(Constraint(
-            "sampling", ctx["sr"] / f0, ctx["spp"], ">=",
-            bool(one["masks"]["sampling"][row, col]),
-            f"controller samples per dither period at {ctx['sr']:g} Hz", "1"))
-    if "budget" in one["masks"]:
+            "sampling", pred.sample_rate / f0, st.samples_per_period, ">=",
+            bool(m["sampling"][row, col]),
+            f"controller samples per dither period at {pred.sample_rate:g} Hz", "1"))
+    if "budget" in m:
         cons.append(Constraint(
-            "budget", float(one["cross_elevation_error"][row, col]), ctx["budget"], "<=",
-            bool(one["masks"]["budget"][row, col]),
+            "budget", float(one.cross_elevation_error[row, col]), st.budget, "<=",
+            bool(m["budget"][row, col]),
             "predicted maximum cross-elevation (and elevation) error, rad", "rad"))
     return cons
 
 
-def _infeasible(waveform, ctx, grid, pred, amps) -> DitherDesign:
-    conflicts = _conflicts(ctx, grid, pred, amps)
+def _infeasible(pred: DitherPredictor, grid: Evaluation) -> DitherDesign:
+    conflicts = _conflicts(pred, grid)
     why = "; ".join(c.text for c in conflicts)
     return DitherDesign(
-        feasible=False, reason=why, amplitude=None, frequency=None, waveform=waveform,
-        rate=ctx["rate"], predicted_cross_elevation_error=None,
+        feasible=False, reason=why, amplitude=None, frequency=None,
+        waveform=pred.settings.waveform, rate=pred.rate, predicted_cross_elevation_error=None,
         predicted_elevation_error=None, wheel_amplitude=None, dither_leakage=None,
-        harmonic_leakage=None, residual=None, constraints=(), settings=_settings(ctx),
-        conflicts=tuple(conflicts))
+        harmonic_leakage=None, residual=None, constraints=(), conflicts=tuple(conflicts),
+        **_record(pred))
 
 
 def _g(x: float) -> str:
     return f"{x:.4g}"
 
 
-def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
+def _conflicts(pred: DitherPredictor, grid: Evaluation) -> list[Conflict]:
     """Why no candidate is feasible: the conflicting constraints with their limits in
     units and the options that relax each.
 
@@ -1423,10 +1701,11 @@ def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
     often are named.
     """
     from toolkit.units import DEG, MDEG
-    masks = grid["masks"]
-    f = pred.f
-    sr, spp, mmr, f_mode = ctx["sr"], ctx["spp"], ctx["min_mode_ratio"], ctx["f_mode"]
-    f_struct = mmr * f_mode
+    st = pred.settings
+    masks, f, amps = grid.masks, grid.frequencies, grid.amplitudes
+    sr, spp, mmr, f_mode = (pred.sample_rate, st.samples_per_period, st.min_mode_ratio,
+                            pred.mode_frequency)
+    f_struct = pred.f_struct
     f_samp = None if sr is None else sr / spp
     out: list[Conflict] = []
 
@@ -1455,7 +1734,7 @@ def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
 
     if f_samp is not None and f_struct > f_samp:
         return [structure(f_samp), sampling(f_struct)]
-    if ctx.get("user_frequencies"):
+    if st.frequencies is not None:
         if not masks["structure"].any():
             out.append(structure(float(f.max()), (Relaxation(
                 "frequencies", "--frequency",
@@ -1464,15 +1743,15 @@ def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
             out.append(sampling(float(f.min()), (Relaxation(
                 "frequencies", "--frequency",
                 f"a frequency <= {_g(f_samp)} Hz (given: at least {_g(f.min())} Hz)"),)))
-    deliv = pred.delivery
+    deliv = grid.delivery
     if not masks["delivery"].any():
         j = int(np.argmax(deliv))
         out.append(Conflict(
-            "delivery", ">=", ctx["min_delivery"], "1",
-            f"delivery needs >= {_g(ctx['min_delivery'])} of the rate loop's response; the "
+            "delivery", ">=", st.min_delivery, "1",
+            f"delivery needs >= {_g(st.min_delivery)} of the rate loop's response; the "
             f"best candidate frequency, {_g(f[j])} Hz, delivers {_g(deliv[j])}",
             (Relaxation("min_delivery", "--min-delivery",
-                        f"lower it to <= {_g(deliv[j])} (now {_g(ctx['min_delivery'])})"),)))
+                        f"lower it to <= {_g(deliv[j])} (now {_g(st.min_delivery)})"),)))
     if out:
         return out
     rows = np.ones(f.size, dtype=bool)
@@ -1481,8 +1760,8 @@ def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
             rows &= masks[name][:, 0]
     more = (Relaxation("amplitudes", None,
                        f"include larger amplitudes (given: at most {_g(amps.max() / DEG)} "
-                       f"deg/s)"),) if ctx.get("user_amplitudes") else ()
-    margin = ctx.get("margin", 1.0)
+                       f"deg/s)"),) if st.amplitudes is not None else ()
+    margin = st.margin
     bound = margin * pred.torque_required
     if not masks["valid"][rows].any():
         return [Conflict(
@@ -1491,7 +1770,7 @@ def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
             f"{_g(pred.torque_required)} N m); no candidate amplitude reverses the wheel at "
             f"all (its dither amplitude stays below the slow wheel rate)", more)]
     if not masks["breakaway"][rows].any():
-        best = float(np.max(grid["breakaway"][rows]))
+        best = float(np.max(grid.breakaway[rows]))
         relax = list(more)
         if best >= pred.torque_required:
             relax.append(Relaxation("margin", "--margin",
@@ -1503,37 +1782,37 @@ def _conflicts(ctx, grid, pred, amps) -> list[Conflict]:
             f"{_g(pred.torque_required)} N m); the candidates reach at most {_g(best)} N m",
             tuple(relax)))
     if not masks["linear_band"][rows].any():
-        best = float(np.min(grid["band_ratio"][rows]))
+        best = float(np.min(grid.band_ratio[rows]))
         out.append(Conflict(
             "linear_band", "<=", pred.band, "1",
             f"linear band allows slow / dither wheel rate <= {_g(pred.band)}; the candidates "
             f"reach at best {_g(best)}", more))
     if not masks["settling"][rows].any():
-        best = float(np.min(grid["decay"][rows]))
+        best = float(np.min(grid.decay[rows]))
         out.append(Conflict(
             "settling", "<=", 0.0, "1/s",
             f"settling needs a stable averaged loop; its slowest pole is at "
             f"{_g(best)} 1/s or slower on every candidate", more))
     if out:
         return out
-    others = np.ones(grid["feasible"].shape, dtype=bool)
+    others = np.ones(grid.feasible.shape, dtype=bool)
     for name, m in masks.items():
         if name != "budget":
             others &= m
     if "budget" in masks and others.any():
-        best = float(np.min(grid["cross_elevation_error"][others]))
-        if "elevation_error" in grid:
-            best = float(np.min(np.maximum(grid["cross_elevation_error"],
-                                           grid["elevation_error"])[others]))
+        best = float(np.min(grid.cross_elevation_error[others]))
+        if grid.elevation_error is not None:
+            best = float(np.min(np.maximum(grid.cross_elevation_error,
+                                           grid.elevation_error)[others]))
         return [Conflict(
-            "budget", "<=", ctx["budget"], "rad",
-            f"budget allows <= {_g(ctx['budget'] / MDEG)} mdeg; the smallest predicted "
+            "budget", "<=", st.budget, "rad",
+            f"budget allows <= {_g(st.budget / MDEG)} mdeg; the smallest predicted "
             f"maximum error of a dither meeting every other constraint is "
             f"{_g(best / MDEG)} mdeg",
             (Relaxation("budget", "--budget",
                         f"raise it to >= {_g(best / MDEG)} mdeg (now "
-                        f"{_g(ctx['budget'] / MDEG)} mdeg)"),))]
-    total = grid["feasible"].size
+                        f"{_g(st.budget / MDEG)} mdeg)"),))]
+    total = grid.feasible.size
     counts = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
     least = sorted(counts, key=counts.get)[:2]
     return [Conflict(
@@ -1636,7 +1915,8 @@ class DesignChart(_summary.Summary):
 
 
 def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
-                 frequencies=None, **options) -> DesignChart:
+                 frequencies=None, *, settings: DesignSettings | None = None,
+                 **options) -> DesignChart:
     """Predicted maximum cross-elevation error over an (amplitude, frequency) grid.
 
     Parameters
@@ -1649,44 +1929,39 @@ def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
     frequencies : array_like, optional
         Frequencies, Hz; default 40 log-spaced from half the structural limit to the
         sampling limit (or 20 x the structural limit).
+    settings : DesignSettings, optional
+        The design's options, as for :func:`select_dither` (its candidate frequencies
+        and amplitudes choose the design; the chart's grid is ``amplitudes`` x
+        ``frequencies``).
     **options
-        Passed to :func:`select_dither` (``waveform``, ``budget``, ``min_mode_ratio``,
-        ``samples_per_period``, ``sample_rate``, ``min_delivery``).
+        Fields of :class:`DesignSettings` by keyword, set on ``settings``.
 
     Returns
     -------
     DesignChart
     """
-    loop, friction, Tc, Ts, u = _resolve(model_or_plant, friction, rate)
-    design = select_dither(model_or_plant, friction, rate, **options)
-    waveform = options.get("waveform", "sine")
-    sr = _sample_rate(model_or_plant, options.get("sample_rate"))
-    spp = options.get("samples_per_period", 10)
-    mmr = options.get("min_mode_ratio", 3.0)
-    f_mode, mode_source = structural_mode_frequency(model_or_plant)
+    settings = _settings_of(settings, options)
+    design = select_dither(model_or_plant, friction, rate, settings=settings)
+    sr = _sample_rate(model_or_plant, settings.sample_rate)
+    f_struct = settings.min_mode_ratio * structural_mode_frequency(model_or_plant)[0]
     if frequencies is None:
-        lo = max(0.5 * mmr * f_mode, 0.5)
-        hi = sr / 2.0 * 0.99 if sr is not None else 20.0 * max(mmr * f_mode, 1.0)
-        freqs = np.geomspace(lo, hi, 40)
-    else:
-        freqs = _frequency_grid(frequencies, None, None, None if sr is None else sr / 2.0)
-    pred = _Predictor(loop, Tc, Ts, u, freqs, waveform)
+        lo = max(0.5 * f_struct, 0.5)
+        hi = sr / 2.0 * 0.99 if sr is not None else 20.0 * max(f_struct, 1.0)
+        frequencies = np.geomspace(lo, hi, 40)
+    pred = DitherPredictor(model_or_plant, replace(settings, frequencies=frequencies),
+                           friction=friction, rate=rate)
     if amplitudes is None:
         if design.feasible:
             amps = design.amplitude * np.geomspace(0.05, 20.0, 60)
         else:
-            d_break = pred.torque_required / pred.blocked_torque_per_unit()
+            d_break = pred.breakaway_amplitudes()
             amps = np.geomspace(0.2 * d_break.min(), 20.0 * d_break.max(), 60)
     else:
         amps = np.unique(check.finite_array("amplitudes", amplitudes, positive_=True).ravel())
-    ctx = dict(min_mode_ratio=mmr, f_mode=f_mode, min_delivery=options.get("min_delivery", 0.1),
-               sr=sr, spp=spp, budget=options.get("budget"),
-               transient_time=options.get("transient_time", 30.0),
-               start_error=options.get("start_error"),
-               margin=options.get("margin", MARGIN))
-    grid = _evaluate(pred, amps, ctx)
-    xel = np.where(grid["valid"], grid["cross_elevation_error"], np.nan)
-    return DesignChart(amplitudes=amps, frequencies=freqs, cross_elevation_error=xel,
-                       predicted=grid["valid"], feasible=grid["feasible"],
-                       masks={k: np.asarray(v) for k, v in grid["masks"].items()},
+    grid = pred.evaluate(amps)
+    xel = np.where(grid.predicted, grid.cross_elevation_error, np.nan)
+    return DesignChart(amplitudes=amps, frequencies=pred.frequencies,
+                       cross_elevation_error=xel, predicted=np.asarray(grid.predicted),
+                       feasible=np.asarray(grid.feasible),
+                       masks={k: np.asarray(v) for k, v in grid.masks.items()},
                        design=design)

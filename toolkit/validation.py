@@ -15,7 +15,7 @@ References
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -239,7 +239,7 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     """
     import control as ct
 
-    from toolkit.design import DitherDesign, _evaluate, _Predictor
+    from toolkit.design import DitherDesign, DitherPredictor
 
     law_sim = law
     from toolkit.dither import Dither
@@ -305,19 +305,15 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
           else np.zeros_like(xel))
     stuck = np.asarray(summ.stuck_fraction)
 
-    # the prediction over the same amplitudes, with the design's own constraints
-    from toolkit.averaged import as_loop, coulomb_torque, exogenous_vector
-    loop = as_loop(plant)
-    Tc, Ts = coulomb_torque(law)
-    u = exogenous_vector(loop, design.rate)
-    pred = _Predictor(loop, Tc, Ts, u, np.array([design.frequency]), design.waveform)
-    ctx = dict(design.settings)
-    ctx["sr"] = None  # the frequency is fixed: sampling was checked at design time
-    ctx["exact_decay"] = True  # few amplitudes: the averaged loop's poles for each
-    ctx["transient_time"] = t0 - ramp  # this protocol's time from full dither to window
-    grid = _evaluate(pred, amps, ctx)
-    pxel = np.where(grid["valid"][0], grid["cross_elevation_error"][0], np.nan)
-    pel = (grid["elevation_error"][0] if "elevation_error" in grid
+    # the prediction over the same amplitudes at the design's frequency, with the
+    # design's own settings and this protocol's time from full dither to the window
+    settings = replace(design.settings, waveform=design.waveform,
+                       frequencies=(design.frequency,), transient_time=t0 - ramp)
+    pred = DitherPredictor(model, settings, friction=law, rate=design.rate)
+    # few amplitudes: the averaged loop's poles for each
+    grid = pred.evaluate(amps, exact_decay=True)
+    pxel = np.where(grid.predicted[0], grid.cross_elevation_error[0], np.nan)
+    pel = (grid.elevation_error[0] if grid.elevation_error is not None
            else np.zeros(amps.size))
 
     sw = xel[1:]
@@ -326,7 +322,7 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     return Validation(
         amplitudes=amps, simulated_cross_elevation_error=sw, simulated_elevation_error=el[1:],
         simulated_stuck_fraction=stuck[1:], predicted_cross_elevation_error=pxel,
-        predicted_feasible=grid["feasible"][0], chosen_amplitude=d_chosen,
+        predicted_feasible=np.array(grid.feasible[0]), chosen_amplitude=d_chosen,
         frequency=float(design.frequency), chosen_simulated_cross_elevation_error=c_sim,
         chosen_simulated_elevation_error=float(el[1:][i_chosen]),
         chosen_predicted_cross_elevation_error=float(pxel[i_chosen]),
