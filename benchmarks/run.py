@@ -25,6 +25,8 @@ import platform
 import sys
 from pathlib import Path
 
+from toolkit._files import atomic_write
+
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
 
@@ -73,9 +75,7 @@ def main(argv: list[str] | None = None) -> int:
             "met": not missed,
             "missed": missed,
         }
-        tmp = RESULTS / f"{name}.json.tmp"
-        tmp.write_text(json.dumps(record, indent=2, default=float) + "\n")
-        tmp.replace(RESULTS / f"{name}.json")
+        atomic_write(RESULTS / f"{name}.json", json.dumps(record, indent=2, default=float) + "\n")
         print(f"  load {load_start[0]:g} -> {load_end[0]:g} (1 min, {os.cpu_count()} cpus)")
         for line in missed:
             print(f"  TARGET MISSED: {line}")

@@ -23,14 +23,14 @@ import dataclasses
 import hashlib
 import os
 import pickle
-import tempfile
 import warnings
 from collections.abc import Callable
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
+from toolkit._files import atomic_write
+from toolkit._files import code_identity as _code_identity
 from toolkit.sweep import CacheRecordWarning
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,22 +45,11 @@ class CacheEntryWarning(CacheRecordWarning):
     other commands show theirs."""
 
 
-@lru_cache(maxsize=1)
 def code_identity() -> str:
     """Version of the toolkit plus a digest of the sources of ``toolkit/``, ``theory/`` and
-    ``reports/`` (the last because cached markup is printed by reports' own code)."""
-    try:
-        from importlib.metadata import version
-
-        ver = version("dither-toolkit")
-    except Exception:  # not installed: the source digest still identifies the code
-        ver = "unknown"
-    h = hashlib.sha256()
-    for pkg in ("toolkit", "theory", "reports"):
-        for path in sorted((ROOT / pkg).rglob("*.py")):
-            h.update(str(path.relative_to(ROOT)).encode())
-            h.update(path.read_bytes())
-    return f"{ver}+{h.hexdigest()[:16]}"
+    ``reports/`` (the last because cached markup is printed by reports' own code): the
+    sweep cache's :func:`toolkit._files.code_identity`, with ``reports/`` added."""
+    return _code_identity(("toolkit", "theory", "reports"))
 
 
 def _feed(h, obj) -> None:
@@ -224,14 +213,7 @@ class Cache:
         try:
             self.root.mkdir(parents=True, exist_ok=True)
             self._prune(name)
-            fd, tmp = tempfile.mkstemp(dir=self.root, prefix=f".{name}-", suffix=".tmp")
-            try:
-                with os.fdopen(fd, "wb") as fh:
-                    fh.write(record + b"\n" + blob)
-                os.replace(tmp, path)
-            except BaseException:
-                Path(tmp).unlink(missing_ok=True)
-                raise
+            atomic_write(path, record + b"\n" + blob)
         except OSError as exc:
             warnings.warn(CacheEntryWarning(f"report cache entry {str(path)!r} could not be "
                                             f"written ({exc.strerror or exc}); not cached"),

@@ -30,7 +30,6 @@ from __future__ import annotations
 import csv
 import ctypes
 import dataclasses
-import functools
 import hashlib
 import io
 import itertools
@@ -39,7 +38,6 @@ import math
 import os
 import signal
 import sys
-import tempfile
 import threading
 import time
 import warnings
@@ -59,6 +57,7 @@ import numpy as np
 
 from toolkit import _summary
 from toolkit import _validate as check
+from toolkit._files import atomic_write, code_identity
 from toolkit.units import MDEG, SIGNAL_UNITS, counted
 from toolkit.waveforms import WAVEFORMS
 
@@ -257,31 +256,6 @@ def _parse_cell(text: str):
         return float(text)
     except ValueError:
         return text
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
-
-
-def atomic_write(path: Path, text: str | bytes) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and
-    ``os.replace``, so that a reader never sees a half-written file. The file gets the
-    usual permissions (0666 less the umask), not the temporary file's 0600."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb" if isinstance(text, bytes) else "w") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 # ---------------------------------------------------------------------------------------
@@ -509,21 +483,12 @@ def model_fingerprint(model) -> str:
     return h.hexdigest()
 
 
-#: modules whose code decides a case's statistics; their sources are part of every key
-_CODE = ("sweep.py", "simulate.py", "_kernel.py", "dither.py", "karnopp.py", "telescope.py")
-
-
-@functools.lru_cache(maxsize=1)
 def code_digest() -> str:
-    """A digest of the sources that compute a case (:data:`_CODE`), so that a cache
-    written by other code (a fixed bug, a changed law) is never reused."""
-    h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
-    for name in _CODE:
-        path = here / name
-        h.update(name.encode())
-        h.update(path.read_bytes() if path.is_file() else b"missing")
-    return h.hexdigest()[:16]
+    """The identity of the code that computes a case, so that a cache written by other
+    code (a fixed bug, a changed law or model) is never reused: the version and every
+    source of ``toolkit/`` and ``theory/`` (:func:`toolkit._files.code_identity`, the
+    report's cache adds ``reports/``)."""
+    return code_identity(("toolkit", "theory"))
 
 
 def case_key(case: dict, fingerprint: str) -> str:
