@@ -33,6 +33,12 @@ Figures, all measured in the same run:
   ``simulate()`` calls whose 64 results are kept, as the batch keeps them (so both pay
   for 64 sets of fresh output memory); ``batch_speedup`` is their ratio (target >= 1.6).
   The summary mode (window statistics only) is timed as well.
+- ``window_4e7_peak_rss_mb``: peak resident memory (``ru_maxrss``) of a fresh process
+  that runs 4e7 steps (4000 s at 0.1 ms, rate and dither generated inside the loop) of
+  the same plant with ``record="window"``, against ``window_base_peak_rss_mb``, the same
+  process running 4e4 steps (imports, compiled loop, model): the difference is what
+  the long run itself costs. ``trace_4e7_mb`` is what its stored trace would need
+  (:func:`toolkit.simulate.run_memory`), for scale.
 """
 
 from __future__ import annotations
@@ -50,7 +56,39 @@ TARGETS = {
     "vs_linear": ("<=", 1.5),
     "kernel_vs_linear": ("<=", 1.5),
     "batch_speedup": (">=", 1.6),
+    "window_4e7_peak_rss_mb": ("<", 200.0),
 }
+
+#: the window-mode run measured in a fresh process (argv: steps); prints JSON
+_RSS_SCRIPT = """
+import json, resource, sys, time, warnings
+from benchmarks.bench_simulate import bench_plant
+from toolkit.dither import Dither
+from toolkit.karnopp import Karnopp
+from toolkit.simulate import simulate
+n, dt = int(sys.argv[1]), 1e-4
+warnings.simplefilter("ignore")
+plant = bench_plant()
+t0 = time.perf_counter()
+s = simulate(plant, Karnopp(Tc=2.0, Ts=2.5, vc=1e-6), n * dt, dt, record="window",
+             inputs={"rate": 1e-3, "dither": Dither(0.3, 30.0, ramp=1.0)},
+             window=(0.9 * n * dt, None))
+print(json.dumps({"wall_s": time.perf_counter() - t0, "stuck_fraction": s.stuck_fraction,
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+"""
+
+
+def _window_rss(steps: int) -> dict:
+    """Peak RSS (MB) and wall time of a window-mode run of ``steps`` steps in a new
+    Python process."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", _RSS_SCRIPT, str(steps)], check=True,
+                         capture_output=True, text=True, cwd=Path(__file__).resolve().parents[1])
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 DT = 1e-3
 DURATION = 40.0
@@ -188,7 +226,7 @@ def run() -> dict:
     from toolkit import _kernel
     from toolkit.dither import Dither
     from toolkit.karnopp import Karnopp
-    from toolkit.simulate import discretize, input_samples, simulate, simulate_batch
+    from toolkit.simulate import discretize, input_program, simulate, simulate_batch
 
     plant = bench_plant()
     rate = 1e-3  # rad/s at the wheel: stick-slip (about 90 % stuck) for this law
@@ -207,27 +245,29 @@ def run() -> dict:
 
     dp = discretize(plant, DT)
     n = int(DURATION / DT)
-    U = input_samples(dp, inputs, n)
+    pr = input_program(dp, inputs, n)
     MT, NT, bdf, dv, dyf, iv = dp.kernel_arrays
     x0 = np.zeros(plant.nstates)
-    p = dyf.shape[0]
+    p, m = dyf.shape[0], NT.shape[0]
     bufs = dict(Y=np.empty((p, n)), V=np.empty(n), T=np.empty(n), TD=np.empty(n),
-                S=np.empty(n, dtype=np.bool_), X=np.empty((1, x0.size)))
+                S=np.empty(n, dtype=np.bool_), X=np.empty((1, x0.size)), UO=np.empty((m, n)))
     params = np.array([law.Tc, law.Ts, law.vc, law.Tc, dp.g, 0.0])
-    stats, info = np.empty((p + 2, 2)), np.zeros(5, dtype=np.int64)
+    stats, info = np.empty((p + 2, 2)), np.zeros(_kernel.NINFO, dtype=np.int64)
 
     def kern():
-        _kernel.run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, 1e30, bufs["Y"], bufs["V"],
-                         bufs["T"], bufs["TD"], bufs["S"], bufs["X"], 1, 0, 0, stats, info)
+        _kernel.run_case(MT, NT, bdf, dv, dyf, iv, pr.kinds, pr.par, pr.U, pr.G, pr.dt, n, x0,
+                         params, 1e30, bufs["Y"], bufs["V"], bufs["T"], bufs["TD"], bufs["S"],
+                         bufs["X"], bufs["UO"], 1, 1, 0, 0, stats, info)
 
     Ylin = np.empty((p, n))
 
     def lin():
-        _kernel.run_linear(MT, NT, U, x0, Ylin)
+        _kernel.run_linear(MT, NT, pr.kinds, pr.par, pr.U, pr.G, pr.dt, n, x0, Ylin)
 
     def lin_call():  # the same pipeline as simulate() without the law: inputs, loop, arrays
-        Ul = input_samples(discretize(plant, DT), inputs, n)
-        _kernel.run_linear(MT, NT, Ul, x0, np.empty((p, n)))
+        pl = input_program(discretize(plant, DT), inputs, n)
+        _kernel.run_linear(MT, NT, pl.kinds, pl.par, pl.U, pl.G, pl.dt, n, x0,
+                           np.empty((p, n)))
 
     def call():
         simulate(plant, law, DURATION, DT, inputs=inputs)
@@ -298,6 +338,15 @@ def run() -> dict:
         figures["gbt_states"] = model.plant.nstates
         figures["gbt_median_ms"] = round(_median_time(
             lambda: simulate(model.plant, model.friction, DURATION, DT, inputs=g_in), 11) * 1e3, 3)
+
+    from toolkit.simulate import run_memory
+
+    base, big = _window_rss(40_000), _window_rss(40_000_000)
+    figures["window_base_peak_rss_mb"] = round(base["peak_rss_mb"], 1)
+    figures["window_4e7_peak_rss_mb"] = round(big["peak_rss_mb"], 1)
+    figures["window_4e7_wall_s"] = round(big["wall_s"], 2)
+    figures["window_4e7_stuck_fraction"] = round(big["stuck_fraction"], 4)
+    figures["trace_4e7_mb"] = round(run_memory(discretize(plant, 1e-4), 40_000_000) / 2**20, 1)
 
     figures["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     for k, v in figures.items():

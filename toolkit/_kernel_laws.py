@@ -10,7 +10,9 @@ differs. Nothing here validates input: :mod:`toolkit.simulate_laws` prepares it.
 - LuGre (10): sigma0, sigma1, sigma2, Tc, Ts, vs, delta, vc, g, v at t_0;
   ``z0`` the bristle deflection at t_0.
 
-Status codes in ``info`` as in :mod:`toolkit._kernel`.
+The inputs come from the input program of :mod:`toolkit._kernel`
+(:func:`~toolkit._kernel.input_value`), and the status codes and counters in ``info``
+are those of :mod:`toolkit._kernel`.
 """
 
 from __future__ import annotations
@@ -20,7 +22,15 @@ import math
 import numpy as np
 from numba import njit
 
-from toolkit._kernel import BREAKAWAY, SLIDING, STUCK, stacked_product, window_update
+from toolkit._kernel import (
+    BREAKAWAY,
+    SLIDING,
+    STUCK,
+    input_step,
+    stacked_product,
+    window_reset,
+    window_update,
+)
 
 STRIBECK = 1
 LUGRE = 2
@@ -117,20 +127,23 @@ def lugre_step(a, e, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
 
 
 @njit(cache=True, nogil=True, fastmath=False)
-def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
-                 Y, V, T, TD, Z, STUCK_OUT, X, store, lo, hi, every, stats, info):
-    """Integrate one case with the Stribeck (kind 1) or LuGre (kind 2) law.
+def run_law_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, kind, params, z0,
+                 bound, Y, V, T, TD, Z, STUCK_OUT, X, UO, store, sub, every, lo, hi, stats,
+                 info):
+    """Integrate ``N`` law steps of one case with the Stribeck (kind 1) or LuGre (kind 2)
+    law, ``dt`` being the law's (sub-)step.
 
-    Arguments as :func:`toolkit._kernel.run_case`, plus ``Z`` (N,) the bristle
-    deflection at t_i (zeros for Stribeck) and ``every``: the window statistics read
-    only steps lo, lo + every, ... (the reported samples when the law is sub-stepped).
-    ``stats`` rows: the outputs, T, Td.
+    Arguments as :func:`toolkit._kernel.run_case`, plus ``Z`` the bristle deflection at
+    the stored samples (zeros for Stribeck) and ``sub``, the law steps per reported
+    step: a stored sample is taken every ``every`` law steps (a multiple of ``sub``),
+    its friction ``T`` is the mean over the ``sub`` law steps that follow it, and the
+    window statistics read only the steps lo, lo + sub, ... below hi (the reported
+    samples). ``stats`` rows: the outputs, T, Td.
     """
     n = MT.shape[0]
     R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
-    N = U.shape[1] - 1
     if kind == STRIBECK:
         Tc, Ts, vs, delta, s2, vc, g = (params[0], params[1], params[2], params[3],
                                         params[4], params[5], params[6])
@@ -147,20 +160,21 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
     x = x0.copy()
     z = np.empty(R)
     y = np.empty(p)
-    for q in range(p + 2):
-        stats[q, 0] = np.inf
-        stats[q, 1] = -np.inf
-    nstuck = 0
+    ua = np.empty(m)
+    ub = np.empty(m)
+    input_step(kinds, par, U, G, 0, dt, ua)
+    window_reset(stats, info)
     run = 0
-    longest = 0
-    info[0] = 0
-    info[1] = -1
-    info[2] = -1
+    c = 0  # next stored sample
+    due = 0  # law step of the next stored sample
+    tsum = 0.0  # friction summed over the sub-steps of the last stored sample
+    tleft = 0  # sub-steps still to add to it
     for i in range(N):
-        stacked_product(MT, NT, x, U, i, z)
+        input_step(kinds, par, U, G, i + 1, dt, ub)
+        stacked_product(MT, NT, x, ua, z)
         v0 = z[n]
         for j in range(m):
-            v0 += dv[j] * U[j, i + 1]
+            v0 += dv[j] * ub[j]
         Tdi = v0 / g
         if kind == STRIBECK:
             Ti, Tdi, vn, mode = stribeck_step(v, v0, g, Tc, Ts, vs, delta, s2, vc)
@@ -170,32 +184,39 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
             Ti, vn, zn, a_b, e_b = lugre_step(a_b, e_b, zb, v0, g, dt, s0, s1, s2, Tc, Ts,
                                               vs, delta)
             stuck = abs(vn) <= vc
-        inwin = i >= lo and i < hi and (i - lo) % every == 0
-        if store > 0 or inwin:
+        keep = store > 0 and i == due
+        inwin = i >= lo and i < hi and (i - lo) % sub == 0
+        if keep or inwin:
             for k in range(p):
                 y[k] = z[n + 1 + k] + dyf[k] * Ti
             if iv >= 0:
                 y[iv] = v
-            if store > 0:
+            if keep:
                 for k in range(p):
-                    Y[k, i] = y[k]
-                V[i] = v
-                T[i] = Ti
-                TD[i] = Tdi
-                Z[i] = zb
-                STUCK_OUT[i] = stuck
+                    Y[k, c] = y[k]
+                V[c] = v
+                TD[c] = Tdi
+                Z[c] = zb
+                STUCK_OUT[c] = stuck
+                for j in range(m):
+                    UO[j, c] = ua[j]
                 if store > 1:
                     for k in range(n):
-                        X[i, k] = x[k]
+                        X[c, k] = x[k]
+                c += 1
+                due += every
             if inwin:
-                window_update(stats, y, p, Ti, Tdi)
-                if stuck:
-                    nstuck += 1
-                    run += 1
-                    if run > longest:
-                        longest = run
-                else:
-                    run = 0
+                run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
+        if keep:
+            tsum = Ti
+            tleft = sub - 1
+            if tleft == 0:
+                T[c - 1] = tsum / sub
+        elif tleft > 0:
+            tsum += Ti
+            tleft -= 1
+            if tleft == 0:
+                T[c - 1] = tsum / sub
         bad = False
         for k in range(n):
             xk = z[k] + bdf[k] * Ti
@@ -210,10 +231,8 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, z0, dt, bound,
                 if not abs(x[k]) <= bound:
                     info[2] = k
                     break
-            info[3] = nstuck
-            info[4] = longest
             return
         v = vn
         zb = zn
-    info[3] = nstuck
-    info[4] = longest
+        for j in range(m):
+            ua[j] = ub[j]

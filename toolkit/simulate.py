@@ -116,6 +116,7 @@ from toolkit.units import counted
 MIN_STEPS_PER_DITHER_PERIOD = 8
 BREAKAWAY = ("coulomb", "stiction")
 _EXTRA_SIGNALS = ("friction", "applied")
+RECORDS = ("trace", "window")
 
 
 class DivergenceError(ArithmeticError):
@@ -305,13 +306,22 @@ def check_loop(dplant: DiscretePlant, *, allow_unstable: bool = False,
 
 
 def run_memory(dplant: DiscretePlant, n_steps: int, states: bool = False,
-               cases: int = 1) -> int:
-    """Bytes the arrays of ``cases`` runs of ``n_steps`` steps take: inputs (exogenous,
-    n_steps + 1 samples), outputs, friction, applied torque, stuck flags, the time axis
-    and, with ``states=True``, the state trajectory."""
+               cases: int = 1, *, decimate: int = 1, stored: bool = True,
+               array_inputs: int | None = None) -> int:
+    """Bytes the arrays of ``cases`` runs of ``n_steps`` steps take.
+
+    A stored trace (``stored=True``) keeps, per sample (every ``decimate``-th step),
+    the inputs, outputs, friction, applied torque, stuck flag, time and, with
+    ``states=True``, the states. Every run also holds its sampled inputs, n_steps + 1
+    samples of each of ``array_inputs`` inputs (arrays and callables; constants and
+    dithers are generated inside the loop; default: every exogenous input, the bound
+    for an unknown input mix). A window summary (``stored=False``) keeps nothing else.
+    """
     n_exo, p, nx = len(dplant.exo_labels), len(dplant.output_labels), dplant.nstates
+    arrays = n_exo if array_inputs is None else array_inputs
     per_step = 8 * n_exo + 8 * (p + 2) + 1 + 8 + (8 * nx if states else 0)
-    return int(cases * per_step * (n_steps + 1))
+    kept = -(-int(n_steps) // int(decimate)) if stored else 0
+    return int(cases * (per_step * kept + 8 * arrays * (n_steps + 1)))
 
 
 def _refuse_unstable(eigenvalues) -> None:
@@ -326,17 +336,16 @@ def _refuse_unstable(eigenvalues) -> None:
             f"allow_unstable=True to run it anyway")
 
 
-def _check_stick_events(dplant: DiscretePlant, stuck: np.ndarray, where: str = "") -> None:
-    """Refuse a run whose stuck flag chatters: changing at more than
+def _check_stick_events(dplant: DiscretePlant, flips: int, n: int, where: str = "") -> None:
+    """Refuse a run whose stuck flag chatters: changing (``flips`` times over its ``n``
+    steps, counted by the compiled loop) at more than
     :data:`MAX_STICK_TRANSITIONS_PER_STEP` of its steps means the step is as long as the
     stick and slip phases themselves, so their durations (and every statistic built
     on them) are artefacts of the step. A dither at the minimum of
     :data:`MIN_STEPS_PER_DITHER_PERIOD` steps per period, sticking for a step at each of
     its two reversals, changes the flag at half of the steps."""
-    n = stuck.size
     if n < 16:
         return
-    flips = int(np.count_nonzero(stuck[1:] != stuck[:-1]))
     if flips > MAX_STICK_TRANSITIONS_PER_STEP * (n - 1):
         raise check.ParameterError(
             "dt",
@@ -372,28 +381,145 @@ def _dither_check(name: str, d: Dither, dt: float) -> None:
             f"{MIN_STEPS_PER_DITHER_PERIOD} are needed (dt <= {d.period / 8:.3g} s)")
 
 
-def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.ndarray:
-    """Exogenous input samples at t_0 .. t_n as an (m, n + 1) array (validated)."""
-    m = len(dplant.exo_labels)
-    U = np.zeros((m, n + 1))
-    if inputs is None:
-        return U
+@dataclass(frozen=True)
+class InputProgram:
+    """The exogenous inputs of a run as the compiled loop generates them, step by step.
+
+    Constants and :class:`~toolkit.dither.Dither` signals are evaluated inside the loop
+    from their parameters (nothing of the length of the run is stored); arrays and
+    other callables are sampled up front into ``U``, one row each. Built and validated
+    by :func:`input_program`; the fields are those of the input program of
+    :mod:`toolkit._kernel`.
+
+    Attributes
+    ----------
+    kinds : ndarray of int64
+        (m,) what each exogenous input is.
+    par : ndarray
+        (m, 8) its parameters.
+    U : ndarray
+        Samples of the array and callable inputs, one row each.
+    G : ndarray
+        Sample sequences of the Gaussian dithers, one row each.
+    dt : float
+        Step of the loop, s (t_i = i dt).
+    """
+
+    kinds: np.ndarray
+    par: np.ndarray
+    U: np.ndarray
+    G: np.ndarray
+    dt: float
+
+    @property
+    def stored_bytes(self) -> int:
+        """Bytes of the sampled arrays."""
+        return int(self.U.nbytes + self.G.nbytes)
+
+    def peak(self) -> float | None:
+        """The largest input magnitude of the run (None without inputs)."""
+        from toolkit import _kernel as K
+
+        peaks = []
+        for j, kind in enumerate(self.kinds):
+            row = int(self.par[j, 6])
+            if kind == K.IN_ARRAY:
+                peaks.append(float(np.abs(self.U[row]).max()))
+            elif kind == K.IN_GAUSSIAN:
+                peaks.append(abs(self.par[j, 0]) * float(np.abs(self.G[row]).max()))
+            else:
+                peaks.append(abs(float(self.par[j, 0])))
+        return max(peaks) if peaks else None
+
+    def samples(self, first: int, count: int) -> np.ndarray:
+        """The inputs at steps ``first`` .. ``first + count - 1`` as an (m, count) array."""
+        from toolkit import _kernel
+
+        out = np.empty((self.kinds.size, count))
+        _kernel.input_table(self.kinds, self.par, self.U, self.G, self.dt, first, out)
+        return out
+
+
+def _generated(spec) -> bool:
+    """Whether an input spec is generated inside the loop (a number or a Dither)."""
+    return type(spec) is Dither or (
+        isinstance(spec, int | float | np.integer | np.floating) and not isinstance(spec, bool))
+
+
+def _array_inputs(inputs) -> int:
+    """How many of ``inputs`` are sampled into arrays (callables and arrays)."""
     if not isinstance(inputs, Mapping):
+        return 0
+    return sum(not _generated(spec) for spec in inputs.values())
+
+
+def input_program(dplant: DiscretePlant, inputs: Mapping | None, n: int, *,
+                  substeps: int = 1, dt: float | None = None) -> InputProgram:
+    """Validate ``inputs`` of a run of ``n`` steps of ``dplant`` and build its program.
+
+    Parameters
+    ----------
+    dplant : DiscretePlant
+        The plant at the reporting step (labels, and the step the dither is checked at).
+    inputs : dict or None
+        As for :func:`simulate`.
+    n : int
+        Reported steps.
+    substeps : int
+        Loop steps per reported step (the Stribeck and LuGre laws' sub-steps): the loop
+        runs ``n * substeps`` steps of ``dt``; a callable is evaluated at those steps, an
+        array is held over each reported step.
+    dt : float, optional
+        The loop's step, s (default ``dplant.dt``; with ``substeps``, the discretised
+        sub-step ``dplant.dt / substeps``).
+
+    Returns
+    -------
+    InputProgram
+    """
+    from toolkit import _kernel as K  # numba: imported when a run is about to start
+
+    m = len(dplant.exo_labels)
+    dt = dplant.dt if dt is None else dt
+    nf = n * substeps
+    kinds = np.full(m, K.IN_CONSTANT, dtype=np.int64)
+    par = np.zeros((m, K.NPAR))
+    wave_kinds = {"sine": K.IN_SINE, "triangle": K.IN_TRIANGLE, "square": K.IN_SQUARE,
+                  "gaussian": K.IN_GAUSSIAN}
+    rows: list[np.ndarray] = []
+    gauss: list[np.ndarray] = []
+    if inputs is not None and not isinstance(inputs, Mapping):
         raise check.ParameterTypeError(
             "inputs", f"inputs must be a mapping of input name to value, got "
                       f"{type(inputs).__name__}")
-    tt = np.arange(n + 1) * dplant.dt
-    for name, spec in inputs.items():
+    for name, spec in (inputs or {}).items():
         if name not in dplant.exo_labels:
             what = ("the friction input is produced by the law, not given"
                     if name == FRICTION else f"allowed: {list(dplant.exo_labels)!r}")
             raise check.ParameterError(
                 "inputs", f"inputs has an unknown input name {name!r}; {what}")
         j = dplant.exo_labels.index(name)
-        if isinstance(spec, Dither):
+        if type(spec) is Dither:
             _dither_check(name, spec, dplant.dt)
-            col = spec(tt)
-        elif callable(spec):
+            kinds[j] = wave_kinds[spec.waveform]
+            par[j, :6] = (spec.amplitude, 2.0 * math.pi * spec.frequency, spec.frequency,
+                          spec.phase / (2.0 * math.pi), spec.phase, spec.ramp)
+            if spec.waveform == "gaussian":
+                kmax = max(0, math.floor(spec.frequency * (nf * dt) + par[j, 3])) + 2
+                par[j, 6] = len(gauss)
+                gauss.append(spec._gaussian_samples(kmax)[:kmax + 1])
+            continue
+        if _generated(spec):
+            value = float(spec)
+            if not math.isfinite(value):
+                raise check.ParameterError(
+                    f"inputs[{name!r}]", f"inputs[{name!r}] must be finite, got {value!r}")
+            par[j, 0] = value
+            continue
+        if isinstance(spec, Dither) or callable(spec):
+            if isinstance(spec, Dither):
+                _dither_check(name, spec, dplant.dt)
+            tt = np.arange(nf + 1) * dt
             try:
                 col = np.asarray(spec(tt), dtype=float)
             except (TypeError, ValueError) as exc:
@@ -401,15 +527,13 @@ def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.n
                     f"inputs[{name!r}]", f"inputs[{name!r}]: the callable must take an array of "
                                          f"times and return numbers: {exc}") from None
             if col.ndim == 0:
-                col = np.full(n + 1, float(col))
-            if col.shape != (n + 1,):
+                col = np.full(nf + 1, float(col))
+            if col.shape != (nf + 1,):
                 raise check.ParameterError(
                     f"inputs[{name!r}]",
                     f"inputs[{name!r}]: the callable returned shape {col.shape} "
-                    f"for {n + 1} times; a vectorised callable of t is needed")
-        elif isinstance(spec, int | float | np.integer | np.floating) and not isinstance(
-                spec, bool):
-            col = np.full(n + 1, float(spec))
+                    f"for {nf + 1} times; a vectorised callable of t is needed")
+            hold = 1
         else:
             try:
                 col = np.asarray(spec, dtype=float)
@@ -423,12 +547,31 @@ def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.n
                                          f"must have length n_steps={n} or n_steps + 1={n + 1}")
             if col.shape[0] == n:
                 col = np.append(col, col[-1])
+            hold = substeps
         if not np.all(np.isfinite(col)):
             raise check.ParameterError(
                 f"inputs[{name!r}]", f"inputs[{name!r}] must be finite, got values containing NaN "
                                      f"or inf")
-        U[j] = col
-    return U
+        kinds[j] = K.IN_ARRAY
+        par[j, 6], par[j, 7] = len(rows), hold
+        rows.append(col)
+    U = np.zeros((0, 1))
+    if rows:
+        U = np.zeros((len(rows), max(r.size for r in rows)))
+        for r, col in enumerate(rows):
+            U[r, :col.size] = col
+    G = np.zeros((0, 1))
+    if gauss:
+        G = np.zeros((len(gauss), max(g.size for g in gauss)))
+        for r, z in enumerate(gauss):
+            G[r, :z.size] = z
+    return InputProgram(kinds=kinds, par=par, U=U, G=G, dt=float(dt))
+
+
+def input_samples(dplant: DiscretePlant, inputs: Mapping | None, n: int) -> np.ndarray:
+    """Exogenous input samples at t_0 .. t_n as an (m, n + 1) array (validated): the
+    values the compiled loop generates (:func:`input_program`)."""
+    return input_program(dplant, inputs, n).samples(0, n + 1)
 
 
 def _initial_state(dplant: DiscretePlant, x0) -> np.ndarray:
@@ -474,9 +617,44 @@ def _window(t: np.ndarray, dt: float, t_start, t_end) -> slice:
     return slice(lo, hi)
 
 
+def _first_step_at(v: float, n: int, dt: float) -> int:
+    """The first i in 0 .. n with ``i * dt >= v`` (n if none): ``searchsorted(t, v)``
+    on t = arange(n) * dt, without the array."""
+    i = min(n, max(0, math.ceil(v / dt))) if math.isfinite(v / dt) else (n if v > 0 else 0)
+    while i > 0 and (i - 1) * dt >= v:
+        i -= 1
+    while i < n and i * dt < v:
+        i += 1
+    return i
+
+
+def _window_steps(n: int, dt: float, t_start, t_end) -> slice:
+    """:func:`_window` of a run of ``n`` steps of ``dt`` (the same steps, bitwise, as
+    ``_window(arange(n) * dt, ...)``), without building its time axis."""
+    lo = 0 if t_start is None else _first_step_at(
+        check.real_scalar("t_start", t_start) - 1e-9 * dt, n, dt)
+    hi = n if t_end is None else _first_step_at(
+        check.real_scalar("t_end", t_end) - 1e-9 * dt, n, dt)
+    if hi <= lo:
+        raise check.ParameterError(
+            "window", f"the window [t_start={t_start!r}, t_end={t_end!r}) holds no samples "
+                      f"of the run (t = {0.0:g} .. {(n - 1) * dt:g} s)")
+    return slice(lo, hi)
+
+
+def _window_arg(window) -> tuple:
+    if window is None:
+        return (None, None)
+    if not isinstance(window, tuple | list) or len(window) != 2:
+        raise check.ParameterError(
+            "window", f"window must be None or a (t_start, t_end) pair, got {window!r}")
+    return tuple(window)
+
+
 @dataclass(repr=False)
 class SimulationResult(_summary.Summary):
-    """One run of :func:`simulate`. Arrays have one entry per step, at t_i = i dt.
+    """One run of :func:`simulate`. Arrays have one entry per kept sample: every step
+    (t_i = i dt), or every ``decimate``-th step (t = 0, decimate dt, ...).
 
     Attributes
     ----------
@@ -498,13 +676,17 @@ class SimulationResult(_summary.Summary):
     states : ndarray or None
         States x_i, shape (n_steps, n_states), when asked for.
     dt : float
-        Step, s.
+        Step of the simulation, s (the samples are ``decimate * dt`` apart).
     inputs : dict of str to ndarray
         The exogenous input samples used (zero where not given).
     law : Karnopp
         The friction law.
     state_labels, input_labels : tuple of str
         The plant's labels (for :meth:`to_timeresponse`).
+    decimate : int
+        Steps per kept sample (1: every step). The kept samples are bitwise those of
+        the full trace at steps 0, decimate, 2 decimate, ...; statistics of a
+        decimated result (:meth:`stuck_fraction`, :meth:`max_abs`) read only them.
     """
 
     t: np.ndarray
@@ -520,6 +702,7 @@ class SimulationResult(_summary.Summary):
     state_labels: tuple = ()
     input_labels: tuple = ()
     name: str = ""
+    decimate: int = 1
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.signal(name)
@@ -567,7 +750,7 @@ class SimulationResult(_summary.Summary):
         return float(np.abs(self._sig(name, t_start, t_end)).max())
 
     def stuck_fraction(self, t_start=None, t_end=None) -> float:
-        """Fraction of the steps in [t_start, t_end) that the law spent stuck."""
+        """Fraction of the (kept) steps in [t_start, t_end) that the law spent stuck."""
         return float(self.stuck[_window(self.t, self.dt, t_start, t_end)].mean())
 
     def plot(self, names: Sequence[str] | None = None, *, scale: Mapping | None = None,
@@ -625,6 +808,67 @@ class SimulationResult(_summary.Summary):
 
 
 @dataclass(repr=False)
+class WindowSummary(_summary.Summary):
+    """Window statistics of one run, computed inside the compiled loop: what
+    :func:`simulate` returns with ``record="window"`` (no time series is stored).
+
+    The figures are those of the full trace over the same samples (the trace's
+    :meth:`SimulationResult.max_abs`, :meth:`~SimulationResult.peak_to_peak` and
+    :meth:`~SimulationResult.stuck_fraction` give the same numbers).
+
+    Attributes
+    ----------
+    names : tuple of str
+        Signals summarised: the plant outputs, then ``friction`` and ``applied``.
+    minimum, maximum : dict of str to float
+        Extremes of each signal over the window (the plant's units).
+    stuck_fraction : float
+        Fraction of the window's steps spent stuck.
+    longest_stuck : float
+        Longest run of consecutive stuck steps in the window, s.
+    t_start, t_end : float
+        The window actually used, [t_start, t_end) in s.
+    dt : float
+        Step, s.
+    n_steps : int
+        Steps of the whole run.
+    """
+
+    names: tuple
+    minimum: dict
+    maximum: dict
+    stuck_fraction: float
+    longest_stuck: float
+    t_start: float
+    t_end: float
+    dt: float
+    n_steps: int
+
+    def _summary(self):
+        rows = [("window start", self.t_start, "s"), ("window end", self.t_end, "s"),
+                ("step", self.dt, "ms"), ("steps", self.n_steps, ""),
+                ("stuck fraction", self.stuck_fraction, "%"),
+                ("longest stuck", self.longest_stuck, "s"), ("signals", tuple(self.names), "")]
+        rows += [(f"p-p {nm}", self.peak_to_peak(nm), _summary.signal_unit(nm))
+                 for nm in list(self.names)[:4]]
+        return f"WindowSummary: {self.t_end - self.t_start:.4g} s of {self.n_steps} steps", rows
+
+    def _check(self, name: str) -> None:
+        if name not in self.minimum:
+            raise ValueError(f"no signal named {name!r}; the summary has {list(self.names)!r}")
+
+    def peak_to_peak(self, name: str) -> float:
+        """max - min of a signal over the window."""
+        self._check(name)
+        return self.maximum[name] - self.minimum[name]
+
+    def max_abs(self, name: str) -> float:
+        """max ``|x|`` of a signal over the window."""
+        self._check(name)
+        return max(abs(self.minimum[name]), abs(self.maximum[name]))
+
+
+@dataclass(repr=False)
 class BatchSummary(_summary.Summary):
     """Window statistics of a batch, one entry per case, without time series.
 
@@ -668,53 +912,90 @@ class BatchSummary(_summary.Summary):
     def max_abs(self, name: str) -> np.ndarray:
         return np.maximum(np.abs(self.minimum[name]), np.abs(self.maximum[name]))
 
+    def case(self, c: int, dt: float, n_steps: int) -> WindowSummary:
+        """The statistics of case ``c`` as a :class:`WindowSummary` (step ``dt``, s,
+        runs of ``n_steps`` steps)."""
+        return WindowSummary(
+            names=self.names, minimum={k: float(v[c]) for k, v in self.minimum.items()},
+            maximum={k: float(v[c]) for k, v in self.maximum.items()},
+            stuck_fraction=float(self.stuck_fraction[c]),
+            longest_stuck=float(self.longest_stuck[c]), t_start=self.t_start,
+            t_end=self.t_end, dt=float(dt), n_steps=int(n_steps))
+
+
+def batch_summary(names, stats, infos, window: slice, dt: float) -> BatchSummary:
+    """The :class:`BatchSummary` of the compiled loop's window statistics: ``stats``
+    (one (len(names), 2) array of minima and maxima per case) and ``infos`` (the loop's
+    counters per case) over the reported steps ``window`` of step ``dt``."""
+    st = np.stack(stats)  # (cases, signals, 2)
+    counts = np.array([info[3] for info in infos], dtype=float)
+    lo, hi = window.start, window.stop
+    return BatchSummary(names=tuple(names),
+                        minimum={nm: st[:, k, 0].copy() for k, nm in enumerate(names)},
+                        maximum={nm: st[:, k, 1].copy() for k, nm in enumerate(names)},
+                        stuck_fraction=counts / (hi - lo),
+                        longest_stuck=np.array([info[4] for info in infos]) * dt,
+                        t_start=float(lo * dt), t_end=float((hi - 1) * dt + dt))
+
 
 # --------------------------------------------------------------------------- running
 
 
-def _buffers(n_cases: int, N: int, p: int, n: int, store: int):
-    """Output storage for ``n_cases`` runs in three blocks (few large allocations, made
-    before any thread starts): per case, rows 0..p-1 the outputs, p the friction, p + 1
-    the applied torque; the stuck flags; the states."""
+def _buffers(n_cases: int, N: int, p: int, n: int, store: int, m: int = 0):
+    """Output storage for ``n_cases`` runs of ``N`` kept samples in four blocks (few
+    large allocations, made before any thread starts): per case, rows 0..p-1 the
+    outputs, p the friction, p + 1 the applied torque; the stuck flags; the states;
+    the ``m`` exogenous inputs."""
     if not store:
         return None
     F = np.empty((n_cases, p + 2, N))
     S = np.empty((n_cases, N), dtype=np.bool_)
     X = np.empty((n_cases, N, n)) if store > 1 else np.empty((n_cases, 1, n))
-    return F, S, X
+    UO = np.empty((n_cases, m, N))
+    return F, S, X, UO
 
 
-def _run(dplant: DiscretePlant, U, x0, law, bound, store, lo, hi, bufs=None, c=0):
+def _kept(n: int, every: int) -> int:
+    """Samples kept of ``n`` steps, one every ``every`` steps from step 0."""
+    return -(-n // every)
+
+
+def _run(dplant: DiscretePlant, prog: InputProgram, n, x0, law, bound, store, every, lo,
+         hi, bufs=None, c=0):
     from toolkit import _kernel
 
     MT, NT, bdf, dv, dyf, iv = dplant.kernel_arrays
-    N = U.shape[1] - 1
-    n, p = dplant.nstates, len(dplant.output_labels)
-    v_start = float(dplant.C[iv] @ x0 + dv @ U[:, 0])
+    nx, p, m = dplant.nstates, len(dplant.output_labels), len(dplant.exo_labels)
+    v_start = float(dplant.C[iv] @ x0 + dv @ prog.samples(0, 1)[:, 0])
     params = np.concatenate([law, [dplant.g, v_start]])
     if store:
-        F, S_all, X_all = bufs if bufs is not None else _buffers(1, N, p, n, store)
+        F, S_all, X_all, U_all = bufs if bufs is not None else _buffers(
+            1, _kept(n, every), p, nx, store, m)
         Y, T, TD = F[c, :p], F[c, p], F[c, p + 1]
         V = Y[iv]  # the kernel writes the exact velocity into its output row
-        S, X = S_all[c], X_all[c]
+        S, X, UO = S_all[c], X_all[c], U_all[c]
     else:
         Y = np.empty((p, 1))
         V = T = TD = np.empty(1)
         S = np.empty(1, dtype=np.bool_)
-        X = np.empty((1, n))
+        X = np.empty((1, nx))
+        UO = np.empty((m, 1))
     stats = np.empty((p + 2, 2))
-    info = np.zeros(5, dtype=np.int64)
-    _kernel.run_case(MT, NT, bdf, dv, dyf, iv, U, x0, params, bound,
-                     Y, V, T, TD, S, X, store, lo, hi, stats, info)
-    return Y, V, T, TD, S, X, stats, info
+    info = np.zeros(_kernel.NINFO, dtype=np.int64)
+    _kernel.run_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
+                     prog.dt, n, x0, params, bound, Y, V, T, TD, S, X, UO, store, every,
+                     lo, hi, stats, info)
+    return Y, V, T, TD, S, X, UO, stats, info
 
 
 def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "", U=None,
                       stable: bool = False) -> None:
     i, k = int(info[1]), int(info[2])
     if stable:  # the loop passed check_loop: large inputs, not an unstable loop
-        peak = "" if U is None or U.size == 0 else (
-            f"; the largest input is {float(np.abs(U).max()):.4g} in magnitude")
+        largest = None if U is None else U.peak() if isinstance(U, InputProgram) else (
+            float(np.abs(U).max()) if U.size else None)
+        peak = "" if largest is None else (
+            f"; the largest input is {largest:.4g} in magnitude")
         why = (f"the linear loop is stable, so the inputs drove it beyond the bound{peak}; "
                f"check their size and units")
     else:
@@ -725,12 +1006,12 @@ def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "", U=Non
         f"(step {i + 1}); {why}")
 
 
-def _check_run_memory(dplant, n, states, cases, max_memory, duration, stored=True) -> None:
+def _check_run_memory(dplant, n, states, cases, max_memory, duration, stored=True,
+                      decimate=1, array_inputs=None) -> None:
     from toolkit.resources import check_memory
 
-    needed = run_memory(dplant, n, states, cases)
-    if not stored:  # a summary keeps the inputs only
-        needed = cases * 8 * (len(dplant.exo_labels) + 1) * (n + 1)
+    needed = run_memory(dplant, n, states, cases, decimate=decimate, stored=stored,
+                        array_inputs=array_inputs)
     what = (f"a run of duration {duration!r} s at dt={dplant.dt!r} s ({counted(n, 'step')}"
             f"{f', {cases} cases' if cases > 1 else ''})")
     check_memory(needed, max_memory, what, "duration")
@@ -747,22 +1028,49 @@ def _bound(bound) -> float:
     return check.positive("bound", bound)
 
 
-def _result(dplant, U, n, law_obj, Y, V, T, TD, S, X, states) -> SimulationResult:
-    t = np.arange(n) * dplant.dt
+def _result(dplant, UO, n, law_obj, Y, V, T, TD, S, X, states, every=1) -> SimulationResult:
+    t = (np.arange(_kept(n, every)) * every) * dplant.dt
     outputs = {nm: Y[k] for k, nm in enumerate(dplant.output_labels)}
     outputs[VELOCITY] = V
-    ins = {nm: U[j, :n] for j, nm in enumerate(dplant.exo_labels)}
+    ins = {nm: UO[j] for j, nm in enumerate(dplant.exo_labels)}
     return SimulationResult(t=t, outputs=outputs, velocity=V, friction=T, applied=TD, stuck=S,
                             states=X if states else None, dt=dplant.dt, inputs=ins,
                             law=law_obj, state_labels=dplant.state_labels,
-                            input_labels=dplant.input_labels, name=dplant.name)
+                            input_labels=dplant.input_labels, name=dplant.name,
+                            decimate=every)
+
+
+def _record_args(record, decimate, window, states):
+    """Check ``record``, ``decimate`` and ``window`` of :func:`simulate`."""
+    check.choice("record", record, RECORDS)
+    if isinstance(decimate, bool) or not isinstance(decimate, int | np.integer) \
+            or decimate < 1:
+        raise check.ParameterError(
+            "decimate", f"decimate must be an integer >= 1 (keep every decimate-th step), "
+                        f"got {decimate!r}")
+    if record == "window":
+        if decimate != 1:
+            raise check.ParameterError(
+                "decimate", f"decimate applies to a stored trace (record='trace'); "
+                            f"record='window' stores none, got decimate={decimate!r}")
+        if states:
+            raise check.ParameterError(
+                "states", "states=True needs a stored trace (record='trace'); "
+                          "record='window' stores none")
+    elif window is not None:
+        raise check.ParameterError(
+            "window", f"window applies to record='window'; a trace (record='trace') is "
+                      f"windowed by its methods, got window={window!r}")
+    return int(decimate), _window_arg(window)
 
 
 def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
              inputs: Mapping[str, float | np.ndarray | Callable | Dither] | None = None,
              x0=None, states: bool = False, *, breakaway: str = "coulomb",
              bound: float = 1e30, allow_unstable: bool = False,
-             check_step: bool = True, max_memory: float | None = None) -> SimulationResult:
+             check_step: bool = True, max_memory: float | None = None,
+             decimate: int = 1, record: str = "trace",
+             window: tuple | None = None) -> SimulationResult | WindowSummary:
     """Simulate ``plant`` with the raw friction law (paper eq. 1, 4-7).
 
     Parameters
@@ -804,10 +1112,26 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
         Bytes the run's arrays may take (:func:`run_memory`); default half of the
         memory available (:func:`toolkit.resources.memory_limit`). A longer run is
         refused before anything is allocated.
+    decimate : int
+        Keep every ``decimate``-th step of the trace (steps 0, decimate, 2 decimate,
+        ...; default 1, every step). The simulation itself runs at ``dt`` and the kept
+        samples are bitwise those of the full trace; ``result.dt`` is the step and
+        ``result.decimate`` the decimation. Memory falls by the same factor.
+    record : {"trace", "window"}
+        ``"trace"`` (default): return the time series. ``"window"``: return only the
+        statistics over ``window`` (:class:`WindowSummary`: extremes of every output,
+        the friction and the applied torque, stuck fraction, longest stuck stretch),
+        computed inside the compiled loop; no time series is stored, so memory does
+        not grow with the run (constants and dithers are generated inside the loop;
+        only array and callable inputs are sampled up front).
+    window : (t_start, t_end), optional
+        With ``record="window"``: the samples ``t_start <= t < t_end`` (s; either end
+        may be None; default the whole run).
 
     Returns
     -------
-    SimulationResult
+    SimulationResult or WindowSummary
+        The trace, or with ``record="window"`` its window statistics.
 
     Raises
     ------
@@ -846,25 +1170,38 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
         _check_flags(allow_unstable, check_step)
         if not allow_unstable:  # the step of these laws is sub-divided: stability only
             _refuse_unstable(np.linalg.eigvals(check_plant(plant, "plant").A))
-        return simulate_law(plant, friction, duration, dt, inputs, x0, states, bound=bound)
+        return simulate_law(plant, friction, duration, dt, inputs, x0, states, bound=bound,
+                            decimate=decimate, record=record, window=window)
     dplant = discretize(plant, dt)
     _check_flags(allow_unstable, check_step)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
-    _check_run_memory(dplant, n, bool(states), 1, max_memory, duration)
-    law = _law_array(friction, breakaway)
-    U = input_samples(dplant, inputs, n)
-    x = _initial_state(dplant, x0)
-    bound = _bound(bound)
     if not isinstance(states, bool | np.bool_):
         raise check.ParameterTypeError("states", f"states must be True or False, got {states!r}")
-    store = 2 if states else 1
-    Y, V, T, TD, S, X, _, info = _run(dplant, U, x, law, bound, store, 0, 0)
+    every, win = _record_args(record, decimate, window, states)
+    summary = record == "window"
+    _check_run_memory(dplant, n, bool(states), 1, max_memory, duration, stored=not summary,
+                      decimate=every, array_inputs=_array_inputs(inputs))
+    law = _law_array(friction, breakaway)
+    prog = input_program(dplant, inputs, n)
+    x = _initial_state(dplant, x0)
+    bound = _bound(bound)
+    if summary:
+        w = _window_steps(n, dplant.dt, *win)
+        lo, hi, store = w.start, w.stop, 0
+    else:
+        lo = hi = 0
+        store = 2 if states else 1
+    Y, V, T, TD, S, X, UO, stats, info = _run(dplant, prog, n, x, law, bound, store, every,
+                                              lo, hi)
     if info[0] != 0:
-        _raise_divergence(dplant, info, bound, U=U, stable=not allow_unstable)
+        _raise_divergence(dplant, info, bound, U=prog, stable=not allow_unstable)
     if check_step:
-        _check_stick_events(dplant, S)
-    return _result(dplant, U, n, friction, Y, V, T, TD, S, X, states)
+        _check_stick_events(dplant, int(info[5]), n)
+    if summary:
+        names = (*dplant.output_labels, *_EXTRA_SIGNALS)
+        return batch_summary(names, [stats], [info], w, dplant.dt).case(0, dplant.dt, n)
+    return _result(dplant, UO, n, friction, Y, V, T, TD, S, X, states, every)
 
 
 _CASE_KEYS = ("friction", "inputs", "x0")
@@ -971,7 +1308,9 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
         raise check.ParameterError(
             "cases", f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
     _check_run_memory(dplant, n, bool(states) and summary is None, len(cases), max_memory,
-                      duration, stored=summary is None)
+                      duration, stored=summary is None,
+                      array_inputs=max((_array_inputs(c.get("inputs")) for c in cases
+                                        if isinstance(c, Mapping)), default=0))
     for c, case in enumerate(cases):
         if not isinstance(case, Mapping):
             raise check.ParameterError(
@@ -990,7 +1329,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
         law_obj = case.get("friction", friction)
         try:
             law = _law_array(law_obj, breakaway)
-            U = input_samples(dplant, case.get("inputs"), n)
+            U = input_program(dplant, case.get("inputs"), n)
             x = _initial_state(dplant, case.get("x0", x0))
         except check.ParameterError as exc:
             return type(exc)(exc.parameter, f"cases[{c}]: {exc}")
@@ -1015,16 +1354,16 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
         if not isinstance(summary, tuple | list) or len(summary) != 2:
             raise check.ParameterError(
                 "summary", f"summary must be None or a (t_start, t_end) pair, got {summary!r}")
-        t = np.arange(n) * dplant.dt
-        w = _window(t, dplant.dt, summary[0], summary[1])
+        w = _window_steps(n, dplant.dt, summary[0], summary[1])
         lo, hi, store = w.start, w.stop, 0
     out: list = [None] * len(prepared)
-    bufs = _buffers(len(prepared), n, len(dplant.output_labels), dplant.nstates, store)
+    bufs = _buffers(len(prepared), n, len(dplant.output_labels), dplant.nstates, store,
+                    len(dplant.exo_labels))
 
     def work(indices):
         for c in indices:
             _, law, U, x = prepared[c]
-            out[c] = _run(dplant, U, x, law, bound, store, lo, hi, bufs, c)
+            out[c] = _run(dplant, U, n, x, law, bound, store, 1, lo, hi, bufs, c)
 
     from toolkit import _kernel
 
@@ -1034,18 +1373,10 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
             _raise_divergence(dplant, res[-1], bound, where=f"cases[{c}]: ",
                               U=prepared[c][2], stable=not allow_unstable)
         if check_step and summary is None:
-            _check_stick_events(dplant, res[4], where=f"cases[{c}]: ")
+            _check_stick_events(dplant, int(res[-1][5]), n, where=f"cases[{c}]: ")
     if summary is None:
-        return [_result(dplant, prepared[c][2], n, prepared[c][0], *res[:6], states)
+        return [_result(dplant, res[6], n, prepared[c][0], *res[:6], states)
                 for c, res in enumerate(out)]
     names = (*dplant.output_labels, *_EXTRA_SIGNALS)
-    stats = np.stack([res[6] for res in out])  # (cases, p + 2, 2)
-    counts = np.array([res[7][3] for res in out], dtype=float)
-    t = np.arange(n) * dplant.dt
-    return BatchSummary(names=names,
-                        minimum={nm: stats[:, k, 0].copy() for k, nm in enumerate(names)},
-                        maximum={nm: stats[:, k, 1].copy() for k, nm in enumerate(names)},
-                        stuck_fraction=counts / (hi - lo),
-                        longest_stuck=np.array([res[7][4] for res in out]) * dplant.dt,
-                        t_start=float(t[lo]),
-                        t_end=float(t[hi - 1] + dplant.dt))
+    return batch_summary(names, [res[7] for res in out], [res[8] for res in out], w,
+                         dplant.dt)

@@ -49,11 +49,14 @@ from toolkit.simulate import (
     BatchSummary,
     DivergenceError,
     SimulationResult,
+    WindowSummary,
     _initial_state,
     _raise_divergence,
-    _window,
+    _record_args,
+    _window_steps,
+    batch_summary,
     discretize,
-    input_samples,
+    input_program,
     n_steps_for,
     run_threaded,
 )
@@ -126,45 +129,38 @@ def _resolve_substeps(plant, law, dt, substeps):
 
 
 def _fine_inputs(dplant, dfine, inputs, n, k):
-    """Input samples at the fine step: arrays given per coarse step are held over it."""
-    if k == 1:
-        return input_samples(dplant, inputs, n)
-    coarse = input_samples(dplant, inputs, n)  # validates everything
-    nf = n * k
-    U = input_samples(dfine, {nm: s for nm, s in (inputs or {}).items()
-                              if callable(s) or np.ndim(s) == 0}, nf)
-    for nm, s in (inputs or {}).items():
-        if not (callable(s) or np.ndim(s) == 0):
-            j = dplant.exo_labels.index(nm)
-            U[j] = np.append(np.repeat(coarse[j, :n], k), coarse[j, n])
-    return U
+    """The input program at the fine step: constants, dithers and callables evaluated
+    at the fine steps, arrays given per coarse step held over it."""
+    return input_program(dplant, inputs, n, substeps=k, dt=dfine.dt)
 
 
-def _run(dfine, U, x0, law, z0, bound, store, lo, hi, every=1):
-    from toolkit import _kernel_laws
+def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1):
+    from toolkit import _kernel, _kernel_laws
 
     MT, NT, bdf, dv, dyf, iv = dfine.kernel_arrays
-    N = U.shape[1] - 1
-    n, p = dfine.nstates, len(dfine.output_labels)
-    v_start = float(dfine.C[iv] @ x0 + dv @ U[:, 0])
+    n, p, m = dfine.nstates, len(dfine.output_labels), len(dfine.exo_labels)
+    v_start = float(dfine.C[iv] @ x0 + dv @ prog.samples(0, 1)[:, 0])
     kind, params = _params(law, dfine.g, v_start)
     if store:
+        N = -(-nf // every)
         Y = np.empty((p, N))
         T, TD, Z = np.empty(N), np.empty(N), np.empty(N)
         V = Y[iv]
         S = np.empty(N, dtype=np.bool_)
         X = np.empty((N, n)) if store > 1 else np.empty((1, n))
+        UO = np.empty((m, N))
     else:
         Y = np.empty((p, 1))
         V = T = TD = Z = np.empty(1)
         S = np.empty(1, dtype=np.bool_)
         X = np.empty((1, n))
+        UO = np.empty((m, 1))
     stats = np.empty((p + 2, 2))
-    info = np.zeros(5, dtype=np.int64)
-    _kernel_laws.run_law_case(MT, NT, bdf, dv, dyf, iv, U, x0, kind, params, float(z0),
-                              dfine.dt, bound, Y, V, T, TD, Z, S, X, store, lo, hi, every,
-                              stats, info)
-    return Y, V, T, TD, Z, S, X, stats, info
+    info = np.zeros(_kernel.NINFO, dtype=np.int64)
+    _kernel_laws.run_law_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
+                              prog.dt, nf, x0, kind, params, float(z0), bound, Y, V, T, TD, Z,
+                              S, X, UO, store, sub, every, lo, hi, stats, info)
+    return Y, V, T, TD, Z, S, X, UO, stats, info
 
 
 def _z0(law, z0):
@@ -183,7 +179,8 @@ def _z0(law, z0):
 
 def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=None,
                  states: bool = False, *, z0=None, substeps="auto",
-                 bound: float = 1e30) -> LawSimulationResult:
+                 bound: float = 1e30, decimate: int = 1, record: str = "trace",
+                 window=None) -> LawSimulationResult | WindowSummary:
     """Simulate ``plant`` with a Stribeck or LuGre law (module docstring).
 
     Parameters
@@ -203,10 +200,13 @@ def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=No
         with 20 steps per period, :func:`lugre_substeps`; Stribeck: 1).
     bound : float
         Divergence bound on the states and the bristle, as for ``simulate``.
+    decimate, record, window
+        As for :func:`toolkit.simulate.simulate`: keep every ``decimate``-th reported
+        step, or return only the window statistics of the reported steps.
 
     Returns
     -------
-    LawSimulationResult
+    LawSimulationResult or WindowSummary
         ``friction`` is T_i held over [t_i, t_i + dt) (the mean over the sub-steps),
         ``stuck`` says that the law stuck (Stribeck) or that the velocity at the step's
         end was within ``vc`` of zero (LuGre, which has no true stick).
@@ -218,26 +218,32 @@ def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=No
     if not isinstance(states, bool | np.bool_):
         raise check.ParameterTypeError(
             "states", f"states must be True or False, got {states!r}")
+    every, win = _record_args(record, decimate, window, states)
     zi = _z0(law, z0)
     dfine = dplant if k == 1 else discretize(plant, dplant.dt / k)
-    U = _fine_inputs(dplant, dfine, inputs, n, k)
+    prog = _fine_inputs(dplant, dfine, inputs, n, k)
     x = _initial_state(dplant, x0)
+    if record == "window":
+        w = _window_steps(n, dplant.dt, *win)
+        *_, stats, info = _run(dfine, prog, n * k, x, law, zi, bound, 0, w.start * k,
+                               w.stop * k, k)
+        if info[0] != 0:
+            _raise_divergence(dfine, info, bound)
+        names = (*dplant.output_labels, "friction", "applied")
+        return batch_summary(names, [stats], [info], w, dplant.dt).case(0, dplant.dt, n)
     store = 2 if states else 1
-    Y, V, T, TD, Z, S, X, _, info = _run(dfine, U, x, law, zi, bound, store, 0, 0)
+    Y, V, T, TD, Z, S, X, UO, _, info = _run(dfine, prog, n * k, x, law, zi, bound, store, 0,
+                                             0, k, k * every)
     if info[0] != 0:
         _raise_divergence(dfine, info, bound)
-    if k > 1:
-        Y, V, TD, Z, S = Y[:, ::k], V[::k], TD[::k], Z[::k], S[::k]
-        T = T.reshape(n, k).mean(axis=1)
-        X = X[::k] if states else X
-    t = np.arange(n) * dplant.dt
+    t = (np.arange(-(-n // every)) * every) * dplant.dt
     outputs = {nm: Y[j] for j, nm in enumerate(dplant.output_labels)}
-    ins = {nm: U[j, ::k][:n] for j, nm in enumerate(dplant.exo_labels)}
+    ins = {nm: UO[j] for j, nm in enumerate(dplant.exo_labels)}
     return LawSimulationResult(
         t=t, outputs=outputs, velocity=outputs["velocity"], friction=T, applied=TD, stuck=S,
         states=X if states else None, dt=dplant.dt, inputs=ins, law=law,
         state_labels=dplant.state_labels, input_labels=dplant.input_labels,
-        name=dplant.name, bristle=Z, substeps=k)
+        name=dplant.name, decimate=every, bristle=Z, substeps=k)
 
 
 def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: float,
@@ -291,8 +297,7 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
     ks = [_resolve_substeps(plant, law, dt, substeps)[1] for law in laws]
     n = n_steps_for(duration, dplant.dt)
     fine = {k: dplant if k == 1 else discretize(plant, dplant.dt / k) for k in set(ks)}
-    t = np.arange(n) * dplant.dt
-    w = _window(t, dplant.dt, summary[0], summary[1])
+    w = _window_steps(n, dplant.dt, summary[0], summary[1])
     prepared = []
     for c, case in enumerate(cases):
         try:
@@ -307,7 +312,8 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
         for c in indices:
             U, x = prepared[c]
             k = ks[c]
-            out[c] = _run(fine[k], U, x, laws[c], 0.0, bound, 0, w.start * k, w.stop * k, k)
+            out[c] = _run(fine[k], U, n * k, x, laws[c], 0.0, bound, 0, w.start * k,
+                          w.stop * k, k)
 
     from toolkit import _kernel_laws
 
@@ -317,14 +323,8 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
         if res[-1][0] != 0:
             _raise_divergence(fine[ks[c]], res[-1], bound, where=f"cases[{c}]: ")
     names = (*dplant.output_labels, "friction", "applied")
-    stats = np.stack([res[7] for res in out])
-    counts = np.array([res[8][3] for res in out], dtype=float)
-    return BatchSummary(names=names,
-                        minimum={nm: stats[:, j, 0].copy() for j, nm in enumerate(names)},
-                        maximum={nm: stats[:, j, 1].copy() for j, nm in enumerate(names)},
-                        stuck_fraction=counts / (w.stop - w.start),
-                        longest_stuck=np.array([res[8][4] for res in out]) * dplant.dt,
-                        t_start=float(t[w.start]), t_end=float(t[w.stop - 1] + dplant.dt))
+    return batch_summary(names, [res[-2] for res in out], [res[-1] for res in out], w,
+                         dplant.dt)
 
 
 def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,

@@ -349,7 +349,7 @@ CASE_BYTES = 2048
 
 
 def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memory,
-                        dt=None) -> None:
+                        dt=None, max_cases=None) -> None:
     """Memory of the sweep's case lists (:data:`CASE_BYTES` per case) and of the runs in
     flight at once (one per local worker), from the model's plant at the sweep's step
     (``dt``, else the settings', else the undithered default); refused before any case
@@ -365,8 +365,34 @@ def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memo
     what = (f"a sweep of {counted(n_cases, 'case')}, {counted(concurrent, 'run')} at once of "
             f"duration "
             f"{settings['duration']!r} s at dt={dt!r} s ({n} steps each),")
-    needed = concurrent * run_memory(dplant, n) + n_cases * CASE_BYTES
+    # a case runs through the window statistics of the compiled loop: no stored trace,
+    # the rate and the dither generated inside it
+    needed = concurrent * run_memory(dplant, n, stored=False, array_inputs=0) \
+        + n_cases * CASE_BYTES
     check_memory(needed, max_memory, what, "duration")
+    _check_sweep_steps(n_cases * n, max_cases, what)
+
+
+#: steps of a standard case (40 s at 0.1 ms, a dithered case's default step): the case
+#: limit counts in these for the time of a sweep
+CASE_STEPS = 400_000
+
+
+def _check_sweep_steps(steps: int, max_cases, what: str) -> None:
+    """Refuse a sweep that simulates more steps in all than ``max_cases`` (default
+    :data:`toolkit.resources.MAX_CASES`) standard cases of :data:`CASE_STEPS` steps: its
+    memory is bounded, but its time is not (the GBT-like model takes about 13 ms per
+    40 000 steps on this project's test machine, so the default limit is about 2 hours
+    on two cores)."""
+    from toolkit.resources import MAX_CASES, ResourceLimitError
+
+    limit = (MAX_CASES if max_cases is None else max_cases) * CASE_STEPS
+    if steps > limit:
+        raise ResourceLimitError(
+            "duration", f"{what} simulates {steps:.3g} steps in all, more than "
+                        f"{limit:.3g} (max_cases = {limit // CASE_STEPS} cases of "
+                        f"{CASE_STEPS} steps, 40 s at 0.1 ms); shorten the runs (--duration) "
+                        f"or raise the limit (--max-cases)")
 
 
 def _check_axis(name):
@@ -524,7 +550,12 @@ def run_case(model, case: dict) -> dict:
     """Simulate one completed case and return its window statistics (SI).
 
     The friction law is the model's with mu, a, vc of the case; the run is the model's
-    own tracking run (``model.track``) at the case's rate and dither.
+    own tracking run (``model.track``) at the case's rate and dither, with
+    ``record="window"``: the statistics are computed inside the compiled loop
+    (:class:`toolkit.simulate.WindowSummary`), which stores no time series and
+    generates the rate and the dither itself, so a case allocates nothing that grows
+    with its length. They equal those of the full trace (:func:`window_statistics` of
+    it) bit for bit.
     """
     friction = friction_for(model, case["mu"], case["a"], case["vc"])
     run_model = dataclasses.replace(model, friction=friction) \
@@ -536,7 +567,7 @@ def run_case(model, case: dict) -> dict:
     with warnings.catch_warnings():  # the sweep warned once, before running any case
         warnings.simplefilter("ignore", StepWarning)
         res = run_model.track(case["rate"], dither=dither, duration=case["duration"],
-                              dt=case["dt"])
+                              dt=case["dt"], record="window", window=(case["t0"], case["t1"]))
     return window_statistics(res, case["t0"], case["t1"])
 
 
@@ -545,8 +576,10 @@ def window_statistics(res, t0: float, t1: float) -> dict:
 
     Parameters
     ----------
-    res : toolkit.simulate.SimulationResult
-        A run with outputs ``elevation_error`` and ``cross_elevation_error`` (rad).
+    res : toolkit.simulate.SimulationResult or toolkit.simulate.WindowSummary
+        A run with outputs ``elevation_error`` and ``cross_elevation_error`` (rad): its
+        trace, or its window statistics over the same window (``simulate(...,
+        record="window", window=(t0, t1))``), which give the same numbers.
     t0, t1 : float
         Window, s.
 
@@ -556,6 +589,19 @@ def window_statistics(res, t0: float, t1: float) -> dict:
         ``max_el``, ``max_xel``, ``pp_el``, ``pp_xel`` (rad), ``stuck_fraction`` (0-1),
         ``max_stuck_time`` (s), as floats, in the order of :data:`STATISTICS`.
     """
+    from toolkit.simulate import WindowSummary, _window_steps
+
+    if isinstance(res, WindowSummary):
+        w = _window_steps(res.n_steps, res.dt, t0, t1)
+        if (w.start * res.dt, (w.stop - 1) * res.dt + res.dt) != (res.t_start, res.t_end):
+            raise check.ParameterError(
+                "window", f"the summary covers [{res.t_start!r}, {res.t_end!r}) s, not the "
+                          f"window [t0={t0!r}, t1={t1!r}) asked for")
+        return {"max_el": res.max_abs("elevation_error"),
+                "max_xel": res.max_abs("cross_elevation_error"),
+                "pp_el": res.peak_to_peak("elevation_error"),
+                "pp_xel": res.peak_to_peak("cross_elevation_error"),
+                "stuck_fraction": res.stuck_fraction, "max_stuck_time": res.longest_stuck}
     return {
         "max_el": float(res.max_abs("elevation_error", t0, t1)),
         "max_xel": float(res.max_abs("cross_elevation_error", t0, t1)),
@@ -814,7 +860,8 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     size = grid_size(grid)
     check_cases(size, max_cases, "the grid", "grid")
     worker_timeout = check.positive("worker_timeout", worker_timeout)
-    _check_sweep_memory(model, settings, workers if executor is None else 1, size, max_memory)
+    _check_sweep_memory(model, settings, workers if executor is None else 1, size, max_memory,
+                        max_cases=max_cases)
     nominal = _nominal(model)
     cases = [_complete(c, nominal, settings) for c in expand_grid(grid)]
     _case_steps(model, cases, dt)
@@ -823,7 +870,7 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
             cases[k + 1]["dt"] = cases[k]["dt"]
     if dt is None:
         _check_sweep_memory(model, settings, workers if executor is None else 1, size,
-                            max_memory, dt=min(c["dt"] for c in cases))
+                            max_memory, dt=min(c["dt"] for c in cases), max_cases=max_cases)
     fingerprint = model_fingerprint(model)
     keys = [case_key(c, fingerprint) for c in cases]
     cache = None
