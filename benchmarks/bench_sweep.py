@@ -8,6 +8,16 @@
   minutes, so the parallel speed-up is the median over pairs of the ratio of the pair's
   two times (the ratio of the best times is recorded too). The tables must be bitwise
   equal.
+- The dask executor: a sweep of 64 undithered cases (40 s at 1 ms: 4 tracking rates x 4
+  friction coefficients x 4 stiction ratios) on the local process pool of 1 worker, on
+  a ``dask.distributed.LocalCluster`` of 1 worker process, the same with the nanny's
+  ``MALLOC_TRIM_THRESHOLD_=65536`` removed from the worker's environment, and a
+  cluster of 2 workers, all warmed first and timed in interleaved rounds (medians).
+  ``dask_overhead_per_case_ms`` is (dask 1 worker - pool 1 worker) / cases; a case
+  runs through the window statistics of the compiled loop and allocates nothing that
+  grows with its length, so the malloc setting should not matter
+  (``dask_trim_ratio`` = with / without it); ``dask_speedup_2_vs_1`` is the median over
+  rounds of dask 1 worker / dask 2 workers.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
   compiled kernels come from numba's disk cache after the first run ever), median of 3
   quiet runs (same rule as below).
@@ -32,7 +42,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-TARGETS = {"speedup_2_vs_1": (">=", 1.7), "select_cold_s": ("<", 3.0)}
+TARGETS = {"speedup_2_vs_1": (">=", 1.7), "select_cold_s": ("<", 3.0),
+           "dask_overhead_per_case_ms": ("<", 2.0), "dask_speedup_2_vs_1": (">=", 1.8)}
 
 ROOT = Path(__file__).resolve().parents[1]
 QUIET = 0.1  #: largest CPU use of other processes (cores) for a run to count as quiet
@@ -97,6 +108,59 @@ def _time_sweeps(model, grid):
     return runs, tables, {w: len(p) for w, p in pids.items()}
 
 
+DASK_ROUNDS = 7  #: interleaved rounds of the dask comparison
+
+
+def _dask_sweeps(model, grid) -> dict:
+    """Median wall times of one sweep on the pool and on dask clusters (see above)."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    from toolkit import sweep as sw
+
+    parcel = sw._parcel(model, sw.model_fingerprint(model))
+    kw = {"threads_per_worker": 1, "processes": True, "host": "127.0.0.1",
+          "dashboard_address": None}
+    times: dict[str, list] = {"pool_1": [], "dask_1": [], "dask_1_no_trim": [], "dask_2": []}
+    with ProcessPoolExecutor(max_workers=1) as pool, \
+            LocalCluster(n_workers=1, **kw) as c1, Client(c1) as d1, \
+            LocalCluster(n_workers=2, **kw) as c2, Client(c2) as d2:
+        no_trim = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+        with dask.config.set(no_trim):
+            c1n = LocalCluster(n_workers=1, **kw)
+        with c1n, Client(c1n) as d1n:
+            execs = {"pool_1": pool, "dask_1": d1, "dask_1_no_trim": d1n, "dask_2": d2}
+            trim = {k: c.run(lambda: __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_"))
+                    for k, c in (("dask_1", d1), ("dask_1_no_trim", d1n))}
+            list(pool.map(_warm, [parcel]))
+            for c in (d1, d1n, d2):
+                c.run(_warm, parcel)
+            tables = {}
+            for _ in range(DASK_ROUNDS):
+                for name, ex in execs.items():
+                    t0 = time.perf_counter()
+                    tables[name] = sw.sweep(model, grid, executor=ex, progress=False,
+                                            dt=1e-3)
+                    times[name].append(time.perf_counter() - t0)
+    cases = len(tables["pool_1"])
+    med = {k: statistics.median(v) for k, v in times.items()}
+    ratios = [a / b for a, b in zip(times["dask_1"], times["dask_2"], strict=True)]
+    return {
+        "dask_cases": cases,
+        "dask_pool_1_worker_s": med["pool_1"],
+        "dask_1_worker_s": med["dask_1"],
+        "dask_1_worker_no_trim_s": med["dask_1_no_trim"],
+        "dask_2_workers_s": med["dask_2"],
+        "dask_overhead_per_case_ms": 1e3 * (med["dask_1"] - med["pool_1"]) / cases,
+        "dask_trim_ratio": med["dask_1"] / med["dask_1_no_trim"],
+        "dask_speedup_2_vs_1": statistics.median(ratios),
+        "dask_speedup_rounds_min": min(ratios),
+        "dask_speedup_rounds_max": max(ratios),
+        "dask_worker_malloc_trim": str(trim),
+        "dask_tables_identical": all(t.rows == tables["pool_1"].rows for t in tables.values()),
+    }
+
+
 def _cold(argv, want: int = 3, most: int = 10):
     """Wall times of ``dither <argv>`` in a fresh process, with the CPU that other
     processes used meanwhile (cores); repeated until ``want`` quiet runs or ``most``."""
@@ -131,10 +195,32 @@ def _import_time(module: str) -> float:
     return min(once(f"import {module}") for _ in range(3)) - min(once("") for _ in range(3))
 
 
+def run_dask() -> dict:
+    """The dask comparison alone (``python -c "from benchmarks.bench_sweep import
+    run_dask; print(run_dask())"``)."""
+    from toolkit.telescope import gbt
+    from toolkit.units import MDEG
+
+    grid = {"rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
+            "mu": [0.0012, 0.0015, 0.0018, 0.002], "a": [1.2, 1.23, 1.27, 1.3]}
+    load = os.getloadavg()[0]
+    figures = _dask_sweeps(gbt(), grid)
+    figures["dask_load_average_1min_before"] = load
+    print(f"dask: {figures['dask_cases']} cases, pool 1 worker "
+          f"{figures['dask_pool_1_worker_s']:.3f} s, dask 1 worker "
+          f"{figures['dask_1_worker_s']:.3f} s ({figures['dask_overhead_per_case_ms']:.2f} ms "
+          f"per case; without the malloc setting {figures['dask_1_worker_no_trim_s']:.3f} s), "
+          f"2 workers {figures['dask_2_workers_s']:.3f} s (speed-up "
+          f"{figures['dask_speedup_2_vs_1']:.2f}); tables identical: "
+          f"{figures['dask_tables_identical']}")
+    return figures
+
+
 def run() -> dict:
     from toolkit.telescope import gbt
     from toolkit.units import DEG, MDEG
 
+    dask_figures = run_dask()
     model = gbt()
     grid = {"amplitude": [0.0, 0.1 * DEG, 0.18 * DEG, 0.25 * DEG],
             "rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
@@ -200,4 +286,5 @@ def run() -> dict:
         "select_runs": len(sel_runs),
         "load_average_1min_before": load_before,
         "load_average_1min_after": os.getloadavg()[0],
+        **dask_figures,
     }

@@ -382,7 +382,7 @@ RESOURCE_CASES = {
         ["sweep", "--amplitude", "0:0.3:100000000deg/s", "--max-cases", "1000000000"],
         ["191 GiB", "--max-memory"]),
     "sweep of 1e9 s": (["sweep", "--rate", "0.3mdeg/s", "--duration", "1e9s", "--window",
-                        "0s", "1s"], ["--duration", "1e+12 steps", "--max-cases"]),
+                        "0s", "1s"], ["--duration", "1e+12 steps per case"]),
     "simulate of 1e9 s": (["simulate", "--duration", "1e9s", "--window", "0s", "1s"],
                           ["--duration", "88.2 TiB"]),
     "simulate at 1 ns": (["simulate", "--dt", "1e-9s"], ["dt=1e-09", "3.53 TiB"]),

@@ -349,12 +349,13 @@ CASE_BYTES = 2048
 
 
 def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memory,
-                        dt=None, max_cases=None) -> None:
+                        dt=None) -> None:
     """Memory of the sweep's case lists (:data:`CASE_BYTES` per case) and of the runs in
     flight at once (one per local worker), from the model's plant at the sweep's step
-    (``dt``, else the settings', else the undithered default); refused before any case
-    is built, and again at the shortest per-case step once the steps are known."""
-    from toolkit.resources import check_memory
+    (``dt``, else the settings', else the undithered default), and the steps of a case
+    (at most :data:`MAX_CASE_STEPS`); refused before any case is built, and again at
+    the shortest per-case step once the steps are known."""
+    from toolkit.resources import ResourceLimitError, check_memory
     from toolkit.simulate import discretize, n_steps_for, run_memory
     from toolkit.steps import UNDITHERED_STEP
 
@@ -370,29 +371,17 @@ def _check_sweep_memory(model, settings, concurrent: int, n_cases: int, max_memo
     needed = concurrent * run_memory(dplant, n, stored=False, array_inputs=0) \
         + n_cases * CASE_BYTES
     check_memory(needed, max_memory, what, "duration")
-    _check_sweep_steps(n_cases * n, max_cases, what)
-
-
-#: steps of a standard case (40 s at 0.1 ms, a dithered case's default step): the case
-#: limit counts in these for the time of a sweep
-CASE_STEPS = 400_000
-
-
-def _check_sweep_steps(steps: int, max_cases, what: str) -> None:
-    """Refuse a sweep that simulates more steps in all than ``max_cases`` (default
-    :data:`toolkit.resources.MAX_CASES`) standard cases of :data:`CASE_STEPS` steps: its
-    memory is bounded, but its time is not (the GBT-like model takes about 13 ms per
-    40 000 steps on this project's test machine, so the default limit is about 2 hours
-    on two cores)."""
-    from toolkit.resources import MAX_CASES, ResourceLimitError
-
-    limit = (MAX_CASES if max_cases is None else max_cases) * CASE_STEPS
-    if steps > limit:
+    if n > MAX_CASE_STEPS:
         raise ResourceLimitError(
-            "duration", f"{what} simulates {steps:.3g} steps in all, more than "
-                        f"{limit:.3g} (max_cases = {limit // CASE_STEPS} cases of "
-                        f"{CASE_STEPS} steps, 40 s at 0.1 ms); shorten the runs (--duration) "
-                        f"or raise the limit (--max-cases)")
+            "duration", f"a sweep case of duration {settings['duration']!r} s at dt={dt!r} s "
+                        f"has {n:.3g} steps per case, more than the {MAX_CASE_STEPS:.0e} a "
+                        f"sweep case may have (about half a minute of computing each); "
+                        f"shorten the runs (--duration) or lengthen the step (--dt)")
+
+
+#: most steps of one sweep case (about 25 s of computing for the GBT-like model on this
+#: project's test machine): a case keeps no trace, so only its time bounds it
+MAX_CASE_STEPS = 10**8
 
 
 def _check_axis(name):
@@ -860,8 +849,7 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     size = grid_size(grid)
     check_cases(size, max_cases, "the grid", "grid")
     worker_timeout = check.positive("worker_timeout", worker_timeout)
-    _check_sweep_memory(model, settings, workers if executor is None else 1, size, max_memory,
-                        max_cases=max_cases)
+    _check_sweep_memory(model, settings, workers if executor is None else 1, size, max_memory)
     nominal = _nominal(model)
     cases = [_complete(c, nominal, settings) for c in expand_grid(grid)]
     _case_steps(model, cases, dt)
@@ -870,7 +858,7 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
             cases[k + 1]["dt"] = cases[k]["dt"]
     if dt is None:
         _check_sweep_memory(model, settings, workers if executor is None else 1, size,
-                            max_memory, dt=min(c["dt"] for c in cases), max_cases=max_cases)
+                            max_memory, dt=min(c["dt"] for c in cases))
     fingerprint = model_fingerprint(model)
     keys = [case_key(c, fingerprint) for c in cases]
     cache = None
