@@ -13,6 +13,7 @@ from plot_checks import assert_result_figure
 from test_design_plants import two_mass_plant
 
 from toolkit import _summary
+from toolkit.calibrate import AMPLITUDES_DEG_S, Evaluation
 from toolkit.calibration import FitResult
 from toolkit.design import design_chart, select_dither
 from toolkit.examples import pid_mass, relay_plant, two_mass
@@ -99,6 +100,10 @@ def _results(bare_design):
         "Validation": val,
         "FitResult": fit,
         "LawCheck": laws,
+        "Evaluation": Evaluation(
+            pp_mdeg=1.4, xel_max_mdeg=0.7, el_max_mdeg=0.19, stuck_fraction={0.3: 0.5},
+            amplitudes=np.array(AMPLITUDES_DEG_S), xel_max_dither_mdeg=k, el_max_dither_mdeg=k,
+            best_amplitude=0.18, xel_ratio_018=18.0, el_ratio_018=14.0),
     }
 
 

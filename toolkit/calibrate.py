@@ -61,6 +61,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.simulate import simulate_batch
@@ -87,8 +88,8 @@ AMPLITUDES_DEG_S = tuple(np.round(np.arange(0.03, 0.4501, 0.015), 4))
 TRANSIENT_END = 20.0  # s; sticking after this counts as sticking in steady state
 
 
-@dataclass
-class Evaluation:
+@dataclass(repr=False)
+class Evaluation(_summary.Summary):
     """Every calibration figure of one model (units in the names)."""
 
     pp_mdeg: float
@@ -103,6 +104,20 @@ class Evaluation:
     el_ratio_018: float
     margins: object = field(repr=False, default=None)
     pinion_max_Nm: float = math.nan  # per drive, 35-40 s, 0.3 mdeg/s, no dither
+
+    def _summary(self):
+        rows = [("p-p cross-el at 0.3 mdeg/s", self.pp_mdeg * MDEG, "mdeg"),
+                ("max |cross-el| at 0.3 mdeg/s", self.xel_max_mdeg * MDEG, "mdeg"),
+                ("max |elevation| at 0.3 mdeg/s", self.el_max_mdeg * MDEG, "mdeg"),
+                ("best dither amplitude", self.best_amplitude * DEG, "deg/s"),
+                ("cross-el reduction at 0.18 deg/s", self.xel_ratio_018, "1"),
+                ("elevation reduction at 0.18 deg/s", self.el_ratio_018, "1"),
+                ("dither amplitudes", np.asarray(self.amplitudes) * DEG, "deg/s"),
+                ("max pinion torque", self.pinion_max_Nm, "N m")]
+        if self.margins is not None:
+            met = [ok for ok, _ in self.targets().values()]
+            rows.insert(0, ("targets met", f"{sum(met)} of {len(met)}", ""))
+        return "Evaluation: calibration figures of the GBT-like model", rows
 
     def targets(self) -> dict[str, tuple[bool, str]]:
         """Target name -> (met, description with the value reached)."""
