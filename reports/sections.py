@@ -216,10 +216,14 @@ cross-elevation error {mdeg(off['pp_xel'])} against 1.4 mdeg, maximum elevation 
 paper prints 1.4 mdeg both as the peak-to-peak and as the maximum cross-elevation error;
 this model's error swings about zero, so its maximum, {mdeg(off['max_xel'])}, is half its
 peak-to-peak. With a dither the model's errors, a few μdeg, are far below the paper's
-0.014 and 0.08 mdeg, so its ratios (hundreds) far exceed the paper's 14 and 18: the model
-has no error source beside the friction and the dither's own leakage through the loop (no
-sensor noise, quantisation or wind), and the paper does not say what sets its residual.
-The ratios therefore compare the two models, not the two dithers; the dithers are compared
+0.014 and 0.08 mdeg, so its ratios (hundreds) far exceed the paper's 14 and 18. Once the
+dither frees the wheels what is left is the dither's own leakage to the dish (the model has
+no sensor noise, quantisation or wind), and this model's compliant truck attachment
+isolates the dish from the wheels' 30 Hz motion. The variant with a stiff drive chain
+(`gbt_dithered()`, calibrated to the dithered numbers too) leaves errors within 2 x of
+the paper's, with reduction ratios of the same order as its 14 and 18 (documentation:
+what sets the error a dither leaves). The ratios here therefore compare two models, not
+two dithers; the dithers are compared
 on one model in the last three columns: with the chosen dither the maximum
 cross-elevation and elevation errors are {num(on['max_xel'] / pap['max_xel'], digits=3)}
 and {num(on['max_el'] / pap['max_el'], digits=3)} times those with the paper's

@@ -1,8 +1,10 @@
-"""Calibration targets of the GBT-like model on the reference simulator (paper section IV).
+"""Calibration targets of the GBT-like models on the reference simulator (paper section IV).
 
 Every run starts at rest at t = 0 (the paper's start) and tracks at a constant azimuth
-rate for 40 s at dt = 1 ms (0.25 ms with dither, calibrate.DT_DITHER); statistics are
-over 35-40 s unless said otherwise. The
+rate for 40 s at dt = 1 ms (with dither the step that resolves it, calibrate.DT_DITHER);
+statistics are over 35-40 s unless said otherwise. The calibrated model is
+gbt_dithered() (every target, undithered and dithered); the built-in gbt() keeps the
+undithered ones. The
 tolerances are the ones the model was calibrated to (toolkit/calibrate.py): the paper
 gives one simulated number per figure, from a model it does not publish, so a
 representative model can only be asked to land within a stated band of it.
@@ -16,46 +18,67 @@ import numpy as np
 import pytest
 
 from toolkit import calibrate
-from toolkit.telescope import gbt
+from toolkit.telescope import gbt, gbt_dithered
 from toolkit.units import DEG, MDEG
 
 
 @pytest.fixture(scope="module")
 def ev():
-    return calibrate.evaluate(gbt())
+    return calibrate.evaluate(gbt_dithered())
+
+
+@pytest.fixture(scope="module")
+def ev_builtin():
+    """The built-in model, without the dither sweep (only the paper's dither is run)."""
+    return calibrate.evaluate(gbt(), dither_sweep=False)
 
 
 @pytest.mark.slow
-def test_stick_slip_amplitude_at_0p3(ev):
+@pytest.mark.parametrize("which", ["ev", "ev_builtin"])
+def test_stick_slip_amplitude_at_0p3(which, request):
+    e = request.getfixturevalue(which)
     # paper: 1.4 mdeg peak-to-peak cross-elevation error, within 30 %
-    assert ev.pp_mdeg == pytest.approx(1.4, rel=0.3)
+    assert e.pp_mdeg == pytest.approx(1.4, rel=0.3)
     # paper Fig. 10: max elevation error 0.19 mdeg, within 50 %
-    assert ev.el_max_mdeg == pytest.approx(0.19, rel=0.5)
+    assert e.el_max_mdeg == pytest.approx(0.19, rel=0.5)
 
 
 @pytest.mark.slow
-def test_onset_between_0p3_and_0p5(ev):
+@pytest.mark.parametrize("which", ["ev", "ev_builtin"])
+def test_onset_between_0p3_and_0p5(which, request):
+    e = request.getfixturevalue(which)
     for r in calibrate.STICK_RATES_MDEG_S:  # stick-slip: both stuck and slipping
-        assert 0.0 < ev.stuck_fraction[r] < 1.0, r
+        assert 0.0 < e.stuck_fraction[r] < 1.0, r
     for r in calibrate.SMOOTH_RATES_MDEG_S:  # smooth: never stuck after the transient
-        assert ev.stuck_fraction[r] == 0.0, r
+        assert e.stuck_fraction[r] == 0.0, r
 
 
 @pytest.mark.slow
-def test_dither_amplitude_and_reduction(ev):
+def test_dithered_targets(ev):
+    """Paper section IV: Fig. 8's optimum in 0.12-0.27 deg/s, and with 0.18 deg/s at
+    30 Hz the max errors over 35-40 s within 2 x of 0.08 (cross-elevation) and 0.014 mdeg
+    (elevation)."""
     assert 0.12 <= ev.best_amplitude <= 0.27
-    assert ev.xel_ratio_018 >= 10.0
-    assert ev.el_ratio_018 >= 10.0
+    assert 0.04 <= ev.xel_018_mdeg <= 0.16
+    assert 0.007 <= ev.el_018_mdeg <= 0.028
     a = ev.amplitudes
-    # the property behind the choice: the dither frees the wheels between 0.12 and
-    # 0.18 deg/s. Below 0.12 deg/s stick-slip survives (errors above a tenth of the
-    # undithered cycle's); from 0.18 deg/s up the error stays 10 x below it.
-    assert np.all(ev.xel_max_dither_mdeg[(a >= 0.045) & (a < 0.12)] > 0.1 * ev.xel_max_mdeg)
-    assert np.all(ev.xel_max_dither_mdeg[a >= 0.18] < 0.1 * ev.xel_max_mdeg)
+    # the shape of Fig. 8: too small a dither leaves stick-slip (at 0.03 deg/s above
+    # half the undithered error), and above the optimum the error rises with the
+    # amplitude (the leakage, toolkit.mechanism): at 0.45 deg/s at least 1.5 x the optimum
+    assert ev.xel_max_dither_mdeg[0] > 0.5 * ev.xel_max_mdeg
+    assert ev.xel_max_dither_mdeg[-1] > 1.5 * ev.xel_max_dither_mdeg.min()
+    assert a[0] == 0.03 and a[-1] == 0.45
 
 
 @pytest.mark.slow
-def test_linear_loop_targets(ev):
+def test_builtin_model_leaks_far_less(ev_builtin):
+    """The built-in model's compliant drives isolate the dish: with the paper's dither
+    it leaves over 20 x less than the paper's 0.08 mdeg (docs/guide/gbt-dithered.md)."""
+    assert ev_builtin.xel_018_mdeg < 0.08 / 20
+
+
+@pytest.mark.slow
+def test_every_target_of_the_calibrated_model(ev):
     assert ev.met, {k: v for k, v in ev.targets().items() if not v[0]}
 
 
@@ -111,6 +134,11 @@ def test_write_tags_calibrated(tmp_path):
     assert m.params["mu"].provenance == "published"  # others untouched
     with pytest.raises(ValueError, match="mu"):
         calibrate.write({"mu": 0.001}, path)  # not a calibration parameter
+    from toolkit.telescope import GBT_DITHERED_TOML
+
+    for built_in in (GBT_TOML, GBT_DITHERED_TOML):  # the package's own files: never
+        with pytest.raises(ValueError, match="never written"):
+            calibrate.write({"gear_stiffness": 9e7}, built_in)
 
 
 @pytest.mark.slow

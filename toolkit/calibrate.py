@@ -1,28 +1,34 @@
 """Calibration of the GBT-like azimuth model to the paper's headline results.
 
-Run ``python -m toolkit.calibrate`` to rerun the procedure and print every target with
+The model calibrated is :func:`toolkit.telescope.gbt_dithered`, the GBT-like axis with
+the stiff drive chain that the paper's dithered results need
+(docs/guide/gbt-dithered.md); the built-in :func:`toolkit.telescope.gbt` keeps the
+compliant drives of the undithered calibration, and ``--model gbt`` evaluates it. Run
+``python -m toolkit.calibrate`` to rerun the procedure and print every target with
 the value reached; ``--out FILE.toml`` writes the calibrated values as an axis file on
-the built-in base (tagged ``provenance = "calibrated"``; the built-in
-``toolkit/data/gbt.toml`` is never written); ``--check`` only evaluates the current
-model. Stages A and B are uses of the general mechanism of :mod:`toolkit.calibration`
-(``dither calibrate`` for any axis): stage A a grid search of
-:func:`toolkit.calibration.fit` with the targets of :func:`stage_a_targets`, stage B a
-measurement by :func:`toolkit.calibration.measure`; stage C sweeps the dither
-amplitude, a quantity the general mechanism does not offer.
+the built-in base (tagged ``provenance = "calibrated"``; the package's own files in
+``toolkit/data`` are never written); ``--check`` only evaluates the current model.
+Stages A and C are uses of the general mechanism of :mod:`toolkit.calibration`
+(``dither calibrate`` for any axis): grid searches of :func:`toolkit.calibration.fit`
+with the targets of :func:`stage_a_targets` and :func:`stage_c_targets` (the dithered
+quantities, ``best_dither_amplitude`` among them); stage B solves two output-only
+factors on the mode signals of two runs.
 
 The targets (paper [1]_ section IV and Figs. 4, 8, 10; statistics over the window
 35-40 s of a run that starts at rest at t = 0 and tracks at a constant azimuth rate, on
 the reference simulator :func:`toolkit.simulate.simulate`):
 
-Steps: 1 ms without dither, 0.25 ms with it (:data:`DT_DITHER`).
+Steps: 1 ms without dither; with it, the step that resolves the dither
+(:func:`toolkit.steps.resolving_step`, about 0.1 ms here; :data:`DT_DITHER`).
 
 1. at 0.3 mdeg/s without dither: stick-slip; peak-to-peak cross-elevation error
    1.4 mdeg (within 30 %); maximum elevation error 0.19 mdeg (within 50 %);
 2. stick-slip at 0.3 mdeg/s and below, smooth tracking (no sticking after the initial
    transient) at 0.5 mdeg/s and above;
 3. with a 30 Hz sine dither (ramped in over 2 s): the amplitude that minimises the
-   maximum cross-elevation error lies in 0.12-0.27 deg/s, and at 0.18 deg/s the maximum
-   cross-elevation and elevation errors are both at least 10 x smaller than without;
+   maximum cross-elevation error (the simulated Fig. 8 optimum) lies in
+   0.12-0.27 deg/s, and at 0.18 deg/s the maximum cross-elevation and elevation errors
+   are within 2 x of the paper's 0.08 and 0.014 mdeg;
 4. the friction-free closed loop is stable, with gain margins >= 2 and phase margins
    >= 40 deg on the rate and position loops.
 
@@ -36,14 +42,22 @@ A. Servo tuning (``rate_bandwidth``, ``rate_integral``, ``position_bandwidth``):
    grid points that meet the margins of target 4 and the onset of target 2, take the one
    whose peak-to-peak cross-elevation error at 0.3 mdeg/s is closest to 1.4 mdeg
    (in log ratio).
-B. Elevation coupling (``mode_elevation_gain``): the elevation error is an output only,
-   linear in these gains, so one scale factor puts the maximum elevation error at
-   0.3 mdeg/s on 0.19 mdeg exactly (for the run of stage A's model).
-C. Dither path (``gear_stiffness``): the gear compliance between the motors and the
-   wheels sets how much of the 30 Hz drive torque reaches the wheels, and with it the
-   amplitude at which the dither frees them. Sweep the dither amplitude for each grid
-   value and take the stiffness whose best amplitude is closest to the paper's
-   0.18 deg/s among those meeting the 10 x reductions of target 3.
+B. Elevation coupling (``mode_elevation_gain``), last: the elevation error is an
+   output only, linear in these gains. One factor on the first mode's gain and one on
+   the others' are solved so that the maximum elevation error is 0.19 mdeg without
+   dither and 0.014 mdeg with the paper's dither (runs of the model of stages A and C,
+   the mode signals stored once): the slow stick-slip error is mostly the first mode's,
+   the 30 Hz leakage weighs every mode by its participation, so the two factors set the
+   two numbers. Of the solutions the one nearest the assumed pattern (equal factors) is
+   taken.
+C. Dither path (``truck_stiffness``, ``gear_stiffness``): the error a dither leaves at
+   the Fig. 8 optimum is its leakage to the dish (:mod:`toolkit.mechanism`), set by how
+   stiffly the wheels, trucks and alidade hold together at 30 Hz (the truck
+   attachment) and by how much of the drive torque reaches the wheels (the gear
+   compliance, which also sets the amplitude at which the dither frees them). Grid of
+   both; the fit's targets (:func:`stage_c_targets`): the simulated optimum near
+   0.18 deg/s within 0.12-0.27 deg/s and the maximum cross-elevation error at
+   0.18 deg/s near 0.08 mdeg within 2 x.
 
 References
 ----------
@@ -65,7 +79,7 @@ from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.simulate import simulate_batch
-from toolkit.telescope import GBT_TOML, TelescopeModel, gbt
+from toolkit.telescope import BUILT_IN_FILES, TelescopeModel, gbt, gbt_dithered
 from toolkit.units import DEG, MDEG
 
 #: the paper's numbers (section IV)
@@ -75,11 +89,11 @@ PAPER = {"cross_elevation_pp_mdeg": 1.4, "elevation_max_mdeg": 0.19,
 WINDOW = (35.0, 40.0)
 DURATION = 40.0
 DT = 1e-3  # s, runs without dither (converged: halving it moves p-p by 0.03 %)
-#: s, runs with the 30 Hz dither: 133 steps per dither period. At 1 ms (33 steps) the
-#: stick events within each dither period are resolved too coarsely and the error floor
-#: above the quench amplitude carries step artifacts of up to 0.009 mdeg; at 0.25 ms it
-#: is the smooth linear leakage of the dither (0.0006-0.0018 mdeg).
-DT_DITHER = 2.5e-4
+#: step of the runs with the 30 Hz dither: None, the step that resolves it
+#: (toolkit.steps.resolving_step: about 320 steps per period here). At 1 ms (33 steps)
+#: the stick events within each dither period are resolved too coarsely and the error
+#: carries step artefacts of several udeg.
+DT_DITHER = None
 RAMP = 2.0
 STICK_RATES_MDEG_S = (0.1, 0.2, 0.3)
 SMOOTH_RATES_MDEG_S = (0.5, 0.7, 1.0, 2.0)
@@ -104,6 +118,8 @@ class Evaluation(_summary.Summary):
     el_ratio_018: float
     margins: object = field(repr=False, default=None)
     pinion_max_Nm: float = math.nan  # per drive, 35-40 s, 0.3 mdeg/s, no dither
+    xel_018_mdeg: float = math.nan  # max cross-el, 35-40 s, 0.18 deg/s at 30 Hz
+    el_018_mdeg: float = math.nan  # max el, same run
 
     def _summary(self):
         rows = [("p-p cross-el at 0.3 mdeg/s", self.pp_mdeg * MDEG, "mdeg"),
@@ -147,10 +163,16 @@ class Evaluation(_summary.Summary):
                                       f"amplitude minimising max cross-el "
                                       f"{self.best_amplitude:.3f} deg/s (paper 0.18, "
                                       f"allowed 0.12-0.27)"),
-            "dither_reduction": (self.xel_ratio_018 >= 10 and self.el_ratio_018 >= 10,
-                                 f"at 0.18 deg/s max cross-el {self.xel_ratio_018:.1f} x "
-                                 f"and max el {self.el_ratio_018:.1f} x smaller "
-                                 f"(paper 18 x and 14 x, required >= 10 x)"),
+            "dithered_cross_elevation": (
+                0.5 <= self.xel_018_mdeg / PAPER["cross_elevation_max_dither_mdeg"] <= 2.0,
+                f"max cross-el with 0.18 deg/s at 30 Hz {self.xel_018_mdeg:.4f} mdeg "
+                f"(paper 0.08, allowed 0.04-0.16); {self.xel_ratio_018:.1f} x smaller than "
+                f"without (paper 18 x)"),
+            "dithered_elevation": (
+                0.5 <= self.el_018_mdeg / PAPER["elevation_max_dither_mdeg"] <= 2.0,
+                f"max el with 0.18 deg/s at 30 Hz {self.el_018_mdeg:.4f} mdeg "
+                f"(paper 0.014, allowed 0.007-0.028); {self.el_ratio_018:.1f} x smaller "
+                f"than without (paper 14 x)"),
             "linear_loop": (bool(m.stable and m.rate_gain_margin >= 2
                                  and m.position_gain_margin >= 2
                                  and m.rate_phase_margin >= 40
@@ -200,14 +222,13 @@ def evaluate(model: TelescopeModel, amplitudes=AMPLITUDES_DEG_S, *,
     best = float(amps[int(np.argmin(xd[:-1]))]) if amps.size else math.nan
     return Evaluation(pp, xmax, emax, stuck, amps, xd[:-1], ed[:-1], best,
                       xmax / xd[-1], emax / ed[-1], model.margins(),
-                      float(main.max_abs("pinion_torque")[0]))
+                      float(main.max_abs("pinion_torque")[0]), float(xd[-1]), float(ed[-1]))
 
 
 # ---------------------------------------------------------------------------- stages
 RATE_BANDWIDTHS = (0.35, 0.4, 0.45, 0.5, 0.55)
 RATE_INTEGRALS = (0.08, 0.1, 0.12, 0.15)
 POSITION_BANDWIDTHS = (0.12, 0.15, 0.18)
-GEAR_STIFFNESSES = (6e7, 7e7, 8e7, 9e7, 1.0e8, 1.15e8, 1.3e8)
 
 
 def stage_a_targets() -> list:
@@ -245,7 +266,7 @@ def stage_a(base: dict, verbose=True) -> dict:
             FreeParameter("rate_integral", values=RATE_INTEGRALS),
             FreeParameter("position_bandwidth", values=POSITION_BANDWIDTHS)]
     try:
-        res = fit(gbt(**base), free, stage_a_targets(), Settings(**STAGE_A_SETTINGS),
+        res = fit(gbt_dithered(**base), free, stage_a_targets(), Settings(**STAGE_A_SETTINGS),
                   verbose=verbose)
     except ValueError:
         raise RuntimeError("stage A: no grid point meets the onset and margin "
@@ -253,49 +274,112 @@ def stage_a(base: dict, verbose=True) -> dict:
     return dict(base, **res.values)
 
 
+def _mode_signals(model: TelescopeModel, dither_=None) -> np.ndarray:
+    """Each mode's contribution to the beam elevation per unit elevation gain over the
+    window (rad, shape (steps, modes)) of the run from rest at 0.3 mdeg/s, with
+    ``dither_`` or without (the default step of :meth:`TelescopeModel.track`)."""
+    from toolkit.telescope import state_names
+
+    res = model.track(0.3 * MDEG, dither=dither_, duration=DURATION, dt=None if dither_
+                      else DT, states=True)
+    names = state_names(len(model.value("mode_frequency")))
+    iq = [names.index(f"mode{i + 1}") for i in range(len(names[8::2]))]
+    sel = (res.t >= WINDOW[0]) & (res.t < WINDOW[1])
+    return res.states[sel][:, iq] / model.wheel_ratio
+
+
 def stage_b(base: dict) -> dict:
-    """Scale the elevation gains so that the max elevation error is 0.19 mdeg.
+    """Elevation gains: one factor on the first mode's, one on the others', so that the
+    max elevation error over the window is 0.19 mdeg without dither and 0.014 mdeg with
+    the paper's (0.18 deg/s, 30 Hz).
 
-    The elevation error is an output only, linear in these gains, so one factor,
-    measured by :func:`toolkit.calibration.measure`, puts it on target exactly."""
-    from toolkit.calibration import Settings, Target, measure
+    The elevation error is an output only, linear in these gains: the mode signals of the
+    two runs (:func:`_mode_signals`) give it for any factors without another run. Both
+    errors scale with a common factor, so the ratio ``r`` of the second factor to the
+    first is solved first (the error ratio, a function of ``r`` alone, equal to the
+    paper's 0.014 / 0.19), on a grid of ``r`` in [-3, 3] refined by ``brentq``; of the
+    roots the one nearest ``r = 1`` (the assumed pattern) is taken, then the common
+    factor puts the undithered error on 0.19 mdeg exactly."""
+    from scipy.optimize import brentq
 
-    m = gbt(**base)
-    target = Target("elevation_max", value=PAPER["elevation_max_mdeg"] * MDEG,
-                    rate=0.3 * MDEG)
-    emax = measure(m, [target], Settings(**STAGE_A_SETTINGS))[0] / MDEG
-    scale = PAPER["elevation_max_mdeg"] / emax
-    gains = [round(g * scale, 4) for g in m.value("mode_elevation_gain")]
-    return dict(base, mode_elevation_gain=gains)
+    m = gbt_dithered(**base)
+    g0 = np.asarray(m.value("mode_elevation_gain"), dtype=float)
+    Qu = _mode_signals(m) @ np.diag(g0)
+    Qd = _mode_signals(m, dither(PAPER["dither_amplitude_deg_s"])) @ np.diag(g0)
+    first = np.zeros(g0.size)
+    first[0] = 1.0
+
+    def gains(r):
+        return first + r * (1.0 - first)
+
+    want = PAPER["elevation_max_dither_mdeg"] / PAPER["elevation_max_mdeg"]
+
+    def excess(r):
+        g = gains(r)
+        return math.log(np.abs(Qd @ g).max() / np.abs(Qu @ g).max() / want)
+
+    grid = np.linspace(-3.0, 3.0, 121)
+    vals = [excess(r) for r in grid]
+    roots = [brentq(excess, a, b, xtol=1e-10) for a, b, fa, fb in
+             zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=True) if fa * fb < 0]
+    if not roots:
+        raise RuntimeError("stage B: no elevation factors give the paper's dithered / "
+                           "undithered elevation ratio 0.014 / 0.19")
+    r = min(roots, key=lambda x: abs(x - 1.0))
+    scale = PAPER["elevation_max_mdeg"] * MDEG / np.abs(Qu @ gains(r)).max()
+    return dict(base, mode_elevation_gain=[round(float(g), 4)
+                                           for g in g0 * gains(r) * scale])
+
+
+#: the grid of stage C, N m/rad (wheel coordinate: truck total, gear per drive)
+TRUCK_STIFFNESSES = (1.0e10, 1.5e10, 2.0e10, 2.5e10)
+GEAR_STIFFNESSES = (4.0e8, 4.5e8, 5.0e8, 5.5e8, 6.0e8)
+
+
+def stage_c_targets() -> list:
+    """Stage C as targets of :func:`toolkit.calibration.fit`: the simulated Fig. 8
+    optimum (30 Hz) near 0.18 deg/s, within 0.12-0.27 deg/s, and the max cross-elevation
+    error with 0.18 deg/s near the paper's 0.08 mdeg, within 2 x (cost in log ratio, a
+    factor 2 costing 1)."""
+    from toolkit.calibration import Target
+
+    f0, d0 = PAPER["dither_frequency_hz"], PAPER["dither_amplitude_deg_s"] * DEG
+    x = PAPER["cross_elevation_max_dither_mdeg"] * MDEG
+    return [Target("best_dither_amplitude", value=d0, rate=0.3 * MDEG, dither_frequency=f0,
+                   tolerance=0.5, bounds={"at_least": 0.12 * DEG, "at_most": 0.27 * DEG}),
+            Target("cross_elevation_max", value=x, rate=0.3 * MDEG, dither_amplitude=d0,
+                   dither_frequency=f0, tolerance=1.0,
+                   bounds={"at_least": 0.5 * x, "at_most": 2.0 * x})]
+
+
+#: the runs of stage C (those of :func:`evaluate` with dither)
+STAGE_C_SETTINGS = dict(STAGE_A_SETTINGS, dither_ramp=RAMP, dither_dt=DT_DITHER,
+                        dither_amplitudes=tuple(a * DEG for a in AMPLITUDES_DEG_S))
 
 
 def stage_c(base: dict, verbose=True) -> dict:
-    """Gear stiffness whose best dither amplitude is closest to 0.18 deg/s."""
-    best, best_cost = None, math.inf
-    for kg in GEAR_STIFFNESSES:
-        kw = dict(base, gear_stiffness=kg)
-        ev = evaluate(gbt(**kw))
-        ok = ev.xel_ratio_018 >= 10 and ev.el_ratio_018 >= 10
-        cost = abs(ev.best_amplitude - PAPER["dither_amplitude_deg_s"])
-        if verbose:
-            print(f"  C: gear stiffness {kg:.3g} N m/rad: best amplitude "
-                  f"{ev.best_amplitude:.3f} deg/s, reductions {ev.xel_ratio_018:.1f} x, "
-                  f"{ev.el_ratio_018:.1f} x")
-        if ok and cost < best_cost:
-            best, best_cost = kw, cost
-    if best is None:
-        raise RuntimeError("stage C: no gear stiffness meets the dither targets")
-    return best
+    """Truck and gear stiffness: a grid search of :func:`toolkit.calibration.fit` with
+    the targets of :func:`stage_c_targets` (the first point of the lowest cost wins)."""
+    from toolkit.calibration import FreeParameter, Settings, fit
+
+    free = [FreeParameter("truck_stiffness", values=TRUCK_STIFFNESSES),
+            FreeParameter("gear_stiffness", values=GEAR_STIFFNESSES)]
+    try:
+        res = fit(gbt_dithered(**base), free, stage_c_targets(), Settings(**STAGE_C_SETTINGS),
+                  verbose=verbose)
+    except ValueError:
+        raise RuntimeError("stage C: no grid point meets the dithered targets") from None
+    return dict(base, **res.values)
 
 
 CALIBRATED = ("rate_bandwidth", "rate_integral", "position_bandwidth", "mode_elevation_gain",
-              "gear_stiffness")
+              "truck_stiffness", "gear_stiffness")
 
 
 def calibrate(verbose=True) -> dict:
     """Run stages A, C, B (in that order) from the file's values; return the calibrated
-    values. Stage B goes last because the elevation gains enter no dynamics: scaling them
-    scales every elevation error, leaving stage C's elevation reduction unchanged."""
+    values. Stage B goes last because the elevation gains enter no dynamics: it takes
+    the runs of the model that stages A and C made."""
     base: dict = {}
     if verbose:
         print("stage A: servo tuning")
@@ -304,8 +388,7 @@ def calibrate(verbose=True) -> dict:
         print("stage C: dither path")
     base = stage_c(base, verbose)
     if verbose:
-        print("stage B: elevation coupling (last: it changes no dynamics, and every elevation")
-        print("  figure, so the 10 x elevation reduction of stage C, scales with it)")
+        print("stage B: elevation coupling (last: it changes no dynamics)")
     base = stage_b(base)
     return {k: base[k] for k in CALIBRATED if k in base}
 
@@ -314,8 +397,12 @@ _TARGETS = {
     "rate_bandwidth": "stage A: stick-slip amplitude and onset (targets 1-2)",
     "rate_integral": "stage A: stick-slip amplitude and onset (targets 1-2)",
     "position_bandwidth": "stage A: stick-slip amplitude and onset (targets 1-2)",
-    "mode_elevation_gain": "stage B: max elevation error 0.19 mdeg at 0.3 mdeg/s",
-    "gear_stiffness": "stage C: best dither amplitude near 0.18 deg/s (target 3)",
+    "mode_elevation_gain": "stage B: max elevation error 0.19 mdeg at 0.3 mdeg/s without "
+                           "dither and 0.014 mdeg with 0.18 deg/s at 30 Hz (targets 1, 3)",
+    "truck_stiffness": "stage C: Fig. 8 optimum near 0.18 deg/s and max cross-elevation "
+                       "error 0.08 mdeg with it (target 3)",
+    "gear_stiffness": "stage C: Fig. 8 optimum near 0.18 deg/s and max cross-elevation "
+                      "error 0.08 mdeg with it (target 3)",
 }
 
 
@@ -327,9 +414,9 @@ def write(values: dict, path) -> None:
     from pathlib import Path
 
     path = Path(path)
-    if path.resolve() == GBT_TOML.resolve():
+    if any(path.resolve() == f.resolve() for f in BUILT_IN_FILES):
         raise check.ParameterError(
-            "path", "path: the built-in toolkit/data/gbt.toml is never written; "
+            "path", f"path: the package's own {path.name} is never written; "
                     "write a copy or an axis file (--out)")
     bad = sorted(set(values) - set(_TARGETS))
     if bad:
@@ -448,6 +535,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m toolkit.calibrate", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the current model")
+    ap.add_argument("--model", choices=("gbt-dithered", "gbt"), default="gbt-dithered",
+                    help="with --check: the model evaluated (default gbt-dithered, the one "
+                    "calibrated; gbt: the built-in model with compliant drives)")
     ap.add_argument("--out", metavar="FILE.toml",
                     help="write the calibrated values as an axis file on the built-in base "
                     "(the built-in file itself is never written)")
@@ -462,9 +552,9 @@ def main(argv=None) -> int:
         if args.out:
             write_out(values, args.out)
             print(f"written to {args.out}")
-        model = gbt(**values)
+        model = gbt_dithered(**values)
     else:
-        model = gbt()
+        model = gbt_dithered() if args.model == "gbt-dithered" else gbt()
     ev = evaluate(model)
     print("targets:")
     report(ev)

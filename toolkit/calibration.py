@@ -23,7 +23,8 @@ command line of it; ``python -m toolkit.calibrate`` (the GBT-like model against 
 paper's numbers) is one use of it.
 
 Quantities (:data:`QUANTITIES`), all on the reference simulator from rest (every
-state zero, the paper's start) without dither, or on the friction-free linear loop:
+state zero, the paper's start), without dither unless the target names one, or on the
+friction-free linear loop:
 
 =====================  ======  ===========================================================
 quantity               unit    meaning
@@ -32,6 +33,9 @@ cross_elevation_pp     rad     peak-to-peak cross-elevation error at ``rate``, i
                                window (default 35-40 s of a 40 s run)
 cross_elevation_max    rad     max absolute cross-elevation error, same run and window
 elevation_max          rad     max absolute elevation error, same run and window
+best_dither_amplitude  rad/s   the dither amplitude (of ``Settings.dither_amplitudes``)
+                               whose run at ``rate`` has the smallest max absolute
+                               cross-elevation error in the window (the paper's Fig. 8)
 stuck_fraction         1       fraction of steps stuck after ``transient`` (default 20 s)
 stick_slip_onset       rad/s   the tracking rate above which a run from rest no longer
                                sticks after ``transient`` (geometric bisection of the
@@ -45,6 +49,12 @@ rate_phase_margin      rad     ... and phase margins of the two loops (write "40
 position_phase_margin  rad
 min_damping            1       lowest damping ratio of the closed-loop poles (> 0: stable)
 =====================  ======  ===========================================================
+
+The three window quantities may name a sine dither, ``dither_amplitude`` (rad/s, added
+at the plant's ``dither`` input) and ``dither_frequency`` (Hz): the run then carries it,
+ramped in over ``Settings.dither_ramp`` (default 2 s), at the step ``Settings.dither_dt``
+(default the step that resolves it, :func:`toolkit.steps.resolving_step`);
+``best_dither_amplitude`` needs ``dither_frequency`` only.
 
 A target has ``value`` (matched within ``tolerance``, relative, default 5 %) or bounds
 ``at_least`` / ``at_most`` / ``above`` / ``below`` (constraints). The cost of a value
@@ -92,6 +102,7 @@ QUANTITIES: Mapping[str, tuple[str, bool, str]] = {
     "cross_elevation_pp": ("rad", True, "window"),
     "cross_elevation_max": ("rad", True, "window"),
     "elevation_max": ("rad", True, "window"),
+    "best_dither_amplitude": ("rad/s", True, "sweep"),
     "stuck_fraction": ("1", True, "late"),
     "stick_slip_onset": ("rad/s", False, "onset"),
     "breakaway_torque": ("N m", False, "closed"),
@@ -103,9 +114,11 @@ QUANTITIES: Mapping[str, tuple[str, bool, str]] = {
     "position_phase_margin": ("rad", False, "linear"),
     "min_damping": ("1", False, "linear"),
 }
-_ORDER = {"closed": 0, "linear": 1, "window": 2, "late": 3, "onset": 4}
+_ORDER = {"closed": 0, "linear": 1, "window": 2, "late": 3, "onset": 4, "sweep": 5}
 _BOUNDS = ("at_least", "at_most", "above", "below")
 _FLOOR = 1e-3
+#: the quantities whose runs may carry a dither
+_DITHERED = ("cross_elevation_pp", "cross_elevation_max", "elevation_max")
 
 
 @dataclass(frozen=True)
@@ -126,6 +139,10 @@ class Target:
         Constraints ``at_least``, ``at_most``, ``above``, ``below`` (SI).
     name : str
         How the target is named in messages and in the written file.
+    dither_amplitude : float or None
+        Amplitude of a sine dither in the run, rad/s (window quantities only).
+    dither_frequency : float or None
+        Its frequency, Hz (window quantities, and ``best_dither_amplitude``).
     """
 
     quantity: str
@@ -134,6 +151,8 @@ class Target:
     tolerance: float = 0.05
     bounds: Mapping = field(default_factory=dict)
     name: str = ""
+    dither_amplitude: float | None = None
+    dither_frequency: float | None = None
 
     def __post_init__(self):
         from toolkit import _validate as check
@@ -149,6 +168,29 @@ class Target:
                 "target", f"target {self.quantity}: takes no rate, got {self.rate!r}")
         if self.rate is not None:
             check.positive(f"target {self.quantity}: rate", self.rate)
+        kind = QUANTITIES[self.quantity][2]
+        if kind not in ("window", "sweep") and (self.dither_amplitude is not None
+                                                or self.dither_frequency is not None):
+            raise check.ParameterError(
+                "dither_amplitude", f"target {self.quantity}: takes no dither (only "
+                                    f"{', '.join(_DITHERED)} do)")
+        if kind == "sweep":
+            if self.dither_frequency is None:
+                raise check.ParameterError(
+                    "dither_frequency", f"target {self.quantity}: needs dither_frequency "
+                                        f"(e.g. dither_frequency = \"30 Hz\")")
+            if self.dither_amplitude is not None:
+                raise check.ParameterError(
+                    "dither_amplitude", f"target {self.quantity}: takes no "
+                                        f"dither_amplitude (it sweeps the amplitude)")
+        elif (self.dither_amplitude is None) != (self.dither_frequency is None):
+            raise check.ParameterError(
+                "dither_amplitude", f"target {self.quantity}: give both dither_amplitude "
+                                    f"and dither_frequency, or neither")
+        for k in ("dither_amplitude", "dither_frequency"):
+            if getattr(self, k) is not None:
+                object.__setattr__(self, k, check.positive(f"target {self.quantity}: {k}",
+                                                           getattr(self, k)))
         if self.value is None and not self.bounds:
             raise check.ParameterError(
                 "target", f"target {self.quantity}: give value, or a bound "
@@ -175,6 +217,11 @@ class Target:
             parts.append(f"{k.replace('_', ' ')} {_show(v, unit, angle_unit)}")
         if self.rate is not None:
             parts.append(f"at {_show(self.rate, 'rad/s')}")
+        if self.dither_amplitude is not None:
+            parts.append(f"with a {self.dither_frequency:g} Hz, "
+                         f"{_show(self.dither_amplitude, 'rad/s-deg')} dither")
+        elif self.dither_frequency is not None:
+            parts.append(f"with a {self.dither_frequency:g} Hz dither")
         text = " ".join(parts)
         if measured is not None:
             text += f" (reached {_show(measured, unit, angle_unit)})"
@@ -260,7 +307,10 @@ class Settings:
 
     ``duration`` of each run from rest, ``window`` of the window statistics,
     ``transient`` (stuck fraction and onset count sticking after it), ``dt`` the step,
-    ``onset_bracket`` the rates searched for the onset.
+    ``onset_bracket`` the rates searched for the onset. Dithered runs: ``dither_ramp``
+    (s) the ramp-in of the dither, ``dither_dt`` (s) their step (None: the step that
+    resolves the dither), ``dither_amplitudes`` (rad/s) the sweep of
+    ``best_dither_amplitude``.
     """
 
     duration: float = 40.0
@@ -270,6 +320,9 @@ class Settings:
     onset_bracket: tuple[float, float] = (1e-2 * math.pi / 180e3, 10.0 * math.pi / 180e3)
     method: str = "auto"
     max_evaluations: int = 200
+    dither_ramp: float = 2.0
+    dither_dt: float | None = None
+    dither_amplitudes: tuple[float, ...] | None = None
 
     def __post_init__(self):
         from toolkit import _validate as check
@@ -292,6 +345,16 @@ class Settings:
                                           f"{self.onset_bracket!r} rad/s")
         check.choice("settings.method", self.method, ("auto", "grid"))
         check.integer("settings.max_evaluations", self.max_evaluations, 1)
+        check.nonnegative("settings.dither_ramp", self.dither_ramp)
+        if self.dither_dt is not None:
+            check.positive("settings.dither_dt", self.dither_dt)
+        if self.dither_amplitudes is not None:
+            amps = tuple(sorted(float(a) for a in check.finite_array(
+                "settings.dither_amplitudes", self.dither_amplitudes, positive_=True).ravel()))
+            if not amps:
+                raise check.ParameterError("settings.dither_amplitudes",
+                                           "settings.dither_amplitudes must not be empty")
+            object.__setattr__(self, "dither_amplitudes", amps)
 
 
 def _unit_shown(quantity: str) -> str:
@@ -308,6 +371,8 @@ def _show(value: float, unit: str, angle_unit: str = "mdeg") -> str:
         return f"{value / UNITS[angle_unit][1]:.4g} {angle_unit}"
     if unit == "rad/s":
         return f"{value / MDEG:.4g} mdeg/s"
+    if unit == "rad/s-deg":
+        return f"{value / (1e3 * MDEG):.4g} deg/s"
     if unit == "1":
         return f"{value:.4g}"
     return f"{value:.4g} {unit}"
@@ -329,17 +394,27 @@ def measure(model, targets: Sequence[Target], settings: Settings = Settings(), *
     margins = None
     runs: dict = {}
 
-    def batch(kind: str, rates) -> None:
-        need = [r for r in rates if (kind, r) not in runs]
-        if not need:
-            return
+    def batch(kind: str, keys) -> None:
+        """Simulate the runs ``keys`` (rate, dither amplitude, dither frequency; None
+        for no dither) not yet run: the undithered ones at ``settings.dt``, the
+        dithered ones in one batch at ``settings.dither_dt``."""
         win = settings.window if kind == "window" else (settings.transient,
                                                          settings.duration)
-        S = simulate_batch(model.plant, [{"inputs": {"rate": r}} for r in need],
-                           settings.duration, settings.dt, friction=model.friction,
-                           summary=win)
-        for i, r in enumerate(need):
-            runs[(kind, r)] = (S, i)
+        need = [k for k in keys if (kind, k) not in runs]
+        for dithered in (False, True):
+            group = [k for k in need if (k[1] is not None) == dithered]
+            if not group:
+                continue
+            S = simulate_batch(model.plant, [{"inputs": _run_inputs(k, settings)}
+                                             for k in group],
+                               settings.duration,
+                               settings.dither_dt if dithered else settings.dt,
+                               friction=model.friction, summary=win)
+            for i, k in enumerate(group):
+                runs[(kind, k)] = (S, i)
+
+    def key(x):
+        return (x.rate, x.dither_amplitude, x.dither_frequency)
 
     for i in order:
         t = targets[i]
@@ -359,24 +434,51 @@ def measure(model, targets: Sequence[Target], settings: Settings = Settings(), *
             else:
                 val = math.radians(getattr(margins, f"{loop}_phase_margin"))
         elif kind == "window":
-            batch("window", sorted({x.rate for x in targets
-                                    if QUANTITIES[x.quantity][2] == "window"}))
-            S, j = runs[("window", t.rate)]
+            batch("window", sorted({key(x) for x in targets
+                                    if QUANTITIES[x.quantity][2] == "window"},
+                                   key=_sort_key))
+            S, j = runs[("window", key(t))]
             stat, output = {"cross_elevation_pp": ("peak_to_peak", "cross_elevation_error"),
                             "cross_elevation_max": ("max_abs", "cross_elevation_error"),
                             "elevation_max": ("max_abs", "elevation_error")}[t.quantity]
             val = getattr(S, stat)(output)[j]
         elif kind == "late":
-            batch("late", sorted({x.rate for x in targets
-                                  if QUANTITIES[x.quantity][2] == "late"}))
-            S, j = runs[("late", t.rate)]
+            batch("late", sorted({key(x) for x in targets
+                                  if QUANTITIES[x.quantity][2] == "late"}, key=_sort_key))
+            S, j = runs[("late", key(t))]
             val = S.stuck_fraction[j]
+        elif kind == "sweep":
+            amps = settings.dither_amplitudes
+            if amps is None:
+                raise check.ParameterError(
+                    "settings.dither_amplitudes",
+                    f"target {t.quantity}: needs settings.dither_amplitudes, the "
+                    f"amplitudes to sweep (rad/s)")
+            keys = [(t.rate, a, t.dither_frequency) for a in amps]
+            batch("window", keys)
+            xel = [runs[("window", k)][0].max_abs("cross_elevation_error")[
+                runs[("window", k)][1]] for k in keys]
+            val = amps[int(np.argmin(xel))]
         else:
             val = stick_slip_onset(model, settings)
         out[i] = float(val)
         if stop_on_violation and t.bounds and not t.met(out[i]) and t.value is None:
             break
     return out
+
+
+def _sort_key(k):
+    return tuple(-1.0 if v is None else v for v in k)
+
+
+def _run_inputs(key, settings: Settings) -> dict:
+    """Inputs of the run ``key`` = (rate, dither amplitude, dither frequency)."""
+    rate, amp, freq = key
+    if amp is None:
+        return {"rate": rate}
+    from toolkit.dither import Dither
+
+    return {"rate": rate, "dither": Dither(amp, freq, ramp=settings.dither_ramp)}
 
 
 def _crossover(model, loop: str, f_grid: float) -> float:
@@ -740,11 +842,12 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
             raise check.ParameterError(
                 key, f"{key} must be a table, got {t!r}")
         extra = sorted(set(t) - {"quantity", "value", "rate", "tolerance", "name",
-                                 *_BOUNDS})
+                                 "dither_amplitude", "dither_frequency", *_BOUNDS})
         if extra:
             raise check.ParameterError(
                 key, f"{key}: unknown field {extra[0]!r}; allowed: quantity, value, "
-                     f"rate, tolerance, name, {', '.join(_BOUNDS)}")
+                     f"rate, tolerance, name, dither_amplitude, dither_frequency, "
+                     f"{', '.join(_BOUNDS)}")
         q = t.get("quantity")
         if q not in QUANTITIES:
             raise check.ParameterError(
@@ -756,6 +859,12 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
             kw["value"] = _si(f"{key}.value", t["value"], unit)
         if "rate" in t:
             kw["rate"] = _si(f"{key}.rate", t["rate"], "rad/s")
+        if "dither_amplitude" in t:
+            kw["dither_amplitude"] = _si(f"{key}.dither_amplitude", t["dither_amplitude"],
+                                         "rad/s")
+        if "dither_frequency" in t:
+            kw["dither_frequency"] = _si(f"{key}.dither_frequency", t["dither_frequency"],
+                                         "Hz")
         if "tolerance" in t:
             kw["tolerance"] = _tolerance(f"{key}.tolerance", t["tolerance"])
         if "name" in t:
@@ -773,12 +882,15 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
     if not isinstance(s, Mapping):
         raise check.ParameterError(
             "settings", f"settings must be a table, got {s!r}")
-    fields = {"duration": "s", "transient": "s", "dt": "s"}
-    extra = sorted(set(s) - {*fields, "window", "onset_bracket", "method", "max_evaluations"})
+    fields = {"duration": "s", "transient": "s", "dt": "s", "dither_ramp": "s",
+              "dither_dt": "s"}
+    extra = sorted(set(s) - {*fields, "window", "onset_bracket", "method", "max_evaluations",
+                             "dither_amplitudes"})
     if extra:
         raise check.ParameterError(
             "settings", f"settings: unknown field {extra[0]!r}; allowed: duration, window, "
-                        f"transient, dt, onset_bracket, method, max_evaluations")
+                        f"transient, dt, onset_bracket, method, max_evaluations, "
+                        f"dither_ramp, dither_dt, dither_amplitudes")
     kw = {k: _time(f"settings.{k}", s[k]) for k in fields if k in s}
     if "window" in s:
         kw["window"] = _pair("settings.window", s["window"], _time)
@@ -788,6 +900,14 @@ def read_targets(path) -> tuple[list[FreeParameter], list[Target], Settings, str
     for k in ("method", "max_evaluations"):
         if k in s:
             kw[k] = s[k]
+    if "dither_amplitudes" in s:
+        raw = s["dither_amplitudes"]
+        if not isinstance(raw, list) or not raw:
+            raise check.ParameterError(
+                "settings.dither_amplitudes",
+                f"settings.dither_amplitudes must be a non-empty list of rates, got {raw!r}")
+        kw["dither_amplitudes"] = tuple(_si(f"settings.dither_amplitudes[{i}]", v, "rad/s")
+                                        for i, v in enumerate(raw))
     settings = Settings(**kw)
     name = table.get("name")
     if name is not None and (not isinstance(name, str) or not name.strip()):
@@ -853,10 +973,10 @@ def write_axis_file(out, values: Mapping, targets: Mapping, *, base=None, name: 
     built-in ``toolkit/data/gbt.toml`` is never written, nor the base itself.
     """
     from toolkit.sweep import atomic_write
-    from toolkit.telescope import GBT_TOML, SCHEMA
+    from toolkit.telescope import BUILT_IN_FILES, GBT_TOML, SCHEMA
 
     out = Path(out)
-    if out.resolve() == GBT_TOML.resolve():
+    if any(out.resolve() == f.resolve() for f in BUILT_IN_FILES):
         raise check.ParameterError(
             "out", f"out: {str(out)!r} is the built-in model file, which is never "
                    f"written; choose another file")

@@ -116,10 +116,15 @@ from toolkit.units import UNITS
 if TYPE_CHECKING:
     import control as ct
 
-__all__ = ["Parameter", "TelescopeModel", "gbt", "from_toml", "GBT_TOML", "SCHEMA",
-           "state_names", "INPUTS", "OUTPUTS"]
+__all__ = ["Parameter", "TelescopeModel", "gbt", "gbt_dithered", "from_toml", "GBT_TOML",
+           "GBT_DITHERED_TOML", "SCHEMA", "state_names", "INPUTS", "OUTPUTS"]
 
 GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
+#: the GBT-like axis with the stiff drive chain calibrated to the paper's dithered
+#: results too (an axis file on the built-in base; docs/guide/gbt-dithered.md)
+GBT_DITHERED_TOML = GBT_TOML.with_name("gbt_dithered.toml")
+#: the package's own model files, never written by the toolkit
+BUILT_IN_FILES = (GBT_TOML, GBT_DITHERED_TOML)
 
 INPUTS = ("friction", "rate", "dither")
 OUTPUTS = ("velocity", "elevation_error", "cross_elevation_error", "encoder_error",
@@ -813,3 +818,22 @@ def gbt(**overrides) -> TelescopeModel:
     True
     """
     return from_toml(GBT_TOML, **overrides)
+
+
+def gbt_dithered(**overrides) -> TelescopeModel:
+    """The GBT-like azimuth model calibrated to the paper's dithered results as well.
+
+    The built-in model (:func:`gbt`) reproduces the paper's undithered numbers, but its
+    compliant drive chain isolates the dish from a 30 Hz dither, leaving a hundred times
+    less error than the paper's 0.08 mdeg. This variant (``toolkit/data/
+    gbt_dithered.toml``, an axis file on the built-in base) stiffens the truck
+    attachment and the gears, which brings the dish into the dither's path, and refits
+    the servo and the elevation gains (:mod:`toolkit.calibrate`): every target of the
+    paper, undithered and dithered, is met (docs/guide/gbt-dithered.md).
+
+    Parameters
+    ----------
+    **overrides
+        Parameter values in SI by name, as for :func:`gbt`.
+    """
+    return from_toml(GBT_DITHERED_TOML, **overrides)

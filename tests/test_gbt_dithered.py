@@ -1,0 +1,52 @@
+"""The GBT-like model calibrated to the dithered results too (toolkit.telescope.gbt_dithered):
+the design method predicts its dithered errors and validates on it and its variants, and
+its Fig. 8 curve has the paper's shape for the reason the mechanism study gives."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit import mechanism as mech
+from toolkit.design import select_dither
+from toolkit.telescope import gbt_dithered
+from toolkit.units import DEG, MDEG
+from toolkit.validation import validate
+
+RATE = 0.3 * MDEG
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("overrides", [{}, {"mu": 0.002}])
+def test_design_validates_on_the_stiff_drive_model(overrides):
+    """The chosen dither's simulated error within 1.5 x of the sweep's minimum, the
+    prediction within 2 x of the simulation, and 10 x below the undithered error (the
+    targets of tests/test_validation.py), on the calibrated model and on a variant with
+    the paper's highest friction coefficient."""
+    m = gbt_dithered(**overrides)
+    d = select_dither(m, rate=RATE)
+    assert d.feasible, d.reason
+    v = validate(d, m)
+    assert v.ratio_to_sweep_minimum <= 1.5, v.table()
+    assert 0.5 <= v.prediction_ratio <= 2.0, v.table()
+    assert v.chosen_simulated_cross_elevation_error < 0.1 * v.undithered_cross_elevation_error
+
+
+@pytest.mark.slow
+def test_paper_dither_predicted_and_fig8_shape():
+    """With the paper's 30 Hz dither the design's prediction (leakage, friction harmonics
+    and the eq. 15 start-up remainder) is within 2 x of the simulation at and above the
+    optimum; above it the simulated error is the linear leakage within 10 % (the rising
+    branch), and below it the wheel is held at reversals (> 1 % of the window at
+    0.12 deg/s) and the error exceeds the leakage by more than 2 x."""
+    st = mech.mechanism_study(gbt_dithered(), np.array([0.12, 0.18, 0.21, 0.36]) * DEG)
+    x = "cross_elevation_error"
+    sim, pred, leak = st.simulated[x], st.design_total, st.leakage[x]
+    ratio = pred[1:] / sim[1:]
+    assert np.all((ratio >= 0.5) & (ratio <= 2.0)), ratio
+    assert sim[3] == pytest.approx(leak[3], rel=0.10)
+    assert st.stuck_fraction[0] > 0.01
+    assert sim[0] > 2.0 * leak[0]
+    # the leakage that sets the rising branch is the paper's size: 0.08 mdeg at
+    # 0.18 deg/s needs 1 / (0.5 ... 2) of it
+    assert 0.5 <= 0.08 * MDEG / leak[1] <= 2.0
