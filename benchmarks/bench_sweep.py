@@ -48,7 +48,9 @@ TARGETS = {"speedup_2_vs_1": (">=", 1.7), "select_cold_s": ("<", 3.0),
 ROOT = Path(__file__).resolve().parents[1]
 QUIET = 0.1  #: largest CPU use of other processes (cores) for a run to count as quiet
 WANT_QUIET = 5  #: quiet runs wanted of each pool size
-MAX_PAIRS = 30  #: most alternations (1 worker, 2 workers) tried
+#: most alternations (1 worker, 2 workers) tried (``BENCH_SWEEP_MAX_PAIRS`` overrides it,
+#: for a shorter run on a busy machine; ``pairs_run`` records how many ran)
+MAX_PAIRS = int(os.environ.get("BENCH_SWEEP_MAX_PAIRS", "30"))
 _TICK = os.sysconf("SC_CLK_TCK")
 
 
@@ -122,26 +124,29 @@ def _dask_sweeps(model, grid) -> dict:
     kw = {"threads_per_worker": 1, "processes": True, "host": "127.0.0.1",
           "dashboard_address": None}
     times: dict[str, list] = {"pool_1": [], "dask_1": [], "dask_1_no_trim": [], "dask_2": []}
-    with ProcessPoolExecutor(max_workers=1) as pool, \
+    # The nanny writes its pre-spawn variables into this process's environment
+    # (os.environ.update) before it spawns a worker, and later workers inherit them: the
+    # cluster without the malloc setting is started first, from a clean environment.
+    os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
+    no_trim = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+    with dask.config.set(no_trim):
+        c1n = LocalCluster(n_workers=1, **kw)
+    with c1n, Client(c1n) as d1n, ProcessPoolExecutor(max_workers=1) as pool, \
             LocalCluster(n_workers=1, **kw) as c1, Client(c1) as d1, \
             LocalCluster(n_workers=2, **kw) as c2, Client(c2) as d2:
-        no_trim = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
-        with dask.config.set(no_trim):
-            c1n = LocalCluster(n_workers=1, **kw)
-        with c1n, Client(c1n) as d1n:
-            execs = {"pool_1": pool, "dask_1": d1, "dask_1_no_trim": d1n, "dask_2": d2}
-            trim = {k: c.run(lambda: __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_"))
-                    for k, c in (("dask_1", d1), ("dask_1_no_trim", d1n))}
-            list(pool.map(_warm, [parcel]))
-            for c in (d1, d1n, d2):
-                c.run(_warm, parcel)
-            tables = {}
-            for _ in range(DASK_ROUNDS):
-                for name, ex in execs.items():
-                    t0 = time.perf_counter()
-                    tables[name] = sw.sweep(model, grid, executor=ex, progress=False,
-                                            dt=1e-3)
-                    times[name].append(time.perf_counter() - t0)
+        execs = {"pool_1": pool, "dask_1": d1, "dask_1_no_trim": d1n, "dask_2": d2}
+        trim = {k: c.run(lambda: __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_"))
+                for k, c in (("dask_1", d1), ("dask_1_no_trim", d1n))}
+        list(pool.map(_warm, [parcel]))
+        for c in (d1, d1n, d2):
+            c.run(_warm, parcel)
+        tables = {}
+        for _ in range(DASK_ROUNDS):
+            for name, ex in execs.items():
+                t0 = time.perf_counter()
+                tables[name] = sw.sweep(model, grid, executor=ex, progress=False,
+                                        dt=1e-3)
+                times[name].append(time.perf_counter() - t0)
     cases = len(tables["pool_1"])
     med = {k: statistics.median(v) for k, v in times.items()}
     ratios = [a / b for a, b in zip(times["dask_1"], times["dask_2"], strict=True)]
