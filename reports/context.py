@@ -130,7 +130,7 @@ class Context:
         return self.opts.rate
 
     # -- simulations (cached) ----------------------------------------------------------
-    def dither_dt(self, dither) -> float:
+    def dither_dt(self, dither, model=None) -> float:
         """Step of a run with ``dither``, s: the one that resolves it
         (:func:`toolkit.steps.resolving_step`, also the validation's default; at least
         ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms). At 1 ms a 30 Hz
@@ -138,13 +138,15 @@ class Context:
         adds a slow error that is an artefact of the step."""
         if dither is None:
             return self.dt
-        m = self.model
+        m = self.model if model is None else model
         return steps.resolving_step(m.plant, m.friction,
                                     {"rate": self.rate, "dither": dither})[0]
 
-    def track(self, label: str, dither=None, dt=None):
-        m = self.model
-        dt = self.dither_dt(dither) if dt is None else dt
+    def track(self, label: str, dither=None, dt=None, model=None):
+        """A run of ``model`` (the document's by default) from rest at the document's
+        rate and duration, at ``dt`` or the step resolving ``dither``; cached."""
+        m = self.model if model is None else model
+        dt = self.dither_dt(dither, m) if dt is None else dt
         key = (m.plant, m.friction, self.rate, dither_key(dither), self.duration, dt)
 
         def run():
@@ -217,6 +219,24 @@ class Context:
     def run_paper(self):
         return self.track("tracking with the paper's dither (0.18 deg/s, 30 Hz)",
                           self.run_paper_dither)
+
+    # -- the variant calibrated to the paper's dithered results (the paper's case only) --
+    @cached_property
+    def stiff_model(self):
+        """:func:`toolkit.telescope.gbt_dithered`, the GBT-like model with stiff drives
+        calibrated to the paper's dithered numbers as well: its errors with the paper's
+        dither are comparable with the paper's, the built-in model's are not."""
+        return self.step("building the GBT-like model with stiff drives",
+                         telescope.gbt_dithered)
+
+    @cached_property
+    def stiff_run_off(self):
+        return self.track("the stiff-drive model without dither", model=self.stiff_model)
+
+    @cached_property
+    def stiff_run_paper(self):
+        return self.track("the stiff-drive model with the paper's dither",
+                          self.run_paper_dither, model=self.stiff_model)
 
     @cached_property
     def predictions(self):

@@ -109,6 +109,44 @@ dithered runs.
     return Section("Summary", body)
 
 
+def _stiff_table(ctx) -> tuple[str, dict, dict]:
+    """The paper's dithered numbers beside comparable ones: those of
+    :func:`toolkit.telescope.gbt_dithered` (stiff drives, calibrated to the paper's
+    dithered results as well), without and with the paper's dither, over the document's
+    window and at the steps the document uses (section 8). Returns the table markup and
+    the window statistics without and with the dither."""
+    off, pap = _stats(ctx.stiff_run_off, ctx), _stats(ctx.stiff_run_paper, ctx)
+    t0, t1 = ctx.window
+    rows = []
+    for label, key in (("max elevation error (mdeg)", "max_el"),
+                       ("max cross-elevation error (mdeg)", "max_xel")):
+        p_off, p_on = PAPER[f"{key}_off"], PAPER[f"{key}_on"]
+        rows.append([label, num(p_off, factor=MDEG, what=label),
+                     num(p_on, factor=MDEG, what=label), _ratio(p_off, p_on),
+                     num(off[key], factor=MDEG, what=label),
+                     num(pap[key], factor=MDEG, what=label), _ratio(off[key], pap[key])])
+    tab = table(
+        ["", "paper, no dither", "paper, 0.18 deg/s", "paper: ratio",
+         "stiff drives, no dither", "stiff drives, paper's dither", "stiff drives: ratio"],
+        rows,
+        caption=(f"The comparable numbers: the paper's maximum errors beside those of the "
+                 f"GBT-like model with stiff drives (`gbt_dithered()`), over {t0:g}-{t1:g} s "
+                 f"of {num(ctx.duration, 's')} runs from rest at {_rate(ctx.rate)}, "
+                 f"without dither (step {_ms(ctx.dt)}) and with the paper's dither (sine, "
+                 f"{_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}, ramped in "
+                 f"over {num(RAMP, 's')}, step "
+                 f"{_ms(ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model))})."),
+        label="tab-stiff", columns="(1.6fr,) + (1fr,) * 6")
+    return tab, off, pap
+
+
+def _calibration_ramp() -> float:
+    """The ramp-in of the dithered runs of the GBT calibration, s."""
+    from toolkit.calibrate import RAMP as CAL_RAMP
+
+    return CAL_RAMP
+
+
 def summary(ctx) -> Section:
     d = ctx.design
     if not ctx.feasible:
@@ -116,6 +154,7 @@ def summary(ctx) -> Section:
     if not ctx.paper_case:
         return _summary_own_axis(ctx)
     off, on, pap = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx), _stats(ctx.run_paper, ctx)
+    stiff_tab, s_off, s_pap = _stiff_table(ctx)
     exact = ctx.predictions["exact"]
     t0, t1 = ctx.window
     pred_cycle = _lc_exists(exact)
@@ -204,7 +243,8 @@ cross-elevation error, and that a 30 Hz, 0.18 deg/s sine dither on the rate comm
 reduces the maximum elevation and cross-elevation errors 14 and 18 times. It chose the
 amplitude by a sweep of simulations (its Fig. 8). This document reproduces those results
 on a documented model (@tab-summary; how its numbers compare with the paper's is said
-under the table), predicts the limit cycle without simulation
+under the table, and the comparable dithered numbers, of a variant with stiff drives,
+are in @tab-stiff), predicts the limit cycle without simulation
 (section 4), chooses the dither from linear analysis (section 6), and checks every
 prediction against the reference simulator of the raw friction law (section 7).
 
@@ -219,15 +259,27 @@ peak-to-peak. With a dither the model's errors, a few μdeg, are far below the p
 0.014 and 0.08 mdeg, so its ratios (hundreds) far exceed the paper's 14 and 18. Once the
 dither frees the wheels what is left is the dither's own leakage to the dish (the model has
 no sensor noise, quantisation or wind), and this model's compliant truck attachment
-isolates the dish from the wheels' 30 Hz motion. The variant with a stiff drive chain
-(`gbt_dithered()`, calibrated to the dithered numbers too) leaves errors within 2 x of
-the paper's, with reduction ratios of the same order as its 14 and 18 (documentation:
-what sets the error a dither leaves). The ratios here therefore compare two models, not
-two dithers; the dithers are compared
+isolates the dish from the wheels' 30 Hz motion. The ratios of @tab-summary therefore
+compare two models, not two dithers; the dithers are compared
 on one model in the last three columns: with the chosen dither the maximum
 cross-elevation and elevation errors are {num(on['max_xel'] / pap['max_xel'], digits=3)}
 and {num(on['max_el'] / pap['max_el'], digits=3)} times those with the paper's
 0.18 deg/s (the design minimises the cross-elevation error).
+
+*The comparable numbers* are those of @tab-stiff: the variant with a stiff drive chain
+(`gbt_dithered()`, calibrated to the paper's dithered numbers as well) brings the dish
+into the dither's path. With the paper's dither its maximum cross-elevation error is
+{mdeg(s_pap['max_xel'])} (paper: 0.08 mdeg) and its maximum elevation error
+{mdeg(s_pap['max_el'])} (paper: 0.014 mdeg), {_ratio(s_off['max_xel'], s_pap['max_xel'])}
+and {_ratio(s_off['max_el'], s_pap['max_el'])} smaller than without dither, against the
+paper's 18 × and 14 ×. What is left is the dither's leakage through the stiff drives to
+the dish (documentation: what sets the error a dither leaves). The model's calibration
+(`python -m toolkit.calibrate --check`) ramps the dither in over
+{num(_calibration_ramp(), 's')} rather than this document's {num(RAMP, 's')}; the start-up
+transient has not quite died out by {t0:g} s, so the cross-elevation maximum over the
+window depends on the ramp, and the calibration's figures hold for its own ramp.
+
+{stiff_tab}
 """
     return Section("Summary", body)
 
