@@ -39,6 +39,8 @@ import warnings
 
 import numpy as np
 
+# the ratio to the sweep is the target that matters; ``select_s < 0.1`` (warm, 16 states)
+# is the one absolute bound, a figure of an idle machine
 TARGETS = {"sweep_over_select": (">=", 10.0), "select_s": ("<", 0.1)}
 
 RATE_MDEG = 0.3

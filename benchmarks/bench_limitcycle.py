@@ -12,8 +12,9 @@ in the same run on `toolkit.telescope.gbt()` at 0.3 mdeg/s, no dither:
   period only: the exact cycle's period is about 52 s, six stick-slip events), and
   ``sim_settled_s``: the simulation needed to measure the settled cycle the exact method
   returns (8 periods + 40 s, run and measured by `compare_with_simulation`);
-- ``exact_vs_sim40`` and ``exact_vs_settled``: exact_s divided by those (ratios of the
-  same run);
+- ``exact_vs_sim40`` and ``exact_vs_settled``: exact_s divided by those, and
+  ``df_vs_settled`` df_s divided by the settled simulation (ratios of the same run: the
+  targets);
 - accuracy: ``period_err`` and ``ptp_cross_el_err``, relative differences of the exact
   cycle and the settled simulation (last whole period).
 
@@ -42,11 +43,11 @@ import time
 from toolkit.examples import pid_mass, relay_plant, two_mass
 
 TARGETS = {
-    "exact_s": ("<", 1.0),
-    "df_s": ("<", 0.5),
+    "exact_vs_settled": ("<", 1.5),
+    "df_vs_settled": ("<", 1.0),
     "period_err": ("<", 0.02),
     "ptp_cross_el_err": ("<", 0.02),
-    "numeric_df_10k_s": ("<", 0.1),
+    "numeric_df_speedup": (">=", 100.0),
 }
 
 
@@ -172,6 +173,7 @@ def run() -> dict:
         "sim_settled_s": settled_s,
         "exact_vs_sim40": exact_s / sim40_s,
         "exact_vs_settled": exact_s / settled_s,
+        "df_vs_settled": df_s / settled_s,
         "period_s": lc.period,
         "events_per_period": lc.events_per_period,
         "period_sim_s": float(T_sim),

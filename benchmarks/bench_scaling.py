@@ -33,9 +33,12 @@ import numpy as np
 SIZES = (16, 32, 64, 128, 256)
 STEPS = ("simulate", "exact", "df", "select")
 
+# ratios of the same run; ``select_256_s < 3`` (select_dither at 256 states) is an
+# absolute bound, a figure of an idle machine
 TARGETS = {
     "scan_speedup_256": (">=", 5.0),
     "df_over_dense_scan_256": ("<", 0.5),
+    "select_256_s": ("<", 3.0),
 }
 
 _CHILD = r"""
@@ -116,6 +119,7 @@ def run() -> dict:
     figures["scan_speedup_256"] = last["scan_speedup"]
     figures["df_over_dense_scan_256"] = last["df_s"] / last["scan_dense_s"]
     figures["peak_mb_256"] = max(last[f"{s}_rss_mb"] for s in STEPS)
+    figures["select_256_s"] = last["select_s"]
     print("fitted exponents (n >= 64): " + ", ".join(
         f"{s} {figures[f'{s}_exponent']:.2f}" for s in STEPS + ("scan_dense", "scan_hessenberg")))
     print(f"n = 256: Hessenberg scan {last['scan_speedup']:.1f} x faster than the dense one; "

@@ -54,7 +54,6 @@ import time
 import numpy as np
 
 TARGETS = {
-    "median_ms": ("<", 10.0),
     "speedup_vs_python_control": (">=", 500.0),
     "vs_linear": ("<=", 1.5),
     "kernel_vs_linear": ("<=", 1.5),

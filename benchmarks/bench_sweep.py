@@ -42,7 +42,9 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-TARGETS = {"speedup_2_vs_1": (">=", 1.7), "select_cold_s": ("<", 3.0),
+# the cold start of ``dither select`` is bounded as a ratio to ``import control`` by
+# benchmarks/bench_startup.py; recorded here, not judged
+TARGETS = {"speedup_2_vs_1": (">=", 1.7),
            "dask_overhead_per_case_ms": ("<", 2.0), "dask_speedup_2_vs_1": (">=", 1.8)}
 
 ROOT = Path(__file__).resolve().parents[1]

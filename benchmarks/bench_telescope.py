@@ -8,7 +8,11 @@ Figures (medians of repeated calls in this run):
 - ``track_ms``: ``gbt().track(0.3 mdeg/s)``, 40 s at 1 ms without dither, warm (the
   compiled step loop already loaded), including the exact discretisation;
 - ``track_dither_ms``: the same with the paper's 30 Hz, 0.18 deg/s dither;
-- ``margins_ms``: :meth:`TelescopeModel.margins`.
+- ``margins_ms``: :meth:`TelescopeModel.margins`;
+- ``simulate_ms``: the floor, :func:`toolkit.simulate.simulate` of the model's plant and
+  law for the same 40 s at 1 ms (no model around it), and ``track_over_simulate`` and
+  ``build_over_track`` the ratios the targets bound (same run): the model adds little
+  to the simulation, and building it costs less than one run.
 """
 
 from __future__ import annotations
@@ -18,9 +22,10 @@ import time
 
 from toolkit import telescope
 from toolkit.dither import Dither
+from toolkit.simulate import simulate
 from toolkit.units import DEG, MDEG
 
-TARGETS = {"build_ms": ("<", 50.0), "track_ms": ("<", 50.0)}
+TARGETS = {"track_over_simulate": ("<=", 1.5), "build_over_track": ("<", 1.0)}
 
 
 def _median_ms(fn, repeat: int) -> float:
@@ -47,9 +52,13 @@ def run() -> dict:
         "track_ms": _median_ms(lambda: model.track(0.3 * MDEG), 11),
         "track_dither_ms": _median_ms(lambda: model.track(0.3 * MDEG, dither), 11),
         "margins_ms": _median_ms(model.margins, 3),
+        "simulate_ms": _median_ms(lambda: simulate(model.plant, model.friction, 40.0, 1e-3,
+                                                   inputs={"rate": 0.3 * MDEG}), 11),
         "states": model.plant.nstates,
         "steps": 40000,
     }
+    figures["track_over_simulate"] = figures["track_ms"] / figures["simulate_ms"]
+    figures["build_over_track"] = figures["build_ms"] / figures["track_ms"]
     for key, val in figures.items():
         print(f"  {key}: {val:.4g}" if isinstance(val, float) else f"  {key}: {val}")
     return figures

@@ -7,8 +7,9 @@ The compiled simulator and frequency-response kernels (numba) are cached per use
 ``$XDG_CACHE_HOME/dither-toolkit/numba`` (``~/.cache/dither-toolkit/numba`` by
 default), so that a read-only installation caches too and every installation of the same
 version shares one cache. A ``NUMBA_CACHE_DIR`` set by the user wins. The first use of
-each kernel compiles it once (a few seconds; ``benchmarks/bench_simulate.py`` records
-the figure); later processes load it from the cache.
+each kernel compiles it once (a few seconds: ``compile_cost_s`` of
+``benchmarks/bench_startup.py``, on the documentation's performance page); later
+processes load it from the cache.
 """
 
 import os as _os
