@@ -6,7 +6,7 @@ On the GBT model (16 states) tracking at 0.3 mdeg/s:
 - ``select_s``: ``select_dither`` warm (its no-dither check and its frequency search
   included), median of 7 calls;
 - the sweep it replaces: the reference simulator (40 s from rest, dither ramped in over
-  5 s, maximum ``|cross-elevation error|`` in the window 35-40 s, the protocol of
+  5 s, largest absolute cross-elevation error in the window 35-40 s, the protocol of
   :func:`toolkit.validation.validate`) at the step that resolves the dither
   (``STEPS_PER_PERIOD`` = 320.618 steps per dither period, so each frequency has its
   own step), on 2 worker threads, over the ranges the design searches: frequencies from

@@ -13,9 +13,10 @@ Figures:
 - ``import_after_control_s``: what ``import toolkit.friction`` adds once control is
   loaded, from ``python -X importtime`` (cumulative time of that module), median, s.
 - ``sympy_loaded``: 1 if importing toolkit.friction loaded sympy (it must not).
-- ``df_10k_python_control_ms``: python-control's numeric
-  ``control.describing_function`` of the same element on the same amplitudes (one call),
-  and ``df_10k_speedup_vs_python_control`` the ratio (target);
+- ``df_python_control_per_amplitude_ms``: python-control's numeric
+  ``control.describing_function`` of the same element, per amplitude (one call on 100 of
+  the amplitudes), and ``df_10k_speedup_vs_python_control`` the ratio of the costs per
+  amplitude (target);
   ``import_friction_over_control_cpu`` the import's CPU time over ``import control``'s
   (target).
 """
@@ -78,11 +79,12 @@ def run() -> dict:
                                                  amps)
     import control as ct
 
+    few = amps[1::100]  # python-control's loop takes about 10 ms per amplitude
     t0 = time.perf_counter()
-    ct.describing_function(DitheredFriction(Tc, d0), amps[1:], try_method=False)
-    fig["df_10k_python_control_ms"] = 1e3 * (time.perf_counter() - t0)
-    fig["df_10k_speedup_vs_python_control"] = (fig["df_10k_python_control_ms"]
-                                               / fig["df_10k_median_ms"])
+    ct.describing_function(DitheredFriction(Tc, d0), few, try_method=False)
+    fig["df_python_control_per_amplitude_ms"] = 1e3 * (time.perf_counter() - t0) / few.size
+    fig["df_10k_speedup_vs_python_control"] = (
+        fig["df_python_control_per_amplitude_ms"] / (fig["df_10k_median_ms"] / amps.size))
     t_fr, t_ct = [], []
     for _ in range(IMPORT_REPEATS):  # alternate, so that load drifts hit both alike
         t_ct.append(_cold("import control"))

@@ -20,7 +20,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from toolkit import telescope
+from toolkit import axisfile, telescope
 from toolkit.dither import Dither
 from toolkit.simulate import simulate
 from toolkit.units import DEG, MDEG
@@ -38,7 +38,7 @@ def _median_ms(fn, repeat: int) -> float:
 
 
 def _build_cold():
-    telescope._load.cache_clear()
+    axisfile._read_toml.cache_clear()
     return telescope.gbt()
 
 
