@@ -21,6 +21,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from dataclasses import dataclass, field, replace
@@ -473,8 +474,13 @@ def _waveform_coefficients(waveform: str) -> np.ndarray:
     """Complex Fourier coefficients (sine reference) of a unit dither, odd harmonics.
 
     Computed from the ``toolkit.dither.Dither`` signal itself by FFT of one period, so
-    that the waveform definitions have one source.
+    that the waveform definitions have one source; once per waveform (a copy each call).
     """
+    return _coefficients_of(waveform).copy()
+
+
+@functools.lru_cache(maxsize=8)
+def _coefficients_of(waveform: str) -> np.ndarray:
     from toolkit.dither import Dither
     m = 4096
     t = np.arange(m) / m

@@ -22,6 +22,8 @@ References
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from toolkit import _generated_friction as gen
@@ -195,7 +197,13 @@ def linear_band(tol=0.05, waveform="sine") -> float:
     monotone beyond ``x = 1`` (it falls back to 0 at ``x = pi/2``), hence "first".
     """
     tol = check.in_range("tol", tol, 0.0, 1.0, lo_open=True, hi_open=True)
-    waveform = _waveform(waveform)
+    return _linear_band(tol, _waveform(waveform))
+
+
+@functools.lru_cache(maxsize=64)
+def _linear_band(tol: float, waveform: str) -> float:
+    """:func:`linear_band` of checked arguments, computed once per pair (the design asks
+    for the same 5 % band of every predictor it makes)."""
     fn = getattr(gen, f"linearisation_error_{waveform}")
     err = fn(_BAND_GRID)
     idx = int(np.argmax(err >= tol))
