@@ -72,8 +72,10 @@ def run() -> dict:
         times.append(time.perf_counter() - t0)
     select_s = statistics.median(times)
 
-    f_lo = d.settings["min_mode_ratio"] * d.settings["f_mode"]
-    f_hi = d.settings["sr"] / d.settings["spp"]
+    from toolkit.design import structural_mode_frequency
+
+    f_lo = d.settings.min_mode_ratio * structural_mode_frequency(m)[0]
+    f_hi = (d.settings.sample_rate or m.sample_rate) / d.settings.samples_per_period
     # the design's amplitude range: its coarse grid spans it (reason: "... x N amplitudes")
     from toolkit.averaged import as_loop, exogenous_vector
     from toolkit.design import _Predictor
