@@ -40,8 +40,10 @@ from pathlib import Path
 
 from reports import friction_model, sections
 from reports.cache import ROOT, code_identity
-from reports.context import DEFAULT_OUT, HERE, Context, Options, git_commit
+from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, Context, Options, git_commit
 from reports.markup import ReportError, esc
+from toolkit.resources import ResourceLimitError, check_model_memory, parse_bytes
+from toolkit.telescope import GBT_TOML
 from toolkit.units import MDEG, parse_quantity
 
 #: The document of the built-in GBT-like model keeps this stable name; a model of the
@@ -160,6 +162,12 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     stem = document_stem(opts.config, ctx.model)
     target = out / f"{stem}.pdf"
     remove_outputs(out, stem)  # a failed build must not leave the old one looking current
+    try:  # before any simulation: a ResourceLimitError is bad input
+        ctx.check_memory()
+    except ResourceLimitError:
+        raise
+    except Exception:  # noqa: S110 - the sections report their own failures, named
+        pass
     figdir = out / ("figures" if stem == BUILT_IN_STEM else f"{stem}.figures")
     shutil.rmtree(figdir, ignore_errors=True)
     work = Path(tempfile.mkdtemp(prefix=".build-", dir=out))
@@ -266,6 +274,9 @@ def _parse(argv) -> Options:
     p.add_argument("--quick", action="store_true",
                    help="shortened runs and sweeps (tests, drafts); marked in the document")
     p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
+    p.add_argument("--max-memory", type=parse_bytes, default=None, metavar="SIZE",
+                   help="memory the build may take, e.g. 4GiB (default: half of what is "
+                        "available); a larger build is refused before it starts")
     p.add_argument("--allow-missing", action="store_true",
                    help="development only: write unavailable sections as notices and mark "
                         "the document incomplete instead of failing")
@@ -287,8 +298,14 @@ def _parse(argv) -> Options:
         _usage(str(exc))
     if rate <= 0:
         _usage(f"--rate must be > 0, got {a.rate!r}")
+    try:  # before the model is built: its size grows with its structural modes
+        check_model_memory(a.config or GBT_TOML, a.max_memory, LC_SAMPLES,
+                           "the design document")
+    except ResourceLimitError as exc:
+        _usage(f"--max-memory: {exc}")
     return Options(config=a.config, out=a.out, rate=rate, quick=a.quick,
-                   cache=not a.no_cache, allow_missing=a.allow_missing)
+                   cache=not a.no_cache, allow_missing=a.allow_missing,
+                   max_memory=a.max_memory)
 
 
 def _usage(message: str):
@@ -307,6 +324,8 @@ def main(argv=None) -> int:
         print(f"report build FAILED: {exc}\nno PDF written ({Path(opts.out) / stem}.pdf and "
               "its source removed, if any)", file=sys.stderr)
         return 1
+    except ResourceLimitError as exc:  # refused before any simulation: bad input
+        _usage(f"--max-memory: {exc}")
     except OSError as exc:  # the output folder refused a write
         _usage(f"--out {opts.out}: cannot write: {exc.strerror or exc}")
     return 0

@@ -24,6 +24,7 @@ import numpy as np
 from reports.cache import ROOT, Cache
 from reports.markup import ReportError
 from toolkit import steps, sweep, telescope
+from toolkit._validate import ParameterError
 from toolkit.design import design_chart, select_dither
 from toolkit.limitcycle import compare_with_simulation, predict_limit_cycle
 from toolkit.units import DEG, MDEG
@@ -62,6 +63,7 @@ class Options:
     cache: bool = True
     allow_missing: bool = False
     cache_dir: Path | None = None  # default: <out>/cache
+    max_memory: float | None = None  # bytes; default half of the memory available
 
     @property
     def command(self) -> str:
@@ -114,8 +116,41 @@ class Context:
         path = self.opts.config
         try:
             return self.step(f"loading the model {path}", lambda: telescope.from_toml(path))
-        except (ValueError, TypeError, OSError) as exc:
+        except (ParameterError, OSError) as exc:  # bad input; anything else is a bug
             raise ReportError(f"configuration {path}: {exc}") from None
+
+    #: runs the document holds at once at its peak: the validation sweep and the
+    #: robustness study each run two cases at a time, one study after the other
+    CONCURRENT_RUNS = 2
+
+    def check_memory(self) -> None:
+        """Refuse, before any simulation, a document whose analyses and largest runs
+        would exceed the memory limit (``Options.max_memory``, ``--max-memory``).
+
+        The largest run is one of ``duration`` at the finest step the document uses:
+        1 ms without dither, and the step resolving the chosen dither
+        (:func:`toolkit.steps.resolving_step`) at the document's rate and at the
+        slowest rate of the robustness study (``toolkit.sweep.RATE_RANGE``), where the
+        dither needs the most steps; :data:`CONCURRENT_RUNS` of them at once, plus the
+        exact orbit of :data:`LC_SAMPLES` samples
+        (:func:`toolkit.resources.analysis_memory`).
+        """
+        from toolkit.resources import analysis_memory, check_memory
+        from toolkit.simulate import discretize, n_steps_for, run_memory
+
+        m = self.model
+        dt = self.dt
+        if self.feasible:
+            d = self.chosen_dither
+            for rate in (self.rate, sweep.RATE_RANGE[0]):
+                inputs = {"rate": rate, "dither": d}
+                dt = min(dt, steps.resolving_step(m.plant, m.friction, inputs)[0])
+        runs = self.CONCURRENT_RUNS
+        need = (analysis_memory(m.plant.nstates, LC_SAMPLES)
+                + runs * run_memory(discretize(m.plant, dt), n_steps_for(self.duration, dt)))
+        check_memory(need, self.opts.max_memory,
+                     f"the design document ({runs} runs at once of {self.duration:g} s at "
+                     f"dt={dt:.4g} s, and its analyses)", "max_memory")
 
     @cached_property
     def config_path(self) -> Path | None:

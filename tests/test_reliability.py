@@ -928,3 +928,54 @@ def test_counts_take_their_plural(small_axis, capsys, tmp_path):
                                   str(out)], capsys)
     assert status == 0, err
     assert "(1 case)" in text and "1 cases" not in text
+
+
+# ------------------------------------------- memory of the analyses and of the report
+
+
+def _axis70(tmp_path: Path) -> Path:
+    from example_axes import AXIS_70M
+
+    path = tmp_path / "axis70.toml"
+    path.write_text(AXIS_70M)
+    return path
+
+
+def test_analysis_memory_is_checked_before_the_model_is_built(tmp_path, capsys,
+                                                              monkeypatch):
+    from toolkit import telescope
+    from toolkit.resources import analysis_memory, model_states
+
+    path = _axis70(tmp_path)
+    n = model_states(path)
+    assert n == from_toml(path).plant.nstates
+    exact, df = analysis_memory(n, 40000), analysis_memory(n, 0)
+    limit = f"{(exact + df) / 2:.0f}"  # bytes: enough for the DF, not for the exact orbit
+    monkeypatch.setattr(telescope, "from_toml", _no_model)  # refused before it is built
+    status, out, err = run_main(["limit-cycle", "--config", str(path), "--method", "exact",
+                                 "--max-memory", limit], capsys)
+    assert_usage_error(status, out, err, "--config", f"{n} states", "--max-memory",
+                       "the max_memory given")
+    status, out, err = run_main(["select", "--config", str(path), "--max-memory", "1MB"],
+                                capsys)
+    assert_usage_error(status, out, err, "--config", "the design", "--max-memory")
+    monkeypatch.undo()
+    status, out, err = run_main(["limit-cycle", "--config", str(path), "--method", "df",
+                                 "--max-memory", limit], capsys)
+    assert status == 0, err
+
+
+def test_report_refuses_its_runs_before_any_simulation(tmp_path, capsys):
+    # a limit above the analyses but below two runs of the document: refused after the
+    # (linear) design, before the first simulation, with status 2 and no PDF
+    from toolkit.resources import analysis_memory, model_states
+
+    path = _axis70(tmp_path)
+    limit = 1.01 * analysis_memory(model_states(path), 40000)
+    status, out, err = run_main(["report", "--config", str(path), "--quick", "--out",
+                                 str(tmp_path / "out"), "--max-memory", f"{limit:.0f}"],
+                                capsys)
+    assert status == 2, (out, err)
+    assert "--max-memory" in err and "runs at once" in err and err.count("\n") == 1
+    assert "simulating" not in out
+    assert not list((tmp_path / "out").glob("*.pdf"))

@@ -301,6 +301,16 @@ def _load_model(args):
         raise UsageError(f"{prog}: {exc.strerror or exc}") from None
 
 
+def _check_model_memory(args, samples: int, what: str, extra: float = 0.0) -> None:
+    """Refuse, before the model is built, an analysis of it that would exceed the
+    memory limit (``--max-memory``): a model's size grows with its structural modes."""
+    from toolkit.resources import check_model_memory
+    from toolkit.telescope import GBT_TOML
+
+    path = GBT_TOML if getattr(args, "config", None) is None else args.config
+    check_model_memory(path, getattr(args, "max_memory", None), samples, what, extra)
+
+
 def _one_line(exc: BaseException) -> str:
     text = str(exc) if str(exc) else type(exc).__name__
     if isinstance(exc, KeyError) and exc.args:
@@ -417,8 +427,9 @@ def _save_figure(fig, path: Path) -> None:
 # ---------------------------------------------------------------------------------------
 
 def _cmd_select(args) -> int:
-    from toolkit.design import select_dither
+    from toolkit.design import _NEED_SAMPLES, select_dither
 
+    _check_model_memory(args, _NEED_SAMPLES, "the design")
     model = _load_model(args)
     kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
           "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period,
@@ -473,9 +484,11 @@ def _cmd_select(args) -> int:
 
 
 def _cmd_limit_cycle(args) -> int:
-    from toolkit.limitcycle import critical_rate, predict_limit_cycle
+    from toolkit.limitcycle import ORBIT_SAMPLES, critical_rate, predict_limit_cycle
     from toolkit.plant import plant_of
 
+    _check_model_memory(args, ORBIT_SAMPLES if args.method != "df" else 0,
+                        "the limit-cycle prediction")
     model = _load_model(args)
     plant = plant_of(model)  # the model's matrices: no python-control object needed
     methods = ("exact", "df") if args.method == "both" else (args.method,)
@@ -534,6 +547,9 @@ def _cmd_report(args) -> int:
         raise UsageError("dither report: error: the report builder (package reports) is not "
                          "part of this installation; run from a checkout of dither-toolkit"
                          ) from None
+    from reports.context import LC_SAMPLES
+
+    _check_model_memory(args, LC_SAMPLES, "the design document")
     if args.config is not None:
         _load_model(args)  # a bad configuration is bad input: one line, status 2
     argv = ["--rate", f"{args.rate!r}rad/s"]
@@ -545,11 +561,13 @@ def _cmd_report(args) -> int:
         argv.append("--quick")
     if args.no_cache:
         argv.append("--no-cache")
+    if args.max_memory is not None:
+        argv += ["--max-memory", f"{args.max_memory!r}"]
     try:  # the entry point of `make report`, in this process
         status = build_report(argv)
     except SystemExit as exc:  # its bad input (status 2), said on stderr already
         status = exc.code
-    return 0 if status == 0 else 1
+    return status if status in (0, 2) else 1
 
 
 def _cmd_simulate(args) -> int:
@@ -1076,6 +1094,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--min-delivery", type=_number(lo=0.0), default=0.1, metavar="R",
                        help="smallest delivery of the dither to the wheel, relative to the "
                        "lowest admissible frequencies (default 0.1)")
+        _max_memory_option(p)
         _units_option(p)
         p.set_defaults(func=_cmd_select)
 
@@ -1088,6 +1107,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="prediction method (default both)")
         p.add_argument("--critical", action="store_true",
                        help="also find the critical rate below which stick-slip appears")
+        _max_memory_option(p)
         _units_option(p)
         p.set_defaults(func=_cmd_limit_cycle)
 
@@ -1186,6 +1206,7 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--quick", action="store_true",
                        help="shortened runs and sweeps (a draft; marked in the document)")
         p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
+        _max_memory_option(p)
         p.set_defaults(func=_cmd_report)
 
     if "calibrate" in _COMMANDS:
@@ -1261,7 +1282,7 @@ _PARAM_OPTIONS = {
     "rate_range": "--rate-range", "mu_range": "--mu-range", "a_range": "--a-range",
     "vc_range": "--vc-range", "max_cases": "--max-cases", "max_memory": "--max-memory",
     "grid": "--amplitude/--frequency/--waveform/--rate/--mu/--a/--vc",
-    "margin": "--margin", "min_delivery": "--min-delivery",
+    "margin": "--margin", "min_delivery": "--min-delivery", "config": "--config",
 }
 
 

@@ -51,6 +51,8 @@ __all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle", "p
 _ZERO_TOL = 1e-9  # relative size below which an eigenvalue of A counts as zero
 _KMAX = 12  # longest cycle searched, in zero-velocity events per period
 _NO_BALANCE = False
+#: default number of samples of an exact orbit (predict_limit_cycle's ``samples``)
+ORBIT_SAMPLES = 40000
 
 
 # ----------------------------------------------------------------------------- results
@@ -1099,7 +1101,8 @@ def _flip_friction_input(plant):
 
 
 def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0=None,
-                        max_events=400, grid_step=None, max_phase_time=None, samples=40000,
+                        max_events=400, grid_step=None, max_phase_time=None,
+                        samples=ORBIT_SAMPLES,
                         omega=None, band=0.0, feedback=-1):
     """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
 

@@ -28,7 +28,8 @@ from toolkit import _validate as check
 from toolkit._validate import ParameterError
 
 __all__ = ["MAX_CASES", "ResourceLimitError", "available_memory", "memory_limit",
-           "check_memory", "check_cases", "format_bytes", "parse_bytes"]
+           "check_memory", "check_cases", "format_bytes", "parse_bytes", "analysis_memory",
+           "check_model_memory"]
 
 #: default largest number of simulation runs of one sweep or Monte Carlo study
 MAX_CASES = 100_000
@@ -110,6 +111,57 @@ def check_memory(needed: float, max_memory: float | None, what: str,
             parameter, f"{what} needs {format_bytes(needed)} of memory, more than the limit "
                        f"of {format_bytes(limit)} ({source}); shorten it or raise "
                        f"max_memory (--max-memory)")
+
+
+#: bytes per orbit sample and state of the exact limit-cycle predictor (the sampled orbit,
+#: its outputs and the work arrays of the sampling): 3.5 float64 values; measured with
+#: tracemalloc on toolkit.examples.gbt_with_modes at 64, 128 and 256 states, 40 000
+#: samples (3.37, 3.33 and 3.40 x 8 bytes), rounded up
+ORBIT_BYTES_PER_SAMPLE_STATE = 3.5 * 8
+
+#: float64 n x n matrices the linear analyses hold at once, n the number of states
+#: (assumed: the matrix, its eigenvectors, a complex Schur form with its vectors, the
+#: exponential of the augmented matrix with scipy's work arrays; negligible next to the
+#: orbit below some 10 000 states, so not measurable on the models above)
+ANALYSIS_MATRICES = 20
+
+#: fixed part of a design or prediction: the frequency and amplitude grids and the
+#: libraries' buffers; measured 19-38 MiB for the GBT-like model and 64-256 states
+ANALYSIS_BASE_BYTES = 40 * 2**20
+
+
+def analysis_memory(n_states: int, samples: int = 0) -> float:
+    """Bytes a linear analysis (``select_dither``, ``predict_limit_cycle`` with
+    ``samples`` orbit samples) of a model of ``n_states`` states plans to hold at its
+    peak: the constants above."""
+    n = float(n_states)
+    return (ANALYSIS_BASE_BYTES + ANALYSIS_MATRICES * 8.0 * n * n
+            + ORBIT_BYTES_PER_SAMPLE_STATE * float(samples) * n)
+
+
+def model_states(path) -> int | None:
+    """States of the model an axis file describes, counted from its parameters without
+    building the model; None for a file the loader refuses (it says why when the model
+    is built)."""
+    from toolkit import axisfile, telescope
+
+    try:
+        _, params, _ = axisfile.load(path)
+    except (ParameterError, OSError):
+        return None
+    return len(telescope.state_names(len(params["mode_frequency"].value)))
+
+
+def check_model_memory(path, max_memory: float | None, samples: int, what: str,
+                       extra: float = 0.0) -> None:
+    """Refuse, before the model of the axis file ``path`` is built, an analysis whose
+    :func:`analysis_memory` (plus ``extra`` bytes) exceeds :func:`memory_limit`;
+    ``.parameter`` is ``"config"`` (a model with that many structural modes)."""
+    n = model_states(path)
+    if n is None:
+        return
+    check_memory(analysis_memory(n, samples) + extra, max_memory,
+                 f"{what} of a model of {n} states (its mode_frequency list)", "config")
 
 
 def check_cases(n: float, max_cases: int | None, what: str, parameter: str) -> int:
