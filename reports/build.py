@@ -195,8 +195,10 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
                 if fig is None:
                     raise ReportError(f"section {number} ({title}): figure {name} is missing")
                 _save_figure(fig, work / f"{name}.svg")
-            # floats of a section are placed before the next section starts
-            bodies.append(f"#place.flush()\n= {sec.title}\n\n{sec.body}\n")
+            # no place.flush() before the next section: a float that does not fit the
+            # rest of a page then lets the next section's text fill it (the page checks
+            # of tests/report_layout.py), at the cost of a figure following its section
+            bodies.append(f"= {sec.title}\n\n{sec.body}\n")
         draft = None
         if missing:
             draft = (f"{len(missing)} of 8 sections are missing (built with --allow-missing); "

@@ -79,7 +79,7 @@ def table(header: list[str], rows: list[list[str]], *, caption: str, label: str 
     """A typst table in a figure (cells are markup; ``columns`` a typst column spec).
 
     A table of more than 12 rows may break across pages (its header repeats); a shorter
-    one stays in one piece."""
+    one stays in one piece and floats to the top or bottom of a page."""
     cols = len(header)
     for r in rows:
         if len(r) != cols:
@@ -92,7 +92,9 @@ def table(header: list[str], rows: list[list[str]], *, caption: str, label: str 
            f"  caption: [{caption}], kind: table){lab}\n")
     if len(rows) > 12:
         return "#[#show figure: set block(breakable: true)\n" + fig + "]\n"
-    return fig
+    # a short table floats (top or bottom of a page, as the figures): in the flow, one
+    # that does not fit the rest of a page would leave it empty below the text
+    return fig.replace(", kind: table)", ", kind: table, placement: auto)", 1)
 
 
 def equation(markup: str, label: str = "", tag: str | None = None) -> str:

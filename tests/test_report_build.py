@@ -330,3 +330,24 @@ def test_unwritable_output_folder_is_bad_input(tmp_path, where):
                            "--quick"], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2 and "--out" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+
+
+def test_layout_no_part_empty_page_and_no_text_on_a_curve(quick):
+    # measured, not by rule (tests/report_layout.py): every page but the last filled to
+    # MIN_FILL of its body, and no panel label, annotation or legend of a figure over a
+    # data line as drawn
+    from report_layout import (
+        MIN_FILL,
+        body_fill,
+        document_figures,
+        render_pages,
+        text_line_overlaps,
+    )
+
+    result, _, config = quick
+    fills = [body_fill(page) for page in render_pages(result.path)]
+    assert all(f >= MIN_FILL for f in fills[:-1]), fills
+    figures = document_figures(Options(config=config, out=result.path.parent, quick=True))
+    assert len(figures) == N_FIGURES
+    found = {name: text_line_overlaps(fig) for name, fig in figures.items()}
+    assert not any(found.values()), found

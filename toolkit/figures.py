@@ -168,15 +168,19 @@ def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wh
                     label=r"$|v| \leq v_c$: $T = -\min(|T_d|, T_s)$ sgn $T_d$")
     ax.plot([0, 0], [-Ts, Ts], color="k", lw=1.6)
     ax.axhline(0, color="0.4", lw=0.6)
-    for level, name in ((Tc, "T_c"), (Ts, "T_s")):
+    # Tc's label below its level, Ts's above its own: between the two (Ts = a Tc, a
+    # about 1.25) there is no room for a line of text
+    for level, name, va, dy in ((Tc, "T_c", "top", -2), (Ts, "T_s", "bottom", 2)):
         ax.axhline(level, color="0.5", lw=0.6, ls=":")
         ax.axhline(-level, color="0.5", lw=0.6, ls=":")
         ax.annotate(rf"$\pm {name}$ = {level:,.0f} N m", (v_max / u, level), ha="right",
-                    va="bottom", fontsize=8)
+                    va=va, fontsize=8, xytext=(0, dy), textcoords="offset points")
     ax.set_xlabel(f"{coordinate} rate v (mdeg/s)")
     ax.set_ylabel("friction torque T (N m)")
     ax.set_ylim(-1.35 * Ts, 1.35 * Ts)
-    ax.legend(loc="lower left", fontsize=8, framealpha=0.9)
+    # above the axes: inside, it covers the -Ts level (checked in tests/report_layout.py)
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, fontsize=8,
+              frameon=False)
     return fig
 
 
