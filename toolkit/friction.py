@@ -370,6 +370,11 @@ def bias_describing_function(A, B, Tc):
     A, B = np.broadcast_arrays(A, B)
     n_a = gen.bias_describing_function_amplitude(A, B, Tc)
     n_b = gen.bias_describing_function_bias(A, B, Tc)
+    # a bias so small (a subnormal B) that asin(B/A) B-scaled underflows to 0: its
+    # value is the formula's own limit at B = 0 (relative error below 1e-150)
+    tiny = (np.abs(B) < 1e-150 * A) & (B != 0)
+    if np.any(tiny):
+        n_b = np.where(tiny, gen.bias_describing_function_bias(A, np.zeros_like(B), Tc), n_b)
     return _out(n_a), _out(n_b)
 
 
