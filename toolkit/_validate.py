@@ -92,6 +92,16 @@ def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=F
     return x
 
 
+def time_window(name: str, value, start: float, end: float) -> tuple[float, float]:
+    """A ``(t_start, t_end)`` pair in s with ``start <= t_start < t_end <= end``; the
+    entries are named ``name[0]`` and ``name[1]``."""
+    if not isinstance(value, tuple | list) or len(value) != 2:
+        raise ParameterError(name, f"{name} must be a (t_start, t_end) pair in s, got "
+                                   f"{value!r}")
+    t0 = in_range(f"{name}[0]", value[0], start, end)
+    return t0, in_range(f"{name}[1]", value[1], t0, end, lo_open=True)
+
+
 def choice(name: str, value, allowed: Iterable[str]) -> str:
     """One of a fixed set of strings."""
     allowed = tuple(allowed)

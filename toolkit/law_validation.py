@@ -230,11 +230,7 @@ def check_laws(design, model, laws=None, *, duration: float = 40.0, dt: float | 
         dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * float(design.frequency)))
     dt = check.positive("dt", dt)
     ramp = check.nonnegative("ramp", ramp)
-    if not isinstance(window, tuple | list) or len(window) != 2:
-        raise check.ParameterError(
-            "window", f"window must be a (t_start, t_end) pair in s, got {window!r}")
-    t0 = check.in_range("window[0]", window[0], ramp, duration)
-    t1 = check.in_range("window[1]", window[1], t0, duration, lo_open=True)
+    t0, t1 = check.time_window("window", window, ramp, duration)
     stuck_max = (0.25 / float(design.frequency) if max_stuck_time is None
                  else check.nonnegative("max_stuck_time", max_stuck_time))
     ppr = check.positive("max_pp_ratio", max_pp_ratio)

@@ -269,11 +269,7 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
                                                      design.waveform)}
     dt = _steps.step_for(dt, plant, law, chosen)
     ramp = check.nonnegative("ramp", ramp)
-    if not isinstance(window, tuple | list) or len(window) != 2:
-        raise check.ParameterError(
-            "window", f"window must be a (t_start, t_end) pair in s, got {window!r}")
-    t0 = check.in_range("window[0]", window[0], ramp, duration)
-    t1 = check.in_range("window[1]", window[1], t0, duration, lo_open=True)
+    t0, t1 = check.time_window("window", window, ramp, duration)
     d_chosen = float(design.amplitude)
     if amplitudes is None:
         amps = d_chosen * np.geomspace(0.25, 4.0, 17)
