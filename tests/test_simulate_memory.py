@@ -171,3 +171,54 @@ def test_bad_recording_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match) as err:
         simulate(AXIS, LAW, 0.5, DT, inputs={"rate": RATE}, **kwargs)
     assert err.value.parameter in ("decimate", "record", "window", "states")
+
+
+def test_summaries_share_their_figures_and_name_an_unknown_signal():
+    inputs = {"rate": RATE}
+    one = simulate(AXIS, LAW, 0.5, DT, inputs=inputs, record="window", window=(0.2, None))
+    batch = simulate_batch(AXIS, [{"inputs": inputs}] * 2, 0.5, DT, friction=LAW,
+                           summary=(0.2, None))
+    # the scalar summary returns floats, the batch one array per case, of the same values
+    assert type(one.max_abs("error")) is float and type(one.peak_to_peak("error")) is float
+    np.testing.assert_array_equal(batch.max_abs("error"), [one.max_abs("error")] * 2)
+    np.testing.assert_array_equal(batch.peak_to_peak("error"), [one.peak_to_peak("error")] * 2)
+    for summ in (one, batch):
+        for method in (summ.max_abs, summ.peak_to_peak):
+            with pytest.raises(ValueError, match=r"name='err' .*allowed: \['velocity', "
+                                                 r"'error', 'angle', 'friction'") as err:
+                method("err")
+            assert err.value.parameter == "name"
+
+
+def test_a_decimated_trace_prints_samples_and_its_decimation():
+    full = simulate(AXIS, LAW, 0.5, DT, inputs={"rate": RATE})
+    kept = simulate(AXIS, LAW, 0.5, DT, inputs={"rate": RATE}, decimate=10)
+    rows = {ln.strip().split("  ")[0]: ln for ln in repr(kept).splitlines()[1:]}
+    assert "steps" not in rows  # 500 samples of a 5000-step run are not 500 steps
+    assert rows["samples"].split()[-1] == str(kept.t.size) == "500"
+    assert rows["decimation"].endswith("1 sample per 10 steps")
+    assert "  steps           5000" in repr(full) and "samples" not in repr(full)
+
+
+def test_tracking_window_statistics_are_half_open():
+    """``window_statistics`` reads the samples t0 <= t < t1: a mass pushed from rest
+    moves on monotonically, so its largest displacement in the window is the sample just
+    before t1 and the sample at t1 (larger) is not in it; trace and window summary agree."""
+    from toolkit.sweep import window_statistics
+
+    mass = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0, 0.0], [1.0, 1.0]],
+                 [[0.0, 1.0], [1.0, 0.0], [-1.0, 0.0]], 0.0,
+                 inputs=["friction", "push"],
+                 outputs=["velocity", "elevation_error", "cross_elevation_error"])
+    law, dt, t0, t1 = Karnopp(Tc=1.0, Ts=1.2, vc=1e-9), 1e-3, 0.25, 0.5
+    res = simulate(mass, law, 1.0, dt, inputs={"push": 3.0})
+    i0, i1 = 250, 500  # the samples at t0 and t1
+    assert res.t[i0] == pytest.approx(t0) and res.t[i1] == pytest.approx(t1)
+    x = res.outputs["elevation_error"]
+    assert np.all(np.diff(x[i0:i1 + 1]) > 0)  # moving on: the sample at t1 is the largest
+    stats = window_statistics(res, t0, t1)
+    assert stats["max_el"] == x[i1 - 1] < x[i1]
+    assert stats["pp_el"] == x[i1 - 1] - x[i0]  # t0 is in, t1 is not
+    summ = simulate(mass, law, 1.0, dt, inputs={"push": 3.0}, record="window",
+                    window=(t0, t1))
+    assert window_statistics(summ, t0, t1) == stats

@@ -710,7 +710,9 @@ class SimulationResult(_summary.Summary):
     def _summary(self):
         n = int(self.t.size)
         duration = float(self.t[-1] - self.t[0]) if n else 0.0
-        rows = [("duration", duration, "s"), ("step", self.dt, "ms"), ("steps", n, ""),
+        kept = [("steps", n, "")] if self.decimate == 1 else [  # one sample every decimate
+            ("samples", n, ""), ("decimation", f"1 sample per {self.decimate} steps", "")]
+        rows = [("duration", duration, "s"), ("step", self.dt, "ms"), *kept,
                 ("law", type(self.law).__name__ if self.law is not None else None, ""),
                 ("stuck fraction", float(np.mean(self.stuck)) if n else None, "%"),
                 ("max |friction|", float(np.abs(self.friction).max()) if n else None,
@@ -808,13 +810,68 @@ class SimulationResult(_summary.Summary):
 
 
 @dataclass(repr=False)
-class WindowSummary(_summary.Summary):
+class _WindowStatistics(_summary.Summary):
+    """What :class:`WindowSummary` (one run) and :class:`BatchSummary` (one entry per
+    case) share: the fields of the window statistics and their derived figures.
+
+    Attributes
+    ----------
+    names : tuple of str
+        Signals summarised: the plant outputs, then ``friction`` and ``applied``.
+    minimum, maximum : dict of str to float or ndarray
+        Extremes of each signal over the window (the plant's units).
+    stuck_fraction : float or ndarray
+        Fraction of the window's steps spent stuck.
+    longest_stuck : float or ndarray
+        Longest run of consecutive stuck steps in the window, s.
+    t_start, t_end : float
+        The window actually used, [t_start, t_end) in s.
+    """
+
+    names: tuple
+    minimum: dict
+    maximum: dict
+    stuck_fraction: float | np.ndarray
+    longest_stuck: float | np.ndarray
+    t_start: float
+    t_end: float
+
+    @staticmethod
+    def _value(x):
+        return x
+
+    def _check(self, name: str) -> None:
+        if name not in self.minimum:
+            raise check.ParameterError(
+                "name", f"name={name!r} is not a signal of the summary; allowed: "
+                        f"{list(self.names)!r}")
+
+    def peak_to_peak(self, name: str):
+        """max - min of a signal over the window."""
+        self._check(name)
+        return self._value(self.maximum[name] - self.minimum[name])
+
+    def max_abs(self, name: str):
+        """max ``|x|`` of a signal over the window."""
+        self._check(name)
+        return self._value(np.maximum(np.abs(self.minimum[name]), np.abs(self.maximum[name])))
+
+    def _rows(self, first: list, middle: list) -> list:
+        rows = [*first, ("window start", self.t_start, "s"), ("window end", self.t_end, "s"),
+                *middle, ("stuck fraction", self.stuck_fraction, "%"),
+                ("longest stuck", self.longest_stuck, "s"), ("signals", tuple(self.names), "")]
+        return rows + [(f"p-p {nm}", self.peak_to_peak(nm), _summary.signal_unit(nm))
+                       for nm in list(self.names)[:4]]
+
+
+@dataclass(repr=False)
+class WindowSummary(_WindowStatistics):
     """Window statistics of one run, computed inside the compiled loop: what
     :func:`simulate` returns with ``record="window"`` (no time series is stored).
 
     The figures are those of the full trace over the same samples (the trace's
     :meth:`SimulationResult.max_abs`, :meth:`~SimulationResult.peak_to_peak` and
-    :meth:`~SimulationResult.stuck_fraction` give the same numbers).
+    :meth:`~SimulationResult.stuck_fraction` give the same numbers), as floats.
 
     Attributes
     ----------
@@ -834,42 +891,18 @@ class WindowSummary(_summary.Summary):
         Steps of the whole run.
     """
 
-    names: tuple
-    minimum: dict
-    maximum: dict
-    stuck_fraction: float
-    longest_stuck: float
-    t_start: float
-    t_end: float
     dt: float
     n_steps: int
 
+    _value = staticmethod(float)
+
     def _summary(self):
-        rows = [("window start", self.t_start, "s"), ("window end", self.t_end, "s"),
-                ("step", self.dt, "ms"), ("steps", self.n_steps, ""),
-                ("stuck fraction", self.stuck_fraction, "%"),
-                ("longest stuck", self.longest_stuck, "s"), ("signals", tuple(self.names), "")]
-        rows += [(f"p-p {nm}", self.peak_to_peak(nm), _summary.signal_unit(nm))
-                 for nm in list(self.names)[:4]]
+        rows = self._rows([], [("step", self.dt, "ms"), ("steps", self.n_steps, "")])
         return f"WindowSummary: {self.t_end - self.t_start:.4g} s of {self.n_steps} steps", rows
-
-    def _check(self, name: str) -> None:
-        if name not in self.minimum:
-            raise ValueError(f"no signal named {name!r}; the summary has {list(self.names)!r}")
-
-    def peak_to_peak(self, name: str) -> float:
-        """max - min of a signal over the window."""
-        self._check(name)
-        return self.maximum[name] - self.minimum[name]
-
-    def max_abs(self, name: str) -> float:
-        """max ``|x|`` of a signal over the window."""
-        self._check(name)
-        return max(abs(self.minimum[name]), abs(self.maximum[name]))
 
 
 @dataclass(repr=False)
-class BatchSummary(_summary.Summary):
+class BatchSummary(_WindowStatistics):
     """Window statistics of a batch, one entry per case, without time series.
 
     Attributes
@@ -889,28 +922,9 @@ class BatchSummary(_summary.Summary):
         The window actually used, [t_start, t_end) in s.
     """
 
-    names: tuple
-    minimum: dict
-    maximum: dict
-    stuck_fraction: np.ndarray
-    longest_stuck: np.ndarray
-    t_start: float
-    t_end: float
-
-    def peak_to_peak(self, name: str) -> np.ndarray:
-        return self.maximum[name] - self.minimum[name]
-
     def _summary(self):
-        rows = [("cases", int(np.size(self.stuck_fraction)), ""),
-                ("window start", self.t_start, "s"), ("window end", self.t_end, "s"),
-                ("stuck fraction", self.stuck_fraction, "%"),
-                ("longest stuck", self.longest_stuck, "s"), ("signals", tuple(self.names), "")]
-        rows += [(f"p-p {nm}", self.peak_to_peak(nm), _summary.signal_unit(nm))
-                 for nm in list(self.names)[:4]]
+        rows = self._rows([("cases", int(np.size(self.stuck_fraction)), "")], [])
         return f"BatchSummary: {np.size(self.stuck_fraction)} cases", rows
-
-    def max_abs(self, name: str) -> np.ndarray:
-        return np.maximum(np.abs(self.minimum[name]), np.abs(self.maximum[name]))
 
     def case(self, c: int, dt: float, n_steps: int) -> WindowSummary:
         """The statistics of case ``c`` as a :class:`WindowSummary` (step ``dt``, s,
@@ -941,18 +955,27 @@ def batch_summary(names, stats, infos, window: slice, dt: float) -> BatchSummary
 # --------------------------------------------------------------------------- running
 
 
-def _buffers(n_cases: int, N: int, p: int, n: int, store: int, m: int = 0):
+def _buffers(n_cases: int, N: int, p: int, n: int, store: int, m: int = 0, extra: int = 0):
     """Output storage for ``n_cases`` runs of ``N`` kept samples in four blocks (few
     large allocations, made before any thread starts): per case, rows 0..p-1 the
-    outputs, p the friction, p + 1 the applied torque; the stuck flags; the states;
-    the ``m`` exogenous inputs."""
-    if not store:
-        return None
-    F = np.empty((n_cases, p + 2, N))
+    outputs, p the friction, p + 1 the applied torque, then ``extra`` rows for a law's
+    own signals; the stuck flags; the states; the ``m`` exogenous inputs. Without
+    ``store`` each case gets one sample of scratch space (the loop writes none)."""
+    N = N if store else 1
+    F = np.empty((n_cases, p + 2 + extra, N))
     S = np.empty((n_cases, N), dtype=np.bool_)
     X = np.empty((n_cases, N, n)) if store > 1 else np.empty((n_cases, 1, n))
     UO = np.empty((n_cases, m, N))
     return F, S, X, UO
+
+
+def _case_views(bufs, c: int, p: int, iv: int):
+    """The loop's output arrays of case ``c`` in :func:`_buffers` ``bufs``: outputs Y (p,
+    .), the velocity (its row of Y: the loop writes the exact one there), friction,
+    applied torque, the extra rows, stuck flags, states and inputs."""
+    F, S, X, UO = bufs
+    Y = F[c, :p]
+    return Y, Y[iv], F[c, p], F[c, p + 1], F[c, p + 2:], S[c], X[c], UO[c]
 
 
 def _kept(n: int, every: int) -> int:
@@ -968,18 +991,9 @@ def _run(dplant: DiscretePlant, prog: InputProgram, n, x0, law, bound, store, ev
     nx, p, m = dplant.nstates, len(dplant.output_labels), len(dplant.exo_labels)
     v_start = float(dplant.C[iv] @ x0 + dv @ prog.samples(0, 1)[:, 0])
     params = np.concatenate([law, [dplant.g, v_start]])
-    if store:
-        F, S_all, X_all, U_all = bufs if bufs is not None else _buffers(
-            1, _kept(n, every), p, nx, store, m)
-        Y, T, TD = F[c, :p], F[c, p], F[c, p + 1]
-        V = Y[iv]  # the kernel writes the exact velocity into its output row
-        S, X, UO = S_all[c], X_all[c], U_all[c]
-    else:
-        Y = np.empty((p, 1))
-        V = T = TD = np.empty(1)
-        S = np.empty(1, dtype=np.bool_)
-        X = np.empty((1, nx))
-        UO = np.empty((m, 1))
+    if bufs is None:
+        bufs, c = _buffers(1, _kept(n, every), p, nx, store, m), 0
+    Y, V, T, TD, _, S, X, UO = _case_views(bufs, c, p, iv)
     stats = np.empty((p + 2, 2))
     info = np.zeros(_kernel.NINFO, dtype=np.int64)
     _kernel.run_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
@@ -1207,24 +1221,29 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
 _CASE_KEYS = ("friction", "inputs", "x0")
 
 
-def _batch_step(plant, cases, dt, friction):
-    """The step of a batch: ``dt``, or the shortest step resolving every case's dither;
-    one warning for the case that needs the shortest when ``dt`` is longer."""
-    from toolkit.steps import resolving_step, step_for
+def _case_step(plant, case: Mapping, friction) -> float:
+    """The step one case of a batch needs, s (:func:`toolkit.steps.resolving_step`)."""
+    from toolkit.steps import resolving_step
 
-    if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
-        return step_for(dt)  # the case checks below give the error
-    best = None
-    for case in cases:
-        if not isinstance(case, Mapping):
-            return step_for(dt)
-        law = case.get("friction", friction)
-        need = resolving_step(plant, law, case.get("inputs"))[0]
-        if best is None or need < best[0]:
-            best = (need, law, case.get("inputs"))
+    return resolving_step(plant, case.get("friction", friction), case.get("inputs"))[0]
+
+
+def _batch_step(plant, cases, dt, friction, needs: Sequence[float] | None = None):
+    """The step of a batch: ``dt``, or the shortest step resolving every case's dither;
+    one warning for the case that needs the shortest when ``dt`` is longer. ``needs``:
+    the steps the cases need (:func:`_case_step`), computed here when not given."""
+    from toolkit.steps import step_for
+
+    if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0 \
+            or not all(isinstance(case, Mapping) for case in cases):
+        return step_for(dt)  # the case checks give the error
+    if needs is None:
+        needs = [_case_step(plant, case, friction) for case in cases]
+    c = int(np.argmin(needs))
     if dt is None:
-        return best[0]
-    return step_for(dt, plant, best[1], best[2], stacklevel=4)
+        return float(needs[c])
+    law = cases[c].get("friction", friction)
+    return step_for(dt, plant, law, cases[c].get("inputs"), stacklevel=4)
 
 
 def run_threaded(work, n_cases: int, workers: int, *, compiled: bool) -> None:
@@ -1287,10 +1306,16 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
         The results' arrays are views into a few blocks allocated for the whole batch
         (before the threads start), which stay alive while any result does.
     """
-    dt = _batch_step(plant, cases, dt, friction)
-    if summary is not None and isinstance(cases, Sequence) and not isinstance(cases, Mapping) \
-            and any(isinstance(c, Mapping) and _is_other_law(c.get("friction", friction))
-                    for c in cases):  # Stribeck or LuGre laws: toolkit.simulate_laws
+    other_laws = summary is not None and isinstance(cases, Sequence) \
+        and not isinstance(cases, Mapping) \
+        and any(isinstance(c, Mapping) and _is_other_law(c.get("friction", friction))
+                for c in cases)
+    # A given step is checked against the dithers on the threads, beside the runs (the
+    # check costs about a quarter of a short run, and it only warns)
+    given = dt if dt is not None and not other_laws else None
+    dt = check.positive("dt", dt) if given is not None else _batch_step(plant, cases, dt,
+                                                                          friction)
+    if other_laws:  # Stribeck or LuGre laws: toolkit.simulate_laws
         from toolkit.simulate_laws import simulate_law_batch
 
         _check_flags(allow_unstable, check_step)
@@ -1357,17 +1382,22 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
         w = _window_steps(n, dplant.dt, summary[0], summary[1])
         lo, hi, store = w.start, w.stop, 0
     out: list = [None] * len(prepared)
-    bufs = _buffers(len(prepared), n, len(dplant.output_labels), dplant.nstates, store,
-                    len(dplant.exo_labels))
+    needs = [math.inf] * len(prepared)
+    bufs = None if not store else _buffers(len(prepared), n, len(dplant.output_labels),
+                                           dplant.nstates, store, len(dplant.exo_labels))
 
     def work(indices):
         for c in indices:
+            if given is not None:
+                needs[c] = _case_step(plant, cases[c], friction)
             _, law, U, x = prepared[c]
             out[c] = _run(dplant, U, n, x, law, bound, store, 1, lo, hi, bufs, c)
 
     from toolkit import _kernel
 
     run_threaded(work, len(prepared), workers, compiled=bool(_kernel.run_case.signatures))
+    if given is not None:
+        _batch_step(plant, cases, given, friction, needs)
     for c, res in enumerate(out):
         if res[-1][0] != 0:
             _raise_divergence(dplant, res[-1], bound, where=f"cases[{c}]: ",

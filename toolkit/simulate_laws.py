@@ -50,7 +50,10 @@ from toolkit.simulate import (
     DivergenceError,
     SimulationResult,
     WindowSummary,
+    _buffers,
+    _case_views,
     _initial_state,
+    _kept,
     _raise_divergence,
     _record_args,
     _window_steps,
@@ -141,20 +144,9 @@ def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1):
     n, p, m = dfine.nstates, len(dfine.output_labels), len(dfine.exo_labels)
     v_start = float(dfine.C[iv] @ x0 + dv @ prog.samples(0, 1)[:, 0])
     kind, params = _params(law, dfine.g, v_start)
-    if store:
-        N = -(-nf // every)
-        Y = np.empty((p, N))
-        T, TD, Z = np.empty(N), np.empty(N), np.empty(N)
-        V = Y[iv]
-        S = np.empty(N, dtype=np.bool_)
-        X = np.empty((N, n)) if store > 1 else np.empty((1, n))
-        UO = np.empty((m, N))
-    else:
-        Y = np.empty((p, 1))
-        V = T = TD = Z = np.empty(1)
-        S = np.empty(1, dtype=np.bool_)
-        X = np.empty((1, n))
-        UO = np.empty((m, 1))
+    Y, V, T, TD, extra, S, X, UO = _case_views(
+        _buffers(1, _kept(nf, every), p, n, store, m, extra=1), 0, p, iv)
+    Z = extra[0]  # the bristle deflection
     stats = np.empty((p + 2, 2))
     info = np.zeros(_kernel.NINFO, dtype=np.int64)
     _kernel_laws.run_law_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,

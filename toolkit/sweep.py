@@ -561,7 +561,7 @@ def run_case(model, case: dict) -> dict:
 
 
 def window_statistics(res, t0: float, t1: float) -> dict:
-    """The :data:`STATISTICS` of a tracking run over the window ``t0 <= t <= t1``.
+    """The :data:`STATISTICS` of a tracking run over the window ``t0 <= t < t1``.
 
     Parameters
     ----------
@@ -570,7 +570,8 @@ def window_statistics(res, t0: float, t1: float) -> dict:
         trace, or its window statistics over the same window (``simulate(...,
         record="window", window=(t0, t1))``), which give the same numbers.
     t0, t1 : float
-        Window, s.
+        Window, s: half-open, as every window of the simulator (a sample at ``t1``
+        belongs to the next window; both ends are matched within 1e-9 of a step).
 
     Returns
     -------
