@@ -27,24 +27,25 @@ from toolkit import steps, sweep, telescope
 from toolkit._validate import ParameterError
 from toolkit.design import design_chart, select_dither
 from toolkit.limitcycle import compare_with_simulation, predict_limit_cycle
-from toolkit.units import DEG, MDEG
+from toolkit.protocol import PAPER_RUN
+from toolkit.units import MDEG
 from toolkit.validation import validate
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "out"
 
-#: Raised-cosine ramp-in of every dither, s: switching a dither on abruptly rings the
-#: lightly damped structure (docs/paper.md, pitfalls); 5 s ends well before the 35-40 s window.
-RAMP = 5.0
+#: Ramp-in of every dither, s: the paper's protocol's (toolkit.protocol.PAPER_RUN, the
+#: dither switched on at t = 0), which leaves the window nearest its stationary result.
+RAMP = PAPER_RUN.ramp
 
 #: Samples of the exact limit-cycle orbit (see Context.predictions).
 LC_SAMPLES = 40000
 
 #: The paper's headline numbers (section IV, tracking at 0.3 mdeg/s), SI.
 PAPER = {
-    "rate": 0.3 * MDEG,
-    "frequency": 30.0,
-    "amplitude": 0.18 * DEG,
+    "rate": PAPER_RUN.rate,
+    "frequency": PAPER_RUN.frequency,
+    "amplitude": PAPER_RUN.amplitude,
     "pp_xel_off": 1.4 * MDEG,
     "max_el_off": 0.19 * MDEG,
     "max_el_on": 0.014 * MDEG,
@@ -91,12 +92,14 @@ class Context:
         self.progress = progress
         self.cache_dir = Path(opts.cache_dir) if opts.cache_dir else Path(opts.out) / "cache"
         self.cache = Cache(self.cache_dir, enabled=opts.cache)
-        # runs: full length as in the paper, shortened with --quick (tests, drafts)
-        self.duration = 16.0 if opts.quick else 40.0
-        self.window = (self.duration - 5.0, self.duration)
-        #: step of every run without dither, s: 1 ms resolves the stick-slip (halving it
-        #: moves the peak-to-peak error by 0.03 %, toolkit.telescope)
-        self.dt = 1e-3
+        # runs: the paper's protocol (toolkit.protocol.PAPER_RUN), shortened with --quick
+        # (tests, drafts) to 16 s with a window of the same length at its end
+        P = PAPER_RUN
+        self.duration = 16.0 if opts.quick else P.duration
+        self.window = (self.duration - (P.window[1] - P.window[0]), self.duration)
+        #: step of every run without dither, s: the protocol's 1 ms resolves the
+        #: stick-slip (halving it moves the peak-to-peak error by 0.03 %, toolkit.telescope)
+        self.dt = P.dt
         self.timings: list[tuple[str, float]] = []
 
     def step(self, label: str, fn: Callable):
@@ -247,8 +250,7 @@ class Context:
 
     @cached_property
     def run_paper_dither(self):
-        Dither = type(self.chosen_dither)
-        return Dither(PAPER["amplitude"], PAPER["frequency"], "sine", ramp=RAMP)
+        return PAPER_RUN.dither()
 
     @cached_property
     def run_paper(self):

@@ -14,7 +14,7 @@ import numpy as np
 import sympy as sp
 
 from reports.cache import code_identity
-from reports.context import PAPER, RAMP, file_sha256, git_commit
+from reports.context import PAPER, file_sha256, git_commit
 from reports.markup import ReportError, Section, equation, esc, mdeg, num, pretty_unit, table
 from reports.typstmath import typst_math
 from theory import averaged as _averaged
@@ -25,6 +25,7 @@ from theory import stick as _stick
 from theory.symbols import Tc, d0, v, w
 from toolkit import figures as figs
 from toolkit.design import _readable
+from toolkit.protocol import PAPER_RUN
 from toolkit.sweep import window_statistics
 from toolkit.units import DEG, MDEG
 
@@ -119,32 +120,30 @@ def _stiff_table(ctx) -> tuple[str, dict, dict]:
     t0, t1 = ctx.window
     rows = []
     for label, key in (("max elevation error (mdeg)", "max_el"),
-                       ("max cross-elevation error (mdeg)", "max_xel")):
-        p_off, p_on = PAPER[f"{key}_off"], PAPER[f"{key}_on"]
+                       ("max cross-elevation error (mdeg)", "max_xel"),
+                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
+        p_off, p_on = PAPER.get(f"{key}_off"), PAPER.get(f"{key}_on")
         rows.append([label, num(p_off, factor=MDEG, what=label),
-                     num(p_on, factor=MDEG, what=label), _ratio(p_off, p_on),
+                     num(p_on, factor=MDEG, what=label) if p_on else "—",
+                     _ratio(p_off, p_on) if p_on else "—",
                      num(off[key], factor=MDEG, what=label),
                      num(pap[key], factor=MDEG, what=label), _ratio(off[key], pap[key])])
     tab = table(
         ["", "paper, no dither", "paper, 0.18 deg/s", "paper: ratio",
          "stiff drives, no dither", "stiff drives, paper's dither", "stiff drives: ratio"],
         rows,
-        caption=(f"The comparable numbers: the paper's maximum errors beside those of the "
-                 f"GBT-like model with stiff drives (`gbt_dithered()`), over {t0:g}-{t1:g} s "
-                 f"of {num(ctx.duration, 's')} runs from rest at {_rate(ctx.rate)}, "
+        caption=(f"The comparable numbers: the paper's errors beside those of the "
+                 f"GBT-like model with stiff drives (`gbt_dithered()`), the same statistic "
+                 f"in each row (max: the largest absolute error; peak-to-peak: largest "
+                 f"minus smallest; the paper prints its 1.4 mdeg as both), over "
+                 f"{t0:g}-{t1:g} s of {num(ctx.duration, 's')} runs from rest at "
+                 f"{_rate(ctx.rate)}, "
                  f"without dither (step {_ms(ctx.dt)}) and with the paper's dither (sine, "
-                 f"{_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}, ramped in "
-                 f"over {num(RAMP, 's')}, step "
+                 f"{_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}, "
+                 f"{PAPER_RUN.ramp_text()}, step "
                  f"{_ms(ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model))})."),
         label="tab-stiff", columns="(1.6fr,) + (1fr,) * 6")
     return tab, off, pap
-
-
-def _calibration_ramp() -> float:
-    """The ramp-in of the dithered runs of the GBT calibration, s."""
-    from toolkit.calibrate import RAMP as CAL_RAMP
-
-    return CAL_RAMP
 
 
 def summary(ctx) -> Section:
@@ -272,12 +271,16 @@ into the dither's path. With the paper's dither its maximum cross-elevation erro
 {mdeg(s_pap['max_xel'])} (paper: 0.08 mdeg) and its maximum elevation error
 {mdeg(s_pap['max_el'])} (paper: 0.014 mdeg), {_ratio(s_off['max_xel'], s_pap['max_xel'])}
 and {_ratio(s_off['max_el'], s_pap['max_el'])} smaller than without dither, against the
-paper's 18 × and 14 ×. What is left is the dither's leakage through the stiff drives to
-the dish (documentation: what sets the error a dither leaves). The model's calibration
-(`python -m toolkit.calibrate --check`) ramps the dither in over
-{num(_calibration_ramp(), 's')} rather than this document's {num(RAMP, 's')}; the start-up
-transient has not quite died out by {t0:g} s, so the cross-elevation maximum over the
-window depends on the ramp, and the calibration's figures hold for its own ramp.
+paper's 18 × and 14 ×: maxima against maxima, the statistic the paper names. Its 1.4 mdeg
+without dither is also its peak-to-peak, while this model's cross-elevation maximum,
+{mdeg(s_off['max_xel'])}, is about half its peak-to-peak, {mdeg(s_off['pp_xel'])}; set
+against that peak-to-peak, the model's dithered maximum is
+{_ratio(s_off['pp_xel'], s_pap['max_xel'])} smaller. What is left is the dither's leakage
+through the stiff drives to the dish (documentation: what sets the error a dither
+leaves). These runs are the model's calibration runs (`python -m toolkit.calibrate
+--check`), of one protocol: the dither {PAPER_RUN.ramp_text()} with the rate command,
+which leaves the window nearest its stationary result; a ramp-in would delay the
+start-up and raise the cross-elevation maximum over {t0:g}-{t1:g} s.
 
 {stiff_tab}
 """
@@ -1045,8 +1048,8 @@ at most 1.5 times). The predicted error at the chosen point is
 a factor of 2); for the maximum elevation error, which the design does not minimise, the
 ratio is {num(val.chosen_predicted_elevation_error / on['max_el'], digits=3)}. The
 predictions for the
-chosen dither are made for this document's protocol: the dither ramped in over
-{num(RAMP, 's')} from rest, statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s, the
+chosen dither are made for this document's protocol: runs from rest, the dither
+{PAPER_RUN.ramp_text()}, statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s, the
 simulator at {_ms(val.dt)} ({num(1 / (val.dt * val.frequency), digits=4)} steps per
 dither period; at 1 ms the step itself adds a slow error, section 8).
 
@@ -1108,7 +1111,8 @@ def reproducibility(ctx) -> Section:
                         f"Figs. 6, 8-10){paper_runs}; robustness cases each at the step "
                         "resolving the dither at their own rate and friction "
                         "(toolkit.steps), with and without it alike; "
-                        f"{num(ctx.duration, 's')} from rest, ramp {num(RAMP, 's')}")
+                        f"{num(ctx.duration, 's')} from rest, the dither "
+                        f"{PAPER_RUN.ramp_text()}")
         step_text = f"""With a dither, a
 reversal of the wheel inside a step can hold it for that step; at 1 ms a 30 Hz dither has
 33 steps per period, and these one-step sticks add a slow error that is an artefact of

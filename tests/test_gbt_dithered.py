@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from toolkit import mechanism as mech
-from toolkit.design import select_dither
+from toolkit.design import DesignSettings, select_dither
+from toolkit.protocol import PAPER_RUN
 from toolkit.telescope import gbt_dithered
 from toolkit.units import DEG, MDEG
 from toolkit.validation import validate
@@ -50,3 +51,21 @@ def test_paper_dither_predicted_and_fig8_shape():
     # the leakage that sets the rising branch is the paper's size: 0.08 mdeg at
     # 0.18 deg/s needs 1 / (0.5 ... 2) of it
     assert 0.5 <= 0.08 * MDEG / leak[1] <= 2.0
+
+
+@pytest.mark.slow
+def test_design_restricted_to_30_hz_finds_the_fig8_optimum():
+    """The design held to the paper's 30 Hz chooses an amplitude within 1.5 x of the
+    simulated Fig. 8 optimum of the paper's protocol (measured 0.231 deg/s against
+    0.195 deg/s), and predicts its max cross-elevation error within 2 x of the
+    simulation there (measured 1.20 x); the sweep is that of the calibration's target,
+    0.09-0.45 deg/s in steps of 0.015 deg/s (the optimum's resolution)."""
+    m = gbt_dithered()
+    d = select_dither(m, rate=PAPER_RUN.rate,
+                      settings=DesignSettings(frequencies=(PAPER_RUN.frequency,),
+                                              transient_time=PAPER_RUN.transient_time))
+    assert d.feasible and d.frequency == PAPER_RUN.frequency, d.reason
+    v = validate(d, m, amplitudes=np.arange(0.09, 0.4501, 0.015) * DEG,
+                 duration=PAPER_RUN.duration, window=PAPER_RUN.window, ramp=PAPER_RUN.ramp)
+    assert 1 / 1.5 <= d.amplitude / v.sweep_best_amplitude <= 1.5, v.table()
+    assert 0.5 <= v.prediction_ratio <= 2.0, v.table()

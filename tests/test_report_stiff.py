@@ -37,11 +37,14 @@ def test_rows_hold_the_stiff_model_and_its_ratios(ctx):
     assert off == sections._stats(ctx.stiff_run_off, ctx)
     assert pap == sections._stats(ctx.stiff_run_paper, ctx)
     rows = _rows(tab)
-    assert set(rows) == {"max elevation error (mdeg)", "max cross-elevation error (mdeg)"}
+    assert set(rows) == {"max elevation error (mdeg)", "max cross-elevation error (mdeg)",
+                         "peak-to-peak cross-elevation error (mdeg)"}
     for label, key in (("max elevation error (mdeg)", "max_el"),
-                       ("max cross-elevation error (mdeg)", "max_xel")):
+                       ("max cross-elevation error (mdeg)", "max_xel"),
+                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
         r = rows[label]
-        assert r[2] == sections._ratio(PAPER[f"{key}_off"], PAPER[f"{key}_on"])
+        assert r[2] == (sections._ratio(PAPER[f"{key}_off"], PAPER[f"{key}_on"])
+                        if f"{key}_on" in PAPER else "—")
         assert r[5] == sections._ratio(off[key], pap[key])
         assert float(r[5].split()[0]) == pytest.approx(off[key] / pap[key], rel=5e-3)
     # the dithered run uses the step resolving the paper's dither on this model
@@ -53,4 +56,4 @@ def test_ratios_follow_the_context_not_typed_numbers(ctx, monkeypatch):
     # the same run in both places: every model ratio must read 1 x
     monkeypatch.setitem(ctx.__dict__, "stiff_run_paper", ctx.stiff_run_off)
     rows = _rows(sections._stiff_table(ctx)[0])
-    assert [r[5] for r in rows.values()] == ["1 ×", "1 ×"]
+    assert [r[5] for r in rows.values()] == ["1 ×", "1 ×", "1 ×"]

@@ -14,18 +14,18 @@ with the targets of :func:`stage_a_targets` and :func:`stage_c_targets` (the dit
 quantities, ``best_dither_amplitude`` among them); stage B solves two output-only
 factors on the mode signals of two runs.
 
-The targets (paper [1]_ section IV and Figs. 4, 8, 10; statistics over the window
-35-40 s of a run that starts at rest at t = 0 and tracks at a constant azimuth rate, on
-the reference simulator :func:`toolkit.simulate.simulate`):
-
-Steps: 1 ms without dither; with it, the step that resolves the dither
-(:func:`toolkit.steps.resolving_step`, about 0.1 ms here; :data:`DT_DITHER`).
+The targets (paper [1]_ section IV and Figs. 4, 8, 10), on the reference simulator
+:func:`toolkit.simulate.simulate`, every run one of the paper's protocol
+(:data:`toolkit.protocol.PAPER_RUN`: from rest at t = 0, 40 s, statistics over
+35-40 s, the dither switched on at t = 0 without a ramp; step 1 ms without dither and
+the step that resolves the dither with it, :func:`toolkit.steps.resolving_step`, about
+0.1 ms here), at a constant azimuth rate:
 
 1. at 0.3 mdeg/s without dither: stick-slip; peak-to-peak cross-elevation error
    1.4 mdeg (within 30 %); maximum elevation error 0.19 mdeg (within 50 %);
 2. stick-slip at 0.3 mdeg/s and below, smooth tracking (no sticking after the initial
    transient) at 0.5 mdeg/s and above;
-3. with a 30 Hz sine dither (ramped in over 2 s): the amplitude that minimises the
+3. with a 30 Hz sine dither: the amplitude that minimises the
    maximum cross-elevation error (the simulated Fig. 8 optimum) lies in
    0.12-0.27 deg/s, and at 0.18 deg/s the maximum cross-elevation and elevation errors
    are within 2 x of the paper's 0.08 and 0.014 mdeg;
@@ -78,23 +78,23 @@ import numpy as np
 from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.dither import Dither
+from toolkit.protocol import PAPER_RUN
 from toolkit.simulate import simulate_batch
 from toolkit.telescope import BUILT_IN_FILES, TelescopeModel, gbt, gbt_dithered
 from toolkit.units import DEG, MDEG
 
 #: the paper's numbers (section IV)
 PAPER = {"cross_elevation_pp_mdeg": 1.4, "elevation_max_mdeg": 0.19,
-         "dither_amplitude_deg_s": 0.18, "dither_frequency_hz": 30.0,
+         "dither_amplitude_deg_s": round(PAPER_RUN.amplitude / DEG, 12),
+         "dither_frequency_hz": PAPER_RUN.frequency,
          "cross_elevation_max_dither_mdeg": 0.08, "elevation_max_dither_mdeg": 0.014}
-WINDOW = (35.0, 40.0)
-DURATION = 40.0
-DT = 1e-3  # s, runs without dither (converged: halving it moves p-p by 0.03 %)
-#: step of the runs with the 30 Hz dither: None, the step that resolves it
+#: the protocol's window, duration and step without dither (s): those of PAPER_RUN
+WINDOW, DURATION, DT = PAPER_RUN.window, PAPER_RUN.duration, PAPER_RUN.dt
+#: step of the runs with the 30 Hz dither: PAPER_RUN's, the step that resolves it
 #: (toolkit.steps.resolving_step: about 320 steps per period here). At 1 ms (33 steps)
 #: the stick events within each dither period are resolved too coarsely and the error
 #: carries step artefacts of several udeg.
-DT_DITHER = None
-RAMP = 2.0
+DT_DITHER = PAPER_RUN.dt_dither
 STICK_RATES_MDEG_S = (0.1, 0.2, 0.3)
 SMOOTH_RATES_MDEG_S = (0.5, 0.7, 1.0, 2.0)
 #: dither amplitudes of the sweep, deg/s (azimuth rate command)
@@ -191,8 +191,9 @@ class Evaluation(_summary.Summary):
 
 
 def dither(amplitude_deg_s: float) -> Dither:
-    """The paper's 30 Hz sine dither of the given amplitude (deg/s), ramped in over 2 s."""
-    return Dither(amplitude_deg_s * DEG, PAPER["dither_frequency_hz"], ramp=RAMP)
+    """The paper's 30 Hz sine dither of the given amplitude (deg/s), as the protocol
+    (:data:`toolkit.protocol.PAPER_RUN`) switches it on."""
+    return PAPER_RUN.dither(amplitude_deg_s * DEG)
 
 
 def no_dither_runs(model: TelescopeModel, rates_mdeg_s, window=WINDOW):
@@ -353,7 +354,7 @@ def stage_c_targets() -> list:
 
 
 #: the runs of stage C (those of :func:`evaluate` with dither)
-STAGE_C_SETTINGS = dict(STAGE_A_SETTINGS, dither_ramp=RAMP, dither_dt=DT_DITHER,
+STAGE_C_SETTINGS = dict(STAGE_A_SETTINGS, dither_ramp=PAPER_RUN.ramp, dither_dt=DT_DITHER,
                         dither_amplitudes=tuple(a * DEG for a in AMPLITUDES_DEG_S))
 
 

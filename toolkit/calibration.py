@@ -52,7 +52,8 @@ min_damping            1       lowest damping ratio of the closed-loop poles (> 
 
 The three window quantities may name a sine dither, ``dither_amplitude`` (rad/s, added
 at the plant's ``dither`` input) and ``dither_frequency`` (Hz): the run then carries it,
-ramped in over ``Settings.dither_ramp`` (default 2 s), at the step ``Settings.dither_dt``
+ramped in over ``Settings.dither_ramp`` (default the paper's protocol's, 0 s: switched on
+at t = 0, :data:`toolkit.protocol.PAPER_RUN`), at the step ``Settings.dither_dt``
 (default the step that resolves it, :func:`toolkit.steps.resolving_step`);
 ``best_dither_amplitude`` needs ``dither_frequency`` only.
 
@@ -93,6 +94,7 @@ import numpy as np
 
 from toolkit import _summary
 from toolkit import _validate as check
+from toolkit.protocol import PAPER_RUN
 
 __all__ = ["Target", "FreeParameter", "Settings", "FitResult", "QUANTITIES", "measure",
            "fit", "read_targets", "write_calibrated", "write_axis_file", "stick_slip_onset"]
@@ -313,15 +315,15 @@ class Settings:
     ``best_dither_amplitude``.
     """
 
-    duration: float = 40.0
-    window: tuple[float, float] = (35.0, 40.0)
+    duration: float = PAPER_RUN.duration
+    window: tuple[float, float] = PAPER_RUN.window
     transient: float = 20.0
-    dt: float = 1e-3
+    dt: float = PAPER_RUN.dt
     onset_bracket: tuple[float, float] = (1e-2 * math.pi / 180e3, 10.0 * math.pi / 180e3)
     method: str = "auto"
     max_evaluations: int = 200
-    dither_ramp: float = 2.0
-    dither_dt: float | None = None
+    dither_ramp: float = PAPER_RUN.ramp
+    dither_dt: float | None = PAPER_RUN.dt_dither
     dither_amplitudes: tuple[float, ...] | None = None
 
     def __post_init__(self):

@@ -35,8 +35,9 @@ reference simulator's, for any axis model (:class:`toolkit.telescope.TelescopeMo
     sensitive frequency.
 
 Conventions: amplitudes are commanded azimuth rate amplitudes (rad/s), errors maxima of
-the absolute value over the window (rad); SI throughout. The protocol is
-:mod:`toolkit.calibrate`'s: 40 s from rest, dither ramped in over 2 s, window 35-40 s.
+the absolute value over the window (rad); SI throughout. Every run is one of the paper's
+protocol, :data:`toolkit.protocol.PAPER_RUN` (40 s from rest, the dither switched on at
+t = 0, window 35-40 s), at the sweep's amplitudes.
 
 References
 ----------
@@ -217,10 +218,10 @@ def _frictionless(friction):
     return Karnopp(Tc, Tc * friction.ratio, friction.vc)
 
 
-def _averaged_transient(model, d0, frequency, rate, window, duration, ramp) -> dict:
+def _averaged_transient(model, d0, frequency, rate, window, duration) -> dict:
     """Max |y| over the window of the averaged system (eq. 15) run from rest, with the
-    rate command on from t = 0 (the averaging assumes the dither in place: ``ramp`` is
-    not modelled, the start sees the averaged friction at once)."""
+    rate command on from t = 0 (the averaging assumes the dither in place from the
+    start, as the protocol switches it on: a ramp-in would not be modelled)."""
     import control as ct
 
     from toolkit.averaged import averaged_system
@@ -262,22 +263,20 @@ def mechanism_study(model, amplitudes, *, rate: float | None = None,
     -------
     MechanismStudy
     """
-    from toolkit.calibrate import DURATION, RAMP, WINDOW
     from toolkit.design import DesignSettings, DitherPredictor
-    from toolkit.dither import Dither
+    from toolkit.protocol import PAPER_RUN as P
     from toolkit.simulate import simulate_batch
-    from toolkit.units import MDEG
 
     amps = np.sort(np.unique(check.finite_array("amplitudes", amplitudes,
                                                 positive_=True).ravel()))
-    rate = 0.3 * MDEG if rate is None else check.positive("rate", rate)
+    rate = P.rate if rate is None else check.positive("rate", rate)
     f0 = check.positive("frequency", frequency)
-    inputs = [{"rate": rate, "dither": Dither(a, f0, ramp=RAMP)} for a in amps]
+    inputs = [{"rate": rate, "dither": P.dither(a, f0)} for a in amps]
     cases = [{"inputs": {"rate": rate}}] + [{"inputs": u} for u in inputs]
-    S = simulate_batch(model.plant, cases, DURATION, dt, friction=model.friction,
-                       summary=WINDOW, workers=workers)
-    S0 = simulate_batch(model.plant, [{"inputs": u} for u in inputs], DURATION, dt,
-                        friction=_frictionless(model.friction), summary=WINDOW,
+    S = simulate_batch(model.plant, cases, P.duration, dt, friction=model.friction,
+                       summary=P.window, workers=workers)
+    S0 = simulate_batch(model.plant, [{"inputs": u} for u in inputs], P.duration, dt,
+                        friction=_frictionless(model.friction), summary=P.window,
                         workers=workers)
     from toolkit.steps import resolving_step
 
@@ -286,13 +285,13 @@ def mechanism_study(model, amplitudes, *, rate: float | None = None,
     dt0 = dt if dt is not None else min(
         resolving_step(model.plant, _frictionless(model.friction), u)[0] for u in inputs)
     gains = leakage_gain(model, f0)
-    pred = DitherPredictor(model, DesignSettings(transient_time=WINDOW[0] - RAMP), rate=rate)
+    pred = DitherPredictor(model, DesignSettings(transient_time=P.transient_time), rate=rate)
     grid = pred.evaluate(amps, f0)
     valid = grid.predicted[0]
     nan = np.full(amps.shape, math.nan)
-    av = [_averaged_transient(model, a, f0, rate, WINDOW, DURATION, RAMP) for a in amps]
+    av = [_averaged_transient(model, a, f0, rate, P.window, P.duration) for a in amps]
     return MechanismStudy(
-        amplitudes=amps, frequency=f0, rate=rate, window=WINDOW, dt=float(dt_used),
+        amplitudes=amps, frequency=f0, rate=rate, window=P.window, dt=float(dt_used),
         dt_frictionless=float(dt0),
         simulated={o: S.max_abs(o)[1:] for o in POINTING},
         stuck_fraction=S.stuck_fraction[1:], longest_stuck=S.longest_stuck[1:],
@@ -323,13 +322,14 @@ def report(model, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, changes=SENSITIVITY_C
     With ``paper``, the factors by which the model's leakage would have to grow to give
     the paper's 0.08 and 0.014 mdeg at 0.18 deg/s are printed too."""
     from toolkit.calibrate import PAPER
+    from toolkit.protocol import PAPER_RUN
     from toolkit.units import DEG, MDEG
 
     st = mechanism_study(model, np.asarray(amplitudes_deg_s, dtype=float) * DEG)
     g = st.gains
     x, e = POINTING
     out = [f"Model: {model.name}; tracking at {st.rate / MDEG:g} mdeg/s, {st.frequency:g} Hz "
-           f"sine dither ramped in over 2 s, window {st.window[0]:g}-{st.window[1]:g} s; "
+           f"sine dither {PAPER_RUN.ramp_text()}, window {st.window[0]:g}-{st.window[1]:g} s; "
            f"simulator step {st.dt * 1e3:.4g} ms (friction-free runs "
            f"{st.dt_frictionless * 1e3:.4g} ms). Errors in udeg (1 udeg = 0.001 mdeg).",
            "", st.table(),
@@ -370,24 +370,23 @@ def fig8_scan(model, changes, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, *,
     cross-elevation error over the window, that error, and the maximum cross-elevation
     and elevation errors at the amplitude nearest 0.18 deg/s (mdeg), with the
     drive-chain modes (frequencies above 10 Hz of the friction-free closed loop, Hz).
-    Runs of :mod:`toolkit.calibrate`'s protocol at the step that resolves the dither."""
-    from toolkit.calibrate import DURATION, RAMP, WINDOW
+    Runs of the paper's protocol (:data:`toolkit.protocol.PAPER_RUN`)."""
     from toolkit.calibration import _rebuild
-    from toolkit.dither import Dither
+    from toolkit.protocol import PAPER_RUN as P
     from toolkit.simulate import simulate_batch
     from toolkit.units import DEG, MDEG
 
     amps = np.asarray(amplitudes_deg_s, dtype=float)
     check.finite_array("amplitudes_deg_s", amps, positive_=True)
-    rate = 0.3 * MDEG if rate is None else check.positive("rate", rate)
-    j = int(np.argmin(np.abs(amps - 0.18)))
+    rate = P.rate if rate is None else check.positive("rate", rate)
+    j = int(np.argmin(np.abs(amps - P.amplitude / DEG)))
     rows = []
     for ch in changes:
         m = _rebuild(model, dict(ch))
-        cases = [{"inputs": {"rate": rate, "dither": Dither(a * DEG, frequency, ramp=RAMP)}}
+        cases = [{"inputs": {"rate": rate, "dither": P.dither(a * DEG, frequency)}}
                  for a in amps]
-        S = simulate_batch(m.plant, cases, DURATION, None, friction=m.friction,
-                           summary=WINDOW)
+        S = simulate_batch(m.plant, cases, P.duration, P.dt_dither, friction=m.friction,
+                           summary=P.window)
         x = S.max_abs("cross_elevation_error") / MDEG
         e = S.max_abs("elevation_error") / MDEG
         p = m.margins().poles

@@ -596,7 +596,8 @@ class TelescopeModel:
             Azimuth rate command, rad/s (azimuth coordinate), e.g. ``0.3 * MDEG``.
         dither : toolkit.dither.Dither or None
             Signal added to the rate command at the drives, azimuth rate, rad/s (the
-            paper's 30 Hz, 0.18 deg/s is ``Dither(0.18 * DEG, 30.0, ramp=2.0)``).
+            paper's 30 Hz, 0.18 deg/s, switched on at t = 0, is
+            ``toolkit.protocol.PAPER_RUN.dither()``).
         duration, dt : float
             Simulated time and step, s. The default step is
             :func:`toolkit.steps.resolving_step`: 1 ms without dither (it resolves the

@@ -5,12 +5,13 @@ Choosing the dither for the GBT-like axis, and checking it
 The paper chose its 0.18 deg/s, 30 Hz dither by sweeping simulations (its Fig. 8).
 :func:`toolkit.design.select_dither` predicts the choice from linear analysis of the
 loop; the constraint table is its reasoning. The reference simulator then runs the
-chosen dither from rest (ramped in over 5 s) at a step that resolves it.
+chosen dither from rest, as the paper's protocol (:data:`toolkit.protocol.PAPER_RUN`)
+switches it on, at a step that resolves it.
 """
 
 from toolkit import figures
 from toolkit.design import design_chart, select_dither
-from toolkit.dither import Dither
+from toolkit.protocol import PAPER_RUN
 from toolkit.telescope import gbt
 from toolkit.units import DEG, MDEG
 
@@ -33,8 +34,8 @@ fig_chart = chart.plot()
 # The simulator with the chosen dither, without dither, and with the paper's dither.
 dt = 1.0e-4  # s: about 320 steps per dither period
 off = model.track(rate)
-on = model.track(rate, Dither(design.amplitude, design.frequency, ramp=5.0), dt=dt)
-paper = model.track(rate, Dither(0.18 * DEG, 30.0, ramp=5.0), dt=dt)
+on = model.track(rate, design.dither(ramp=PAPER_RUN.ramp), dt=dt)
+paper = model.track(rate, PAPER_RUN.dither(), dt=dt)
 for name, r in (("no dither", off), ("chosen dither", on), ("paper's dither", paper)):
     print(f"{name:>15}: max |cross-elevation| over 35-40 s "
           f"{r.max_abs('cross_elevation_error', 35, 40) / MDEG * 1e3:8.3f} udeg, "
