@@ -24,7 +24,6 @@ from theory import smooth_image as _smooth_image
 from theory import stick as _stick
 from theory.symbols import Tc, d0, v, w
 from toolkit import figures as figs
-from toolkit.design import _readable
 from toolkit.protocol import PAPER_RUN
 from toolkit.sweep import window_statistics
 from toolkit.units import DEG, MDEG
@@ -810,7 +809,7 @@ _CONDITION = {
 
 def _constraint_cells(c) -> list[str]:
 
-    value, bound, unit = _readable(c.value, c.bound, c.unit)
+    value, bound, unit = c.in_display_units()
     math_, words = _CONDITION.get(c.name, (esc(c.kind), esc(c.explanation)))
     return [esc(c.name.replace("_", " ")), f"{math_} #text(size: 7.5pt)[{words}]",
             num(value, digits=4, what=c.name),

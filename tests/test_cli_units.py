@@ -111,3 +111,37 @@ def test_plot_has_title_labels_and_units(axis, tmp_path, capsys, monkeypatch):
     assert labels[0] == "pointing error [arcsec]" and labels[-1] == "time [s]"
     for text in labels:
         assert "_" not in text and re.search(r"\[[^\]]+\]$", text), text
+
+
+#: a 34-m class axis (light, fast servo) that slides steadily at 0.3 mdeg/s and
+#: stick-slips at 0.02 mdeg/s
+AXIS_34M = """name = "34-m azimuth"
+base = "gbt"
+[parameters]
+moving_mass = "3.0e5 kg"
+track_radius = "7.6 m"
+gear_stiffness = "2e4 kN m/rad"
+sample_rate = "100 Hz"
+"""
+
+
+def test_limit_cycle_says_its_verdict_once_with_rates_in_mdeg_s(tmp_path, capsys):
+    path = tmp_path / "axis34.toml"
+    path.write_text(AXIS_34M)
+    argv = ["limit-cycle", "--config", str(path), "--rate", "0.3mdeg/s"]
+    status, out, err = run_main([*argv, "--json"], capsys)
+    assert status == 0, err
+    exact = json.loads(out)["exact"]
+    assert exact["motion"] == "sliding" and "rad/s at the friction law's input" in exact["reason"]
+    status, out, err = run_main(argv, capsys)
+    assert status == 0, err
+    lines = out.splitlines()
+    for label in ("exact stick-slip orbit: ", "describing function: "):
+        line = next(ln for ln in lines if ln.startswith(label))
+        assert line.count("no limit cycle") == 1, line
+        assert "describing function undecided" not in line
+    line = next(ln for ln in lines if ln.startswith("exact stick-slip orbit: "))
+    # the sliding velocity of the JSON (SI), printed in mdeg/s to 4 digits
+    assert _number(line, "steady sliding velocity", "mdeg/s") == pytest.approx(
+        exact["sliding_velocity"] / MDEG, rel=5e-4)
+    assert "rad/s" not in line

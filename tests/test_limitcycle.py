@@ -100,6 +100,40 @@ def test_relay_exact_matches_half_period_condition():
     assert np.all(np.abs(lc.multipliers) < 1)
 
 
+def test_relay_df_small_unstable_intersection_is_a_genuine_crossing():
+    # the describing function of the relay example reports two intersections: the stable
+    # cycle and a small unstable one (A = 0.175 at 0.881 Hz). Both are real crossings of
+    # the Nyquist curve with the -1/N locus (the negative real axis), not root-search
+    # artefacts: a dense scan of H(jw) finds the same two, and the exact method finds an
+    # unstable relay cycle near the small one.
+    from toolkit.friction import CoulombFriction
+
+    P, Tc = relay_plant(), 1.0
+    lc = predict_limit_cycle(P, CoulombFriction(Tc), method="df")
+    small, large = sorted(lc.intersections, key=lambda x: x["amplitude"])
+    assert len(lc.intersections) == 2 and not small["stable"] and large["stable"]
+    assert lc.exists and lc.amplitude == pytest.approx(large["amplitude"])
+    tf = ct.ss2tf(P)
+    num, den = tf.num[0][0], tf.den[0][0]
+    w = np.geomspace(0.1, 100.0, 400_001)  # relative step 1.7e-5
+    H = np.polyval(num, 1j * w) / np.polyval(den, 1j * w)
+    k = np.flatnonzero((np.sign(H.imag[:-1]) != np.sign(H.imag[1:])) & (H.real[:-1] < 0))
+    assert len(k) == 2
+    for x, kk in zip((large, small), k, strict=True):  # the large cycle at the lower w
+        assert x["frequency"] == pytest.approx(w[kk], rel=5e-5)  # ~2 scan steps
+        h = np.polyval(num, 1j * x["frequency"]) / np.polyval(den, 1j * x["frequency"])
+        # harmonic balance H = -1/N(A) = -pi A / (4 Tc), solved to the root tolerance
+        assert h.real == pytest.approx(-math.pi * x["amplitude"] / (4 * Tc), rel=1e-6)
+        assert abs(h.imag) < 1e-9 * abs(h.real)
+    # the exact relay cycle near the small intersection is unstable too; the describing
+    # function's first-harmonic frequency is 9 % above its exact one (5.06 rad/s): the
+    # relative-degree-one plant filters the small cycle's harmonics poorly
+    (tau, x0), = [c for c in exact_relay_cycles(P, Tc) if 2 * c[0] < 2.0]
+    exact = predict_limit_cycle(P, Karnopp(Tc, Tc, 1e-6), x0=x0)
+    assert not exact.exists and np.abs(exact.multipliers).max() > 1.0
+    assert small["frequency"] == pytest.approx(2 * math.pi / (2 * tau), rel=0.15)
+
+
 def test_relay_exact_scales_with_Tc():
     # the loop is linear between switchings: the cycle scales with Tc, period unchanged
     P = relay_plant()

@@ -4,7 +4,9 @@ figures with units; on plants other than the built-in GBT model."""
 from __future__ import annotations
 
 import math
+import tempfile
 import warnings
+from pathlib import Path
 
 import control as ct
 import numpy as np
@@ -28,7 +30,8 @@ from toolkit.validation import Validation
 
 LAW = Karnopp(0.5, 0.8, 1e-7)
 RATE = 0.3 * MDEG
-UNITS = ("s", "Hz", "mdeg", "deg/s", "mdeg/s", "ms", "%", "rad/s", "plant units", "N m s/rad")
+UNITS = ("s", "Hz", "mdeg", "deg/s", "mdeg/s", "ms", "%", "rad/s", "plant units", "N m s/rad",
+         "N m", "deg")
 
 
 @pytest.fixture(scope="module")
@@ -75,6 +78,25 @@ def _results(bare_design):
         undithered_cross_elevation_error=0.7 * MDEG, undithered_elevation_error=0.1 * MDEG,
         sweep_minimum=1e-3 * MDEG, sweep_best_amplitude=0.2 * DEG,
         ratio_to_sweep_minimum=1.0, prediction_ratio=1.2)
+    from example_axes import AXIS_70M
+
+    from toolkit.design import (
+        Conflict,
+        DesignSettings,
+        DitherPredictor,
+        Relaxation,
+        WaveformVerdict,
+    )
+    from toolkit.laws import Stribeck
+    from toolkit.limitcycle import compare_with_simulation
+    from toolkit.simulate_laws import simulate_law
+    from toolkit.telescope import from_toml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "axis70.toml"
+        path.write_text(AXIS_70M)
+        axis = from_toml(path)
+    pred = DitherPredictor(plant, DesignSettings(sample_rate=1000.0), friction=law, rate=RATE)
     fit = FitResult(values={"mu": 0.0015, "vc": 0.67 * MDEG, "mode_damping": [0.01, 0.02]},
                     model=None, targets=[], before=[], after=[], cost=0.1, evaluations=12)
     k = np.array([1.0, 2.0])
@@ -100,6 +122,20 @@ def _results(bare_design):
         "Validation": val,
         "FitResult": fit,
         "LawCheck": laws,
+        "Constraint": design.constraints[0],
+        "Conflict": Conflict("sampling", "<=", 10.0, "Hz", "sampling allows <= 10 Hz at "
+                             "100 Hz (10 samples per period)",
+                             (Relaxation("sample_rate", "--sample-rate", "a controller at >= "
+                                         "225 Hz (now 100 Hz)"),)),
+        "WaveformVerdict": WaveformVerdict("square", True, 0.1 * DEG, 2e-3 * MDEG, 4 / math.pi,
+                                           "feasible at its best amplitude", 30.0),
+        "Margins": axis.margins(),
+        "design Evaluation": pred.evaluate(design.amplitude, [design.frequency]),
+        "WindowSummary": simulate(pid_mass(), LAW, 3.0, 1e-3, inputs={"setpoint": 1.0},
+                                  record="window", window=(1.0, 3.0)),
+        "LawSimulationResult": simulate_law(pid_mass(), Stribeck(0.5, 0.8, 1e-3), 2.0, 1e-3,
+                                            inputs={"setpoint": 1.0}),
+        "SimulatedCycle": compare_with_simulation(lc, pid_mass(), LAW, {"setpoint": 1.0}),
         "Evaluation": Evaluation(
             pp_mdeg=1.4, xel_max_mdeg=0.7, el_max_mdeg=0.19, stuck_fraction={0.3: 0.5},
             amplitudes=np.array(AMPLITUDES_DEG_S), xel_max_dither_mdeg=k, el_max_dither_mdeg=k,
@@ -114,6 +150,61 @@ def results(bare_design):
         return _results(bare_design)
 
 
+#: the toolkit's public dataclasses that are not results but inputs and building blocks:
+#: friction laws, settings, parameters, matrices (their dataclass repr is one line)
+NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
+               "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
+               "Relaxation"}
+#: results that still print as a plain dataclass (each asserted to lack a summary below,
+#: so that one gaining it must leave this set)
+NO_SUMMARY_YET = {"MechanismStudy"}
+
+
+def _public_dataclasses() -> dict[str, type]:
+    """Every dataclass defined in the toolkit that a public module exports (its
+    ``__all__``, else its names without an underscore), by ``module.name``."""
+    import dataclasses
+    import importlib
+    import inspect
+    import pkgutil
+
+    import toolkit
+
+    found = {}
+    for info in pkgutil.iter_modules(toolkit.__path__):
+        if info.name.startswith("_"):
+            continue
+        mod = importlib.import_module(f"toolkit.{info.name}")
+        names = getattr(mod, "__all__", None) or [n for n in vars(mod) if n[0] != "_"]
+        for n in names:
+            obj = getattr(mod, n, None)
+            if (inspect.isclass(obj) and dataclasses.is_dataclass(obj)
+                    and obj.__module__.startswith("toolkit.")):
+                found[f"{obj.__module__}.{obj.__name__}"] = obj
+    return found
+
+
+def test_every_public_result_class_has_a_summary_and_an_instance_here(results):
+    classes = _public_dataclasses()
+    assert len(classes) >= 30  # the enumeration finds the toolkit's classes
+    built = {type(r) for r in results.values()}
+    for qualname, cls in classes.items():
+        if cls.__name__ in NOT_RESULTS:
+            continue
+        if cls.__name__ in NO_SUMMARY_YET:
+            assert not issubclass(cls, _summary.Summary), f"{qualname}: leave NO_SUMMARY_YET"
+            continue
+        assert issubclass(cls, _summary.Summary), f"{qualname} prints as a plain dataclass"
+        assert cls in built, f"no instance of {qualname} is checked by these tests"
+
+
+def test_inputs_print_on_one_line():
+    from toolkit.design import DesignSettings, Relaxation
+
+    for obj in (LAW, DesignSettings(), Relaxation("sample_rate", "--sample-rate", "more")):
+        assert len(repr(obj).splitlines()) == 1, repr(obj)
+
+
 def test_every_result_prints_short_with_units(results):
     for name, r in results.items():
         text = repr(r)
@@ -122,7 +213,7 @@ def test_every_result_prints_short_with_units(results):
         assert lines[0].startswith(type(r).__name__), (name, lines[0])
         assert "array(" not in text and "sys[" not in text, (name, text)
         assert max(len(line) for line in lines) <= 110, (name, text)
-        assert any(line.split()[-1] in UNITS for line in lines[1:]), (name, text)
+        assert any(line.endswith(f" {u}") for line in lines[1:] for u in UNITS), (name, text)
         assert str(r) == text  # print() shows the same summary
 
 

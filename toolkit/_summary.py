@@ -26,7 +26,9 @@ MAX_TEXT = 72
 Row = tuple[str, object, str]
 
 
-def _factor(unit: str) -> float:
+def factor(unit: str) -> float:
+    """The factor from SI to ``unit`` (one of :data:`toolkit.units.UNITS` or ``"%"``; 1 for
+    any other unit, whose values are shown as they are)."""
     from toolkit.units import UNITS
 
     if unit == "%":
@@ -59,14 +61,14 @@ def show(value, unit: str = "") -> str:
     if isinstance(value, int | np.integer):
         return str(int(value))
     if isinstance(value, float | np.floating):
-        return _number(float(value) / _factor(unit))
+        return _number(float(value) / factor(unit))
     if isinstance(value, complex | np.complexfloating):
-        return _number(abs(complex(value)) / _factor(unit)) + " (magnitude)"
+        return _number(abs(complex(value)) / factor(unit)) + " (magnitude)"
     if isinstance(value, Sequence) and value and all(isinstance(v, str) for v in value):
         return show(", ".join(value))
     arr = np.asarray(value)
     if arr.dtype.kind in "biuf" and arr.size:
-        vals = arr.astype(float).ravel() / _factor(unit)
+        vals = arr.astype(float).ravel() / factor(unit)
         finite = vals[np.isfinite(vals)]
         if finite.size == 0:
             return f"{arr.size} values, none finite"

@@ -242,21 +242,6 @@ def exogenous_vector(loop: LinearLoop, rate=None, inputs=None, *, need_rate=Fals
 # ---------------------------------------------------------------------------------------
 # the wheel's dither motion: single-harmonic balance with the friction's DF
 # ---------------------------------------------------------------------------------------
-def _friction_df(a, bias, Tc):
-    """Fundamental gain of F(v) = Tc sgn(v) under v = bias + a sin(theta).
-
-    The generated N_A of :func:`toolkit.friction.bias_describing_function` itself,
-    without that function's input checks and its bias gain N_B (the design's inner
-    loops call this on whole grids, with arguments that are finite by construction).
-    """
-    from toolkit import _generated_friction as gen
-    a = np.asarray(a, dtype=float)
-    b = np.abs(np.asarray(bias, dtype=float))
-    n_a = gen.bias_describing_function_amplitude(
-        *np.broadcast_arrays(np.maximum(a, 1e-300), b), Tc)
-    return np.where(a > b, n_a, 0.0)
-
-
 def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
     """Wheel dither amplitude ``a`` from ``a |1 + H_fv N(a, bias)| = |H_dv| drive``.
 
@@ -280,13 +265,15 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
     roots : list of float
         Every root found on a fine scan (more than one: an ambiguous balance).
     """
+    from toolkit.friction import bias_amplitude_gain
+
     target = abs(h_dv) * drive
     b = abs(bias)
     if target <= b:
         return 0.0, []
 
     def g(a):
-        return a * np.abs(1.0 + h_fv * _friction_df(a, b, Tc)) - target
+        return a * np.abs(1.0 + h_fv * bias_amplitude_gain(a, b, Tc)) - target
 
     from toolkit.friction import bias_describing_function
     relay = float(bias_describing_function(1.0, 0.0, Tc)[0])  # a N(a, 0), N m
@@ -493,7 +480,9 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
             waveform=wf, k=0.0, k_o=None, slow_wheel_rate=v_s,
             linear_band_ratio=math.inf, linear_band_limit=band, in_linear_band=False,
             roots=())
-    n_a = float(_friction_df(a, v_s, Tc))
+    from toolkit.friction import bias_amplitude_gain
+
+    n_a = float(bias_amplitude_gain(a, v_s, Tc))
     phasor = h_dv * d0 / (1.0 + h_fv * n_a)
     ratio = abs(v_s) / a
     A, B, C, D = closed

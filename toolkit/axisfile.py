@@ -57,10 +57,10 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from toolkit._validate import ParameterError, ParameterTypeError
-from toolkit.units import UNITS
+from toolkit.units import FILE_UNITS, UNITS
 
 __all__ = ["load", "COORDINATES", "DESCRIPTIONS", "PROVENANCES", "template", "BUILTIN_BASES",
-           "GENERAL", "format_value", "display_unit"]
+           "GENERAL", "format_value", "display_unit", "quantity_in_si"]
 
 #: provenance a parameter may declare
 PROVENANCES = ("published", "measured", "assumed", "calibrated")
@@ -224,8 +224,32 @@ def _example(si_unit: str) -> str:
             "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m"}[si_unit]
 
 
-def _number_in(key: str, raw, unit: str | None, si_unit: str):
-    """One scalar of a parameter (number, or text with a unit) -> SI float, unchecked."""
+def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
+    """One number of a file (a plain number, or text with its unit) in SI, unchecked.
+
+    Parameters
+    ----------
+    key : str
+        Where it was written (``"gear_stiffness"``, ``"mode_frequency[1]"``), for messages.
+    raw : float or str
+        The number as read: a plain number (in ``unit``, or SI when ``unit`` is None)
+        or a text with its unit, ``"8e4 kN m/rad"``.
+    unit : str or None
+        The unit given beside a plain number (None: none given).
+    si_unit : str
+        The SI unit the value must have (``"N m/rad"``, ``"rad/s"``, ``"1"``, ...).
+
+    Returns
+    -------
+    float
+        The value in ``si_unit``; its range is not checked (:func:`toolkit.telescope.check_value`).
+
+    Raises
+    ------
+    ParameterError
+        On a unit of another dimension, text beside an explicit unit, a non-number or a
+        non-finite one; the message names ``key``.
+    """
     if isinstance(raw, bool):
         raise ParameterTypeError(key, f"{key} must be a number or a text with a unit, got {raw!r}")
     if isinstance(raw, str):
@@ -239,28 +263,26 @@ def _number_in(key: str, raw, unit: str | None, si_unit: str):
         raise ParameterTypeError(key, f"{key} must be a number or a text with a unit, got {raw!r}")
     if unit is None or unit.strip() == si_unit:
         return _finite(key, float(raw), raw)
-    from toolkit.telescope import _EXTRA_UNITS
-
     u = unit.strip()
-    if u in _EXTRA_UNITS and _EXTRA_UNITS[u][0] == si_unit:
-        return float(raw) * _EXTRA_UNITS[u][1]
+    if u in FILE_UNITS and FILE_UNITS[u][0] == si_unit:
+        return float(raw) * FILE_UNITS[u][1]
     return _quantity_to_si(key, f"{raw!r} {u}", si_unit)
 
 
 def _value(key: str, raw, unit: str | None):
     """A parameter's value (scalar or per-mode list) in SI, validated by the schema."""
-    from toolkit.telescope import SCHEMA, _check_value
+    from toolkit.telescope import SCHEMA, check_value
 
     si_unit, kind = SCHEMA[key]
     if isinstance(raw, list):
         if not kind.startswith("*"):
             raise ParameterError(key, f"{key} = {raw!r}: takes one value, not a list")
-        vals = [_number_in(f"{key}[{i}]", r, unit, si_unit) for i, r in enumerate(raw)]
-        return _check_value(key, vals)
+        vals = [quantity_in_si(f"{key}[{i}]", r, unit, si_unit) for i, r in enumerate(raw)]
+        return check_value(key, vals)
     if kind.startswith("*"):
         raise ParameterError(key, f"{key} = {raw!r}: must be a non-empty list with one entry per "
                          f"structural mode, e.g. [1.2, 1.9] or [\"1.2 Hz\", \"1.9 Hz\"]")
-    return _check_value(key, _number_in(key, raw, unit, si_unit))
+    return check_value(key, quantity_in_si(key, raw, unit, si_unit))
 
 
 def _given_text(raw, unit: str | None) -> str:
@@ -351,7 +373,7 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
     ValueError, TypeError
         For anything the module docstring forbids; the message names the key.
     """
-    from toolkit.telescope import GBT_TOML, SCHEMA, _check_modes
+    from toolkit.telescope import GBT_TOML, SCHEMA, check_modes
 
     p = Path(path).resolve()
     if not p.is_file():
@@ -380,7 +402,7 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
                 missing[0], f"missing parameter {missing[0]!r} (a file without base must "
                             f"give every parameter; or start from base = \"gbt\")")
         params = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
-        _check_modes(params)
+        check_modes(params)
         return name.strip(), params, description
     unknown = sorted(set(table) - set(_TOP_KEYS))
     if unknown:
@@ -434,7 +456,7 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
             missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
                         f"every parameter; or start from base = \"gbt\")")
     params = {k: params[k] for k in SCHEMA}
-    _check_modes(params)
+    check_modes(params)
     return name.strip(), params, description
 
 

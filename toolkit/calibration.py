@@ -612,14 +612,14 @@ def _apply(model, free: Sequence[FreeParameter], x: Sequence[float]) -> dict:
 
 def _rebuild(model, values: Mapping):
     """``model`` with ``values`` (SI) replacing its parameters; name and path kept."""
-    from toolkit.telescope import TelescopeModel, _check_modes, _check_value
+    from toolkit.telescope import TelescopeModel, check_modes, check_value
 
     params = dict(model.params)
     for k, v in values.items():
         old = params[k]
-        params[k] = type(old)(_check_value(k, v), old.unit, old.coordinate, "calibrated",
+        params[k] = type(old)(check_value(k, v), old.unit, old.coordinate, "calibrated",
                               "fitted", origin="fit")
-    _check_modes(params)
+    check_modes(params)
     return TelescopeModel(params, model.name, model.path, model.description)
 
 
@@ -748,9 +748,9 @@ def fit(model, free: Sequence[FreeParameter], targets: Sequence[Target],
 
 # ----------------------------------------------------------------------------- files
 def _si(key: str, raw, si_unit: str) -> float:
-    from toolkit.axisfile import _number_in
+    from toolkit.axisfile import quantity_in_si
 
-    return _number_in(key, raw, None, si_unit)
+    return quantity_in_si(key, raw, None, si_unit)
 
 
 def _tolerance(key: str, raw) -> float:

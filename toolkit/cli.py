@@ -366,6 +366,15 @@ def _fmt(value: float | None, unit: str, digits: int = 4) -> str:
     return f"{value / UNITS[unit][1]:.{digits}g} {unit}"
 
 
+def _user_units(text: str) -> str:
+    """A toolkit message with its SI velocities (``velocity 8.7e-05 rad/s``) in mdeg/s,
+    as the command line prints rates; angular frequencies (also rad/s) stay as they are."""
+    import re
+
+    return re.sub(r"(velocity|rate) ([-+]?[\d.]+(?:e[-+]?\d+)?) rad/s",
+                  lambda m: f"{m[1]} {_fmt(float(m[2]), 'mdeg/s')}", text)
+
+
 class _writing:
     """A write to an output path: an ``OSError`` (read-only folder, full disk, a
     directory in the way) is bad input of ``option``, one line, exit status 2."""
@@ -427,9 +436,9 @@ def _save_figure(fig, path: Path) -> None:
 # ---------------------------------------------------------------------------------------
 
 def _cmd_select(args) -> int:
-    from toolkit.design import _NEED_SAMPLES, select_dither
+    from toolkit.design import NEED_SAMPLES, select_dither
 
-    _check_model_memory(args, _NEED_SAMPLES, "the design")
+    _check_model_memory(args, NEED_SAMPLES, "the design")
     model = _load_model(args)
     kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
           "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period,
@@ -518,8 +527,8 @@ def _cmd_limit_cycle(args) -> int:
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
     for m, lc in results.items():
         name = {"exact": "exact stick-slip orbit", "df": "describing function"}[m]
-        if not lc.exists:
-            print(f"{name}: no limit cycle ({lc.reason})")
+        if not lc.exists:  # the reason states the verdict ("no limit cycle: ...")
+            print(f"{name}: {_user_units(lc.reason.removeprefix('describing function '))}")
             continue
         pp = lc.peak_to_peak
         stable = {True: "stable", False: "unstable", None: "stability undecided"}[lc.stable]
@@ -536,7 +545,7 @@ def _cmd_limit_cycle(args) -> int:
             print(f"  note: {note}")
     if crit is not None:
         print(f"critical rate ({crit.method}): {_fmt(crit.rate, 'mdeg/s')}, "
-              f"stick-slip below ({crit.reason})")
+              f"stick-slip below ({_user_units(crit.reason)})")
     return 0
 
 

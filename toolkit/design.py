@@ -201,8 +201,8 @@ def _settings_of(settings, options: dict) -> DesignSettings:
     return replace(settings, **options) if options else settings
 
 
-@dataclass(frozen=True)
-class Constraint:
+@dataclass(frozen=True, repr=False)
+class Constraint(_summary.Summary):
     """One bound on the dither choice, evaluated at the chosen point.
 
     Attributes
@@ -230,6 +230,20 @@ class Constraint:
     explanation: str
     unit: str = ""
 
+    def in_display_units(self) -> tuple[float, float, str]:
+        """``(value, bound, unit)`` in the unit an engineer reads: angles in mdeg, rates
+        in mdeg/s, the rest in their SI unit (``"1"`` for a ratio)."""
+        unit = _summary.display_unit(self.unit or "1")
+        f = _summary.factor(unit)
+        return self.value / f, self.bound / f, unit
+
+    def _summary(self):
+        unit = _summary.display_unit(self.unit or "1")
+        return (f"Constraint {self.name}: {'met' if self.satisfied else 'NOT met'}",
+                [("value", self.value, unit), ("bound", self.bound, unit),
+                 ("required", f"value {self.kind} bound", ""),
+                 ("explanation", self.explanation, "")])
+
 
 @dataclass(frozen=True)
 class Relaxation:
@@ -250,8 +264,8 @@ class Relaxation:
     advice: str
 
 
-@dataclass(frozen=True)
-class Conflict:
+@dataclass(frozen=True, repr=False)
+class Conflict(_summary.Summary):
     """One constraint that, with the others, leaves no feasible dither.
 
     Attributes
@@ -279,6 +293,14 @@ class Conflict:
     text: str
     relax: tuple = ()
 
+    def _summary(self):
+        rows = [("limit", self.limit, _summary.display_unit(self.unit or "1")),
+                ("statement", self.text, "")]
+        rows += [(f"relax with {r.flag or r.keyword + '= (API only)'}", r.advice, "")
+                 for r in self.relax]
+        limit = "a minimum" if self.kind == ">=" else "a maximum"
+        return f"Conflict {self.constraint}: the limit is {limit}", rows
+
     def to_dict(self) -> dict:
         return {"constraint": self.constraint, "kind": self.kind, "limit": float(self.limit),
                 "unit": self.unit, "text": self.text,
@@ -286,8 +308,8 @@ class Conflict:
                           for r in self.relax]}
 
 
-@dataclass(frozen=True)
-class WaveformVerdict:
+@dataclass(frozen=True, repr=False)
+class WaveformVerdict(_summary.Summary):
     """How one waveform fares at its own best amplitude (``choose_waveform=True``).
 
     ``amplitude`` in rad/s (peak; standard deviation for gaussian), ``frequency`` in Hz
@@ -302,6 +324,14 @@ class WaveformVerdict:
     fundamental_ratio: float | None
     explanation: str
     frequency: float | None = None
+
+    def _summary(self):
+        return (f"WaveformVerdict {self.waveform}: "
+                f"{'feasible' if self.feasible else 'infeasible'}",
+                [("amplitude", self.amplitude, "deg/s"), ("frequency", self.frequency, "Hz"),
+                 ("predicted max |cross-elev.|", self.predicted_cross_elevation_error, "mdeg"),
+                 ("fundamental per unit peak", self.fundamental_ratio, "1"),
+                 ("explanation", self.explanation, "")])
 
 
 @dataclass(frozen=True, repr=False)
@@ -453,18 +483,10 @@ class DitherDesign(_summary.Summary):
             return "\n".join(rows)
         rows = [f"{'constraint':<14} {'value':>11} {'':>2} {'bound':>11}  {'unit':<9} ok"]
         for c in self.constraints:
-            value, bound, unit = _readable(c.value, c.bound, c.unit)
+            value, bound, unit = c.in_display_units()
             rows.append(f"{c.name:<14} {value:>11.4g} {c.kind:>2} {bound:>11.4g}  "
                         f"{unit:<9} {'yes' if c.satisfied else 'NO'}")
         return "\n".join(rows)
-
-
-def _readable(value: float, bound: float, unit: str) -> tuple[float, float, str]:
-    """SI value and bound in the unit an engineer reads (angles in mdeg, ratios as 1)."""
-    from toolkit.units import MDEG
-    if unit == "rad":
-        return value / MDEG, bound / MDEG, "mdeg"
-    return value, bound, unit or "1"
 
 
 # ---------------------------------------------------------------------------------------
@@ -643,8 +665,7 @@ class _Predictor:
 
     def predict(self, d0: np.ndarray) -> dict:
         """Predictions on the grid ``frequencies x d0`` (arrays of shape (nf, na))."""
-        from toolkit.averaged import _friction_df
-        from toolkit.friction import linear_gain
+        from toolkit.friction import bias_amplitude_gain, linear_gain
         Tc = self.Tc
         d0 = np.asarray(d0, dtype=float)[None, :]
         h_dv = self.h_dv[:, None]
@@ -668,7 +689,7 @@ class _Predictor:
             if done:
                 break
         valid = a > np.abs(v_s)
-        N = _friction_df(np.where(valid, a, 1.0), np.abs(v_s), Tc)
+        N = bias_amplitude_gain(np.where(valid, a, 1.0), np.abs(v_s), Tc)
         c1 = self.coef[0]
         V1 = h_dv * c1 * d0 / (1.0 + h_fv * N)
         T1 = -N * V1
@@ -729,7 +750,7 @@ def _wheel_amplitudes(h_fv, target, b, Tc, relay):
     s from s = 1; where that does not settle, bisect ``g(a) = a |1 + H N| - target``
     (increasing for a passive wheel) on ``[b, target + |H| relay + b]``.
     """
-    from toolkit.averaged import _friction_df
+    from toolkit.friction import bias_amplitude_gain
     a = np.zeros(target.shape)
     ok = target > b
     hf, tg, bb = h_fv[ok], target[ok], b[ok]
@@ -748,7 +769,7 @@ def _wheel_amplitudes(h_fv, target, b, Tc, relay):
         ig = ia[good]
         done = np.abs(x_new[good] - x[ig]) <= 1e-13 * np.abs(x_new[good])
         x[ia] = x_new
-        s[ig] = x_new[good] * _friction_df(x_new[good], bb[ig], Tc) / relay
+        s[ig] = x_new[good] * bias_amplitude_gain(x_new[good], bb[ig], Tc) / relay
         conv[ig[done]] = True
         active[ig[done]] = False
         active[ia[~good]] = False  # no fixed point from s = 1: bisect below
@@ -759,7 +780,7 @@ def _wheel_amplitudes(h_fv, target, b, Tc, relay):
         hb, tb = hf[bad], tg[bad]
         for _ in range(50):
             mid = 0.5 * (lo + hi)
-            g = mid * np.abs(1.0 + hb * _friction_df(mid, bb[bad], Tc)) - tb
+            g = mid * np.abs(1.0 + hb * bias_amplitude_gain(mid, bb[bad], Tc)) - tb
             neg = g < 0
             lo = np.where(neg, mid, lo)
             hi = np.where(neg, hi, mid)
@@ -1292,7 +1313,9 @@ def select_dither(model_or_plant, friction=None, rate=None, *,
     return replace(design, needed=needed, undithered=verdict)
 
 
-_NEED_SAMPLES = 512  # orbit samples of the no-dither check (its verdict needs none)
+#: orbit samples of :func:`dither_needed`'s exact analysis: its verdict needs none, so
+#: the orbit is sampled coarsely (the command line sizes its memory check by it)
+NEED_SAMPLES = 512
 
 
 def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None, str]:
@@ -1327,7 +1350,7 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
         inputs = {"rate": rate} if rate is not None else None
         # the verdict only: the orbit is sampled coarsely (its samples give the
         # peak-to-peak figures, which are not used here)
-        lc = predict_limit_cycle(plant, friction, inputs=inputs, samples=_NEED_SAMPLES)
+        lc = predict_limit_cycle(plant, friction, inputs=inputs, samples=NEED_SAMPLES)
     except ValueError as exc:
         return None, f"not decided: {exc}"
     if lc.motion == "sliding":

@@ -19,7 +19,11 @@ def relay_plant(p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
     """Third-order plant of relative degree one whose phase dips below -180 deg.
 
     H(s) = (s^2 + 2 zz wz s + wz^2) / ((s + p)(s^2 + 2 zp wp s + wp^2)), friction to
-    velocity; under T = -Tc sgn v it is relay feedback.
+    velocity; under T = -Tc sgn v it is relay feedback. With the default values the
+    Nyquist curve crosses the negative real axis twice (2.17 and 5.54 rad/s), so the
+    describing function finds two cycles: a stable one and a small unstable one
+    (amplitude 0.175 Tc at 0.881 Hz), both real (the exact method finds an unstable
+    relay cycle of period 1.24 s beside the stable one of 2.90 s).
     """
     num = [1.0, 2 * zz * wz, wz**2]
     den = np.polymul([1.0, p], [1.0, 2 * zp * wp, wp**2])

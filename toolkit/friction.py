@@ -36,7 +36,7 @@ from toolkit.waveforms import WAVEFORMS
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",
-           "describing_function_peak", "bias_describing_function",
+           "describing_function_peak", "bias_describing_function", "bias_amplitude_gain",
            "dithered_bias_describing_function", "reversal_torque", "reversal_fundamental",
            "FrictionElement", "CoulombFriction", "DitheredFriction"]  # noqa: F822 (lazy)
 # the laws beyond the paper's (toolkit.laws; their analysis is toolkit.law_analysis)
@@ -376,6 +376,42 @@ def bias_describing_function(A, B, Tc):
     if np.any(tiny):
         n_b = np.where(tiny, gen.bias_describing_function_bias(A, np.zeros_like(B), Tc), n_b)
     return _out(n_a), _out(n_b)
+
+
+def bias_amplitude_gain(A, B, Tc):
+    """The fundamental's gain ``N_A`` of :func:`bias_describing_function`, unchecked.
+
+    The same generated formula without that function's input checks and its bias gain
+    ``N_B``, for inner loops that evaluate it on whole grids with arguments that are
+    finite by construction (the design's wheel-amplitude balance).
+
+    Parameters
+    ----------
+    A : float or array_like
+        Amplitude of the sinusoid, rad/s, >= 0 (an amplitude of 0 gives 0).
+    B : float or array_like
+        Bias at the law's input, rad/s, any sign.
+    Tc : float
+        Coulomb friction torque, N m, > 0.
+
+    Returns
+    -------
+    numpy.ndarray
+        ``N_A`` (N m per rad/s), broadcast over A and B: ``(4 Tc/(pi A)) sqrt(1 -
+        (B/A)^2)`` for ``|B| < A``, 0 where the law never switches (``|B| >= A``).
+
+    Examples
+    --------
+    >>> from toolkit.friction import bias_amplitude_gain, bias_describing_function
+    >>> n_a, n_b = bias_describing_function(2.0, 1.0, 3.0)
+    >>> float(bias_amplitude_gain(2.0, 1.0, 3.0)) == float(n_a)
+    True
+    """
+    a = np.asarray(A, dtype=float)
+    b = np.abs(np.asarray(B, dtype=float))
+    n_a = gen.bias_describing_function_amplitude(
+        *np.broadcast_arrays(np.maximum(a, 1e-300), b), Tc)
+    return np.where(a > b, n_a, 0.0)
 
 
 _GL_S, _GL_W = np.polynomial.legendre.leggauss(48)

@@ -839,12 +839,12 @@ def _why(end, v_sl, hyb, start, segs):
             return (Motion.STUCK if sticks else Motion.SLIDING), (
                 f"no limit cycle: from {start} the slip approaches zero velocity without "
                 f"reaching it (its equilibrium has v = 0"
-                + (f" and applied torque {td:.6g} <= Ts: the axis comes to rest there)"
+                + (f" and applied torque {td:.6g} N m <= Ts: the axis comes to rest there)"
                    if sticks else ")"))
         return Motion.SLIDING, (
             f"no limit cycle: steady sliding attracts from {start} (a slip phase did not "
             f"return to zero velocity within {hyb.tmax:.4g} s; steady sliding velocity "
-            f"{v_sl:.6g})")
+            f"{v_sl:.6g} rad/s at the friction law's input)")
     return Motion.STUCK, (f"no limit cycle: the axis sticks for good from {start} (the "
                           f"applied torque stays below Ts for {hyb.tmax:.4g} s)")
 

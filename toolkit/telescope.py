@@ -107,17 +107,19 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit._freqresp import frequency_response
 from toolkit.karnopp import Karnopp
 from toolkit.plant import plant_matrices
-from toolkit.units import UNITS
+from toolkit.units import FILE_UNITS, UNITS
 
 if TYPE_CHECKING:
     import control as ct
 
 __all__ = ["Parameter", "TelescopeModel", "gbt", "gbt_dithered", "from_toml", "GBT_TOML",
-           "GBT_DITHERED_TOML", "SCHEMA", "state_names", "INPUTS", "OUTPUTS"]
+           "GBT_DITHERED_TOML", "SCHEMA", "state_names", "INPUTS", "OUTPUTS", "check_value",
+           "check_modes", "Margins"]
 
 GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
 #: the GBT-like axis with the stiff drive chain calibrated to the paper's dithered
@@ -167,9 +169,6 @@ SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "sample_rate": ("Hz", "pos"),
 })
 
-# Units a TOML file may use besides the SI one, with the factor to SI.
-_EXTRA_UNITS = {"kg m2": ("kg m^2", 1.0), "kg*m^2": ("kg m^2", 1.0),
-                "Nm/rad": ("N m/rad", 1.0), "-": ("1", 1.0), "": ("1", 1.0)}
 
 
 @dataclass(frozen=True)
@@ -209,8 +208,8 @@ def _convert(key: str, raw, unit: str) -> tuple[object, str]:
     si_unit, _ = SCHEMA[key]
     if unit == si_unit:
         return raw, si_unit
-    if unit in _EXTRA_UNITS and _EXTRA_UNITS[unit][0] == si_unit:
-        factor = _EXTRA_UNITS[unit][1]
+    if unit in FILE_UNITS and FILE_UNITS[unit][0] == si_unit:
+        factor = FILE_UNITS[unit][1]
     elif unit in UNITS and si_unit in ("rad", "rad/s") and \
             UNITS[unit][0] == ("angle" if si_unit == "rad" else "rate"):
         factor = UNITS[unit][1]
@@ -223,8 +222,29 @@ def _convert(key: str, raw, unit: str) -> tuple[object, str]:
     return raw * factor, si_unit
 
 
-def _check_value(key: str, value):
-    """Validate a value (already SI) against the schema; return float or tuple."""
+def check_value(key: str, value):
+    """A parameter's value (already SI) checked against :data:`SCHEMA`.
+
+    Parameters
+    ----------
+    key : str
+        The parameter's name, a key of :data:`SCHEMA`.
+    value : float or sequence of float
+        The value in the parameter's SI unit; a non-empty sequence (one entry per
+        structural mode) for the per-mode parameters.
+
+    Returns
+    -------
+    float or tuple of float
+        The value, as the model stores it.
+
+    Raises
+    ------
+    ParameterError
+        When the value is outside what the schema allows (a negative stiffness, a
+        damping outside [0, 1), a fractional wheel count, ...); the message names
+        ``key`` and the value.
+    """
     _, kind = SCHEMA[key]
     if kind.startswith("*"):
         if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
@@ -296,14 +316,21 @@ def parse_parameters(table: Mapping) -> dict[str, Parameter]:
         coordinate = check.choice(f"{key}.coordinate", entry["coordinate"], COORDINATES)
         provenance = check.choice(f"{key}.provenance", entry["provenance"], PROVENANCES)
         raw, unit = _convert(key, entry["value"], entry["unit"].strip())
-        value = _check_value(key, raw)
+        value = check_value(key, raw)
         note = "; ".join(str(entry[k]) for k in ("source", "reason", "target") if k in entry)
         params[key] = Parameter(value, unit, coordinate, provenance, note)
-    _check_modes(params)
+    check_modes(params)
     return params
 
 
-def _check_modes(params: Mapping[str, Parameter]) -> None:
+def check_modes(params: Mapping[str, Parameter]) -> None:
+    """Check that the per-mode parameters of ``params`` all have one entry per mode.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first per-mode parameter and every list's length, when they differ.
+    """
     lengths = {k: len(p.value) for k, p in params.items() if SCHEMA[k][1].startswith("*")}
     if len(set(lengths.values())) > 1:
         raise check.ParameterError(
@@ -331,8 +358,8 @@ def state_names(n_modes: int) -> list[str]:
     return names
 
 
-@dataclass(frozen=True)
-class Margins:
+@dataclass(frozen=True, repr=False)
+class Margins(_summary.Summary):
     """Stability margins of the friction-free loops.
 
     Attributes
@@ -360,6 +387,18 @@ class Margins:
     min_damping: float
     poles: np.ndarray = field(repr=False)
     stable: bool = True
+
+    def _summary(self):
+        rows = []
+        for loop in ("rate", "position"):
+            rows += [(f"{loop} loop gain margin", getattr(self, f"{loop}_gain_margin"), "1"),
+                     (f"{loop} loop phase margin",  # stored in deg, shown from SI
+                      math.radians(getattr(self, f"{loop}_phase_margin")), "deg"),
+                     (f"{loop} loop crossover", getattr(self, f"{loop}_crossover"), "Hz")]
+        rows += [("lowest damping ratio", self.min_damping, "1"),
+                 ("closed-loop poles", len(self.poles), "")]
+        return (f"Margins of the friction-free loops: {'stable' if self.stable else 'UNSTABLE'}",
+                rows)
 
 
 class TelescopeModel:
@@ -751,9 +790,9 @@ def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeMo
             raise check.ParameterError(
                 key, f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
         old = params[key]
-        params[key] = Parameter(_check_value(key, val), old.unit, old.coordinate, "assumed",
+        params[key] = Parameter(check_value(key, val), old.unit, old.coordinate, "assumed",
                                 "set by the caller", origin="caller")
-    _check_modes(params)
+    check_modes(params)
     return TelescopeModel(params, **kw)
 
 

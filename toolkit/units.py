@@ -38,6 +38,12 @@ UNITS: dict[str, tuple[str, float]] = {
 }
 
 
+#: units an axis file may write for a parameter besides its SI unit and the angle and
+#: rate units of :data:`UNITS`: spelling -> (the SI unit it means, factor to SI)
+FILE_UNITS: dict[str, tuple[str, float]] = {
+    "kg m2": ("kg m^2", 1.0), "kg*m^2": ("kg m^2", 1.0), "Nm/rad": ("N m/rad", 1.0),
+    "-": ("1", 1.0), "": ("1", 1.0)}
+
 #: units the printed pointing errors may take (``--units``, ``describe(angle_unit=...)``)
 ANGLE_UNITS: tuple[str, ...] = ("mdeg", "arcsec")
 
