@@ -1,4 +1,4 @@
-"""Axis files shared by the tests: a partial 70-m class axis on the built-in base."""
+"""Axis files shared by the tests: partial 70-m and 34-m class axes on the built-in base."""
 
 #: a 70-m class azimuth axis with a 200 Hz servo, given only where it differs from the
 #: built-in model, in the units a person writes
@@ -9,4 +9,16 @@ moving_mass = "2.7e6 kg"
 track_radius = { value = "19.8 m", provenance = "measured", source = "site drawing" }
 gear_stiffness = "8e4 kN m/rad"
 sample_rate = "200 Hz"
+"""
+
+
+#: a 34-m class axis (light, fast servo) that slides steadily at 0.3 mdeg/s and
+#: stick-slips at 0.02 mdeg/s
+AXIS_34M = """name = "34-m azimuth"
+base = "gbt"
+[parameters]
+moving_mass = "3.0e5 kg"
+track_radius = "7.6 m"
+gear_stiffness = "2e4 kN m/rad"
+sample_rate = "100 Hz"
 """

@@ -9,6 +9,7 @@ import re
 import numpy as np
 import pytest
 from cli_helpers import run_main
+from example_axes import AXIS_34M
 
 from toolkit import cli
 from toolkit import sweep as sw
@@ -112,17 +113,6 @@ def test_plot_has_title_labels_and_units(axis, tmp_path, capsys, monkeypatch):
     for text in labels:
         assert "_" not in text and re.search(r"\[[^\]]+\]$", text), text
 
-
-#: a 34-m class axis (light, fast servo) that slides steadily at 0.3 mdeg/s and
-#: stick-slips at 0.02 mdeg/s
-AXIS_34M = """name = "34-m azimuth"
-base = "gbt"
-[parameters]
-moving_mass = "3.0e5 kg"
-track_radius = "7.6 m"
-gear_stiffness = "2e4 kN m/rad"
-sample_rate = "100 Hz"
-"""
 
 
 def test_limit_cycle_says_its_verdict_once_with_rates_in_mdeg_s(tmp_path, capsys):

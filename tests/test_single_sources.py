@@ -66,6 +66,7 @@ def test_cli_waveform_choices_come_from_the_registry(capsys, monkeypatch):
 def test_monte_carlo_help_is_generated_from_the_sweep_ranges(capsys, monkeypatch):
     status, out, _ = run_main(["sweep", "--help"], capsys)
     assert status == 0
+    out = " ".join(out.split())  # as read, whatever the line wrapping
     lo, hi = (x / units.MDEG for x in sweep.RATE_RANGE)
     assert f"default {lo:g},{hi:g}mdeg/s" in out
     assert f"default {sweep.MU_RANGE[0]:g},{sweep.MU_RANGE[1]:g}" in out
@@ -73,6 +74,7 @@ def test_monte_carlo_help_is_generated_from_the_sweep_ranges(capsys, monkeypatch
     monkeypatch.setattr(sweep, "A_RANGE", (1.05, 1.45))
     monkeypatch.setattr(sweep, "VC_SCALE", (0.25, 2.0))
     _, out, _ = run_main(["sweep", "--help"], capsys)
+    out = " ".join(out.split())
     assert "default 1.05,1.45" in out and "0.25 to 2 x the" in out
 
 

@@ -335,6 +335,8 @@ def _jsonable(obj):
         return [_jsonable(v) for v in obj]
     if hasattr(obj, "tolist") and hasattr(obj, "dtype"):
         return _jsonable(obj.tolist())
+    if isinstance(obj, complex):
+        return {"real": _jsonable(obj.real), "imag": _jsonable(obj.imag)}
     if isinstance(obj, float) and not math.isfinite(obj):
         return None if math.isnan(obj) else ("inf" if obj > 0 else "-inf")
     if obj is None or isinstance(obj, bool | int | float | str):
@@ -342,8 +344,79 @@ def _jsonable(obj):
     return repr(obj)
 
 
-def _emit_json(data: dict) -> None:
-    sys.stdout.write(json.dumps(_jsonable(data), indent=2) + "\n")
+#: SI unit of the result fields the commands print as JSON, by field name, beside the
+#: signals, table columns and statistics of :data:`toolkit.units.SIGNAL_UNITS` and the
+#: model parameters of :data:`toolkit.telescope.SCHEMA` ("1": a ratio or a count)
+_FIELD_UNITS = {
+    # select: the design, its settings and the averaged system
+    "predicted_cross_elevation_error": "rad", "predicted_elevation_error": "rad",
+    "wheel_amplitude": "rad/s", "dither_leakage": "rad", "harmonic_leakage": "rad",
+    "residual": "rad", "transient": "rad", "margin": "1", "mode_frequency": "Hz",
+    "frequencies": "Hz", "amplitudes": "rad/s", "budget": "rad", "min_mode_ratio": "1",
+    "samples_per_period": "1", "min_delivery": "1", "transient_time": "s",
+    "start_error": "rad", "commanded_amplitude": "rad/s", "wheel_phasor": "rad/s",
+    "k": "N m s/rad", "k_o": "N m s/rad", "slow_wheel_rate": "rad/s",
+    "linear_band_ratio": "1", "linear_band_limit": "1", "roots": "rad/s",
+    "fundamental_ratio": "1",
+    # limit-cycle and its critical rate
+    "period": "s", "bias": "rad/s", "events_per_period": "1", "sliding_velocity": "rad/s",
+    "multipliers_abs": "1", "lower": "rad/s", "upper": "rad/s",
+    # simulate, sweep
+    "dt_needed": "s", "window": "s", "samples": "1", "cases": "1",
+    # the Monte Carlo study
+    "n": "1", "n_cycling": "1", "n_quenched": "1", "quenched_fraction": "1",
+    "worst_max_el": "rad", "worst_max_xel": "rad", "max_pp_ratio": "1",
+    # calibrate, config check
+    "evaluations": "1", "wheel_ratio": "1", "coulomb_torque_total": "N m",
+    "stiction_torque_total": "N m", "coulomb_torque_per_drive": "N m",
+    "stiction_torque_per_drive": "N m", "rate_gain_margin": "1",
+    "position_gain_margin": "1", "rate_phase_margin": "deg", "position_phase_margin": "deg",
+    "rate_crossover": "Hz", "position_crossover": "Hz", "min_damping": "1",
+    "poles": "rad/s",
+}
+
+
+def _json_units(data, own: dict | None = None) -> dict:
+    """The ``units`` map of a command's JSON: the SI unit of every number in ``data``
+    (nested ones too), by field name; a list of records that carry their own ``unit``
+    field is marked so. ``own``: the command's entries, always given, for names whose
+    unit differs from the tables' (a limit cycle's angular frequency) or needs a word."""
+    from toolkit.telescope import SCHEMA
+    from toolkit.units import SIGNAL_UNITS
+
+    table = {**{k: u for k, (u, _) in SCHEMA.items()}, **SIGNAL_UNITS, **_FIELD_UNITS,
+             **(own or {})}
+    found: dict = dict(own or {})
+
+    def walk(obj, key):
+        if isinstance(obj, dict) and set(obj) == {"real", "imag"}:
+            obj = 0.0  # a complex number (see _jsonable)
+        if obj in ("inf", "-inf"):
+            obj = math.inf
+        if isinstance(obj, dict):
+            for k, v in obj.items():
+                if k != "units":
+                    walk(v, k)
+        elif isinstance(obj, list | tuple):
+            if obj and all(isinstance(x, dict) and "unit" in x for x in obj):
+                found.setdefault(key, "each entry's own unit field")
+                return
+            for v in obj:
+                walk(v, key)
+        elif key in table and (obj is None or isinstance(obj, int | float | complex)
+                               and not isinstance(obj, bool)):
+            found.setdefault(key, table[key])
+
+    walk(data, None)
+    return found
+
+
+def _emit_json(data: dict, units: dict | None = None) -> None:
+    """Print ``data`` as one JSON object, SI values, with a ``units`` map
+    (:func:`_json_units`; entries ``data`` already has stay as they are)."""
+    data = _jsonable(data)
+    data["units"] = {**_json_units(data, units), **data.get("units", {})}
+    sys.stdout.write(json.dumps(data, indent=2) + "\n")
 
 
 def _angle_unit(args) -> str:
@@ -458,15 +531,9 @@ def _cmd_select(args) -> int:
         averaged.pop("matrices", None)
     data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
     data["margin"] = design.settings.margin
-    data["units"] = {"amplitude": "rad/s", "frequency": "Hz", "rate": "rad/s",
-                     "predicted_cross_elevation_error": "rad",
-                     "predicted_elevation_error": "rad", "wheel_amplitude": "rad/s",
-                     "dither_leakage": "rad", "harmonic_leakage": "rad", "residual": "rad",
-                     "transient": "rad", "margin": "1",
-                     "constraints": "each constraint's own unit field",
-                     "conflicts": "each conflict's own unit field"}
     if args.json:
-        _emit_json(data)
+        _emit_json(data, {"constraints": "each constraint's own unit field",
+                          "conflicts": "each conflict's own unit field"})
         return 0
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
     if design.undithered:
@@ -509,9 +576,7 @@ def _cmd_limit_cycle(args) -> int:
     if args.critical:
         crit = critical_rate(plant, model.friction, method=methods[0])
     if args.json:
-        data = {"rate": args.rate, "units": {"rate": "rad/s", "period": "s",
-                                             "frequency": "rad/s", "peak_to_peak": "rad",
-                                             "amplitude": "rad/s (wheel)"}}
+        data = {"rate": args.rate}
         for m, lc in results.items():
             d = _jsonable({k: getattr(lc, k) for k in (
                 "exists", "period", "frequency", "amplitude", "peak_to_peak",
@@ -522,7 +587,8 @@ def _cmd_limit_cycle(args) -> int:
         if crit is not None:
             data["critical_rate"] = _jsonable({k: getattr(crit, k) for k in (
                 "rate", "lower", "upper", "method", "sliding_stable", "reason")})
-        _emit_json(data)
+        _emit_json(data, {"frequency": "rad/s", "amplitude": "rad/s (wheel)",
+                          "peak_to_peak": "each output's own unit, by its name"})
         return 0
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
     for m, lc in results.items():
@@ -642,10 +708,6 @@ def _cmd_simulate(args) -> int:
         "samples": int(len(columns["t"])),
         "out": None if args.out is None else str(args.out),
         "plot": None if args.plot is None else str(args.plot),
-        "units": {"rate": "rad/s", "amplitude": "rad/s", "frequency": "Hz", "duration": "s",
-                  "dt": "s", "dt_needed": "s", "window": "s", "max_el": "rad", "max_xel": "rad",
-                  "pp_el": "rad", "pp_xel": "rad", "stuck_fraction": "1",
-                  "max_stuck_time": "s"},
     }
     if args.json:
         _emit_json(summary)
@@ -700,11 +762,24 @@ def _plot_run(res, model, args, dither):
     return fig
 
 
+#: the tracking-rate and friction axes of ``dither sweep``, each a grid list (``--mu``) and
+#: a Monte Carlo range (``--mu-range``): name, dimension (None: a plain number), lower
+#: bound of a plain number, what a list holds, what one value is, an example list
+_SWEEP_AXES = (
+    ("rate", "rate", None, "tracking rates", "tracking rate", "0.1,0.3mdeg/s"),
+    ("mu", None, 0.0, "friction coefficients", "friction coefficient mu", "0.0012:0.002:3"),
+    ("a", None, 1.0, "stiction ratios Ts/Tc", "stiction ratio Ts/Tc", "1.2,1.3"),
+    ("vc", "rate", None, "wheel-rate thresholds", "wheel-rate threshold vc", "0.67mdeg/s"),
+)
+#: their names
+_SWEEP_AXIS_NAMES = tuple(axis[0] for axis in _SWEEP_AXES)
+
+
 def _sweep_grid(args) -> dict | None:
     """The grid of ``dither sweep`` (None for a Monte Carlo study), checked before any
     model is loaded."""
     if args.monte_carlo is not None:
-        for axis in ("rate", "mu", "a", "vc"):
+        for axis in _SWEEP_AXIS_NAMES:
             if getattr(args, axis) is not None:
                 raise UsageError(f"dither sweep: error: --{axis} is a grid axis; with "
                                  f"--monte-carlo use --{axis}-range LO,HI")
@@ -716,11 +791,11 @@ def _sweep_grid(args) -> dict | None:
         if args.waveform is not None and len(args.waveform) != 1:
             raise UsageError("dither sweep: error: --monte-carlo takes one --waveform")
         return None
-    for axis in ("rate", "mu", "a", "vc"):
+    for axis in _SWEEP_AXIS_NAMES:
         if getattr(args, f"{axis}_range") is not None:
             raise UsageError(f"dither sweep: error: --{axis}-range needs --monte-carlo N")
     grid = {}
-    for axis in ("amplitude", "frequency", "rate", "mu", "a", "vc"):
+    for axis in ("amplitude", "frequency", *_SWEEP_AXIS_NAMES):
         value = getattr(args, axis)
         if value is not None:
             grid[axis] = value
@@ -831,7 +906,7 @@ def _monte_carlo(args, model, executor) -> int:
     dither = Dither(amp, freq, waveform=(args.waveform or ["sine"])[0], ramp=args.ramp,
                     seed=args.seed)
     kw = {}
-    for axis in ("rate", "mu", "a", "vc"):
+    for axis in _SWEEP_AXIS_NAMES:
         rng = getattr(args, f"{axis}_range")
         if rng is not None:
             kw[f"{axis}_range"] = tuple(rng)
@@ -849,7 +924,7 @@ def _monte_carlo(args, model, executor) -> int:
     if args.json:
         summary["out"] = None if args.out is None else str(args.out)
         summary["dt_notes"] = notes
-        _emit_json(summary)
+        _emit_json(summary, result.table.units)  # the worst case is a row of the table
         return 0
     for line in notes:
         print(line)
@@ -911,7 +986,6 @@ def _cmd_calibrate(args) -> int:
     cal.write_calibrated(result, out, base=args.config, name=name, source=source)
     if args.json:
         _emit_json({"name": result.model.name, "values": result.values,
-                    "units": {k: SCHEMA[k][0] for k in result.values},
                     "targets": [{"target": t.describe(), "quantity": t.quantity,
                                  "unit": cal.QUANTITIES[t.quantity][0], "value": t.value,
                                  "before": b, "after": a, "met": t.met(a)}
@@ -952,12 +1026,10 @@ def _cmd_config_check(args) -> int:
                  "given": model.params[r["name"]].given} for r in rows],
             "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
-            "stiction_torque_per_drive": ts, "margins": m,
-            "units": {"value": "the unit of each row", "coulomb_torque_total": "N m",
-                      "stiction_torque_total": "N m", "coulomb_torque_per_drive": "N m",
-                      "stiction_torque_per_drive": "N m", "wheel_ratio": "1",
-                      "margins.*_gain_margin": "1", "margins.*_phase_margin": "deg",
-                      "margins.*_crossover": "Hz", "margins.poles": "rad/s"}})
+            "stiction_torque_per_drive": ts, "margins": m},
+            {"value": "the unit of each row", "margins.*_gain_margin": "1",  # as before
+             "margins.*_phase_margin": "deg", "margins.*_crossover": "Hz",
+             "margins.poles": "rad/s"})
         return 0
     print(f"axis: {model.name}  ({args.file})")
     if model.description:
@@ -1164,25 +1236,15 @@ def build_parser() -> argparse.ArgumentParser:
         p.add_argument("--waveform", type=_waveforms, metavar="LIST",
                        help="dither waveforms, e.g. sine,square (default sine; one with "
                        "--monte-carlo)")
-        p.add_argument("--rate", type=_values("rate"), metavar="LIST",
-                       help="tracking rates, e.g. 0.1,0.3mdeg/s")
-        p.add_argument("--mu", type=_values(None, lo=0.0), metavar="LIST",
-                       help="friction coefficients, e.g. 0.0012:0.002:3")
-        p.add_argument("--a", type=_values(None, lo=1.0), metavar="LIST",
-                       help="stiction ratios Ts/Tc, e.g. 1.2,1.3")
-        p.add_argument("--vc", type=_values("rate"), metavar="LIST",
-                       help="wheel-rate thresholds, e.g. 0.67mdeg/s")
+        for name, dimension, lo, values, _, example in _SWEEP_AXES:
+            p.add_argument(f"--{name}", type=_values(dimension, lo=lo), metavar="LIST",
+                           help=f"{values}, e.g. {example}")
         p.add_argument("--monte-carlo", type=_number(lo=1, integer=True), metavar="N",
                        help="Monte Carlo robustness of the dither --amplitude/--frequency "
                        "over N random friction and rate cases")
-        p.add_argument("--rate-range", type=_values("rate"), metavar="LO,HI",
-                       help="Monte Carlo rate range (default {monte_carlo})")
-        p.add_argument("--mu-range", type=_values(None, lo=0.0), metavar="LO,HI",
-                       help="Monte Carlo mu range (default {monte_carlo})")
-        p.add_argument("--a-range", type=_values(None, lo=1.0), metavar="LO,HI",
-                       help="Monte Carlo stiction ratio range (default {monte_carlo})")
-        p.add_argument("--vc-range", type=_values("rate"), metavar="LO,HI",
-                       help="Monte Carlo vc range (default {monte_carlo})")
+        for name, dimension, lo, _, one, _ in _SWEEP_AXES:
+            p.add_argument(f"--{name}-range", type=_values(dimension, lo=lo), metavar="LO,HI",
+                           help=f"Monte Carlo range of the {one} (default {{monte_carlo}})")
         p.add_argument("--seed", type=_number(lo=0, integer=True), default=0,
                        help="seed of the Monte Carlo draw and of a gaussian dither (default 0)")
         p.add_argument("--ramp", type=_quantity("time", minimum="nonnegative"), default=0.0,
@@ -1260,7 +1322,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _check_ranges(args) -> None:
-    for name in ("rate_range", "mu_range", "a_range", "vc_range"):
+    for name in (f"{axis}_range" for axis in _SWEEP_AXIS_NAMES):
         rng = getattr(args, name, None)
         if rng is not None and (len(rng) != 2 or not rng[0] <= rng[1]):
             raise UsageError(f"dither {args.command}: error: --{name.replace('_', '-')}: "
