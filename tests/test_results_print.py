@@ -154,10 +154,10 @@ def results(bare_design):
 #: friction laws, settings, parameters, matrices (their dataclass repr is one line)
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
-               "Relaxation"}
+               "Relaxation", "RunProtocol"}
 #: results that still print as a plain dataclass (each asserted to lack a summary below,
 #: so that one gaining it must leave this set)
-NO_SUMMARY_YET = {"MechanismStudy"}
+NO_SUMMARY_YET = {"MechanismStudy", "RampStudy"}
 
 
 def _public_dataclasses() -> dict[str, type]:
