@@ -31,16 +31,33 @@ Figures, all measured in the same run:
 - ``batch_per_set_ms`` vs ``sequential_per_set_ms``: 64 parameter sets (8 dither
   amplitudes x 8 friction levels) by ``simulate_batch(..., workers=2)`` against 64
   ``simulate()`` calls whose 64 results are kept, as the batch keeps them (so both pay
-  for 64 sets of fresh output memory); ``batch_speedup`` is their ratio (target >= 1.6).
-  The summary mode (window statistics only) is timed as well.
+  for 64 sets of fresh output memory); ``batch_speedup`` is their ratio, the median
+  over five interleaved rounds of the ratio within each round (target >= 1.6; the
+  rounds' extremes are recorded beside it). Both sides pay the same per-set work: the
+  check that the given step resolves each set's dither (the averaged system, a
+  sizeable part of a short set's time), its validation and the compiled loop; the
+  batch runs the check on its threads, beside the loops. The summary mode (window
+  statistics only) is timed as well.
 - ``window_4e7_peak_rss_mb``: peak resident memory (``VmHWM``) of a fresh process
   that runs 4e7 steps (4000 s at 0.1 ms, rate and dither generated inside the loop) of
   the same plant with ``record="window"``; the plant reaches it as checked matrices
   (``toolkit.plant.PlantMatrices``, pickled), so the process imports the simulator and
-  numba but not python-control. ``window_base_peak_rss_mb`` is the same process
-  running 4e4 steps (imports, the compiled loop loaded from numba's cache: numba alone
-  peaks near 140 MB); ``window_4e7_added_mb``, their difference, is what the long run
-  itself costs (the target). ``trace_4e7_mb`` is what its stored trace would need
+  numba but not python-control (``window_heavy_imports`` counts the modules of
+  python-control, matplotlib, sympy, scipy.signal, scipy.stats and scipy.optimize it
+  imported: target 0). ``window_base_peak_rss_mb`` is the same process running 4e4
+  steps; ``window_4e7_added_mb``, their difference, is what the long run itself costs
+  (the target: < 200 MB). The absolute peak is recorded beside its floor, measured the
+  same way: ``window_floor_peak_rss_mb``, a process that imports numpy and the
+  compiled loops and loads one of them from numba's cache (the interpreter with numpy
+  alone: ``window_numpy_peak_rss_mb``; numba itself imports ``scipy.linalg`` for its
+  LAPACK bindings when it loads a compiled loop, so the floor includes it). The rest of
+  the absolute peak, ``window_above_floor_mb``, is the toolkit's own modules and what
+  the check that the step resolves the dither imports (the averaged system, and
+  ``scipy.special`` for the generated friction formulas). The absolute peak is not a
+  target: on this machine the floor alone is close to 200 MB (numba maps its LLVM
+  library, about 100 MB resident, and loading the first compiled loop from the cache
+  adds some 27 MB), so 200 MB absolute cannot be met by importing less.
+  ``trace_4e7_mb`` is what the stored trace would need
   (:func:`toolkit.simulate.run_memory`), for scale.
 """
 
@@ -59,7 +76,12 @@ TARGETS = {
     "kernel_vs_linear": ("<=", 1.5),
     "batch_speedup": (">=", 1.6),
     "window_4e7_added_mb": ("<", 200.0),
+    "window_heavy_imports": ("<=", 0),
 }
+
+#: modules a window-mode run has no need of (python-control, plotting, symbolic algebra,
+#: the heavier parts of scipy)
+_HEAVY = ("control", "matplotlib", "sympy", "scipy.signal", "scipy.stats", "scipy.optimize")
 
 #: the window-mode run measured in a fresh process (argv: plant pickle, steps); prints JSON
 _RSS_SCRIPT = """
@@ -78,18 +100,44 @@ s = simulate(plant, Karnopp(Tc=2.0, Ts=2.5, vc=1e-6), n * dt, dt, record="window
 with open("/proc/self/status") as fh:  # VmHWM: this process's own peak (ru_maxrss
     hwm = [ln for ln in fh if ln.startswith("VmHWM:")]  # keeps the parent's at exec)
 peak = int(hwm[0].split()[1]) if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+heavy = [m for m in sys.modules if m.startswith(tuple(sys.argv[3].split(",")))]
 print(json.dumps({"wall_s": time.perf_counter() - t0, "stuck_fraction": s.stuck_fraction,
-                  "peak_rss_mb": peak / 1024, "control_imported": "control" in sys.modules}))
+                  "peak_rss_mb": peak / 1024, "heavy": heavy}))
+"""
+
+#: the floor of that process: numpy and the compiled loops, one of them loaded from
+#: numba's cache (argv[1]: "numpy" stops after importing numpy); prints JSON
+_FLOOR_SCRIPT = """
+import json, sys
+import numpy as np
+if sys.argv[1] != "numpy":
+    from toolkit import _kernel
+    out = np.empty((1, 1))
+    _kernel.input_table(np.ones(1, dtype=np.int64), np.zeros((1, _kernel.NPAR)),
+                        np.zeros((0, 1)), np.zeros((0, 1)), 1e-3, 0, out)
+with open("/proc/self/status") as fh:
+    hwm = [ln for ln in fh if ln.startswith("VmHWM:")]
+print(json.dumps({"peak_rss_mb": int(hwm[0].split()[1]) / 1024}))
 """
 
 
-def _window_rss(plant, steps: int) -> dict:
-    """Peak RSS (MB) and wall time of a window-mode run of ``steps`` steps of ``plant``
-    in a new Python process."""
+def _fresh_process(script: str, *args: str) -> dict:
+    """The JSON that ``script`` prints last, run in a new Python process."""
     import json
-    import pickle
     import subprocess
     import sys
+    from pathlib import Path
+
+    out = subprocess.run([sys.executable, "-c", script, *args], check=True,
+                         capture_output=True, text=True,
+                         cwd=Path(__file__).resolve().parents[1])
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _window_rss(plant, steps: int) -> dict:
+    """Peak RSS (MB), wall time and heavy imports of a window-mode run of ``steps``
+    steps of ``plant`` in a new Python process."""
+    import pickle
     import tempfile
     from pathlib import Path
 
@@ -98,14 +146,12 @@ def _window_rss(plant, steps: int) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "plant.pkl"
         path.write_bytes(pickle.dumps(check_plant(plant)))
-        out = subprocess.run([sys.executable, "-c", _RSS_SCRIPT, str(path), str(steps)],
-                             check=True, capture_output=True, text=True,
-                             cwd=Path(__file__).resolve().parents[1])
-    return json.loads(out.stdout.strip().splitlines()[-1])
+        return _fresh_process(_RSS_SCRIPT, str(path), str(steps), ",".join(_HEAVY))
 
 
 DT = 1e-3
 DURATION = 40.0
+BATCH_ROUNDS = 5  #: interleaved rounds of the batch comparison
 
 
 def bench_plant(kv=40.0, kiv=200.0, kp=0.7, kip=0.1):
@@ -330,15 +376,19 @@ def run() -> dict:
         simulate_batch(plant, cases, DURATION, DT, workers=2, summary=(35.0, 40.0))
 
     runs = {"seq": [], "bat": [], "sum": []}
-    for _ in range(3):  # interleaved, so that load on the machine hits all alike
+    for _ in range(BATCH_ROUNDS):  # interleaved, so that load on the machine hits all alike
         for name, fn in (("seq", seq), ("bat", bat), ("sum", summ)):
             runs[name].append(_median_time(fn, 1))
     t_seq, t_bat, t_sum = (statistics.median(runs[k]) for k in ("seq", "bat", "sum"))
     figures["sequential_per_set_ms"] = round(t_seq / len(cases) * 1e3, 3)
     figures["batch_per_set_ms"] = round(t_bat / len(cases) * 1e3, 3)
     figures["batch_summary_per_set_ms"] = round(t_sum / len(cases) * 1e3, 3)
-    figures["batch_speedup"] = round(t_seq / t_bat, 3)
-    figures["batch_summary_speedup"] = round(t_seq / t_sum, 3)
+    # the ratio within each round (its runs seconds apart), the median over the rounds
+    for key, name in (("batch_speedup", "bat"), ("batch_summary_speedup", "sum")):
+        ratios = [a / b for a, b in zip(runs["seq"], runs[name], strict=True)]
+        figures[key] = round(statistics.median(ratios), 3)
+        figures[f"{key}_rounds_min"] = round(min(ratios), 3)
+        figures[f"{key}_rounds_max"] = round(max(ratios), 3)
 
     try:
         from toolkit.telescope import gbt
@@ -359,7 +409,13 @@ def run() -> dict:
     figures["window_base_peak_rss_mb"] = round(base["peak_rss_mb"], 1)
     figures["window_4e7_peak_rss_mb"] = round(big["peak_rss_mb"], 1)
     figures["window_4e7_added_mb"] = round(big["peak_rss_mb"] - base["peak_rss_mb"], 1)
-    figures["window_process_imports_control"] = big["control_imported"]
+    floor, bare = _fresh_process(_FLOOR_SCRIPT, "loops"), _fresh_process(_FLOOR_SCRIPT, "numpy")
+    figures["window_numpy_peak_rss_mb"] = round(bare["peak_rss_mb"], 1)
+    figures["window_floor_peak_rss_mb"] = round(floor["peak_rss_mb"], 1)
+    figures["window_above_floor_mb"] = round(big["peak_rss_mb"] - floor["peak_rss_mb"], 1)
+    figures["window_heavy_imports"] = len(big["heavy"])
+    if big["heavy"]:
+        figures["window_heavy_modules"] = ", ".join(sorted(big["heavy"])[:8])
     figures["window_4e7_wall_s"] = round(big["wall_s"], 2)
     figures["window_4e7_stuck_fraction"] = round(big["stuck_fraction"], 4)
     figures["trace_4e7_mb"] = round(run_memory(discretize(plant, 1e-4), 40_000_000) / 2**20, 1)

@@ -8,16 +8,25 @@
   minutes, so the parallel speed-up is the median over pairs of the ratio of the pair's
   two times (the ratio of the best times is recorded too). The tables must be bitwise
   equal.
-- The dask executor: a sweep of 64 undithered cases (40 s at 1 ms: 4 tracking rates x 4
-  friction coefficients x 4 stiction ratios) on the local process pool of 1 worker, on
-  a ``dask.distributed.LocalCluster`` of 1 worker process, the same with the nanny's
-  ``MALLOC_TRIM_THRESHOLD_=65536`` removed from the worker's environment, and a
-  cluster of 2 workers, all warmed first and timed in interleaved rounds (medians).
+- The dask executor: a sweep of 64 short undithered cases (40 s at 1 ms, about 10 ms
+  each: 4 tracking rates x 4 friction coefficients x 4 stiction ratios) on the local
+  process pool of 1 worker, on a ``dask.distributed.LocalCluster`` of 1 worker
+  process, the same with the nanny's ``MALLOC_TRIM_THRESHOLD_=65536`` removed from the
+  worker's environment, and a cluster of 2 workers, all warmed first and timed in
+  interleaved rounds (medians). Short cases make the overhead visible:
   ``dask_overhead_per_case_ms`` is (dask 1 worker - pool 1 worker) / cases; a case
   runs through the window statistics of the compiled loop and allocates nothing that
-  grows with its length, so the malloc setting should not matter
-  (``dask_trim_ratio`` = with / without it); ``dask_speedup_2_vs_1`` is the median over
-  rounds of dask 1 worker / dask 2 workers.
+  grows with its length, so the malloc setting should not matter (``dask_trim_ratio``
+  = with / without it). The same clusters' 2 vs 1 worker ratio on this 0.3 s sweep is
+  recorded as ``dask_short_speedup_2_vs_1``, not judged: a sweep that short is mostly
+  the fixed costs of a sweep (the client, scheduler and nannies share the two cores
+  with the workers). The speed-up target, ``dask_speedup_2_vs_1``, is per-sweep
+  throughput on a realistic sweep: 64 cases of the pool benchmark's kind (4 dither
+  amplitudes including none x 4 tracking rates x 4 friction coefficients, 40 s at the
+  default resolving step), 1 and 2 workers alternately in pairs, with the CPU of the
+  other processes measured as for the pool (the clusters' workers and nannies count
+  as ours), the median ratio over the quiet pairs when 3 exist (up to
+  ``BENCH_DASK_PAIRS``, default 12, pairs are run).
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
   compiled kernels come from numba's disk cache after the first run ever), median of 3
   quiet runs (same rule as below).
@@ -88,6 +97,36 @@ def _own_ticks(pids) -> int:
     return total
 
 
+def _timed_sweep(model, grid, executor, ours, **kw):
+    """(wall s, CPU of other processes in cores, table) of one sweep on ``executor``;
+    ``ours`` are the pids of this process and of the executor's workers."""
+    from toolkit import sweep as sw
+
+    b0, o0 = _busy_ticks(), _own_ticks(ours)
+    t0 = time.perf_counter()
+    table = sw.sweep(model, grid, executor=executor, progress=False, **kw)
+    wall = time.perf_counter() - t0
+    other = (_busy_ticks() - b0 - (_own_ticks(ours) - o0)) / _TICK / wall
+    return wall, max(other, 0.0), table
+
+
+def _quiet_pairs(one, two) -> int:
+    """How many (1 worker, 2 workers) pairs of runs ran while the others were quiet."""
+    return sum(a[1] < QUIET and b[1] < QUIET for a, b in zip(one, two, strict=True))
+
+
+def _pair_speedup(one, two, want: int) -> dict:
+    """The median over pairs of (1 worker / 2 workers), over the quiet pairs when there
+    are ``want`` of them (the speed of this machine drifts over minutes, so each ratio is
+    of two runs seconds apart)."""
+    n_quiet = _quiet_pairs(one, two)
+    use_quiet = n_quiet >= want
+    pairs = [a[0] / b[0] for a, b in zip(one, two, strict=True)
+             if not use_quiet or (a[1] < QUIET and b[1] < QUIET)]
+    return {"speedup": statistics.median(pairs), "pairs": pairs, "quiet_used": use_quiet,
+            "quiet_pairs": n_quiet}
+
+
 def _time_sweeps(model, grid):
     from toolkit import sweep as sw
 
@@ -100,23 +139,22 @@ def _time_sweeps(model, grid):
         ours = {w: [os.getpid(), *pids[w]] for w in pools}
         for _ in range(MAX_PAIRS):
             for w, pool in pools.items():
-                b0, o0 = _busy_ticks(), _own_ticks(ours[w])
-                t0 = time.perf_counter()
-                tables[w] = sw.sweep(model, grid, executor=pool, progress=False)
-                wall = time.perf_counter() - t0
-                other = (_busy_ticks() - b0 - (_own_ticks(ours[w]) - o0)) / _TICK / wall
-                runs[w].append((wall, max(other, 0.0)))
-            if sum(a[1] < QUIET and b[1] < QUIET
-                   for a, b in zip(runs[1], runs[2], strict=True)) >= WANT_QUIET:
+                *run, tables[w] = _timed_sweep(model, grid, pool, ours[w])
+                runs[w].append(tuple(run))
+            if _quiet_pairs(runs[1], runs[2]) >= WANT_QUIET:
                 break
     return runs, tables, {w: len(p) for w, p in pids.items()}
 
 
-DASK_ROUNDS = 7  #: interleaved rounds of the dask comparison
+DASK_ROUNDS = 7  #: interleaved rounds of the dask overhead comparison
+#: most (1 worker, 2 workers) pairs of the dask speed-up, and the quiet ones wanted
+DASK_PAIRS = int(os.environ.get("BENCH_DASK_PAIRS", "12"))
+DASK_WANT_QUIET = 3
 
 
-def _dask_sweeps(model, grid) -> dict:
-    """Median wall times of one sweep on the pool and on dask clusters (see above)."""
+def _dask_sweeps(model, grid, real_grid) -> dict:
+    """Median wall times of one sweep on the pool and on dask clusters, and the speed-up
+    of 2 dask workers on a sweep of realistic cases (see above)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -149,9 +187,22 @@ def _dask_sweeps(model, grid) -> dict:
                 tables[name] = sw.sweep(model, grid, executor=ex, progress=False,
                                         dt=1e-3)
                 times[name].append(time.perf_counter() - t0)
+        ours = {k: [os.getpid(), *c.run(os.getpid).values(), *c.run(os.getppid).values()]
+                for k, c in (("dask_1", d1), ("dask_2", d2))}  # workers and their nannies
+        real = {"dask_1": [], "dask_2": []}
+        real_tables = {}
+        for _ in range(DASK_PAIRS):
+            for name in real:
+                *run, real_tables[name] = _timed_sweep(model, real_grid, execs[name],
+                                                       ours[name])
+                real[name].append(tuple(run))
+            if _quiet_pairs(real["dask_1"], real["dask_2"]) >= DASK_WANT_QUIET:
+                break
     cases = len(tables["pool_1"])
     med = {k: statistics.median(v) for k, v in times.items()}
     ratios = [a / b for a, b in zip(times["dask_1"], times["dask_2"], strict=True)]
+    sp = _pair_speedup(real["dask_1"], real["dask_2"], DASK_WANT_QUIET)
+    busy = [o for r in real.values() for _, o in r]
     return {
         "dask_cases": cases,
         "dask_pool_1_worker_s": med["pool_1"],
@@ -160,9 +211,20 @@ def _dask_sweeps(model, grid) -> dict:
         "dask_2_workers_s": med["dask_2"],
         "dask_overhead_per_case_ms": 1e3 * (med["dask_1"] - med["pool_1"]) / cases,
         "dask_trim_ratio": med["dask_1"] / med["dask_1_no_trim"],
-        "dask_speedup_2_vs_1": statistics.median(ratios),
-        "dask_speedup_rounds_min": min(ratios),
-        "dask_speedup_rounds_max": max(ratios),
+        "dask_short_speedup_2_vs_1": statistics.median(ratios),
+        "dask_short_speedup_rounds_min": min(ratios),
+        "dask_short_speedup_rounds_max": max(ratios),
+        "dask_real_cases": len(real_tables["dask_1"]),
+        "dask_real_1_worker_s": min(t for t, _ in real["dask_1"]),
+        "dask_real_2_workers_s": min(t for t, _ in real["dask_2"]),
+        "dask_speedup_2_vs_1": sp["speedup"],
+        "dask_speedup_pairs_min": min(sp["pairs"]),
+        "dask_speedup_pairs_max": max(sp["pairs"]),
+        "dask_quiet_runs_used": sp["quiet_used"],
+        "dask_quiet_pairs": sp["quiet_pairs"],
+        "dask_pairs_run": len(real["dask_1"]),
+        "dask_other_processes_cores_median": statistics.median(busy),
+        "dask_real_tables_identical": real_tables["dask_1"].rows == real_tables["dask_2"].rows,
         "dask_worker_malloc_trim": str(trim),
         "dask_tables_identical": all(t.rows == tables["pool_1"].rows for t in tables.values()),
     }
@@ -211,16 +273,33 @@ def run_dask() -> dict:
     grid = {"rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
             "mu": [0.0012, 0.0015, 0.0018, 0.002], "a": [1.2, 1.23, 1.27, 1.3]}
     load = os.getloadavg()[0]
-    figures = _dask_sweeps(gbt(), grid)
+    figures = _dask_sweeps(gbt(), grid, _real_grid())
     figures["dask_load_average_1min_before"] = load
-    print(f"dask: {figures['dask_cases']} cases, pool 1 worker "
-          f"{figures['dask_pool_1_worker_s']:.3f} s, dask 1 worker "
-          f"{figures['dask_1_worker_s']:.3f} s ({figures['dask_overhead_per_case_ms']:.2f} ms "
-          f"per case; without the malloc setting {figures['dask_1_worker_no_trim_s']:.3f} s), "
-          f"2 workers {figures['dask_2_workers_s']:.3f} s (speed-up "
-          f"{figures['dask_speedup_2_vs_1']:.2f}); tables identical: "
-          f"{figures['dask_tables_identical']}")
+    f = figures
+    print(f"dask: {f['dask_cases']} short undithered cases (40 s at 1 ms, about 10 ms "
+          f"each, so that the overhead shows): pool 1 worker {f['dask_pool_1_worker_s']:.3f} "
+          f"s, dask 1 worker {f['dask_1_worker_s']:.3f} s ({f['dask_overhead_per_case_ms']:.2f}"
+          f" ms per case; without the malloc setting {f['dask_1_worker_no_trim_s']:.3f} s), "
+          f"2 workers {f['dask_2_workers_s']:.3f} s (speed-up "
+          f"{f['dask_short_speedup_2_vs_1']:.2f}: a 0.3 s sweep, where the fixed costs of a "
+          f"sweep weigh); tables identical: {f['dask_tables_identical']}")
+    print(f"dask speed-up on a sweep of realistic cases ({f['dask_real_cases']} dithered "
+          f"and undithered 40 s cases at the default resolving step, as the pool benchmark"
+          f"'s): 1 worker {f['dask_real_1_worker_s']:.2f} s, 2 workers "
+          f"{f['dask_real_2_workers_s']:.2f} s (best runs); speed-up "
+          f"{f['dask_speedup_2_vs_1']:.2f} (median over "
+          f"{'quiet ' if f['dask_quiet_runs_used'] else ''}pairs of {f['dask_pairs_run']}, "
+          f"range {f['dask_speedup_pairs_min']:.2f}-{f['dask_speedup_pairs_max']:.2f}); "
+          f"tables identical: {f['dask_real_tables_identical']}")
     return figures
+
+
+def _real_grid() -> dict:
+    from toolkit.units import DEG, MDEG
+
+    return {"amplitude": [0.0, 0.1 * DEG, 0.18 * DEG, 0.25 * DEG],
+            "rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
+            "mu": [0.0012, 0.0015, 0.0018, 0.002], "a": [1.27]}
 
 
 def run() -> dict:
@@ -236,16 +315,11 @@ def run() -> dict:
     runs, tables, pids = _time_sweeps(model, grid)
     identical = tables[1].rows == tables[2].rows
     quiet = {w: [t for t, o in r if o < QUIET] for w, r in runs.items()}
-    n_quiet_pairs = sum(a[1] < QUIET and b[1] < QUIET
-                        for a, b in zip(runs[1], runs[2], strict=True))
-    use_quiet = n_quiet_pairs >= WANT_QUIET
+    sp = _pair_speedup(runs[1], runs[2], WANT_QUIET)
+    n_quiet_pairs, use_quiet, pairs, speedup = (sp["quiet_pairs"], sp["quiet_used"],
+                                                sp["pairs"], sp["speedup"])
     pick = quiet if use_quiet else {w: [t for t, _ in r] for w, r in runs.items()}
     best1, best2 = min(pick[1]), min(pick[2])
-    # the speed of this (virtual) machine drifts over minutes, so the speed-up is the
-    # median of the ratios of the two runs of each pair, which ran seconds apart
-    pairs = [(a[0] / b[0]) for a, b in zip(runs[1], runs[2], strict=True)
-             if not use_quiet or (a[1] < QUIET and b[1] < QUIET)]
-    speedup = statistics.median(pairs)
     cases = len(tables[1])
     busy = [o for r in runs.values() for _, o in r]
     print(f"sweep of {cases} cases x 40 s: 1 worker {best1:.3f} s, 2 workers {best2:.3f} s "

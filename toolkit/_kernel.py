@@ -218,6 +218,78 @@ def stacked_product(MT, NT, x, u, z):
             z[k] += NT[j, k] * uj
 
 
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def free_velocity(z, n, dv, ub):
+    """v0, the velocity at t_{i+1} if the friction over step i is zero: the stacked
+    product's velocity row ``z[n]`` plus the feedthrough of the inputs ``ub`` at
+    t_{i+1}."""
+    v0 = z[n]
+    for j in range(ub.shape[0]):
+        v0 += dv[j] * ub[j]
+    return v0
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def loop_start(kinds, par, U, G, dt, x0, R, p, stats, info):
+    """The work arrays of a loop: the state ``x`` (a copy of ``x0``), the stacked
+    product ``z`` (R,), the outputs ``y`` (p,) and the inputs at t_i (filled for t_0)
+    and t_{i+1}; the window statistics are reset."""
+    m = kinds.shape[0]
+    ua = np.empty(m)
+    input_step(kinds, par, U, G, 0, dt, ua)
+    window_reset(stats, info)
+    return x0.copy(), np.empty(R), np.empty(p), ua, np.empty(m)
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def step_outputs(z, n, dyf, iv, v, Ti, y):
+    """``y`` = the plant outputs at t_i: the stacked product's output rows ``z[n + 1:]``
+    plus the friction ``Ti`` through its feedthrough, the velocity (row ``iv``) being the
+    law's exact ``v``. Inlined into the loops of every law (no call per step)."""
+    for k in range(dyf.shape[0]):
+        y[k] = z[n + 1 + k] + dyf[k] * Ti
+    if iv >= 0:
+        y[iv] = v
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD, STUCK_OUT, X, UO):
+    """Write sample ``c`` of a stored trace and return ``c + 1``: the outputs ``y`` at t_i,
+    the velocity ``v``, the friction ``Ti`` held over the step, the applied torque
+    ``Tdi``, the stuck flag, the inputs ``ua`` and, with ``store`` 2, the state ``x``.
+    Inlined into the loops of every law (no call per step)."""
+    for k in range(y.shape[0]):
+        Y[k, c] = y[k]
+    V[c] = v
+    T[c] = Ti
+    TD[c] = Tdi
+    STUCK_OUT[c] = stuck
+    for j in range(ua.shape[0]):
+        UO[j, c] = ua[j]
+    if store > 1:
+        for k in range(x.shape[0]):
+            X[c, k] = x[k]
+    return c + 1
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def advance(z, bdf, Ti, x, bound):
+    """``x`` = the state at t_{i+1}, ``z[:n] + Bdf Ti``; returns the index of the first
+    state beyond ``bound`` in magnitude (or NaN), -1 if none is. Inlined into the loops
+    of every law (no call per step)."""
+    bad = False
+    for k in range(x.shape[0]):
+        xk = z[k] + bdf[k] * Ti
+        x[k] = xk
+        if not abs(xk) <= bound:
+            bad = True
+    if bad:
+        for k in range(x.shape[0]):
+            if not abs(x[k]) <= bound:
+                return k
+    return -1
+
+
 @njit(cache=True, nogil=True, fastmath=False)
 def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
              Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info):
@@ -238,13 +310,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
     vc = params[2]
     Tb = params[3]
     g = params[4]  # Cv Bdf
-    x = x0.copy()
-    z = np.empty(R)
-    y = np.empty(p)
-    ua = np.empty(m)  # inputs at t_i
-    ub = np.empty(m)  # inputs at t_{i+1}
-    input_step(kinds, par, U, G, 0, dt, ua)
-    window_reset(stats, info)
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
     run = 0
     last = False  # the stuck flag of the previous step
     flips = 0
@@ -254,9 +320,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
     for i in range(N):
         input_step(kinds, par, U, G, i + 1, dt, ub)
         stacked_product(MT, NT, x, ua, z)
-        v0 = z[n]
-        for j in range(m):
-            v0 += dv[j] * ub[j]
+        v0 = free_velocity(z, n, dv, ub)
         Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
         stuck = mode == STUCK
         if stuck != last and i > 0:
@@ -265,40 +329,18 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
         keep = store > 0 and i == due
         inwin = i >= lo and i < hi
         if keep or inwin:
-            for k in range(p):
-                y[k] = z[n + 1 + k] + dyf[k] * Ti
-            if iv >= 0:
-                y[iv] = v
+            step_outputs(z, n, dyf, iv, v, Ti, y)
             if keep:
-                for k in range(p):
-                    Y[k, c] = y[k]
-                V[c] = v
-                T[c] = Ti
-                TD[c] = Tdi
-                STUCK_OUT[c] = stuck
-                for j in range(m):
-                    UO[j, c] = ua[j]
-                if store > 1:
-                    for k in range(n):
-                        X[c, k] = x[k]
-                c += 1
+                c = store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
+                                 STUCK_OUT, X, UO)
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        # state at t_{i+1}
-        bad = False
-        for k in range(n):
-            xk = z[k] + bdf[k] * Ti
-            x[k] = xk
-            if not abs(xk) <= bound:
-                bad = True
-        if bad:
+        bad = advance(z, bdf, Ti, x, bound)  # the state at t_{i+1}
+        if bad >= 0:
             info[0] = 1
             info[1] = i
-            for k in range(n):
-                if not abs(x[k]) <= bound:
-                    info[2] = k
-                    break
+            info[2] = bad
             info[5] = flips
             return
         v = vn

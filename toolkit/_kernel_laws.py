@@ -2,7 +2,10 @@
 
 The same discretisation as :mod:`toolkit._kernel` (one stacked product per step, the
 plant exact under a zero-order hold, the friction held over each step); only the law
-differs. Nothing here validates input: :mod:`toolkit.simulate_laws` prepares it.
+differs. The parts of a step that do not depend on the law (the work arrays, the
+zero-friction velocity, the outputs, a stored sample, the state update) are the helpers
+of :mod:`toolkit._kernel`, inlined into the loop (``inline="always"``: no call per
+step). Nothing here validates input: :mod:`toolkit.simulate_laws` prepares it.
 
 ``kind`` selects the law: 1 Stribeck, 2 LuGre. ``params``:
 
@@ -19,16 +22,19 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 from toolkit._kernel import (
     BREAKAWAY,
     SLIDING,
     STUCK,
+    advance,
+    free_velocity,
     input_step,
+    loop_start,
     stacked_product,
-    window_reset,
+    step_outputs,
+    store_sample,
     window_update,
 )
 
@@ -157,13 +163,7 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, kind, pa
         v = params[9]
     zb = z0
     a_b, e_b = _decay(abs(v), dt, s0, Tc, Ts, vs, delta)
-    x = x0.copy()
-    z = np.empty(R)
-    y = np.empty(p)
-    ua = np.empty(m)
-    ub = np.empty(m)
-    input_step(kinds, par, U, G, 0, dt, ua)
-    window_reset(stats, info)
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
     run = 0
     c = 0  # next stored sample
     due = 0  # law step of the next stored sample
@@ -172,9 +172,7 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, kind, pa
     for i in range(N):
         input_step(kinds, par, U, G, i + 1, dt, ub)
         stacked_product(MT, NT, x, ua, z)
-        v0 = z[n]
-        for j in range(m):
-            v0 += dv[j] * ub[j]
+        v0 = free_velocity(z, n, dv, ub)
         Tdi = v0 / g
         if kind == STRIBECK:
             Ti, Tdi, vn, mode = stribeck_step(v, v0, g, Tc, Ts, vs, delta, s2, vc)
@@ -187,23 +185,12 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, kind, pa
         keep = store > 0 and i == due
         inwin = i >= lo and i < hi and (i - lo) % sub == 0
         if keep or inwin:
-            for k in range(p):
-                y[k] = z[n + 1 + k] + dyf[k] * Ti
-            if iv >= 0:
-                y[iv] = v
+            step_outputs(z, n, dyf, iv, v, Ti, y)
             if keep:
-                for k in range(p):
-                    Y[k, c] = y[k]
-                V[c] = v
-                TD[c] = Tdi
                 Z[c] = zb
-                STUCK_OUT[c] = stuck
-                for j in range(m):
-                    UO[j, c] = ua[j]
-                if store > 1:
-                    for k in range(n):
-                        X[c, k] = x[k]
-                c += 1
+                # T[c], written here as Ti, becomes the mean over the sub-steps below
+                c = store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
+                                 STUCK_OUT, X, UO)
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
@@ -217,20 +204,11 @@ def run_law_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, kind, pa
             tleft -= 1
             if tleft == 0:
                 T[c - 1] = tsum / sub
-        bad = False
-        for k in range(n):
-            xk = z[k] + bdf[k] * Ti
-            x[k] = xk
-            if not abs(xk) <= bound:
-                bad = True
-        if bad or not abs(zn) <= bound:
+        bad = advance(z, bdf, Ti, x, bound)  # the state at t_{i+1}
+        if bad >= 0 or not abs(zn) <= bound:
             info[0] = 1
             info[1] = i
-            info[2] = 0
-            for k in range(n):
-                if not abs(x[k]) <= bound:
-                    info[2] = k
-                    break
+            info[2] = max(bad, 0)  # the bristle alone: state 0
             return
         v = vn
         zb = zn

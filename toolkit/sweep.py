@@ -1042,7 +1042,11 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
               progress, worker_timeout=30.0):
     parcel = _parcel(model, model_fingerprint(model))
     pool, owned = _resolve_executor(executor, workers)
-    n_workers = getattr(pool, "_max_workers", None) or workers
+    client = _dask_client_of(executor)
+    if client is not None:  # the cluster's own size decides the chunks
+        _wait_for_workers(client, worker_timeout)
+    n_workers = (sum(client.nthreads().values()) if client is not None else 0) \
+        or getattr(pool, "_max_workers", None) or workers
     if chunksize is None:
         # about 4 tasks per worker, but at most 8 cases (a fraction of a second) each, so
         # that an interrupted sweep has cached nearly everything it computed
@@ -1071,9 +1075,6 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
             for chunk in chunks:
                 finished(chunk, _run_chunk(parcel, [cases[i] for i in chunk]))
             return
-        client = _dask_client_of(executor)
-        if client is not None:
-            _wait_for_workers(client, worker_timeout)
         for chunk in chunks:
             fut = pool.submit(_run_chunk, parcel, [cases[i] for i in chunk])
             futures[fut] = chunk
