@@ -412,6 +412,33 @@ def _overrides(items) -> dict:
     return out
 
 
+def model_arguments(ap, default: str = "gbt") -> None:
+    """Add the command-line options that choose an axis model to the parser ``ap``:
+    ``--config FILE.toml``, ``--model {gbt,gbt-dithered}`` (default ``default``) and
+    ``--set NAME=VALUE`` (repeatable); :func:`model_of` builds the model they name."""
+    ap.add_argument("--config", metavar="FILE.toml",
+                    help="an axis file (instead of a built-in model)")
+    ap.add_argument("--model", choices=("gbt", "gbt-dithered"), default=default,
+                    help=f"the built-in model without --config: gbt (compliant drives) or "
+                    f"gbt-dithered (calibrated to the dithered results too); default "
+                    f"{default}")
+    ap.add_argument("--set", action="append", metavar="NAME=VALUE",
+                    help="override a parameter (SI; a comma-separated list per mode)")
+
+
+def model_of(args) -> tuple:
+    """The model of the options of :func:`model_arguments` and the overrides (dict)."""
+    from toolkit.calibration import _rebuild
+    from toolkit.telescope import from_toml, gbt, gbt_dithered
+
+    if args.config is not None:
+        model = from_toml(args.config)
+    else:
+        model = gbt() if args.model == "gbt" else gbt_dithered()
+    over = _overrides(args.set)
+    return (_rebuild(model, over) if over else model), over
+
+
 def main(argv=None) -> int:
     """``python -m toolkit.mechanism [--config FILE | --model NAME] [--set NAME=VALUE ...]
     [--scan]``: print :func:`report` for a built-in GBT-like model (or an axis file), or with
@@ -419,28 +446,14 @@ def main(argv=None) -> int:
     calibration's stage C (:func:`fig8_scan`)."""
     import argparse
 
-    from toolkit.calibration import _rebuild
-    from toolkit.telescope import from_toml, gbt, gbt_dithered
-
     ap = argparse.ArgumentParser(prog="python -m toolkit.mechanism",
                                  description="What sets the pointing error a dither "
                                  "leaves (the paper's Fig. 8), mechanism by mechanism.")
-    ap.add_argument("--config", metavar="FILE.toml", help="an axis file (default: GBT)")
-    ap.add_argument("--model", choices=("gbt", "gbt-dithered"), default="gbt",
-                    help="the built-in model without --config: gbt (compliant drives, the "
-                    "default) or gbt-dithered (calibrated to the dithered results too)")
-    ap.add_argument("--set", action="append", metavar="NAME=VALUE",
-                    help="override a parameter (SI; a comma-separated list per mode)")
+    model_arguments(ap)
     ap.add_argument("--scan", action="store_true",
                     help="scan the truck and gear stiffnesses of the calibration's stage C")
     args = ap.parse_args(argv)
-    if args.config is not None:
-        model = from_toml(args.config)
-    else:
-        model = gbt() if args.model == "gbt" else gbt_dithered()
-    over = _overrides(args.set)
-    if over:
-        model = _rebuild(model, over)
+    model, over = model_of(args)
     if args.scan:
         from toolkit.calibrate import GEAR_STIFFNESSES, TRUCK_STIFFNESSES
 

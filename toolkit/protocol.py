@@ -28,9 +28,9 @@ stationary value at every ramp. No ramp leaves the window stationary either: the
 averaged system's slowest pole has not decayed by 35 s where the dither is weak, and
 that remainder is part of the paper's protocol (the design's prediction includes it,
 :attr:`RunProtocol.transient_time`). :func:`toolkit.validation.validate` and the
-design's default ``transient_time`` keep a 5 s ramp-in: a sine switched on at full
-amplitude also starts a slow transient that the design's analysis does not model
-(docs/guide/gbt-dithered.md).
+design's default ``transient_time`` keep a 5 s ramp-in: with the dither switched on at
+t = 0 one GBT variant's validation misses its 1.5 x target by 0.3 %, an artefact of
+the default step during the start-up (docs/guide/gbt-dithered.md).
 
 References
 ----------
@@ -236,38 +236,30 @@ def ramp_study(model, ramps=(0.0, 1.0, 2.0, 5.0), amplitude: float | None = None
 
 def main(argv=None) -> int:
     """``python -m toolkit.protocol [--model gbt|gbt-dithered | --config FILE]
-    [--set NAME=VALUE ...] [--amplitude DEG_S ...] [--frequency HZ]``: the ramp study
+    [--set NAME=VALUE ...] [--amplitude DEG_S ...] [--frequency HZ] [--dt S]``: the ramp study
     (:func:`ramp_study`) as Markdown."""
     import argparse
     import dataclasses
 
-    from toolkit.calibration import _rebuild
-    from toolkit.mechanism import _overrides
-    from toolkit.telescope import from_toml, gbt, gbt_dithered
+    from toolkit.mechanism import model_arguments, model_of
 
     ap = argparse.ArgumentParser(prog="python -m toolkit.protocol",
                                  description="The paper's run with each ramp-in of the "
                                  "dither, against the same run's later windows.")
-    ap.add_argument("--model", choices=("gbt", "gbt-dithered"), default="gbt-dithered")
-    ap.add_argument("--config", metavar="FILE.toml", help="an axis file instead")
+    model_arguments(ap, default="gbt-dithered")
     ap.add_argument("--amplitude", type=float, nargs="+", default=[PAPER_RUN.amplitude / DEG],
                     metavar="DEG_S", help="dither amplitudes, deg/s (default 0.18)")
     ap.add_argument("--frequency", type=float, default=PAPER_RUN.frequency, metavar="HZ",
                     help="dither frequency, Hz (default 30)")
-    ap.add_argument("--set", action="append", metavar="NAME=VALUE",
-                    help="override a parameter (SI; a comma-separated list per mode)")
+    ap.add_argument("--dt", type=float, default=None, metavar="S",
+                    help="simulator step, s (default the step that resolves the dither)")
     args = ap.parse_args(argv)
-    if args.config:
-        model = from_toml(args.config)
-    else:
-        model = gbt() if args.model == "gbt" else gbt_dithered()
-    over = _overrides(args.set)
-    if over:
-        model = _rebuild(model, over)
-    proto = dataclasses.replace(PAPER_RUN,
-                                frequency=check.positive("--frequency", args.frequency))
+    model, over = model_of(args)
+    proto = dataclasses.replace(
+        PAPER_RUN, frequency=check.positive("--frequency", args.frequency),
+        dt_dither=None if args.dt is None else check.positive("--dt", args.dt))
     print(f"Model: {model.name}" + "".join(f", {k} = {v}" for k, v in over.items())
-          + f". Protocol (the dither's amplitude and frequency as below): "
+          + f". Protocol (the dither's amplitude, frequency and step as below): "
           f"{PAPER_RUN.describe()}.")
     for a in args.amplitude:
         st = ramp_study(model, amplitude=check.positive("--amplitude", a) * DEG,
