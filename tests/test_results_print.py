@@ -89,6 +89,8 @@ def _results(bare_design):
     )
     from toolkit.laws import Stribeck
     from toolkit.limitcycle import compare_with_simulation
+    from toolkit.mechanism import MechanismStudy
+    from toolkit.protocol import RampStudy
     from toolkit.simulate_laws import simulate_law
     from toolkit.telescope import from_toml
 
@@ -136,6 +138,20 @@ def _results(bare_design):
         "LawSimulationResult": simulate_law(pid_mass(), Stribeck(0.5, 0.8, 1e-3), 2.0, 1e-3,
                                             inputs={"setpoint": 1.0}),
         "SimulatedCycle": compare_with_simulation(lc, pid_mass(), LAW, {"setpoint": 1.0}),
+        "RampStudy": RampStudy(ramps=(0.0, 5.0), windows=((35.0, 40.0), (115.0, 120.0)),
+                               max_xel=np.array([[5.5, 4.3], [11.0, 4.3]]) * 1e-2 * MDEG,
+                               max_el=np.full((2, 2), 0.014 * MDEG), stuck_fraction=np.zeros(
+                                   (2, 2)), amplitude=0.18 * DEG, frequency=30.0, dt=1.04e-4),
+        "MechanismStudy": MechanismStudy(
+            amplitudes=k * 0.1 * DEG, frequency=30.0, rate=RATE, window=(35.0, 40.0),
+            dt=1e-4, dt_frictionless=1e-4,
+            simulated={"cross_elevation_error": k * 1e-5, "elevation_error": k * 1e-6},
+            stuck_fraction=k * 0.01, longest_stuck=k * 1e-4,
+            frictionless={"cross_elevation_error": k * 1e-5, "elevation_error": k * 1e-6},
+            leakage={"cross_elevation_error": k * 1e-5, "elevation_error": k * 1e-6},
+            harmonic=k * 1e-8, design_transient=k * 1e-6, design_total=k * 1.1e-5,
+            averaged_transient={"cross_elevation_error": k * 1e-6, "elevation_error": k * 0},
+            undithered={"cross_elevation_error": 1e-5, "elevation_error": 3e-6}),
         "Evaluation": Evaluation(
             pp_mdeg=1.4, xel_max_mdeg=0.7, el_max_mdeg=0.19, stuck_fraction={0.3: 0.5},
             amplitudes=np.array(AMPLITUDES_DEG_S), xel_max_dither_mdeg=k, el_max_dither_mdeg=k,
@@ -157,7 +173,7 @@ NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "Fr
                "Relaxation", "RunProtocol"}
 #: results that still print as a plain dataclass (each asserted to lack a summary below,
 #: so that one gaining it must leave this set)
-NO_SUMMARY_YET = {"MechanismStudy", "RampStudy"}
+NO_SUMMARY_YET: set = set()
 
 
 def _public_dataclasses() -> dict[str, type]:

@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 
 __all__ = ["MechanismStudy", "mechanism_study", "leakage_gain", "noise_needed",
@@ -127,8 +128,8 @@ def leakage_sensitivity(model, changes, frequency: float = 30.0) -> list[dict]:
     return rows
 
 
-@dataclass
-class MechanismStudy:
+@dataclass(repr=False)
+class MechanismStudy(_summary.Summary):
     """Predictions of each candidate mechanism beside the simulated Fig. 8 curve.
 
     Arrays have one entry per amplitude (rad/s); errors are rad, maxima over ``window``.
@@ -178,6 +179,19 @@ class MechanismStudy:
     averaged_transient: dict
     undithered: dict
     gains: dict = field(default_factory=dict)
+
+    def _summary(self):
+        x = POINTING[0]
+        return (f"MechanismStudy: max errors over {self.window[0]:g}-{self.window[1]:g} s, "
+                f"{self.amplitudes.size} amplitudes at {self.frequency:g} Hz", [
+                    ("tracking rate", self.rate, "mdeg/s"),
+                    ("dither amplitudes", self.amplitudes, "deg/s"),
+                    ("simulated max |cross-el|", self.simulated[x], "mdeg"),
+                    ("leakage max |cross-el|", self.leakage[x], "mdeg"),
+                    ("design total max |cross-el|", self.design_total, "mdeg"),
+                    ("smallest simulated at", self.best_amplitude, "deg/s"),
+                    ("without dither, max |cross-el|", self.undithered[x], "mdeg"),
+                    ("step", self.dt, "ms")])
 
     @property
     def best_amplitude(self) -> float:

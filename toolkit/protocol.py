@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.units import DEG, MDEG
@@ -139,8 +140,8 @@ PAPER_RUN = RunProtocol(rate=0.3 * MDEG, duration=40.0, window=(35.0, 40.0),
                         frequency=30.0, amplitude=0.18 * DEG)
 
 
-@dataclass
-class RampStudy:
+@dataclass(repr=False)
+class RampStudy(_summary.Summary):
     """Maxima over several windows of one long run per ramp (:func:`ramp_study`).
 
     Attributes
@@ -166,6 +167,19 @@ class RampStudy:
     amplitude: float
     frequency: float
     dt: float
+
+    def _summary(self):
+        (a, b), (c, d) = self.windows[0], self.windows[-1]
+        return (f"RampStudy: max errors over {a:g}-{b:g} s against {c:g}-{d:g} s, "
+                f"{len(self.ramps)} ramps", [
+                    ("dither amplitude", self.amplitude, "deg/s"),
+                    ("dither frequency", self.frequency, "Hz"),
+                    ("step", self.dt, "ms"),
+                    ("ramps", np.asarray(self.ramps), "s"),
+                    (f"max |cross-el| {a:g}-{b:g} s", self.max_xel[:, 0], "mdeg"),
+                    (f"max |cross-el| {c:g}-{d:g} s", self.max_xel[:, -1], "mdeg"),
+                    ("first / last window", self.stationary_ratio(), "1"),
+                    (f"max |elevation| {a:g}-{b:g} s", self.max_el[:, 0], "mdeg")])
 
     def stationary_ratio(self) -> np.ndarray:
         """Each ramp's cross-elevation maximum over the first window divided by that over
