@@ -82,6 +82,8 @@ def test_balance_without_drive_has_no_root():
     assert wheel_amplitude_balance(1.0 + 0j, 1.0 + 0j, 0.0, 0.0, 1.0) == (0.0, [])
 
 
+# a coarse step on purpose: the test checks the wheel amplitude, not the slow error
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 def test_wheel_amplitude_matches_simulator_on_two_mass_plant():
     p = two_mass_plant()
     Tc = 3e7
@@ -122,6 +124,8 @@ def test_unstable_plant_is_rejected():
         averaged_system(p, Karnopp(3.0, 3.75, 1e-6), Dither(0.2, 5.0))
 
 
+# a coarse step on purpose: the test checks the wheel amplitude, not the slow error
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 @pytest.mark.slow
 def test_wheel_amplitude_matches_simulator_on_gbt_model():
     from toolkit.telescope import gbt

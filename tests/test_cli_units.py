@@ -135,3 +135,44 @@ def test_limit_cycle_says_its_verdict_once_with_rates_in_mdeg_s(tmp_path, capsys
     assert _number(line, "steady sliding velocity", "mdeg/s") == pytest.approx(
         exact["sliding_velocity"] / MDEG, rel=5e-4)
     assert "rad/s" not in line
+
+
+def test_select_says_when_no_dither_is_needed_although_none_is_feasible(tmp_path, capsys):
+    path = tmp_path / "axis34.toml"
+    path.write_text(AXIS_34M)
+    status, out, err = run_main(["select", "--config", str(path)], capsys)
+    assert status == 0, err
+    # at 0.3 mdeg/s this axis slides steadily, and its 100 Hz servo admits no dither
+    assert "without dither: no dither needed: no limit cycle: steady sliding" in out
+    assert "verdict: no feasible dither (none is needed at this rate)" in out
+    status, out, err = run_main(["select", "--config", str(path), "--rate", "0.02mdeg/s"],
+                                capsys)
+    assert status == 0, err
+    line = next(ln for ln in out.splitlines() if ln.startswith("without dither: "))
+    assert line.startswith("without dither: dither needed: stick-slip limit cycle without "
+                           "it: stable stick-slip cycle (largest multiplier ")
+    assert "verdict: no feasible dither\n" in out
+
+
+def test_critical_rate_line_reads_as_one_sentence(tmp_path, capsys):
+    path = tmp_path / "axis34.toml"
+    path.write_text(AXIS_34M)
+    status, out, err = run_main(["limit-cycle", "--config", str(path), "--method", "exact",
+                                 "--critical"], capsys)
+    assert status == 0, err
+    line = out.splitlines()[-1]
+    assert re.fullmatch(r"critical rate \(exact\): [0-9.]+ mdeg/s, stick-slip below it: rate "
+                        r"above which stick-slip from rest stops \(.*\)", line), line
+
+
+def test_a_reason_without_a_verdict_gets_one(tmp_path, capsys):
+    # at 0.2 mdeg/s the 70-m axis with light motors sticks and slips without settling to a
+    # stable orbit (the axis of the own-axis guide)
+    path = tmp_path / "axis70.toml"
+    path.write_text(AXIS + 'motor_inertia = "0.2 kg m^2"\n')
+    status, out, err = run_main(["limit-cycle", "--config", str(path), "--method", "exact",
+                                 "--rate", "0.2mdeg/s"], capsys)
+    assert status == 0, err
+    line = out.splitlines()[1]
+    assert line.startswith("exact stick-slip orbit: no limit cycle found (orbit unstable"), line
+    assert line.count("no limit cycle") == 1

@@ -14,6 +14,7 @@ from matplotlib.figure import Figure
 
 from toolkit import figures as F
 from toolkit.dither import Dither
+from toolkit.steps import StepWarning
 from toolkit.telescope import gbt
 from toolkit.units import DEG, MDEG
 
@@ -25,7 +26,10 @@ def runs():
     """Short runs (4 s at 1 ms) of the GBT model at 0.3 mdeg/s, without and with dither."""
     m = gbt()
     off = m.track(0.3 * MDEG, duration=4.0, dt=1e-3)
-    on = m.track(0.3 * MDEG, dither=Dither(0.18 * DEG, 30.0, ramp=0.5), duration=4.0, dt=1e-3)
+    # 1 ms on purpose (the figures, not the run's accuracy): the toolkit says it is coarse
+    with pytest.warns(StepWarning, match="cannot resolve the dither"):
+        on = m.track(0.3 * MDEG, dither=Dither(0.18 * DEG, 30.0, ramp=0.5), duration=4.0,
+                     dt=1e-3)
     return m, off, on
 
 

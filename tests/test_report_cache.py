@@ -8,7 +8,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from reports.cache import Cache, fingerprint
+from reports.cache import Cache, CacheEntryWarning, fingerprint
 
 
 @dataclasses.dataclass(frozen=True)
@@ -58,7 +58,8 @@ def test_hit_after_miss_and_recompute_of_a_corrupt_entry(tmp_path):
     for entry in tmp_path.glob("run-*.pkl"):
         entry.write_bytes(b"not a pickle")
     c3 = Cache(tmp_path)
-    c3.get("run", (1.0, "a"), compute)
+    with pytest.warns(CacheEntryWarning, match="not used: not a cache entry"):
+        c3.get("run", (1.0, "a"), compute)
     assert len(calls) == 3 and c3.misses == 1 and c3.hits == 0
     assert not list(tmp_path.glob("*.tmp"))
 

@@ -244,6 +244,8 @@ def test_input_forms_agree():
     np.testing.assert_array_equal(d.velocity, e.velocity)
 
 
+# a coarse step on purpose: the test checks determinism, which holds at any step
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 def test_deterministic_with_seeded_gaussian_dither():
     """The same call twice gives bitwise equal arrays (the dither is seeded)."""
     P, law = mass(), Karnopp(1.0, 1.5, 1e-9)
@@ -370,6 +372,8 @@ def test_bad_plants_rejected(k):
     (dict(breakaway="static"), "breakaway must be one of"),
     (dict(bound=0.0), "bound must be > 0"),
 ])
+# a coarse step on purpose: the test checks bad input, whatever the step
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 def test_bad_arguments_rejected(kwargs, msg):
     args = dict(plant=mass(), friction=Karnopp(1.0, 1.5, 1e-6), duration=1.0, dt=1e-3)
     args.update(kwargs)

@@ -112,6 +112,8 @@ def _assert_summary_matches(summ, res, t0, t1):
     assert summ.max_abs("error") == pytest.approx(res.max_abs("error", t0, t1), rel=1e-12)
 
 
+# a coarse step on purpose: the test checks equal statistics, which hold at any step
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 @pytest.mark.parametrize("inputs", [{"rate": RATE}, {"rate": _dither("gaussian")}],
                          ids=["stick-slip", "gaussian dither"])
 def test_window_statistics_equal_those_of_the_full_trace(inputs):

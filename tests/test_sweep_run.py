@@ -125,7 +125,8 @@ def test_corrupt_cache_file_is_recomputed(model, tmp_path):
     (name,) = os.listdir(tmp_path)
     (tmp_path / name).write_text("{ half a file")
     redo = CountingExecutor()
-    sw.sweep(model, {"rate": [0.3 * MDEG]}, executor=redo, cache_dir=tmp_path, **RUN)
+    with pytest.warns(sw.CacheRecordWarning, match="not used: not a JSON record"):
+        sw.sweep(model, {"rate": [0.3 * MDEG]}, executor=redo, cache_dir=tmp_path, **RUN)
     assert redo.cases == 1
 
 

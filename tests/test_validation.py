@@ -16,6 +16,8 @@ matplotlib.use("Agg")
 RATE = 0.3 * MDEG
 
 
+# a coarse step on purpose: what the test checks does not need the dither resolved
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 def test_short_validation_run_and_plot(model, design):
     # a short run only to exercise the bookkeeping (not the accuracy: see the slow tests)
     v = validate(design, model, amplitudes=[0.5 * design.amplitude, 2 * design.amplitude],
@@ -101,12 +103,16 @@ def test_other_plants_against_simulator(overrides):
     _check_targets(validate(d, m))
 
 
+# a coarse step on purpose: what the test checks does not need the dither resolved
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 def test_amplitude_units_in_table(model, design):
     v = validate(design, model, amplitudes=[design.amplitude], duration=2.0,
                  window=(1.5, 2.0), ramp=1.0, dt=1e-3)
     assert f"{design.amplitude / DEG:.4g} deg/s" in v.table()
 
 
+# a coarse step on purpose: what the test checks does not need the dither resolved
+@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 @pytest.mark.slow
 def test_gaussian_verdict_against_simulator(model):
     from toolkit.dither import Dither

@@ -539,7 +539,8 @@ def _cmd_select(args) -> int:
     if design.undithered:
         print(f"without dither: {design.undithered}")
     if not design.feasible:
-        print("verdict: no feasible dither")
+        print("verdict: no feasible dither"
+              + (" (none is needed at this rate)" if design.needed is False else ""))
         print(design.table())
         return 0
     print(f"chosen dither: {design.waveform}, {_fmt(design.amplitude, 'deg/s')} at "
@@ -593,8 +594,11 @@ def _cmd_limit_cycle(args) -> int:
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
     for m, lc in results.items():
         name = {"exact": "exact stick-slip orbit", "df": "describing function"}[m]
-        if not lc.exists:  # the reason states the verdict ("no limit cycle: ...")
-            print(f"{name}: {_user_units(lc.reason.removeprefix('describing function '))}")
+        if not lc.exists:  # most reasons state the verdict ("no limit cycle: ...")
+            why = _user_units(lc.reason.removeprefix("describing function "))
+            if not why.startswith("no limit cycle"):
+                why = f"no limit cycle found ({why})"
+            print(f"{name}: {why}")
             continue
         pp = lc.peak_to_peak
         stable = {True: "stable", False: "unstable", None: "stability undecided"}[lc.stable]
@@ -611,7 +615,7 @@ def _cmd_limit_cycle(args) -> int:
             print(f"  note: {note}")
     if crit is not None:
         print(f"critical rate ({crit.method}): {_fmt(crit.rate, 'mdeg/s')}, "
-              f"stick-slip below ({_user_units(crit.reason)})")
+              f"stick-slip below it: {_user_units(crit.reason)}")
     return 0
 
 

@@ -1358,7 +1358,7 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
     if lc.motion in ("cycle", "irregular", "stuck"):
         what = {"cycle": "stick-slip limit cycle", "irregular": "irregular stick-slip",
                 "stuck": "the axis stays stuck"}[lc.motion]
-        detail = f" ({lc.reason})" if lc.reason else ""
+        detail = f": {lc.reason}" if lc.reason else ""
         return True, f"dither needed: {what} without it{detail}"
     return None, f"not decided: {lc.reason}"
 
