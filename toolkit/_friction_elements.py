@@ -15,7 +15,6 @@ from toolkit import _validate as check
 from toolkit.friction import (
     _dithered,
     _out,
-    _real_array,
     describing_function_peak,
     dithered_bias_describing_function,
     linear_gain,
@@ -51,7 +50,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
 
     def __call__(self, u):
         """The static law ``F(u)``, N m, at rates ``u`` (rad/s): float or array like ``u``."""
-        x = _real_array("u", u, "a real number or array of them (a rate, rad/s)")
+        x = check.real_array("u", u, "a real number or array of them (a rate, rad/s)")
         with np.errstate(invalid="ignore"):
             y = self._law(x)
         return float(y) if y.ndim == 0 else y
@@ -64,7 +63,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
 
         Vectorised; NaN where ``A`` is NaN. Raises ``ValueError`` for ``A < 0``.
         """
-        a = _real_array("A", A, "a real amplitude or array of them (rad/s)")
+        a = check.real_array("A", A, "a real amplitude or array of them (rad/s)")
         if np.any(a < 0):
             raise check.ParameterError(
                 "A", f"cannot evaluate describing function for A < 0: A must be >= 0 (the "

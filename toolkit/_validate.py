@@ -111,13 +111,25 @@ def choice(name: str, value, allowed: Iterable[str]) -> str:
     return value
 
 
+def real_array(name: str, value, what: str = "a real number or array of them") -> np.ndarray:
+    """``value`` as a float array; anything that is not real numbers is a
+    ``ParameterTypeError`` naming ``name`` and ``what`` it must be. NaN and inf pass."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterTypeError(name, f"{name} must be {what}, got {value!r}") from None
+
+
+def scalar_or_array(value, dtype=None):
+    """``value`` as an array, or as a numpy scalar when it has no dimension: what a
+    function of a scalar-or-array argument returns."""
+    arr = np.asarray(value, dtype=dtype)
+    return arr[()] if arr.ndim == 0 else arr
+
+
 def finite_array(name: str, value, *, nonneg: bool = False, positive_: bool = False) -> np.ndarray:
     """A float array with no NaN or inf (and, where asked, no negative or zero entry)."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ParameterTypeError(name, f"{name} must be a real number or array of them, "
-                                       f"got {value!r}") from None
+    arr = real_array(name, value)
     if not np.all(np.isfinite(arr)):
         raise ParameterError(name, f"{name} must be finite, got {_show(value)} containing "
                                    "NaN or inf")

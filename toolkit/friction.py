@@ -53,8 +53,7 @@ def _dithered(Tc, d0, waveform) -> tuple[float, float, str]:
 
 
 def _out(arr):
-    arr = np.asarray(arr, dtype=float)
-    return arr[()] if arr.ndim == 0 else arr
+    return check.scalar_or_array(arr, float)
 
 
 def smooth_image(v, Tc, d0, waveform="sine"):
@@ -582,17 +581,6 @@ def reversal_fundamental(Tc, Ts) -> float:
     """
     Tc, Ts = _coulomb_and_stiction(Tc, Ts)
     return float(gen.reversal_fundamental(Tc, Ts))
-
-
-def _real_array(name: str, value, what: str) -> np.ndarray:
-    """``value`` as a float array; anything that is not real numbers is a
-    ``ParameterTypeError`` naming ``name`` and ``what`` it must be. NaN passes (the
-    python-control classes give NaN for NaN)."""
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise check.ParameterTypeError(
-            name, f"{name} must be {what}, got {value!r}") from None
 
 
 #: The describing-function classes subclass python-control's

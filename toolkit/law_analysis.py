@@ -93,11 +93,6 @@ def _lambdified(what: str):
     return sp.lambdify((v, d0, th.vs), th.excess_smooth_image(what), modules=mods)
 
 
-def _out(arr):
-    arr = np.asarray(arr)
-    return arr[()] if arr.ndim == 0 else arr
-
-
 def _excess(u, vs, delta):
     return np.exp(-((np.abs(u) / vs) ** delta)) * np.sign(u)
 
@@ -144,9 +139,10 @@ def excess_image(v, vs, d0, waveform="sine", delta=2.0):
     delta = check.positive("delta", delta)
     wf = check.choice("waveform", waveform, WAVEFORMS)
     if wf == "square":
-        return _out(0.5 * (_excess(v + d0, vs, delta) + _excess(v - d0, vs, delta)))
+        return check.scalar_or_array(0.5 * (_excess(v + d0, vs, delta)
+                                            + _excess(v - d0, vs, delta)))
     if delta == 2.0 and wf != "sine":
-        return _out(np.asarray(_lambdified(wf)(v, d0, vs), dtype=float))
+        return check.scalar_or_array(np.asarray(_lambdified(wf)(v, d0, vs), dtype=float))
     vv = np.atleast_1d(v).astype(float)
     r = vs / d0
     steps = np.array([-16.0, -4.0, -1.0, -0.25, 0.25, 1.0, 4.0, 16.0]) * r
@@ -164,7 +160,7 @@ def excess_image(v, vs, d0, waveform="sine", delta=2.0):
         s, wt = _composite(lo, hi, brk)
         dens = 0.5 if wf == "triangle" else np.exp(-0.5 * s**2) / math.sqrt(2 * math.pi)
         val = (_excess(vv[:, None] + d0 * s, vs, delta) * dens * wt).sum(axis=1)
-    return _out(val.reshape(np.shape(v)))
+    return check.scalar_or_array(val.reshape(np.shape(v)))
 
 
 def stribeck_describing_function(A, law):
@@ -198,7 +194,7 @@ def stribeck_describing_function(A, law):
         th, wt = _composite(0.0, math.pi / 2, brk)
         Ne = (4 / (math.pi * a) * (_excess(a[:, None] * np.sin(th), law.vs, law.delta)
                                    * np.sin(th) * wt).sum(axis=-1)).reshape(np.shape(A))
-    return _out(4 * law.Tc / (math.pi * A) + (law.Ts - law.Tc) * Ne + law.sigma2)
+    return check.scalar_or_array(4 * law.Tc / (math.pi * A) + (law.Ts - law.Tc) * Ne + law.sigma2)
 
 
 def stribeck_smooth_image(v, law, d0, waveform="sine"):
@@ -231,7 +227,7 @@ def stribeck_smooth_image(v, law, d0, waveform="sine"):
     d0 = check.positive("d0", d0)
     coul = smooth_image(v, law.Tc, d0, waveform)
     ex = excess_image(v, law.vs, d0, waveform, law.delta)
-    return _out(coul - (law.Ts - law.Tc) * ex - law.sigma2 * v)
+    return check.scalar_or_array(coul - (law.Ts - law.Tc) * ex - law.sigma2 * v)
 
 
 def _image_df(A, law, d0, waveform):
@@ -272,7 +268,7 @@ def stribeck_dithered_describing_function(A, law, d0, waveform="sine"):
     shape = np.shape(A)
     coul = dithered_describing_function(A, law.Tc, d0, waveform)
     ex = _image_df(np.ravel(A), law, d0, waveform).reshape(shape)
-    return _out(coul + (law.Ts - law.Tc) * ex + law.sigma2)
+    return check.scalar_or_array(coul + (law.Ts - law.Tc) * ex + law.sigma2)
 
 
 class StribeckFriction(ct.DescribingFunctionNonlinearity):
@@ -336,8 +332,8 @@ def lugre_presliding_describing_function(omega, law):
         raise check.ParameterTypeError(
             "law", f"law must be a toolkit.laws.LuGre law, got {type(law).__name__}")
     w = check.finite_array("omega", omega, positive_=True)
-    return _out(np.asarray(_lambdified("presliding")(w, law.sigma0, law.sigma1, law.sigma2),
-                           dtype=complex))
+    return check.scalar_or_array(
+        _lambdified("presliding")(w, law.sigma0, law.sigma1, law.sigma2), complex)
 
 
 def lugre_sliding_amplitude(law, frequency) -> float:
@@ -415,7 +411,7 @@ def lugre_describing_function(A, omega, law, periods: int = 6, steps: int = 4000
     T = 2 * math.pi / w
     # v = A sin = Im(A e^{j w t}): its first harmonic coefficient is -j A
     N = (2 / T) * F1 / (-1j * a)
-    return _out(N.reshape(shape))
+    return check.scalar_or_array(N.reshape(shape))
 
 
 def stribeck_bias_describing_function(A, B, law):
@@ -464,7 +460,7 @@ def stribeck_bias_describing_function(A, B, law):
     NA_c, NB_c = bias_describing_function(a, bq, law.Tc)
     NA = np.asarray(NA_c) + (law.Ts - law.Tc) * NA_e + law.sigma2
     NB = np.asarray(NB_c) + (law.Ts - law.Tc) * NB_e + law.sigma2
-    return _out(NA.reshape(shape)), _out(NB.reshape(shape))
+    return check.scalar_or_array(NA.reshape(shape)), check.scalar_or_array(NB.reshape(shape))
 
 
 class StribeckLevel(float):
