@@ -171,9 +171,6 @@ def results(bare_design):
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
                "Relaxation", "RunProtocol"}
-#: results that still print as a plain dataclass (each asserted to lack a summary below,
-#: so that one gaining it must leave this set)
-NO_SUMMARY_YET: set = set()
 
 
 def _public_dataclasses() -> dict[str, type]:
@@ -206,9 +203,6 @@ def test_every_public_result_class_has_a_summary_and_an_instance_here(results):
     built = {type(r) for r in results.values()}
     for qualname, cls in classes.items():
         if cls.__name__ in NOT_RESULTS:
-            continue
-        if cls.__name__ in NO_SUMMARY_YET:
-            assert not issubclass(cls, _summary.Summary), f"{qualname}: leave NO_SUMMARY_YET"
             continue
         assert issubclass(cls, _summary.Summary), f"{qualname} prints as a plain dataclass"
         assert cls in built, f"no instance of {qualname} is checked by these tests"
