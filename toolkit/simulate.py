@@ -955,27 +955,25 @@ def batch_summary(names, stats, infos, window: slice, dt: float) -> BatchSummary
 # --------------------------------------------------------------------------- running
 
 
-def _buffers(n_cases: int, N: int, p: int, n: int, store: int, m: int = 0, extra: int = 0):
-    """Output storage for ``n_cases`` runs of ``N`` kept samples in four blocks (few
-    large allocations, made before any thread starts): per case, rows 0..p-1 the
-    outputs, p the friction, p + 1 the applied torque, then ``extra`` rows for a law's
-    own signals; the stuck flags; the states; the ``m`` exogenous inputs. Without
-    ``store`` each case gets one sample of scratch space (the loop writes none)."""
+def _run_arrays(N: int, p: int, n: int, store: int, m: int, iv: int, extra: int = 0):
+    """The loop's output arrays for one run of ``N`` kept samples: outputs Y (p, N), the
+    velocity (its row of Y: the loop writes the exact one there), friction, applied
+    torque, ``extra`` rows for a law's own signals (one array), the stuck flags, the
+    states (with ``store`` 2) and the ``m`` exogenous inputs. Without ``store`` they are
+    one sample of scratch space (the loop writes none).
+
+    Each run allocates its own, on the thread that runs it, as separate runs would, so
+    that a batch's memory behaves as that of its runs one by one. One block for a whole
+    batch is large enough for numpy to ask for transparent huge pages, whose first
+    touch can make the kernel compact memory on a busy machine: 64 runs of 40 s at 1 ms
+    of a 15-state plant (a 205 MB block) took a median 988 ms of thread CPU that way,
+    against 662 ms with one allocation per run (and 671 ms run one by one)."""
     N = N if store else 1
-    F = np.empty((n_cases, p + 2 + extra, N))
-    S = np.empty((n_cases, N), dtype=np.bool_)
-    X = np.empty((n_cases, N, n)) if store > 1 else np.empty((n_cases, 1, n))
-    UO = np.empty((n_cases, m, N))
-    return F, S, X, UO
-
-
-def _case_views(bufs, c: int, p: int, iv: int):
-    """The loop's output arrays of case ``c`` in :func:`_buffers` ``bufs``: outputs Y (p,
-    .), the velocity (its row of Y: the loop writes the exact one there), friction,
-    applied torque, the extra rows, stuck flags, states and inputs."""
-    F, S, X, UO = bufs
-    Y = F[c, :p]
-    return Y, Y[iv], F[c, p], F[c, p + 1], F[c, p + 2:], S[c], X[c], UO[c]
+    F = np.empty((p + 2 + extra, N))
+    Y = F[:p]
+    X = np.empty((N, n)) if store > 1 else np.empty((1, n))
+    return (Y, Y[iv], F[p], F[p + 1], F[p + 2:], np.empty(N, dtype=np.bool_), X,
+            np.empty((m, N)))
 
 
 def _kept(n: int, every: int) -> int:
@@ -984,16 +982,14 @@ def _kept(n: int, every: int) -> int:
 
 
 def _run(dplant: DiscretePlant, prog: InputProgram, n, x0, law, bound, store, every, lo,
-         hi, bufs=None, c=0):
+         hi):
     from toolkit import _kernel
 
     MT, NT, bdf, dv, dyf, iv = dplant.kernel_arrays
     nx, p, m = dplant.nstates, len(dplant.output_labels), len(dplant.exo_labels)
     v_start = float(dplant.C[iv] @ x0 + dv @ prog.samples(0, 1)[:, 0])
     params = np.concatenate([law, [dplant.g, v_start]])
-    if bufs is None:
-        bufs, c = _buffers(1, _kept(n, every), p, nx, store, m), 0
-    Y, V, T, TD, _, S, X, UO = _case_views(bufs, c, p, iv)
+    Y, V, T, TD, _, S, X, UO = _run_arrays(_kept(n, every), p, nx, store, m, iv)
     stats = np.empty((p + 2, 2))
     info = np.zeros(_kernel.NINFO, dtype=np.int64)
     _kernel.run_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
@@ -1302,9 +1298,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
     Returns
     -------
     list of SimulationResult, or BatchSummary
-        Each result is bitwise identical to the :func:`simulate` call of the same case.
-        The results' arrays are views into a few blocks allocated for the whole batch
-        (before the threads start), which stay alive while any result does.
+        Each result is bitwise identical to the :func:`simulate` call of the same case,
+        and holds its own arrays, allocated by the thread that ran it.
     """
     other_laws = summary is not None and isinstance(cases, Sequence) \
         and not isinstance(cases, Mapping) \
@@ -1383,15 +1378,13 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
         lo, hi, store = w.start, w.stop, 0
     out: list = [None] * len(prepared)
     needs = [math.inf] * len(prepared)
-    bufs = None if not store else _buffers(len(prepared), n, len(dplant.output_labels),
-                                           dplant.nstates, store, len(dplant.exo_labels))
 
     def work(indices):
         for c in indices:
             if given is not None:
                 needs[c] = _case_step(plant, cases[c], friction)
             _, law, U, x = prepared[c]
-            out[c] = _run(dplant, U, n, x, law, bound, store, 1, lo, hi, bufs, c)
+            out[c] = _run(dplant, U, n, x, law, bound, store, 1, lo, hi)
 
     from toolkit import _kernel
 

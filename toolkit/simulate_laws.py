@@ -50,12 +50,11 @@ from toolkit.simulate import (
     DivergenceError,
     SimulationResult,
     WindowSummary,
-    _buffers,
-    _case_views,
     _initial_state,
     _kept,
     _raise_divergence,
     _record_args,
+    _run_arrays,
     _window_steps,
     batch_summary,
     discretize,
@@ -144,8 +143,7 @@ def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1):
     n, p, m = dfine.nstates, len(dfine.output_labels), len(dfine.exo_labels)
     v_start = float(dfine.C[iv] @ x0 + dv @ prog.samples(0, 1)[:, 0])
     kind, params = _params(law, dfine.g, v_start)
-    Y, V, T, TD, extra, S, X, UO = _case_views(
-        _buffers(1, _kept(nf, every), p, n, store, m, extra=1), 0, p, iv)
+    Y, V, T, TD, extra, S, X, UO = _run_arrays(_kept(nf, every), p, n, store, m, iv, 1)
     Z = extra[0]  # the bristle deflection
     stats = np.empty((p + 2, 2))
     info = np.zeros(_kernel.NINFO, dtype=np.int64)
