@@ -176,3 +176,30 @@ def test_a_reason_without_a_verdict_gets_one(tmp_path, capsys):
     line = out.splitlines()[1]
     assert line.startswith("exact stick-slip orbit: no limit cycle found (orbit unstable"), line
     assert line.count("no limit cycle") == 1
+
+
+def test_messages_are_converted_to_the_printed_units():
+    text = ("steady sliding velocity 8.70374e-05 rad/s; the start-up error 2.66e-05 rad "
+            "decays; error 3.9e-11 rad at 0.000674 rad/s, 47.4 Hz; amplitude (0.0001051 "
+            "rad/s); cycle (amplitude 0.5, frequency 5.5 rad/s); k = -3.52e+06 N m s/rad; "
+            "rest (x = 0)")
+    out = cli._user_units(text, "arcsec")
+    assert f"velocity {8.70374e-05 / MDEG:.4g} mdeg/s" in out
+    assert f"error {2.66e-05 / ARCSEC:.4g} arcsec decays" in out
+    assert f"at {0.000674 / MDEG:.4g} mdeg/s, 47.4 Hz" in out
+    assert f"amplitude ({0.0001051 / MDEG:.4g} mdeg/s)" in out
+    # angular frequencies, compound units and other text stay as they are
+    assert "frequency 5.5 rad/s" in out and "N m s/rad" in out and "(x = 0)" in out
+
+
+def test_select_explains_its_constraints_in_the_printed_units(tmp_path, capsys):
+    path = tmp_path / "axis34.toml"
+    path.write_text(AXIS_34M)
+    status, out, err = run_main(["select", "--config", str(path), "--rate", "0.02mdeg/s",
+                                 "--sample-rate", "1000Hz", "--units", "arcsec"], capsys)
+    assert status == 0, err
+    assert "verdict" not in out  # a feasible design at this controller rate
+    settling = next(ln for ln in out.splitlines() if ln.startswith("  settling: "))
+    assert re.search(r"start-up error [0-9.e+-]+ arcsec decays to [0-9.e+-]+ arcsec", settling)
+    # no SI angle or rate is left in the text, only the compound unit of the gain k
+    assert not re.search(r"\d rad(/s)?\b(?!/)", out.replace("N m s/rad", "")), out

@@ -439,13 +439,21 @@ def _fmt(value: float | None, unit: str, digits: int = 4) -> str:
     return f"{value / UNITS[unit][1]:.{digits}g} {unit}"
 
 
-def _user_units(text: str) -> str:
-    """A toolkit message with its SI velocities (``velocity 8.7e-05 rad/s``) in mdeg/s,
-    as the command line prints rates; angular frequencies (also rad/s) stay as they are."""
+#: a number as the toolkit's messages write it
+_NUMBER = r"[-+]?\d[\d.]*(?:e[-+]?\d+)?"
+
+
+def _user_units(text: str, angle: str = "mdeg") -> str:
+    """A toolkit message with its SI quantities in the units the command line prints:
+    rates and amplitudes (``velocity 8.7e-05 rad/s``, ``at 6.7e-04 rad/s``) in mdeg/s,
+    angles (``7.7e-07 rad``) in ``angle``; angular frequencies (``frequency 5.5 rad/s``)
+    and compound units (``N m s/rad``) stay as they are."""
     import re
 
-    return re.sub(r"(velocity|rate) ([-+]?[\d.]+(?:e[-+]?\d+)?) rad/s",
-                  lambda m: f"{m[1]} {_fmt(float(m[2]), 'mdeg/s')}", text)
+    text = re.sub(rf"(velocity|rate|amplitude|deviation|at) (\(?)({_NUMBER}) rad/s\b",
+                  lambda m: f"{m[1]} {m[2]}{_fmt(float(m[3]), 'mdeg/s')}", text)
+    return re.sub(rf"(?<![\w.])({_NUMBER}) rad\b(?![/\w])",
+                  lambda m: _fmt(float(m[1]), angle), text)
 
 
 class _writing:
@@ -535,9 +543,10 @@ def _cmd_select(args) -> int:
         _emit_json(data, {"constraints": "each constraint's own unit field",
                           "conflicts": "each conflict's own unit field"})
         return 0
+    ang = _angle_unit(args)
     print(f"tracking at {_fmt(args.rate, 'mdeg/s')}")
     if design.undithered:
-        print(f"without dither: {design.undithered}")
+        print(f"without dither: {_user_units(design.undithered, ang)}")
     if not design.feasible:
         print("verdict: no feasible dither"
               + (" (none is needed at this rate)" if design.needed is False else ""))
@@ -546,17 +555,16 @@ def _cmd_select(args) -> int:
     print(f"chosen dither: {design.waveform}, {_fmt(design.amplitude, 'deg/s')} at "
           f"{design.frequency:.4g} Hz (commanded, azimuth rate)")
     print(f"  wheel dither amplitude        {_fmt(design.wheel_amplitude, 'deg/s')}")
-    ang = _angle_unit(args)
     print(f"  predicted max |cross-elev.|   {_fmt(design.predicted_cross_elevation_error, ang)}")
     print(f"  predicted max |elevation|     {_fmt(design.predicted_elevation_error, ang)}")
-    print(f"why: {design.reason}")
+    print(f"why: {_user_units(design.reason, ang)}")
     print(f"binding constraint: {', '.join(design.binding) or 'none'}; design margin "
           f"{design.settings.margin:g} x on the breakaway bound")
     print(design.table())
     for c in design.constraints:
-        print(f"  {c.name}: {c.explanation}")
+        print(f"  {c.name}: {_user_units(c.explanation, ang)}")
     for w in design.waveforms:
-        print(f"  waveform {w.waveform}: {w.explanation}")
+        print(f"  waveform {w.waveform}: {_user_units(w.explanation, ang)}")
     return 0
 
 
