@@ -15,6 +15,7 @@ from reports.markup import ReportError, Section, esc, num, table
 from toolkit import law_validation as lv
 from toolkit.design import select_dither
 from toolkit.laws import LuGre, Stribeck
+from toolkit.protocol import ramp_text
 from toolkit.units import MDEG
 
 
@@ -126,7 +127,7 @@ Without dither {n_cyc} of the {len(res.names)} variants limit-cycle from rest; t
 dither quenches {n_q} of them. {steady} The largest error with the dither,
 {_udeg(res.max_xel[worst])}, is under {esc(res.names[worst])}. {text_redesign}
 Runs: {num(res.duration, 's')} from rest at {num(res.dt * 1e3, 'ms', digits=3)}, the
-dither ramped in over {num(res.ramp, 's')}; a cycle is a stuck stretch longer than
+dither {ramp_text(res.ramp)}; a cycle is a stuck stretch longer than
 {num(res.criteria['max_stuck_time'] * 1e3, 'ms', digits=3)} without dither, quenched
 when with it none is that long and the peak-to-peak error is at most
 {num(res.criteria['max_pp_ratio'])} times the undithered one (a LuGre step counts as

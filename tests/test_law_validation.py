@@ -97,7 +97,10 @@ def test_gbt_design_for_a_compliant_contact(model, design):
     assert d2.feasible and d2.amplitude > design.amplitude
     both = check_laws(d2, model, {"LuGre": law}, duration=20.0, window=(15.0, 20.0))
     old = check_laws(design, model, {"LuGre": law}, duration=20.0, window=(15.0, 20.0))
-    # measured (40 s runs): 2.84 udeg against 6.44 udeg
+    # measured here (15-20 s of 20 s runs, the dither switched on at t = 0): 6.43 udeg
+    # against 31.7 udeg, the sliding contact settles sooner; by 35-40 s of the paper's
+    # run both have settled and the redesign's larger leakage leaves more (2.84 against
+    # 2.55 udeg, docs/guide/friction-laws.md)
     assert both.max_xel[0] < 0.7 * old.max_xel[0]
 
 
@@ -120,4 +123,4 @@ def test_bad_input(model, design, plant_design):
     with pytest.raises(TypeError, match="law must be"):
         select_dither(model, rate=RATE, law=object(), check_need=False)
     with pytest.raises(ValueError, match="window"):
-        check_laws(design, model, window=(1.0, 2.0))
+        check_laws(design, model, window=(1.0, 2.0), ramp=5.0)

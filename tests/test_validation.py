@@ -50,7 +50,7 @@ def test_default_step_resolves_the_dither(model, design):
     ({"design": "x"}, TypeError, "design must be a DitherDesign"),
     ({"model": 3.0}, TypeError, "model must be a TelescopeModel"),
     ({"window": (36.0, 50.0)}, ValueError, "window\\[1\\] must lie in"),
-    ({"window": (2.0, 10.0)}, ValueError, "window\\[0\\] must lie in"),
+    ({"window": (2.0, 10.0), "ramp": 5.0}, ValueError, "window\\[0\\] must lie in"),
     ({"window": (35.0,)}, ValueError, "window must be a"),
     ({"dt": 0.0}, ValueError, "dt must be > 0"),
     ({"amplitudes": [-1.0]}, ValueError, "amplitudes must be > 0"),

@@ -39,6 +39,7 @@ from toolkit.averaged import (
     coulomb_torque,
     exogenous_vector,
 )
+from toolkit.protocol import PAPER_RUN
 from toolkit.units import counted
 from toolkit.waveforms import PERIODIC_WAVEFORMS
 
@@ -102,7 +103,11 @@ class DesignSettings:
         better).
     transient_time : float
         Time from the dither reaching full amplitude to the start of the assessment
-        window, s, >= 0 (default 30: the paper's window starts at 35 s; a 5 s ramp-in).
+        window, s, >= 0 (default 30, assumed: the paper's run,
+        :data:`toolkit.protocol.PAPER_RUN`, switches the dither on at t = 0 and its window
+        starts at 35 s; the 5 s less is a margin on the start-up remainder. With 35 s one
+        GBT variant, ``gbt(mu=0.002)``, gets an amplitude whose simulated error is 1.505 x
+        the sweep's minimum, at the default simulator step: docs/guide/gbt-dithered.md).
     start_error : float, optional
         Cross-elevation error (rad, >= 0) the dither has to remove when it comes on.
         Default: the error at the first breakaway from rest, from linear analysis (on the
@@ -435,8 +440,10 @@ class DitherDesign(_summary.Summary):
                                 f"{len(self.constraints)}", ""),
             ("binding", self.binding or None, ""), ("reason", self.reason, "")]
 
-    def dither(self, ramp: float = 5.0):
-        """The chosen dither as a ``toolkit.dither.Dither`` with a ramp-in of ``ramp`` s."""
+    def dither(self, ramp: float = PAPER_RUN.ramp):
+        """The chosen dither as a ``toolkit.dither.Dither`` with a ramp-in of ``ramp`` s
+        (default the paper's protocol's, :data:`toolkit.protocol.PAPER_RUN`: switched on
+        at t = 0)."""
         if not self.feasible:
             raise ValueError(f"design is not feasible ({self.reason}); there is no dither")
         from toolkit.dither import Dither

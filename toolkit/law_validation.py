@@ -31,6 +31,7 @@ from toolkit import _summary
 from toolkit import _validate as check
 from toolkit.karnopp import Karnopp
 from toolkit.laws import LuGre, Stribeck, lugre_gbt_like, stribeck_gbt_like
+from toolkit.protocol import PAPER_RUN
 
 __all__ = ["friction_variants", "check_laws", "LawCheck", "STRIBECK_SPEEDS", "MICROSLIPS"]
 
@@ -112,10 +113,10 @@ class LawCheck(_summary.Summary):
     wheel_amplitude: float
     sliding_amplitude: np.ndarray
     criteria: dict = field(default_factory=dict)
-    duration: float = 40.0
-    dt: float = 1e-3
-    window: tuple = (35.0, 40.0)
-    ramp: float = 5.0
+    duration: float = PAPER_RUN.duration
+    dt: float = PAPER_RUN.dt
+    window: tuple = PAPER_RUN.window
+    ramp: float = PAPER_RUN.ramp
 
     @property
     def prediction_ratio(self) -> np.ndarray:
@@ -170,8 +171,9 @@ def _summaries(plant, cases, duration, dt, window, workers):
     return [out[c] for c in range(len(cases))]
 
 
-def check_laws(design, model, laws=None, *, duration: float = 40.0, dt: float | None = None,
-               window=(35.0, 40.0), ramp: float = 5.0, max_stuck_time: float | None = None,
+def check_laws(design, model, laws=None, *, duration: float = PAPER_RUN.duration,
+               dt: float | None = None, window=PAPER_RUN.window, ramp: float = PAPER_RUN.ramp,
+               max_stuck_time: float | None = None,
                max_pp_ratio: float = 0.1, workers: int = 2) -> LawCheck:
     """Simulate a design's dither, and the axis without it, under several friction laws.
 
@@ -184,8 +186,9 @@ def check_laws(design, model, laws=None, *, duration: float = 40.0, dt: float | 
     laws : dict of str to law, optional
         Name -> Karnopp, Stribeck or LuGre law; default :func:`friction_variants`.
     duration, window, ramp
-        Protocol of :func:`toolkit.validation.validate` (s): every run starts at rest,
-        the dither is ramped in over ``ramp``, statistics over ``window``.
+        Protocol of :func:`toolkit.validation.validate` (s; default the paper's,
+        :data:`toolkit.protocol.PAPER_RUN`): every run starts at rest, the dither is
+        ramped in over ``ramp`` (0: switched on at t = 0), statistics over ``window``.
     dt : float, optional
         Step, s; default that of :func:`toolkit.validation.validate` (about 320 steps per
         dither period, at most 1 ms).

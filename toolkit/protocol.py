@@ -2,7 +2,8 @@
 
 Every figure the toolkit sets beside the paper's section IV (the GBT calibration of
 :mod:`toolkit.calibrate`, the mechanism study of :mod:`toolkit.mechanism`, the design
-document of ``reports/``, the defaults of the general fit :mod:`toolkit.calibration`)
+document of ``reports/``, the defaults of :func:`toolkit.validation.validate`,
+:func:`toolkit.law_validation.check_laws` and the general fit :mod:`toolkit.calibration`)
 comes from runs of :data:`PAPER_RUN`, a frozen :class:`RunProtocol`:
 
 - the axis starts at rest on the commanded trajectory at t = 0 and tracks at
@@ -27,10 +28,10 @@ excite is not seen: the elevation error, which the modes carry, is within 1 % of
 stationary value at every ramp. No ramp leaves the window stationary either: the
 averaged system's slowest pole has not decayed by 35 s where the dither is weak, and
 that remainder is part of the paper's protocol (the design's prediction includes it,
-:attr:`RunProtocol.transient_time`). :func:`toolkit.validation.validate` and the
-design's default ``transient_time`` keep a 5 s ramp-in: with the dither switched on at
-t = 0 one GBT variant's validation misses its 1.5 x target by 0.3 %, an artefact of
-the default step during the start-up (docs/guide/gbt-dithered.md).
+:attr:`RunProtocol.transient_time`, which :func:`toolkit.validation.validate` uses).
+The design's own default ``transient_time`` stays 30 s, 5 s short of this protocol's:
+with 35 s one GBT variant's design misses its validation target by 0.3 %, through an
+artefact of the default step during the start-up (docs/guide/gbt-dithered.md).
 
 References
 ----------
@@ -49,7 +50,13 @@ from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.units import DEG, MDEG
 
-__all__ = ["RunProtocol", "PAPER_RUN", "ramp_study", "RampStudy"]
+__all__ = ["RunProtocol", "PAPER_RUN", "ramp_study", "RampStudy", "ramp_text"]
+
+
+def ramp_text(ramp: float) -> str:
+    """How a dither with a ramp-in of ``ramp`` s comes on, in words."""
+    ramp = check.nonnegative("ramp", ramp)
+    return "switched on at t = 0" if ramp == 0.0 else f"ramped in over {ramp:g} s"
 
 
 @dataclass(frozen=True)
@@ -118,10 +125,8 @@ class RunProtocol:
         return self.window[0] - self.ramp
 
     def ramp_text(self) -> str:
-        """How the dither comes on, in words."""
-        if self.ramp == 0.0:
-            return "switched on at t = 0"
-        return f"ramped in over {self.ramp:g} s"
+        """How the dither comes on, in words (:func:`ramp_text`)."""
+        return ramp_text(self.ramp)
 
     def describe(self) -> str:
         """The protocol in one sentence (units at the edge)."""

@@ -22,6 +22,7 @@ import numpy as np
 from toolkit import _summary
 from toolkit import _validate as check
 from toolkit import steps as _steps
+from toolkit.protocol import PAPER_RUN
 
 
 @dataclass(frozen=True, repr=False)
@@ -174,8 +175,9 @@ class Validation(_summary.Summary):
 STEPS_PER_PERIOD = _steps.STEPS_PER_PERIOD
 
 
-def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.0, 40.0),
-             *, friction=None, ramp=5.0, workers=2, law=None) -> Validation:
+def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=None,
+             window=PAPER_RUN.window, *, friction=None, ramp=PAPER_RUN.ramp, workers=2,
+             law=None) -> Validation:
     """Run the reference simulator at a design's point and over an amplitude sweep.
 
     Parameters
@@ -188,19 +190,21 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
         Commanded amplitudes of the sweep, rad/s; default 17 log-spaced from 1/4 to 4
         times the chosen one. The chosen amplitude is always added.
     duration : float
-        Simulated time, s (the paper: 40 s).
+        Simulated time, s (default the paper's protocol, :data:`toolkit.protocol.PAPER_RUN`:
+        40 s).
     dt : float, optional
         Simulator step, s, of every run of the sweep. Default: the step that resolves the
         chosen dither (:func:`toolkit.steps.resolving_step`: 1 ms, shortened to at least
         ``STEPS_PER_PERIOD`` (320.618) steps per dither period and to the band-ratio
         rule; see Notes). The larger amplitudes of the sweep run at the same step.
     window : (float, float)
-        Window of the statistics, s (the paper: 35-40 s).
+        Window of the statistics, s (the paper's protocol: 35-40 s).
     friction : Karnopp, optional
         Friction law for a bare plant; default the model's.
     ramp : float
-        Raised-cosine ramp-in of the dither, s (avoids exciting the structure by
-        switching it on abruptly; docs/paper.md, pitfalls), < window[0].
+        Raised-cosine ramp-in of the dither, s, <= window[0]; default the paper's
+        protocol's, 0 (switched on at t = 0, which leaves the window nearest its
+        stationary result: :mod:`toolkit.protocol`).
     workers : int
         Threads for :func:`toolkit.simulate.simulate_batch` (both cores by default).
     law : Stribeck, LuGre or Karnopp, optional
@@ -217,8 +221,8 @@ def validate(design, model, amplitudes=None, duration=40.0, dt=None, window=(35.
     Notes
     -----
     Every run starts at rest on the commanded trajectory (all states zero), as in the
-    paper, tracks at ``design.rate`` and has the dither ramped in over ``ramp`` s; the
-    window must start after the ramp has ended.
+    paper, tracks at ``design.rate`` and has the dither ramped in over ``ramp`` s (0:
+    switched on at t = 0); the window must start after the ramp has ended.
 
     *Step.* The simulator switches the friction only at its steps, and treats a sign
     change within a step as reaching zero (eq. 5-7): at each of the dither's velocity

@@ -2,8 +2,9 @@
 The chosen dither against the simulated sweep (the paper's Fig. 8)
 ==================================================================
 
-:func:`toolkit.validation.validate` runs the reference simulator (40 s from rest, the
-dither ramped in over 5 s, the maximum absolute error over 35-40 s) at the chosen point
+:func:`toolkit.validation.validate` runs the reference simulator with the paper's
+protocol (:data:`toolkit.protocol.PAPER_RUN` by default: from rest, the maximum absolute
+error over its window) at the chosen point
 and over 17 amplitudes from 1/4 to 4 times the chosen one, at the chosen frequency, with
 a step of 320.618 steps per dither period. The targets: the chosen amplitude's simulated
 error within 1.5 x of the sweep's minimum, and the predicted error within 2 x of the
