@@ -188,6 +188,39 @@ def test_tracking_axis_unidirectional_stick_slip_and_drift():
     assert lc.sliding_stable and lc.sliding_velocity == pytest.approx(r, rel=1e-9)
 
 
+def test_verdict_without_samples_is_the_sampled_one():
+    """samples=None skips the orbit's sampling only: the verdict, period, stuck fraction
+    and multipliers are those of the sampled prediction (the same shooting, so to
+    rounding), on a stick-slip tracking loop and on a hunting positioning loop."""
+    for plant, fr, inputs in ((two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}),
+                              (pid_mass(), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0})):
+        full = predict_limit_cycle(plant, fr, inputs)
+        bare = predict_limit_cycle(plant, fr, inputs, samples=None)
+        assert (bare.motion, bare.stable, bare.events_per_period, bare.reason) == (
+            full.motion, full.stable, full.events_per_period, full.reason)
+        assert bare.period == pytest.approx(full.period, rel=1e-12)
+        assert bare.stuck_fraction == pytest.approx(full.stuck_fraction, rel=1e-12)
+        np.testing.assert_allclose(np.abs(bare.multipliers), np.abs(full.multipliers),
+                                   rtol=1e-9, atol=1e-12)
+        assert bare.orbit is None and math.isnan(bare.amplitude) and not bare.peak_to_peak
+
+
+def test_shared_loops_split_a_plant_once_inside_the_block(monkeypatch):
+    import toolkit.limitcycle as lcm
+
+    calls = []
+    split = lcm._split_loop
+    monkeypatch.setattr(lcm, "_split_loop", lambda *a: calls.append(a) or split(*a))
+    plant, fr = two_mass(), Karnopp(1.0, 1.3, 1e-6)
+    with lcm.shared_loops():
+        first = predict_limit_cycle(plant, fr, {"rate": 1e-4}, samples=None)
+        lcm.check_friction_resolved(plant, fr, {"rate": 1e-4})
+        predict_limit_cycle(plant, fr, {"rate": 2e-4}, samples=None)  # other inputs
+    assert len(calls) == 2
+    again = predict_limit_cycle(plant, fr, {"rate": 1e-4}, samples=None)
+    assert len(calls) == 3 and again.period == first.period
+
+
 # ------------------------------------------------------------------------- bad input
 def test_bad_plants_and_inputs():
     fr = Karnopp(1.0, 1.3, 1e-6)

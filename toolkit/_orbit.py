@@ -204,12 +204,7 @@ class Flow:
             bp.append(bp[-1] @ bp[-1])
         self.binary = np.array(bp)
         self.EK = bp[-1] @ bp[-1]
-        R = np.empty((_CHUNK,) + self.rows.shape)
-        cur = self.rows @ Eh
-        for k in range(_CHUNK):
-            R[k] = cur
-            cur = cur @ Eh
-        self.R = R  # R[k] = rows @ Eh^(k+1)
+        self.R = _carried_rows(self.rows, bp, _CHUNK)  # R[k] = rows @ Eh^(k+1)
         self.delta = h / _SUB
         Ed = expm(M * self.delta)
         # Ed^(2^j) for the binary digits of a whole number of sub-steps below _SUB (a few
@@ -219,12 +214,7 @@ class Flow:
         while 2 ** len(sp) < _SUB:
             sp.append(sp[-1] @ sp[-1])
         self.sub_binary = np.array(sp)
-        Rsub = np.empty((_SUB,) + self.rows.shape)
-        cur = self.rows @ Ed
-        for k in range(_SUB):
-            Rsub[k] = cur
-            cur = cur @ Ed
-        self.Rsub = Rsub  # Rsub[k] = rows @ expm(M (k+1) delta)
+        self.Rsub = _carried_rows(self.rows, sp, _SUB)  # Rsub[k] = rows @ expm(M (k+1) delta)
         # Taylor series on a sub-interval: with ||A|| delta <= 2, 32 terms leave < 1e-25
         # (the drive column w only enters linearly: the A block decides)
         self.taylor_ok = np.abs(A).sum(axis=0).max() * self.delta <= 2.0
@@ -312,15 +302,15 @@ class Flow:
     def first_event(self, xa, tmax):
         """First event after t = 0 from the augmented state xa.
 
-        Returns ``(t, xa_event, i)`` or ``None`` when no event occurs up to ``tmax``.
+        Returns ``(t, xa_event, i)`` or ``None`` when no event occurs up to ``tmax``
+        (searched in whole chunks of the grid, up to the end of the one holding tmax).
         """
-        h, t0, first = self.h, 0.0, True
+        h, t0 = self.h, 0.0
         xa = np.array(xa, dtype=float)
         while t0 <= tmax:
             vals = self.R @ xa  # (K, m): G at t0 + (k+1) h
-            hit = np.flatnonzero((vals <= 0.0).any(axis=1))
-            if hit.size:
-                j = int(hit[0])
+            if vals.min() <= 0.0:  # (one reduction for the chunks without an event)
+                j = int(np.argmax(vals.min(axis=1) <= 0.0))
                 if j == 0:
                     xl, tl = xa, 0.0
                     gl = self.rows @ xa
@@ -344,9 +334,9 @@ class Flow:
                 # (the first crossing after tl lies within tl + h: the sub-grid covers it)
                 width = tr - tl
                 Gs = self.Rsub @ xl  # G at tl + (k+1) delta
-                khit = np.flatnonzero((Gs <= 0.0).any(axis=1))
-                if khit.size and (khit[0] + 1) * self.delta <= width * (1 + 1e-9) + self.delta:
-                    k = int(khit[0])
+                gmin = Gs.min(axis=1)
+                k = int(np.argmax(gmin <= 0.0))
+                if gmin[k] <= 0.0 and (k + 1) * self.delta <= width * (1 + 1e-9) + self.delta:
                     if k > 0:
                         xl, tl = self.sub_steps(xl, k), tl + k * self.delta
                     width, gr = self.delta, Gs[k]
@@ -361,9 +351,20 @@ class Flow:
                 return t0 + tl + tau, xe, i
             xa = self.EK @ xa
             t0 += _CHUNK * h
-            first = False
-        del first
         return None
+
+
+def _carried_rows(rows, powers, K):
+    """``R[k] = rows @ E^(k+1)`` for k < K (a power of two), from ``powers[j] =
+    E^(2^j)``: by doubling, ``R[s:2s] = R[:s] @ E^s``."""
+    R = np.empty((K,) + rows.shape)
+    R[0] = rows @ powers[0]
+    s, j = 1, 0
+    while s < K:
+        R[s:2 * s] = R[:s] @ powers[j]
+        s *= 2
+        j += 1
+    return R
 
 
 class PhaseEnd(Enum):

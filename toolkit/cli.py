@@ -517,9 +517,9 @@ def _save_figure(fig, path: Path) -> None:
 # ---------------------------------------------------------------------------------------
 
 def _cmd_select(args) -> int:
-    from toolkit.design import NEED_SAMPLES, select_dither
+    from toolkit.design import select_dither
 
-    _check_model_memory(args, NEED_SAMPLES, "the design")
+    _check_model_memory(args, 0, "the design")  # its no-dither check samples no orbit
     model = _load_model(args)
     kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
           "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period,

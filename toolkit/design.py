@@ -519,6 +519,17 @@ def _coefficients_of(waveform: str) -> np.ndarray:
     return 2j * X[HARMONICS]
 
 
+@functools.lru_cache(maxsize=1)
+def _phase_table() -> np.ndarray:
+    """``[sin k theta; cos k theta]`` for the odd harmonics k and N_PHASE phases over one
+    period, shape (2 K, N_PHASE): ``Im(Y e^{j k theta}) = [Re Y, Im Y] @ table``."""
+    theta = np.linspace(0.0, 2.0 * math.pi, N_PHASE, endpoint=False)
+    E = np.exp(1j * HARMONICS[:, None] * theta[None, :])  # (K, P)
+    table = np.concatenate([E.imag, E.real])
+    table.flags.writeable = False
+    return table
+
+
 class _Predictor:
     """Frequency responses evaluated once, predictions vectorised over a grid."""
 
@@ -702,24 +713,27 @@ class _Predictor:
         T1 = -N * V1
         phi = np.angle(V1)
         out = {"a": a, "v_s": v_s, "k": k, "valid": valid}
-        theta = np.linspace(0.0, 2.0 * math.pi, N_PHASE, endpoint=False)
+        K = HARMONICS.size
+        # the friction's and the dither's harmonics, shared by every output
+        Tk = self.friction_harmonics[1:] * np.exp(1j * HARMONICS[1:] * phi[..., None])
+        Dk = self.coef[1:] * d0[..., None]
+        W = _phase_table()
         for j, name in enumerate(self.outs[1:], start=1):
             Hd = self.H[:, :, j, 0][:, None, :]  # (nf, 1, K)
             Hf = self.H[:, :, j, 1][:, None, :]
-            Y = np.empty(a.shape + (HARMONICS.size,), dtype=complex)
+            Y = np.empty(a.shape + (K,), dtype=complex)
             Y[..., 0] = Hd[..., 0] * c1 * d0 + Hf[..., 0] * T1
-            kk = HARMONICS[1:]
-            Tk = self.friction_harmonics[1:] * np.exp(1j * kk * phi[..., None])
-            Dk = self.coef[1:] * d0[..., None]
             Y[..., 1:] = Hf[..., 1:] * Tk + Hd[..., 1:] * Dk
             dc = self.y_exo[j] + self.y_f[j] * k * v_s
-            E = np.exp(1j * HARMONICS[:, None] * theta[None, :])  # (K, P)
-            flat = Y.reshape(-1, HARMONICS.size)  # one 2-D product: BLAS, not a batch loop
-            wave = np.imag(flat @ E).reshape(a.shape + (N_PHASE,)) + dc[..., None]
+            # Im(Y e^{j k theta}) as one real 2-D product (BLAS, not a batch loop):
+            # [Re Y, Im Y] @ [sin k theta; cos k theta]
+            flat = np.concatenate([Y.real.reshape(-1, K), Y.imag.reshape(-1, K)], axis=1)
+            wave = (flat @ W).reshape(a.shape + (N_PHASE,)) + dc[..., None]
             out[name] = np.abs(wave).max(axis=-1)
             if name == "cross_elevation_error":
                 out["dither_leakage"] = np.abs(Y[..., 0])
-                harm = np.imag(flat[:, 1:] @ E[1:]).reshape(a.shape + (N_PHASE,))
+                rows = np.r_[1:K, K + 1:2 * K]  # the harmonics above the fundamental
+                harm = (flat[:, rows] @ W[rows]).reshape(a.shape + (N_PHASE,))
                 out["harmonic_leakage"] = np.abs(harm).max(axis=-1)
                 out["residual"] = np.abs(dc)
         if self.inertia is not None:
@@ -1307,22 +1321,20 @@ def select_dither(model_or_plant, friction=None, rate=None, *,
     >>> [c.name for c in d.constraints]
     ['breakaway', 'linear_band', 'structure', 'settling', 'delivery', 'sampling']
     """
+    from toolkit.limitcycle import shared_loops
+
     settings = _settings_of(settings, options)
-    design = _select_dither(model_or_plant, friction, rate, settings)
-    if settings.law is not None:  # a law that changes the answer (toolkit.law_validation)
-        from toolkit.law_validation import design_for_law
+    with shared_loops():  # the rate check and the no-dither check split the plant once
+        design = _select_dither(model_or_plant, friction, rate, settings)
+        if settings.law is not None:  # a law that changes the answer (law_validation)
+            from toolkit.law_validation import design_for_law
 
-        design = design_for_law(design, settings.law, lambda amps: _select_dither(
-            model_or_plant, friction, rate, replace(settings, amplitudes=amps)))
-    if not settings.check_need:
-        return design
-    needed, verdict = dither_needed(model_or_plant, friction, rate)
+            design = design_for_law(design, settings.law, lambda amps: _select_dither(
+                model_or_plant, friction, rate, replace(settings, amplitudes=amps)))
+        if not settings.check_need:
+            return design
+        needed, verdict = dither_needed(model_or_plant, friction, rate)
     return replace(design, needed=needed, undithered=verdict)
-
-
-#: orbit samples of :func:`dither_needed`'s exact analysis: its verdict needs none, so
-#: the orbit is sampled coarsely (the command line sizes its memory check by it)
-NEED_SAMPLES = 512
 
 
 def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None, str]:
@@ -1355,9 +1367,9 @@ def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None
         friction = getattr(model_or_plant, "friction", None)
     try:
         inputs = {"rate": rate} if rate is not None else None
-        # the verdict only: the orbit is sampled coarsely (its samples give the
+        # the verdict only: the orbit is not sampled (its samples give the
         # peak-to-peak figures, which are not used here)
-        lc = predict_limit_cycle(plant, friction, inputs=inputs, samples=NEED_SAMPLES)
+        lc = predict_limit_cycle(plant, friction, inputs=inputs, samples=None)
     except ValueError as exc:
         return None, f"not decided: {exc}"
     if lc.motion == "sliding":

@@ -30,6 +30,8 @@ References
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -397,8 +399,30 @@ def _friction_levels(friction):
     return Tc, Ts
 
 
+#: the loops split by :func:`_loop_from_plant` inside :func:`shared_loops`: a list of
+#: (plant, inputs, loop), or None outside
+_SHARED_LOOPS: contextvars.ContextVar = contextvars.ContextVar("shared_loops", default=None)
+
+
+@contextlib.contextmanager
+def shared_loops():
+    """Within the block, a plant (the same object) with the same inputs is checked and
+    split for the friction law once, however many analyses read it.
+
+    :func:`toolkit.design.select_dither` runs its rate check and its no-dither
+    analysis in one such block; outside, every call splits its plant afresh (a plant's
+    matrices may change between calls).
+    """
+    token = _SHARED_LOOPS.set([])
+    try:
+        yield
+    finally:
+        _SHARED_LOOPS.reset(token)
+
+
 def _loop_from_plant(plant, inputs):
-    """Check the plant against the convention and split it for the friction law.
+    """Check the plant against the convention and split it for the friction law (once
+    per plant and inputs inside :func:`shared_loops`).
 
     The realisation is balanced first (a diagonal state scaling in powers of two,
     :func:`toolkit._orbit.balance`), and every threshold below is relative to a scale
@@ -406,6 +430,19 @@ def _loop_from_plant(plant, inputs):
     or to the rounding noise of the quantity tested, so that the verdicts do not depend
     on the state coordinates.
     """
+    shared = _SHARED_LOOPS.get()
+    if shared is None:
+        return _split_loop(plant, inputs)
+    for p, i, loop in shared:
+        if p is plant and i == inputs:
+            return loop
+    loop = _split_loop(plant, inputs)
+    shared.append((plant, None if inputs is None else dict(inputs), loop))
+    return loop
+
+
+def _split_loop(plant, inputs):
+    """:func:`_loop_from_plant` itself."""
     pm = check_plant(plant, "plant")
     ins, outs = list(pm.inputs), list(pm.outputs)
     t = np.ones(pm.A.shape[0]) if _NO_BALANCE else balance(pm.A, pm.B, pm.C)
@@ -792,8 +829,14 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         _end, xx, sg = hyb.advance(xx, pv)
         segs += sg
         pv = sg[-1].sign
-    orbit, ptp, drift, period, stuck_t = _sample_orbit(hyb, segs, samples)
-    v = orbit.outputs["velocity"]
+    if samples is None:  # the verdict and the period's figures, no orbit
+        orbit, ptp, drift, amplitude = None, {}, {}, math.nan
+        period = sum(s.duration for s in segs)
+        stuck_t = sum(s.duration for s in segs if s.kind == "stick")
+    else:
+        orbit, ptp, drift, period, stuck_t = _sample_orbit(hyb, segs, samples)
+        v = orbit.outputs["velocity"]
+        amplitude = 0.5 * float(v.max() - v.min())
     rho = float(np.abs(mult).max(initial=0.0))
     if stable:
         reason = ("stable stick-slip cycle" if stuck_t > 0.0 else
@@ -806,7 +849,7 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     return LimitCycle(
         exists=bool(stable), motion=Motion.CYCLE if stable else Motion.IRREGULAR,
         period=period, frequency=2 * math.pi / period,
-        amplitude=0.5 * float(v.max() - v.min()), peak_to_peak=ptp,
+        amplitude=amplitude, peak_to_peak=ptp,
         stuck_fraction=stuck_t / period, stable=stable, reason=reason, orbit=orbit,
         multipliers=mult, events_per_period=k_found, drift=drift, notes=tuple(notes),
         **base)
@@ -1141,11 +1184,13 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     max_phase_time : float, optional
         Longest phase (s) before the verdict "sticks for good" / "sliding attracts";
         default 60 / (slowest decay rate of the dynamics).
-    samples : int
+    samples : int or None
         Samples of the analytic solution over one period (exact). The default 40000
         resolves the ringing of the pinion torque in each slip of the GBT model (4000
         left its peak-to-peak 3 % low); the cost is dominated by the shooting, not by
-        the sampling.
+        the sampling. None: the verdict, period, multipliers and stuck fraction only,
+        without sampling the orbit (``orbit`` None, ``amplitude`` NaN,
+        ``peak_to_peak`` and ``drift`` empty), for callers that need the verdict.
     omega : array_like, optional
         Frequency grid (rad/s) for the Nyquist curve (df).
     band : float or "law"
@@ -1270,7 +1315,8 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
         grid_step = check.positive("grid_step", grid_step)
     if max_phase_time is not None:
         max_phase_time = check.positive("max_phase_time", max_phase_time)
-    samples = check.integer("samples", samples, 100)
+    if samples is not None:
+        samples = check.integer("samples", samples, 100)
     if isinstance(band, str):
         check.choice("band", band, ("law",))
         band = getattr(friction, "vc", None)
