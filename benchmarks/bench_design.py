@@ -1,34 +1,44 @@
 """select_dither against the smallest simulated sweep that finds as good a dither,
-measured side by side in the same run.
+measured side by side in the same run, both searching the same feasible set.
 
 On the GBT model (16 states) tracking at 0.3 mdeg/s:
 
 - ``select_s``: ``select_dither`` warm (its no-dither check and its frequency search
-  included), median of 7 calls;
-- the sweep it replaces: the reference simulator (40 s from rest, dither ramped in over
-  5 s, largest absolute cross-elevation error in the window 35-40 s, the protocol of
+  included), median of 9 calls (``select_min_s`` the fastest);
+- the feasible set: the (frequency, amplitude) points where every constraint of the
+  design holds (breakaway with its margin, linear band, structure, settling, delivery,
+  sampling), evaluated the way the design evaluates them
+  (:meth:`toolkit.design.DitherPredictor.evaluate` with the design's own settings),
+  inside the ranges the design searches: frequencies from ``min_mode_ratio`` times
+  the highest structural mode to ``sample_rate / samples_per_period``, amplitudes from
+  half the smallest breakaway amplitude to 30 times the largest. A map of it on a fine
+  grid (``FEASIBLE_MAP`` frequencies x amplitudes) gives its frequency range and, at
+  each frequency, its amplitude range. An engineer sweeping by simulation searches that
+  set too: the design may not choose a dither outside it (on the GBT model the delivery
+  constraint ends it where the rate loop has rolled off, far below the sampling
+  limit), however small the simulated error there;
+- the sweep: the reference simulator (40 s from rest, dither ramped in over 5 s,
+  largest absolute cross-elevation error in the window 35-40 s, the protocol of
   :func:`toolkit.validation.validate`) at the step that resolves the dither
   (``STEPS_PER_PERIOD`` = 320.618 steps per dither period, so each frequency has its
-  own step), on 2 worker threads, over the ranges the design searches: frequencies from
-  ``min_mode_ratio`` times the highest structural mode to ``sample_rate /
-  samples_per_period``, amplitudes over the design's own grid (half the smallest
-  breakaway amplitude to 30 times the largest). An ``n_f x n_a`` sweep takes the
-  geometric grid of ``n_f`` frequencies and ``n_a`` amplitudes across those ranges
-  (one point: the range's geometric centre);
-- ``optimum_m``: the simulated optimum, the smallest simulated error of every point
-  simulated in this run (a 5 x 9 reference grid over the ranges, 9 amplitudes around the
-  design's choice at its frequency, and every candidate sweep's points);
-- the smallest sweep: candidate grids in order of their number of cases (then of fewer
-  frequencies), up to 4 x 12; the first whose best point is within 1.5 x of the
-  optimum is the smallest sweep that lands, and it is run once more, timed as a whole:
-  ``sweep_s``;
+  own step), on 2 worker threads. An ``n_f x n_a`` sweep takes ``n_f`` frequencies
+  geometrically across the feasible frequency range and, at each, ``n_a`` amplitudes
+  geometrically across that frequency's feasible amplitudes (one point: the range's
+  geometric centre); every point is checked feasible;
+- ``optimum_mdeg``: the simulated optimum, the smallest simulated error of every
+  feasible point simulated in this run (a 5 x 9 reference sweep, 9 amplitudes around
+  the design's choice at its frequency, the design's choice, and every candidate
+  sweep's points);
+- the smallest sweep: candidate sweeps in order of their number of cases (then of
+  fewer frequencies), up to 4 x 12; the first whose best point is within 1.5 x of the
+  optimum is the smallest sweep that lands, and it is run 3 more times, each timed as
+  a whole: ``sweep_s`` is their median (the feasibility map is the design's own work
+  and is not counted in it);
 - ``sweep_over_select``: ``sweep_s / select_s``, the design's speed-up over that sweep.
 
 The design's own choice is simulated too (``design_error_mdeg``,
-``design_over_optimum``): how far from the simulated optimum the linear analysis lands.
-The sweep searches the whole box, with none of the design's constraints (delivery,
-linear band, sampling), so its optimum may lie where the design refuses to go
-(``optimum_frequency_hz``, ``optimum_amplitude_deg_s`` say where it is).
+``design_over_optimum``): how far from the simulated optimum of the same feasible set
+the linear analysis lands.
 """
 
 from __future__ import annotations
@@ -46,15 +56,65 @@ TARGETS = {"sweep_over_select": (">=", 10.0), "select_s": ("<", 0.1)}
 RATE_MDEG = 0.3
 LANDING = 1.5  #: a sweep lands when its best error is within this factor of the optimum
 MAX_GRID = (4, 12)  #: largest candidate sweep (frequencies, amplitudes)
+FEASIBLE_MAP = (200, 400)  #: fine grid mapping the feasible set (frequencies, amplitudes)
 DURATION, WINDOW, RAMP = 40.0, (35.0, 40.0), 5.0
+SELECT_CALLS, SWEEP_RUNS = 9, 3
+
+#: what the sweep searches, for the printed output and the record
+SWEEP_SET = ("the design's feasible set: every constraint of select_dither (breakaway, "
+             "linear_band, structure, settling, delivery, sampling) holds, evaluated by "
+             "DitherPredictor.evaluate with the design's settings")
 
 
 def _grid(lo: float, hi: float, n: int) -> np.ndarray:
     return np.array([np.sqrt(lo * hi)]) if n == 1 else np.geomspace(lo, hi, n)
 
 
+class FeasibleSet:
+    """The design's feasible (frequency, amplitude) set, mapped on a fine grid.
+
+    ``frequency_range`` spans the fine frequencies at which some amplitude is feasible;
+    :meth:`amplitude_range` gives, at a frequency, the smallest and largest feasible
+    fine amplitude there; :meth:`feasible` evaluates points exactly.
+    """
+
+    def __init__(self, predictor, f_range, a_range):
+        self.predictor = predictor
+        self.amplitudes = np.geomspace(*a_range, FEASIBLE_MAP[1])
+        freqs = np.geomspace(*f_range, FEASIBLE_MAP[0])
+        rows = predictor.evaluate(self.amplitudes, freqs).feasible.any(axis=1)
+        if not rows.any():
+            raise RuntimeError("the design has no feasible point in its own ranges")
+        self.frequency_range = (float(freqs[rows].min()), float(freqs[rows].max()))
+        self.map_frequencies = int(rows.sum())
+        self._amps: dict[float, tuple[float, float]] = {}
+
+    def amplitude_range(self, f: float) -> tuple[float, float]:
+        if f not in self._amps:
+            ok = self.predictor.evaluate(self.amplitudes, [f]).feasible[0]
+            if not ok.any():
+                raise RuntimeError(f"no feasible amplitude at {f:g} Hz")
+            self._amps[f] = (float(self.amplitudes[ok].min()),
+                             float(self.amplitudes[ok].max()))
+        return self._amps[f]
+
+    def feasible(self, f: float, amps) -> np.ndarray:
+        return np.asarray(self.predictor.evaluate(np.asarray(amps, float), [f]).feasible[0])
+
+    def sweep(self, nf: int, na: int) -> list[tuple[float, float]]:
+        """The points of an ``nf x na`` sweep of the set (each checked feasible)."""
+        pts = []
+        for f in _grid(*self.frequency_range, nf):
+            f = float(f)
+            amps = _grid(*self.amplitude_range(f), na)
+            if not self.feasible(f, amps).all():
+                raise RuntimeError(f"a sweep point at {f:g} Hz is outside the feasible set")
+            pts += [(f, float(a)) for a in amps]
+        return pts
+
+
 def run() -> dict:
-    from toolkit.design import select_dither
+    from toolkit.design import DitherPredictor, select_dither
     from toolkit.dither import Dither
     from toolkit.simulate import simulate_batch
     from toolkit.steps import StepWarning
@@ -66,25 +126,21 @@ def run() -> dict:
     rate = RATE_MDEG * MDEG
     d = select_dither(m, rate=rate)  # warm-up (imports, generated code)
     times = []
-    for _ in range(7):
+    for _ in range(SELECT_CALLS):
         t0 = time.perf_counter()
         d = select_dither(m, rate=rate)
         times.append(time.perf_counter() - t0)
     select_s = statistics.median(times)
 
-    from toolkit.design import structural_mode_frequency
-
-    f_lo = d.settings.min_mode_ratio * structural_mode_frequency(m)[0]
-    f_hi = (d.settings.sample_rate or m.sample_rate) / d.settings.samples_per_period
-    # the design's amplitude range: its coarse grid spans it (reason: "... x N amplitudes")
-    from toolkit.averaged import as_loop, exogenous_vector
-    from toolkit.design import _Predictor
-
-    loop = as_loop(m)
-    pred = _Predictor(loop, m.friction.Tc, m.friction.Ts, exogenous_vector(loop, rate),
-                      np.geomspace(f_lo, f_hi, 25), "sine")
-    d_break = pred.torque_required / pred.blocked_torque_per_unit()
-    a_lo, a_hi = 0.5 * d_break.min(), 30.0 * d_break.max()
+    # the design's ranges (its candidate frequencies span them; its coarse amplitude
+    # grid spans half the smallest breakaway amplitude to 30 times the largest)
+    pred = DitherPredictor(m, d.settings, rate=rate)
+    f_lo, f_hi = float(pred.frequencies[0]), float(pred.frequencies[-1])
+    d_break = pred.breakaway_amplitudes()
+    a_lo, a_hi = 0.5 * float(d_break.min()), 30.0 * float(d_break.max())
+    fset = FeasibleSet(pred, (f_lo, f_hi), (a_lo, a_hi))
+    if not fset.feasible(d.frequency, [d.amplitude]).all():
+        raise RuntimeError("the design's own choice is outside its feasible set")
 
     errors: dict[tuple[float, float], float] = {}
 
@@ -109,44 +165,47 @@ def run() -> dict:
     def missing(points):
         return [p for p in points if (float(p[0]), float(p[1])) not in errors]
 
-    simulate([(d.frequency, d.amplitude)])  # compiles the kernel (cached on disk)
-    design_error = errors[(float(d.frequency), float(d.amplitude))]
-    reference = [(f, a) for f in _grid(f_lo, f_hi, 5) for a in _grid(a_lo, a_hi, 9)]
-    reference += [(d.frequency, a) for a in d.amplitude * np.geomspace(0.25, 4.0, 9)]
-    simulate(missing(reference))
+    design_point = (float(d.frequency), float(d.amplitude))
+    simulate([design_point])  # compiles the kernel (cached on disk)
+    design_error = errors[design_point]
+    around = d.amplitude * np.geomspace(0.25, 4.0, 9)
+    around = around[fset.feasible(d.frequency, around)]
+    simulate(missing(fset.sweep(5, 9) + [(d.frequency, a) for a in around]))
 
     shapes = sorted(((nf, na) for nf in range(1, MAX_GRID[0] + 1)
                      for na in range(1, MAX_GRID[1] + 1) if nf * na >= 2),
                     key=lambda s: (s[0] * s[1], s[0]))
 
-    def points(nf, na):
-        return [(f, a) for f in _grid(f_lo, f_hi, nf) for a in _grid(a_lo, a_hi, na)]
-
     def best(shape):
-        return min(errors[(float(f), float(a))] for f, a in points(*shape))
+        return min(errors[p] for p in fset.sweep(*shape))
 
     # grow the candidates until one lands; the optimum can only fall as points are
     # added, so the first candidate (in order) that lands at the final optimum counts
     landed, tried = None, 0
     while landed is None and tried < len(shapes):
-        simulate(missing(points(*shapes[tried])))
+        simulate(missing(fset.sweep(*shapes[tried])))
         tried += 1
         optimum = min(errors.values())
         landed = next((s for s in shapes[:tried] if best(s) <= LANDING * optimum), None)
     optimum = min(errors.values())
+    at_optimum = min(errors, key=errors.get)
     figures = {
+        "sweep_set": SWEEP_SET,
         "select_s": select_s,
         "select_min_s": min(times),
         "chosen_amplitude_deg_s": d.amplitude / DEG,
         "chosen_frequency_hz": d.frequency,
         "design_error_mdeg": design_error / MDEG,
         "optimum_mdeg": optimum / MDEG,
-        "optimum_frequency_hz": min(errors, key=errors.get)[0],
-        "optimum_amplitude_deg_s": min(errors, key=errors.get)[1] / DEG,
+        "optimum_frequency_hz": at_optimum[0],
+        "optimum_amplitude_deg_s": at_optimum[1] / DEG,
         "design_over_optimum": design_error / optimum,
         "points_simulated": len(errors),
-        "frequency_range_hz": f"{f_lo:.4g} - {f_hi:.4g}",
-        "amplitude_range_deg_s": f"{a_lo / DEG:.4g} - {a_hi / DEG:.4g}",
+        "design_frequency_range_hz": f"{f_lo:.4g} - {f_hi:.4g}",
+        "design_amplitude_range_deg_s": f"{a_lo / DEG:.4g} - {a_hi / DEG:.4g}",
+        "feasible_frequency_range_hz": (f"{fset.frequency_range[0]:.4g} - "
+                                        f"{fset.frequency_range[1]:.4g}"),
+        "feasible_map": f"{FEASIBLE_MAP[0]} x {FEASIBLE_MAP[1]} (frequencies x amplitudes)",
         "candidates_tried": tried,
     }
     if landed is None:
@@ -155,22 +214,31 @@ def run() -> dict:
     else:
         figures["sweep_grid"] = f"{landed[0]} x {landed[1]}"
     nf, na = landed
-    pts = points(nf, na)
-    errors_before = dict(errors)
-    for p in pts:
-        errors.pop((float(p[0]), float(p[1])), None)
-    sweep_s = simulate(pts)  # the smallest landing sweep, timed as one run
-    for key, val in errors_before.items():
-        if key in errors:
-            assert errors[key] == val  # the simulator is deterministic
+    pts = fset.sweep(nf, na)
+    found = {p: errors[p] for p in pts}
+    sweep_times = []
+    for _ in range(SWEEP_RUNS):  # the smallest landing sweep, each run timed as a whole
+        for p in pts:
+            del errors[p]
+        sweep_times.append(simulate(pts))
+        assert all(errors[p] == e for p, e in found.items())  # the simulator is deterministic
+    sweep_s = statistics.median(sweep_times)
+    lo, hi = fset.amplitude_range(pts[0][0])
     figures.update(
         sweep_cases=nf * na,
-        sweep_best_mdeg=min(errors[(float(f), float(a))] for f, a in pts) / MDEG,
+        sweep_frequencies_hz=", ".join(f"{f:.4g}" for f in dict.fromkeys(p[0] for p in pts)),
+        sweep_best_mdeg=min(found.values()) / MDEG,
         sweep_s=sweep_s,
+        sweep_min_s=min(sweep_times),
         sweep_over_select=sweep_s / select_s,
     )
+    print(f"  sweep searches {SWEEP_SET}")
+    print(f"  (feasible amplitudes at {pts[0][0]:.4g} Hz: {lo / DEG:.4g} - {hi / DEG:.4g} "
+          f"deg/s)")
     for k, v in figures.items():
-        print(f"  {k:24s} {v:.4g}" if isinstance(v, float) else f"  {k:24s} {v}")
+        if k == "sweep_set":
+            continue
+        print(f"  {k:28s} {v:.4g}" if isinstance(v, float) else f"  {k:28s} {v}")
     return figures
 
 

@@ -25,7 +25,13 @@ import platform
 import sys
 from pathlib import Path
 
-from toolkit._files import atomic_write
+# One BLAS thread per process, as `make test` and `make bench` run (the Makefile), set
+# before numpy loads and inherited by the benchmarks' child processes: the toolkit's
+# matrices are small, and a threaded BLAS on these loaded 2-core machines made
+# select_dither several times slower (measured 3 x at 16 states, 14 x at 256)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from toolkit._files import atomic_write  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -67,7 +73,8 @@ def main(argv: list[str] | None = None) -> int:
             "benchmark": name,
             "date": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
             "machine": {"python": platform.python_version(), "cpus": os.cpu_count(),
-                        "processor": platform.machine()},
+                        "processor": platform.machine(),
+                        "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS")},
             "load": {"start": load_start, "end": load_end,
                      "meaning": "os.getloadavg(): 1, 5, 15 minute averages"},
             "figures": figures,
