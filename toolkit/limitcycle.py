@@ -765,6 +765,8 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
                 motion=Motion.IRREGULAR, notes=tuple(notes), **base)
     prev0 = prevs[-1]
 
+    shot = {}  # the start and segments of the last shooting evaluation (one period)
+
     def gmap(z, with_jacobian=False):
         xx = xc + U @ z
         segs, pv = [], prev0
@@ -776,6 +778,7 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
             pv = sg[-1].sign
         if not with_jacobian:
             return U.T @ xx
+        shot["z"], shot["segs"] = z, segs
         if jacobian == "fd":
             return U.T @ xx, jacobian_fd(z)
         return U.T @ xx, U.T @ hyb.jacobian(segs) @ U
@@ -822,13 +825,17 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     mult = np.linalg.eigvals(J)
     mult = mult[np.argsort(-np.abs(mult))]
     stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
-    # one period, sampled
-    xx = xc + U @ zr
-    segs, pv = [], prev0
-    for _ in range(k_found):
-        _end, xx, sg = hyb.advance(xx, pv)
-        segs += sg
-        pv = sg[-1].sign
+    # one period: that of the last shooting evaluation when it started at the orbit found
+    # (the converged Newton iterate), else propagated again from there
+    if shot.get("z") is zr:
+        segs = shot["segs"]
+    else:
+        xx = xc + U @ zr
+        segs, pv = [], prev0
+        for _ in range(k_found):
+            _end, xx, sg = hyb.advance(xx, pv)
+            segs += sg
+            pv = sg[-1].sign
     if samples is None:  # the verdict and the period's figures, no orbit
         orbit, ptp, drift, amplitude = None, {}, {}, math.nan
         period = sum(s.duration for s in segs)
