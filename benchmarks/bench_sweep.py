@@ -222,6 +222,7 @@ def _dask_sweeps(model, grid, real_grid) -> dict:
         "dask_speedup_pairs_max": max(sp["pairs"]),
         "dask_quiet_runs_used": sp["quiet_used"],
         "dask_quiet_pairs": sp["quiet_pairs"],
+        "dask_pairs_used": len(sp["pairs"]),
         "dask_pairs_run": len(real["dask_1"]),
         "dask_other_processes_cores_median": statistics.median(busy),
         "dask_real_tables_identical": real_tables["dask_1"].rows == real_tables["dask_2"].rows,
@@ -287,7 +288,7 @@ def run_dask() -> dict:
           f"and undithered 40 s cases at the default resolving step, as the pool benchmark"
           f"'s): 1 worker {f['dask_real_1_worker_s']:.2f} s, 2 workers "
           f"{f['dask_real_2_workers_s']:.2f} s (best runs); speed-up "
-          f"{f['dask_speedup_2_vs_1']:.2f} (median over "
+          f"{f['dask_speedup_2_vs_1']:.2f} (median over {f['dask_pairs_used']} "
           f"{'quiet ' if f['dask_quiet_runs_used'] else ''}pairs of {f['dask_pairs_run']}, "
           f"range {f['dask_speedup_pairs_min']:.2f}-{f['dask_speedup_pairs_max']:.2f}); "
           f"tables identical: {f['dask_real_tables_identical']}")
