@@ -362,3 +362,23 @@ def test_band_option_and_model_argument():
     assert c.period == a.period
     with pytest.raises(TypeError, match="friction"):
         predict_limit_cycle(P, inputs={"rate": 1e-4})
+
+
+def test_orbit_with_a_negative_multiplier_is_not_reported_twice():
+    """A stable orbit whose leading multiplier is negative is approached alternately from
+    either side, so the iterates repeat after two periods more closely than after one;
+    the prediction must still give the orbit's own period, not twice it (whose multiplier
+    would be the square, positive). GBT-like azimuth with 32 states (extra structural
+    modes), 0.3 mdeg/s: three stick-slips per period, multiplier about -0.6."""
+    from toolkit.examples import gbt_with_modes
+    from toolkit.units import MDEG
+
+    model = gbt_with_modes(32)
+    lc = predict_limit_cycle(model.plant, model.friction, {"rate": 0.3 * MDEG},
+                             samples=None)
+    assert lc.exists and lc.stable
+    assert lc.events_per_period == 3
+    lead = lc.multipliers[0]
+    assert abs(lead.imag) < 1e-9 and -1.0 < lead.real < -0.3
+    # the period of three events, not six: the interval between stick onsets is ~8.6 s
+    assert 20.0 < lc.period < 30.0

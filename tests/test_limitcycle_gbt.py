@@ -22,13 +22,15 @@ def test_gbt_exact_cycle_matches_simulator(model, exact):
     lc = exact
     assert lc.exists and lc.stable and lc.motion == "cycle"
     assert np.all(np.abs(lc.multipliers) < 1)
-    # the simulator from rest, long enough for the transient (multiplier ~0.35 per
+    # the simulator from rest, long enough for the transient (multiplier ~ -0.59 per
     # period) to die out: compare the last whole period (events_per_period stick onsets)
     sim = compare_with_simulation(lc, model, inputs={"rate": RATE})
     assert sim.duration >= 5 * lc.period and sim.t_end <= sim.duration
     # an orbit holds the predicted number of stick onsets, not one (the interval between
-    # consecutive onsets, ~8.6 s, is not the period)
-    assert sim.events_per_period == lc.events_per_period == 6
+    # consecutive onsets, ~8.6 s, is not the period), nor twice it (the leading multiplier
+    # is negative, so the iterates come closest after two periods)
+    assert sim.events_per_period == lc.events_per_period == 3
+    assert lc.multipliers[0].real < 0
     # 2 % is the design requirement; the measured differences are ~3e-4 (dt = 1 ms)
     assert sim.period == pytest.approx(lc.period, rel=0.02)
     assert abs(sim.period_error) < 0.02
@@ -74,7 +76,7 @@ def test_compare_with_simulation_rejects_what_it_cannot_measure(model, exact):
     with pytest.raises(TypeError, match="prediction must be a LimitCycle"):
         compare_with_simulation({"period": 1.0}, model, inputs={"rate": RATE})
     with pytest.raises(ValueError, match="fewer than two whole orbits"):
-        compare_with_simulation(exact, model, inputs={"rate": RATE}, duration=120.0)
+        compare_with_simulation(exact, model, inputs={"rate": RATE}, duration=60.0)
     with pytest.raises(ValueError, match="dt must resolve the cycle"):
         compare_with_simulation(exact, model, inputs={"rate": RATE}, dt=5.0)
     with pytest.raises(ValueError, match="outputs must name"):

@@ -767,15 +767,17 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
 
     shot = {}  # the start and segments of the last shooting evaluation (one period)
 
-    def gmap(z, with_jacobian=False):
+    def gmap(z, with_jacobian=False, k=None, same_side=False):
         xx = xc + U @ z
         segs, pv = [], prev0
-        for _ in range(k_found):
+        for _ in range(k_found if k is None else k):
             end, xx, sg = hyb.advance(xx, pv)
             segs += sg
             if end is not PhaseEnd.SECTION:
                 return (None, None) if with_jacobian else None
             pv = sg[-1].sign
+        if same_side and pv != prev0:  # not back on the section's side it left
+            return None
         if not with_jacobian:
             return U.T @ xx
         shot["z"], shot["segs"] = z, segs
@@ -800,22 +802,37 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
             J[:, i] = (gp - gm) / (2 * dz)
         return J
 
-    # Newton on G^k(z) - z = 0 with the exact Jacobian of the return map
-    J, err = None, math.inf
-    for _it in range(20):
-        gz, J = gmap(z, with_jacobian=True)
-        if gz is None or J is None or not np.all(np.isfinite(J)):
-            J, err = None, math.inf
-            break
-        F = gz - z
-        err = np.linalg.norm(F)
-        if err <= 1e-11 * scale:
-            break
-        try:
-            z = z - np.linalg.solve(J - np.eye(m), F)
-        except np.linalg.LinAlgError:
-            J, err = None, math.inf
-            break
+    def newton(z):
+        """Newton on G^k(z) - z = 0 with the exact Jacobian of the return map."""
+        J, err = None, math.inf
+        for _it in range(20):
+            gz, J = gmap(z, with_jacobian=True)
+            if gz is None or J is None or not np.all(np.isfinite(J)):
+                return z, None, math.inf
+            F = gz - z
+            err = np.linalg.norm(F)
+            if err <= 1e-11 * scale:
+                break
+            try:
+                z = z - np.linalg.solve(J - np.eye(m), F)
+            except np.linalg.LinAlgError:
+                return z, None, math.inf
+        return z, J, err
+
+    z, J, err = newton(z)
+    if np.isfinite(err) and err <= 1e-8 * scale:
+        # The orbit of k events may be a shorter one of d events (d divides k) traversed
+        # k/d times: with a negative multiplier the iterates alternate about the orbit,
+        # so the repeat after 2d events meets the detection's tolerance before the one
+        # after d. Take the shortest d that closes at the converged point.
+        for d in range(1, k_found):
+            if k_found % d:
+                continue
+            gd = gmap(z, k=d, same_side=True)
+            if gd is not None and np.linalg.norm(gd - z) <= 1e-8 * scale:
+                k_found = d
+                z, J, err = newton(z)
+                break
     zr = z
     if not np.isfinite(err) or err > 1e-8 * scale:
         return LimitCycle(False, reason=(
