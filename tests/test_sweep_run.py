@@ -280,3 +280,20 @@ def test_a_model_that_does_not_pickle_still_travels_and_takes_its_friction(model
     run = sw._with_friction(m, fr)
     assert type(run) is _Unpicklable and run.friction is fr and m.friction is not fr
     assert run.plant is m.plant
+
+
+def test_chunks_balance_the_steps_and_go_out_longest_first():
+    # equal cases: chunks of MAX_CHUNK in grid order, as many per worker as fit
+    even = [{"duration": 40.0, "dt": 1e-3}] * 64
+    chunks = sw._chunks(even, list(range(64)), 2, None)
+    assert chunks == [list(range(k, k + 8)) for k in range(0, 64, 8)]
+    # a case at a hundredth of the others' step costs a hundred of them: it stands alone
+    # and goes first; the rest keep their order, each case exactly once
+    mixed = [{"duration": 40.0, "dt": 1e-3} for _ in range(40)]
+    mixed[13]["dt"] = 1e-5
+    chunks = sw._chunks(mixed, list(range(40)), 2, None)
+    assert chunks[0] == [13]
+    assert sorted(i for ch in chunks for i in ch) == list(range(40))
+    assert all(len(ch) <= sw.MAX_CHUNK for ch in chunks)
+    # a given chunk size cuts in order (the longest chunk still first)
+    assert sw._chunks(mixed, list(range(40)), 2, 20) == [list(range(20)), list(range(20, 40))]

@@ -1038,6 +1038,39 @@ def _tick(bar, delay: float):
     return halt
 
 
+#: most cases in a chunk (a fraction of a second each, so that an interrupted sweep has
+#: cached nearly everything it computed)
+MAX_CHUNK = 8
+
+
+def _chunks(cases, todo, n_workers: int, chunksize: int | None) -> list[list[int]]:
+    """The cases ``todo`` (indices into ``cases``) in the chunks sent to ``n_workers``
+    workers, the longest first.
+
+    A given ``chunksize`` cuts them in order. Otherwise a chunk holds at most
+    :data:`MAX_CHUNK` cases and about a quarter of a worker's share of the steps (a
+    case's ``duration / dt``, what it costs), so that about 4 chunks go to each worker
+    and the long cases of a grid (a dither's resolving step can be 1/10260 of its
+    period) stand alone instead of holding back a chunk of others. The chunks go out
+    longest first, so that the last ones to finish are short and no worker idles while
+    another still has a long chunk to run.
+    """
+    steps = {i: cases[i]["duration"] / cases[i]["dt"] for i in todo}
+    if chunksize is not None:
+        chunks = [todo[k:k + chunksize] for k in range(0, len(todo), chunksize)]
+    else:
+        share = sum(steps.values()) / (4 * n_workers)
+        chunks, chunk, acc = [], [], 0.0
+        for i in todo:
+            if chunk and (len(chunk) == MAX_CHUNK or acc + steps[i] > share * (1 + 1e-9)):
+                chunks.append(chunk)
+                chunk, acc = [], 0.0
+            chunk.append(i)
+            acc += steps[i]
+        chunks.append(chunk)
+    return sorted(chunks, key=lambda ch: -sum(steps[i] for i in ch))
+
+
 def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
               progress, worker_timeout=30.0):
     parcel = _parcel(model, model_fingerprint(model))
@@ -1047,11 +1080,7 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
         _wait_for_workers(client, worker_timeout)
     n_workers = (sum(client.nthreads().values()) if client is not None else 0) \
         or getattr(pool, "_max_workers", None) or workers
-    if chunksize is None:
-        # about 4 tasks per worker, but at most 8 cases (a fraction of a second) each, so
-        # that an interrupted sweep has cached nearly everything it computed
-        chunksize = max(1, min(8, math.ceil(len(todo) / (4 * n_workers))))
-    chunks = [todo[i:i + chunksize] for i in range(0, len(todo), chunksize)]
+    chunks = _chunks(cases, todo, n_workers, chunksize)
     bar = stop_ticks = None
     if show:
         from tqdm import tqdm
