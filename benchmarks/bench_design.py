@@ -17,7 +17,8 @@ On the GBT model (16 states) tracking at 0.3 mdeg/s:
   set too: the design may not choose a dither outside it (on the GBT model the delivery
   constraint ends it where the rate loop has rolled off, far below the sampling
   limit), however small the simulated error there;
-- the sweep: the reference simulator (40 s from rest, dither ramped in over 5 s,
+- the sweep: the reference simulator under the paper's run
+  (:data:`toolkit.protocol.PAPER_RUN`: 40 s from rest, the dither switched on at t = 0,
   largest absolute cross-elevation error in the window 35-40 s, the protocol of
   :func:`toolkit.validation.validate`) at the step that resolves the dither
   (``STEPS_PER_PERIOD`` = 320.618 steps per dither period, so each frequency has its
@@ -49,6 +50,8 @@ import warnings
 
 import numpy as np
 
+from toolkit.protocol import PAPER_RUN
+
 # the ratio to the sweep is the target that matters; ``select_s < 0.1`` (warm, 16 states)
 # is the one absolute bound, a figure of an idle machine
 TARGETS = {"sweep_over_select": (">=", 10.0), "select_s": ("<", 0.1)}
@@ -57,7 +60,7 @@ RATE_MDEG = 0.3
 LANDING = 1.5  #: a sweep lands when its best error is within this factor of the optimum
 MAX_GRID = (4, 12)  #: largest candidate sweep (frequencies, amplitudes)
 FEASIBLE_MAP = (200, 400)  #: fine grid mapping the feasible set (frequencies, amplitudes)
-DURATION, WINDOW, RAMP = 40.0, (35.0, 40.0), 5.0
+DURATION, WINDOW, RAMP = PAPER_RUN.duration, PAPER_RUN.window, PAPER_RUN.ramp
 SELECT_CALLS, SWEEP_RUNS = 9, 3
 
 #: what the sweep searches, for the printed output and the record

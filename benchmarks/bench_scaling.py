@@ -33,12 +33,19 @@ import numpy as np
 SIZES = (16, 32, 64, 128, 256)
 STEPS = ("simulate", "exact", "df", "select")
 
-# ratios of the same run; ``select_256_s < 3`` (select_dither at 256 states) is an
-# absolute bound, a figure of an idle machine
+# ratios of the same run, and the absolute bounds at 256 states (a figure of an idle
+# machine): df under 2 s, exact and select_dither under 3 s, the largest resident set
+# under 1 GB; at 16 states no step slower than the dense implementation this replaced
+# measured (simulate 0.012 s, exact 0.26 s, df 0.11 s, select_dither 0.49 s)
+BEFORE_16 = {"simulate": 0.012, "exact": 0.26, "df": 0.11, "select": 0.49}
 TARGETS = {
     "scan_speedup_256": (">=", 5.0),
     "df_over_dense_scan_256": ("<", 0.5),
+    "df_256_s": ("<", 2.0),
+    "exact_256_s": ("<", 3.0),
     "select_256_s": ("<", 3.0),
+    "peak_mb_256": ("<", 1024.0),
+    **{f"{s}_16_over_before": ("<=", 1.0) for s in BEFORE_16},
 }
 
 _CHILD = r"""
@@ -120,6 +127,10 @@ def run() -> dict:
     figures["df_over_dense_scan_256"] = last["df_s"] / last["scan_dense_s"]
     figures["peak_mb_256"] = max(last[f"{s}_rss_mb"] for s in STEPS)
     figures["select_256_s"] = last["select_s"]
+    figures["df_256_s"] = last["df_s"]
+    figures["exact_256_s"] = last["exact_s"]
+    for s_, before in BEFORE_16.items():
+        figures[f"{s_}_16_over_before"] = rows[0][f"{s_}_s"] / before
     print("fitted exponents (n >= 64): " + ", ".join(
         f"{s} {figures[f'{s}_exponent']:.2f}" for s in STEPS + ("scan_dense", "scan_hessenberg")))
     print(f"n = 256: Hessenberg scan {last['scan_speedup']:.1f} x faster than the dense one; "

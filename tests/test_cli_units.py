@@ -203,3 +203,17 @@ def test_select_explains_its_constraints_in_the_printed_units(tmp_path, capsys):
     assert re.search(r"start-up error [0-9.e+-]+ arcsec decays to [0-9.e+-]+ arcsec", settling)
     # no SI angle or rate is left in the text, only the compound unit of the gain k
     assert not re.search(r"\d rad(/s)?\b(?!/)", out.replace("N m s/rad", "")), out
+
+
+def test_select_says_the_chosen_dither_is_not_needed(tmp_path, capsys):
+    """An 18-m axis that slides steadily at 0.3 mdeg/s: the design is still printed, and
+    its line says no dither is needed."""
+    path = tmp_path / "axis18.toml"
+    path.write_text('name = "18-m azimuth"\nbase = "gbt"\n[parameters]\n'
+                    'moving_mass = "6.0e4 kg"\ntrack_radius = "5.5 m"\n'
+                    'wheel_radius = "0.25 m"\nmu = 0.003\n')
+    status, out, err = run_main(["select", "--config", str(path)], capsys)
+    assert status == 0, err
+    assert "without dither: no dither needed" in out
+    line = next(ln for ln in out.splitlines() if ln.startswith("chosen dither: "))
+    assert line.endswith("(not needed at this rate: the design if one is wanted)"), line

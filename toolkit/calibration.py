@@ -94,6 +94,7 @@ import numpy as np
 
 from toolkit import _summary
 from toolkit import _validate as check
+from toolkit._threads import single_blas
 from toolkit.protocol import PAPER_RUN
 
 __all__ = ["Target", "FreeParameter", "Settings", "FitResult", "QUANTITIES", "measure",
@@ -623,6 +624,7 @@ def _rebuild(model, values: Mapping):
     return TelescopeModel(params, model.name, model.path, model.description)
 
 
+@single_blas
 def fit(model, free: Sequence[FreeParameter], targets: Sequence[Target],
         settings: Settings = Settings(), *, verbose: bool = False) -> FitResult:
     """Fit the ``free`` parameters of ``model`` to ``targets`` (see the module).

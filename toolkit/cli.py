@@ -40,6 +40,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from toolkit._threads import single_blas
 from toolkit.units import ANGLE_UNITS, MDEG, SIGNAL_UNITS, UNITS, counted, parse_quantity
 from toolkit.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
@@ -553,7 +554,9 @@ def _cmd_select(args) -> int:
         print(design.table())
         return 0
     print(f"chosen dither: {design.waveform}, {_fmt(design.amplitude, 'deg/s')} at "
-          f"{design.frequency:.4g} Hz (commanded, azimuth rate)")
+          f"{design.frequency:.4g} Hz (commanded, azimuth rate)"
+          + (" (not needed at this rate: the design if one is wanted)"
+             if design.needed is False else ""))
     print(f"  wheel dither amplitude        {_fmt(design.wheel_amplitude, 'deg/s')}")
     print(f"  predicted max |cross-elev.|   {_fmt(design.predicted_cross_elevation_error, ang)}")
     print(f"  predicted max |elevation|     {_fmt(design.predicted_elevation_error, ang)}")
@@ -1410,6 +1413,7 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+@single_blas
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dither`` console script; returns the exit status.
 

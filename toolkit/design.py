@@ -31,6 +31,7 @@ import numpy as np
 
 from toolkit import _summary
 from toolkit import _validate as check
+from toolkit._threads import single_blas
 from toolkit.averaged import (
     WAVEFORMS,
     LinearLoop,
@@ -951,6 +952,7 @@ class DitherPredictor:
     '0.0013 mdeg'
     """
 
+    @single_blas
     def __init__(self, model_or_plant, settings: DesignSettings | None = None, *,
                  friction=None, rate=None):
         settings = _settings_of(settings, {})
@@ -999,6 +1001,7 @@ class DitherPredictor:
         (N m s/rad) that the outputs see."""
         return self._engine.slowest_decay(k)
 
+    @single_blas
     def evaluate(self, amplitudes, frequencies=None, *, exact_decay: bool = False
                  ) -> Evaluation:
         """Predictions and constraint regions on the grid ``frequencies x amplitudes``.
@@ -1212,6 +1215,7 @@ def _frequency_grid(frequencies, f_lo, f_hi, nyquist):
     return np.geomspace(f_lo, hi, 25)
 
 
+@single_blas
 def select_dither(model_or_plant, friction=None, rate=None, *,
                   settings: DesignSettings | None = None, **options) -> DitherDesign:
     """Choose dither amplitude and frequency from linear analysis (no simulation).
@@ -1337,6 +1341,7 @@ def select_dither(model_or_plant, friction=None, rate=None, *,
     return replace(design, needed=needed, undithered=verdict)
 
 
+@single_blas
 def dither_needed(model_or_plant, friction=None, rate=None) -> tuple[bool | None, str]:
     """Whether the axis, tracking at ``rate`` without dither, needs one at all.
 
@@ -1962,6 +1967,7 @@ class DesignChart(_summary.Summary):
                                    f"the feasible region", ax)
 
 
+@single_blas
 def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
                  frequencies=None, *, settings: DesignSettings | None = None,
                  **options) -> DesignChart:

@@ -29,6 +29,7 @@ import numpy as np
 
 from toolkit import _summary
 from toolkit import _validate as check
+from toolkit._threads import single_blas
 from toolkit.karnopp import Karnopp
 from toolkit.laws import LuGre, Stribeck, lugre_gbt_like, stribeck_gbt_like
 from toolkit.protocol import PAPER_RUN
@@ -171,6 +172,7 @@ def _summaries(plant, cases, duration, dt, window, workers):
     return [out[c] for c in range(len(cases))]
 
 
+@single_blas
 def check_laws(design, model, laws=None, *, duration: float = PAPER_RUN.duration,
                dt: float | None = None, window=PAPER_RUN.window, ramp: float = PAPER_RUN.ramp,
                max_stuck_time: float | None = None,

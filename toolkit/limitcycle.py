@@ -44,6 +44,7 @@ from toolkit import _validate as check
 from toolkit._freqresp import frequency_response
 from toolkit._orbit import HybridLoop, Loop, PhaseEnd, balance, sample_segment
 from toolkit._roots import brentq
+from toolkit._threads import single_blas
 from toolkit.friction import bias_describing_function
 from toolkit.plant import PlantMatrices, check_plant, plant_of
 
@@ -1167,6 +1168,7 @@ def _flip_friction_input(plant):
                  outputs=list(plant.output_labels), states=list(plant.state_labels))
 
 
+@single_blas
 def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0=None,
                         max_events=400, grid_step=None, max_phase_time=None,
                         samples=ORBIT_SAMPLES,
@@ -1364,6 +1366,7 @@ def _named(result: LimitCycle, name: str) -> LimitCycle:
     return result
 
 
+@single_blas
 def critical_rate(plant, friction=None, rate_input="rate", bracket=(1e-7, 1e-4), *,
                   inputs=None, method="exact", rtol=1e-3, **options):
     """The tracking rate below which a friction limit cycle appears.

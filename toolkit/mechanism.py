@@ -114,12 +114,10 @@ def leakage_sensitivity(model, changes, frequency: float = 30.0) -> list[dict]:
     which the dither frees the wheel), their ratio (the leakage at a fixed wheel motion)
     and the elevation/cross-elevation leakage ratio.
     """
-    from toolkit.calibration import _rebuild
-
     g0 = leakage_gain(model, frequency)
     rows = []
     for ch in changes:
-        g = leakage_gain(_rebuild(model, dict(ch)), frequency)
+        g = leakage_gain(model.with_values(**ch), frequency)
         x = g["cross_elevation_error"] / g0["cross_elevation_error"]
         v = g["velocity"] / g0["velocity"]
         rows.append({"change": dict(ch), "leakage": x, "delivery": v,
@@ -385,7 +383,6 @@ def fig8_scan(model, changes, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, *,
     and elevation errors at the amplitude nearest 0.18 deg/s (mdeg), with the
     drive-chain modes (frequencies above 10 Hz of the friction-free closed loop, Hz).
     Runs of the paper's protocol (:data:`toolkit.protocol.PAPER_RUN`)."""
-    from toolkit.calibration import _rebuild
     from toolkit.protocol import PAPER_RUN as P
     from toolkit.simulate import simulate_batch
     from toolkit.units import DEG, MDEG
@@ -396,7 +393,7 @@ def fig8_scan(model, changes, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, *,
     j = int(np.argmin(np.abs(amps - P.amplitude / DEG)))
     rows = []
     for ch in changes:
-        m = _rebuild(model, dict(ch))
+        m = model.with_values(**ch)
         cases = [{"inputs": {"rate": rate, "dither": P.dither(a * DEG, frequency)}}
                  for a in amps]
         S = simulate_batch(m.plant, cases, P.duration, P.dt_dither, friction=m.friction,
@@ -442,7 +439,6 @@ def model_arguments(ap, default: str = "gbt") -> None:
 
 def model_of(args) -> tuple:
     """The model of the options of :func:`model_arguments` and the overrides (dict)."""
-    from toolkit.calibration import _rebuild
     from toolkit.telescope import from_toml, gbt, gbt_dithered
 
     if args.config is not None:
@@ -450,7 +446,7 @@ def model_of(args) -> tuple:
     else:
         model = gbt() if args.model == "gbt" else gbt_dithered()
     over = _overrides(args.set)
-    return (_rebuild(model, over) if over else model), over
+    return (model.with_values(**over) if over else model), over
 
 
 def main(argv=None) -> int:

@@ -595,6 +595,26 @@ class TelescopeModel:
                 f"{self.wheel_ratio:.4g}, Tc={self.friction.Tc:.5g} N m, "
                 f"Ts={self.friction.Ts:.5g} N m, calibrated={cal})")
 
+    def with_values(self, **values) -> TelescopeModel:
+        """This model with some parameters replaced, each marked assumed and set by the
+        caller; name, path and description kept.
+
+        Parameters
+        ----------
+        **values
+            SI values by parameter name (:data:`SCHEMA`; a sequence per mode for the
+            per-mode parameters).
+
+        Examples
+        --------
+        >>> from toolkit.telescope import gbt
+        >>> stiff = gbt().with_values(truck_stiffness=2e10)
+        >>> stiff.value("truck_stiffness"), stiff.params["truck_stiffness"].provenance
+        (20000000000.0, 'assumed')
+        """
+        return _make(self.params, values, name=self.name, path=self.path,
+                     description=self.description)
+
     def value(self, name: str):
         """The SI value of parameter ``name``."""
         if name not in self.params:

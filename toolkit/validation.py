@@ -22,6 +22,7 @@ import numpy as np
 from toolkit import _summary
 from toolkit import _validate as check
 from toolkit import steps as _steps
+from toolkit._threads import single_blas
 from toolkit.protocol import PAPER_RUN
 
 
@@ -175,6 +176,7 @@ class Validation(_summary.Summary):
 STEPS_PER_PERIOD = _steps.STEPS_PER_PERIOD
 
 
+@single_blas
 def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=None,
              window=PAPER_RUN.window, *, friction=None, ramp=PAPER_RUN.ramp, workers=2,
              law=None) -> Validation:

@@ -1,0 +1,72 @@
+"""The analyses' BLAS thread limit (toolkit._threads)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from toolkit import _threads
+
+# In a fresh process with none of the thread variables set, an analysis entry point runs
+# with one BLAS thread and gives the library's own setting back afterwards; a user's
+# OPENBLAS_NUM_THREADS is kept. On a non-GBT plant (the two-mass example).
+_CHILD = r"""
+import json
+from threadpoolctl import ThreadpoolController
+import toolkit.limitcycle as lcm
+from toolkit.examples import two_mass
+from toolkit.karnopp import Karnopp
+
+seen = []
+solve = lcm.np.linalg.solve
+def spy(*a, **k):
+    seen.append([i["num_threads"] for i in ThreadpoolController().info()
+                 if i["user_api"] == "blas"])
+    return solve(*a, **k)
+lcm.np.linalg.solve = spy
+before = [i["num_threads"] for i in ThreadpoolController().info() if i["user_api"] == "blas"]
+lc = lcm.predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4})
+after = [i["num_threads"] for i in ThreadpoolController().info() if i["user_api"] == "blas"]
+print(json.dumps({"before": before, "inside": seen, "after": after, "exists": lc.exists}))
+"""
+
+
+def _run(env):
+    import json
+    import os
+
+    base = {k: v for k, v in os.environ.items() if k not in _threads._USER_SET}
+    out = subprocess.run([sys.executable, "-c", _CHILD], env={**base, **env},
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_entry_points_use_one_blas_thread_and_restore_it():
+    r = _run({})
+    assert r["inside"], "the spy saw no solve: the test would prove nothing"
+    assert all(n == 1 for call in r["inside"] for n in call)
+    assert r["after"] == r["before"]
+
+
+@pytest.mark.slow
+def test_a_users_thread_setting_is_kept():
+    r = _run({"OPENBLAS_NUM_THREADS": "2"})
+    assert r["inside"] and all(n == 2 for call in r["inside"] for n in call)
+
+
+def test_wrapper_keeps_name_signature_and_result(monkeypatch):
+    for k in _threads._USER_SET:
+        monkeypatch.delenv(k, raising=False)
+
+    def f(a, b=2):
+        """Doc."""
+        return np.add(a, b)
+
+    g = _threads.single_blas(f)
+    assert g is not f and g.__name__ == "f" and g.__doc__ == "Doc." and g(1) == 3
+    monkeypatch.setenv("OPENBLAS_NUM_THREADS", "1")
+    assert _threads.single_blas(f) is f
