@@ -53,10 +53,11 @@ Figures, all measured in the same run:
   LAPACK bindings when it loads a compiled loop, so the floor includes it). The rest of
   the absolute peak, ``window_above_floor_mb``, is the toolkit's own modules and what
   the check that the step resolves the dither imports (the averaged system, and
-  ``scipy.special`` for the generated friction formulas). The absolute peak is not a
-  target: on this machine the floor alone is close to 200 MB (numba maps its LLVM
-  library, about 100 MB resident, and loading the first compiled loop from the cache
-  adds some 27 MB), so 200 MB absolute cannot be met by importing less.
+  ``scipy.special`` for the generated friction formulas). The absolute peak
+  ``window_4e7_peak_rss_mb`` has the target < 200 MB with the compiled loops in the
+  numba cache (``make bench`` runs after the kernels are cached): most of it is the
+  floor (numba maps its LLVM library, about 100 MB resident); a process that has to
+  compile the loops first needs more, the compiler's working memory.
   ``trace_4e7_mb`` is what the stored trace would need
   (:func:`toolkit.simulate.run_memory`), for scale.
 """
@@ -76,6 +77,7 @@ TARGETS = {
     "kernel_vs_linear": ("<=", 1.5),
     "batch_speedup": (">=", 1.6),
     "window_4e7_added_mb": ("<", 200.0),
+    "window_4e7_peak_rss_mb": ("<", 200.0),
     "window_heavy_imports": ("<=", 0),
 }
 

@@ -16,7 +16,10 @@ from toolkit.telescope import TelescopeModel, gbt
 from toolkit.units import DEG, MDEG
 
 # Short runs keep the tests fast; the statistics window is the last 2 s of 6 s. The
-# engine's properties (order, bitwise equality, caching) do not depend on the length.
+# engine's properties (order, bitwise equality, caching) do not depend on the length, nor
+# on the step: a 1 ms step is too long for the dithered cases, and the StepWarning that
+# says so is expected here (test_a_sweeps_step_warning_obeys_the_callers_filter checks it).
+pytestmark = pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
 RUN = {"duration": 6.0, "dt": 1e-3, "window": (4.0, 6.0)}
 GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG], "mu": [0.0012, 0.002]}
 
@@ -297,3 +300,41 @@ def test_chunks_balance_the_steps_and_go_out_longest_first():
     assert all(len(ch) <= sw.MAX_CHUNK for ch in chunks)
     # a given chunk size cuts in order (the longest chunk still first)
     assert sw._chunks(mixed, list(range(40)), 2, 20) == [list(range(20)), list(range(20, 40))]
+
+
+def test_longest_stuck_time_of_a_decimated_trace_is_in_seconds():
+    """On the two-mass axis in stick-slip: a trace keeping every 10th step gives the
+    longest hold of the full trace to within one kept sample's spacing."""
+    from toolkit.examples import two_mass
+    from toolkit.karnopp import Karnopp
+    from toolkit.simulate import simulate
+
+    plant, law, dt = two_mass(), Karnopp(Tc=20.0, Ts=25.0, vc=1e-7), 1e-4
+    full = simulate(plant, law, 3.0, dt, inputs={"rate": 2e-4})
+    dec = simulate(plant, law, 3.0, dt, inputs={"rate": 2e-4}, decimate=10)
+    hold = sw.longest_stuck_time(full, 1.0, 3.0)
+    assert hold > 0.05  # it sticks for a good part of the window
+    assert abs(sw.longest_stuck_time(dec, 1.0, 3.0) - hold) <= 10 * dt
+
+
+def test_a_sweeps_step_warning_obeys_the_callers_filter(tmp_path):
+    """A 70-m axis swept with a dither at a step too long for it: the StepWarning is
+    raised by default and silenced by the caller's own filter."""
+    import warnings
+
+    from example_axes import AXIS_70M
+
+    from toolkit.steps import StepWarning
+    from toolkit.telescope import from_toml
+
+    path = tmp_path / "axis70.toml"
+    path.write_text(AXIS_70M)
+    model = from_toml(path)
+    grid = {"amplitude": [0.18 * DEG], "frequency": [30.0], "rate": [0.3 * MDEG]}
+    run = {"duration": 0.5, "dt": 1e-3, "window": (0.25, 0.5)}
+    with pytest.warns(StepWarning):
+        sw.sweep(model, grid, workers=1, **run)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("ignore", StepWarning)
+        sw.sweep(model, grid, workers=1, **run)
+    assert not [w for w in caught if issubclass(w.category, StepWarning)]

@@ -430,10 +430,10 @@ def _case_dither(case: dict):
 
 def _case_steps(model, cases: list[dict], dt) -> None:
     """Fill in each case's step (``dt`` None: the one resolving its dither), or warn
-    once, for the case needing the shortest, when a given ``dt`` is too long."""
-    import warnings
+    once, for the case needing the shortest, when a given ``dt`` is too long (under the
+    caller's warning filters)."""
+    from toolkit.steps import resolving_step, step_for
 
-    from toolkit.steps import StepWarning, resolving_step, step_for
     needs = {}
     worst = None
     for case in cases:
@@ -453,9 +453,7 @@ def _case_steps(model, cases: list[dict], dt) -> None:
         if dt is None:
             case["dt"] = need
     if dt is not None and worst is not None:
-        with warnings.catch_warnings():
-            warnings.simplefilter("always", StepWarning)
-            step_for(dt, model.plant, worst[1], worst[2], stacklevel=4)
+        step_for(dt, model.plant, worst[1], worst[2], stacklevel=4)
 
 
 def _num(v):
@@ -603,7 +601,8 @@ def window_statistics(res, t0: float, t1: float) -> dict:
 
 
 def longest_stuck_time(res, t0: float, t1: float) -> float:
-    """The longest run of consecutive stuck steps in the window ``t0 <= t < t1``, s.
+    """The longest run of consecutive stuck steps in the window ``t0 <= t < t1``, s (of a
+    decimated trace, at its samples' spacing).
 
     Under dither the wheel velocity passes through zero twice per dither period and the
     law holds it for a step or so at each crossing; stick-slip instead holds it for a
@@ -612,13 +611,14 @@ def longest_stuck_time(res, t0: float, t1: float) -> float:
     """
     t = np.asarray(res.t)
     dt = float(res.dt)
+    spacing = dt * int(getattr(res, "decimate", 1))  # of a decimated trace, its samples'
     sel = (t >= t0 - 1e-9 * dt) & (t < t1 - 1e-9 * dt)
     stuck = np.asarray(res.stuck)[sel].astype(np.int8)
     if not stuck.any():
         return 0.0
     edges = np.diff(np.concatenate(([0], stuck, [0])))
     starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    return float((ends - starts).max() * dt)
+    return float((ends - starts).max() * spacing)
 
 
 def _with_friction(model, friction):
