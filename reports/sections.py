@@ -26,7 +26,7 @@ from theory.symbols import Tc, d0, v, w
 from toolkit import figures as figs
 from toolkit.protocol import PAPER_RUN
 from toolkit.sweep import window_statistics
-from toolkit.units import DEG, MDEG
+from toolkit.units import DEG, MDEG, display_units
 
 XEL, EL = "cross_elevation_error", "elevation_error"
 
@@ -94,8 +94,9 @@ def _summary_infeasible(ctx) -> Section:
 *Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
 *Without dither* the axis *{_moves(off)}* in the reference simulation: over
 {t0:g}-{t1:g} s the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} and the
-wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time. {esc(d.undithered or '')} \\
-*Verdict of the design: no feasible dither.* {esc(d.reason)}.
+wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time.
+{esc(display_units(d.undithered or ''))} \\
+*Verdict of the design: no feasible dither.* {esc(display_units(d.reason))}.
 ]
 
 No dither amplitude and frequency meets every constraint of the design (section 6) for
@@ -178,7 +179,7 @@ def summary(ctx) -> Section:
         pred_text = (f"The exact stick-slip analysis predicts a cycle of period "
                      f"{num(exact.period, 's', digits=4)} and peak-to-peak cross-elevation "
                      f"error {mdeg(_pp(exact, XEL))}; the simulation gives none to compare "
-                     f"({esc(why)}).")
+                     f"({esc(display_units(why))}).")
     else:
         pred_text = (f"The exact stick-slip analysis finds no limit cycle "
                      f"({esc(_lc_reason(exact))}).")
@@ -297,16 +298,16 @@ def _summary_own_axis(ctx) -> Section:
     d = ctx.design
     off, on = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx)
     t0, t1 = ctx.window
-    needed = {True: "a dither is needed", False: "no dither is needed (the axis slides "
-              "steadily without one)", None: "whether a dither is needed is not decided"}[
-        d.needed]
+    needed = display_units(d.undithered) if d.undithered else \
+        "whether a dither is needed is not decided (not asked)"
     rows = []
     for label, key in (("max elevation error (mdeg)", "max_el"),
                        ("max cross-elevation error (mdeg)", "max_xel"),
                        ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
         rows.append([label, num(off[key], factor=MDEG, what=label),
                      num(on[key], factor=MDEG, what=label),
-                     _ratio(off[key], on[key]) if on[key] > 0 else "—"])
+                     "—" if not on[key] > 0 else _ratio(off[key], on[key])
+                     if off[key] >= on[key] else f"{_ratio(on[key], off[key])} larger"])
     tab = table(["", "no dither", "chosen dither", "ratio"], rows,
                 caption=(f"Pointing over {t0:g}-{t1:g} s of {num(ctx.duration, 's')} runs "
                          f"from rest at {_rate(ctx.rate)} (steps {_ms(ctx.dt)} without "
@@ -317,7 +318,7 @@ def _summary_own_axis(ctx) -> Section:
 *Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
 *Without dither* the axis *{_moves(off)}* in the reference simulation (wheels stuck
 {100 * off['stuck_fraction']:.0f} % of {t0:g}-{t1:g} s); the exact stick-slip analysis says
-{esc(needed)} ({esc(d.undithered or 'not asked')}). \\
+{esc(needed)}. \\
 *Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
 {num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*,
 added to the azimuth rate command; binding constraint:
@@ -538,9 +539,9 @@ ignores stiction and the stuck phases (Loeb criterion for stability).
                "fig5": figs.fig5_pinion_motion(
                    res, commanded=ctx.model.commanded_angle(res.t, ctx.rate, "wheel"))}
     if cyc is None:
-        body += (f"\nNo settled cycle to compare: {esc(why)}. The exact method: "
-                 f"{esc(_lc_reason(ex))}; the describing function: "
-                 f"{esc(_lc_reason(df))}.\n")
+        body += (f"\nNo settled cycle to compare. The exact method: "
+                 f"{esc(display_units(_lc_reason(ex)))}; the describing function: "
+                 f"{esc(display_units(_lc_reason(df)))}.\n")
         body += _window_table(ctx, off, None)
         return Section("Without dither", body, figures)
     k = cyc.events_per_period
@@ -1138,7 +1139,7 @@ the same with and without the dither."""
                                 f"statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s"],
         ["settled limit cycle", (f"step {_ms(cyc.dt)}, {num(cyc.duration, 's', digits=4)} "
                                  f"from rest, last {cyc.events_per_period} stick onsets")
-         if cyc is not None else esc(why)],
+         if cyc is not None else esc(display_units(why))],
         ["runs with a dither", dithered_row],
         ["rebuild with", f"`{ctx.opts.command}`"],
     ]

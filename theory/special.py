@@ -40,6 +40,7 @@ class elliptic_d(sp.Function):  # noqa: N801  (sympy's lower-case naming of spec
 
     @classmethod
     def eval(cls, m):
+        """The value at ``m = 0``, ``pi/4``; otherwise left unevaluated."""
         if m.is_zero:
             return sp.pi / 4
         return None
@@ -73,6 +74,7 @@ class besseli_scaled(sp.Function):  # noqa: N801
 
     @classmethod
     def eval(cls, n, z):
+        """The value at ``z = 0``, ``I_n(0)``; otherwise left unevaluated."""
         if z.is_zero:
             return sp.besseli(n, 0)
         return None

@@ -42,6 +42,7 @@ from pathlib import Path
 
 from toolkit._threads import single_blas
 from toolkit.units import ANGLE_UNITS, MDEG, SIGNAL_UNITS, UNITS, counted, parse_quantity
+from toolkit.units import display_units as _user_units
 from toolkit.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
 __all__ = ["main", "build_parser", "UsageError"]
@@ -441,22 +442,6 @@ def _fmt(value: float | None, unit: str, digits: int = 4) -> str:
 
 
 #: a number as the toolkit's messages write it
-_NUMBER = r"[-+]?\d[\d.]*(?:e[-+]?\d+)?"
-
-
-def _user_units(text: str, angle: str = "mdeg") -> str:
-    """A toolkit message with its SI quantities in the units the command line prints:
-    rates and amplitudes (``velocity 8.7e-05 rad/s``, ``at 6.7e-04 rad/s``) in mdeg/s,
-    angles (``7.7e-07 rad``) in ``angle``; angular frequencies (``frequency 5.5 rad/s``)
-    and compound units (``N m s/rad``) stay as they are."""
-    import re
-
-    text = re.sub(rf"(velocity|rate|amplitude|deviation|at) (\(?)({_NUMBER}) rad/s\b",
-                  lambda m: f"{m[1]} {m[2]}{_fmt(float(m[3]), 'mdeg/s')}", text)
-    return re.sub(rf"(?<![\w.])({_NUMBER}) rad\b(?![/\w])",
-                  lambda m: _fmt(float(m[1]), angle), text)
-
-
 class _writing:
     """A write to an output path: an ``OSError`` (read-only folder, full disk, a
     directory in the way) is bad input of ``option``, one line, exit status 2."""

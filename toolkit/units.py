@@ -123,5 +123,30 @@ def counted(n, noun: str, plural: str | None = None) -> str:
     return f"{n} {noun if n == 1 else (plural or noun + 's')}"
 
 
+_NUMBER = r"[-+]?\d[\d.]*(?:e[-+]?\d+)?"
+
+
+def display_units(text: str, angle: str = "mdeg") -> str:
+    """A toolkit message with its SI quantities in the units the command line and the
+    design document print: rates and amplitudes (``velocity 8.7e-05 rad/s``,
+    ``at 6.7e-04 rad/s``) in mdeg/s, angles (``7.7e-07 rad``) in ``angle``; angular
+    frequencies (``frequency 5.5 rad/s``) and compound units (``N m s/rad``) stay as
+    they are.
+
+    Examples
+    --------
+    >>> from toolkit.units import display_units
+    >>> display_units("steady sliding velocity 0.000115192 rad/s, error 7.7e-07 rad")
+    'steady sliding velocity 6.6 mdeg/s, error 0.04412 mdeg'
+    """
+    def shown(value: float, unit: str) -> str:
+        return f"{value / UNITS[unit][1]:.4g} {unit}"
+
+    text = re.sub(rf"(velocity|rate|amplitude|deviation|at) (\(?)({_NUMBER}) rad/s\b",
+                  lambda m: f"{m[1]} {m[2]}{shown(float(m[3]), 'mdeg/s')}", text)
+    return re.sub(rf"(?<![\w.])({_NUMBER}) rad\b(?![/\w])",
+                  lambda m: shown(float(m[1]), angle), text)
+
+
 _EXAMPLE = {"rate": "0.3mdeg/s", "angle": "1.4mdeg", "frequency": "30Hz", "time": "40s",
             "torque": "5642Nm"}
