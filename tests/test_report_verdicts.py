@@ -33,8 +33,11 @@ def test_sliding_axis(tmp_path):
     assert result.path.name == "dither-design.pdf"
     text = _text(result.path)
     _sections_present(text)
-    assert "moves continuously" in text and "no dither is needed" in text
+    assert "moves continuously" in text and "no dither needed" in text
     assert "No settled cycle to compare" in text
+    # the reasons speak the document's units, not SI
+    assert "mdeg/s at the friction law" in " ".join(text.split())
+    assert "rad/s at the friction law" not in " ".join(text.split())
     # not the paper's case (another rate): no comparison with its numbers
     assert "(paper: 1.4 mdeg)" not in text and "paper, no dither" not in text
     assert "stiff drives" not in text  # the comparable numbers belong to the paper's case
