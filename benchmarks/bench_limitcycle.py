@@ -5,11 +5,12 @@ large?") is answered by `predict_limit_cycle` without a long run. Figures, all m
 in the same run on `toolkit.telescope.gbt()` at 0.3 mdeg/s, no dither:
 
 - ``exact_s``: median wall time of `predict_limit_cycle(..., method="exact")` (iteration
-  from rest, Newton shooting, central-difference Jacobian, one period sampled);
+  from rest, Newton shooting with the exact Jacobian of the return map, one period
+  sampled);
 - ``df_s``: the same for ``method="df"``;
 - ``critical_rate_s``: `critical_rate` over (0.25, 0.5) mdeg/s to 1 %;
 - ``sim40_s``: a warm 40 s `simulate()` at dt = 1 ms (which shows the cycle's first
-  period only: the exact cycle's period is about 52 s, six stick-slip events), and
+  period only: the exact cycle's period is about 26 s, three stick-slip events), and
   ``sim_settled_s``: the simulation needed to measure the settled cycle the exact method
   returns (8 periods + 40 s, run and measured by `compare_with_simulation`);
 - ``exact_vs_sim40`` and ``exact_vs_settled``: exact_s divided by those, and
