@@ -34,12 +34,32 @@ print(json.dumps({"before": before, "inside": seen, "after": after, "exists": lc
 """
 
 
-def _run(env):
+# The command line imports numpy and scipy only as it needs them; the limit must reach
+# the BLAS of both (scipy's loads after the command has started). A 70-m axis file.
+_CLI_CHILD = r"""
+import json, sys
+import numpy as np
+from threadpoolctl import ThreadpoolController
+from toolkit import cli
+
+seen = []
+eigvals = np.linalg.eigvals
+def spy(*a, **k):
+    seen.append({i["filepath"]: i["num_threads"] for i in ThreadpoolController().info()
+                 if i["user_api"] == "blas"})
+    return eigvals(*a, **k)
+np.linalg.eigvals = spy
+status = cli.main(["limit-cycle", "--config", sys.argv[1], "--method", "exact"])
+print(json.dumps({"inside": seen, "status": status}))
+"""
+
+
+def _run(env, child=_CHILD, *args):
     import json
     import os
 
     base = {k: v for k, v in os.environ.items() if k not in _threads._USER_SET}
-    out = subprocess.run([sys.executable, "-c", _CHILD], env={**base, **env},
+    out = subprocess.run([sys.executable, "-c", child, *args], env={**base, **env},
                          capture_output=True, text=True, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -50,6 +70,18 @@ def test_entry_points_use_one_blas_thread_and_restore_it():
     assert r["inside"], "the spy saw no solve: the test would prove nothing"
     assert all(n == 1 for call in r["inside"] for n in call)
     assert r["after"] == r["before"]
+
+
+@pytest.mark.slow
+def test_the_command_lines_analyses_use_one_blas_thread_in_every_library(tmp_path):
+    from example_axes import AXIS_70M
+
+    path = tmp_path / "axis70.toml"
+    path.write_text(AXIS_70M)
+    r = _run({}, _CLI_CHILD, str(path))
+    assert r["status"] == 0 and r["inside"]
+    assert any(len(call) >= 2 for call in r["inside"])  # numpy's and scipy's BLAS
+    assert all(n == 1 for call in r["inside"] for n in call.values())
 
 
 @pytest.mark.slow

@@ -40,7 +40,6 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from toolkit._threads import single_blas
 from toolkit.units import ANGLE_UNITS, MDEG, SIGNAL_UNITS, UNITS, counted, parse_quantity
 from toolkit.units import display_units as _user_units
 from toolkit.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
@@ -1398,7 +1397,6 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
-@single_blas
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dither`` console script; returns the exit status.
 
