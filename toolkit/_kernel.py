@@ -35,7 +35,7 @@ state left ``[-bound, bound]`` or became NaN, at step ``info[1]`` (the state at
 t_{info[1] + 1}), state index ``info[2]``. ``info[3]`` counts the stuck steps in the
 statistics window, ``info[4]`` is the longest run of consecutive stuck steps in it and
 ``info[5]`` the number of changes of the stuck flag over the whole run (the chatter
-test of :func:`toolkit.simulate.check_stick_flips`).
+test of :func:`toolkit.simulate._check_stick_events`).
 """
 
 from __future__ import annotations

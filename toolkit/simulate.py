@@ -320,7 +320,7 @@ def run_memory(dplant: DiscretePlant, n_steps: int, states: bool = False,
     n_exo, p, nx = len(dplant.exo_labels), len(dplant.output_labels), dplant.nstates
     arrays = n_exo if array_inputs is None else array_inputs
     per_step = 8 * n_exo + 8 * (p + 2) + 1 + 8 + (8 * nx if states else 0)
-    kept = -(-int(n_steps) // int(decimate)) if stored else 0
+    kept = _kept(int(n_steps), int(decimate)) if stored else 0
     return int(cases * (per_step * kept + 8 * arrays * (n_steps + 1)))
 
 
@@ -410,11 +410,6 @@ class InputProgram:
     U: np.ndarray
     G: np.ndarray
     dt: float
-
-    @property
-    def stored_bytes(self) -> int:
-        """Bytes of the sampled arrays."""
-        return int(self.U.nbytes + self.G.nbytes)
 
     def peak(self) -> float | None:
         """The largest input magnitude of the run (None without inputs)."""
@@ -998,12 +993,11 @@ def _run(dplant: DiscretePlant, prog: InputProgram, n, x0, law, bound, store, ev
     return Y, V, T, TD, S, X, UO, stats, info
 
 
-def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "", U=None,
+def _raise_divergence(dplant: DiscretePlant, info, bound, where: str = "", prog=None,
                       stable: bool = False) -> None:
     i, k = int(info[1]), int(info[2])
     if stable:  # the loop passed check_loop: large inputs, not an unstable loop
-        largest = None if U is None else U.peak() if isinstance(U, InputProgram) else (
-            float(np.abs(U).max()) if U.size else None)
+        largest = None if prog is None else prog.peak()
         peak = "" if largest is None else (
             f"; the largest input is {largest:.4g} in magnitude")
         why = (f"the linear loop is stable, so the inputs drove it beyond the bound{peak}; "
@@ -1038,16 +1032,17 @@ def _bound(bound) -> float:
     return check.positive("bound", bound)
 
 
-def _result(dplant, UO, n, law_obj, Y, V, T, TD, S, X, states, every=1) -> SimulationResult:
+def _result(dplant, UO, n, law_obj, Y, V, T, TD, S, X, states, every=1,
+            cls=SimulationResult, **extra) -> SimulationResult:
+    """The run's result (``cls``, with the ``extra`` fields of a subclass)."""
     t = (np.arange(_kept(n, every)) * every) * dplant.dt
     outputs = {nm: Y[k] for k, nm in enumerate(dplant.output_labels)}
     outputs[VELOCITY] = V
     ins = {nm: UO[j] for j, nm in enumerate(dplant.exo_labels)}
-    return SimulationResult(t=t, outputs=outputs, velocity=V, friction=T, applied=TD, stuck=S,
-                            states=X if states else None, dt=dplant.dt, inputs=ins,
-                            law=law_obj, state_labels=dplant.state_labels,
-                            input_labels=dplant.input_labels, name=dplant.name,
-                            decimate=every)
+    return cls(t=t, outputs=outputs, velocity=V, friction=T, applied=TD, stuck=S,
+               states=X if states else None, dt=dplant.dt, inputs=ins, law=law_obj,
+               state_labels=dplant.state_labels, input_labels=dplant.input_labels,
+               name=dplant.name, decimate=every, **extra)
 
 
 def _record_args(record, decimate, window, states):
@@ -1205,7 +1200,7 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
     Y, V, T, TD, S, X, UO, stats, info = _run(dplant, prog, n, x, law, bound, store, every,
                                               lo, hi)
     if info[0] != 0:
-        _raise_divergence(dplant, info, bound, U=prog, stable=not allow_unstable)
+        _raise_divergence(dplant, info, bound, prog=prog, stable=not allow_unstable)
     if check_step:
         _check_stick_events(dplant, int(info[5]), n)
     if summary:
@@ -1394,7 +1389,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, dt: float |
     for c, res in enumerate(out):
         if res[-1][0] != 0:
             _raise_divergence(dplant, res[-1], bound, where=f"cases[{c}]: ",
-                              U=prepared[c][2], stable=not allow_unstable)
+                              prog=prepared[c][2], stable=not allow_unstable)
         if check_step and summary is None:
             _check_stick_events(dplant, int(res[-1][5]), n, where=f"cases[{c}]: ")
     if summary is None:

@@ -54,6 +54,7 @@ from toolkit.simulate import (
     _kept,
     _raise_divergence,
     _record_args,
+    _result,
     _run_arrays,
     _window_steps,
     batch_summary,
@@ -128,12 +129,6 @@ def _resolve_substeps(plant, law, dt, substeps):
             f"pre-sliding mode needs {k} sub-steps per step (more than {_MAX_SUBSTEPS}); "
             f"use dt <= {dt * _MAX_SUBSTEPS / k:.3g} s")
     return dplant, k
-
-
-def _fine_inputs(dplant, dfine, inputs, n, k):
-    """The input program at the fine step: constants, dithers and callables evaluated
-    at the fine steps, arrays given per coarse step held over it."""
-    return input_program(dplant, inputs, n, substeps=k, dt=dfine.dt)
 
 
 def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1):
@@ -211,7 +206,8 @@ def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=No
     every, win = _record_args(record, decimate, window, states)
     zi = _z0(law, z0)
     dfine = dplant if k == 1 else discretize(plant, dplant.dt / k)
-    prog = _fine_inputs(dplant, dfine, inputs, n, k)
+    # constants, dithers and callables at the fine steps, arrays held over a coarse step
+    prog = input_program(dplant, inputs, n, substeps=k, dt=dfine.dt)
     x = _initial_state(dplant, x0)
     if record == "window":
         w = _window_steps(n, dplant.dt, *win)
@@ -226,14 +222,8 @@ def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=No
                                              0, k, k * every)
     if info[0] != 0:
         _raise_divergence(dfine, info, bound)
-    t = (np.arange(-(-n // every)) * every) * dplant.dt
-    outputs = {nm: Y[j] for j, nm in enumerate(dplant.output_labels)}
-    ins = {nm: UO[j] for j, nm in enumerate(dplant.exo_labels)}
-    return LawSimulationResult(
-        t=t, outputs=outputs, velocity=outputs["velocity"], friction=T, applied=TD, stuck=S,
-        states=X if states else None, dt=dplant.dt, inputs=ins, law=law,
-        state_labels=dplant.state_labels, input_labels=dplant.input_labels,
-        name=dplant.name, decimate=every, bristle=Z, substeps=k)
+    return _result(dplant, UO, n, law, Y, V, T, TD, S, X, states, every,
+                   cls=LawSimulationResult, bristle=Z, substeps=k)
 
 
 def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: float,
@@ -291,7 +281,7 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
     prepared = []
     for c, case in enumerate(cases):
         try:
-            U = _fine_inputs(dplant, fine[ks[c]], case.get("inputs"), n, ks[c])
+            U = input_program(dplant, case.get("inputs"), n, substeps=ks[c], dt=fine[ks[c]].dt)
             x = _initial_state(dplant, case.get("x0", x0))
         except (ValueError, TypeError) as exc:
             raise type(exc)(f"cases[{c}]: {exc}") from None

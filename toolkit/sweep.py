@@ -611,7 +611,7 @@ def longest_stuck_time(res, t0: float, t1: float) -> float:
     """
     t = np.asarray(res.t)
     dt = float(res.dt)
-    spacing = dt * int(getattr(res, "decimate", 1))  # of a decimated trace, its samples'
+    spacing = dt * res.decimate  # of a decimated trace, its samples'
     sel = (t >= t0 - 1e-9 * dt) & (t < t1 - 1e-9 * dt)
     stuck = np.asarray(res.stuck)[sel].astype(np.int8)
     if not stuck.any():
