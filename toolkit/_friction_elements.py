@@ -105,8 +105,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
             aa = flat[k:k + chunk, None]
             proj = self._law(aa * sc[:, 0]) @ sc * (dtheta / np.pi) / aa
             out[k:k + chunk] = proj[:, 0] + 1j * proj[:, 1]
-        out = out.reshape(a.shape)
-        return out[()] if out.ndim == 0 else out
+        return check.scalar_or_array(out.reshape(a.shape))
 
 
 class CoulombFriction(FrictionElement):

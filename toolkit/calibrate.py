@@ -80,7 +80,7 @@ from toolkit import _validate as check
 from toolkit.dither import Dither
 from toolkit.protocol import PAPER_RUN
 from toolkit.simulate import simulate_batch
-from toolkit.telescope import BUILT_IN_FILES, TelescopeModel, gbt, gbt_dithered
+from toolkit.telescope import TelescopeModel, gbt, gbt_dithered, is_built_in
 from toolkit.units import DEG, MDEG
 
 #: the paper's numbers (section IV)
@@ -415,7 +415,7 @@ def write(values: dict, path) -> None:
     from pathlib import Path
 
     path = Path(path)
-    if any(path.resolve() == f.resolve() for f in BUILT_IN_FILES):
+    if is_built_in(path):
         raise check.ParameterError(
             "path", f"path: the package's own {path.name} is never written; "
                     "write a copy or an axis file (--out)")

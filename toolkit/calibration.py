@@ -977,10 +977,10 @@ def write_axis_file(out, values: Mapping, targets: Mapping, *, base=None, name: 
     built-in ``toolkit/data/gbt.toml`` is never written, nor the base itself.
     """
     from toolkit.sweep import atomic_write
-    from toolkit.telescope import BUILT_IN_FILES, GBT_TOML, SCHEMA
+    from toolkit.telescope import GBT_TOML, SCHEMA, is_built_in
 
     out = Path(out)
-    if any(out.resolve() == f.resolve() for f in BUILT_IN_FILES):
+    if is_built_in(out):
         raise check.ParameterError(
             "out", f"out: {str(out)!r} is the built-in model file, which is never "
                    f"written; choose another file")

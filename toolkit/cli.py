@@ -440,7 +440,6 @@ def _fmt(value: float | None, unit: str, digits: int = 4) -> str:
     return f"{value / UNITS[unit][1]:.{digits}g} {unit}"
 
 
-#: a number as the toolkit's messages write it
 class _writing:
     """A write to an output path: an ``OSError`` (read-only folder, full disk, a
     directory in the way) is bad input of ``option``, one line, exit status 2."""

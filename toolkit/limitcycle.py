@@ -1435,6 +1435,8 @@ def critical_rate(plant, friction=None, rate_input="rate", bracket=(1e-7, 1e-4),
             "rate_input", f"rate_input must name an input of the plant, got {rate_input!r}; "
                           f"inputs: {names}")
     evals = []
+    if method == "exact":  # the verdict needs no sampled orbit
+        options.setdefault("samples", None)
 
     def has_cycle(r):
         lc = predict_limit_cycle(plant, friction, {**base, rate_input: r}, method, **options)

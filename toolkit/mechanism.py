@@ -283,19 +283,20 @@ def mechanism_study(model, amplitudes, *, rate: float | None = None,
                                                 positive_=True).ravel()))
     rate = P.rate if rate is None else check.positive("rate", rate)
     f0 = check.positive("frequency", frequency)
-    inputs = [{"rate": rate, "dither": P.dither(a, f0)} for a in amps]
-    cases = [{"inputs": {"rate": rate}}] + [{"inputs": u} for u in inputs]
-    S = simulate_batch(model.plant, cases, P.duration, dt, friction=model.friction,
-                       summary=P.window, workers=workers)
-    S0 = simulate_batch(model.plant, [{"inputs": u} for u in inputs], P.duration, dt,
-                        friction=_frictionless(model.friction), summary=P.window,
-                        workers=workers)
     from toolkit.steps import resolving_step
 
+    inputs = [{"rate": rate, "dither": P.dither(a, f0)} for a in amps]
+    free = _frictionless(model.friction)
+    # the batches' own choice (the shortest resolving step), made once and reported
     dt_used = dt if dt is not None else min(
         resolving_step(model.plant, model.friction, u)[0] for u in inputs)
     dt0 = dt if dt is not None else min(
-        resolving_step(model.plant, _frictionless(model.friction), u)[0] for u in inputs)
+        resolving_step(model.plant, free, u)[0] for u in inputs)
+    cases = [{"inputs": {"rate": rate}}] + [{"inputs": u} for u in inputs]
+    S = simulate_batch(model.plant, cases, P.duration, dt_used, friction=model.friction,
+                       summary=P.window, workers=workers)
+    S0 = simulate_batch(model.plant, [{"inputs": u} for u in inputs], P.duration, dt0,
+                        friction=free, summary=P.window, workers=workers)
     gains = leakage_gain(model, f0)
     pred = DitherPredictor(model, DesignSettings(transient_time=P.transient_time), rate=rate)
     grid = pred.evaluate(amps, f0)

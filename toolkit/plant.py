@@ -140,7 +140,7 @@ def plant_of(model_or_plant):
     pm = getattr(model_or_plant, "plant_matrices", None)
     if isinstance(pm, PlantMatrices):
         return pm
-    if isinstance(model_or_plant, PlantMatrices) or hasattr(model_or_plant, "A"):
+    if hasattr(model_or_plant, "A"):  # a PlantMatrices or a control.StateSpace
         return model_or_plant
     return getattr(model_or_plant, "plant", model_or_plant)
 

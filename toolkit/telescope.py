@@ -128,6 +128,11 @@ GBT_DITHERED_TOML = GBT_TOML.with_name("gbt_dithered.toml")
 #: the package's own model files, never written by the toolkit
 BUILT_IN_FILES = (GBT_TOML, GBT_DITHERED_TOML)
 
+
+def is_built_in(path) -> bool:
+    """Whether ``path`` is one of the package's own model files (never written)."""
+    return any(Path(path).resolve() == f.resolve() for f in BUILT_IN_FILES)
+
 INPUTS = ("friction", "rate", "dither")
 OUTPUTS = ("velocity", "elevation_error", "cross_elevation_error", "encoder_error",
            "pinion_torque", "pinion_angle", "pinion_rate")
