@@ -332,10 +332,14 @@ def test_exact_orbit_invariants_on_random_pid_loops(kp, kd, ki_ratio, a):
 
 def test_verdicts_without_cycle():
     # a weakly integrating PID loop: the slip creeps into the set-point, v -> 0 without
-    # crossing, where the applied torque (Tc, held by the integrator) is below Ts
+    # crossing, where the applied torque (Tc, held by the integrator) is below Ts. The
+    # velocity there is a rounding error from zero, so the event search may or may not
+    # see it reach zero (it depends on the BLAS kernels' rounding): either way the axis
+    # stays at rest, stuck
     lc = predict_limit_cycle(pid_mass(kp=2.0, kd=1.5, ki=0.3), Karnopp(1.0, 1.1, 1e-6),
                              {"setpoint": 1.0})
-    assert not lc.exists and lc.motion == "stuck" and "comes to rest" in lc.reason
+    assert not lc.exists and lc.motion == "stuck"
+    assert "comes to rest" in lc.reason or "sticks for good" in lc.reason
     # a fast-tracking axis: steady sliding attracts, and is locally stable
     lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 2e-3})
     assert not lc.exists and lc.motion == "sliding" and lc.sliding_stable

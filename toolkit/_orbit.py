@@ -204,7 +204,9 @@ class Flow:
             bp.append(bp[-1] @ bp[-1])
         self.binary = np.array(bp)
         self.EK = bp[-1] @ bp[-1]
-        self.R = _carried_rows(self.rows, bp, _CHUNK)  # R[k] = rows @ Eh^(k+1)
+        # R[k] = rows @ Eh^(k+1), kept as one (K m, n + 1) matrix: a single matrix-vector
+        # product gives every grid value (a stack of K small products costs 4 x more)
+        self.R = _carried_rows(self.rows, bp, _CHUNK).reshape(-1, n + 1)
         self.delta = h / _SUB
         Ed = expm(M * self.delta)
         # Ed^(2^j) for the binary digits of a whole number of sub-steps below _SUB (a few
@@ -214,31 +216,42 @@ class Flow:
         while 2 ** len(sp) < _SUB:
             sp.append(sp[-1] @ sp[-1])
         self.sub_binary = np.array(sp)
-        self.Rsub = _carried_rows(self.rows, sp, _SUB)  # Rsub[k] = rows @ expm(M (k+1) delta)
+        # Rsub[k] = rows @ expm(M (k+1) delta), as one (_SUB m, n + 1) matrix
+        self.Rsub = _carried_rows(self.rows, sp, _SUB).reshape(-1, n + 1)
         # Taylor series on a sub-interval: with ||A|| delta <= 2, 32 terms leave < 1e-25
         # (the drive column w only enters linearly: the A block decides)
         self.taylor_ok = np.abs(A).sum(axis=0).max() * self.delta <= 2.0
-
-    def _root_in(self, xl, row, width):
-        """First root of row @ x(tau) in (0, width] from state xl, row @ xl > 0."""
-        if self.taylor_ok and width <= self.delta * (1 + 1e-12):
-            vk = np.empty((_TAYLOR, xl.size))
-            vk[0] = xl
+        # Taylor coefficients of the event functions, rows[i] @ M^k / k! (k < _TAYLOR):
+        # G_i(x(tau)) = sum_k tau^k (row_taylor[i, k] @ x) on a sub-interval
+        if self.taylor_ok:
+            rt = np.empty((self.rows.shape[0], _TAYLOR, n + 1))
+            rt[:, 0] = self.rows
             for k in range(1, _TAYLOR):
-                vk[k] = self.M @ vk[k - 1] / k
-            coef = vk @ row
+                rt[:, k] = (rt[:, k - 1] @ M) / k
+            self.row_taylor = rt
+
+    def _root_in(self, xl, i, width):
+        """First root of event ``i``, rows[i] @ x(tau), in (0, width] from state xl, where
+        it is positive.
+
+        (:func:`_bracketed_root`: a rounding-level bracket ends at its end).
+        """
+        if self.taylor_ok and width <= self.delta * (1 + 1e-12):
+            coef = self.row_taylor[i] @ xl
             powers = np.arange(_TAYLOR)
 
             def f(tau):
                 return (tau**powers) @ coef
 
-            tau = brentq(f, 0.0, width, xtol=1e-14 * width, rtol=4 * np.finfo(float).eps)
-            return tau, (tau ** np.arange(_TAYLOR)) @ vk
+            tau = _bracketed_root(f, width, 1e-14)
+            return tau, self.taylor(xl, tau)
+
+        row = self.rows[i]
 
         def g(tau):
             return row @ self.at(xl, tau)
 
-        tau = brentq(g, 0.0, width, xtol=1e-13 * width, rtol=4 * np.finfo(float).eps)
+        tau = _bracketed_root(g, width, 1e-13)
         return tau, self.at(xl, tau)
 
     def steps(self, xa, k):
@@ -264,7 +277,7 @@ class Flow:
         for k in range(1, _TAYLOR):
             v = (self.M @ v) * (tau / k)
             out = out + v
-            if np.abs(v).max() <= 1e-18 * np.abs(out).max():
+            if v @ v <= 1e-36 * (out @ out):  # the term is below 1e-18 of the sum
                 break
         return out
 
@@ -308,7 +321,7 @@ class Flow:
         h, t0 = self.h, 0.0
         xa = np.array(xa, dtype=float)
         while t0 <= tmax:
-            vals = self.R @ xa  # (K, m): G at t0 + (k+1) h
+            vals = (self.R @ xa).reshape(_CHUNK, -1)  # (K, m): G at t0 + (k+1) h
             if vals.min() <= 0.0:  # (one reduction for the chunks without an event)
                 j = int(np.argmax(vals.min(axis=1) <= 0.0))
                 if j == 0:
@@ -333,7 +346,7 @@ class Flow:
                 # sub-grid of the bracket, then the root on the first sub-interval hit
                 # (the first crossing after tl lies within tl + h: the sub-grid covers it)
                 width = tr - tl
-                Gs = self.Rsub @ xl  # G at tl + (k+1) delta
+                Gs = (self.Rsub @ xl).reshape(_SUB, -1)  # G at tl + (k+1) delta
                 gmin = Gs.min(axis=1)
                 k = int(np.argmax(gmin <= 0.0))
                 if gmin[k] <= 0.0 and (k + 1) * self.delta <= width * (1 + 1e-9) + self.delta:
@@ -344,7 +357,7 @@ class Flow:
                     gr = self.rows @ self.at(xl, width)
                 best = None
                 for i in np.flatnonzero(gr <= 0.0):
-                    tau, xe = self._root_in(xl, self.rows[i], width)
+                    tau, xe = self._root_in(xl, int(i), width)
                     if best is None or tau < best[0]:
                         best = (tau, xe, int(i))
                 tau, xe, i = best
@@ -352,6 +365,18 @@ class Flow:
             xa = self.EK @ xa
             t0 += _CHUNK * h
         return None
+
+
+def _bracketed_root(f, width, xtol):
+    """Root of ``f`` in [0, width], bracketed by the grid's values (``> 0`` at 0, ``<= 0``
+    at ``width``). Where the event function only touches zero (a slip creeping to rest),
+    ``f`` evaluated here may differ from the grid's by a rounding error: the event is
+    then at the end that ``f`` already puts on the event's side, 0 or ``width``."""
+    if f(0.0) <= 0.0:
+        return 0.0
+    if f(width) > 0.0:
+        return width
+    return brentq(f, 0.0, width, xtol=xtol * width, rtol=4 * np.finfo(float).eps)
 
 
 def _carried_rows(rows, powers, K):

@@ -742,10 +742,14 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         prev = segs[-1].sign
         zs.append(U.T @ x)
         prevs.append(prev)
-        if len(zs) > 2 * kmax + 2:
+        # a repeat is looked for from the second event on (not only once a window of
+        # 2 kmax + 2 events has filled): from a start on an unstable cycle the rounding
+        # errors grow by its multiplier every period and leave it within a few dozen
+        # events, before such a window would fill
+        if len(zs) > 2:
             recent = np.array(zs[-(2 * kmax + 2):])
             scale = np.abs(recent).max() + np.ptp(recent, axis=0).max() + 1e-300
-            for k in range(1, kmax + 1):
+            for k in range(1, min(kmax, len(zs) - 1) + 1):
                 if (prevs[-1] == prevs[-1 - k]
                         and np.linalg.norm(zs[-1] - zs[-1 - k]) <= 1e-6 * scale):
                     k_found = k
