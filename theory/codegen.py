@@ -61,6 +61,24 @@ class _Printer(SciPyPrinter):
     def _print_Exp1(self, expr):
         return "numpy.e"
 
+    def _print_Piecewise(self, expr):
+        """Nested ``numpy.where``, first condition outermost (the branch of the first
+        true condition, as ``numpy.select`` picks; NaN where none holds). ``where`` costs
+        a few microseconds against ``select``'s tens, and the design's inner loops
+        evaluate these formulas thousands of times."""
+        def leaf(e):  # whole numbers as floats: the result is float, as select's is
+            return repr(float(e)) if e.is_Integer else self._print(e)
+
+        *rest, (last, cond) = expr.args
+        if cond == sp.true:
+            out = leaf(last)
+        else:
+            rest.append((last, cond))
+            out = "numpy.nan"
+        for e, c in reversed(rest):
+            out = f"numpy.where({self._print(c)}, {leaf(e)}, {out})"
+        return out
+
 
 def _function_source(name: str, args: tuple[sp.Symbol, ...], expr: sp.Expr,
                      doc: str) -> str:
@@ -110,7 +128,7 @@ HEADER = '''"""Numeric friction formulas, generated from the sympy derivations i
 
 Do not edit: this file is written by ``python -m theory.codegen`` and a test checks that
 regenerating it gives identical bytes. Each function is vectorised (numpy broadcasting)
-and returns a numpy array; out-of-branch evaluations inside ``numpy.select`` are
+and returns a numpy array; out-of-branch evaluations inside ``numpy.where`` are
 discarded, so their floating-point warnings are silenced.
 """
 # ruff: noqa: E501

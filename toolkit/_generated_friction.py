@@ -2,7 +2,7 @@
 
 Do not edit: this file is written by ``python -m theory.codegen`` and a test checks that
 regenerating it gives identical bytes. Each function is vectorised (numpy broadcasting)
-and returns a numpy array; out-of-branch evaluations inside ``numpy.select`` are
+and returns a numpy array; out-of-branch evaluations inside ``numpy.where`` are
 discarded, so their floating-point warnings are silenced.
 """
 # ruff: noqa: E501
@@ -16,19 +16,19 @@ WAVEFORMS = ('sine', 'triangle', 'square', 'gaussian')
 def smooth_image_sine(v, T_c, d_0):
     """Friction torque T_hat(v), N m: theory.smooth_image.smooth_image('sine')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.greater(d_0, abs(v)),True], [-2*T_c*numpy.arcsin(v/d_0)/numpy.pi,-T_c*numpy.sign(v)], default=numpy.nan)
+        return numpy.where(numpy.greater(d_0, abs(v)), -2*T_c*numpy.arcsin(v/d_0)/numpy.pi, -T_c*numpy.sign(v))
 
 
 def smooth_image_triangle(v, T_c, d_0):
     """Friction torque T_hat(v), N m: theory.smooth_image.smooth_image('triangle')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.greater(d_0, abs(v)),True], [-T_c*v/d_0,-T_c*numpy.sign(v)], default=numpy.nan)
+        return numpy.where(numpy.greater(d_0, abs(v)), -T_c*v/d_0, -T_c*numpy.sign(v))
 
 
 def smooth_image_square(v, T_c, d_0):
     """Friction torque T_hat(v), N m: theory.smooth_image.smooth_image('square')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.greater(d_0, abs(v)),numpy.equal(d_0, abs(v)),True], [0,-1/2*T_c*numpy.sign(v),-T_c*numpy.sign(v)], default=numpy.nan)
+        return numpy.where(numpy.greater(d_0, abs(v)), 0.0, numpy.where(numpy.equal(d_0, abs(v)), -1/2*T_c*numpy.sign(v), -T_c*numpy.sign(v)))
 
 
 def smooth_image_gaussian(v, T_c, d_0):
@@ -64,19 +64,19 @@ def linear_gain_gaussian(T_c, d_0):
 def linearisation_error_sine(x):
     """Relative error of the tangent at x = |v|/d0 > 0: theory.linearisation.relative_error('sine')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(x, 1),True], [abs(x/numpy.arcsin(x) - 1),abs(2*x - numpy.pi)/numpy.pi], default=numpy.nan)
+        return numpy.where(numpy.less(x, 1), abs(x/numpy.arcsin(x) - 1), abs(2*x - numpy.pi)/numpy.pi)
 
 
 def linearisation_error_triangle(x):
     """Relative error of the tangent at x = |v|/d0 > 0: theory.linearisation.relative_error('triangle')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(x, 1),True], [0,abs(x - 1)], default=numpy.nan)
+        return numpy.where(numpy.less(x, 1), 0.0, abs(x - 1))
 
 
 def linearisation_error_square(x):
     """Relative error of the tangent at x = |v|/d0 > 0: theory.linearisation.relative_error('square')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(x, 1),True], [0,1], default=numpy.nan)
+        return numpy.where(numpy.less(x, 1), 0.0, 1.0)
 
 
 def linearisation_error_gaussian(x):
@@ -94,31 +94,31 @@ def describing_function_coulomb(A, T_c):
 def bias_describing_function_amplitude(A, B, T_c):
     """N_A of Tc sgn(B + A sin): theory.describing.bias_describing_function()[0]."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.equal(B, 0),numpy.greater(A, abs(B)),True], [4*T_c/(numpy.pi*A),4*T_c*numpy.sqrt(1 - (B/A)**2)/(numpy.pi*A),0], default=numpy.nan)
+        return numpy.where(numpy.equal(B, 0), 4*T_c/(numpy.pi*A), numpy.where(numpy.greater(A, abs(B)), 4*T_c*numpy.sqrt(1 - (B/A)**2)/(numpy.pi*A), 0.0))
 
 
 def bias_describing_function_bias(A, B, T_c):
     """N_B of Tc sgn(B + A sin): theory.describing.bias_describing_function()[1]."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.equal(B, 0),numpy.greater(A, abs(B)),True], [2*T_c/(numpy.pi*A),2*T_c*numpy.arcsin(B/A)/(numpy.pi*B),numpy.select([numpy.equal(B, 0),True], [0,T_c/abs(B)], default=numpy.nan)], default=numpy.nan)
+        return numpy.where(numpy.equal(B, 0), 2*T_c/(numpy.pi*A), numpy.where(numpy.greater(A, abs(B)), 2*T_c*numpy.arcsin(B/A)/(numpy.pi*B), numpy.where(numpy.equal(B, 0), 0.0, T_c/abs(B))))
 
 
 def describing_function_sine(A, T_c, d_0):
     """DF of the sine-dithered law: theory.describing.dithered_describing_function('sine')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(A, d_0),True], [8*T_c*(-(scipy.special.elliprd(0, 1 - ((A/d_0)**2), 1)/3) + scipy.special.ellipk((A/d_0)**2))/(numpy.pi**2*d_0),8*T_c*scipy.special.ellipe((d_0/A)**2)/(numpy.pi**2*A)], default=numpy.nan)
+        return numpy.where(numpy.less(A, d_0), 8*T_c*(-(scipy.special.elliprd(0, 1 - ((A/d_0)**2), 1)/3) + scipy.special.ellipk((A/d_0)**2))/(numpy.pi**2*d_0), 8*T_c*scipy.special.ellipe((d_0/A)**2)/(numpy.pi**2*A))
 
 
 def describing_function_triangle(A, T_c, d_0):
     """DF of the triangle-dithered law: theory.describing.dithered_describing_function('triangle')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less_equal(A, d_0),True], [T_c/d_0,2*T_c*(numpy.arcsin(d_0/A) + d_0*numpy.sqrt(1 - (d_0/A)**2)/A)/(numpy.pi*d_0)], default=numpy.nan)
+        return numpy.where(numpy.less_equal(A, d_0), T_c/d_0, 2*T_c*(numpy.arcsin(d_0/A) + d_0*numpy.sqrt(1 - (d_0/A)**2)/A)/(numpy.pi*d_0))
 
 
 def describing_function_square(A, T_c, d_0):
     """DF of the square-dithered law: theory.describing.dithered_describing_function('square')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less_equal(A, d_0),True], [0,4*T_c*numpy.sqrt(1 - (d_0/A)**2)/(numpy.pi*A)], default=numpy.nan)
+        return numpy.where(numpy.less_equal(A, d_0), 0.0, 4*T_c*numpy.sqrt(1 - (d_0/A)**2)/(numpy.pi*A))
 
 
 def describing_function_gaussian(A, T_c, d_0):
@@ -130,19 +130,19 @@ def describing_function_gaussian(A, T_c, d_0):
 def zero_bias_gain_sine(A, T_c, d_0):
     """N_B(A, B -> 0) of the sine-dithered law, N m s/rad: theory.describing.zero_bias_gain('sine')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(A, d_0),True], [4*T_c*scipy.special.ellipk((A/d_0)**2)/(numpy.pi**2*d_0),4*T_c*scipy.special.ellipk((d_0/A)**2)/(numpy.pi**2*A)], default=numpy.nan)
+        return numpy.where(numpy.less(A, d_0), 4*T_c*scipy.special.ellipk((A/d_0)**2)/(numpy.pi**2*d_0), 4*T_c*scipy.special.ellipk((d_0/A)**2)/(numpy.pi**2*A))
 
 
 def zero_bias_gain_triangle(A, T_c, d_0):
     """N_B(A, B -> 0) of the triangle-dithered law, N m s/rad: theory.describing.zero_bias_gain('triangle')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less_equal(A, d_0),True], [T_c/d_0,2*T_c*numpy.arcsin(d_0/A)/(numpy.pi*d_0)], default=numpy.nan)
+        return numpy.where(numpy.less_equal(A, d_0), T_c/d_0, 2*T_c*numpy.arcsin(d_0/A)/(numpy.pi*d_0))
 
 
 def zero_bias_gain_square(A, T_c, d_0):
     """N_B(A, B -> 0) of the square-dithered law, N m s/rad: theory.describing.zero_bias_gain('square')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        return numpy.select([numpy.less(A, d_0),True], [0,2*T_c/(numpy.pi*A*numpy.sqrt(1 - (d_0/A)**2))], default=numpy.nan)
+        return numpy.where(numpy.less(A, d_0), 0.0, 2*T_c/(numpy.pi*A*numpy.sqrt(1 - (d_0/A)**2)))
 
 
 def zero_bias_gain_gaussian(A, T_c, d_0):

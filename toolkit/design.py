@@ -797,18 +797,49 @@ def _wheel_amplitudes(h_fv, target, b, Tc, relay):
         active[ia[~good]] = False  # no fixed point from s = 1: bisect below
     bad = ~conv
     if np.any(bad):
-        lo = bb[bad]
-        hi = tg[bad] + np.abs(hf[bad]) * relay + bb[bad]
-        hb, tb = hf[bad], tg[bad]
-        for _ in range(50):
-            mid = 0.5 * (lo + hi)
-            g = mid * np.abs(1.0 + hb * bias_amplitude_gain(mid, bb[bad], Tc)) - tb
-            neg = g < 0
-            lo = np.where(neg, mid, lo)
-            hi = np.where(neg, hi, mid)
-        x[bad] = 0.5 * (lo + hi)
+        hb, tb, bbad = hf[bad], tg[bad], bb[bad]
+        x[bad] = _bracketed_roots(
+            lambda m, i: m * np.abs(1.0 + hb[i] * bias_amplitude_gain(m, bbad[i], Tc)) - tb[i],
+            bbad, tb + np.abs(hb) * relay + bbad)
     a[ok] = x
     return a
+
+
+def _bracketed_roots(g, lo, hi, rtol: float = 4e-16, maxiter: int = 200):
+    """Vectorised roots of an increasing ``g`` with ``g(lo) < 0 <= g(hi)``, elementwise.
+
+    ``g(x, i)`` evaluates the function at the points ``x`` of the elements ``i`` (an index
+    array). The Illinois variant of false position (the retained end's value halved when
+    the same end is kept twice, so that both ends close in superlinearly); an element is
+    done once its bracket is below ``rtol`` of its upper end (bisection's 50 halvings of
+    the same bracket give about the same width) or ``g`` is exactly 0. Returns the
+    midpoints of the final brackets.
+    """
+    lo, hi = np.array(lo, dtype=float), np.array(hi, dtype=float)
+    idx = np.arange(lo.size)
+    glo, ghi = g(lo, idx), g(hi, idx)
+    side = np.zeros(lo.size, dtype=np.int8)  # the end replaced last: -1 lo, +1 hi
+    active = np.flatnonzero((hi - lo > rtol * np.abs(hi)) & (ghi != 0.0))
+    hi[ghi == 0.0] = lo[ghi == 0.0] = hi[ghi == 0.0]
+    for _ in range(maxiter):
+        if active.size == 0:
+            break
+        L, H, GL, GH = lo[active], hi[active], glo[active], ghi[active]
+        x = H - GH * (H - L) / (GH - GL)
+        mid = 0.5 * (L + H)
+        x = np.where((x > L) & (x < H), x, mid)  # outside the open bracket: bisect
+        gx = g(x, active)
+        up = gx >= 0.0  # the root lies at or below x: x replaces the upper end
+        ia, ib = active[up], active[~up]
+        hi[ia], ghi[ia] = x[up], gx[up]
+        glo[ia] = np.where(side[ia] == 1, 0.5 * glo[ia], glo[ia])
+        lo[ib], glo[ib] = x[~up], gx[~up]
+        ghi[ib] = np.where(side[ib] == -1, 0.5 * ghi[ib], ghi[ib])
+        side[ia], side[ib] = 1, -1
+        exact = gx == 0.0
+        lo[active[exact]] = hi[active[exact]]
+        active = active[(hi[active] - lo[active] > rtol * np.abs(hi[active])) & ~exact]
+    return 0.5 * (lo + hi)
 
 
 @dataclass(frozen=True, repr=False)

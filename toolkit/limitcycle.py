@@ -53,6 +53,14 @@ __all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle", "p
 
 _ZERO_TOL = 1e-9  # relative size below which an eigenvalue of A counts as zero
 _KMAX = 12  # longest cycle searched, in zero-velocity events per period
+#: a repeat of the zero-velocity states within this fraction of their scale starts an
+#: early shooting (the detection proper wants 1e-6): its cycle is kept when it is stable
+#: and the next period of the plain iteration approaches it by at least half the way its
+#: largest multiplier says; on the GBT model at 0.3 mdeg/s (multiplier -0.586) this saves
+#: about 13 periods of plain iteration
+_EARLY_SHOT = 1e-3
+_EARLY_ITERATIONS = 6  #: Newton steps an early shooting may take (quadratic near a cycle)
+_EARLY_TRIES = 2  #: early shootings per analysis, at most
 _NO_BALANCE = False
 #: default number of samples of an exact orbit (predict_limit_cycle's ``samples``)
 ORBIT_SAMPLES = 40000
@@ -733,44 +741,11 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         return LimitCycle(False, reason=why, motion=motion, notes=tuple(notes), **base)
     prev = segs[-1].sign if segs else 0
     zs, prevs, kmax = [U.T @ x], [prev], _KMAX
-    k_found = None
-    for _j in range(max_events):
-        end, x, segs = hyb.advance(x, prev)
-        if end is not PhaseEnd.SECTION:
-            motion, why = _why(end, v_sl, hyb, start, segs)
-            return LimitCycle(False, reason=why, motion=motion, notes=tuple(notes), **base)
-        prev = segs[-1].sign
-        zs.append(U.T @ x)
-        prevs.append(prev)
-        # a repeat is looked for from the second event on (not only once a window of
-        # 2 kmax + 2 events has filled): from a start on an unstable cycle the rounding
-        # errors grow by its multiplier every period and leave it within a few dozen
-        # events, before such a window would fill
-        if len(zs) > 2:
-            recent = np.array(zs[-(2 * kmax + 2):])
-            scale = np.abs(recent).max() + np.ptp(recent, axis=0).max() + 1e-300
-            for k in range(1, min(kmax, len(zs) - 1) + 1):
-                if (prevs[-1] == prevs[-1 - k]
-                        and np.linalg.norm(zs[-1] - zs[-1 - k]) <= 1e-6 * scale):
-                    k_found = k
-                    break
-            if k_found:
-                break
-    if k_found is None:
-        # no convergence by plain iteration: try shooting with the best period guess
-        recent = np.array(zs[-(2 * kmax + 2):])
-        scale = np.abs(recent).max() + 1e-300
-        ks = [k for k in range(1, kmax + 1) if prevs[-1] == prevs[-1 - k]]
-        res = [np.linalg.norm(zs[-1] - zs[-1 - k]) for k in ks]
-        k_found = ks[int(np.argmin(res))]
-        if min(res) > 1e-2 * scale:
-            return LimitCycle(False, reason=(
-                f"orbit not found: the zero-velocity states did not settle to a cycle of "
-                f"at most {kmax} events in {max_events} events from {start}"), stable=None,
-                motion=Motion.IRREGULAR, notes=tuple(notes), **base)
-    prev0 = prevs[-1]
-
     shot = {}  # the start and segments of the last shooting evaluation (one period)
+    m = U.shape[1]
+    # the shooting's period (events), the side of the section it starts from and the
+    # state scale of its tolerances: set before each shooting
+    k_found = prev0 = scale = None
 
     def gmap(z, with_jacobian=False, k=None, same_side=False):
         xx = xc + U @ z
@@ -790,10 +765,6 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
             return U.T @ xx, jacobian_fd(z)
         return U.T @ xx, U.T @ hyb.jacobian(segs) @ U
 
-    z = zs[-1]
-    scale = np.abs(np.array(zs[-(2 * kmax + 2):])).max() + 1e-300
-    m = z.size
-
     def jacobian_fd(z):
         """Return-map Jacobian by central differences (a check of the exact one)."""
         J = np.empty((m, m))
@@ -807,12 +778,16 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
             J[:, i] = (gp - gm) / (2 * dz)
         return J
 
-    def newton(z):
-        """Newton on G^k(z) - z = 0 with the exact Jacobian of the return map."""
+    def newton(z, iterations=20, stable_only=False):
+        """Newton on G^k(z) - z = 0 with the exact Jacobian of the return map;
+        ``stable_only``: give up at once when the Jacobian at the start has a multiplier
+        of modulus >= 1 (a cycle that could not attract)."""
         J, err = None, math.inf
-        for _it in range(20):
+        for _it in range(iterations):
             gz, J = gmap(z, with_jacobian=True)
             if gz is None or J is None or not np.all(np.isfinite(J)):
+                return z, None, math.inf
+            if stable_only and _it == 0 and np.abs(np.linalg.eigvals(J)).max() >= 1.0:
                 return z, None, math.inf
             F = gz - z
             err = np.linalg.norm(F)
@@ -824,7 +799,91 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
                 return z, None, math.inf
         return z, J, err
 
-    z, J, err = newton(z)
+    def window_scale():
+        return np.abs(np.array(zs[-(2 * kmax + 2):])).max() + 1e-300
+
+    found = None  # the period (events) whose repeat met the detection's tolerance
+    # a shot from a loose repeat awaiting its check; the (period, start) of every shot:
+    # a period is shot for again only from a state far from where it was tried
+    early, tried = None, []
+    accepted = None  # an early shot that passed its check
+    residuals = {}  # (event, k): the repeat's residual over k events, relative
+    for _j in range(max_events):
+        end, x, segs = hyb.advance(x, prev)
+        if end is not PhaseEnd.SECTION:
+            motion, why = _why(end, v_sl, hyb, start, segs)
+            return LimitCycle(False, reason=why, motion=motion, notes=tuple(notes), **base)
+        prev = segs[-1].sign
+        zs.append(U.T @ x)
+        prevs.append(prev)
+        # a repeat is looked for from the second event on (not only once a window of
+        # 2 kmax + 2 events has filled): from a start on an unstable cycle the rounding
+        # errors grow by its multiplier every period and leave it within a few dozen
+        # events, before such a window would fill
+        if len(zs) <= 2:
+            continue
+        recent = np.array(zs[-(2 * kmax + 2):])
+        tol = np.abs(recent).max() + np.ptp(recent, axis=0).max() + 1e-300
+        loose, j = None, len(zs) - 1
+        for k in range(1, min(kmax, len(zs) - 1) + 1):
+            if prevs[-1] != prevs[-1 - k]:
+                continue
+            r = np.linalg.norm(zs[-1] - zs[-1 - k]) / tol
+            residuals[j, k] = r
+            if r <= 1e-6:
+                found = k
+                break
+            # a loose repeat that has shrunk over the last period: the iterates
+            # converge to a k-event cycle (a chance near-repeat of irregular motion
+            # seldom shrinks)
+            if (loose is None and r <= _EARLY_SHOT
+                    and r < 0.9 * residuals.get((j - k, k), 0.0)):
+                loose = k
+        if found:
+            break
+        if early is not None and len(zs) - 1 == early["at"] + early["k"]:
+            # the check of an early shot: one more period of the plain iteration has
+            # brought the state closer to the cycle found, as its multipliers say
+            d1 = np.linalg.norm(zs[-1] - early["z"])
+            if prevs[-1] == early["prev0"] and d1 <= early["shrink"] * early["d0"]:
+                accepted = early
+                break
+            early = None
+        if (early is None and loose is not None and len(tried) < _EARLY_TRIES
+                and all(np.linalg.norm(zs[-1] - zt) > 1e-2 * tol
+                        for kt, zt in tried if kt == loose)):
+            # a loose repeat: shoot for the cycle now, and keep it if the next period
+            # of the plain iteration approaches it (else iterate on to the detection)
+            tried.append((loose, zs[-1]))
+            k_found, prev0, scale = loose, prevs[-1], window_scale()
+            zz, JJ, ee = newton(zs[-1], iterations=_EARLY_ITERATIONS, stable_only=True)
+            if JJ is not None and ee <= 1e-8 * scale:
+                rho = float(np.abs(np.linalg.eigvals(JJ)).max(initial=0.0))
+                d0 = float(np.linalg.norm(zs[-1] - zz))
+                if rho < 1.0 and d0 <= 1e-2 * scale:
+                    early = {"k": loose, "prev0": prevs[-1], "scale": scale, "z": zz,
+                             "J": JJ, "err": ee, "at": len(zs) - 1, "d0": d0,
+                             "shrink": 0.5 * (1.0 + rho)}
+    if accepted is not None:
+        k_found, prev0, scale = accepted["k"], accepted["prev0"], accepted["scale"]
+        z, J, err = accepted["z"], accepted["J"], accepted["err"]
+    else:
+        k_found = found
+    if accepted is None and k_found is None:
+        # no convergence by plain iteration: try shooting with the best period guess
+        recent = np.array(zs[-(2 * kmax + 2):])
+        scale = np.abs(recent).max() + 1e-300
+        ks = [k for k in range(1, kmax + 1) if prevs[-1] == prevs[-1 - k]]
+        res = [np.linalg.norm(zs[-1] - zs[-1 - k]) for k in ks]
+        k_found = ks[int(np.argmin(res))]
+        if min(res) > 1e-2 * scale:
+            return LimitCycle(False, reason=(
+                f"orbit not found: the zero-velocity states did not settle to a cycle of "
+                f"at most {kmax} events in {max_events} events from {start}"), stable=None,
+                motion=Motion.IRREGULAR, notes=tuple(notes), **base)
+    if accepted is None:
+        prev0, z, scale = prevs[-1], zs[-1], window_scale()
+        z, J, err = newton(z)
     if np.isfinite(err) and err <= 1e-8 * scale:
         # The orbit of k events may be a shorter one of d events (d divides k) traversed
         # k/d times: with a negative multiplier the iterates alternate about the orbit,
