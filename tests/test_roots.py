@@ -53,3 +53,32 @@ def test_endpoint_root_and_refusals():
         brentq(lambda x: math.nan if x > 0.1 else x, -1.0, 1.0)
     with pytest.raises(RuntimeError, match="iterations"):
         brentq(lambda x: x**3 - 0.3, -1.0, 1.0, xtol=1e-300, maxiter=3)
+
+
+def test_vectorised_bracketed_roots_match_scalar_roots():
+    # the design's wheel-amplitude fallback: every element's root of an increasing
+    # function, to the width of a couple of floats, on smooth, steep and square-root-
+    # singular functions (the balance near a = b is the last), over many decades
+    from scipy.optimize import brentq as scipy_brentq
+
+    from toolkit.design import _bracketed_roots
+
+    rng = np.random.default_rng(3)
+    n = 400
+    lo = 10 ** rng.uniform(-6, 2, n)
+    hi = lo * (1 + 10 ** rng.uniform(-2, 6, n))
+    kind = rng.integers(0, 3, n)
+    frac = rng.uniform(0.001, 0.999, n)
+    root = lo + frac * (hi - lo)
+
+    def g(x, i):
+        r, lo_i = root[i], lo[i]
+        return np.select([kind[i] == 0, kind[i] == 1],
+                         [x - r, np.arctan(1e4 * (x - r) / r)],
+                         np.sqrt(np.maximum(x - lo_i, 0.0)) - np.sqrt(r - lo_i))
+
+    got = _bracketed_roots(g, lo, hi)
+    for i in range(n):
+        want = scipy_brentq(lambda x, i=i: float(g(np.array([x]), np.array([i]))[0]),
+                            lo[i], hi[i], xtol=1e-300, rtol=4 * np.finfo(float).eps)
+        assert got[i] == pytest.approx(want, rel=2e-15, abs=0)
