@@ -243,3 +243,38 @@ def test_dither_needed_can_be_skipped(model):
     assert d.needed is None and d.undithered == ""
     with pytest.raises(TypeError, match="check_need"):
         select_dither(model, rate=0.3 * MDEG, check_need="yes")
+
+
+@pytest.mark.parametrize("budget", [None, 2e-9])
+def test_feasible_only_grid_matches_the_full_evaluation(tmp_path, budget):
+    # the design's search computes the output waves only where every constraint holds;
+    # there it must give the full evaluation's numbers (to the rounding of a matrix
+    # product of another size: 1e-13), and the same regions everywhere (an 18-m axis,
+    # with and without an error budget: a budget needs the errors everywhere, so the
+    # whole grid is computed then)
+    from toolkit.design import DesignSettings, DitherPredictor
+    from toolkit.telescope import from_toml
+
+    path = tmp_path / "a18.toml"
+    path.write_text('name = "18-m azimuth"\nbase = "gbt"\n[parameters]\n'
+                    'moving_mass = "6e4 kg"\ntrack_radius = "5.5 m"\n'
+                    'wheel_radius = "0.25 m"\nmu = 0.003\n')
+    model = from_toml(path)
+    pred = DitherPredictor(model, DesignSettings(budget=budget), rate=0.3 * MDEG)
+    d_break = pred.breakaway_amplitudes()
+    amps = np.geomspace(0.5 * d_break.min(), 30.0 * d_break.max(), 60)
+    full = pred.evaluate(amps)
+    part = pred._grid(*pred._at(None), amps, False, feasible_only=True)
+    assert full.feasible.any() and not full.feasible.all()
+    assert set(part.masks) == set(full.masks)
+    for k in full.masks:
+        assert np.array_equal(part.masks[k], full.masks[k]), k
+    f = full.feasible
+    for name in ("cross_elevation_error", "elevation_error", "dither_leakage",
+                 "harmonic_leakage", "residual"):
+        a, b = getattr(part, name), getattr(full, name)
+        np.testing.assert_allclose(a[f], b[f], rtol=1e-13, atol=0, err_msg=name)
+        if budget is None:
+            assert np.isnan(a[~f]).all(), name
+        else:
+            assert np.array_equal(a, b), name

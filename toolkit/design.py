@@ -682,8 +682,22 @@ class _Predictor:
         """|H_dv / H_fv| |c_1|: fundamental applied torque at the held wheel per d0."""
         return np.abs(self.h_dv / self.h_fv) * abs(self.coef[0])
 
-    def predict(self, d0: np.ndarray) -> dict:
-        """Predictions on the grid ``frequencies x d0`` (arrays of shape (nf, na))."""
+    def predict(self, d0: np.ndarray, where=None) -> dict:
+        """Predictions on the grid ``frequencies x d0`` (arrays of shape (nf, na)).
+
+        ``where(out)``, given, receives the wheel's balance (``a``, ``v_s``, ``k``,
+        ``valid``, ``breakaway``, ``band_ratio``) and returns the grid points whose
+        output waves are wanted; the peaks and leakages are NaN elsewhere.
+        """
+        out, T1, phi = self._balance(d0)
+        self._waves(out, np.asarray(d0, dtype=float)[None, :], T1, phi,
+                    None if where is None else where(out))
+        return out
+
+    def _balance(self, d0):
+        """The wheel's amplitude balance and slow loop on the grid, the breakaway
+        torque and the band ratio; with the friction's fundamental ``T1`` and the
+        wheel's phase ``phi`` that the waves are built from."""
         from toolkit.friction import bias_amplitude_gain, linear_gain
         Tc = self.Tc
         d0 = np.asarray(d0, dtype=float)[None, :]
@@ -714,29 +728,6 @@ class _Predictor:
         T1 = -N * V1
         phi = np.angle(V1)
         out = {"a": a, "v_s": v_s, "k": k, "valid": valid}
-        K = HARMONICS.size
-        # the friction's and the dither's harmonics, shared by every output
-        Tk = self.friction_harmonics[1:] * np.exp(1j * HARMONICS[1:] * phi[..., None])
-        Dk = self.coef[1:] * d0[..., None]
-        W = _phase_table()
-        for j, name in enumerate(self.outs[1:], start=1):
-            Hd = self.H[:, :, j, 0][:, None, :]  # (nf, 1, K)
-            Hf = self.H[:, :, j, 1][:, None, :]
-            Y = np.empty(a.shape + (K,), dtype=complex)
-            Y[..., 0] = Hd[..., 0] * c1 * d0 + Hf[..., 0] * T1
-            Y[..., 1:] = Hf[..., 1:] * Tk + Hd[..., 1:] * Dk
-            dc = self.y_exo[j] + self.y_f[j] * k * v_s
-            # Im(Y e^{j k theta}) as one real 2-D product (BLAS, not a batch loop):
-            # [Re Y, Im Y] @ [sin k theta; cos k theta]
-            flat = np.concatenate([Y.real.reshape(-1, K), Y.imag.reshape(-1, K)], axis=1)
-            wave = (flat @ W).reshape(a.shape + (N_PHASE,)) + dc[..., None]
-            out[name] = np.abs(wave).max(axis=-1)
-            if name == "cross_elevation_error":
-                out["dither_leakage"] = np.abs(Y[..., 0])
-                rows = np.r_[1:K, K + 1:2 * K]  # the harmonics above the fundamental
-                harm = (flat[:, rows] @ W[rows]).reshape(a.shape + (N_PHASE,))
-                out["harmonic_leakage"] = np.abs(harm).max(axis=-1)
-                out["residual"] = np.abs(dc)
         if self.inertia is not None:
             # torque at the velocity reversal, from the fundamentals: the applied torque
             # is T_a = J v' - T, with phasor (j w J + N) V, whose value where the wheel's
@@ -747,7 +738,59 @@ class _Predictor:
         else:
             out["breakaway"] = self.blocked_torque_per_unit()[:, None] * d0
         out["band_ratio"] = np.where(valid, np.abs(v_s) / np.where(a > 0, a, 1.0), np.inf)
-        return out
+        return out, T1, phi
+
+    def _waves(self, out, d0, T1, phi, where=None):
+        """Each output's peak over a dither period, the cross-elevation leakages and
+        the slow residual, into ``out``: at every grid point, or at the points of the
+        boolean grid ``where`` (NaN elsewhere)."""
+        a, k, v_s = out["a"], out["k"], out["v_s"]
+        shape = a.shape
+        K = HARMONICS.size
+        c1 = self.coef[0]
+        d0 = np.broadcast_to(d0, shape)
+        if where is not None:  # the wanted points as one flat axis of a (1, m) grid
+            rows, cols = np.nonzero(where)
+            pick = (rows, cols)
+
+            def sel(x):
+                return np.broadcast_to(x, shape)[pick][None, :]
+
+            k_, v_, d0_, T1_, phi_ = sel(k), sel(v_s), sel(d0), sel(T1), sel(phi)
+            Hsel = self.H[rows][None, ...]  # (1, m, K, outputs, 2)
+        else:
+            k_, v_, d0_, T1_, phi_ = k, v_s, d0, T1, phi
+            Hsel = self.H[:, None, ...]  # (nf, 1, K, outputs, 2)
+        # the friction's and the dither's harmonics, shared by every output
+        Tk = self.friction_harmonics[1:] * np.exp(1j * HARMONICS[1:] * phi_[..., None])
+        Dk = self.coef[1:] * d0_[..., None]
+        W = _phase_table()
+        res = {}
+        for j, name in enumerate(self.outs[1:], start=1):
+            Hd = Hsel[..., j, 0]  # (nf, 1, K) or (1, m, K)
+            Hf = Hsel[..., j, 1]
+            Y = np.empty(k_.shape + (K,), dtype=complex)
+            Y[..., 0] = Hd[..., 0] * c1 * d0_ + Hf[..., 0] * T1_
+            Y[..., 1:] = Hf[..., 1:] * Tk + Hd[..., 1:] * Dk
+            dc = self.y_exo[j] + self.y_f[j] * k_ * v_
+            # Im(Y e^{j k theta}) as one real 2-D product (BLAS, not a batch loop):
+            # [Re Y, Im Y] @ [sin k theta; cos k theta]
+            flat = np.concatenate([Y.real.reshape(-1, K), Y.imag.reshape(-1, K)], axis=1)
+            wave = (flat @ W).reshape(k_.shape + (N_PHASE,)) + dc[..., None]
+            res[name] = np.abs(wave).max(axis=-1)
+            if name == "cross_elevation_error":
+                res["dither_leakage"] = np.abs(Y[..., 0])
+                hk = np.r_[1:K, K + 1:2 * K]  # the harmonics above the fundamental
+                harm = (flat[:, hk] @ W[hk]).reshape(k_.shape + (N_PHASE,))
+                res["harmonic_leakage"] = np.abs(harm).max(axis=-1)
+                res["residual"] = np.abs(dc)
+        for name, v in res.items():
+            if where is None:
+                out[name] = v
+            else:
+                full = np.full(shape, np.nan)
+                full[pick] = v[0]
+                out[name] = full
 
 
 #: states from which the eigenvalue problems of several gains run on two threads (LAPACK
@@ -1064,34 +1107,53 @@ class DitherPredictor:
         return (_Predictor(self.loop, self.Tc, self.Ts, self.u, f, self.settings.waveform),
                 delivery(self.loop, f, self.f_struct))
 
-    def _grid(self, engine, deliv, amps, exact_decay) -> Evaluation:
+    def _grid(self, engine, deliv, amps, exact_decay, feasible_only=False) -> Evaluation:
         """:meth:`evaluate` with the responses of :meth:`_at` (reused by the design's
-        refinement at one frequency)."""
+        refinement at one frequency).
+
+        ``feasible_only`` (without an error budget): the output waves only where every
+        constraint holds, the errors NaN elsewhere (the design's search needs no more).
+        """
         s = self.settings
-        out = engine.predict(amps)
         f = engine.f[:, None]
+        held = {}
+
+        def constraints(out):
+            """The constraint regions from the wheel's balance (all but the budget)."""
+            shape = out["a"].shape
+            masks = {
+                "valid": out["valid"],
+                "breakaway": out["breakaway"] >= s.margin * self.torque_required,
+                "linear_band": out["band_ratio"] <= self.band,
+                "structure": np.broadcast_to(f >= self.f_struct, shape),
+            }
+            if exact_decay:
+                kk = out["k"]
+                decay_rate = np.where(
+                    kk != 0, engine.slowest_decay(kk.ravel()).reshape(kk.shape), np.inf)
+            else:
+                decay_rate = engine.decay_on_grid(out["k"])
+            masks["settling"] = decay_rate < 0.0
+            masks["delivery"] = np.broadcast_to(deliv[:, None] >= s.min_delivery, shape)
+            if self.sample_rate is not None:
+                masks["sampling"] = np.broadcast_to(
+                    self.sample_rate / f >= s.samples_per_period, shape)
+            held.update(masks=masks, decay_rate=decay_rate)
+            feas = np.ones(shape, dtype=bool)
+            for m in masks.values():
+                feas &= m
+            return feas
+
+        out = engine.predict(
+            amps, where=constraints if feasible_only and s.budget is None else None)
+        if not held:
+            constraints(out)
+        masks, decay_rate = held["masks"], held["decay_rate"]
         shape = out["a"].shape
-        masks = {
-            "valid": out["valid"],
-            "breakaway": out["breakaway"] >= s.margin * self.torque_required,
-            "linear_band": out["band_ratio"] <= self.band,
-            "structure": np.broadcast_to(f >= self.f_struct, shape),
-        }
-        if exact_decay:
-            kk = out["k"]
-            decay_rate = np.where(kk != 0, engine.slowest_decay(kk.ravel()).reshape(kk.shape),
-                                  np.inf)
-        else:
-            decay_rate = engine.decay_on_grid(out["k"])
-        masks["settling"] = decay_rate < 0.0
         with np.errstate(over="ignore"):
             decay = np.exp(np.minimum(decay_rate, 0.0) * s.transient_time)
         start = self.start_error
         errors = {name: out[name] + start[name] * decay for name in engine.outs[1:]}
-        masks["delivery"] = np.broadcast_to(deliv[:, None] >= s.min_delivery, shape)
-        if self.sample_rate is not None:
-            masks["sampling"] = np.broadcast_to(
-                self.sample_rate / f >= s.samples_per_period, shape)
         if s.budget is not None:
             b = errors["cross_elevation_error"] <= s.budget
             if "elevation_error" in errors:
@@ -1579,7 +1641,8 @@ def _design_one(predictor: DitherPredictor) -> DitherDesign:
     else:
         amps = np.geomspace(0.5 * d_break.min(), 30.0 * d_break.max(), 120)
         refine = True
-    grid = predictor.evaluate(amps)
+    # the output waves only where every constraint holds: the search needs no more
+    grid = predictor._grid(*predictor._at(None), amps, False, feasible_only=True)
     feas = grid.feasible
     if not np.any(feas):
         return _infeasible(predictor, grid)
