@@ -32,10 +32,13 @@ On the GBT model (16 states) tracking at 0.3 mdeg/s:
   sweep's points);
 - the smallest sweep: candidate sweeps in order of their number of cases (then of
   fewer frequencies), up to 4 x 12; the first whose best point is within 1.5 x of the
-  optimum is the smallest sweep that lands, and it is run 3 more times, each timed as
+  optimum is the smallest sweep that lands, and it is run 5 more times, each timed as
   a whole: ``sweep_s`` is their median (the feasibility map is the design's own work
   and is not counted in it);
-- ``sweep_over_select``: ``sweep_s / select_s``, the design's speed-up over that sweep.
+- ``sweep_over_select``: the design's speed-up over that sweep, measured side by side:
+  5 rounds, each of 3 warm ``select_dither`` calls (their median) and one run of the
+  sweep, seconds apart (this machine's speed drifts over minutes); the median over the
+  rounds of sweep time / select time (each round's ratio is recorded).
 
 The design's own choice is simulated too (``design_error_mdeg``,
 ``design_over_optimum``): how far from the simulated optimum of the same feasible set
@@ -61,7 +64,7 @@ LANDING = 1.5  #: a sweep lands when its best error is within this factor of the
 MAX_GRID = (4, 12)  #: largest candidate sweep (frequencies, amplitudes)
 FEASIBLE_MAP = (200, 400)  #: fine grid mapping the feasible set (frequencies, amplitudes)
 DURATION, WINDOW, RAMP = PAPER_RUN.duration, PAPER_RUN.window, PAPER_RUN.ramp
-SELECT_CALLS, SWEEP_RUNS = 9, 3
+SELECT_CALLS, SWEEP_RUNS, SELECT_PER_ROUND = 9, 5, 3
 
 #: what the sweep searches, for the printed output and the record
 SWEEP_SET = ("the design's feasible set: every constraint of select_dither (breakaway, "
@@ -219,12 +222,22 @@ def run() -> dict:
     nf, na = landed
     pts = fset.sweep(nf, na)
     found = {p: errors[p] for p in pts}
-    sweep_times = []
-    for _ in range(SWEEP_RUNS):  # the smallest landing sweep, each run timed as a whole
+    # the smallest landing sweep, each run timed as a whole, in rounds with the design
+    # (SELECT_PER_ROUND calls of select_dither before each sweep), so that each ratio is
+    # of times seconds apart: this machine's speed drifts over minutes
+    sweep_times, round_select, ratios = [], [], []
+    for _ in range(SWEEP_RUNS):
+        sel = []
+        for _ in range(SELECT_PER_ROUND):
+            t0 = time.perf_counter()
+            select_dither(m, rate=rate)
+            sel.append(time.perf_counter() - t0)
         for p in pts:
             del errors[p]
         sweep_times.append(simulate(pts))
         assert all(errors[p] == e for p, e in found.items())  # the simulator is deterministic
+        round_select.append(statistics.median(sel))
+        ratios.append(sweep_times[-1] / round_select[-1])
     sweep_s = statistics.median(sweep_times)
     lo, hi = fset.amplitude_range(pts[0][0])
     figures.update(
@@ -233,7 +246,9 @@ def run() -> dict:
         sweep_best_mdeg=min(found.values()) / MDEG,
         sweep_s=sweep_s,
         sweep_min_s=min(sweep_times),
-        sweep_over_select=sweep_s / select_s,
+        select_in_rounds_s=statistics.median(round_select),
+        sweep_over_select_rounds=", ".join(f"{r:.3g}" for r in ratios),
+        sweep_over_select=statistics.median(ratios),
     )
     print(f"  sweep searches {SWEEP_SET}")
     print(f"  (feasible amplitudes at {pts[0][0]:.4g} Hz: {lo / DEG:.4g} - {hi / DEG:.4g} "
