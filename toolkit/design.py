@@ -597,19 +597,30 @@ class _Predictor:
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = As * step
         M[:n, n] = bs * step
-        E = sla.expm(M)
-        Ad, bd = E[:n, :n], E[:n, n]
-        x = np.zeros(n)
-        row = Cv @ loop.A / cb
-        c0 = float(Cv @ (loop.B @ self.u)) / cb
-        prev = x.copy()
-        for i in range(int(horizon / step)):
-            x = Ad @ x + bd
-            if abs(row @ x + c0) >= self.Ts:
-                xb = prev + (x - prev) * 0.5  # within one 10 ms step of the breakaway
+        from toolkit._orbit import _binary_power, _carried_rows
+        E = sla.expm(M)  # one step of the augmented state [x, 1]
+        row = np.append(Cv @ loop.A / cb, float(Cv @ (loop.B @ self.u)) / cb)
+        # the applied torque at the next K steps from the augmented state, as one matrix
+        # (rows @ E^(k+1), k < K), and E^(2^j) for whole numbers of steps below K
+        K = _BREAKAWAY_CHUNK
+        powers = [E]
+        while 2 ** len(powers) < K:
+            powers.append(powers[-1] @ powers[-1])
+        R = _carried_rows(row[None, :], powers, K).reshape(K, n + 1)
+        EK = powers[-1] @ powers[-1]
+        xa = np.append(np.zeros(n), 1.0)
+        steps = int(horizon / step)
+        for i0 in range(0, steps, K):
+            hit = np.flatnonzero(np.abs(R @ xa)[:min(K, steps - i0)] >= self.Ts)
+            if hit.size:
+                j = int(hit[0])
+                prev = _binary_power(powers, xa, j)
+                x = E @ prev
+                xb = (prev + (x - prev) * 0.5)[:n]  # within one 10 ms step of the breakaway
                 y = loop.C[idx] @ xb + loop.D[idx] @ self.u
-                return (i + 0.5) * step, {o: float(abs(v)) for o, v in zip(outputs, y, strict=True)}
-            prev = x
+                return (i0 + j + 0.5) * step, {o: float(abs(v))
+                                               for o, v in zip(outputs, y, strict=True)}
+            xa = EK @ xa
         return math.inf, {o: 0.0 for o in outputs}
 
     # -- the averaged slow loop ---------------------------------------------------------
@@ -792,6 +803,9 @@ class _Predictor:
                 full[pick] = v[0]
                 out[name] = full
 
+
+#: steps of the held wheel tested at once for the breakaway (one matrix-vector product)
+_BREAKAWAY_CHUNK = 256
 
 #: states from which the eigenvalue problems of several gains run on two threads (LAPACK
 #: releases the interpreter; below this the threads cost more than they save)
