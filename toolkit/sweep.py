@@ -428,32 +428,127 @@ def _case_dither(case: dict):
                   ramp=case["ramp"], seed=case["seed"])
 
 
-def _case_steps(model, cases: list[dict], dt) -> None:
-    """Fill in each case's step (``dt`` None: the one resolving its dither), or warn
-    once, for the case needing the shortest, when a given ``dt`` is too long (under the
-    caller's warning filters)."""
+def _step_key(case: dict):
+    """What the resolving step of a case depends on (its dither's amplitude, frequency
+    and waveform, its rate and friction), or None for a case without dither."""
+    if case["amplitude"] <= 0.0:
+        return None
+    return (case["amplitude"], case["frequency"], case["waveform"], case["rate"],
+            case["mu"], case["a"], case["vc"])
+
+
+def _dithered_step(model, case: dict) -> float:
+    """The step that resolves a dithered case's dither, s
+    (:func:`toolkit.steps.resolving_step` at its rate and friction)."""
+    from toolkit.steps import resolving_step
+
+    law = friction_for(model, case["mu"], case["a"], case["vc"])
+    return resolving_step(model.plant, law, {"rate": case["rate"],
+                                             "dither": _case_dither(case)})[0]
+
+
+def _steps_chunk(parcel, cases: list[dict]) -> list[float]:
+    """The resolving steps of dithered cases (:func:`_dithered_step`) on the parcel's
+    model: the task of a worker in the sweep's step pass."""
+    model = _unparcel(parcel)
+    return [_dithered_step(model, case) for case in cases]
+
+
+#: distinct dithered steps above which a sweep works them out on its executor's workers
+#: (about 6 ms each on the GBT model; fewer are not worth the round trips)
+PARALLEL_STEPS = 8
+
+
+def _dithered_steps(model, fingerprint: str, cases: list[dict], pool, client, workers: int,
+                    worker_timeout: float) -> dict:
+    """The resolving step of every distinct :func:`_step_key` of the dithered ``cases``,
+    each worked out once (from the first case that has it).
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The sweep's model.
+    fingerprint : str
+        Its :func:`model_fingerprint`.
+    cases : list of dict
+        The completed cases.
+    pool : concurrent.futures.Executor
+        The sweep's executor (:func:`_resolve_executor`).
+    client : dask.distributed.Client or None
+        The dask client behind ``pool``, if any.
+    workers : int
+        Size of the default pool, for an executor that does not tell its own.
+    worker_timeout : float
+        As for :func:`sweep`.
+
+    Returns
+    -------
+    dict
+        Step key to step, s. More than :data:`PARALLEL_STEPS` keys on an executor of
+        several workers (a dask cluster: several live worker threads now) are sent to
+        the workers, about 3 chunks per worker, with the model as a parcel
+        (:func:`_parcel`), and collected as the runs are (:func:`_collect`); otherwise
+        (the one-worker :class:`_InlineExecutor`, a model that cannot travel) they are
+        worked out here. The steps are the same either way: the same deterministic
+        function of the same case.
+    """
+    first = {}
+    for case in cases:
+        key = _step_key(case)
+        if key is not None and key not in first:
+            first[key] = case
+    if client is not None:
+        n_workers = _live_threads(client)
+    else:
+        n_workers = 1 if isinstance(pool, _InlineExecutor) \
+            else getattr(pool, "_max_workers", None) or workers
+    parcel = None
+    if len(first) > PARALLEL_STEPS and n_workers >= 2:
+        try:
+            parcel = _parcel(model, fingerprint)
+        except check.ParameterTypeError:  # a model that cannot travel: its runs say so
+            pass
+    if parcel is None:
+        return {key: _dithered_step(model, case) for key, case in first.items()}
+    keys = list(first)
+    size = -(-len(keys) // (3 * n_workers))  # ceiling: about 3 chunks per worker
+    chunks = [keys[k:k + size] for k in range(0, len(keys), size)]
+    steps = {}
+
+    def finished(chunk, results):
+        steps.update(zip(chunk, results, strict=True))
+
+    if client is not None:
+        _wait_for_workers(client, worker_timeout)
+    _collect(pool, client, _steps_chunk, parcel,
+             [(chunk, [first[key] for key in chunk]) for chunk in chunks], finished,
+             worker_timeout)
+    return steps
+
+
+def _case_steps(model, cases: list[dict], dt, steps: dict) -> None:
+    """Fill in each case's step (``dt`` None: the one resolving its dither, from
+    ``steps``, those of :func:`_dithered_steps`), or warn once, for the case needing the
+    shortest, when a given ``dt`` is too long (under the caller's warning filters: the
+    warning points at the line that called :func:`sweep`)."""
     from toolkit.steps import resolving_step, step_for
 
-    needs = {}
     worst = None
     for case in cases:
-        dither = _case_dither(case)
-        if dither is None:
+        key = _step_key(case)
+        if key is None:
             need = resolving_step()[0]
         else:
-            key = (case["amplitude"], case["frequency"], case["waveform"], case["rate"],
-                   case["mu"], case["a"], case["vc"])
-            if key not in needs:
-                law = friction_for(model, case["mu"], case["a"], case["vc"])
-                needs[key] = (resolving_step(model.plant, law,
-                                             {"rate": case["rate"], "dither": dither})[0], law)
-            need, law = needs[key]
+            need = steps[key]
             if worst is None or need < worst[0]:
-                worst = (need, law, {"rate": case["rate"], "dither": dither})
+                worst = (need, case)
         if dt is None:
             case["dt"] = need
     if dt is not None and worst is not None:
-        step_for(dt, model.plant, worst[1], worst[2], stacklevel=4)
+        case = worst[1]
+        law = friction_for(model, case["mu"], case["a"], case["vc"])
+        step_for(dt, model.plant, law, {"rate": case["rate"], "dither": _case_dither(case)},
+                 stacklevel=4)
 
 
 def _num(v):
@@ -830,6 +925,12 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     a Tc (eq. 3); the loop itself is unchanged. Each run starts at rest on the commanded
     angle (``model.track``), and the statistics cover the samples with t0 <= t < t1.
 
+    The default steps are worked out before any case runs (the cache keys hold them),
+    once per distinct dither, rate and friction, and on the executor's workers, in
+    parallel, when there are more than :data:`PARALLEL_STEPS` of them and more than one
+    worker; the same executor then runs the cases. A given ``dt`` still needs them, for
+    its :class:`toolkit.steps.StepWarning`.
+
     Results do not depend on the executor or the chunking: each case is one
     deterministic call of the simulator, so a dask cluster and the local pool give
     bitwise equal tables. Cache files hold floats as JSON (shortest repr, exact round
@@ -853,39 +954,49 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     _check_sweep_memory(model, settings, workers if executor is None else 1, size, max_memory)
     nominal = _nominal(model)
     cases = [_complete(c, nominal, settings) for c in expand_grid(grid)]
-    _case_steps(model, cases, dt)
-    if _pair_steps:  # robustness: each undithered run at its dithered partner's step
-        for k in range(0, len(cases) - 1, 2):
-            cases[k + 1]["dt"] = cases[k]["dt"]
-    if dt is None:
-        _check_sweep_memory(model, settings, workers if executor is None else 1, size,
-                            max_memory, dt=min(c["dt"] for c in cases))
     fingerprint = model_fingerprint(model)
-    keys = [case_key(c, fingerprint) for c in cases]
-    cache = None
-    if cache_dir is not None:
-        cache = Path(cache_dir)
-        try:
-            cache.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise check.ParameterError(
-                "cache_dir", f"cache_dir: cannot create {str(cache)!r}: {exc.strerror}") from None
+    # one executor for the step pass and the runs; an owned pool is shut down once, here
+    pool, owned = _resolve_executor(executor, workers)
+    client = _dask_client_of(executor)
+    try:
+        steps = _dithered_steps(model, fingerprint, cases, pool, client, workers,
+                                worker_timeout)
+        _case_steps(model, cases, dt, steps)
+        if _pair_steps:  # robustness: each undithered run at its dithered partner's step
+            for k in range(0, len(cases) - 1, 2):
+                cases[k + 1]["dt"] = cases[k]["dt"]
+        if dt is None:
+            _check_sweep_memory(model, settings, workers if executor is None else 1, size,
+                                max_memory, dt=min(c["dt"] for c in cases))
+        keys = [case_key(c, fingerprint) for c in cases]
+        cache = None
+        if cache_dir is not None:
+            cache = Path(cache_dir)
+            try:
+                cache.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                raise check.ParameterError(
+                    "cache_dir",
+                    f"cache_dir: cannot create {str(cache)!r}: {exc.strerror}") from None
 
-    stats: list[dict | None] = [None] * len(cases)
-    if cache is not None:
-        for i, key in enumerate(keys):
-            path = cache / f"{key}.json"
-            stats[i], reason = read_cache_record(path, key, cases[i])
-            if reason is not None:
-                warnings.warn(CacheRecordWarning(f"cache record {str(path)!r} not used: "
-                                                 f"{reason}; the case is recomputed"),
-                              stacklevel=2)
-    todo = [i for i, s in enumerate(stats) if s is None]
+        stats: list[dict | None] = [None] * len(cases)
+        if cache is not None:
+            for i, key in enumerate(keys):
+                path = cache / f"{key}.json"
+                stats[i], reason = read_cache_record(path, key, cases[i])
+                if reason is not None:
+                    warnings.warn(CacheRecordWarning(f"cache record {str(path)!r} not used: "
+                                                     f"{reason}; the case is recomputed"),
+                                  stacklevel=2)
+        todo = [i for i, s in enumerate(stats) if s is None]
 
-    if todo:
-        show = True if progress is None else bool(progress)
-        _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
-                  progress, worker_timeout)
+        if todo:
+            show = True if progress is None else bool(progress)
+            _run_todo(model, fingerprint, cases, keys, todo, stats, cache, pool, client,
+                      workers, chunksize, show, progress, worker_timeout)
+    finally:
+        if owned:
+            pool.shutdown(wait=True, cancel_futures=True)
 
     columns = tuple(cases[0]) + tuple(STATISTICS)
     rows = [{**case, **st} for case, st in zip(cases, stats, strict=True)]
@@ -1071,11 +1182,51 @@ def _chunks(cases, todo, n_workers: int, chunksize: int | None) -> list[list[int
     return sorted(chunks, key=lambda ch: -sum(steps[i] for i in ch))
 
 
-def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksize, show,
-              progress, worker_timeout=30.0):
-    parcel = _parcel(model, model_fingerprint(model))
-    pool, owned = _resolve_executor(executor, workers)
-    client = _dask_client_of(executor)
+def _live_threads(client) -> int:
+    """The worker threads a dask cluster has now (0 when its scheduler does not answer);
+    no waiting."""
+    try:
+        return sum(client.nthreads().values())
+    except Exception:  # the scheduler is gone: nothing to send work to
+        return 0
+
+
+def _collect(pool, client, fn, parcel, tasks, finished, worker_timeout: float) -> None:
+    """Submit ``fn(parcel, payload)`` for each ``(tag, payload)`` of ``tasks`` to
+    ``pool`` and call ``finished(tag, result)`` as each ends, in the order they end.
+
+    With a dask ``client``, whenever no task ended for a second the cluster is checked
+    for a live worker (:func:`_wait_for_workers`, :class:`NoWorkerError` after
+    ``worker_timeout`` without one). A failed task raises its error here; on any error
+    or interrupt the tasks not yet begun are cancelled. The caller shuts an owned
+    ``pool`` down.
+    """
+    futures = {}
+    try:
+        for tag, payload in tasks:
+            futures[pool.submit(fn, parcel, payload)] = tag
+        if client is None:
+            for fut in as_completed(futures):
+                finished(futures[fut], fut.result())
+            return
+        pending = set(futures)
+        while pending:
+            done, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
+            for fut in done:
+                finished(futures[fut], fut.result())
+            if not done and pending:
+                _wait_for_workers(client, worker_timeout)
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+
+
+def _run_todo(model, fingerprint, cases, keys, todo, stats, cache, pool, client, workers,
+              chunksize, show, progress, worker_timeout=30.0):
+    """Run the cases ``todo`` on ``pool`` (the sweep's executor, shut down by the
+    sweep), filling in ``stats`` and writing each finished case to ``cache``."""
+    parcel = _parcel(model, fingerprint)
     if client is not None:  # the cluster's own size decides the chunks
         _wait_for_workers(client, worker_timeout)
     n_workers = (sum(client.nthreads().values()) if client is not None else 0) \
@@ -1098,36 +1249,18 @@ def _run_todo(model, cases, keys, todo, stats, cache, executor, workers, chunksi
         if bar is not None:
             bar.update(len(chunk))
 
-    futures = {}
     try:
         if isinstance(pool, _InlineExecutor):  # one chunk after the other, cached as it ends
             for chunk in chunks:
                 finished(chunk, _run_chunk(parcel, [cases[i] for i in chunk]))
             return
-        for chunk in chunks:
-            fut = pool.submit(_run_chunk, parcel, [cases[i] for i in chunk])
-            futures[fut] = chunk
-        if client is None:
-            for fut in as_completed(futures):
-                finished(futures[fut], fut.result())
-            return
-        pending = set(futures)
-        while pending:
-            done, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
-            for fut in done:
-                finished(futures[fut], fut.result())
-            if not done and pending:
-                _wait_for_workers(client, worker_timeout)
-    except BaseException:
-        for fut in futures:
-            fut.cancel()
-        raise
+        _collect(pool, client, _run_chunk, parcel,
+                 [(chunk, [cases[i] for i in chunk]) for chunk in chunks], finished,
+                 worker_timeout)
     finally:
         if bar is not None:
             stop_ticks()
             bar.close()
-        if owned:
-            pool.shutdown(wait=True, cancel_futures=True)
 
 
 # ---------------------------------------------------------------------------------------
