@@ -162,7 +162,7 @@ def _dask_sweeps(model, grid, real_grid) -> dict:
 
     parcel = sw._parcel(model, sw.model_fingerprint(model))
     kw = {"threads_per_worker": 1, "processes": True, "host": "127.0.0.1",
-          "dashboard_address": None}
+          "dashboard_address": ":0"}  # the HTTP server on any free port (8787 may be taken)
     times: dict[str, list] = {"pool_1": [], "dask_1": [], "dask_1_no_trim": [], "dask_2": []}
     # The nanny writes its pre-spawn variables into this process's environment
     # (os.environ.update) before it spawns a worker, and later workers inherit them: the

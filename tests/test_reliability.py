@@ -427,7 +427,7 @@ def test_dask_sweep_without_workers_fails_within_its_timeout(small_axis, tmp_pat
 
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=0, processes=True, host="127.0.0.1",
-                                  dashboard_address=None,
+                                  dashboard_address=":0",
                                   local_directory=str(tmp_path)) as cluster, \
             distributed.Client(cluster) as client:
         t0 = time.monotonic()
@@ -680,7 +680,7 @@ def test_killed_scheduler_is_one_line_and_status_1(tmp_path):
 
     distributed = pytest.importorskip("dask.distributed")
     cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                       host="127.0.0.1", dashboard_address=None,
+                                       host="127.0.0.1", dashboard_address=":0",
                                        local_directory=str(tmp_path))
     env = {**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[1])}
     proc = subprocess.Popen(

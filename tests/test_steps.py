@@ -158,3 +158,29 @@ def test_cli_simulate_reports_the_step_everywhere(capsys, tmp_path, design):
     assert status == 0 and err == ""  # a note on stdout, no Python warning on stderr
     assert "dt = 1 ms (given by --dt)" in out
     assert f"needs --dt {need * 1e3:.4g}ms or less" in out
+
+
+def test_given_steps_takes_a_given_step_without_working_it_out(monkeypatch):
+    # a sweep has worked each case's step out before its runs: inside given_steps a
+    # given step is used as it is (no averaged-system analysis, no warning), outside it
+    # a too-long step is still compared and warned of
+    import warnings
+
+    from toolkit import steps
+    from toolkit.dither import Dither
+    from toolkit.examples import two_mass
+    from toolkit.karnopp import Karnopp
+
+    calls = []
+    real = steps.resolving_step
+    monkeypatch.setattr(steps, "resolving_step", lambda *a: calls.append(a) or real(*a))
+    plant, law = two_mass(), Karnopp(1.0, 1.3, 1e-6)
+    inputs = {"rate": 2e-4, "dither": Dither(2e-3, 30.0)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", steps.StepWarning)
+        with steps.given_steps():
+            assert steps.step_for(1e-3, plant, law, inputs) == 1e-3
+        assert calls == []
+        with pytest.raises(steps.StepWarning):
+            steps.step_for(1e-3, plant, law, inputs)
+    assert len(calls) == 1

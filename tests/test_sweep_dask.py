@@ -23,7 +23,7 @@ def test_dask_local_cluster_equals_local_pool(tmp_path):
     model = gbt()
     local = sw.sweep(model, GRID, workers=2, progress=False, **RUN)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None,
+                                  host="127.0.0.1", dashboard_address=":0",
                                   local_directory=str(tmp_path)) as cluster, \
             distributed.Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2

@@ -166,7 +166,7 @@ def test_a_given_step_warns_once_at_the_callers_line(axis34):
 def test_a_dask_cluster_works_out_the_steps_on_its_workers(axis34, client_steps, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  host="127.0.0.1", dashboard_address=None,
+                                  host="127.0.0.1", dashboard_address=":0",
                                   local_directory=str(tmp_path)) as cluster, \
             distributed.Client(cluster) as client:
         on_dask = sw.sweep(axis34, GRID, executor=client, **RUN)

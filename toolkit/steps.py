@@ -52,6 +52,8 @@ the GBT model and the two-mass axis.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import math
 import warnings
 from collections.abc import Mapping
@@ -144,6 +146,23 @@ def resolving_step(plant=None, friction=None, inputs: Mapping | None = None) -> 
     return dt, rule
 
 
+#: True inside :func:`given_steps`: a given step is used without working it out again
+_UNCHECKED = contextvars.ContextVar("toolkit_steps_unchecked", default=False)
+
+
+@contextlib.contextmanager
+def given_steps():
+    """Within this block :func:`step_for` takes a given step as it is, without working
+    out the resolving step to compare it with (an averaged-system analysis per dithered
+    run): for callers that chose the step themselves and have warned already, as a
+    sweep does for each of its cases."""
+    token = _UNCHECKED.set(True)
+    try:
+        yield
+    finally:
+        _UNCHECKED.reset(token)
+
+
 def step_for(dt, plant=None, friction=None, inputs: Mapping | None = None, *,
              stacklevel: int = 3) -> float:
     """The step to run with: ``dt`` if given (with a :class:`StepWarning` naming the
@@ -152,7 +171,7 @@ def step_for(dt, plant=None, friction=None, inputs: Mapping | None = None, *,
     if dt is None:
         return resolving_step(plant, friction, inputs)[0]
     dt = check.positive("dt", dt)
-    if _dithers(inputs):
+    if _dithers(inputs) and not _UNCHECKED.get():
         need, rule = resolving_step(plant, friction, inputs)
         if dt > need * (1.0 + 1e-9):
             warnings.warn(

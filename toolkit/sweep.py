@@ -644,9 +644,11 @@ def run_case(model, case: dict) -> dict:
         if dataclasses.is_dataclass(model) else _with_friction(model, friction)
     import warnings
 
-    from toolkit.steps import StepWarning
+    from toolkit.steps import StepWarning, given_steps
     dither = _case_dither(case)
-    with warnings.catch_warnings():  # the sweep warned once, before running any case
+    # the sweep worked the case's step out (or warned once of a given one) before running
+    # any case: the run takes it as it is
+    with warnings.catch_warnings(), given_steps():
         warnings.simplefilter("ignore", StepWarning)
         res = run_model.track(case["rate"], dither=dither, duration=case["duration"],
                               dt=case["dt"], record="window", window=(case["t0"], case["t1"]))
