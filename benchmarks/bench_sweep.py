@@ -25,8 +25,12 @@
   amplitudes including none x 4 tracking rates x 4 friction coefficients, 40 s at the
   default resolving step), 1 and 2 workers alternately in pairs, with the CPU of the
   other processes measured as for the pool (the clusters' workers and nannies count
-  as ours), the median ratio over the quiet pairs when 3 exist (up to
-  ``BENCH_DASK_PAIRS``, default 12, pairs are run).
+  as ours), the median ratio over the quiet pairs when 5 exist (up to
+  ``BENCH_DASK_PAIRS``, default 12, pairs are run). These clusters (and those of the
+  overhead comparison) start with the settings the documentation gives for sweeps,
+  :data:`toolkit.sweep.DASK_CONFIG` (dask's profiler off, its health tick and memory
+  and system polls slowed); the same pairs on clusters with dask's default settings
+  give ``dask_default_speedup_2_vs_1``, recorded, not judged.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
   compiled kernels come from numba's disk cache after the first run ever), median of 3
   quiet runs (same rule as below).
@@ -149,31 +153,31 @@ def _time_sweeps(model, grid):
 DASK_ROUNDS = 7  #: interleaved rounds of the dask overhead comparison
 #: most (1 worker, 2 workers) pairs of the dask speed-up, and the quiet ones wanted
 DASK_PAIRS = int(os.environ.get("BENCH_DASK_PAIRS", "12"))
-DASK_WANT_QUIET = 3
+DASK_WANT_QUIET = 5
 
 
 def _dask_sweeps(model, grid, real_grid) -> dict:
     """Median wall times of one sweep on the pool and on dask clusters, and the speed-up
-    of 2 dask workers on a sweep of realistic cases (see above)."""
+    of 2 dask workers on a sweep of realistic cases, with the sweeps' dask settings
+    (:data:`toolkit.sweep.DASK_CONFIG`) and with dask's defaults (see above)."""
     import dask
     from distributed import Client, LocalCluster
 
     from toolkit import sweep as sw
 
     parcel = sw._parcel(model, sw.model_fingerprint(model))
-    kw = {"threads_per_worker": 1, "processes": True, "host": "127.0.0.1",
-          "dashboard_address": ":0"}  # the HTTP server on any free port (8787 may be taken)
     times: dict[str, list] = {"pool_1": [], "dask_1": [], "dask_1_no_trim": [], "dask_2": []}
     # The nanny writes its pre-spawn variables into this process's environment
     # (os.environ.update) before it spawns a worker, and later workers inherit them: the
     # cluster without the malloc setting is started first, from a clean environment.
     os.environ.pop("MALLOC_TRIM_THRESHOLD_", None)
     no_trim = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
-    with dask.config.set(no_trim):
-        c1n = LocalCluster(n_workers=1, **kw)
-    with c1n, Client(c1n) as d1n, ProcessPoolExecutor(max_workers=1) as pool, \
-            LocalCluster(n_workers=1, **kw) as c1, Client(c1) as d1, \
-            LocalCluster(n_workers=2, **kw) as c2, Client(c2) as d2:
+    with dask.config.set({**sw.DASK_CONFIG, **no_trim}):
+        c1n = LocalCluster(n_workers=1, **_DASK_KW)
+    with dask.config.set(sw.DASK_CONFIG), c1n, Client(c1n) as d1n, \
+            ProcessPoolExecutor(max_workers=1) as pool, \
+            LocalCluster(n_workers=1, **_DASK_KW) as c1, Client(c1) as d1, \
+            LocalCluster(n_workers=2, **_DASK_KW) as c2, Client(c2) as d2:
         execs = {"pool_1": pool, "dask_1": d1, "dask_1_no_trim": d1n, "dask_2": d2}
         trim = {k: c.run(lambda: __import__("os").environ.get("MALLOC_TRIM_THRESHOLD_"))
                 for k, c in (("dask_1", d1), ("dask_1_no_trim", d1n))}
@@ -187,23 +191,10 @@ def _dask_sweeps(model, grid, real_grid) -> dict:
                 tables[name] = sw.sweep(model, grid, executor=ex, progress=False,
                                         dt=1e-3)
                 times[name].append(time.perf_counter() - t0)
-        ours = {k: [os.getpid(), *c.run(os.getpid).values(), *c.run(os.getppid).values()]
-                for k, c in (("dask_1", d1), ("dask_2", d2))}  # workers and their nannies
-        real = {"dask_1": [], "dask_2": []}
-        real_tables = {}
-        for _ in range(DASK_PAIRS):
-            for name in real:
-                *run, real_tables[name] = _timed_sweep(model, real_grid, execs[name],
-                                                       ours[name])
-                real[name].append(tuple(run))
-            if _quiet_pairs(real["dask_1"], real["dask_2"]) >= DASK_WANT_QUIET:
-                break
     cases = len(tables["pool_1"])
     med = {k: statistics.median(v) for k, v in times.items()}
     ratios = [a / b for a, b in zip(times["dask_1"], times["dask_2"], strict=True)]
-    sp = _pair_speedup(real["dask_1"], real["dask_2"], DASK_WANT_QUIET)
-    busy = [o for r in real.values() for _, o in r]
-    return {
+    figures = {
         "dask_cases": cases,
         "dask_pool_1_worker_s": med["pool_1"],
         "dask_1_worker_s": med["dask_1"],
@@ -214,21 +205,64 @@ def _dask_sweeps(model, grid, real_grid) -> dict:
         "dask_short_speedup_2_vs_1": statistics.median(ratios),
         "dask_short_speedup_rounds_min": min(ratios),
         "dask_short_speedup_rounds_max": max(ratios),
-        "dask_real_cases": len(real_tables["dask_1"]),
-        "dask_real_1_worker_s": min(t for t, _ in real["dask_1"]),
-        "dask_real_2_workers_s": min(t for t, _ in real["dask_2"]),
-        "dask_speedup_2_vs_1": sp["speedup"],
-        "dask_speedup_pairs_min": min(sp["pairs"]),
-        "dask_speedup_pairs_max": max(sp["pairs"]),
-        "dask_quiet_runs_used": sp["quiet_used"],
-        "dask_quiet_pairs": sp["quiet_pairs"],
-        "dask_pairs_used": len(sp["pairs"]),
-        "dask_pairs_run": len(real["dask_1"]),
-        "dask_other_processes_cores_median": statistics.median(busy),
-        "dask_real_tables_identical": real_tables["dask_1"].rows == real_tables["dask_2"].rows,
         "dask_worker_malloc_trim": str(trim),
         "dask_tables_identical": all(t.rows == tables["pool_1"].rows for t in tables.values()),
     }
+    # the speed-up on realistic cases: with the sweeps' settings (the target), then with
+    # dask's defaults (recorded), each pair of clusters on its own
+    with dask.config.set(sw.DASK_CONFIG):
+        figures.update(_dask_real_pairs(model, real_grid, parcel, "dask"))
+    figures.update(_dask_real_pairs(model, real_grid, parcel, "dask_default"))
+    return figures
+
+
+#: the benchmark's LocalClusters: one thread per worker process, the HTTP server on any
+#: free port (8787 may be taken)
+_DASK_KW = {"threads_per_worker": 1, "processes": True, "host": "127.0.0.1",
+            "dashboard_address": ":0"}
+
+
+def _dask_real_pairs(model, real_grid, parcel, prefix: str) -> dict:
+    """1 and 2 dask workers alternately on ``real_grid``, in pairs (under the dask
+    configuration in force), with the CPU of the other processes measured."""
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=1, **_DASK_KW) as c1, Client(c1) as d1, \
+            LocalCluster(n_workers=2, **_DASK_KW) as c2, Client(c2) as d2:
+        for c in (d1, d2):
+            c.run(_warm, parcel)
+        execs = {1: d1, 2: d2}
+        # this process (client, scheduler and the nannies of a LocalCluster) and the
+        # workers count as ours
+        ours = {w: [os.getpid(), *c.run(os.getpid).values(), *c.run(os.getppid).values()]
+                for w, c in execs.items()}
+        real = {1: [], 2: []}
+        tables = {}
+        for _ in range(DASK_PAIRS):
+            for w in real:
+                *run, tables[w] = _timed_sweep(model, real_grid, execs[w], ours[w])
+                real[w].append(tuple(run))
+            if _quiet_pairs(real[1], real[2]) >= DASK_WANT_QUIET:
+                break
+    sp = _pair_speedup(real[1], real[2], DASK_WANT_QUIET)
+    busy = [o for r in real.values() for _, o in r]
+    p = prefix
+    out = {
+        f"{p}_speedup_2_vs_1": sp["speedup"],
+        f"{p}_speedup_pairs_min": min(sp["pairs"]),
+        f"{p}_speedup_pairs_max": max(sp["pairs"]),
+        f"{p}_real_1_worker_s": min(t for t, _ in real[1]),
+        f"{p}_real_2_workers_s": min(t for t, _ in real[2]),
+        f"{p}_quiet_runs_used": sp["quiet_used"],
+        f"{p}_quiet_pairs": sp["quiet_pairs"],
+        f"{p}_pairs_used": len(sp["pairs"]),
+        f"{p}_pairs_run": len(real[1]),
+        f"{p}_other_processes_cores_median": statistics.median(busy),
+        f"{p}_real_tables_identical": tables[1].rows == tables[2].rows,
+    }
+    if p == "dask":
+        out["dask_real_cases"] = len(tables[1])
+    return out
 
 
 def _cold(argv, want: int = 3, most: int = 10):
@@ -284,14 +318,17 @@ def run_dask() -> dict:
           f"2 workers {f['dask_2_workers_s']:.3f} s (speed-up "
           f"{f['dask_short_speedup_2_vs_1']:.2f}: a 0.3 s sweep, where the fixed costs of a "
           f"sweep weigh); tables identical: {f['dask_tables_identical']}")
-    print(f"dask speed-up on a sweep of realistic cases ({f['dask_real_cases']} dithered "
-          f"and undithered 40 s cases at the default resolving step, as the pool benchmark"
-          f"'s): 1 worker {f['dask_real_1_worker_s']:.2f} s, 2 workers "
-          f"{f['dask_real_2_workers_s']:.2f} s (best runs); speed-up "
-          f"{f['dask_speedup_2_vs_1']:.2f} (median over {f['dask_pairs_used']} "
-          f"{'quiet ' if f['dask_quiet_runs_used'] else ''}pairs of {f['dask_pairs_run']}, "
-          f"range {f['dask_speedup_pairs_min']:.2f}-{f['dask_speedup_pairs_max']:.2f}); "
-          f"tables identical: {f['dask_real_tables_identical']}")
+    for p, how in (("dask", "with toolkit.sweep.DASK_CONFIG"),
+                   ("dask_default", "with dask's default settings")):
+        print(f"dask speed-up on a sweep of realistic cases ({f['dask_real_cases']} "
+              f"dithered and undithered 40 s cases at the default resolving step, as the "
+              f"pool benchmark's), {how}: 1 worker {f[p + '_real_1_worker_s']:.2f} s, 2 "
+              f"workers {f[p + '_real_2_workers_s']:.2f} s (best runs); speed-up "
+              f"{f[p + '_speedup_2_vs_1']:.2f} (median over {f[p + '_pairs_used']} "
+              f"{'quiet ' if f[p + '_quiet_runs_used'] else ''}pairs of "
+              f"{f[p + '_pairs_run']}, range {f[p + '_speedup_pairs_min']:.2f}-"
+              f"{f[p + '_speedup_pairs_max']:.2f}); tables identical: "
+              f"{f[p + '_real_tables_identical']}")
     return figures
 
 

@@ -1151,6 +1151,23 @@ def _tick(bar, delay: float):
     return halt
 
 
+#: dask settings for a cluster that runs sweeps, CPU-bound cases of a fraction of a
+#: second each: ``with dask.config.set(DASK_CONFIG): cluster = LocalCluster(...)`` (or
+#: the same keys in the cluster's dask configuration file). dask's housekeeping by
+#: default wakes each server 50 times a second (its event-loop health tick), samples the
+#: worker's stack every 10 ms (its statistical profiler), polls each worker's memory
+#: every 100 ms and its system figures every 500 ms; on a 2-core machine that took
+#: about 0.1 of a core from the 2 workers of a sweep (the client process, which holds a
+#: LocalCluster's scheduler and nannies, used 0.26 s of CPU per 2.6 s sweep; 0.13 s with
+#: these settings). Nothing here changes a result.
+DASK_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.admin.system-monitor.gil.enabled": False,
+}
+
 #: most cases in a chunk (a fraction of a second each, so that an interrupted sweep has
 #: cached nearly everything it computed)
 MAX_CHUNK = 8
