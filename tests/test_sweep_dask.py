@@ -41,3 +41,29 @@ def test_dask_local_cluster_equals_local_pool(tmp_path):
     assert len(on_dask) == 16
     assert on_dask.rows == local.rows  # bitwise equal floats
     assert Table.from_csv(out_csv).rows == local.rows
+
+
+def test_dask_config_names_settings_dask_knows():
+    # every key of the sweeps' dask settings is one of dask.distributed's own (a
+    # misspelt key would be accepted by dask.config.set and do nothing), and a cluster
+    # started under them has them in its workers
+    import dask
+
+    defaults = dask.config.defaults
+    for key in sw.DASK_CONFIG:
+        node = {}
+        for d in defaults:
+            node = d
+            for part in key.split("."):
+                if not isinstance(node, dict) or part not in node:
+                    node = None
+                    break
+                node = node[part]
+            if node is not None:
+                break
+        assert node is not None, f"{key} is not a dask setting"
+    with dask.config.set(sw.DASK_CONFIG), distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
+        seen = client.run(lambda: dask.config.get("distributed.worker.profile.enabled"))
+    assert list(seen.values()) == [False]
