@@ -278,3 +278,25 @@ def test_feasible_only_grid_matches_the_full_evaluation(tmp_path, budget):
             assert np.isnan(a[~f]).all(), name
         else:
             assert np.array_equal(a, b), name
+
+
+def test_with_waveform_equals_a_predictor_built_for_it():
+    # the waveform comparison shares the loop's responses between waveforms: the shared
+    # predictor must give what one built for the waveform gives, bit for bit (the
+    # two-mass axis)
+    from toolkit import _validate as check
+    from toolkit.design import DesignSettings, DitherPredictor
+
+    plant, law = two_mass_plant(), Karnopp(1e8, 1.25e8, 1e-6)
+    sine = DitherPredictor(plant, DesignSettings(), friction=law, rate=1e-4)
+    amps = np.geomspace(0.5, 30.0, 7) * sine.breakaway_amplitudes().min()
+    for wf in ("triangle", "square"):
+        shared = sine.with_waveform(wf)
+        own = DitherPredictor(plant, DesignSettings(waveform=wf), friction=law, rate=1e-4)
+        assert shared.settings == own.settings and shared.settings.waveform == wf
+        a, b = shared.evaluate(amps), own.evaluate(amps)
+        for name in ("cross_elevation_error", "wheel_amplitude", "breakaway", "feasible"):
+            assert np.array_equal(getattr(a, name), getattr(b, name), equal_nan=True), name
+    assert sine.settings.waveform == "sine"  # the original is untouched
+    with pytest.raises(check.ParameterError, match="waveform must be one of"):
+        sine.with_waveform("gaussian")

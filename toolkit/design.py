@@ -571,6 +571,15 @@ class _Predictor:
         #: bounds agree
         self.reversal_required = reversal_fundamental(Tc, Ts)
 
+    def with_waveform(self, waveform: str) -> _Predictor:
+        """A copy for another waveform: the responses shared, its coefficients new."""
+        import copy
+
+        new = copy.copy(self)
+        new.waveform = waveform
+        new.coef = _waveform_coefficients(waveform)
+        return new
+
     # -- the start: error left by sticking -----------------------------------------------
     def first_breakaway_error(self, outputs, horizon: float = 120.0, step: float = 0.01):
         """Error on ``outputs`` when the wheel, held from rest, first breaks away.
@@ -1061,6 +1070,22 @@ class DitherPredictor:
         self.band = self._engine.band
         self.inertia = self._engine.inertia
 
+    def with_waveform(self, waveform: str) -> DitherPredictor:
+        """The same predictor for another periodic waveform (``"sine"``,
+        ``"triangle"``, ``"square"``): the loop's frequency responses, the start-up error
+        and the delivery do not depend on it and are shared; only the waveform's
+        harmonic coefficients change."""
+        import copy
+
+        if waveform not in PERIODIC_WAVEFORMS:
+            raise check.ParameterError(
+                "waveform", f"waveform must be one of {', '.join(PERIODIC_WAVEFORMS)}, got "
+                            f"{waveform!r}")
+        new = copy.copy(self)
+        new.settings = replace(self.settings, waveform=waveform)
+        new._engine = self._engine.with_waveform(waveform)
+        return new
+
     def __repr__(self) -> str:
         rate = ("no rate" if self.rate is None
                 else f"rate {_summary.show(self.rate, 'mdeg/s')} mdeg/s")
@@ -1515,8 +1540,10 @@ def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> 
                  f"passes the loop to the pointing" if d.feasible else d.reason),
                 d.frequency))
             continue
-        predictors[wf] = DitherPredictor(model_or_plant, replace(settings, waveform=wf),
-                                         friction=friction, rate=rate)
+        first = next(iter(predictors.values()), None)  # the responses built once
+        predictors[wf] = (DitherPredictor(model_or_plant, replace(settings, waveform=wf),
+                                          friction=friction, rate=rate)
+                          if first is None else first.with_waveform(wf))
         d = _design_one(predictors[wf])
         designs[wf] = d
         coef = abs(_waveform_coefficients(wf)[0])
