@@ -2131,8 +2131,12 @@ def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
     """
     settings = _settings_of(settings, options)
     design = select_dither(model_or_plant, friction, rate, settings=settings)
-    sr = _sample_rate(model_or_plant, settings.sample_rate)
-    f_struct = settings.min_mode_ratio * structural_mode_frequency(model_or_plant)[0]
+    # the design records the sample rate and the structural mode it was made with
+    sr = design.sample_rate
+    mode = design.mode_frequency
+    if mode is None:
+        mode = structural_mode_frequency(model_or_plant)[0]
+    f_struct = settings.min_mode_ratio * mode
     if frequencies is None:
         lo = max(0.5 * f_struct, 0.5)
         hi = sr / 2.0 * 0.99 if sr is not None else 20.0 * max(f_struct, 1.0)
