@@ -747,15 +747,24 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     # state scale of its tolerances: set before each shooting
     k_found = prev0 = scale = None
 
-    def gmap(z, with_jacobian=False, k=None, same_side=False):
+    def events(z, k):
+        """``k`` zero-velocity events from the reduced state ``z`` (on the side
+        ``prev0``): ``(state on the section or None if a phase did not end there,
+        segments, side of the last slip)``."""
         xx = xc + U @ z
         segs, pv = [], prev0
-        for _ in range(k_found if k is None else k):
+        for _ in range(k):
             end, xx, sg = hyb.advance(xx, pv)
             segs += sg
             if end is not PhaseEnd.SECTION:
-                return (None, None) if with_jacobian else None
+                return None, segs, pv
             pv = sg[-1].sign
+        return xx, segs, pv
+
+    def gmap(z, with_jacobian=False, k=None, same_side=False):
+        xx, segs, pv = events(z, k_found if k is None else k)
+        if xx is None:
+            return (None, None) if with_jacobian else None
         if same_side and pv != prev0:  # not back on the section's side it left
             return None
         if not with_jacobian:
@@ -908,15 +917,7 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
     stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
     # one period: that of the last shooting evaluation when it started at the orbit found
     # (the converged Newton iterate), else propagated again from there
-    if shot.get("z") is zr:
-        segs = shot["segs"]
-    else:
-        xx = xc + U @ zr
-        segs, pv = [], prev0
-        for _ in range(k_found):
-            _end, xx, sg = hyb.advance(xx, pv)
-            segs += sg
-            pv = sg[-1].sign
+    segs = shot["segs"] if shot.get("z") is zr else events(zr, k_found)[1]
     if samples is None:  # the verdict and the period's figures, no orbit
         orbit, ptp, drift, amplitude = None, {}, {}, math.nan
         period = sum(s.duration for s in segs)
