@@ -1698,7 +1698,7 @@ def _design_one(predictor: DitherPredictor) -> DitherDesign:
         hi = amps[min(i_a + 1, amps.size - 1)]
         fine = np.geomspace(lo, hi, 101)
         at_f0 = predictor._at([f0])  # one frequency's responses for both evaluations
-        g1 = predictor._grid(*at_f0, fine, False)
+        g1 = predictor._grid(*at_f0, fine, False, feasible_only=True)
         s1 = np.where(g1.feasible, g1.cross_elevation_error, np.inf)
         if np.isfinite(s1.min()):
             d0 = float(fine[_pick(s1, fine)[1]])
