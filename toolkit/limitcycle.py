@@ -1314,7 +1314,9 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     solved by the exponential of ``[[A, w], [0, 0]]``; event times are bracketed on a
     grid of the exact solution and located with Brent's method to about 1e-13 relative.
     The return map from one zero-velocity event to the next, ``k`` times (``k`` <= 12
-    found by iterating from ``x0`` until the events repeat), is solved for its fixed
+    found by iterating from ``x0`` until the events repeat; a loose repeat shoots
+    early, and its cycle is kept only if it is stable and the iteration approaches
+    it), is solved for its fixed
     point by Newton's method in orthonormal coordinates on the section ``v = 0`` modulo
     the invariant directions (``A d = 0``, ``C_v d = 0``: absolute angles of a tracking
     axis, which ramp; their multiplier 1 is excluded by the coordinates). The
