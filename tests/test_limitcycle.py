@@ -386,3 +386,58 @@ def test_orbit_with_a_negative_multiplier_is_not_reported_twice():
     assert abs(lead.imag) < 1e-9 and -1.0 < lead.real < -0.3
     # the period of three events, not six: the interval between stick onsets is ~8.6 s
     assert 20.0 < lc.period < 30.0
+
+
+def _cases_for_early_shooting(tmp_path):
+    from example_axes import AXIS_34M
+
+    from toolkit.telescope import from_toml, gbt
+    from toolkit.units import MDEG
+
+    path = tmp_path / "a34.toml"
+    path.write_text(AXIS_34M)
+    a34 = from_toml(path)
+    out = [("34-m, 0.02 mdeg/s", a34.plant, a34.friction, {"rate": 0.02 * MDEG})]
+    for a, mu, r in ((1.27, None, 0.3), (1.27, 0.002, 0.35), (1.2, 0.002, 0.35),
+                     (1.2, 0.002, 0.2)):
+        m = gbt().with_values(a=a) if mu is None else gbt().with_values(a=a, mu=mu)
+        out.append((f"GBT a={a} mu={mu} {r} mdeg/s", m.plant, m.friction,
+                    {"rate": r * MDEG}))
+    for kp, kd, ki, a in ((0.661, 0.554, 0.034, 1.13), (5.121, 0.758, 0.686, 1.419),
+                          (3.515, 0.321, 0.094, 1.089)):
+        out.append((f"PID {kp} {kd} {ki}", pid_mass(kp=kp, kd=kd, ki=ki),
+                    Karnopp(1.0, a, 1e-6), {"setpoint": 1.0}))
+    return out
+
+
+def test_early_shooting_finds_the_cycle_the_iteration_reaches(tmp_path, monkeypatch):
+    # the exact method shoots from a loose repeat (1e-3) and keeps the cycle only when
+    # the iteration approaches it; with the early shot switched off it iterates to the
+    # strict repeat (1e-6). Both must give the same verdict, period and multipliers
+    # (to the shooting's tolerance) on stick-slip cycles that converge slowly (34-m
+    # axis: multiplier 0.94), pass by an unstable cycle first (GBT a = 1.27, mu = 0.002,
+    # 0.35 mdeg/s) or never settle (GBT a = 1.2, mu = 0.002, 0.2 mdeg/s)
+    from toolkit import _orbit
+    from toolkit import limitcycle as lcm
+
+    events = []
+    advance = _orbit.HybridLoop.advance
+    monkeypatch.setattr(_orbit.HybridLoop, "advance",
+                        lambda self, *a, **k: events.append(1) or advance(self, *a, **k))
+    cases = _cases_for_early_shooting(tmp_path)
+    early = [predict_limit_cycle(P, law, inputs=u, samples=None) for _, P, law, u in cases]
+    n_early = len(events)
+    monkeypatch.setattr(lcm, "_EARLY_SHOT", 0.0)
+    strict = [predict_limit_cycle(P, law, inputs=u, samples=None) for _, P, law, u in cases]
+    n_strict = len(events) - n_early
+    assert n_early < 0.9 * n_strict  # the early shots save events (and so time)
+    motions = set()
+    for (name, *_), a, b in zip(cases, early, strict, strict=True):
+        assert (a.motion, a.exists, a.events_per_period) == \
+            (b.motion, b.exists, b.events_per_period), name
+        motions.add(str(a.motion))
+        if a.exists:
+            assert a.period == pytest.approx(b.period, rel=1e-9), name
+            np.testing.assert_allclose(np.abs(a.multipliers), np.abs(b.multipliers),
+                                       rtol=1e-6, atol=1e-9, err_msg=name)
+    assert motions == {"cycle", "irregular"}
