@@ -14,9 +14,12 @@ after one warm-up call:
   Hessenberg reduction of `toolkit._freqresp`, on the same matrices; their ratio
   ``scan_speedup`` is measured in the same process.
 
-Peak memory (``*_mb``) is the process's maximum resident set (``ru_maxrss``) minus its
-resident set after the imports and the model's construction, i.e. what the step's calls
-added (the warm-up's compilation included); ``*_rss_mb`` is the maximum itself. Fitted exponents
+Peak memory (``*_mb``) is the process's largest resident set during the step's calls
+(its high-water mark ``VmHWM``, restarted from the resident set just before them with
+Linux's ``/proc/self/clear_refs``) minus that resident set, i.e. what the calls added
+(the warm-up's compilation included); ``*_rss_mb`` is the largest resident set itself.
+Where the mark cannot be restarted, the process's ``ru_maxrss`` serves (then the imports'
+own peak can hide a smaller one of the calls). Fitted exponents
 are least-squares slopes of log(time) against log(n) over n >= 64, where the O(n^3) and
 O(n^2) parts dominate fixed costs.
 """
@@ -77,14 +80,28 @@ def call():
         return dense_response(loop.A, b, c, w)
     return HessenbergForm(loop.A).response(w, b, c)
 
-rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+def status_kb(field):
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith(field + ":"):
+                return int(line.split()[1])
+
+# the high-water mark restarts from the resident set now (Linux: clear_refs 5), so that
+# the peak is the calls' own and not that of the imports
+try:
+    with open("/proc/self/clear_refs", "w") as fh:
+        fh.write("5")
+    own_peak = True
+except OSError:
+    own_peak = False
+rss0 = status_kb("VmRSS")
 call()
 ts = []
 for _ in range(int(sys.argv[3])):
     t0 = time.perf_counter(); call(); ts.append(time.perf_counter() - t0)
-rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"time": statistics.median(ts), "peak_mb": (rss1 - rss0) / 1024,
-                  "rss_mb": rss1 / 1024}))
+peak = status_kb("VmHWM") if own_peak else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"time": statistics.median(ts), "peak_mb": max(peak - rss0, 0) / 1024,
+                  "rss_mb": peak / 1024, "own_peak": own_peak}))
 """
 
 

@@ -285,6 +285,19 @@ def _python_control_seconds(plant, law, inputs, span):
 
 
 def run() -> dict:
+    """The figures above. The dithered runs use the 1 ms step on purpose (the step of
+    the speed figures); the check that a step resolves the dither still runs in each
+    call and is timed, only its warning is not shown."""
+    import warnings
+
+    from toolkit.steps import StepWarning
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", StepWarning)
+        return _run()
+
+
+def _run() -> dict:
     from toolkit import _kernel
     from toolkit.dither import Dither
     from toolkit.karnopp import Karnopp
