@@ -160,11 +160,18 @@ def balance(A, B, C, sweeps=30):
     n = A.shape[0]
     t = np.ones(n)
     absA = np.abs(A) * (1.0 - np.eye(n))
+    cols = np.ascontiguousarray(absA.T)
+    # 2-norms as sqrt(x @ x), the arithmetic of numpy.linalg.norm without its overhead
+    b = [math.sqrt(B[i] @ B[i]) for i in range(n)]
+    CT = np.ascontiguousarray(np.asarray(C, dtype=float).T)
+    c_ = [math.sqrt(CT[i] @ CT[i]) for i in range(n)]
     for _ in range(sweeps):
         done = True
         for i in range(n):
-            r = math.hypot(np.linalg.norm(absA[i] * t / t[i]), np.linalg.norm(B[i]) / t[i])
-            c = math.hypot(np.linalg.norm(absA[:, i] * t[i] / t), np.linalg.norm(C[:, i]) * t[i])
+            row = absA[i] * t / t[i]
+            col = cols[i] * t[i] / t
+            r = math.hypot(math.sqrt(row @ row), b[i] / t[i])
+            c = math.hypot(math.sqrt(col @ col), c_[i] * t[i])
             if r == 0.0 or c == 0.0:
                 continue
             f = 2.0 ** round(0.5 * math.log2(r / c))
