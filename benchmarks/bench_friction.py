@@ -7,9 +7,11 @@ Figures:
   also the other waveforms and the relay for comparison.
 - ``import_friction_s`` / ``import_control_s``: medians of cold interpreter runs of
   ``python -c "import toolkit.friction"`` and ``python -c "import control"``, wall
-  time, s, measured alternately in the same run; ``import_overhead_s`` is their
-  difference. The ``*_cpu_s`` figures are the same for the child's CPU time (user +
-  system), which a loaded machine disturbs less than the wall clock.
+  time, s, measured alternately in the same run; ``import_friction_minus_control_s``
+  is their difference (negative: the friction module loads faster than python-control
+  alone, which it does not import). The ``*_cpu_s`` figures are the same for the
+  child's CPU time (user + system), which a loaded machine disturbs less than the wall
+  clock.
 - ``import_after_control_s``: what ``import toolkit.friction`` adds once control is
   loaded, from ``python -X importtime`` (cumulative time of that module), median, s.
 - ``sympy_loaded``: 1 if importing toolkit.friction loaded sympy (it must not).
@@ -92,8 +94,8 @@ def run() -> dict:
     for i, kind in enumerate(("s", "cpu_s")):
         fig[f"import_control_{kind}"] = statistics.median(t[i] for t in t_ct)
         fig[f"import_friction_{kind}"] = statistics.median(t[i] for t in t_fr)
-        fig[f"import_overhead_{kind}"] = (fig[f"import_friction_{kind}"]
-                                          - fig[f"import_control_{kind}"])
+        fig[f"import_friction_minus_control_{kind}"] = (fig[f"import_friction_{kind}"]
+                                                        - fig[f"import_control_{kind}"])
     inc = []
     for _ in range(IMPORT_REPEATS):
         err = subprocess.run([sys.executable, "-X", "importtime", "-c",
