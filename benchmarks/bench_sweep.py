@@ -259,9 +259,8 @@ def _dask_real_pairs(model, real_grid, parcel, prefix: str) -> dict:
         f"{p}_pairs_run": len(real[1]),
         f"{p}_other_processes_cores_median": statistics.median(busy),
         f"{p}_real_tables_identical": tables[1].rows == tables[2].rows,
+        f"{p}_real_cases": len(tables[1]),
     }
-    if p == "dask":
-        out["dask_real_cases"] = len(tables[1])
     return out
 
 

@@ -62,6 +62,15 @@ def expm(M):
     return E
 
 
+def _doubling_powers(E, K):
+    """``[E, E^2, E^4, ...]`` up to ``E^(K/2)`` (``K`` a power of two): the powers for
+    :func:`_binary_power` below ``K`` and for :func:`_carried_rows` over ``K`` steps."""
+    powers = [E]
+    while 2 ** len(powers) < K:
+        powers.append(powers[-1] @ powers[-1])
+    return powers
+
+
 def _binary_power(powers, xa, k):
     """``E^k @ xa`` from ``powers[j] = E^(2^j)``, by the binary digits of k."""
     j = 0
@@ -206,9 +215,7 @@ class Flow:
         # Eh^(2^j) for the binary digits of a whole number of grid steps below _CHUNK,
         # and Eh^_CHUNK; the event rows are carried along the grid on their own
         # (rows @ Eh^(k+1), m rows of n + 1), so no power of Eh is stored for each step
-        bp = [Eh]
-        while 2 ** len(bp) < _CHUNK:
-            bp.append(bp[-1] @ bp[-1])
+        bp = _doubling_powers(Eh, _CHUNK)
         self.binary = np.array(bp)
         self.EK = bp[-1] @ bp[-1]
         # R[k] = rows @ Eh^(k+1), kept as one (K m, n + 1) matrix: a single matrix-vector
@@ -219,9 +226,7 @@ class Flow:
         # Ed^(2^j) for the binary digits of a whole number of sub-steps below _SUB (a few
         # squarings instead of every power: n^3 each), and the event rows carried along
         # the sub-grid on their own, as on the grid
-        sp = [Ed]
-        while 2 ** len(sp) < _SUB:
-            sp.append(sp[-1] @ sp[-1])
+        sp = _doubling_powers(Ed, _SUB)
         self.sub_binary = np.array(sp)
         # Rsub[k] = rows @ expm(M (k+1) delta), as one (_SUB m, n + 1) matrix
         self.Rsub = _carried_rows(self.rows, sp, _SUB).reshape(-1, n + 1)
@@ -239,10 +244,8 @@ class Flow:
 
     def _root_in(self, xl, i, width):
         """First root of event ``i``, rows[i] @ x(tau), in (0, width] from state xl, where
-        it is positive.
-
-        (:func:`_bracketed_root`: a rounding-level bracket ends at its end).
-        """
+        it is positive (:func:`_bracketed_root`, which also takes a bracket whose ends
+        differ from the grid's only by rounding)."""
         if self.taylor_ok and width <= self.delta * (1 + 1e-12):
             coef = self.row_taylor[i] @ xl
             powers = np.arange(_TAYLOR)

@@ -606,15 +606,13 @@ class _Predictor:
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = As * step
         M[:n, n] = bs * step
-        from toolkit._orbit import _binary_power, _carried_rows
+        from toolkit._orbit import _binary_power, _carried_rows, _doubling_powers
         E = sla.expm(M)  # one step of the augmented state [x, 1]
         row = np.append(Cv @ loop.A / cb, float(Cv @ (loop.B @ self.u)) / cb)
         # the applied torque at the next K steps from the augmented state, as one matrix
         # (rows @ E^(k+1), k < K), and E^(2^j) for whole numbers of steps below K
         K = _BREAKAWAY_CHUNK
-        powers = [E]
-        while 2 ** len(powers) < K:
-            powers.append(powers[-1] @ powers[-1])
+        powers = _doubling_powers(E, K)
         R = _carried_rows(row[None, :], powers, K).reshape(K, n + 1)
         EK = powers[-1] @ powers[-1]
         xa = np.append(np.zeros(n), 1.0)
@@ -702,22 +700,12 @@ class _Predictor:
         """|H_dv / H_fv| |c_1|: fundamental applied torque at the held wheel per d0."""
         return np.abs(self.h_dv / self.h_fv) * abs(self.coef[0])
 
-    def predict(self, d0: np.ndarray, where=None) -> dict:
-        """Predictions on the grid ``frequencies x d0`` (arrays of shape (nf, na)).
-
-        ``where(out)``, given, receives the wheel's balance (``a``, ``v_s``, ``k``,
-        ``valid``, ``breakaway``, ``band_ratio``) and returns the grid points whose
-        output waves are wanted; the peaks and leakages are NaN elsewhere.
-        """
-        out, T1, phi = self._balance(d0)
-        self._waves(out, np.asarray(d0, dtype=float)[None, :], T1, phi,
-                    None if where is None else where(out))
-        return out
-
-    def _balance(self, d0):
-        """The wheel's amplitude balance and slow loop on the grid, the breakaway
-        torque and the band ratio; with the friction's fundamental ``T1`` and the
-        wheel's phase ``phi`` that the waves are built from."""
+    def balance(self, d0) -> dict:
+        """Predictions on the grid ``frequencies x d0`` (arrays of shape (nf, na)), first
+        part: the wheel's amplitude balance and slow loop (``a``, ``v_s``, ``k``,
+        ``valid``), the breakaway torque and the band ratio, all the constraints need;
+        with the friction's fundamental ``T1`` and the wheel's phase ``phi`` that
+        :meth:`waves` builds the outputs from."""
         from toolkit.friction import bias_amplitude_gain, linear_gain
         Tc = self.Tc
         d0 = np.asarray(d0, dtype=float)[None, :]
@@ -758,17 +746,19 @@ class _Predictor:
         else:
             out["breakaway"] = self.blocked_torque_per_unit()[:, None] * d0
         out["band_ratio"] = np.where(valid, np.abs(v_s) / np.where(a > 0, a, 1.0), np.inf)
-        return out, T1, phi
+        out["T1"], out["phi"] = T1, phi
+        return out
 
-    def _waves(self, out, d0, T1, phi, where=None):
+    def waves(self, out, d0, where=None) -> None:
         """Each output's peak over a dither period, the cross-elevation leakages and
-        the slow residual, into ``out``: at every grid point, or at the points of the
-        boolean grid ``where`` (NaN elsewhere)."""
-        a, k, v_s = out["a"], out["k"], out["v_s"]
-        shape = a.shape
+        the slow residual, into ``out`` (from :meth:`balance` at the same ``d0``): at
+        every grid point, or at the points of the boolean grid ``where`` (NaN
+        elsewhere)."""
+        k, v_s, T1, phi = out["k"], out["v_s"], out["T1"], out["phi"]
+        shape = k.shape
         K = HARMONICS.size
         c1 = self.coef[0]
-        d0 = np.broadcast_to(d0, shape)
+        d0 = np.broadcast_to(np.asarray(d0, dtype=float)[None, :], shape)
         if where is not None:  # the wanted points as one flat axis of a (1, m) grid
             rows, cols = np.nonzero(where)
             pick = (rows, cols)
@@ -1155,40 +1145,32 @@ class DitherPredictor:
         """
         s = self.settings
         f = engine.f[:, None]
-        held = {}
-
-        def constraints(out):
-            """The constraint regions from the wheel's balance (all but the budget)."""
-            shape = out["a"].shape
-            masks = {
-                "valid": out["valid"],
-                "breakaway": out["breakaway"] >= s.margin * self.torque_required,
-                "linear_band": out["band_ratio"] <= self.band,
-                "structure": np.broadcast_to(f >= self.f_struct, shape),
-            }
-            if exact_decay:
-                kk = out["k"]
-                decay_rate = np.where(
-                    kk != 0, engine.slowest_decay(kk.ravel()).reshape(kk.shape), np.inf)
-            else:
-                decay_rate = engine.decay_on_grid(out["k"])
-            masks["settling"] = decay_rate < 0.0
-            masks["delivery"] = np.broadcast_to(deliv[:, None] >= s.min_delivery, shape)
-            if self.sample_rate is not None:
-                masks["sampling"] = np.broadcast_to(
-                    self.sample_rate / f >= s.samples_per_period, shape)
-            held.update(masks=masks, decay_rate=decay_rate)
-            feas = np.ones(shape, dtype=bool)
-            for m in masks.values():
-                feas &= m
-            return feas
-
-        out = engine.predict(
-            amps, where=constraints if feasible_only and s.budget is None else None)
-        if not held:
-            constraints(out)
-        masks, decay_rate = held["masks"], held["decay_rate"]
+        # the wheel's balance, then every constraint but the budget, then the waves
+        out = engine.balance(amps)
         shape = out["a"].shape
+        masks = {
+            "valid": out["valid"],
+            "breakaway": out["breakaway"] >= s.margin * self.torque_required,
+            "linear_band": out["band_ratio"] <= self.band,
+            "structure": np.broadcast_to(f >= self.f_struct, shape),
+        }
+        if exact_decay:
+            kk = out["k"]
+            decay_rate = np.where(kk != 0, engine.slowest_decay(kk.ravel()).reshape(kk.shape),
+                                  np.inf)
+        else:
+            decay_rate = engine.decay_on_grid(out["k"])
+        masks["settling"] = decay_rate < 0.0
+        masks["delivery"] = np.broadcast_to(deliv[:, None] >= s.min_delivery, shape)
+        if self.sample_rate is not None:
+            masks["sampling"] = np.broadcast_to(
+                self.sample_rate / f >= s.samples_per_period, shape)
+        where = None
+        if feasible_only and s.budget is None:
+            where = np.ones(shape, dtype=bool)
+            for m in masks.values():
+                where &= m
+        engine.waves(out, amps, where)
         with np.errstate(over="ignore"):
             decay = np.exp(np.minimum(decay_rate, 0.0) * s.transient_time)
         start = self.start_error
@@ -2133,10 +2115,7 @@ def design_chart(model_or_plant, friction=None, rate=None, amplitudes=None,
     design = select_dither(model_or_plant, friction, rate, settings=settings)
     # the design records the sample rate and the structural mode it was made with
     sr = design.sample_rate
-    mode = design.mode_frequency
-    if mode is None:
-        mode = structural_mode_frequency(model_or_plant)[0]
-    f_struct = settings.min_mode_ratio * mode
+    f_struct = settings.min_mode_ratio * design.mode_frequency
     if frequencies is None:
         lo = max(0.5 * f_struct, 0.5)
         hi = sr / 2.0 * 0.99 if sr is not None else 20.0 * max(f_struct, 1.0)

@@ -878,10 +878,9 @@ def _predict_exact(loop, Tc, Ts, x0, max_events, grid_step, max_phase_time, samp
         z, J, err = accepted["z"], accepted["J"], accepted["err"]
     else:
         k_found = found
-    if accepted is None and k_found is None:
+    if k_found is None:
         # no convergence by plain iteration: try shooting with the best period guess
-        recent = np.array(zs[-(2 * kmax + 2):])
-        scale = np.abs(recent).max() + 1e-300
+        scale = window_scale()
         ks = [k for k in range(1, kmax + 1) if prevs[-1] == prevs[-1 - k]]
         res = [np.linalg.norm(zs[-1] - zs[-1 - k]) for k in ks]
         k_found = ks[int(np.argmin(res))]
@@ -1315,9 +1314,9 @@ def predict_limit_cycle(plant, friction=None, inputs=None, method="exact", *, x0
     grid of the exact solution and located with Brent's method to about 1e-13 relative.
     The return map from one zero-velocity event to the next, ``k`` times (``k`` <= 12
     found by iterating from ``x0`` until the events repeat; a loose repeat shoots
-    early, and its cycle is kept only if it is stable and the iteration approaches
-    it), is solved for its fixed
-    point by Newton's method in orthonormal coordinates on the section ``v = 0`` modulo
+    early, and its cycle is kept only if it is stable and the iteration approaches it),
+    is solved for its fixed point by Newton's method in orthonormal coordinates on the
+    section ``v = 0`` modulo
     the invariant directions (``A d = 0``, ``C_v d = 0``: absolute angles of a tracking
     axis, which ramp; their multiplier 1 is excluded by the coordinates). The
     Jacobian is exact: transition matrices ``e^{A_i tau_i}`` of the phases and

@@ -497,11 +497,9 @@ def _dithered_steps(model, fingerprint: str, cases: list[dict], pool, client, wo
         key = _step_key(case)
         if key is not None and key not in first:
             first[key] = case
-    if client is not None:
-        n_workers = _live_threads(client)
-    else:
-        n_workers = 1 if isinstance(pool, _InlineExecutor) \
-            else getattr(pool, "_max_workers", None) or workers
+    # a dask cluster's live threads; the pool's size (1 for the in-process executor)
+    n_workers = _live_threads(client) if client is not None \
+        else getattr(pool, "_max_workers", None) or workers
     parcel = None
     if len(first) > PARALLEL_STEPS and n_workers >= 2:
         try:
