@@ -8,7 +8,7 @@ On the GBT model (16 states) tracking at 0.3 mdeg/s:
 - the feasible set: the (frequency, amplitude) points where every constraint of the
   design holds (breakaway with its margin, linear band, structure, settling, delivery,
   sampling), evaluated the way the design evaluates them
-  (:meth:`toolkit.design.DitherPredictor.evaluate` with the design's own settings),
+  (:meth:`toolkit.design.selection.DitherPredictor.evaluate` with the design's own settings),
   inside the ranges the design searches: frequencies from ``min_mode_ratio`` times
   the highest structural mode to ``sample_rate / samples_per_period``, amplitudes from
   half the smallest breakaway amplitude to 30 times the largest. A map of it on a fine
@@ -18,9 +18,9 @@ On the GBT model (16 states) tracking at 0.3 mdeg/s:
   constraint ends it where the rate loop has rolled off, far below the sampling
   limit), however small the simulated error there;
 - the sweep: the reference simulator under the paper's run
-  (:data:`toolkit.protocol.PAPER_RUN`: 40 s from rest, the dither switched on at t = 0,
+  (:data:`toolkit.simulation.protocol.PAPER_RUN`: 40 s from rest, the dither switched on at t = 0,
   largest absolute cross-elevation error in the window 35-40 s, the protocol of
-  :func:`toolkit.validation.validate`) at the step that resolves the dither
+  :func:`toolkit.design.validation.validate`) at the step that resolves the dither
   (``STEPS_PER_PERIOD`` = 320.618 steps per dither period, so each frequency has its
   own step), on 2 worker threads. An ``n_f x n_a`` sweep takes ``n_f`` frequencies
   geometrically across the feasible frequency range and, at each, ``n_a`` amplitudes
@@ -53,7 +53,7 @@ import warnings
 
 import numpy as np
 
-from toolkit.protocol import PAPER_RUN
+from toolkit.simulation.protocol import PAPER_RUN
 
 # the ratio to the sweep is the target that matters; ``select_s < 0.1`` (warm, 16 states)
 # is the one absolute bound, a figure of an idle machine
@@ -120,13 +120,13 @@ class FeasibleSet:
 
 
 def run() -> dict:
-    from toolkit.design import DitherPredictor, select_dither
-    from toolkit.dither import Dither
-    from toolkit.simulate import simulate_batch
-    from toolkit.steps import StepWarning
-    from toolkit.telescope import gbt
-    from toolkit.units import DEG, MDEG
-    from toolkit.validation import STEPS_PER_PERIOD
+    from toolkit.core.units import DEG, MDEG
+    from toolkit.design.selection import DitherPredictor, select_dither
+    from toolkit.design.validation import STEPS_PER_PERIOD
+    from toolkit.friction.dither import Dither
+    from toolkit.models.telescope import gbt
+    from toolkit.simulation.simulator import simulate_batch
+    from toolkit.simulation.steps import StepWarning
 
     m = gbt()
     rate = RATE_MDEG * MDEG

@@ -5,12 +5,12 @@ here is single-threaded; CPU time keeps the ratios meaningful on a shared, loade
 machine), median of repeated warm calls:
 
 - ``karnopp_ms``, ``stribeck_ms``, ``lugre_ms``: ``simulate()`` on the GBT-like model
-  (``toolkit.telescope.gbt()``, 16 states), 40 s at dt = 1 ms, tracking 0.3 mdeg/s with
+  (``toolkit.models.telescope.gbt()``, 16 states), 40 s at dt = 1 ms, tracking 0.3 mdeg/s with
   the paper's 30 Hz, 0.18 deg/s dither (2 s ramp), with the model's Karnopp law, its
-  Stribeck variant and its LuGre variant (``toolkit.laws.lugre_gbt_like``; resolved
+  Stribeck variant and its LuGre variant (``toolkit.friction.laws.lugre_gbt_like``; resolved
   without sub-steps at 1 ms). ``lugre_vs_karnopp`` = lugre_ms / karnopp_ms (target
   <= 3), ``stribeck_vs_karnopp`` likewise.
-- ``radau_gbt_s_per_40s``: ``toolkit.simulate_laws.radau_reference`` (scipy Radau,
+- ``radau_gbt_s_per_40s``: ``toolkit.simulation.simulate_laws.radau_reference`` (scipy Radau,
   analytic Jacobian, rtol = 1e-6) on the same GBT case with the LuGre law, timed over
   the first 2 s and scaled by 20 (conservative: the dither is still ramping in, so the
   solver steps less often than later); ``speedup_vs_radau`` = that / lugre_ms (target
@@ -56,13 +56,13 @@ def _period(t, v):
 
 
 def run() -> dict:
-    from toolkit.dither import Dither
-    from toolkit.examples import pid_mass
-    from toolkit.laws import lugre_canudas1995, lugre_gbt_like, stribeck_gbt_like
-    from toolkit.simulate import simulate
-    from toolkit.simulate_laws import radau_reference
-    from toolkit.telescope import gbt
-    from toolkit.units import DEG, MDEG
+    from toolkit.core.units import DEG, MDEG
+    from toolkit.friction.dither import Dither
+    from toolkit.friction.laws import lugre_canudas1995, lugre_gbt_like, stribeck_gbt_like
+    from toolkit.models.examples import pid_mass
+    from toolkit.models.telescope import gbt
+    from toolkit.simulation.simulate_laws import radau_reference
+    from toolkit.simulation.simulator import simulate
 
     model = gbt()
     inputs = {"rate": 0.3 * MDEG, "dither": Dither(0.18 * DEG, 30.0, ramp=2.0)}

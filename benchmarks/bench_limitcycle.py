@@ -2,7 +2,7 @@
 
 The question a servo engineer asks ("will the axis limit-cycle at 0.3 mdeg/s, and how
 large?") is answered by `predict_limit_cycle` without a long run. Figures, all measured
-in the same run on `toolkit.telescope.gbt()` at 0.3 mdeg/s, no dither:
+in the same run on `toolkit.models.telescope.gbt()` at 0.3 mdeg/s, no dither:
 
 - ``exact_s``: median wall time of `predict_limit_cycle(..., method="exact")` (iteration
   from rest, Newton shooting with the exact Jacobian of the return map, one period
@@ -33,7 +33,8 @@ The accuracy table (``table``, printed and recorded) compares, on five cases, th
 and describing-function predictions with the simulator at dt = 1 ms (settled, last whole
 period): relay feedback of a third-order plant (Ts = Tc), a PID-positioned mass with
 stiction, a telescope-like two-mass axis tracking at 1e-4 rad/s (the plants of
-`toolkit.examples`, as in tests/test_limitcycle.py), and the GBT-like model at 0.1 and 0.3 mdeg/s.
+`toolkit.models.examples`, as in tests/test_limitcycle.py), and the GBT-like model at 0.1 and
+0.3 mdeg/s.
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ from __future__ import annotations
 import statistics
 import time
 
-from toolkit.examples import pid_mass, relay_plant, two_mass
+from toolkit.models.examples import pid_mass, relay_plant, two_mass
 
 TARGETS = {
     "exact_vs_settled": ("<", 1.5),
@@ -92,8 +93,9 @@ def _median_time(fn, repeat):
 
 def _simulated(plant, law, inputs, lc, output, x0=None):
     """Period and peak-to-peak of `output` over the last whole period of a settled run
-    (10 periods + 40 s at 1 ms), measured by `toolkit.limitcycle.compare_with_simulation`."""
-    from toolkit.limitcycle import compare_with_simulation
+    (10 periods + 40 s at 1 ms), measured by
+    `toolkit.analysis.limitcycle.compare_with_simulation`."""
+    from toolkit.analysis.limitcycle import compare_with_simulation
 
     sim = compare_with_simulation(lc, plant, law, inputs, x0=x0,
                                   duration=10 * lc.period + 40.0, dt=1e-3, outputs=[output])
@@ -101,10 +103,10 @@ def _simulated(plant, law, inputs, lc, output, x0=None):
 
 
 def accuracy_table():
-    from toolkit.karnopp import Karnopp
-    from toolkit.limitcycle import predict_limit_cycle
-    from toolkit.telescope import gbt
-    from toolkit.units import MDEG
+    from toolkit.analysis.limitcycle import predict_limit_cycle
+    from toolkit.core.units import MDEG
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.models.telescope import gbt
 
     m = gbt()
     cases = [
@@ -146,10 +148,14 @@ def accuracy_table():
 
 
 def run() -> dict:
-    from toolkit.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
-    from toolkit.simulate import simulate
-    from toolkit.telescope import gbt
-    from toolkit.units import MDEG
+    from toolkit.analysis.limitcycle import (
+        compare_with_simulation,
+        critical_rate,
+        predict_limit_cycle,
+    )
+    from toolkit.core.units import MDEG
+    from toolkit.models.telescope import gbt
+    from toolkit.simulation.simulator import simulate
 
     m = gbt()
     P, law, rate = m.plant, m.friction, 0.3 * MDEG

@@ -1,7 +1,7 @@
 """Scaling with the size of the structural model: time and peak memory against n.
 
 The GBT-like model with extra lightly damped structural modes
-(`toolkit.examples.gbt_with_modes`), n = 16 to 256 states, tracking at 0.3 mdeg/s. For
+(`toolkit.models.examples.gbt_with_modes`), n = 16 to 256 states, tracking at 0.3 mdeg/s. For
 each n, one fresh process (so that its peak resident memory is the step's own) measures,
 after one warm-up call:
 
@@ -11,7 +11,7 @@ after one warm-up call:
 - ``select``: `select_dither` at that rate;
 - ``scan_dense`` / ``scan_hessenberg``: the describing-function method's frequency scan
   (4000 frequencies, velocity per friction) by one dense LU per frequency and by the
-  Hessenberg reduction of `toolkit._freqresp`, on the same matrices; their ratio
+  Hessenberg reduction of `toolkit.linear.freqresp`, on the same matrices; their ratio
   ``scan_speedup`` is measured in the same process.
 
 Peak memory (``*_mb``) is the process's largest resident set during the step's calls
@@ -54,12 +54,12 @@ TARGETS = {
 _CHILD = r"""
 import json, resource, statistics, sys, time
 import numpy as np
-from toolkit.examples import gbt_with_modes
-from toolkit.units import MDEG
-from toolkit.limitcycle import predict_limit_cycle
-from toolkit.design import select_dither
-from toolkit._freqresp import HessenbergForm, dense_response
-from toolkit.averaged import as_loop
+from toolkit.models.examples import gbt_with_modes
+from toolkit.core.units import MDEG
+from toolkit.analysis.limitcycle import predict_limit_cycle
+from toolkit.design.selection import select_dither
+from toolkit.linear.freqresp import HessenbergForm, dense_response
+from toolkit.linear.averaged import as_loop
 
 n = int(sys.argv[1]); step = sys.argv[2]
 rate = 0.3 * MDEG

@@ -7,7 +7,7 @@ rate), a truck spring, the structure's rigid body and three flexible modes (2, 3
 angle with rate feed-forward: 15 states, exogenous inputs ``rate`` and ``dither`` (30 Hz
 sine, 1 s ramp), six outputs. At the benchmark rate the wheel sticks and slips (about
 90 % of the steps stuck without dither, 80 % with it: the drive filters a dither at the
-rate command), so both branches of the law are exercised. If ``toolkit.telescope.gbt``
+rate command), so both branches of the law are exercised. If ``toolkit.models.telescope.gbt``
 is importable, its plant is timed too.
 
 Figures, all measured in the same run:
@@ -41,7 +41,7 @@ Figures, all measured in the same run:
 - ``window_4e7_peak_rss_mb``: peak resident memory (``VmHWM``) of a fresh process
   that runs 4e7 steps (4000 s at 0.1 ms, rate and dither generated inside the loop) of
   the same plant with ``record="window"``; the plant reaches it as checked matrices
-  (``toolkit.plant.PlantMatrices``, pickled), so the process imports the simulator and
+  (``toolkit.linear.plant.PlantMatrices``, pickled), so the process imports the simulator and
   numba but not python-control (``window_heavy_imports`` counts the modules of
   python-control, matplotlib, sympy, scipy.signal, scipy.stats and scipy.optimize it
   imported: target 0). ``window_base_peak_rss_mb`` is the same process running 4e4
@@ -59,7 +59,7 @@ Figures, all measured in the same run:
   floor (numba maps its LLVM library, about 100 MB resident); a process that has to
   compile the loops first needs more, the compiler's working memory.
   ``trace_4e7_mb`` is what the stored trace would need
-  (:func:`toolkit.simulate.run_memory`), for scale.
+  (:func:`toolkit.simulation.simulator.run_memory`), for scale.
 """
 
 from __future__ import annotations
@@ -88,9 +88,9 @@ _HEAVY = ("control", "matplotlib", "sympy", "scipy.signal", "scipy.stats", "scip
 #: the window-mode run measured in a fresh process (argv: plant pickle, steps); prints JSON
 _RSS_SCRIPT = """
 import json, pickle, resource, sys, time, warnings
-from toolkit.dither import Dither
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import simulate
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate
 with open(sys.argv[1], "rb") as fh:
     plant = pickle.load(fh)
 n, dt = int(sys.argv[2]), 1e-4
@@ -113,7 +113,7 @@ _FLOOR_SCRIPT = """
 import json, sys
 import numpy as np
 if sys.argv[1] != "numpy":
-    from toolkit import _kernel
+    from toolkit.simulation import kernel as _kernel
     out = np.empty((1, 1))
     _kernel.input_table(np.ones(1, dtype=np.int64), np.zeros((1, _kernel.NPAR)),
                         np.zeros((0, 1)), np.zeros((0, 1)), 1e-3, 0, out)
@@ -143,7 +143,7 @@ def _window_rss(plant, steps: int) -> dict:
     import tempfile
     from pathlib import Path
 
-    from toolkit.plant import check_plant
+    from toolkit.linear.plant import check_plant
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "plant.pkl"
@@ -290,7 +290,7 @@ def run() -> dict:
     call and is timed, only its warning is not shown."""
     import warnings
 
-    from toolkit.steps import StepWarning
+    from toolkit.simulation.steps import StepWarning
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StepWarning)
@@ -298,10 +298,10 @@ def run() -> dict:
 
 
 def _run() -> dict:
-    from toolkit import _kernel
-    from toolkit.dither import Dither
-    from toolkit.karnopp import Karnopp
-    from toolkit.simulate import discretize, input_program, simulate, simulate_batch
+    from toolkit.friction.dither import Dither
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.simulation import kernel as _kernel
+    from toolkit.simulation.simulator import discretize, input_program, simulate, simulate_batch
 
     plant = bench_plant()
     rate = 1e-3  # rad/s at the wheel: stick-slip (about 90 % stuck) for this law
@@ -406,11 +406,11 @@ def _run() -> dict:
         figures[f"{key}_rounds_max"] = round(max(ratios), 3)
 
     try:
-        from toolkit.telescope import gbt
+        from toolkit.models.telescope import gbt
 
         model = gbt()
     except Exception as exc:  # the model is optional here; say why it was not timed
-        figures["gbt_median_ms"] = f"toolkit.telescope.gbt not available: {exc!r:.80}"
+        figures["gbt_median_ms"] = f"toolkit.models.telescope.gbt not available: {exc!r:.80}"
     else:
         g_in = {"rate": 0.3e-3 * math.pi / 180}
         simulate(model.plant, model.friction, DURATION, DT, inputs=g_in)
@@ -418,7 +418,7 @@ def _run() -> dict:
         figures["gbt_median_ms"] = round(_median_time(
             lambda: simulate(model.plant, model.friction, DURATION, DT, inputs=g_in), 11) * 1e3, 3)
 
-    from toolkit.simulate import run_memory
+    from toolkit.simulation.simulator import run_memory
 
     base, big = _window_rss(plant, 40_000), _window_rss(plant, 40_000_000)
     figures["window_base_peak_rss_mb"] = round(base["peak_rss_mb"], 1)

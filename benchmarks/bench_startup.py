@@ -32,7 +32,7 @@ from pathlib import Path
 TARGETS = {"select_over_import_control": ("<", 0.5),
            "limit_cycle_over_import_control": ("<", 0.5)}
 
-_SIM = ("from toolkit.telescope import gbt; from toolkit.units import MDEG; "
+_SIM = ("from toolkit.models.telescope import gbt; from toolkit.core.units import MDEG; "
         "gbt().track(0.3 * MDEG, duration=40.0, dt=1e-3)")
 
 

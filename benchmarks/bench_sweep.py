@@ -28,7 +28,7 @@
   as ours), the median ratio over the quiet pairs when 5 exist (up to
   ``BENCH_DASK_PAIRS``, default 12, pairs are run). These clusters (and those of the
   overhead comparison) start with the settings the documentation gives for sweeps,
-  :data:`toolkit.sweep.DASK_CONFIG` (dask's profiler off, its health tick and memory
+  :data:`toolkit.studies.sweeps.DASK_CONFIG` (dask's profiler off, its health tick and memory
   and system polls slowed); the same pairs on clusters with dask's default settings
   give ``dask_default_speedup_2_vs_1``, recorded, not judged.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
@@ -72,7 +72,7 @@ _TICK = os.sysconf("SC_CLK_TCK")
 def _warm(parcel):
     """Load the simulator and the model in a worker (one short run) and linger so that
     each worker of the pool gets one of these tasks."""
-    from toolkit import sweep as sw
+    from toolkit.studies import sweeps as sw
 
     model = sw._unparcel(parcel)
     model.track(0.3e-3 * 3.141592653589793 / 180, duration=0.5, dt=1e-3)
@@ -104,7 +104,7 @@ def _own_ticks(pids) -> int:
 def _timed_sweep(model, grid, executor, ours, **kw):
     """(wall s, CPU of other processes in cores, table) of one sweep on ``executor``;
     ``ours`` are the pids of this process and of the executor's workers."""
-    from toolkit import sweep as sw
+    from toolkit.studies import sweeps as sw
 
     b0, o0 = _busy_ticks(), _own_ticks(ours)
     t0 = time.perf_counter()
@@ -132,7 +132,7 @@ def _pair_speedup(one, two, want: int) -> dict:
 
 
 def _time_sweeps(model, grid):
-    from toolkit import sweep as sw
+    from toolkit.studies import sweeps as sw
 
     parcel = sw._parcel(model, sw.model_fingerprint(model))
     runs = {1: [], 2: []}  # (wall s, CPU of other processes in cores)
@@ -159,11 +159,11 @@ DASK_WANT_QUIET = 5
 def _dask_sweeps(model, grid, real_grid) -> dict:
     """Median wall times of one sweep on the pool and on dask clusters, and the speed-up
     of 2 dask workers on a sweep of realistic cases, with the sweeps' dask settings
-    (:data:`toolkit.sweep.DASK_CONFIG`) and with dask's defaults (see above)."""
+    (:data:`toolkit.studies.sweeps.DASK_CONFIG`) and with dask's defaults (see above)."""
     import dask
     from distributed import Client, LocalCluster
 
-    from toolkit import sweep as sw
+    from toolkit.studies import sweeps as sw
 
     parcel = sw._parcel(model, sw.model_fingerprint(model))
     times: dict[str, list] = {"pool_1": [], "dask_1": [], "dask_1_no_trim": [], "dask_2": []}
@@ -301,8 +301,8 @@ def _import_time(module: str) -> float:
 def run_dask() -> dict:
     """The dask comparison alone (``python -c "from benchmarks.bench_sweep import
     run_dask; print(run_dask())"``)."""
-    from toolkit.telescope import gbt
-    from toolkit.units import MDEG
+    from toolkit.core.units import MDEG
+    from toolkit.models.telescope import gbt
 
     grid = {"rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
             "mu": [0.0012, 0.0015, 0.0018, 0.002], "a": [1.2, 1.23, 1.27, 1.3]}
@@ -317,7 +317,7 @@ def run_dask() -> dict:
           f"2 workers {f['dask_2_workers_s']:.3f} s (speed-up "
           f"{f['dask_short_speedup_2_vs_1']:.2f}: a 0.3 s sweep, where the fixed costs of a "
           f"sweep weigh); tables identical: {f['dask_tables_identical']}")
-    for p, how in (("dask", "with toolkit.sweep.DASK_CONFIG"),
+    for p, how in (("dask", "with toolkit.studies.sweeps.DASK_CONFIG"),
                    ("dask_default", "with dask's default settings")):
         print(f"dask speed-up on a sweep of realistic cases ({f['dask_real_cases']} "
               f"dithered and undithered 40 s cases at the default resolving step, as the "
@@ -332,7 +332,7 @@ def run_dask() -> dict:
 
 
 def _real_grid() -> dict:
-    from toolkit.units import DEG, MDEG
+    from toolkit.core.units import DEG, MDEG
 
     return {"amplitude": [0.0, 0.1 * DEG, 0.18 * DEG, 0.25 * DEG],
             "rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG, 0.4 * MDEG],
@@ -340,8 +340,8 @@ def _real_grid() -> dict:
 
 
 def run() -> dict:
-    from toolkit.telescope import gbt
-    from toolkit.units import DEG, MDEG
+    from toolkit.core.units import DEG, MDEG
+    from toolkit.models.telescope import gbt
 
     dask_figures = run_dask()
     model = gbt()
@@ -364,7 +364,7 @@ def run() -> dict:
           f"{'quiet ' if use_quiet else ''}pairs of {len(runs[1])}, range {min(pairs):.2f}-"
           f"{max(pairs):.2f}; other processes used {min(busy):.2f}-{max(busy):.2f} cores); "
           f"tables identical: {identical}")
-    from toolkit.design import select_dither
+    from toolkit.design.selection import select_dither
 
     select_dither(model, rate=0.3 * MDEG)  # warm
     t0 = time.perf_counter()

@@ -2,14 +2,14 @@
 
 Figures (medians of repeated calls in this run):
 
-- ``build_ms``: :func:`toolkit.telescope.gbt` including reading and checking the TOML
+- ``build_ms``: :func:`toolkit.models.telescope.gbt` including reading and checking the TOML
   file (its parse cache cleared before every call);
 - ``build_cached_ms``: the same with the parsed file cached (what repeated calls cost);
 - ``track_ms``: ``gbt().track(0.3 mdeg/s)``, 40 s at 1 ms without dither, warm (the
   compiled step loop already loaded), including the exact discretisation;
 - ``track_dither_ms``: the same with the paper's 30 Hz, 0.18 deg/s dither;
 - ``margins_ms``: :meth:`TelescopeModel.margins`;
-- ``simulate_ms``: the floor, :func:`toolkit.simulate.simulate` of the model's plant and
+- ``simulate_ms``: the floor, :func:`toolkit.simulation.simulator.simulate` of the model's plant and
   law for the same 40 s at 1 ms (no model around it), and ``track_over_simulate`` and
   ``build_over_track`` the ratios the targets bound (same run): the model adds little
   to the simulation, and building it costs less than one run.
@@ -20,10 +20,10 @@ from __future__ import annotations
 import statistics
 import time
 
-from toolkit import axisfile, telescope
-from toolkit.dither import Dither
-from toolkit.simulate import simulate
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.friction.dither import Dither
+from toolkit.models import axisfile, telescope
+from toolkit.simulation.simulator import simulate
 
 TARGETS = {"track_over_simulate": ("<=", 1.5), "build_over_track": ("<", 1.0)}
 

@@ -31,7 +31,7 @@ from pathlib import Path
 # select_dither several times slower (measured 3 x at 16 states, 14 x at 256)
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from toolkit._files import atomic_write  # noqa: E402
+from toolkit.core.files import atomic_write  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"

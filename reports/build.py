@@ -42,9 +42,9 @@ from reports import friction_model, sections
 from reports.cache import ROOT, code_identity
 from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, Context, Options, git_commit
 from reports.markup import ReportError, esc
-from toolkit.resources import ResourceLimitError, check_model_memory, parse_bytes
-from toolkit.telescope import GBT_TOML
-from toolkit.units import MDEG, parse_quantity
+from toolkit.core.units import MDEG, parse_quantity
+from toolkit.models.telescope import GBT_TOML
+from toolkit.simulation.resources import ResourceLimitError, check_model_memory, parse_bytes
 
 #: The document of the built-in GBT-like model keeps this stable name; a model of the
 #: user's is written to ``<slug of its name>.pdf`` beside it (:func:`document_stem`).

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from toolkit._files import atomic_write
-from toolkit._files import code_identity as _code_identity
-from toolkit.sweep import CacheRecordWarning
+from toolkit.core.files import atomic_write
+from toolkit.core.files import code_identity as _code_identity
+from toolkit.studies.sweeps import CacheRecordWarning
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -41,14 +41,14 @@ _SCHEMA = b"dither-report-cache/2"
 
 class CacheEntryWarning(CacheRecordWarning):
     """A report cache entry that was not used or could not be stored (file named); a
-    :class:`toolkit.sweep.CacheRecordWarning`, so ``dither report`` shows it as the
+    :class:`toolkit.studies.sweeps.CacheRecordWarning`, so ``dither report`` shows it as the
     other commands show theirs."""
 
 
 def code_identity() -> str:
     """Version of the toolkit plus a digest of the sources of ``toolkit/``, ``theory/`` and
     ``reports/`` (the last because cached markup is printed by reports' own code): the
-    sweep cache's :func:`toolkit._files.code_identity`, with ``reports/`` added."""
+    sweep cache's :func:`toolkit.core.files.code_identity`, with ``reports/`` added."""
     return _code_identity(("toolkit", "theory", "reports"))
 
 

@@ -23,18 +23,20 @@ import numpy as np
 
 from reports.cache import ROOT, Cache
 from reports.markup import ReportError
-from toolkit import steps, sweep, telescope
-from toolkit._validate import ParameterError
-from toolkit.design import design_chart, select_dither
-from toolkit.limitcycle import compare_with_simulation, predict_limit_cycle
-from toolkit.protocol import PAPER_RUN
-from toolkit.units import MDEG
-from toolkit.validation import validate
+from toolkit.analysis.limitcycle import compare_with_simulation, predict_limit_cycle
+from toolkit.core.checks import ParameterError
+from toolkit.core.units import MDEG
+from toolkit.design.selection import design_chart, select_dither
+from toolkit.design.validation import validate
+from toolkit.models import telescope
+from toolkit.simulation import steps
+from toolkit.simulation.protocol import PAPER_RUN
+from toolkit.studies import sweeps as sweep
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "out"
 
-#: Ramp-in of every dither, s: the paper's protocol's (toolkit.protocol.PAPER_RUN, the
+#: Ramp-in of every dither, s: the paper's protocol's (toolkit.simulation.protocol.PAPER_RUN, the
 #: dither switched on at t = 0), which leaves the window nearest its stationary result.
 RAMP = PAPER_RUN.ramp
 
@@ -92,13 +94,13 @@ class Context:
         self.progress = progress
         self.cache_dir = Path(opts.cache_dir) if opts.cache_dir else Path(opts.out) / "cache"
         self.cache = Cache(self.cache_dir, enabled=opts.cache)
-        # runs: the paper's protocol (toolkit.protocol.PAPER_RUN), shortened with --quick
+        # runs: the paper's protocol (toolkit.simulation.protocol.PAPER_RUN), shortened with --quick
         # (tests, drafts) to 16 s with a window of the same length at its end
         P = PAPER_RUN
         self.duration = 16.0 if opts.quick else P.duration
         self.window = (self.duration - (P.window[1] - P.window[0]), self.duration)
         #: step of every run without dither, s: the protocol's 1 ms resolves the
-        #: stick-slip (halving it moves the peak-to-peak error by 0.03 %, toolkit.telescope)
+        #: stick-slip (halving it moves the peak-to-peak error by 0.03 %, toolkit.models.telescope)
         self.dt = P.dt
         self.timings: list[tuple[str, float]] = []
 
@@ -132,14 +134,14 @@ class Context:
 
         The largest run is one of ``duration`` at the finest step the document uses:
         1 ms without dither, and the step resolving the chosen dither
-        (:func:`toolkit.steps.resolving_step`) at the document's rate and at the
-        slowest rate of the robustness study (``toolkit.sweep.RATE_RANGE``), where the
+        (:func:`toolkit.simulation.steps.resolving_step`) at the document's rate and at the
+        slowest rate of the robustness study (``toolkit.studies.sweeps.RATE_RANGE``), where the
         dither needs the most steps; :data:`CONCURRENT_RUNS` of them at once, plus the
         exact orbit of :data:`LC_SAMPLES` samples
-        (:func:`toolkit.resources.analysis_memory`).
+        (:func:`toolkit.simulation.resources.analysis_memory`).
         """
-        from toolkit.resources import analysis_memory, check_memory
-        from toolkit.simulate import discretize, n_steps_for, run_memory
+        from toolkit.simulation.resources import analysis_memory, check_memory
+        from toolkit.simulation.simulator import discretize, n_steps_for, run_memory
 
         m = self.model
         dt = self.dt
@@ -160,7 +162,7 @@ class Context:
         """The parameter file the model came from (the package's own for the built-in)."""
         if self.opts.config is not None:
             return Path(self.opts.config)
-        data = ROOT / "toolkit" / "data" / "gbt.toml"
+        data = ROOT / "toolkit" / "models" / "data" / "gbt.toml"
         return data if data.exists() else None
 
     @property
@@ -170,7 +172,7 @@ class Context:
     # -- simulations (cached) ----------------------------------------------------------
     def dither_dt(self, dither, model=None) -> float:
         """Step of a run with ``dither``, s: the one that resolves it
-        (:func:`toolkit.steps.resolving_step`, also the validation's default; at least
+        (:func:`toolkit.simulation.steps.resolving_step`, also the validation's default; at least
         ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms). At 1 ms a 30 Hz
         dither has 33 steps per period, and the wheel held for one step at each reversal
         adds a slow error that is an artefact of the step."""
@@ -227,7 +229,7 @@ class Context:
     @cached_property
     def stuck_threshold(self) -> float:
         """Longest stuck stretch still counted as continuous motion, s: a quarter period
-        of the chosen dither, as in toolkit.sweep.robustness (of the paper's 30 Hz
+        of the chosen dither, as in toolkit.studies.sweeps.robustness (of the paper's 30 Hz
         when no dither is feasible)."""
         f = self.design.frequency if self.feasible else PAPER["frequency"]
         return 0.25 / f
@@ -260,7 +262,7 @@ class Context:
     # -- the variant calibrated to the paper's dithered results (the paper's case only) --
     @cached_property
     def stiff_model(self):
-        """:func:`toolkit.telescope.gbt_dithered`, the GBT-like model with stiff drives
+        """:func:`toolkit.models.telescope.gbt_dithered`, the GBT-like model with stiff drives
         calibrated to the paper's dithered numbers as well: its errors with the paper's
         dither are comparable with the paper's, the built-in model's are not."""
         return self.step("building the GBT-like model with stiff drives",
@@ -297,7 +299,7 @@ class Context:
     @cached_property
     def settled(self):
         """The settled simulated cycle beside the exact one
-        (:func:`toolkit.limitcycle.compare_with_simulation`, its default run of at least
+        (:func:`toolkit.analysis.limitcycle.compare_with_simulation`, its default run of at least
         200 s and 5 periods, at the undithered step), or the reason there is none."""
         ex = self.predictions["exact"]
         if not getattr(ex, "exists", False):
@@ -346,7 +348,7 @@ class Context:
                   "a_range": sw.A_RANGE,
                   "vc_range": tuple(f * m.friction.vc for f in sw.VC_SCALE)}
         # dt unset: each case at the step resolving the dither at its own rate and
-        # friction (toolkit.steps), with and without the dither alike
+        # friction (toolkit.simulation.steps), with and without the dither alike
         dt = None
         key = (m.plant, m.friction, dither_key(d), n, 1, self.duration, "resolving",
                self.window,

@@ -1,6 +1,6 @@
 """Report section "Friction model": the chosen dither under Karnopp, Stribeck and LuGre.
 
-Every number comes from :func:`toolkit.law_validation.check_laws` (the reference
+Every number comes from :func:`toolkit.design.law_validation.check_laws` (the reference
 simulator with each law, the document's protocol) and, for a LuGre variant whose
 contact the chosen dither barely slides, from a design made for that law
 (``select_dither(..., law=...)``) checked the same way.
@@ -12,11 +12,11 @@ import numpy as np
 
 from reports.context import RAMP, design_key
 from reports.markup import ReportError, Section, esc, num, table
-from toolkit import law_validation as lv
-from toolkit.design import select_dither
-from toolkit.laws import LuGre, Stribeck
-from toolkit.protocol import ramp_text
-from toolkit.units import MDEG
+from toolkit.core.units import MDEG
+from toolkit.design import law_validation as lv
+from toolkit.design.selection import select_dither
+from toolkit.friction.laws import LuGre, Stribeck
+from toolkit.simulation.protocol import ramp_text
 
 
 def _udeg(x) -> str:

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from toolkit.units import MDEG
+from toolkit.core.units import MDEG
 
 
 class ReportError(RuntimeError):

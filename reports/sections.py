@@ -23,10 +23,10 @@ from theory import linearisation as _linearisation
 from theory import smooth_image as _smooth_image
 from theory import stick as _stick
 from theory.symbols import Tc, d0, v, w
-from toolkit import figures as figs
-from toolkit.protocol import PAPER_RUN
-from toolkit.sweep import window_statistics
-from toolkit.units import DEG, MDEG, display_units
+from toolkit.core.units import DEG, MDEG, display_units
+from toolkit.plotting import figures as figs
+from toolkit.simulation.protocol import PAPER_RUN
+from toolkit.studies.sweeps import window_statistics
 
 XEL, EL = "cross_elevation_error", "elevation_error"
 
@@ -38,9 +38,9 @@ def _fig(name: str, caption: str, width: str = "100%") -> str:
 
 
 def _stats(res, ctx) -> dict:
-    """:func:`toolkit.sweep.window_statistics` over the document's window, with
+    """:func:`toolkit.studies.sweeps.window_statistics` over the document's window, with
     ``cycling`` when a stuck stretch outlasts a quarter of the chosen dither's period
-    (the criterion of toolkit.sweep.robustness: under dither the wheels rest a step or
+    (the criterion of toolkit.studies.sweeps.robustness: under dither the wheels rest a step or
     so at each reversal, in stick-slip for seconds)."""
     st = window_statistics(res, *ctx.window)
     st["cycling"] = st["max_stuck_time"] > ctx.stuck_threshold
@@ -101,7 +101,7 @@ wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time.
 
 No dither amplitude and frequency meets every constraint of the design (section 6) for
 this axis at this rate. @tab-conflicts names the conflicting constraints with their
-numbers and the options of `dither select` (and of `toolkit.design.select_dither`) that
+numbers and the options of `dither select` (and of `toolkit.design.selection.select_dither`) that
 relax each; a rebuild after the change gives the design, its validation and the
 dithered runs.
 
@@ -112,7 +112,7 @@ dithered runs.
 
 def _stiff_table(ctx) -> tuple[str, dict, dict]:
     """The paper's dithered numbers beside comparable ones: those of
-    :func:`toolkit.telescope.gbt_dithered` (stiff drives, calibrated to the paper's
+    :func:`toolkit.models.telescope.gbt_dithered` (stiff drives, calibrated to the paper's
     dithered results as well), without and with the paper's dither, over the document's
     window and at the steps the document uses (section 8). Returns the table markup and
     the window statistics without and with the dither."""
@@ -277,7 +277,7 @@ without dither is also its peak-to-peak, while this model's cross-elevation maxi
 against that peak-to-peak, the model's dithered maximum is
 {_ratio(s_off['pp_xel'], s_pap['max_xel'])} smaller. What is left is the dither's leakage
 through the stiff drives to the dish (documentation: what sets the error a dither
-leaves). These runs are the model's calibration runs (`python -m toolkit.calibrate
+leaves). These runs are the model's calibration runs (`python -m toolkit.calibration.paper
 --check`), of one protocol: the dither {PAPER_RUN.ramp_text()} with the rate command,
 which leaves the window nearest its stationary result; a ramp-in would delay the
 start-up and raise the cross-elevation maximum over {t0:g}-{t1:g} s.
@@ -792,7 +792,7 @@ all derived by sympy in theory/ (Gelb and Vander Velde, 1968).
 # ---------------------------------------------------------------------------------------
 # 6. Dither design
 # ---------------------------------------------------------------------------------------
-#: each constraint as typeset math and in words (toolkit.design.select_dither, Notes)
+#: each constraint as typeset math and in words (toolkit.design.selection.select_dither, Notes)
 _CONDITION = {
     "breakaway": ("$omega_0 J a >= m sqrt(T_s^2 + (pi T_c \\/ 2)^2)$",
                   "the wheel reverses every dither cycle without sticking ($m$ the design "
@@ -1110,7 +1110,7 @@ def reproducibility(ctx) -> Section:
         dithered_row = (f"step {_ms(dt_on)} for the chosen dither (validation sweep, "
                         f"Figs. 6, 8-10){paper_runs}; robustness cases each at the step "
                         "resolving the dither at their own rate and friction "
-                        "(toolkit.steps), with and without it alike; "
+                        "(toolkit.simulation.steps), with and without it alike; "
                         f"{num(ctx.duration, 's')} from rest, the dither "
                         f"{PAPER_RUN.ramp_text()}")
         step_text = f"""With a dither, a
@@ -1120,10 +1120,10 @@ the step (the chosen dither in this model: maximum cross-elevation error over
 {ctx.window[0]:g}-{ctx.window[1]:g} s {_udeg(coarse['max_xel'])} at {_ms(ctx.dt)}, against
 {_udeg(fine['max_xel'])} at {_ms(dt_on)} and {_udeg(pred_xel)} predicted). Every
 dithered run therefore uses the validation's step,
-{num(steps, digits=6)} steps per dither period (toolkit.validation.STEPS_PER_PERIOD, a
+{num(steps, digits=6)} steps per dither period (toolkit.design.validation.STEPS_PER_PERIOD, a
 golden-ratio fraction so that the reversals do not lock to the steps), or finer where the
 wheel's dither amplitude exceeds a tenth of its slow rate times that count
-(toolkit.steps). Each robustness case runs at the step its own rate and friction need,
+(toolkit.simulation.steps). Each robustness case runs at the step its own rate and friction need,
 the same with and without the dither."""
     else:
         dithered_row = "none (no feasible dither)"

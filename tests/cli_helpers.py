@@ -1,8 +1,9 @@
-"""Helpers for the command-line tests: run ``toolkit.cli.main`` in-process, check errors."""
+"""Helpers for the command-line tests: run ``toolkit.cli.commands.main`` in-process, check
+errors."""
 
 from __future__ import annotations
 
-from toolkit import cli
+from toolkit.cli import commands as cli
 
 
 def run_main(argv, capsys):

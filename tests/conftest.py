@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import pytest
 
-from toolkit.units import MDEG
+from toolkit.core.units import MDEG
 
 #: tracking rate of the paper's results (section IV), azimuth, rad/s
 GBT_RATE = 0.3 * MDEG
@@ -18,15 +18,16 @@ GBT_RATE = 0.3 * MDEG
 
 @pytest.fixture(scope="session")
 def model():
-    """The GBT-like model, ``toolkit.telescope.gbt()`` with its defaults."""
-    from toolkit.telescope import gbt
+    """The GBT-like model, ``toolkit.models.telescope.gbt()`` with its defaults."""
+    from toolkit.models.telescope import gbt
 
     return gbt()
 
 
 @pytest.fixture(scope="session")
 def design(model):
-    """``toolkit.design.select_dither(model, rate=GBT_RATE)`` (``design.rate`` holds it)."""
-    from toolkit.design import select_dither
+    """``toolkit.design.selection.select_dither(model, rate=GBT_RATE)`` (``design.rate`` holds
+    it)."""
+    from toolkit.design.selection import select_dither
 
     return select_dither(model, rate=GBT_RATE)

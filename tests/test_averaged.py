@@ -1,4 +1,4 @@
-"""The averaged system of eq. 15 and the wheel's dither amplitude (toolkit.averaged)."""
+"""The averaged system of eq. 15 and the wheel's dither amplitude (toolkit.linear.averaged)."""
 
 from __future__ import annotations
 
@@ -10,10 +10,10 @@ import pytest
 from scipy.optimize import fsolve
 from test_design_plants import two_mass_plant
 
-from toolkit.averaged import averaged_system, wheel_amplitude_balance
-from toolkit.dither import Dither
-from toolkit.karnopp import Karnopp
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.linear.averaged import averaged_system, wheel_amplitude_balance
 
 
 def _damped_wheel(J=2.0, c=0.5, K=40.0, with_rate=False):
@@ -83,7 +83,7 @@ def test_balance_without_drive_has_no_root():
 
 
 # a coarse step on purpose: the test checks the wheel amplitude, not the slow error
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 def test_wheel_amplitude_matches_simulator_on_two_mass_plant():
     p = two_mass_plant()
     Tc = 3e7
@@ -92,7 +92,7 @@ def test_wheel_amplitude_matches_simulator_on_two_mass_plant():
     for d0 in (0.1 * DEG, 0.18 * DEG):
         d = Dither(d0, 30.0, ramp=5.0)
         av = averaged_system(p, law, d, rate=r)
-        from toolkit.simulate import simulate
+        from toolkit.simulation.simulator import simulate
         res = simulate(p, law, 20.0, 1e-3, inputs={"rate": r, "dither": d})
         w = res.t >= 15.0
         v = res["velocity"][w]
@@ -125,10 +125,10 @@ def test_unstable_plant_is_rejected():
 
 
 # a coarse step on purpose: the test checks the wheel amplitude, not the slow error
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 @pytest.mark.slow
 def test_wheel_amplitude_matches_simulator_on_gbt_model():
-    from toolkit.telescope import gbt
+    from toolkit.models.telescope import gbt
     m = gbt()
     r = 0.3 * MDEG
     f0 = 30.7

@@ -1,5 +1,5 @@
 """The linear analysis under the averaged system: convention checks, frequency responses
-and steady state of toolkit.averaged.LinearLoop."""
+and steady state of toolkit.linear.averaged.LinearLoop."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from test_design_plants import two_mass_plant
 
-from toolkit.averaged import LinearLoop, as_loop, exogenous_vector
+from toolkit.linear.averaged import LinearLoop, as_loop, exogenous_vector
 
 
 def _mass(c=1.0, J=2.0):

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from toolkit import axisfile
-from toolkit.telescope import GBT_TOML, SCHEMA, from_toml, gbt
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.models import axisfile
+from toolkit.models.telescope import GBT_TOML, SCHEMA, from_toml, gbt
 
 # exact definitions of the units used below (NIST SP 811)
 LB = 0.45359237  # kg
@@ -252,7 +252,7 @@ def test_builtin_model_loads_without_pint():
     import subprocess
     import sys
 
-    code = ("import sys; from toolkit.telescope import gbt; gbt(); "
+    code = ("import sys; from toolkit.models.telescope import gbt; gbt(); "
             "print('pint' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True)

@@ -1,4 +1,4 @@
-"""Calibration of a user's axis to measured numbers (toolkit.calibration, dither
+"""Calibration of a user's axis to measured numbers (toolkit.calibration.fitting, dither
 calibrate), on a 70-m class axis that is not the GBT: synthetic targets measured on a
 known model, and the fit must give the known parameters back."""
 
@@ -11,9 +11,9 @@ import pytest
 from cli_helpers import assert_usage_error, run_main
 from example_axes import AXIS_70M
 
-from toolkit import calibration as cal
-from toolkit.telescope import GBT_TOML, from_toml
-from toolkit.units import ARCSEC, MDEG
+from toolkit.calibration import fitting as cal
+from toolkit.core.units import ARCSEC, MDEG
+from toolkit.models.telescope import GBT_TOML, from_toml
 
 AXIS = AXIS_70M
 #: short runs, for quantities linear in the parameter fitted (elevation gains)

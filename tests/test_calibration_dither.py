@@ -1,4 +1,4 @@
-"""Dithered targets of the general calibration (toolkit.calibration): window quantities
+"""Dithered targets of the general calibration (toolkit.calibration.fitting): window quantities
 of runs with a dither, and the simulated Fig. 8 optimum ``best_dither_amplitude``, on a
 70-m class axis that is not the GBT."""
 
@@ -7,10 +7,10 @@ from __future__ import annotations
 import pytest
 from example_axes import AXIS_70M
 
-from toolkit import calibration as cal
-from toolkit import mechanism as mech
-from toolkit.telescope import from_toml
-from toolkit.units import DEG, MDEG
+from toolkit.calibration import fitting as cal
+from toolkit.core.units import DEG, MDEG
+from toolkit.models.telescope import from_toml
+from toolkit.studies import mechanism as mech
 
 #: the paper's protocol (40 s from rest, window 35-40 s): the 70-m axis slides steadily
 #: at 0.3 mdeg/s, and by then its dithered window error is the steady 30 Hz leakage (in

@@ -7,7 +7,7 @@ import json
 from cli_helpers import assert_usage_error, run_main
 from example_axes import AXIS_70M
 
-from toolkit.telescope import from_toml, gbt
+from toolkit.models.telescope import from_toml, gbt
 
 AXIS = AXIS_70M
 

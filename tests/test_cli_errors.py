@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
-from toolkit import cli
+from toolkit.cli import commands as cli
 
 GOOD_TOML_KEY = "not_a_parameter"
 

@@ -9,7 +9,7 @@ import pytest
 from cli_helpers import run_main
 from example_axes import AXIS_34M
 
-from toolkit import cli
+from toolkit.cli import commands as cli
 
 SHORT = ["--duration", "6s", "--window", "3s", "6s"]
 TARGETS = """

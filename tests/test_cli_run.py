@@ -11,19 +11,19 @@ import numpy as np
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
-from toolkit import cli
-from toolkit.sweep import Table
-from toolkit.units import DEG, MDEG
+from toolkit.cli import commands as cli
+from toolkit.core.units import DEG, MDEG
+from toolkit.studies.sweeps import Table
 
-GBT_TOML = Path(cli.__file__).parent / "data" / "gbt.toml"
+GBT_TOML = Path(cli.__file__).parents[1] / "models" / "data" / "gbt.toml"
 SHORT = ["--duration", "6s", "--window", "4s", "6s"]
 
 
 @pytest.fixture(scope="module")
 def reference():
     """The run that `dither simulate` should reproduce, made through the API."""
-    from toolkit.dither import Dither
-    from toolkit.telescope import gbt
+    from toolkit.friction.dither import Dither
+    from toolkit.models.telescope import gbt
 
     # the default step (one that resolves the dither), as the command line's
     return gbt().track(0.3 * MDEG, dither=Dither(0.18 * DEG, 30.0), duration=6.0)
@@ -132,9 +132,9 @@ def test_sweep_range_syntax(capsys):
 
 
 def test_monte_carlo_from_the_command_line(tmp_path, capsys):
-    from toolkit.dither import Dither
-    from toolkit.sweep import robustness
-    from toolkit.telescope import gbt
+    from toolkit.friction.dither import Dither
+    from toolkit.models.telescope import gbt
+    from toolkit.studies.sweeps import robustness
 
     out_csv = tmp_path / "mc.csv"
     status, out, err = run_main(["sweep", "--monte-carlo", "3", "--seed", "5", "--amplitude",
@@ -171,8 +171,8 @@ def test_bad_input_found_by_the_toolkit_names_the_option(case, capsys):
 
 
 def test_limit_cycle_json_matches_the_api(capsys):
-    from toolkit.limitcycle import predict_limit_cycle
-    from toolkit.telescope import gbt
+    from toolkit.analysis.limitcycle import predict_limit_cycle
+    from toolkit.models.telescope import gbt
 
     status, out, err = run_main(["limit-cycle", "--rate", "0.3mdeg/s", "--method", "exact",
                                  "--json"], capsys)
@@ -210,8 +210,8 @@ def test_report_rejects_a_bad_config_before_building(tmp_path, capsys):
 
 
 def test_select_json_matches_the_api(capsys):
-    from toolkit.design import select_dither
-    from toolkit.telescope import gbt
+    from toolkit.design.selection import select_dither
+    from toolkit.models.telescope import gbt
 
     status, out, err = run_main(["select", "--rate", "0.3mdeg/s", "--json"], capsys)
     assert status == 0, err

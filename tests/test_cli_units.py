@@ -11,9 +11,9 @@ import pytest
 from cli_helpers import run_main
 from example_axes import AXIS_34M
 
-from toolkit import cli
-from toolkit import sweep as sw
-from toolkit.units import ARCSEC, MDEG
+from toolkit.cli import commands as cli
+from toolkit.core.units import ARCSEC, MDEG
+from toolkit.studies import sweeps as sw
 
 AXIS = """name = "70-m azimuth"
 base = "gbt"

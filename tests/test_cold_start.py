@@ -22,7 +22,7 @@ HEAVY = ("control", "scipy.signal", "scipy.optimize", "matplotlib", "numba")
 
 _CHILD = r"""
 import contextlib, io, json, sys
-from toolkit.cli import main
+from toolkit.cli.commands import main
 out = io.StringIO()
 with contextlib.redirect_stdout(out):
     code = main(sys.argv[1:])
@@ -57,7 +57,7 @@ def test_model_still_gives_a_statespace_and_its_matrices_agree():
     import control as ct
     import numpy as np
 
-    from toolkit.telescope import gbt
+    from toolkit.models.telescope import gbt
 
     m = gbt(moving_mass=2.7e6)
     pm = m.plant_matrices

@@ -1,4 +1,4 @@
-"""Dither selection and the design chart from linear analysis (toolkit.design)."""
+"""Dither selection and the design chart from linear analysis (toolkit.design.selection)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from test_design_plants import two_mass_plant
 
-from toolkit.design import (
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.selection import (
     MARGIN,
     DesignChart,
     DitherDesign,
@@ -18,9 +19,8 @@ from toolkit.design import (
     select_dither,
     structural_mode_frequency,
 )
-from toolkit.dither import Dither
-from toolkit.karnopp import Karnopp
-from toolkit.units import DEG, MDEG
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
 
 matplotlib.use("Agg")
 RATE = 0.3 * MDEG
@@ -227,7 +227,7 @@ def test_dither_needed_agrees_with_the_simulator(overrides, rate_mdeg_s, needed)
     agrees: from rest (the paper's start), with the wheel held for more than 10 % of the
     time after the 20 s start-up exactly when stick-slip is predicted. (Measured: 0.79
     stuck at 0.3 mdeg/s on the GBT model, 0 in the sliding cases.)"""
-    from toolkit.telescope import gbt
+    from toolkit.models.telescope import gbt
 
     m = gbt(**overrides)
     d = select_dither(m, rate=rate_mdeg_s * MDEG)
@@ -252,8 +252,8 @@ def test_feasible_only_grid_matches_the_full_evaluation(tmp_path, budget):
     # product of another size: 1e-13), and the same regions everywhere (an 18-m axis,
     # with and without an error budget: a budget needs the errors everywhere, so the
     # whole grid is computed then)
-    from toolkit.design import DesignSettings, DitherPredictor
-    from toolkit.telescope import from_toml
+    from toolkit.design.selection import DesignSettings, DitherPredictor
+    from toolkit.models.telescope import from_toml
 
     path = tmp_path / "a18.toml"
     path.write_text('name = "18-m azimuth"\nbase = "gbt"\n[parameters]\n'
@@ -284,8 +284,8 @@ def test_with_waveform_equals_a_predictor_built_for_it():
     # the waveform comparison shares the loop's responses between waveforms: the shared
     # predictor must give what one built for the waveform gives, bit for bit (the
     # two-mass axis)
-    from toolkit import _validate as check
-    from toolkit.design import DesignSettings, DitherPredictor
+    from toolkit.core import checks as check
+    from toolkit.design.selection import DesignSettings, DitherPredictor
 
     plant, law = two_mass_plant(), Karnopp(1e8, 1.25e8, 1e-6)
     sine = DitherPredictor(plant, DesignSettings(), friction=law, rate=1e-4)

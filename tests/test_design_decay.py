@@ -14,9 +14,9 @@ import control as ct
 import numpy as np
 import pytest
 
-from toolkit.averaged import as_loop
-from toolkit.design import _Predictor
-from toolkit.examples import gbt_with_modes, two_mass
+from toolkit.design.selection import _Predictor
+from toolkit.linear.averaged import as_loop
+from toolkit.models.examples import gbt_with_modes, two_mass
 
 
 def _direct(loop, k):

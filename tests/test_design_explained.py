@@ -11,10 +11,10 @@ import pytest
 from cli_helpers import assert_usage_error, run_main
 from test_design_plants import two_mass_plant
 
-from toolkit.design import MARGIN, select_dither
-from toolkit.karnopp import Karnopp
-from toolkit.telescope import gbt
-from toolkit.units import MDEG
+from toolkit.core.units import MDEG
+from toolkit.design.selection import MARGIN, select_dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.telescope import gbt
 
 RATE = 0.3 * MDEG
 

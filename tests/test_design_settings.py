@@ -1,4 +1,4 @@
-"""The design's settings object and its public predictor (toolkit.design), on a plant that
+"""The design's settings object and its public predictor (toolkit.design.selection), on a plant that
 is not the GBT model: the two-mass axis of tests/test_design_plants.py."""
 
 from __future__ import annotations
@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from test_design_plants import two_mass_plant
 
-from toolkit._validate import ParameterError
-from toolkit.design import (
+from toolkit.core.checks import ParameterError
+from toolkit.core.units import MDEG
+from toolkit.design.selection import (
     MARGIN,
     DesignSettings,
     DitherPredictor,
@@ -19,8 +20,7 @@ from toolkit.design import (
     design_chart,
     select_dither,
 )
-from toolkit.karnopp import Karnopp
-from toolkit.units import MDEG
+from toolkit.friction.karnopp import Karnopp
 
 RATE = 0.3 * MDEG
 LAW = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from toolkit.dither import Dither
+from toolkit.friction.dither import Dither
 
 
 def test_sine_is_paper_eq8():

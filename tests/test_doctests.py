@@ -16,12 +16,15 @@ import pytest
 
 import theory
 import toolkit
+from toolkit.compat import MOVED
 
 #: modules whose public entry points carry examples (the test fails if they lose them)
 DOCUMENTED = {
-    "toolkit.units", "toolkit.karnopp", "toolkit.dither", "toolkit.friction",
-    "toolkit.plant", "toolkit.simulate", "toolkit.limitcycle", "toolkit.telescope",
-    "toolkit.design", "theory.smooth_image", "theory.linearisation", "theory.breakaway",
+    "toolkit.core.units", "toolkit.friction.karnopp", "toolkit.friction.dither",
+    "toolkit.friction.formulas",
+    "toolkit.linear.plant", "toolkit.simulation.simulator", "toolkit.analysis.limitcycle",
+    "toolkit.models.telescope",
+    "toolkit.design.selection", "theory.smooth_image", "theory.linearisation", "theory.breakaway",
 }
 
 
@@ -31,6 +34,8 @@ def _modules() -> list[str]:
         for info in pkgutil.walk_packages(package.__path__, package.__name__ + "."):
             if info.name.endswith("__main__"):
                 continue  # running it would start the command line
+            if info.name in MOVED:
+                continue  # an old path: the module is searched at its new place
             names.append(info.name)
     return sorted(names)
 

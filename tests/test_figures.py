@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from toolkit import figures as F
-from toolkit.dither import Dither
-from toolkit.steps import StepWarning
-from toolkit.telescope import gbt
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.friction.dither import Dither
+from toolkit.models.telescope import gbt
+from toolkit.plotting import figures as F
+from toolkit.simulation.steps import StepWarning
 
 UNIT = re.compile(r"\((mdeg|mdeg/s|deg/s|deg|μdeg|N m|s|Hz|1)\)")
 
@@ -124,8 +124,8 @@ def test_fig8_sweep_and_design_chart():
 
 def test_limit_cycle_and_parity_figures(runs):
     _, off, _ = runs
-    from toolkit.limitcycle import compare_with_simulation, predict_limit_cycle
-    from toolkit.telescope import gbt
+    from toolkit.analysis.limitcycle import compare_with_simulation, predict_limit_cycle
+    from toolkit.models.telescope import gbt
 
     m = gbt()
     lc = predict_limit_cycle(m.plant, m.friction, {"rate": 0.3 * MDEG})

@@ -1,12 +1,13 @@
 """One atomic write and one code identity serve the sweep cache, the report cache and the
-benchmark records (toolkit._files)."""
+benchmark records (toolkit.core.files)."""
 
 from __future__ import annotations
 
 import pytest
 
 from reports import cache as rc
-from toolkit import _files, sweep
+from toolkit.core import files as _files
+from toolkit.studies import sweeps as sweep
 
 
 @pytest.fixture

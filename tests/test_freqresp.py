@@ -14,8 +14,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from toolkit._freqresp import HessenbergForm, dense_response, frequency_response
-from toolkit.examples import gbt_with_modes, two_mass
+from toolkit.linear.freqresp import HessenbergForm, dense_response, frequency_response
+from toolkit.models.examples import gbt_with_modes, two_mass
 
 
 def _agree(H, ref):

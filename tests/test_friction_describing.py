@@ -10,6 +10,7 @@ from scipy import integrate, special
 from scipy.optimize import brentq
 
 from toolkit import friction
+from toolkit.friction import generated
 
 TC, D0 = 2.0, 0.5
 AMPS = np.array([1e-3, 0.11, 0.37, 0.49, 0.5, 0.51, 0.8, 1.7, 6.0, 75.0])
@@ -61,7 +62,7 @@ def test_analytic_df_matches_python_control_numeric_df(name):
     law = friction.CoulombFriction(TC) if name == "coulomb" else \
         friction.DitheredFriction(TC, D0, name)
     # the raw laws without input checks, so that 2001 scalar calls per amplitude stay cheap
-    image = getattr(friction.gen, f"smooth_image_{name}", None)
+    image = getattr(generated, f"smooth_image_{name}", None)
     fast = (lambda u: TC * np.sign(u)) if name == "coulomb" else \
         (lambda u: -float(image(u, TC, D0)))
     A = np.array([0.23, 0.61, 2.4])
@@ -337,7 +338,7 @@ def test_dithered_bias_df_limits(wave):
 
 
 def test_zero_bias_gain_closed_forms():
-    gen = friction.gen
+    gen = generated
     A = np.array([1e-9, 0.2, 0.9])
     # A -> 0: the eq. 13 slope; d0 -> 0: the relay's 2 Tc/(pi A)
     for wave in friction.WAVEFORMS:

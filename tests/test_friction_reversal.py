@@ -15,8 +15,8 @@ from toolkit.friction import (
     reversal_fundamental,
     reversal_torque,
 )
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import simulate
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate
 
 STEPS_PER_PERIOD = 10_000
 PERIODS = 10

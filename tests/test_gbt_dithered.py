@@ -1,4 +1,5 @@
-"""The GBT-like model calibrated to the dithered results too (toolkit.telescope.gbt_dithered):
+"""The GBT-like model calibrated to the dithered results too
+(toolkit.models.telescope.gbt_dithered):
 the design method predicts its dithered errors and validates on it and its variants, and
 its Fig. 8 curve has the paper's shape for the reason the mechanism study gives."""
 
@@ -7,12 +8,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from toolkit import mechanism as mech
-from toolkit.design import DesignSettings, select_dither
-from toolkit.protocol import PAPER_RUN
-from toolkit.telescope import gbt_dithered
-from toolkit.units import DEG, MDEG
-from toolkit.validation import validate
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.selection import DesignSettings, select_dither
+from toolkit.design.validation import validate
+from toolkit.models.telescope import gbt_dithered
+from toolkit.simulation.protocol import PAPER_RUN
+from toolkit.studies import mechanism as mech
 
 RATE = 0.3 * MDEG
 

@@ -13,7 +13,7 @@ from theory.symbols import A as A_sym
 from theory.symbols import d0 as d0_sym
 from theory.symbols import v as v_sym
 from toolkit.friction import dithered_describing_function, smooth_image
-from toolkit.law_analysis import (
+from toolkit.friction.law_analysis import (
     DitheredStribeckFriction,
     StribeckFriction,
     excess_image,
@@ -24,7 +24,7 @@ from toolkit.law_analysis import (
     stribeck_dithered_describing_function,
     stribeck_smooth_image,
 )
-from toolkit.laws import Stribeck, lugre_canudas1995
+from toolkit.friction.laws import Stribeck, lugre_canudas1995
 
 LAW = lugre_canudas1995()
 V = np.array([-3e-3, -1e-4, 0.0, 2e-4, 1e-3, 2e-3, 4e-3, 1e-2])
@@ -93,7 +93,7 @@ def test_stribeck_image_is_the_time_average_of_the_law(wf):
         from scipy.special import ndtri
         w = d0 * ndtri((np.arange(400000) + 0.5) / 400000)
     else:
-        from toolkit.dither import Dither
+        from toolkit.friction.dither import Dither
         t = (np.arange(200001) + 0.5) / 200001 / 30.0
         w = Dither(d0, 30.0, wf)(t)
     for vv in (-2e-3, 5e-4, 4e-3):
@@ -169,7 +169,7 @@ def test_bad_input():
 
 def test_stribeck_bias_df_reduces_to_coulomb_and_matches_quadrature():
     from toolkit.friction import bias_describing_function
-    from toolkit.law_analysis import stribeck_bias_describing_function
+    from toolkit.friction.law_analysis import stribeck_bias_describing_function
 
     A, B = np.array([1e-3, 1e-2, 1.0, 0.2]), np.array([0.0, 5e-3, 0.5, 0.3])
     flat = Stribeck(1.0, 1.0, 1e-3)
@@ -188,14 +188,14 @@ def test_stribeck_bias_df_reduces_to_coulomb_and_matches_quadrature():
 
 @pytest.mark.parametrize("vs, simulated", [(3.0, 15.39), (10.0, 16.91), (30.0, 20.91)])
 def test_df_limit_cycle_with_the_stribeck_curve(vs, simulated):
-    """Relay feedback of toolkit.examples.relay_plant with a Stribeck law (Tc = 1,
+    """Relay feedback of toolkit.models.examples.relay_plant with a Stribeck law (Tc = 1,
     Ts = 1.5): predict_limit_cycle(method="df") with the Stribeck DF against the
     simulated cycle amplitude (200 s at 1 ms from v = 15; the velocity extremes after
     100 s, listed here and re-simulated below). Measured errors 1.0-1.5 %, where the
     Coulomb DF, blind to vs, gives 15.48 for all three (up to 26 % off)."""
-    from toolkit.examples import relay_plant
-    from toolkit.limitcycle import predict_limit_cycle
-    from toolkit.simulate import simulate
+    from toolkit.analysis.limitcycle import predict_limit_cycle
+    from toolkit.models.examples import relay_plant
+    from toolkit.simulation.simulator import simulate
 
     p = relay_plant()
     law = Stribeck(1.0, 1.5, vs, vc=1e-6)

@@ -5,14 +5,14 @@ import numpy as np
 import pytest
 from test_design_plants import two_mass_plant
 
-from toolkit.design import select_dither
-from toolkit.karnopp import Karnopp
-from toolkit.law_analysis import lugre_sliding_amplitude
-from toolkit.law_validation import SLIDE_MARGIN, check_laws, friction_variants
-from toolkit.laws import LuGre, lugre_gbt_like
-from toolkit.simulate import simulate
-from toolkit.units import MDEG
-from toolkit.validation import validate
+from toolkit.core.units import MDEG
+from toolkit.design.law_validation import SLIDE_MARGIN, check_laws, friction_variants
+from toolkit.design.selection import select_dither
+from toolkit.design.validation import validate
+from toolkit.friction.karnopp import Karnopp
+from toolkit.friction.law_analysis import lugre_sliding_amplitude
+from toolkit.friction.laws import LuGre, lugre_gbt_like
+from toolkit.simulation.simulator import simulate
 
 RATE = 0.3 * MDEG
 #: the two-mass plant's law (azimuth coordinate, as in tests/test_validation.py)

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from toolkit.karnopp import Karnopp
-from toolkit.laws import (
+from toolkit.friction.karnopp import Karnopp
+from toolkit.friction.laws import (
     GBT_MICROSLIP,
     LuGre,
     Stribeck,
@@ -101,5 +101,5 @@ def test_wrong_types_are_refused():
     with pytest.raises(TypeError, match="TelescopeModel"):
         lugre_gbt_like(Karnopp(1.0, 1.2, 1e-3))
     with pytest.raises(ValueError, match="microslip"):
-        from toolkit.telescope import gbt
+        from toolkit.models.telescope import gbt
         lugre_gbt_like(gbt(), microslip=0.0)

@@ -2,7 +2,7 @@
 independent stiff solution, convergence, stability at coarse steps, bad input.
 
 The examples are those of Canudas de Wit et al. (IEEE TAC 40(3), 1995, section IV) with
-the paper's parameters (:func:`toolkit.laws.lugre_canudas1995`): a PID-positioned unit
+the paper's parameters (:func:`toolkit.friction.laws.lugre_canudas1995`): a PID-positioned unit
 mass hunting around its set-point, and a unit mass on a 2 N/m spring pulled at 0.1 m/s.
 Neither is the GBT model.
 """
@@ -10,12 +10,12 @@ Neither is the GBT model.
 import numpy as np
 import pytest
 
-from toolkit.examples import pid_mass, pulled_mass
-from toolkit.karnopp import Karnopp
-from toolkit.laws import LuGre, Stribeck, lugre_canudas1995, lugre_gbt_like
-from toolkit.simulate import simulate, simulate_batch
-from toolkit.simulate_laws import lugre_substeps, radau_reference, simulate_law
-from toolkit.units import MDEG
+from toolkit.core.units import MDEG
+from toolkit.friction.karnopp import Karnopp
+from toolkit.friction.laws import LuGre, Stribeck, lugre_canudas1995, lugre_gbt_like
+from toolkit.models.examples import pid_mass, pulled_mass
+from toolkit.simulation.simulate_laws import lugre_substeps, radau_reference, simulate_law
+from toolkit.simulation.simulator import simulate, simulate_batch
 
 LAW = lugre_canudas1995()
 

@@ -1,4 +1,4 @@
-"""Limit-cycle prediction (toolkit.limitcycle): exact orbits, describing functions, errors.
+"""Limit-cycle prediction (toolkit.analysis.limitcycle): exact orbits, describing functions, errors.
 
 The exact relay cycle is derived here independently of the toolkit's return-map code:
 for a symmetric relay cycle of half-period tau starting at v = 0 with slip sign +1,
@@ -19,9 +19,9 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from toolkit.examples import pid_mass, relay_plant, two_mass
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import critical_rate, predict_limit_cycle
+from toolkit.analysis.limitcycle import critical_rate, predict_limit_cycle
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import pid_mass, relay_plant, two_mass
 
 
 # ------------------------------------------------------------------------------ plants
@@ -206,7 +206,7 @@ def test_verdict_without_samples_is_the_sampled_one():
 
 
 def test_shared_loops_split_a_plant_once_inside_the_block(monkeypatch):
-    import toolkit.limitcycle as lcm
+    import toolkit.analysis.limitcycle as lcm
 
     calls = []
     split = lcm._split_loop
@@ -279,7 +279,7 @@ def test_plot_exact():
 def test_exact_return_map_jacobian_matches_differences():
     # the saltation-matrix Jacobian against central differences of the return map; the
     # differences carry ~1e-6 relative truncation and event-location noise
-    from toolkit.limitcycle import _loop_from_plant, _predict_exact
+    from toolkit.analysis.limitcycle import _loop_from_plant, _predict_exact
 
     loop = _loop_from_plant(two_mass(), {"rate": 1e-4})
     a = _predict_exact(loop, 1.0, 1.3, None, 400, None, None, 1000, 0.0, "exact")
@@ -374,8 +374,8 @@ def test_orbit_with_a_negative_multiplier_is_not_reported_twice():
     the prediction must still give the orbit's own period, not twice it (whose multiplier
     would be the square, positive). GBT-like azimuth with 32 states (extra structural
     modes), 0.3 mdeg/s: three stick-slips per period, multiplier about -0.6."""
-    from toolkit.examples import gbt_with_modes
-    from toolkit.units import MDEG
+    from toolkit.core.units import MDEG
+    from toolkit.models.examples import gbt_with_modes
 
     model = gbt_with_modes(32)
     lc = predict_limit_cycle(model.plant, model.friction, {"rate": 0.3 * MDEG},
@@ -391,8 +391,8 @@ def test_orbit_with_a_negative_multiplier_is_not_reported_twice():
 def _cases_for_early_shooting(tmp_path):
     from example_axes import AXIS_34M
 
-    from toolkit.telescope import from_toml, gbt
-    from toolkit.units import MDEG
+    from toolkit.core.units import MDEG
+    from toolkit.models.telescope import from_toml, gbt
 
     path = tmp_path / "a34.toml"
     path.write_text(AXIS_34M)
@@ -417,8 +417,8 @@ def test_early_shooting_finds_the_cycle_the_iteration_reaches(tmp_path, monkeypa
     # (to the shooting's tolerance) on stick-slip cycles that converge slowly (34-m
     # axis: multiplier 0.94), pass by an unstable cycle first (GBT a = 1.27, mu = 0.002,
     # 0.35 mdeg/s) or never settle (GBT a = 1.2, mu = 0.002, 0.2 mdeg/s)
-    from toolkit import _orbit
-    from toolkit import limitcycle as lcm
+    from toolkit.analysis import limitcycle as lcm
+    from toolkit.analysis import orbit as _orbit
 
     events = []
     advance = _orbit.HybridLoop.advance

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 from test_limitcycle_loops import cubic, numbers
 
-from toolkit._validate import ParameterError
-from toolkit.examples import pid_mass
+from toolkit.analysis.limitcycle import predict_limit_cycle
+from toolkit.core.checks import ParameterError
 from toolkit.friction import CoulombFriction
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import predict_limit_cycle
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import pid_mass
 
 
 def assert_same(a, b, label):

@@ -1,13 +1,13 @@
-"""Limit-cycle prediction on the GBT-like model (toolkit.telescope) against the simulator."""
+"""Limit-cycle prediction on the GBT-like model (toolkit.models.telescope) against the simulator."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from toolkit.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
-from toolkit.simulate import simulate
-from toolkit.units import MDEG
+from toolkit.analysis.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
+from toolkit.core.units import MDEG
+from toolkit.simulation.simulator import simulate
 
 RATE = 0.3 * MDEG
 

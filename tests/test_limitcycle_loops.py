@@ -22,10 +22,10 @@ import pytest
 import scipy.linalg as la
 from test_limitcycle import exact_relay_cycles
 
-from toolkit.examples import pid_mass, relay_plant, two_mass
+from toolkit.analysis.limitcycle import Motion, predict_limit_cycle
 from toolkit.friction import CoulombFriction
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import Motion, predict_limit_cycle
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import pid_mass, relay_plant, two_mass
 
 
 def _named(S, inputs=("friction",), outputs=("velocity",)):
@@ -248,8 +248,8 @@ def test_bounded_two_mass_axis_of_large_inertia_is_analysed_and_matches_the_simu
     it a "pure integrator"; its exact cycle agrees with the reference simulator."""
     from test_design_plants import two_mass_plant
 
-    from toolkit.limitcycle import compare_with_simulation
-    from toolkit.units import MDEG
+    from toolkit.analysis.limitcycle import compare_with_simulation
+    from toolkit.core.units import MDEG
 
     P, Tc, rate = two_mass_plant(), 1e8, 0.3 * MDEG
     law = Karnopp(Tc, 1.25 * Tc, 0.67 * MDEG / 50)
@@ -264,8 +264,8 @@ def test_bounded_two_mass_axis_of_large_inertia_is_analysed_and_matches_the_simu
 
 @pytest.mark.slow
 def test_very_stiff_gbt_variant_gets_a_verdict_not_a_false_integrator_message():
-    from toolkit.telescope import gbt
-    from toolkit.units import MDEG
+    from toolkit.core.units import MDEG
+    from toolkit.models.telescope import gbt
 
     m = gbt(gear_stiffness=1e13 / 16)  # 16 drives: 1e13 N m/rad in total
     lam = np.linalg.eigvals(m.plant.A)
@@ -289,7 +289,7 @@ def test_simulator_relay_period_is_within_four_steps_of_the_exact_one():
     boundary: its discrete cycles have whole-step periods, and two of them coexist on
     8/(s+1)^3 (measured at dt = 1 ms: -1.75 dt and -3.75 dt from twelve random starts;
     docs/guide/limit-cycles.md). Four steps bound both; O(dt), not O(dt^2)."""
-    from toolkit.simulate import simulate
+    from toolkit.simulation.simulator import simulate
 
     P, law = cubic(), Karnopp(1.0, 1.0, 1e-9)
     exact = predict_limit_cycle(P, law).period

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
-from toolkit.simulate import simulate
+from toolkit.analysis.limitcycle import compare_with_simulation, critical_rate, predict_limit_cycle
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_limitcycle import RELAY_X0, pid_mass, relay_plant, two_mass  # noqa: E402

@@ -1,4 +1,4 @@
-"""The mechanism study of the dithered residual (toolkit.mechanism): the linear leakage
+"""The mechanism study of the dithered residual (toolkit.studies.mechanism): the linear leakage
 path against the reference simulator, on a 70-m class axis (not the GBT) and on the
 GBT-like model, and the decomposition of the Fig. 8 curve into its branches."""
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from example_axes import AXIS_70M
 
-from toolkit import mechanism as mech
-from toolkit.telescope import from_toml
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.models.telescope import from_toml
+from toolkit.studies import mechanism as mech
 
 
 @pytest.fixture(scope="module")
@@ -69,8 +69,8 @@ def test_noise_needed_is_the_most_sensitive_frequency(axis70):
 
 
 def test_bad_input_named():
-    from toolkit._validate import ParameterError
-    from toolkit.telescope import gbt
+    from toolkit.core.checks import ParameterError
+    from toolkit.models.telescope import gbt
 
     with pytest.raises(ParameterError, match="frequency"):
         mech.leakage_gain(gbt(), -1.0)

@@ -22,7 +22,7 @@ def test_out_onto_a_directory_is_refused_before_the_run(tmp_path, capsys):
 ])
 def test_a_write_the_folder_refuses_is_bad_input(tmp_path, capsys, monkeypatch, argv, option):
     # a read-only folder, simulated: running as root, chmod does not stop a write
-    from toolkit import sweep
+    from toolkit.studies import sweeps as sweep
 
     def refuse(path, data):
         raise PermissionError(13, "Permission denied", str(path))

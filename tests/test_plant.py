@@ -1,15 +1,15 @@
 """The plant convention check shared by the simulator, the linear loop and the
-limit-cycle predictor (toolkit.plant.check_plant)."""
+limit-cycle predictor (toolkit.linear.plant.check_plant)."""
 
 import control as ct
 import numpy as np
 import pytest
 
-from toolkit.averaged import LinearLoop
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import predict_limit_cycle
-from toolkit.plant import FRICTION, VELOCITY, PlantMatrices, PlantTypeError, check_plant
-from toolkit.simulate import discretize
+from toolkit.analysis.limitcycle import predict_limit_cycle
+from toolkit.friction.karnopp import Karnopp
+from toolkit.linear.averaged import LinearLoop
+from toolkit.linear.plant import FRICTION, VELOCITY, PlantMatrices, PlantTypeError, check_plant
+from toolkit.simulation.simulator import discretize
 
 
 def wheel(D=None, A=None, dt=None):

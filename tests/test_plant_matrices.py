@@ -1,9 +1,9 @@
-"""A plant given as checked matrices (``toolkit.plant.PlantMatrices``) is analysed
+"""A plant given as checked matrices (``toolkit.linear.plant.PlantMatrices``) is analysed
 exactly as the ``control.StateSpace`` it stands for.
 
 The models keep their plant as matrices so that the design and the predictors need no
 python-control object; every result must be the same floats either way. Checked on the
-two-mass axis and the PID-positioned mass of ``toolkit.examples`` (not the GBT model),
+two-mass axis and the PID-positioned mass of ``toolkit.models.examples`` (not the GBT model),
 and on the 70-m axis file through the model.
 """
 
@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 from tests.example_axes import AXIS_70M
-from toolkit.averaged import _close, as_loop, averaged_system
-from toolkit.dither import Dither
-from toolkit.examples import pid_mass, two_mass
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import critical_rate, predict_limit_cycle
-from toolkit.plant import PlantMatrices, check_plant, plant_matrices, plant_of
-from toolkit.units import MDEG
+from toolkit.analysis.limitcycle import critical_rate, predict_limit_cycle
+from toolkit.core.units import MDEG
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.linear.averaged import _close, as_loop, averaged_system
+from toolkit.linear.plant import PlantMatrices, check_plant, plant_matrices, plant_of
+from toolkit.models.examples import pid_mass, two_mass
 
 
 def _with_dither(p):
@@ -77,8 +77,8 @@ def test_model_from_axis_file_analyses_without_building_its_statespace(tmp_path)
     plant, to the last bit, and never builds the python-control object."""
     from types import SimpleNamespace
 
-    from toolkit.design import select_dither
-    from toolkit.telescope import from_toml
+    from toolkit.design.selection import select_dither
+    from toolkit.models.telescope import from_toml
 
     path = tmp_path / "axis.toml"
     path.write_text(AXIS_70M)

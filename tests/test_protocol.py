@@ -1,4 +1,4 @@
-"""The paper's dithered run defined once (toolkit.protocol): its fields reach every user,
+"""The paper's dithered run defined once (toolkit.simulation.protocol): its fields reach every user,
 and the choice of no ramp-in holds on a 70-m class axis and on the stiff-drive GBT-like
 model (the window result nearest the stationary one)."""
 
@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 from example_axes import AXIS_70M
 
-from toolkit import calibrate, protocol
-from toolkit._validate import ParameterError
-from toolkit.calibration import Settings
-from toolkit.protocol import PAPER_RUN, RunProtocol, ramp_study
-from toolkit.telescope import from_toml, gbt_dithered
-from toolkit.units import DEG, MDEG
+from toolkit.calibration import paper as calibrate
+from toolkit.calibration.fitting import Settings
+from toolkit.core.checks import ParameterError
+from toolkit.core.units import DEG, MDEG
+from toolkit.models.telescope import from_toml, gbt_dithered
+from toolkit.simulation import protocol
+from toolkit.simulation.protocol import PAPER_RUN, RunProtocol, ramp_study
 
 
 @pytest.fixture(scope="module")

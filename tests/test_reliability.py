@@ -2,7 +2,7 @@
 simulated, resource limits, killed sweeps and the classes of failure of the command line.
 
 The models are small or short: a smaller axis than the GBT (another track, mass and
-friction), the example plants of toolkit.examples, and 2-second runs. Each case asserts
+friction), the example plants of toolkit.models.examples, and 2-second runs. Each case asserts
 the property that matters (the number is right or refused), not only an exit status.
 """
 
@@ -20,14 +20,14 @@ import numpy as np
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
-from toolkit import cli
-from toolkit import sweep as sw
-from toolkit._validate import ParameterError
-from toolkit.examples import two_mass
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import DivergenceError, simulate
-from toolkit.telescope import from_toml, gbt
-from toolkit.units import DEG, MDEG
+from toolkit.cli import commands as cli
+from toolkit.core.checks import ParameterError
+from toolkit.core.units import DEG, MDEG
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import two_mass
+from toolkit.models.telescope import from_toml, gbt
+from toolkit.simulation.simulator import DivergenceError, simulate
+from toolkit.studies import sweeps as sw
 
 #: 2 s runs, statistics over the last second: enough for the cache and error paths
 RUN = {"duration": 2.0, "dt": 1e-3, "window": (1.0, 2.0)}
@@ -249,7 +249,7 @@ def test_divergence_of_a_stable_loop_blames_the_inputs(small_axis):
 
 
 def test_unstable_loop_is_refused_for_the_other_friction_laws_too():
-    from toolkit.laws import Stribeck
+    from toolkit.friction.laws import Stribeck
 
     P = ct.ss([[0.5, 0.0], [0.0, -1.0]], [[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0]], 0.0,
               inputs=["friction", "push"], outputs=["velocity"])
@@ -364,7 +364,7 @@ def test_sweep_cli_reports_a_damaged_record_and_prints_the_right_number(tmp_path
 
 
 def test_dither_amplitude_far_beyond_the_loop_is_not_blamed_on_stability(small_axis):
-    from toolkit.dither import Dither
+    from toolkit.friction.dither import Dither
 
     with pytest.raises(DivergenceError, match="linear loop is stable"):
         small_axis.track(0.3 * MDEG, dither=Dither(1e40 * DEG, 30.0), duration=1.0)
@@ -394,7 +394,7 @@ RESOURCE_CASES = {
 @pytest.mark.parametrize("case", list(RESOURCE_CASES))
 def test_resource_limits_refuse_with_the_figure_before_work(case, capsys):
     """Refused at once: each of these ran for minutes into MemoryError before. The
-    figures are the estimates of toolkit.resources for the GBT-like model (16 states,
+    figures are the estimates of toolkit.simulation.resources for the GBT-like model (16 states,
     7 outputs, 2 exogenous inputs: 97 bytes a step; 2 KiB a sweep case)."""
     import time
 
@@ -407,7 +407,7 @@ def test_resource_limits_refuse_with_the_figure_before_work(case, capsys):
 
 
 def test_sweep_api_refuses_too_many_cases_before_building_them(small_axis):
-    from toolkit.resources import ResourceLimitError
+    from toolkit.simulation.resources import ResourceLimitError
 
     huge = {"amplitude": range(10**6), "rate": range(10**6)}  # 1e12, never materialised
     with pytest.raises(ResourceLimitError, match="1e\\+12 simulation runs") as e:
@@ -719,9 +719,10 @@ def _write(tmp_path: Path, text: str | bytes) -> Path:
 
 def _bad_inputs():
     """Bad input to each module's public functions -> the ``.parameter`` it must name."""
-    from toolkit import examples, units
-    from toolkit.laws import Stribeck, as_karnopp
-    from toolkit.simulate_laws import simulate_law_batch
+    from toolkit.core import units
+    from toolkit.friction.laws import Stribeck, as_karnopp
+    from toolkit.models import examples
+    from toolkit.simulation.simulate_laws import simulate_law_batch
 
     head = 'name = "test axis"\nbase = "gbt"\n[parameters]\n'
     return {
@@ -774,7 +775,7 @@ def test_a_value_error_inside_the_loader_is_a_program_failure(tmp_path, capsys,
                                                               monkeypatch):
     # a ValueError that no input check raised (a bug in the loader) is status 1, not
     # blamed on the file
-    from toolkit import axisfile
+    from toolkit.models import axisfile
 
     def broken(path, **kw):
         raise ValueError("could not broadcast input array from shape (3,) into shape (2,)")
@@ -821,7 +822,7 @@ def _law(tc, ratio):
 @API_FUZZ
 @given(tc=_ANY, ratio=st.floats(1.0, 3.0), rate=_ANY, method=st.sampled_from(["exact", "df"]))
 def test_fuzz_predict_limit_cycle_extreme_floats(tc, ratio, rate, method):
-    from toolkit.limitcycle import predict_limit_cycle
+    from toolkit.analysis.limitcycle import predict_limit_cycle
 
     law = _law(tc, ratio)
     lc = law and _api_outcome(lambda: predict_limit_cycle(two_mass(), law, {"rate": rate},
@@ -840,7 +841,7 @@ def test_fuzz_predict_limit_cycle_extreme_floats(tc, ratio, rate, method):
        frequency=st.one_of(st.none(), _ANY), samples=st.one_of(st.none(), _ANY))
 def test_fuzz_select_dither_extreme_floats(rate, budget, margin, frequency, samples,
                                            small_axis):
-    from toolkit.design import select_dither
+    from toolkit.design.selection import select_dither
 
     kw = {k: v for k, v in (("budget", budget), ("margin", margin),
                             ("samples_per_period", samples)) if v is not None}
@@ -869,8 +870,8 @@ def test_fuzz_simulate_extreme_floats(duration, dt, rate, tc):
 
 @pytest.mark.parametrize("method", ["exact", "df"])
 def test_rates_that_swamp_the_friction_are_refused_not_divided_by_zero(method, small_axis):
-    from toolkit.design import select_dither
-    from toolkit.limitcycle import predict_limit_cycle
+    from toolkit.analysis.limitcycle import predict_limit_cycle
+    from toolkit.design.selection import select_dither
 
     plant, law = small_axis.plant, small_axis.friction
     for rate in (1e15, 1e16, 1e17, 1e18):  # deg/s: the predictor divided by zero here
@@ -918,7 +919,7 @@ def test_progress_of_one_slow_case_shows_while_it_runs(small_axis, capsys):
 
 
 def test_counts_take_their_plural(small_axis, capsys, tmp_path):
-    from toolkit.units import counted
+    from toolkit.core.units import counted
 
     assert [counted(n, "case") for n in (0, 1, 2)] == ["0 cases", "1 case", "2 cases"]
     out = tmp_path / "one.csv"
@@ -943,8 +944,8 @@ def _axis70(tmp_path: Path) -> Path:
 
 def test_analysis_memory_is_checked_before_the_model_is_built(tmp_path, capsys,
                                                               monkeypatch):
-    from toolkit import telescope
-    from toolkit.resources import analysis_memory, model_states
+    from toolkit.models import telescope
+    from toolkit.simulation.resources import analysis_memory, model_states
 
     path = _axis70(tmp_path)
     n = model_states(path)
@@ -968,7 +969,7 @@ def test_analysis_memory_is_checked_before_the_model_is_built(tmp_path, capsys,
 def test_report_refuses_its_runs_before_any_simulation(tmp_path, capsys):
     # a limit above the analyses but below two runs of the document: refused after the
     # (linear) design, before the first simulation, with status 2 and no PDF
-    from toolkit.resources import analysis_memory, model_states
+    from toolkit.simulation.resources import analysis_memory, model_states
 
     path = _axis70(tmp_path)
     limit = 1.01 * analysis_memory(model_states(path), 40000)

@@ -16,7 +16,7 @@ from reports import markup
 from reports.build import SECTION_TITLES, Options, build
 from reports.context import Context, file_sha256
 from reports.markup import ReportError, Section
-from toolkit.units import DEG
+from toolkit.core.units import DEG
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -37,7 +37,7 @@ def _text(pdf: Path) -> str:
 
 def _user_model(folder: Path) -> Path:
     """A user's model file: the built-in one observing at 30 deg elevation."""
-    text = (ROOT / "toolkit" / "data" / "gbt.toml").read_text()
+    text = (ROOT / "toolkit" / "models" / "data" / "gbt.toml").read_text()
     head, tail = text.split("[elevation]\nvalue = 45.0", 1)
     path = folder / "my-telescope.toml"
     path.write_text(head + "[elevation]\nvalue = 30.0" + tail)
@@ -68,9 +68,9 @@ def test_quick_build_writes_a_pdf_with_every_section(quick):
 
 
 def test_printed_amplitude_is_what_select_dither_returns(quick):
-    from toolkit.design import select_dither
-    from toolkit.telescope import from_toml
-    from toolkit.units import DEG, MDEG
+    from toolkit.core.units import DEG, MDEG
+    from toolkit.design.selection import select_dither
+    from toolkit.models.telescope import from_toml
 
     _, text, config = quick
     m = from_toml(config)
@@ -147,7 +147,7 @@ def test_reproducibility_facts_are_printed(quick):
     assert "rebuild with" in text and "python -m reports.build --config" in text
     assert config.name in text
     sha = file_sha256(config)
-    assert sha != file_sha256(ROOT / "toolkit" / "data" / "gbt.toml")
+    assert sha != file_sha256(ROOT / "toolkit" / "models" / "data" / "gbt.toml")
     # the hash may be broken across lines by the table cell; compare without whitespace
     assert sha in "".join(text.split())
 
@@ -161,7 +161,7 @@ def test_model_section_prints_parameters_with_provenance(quick):
 
 
 def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):
-    good = (ROOT / "toolkit" / "data" / "gbt.toml").read_text()
+    good = (ROOT / "toolkit" / "models" / "data" / "gbt.toml").read_text()
     bad = tmp_path / "bad.toml"
     bad.write_text(good.replace("value = 7.7e6", "value = -7.7e6", 1))
     assert bad.read_text() != good
@@ -261,12 +261,12 @@ def test_limit_cycle_is_compared_over_one_settled_orbit(quick):
 
 
 def test_dithered_runs_use_the_validation_step(quick):
-    """Figs. 6, 8, 9 and 10 state the step toolkit.validation uses by default
+    """Figs. 6, 8, 9 and 10 state the step toolkit.design.validation uses by default
     (STEPS_PER_PERIOD steps per dither period), not the 1 ms of the undithered runs."""
-    from toolkit.design import select_dither
-    from toolkit.telescope import from_toml
-    from toolkit.units import MDEG
-    from toolkit.validation import STEPS_PER_PERIOD
+    from toolkit.core.units import MDEG
+    from toolkit.design.selection import select_dither
+    from toolkit.design.validation import STEPS_PER_PERIOD
+    from toolkit.models.telescope import from_toml
 
     _, text, config = quick
     m = from_toml(config)

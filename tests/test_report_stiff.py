@@ -11,7 +11,7 @@ import pytest
 
 from reports import sections
 from reports.context import PAPER, Context, Options
-from toolkit import telescope
+from toolkit.models import telescope
 
 
 @pytest.fixture(scope="module")

@@ -26,7 +26,7 @@ def _sections_present(text):
 
 
 def test_sliding_axis(tmp_path):
-    from toolkit.units import MDEG
+    from toolkit.core.units import MDEG
 
     # the built-in model at 1 mdeg/s: steady sliding attracts from rest
     result = build(Options(out=tmp_path, rate=1.0 * MDEG, quick=True), progress=lambda s: None)

@@ -14,19 +14,19 @@ import pytest
 from plot_checks import assert_result_figure
 from test_design_plants import two_mass_plant
 
-from toolkit import _summary
-from toolkit.calibrate import AMPLITUDES_DEG_S, Evaluation
-from toolkit.calibration import FitResult
-from toolkit.design import design_chart, select_dither
-from toolkit.examples import pid_mass, relay_plant, two_mass
+from toolkit.analysis.limitcycle import critical_rate, predict_limit_cycle
+from toolkit.calibration.fitting import FitResult
+from toolkit.calibration.paper import AMPLITUDES_DEG_S, Evaluation
+from toolkit.core import summary as _summary
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.law_validation import LawCheck
+from toolkit.design.selection import design_chart, select_dither
+from toolkit.design.validation import Validation
 from toolkit.friction import CoulombFriction
-from toolkit.karnopp import Karnopp
-from toolkit.law_validation import LawCheck
-from toolkit.limitcycle import critical_rate, predict_limit_cycle
-from toolkit.simulate import simulate, simulate_batch
-from toolkit.sweep import Robustness, Table
-from toolkit.units import DEG, MDEG
-from toolkit.validation import Validation
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import pid_mass, relay_plant, two_mass
+from toolkit.simulation.simulator import simulate, simulate_batch
+from toolkit.studies.sweeps import Robustness, Table
 
 LAW = Karnopp(0.5, 0.8, 1e-7)
 RATE = 0.3 * MDEG
@@ -80,19 +80,19 @@ def _results(bare_design):
         ratio_to_sweep_minimum=1.0, prediction_ratio=1.2)
     from example_axes import AXIS_70M
 
-    from toolkit.design import (
+    from toolkit.analysis.limitcycle import compare_with_simulation
+    from toolkit.design.selection import (
         Conflict,
         DesignSettings,
         DitherPredictor,
         Relaxation,
         WaveformVerdict,
     )
-    from toolkit.laws import Stribeck
-    from toolkit.limitcycle import compare_with_simulation
-    from toolkit.mechanism import MechanismStudy
-    from toolkit.protocol import RampStudy
-    from toolkit.simulate_laws import simulate_law
-    from toolkit.telescope import from_toml
+    from toolkit.friction.laws import Stribeck
+    from toolkit.models.telescope import from_toml
+    from toolkit.simulation.protocol import RampStudy
+    from toolkit.simulation.simulate_laws import simulate_law
+    from toolkit.studies.mechanism import MechanismStudy
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "axis70.toml"
@@ -170,7 +170,7 @@ def results(bare_design):
 #: friction laws, settings, parameters, matrices (their dataclass repr is one line)
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
-               "Relaxation", "RunProtocol"}
+               "Relaxation", "RunProtocol", "Loop", "Segment"}
 
 
 def _public_dataclasses() -> dict[str, type]:
@@ -182,12 +182,13 @@ def _public_dataclasses() -> dict[str, type]:
     import pkgutil
 
     import toolkit
+    from toolkit.compat import MOVED
 
     found = {}
-    for info in pkgutil.iter_modules(toolkit.__path__):
-        if info.name.startswith("_"):
-            continue
-        mod = importlib.import_module(f"toolkit.{info.name}")
+    for info in pkgutil.walk_packages(toolkit.__path__, "toolkit."):
+        if info.name in MOVED or any(p.startswith("_") for p in info.name.split(".")):
+            continue  # an old path (the module is found at its new place) or a private one
+        mod = importlib.import_module(info.name)
         names = getattr(mod, "__all__", None) or [n for n in vars(mod) if n[0] != "_"]
         for n in names:
             obj = getattr(mod, n, None)
@@ -209,7 +210,7 @@ def test_every_public_result_class_has_a_summary_and_an_instance_here(results):
 
 
 def test_inputs_print_on_one_line():
-    from toolkit.design import DesignSettings, Relaxation
+    from toolkit.design.selection import DesignSettings, Relaxation
 
     for obj in (LAW, DesignSettings(), Relaxation("sample_rate", "--sample-rate", "more")):
         assert len(repr(obj).splitlines()) == 1, repr(obj)

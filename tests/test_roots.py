@@ -1,6 +1,6 @@
 """The root finder of the predictors against scipy.optimize.brentq.
 
-``toolkit._roots.brentq`` is Brent's method with scipy's arithmetic, so that the
+``toolkit.core.roots.brentq`` is Brent's method with scipy's arithmetic, so that the
 predictors give the same roots without importing scipy.optimize: on smooth, steep and
 flat functions, over random brackets and the tolerances the toolkit uses, the roots
 must be the same floats, and the same inputs must be refused.
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq as scipy_brentq
 
-from toolkit._roots import brentq
+from toolkit.core.roots import brentq
 
 FUNCTIONS = {
     "cubic": lambda x: x**3 - 2 * x - 5,
@@ -61,7 +61,7 @@ def test_vectorised_bracketed_roots_match_scalar_roots():
     # singular functions (the balance near a = b is the last), over many decades
     from scipy.optimize import brentq as scipy_brentq
 
-    from toolkit.design import _bracketed_roots
+    from toolkit.design.selection import _bracketed_roots
 
     rng = np.random.default_rng(3)
     n = 400

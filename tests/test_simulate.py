@@ -12,9 +12,9 @@ import matplotlib
 import numpy as np
 import pytest
 
-from toolkit.dither import Dither
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import (
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import (
     BatchSummary,
     DivergenceError,
     SimulationResult,
@@ -166,7 +166,7 @@ def test_results_do_not_depend_on_vc_once_small():
 
 
 def test_literal_stiction_breakaway_depends_on_vc_like_its_square_root():
-    """Why breakaway="coulomb" is the default (module docstring of toolkit.simulate).
+    """Why breakaway="coulomb" is the default (module docstring of toolkit.simulation.simulator).
 
     Read literally, eq. 1a holds the friction at Ts while the velocity is inside the
     band after breakaway. The spring force rises at kV, so the velocity grows like
@@ -245,7 +245,7 @@ def test_input_forms_agree():
 
 
 # a coarse step on purpose: the test checks determinism, which holds at any step
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 def test_deterministic_with_seeded_gaussian_dither():
     """The same call twice gives bitwise equal arrays (the dither is seeded)."""
     P, law = mass(), Karnopp(1.0, 1.5, 1e-9)
@@ -373,7 +373,7 @@ def test_bad_plants_rejected(k):
     (dict(bound=0.0), "bound must be > 0"),
 ])
 # a coarse step on purpose: the test checks bad input, whatever the step
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 def test_bad_arguments_rejected(kwargs, msg):
     args = dict(plant=mass(), friction=Karnopp(1.0, 1.5, 1e-6), duration=1.0, dt=1e-3)
     args.update(kwargs)
@@ -401,5 +401,5 @@ def test_bad_batch_arguments():
         simulate_batch(P, [{}, {"inputs": {"force": np.ones(3)}}], 1.0, 1e-3, friction=law)
     with pytest.raises(ValueError, match="workers must be an integer >= 1"):
         simulate_batch(P, [{}], 1.0, 1e-3, friction=law, workers=0)
-    with pytest.raises(TypeError, match="friction must be a toolkit.karnopp.Karnopp"):
+    with pytest.raises(TypeError, match="friction must be a toolkit.friction.karnopp.Karnopp"):
         simulate(P, (1.0, 1.5, 1e-6), 1.0, 1e-3)

@@ -9,11 +9,11 @@ import warnings
 import numpy as np
 import pytest
 
-from toolkit.dither import Dither
-from toolkit.examples import two_mass
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import simulate, simulate_batch
-from toolkit.steps import StepWarning, resolving_step
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import two_mass
+from toolkit.simulation.simulator import simulate, simulate_batch
+from toolkit.simulation.steps import StepWarning, resolving_step
 
 AXIS = two_mass()
 LAW = Karnopp(Tc=20.0, Ts=25.0, vc=1e-7)

@@ -23,8 +23,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import simulate
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate
 
 
 def random_plant(seed, n, feedthrough):

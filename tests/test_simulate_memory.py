@@ -7,11 +7,11 @@ import control as ct
 import numpy as np
 import pytest
 
-from toolkit.dither import WAVEFORMS, Dither
-from toolkit.examples import pid_mass, pulled_mass, two_mass
-from toolkit.karnopp import Karnopp
-from toolkit.laws import Stribeck, lugre_canudas1995
-from toolkit.simulate import (
+from toolkit.friction.dither import WAVEFORMS, Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.friction.laws import Stribeck, lugre_canudas1995
+from toolkit.models.examples import pid_mass, pulled_mass, two_mass
+from toolkit.simulation.simulator import (
     WindowSummary,
     discretize,
     input_program,
@@ -113,7 +113,7 @@ def _assert_summary_matches(summ, res, t0, t1):
 
 
 # a coarse step on purpose: the test checks equal statistics, which hold at any step
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 @pytest.mark.parametrize("inputs", [{"rate": RATE}, {"rate": _dither("gaussian")}],
                          ids=["stick-slip", "gaussian dither"])
 def test_window_statistics_equal_those_of_the_full_trace(inputs):
@@ -206,7 +206,7 @@ def test_tracking_window_statistics_are_half_open():
     """``window_statistics`` reads the samples t0 <= t < t1: a mass pushed from rest
     moves on monotonically, so its largest displacement in the window is the sample just
     before t1 and the sample at t1 (larger) is not in it; trace and window summary agree."""
-    from toolkit.sweep import window_statistics
+    from toolkit.studies.sweeps import window_statistics
 
     mass = ct.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0, 0.0], [1.0, 1.0]],
                  [[0.0, 1.0], [1.0, 0.0], [-1.0, 0.0]], 0.0,

@@ -17,8 +17,8 @@ import scipy.linalg
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import simulate
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate
 
 # ----------------------------------------------------------------- PID hunting
 

@@ -7,12 +7,15 @@ import numpy as np
 import pytest
 from cli_helpers import run_main
 
-from toolkit import _generated_friction, sweep, units, waveforms
-from toolkit._validate import ParameterError, ParameterTypeError, integer
-from toolkit.dither import Dither
-from toolkit.examples import pid_mass
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import predict_limit_cycle
+from toolkit.analysis.limitcycle import predict_limit_cycle
+from toolkit.core import units
+from toolkit.core.checks import ParameterError, ParameterTypeError, integer
+from toolkit.friction import generated as _generated_friction
+from toolkit.friction import waveforms
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import pid_mass
+from toolkit.studies import sweeps as sweep
 
 
 @pytest.mark.parametrize("value", [3, np.int64(3), np.int32(3), np.uint8(3)])

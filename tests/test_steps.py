@@ -12,11 +12,11 @@ import pytest
 from cli_helpers import run_main
 from test_design_plants import two_mass_plant
 
-from toolkit import sweep as sw
-from toolkit.dither import Dither
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import simulate
-from toolkit.steps import (
+from toolkit.core.units import MDEG
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate
+from toolkit.simulation.steps import (
     BAND_STEPS,
     MAX_STEPS_PER_PERIOD,
     STEPS_PER_PERIOD,
@@ -24,11 +24,11 @@ from toolkit.steps import (
     StepWarning,
     resolving_step,
 )
-from toolkit.units import MDEG
+from toolkit.studies import sweeps as sw
 
 RATE = 0.3 * MDEG
 TWO_MASS_LAW = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
-#: the dither of the two-mass axis measured in toolkit.steps: 0.2807 deg/s at 100 Hz
+#: the dither of the two-mass axis measured in toolkit.simulation.steps: 0.2807 deg/s at 100 Hz
 TWO_MASS_DITHER = (0.0048990694893579585, 100.0)
 
 
@@ -74,7 +74,7 @@ def test_the_rule(model, design):
     slow = Dither(design.amplitude, 0.1)
     assert resolving_step(model.plant, model.friction, {"dither": slow})[0] == UNDITHERED_STEP
     # the two-mass axis: at least BAND_STEPS x a / v_s steps per period
-    from toolkit.averaged import averaged_system
+    from toolkit.linear.averaged import averaged_system
     p = two_mass_plant()
     for amp, freq in (TWO_MASS_DITHER, (10 * TWO_MASS_DITHER[0], 100.0)):
         d2 = Dither(amp, freq)
@@ -166,10 +166,10 @@ def test_given_steps_takes_a_given_step_without_working_it_out(monkeypatch):
     # a too-long step is still compared and warned of
     import warnings
 
-    from toolkit import steps
-    from toolkit.dither import Dither
-    from toolkit.examples import two_mass
-    from toolkit.karnopp import Karnopp
+    from toolkit.friction.dither import Dither
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.models.examples import two_mass
+    from toolkit.simulation import steps
 
     calls = []
     real = steps.resolving_step

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 
-from toolkit import cli
-from toolkit import sweep as sw
-from toolkit.sweep import Table
-from toolkit.telescope import gbt
-from toolkit.units import DEG, MDEG
+from toolkit.cli import commands as cli
+from toolkit.core.units import DEG, MDEG
+from toolkit.models.telescope import gbt
+from toolkit.studies import sweeps as sw
+from toolkit.studies.sweeps import Table
 
 distributed = pytest.importorskip("dask.distributed")
 

@@ -10,16 +10,16 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from toolkit import sweep as sw
-from toolkit.dither import Dither
-from toolkit.telescope import TelescopeModel, gbt
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.friction.dither import Dither
+from toolkit.models.telescope import TelescopeModel, gbt
+from toolkit.studies import sweeps as sw
 
 # Short runs keep the tests fast; the statistics window is the last 2 s of 6 s. The
 # engine's properties (order, bitwise equality, caching) do not depend on the length, nor
 # on the step: a 1 ms step is too long for the dithered cases, and the StepWarning that
 # says so is expected here (test_a_sweeps_step_warning_obeys_the_callers_filter checks it).
-pytestmark = pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 RUN = {"duration": 6.0, "dt": 1e-3, "window": (4.0, 6.0)}
 GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG], "mu": [0.0012, 0.002]}
 
@@ -243,7 +243,7 @@ def test_robustness_plot_draws_every_case(model):
 
 
 def test_robustness_of_a_design_uses_its_own_dither(model):
-    from toolkit.design import select_dither
+    from toolkit.design.selection import select_dither
 
     design = select_dither(model, rate=0.3 * MDEG)
     r = sw.robustness(model, design, n=2, executor=CountingExecutor(), **RUN)
@@ -305,9 +305,9 @@ def test_chunks_balance_the_steps_and_go_out_longest_first():
 def test_longest_stuck_time_of_a_decimated_trace_is_in_seconds():
     """On the two-mass axis in stick-slip: a trace keeping every 10th step gives the
     longest hold of the full trace to within one kept sample's spacing."""
-    from toolkit.examples import two_mass
-    from toolkit.karnopp import Karnopp
-    from toolkit.simulate import simulate
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.models.examples import two_mass
+    from toolkit.simulation.simulator import simulate
 
     plant, law, dt = two_mass(), Karnopp(Tc=20.0, Ts=25.0, vc=1e-7), 1e-4
     full = simulate(plant, law, 3.0, dt, inputs={"rate": 2e-4})
@@ -324,8 +324,8 @@ def test_a_sweeps_step_warning_obeys_the_callers_filter(tmp_path):
 
     from example_axes import AXIS_70M
 
-    from toolkit.steps import StepWarning
-    from toolkit.telescope import from_toml
+    from toolkit.models.telescope import from_toml
+    from toolkit.simulation.steps import StepWarning
 
     path = tmp_path / "axis70.toml"
     path.write_text(AXIS_70M)

@@ -10,11 +10,11 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 import pytest
 
-from toolkit import sweep as sw
-from toolkit.dither import Dither
-from toolkit.steps import StepWarning, resolving_step
-from toolkit.telescope import from_toml
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.friction.dither import Dither
+from toolkit.models.telescope import from_toml
+from toolkit.simulation.steps import StepWarning, resolving_step
+from toolkit.studies import sweeps as sw
 
 RUN = {"duration": 0.5, "window": (0.25, 0.5), "progress": False}
 #: 12 distinct dithered steps (more than sw.PARALLEL_STEPS) and 6 undithered cases
@@ -37,23 +37,23 @@ def axis34(tmp_path_factory):
 def client_steps(monkeypatch):
     """The averaged-system analyses (what a resolving step costs) done in this process
     (a forked worker appends to its own copy of the list, which is not this one)."""
-    import toolkit.averaged
+    import toolkit.linear.averaged
 
     here = os.getpid()
     calls = []
-    original = toolkit.averaged.averaged_system
+    original = toolkit.linear.averaged.averaged_system
 
     def counted(*args, **kwargs):
         if os.getpid() == here:
             calls.append(args)
         return original(*args, **kwargs)
 
-    monkeypatch.setattr(toolkit.averaged, "averaged_system", counted)
+    monkeypatch.setattr(toolkit.linear.averaged, "averaged_system", counted)
     return calls
 
 
 def _recording_step(path):
-    """A :func:`toolkit.sweep._dithered_step` that appends the pid of the process it
+    """A :func:`toolkit.studies.sweeps._dithered_step` that appends the pid of the process it
     runs in to ``path`` (the pool forks this process, so its workers have it too)."""
     original = sw._dithered_step
 

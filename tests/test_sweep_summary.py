@@ -9,10 +9,10 @@ import warnings
 import pytest
 from example_axes import AXIS_70M
 
-from toolkit import sweep as sw
-from toolkit.steps import StepWarning
-from toolkit.telescope import from_toml, gbt
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.models.telescope import from_toml, gbt
+from toolkit.simulation.steps import StepWarning
+from toolkit.studies import sweeps as sw
 
 RUN = {"duration": 3.0, "window": (2.0, 3.0)}
 GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG],

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from toolkit import sweep as sw
-from toolkit.units import MDEG
+from toolkit.core.units import MDEG
+from toolkit.studies import sweeps as sw
 
 
 def test_grid_is_the_cartesian_product_last_axis_fastest():

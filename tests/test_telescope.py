@@ -9,8 +9,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from toolkit.telescope import GBT_TOML, INPUTS, OUTPUTS, SCHEMA, from_toml, gbt
-from toolkit.units import DEG, LBF_IN, MDEG
+from toolkit.core.units import DEG, LBF_IN, MDEG
+from toolkit.models.telescope import GBT_TOML, INPUTS, OUTPUTS, SCHEMA, from_toml, gbt
 
 
 @pytest.fixture(scope="module")

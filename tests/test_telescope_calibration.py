@@ -5,7 +5,7 @@ rate for 40 s at dt = 1 ms (with dither the step that resolves it, calibrate.DT_
 statistics are over 35-40 s unless said otherwise. The calibrated model is
 gbt_dithered() (every target, undithered and dithered); the built-in gbt() keeps the
 undithered ones. The
-tolerances are the ones the model was calibrated to (toolkit/calibrate.py): the paper
+tolerances are the ones the model was calibrated to (toolkit/calibration/paper.py): the paper
 gives one simulated number per figure, from a model it does not publish, so a
 representative model can only be asked to land within a stated band of it.
 """
@@ -17,9 +17,9 @@ import math
 import numpy as np
 import pytest
 
-from toolkit import calibrate
-from toolkit.telescope import gbt, gbt_dithered
-from toolkit.units import DEG, MDEG
+from toolkit.calibration import paper as calibrate
+from toolkit.core.units import DEG, MDEG
+from toolkit.models.telescope import gbt, gbt_dithered
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ def test_dithered_targets(ev):
     a = ev.amplitudes
     # the shape of Fig. 8: too small a dither leaves stick-slip (at 0.03 deg/s above
     # half the undithered error), and above the optimum the error rises with the
-    # amplitude (the leakage, toolkit.mechanism): at 0.45 deg/s at least 1.5 x the optimum
+    # amplitude (the leakage, toolkit.studies.mechanism): at 0.45 deg/s at least 1.5 x the optimum
     assert ev.xel_max_dither_mdeg[0] > 0.5 * ev.xel_max_mdeg
     assert ev.xel_max_dither_mdeg[-1] > 1.5 * ev.xel_max_dither_mdeg.min()
     assert a[0] == 0.03 and a[-1] == 0.45
@@ -119,7 +119,7 @@ def test_track_dither_is_azimuth_rate():
 def test_write_tags_calibrated(tmp_path):
     """calibrate.write stores values in a parameter file, tags them calibrated with the
     target that set them and keeps the reason; the file still loads."""
-    from toolkit.telescope import GBT_TOML, from_toml
+    from toolkit.models.telescope import GBT_TOML, from_toml
 
     path = tmp_path / "gbt.toml"
     path.write_text(GBT_TOML.read_text())
@@ -134,7 +134,7 @@ def test_write_tags_calibrated(tmp_path):
     assert m.params["mu"].provenance == "published"  # others untouched
     with pytest.raises(ValueError, match="mu"):
         calibrate.write({"mu": 0.001}, path)  # not a calibration parameter
-    from toolkit.telescope import GBT_DITHERED_TOML
+    from toolkit.models.telescope import GBT_DITHERED_TOML
 
     for built_in in (GBT_TOML, GBT_DITHERED_TOML):  # the package's own files: never
         with pytest.raises(ValueError, match="never written"):

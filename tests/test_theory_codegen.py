@@ -8,9 +8,9 @@ import pytest
 import sympy as sp
 
 from theory import codegen
-from toolkit import _generated_friction as gen
+from toolkit.friction import generated as gen
 
-GENERATED = Path(__file__).resolve().parent.parent / "toolkit" / "_generated_friction.py"
+GENERATED = Path(__file__).resolve().parent.parent / "toolkit" / "friction" / "generated.py"
 
 # sample values per argument name, away from branch boundaries (at a boundary, a float
 # comparison and the exact one may take different branches, which tests nothing)

@@ -1,4 +1,4 @@
-"""The analyses' BLAS thread limit (toolkit._threads)."""
+"""The analyses' BLAS thread limit (toolkit.core.threads)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from toolkit import _threads
+from toolkit.core import threads as _threads
 
 # In a fresh process with none of the thread variables set, an analysis entry point runs
 # with one BLAS thread and gives the library's own setting back afterwards; a user's
@@ -16,9 +16,9 @@ from toolkit import _threads
 _CHILD = r"""
 import json
 from threadpoolctl import ThreadpoolController
-import toolkit.limitcycle as lcm
-from toolkit.examples import two_mass
-from toolkit.karnopp import Karnopp
+import toolkit.analysis.limitcycle as lcm
+from toolkit.models.examples import two_mass
+from toolkit.friction.karnopp import Karnopp
 
 seen = []
 solve = lcm.np.linalg.solve
@@ -40,7 +40,7 @@ _CLI_CHILD = r"""
 import json, sys
 import numpy as np
 from threadpoolctl import ThreadpoolController
-from toolkit import cli
+from toolkit.cli import commands as cli
 
 seen = []
 eigvals = np.linalg.eigvals

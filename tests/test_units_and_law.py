@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from toolkit import units
-from toolkit.karnopp import Karnopp
+from toolkit.core import units
+from toolkit.friction.karnopp import Karnopp
 
 
 def test_quantity_parsing_to_si():

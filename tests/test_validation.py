@@ -1,4 +1,4 @@
-"""Dither designs against the reference simulator (toolkit.validation)."""
+"""Dither designs against the reference simulator (toolkit.design.validation)."""
 
 from __future__ import annotations
 
@@ -7,17 +7,17 @@ import numpy as np
 import pytest
 from plot_checks import assert_result_figure
 
-from toolkit.design import select_dither
-from toolkit.telescope import gbt
-from toolkit.units import ARCSEC, DEG, MDEG
-from toolkit.validation import Validation, validate
+from toolkit.core.units import ARCSEC, DEG, MDEG
+from toolkit.design.selection import select_dither
+from toolkit.design.validation import Validation, validate
+from toolkit.models.telescope import gbt
 
 matplotlib.use("Agg")
 RATE = 0.3 * MDEG
 
 
 # a coarse step on purpose: what the test checks does not need the dither resolved
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 def test_short_validation_run_and_plot(model, design):
     # a short run only to exercise the bookkeeping (not the accuracy: see the slow tests)
     v = validate(design, model, amplitudes=[0.5 * design.amplitude, 2 * design.amplitude],
@@ -104,7 +104,7 @@ def test_other_plants_against_simulator(overrides):
 
 
 # a coarse step on purpose: what the test checks does not need the dither resolved
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 def test_amplitude_units_in_table(model, design):
     v = validate(design, model, amplitudes=[design.amplitude], duration=2.0,
                  window=(1.5, 2.0), ramp=1.0, dt=1e-3)
@@ -112,10 +112,10 @@ def test_amplitude_units_in_table(model, design):
 
 
 # a coarse step on purpose: what the test checks does not need the dither resolved
-@pytest.mark.filterwarnings("ignore::toolkit.steps.StepWarning")
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 @pytest.mark.slow
 def test_gaussian_verdict_against_simulator(model):
-    from toolkit.dither import Dither
+    from toolkit.friction.dither import Dither
     d = select_dither(model, rate=RATE, choose_waveform=True)
     g = d.waveforms[3]
     assert g.waveform == "gaussian" and g.feasible
@@ -132,7 +132,7 @@ def test_gaussian_verdict_against_simulator(model):
 def test_bare_plant_validation():
     from test_design_plants import two_mass_plant
 
-    from toolkit.karnopp import Karnopp
+    from toolkit.friction.karnopp import Karnopp
     p = two_mass_plant()
     law = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
     d = select_dither(p, law, RATE, sample_rate=1000.0)

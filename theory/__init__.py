@@ -24,5 +24,5 @@ breakaway
 special
     Stable special-function combinations (Carlson D, scaled Bessel I) for code generation.
 codegen
-    Writes ``toolkit/_generated_friction.py`` from the expressions above.
+    Writes ``toolkit/friction/generated.py`` from the expressions above.
 """

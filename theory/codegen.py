@@ -1,6 +1,6 @@
-"""Generate ``toolkit/_generated_friction.py`` from the sympy derivations.
+"""Generate ``toolkit/friction/generated.py`` from the sympy derivations.
 
-The toolkit must not import sympy (a cold ``import toolkit.friction`` stays cheap), and
+The toolkit must not import sympy (a cold ``import toolkit.friction.formulas`` stays cheap), and
 must not carry hand-typed copies of the formulas either. This module prints every
 closed form of the theory package as plain numpy / scipy.special code; the result is
 committed, and a test regenerates it and asserts byte-identical content, so the numeric
@@ -21,7 +21,7 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.numpy import SciPyPrinter
 
-TARGET = Path(__file__).resolve().parent.parent / "toolkit" / "_generated_friction.py"
+TARGET = Path(__file__).resolve().parent.parent / "toolkit" / "friction" / "generated.py"
 
 
 class _Printer(SciPyPrinter):
@@ -139,7 +139,7 @@ import scipy.special
 
 
 def generate() -> str:
-    """Source text of ``toolkit/_generated_friction.py``."""
+    """Source text of ``toolkit/friction/generated.py``."""
     from theory.smooth_image import WAVEFORMS
 
     chunks = [HEADER, f"\nWAVEFORMS = {tuple(WAVEFORMS)!r}\n"]

@@ -1,5 +1,5 @@
 """``python -m toolkit``: the ``dither`` command line."""
 
-from toolkit.cli import main
+from toolkit.cli.commands import main
 
 raise SystemExit(main())

@@ -1,9 +1,9 @@
 """Directives that print the built-in model's parameters and loop margins at build time.
 
 ``{model-parameters}`` renders every parameter of the GBT-like model
-(:func:`toolkit.telescope.gbt`, from ``toolkit/data/gbt.toml``) with its value, unit,
+(:func:`toolkit.models.telescope.gbt`, from ``toolkit/models/data/gbt.toml``) with its value, unit,
 coordinate, provenance and source; ``{model-margins}`` renders the margins of its
-friction-free loops (:meth:`toolkit.telescope.TelescopeModel.margins`). Both are computed
+friction-free loops (:meth:`toolkit.models.telescope.TelescopeModel.margins`). Both are computed
 while the documentation is built, so they always show the committed model.
 """
 
@@ -32,7 +32,7 @@ def _scaled(value, factor):
 
 def parameter_markdown() -> str:
     """The parameter table of the built-in model, as Markdown."""
-    from toolkit.telescope import gbt
+    from toolkit.models.telescope import gbt
 
     model = gbt()
     lines = ["| parameter | value | unit | coordinate | provenance | source, reason or target |",
@@ -57,7 +57,7 @@ def margins_markdown() -> str:
     """The loop margins and closed-loop poles of the built-in model, as Markdown."""
     import numpy as np
 
-    from toolkit.telescope import gbt
+    from toolkit.models.telescope import gbt
 
     m = gbt().margins()
     lines = ["| loop | gain margin | phase margin (deg) | crossover (Hz) |", "|---|---|---|---|",

@@ -3,17 +3,17 @@ Choosing the dither for the GBT-like axis, and checking it
 ==========================================================
 
 The paper chose its 0.18 deg/s, 30 Hz dither by sweeping simulations (its Fig. 8).
-:func:`toolkit.design.select_dither` predicts the choice from linear analysis of the
+:func:`toolkit.design.selection.select_dither` predicts the choice from linear analysis of the
 loop; the constraint table is its reasoning. The reference simulator then runs the
-chosen dither from rest, as the paper's protocol (:data:`toolkit.protocol.PAPER_RUN`)
+chosen dither from rest, as the paper's protocol (:data:`toolkit.simulation.protocol.PAPER_RUN`)
 switches it on, at a step that resolves it.
 """
 
-from toolkit import figures
-from toolkit.design import design_chart, select_dither
-from toolkit.protocol import PAPER_RUN
-from toolkit.telescope import gbt
-from toolkit.units import DEG, MDEG
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.selection import design_chart, select_dither
+from toolkit.models.telescope import gbt
+from toolkit.plotting import figures
+from toolkit.simulation.protocol import PAPER_RUN
 
 model = gbt()
 rate = 0.3 * MDEG

@@ -3,17 +3,17 @@ The GBT-like axis without dither: the stick-slip cycle
 ======================================================
 
 At the paper's tracking rate of 0.3 mdeg/s the built-in GBT-like azimuth model
-(:func:`toolkit.telescope.gbt`) sticks and slips. The exact method predicts the settled
+(:func:`toolkit.models.telescope.gbt`) sticks and slips. The exact method predicts the settled
 orbit, its stability and the fraction of time the wheels are stuck, without a long
 simulation; the reference simulator shows what the paper's 35-40 s window of a run from
 rest looks like. The critical rate is the tracking rate above which stick-slip from rest
 stops.
 """
 
-from toolkit import figures
-from toolkit.limitcycle import critical_rate, predict_limit_cycle
-from toolkit.telescope import gbt
-from toolkit.units import MDEG
+from toolkit.analysis.limitcycle import critical_rate, predict_limit_cycle
+from toolkit.core.units import MDEG
+from toolkit.models.telescope import gbt
+from toolkit.plotting import figures
 
 model = gbt()
 rate = 0.3 * MDEG

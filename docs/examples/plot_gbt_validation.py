@@ -2,8 +2,8 @@
 The chosen dither against the simulated sweep (the paper's Fig. 8)
 ==================================================================
 
-:func:`toolkit.validation.validate` runs the reference simulator with the paper's
-protocol (:data:`toolkit.protocol.PAPER_RUN` by default: from rest, the maximum absolute
+:func:`toolkit.design.validation.validate` runs the reference simulator with the paper's
+protocol (:data:`toolkit.simulation.protocol.PAPER_RUN` by default: from rest, the maximum absolute
 error over its window) at the chosen point
 and over 17 amplitudes from 1/4 to 4 times the chosen one, at the chosen frequency, with
 a step of 320.618 steps per dither period. The targets: the chosen amplitude's simulated
@@ -11,10 +11,10 @@ error within 1.5 x of the sweep's minimum, and the predicted error within 2 x of
 simulated one.
 """
 
-from toolkit.design import select_dither
-from toolkit.telescope import gbt
-from toolkit.units import DEG, MDEG
-from toolkit.validation import validate
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.selection import select_dither
+from toolkit.design.validation import validate
+from toolkit.models.telescope import gbt
 
 model = gbt()
 design = select_dither(model, rate=0.3 * MDEG)

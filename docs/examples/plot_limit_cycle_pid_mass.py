@@ -4,16 +4,16 @@ Hunting of a PID-positioned mass: exact orbit against simulation
 
 A mass positioned by a PID loop, with stiction above its Coulomb friction, hunts: it
 sticks short of the set-point until the integrator has built up enough force to break
-it free, overshoots and sticks again. :func:`toolkit.limitcycle.predict_limit_cycle`
+it free, overshoots and sticks again. :func:`toolkit.analysis.limitcycle.predict_limit_cycle`
 finds that orbit exactly (matrix exponentials and root-finding, no time stepping), and
-:func:`toolkit.limitcycle.compare_with_simulation` measures the settled cycle in the
+:func:`toolkit.analysis.limitcycle.compare_with_simulation` measures the settled cycle in the
 reference simulator. The describing function, which cannot represent stiction, finds
 no cycle at all here.
 """
 
-from toolkit.examples import pid_mass
-from toolkit.karnopp import Karnopp
-from toolkit.limitcycle import compare_with_simulation, predict_limit_cycle
+from toolkit.analysis.limitcycle import compare_with_simulation, predict_limit_cycle
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import pid_mass
 
 plant = pid_mass()  # m = 1 kg, kp = 4, kd = 2, ki = 2 (SI)
 law = Karnopp(Tc=0.5, Ts=0.8, vc=1e-7)  # N, N, m/s

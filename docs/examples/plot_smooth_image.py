@@ -11,7 +11,6 @@ stays within 5 % and 10 %, and where each describing function peaks.
 
 import numpy as np
 
-from toolkit import figures
 from toolkit.friction import (
     describing_function_peak,
     linear_band,
@@ -19,6 +18,7 @@ from toolkit.friction import (
     linearisation_error,
     smooth_image,
 )
+from toolkit.plotting import figures
 
 Tc, d0 = 1.0, 1.0  # N m and rad/s: everything below scales with Tc and d0
 for waveform in ("sine", "triangle", "square", "gaussian"):

@@ -12,9 +12,9 @@ drives; the output named ``velocity`` is what it reads.
 import control as ct
 import numpy as np
 
-from toolkit.dither import Dither
-from toolkit.karnopp import Karnopp
-from toolkit.simulate import simulate, simulate_batch
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate, simulate_batch
 
 m, k = 2000.0, 5e4  # kg, N/m
 plant = ct.ss(

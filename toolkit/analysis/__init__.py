@@ -1,0 +1,2 @@
+"""Friction limit cycles of a linear loop: exact stick-slip orbits and describing functions.
+"""

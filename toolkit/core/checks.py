@@ -1,0 +1,170 @@
+"""Checks of user input at the public boundary.
+
+Every check raises :class:`ParameterError` (a ``ValueError``; :class:`ParameterTypeError`
+is also a ``TypeError``) whose message names the parameter, the value received and what
+is allowed, and whose ``.parameter`` holds the parameter's API name, so that nothing
+downstream sees NaN or an out-of-range number and a caller (the command line) can tell
+bad input from a failure of the program without reading the message.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+
+
+class ParameterError(ValueError):
+    """Bad input: a parameter outside what is allowed.
+
+    Parameters
+    ----------
+    parameter : str
+        The API name of the parameter (``"rate"``, ``"dt"``, ``"inputs['dither']"``,
+        ``"mode_frequency[0]"``); :attr:`name` is its base name (``"inputs"``,
+        ``"mode_frequency"``).
+    message : str
+        The whole message: the parameter, the value received and what is allowed.
+    """
+
+    def __init__(self, parameter: str, message: str):
+        super().__init__(message)
+        self.parameter = str(parameter)
+
+    @property
+    def name(self) -> str:
+        """The parameter's base name: the part before any index or field."""
+        return self.parameter.split("[", 1)[0].split(".", 1)[0]
+
+    def __reduce__(self):  # picklable across process pools
+        return (type(self), (self.parameter, str(self)))
+
+
+class ParameterTypeError(ParameterError, TypeError):
+    """Bad input of the wrong type (also a ``TypeError``)."""
+
+
+def _show(value) -> str:
+    arr = np.asarray(value)
+    if arr.ndim == 0:
+        return repr(value)
+    return f"array of shape {arr.shape}"
+
+
+def real_scalar(name: str, value) -> float:
+    """Return ``value`` as a finite float, or raise naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise ParameterTypeError(name, f"{name} must be a real number, got {value!r} of "
+                                       f"type {type(value).__name__}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise ParameterError(name, f"{name} must be finite, got {value!r}")
+    return x
+
+
+def positive(name: str, value) -> float:
+    """A finite number > 0."""
+    x = real_scalar(name, value)
+    if x <= 0.0:
+        raise ParameterError(name, f"{name} must be > 0, got {value!r}")
+    return x
+
+
+def nonnegative(name: str, value) -> float:
+    """A finite number >= 0."""
+    x = real_scalar(name, value)
+    if x < 0.0:
+        raise ParameterError(name, f"{name} must be >= 0, got {value!r}")
+    return x
+
+
+def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False) -> float:
+    """A finite number in the interval [lo, hi] (ends open where asked)."""
+    x = real_scalar(name, value)
+    bad_lo = x <= lo if lo_open else x < lo
+    bad_hi = x >= hi if hi_open else x > hi
+    if bad_lo or bad_hi:
+        left = "(" if lo_open else "["
+        right = ")" if hi_open else "]"
+        raise ParameterError(name, f"{name} must lie in {left}{lo:g}, {hi:g}{right}, "
+                                   f"got {value!r}")
+    return x
+
+
+def time_window(name: str, value, start: float, end: float) -> tuple[float, float]:
+    """A ``(t_start, t_end)`` pair in s with ``start <= t_start < t_end <= end``; the
+    entries are named ``name[0]`` and ``name[1]``."""
+    if not isinstance(value, tuple | list) or len(value) != 2:
+        raise ParameterError(name, f"{name} must be a (t_start, t_end) pair in s, got "
+                                   f"{value!r}")
+    t0 = in_range(f"{name}[0]", value[0], start, end)
+    return t0, in_range(f"{name}[1]", value[1], t0, end, lo_open=True)
+
+
+def choice(name: str, value, allowed: Iterable[str]) -> str:
+    """One of a fixed set of strings."""
+    allowed = tuple(allowed)
+    if not isinstance(value, str) or value not in allowed:
+        raise ParameterError(name, f"{name} must be one of "
+                                   f"{', '.join(map(repr, allowed))}, got {value!r}")
+    return value
+
+
+def real_array(name: str, value, what: str = "a real number or array of them") -> np.ndarray:
+    """``value`` as a float array; anything that is not real numbers is a
+    ``ParameterTypeError`` naming ``name`` and ``what`` it must be. NaN and inf pass."""
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterTypeError(name, f"{name} must be {what}, got {value!r}") from None
+
+
+def scalar_or_array(value, dtype=None):
+    """``value`` as an array, or as a numpy scalar when it has no dimension: what a
+    function of a scalar-or-array argument returns."""
+    arr = np.asarray(value, dtype=dtype)
+    return arr[()] if arr.ndim == 0 else arr
+
+
+def finite_array(name: str, value, *, nonneg: bool = False, positive_: bool = False) -> np.ndarray:
+    """A float array with no NaN or inf (and, where asked, no negative or zero entry)."""
+    arr = real_array(name, value)
+    if not np.all(np.isfinite(arr)):
+        raise ParameterError(name, f"{name} must be finite, got {_show(value)} containing "
+                                   "NaN or inf")
+    if nonneg and np.any(arr < 0):
+        raise ParameterError(name, f"{name} must be >= 0, got {_show(value)} with minimum "
+                                   f"{arr.min():g}")
+    if positive_ and np.any(arr <= 0):
+        raise ParameterError(name, f"{name} must be > 0, got {_show(value)} with minimum "
+                                   f"{arr.min():g}")
+    return arr
+
+
+def integer(name: str, value, minimum: int | None = None, *, what: str = "an integer") -> int:
+    """An integer (Python ``int`` or numpy integer, never ``bool``), ``>= minimum``.
+
+    Floats are refused even when whole (``3.0``): a count given as a float is usually a
+    unit mistake. ``what`` names the kind in the message (``"a non-negative integer"``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from toolkit.core.checks import integer
+    >>> integer("workers", np.int64(2), 1)
+    2
+    >>> try:
+    ...     integer("workers", True, 1)
+    ... except ValueError as exc:
+    ...     print(exc)
+    workers must be an integer >= 1, got True of type bool
+    """
+    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+        bound = "" if minimum is None or what != "an integer" else f" >= {minimum}"
+        raise ParameterTypeError(name, f"{name} must be {what}{bound}, got {value!r} of type "
+                                       f"{type(value).__name__}")
+    if minimum is not None and value < minimum:
+        bound = "" if what != "an integer" else f" >= {minimum}"
+        raise ParameterError(name, f"{name} must be {what}{bound}, got {value!r}")
+    return int(value)

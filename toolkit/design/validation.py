@@ -1,0 +1,337 @@
+"""Check a dither design against the reference simulator (the paper's Fig. 8 sweep).
+
+:func:`toolkit.design.selection.select_dither` predicts the dither from linear analysis; here the
+reference simulator (:mod:`toolkit.simulation.simulator`, the raw friction law of eq. 1, 4-7, no
+averaging) runs the chosen point and an amplitude sweep at the chosen frequency, and
+the predicted errors are set against the simulated ones.
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997, section IV and Fig. 8 (cross-elevation error against dither
+   amplitude over the window 35-40 s), Fig. 10 (maximum errors over 35-40 s).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from toolkit.core import checks as check
+from toolkit.core import summary as _summary
+from toolkit.core.threads import single_blas
+from toolkit.simulation import steps as _steps
+from toolkit.simulation.protocol import PAPER_RUN
+
+
+@dataclass(frozen=True, repr=False)
+class Validation(_summary.Summary):
+    """Predicted against simulated errors of a dither design.
+
+    All errors are maxima of the absolute value over ``window`` (rad); amplitudes are
+    commanded dither amplitudes (rad/s) at the design's frequency.
+
+    Attributes
+    ----------
+    amplitudes : numpy.ndarray
+        The sweep, shape (n,), sorted; it contains the chosen amplitude.
+    simulated_cross_elevation_error, simulated_elevation_error : numpy.ndarray
+        Reference simulator, shape (n,).
+    simulated_stuck_fraction : numpy.ndarray
+        Fraction of window steps with the wheel stuck, shape (n,).
+    predicted_cross_elevation_error : numpy.ndarray
+        Linear prediction, shape (n,); NaN where the prediction does not apply (the
+        dither cannot reverse the wheel).
+    predicted_feasible : numpy.ndarray of bool
+        Where the design constraints hold.
+    chosen_amplitude, frequency : float
+        The design's amplitude (rad/s) and frequency (Hz).
+    chosen_simulated_cross_elevation_error, chosen_simulated_elevation_error : float
+    chosen_predicted_cross_elevation_error, chosen_predicted_elevation_error : float
+        The prediction for this protocol (the start-up error decayed over
+        ``window[0] - ramp``; equal to the design's own when that is its
+        ``transient_time``).
+    undithered_cross_elevation_error, undithered_elevation_error : float
+        The same run without dither.
+    sweep_minimum : float
+        Smallest simulated cross-elevation error over the sweep.
+    sweep_best_amplitude : float
+        Where it occurs, rad/s.
+    ratio_to_sweep_minimum : float
+        ``chosen_simulated / sweep_minimum`` (>= 1; the target is <= 1.5).
+    prediction_ratio : float
+        ``chosen_predicted / chosen_simulated`` (the target is within [1/2, 2]).
+    window : tuple of float
+    dt : float
+        The simulator step used, s.
+    law : Karnopp, Stribeck, LuGre or None
+        The law the runs were simulated with when ``validate(..., law=...)`` was given
+        (the prediction is the design's, for the paper's law); None: the model's.
+    """
+
+    amplitudes: np.ndarray
+    simulated_cross_elevation_error: np.ndarray
+    simulated_elevation_error: np.ndarray
+    simulated_stuck_fraction: np.ndarray
+    predicted_cross_elevation_error: np.ndarray
+    predicted_feasible: np.ndarray
+    chosen_amplitude: float
+    frequency: float
+    chosen_simulated_cross_elevation_error: float
+    chosen_simulated_elevation_error: float
+    chosen_predicted_cross_elevation_error: float
+    chosen_predicted_elevation_error: float
+    undithered_cross_elevation_error: float
+    undithered_elevation_error: float
+    sweep_minimum: float
+    sweep_best_amplitude: float
+    ratio_to_sweep_minimum: float
+    prediction_ratio: float
+    window: tuple = field(default=(35.0, 40.0))
+    dt: float = 1e-3
+    law: object = None
+
+    def _summary(self):
+        w = f"{self.window[0]:g}-{self.window[1]:g} s"
+        return (f"Validation: max errors over {w}, {self.amplitudes.size} amplitudes at "
+                f"{self.frequency:.4g} Hz", [
+                    ("chosen amplitude", self.chosen_amplitude, "deg/s"),
+                    ("simulated max |cross-el|", self.chosen_simulated_cross_elevation_error,
+                     "mdeg"),
+                    ("predicted max |cross-el|", self.chosen_predicted_cross_elevation_error,
+                     "mdeg"),
+                    ("prediction ratio", self.prediction_ratio, "1"),
+                    ("simulated max |elevation|", self.chosen_simulated_elevation_error, "mdeg"),
+                    ("without dither, max |cross-el|", self.undithered_cross_elevation_error,
+                     "mdeg"),
+                    ("sweep minimum", self.sweep_minimum, "mdeg"),
+                    ("at amplitude", self.sweep_best_amplitude, "deg/s"),
+                    ("ratio to sweep minimum", self.ratio_to_sweep_minimum, "1"),
+                    ("step", self.dt, "ms"),
+                    ("law", None if self.law is None else type(self.law).__name__, "")])
+
+    def plot(self, ax=None, *, error_unit: str = "mdeg"):
+        """The paper's Fig. 8: max cross-elevation error against dither amplitude;
+        returns a ``matplotlib.figure.Figure``.
+
+        Simulated points, the predicted curve (dashed where a constraint fails) and the
+        chosen amplitude, on log scales: amplitudes in deg/s, errors in ``error_unit``
+        (``"mdeg"`` or ``"arcsec"``, ``dither --units``). ``ax``: an axes to draw on.
+        """
+        from toolkit.core.units import ANGLE_UNITS, DEG
+        from toolkit.plotting import figures
+
+        ue = figures.unit_factor("error_unit", error_unit, ANGLE_UNITS)
+        fig, (a,) = figures.result_axes(ax, 1, height=4.0)
+        amp = self.amplitudes / DEG
+        a.plot(amp, self.simulated_cross_elevation_error / ue, "o-", color="C0",
+               label="reference simulator")
+        pred_all = np.where(np.isfinite(self.predicted_cross_elevation_error),
+                            self.predicted_cross_elevation_error / ue, np.nan)
+        a.plot(amp, pred_all, "--", color="C1", alpha=0.6,
+               label="prediction (constraint not met)")
+        a.plot(amp, np.where(self.predicted_feasible, pred_all, np.nan), "-", color="C1",
+               lw=2, label="prediction (feasible)")
+        a.plot([self.chosen_amplitude / DEG], [self.chosen_simulated_cross_elevation_error / ue],
+               "r*", ms=14, label=f"chosen {self.chosen_amplitude / DEG:.3g} deg/s")
+        a.axhline(self.undithered_cross_elevation_error / ue, color="0.5", ls=":",
+                  label="no dither")
+        a.set_xscale("log")
+        a.set_yscale("log")
+        figures._plain_log_ticks(a.xaxis, amp)
+        a.set_xlabel("commanded dither amplitude [deg/s]")
+        a.set_ylabel(f"max |cross-elevation error| [{error_unit}]")
+        a.grid(True, which="both", alpha=0.3)
+        a.legend(fontsize=8)
+        w = f"{self.window[0]:g}-{self.window[1]:g} s"
+        return figures.titled(fig, f"Validation at {self.frequency:.3g} Hz: max "
+                                   f"cross-elevation error over {w}, predicted against "
+                                   f"simulated (step {self.dt * 1e3:.3g} ms)", ax)
+
+    def table(self) -> str:
+        """Predicted against simulated at the chosen point, as plain text (mdeg)."""
+        from toolkit.core.units import DEG, MDEG
+        return "\n".join([
+            f"dither {self.chosen_amplitude / DEG:.4g} deg/s at {self.frequency:.4g} Hz",
+            f"{'':28}{'predicted':>12}{'simulated':>12}{'no dither':>12}",
+            f"{'max cross-elevation (mdeg)':28}"
+            f"{self.chosen_predicted_cross_elevation_error / MDEG:>12.4g}"
+            f"{self.chosen_simulated_cross_elevation_error / MDEG:>12.4g}"
+            f"{self.undithered_cross_elevation_error / MDEG:>12.4g}",
+            f"{'max elevation (mdeg)':28}"
+            f"{self.chosen_predicted_elevation_error / MDEG:>12.4g}"
+            f"{self.chosen_simulated_elevation_error / MDEG:>12.4g}"
+            f"{self.undithered_elevation_error / MDEG:>12.4g}",
+            f"sweep minimum {self.sweep_minimum / MDEG:.4g} mdeg at "
+            f"{self.sweep_best_amplitude / DEG:.4g} deg/s; chosen / minimum = "
+            f"{self.ratio_to_sweep_minimum:.3f}; predicted / simulated = "
+            f"{self.prediction_ratio:.3f}",
+        ])
+
+
+#: reference-simulator steps per dither period, at least, when ``dt`` is not given
+#: (:data:`toolkit.simulation.steps.STEPS_PER_PERIOD`)
+STEPS_PER_PERIOD = _steps.STEPS_PER_PERIOD
+
+
+@single_blas
+def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=None,
+             window=PAPER_RUN.window, *, friction=None, ramp=PAPER_RUN.ramp, workers=2,
+             law=None) -> Validation:
+    """Run the reference simulator at a design's point and over an amplitude sweep.
+
+    Parameters
+    ----------
+    design : DitherDesign
+        A feasible result of :func:`toolkit.design.selection.select_dither` (it carries the rate).
+    model : TelescopeModel or control.StateSpace
+        The model the design was made for (``.plant`` and ``.friction``) or its plant.
+    amplitudes : array_like, optional
+        Commanded amplitudes of the sweep, rad/s; default 17 log-spaced from 1/4 to 4
+        times the chosen one. The chosen amplitude is always added.
+    duration : float
+        Simulated time, s (default the paper's protocol,
+        :data:`toolkit.simulation.protocol.PAPER_RUN`:
+        40 s).
+    dt : float, optional
+        Simulator step, s, of every run of the sweep. Default: the step that resolves the
+        chosen dither (:func:`toolkit.simulation.steps.resolving_step`: 1 ms, shortened to at least
+        ``STEPS_PER_PERIOD`` (320.618) steps per dither period and to the band-ratio
+        rule; see Notes). The larger amplitudes of the sweep run at the same step.
+    window : (float, float)
+        Window of the statistics, s (the paper's protocol: 35-40 s).
+    friction : Karnopp, optional
+        Friction law for a bare plant; default the model's.
+    ramp : float
+        Raised-cosine ramp-in of the dither, s, <= window[0]; default the paper's
+        protocol's, 0 (switched on at t = 0, which leaves the window nearest its
+        stationary result: :mod:`toolkit.simulation.protocol`).
+    workers : int
+        Threads for :func:`toolkit.simulation.simulator.simulate_batch` (both cores by default).
+    law : Stribeck, LuGre or Karnopp, optional
+        Simulate with this law instead (:mod:`toolkit.friction.laws`, e.g.
+        ``toolkit.friction.laws.lugre_gbt_like(model)``), to check a design made for the paper's
+        law under another one; the prediction stays the design's (made with the Tc and
+        Ts of ``friction`` or the model's law). :func:`toolkit.design.law_validation.
+        check_laws` does this over a set of variants.
+
+    Returns
+    -------
+    Validation
+
+    Notes
+    -----
+    Every run starts at rest on the commanded trajectory (all states zero), as in the
+    paper, tracks at ``design.rate`` and has the dither ramped in over ``ramp`` s (0:
+    switched on at t = 0); the window must start after the ramp has ended.
+
+    *Step.* The simulator switches the friction only at its steps, and treats a sign
+    change within a step as reaching zero (eq. 5-7): at each of the dither's velocity
+    reversals the wheel may then be held for one step, depending on where in the step
+    the reversal falls. At 1 ms and 30 Hz (33 steps per period) these one-step sticks
+    add a slow, erratic error that is an artefact of the step: on the GBT model at 0.3
+    mdeg/s and 0.28 deg/s, 30.7 Hz, the maximum cross-elevation error over 35-40 s was
+    2.80, 2.13, 1.14 and 1.10 udeg at dt = 1, 0.5, 0.25 and 0.1 ms, against 1.09 udeg
+    predicted. When a whole number of steps nearly fits one dither period, the reversals
+    fall at the same place in their steps cycle after cycle, the one-step sticks lock in
+    and can sustain a slow oscillation: at 256.02 steps per period (dt = 0.127 ms) the
+    same case gave 5.24 udeg, against 1.18 and 1.22 udeg at 166.8 and 320.04 steps per
+    period. The default step therefore resolves the period with about 320 steps and a
+    golden-ratio fraction (320.618), so that the reversals sample every position in
+    their steps evenly; with 160.618 steps (0.203 ms) one of seven GBT variants
+    (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
+    x).
+    """
+    import control as ct
+
+    from toolkit.design.selection import DitherDesign, DitherPredictor
+
+    law_sim = law
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation.simulator import simulate_batch
+
+    if not isinstance(design, DitherDesign):
+        raise check.ParameterTypeError(
+            "design", f"design must be a DitherDesign from select_dither, got "
+                      f"{type(design).__name__}")
+    if not design.feasible:
+        raise check.ParameterError(
+            "design", f"design is not feasible ({design.reason}); nothing to validate")
+    if design.rate is None:
+        raise check.ParameterError(
+            "design", "design has no tracking rate; select_dither needs rate=")
+    plant = model if isinstance(model, ct.StateSpace) else getattr(model, "plant", None)
+    if plant is None:
+        raise check.ParameterTypeError(
+            "model", f"model must be a TelescopeModel or a control.StateSpace, got "
+                     f"{type(model).__name__}")
+    law = friction if friction is not None else getattr(model, "friction", None)
+    if law is None:
+        raise check.ParameterError(
+            "friction", "friction must be given for a bare plant")
+    duration = check.positive("duration", duration)
+    chosen = {"rate": design.rate, "dither": Dither(float(design.amplitude), design.frequency,
+                                                     design.waveform)}
+    dt = _steps.step_for(dt, plant, law, chosen)
+    ramp = check.nonnegative("ramp", ramp)
+    t0, t1 = check.time_window("window", window, ramp, duration)
+    d_chosen = float(design.amplitude)
+    if amplitudes is None:
+        amps = d_chosen * np.geomspace(0.25, 4.0, 17)
+    else:
+        amps = check.finite_array("amplitudes", amplitudes, positive_=True).ravel()
+    amps = np.unique(np.append(amps, d_chosen))
+    i_chosen = int(np.argmin(np.abs(amps - d_chosen)))
+
+    cases = [{"inputs": {"rate": design.rate}}]
+    cases += [{"inputs": {"rate": design.rate,
+                          "dither": Dither(float(a), design.frequency, design.waveform,
+                                           ramp=ramp)}} for a in amps]
+    if law_sim is not None:
+        from toolkit.friction.karnopp import Karnopp as _Karnopp
+        from toolkit.friction.laws import LuGre, Stribeck
+
+        if not isinstance(law_sim, _Karnopp | Stribeck | LuGre):
+            raise check.ParameterTypeError(
+                "law", f"law must be a Karnopp, Stribeck or LuGre law, got "
+                       f"{type(law_sim).__name__}")
+    with warnings.catch_warnings():
+        # one step for the whole sweep, the chosen point's (checked above): the larger
+        # amplitudes would ask for finer steps by the band-ratio rule
+        warnings.simplefilter("ignore", _steps.StepWarning)
+        summ = simulate_batch(plant, cases, duration, dt, workers=workers,
+                              friction=law if law_sim is None else law_sim, summary=(t0, t1))
+    xel = summ.max_abs("cross_elevation_error")
+    el = (summ.max_abs("elevation_error") if "elevation_error" in summ.names
+          else np.zeros_like(xel))
+    stuck = np.asarray(summ.stuck_fraction)
+
+    # the prediction over the same amplitudes at the design's frequency, with the
+    # design's own settings and this protocol's time from full dither to the window
+    settings = replace(design.settings, waveform=design.waveform,
+                       frequencies=(design.frequency,), transient_time=t0 - ramp)
+    pred = DitherPredictor(model, settings, friction=law, rate=design.rate)
+    # few amplitudes: the averaged loop's poles for each
+    grid = pred.evaluate(amps, exact_decay=True)
+    pxel = np.where(grid.predicted[0], grid.cross_elevation_error[0], np.nan)
+    pel = (grid.elevation_error[0] if grid.elevation_error is not None
+           else np.zeros(amps.size))
+
+    sw = xel[1:]
+    j = int(np.argmin(sw))
+    c_sim = float(sw[i_chosen])
+    return Validation(
+        amplitudes=amps, simulated_cross_elevation_error=sw, simulated_elevation_error=el[1:],
+        simulated_stuck_fraction=stuck[1:], predicted_cross_elevation_error=pxel,
+        predicted_feasible=np.array(grid.feasible[0]), chosen_amplitude=d_chosen,
+        frequency=float(design.frequency), chosen_simulated_cross_elevation_error=c_sim,
+        chosen_simulated_elevation_error=float(el[1:][i_chosen]),
+        chosen_predicted_cross_elevation_error=float(pxel[i_chosen]),
+        chosen_predicted_elevation_error=float(pel[i_chosen]),
+        undithered_cross_elevation_error=float(xel[0]),
+        undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
+        sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
+        prediction_ratio=float(pxel[i_chosen]) / c_sim,
+        window=(t0, t1), dt=dt, law=law_sim)

@@ -1,0 +1,3 @@
+"""Linear analysis of a plant of the convention: its checks, frequency responses and the
+averaged (dithered, linearised) loop.
+"""

@@ -1,0 +1,2 @@
+"""Axis models: the schema, axis files, the built-in GBT-like model and small example plants.
+"""

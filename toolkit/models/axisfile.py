@@ -1,0 +1,507 @@
+"""Axis files: a user's telescope axis as a short TOML file with units.
+
+An axis file names the axis, may start from a base model and gives only what differs::
+
+    name = "70-m azimuth"
+    base = "gbt"                  # the built-in GBT-like model, or another file
+    [parameters]
+    moving_mass = "2.7e6 kg"
+    track_radius = { value = "19.8 m", provenance = "measured", source = "site drawing" }
+    gear_stiffness = "8e4 kN m/rad"
+    sample_rate = "200 Hz"
+
+Rules (each violation is a ``ValueError`` naming the key, the value and what is
+expected, raised while the file is read):
+
+- Top level: ``name`` (text), ``base`` (``"gbt"`` or a path relative to this file),
+  ``description`` (text) and the table ``[parameters]``; nothing else.
+- A parameter is a plain number (in the SI unit of :data:`toolkit.models.telescope.SCHEMA`,
+  e.g. ``vc = 1.17e-5`` is in rad/s), a text with any unit of the right dimension
+  (``"0.67 mdeg/s"``, ``"2700 t"``, ``"60 lbf ft/rad"``; read with pint), a list of
+  either (per-mode parameters, one entry per structural mode), or a table
+  ``{ value = ..., unit = ..., provenance = ..., coordinate = ..., source = ...,
+  reason = ..., target = ... }`` where only ``value`` is required and ``unit`` applies
+  to a plain-number ``value``.
+- ``provenance``: ``published``, ``measured``, ``assumed`` or ``calibrated``; a value
+  given without one is taken as ``assumed``. ``coordinate``, when given, must be the
+  parameter's own (:data:`COORDINATES`): a rate written for the azimuth axis where the
+  model wants the wheel rate is an error, not a conversion.
+- Angles need an angle unit and frequencies must not carry one: ``Hz`` is cycles per
+  second, so ``"2 rad/s"`` for a bandwidth (or ``"1 Hz"`` for an angular rate) is
+  rejected rather than silently read as the other. A stiffness may be written per
+  radian (``"N m/rad"``) or without the radian (``"N m"``, per radian implied).
+- A file on a built-in base whose ``name`` does not start with the built-in model's
+  (``"GBT-like azimuth"``; a name that extends it names a variant of the GBT) is
+  another axis: what it inherits as published or calibrated *for the GBT* (its mass,
+  track, servo tuning, ...) becomes ``assumed`` for it, with the GBT's provenance kept
+  in the note; only the general friction law (``mu``, ``a``, ``vc``, from the paper's
+  ranges for hard steel) and ``gravity`` keep theirs. A base that is a file passes its
+  provenance on unchanged (a calibrated file on the user's own file).
+- Without ``base`` the file must give every parameter. Per-mode lists must keep one
+  length: changing the number of modes means giving all six ``mode_*`` lists.
+
+Files of the earlier schema (one top-level table per parameter with ``value``,
+``unit``, ``coordinate`` and ``provenance``, as ``toolkit/models/data/gbt.toml`` and files
+written by earlier calibrations) still load; they may carry a top-level ``name`` too.
+
+pint is imported only when a value carries a unit outside the few the toolkit knows
+itself (:data:`toolkit.core.units.UNITS`), so loading the built-in model stays light.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import tomllib
+from collections.abc import Mapping
+from pathlib import Path
+
+from toolkit.core.checks import ParameterError, ParameterTypeError
+from toolkit.core.units import FILE_UNITS, UNITS
+
+__all__ = ["load", "COORDINATES", "DESCRIPTIONS", "PROVENANCES", "template", "BUILTIN_BASES",
+           "GENERAL", "format_value", "display_unit", "quantity_in_si"]
+
+#: provenance a parameter may declare
+PROVENANCES = ("published", "measured", "assumed", "calibrated")
+
+#: the coordinate each parameter is written in (see toolkit.models.telescope)
+COORDINATES: Mapping[str, str] = {
+    "moving_mass": "none", "gravity": "none", "track_radius": "none", "wheel_radius": "none",
+    "wheels": "none", "mu": "wheel", "a": "wheel", "vc": "wheel",
+    "azimuth_inertia": "azimuth", "wheel_inertia": "wheel", "motor_inertia": "motor",
+    "gear_ratio": "none", "gear_stiffness": "wheel", "gear_damping": "none",
+    "truck_stiffness": "wheel", "truck_damping": "none", "elevation": "none",
+    "mode_frequency": "none", "mode_damping": "none", "mode_participation": "none",
+    "mode_encoder_gain": "azimuth", "mode_cross_elevation_gain": "azimuth",
+    "mode_elevation_gain": "azimuth", "rate_bandwidth": "none", "rate_integral": "none",
+    "position_bandwidth": "none", "position_integral": "none", "sample_rate": "none",
+}
+
+#: one line per parameter: what it is (for messages, the template and `config check`)
+DESCRIPTIONS: Mapping[str, str] = {
+    "moving_mass": "mass carried by the azimuth wheels",
+    "gravity": "gravitational acceleration",
+    "track_radius": "radius of the azimuth track",
+    "wheel_radius": "radius of one azimuth wheel",
+    "wheels": "number of wheels, one drive each",
+    "mu": "rolling friction coefficient (paper eq. 2: Tc = mu r F)",
+    "a": "stiction ratio Ts / Tc (paper eq. 3)",
+    "vc": "wheel-rate band of the stick law (a wheel rate, not an azimuth rate)",
+    "azimuth_inertia": "inertia of the rigid azimuth body about the azimuth axis",
+    "wheel_inertia": "inertia of wheels, trucks and local base, at the wheel angle",
+    "motor_inertia": "inertia of one drive motor (rotor, brake, coupling)",
+    "gear_ratio": "motor rate per wheel rate",
+    "gear_stiffness": "torsional stiffness of one drive's gearbox and pinion, at the wheel",
+    "gear_damping": "damping ratio of the gear compliance mode",
+    "truck_stiffness": "total stiffness between the wheels and the alidade, at the wheel",
+    "truck_damping": "damping ratio of the local wheel-truck mode",
+    "elevation": "elevation of the tracked source",
+    "mode_frequency": "structural mode frequencies seen from the azimuth drive",
+    "mode_damping": "modal damping ratios",
+    "mode_participation": "rigid inertia over each mode's effective inertia",
+    "mode_encoder_gain": "encoder rotation per attachment rotation, per mode",
+    "mode_cross_elevation_gain": "beam azimuth rotation per attachment rotation, per mode",
+    "mode_elevation_gain": "beam elevation rotation per attachment rotation, per mode",
+    "rate_bandwidth": "rate-loop bandwidth (proportional gain 2 pi f J_total)",
+    "rate_integral": "rate-loop PI corner",
+    "position_bandwidth": "position-loop bandwidth (proportional gain 2 pi f)",
+    "position_integral": "position-loop PI corner",
+    "sample_rate": "servo controller sample rate",
+}
+
+#: names a ``base`` may use for the built-in models
+BUILTIN_BASES = ("gbt",)
+
+#: parameters of the built-in model that hold for any steel wheel-and-track axis (the
+#: paper's friction law and standard gravity); a file of another name on a built-in base
+#: inherits every other published or calibrated value as "assumed" (see :func:`load`)
+GENERAL = ("gravity", "mu", "a", "vc")
+
+_TOP_KEYS = ("name", "base", "description", "parameters")
+_ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target")
+
+# SI unit of the schema -> (pint unit, allowed exponents of radian, what it is)
+_SI = {
+    "kg": ("kg", (0,), "a mass (kg, t, lb)"),
+    "m/s^2": ("m/s**2", (0,), "an acceleration (m/s^2, ft/s^2)"),
+    "m": ("m", (0,), "a length (m, mm, in, ft)"),
+    "1": ("dimensionless", (0,), "a plain number (or %)"),
+    "rad/s": ("rad/s", (1,), "an angular rate (rad/s, deg/s, mdeg/s, arcsec/s)"),
+    "kg m^2": ("kg*m**2", (0,), "a moment of inertia (kg m^2, t m^2, lb ft^2, slug ft^2)"),
+    "N m/rad": ("N*m/rad", (-1, 0), "a torsional stiffness (N m/rad, kN m/rad, lbf ft/rad)"),
+    "rad": ("rad", (1,), "an angle (rad, deg, mdeg, arcsec)"),
+    "Hz": ("Hz", (0,), "a frequency in cycles per second (Hz, kHz)"),
+    "N m": ("N*m", (0,), "a torque (N m, kN m, lbf ft, lbf in)"),
+}
+
+#: units shown by `config check` and the template (SI ones except angles)
+_DISPLAY = {"rad/s": ("mdeg/s", UNITS["mdeg/s"][1]), "rad": ("deg", UNITS["deg"][1])}
+
+
+def display_unit(si_unit: str) -> tuple[str, float]:
+    """The unit a parameter is shown in and its factor to SI (angles in deg, mdeg/s)."""
+    return _DISPLAY.get(si_unit, (si_unit, 1.0))
+
+
+def format_value(value, si_unit: str) -> str:
+    """A parameter's SI value as text with its display unit, e.g. ``"0.67 mdeg/s"``."""
+    unit, factor = display_unit(si_unit)
+    if isinstance(value, tuple | list):
+        body = "[" + ", ".join(f"{v / factor:.6g}" for v in value) + "]"
+    else:
+        body = f"{value / factor:.6g}"
+    return body if unit == "1" else f"{body} {unit}"
+
+
+@functools.lru_cache(maxsize=1)
+def _registry():
+    import pint
+
+    return pint.UnitRegistry()
+
+
+def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
+    """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise."""
+    pint_unit, rad_exp, what = _SI[si_unit]
+    expected = f"expected {what}"
+    stripped = text.strip()
+    # fast path: a number followed by a unit the toolkit knows (no pint import)
+    head, _, tail = stripped.partition(" ")
+    tail = tail.strip()
+    if tail:
+        try:
+            number = float(head)
+        except ValueError:
+            number = None
+        if number is not None:
+            if tail == si_unit:
+                return _finite(key, number, text)
+            kind = {"rad": "angle", "rad/s": "rate"}.get(si_unit)
+            if kind and tail in UNITS and UNITS[tail][0] == kind:
+                return _finite(key, number * UNITS[tail][1], text)
+    import pint
+
+    ureg = _registry()
+    try:
+        q = ureg.Quantity(stripped)
+    except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError) as exc:
+        raise ParameterError(key, f"{key} = {text!r}: unknown unit ({exc}); {expected}") from None
+    except Exception:  # pint's parser raises assorted errors on malformed text
+        raise ParameterError(key, f"{key} = {text!r}: cannot read it as a number with a unit; "
+                         f"{expected}, e.g. {_example(si_unit)!r}") from None
+    if not isinstance(q, ureg.Quantity):
+        q = ureg.Quantity(q)
+    if not isinstance(q.magnitude, int | float) or isinstance(q.magnitude, bool):
+        raise ParameterError(key, f"{key} = {text!r}: not a single number with a unit; {expected}")
+    root = dict(ureg.get_root_units(q.units)[1]._units)
+    if root.get("radian", 0) not in rad_exp:
+        hint = ""
+        if si_unit == "Hz":
+            hint = " (an angular frequency in rad/s is 2 pi times the frequency in Hz)"
+        elif si_unit in ("rad", "rad/s"):
+            hint = " (give the angle unit explicitly)"
+        raise ParameterError(key, f"{key} = {text!r}: unit {str(q.units)!r} is not {what[2:]}; "
+                         f"{expected}{hint}")
+    try:
+        value = q.to(pint_unit).magnitude
+    except pint.errors.DimensionalityError:
+        raise ParameterError(
+            key, f"{key} = {text!r}: unit {str(q.units)!r} has the wrong dimension "
+                 f"({q.dimensionality}); {expected}") from None
+    return _finite(key, float(value), text)
+
+
+def _finite(key: str, value: float, text) -> float:
+    if not math.isfinite(value):
+        raise ParameterError(key, f"{key} = {text!r}: must be finite")
+    return value
+
+
+def _example(si_unit: str) -> str:
+    return {"kg": "2.7e6 kg", "m/s^2": "9.81 m/s^2", "m": "19.8 m", "1": "0.0015",
+            "rad/s": "0.67 mdeg/s", "kg m^2": "4e9 kg m^2", "N m/rad": "8e4 kN m/rad",
+            "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m"}[si_unit]
+
+
+def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
+    """One number of a file (a plain number, or text with its unit) in SI, unchecked.
+
+    Parameters
+    ----------
+    key : str
+        Where it was written (``"gear_stiffness"``, ``"mode_frequency[1]"``), for messages.
+    raw : float or str
+        The number as read: a plain number (in ``unit``, or SI when ``unit`` is None)
+        or a text with its unit, ``"8e4 kN m/rad"``.
+    unit : str or None
+        The unit given beside a plain number (None: none given).
+    si_unit : str
+        The SI unit the value must have (``"N m/rad"``, ``"rad/s"``, ``"1"``, ...).
+
+    Returns
+    -------
+    float
+        The value in ``si_unit``; its range is not checked
+        (:func:`toolkit.models.telescope.check_value`).
+
+    Raises
+    ------
+    ParameterError
+        On a unit of another dimension, text beside an explicit unit, a non-number or a
+        non-finite one; the message names ``key``.
+    """
+    if isinstance(raw, bool):
+        raise ParameterTypeError(key, f"{key} must be a number or a text with a unit, got {raw!r}")
+    if isinstance(raw, str):
+        if unit is not None:
+            raise ParameterTypeError(
+                key, f"{key}: value {raw!r} is text although unit = {unit!r} is "
+                     f"given; write a plain number with the unit, or the unit in "
+                     f"the text alone")
+        return _quantity_to_si(key, raw, si_unit)
+    if not isinstance(raw, int | float):
+        raise ParameterTypeError(key, f"{key} must be a number or a text with a unit, got {raw!r}")
+    if unit is None or unit.strip() == si_unit:
+        return _finite(key, float(raw), raw)
+    u = unit.strip()
+    if u in FILE_UNITS and FILE_UNITS[u][0] == si_unit:
+        return float(raw) * FILE_UNITS[u][1]
+    return _quantity_to_si(key, f"{raw!r} {u}", si_unit)
+
+
+def _value(key: str, raw, unit: str | None):
+    """A parameter's value (scalar or per-mode list) in SI, validated by the schema."""
+    from toolkit.models.telescope import SCHEMA, check_value
+
+    si_unit, kind = SCHEMA[key]
+    if isinstance(raw, list):
+        if not kind.startswith("*"):
+            raise ParameterError(key, f"{key} = {raw!r}: takes one value, not a list")
+        vals = [quantity_in_si(f"{key}[{i}]", r, unit, si_unit) for i, r in enumerate(raw)]
+        return check_value(key, vals)
+    if kind.startswith("*"):
+        raise ParameterError(key, f"{key} = {raw!r}: must be a non-empty list with one entry per "
+                         f"structural mode, e.g. [1.2, 1.9] or [\"1.2 Hz\", \"1.9 Hz\"]")
+    return check_value(key, quantity_in_si(key, raw, unit, si_unit))
+
+
+def _given_text(raw, unit: str | None) -> str:
+    if isinstance(raw, list):
+        return "[" + ", ".join(_given_text(r, None) for r in raw) + "]" + (
+            f" {unit}" if unit else "")
+    if isinstance(raw, str):
+        return raw
+    return f"{raw!r}" + (f" {unit}" if unit else "")
+
+
+def _entry(key: str, entry, origin: str, *, legacy: bool):
+    """One parameter of a file -> toolkit.models.telescope.Parameter."""
+    from toolkit.core import checks as check
+    from toolkit.models.telescope import SCHEMA, Parameter
+
+    si_unit = SCHEMA[key][0]
+    if isinstance(entry, Mapping):
+        extra = sorted(set(entry) - set(_ENTRY_KEYS))
+        if extra:
+            raise ParameterError(key, f"{key}: unknown field {extra[0]!r}; allowed: "
+                             f"{', '.join(_ENTRY_KEYS)}")
+        required = ("value", "unit", "coordinate", "provenance") if legacy else ("value",)
+        for fld in required:
+            if fld not in entry:
+                raise ParameterError(key, f"{key}: missing {fld!r}")
+        unit = entry.get("unit")
+        if unit is not None and not isinstance(unit, str):
+            raise ParameterError(key, f"{key}: unit must be a text, got {unit!r}")
+        raw = entry["value"]
+        provenance = check.choice(f"{key}.provenance", entry.get("provenance", "assumed"),
+                                  PROVENANCES)
+        coordinate = entry.get("coordinate", COORDINATES[key])
+        check.choice(f"{key}.coordinate", coordinate, ("azimuth", "wheel", "motor", "none"))
+        if coordinate != COORDINATES[key]:
+            raise ParameterError(
+                f"{key}.coordinate", f"{key}.coordinate = {coordinate!r}: {key} is given in the "
+                                     f"{COORDINATES[key]!r} coordinate ({DESCRIPTIONS[key]}); "
+                                     f"convert the value instead")
+        notes = [str(entry[k]) for k in ("source", "reason", "target") if k in entry]
+    else:
+        if legacy:
+            raise ParameterError(key, f"{key} must be a table with value, unit, coordinate and "
+                             f"provenance, got {entry!r}")
+        raw, unit, provenance, notes = entry, None, "assumed", []
+    value = _value(key, raw, unit)
+    note = "; ".join(notes) if notes else f"set in {origin}"
+    return Parameter(value, si_unit, COORDINATES[key], provenance, note, origin=origin,
+                     given=_given_text(raw, unit))
+
+
+@functools.lru_cache(maxsize=32)
+def _read_toml(path: str, mtime: float) -> dict:
+    with open(path, "rb") as fh:
+        try:
+            return tomllib.load(fh)
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ParameterError("path", f"path: {path} is not valid TOML ({exc})") from None
+
+
+def _builtin(name: str) -> Path:
+    from toolkit.models.telescope import GBT_TOML
+
+    return {"gbt": GBT_TOML}[name]
+
+
+def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
+    """Read an axis file (either schema), resolving its base.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Returns
+    -------
+    name : str
+        The file's ``name`` (its file name without suffix when it has none).
+    params : dict of str -> toolkit.models.telescope.Parameter
+        Every parameter, SI, in schema order; ``origin`` says where each value was set
+        (the file's name, or ``base <file>`` for one inherited); provenance as the
+        module docstring says for a file of another axis on a built-in base.
+    description : str
+        The file's ``description`` ("" when it has none).
+
+    Raises
+    ------
+    ValueError, TypeError
+        For anything the module docstring forbids; the message names the key.
+    """
+    from toolkit.models.telescope import GBT_TOML, SCHEMA, check_modes
+
+    p = Path(path).resolve()
+    if not p.is_file():
+        raise ParameterError("path", f"path must be an existing TOML file, got {str(path)!r}")
+    if str(p) in _chain:
+        raise ParameterError("base", f"base: {str(path)!r} is its own base (cycle "
+                         + " -> ".join(Path(c).name for c in (*_chain, str(p))) + ")")
+    table = _read_toml(str(p), p.stat().st_mtime)
+    label = "gbt (built-in)" if p == GBT_TOML.resolve() else p.name
+    name = table.get("name", "GBT-like azimuth" if p == GBT_TOML.resolve() else p.stem)
+    if not isinstance(name, str) or not name.strip():
+        raise ParameterError("name", f"name must be a non-empty text, got {name!r}")
+    description = table.get("description", "")
+    if not isinstance(description, str):
+        raise ParameterError("description", f"description must be a text, got {description!r}")
+    legacy = "parameters" not in table and "base" not in table
+    if legacy:
+        body = {k: v for k, v in table.items() if k not in ("name", "description")}
+        stray = sorted(k for k in body if k not in SCHEMA)
+        if stray:
+            raise ParameterError(
+                stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
+        missing = [k for k in SCHEMA if k not in body]
+        if missing:
+            raise ParameterError(
+                missing[0], f"missing parameter {missing[0]!r} (a file without base must "
+                            f"give every parameter; or start from base = \"gbt\")")
+        params = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
+        check_modes(params)
+        return name.strip(), params, description
+    unknown = sorted(set(table) - set(_TOP_KEYS))
+    if unknown:
+        k = unknown[0]
+        hint = " (parameters go under [parameters])" if k in SCHEMA else ""
+        raise ParameterError(k, f"unknown key {k!r} at the top level{hint}; allowed: "
+                         f"{', '.join(_TOP_KEYS)}")
+    body = table.get("parameters", {})
+    if not isinstance(body, Mapping):
+        raise ParameterError("parameters", f"parameters must be a table, got {body!r}")
+    stray = sorted(k for k in body if k not in SCHEMA)
+    if stray:
+        raise ParameterError(
+            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
+    params: dict = {}
+    if "base" in table:
+        base = table["base"]
+        if not isinstance(base, str) or not base.strip():
+            raise ParameterError(
+                "base", f"base must be \"gbt\" or a path to an axis file, got {base!r}")
+        base = base.strip()
+        if base in BUILTIN_BASES:
+            bpath = _builtin(base)
+        else:
+            bpath = (p.parent / base)
+            if not bpath.is_file():
+                raise ParameterError(
+                    "base", f"base = {base!r}: no such file {str(bpath)!r} (a path is "
+                            f"relative to the file that names it; built-in bases: "
+                            f"{', '.join(BUILTIN_BASES)})")
+        base_name, inherited, _ = load(bpath, _chain=(*_chain, str(p)))
+        blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
+        # a name that extends the base's ("GBT-like azimuth (recalibrated)") names a
+        # variant of the same axis; any other name, another axis
+        other_axis = base in BUILTIN_BASES and not name.strip().startswith(base_name)
+        for k, par in inherited.items():
+            origin = par.origin if par.origin.startswith("base ") else f"base {blabel}"
+            provenance, note = par.provenance, par.note
+            if other_axis and k not in GENERAL and provenance != "assumed":
+                # the GBT's published facts and calibrated values are, for another axis,
+                # assumptions
+                provenance, note = "assumed", f"GBT-like value ({provenance} for the GBT: {note})"
+            params[k] = type(par)(par.value, par.unit, par.coordinate, provenance,
+                                  note, origin=origin, given=par.given)
+    for k in SCHEMA:
+        if k in body:
+            params[k] = _entry(k, body[k], label, legacy=False)
+    missing = [k for k in SCHEMA if k not in params]
+    if missing:
+        raise ParameterError(
+            missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
+                        f"every parameter; or start from base = \"gbt\")")
+    params = {k: params[k] for k in SCHEMA}
+    check_modes(params)
+    return name.strip(), params, description
+
+
+def template(base: str = "gbt") -> str:
+    """An annotated starter axis file: every parameter commented out at the base value.
+
+    Uncommenting a line and changing its value is all a user has to do; the file loads
+    as it stands (it is the base under another name).
+    """
+    from toolkit.models.telescope import SCHEMA, from_toml
+
+    model = from_toml(_builtin(base))
+    lines = [
+        "# Axis file for the dither toolkit. Check it with `dither config check FILE`.",
+        "#",
+        "# Give only what differs from the base; everything else comes from it.",
+        "# Values take any unit of the right dimension: \"2700 t\", \"8e4 kN m/rad\",",
+        "# \"60 lbf ft/rad\", \"0.67 mdeg/s\". A plain number is in the SI unit shown.",
+        "# The table form records where a value comes from:",
+        "#   track_radius = { value = \"19.8 m\", provenance = \"measured\", "
+        "source = \"site drawing\" }",
+        "# provenance: published, measured, assumed (the default) or calibrated.",
+        "# Changing the number of structural modes means giving all six mode_* lists.",
+        "",
+        'name = "my azimuth axis"',
+        f'base = "{base}"',
+        "",
+        "[parameters]",
+    ]
+    for key, (si_unit, _kind) in SCHEMA.items():
+        par = model.params[key]
+        coord = COORDINATES[key]
+        where = "" if coord == "none" else f", {coord} coordinate"
+        shown = display_unit(si_unit)[0].replace("1", "number") if si_unit == "1" \
+            else display_unit(si_unit)[0]
+        lines.append(f"# {DESCRIPTIONS[key]} [{shown}{where}]; "
+                     f"base: {par.provenance}")
+        text = format_value(par.value, si_unit)
+        if isinstance(par.value, tuple):
+            unit = display_unit(si_unit)[0]
+            vals = ", ".join(f"{v / display_unit(si_unit)[1]:.6g}" for v in par.value)
+            val = (f"[{vals}]" if unit == "1"
+                   else "[" + ", ".join(f'"{v} {unit}"' for v in vals.split(", ")) + "]")
+        else:
+            val = f'"{text}"' if " " in text else text
+        lines.append(f"# {key} = {val}")
+    return "\n".join(lines) + "\n"

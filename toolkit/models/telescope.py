@@ -1,0 +1,904 @@
+"""A representative GBT-like azimuth axis: structure, drives, friction and servo loops.
+
+The paper [1]_ rests on a model of the Green Bank Telescope (GBT) azimuth servo that it
+never publishes. This module builds a representative one from published GBT facts, from
+Gawronski's standard antenna servo [2]_ and from assumptions stated parameter by
+parameter; five free parameters are calibrated (:mod:`toolkit.calibration.paper`) so that the
+paper's headline numbers come out of the reference simulator. The parameters live in
+``toolkit/models/data/gbt.toml``; :func:`from_toml` loads a user's model of the same schema.
+
+The closed loop (structure, drives and both controllers) is one continuous
+``control.StateSpace`` with the inputs and outputs of the plant convention
+(docs/conventions.md):
+
+================================  ==============================================  =====
+signal                            meaning                                         unit
+================================  ==============================================  =====
+input ``friction``                total friction torque at the 16 wheels, wheel   N m
+                                  coordinate (the Karnopp law :attr:`friction`)
+input ``rate``                    azimuth rate command, azimuth coordinate        rad/s
+input ``dither``                  added to the rate command at the drives'        rad/s
+                                  rate loop, azimuth coordinate (paper eq. 8)
+output ``velocity``               wheel angular rate, the rate the law reads      rad/s
+output ``elevation_error``        beam elevation error                            rad
+output ``cross_elevation_error``  beam cross-elevation error, actual - commanded  rad
+output ``encoder_error``          encoder azimuth minus commanded azimuth         rad
+output ``pinion_torque``          torque one drive's pinion puts on its wheel     N m
+                                  (per drive, wheel coordinate)
+output ``pinion_angle``           pinion angle minus the commanded pinion angle   rad
+                                  (pinion = wheel coordinate)
+output ``pinion_rate``            pinion rate (= wheel rate), absolute            rad/s
+================================  ==============================================  =====
+
+The model, in the wheel coordinate (angles of the wheels' rolling; an azimuth angle is
+``wheel_ratio = track_radius / wheel_radius`` times smaller, a torque on the azimuth
+axis ``wheel_ratio`` times larger):
+
+- *Motors* (all 16 lumped, inertia ``Jm = 16 motor_inertia gear_ratio^2``) drive the
+  *wheels* through the gearbox and pinion, a spring ``16 gear_stiffness`` with damping.
+- *Wheels* (with the trucks and the local base of the alidade, inertia
+  ``wheel_inertia``) carry the friction and push the structure through the local truck
+  compliance ``truck_stiffness``.
+- *Structure*: the rigid azimuth body ``azimuth_inertia / wheel_ratio^2`` plus flexible
+  modes, driven at the truck attachment: mode i adds ``q_i`` to the attachment rotation,
+  ``q_i'' + 2 zeta_i w_i q_i' + w_i^2 q_i = T_truck / J_i`` with effective modal inertia
+  ``J_i = J_structure / mode_participation_i``, so the driving-point receptance is
+  ``1 / (J s^2) + sum 1 / (J_i (s^2 + 2 zeta_i w_i s + w_i^2))`` (passive).
+- *Outputs*: encoder angle ``(structure + sum mode_encoder_gain_i q_i) / wheel_ratio``;
+  beam cross-elevation ``cos(elevation) (structure + sum mode_cross_elevation_gain_i
+  q_i) / wheel_ratio``; beam elevation ``sum mode_elevation_gain_i q_i / wheel_ratio``
+  (the offset dish couples azimuth motion into elevation, paper Fig. 10).
+- *Control* (continuous; the simulator holds inputs over each step, zero-order hold):
+  position PI on the encoder error ``e``, ``u = rate + Kp e + Kpi int(e)`` with the rate
+  feedforward; rate PI on the motor tachometers,
+  ``T_motor = Kv (wheel_ratio (u + dither) - w_motor) + Kvi int(...)``, with
+  ``Kv = 2 pi rate_bandwidth J_total`` (J_total = motors + wheels + rigid body),
+  ``Kvi = Kv 2 pi rate_integral``, ``Kp = 2 pi position_bandwidth``,
+  ``Kpi = Kp 2 pi position_integral``.
+
+State coordinates are relative to the commanded trajectory (see :func:`state_names`):
+under a constant rate command every state stays bounded, with no free integrator of
+absolute angle, so a limit cycle is a truly periodic orbit of the state. The absolute
+angle of anything given relative to the command is
+``commanded_angle(t, rate) + output`` (:meth:`TelescopeModel.commanded_angle`).
+
+Notes
+-----
+Assumptions and readings, each also stated in the parameter file:
+
+- The 16 wheel drives (4 trucks of 4, published) are lumped into one equivalent drive:
+  at tracking rates the trucks move together (the alidade is far stiffer between trucks
+  than the local compliances) and the paper's friction law is written for the total
+  wheel torque. ``pinion_torque`` is reported per drive (total / 16), the quantity the
+  paper bounds by 5642 N m (50,000 lb-in); the pinion is taken in the wheel coordinate
+  (its gear ratio to the wheel folded into ``gear_ratio``).
+- Friction (paper eq. 2-3): ``Tc = mu wheel_radius moving_mass gravity`` for all wheels
+  together, ``Ts = a Tc``; ``vc`` = 0.67 mdeg/s is a wheel rate (docs/paper.md, units
+  and coordinates).
+- The dither is an azimuth rate command added to the rate command at the drives (the
+  paper: "added to the feed-forward command generated by the controller computer"). At
+  30 Hz the rate loop passes it as a motor torque ``Kv wheel_ratio d``; most of it
+  shakes the motors against the gear compliance (mode near 11 Hz), the rest reaches the
+  wheels, whose local mode (near 20 Hz) lies below 30 Hz, so the wheels move and the
+  dish barely does (the paper's explanation of why dither works).
+- No controller sampling: the loops are continuous; ``sample_rate`` (assumed 1 kHz)
+  only bounds the dither frequency a design may choose (Nyquist).
+
+References
+----------
+.. [1] W. Gawronski and B. Parvin, "Radiotelescope low rate tracking using dither",
+   JPL / AIAA 1997: eq. 1-3 (friction), eq. 4-7 (plant and stick torque), eq. 8
+   (dither), section IV (30 Hz, 0.18 deg/s, headline results).
+.. [2] W. Gawronski, "Modeling and Control of Antennas and Telescopes", Springer 2008,
+   ch. 2-4 (modal structure, drives, PI rate and position loops).
+.. [3] D. Ranka et al., "Structural model of the Green Bank Telescope", JATIS 2(1)
+   014001 (2016): reduced FE model keeping modes up to 2 Hz.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from toolkit.core import checks as check
+from toolkit.core import summary as _summary
+from toolkit.core.units import FILE_UNITS, UNITS
+from toolkit.friction.karnopp import Karnopp
+from toolkit.linear.freqresp import frequency_response
+from toolkit.linear.plant import plant_matrices
+
+if TYPE_CHECKING:
+    import control as ct
+
+__all__ = ["Parameter", "TelescopeModel", "gbt", "gbt_dithered", "from_toml", "GBT_TOML",
+           "GBT_DITHERED_TOML", "SCHEMA", "state_names", "INPUTS", "OUTPUTS", "check_value",
+           "check_modes", "Margins"]
+
+GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
+#: the GBT-like axis with the stiff drive chain calibrated to the paper's dithered
+#: results too (an axis file on the built-in base; docs/guide/gbt-dithered.md)
+GBT_DITHERED_TOML = GBT_TOML.with_name("gbt_dithered.toml")
+#: the package's own model files, never written by the toolkit
+BUILT_IN_FILES = (GBT_TOML, GBT_DITHERED_TOML)
+
+
+def is_built_in(path) -> bool:
+    """Whether ``path`` is one of the package's own model files (never written)."""
+    return any(Path(path).resolve() == f.resolve() for f in BUILT_IN_FILES)
+
+INPUTS = ("friction", "rate", "dither")
+OUTPUTS = ("velocity", "elevation_error", "cross_elevation_error", "encoder_error",
+           "pinion_torque", "pinion_angle", "pinion_rate")
+
+PROVENANCES = ("published", "measured", "assumed", "calibrated")
+COORDINATES = ("azimuth", "wheel", "motor", "none")
+
+# name -> (SI unit, kind). Kinds: "pos" > 0, "nonneg" >= 0, "damp" in [0, 1), "count"
+# positive integer, "stiction" >= 1, "angle" in [0, pi/2), "real" any finite; a leading
+# "*" means a list with one entry per structural mode.
+SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
+    "moving_mass": ("kg", "pos"),
+    "gravity": ("m/s^2", "pos"),
+    "track_radius": ("m", "pos"),
+    "wheel_radius": ("m", "pos"),
+    "wheels": ("1", "count"),
+    "mu": ("1", "pos"),
+    "a": ("1", "stiction"),
+    "vc": ("rad/s", "pos"),
+    "azimuth_inertia": ("kg m^2", "pos"),
+    "wheel_inertia": ("kg m^2", "pos"),
+    "motor_inertia": ("kg m^2", "pos"),
+    "gear_ratio": ("1", "pos"),
+    "gear_stiffness": ("N m/rad", "pos"),
+    "gear_damping": ("1", "damp"),
+    "truck_stiffness": ("N m/rad", "pos"),
+    "truck_damping": ("1", "damp"),
+    "elevation": ("rad", "angle"),
+    "mode_frequency": ("Hz", "*pos"),
+    "mode_damping": ("1", "*damp"),
+    "mode_participation": ("1", "*pos"),
+    "mode_encoder_gain": ("1", "*real"),
+    "mode_cross_elevation_gain": ("1", "*real"),
+    "mode_elevation_gain": ("1", "*real"),
+    "rate_bandwidth": ("Hz", "pos"),
+    "rate_integral": ("Hz", "nonneg"),
+    "position_bandwidth": ("Hz", "pos"),
+    "position_integral": ("Hz", "nonneg"),
+    "sample_rate": ("Hz", "pos"),
+})
+
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One model parameter with its unit, coordinate and provenance.
+
+    Attributes
+    ----------
+    value : float or tuple of float
+        The value in SI (the unit below); a tuple for per-mode parameters.
+    unit : str
+        SI unit of ``value``.
+    coordinate : str
+        ``"azimuth"``, ``"wheel"``, ``"motor"`` or ``"none"``.
+    provenance : str
+        ``"published"``, ``"measured"``, ``"assumed"`` or ``"calibrated"``.
+    note : str
+        The source (published, measured), the reason (assumed) or the calibration target.
+    origin : str
+        Where the value was set: the file's name, ``"base <file>"`` for a value inherited
+        from a base, or ``"caller"`` for an override in Python ("" when unknown).
+    given : str
+        The value as written in the file, with its unit (e.g. ``"8e4 kN m/rad"``).
+    """
+
+    value: float | tuple[float, ...]
+    unit: str
+    coordinate: str
+    provenance: str
+    note: str = ""
+    origin: str = ""
+    given: str = ""
+
+
+def _convert(key: str, raw, unit: str) -> tuple[object, str]:
+    """Convert ``raw`` given in ``unit`` to the SI unit the schema expects for ``key``."""
+    si_unit, _ = SCHEMA[key]
+    if unit == si_unit:
+        return raw, si_unit
+    if unit in FILE_UNITS and FILE_UNITS[unit][0] == si_unit:
+        factor = FILE_UNITS[unit][1]
+    elif unit in UNITS and si_unit in ("rad", "rad/s") and \
+            UNITS[unit][0] == ("angle" if si_unit == "rad" else "rate"):
+        factor = UNITS[unit][1]
+    else:
+        raise check.ParameterError(key, f"{key}: unit {unit!r} is not allowed; expected {si_unit!r}"
+                         + (" or another angle unit" if si_unit == "rad" else "")
+                         + (" or another rate unit" if si_unit == "rad/s" else ""))
+    if isinstance(raw, list | tuple):
+        return [v * factor for v in raw], si_unit
+    return raw * factor, si_unit
+
+
+def check_value(key: str, value):
+    """A parameter's value (already SI) checked against :data:`SCHEMA`.
+
+    Parameters
+    ----------
+    key : str
+        The parameter's name, a key of :data:`SCHEMA`.
+    value : float or sequence of float
+        The value in the parameter's SI unit; a non-empty sequence (one entry per
+        structural mode) for the per-mode parameters.
+
+    Returns
+    -------
+    float or tuple of float
+        The value, as the model stores it.
+
+    Raises
+    ------
+    ParameterError
+        When the value is outside what the schema allows (a negative stiffness, a
+        damping outside [0, 1), a fractional wheel count, ...); the message names
+        ``key`` and the value.
+    """
+    _, kind = SCHEMA[key]
+    if kind.startswith("*"):
+        if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
+            raise check.ParameterError(
+                key, f"{key} must be a non-empty list with one entry per mode, "
+                     f"got {value!r}")
+        return tuple(_check_scalar(f"{key}[{i}]", v, kind[1:]) for i, v in enumerate(value))
+    return _check_scalar(key, value, kind)
+
+
+def _check_scalar(name: str, value, kind: str) -> float:
+    if kind == "pos":
+        return check.positive(name, value)
+    if kind == "nonneg":
+        return check.nonnegative(name, value)
+    if kind == "damp":
+        return check.in_range(name, value, 0.0, 1.0, hi_open=True)
+    if kind == "angle":
+        return check.in_range(name, value, 0.0, math.pi / 2, hi_open=True)
+    if kind == "stiction":
+        x = check.real_scalar(name, value)
+        if x < 1.0:
+            raise check.ParameterError(
+                name, f"{name} must be >= 1 (stiction at least Coulomb), got {value!r}")
+        return x
+    if kind == "count":
+        x = check.positive(name, value)
+        if x != int(x):
+            raise check.ParameterError(name, f"{name} must be a positive integer, got {value!r}")
+        return float(int(x))
+    return check.real_scalar(name, value)
+
+
+def parse_parameters(table: Mapping) -> dict[str, Parameter]:
+    """Validate a parsed TOML table (name -> {value, unit, coordinate, provenance, ...}).
+
+    Raises
+    ------
+    ValueError
+        On an unknown or missing key, a missing unit, a unit of the wrong kind, a
+        negative inertia or stiffness, a damping outside [0, 1), an unknown provenance
+        or coordinate, or per-mode lists of unequal length; the message names the key.
+    """
+    unknown = sorted(set(table) - set(SCHEMA))
+    if unknown:
+        raise check.ParameterError(
+            unknown[0], f"unknown parameter {unknown[0]!r}; allowed: {', '.join(SCHEMA)}")
+    missing = [k for k in SCHEMA if k not in table]
+    if missing:
+        raise check.ParameterError(missing[0], f"missing parameter {missing[0]!r}")
+    params = {}
+    for key in SCHEMA:
+        entry = table[key]
+        if not isinstance(entry, Mapping):
+            raise check.ParameterError(
+                key, f"{key} must be a table with value, unit, coordinate and "
+                     f"provenance, got {entry!r}")
+        extra = sorted(set(entry) - {"value", "unit", "coordinate", "provenance", "source",
+                                     "reason", "target"})
+        if extra:
+            raise check.ParameterError(
+                key, f"{key}: unknown field {extra[0]!r}; allowed: value, unit, "
+                     f"coordinate, provenance, source, reason, target")
+        for fld in ("value", "unit", "coordinate", "provenance"):
+            if fld not in entry:
+                raise check.ParameterError(key, f"{key}: missing {fld!r}")
+        if not isinstance(entry["unit"], str):
+            raise check.ParameterError(key, f"{key}: unit must be a string, got {entry['unit']!r}")
+        coordinate = check.choice(f"{key}.coordinate", entry["coordinate"], COORDINATES)
+        provenance = check.choice(f"{key}.provenance", entry["provenance"], PROVENANCES)
+        raw, unit = _convert(key, entry["value"], entry["unit"].strip())
+        value = check_value(key, raw)
+        note = "; ".join(str(entry[k]) for k in ("source", "reason", "target") if k in entry)
+        params[key] = Parameter(value, unit, coordinate, provenance, note)
+    check_modes(params)
+    return params
+
+
+def check_modes(params: Mapping[str, Parameter]) -> None:
+    """Check that the per-mode parameters of ``params`` all have one entry per mode.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first per-mode parameter and every list's length, when they differ.
+    """
+    lengths = {k: len(p.value) for k, p in params.items() if SCHEMA[k][1].startswith("*")}
+    if len(set(lengths.values())) > 1:
+        raise check.ParameterError(
+            next(iter(lengths)), "per-mode parameters must all have the same length, got "
+                                 + ", ".join(f"{k}={n}" for k, n in lengths.items()))
+
+
+def state_names(n_modes: int) -> list[str]:
+    """Names of the plant states, in order.
+
+    ``position_integral`` (rad s, azimuth): integral of the encoder error fed to the
+    position PI. ``rate_integral`` (rad, wheel): integral of the rate-loop error.
+    ``motor_angle``, ``wheel_angle``, ``structure_angle`` (rad, wheel coordinate):
+    angles of the motors (divided by the gear ratio), of the wheels and of the rigid
+    azimuth body (times track_radius / wheel_radius), each *minus the commanded wheel
+    angle* ``wheel_ratio * integral of rate``. ``motor_rate``, ``wheel_rate``,
+    ``structure_rate`` (rad/s, wheel coordinate): absolute rates. ``mode<i>`` (rad,
+    wheel coordinate): contribution of flexible mode i to the rotation of the wheel
+    attachment point, and ``mode<i>_rate`` its rate.
+    """
+    names = ["position_integral", "rate_integral", "motor_angle", "motor_rate",
+             "wheel_angle", "wheel_rate", "structure_angle", "structure_rate"]
+    for i in range(1, n_modes + 1):
+        names += [f"mode{i}", f"mode{i}_rate"]
+    return names
+
+
+@dataclass(frozen=True, repr=False)
+class Margins(_summary.Summary):
+    """Stability margins of the friction-free loops.
+
+    Attributes
+    ----------
+    rate_gain_margin, position_gain_margin : float
+        Gain margins (factor; inf when the phase never crosses -180 deg).
+    rate_phase_margin, position_phase_margin : float
+        Phase margins, deg.
+    rate_crossover, position_crossover : float
+        Gain-crossover frequencies, Hz.
+    min_damping : float
+        Smallest damping ratio among the closed-loop poles.
+    poles : numpy.ndarray
+        Closed-loop poles, rad/s.
+    stable : bool
+        True when every closed-loop pole has a negative real part.
+    """
+
+    rate_gain_margin: float
+    rate_phase_margin: float
+    rate_crossover: float
+    position_gain_margin: float
+    position_phase_margin: float
+    position_crossover: float
+    min_damping: float
+    poles: np.ndarray = field(repr=False)
+    stable: bool = True
+
+    def _summary(self):
+        rows = []
+        for loop in ("rate", "position"):
+            rows += [(f"{loop} loop gain margin", getattr(self, f"{loop}_gain_margin"), "1"),
+                     (f"{loop} loop phase margin",  # stored in deg, shown from SI
+                      math.radians(getattr(self, f"{loop}_phase_margin")), "deg"),
+                     (f"{loop} loop crossover", getattr(self, f"{loop}_crossover"), "Hz")]
+        rows += [("lowest damping ratio", self.min_damping, "1"),
+                 ("closed-loop poles", len(self.poles), "")]
+        return (f"Margins of the friction-free loops: {'stable' if self.stable else 'UNSTABLE'}",
+                rows)
+
+
+class TelescopeModel:
+    """The azimuth closed loop of a wheel-and-track telescope, with its friction law.
+
+    Build it with :func:`gbt` or :func:`from_toml`; the constructor takes the validated
+    parameter mapping.
+
+    Attributes
+    ----------
+    params : Mapping[str, Parameter]
+        Every parameter with value (SI), unit, coordinate and provenance.
+    plant : control.StateSpace
+        The closed loop with inputs ``friction``, ``rate``, ``dither`` and the outputs
+        listed in the module docstring (built on first use).
+    plant_matrices : toolkit.linear.plant.PlantMatrices
+        The same loop as checked arrays and labels: what the analyses use, so that a
+        design or a limit-cycle prediction of the model needs no python-control object.
+    friction : toolkit.friction.karnopp.Karnopp
+        The total wheel friction law (paper eq. 1-3), wheel coordinate, all wheels.
+    wheel_ratio : float
+        Wheel rate per azimuth rate, ``track_radius / wheel_radius``.
+    sample_rate : float
+        Assumed controller sample rate, Hz (the model itself is continuous; a design
+        keeps its dither below the Nyquist frequency of this rate).
+    name : str
+        The axis's name (an axis file's ``name``; ``"GBT-like azimuth"`` for the
+        built-in model).
+    path : pathlib.Path or None
+        The file the model was read from (None when built in Python).
+    description : str
+        The file's ``description`` ("" when none).
+    """
+
+    def __init__(self, params: Mapping[str, Parameter], name: str = "unnamed axis",
+                 path: Path | None = None, description: str = ""):
+        if not isinstance(name, str) or not name.strip():
+            raise check.ParameterError("name", f"name must be a non-empty text, got {name!r}")
+        self.name = name.strip()
+        self.path = None if path is None else Path(path)
+        self.description = description
+        self.params = MappingProxyType(dict(params))
+        v = {k: p.value for k, p in self.params.items()}
+        self.wheel_ratio = v["track_radius"] / v["wheel_radius"]
+        self.sample_rate = v["sample_rate"]
+        self.drives = int(v["wheels"])
+        self.normal_force = v["moving_mass"] * v["gravity"]
+        self.friction = Karnopp.from_rolling(v["mu"], v["wheel_radius"], self.normal_force,
+                                             a=v["a"], vc=v["vc"])
+        with np.errstate(all="ignore"):  # an overflow is reported below, by name
+            try:
+                self._build(v)
+            except (OverflowError, ZeroDivisionError):  # float arithmetic of Python
+                self._refuse_overflow(["matrices"])
+        self._check_finite()
+
+    def _check_finite(self) -> None:
+        """Refuse parameters whose model overflows: the loop gains or the state-space
+        matrices hold inf or NaN (e.g. ``gbt(rate_bandwidth=1e300)``)."""
+        bad = [k for k, g in self.gains.items() if not math.isfinite(g)]
+        bad += [nm for nm, M in (("A", self._A), ("B", self._B), ("C", self._C))
+                if not np.all(np.isfinite(M))]
+        if bad:
+            self._refuse_overflow(bad)
+
+    def _refuse_overflow(self, bad: list[str]) -> None:
+        largest = max(((k, p.value) for k, p in self.params.items()
+                       if isinstance(p.value, float) and k != "gravity"),
+                      key=lambda kv: abs(math.log10(abs(kv[1]))) if kv[1] else 0.0)
+        raise check.ParameterError(
+            largest[0],
+            f"the model's {', '.join(bad)} are not finite (overflow): parameters of no "
+            f"physical scale, the most extreme being {largest[0]}={largest[1]!r}; every "
+            f"gain and matrix entry must be a finite float (below 1.8e308)")
+
+    # ------------------------------------------------------------------ structure
+    def _build(self, v):
+        n = self.wheel_ratio
+        nm = len(v["mode_frequency"])
+        Js = v["azimuth_inertia"] / n**2  # rigid azimuth body at the wheel
+        Jw = v["wheel_inertia"]
+        Jm = v["motor_inertia"] * v["gear_ratio"] ** 2 * self.drives
+        kg = v["gear_stiffness"] * self.drives
+        kt = v["truck_stiffness"]
+        # Damping ratios of the two local compliances, each taken on its own two-mass
+        # oscillator (motor against wheel, wheel against the rigid body).
+        cg = 2 * v["gear_damping"] * math.sqrt(kg * Jm * Jw / (Jm + Jw))
+        ct_ = 2 * v["truck_damping"] * math.sqrt(kt * Jw * Js / (Jw + Js))
+        wi = 2 * math.pi * np.asarray(v["mode_frequency"])
+        zi = np.asarray(v["mode_damping"])
+        Ji = Js / np.asarray(v["mode_participation"])  # effective modal inertias
+        self.inertias = {"motor": Jm, "wheel": Jw, "structure": Js}
+        self.stiffnesses = {"gear": kg, "truck": kt}
+        Jtot = Jm + Jw + Js
+        Kv = 2 * math.pi * v["rate_bandwidth"] * Jtot
+        Kvi = Kv * 2 * math.pi * v["rate_integral"]
+        Kp = 2 * math.pi * v["position_bandwidth"]
+        Kpi = Kp * 2 * math.pi * v["position_integral"]
+        self.gains = {"rate_p": Kv, "rate_i": Kvi, "position_p": Kp, "position_i": Kpi}
+
+        nx = 8 + 2 * nm
+        iE, iZ, iDm, iWm, iDw, iWw, iDs, iWs = range(8)
+        iq = 8 + 2 * np.arange(nm)
+        iqd = iq + 1
+        # Mechanics without the controllers: M x'' + ... in first-order form.
+        # Torque rows (coefficients on the state vector):
+        Tg = np.zeros(nx)  # gear torque on the wheel (total)
+        Tg[[iDm, iDw, iWm, iWw]] = [kg, -kg, cg, -cg]
+        Tt = np.zeros(nx)  # truck torque from wheel on the structure attachment
+        Tt[[iDw, iDs, iWw, iWs]] = [kt, -kt, ct_, -ct_]
+        Tt[iq] -= kt
+        Tt[iqd] -= ct_
+        cos_el = math.cos(v["elevation"])
+        genc = np.asarray(v["mode_encoder_gain"])
+        gx = np.asarray(v["mode_cross_elevation_gain"])
+        gel = np.asarray(v["mode_elevation_gain"])
+        enc = np.zeros(nx)  # encoder angle minus commanded, azimuth rad
+        enc[iDs] = 1.0 / n
+        enc[iq] = genc / n
+        # Controller: u = rate + Kp e + Kpi E (azimuth), e = -enc;
+        # rate-loop error eps = n u + dither - motor_rate; motor torque Kv eps + Kvi Z.
+        eps = -n * (Kp * enc)
+        eps[iE] += n * Kpi
+        eps[iWm] -= 1.0
+        eps_rate, eps_dither = n, n
+        Tm = Kv * eps
+        Tm[iZ] += Kvi
+
+        A = np.zeros((nx, nx))
+        B = np.zeros((nx, 3))  # friction, rate, dither
+        A[iE] = -enc
+        A[iZ] = eps
+        B[iZ, 1], B[iZ, 2] = eps_rate, eps_dither
+        for iang, irate in ((iDm, iWm), (iDw, iWw), (iDs, iWs)):
+            A[iang, irate] = 1.0
+            B[iang, 1] = -n  # relative to the commanded wheel angle
+        A[iWm] = (Tm - Tg) / Jm
+        B[iWm, 1], B[iWm, 2] = Kv * eps_rate / Jm, Kv * eps_dither / Jm
+        A[iWw] = (Tg - Tt) / Jw
+        B[iWw, 0] = 1.0 / Jw
+        A[iWs] = Tt / Js
+        for k in range(nm):
+            A[iq[k], iqd[k]] = 1.0
+            A[iqd[k]] = Tt / Ji[k]
+            A[iqd[k], iq[k]] -= wi[k] ** 2
+            A[iqd[k], iqd[k]] -= 2 * zi[k] * wi[k]
+
+        C = np.zeros((len(OUTPUTS), nx))
+        C[0, iWw] = 1.0
+        C[1, iq] = gel / n
+        C[2, iDs] = cos_el / n
+        C[2, iq] = cos_el * gx / n
+        C[3] = enc
+        C[4] = Tg / self.drives
+        C[5, iDw] = 1.0
+        C[6, iWw] = 1.0
+        D = np.zeros((len(OUTPUTS), 3))
+        self._A, self._B, self._C = A, B, C
+        self._idx = {"motor_rate": iWm, "motor_torque_row": Tm, "enc": enc}
+        self._D, self._states = D, state_names(nm)
+        self._matrices = self._plant = None
+
+    @property
+    def plant_matrices(self):
+        """The closed loop as checked arrays and labels (made on first use, after the
+        model's own finiteness check has named any parameter that overflows)."""
+        if self._matrices is None:
+            self._matrices = plant_matrices(self._A, self._B, self._C, self._D, INPUTS,
+                                            OUTPUTS, self._states, "gbt_azimuth")
+        return self._matrices
+
+    @property
+    def plant(self):
+        """The closed loop as a ``control.StateSpace`` (built from
+        :attr:`plant_matrices` on first use)."""
+        if self._plant is None:
+            self._plant = self.plant_matrices.statespace()
+        return self._plant
+
+    # ------------------------------------------------------------------ API
+    def __reduce__(self):
+        # rebuilt from its parameters (the mapping proxy itself does not pickle)
+        return (TelescopeModel, (dict(self.params), self.name, self.path, self.description))
+
+    def parameter_rows(self) -> list[dict]:
+        """One dict per parameter: name, value (SI, as in the file's order), unit,
+        coordinate, provenance and note (source, reason or calibration target)."""
+        return [{"name": k, "value": p.value, "unit": p.unit, "coordinate": p.coordinate,
+                 "provenance": p.provenance, "note": p.note} for k, p in self.params.items()]
+
+    def __repr__(self):
+        cal = [k for k, p in self.params.items() if p.provenance == "calibrated"]
+        return (f"TelescopeModel({self.name!r}, {self.plant_matrices.n} states, wheel_ratio="
+                f"{self.wheel_ratio:.4g}, Tc={self.friction.Tc:.5g} N m, "
+                f"Ts={self.friction.Ts:.5g} N m, calibrated={cal})")
+
+    def with_values(self, **values) -> TelescopeModel:
+        """This model with some parameters replaced, each marked assumed and set by the
+        caller; name, path and description kept.
+
+        Parameters
+        ----------
+        **values
+            SI values by parameter name (:data:`SCHEMA`; a sequence per mode for the
+            per-mode parameters).
+
+        Examples
+        --------
+        >>> from toolkit.models.telescope import gbt
+        >>> stiff = gbt().with_values(truck_stiffness=2e10)
+        >>> stiff.value("truck_stiffness"), stiff.params["truck_stiffness"].provenance
+        (20000000000.0, 'assumed')
+        """
+        return _make(self.params, values, name=self.name, path=self.path,
+                     description=self.description)
+
+    def value(self, name: str):
+        """The SI value of parameter ``name``."""
+        if name not in self.params:
+            raise check.ParameterError(
+                "name", f"name must be one of {', '.join(self.params)}, got {name!r}")
+        return self.params[name].value
+
+    @property
+    def pinion_friction(self) -> tuple[float, float]:
+        """(Coulomb, stiction) friction torque per drive at the pinion, N m (wheel coord).
+
+        The paper (section IV) bounds the friction torque at the pinion by 5642 N m
+        (50,000 lb-in).
+        """
+        return self.friction.Tc / self.drives, self.friction.Ts / self.drives
+
+    def linear_loop(self) -> ct.StateSpace:
+        """The friction-free closed loop: the plant with its ``friction`` input removed."""
+        return self.plant[:, ["rate", "dither"]]
+
+    def steady_state(self, rate: float) -> np.ndarray:
+        """State of steady sliding at a constant azimuth ``rate`` (rad/s), friction = -Tc sgn.
+
+        With both integrators the equilibrium is unique: all rates equal
+        ``wheel_ratio * rate``, no encoder error, the gear twisted by the Coulomb torque.
+        """
+        rate = check.real_scalar("rate", rate)
+        u = np.array([-self.friction.Tc * np.sign(rate), rate, 0.0])
+        return np.linalg.solve(self._A, -self._B @ u)
+
+    def track(self, rate: float, dither=None, duration: float = 40.0, dt: float | None = None,
+              x0=None, start: str = "rest", **kw):
+        """Simulate tracking at a constant azimuth rate with the reference simulator.
+
+        Parameters
+        ----------
+        rate : float
+            Azimuth rate command, rad/s (azimuth coordinate), e.g. ``0.3 * MDEG``.
+        dither : toolkit.friction.dither.Dither or None
+            Signal added to the rate command at the drives, azimuth rate, rad/s (the
+            paper's 30 Hz, 0.18 deg/s, switched on at t = 0, is
+            ``toolkit.simulation.protocol.PAPER_RUN.dither()``).
+        duration, dt : float
+            Simulated time and step, s. The default step is
+            :func:`toolkit.simulation.steps.resolving_step`: 1 ms without dither (it resolves the
+            undithered stick-slip; halving it moves the peak-to-peak error by 0.03 %),
+            and with a dither a step that resolves it (0.1016 ms for a 30.7 Hz dither
+            on this model: at 1 ms, 33 steps per period, the residual error carries a
+            step artefact of several times its size). A longer step given with a dither
+            gets a :class:`toolkit.simulation.steps.StepWarning`; ``result.dt`` is the step used.
+        x0 : array_like or None
+            Initial state; overrides ``start``.
+        start : {"rest", "steady"}
+            ``"rest"`` (default, as in the paper): the axis stands still at t = 0 on the
+            commanded angle with every state zero, and tracking starts then.
+            ``"steady"``: start from steady sliding (:meth:`steady_state`). Below the
+            stick-slip onset both attract: from rest the axis limit-cycles, from steady
+            sliding it keeps sliding (the law has no Stribeck drop).
+        **kw
+            Passed to :func:`toolkit.simulation.simulator.simulate` (``states=True``,
+            ``breakaway=...``).
+
+        Returns
+        -------
+        toolkit.simulation.simulator.SimulationResult
+        """
+        from toolkit.simulation.simulator import simulate
+
+        rate = check.real_scalar("rate", rate)
+        check.choice("start", start, ("rest", "steady"))
+        if x0 is None:
+            x0 = self.steady_state(rate) if start == "steady" else np.zeros(self.plant_matrices.n)
+        inputs = {"rate": rate}
+        if dither is not None:
+            inputs["dither"] = dither
+        import warnings
+
+        from toolkit.simulation.steps import StepWarning, step_for
+        dt = step_for(dt, self.plant, self.friction, inputs)  # warns at the caller's line
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", StepWarning)
+            return simulate(self.plant, self.friction, duration, dt, inputs=inputs, x0=x0,
+                            **kw)
+
+    def commanded_angle(self, t, rate: float, coordinate: str = "azimuth"):
+        """Commanded angle at times ``t`` (s) for a constant ``rate`` (rad/s, azimuth).
+
+        The absolute angle of anything whose output is given relative to the command
+        (``pinion_angle``, ``encoder_error``) is ``commanded_angle(t) + output``;
+        ``coordinate="wheel"`` gives the commanded wheel (pinion) angle.
+        """
+        t = check.finite_array("t", t)
+        rate = check.real_scalar("rate", rate)
+        check.choice("coordinate", coordinate, ("azimuth", "wheel"))
+        scale = self.wheel_ratio if coordinate == "wheel" else 1.0
+        return scale * rate * t
+
+    def absolute(self, result, output: str, rate: float) -> np.ndarray:
+        """Absolute angle from a run's relative output, for plots (rad).
+
+        ``output`` is ``"pinion_angle"`` (wheel coordinate: commanded wheel angle plus the
+        deviation) or ``"encoder_error"`` (azimuth: commanded azimuth plus the error);
+        ``rate`` is the run's constant azimuth rate (rad/s), the command starting at 0.
+        """
+        coord = {"pinion_angle": "wheel", "encoder_error": "azimuth"}
+        check.choice("output", output, tuple(coord))
+        return self.commanded_angle(result.t, rate, coord[output]) + result[output]
+
+    def margins(self) -> Margins:
+        """Gain and phase margins of the rate and position loops, and closed-loop poles.
+
+        The rate loop is opened at the motor torque with the position loop open; the
+        position loop is opened at the position-PI output with the rate loop closed.
+        Friction is removed (its input held at zero).
+        """
+        f = np.logspace(-3, math.log10(300.0), 6000)  # 0.2 % steps in frequency
+        L_rate, L_pos = self.loop_responses(f)
+        gm_r, pm_r, wc_r = _margins(f, L_rate)
+        gm_p, pm_p, wc_p = _margins(f, L_pos)
+        poles = np.linalg.eigvals(self._A)
+        zeta = -poles.real / np.abs(poles)
+        return Margins(gm_r, pm_r, wc_r, gm_p, pm_p, wc_p, float(zeta.min()), poles,
+                       bool(np.all(poles.real < 0)))
+
+    def loop_responses(self, f) -> tuple[np.ndarray, np.ndarray]:
+        """Open-loop frequency responses of the rate and position loops at ``f`` (Hz).
+
+        The rate loop ``L_rate = C_rate(s) G_motor(s)`` is opened at the motor torque with
+        the position loop open (``G_motor``: motor torque to motor rate, wheel
+        coordinate); the position loop ``L_pos = C_pos(s) wheel_ratio T(s)`` is opened at
+        the position-PI output with the rate loop closed (``T``: rate-loop command to
+        encoder angle). Friction removed. Returns two complex arrays shaped like ``f``.
+        """
+        f = check.finite_array("f", f, positive_=True)
+        A = self._A
+        nx = A.shape[0]
+        iE, iZ, iWm = 0, 1, 3
+        Jm = self.inertias["motor"]
+        Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]
+        Kp, Kpi = self.gains["position_p"], self.gains["position_i"]
+        mech = [i for i in range(nx) if i not in (iE, iZ)]
+        # mechanics alone (the controller's motor torque row taken out)
+        Am = A.copy()
+        Am[iWm] = A[iWm] - self._idx["motor_torque_row"] / Jm
+        Am = Am[np.ix_(mech, mech)]
+        b = np.zeros(len(mech))
+        b[mech.index(iWm)] = 1.0 / Jm
+        c_motor = np.zeros(len(mech))
+        c_motor[mech.index(iWm)] = 1.0
+        c_enc = self._idx["enc"][mech]
+        s = 2j * math.pi * f.reshape(-1)
+        G = frequency_response(Am, b, np.vstack([c_motor, c_enc]), s.imag)[:, :, 0]
+        G_motor, G_enc = G[:, 0], G[:, 1]
+        C_rate = Kv + Kvi / s
+        L_rate = C_rate * G_motor
+        T = C_rate * G_enc / (1.0 + L_rate)
+        L_pos = (Kp + Kpi / s) * self.wheel_ratio * T
+        return L_rate.reshape(f.shape), L_pos.reshape(f.shape)
+
+
+def _margins(f: np.ndarray, H: np.ndarray):
+    """Worst gain margin, phase margin (deg) and the gain crossover (Hz) of a loop.
+
+    ``H`` is the loop's frequency response on the increasing grid ``f`` (Hz). The loops
+    hold integrators, so the phase tends to -180 deg as f -> 0 where the gain is
+    unbounded; only phase crossings with ``|L| < 1`` count for the gain margin (the ones
+    a gain increase reaches), and the phase margin is the smallest angle between ``L``
+    and -1 over all gain crossovers. The crossover reported is the lowest one (the loop
+    bandwidth).
+    """
+    mag = np.abs(H)
+    ph = np.unwrap(np.angle(H))
+    # phase crossings of -180 deg (mod 360)
+    k = (ph + math.pi) / (2 * math.pi)
+    cross_p = np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]
+    gms = [1.0 / mag[i] for i in cross_p if mag[i] < 1.0]
+    gm = float(min(gms)) if gms else math.inf
+    cross_g = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0) | (mag[:-1] < 1.0)
+                         & (mag[1:] >= 1.0))[0]
+    if cross_g.size == 0:
+        return gm, math.inf, math.nan
+    # phase margin: the angle between L(j w_c) and -1 (closed-loop stability itself is
+    # checked on the poles)
+    pm = min(abs(math.degrees((ph[i] + 2 * math.pi) % (2 * math.pi) - math.pi))
+             for i in cross_g)
+    return gm, float(pm), float(f[cross_g[0]])
+
+
+def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeModel:
+    params = dict(params)
+    for key, val in overrides.items():
+        if key not in SCHEMA:
+            raise check.ParameterError(
+                key, f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
+        old = params[key]
+        params[key] = Parameter(check_value(key, val), old.unit, old.coordinate, "assumed",
+                                "set by the caller", origin="caller")
+    check_modes(params)
+    return TelescopeModel(params, **kw)
+
+
+def from_toml(path, **overrides) -> TelescopeModel:
+    """Load a telescope model from an axis file.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file: either an axis file (``name``, ``base``, ``[parameters]`` with units,
+        see :mod:`toolkit.models.axisfile`) or a complete file of the schema of
+        ``toolkit/models/data/gbt.toml`` (each top-level table one parameter of :data:`SCHEMA`
+        with ``value``, ``unit``, ``coordinate``, ``provenance`` and optionally
+        ``source``, ``reason`` or ``target``).
+    **overrides
+        Parameter values in SI that replace the file's (see :func:`gbt`).
+
+    Raises
+    ------
+    ValueError
+        Naming the key, for an unknown or missing parameter, a unit of the wrong
+        dimension, a non-finite value, a negative inertia or stiffness, a damping outside
+        [0, 1), an unknown provenance, a wrong coordinate, and so on.
+    """
+    from toolkit.models import axisfile
+
+    if not isinstance(path, str | os.PathLike):
+        raise check.ParameterTypeError(
+            "path", f"path must be a file path (str or os.PathLike), got {path!r} of type "
+                    f"{type(path).__name__}")
+    p = Path(path)
+    if not p.is_file():
+        raise check.ParameterError(
+            "path", f"path must be an existing TOML file, got {str(path)!r}")
+    name, params, description = axisfile.load(p)
+    return _make(params, overrides, name=name, path=p.resolve(), description=description)
+
+
+def gbt(**overrides) -> TelescopeModel:
+    """The representative, calibrated GBT-like azimuth model.
+
+    Parameters
+    ----------
+    **overrides
+        Parameter values in SI by name (see :data:`SCHEMA` and ``toolkit/models/data/gbt.toml``),
+        e.g. ``gbt(mu=0.002, a=1.3)``; an overridden parameter's provenance becomes
+        ``"assumed"`` with the note "set by the caller".
+
+    Raises
+    ------
+    ValueError
+        For an unknown parameter name (naming it) or an invalid value.
+
+    Examples
+    --------
+    >>> from toolkit.models.telescope import gbt
+    >>> model = gbt()
+    >>> model.name, model.plant.nstates
+    ('GBT-like azimuth', 16)
+    >>> f"Tc = {model.friction.Tc:.0f} N m at the wheels, Ts/Tc = {model.friction.ratio:.2f}"
+    'Tc = 51786 N m at the wheels, Ts/Tc = 1.25'
+    >>> gbt(mu=0.002).friction.Tc > model.friction.Tc
+    True
+    """
+    return from_toml(GBT_TOML, **overrides)
+
+
+def gbt_dithered(**overrides) -> TelescopeModel:
+    """The GBT-like azimuth model calibrated to the paper's dithered results as well.
+
+    The built-in model (:func:`gbt`) reproduces the paper's undithered numbers, but its
+    compliant drive chain isolates the dish from a 30 Hz dither, leaving a hundred times
+    less error than the paper's 0.08 mdeg. This variant (``toolkit/models/data/
+    gbt_dithered.toml``, an axis file on the built-in base) stiffens the truck
+    attachment and the gears, which brings the dish into the dither's path, and refits
+    the servo and the elevation gains (:mod:`toolkit.calibration.paper`): every target of the
+    paper, undithered and dithered, is met (docs/guide/gbt-dithered.md).
+
+    Parameters
+    ----------
+    **overrides
+        Parameter values in SI by name, as for :func:`gbt`.
+    """
+    return from_toml(GBT_DITHERED_TOML, **overrides)

@@ -1,0 +1,3 @@
+"""The reference nonlinear simulator of the raw friction law, its kernels, steps, resource
+checks and the paper's run protocol.
+"""

@@ -1,0 +1,373 @@
+"""Compiled step loops of the reference simulator (numba, cached to disk, fastmath off).
+
+Nothing here validates its input: :mod:`toolkit.simulation.simulator` builds the dense arrays and
+calls these functions. Importing this module compiles nothing; the first call does (and
+writes the cache next to this file).
+
+Arrays (n states, m exogenous inputs, p plant outputs, N steps). The state update,
+the zero-friction velocity prediction and the outputs come from one stacked matrix, so
+that each step is a single pass of contiguous axpy operations (which vectorise without
+reassociating any sum: every element is summed in the same order, j = 0 .. n-1)::
+
+    z = [Ad; Cv Ad; Cy; 0] x_i + [Bde; Cv Bde; Dye; 0] u_i        (R rows, R = n + 1 + p
+                                                                   rounded up to 4)
+    x_{i+1} = z[:n] + Bdf T_i
+    v0      = z[n] + Dve u_{i+1}
+    y_i     = z[n+1 : n+1+p] + Dyf T_i
+
+- ``MT`` (n, R): the transpose of the stacked state/velocity/output matrix;
+  ``NT`` (m, R): the same for the exogenous inputs; ``bdf`` (n,): friction column of
+  Bd; ``dv`` (m,): velocity feedthrough of the exogenous inputs; ``dyf`` (p,): friction
+  feedthrough into the outputs; ``iv``: index of the velocity among the outputs (its
+  value is replaced by the law's exact one).
+- The exogenous inputs u_0 .. u_N (the stick prediction at step i needs the input at
+  i + 1) are generated step by step from an *input program* (:func:`input_value`):
+  ``kinds`` (m,) says what each input is (:data:`IN_ARRAY` samples of ``U``, a
+  constant, or one of the dither waveforms of :class:`toolkit.friction.dither.Dither`), ``par``
+  (m, NPAR) its parameters, ``U`` (rows, columns) the sampled inputs (arbitrary
+  arrays and callables, the only inputs stored as arrays) and ``G`` (rows, K) the
+  Gaussian dither sequences. Time is t_i = i dt.
+- ``params`` (6,): Tc, Ts, vc, Tb (friction after breakaway from the band), g = Cv Bdf
+  (> 0) and the velocity at t_0.
+
+Status codes written to ``info[0]`` (an int64 array of :data:`NINFO`): 0 finished; 1 a
+state left ``[-bound, bound]`` or became NaN, at step ``info[1]`` (the state at
+t_{info[1] + 1}), state index ``info[2]``. ``info[3]`` counts the stuck steps in the
+statistics window, ``info[4]`` is the longest run of consecutive stuck steps in it and
+``info[5]`` the number of changes of the stuck flag over the whole run (the chatter
+test of :func:`toolkit.simulation.simulator._check_stick_events`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+SLIDING = 0
+STUCK = 1
+BREAKAWAY = 2
+
+#: input kinds of an input program (``kinds[j]``)
+IN_ARRAY = 0  #: samples ``U[par[j, 6], i // par[j, 7]]`` (held over par[j, 7] steps)
+IN_CONSTANT = 1  #: ``par[j, 0]``
+IN_SINE = 2
+IN_TRIANGLE = 3
+IN_SQUARE = 4
+IN_GAUSSIAN = 5  #: ``par[j, 0] G[par[j, 6], k]``, k the hold interval
+#: columns of ``par``: amplitude (or constant), 2 pi f, f, phase / (2 pi), phase, ramp
+#: (s), row of U or G, steps per sample of U
+NPAR = 8
+#: entries of ``info``
+NINFO = 6
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def friction_step(v, v0, g, Tc, Ts, vc, Tb):
+    """One step of the law (paper eq. 1a, 5-7). Returns (T, Td, v_next, mode).
+
+    ``v`` is the velocity at t_i, ``v0`` the velocity at t_{i+1} with zero friction over
+    the step, ``g`` the velocity gained at t_{i+1} per unit friction torque held over
+    the step (Cd Bdf, > 0). The applied torque of eq. 7 is ``Td = v0 / g``: the friction
+    ``-Td`` makes v(t_{i+1}) = 0.
+    """
+    Td = v0 / g
+    if abs(v) > vc:
+        s = 1.0 if v > 0.0 else -1.0
+        T = -Tc * s
+        vs = v0 + g * T
+        if vs * s > 0.0:
+            return T, Td, vs, SLIDING
+        # The sliding motion reaches zero within the step: it has entered the band.
+    if abs(Td) <= Ts:
+        return -Td, Td, 0.0, STUCK
+    T = -Tb if Td > 0.0 else Tb
+    return T, Td, v0 + g * T, BREAKAWAY
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def input_value(kind, par, U, G, i, t):
+    """Value of one exogenous input at step ``i`` (time ``t = i dt``, s).
+
+    The waveforms are those of :meth:`toolkit.friction.dither.Dither.__call__`, evaluated with
+    the same operations in the same order (so the values are bitwise the same):
+    ``s = frac(f t + phase / 2 pi)``, the raised-cosine envelope ``0.5 (1 - cos(pi t /
+    ramp))`` for ``0 <= t < ramp``, and ``(amplitude * wave) * envelope``.
+    """
+    if kind == IN_ARRAY:
+        return U[int(par[6]), i // int(par[7])]
+    if kind == IN_CONSTANT:
+        return par[0]
+    if kind == IN_SINE:
+        wave = math.sin(par[1] * t + par[4])
+    else:
+        cycles = par[2] * t + par[3]
+        if kind == IN_GAUSSIAN:
+            k = int(math.floor(cycles))
+            wave = G[int(par[6]), k if k > 0 else 0]
+        else:
+            s = cycles - math.floor(cycles)
+            if kind == IN_SQUARE:
+                wave = 1.0 if s < 0.5 else -1.0
+            elif s < 0.25:
+                wave = 4.0 * s
+            elif s < 0.75:
+                wave = 2.0 - 4.0 * s
+            else:
+                wave = 4.0 * s - 4.0
+    env = 1.0 if t >= 0.0 else 0.0
+    ramp = par[5]
+    if ramp > 0.0 and t >= 0.0 and t < ramp:
+        env = 0.5 * (1.0 - math.cos(math.pi * (t / ramp)))
+    return par[0] * wave * env
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def input_step(kinds, par, U, G, i, dt, u):
+    """u = the exogenous inputs at step ``i`` (t = i dt)."""
+    t = i * dt
+    for j in range(kinds.shape[0]):
+        u[j] = input_value(kinds[j], par[j], U, G, i, t)
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def input_table(kinds, par, U, G, dt, first, out):
+    """``out[:, c]`` = the inputs at step ``first + c``: the samples of an input program
+    (for results and for callers that need the arrays)."""
+    u = np.empty(kinds.shape[0])
+    for c in range(out.shape[1]):
+        input_step(kinds, par, U, G, first + c, dt, u)
+        for j in range(kinds.shape[0]):
+            out[j, c] = u[j]
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def window_reset(stats, info):
+    """Start the window statistics: extremes at +-inf, counters and status at zero."""
+    for q in range(stats.shape[0]):
+        stats[q, 0] = np.inf
+        stats[q, 1] = -np.inf
+    for q in range(info.shape[0]):
+        info[q] = 0
+    info[1] = -1
+    info[2] = -1
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def window_update(stats, info, y, p, Ti, Tdi, stuck, run):
+    """One step of the window statistics; returns the length of the current stuck run.
+
+    Running minimum (column 0) and maximum (column 1) of the outputs ``y[:p]`` (rows 0
+    .. p-1), the friction ``Ti`` (row p) and the applied torque ``Tdi`` (row p + 1);
+    ``info[3]`` counts the stuck steps, ``info[4]`` holds the longest run of consecutive
+    stuck steps (``run`` is the current one, 0 after a step that did not stick)."""
+    for k in range(p):
+        if y[k] < stats[k, 0]:
+            stats[k, 0] = y[k]
+        if y[k] > stats[k, 1]:
+            stats[k, 1] = y[k]
+    if Ti < stats[p, 0]:
+        stats[p, 0] = Ti
+    if Ti > stats[p, 1]:
+        stats[p, 1] = Ti
+    if Tdi < stats[p + 1, 0]:
+        stats[p + 1, 0] = Tdi
+    if Tdi > stats[p + 1, 1]:
+        stats[p + 1, 1] = Tdi
+    if not stuck:
+        return 0
+    info[3] += 1
+    run += 1
+    if run > info[4]:
+        info[4] = run
+    return run
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def stacked_product(MT, NT, x, u, z):
+    """z = M x + N u, column by column in the order j = 0 .. n-1, then the inputs.
+
+    Four columns are fused per pass (each element keeps its running sum in a register
+    across them); the additions are the same, in the same order, as one axpy per
+    column, so the result is bitwise that of the plain loop.
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    n4 = n - n % 4
+    for k in range(R):
+        z[k] = 0.0
+    for j in range(0, n4, 4):
+        x0 = x[j]
+        x1 = x[j + 1]
+        x2 = x[j + 2]
+        x3 = x[j + 3]
+        for k in range(R):
+            acc = z[k] + MT[j, k] * x0
+            acc = acc + MT[j + 1, k] * x1
+            acc = acc + MT[j + 2, k] * x2
+            z[k] = acc + MT[j + 3, k] * x3
+    for j in range(n4, n):
+        xj = x[j]
+        for k in range(R):
+            z[k] += MT[j, k] * xj
+    for j in range(m):
+        uj = u[j]
+        for k in range(R):
+            z[k] += NT[j, k] * uj
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def free_velocity(z, n, dv, ub):
+    """v0, the velocity at t_{i+1} if the friction over step i is zero: the stacked
+    product's velocity row ``z[n]`` plus the feedthrough of the inputs ``ub`` at
+    t_{i+1}."""
+    v0 = z[n]
+    for j in range(ub.shape[0]):
+        v0 += dv[j] * ub[j]
+    return v0
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def loop_start(kinds, par, U, G, dt, x0, R, p, stats, info):
+    """The work arrays of a loop: the state ``x`` (a copy of ``x0``), the stacked
+    product ``z`` (R,), the outputs ``y`` (p,) and the inputs at t_i (filled for t_0)
+    and t_{i+1}; the window statistics are reset."""
+    m = kinds.shape[0]
+    ua = np.empty(m)
+    input_step(kinds, par, U, G, 0, dt, ua)
+    window_reset(stats, info)
+    return x0.copy(), np.empty(R), np.empty(p), ua, np.empty(m)
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def step_outputs(z, n, dyf, iv, v, Ti, y):
+    """``y`` = the plant outputs at t_i: the stacked product's output rows ``z[n + 1:]``
+    plus the friction ``Ti`` through its feedthrough, the velocity (row ``iv``) being the
+    law's exact ``v``. Inlined into the loops of every law (no call per step)."""
+    for k in range(dyf.shape[0]):
+        y[k] = z[n + 1 + k] + dyf[k] * Ti
+    if iv >= 0:
+        y[iv] = v
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD, STUCK_OUT, X, UO):
+    """Write sample ``c`` of a stored trace and return ``c + 1``: the outputs ``y`` at t_i,
+    the velocity ``v``, the friction ``Ti`` held over the step, the applied torque
+    ``Tdi``, the stuck flag, the inputs ``ua`` and, with ``store`` 2, the state ``x``.
+    Inlined into the loops of every law (no call per step)."""
+    for k in range(y.shape[0]):
+        Y[k, c] = y[k]
+    V[c] = v
+    T[c] = Ti
+    TD[c] = Tdi
+    STUCK_OUT[c] = stuck
+    for j in range(ua.shape[0]):
+        UO[j, c] = ua[j]
+    if store > 1:
+        for k in range(x.shape[0]):
+            X[c, k] = x[k]
+    return c + 1
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def advance(z, bdf, Ti, x, bound):
+    """``x`` = the state at t_{i+1}, ``z[:n] + Bdf Ti``; returns the index of the first
+    state beyond ``bound`` in magnitude (or NaN), -1 if none is. Inlined into the loops
+    of every law (no call per step)."""
+    bad = False
+    for k in range(x.shape[0]):
+        xk = z[k] + bdf[k] * Ti
+        x[k] = xk
+        if not abs(xk) <= bound:
+            bad = True
+    if bad:
+        for k in range(x.shape[0]):
+            if not abs(x[k]) <= bound:
+                return k
+    return -1
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
+             Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info):
+    """Integrate ``N`` steps of one case.
+
+    ``store`` 1 writes the samples of steps 0, every, 2 every, ... (sample c = step c
+    every) into Y (p, .), V, T, TD, STUCK_OUT and the inputs UO (m, .); 2 also X (., n);
+    0 stores nothing. ``stats`` (p + 2, 2) receives min and max over the steps lo <= i <
+    hi of every output (velocity being the exact carried one), of T and of Td, and
+    ``info`` the counters of the module docstring.
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = dyf.shape[0]
+    Tc = params[0]
+    Ts = params[1]
+    vc = params[2]
+    Tb = params[3]
+    g = params[4]  # Cv Bdf
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    run = 0
+    last = False  # the stuck flag of the previous step
+    flips = 0
+    c = 0  # next stored sample
+    due = 0  # step of the next stored sample
+    v = params[5]  # velocity at t_0
+    for i in range(N):
+        input_step(kinds, par, U, G, i + 1, dt, ub)
+        stacked_product(MT, NT, x, ua, z)
+        v0 = free_velocity(z, n, dv, ub)
+        Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
+        stuck = mode == STUCK
+        if stuck != last and i > 0:
+            flips += 1
+        last = stuck
+        keep = store > 0 and i == due
+        inwin = i >= lo and i < hi
+        if keep or inwin:
+            step_outputs(z, n, dyf, iv, v, Ti, y)
+            if keep:
+                c = store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
+                                 STUCK_OUT, X, UO)
+                due += every
+            if inwin:
+                run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
+        bad = advance(z, bdf, Ti, x, bound)  # the state at t_{i+1}
+        if bad >= 0:
+            info[0] = 1
+            info[1] = i
+            info[2] = bad
+            info[5] = flips
+            return
+        v = vn
+        for j in range(m):
+            ua[j] = ub[j]
+    info[5] = flips
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def run_linear(MT, NT, kinds, par, U, G, dt, N, x0, Y):
+    """Linear simulation of the same plant with the friction input held at zero.
+
+    The floor the friction branch is measured against in the benchmark: the same input
+    program and stacked product as :func:`run_case` (states, velocity prediction,
+    outputs), no law.
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    p = Y.shape[0]
+    x = x0.copy()
+    z = np.empty(R)
+    u = np.empty(NT.shape[0])
+    for i in range(N):
+        input_step(kinds, par, U, G, i, dt, u)
+        stacked_product(MT, NT, x, u, z)
+        for k in range(p):
+            Y[k, i] = z[n + 1 + k]
+        for k in range(n):
+            x[k] = z[k]
+    return x

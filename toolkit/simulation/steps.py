@@ -1,0 +1,182 @@
+"""The simulator step that resolves a dither: the default of every dithered run.
+
+The reference simulator (:mod:`toolkit.simulation.simulator`) switches the friction only at its
+steps and treats a sign change of the wheel rate within a step as reaching zero
+(paper eq. 5-7). Under a dither the wheel reverses twice per period, and at each
+reversal it may be held for up to one step, depending on where in the step the reversal
+falls. These one-step sticks are first-order in the step: over a period they replace
+the sliding friction ``-Tc sgn v`` by the stick torque for a fraction ``2 dt f`` of the
+time, which biases the averaged friction, and a biased smooth image is a slow error
+that is an artefact of the step. Two rules keep it small:
+
+1. *Steps per period.* At least :data:`STEPS_PER_PERIOD` (320.618) steps per dither
+   period, a golden-ratio fraction so that the reversals sample every position within
+   their steps evenly (a whole number of steps per period locks them in place).
+2. *Band ratio.* The smooth image's restoring torque at the slow wheel rate ``v_s`` is
+   about ``(2 Tc / pi) v_s / a`` (``a`` the wheel's dither amplitude, paper eq. 13),
+   while the one-step sticks perturb it by a fraction of about ``pi dt f a / v_s`` of
+   itself; the step is therefore also kept below ``(v_s / a) / (BAND_STEPS f)`` with
+   :data:`BAND_STEPS` = 10, i.e. at least ``10 a / v_s`` steps per period. ``a`` and
+   ``v_s`` come from the averaged system (:func:`toolkit.linear.averaged.averaged_system`) at
+   the run's constant ``rate``; where that analysis does not apply (no constant rate
+   input, a non-sine waveform, a plant it rejects) only rule 1 is used. The rule asks
+   for at most :data:`MAX_STEPS_PER_PERIOD` (10260) steps per period.
+
+Without a dither the default step is :data:`UNDITHERED_STEP` (1 ms), which resolves
+the stick-slip of the GBT-like model (halving it moves the peak-to-peak error by
+0.03 %); a dithered step is never longer than that.
+
+Measured (max cross-elevation error over 35-40 s of a 40 s run from rest at 0.3 mdeg/s,
+the dither designed by :func:`toolkit.design.selection.select_dither`, ramp 5 s; ``N`` steps per
+dither period):
+
+- GBT-like model, 0.2833 deg/s at 30.70 Hz (``a / v_s`` = 25.6, so rule 1 decides):
+  4.006, 2.239, 1.661, 1.214, 1.080 and 1.069 udeg at N = 32.6 (1 ms), 65.1, 130.3,
+  160.6, 320.6 (the default, 0.1016 ms) and 1282.5; predicted 1.091 udeg.
+- The GBT model with a 2.7e6 kg moving mass on a 19.8 m track, 0.0706 deg/s at
+  32.67 Hz (``a / v_s`` = 8.9, rule 1): 0.668, 0.336, 0.229, 0.163, 0.146, 0.154,
+  0.155 and 0.102 udeg at N = 30.6 (1 ms), 61.2, 80.6, 160.6, 320.6 (default), 640.6,
+  1282.5 and 2560.6. At the last the step, 0.012 ms, is shorter than the time the
+  wheel takes to cross the law's band ``|v| <= vc`` at a reversal (about 0.057 ms), so
+  the band itself starts to hold the wheel: a property of the law, not of the step.
+- The two-mass test axis (tests/test_design_plants.py; Tc = 1e8 N m, 0.2807 deg/s at 100 Hz,
+  ``a / v_s`` = 283, so rule 2 decides, N = 2832.9): 115.7, 67.7, 38.0, 15.8 and 2.96
+  udeg at N = 40.6, 80.6, 160.6, 320.6 and 1282.5; then 1.58, 1.78 and 1.45 udeg at
+  N = 2560.6, 5120.6 and 10240.6; predicted 2.26 udeg. With rule 1 alone this axis
+  would have been simulated ten times too coarsely. Over 15-20 s of a 20 s run (ramp
+  2 s) the default step gives 21.09 udeg against 19.66 udeg at a quarter of it.
+
+The tests (tests/test_steps.py) hold the default to within 10 % of a quarter of it on
+the GBT model and the two-mass axis.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+import math
+import warnings
+from collections.abc import Mapping
+
+from toolkit.core import checks as check
+
+#: reference-simulator steps per dither period, at least: about 320, with the golden
+#: ratio's fractional part so that the step never locks to the dither period
+STEPS_PER_PERIOD = 320.0 + (math.sqrt(5.0) - 1.0) / 2.0
+#: steps per dither period per unit of the wheel's band ratio a / v_s, at least
+BAND_STEPS = 10.0
+#: default step of a run without dither, s
+UNDITHERED_STEP = 1e-3
+#: the band-ratio rule never asks for more steps per dither period than this (32 x
+#: STEPS_PER_PERIOD, a wheel swinging over 1000 times its slow rate): a dither that
+#: large is far outside any design, and the step must stay affordable
+MAX_STEPS_PER_PERIOD = 32.0 * STEPS_PER_PERIOD
+
+
+class StepWarning(UserWarning):
+    """A user step too long to resolve the dither; the message names the step needed."""
+
+
+def _dithers(inputs: Mapping | None) -> dict:
+    from toolkit.friction.dither import Dither
+    if not isinstance(inputs, Mapping):
+        return {}
+    return {k: v for k, v in inputs.items() if isinstance(v, Dither)}
+
+
+def _band_ratio(plant, friction, dither, rate) -> float | None:
+    """``a / v_s`` of the averaged system, or None where it does not apply."""
+    if rate is None or friction is None or dither.waveform != "sine":
+        return None
+    try:
+        from toolkit.linear.averaged import averaged_system
+        av = averaged_system(plant, friction, dither, rate=float(rate))
+    except Exception:  # the refinement is optional: any plant it rejects keeps rule 1
+        return None
+    a, vs = float(av.wheel_amplitude), abs(float(av.slow_wheel_rate))
+    if not (math.isfinite(a) and math.isfinite(vs)) or a <= 0.0 or vs <= 0.0:
+        return None
+    return a / vs
+
+
+def resolving_step(plant=None, friction=None, inputs: Mapping | None = None) -> tuple[float,
+                                                                                     str]:
+    """The step a run needs, s, and the rule that set it.
+
+    Parameters
+    ----------
+    plant : control.StateSpace, optional
+        The plant (for the band-ratio rule; without it only the steps-per-period rule).
+    friction : Karnopp, optional
+        The friction law, N m.
+    inputs : dict, optional
+        The run's exogenous inputs as for :func:`toolkit.simulation.simulator.simulate`; every
+        :class:`~toolkit.friction.dither.Dither` among them is resolved, and a constant
+        ``"rate"`` (rad/s) enables the band-ratio rule.
+
+    Returns
+    -------
+    dt : float
+        :data:`UNDITHERED_STEP` without a dither, else the smallest of it and the two
+        rules of the module docstring over every dither.
+    rule : str
+        Which rule decided, with its numbers.
+    """
+    dithers = _dithers(inputs)
+    if not dithers:
+        return UNDITHERED_STEP, f"no dither: {UNDITHERED_STEP * 1e3:g} ms"
+    rate = inputs.get("rate") if isinstance(inputs, Mapping) else None
+    if isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0:
+        rate = None
+    dt, rule = UNDITHERED_STEP, f"{UNDITHERED_STEP * 1e3:g} ms (the undithered step)"
+    for d in dithers.values():
+        f = float(d.frequency)
+        n = STEPS_PER_PERIOD
+        why = f"{STEPS_PER_PERIOD:.6g} steps per period of the {f:.4g} Hz dither"
+        ratio = _band_ratio(plant, friction, d, rate) if plant is not None else None
+        if ratio is not None and BAND_STEPS * ratio > n:
+            n = min(math.floor(BAND_STEPS * ratio) + STEPS_PER_PERIOD % 1.0,
+                    MAX_STEPS_PER_PERIOD)
+            why = (f"{n:.6g} steps per period of the {f:.4g} Hz dither ({BAND_STEPS:g} x the "
+                   f"wheel's dither amplitude / slow rate, {ratio:.4g}"
+                   + (", capped" if n == MAX_STEPS_PER_PERIOD else "") + ")")
+        step = 1.0 / (n * f)
+        if step < dt:
+            dt, rule = step, why
+    return dt, rule
+
+
+#: True inside :func:`given_steps`: a given step is used without working it out again
+_UNCHECKED = contextvars.ContextVar("toolkit_steps_unchecked", default=False)
+
+
+@contextlib.contextmanager
+def given_steps():
+    """Within this block :func:`step_for` takes a given step as it is, without working
+    out the resolving step to compare it with (an averaged-system analysis per dithered
+    run): for callers that chose the step themselves and have warned already, as a
+    sweep does for each of its cases."""
+    token = _UNCHECKED.set(True)
+    try:
+        yield
+    finally:
+        _UNCHECKED.reset(token)
+
+
+def step_for(dt, plant=None, friction=None, inputs: Mapping | None = None, *,
+             stacklevel: int = 3) -> float:
+    """The step to run with: ``dt`` if given (with a :class:`StepWarning` naming the
+    step needed when it is longer than :func:`resolving_step`), else the resolving step.
+    """
+    if dt is None:
+        return resolving_step(plant, friction, inputs)[0]
+    dt = check.positive("dt", dt)
+    if _dithers(inputs) and not _UNCHECKED.get():
+        need, rule = resolving_step(plant, friction, inputs)
+        if dt > need * (1.0 + 1e-9):
+            warnings.warn(
+                f"dt={dt!r} s cannot resolve the dither: it needs dt <= {need:.4g} s ({rule}); "
+                f"longer steps add a slow error that is an artefact of the step (see "
+                f"toolkit.simulation.steps). Leave dt unset to use that step.",
+                StepWarning, stacklevel=stacklevel)
+    return dt

@@ -1,0 +1,2 @@
+"""Studies on the reference simulator: sweeps, Monte Carlo robustness, the mechanism study.
+"""
