@@ -1400,7 +1400,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``dither`` console script; returns the exit status.
 
     Exit status 2 for bad input (a :class:`UsageError` of the command line, or a
-    :class:`~toolkit.core.checks.ParameterError` of the toolkit's input checks, reported
+    :class:`~toolkit.errors.ParameterError` of the toolkit's input checks, reported
     with the option it belongs to); 1 for every other failure (a simulation that
     diverged, an exhausted resource, a bug), in one line unless ``--traceback``; 130
     when interrupted. Warnings and the logs of dask.distributed stay off stderr unless

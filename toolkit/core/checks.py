@@ -14,35 +14,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-
-class ParameterError(ValueError):
-    """Bad input: a parameter outside what is allowed.
-
-    Parameters
-    ----------
-    parameter : str
-        The API name of the parameter (``"rate"``, ``"dt"``, ``"inputs['dither']"``,
-        ``"mode_frequency[0]"``); :attr:`name` is its base name (``"inputs"``,
-        ``"mode_frequency"``).
-    message : str
-        The whole message: the parameter, the value received and what is allowed.
-    """
-
-    def __init__(self, parameter: str, message: str):
-        super().__init__(message)
-        self.parameter = str(parameter)
-
-    @property
-    def name(self) -> str:
-        """The parameter's base name: the part before any index or field."""
-        return self.parameter.split("[", 1)[0].split(".", 1)[0]
-
-    def __reduce__(self):  # picklable across process pools
-        return (type(self), (self.parameter, str(self)))
-
-
-class ParameterTypeError(ParameterError, TypeError):
-    """Bad input of the wrong type (also a ``TypeError``)."""
+from toolkit.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-exported)
 
 
 def _show(value) -> str:

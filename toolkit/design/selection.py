@@ -66,7 +66,7 @@ class DesignSettings:
     :func:`toolkit.design.validation.validate` (through ``DitherDesign.settings``) read them from
     here; ``select_dither(..., margin=2.0)`` is ``select_dither(...,
     settings=DesignSettings(margin=2.0))``. A bad field raises
-    :class:`~toolkit.core.checks.ParameterError` naming it (``.parameter`` is the field's
+    :class:`~toolkit.errors.ParameterError` naming it (``.parameter`` is the field's
     name). Derive a variant with :func:`dataclasses.replace`.
 
     Parameters
@@ -138,7 +138,7 @@ class DesignSettings:
     >>> DesignSettings(min_mode_ratio=0.5)
     Traceback (most recent call last):
     ...
-    toolkit.core.checks.ParameterError: min_mode_ratio must be >= 1, got 0.5
+    toolkit.errors.ParameterError: min_mode_ratio must be >= 1, got 0.5
     """
 
     waveform: str = "sine"

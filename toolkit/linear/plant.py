@@ -29,19 +29,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.core.checks import ParameterError
+from toolkit.errors import PlantTypeError  # noqa: F401 (re-exported)
 
 #: name of the plant input that the friction law drives
 FRICTION = "friction"
 #: name of the plant output that the friction law reads
 VELOCITY = "velocity"
-
-
-class PlantTypeError(TypeError, ValueError):
-    """A plant that is not a ``control.StateSpace``.
-
-    A ``TypeError`` by nature; also a ``ValueError`` so that callers that catch the
-    ``ValueError`` of every other plant rejection catch this one too.
-    """
 
 
 @dataclass(frozen=True)

@@ -26,6 +26,7 @@ import re
 
 from toolkit.core import checks as check
 from toolkit.core.checks import ParameterError
+from toolkit.errors import ResourceLimitError  # noqa: F401 (re-exported)
 
 __all__ = ["MAX_CASES", "ResourceLimitError", "available_memory", "memory_limit",
            "check_memory", "check_cases", "format_bytes", "parse_bytes", "analysis_memory",
@@ -36,14 +37,6 @@ MAX_CASES = 100_000
 
 _UNITS = {"B": 1, "kB": 10**3, "MB": 10**6, "GB": 10**9, "TB": 10**12, "KiB": 2**10,
           "MiB": 2**20, "GiB": 2**30, "TiB": 2**40}
-
-
-class ResourceLimitError(ParameterError):
-    """A command that would exceed a resource limit, refused before it starts.
-
-    ``.parameter`` names what sets the size (``"duration"``, ``"n"``, ``"grid"``); the
-    message gives the figure, the limit and how to raise it.
-    """
 
 
 def available_memory() -> int:

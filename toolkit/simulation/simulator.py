@@ -109,6 +109,7 @@ import scipy.linalg
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.units import counted
+from toolkit.errors import DivergenceError  # noqa: F401 (re-exported)
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.plant import FRICTION, VELOCITY, check_plant
@@ -117,10 +118,6 @@ MIN_STEPS_PER_DITHER_PERIOD = 8
 BREAKAWAY = ("coulomb", "stiction")
 _EXTRA_SIGNALS = ("friction", "applied")
 RECORDS = ("trace", "window")
-
-
-class DivergenceError(ArithmeticError):
-    """A state became non-finite or left the bound: the plant or the loop is unstable."""
 
 
 # --------------------------------------------------------------------------- plant
@@ -1143,7 +1140,7 @@ def simulate(plant, friction: Karnopp, duration: float, dt: float | None = None,
     ------
     ValueError
         Bad plant, law, times or inputs, before anything is computed
-        (:class:`~toolkit.core.checks.ParameterError`, naming the parameter); an unstable
+        (:class:`~toolkit.errors.ParameterError`, naming the parameter); an unstable
         loop or too long a step (:func:`check_loop`); a run whose stuck flag chatters,
         changing at most steps (the step does not resolve the stick events).
     DivergenceError

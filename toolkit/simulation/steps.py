@@ -59,6 +59,7 @@ import warnings
 from collections.abc import Mapping
 
 from toolkit.core import checks as check
+from toolkit.errors import StepWarning  # noqa: F401 (re-exported)
 
 #: reference-simulator steps per dither period, at least: about 320, with the golden
 #: ratio's fractional part so that the step never locks to the dither period
@@ -71,10 +72,6 @@ UNDITHERED_STEP = 1e-3
 #: STEPS_PER_PERIOD, a wheel swinging over 1000 times its slow rate): a dither that
 #: large is far outside any design, and the step must stay affordable
 MAX_STEPS_PER_PERIOD = 32.0 * STEPS_PER_PERIOD
-
-
-class StepWarning(UserWarning):
-    """A user step too long to resolve the dither; the message names the step needed."""
 
 
 def _dithers(inputs: Mapping | None) -> dict:

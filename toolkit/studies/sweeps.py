@@ -59,6 +59,7 @@ from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.files import atomic_write, code_identity
 from toolkit.core.units import MDEG, SIGNAL_UNITS, counted
+from toolkit.errors import CacheRecordWarning, NoWorkerError  # noqa: F401 (re-exported)
 from toolkit.friction.waveforms import WAVEFORMS
 
 #: bump when the meaning of a cached row changes, so that old cache files are not reused
@@ -1004,12 +1005,6 @@ def sweep(model, grid, executor=None, cache_dir=None, progress=None, *,
     return Table(rows=rows, columns=columns, units={c: SIGNAL_UNITS.get(c, "") for c in columns})
 
 
-class CacheRecordWarning(UserWarning):
-    """A cache record that was not used (unreadable, damaged or not of this case), or
-    could not be written; the message names the file and the reason. The case is
-    computed again, so the result is right either way."""
-
-
 #: what every sweep cache record declares itself to be
 CACHE_SCHEMA = "dither-toolkit sweep case"
 
@@ -1090,10 +1085,6 @@ def _write_record(path: Path, key: str, case: dict, stats: dict) -> None:
         warnings.warn(CacheRecordWarning(f"cache record {str(path)!r} could not be "
                                          f"written ({reason}); the case is not cached"),
                       stacklevel=3)
-
-
-class NoWorkerError(RuntimeError):
-    """A dask.distributed sweep whose cluster has had no live worker for the timeout."""
 
 
 def _dask_client_of(executor):

@@ -1,0 +1,82 @@
+"""The toolkit's exceptions and warnings, in one public place.
+
+Every error of bad input is a :class:`ParameterError` (a ``ValueError``) whose
+``.parameter`` names the parameter, so that a caller can tell bad input from a failure
+of the program without reading the message::
+
+    from toolkit.errors import ParameterError
+
+    try:
+        design = select_dither(model, rate=rate)
+    except ParameterError as err:
+        print(f"{err.parameter}: {err}")
+"""
+
+from __future__ import annotations
+
+__all__ = ["ParameterError", "ParameterTypeError", "ResourceLimitError", "PlantTypeError",
+           "DivergenceError", "NoWorkerError", "StepWarning", "CacheRecordWarning"]
+
+
+class ParameterError(ValueError):
+    """Bad input: a parameter outside what is allowed.
+
+    Parameters
+    ----------
+    parameter : str
+        The API name of the parameter (``"rate"``, ``"dt"``, ``"inputs['dither']"``,
+        ``"mode_frequency[0]"``); :attr:`name` is its base name (``"inputs"``,
+        ``"mode_frequency"``).
+    message : str
+        The whole message: the parameter, the value received and what is allowed.
+    """
+
+    def __init__(self, parameter: str, message: str):
+        super().__init__(message)
+        self.parameter = str(parameter)
+
+    @property
+    def name(self) -> str:
+        """The parameter's base name: the part before any index or field."""
+        return self.parameter.split("[", 1)[0].split(".", 1)[0]
+
+    def __reduce__(self):  # picklable across process pools
+        return (type(self), (self.parameter, str(self)))
+
+
+class ParameterTypeError(ParameterError, TypeError):
+    """Bad input of the wrong type (also a ``TypeError``)."""
+
+
+class ResourceLimitError(ParameterError):
+    """A command that would exceed a resource limit, refused before it starts.
+
+    ``.parameter`` names what sets the size (``"duration"``, ``"n"``, ``"grid"``); the
+    message gives the figure, the limit and how to raise it.
+    """
+
+
+class PlantTypeError(TypeError, ValueError):
+    """A plant that is not a ``control.StateSpace``.
+
+    A ``TypeError`` by nature; also a ``ValueError`` so that callers that catch the
+    ``ValueError`` of every other plant rejection catch this one too.
+    """
+
+
+class DivergenceError(ArithmeticError):
+    """A state became non-finite or left the bound: the plant or the loop is unstable."""
+
+
+class NoWorkerError(RuntimeError):
+    """A dask.distributed sweep whose cluster has had no live worker for the timeout."""
+
+
+class StepWarning(UserWarning):
+    """A user step too long to resolve the dither; the message names the step needed."""
+
+
+class CacheRecordWarning(UserWarning):
+    """A cache record that was not used (unreadable, damaged or not of this case), or
+    could not be written; the message names the file and the reason. The case is
+    computed again, so the result is right either way."""
