@@ -44,8 +44,10 @@ bench: $(STAMP)
 docs: $(DOCS_STAMP)
 	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html
 
+# ruff, and the import contracts of pyproject.toml (the floors of toolkit/; also a test)
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/lint-imports
 
 clean:
 	rm -rf reports/out .pytest_cache docs/_build docs/api docs/gallery docs/performance.md

@@ -140,7 +140,7 @@ def run() -> dict:
 
     # the design's ranges (its candidate frequencies span them; its coarse amplitude
     # grid spans half the smallest breakaway amplitude to 30 times the largest)
-    pred = DitherPredictor(m, d.settings, rate=rate)
+    pred = DitherPredictor(m, rate=rate, settings=d.settings)
     f_lo, f_hi = float(pred.frequencies[0]), float(pred.frequencies[-1])
     d_break = pred.breakaway_amplitudes()
     a_lo, a_hi = 0.5 * float(d_break.min()), 30.0 * float(d_break.max())
@@ -162,7 +162,7 @@ def run() -> dict:
                      for a in amps]
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", StepWarning)
-                summ = simulate_batch(m.plant, cases, DURATION, 1.0 / (STEPS_PER_PERIOD * f),
+                summ = simulate_batch(m.plant, cases, DURATION, dt=1.0 / (STEPS_PER_PERIOD * f),
                                       friction=m.friction, summary=WINDOW, workers=2)
             for a, e in zip(amps, summ.max_abs("cross_elevation_error"), strict=True):
                 errors[(f, a)] = float(e)

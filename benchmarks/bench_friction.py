@@ -76,7 +76,7 @@ def run() -> dict:
     fig["df_10k_median_ms"] = _median_ms(DitheredFriction(Tc, d0).describing_function, amps)
     for wf in ("triangle", "square", "gaussian"):
         fig[f"df_10k_{wf}_median_ms"] = _median_ms(
-            DitheredFriction(Tc, d0, wf).describing_function, amps)
+            DitheredFriction(Tc, d0, waveform=wf).describing_function, amps)
     fig["df_10k_coulomb_median_ms"] = _median_ms(CoulombFriction(Tc).describing_function,
                                                  amps)
     import control as ct

@@ -71,20 +71,20 @@ def run() -> dict:
     fig = {}
     for name, law in laws.items():
         fig[f"{name}_ms"] = _median_ms(
-            lambda law=law: simulate(model.plant, law, 40.0, 1e-3, inputs=inputs))
+            lambda law=law: simulate(model.plant, law, 40.0, dt=1e-3, inputs=inputs))
         print(f"  GBT 40 s at 1 ms, {name}: {fig[f'{name}_ms']:.1f} ms", flush=True)
     fig["lugre_vs_karnopp"] = fig["lugre_ms"] / fig["karnopp_ms"]
     fig["stribeck_vs_karnopp"] = fig["stribeck_ms"] / fig["karnopp_ms"]
     print(f"  LuGre / Karnopp = {fig['lugre_vs_karnopp']:.2f}, Stribeck / Karnopp = "
           f"{fig['stribeck_vs_karnopp']:.2f}")
     t0 = time.process_time()
-    sol, C, labels = radau_reference(model.plant, laws["lugre"], 2.0, inputs, rtol=1e-6,
+    sol, C, labels = radau_reference(model.plant, laws["lugre"], 2.0, inputs=inputs, rtol=1e-6,
                                      atol=1e-12)
     fig["radau_gbt_s_per_40s"] = 20.0 * (time.process_time() - t0)
     fig["speedup_vs_radau"] = 1e3 * fig["radau_gbt_s_per_40s"] / fig["lugre_ms"]
     tt = np.arange(1.0, 2.0, 1e-4)
     ref = np.abs(C @ sol.sol(tt)[:-1])[labels.index("cross_elevation_error")].max()
-    r = simulate(model.plant, laws["lugre"], 2.0, 1e-3, inputs=inputs)
+    r = simulate(model.plant, laws["lugre"], 2.0, dt=1e-3, inputs=inputs)
     got = np.abs(r.outputs["cross_elevation_error"][r.t >= 1.0]).max()
     fig["radau_gbt_agreement"] = float(got / ref)
     print(f"  GBT LuGre: Radau {fig['radau_gbt_s_per_40s']:.1f} s per 40 s, speed-up "
@@ -94,11 +94,11 @@ def run() -> dict:
     law = lugre_canudas1995()
     plant = pid_mass(m=1.0, kp=3.0, kd=6.0, ki=4.0)
     fig["lugre_example_ms"] = _median_ms(
-        lambda: simulate(plant, law, 110.0, 1e-3, inputs={"setpoint": 1.0}))
+        lambda: simulate(plant, law, 110.0, dt=1e-3, inputs={"setpoint": 1.0}))
     periods = {}
     for key, rtol, atol in (("tight", 1e-9, 1e-12), ("loose", 1e-6, 1e-9)):
         t0 = time.process_time()
-        sol, C, labels = radau_reference(plant, law, 110.0, {"setpoint": 1.0}, rtol=rtol,
+        sol, C, labels = radau_reference(plant, law, 110.0, inputs={"setpoint": 1.0}, rtol=rtol,
                                          atol=atol)
         fig[f"radau_{key}_s"] = time.process_time() - t0
         tt = np.arange(60.0, 110.0, 1e-4)
@@ -107,7 +107,7 @@ def run() -> dict:
         print(f"  hunting example 110 s: Radau rtol={rtol:g} {fig[f'radau_{key}_s']:.2f} s, "
               f"simulator {fig['lugre_example_ms']:.1f} ms, speed-up "
               f"{fig[f'speedup_vs_radau_{key}']:.0f}x", flush=True)
-    r = simulate(plant, law, 110.0, 1e-3, inputs={"setpoint": 1.0})
+    r = simulate(plant, law, 110.0, dt=1e-3, inputs={"setpoint": 1.0})
     w = r.t >= 60.0
     fig["period_error_simulator"] = _period(r.t[w], r.velocity[w]) / periods["tight"] - 1.0
     fig["period_error_loose"] = periods["loose"] / periods["tight"] - 1.0

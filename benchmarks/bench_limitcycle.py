@@ -59,7 +59,7 @@ def describing_function_speed() -> dict:
 
     from toolkit.friction import DitheredFriction
 
-    F = DitheredFriction(1.0, 0.5, "sine")
+    F = DitheredFriction(1.0, 0.5, waveform="sine")
     F.numeric_describing_function(0.7, 10_000)  # warm
     vec_s, n_vec = _median_time(lambda: F.numeric_describing_function(0.7, 10_000), 7)
     amps = np.linspace(0.1, 5.0, 100)
@@ -97,7 +97,7 @@ def _simulated(plant, law, inputs, lc, output, x0=None):
     `toolkit.analysis.limitcycle.compare_with_simulation`."""
     from toolkit.analysis.limitcycle import compare_with_simulation
 
-    sim = compare_with_simulation(lc, plant, law, inputs, x0=x0,
+    sim = compare_with_simulation(plant, law, prediction=lc, inputs=inputs, x0=x0,
                                   duration=10 * lc.period + 40.0, dt=1e-3, outputs=[output])
     return sim.period, sim.peak_to_peak[output]
 
@@ -123,8 +123,8 @@ def accuracy_table():
     ]
     rows = []
     for name, plant, law, inputs, x0, out, unit, uname in cases:
-        ex = predict_limit_cycle(plant, law, inputs, x0=x0)
-        df = predict_limit_cycle(plant, law, inputs, method="df")
+        ex = predict_limit_cycle(plant, law, inputs=inputs, x0=x0)
+        df = predict_limit_cycle(plant, law, inputs=inputs, method="df")
         T_sim, p_sim = _simulated(plant, law, inputs, ex, out, x0)
         row = {
             "case": name, "output": out, "unit": uname,
@@ -160,16 +160,17 @@ def run() -> dict:
     m = gbt()
     P, law, rate = m.plant, m.friction, 0.3 * MDEG
     inputs = {"rate": rate}
-    predict_limit_cycle(P, law, inputs)  # warm caches
-    simulate(P, law, 1.0, 1e-3, inputs=inputs)  # compile
-    exact_s, lc = _median_time(lambda: predict_limit_cycle(P, law, inputs), 5)
-    df_s, df = _median_time(lambda: predict_limit_cycle(P, law, inputs, method="df"), 5)
+    predict_limit_cycle(P, law, inputs=inputs)  # warm caches
+    simulate(P, law, 1.0, dt=1e-3, inputs=inputs)  # compile
+    exact_s, lc = _median_time(lambda: predict_limit_cycle(P, law, inputs=inputs), 5)
+    df_s, df = _median_time(lambda: predict_limit_cycle(P, law, inputs=inputs, method="df"), 5)
     crit_s, cr = _median_time(
         lambda: critical_rate(P, law, bracket=(0.25 * MDEG, 0.5 * MDEG), rtol=0.01), 1)
-    sim40_s, _ = _median_time(lambda: simulate(P, law, 40.0, 1e-3, inputs=inputs), 5)
+    sim40_s, _ = _median_time(lambda: simulate(P, law, 40.0, dt=1e-3, inputs=inputs), 5)
     dur = 8 * lc.period + 40.0
     settled_s, sim = _median_time(lambda: compare_with_simulation(
-        lc, P, law, inputs, duration=dur, dt=1e-3, outputs=["cross_elevation_error"]), 3)
+        P, law, prediction=lc, inputs=inputs, duration=dur, dt=1e-3,
+        outputs=["cross_elevation_error"]), 3)
     T_sim = sim.period
     ptp_sim = sim.peak_to_peak["cross_elevation_error"]
     figures = {

@@ -63,7 +63,7 @@ from toolkit.linear.averaged import as_loop
 
 n = int(sys.argv[1]); step = sys.argv[2]
 rate = 0.3 * MDEG
-model = gbt_with_modes(n)
+model = gbt_with_modes(n_states=n)
 
 def call():
     if step == "simulate":

@@ -96,7 +96,7 @@ with open(sys.argv[1], "rb") as fh:
 n, dt = int(sys.argv[2]), 1e-4
 warnings.simplefilter("ignore")
 t0 = time.perf_counter()
-s = simulate(plant, Karnopp(Tc=2.0, Ts=2.5, vc=1e-6), n * dt, dt, record="window",
+s = simulate(plant, Karnopp(Tc=2.0, Ts=2.5, vc=1e-6), n * dt, dt=dt, record="window",
              inputs={"rate": 1e-3, "dither": Dither(0.3, 30.0, ramp=1.0)},
              window=(0.9 * n * dt, None))
 with open("/proc/self/status") as fh:  # VmHWM: this process's own peak (ru_maxrss
@@ -312,9 +312,9 @@ def _run() -> dict:
                      "load_average_1min_at_start": round(os.getloadavg()[0], 2)}
 
     t0 = time.perf_counter()
-    r = simulate(plant, law, DURATION, DT, inputs=inputs)
+    r = simulate(plant, law, DURATION, dt=DT, inputs=inputs)
     figures["first_call_s"] = round(time.perf_counter() - t0, 3)
-    plain = simulate(plant, law, DURATION, DT, inputs={"rate": rate})
+    plain = simulate(plant, law, DURATION, dt=DT, inputs={"rate": rate})
     figures["stuck_fraction_no_dither"] = round(plain.stuck_fraction(35, 40), 4)
     figures["stuck_fraction_dither"] = round(r.stuck_fraction(35, 40), 4)
 
@@ -345,7 +345,7 @@ def _run() -> dict:
                            np.empty((p, n)))
 
     def call():
-        simulate(plant, law, DURATION, DT, inputs=inputs)
+        simulate(plant, law, DURATION, dt=DT, inputs=inputs)
 
     kern()
     lin()
@@ -378,17 +378,17 @@ def _run() -> dict:
     laws = [Karnopp(Tc=Tc, Ts=1.25 * Tc, vc=1e-6) for Tc in np.linspace(0.5, 4.0, 8)]
     cases = [{"friction": lw, "inputs": {"rate": rate, "dither": Dither(a, 30.0, ramp=1.0)}}
              for a in amps for lw in laws]
-    simulate_batch(plant, cases[:2], DURATION, DT, workers=2)
+    simulate_batch(plant, cases[:2], DURATION, dt=DT, workers=2)
 
     def seq():  # keeps the 64 results, as the batch does, until the timing ends
-        return [simulate(plant, c["friction"], DURATION, DT, inputs=c["inputs"])
+        return [simulate(plant, c["friction"], DURATION, dt=DT, inputs=c["inputs"])
                 for c in cases]
 
     def bat():
-        simulate_batch(plant, cases, DURATION, DT, workers=2)
+        simulate_batch(plant, cases, DURATION, dt=DT, workers=2)
 
     def summ():
-        simulate_batch(plant, cases, DURATION, DT, workers=2, summary=(35.0, 40.0))
+        simulate_batch(plant, cases, DURATION, dt=DT, workers=2, summary=(35.0, 40.0))
 
     runs = {"seq": [], "bat": [], "sum": []}
     for _ in range(BATCH_ROUNDS):  # interleaved, so that load on the machine hits all alike
@@ -413,10 +413,11 @@ def _run() -> dict:
         figures["gbt_median_ms"] = f"toolkit.models.telescope.gbt not available: {exc!r:.80}"
     else:
         g_in = {"rate": 0.3e-3 * math.pi / 180}
-        simulate(model.plant, model.friction, DURATION, DT, inputs=g_in)
+        simulate(model.plant, model.friction, DURATION, dt=DT, inputs=g_in)
         figures["gbt_states"] = model.plant.nstates
         figures["gbt_median_ms"] = round(_median_time(
-            lambda: simulate(model.plant, model.friction, DURATION, DT, inputs=g_in), 11) * 1e3, 3)
+            lambda: simulate(model.plant, model.friction, DURATION, dt=DT, inputs=g_in),
+            11) * 1e3, 3)
 
     from toolkit.simulation.simulator import run_memory
 

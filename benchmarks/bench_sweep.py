@@ -72,9 +72,9 @@ _TICK = os.sysconf("SC_CLK_TCK")
 def _warm(parcel):
     """Load the simulator and the model in a worker (one short run) and linger so that
     each worker of the pool gets one of these tasks."""
-    from toolkit.studies import sweeps as sw
+    from toolkit.studies import runs
 
-    model = sw._unparcel(parcel)
+    model = runs.unpack_model(parcel)
     model.track(0.3e-3 * 3.141592653589793 / 180, duration=0.5, dt=1e-3)
     time.sleep(0.3)
     return os.getpid()
@@ -108,7 +108,7 @@ def _timed_sweep(model, grid, executor, ours, **kw):
 
     b0, o0 = _busy_ticks(), _own_ticks(ours)
     t0 = time.perf_counter()
-    table = sw.sweep(model, grid, executor=executor, progress=False, **kw)
+    table = sw.sweep(model, grid=grid, executor=executor, progress=False, **kw)
     wall = time.perf_counter() - t0
     other = (_busy_ticks() - b0 - (_own_ticks(ours) - o0)) / _TICK / wall
     return wall, max(other, 0.0), table
@@ -132,9 +132,10 @@ def _pair_speedup(one, two, want: int) -> dict:
 
 
 def _time_sweeps(model, grid):
+    from toolkit.studies import runs
     from toolkit.studies import sweeps as sw
 
-    parcel = sw._parcel(model, sw.model_fingerprint(model))
+    parcel = runs.pack_model(model, fingerprint=sw.model_fingerprint(model))
     runs = {1: [], 2: []}  # (wall s, CPU of other processes in cores)
     tables = {}
     with ProcessPoolExecutor(max_workers=1) as one, ProcessPoolExecutor(max_workers=2) as two:
@@ -163,9 +164,10 @@ def _dask_sweeps(model, grid, real_grid) -> dict:
     import dask
     from distributed import Client, LocalCluster
 
+    from toolkit.studies import runs
     from toolkit.studies import sweeps as sw
 
-    parcel = sw._parcel(model, sw.model_fingerprint(model))
+    parcel = runs.pack_model(model, fingerprint=sw.model_fingerprint(model))
     times: dict[str, list] = {"pool_1": [], "dask_1": [], "dask_1_no_trim": [], "dask_2": []}
     # The nanny writes its pre-spawn variables into this process's environment
     # (os.environ.update) before it spawns a worker, and later workers inherit them: the
@@ -188,7 +190,7 @@ def _dask_sweeps(model, grid, real_grid) -> dict:
         for _ in range(DASK_ROUNDS):
             for name, ex in execs.items():
                 t0 = time.perf_counter()
-                tables[name] = sw.sweep(model, grid, executor=ex, progress=False,
+                tables[name] = sw.sweep(model, grid=grid, executor=ex, progress=False,
                                         dt=1e-3)
                 times[name].append(time.perf_counter() - t0)
     cases = len(tables["pool_1"])

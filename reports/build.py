@@ -42,9 +42,13 @@ from reports import friction_model, sections
 from reports.cache import ROOT, code_identity
 from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, Context, Options, git_commit
 from reports.markup import ReportError, esc
+from toolkit.core.resources import ResourceLimitError, parse_bytes
 from toolkit.core.units import MDEG, parse_quantity
-from toolkit.models.telescope import GBT_TOML
-from toolkit.simulation.resources import ResourceLimitError, check_model_memory, parse_bytes
+from toolkit.models.schema import GBT_TOML
+from toolkit.models.size import check_model_memory
+
+__all__ = ["PDF_NAME", "BUILT_IN_STEM", "slug", "document_stem", "remove_outputs",
+           "SECTIONS", "SECTION_TITLES", "BuildResult", "build", "main"]
 
 #: The document of the built-in GBT-like model keeps this stable name; a model of the
 #: user's is written to ``<slug of its name>.pdf`` beside it (:func:`document_stem`).
@@ -54,7 +58,18 @@ BUILT_IN_STEM = "dither-design"
 
 def slug(text: str) -> str:
     """``"70-m Azimuth (site B)"`` -> ``"70-m-azimuth-site-b"``: lower case, runs of
-    anything but letters, digits, ``.`` and ``-`` as one ``-``."""
+    anything but letters, digits, ``.`` and ``-`` as one ``-``.
+
+    Parameters
+    ----------
+    text : str
+        The name.
+
+    Returns
+    -------
+    str
+        The slug (``"axis"`` for a name of none of those characters).
+    """
     import re
 
     s = re.sub(r"[^a-z0-9.\-]+", "-", str(text).lower()).strip("-.")
@@ -78,7 +93,24 @@ def document_stem(config, model=None) -> str:
     """The file name (without suffix) of the document: ``dither-design`` for the
     built-in model, else the slug of the model's name (its ``name``, which defaults to
     the file's stem); a configuration that cannot be loaded is named by its file's
-    ``name`` entry or stem, so that a failed build removes only its own document."""
+    ``name`` entry or stem, so that a failed build removes only its own document.
+
+    Parameters
+    ----------
+    config : path or None
+        The model's parameter file (None: the built-in model).
+    model : toolkit.models.telescope.TelescopeModel, optional
+        The model built from it, when it could be built.
+
+    Returns
+    -------
+    str
+        The stem.
+
+    See Also
+    --------
+    remove_outputs
+    """
     if config is None:
         return BUILT_IN_STEM
     name = getattr(model, "name", None) if model is not None else None
@@ -88,7 +120,15 @@ def document_stem(config, model=None) -> str:
 
 def remove_outputs(out: Path, stem: str) -> None:
     """Remove the PDF and typst sources of an earlier build under the final names, so
-    that a failed build never leaves an older document looking current."""
+    that a failed build never leaves an older document looking current.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The output folder.
+    stem : str
+        The document's stem (:func:`document_stem`).
+    """
     for name in (f"{stem}.pdf", f"{stem}.typ", f"{stem}.failed.typ"):
         (Path(out) / name).unlink(missing_ok=True)
 
@@ -138,19 +178,61 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     """Build the PDF ``opts.out / (document_stem + ".pdf")``. Raises
     :class:`ReportError` naming what failed; then neither that PDF nor an earlier
     build's typst source exists under the final names (the source of a failed
-    typesetting is kept as ``<stem>.failed.typ``). Other axes' documents are left."""
+    typesetting is kept as ``<stem>.failed.typ``). Other axes' documents are left.
+
+    Parameters
+    ----------
+    opts : reports.context.Options
+        The options of the build.
+    progress : callable
+        Called with a line of progress for each step.
+
+    Returns
+    -------
+    BuildResult
+        What the build wrote.
+
+    See Also
+    --------
+    main : the command line of it.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     matplotlib.rcParams.update({"svg.fonttype": "path", "font.size": 9,
                                 "axes.titlesize": 9, "axes.labelsize": 9,
                                 "legend.fontsize": 8})
-    import typst
+    import typst  # noqa: F401 - lazy, and checked before any work: _typeset uses it
 
     t_start = time.perf_counter()
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(opts, progress)
+    stem = _open(ctx, out, progress)
+    target = out / f"{stem}.pdf"
+    figdir = out / ("figures" if stem == BUILT_IN_STEM else f"{stem}.figures")
+    shutil.rmtree(figdir, ignore_errors=True)
+    work = Path(tempfile.mkdtemp(prefix=".build-", dir=out))
+    try:
+        bodies, missing = _write_sections(ctx, work, progress)
+        shutil.copy(HERE / "template.typ", work / "template.typ")
+        (work / "main.typ").write_text(_main_typ(ctx, bodies, missing))
+        _typeset(work, out, stem, figdir, target, progress)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+    total = time.perf_counter() - t_start
+    progress(f"wrote {target} in {total:.1f} s (cache: {ctx.cache.hits} hits, "
+             f"{ctx.cache.misses} computed"
+             + (f"; not cacheable: {', '.join(ctx.cache.unstorable)})" if ctx.cache.unstorable
+                else ")"))
+    return BuildResult(target, total, ctx.cache.hits, ctx.cache.misses, missing, ctx.timings)
+
+
+def _open(ctx, out: Path, progress) -> str:
+    """Build the model (a broken configuration fails first, naming the file and key)
+    and check the memory of the document's runs; returns the document's file stem,
+    whose earlier outputs are removed."""
+    opts = ctx.opts
     progress("[0/8] model")
     try:
         _ = ctx.model  # a broken configuration fails first, naming the file and key
@@ -160,7 +242,6 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
             raise
         raise ReportError(f"model: {type(exc).__name__}: {exc}") from None
     stem = document_stem(opts.config, ctx.model)
-    target = out / f"{stem}.pdf"
     remove_outputs(out, stem)  # a failed build must not leave the old one looking current
     try:  # before any simulation: a ResourceLimitError is bad input
         ctx.check_memory()
@@ -168,83 +249,91 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
         raise
     except Exception:  # noqa: S110 - the sections report their own failures, named
         pass
-    figdir = out / ("figures" if stem == BUILT_IN_STEM else f"{stem}.figures")
-    shutil.rmtree(figdir, ignore_errors=True)
-    work = Path(tempfile.mkdtemp(prefix=".build-", dir=out))
-    try:
-        bodies, missing = [], []
-        for number, title, fn in _sections():
-            progress(f"[{number}/{len(SECTIONS)}] {title}")
-            try:
-                sec = fn(ctx)
-            except Exception as exc:  # any failure of a section fails the build, named
-                if isinstance(exc, ReportError):
-                    msg = f"section {number} ({title}): {exc}"
-                else:
-                    where = traceback.extract_tb(exc.__traceback__)[-1]
-                    msg = (f"section {number} ({title}): {type(exc).__name__}: {exc} "
-                           f"(at {Path(where.filename).name}:{where.lineno})")
-                if not opts.allow_missing:
-                    raise ReportError(msg) from None
-                missing.append(msg)
-                progress(f"  NOT AVAILABLE: {msg}")
-                bodies.append(f"= {title}\n\n#block(fill: red.lighten(85%), inset: 8pt, "
-                              f"width: 100%)[*Not yet available.* {esc(msg)}]\n")
-                continue
-            for name, fig in sec.figures.items():
-                if fig is None:
-                    raise ReportError(f"section {number} ({title}): figure {name} is missing")
-                _save_figure(fig, work / f"{name}.svg")
-            # no place.flush() before the next section: a float that does not fit the
-            # rest of a page then lets the next section's text fill it (the page checks
-            # of tests/report_layout.py), at the cost of a figure following its section
-            bodies.append(f"= {sec.title}\n\n{sec.body}\n")
-        draft = None
-        if missing:
-            draft = (f"{len(missing)} of 8 sections are missing (built with --allow-missing); "
-                     "this is not a design document.")
-        elif opts.quick:
-            draft = ("Quick build (shortened runs and sweeps, --quick): numbers are not for "
-                     "design.")
-        shutil.copy(HERE / "template.typ", work / "template.typ")
-        meta = [esc(x) for x in _meta(ctx)]
-        main = (
-            '#import "template.typ": report, keybox\n'
-            f'#show: report.with(title: [Dither design for low-rate tracking], '
-            f'subtitle: [{esc(_subtitle(ctx))}], '
-            f'meta: ({", ".join(f"[{m}]" for m in meta)},), '
-            f'draft: {"none" if draft is None else "[" + esc(draft) + "]"}, '
-            f'mark: "{"INCOMPLETE" if missing else "QUICK BUILD"}")\n\n'
-            + "\n".join(bodies))
-        (work / "main.typ").write_text(main)
-        progress("typesetting")
-        tmp_pdf = work / f"{stem}.pdf"
+    return stem
+
+
+def _write_sections(ctx, work: Path, progress) -> tuple[list, list]:
+    """Write every section (its markup, its figures as SVG in ``work``); returns the
+    markup of each and the sections missing (only with ``allow_missing``)."""
+    opts = ctx.opts
+    bodies, missing = [], []
+    for number, title, fn in _sections():
+        progress(f"[{number}/{len(SECTIONS)}] {title}")
         try:
-            # typst's embedded fonts only, so the document looks the same on every machine
-            typst.compile(str(work / "main.typ"), output=str(tmp_pdf), root=str(work),
-                          ignore_system_fonts=True)
-        except Exception as exc:  # typst.TypstError carries the diagnostic
-            detail = getattr(exc, "diagnostic", "") or str(exc)
-            shutil.copy(work / "main.typ", out / f"{stem}.failed.typ")
-            raise ReportError(f"typesetting failed: {detail} (source kept in "
-                              f"{out / (stem + '.failed.typ')})") from None
-        if not tmp_pdf.exists() or tmp_pdf.stat().st_size == 0:
-            raise ReportError("typesetting produced no PDF")
-        # the figures (SVG) and the typst source beside the PDF, for reuse and review
-        shutil.rmtree(figdir, ignore_errors=True)
-        figdir.mkdir()
-        for svg in work.glob("*.svg"):
-            shutil.copy(svg, figdir / svg.name)
-        shutil.copy(work / "main.typ", out / f"{stem}.typ")
-        os.replace(tmp_pdf, target)
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
-    total = time.perf_counter() - t_start
-    progress(f"wrote {target} in {total:.1f} s (cache: {ctx.cache.hits} hits, "
-             f"{ctx.cache.misses} computed"
-             + (f"; not cacheable: {', '.join(ctx.cache.unstorable)})" if ctx.cache.unstorable
-                else ")"))
-    return BuildResult(target, total, ctx.cache.hits, ctx.cache.misses, missing, ctx.timings)
+            sec = fn(ctx)
+        except Exception as exc:  # any failure of a section fails the build, named
+            if isinstance(exc, ReportError):
+                msg = f"section {number} ({title}): {exc}"
+            else:
+                where = traceback.extract_tb(exc.__traceback__)[-1]
+                msg = (f"section {number} ({title}): {type(exc).__name__}: {exc} "
+                       f"(at {Path(where.filename).name}:{where.lineno})")
+            if not opts.allow_missing:
+                raise ReportError(msg) from None
+            missing.append(msg)
+            progress(f"  NOT AVAILABLE: {msg}")
+            bodies.append(f"= {title}\n\n#block(fill: red.lighten(85%), inset: 8pt, "
+                          f"width: 100%)[*Not yet available.* {esc(msg)}]\n")
+            continue
+        for name, fig in sec.figures.items():
+            if fig is None:
+                raise ReportError(f"section {number} ({title}): figure {name} is missing")
+            _save_figure(fig, work / f"{name}.svg")
+        # no place.flush() before the next section: a float that does not fit the
+        # rest of a page then lets the next section's text fill it (the page checks
+        # of tests/report_layout.py), at the cost of a figure following its section
+        bodies.append(f"= {sec.title}\n\n{sec.body}\n")
+    return bodies, missing
+
+
+def _main_typ(ctx, bodies: list, missing: list) -> str:
+    """The typst source of the document: the template's header and the sections."""
+    opts = ctx.opts
+    draft = None
+    if missing:
+        draft = (f"{len(missing)} of 8 sections are missing (built with --allow-missing); "
+                 "this is not a design document.")
+    elif opts.quick:
+        draft = ("Quick build (shortened runs and sweeps, --quick): numbers are not for "
+                 "design.")
+    meta = [esc(x) for x in _meta(ctx)]
+    main = (
+        '#import "template.typ": report, keybox\n'
+        f'#show: report.with(title: [Dither design for low-rate tracking], '
+        f'subtitle: [{esc(_subtitle(ctx))}], '
+        f'meta: ({", ".join(f"[{m}]" for m in meta)},), '
+        f'draft: {"none" if draft is None else "[" + esc(draft) + "]"}, '
+        f'mark: "{"INCOMPLETE" if missing else "QUICK BUILD"}")\n\n'
+        + "\n".join(bodies))
+    return main
+
+
+def _typeset(work: Path, out: Path, stem: str, figdir: Path, target: Path,
+             progress) -> None:
+    """Compile ``work/main.typ`` to the PDF ``target``, with the figures and the source
+    beside it; a failed typesetting keeps the source as ``<stem>.failed.typ``."""
+    import typst  # lazy: imported by build() already
+
+    progress("typesetting")
+    tmp_pdf = work / f"{stem}.pdf"
+    try:
+        # typst's embedded fonts only, so the document looks the same on every machine
+        typst.compile(str(work / "main.typ"), output=str(tmp_pdf), root=str(work),
+                      ignore_system_fonts=True)
+    except Exception as exc:  # typst.TypstError carries the diagnostic
+        detail = getattr(exc, "diagnostic", "") or str(exc)
+        shutil.copy(work / "main.typ", out / f"{stem}.failed.typ")
+        raise ReportError(f"typesetting failed: {detail} (source kept in "
+                          f"{out / (stem + '.failed.typ')})") from None
+    if not tmp_pdf.exists() or tmp_pdf.stat().st_size == 0:
+        raise ReportError("typesetting produced no PDF")
+    # the figures (SVG) and the typst source beside the PDF, for reuse and review
+    shutil.rmtree(figdir, ignore_errors=True)
+    figdir.mkdir()
+    for svg in work.glob("*.svg"):
+        shutil.copy(svg, figdir / svg.name)
+    shutil.copy(work / "main.typ", out / f"{stem}.typ")
+    os.replace(tmp_pdf, target)
 
 
 def _subtitle(ctx) -> str:
@@ -301,8 +390,8 @@ def _parse(argv) -> Options:
     if rate <= 0:
         _usage(f"--rate must be > 0, got {a.rate!r}")
     try:  # before the model is built: its size grows with its structural modes
-        check_model_memory(a.config or GBT_TOML, a.max_memory, LC_SAMPLES,
-                           "the design document")
+        check_model_memory(a.config or GBT_TOML, max_memory=a.max_memory, samples=LC_SAMPLES,
+                           what="the design document")
     except ResourceLimitError as exc:
         _usage(f"--max-memory: {exc}")
     return Options(config=a.config, out=a.out, rate=rate, quick=a.quick,
@@ -317,6 +406,23 @@ def _usage(message: str):
 
 
 def main(argv=None) -> int:
+    """The entry point of ``python -m reports.build`` (``make report``, ``dither report``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line without the program (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 (the PDF written), 1 (the build failed); bad input exits
+        with status 2 (``SystemExit``), one line on stderr.
+
+    See Also
+    --------
+    build
+    """
     opts = _parse(sys.argv[1:] if argv is None else argv)
     print(f"building the dither design document in {opts.out}", flush=True)
     try:

@@ -33,6 +33,8 @@ from toolkit.core.files import atomic_write
 from toolkit.core.files import code_identity as _code_identity
 from toolkit.studies.sweeps import CacheRecordWarning
 
+__all__ = ["ROOT", "CacheEntryWarning", "code_identity", "fingerprint", "default_dir", "Cache"]
+
 ROOT = Path(__file__).resolve().parent.parent
 
 #: first word of every entry's header line (bump the number when the layout changes)
@@ -49,7 +51,7 @@ def code_identity() -> str:
     """Version of the toolkit plus a digest of the sources of ``toolkit/``, ``theory/`` and
     ``reports/`` (the last because cached markup is printed by reports' own code): the
     sweep cache's :func:`toolkit.core.files.code_identity`, with ``reports/`` added."""
-    return _code_identity(("toolkit", "theory", "reports"))
+    return _code_identity(packages=("toolkit", "theory", "reports"))
 
 
 def _feed(h, obj) -> None:

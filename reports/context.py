@@ -33,6 +33,9 @@ from toolkit.simulation import steps
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.studies import sweeps as sweep
 
+__all__ = ["HERE", "DEFAULT_OUT", "RAMP", "LC_SAMPLES", "PAPER", "Options", "Context",
+           "dither_key", "design_key", "git_commit", "file_sha256"]
+
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "out"
 
@@ -59,6 +62,28 @@ PAPER = {
 
 @dataclass
 class Options:
+    """The options of a build of the design document.
+
+    Parameters
+    ----------
+    config : pathlib.Path, optional
+        The model's parameter file (default: the built-in GBT-like model).
+    out : pathlib.Path
+        The output folder.
+    rate : float
+        The azimuth tracking rate, rad/s.
+    quick : bool
+        Shortened runs and sweeps (a draft, marked in the document).
+    cache : bool
+        Reuse the results cached on disk.
+    allow_missing : bool
+        Write unavailable sections as notices instead of failing (development only).
+    cache_dir : pathlib.Path, optional
+        The cache folder (default ``<out>/cache``).
+    max_memory : float, optional
+        The memory the build may take, bytes (default half of what is available).
+    """
+
     config: Path | None = None
     out: Path = DEFAULT_OUT
     rate: float = PAPER["rate"]
@@ -138,9 +163,9 @@ class Context:
         slowest rate of the robustness study (``toolkit.studies.sweeps.RATE_RANGE``), where the
         dither needs the most steps; :data:`CONCURRENT_RUNS` of them at once, plus the
         exact orbit of :data:`LC_SAMPLES` samples
-        (:func:`toolkit.simulation.resources.analysis_memory`).
+        (:func:`toolkit.core.resources.analysis_memory`).
         """
-        from toolkit.simulation.resources import analysis_memory, check_memory
+        from toolkit.core.resources import analysis_memory, check_memory
         from toolkit.simulation.simulator import discretize, n_steps_for, run_memory
 
         m = self.model
@@ -149,13 +174,13 @@ class Context:
             d = self.chosen_dither
             for rate in (self.rate, sweep.RATE_RANGE[0]):
                 inputs = {"rate": rate, "dither": d}
-                dt = min(dt, steps.resolving_step(m.plant, m.friction, inputs)[0])
+                dt = min(dt, steps.resolving_step(m.plant, m.friction, inputs=inputs)[0])
         runs = self.CONCURRENT_RUNS
-        need = (analysis_memory(m.plant.nstates, LC_SAMPLES)
+        need = (analysis_memory(m.plant.nstates, samples=LC_SAMPLES)
                 + runs * run_memory(discretize(m.plant, dt), n_steps_for(self.duration, dt)))
-        check_memory(need, self.opts.max_memory,
-                     f"the design document ({runs} runs at once of {self.duration:g} s at "
-                     f"dt={dt:.4g} s, and its analyses)", "max_memory")
+        check_memory(need, max_memory=self.opts.max_memory,
+                     what=f"the design document ({runs} runs at once of {self.duration:g} s "
+                          f"at dt={dt:.4g} s, and its analyses)", parameter="max_memory")
 
     @cached_property
     def config_path(self) -> Path | None:
@@ -180,7 +205,7 @@ class Context:
             return self.dt
         m = self.model if model is None else model
         return steps.resolving_step(m.plant, m.friction,
-                                    {"rate": self.rate, "dither": dither})[0]
+                                    inputs={"rate": self.rate, "dither": dither})[0]
 
     def track(self, label: str, dither=None, dt=None, model=None):
         """A run of ``model`` (the document's by default) from rest at the document's
@@ -205,7 +230,7 @@ class Context:
     def design(self):
         m = self.model
         return self.step("selecting the dither (linear analysis, no simulation)",
-                         lambda: select_dither(m, m.friction, self.rate))
+                         lambda: select_dither(m, m.friction, rate=self.rate))
 
     @property
     def feasible(self) -> bool:
@@ -292,7 +317,7 @@ class Context:
                     "limitcycle", (m.plant, m.friction, self.rate, method,
                                    sorted(opts[method].items())),
                     lambda: _storable(predict_limit_cycle(
-                        m.plant, m.friction, {"rate": self.rate}, method=method,
+                        m.plant, m.friction, rate=self.rate, method=method,
                         **opts[method]))))
         return out
 
@@ -310,7 +335,7 @@ class Context:
 
         def run():
             try:
-                return compare_with_simulation(ex, m.plant, m.friction, {"rate": self.rate},
+                return compare_with_simulation(m.plant, m.friction, prediction=ex, rate=self.rate,
                                                dt=self.dt), ""
             except ValueError as exc:
                 return None, str(exc)
@@ -322,7 +347,7 @@ class Context:
     def chart(self):
         m = self.model
         return self.step("design chart (linear analysis)",
-                         lambda: design_chart(m, m.friction, self.rate))
+                         lambda: design_chart(m, m.friction, rate=self.rate))
 
     @cached_property
     def validation(self):
@@ -356,7 +381,7 @@ class Context:
         result = self.step(
             f"robustness over friction uncertainty ({n} cases, {2 * n} runs)",
             lambda: self.cache.get("robustness", key, lambda: sw.robustness(
-                m, d, n=n, seed=1, cache_dir=self.cache_dir / "sweep",
+                m, design_or_dither=d, n=n, seed=1, cache_dir=self.cache_dir / "sweep",
                 duration=self.duration, dt=dt, window=self.window, progress=False,
                 **ranges)))
         return result, ranges
@@ -372,7 +397,23 @@ def _storable(result):
 
 
 def dither_key(d):
-    """What determines a dither signal (the seed only for the random waveform)."""
+    """What determines a dither signal (the seed only for the random waveform), as a
+    cache key.
+
+    Parameters
+    ----------
+    d : toolkit.friction.dither.Dither or None
+        The dither.
+
+    Returns
+    -------
+    tuple or None
+        The key.
+
+    See Also
+    --------
+    design_key : the key of a chosen design.
+    """
     if d is None:
         return None
     seed = int(getattr(d, "seed", 0) or 0) if d.waveform == "gaussian" else 0
@@ -381,6 +422,22 @@ def dither_key(d):
 
 
 def design_key(d):
+    """What determines a chosen dither of a design, as a cache key.
+
+    Parameters
+    ----------
+    d : toolkit.design.selection.DitherDesign
+        The design.
+
+    Returns
+    -------
+    tuple
+        Its amplitude, frequency and waveform.
+
+    See Also
+    --------
+    dither_key
+    """
     return (float(d.amplitude), float(d.frequency), str(d.waveform))
 
 
@@ -402,6 +459,18 @@ def git_commit() -> str | None:
 
 
 def file_sha256(path: Path | None) -> str | None:
+    """The SHA-256 of a file (the model's parameter file).
+
+    Parameters
+    ----------
+    path : pathlib.Path or None
+        The file.
+
+    Returns
+    -------
+    str or None
+        The hex digest; None without a file.
+    """
     if path is None or not Path(path).exists():
         return None
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()

@@ -18,6 +18,8 @@ from toolkit.design.selection import select_dither
 from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.simulation.protocol import ramp_text
 
+__all__ = ["friction_model"]
+
 
 def _udeg(x) -> str:
     return num(x / (1e-3 * MDEG), "μdeg", digits=3)
@@ -49,8 +51,8 @@ def _checks(ctx):
             law = res.laws[k]
 
             def run():  # plain data: the design itself holds unpicklable parts
-                d2 = select_dither(m, m.friction, ctx.rate, law=law, check_need=False)
-                chk = lv.check_laws(d2, m, {res.names[k]: law}, **kw) if d2.feasible else None
+                d2 = select_dither(m, m.friction, rate=ctx.rate, law=law, check_need=False)
+                chk = lv.check_laws(d2, m, laws={res.names[k]: law}, **kw) if d2.feasible else None
                 return (d2.amplitude, d2.reason), chk
 
             redesign = (res.names[k], *ctx.step(
@@ -60,6 +62,19 @@ def _checks(ctx):
 
 
 def friction_model(ctx) -> Section:
+    """Section 9, the friction model: the chosen dither under the Stribeck and LuGre
+    laws, each redesigned for where it does not quench the cycle.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
     if not ctx.feasible:
         return Section("Friction model", "\nWith no feasible dither (section 6) there is no "
                        "chosen dither to check under the Stribeck and LuGre laws.\n")

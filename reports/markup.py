@@ -12,6 +12,9 @@ from dataclasses import dataclass, field
 
 from toolkit.core.units import MDEG
 
+__all__ = ["ReportError", "esc", "num", "fmt", "pretty_unit", "mdeg", "table", "equation",
+           "Section"]
+
 
 class ReportError(RuntimeError):
     """A section cannot be written: its inputs are missing or not trustworthy."""
@@ -22,7 +25,18 @@ _ESCAPE = str.maketrans({c: "\\" + c for c in "\\#$*_@<>`[]~="})
 
 def esc(text) -> str:
     """Plain text as typst markup (special characters escaped; ``//`` would open a
-    comment)."""
+    comment).
+
+    Parameters
+    ----------
+    text : object
+        The text (``str()`` of it).
+
+    Returns
+    -------
+    str
+        The markup.
+    """
     return str(text).translate(_ESCAPE).replace("//", "/\\/")
 
 
@@ -32,6 +46,28 @@ def num(value, unit: str = "", *, digits: int = 3, what: str = "a number",
 
     Raises :class:`ReportError` for a missing or non-finite value: a report never prints
     "nan" where a number belongs.
+
+    Parameters
+    ----------
+    value : float
+        The value, SI.
+    unit : str
+        The unit printed after it ("" for none).
+    digits : int
+        Significant digits (:func:`fmt`).
+    what : str
+        What the value is, for the error message.
+    factor : float
+        The unit's size in SI (``MDEG`` for mdeg).
+
+    Returns
+    -------
+    str
+        The markup.
+
+    See Also
+    --------
+    fmt, mdeg
     """
     if value is None:
         raise ReportError(f"{what} is missing")
@@ -47,7 +83,20 @@ def num(value, unit: str = "", *, digits: int = 3, what: str = "a number",
 
 def fmt(x: float, digits: int = 3) -> str:
     """``x`` to ``digits`` significant digits: fixed point from 1e-4 to 1e6, else
-    ``m × 10^e``; trailing zeros dropped; a true minus sign."""
+    ``m × 10^e``; trailing zeros dropped; a true minus sign.
+
+    Parameters
+    ----------
+    x : float
+        The number.
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+        The text.
+    """
     if x == 0:
         return "0"
     e = math.floor(math.log10(abs(x)))
@@ -64,13 +113,40 @@ def fmt(x: float, digits: int = 3) -> str:
 
 
 def pretty_unit(unit: str) -> str:
-    """``kg m^2`` -> ``kg m²`` and the like."""
+    """``kg m^2`` -> ``kg m²`` and the like.
+
+    Parameters
+    ----------
+    unit : str
+        The unit as written in the toolkit.
+
+    Returns
+    -------
+    str
+        The unit with superscripts.
+    """
     for a, b in (("^-1", "⁻¹"), ("^2", "²"), ("^3", "³")):
         unit = unit.replace(a, b)
     return unit
 
 
 def mdeg(value, what="an angle", digits=3) -> str:
+    """An angle (rad) in mdeg, as markup (:func:`num`).
+
+    Parameters
+    ----------
+    value : float
+        The angle, rad.
+    what : str
+        What it is, for the error message.
+    digits : int
+        Significant digits.
+
+    Returns
+    -------
+    str
+        The markup.
+    """
     return num(value, "mdeg", factor=MDEG, what=what, digits=digits)
 
 
@@ -79,7 +155,28 @@ def table(header: list[str], rows: list[list[str]], *, caption: str, label: str 
     """A typst table in a figure (cells are markup; ``columns`` a typst column spec).
 
     A table of more than 12 rows may break across pages (its header repeats); a shorter
-    one stays in one piece and floats to the top or bottom of a page."""
+    one stays in one piece and floats to the top or bottom of a page.
+
+    Parameters
+    ----------
+    header : list of str
+        The column heads (markup).
+    rows : list of list of str
+        The rows, as many cells each as the header.
+    caption : str
+        The caption (markup).
+    label : str
+        The label (``tab-...``), or "" for none.
+    align : str, optional
+        A typst alignment spec (default: the first column left, the others right).
+    columns : str, optional
+        A typst column spec (default: as many automatic columns as the header).
+
+    Returns
+    -------
+    str
+        The markup.
+    """
     cols = len(header)
     for r in rows:
         if len(r) != cols:
@@ -99,7 +196,22 @@ def table(header: list[str], rows: list[list[str]], *, caption: str, label: str 
 
 def equation(markup: str, label: str = "", tag: str | None = None) -> str:
     """A display equation; ``tag`` (for example "eq. 6") is printed at the right, so
-    the document's equations carry the paper's numbers."""
+    the document's equations carry the paper's numbers.
+
+    Parameters
+    ----------
+    markup : str
+        The equation's typst math.
+    label : str
+        The label (``eq-...``), or "" for none.
+    tag : str, optional
+        The tag printed at the right.
+
+    Returns
+    -------
+    str
+        The markup.
+    """
     lab = f" <{label}>" if label else ""
     if tag is None:
         return f"$ {markup} ${lab}\n"

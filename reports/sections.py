@@ -4,6 +4,12 @@ Each function takes the build's :class:`reports.context.Context` and returns a
 :class:`reports.markup.Section` (typst markup and figures). A section reads every number it
 prints from the toolkit's results through the context; a missing result raises
 :class:`reports.markup.ReportError`, which fails the build.
+
+Sections 2-6 and 8 are written here; section 1, the summary, is
+:func:`reports.summary.summary` and section 7, the validation,
+:func:`reports.validation.validation` (both importable from here too); the pieces they
+share (numbers in their units, window statistics, figures) are in
+:mod:`reports.snippets`.
 """
 
 from __future__ import annotations
@@ -16,7 +22,23 @@ import sympy as sp
 from reports.cache import code_identity
 from reports.context import PAPER, file_sha256, git_commit
 from reports.markup import ReportError, Section, equation, esc, mdeg, num, pretty_unit, table
+from reports.snippets import (
+    EL,
+    XEL,
+    conflicts_table,
+    figure,
+    fmt_amp,
+    fmt_ms,
+    fmt_pct,
+    fmt_pct_abs,
+    fmt_rate,
+    fmt_udeg,
+    lc_reason,
+    window_stats,
+)
+from reports.summary import summary
 from reports.typstmath import typst_math
+from reports.validation import validation
 from theory import averaged as _averaged
 from theory import describing as _describing
 from theory import linearisation as _linearisation
@@ -26,343 +48,9 @@ from theory.symbols import Tc, d0, v, w
 from toolkit.core.units import DEG, MDEG, display_units
 from toolkit.plotting import figures as figs
 from toolkit.simulation.protocol import PAPER_RUN
-from toolkit.studies.sweeps import window_statistics
 
-XEL, EL = "cross_elevation_error", "elevation_error"
-
-
-def _fig(name: str, caption: str, width: str = "100%") -> str:
-    """A figure that floats to the top or bottom of a page (no half-empty pages)."""
-    return (f'#figure(image("{name}.svg", width: {width}), placement: auto,\n'
-            f"  caption: [{caption}]) <{name}>\n")
-
-
-def _stats(res, ctx) -> dict:
-    """:func:`toolkit.studies.sweeps.window_statistics` over the document's window, with
-    ``cycling`` when a stuck stretch outlasts a quarter of the chosen dither's period
-    (the criterion of toolkit.studies.sweeps.robustness: under dither the wheels rest a step or
-    so at each reversal, in stick-slip for seconds)."""
-    st = window_statistics(res, *ctx.window)
-    st["cycling"] = st["max_stuck_time"] > ctx.stuck_threshold
-    return st
-
-
-def _ratio(a, b) -> str:
-    if b is None or a is None or not (b > 0):
-        raise ReportError(f"ratio of {a!r} to {b!r} is undefined")
-    return f"{a / b:.3g} ×"
-
-
-def _rate(x) -> str:
-    return num(x, "mdeg/s", factor=MDEG, what="a rate")
-
-
-def _amp(x) -> str:
-    return num(x, "deg/s", factor=DEG, what="a dither amplitude")
-
-
-def _moves(st: dict) -> str:
-    return "limit-cycles" if st["cycling"] else "moves continuously"
-
-
-# ---------------------------------------------------------------------------------------
-# 1. Summary
-# ---------------------------------------------------------------------------------------
-def _conflicts_table(d) -> str:
-    """The conflicting constraints of an infeasible design and what relaxes each."""
-    rows = []
-    for c in d.conflicts:
-        # flags and keywords are [a-z_-]: raw text needs no escaping
-        relax = "; ".join(
-            f"`{r.flag}` / `{r.keyword}`: {esc(r.advice)}" if r.flag else
-            f"`{r.keyword}` (API): {esc(r.advice)}" for r in c.relax) or "—"
-        rows.append([esc(c.constraint.replace("_", " ")), esc(c.text),
-                     f"#text(size: 8pt)[{relax}]"])
-    return table(["constraint", "what it needs or allows", "relaxed by (command line / API)"],
-                 rows, caption="Why no dither is feasible: the constraints that conflict, "
-                               "with their limits, and the options that relax each.",
-                 label="tab-conflicts", align="(left, left, left)",
-                 columns="(auto, 1.2fr, 1fr)")
-
-
-def _summary_infeasible(ctx) -> Section:
-    d = ctx.design
-    off = _stats(ctx.run_off, ctx)
-    t0, t1 = ctx.window
-    body = f"""
-#keybox[
-*Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
-*Without dither* the axis *{_moves(off)}* in the reference simulation: over
-{t0:g}-{t1:g} s the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} and the
-wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time.
-{esc(display_units(d.undithered or ''))} \\
-*Verdict of the design: no feasible dither.* {esc(display_units(d.reason))}.
-]
-
-No dither amplitude and frequency meets every constraint of the design (section 6) for
-this axis at this rate. @tab-conflicts names the conflicting constraints with their
-numbers and the options of `dither select` (and of `toolkit.design.selection.select_dither`) that
-relax each; a rebuild after the change gives the design, its validation and the
-dithered runs.
-
-{_conflicts_table(d)}
-"""
-    return Section("Summary", body)
-
-
-def _stiff_table(ctx) -> tuple[str, dict, dict]:
-    """The paper's dithered numbers beside comparable ones: those of
-    :func:`toolkit.models.telescope.gbt_dithered` (stiff drives, calibrated to the paper's
-    dithered results as well), without and with the paper's dither, over the document's
-    window and at the steps the document uses (section 8). Returns the table markup and
-    the window statistics without and with the dither."""
-    off, pap = _stats(ctx.stiff_run_off, ctx), _stats(ctx.stiff_run_paper, ctx)
-    t0, t1 = ctx.window
-    rows = []
-    for label, key in (("max elevation error (mdeg)", "max_el"),
-                       ("max cross-elevation error (mdeg)", "max_xel"),
-                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
-        p_off, p_on = PAPER.get(f"{key}_off"), PAPER.get(f"{key}_on")
-        rows.append([label, num(p_off, factor=MDEG, what=label),
-                     num(p_on, factor=MDEG, what=label) if p_on else "—",
-                     _ratio(p_off, p_on) if p_on else "—",
-                     num(off[key], factor=MDEG, what=label),
-                     num(pap[key], factor=MDEG, what=label), _ratio(off[key], pap[key])])
-    tab = table(
-        ["", "paper, no dither", "paper, 0.18 deg/s", "paper: ratio",
-         "stiff drives, no dither", "stiff drives, paper's dither", "stiff drives: ratio"],
-        rows,
-        caption=(f"The comparable numbers: the paper's errors beside those of the "
-                 f"GBT-like model with stiff drives (`gbt_dithered()`), the same statistic "
-                 f"in each row (max: the largest absolute error; peak-to-peak: largest "
-                 f"minus smallest; the paper prints its 1.4 mdeg as both), over "
-                 f"{t0:g}-{t1:g} s of {num(ctx.duration, 's')} runs from rest at "
-                 f"{_rate(ctx.rate)}, "
-                 f"without dither (step {_ms(ctx.dt)}) and with the paper's dither (sine, "
-                 f"{_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}, "
-                 f"{PAPER_RUN.ramp_text()}, step "
-                 f"{_ms(ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model))})."),
-        label="tab-stiff", columns="(1.6fr,) + (1fr,) * 6")
-    return tab, off, pap
-
-
-def summary(ctx) -> Section:
-    d = ctx.design
-    if not ctx.feasible:
-        return _summary_infeasible(ctx)
-    if not ctx.paper_case:
-        return _summary_own_axis(ctx)
-    off, on, pap = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx), _stats(ctx.run_paper, ctx)
-    stiff_tab, s_off, s_pap = _stiff_table(ctx)
-    exact = ctx.predictions["exact"]
-    t0, t1 = ctx.window
-    pred_cycle = _lc_exists(exact)
-    cyc, why = ctx.settled
-    if off["cycling"] and cyc is not None:
-        sim_cycle = (f": once settled, an orbit of {num(cyc.period, 's', digits=4)} with "
-                     f"{cyc.events_per_period} stick-slips and "
-                     f"{mdeg(cyc.peak_to_peak[XEL], digits=4)} peak-to-peak cross-elevation "
-                     f"error, the wheels stuck {100 * cyc.stuck_fraction:.0f} % of it")
-    else:
-        sim_cycle = (f"; the wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time over "
-                     f"{t0:g}-{t1:g} s")
-    if pred_cycle and cyc is not None:
-        pred_text = (f"The exact stick-slip analysis predicts that orbit without simulation, "
-                     f"period {num(exact.period, 's', digits=4)} and peak-to-peak "
-                     f"{mdeg(_pp(exact, XEL), digits=4)}, within "
-                     f"{_pct_abs(cyc.period_error)} and "
-                     f"{_pct_abs(cyc.peak_to_peak_error[XEL])} of the settled simulation "
-                     f"(section 4). Over the paper's window, {t0:g}-{t1:g} s of a run from "
-                     f"rest, which holds part of one orbit, the peak-to-peak is "
-                     f"{mdeg(off['pp_xel'])} (paper: 1.4 mdeg).")
-    elif pred_cycle:
-        pred_text = (f"The exact stick-slip analysis predicts a cycle of period "
-                     f"{num(exact.period, 's', digits=4)} and peak-to-peak cross-elevation "
-                     f"error {mdeg(_pp(exact, XEL))}; the simulation gives none to compare "
-                     f"({esc(display_units(why))}).")
-    else:
-        pred_text = (f"The exact stick-slip analysis finds no limit cycle "
-                     f"({esc(_lc_reason(exact))}).")
-    verdict = (f"Without dither the azimuth axis *{_moves(off)}* at {_rate(ctx.rate)} in the "
-               f"reference simulation{sim_cycle}. {pred_text}")
-    one_step = (" (one simulator step)" if math.isclose(
-        on["max_stuck_time"], ctx.dither_dt(ctx.chosen_dither), rel_tol=1e-6) else "")
-    rows = []
-
-    def md(x, what):
-        return num(x, factor=MDEG, what=what)
-
-    for label, key in (("max elevation error (mdeg)", "max_el"),
-                       ("max cross-elevation error (mdeg)", "max_xel"),
-                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
-        p_off = PAPER.get(f"{key}_off")
-        p_on = PAPER.get(f"{key}_on")
-        rows.append([
-            label,
-            md(p_off, label) if p_off else "—", md(p_on, label) if p_on else "—",
-            _ratio(p_off, p_on) if (p_off and p_on) else "—",
-            md(off[key], label), md(pap[key], label), md(on[key], label),
-            _ratio(off[key], on[key]),
-        ])
-    tab = table(
-        ["", "paper, no dither", "paper, 0.18 deg/s", "paper: ratio", "ours, no dither",
-         "ours, paper's dither", "ours, chosen dither", "ours: ratio"],
-        rows,
-        caption=(f"Pointing over {t0:g}-{t1:g} s, tracking at {_rate(ctx.rate)}: the paper's "
-                 "section IV"
-                 + ("" if math.isclose(ctx.rate, PAPER["rate"], rel_tol=1e-9) else
-                    f" (its numbers are for {_rate(PAPER['rate'])}, not this rate)")
-                 + " against the reference simulator of this model (40 s runs from rest; "
-                 f"step {_ms(ctx.dt)} without dither, {_ms(ctx.dither_dt(ctx.run_paper_dither))}"
-                 f" and {_ms(ctx.dither_dt(ctx.chosen_dither))} with the paper's and the "
-                 "chosen dither, see section 8). Paper's dither: "
-                 f"sine, {_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}; chosen "
-                 f"dither: {esc(d.waveform)}, {_amp(d.amplitude)}, {num(d.frequency, 'Hz')}."),
-        label="tab-summary", columns="(1.6fr,) + (1fr,) * 7")
-    body = f"""
-#keybox[
-*Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
-*Verdict:* {verdict} \\
-*Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
-{num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*
-({num(d.amplitude, 'rad/s', digits=4)} peak), added to the azimuth rate command. \\
-*Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s falls from
-{mdeg(off['max_xel'])} to {_udeg(on['max_xel'])} ({_ratio(off['max_xel'], on['max_xel'])}),
-the maximum elevation error from {mdeg(off['max_el'])} to {_udeg(on['max_el'])}
-({_ratio(off['max_el'], on['max_el'])}); 1 μdeg = 0.001 mdeg.
-{"With the dither the wheels still stick and slip" if on["cycling"] else
- "With the dither the wheels move continuously"}: the longest stuck stretch is
-{num(on['max_stuck_time'] * 1e3, 'ms')}{one_step}; without dither it is
-{num(off['max_stuck_time'], 's')}.
-]
-
-The paper (Gawronski and Parvin, 1997) found for the Green Bank Telescope that tracking at
-0.3 mdeg/s makes the azimuth wheels stick and slip, with 1.4 mdeg peak-to-peak
-cross-elevation error, and that a 30 Hz, 0.18 deg/s sine dither on the rate command
-reduces the maximum elevation and cross-elevation errors 14 and 18 times. It chose the
-amplitude by a sweep of simulations (its Fig. 8). This document reproduces those results
-on a documented model (@tab-summary; how its numbers compare with the paper's is said
-under the table, and the comparable dithered numbers, of a variant with stiff drives,
-are in @tab-stiff), predicts the limit cycle without simulation
-(section 4), chooses the dither from linear analysis (section 6), and checks every
-prediction against the reference simulator of the raw friction law (section 7).
-
-{tab}
-
-*Reading @tab-summary.* Without dither the model reproduces the paper: peak-to-peak
-cross-elevation error {mdeg(off['pp_xel'])} against 1.4 mdeg, maximum elevation error
-{mdeg(off['max_el'])} against 0.19 mdeg{_calibrated_note(ctx)}. The
-paper prints 1.4 mdeg both as the peak-to-peak and as the maximum cross-elevation error;
-this model's error swings about zero, so its maximum, {mdeg(off['max_xel'])}, is half its
-peak-to-peak. With a dither the model's errors, a few μdeg, are far below the paper's
-0.014 and 0.08 mdeg, so its ratios (hundreds) far exceed the paper's 14 and 18. Once the
-dither frees the wheels what is left is the dither's own leakage to the dish (the model has
-no sensor noise, quantisation or wind), and this model's compliant truck attachment
-isolates the dish from the wheels' 30 Hz motion. The ratios of @tab-summary therefore
-compare two models, not two dithers; the dithers are compared
-on one model in the last three columns: with the chosen dither the maximum
-cross-elevation and elevation errors are {num(on['max_xel'] / pap['max_xel'], digits=3)}
-and {num(on['max_el'] / pap['max_el'], digits=3)} times those with the paper's
-0.18 deg/s (the design minimises the cross-elevation error).
-
-*The comparable numbers* are those of @tab-stiff: the variant with a stiff drive chain
-(`gbt_dithered()`, calibrated to the paper's dithered numbers as well) brings the dish
-into the dither's path. With the paper's dither its maximum cross-elevation error is
-{mdeg(s_pap['max_xel'])} (paper: 0.08 mdeg) and its maximum elevation error
-{mdeg(s_pap['max_el'])} (paper: 0.014 mdeg), {_ratio(s_off['max_xel'], s_pap['max_xel'])}
-and {_ratio(s_off['max_el'], s_pap['max_el'])} smaller than without dither, against the
-paper's 18 × and 14 ×: maxima against maxima, the statistic the paper names. Its 1.4 mdeg
-without dither is also its peak-to-peak, while this model's cross-elevation maximum,
-{mdeg(s_off['max_xel'])}, is about half its peak-to-peak, {mdeg(s_off['pp_xel'])}; set
-against that peak-to-peak, the model's dithered maximum is
-{_ratio(s_off['pp_xel'], s_pap['max_xel'])} smaller. What is left is the dither's leakage
-through the stiff drives to the dish (documentation: what sets the error a dither
-leaves). These runs are the model's calibration runs (`python -m toolkit.calibration.paper
---check`), of one protocol: the dither {PAPER_RUN.ramp_text()} with the rate command,
-which leaves the window nearest its stationary result; a ramp-in would delay the
-start-up and raise the cross-elevation maximum over {t0:g}-{t1:g} s.
-
-{stiff_tab}
-"""
-    return Section("Summary", body)
-
-
-def _calibrated_note(ctx) -> str:
-    """``" (calibrated to these targets, section 2)"`` only when the model has
-    calibrated parameters: the document claims a calibration only where one was made."""
-    return " (calibrated to these targets, section 2)" if ctx.calibrated else ""
-
-
-def _summary_own_axis(ctx) -> Section:
-    """The summary of a model that is not the paper's case: its own numbers only."""
-    d = ctx.design
-    off, on = _stats(ctx.run_off, ctx), _stats(ctx.run_on, ctx)
-    t0, t1 = ctx.window
-    needed = display_units(d.undithered) if d.undithered else \
-        "whether a dither is needed is not decided (not asked)"
-    rows = []
-    for label, key in (("max elevation error (mdeg)", "max_el"),
-                       ("max cross-elevation error (mdeg)", "max_xel"),
-                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
-        rows.append([label, num(off[key], factor=MDEG, what=label),
-                     num(on[key], factor=MDEG, what=label),
-                     "—" if not on[key] > 0 else _ratio(off[key], on[key])
-                     if off[key] >= on[key] else f"{_ratio(on[key], off[key])} larger"])
-    tab = table(["", "no dither", "chosen dither", "ratio"], rows,
-                caption=(f"Pointing over {t0:g}-{t1:g} s of {num(ctx.duration, 's')} runs "
-                         f"from rest at {_rate(ctx.rate)} (steps {_ms(ctx.dt)} without "
-                         f"dither, {_ms(ctx.dither_dt(ctx.chosen_dither))} with it)."),
-                label="tab-summary", columns="(2fr, 1fr, 1fr, 0.8fr)")
-    body = f"""
-#keybox[
-*Axis:* azimuth of {esc(_model_name(ctx))}, tracking at {_rate(ctx.rate)}. \\
-*Without dither* the axis *{_moves(off)}* in the reference simulation (wheels stuck
-{100 * off['stuck_fraction']:.0f} % of {t0:g}-{t1:g} s); the exact stick-slip analysis says
-{esc(needed)}. \\
-*Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
-{num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*,
-added to the azimuth rate command; binding constraint:
-{esc(', '.join(d.binding) or 'none')}. \\
-*Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s is {mdeg(off['max_xel'])}
-without and {_udeg(on['max_xel'])} with the dither; the longest stuck stretch with it is
-{num(on['max_stuck_time'] * 1e3, 'ms')}.
-]
-
-This document applies the method of Gawronski and Parvin (1997), which the paper showed
-on the Green Bank Telescope, to this axis: it predicts the undithered motion without
-simulation (section 4), chooses the dither from linear analysis (section 6) and checks
-every prediction against the reference simulator of the raw friction law (section 7).
-The paper's own numbers belong to its telescope and are not compared here.
-
-{tab}
-"""
-    return Section("Summary", body)
-
-
-def _model_name(ctx) -> str:
-    name = getattr(ctx.model, "name", None)
-    if ctx.opts.config is None:
-        return "the built-in GBT-like model"
-    return (f"{name} ({ctx.opts.config.name})" if name else
-            f"the model of {ctx.opts.config.name}")
-
-
-def _lc_exists(lc) -> bool:
-    for attr in ("exists", "cycle", "has_cycle"):
-        if hasattr(lc, attr):
-            return bool(getattr(lc, attr))
-    return getattr(lc, "period", None) is not None and np.isfinite(lc.period)
-
-
-def _lc_reason(lc) -> str:
-    return str(getattr(lc, "reason", "") or getattr(lc, "verdict", "") or "no reason given")
-
-
-def _pp(lc, name):
-    pp = getattr(lc, "peak_to_peak", None)
-    if not pp or name not in pp:
-        raise ReportError(f"limit-cycle prediction has no peak-to-peak {name}")
-    return pp[name]
+__all__ = ["summary", "model", "friction", "without_dither", "theory", "dither_design",
+           "validation", "reproducibility", "ERRATA"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -380,6 +68,19 @@ def _param_value(p) -> str:
 
 
 def model(ctx) -> Section:
+    """Section 2, the model: its parameters with units, coordinates and provenance, and
+    the stability margins of its linear loops.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
     m = ctx.model
     params = getattr(m, "params", None)
     if not params:
@@ -411,7 +112,7 @@ def model(ctx) -> Section:
                  label="tab-margins")
     nstates = m.plant.nstates
     fr = m.friction
-    dithered_step = (f" and at {_ms(ctx.dither_dt(ctx.chosen_dither))} with the chosen "
+    dithered_step = (f" and at {fmt_ms(ctx.dither_dt(ctx.chosen_dither))} with the chosen "
                      "dither (section 8 says why)" if ctx.feasible else "")
     n_cal = counts.get("calibrated", 0)
     calibrated_text = (
@@ -426,13 +127,13 @@ state-space system with {nstates} states: the structure in modal coordinates, th
 loop on the motor tachometers into whose command the dither is added, and a PI position
 loop on the azimuth encoder with rate feed-forward. The friction law reads the wheel rate.
 The simulator discretises the system exactly (zero-order hold, the paper's eq. 4) at
-{_ms(ctx.dt)} without dither{dithered_step}.
+{fmt_ms(ctx.dt)} without dither{dithered_step}.
 
 Of its {len(params)} parameters, {counts.get('published', 0)} are published,
 {counts.get('measured', 0)} measured, {counts.get('assumed', 0)} assumed (with the reason)
 and {calibrated_text} (@tab-params). The total friction at the wheels is
 $T_c$ = {num(fr.Tc, 'N m', digits=4)} and $T_s$ = {num(fr.Ts, 'N m', digits=4)}, with the
-band $v_c$ = {_rate(fr.vc)} of wheel rate; one wheel rate is
+band $v_c$ = {fmt_rate(fr.vc)} of wheel rate; one wheel rate is
 {num(getattr(m, 'wheel_ratio', float('nan')), digits=4)} times the azimuth rate.
 
 The linear loop is stable: every closed-loop pole lies in the left half-plane, the
@@ -455,6 +156,19 @@ def _gm(g) -> str:
 # 3. Friction
 # ---------------------------------------------------------------------------------------
 def friction(ctx) -> Section:
+    """Section 3, friction: the law of the paper's eq. 1-3 for this model, and the stick
+    torque of eq. 5-7 as theory/ derives it.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
     fr = ctx.model.friction
     stick = _stick
     eqs = ctx.step("deriving the stick torque (sympy)",
@@ -470,7 +184,7 @@ wheels stick (@fig2). With rolling friction coefficient $mu$, wheel radius $r$ a
 force $F$, $T_c = mu r F$ (eq. 2). Per drive this model's friction at the pinion is
 {num(pin_c, 'N m', digits=4)} Coulomb and {num(pin_s, 'N m', digits=4)} stiction{paper_bound}.
 
-{_fig('fig2', 'Friction torque against wheel rate, the law of eq. 1 (Fig. 2 of the paper), '
+{figure('fig2', 'Friction torque against wheel rate, the law of eq. 1 (Fig. 2 of the paper), '
       'for this model.')}
 
 *Stick torque (eq. 5-7).* The simulator advances the discrete plant (eq. 4) one step and
@@ -509,24 +223,37 @@ def _stick_equations(stick) -> str:
 # 4. Without dither
 # ---------------------------------------------------------------------------------------
 def without_dither(ctx) -> Section:
+    """Section 4, without dither: the undithered run, and the limit cycle predicted
+    (exact orbit, describing function) against the settled simulation.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
     res = ctx.run_off
-    off = _stats(res, ctx)
+    off = window_stats(res, ctx)
     t0, t1 = ctx.window
     pred = ctx.predictions
     ex, df = pred["exact"], pred["df"]
     cyc, why = ctx.settled
     p_pp, p_el = (" (paper: 1.4 mdeg)", " (paper: 0.19 mdeg)") if ctx.paper_case else ("", "")
     body = f"""
-Tracking at {_rate(ctx.rate)} from rest without dither (step {_ms(ctx.dt)}), the drives
+Tracking at {fmt_rate(ctx.rate)} from rest without dither (step {fmt_ms(ctx.dt)}), the drives
 wind up against the stiction, the wheels break away, slip, and stick again (@fig4,
 @fig5). Over {t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck_fraction']:.0f} % of the
 time, the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])}{p_pp}
 and the maximum elevation error {mdeg(off['max_el'])}{p_el}.
 
-{_fig('fig4', f'Tracking at {_rate(ctx.rate)} without dither (Fig. 4 of the paper): a) '
+{figure('fig4', f'Tracking at {fmt_rate(ctx.rate)} without dither (Fig. 4 of the paper): a) '
       'cross-elevation pointing error, b) pinion torque.')}
 
-{_fig('fig5', 'Tracking without dither (Fig. 5 of the paper): a) pinion angle, b) pinion rate.')}
+{figure('fig5', 'Tracking without dither (Fig. 5 of the paper): a) pinion angle, b) pinion rate.')}
 
 *The limit cycle.* The stick-slip cycle is predicted without simulation in two ways. The
 exact method finds the periodic orbit of the piecewise-linear system by shooting on the
@@ -537,47 +264,17 @@ ignores stiction and the stuck phases (Loeb criterion for stability).
 """
     figures = {"fig4": figs.fig4_no_dither(res),
                "fig5": figs.fig5_pinion_motion(
-                   res, commanded=ctx.model.commanded_angle(res.t, ctx.rate, "wheel"))}
+                   res,
+                   commanded=ctx.model.commanded_angle(res.t, ctx.rate, coordinate="wheel"))}
     if cyc is None:
         body += (f"\nNo settled cycle to compare. The exact method: "
-                 f"{esc(display_units(_lc_reason(ex)))}; the describing function: "
-                 f"{esc(display_units(_lc_reason(df)))}.\n")
+                 f"{esc(display_units(lc_reason(ex)))}; the describing function: "
+                 f"{esc(display_units(lc_reason(df)))}.\n")
         body += _window_table(ctx, off, None)
         return Section("Without dither", body, figures)
     k = cyc.events_per_period
     err_df = cyc.relative_errors(df)
-    rows = [["period", num(cyc.period, "s", digits=5), num(ex.period, "s", digits=5),
-             _pct(cyc.period_error), _df_cell(df, df.period, "s"),
-             _pct(err_df["period"]) if df.exists else "—"],
-            ["stick-slips per period", str(k), str(ex.events_per_period), "", "—", ""]]
-    for name, label in ((XEL, "p-p cross-elevation error"), (EL, "p-p elevation error"),
-                        ("encoder_error", "p-p encoder error")):
-        if name not in cyc.peak_to_peak or name not in ex.peak_to_peak:
-            continue
-        rows.append([label, mdeg(cyc.peak_to_peak[name], digits=5),
-                     mdeg(ex.peak_to_peak[name], digits=5), _pct(cyc.peak_to_peak_error[name]),
-                     _df_cell(df, df.peak_to_peak.get(name) if df.exists else None, "mdeg"),
-                     _pct(err_df["peak_to_peak"][name])
-                     if name in err_df["peak_to_peak"] else "—"])
-    rows.append(["stuck fraction", f"{100 * cyc.stuck_fraction:.2f} %",
-                 f"{100 * ex.stuck_fraction:.2f} %",
-                 f"{100 * cyc.stuck_fraction_error:+.2f} points".replace("-", "−"),
-                 "not modelled", ""])
-    mult = float(np.max(np.abs(ex.multipliers))) if np.size(ex.multipliers) else math.nan
-    rows.append(["stable", "attracts from rest",
-                 f"yes, multiplier {num(mult, digits=3)}" if ex.stable else "*no*", "",
-                 {True: "yes (Loeb)", False: "*no* (Loeb)"}.get(getattr(df, "stable", None),
-                                                              "undecided"), ""])
-    tab = table(["quantity (one whole orbit)", "settled simulation", "exact orbit",
-                 "exact error", "describing function", "DF error"], rows,
-                caption=f"The limit cycle at {_rate(ctx.rate)} without dither, every row the "
-                        f"statistic of one whole orbit: the settled simulation is one run of "
-                        f"{num(cyc.duration, 's', digits=4)} from rest at {_ms(cyc.dt)}, "
-                        f"measured over its last {k} stick onsets "
-                        f"({num(cyc.t_start, 's', digits=5)} to "
-                        f"{num(cyc.t_end, 's', digits=5)}); error = predicted / simulated − 1 "
-                        "(stuck fraction: predicted − simulated).",
-                label="tab-lc", columns="(1.5fr, 1.05fr, 1.05fr, 0.85fr, 1fr, 0.75fr)")
+    tab = _limit_cycle_table(ctx, cyc, ex, df, err_df)
     lc_caption = ("The limit cycle without dither: a) wheel rate and b) cross-elevation error "
                   "over the last whole orbit of the settled "
                   f"{num(cyc.duration, 's', digits=4)} run (solid) and the exact orbit "
@@ -591,19 +288,19 @@ window of a {num(ctx.duration, 's')} run from rest holds
 {100 * (t1 - t0) / cyc.period:.0f} % of one orbit, still in its start-up transient. The
 predictions are therefore measured against the *settled* simulation: a run from rest long
 enough to hold several orbits, measured over its last whole one (@tab-lc, @fig-lc); that
-orbit differs from the one before it by at most {_pct_abs(cyc.settling)}, so the run has
+orbit differs from the one before it by at most {fmt_pct_abs(cyc.settling)}, so the run has
 settled. The exact period differs from the settled simulation's by
-{_pct(cyc.period_error)}, its peak-to-peak cross-elevation error by
-{_pct(cyc.peak_to_peak_error.get(XEL, math.nan))}: the simulator's own discretisation
-error (its stick-slip events fall on {_ms(cyc.dt)} steps). The describing function, which
+{fmt_pct(cyc.period_error)}, its peak-to-peak cross-elevation error by
+{fmt_pct(cyc.peak_to_peak_error.get(XEL, math.nan))}: the simulator's own discretisation
+error (its stick-slip events fall on {fmt_ms(cyc.dt)} steps). The describing function, which
 cannot represent the stuck phases, is off by
-{_pct(err_df['period']) if df.exists else '—'} in period and
-{_pct(err_df['peak_to_peak'].get(XEL, math.nan)) if df.exists else '—'} in
+{fmt_pct(err_df['period']) if df.exists else '—'} in period and
+{fmt_pct(err_df['peak_to_peak'].get(XEL, math.nan)) if df.exists else '—'} in
 peak-to-peak cross-elevation error against the same orbit.
 
 {tab}
 
-{_fig('fig-lc', lc_caption)}
+{figure('fig-lc', lc_caption)}
 
 What the paper's window shows is a different statistic (@tab-window): the peak-to-peak
 over {t0:g}-{t1:g} s of the {num(ctx.duration, 's')} run from rest. It is what the paper
@@ -614,6 +311,45 @@ settled cycle.
 """
     figures["fig-lc"] = figs.fig_limit_cycle(cyc, run=res, window=ctx.window)
     return Section("Without dither", body, figures)
+
+
+def _limit_cycle_table(ctx, cyc, ex, df, err_df) -> str:
+    """@tab-lc: the settled orbit of the simulation against the exact orbit and the
+    describing function, every row the statistic of one whole orbit."""
+    k = cyc.events_per_period
+    rows = [["period", num(cyc.period, "s", digits=5), num(ex.period, "s", digits=5),
+             fmt_pct(cyc.period_error), _df_cell(df, df.period, "s"),
+             fmt_pct(err_df["period"]) if df.exists else "—"],
+            ["stick-slips per period", str(k), str(ex.events_per_period), "", "—", ""]]
+    for name, label in ((XEL, "p-p cross-elevation error"), (EL, "p-p elevation error"),
+                        ("encoder_error", "p-p encoder error")):
+        if name not in cyc.peak_to_peak or name not in ex.peak_to_peak:
+            continue
+        rows.append([label, mdeg(cyc.peak_to_peak[name], digits=5),
+                     mdeg(ex.peak_to_peak[name], digits=5), fmt_pct(cyc.peak_to_peak_error[name]),
+                     _df_cell(df, df.peak_to_peak.get(name) if df.exists else None, "mdeg"),
+                     fmt_pct(err_df["peak_to_peak"][name])
+                     if name in err_df["peak_to_peak"] else "—"])
+    rows.append(["stuck fraction", f"{100 * cyc.stuck_fraction:.2f} %",
+                 f"{100 * ex.stuck_fraction:.2f} %",
+                 f"{100 * cyc.stuck_fraction_error:+.2f} points".replace("-", "−"),
+                 "not modelled", ""])
+    mult = float(np.max(np.abs(ex.multipliers))) if np.size(ex.multipliers) else math.nan
+    rows.append(["stable", "attracts from rest",
+                 f"yes, multiplier {num(mult, digits=3)}" if ex.stable else "*no*", "",
+                 {True: "yes (Loeb)", False: "*no* (Loeb)"}.get(getattr(df, "stable", None),
+                                                              "undecided"), ""])
+    tab = table(["quantity (one whole orbit)", "settled simulation", "exact orbit",
+                 "exact error", "describing function", "DF error"], rows,
+                caption=f"The limit cycle at {fmt_rate(ctx.rate)} without dither, every row the "
+                        f"statistic of one whole orbit: the settled simulation is one run of "
+                        f"{num(cyc.duration, 's', digits=4)} from rest at {fmt_ms(cyc.dt)}, "
+                        f"measured over its last {k} stick onsets "
+                        f"({num(cyc.t_start, 's', digits=5)} to "
+                        f"{num(cyc.t_end, 's', digits=5)}); error = predicted / simulated − 1 "
+                        "(stuck fraction: predicted − simulated).",
+                label="tab-lc", columns="(1.5fr, 1.05fr, 1.05fr, 0.85fr, 1fr, 0.75fr)")
+    return tab
 
 
 def _window_table(ctx, off, cyc) -> str:
@@ -638,7 +374,7 @@ def _window_table(ctx, off, cyc) -> str:
     keep = [i for i in range(4) if (i != 1 or ctx.paper_case) and (i != 3 or cyc is not None)]
     rows = [[r[i] for i in keep] for r in rows]
     caption = (f"Without dither, over the window {t0:g}-{t1:g} s of a "
-               f"{num(ctx.duration, 's')} run from rest at {_ms(ctx.dt)}"
+               f"{num(ctx.duration, 's')} run from rest at {fmt_ms(ctx.dt)}"
                + (": a different statistic from the orbit's of @tab-lc, shown beside it for "
                   "contrast." if cyc is not None else " (no settled cycle: section 4)."))
     if ctx.paper_case:
@@ -648,26 +384,6 @@ def _window_table(ctx, off, cyc) -> str:
                     + ("" if default else " (The paper's numbers are for 0.3 mdeg/s and "
                        "35-40 s; not shown.)"))
     return table([head[i] for i in keep], rows, caption=caption, label="tab-window")
-
-
-def _ms(dt) -> str:
-    return num(dt * 1e3, "ms", digits=3, what="a simulator step")
-
-
-def _udeg(x) -> str:
-    return num(x, "μdeg", factor=MDEG * 1e-3, digits=3, what="a small angle")
-
-
-def _pct(err) -> str:
-    """A relative error as a signed percentage, three significant digits."""
-    if err is None or not np.isfinite(err):
-        return "—"
-    text = num(100 * err, digits=3, what="an error")
-    return ("+" + text if err > 0 else text) + " %"
-
-
-def _pct_abs(err) -> str:
-    return num(100 * abs(err), digits=2, what="an error") + " %"
 
 
 def _df_cell(df, value, unit) -> str:
@@ -739,6 +455,19 @@ def _theory_markup() -> dict:
 
 
 def theory(ctx) -> Section:
+    """Section 5, theory: the smooth image of dry friction under each dither waveform,
+    its linearisation, the averaged system (eq. 15) and the describing functions.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
     # cached: the key holds the digest of theory/'s sources, so an edit there re-derives
     tm = ctx.step("deriving the theory's equations (sympy)",
                   lambda: ctx.cache.get("theory", (), _theory_markup))
@@ -763,7 +492,7 @@ paper: "good for $v < 0.5 d_0$"). The square wave's image is zero inside the ban
 square dither leaves a dead zone, not a viscous slope, which is why it is not the choice
 for smoothing the motion.
 
-{_fig('fig7', 'Smooth image of dry friction under dither (Fig. 7 of the paper), for the '
+{figure('fig7', 'Smooth image of dry friction under dither (Fig. 7 of the paper), for the '
       'four waveforms, with the linearisation of the sine (dashed) and its 10 % band.')}
 
 *Averaged system (eq. 15).* Replacing the friction by its linearised smooth image
@@ -827,9 +556,9 @@ highest structural mode ({num(d.mode_frequency, 'Hz', digits=4)}) up to the cont
 rate ({'no sampling limit' if d.sample_rate is None else num(d.sample_rate, 'Hz', digits=4)})
 over {num(s.samples_per_period, digits=3)} samples per period, and amplitudes
 around the breakaway amplitude, with the design margin {num(s.margin, digits=3)} on the
-breakaway bound. At {_rate(ctx.rate)} no candidate meets every constraint:
+breakaway bound. At {fmt_rate(ctx.rate)} no candidate meets every constraint:
 
-{_conflicts_table(d).replace("<tab-conflicts>", "<tab-conflicts-6>")}
+{conflicts_table(d).replace("<tab-conflicts>", "<tab-conflicts-6>")}
 
 Without a feasible dither this document shows no dithered runs, no design chart and no
 validation of a dither; sections 4 and 7 still give the undithered motion and its
@@ -839,6 +568,19 @@ prediction.
 
 
 def dither_design(ctx) -> Section:
+    """Section 6, the dither design: the constraints of the choice, the design chart,
+    the simulated amplitude sweep, and the runs with the chosen dither.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
     d = ctx.design
     if not ctx.feasible:
         return _dither_design_infeasible(ctx)
@@ -873,36 +615,37 @@ The dither is chosen from linear analysis, without a simulation sweep: the frict
 replaced by its smooth image at the wheel's own dither amplitude (the commanded dither
 passes through the rate loop and drives before it reaches the wheels), and the pointing
 error is predicted from the averaged system and the dither's leakage through the linear
-loop. The chosen dither is *{esc(d.waveform)}, {_amp(d.amplitude)} at
+loop. The chosen dither is *{esc(d.waveform)}, {fmt_amp(d.amplitude)} at
 {num(d.frequency, 'Hz')}*; @tab-constraints lists what bounds it.
 
 {ctab}
 
-{_fig('fig-chart', 'Design chart: predicted maximum cross-elevation error over commanded '
+{figure('fig-chart', 'Design chart: predicted maximum cross-elevation error over commanded '
       'amplitude and frequency, from linear analysis; hatched where a constraint fails; the '
       'star is the chosen dither.')}
 
 The paper chose its amplitude from a sweep of simulations (its Fig. 8); @fig8 repeats that
 sweep with the reference simulator and draws the prediction on it.
 
-{_fig('fig8', f'Maximum cross-elevation error over {t0:g}-{t1:g} s against commanded dither '
-      f'amplitude (Fig. 8 of the paper): simulated sweep (step {_ms(val.dt)}) and '
+{figure('fig8', f'Maximum cross-elevation error over {t0:g}-{t1:g} s against commanded dither '
+      f'amplitude (Fig. 8 of the paper): simulated sweep (step {fmt_ms(val.dt)}) and '
       'prediction.')}
 
-{_fig('fig6', 'Pinion torque with the chosen dither (Fig. 6 of the paper): a) the run, '
-      f'b) its last 0.2 s. Step {_ms(dt_on)}.')}
+{figure('fig6', 'Pinion torque with the chosen dither (Fig. 6 of the paper): a) the run, '
+      f'b) its last 0.2 s. Step {fmt_ms(dt_on)}.')}
 
-{_fig('fig9', 'Tracking with the chosen dither (Fig. 9 of the paper): a) cross-elevation '
-      f'error, b) pinion angle. Step {_ms(dt_on)}.')}
+{figure('fig9', 'Tracking with the chosen dither (Fig. 9 of the paper): a) cross-elevation '
+      f'error, b) pinion angle. Step {fmt_ms(dt_on)}.')}
 
-{_fig('fig10', f'Elevation and cross-elevation errors over {t0:g}-{t1:g} s without and with '
-      f'the chosen dither (Fig. 10 of the paper); steps {_ms(ctx.dt)} and {_ms(dt_on)}.')}
+{figure('fig10', f'Elevation and cross-elevation errors over {t0:g}-{t1:g} s without and with '
+      f'the chosen dither (Fig. 10 of the paper); steps {fmt_ms(ctx.dt)} and {fmt_ms(dt_on)}.')}
 """
     return Section("Dither design", body, {
         "fig-chart": fig_chart, "fig8": fig8,
         "fig6": figs.fig6_dither_torque(ctx.run_on),
         "fig9": figs.fig9_with_dither(
-            ctx.run_on, commanded=ctx.model.commanded_angle(ctx.run_on.t, ctx.rate, "wheel")),
+            ctx.run_on,
+            commanded=ctx.model.commanded_angle(ctx.run_on.t, ctx.rate, coordinate="wheel")),
         "fig10": figs.fig10_window(ctx.run_off, ctx.run_on, t0=t0, t1=t1)})
 
 
@@ -916,159 +659,6 @@ def _finite(y):
 
 def _finite_x(x, y):
     return np.asarray(x, dtype=float)[np.isfinite(np.asarray(y, dtype=float))]
-
-
-# ---------------------------------------------------------------------------------------
-# 7. Validation
-# ---------------------------------------------------------------------------------------
-def _validation_infeasible(ctx) -> Section:
-    off = _stats(ctx.run_off, ctx)
-    ex, df = ctx.predictions["exact"], ctx.predictions["df"]
-    sim_cycle = bool(off["cycling"])
-    verdicts = [[f"limit cycle ({tag})", "yes" if _lc_exists(lc) else "no",
-                 "yes" if sim_cycle else "no",
-                 "agrees" if _lc_exists(lc) == sim_cycle else "*disagrees*"]
-                for tag, lc in (("exact", ex), ("DF", df))]
-    vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
-                 caption=f"Does the axis limit-cycle at {_rate(ctx.rate)} without dither?",
-                 label="tab-verdicts")
-    body = f"""
-With no feasible dither (section 6) there is no dithered prediction to validate; the
-predictions of the undithered motion are checked against the reference simulator here
-(@tab-verdicts) and, where a cycle exists, over one settled orbit in section 4.
-
-{vtab}
-"""
-    return Section("Validation", body)
-
-
-def validation(ctx) -> Section:
-    if not ctx.feasible:
-        return _validation_infeasible(ctx)
-    on, off = _stats(ctx.run_on, ctx), _stats(ctx.run_off, ctx)
-    ex = ctx.predictions["exact"]
-    df = ctx.predictions["df"]
-    names, pred, sim, rows = [], [], [], []
-
-    def add(name, stat, p, s, unit="mdeg", factor=MDEG):
-        err = p / s - 1
-        rows.append([esc(name), stat, num(p, unit, factor=factor, what=f"predicted {name}",
-                                          digits=4),
-                     num(s, unit, factor=factor, what=f"simulated {name}", digits=4),
-                     _pct(err)])
-        if unit in ("mdeg", "μdeg"):
-            names.append(name)
-            pred.append(p)
-            sim.append(s)
-
-    cyc, why = ctx.settled
-    sim_cycle = bool(off["cycling"])
-    orbit = (f"one whole orbit (last {cyc.events_per_period} stick onsets of a "
-             f"{num(cyc.duration, 's', digits=3)} run, {_ms(cyc.dt)})" if cyc is not None
-             else "")
-    verdicts = []
-    for tag, lc in (("exact", ex), ("DF", df)):
-        pc = _lc_exists(lc)
-        verdicts.append([f"limit cycle ({tag})", "yes" if pc else "no",
-                         "yes" if sim_cycle else "no",
-                         "agrees" if pc == sim_cycle else "*disagrees*"])
-        if pc and sim_cycle and cyc is not None:
-            add(f"limit-cycle period ({tag})", orbit, lc.period, cyc.period, "s", 1.0)
-            add(f"limit-cycle p-p cross-elevation error ({tag})", orbit, _pp(lc, XEL),
-                cyc.peak_to_peak[XEL])
-    val = ctx.validation
-    dt_on = ctx.dither_dt(ctx.chosen_dither)
-    if not math.isclose(val.dt, dt_on, rel_tol=1e-12):
-        raise ReportError(f"the validation ran at dt = {val.dt!r} s, the document's dithered "
-                          f"runs at {dt_on!r} s: not the same protocol")
-    t0, t1 = ctx.window
-    window = (f"max over {t0:g}-{t1:g} s of a {num(ctx.duration, 's')} run from rest, "
-              f"{_ms(dt_on)}")
-    for p, key, label in ((val.chosen_predicted_cross_elevation_error, "max_xel",
-                           "max cross-elevation error, chosen dither"),
-                          (val.chosen_predicted_elevation_error, "max_el",
-                           "max elevation error, chosen dither")):
-        if p is None or not np.isfinite(p):
-            raise ReportError(f"the validation has no predicted {label}")
-        add(label, window, p, on[key], "μdeg", MDEG * 1e-3)
-    # the validation sweep simulates the chosen point itself: it must agree with ours
-    if not math.isclose(val.chosen_simulated_cross_elevation_error, on["max_xel"],
-                        rel_tol=1e-9):
-        raise ReportError(f"the validation sweep's run at the chosen dither "
-                          f"({val.chosen_simulated_cross_elevation_error!r} rad) differs from "
-                          f"the document's ({on['max_xel']!r} rad): the two runs are not the "
-                          "same protocol")
-    if not rows:
-        raise ReportError("no prediction to compare with the simulation")
-    tab = table(["quantity", "statistic (simulated and predicted alike)", "predicted",
-                 "simulated", "error"], rows,
-                caption="Every prediction of this document against the reference simulator; "
-                        "error = predicted / simulated − 1.",
-                label="tab-validation", columns="(1.5fr, 1.6fr, 0.8fr, 0.8fr, 0.7fr)",
-                align="(left, left, right, right, right)")
-    vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
-                 caption=f"Does the axis limit-cycle at {_rate(ctx.rate)} without dither?",
-                 label="tab-verdicts")
-    rob, ranges = ctx.robustness
-    rsum = rob.summary()
-    qf = rob.quenched_fraction
-    (r0, r1), (m0, m1), (a0, a1), (v0, v1) = (ranges["rate_range"], ranges["mu_range"],
-                                              ranges["a_range"], ranges["vc_range"])
-    rob_text = (
-        f"Over {rob.n} random cases drawn uniformly (rate {_rate(r0)}-{_rate(r1)}, "
-        f"$mu$ {num(m0, digits=4)}-{num(m1, digits=4)}, $a$ {num(a0)}-{num(a1)}, "
-        f"$v_c$ {_rate(v0)}-{_rate(v1)}; seed {rob.seed}), {rob.n_cycling} limit-cycle without "
-        "dither; the chosen dither quenches "
-        + (f"{rsum['n_quenched']} of them ({100 * qf:.0f} %)" if qf is not None else
-           "— (no case limit-cycles)")
-        + f". The worst maximum cross-elevation error with the dither is "
-        f"{_udeg(rob.worst_max_xel)}, the worst elevation error {_udeg(rob.worst_max_el)}.")
-    fig_pv = figs.fig_prediction_vs_simulation(names, pred, sim) if names else None
-    tb = rob.table
-    fig_rob = figs.fig_robustness(tb["rate"], tb["mu"], tb["cycling"], tb["quenched"])
-    body = f"""
-@tab-validation sets every prediction of the linear and stick-slip analyses beside the
-reference simulation, each with the statistic it is: a limit cycle is compared over one
-whole settled orbit (section 4), a dithered error over the paper's window. The verdicts
-come first (@tab-verdicts): a number is compared only where prediction and simulation
-agree that there is a cycle.
-
-{vtab}
-
-{tab}
-
-*Without a sweep, how good is the chosen amplitude?* The simulated sweep of @fig8
-({len(val.amplitudes)} amplitudes at {num(val.frequency, 'Hz', digits=4)}) has its smallest
-maximum cross-elevation error, {_udeg(val.sweep_minimum)}, at
-{_amp(val.sweep_best_amplitude)}; at the chosen {_amp(val.chosen_amplitude)} the simulated
-error is {_udeg(val.chosen_simulated_cross_elevation_error)},
-{num(val.ratio_to_sweep_minimum, digits=3)} times the sweep's minimum (the design target:
-at most 1.5 times). The predicted error at the chosen point is
-{num(val.prediction_ratio, digits=3)} times the simulated one (the design target: within
-a factor of 2); for the maximum elevation error, which the design does not minimise, the
-ratio is {num(val.chosen_predicted_elevation_error / on['max_el'], digits=3)}. The
-predictions for the
-chosen dither are made for this document's protocol: runs from rest, the dither
-{PAPER_RUN.ramp_text()}, statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s, the
-simulator at {_ms(val.dt)} ({num(1 / (val.dt * val.frequency), digits=4)} steps per
-dither period; at 1 ms the step itself adds a slow error, section 8).
-
-{_fig('fig-pv', 'Predicted against simulated pointing errors.') if fig_pv else ''}
-
-*Robustness over friction uncertainty.* The friction is known only within the paper's
-ranges. {rob_text} A case counts as limit-cycling when without dither its wheels stay
-stuck longer than {num(rob.criteria['max_stuck_time'] * 1e3, 'ms')} at a stretch in the
-window, and as quenched when with the dither no stuck stretch is that long and the
-peak-to-peak cross-elevation error is at most {num(rob.criteria['max_pp_ratio'])} times the
-undithered one (@fig-rob).
-
-{_fig('fig-rob', 'Robustness of the chosen dither over friction uncertainty and tracking '
-      'rate: every random case, by its verdict.')}
-"""
-    figures = {"fig-rob": fig_rob}
-    if fig_pv:
-        figures["fig-pv"] = fig_pv
-    return Section("Validation", body, figures)
 
 
 # ---------------------------------------------------------------------------------------
@@ -1091,6 +681,19 @@ ERRATA = [
 
 
 def reproducibility(ctx) -> Section:
+    """Section 8: the paper's errata, the modelling assumptions, the simulator's
+    steps and how the document was made.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
     m = ctx.model
     n_unpublished = sum(1 for p in m.params.values() if p.provenance != "published")
     errata = "\n".join(f"- *{esc(where)}*: {what}" for where, what in ERRATA)
@@ -1102,12 +705,12 @@ def reproducibility(ctx) -> Section:
     cyc, why = ctx.settled
     if ctx.feasible:
         dt_on = ctx.dither_dt(ctx.chosen_dither)
-        coarse, fine = _stats(ctx.run_on_coarse, ctx), _stats(ctx.run_on, ctx)
+        coarse, fine = window_stats(ctx.run_on_coarse, ctx), window_stats(ctx.run_on, ctx)
         pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
         steps = 1.0 / (dt_on * ctx.chosen_dither.frequency)
-        paper_runs = (f", {_ms(ctx.dither_dt(ctx.run_paper_dither))} for the paper's"
+        paper_runs = (f", {fmt_ms(ctx.dither_dt(ctx.run_paper_dither))} for the paper's"
                       if ctx.paper_case else "")
-        dithered_row = (f"step {_ms(dt_on)} for the chosen dither (validation sweep, "
+        dithered_row = (f"step {fmt_ms(dt_on)} for the chosen dither (validation sweep, "
                         f"Figs. 6, 8-10){paper_runs}; robustness cases each at the step "
                         "resolving the dither at their own rate and friction "
                         "(toolkit.simulation.steps), with and without it alike; "
@@ -1117,8 +720,8 @@ def reproducibility(ctx) -> Section:
 reversal of the wheel inside a step can hold it for that step; at 1 ms a 30 Hz dither has
 33 steps per period, and these one-step sticks add a slow error that is an artefact of
 the step (the chosen dither in this model: maximum cross-elevation error over
-{ctx.window[0]:g}-{ctx.window[1]:g} s {_udeg(coarse['max_xel'])} at {_ms(ctx.dt)}, against
-{_udeg(fine['max_xel'])} at {_ms(dt_on)} and {_udeg(pred_xel)} predicted). Every
+{ctx.window[0]:g}-{ctx.window[1]:g} s {fmt_udeg(coarse['max_xel'])} at {fmt_ms(ctx.dt)}, against
+{fmt_udeg(fine['max_xel'])} at {fmt_ms(dt_on)} and {fmt_udeg(pred_xel)} predicted). Every
 dithered run therefore uses the validation's step,
 {num(steps, digits=6)} steps per dither period (toolkit.design.validation.STEPS_PER_PERIOD, a
 golden-ratio fraction so that the reversals do not lock to the steps), or finer where the
@@ -1135,9 +738,9 @@ the same with and without the dither."""
         ["parameter file", esc(str(cfg.name) if cfg else "—")],
         ["parameter file SHA-256", f"#text(size: 7.5pt)[{esc(sha) if sha else '—'}]"],
         ["date", esc(_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC"))],
-        ["runs without dither", f"step {_ms(ctx.dt)}, {num(ctx.duration, 's')} from rest, "
+        ["runs without dither", f"step {fmt_ms(ctx.dt)}, {num(ctx.duration, 's')} from rest, "
                                 f"statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s"],
-        ["settled limit cycle", (f"step {_ms(cyc.dt)}, {num(cyc.duration, 's', digits=4)} "
+        ["settled limit cycle", (f"step {fmt_ms(cyc.dt)}, {num(cyc.duration, 's', digits=4)} "
                                  f"from rest, last {cyc.events_per_period} stick onsets")
          if cyc is not None else esc(display_units(why))],
         ["runs with a dither", dithered_row],
@@ -1158,7 +761,7 @@ to the rate command of every drive alike; the simulations start from rest on the
 commanded angle.
 
 *Simulator steps.* The reference simulator switches the friction only at its steps. Without
-dither {_ms(ctx.dt)} resolves the stick-slip: its events fall on the steps, so a settled
+dither {fmt_ms(ctx.dt)} resolves the stick-slip: its events fall on the steps, so a settled
 cycle carries relative errors of the order of the step over the period{lc_ref}.
 {step_text}
 

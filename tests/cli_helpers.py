@@ -1,9 +1,10 @@
-"""Helpers for the command-line tests: run ``toolkit.cli.commands.main`` in-process, check
+"""Helpers for the command-line tests: run the installed ``dither`` command's main
+(:func:`reports.cli.main`: the toolkit's subcommands and ``report``) in-process, check
 errors."""
 
 from __future__ import annotations
 
-from toolkit.cli import commands as cli
+from reports import cli
 
 
 def run_main(argv, capsys):

@@ -4,13 +4,34 @@ Session scope: each test process (one per pytest-xdist worker) builds them once 
 hands the same objects to every module; nothing crosses a process boundary, so whether
 they pickle does not matter. The tests only read them (the model keeps its parameters in
 a read-only mapping; the design is a frozen dataclass).
+
+One BLAS thread per test process, set here so that ``pytest tests`` needs no prepared
+environment: the matrices are small, and two test workers (or the simulator's batch
+threads) already use both cores. OpenBLAS and MKL read their thread count when they are
+loaded, so the variables are set before anything here imports numpy; pytest and its
+plugins (hypothesis, xdist) do not import numpy before this file, and the pytest-xdist
+workers, started afterwards, inherit the variables. A count set by the user is kept.
+Should numpy be loaded already (a plugin that imports it), the limit is applied to the
+loaded libraries through ``threadpoolctl`` instead.
 """
 
 from __future__ import annotations
 
-import pytest
+import os
+import sys
 
-from toolkit.core.units import MDEG
+# the BLAS thread variables: when the user set one, none is touched
+if not any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                                       "OMP_NUM_THREADS")):
+    os.environ.update(OPENBLAS_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    if "numpy" in sys.modules:  # loaded before this file: too late for the variables
+        from threadpoolctl import threadpool_limits
+
+        _BLAS_LIMIT = threadpool_limits(limits=1, user_api="blas")  # the whole session
+
+import pytest  # noqa: E402
+
+from toolkit.core.units import MDEG  # noqa: E402
 
 #: tracking rate of the paper's results (section IV), azimuth, rad/s
 GBT_RATE = 0.3 * MDEG

@@ -93,7 +93,7 @@ def test_wheel_amplitude_matches_simulator_on_two_mass_plant():
         d = Dither(d0, 30.0, ramp=5.0)
         av = averaged_system(p, law, d, rate=r)
         from toolkit.simulation.simulator import simulate
-        res = simulate(p, law, 20.0, 1e-3, inputs={"rate": r, "dither": d})
+        res = simulate(p, law, 20.0, dt=1e-3, inputs={"rate": r, "dither": d})
         w = res.t >= 15.0
         v = res["velocity"][w]
         fund = 2 * abs(np.mean(v * np.exp(-2j * math.pi * 30.0 * res.t[w])))
@@ -126,7 +126,6 @@ def test_unstable_plant_is_rejected():
 
 # a coarse step on purpose: the test checks the wheel amplitude, not the slow error
 @pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
-@pytest.mark.slow
 def test_wheel_amplitude_matches_simulator_on_gbt_model():
     from toolkit.models.telescope import gbt
     m = gbt()

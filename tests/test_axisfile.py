@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from toolkit.core.units import DEG, MDEG
-from toolkit.models import axisfile
-from toolkit.models.telescope import GBT_TOML, SCHEMA, from_toml, gbt
+from toolkit.models.schema import GBT_TOML, SCHEMA
+from toolkit.models.telescope import from_toml, gbt, template
 
 # exact definitions of the units used below (NIST SP 811)
 LB = 0.45359237  # kg
@@ -196,7 +196,7 @@ def test_legacy_file_with_measured_provenance(tmp_path):
 def test_template_loads_as_the_base(tmp_path):
     """The starter file loads as it stands and is the base; every parameter is in it
     (commented out) with its unit, and uncommenting a line takes effect."""
-    text = axisfile.template()
+    text = template()
     for k in SCHEMA:
         assert f"# {k} = " in text
     m = from_toml(_write(tmp_path / "start.toml", text))

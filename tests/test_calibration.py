@@ -13,7 +13,8 @@ from example_axes import AXIS_70M
 
 from toolkit.calibration import fitting as cal
 from toolkit.core.units import ARCSEC, MDEG
-from toolkit.models.telescope import GBT_TOML, from_toml
+from toolkit.models.schema import GBT_TOML
+from toolkit.models.telescope import from_toml
 
 AXIS = AXIS_70M
 #: short runs, for quantities linear in the parameter fitted (elevation gains)
@@ -36,15 +37,16 @@ def test_recover_rate_bandwidth_from_pp(axis):
     irregular, which is why the bounds bracket the answer (as the module asks)."""
     truth = from_toml(axis, rate_bandwidth=0.3)
     t = cal.Target("cross_elevation_pp", value=1.0, rate=0.05 * MDEG)
-    pp = cal.measure(truth, [t])[0]
+    pp = cal.measure(truth, targets=[t])[0]
     assert pp > 1.0 * MDEG  # it does stick-slip there
     target = cal.Target("cross_elevation_pp", value=pp, rate=0.05 * MDEG, tolerance=0.01)
-    res = cal.fit(from_toml(axis), [cal.FreeParameter("rate_bandwidth", (0.27, 0.34))],
-                  [target])
+    res = cal.fit(from_toml(axis),
+                  free=[cal.FreeParameter("rate_bandwidth", bounds=(0.27, 0.34))],
+                  targets=[target])
     assert res.values["rate_bandwidth"] == pytest.approx(0.3, rel=0.01)
     assert res.met and res.after[0] == pytest.approx(pp, rel=0.01)
     # the report of the fit in arcsec: the same numbers, 3.6 x larger than in mdeg
-    (line,) = res.lines("arcsec")
+    (line,) = res.lines(angle_unit="arcsec")
     assert f"{res.after[0] / ARCSEC:.4g} arcsec after" in line and "mdeg " not in line
     assert res.model.params["rate_bandwidth"].provenance == "calibrated"
 
@@ -55,12 +57,13 @@ def test_closed_form_targets_recover_two_parameters(axis):
     a known model: both come back to 0.2 % (the search's 0.1 % in log, per axis)."""
     truth = from_toml(axis, rate_bandwidth=0.3, mu=0.0018)
     probe = [cal.Target("breakaway_torque", value=1.0), cal.Target("rate_bandwidth", value=1.0)]
-    vals = cal.measure(truth, probe)
+    vals = cal.measure(truth, targets=probe)
     assert vals[0] == pytest.approx(truth.pinion_friction[1], rel=1e-15)
     targets = [cal.Target(t.quantity, value=v, tolerance=0.005)
                for t, v in zip(probe, vals, strict=True)]
-    res = cal.fit(from_toml(axis), [cal.FreeParameter("rate_bandwidth", (0.1, 2.0)),
-                                    cal.FreeParameter("mu", (0.0008, 0.003))], targets)
+    res = cal.fit(from_toml(axis), free=[cal.FreeParameter("rate_bandwidth", bounds=(0.1, 2.0)),
+                                         cal.FreeParameter("mu", bounds=(0.0008, 0.003))],
+                  targets=targets)
     assert res.values["mu"] == pytest.approx(0.0018, rel=2e-3)
     assert res.values["rate_bandwidth"] == pytest.approx(0.3, rel=2e-3)
     assert res.met
@@ -70,7 +73,7 @@ def test_crossover_refined_between_grid_points(axis):
     """The bandwidth quantity is |L| = 1 solved to 1e-9, not the 0.2 % frequency grid of
     margins(): it moves continuously with the gain."""
     m = from_toml(axis)
-    f = cal.measure(m, [cal.Target("rate_bandwidth", value=1.0)])[0]
+    f = cal.measure(m, targets=[cal.Target("rate_bandwidth", value=1.0)])[0]
     L_rate, _ = m.loop_responses(f)
     assert abs(abs(L_rate) - 1.0) < 1e-8
     assert f == pytest.approx(m.margins().rate_crossover, rel=3e-3)
@@ -81,11 +84,11 @@ def test_onset_brackets_the_simulator(axis):
     2 % above does not (the search's final bracket is 0.2 % wide)."""
     m = from_toml(axis)
     settings = cal.Settings(onset_bracket=(0.01 * MDEG, 10 * MDEG))
-    onset = cal.stick_slip_onset(m, settings)
+    onset = cal.stick_slip_onset(m, settings=settings)
     assert 0.01 * MDEG < onset < 10 * MDEG
-    frac = cal.measure(m, [cal.Target("stuck_fraction", rate=0.98 * onset, value=1.0),
-                           cal.Target("stuck_fraction", rate=1.02 * onset, value=1.0)],
-                       settings)
+    frac = cal.measure(m, targets=[cal.Target("stuck_fraction", rate=0.98 * onset, value=1.0),
+                                   cal.Target("stuck_fraction", rate=1.02 * onset, value=1.0)],
+                       settings=settings)
     assert frac[0] > 0.0 and frac[1] == 0.0
 
 
@@ -110,8 +113,8 @@ def test_cli_writes_calibrated_partial_file(axis, tmp_path, capsys):
     parameter says calibrated and names its target; the file loads and reproduces the
     measurement; the built-in model file is never written."""
     truth = from_toml(axis, rate_bandwidth=0.3)
-    pp = cal.measure(truth, [cal.Target("cross_elevation_pp", value=1.0,
-                                        rate=0.05 * MDEG)])[0]
+    pp = cal.measure(truth, targets=[cal.Target("cross_elevation_pp", value=1.0,
+                                                rate=0.05 * MDEG)])[0]
     targets = tmp_path / "targets.toml"
     targets.write_text(TARGETS.format(pp=repr(pp / MDEG)))
     out = tmp_path / "my-calibrated.toml"
@@ -172,9 +175,10 @@ def test_list_parameter_fitted_as_a_factor(axis):
     a factor of 2 (to the search's 0.1 % in log)."""
     m = from_toml(axis)
     t = cal.Target("elevation_max", value=1.0, rate=0.05 * MDEG)
-    e0 = cal.measure(m, [t], FAST)[0]
+    e0 = cal.measure(m, targets=[t], settings=FAST)[0]
     target = cal.Target("elevation_max", value=2 * e0, rate=0.05 * MDEG, tolerance=0.01)
-    res = cal.fit(m, [cal.FreeParameter("mode_elevation_gain", (0.2, 5.0))], [target], FAST)
+    res = cal.fit(m, free=[cal.FreeParameter("mode_elevation_gain", bounds=(0.2, 5.0))],
+                  targets=[target], settings=FAST)
     g0 = m.params["mode_elevation_gain"].value
     assert [a / b for a, b in zip(res.values["mode_elevation_gain"], g0, strict=True)] == \
         pytest.approx([2.0] * len(g0), rel=2e-3)

@@ -36,8 +36,8 @@ def test_dithered_window_quantities_are_the_leakage(axis):
     te = cal.Target("elevation_max", value=1.0, rate=0.3 * MDEG,
                     dither_amplitude=d0, dither_frequency=f0)
     t0 = cal.Target("cross_elevation_max", value=1.0, rate=0.3 * MDEG)
-    x, e, x0 = cal.measure(axis, [tx, te, t0], SHORT)
-    g = mech.leakage_gain(axis, f0)
+    x, e, x0 = cal.measure(axis, targets=[tx, te, t0], settings=SHORT)
+    g = mech.leakage_gain(axis, frequency=f0)
     assert x == pytest.approx(g["cross_elevation_error"] * d0, rel=0.10)
     assert e == pytest.approx(g["elevation_error"] * d0, rel=0.10)
     assert x0 < 0.1 * x
@@ -49,9 +49,9 @@ def test_best_dither_amplitude_is_the_smallest_on_a_leakage_line(axis):
     amplitude, so the sweep's optimum is its smallest amplitude."""
     t = cal.Target("best_dither_amplitude", value=0.18 * DEG, rate=0.3 * MDEG,
                    dither_frequency=30.0)
-    assert cal.measure(axis, [t], SHORT)[0] == pytest.approx(0.09 * DEG, rel=1e-12)
+    assert cal.measure(axis, targets=[t], settings=SHORT)[0] == pytest.approx(0.09 * DEG, rel=1e-12)
     with pytest.raises(ValueError, match="dither_amplitudes"):
-        cal.measure(axis, [t], cal.Settings())
+        cal.measure(axis, targets=[t], settings=cal.Settings())
 
 
 @pytest.mark.slow
@@ -60,10 +60,11 @@ def test_fit_to_a_dithered_elevation_target(axis):
     the model's value is reached with a factor 2 on them (to the search's 0.1 % in log,
     2e-3 allowed), through the general fit's dithered runs."""
     kw = dict(rate=0.3 * MDEG, dither_amplitude=0.18 * DEG, dither_frequency=30.0)
-    e0 = cal.measure(axis, [cal.Target("elevation_max", value=1.0, **kw)], SHORT)[0]
+    e0 = cal.measure(axis, targets=[cal.Target("elevation_max", value=1.0, **kw)],
+                     settings=SHORT)[0]
     target = cal.Target("elevation_max", value=2 * e0, tolerance=0.01, **kw)
-    res = cal.fit(axis, [cal.FreeParameter("mode_elevation_gain", (0.5, 4.0))], [target],
-                  SHORT)
+    res = cal.fit(axis, free=[cal.FreeParameter("mode_elevation_gain", bounds=(0.5, 4.0))],
+                  targets=[target], settings=SHORT)
     g0 = axis.params["mode_elevation_gain"].value
     assert [a / b for a, b in zip(res.values["mode_elevation_gain"], g0, strict=True)] == \
         pytest.approx([2.0] * len(g0), rel=2e-3)

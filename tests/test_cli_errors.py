@@ -11,7 +11,8 @@ from pathlib import Path
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
-from toolkit.cli import commands as cli
+from reports import cli
+from toolkit.cli import loading
 
 GOOD_TOML_KEY = "not_a_parameter"
 
@@ -89,7 +90,7 @@ def test_bad_input_exits_2_with_one_line(case, tmp_path, capsys, monkeypatch):
     folder = _tmp_dir_file(tmp_path)
     argv = [a.replace("{tmp}", str(tmp_path)).replace("{dir}", folder) for a in argv]
     # nothing may be computed: a model would be needed for that, so make loading it fail
-    monkeypatch.setattr(cli, "_load_model", _no_model)
+    monkeypatch.setattr(loading, "load_model", _no_model)
     status, out, err = run_main(argv, capsys)
     assert_usage_error(status, out, err, *names)
     assert sorted(os.listdir(tmp_path)) == ["adir.toml"]  # nothing written
@@ -102,7 +103,7 @@ def _no_model(args):
 def test_help_of_every_subcommand(capsys):
     parser = cli.build_parser()
     subs = parser._subparsers._group_actions[0].choices
-    assert set(cli._COMMANDS) <= set(subs)
+    assert set(cli.COMMANDS) <= set(subs)
     for name in subs:
         status, out, err = run_main([name, "--help"], capsys)
         assert status == 0 and err == ""
@@ -116,9 +117,11 @@ def test_version(capsys):
     assert status == 0 and __version__ in out
 
 
-def test_console_script_reports_bad_input_without_traceback(tmp_path):
-    """The installed entry point, in a fresh process, behaves like main()."""
-    proc = subprocess.run([sys.executable, "-m", "toolkit", "simulate", "--rate", "1furlong"],
+@pytest.mark.parametrize("module", ["reports.cli", "toolkit"])
+def test_console_script_reports_bad_input_without_traceback(module, tmp_path):
+    """The installed entry point (reports.cli) and ``python -m toolkit``, in a fresh
+    process, behave like main()."""
+    proc = subprocess.run([sys.executable, "-m", module, "simulate", "--rate", "1furlong"],
                           capture_output=True, text=True, cwd=tmp_path, timeout=60,
                           env={**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[1])})
     assert proc.returncode == 2

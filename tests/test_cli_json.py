@@ -10,6 +10,9 @@ from cli_helpers import run_main
 from example_axes import AXIS_34M
 
 from toolkit.cli import commands as cli
+from toolkit.cli.output import json_units, jsonable
+from toolkit.cli.sweep import SWEEP_AXES
+from toolkit.core.units import MDEG
 
 SHORT = ["--duration", "6s", "--window", "3s", "6s"]
 TARGETS = """
@@ -78,11 +81,11 @@ def test_every_number_of_every_command_has_its_unit(name, tmp_path, capsys):
 
 
 def test_units_of_nested_fields_and_overrides():
-    data = cli._jsonable({"rate": 1e-6, "peak": {"velocity": 2.0, "pinion_torque": 3.0},
+    data = jsonable({"rate": 1e-6, "peak": {"velocity": 2.0, "pinion_torque": 3.0},
                           "pole": complex(-1.0, 2.0), "rows": [{"value": 1.0, "unit": "Hz"}],
                           "frequency": 4.0, "text": "x", "flag": True})
     assert data["pole"] == {"real": -1.0, "imag": 2.0}
-    units = cli._json_units(data, {"frequency": "rad/s"})
+    units = json_units(data, {"frequency": "rad/s"})
     assert units == {"frequency": "rad/s", "rate": "rad/s", "velocity": "rad/s",
                      "pinion_torque": "N m", "rows": "each entry's own unit field"}
 
@@ -91,15 +94,15 @@ def test_sweep_axes_give_a_list_and_a_monte_carlo_range_each(capsys):
     status, out, _ = run_main(["sweep", "--help"], capsys)
     assert status == 0
     text = " ".join(out.split())
-    for name, _, _, values, one, example in cli._SWEEP_AXES:
+    for name, _, _, values, one, example in SWEEP_AXES:
         assert f"--{name} LIST {values}, e.g. {example}" in text
         assert f"--{name}-range LO,HI Monte Carlo range of the {one} (default " in text
     args = cli.build_parser().parse_args(
         ["sweep", "--rate", "0.1,0.3mdeg/s", "--mu", "0.0012:0.002:3", "--a-range", "1.2,1.3",
          "--vc-range", "0.5,0.8mdeg/s"])
-    assert args.rate == pytest.approx([0.1 * cli.MDEG, 0.3 * cli.MDEG])
+    assert args.rate == pytest.approx([0.1 * MDEG, 0.3 * MDEG])
     assert args.mu == pytest.approx([0.0012, 0.0016, 0.002])
     assert args.a_range == [1.2, 1.3] and args.vc_range == pytest.approx(
-        [0.5 * cli.MDEG, 0.8 * cli.MDEG])
+        [0.5 * MDEG, 0.8 * MDEG])
     with pytest.raises(cli.UsageError, match="--a"):
         cli.build_parser().parse_args(["sweep", "--a", "0.9"])  # below its bound, 1

@@ -5,17 +5,15 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
-from toolkit.cli import commands as cli
 from toolkit.core.units import DEG, MDEG
+from toolkit.models.schema import GBT_TOML
 from toolkit.studies.sweeps import Table
 
-GBT_TOML = Path(cli.__file__).parents[1] / "models" / "data" / "gbt.toml"
 SHORT = ["--duration", "6s", "--window", "4s", "6s"]
 
 
@@ -142,8 +140,8 @@ def test_monte_carlo_from_the_command_line(tmp_path, capsys):
                                  "--out", str(out_csv), "--json"], capsys)
     assert status == 0, err
     data = json.loads(out)
-    ref = robustness(gbt(), Dither(0.18 * DEG, 30.0), n=3, seed=5, duration=6.0,
-                     window=(4.0, 6.0), workers=1, progress=False)
+    ref = robustness(gbt(), design_or_dither=Dither(0.18 * DEG, 30.0), n=3, seed=5,
+                     duration=6.0, window=(4.0, 6.0), workers=1, progress=False)
     assert data["n"] == 3 and data["worst_max_xel"] == ref.worst_max_xel
     assert data["n_cycling"] == ref.n_cycling
     assert Table.from_csv(out_csv).rows == ref.table.rows
@@ -188,7 +186,6 @@ def test_limit_cycle_json_matches_the_api(capsys):
     assert "df" not in data
 
 
-@pytest.mark.slow
 def test_limit_cycle_text_reports_both_methods(capsys):
     status, out, err = run_main(["limit-cycle", "--rate", "0.3mdeg/s"], capsys)
     assert status == 0, err

@@ -11,8 +11,8 @@ import pytest
 from cli_helpers import run_main
 from example_axes import AXIS_34M
 
-from toolkit.cli import commands as cli
-from toolkit.core.units import ARCSEC, MDEG
+from toolkit.cli import simulate
+from toolkit.core.units import ARCSEC, MDEG, display_units
 from toolkit.studies import sweeps as sw
 
 AXIS = """name = "70-m azimuth"
@@ -101,7 +101,7 @@ def test_csv_headers_carry_units_and_old_headers_read(axis, tmp_path, capsys):
 
 def test_plot_has_title_labels_and_units(axis, tmp_path, capsys, monkeypatch):
     figs = []
-    monkeypatch.setattr(cli, "_save_figure", lambda fig, path: figs.append(fig))
+    monkeypatch.setattr(simulate, "save_figure", lambda fig, path: figs.append(fig))
     status, _, err = run_main(["simulate", "--config", axis, *SHORT, "--units", "arcsec",
                                "--amplitude", "0.1deg/s", "--plot",
                                str(tmp_path / "run.png")], capsys)
@@ -183,7 +183,7 @@ def test_messages_are_converted_to_the_printed_units():
             "decays; error 3.9e-11 rad at 0.000674 rad/s, 47.4 Hz; amplitude (0.0001051 "
             "rad/s); cycle (amplitude 0.5, frequency 5.5 rad/s); k = -3.52e+06 N m s/rad; "
             "rest (x = 0)")
-    out = cli._user_units(text, "arcsec")
+    out = display_units(text, angle="arcsec")
     assert f"velocity {8.70374e-05 / MDEG:.4g} mdeg/s" in out
     assert f"error {2.66e-05 / ARCSEC:.4g} arcsec decays" in out
     assert f"at {0.000674 / MDEG:.4g} mdeg/s, 47.4 Hz" in out

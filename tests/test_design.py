@@ -169,7 +169,7 @@ def test_bare_plant_design():
     p = two_mass_plant()
     Tc = 1e8
     law = Karnopp(Tc, 1.25 * Tc, 0.67 * MDEG / 50)
-    d = select_dither(p, law, RATE, sample_rate=1000.0)
+    d = select_dither(p, law, rate=RATE, sample_rate=1000.0)
     assert d.feasible, d.reason
     assert all(c.satisfied for c in d.constraints)
     # the exact stick-slip analysis decides the need (this plant has no integrator; its
@@ -211,10 +211,10 @@ def test_unstable_loop_and_convention():
     A[7, 7] = +1.0  # negative damping on the dish mode
     bad = ct.ss(A, p.B, p.C, p.D, inputs=p.input_labels, outputs=p.output_labels)
     with pytest.raises(ValueError, match="model_or_plant: the linear loop"):
-        select_dither(bad, Karnopp(1e8, 1.25e8, 1e-5), RATE)
+        select_dither(bad, Karnopp(1e8, 1.25e8, 1e-5), rate=RATE)
     nod = p[:, ["friction", "rate"]]
     with pytest.raises(ValueError, match="input named 'dither'"):
-        select_dither(nod, Karnopp(1e8, 1.25e8, 1e-5), RATE)
+        select_dither(nod, Karnopp(1e8, 1.25e8, 1e-5), rate=RATE)
 
 
 @pytest.mark.parametrize(("overrides", "rate_mdeg_s", "needed"), [
@@ -247,12 +247,14 @@ def test_dither_needed_can_be_skipped(model):
 
 @pytest.mark.parametrize("budget", [None, 2e-9])
 def test_feasible_only_grid_matches_the_full_evaluation(tmp_path, budget):
-    # the design's search computes the output waves only where every constraint holds;
-    # there it must give the full evaluation's numbers (to the rounding of a matrix
-    # product of another size: 1e-13), and the same regions everywhere (an 18-m axis,
-    # with and without an error budget: a budget needs the errors everywhere, so the
-    # whole grid is computed then)
-    from toolkit.design.selection import DesignSettings, DitherPredictor
+    """The design's search computes the output waves only where every constraint holds
+    (``evaluate(feasible_only=True)``). The regions come from the same balance and are
+    the same; on the feasible points the errors are the full evaluation's up to the
+    rounding of a phase-synthesis matrix product of another size (summing 16 terms in
+    another order: a few ulps, far below 1e-12 relative); elsewhere they are NaN, or,
+    with a budget (which needs the errors everywhere), the whole grid's. And the design
+    made from that search chooses the full grid's best point (an 18-m axis)."""
+    from toolkit.design.selection import TIE, DesignSettings, DitherPredictor
     from toolkit.models.telescope import from_toml
 
     path = tmp_path / "a18.toml"
@@ -260,24 +262,37 @@ def test_feasible_only_grid_matches_the_full_evaluation(tmp_path, budget):
                     'moving_mass = "6e4 kg"\ntrack_radius = "5.5 m"\n'
                     'wheel_radius = "0.25 m"\nmu = 0.003\n')
     model = from_toml(path)
-    pred = DitherPredictor(model, DesignSettings(budget=budget), rate=0.3 * MDEG)
+    rtol = 1e-12
+    pred = DitherPredictor(model, rate=RATE, settings=DesignSettings(budget=budget))
     d_break = pred.breakaway_amplitudes()
     amps = np.geomspace(0.5 * d_break.min(), 30.0 * d_break.max(), 60)
     full = pred.evaluate(amps)
-    part = pred._grid(*pred._at(None), amps, False, feasible_only=True)
-    assert full.feasible.any() and not full.feasible.all()
+    part = pred.evaluate(amps, feasible_only=True)
+    f = full.feasible
+    assert f.any() and not f.all()
     assert set(part.masks) == set(full.masks)
     for k in full.masks:
         assert np.array_equal(part.masks[k], full.masks[k]), k
-    f = full.feasible
     for name in ("cross_elevation_error", "elevation_error", "dither_leakage",
                  "harmonic_leakage", "residual"):
         a, b = getattr(part, name), getattr(full, name)
-        np.testing.assert_allclose(a[f], b[f], rtol=1e-13, atol=0, err_msg=name)
+        np.testing.assert_allclose(a[f], b[f], rtol=rtol, atol=0, err_msg=name)
         if budget is None:
             assert np.isnan(a[~f]).all(), name
         else:
-            assert np.array_equal(a, b), name
+            np.testing.assert_allclose(a, b, rtol=rtol, atol=0, err_msg=name)
+    # the choice over these candidates: the full grid's least error, ties within TIE to
+    # the smallest amplitude, then the lowest frequency
+    d = select_dither(model, rate=RATE, budget=budget, amplitudes=amps, check_need=False)
+    score = np.where(f, full.cross_elevation_error, np.inf)
+    cand = np.argwhere(score <= score.min() * TIE)
+    i_f, i_a = cand[np.lexsort((cand[:, 0], amps[cand[:, 1]]))[0]]
+    assert d.feasible and d.amplitude == amps[i_a] and d.frequency == full.frequencies[i_f]
+    # and its margins are the full grid's at that point
+    value = {c.name: c.value for c in d.constraints}
+    assert value["breakaway"] == pytest.approx(full.breakaway[i_f, i_a], rel=rtol)
+    assert value["linear_band"] == pytest.approx(full.band_ratio[i_f, i_a], rel=rtol)
+    assert d.wheel_amplitude == pytest.approx(full.wheel_amplitude[i_f, i_a], rel=rtol)
 
 
 def test_with_waveform_equals_a_predictor_built_for_it():
@@ -288,11 +303,11 @@ def test_with_waveform_equals_a_predictor_built_for_it():
     from toolkit.design.selection import DesignSettings, DitherPredictor
 
     plant, law = two_mass_plant(), Karnopp(1e8, 1.25e8, 1e-6)
-    sine = DitherPredictor(plant, DesignSettings(), friction=law, rate=1e-4)
+    sine = DitherPredictor(plant, law, rate=1e-4, settings=DesignSettings())
     amps = np.geomspace(0.5, 30.0, 7) * sine.breakaway_amplitudes().min()
     for wf in ("triangle", "square"):
         shared = sine.with_waveform(wf)
-        own = DitherPredictor(plant, DesignSettings(waveform=wf), friction=law, rate=1e-4)
+        own = DitherPredictor(plant, law, rate=1e-4, settings=DesignSettings(waveform=wf))
         assert shared.settings == own.settings and shared.settings.waveform == wf
         a, b = shared.evaluate(amps), own.evaluate(amps)
         for name in ("cross_elevation_error", "wheel_amplitude", "breakaway", "feasible"):

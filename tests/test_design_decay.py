@@ -14,7 +14,7 @@ import control as ct
 import numpy as np
 import pytest
 
-from toolkit.design.selection import _Predictor
+from toolkit.design.engine import PredictionEngine
 from toolkit.linear.averaged import as_loop
 from toolkit.models.examples import gbt_with_modes, two_mass
 
@@ -43,12 +43,13 @@ def _two_mass_with_pointing():
                  outputs=["velocity", "cross_elevation_error", "angle"])
 
 
-@pytest.mark.parametrize("plant", [_two_mass_with_pointing(), gbt_with_modes(48).plant],
+@pytest.mark.parametrize("plant", [_two_mass_with_pointing(), gbt_with_modes(n_states=48).plant],
                          ids=["two-mass", "gbt-48"])
 def test_seen_block_matches_direct_eigenvectors(plant):
     loop = as_loop(plant)
     u = np.zeros(len(loop.inputs))
-    pred = _Predictor(loop, 1.0, 1.2, u, np.array([30.0]), "sine")
+    pred = PredictionEngine(loop, Tc=1.0, Ts=1.2, u=u, frequencies=np.array([30.0]),
+                            waveform="sine")
     k = -np.geomspace(1e-3, 1e6, 12) * abs(1.0 / float(loop.C[loop.o_v] @ loop.B[:, loop.i_f]))
     got = pred.slowest_decay(k)
     ref = _direct(loop, k)
@@ -59,7 +60,9 @@ def test_seen_block_matches_direct_eigenvectors(plant):
 def test_each_path_is_exercised():
     """The two-mass axis has an unobservable mode (its common angle): classified path;
     the telescope sees every mode: eigenvalues alone."""
-    for plant, all_seen in ((_two_mass_with_pointing(), False), (gbt_with_modes(48).plant, True)):
+    for plant, all_seen in ((_two_mass_with_pointing(), False),
+                            (gbt_with_modes(n_states=48).plant, True)):
         loop = as_loop(plant)
-        pred = _Predictor(loop, 1.0, 1.2, np.zeros(len(loop.inputs)), np.array([30.0]), "sine")
+        pred = PredictionEngine(loop, Tc=1.0, Ts=1.2, u=np.zeros(len(loop.inputs)),
+                                frequencies=np.array([30.0]), waveform="sine")
         assert pred._all_seen() is all_seen

@@ -59,10 +59,10 @@ def test_each_advised_relaxation_gives_a_feasible_design(slow_controller, relax)
 def test_budget_conflict_on_a_non_gbt_plant():
     p = two_mass_plant()
     law = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
-    free = select_dither(p, law, RATE, sample_rate=1000.0, check_need=False)
+    free = select_dither(p, law, rate=RATE, sample_rate=1000.0, check_need=False)
     assert free.feasible, free.reason
     tight = 0.1 * free.predicted_cross_elevation_error
-    d = select_dither(p, law, RATE, sample_rate=1000.0, budget=tight, check_need=False)
+    d = select_dither(p, law, rate=RATE, sample_rate=1000.0, budget=tight, check_need=False)
     assert not d.feasible
     (c,) = d.conflicts
     assert c.constraint == "budget" and c.unit == "rad" and c.limit == tight
@@ -72,7 +72,7 @@ def test_budget_conflict_on_a_non_gbt_plant():
     # printed to 4 digits in mdeg) makes it feasible again once rounded up by them
     advised = float(r.advice.split(">= ")[1].split(" mdeg")[0]) * MDEG
     assert advised > tight
-    ok = select_dither(p, law, RATE, sample_rate=1000.0, budget=advised * 1.001,
+    ok = select_dither(p, law, rate=RATE, sample_rate=1000.0, budget=advised * 1.001,
                        check_need=False)
     assert ok.feasible, ok.reason
 

@@ -39,13 +39,13 @@ def settings():
 
 @pytest.fixture(scope="module")
 def design(plant, settings):
-    return select_dither(plant, LAW, RATE, settings=settings)
+    return select_dither(plant, LAW, rate=RATE, settings=settings)
 
 
 def _state(obj) -> dict:
     """Every attribute of ``obj`` and of its engine, deep-copied (arrays included)."""
-    state = {k: copy.deepcopy(v) for k, v in vars(obj).items() if k != "_engine"}
-    state.update({f"_engine.{k}": copy.deepcopy(v) for k, v in vars(obj._engine).items()
+    state = {k: copy.deepcopy(v) for k, v in vars(obj).items() if k != "engine"}
+    state.update({f"engine.{k}": copy.deepcopy(v) for k, v in vars(obj.engine).items()
                   if k != "loop"})
     return state
 
@@ -99,7 +99,7 @@ def test_settings_reject_bad_fields_naming_them(plant, field, value, match):
     assert made.value.parameter == field
     # the keywords of select_dither are a thin layer over the settings: the same check
     with pytest.raises(ParameterError, match=match) as kw:
-        select_dither(plant, LAW, RATE, **{field: value})
+        select_dither(plant, LAW, rate=RATE, **{field: value})
     assert kw.value.parameter == field
     # and replace() checks the new value too
     with pytest.raises(ParameterError, match=match):
@@ -107,18 +107,35 @@ def test_settings_reject_bad_fields_naming_them(plant, field, value, match):
 
 
 def test_unknown_option_and_wrong_settings_type(plant):
-    with pytest.raises(TypeError, match="margn"):
-        select_dither(plant, LAW, RATE, margn=2.0)
+    with pytest.raises(ParameterError, match="margn") as unknown:
+        select_dither(plant, LAW, rate=RATE, margn=2.0)
+    assert unknown.value.parameter == "margn"
+    with pytest.raises(ParameterError, match="margn"):
+        DesignSettings(margn=2.0)
     with pytest.raises(TypeError, match="settings must be a DesignSettings"):
-        select_dither(plant, LAW, RATE, settings={"margin": 2.0})
+        select_dither(plant, LAW, rate=RATE, settings={"margin": 2.0})
+
+
+def test_rate_and_settings_are_passed_by_name(plant, settings):
+    # the system (the plant and its friction) comes first; a rate or a settings object
+    # in the friction's place is refused with the keyword to use
+    with pytest.raises(ParameterError, match="rate=") as rate:
+        select_dither(plant, RATE)
+    assert rate.value.parameter == "friction"
+    with pytest.raises(ParameterError, match="settings="):
+        DitherPredictor(plant, settings, rate=RATE)
+    with pytest.raises(ParameterError, match="positional"):
+        select_dither(plant, LAW, RATE)
+    with pytest.raises(ParameterError, match="positional"):
+        DesignSettings("sine")
 
 
 def test_keywords_and_settings_give_the_same_design(plant, settings, design):
-    by_kw = select_dither(plant, LAW, RATE, sample_rate=SR, check_need=False)
+    by_kw = select_dither(plant, LAW, rate=RATE, sample_rate=SR, check_need=False)
     assert by_kw.to_dict() == design.to_dict()
     assert by_kw.settings == design.settings == settings
     # keywords given with settings override its fields
-    wider = select_dither(plant, LAW, RATE, settings=settings, margin=2.0)
+    wider = select_dither(plant, LAW, rate=RATE, settings=settings, margin=2.0)
     assert wider.settings == dataclasses.replace(settings, margin=2.0)
     bound = next(c.bound for c in wider.constraints if c.name == "breakaway")
     assert bound == pytest.approx(2.0 / MARGIN * next(
@@ -127,7 +144,7 @@ def test_keywords_and_settings_give_the_same_design(plant, settings, design):
 
 
 def test_evaluate_changes_nothing_and_returns_a_frozen_result(plant, settings, design):
-    pred = DitherPredictor(plant, settings, friction=LAW, rate=RATE)
+    pred = DitherPredictor(plant, LAW, rate=RATE, settings=settings)
     before = _state(pred)
     amps = design.amplitude * np.geomspace(0.2, 5.0, 7)
     first = pred.evaluate(amps)
@@ -155,7 +172,7 @@ def test_evaluate_changes_nothing_and_returns_a_frozen_result(plant, settings, d
 def test_predictor_is_what_the_design_evaluates(plant, settings, design):
     """The design's numbers are those of the public predictor at the chosen point
     (select_dither evaluates its last step through it, so equality is exact)."""
-    pred = DitherPredictor(plant, settings, friction=LAW, rate=RATE)
+    pred = DitherPredictor(plant, LAW, rate=RATE, settings=settings)
     ev = pred.evaluate(design.amplitude, design.frequency)
     assert ev.cross_elevation_error[0, 0] == design.predicted_cross_elevation_error
     assert ev.elevation_error[0, 0] == design.predicted_elevation_error
@@ -171,12 +188,13 @@ def test_predictor_is_what_the_design_evaluates(plant, settings, design):
 
 
 def test_design_chart_takes_the_settings(plant, settings, design):
-    chart = design_chart(plant, LAW, RATE, settings=settings,
+    chart = design_chart(plant, LAW, rate=RATE, settings=settings,
                          frequencies=[0.5 * design.frequency, design.frequency])
     assert chart.design.to_dict() == design.to_dict()
     # the chart's sampling region is that of the settings' sample rate: 10 samples per
     # period at 1000 Hz allow up to 100 Hz
     assert chart.masks["sampling"].all()
-    tight = design_chart(plant, LAW, RATE, settings=settings, samples_per_period=1000 / 20,
+    tight = design_chart(plant, LAW, rate=RATE, settings=settings,
+                         samples_per_period=1000 / 20,
                          frequencies=[10.0, 40.0])
     assert tight.masks["sampling"][:, 0].tolist() == [True, False]

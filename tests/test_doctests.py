@@ -24,7 +24,8 @@ DOCUMENTED = {
     "toolkit.friction.formulas",
     "toolkit.linear.plant", "toolkit.simulation.simulator", "toolkit.analysis.limitcycle",
     "toolkit.models.telescope",
-    "toolkit.design.selection", "theory.smooth_image", "theory.linearisation", "theory.breakaway",
+    "toolkit.design.selection", "toolkit.design.settings", "toolkit.design.predictor",
+    "toolkit.design.choice", "theory.smooth_image", "theory.linearisation", "theory.breakaway",
 }
 
 

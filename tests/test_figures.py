@@ -128,8 +128,8 @@ def test_limit_cycle_and_parity_figures(runs):
     from toolkit.models.telescope import gbt
 
     m = gbt()
-    lc = predict_limit_cycle(m.plant, m.friction, {"rate": 0.3 * MDEG})
-    cyc = compare_with_simulation(lc, m, inputs={"rate": 0.3 * MDEG},
+    lc = predict_limit_cycle(m.plant, m.friction, inputs={"rate": 0.3 * MDEG})
+    cyc = compare_with_simulation(m, prediction=lc, inputs={"rate": 0.3 * MDEG},
                                   outputs=["velocity", "cross_elevation_error"])
     fig = F.fig_limit_cycle(cyc, run=off, window=(2.0, 4.0))
     assert len(fig.axes) == 3
@@ -161,7 +161,7 @@ def test_decimation_keeps_the_envelope():
     # a 30 Hz sine over 40 s at 1 ms: 40,001 samples thinned to MAX_POINTS (+ the tail)
     t = np.arange(40001) * 1e-3
     y = np.sin(2 * np.pi * 30.0 * t) * (1 + t / 40)
-    tt, yy = F._decimate(t, y)
+    tt, yy = F.decimate(t, y)
     assert tt.size <= F.MAX_POINTS + 40001 // (F.MAX_POINTS // 2)
     assert np.all(np.diff(tt) >= 0)  # still a function of time
     assert yy.max() == y.max() and yy.min() == y.min()

@@ -38,7 +38,7 @@ def test_every_source_is_part_of_the_identity(tree):
 
 def test_sweep_and_report_caches_share_the_function(tree):
     own = sweep.code_digest()
-    assert own == _files.code_identity(("toolkit", "theory"))
+    assert own == _files.code_identity(packages=("toolkit", "theory"))
     # the report's adds reports/: an edit there changes it, not the sweep's
     report = rc.code_identity()
     (tree / "reports/b.py").write_text("# edited\n")

@@ -44,7 +44,7 @@ def _modal_chain(n_modes, seed=0):
 
 @pytest.mark.parametrize("n_states", [16, 64])
 def test_telescope_with_modes_matches_dense(n_states):
-    loop = gbt_with_modes(n_states).linear_loop()
+    loop = gbt_with_modes(n_states=n_states).linear_loop()
     w = np.geomspace(1e-3, 1e4, 800)
     _agree(frequency_response(loop.A, loop.B, loop.C, w, form=HessenbergForm(loop.A)),
            dense_response(loop.A, loop.B, loop.C, w))

@@ -21,7 +21,7 @@ from toolkit.friction import WAVEFORMS, CoulombFriction, DitheredFriction
 
 matplotlib.use("Agg")
 
-LAWS = [CoulombFriction(2.0)] + [DitheredFriction(1.0, 0.5, w) for w in WAVEFORMS]
+LAWS = [CoulombFriction(2.0)] + [DitheredFriction(1.0, 0.5, waveform=w) for w in WAVEFORMS]
 IDS = ["coulomb"] + [f"dithered-{w}" for w in WAVEFORMS]
 
 

@@ -29,7 +29,7 @@ def _quarter_wave(F, A, breaks=()):
 
 @pytest.mark.parametrize("wave", friction.WAVEFORMS)
 def test_dithered_df_equals_quadrature_of_the_smooth_image(wave):
-    law = friction.DitheredFriction(TC, D0, wave)
+    law = friction.DitheredFriction(TC, D0, waveform=wave)
     closed = law.describing_function(AMPS)
     for A, n in zip(AMPS, closed, strict=True):
         breaks = [math.asin(D0 / A)] if A > D0 else []
@@ -60,7 +60,7 @@ PC_TOL = {"coulomb": 6e-7, "sine": 3e-5, "triangle": 4e-7, "square": 3.5e-3, "ga
 @pytest.mark.parametrize("name", list(PC_TOL))
 def test_analytic_df_matches_python_control_numeric_df(name):
     law = friction.CoulombFriction(TC) if name == "coulomb" else \
-        friction.DitheredFriction(TC, D0, name)
+        friction.DitheredFriction(TC, D0, waveform=name)
     # the raw laws without input checks, so that 2001 scalar calls per amplitude stay cheap
     image = getattr(generated, f"smooth_image_{name}", None)
     fast = (lambda u: TC * np.sign(u)) if name == "coulomb" else \
@@ -92,12 +92,12 @@ def test_sine_df_limits_and_continuity():
 
 def test_other_waveform_limits():
     for wave in ("triangle", "gaussian", "square"):
-        slope = -friction.linear_gain(TC, D0, wave)
-        assert friction.dithered_describing_function(1e-9, TC, D0, wave) == pytest.approx(
+        slope = -friction.linear_gain(TC, D0, waveform=wave)
+        assert friction.dithered_describing_function(1e-9, TC, D0, waveform=wave) == pytest.approx(
             slope, rel=1e-12, abs=1e-300)
         relay = 4 * TC / (np.pi * 1.0)
         # gaussian: e^-z(I0 + I1)(z) = 2/sqrt(2 pi z) (1 + O(1/z)), z = 2.5e11 here
-        assert friction.dithered_describing_function(1.0, TC, 1e-6, wave) == pytest.approx(
+        assert friction.dithered_describing_function(1.0, TC, 1e-6, waveform=wave) == pytest.approx(
             relay, rel=1e-9)
 
 
@@ -107,7 +107,7 @@ def test_gaussian_df_against_mpmath_at_large_argument():
     z = mpmath.mpf(A) ** 2 / (4 * sigma**2)
     ref = mpmath.sqrt(2 / mpmath.pi) * TC / sigma * mpmath.exp(-z) * (
         mpmath.besseli(0, z) + mpmath.besseli(1, z))
-    got = friction.dithered_describing_function(A, TC, sigma, "gaussian")
+    got = friction.dithered_describing_function(A, TC, sigma, waveform="gaussian")
     assert got == pytest.approx(float(ref), rel=1e-13)
 
 
@@ -179,7 +179,7 @@ def test_describing_function_response_with_dither_and_quenching():
 
 @pytest.mark.parametrize("wave", friction.WAVEFORMS)
 def test_describing_function_peak_is_the_maximum(wave):
-    law = friction.DitheredFriction(TC, D0, wave)
+    law = friction.DitheredFriction(TC, D0, waveform=wave)
     a_peak, n_peak = law.peak()
     grid = np.linspace(0.0, 20 * D0, 400_001)  # step 2.5e-5 d0
     values = law.describing_function(grid)
@@ -200,7 +200,7 @@ def test_describing_function_peak_is_the_maximum(wave):
     [
         (lambda: friction.DitheredFriction(0.0, 1.0), "Tc must be > 0"),
         (lambda: friction.DitheredFriction(1.0, -1.0), "d0 must be > 0"),
-        (lambda: friction.DitheredFriction(1.0, 1.0, "pink"), "waveform must be one of"),
+        (lambda: friction.DitheredFriction(1.0, 1.0, waveform="pink"), "waveform must be one of"),
         (lambda: friction.DitheredFriction(1.0, 1.0).describing_function(-0.1),
          "A must be >= 0"),
         # the classes follow python-control (NaN in, NaN out: tests/test_friction_descfcn.py);
@@ -212,7 +212,7 @@ def test_describing_function_peak_is_the_maximum(wave):
         (lambda: friction.bias_describing_function(1.0, np.inf, 1.0), "B must be finite"),
         (lambda: friction.bias_describing_function(-1.0, 0.0, 1.0), "A must be >= 0"),
         (lambda: friction.dithered_describing_function(1.0, 1.0, 0.0), "d0 must be > 0"),
-        (lambda: friction.describing_function_peak(1.0, 1.0, "sin"), "waveform must be"),
+        (lambda: friction.describing_function_peak(1.0, 1.0, waveform="sin"), "waveform must be"),
     ],
 )
 def test_bad_input_is_rejected(call, match):
@@ -280,13 +280,13 @@ def test_dithered_df_equals_two_phase_average_of_the_raw_relay(wave):
             avg = np.array([_phase_average(A * np.sin(t), RAW_WAVES[wave], D0) for t in th])
             total += np.sum(ws * dth * avg * np.sin(th))
         brute = 4 / (np.pi * A) * total
-        closed = friction.dithered_describing_function(A, TC, D0, wave)
+        closed = friction.dithered_describing_function(A, TC, D0, waveform=wave)
         assert closed == pytest.approx(brute, rel=1e-12, abs=1e-14), (wave, A)
 
 
 def _quad_bias(A, B, wave):
     """N_A, N_B of the dithered law under B + A sin by adaptive quadrature (scipy quad)."""
-    law = friction.DitheredFriction(TC, D0, wave)
+    law = friction.DitheredFriction(TC, D0, waveform=wave)
     pts = [np.pi / 2]
     for level in ((-6, -3, 0, 3, 6) if wave == "gaussian" else (-1, 1)):
         s = (level * D0 - B) / A
@@ -307,7 +307,7 @@ def test_dithered_bias_df_equals_adaptive_quadrature(wave):
     cases = [(0.3, 0.1), (0.8, -0.35), (2.0, 1.0), (0.2, 0.9), (1.0, 0.5), (50.0, 0.3)]
     A = np.array([c[0] for c in cases])
     B = np.array([c[1] for c in cases])
-    n_a, n_b = friction.dithered_bias_describing_function(A, B, TC, D0, wave)
+    n_a, n_b = friction.dithered_bias_describing_function(A, B, TC, D0, waveform=wave)
     for k, (a, b) in enumerate(cases):
         qa, qb = _quad_bias(a, b, wave)
         # two independent quadratures of the same integral (measured agreement ~1e-14)
@@ -318,22 +318,22 @@ def test_dithered_bias_df_equals_adaptive_quadrature(wave):
 @pytest.mark.parametrize("wave", friction.WAVEFORMS)
 def test_dithered_bias_df_limits(wave):
     A = np.array([0.2, 0.37, 0.9, 3.0])
-    n_a, n_b = friction.dithered_bias_describing_function(A, 0.0, TC, D0, wave)
+    n_a, n_b = friction.dithered_bias_describing_function(A, 0.0, TC, D0, waveform=wave)
     # B = 0: N_A is the closed-form dithered DF, N_B the closed-form zero-bias gain
-    np.testing.assert_allclose(n_a, friction.dithered_describing_function(A, TC, D0, wave),
+    np.testing.assert_allclose(n_a, friction.dithered_describing_function(A, TC, D0, waveform=wave),
                                rtol=1e-12, atol=1e-14)
     # ... which is the B -> 0 limit of the quadrature (N_B is even in B: O(B^2) error,
     # plus cancellation ~ eps Tc/B; both < 1e-8 at B = 1e-5 d0, A away from d0)
-    _, n_b_small = friction.dithered_bias_describing_function(A, 1e-5 * D0, TC, D0, wave)
+    _, n_b_small = friction.dithered_bias_describing_function(A, 1e-5 * D0, TC, D0, waveform=wave)
     np.testing.assert_allclose(n_b_small, n_b, rtol=1e-7, atol=1e-12)
     # d0 -> 0: the relay's bias-plus-sinusoid DF
     c_a, c_b = friction.bias_describing_function(A, 0.3, TC)
-    t_a, t_b = friction.dithered_bias_describing_function(A, 0.3, TC, 1e-9, wave)
+    t_a, t_b = friction.dithered_bias_describing_function(A, 0.3, TC, 1e-9, waveform=wave)
     np.testing.assert_allclose(t_a, c_a, rtol=1e-8, atol=1e-12)
     np.testing.assert_allclose(t_b, c_b, rtol=1e-8)
     if wave != "gaussian":
         # the law saturated over the whole cycle (|B| > A + d0): N_A = 0, N_B = Tc/|B|
-        s_a, s_b = friction.dithered_bias_describing_function(0.2, -0.9, TC, D0, wave)
+        s_a, s_b = friction.dithered_bias_describing_function(0.2, -0.9, TC, D0, waveform=wave)
         assert abs(s_a) < 1e-14 * TC and s_b == pytest.approx(TC / 0.9, rel=1e-14)
 
 
@@ -343,7 +343,7 @@ def test_zero_bias_gain_closed_forms():
     # A -> 0: the eq. 13 slope; d0 -> 0: the relay's 2 Tc/(pi A)
     for wave in friction.WAVEFORMS:
         fn = getattr(gen, f"zero_bias_gain_{wave}")
-        assert fn(1e-9, TC, D0) == pytest.approx(-friction.linear_gain(TC, D0, wave),
+        assert fn(1e-9, TC, D0) == pytest.approx(-friction.linear_gain(TC, D0, waveform=wave),
                                                  rel=1e-12, abs=1e-300)
         np.testing.assert_allclose(fn(A[1:], TC, 1e-9), 2 * TC / (np.pi * A[1:]), rtol=1e-8)
     # the sine's and the square's mean slope diverge at A = d0
@@ -357,12 +357,12 @@ def test_dithered_bias_df_rejects_bad_input():
     with pytest.raises(ValueError, match="B must be finite"):
         friction.dithered_bias_describing_function(1.0, np.nan, TC, D0)
     with pytest.raises(ValueError, match="waveform"):
-        friction.dithered_bias_describing_function(1.0, 0.1, TC, D0, "saw")
+        friction.dithered_bias_describing_function(1.0, 0.1, TC, D0, waveform="saw")
     assert friction.dithered_bias_describing_function(np.ones((2, 1)), np.zeros(3), TC,
                                                       D0)[0].shape == (2, 3)
-    law = friction.DitheredFriction(TC, D0, "triangle")
+    law = friction.DitheredFriction(TC, D0, waveform="triangle")
     assert law.bias_describing_function(0.7, 0.2) == friction.dithered_bias_describing_function(
-        0.7, 0.2, TC, D0, "triangle")
+        0.7, 0.2, TC, D0, waveform="triangle")
 
 
 def test_closed_forms_stay_finite_far_from_unit_scale():
@@ -374,8 +374,8 @@ def test_closed_forms_stay_finite_far_from_unit_scale():
     assert n_b * tiny == pytest.approx(4 * TC / np.pi * np.arcsin(0.5), rel=1e-14)
     for wave in friction.WAVEFORMS:
         for scale in (tiny, big):
-            got = friction.dithered_describing_function(2 * scale, TC, scale, wave) * scale
-            ref = friction.dithered_describing_function(2.0, TC, 1.0, wave)
+            got = friction.dithered_describing_function(2 * scale, TC, scale, waveform=wave) * scale
+            ref = friction.dithered_describing_function(2.0, TC, 1.0, waveform=wave)
             assert got == pytest.approx(ref, rel=1e-13), (wave, scale)
 
 
@@ -395,6 +395,6 @@ def test_gaussian_dithered_df_equals_average_of_the_raw_relay_over_gaussian_samp
         above = n - np.searchsorted(w, -u, side="right")
         avg = TC * (above - below) / n
         brute = 4 / (np.pi * A) * np.sum(np.pi / 4 * weights * avg * np.sin(th))
-        closed = friction.dithered_describing_function(A, TC, D0, "gaussian")
+        closed = friction.dithered_describing_function(A, TC, D0, waveform="gaussian")
         assert abs(brute - closed) <= 4 / (np.pi * A) * 2 * TC / n
         assert brute == pytest.approx(closed, rel=1e-6)

@@ -16,9 +16,9 @@ FAST = settings(max_examples=60, deadline=None)
 @given(Tc=pos, d0=pos, x=st.lists(ratio, min_size=2, max_size=8), wf=wave)
 def test_smooth_image_is_bounded_odd_and_nonincreasing(Tc, d0, x, wf):
     v = np.sort(np.array(x)) * d0
-    T = friction.smooth_image(v, Tc, d0, wf)
+    T = friction.smooth_image(v, Tc, d0, waveform=wf)
     assert np.all(np.abs(T) <= Tc * (1 + 1e-15))  # never more than Coulomb friction
-    np.testing.assert_allclose(friction.smooth_image(-v, Tc, d0, wf), -T, rtol=1e-15,
+    np.testing.assert_allclose(friction.smooth_image(-v, Tc, d0, waveform=wf), -T, rtol=1e-15,
                                atol=1e-300)
     assert np.all(np.diff(T) <= 1e-15 * Tc)  # friction opposes motion: T_hat decreasing
     assert np.all(T * v <= 0)  # and never pushes: dissipative
@@ -29,9 +29,9 @@ def test_smooth_image_is_bounded_odd_and_nonincreasing(Tc, d0, x, wf):
                                    max_size=8), wf=wave)
 def test_dithered_df_lies_between_zero_peak_and_relay(Tc, d0, a, wf):
     A = np.array(a) * d0
-    N = friction.dithered_describing_function(A, Tc, d0, wf)
+    N = friction.dithered_describing_function(A, Tc, d0, waveform=wf)
     assert np.all(np.isfinite(N)) and np.all(N >= 0)
-    _, peak = friction.describing_function_peak(Tc, d0, wf)
+    _, peak = friction.describing_function_peak(Tc, d0, waveform=wf)
     assert np.all(N <= peak * (1 + 1e-12))
     # averaging can only lower the relay's first harmonic: N <= 4 Tc/(pi A)
     with np.errstate(divide="ignore"):

@@ -36,7 +36,7 @@ def _wheel(J):
 def _run(Tc, Ts, J, f, A):
     w = 2.0 * math.pi * f
     dt = 1.0 / (f * STEPS_PER_PERIOD)
-    res = simulate(_wheel(J), Karnopp(Tc, Ts, 1e-12 * Tc / J), PERIODS / f, dt,
+    res = simulate(_wheel(J), Karnopp(Tc, Ts, 1e-12 * Tc / J), PERIODS / f, dt=dt,
                    inputs={"torque": lambda t: A * np.sin(w * t)})
     return res, w, dt
 

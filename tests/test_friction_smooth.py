@@ -56,7 +56,7 @@ def _time_average(v, wave, per_piece=1000):
 @pytest.mark.parametrize("wave", ["sine", "triangle", "sawtooth", "square"])
 def test_closed_form_equals_brute_force_time_average(wave):
     image = "triangle" if wave == "sawtooth" else wave  # same amplitude distribution
-    closed = friction.smooth_image(RATES, TC, D0, image)
+    closed = friction.smooth_image(RATES, TC, D0, waveform=image)
     brute = np.array([_time_average(v, WAVES[wave]) for v in RATES])
     np.testing.assert_allclose(closed, brute, rtol=1e-9, atol=1e-12 * TC)
 
@@ -91,7 +91,7 @@ def _quadrature_image(v, wave):
 
 @pytest.mark.parametrize("wave", ["sine", "triangle", "gaussian"])
 def test_closed_form_equals_quadrature_over_the_amplitude_density(wave):
-    closed = friction.smooth_image(RATES, TC, D0, wave)
+    closed = friction.smooth_image(RATES, TC, D0, waveform=wave)
     quad = np.array([_quadrature_image(v, wave) for v in RATES])
     np.testing.assert_allclose(closed, quad, rtol=1e-9, atol=1e-12 * TC)
 
@@ -104,7 +104,7 @@ def test_gaussian_image_equals_average_over_gaussian_quantiles():
     w = D0 * special.ndtri((np.arange(n) + 0.5) / n)
     for v in np.array([-2.0, -0.5, 0.4, 1.1]) * D0:
         brute = np.mean(-TC * np.sign(v + w))
-        closed = friction.smooth_image(v, TC, D0, "gaussian")
+        closed = friction.smooth_image(v, TC, D0, waveform="gaussian")
         assert abs(closed) > 0.3 * TC
         assert abs(brute - closed) <= 1e-6 * abs(closed)
 
@@ -112,27 +112,28 @@ def test_gaussian_image_equals_average_over_gaussian_quantiles():
 @pytest.mark.parametrize("wave", friction.WAVEFORMS)
 def test_linear_gain_is_the_slope_at_zero(wave):
     h = 1e-6 * D0
-    slope = (friction.smooth_image(h, TC, D0, wave) - friction.smooth_image(-h, TC, D0, wave))
+    slope = (friction.smooth_image(h, TC, D0, waveform=wave)
+             - friction.smooth_image(-h, TC, D0, waveform=wave))
     slope /= 2 * h
     # central difference: truncation O(h^2 f''') ~ 1e-12 relative; rounding ~ eps/h*D0
-    assert friction.linear_gain(TC, D0, wave) == pytest.approx(slope, rel=1e-8, abs=1e-9)
-    assert friction.linear_gain(TC, D0, "sine") == pytest.approx(-2 * TC / (np.pi * D0),
+    assert friction.linear_gain(TC, D0, waveform=wave) == pytest.approx(slope, rel=1e-8, abs=1e-9)
+    assert friction.linear_gain(TC, D0, waveform="sine") == pytest.approx(-2 * TC / (np.pi * D0),
                                                                  rel=1e-15)
 
 
 def test_linear_band_values():
     # the sine: 5 % at 0.5243 d0, 10 % at 0.7080 d0 (theory.linearisation solves the same
     # equations to 30 digits; test_theory_smooth_image checks those)
-    assert friction.linear_band(0.05) == pytest.approx(0.524315429690768782, rel=1e-12)
-    assert friction.linear_band(0.10) == pytest.approx(0.708014764844290775, rel=1e-12)
-    assert friction.linear_band(0.05, "gaussian") == pytest.approx(0.546469669921852125,
-                                                                    rel=1e-12)
-    assert friction.linear_band(0.05, "triangle") == pytest.approx(1.05, rel=1e-12)
-    assert friction.linear_band(0.4, "square") == pytest.approx(1.0, rel=1e-12)
+    assert friction.linear_band(tol=0.05) == pytest.approx(0.524315429690768782, rel=1e-12)
+    assert friction.linear_band(tol=0.10) == pytest.approx(0.708014764844290775, rel=1e-12)
+    assert friction.linear_band(tol=0.05, waveform="gaussian") == pytest.approx(
+        0.546469669921852125, rel=1e-12)
+    assert friction.linear_band(tol=0.05, waveform="triangle") == pytest.approx(1.05, rel=1e-12)
+    assert friction.linear_band(tol=0.4, waveform="square") == pytest.approx(1.0, rel=1e-12)
     # beyond e(1) = 1 - 2/pi the sine's first crossing is on the outer branch
-    assert friction.linear_band(0.5) == pytest.approx(np.pi * 1.5 / 2, rel=1e-12)
+    assert friction.linear_band(tol=0.5) == pytest.approx(np.pi * 1.5 / 2, rel=1e-12)
     for tol in (0.01, 0.05, 0.2):
-        x = friction.linear_band(tol)
+        x = friction.linear_band(tol=tol)
         assert friction.linearisation_error(x) == pytest.approx(tol, rel=1e-10)
         assert 1 - x / np.arcsin(x) == pytest.approx(tol, rel=1e-10)
 
@@ -144,10 +145,11 @@ def test_linear_band_values():
         (lambda: friction.smooth_image(0.1, 1.0, 0.0), "d0 must be > 0"),
         (lambda: friction.smooth_image([0.1, np.nan], 1.0, 1.0), "v must be finite"),
         (lambda: friction.smooth_image(0.1, 1.0, np.inf), "d0 must be finite"),
-        (lambda: friction.smooth_image(0.1, 1.0, 1.0, "sawtooth"), "waveform must be one of"),
+        (lambda: friction.smooth_image(0.1, 1.0, 1.0, waveform="sawtooth"),
+         "waveform must be one of"),
         (lambda: friction.linear_gain(1.0, 1.0, waveform="noise"), "'noise'"),
-        (lambda: friction.linear_band(0.0), "tol must lie in"),
-        (lambda: friction.linear_band(1.5), "tol must lie in"),
+        (lambda: friction.linear_band(tol=0.0), "tol must lie in"),
+        (lambda: friction.linear_band(tol=1.5), "tol must lie in"),
         (lambda: friction.linearisation_error(-0.2), "x must be > 0"),
     ],
 )

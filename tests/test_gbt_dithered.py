@@ -34,14 +34,13 @@ def test_design_validates_on_the_stiff_drive_model(overrides):
     assert v.chosen_simulated_cross_elevation_error < 0.1 * v.undithered_cross_elevation_error
 
 
-@pytest.mark.slow
 def test_paper_dither_predicted_and_fig8_shape():
     """With the paper's 30 Hz dither the design's prediction (leakage, friction harmonics
     and the eq. 15 start-up remainder) is within 2 x of the simulation at and above the
     optimum; above it the simulated error is the linear leakage within 10 % (the rising
     branch), and below it the wheel is held at reversals (> 1 % of the window at
     0.12 deg/s) and the error exceeds the leakage by more than 2 x."""
-    st = mech.mechanism_study(gbt_dithered(), np.array([0.12, 0.18, 0.21, 0.36]) * DEG)
+    st = mech.mechanism_study(gbt_dithered(), amplitudes=np.array([0.12, 0.18, 0.21, 0.36]) * DEG)
     x = "cross_elevation_error"
     sim, pred, leak = st.simulated[x], st.design_total, st.leakage[x]
     ratio = pred[1:] / sim[1:]

@@ -69,9 +69,9 @@ def test_excess_image_closed_forms_against_their_definitions(wf):
 def test_excess_image_quadrature_is_accurate(wf, d0):
     """The graded quadrature (used for the sine and any delta != 2) against the closed
     forms, and the sine against adaptive mpmath quadrature split at the jump."""
-    got = excess_image(V, 1e-3, d0, wf, delta=2.0 + 1e-12)  # forces the quadrature
+    got = excess_image(V, 1e-3, d0, waveform=wf, delta=2.0 + 1e-12)  # forces the quadrature
     if wf != "sine":
-        np.testing.assert_allclose(got, excess_image(V, 1e-3, d0, wf), atol=1e-9)
+        np.testing.assert_allclose(got, excess_image(V, 1e-3, d0, waveform=wf), atol=1e-9)
     else:
         for vv, g in zip(V, got, strict=True):
             ts = math.asin(max(-1.0, min(1.0, -vv / d0)))
@@ -98,7 +98,7 @@ def test_stribeck_image_is_the_time_average_of_the_law(wf):
         w = Dither(d0, 30.0, wf)(t)
     for vv in (-2e-3, 5e-4, 4e-3):
         brute = -law.steady(vv + w).mean()
-        assert stribeck_smooth_image(vv, law, d0, wf) == pytest.approx(brute, abs=2e-4)
+        assert stribeck_smooth_image(vv, law, d0, waveform=wf) == pytest.approx(brute, abs=2e-4)
 
 
 def test_stribeck_image_reduces_to_the_paper_image():
@@ -125,7 +125,7 @@ def test_stribeck_df_limits_and_quadrature():
 def test_dithered_df_against_python_control_numerics():
     """python-control's own (100-point) DF of the image as a static law agrees to ~1 %."""
     law, d0 = LAW.stribeck, 5e-3
-    nl = DitheredStribeckFriction(law, d0, "sine")
+    nl = DitheredStribeckFriction(law, d0, waveform="sine")
     for a in (1e-3, 4e-3, 2e-2):
         ours = nl.describing_function(a)
         generic = ct.describing_function(nl, a, try_method=False)
@@ -154,7 +154,7 @@ def test_bad_input():
     with pytest.raises(ValueError, match="A must be > 0"):
         stribeck_describing_function(0.0, LAW)
     with pytest.raises(ValueError, match="waveform"):
-        stribeck_smooth_image(0.0, LAW, 1e-3, "saw")
+        stribeck_smooth_image(0.0, LAW, 1e-3, waveform="saw")
     with pytest.raises(ValueError, match="d0"):
         stribeck_smooth_image(0.0, LAW, -1e-3)
     with pytest.raises(TypeError, match="LuGre"):
@@ -199,9 +199,9 @@ def test_df_limit_cycle_with_the_stribeck_curve(vs, simulated):
 
     p = relay_plant()
     law = Stribeck(1.0, 1.5, vs, vc=1e-6)
-    lc = predict_limit_cycle(p, law, None, method="df")
+    lc = predict_limit_cycle(p, law, method="df")
     C = np.asarray(p.C)[0]
-    r = simulate(p, law, 200.0, 1e-3, x0=15.0 * C / (C @ C))
+    r = simulate(p, law, 200.0, dt=1e-3, x0=15.0 * C / (C @ C))
     amp = np.abs(r.velocity[r.t > 100.0]).max()
     assert amp == pytest.approx(simulated, rel=2e-3)
     assert lc.exists and lc.amplitude == pytest.approx(amp, rel=0.03)

@@ -28,7 +28,7 @@ def plant_lugre(z=2e-7):
 @pytest.fixture(scope="module")
 def plant_design():
     p = two_mass_plant()
-    return p, select_dither(p, KARNOPP, RATE, sample_rate=1000.0, check_need=False)
+    return p, select_dither(p, KARNOPP, rate=RATE, sample_rate=1000.0, check_need=False)
 
 
 def test_validate_with_a_law_runs_that_law(plant_design):
@@ -39,7 +39,7 @@ def test_validate_with_a_law_runs_that_law(plant_design):
     v = validate(d, p, friction=KARNOPP, amplitudes=[d.amplitude], duration=4.0,
                  window=(3.0, 4.0), ramp=1.0, law=law)
     assert v.law is law
-    r = simulate(p, law, 4.0, v.dt, inputs={"rate": RATE, "dither": d.dither(ramp=1.0)})
+    r = simulate(p, law, 4.0, dt=v.dt, inputs={"rate": RATE, "dither": d.dither(ramp=1.0)})
     assert v.chosen_simulated_cross_elevation_error == pytest.approx(
         r.max_abs("cross_elevation_error", 3.0, 4.0), rel=1e-12)
     base = validate(d, p, friction=KARNOPP, amplitudes=[d.amplitude], duration=4.0,
@@ -57,14 +57,15 @@ def test_select_dither_slides_the_lugre_contact_on_a_small_plant(plant_design):
     law = plant_lugre(z=z)
     need = SLIDE_MARGIN * lugre_sliding_amplitude(law, d.frequency)
     assert d.wheel_amplitude < need  # the paper-law design would only deflect it
-    d2 = select_dither(p, KARNOPP, RATE, sample_rate=1000.0, check_need=False, law=law)
+    d2 = select_dither(p, KARNOPP, rate=RATE, sample_rate=1000.0, check_need=False,
+                       law=law)
     assert d2.feasible, d2.reason
     con = {c.name: c for c in d2.constraints}["lugre_sliding"]
     assert con.satisfied and d2.wheel_amplitude >= SLIDE_MARGIN * lugre_sliding_amplitude(
         law, d2.frequency) * (1 - 1e-9)
     assert d2.amplitude > d.amplitude and "slides the LuGre contact" in d2.reason
     # a stiff contact changes nothing but the recorded check
-    d3 = select_dither(p, KARNOPP, RATE, sample_rate=1000.0, check_need=False,
+    d3 = select_dither(p, KARNOPP, rate=RATE, sample_rate=1000.0, check_need=False,
                        law=plant_lugre(z=1e-9))
     assert d3.amplitude == d.amplitude and d3.constraints[-1].name == "lugre_sliding"
 
@@ -95,8 +96,8 @@ def test_gbt_design_for_a_compliant_contact(model, design):
     law = lugre_gbt_like(model, microslip=2e-5)
     d2 = select_dither(model, rate=RATE, law=law, check_need=False)
     assert d2.feasible and d2.amplitude > design.amplitude
-    both = check_laws(d2, model, {"LuGre": law}, duration=20.0, window=(15.0, 20.0))
-    old = check_laws(design, model, {"LuGre": law}, duration=20.0, window=(15.0, 20.0))
+    both = check_laws(d2, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))
+    old = check_laws(design, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))
     # measured here (15-20 s of 20 s runs, the dither switched on at t = 0): 6.43 udeg
     # against 31.7 udeg, the sliding contact settles sooner; by 35-40 s of the paper's
     # run both have settled and the redesign's larger leakage leaves more (2.84 against
@@ -113,9 +114,9 @@ def test_variants_keep_the_model_levels(model):
 
 def test_bad_input(model, design, plant_design):
     with pytest.raises(TypeError, match=r"laws\['x'\]"):
-        check_laws(design, model, {"x": 1.0})
+        check_laws(design, model, laws={"x": 1.0})
     with pytest.raises(ValueError, match="at least one"):
-        check_laws(design, model, {})
+        check_laws(design, model, laws={})
     with pytest.raises(TypeError, match="TelescopeModel"):
         check_laws(design, plant_design[0])
     with pytest.raises(TypeError, match="law must be"):

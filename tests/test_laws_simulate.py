@@ -42,7 +42,7 @@ def cycle_figures(t, y, velocity, extreme, window):
 
 
 def reference(plant, inputs, duration, name, window):
-    sol, C, labels = radau_reference(plant, LAW, duration, inputs)
+    sol, C, labels = radau_reference(plant, LAW, duration, inputs=inputs)
     t = np.arange(window[0], window[1], 1e-5)  # extremes sampled to 1e-5 s
     Y = C @ sol.sol(t)[:-1]
     return cycle_figures(t, Y, Y[labels.index("velocity")], Y[labels.index(name)],
@@ -65,7 +65,7 @@ def test_lugre_examples_match_stiff_reference(case):
         plant, inputs, T, name, win = pulled_mass(), {"pull": 0.1}, 30.0, "spring_force", \
             (10.0, 30.0)
     ref = reference(plant, inputs, T, name, win)
-    r = simulate(plant, LAW, T, 1e-3, inputs=inputs)
+    r = simulate(plant, LAW, T, dt=1e-3, inputs=inputs)
     assert r.substeps == 2
     got = cycle_figures(r.t, None, r.velocity, r.outputs[name], win)
     for key in ("period", "low", "high", "vmax"):
@@ -82,7 +82,7 @@ def test_lugre_converges_as_dt_halves():
     """First order: each halving of dt about halves the error (against dt = 1/16 of the
     coarsest), in spring-force peak and in the time of the first slip."""
     plant, T = pulled_mass(), 12.0
-    runs = {dt: simulate_law(plant, LAW, T, dt, inputs={"pull": 0.1}, substeps=1)
+    runs = {dt: simulate_law(plant, LAW, T, dt=dt, inputs={"pull": 0.1}, substeps=1)
             for dt in (4e-4, 2e-4, 1e-4, 2.5e-5)}
     fine = runs[2.5e-5]
 
@@ -99,13 +99,13 @@ def test_lugre_converges_as_dt_halves():
 def test_lugre_coarse_step_is_stable_and_keeps_the_bristle_bound():
     """At dt = 10 ms the pre-sliding mode (316 rad/s) has omega dt = 3.2; forced to one
     sub-step the implicit contact still neither blows up nor breaks |z| <= Ts / sigma0."""
-    r = simulate_law(pulled_mass(), LAW, 30.0, 1e-2, inputs={"pull": 0.1}, substeps=1)
+    r = simulate_law(pulled_mass(), LAW, 30.0, dt=1e-2, inputs={"pull": 0.1}, substeps=1)
     assert np.all(np.isfinite(r.velocity)) and np.abs(r.velocity).max() < 1.0
     assert np.abs(r.bristle).max() <= LAW.breakaway_deflection * (1 + 1e-9)
     # and with automatic sub-stepping it agrees with the fine run
-    auto = simulate_law(pulled_mass(), LAW, 30.0, 1e-2, inputs={"pull": 0.1})
+    auto = simulate_law(pulled_mass(), LAW, 30.0, dt=1e-2, inputs={"pull": 0.1})
     assert auto.substeps == lugre_substeps(LAW, 1e-2, 1e-2) == 11
-    fine = simulate_law(pulled_mass(), LAW, 30.0, 1e-4, inputs={"pull": 0.1})
+    fine = simulate_law(pulled_mass(), LAW, 30.0, dt=1e-4, inputs={"pull": 0.1})
     assert auto.outputs["spring_force"].max() == pytest.approx(
         fine.outputs["spring_force"].max(), rel=5e-3)
 
@@ -115,8 +115,8 @@ def test_stribeck_reduces_to_the_paper_law_bitwise():
     plant, inputs = hunting_plant(), {"setpoint": 1.0}
     k = Karnopp(Tc=1.0, Ts=1.0, vc=1e-6)
     s = Stribeck(Tc=1.0, Ts=1.0, vs=1e-3, vc=1e-6)
-    a = simulate(plant, k, 20.0, 1e-3, inputs=inputs)
-    b = simulate(plant, s, 20.0, 1e-3, inputs=inputs)
+    a = simulate(plant, k, 20.0, dt=1e-3, inputs=inputs)
+    b = simulate(plant, s, 20.0, dt=1e-3, inputs=inputs)
     np.testing.assert_array_equal(a.velocity, b.velocity)
     np.testing.assert_array_equal(a.friction, b.friction)
     np.testing.assert_array_equal(a.stuck, b.stuck)
@@ -126,7 +126,7 @@ def test_stribeck_hunting_and_bounds():
     """The Stribeck law of the LuGre preset hunts like LuGre does (the same drop from
     1.5 N to 1 N), with |T| <= Ts + sigma2 |v| and T v_{i+1} <= 0 at every step."""
     law = LAW.stribeck
-    r = simulate(hunting_plant(), law, 110.0, 1e-3, inputs={"setpoint": 1.0})
+    r = simulate(hunting_plant(), law, 110.0, dt=1e-3, inputs={"setpoint": 1.0})
     x = r.outputs["position"][r.t >= 60.0]
     assert x.min() < 1.0 < x.max()
     v_next = np.append(r.velocity[1:], np.nan)[:-1]
@@ -142,16 +142,16 @@ def test_stribeck_viscous_term_is_implicit():
     a free mass coasting to rest."""
     plant = pulled_mass(m=1.0, k=1e-9)
     law = Stribeck(Tc=0.1, Ts=0.15, vs=1e-2, sigma2=5e4, vc=1e-6)
-    r = simulate(plant, law, 1.0, 1e-3, x0=[0.0, 1.0])
+    r = simulate(plant, law, 1.0, dt=1e-3, x0=[0.0, 1.0])
     assert np.all(np.diff(np.abs(r.velocity)) <= 0) and r.velocity[-1] == 0.0
 
 
 def test_batch_summary_matches_single_runs():
     cases = [{"inputs": {"pull": p}} for p in (0.05, 0.1)] + [
         {"inputs": {"pull": 0.1}, "friction": LAW.stribeck}]
-    summ = simulate_batch(pulled_mass(), cases, 20.0, 1e-3, friction=LAW, summary=(10, 20))
+    summ = simulate_batch(pulled_mass(), cases, 20.0, dt=1e-3, friction=LAW, summary=(10, 20))
     for c, case in enumerate(cases):
-        r = simulate(pulled_mass(), case.get("friction", LAW), 20.0, 1e-3,
+        r = simulate(pulled_mass(), case.get("friction", LAW), 20.0, dt=1e-3,
                      inputs=case["inputs"])
         f = r.outputs["spring_force"][r.t >= 10.0 - 1e-9]
         assert summ.maximum["spring_force"][c] == pytest.approx(f.max(), rel=1e-12)
@@ -160,7 +160,7 @@ def test_batch_summary_matches_single_runs():
 
 def test_gbt_lugre_tracking_runs_without_substeps(model):
     law = lugre_gbt_like(model)
-    r = simulate(model.plant, law, 3.0, 1e-3, inputs={"rate": 0.3 * MDEG})
+    r = simulate(model.plant, law, 3.0, dt=1e-3, inputs={"rate": 0.3 * MDEG})
     assert r.substeps == 1  # the wheels' 28 Hz pre-sliding mode is resolved at 1 ms
     assert np.abs(r.bristle).max() <= law.breakaway_deflection * (1 + 1e-9)
     assert np.all(np.isfinite(r.outputs["cross_elevation_error"]))
@@ -168,18 +168,18 @@ def test_gbt_lugre_tracking_runs_without_substeps(model):
 
 def test_bad_input_is_refused_at_the_boundary():
     with pytest.raises(ValueError, match="z0"):
-        simulate_law(pulled_mass(), LAW, 1.0, 1e-3, z0=1.0)
+        simulate_law(pulled_mass(), LAW, 1.0, dt=1e-3, z0=1.0)
     with pytest.raises(ValueError, match="z0"):
-        simulate_law(pulled_mass(), LAW.stribeck, 1.0, 1e-3, z0=1e-6)
+        simulate_law(pulled_mass(), LAW.stribeck, 1.0, dt=1e-3, z0=1e-6)
     with pytest.raises(ValueError, match="substeps"):
-        simulate_law(pulled_mass(), LAW, 1.0, 1e-3, substeps=0)
+        simulate_law(pulled_mass(), LAW, 1.0, dt=1e-3, substeps=0)
     with pytest.raises(TypeError, match="Stribeck or LuGre"):
-        simulate_law(pulled_mass(), Karnopp(1.0, 1.5, 1e-3), 1.0, 1e-3)
+        simulate_law(pulled_mass(), Karnopp(1.0, 1.5, 1e-3), 1.0, dt=1e-3)
     with pytest.raises(ValueError, match="breakaway"):
-        simulate(pulled_mass(), LAW, 1.0, 1e-3, breakaway="never")
+        simulate(pulled_mass(), LAW, 1.0, dt=1e-3, breakaway="never")
     # a step far too coarse for a very stiff contact: refused, naming dt
     stiff = LuGre(sigma0=1e14, sigma1=0.0, sigma2=0.0, Tc=1.0, Ts=1.5, vs=1e-3)
     with pytest.raises(ValueError, match=r"dt=0\.01 is too coarse"):
-        simulate_law(pulled_mass(), stiff, 1.0, 1e-2)
+        simulate_law(pulled_mass(), stiff, 1.0, dt=1e-2)
     with pytest.raises(ValueError, match="duration"):
-        simulate_law(pulled_mass(), LAW, -1.0, 1e-3)
+        simulate_law(pulled_mass(), LAW, -1.0, dt=1e-3)

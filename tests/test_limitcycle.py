@@ -120,8 +120,8 @@ def test_relay_df_small_unstable_intersection_is_a_genuine_crossing():
     k = np.flatnonzero((np.sign(H.imag[:-1]) != np.sign(H.imag[1:])) & (H.real[:-1] < 0))
     assert len(k) == 2
     for x, kk in zip((large, small), k, strict=True):  # the large cycle at the lower w
-        assert x["frequency"] == pytest.approx(w[kk], rel=5e-5)  # ~2 scan steps
-        h = np.polyval(num, 1j * x["frequency"]) / np.polyval(den, 1j * x["frequency"])
+        assert x["omega"] == pytest.approx(w[kk], rel=5e-5)  # ~2 scan steps
+        h = np.polyval(num, 1j * x["omega"]) / np.polyval(den, 1j * x["omega"])
         # harmonic balance H = -1/N(A) = -pi A / (4 Tc), solved to the root tolerance
         assert h.real == pytest.approx(-math.pi * x["amplitude"] / (4 * Tc), rel=1e-6)
         assert abs(h.imag) < 1e-9 * abs(h.real)
@@ -131,7 +131,7 @@ def test_relay_df_small_unstable_intersection_is_a_genuine_crossing():
     (tau, x0), = [c for c in exact_relay_cycles(P, Tc) if 2 * c[0] < 2.0]
     exact = predict_limit_cycle(P, Karnopp(Tc, Tc, 1e-6), x0=x0)
     assert not exact.exists and np.abs(exact.multipliers).max() > 1.0
-    assert small["frequency"] == pytest.approx(2 * math.pi / (2 * tau), rel=0.15)
+    assert small["omega"] == pytest.approx(2 * math.pi / (2 * tau), rel=0.15)
 
 
 def test_relay_exact_scales_with_Tc():
@@ -163,7 +163,7 @@ def test_autonomous_relay_starts_on_the_describing_function_cycle():
 
 def test_pid_hunting_is_symmetric_two_stick_cycle():
     P = pid_mass()
-    lc = predict_limit_cycle(P, Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0})
+    lc = predict_limit_cycle(P, Karnopp(0.5, 0.8, 1e-6), inputs={"setpoint": 1.0})
     assert lc.exists and lc.stable and lc.events_per_period == 2
     o = lc.orbit
     # stuck implies zero velocity; friction never exceeds Ts
@@ -179,7 +179,7 @@ def test_pid_hunting_is_symmetric_two_stick_cycle():
 def test_tracking_axis_unidirectional_stick_slip_and_drift():
     P = two_mass()
     r = 1e-4
-    lc = predict_limit_cycle(P, Karnopp(1.0, 1.3, 1e-6), {"rate": r})
+    lc = predict_limit_cycle(P, Karnopp(1.0, 1.3, 1e-6), rate=r)
     assert lc.exists and lc.stable and lc.events_per_period == 1
     assert 0 < lc.stuck_fraction < 1
     # the absolute angle ramps at the tracking rate (the invariant direction)
@@ -194,8 +194,8 @@ def test_verdict_without_samples_is_the_sampled_one():
     rounding), on a stick-slip tracking loop and on a hunting positioning loop."""
     for plant, fr, inputs in ((two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}),
                               (pid_mass(), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0})):
-        full = predict_limit_cycle(plant, fr, inputs)
-        bare = predict_limit_cycle(plant, fr, inputs, samples=None)
+        full = predict_limit_cycle(plant, fr, inputs=inputs)
+        bare = predict_limit_cycle(plant, fr, inputs=inputs, samples=None)
         assert (bare.motion, bare.stable, bare.events_per_period, bare.reason) == (
             full.motion, full.stable, full.events_per_period, full.reason)
         assert bare.period == pytest.approx(full.period, rel=1e-12)
@@ -207,17 +207,19 @@ def test_verdict_without_samples_is_the_sampled_one():
 
 def test_shared_loops_split_a_plant_once_inside_the_block(monkeypatch):
     import toolkit.analysis.limitcycle as lcm
+    from toolkit.analysis import loops
 
     calls = []
-    split = lcm._split_loop
-    monkeypatch.setattr(lcm, "_split_loop", lambda *a: calls.append(a) or split(*a))
+    split = loops.split_loop
+    monkeypatch.setattr(loops, "split_loop",
+                        lambda *a, **k: calls.append(a) or split(*a, **k))
     plant, fr = two_mass(), Karnopp(1.0, 1.3, 1e-6)
     with lcm.shared_loops():
-        first = predict_limit_cycle(plant, fr, {"rate": 1e-4}, samples=None)
-        lcm.check_friction_resolved(plant, fr, {"rate": 1e-4})
-        predict_limit_cycle(plant, fr, {"rate": 2e-4}, samples=None)  # other inputs
+        first = predict_limit_cycle(plant, fr, rate=1e-4, samples=None)
+        lcm.check_friction_resolved(plant, fr, rate=1e-4)
+        predict_limit_cycle(plant, fr, rate=2e-4, samples=None)  # other inputs
     assert len(calls) == 2
-    again = predict_limit_cycle(plant, fr, {"rate": 1e-4}, samples=None)
+    again = predict_limit_cycle(plant, fr, rate=1e-4, samples=None)
     assert len(calls) == 3 and again.period == first.period
 
 
@@ -226,26 +228,26 @@ def test_bad_plants_and_inputs():
     fr = Karnopp(1.0, 1.3, 1e-6)
     P = two_mass()
     with pytest.raises(ValueError, match="rate"):
-        predict_limit_cycle(P, fr, {"rate": 0.0})
+        predict_limit_cycle(P, fr, inputs={"rate": 0.0})
     with pytest.raises(ValueError, match="rate"):
-        predict_limit_cycle(P, fr, {"rate": -1e-4})
+        predict_limit_cycle(P, fr, rate=-1e-4)
     with pytest.raises(ValueError, match="unknown key"):
-        predict_limit_cycle(P, fr, {"speed": 1e-4})
+        predict_limit_cycle(P, fr, inputs={"speed": 1e-4})
     with pytest.raises(ValueError, match="method"):
-        predict_limit_cycle(P, fr, {"rate": 1e-4}, method="magic")
+        predict_limit_cycle(P, fr, rate=1e-4, method="magic")
     no_fr = ct.ss(P.A, P.B, P.C, P.D, inputs=["torque", "rate"],
                   outputs=["velocity", "error", "angle"])
     with pytest.raises(ValueError, match="friction"):
-        predict_limit_cycle(no_fr, fr, {"rate": 1e-4})
+        predict_limit_cycle(no_fr, fr, rate=1e-4)
     unstable = two_mass(kp=5.0, kv=2.0)
     with pytest.raises(ValueError, match="unstable"):
-        predict_limit_cycle(unstable, fr, {"rate": 1e-4})
+        predict_limit_cycle(unstable, fr, rate=1e-4)
     D = np.zeros((3, 2))
     D[0, 0] = 0.1
     feed = ct.ss(P.A, P.B, P.C, D, inputs=["friction", "rate"],
                  outputs=["velocity", "error", "angle"])
     with pytest.raises(ValueError, match="feedthrough"):
-        predict_limit_cycle(feed, fr, {"rate": 1e-4})
+        predict_limit_cycle(feed, fr, rate=1e-4)
     with pytest.raises(ValueError, match="relative degree"):
         predict_limit_cycle(ct.ss(-np.eye(2), [[1.0], [0.0]], [[0.0, 1.0]], 0,
                                   inputs=["friction"], outputs=["velocity"]), fr)
@@ -264,26 +266,56 @@ def test_bad_plants_and_inputs():
         critical_rate(P, fr, rate_input="speed", bracket=(1e-5, 1e-3))
 
 
+def test_rate_by_name():
+    # rate= is inputs={"rate": ...}, refused when given twice or to a plant without it
+    from toolkit.errors import ParameterError
+
+    fr = Karnopp(1.0, 1.3, 1e-6)
+    P = two_mass()
+    a = predict_limit_cycle(P, fr, rate=1e-4, samples=None)
+    b = predict_limit_cycle(P, fr, inputs={"rate": 1e-4}, samples=None)
+    assert a.period == b.period and a.events_per_period == b.events_per_period
+    with pytest.raises(ParameterError, match="twice") as err:
+        predict_limit_cycle(P, fr, rate=1e-4, inputs={"rate": 1e-4})
+    assert err.value.parameter == "rate"
+    with pytest.raises(ParameterError) as err:
+        predict_limit_cycle(P, fr, rate=0.0)
+    assert err.value.parameter == "rate"
+    with pytest.raises(ParameterError, match="no input 'rate'") as err:
+        predict_limit_cycle(pid_mass(), fr, rate=1e-4)
+    assert err.value.parameter == "rate"
+    with pytest.raises(ParameterError) as err:
+        critical_rate(P, fr, rate=1e-4)
+    assert err.value.parameter == "rate"
+    with pytest.raises(ParameterError) as err:  # the options are the prediction's
+        critical_rate(P, fr, bracket=(1e-5, 1e-3), sampels=None)
+    assert err.value.parameter == "sampels"
+    with pytest.raises(ParameterError) as err:
+        predict_limit_cycle(P, fr, {"rate": 1e-4})  # inputs by name only
+
+
 def test_plot_exact():
     from plot_checks import assert_result_figure
 
-    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4})
+    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), rate=1e-4)
     fig = lc.plot(("velocity", "error"))
     assert_result_figure(fig, "Exact limit cycle of two-mass rate loop", "period")
     assert [ax.get_ylabel() for ax in fig.axes] == ["velocity\n[plant units]",
                                                    "error\n[plant units]"]
     np.testing.assert_array_equal(fig.axes[1].lines[0].get_ydata(), lc.orbit["error"])
-    assert math.isfinite(lc.frequency)
+    assert lc.frequency == pytest.approx(1.0 / lc.period, rel=1e-15)
+    assert lc.omega == pytest.approx(2 * math.pi / lc.period, rel=1e-15)
 
 
 def test_exact_return_map_jacobian_matches_differences():
     # the saltation-matrix Jacobian against central differences of the return map; the
     # differences carry ~1e-6 relative truncation and event-location noise
-    from toolkit.analysis.limitcycle import _loop_from_plant, _predict_exact
+    from toolkit.analysis.exact import predict_exact
+    from toolkit.analysis.loops import loop_from_plant
 
-    loop = _loop_from_plant(two_mass(), {"rate": 1e-4})
-    a = _predict_exact(loop, 1.0, 1.3, None, 400, None, None, 1000, 0.0, "exact")
-    b = _predict_exact(loop, 1.0, 1.3, None, 400, None, None, 1000, 0.0, "fd")
+    loop = loop_from_plant(two_mass(), inputs={"rate": 1e-4})
+    a = predict_exact(loop, Tc=1.0, Ts=1.3, samples=1000, jacobian="exact")
+    b = predict_exact(loop, Tc=1.0, Ts=1.3, samples=1000, jacobian="fd")
     assert a.period == pytest.approx(b.period, rel=1e-12)
     assert np.abs(a.multipliers) == pytest.approx(np.abs(b.multipliers), rel=1e-4, abs=1e-6)
 
@@ -293,14 +325,14 @@ def test_results_pickle_for_caches():
 
     P, fr = two_mass(), Karnopp(1.0, 1.3, 1e-6)
     for method in ("exact", "df"):
-        lc = predict_limit_cycle(P, fr, {"rate": 1e-4}, method=method)
+        lc = predict_limit_cycle(P, fr, rate=1e-4, method=method)
         back = pickle.loads(pickle.dumps(lc))
         assert back.period == lc.period and back.peak_to_peak == lc.peak_to_peak
 
 
 def test_df_bad_omega():
     with pytest.raises(ValueError, match="omega"):
-        predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4},
+        predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), rate=1e-4,
                             method="df", omega=[1.0, -2.0, 3.0])
 
 
@@ -314,7 +346,7 @@ def test_exact_orbit_invariants_on_random_pid_loops(kp, kd, ki_ratio, a):
     ki = ki_ratio * kp * kd  # Routh: ki < kp kd keeps the linear loop stable
     P = pid_mass(kp=kp, kd=kd, ki=ki)
     law = Karnopp(1.0, a, 1e-6)
-    lc = predict_limit_cycle(P, law, {"setpoint": 1.0})
+    lc = predict_limit_cycle(P, law, inputs={"setpoint": 1.0})
     assume(lc.exists)
     o = lc.orbit
     assert lc.stable and np.all(np.abs(lc.multipliers) < 1)
@@ -337,11 +369,11 @@ def test_verdicts_without_cycle():
     # see it reach zero (it depends on the BLAS kernels' rounding): either way the axis
     # stays at rest, stuck
     lc = predict_limit_cycle(pid_mass(kp=2.0, kd=1.5, ki=0.3), Karnopp(1.0, 1.1, 1e-6),
-                             {"setpoint": 1.0})
+                             inputs={"setpoint": 1.0})
     assert not lc.exists and lc.motion == "stuck"
     assert "comes to rest" in lc.reason or "sticks for good" in lc.reason
     # a fast-tracking axis: steady sliding attracts, and is locally stable
-    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 2e-3})
+    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), rate=2e-3)
     assert not lc.exists and lc.motion == "sliding" and lc.sliding_stable
     assert np.isnan(lc.period) and lc.peak_to_peak == {}
     # a bracket without the boundary is a verdict, not a number
@@ -351,21 +383,21 @@ def test_verdicts_without_cycle():
 
 def test_band_option_and_model_argument():
     P, law = two_mass(), Karnopp(1.0, 1.3, 1e-6)
-    a = predict_limit_cycle(P, law, {"rate": 1e-4})
-    b = predict_limit_cycle(P, law, {"rate": 1e-4}, band="law")
+    a = predict_limit_cycle(P, law, rate=1e-4)
+    b = predict_limit_cycle(P, law, rate=1e-4, band="law")
     # ending slips at |v| = vc instead of 0 moves this cycle by O(vc / slip velocity)
     assert b.exists and b.period == pytest.approx(a.period, rel=1e-3)
     assert b.period != a.period
     with pytest.raises(ValueError, match="band"):
-        predict_limit_cycle(P, law, {"rate": 1e-4}, band=-1.0)
+        predict_limit_cycle(P, law, rate=1e-4, band=-1.0)
 
     class Model:  # anything with .plant and .friction, as a TelescopeModel
         plant, friction = P, law
 
-    c = predict_limit_cycle(Model(), inputs={"rate": 1e-4})
+    c = predict_limit_cycle(Model(), rate=1e-4)
     assert c.period == a.period
     with pytest.raises(TypeError, match="friction"):
-        predict_limit_cycle(P, inputs={"rate": 1e-4})
+        predict_limit_cycle(P, rate=1e-4)
 
 
 def test_orbit_with_a_negative_multiplier_is_not_reported_twice():
@@ -377,8 +409,8 @@ def test_orbit_with_a_negative_multiplier_is_not_reported_twice():
     from toolkit.core.units import MDEG
     from toolkit.models.examples import gbt_with_modes
 
-    model = gbt_with_modes(32)
-    lc = predict_limit_cycle(model.plant, model.friction, {"rate": 0.3 * MDEG},
+    model = gbt_with_modes(n_states=32)
+    lc = predict_limit_cycle(model.plant, model.friction, rate=0.3 * MDEG,
                              samples=None)
     assert lc.exists and lc.stable
     assert lc.events_per_period == 3
@@ -417,7 +449,7 @@ def test_early_shooting_finds_the_cycle_the_iteration_reaches(tmp_path, monkeypa
     # (to the shooting's tolerance) on stick-slip cycles that converge slowly (34-m
     # axis: multiplier 0.94), pass by an unstable cycle first (GBT a = 1.27, mu = 0.002,
     # 0.35 mdeg/s) or never settle (GBT a = 1.2, mu = 0.002, 0.2 mdeg/s)
-    from toolkit.analysis import limitcycle as lcm
+    from toolkit.analysis import exact as exact_method
     from toolkit.analysis import orbit as _orbit
 
     events = []
@@ -427,7 +459,7 @@ def test_early_shooting_finds_the_cycle_the_iteration_reaches(tmp_path, monkeypa
     cases = _cases_for_early_shooting(tmp_path)
     early = [predict_limit_cycle(P, law, inputs=u, samples=None) for _, P, law, u in cases]
     n_early = len(events)
-    monkeypatch.setattr(lcm, "_EARLY_SHOT", 0.0)
+    monkeypatch.setattr(exact_method, "_EARLY_SHOT", 0.0)
     strict = [predict_limit_cycle(P, law, inputs=u, samples=None) for _, P, law, u in cases]
     n_strict = len(events) - n_early
     assert n_early < 0.9 * n_strict  # the early shots save events (and so time)

@@ -48,8 +48,8 @@ def test_relay_of_cubic_lag_in_either_convention(method):
 
 def test_stick_slip_hunting_in_either_convention():
     law = Karnopp(0.5, 0.8, 1e-7)
-    ref = predict_limit_cycle(pid_mass(), law, {"setpoint": 1.0})
-    got = predict_limit_cycle(negated(pid_mass()), law, {"setpoint": 1.0}, feedback=1)
+    ref = predict_limit_cycle(pid_mass(), law, inputs={"setpoint": 1.0})
+    got = predict_limit_cycle(negated(pid_mass()), law, inputs={"setpoint": 1.0}, feedback=1)
     assert ref.exists and ref.events_per_period == 2
     assert_same(ref, got, "pid mass")
 

@@ -14,17 +14,16 @@ RATE = 0.3 * MDEG
 
 @pytest.fixture(scope="module")
 def exact(model):
-    return predict_limit_cycle(model.plant, model.friction, {"rate": RATE})
+    return predict_limit_cycle(model.plant, model.friction, rate=RATE)
 
 
-@pytest.mark.slow
 def test_gbt_exact_cycle_matches_simulator(model, exact):
     lc = exact
     assert lc.exists and lc.stable and lc.motion == "cycle"
     assert np.all(np.abs(lc.multipliers) < 1)
     # the simulator from rest, long enough for the transient (multiplier ~ -0.59 per
     # period) to die out: compare the last whole period (events_per_period stick onsets)
-    sim = compare_with_simulation(lc, model, inputs={"rate": RATE})
+    sim = compare_with_simulation(model, prediction=lc, rate=RATE)
     assert sim.duration >= 5 * lc.period and sim.t_end <= sim.duration
     # an orbit holds the predicted number of stick onsets, not one (the interval between
     # consecutive onsets, ~8.6 s, is not the period), nor twice it (the leading multiplier
@@ -43,21 +42,19 @@ def test_gbt_exact_cycle_matches_simulator(model, exact):
     assert lc.drift == {}
 
 
-@pytest.mark.slow
 def test_gbt_critical_rate_within_10_percent_of_simulator_onset(model):
     cr = critical_rate(model.plant, model.friction, bracket=(0.25 * MDEG, 0.5 * MDEG),
                        rtol=0.01)
     assert cr.sliding_stable  # sliding coexists with stick-slip below the boundary
     # the simulator's onset (from rest): stick-slip at 0.9 x, smooth at 1.1 x
     for factor, sticks in ((0.9, True), (1.1, False)):
-        res = simulate(model.plant, model.friction, 400.0, 1e-3,
+        res = simulate(model.plant, model.friction, 400.0, dt=1e-3,
                        inputs={"rate": factor * cr.rate})
         assert (res.stuck_fraction(300.0, 400.0) > 0.2) is sticks, factor
 
 
-@pytest.mark.slow
 def test_gbt_df_prediction_and_its_error(model, exact):
-    df = predict_limit_cycle(model.plant, model.friction, {"rate": RATE}, method="df")
+    df = predict_limit_cycle(model.plant, model.friction, rate=RATE, method="df")
     assert df.exists and "stiction" in df.reason
     # the bias is the mean wheel rate: tracking rate x wheel ratio (integral action)
     assert df.intersections[0]["bias"] == pytest.approx(RATE * model.wheel_ratio, rel=1e-9)
@@ -70,24 +67,24 @@ def test_gbt_df_prediction_and_its_error(model, exact):
 
 
 def test_compare_with_simulation_rejects_what_it_cannot_measure(model, exact):
-    df = predict_limit_cycle(model.plant, model.friction, {"rate": RATE}, method="df")
+    df = predict_limit_cycle(model.plant, model.friction, rate=RATE, method="df")
     with pytest.raises(ValueError, match="prediction has no exact cycle"):
-        compare_with_simulation(df, model, inputs={"rate": RATE})
+        compare_with_simulation(model, prediction=df, rate=RATE)
     with pytest.raises(TypeError, match="prediction must be a LimitCycle"):
-        compare_with_simulation({"period": 1.0}, model, inputs={"rate": RATE})
+        compare_with_simulation(model, prediction={"period": 1.0}, rate=RATE)
     with pytest.raises(ValueError, match="fewer than two whole orbits"):
-        compare_with_simulation(exact, model, inputs={"rate": RATE}, duration=60.0)
+        compare_with_simulation(model, prediction=exact, rate=RATE, duration=60.0)
     with pytest.raises(ValueError, match="dt must resolve the cycle"):
-        compare_with_simulation(exact, model, inputs={"rate": RATE}, dt=5.0)
+        compare_with_simulation(model, prediction=exact, rate=RATE, dt=5.0)
     with pytest.raises(ValueError, match="outputs must name"):
-        compare_with_simulation(exact, model, inputs={"rate": RATE}, outputs=["nope"])
+        compare_with_simulation(model, prediction=exact, rate=RATE, outputs=["nope"])
 
 
 def test_simulated_cycle_plot_overlays_the_exact_orbit(model, exact):
     import matplotlib
 
     matplotlib.use("Agg")
-    sim = compare_with_simulation(exact, model, inputs={"rate": RATE},
+    sim = compare_with_simulation(model, prediction=exact, rate=RATE,
                                   outputs=["velocity", "cross_elevation_error"])
     fig = sim.plot(("velocity", "cross_elevation_error"))
     lines = [ln for ax in fig.axes for ln in ax.lines]

@@ -139,7 +139,8 @@ def test_relay_of_cubic_lag_matches_the_half_period_condition_and_its_stability(
     # harmonic balance is well defined here too: crossover sqrt(3) rad/s where |H| = 1,
     # so a = 4 Tc |H| / pi (the relay's describing function)
     df = predict_limit_cycle(P, CoulombFriction(Tc), method="df")
-    assert df.exists and df.frequency == pytest.approx(math.sqrt(3.0), rel=1e-9)
+    assert df.exists and df.omega == pytest.approx(math.sqrt(3.0), rel=1e-9)
+    assert df.frequency == pytest.approx(math.sqrt(3.0) / (2 * math.pi), rel=1e-9)
     assert df.amplitude == pytest.approx(4 * Tc / math.pi, rel=1e-9)
 
 
@@ -216,8 +217,8 @@ def test_realisation_sweep_siso_relay(name, plant, law):
 ])
 def test_realisation_sweep_stick_slip(name, plant, law, inputs):
     ins, outs = plant.input_labels, plant.output_labels
-    ref = predict_limit_cycle(plant, law, inputs)
-    ref_df = predict_limit_cycle(plant, law, inputs, method="df")
+    ref = predict_limit_cycle(plant, law, inputs=inputs)
+    ref_df = predict_limit_cycle(plant, law, inputs=inputs, method="df")
     assert ref.exists
     n = plant.nstates
     rng = np.random.default_rng(3)
@@ -228,13 +229,13 @@ def test_realisation_sweep_stick_slip(name, plant, law, inputs):
               10.0 ** np.linspace(0.0, 3.0, n))}
     for form, T in Ts.items():
         P = transformed(plant, T, ins, outs)
-        got = predict_limit_cycle(P, law, inputs)
+        got = predict_limit_cycle(P, law, inputs=inputs)
         assert_same(ref, got, (name, form))
         # drifting outputs drift alike
         assert got.drift.keys() == ref.drift.keys(), form
         for k in ref.drift:
             assert got.drift[k] == pytest.approx(ref.drift[k], rel=1e-8), form
-        df = predict_limit_cycle(P, law, inputs, method="df")
+        df = predict_limit_cycle(P, law, inputs=inputs, method="df")
         assert df.exists == ref_df.exists and len(df.intersections) == len(
             ref_df.intersections), form
         for d, r in zip(df.intersections, ref_df.intersections, strict=True):
@@ -253,16 +254,15 @@ def test_bounded_two_mass_axis_of_large_inertia_is_analysed_and_matches_the_simu
 
     P, Tc, rate = two_mass_plant(), 1e8, 0.3 * MDEG
     law = Karnopp(Tc, 1.25 * Tc, 0.67 * MDEG / 50)
-    lc = predict_limit_cycle(P, law, {"rate": rate})
+    lc = predict_limit_cycle(P, law, rate=rate)
     assert lc.exists and lc.motion == Motion.CYCLE and lc.events_per_period == 2
-    sim = compare_with_simulation(lc, P, law, {"rate": rate})
+    sim = compare_with_simulation(P, law, prediction=lc, rate=rate)
     # dt = 1 ms on an 18.8 s cycle: measured period error 1e-4, p-p errors <= 4e-4
     assert abs(sim.period_error) < 1e-3
     assert abs(sim.peak_to_peak_error["cross_elevation_error"]) < 2e-3
     assert sim.stuck_fraction == pytest.approx(lc.stuck_fraction, abs=2e-3)
 
 
-@pytest.mark.slow
 def test_very_stiff_gbt_variant_gets_a_verdict_not_a_false_integrator_message():
     from toolkit.core.units import MDEG
     from toolkit.models.telescope import gbt
@@ -270,17 +270,17 @@ def test_very_stiff_gbt_variant_gets_a_verdict_not_a_false_integrator_message():
     m = gbt(gear_stiffness=1e13 / 16)  # 16 drives: 1e13 N m/rad in total
     lam = np.linalg.eigvals(m.plant.A)
     assert np.abs(lam).min() > 0.4  # no zero eigenvalue at all
-    lc = predict_limit_cycle(m, inputs={"rate": 0.3 * MDEG})
+    lc = predict_limit_cycle(m, rate=0.3 * MDEG)
     assert lc.motion in (Motion.CYCLE, Motion.IRREGULAR) and "eigenvalue" not in lc.reason
 
 
 def test_typed_verdicts():
-    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 2e-3})
+    lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), rate=2e-3)
     assert lc.motion is Motion.SLIDING and lc.motion == "sliding"
-    df = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}, method="df")
+    df = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), rate=1e-4, method="df")
     assert df.motion is Motion.NONE
     # a plain stick-slip cycle from rest has nothing to note; the DF notes its Coulomb level
-    ex = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4})
+    ex = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), rate=1e-4)
     assert ex.notes == () and len(df.notes) == 1 and "Coulomb level" in df.notes[0]
 
 
@@ -296,7 +296,7 @@ def test_simulator_relay_period_is_within_four_steps_of_the_exact_one():
     rng = np.random.default_rng(0)
     dt, errors = 1e-3, set()
     for _ in range(6):
-        r = simulate(P, law, 40.0, dt, x0=0.5 * rng.standard_normal(3))
+        r = simulate(P, law, 40.0, dt=dt, x0=0.5 * rng.standard_normal(3))
         v = r.velocity
         up = np.flatnonzero((v[:-1] <= 0) & (v[1:] > 0))
         errors.update(np.round((np.diff(r.t[up])[-4:] - exact) / dt, 6))

@@ -27,8 +27,8 @@ TOL = 0.01  # see the module docstring
 
 def simulated_cycle(lc, plant, law, inputs, duration, names, x0=None):
     """Period, peak-to-peak values and stuck fraction of the last whole orbit of a run."""
-    sim = compare_with_simulation(lc, plant, law, inputs, x0=x0, duration=duration, dt=DT,
-                                  outputs=names)
+    sim = compare_with_simulation(plant, law, prediction=lc, inputs=inputs, x0=x0,
+                                  duration=duration, dt=DT, outputs=names)
     return sim.period, sim.peak_to_peak, sim.stuck_fraction
 
 
@@ -44,7 +44,7 @@ CASES = {
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_exact_against_simulator(name):
     plant, law, inputs, x0, duration, names = CASES[name]
-    lc = predict_limit_cycle(plant, law, inputs, x0=x0)
+    lc = predict_limit_cycle(plant, law, inputs=inputs, x0=x0)
     assert lc.exists and lc.stable
     T, ptp, stuck = simulated_cycle(lc, plant, law, inputs, duration, names, x0)
     assert T == pytest.approx(lc.period, rel=TOL)
@@ -74,7 +74,7 @@ def test_relay_df_within_harmonic_bound():
     def H(w):
         return c @ np.linalg.solve(1j * w * np.eye(3) - A, b)
 
-    w = df.frequency
+    w = df.omega
     eps = sum(abs(H(k * w)) / (k * abs(H(w))) for k in range(3, 400, 2))
     assert 0 < eps < 0.02
     err_ptp = abs(df.peak_to_peak["velocity"] / ex.peak_to_peak["velocity"] - 1)
@@ -92,16 +92,16 @@ def test_df_cannot_see_stiction_hunting():
     # meets the negative real axis only at w -> 0); the hunting is caused by Ts > Tc,
     # which a DF of a static law cannot represent. The verdict says so.
     plant, law, inputs = pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0}
-    df = predict_limit_cycle(plant, law, inputs, method="df")
+    df = predict_limit_cycle(plant, law, inputs=inputs, method="df")
     assert not df.exists and "stiction" in df.reason
-    assert predict_limit_cycle(plant, law, inputs).exists
+    assert predict_limit_cycle(plant, law, inputs=inputs).exists
 
 
 def test_df_plot_draws_nyquist_and_locus():
     import matplotlib
 
     matplotlib.use("Agg")
-    df = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4},
+    df = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-7), rate=1e-4,
                              method="df")
     assert df.exists
     from plot_checks import assert_result_figure
@@ -115,8 +115,8 @@ def test_critical_rate_two_mass_against_simulator():
     assert cr.lower < cr.rate < cr.upper and cr.sliding_stable
     # the simulator from rest: stick-slip persists 5 % below, smooth sliding 5 % above
     # (the boundary is a grazing of the slip phase; 5 % is well outside dt effects)
-    below = simulate(plant, law, 200.0, DT, inputs={"rate": 0.95 * cr.rate})
-    above = simulate(plant, law, 200.0, DT, inputs={"rate": 1.05 * cr.rate})
+    below = simulate(plant, law, 200.0, dt=DT, inputs={"rate": 0.95 * cr.rate})
+    above = simulate(plant, law, 200.0, dt=DT, inputs={"rate": 1.05 * cr.rate})
     assert below.stuck_fraction(150, 200) > 0.2
     assert above.stuck_fraction(150, 200) == 0.0
 
@@ -132,7 +132,7 @@ def test_df_bias_balances_the_mean_velocity():
     P = ct.ss(base.A, np.column_stack([b, b]), base.C, [[0.0, 0.0]],
               inputs=["friction", "rate"], outputs=["velocity"])
     Tc, u = 0.7, 0.2  # a constant drive of 0.2 torque units
-    df = predict_limit_cycle(P, Karnopp(Tc, Tc, 1e-7), {"rate": u}, method="df")
+    df = predict_limit_cycle(P, Karnopp(Tc, Tc, 1e-7), rate=u, method="df")
     H0 = float((base.C @ np.linalg.solve(-base.A, b))[0])
     assert df.intersections
     theta = (np.arange(200000) + 0.5) * (2 * np.pi / 200000)  # midpoint rule

@@ -22,7 +22,7 @@ def axis70(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def study70(axis70):
-    return mech.mechanism_study(axis70, np.array([0.18, 0.8]) * DEG)
+    return mech.mechanism_study(axis70, amplitudes=np.array([0.18, 0.8]) * DEG)
 
 
 def test_leakage_agrees_with_friction_free_simulation_70m(study70):
@@ -50,8 +50,8 @@ def test_leakage_per_wheel_motion_is_structural_70m(axis70):
     motion does not depend on the servo: a rate-loop bandwidth change scales leakage and
     wheel delivery by the same factor (to rounding), while a truck stiffness change
     moves their ratio."""
-    rows = mech.leakage_sensitivity(axis70, [{"rate_bandwidth": 1.0},
-                                             {"truck_stiffness": 5e9}])
+    rows = mech.leakage_sensitivity(axis70, changes=[{"rate_bandwidth": 1.0},
+                                                     {"truck_stiffness": 5e9}])
     assert rows[0]["leakage"] > 1.5
     assert rows[0]["leakage_per_wheel_motion"] == pytest.approx(1.0, rel=1e-6)
     assert rows[1]["leakage_per_wheel_motion"] > 2.0
@@ -61,9 +61,9 @@ def test_noise_needed_is_the_most_sensitive_frequency(axis70):
     """The noise bound divides the error by the largest gain on the grid, so it is at
     most what the gain at 30 Hz would need."""
     err = 0.08 * MDEG
-    n, f = mech.noise_needed(axis70, err)
-    g30 = mech.leakage_gain(axis70, 30.0)["cross_elevation_error"]
-    g_f = mech.leakage_gain(axis70, f)["cross_elevation_error"]
+    n, f = mech.noise_needed(axis70, error=err)
+    g30 = mech.leakage_gain(axis70, frequency=30.0)["cross_elevation_error"]
+    g_f = mech.leakage_gain(axis70, frequency=f)["cross_elevation_error"]
     assert n * g_f == pytest.approx(err, rel=1e-9)
     assert n <= err / g30
 
@@ -73,9 +73,9 @@ def test_bad_input_named():
     from toolkit.models.telescope import gbt
 
     with pytest.raises(ParameterError, match="frequency"):
-        mech.leakage_gain(gbt(), -1.0)
+        mech.leakage_gain(gbt(), frequency=-1.0)
     with pytest.raises(ValueError, match="amplitudes"):
-        mech.mechanism_study(gbt(), [-1.0])
+        mech.mechanism_study(gbt(), amplitudes=[-1.0])
 
 
 @pytest.mark.slow
@@ -86,7 +86,7 @@ def test_gbt_fig8_branches(model):
     the leakage); well above the optimum (0.36 deg/s) the error is the leakage within
     10 %, and at the optimum (0.18 deg/s) the leakage plus a start-up remainder of the
     order of the averaged system's (0.3 udeg on 0.75): between 1 and 1.5 x the leakage."""
-    st = mech.mechanism_study(model, np.array([0.12, 0.18, 0.36]) * DEG)
+    st = mech.mechanism_study(model, amplitudes=np.array([0.12, 0.18, 0.36]) * DEG)
     x = "cross_elevation_error"
     assert st.simulated[x][0] > 50 * st.leakage[x][0]
     assert st.stuck_fraction[0] > 0.01

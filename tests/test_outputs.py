@@ -22,12 +22,16 @@ def test_out_onto_a_directory_is_refused_before_the_run(tmp_path, capsys):
 ])
 def test_a_write_the_folder_refuses_is_bad_input(tmp_path, capsys, monkeypatch, argv, option):
     # a read-only folder, simulated: running as root, chmod does not stop a write
+    from toolkit.cli import output
     from toolkit.studies import sweeps as sweep
+    from toolkit.studies import table
 
     def refuse(path, data):
         raise PermissionError(13, "Permission denied", str(path))
 
-    monkeypatch.setattr(sweep, "atomic_write", refuse)
+    # every module that writes a result file, each through its own name of atomic_write
+    for module in (sweep, table, output):
+        monkeypatch.setattr(module, "atomic_write", refuse)
     argv = [a.replace("{d}", str(tmp_path)) for a in argv]
     status, out, err = run_main(argv, capsys)
     assert status == 2, err

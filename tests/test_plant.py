@@ -78,7 +78,7 @@ BAD = {
 def test_rejection_names_parameter_value_and_allowed(case):
     make, exc, pattern = BAD[case]
     with pytest.raises(exc, match=pattern):
-        check_plant(make(), "model_or_plant")
+        check_plant(make(), name="model_or_plant")
 
 
 def test_type_error_is_also_a_value_error():

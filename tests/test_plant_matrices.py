@@ -36,15 +36,15 @@ def test_limit_cycle_is_the_same_from_matrices(method):
     plant, law, inputs = pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0}
     pm = check_plant(plant)
     for feedback in (-1, 1):
-        a = predict_limit_cycle(plant, law, inputs, method=method, feedback=feedback,
+        a = predict_limit_cycle(plant, law, inputs=inputs, method=method, feedback=feedback,
                                 samples=2000)
-        b = predict_limit_cycle(pm, law, inputs, method=method, feedback=feedback,
+        b = predict_limit_cycle(pm, law, inputs=inputs, method=method, feedback=feedback,
                                 samples=2000)
         assert (a.exists, a.motion, a.stable) == (b.exists, b.motion, b.stable)
         np.testing.assert_equal((a.period, a.amplitude, a.peak_to_peak),
                                 (b.period, b.amplitude, b.peak_to_peak))
     if method == "exact":  # the mass hunts (the docs' example); compared above
-        assert predict_limit_cycle(pm, law, inputs, samples=2000).exists
+        assert predict_limit_cycle(pm, law, inputs=inputs, samples=2000).exists
 
 
 def test_critical_rate_accepts_matrices():

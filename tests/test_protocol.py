@@ -1,6 +1,6 @@
-"""The paper's dithered run defined once (toolkit.simulation.protocol): its fields reach every user,
-and the choice of no ramp-in holds on a 70-m class axis and on the stiff-drive GBT-like
-model (the window result nearest the stationary one)."""
+"""The paper's dithered run defined once (toolkit.simulation.protocol): its fields reach every
+user, and the choice of no ramp-in (toolkit.studies.ramp) holds on a 70-m class axis and on
+the stiff-drive GBT-like model (the window result nearest the stationary one)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,9 @@ from toolkit.calibration.fitting import Settings
 from toolkit.core.checks import ParameterError
 from toolkit.core.units import DEG, MDEG
 from toolkit.models.telescope import from_toml, gbt_dithered
-from toolkit.simulation import protocol
-from toolkit.simulation.protocol import PAPER_RUN, RunProtocol, ramp_study
+from toolkit.simulation.protocol import PAPER_RUN, RunProtocol
+from toolkit.studies import ramp
+from toolkit.studies.ramp import ramp_study
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +27,7 @@ def axis70(tmp_path_factory):
 
 def test_one_protocol_everywhere():
     """The calibration, the general fit's and the design's defaults read PAPER_RUN."""
-    d = calibrate.dither(0.18)
+    d = calibrate.dither(amplitude_deg_s=0.18)
     assert (d.amplitude, d.frequency, d.ramp) == (pytest.approx(PAPER_RUN.amplitude),
                                                   PAPER_RUN.frequency, PAPER_RUN.ramp)
     assert (calibrate.WINDOW, calibrate.DURATION) == (PAPER_RUN.window, PAPER_RUN.duration)
@@ -79,6 +80,6 @@ def test_no_ramp_nearest_stationary_on_the_stiff_drive_model():
 def test_protocol_command_prints_the_table(axis70, tmp_path, capsys):
     path = tmp_path / "70m.toml"
     path.write_text(AXIS_70M)
-    assert protocol.main(["--config", str(path), "--amplitude", "0.3"]) == 0
+    assert ramp.main(["--config", str(path), "--amplitude", "0.3"]) == 0
     out = capsys.readouterr().out
     assert "| ramp (s) | xel 35-40 s" in out and "switched on at t = 0" in out

@@ -20,13 +20,15 @@ import numpy as np
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
-from toolkit.cli import commands as cli
+from reports import cli
+from toolkit.cli import loading
 from toolkit.core.checks import ParameterError
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.examples import two_mass
 from toolkit.models.telescope import from_toml, gbt
 from toolkit.simulation.simulator import DivergenceError, simulate
+from toolkit.studies import cases, records
 from toolkit.studies import sweeps as sw
 
 #: 2 s runs, statistics over the last second: enough for the cache and error paths
@@ -83,7 +85,7 @@ def _changed_case_consistently(path: Path):
     """Another case, its checksum recomputed: the full case in the record gives it away."""
     rec = json.loads(path.read_text())
     rec["case"]["mu"] = 0.002
-    rec["sha256"] = sw._payload_digest(rec["key"], rec["case"], rec["stats"])
+    rec["sha256"] = records.payload_digest(rec["key"], case=rec["case"], stats=rec["stats"])
     path.write_text(json.dumps(rec))
 
 
@@ -113,14 +115,14 @@ DAMAGE = {"NaN statistic": _nan_stat, "statistic times 1000": _scaled_stat,
 @pytest.mark.parametrize("damage", list(DAMAGE))
 def test_damaged_sweep_record_is_reported_once_and_recomputed(damage, small_axis, tmp_path):
     grid = {"rate": [0.3 * MDEG]}
-    fresh = sw.sweep(small_axis, grid, executor=CountingExecutor(), cache_dir=tmp_path, **RUN)
+    fresh = sw.sweep(small_axis, grid=grid, executor=CountingExecutor(), cache_dir=tmp_path, **RUN)
     (record,) = tmp_path.iterdir()
     DAMAGE[damage](record)
     readable_anyway = damage == "mode 000" and os.geteuid() == 0  # root reads mode 000
     redo = CountingExecutor()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        again = sw.sweep(small_axis, grid, executor=redo, cache_dir=tmp_path, **RUN)
+        again = sw.sweep(small_axis, grid=grid, executor=redo, cache_dir=tmp_path, **RUN)
     notes = [w for w in caught if issubclass(w.category, sw.CacheRecordWarning)]
     # the number is the freshly computed one, bit for bit, whatever the damage
     assert again.rows == fresh.rows
@@ -135,32 +137,33 @@ def test_damaged_sweep_record_is_reported_once_and_recomputed(damage, small_axis
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             third = CountingExecutor()
-            sw.sweep(small_axis, grid, executor=third, cache_dir=tmp_path, **RUN)
+            sw.sweep(small_axis, grid=grid, executor=third, cache_dir=tmp_path, **RUN)
         assert third.cases == 0
         assert not [w for w in caught if issubclass(w.category, sw.CacheRecordWarning)]
 
 
 def test_cache_record_checks_each_field(tmp_path):
-    case = sw._complete({}, {"mu": 0.0015, "a": 1.25, "vc": 0.67 * MDEG},
-                        sw._settings(2.0, 1e-3, (1.0, 2.0), 0.0))
-    key = sw.case_key(case, "model")
+    settings = cases.run_settings(duration=2.0, dt=1e-3, window=(1.0, 2.0), ramp=0.0)
+    case = cases.complete_case({}, nominal={"mu": 0.0015, "a": 1.25, "vc": 0.67 * MDEG},
+                               settings=settings)
+    key = sw.case_key(case, fingerprint="model")
     stats = {k: 0.25 for k in sw.STATISTICS}
     path = tmp_path / "r.json"
-    sw.atomic_write(path, sw.cache_record(key, case, stats))
-    assert sw.read_cache_record(path, key, case) == (stats, None)
-    assert sw.read_cache_record(path, "other", case)[1] == "holds another key"
+    sw.atomic_write(path, sw.cache_record(key, case=case, stats=stats))
+    assert sw.read_cache_record(path, key=key, case=case) == (stats, None)
+    assert sw.read_cache_record(path, key="other", case=case)[1] == "holds another key"
     for field, value, words in (("stuck_fraction", 1.5, "out of range"),
                                 ("max_el", -1.0, "out of range"),
                                 ("pp_xel", True, "not a finite number")):
-        rec = json.loads(sw.cache_record(key, case, stats))
+        rec = json.loads(sw.cache_record(key, case=case, stats=stats))
         rec["stats"][field] = value
-        rec["sha256"] = sw._payload_digest(key, case, rec["stats"])
+        rec["sha256"] = records.payload_digest(key, case=case, stats=rec["stats"])
         path.write_text(json.dumps(rec))
-        got, reason = sw.read_cache_record(path, key, case)
+        got, reason = sw.read_cache_record(path, key=key, case=case)
         assert got is None and words in reason
     rec["schema"] = "something else"
     path.write_text(json.dumps(rec))
-    assert "schema" in sw.read_cache_record(path, key, case)[1]
+    assert "schema" in sw.read_cache_record(path, key=key, case=case)[1]
 
 
 def test_garbage_in_the_report_cache_is_recomputed(tmp_path):
@@ -211,9 +214,9 @@ def test_step_that_cannot_resolve_the_fastest_mode_is_refused():
     rho = float(np.abs(np.linalg.eigvals(plant.A)).max())
     dt_max = 2 * math.pi / (4 * rho)
     law = Karnopp(1.0, 1.2, 1e-4)
-    simulate(plant, law, 1.0, 0.9 * dt_max, inputs={"rate": 0.01})  # passes
+    simulate(plant, law, 1.0, dt=0.9 * dt_max, inputs={"rate": 0.01})  # passes
     with pytest.raises(ParameterError, match=f"dt <= {dt_max:.4g} s") as e:
-        simulate(plant, law, 1.0, 1.1 * dt_max, inputs={"rate": 0.01})
+        simulate(plant, law, 1.0, dt=1.1 * dt_max, inputs={"rate": 0.01})
     assert e.value.parameter == "dt" and f"{rho:.6g} rad/s" in str(e.value)
     # the GBT-like model: 0.5 s misplaces the stick-slip (1.4 mdeg at 1 ms; see check_loop)
     with pytest.raises(ParameterError, match="fastest mode"):
@@ -228,8 +231,8 @@ def test_chattering_stuck_flag_is_refused():
     dt = 0.1
     push = 1.5 * (np.arange(201) % 2)  # on for one step, off for the next
     with pytest.raises(ParameterError, match="does not resolve the friction's stick events"):
-        simulate(P, Karnopp(1.0, 1.0, 1e-6), 20.0, dt, inputs={"push": push})
-    res = simulate(P, Karnopp(1.0, 1.0, 1e-6), 20.0, dt, inputs={"push": push},
+        simulate(P, Karnopp(1.0, 1.0, 1e-6), 20.0, dt=dt, inputs={"push": push})
+    res = simulate(P, Karnopp(1.0, 1.0, 1e-6), 20.0, dt=dt, inputs={"push": push},
                    check_step=False)
     assert np.count_nonzero(np.diff(res.stuck.astype(int))) > 0.75 * (res.stuck.size - 1)
 
@@ -255,7 +258,7 @@ def test_unstable_loop_is_refused_for_the_other_friction_laws_too():
               inputs=["friction", "push"], outputs=["velocity"])
     law = Stribeck(Tc=1.0, Ts=1.2, vs=0.01)
     with pytest.raises(ParameterError, match=r"unstable: eigenvalue 0\.5\+0j"):
-        simulate(P, law, 1.0, 1e-3, inputs={"push": 0.1})
+        simulate(P, law, 1.0, dt=1e-3, inputs={"push": 0.1})
 
 
 # --------------------------------------------------------------------------- CLI
@@ -275,7 +278,7 @@ CLI_BAD = {
 @pytest.mark.parametrize("case", list(CLI_BAD))
 def test_issue_inputs_give_one_line_and_status_2(case, capsys, monkeypatch):
     argv, names = CLI_BAD[case]
-    monkeypatch.setattr(cli, "_load_model", _no_model)
+    monkeypatch.setattr(loading, "load_model", _no_model)
     status, out, err = run_main(argv, capsys)
     assert_usage_error(status, out, err, *names)
 
@@ -293,8 +296,7 @@ def test_a_bug_is_a_program_failure_not_bad_input(capsys, monkeypatch):
     def broken(args):
         raise ValueError("math domain error")  # a ValueError that no input check raised
 
-    monkeypatch.setattr(cli, "_cmd_select", broken)
-    monkeypatch.setattr(cli, "_load_model", _no_model)
+    monkeypatch.setattr(loading, "load_model", _no_model)
     parser = cli.build_parser
     monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", broken))
     status, out, err = run_main(["select"], capsys)
@@ -394,7 +396,7 @@ RESOURCE_CASES = {
 @pytest.mark.parametrize("case", list(RESOURCE_CASES))
 def test_resource_limits_refuse_with_the_figure_before_work(case, capsys):
     """Refused at once: each of these ran for minutes into MemoryError before. The
-    figures are the estimates of toolkit.simulation.resources for the GBT-like model (16 states,
+    figures are the estimates of toolkit.core.resources for the GBT-like model (16 states,
     7 outputs, 2 exogenous inputs: 97 bytes a step; 2 KiB a sweep case)."""
     import time
 
@@ -407,14 +409,14 @@ def test_resource_limits_refuse_with_the_figure_before_work(case, capsys):
 
 
 def test_sweep_api_refuses_too_many_cases_before_building_them(small_axis):
-    from toolkit.simulation.resources import ResourceLimitError
+    from toolkit.core.resources import ResourceLimitError
 
     huge = {"amplitude": range(10**6), "rate": range(10**6)}  # 1e12, never materialised
     with pytest.raises(ResourceLimitError, match="1e\\+12 simulation runs") as e:
-        sw.sweep(small_axis, huge, **RUN)
+        sw.sweep(small_axis, grid=huge, **RUN)
     assert e.value.parameter == "grid"
     with pytest.raises(ResourceLimitError, match="n=60 cases has 120"):
-        sw.robustness(small_axis, _Dither(), n=60, max_cases=100, **RUN)
+        sw.robustness(small_axis, design_or_dither=_Dither(), n=60, max_cases=100, **RUN)
 
 
 class _Dither:
@@ -432,7 +434,7 @@ def test_dask_sweep_without_workers_fails_within_its_timeout(small_axis, tmp_pat
             distributed.Client(cluster) as client:
         t0 = time.monotonic()
         with pytest.raises(sw.NoWorkerError, match="no live worker for 2 s"):
-            sw.sweep(small_axis, {"rate": [0.3 * MDEG]}, executor=client, worker_timeout=2.0,
+            sw.sweep(small_axis, grid={"rate": [0.3 * MDEG]}, executor=client, worker_timeout=2.0,
                      progress=False, **RUN)
         assert time.monotonic() - t0 < 10.0
 
@@ -748,8 +750,8 @@ def _bad_inputs():
         "laws: not a law": (lambda t: as_karnopp(3.0), "law"),
         "laws: from_karnopp of a number": (lambda t: Stribeck.from_karnopp(3.0, 1e-4), "law"),
         "simulate_laws: no workers": (
-            lambda t: simulate_law_batch(two_mass(), [{}], 1.0, 1e-3, workers=0), "workers"),
-        "examples: odd state count": (lambda t: examples.gbt_with_modes(17), "n_states"),
+            lambda t: simulate_law_batch(two_mass(), [{}], 1.0, dt=1e-3, workers=0), "workers"),
+        "examples: odd state count": (lambda t: examples.gbt_with_modes(n_states=17), "n_states"),
     }
 
 
@@ -825,7 +827,7 @@ def test_fuzz_predict_limit_cycle_extreme_floats(tc, ratio, rate, method):
     from toolkit.analysis.limitcycle import predict_limit_cycle
 
     law = _law(tc, ratio)
-    lc = law and _api_outcome(lambda: predict_limit_cycle(two_mass(), law, {"rate": rate},
+    lc = law and _api_outcome(lambda: predict_limit_cycle(two_mass(), law, rate=rate,
                                                           method=method))
     event(f"{method}: {'refused' if lc is None else 'cycle' if lc.exists else 'no cycle'}")
     if lc is None:
@@ -859,7 +861,7 @@ def test_fuzz_select_dither_extreme_floats(rate, budget, margin, frequency, samp
        dt=st.one_of(st.none(), _EXTREME, st.floats(1e-4, 1e-2)), rate=_ANY, tc=_ANY)
 def test_fuzz_simulate_extreme_floats(duration, dt, rate, tc):
     law = _law(tc, 1.2)
-    res = law and _api_outcome(lambda: simulate(two_mass(), law, duration, dt,
+    res = law and _api_outcome(lambda: simulate(two_mass(), law, duration, dt=dt,
                                                 inputs={"rate": rate}, max_memory=2**27))
     event("refused" if res is None else "ran")
     if res is not None:
@@ -876,12 +878,12 @@ def test_rates_that_swamp_the_friction_are_refused_not_divided_by_zero(method, s
     plant, law = small_axis.plant, small_axis.friction
     for rate in (1e15, 1e16, 1e17, 1e18):  # deg/s: the predictor divided by zero here
         with pytest.raises(ParameterError, match="lost in rounding") as info:
-            predict_limit_cycle(plant, law, {"rate": rate * DEG}, method=method)
+            predict_limit_cycle(plant, law, rate=rate * DEG, method=method)
         assert info.value.parameter == "inputs['rate']"
         limit = float(str(info.value).rsplit("<= ", 1)[1])
         assert 1.0 < limit < rate * DEG  # rad/s: far above any slew rate, below the input
     # 1000 deg/s, the command line's cap, is decided: the axis slides steadily
-    lc = predict_limit_cycle(plant, law, {"rate": 1000 * DEG}, method=method)
+    lc = predict_limit_cycle(plant, law, rate=1000 * DEG, method=method)
     assert not lc.exists and math.isfinite(lc.sliding_velocity)
     with pytest.raises(ParameterError) as info:
         select_dither(small_axis, rate=1e18 * DEG)
@@ -912,7 +914,7 @@ def test_progress_of_one_slow_case_shows_while_it_runs(small_axis, capsys):
     # its first second on, so a single 2.5 s case shows "0/1" with its elapsed time
     # before it ends (not drawn at all without the redraws, the bar being cleared at the
     # end)
-    sw.sweep(small_axis, {"rate": [0.3 * MDEG]}, executor=SlowExecutor(), progress=None,
+    sw.sweep(small_axis, grid={"rate": [0.3 * MDEG]}, executor=SlowExecutor(), progress=None,
              **RUN)
     err = capsys.readouterr().err
     assert "0/1" in err and "00:01" in err, err
@@ -944,13 +946,14 @@ def _axis70(tmp_path: Path) -> Path:
 
 def test_analysis_memory_is_checked_before_the_model_is_built(tmp_path, capsys,
                                                               monkeypatch):
+    from toolkit.core.resources import analysis_memory
     from toolkit.models import telescope
-    from toolkit.simulation.resources import analysis_memory, model_states
+    from toolkit.models.size import model_states
 
     path = _axis70(tmp_path)
     n = model_states(path)
     assert n == from_toml(path).plant.nstates
-    exact, df = analysis_memory(n, 40000), analysis_memory(n, 0)
+    exact, df = analysis_memory(n, samples=40000), analysis_memory(n)
     limit = f"{(exact + df) / 2:.0f}"  # bytes: enough for the DF, not for the exact orbit
     monkeypatch.setattr(telescope, "from_toml", _no_model)  # refused before it is built
     status, out, err = run_main(["limit-cycle", "--config", str(path), "--method", "exact",
@@ -969,10 +972,11 @@ def test_analysis_memory_is_checked_before_the_model_is_built(tmp_path, capsys,
 def test_report_refuses_its_runs_before_any_simulation(tmp_path, capsys):
     # a limit above the analyses but below two runs of the document: refused after the
     # (linear) design, before the first simulation, with status 2 and no PDF
-    from toolkit.simulation.resources import analysis_memory, model_states
+    from toolkit.core.resources import analysis_memory
+    from toolkit.models.size import model_states
 
     path = _axis70(tmp_path)
-    limit = 1.01 * analysis_memory(model_states(path), 40000)
+    limit = 1.01 * analysis_memory(model_states(path), samples=40000)
     status, out, err = run_main(["report", "--config", str(path), "--quick", "--out",
                                  str(tmp_path / "out"), "--max-memory", f"{limit:.0f}"],
                                 capsys)

@@ -46,7 +46,8 @@ def _user_model(folder: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
-    """A quick build (shortened runs) for a user's model file, as ``make report CONFIG=``."""
+    """A quick build (shortened runs) for a user's model file, as ``make report CONFIG=``
+    (10 s: the tests that read it are marked slow)."""
     folder = tmp_path_factory.mktemp("report")
     config = _user_model(folder)
     result = build(Options(config=config, out=folder / "out", quick=True,
@@ -54,6 +55,7 @@ def quick(tmp_path_factory):
     return result, _text(result.path), config
 
 
+@pytest.mark.slow
 def test_quick_build_writes_a_pdf_with_every_section(quick):
     result, text, config = quick
     # a model of the user's is named after the axis (its name: the file's stem here)
@@ -67,6 +69,7 @@ def test_quick_build_writes_a_pdf_with_every_section(quick):
         assert not result.missing or "Incomplete document" in text
 
 
+@pytest.mark.slow
 def test_printed_amplitude_is_what_select_dither_returns(quick):
     from toolkit.core.units import DEG, MDEG
     from toolkit.design.selection import select_dither
@@ -74,13 +77,14 @@ def test_printed_amplitude_is_what_select_dither_returns(quick):
 
     _, text, config = quick
     m = from_toml(config)
-    d = select_dither(m, m.friction, 0.3 * MDEG)
+    d = select_dither(m, m.friction, rate=0.3 * MDEG)
     assert d.feasible
     shown = markup.num(d.amplitude, "deg/s", factor=DEG, digits=4).replace("\\/", "/")
     assert f"amplitude {shown}" in " ".join(text.split()), shown
     assert f"frequency {markup.num(d.frequency, 'Hz', digits=4)}" in " ".join(text.split())
 
 
+@pytest.mark.slow
 def test_every_figure_is_present(quick):
     result, text, config = quick
     flat = " ".join(text.split())
@@ -111,6 +115,7 @@ def test_unchanged_rebuild_reads_simulations_from_the_cache(tmp_path):
     assert (a.t == b.t).all() and (a["cross_elevation_error"] == b["cross_elevation_error"]).all()
 
 
+@pytest.mark.slow
 def test_equations_are_printed_from_theory(quick):
     _, text, _ = quick
     flat = "".join(text.split())
@@ -134,6 +139,7 @@ def test_allow_missing_marks_the_document_incomplete(tmp_path, monkeypatch):
     assert "INCOMPLETE" in text and "Not yet available" in text and "toolkit.nothing" in text
 
 
+@pytest.mark.slow
 def test_no_temporary_files_are_left(quick):
     result, _, _ = quick
     leftovers = [p.name for p in result.path.parent.iterdir()
@@ -141,6 +147,7 @@ def test_no_temporary_files_are_left(quick):
     assert leftovers == []
 
 
+@pytest.mark.slow
 def test_reproducibility_facts_are_printed(quick):
     _, text, config = quick
     assert "toolkit version" in text and "parameter file SHA-256" in text
@@ -152,6 +159,7 @@ def test_reproducibility_facts_are_printed(quick):
     assert sha in "".join(text.split())
 
 
+@pytest.mark.slow
 def test_model_section_prints_parameters_with_provenance(quick):
     _, text, _ = quick
     assert "moving mass" in text and "published" in text and "assumed" in text
@@ -239,6 +247,7 @@ def _flat(text: str) -> str:
     return " ".join(text.split()).replace("−", "-")
 
 
+@pytest.mark.slow
 def test_limit_cycle_is_compared_over_one_settled_orbit(quick):
     """The printed exact-vs-simulated period error is that of one whole settled orbit.
 
@@ -260,6 +269,7 @@ def test_limit_cycle_is_compared_over_one_settled_orbit(quick):
     assert re.search(r"measured over its last \d+ stick onsets", flat)
 
 
+@pytest.mark.slow
 def test_dithered_runs_use_the_validation_step(quick):
     """Figs. 6, 8, 9 and 10 state the step toolkit.design.validation uses by default
     (STEPS_PER_PERIOD steps per dither period), not the 1 ms of the undithered runs."""
@@ -270,7 +280,7 @@ def test_dithered_runs_use_the_validation_step(quick):
 
     _, text, config = quick
     m = from_toml(config)
-    d = select_dither(m, m.friction, 0.3 * MDEG)
+    d = select_dither(m, m.friction, rate=0.3 * MDEG)
     dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * d.frequency))
     shown = markup.num(dt * 1e3, "ms", digits=3)
     flat = _flat(text)
@@ -332,6 +342,7 @@ def test_unwritable_output_folder_is_bad_input(tmp_path, where):
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_layout_no_part_empty_page_and_no_text_on_a_curve(quick):
     # measured, not by rule (tests/report_layout.py): every page but the last filled to
     # MIN_FILL of its body, and no panel label, annotation or legend of a figure over a

@@ -45,13 +45,13 @@ def _results(bare_design):
     """One of every public result class, from non-GBT plants (or built directly where a
     run would take long: the printing does not depend on how the numbers were made)."""
     plant, law = bare_design
-    lc = predict_limit_cycle(pid_mass(), LAW, {"setpoint": 1.0})
-    design = select_dither(plant, law, RATE, sample_rate=1000.0)
-    chart = design_chart(plant, law, RATE, sample_rate=1000.0,
+    lc = predict_limit_cycle(pid_mass(), LAW, inputs={"setpoint": 1.0})
+    design = select_dither(plant, law, rate=RATE, sample_rate=1000.0)
+    chart = design_chart(plant, law, rate=RATE, sample_rate=1000.0,
                          amplitudes=design.amplitude * np.geomspace(0.2, 5, 7),
                          frequencies=np.geomspace(10, 100, 5))
     batch = simulate_batch(pid_mass(), [{"inputs": {"setpoint": s}} for s in (0.5, 1.0)],
-                           3.0, 1e-3, friction=LAW, summary=(1.0, 3.0))
+                           3.0, dt=1e-3, friction=LAW, summary=(1.0, 3.0))
     n = 3
     table = Table(rows=[{"rate": r, "mu": 0.0015, "max_xel": 1e-5 * r / MDEG,
                          "waveform": "sine", "cycling": True, "quenched": r > 0.2 * MDEG}
@@ -90,15 +90,15 @@ def _results(bare_design):
     )
     from toolkit.friction.laws import Stribeck
     from toolkit.models.telescope import from_toml
-    from toolkit.simulation.protocol import RampStudy
     from toolkit.simulation.simulate_laws import simulate_law
     from toolkit.studies.mechanism import MechanismStudy
+    from toolkit.studies.ramp import RampStudy
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "axis70.toml"
         path.write_text(AXIS_70M)
         axis = from_toml(path)
-    pred = DitherPredictor(plant, DesignSettings(sample_rate=1000.0), friction=law, rate=RATE)
+    pred = DitherPredictor(plant, law, rate=RATE, settings=DesignSettings(sample_rate=1000.0))
     fit = FitResult(values={"mu": 0.0015, "vc": 0.67 * MDEG, "mode_damping": [0.01, 0.02]},
                     model=None, targets=[], before=[], after=[], cost=0.1, evaluations=12)
     k = np.array([1.0, 2.0])
@@ -110,11 +110,11 @@ def _results(bare_design):
     return {
         "LimitCycle exact": lc,
         "LimitCycle df": predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-7),
-                                             {"rate": 1e-4}, method="df"),
+                                             rate=1e-4, method="df"),
         "Orbit": lc.orbit,
         "CriticalRate": critical_rate(two_mass(), Karnopp(1.0, 1.3, 1e-7),
                                       bracket=(1e-4, 2e-3), rtol=0.05, method="df"),
-        "SimulationResult": simulate(pid_mass(), LAW, 3.0, 1e-3, inputs={"setpoint": 1.0}),
+        "SimulationResult": simulate(pid_mass(), LAW, 3.0, dt=1e-3, inputs={"setpoint": 1.0}),
         "BatchSummary": batch,
         "DitherDesign": design,
         "AveragedSystem": design.averaged,
@@ -133,11 +133,12 @@ def _results(bare_design):
                                            "feasible at its best amplitude", 30.0),
         "Margins": axis.margins(),
         "design Evaluation": pred.evaluate(design.amplitude, [design.frequency]),
-        "WindowSummary": simulate(pid_mass(), LAW, 3.0, 1e-3, inputs={"setpoint": 1.0},
+        "WindowSummary": simulate(pid_mass(), LAW, 3.0, dt=1e-3, inputs={"setpoint": 1.0},
                                   record="window", window=(1.0, 3.0)),
-        "LawSimulationResult": simulate_law(pid_mass(), Stribeck(0.5, 0.8, 1e-3), 2.0, 1e-3,
+        "LawSimulationResult": simulate_law(pid_mass(), Stribeck(0.5, 0.8, 1e-3), 2.0, dt=1e-3,
                                             inputs={"setpoint": 1.0}),
-        "SimulatedCycle": compare_with_simulation(lc, pid_mass(), LAW, {"setpoint": 1.0}),
+        "SimulatedCycle": compare_with_simulation(pid_mass(), LAW, prediction=lc,
+                                                  inputs={"setpoint": 1.0}),
         "RampStudy": RampStudy(ramps=(0.0, 5.0), windows=((35.0, 40.0), (115.0, 120.0)),
                                max_xel=np.array([[5.5, 4.3], [11.0, 4.3]]) * 1e-2 * MDEG,
                                max_el=np.full((2, 2), 0.014 * MDEG), stuck_fraction=np.zeros(
@@ -254,8 +255,9 @@ def test_summary_rows_are_cut_and_text_escaped():
     assert text.splitlines()[-1].strip() == f"... {30 - _summary.MAX_ROWS + 1} more"
     page = _summary.table_html("<b>&", [("a<b", "x & y", "")])
     assert "&lt;b&gt;&amp;" in page and "a&lt;b" in page and "x &amp; y" in page
-    assert _summary.show(0.5, "%") == "50" and _summary.show(2e-3, "ms") == "2"
-    assert _summary.show(float("nan"), "s") == "nan" and _summary.show("x" * 200).endswith("\u2026")
+    assert _summary.show(0.5, unit="%") == "50" and _summary.show(2e-3, unit="ms") == "2"
+    assert _summary.show(float("nan"), unit="s") == "nan"
+    assert _summary.show("x" * 200).endswith("\u2026")
 
 
 def test_every_plot_returns_a_titled_figure_with_units(results):
@@ -289,7 +291,7 @@ def _inside(ax, z):
 @pytest.mark.parametrize("case", ["two-mass", "relay", "unnamed"])
 def test_df_plot_shows_both_curves_where_they_meet(case):
     if case == "two-mass":
-        lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4},
+        lc = predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-7), rate=1e-4,
                                  method="df")
     else:
         p = relay_plant()
@@ -315,7 +317,7 @@ def test_df_plot_shows_both_curves_where_they_meet(case):
         assert np.mean([_inside(ax, p) for p in z]) > 0.02, curve.get_label()
     # the marked stable point is the cycle the result reports
     a, f = stable[-1]["amplitude"], stable[-1]["frequency"]
-    assert any(f"A = {a:.3g}, {f / (2 * math.pi):.3g} Hz" in ln.get_label() for ln in marks)
+    assert any(f"A = {a:.3g}, {f:.3g} Hz" in ln.get_label() for ln in marks)
 
 
 def test_df_response_for_python_control(results):

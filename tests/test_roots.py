@@ -61,7 +61,7 @@ def test_vectorised_bracketed_roots_match_scalar_roots():
     # singular functions (the balance near a = b is the last), over many decades
     from scipy.optimize import brentq as scipy_brentq
 
-    from toolkit.design.selection import _bracketed_roots
+    from toolkit.design.engine import bracketed_roots
 
     rng = np.random.default_rng(3)
     n = 400
@@ -77,7 +77,7 @@ def test_vectorised_bracketed_roots_match_scalar_roots():
                          [x - r, np.arctan(1e4 * (x - r) / r)],
                          np.sqrt(np.maximum(x - lo_i, 0.0)) - np.sqrt(r - lo_i))
 
-    got = _bracketed_roots(g, lo, hi)
+    got = bracketed_roots(g, lo, hi)
     for i in range(n):
         want = scipy_brentq(lambda x, i=i: float(g(np.array([x]), np.array([i]))[0]),
                             lo[i], hi[i], xtol=1e-300, rtol=4 * np.finfo(float).eps)

@@ -61,7 +61,7 @@ def test_coasting_mass_stops_at_v0_m_over_Tc():
     m, Tc, dt = 2.0, 1.0, 1e-3
     v0 = 2.00037  # t_stop = 4.00074 s, deliberately not on a step
     law = Karnopp(Tc=Tc, Ts=1.3 * Tc, vc=1e-9)
-    r = simulate(mass(m), law, 5.0, dt, x0=[0.0, v0])
+    r = simulate(mass(m), law, 5.0, dt=dt, x0=[0.0, v0])
     t_stop = v0 * m / Tc
     moving = r.t < t_stop
     np.testing.assert_allclose(r.velocity[moving], v0 - Tc * r.t[moving] / m, rtol=0,
@@ -81,7 +81,7 @@ def test_coasting_mass_stops_at_v0_m_over_Tc():
 def test_force_below_stiction_never_moves(frac):
     """A constant force F <= Ts on a mass at rest: the law holds it (T = -F), v = 0."""
     law = Karnopp(Tc=1.0, Ts=1.5, vc=1e-6)
-    r = simulate(mass(), law, 2.0, 1e-3, inputs={"force": frac * law.Ts})
+    r = simulate(mass(), law, 2.0, dt=1e-3, inputs={"force": frac * law.Ts})
     assert np.all(r.velocity == 0.0) and np.all(r["position"] == 0.0)
     assert np.all(r.stuck)
     np.testing.assert_array_equal(r.friction, -frac * law.Ts)
@@ -99,7 +99,7 @@ def test_force_above_stiction_breaks_away_at_once(breakaway, Tb, vc):
     """
     m, Tc, Ts, dt = 2.0, 1.0, 1.5, 1e-3
     F = 1.1 * Ts
-    r = simulate(mass(m), Karnopp(Tc, Ts, vc), 0.5, dt, inputs={"force": F},
+    r = simulate(mass(m), Karnopp(Tc, Ts, vc), 0.5, dt=dt, inputs={"force": F},
                  breakaway=breakaway)
     assert not r.stuck.any()
     assert r.velocity[1] == pytest.approx((F - Tb) * dt / m, rel=1e-12)
@@ -134,7 +134,7 @@ def test_spring_pulled_mass_stick_slip_period_and_end_force():
     """
     m, k, V, Tc, Ts, dt = 1.0, 4 * math.pi**2, 0.1, 1.0, 1.5, 1e-4
     P, F_end = stick_slip_exact(m, k, V, Tc, Ts)
-    r = simulate(spring_mass(m, k), Karnopp(Tc, Ts, 1e-9), 8.0, dt,
+    r = simulate(spring_mass(m, k), Karnopp(Tc, Ts, 1e-9), 8.0, dt=dt,
                  inputs={"drive_rate": V}, x0=[Ts / k, 0.0, 0.0])
     s = r.stuck.astype(int)
     starts = np.flatnonzero(np.diff(s) == -1) + 1  # first sliding step
@@ -158,7 +158,7 @@ def test_results_do_not_depend_on_vc_once_small():
     5e-5 here), the same steps stick and the runs agree to rounding.
     """
     m, k, V, Tc, Ts, dt = 1.0, 4 * math.pi**2, 0.1, 1.0, 1.5, 1e-4
-    runs = [simulate(spring_mass(m, k), Karnopp(Tc, Ts, vc), 3.0, dt,
+    runs = [simulate(spring_mass(m, k), Karnopp(Tc, Ts, vc), 3.0, dt=dt,
                      inputs={"drive_rate": V}) for vc in (1e-7, 1e-9, 1e-12)]
     for r in runs[1:]:
         np.testing.assert_array_equal(r.stuck, runs[0].stuck)
@@ -179,7 +179,7 @@ def test_literal_stiction_breakaway_depends_on_vc_like_its_square_root():
     P, _ = stick_slip_exact(m, k, V, Tc, Ts)
 
     def period_error(vc, breakaway):
-        r = simulate(spring_mass(m, k), Karnopp(Tc, Ts, vc), 6.0, dt,
+        r = simulate(spring_mass(m, k), Karnopp(Tc, Ts, vc), 6.0, dt=dt,
                      inputs={"drive_rate": V}, x0=[Ts / k, 0.0, 0.0], breakaway=breakaway)
         starts = np.flatnonzero(np.diff(r.stuck.astype(int)) == -1) + 1
         return np.mean(np.diff(r.t[starts])) - P
@@ -196,7 +196,7 @@ def test_literal_stiction_breakaway_depends_on_vc_like_its_square_root():
 
 def test_result_api_windows_plot_and_timeresponse():
     law = Karnopp(1.0, 1.5, 1e-9)
-    r = simulate(spring_mass(), law, 2.0, 1e-3, inputs={"drive_rate": 0.1}, states=True)
+    r = simulate(spring_mass(), law, 2.0, dt=1e-3, inputs={"drive_rate": 0.1}, states=True)
     assert isinstance(r, SimulationResult)
     assert r.t.shape == (2000,) and r.states.shape == (2000, 3)
     assert r.t[-1] == pytest.approx(1.999)
@@ -234,13 +234,13 @@ def test_input_forms_agree():
     n = 500
     t = np.arange(n + 1) * dt
     f = 1.2 + np.sin(7 * t)
-    a = simulate(P, law, n * dt, dt, inputs={"force": lambda tt: 1.2 + np.sin(7 * tt)})
-    b = simulate(P, law, n * dt, dt, inputs={"force": f})
-    c = simulate(P, law, n * dt, dt, inputs={"force": f[:n]})
+    a = simulate(P, law, n * dt, dt=dt, inputs={"force": lambda tt: 1.2 + np.sin(7 * tt)})
+    b = simulate(P, law, n * dt, dt=dt, inputs={"force": f})
+    c = simulate(P, law, n * dt, dt=dt, inputs={"force": f[:n]})
     np.testing.assert_array_equal(a.velocity, b.velocity)
     np.testing.assert_array_equal(a.velocity[:-1], c.velocity[:-1])
-    d = simulate(P, law, n * dt, dt, inputs={"force": 1.2})
-    e = simulate(P, law, n * dt, dt, inputs={"force": lambda tt: 1.2})
+    d = simulate(P, law, n * dt, dt=dt, inputs={"force": 1.2})
+    e = simulate(P, law, n * dt, dt=dt, inputs={"force": lambda tt: 1.2})
     np.testing.assert_array_equal(d.velocity, e.velocity)
 
 
@@ -250,8 +250,8 @@ def test_deterministic_with_seeded_gaussian_dither():
     """The same call twice gives bitwise equal arrays (the dither is seeded)."""
     P, law = mass(), Karnopp(1.0, 1.5, 1e-9)
     d = Dither(2.0, 50.0, "gaussian", seed=7, ramp=0.1)
-    runs = [simulate(P, law, 1.0, 1e-3, inputs={"force": d}) for _ in range(2)]
-    runs.append(simulate(P, law, 1.0, 1e-3, inputs={"force": Dither(2.0, 50.0, "gaussian",
+    runs = [simulate(P, law, 1.0, dt=1e-3, inputs={"force": d}) for _ in range(2)]
+    runs.append(simulate(P, law, 1.0, dt=1e-3, inputs={"force": Dither(2.0, 50.0, "gaussian",
                                                                      seed=7, ramp=0.1)}))
     for r in runs[1:]:
         for a, b in ((r.velocity, runs[0].velocity), (r.friction, runs[0].friction),
@@ -266,14 +266,14 @@ def test_batch_matches_single_runs_bitwise_and_summary():
              for law in laws for V in (0.05, 0.1)]
     cases.append({"inputs": {"drive_rate": 0.2}, "x0": [0.01, 0.0, 0.0]})
     default = Karnopp(1.0, 1.3, 1e-9)
-    res = simulate_batch(P, cases, 2.0, 1e-3, workers=2, friction=default)
+    res = simulate_batch(P, cases, 2.0, dt=1e-3, workers=2, friction=default)
     assert len(res) == len(cases)
     for case, r in zip(cases, res, strict=True):
-        s = simulate(P, case.get("friction", default), 2.0, 1e-3, inputs=case["inputs"],
+        s = simulate(P, case.get("friction", default), 2.0, dt=1e-3, inputs=case["inputs"],
                      x0=case.get("x0"))
         assert r.velocity.tobytes() == s.velocity.tobytes()
         assert r.outputs["spring_force"].tobytes() == s.outputs["spring_force"].tobytes()
-    summ = simulate_batch(P, cases, 2.0, 1e-3, friction=default, summary=(1.0, 2.0))
+    summ = simulate_batch(P, cases, 2.0, dt=1e-3, friction=default, summary=(1.0, 2.0))
     assert isinstance(summ, BatchSummary)
     for c, r in enumerate(res):
         assert summ.peak_to_peak("spring_force")[c] == r.peak_to_peak("spring_force", 1.0, 2.0)
@@ -291,11 +291,11 @@ def test_batch_states_and_one_worker_agree_with_two():
     P = spring_mass()
     law = Karnopp(1.0, 1.5, 1e-9)
     cases = [{"inputs": {"drive_rate": V}} for V in (0.05, 0.1, 0.2)]
-    one = simulate_batch(P, cases, 1.0, 1e-3, workers=1, friction=law, states=True)
-    two = simulate_batch(P, cases, 1.0, 1e-3, workers=2, friction=law, states=True)
+    one = simulate_batch(P, cases, 1.0, dt=1e-3, workers=1, friction=law, states=True)
+    two = simulate_batch(P, cases, 1.0, dt=1e-3, workers=2, friction=law, states=True)
     for a, b, case in zip(one, two, cases, strict=True):
         assert a.states.tobytes() == b.states.tobytes()
-        s = simulate(P, law, 1.0, 1e-3, inputs=case["inputs"], states=True)
+        s = simulate(P, law, 1.0, dt=1e-3, inputs=case["inputs"], states=True)
         assert s.states.tobytes() == a.states.tobytes()
         assert a.states.shape == (1000, 3)
 
@@ -304,8 +304,8 @@ def test_discretisation_cache_keeps_plants_apart():
     """Same matrices under another name or another dt are not confused."""
     a, b = mass(), mass()
     b.name = "other"
-    ra = simulate(a, Karnopp(1.0, 1.5, 1e-9), 0.1, 1e-3, inputs={"force": 2.0})
-    rb = simulate(b, Karnopp(1.0, 1.5, 1e-9), 0.1, 2e-3, inputs={"force": 2.0})
+    ra = simulate(a, Karnopp(1.0, 1.5, 1e-9), 0.1, dt=1e-3, inputs={"force": 2.0})
+    rb = simulate(b, Karnopp(1.0, 1.5, 1e-9), 0.1, dt=2e-3, inputs={"force": 2.0})
     assert ra.name == "mass" and rb.name == "other"
     assert rb.t.size == 50 and rb.velocity[1] == pytest.approx(2 * ra.velocity[1], rel=1e-12)
 
@@ -316,14 +316,14 @@ def test_divergence_reports_time_and_state():
     P = ct.ss([[1.0, 0.0], [0.0, 0.0]], [[0.0, 1.0], [1.0, 0.0]], [[0.0, 1.0]], 0.0,
               inputs=["friction", "push"], outputs=["velocity"], states=["runaway", "v"])
     with pytest.raises(ValueError, match="unstable: eigenvalue 1\\+0j") as info:
-        simulate(P, Karnopp(1.0, 1.0, 1e-9), 100.0, 0.01, inputs={"push": 1.0})
+        simulate(P, Karnopp(1.0, 1.0, 1e-9), 100.0, dt=0.01, inputs={"push": 1.0})
     assert info.value.parameter == "plant"
     with pytest.raises(DivergenceError, match=r"state 0 \('runaway'\).*t = 6\d\.\d+ s"):
-        simulate(P, Karnopp(1.0, 1.0, 1e-9), 100.0, 0.01, inputs={"push": 1.0},
+        simulate(P, Karnopp(1.0, 1.0, 1e-9), 100.0, dt=0.01, inputs={"push": 1.0},
                  allow_unstable=True)
     with pytest.raises(DivergenceError, match="cases\\[1\\]"):
         simulate_batch(P, [{"inputs": {"push": 0.0}}, {"inputs": {"push": 1.0}}], 100.0,
-                       0.01, friction=Karnopp(1.0, 1.0, 1e-9), allow_unstable=True)
+                       dt=0.01, friction=Karnopp(1.0, 1.0, 1e-9), allow_unstable=True)
 
 
 # ----------------------------------------------------------------- bad input
@@ -354,7 +354,7 @@ def test_bad_plants_rejected(k):
     law, _, bad = _bad_plants()
     plant, msg = bad[k]
     with pytest.raises(ValueError, match=msg):
-        simulate(plant, law, 1.0, 1e-3)
+        simulate(plant, law, 1.0, dt=1e-3)
 
 
 @pytest.mark.parametrize("kwargs, msg", [
@@ -392,14 +392,45 @@ def test_bad_law_rejected(kw, msg):
 def test_bad_batch_arguments():
     P, law = mass(), Karnopp(1.0, 1.5, 1e-6)
     with pytest.raises(ValueError, match="cases must be a non-empty sequence"):
-        simulate_batch(P, [], 1.0, 1e-3, friction=law)
+        simulate_batch(P, [], 1.0, dt=1e-3, friction=law)
     with pytest.raises(ValueError, match=r"cases\[0\] has unknown keys \['rate'\]"):
-        simulate_batch(P, [{"rate": 1.0}], 1.0, 1e-3, friction=law)
+        simulate_batch(P, [{"rate": 1.0}], 1.0, dt=1e-3, friction=law)
     with pytest.raises(ValueError, match=r"cases\[0\] has no 'friction'"):
-        simulate_batch(P, [{}], 1.0, 1e-3)
+        simulate_batch(P, [{}], 1.0, dt=1e-3)
     with pytest.raises(ValueError, match=r"cases\[1\]: inputs\['force'\]"):
-        simulate_batch(P, [{}, {"inputs": {"force": np.ones(3)}}], 1.0, 1e-3, friction=law)
+        simulate_batch(P, [{}, {"inputs": {"force": np.ones(3)}}], 1.0, dt=1e-3, friction=law)
     with pytest.raises(ValueError, match="workers must be an integer >= 1"):
-        simulate_batch(P, [{}], 1.0, 1e-3, friction=law, workers=0)
+        simulate_batch(P, [{}], 1.0, dt=1e-3, friction=law, workers=0)
     with pytest.raises(TypeError, match="friction must be a toolkit.friction.karnopp.Karnopp"):
-        simulate(P, (1.0, 1.5, 1e-6), 1.0, 1e-3)
+        simulate(P, (1.0, 1.5, 1e-6), 1.0, dt=1e-3)
+
+
+def test_rate_by_name_is_the_rate_input_bitwise():
+    """``rate=`` is ``inputs={"rate": ...}`` in simulate, simulate_batch and simulate_law;
+    both at once, an unknown keyword or a positional option are refused by name."""
+    from toolkit.errors import ParameterError, ParameterTypeError
+    from toolkit.friction.laws import Stribeck
+    from toolkit.simulation.simulate_laws import simulate_law
+
+    P, law = spring_mass(), Karnopp(1.0, 1.5, 1e-6)
+    P = ct.ss(P.A, P.B, P.C, P.D, inputs=["friction", "rate"],
+              outputs=["position", "velocity", "spring_force"])
+    by_inputs = simulate(P, law, 2.0, dt=1e-3, inputs={"rate": 0.1})
+    by_name = simulate(P, law, 2.0, dt=1e-3, rate=0.1)
+    np.testing.assert_array_equal(by_inputs.velocity, by_name.velocity)
+    runs = simulate_batch(P, [{}, {"friction": Karnopp(0.5, 0.6, 1e-6)}], 2.0, dt=1e-3,
+                          friction=law, rate=0.1)
+    np.testing.assert_array_equal(runs[0].velocity, by_name.velocity)
+    s = Stribeck(1.0, 1.5, 1e-2)
+    np.testing.assert_array_equal(simulate_law(P, s, 1.0, dt=1e-3, rate=0.1).velocity,
+                                  simulate_law(P, s, 1.0, dt=1e-3, inputs={"rate": 0.1}).velocity)
+    with pytest.raises(ParameterError) as e:
+        simulate(P, law, 2.0, dt=1e-3, inputs={"rate": 0.1}, rate=0.1)
+    assert e.value.parameter == "rate"
+    with pytest.raises(ParameterError, match=r"cases\[0\]: the rate is given twice"):
+        simulate_batch(P, [{"inputs": {"rate": 0.2}}], 2.0, dt=1e-3, friction=law, rate=0.1)
+    with pytest.raises(ParameterError) as e:
+        simulate(P, law, 2.0, dt=1e-3, rte=0.1)
+    assert e.value.parameter == "rte"
+    with pytest.raises(ParameterTypeError, match="pass the others by name"):
+        simulate(P, law, 2.0, 1e-3)

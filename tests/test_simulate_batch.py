@@ -22,23 +22,23 @@ CASES = [{"inputs": {"rate": Dither(RATE, f, ramp=0.1)}} for f in (20.0, 60.0, 4
 
 
 def test_a_step_too_long_for_a_case_warns_once_with_the_shortest_step_needed():
-    needs = [resolving_step(AXIS, LAW, c["inputs"])[0] for c in CASES]
+    needs = [resolving_step(AXIS, LAW, inputs=c["inputs"])[0] for c in CASES]
     assert np.argmin(needs) == 1  # the 60 Hz case decides
     dt = 1.0 / (8 * 60.0)  # 8 steps per period of the fastest dither: allowed, too long
     with pytest.warns(StepWarning, match=f"needs dt <= {min(needs):.4g} s") as rec:
-        out = simulate_batch(AXIS, CASES, 0.3, dt, friction=LAW, workers=2)
+        out = simulate_batch(AXIS, CASES, 0.3, dt=dt, friction=LAW, workers=2)
     assert len([w for w in rec if issubclass(w.category, StepWarning)]) == 1
     assert rec[0].filename == __file__  # points at the caller's line
     assert all(r.dt == dt for r in out)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", StepWarning)
-        alone = simulate(AXIS, LAW, 0.3, dt, inputs=CASES[1]["inputs"])
+        alone = simulate(AXIS, LAW, 0.3, dt=dt, inputs=CASES[1]["inputs"])
     np.testing.assert_array_equal(out[1].friction, alone.friction)
     with warnings.catch_warnings():  # a step that resolves every case: no warning
         warnings.simplefilter("error", StepWarning)
-        simulate_batch(AXIS, CASES, 0.3, min(needs), friction=LAW, workers=2,
+        simulate_batch(AXIS, CASES, 0.3, dt=min(needs), friction=LAW, workers=2,
                        summary=(0.1, None))
-        auto = simulate_batch(AXIS, CASES, 0.1, None, friction=LAW, workers=1)
+        auto = simulate_batch(AXIS, CASES, 0.1, dt=None, friction=LAW, workers=1)
     assert all(r.dt == min(needs) for r in auto)  # the default: the shortest step needed
 
 
@@ -47,5 +47,5 @@ def test_a_bad_case_is_refused_before_any_warning_or_run():
     with warnings.catch_warnings():
         warnings.simplefilter("error", StepWarning)  # the error comes first
         with pytest.raises(ValueError, match=r"cases\[3\]") as err:
-            simulate_batch(AXIS, bad, 0.3, 1.0 / (8 * 60.0), friction=LAW, workers=2)
+            simulate_batch(AXIS, bad, 0.3, dt=1.0 / (8 * 60.0), friction=LAW, workers=2)
     assert err.value.parameter == "inputs['rate']"

@@ -59,7 +59,7 @@ def test_law_invariants_on_random_stable_plants(seed, n, Tc, ratio, log_vc, dt, 
     def drive(t):
         return bias + amp * np.sin(2 * np.pi * freq * t)
 
-    r = simulate(plant, law, 2.0, dt, inputs={"drive": drive}, x0=x0, breakaway=breakaway)
+    r = simulate(plant, law, 2.0, dt=dt, inputs={"drive": drive}, x0=x0, breakaway=breakaway)
     T, v, s = r.friction, r.velocity, r.stuck
     Ti, vi, vn = T[:-1], v[:-1], v[1:]
 
@@ -86,7 +86,7 @@ def test_law_invariants_on_random_stable_plants(seed, n, Tc, ratio, log_vc, dt, 
 def test_same_call_twice_is_bitwise_equal(seed, n):
     plant = random_plant(seed, n, 0.1)
     law = Karnopp(0.5, 0.7, 1e-6)
-    runs = [simulate(plant, law, 1.0, 1e-3, inputs={"drive": lambda t: 1.0 + np.sin(3 * t)},
+    runs = [simulate(plant, law, 1.0, dt=1e-3, inputs={"drive": lambda t: 1.0 + np.sin(3 * t)},
                      x0=np.ones(n)) for _ in range(2)]
     for a, b in ((runs[0].velocity, runs[1].velocity), (runs[0].friction, runs[1].friction),
                  (runs[0]["other"], runs[1]["other"])):

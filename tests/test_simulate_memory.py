@@ -61,8 +61,8 @@ def test_arrays_and_callables_keep_their_samples():
 def test_decimated_trace_is_the_full_trace_at_its_samples(decimate):
     d = _dither("triangle")
     inputs = {"rate": lambda t: RATE + d(t)}  # a callable: sampled up front
-    full = simulate(AXIS, LAW, 1.5, DT, inputs=inputs, states=True)
-    dec = simulate(AXIS, LAW, 1.5, DT, inputs=inputs, states=True, decimate=decimate)
+    full = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs, states=True)
+    dec = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs, states=True, decimate=decimate)
     k = slice(None, None, decimate)
     assert dec.decimate == decimate and dec.dt == full.dt == DT
     assert dec.t.size == -(-full.t.size // decimate)
@@ -79,8 +79,8 @@ def test_decimated_law_trace_with_substeps():
     """The LuGre law sub-steps (11 law steps per reported step here); decimation keeps
     every k-th reported sample, with the friction the mean over its own sub-steps."""
     law = lugre_canudas1995()
-    full = simulate(pulled_mass(), law, 20.0, 1e-2, inputs={"pull": 0.1}, states=True)
-    dec = simulate(pulled_mass(), law, 20.0, 1e-2, inputs={"pull": 0.1}, states=True,
+    full = simulate(pulled_mass(), law, 20.0, dt=1e-2, inputs={"pull": 0.1}, states=True)
+    dec = simulate(pulled_mass(), law, 20.0, dt=1e-2, inputs={"pull": 0.1}, states=True,
                    decimate=5)
     assert full.substeps == dec.substeps == 11 and dec.decimate == 5
     for a, b in ((dec.velocity, full.velocity), (dec.friction, full.friction),
@@ -118,13 +118,13 @@ def _assert_summary_matches(summ, res, t0, t1):
                          ids=["stick-slip", "gaussian dither"])
 def test_window_statistics_equal_those_of_the_full_trace(inputs):
     t0, t1 = 0.7, 1.45
-    res = simulate(AXIS, LAW, 1.5, DT, inputs=inputs)
-    summ = simulate(AXIS, LAW, 1.5, DT, inputs=inputs, record="window", window=(t0, t1))
+    res = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs)
+    summ = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs, record="window", window=(t0, t1))
     assert res.stuck.any() and summ.longest_stuck > 0
     _assert_summary_matches(summ, res, t0, t1)
     assert summ.t_start == pytest.approx(t0) and summ.t_end == pytest.approx(t1)
     # the batch's summary mode gives the same figures
-    batch = simulate_batch(AXIS, [{"inputs": inputs}], 1.5, DT, friction=LAW,
+    batch = simulate_batch(AXIS, [{"inputs": inputs}], 1.5, dt=DT, friction=LAW,
                            summary=(t0, t1), workers=1)
     assert batch.case(0, DT, summ.n_steps) == summ
 
@@ -132,8 +132,8 @@ def test_window_statistics_equal_those_of_the_full_trace(inputs):
 def test_window_statistics_of_the_other_laws():
     law = Stribeck(Tc=1.0, Ts=1.5, vs=0.01, vc=1e-6)
     kw = {"inputs": {"pull": 0.1}}
-    res = simulate(pulled_mass(), law, 20.0, 1e-3, **kw)
-    summ = simulate(pulled_mass(), law, 20.0, 1e-3, record="window", window=(10.0, 20.0),
+    res = simulate(pulled_mass(), law, 20.0, dt=1e-3, **kw)
+    summ = simulate(pulled_mass(), law, 20.0, dt=1e-3, record="window", window=(10.0, 20.0),
                     **kw)
     extremes, frac, longest = _from_trace(res, 10.0, 20.0)
     assert frac > 0.1  # stick-slip
@@ -151,12 +151,12 @@ def test_window_mode_keeps_the_stick_chatter_check():
               inputs=["friction", "push"], outputs=["velocity"])
     law = Karnopp(Tc=1.0, Ts=1.0, vc=1e-9)
     push = {"push": 1.5 * (np.arange(201) % 2)}  # on for one step, off for the next
-    res = simulate(P, law, 20.0, 0.1, inputs=push, check_step=False)
+    res = simulate(P, law, 20.0, dt=0.1, inputs=push, check_step=False)
     assert np.count_nonzero(res.stuck[1:] != res.stuck[:-1]) > 0.75 * (res.t.size - 1)
     for record in ("trace", "window"):
         with pytest.raises(ValueError, match="does not resolve the friction's stick events"):
-            simulate(P, law, 20.0, 0.1, inputs=push, record=record)
-    simulate(P, law, 20.0, 0.1, inputs=push, record="window", check_step=False)
+            simulate(P, law, 20.0, dt=0.1, inputs=push, record=record)
+    simulate(P, law, 20.0, dt=0.1, inputs=push, record="window", check_step=False)
 
 
 @pytest.mark.parametrize("kwargs, match", [
@@ -171,14 +171,14 @@ def test_window_mode_keeps_the_stick_chatter_check():
 ])
 def test_bad_recording_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match) as err:
-        simulate(AXIS, LAW, 0.5, DT, inputs={"rate": RATE}, **kwargs)
+        simulate(AXIS, LAW, 0.5, dt=DT, inputs={"rate": RATE}, **kwargs)
     assert err.value.parameter in ("decimate", "record", "window", "states")
 
 
 def test_summaries_share_their_figures_and_name_an_unknown_signal():
     inputs = {"rate": RATE}
-    one = simulate(AXIS, LAW, 0.5, DT, inputs=inputs, record="window", window=(0.2, None))
-    batch = simulate_batch(AXIS, [{"inputs": inputs}] * 2, 0.5, DT, friction=LAW,
+    one = simulate(AXIS, LAW, 0.5, dt=DT, inputs=inputs, record="window", window=(0.2, None))
+    batch = simulate_batch(AXIS, [{"inputs": inputs}] * 2, 0.5, dt=DT, friction=LAW,
                            summary=(0.2, None))
     # the scalar summary returns floats, the batch one array per case, of the same values
     assert type(one.max_abs("error")) is float and type(one.peak_to_peak("error")) is float
@@ -193,8 +193,8 @@ def test_summaries_share_their_figures_and_name_an_unknown_signal():
 
 
 def test_a_decimated_trace_prints_samples_and_its_decimation():
-    full = simulate(AXIS, LAW, 0.5, DT, inputs={"rate": RATE})
-    kept = simulate(AXIS, LAW, 0.5, DT, inputs={"rate": RATE}, decimate=10)
+    full = simulate(AXIS, LAW, 0.5, dt=DT, inputs={"rate": RATE})
+    kept = simulate(AXIS, LAW, 0.5, dt=DT, inputs={"rate": RATE}, decimate=10)
     rows = {ln.strip().split("  ")[0]: ln for ln in repr(kept).splitlines()[1:]}
     assert "steps" not in rows  # 500 samples of a 5000-step run are not 500 steps
     assert rows["samples"].split()[-1] == str(kept.t.size) == "500"
@@ -213,14 +213,14 @@ def test_tracking_window_statistics_are_half_open():
                  inputs=["friction", "push"],
                  outputs=["velocity", "elevation_error", "cross_elevation_error"])
     law, dt, t0, t1 = Karnopp(Tc=1.0, Ts=1.2, vc=1e-9), 1e-3, 0.25, 0.5
-    res = simulate(mass, law, 1.0, dt, inputs={"push": 3.0})
+    res = simulate(mass, law, 1.0, dt=dt, inputs={"push": 3.0})
     i0, i1 = 250, 500  # the samples at t0 and t1
     assert res.t[i0] == pytest.approx(t0) and res.t[i1] == pytest.approx(t1)
     x = res.outputs["elevation_error"]
     assert np.all(np.diff(x[i0:i1 + 1]) > 0)  # moving on: the sample at t1 is the largest
-    stats = window_statistics(res, t0, t1)
+    stats = window_statistics(res, t0=t0, t1=t1)
     assert stats["max_el"] == x[i1 - 1] < x[i1]
     assert stats["pp_el"] == x[i1 - 1] - x[i0]  # t0 is in, t1 is not
-    summ = simulate(mass, law, 1.0, dt, inputs={"push": 3.0}, record="window",
+    summ = simulate(mass, law, 1.0, dt=dt, inputs={"push": 3.0}, record="window",
                     window=(t0, t1))
-    assert window_statistics(summ, t0, t1) == stats
+    assert window_statistics(summ, t0=t0, t1=t1) == stats

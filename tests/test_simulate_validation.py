@@ -109,7 +109,7 @@ def test_pid_hunting_matches_event_driven_solver(pid_reference):
     """
     t_ref, x_ref, brk_ref = pid_reference
     dt = 1e-4
-    r = simulate(pid_mass(), Karnopp(TC, TS, 1e-9), 60.0, dt, inputs={"setpoint": SETPOINT})
+    r = simulate(pid_mass(), Karnopp(TC, TS, 1e-9), 60.0, dt=dt, inputs={"setpoint": SETPOINT})
     win = t_ref >= 30.0
     p2p_ref = x_ref[win].max() - x_ref[win].min()
     assert p2p_ref > 0.1  # it does hunt
@@ -142,7 +142,7 @@ def test_pid_hunting_converges_first_order(pid_reference):
     dts = [8e-4, 4e-4, 2e-4, 1e-4]
     amps, errs = [], []
     for dt in dts:
-        r = simulate(pid_mass(), law, 60.0, dt, inputs={"setpoint": SETPOINT})
+        r = simulate(pid_mass(), law, 60.0, dt=dt, inputs={"setpoint": SETPOINT})
         amps.append(r.peak_to_peak("position", 30.0, 60.0))
         early = r.t < 12.0
         errs.append(np.mean(np.abs(r["position"][early] - np.interp(r.t[early], t_ref, x_ref))))
@@ -205,7 +205,7 @@ def test_relay_feedback_reproduces_exact_limit_cycle(Tc):
     """
     P, vpk, _ = relay_cycle(Tc)
     dt = 1e-3
-    r = simulate(relay_plant(), Karnopp(Tc, Tc, 1e-9), 40.0, dt, x0=[0.1 * Tc, 0.0, 0.0])
+    r = simulate(relay_plant(), Karnopp(Tc, Tc, 1e-9), 40.0, dt=dt, x0=[0.1 * Tc, 0.0, 0.0])
     v = r.velocity
     up = np.flatnonzero((v[:-1] <= 0) & (v[1:] > 0))
     periods = np.diff(r.t[up])[-4:]
@@ -219,7 +219,7 @@ def test_relay_cycle_error_is_first_order():
     P, vpk, x0 = relay_cycle(1.0)
     errs = []
     for dt in (1e-2, 1e-3):
-        r = simulate(relay_plant(), Karnopp(1.0, 1.0, 1e-9), 12.0, dt, x0=x0)
+        r = simulate(relay_plant(), Karnopp(1.0, 1.0, 1e-9), 12.0, dt=dt, x0=x0)
         v = r.velocity
         up = np.flatnonzero((v[:-1] <= 0) & (v[1:] > 0))
         errs.append(abs(np.diff(r.t[up])[-1] - P))

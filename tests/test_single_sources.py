@@ -20,29 +20,29 @@ from toolkit.studies import sweeps as sweep
 
 @pytest.mark.parametrize("value", [3, np.int64(3), np.int32(3), np.uint8(3)])
 def test_integer_accepts_python_and_numpy_integers(value):
-    out = integer("n", value, 1)
+    out = integer("n", value, minimum=1)
     assert out == 3 and type(out) is int
 
 
 @pytest.mark.parametrize("value", [True, np.bool_(True), 3.0, np.float64(3.0), "3", None])
 def test_integer_rejects_bools_floats_and_text(value):
     with pytest.raises(ParameterTypeError, match=r"n must be an integer >= 1, got") as exc:
-        integer("n", value, 1)
+        integer("n", value, minimum=1)
     assert exc.value.parameter == "n" and isinstance(exc.value, TypeError)
 
 
 def test_integer_names_the_bound():
     with pytest.raises(ParameterError, match=r"max_events must be an integer >= 10, got 9"):
-        integer("max_events", 9, 10)
+        integer("max_events", 9, minimum=10)
 
 
 def test_public_counts_take_numpy_integers_on_a_non_gbt_plant():
     # a count read from a numpy array used to be refused by some checks and not others
-    lc = predict_limit_cycle(pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0},
+    lc = predict_limit_cycle(pid_mass(), Karnopp(0.5, 0.8, 1e-7), inputs={"setpoint": 1.0},
                              max_events=np.int64(12), samples=np.int64(200))
     assert lc.exists
     with pytest.raises(ParameterError, match="max_events") as exc:
-        predict_limit_cycle(pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0},
+        predict_limit_cycle(pid_mass(), Karnopp(0.5, 0.8, 1e-7), inputs={"setpoint": 1.0},
                             max_events=True)
     assert exc.value.parameter == "max_events"
     assert Dither(1.0, 1.0, "gaussian", seed=np.int64(7)).seed == 7

@@ -24,6 +24,7 @@ from toolkit.simulation.steps import (
     StepWarning,
     resolving_step,
 )
+from toolkit.studies import cases
 from toolkit.studies import sweeps as sw
 
 RATE = 0.3 * MDEG
@@ -57,7 +58,7 @@ def test_default_step_matches_a_fine_reference_on_the_two_mass_axis():
     run = simulate(p, TWO_MASS_LAW, 20.0, inputs=inputs)
     # this axis's wheel swings 283 times its slow rate: the band-ratio rule decides
     assert 1.0 / (run.dt * freq) > 8 * STEPS_PER_PERIOD
-    fine = simulate(p, TWO_MASS_LAW, 20.0, run.dt / 4, inputs=inputs)
+    fine = simulate(p, TWO_MASS_LAW, 20.0, dt=run.dt / 4, inputs=inputs)
     a = run.max_abs("cross_elevation_error", 15.0, 20.0)
     b = fine.max_abs("cross_elevation_error", 15.0, 20.0)
     assert abs(a / b - 1) < 0.10  # measured 21.09 against 19.66 udeg (7 %)
@@ -65,21 +66,22 @@ def test_default_step_matches_a_fine_reference_on_the_two_mass_axis():
 
 def test_the_rule(model, design):
     assert resolving_step()[0] == UNDITHERED_STEP
-    assert resolving_step(model.plant, model.friction, {"rate": RATE})[0] == UNDITHERED_STEP
+    assert resolving_step(model.plant, model.friction, inputs={"rate": RATE})[0] == UNDITHERED_STEP
     dt, rule = resolving_step(model.plant, model.friction,
-                              {"rate": RATE, "dither": _chosen(design)})
+                              inputs={"rate": RATE, "dither": _chosen(design)})
     assert dt == pytest.approx(1 / (STEPS_PER_PERIOD * design.frequency), rel=1e-12)
     assert "steps per period" in rule
     # a slow dither never gets a step longer than the undithered one
     slow = Dither(design.amplitude, 0.1)
-    assert resolving_step(model.plant, model.friction, {"dither": slow})[0] == UNDITHERED_STEP
+    assert resolving_step(model.plant, model.friction,
+                          inputs={"dither": slow})[0] == UNDITHERED_STEP
     # the two-mass axis: at least BAND_STEPS x a / v_s steps per period
     from toolkit.linear.averaged import averaged_system
     p = two_mass_plant()
     for amp, freq in (TWO_MASS_DITHER, (10 * TWO_MASS_DITHER[0], 100.0)):
         d2 = Dither(amp, freq)
         av = averaged_system(p, TWO_MASS_LAW, d2, rate=RATE)
-        dt2, rule2 = resolving_step(p, TWO_MASS_LAW, {"rate": RATE, "dither": d2})
+        dt2, rule2 = resolving_step(p, TWO_MASS_LAW, inputs={"rate": RATE, "dither": d2})
         n = 1.0 / (dt2 * freq)
         ratio = av.wheel_amplitude / abs(av.slow_wheel_rate)
         if BAND_STEPS * ratio < MAX_STEPS_PER_PERIOD:
@@ -91,7 +93,7 @@ def test_the_rule(model, design):
 
 def test_a_step_too_long_warns_with_the_step_needed(model, design):
     d = _chosen(design)
-    need = resolving_step(model.plant, model.friction, {"rate": RATE, "dither": d})[0]
+    need = resolving_step(model.plant, model.friction, inputs={"rate": RATE, "dither": d})[0]
     with pytest.warns(StepWarning, match=f"needs dt <= {need:.4g} s") as rec:
         res = model.track(RATE, dither=d, duration=1.0, dt=1e-3)
     assert rec[0].filename == __file__  # points at the caller's line
@@ -107,21 +109,22 @@ def test_sweep_steps_per_case_in_the_table_and_the_cache_key(model, design, tmp_
     kw = dict(duration=2.0, window=(1.0, 2.0), workers=1, progress=False)
     with warnings.catch_warnings():
         warnings.simplefilter("error", StepWarning)
-        table = sw.sweep(model, grid, cache_dir=tmp_path, **kw)
+        table = sw.sweep(model, grid=grid, cache_dir=tmp_path, **kw)
     dts = table["dt"]
     need = resolving_step(model.plant, model.friction,
-                          {"rate": RATE, "dither": _chosen(design)})[0]
+                          inputs={"rate": RATE, "dither": _chosen(design)})[0]
     assert dts[0] == UNDITHERED_STEP and dts[1] == pytest.approx(need, rel=1e-12)
     # the step is part of the key: the same case at another step is another record
-    nominal = sw._nominal(model)
-    settings = sw._settings(2.0, None, (1.0, 2.0), 0.0)
-    case = sw._complete({"amplitude": design.amplitude}, nominal, settings)
+    nominal = cases.nominal_friction(model)
+    settings = cases.run_settings(duration=2.0, dt=None, window=(1.0, 2.0), ramp=0.0)
+    case = cases.complete_case({"amplitude": design.amplitude}, nominal=nominal,
+                               settings=settings)
     fp = sw.model_fingerprint(model)
-    k1 = sw.case_key({**case, "dt": need}, fp)
-    k2 = sw.case_key({**case, "dt": 2 * need}, fp)
+    k1 = sw.case_key({**case, "dt": need}, fingerprint=fp)
+    k2 = sw.case_key({**case, "dt": 2 * need}, fingerprint=fp)
     assert k1 != k2
     with pytest.warns(StepWarning, match="cannot resolve the dither") as rec:
-        coarse = sw.sweep(model, grid, dt=1e-3, **kw)
+        coarse = sw.sweep(model, grid=grid, dt=1e-3, **kw)
     assert len([w for w in rec if issubclass(w.category, StepWarning)]) == 1
     assert np.all(coarse["dt"] == 1e-3)
 
@@ -129,8 +132,8 @@ def test_sweep_steps_per_case_in_the_table_and_the_cache_key(model, design, tmp_
 def test_robustness_runs_each_pair_at_one_resolving_step(model, design):
     with warnings.catch_warnings():
         warnings.simplefilter("error", StepWarning)
-        rob = sw.robustness(model, _chosen(design, ramp=0.0), n=2, seed=3, duration=2.0,
-                            window=(1.0, 2.0), workers=1, progress=False)
+        rob = sw.robustness(model, design_or_dither=_chosen(design, ramp=0.0), n=2, seed=3,
+                            duration=2.0, window=(1.0, 2.0), workers=1, progress=False)
     dts = rob.table["dt"]
     assert np.all(dts <= 1.0 / (STEPS_PER_PERIOD * design.frequency) * (1 + 1e-12))
     assert "simulator step" in rob.describe()
@@ -173,14 +176,15 @@ def test_given_steps_takes_a_given_step_without_working_it_out(monkeypatch):
 
     calls = []
     real = steps.resolving_step
-    monkeypatch.setattr(steps, "resolving_step", lambda *a: calls.append(a) or real(*a))
+    monkeypatch.setattr(steps, "resolving_step",
+                        lambda *a, **k: calls.append(a) or real(*a, **k))
     plant, law = two_mass(), Karnopp(1.0, 1.3, 1e-6)
     inputs = {"rate": 2e-4, "dither": Dither(2e-3, 30.0)}
     with warnings.catch_warnings():
         warnings.simplefilter("error", steps.StepWarning)
         with steps.given_steps():
-            assert steps.step_for(1e-3, plant, law, inputs) == 1e-3
+            assert steps.step_for(plant, law, dt=1e-3, inputs=inputs) == 1e-3
         assert calls == []
         with pytest.raises(steps.StepWarning):
-            steps.step_for(1e-3, plant, law, inputs)
+            steps.step_for(plant, law, dt=1e-3, inputs=inputs)
     assert len(calls) == 1

@@ -21,13 +21,13 @@ GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG],
 @pytest.mark.slow
 def test_dask_local_cluster_equals_local_pool(tmp_path):
     model = gbt()
-    local = sw.sweep(model, GRID, workers=2, progress=False, **RUN)
+    local = sw.sweep(model, grid=GRID, workers=2, progress=False, **RUN)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=":0",
                                   local_directory=str(tmp_path)) as cluster, \
             distributed.Client(cluster) as client:
         assert len(client.scheduler_info()["workers"]) == 2
-        on_dask = sw.sweep(model, GRID, executor=client, progress=False, **RUN)
+        on_dask = sw.sweep(model, grid=GRID, executor=client, progress=False, **RUN)
         # the command line on the same cluster, through its scheduler address
         out_csv = tmp_path / "dask.csv"
         status = cli.main(["sweep", "--amplitude", "0,0.18deg/s", "--rate", "0.1,0.3mdeg/s",

@@ -13,6 +13,7 @@ import pytest
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.dither import Dither
 from toolkit.models.telescope import TelescopeModel, gbt
+from toolkit.studies import executors, runs
 from toolkit.studies import sweeps as sw
 
 # Short runs keep the tests fast; the statistics window is the last 2 s of 6 s. The
@@ -34,7 +35,7 @@ def _direct(model, case):
             "max_xel": res.max_abs("cross_elevation_error", t0, t1),
             "pp_xel": res.peak_to_peak("cross_elevation_error", t0, t1),
             "stuck_fraction": res.stuck_fraction(t0, t1),
-            "max_stuck_time": sw.longest_stuck_time(res, t0, t1)}
+            "max_stuck_time": sw.longest_stuck_time(res, t0=t0, t1=t1)}
 
 
 class CountingExecutor(ThreadPoolExecutor):
@@ -60,7 +61,7 @@ class CountingExecutor(ThreadPoolExecutor):
 
 
 def test_sweep_table_layout_and_order(model):
-    table = sw.sweep(model, GRID, executor=CountingExecutor(), **RUN)
+    table = sw.sweep(model, grid=GRID, executor=CountingExecutor(), **RUN)
     assert len(table) == 8
     assert table.columns[:8] == ("amplitude", "frequency", "waveform", "rate", "mu", "a", "vc",
                                  "seed")
@@ -77,7 +78,7 @@ def test_sweep_matches_runs_of_the_model_built_with_that_friction(model):
     (the two laws differ only in the last bits of Tc = mu r F)."""
     grid = {"amplitude": [0.0, 0.18 * DEG], "mu": [0.0012, 0.002], "a": [1.2],
             "vc": [0.5 * MDEG]}
-    table = sw.sweep(model, grid, executor=CountingExecutor(), **RUN)
+    table = sw.sweep(model, grid=grid, executor=CountingExecutor(), **RUN)
     for row in table:
         ref = _direct(model, row)
         for k, v in ref.items():
@@ -85,78 +86,78 @@ def test_sweep_matches_runs_of_the_model_built_with_that_friction(model):
 
 
 def test_process_pool_and_threads_give_bitwise_equal_tables(model):
-    local = sw.sweep(model, GRID, workers=2, progress=False, **RUN)
-    threads = sw.sweep(model, GRID, executor=CountingExecutor(), chunksize=3, **RUN)
+    local = sw.sweep(model, grid=GRID, workers=2, progress=False, **RUN)
+    threads = sw.sweep(model, grid=GRID, executor=CountingExecutor(), chunksize=3, **RUN)
     assert local.rows == threads.rows  # == on floats: bitwise (no NaN can occur)
 
 
 def test_cache_skips_finished_cases(model, tmp_path):
     first = CountingExecutor()
-    t1 = sw.sweep(model, GRID, executor=first, cache_dir=tmp_path, **RUN)
+    t1 = sw.sweep(model, grid=GRID, executor=first, cache_dir=tmp_path, **RUN)
     assert first.cases == 8 and len(os.listdir(tmp_path)) == 8
     again = CountingExecutor()
-    t2 = sw.sweep(model, GRID, executor=again, cache_dir=tmp_path, **RUN)
+    t2 = sw.sweep(model, grid=GRID, executor=again, cache_dir=tmp_path, **RUN)
     assert again.cases == 0 and t2.rows == t1.rows
     # a larger grid computes only its new cases
     bigger = dict(GRID, rate=[0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG])
     more = CountingExecutor()
-    t3 = sw.sweep(model, bigger, executor=more, cache_dir=tmp_path, **RUN)
+    t3 = sw.sweep(model, grid=bigger, executor=more, cache_dir=tmp_path, **RUN)
     assert more.cases == 4 and len(t3) == 12
     # another model (other loop, same grid) shares no cache file
     other = CountingExecutor()
-    sw.sweep(gbt(mu=0.0016), GRID, executor=other, cache_dir=tmp_path, **RUN)
+    sw.sweep(gbt(mu=0.0016), grid=GRID, executor=other, cache_dir=tmp_path, **RUN)
     assert other.cases == 8
 
 
 def test_interrupted_sweep_resumes_without_recomputing(model, tmp_path):
-    full = sw.sweep(model, GRID, executor=CountingExecutor(), **RUN)
+    full = sw.sweep(model, grid=GRID, executor=CountingExecutor(), **RUN)
     broken = CountingExecutor(fail_after_chunks=3)
     with pytest.raises(KeyboardInterrupt):
-        sw.sweep(model, GRID, executor=broken, cache_dir=tmp_path, chunksize=1, **RUN)
+        sw.sweep(model, grid=GRID, executor=broken, cache_dir=tmp_path, chunksize=1, **RUN)
     done = len(os.listdir(tmp_path))
     assert 0 < done <= 3
     assert not [f for f in os.listdir(tmp_path) if f.endswith(".tmp")]
     resume = CountingExecutor()
-    resumed = sw.sweep(model, GRID, executor=resume, cache_dir=tmp_path, chunksize=1, **RUN)
+    resumed = sw.sweep(model, grid=GRID, executor=resume, cache_dir=tmp_path, chunksize=1, **RUN)
     assert resume.cases == 8 - done
     assert resumed.rows == full.rows
 
 
 def test_corrupt_cache_file_is_recomputed(model, tmp_path):
-    sw.sweep(model, {"rate": [0.3 * MDEG]}, executor=CountingExecutor(), cache_dir=tmp_path,
+    sw.sweep(model, grid={"rate": [0.3 * MDEG]}, executor=CountingExecutor(), cache_dir=tmp_path,
              **RUN)
     (name,) = os.listdir(tmp_path)
     (tmp_path / name).write_text("{ half a file")
     redo = CountingExecutor()
     with pytest.warns(sw.CacheRecordWarning, match="not used: not a JSON record"):
-        sw.sweep(model, {"rate": [0.3 * MDEG]}, executor=redo, cache_dir=tmp_path, **RUN)
+        sw.sweep(model, grid={"rate": [0.3 * MDEG]}, executor=redo, cache_dir=tmp_path, **RUN)
     assert redo.cases == 1
 
 
 def test_model_rebuilt_in_a_worker_is_the_callers(model):
     fp = sw.model_fingerprint(model)
-    parcel = sw._parcel(model, fp)
+    parcel = runs.pack_model(model, fingerprint=fp)
     # the GBT-like model travels as its class and parameters, whether or not it pickles
     assert parcel[0] == "params"
-    sw._WORKER_MODELS.clear()
-    rebuilt = sw._unparcel(parcel)
+    runs._WORKER_MODELS.clear()
+    rebuilt = runs.unpack_model(parcel)
     assert rebuilt is not model and sw.model_fingerprint(rebuilt) == fp
     assert sw.model_fingerprint(gbt(mu=0.0016)) != fp
 
 
 def test_sweep_rejects_bad_arguments(model, tmp_path):
     with pytest.raises(ValueError, match="amplitdue"):
-        sw.sweep(model, {"amplitdue": [1.0]})
+        sw.sweep(model, grid={"amplitdue": [1.0]})
     with pytest.raises(ValueError, match="rate"):
-        sw.sweep(model, {"rate": [-1e-6]})
+        sw.sweep(model, grid={"rate": [-1e-6]})
     with pytest.raises(ValueError, match="workers"):
-        sw.sweep(model, {"rate": [1e-6]}, workers=0)
+        sw.sweep(model, grid={"rate": [1e-6]}, workers=0)
     with pytest.raises(TypeError, match="executor"):
-        sw.sweep(model, {"rate": [1e-6]}, executor="tcp://127.0.0.1:8786", **RUN)
+        sw.sweep(model, grid={"rate": [1e-6]}, executor="tcp://127.0.0.1:8786", **RUN)
     blocker = tmp_path / "file"
     blocker.write_text("")
     with pytest.raises(ValueError, match="cache_dir"):
-        sw.sweep(model, {"rate": [1e-6]}, cache_dir=blocker / "sub", **RUN)
+        sw.sweep(model, grid={"rate": [1e-6]}, cache_dir=blocker / "sub", **RUN)
 
 
 # --------------------------------------------------------------------------- Monte Carlo
@@ -166,19 +167,19 @@ MC = {"n": 6, "seed": 3, **RUN}
 
 def test_robustness_is_seeded_and_reproducible(model):
     d = Dither(0.18 * DEG, 30.0)
-    a = sw.robustness(model, d, executor=CountingExecutor(), **MC)
-    b = sw.robustness(model, d, executor=CountingExecutor(), **MC)
+    a = sw.robustness(model, design_or_dither=d, executor=CountingExecutor(), **MC)
+    b = sw.robustness(model, design_or_dither=d, executor=CountingExecutor(), **MC)
     assert a.table.rows == b.table.rows
-    c = sw.robustness(model, d, executor=CountingExecutor(), **{**MC, "seed": 4})
+    c = sw.robustness(model, design_or_dither=d, executor=CountingExecutor(), **{**MC, "seed": 4})
     assert not np.array_equal(a.table["mu"], c.table["mu"])
     # case i depends only on (seed, i): a smaller study is a prefix of a larger one
-    small = sw.robustness(model, d, executor=CountingExecutor(), **{**MC, "n": 3})
+    small = sw.robustness(model, design_or_dither=d, executor=CountingExecutor(), **{**MC, "n": 3})
     assert small.table.rows == a.table.rows[:3]
 
 
 def test_robustness_draws_within_the_ranges_and_applies_its_definitions(model):
     d = Dither(0.18 * DEG, 30.0)
-    r = sw.robustness(model, d, executor=CountingExecutor(), **MC)
+    r = sw.robustness(model, design_or_dither=d, executor=CountingExecutor(), **MC)
     t = r.table
     assert len(t) == 6
     assert np.all((t["rate"] >= 0.06 * MDEG) & (t["rate"] <= 0.4 * MDEG))
@@ -200,7 +201,7 @@ def test_robustness_draws_within_the_ranges_and_applies_its_definitions(model):
     assert r.worst_max_xel == t["max_xel"].max() and r.worst_max_el == t["max_el"].max()
     assert r.worst_case["max_xel"] == r.worst_max_xel
     # the undithered twin of each case is the same friction and rate without dither
-    off = sw.sweep(model, [{k: row[k] for k in ("rate", "mu", "a", "vc")} for row in t],
+    off = sw.sweep(model, grid=[{k: row[k] for k in ("rate", "mu", "a", "vc")} for row in t],
                    executor=CountingExecutor(), **RUN)
     assert np.array_equal(off["pp_xel"], t["pp_xel_off"])
     summary = r.summary()
@@ -216,19 +217,19 @@ def test_robustness_draws_within_the_ranges_and_applies_its_definitions(model):
 ])
 def test_robustness_rejects_bad_arguments(model, kw, name):
     with pytest.raises((ValueError, TypeError), match=name):
-        sw.robustness(model, Dither(0.18 * DEG, 30.0), **{"n": 2, **kw})
+        sw.robustness(model, design_or_dither=Dither(0.18 * DEG, 30.0), **{"n": 2, **kw})
 
 
 def test_robustness_needs_a_dither(model):
     with pytest.raises(TypeError, match="design_or_dither"):
-        sw.robustness(model, 0.18 * DEG, n=2)
+        sw.robustness(model, design_or_dither=0.18 * DEG, n=2)
     with pytest.raises(ValueError, match="amplitude"):
-        sw.robustness(model, Dither(0.0, 30.0), n=2)
+        sw.robustness(model, design_or_dither=Dither(0.0, 30.0), n=2)
 
 
 def test_one_worker_runs_here_and_matches_the_pool(model, tmp_path):
-    pool = sw.sweep(model, GRID, workers=2, progress=False, **RUN)
-    here = sw.sweep(model, GRID, workers=1, progress=False, cache_dir=tmp_path, **RUN)
+    pool = sw.sweep(model, grid=GRID, workers=2, progress=False, **RUN)
+    here = sw.sweep(model, grid=GRID, workers=1, progress=False, cache_dir=tmp_path, **RUN)
     assert here.rows == pool.rows
     assert len(os.listdir(tmp_path)) == 8
 
@@ -236,7 +237,8 @@ def test_one_worker_runs_here_and_matches_the_pool(model, tmp_path):
 def test_robustness_plot_draws_every_case(model):
     from plot_checks import assert_result_figure
 
-    r = sw.robustness(model, Dither(0.18 * DEG, 30.0), executor=CountingExecutor(), **MC)
+    r = sw.robustness(model, design_or_dither=Dither(0.18 * DEG, 30.0),
+                      executor=CountingExecutor(), **MC)
     fig = r.plot()
     assert_result_figure(fig, "Robustness", "30 Hz")
     assert sum(len(c.get_offsets()) for c in fig.axes[0].collections) == len(r.table)
@@ -246,7 +248,7 @@ def test_robustness_of_a_design_uses_its_own_dither(model):
     from toolkit.design.selection import select_dither
 
     design = select_dither(model, rate=0.3 * MDEG)
-    r = sw.robustness(model, design, n=2, executor=CountingExecutor(), **RUN)
+    r = sw.robustness(model, design_or_dither=design, n=2, executor=CountingExecutor(), **RUN)
     d = design.dither()
     assert r.dither == {"amplitude": d.amplitude, "frequency": d.frequency,
                         "waveform": d.waveform, "ramp": d.ramp}
@@ -254,15 +256,15 @@ def test_robustness_of_a_design_uses_its_own_dither(model):
 
 
 def test_progress_bar_on_request_and_silence_otherwise(model, capsys):
-    sw.sweep(model, {"rate": [0.1 * MDEG, 0.3 * MDEG]}, executor=CountingExecutor(),
+    sw.sweep(model, grid={"rate": [0.1 * MDEG, 0.3 * MDEG]}, executor=CountingExecutor(),
              progress=True, **RUN)
     err = capsys.readouterr().err
     assert "sweep" in err and "0/2" in err and "case/s" in err
-    sw.sweep(model, {"rate": [0.1 * MDEG, 0.2 * MDEG]}, executor=CountingExecutor(),
+    sw.sweep(model, grid={"rate": [0.1 * MDEG, 0.2 * MDEG]}, executor=CountingExecutor(),
              progress=False, **RUN)
     assert capsys.readouterr().err == ""
     # default: the bar waits a second before it appears, so a short sweep stays silent
-    sw.sweep(model, {"rate": [0.15 * MDEG]}, executor=CountingExecutor(), **RUN)
+    sw.sweep(model, grid={"rate": [0.15 * MDEG]}, executor=CountingExecutor(), **RUN)
     assert capsys.readouterr().err == ""
 
 
@@ -275,12 +277,12 @@ def test_a_model_that_does_not_pickle_still_travels_and_takes_its_friction(model
     # neither the parcel to the workers nor the per-case friction copy goes through pickle
     m = _Unpicklable(dict(model.params))
     fp = sw.model_fingerprint(m)
-    parcel = sw._parcel(m, fp)
+    parcel = runs.pack_model(m, fingerprint=fp)
     assert parcel[0] == "params"
-    sw._WORKER_MODELS.clear()
-    assert sw.model_fingerprint(sw._unparcel(parcel)) == fp
-    fr = sw.friction_for(m, 0.0016, 1.3, m.friction.vc)
-    run = sw._with_friction(m, fr)
+    runs._WORKER_MODELS.clear()
+    assert sw.model_fingerprint(runs.unpack_model(parcel)) == fp
+    fr = sw.friction_for(m, mu=0.0016, a=1.3, vc=m.friction.vc)
+    run = runs.with_friction(m, friction=fr)
     assert type(run) is _Unpicklable and run.friction is fr and m.friction is not fr
     assert run.plant is m.plant
 
@@ -288,18 +290,19 @@ def test_a_model_that_does_not_pickle_still_travels_and_takes_its_friction(model
 def test_chunks_balance_the_steps_and_go_out_longest_first():
     # equal cases: chunks of MAX_CHUNK in grid order, as many per worker as fit
     even = [{"duration": 40.0, "dt": 1e-3}] * 64
-    chunks = sw._chunks(even, list(range(64)), 2, None)
+    chunks = executors.case_chunks(even, todo=list(range(64)), n_workers=2, chunksize=None)
     assert chunks == [list(range(k, k + 8)) for k in range(0, 64, 8)]
     # a case at a hundredth of the others' step costs a hundred of them: it stands alone
     # and goes first; the rest keep their order, each case exactly once
     mixed = [{"duration": 40.0, "dt": 1e-3} for _ in range(40)]
     mixed[13]["dt"] = 1e-5
-    chunks = sw._chunks(mixed, list(range(40)), 2, None)
+    chunks = executors.case_chunks(mixed, todo=list(range(40)), n_workers=2, chunksize=None)
     assert chunks[0] == [13]
     assert sorted(i for ch in chunks for i in ch) == list(range(40))
     assert all(len(ch) <= sw.MAX_CHUNK for ch in chunks)
     # a given chunk size cuts in order (the longest chunk still first)
-    assert sw._chunks(mixed, list(range(40)), 2, 20) == [list(range(20)), list(range(20, 40))]
+    assert executors.case_chunks(mixed, todo=list(range(40)), n_workers=2,
+                                 chunksize=20) == [list(range(20)), list(range(20, 40))]
 
 
 def test_longest_stuck_time_of_a_decimated_trace_is_in_seconds():
@@ -310,11 +313,11 @@ def test_longest_stuck_time_of_a_decimated_trace_is_in_seconds():
     from toolkit.simulation.simulator import simulate
 
     plant, law, dt = two_mass(), Karnopp(Tc=20.0, Ts=25.0, vc=1e-7), 1e-4
-    full = simulate(plant, law, 3.0, dt, inputs={"rate": 2e-4})
-    dec = simulate(plant, law, 3.0, dt, inputs={"rate": 2e-4}, decimate=10)
-    hold = sw.longest_stuck_time(full, 1.0, 3.0)
+    full = simulate(plant, law, 3.0, dt=dt, inputs={"rate": 2e-4})
+    dec = simulate(plant, law, 3.0, dt=dt, inputs={"rate": 2e-4}, decimate=10)
+    hold = sw.longest_stuck_time(full, t0=1.0, t1=3.0)
     assert hold > 0.05  # it sticks for a good part of the window
-    assert abs(sw.longest_stuck_time(dec, 1.0, 3.0) - hold) <= 10 * dt
+    assert abs(sw.longest_stuck_time(dec, t0=1.0, t1=3.0) - hold) <= 10 * dt
 
 
 def test_a_sweeps_step_warning_obeys_the_callers_filter(tmp_path):
@@ -333,8 +336,8 @@ def test_a_sweeps_step_warning_obeys_the_callers_filter(tmp_path):
     grid = {"amplitude": [0.18 * DEG], "frequency": [30.0], "rate": [0.3 * MDEG]}
     run = {"duration": 0.5, "dt": 1e-3, "window": (0.25, 0.5)}
     with pytest.warns(StepWarning):
-        sw.sweep(model, grid, workers=1, **run)
+        sw.sweep(model, grid=grid, workers=1, **run)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("ignore", StepWarning)
-        sw.sweep(model, grid, workers=1, **run)
+        sw.sweep(model, grid=grid, workers=1, **run)
     assert not [w for w in caught if issubclass(w.category, StepWarning)]

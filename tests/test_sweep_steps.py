@@ -14,6 +14,7 @@ from toolkit.core.units import DEG, MDEG
 from toolkit.friction.dither import Dither
 from toolkit.models.telescope import from_toml
 from toolkit.simulation.steps import StepWarning, resolving_step
+from toolkit.studies import executors, runs
 from toolkit.studies import sweeps as sw
 
 RUN = {"duration": 0.5, "window": (0.25, 0.5), "progress": False}
@@ -53,14 +54,14 @@ def client_steps(monkeypatch):
 
 
 def _recording_step(path):
-    """A :func:`toolkit.studies.sweeps._dithered_step` that appends the pid of the process it
+    """A :func:`toolkit.studies.runs.dithered_step` that appends the pid of the process it
     runs in to ``path`` (the pool forks this process, so its workers have it too)."""
-    original = sw._dithered_step
+    original = runs.dithered_step
 
     def step(model, case):
         with open(path, "a") as fh:
             fh.write(f"{os.getpid()}\n")
-        return original(model, case)
+        return original(model, case=case)
 
     return step
 
@@ -68,14 +69,14 @@ def _recording_step(path):
 def test_a_pool_works_out_the_steps_in_its_workers(axis34, client_steps, monkeypatch,
                                                    tmp_path):
     pids = tmp_path / "pids"
-    monkeypatch.setattr(sw, "_dithered_step", _recording_step(pids))
-    pool = sw.sweep(axis34, GRID, workers=2, **RUN)
+    monkeypatch.setattr(runs, "dithered_step", _recording_step(pids))
+    pool = sw.sweep(axis34, grid=GRID, workers=2, **RUN)
     # each distinct step once, all in the pool's worker processes, none here
     ran_in = [int(line) for line in pids.read_text().split()]
     assert len(ran_in) == N_KEYS and os.getpid() not in ran_in
     assert client_steps == []
     pids.unlink()
-    here = sw.sweep(axis34, GRID, workers=1, **RUN)
+    here = sw.sweep(axis34, grid=GRID, workers=1, **RUN)
     assert [int(line) for line in pids.read_text().split()] == [os.getpid()] * N_KEYS
     assert client_steps  # the count above does see this process's analyses
     assert pool.rows == here.rows  # bitwise: the same steps, the same runs
@@ -83,9 +84,10 @@ def test_a_pool_works_out_the_steps_in_its_workers(axis34, client_steps, monkeyp
         if row["amplitude"] == 0.0:
             assert row["dt"] == resolving_step()[0]
             continue
-        law = sw.friction_for(axis34, row["mu"], row["a"], row["vc"])
-        need = resolving_step(axis34.plant, law, {"rate": row["rate"],
-                                                  "dither": Dither(row["amplitude"], 30.0)})
+        law = sw.friction_for(axis34, mu=row["mu"], a=row["a"], vc=row["vc"])
+        need = resolving_step(axis34.plant, law,
+                              inputs={"rate": row["rate"],
+                                      "dither": Dither(row["amplitude"], 30.0)})
         assert row["dt"] == need[0]
 
 
@@ -103,13 +105,13 @@ class _Recording(ThreadPoolExecutor):
 
 def test_one_executor_serves_the_steps_and_the_runs_and_a_cached_sweep(axis34, tmp_path):
     first = _Recording()
-    table = sw.sweep(axis34, GRID, executor=first, cache_dir=tmp_path, **RUN)
-    assert "_steps_chunk" in first.submitted and "_run_chunk" in first.submitted
+    table = sw.sweep(axis34, grid=GRID, executor=first, cache_dir=tmp_path, **RUN)
+    assert "steps_chunk" in first.submitted and "run_chunk" in first.submitted
     # about 3 chunks of steps per worker, all before the first run
-    assert first.submitted.index("_run_chunk") == first.submitted.count("_steps_chunk") == 6
+    assert first.submitted.index("run_chunk") == first.submitted.count("steps_chunk") == 6
     again = _Recording()
-    cached = sw.sweep(axis34, GRID, executor=again, cache_dir=tmp_path, **RUN)
-    assert set(again.submitted) == {"_steps_chunk"}  # the keys need the steps, no run
+    cached = sw.sweep(axis34, grid=GRID, executor=again, cache_dir=tmp_path, **RUN)
+    assert set(again.submitted) == {"steps_chunk"}  # the keys need the steps, no run
     assert cached.rows == table.rows
     for ex in (first, again):
         ex.shutdown()
@@ -117,11 +119,11 @@ def test_one_executor_serves_the_steps_and_the_runs_and_a_cached_sweep(axis34, t
 
 def test_few_steps_are_worked_out_here(axis34, monkeypatch, tmp_path):
     pids = tmp_path / "pids"
-    monkeypatch.setattr(sw, "_dithered_step", _recording_step(pids))
+    monkeypatch.setattr(runs, "dithered_step", _recording_step(pids))
     grid = {"amplitude": [0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG]}
     ex = _Recording()
-    sw.sweep(axis34, grid, executor=ex, **RUN)
-    assert set(ex.submitted) == {"_run_chunk"}
+    sw.sweep(axis34, grid=grid, executor=ex, **RUN)
+    assert set(ex.submitted) == {"run_chunk"}
     assert [int(line) for line in pids.read_text().split()] == [os.getpid()] * 2
     ex.shutdown()
 
@@ -142,22 +144,22 @@ def _failing_step(model, case):
 
 def test_a_failed_step_in_a_worker_surfaces_and_the_pool_shuts_down_once(axis34,
                                                                           monkeypatch):
-    monkeypatch.setattr(sw, "ProcessPoolExecutor", _Shutdowns)
-    monkeypatch.setattr(sw, "_dithered_step", _failing_step)
+    monkeypatch.setattr(executors, "ProcessPoolExecutor", _Shutdowns)
+    monkeypatch.setattr(runs, "dithered_step", _failing_step)
     _Shutdowns.count = 0
     with pytest.raises(RuntimeError, match="step failed in a worker"):
-        sw.sweep(axis34, GRID, workers=2, **RUN)
+        sw.sweep(axis34, grid=GRID, workers=2, **RUN)
     assert _Shutdowns.count == 1
 
 
 def test_a_given_step_warns_once_at_the_callers_line(axis34):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", StepWarning)
-        table = sw.sweep(axis34, GRID, workers=2, dt=1e-3, **RUN)
+        table = sw.sweep(axis34, grid=GRID, workers=2, dt=1e-3, **RUN)
     steps = [w for w in caught if issubclass(w.category, StepWarning)]
     assert len(steps) == 1 and steps[0].filename == __file__
     # it names the shortest step any case needs
-    shortest = min(row["dt"] for row in sw.sweep(axis34, GRID, workers=1, **RUN))
+    shortest = min(row["dt"] for row in sw.sweep(axis34, grid=GRID, workers=1, **RUN))
     assert f"needs dt <= {shortest:.4g} s" in str(steps[0].message)
     assert all(dt == 1e-3 for dt in table["dt"])
 
@@ -169,6 +171,6 @@ def test_a_dask_cluster_works_out_the_steps_on_its_workers(axis34, client_steps,
                                   host="127.0.0.1", dashboard_address=":0",
                                   local_directory=str(tmp_path)) as cluster, \
             distributed.Client(cluster) as client:
-        on_dask = sw.sweep(axis34, GRID, executor=client, **RUN)
+        on_dask = sw.sweep(axis34, grid=GRID, executor=client, **RUN)
     assert client_steps == []
-    assert on_dask.rows == sw.sweep(axis34, GRID, workers=1, **RUN).rows
+    assert on_dask.rows == sw.sweep(axis34, grid=GRID, workers=1, **RUN).rows

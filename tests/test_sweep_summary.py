@@ -12,6 +12,7 @@ from example_axes import AXIS_70M
 from toolkit.core.units import DEG, MDEG
 from toolkit.models.telescope import from_toml, gbt
 from toolkit.simulation.steps import StepWarning
+from toolkit.studies import cases, runs
 from toolkit.studies import sweeps as sw
 
 RUN = {"duration": 3.0, "window": (2.0, 3.0)}
@@ -24,13 +25,13 @@ def _from_traces(model, table):
     rows = []
     for row in table.rows:
         case = {k: row[k] for k in table.columns if k not in sw.STATISTICS}
-        law = sw.friction_for(model, case["mu"], case["a"], case["vc"])
+        law = sw.friction_for(model, mu=case["mu"], a=case["a"], vc=case["vc"])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StepWarning)
-            res = sw._with_friction(model, law).track(
-                case["rate"], dither=sw._case_dither(case), duration=case["duration"],
+            res = runs.with_friction(model, friction=law).track(
+                case["rate"], dither=cases.case_dither(case), duration=case["duration"],
                 dt=case["dt"])
-        rows.append({**case, **sw.window_statistics(res, case["t0"], case["t1"])})
+        rows.append({**case, **sw.window_statistics(res, t0=case["t0"], t1=case["t1"])})
     return sw.Table(rows=rows, columns=table.columns, units=table.units)
 
 
@@ -42,7 +43,7 @@ def test_sweep_csv_equals_the_full_trace_csv(axis, tmp_path):
         path = tmp_path / "axis.toml"
         path.write_text(AXIS_70M)
         model = from_toml(path)
-    table = sw.sweep(model, GRID, workers=1, progress=False, **RUN)
+    table = sw.sweep(model, grid=GRID, workers=1, progress=False, **RUN)
     assert len(table) == 8
     assert max(table["max_stuck_time"]) > 0.1  # stick-slip in the undithered cases
     assert table.to_csv() == _from_traces(model, table).to_csv()
@@ -51,6 +52,6 @@ def test_sweep_csv_equals_the_full_trace_csv(axis, tmp_path):
 def test_summary_of_another_window_is_refused():
     model = gbt()
     summ = model.track(0.3 * MDEG, duration=1.0, record="window", window=(0.5, 1.0))
-    assert sw.window_statistics(summ, 0.5, 1.0)["max_stuck_time"] == summ.longest_stuck
+    assert sw.window_statistics(summ, t0=0.5, t1=1.0)["max_stuck_time"] == summ.longest_stuck
     with pytest.raises(ValueError, match="not the window"):
-        sw.window_statistics(summ, 0.4, 1.0)
+        sw.window_statistics(summ, t0=0.4, t1=1.0)

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from toolkit.core.units import MDEG
+from toolkit.studies import cases, executors
 from toolkit.studies import sweeps as sw
 
 
@@ -45,7 +46,8 @@ def test_bad_grids_name_the_axis(grid, match):
 
 def _full(**over):
     nominal = {"mu": 0.0015, "a": 1.25, "vc": 0.67 * MDEG}
-    return sw._complete(over, nominal, sw._settings(40.0, 1e-3, (35.0, 40.0), 0.0))
+    settings = cases.run_settings(duration=40.0, dt=1e-3, window=(35.0, 40.0), ramp=0.0)
+    return cases.complete_case(over, nominal=nominal, settings=settings)
 
 
 def test_case_defaults_are_the_papers_operating_point():
@@ -74,19 +76,20 @@ def test_bad_case_values_name_the_parameter(over, name):
 def test_bad_run_settings_name_the_parameter(kw, name):
     args = {"duration": 40.0, "dt": 1e-3, "window": (35.0, 40.0), "ramp": 0.0, **kw}
     with pytest.raises((ValueError, TypeError), match=name):
-        sw._settings(**args)
+        cases.run_settings(**args)
 
 
 def test_case_key_depends_on_every_field_and_the_model():
     base = _full()
-    key = sw.case_key(base, "model-A")
-    assert key == sw.case_key(dict(reversed(list(base.items()))), "model-A")  # order-free
-    assert key != sw.case_key(base, "model-B")
+    key = sw.case_key(base, fingerprint="model-A")
+    # order-free
+    assert key == sw.case_key(dict(reversed(list(base.items()))), fingerprint="model-A")
+    assert key != sw.case_key(base, fingerprint="model-B")
     for field in base:
         changed = dict(base)
         changed[field] = "sine" if field == "waveform" and base[field] != "sine" else (
             "square" if field == "waveform" else base[field] + 1)
-        assert sw.case_key(changed, "model-A") != key, field
+        assert sw.case_key(changed, fingerprint="model-A") != key, field
 
 
 def _table():
@@ -155,31 +158,31 @@ def test_atomic_write_failure_keeps_the_old_file(tmp_path):
 
 def test_executor_resolution():
     with ThreadPoolExecutor(1) as ex:
-        assert sw._resolve_executor(ex, 2) == (ex, False)
-    pool, owned = sw._resolve_executor(None, 2)
+        assert executors.resolve_executor(ex, workers=2) == (ex, False)
+    pool, owned = executors.resolve_executor(None, workers=2)
     try:
         assert owned and pool._max_workers == 2
     finally:
         pool.shutdown()
     with pytest.raises(TypeError, match="executor"):
-        sw._resolve_executor("localhost:8786", 2)
+        executors.resolve_executor("localhost:8786", workers=2)
 
 
 def test_cached_record_is_read_back_only_when_complete(tmp_path: Path):
     case, key = _full(), "k" * 32
     good = tmp_path / "good.json"
     stats = {k: 0.5 for k in sw.STATISTICS}
-    sw.atomic_write(good, sw.cache_record(key, case, stats))
-    assert sw.read_cache_record(good, key, case) == (stats, None)
+    sw.atomic_write(good, sw.cache_record(key, case=case, stats=stats))
+    assert sw.read_cache_record(good, key=key, case=case) == (stats, None)
     bad = tmp_path / "bad.json"
     bad.write_text('{"stats": {"max_el": 1.0}')  # truncated
-    got, reason = sw.read_cache_record(bad, key, case)
+    got, reason = sw.read_cache_record(bad, key=key, case=case)
     assert got is None and "JSON" in reason
-    assert sw.read_cache_record(tmp_path / "missing.json", key, case) == (None, None)
+    assert sw.read_cache_record(tmp_path / "missing.json", key=key, case=case) == (None, None)
 
 
 def test_case_key_changes_with_the_code(monkeypatch):
     c = _full()
-    key = sw.case_key(c, "model-A")
-    monkeypatch.setattr(sw, "code_digest", lambda: "other-code")
-    assert sw.case_key(c, "model-A") != key
+    key = sw.case_key(c, fingerprint="model-A")
+    monkeypatch.setattr(cases, "code_digest", lambda: "other-code")
+    assert sw.case_key(c, fingerprint="model-A") != key

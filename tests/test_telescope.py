@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from toolkit.core.units import DEG, LBF_IN, MDEG
-from toolkit.models.telescope import GBT_TOML, INPUTS, OUTPUTS, SCHEMA, from_toml, gbt
+from toolkit.models.schema import GBT_TOML, INPUTS, OUTPUTS, SCHEMA
+from toolkit.models.telescope import from_toml, gbt
 
 
 @pytest.fixture(scope="module")
@@ -107,7 +108,7 @@ def test_overrides_and_unknown_key():
 def test_commanded_angle(model):
     t = np.array([0.0, 10.0])
     assert model.commanded_angle(t, 0.3 * MDEG)[1] == pytest.approx(3 * MDEG)
-    assert model.commanded_angle(t, 0.3 * MDEG, "wheel")[1] == pytest.approx(
+    assert model.commanded_angle(t, 0.3 * MDEG, coordinate="wheel")[1] == pytest.approx(
         3 * MDEG * model.wheel_ratio)
 
 

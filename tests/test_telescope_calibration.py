@@ -33,8 +33,8 @@ def ev_builtin():
     return calibrate.evaluate(gbt(), dither_sweep=False)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("which", ["ev", "ev_builtin"])
+# the calibrated model's evaluation (fixture ev) is the slow part; ev_builtin is quick
+@pytest.mark.parametrize("which", [pytest.param("ev", marks=pytest.mark.slow), "ev_builtin"])
 def test_stick_slip_amplitude_at_0p3(which, request):
     e = request.getfixturevalue(which)
     # paper: 1.4 mdeg peak-to-peak cross-elevation error, within 30 %
@@ -43,8 +43,7 @@ def test_stick_slip_amplitude_at_0p3(which, request):
     assert e.el_max_mdeg == pytest.approx(0.19, rel=0.5)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("which", ["ev", "ev_builtin"])
+@pytest.mark.parametrize("which", [pytest.param("ev", marks=pytest.mark.slow), "ev_builtin"])
 def test_onset_between_0p3_and_0p5(which, request):
     e = request.getfixturevalue(which)
     for r in calibrate.STICK_RATES_MDEG_S:  # stick-slip: both stuck and slipping
@@ -70,7 +69,6 @@ def test_dithered_targets(ev):
     assert a[0] == 0.03 and a[-1] == 0.45
 
 
-@pytest.mark.slow
 def test_builtin_model_leaks_far_less(ev_builtin):
     """The built-in model's compliant drives isolate the dish: with the paper's dither
     it leaves over 20 x less than the paper's 0.08 mdeg (docs/guide/gbt-dithered.md)."""
@@ -82,7 +80,6 @@ def test_every_target_of_the_calibrated_model(ev):
     assert ev.met, {k: v for k, v in ev.targets().items() if not v[0]}
 
 
-@pytest.mark.slow
 def test_track_from_rest_and_steady():
     """track(): the natural start (rest) and the steady start reach the same smooth motion
     at 1 mdeg/s. At 0.3 mdeg/s two attractors coexist: stick-slip from rest (the paper's
@@ -108,7 +105,7 @@ def test_track_dither_is_azimuth_rate():
     iz = list(P.state_labels).index("rate_integral")
     assert P.B[iz, P.input_labels.index("dither")] == pytest.approx(m.wheel_ratio)
     assert P.B[iz, P.input_labels.index("rate")] == pytest.approx(m.wheel_ratio)
-    res = m.track(0.3 * MDEG, calibrate.dither(0.18), duration=1.0)
+    res = m.track(0.3 * MDEG, dither=calibrate.dither(amplitude_deg_s=0.18), duration=1.0)
     assert np.isfinite(res["cross_elevation_error"]).all()
     # n_steps = floor(duration / dt) samples from t = 0
     assert res.t[-1] == pytest.approx((math.floor(1.0 / res.dt) - 1) * res.dt, rel=1e-12)
@@ -119,12 +116,13 @@ def test_track_dither_is_azimuth_rate():
 def test_write_tags_calibrated(tmp_path):
     """calibrate.write stores values in a parameter file, tags them calibrated with the
     target that set them and keeps the reason; the file still loads."""
-    from toolkit.models.telescope import GBT_TOML, from_toml
+    from toolkit.models.schema import GBT_TOML
+    from toolkit.models.telescope import from_toml
 
     path = tmp_path / "gbt.toml"
     path.write_text(GBT_TOML.read_text())
     calibrate.write({"gear_stiffness": 9e7, "mode_elevation_gain": [1.0, 2.0, 3.0, 4.0]},
-                    path)
+                    path=path)
     m = from_toml(path)
     assert m.params["gear_stiffness"].value == 9e7
     assert m.params["gear_stiffness"].provenance == "calibrated"
@@ -133,15 +131,14 @@ def test_write_tags_calibrated(tmp_path):
     assert m.params["mode_elevation_gain"].value == (1.0, 2.0, 3.0, 4.0)
     assert m.params["mu"].provenance == "published"  # others untouched
     with pytest.raises(ValueError, match="mu"):
-        calibrate.write({"mu": 0.001}, path)  # not a calibration parameter
-    from toolkit.models.telescope import GBT_DITHERED_TOML
+        calibrate.write({"mu": 0.001}, path=path)  # not a calibration parameter
+    from toolkit.models.schema import GBT_DITHERED_TOML
 
     for built_in in (GBT_TOML, GBT_DITHERED_TOML):  # the package's own files: never
         with pytest.raises(ValueError, match="never written"):
-            calibrate.write({"gear_stiffness": 9e7}, built_in)
+            calibrate.write({"gear_stiffness": 9e7}, path=built_in)
 
 
-@pytest.mark.slow
 def test_pinion_torque_below_paper_bound():
     """Paper section IV (Fig. 4b): at 0.3 mdeg/s the torque at the pinion stays below
     5642 N m (50,000 lb-in). The simulated pinion torque per drive, dynamics included,

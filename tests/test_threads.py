@@ -28,7 +28,7 @@ def spy(*a, **k):
     return solve(*a, **k)
 lcm.np.linalg.solve = spy
 before = [i["num_threads"] for i in ThreadpoolController().info() if i["user_api"] == "blas"]
-lc = lcm.predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4})
+lc = lcm.predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-6), rate=1e-4)
 after = [i["num_threads"] for i in ThreadpoolController().info() if i["user_api"] == "blas"]
 print(json.dumps({"before": before, "inside": seen, "after": after, "exists": lc.exists}))
 """

@@ -113,7 +113,6 @@ def test_amplitude_units_in_table(model, design):
 
 # a coarse step on purpose: what the test checks does not need the dither resolved
 @pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
-@pytest.mark.slow
 def test_gaussian_verdict_against_simulator(model):
     from toolkit.friction.dither import Dither
     d = select_dither(model, rate=RATE, choose_waveform=True)
@@ -135,7 +134,7 @@ def test_bare_plant_validation():
     from toolkit.friction.karnopp import Karnopp
     p = two_mass_plant()
     law = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
-    d = select_dither(p, law, RATE, sample_rate=1000.0)
+    d = select_dither(p, law, rate=RATE, sample_rate=1000.0)
     v = validate(d, p, friction=law, amplitudes=[d.amplitude], duration=4.0,
                  window=(3.0, 4.0), ramp=1.0)
     assert v.amplitudes.size == 1 and v.frequency == d.frequency

@@ -1,5 +1,6 @@
-"""``python -m toolkit``: the ``dither`` command line."""
+"""``python -m toolkit``: the toolkit's ``dither`` command line (every subcommand but
+``report``, which the installed ``dither`` command adds from :mod:`reports.cli`)."""
 
-from toolkit.cli.commands import main
+from toolkit.cli import main
 
 raise SystemExit(main())

@@ -15,7 +15,8 @@ of the program without reading the message::
 from __future__ import annotations
 
 __all__ = ["ParameterError", "ParameterTypeError", "ResourceLimitError", "PlantTypeError",
-           "DivergenceError", "NoWorkerError", "StepWarning", "CacheRecordWarning"]
+           "DivergenceError", "NoWorkerError", "StepWarning", "CacheRecordWarning",
+           "UsageError"]
 
 
 class ParameterError(ValueError):
@@ -80,3 +81,8 @@ class CacheRecordWarning(UserWarning):
     """A cache record that was not used (unreadable, damaged or not of this case), or
     could not be written; the message names the file and the reason. The case is
     computed again, so the result is right either way."""
+
+
+class UsageError(Exception):
+    """Bad input found by the ``dither`` command line itself (an unknown option, a value
+    out of range, an unwritable output path): exit status 2, one line on stderr."""

@@ -1,4 +1,4 @@
-"""Deprecated alias of :mod:`toolkit.simulation.resources`,
+"""Deprecated alias of :mod:`toolkit.core.resources`,
 kept for one release; import from there."""
 
 from toolkit.compat import alias

@@ -2,9 +2,10 @@
 
 ``{cli-help}`` alone prints ``dither --help`` and then, under a heading each, the help
 of every subcommand the parser has; with an argument (``{cli-help} select``) it prints
-that subcommand's help only. The text comes from the parser of
-:mod:`toolkit.cli.commands` while the documentation is built, so the command-line reference
-cannot drift from the options the command really has.
+that subcommand's help only. The text comes from the parser of the installed command,
+:func:`reports.cli.build_parser` (the toolkit's subcommands and ``report``), while the
+documentation is built, so the command-line reference cannot drift from the options the
+command really has.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ def _subparsers(parser) -> dict:
 
 def help_texts(width: int = 88) -> tuple[str, dict[str, str]]:
     """``dither --help`` and each subcommand's ``--help``, at `width` columns."""
-    from toolkit.cli.commands import build_parser
+    from reports.cli import build_parser
 
     old = os.environ.get("COLUMNS")
     os.environ["COLUMNS"] = str(width)

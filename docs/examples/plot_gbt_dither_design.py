@@ -34,8 +34,8 @@ fig_chart = chart.plot()
 # The simulator with the chosen dither, without dither, and with the paper's dither.
 dt = 1.0e-4  # s: about 320 steps per dither period
 off = model.track(rate)
-on = model.track(rate, design.dither(ramp=PAPER_RUN.ramp), dt=dt)
-paper = model.track(rate, PAPER_RUN.dither(), dt=dt)
+on = model.track(rate, dither=design.dither(ramp=PAPER_RUN.ramp), dt=dt)
+paper = model.track(rate, dither=PAPER_RUN.dither(), dt=dt)
 for name, r in (("no dither", off), ("chosen dither", on), ("paper's dither", paper)):
     print(f"{name:>15}: max |cross-elevation| over 35-40 s "
           f"{r.max_abs('cross_elevation_error', 35, 40) / MDEG * 1e3:8.3f} udeg, "

@@ -17,7 +17,7 @@ from toolkit.plotting import figures
 
 model = gbt()
 rate = 0.3 * MDEG
-lc = predict_limit_cycle(model.plant, model.friction, {"rate": rate})
+lc = predict_limit_cycle(model.plant, model.friction, rate=rate)
 print(f"exists {lc.exists}, stable {lc.stable}, period {lc.period:.2f} s, "
       f"{lc.events_per_period} stick-slips per period")
 print(f"p-p cross-elevation error {lc.peak_to_peak['cross_elevation_error'] / MDEG:.4f} mdeg, "
@@ -27,7 +27,7 @@ print(f"p-p cross-elevation error {lc.peak_to_peak['cross_elevation_error'] / MD
 # %%
 # The describing function of the Coulomb relay cannot represent stiction: it predicts a
 # different cycle and says so.
-df = predict_limit_cycle(model.plant, model.friction, {"rate": rate}, method="df")
+df = predict_limit_cycle(model.plant, model.friction, rate=rate, method="df")
 print(f"describing function: period {df.period:.2f} s, p-p cross-elevation "
       f"{df.peak_to_peak['cross_elevation_error'] / MDEG:.3f} mdeg")
 print(df.reason)

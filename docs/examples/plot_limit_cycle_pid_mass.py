@@ -19,18 +19,18 @@ plant = pid_mass()  # m = 1 kg, kp = 4, kd = 2, ki = 2 (SI)
 law = Karnopp(Tc=0.5, Ts=0.8, vc=1e-7)  # N, N, m/s
 inputs = {"setpoint": 1.0}  # m
 
-exact = predict_limit_cycle(plant, law, inputs)
+exact = predict_limit_cycle(plant, law, inputs=inputs)
 print(f"exact: exists {exact.exists}, stable {exact.stable}, period {exact.period:.4f} s, "
       f"position p-p {exact.peak_to_peak['position']:.6f} m, "
       f"stuck {exact.stuck_fraction:.3f} of the period")
 print(f"       {exact.events_per_period} stick-slip events per period; {exact.reason}")
 
-df = predict_limit_cycle(plant, law, inputs, method="df")
+df = predict_limit_cycle(plant, law, inputs=inputs, method="df")
 print(f"describing function: exists {df.exists}; {df.reason}")
 
 # %%
 # The settled simulation at dt = 1 ms, measured over its last whole orbit.
-sim = compare_with_simulation(exact, plant, law, inputs)
+sim = compare_with_simulation(plant, law, prediction=exact, inputs=inputs)
 print(f"simulated period {sim.period:.4f} s, position p-p "
       f"{sim.peak_to_peak['position']:.6f} m")
 print(f"relative errors of the exact prediction: period {sim.period_error:+.1e}, "

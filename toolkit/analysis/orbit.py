@@ -24,6 +24,10 @@ import numpy as np
 from scipy.linalg import expm as _scipy_expm
 
 from toolkit.core.roots import brentq
+from toolkit.core.signature import keywords
+
+__all__ = ["expm", "doubling_powers", "binary_power", "carried_rows", "Loop", "balance",
+           "Flow", "PhaseEnd", "Segment", "HybridLoop", "sample_segment"]
 
 _CHUNK = 256  # grid points tested per vectorised step of the event search
 _SUB = 64  # sub-grid points per grid step when a crossing is bracketed
@@ -32,6 +36,7 @@ _BITS = 48  # binary digits of a fraction of the grid step (resolution h / 2**48
 _PADE_FROM = 64  # states from which expm uses scipy's Pade approximant
 
 
+@keywords
 def expm(M):
     """Matrix exponential by scaling and squaring of a Taylor series (numpy only).
 
@@ -42,6 +47,16 @@ def expm(M):
     loaded machine against microseconds here). From ``_PADE_FROM`` states on, where
     the matrix products dominate, SciPy's Pade approximant (about a third of the
     products) is used.
+
+    Parameters
+    ----------
+    M : array_like, shape (n, n)
+        The matrix.
+
+    Returns
+    -------
+    ndarray, shape (n, n)
+        ``e^M``.
     """
     M = np.asarray(M, dtype=float)
     if M.shape[0] > _PADE_FROM:
@@ -62,17 +77,55 @@ def expm(M):
     return E
 
 
-def _doubling_powers(E, K):
+@keywords
+def doubling_powers(E, *, K):
     """``[E, E^2, E^4, ...]`` up to ``E^(K/2)`` (``K`` a power of two): the powers for
-    :func:`_binary_power` below ``K`` and for :func:`_carried_rows` over ``K`` steps."""
+    :func:`binary_power` below ``K`` and for :func:`carried_rows` over ``K`` steps.
+
+    Parameters
+    ----------
+    E : ndarray, shape (m, m)
+        One step of the flow.
+    K : int
+        A power of two: the number of steps the powers serve.
+
+    Returns
+    -------
+    list of ndarray
+        ``powers[j] = E^(2^j)``.
+
+    See Also
+    --------
+    binary_power, carried_rows : their users.
+    """
     powers = [E]
     while 2 ** len(powers) < K:
         powers.append(powers[-1] @ powers[-1])
     return powers
 
 
-def _binary_power(powers, xa, k):
-    """``E^k @ xa`` from ``powers[j] = E^(2^j)``, by the binary digits of k."""
+@keywords
+def binary_power(powers, *, xa, k):
+    """``E^k @ xa`` from ``powers[j] = E^(2^j)``, by the binary digits of k.
+
+    Parameters
+    ----------
+    powers : list of ndarray
+        ``E^(2^j)`` (:func:`doubling_powers`), enough for the digits of ``k``.
+    xa : ndarray, shape (m,) or (m, p)
+        The (augmented) state.
+    k : int
+        Steps, >= 0.
+
+    Returns
+    -------
+    ndarray
+        ``E^k @ xa``.
+
+    See Also
+    --------
+    doubling_powers : the powers.
+    """
     j = 0
     while k:
         if k & 1:
@@ -82,9 +135,11 @@ def _binary_power(powers, xa, k):
     return xa
 
 
+@keywords
 @dataclass
 class Loop:
-    """The plant's matrices split for the friction law (see :func:`loop_from_plant`)."""
+    """The plant's matrices split for the friction law (see
+    :func:`toolkit.analysis.loops.loop_from_plant`)."""
 
     A: np.ndarray
     B: np.ndarray
@@ -157,7 +212,8 @@ class Loop:
         return x, self.N0 @ sol[n:]
 
 
-def balance(A, B, C, sweeps=30):
+@keywords
+def balance(A, B, C, *, sweeps=30):
     """Diagonal state scaling that balances the realisation, in powers of two.
 
     Returns ``t`` such that ``A' = A * t / t[:, None]`` (``T^-1 A T``, ``T = diag(t)``),
@@ -165,6 +221,22 @@ def balance(A, B, C, sweeps=30):
     as large as the column of ``[A'; C']`` (Osborne's iteration, off-diagonal 2-norms).
     Powers of two keep the transformation exact, so a realisation differing only by a
     diagonal similarity gives the same balanced matrices up to powers of two.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix.
+    B : ndarray, shape (n, m)
+        Input matrix.
+    C : ndarray, shape (p, n)
+        Output matrix.
+    sweeps : int
+        Most passes of Osborne's iteration over the states.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        The scaling ``t``, powers of two.
     """
     n = A.shape[0]
     t = np.ones(n)
@@ -192,6 +264,7 @@ def balance(A, B, C, sweeps=30):
     return t
 
 
+@keywords
 class Flow:
     """Affine flow x' = A x + w with exact propagation and first-event search.
 
@@ -215,21 +288,21 @@ class Flow:
         # Eh^(2^j) for the binary digits of a whole number of grid steps below _CHUNK,
         # and Eh^_CHUNK; the event rows are carried along the grid on their own
         # (rows @ Eh^(k+1), m rows of n + 1), so no power of Eh is stored for each step
-        bp = _doubling_powers(Eh, _CHUNK)
+        bp = doubling_powers(Eh, K=_CHUNK)
         self.binary = np.array(bp)
         self.EK = bp[-1] @ bp[-1]
         # R[k] = rows @ Eh^(k+1), kept as one (K m, n + 1) matrix: a single matrix-vector
         # product gives every grid value (a stack of K small products costs 4 x more)
-        self.R = _carried_rows(self.rows, bp, _CHUNK).reshape(-1, n + 1)
+        self.R = carried_rows(self.rows, powers=bp, K=_CHUNK).reshape(-1, n + 1)
         self.delta = h / _SUB
         Ed = expm(M * self.delta)
         # Ed^(2^j) for the binary digits of a whole number of sub-steps below _SUB (a few
         # squarings instead of every power: n^3 each), and the event rows carried along
         # the sub-grid on their own, as on the grid
-        sp = _doubling_powers(Ed, _SUB)
+        sp = doubling_powers(Ed, K=_SUB)
         self.sub_binary = np.array(sp)
         # Rsub[k] = rows @ expm(M (k+1) delta), as one (_SUB m, n + 1) matrix
-        self.Rsub = _carried_rows(self.rows, sp, _SUB).reshape(-1, n + 1)
+        self.Rsub = carried_rows(self.rows, powers=sp, K=_SUB).reshape(-1, n + 1)
         # Taylor series on a sub-interval: with ||A|| delta <= 2, 32 terms leave < 1e-25
         # (the drive column w only enters linearly: the A block decides)
         self.taylor_ok = np.abs(A).sum(axis=0).max() * self.delta <= 2.0
@@ -266,11 +339,11 @@ class Flow:
 
     def steps(self, xa, k):
         """``Eh^k @ xa`` for 0 <= k < _CHUNK grid steps, by the binary digits of k."""
-        return _binary_power(self.binary, xa, k)
+        return binary_power(self.binary, xa=xa, k=k)
 
     def sub_steps(self, xa, k):
         """``expm(M k delta) @ xa`` for 0 <= k < _SUB sub-steps, by the binary digits of k."""
-        return _binary_power(self.sub_binary, xa, k)
+        return binary_power(self.sub_binary, xa=xa, k=k)
 
     @property
     def fine(self):
@@ -366,7 +439,13 @@ class Flow:
                 else:
                     gr = self.rows @ self.at(xl, width)
                 best = None
-                for i in np.flatnonzero(gr <= 0.0):
+                hits = np.flatnonzero(gr <= 0.0)
+                if hits.size == 0:
+                    # a graze: the grid's value at the bracket's end was <= 0, the same
+                    # state propagated along another path is positive by a rounding
+                    # error; the event is the row nearest zero, at the bracket's end
+                    hits = [int(np.argmin(gr))]
+                for i in hits:
                     tau, xe = self._root_in(xl, int(i), width)
                     if best is None or tau < best[0]:
                         best = (tau, xe, int(i))
@@ -389,9 +468,28 @@ def _bracketed_root(f, width, xtol):
     return brentq(f, 0.0, width, xtol=xtol * width, rtol=4 * np.finfo(float).eps)
 
 
-def _carried_rows(rows, powers, K):
+@keywords
+def carried_rows(rows, *, powers, K):
     """``R[k] = rows @ E^(k+1)`` for k < K (a power of two), from ``powers[j] =
-    E^(2^j)``: by doubling, ``R[s:2s] = R[:s] @ E^s``."""
+    E^(2^j)``: by doubling, ``R[s:2s] = R[:s] @ E^s``.
+
+    Parameters
+    ----------
+    rows : ndarray, shape (r, m)
+        The rows carried (event functions on the augmented state).
+    powers : list of ndarray
+        ``E^(2^j)`` (:func:`doubling_powers` for ``K``).
+    K : int
+        A power of two: the steps.
+
+    Returns
+    -------
+    ndarray, shape (K, r, m)
+
+    See Also
+    --------
+    doubling_powers : the powers.
+    """
     R = np.empty((K,) + rows.shape)
     R[0] = rows @ powers[0]
     s, j = 1, 0
@@ -417,6 +515,7 @@ class PhaseEnd(Enum):
     GRAZING = "grazing"
 
 
+@keywords
 @dataclass
 class Segment:
     kind: str  # "stick" or "slip"
@@ -425,11 +524,31 @@ class Segment:
     duration: float
 
 
+@keywords
 class HybridLoop:
-    """The stick-slip hybrid system of one loop and one friction law."""
+    """The stick-slip hybrid system of one loop and one friction law.
 
-    def __init__(self, loop: Loop, Tc: float, Ts: float, grid_step=None, max_phase_time=None,
-                 band=0.0, switching=False):
+    Parameters
+    ----------
+    loop : Loop
+        The split loop, its constant inputs included.
+    Tc, Ts : float
+        Coulomb and stiction levels, N m.
+    grid_step : float, optional
+        Grid step (s) on which event functions are bracketed; default pi / (8 w_max)
+        with w_max the fastest oscillation of the slip and stick dynamics, and at most
+        ``0.1 / |lambda|_min``.
+    max_phase_time : float, optional
+        Longest phase, s; default 60 / (slowest decay rate of the dynamics).
+    band : float
+        Velocity band at which a slip ends, rad/s (0: the continuous law).
+    switching : bool
+        True for a relay whose output does not act directly on the velocity: every zero
+        crossing reverses the slip and nothing sticks.
+    """
+
+    def __init__(self, loop: Loop, *, Tc: float, Ts: float, grid_step=None,
+                 max_phase_time=None, band=0.0, switching=False):
         self.loop = loop
         self.band = float(band)
         self.Tc, self.Ts = float(Tc), float(Ts)
@@ -611,8 +730,26 @@ class HybridLoop:
         return -(X @ self.q + self.q0)
 
 
-def sample_segment(flow, x0, duration, npts):
-    """States at npts evenly spaced times over [0, duration] (exact propagation)."""
+@keywords
+def sample_segment(flow, *, x0, duration, npts):
+    """States at npts evenly spaced times over [0, duration] (exact propagation).
+
+    Parameters
+    ----------
+    flow : Flow
+        The phase's affine flow.
+    x0 : ndarray, shape (n,)
+        State at the start of the phase.
+    duration : float
+        Length of the phase, s.
+    npts : int
+        Samples, both ends included.
+
+    Returns
+    -------
+    tuple
+        ``(t, X)``: the times from the start, s, and the states, one row each.
+    """
     n1 = x0.size + 1
     t = np.linspace(0.0, duration, npts)
     if npts < 2 or duration <= 0:

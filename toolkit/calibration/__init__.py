@@ -1,7 +1,7 @@
 """Calibrate an axis model to measured numbers, and the GBT-like model to the paper.
 """
 
-from toolkit.calibration.fitting import (  # noqa: F401
+from toolkit.calibration.fitting import (
     QUANTITIES,
     FitResult,
     FreeParameter,
@@ -14,3 +14,6 @@ from toolkit.calibration.fitting import (  # noqa: F401
     write_axis_file,
     write_calibrated,
 )
+
+__all__ = ["QUANTITIES", "FitResult", "FreeParameter", "Settings", "Target", "fit", "measure",
+           "read_targets", "stick_slip_onset", "write_axis_file", "write_calibrated"]

@@ -72,16 +72,28 @@ import math
 import re
 import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
+from toolkit.calibration.fitting import FreeParameter, Settings, Target, fit, write_axis_file
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
+from toolkit.core.signature import keywords
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.dither import Dither
-from toolkit.models.telescope import TelescopeModel, gbt, gbt_dithered, is_built_in
+from toolkit.models.schema import is_built_in, state_names
+from toolkit.models.telescope import TelescopeModel, gbt, gbt_dithered
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.simulation.simulator import simulate_batch
+
+__all__ = ["PAPER", "WINDOW", "DURATION", "DT", "DT_DITHER", "STICK_RATES_MDEG_S",
+           "SMOOTH_RATES_MDEG_S", "AMPLITUDES_DEG_S", "TRANSIENT_END", "Evaluation", "dither",
+           "no_dither_runs", "evaluate", "RATE_BANDWIDTHS", "RATE_INTEGRALS",
+           "POSITION_BANDWIDTHS", "stage_a_targets", "STAGE_A_SETTINGS", "stage_a", "stage_b",
+           "TRUCK_STIFFNESSES", "GEAR_STIFFNESSES", "stage_c_targets", "STAGE_C_SETTINGS",
+           "stage_c", "CALIBRATED", "calibrate", "write", "write_out", "report", "markdown",
+           "main"]
 
 #: the paper's numbers (section IV)
 PAPER = {"cross_elevation_pp_mdeg": 1.4, "elevation_max_mdeg": 0.19,
@@ -102,6 +114,7 @@ AMPLITUDES_DEG_S = tuple(np.round(np.arange(0.03, 0.4501, 0.015), 4))
 TRANSIENT_END = 20.0  # s; sticking after this counts as sticking in steady state
 
 
+@keywords
 @dataclass(repr=False)
 class Evaluation(_summary.Summary):
     """Every calibration figure of one model (units in the names)."""
@@ -190,33 +203,71 @@ class Evaluation(_summary.Summary):
         return all(ok for ok, _ in self.targets().values())
 
 
-def dither(amplitude_deg_s: float) -> Dither:
-    """The paper's 30 Hz sine dither of the given amplitude (deg/s), as the protocol
-    (:data:`toolkit.simulation.protocol.PAPER_RUN`) switches it on."""
-    return PAPER_RUN.dither(amplitude_deg_s * DEG)
+@keywords
+def dither(*, amplitude_deg_s: float) -> Dither:
+    """The paper's 30 Hz sine dither of the given amplitude, as the protocol
+    (:data:`toolkit.simulation.protocol.PAPER_RUN`) switches it on.
+
+    Parameters
+    ----------
+    amplitude_deg_s : float
+        Commanded azimuth rate amplitude, deg/s.
+    """
+    return PAPER_RUN.dither(amplitude=amplitude_deg_s * DEG)
 
 
-def no_dither_runs(model: TelescopeModel, rates_mdeg_s, window=WINDOW):
-    """Window statistics of runs from rest at the given rates (mdeg/s), no dither."""
+@keywords
+def no_dither_runs(model: TelescopeModel, *, rates_mdeg_s, window=WINDOW):
+    """Window statistics of runs from rest at the given rates, no dither.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The axis.
+    rates_mdeg_s : sequence of float
+        Tracking rates, mdeg/s.
+    window : (float, float)
+        Window of the statistics, s.
+
+    See Also
+    --------
+    evaluate
+    """
     cases = [{"inputs": {"rate": r * MDEG}} for r in rates_mdeg_s]
-    return simulate_batch(model.plant, cases, DURATION, DT, friction=model.friction,
+    return simulate_batch(model.plant, cases, DURATION, dt=DT, friction=model.friction,
                           summary=window)
 
 
-def evaluate(model: TelescopeModel, amplitudes=AMPLITUDES_DEG_S, *,
+@keywords
+def evaluate(model: TelescopeModel, *, amplitudes=AMPLITUDES_DEG_S,
              dither_sweep: bool = True) -> Evaluation:
-    """Run every calibration case on ``model`` and collect the figures."""
+    """Run every calibration case on ``model`` and collect the figures.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The axis.
+    amplitudes : sequence of float
+        Dither amplitudes of the sweep, deg/s.
+    dither_sweep : bool
+        Run the sweep (else only the paper's amplitude).
+
+    See Also
+    --------
+    report, markdown
+    """
     rates = sorted(set(STICK_RATES_MDEG_S) | set(SMOOTH_RATES_MDEG_S))
-    main = no_dither_runs(model, [0.3])
-    late = no_dither_runs(model, rates, window=(TRANSIENT_END, DURATION))
+    main = no_dither_runs(model, rates_mdeg_s=[0.3])
+    late = no_dither_runs(model, rates_mdeg_s=rates, window=(TRANSIENT_END, DURATION))
     stuck = {r: float(late.stuck_fraction[i]) for i, r in enumerate(rates)}
     pp = float(main.peak_to_peak("cross_elevation_error")[0]) / MDEG
     xmax = float(main.max_abs("cross_elevation_error")[0]) / MDEG
     emax = float(main.max_abs("elevation_error")[0]) / MDEG
     amps = np.asarray(amplitudes if dither_sweep else (), dtype=float)
     amps_all = np.concatenate([amps, [PAPER["dither_amplitude_deg_s"]]])
-    cases = [{"inputs": {"rate": 0.3 * MDEG, "dither": dither(a)}} for a in amps_all]
-    S = simulate_batch(model.plant, cases, DURATION, DT_DITHER, friction=model.friction,
+    cases = [{"inputs": {"rate": 0.3 * MDEG, "dither": dither(amplitude_deg_s=a)}}
+             for a in amps_all]
+    S = simulate_batch(model.plant, cases, DURATION, dt=DT_DITHER, friction=model.friction,
                        summary=WINDOW)
     xd = S.max_abs("cross_elevation_error") / MDEG
     ed = S.max_abs("elevation_error") / MDEG
@@ -232,13 +283,12 @@ RATE_INTEGRALS = (0.08, 0.1, 0.12, 0.15)
 POSITION_BANDWIDTHS = (0.12, 0.15, 0.18)
 
 
+@keywords
 def stage_a_targets() -> list:
     """Stage A as targets of :func:`toolkit.calibration.fitting.fit`: the p-p cross-elevation
     error at 0.3 mdeg/s near 1.4 mdeg (cost in log ratio), subject to target 4's margins
     and target 2's onset (stuck after 20 s at 0.3 mdeg/s, never at 0.5 mdeg/s and
     above)."""
-    from toolkit.calibration.fitting import Target
-
     lin = [Target(q, bounds={"at_least": b}) for q, b in (
         ("min_damping", 0.0), ("rate_gain_margin", 2.0), ("position_gain_margin", 2.0),
         ("rate_phase_margin", math.radians(40.0)), ("position_phase_margin",
@@ -257,18 +307,30 @@ STAGE_A_SETTINGS = dict(duration=DURATION, window=WINDOW, transient=TRANSIENT_EN
                         method="grid")
 
 
-def stage_a(base: dict, verbose=True) -> dict:
+@keywords
+def stage_a(base: dict, *, verbose=True) -> dict:
     """Servo tuning: closest p-p to 1.4 mdeg among stable, well-margined grid points
     with stick-slip at 0.3 mdeg/s and none at 0.5 mdeg/s and above; a grid search of
-    :func:`toolkit.calibration.fitting.fit` (the first point of the lowest cost wins)."""
-    from toolkit.calibration.fitting import FreeParameter, Settings, fit
+    :func:`toolkit.calibration.fitting.fit` (the first point of the lowest cost wins).
+
+    Parameters
+    ----------
+    base : dict
+        Parameter overrides of the model so far (SI).
+    verbose : bool
+        Print each grid point.
+
+    See Also
+    --------
+    stage_a_targets, stage_b, stage_c
+    """
 
     free = [FreeParameter("rate_bandwidth", values=RATE_BANDWIDTHS),
             FreeParameter("rate_integral", values=RATE_INTEGRALS),
             FreeParameter("position_bandwidth", values=POSITION_BANDWIDTHS)]
     try:
-        res = fit(gbt_dithered(**base), free, stage_a_targets(), Settings(**STAGE_A_SETTINGS),
-                  verbose=verbose)
+        res = fit(gbt_dithered(**base), free=free, targets=stage_a_targets(),
+                  settings=Settings(**STAGE_A_SETTINGS), verbose=verbose)
     except ValueError:
         raise RuntimeError("stage A: no grid point meets the onset and margin "
                            "targets") from None
@@ -279,8 +341,6 @@ def _mode_signals(model: TelescopeModel, dither_=None) -> np.ndarray:
     """Each mode's contribution to the beam elevation per unit elevation gain over the
     window (rad, shape (steps, modes)) of the run from rest at 0.3 mdeg/s, with
     ``dither_`` or without (the default step of :meth:`TelescopeModel.track`)."""
-    from toolkit.models.telescope import state_names
-
     res = model.track(0.3 * MDEG, dither=dither_, duration=DURATION, dt=None if dither_
                       else DT, states=True)
     names = state_names(len(model.value("mode_frequency")))
@@ -289,6 +349,7 @@ def _mode_signals(model: TelescopeModel, dither_=None) -> np.ndarray:
     return res.states[sel][:, iq] / model.wheel_ratio
 
 
+@keywords
 def stage_b(base: dict) -> dict:
     """Elevation gains: one factor on the first mode's, one on the others', so that the
     max elevation error over the window is 0.19 mdeg without dither and 0.014 mdeg with
@@ -300,13 +361,20 @@ def stage_b(base: dict) -> dict:
     first is solved first (the error ratio, a function of ``r`` alone, equal to the
     paper's 0.014 / 0.19), on a grid of ``r`` in [-3, 3] refined by ``brentq``; of the
     roots the one nearest ``r = 1`` (the assumed pattern) is taken, then the common
-    factor puts the undithered error on 0.19 mdeg exactly."""
-    from scipy.optimize import brentq
+    factor puts the undithered error on 0.19 mdeg exactly.
+
+    Parameters
+    ----------
+    base : dict
+        Parameter overrides of the model of stages A and C (SI).
+    """
+    from scipy.optimize import brentq  # scipy.optimize: heavy, only for this stage
 
     m = gbt_dithered(**base)
     g0 = np.asarray(m.value("mode_elevation_gain"), dtype=float)
     Qu = _mode_signals(m) @ np.diag(g0)
-    Qd = _mode_signals(m, dither(PAPER["dither_amplitude_deg_s"])) @ np.diag(g0)
+    Qd = _mode_signals(m, dither(amplitude_deg_s=PAPER["dither_amplitude_deg_s"])) \
+        @ np.diag(g0)
     first = np.zeros(g0.size)
     first[0] = 1.0
 
@@ -337,13 +405,12 @@ TRUCK_STIFFNESSES = (1.0e10, 1.5e10, 2.0e10, 2.5e10)
 GEAR_STIFFNESSES = (4.0e8, 4.5e8, 5.0e8, 5.5e8, 6.0e8)
 
 
+@keywords
 def stage_c_targets() -> list:
     """Stage C as targets of :func:`toolkit.calibration.fitting.fit`: the simulated Fig. 8
     optimum (30 Hz) near 0.18 deg/s, within 0.12-0.27 deg/s, and the max cross-elevation
     error with 0.18 deg/s near the paper's 0.08 mdeg, within 2 x (cost in log ratio, a
     factor 2 costing 1)."""
-    from toolkit.calibration.fitting import Target
-
     f0, d0 = PAPER["dither_frequency_hz"], PAPER["dither_amplitude_deg_s"] * DEG
     x = PAPER["cross_elevation_max_dither_mdeg"] * MDEG
     return [Target("best_dither_amplitude", value=d0, rate=0.3 * MDEG, dither_frequency=f0,
@@ -358,16 +425,28 @@ STAGE_C_SETTINGS = dict(STAGE_A_SETTINGS, dither_ramp=PAPER_RUN.ramp, dither_dt=
                         dither_amplitudes=tuple(a * DEG for a in AMPLITUDES_DEG_S))
 
 
-def stage_c(base: dict, verbose=True) -> dict:
+@keywords
+def stage_c(base: dict, *, verbose=True) -> dict:
     """Truck and gear stiffness: a grid search of :func:`toolkit.calibration.fitting.fit` with
-    the targets of :func:`stage_c_targets` (the first point of the lowest cost wins)."""
-    from toolkit.calibration.fitting import FreeParameter, Settings, fit
+    the targets of :func:`stage_c_targets` (the first point of the lowest cost wins).
+
+    Parameters
+    ----------
+    base : dict
+        Parameter overrides of the model of stage A (SI).
+    verbose : bool
+        Print each grid point.
+
+    See Also
+    --------
+    stage_c_targets, stage_a, stage_b
+    """
 
     free = [FreeParameter("truck_stiffness", values=TRUCK_STIFFNESSES),
             FreeParameter("gear_stiffness", values=GEAR_STIFFNESSES)]
     try:
-        res = fit(gbt_dithered(**base), free, stage_c_targets(), Settings(**STAGE_C_SETTINGS),
-                  verbose=verbose)
+        res = fit(gbt_dithered(**base), free=free, targets=stage_c_targets(),
+                  settings=Settings(**STAGE_C_SETTINGS), verbose=verbose)
     except ValueError:
         raise RuntimeError("stage C: no grid point meets the dithered targets") from None
     return dict(base, **res.values)
@@ -377,17 +456,28 @@ CALIBRATED = ("rate_bandwidth", "rate_integral", "position_bandwidth", "mode_ele
               "truck_stiffness", "gear_stiffness")
 
 
-def calibrate(verbose=True) -> dict:
+@keywords
+def calibrate(*, verbose=True) -> dict:
     """Run stages A, C, B (in that order) from the file's values; return the calibrated
     values. Stage B goes last because the elevation gains enter no dynamics: it takes
-    the runs of the model that stages A and C made."""
+    the runs of the model that stages A and C made.
+
+    Parameters
+    ----------
+    verbose : bool
+        Print the stages and their grid points.
+
+    See Also
+    --------
+    stage_a, stage_b, stage_c, write, write_out
+    """
     base: dict = {}
     if verbose:
         print("stage A: servo tuning")
-    base = stage_a(base, verbose)
+    base = stage_a(base, verbose=verbose)
     if verbose:
         print("stage C: dither path")
-    base = stage_c(base, verbose)
+    base = stage_c(base, verbose=verbose)
     if verbose:
         print("stage B: elevation coupling (last: it changes no dynamics)")
     base = stage_b(base)
@@ -407,13 +497,24 @@ _TARGETS = {
 }
 
 
-def write(values: dict, path) -> None:
+@keywords
+def write(values: dict, *, path) -> None:
     """Store ``values`` in a complete parameter file of the schema of gbt.toml (a copy),
     tagged ``provenance = "calibrated"`` with the target that set them; the parameter's
     reason (what it means) is kept. The built-in file itself is never written: use
-    ``--out`` (:func:`write_out`) for an axis file on the built-in base."""
-    from pathlib import Path
+    ``--out`` (:func:`write_out`) for an axis file on the built-in base.
 
+    Parameters
+    ----------
+    values : dict
+        Calibration parameters (:data:`CALIBRATED`) -> value, SI.
+    path : path
+        A copy of gbt.toml, rewritten in place.
+
+    See Also
+    --------
+    write_out
+    """
     path = Path(path)
     if is_built_in(path):
         raise check.ParameterError(
@@ -446,19 +547,45 @@ def write(values: dict, path) -> None:
     path.write_text(text.rstrip("\n") + "\n")
 
 
-def write_out(values: dict, out) -> None:
+@keywords
+def write_out(values: dict, *, out) -> None:
     """Write ``values`` as an axis file on the built-in base (``base = "gbt"``), each
-    tagged calibrated with the stage and target that set it."""
-    from toolkit.calibration.fitting import write_axis_file
+    tagged calibrated with the stage and target that set it.
 
-    write_axis_file(out, values, {k: f"{_TARGETS[k]} (python -m toolkit.calibration.paper)"
-                                  for k in values},
+    Parameters
+    ----------
+    values : dict
+        Calibration parameters -> value, SI.
+    out : path
+        The new axis file.
+
+    See Also
+    --------
+    write, toolkit.calibration.fitting.write_axis_file
+    """
+    write_axis_file(out, values=values,
+                    targets={k: f"{_TARGETS[k]} (python -m toolkit.calibration.paper)"
+                             for k in values},
                     base=None, name="GBT-like azimuth (recalibrated)",
                     source="python -m toolkit.calibration.paper",
                     header="the paper's targets, section IV (python -m toolkit.calibration.paper)")
 
 
-def report(ev: Evaluation, out=sys.stdout) -> None:
+@keywords
+def report(ev: Evaluation, *, out=sys.stdout) -> None:
+    """Print every target of an evaluation, met or missed, and its dither sweep.
+
+    Parameters
+    ----------
+    ev : Evaluation
+        Of :func:`evaluate`.
+    out : file
+        Where to print.
+
+    See Also
+    --------
+    markdown
+    """
     for name, (ok, text) in ev.targets().items():
         print(f"  [{'met' if ok else 'MISSED'}] {name}: {text}", file=out)
     print("  dither sweep at 0.3 mdeg/s (amplitude deg/s: max cross-el, max el, mdeg):",
@@ -474,8 +601,21 @@ def _fmt(v) -> str:
     return f"{v:.6g}"
 
 
-def markdown(model: TelescopeModel, ev: Evaluation) -> str:
-    """The parameter table, loop margins and the headline table, as Markdown."""
+@keywords
+def markdown(model: TelescopeModel, *, ev: Evaluation) -> str:
+    """The parameter table, loop margins and the headline table, as Markdown.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The axis evaluated.
+    ev : Evaluation
+        Its :func:`evaluate`.
+
+    See Also
+    --------
+    report
+    """
     lines = ["| parameter | value | unit | coordinate | provenance | source, reason or target |",
              "|---|---|---|---|---|---|"]
     for row in model.parameter_rows():
@@ -532,7 +672,16 @@ def markdown(model: TelescopeModel, ev: Evaluation) -> str:
     return "\n".join(lines) + "\n"
 
 
+@keywords
 def main(argv=None) -> int:
+    """``python -m toolkit.calibration.paper [--check] [--model NAME] [--out FILE.toml]
+    [--markdown]``: rerun the calibration (or evaluate the model) and print the targets.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default ``sys.argv[1:]``).
+    """
     ap = argparse.ArgumentParser(prog="python -m toolkit.calibration.paper", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the current model")
@@ -551,7 +700,7 @@ def main(argv=None) -> int:
         for k, v in values.items():
             print(f"  {k} = {v}")
         if args.out:
-            write_out(values, args.out)
+            write_out(values, out=args.out)
             print(f"written to {args.out}")
         model = gbt_dithered(**values)
     else:
@@ -561,7 +710,7 @@ def main(argv=None) -> int:
     report(ev)
     if args.markdown:
         print()
-        print(markdown(model, ev))
+        print(markdown(model, ev=ev))
     return 0 if ev.met else 1
 
 

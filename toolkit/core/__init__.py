@@ -1,4 +1,7 @@
-"""The ground floor: units, errors, input checks, files, threads, roots and result printing.
+"""The ground floor: units, errors, input checks, files, threads, roots, result printing
+and the compiled kernels' cache folder.
 
 Imports nothing of the toolkit.
 """
+
+__all__: list[str] = []

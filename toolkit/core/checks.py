@@ -14,16 +14,30 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-exported)
 
+__all__ = ["ParameterError", "ParameterTypeError", "show_value", "real_scalar", "positive",
+           "nonnegative", "in_range", "time_window", "choice", "real_array", "scalar_or_array",
+           "finite_array", "integer"]
 
-def _show(value) -> str:
+
+@keywords
+def show_value(value) -> str:
+    """``value`` as an error message shows it: its repr, or the shape of an array.
+
+    Parameters
+    ----------
+    value : object
+        The value refused.
+    """
     arr = np.asarray(value)
     if arr.ndim == 0:
         return repr(value)
     return f"array of shape {arr.shape}"
 
 
+@keywords
 def real_scalar(name: str, value) -> float:
     """Return ``value`` as a finite float, or raise naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
@@ -35,6 +49,7 @@ def real_scalar(name: str, value) -> float:
     return x
 
 
+@keywords
 def positive(name: str, value) -> float:
     """A finite number > 0."""
     x = real_scalar(name, value)
@@ -43,6 +58,7 @@ def positive(name: str, value) -> float:
     return x
 
 
+@keywords
 def nonnegative(name: str, value) -> float:
     """A finite number >= 0."""
     x = real_scalar(name, value)
@@ -51,6 +67,7 @@ def nonnegative(name: str, value) -> float:
     return x
 
 
+@keywords
 def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False) -> float:
     """A finite number in the interval [lo, hi] (ends open where asked)."""
     x = real_scalar(name, value)
@@ -64,6 +81,7 @@ def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=F
     return x
 
 
+@keywords
 def time_window(name: str, value, start: float, end: float) -> tuple[float, float]:
     """A ``(t_start, t_end)`` pair in s with ``start <= t_start < t_end <= end``; the
     entries are named ``name[0]`` and ``name[1]``."""
@@ -74,6 +92,7 @@ def time_window(name: str, value, start: float, end: float) -> tuple[float, floa
     return t0, in_range(f"{name}[1]", value[1], t0, end, lo_open=True)
 
 
+@keywords
 def choice(name: str, value, allowed: Iterable[str]) -> str:
     """One of a fixed set of strings."""
     allowed = tuple(allowed)
@@ -83,7 +102,8 @@ def choice(name: str, value, allowed: Iterable[str]) -> str:
     return value
 
 
-def real_array(name: str, value, what: str = "a real number or array of them") -> np.ndarray:
+@keywords
+def real_array(name: str, value, *, what: str = "a real number or array of them") -> np.ndarray:
     """``value`` as a float array; anything that is not real numbers is a
     ``ParameterTypeError`` naming ``name`` and ``what`` it must be. NaN and inf pass."""
     try:
@@ -92,29 +112,32 @@ def real_array(name: str, value, what: str = "a real number or array of them") -
         raise ParameterTypeError(name, f"{name} must be {what}, got {value!r}") from None
 
 
-def scalar_or_array(value, dtype=None):
+@keywords
+def scalar_or_array(value, *, dtype=None):
     """``value`` as an array, or as a numpy scalar when it has no dimension: what a
     function of a scalar-or-array argument returns."""
     arr = np.asarray(value, dtype=dtype)
     return arr[()] if arr.ndim == 0 else arr
 
 
+@keywords
 def finite_array(name: str, value, *, nonneg: bool = False, positive_: bool = False) -> np.ndarray:
     """A float array with no NaN or inf (and, where asked, no negative or zero entry)."""
     arr = real_array(name, value)
     if not np.all(np.isfinite(arr)):
-        raise ParameterError(name, f"{name} must be finite, got {_show(value)} containing "
+        raise ParameterError(name, f"{name} must be finite, got {show_value(value)} containing "
                                    "NaN or inf")
     if nonneg and np.any(arr < 0):
-        raise ParameterError(name, f"{name} must be >= 0, got {_show(value)} with minimum "
+        raise ParameterError(name, f"{name} must be >= 0, got {show_value(value)} with minimum "
                                    f"{arr.min():g}")
     if positive_ and np.any(arr <= 0):
-        raise ParameterError(name, f"{name} must be > 0, got {_show(value)} with minimum "
+        raise ParameterError(name, f"{name} must be > 0, got {show_value(value)} with minimum "
                                    f"{arr.min():g}")
     return arr
 
 
-def integer(name: str, value, minimum: int | None = None, *, what: str = "an integer") -> int:
+@keywords
+def integer(name: str, value, *, minimum: int | None = None, what: str = "an integer") -> int:
     """An integer (Python ``int`` or numpy integer, never ``bool``), ``>= minimum``.
 
     Floats are refused even when whole (``3.0``): a count given as a float is usually a
@@ -124,10 +147,10 @@ def integer(name: str, value, minimum: int | None = None, *, what: str = "an int
     --------
     >>> import numpy as np
     >>> from toolkit.core.checks import integer
-    >>> integer("workers", np.int64(2), 1)
+    >>> integer("workers", np.int64(2), minimum=1)
     2
     >>> try:
-    ...     integer("workers", True, 1)
+    ...     integer("workers", True, minimum=1)
     ... except ValueError as exc:
     ...     print(exc)
     workers must be an integer >= 1, got True of type bool

@@ -14,6 +14,10 @@ import os
 import tempfile
 from pathlib import Path
 
+from toolkit.core.signature import keywords
+
+__all__ = ["ROOT", "atomic_write", "code_identity"]
+
 #: The checkout (or installation) holding the packages ``toolkit``, ``theory``, ...
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -24,6 +28,7 @@ def _umask() -> int:
     return mask
 
 
+@keywords
 def atomic_write(path: Path, text: str | bytes) -> None:
     """Write ``text`` to ``path`` through a temporary file in the same folder and
     ``os.replace``, so that a reader never sees a half-written file. The file gets the
@@ -45,7 +50,8 @@ def atomic_write(path: Path, text: str | bytes) -> None:
 
 
 @functools.lru_cache(maxsize=8)
-def code_identity(packages: tuple[str, ...] = ("toolkit", "theory")) -> str:
+@keywords
+def code_identity(*, packages: tuple[str, ...] = ("toolkit", "theory")) -> str:
     """The installed distribution's version plus a digest of every Python source of
     ``packages`` (folders beside ``toolkit``), e.g. ``"0.1.0+3f2a9c0d1e4b5a67"``.
 

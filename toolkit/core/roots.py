@@ -20,10 +20,15 @@ import math
 
 import numpy as np
 
+from toolkit.core.signature import keywords
+
+__all__ = ["brentq"]
+
 _EPS = float(np.finfo(float).eps)
 
 
-def brentq(f, a: float, b: float, xtol: float = 2e-12, rtol: float = 4 * _EPS,
+@keywords
+def brentq(f, a: float, b: float, *, xtol: float = 2e-12, rtol: float = 4 * _EPS,
            maxiter: int = 100) -> float:
     """A root of ``f`` in ``[a, b]``, where ``f(a)`` and ``f(b)`` differ in sign.
 

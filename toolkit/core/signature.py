@@ -56,7 +56,8 @@ def keywords(obj):
     and for classes, whose ``__init__`` it checks).
 
     The signature, docstring and name are kept; a function with ``**kw`` checks only
-    the positional count (its options are checked where they are used).
+    the positional count (its options are checked where they are used). A method
+    (first parameter ``self`` or ``cls``) is checked without its instance.
 
     Examples
     --------
@@ -83,10 +84,12 @@ def keywords(obj):
         obj.__init__ = __init__
         return obj
     check = _refuser(obj, obj.__name__)
+    first = next(iter(inspect.signature(obj).parameters), None)
+    bound = 1 if first in ("self", "cls") else 0  # a method: its instance is not counted
 
     @functools.wraps(obj)
     def wrapper(*args, **kwargs):
-        check(args, kwargs)
+        check(args[bound:], kwargs)
         return obj(*args, **kwargs)
 
     return wrapper

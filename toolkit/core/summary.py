@@ -13,9 +13,16 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from collections.abc import Sequence
 
 import numpy as np
+
+from toolkit.core.signature import keywords
+from toolkit.core.units import SIGNAL_UNITS, UNITS
+
+__all__ = ["MAX_ROWS", "MAX_TEXT", "PLANT_OWN", "PLANT_UNITS", "factor", "show", "display_unit",
+           "signal_unit", "display_name", "text", "table_html", "Summary"]
 
 #: most rows a summary shows (further ones are counted in a last line)
 MAX_ROWS = 12
@@ -26,11 +33,10 @@ MAX_TEXT = 72
 Row = tuple[str, object, str]
 
 
+@keywords
 def factor(unit: str) -> float:
     """The factor from SI to ``unit`` (one of :data:`toolkit.core.units.UNITS` or ``"%"``; 1 for
     any other unit, whose values are shown as they are)."""
-    from toolkit.core.units import UNITS
-
     if unit == "%":
         return 0.01
     return UNITS[unit][1] if unit in UNITS else 1.0
@@ -42,14 +48,15 @@ def _number(x: float) -> str:
     return f"{x:.4g}"
 
 
-def show(value, unit: str = "") -> str:
+@keywords
+def show(value, *, unit: str = "") -> str:
     """A value as the summary prints it, in ``unit`` (``value`` in SI).
 
     Examples
     --------
     >>> from toolkit.core.summary import show
     >>> from toolkit.core.units import DEG
-    >>> show(0.18 * DEG, "deg/s"), show(True), show(None), show([1e-3, 4e-3], "ms")
+    >>> show(0.18 * DEG, unit="deg/s"), show(True), show(None), show([1e-3, 4e-3], unit="ms")
     ('0.18', 'yes', '-', '2 values, 1 to 4')
     """
     if value is None:
@@ -86,39 +93,39 @@ PLANT_OWN = ("velocity", "friction", "applied")
 PLANT_UNITS = "plant units"
 
 
+@keywords
 def display_unit(si_unit: str) -> str:
     """The unit an SI quantity is shown in: mdeg for rad, mdeg/s for rad/s, else itself."""
     return _DISPLAY.get(si_unit, si_unit)
 
 
+@keywords
 def signal_unit(name: str) -> str:
     """The unit a named signal is shown in: mdeg and mdeg/s for the telescope model's
     angles and rates (:data:`toolkit.core.units.SIGNAL_UNITS`), ``"plant units"`` for the
     convention's ``velocity`` and ``friction`` and for outputs the toolkit does not know."""
-    from toolkit.core.units import SIGNAL_UNITS
-
     if name in PLANT_OWN or name not in SIGNAL_UNITS:
         return PLANT_UNITS
     return display_unit(SIGNAL_UNITS[name])
 
 
+@keywords
 def display_name(name) -> str:
     """A system's name as a title may show it: ``""`` for none and for python-control's
     generated ``sys[7]``, which names nothing."""
-    import re
-
     name = name if isinstance(name, str) else ""
     return "" if re.fullmatch(r"sys\[\d+\]", name.strip()) else name.strip()
 
 
 def _cells(rows: Sequence[Row]) -> list[tuple[str, str, str]]:
-    cells = [(str(label), show(value, unit), "" if unit == "1" else unit)
+    cells = [(str(label), show(value, unit=unit), "" if unit == "1" else unit)
              for label, value, unit in rows]
     if len(cells) > MAX_ROWS:
         cells = cells[:MAX_ROWS - 1] + [(f"... {len(cells) - MAX_ROWS + 1} more", "", "")]
     return cells
 
 
+@keywords
 def text(title: str, rows: Sequence[Row]) -> str:
     """The title and one aligned line per row: ``label  value unit``.
 
@@ -137,6 +144,7 @@ def text(title: str, rows: Sequence[Row]) -> str:
     return "\n".join(lines)
 
 
+@keywords
 def table_html(title: str, rows: Sequence[Row]) -> str:
     """The same rows as an HTML table (caption = title; columns quantity, value, unit)."""
     e = html.escape

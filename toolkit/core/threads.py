@@ -20,6 +20,10 @@ import functools
 import os
 import threading
 
+from toolkit.core.signature import keywords
+
+__all__ = ["single_blas"]
+
 _USER_SET = ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "OMP_NUM_THREADS")
 _lock = threading.Lock()
 _depth = 0  # entry points running; only the outermost sets and restores the limit
@@ -47,6 +51,7 @@ def _one_thread():
             _depth -= 1
 
 
+@keywords
 def single_blas(fn):
     """Run ``fn`` with one BLAS thread (see the module), unless the user set one."""
     if any(os.environ.get(k) for k in _USER_SET):

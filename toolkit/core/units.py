@@ -10,6 +10,12 @@ from __future__ import annotations
 import math
 import re
 
+from toolkit.core.signature import keywords
+from toolkit.errors import ParameterError
+
+__all__ = ["DEG", "MDEG", "ARCSEC", "LBF_IN", "UNITS", "FILE_UNITS", "ANGLE_UNITS",
+           "SIGNAL_UNITS", "parse_quantity", "counted", "display_units"]
+
 DEG = math.pi / 180.0  #: one degree in rad
 MDEG = DEG * 1e-3  #: one millidegree in rad
 ARCSEC = DEG / 3600.0  #: one arcsecond in rad
@@ -70,6 +76,7 @@ SIGNAL_UNITS: dict[str, str] = {
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/\- ]+?)\s*$")
 
 
+@keywords
 def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> float:
     """Parse ``"0.3mdeg/s"``-style text of the given dimension into SI.
 
@@ -89,35 +96,30 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
     """
     m = _QUANTITY.match(str(text))
     if not m:
-        from toolkit.core.checks import ParameterError
-
         raise ParameterError(
             name, f"{name}: cannot read {text!r}; write a number followed by its unit, "
                   f"for example {_EXAMPLE.get(dimension, '1s')!r}")
     number, unit = float(m.group(1)), m.group(2).strip()
     allowed = sorted(u for u, (dim, _) in UNITS.items() if dim == dimension)
     if unit not in UNITS or UNITS[unit][0] != dimension:
-        from toolkit.core.checks import ParameterError
-
         raise ParameterError(
             name, f"{name}: unknown unit {unit!r} in {text!r}; "
                   f"allowed: {', '.join(allowed)}")
     if not math.isfinite(number):
-        from toolkit.core.checks import ParameterError
-
         raise ParameterError(
             name, f"{name}: value must be finite, got {text!r}")
     return number * UNITS[unit][1]
 
 
-def counted(n, noun: str, plural: str | None = None) -> str:
+@keywords
+def counted(n, noun: str, *, plural: str | None = None) -> str:
     """``"1 case"``, ``"3 cases"``, ``"1 frequency"`` (with ``plural="frequencies"``): a
     count with its noun in the number it takes.
 
     Examples
     --------
     >>> from toolkit.core.units import counted
-    >>> counted(1, "case"), counted(2, "case"), counted(0, "frequency", "frequencies")
+    >>> counted(1, "case"), counted(2, "case"), counted(0, "frequency", plural="frequencies")
     ('1 case', '2 cases', '0 frequencies')
     """
     return f"{n} {noun if n == 1 else (plural or noun + 's')}"
@@ -126,7 +128,8 @@ def counted(n, noun: str, plural: str | None = None) -> str:
 _NUMBER = r"[-+]?\d[\d.]*(?:e[-+]?\d+)?"
 
 
-def display_units(text: str, angle: str = "mdeg") -> str:
+@keywords
+def display_units(text: str, *, angle: str = "mdeg") -> str:
     """A toolkit message with its SI quantities in the units the command line and the
     design document print: rates and amplitudes (``velocity 8.7e-05 rad/s``,
     ``at 6.7e-04 rad/s``) in mdeg/s, angles (``7.7e-07 rad``) in ``angle``; angular

@@ -2,7 +2,7 @@
 against the reference simulator.
 """
 
-from toolkit.design.selection import (  # noqa: F401
+from toolkit.design.selection import (
     HARMONICS,
     MARGIN,
     MIN_FREQUENCY,
@@ -23,3 +23,10 @@ from toolkit.design.selection import (  # noqa: F401
     select_dither,
     structural_mode_frequency,
 )
+
+__all__ = [
+    "HARMONICS", "MARGIN", "MIN_FREQUENCY", "N_PHASE", "TIE", "Conflict", "Constraint",
+    "DesignChart", "DesignSettings", "DitherDesign", "DitherPredictor", "Evaluation",
+    "Relaxation", "WaveformVerdict", "delivery", "design_chart", "dither_needed",
+    "select_dither", "structural_mode_frequency",
+]

@@ -23,18 +23,26 @@ band).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
+from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
+from toolkit.core.units import MDEG
+from toolkit.design.results import Constraint, DitherDesign
+from toolkit.design.validation import STEPS_PER_PERIOD
+from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.friction.laws import LuGre, Stribeck, lugre_gbt_like, stribeck_gbt_like
 from toolkit.simulation.protocol import PAPER_RUN
+from toolkit.simulation.simulate_laws import simulate_law_batch
+from toolkit.simulation.simulator import simulate_batch
 
-__all__ = ["friction_variants", "check_laws", "LawCheck", "STRIBECK_SPEEDS", "MICROSLIPS"]
+__all__ = ["friction_variants", "check_laws", "design_for_law", "LawCheck", "STRIBECK_SPEEDS",
+           "MICROSLIPS", "SLIDE_MARGIN"]
 
 #: Stribeck speeds at the wheel rim, m/s, of the variants (assumed plausible range for
 #: steel on steel, dry to boundary-lubricated: 0.1-10 mm/s, survey of Armstrong-Helouvry
@@ -45,6 +53,7 @@ STRIBECK_SPEEDS = (1e-4, 1e-3, 1e-2)
 MICROSLIPS = (1e-6, 5e-6, 2e-5)
 
 
+@keywords
 def friction_variants(model) -> dict:
     """The axis's friction as Karnopp, Stribeck and LuGre variants, by name.
 
@@ -59,6 +68,10 @@ def friction_variants(model) -> dict:
         ``"Karnopp"`` (the model's law), ``"Stribeck vs=<mm/s>"`` for each of
         :data:`STRIBECK_SPEEDS`, ``"LuGre z=<um>"`` for each of :data:`MICROSLIPS` (with
         the middle Stribeck speed, 1 mm/s). Every variant keeps the model's Tc and Ts.
+
+    See Also
+    --------
+    check_laws : a design simulated under each of them.
     """
     out = {"Karnopp": model.friction}
     for vs in STRIBECK_SPEEDS:
@@ -68,6 +81,7 @@ def friction_variants(model) -> dict:
     return out
 
 
+@keywords
 @dataclass(frozen=True, repr=False)
 class LawCheck(_summary.Summary):
     """Outcome of :func:`check_laws`: one entry per law, SI units (rad, rad/s, s).
@@ -139,8 +153,6 @@ class LawCheck(_summary.Summary):
 
     def table(self) -> str:
         """Plain-text table (udeg, ms)."""
-        from toolkit.core.units import MDEG
-
         u = 1e-3 * MDEG
         lines = [f"{'law':<22} {'cycles':>6} {'quenched':>8} {'max xel':>9} {'pred/sim':>8} "
                  f"{'stuck on':>8} {'slides?':>8}"]
@@ -155,25 +167,23 @@ class LawCheck(_summary.Summary):
 
 
 def _summaries(plant, cases, duration, dt, window, workers):
-    from toolkit.simulation.simulate_laws import simulate_law_batch
-    from toolkit.simulation.simulator import simulate_batch
-
     kar = [c for c, case in enumerate(cases) if isinstance(case["friction"], Karnopp)]
     oth = [c for c in range(len(cases)) if c not in kar]
     out = {}
     if kar:
-        s = simulate_batch(plant, [cases[c] for c in kar], duration, dt, workers=workers,
+        s = simulate_batch(plant, [cases[c] for c in kar], duration, dt=dt, workers=workers,
                            summary=window)
         out.update({c: (s, j) for j, c in enumerate(kar)})
     if oth:
-        s = simulate_law_batch(plant, [cases[c] for c in oth], duration, dt, workers=workers,
+        s = simulate_law_batch(plant, [cases[c] for c in oth], duration, dt=dt, workers=workers,
                                summary=window)
         out.update({c: (s, j) for j, c in enumerate(oth)})
     return [out[c] for c in range(len(cases))]
 
 
+@keywords
 @single_blas
-def check_laws(design, model, laws=None, *, duration: float = PAPER_RUN.duration,
+def check_laws(design, model, *, laws=None, duration: float = PAPER_RUN.duration,
                dt: float | None = None, window=PAPER_RUN.window, ramp: float = PAPER_RUN.ramp,
                max_stuck_time: float | None = None,
                max_pp_ratio: float = 0.1, workers: int = 2) -> LawCheck:
@@ -205,10 +215,14 @@ def check_laws(design, model, laws=None, *, duration: float = PAPER_RUN.duration
     Returns
     -------
     LawCheck
+
+    See Also
+    --------
+    friction_variants : the default laws.
+    toolkit.design.validation.validate : one law, with an amplitude sweep.
+    design_for_law : a design adapted to a law.
     """
-    from toolkit.design.selection import DitherDesign
-    from toolkit.design.validation import STEPS_PER_PERIOD
-    from toolkit.friction.dither import Dither
+    # python-control, loaded with the law analysis, costs a second: kept off the import
     from toolkit.friction.law_analysis import lugre_sliding_amplitude
 
     if not isinstance(design, DitherDesign):
@@ -283,7 +297,8 @@ def check_laws(design, model, laws=None, *, duration: float = PAPER_RUN.duration
 SLIDE_MARGIN = 3.0
 
 
-def design_for_law(design, law, redesign, max_rounds: int = 4):
+@keywords
+def design_for_law(design, *, law, redesign, max_rounds: int = 4):
     """Adapt a dither design to a friction law where the law changes the answer.
 
     For a :class:`~toolkit.friction.laws.LuGre` law the dither must slide the contact: the design's
@@ -297,14 +312,26 @@ def design_for_law(design, law, redesign, max_rounds: int = 4):
     Parameters
     ----------
     design : DitherDesign
+        The design made with the Tc and Ts of ``law``.
     law : Karnopp, Stribeck or LuGre
+        The friction law designed for.
     redesign : callable
         ``redesign(amplitudes) -> DitherDesign``: the same design over those commanded
         amplitudes (rad/s).
-    """
-    from dataclasses import replace
+    max_rounds : int
+        Most redesigns.
 
-    from toolkit.design.selection import Constraint
+    Returns
+    -------
+    DitherDesign
+        The design with the ``"lugre_sliding"`` constraint, or the design as it was.
+
+    See Also
+    --------
+    toolkit.design.selection.select_dither : calls it with ``law=``.
+    check_laws : the design simulated under several laws.
+    """
+    # python-control, loaded with the law analysis, costs a second: kept off the import
     from toolkit.friction.law_analysis import lugre_sliding_amplitude
 
     if not isinstance(law, Karnopp | Stribeck | LuGre):

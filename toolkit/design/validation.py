@@ -21,11 +21,22 @@ import numpy as np
 
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
+from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
+from toolkit.core.units import ANGLE_UNITS, DEG, MDEG
+from toolkit.design.predictor import DitherPredictor
+from toolkit.design.results import DitherDesign
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.simulation import steps as _steps
 from toolkit.simulation.protocol import PAPER_RUN
+from toolkit.simulation.simulator import simulate_batch
+
+__all__ = ["Validation", "validate", "STEPS_PER_PERIOD"]
 
 
+@keywords
 @dataclass(frozen=True, repr=False)
 class Validation(_summary.Summary):
     """Predicted against simulated errors of a dither design.
@@ -120,8 +131,7 @@ class Validation(_summary.Summary):
         chosen amplitude, on log scales: amplitudes in deg/s, errors in ``error_unit``
         (``"mdeg"`` or ``"arcsec"``, ``dither --units``). ``ax``: an axes to draw on.
         """
-        from toolkit.core.units import ANGLE_UNITS, DEG
-        from toolkit.plotting import figures
+        from toolkit.plotting import figures  # matplotlib: loaded when a figure is drawn
 
         ue = figures.unit_factor("error_unit", error_unit, ANGLE_UNITS)
         fig, (a,) = figures.result_axes(ax, 1, height=4.0)
@@ -140,7 +150,7 @@ class Validation(_summary.Summary):
                   label="no dither")
         a.set_xscale("log")
         a.set_yscale("log")
-        figures._plain_log_ticks(a.xaxis, amp)
+        figures.plain_log_ticks(a.xaxis, amp)
         a.set_xlabel("commanded dither amplitude [deg/s]")
         a.set_ylabel(f"max |cross-elevation error| [{error_unit}]")
         a.grid(True, which="both", alpha=0.3)
@@ -152,7 +162,6 @@ class Validation(_summary.Summary):
 
     def table(self) -> str:
         """Predicted against simulated at the chosen point, as plain text (mdeg)."""
-        from toolkit.core.units import DEG, MDEG
         return "\n".join([
             f"dither {self.chosen_amplitude / DEG:.4g} deg/s at {self.frequency:.4g} Hz",
             f"{'':28}{'predicted':>12}{'simulated':>12}{'no dither':>12}",
@@ -176,9 +185,10 @@ class Validation(_summary.Summary):
 STEPS_PER_PERIOD = _steps.STEPS_PER_PERIOD
 
 
+@keywords
 @single_blas
-def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=None,
-             window=PAPER_RUN.window, *, friction=None, ramp=PAPER_RUN.ramp, workers=2,
+def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=None,
+             window=PAPER_RUN.window, friction=None, ramp=PAPER_RUN.ramp, workers=2,
              law=None) -> Validation:
     """Run the reference simulator at a design's point and over an amplitude sweep.
 
@@ -221,6 +231,11 @@ def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=Non
     -------
     Validation
 
+    See Also
+    --------
+    toolkit.design.selection.select_dither : the design validated.
+    toolkit.design.law_validation.check_laws : the design under several friction laws.
+
     Notes
     -----
     Every run starts at rest on the commanded trajectory (all states zero), as in the
@@ -244,14 +259,47 @@ def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=Non
     (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
     x).
     """
-    import control as ct
+    _check_design(design)
+    plant, law_model = _plant_and_law(model, friction)
+    duration = check.positive("duration", duration)
+    chosen = {"rate": design.rate, "dither": Dither(float(design.amplitude), design.frequency,
+                                                     design.waveform)}
+    dt = _steps.step_for(plant, law_model, dt=dt, inputs=chosen)
+    ramp = check.nonnegative("ramp", ramp)
+    t0, t1 = check.time_window("window", window, ramp, duration)
+    d_chosen = float(design.amplitude)
+    if amplitudes is None:
+        amps = d_chosen * np.geomspace(0.25, 4.0, 17)
+    else:
+        amps = check.finite_array("amplitudes", amplitudes, positive_=True).ravel()
+    amps = np.unique(np.append(amps, d_chosen))
+    i_chosen = int(np.argmin(np.abs(amps - d_chosen)))
+    if law is not None and not isinstance(law, Karnopp | Stribeck | LuGre):
+        raise check.ParameterTypeError(
+            "law", f"law must be a Karnopp, Stribeck or LuGre law, got {type(law).__name__}")
+    xel, el, stuck = _simulate(plant, design, amps, duration, dt, (t0, t1), ramp=ramp,
+                               workers=workers, friction=law_model if law is None else law)
+    pxel, pel, feasible = _predict(design, model, law_model, amps, t0 - ramp)
+    sw = xel[1:]
+    j = int(np.argmin(sw))
+    c_sim = float(sw[i_chosen])
+    return Validation(
+        amplitudes=amps, simulated_cross_elevation_error=sw, simulated_elevation_error=el[1:],
+        simulated_stuck_fraction=stuck[1:], predicted_cross_elevation_error=pxel,
+        predicted_feasible=feasible, chosen_amplitude=d_chosen,
+        frequency=float(design.frequency), chosen_simulated_cross_elevation_error=c_sim,
+        chosen_simulated_elevation_error=float(el[1:][i_chosen]),
+        chosen_predicted_cross_elevation_error=float(pxel[i_chosen]),
+        chosen_predicted_elevation_error=float(pel[i_chosen]),
+        undithered_cross_elevation_error=float(xel[0]),
+        undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
+        sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
+        prediction_ratio=float(pxel[i_chosen]) / c_sim,
+        window=(t0, t1), dt=dt, law=law)
 
-    from toolkit.design.selection import DitherDesign, DitherPredictor
 
-    law_sim = law
-    from toolkit.friction.dither import Dither
-    from toolkit.simulation.simulator import simulate_batch
-
+def _check_design(design) -> None:
+    """A feasible design with a tracking rate, or a ParameterError naming ``design``."""
     if not isinstance(design, DitherDesign):
         raise check.ParameterTypeError(
             "design", f"design must be a DitherDesign from select_dither, got "
@@ -262,6 +310,13 @@ def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=Non
     if design.rate is None:
         raise check.ParameterError(
             "design", "design has no tracking rate; select_dither needs rate=")
+
+
+def _plant_and_law(model, friction):
+    """The plant to simulate and the friction law of the design (``friction`` or the
+    model's)."""
+    import control as ct  # python-control costs a second: loaded when a run is validated
+
     plant = model if isinstance(model, ct.StateSpace) else getattr(model, "plant", None)
     if plant is None:
         raise check.ParameterTypeError(
@@ -271,67 +326,38 @@ def validate(design, model, amplitudes=None, duration=PAPER_RUN.duration, dt=Non
     if law is None:
         raise check.ParameterError(
             "friction", "friction must be given for a bare plant")
-    duration = check.positive("duration", duration)
-    chosen = {"rate": design.rate, "dither": Dither(float(design.amplitude), design.frequency,
-                                                     design.waveform)}
-    dt = _steps.step_for(dt, plant, law, chosen)
-    ramp = check.nonnegative("ramp", ramp)
-    t0, t1 = check.time_window("window", window, ramp, duration)
-    d_chosen = float(design.amplitude)
-    if amplitudes is None:
-        amps = d_chosen * np.geomspace(0.25, 4.0, 17)
-    else:
-        amps = check.finite_array("amplitudes", amplitudes, positive_=True).ravel()
-    amps = np.unique(np.append(amps, d_chosen))
-    i_chosen = int(np.argmin(np.abs(amps - d_chosen)))
+    return plant, law
 
+
+def _simulate(plant, design, amps, duration, dt, window, *, ramp, workers, friction):
+    """The reference simulator without dither and at each amplitude of the sweep: max
+    |cross-elevation| and |elevation| errors and the stuck fraction over ``window``."""
     cases = [{"inputs": {"rate": design.rate}}]
     cases += [{"inputs": {"rate": design.rate,
                           "dither": Dither(float(a), design.frequency, design.waveform,
                                            ramp=ramp)}} for a in amps]
-    if law_sim is not None:
-        from toolkit.friction.karnopp import Karnopp as _Karnopp
-        from toolkit.friction.laws import LuGre, Stribeck
-
-        if not isinstance(law_sim, _Karnopp | Stribeck | LuGre):
-            raise check.ParameterTypeError(
-                "law", f"law must be a Karnopp, Stribeck or LuGre law, got "
-                       f"{type(law_sim).__name__}")
     with warnings.catch_warnings():
         # one step for the whole sweep, the chosen point's (checked above): the larger
         # amplitudes would ask for finer steps by the band-ratio rule
         warnings.simplefilter("ignore", _steps.StepWarning)
-        summ = simulate_batch(plant, cases, duration, dt, workers=workers,
-                              friction=law if law_sim is None else law_sim, summary=(t0, t1))
+        summ = simulate_batch(plant, cases, duration, dt=dt, workers=workers,
+                              friction=friction, summary=window)
     xel = summ.max_abs("cross_elevation_error")
     el = (summ.max_abs("elevation_error") if "elevation_error" in summ.names
           else np.zeros_like(xel))
-    stuck = np.asarray(summ.stuck_fraction)
+    return xel, el, np.asarray(summ.stuck_fraction)
 
-    # the prediction over the same amplitudes at the design's frequency, with the
-    # design's own settings and this protocol's time from full dither to the window
+
+def _predict(design, model, friction, amps, transient_time):
+    """The prediction over ``amps`` at the design's frequency, with the design's own
+    settings and this protocol's time from full dither to the window: max
+    |cross-elevation| (NaN where it does not apply) and |elevation| errors, feasibility."""
     settings = replace(design.settings, waveform=design.waveform,
-                       frequencies=(design.frequency,), transient_time=t0 - ramp)
-    pred = DitherPredictor(model, settings, friction=law, rate=design.rate)
+                       frequencies=(design.frequency,), transient_time=transient_time)
+    pred = DitherPredictor(model, friction, rate=design.rate, settings=settings)
     # few amplitudes: the averaged loop's poles for each
     grid = pred.evaluate(amps, exact_decay=True)
     pxel = np.where(grid.predicted[0], grid.cross_elevation_error[0], np.nan)
     pel = (grid.elevation_error[0] if grid.elevation_error is not None
            else np.zeros(amps.size))
-
-    sw = xel[1:]
-    j = int(np.argmin(sw))
-    c_sim = float(sw[i_chosen])
-    return Validation(
-        amplitudes=amps, simulated_cross_elevation_error=sw, simulated_elevation_error=el[1:],
-        simulated_stuck_fraction=stuck[1:], predicted_cross_elevation_error=pxel,
-        predicted_feasible=np.array(grid.feasible[0]), chosen_amplitude=d_chosen,
-        frequency=float(design.frequency), chosen_simulated_cross_elevation_error=c_sim,
-        chosen_simulated_elevation_error=float(el[1:][i_chosen]),
-        chosen_predicted_cross_elevation_error=float(pxel[i_chosen]),
-        chosen_predicted_elevation_error=float(pel[i_chosen]),
-        undithered_cross_elevation_error=float(xel[0]),
-        undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
-        sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
-        prediction_ratio=float(pxel[i_chosen]) / c_sim,
-        window=(t0, t1), dt=dt, law=law_sim)
+    return pxel, pel, np.array(grid.feasible[0])

@@ -36,7 +36,7 @@ __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation
 
 def __getattr__(name):
     if name in _ELEMENTS:
-        from toolkit.friction import elements
+        from toolkit.friction import elements  # python-control: on first use of a class
 
         return getattr(elements, name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

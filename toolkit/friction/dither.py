@@ -21,9 +21,13 @@ import math
 import numpy as np
 
 from toolkit.core import checks as check
+from toolkit.core.signature import keywords
 from toolkit.friction.waveforms import WAVEFORMS
 
+__all__ = ["Dither"]
 
+
+@keywords
 class Dither:
     """A periodic or random dither signal d(t), switched on at t = 0.
 
@@ -90,7 +94,7 @@ class Dither:
         self.phase = check.real_scalar("phase", phase)
         if seed is None:
             seed = int(np.random.SeedSequence().entropy % (2**63))
-        self.seed = check.integer("seed", seed, 0, what="a non-negative integer or None")
+        self.seed = check.integer("seed", seed, minimum=0, what="a non-negative integer or None")
         self._normals = np.empty(0)
 
     @property
@@ -112,7 +116,18 @@ class Dither:
             env[rising] = 0.5 * (1.0 - np.cos(np.pi * (t[rising] / self.ramp)))
         return env
 
-    def _gaussian_samples(self, kmax: int) -> np.ndarray:
+    def gaussian_samples(self, kmax: int) -> np.ndarray:
+        """The standard normal samples of a gaussian dither, one per hold interval.
+
+        The same samples (the generator seeded by ``seed``) for every call: the first
+        ``kmax + 1`` are the values of hold intervals 0 to ``kmax``; the array returned
+        may be longer.
+
+        Parameters
+        ----------
+        kmax : int
+            The last hold interval needed.
+        """
         if kmax >= self._normals.size:
             n = max(kmax + 1, 2 * self._normals.size, 1024)
             self._normals = np.random.default_rng(self.seed).standard_normal(n)
@@ -129,7 +144,7 @@ class Dither:
         elif self.waveform == "gaussian":
             k = np.floor(cycles).astype(np.int64)
             k = np.maximum(k, 0)  # t < 0 is masked by the envelope below
-            z = self._gaussian_samples(int(k.max()) if k.size else 0)
+            z = self.gaussian_samples(int(k.max()) if k.size else 0)
             wave = z[k]
         else:
             s = cycles - np.floor(cycles)

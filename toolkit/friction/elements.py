@@ -11,16 +11,19 @@ import control as ct
 import numpy as np
 
 from toolkit.core import checks as check
+from toolkit.core.signature import keywords
 from toolkit.friction import generated as gen
 from toolkit.friction.formulas import (
-    _dithered,
-    _out,
+    check_dithered,
     describing_function_peak,
     dithered_bias_describing_function,
     linear_gain,
 )
 
+__all__ = ["FrictionElement", "CoulombFriction", "DitheredFriction"]
 
+
+@keywords
 class FrictionElement(ct.DescribingFunctionNonlinearity):
     """A static odd friction element ``F(u)`` (friction torque ``-F``), python-control style.
 
@@ -50,7 +53,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
 
     def __call__(self, u):
         """The static law ``F(u)``, N m, at rates ``u`` (rad/s): float or array like ``u``."""
-        x = check.real_array("u", u, "a real number or array of them (a rate, rad/s)")
+        x = check.real_array("u", u, what="a real number or array of them (a rate, rad/s)")
         with np.errstate(invalid="ignore"):
             y = self._law(x)
         return float(y) if y.ndim == 0 else y
@@ -63,14 +66,14 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
 
         Vectorised; NaN where ``A`` is NaN. Raises ``ValueError`` for ``A < 0``.
         """
-        a = check.real_array("A", A, "a real amplitude or array of them (rad/s)")
+        a = check.real_array("A", A, what="a real amplitude or array of them (rad/s)")
         if np.any(a < 0):
             raise check.ParameterError(
                 "A", f"cannot evaluate describing function for A < 0: A must be >= 0 (the "
-                     f"amplitude at the law's input, rad/s), got {check._show(A)} with "
+                     f"amplitude at the law's input, rad/s), got {check.show_value(A)} with "
                      f"minimum {np.nanmin(a):g}")
         with np.errstate(invalid="ignore", divide="ignore"):
-            return _out(self._describing_function(a))
+            return check.scalar_or_array(self._describing_function(a), dtype=float)
 
     def numeric_describing_function(self, A, num_points=10000):
         """First harmonic of ``F(A sin theta)`` by the rectangle rule, vectorised.
@@ -94,7 +97,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
             ``N(A)``, N m per rad/s, shaped like ``A``.
         """
         a = check.finite_array("A", A, positive_=True)
-        num_points = check.integer("num_points", num_points, 4)
+        num_points = check.integer("num_points", num_points, minimum=4)
         theta, dtheta = np.linspace(0.0, 2 * np.pi, int(num_points), endpoint=False,
                                     retstep=True)
         sc = np.stack([np.sin(theta), np.cos(theta)], axis=1)
@@ -108,6 +111,7 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
         return check.scalar_or_array(out.reshape(a.shape))
 
 
+@keywords
 class CoulombFriction(FrictionElement):
     """Coulomb friction as the odd element ``F(u) = Tc sgn(u)`` (friction torque = -F).
 
@@ -137,6 +141,7 @@ class CoulombFriction(FrictionElement):
         return f"CoulombFriction(Tc={self.Tc!r})"
 
 
+@keywords
 class DitheredFriction(FrictionElement):
     """Dithered Coulomb friction: the odd element ``F_hat = -smooth_image``.
 
@@ -157,9 +162,9 @@ class DitheredFriction(FrictionElement):
     :func:`dithered_describing_function`. Conventions: :class:`FrictionElement`.
     """
 
-    def __init__(self, Tc, d0, waveform="sine"):
+    def __init__(self, Tc, d0, *, waveform="sine"):
         super().__init__()
-        self.Tc, self.d0, self.waveform = _dithered(Tc, d0, waveform)
+        self.Tc, self.d0, self.waveform = check_dithered(Tc, d0, waveform)
         self._image = getattr(gen, f"smooth_image_{self.waveform}")
         self._df = getattr(gen, f"describing_function_{self.waveform}")
 
@@ -171,16 +176,16 @@ class DitheredFriction(FrictionElement):
 
     def linear_gain(self) -> float:
         """``dF_hat/du`` at 0 = ``-linear_gain(Tc, d0, waveform)``, N m per rad/s."""
-        return -linear_gain(self.Tc, self.d0, self.waveform)
+        return -linear_gain(self.Tc, self.d0, waveform=self.waveform)
 
     def peak(self) -> tuple[float, float]:
         """``(A_peak, N_peak)`` of the DF; see :func:`describing_function_peak`."""
-        return describing_function_peak(self.Tc, self.d0, self.waveform)
+        return describing_function_peak(self.Tc, self.d0, waveform=self.waveform)
 
     def bias_describing_function(self, A, B):
         """``(N_A, N_B)`` under ``B + A sin`` (quadrature); see
         :func:`dithered_bias_describing_function`."""
-        return dithered_bias_describing_function(A, B, self.Tc, self.d0, self.waveform)
+        return dithered_bias_describing_function(A, B, self.Tc, self.d0, waveform=self.waveform)
 
     def __repr__(self):
         return f"DitheredFriction(Tc={self.Tc!r}, d0={self.d0!r}, waveform={self.waveform!r})"

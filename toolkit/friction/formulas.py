@@ -27,6 +27,8 @@ import functools
 import numpy as np
 
 from toolkit.core import checks as check
+from toolkit.core.roots import brentq
+from toolkit.core.signature import keywords
 from toolkit.friction import generated as gen
 from toolkit.friction.karnopp import Karnopp
 from toolkit.friction.laws import LuGre, Stribeck
@@ -47,16 +49,28 @@ def _waveform(waveform) -> str:
     return check.choice("waveform", waveform, WAVEFORMS)
 
 
-def _dithered(Tc, d0, waveform) -> tuple[float, float, str]:
-    """``(Tc, d0, waveform)`` of a dithered law, checked: Tc > 0, d0 > 0, a known shape."""
+@keywords
+def check_dithered(Tc, d0, waveform) -> tuple[float, float, str]:
+    """``(Tc, d0, waveform)`` of a dithered law, checked: Tc > 0, d0 > 0, a known shape.
+
+    Parameters
+    ----------
+    Tc : float
+        Coulomb friction torque, N m.
+    d0 : float
+        Dither amplitude at the law's input, rad/s.
+    waveform : str
+        One of :data:`WAVEFORMS`.
+    """
     return check.positive("Tc", Tc), check.positive("d0", d0), _waveform(waveform)
 
 
 def _out(arr):
-    return check.scalar_or_array(arr, float)
+    return check.scalar_or_array(arr, dtype=float)
 
 
-def smooth_image(v, Tc, d0, waveform="sine"):
+@keywords
+def smooth_image(v, Tc, d0, *, waveform="sine"):
     """Smooth image of Coulomb friction under dither: the period-averaged friction torque.
 
     Parameters
@@ -106,12 +120,13 @@ def smooth_image(v, Tc, d0, waveform="sine"):
     [1.0, 0.333333, -0.333333, -1.0]
     """
     v = check.finite_array("v", v)
-    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    Tc, d0, wf = check_dithered(Tc, d0, waveform)
     fn = getattr(gen, f"smooth_image_{wf}")
     return _out(fn(v, Tc, d0))
 
 
-def linear_gain(Tc, d0, waveform="sine") -> float:
+@keywords
+def linear_gain(Tc, d0, *, waveform="sine") -> float:
     """Slope ``dT_hat/dv`` of the smooth image at ``v = 0`` (paper eq. 13), N m s/rad.
 
     Parameters
@@ -137,15 +152,16 @@ def linear_gain(Tc, d0, waveform="sine") -> float:
     >>> g = linear_gain(Tc=5642.0, d0=0.01)      # N m, rad/s at the wheel
     >>> round(g), round(-2 * 5642.0 / (math.pi * 0.01))   # eq. 13: -2 Tc/(pi d0), N m s/rad
     (-359181, -359181)
-    >>> linear_gain(1.0, 1.0, "square")          # the dead-zone relay is flat at zero
+    >>> linear_gain(1.0, 1.0, waveform="square")          # the dead-zone relay is flat at zero
     0.0
     """
-    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    Tc, d0, wf = check_dithered(Tc, d0, waveform)
     fn = getattr(gen, f"linear_gain_{wf}")
     return float(fn(Tc, d0))
 
 
-def linearisation_error(x, waveform="sine"):
+@keywords
+def linearisation_error(x, *, waveform="sine"):
     """Relative error ``|T_lin - T_hat|/|T_hat|`` of the tangent at ``x = |v|/d0``.
 
     Parameters
@@ -169,7 +185,8 @@ def linearisation_error(x, waveform="sine"):
 _BAND_GRID = np.linspace(0.0, 4.0, 4001)[1:]
 
 
-def linear_band(tol=0.05, waveform="sine") -> float:
+@keywords
+def linear_band(*, tol=0.05, waveform="sine") -> float:
     """The ``v/d0`` at which the linearisation's relative error first reaches ``tol``.
 
     Parameters
@@ -211,14 +228,13 @@ def _linear_band(tol: float, waveform: str) -> float:
         raise ValueError(f"the linearisation error stays below tol={tol!r} up to v/d0 = 4")
     if idx == 0:  # pragma: no cover
         return float(_BAND_GRID[0])
-    from toolkit.core.roots import brentq
-
     lo, hi = float(_BAND_GRID[idx - 1]), float(_BAND_GRID[idx])
     return float(brentq(lambda s: float(fn(np.float64(s))) - tol, lo, hi, xtol=1e-14,
                         rtol=4 * np.finfo(float).eps))
 
 
 # ------------------------------------------------------------------- describing functions
+@keywords
 def coulomb_describing_function(A, Tc):
     """Describing function of the relay ``F(u) = Tc sgn(u)``: ``4 Tc/(pi A)``.
 
@@ -245,7 +261,8 @@ def coulomb_describing_function(A, Tc):
     return _out(gen.describing_function_coulomb(A, Tc))
 
 
-def dithered_describing_function(A, Tc, d0, waveform="sine"):
+@keywords
+def dithered_describing_function(A, Tc, d0, *, waveform="sine"):
     """Describing function of the dithered friction (the smooth image as a static law).
 
     The odd element is ``F_hat = -smooth_image``; its first-harmonic gain under a slow
@@ -298,12 +315,13 @@ def dithered_describing_function(A, Tc, d0, waveform="sine"):
     [0.63662, 0.810569, 0.127005]
     """
     A = check.finite_array("A", A, nonneg=True)
-    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    Tc, d0, wf = check_dithered(Tc, d0, waveform)
     fn = getattr(gen, f"describing_function_{wf}")
     return _out(fn(A, Tc, d0))
 
 
-def describing_function_peak(Tc, d0, waveform="sine") -> tuple[float, float]:
+@keywords
+def describing_function_peak(Tc, d0, *, waveform="sine") -> tuple[float, float]:
     """Largest value of :func:`dithered_describing_function` over all amplitudes.
 
     A dither quenches every describing-function limit cycle of a loop whose friction
@@ -332,12 +350,13 @@ def describing_function_peak(Tc, d0, waveform="sine") -> tuple[float, float]:
     ----------
     Derivation in :func:`theory.describing.describing_function_peak`.
     """
-    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    Tc, d0, wf = check_dithered(Tc, d0, waveform)
     a_peak = getattr(gen, f"describing_function_peak_amplitude_{wf}")(Tc, d0)
     n_peak = getattr(gen, f"describing_function_peak_{wf}")(Tc, d0)
     return float(a_peak), float(n_peak)
 
 
+@keywords
 def bias_describing_function(A, B, Tc):
     """Bias-plus-sinusoid describing function of ``F(u) = Tc sgn(u)``, u = B + A sin.
 
@@ -378,6 +397,7 @@ def bias_describing_function(A, B, Tc):
     return _out(n_a), _out(n_b)
 
 
+@keywords
 def bias_amplitude_gain(A, B, Tc):
     """The fundamental's gain ``N_A`` of :func:`bias_describing_function`, unchecked.
 
@@ -422,7 +442,8 @@ _KINKS = {"sine": (-1.0, 1.0), "triangle": (-1.0, 1.0), "square": (-1.0, 1.0),
           "gaussian": (-6.0, -3.0, 0.0, 3.0, 6.0)}
 
 
-def dithered_bias_describing_function(A, B, Tc, d0, waveform="sine"):
+@keywords
+def dithered_bias_describing_function(A, B, Tc, d0, *, waveform="sine"):
     """Bias-plus-sinusoid describing function of the dithered law, by quadrature.
 
     The input of the smooth-image law ``F_hat = -smooth_image`` is ``B + A sin(theta)``
@@ -462,7 +483,7 @@ def dithered_bias_describing_function(A, B, Tc, d0, waveform="sine"):
     """
     A = check.finite_array("A", A, positive_=True)
     B = check.finite_array("B", B)
-    Tc, d0, wf = _dithered(Tc, d0, waveform)
+    Tc, d0, wf = check_dithered(Tc, d0, waveform)
     A, B = np.broadcast_arrays(A, B)
     shape = A.shape
     a, b = A.ravel(), B.ravel()
@@ -505,6 +526,7 @@ def _coulomb_and_stiction(Tc, Ts) -> tuple[float, float]:
     return Tc, Ts
 
 
+@keywords
 def reversal_torque(Tc, Ts) -> float:
     """Smallest sinusoidal applied torque that reverses an inertial wheel without sticking.
 
@@ -548,6 +570,7 @@ def reversal_torque(Tc, Ts) -> float:
     return float(gen.reversal_torque(Tc, Ts))
 
 
+@keywords
 def reversal_fundamental(Tc, Ts) -> float:
     """The bound of :func:`reversal_torque` on the inertial torque's fundamental, N m.
 

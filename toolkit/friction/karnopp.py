@@ -13,8 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.core import checks as check
+from toolkit.core.signature import keywords
+
+__all__ = ["Karnopp"]
 
 
+@keywords
 @dataclass(frozen=True)
 class Karnopp:
     """Coulomb friction with stiction and a numerical zero band (paper eq. 1a-1b).

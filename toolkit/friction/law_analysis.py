@@ -54,7 +54,13 @@ import control as ct
 import numpy as np
 
 from toolkit.core import checks as check
-from toolkit.friction.formulas import WAVEFORMS, dithered_describing_function, smooth_image
+from toolkit.core.signature import keywords
+from toolkit.friction.formulas import (
+    WAVEFORMS,
+    bias_describing_function,
+    dithered_describing_function,
+    smooth_image,
+)
 from toolkit.friction.laws import LuGre, Stribeck
 
 __all__ = ["stribeck_describing_function", "stribeck_smooth_image",
@@ -78,6 +84,7 @@ def _law(law, name="law") -> Stribeck:
 
 @cache
 def _lambdified(what: str):
+    # sympy and theory/ only when a Stribeck formula is first evaluated
     import scipy.special
     import sympy as sp
 
@@ -111,7 +118,8 @@ def _composite(lo, hi, brk):
     return x.reshape(shape), wts.reshape(shape)
 
 
-def excess_image(v, vs, d0, waveform="sine", delta=2.0):
+@keywords
+def excess_image(v, vs, d0, *, waveform="sine", delta=2.0):
     """``E[e(v + w)]`` over the dither's amplitude distribution, dimensionless.
 
     Closed form (:func:`theory.stribeck.excess_smooth_image`) for triangle, square and
@@ -163,6 +171,7 @@ def excess_image(v, vs, d0, waveform="sine", delta=2.0):
     return check.scalar_or_array(val.reshape(np.shape(v)))
 
 
+@keywords
 def stribeck_describing_function(A, law):
     """Sinusoidal-input describing function of the Stribeck law (odd element F = -T).
 
@@ -197,7 +206,8 @@ def stribeck_describing_function(A, law):
     return check.scalar_or_array(4 * law.Tc / (math.pi * A) + (law.Ts - law.Tc) * Ne + law.sigma2)
 
 
-def stribeck_smooth_image(v, law, d0, waveform="sine"):
+@keywords
+def stribeck_smooth_image(v, law, d0, *, waveform="sine"):
     """Smooth image of the Stribeck law under dither: the period-averaged friction torque.
 
     ``T_hat(v) = smooth_image(v, Tc, d0) - (Ts - Tc) E[e(v + w)] - sigma2 v``
@@ -225,8 +235,8 @@ def stribeck_smooth_image(v, law, d0, waveform="sine"):
     law = _law(law)
     v = check.finite_array("v", v)
     d0 = check.positive("d0", d0)
-    coul = smooth_image(v, law.Tc, d0, waveform)
-    ex = excess_image(v, law.vs, d0, waveform, law.delta)
+    coul = smooth_image(v, law.Tc, d0, waveform=waveform)
+    ex = excess_image(v, law.vs, d0, waveform=waveform, delta=law.delta)
     return check.scalar_or_array(coul - (law.Ts - law.Tc) * ex - law.sigma2 * v)
 
 
@@ -236,12 +246,14 @@ def _image_df(A, law, d0, waveform):
     kink = np.arcsin(np.clip(d0 / A, 0.0, 1.0))
     brk = np.stack([kink, 0.5 * kink, np.minimum(kink * 1.5, math.pi / 2)], axis=1)
     th, wt = _composite(0.0, math.pi / 2, brk)  # (nA, m)
-    img = excess_image((A[:, None] * np.sin(th)).ravel(), law.vs, d0, waveform, law.delta)
+    img = excess_image((A[:, None] * np.sin(th)).ravel(), law.vs, d0, waveform=waveform,
+                       delta=law.delta)
     img = np.asarray(img).reshape(th.shape)
     return 4 / (math.pi * A) * (img * np.sin(th) * wt).sum(axis=1)
 
 
-def stribeck_dithered_describing_function(A, law, d0, waveform="sine"):
+@keywords
+def stribeck_dithered_describing_function(A, law, d0, *, waveform="sine"):
     """Describing function of the dithered Stribeck law (its smooth image as a static law).
 
     ``N(A) = dithered_describing_function(A, Tc, d0) + (Ts - Tc) N_e(A) + sigma2``, the
@@ -266,11 +278,12 @@ def stribeck_dithered_describing_function(A, law, d0, waveform="sine"):
     A = check.finite_array("A", A, positive_=True)
     d0 = check.positive("d0", d0)
     shape = np.shape(A)
-    coul = dithered_describing_function(A, law.Tc, d0, waveform)
+    coul = dithered_describing_function(A, law.Tc, d0, waveform=waveform)
     ex = _image_df(np.ravel(A), law, d0, waveform).reshape(shape)
     return check.scalar_or_array(coul + (law.Ts - law.Tc) * ex + law.sigma2)
 
 
+@keywords
 class StribeckFriction(ct.DescribingFunctionNonlinearity):
     """The Stribeck law as an odd static element ``F(u)`` for python-control's DF tools."""
 
@@ -291,28 +304,30 @@ class StribeckFriction(ct.DescribingFunctionNonlinearity):
         return f"StribeckFriction({self.law!r})"
 
 
+@keywords
 class DitheredStribeckFriction(ct.DescribingFunctionNonlinearity):
     """The dithered Stribeck law (its smooth image) as an odd static element."""
 
-    def __init__(self, law, d0, waveform="sine"):
+    def __init__(self, law, d0, *, waveform="sine"):
         super().__init__()
         self.law = _law(law)
         self.d0 = check.positive("d0", d0)
         self.waveform = check.choice("waveform", waveform, WAVEFORMS)
 
     def __call__(self, u):
-        return -stribeck_smooth_image(u, self.law, self.d0, self.waveform)
+        return -stribeck_smooth_image(u, self.law, self.d0, waveform=self.waveform)
 
     def _isstatic(self):
         return True
 
     def describing_function(self, A):
-        return stribeck_dithered_describing_function(A, self.law, self.d0, self.waveform)
+        return stribeck_dithered_describing_function(A, self.law, self.d0, waveform=self.waveform)
 
     def __repr__(self):
         return f"DitheredStribeckFriction({self.law!r}, d0={self.d0!r}, {self.waveform!r})"
 
 
+@keywords
 def lugre_presliding_describing_function(omega, law):
     """Small-amplitude describing function of the LuGre law: a spring and a damper.
 
@@ -333,9 +348,10 @@ def lugre_presliding_describing_function(omega, law):
             "law", f"law must be a toolkit.friction.laws.LuGre law, got {type(law).__name__}")
     w = check.finite_array("omega", omega, positive_=True)
     return check.scalar_or_array(
-        _lambdified("presliding")(w, law.sigma0, law.sigma1, law.sigma2), complex)
+        _lambdified("presliding")(w, law.sigma0, law.sigma1, law.sigma2), dtype=complex)
 
 
+@keywords
 def lugre_sliding_amplitude(law, frequency) -> float:
     """Velocity amplitude at the contact above which a sinusoid slides the LuGre contact.
 
@@ -359,7 +375,8 @@ def lugre_sliding_amplitude(law, frequency) -> float:
     return 2 * math.pi * f * law.Ts / law.sigma0
 
 
-def lugre_describing_function(A, omega, law, periods: int = 6, steps: int = 4000):
+@keywords
+def lugre_describing_function(A, omega, law, *, periods: int = 6, steps: int = 4000):
     """Complex describing function of the LuGre law from its bristle equation.
 
     The velocity ``v = A sin(omega t)`` is imposed; the bristle equation is stepped with
@@ -389,8 +406,8 @@ def lugre_describing_function(A, omega, law, periods: int = 6, steps: int = 4000
             "law", f"law must be a toolkit.friction.laws.LuGre law, got {type(law).__name__}")
     A = check.finite_array("A", A, positive_=True)
     w = check.positive("omega", omega)
-    periods = check.integer("periods", periods, 2)
-    steps = check.integer("steps", steps, 200)
+    periods = check.integer("periods", periods, minimum=2)
+    steps = check.integer("steps", steps, minimum=200)
     shape = np.shape(A)
     a = np.ravel(A)
     h = 2 * math.pi / w / steps
@@ -414,6 +431,7 @@ def lugre_describing_function(A, omega, law, periods: int = 6, steps: int = 4000
     return check.scalar_or_array(N.reshape(shape))
 
 
+@keywords
 def stribeck_bias_describing_function(A, B, law):
     """Bias-plus-sinusoid describing function of the Stribeck law, for ``B + A sin``.
 
@@ -437,8 +455,6 @@ def stribeck_bias_describing_function(A, B, law):
     N_A, N_B : float or ndarray
         N m per rad/s.
     """
-    from toolkit.friction.formulas import bias_describing_function
-
     law = _law(law)
     A = check.finite_array("A", A, positive_=True)
     B = check.finite_array("B", B)

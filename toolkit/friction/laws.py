@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.core import checks as check
+from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 
 __all__ = ["Stribeck", "LuGre", "stribeck_curve", "lugre_canudas1995", "lugre_gbt_like",
@@ -71,7 +72,8 @@ def _common(Tc, Ts, vs, delta, sigma2):
     return Tc, Ts, vs, delta, sigma2
 
 
-def stribeck_curve(v, Tc, Ts, vs, delta=2.0):
+@keywords
+def stribeck_curve(v, Tc, Ts, vs, *, delta=2.0):
     """Stribeck curve ``g(v) = Tc + (Ts - Tc) exp(-(|v| / vs)^delta)`` ([1]_ eq. 4, [2]_).
 
     Parameters
@@ -89,6 +91,10 @@ def stribeck_curve(v, Tc, Ts, vs, delta=2.0):
     -------
     float or ndarray
         g(v) >= Tc, even in v, g(0) = Ts.
+
+    See Also
+    --------
+    Stribeck.curve, LuGre.curve : the curve of a law.
     """
     Tc, Ts, vs, delta, _ = _common(Tc, Ts, vs, delta, 0.0)
     v = check.finite_array("v", v)
@@ -96,6 +102,7 @@ def stribeck_curve(v, Tc, Ts, vs, delta=2.0):
     return out[()] if out.ndim == 0 else out
 
 
+@keywords
 @dataclass(frozen=True)
 class Stribeck:
     """Karnopp law with a Stribeck curve and viscous friction.
@@ -148,9 +155,17 @@ class Stribeck:
             object.__setattr__(self, nm, val)
 
     @classmethod
-    def from_karnopp(cls, law: Karnopp, vs: float, delta: float = 2.0,
+    def from_karnopp(cls, law: Karnopp, vs: float, *, delta: float = 2.0,
                      sigma2: float = 0.0) -> Stribeck:
-        """The Stribeck variant of a Karnopp law: same Tc, Ts and band vc."""
+        """The Stribeck variant of a Karnopp law: same Tc, Ts and band vc.
+
+        Parameters
+        ----------
+        law : toolkit.friction.karnopp.Karnopp
+            The law whose Tc, Ts and vc are kept.
+        vs, delta, sigma2 : float
+            Stribeck speed, exponent and viscous coefficient (as for the class).
+        """
         if not isinstance(law, Karnopp):
             raise check.ParameterTypeError(
                 "law", f"law must be a toolkit.friction.karnopp.Karnopp, got {type(law).__name__}")
@@ -163,7 +178,7 @@ class Stribeck:
 
     def curve(self, v):
         """Stribeck curve g(v) (N m or N), even in v."""
-        return stribeck_curve(v, self.Tc, self.Ts, self.vs, self.delta)
+        return stribeck_curve(v, self.Tc, self.Ts, self.vs, delta=self.delta)
 
     def steady(self, v):
         """Steady sliding friction force ``F(v) = g(v) sgn(v) + sigma2 v`` (T = -F)."""
@@ -181,6 +196,7 @@ class Stribeck:
         return out[()] if out.ndim == 0 else out
 
 
+@keywords
 @dataclass(frozen=True)
 class LuGre:
     """LuGre dynamic friction: a bristle deflection z in series with the sliding ([1]_).
@@ -261,7 +277,7 @@ class LuGre:
 
     def curve(self, v):
         """Stribeck curve g(v) (N m or N)."""
-        return stribeck_curve(v, self.Tc, self.Ts, self.vs, self.delta)
+        return stribeck_curve(v, self.Tc, self.Ts, self.vs, delta=self.delta)
 
     def bristle_rate(self, v, z):
         """dz/dt of [1]_ eq. (1) (rad/s or m/s)."""
@@ -286,8 +302,19 @@ class LuGre:
         return math.sqrt(self.sigma0 / J)
 
 
+@keywords
 def as_karnopp(law) -> Karnopp:
-    """The paper's law with the Tc, Ts (and vc) of any law of this module or a Karnopp."""
+    """The paper's law with the Tc, Ts (and vc) of any law of this module or a Karnopp.
+
+    Parameters
+    ----------
+    law : Karnopp, Stribeck or LuGre
+        The law.
+
+    See Also
+    --------
+    Stribeck.karnopp, LuGre.karnopp
+    """
     if isinstance(law, Karnopp):
         return law
     if isinstance(law, Stribeck | LuGre):
@@ -296,34 +323,46 @@ def as_karnopp(law) -> Karnopp:
         "law", f"law must be a Karnopp, Stribeck or LuGre law, got {type(law).__name__}")
 
 
+@keywords
 def lugre_canudas1995() -> LuGre:
     """The parameters of the examples of [1]_ (section IV; unit mass, SI).
 
     sigma0 = 1e5 N/m, sigma1 = sqrt(1e5) N s/m, sigma2 = 0.4 N s/m, Fc = 1 N, Fs = 1.5 N,
     vs = 0.001 m/s, delta = 2. All published.
+
+    See Also
+    --------
+    lugre_gbt_like : the LuGre law of a telescope axis.
     """
     return LuGre(sigma0=1e5, sigma1=math.sqrt(1e5), sigma2=0.4, Tc=1.0, Ts=1.5, vs=1e-3)
 
 
-def _gbt_geometry(model):
-    from toolkit.models.telescope import TelescopeModel
+def _wheel_geometry(model):
+    """The friction law, wheel radius (m) and wheel inertia (kg m^2) of a telescope model.
 
-    if not isinstance(model, TelescopeModel):
+    Any object with a Karnopp ``friction`` and a ``value(name)`` giving the parameters
+    ``wheel_radius`` and ``wheel_inertia`` will do, as
+    :class:`toolkit.models.telescope.TelescopeModel` has them: the friction laws stand
+    below the models and do not import them.
+    """
+    law = getattr(model, "friction", None)
+    if not isinstance(law, Karnopp) or not callable(getattr(model, "value", None)):
         raise check.ParameterTypeError(
             "model", f"model must be a toolkit.models.telescope.TelescopeModel, got "
                      f"{type(model).__name__}")
     r = float(model.value("wheel_radius"))
     J = float(model.value("wheel_inertia"))
-    return model.friction, r, J
+    return law, r, J
 
 
-def stribeck_gbt_like(model, stribeck_speed: float = GBT_STRIBECK_SPEED, delta: float = 2.0,
-                      viscous: float = 0.0) -> Stribeck:
+@keywords
+def stribeck_gbt_like(model, *, stribeck_speed: float = GBT_STRIBECK_SPEED,
+                      delta: float = 2.0, viscous: float = 0.0) -> Stribeck:
     """Stribeck variant of a telescope model's friction (wheel coordinate).
 
     Parameters
     ----------
-    model : TelescopeModel
+    model : toolkit.models.telescope.TelescopeModel
         Supplies Tc, Ts, vc (wheel coordinate, total over the wheels) and the wheel
         radius.
     stribeck_speed : float
@@ -335,20 +374,25 @@ def stribeck_gbt_like(model, stribeck_speed: float = GBT_STRIBECK_SPEED, delta: 
     viscous : float
         Viscous coefficient, N m s/rad (wheel coordinate, assumed 0: rolling friction
         of the paper's eq. 2 has no speed term at tracking rates).
+
+    See Also
+    --------
+    lugre_gbt_like : the LuGre variant, with pre-sliding.
     """
-    law, r, _ = _gbt_geometry(model)
+    law, r, _ = _wheel_geometry(model)
     vs = check.positive("stribeck_speed", stribeck_speed) / r
     return Stribeck(law.Tc, law.Ts, vs, delta=delta, sigma2=viscous, vc=law.vc)
 
 
-def lugre_gbt_like(model, microslip: float = GBT_MICROSLIP,
+@keywords
+def lugre_gbt_like(model, *, microslip: float = GBT_MICROSLIP,
                    stribeck_speed: float = GBT_STRIBECK_SPEED, damping_ratio: float = 0.5,
                    delta: float = 2.0, viscous: float = 0.0) -> LuGre:
     """LuGre variant of a telescope model's friction (wheel coordinate).
 
     Parameters
     ----------
-    model : TelescopeModel
+    model : toolkit.models.telescope.TelescopeModel
         Supplies Tc, Ts (total over the wheels, wheel coordinate), the wheel radius r
         and the wheel inertia J (wheel coordinate).
     microslip : float
@@ -370,8 +414,13 @@ def lugre_gbt_like(model, microslip: float = GBT_MICROSLIP,
         Stribeck exponent (assumed 2).
     viscous : float
         sigma2, N m s/rad (assumed 0).
+
+    See Also
+    --------
+    stribeck_gbt_like : the static Stribeck variant.
+    lugre_canudas1995 : the LuGre paper's own parameters.
     """
-    law, r, J = _gbt_geometry(model)
+    law, r, J = _wheel_geometry(model)
     zb = check.positive("microslip", microslip)
     zeta = check.nonnegative("damping_ratio", damping_ratio)
     sigma0 = law.Tc * r / zb

@@ -31,9 +31,19 @@ import scipy.linalg as sla
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.roots import brentq
+from toolkit.core.signature import keywords
+from toolkit.friction.formulas import (
+    bias_amplitude_gain,
+    bias_describing_function,
+    linear_band,
+    linear_gain,
+)
 from toolkit.friction.waveforms import WAVEFORMS
 from toolkit.linear.freqresp import HessenbergForm, frequency_response, use_hessenberg
 from toolkit.linear.plant import PlantMatrices, check_plant, plant_matrices, plant_of
+
+__all__ = ["POINTING_OUTPUTS", "LinearLoop", "as_loop", "coulomb_torque", "exogenous_vector",
+           "wheel_amplitude_balance", "AveragedSystem", "dither_parameters", "averaged_system"]
 
 #: outputs whose stability the linear checks require, when the plant has them
 POINTING_OUTPUTS = ("cross_elevation_error", "elevation_error", "encoder_error")
@@ -42,6 +52,7 @@ POINTING_OUTPUTS = ("cross_elevation_error", "elevation_error", "encoder_error")
 # ---------------------------------------------------------------------------------------
 # the linear loop: convention checks, frequency responses, steady state
 # ---------------------------------------------------------------------------------------
+@keywords
 class LinearLoop:
     """The plant (docs/conventions.md) as matrices, with the linear analysis the design uses.
 
@@ -67,7 +78,7 @@ class LinearLoop:
     """
 
     def __init__(self, plant, name: str = "plant"):
-        pm = check_plant(plant, name)
+        pm = check_plant(plant, name=name)
         self.inputs, self.outputs = pm.inputs, pm.outputs
         self.A, self.B, self.C, self.D = pm.A, pm.B, pm.C, pm.D
         self.i_f, self.o_v = pm.friction, pm.velocity
@@ -78,7 +89,7 @@ class LinearLoop:
         self._hessenberg = None     # reduction of A for frequency scans, made on first use
         self._steady_split = None   # balanced A and its ordered Schur form, on first use
         #: results of the design's eigenvalue analyses of this loop, by their arguments
-        #: (see toolkit.design.selection._Predictor), shared by every predictor made on it
+        #: (see toolkit.design.engine.PredictionEngine), shared by every predictor made on it
         self.memo = {}
         self._check_stable()
 
@@ -198,14 +209,16 @@ class LinearLoop:
         return y.real
 
 
-def as_loop(plant, name: str = "plant") -> LinearLoop:
+@keywords
+def as_loop(plant, *, name: str = "plant") -> LinearLoop:
     """A ``LinearLoop`` from a plant or from a model with a ``.plant`` attribute."""
     if isinstance(plant, LinearLoop):
         return plant
     return LinearLoop(plant_of(plant), name)
 
 
-def coulomb_torque(friction, name: str = "friction") -> tuple[float, float]:
+@keywords
+def coulomb_torque(friction, *, name: str = "friction") -> tuple[float, float]:
     """``(Tc, Ts)`` of a friction law (``Karnopp`` or anything with ``Tc`` and ``Ts``)."""
     if not hasattr(friction, "Tc"):
         raise check.ParameterTypeError(
@@ -216,7 +229,8 @@ def coulomb_torque(friction, name: str = "friction") -> tuple[float, float]:
     return Tc, Ts
 
 
-def exogenous_vector(loop: LinearLoop, rate=None, inputs=None, *, need_rate=False) -> np.ndarray:
+@keywords
+def exogenous_vector(loop: LinearLoop, *, rate=None, inputs=None, need_rate=False) -> np.ndarray:
     """Constant input vector from ``rate`` (to the input ``rate``) and ``inputs``."""
     u = np.zeros(len(loop.inputs))
     inputs = {} if inputs is None else dict(inputs)
@@ -242,6 +256,7 @@ def exogenous_vector(loop: LinearLoop, rate=None, inputs=None, *, need_rate=Fals
 # ---------------------------------------------------------------------------------------
 # the wheel's dither motion: single-harmonic balance with the friction's DF
 # ---------------------------------------------------------------------------------------
+@keywords
 def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
     """Wheel dither amplitude ``a`` from ``a |1 + H_fv N(a, bias)| = |H_dv| drive``.
 
@@ -265,8 +280,6 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
     roots : list of float
         Every root found on a fine scan (more than one: an ambiguous balance).
     """
-    from toolkit.friction import bias_amplitude_gain
-
     target = abs(h_dv) * drive
     b = abs(bias)
     if target <= b:
@@ -275,7 +288,6 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
     def g(a):
         return a * np.abs(1.0 + h_fv * bias_amplitude_gain(a, b, Tc)) - target
 
-    from toolkit.friction import bias_describing_function
     relay = float(bias_describing_function(1.0, 0.0, Tc)[0])  # a N(a, 0), N m
     hi = target + abs(h_fv) * relay + b
     lo = max(b, 1e-12 * hi)
@@ -292,6 +304,7 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
 # ---------------------------------------------------------------------------------------
 # averaged system
 # ---------------------------------------------------------------------------------------
+@keywords
 @dataclass(frozen=True, repr=False)
 class AveragedSystem(_summary.Summary):
     """The averaged linear system of eq. 15 and the quantities it was built from.
@@ -373,7 +386,8 @@ class AveragedSystem(_summary.Summary):
             ("reason", self.reason, "")]
 
 
-def dither_parameters(dither, name: str = "dither") -> tuple[float, float, str]:
+@keywords
+def dither_parameters(dither, *, name: str = "dither") -> tuple[float, float, str]:
     """``(amplitude rad/s, frequency Hz, waveform)`` of a dither object."""
     for attr in ("amplitude", "frequency"):
         if not hasattr(dither, attr):
@@ -387,7 +401,8 @@ def dither_parameters(dither, name: str = "dither") -> tuple[float, float, str]:
     return d0, f0, wf
 
 
-def averaged_system(plant, friction, dither, rate=None, inputs=None) -> AveragedSystem:
+@keywords
+def averaged_system(plant, friction, dither, *, rate=None, inputs=None) -> AveragedSystem:
     """Averaged linear system of a dithered plant with dry friction (paper eq. 15).
 
     Parameters
@@ -437,8 +452,6 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
     .. [1] Gawronski and Parvin 1997, eq. 8, 10-15.
     .. [2] Gelb and Vander Velde 1968, bias-plus-sinusoid DF of the ideal relay.
     """
-    from toolkit.friction import linear_band, linear_gain
-
     loop = as_loop(plant)
     Tc, _ = coulomb_torque(friction)
     d0, f0, wf = dither_parameters(dither)
@@ -447,11 +460,11 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
             "dither.waveform", f"dither.waveform must be 'sine' for averaged_system (the wheel "
                                f"motion of other waveforms is not a single harmonic), got {wf!r}")
     i_d = loop.inp("dither")
-    u = exogenous_vector(loop, rate, inputs)
+    u = exogenous_vector(loop, rate=rate, inputs=inputs)
     w0 = 2.0 * math.pi * f0
     H = loop.freqresp([w0], [i_d, loop.i_f], [loop.o_v])[0, 0]
     h_dv, h_fv = complex(H[0]), complex(H[1])
-    band = float(linear_band(0.05, "sine"))
+    band = float(linear_band(tol=0.05, waveform="sine"))
 
     # slow wheel rate and wheel amplitude depend on each other through k; iterate
     v_s = float(loop.steady_outputs(u)[loop.o_v])
@@ -460,7 +473,7 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
         a, roots = wheel_amplitude_balance(h_dv, h_fv, d0, v_s, Tc)
         if a <= 0.0:
             break
-        k = float(linear_gain(Tc, a, "sine"))
+        k = float(linear_gain(Tc, a, waveform="sine"))
         closed = _close(loop, k)
         v_new = float(loop.steady_outputs(u, *closed)[loop.o_v])
         if abs(v_new - v_s) <= 1e-12 * max(abs(v_new), a):
@@ -480,14 +493,12 @@ def averaged_system(plant, friction, dither, rate=None, inputs=None) -> Averaged
             waveform=wf, k=0.0, k_o=None, slow_wheel_rate=v_s,
             linear_band_ratio=math.inf, linear_band_limit=band, in_linear_band=False,
             roots=())
-    from toolkit.friction import bias_amplitude_gain
-
     n_a = float(bias_amplitude_gain(a, v_s, Tc))
     phasor = h_dv * d0 / (1.0 + h_fv * n_a)
     ratio = abs(v_s) / a
     A, B, C, D = closed
     averaged = plant_matrices(A, B, C, D, loop.inputs, loop.outputs, loop.states,
-                              "averaged")
+                              name="averaged")
     inside = ratio <= band
     reason = ("averaging applies; slow wheel rate inside the linear band" if inside else
               f"slow wheel rate / wheel amplitude = {ratio:.3g} exceeds the 5 % linear band "

@@ -24,6 +24,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import hessenberg, matrix_balance
 
+from toolkit.core.signature import keywords
+
+__all__ = ["MIN_STATES", "MIN_FREQUENCIES", "use_hessenberg", "HessenbergForm",
+           "frequency_response", "dense_response"]
+
 # The dense solve is kept for small models (up to 31 states, where it is fast and
 # the numbers stay those of the dense path) and for a few frequencies at a time (the
 # refinement of a crossover); the Hessenberg path takes larger scans.
@@ -31,11 +36,13 @@ MIN_STATES = 32
 MIN_FREQUENCIES = 8
 
 
+@keywords
 def use_hessenberg(n: int, n_frequencies: int) -> bool:
     """Whether a scan of ``n_frequencies`` on ``n`` states takes the Hessenberg path."""
     return n >= MIN_STATES and n_frequencies >= MIN_FREQUENCIES
 
 
+@keywords
 class HessenbergForm:
     """``A`` balanced and reduced once: ``A = T Q H Q^T T^{-1}``; see the module notes.
 
@@ -71,6 +78,7 @@ class HessenbergForm:
         return hessenberg_response(self.H, Bh.astype(complex), Ch.astype(complex), w)
 
 
+@keywords
 def frequency_response(A, B, C, w, *, form: HessenbergForm | None = None) -> np.ndarray:
     """``C (j w I - A)^{-1} B`` at the angular frequencies ``w`` (rad/s).
 
@@ -109,6 +117,7 @@ def frequency_response(A, B, C, w, *, form: HessenbergForm | None = None) -> np.
     return form.response(w, B, C)
 
 
+@keywords
 def dense_response(A, B, C, w) -> np.ndarray:
     """The reference: one dense complex LU per frequency (O(n^3) each), in chunks so
     that memory stays under about 64 MB whatever ``len(w)``."""

@@ -7,6 +7,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+# installs the toolkit's cache locator before the @njit below (the cache folder)
+import toolkit.core.numba_cache  # noqa: F401
+
+__all__ = ["hessenberg_response"]
+
 
 @njit(cache=True, parallel=True, fastmath=False)
 def hessenberg_response(H, Bh, Ch, w):  # pragma: no cover - compiled

@@ -29,7 +29,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.core.checks import ParameterError
+from toolkit.core.signature import keywords
 from toolkit.errors import PlantTypeError  # noqa: F401 (re-exported)
+
+__all__ = ["FRICTION", "VELOCITY", "PlantMatrices", "plant_matrices", "plant_of", "check_plant",
+           "PlantTypeError"]
 
 #: name of the plant input that the friction law drives
 FRICTION = "friction"
@@ -37,6 +41,7 @@ FRICTION = "friction"
 VELOCITY = "velocity"
 
 
+@keywords
 @dataclass(frozen=True)
 class PlantMatrices:
     """A plant that follows the convention, as float arrays and labels.
@@ -81,14 +86,15 @@ class PlantMatrices:
         Analyses that take a plant accept a ``PlantMatrices`` as it is; this builds the
         python-control object (and imports python-control) for the code that wants one.
         """
-        import control as ct
+        import control as ct  # python-control: only for the code that wants its object
 
         return ct.ss(self.A, self.B, self.C, self.D, inputs=list(self.inputs),
                      outputs=list(self.outputs), states=list(self.states),
                      name=self.name or None)
 
 
-def plant_matrices(A, B, C, D, inputs, outputs, states, name: str = "",
+@keywords
+def plant_matrices(A, B, C, D, inputs, outputs, states, *, name: str = "",
                    parameter: str = "plant") -> PlantMatrices:
     """A continuous plant given by its matrices and labels, checked against the plant
     convention as :func:`check_plant` checks a ``control.StateSpace`` (without building
@@ -123,6 +129,7 @@ def plant_matrices(A, B, C, D, inputs, outputs, states, name: str = "",
     return _checked(A, B, C, D, ins, outs, sts, str(name or ""), parameter)
 
 
+@keywords
 def plant_of(model_or_plant):
     """The plant of a model, or the plant itself.
 
@@ -146,7 +153,8 @@ def _labels(plant, attr: str, n: int, default: str) -> tuple[str, ...]:
     return tuple(str(s) for s in labels)
 
 
-def check_plant(plant, name: str = "plant") -> PlantMatrices:
+@keywords
+def check_plant(plant, *, name: str = "plant") -> PlantMatrices:
     """Check ``plant`` against the plant convention and return its matrices.
 
     Parameters
@@ -192,7 +200,7 @@ def check_plant(plant, name: str = "plant") -> PlantMatrices:
     """
     if isinstance(plant, PlantMatrices):  # checked when it was made
         return plant
-    import control as ct
+    import control as ct  # python-control: only for a plant that is not yet checked
 
     if not isinstance(plant, ct.StateSpace):
         raise PlantTypeError(

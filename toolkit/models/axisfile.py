@@ -15,7 +15,7 @@ expected, raised while the file is read):
 
 - Top level: ``name`` (text), ``base`` (``"gbt"`` or a path relative to this file),
   ``description`` (text) and the table ``[parameters]``; nothing else.
-- A parameter is a plain number (in the SI unit of :data:`toolkit.models.telescope.SCHEMA`,
+- A parameter is a plain number (in the SI unit of :data:`toolkit.models.schema.SCHEMA`,
   e.g. ``vc = 1.17e-5`` is in rad/s), a text with any unit of the right dimension
   (``"0.67 mdeg/s"``, ``"2700 t"``, ``"60 lbf ft/rad"``; read with pint), a list of
   either (per-mode parameters, one entry per structural mode), or a table
@@ -56,59 +56,26 @@ import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 
+from toolkit.core import checks as check
 from toolkit.core.checks import ParameterError, ParameterTypeError
+from toolkit.core.signature import keywords
 from toolkit.core.units import FILE_UNITS, UNITS
+from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-exported)
+    COORDINATE_NAMES,
+    COORDINATES,
+    DESCRIPTIONS,
+    GBT_TOML,
+    PROVENANCES,
+    SCHEMA,
+    Parameter,
+    check_modes,
+    check_value,
+)
 
-__all__ = ["load", "COORDINATES", "DESCRIPTIONS", "PROVENANCES", "template", "BUILTIN_BASES",
-           "GENERAL", "format_value", "display_unit", "quantity_in_si"]
-
-#: provenance a parameter may declare
-PROVENANCES = ("published", "measured", "assumed", "calibrated")
-
-#: the coordinate each parameter is written in (see toolkit.models.telescope)
-COORDINATES: Mapping[str, str] = {
-    "moving_mass": "none", "gravity": "none", "track_radius": "none", "wheel_radius": "none",
-    "wheels": "none", "mu": "wheel", "a": "wheel", "vc": "wheel",
-    "azimuth_inertia": "azimuth", "wheel_inertia": "wheel", "motor_inertia": "motor",
-    "gear_ratio": "none", "gear_stiffness": "wheel", "gear_damping": "none",
-    "truck_stiffness": "wheel", "truck_damping": "none", "elevation": "none",
-    "mode_frequency": "none", "mode_damping": "none", "mode_participation": "none",
-    "mode_encoder_gain": "azimuth", "mode_cross_elevation_gain": "azimuth",
-    "mode_elevation_gain": "azimuth", "rate_bandwidth": "none", "rate_integral": "none",
-    "position_bandwidth": "none", "position_integral": "none", "sample_rate": "none",
-}
-
-#: one line per parameter: what it is (for messages, the template and `config check`)
-DESCRIPTIONS: Mapping[str, str] = {
-    "moving_mass": "mass carried by the azimuth wheels",
-    "gravity": "gravitational acceleration",
-    "track_radius": "radius of the azimuth track",
-    "wheel_radius": "radius of one azimuth wheel",
-    "wheels": "number of wheels, one drive each",
-    "mu": "rolling friction coefficient (paper eq. 2: Tc = mu r F)",
-    "a": "stiction ratio Ts / Tc (paper eq. 3)",
-    "vc": "wheel-rate band of the stick law (a wheel rate, not an azimuth rate)",
-    "azimuth_inertia": "inertia of the rigid azimuth body about the azimuth axis",
-    "wheel_inertia": "inertia of wheels, trucks and local base, at the wheel angle",
-    "motor_inertia": "inertia of one drive motor (rotor, brake, coupling)",
-    "gear_ratio": "motor rate per wheel rate",
-    "gear_stiffness": "torsional stiffness of one drive's gearbox and pinion, at the wheel",
-    "gear_damping": "damping ratio of the gear compliance mode",
-    "truck_stiffness": "total stiffness between the wheels and the alidade, at the wheel",
-    "truck_damping": "damping ratio of the local wheel-truck mode",
-    "elevation": "elevation of the tracked source",
-    "mode_frequency": "structural mode frequencies seen from the azimuth drive",
-    "mode_damping": "modal damping ratios",
-    "mode_participation": "rigid inertia over each mode's effective inertia",
-    "mode_encoder_gain": "encoder rotation per attachment rotation, per mode",
-    "mode_cross_elevation_gain": "beam azimuth rotation per attachment rotation, per mode",
-    "mode_elevation_gain": "beam elevation rotation per attachment rotation, per mode",
-    "rate_bandwidth": "rate-loop bandwidth (proportional gain 2 pi f J_total)",
-    "rate_integral": "rate-loop PI corner",
-    "position_bandwidth": "position-loop bandwidth (proportional gain 2 pi f)",
-    "position_integral": "position-loop PI corner",
-    "sample_rate": "servo controller sample rate",
-}
+# COORDINATES, DESCRIPTIONS and PROVENANCES live in toolkit.models.schema and stay
+# importable from here; the starter file is toolkit.models.telescope.template.
+__all__ = ["load", "builtin_path", "BUILTIN_BASES", "GENERAL", "format_value", "display_unit",
+           "quantity_in_si"]
 
 #: names a ``base`` may use for the built-in models
 BUILTIN_BASES = ("gbt",)
@@ -139,13 +106,38 @@ _SI = {
 _DISPLAY = {"rad/s": ("mdeg/s", UNITS["mdeg/s"][1]), "rad": ("deg", UNITS["deg"][1])}
 
 
+@keywords
 def display_unit(si_unit: str) -> tuple[str, float]:
-    """The unit a parameter is shown in and its factor to SI (angles in deg, mdeg/s)."""
+    """The unit a parameter is shown in and its factor to SI (angles in deg, mdeg/s).
+
+    Parameters
+    ----------
+    si_unit : str
+        The parameter's SI unit (:data:`toolkit.models.schema.SCHEMA`).
+
+    See Also
+    --------
+    format_value : a value as text in this unit.
+    """
     return _DISPLAY.get(si_unit, (si_unit, 1.0))
 
 
+@keywords
 def format_value(value, si_unit: str) -> str:
-    """A parameter's SI value as text with its display unit, e.g. ``"0.67 mdeg/s"``."""
+    """A parameter's SI value as text with its display unit, e.g. ``"0.67 mdeg/s"``.
+
+    Parameters
+    ----------
+    value : float or sequence of float
+        The value in ``si_unit`` (a sequence for a per-mode parameter).
+    si_unit : str
+        The parameter's SI unit.
+
+    See Also
+    --------
+    display_unit : the unit shown.
+    quantity_in_si : the way back, from text with a unit to SI.
+    """
     unit, factor = display_unit(si_unit)
     if isinstance(value, tuple | list):
         body = "[" + ", ".join(f"{v / factor:.6g}" for v in value) + "]"
@@ -156,7 +148,7 @@ def format_value(value, si_unit: str) -> str:
 
 @functools.lru_cache(maxsize=1)
 def _registry():
-    import pint
+    import pint  # pint: only for a unit the toolkit does not know itself
 
     return pint.UnitRegistry()
 
@@ -180,7 +172,7 @@ def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
             kind = {"rad": "angle", "rad/s": "rate"}.get(si_unit)
             if kind and tail in UNITS and UNITS[tail][0] == kind:
                 return _finite(key, number * UNITS[tail][1], text)
-    import pint
+    import pint  # pint: only for a unit the toolkit does not know itself
 
     ureg = _registry()
     try:
@@ -224,6 +216,7 @@ def _example(si_unit: str) -> str:
             "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m"}[si_unit]
 
 
+@keywords
 def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
     """One number of a file (a plain number, or text with its unit) in SI, unchecked.
 
@@ -243,13 +236,17 @@ def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
     -------
     float
         The value in ``si_unit``; its range is not checked
-        (:func:`toolkit.models.telescope.check_value`).
+        (:func:`toolkit.models.schema.check_value`).
 
     Raises
     ------
     ParameterError
         On a unit of another dimension, text beside an explicit unit, a non-number or a
         non-finite one; the message names ``key``.
+
+    See Also
+    --------
+    format_value : an SI value as text with its display unit.
     """
     if isinstance(raw, bool):
         raise ParameterTypeError(key, f"{key} must be a number or a text with a unit, got {raw!r}")
@@ -272,8 +269,6 @@ def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
 
 def _value(key: str, raw, unit: str | None):
     """A parameter's value (scalar or per-mode list) in SI, validated by the schema."""
-    from toolkit.models.telescope import SCHEMA, check_value
-
     si_unit, kind = SCHEMA[key]
     if isinstance(raw, list):
         if not kind.startswith("*"):
@@ -296,10 +291,7 @@ def _given_text(raw, unit: str | None) -> str:
 
 
 def _entry(key: str, entry, origin: str, *, legacy: bool):
-    """One parameter of a file -> toolkit.models.telescope.Parameter."""
-    from toolkit.core import checks as check
-    from toolkit.models.telescope import SCHEMA, Parameter
-
+    """One parameter of a file -> toolkit.models.schema.Parameter."""
     si_unit = SCHEMA[key][0]
     if isinstance(entry, Mapping):
         extra = sorted(set(entry) - set(_ENTRY_KEYS))
@@ -317,7 +309,7 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
         provenance = check.choice(f"{key}.provenance", entry.get("provenance", "assumed"),
                                   PROVENANCES)
         coordinate = entry.get("coordinate", COORDINATES[key])
-        check.choice(f"{key}.coordinate", coordinate, ("azimuth", "wheel", "motor", "none"))
+        check.choice(f"{key}.coordinate", coordinate, COORDINATE_NAMES)
         if coordinate != COORDINATES[key]:
             raise ParameterError(
                 f"{key}.coordinate", f"{key}.coordinate = {coordinate!r}: {key} is given in the "
@@ -344,13 +336,25 @@ def _read_toml(path: str, mtime: float) -> dict:
             raise ParameterError("path", f"path: {path} is not valid TOML ({exc})") from None
 
 
-def _builtin(name: str) -> Path:
-    from toolkit.models.telescope import GBT_TOML
+@keywords
+def builtin_path(name: str) -> Path:
+    """The parameter file of the built-in model a ``base`` names.
 
+    Parameters
+    ----------
+    name : str
+        One of :data:`BUILTIN_BASES`.
+
+    See Also
+    --------
+    load : reads a file, resolving its ``base``.
+    """
+    check.choice("name", name, BUILTIN_BASES)
     return {"gbt": GBT_TOML}[name]
 
 
-def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
+@keywords
+def load(path) -> tuple[str, dict, str]:
     """Read an axis file (either schema), resolving its base.
 
     Parameters
@@ -362,7 +366,7 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
     -------
     name : str
         The file's ``name`` (its file name without suffix when it has none).
-    params : dict of str -> toolkit.models.telescope.Parameter
+    params : dict of str -> toolkit.models.schema.Parameter
         Every parameter, SI, in schema order; ``origin`` says where each value was set
         (the file's name, or ``base <file>`` for one inherited); provenance as the
         module docstring says for a file of another axis on a built-in base.
@@ -373,15 +377,23 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
     ------
     ValueError, TypeError
         For anything the module docstring forbids; the message names the key.
-    """
-    from toolkit.models.telescope import GBT_TOML, SCHEMA, check_modes
 
+    See Also
+    --------
+    toolkit.models.telescope.from_toml : the model of a file.
+    toolkit.models.telescope.template : a starter file.
+    """
+    return _load(path, ())
+
+
+def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
+    """:func:`load`, with the files whose base is being read (a cycle is refused)."""
     p = Path(path).resolve()
     if not p.is_file():
         raise ParameterError("path", f"path must be an existing TOML file, got {str(path)!r}")
-    if str(p) in _chain:
+    if str(p) in chain:
         raise ParameterError("base", f"base: {str(path)!r} is its own base (cycle "
-                         + " -> ".join(Path(c).name for c in (*_chain, str(p))) + ")")
+                         + " -> ".join(Path(c).name for c in (*chain, str(p))) + ")")
     table = _read_toml(str(p), p.stat().st_mtime)
     label = "gbt (built-in)" if p == GBT_TOML.resolve() else p.name
     name = table.get("name", "GBT-like azimuth" if p == GBT_TOML.resolve() else p.stem)
@@ -390,21 +402,8 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
     description = table.get("description", "")
     if not isinstance(description, str):
         raise ParameterError("description", f"description must be a text, got {description!r}")
-    legacy = "parameters" not in table and "base" not in table
-    if legacy:
-        body = {k: v for k, v in table.items() if k not in ("name", "description")}
-        stray = sorted(k for k in body if k not in SCHEMA)
-        if stray:
-            raise ParameterError(
-                stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
-        missing = [k for k in SCHEMA if k not in body]
-        if missing:
-            raise ParameterError(
-                missing[0], f"missing parameter {missing[0]!r} (a file without base must "
-                            f"give every parameter; or start from base = \"gbt\")")
-        params = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
-        check_modes(params)
-        return name.strip(), params, description
+    if "parameters" not in table and "base" not in table:
+        return name.strip(), _legacy_params(table, label), description
     unknown = sorted(set(table) - set(_TOP_KEYS))
     if unknown:
         k = unknown[0]
@@ -414,94 +413,71 @@ def load(path, *, _chain: tuple[str, ...] = ()) -> tuple[str, dict, str]:
     body = table.get("parameters", {})
     if not isinstance(body, Mapping):
         raise ParameterError("parameters", f"parameters must be a table, got {body!r}")
-    stray = sorted(k for k in body if k not in SCHEMA)
-    if stray:
-        raise ParameterError(
-            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
-    params: dict = {}
-    if "base" in table:
-        base = table["base"]
-        if not isinstance(base, str) or not base.strip():
-            raise ParameterError(
-                "base", f"base must be \"gbt\" or a path to an axis file, got {base!r}")
-        base = base.strip()
-        if base in BUILTIN_BASES:
-            bpath = _builtin(base)
-        else:
-            bpath = (p.parent / base)
-            if not bpath.is_file():
-                raise ParameterError(
-                    "base", f"base = {base!r}: no such file {str(bpath)!r} (a path is "
-                            f"relative to the file that names it; built-in bases: "
-                            f"{', '.join(BUILTIN_BASES)})")
-        base_name, inherited, _ = load(bpath, _chain=(*_chain, str(p)))
-        blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
-        # a name that extends the base's ("GBT-like azimuth (recalibrated)") names a
-        # variant of the same axis; any other name, another axis
-        other_axis = base in BUILTIN_BASES and not name.strip().startswith(base_name)
-        for k, par in inherited.items():
-            origin = par.origin if par.origin.startswith("base ") else f"base {blabel}"
-            provenance, note = par.provenance, par.note
-            if other_axis and k not in GENERAL and provenance != "assumed":
-                # the GBT's published facts and calibrated values are, for another axis,
-                # assumptions
-                provenance, note = "assumed", f"GBT-like value ({provenance} for the GBT: {note})"
-            params[k] = type(par)(par.value, par.unit, par.coordinate, provenance,
-                                  note, origin=origin, given=par.given)
+    _refuse_stray(body)
+    params = _inherited(table["base"], p, chain, name) if "base" in table else {}
     for k in SCHEMA:
         if k in body:
             params[k] = _entry(k, body[k], label, legacy=False)
-    missing = [k for k in SCHEMA if k not in params]
-    if missing:
-        raise ParameterError(
-            missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
-                        f"every parameter; or start from base = \"gbt\")")
+    _refuse_missing(params)
     params = {k: params[k] for k in SCHEMA}
     check_modes(params)
     return name.strip(), params, description
 
 
-def template(base: str = "gbt") -> str:
-    """An annotated starter axis file: every parameter commented out at the base value.
+def _refuse_stray(body: Mapping) -> None:
+    stray = sorted(k for k in body if k not in SCHEMA)
+    if stray:
+        raise ParameterError(
+            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
 
-    Uncommenting a line and changing its value is all a user has to do; the file loads
-    as it stands (it is the base under another name).
-    """
-    from toolkit.models.telescope import SCHEMA, from_toml
 
-    model = from_toml(_builtin(base))
-    lines = [
-        "# Axis file for the dither toolkit. Check it with `dither config check FILE`.",
-        "#",
-        "# Give only what differs from the base; everything else comes from it.",
-        "# Values take any unit of the right dimension: \"2700 t\", \"8e4 kN m/rad\",",
-        "# \"60 lbf ft/rad\", \"0.67 mdeg/s\". A plain number is in the SI unit shown.",
-        "# The table form records where a value comes from:",
-        "#   track_radius = { value = \"19.8 m\", provenance = \"measured\", "
-        "source = \"site drawing\" }",
-        "# provenance: published, measured, assumed (the default) or calibrated.",
-        "# Changing the number of structural modes means giving all six mode_* lists.",
-        "",
-        'name = "my azimuth axis"',
-        f'base = "{base}"',
-        "",
-        "[parameters]",
-    ]
-    for key, (si_unit, _kind) in SCHEMA.items():
-        par = model.params[key]
-        coord = COORDINATES[key]
-        where = "" if coord == "none" else f", {coord} coordinate"
-        shown = display_unit(si_unit)[0].replace("1", "number") if si_unit == "1" \
-            else display_unit(si_unit)[0]
-        lines.append(f"# {DESCRIPTIONS[key]} [{shown}{where}]; "
-                     f"base: {par.provenance}")
-        text = format_value(par.value, si_unit)
-        if isinstance(par.value, tuple):
-            unit = display_unit(si_unit)[0]
-            vals = ", ".join(f"{v / display_unit(si_unit)[1]:.6g}" for v in par.value)
-            val = (f"[{vals}]" if unit == "1"
-                   else "[" + ", ".join(f'"{v} {unit}"' for v in vals.split(", ")) + "]")
-        else:
-            val = f'"{text}"' if " " in text else text
-        lines.append(f"# {key} = {val}")
-    return "\n".join(lines) + "\n"
+def _refuse_missing(params: Mapping) -> None:
+    missing = [k for k in SCHEMA if k not in params]
+    if missing:
+        raise ParameterError(
+            missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
+                        f"every parameter; or start from base = \"gbt\")")
+
+
+def _legacy_params(table: Mapping, label: str) -> dict:
+    """The parameters of a file of the earlier schema (one table per parameter)."""
+    body = {k: v for k, v in table.items() if k not in ("name", "description")}
+    _refuse_stray(body)
+    _refuse_missing(body)
+    params = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
+    check_modes(params)
+    return params
+
+
+def _inherited(base, p: Path, chain: tuple[str, ...], name: str) -> dict:
+    """The parameters the file ``p`` inherits from its ``base``, with their origin and,
+    for another axis on a built-in base, their provenance made ``assumed``."""
+    if not isinstance(base, str) or not base.strip():
+        raise ParameterError(
+            "base", f"base must be \"gbt\" or a path to an axis file, got {base!r}")
+    base = base.strip()
+    if base in BUILTIN_BASES:
+        bpath = builtin_path(base)
+    else:
+        bpath = (p.parent / base)
+        if not bpath.is_file():
+            raise ParameterError(
+                "base", f"base = {base!r}: no such file {str(bpath)!r} (a path is "
+                        f"relative to the file that names it; built-in bases: "
+                        f"{', '.join(BUILTIN_BASES)})")
+    base_name, inherited, _ = _load(bpath, (*chain, str(p)))
+    blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
+    # a name that extends the base's ("GBT-like azimuth (recalibrated)") names a
+    # variant of the same axis; any other name, another axis
+    other_axis = base in BUILTIN_BASES and not name.strip().startswith(base_name)
+    params = {}
+    for k, par in inherited.items():
+        origin = par.origin if par.origin.startswith("base ") else f"base {blabel}"
+        provenance, note = par.provenance, par.note
+        if other_axis and k not in GENERAL and provenance != "assumed":
+            # the GBT's published facts and calibrated values are, for another axis,
+            # assumptions
+            provenance, note = "assumed", f"GBT-like value ({provenance} for the GBT: {note})"
+        params[k] = Parameter(par.value, par.unit, par.coordinate, provenance,
+                              note, origin=origin, given=par.given)
+    return params

@@ -13,9 +13,14 @@ import control as ct
 import numpy as np
 
 from toolkit.core import checks as check
+from toolkit.core.signature import keywords
+from toolkit.models.telescope import gbt
+
+__all__ = ["relay_plant", "pid_mass", "two_mass", "pulled_mass", "gbt_with_modes"]
 
 
-def relay_plant(p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
+@keywords
+def relay_plant(*, p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
     """Third-order plant of relative degree one whose phase dips below -180 deg.
 
     H(s) = (s^2 + 2 zz wz s + wz^2) / ((s + p)(s^2 + 2 zp wp s + wp^2)), friction to
@@ -32,7 +37,8 @@ def relay_plant(p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
                  name="relay plant")
 
 
-def pid_mass(m=1.0, kp=4.0, kd=2.0, ki=2.0):
+@keywords
+def pid_mass(*, m=1.0, kp=4.0, kd=2.0, ki=2.0):
     """Mass m (kg) positioned by a PID loop; states position, velocity, error integral."""
     A = np.array([[0, 1, 0], [-kp / m, -kd / m, -ki / m], [1, 0, 0]], dtype=float)
     B = np.array([[0, 0], [1 / m, kp / m], [0, -1]], dtype=float)
@@ -42,7 +48,8 @@ def pid_mass(m=1.0, kp=4.0, kd=2.0, ki=2.0):
                  outputs=["velocity", "position", "control"], name="PID-positioned mass")
 
 
-def two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0,
+@keywords
+def two_mass(*, J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0,
              ki_p=0.2):
     """Telescope-like axis: drive inertia J1 (with the friction) on a spring k to the
     load J2; PI rate loop on the drive rate, PI position loop on the load angle with
@@ -69,7 +76,8 @@ def two_mass(J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=1.0
                  outputs=["velocity", "error", "angle"], name="two-mass rate loop")
 
 
-def pulled_mass(m=1.0, k=2.0):
+@keywords
+def pulled_mass(*, m=1.0, k=2.0):
     """Mass m (kg) on a spring k (N/m) whose far end moves at the input rate ``pull``.
 
     The stick-slip example of the LuGre paper (Canudas de Wit et al., IEEE TAC 40(3),
@@ -84,7 +92,8 @@ def pulled_mass(m=1.0, k=2.0):
                  name="spring-pulled mass")
 
 
-def gbt_with_modes(n_states: int = 64, f_hi: float = 9.5, damping: float = 0.02):
+@keywords
+def gbt_with_modes(*, n_states: int = 64, f_hi: float = 9.5, damping: float = 0.02):
     """The built-in GBT-like model with extra lightly damped structural modes, so that it
     has ``n_states`` states: the scale of a finite-element reduction of a large antenna.
 
@@ -96,11 +105,9 @@ def gbt_with_modes(n_states: int = 64, f_hi: float = 9.5, damping: float = 0.02)
     extra modes are illustrative, not a model of any telescope. Returns a
     :class:`toolkit.models.telescope.TelescopeModel`.
     """
-    from toolkit.models.telescope import gbt
-
     base = gbt()
     n_base = base.plant.nstates
-    n_states = check.integer("n_states", n_states, n_base)
+    n_states = check.integer("n_states", n_states, minimum=n_base)
     if (n_states - n_base) % 2:
         raise check.ParameterError("n_states", f"n_states must be an integer >= {n_base} "
                                                f"with n_states - {n_base} even, got {n_states!r}")

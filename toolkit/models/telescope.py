@@ -99,6 +99,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -109,260 +110,38 @@ import numpy as np
 
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
-from toolkit.core.units import FILE_UNITS, UNITS
+from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.freqresp import frequency_response
 from toolkit.linear.plant import plant_matrices
+from toolkit.models import axisfile
+from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
+    BUILT_IN_FILES,
+    COORDINATES,
+    DESCRIPTIONS,
+    GBT_DITHERED_TOML,
+    GBT_TOML,
+    INPUTS,
+    OUTPUTS,
+    SCHEMA,
+    Parameter,
+    check_modes,
+    check_value,
+    is_built_in,
+    state_names,
+)
+from toolkit.simulation.simulator import simulate
+from toolkit.simulation.steps import StepWarning, step_for
 
 if TYPE_CHECKING:
     import control as ct
 
-__all__ = ["Parameter", "TelescopeModel", "gbt", "gbt_dithered", "from_toml", "GBT_TOML",
-           "GBT_DITHERED_TOML", "SCHEMA", "state_names", "INPUTS", "OUTPUTS", "check_value",
-           "check_modes", "Margins"]
-
-GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
-#: the GBT-like axis with the stiff drive chain calibrated to the paper's dithered
-#: results too (an axis file on the built-in base; docs/guide/gbt-dithered.md)
-GBT_DITHERED_TOML = GBT_TOML.with_name("gbt_dithered.toml")
-#: the package's own model files, never written by the toolkit
-BUILT_IN_FILES = (GBT_TOML, GBT_DITHERED_TOML)
+# SCHEMA, Parameter, GBT_TOML and the other names of the schema live in
+# toolkit.models.schema; they stay importable from here.
+__all__ = ["TelescopeModel", "Margins", "gbt", "gbt_dithered", "from_toml", "template"]
 
 
-def is_built_in(path) -> bool:
-    """Whether ``path`` is one of the package's own model files (never written)."""
-    return any(Path(path).resolve() == f.resolve() for f in BUILT_IN_FILES)
-
-INPUTS = ("friction", "rate", "dither")
-OUTPUTS = ("velocity", "elevation_error", "cross_elevation_error", "encoder_error",
-           "pinion_torque", "pinion_angle", "pinion_rate")
-
-PROVENANCES = ("published", "measured", "assumed", "calibrated")
-COORDINATES = ("azimuth", "wheel", "motor", "none")
-
-# name -> (SI unit, kind). Kinds: "pos" > 0, "nonneg" >= 0, "damp" in [0, 1), "count"
-# positive integer, "stiction" >= 1, "angle" in [0, pi/2), "real" any finite; a leading
-# "*" means a list with one entry per structural mode.
-SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
-    "moving_mass": ("kg", "pos"),
-    "gravity": ("m/s^2", "pos"),
-    "track_radius": ("m", "pos"),
-    "wheel_radius": ("m", "pos"),
-    "wheels": ("1", "count"),
-    "mu": ("1", "pos"),
-    "a": ("1", "stiction"),
-    "vc": ("rad/s", "pos"),
-    "azimuth_inertia": ("kg m^2", "pos"),
-    "wheel_inertia": ("kg m^2", "pos"),
-    "motor_inertia": ("kg m^2", "pos"),
-    "gear_ratio": ("1", "pos"),
-    "gear_stiffness": ("N m/rad", "pos"),
-    "gear_damping": ("1", "damp"),
-    "truck_stiffness": ("N m/rad", "pos"),
-    "truck_damping": ("1", "damp"),
-    "elevation": ("rad", "angle"),
-    "mode_frequency": ("Hz", "*pos"),
-    "mode_damping": ("1", "*damp"),
-    "mode_participation": ("1", "*pos"),
-    "mode_encoder_gain": ("1", "*real"),
-    "mode_cross_elevation_gain": ("1", "*real"),
-    "mode_elevation_gain": ("1", "*real"),
-    "rate_bandwidth": ("Hz", "pos"),
-    "rate_integral": ("Hz", "nonneg"),
-    "position_bandwidth": ("Hz", "pos"),
-    "position_integral": ("Hz", "nonneg"),
-    "sample_rate": ("Hz", "pos"),
-})
-
-
-
-@dataclass(frozen=True)
-class Parameter:
-    """One model parameter with its unit, coordinate and provenance.
-
-    Attributes
-    ----------
-    value : float or tuple of float
-        The value in SI (the unit below); a tuple for per-mode parameters.
-    unit : str
-        SI unit of ``value``.
-    coordinate : str
-        ``"azimuth"``, ``"wheel"``, ``"motor"`` or ``"none"``.
-    provenance : str
-        ``"published"``, ``"measured"``, ``"assumed"`` or ``"calibrated"``.
-    note : str
-        The source (published, measured), the reason (assumed) or the calibration target.
-    origin : str
-        Where the value was set: the file's name, ``"base <file>"`` for a value inherited
-        from a base, or ``"caller"`` for an override in Python ("" when unknown).
-    given : str
-        The value as written in the file, with its unit (e.g. ``"8e4 kN m/rad"``).
-    """
-
-    value: float | tuple[float, ...]
-    unit: str
-    coordinate: str
-    provenance: str
-    note: str = ""
-    origin: str = ""
-    given: str = ""
-
-
-def _convert(key: str, raw, unit: str) -> tuple[object, str]:
-    """Convert ``raw`` given in ``unit`` to the SI unit the schema expects for ``key``."""
-    si_unit, _ = SCHEMA[key]
-    if unit == si_unit:
-        return raw, si_unit
-    if unit in FILE_UNITS and FILE_UNITS[unit][0] == si_unit:
-        factor = FILE_UNITS[unit][1]
-    elif unit in UNITS and si_unit in ("rad", "rad/s") and \
-            UNITS[unit][0] == ("angle" if si_unit == "rad" else "rate"):
-        factor = UNITS[unit][1]
-    else:
-        raise check.ParameterError(key, f"{key}: unit {unit!r} is not allowed; expected {si_unit!r}"
-                         + (" or another angle unit" if si_unit == "rad" else "")
-                         + (" or another rate unit" if si_unit == "rad/s" else ""))
-    if isinstance(raw, list | tuple):
-        return [v * factor for v in raw], si_unit
-    return raw * factor, si_unit
-
-
-def check_value(key: str, value):
-    """A parameter's value (already SI) checked against :data:`SCHEMA`.
-
-    Parameters
-    ----------
-    key : str
-        The parameter's name, a key of :data:`SCHEMA`.
-    value : float or sequence of float
-        The value in the parameter's SI unit; a non-empty sequence (one entry per
-        structural mode) for the per-mode parameters.
-
-    Returns
-    -------
-    float or tuple of float
-        The value, as the model stores it.
-
-    Raises
-    ------
-    ParameterError
-        When the value is outside what the schema allows (a negative stiffness, a
-        damping outside [0, 1), a fractional wheel count, ...); the message names
-        ``key`` and the value.
-    """
-    _, kind = SCHEMA[key]
-    if kind.startswith("*"):
-        if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
-            raise check.ParameterError(
-                key, f"{key} must be a non-empty list with one entry per mode, "
-                     f"got {value!r}")
-        return tuple(_check_scalar(f"{key}[{i}]", v, kind[1:]) for i, v in enumerate(value))
-    return _check_scalar(key, value, kind)
-
-
-def _check_scalar(name: str, value, kind: str) -> float:
-    if kind == "pos":
-        return check.positive(name, value)
-    if kind == "nonneg":
-        return check.nonnegative(name, value)
-    if kind == "damp":
-        return check.in_range(name, value, 0.0, 1.0, hi_open=True)
-    if kind == "angle":
-        return check.in_range(name, value, 0.0, math.pi / 2, hi_open=True)
-    if kind == "stiction":
-        x = check.real_scalar(name, value)
-        if x < 1.0:
-            raise check.ParameterError(
-                name, f"{name} must be >= 1 (stiction at least Coulomb), got {value!r}")
-        return x
-    if kind == "count":
-        x = check.positive(name, value)
-        if x != int(x):
-            raise check.ParameterError(name, f"{name} must be a positive integer, got {value!r}")
-        return float(int(x))
-    return check.real_scalar(name, value)
-
-
-def parse_parameters(table: Mapping) -> dict[str, Parameter]:
-    """Validate a parsed TOML table (name -> {value, unit, coordinate, provenance, ...}).
-
-    Raises
-    ------
-    ValueError
-        On an unknown or missing key, a missing unit, a unit of the wrong kind, a
-        negative inertia or stiffness, a damping outside [0, 1), an unknown provenance
-        or coordinate, or per-mode lists of unequal length; the message names the key.
-    """
-    unknown = sorted(set(table) - set(SCHEMA))
-    if unknown:
-        raise check.ParameterError(
-            unknown[0], f"unknown parameter {unknown[0]!r}; allowed: {', '.join(SCHEMA)}")
-    missing = [k for k in SCHEMA if k not in table]
-    if missing:
-        raise check.ParameterError(missing[0], f"missing parameter {missing[0]!r}")
-    params = {}
-    for key in SCHEMA:
-        entry = table[key]
-        if not isinstance(entry, Mapping):
-            raise check.ParameterError(
-                key, f"{key} must be a table with value, unit, coordinate and "
-                     f"provenance, got {entry!r}")
-        extra = sorted(set(entry) - {"value", "unit", "coordinate", "provenance", "source",
-                                     "reason", "target"})
-        if extra:
-            raise check.ParameterError(
-                key, f"{key}: unknown field {extra[0]!r}; allowed: value, unit, "
-                     f"coordinate, provenance, source, reason, target")
-        for fld in ("value", "unit", "coordinate", "provenance"):
-            if fld not in entry:
-                raise check.ParameterError(key, f"{key}: missing {fld!r}")
-        if not isinstance(entry["unit"], str):
-            raise check.ParameterError(key, f"{key}: unit must be a string, got {entry['unit']!r}")
-        coordinate = check.choice(f"{key}.coordinate", entry["coordinate"], COORDINATES)
-        provenance = check.choice(f"{key}.provenance", entry["provenance"], PROVENANCES)
-        raw, unit = _convert(key, entry["value"], entry["unit"].strip())
-        value = check_value(key, raw)
-        note = "; ".join(str(entry[k]) for k in ("source", "reason", "target") if k in entry)
-        params[key] = Parameter(value, unit, coordinate, provenance, note)
-    check_modes(params)
-    return params
-
-
-def check_modes(params: Mapping[str, Parameter]) -> None:
-    """Check that the per-mode parameters of ``params`` all have one entry per mode.
-
-    Raises
-    ------
-    ParameterError
-        Naming the first per-mode parameter and every list's length, when they differ.
-    """
-    lengths = {k: len(p.value) for k, p in params.items() if SCHEMA[k][1].startswith("*")}
-    if len(set(lengths.values())) > 1:
-        raise check.ParameterError(
-            next(iter(lengths)), "per-mode parameters must all have the same length, got "
-                                 + ", ".join(f"{k}={n}" for k, n in lengths.items()))
-
-
-def state_names(n_modes: int) -> list[str]:
-    """Names of the plant states, in order.
-
-    ``position_integral`` (rad s, azimuth): integral of the encoder error fed to the
-    position PI. ``rate_integral`` (rad, wheel): integral of the rate-loop error.
-    ``motor_angle``, ``wheel_angle``, ``structure_angle`` (rad, wheel coordinate):
-    angles of the motors (divided by the gear ratio), of the wheels and of the rigid
-    azimuth body (times track_radius / wheel_radius), each *minus the commanded wheel
-    angle* ``wheel_ratio * integral of rate``. ``motor_rate``, ``wheel_rate``,
-    ``structure_rate`` (rad/s, wheel coordinate): absolute rates. ``mode<i>`` (rad,
-    wheel coordinate): contribution of flexible mode i to the rotation of the wheel
-    attachment point, and ``mode<i>_rate`` its rate.
-    """
-    names = ["position_integral", "rate_integral", "motor_angle", "motor_rate",
-             "wheel_angle", "wheel_rate", "structure_angle", "structure_rate"]
-    for i in range(1, n_modes + 1):
-        names += [f"mode{i}", f"mode{i}_rate"]
-    return names
-
-
+@keywords
 @dataclass(frozen=True, repr=False)
 class Margins(_summary.Summary):
     """Stability margins of the friction-free loops.
@@ -406,6 +185,7 @@ class Margins(_summary.Summary):
                 rows)
 
 
+@keywords
 class TelescopeModel:
     """The azimuth closed loop of a wheel-and-track telescope, with its friction law.
 
@@ -438,7 +218,7 @@ class TelescopeModel:
         The file's ``description`` ("" when none).
     """
 
-    def __init__(self, params: Mapping[str, Parameter], name: str = "unnamed axis",
+    def __init__(self, params: Mapping[str, Parameter], *, name: str = "unnamed axis",
                  path: Path | None = None, description: str = ""):
         if not isinstance(name, str) or not name.strip():
             raise check.ParameterError("name", f"name must be a non-empty text, got {name!r}")
@@ -572,7 +352,7 @@ class TelescopeModel:
         model's own finiteness check has named any parameter that overflows)."""
         if self._matrices is None:
             self._matrices = plant_matrices(self._A, self._B, self._C, self._D, INPUTS,
-                                            OUTPUTS, self._states, "gbt_azimuth")
+                                            OUTPUTS, self._states, name="gbt_azimuth")
         return self._matrices
 
     @property
@@ -586,7 +366,7 @@ class TelescopeModel:
     # ------------------------------------------------------------------ API
     def __reduce__(self):
         # rebuilt from its parameters (the mapping proxy itself does not pickle)
-        return (TelescopeModel, (dict(self.params), self.name, self.path, self.description))
+        return (_rebuild, (dict(self.params), self.name, self.path, self.description))
 
     def parameter_rows(self) -> list[dict]:
         """One dict per parameter: name, value (SI, as in the file's order), unit,
@@ -650,8 +430,8 @@ class TelescopeModel:
         u = np.array([-self.friction.Tc * np.sign(rate), rate, 0.0])
         return np.linalg.solve(self._A, -self._B @ u)
 
-    def track(self, rate: float, dither=None, duration: float = 40.0, dt: float | None = None,
-              x0=None, start: str = "rest", **kw):
+    def track(self, rate: float, *, dither=None, duration: float = 40.0,
+              dt: float | None = None, x0=None, start: str = "rest", **kw):
         """Simulate tracking at a constant azimuth rate with the reference simulator.
 
         Parameters
@@ -686,8 +466,6 @@ class TelescopeModel:
         -------
         toolkit.simulation.simulator.SimulationResult
         """
-        from toolkit.simulation.simulator import simulate
-
         rate = check.real_scalar("rate", rate)
         check.choice("start", start, ("rest", "steady"))
         if x0 is None:
@@ -695,16 +473,13 @@ class TelescopeModel:
         inputs = {"rate": rate}
         if dither is not None:
             inputs["dither"] = dither
-        import warnings
-
-        from toolkit.simulation.steps import StepWarning, step_for
-        dt = step_for(dt, self.plant, self.friction, inputs)  # warns at the caller's line
+        dt = step_for(self.plant, self.friction, dt=dt, inputs=inputs)  # warns at the caller's line
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StepWarning)
-            return simulate(self.plant, self.friction, duration, dt, inputs=inputs, x0=x0,
+            return simulate(self.plant, self.friction, duration, dt=dt, inputs=inputs, x0=x0,
                             **kw)
 
-    def commanded_angle(self, t, rate: float, coordinate: str = "azimuth"):
+    def commanded_angle(self, t, rate: float, *, coordinate: str = "azimuth"):
         """Commanded angle at times ``t`` (s) for a constant ``rate`` (rad/s, azimuth).
 
         The absolute angle of anything whose output is given relative to the command
@@ -726,7 +501,7 @@ class TelescopeModel:
         """
         coord = {"pinion_angle": "wheel", "encoder_error": "azimuth"}
         check.choice("output", output, tuple(coord))
-        return self.commanded_angle(result.t, rate, coord[output]) + result[output]
+        return self.commanded_angle(result.t, rate, coordinate=coord[output]) + result[output]
 
     def margins(self) -> Margins:
         """Gain and phase margins of the rate and position loops, and closed-loop poles.
@@ -808,6 +583,11 @@ def _margins(f: np.ndarray, H: np.ndarray):
     return gm, float(pm), float(f[cross_g[0]])
 
 
+def _rebuild(params, name, path, description) -> TelescopeModel:
+    """A pickled model, rebuilt from its parameters."""
+    return TelescopeModel(params, name=name, path=path, description=description)
+
+
 def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeModel:
     params = dict(params)
     for key, val in overrides.items():
@@ -821,6 +601,7 @@ def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeMo
     return TelescopeModel(params, **kw)
 
 
+@keywords
 def from_toml(path, **overrides) -> TelescopeModel:
     """Load a telescope model from an axis file.
 
@@ -842,8 +623,6 @@ def from_toml(path, **overrides) -> TelescopeModel:
         dimension, a non-finite value, a negative inertia or stiffness, a damping outside
         [0, 1), an unknown provenance, a wrong coordinate, and so on.
     """
-    from toolkit.models import axisfile
-
     if not isinstance(path, str | os.PathLike):
         raise check.ParameterTypeError(
             "path", f"path must be a file path (str or os.PathLike), got {path!r} of type "
@@ -856,6 +635,7 @@ def from_toml(path, **overrides) -> TelescopeModel:
     return _make(params, overrides, name=name, path=p.resolve(), description=description)
 
 
+@keywords
 def gbt(**overrides) -> TelescopeModel:
     """The representative, calibrated GBT-like azimuth model.
 
@@ -885,6 +665,7 @@ def gbt(**overrides) -> TelescopeModel:
     return from_toml(GBT_TOML, **overrides)
 
 
+@keywords
 def gbt_dithered(**overrides) -> TelescopeModel:
     """The GBT-like azimuth model calibrated to the paper's dithered results as well.
 
@@ -902,3 +683,65 @@ def gbt_dithered(**overrides) -> TelescopeModel:
         Parameter values in SI by name, as for :func:`gbt`.
     """
     return from_toml(GBT_DITHERED_TOML, **overrides)
+
+
+@keywords
+def template(*, base: str = "gbt") -> str:
+    """An annotated starter axis file: every parameter commented out at the base value.
+
+    Uncommenting a line and changing its value is all a user has to do; the file loads
+    as it stands (it is the base under another name).
+
+    Parameters
+    ----------
+    base : str
+        The built-in model the file starts from (:data:`toolkit.models.axisfile.BUILTIN_BASES`).
+
+    Returns
+    -------
+    str
+        The file's text.
+
+    See Also
+    --------
+    from_toml : loads the file once edited.
+    toolkit.models.axisfile.load : the rules the file follows.
+    """
+    check.choice("base", base, axisfile.BUILTIN_BASES)
+    model = from_toml(axisfile.builtin_path(base))
+    lines = [
+        "# Axis file for the dither toolkit. Check it with `dither config check FILE`.",
+        "#",
+        "# Give only what differs from the base; everything else comes from it.",
+        "# Values take any unit of the right dimension: \"2700 t\", \"8e4 kN m/rad\",",
+        "# \"60 lbf ft/rad\", \"0.67 mdeg/s\". A plain number is in the SI unit shown.",
+        "# The table form records where a value comes from:",
+        "#   track_radius = { value = \"19.8 m\", provenance = \"measured\", "
+        "source = \"site drawing\" }",
+        "# provenance: published, measured, assumed (the default) or calibrated.",
+        "# Changing the number of structural modes means giving all six mode_* lists.",
+        "",
+        'name = "my azimuth axis"',
+        f'base = "{base}"',
+        "",
+        "[parameters]",
+    ]
+    for key, (si_unit, _kind) in SCHEMA.items():
+        lines += _template_lines(key, si_unit, model.params[key])
+    return "\n".join(lines) + "\n"
+
+
+def _template_lines(key: str, si_unit: str, par: Parameter) -> list[str]:
+    """The two lines of one parameter in :func:`template`: what it is, and its value."""
+    coord = COORDINATES[key]
+    where = "" if coord == "none" else f", {coord} coordinate"
+    unit, factor = axisfile.display_unit(si_unit)
+    shown = unit.replace("1", "number") if si_unit == "1" else unit
+    text = axisfile.format_value(par.value, si_unit)
+    if isinstance(par.value, tuple):
+        vals = ", ".join(f"{v / factor:.6g}" for v in par.value)
+        val = (f"[{vals}]" if unit == "1"
+               else "[" + ", ".join(f'"{v} {unit}"' for v in vals.split(", ")) + "]")
+    else:
+        val = f'"{text}"' if " " in text else text
+    return [f"# {DESCRIPTIONS[key]} [{shown}{where}]; base: {par.provenance}", f"# {key} = {val}"]

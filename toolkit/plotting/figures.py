@@ -25,26 +25,37 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+import matplotlib
 import numpy as np
+from matplotlib.colors import LogNorm
 from matplotlib.figure import Figure
 
 from toolkit.core import checks as check
+from toolkit.core.signature import keywords
 from toolkit.core.units import DEG, MDEG
+from toolkit.plotting.axes import (  # noqa: F401 (the helpers re-exported)
+    MAX_POINTS,
+    WIDTH,
+    decimate,
+    new_figure,
+    plain_log_ticks,
+    result_axes,
+    signal_scale,
+    titled,
+    trace,
+    unit_factor,
+)
 
-#: width of a figure in the design document, inches (the text width of an A4 page)
-WIDTH = 6.3
+__all__ = ["WIDTH", "MAX_POINTS", "OWN_AXIS_RATIO", "fig2_friction", "fig4_no_dither",
+           "fig5_pinion_motion", "fig6_dither_torque", "fig7_smooth_image",
+           "fig8_amplitude_sweep", "fig9_with_dither", "fig10_window", "fig_design_chart",
+           "fig_limit_cycle", "fig_prediction_vs_simulation", "fig_robustness", "result_axes",
+           "titled", "signal_scale", "unit_factor", "trace", "decimate", "plain_log_ticks",
+           "new_figure"]
 
 _NO = "#b2182b"  # without dither
 _YES = "#2166ac"  # with dither
 _PRED = "#1b7837"  # predictions
-
-
-def _figure(rows: int = 1, cols: int = 1, height: float = 2.0, sharex: bool = True):
-    fig = Figure(figsize=(WIDTH, height * rows), layout="constrained")
-    axes = fig.subplots(rows, cols, sharex=sharex, squeeze=False)
-    for ax in axes.flat:
-        ax.grid(True, lw=0.4, alpha=0.5)
-    return fig, axes
 
 
 def _signal(result, name: str) -> np.ndarray:
@@ -91,38 +102,6 @@ def _window(t, t0, t1):
     return (t >= t0) & (t <= t1)
 
 
-#: Longest trace drawn point for point; longer ones keep each bin's minimum and maximum.
-MAX_POINTS = 4000
-
-
-def _decimate(t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS):
-    """Thin a long trace for vector output without changing what it looks like.
-
-    The trace is cut into ``max_points / 2`` bins; each keeps its minimum and maximum in
-    time order, so the envelope of a 30 Hz dither over 40 s (40,001 samples) is drawn
-    exactly at any printable resolution, with a tenth of the points.
-    """
-    n = t.size
-    if n <= max_points:
-        return t, y
-    bins = max_points // 2
-    k = n // bins
-    m = bins * k
-    tb, yb = t[:m].reshape(bins, k), y[:m].reshape(bins, k)
-    i_lo, i_hi = np.argmin(yb, axis=1), np.argmax(yb, axis=1)
-    first = np.minimum(i_lo, i_hi)
-    second = np.maximum(i_lo, i_hi)
-    rows = np.arange(bins)
-    tt = np.column_stack([tb[rows, first], tb[rows, second]]).ravel()
-    yy = np.column_stack([yb[rows, first], yb[rows, second]]).ravel()
-    return np.concatenate([tt, t[m:]]), np.concatenate([yy, y[m:]])
-
-
-def _trace(ax, t, y, **kw):
-    tt, yy = _decimate(np.asarray(t, dtype=float), np.asarray(y, dtype=float))
-    return ax.plot(tt, yy, **kw)
-
-
 def _panel_letter(ax, letter: str) -> None:
     """The panel's letter above its top-left corner, outside the plotting area, so that
     it never covers a curve."""
@@ -134,6 +113,7 @@ def _panel_letter(ax, letter: str) -> None:
 OWN_AXIS_RATIO = 100.0
 
 
+@keywords
 def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wheel") -> Figure:
     """Fig. 2: friction torque against rate, the law of eq. 1a-1b.
 
@@ -159,7 +139,7 @@ def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wh
     if v_max <= vc:
         raise check.ParameterError(
             "v_max", f"v_max must exceed the band vc = {vc:g} rad/s, got {v_max!r}")
-    fig, axes = _figure(height=2.8)
+    fig, axes = new_figure(height=2.8)
     ax = axes[0, 0]
     v = np.linspace(vc, v_max, 50)
     u = MDEG
@@ -185,6 +165,7 @@ def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wh
     return fig
 
 
+@keywords
 def fig4_no_dither(result, *, title: str | None = None) -> Figure:
     """Fig. 4: (a) cross-elevation pointing error and (b) pinion torque, without dither.
 
@@ -197,11 +178,11 @@ def fig4_no_dither(result, *, title: str | None = None) -> Figure:
         Figure title.
     """
     t = _time(result)
-    fig, axes = _figure(2, 1)
+    fig, axes = new_figure(rows=2)
     xel = _signal(result, "cross_elevation_error")
-    _trace(axes[0, 0], t, xel / MDEG, color=_NO, lw=0.8)
+    trace(axes[0, 0], t, xel / MDEG, color=_NO, lw=0.8)
     axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
-    _trace(axes[1, 0], t, _signal(result, "pinion_torque"), color=_NO, lw=0.8)
+    trace(axes[1, 0], t, _signal(result, "pinion_torque"), color=_NO, lw=0.8)
     axes[1, 0].set_ylabel("pinion torque (N m)")
     return _finish_two_panels(fig, axes, title)
 
@@ -219,6 +200,7 @@ def _pinion_angle(result, commanded):
     return ang + c, "pinion angle"
 
 
+@keywords
 def fig5_pinion_motion(result, *, commanded=None, title: str | None = None) -> Figure:
     """Fig. 5: (a) pinion angle and (b) pinion rate, without dither.
 
@@ -229,15 +211,15 @@ def fig5_pinion_motion(result, *, commanded=None, title: str | None = None) -> F
     commanded : array_like, optional
         The commanded pinion angle at the run's times, rad, when ``pinion_angle`` is an
         error relative to it (as in ``toolkit.models.telescope``: pass
-        ``model.commanded_angle(result.t, rate, "wheel")``); the absolute angle is then
+        ``model.commanded_angle(result.t, rate, coordinate="wheel")``); the absolute angle is then
         drawn. Without it the angle is drawn relative to its start.
     """
     t = _time(result)
-    fig, axes = _figure(2, 1)
+    fig, axes = new_figure(rows=2)
     _pinion_angle_panel(axes[0, 0], t, result, commanded, _NO)
     rate = _signal(result, "pinion_rate")
     fr, ur = _rate_unit(rate)
-    _trace(axes[1, 0], t, rate / fr, color=_NO, lw=0.8)
+    trace(axes[1, 0], t, rate / fr, color=_NO, lw=0.8)
     axes[1, 0].set_ylabel(f"pinion rate ({ur})")
     return _finish_two_panels(fig, axes, title)
 
@@ -245,7 +227,7 @@ def fig5_pinion_motion(result, *, commanded=None, title: str | None = None) -> F
 def _pinion_angle_panel(ax, t, result, commanded, color) -> None:
     ang, label = _pinion_angle(result, commanded)
     fa, ua = _angle_unit(ang)
-    _trace(ax, t, ang / fa, color=color, lw=0.9)
+    trace(ax, t, ang / fa, color=color, lw=0.9)
     ax.set_ylabel(f"{label} ({ua})")
 
 
@@ -259,6 +241,7 @@ def _finish_two_panels(fig, axes, title, xlabel="time (s)"):
     return fig
 
 
+@keywords
 def fig6_dither_torque(result, *, zoom: float = 0.2, title: str | None = None) -> Figure:
     """Fig. 6: pinion torque with dither, (a) the whole run and (b) a zoom on its end.
 
@@ -273,8 +256,8 @@ def fig6_dither_torque(result, *, zoom: float = 0.2, title: str | None = None) -
     zoom = check.positive("zoom", zoom)
     t = _time(result)
     tq = _signal(result, "pinion_torque")
-    fig, axes = _figure(2, 1, sharex=False)
-    _trace(axes[0, 0], t, tq, color=_YES, lw=0.4)
+    fig, axes = new_figure(rows=2, sharex=False)
+    trace(axes[0, 0], t, tq, color=_YES, lw=0.4)
     axes[0, 0].set_ylabel("pinion torque (N m)")
     axes[0, 0].set_xlabel("time (s)")
     m = t >= t[-1] - zoom
@@ -283,7 +266,8 @@ def fig6_dither_torque(result, *, zoom: float = 0.2, title: str | None = None) -
     return _finish_two_panels(fig, axes, title, xlabel=f"time (s), last {zoom:g} s")
 
 
-def fig7_smooth_image(waveforms: Sequence[str] = ("sine",), *, x_max: float = 1.5,
+@keywords
+def fig7_smooth_image(waveforms: Sequence[str], *, x_max: float = 1.5,
                       band: float | None = None) -> Figure:
     """Fig. 7: smooth image of dry friction (eq. 12) and its linearisation (eq. 13).
 
@@ -299,11 +283,16 @@ def fig7_smooth_image(waveforms: Sequence[str] = ("sine",), *, x_max: float = 1.
     band : float, optional
         Edge of the linear band as a fraction of d0 (shaded), for example the ``v/d0``
         at which the linearisation error reaches 10 %.
+
+    See Also
+    --------
+    toolkit.friction.smooth_image, toolkit.friction.linear_gain : the curves drawn.
     """
+    # toolkit.friction loads scipy.special: on first use, not with the figures
     from toolkit.friction import linear_gain, smooth_image
 
     x_max = check.positive("x_max", x_max)
-    fig, axes = _figure(height=3.0)
+    fig, axes = new_figure(height=3.0)
     ax = axes[0, 0]
     x = np.linspace(-x_max, x_max, 601)
     ax.plot(x, -np.sign(x), color="0.6", lw=1.0, label=r"raw law $-T_c$ sgn $v$")
@@ -328,6 +317,7 @@ def fig7_smooth_image(waveforms: Sequence[str] = ("sine",), *, x_max: float = 1.
     return fig
 
 
+@keywords
 def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amplitudes=None,
                          chosen: float | None = None, paper: float | None = 0.18 * DEG,
                          statistic: str = "maximum cross-elevation error, 35-40 s") -> Figure:
@@ -353,7 +343,7 @@ def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amp
         raise check.ParameterError(
             "amplitudes", f"amplitudes and simulated must be 1-D of one length, got shapes "
                           f"{a.shape} and {s.shape}")
-    fig, axes = _figure(height=3.0)
+    fig, axes = new_figure(height=3.0)
     ax = axes[0, 0]
     ax.plot(a / DEG, s / MDEG, "o-", color=_YES, ms=4, lw=1.2, label="simulated")
     if predicted is not None:
@@ -379,6 +369,7 @@ def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amp
     return fig
 
 
+@keywords
 def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Figure:
     """Fig. 9: (a) cross-elevation error and (b) pinion angle with the chosen dither.
 
@@ -391,13 +382,14 @@ def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Fig
         The commanded pinion angle, rad, as for :func:`fig5_pinion_motion`.
     """
     t = _time(result)
-    fig, axes = _figure(2, 1)
-    _trace(axes[0, 0], t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
+    fig, axes = new_figure(rows=2)
+    trace(axes[0, 0], t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
     axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
     _pinion_angle_panel(axes[1, 0], t, result, commanded, _YES)
     return _finish_two_panels(fig, axes, title)
 
 
+@keywords
 def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) -> Figure:
     """Fig. 10: (a) elevation and (b) cross-elevation errors over ``[t0, t1]``, without
     and with dither.
@@ -410,7 +402,7 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
     t0, t1 : float
         The window, s (the paper's 35-40 s, once the motion is stationary).
     """
-    fig, axes = _figure(2, 1)
+    fig, axes = new_figure(rows=2)
     t_off, t_on = _time(without), _time(with_dither)
     m_off, m_on = _window(t_off, t0, t1), _window(t_on, t0, t1)
     for row, (name, what) in enumerate((("elevation_error", "elevation"),
@@ -426,13 +418,13 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
         for k, (tt, y, color, label) in enumerate(traces):
             if k == own:
                 ax2 = ax.twinx()
-                lines += _trace(ax2, tt, y * 1e3, color=color, lw=0.8,
+                lines += trace(ax2, tt, y * 1e3, color=color, lw=0.8,
                                 label=f"{label} (max |e| {1e3 * peaks[k]:.3g} μdeg, right "
                                       "axis)")
                 ax2.set_ylabel(f"{what} error\n{label} (μdeg)", color=color)
                 ax2.tick_params(axis="y", colors=color)
             else:
-                lines += _trace(ax, tt, y, color=color, lw=0.8,
+                lines += trace(ax, tt, y, color=color, lw=0.8,
                                 label=f"{label} (max |e| {peaks[k]:.3g} mdeg)")
         ax.set_ylabel(f"{what}\nerror (mdeg)")
         ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7.5, loc="best",
@@ -443,6 +435,7 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
     return fig
 
 
+@keywords
 def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, float] | None = None,
                      feasible=None, budget: float | None = None) -> Figure:
     """The design chart: predicted maximum cross-elevation error over amplitude and
@@ -471,7 +464,7 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         raise check.ParameterError(
             "error", f"error must have shape (len(frequencies), len(amplitudes)) = "
                      f"{(f.size, a.size)}, got {e.shape}")
-    fig, axes = _figure(height=3.4)
+    fig, axes = new_figure(height=3.4)
     ax = axes[0, 0]
     ax.grid(False)
     emd = np.ma.masked_invalid(e / MDEG)
@@ -481,7 +474,6 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
     lo, hi = float(emd.min()), float(emd.max())
     lo = max(lo, hi * 1e-4) if hi > 0 else 1e-6
     levels = np.geomspace(lo, max(hi, lo * 1.01), 12)
-    from matplotlib.colors import LogNorm
 
     cs = ax.contourf(a / DEG, f, np.ma.maximum(emd, lo), levels=levels, cmap="viridis",
                      norm=LogNorm(lo, levels[-1]))
@@ -492,8 +484,6 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         if ok.shape != e.shape:
             raise check.ParameterError(
                 "feasible", f"feasible must have shape {e.shape}, got {ok.shape}")
-        import matplotlib
-
         with matplotlib.rc_context({"hatch.linewidth": 0.4, "hatch.color": "0.8"}):
             ax.contourf(a / DEG, f, (~ok).astype(float), levels=[0.5, 1.5], colors="none",
                         hatches=["///"])
@@ -508,29 +498,14 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         ax.legend(fontsize=8, loc="upper right", framealpha=0.9)
     ax.set_xscale("log")
     ax.set_yscale("log")
-    _plain_log_ticks(ax.xaxis, a / DEG)
-    _plain_log_ticks(ax.yaxis, f)
+    plain_log_ticks(ax.xaxis, a / DEG)
+    plain_log_ticks(ax.yaxis, f)
     ax.set_xlabel("dither amplitude, commanded (deg/s)")
     ax.set_ylabel("dither frequency (Hz)")
     return fig
 
 
-def _plain_log_ticks(axis, values) -> None:
-    """Log-axis tick labels as plain numbers (0.02, 30, 400), the minor ones at 2 and 5
-    only when the axis spans less than two decades, so that labels never collide."""
-    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
-
-    span = np.log10(np.max(values) / np.min(values))
-    axis.set_major_locator(LogLocator(base=10.0))
-    axis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
-    if span < 2.0:
-        axis.set_minor_locator(LogLocator(base=10.0, subs=(2.0, 5.0)))
-        axis.set_minor_formatter(FuncFormatter(lambda x, _: f"{x:g}"))
-    else:
-        axis.set_minor_locator(LogLocator(base=10.0, subs=np.arange(2, 10)))
-        axis.set_minor_formatter(NullFormatter())
-
-
+@keywords
 def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.0),
                     output: str = "cross_elevation_error") -> Figure:
     """The settled limit cycle, simulated and exact, and what a short window shows of it.
@@ -565,7 +540,7 @@ def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.
     pp_sim = cycle.peak_to_peak[output] / MDEG
     for ax, nm, f, unit in ((axes[0], "velocity", MDEG, "mdeg/s"), (axes[1], output, MDEG,
                                                                         "mdeg")):
-        _trace(ax, cycle.t, cycle.outputs[nm] / f, color=_NO, lw=1.0,
+        trace(ax, cycle.t, cycle.outputs[nm] / f, color=_NO, lw=1.0,
                label=f"simulated, last orbit of a {cycle.duration:.0f} s run")
         if exact is not None:
             ax.plot(exact[0], exact[1][nm] / f, "--", color=_PRED, lw=1.0,
@@ -586,7 +561,7 @@ def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.
         ax = axes[2]
         t = _time(run)
         y = _signal(run, output) / MDEG
-        _trace(ax, t, y, color=_NO, lw=0.9, label="run from rest")
+        trace(ax, t, y, color=_NO, lw=0.9, label="run from rest")
         m = _window(t, *window)
         ax.axvspan(window[0], window[1], color="0.85", zorder=0)
         ax.set_title(f"run from rest; shaded {window[0]:g}-{window[1]:g} s: peak-to-peak "
@@ -598,6 +573,7 @@ def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.
     return fig
 
 
+@keywords
 def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
                                  unit: str = "mdeg", factor: float = MDEG) -> Figure:
     """Predicted against simulated values on log-log axes, with the line of equality and
@@ -618,7 +594,7 @@ def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
         raise check.ParameterError(
             "names", f"names, predicted and simulated must have one length, got "
                      f"{len(names)}, {p.size}, {s.size}")
-    fig, axes = _figure(height=3.2)
+    fig, axes = new_figure(height=3.2)
     ax = axes[0, 0]
     lo, hi = min(p.min(), s.min()) / 2.5, max(p.max(), s.max()) * 2.5
     xs = np.geomspace(lo, hi, 3)
@@ -637,7 +613,8 @@ def fig_prediction_vs_simulation(names: Sequence[str], predicted, simulated, *,
     return fig
 
 
-def fig_robustness(rate, mu, cycling, quenched, max_xel=None) -> Figure:
+@keywords
+def fig_robustness(rate, mu, cycling, quenched) -> Figure:
     """Monte Carlo robustness of a dither: each random case in the (tracking rate, mu)
     plane, marked by whether it limit-cycles without dither and is quenched with it.
 
@@ -649,8 +626,10 @@ def fig_robustness(rate, mu, cycling, quenched, max_xel=None) -> Figure:
         Friction coefficient of each case (1), paper eq. 2.
     cycling, quenched : array_like of bool
         Whether the case limit-cycles without dither, and is quenched with it.
-    max_xel : array_like, optional
-        Maximum cross-elevation error with the dither, rad (the marker size).
+
+    See Also
+    --------
+    toolkit.studies.sweeps.robustness : the study whose cases these are.
     """
     r = check.finite_array("rate", rate, positive_=True)
     m = check.finite_array("mu", mu, positive_=True)
@@ -660,7 +639,7 @@ def fig_robustness(rate, mu, cycling, quenched, max_xel=None) -> Figure:
         raise check.ParameterError(
             "rate", f"rate, mu, cycling and quenched must be 1-D of one length, got "
                     f"shapes {r.shape}, {m.shape}, {cyc.shape}, {q.shape}")
-    fig, axes = _figure(height=2.8)
+    fig, axes = new_figure(height=2.8)
     ax = axes[0, 0]
     groups = ((cyc & q, "o", _YES, "limit-cycles without dither, quenched"),
               (cyc & ~q, "X", _NO, "limit-cycles without dither, not quenched"),
@@ -672,55 +651,3 @@ def fig_robustness(rate, mu, cycling, quenched, max_xel=None) -> Figure:
     ax.set_ylabel("friction coefficient $\\mu$ (1)")
     ax.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.02, 1.0), frameon=False)
     return fig
-
-
-# ---------------------------------------------------------------- results' .plot()
-def result_axes(ax=None, rows: int = 1, *, height: float = 2.0, sharex: bool = True):
-    """The figure and axes a result's ``.plot()`` draws on.
-
-    Without ``ax``: a new :class:`~matplotlib.figure.Figure` (no pyplot) with ``rows``
-    axes stacked. With ``ax`` (one axes, or a sequence of at least ``rows`` axes): those
-    and the figure holding them, so that ``.plot(ax=...)`` returns the caller's figure.
-    """
-    if ax is None:
-        fig, axes = _figure(rows, 1, height=height, sharex=sharex)
-        return fig, list(axes[:, 0])
-    axes = list(np.ravel(np.asarray(ax, dtype=object)))
-    if len(axes) < rows or not all(hasattr(a, "plot") for a in axes):
-        raise check.ParameterError(
-            "ax", f"ax must be a matplotlib Axes or a sequence of {rows}, got {ax!r}")
-    return axes[0].figure, axes[:rows]
-
-
-def titled(fig: Figure, title: str, ax=None) -> Figure:
-    """Give a result's figure its title: the figure's own (``suptitle``) when the plot
-    made it, the first axes' when it drew on the caller's ``ax``; wrapped to the
-    figure's width, so that no part of it is cut off."""
-    import textwrap
-
-    width = max(int(fig.get_figwidth() * 12), 40)  # characters of 10 pt text per line
-    text = "\n".join(textwrap.fill(line, width) for line in title.split("\n"))
-    if ax is None:
-        fig.suptitle(text, fontsize=10)
-    else:
-        np.ravel(np.asarray(ax, dtype=object))[0].set_title(text, fontsize=9)
-    return fig
-
-
-def signal_scale(name: str) -> tuple[float, str]:
-    """``(factor, unit)`` a named signal is drawn in (its SI value / factor is in unit):
-    mdeg and mdeg/s for the telescope model's angles and rates, the plant's own unit
-    for ``velocity``, ``friction`` and outputs the toolkit does not know."""
-    from toolkit.core.summary import signal_unit
-    from toolkit.core.units import UNITS
-
-    unit = signal_unit(name)
-    return (UNITS[unit][1] if unit in UNITS else 1.0), unit
-
-
-def unit_factor(name: str, unit: str, allowed: Sequence[str]) -> float:
-    """The size in SI of a display unit chosen by a ``.plot()`` keyword (``unit`` must be
-    one of ``allowed``, all in :data:`toolkit.core.units.UNITS`)."""
-    from toolkit.core.units import UNITS
-
-    return UNITS[check.choice(name, unit, allowed)][1]

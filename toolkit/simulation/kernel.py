@@ -2,7 +2,7 @@
 
 Nothing here validates its input: :mod:`toolkit.simulation.simulator` builds the dense arrays and
 calls these functions. Importing this module compiles nothing; the first call does (and
-writes the cache next to this file).
+writes the cache in the user's cache folder: :mod:`toolkit.core.numba_cache`).
 
 Arrays (n states, m exogenous inputs, p plant outputs, N steps). The state update,
 the zero-friction velocity prediction and the outputs come from one stacked matrix, so
@@ -35,7 +35,7 @@ state left ``[-bound, bound]`` or became NaN, at step ``info[1]`` (the state at
 t_{info[1] + 1}), state index ``info[2]``. ``info[3]`` counts the stuck steps in the
 statistics window, ``info[4]`` is the longest run of consecutive stuck steps in it and
 ``info[5]`` the number of changes of the stuck flag over the whole run (the chatter
-test of :func:`toolkit.simulation.simulator._check_stick_events`).
+test of :func:`toolkit.simulation.discrete.check_stick_events`).
 """
 
 from __future__ import annotations
@@ -44,6 +44,15 @@ import math
 
 import numpy as np
 from numba import njit
+
+# installs the toolkit's cache locator before the @njit below (the cache folder)
+import toolkit.core.numba_cache  # noqa: F401
+
+__all__ = ["SLIDING", "STUCK", "BREAKAWAY", "IN_ARRAY", "IN_CONSTANT", "IN_SINE",
+           "IN_TRIANGLE", "IN_SQUARE", "IN_GAUSSIAN", "NPAR", "NINFO", "friction_step",
+           "input_value", "input_step", "input_table", "window_reset", "window_update",
+           "stacked_product", "free_velocity", "loop_start", "step_outputs", "store_sample",
+           "advance", "run_case", "run_linear"]
 
 SLIDING = 0
 STUCK = 1

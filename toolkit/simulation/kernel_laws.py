@@ -24,6 +24,8 @@ import math
 
 from numba import njit
 
+# installs the toolkit's cache locator before the @njit below (the cache folder)
+import toolkit.core.numba_cache  # noqa: F401
 from toolkit.simulation.kernel import (
     BREAKAWAY,
     SLIDING,
@@ -37,6 +39,9 @@ from toolkit.simulation.kernel import (
     store_sample,
     window_update,
 )
+
+__all__ = ["STRIBECK", "LUGRE", "curve", "stribeck_step",
+           "lugre_step", "run_law_case"]
 
 STRIBECK = 1
 LUGRE = 2

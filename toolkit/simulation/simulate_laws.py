@@ -45,34 +45,39 @@ from dataclasses import dataclass
 import numpy as np
 
 from toolkit.core import checks as check
+from toolkit.core.signature import keywords
+from toolkit.errors import DivergenceError  # noqa: F401 (re-exported)
 from toolkit.friction.laws import LuGre, Stribeck
-from toolkit.simulation.simulator import (
-    BatchSummary,
-    DivergenceError,
-    SimulationResult,
-    WindowSummary,
-    _initial_state,
-    _kept,
-    _raise_divergence,
-    _record_args,
-    _result,
-    _run_arrays,
-    _window_steps,
-    batch_summary,
-    discretize,
-    input_program,
-    n_steps_for,
+from toolkit.linear.plant import check_plant
+from toolkit.simulation.discrete import discretize, kept_samples, n_steps_for
+from toolkit.simulation.engine import (
+    RunOutput,
+    build_result,
+    raise_divergence,
+    run_arrays,
     run_threaded,
 )
+from toolkit.simulation.inputs import cases_with_rate, initial_state, input_program, with_rate
+from toolkit.simulation.results import (
+    EXTRA_SIGNALS,
+    BatchSummary,
+    SimulationResult,
+    WindowSummary,
+    batch_summary,
+    check_record,
+    window_steps,
+)
+from toolkit.simulation.steps import resolving_step
 
 __all__ = ["LawSimulationResult", "simulate_law", "simulate_law_batch", "lugre_substeps",
-           "STEPS_PER_CONTACT_PERIOD", "DivergenceError"]
+           "radau_reference", "STEPS_PER_CONTACT_PERIOD", "DivergenceError"]
 
 #: steps per period of the LuGre pre-sliding mode below which a step is sub-divided
 STEPS_PER_CONTACT_PERIOD = 20.0
 _MAX_SUBSTEPS = 1000
 
 
+@keywords
 @dataclass(repr=False)
 class LawSimulationResult(SimulationResult):
     """A :class:`~toolkit.simulation.simulator.SimulationResult` with the LuGre bristle state.
@@ -97,12 +102,31 @@ def _check_law(law):
     return law
 
 
+@keywords
 def lugre_substeps(law, dplant_g: float, dt: float) -> int:
     """Sub-steps that resolve the LuGre pre-sliding mode at step ``dt`` (1 for Stribeck).
 
     ``omega_b = sqrt(sigma0 g / dt)``, with ``g = Cv Bdf`` the plant's one-step velocity
     gain per unit friction (``g / dt`` is the inverse of the inertia seen by the
     friction); k is the least integer with ``dt / k <= 2 pi / (20 omega_b)``.
+
+    Parameters
+    ----------
+    law : Stribeck or LuGre
+        The law.
+    dplant_g : float
+        ``Cv Bdf`` of the plant discretised at ``dt``
+        (:attr:`~toolkit.simulation.discrete.DiscretePlant.g`).
+    dt : float
+        The reporting step, s.
+
+    Returns
+    -------
+    int
+
+    See Also
+    --------
+    simulate_law
     """
     if not isinstance(law, LuGre):
         return 1
@@ -123,7 +147,7 @@ def _resolve_substeps(plant, law, dt, substeps):
     if substeps == "auto":
         k = lugre_substeps(law, dplant.g, dplant.dt)
     else:
-        k = check.integer("substeps", substeps, 1, what="'auto' or an integer >= 1")
+        k = check.integer("substeps", substeps, minimum=1, what="'auto' or an integer >= 1")
     if k > _MAX_SUBSTEPS:
         raise check.ParameterError(
             "dt", f"dt={dt!r} is too coarse for the LuGre bristle dynamics of this plant: the "
@@ -132,22 +156,24 @@ def _resolve_substeps(plant, law, dt, substeps):
     return dplant, k
 
 
-def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1):
-    from toolkit.simulation import kernel as _kernel
-    from toolkit.simulation import kernel_laws as _kernel_laws
+def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1) -> RunOutput:
+    """One run of the Stribeck or LuGre loop (:mod:`toolkit.simulation.kernel_laws`)."""
+    from toolkit.simulation import kernel as _kernel  # numba: loaded once a run is made
+    from toolkit.simulation import kernel_laws as _kernel_laws  # numba, as above
 
     MT, NT, bdf, dv, dyf, iv = dfine.kernel_arrays
     n, p, m = dfine.nstates, len(dfine.output_labels), len(dfine.exo_labels)
     v_start = float(dfine.C[iv] @ x0 + dv @ prog.samples(0, 1)[:, 0])
     kind, params = _params(law, dfine.g, v_start)
-    Y, V, T, TD, extra, S, X, UO = _run_arrays(_kept(nf, every), p, n, store, m, iv, 1)
+    Y, V, T, TD, extra, S, X, UO = run_arrays(kept_samples(nf, every), p=p, n=n, store=store,
+                                              m=m, iv=iv, extra=1)
     Z = extra[0]  # the bristle deflection
     stats = np.empty((p + 2, 2))
     info = np.zeros(_kernel.NINFO, dtype=np.int64)
     _kernel_laws.run_law_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
                               prog.dt, nf, x0, kind, params, float(z0), bound, Y, V, T, TD, Z,
                               S, X, UO, store, sub, every, lo, hi, stats, info)
-    return Y, V, T, TD, Z, S, X, UO, stats, info
+    return RunOutput(Y, V, T, TD, S, X, UO, stats, info, bristle=Z)
 
 
 def _z0(law, z0):
@@ -164,8 +190,9 @@ def _z0(law, z0):
     return z
 
 
-def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=None,
-                 states: bool = False, *, z0=None, substeps="auto",
+@keywords
+def simulate_law(plant, friction, duration: float, *, dt: float | None = None, inputs=None,
+                 rate=None, x0=None, states: bool = False, z0=None, substeps="auto",
                  bound: float = 1e30, decimate: int = 1, record: str = "trace",
                  window=None) -> LawSimulationResult | WindowSummary:
     """Simulate ``plant`` with a Stribeck or LuGre law (module docstring).
@@ -176,10 +203,14 @@ def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=No
         Continuous plant of the convention (input ``friction``, output ``velocity``).
     friction : Stribeck or LuGre
         The law, in the plant's coordinate and units.
-    duration, dt : float
-        Run length and reporting step, s (as for :func:`toolkit.simulation.simulator.simulate`).
-    inputs, x0, states
-        As for :func:`toolkit.simulation.simulator.simulate`.
+    duration : float
+        Run length, s (as for :func:`toolkit.simulation.simulator.simulate`).
+    dt : float, optional
+        Reporting step, s; default the step that resolves the dithers among ``inputs``
+        (:func:`toolkit.simulation.steps.resolving_step`, 1 ms without one).
+    inputs, rate, x0, states
+        As for :func:`toolkit.simulation.simulator.simulate` (``rate=``, rad/s, is
+        ``inputs["rate"]``; not both).
     z0 : float, optional
         Initial LuGre bristle deflection (rad or m), ``|z0| <= Ts / sigma0``; default 0.
     substeps : "auto" or int
@@ -197,40 +228,50 @@ def simulate_law(plant, friction, duration: float, dt: float, inputs=None, x0=No
         ``friction`` is T_i held over [t_i, t_i + dt) (the mean over the sub-steps),
         ``stuck`` says that the law stuck (Stribeck) or that the velocity at the step's
         end was within ``vc`` of zero (LuGre, which has no true stick).
+
+    See Also
+    --------
+    toolkit.simulation.simulator.simulate : any law; it calls this one for these laws.
+    simulate_law_batch : many cases.
+    radau_reference : an independent stiff solution of the LuGre law.
     """
+    inputs = with_rate(inputs, rate=rate)
     law = _check_law(friction)
+    if dt is None:
+        dt = resolving_step(plant, law, inputs=inputs)[0]
     dplant, k = _resolve_substeps(plant, law, dt, substeps)
     n = n_steps_for(duration, dplant.dt)
     bound = check.positive("bound", bound)
     if not isinstance(states, bool | np.bool_):
         raise check.ParameterTypeError(
             "states", f"states must be True or False, got {states!r}")
-    every, win = _record_args(record, decimate, window, states)
+    every, win = check_record(record, decimate=decimate, window=window, states=states)
     zi = _z0(law, z0)
     dfine = dplant if k == 1 else discretize(plant, dplant.dt / k)
     # constants, dithers and callables at the fine steps, arrays held over a coarse step
     prog = input_program(dplant, inputs, n, substeps=k, dt=dfine.dt)
-    x = _initial_state(dplant, x0)
+    x = initial_state(dplant, x0)
     if record == "window":
-        w = _window_steps(n, dplant.dt, *win)
-        *_, stats, info = _run(dfine, prog, n * k, x, law, zi, bound, 0, w.start * k,
-                               w.stop * k, k)
-        if info[0] != 0:
-            _raise_divergence(dfine, info, bound)
-        names = (*dplant.output_labels, "friction", "applied")
-        return batch_summary(names, [stats], [info], w, dplant.dt).case(0, dplant.dt, n)
+        w = window_steps(n, dplant.dt, *win)
+        run = _run(dfine, prog, n * k, x, law, zi, bound, 0, w.start * k, w.stop * k, k)
+        if run.info[0] != 0:
+            raise_divergence(dfine, run.info, bound=bound)
+        names = (*dplant.output_labels, *EXTRA_SIGNALS)
+        return batch_summary(names, stats=[run.stats], infos=[run.info], window=w,
+                             dt=dplant.dt).case(0, dplant.dt, n)
     store = 2 if states else 1
-    Y, V, T, TD, Z, S, X, UO, _, info = _run(dfine, prog, n * k, x, law, zi, bound, store, 0,
-                                             0, k, k * every)
-    if info[0] != 0:
-        _raise_divergence(dfine, info, bound)
-    return _result(dplant, UO, n, law, Y, V, T, TD, S, X, states, every,
-                   cls=LawSimulationResult, bristle=Z, substeps=k)
+    run = _run(dfine, prog, n * k, x, law, zi, bound, store, 0, 0, k, k * every)
+    if run.info[0] != 0:
+        raise_divergence(dfine, run.info, bound=bound)
+    return build_result(dplant, run, n=n, law=law, states=states, every=every,
+                        cls=LawSimulationResult, bristle=run.bristle, substeps=k)
 
 
-def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: float,
-                       x0=None, workers: int = 2, *, friction=None, summary=(None, None),
-                       substeps="auto", bound: float = 1e30) -> BatchSummary:
+@keywords
+def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, *, dt: float,
+                       x0=None, workers: int = 2, friction=None, rate=None,
+                       summary=(None, None), substeps="auto",
+                       bound: float = 1e30) -> BatchSummary:
     """Window statistics of many cases with Stribeck or LuGre laws, on threads.
 
     Parameters
@@ -240,7 +281,9 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
     cases : sequence of dict
         Keys ``"friction"`` (a Stribeck or LuGre law; default ``friction``), ``"inputs"``
         and ``"x0"``, as for :func:`toolkit.simulation.simulator.simulate_batch`.
-    duration, dt, x0, workers, friction
+    duration, dt : float
+        Run length and reporting step, s.
+    x0, workers, friction, rate
         As for :func:`toolkit.simulation.simulator.simulate_batch`.
     summary : (t_start, t_end)
         Window of the statistics, s (either end may be None).
@@ -252,8 +295,15 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
     BatchSummary
         Statistics over the reported samples (every ``substeps``-th law step), as the
         results of :func:`simulate_law` would give them.
+
+    See Also
+    --------
+    simulate_law : one run.
+    toolkit.simulation.simulator.simulate_batch : any law; it calls this one for these
+        laws.
     """
-    workers = check.integer("workers", workers, 1)
+    cases = cases_with_rate(cases, rate=rate)
+    workers = check.integer("workers", workers, minimum=1)
     if isinstance(cases, Mapping) or not isinstance(cases, Sequence) or len(cases) == 0:
         raise check.ParameterError(
             "cases", f"cases must be a non-empty sequence of dicts, got {cases!r:.80}")
@@ -279,12 +329,12 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
     ks = [_resolve_substeps(plant, law, dt, substeps)[1] for law in laws]
     n = n_steps_for(duration, dplant.dt)
     fine = {k: dplant if k == 1 else discretize(plant, dplant.dt / k) for k in set(ks)}
-    w = _window_steps(n, dplant.dt, summary[0], summary[1])
+    w = window_steps(n, dplant.dt, summary[0], summary[1])
     prepared = []
     for c, case in enumerate(cases):
         try:
             U = input_program(dplant, case.get("inputs"), n, substeps=ks[c], dt=fine[ks[c]].dt)
-            x = _initial_state(dplant, case.get("x0", x0))
+            x = initial_state(dplant, case.get("x0", x0))
         except (ValueError, TypeError) as exc:
             raise type(exc)(f"cases[{c}]: {exc}") from None
         prepared.append((U, x))
@@ -297,19 +347,20 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, dt: flo
             out[c] = _run(fine[k], U, n * k, x, laws[c], 0.0, bound, 0, w.start * k,
                           w.stop * k, k)
 
-    from toolkit.simulation import kernel_laws as _kernel_laws
+    from toolkit.simulation import kernel_laws as _kernel_laws  # numba: loaded for a run
 
-    run_threaded(work, len(cases), workers,
+    run_threaded(work, cases=len(cases), workers=workers,
                  compiled=bool(_kernel_laws.run_law_case.signatures))
     for c, res in enumerate(out):
-        if res[-1][0] != 0:
-            _raise_divergence(fine[ks[c]], res[-1], bound, where=f"cases[{c}]: ")
-    names = (*dplant.output_labels, "friction", "applied")
-    return batch_summary(names, [res[-2] for res in out], [res[-1] for res in out], w,
-                         dplant.dt)
+        if res.info[0] != 0:
+            raise_divergence(fine[ks[c]], res.info, bound=bound, where=f"cases[{c}]: ")
+    names = (*dplant.output_labels, *EXTRA_SIGNALS)
+    return batch_summary(names, stats=[res.stats for res in out],
+                         infos=[res.info for res in out], window=w, dt=dplant.dt)
 
 
-def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
+@keywords
+def radau_reference(plant, friction, duration: float, *, inputs=None, rate=None, x0=None,
                     rtol: float = 1e-9, atol: float = 1e-12):
     """Independent stiff solution of a plant with the LuGre law (scipy Radau).
 
@@ -324,11 +375,14 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
     plant : control.StateSpace
         Plant of the convention, no feedthrough from exogenous inputs to ``velocity``.
     friction : LuGre
+        The law, in the plant's coordinate and units.
     duration : float
-        s.
+        Length of the solution, s.
     inputs : dict of str to float or callable, optional
         Exogenous inputs: constants, or vectorised callables of t (s) such as a
         :class:`~toolkit.friction.dither.Dither`.
+    rate : float or callable, optional
+        The ``"rate"`` input (the tracking rate, rad/s), as ``inputs["rate"]`` (not both).
     x0 : array_like, optional
         Initial plant state (default zeros); the bristle starts at z = 0.
     rtol, atol : float
@@ -340,10 +394,14 @@ def radau_reference(plant, friction, duration: float, inputs=None, x0=None, *,
     (sol, C, labels)
         ``sol`` the ``OdeResult`` (``dense_output``; state = plant states then z),
         ``C`` the plant's output matrix, ``labels`` its output labels.
-    """
-    from scipy.integrate import solve_ivp
 
-    from toolkit.linear.plant import check_plant
+    See Also
+    --------
+    simulate_law : the stepped solution this one checks.
+    """
+    from scipy.integrate import solve_ivp  # loaded for this reference only
+
+    inputs = with_rate(inputs, rate=rate)
 
     if not isinstance(friction, LuGre):
         raise check.ParameterTypeError(

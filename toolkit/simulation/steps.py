@@ -59,7 +59,13 @@ import warnings
 from collections.abc import Mapping
 
 from toolkit.core import checks as check
-from toolkit.errors import StepWarning  # noqa: F401 (re-exported)
+from toolkit.core.signature import keywords
+from toolkit.errors import StepWarning
+from toolkit.friction.dither import Dither
+from toolkit.linear import averaged
+
+__all__ = ["resolving_step", "step_for", "given_steps", "StepWarning", "STEPS_PER_PERIOD",
+           "BAND_STEPS", "UNDITHERED_STEP", "MAX_STEPS_PER_PERIOD"]
 
 #: reference-simulator steps per dither period, at least: about 320, with the golden
 #: ratio's fractional part so that the step never locks to the dither period
@@ -75,7 +81,6 @@ MAX_STEPS_PER_PERIOD = 32.0 * STEPS_PER_PERIOD
 
 
 def _dithers(inputs: Mapping | None) -> dict:
-    from toolkit.friction.dither import Dither
     if not isinstance(inputs, Mapping):
         return {}
     return {k: v for k, v in inputs.items() if isinstance(v, Dither)}
@@ -86,8 +91,7 @@ def _band_ratio(plant, friction, dither, rate) -> float | None:
     if rate is None or friction is None or dither.waveform != "sine":
         return None
     try:
-        from toolkit.linear.averaged import averaged_system
-        av = averaged_system(plant, friction, dither, rate=float(rate))
+        av = averaged.averaged_system(plant, friction, dither, rate=float(rate))
     except Exception:  # the refinement is optional: any plant it rejects keeps rule 1
         return None
     a, vs = float(av.wheel_amplitude), abs(float(av.slow_wheel_rate))
@@ -96,8 +100,9 @@ def _band_ratio(plant, friction, dither, rate) -> float | None:
     return a / vs
 
 
-def resolving_step(plant=None, friction=None, inputs: Mapping | None = None) -> tuple[float,
-                                                                                     str]:
+@keywords
+def resolving_step(plant=None, friction=None, *, inputs: Mapping | None = None,
+                   rate=None) -> tuple[float, str]:
     """The step a run needs, s, and the rule that set it.
 
     Parameters
@@ -110,6 +115,8 @@ def resolving_step(plant=None, friction=None, inputs: Mapping | None = None) -> 
         The run's exogenous inputs as for :func:`toolkit.simulation.simulator.simulate`; every
         :class:`~toolkit.friction.dither.Dither` among them is resolved, and a constant
         ``"rate"`` (rad/s) enables the band-ratio rule.
+    rate : float, optional
+        The tracking rate, rad/s, as ``inputs["rate"]`` (not both).
 
     Returns
     -------
@@ -118,7 +125,17 @@ def resolving_step(plant=None, friction=None, inputs: Mapping | None = None) -> 
         rules of the module docstring over every dither.
     rule : str
         Which rule decided, with its numbers.
+
+    See Also
+    --------
+    step_for : the step of a run, given or not.
+    toolkit.linear.averaged.averaged_system : the wheel's dither amplitude and slow rate.
     """
+    if rate is not None:
+        if isinstance(inputs, Mapping) and "rate" in inputs:
+            raise check.ParameterError(
+                "rate", "the rate is given twice, as rate= and as inputs['rate']; give one")
+        inputs = {**(inputs if isinstance(inputs, Mapping) else {}), "rate": rate}
     dithers = _dithers(inputs)
     if not dithers:
         return UNDITHERED_STEP, f"no dither: {UNDITHERED_STEP * 1e3:g} ms"
@@ -147,6 +164,7 @@ def resolving_step(plant=None, friction=None, inputs: Mapping | None = None) -> 
 _UNCHECKED = contextvars.ContextVar("toolkit_steps_unchecked", default=False)
 
 
+@keywords
 @contextlib.contextmanager
 def given_steps():
     """Within this block :func:`step_for` takes a given step as it is, without working
@@ -160,20 +178,42 @@ def given_steps():
         _UNCHECKED.reset(token)
 
 
-def step_for(dt, plant=None, friction=None, inputs: Mapping | None = None, *,
+@keywords
+def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None,
              stacklevel: int = 3) -> float:
     """The step to run with: ``dt`` if given (with a :class:`StepWarning` naming the
     step needed when it is longer than :func:`resolving_step`), else the resolving step.
+
+    Parameters
+    ----------
+    plant, friction
+        As for :func:`resolving_step`.
+    dt : float or None
+        The step given, s (None: the resolving step).
+    inputs : dict, optional
+        As for :func:`resolving_step`.
+    stacklevel : int
+        Of the warning, counted from this function's caller: 3 names the caller of the
+        function that calls this one.
+
+    Returns
+    -------
+    float
+        s.
+
+    See Also
+    --------
+    resolving_step, given_steps
     """
     if dt is None:
-        return resolving_step(plant, friction, inputs)[0]
+        return resolving_step(plant, friction, inputs=inputs)[0]
     dt = check.positive("dt", dt)
     if _dithers(inputs) and not _UNCHECKED.get():
-        need, rule = resolving_step(plant, friction, inputs)
+        need, rule = resolving_step(plant, friction, inputs=inputs)
         if dt > need * (1.0 + 1e-9):
             warnings.warn(
                 f"dt={dt!r} s cannot resolve the dither: it needs dt <= {need:.4g} s ({rule}); "
                 f"longer steps add a slow error that is an artefact of the step (see "
                 f"toolkit.simulation.steps). Leave dt unset to use that step.",
-                StepWarning, stacklevel=stacklevel)
+                StepWarning, stacklevel=stacklevel + 1)  # + the keywords check's frame
     return dt

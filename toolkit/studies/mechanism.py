@@ -47,16 +47,29 @@ References
 
 from __future__ import annotations
 
+import argparse
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from toolkit.calibration.paper import GEAR_STIFFNESSES, PAPER, TRUCK_STIFFNESSES
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
+from toolkit.core.signature import keywords
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.selection import DesignSettings, DitherPredictor
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.linear.averaged import as_loop, averaged_system
+from toolkit.models.telescope import from_toml, gbt, gbt_dithered
+from toolkit.simulation.protocol import PAPER_RUN
+from toolkit.simulation.simulator import simulate_batch
+from toolkit.simulation.steps import resolving_step
 
 __all__ = ["MechanismStudy", "mechanism_study", "leakage_gain", "noise_needed",
-           "leakage_sensitivity", "fig8_scan", "report"]
+           "leakage_sensitivity", "fig8_scan", "report", "model_arguments", "model_of",
+           "main", "POINTING", "FRICTIONLESS", "SENSITIVITY_CHANGES", "STUDY_AMPLITUDES_DEG_S"]
 
 #: pointing outputs studied
 POINTING = ("cross_elevation_error", "elevation_error")
@@ -64,7 +77,8 @@ POINTING = ("cross_elevation_error", "elevation_error")
 FRICTIONLESS = 1e-9
 
 
-def leakage_gain(model, frequency: float) -> dict:
+@keywords
+def leakage_gain(model, *, frequency: float) -> dict:
     """``|H_d->y(j 2 pi f)|`` of the friction-free loop for the pointing outputs and the
     wheel rate (rad per rad/s of commanded dither; the wheel rate in rad/s per rad/s).
 
@@ -79,9 +93,11 @@ def leakage_gain(model, frequency: float) -> dict:
     -------
     dict
         Output name -> gain; ``"velocity"`` is the wheel rate.
-    """
-    from toolkit.linear.averaged import as_loop
 
+    See Also
+    --------
+    noise_needed, leakage_sensitivity
+    """
     f = check.positive("frequency", frequency)
     loop = as_loop(model)
     outs = ["velocity"] + [o for o in POINTING if o in loop.outputs]
@@ -89,14 +105,29 @@ def leakage_gain(model, frequency: float) -> dict:
     return {o: float(abs(h)) for o, h in zip(outs, H, strict=True)}
 
 
-def noise_needed(model, error: float, output: str = "cross_elevation_error",
+@keywords
+def noise_needed(model, *, error: float, output: str = "cross_elevation_error",
                  f_lo: float = 0.01, f_hi: float = 100.0) -> tuple[float, float]:
     """Smallest sinusoidal rate noise at the rate-loop input (azimuth rad/s amplitude,
     the coordinate of the dither) that leaves ``error`` (rad) on ``output``, and the
     frequency (Hz) where the loop is most sensitive (the maximum of ``|H_d->y|`` on a
-    log grid of 2000 points in [f_lo, f_hi])."""
-    from toolkit.linear.averaged import as_loop
+    log grid of 2000 points in [f_lo, f_hi]).
 
+    Parameters
+    ----------
+    model : TelescopeModel or control.StateSpace
+        A plant with a ``dither`` input.
+    error : float
+        The pointing error to explain, rad.
+    output : str
+        The pointing output.
+    f_lo, f_hi : float
+        The frequencies searched, Hz.
+
+    See Also
+    --------
+    leakage_gain
+    """
     err = check.positive("error", error)
     loop = as_loop(model)
     f = np.geomspace(check.positive("f_lo", f_lo), check.positive("f_hi", f_hi), 2000)
@@ -105,19 +136,32 @@ def noise_needed(model, error: float, output: str = "cross_elevation_error",
     return err / float(H[i]), float(f[i])
 
 
-def leakage_sensitivity(model, changes, frequency: float = 30.0) -> list[dict]:
+@keywords
+def leakage_sensitivity(model, *, changes, frequency: float = 30.0) -> list[dict]:
     """How parameter changes move the dither path at ``frequency`` (Hz).
 
-    ``changes`` is a sequence of dicts of parameter overrides (SI, by name; see
-    :data:`toolkit.models.telescope.SCHEMA`). Each row gives the factors on the cross-elevation
-    leakage and on the wheel's dither rate (the delivery, which sets the amplitude at
-    which the dither frees the wheel), their ratio (the leakage at a fixed wheel motion)
-    and the elevation/cross-elevation leakage ratio.
+    Each row gives the factors on the cross-elevation leakage and on the wheel's dither
+    rate (the delivery, which sets the amplitude at which the dither frees the wheel),
+    their ratio (the leakage at a fixed wheel motion) and the elevation/cross-elevation
+    leakage ratio.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The axis.
+    changes : sequence of dict
+        Parameter overrides (SI, by name; see :data:`toolkit.models.schema.SCHEMA`).
+    frequency : float
+        Dither frequency, Hz.
+
+    See Also
+    --------
+    leakage_gain, fig8_scan
     """
-    g0 = leakage_gain(model, frequency)
+    g0 = leakage_gain(model, frequency=frequency)
     rows = []
     for ch in changes:
-        g = leakage_gain(model.with_values(**ch), frequency)
+        g = leakage_gain(model.with_values(**ch), frequency=frequency)
         x = g["cross_elevation_error"] / g0["cross_elevation_error"]
         v = g["velocity"] / g0["velocity"]
         rows.append({"change": dict(ch), "leakage": x, "delivery": v,
@@ -126,6 +170,7 @@ def leakage_sensitivity(model, changes, frequency: float = 30.0) -> list[dict]:
     return rows
 
 
+@keywords
 @dataclass(repr=False)
 class MechanismStudy(_summary.Summary):
     """Predictions of each candidate mechanism beside the simulated Fig. 8 curve.
@@ -196,11 +241,14 @@ class MechanismStudy(_summary.Summary):
         """Amplitude of the smallest simulated cross-elevation error, rad/s."""
         return float(self.amplitudes[int(np.argmin(self.simulated["cross_elevation_error"]))])
 
-    def table(self, unit_error: str = "udeg") -> str:
-        """The study as a Markdown table (amplitudes in deg/s, errors in ``unit_error``,
-        ``"udeg"`` or ``"mdeg"``)."""
-        from toolkit.core.units import DEG, MDEG
+    def table(self, *, unit_error: str = "udeg") -> str:
+        """The study as a Markdown table (amplitudes in deg/s).
 
+        Parameters
+        ----------
+        unit_error : str
+            Unit of the errors, ``"udeg"`` or ``"mdeg"``.
+        """
         check.choice("unit_error", unit_error, ("udeg", "mdeg"))
         ue = MDEG * (1e-3 if unit_error == "udeg" else 1.0)
         x, e = POINTING
@@ -224,8 +272,6 @@ class MechanismStudy(_summary.Summary):
 
 
 def _frictionless(friction):
-    from toolkit.friction.karnopp import Karnopp
-
     Tc = friction.Tc * FRICTIONLESS
     return Karnopp(Tc, Tc * friction.ratio, friction.vc)
 
@@ -234,10 +280,7 @@ def _averaged_transient(model, d0, frequency, rate, window, duration) -> dict:
     """Max |y| over the window of the averaged system (eq. 15) run from rest, with the
     rate command on from t = 0 (the averaging assumes the dither in place from the
     start, as the protocol switches it on: a ramp-in would not be modelled)."""
-    import control as ct
-
-    from toolkit.friction.dither import Dither
-    from toolkit.linear.averaged import averaged_system
+    import control as ct  # python-control: heavy, only for this estimate
 
     av = averaged_system(model.plant, model.friction, Dither(d0, frequency), rate=rate)
     if not av.valid:
@@ -250,7 +293,8 @@ def _averaged_transient(model, d0, frequency, rate, window, duration) -> dict:
     return {o: float(np.abs(y[k, sel]).max()) for k, o in enumerate(POINTING)}
 
 
-def mechanism_study(model, amplitudes, *, rate: float | None = None,
+@keywords
+def mechanism_study(model, *, amplitudes, rate: float | None = None,
                     frequency: float = 30.0, dt: float | None = None,
                     workers: int = 2) -> MechanismStudy:
     """Run every candidate mechanism's prediction and the reference simulator.
@@ -274,31 +318,32 @@ def mechanism_study(model, amplitudes, *, rate: float | None = None,
     Returns
     -------
     MechanismStudy
-    """
-    from toolkit.design.selection import DesignSettings, DitherPredictor
-    from toolkit.simulation.protocol import PAPER_RUN as P
-    from toolkit.simulation.simulator import simulate_batch
 
+    See Also
+    --------
+    report : the study as Markdown.
+    fig8_scan : the simulated curve under parameter changes.
+    """
+    P = PAPER_RUN
     amps = np.sort(np.unique(check.finite_array("amplitudes", amplitudes,
                                                 positive_=True).ravel()))
     rate = P.rate if rate is None else check.positive("rate", rate)
     f0 = check.positive("frequency", frequency)
-    from toolkit.simulation.steps import resolving_step
-
-    inputs = [{"rate": rate, "dither": P.dither(a, f0)} for a in amps]
+    inputs = [{"rate": rate, "dither": P.dither(amplitude=a, frequency=f0)} for a in amps]
     free = _frictionless(model.friction)
     # the batches' own choice (the shortest resolving step), made once and reported
     dt_used = dt if dt is not None else min(
-        resolving_step(model.plant, model.friction, u)[0] for u in inputs)
+        resolving_step(model.plant, model.friction, inputs=u)[0] for u in inputs)
     dt0 = dt if dt is not None else min(
-        resolving_step(model.plant, free, u)[0] for u in inputs)
+        resolving_step(model.plant, free, inputs=u)[0] for u in inputs)
     cases = [{"inputs": {"rate": rate}}] + [{"inputs": u} for u in inputs]
-    S = simulate_batch(model.plant, cases, P.duration, dt_used, friction=model.friction,
+    S = simulate_batch(model.plant, cases, P.duration, dt=dt_used, friction=model.friction,
                        summary=P.window, workers=workers)
-    S0 = simulate_batch(model.plant, [{"inputs": u} for u in inputs], P.duration, dt0,
+    S0 = simulate_batch(model.plant, [{"inputs": u} for u in inputs], P.duration, dt=dt0,
                         friction=free, summary=P.window, workers=workers)
-    gains = leakage_gain(model, f0)
-    pred = DitherPredictor(model, DesignSettings(transient_time=P.transient_time), rate=rate)
+    gains = leakage_gain(model, frequency=f0)
+    pred = DitherPredictor(model, rate=rate,
+                           settings=DesignSettings(transient_time=P.transient_time))
     grid = pred.evaluate(amps, f0)
     valid = grid.predicted[0]
     nan = np.full(amps.shape, math.nan)
@@ -328,17 +373,29 @@ SENSITIVITY_CHANGES = (
 STUDY_AMPLITUDES_DEG_S = (0.06, 0.09, 0.12, 0.15, 0.18, 0.21, 0.24, 0.27, 0.36, 0.54, 0.8)
 
 
-def report(model, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, changes=SENSITIVITY_CHANGES,
+@keywords
+def report(model, *, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, changes=SENSITIVITY_CHANGES,
            paper: bool = True) -> str:
     """The study of ``model`` as Markdown: the Fig. 8 table, the leakage gains, the noise
     that would be needed, and (for ``changes``) the sensitivity of the dither path.
-    With ``paper``, the factors by which the model's leakage would have to grow to give
-    the paper's 0.08 and 0.014 mdeg at 0.18 deg/s are printed too."""
-    from toolkit.calibration.paper import PAPER
-    from toolkit.core.units import DEG, MDEG
-    from toolkit.simulation.protocol import PAPER_RUN
 
-    st = mechanism_study(model, np.asarray(amplitudes_deg_s, dtype=float) * DEG)
+    Parameters
+    ----------
+    model : TelescopeModel
+        The axis.
+    amplitudes_deg_s : sequence of float
+        Dither amplitudes of the study, deg/s.
+    changes : sequence of dict
+        Parameter overrides whose effect on the dither path is tabulated (SI).
+    paper : bool
+        Also the factors by which the model's leakage would have to grow to give the
+        paper's 0.08 and 0.014 mdeg at 0.18 deg/s.
+
+    See Also
+    --------
+    mechanism_study, leakage_sensitivity, noise_needed
+    """
+    st = mechanism_study(model, amplitudes=np.asarray(amplitudes_deg_s, dtype=float) * DEG)
     g = st.gains
     x, e = POINTING
     out = [f"Model: {model.name}; tracking at {st.rate / MDEG:g} mdeg/s, {st.frequency:g} Hz "
@@ -353,7 +410,7 @@ def report(model, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, changes=SENSITIVITY_C
            f"{g[x] * 1e6:.4g} urad per rad/s of dither, elevation {g[e] * 1e6:.4g} urad "
            f"per rad/s (elevation/cross-elevation {g[e] / g[x]:.3g}); wheel rate "
            f"{g['velocity']:.4g} rad/s per rad/s."]
-    n_x, f_x = noise_needed(model, PAPER["cross_elevation_max_dither_mdeg"] * MDEG)
+    n_x, f_x = noise_needed(model, error=PAPER["cross_elevation_max_dither_mdeg"] * MDEG)
     out += ["", f"Sensor noise: a rate noise at the rate-loop input of {n_x / DEG:.4g} deg/s "
             f"(azimuth) at {f_x:.3g} Hz, the loop's most sensitive frequency, would be "
             f"needed to leave 0.08 mdeg of cross-elevation error, independent of the "
@@ -369,25 +426,41 @@ def report(model, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, changes=SENSITIVITY_C
     if changes:
         out += ["", "| change (SI) | leakage xel | wheel dither rate | leakage per wheel "
                 "motion | el/xel leakage |", "|---|---|---|---|---|"]
-        for r in leakage_sensitivity(model, changes, st.frequency):
+        for r in leakage_sensitivity(model, changes=changes, frequency=st.frequency):
             ch = ", ".join(f"{k} = {v}" for k, v in r["change"].items())
             out.append(f"| {ch} | {r['leakage']:.3g} x | {r['delivery']:.3g} x | "
                        f"{r['leakage_per_wheel_motion']:.3g} x | {r['el_over_xel']:.3g} |")
     return "\n".join(out) + "\n"
 
 
-def fig8_scan(model, changes, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, *,
+@keywords
+def fig8_scan(model, *, changes, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S,
               frequency: float = 30.0, rate: float | None = None) -> list[dict]:
     """The simulated Fig. 8 curve of ``model`` with each of ``changes`` (dicts of
     parameter overrides, SI): per change, the amplitude (deg/s) of the smallest maximum
     cross-elevation error over the window, that error, and the maximum cross-elevation
     and elevation errors at the amplitude nearest 0.18 deg/s (mdeg), with the
     drive-chain modes (frequencies above 10 Hz of the friction-free closed loop, Hz).
-    Runs of the paper's protocol (:data:`toolkit.simulation.protocol.PAPER_RUN`)."""
-    from toolkit.core.units import DEG, MDEG
-    from toolkit.simulation.protocol import PAPER_RUN as P
-    from toolkit.simulation.simulator import simulate_batch
+    Runs of the paper's protocol (:data:`toolkit.simulation.protocol.PAPER_RUN`).
 
+    Parameters
+    ----------
+    model : TelescopeModel
+        The axis.
+    changes : sequence of dict
+        Parameter overrides, SI.
+    amplitudes_deg_s : sequence of float
+        Dither amplitudes, deg/s.
+    frequency : float
+        Dither frequency, Hz.
+    rate : float, optional
+        Tracking rate, rad/s; default the paper's 0.3 mdeg/s.
+
+    See Also
+    --------
+    mechanism_study, leakage_sensitivity
+    """
+    P = PAPER_RUN
     amps = np.asarray(amplitudes_deg_s, dtype=float)
     check.finite_array("amplitudes_deg_s", amps, positive_=True)
     rate = P.rate if rate is None else check.positive("rate", rate)
@@ -395,9 +468,10 @@ def fig8_scan(model, changes, amplitudes_deg_s=STUDY_AMPLITUDES_DEG_S, *,
     rows = []
     for ch in changes:
         m = model.with_values(**ch)
-        cases = [{"inputs": {"rate": rate, "dither": P.dither(a * DEG, frequency)}}
+        cases = [{"inputs": {"rate": rate,
+                             "dither": P.dither(amplitude=a * DEG, frequency=frequency)}}
                  for a in amps]
-        S = simulate_batch(m.plant, cases, P.duration, P.dt_dither, friction=m.friction,
+        S = simulate_batch(m.plant, cases, P.duration, dt=P.dt_dither, friction=m.friction,
                            summary=P.window)
         x = S.max_abs("cross_elevation_error") / MDEG
         e = S.max_abs("elevation_error") / MDEG
@@ -424,10 +498,23 @@ def _overrides(items) -> dict:
     return out
 
 
-def model_arguments(ap, default: str = "gbt") -> None:
+@keywords
+def model_arguments(ap, *, default: str = "gbt") -> None:
     """Add the command-line options that choose an axis model to the parser ``ap``:
     ``--config FILE.toml``, ``--model {gbt,gbt-dithered}`` (default ``default``) and
-    ``--set NAME=VALUE`` (repeatable); :func:`model_of` builds the model they name."""
+    ``--set NAME=VALUE`` (repeatable); :func:`model_of` builds the model they name.
+
+    Parameters
+    ----------
+    ap : argparse.ArgumentParser
+        The parser.
+    default : str
+        The built-in model without ``--config``.
+
+    See Also
+    --------
+    model_of
+    """
     ap.add_argument("--config", metavar="FILE.toml",
                     help="an axis file (instead of a built-in model)")
     ap.add_argument("--model", choices=("gbt", "gbt-dithered"), default=default,
@@ -438,10 +525,19 @@ def model_arguments(ap, default: str = "gbt") -> None:
                     help="override a parameter (SI; a comma-separated list per mode)")
 
 
+@keywords
 def model_of(args) -> tuple:
-    """The model of the options of :func:`model_arguments` and the overrides (dict)."""
-    from toolkit.models.telescope import from_toml, gbt, gbt_dithered
+    """The model of the options of :func:`model_arguments` and the overrides (dict).
 
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options.
+
+    See Also
+    --------
+    model_arguments
+    """
     if args.config is not None:
         model = from_toml(args.config)
     else:
@@ -450,13 +546,18 @@ def model_of(args) -> tuple:
     return (model.with_values(**over) if over else model), over
 
 
+@keywords
 def main(argv=None) -> int:
     """``python -m toolkit.studies.mechanism [--config FILE | --model NAME] [--set NAME=VALUE ...]
     [--scan]``: print :func:`report` for a built-in GBT-like model (or an axis file), or with
     ``--scan`` the Fig. 8 curve over the truck and gear stiffnesses of the GBT
-    calibration's stage C (:func:`fig8_scan`)."""
-    import argparse
+    calibration's stage C (:func:`fig8_scan`).
 
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line (default ``sys.argv[1:]``).
+    """
     ap = argparse.ArgumentParser(prog="python -m toolkit.studies.mechanism",
                                  description="What sets the pointing error a dither "
                                  "leaves (the paper's Fig. 8), mechanism by mechanism.")
@@ -466,14 +567,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     model, over = model_of(args)
     if args.scan:
-        from toolkit.calibration.paper import GEAR_STIFFNESSES, TRUCK_STIFFNESSES
-
         changes = [{"truck_stiffness": kt, "gear_stiffness": kg}
                    for kt in TRUCK_STIFFNESSES for kg in GEAR_STIFFNESSES]
         print("| truck_stiffness (N m/rad) | gear_stiffness (N m/rad) | drive modes (Hz) | "
               "Fig. 8 optimum (deg/s) | its max xel (mdeg) | max xel at 0.18 deg/s (mdeg) | "
               "max el at 0.18 deg/s (mdeg) |\n|---|---|---|---|---|---|---|")
-        for r in fig8_scan(model, changes):
+        for r in fig8_scan(model, changes=changes):
             print(f"| {r['change']['truck_stiffness']:.3g} | {r['change']['gear_stiffness']:.3g}"
                   f" | {', '.join(f'{v:.1f}' for v in r['drive_modes'])} | "
                   f"{r['best_amplitude']:.3f} | {r['minimum']:.4f} | {r['at_018']:.4f} | "

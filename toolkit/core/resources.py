@@ -16,6 +16,9 @@ Limits (assumed, not measured):
 - cases: :data:`MAX_CASES` = 100 000 simulation runs per sweep: about 11 minutes on
   two cores for 40-second runs of the GBT-like model at 1 ms, which took 13 ms each
   on this project's test machine; longer runs or finer steps take proportionally more.
+
+The check of an axis file's model before it is built is
+:func:`toolkit.models.size.check_model_memory`.
 """
 
 from __future__ import annotations
@@ -26,11 +29,12 @@ import re
 
 from toolkit.core import checks as check
 from toolkit.core.checks import ParameterError
+from toolkit.core.signature import keywords
 from toolkit.errors import ResourceLimitError  # noqa: F401 (re-exported)
 
 __all__ = ["MAX_CASES", "ResourceLimitError", "available_memory", "memory_limit",
            "check_memory", "check_cases", "format_bytes", "parse_bytes", "analysis_memory",
-           "check_model_memory"]
+           "ORBIT_BYTES_PER_SAMPLE_STATE", "ANALYSIS_MATRICES", "ANALYSIS_BASE_BYTES"]
 
 #: default largest number of simulation runs of one sweep or Monte Carlo study
 MAX_CASES = 100_000
@@ -39,8 +43,14 @@ _UNITS = {"B": 1, "kB": 10**3, "MB": 10**6, "GB": 10**9, "TB": 10**12, "KiB": 2*
           "MiB": 2**20, "GiB": 2**30, "TiB": 2**40}
 
 
+@keywords
 def available_memory() -> int:
-    """Memory available to a new allocation now, bytes (``MemAvailable`` on Linux)."""
+    """Memory available to a new allocation now, bytes (``MemAvailable`` on Linux).
+
+    See Also
+    --------
+    memory_limit : the part of it a command may plan to use.
+    """
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
@@ -54,9 +64,20 @@ def available_memory() -> int:
         return 8 * 2**30  # unknown: assume a small workstation
 
 
-def memory_limit(max_memory: float | None = None) -> float:
+@keywords
+def memory_limit(*, max_memory: float | None = None) -> float:
     """The memory a command may plan to use, bytes: ``max_memory`` if given (> 0), else
-    half of :func:`available_memory`."""
+    half of :func:`available_memory`.
+
+    Parameters
+    ----------
+    max_memory : float or None
+        The limit the user gave, bytes (None: none given).
+
+    See Also
+    --------
+    check_memory : refuses a plan above the limit.
+    """
     if max_memory is None:
         return 0.5 * available_memory()
     if isinstance(max_memory, bool) or not isinstance(max_memory, int | float) or \
@@ -66,16 +87,38 @@ def memory_limit(max_memory: float | None = None) -> float:
     return float(max_memory)
 
 
+@keywords
 def format_bytes(n: float) -> str:
-    """``1.5 GiB`` and the like (binary prefixes)."""
+    """``1.5 GiB`` and the like (binary prefixes).
+
+    Parameters
+    ----------
+    n : float
+        A number of bytes.
+
+    See Also
+    --------
+    parse_bytes : the way back.
+    """
     for unit in ("TiB", "GiB", "MiB", "KiB"):
         if n >= _UNITS[unit]:
             return f"{n / _UNITS[unit]:.3g} {unit}"
     return f"{n:.0f} B"
 
 
+@keywords
 def parse_bytes(text: str) -> float:
-    """``"4GiB"``, ``"500 MB"``, ``"1e9"`` (bytes) -> bytes; ValueError otherwise."""
+    """``"4GiB"``, ``"500 MB"``, ``"1e9"`` (bytes) -> bytes; ValueError otherwise.
+
+    Parameters
+    ----------
+    text : str
+        A number with a unit (B, kB, MB, GB, TB, KiB, MiB, GiB, TiB), or bytes alone.
+
+    See Also
+    --------
+    format_bytes : the way back.
+    """
     m = re.fullmatch(r"\s*([0-9.eE+-]+)\s*([A-Za-z]*)\s*", str(text))
     unit = m.group(2) if m else ""
     if not m or (unit and unit not in _UNITS):
@@ -93,10 +136,33 @@ def parse_bytes(text: str) -> float:
     return value
 
 
-def check_memory(needed: float, max_memory: float | None, what: str,
+@keywords
+def check_memory(needed: float, *, max_memory: float | None, what: str,
                  parameter: str) -> None:
-    """Refuse ``needed`` bytes above :func:`memory_limit`, naming ``what`` needs them."""
-    limit = memory_limit(max_memory)
+    """Refuse ``needed`` bytes above :func:`memory_limit`, naming ``what`` needs them.
+
+    Parameters
+    ----------
+    needed : float
+        The bytes planned.
+    max_memory : float or None
+        The limit the user gave, bytes (None: half of the memory available now).
+    what : str
+        What needs the memory, for the message (``"a run of 40 s"``).
+    parameter : str
+        The parameter the error names (``ResourceLimitError.parameter``).
+
+    Raises
+    ------
+    toolkit.errors.ResourceLimitError
+        When ``needed`` exceeds the limit.
+
+    See Also
+    --------
+    memory_limit, analysis_memory, check_cases
+    toolkit.models.size.check_model_memory : the check of an axis file's model.
+    """
+    limit = memory_limit(max_memory=max_memory)
     if needed > limit:
         source = ("the max_memory given" if max_memory is not None else
                   "half of the memory available now")
@@ -123,44 +189,60 @@ ANALYSIS_MATRICES = 20
 ANALYSIS_BASE_BYTES = 40 * 2**20
 
 
-def analysis_memory(n_states: int, samples: int = 0) -> float:
+@keywords
+def analysis_memory(n_states: int, *, samples: int = 0) -> float:
     """Bytes a linear analysis (``select_dither``, ``predict_limit_cycle`` with
     ``samples`` orbit samples) of a model of ``n_states`` states plans to hold at its
-    peak: the constants above."""
+    peak: the constants above.
+
+    Parameters
+    ----------
+    n_states : int
+        States of the model.
+    samples : int
+        Orbit samples of the exact limit-cycle predictor (0: none, a describing-function
+        analysis or a design).
+
+    See Also
+    --------
+    check_memory : refuses the figure above the limit.
+    """
     n = float(n_states)
     return (ANALYSIS_BASE_BYTES + ANALYSIS_MATRICES * 8.0 * n * n
             + ORBIT_BYTES_PER_SAMPLE_STATE * float(samples) * n)
 
 
-def model_states(path) -> int | None:
-    """States of the model an axis file describes, counted from its parameters without
-    building the model; None for a file the loader refuses (it says why when the model
-    is built)."""
-    from toolkit.models import axisfile, telescope
+@keywords
+def check_cases(n: float, *, max_cases: int | None, what: str, parameter: str) -> int:
+    """Refuse more than ``max_cases`` (default :data:`MAX_CASES`) simulation runs.
 
-    try:
-        _, params, _ = axisfile.load(path)
-    except (ParameterError, OSError):
-        return None
-    return len(telescope.state_names(len(params["mode_frequency"].value)))
+    Parameters
+    ----------
+    n : float
+        Number of simulation runs planned.
+    max_cases : int or None
+        The limit the user gave (None: :data:`MAX_CASES`).
+    what : str
+        What the runs are, for the message (``"the grid"``).
+    parameter : str
+        The parameter the error names (``ResourceLimitError.parameter``).
 
+    Returns
+    -------
+    int
+        The limit applied.
 
-def check_model_memory(path, max_memory: float | None, samples: int, what: str,
-                       extra: float = 0.0) -> None:
-    """Refuse, before the model of the axis file ``path`` is built, an analysis whose
-    :func:`analysis_memory` (plus ``extra`` bytes) exceeds :func:`memory_limit`;
-    ``.parameter`` is ``"config"`` (a model with that many structural modes)."""
-    n = model_states(path)
-    if n is None:
-        return
-    check_memory(analysis_memory(n, samples) + extra, max_memory,
-                 f"{what} of a model of {n} states (its mode_frequency list)", "config")
+    Raises
+    ------
+    toolkit.errors.ResourceLimitError
+        When ``n`` exceeds the limit.
 
-
-def check_cases(n: float, max_cases: int | None, what: str, parameter: str) -> int:
-    """Refuse more than ``max_cases`` (default :data:`MAX_CASES`) simulation runs."""
+    See Also
+    --------
+    check_memory : the same check for memory.
+    """
     limit = MAX_CASES if max_cases is None else max_cases
-    limit = check.integer("max_cases", limit, 1)
+    limit = check.integer("max_cases", limit, minimum=1)
     if n > limit:
         raise ResourceLimitError(
             parameter, f"{what} has {n:.4g} simulation runs, more than max_cases = {limit} "

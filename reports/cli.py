@@ -1,0 +1,141 @@
+"""The installed ``dither`` command: the toolkit's command line
+(:mod:`toolkit.cli`) with one more subcommand, ``dither report``, the design PDF.
+
+The report stands on the toolkit, so the toolkit's command line cannot offer it; this
+module builds the toolkit's parser and adds ``report`` in its place in the help (after
+``sweep``). ``dither report`` runs the entry point of ``python -m reports.build`` (``make
+report``) in this process, with the options checked first as every other subcommand
+checks its own. The report builder (sympy, matplotlib, typst) is imported only when
+``dither report`` runs, so that ``dither --help`` and the other subcommands start as fast
+as ``python -m toolkit``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from toolkit.cli import loading
+from toolkit.cli.argtypes import output_dir
+from toolkit.cli.entry import main as toolkit_main
+from toolkit.cli.parser import COMMANDS as TOOLKIT_COMMANDS
+from toolkit.cli.parser import build_parser as toolkit_parser
+from toolkit.cli.parser import max_memory_option, rate_option, subcommand
+
+__all__ = ["COMMANDS", "build_parser", "main", "add_report", "cmd_report"]
+
+
+def cmd_report(args) -> int:
+    """Run ``dither report``: build the design PDF (:func:`reports.build.main`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options of ``dither report --help``).
+
+    Returns
+    -------
+    int
+        The exit status: 0 (the PDF written), 2 (bad input, said on stderr), 1 (the
+        build failed, said on stderr).
+
+    See Also
+    --------
+    reports.build.build : the build.
+    """
+    # lazy: the report builder (sympy, matplotlib, typst) only when the command runs
+    from reports.build import main as build_report
+    from reports.context import LC_SAMPLES
+
+    loading.check_model_memory(args, LC_SAMPLES, "the design document")
+    if args.config is not None:
+        loading.load_model(args)  # a bad configuration is bad input: one line, status 2
+    argv = ["--rate", f"{args.rate!r}rad/s"]
+    if args.out is not None:
+        argv += ["--out", str(args.out.resolve())]
+    if args.config is not None:
+        argv += ["--config", str(args.config.resolve())]
+    if args.quick:
+        argv.append("--quick")
+    if args.no_cache:
+        argv.append("--no-cache")
+    if args.max_memory is not None:
+        argv += ["--max-memory", f"{args.max_memory!r}"]
+    try:  # the entry point of `make report`, in this process
+        status = build_report(argv)
+    except SystemExit as exc:  # its bad input (status 2), said on stderr already
+        status = exc.code
+    return status if status in (0, 2) else 1
+
+
+def add_report(sub) -> None:
+    """Add ``dither report`` (:func:`cmd_report`) to the subcommands.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subcommands of the ``dither`` parser.
+    """
+    p = subcommand(sub, "report", "the design PDF",
+                   "Build the dither design document (PDF) for the model: verdict, chosen "
+                   "dither, predictions against simulation.", json_=False)
+    p.add_argument("--out", type=output_dir, metavar="DIR",
+                   help="output folder (default reports/out of the checkout)")
+    rate_option(p)
+    p.add_argument("--quick", action="store_true",
+                   help="shortened runs and sweeps (a draft; marked in the document)")
+    p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
+    max_memory_option(p)
+    p.set_defaults(func=cmd_report)
+
+
+def _with_report(commands: dict[str, Callable]) -> dict[str, Callable]:
+    """The toolkit's subcommands with ``report`` after ``sweep``."""
+    out: dict[str, Callable] = {}
+    for name, add in commands.items():
+        out[name] = add
+        if name == "sweep":
+            out["report"] = add_report
+    out.setdefault("report", add_report)
+    return out
+
+
+#: the subcommands of the installed ``dither``, in the order of its help
+COMMANDS = _with_report(TOOLKIT_COMMANDS)
+
+
+def build_parser():
+    """The argument parser of the installed ``dither``: the toolkit's subcommands and
+    ``report``.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+        The parser.
+
+    See Also
+    --------
+    toolkit.cli.parser.build_parser : the toolkit's parser it extends.
+    """
+    return toolkit_parser(commands=COMMANDS)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``dither`` console script; returns the exit status.
+
+    The statuses and messages are those of :func:`toolkit.cli.entry.main`.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The command line without the program (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
+    return toolkit_main(argv, build=build_parser)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,257 @@
+"""The describing-function pieces of the harmonic balance of a friction loop.
+
+The bias-plus-sinusoid describing function of the Coulomb law (or of a Stribeck curve's
+level), the DC balance that fixes the bias (the mean velocity) of a loop with exogenous
+inputs, the Loeb stability test of a harmonic-balance solution, and the biased Coulomb
+element that python-control's describing-function response draws. The prediction that
+combines them is :func:`toolkit.analysis.harmonic.predict_df`.
+
+References
+----------
+.. [1] A. Gelb and W. E. Vander Velde, "Multiple-Input Describing Functions and
+   Nonlinear System Design", McGraw-Hill 1968: sinusoidal and bias-plus-sinusoid
+   describing functions, the Loeb stability criterion.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from toolkit.core.roots import brentq
+from toolkit.core.signature import keywords
+from toolkit.friction import bias_describing_function
+from toolkit.linear.freqresp import frequency_response
+
+__all__ = ["loop_response", "bias_df", "coulomb_bias_df", "dc_bias", "dc_balance_problem",
+           "loeb", "biased_coulomb"]
+
+
+@keywords
+def loop_response(A, b, c, *, omega):
+    """``c (j w I - A)^{-1} b`` for every ``w`` in ``omega``: O(n^2) Hessenberg solves for a
+    scan, a dense solve for a few frequencies (the refinement steps).
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+        State matrix of the loop.
+    b : ndarray, shape (n,)
+        Input column of the friction.
+    c : ndarray, shape (n,)
+        Output row of the velocity.
+    omega : array_like
+        Angular frequencies, rad/s.
+
+    Returns
+    -------
+    ndarray of complex
+        The loop's response from friction to velocity at each frequency.
+    """
+    return frequency_response(A, b, c, omega)[:, 0, 0]
+
+
+@keywords
+def bias_df(A, B, *, Tc):
+    """Gains ``(N_A, N_B)`` of the bias-plus-sinusoid describing function of the law.
+
+    Parameters
+    ----------
+    A : float or array_like
+        Amplitude of the sinusoid at the law's input, rad/s.
+    B : float or array_like
+        Bias at the law's input, rad/s.
+    Tc : float or StribeckLevel
+        Coulomb level, N m; a Stribeck law's level
+        (:class:`toolkit.friction.law_analysis.StribeckLevel`) gives its own gains.
+
+    Returns
+    -------
+    tuple
+        ``(N_A, N_B)``, broadcast over ``A`` and ``B``.
+
+    See Also
+    --------
+    coulomb_bias_df : the same at one amplitude, as floats.
+    toolkit.friction.bias_describing_function : the Coulomb law's gains.
+    """
+    if hasattr(Tc, "bias_df"):
+        return Tc.bias_df(A, B)
+    return bias_describing_function(A, B, Tc=Tc)
+
+
+@keywords
+def coulomb_bias_df(A, B, *, Tc):
+    """:func:`bias_df` at one amplitude and bias, as a pair of floats.
+
+    Parameters
+    ----------
+    A : float
+        Amplitude of the sinusoid at the law's input, rad/s.
+    B : float
+        Bias at the law's input, rad/s.
+    Tc : float or StribeckLevel
+        Coulomb level, N m.
+
+    Returns
+    -------
+    tuple of float
+        ``(N_A, N_B)``.
+
+    See Also
+    --------
+    bias_df : the gains over arrays.
+    """
+    NA, NB = bias_df(A, B, Tc=Tc)
+    return float(NA), float(NB)
+
+
+class _NoBalance(ValueError):
+    """The DC balance of the mean velocity has no solution."""
+
+
+@keywords
+def dc_bias(A, *, Tc, v_e0, h0):
+    """Mean velocity B with B = v_e0 + h0 * mean(T), mean(T) = -N_B(A, B) B.
+
+    Parameters
+    ----------
+    A : float
+        Amplitude of the velocity's sinusoid, rad/s.
+    Tc : float or StribeckLevel
+        Coulomb level, N m.
+    v_e0 : float
+        The steady velocity the exogenous inputs give without friction, rad/s.
+    h0 : float
+        The DC gain from a constant friction torque to the velocity (0 with integral
+        action: then B = v_e0 exactly).
+
+    Returns
+    -------
+    float
+        The bias B, rad/s.
+
+    Raises
+    ------
+    ValueError
+        When the balance has no solution between 0 and ``v_e0``
+        (:func:`dc_balance_problem` says so without raising).
+    """
+    if v_e0 == 0.0 or abs(h0) < 1e-14:
+        return v_e0
+
+    def f(B):
+        _, NB = coulomb_bias_df(A, B, Tc=Tc)
+        return B + h0 * NB * B - v_e0
+
+    lo, hi = sorted((0.0, v_e0))
+    flo, fhi = f(lo if lo != 0.0 else 1e-300 * np.sign(v_e0)), f(hi)
+    if fhi == 0.0:
+        return hi
+    if np.sign(flo) == np.sign(fhi):
+        raise _NoBalance(f"the DC balance of the mean velocity has no solution between 0 "
+                         f"and {v_e0:.6g} (DC gain from friction to velocity {h0:.6g})")
+    return brentq(f, lo, hi, xtol=1e-15 * abs(v_e0))
+
+
+@keywords
+def dc_balance_problem(A, *, Tc, v_e0, h0) -> str:
+    """Why :func:`dc_bias` has no solution at amplitude ``A``, ``""`` when it has one.
+
+    Parameters
+    ----------
+    A : float
+        Amplitude of the velocity's sinusoid, rad/s.
+    Tc : float or StribeckLevel
+        Coulomb level, N m.
+    v_e0 : float
+        The steady velocity the exogenous inputs give without friction, rad/s.
+    h0 : float
+        The DC gain from a constant friction torque to the velocity.
+
+    Returns
+    -------
+    str
+
+    See Also
+    --------
+    dc_bias : the balance itself.
+    """
+    try:
+        dc_bias(A, Tc=Tc, v_e0=v_e0, h0=h0)
+    except _NoBalance as e:
+        return str(e)
+    return ""
+
+
+@keywords
+def loeb(loop, *, amplitude, omega, Tc, bias) -> bool:
+    """Loeb criterion via the equivalent-gain loop: the pair near ``j omega`` must move
+    into the left half-plane as the amplitude grows (and out of it as it shrinks).
+
+    Parameters
+    ----------
+    loop : Loop
+        The split loop.
+    amplitude : float
+        Velocity amplitude of the harmonic-balance solution, rad/s.
+    omega : float
+        Its angular frequency, rad/s.
+    Tc : float or StribeckLevel
+        Coulomb level, N m.
+    bias : callable
+        The bias at an amplitude (:func:`dc_bias` of the loop).
+
+    Returns
+    -------
+    bool
+        True when the solution is stable.
+    """
+    re = []
+    for f in (1 + 1e-4, 1 - 1e-4):
+        aa = amplitude * f
+        N = coulomb_bias_df(aa, bias(aa), Tc=Tc)[0]
+        lam = np.linalg.eigvals(loop.A - N * np.outer(loop.b, loop.c))
+        re.append(lam[np.argmin(np.abs(lam - 1j * omega))].real)
+    return bool(re[0] < 0 < re[1])
+
+
+@keywords
+def biased_coulomb(Tc, *, v_e0, h0):
+    """Coulomb element seen by the sinusoidal part of B(A) + A sin(theta) (for plotting).
+
+    The class is made on first use: its base, ``toolkit.friction.CoulombFriction``,
+    imports python-control, which the predictions themselves do not need.
+
+    Parameters
+    ----------
+    Tc : float
+        Coulomb level, N m.
+    v_e0 : float
+        The steady velocity the exogenous inputs give without friction, rad/s.
+    h0 : float
+        The DC gain from a constant friction torque to the velocity.
+
+    Returns
+    -------
+    toolkit.friction.CoulombFriction
+        Whose describing function at amplitude A is ``N_A(A, B(A))``.
+    """
+    from toolkit.friction import CoulombFriction  # imports python-control: on first use
+
+    class _BiasedCoulomb(CoulombFriction):
+        def __init__(self, Tc, v_e0, h0):
+            super().__init__(Tc)
+            self.v_e0, self.h0 = v_e0, h0
+
+        def _describing_function(self, A):
+            def one(a):
+                if not a > 0:  # NaN stays NaN; A = 0 is the relay's infinite gain
+                    return math.inf if a == 0 else math.nan
+                return coulomb_bias_df(a, dc_bias(a, Tc=self.Tc, v_e0=self.v_e0,
+                                                  h0=self.h0), Tc=self.Tc)[0]
+
+            return np.vectorize(one, otypes=[float])(A)
+
+    return _BiasedCoulomb(Tc, v_e0, h0)

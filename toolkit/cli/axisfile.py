@@ -1,0 +1,225 @@
+"""``dither calibrate`` and ``dither config``: axis files. Fit named parameters of one to
+measured numbers and write the calibrated file; check one (the resolved parameters and the
+linear loop's margins); write an annotated starter one.
+
+The calibration, the model and the axis-file modules are imported when a command runs,
+so that ``dither --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+from toolkit.cli import loading
+from toolkit.cli.output import angle_unit, emit_json, one_line
+from toolkit.core.files import atomic_write
+from toolkit.core.units import counted
+from toolkit.errors import ParameterError, UsageError
+
+__all__ = ["cmd_calibrate", "cmd_config_check", "cmd_config_template"]
+
+
+def _check_out(args) -> None:
+    """Refuse a ``--out`` of ``dither calibrate`` that would overwrite a model file."""
+    # lazy: the model package only when the command runs
+    from toolkit.models.schema import GBT_TOML
+
+    out = args.out
+    if out.resolve() == GBT_TOML.resolve():
+        raise UsageError("dither calibrate: error: --out: the built-in model file is never "
+                         "written; choose another file")
+    if args.config is not None and out.resolve() == args.config.resolve():
+        raise UsageError(f"dither calibrate: error: --out: {str(out)!r} is the --config "
+                         f"file itself; write the calibration to another file")
+    if out.exists() and not args.force:
+        raise UsageError(f"dither calibrate: error: --out: {str(out)!r} exists; choose "
+                         f"another name or add --force")
+
+
+def cmd_calibrate(args) -> int:
+    """Run ``dither calibrate``: fit an axis file's parameters to measured numbers.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options of ``dither calibrate --help``).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (also when some targets are not met: the output says which).
+
+    See Also
+    --------
+    toolkit.calibration.fitting.fit : the fit.
+    cmd_config_check : the check of the file written.
+    """
+    # lazy: the calibration (scipy.optimize) only when the command runs
+    from toolkit.calibration import fitting as cal
+
+    _check_out(args)
+    out = args.out
+    try:
+        free, targets, settings, name = cal.read_targets(args.targets)
+    except ParameterError as exc:
+        raise UsageError(f"dither calibrate: error: --targets {args.targets}: "
+                         f"{one_line(exc)}") from None
+    model = loading.load_model(args)
+    if not args.json:
+        print(f"calibrating {model.name} ({args.config or 'built-in'}): "
+              f"{counted(len(free), 'parameter')}, {counted(len(targets), 'target')}")
+        sys.stdout.flush()
+    try:
+        result = cal.fit(model, free=free, targets=targets, settings=settings,
+                         verbose=args.verbose)
+    except ParameterError as exc:
+        raise UsageError(f"dither calibrate: error: --targets {args.targets}: "
+                         f"{one_line(exc)}") from None
+    source = f"dither calibrate --targets {Path(args.targets).name}"
+    cal.write_calibrated(result, out=out, base=args.config, name=name, source=source)
+    if args.json:
+        emit_json({"name": result.model.name, "values": result.values,
+                   "targets": [{"target": t.describe(), "quantity": t.quantity,
+                                "unit": cal.QUANTITIES[t.quantity][0], "value": t.value,
+                                "before": b, "after": a, "met": t.met(a)}
+                               for t, b, a in zip(result.targets, result.before,
+                                                  result.after, strict=True)],
+                   "met": result.met, "evaluations": result.evaluations,
+                   "out": str(out)})
+        return 0
+    _print_fit(result, model, args)
+    return 0
+
+
+def _print_fit(result, model, args) -> None:
+    """The text of ``dither calibrate`` after the fit."""
+    # lazy: the model and axis-file modules only when the command runs
+    from toolkit.models.axisfile import format_value
+    from toolkit.models.schema import SCHEMA
+
+    print(f"fitted ({counted(result.evaluations, 'model')} evaluated):")
+    for k, v in result.values.items():
+        unit = SCHEMA[k][0]
+        print(f"  {k:<26} {format_value(model.params[k].value, unit)} -> "
+              f"{format_value(v, unit)}")
+    print("targets:")
+    for line in result.lines(angle_unit=angle_unit(args)):
+        print(f"  {line}")
+    if not result.met:
+        print("  some targets are not met: widen the bounds, free another parameter, or "
+              "check the measurement")
+    print(f"wrote {args.out} (check it with: dither config check {args.out})")
+
+
+def cmd_config_check(args) -> int:
+    """Run ``dither config check FILE``: the resolved parameters and the margins.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``file``, ``--verbose``, ``--json``).
+
+    Returns
+    -------
+    int
+        The exit status, 0 (a malformed file is bad input: status 2).
+
+    See Also
+    --------
+    toolkit.models.telescope.from_toml : the reading of the file.
+    cmd_config_template : a starter file.
+    """
+    args.config = args.file
+    model = loading.load_model(args)
+    rows = model.parameter_rows()
+    m = model.margins()
+    tc, ts = model.pinion_friction
+    if args.json:
+        emit_json({
+            "name": model.name, "file": str(args.file), "parameters": [
+                {**{k: r[k] for k in ("name", "value", "unit", "coordinate", "provenance",
+                                      "note")},
+                 "origin": model.params[r["name"]].origin,
+                 "given": model.params[r["name"]].given} for r in rows],
+            "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
+            "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
+            "stiction_torque_per_drive": ts, "margins": m},
+            {"value": "the unit of each row", "margins.*_gain_margin": "1",  # as before
+             "margins.*_phase_margin": "deg", "margins.*_crossover": "Hz",
+             "margins.poles": "rad/s"})
+        return 0
+    _print_parameters(model, rows, args)
+    print()
+    print(f"derived: wheel ratio {model.wheel_ratio:.4g} (wheel rate per azimuth rate); "
+          f"friction, all wheels, Tc = {model.friction.Tc:.4g} N m, Ts = "
+          f"{model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} N m, "
+          f"Ts = {ts:.4g} N m")
+    print(f"linear loop (friction removed): {'stable' if m.stable else 'UNSTABLE'}, "
+          f"lowest closed-loop damping ratio {m.min_damping:.3g}")
+    for loop, gm, pm, fc in (("rate", m.rate_gain_margin, m.rate_phase_margin,
+                              m.rate_crossover),
+                             ("position", m.position_gain_margin, m.position_phase_margin,
+                              m.position_crossover)):
+        gm_text = ("inf (the phase never reaches -180 deg)" if not math.isfinite(gm)
+                   else f"{gm:.3g} ({20 * math.log10(gm):.1f} dB)")
+        print(f"  {loop + ' loop:':<15}gain margin {gm_text}, phase margin {pm:.1f} deg, "
+              f"crossover {fc:.3g} Hz")
+    return 0
+
+
+def _print_parameters(model, rows, args) -> None:
+    """The table of ``dither config check``: every parameter, its provenance and origin."""
+    # lazy: the model package only when the command runs
+    from toolkit.models.axisfile import format_value
+    from toolkit.models.schema import DESCRIPTIONS
+
+    print(f"axis: {model.name}  ({args.file})")
+    if model.description:
+        print(f"  {model.description}")
+    head = f"{'parameter':<26} {'value':<34} {'provenance':<11} {'from':<22} as written"
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        p = model.params[r["name"]]
+        given = "" if p.origin.startswith("base ") else p.given
+        print(f"{r['name']:<26} {format_value(r['value'], r['unit']):<34} "
+              f"{r['provenance']:<11} {p.origin:<22} {given}")
+    if args.verbose:
+        print()
+        for r in rows:
+            print(f"{r['name']}: {DESCRIPTIONS[r['name']]}; {r['note']}")
+
+
+def cmd_config_template(args) -> int:
+    """Run ``dither config template``: write (or print) an annotated starter axis file.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``--out``, ``--force``).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    See Also
+    --------
+    toolkit.models.telescope.template : the text.
+    cmd_config_check
+    """
+    # lazy: the model module only when the command runs
+    from toolkit.models.telescope import template
+
+    text = template()
+    if args.out is None:
+        sys.stdout.write(text)
+        return 0
+    if args.out.exists() and not args.force:
+        raise UsageError(f"dither config template: error: --out: {str(args.out)!r} exists; "
+                         f"choose another name or add --force")
+    atomic_write(args.out, text.encode())
+    print(f"wrote {args.out} (check it with: dither config check {args.out})")
+    return 0

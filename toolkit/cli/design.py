@@ -1,0 +1,176 @@
+"""``dither select`` and ``dither limit-cycle``: the design of the dither for a tracking
+rate and the predicted friction limit cycle, from linear and stick-slip analysis (no
+simulation).
+
+The analyses are imported when a command runs, not when the parser is built, so that
+``dither --help`` stays fast; neither needs python-control, scipy.optimize or matplotlib.
+"""
+
+from __future__ import annotations
+
+from toolkit.cli import loading
+from toolkit.cli.output import angle_unit, emit_json, fmt, jsonable
+from toolkit.core.units import display_units
+
+__all__ = ["cmd_select", "cmd_limit_cycle"]
+
+
+def cmd_select(args) -> int:
+    """Run ``dither select``: the chosen dither for a tracking rate, with its reasoning.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options of ``dither select --help``).
+
+    Returns
+    -------
+    int
+        The exit status, 0 for a decided verdict either way (a dither or none feasible).
+
+    See Also
+    --------
+    toolkit.design.selection.select_dither : the design it prints.
+    """
+    # lazy: the design module (scipy.special and more) only when the command runs
+    from toolkit.design.selection import select_dither
+
+    loading.check_model_memory(args, 0, "the design")  # its no-dither check samples no orbit
+    model = loading.load_model(args)
+    kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
+          "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period,
+          "min_delivery": args.min_delivery}
+    if args.margin is not None:
+        kw["margin"] = args.margin
+    if args.frequency is not None:
+        kw["frequencies"] = [args.frequency]
+    if args.budget is not None:
+        kw["budget"] = args.budget
+    if args.sample_rate is not None:
+        kw["sample_rate"] = args.sample_rate
+    design = select_dither(model, rate=args.rate, **kw)
+    if args.json:
+        data = jsonable(design)
+        averaged = data.get("averaged")
+        if isinstance(averaged, dict):  # its scalars; the averaged system stays in Python
+            averaged.pop("matrices", None)
+        data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
+        data["margin"] = design.settings.margin
+        emit_json(data, {"constraints": "each constraint's own unit field",
+                         "conflicts": "each conflict's own unit field"})
+        return 0
+    _print_design(design, args)
+    return 0
+
+
+def _print_design(design, args) -> None:
+    """The text of ``dither select``."""
+    ang = angle_unit(args)
+    print(f"tracking at {fmt(args.rate, 'mdeg/s')}")
+    if design.undithered:
+        print(f"without dither: {display_units(design.undithered, angle=ang)}")
+    if not design.feasible:
+        print("verdict: no feasible dither"
+              + (" (none is needed at this rate)" if design.needed is False else ""))
+        print(design.table())
+        return
+    print(f"chosen dither: {design.waveform}, {fmt(design.amplitude, 'deg/s')} at "
+          f"{design.frequency:.4g} Hz (commanded, azimuth rate)"
+          + (" (not needed at this rate: the design if one is wanted)"
+             if design.needed is False else ""))
+    print(f"  wheel dither amplitude        {fmt(design.wheel_amplitude, 'deg/s')}")
+    print(f"  predicted max |cross-elev.|   {fmt(design.predicted_cross_elevation_error, ang)}")
+    print(f"  predicted max |elevation|     {fmt(design.predicted_elevation_error, ang)}")
+    print(f"why: {display_units(design.reason, angle=ang)}")
+    print(f"binding constraint: {', '.join(design.binding) or 'none'}; design margin "
+          f"{design.settings.margin:g} x on the breakaway bound")
+    print(design.table())
+    for c in design.constraints:
+        print(f"  {c.name}: {display_units(c.explanation, angle=ang)}")
+    for w in design.waveforms:
+        print(f"  waveform {w.waveform}: {display_units(w.explanation, angle=ang)}")
+
+
+#: the fields of a limit cycle that ``dither limit-cycle --json`` prints
+_CYCLE_FIELDS = ("exists", "period", "frequency", "omega", "amplitude", "peak_to_peak",
+                 "stuck_fraction", "stable", "reason", "intersections", "events_per_period",
+                 "sliding_velocity", "sliding_stable", "motion", "notes")
+
+
+def cmd_limit_cycle(args) -> int:
+    """Run ``dither limit-cycle``: the predicted limit cycle of the undithered axis.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options of ``dither limit-cycle --help``).
+
+    Returns
+    -------
+    int
+        The exit status, 0 whether or not a limit cycle exists.
+
+    See Also
+    --------
+    toolkit.analysis.limitcycle.predict_limit_cycle : the prediction it prints.
+    toolkit.analysis.limitcycle.critical_rate : the rate of ``--critical``.
+    """
+    # lazy: the limit-cycle analysis only when the command runs
+    from toolkit.analysis.limitcycle import ORBIT_SAMPLES, critical_rate, predict_limit_cycle
+    from toolkit.linear.plant import plant_of
+
+    loading.check_model_memory(args, ORBIT_SAMPLES if args.method != "df" else 0,
+                               "the limit-cycle prediction")
+    model = loading.load_model(args)
+    plant = plant_of(model)  # the model's matrices: no python-control object needed
+    methods = ("exact", "df") if args.method == "both" else (args.method,)
+    results = {}
+    for m in methods:
+        results[m] = predict_limit_cycle(plant, model.friction,
+                                         inputs={"rate": args.rate}, method=m)
+    crit = None
+    if args.critical:
+        crit = critical_rate(plant, model.friction, method=methods[0])
+    if args.json:
+        data = {"rate": args.rate}
+        for m, lc in results.items():
+            d = jsonable({k: getattr(lc, k) for k in _CYCLE_FIELDS})
+            d["multipliers_abs"] = [abs(complex(z)) for z in lc.multipliers]
+            data[m] = d
+        if crit is not None:
+            data["critical_rate"] = jsonable({k: getattr(crit, k) for k in (
+                "rate", "lower", "upper", "method", "sliding_stable", "reason")})
+        emit_json(data, {"frequency": "Hz", "omega": "rad/s", "amplitude": "rad/s (wheel)",
+                         "peak_to_peak": "each output's own unit, by its name"})
+        return 0
+    _print_cycles(results, crit, args)
+    return 0
+
+
+def _print_cycles(results: dict, crit, args) -> None:
+    """The text of ``dither limit-cycle``: each method's cycle, then the critical rate."""
+    print(f"tracking at {fmt(args.rate, 'mdeg/s')}")
+    for m, lc in results.items():
+        name = {"exact": "exact stick-slip orbit", "df": "describing function"}[m]
+        if not lc.exists:  # most reasons state the verdict ("no limit cycle: ...")
+            why = display_units(lc.reason.removeprefix("describing function "))
+            if not why.startswith("no limit cycle"):
+                why = f"no limit cycle found ({why})"
+            print(f"{name}: {why}")
+            continue
+        pp = lc.peak_to_peak
+        stable = {True: "stable", False: "unstable", None: "stability undecided"}[lc.stable]
+        print(f"{name}: limit cycle, period {lc.period:.4g} s, {stable}")
+        for key, label in (("cross_elevation_error", "p-p cross-elevation error"),
+                           ("elevation_error", "p-p elevation error")):
+            if key in pp:
+                print(f"  {label:<28}{fmt(pp[key], angle_unit(args))}")
+        if m == "exact":
+            print(f"  {'stuck fraction':<28}{lc.stuck_fraction:.3f} (of the period)")
+        else:
+            print(f"  {'wheel-rate amplitude':<28}{fmt(lc.amplitude, 'mdeg/s')}")
+        for note in lc.notes:
+            print(f"  note: {note}")
+    if crit is not None:
+        print(f"critical rate ({crit.method}): {fmt(crit.rate, 'mdeg/s')}, "
+              f"stick-slip below it: {display_units(crit.reason)}")

@@ -1,0 +1,86 @@
+"""The model of a ``dither`` command: the built-in GBT-like one or the user's
+``--config`` file, and the memory check made before it is built.
+
+The commands call :func:`load_model` through this module (``loading.load_model``), so
+that it is one function for all of them.
+"""
+
+from __future__ import annotations
+
+from toolkit.cli.output import one_line
+from toolkit.errors import ParameterError, UsageError
+
+__all__ = ["load_model", "check_model_memory"]
+
+
+def load_model(args):
+    """The built-in GBT model, or the user's ``--config``; errors name the file and key.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``config`` (a path or None) and ``command``.
+
+    Returns
+    -------
+    toolkit.models.telescope.TelescopeModel
+        The model.
+
+    Raises
+    ------
+    toolkit.errors.UsageError
+        A configuration that cannot be read or is malformed (bad input).
+
+    See Also
+    --------
+    check_model_memory : the check made before the model is built.
+    """
+    # lazy: the model module (numpy, the friction law) only when a command runs
+    from toolkit.models import telescope
+
+    if getattr(args, "config", None) is None:
+        return telescope.gbt()
+    prog = f"dither {args.command}: error: --config {args.config}"
+    if getattr(args, "action", None) == "check":
+        prog = f"dither config check: error: {args.config}"
+    try:
+        return telescope.from_toml(args.config)
+    except ParameterError as exc:  # bad input; any other exception is a program failure
+        raise UsageError(f"{prog}: {one_line(exc)}") from None
+    except OSError as exc:
+        raise UsageError(f"{prog}: {exc.strerror or exc}") from None
+
+
+def check_model_memory(args, samples: int, what: str, extra: float = 0.0) -> None:
+    """Refuse, before the model is built, an analysis of it that would exceed the
+    memory limit (``--max-memory``): a model's size grows with its structural modes.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``config`` and ``max_memory``.
+    samples : int
+        The orbit samples the analysis keeps
+        (:func:`toolkit.core.resources.analysis_memory`).
+    what : str
+        The analysis, for the message (``"the design"``).
+    extra : float
+        Bytes the analysis takes beside those.
+
+    Raises
+    ------
+    toolkit.errors.ResourceLimitError
+        An analysis over the limit.
+
+    See Also
+    --------
+    load_model
+    """
+    # lazy: the model package only when a command runs
+    from toolkit.models.schema import GBT_TOML
+    from toolkit.models.size import check_model_memory as check
+
+    path = GBT_TOML if getattr(args, "config", None) is None else args.config
+    check(path, max_memory=getattr(args, "max_memory", None), samples=samples, what=what,
+          extra=extra)
+

@@ -1,0 +1,204 @@
+"""``dither simulate``: one run of the reference simulator (the raw friction law, paper
+eq. 1-7) tracking at a constant rate, with or without dither; its window statistics,
+the run as CSV or NPZ and a PNG plot of it.
+
+The simulator and matplotlib are imported when the command runs (matplotlib only with
+``--plot``), so that ``dither --help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np  # loaded by the friction law the parser's waveforms come from anyway
+
+from toolkit.cli import loading
+from toolkit.cli.output import (
+    angle_unit,
+    atomic_save_csv,
+    atomic_save_npz,
+    emit_json,
+    fmt,
+    save_figure,
+    writing,
+)
+from toolkit.core.units import MDEG, UNITS, counted
+from toolkit.errors import StepWarning
+
+__all__ = ["cmd_simulate", "plot_run"]
+
+
+def cmd_simulate(args) -> int:
+    """Run ``dither simulate``: one reference simulation, its statistics and files.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options of ``dither simulate --help``).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    See Also
+    --------
+    toolkit.models.telescope.TelescopeModel.track : the run.
+    plot_run : the figure of ``--plot``.
+    """
+    # lazy: the sweep module's statistics only when the command runs
+    from toolkit.studies.sweeps import window_statistics
+
+    model = loading.load_model(args)
+    dither = _dither(args)
+    dt, how, need, note = _step(model, dither, args)
+    with warnings.catch_warnings():  # said once, as the note below
+        warnings.simplefilter("ignore", StepWarning)
+        res = model.track(args.rate, dither=dither, duration=args.duration, dt=dt,
+                          start=args.start, max_memory=args.max_memory)
+    names = list(res.outputs)
+    columns = {"t": np.asarray(res.t)}
+    for name in names:
+        columns[name] = np.asarray(res[name])
+    for extra in ("velocity", "friction", "applied", "stuck"):
+        if extra not in columns:
+            columns[extra] = np.asarray(getattr(res, extra))
+    columns["dt"] = np.full(len(columns["t"]), float(res.dt))  # the step, in every row
+    _write(res, model, args, dither, columns)
+    t0, t1 = args.window
+    summary = {
+        "rate": args.rate, "amplitude": args.amplitude, "frequency": args.frequency,
+        "waveform": args.waveform, "duration": args.duration, "dt": float(res.dt),
+        "dt_rule": how, "dt_needed": need, "dt_note": note,
+        "window": [t0, t1],
+        **window_statistics(res, t0=t0, t1=t1),
+        "start": args.start,
+        "samples": int(len(columns["t"])),
+        "out": None if args.out is None else str(args.out),
+        "plot": None if args.plot is None else str(args.plot),
+    }
+    if args.json:
+        emit_json(summary)
+        return 0
+    _print_run(summary, res, args, dither, how, note)
+    return 0
+
+
+def _dither(args):
+    """The dither of ``--amplitude``/``--frequency``/``--waveform`` (None: no dither)."""
+    if not args.amplitude > 0.0:
+        return None
+    # lazy: the dither class only when a dither is asked for
+    from toolkit.friction.dither import Dither
+
+    return Dither(args.amplitude, args.frequency, waveform=args.waveform, ramp=args.ramp,
+                  seed=args.seed)
+
+
+def _step(model, dither, args):
+    """The step of the run, how it was chosen, the step the dither needs, and a note
+    when ``--dt`` is too long to resolve the dither."""
+    # lazy: the step rules (the simulator) only when the command runs
+    from toolkit.simulation.steps import resolving_step
+
+    inputs = {"rate": args.rate} if dither is None else {"rate": args.rate, "dither": dither}
+    need, rule = resolving_step(model.plant, model.friction, inputs=inputs)
+    note = None
+    if args.dt is None:
+        dt, how = need, f"chosen to resolve the dither: {rule}" if dither else rule
+    else:
+        dt, how = args.dt, "given by --dt"
+        if dither is not None and args.dt > need * (1.0 + 1e-9):
+            note = (f"note: --dt {fmt(args.dt, 'ms')} cannot resolve the dither; it needs "
+                    f"--dt {need * 1e3:.4g}ms or less ({rule}); leave --dt out to use it")
+    return dt, how, need, note
+
+
+def _write(res, model, args, dither, columns: dict) -> None:
+    """The files of ``--out`` and ``--plot``."""
+    if args.out is not None:
+        with writing(args, "--out", args.out):
+            if args.out.suffix.lower() == ".npz":
+                atomic_save_npz(args.out, columns)
+            else:
+                atomic_save_csv(args.out, columns)
+    if args.plot is not None:
+        # lazy: matplotlib only with --plot
+        import matplotlib
+
+        matplotlib.use("Agg")
+        fig = plot_run(res, model, args, dither)
+        with writing(args, "--plot", args.plot):
+            save_figure(fig, args.plot)
+
+
+def _dither_text(args, dither) -> str:
+    return ("no dither" if dither is None else
+            f"{args.waveform} dither {fmt(args.amplitude, 'deg/s')} at {args.frequency:g} Hz")
+
+
+def _print_run(summary: dict, res, args, dither, how: str, note: str | None) -> None:
+    """The text of ``dither simulate``."""
+    t0, t1 = args.window
+    print(f"tracking at {fmt(args.rate, 'mdeg/s')}, {_dither_text(args, dither)}, "
+          f"{args.duration:g} s at dt = {res.dt * 1e3:.4g} ms ({how})")
+    if note:
+        print(note)
+    print(f"window {t0:g}-{t1:g} s:")
+    ang = angle_unit(args)
+    print(f"  max |elevation error|        {fmt(summary['max_el'], ang)}")
+    print(f"  max |cross-elevation error|  {fmt(summary['max_xel'], ang)}")
+    print(f"  p-p cross-elevation error    {fmt(summary['pp_xel'], ang)}")
+    print(f"  stuck fraction               {summary['stuck_fraction']:.3f} (of the steps)")
+    print(f"  longest stuck stretch        {1e3 * summary['max_stuck_time']:.4g} ms")
+    if args.out is not None:
+        print(f"wrote {args.out} ({counted(summary['samples'], 'sample')})")
+    if args.plot is not None:
+        print(f"wrote {args.plot}")
+
+
+def plot_run(res, model, args, dither):
+    """The figure of ``dither simulate --plot``.
+
+    Pointing errors (in ``--units``), wheel rate and friction torque against time, titled
+    with the axis and the run.
+
+    Parameters
+    ----------
+    res : toolkit.simulation.simulator.SimResult
+        The run.
+    model : toolkit.models.telescope.TelescopeModel
+        The model it ran on (its name titles the figure).
+    args : argparse.Namespace
+        The parsed command line (rate, dither and ``--units``).
+    dither : toolkit.friction.dither.Dither or None
+        The dither of the run.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
+    # lazy: matplotlib only with --plot
+    from matplotlib.figure import Figure
+
+    ang = angle_unit(args)
+    af = UNITS[ang][1]
+    fig = Figure(figsize=(8, 7.5), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    t = np.asarray(res.t)
+    ax = axes[0]
+    ax.plot(t, np.asarray(res["cross_elevation_error"]) / af, label="cross-elevation")
+    ax.plot(t, np.asarray(res["elevation_error"]) / af, label="elevation")
+    ax.set_ylabel(f"pointing error [{ang}]")
+    ax.legend(loc="upper right")
+    axes[1].plot(t, np.asarray(res.velocity) / MDEG, color="C2")
+    axes[1].set_ylabel("wheel rate [mdeg/s]")
+    axes[2].plot(t, np.asarray(res.friction) / 1e3, color="C3")
+    axes[2].set_ylabel("friction torque,\nall wheels [kN m]")
+    axes[2].set_xlabel("time [s]")
+    for a in axes:
+        a.grid(True, alpha=0.3)
+    fig.suptitle(f"{model.name}: tracking at {fmt(args.rate, 'mdeg/s')}, "
+                 f"{_dither_text(args, dither)}, step {res.dt * 1e3:.4g} ms")
+    return fig

@@ -1,0 +1,128 @@
+"""Where the toolkit's compiled kernels (numba, ``cache=True``) keep their cache.
+
+The kernels are cached per user, in ``$XDG_CACHE_HOME/dither-toolkit/numba``
+(``~/.cache/dither-toolkit/numba`` when ``XDG_CACHE_HOME`` is not set), not next to
+their source files: a read-only installation caches too. Under that folder each
+source folder of the toolkit has its own subfolder (named after the folder and a hash
+of its path, as numba names them), so two installations never overwrite each other's
+entries; numba checks each entry against a hash of the source file's contents and
+compiles afresh when they differ.
+
+This is done without touching the environment: :func:`install` adds
+:class:`ToolkitCacheLocator` to numba's list of cache locators, and that locator answers
+only for functions whose source file lies inside the toolkit package; every other
+numba function in the process keeps numba's own choice. A ``NUMBA_CACHE_DIR`` set by
+the user still wins (numba's own locator for it comes first), and so does a
+``NUMBA_CACHE_LOCATOR_CLASSES`` list. When the folder cannot be created or written,
+numba falls back to its own locators.
+
+numba chooses a function's locator when the function is decorated, so each kernel
+module imports this one (which installs the locator) before its first ``@njit``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from numba.core.caching import CacheImpl, UserProvidedCacheLocator, UserWideCacheLocator
+
+from toolkit.core.signature import keywords
+
+__all__ = ["ToolkitCacheLocator", "cache_dir", "install"]
+
+#: the toolkit package folder: the functions defined below it are cached by the locator
+PACKAGE_DIR = Path(__file__).resolve().parents[1]
+
+
+@keywords
+def cache_dir() -> str:
+    """The toolkit's numba cache folder, ``$XDG_CACHE_HOME/dither-toolkit/numba``.
+
+    ``XDG_CACHE_HOME`` is read at each call; when it is not set (or empty) the folder is
+    ``~/.cache/dither-toolkit/numba``.
+
+    Returns
+    -------
+    str
+        The folder (it need not exist yet).
+
+    See Also
+    --------
+    ToolkitCacheLocator : caches the toolkit's kernels in this folder.
+    """
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(
+        os.path.expanduser("~"), ".cache")
+    return os.path.join(base, "dither-toolkit", "numba")
+
+
+def _inside_package(py_file: str) -> bool:
+    try:
+        Path(py_file).resolve().relative_to(PACKAGE_DIR)
+    except (OSError, ValueError):
+        return False
+    return True
+
+
+@keywords
+class ToolkitCacheLocator(UserWideCacheLocator):
+    """numba cache locator for the toolkit's own functions, in :func:`cache_dir`.
+
+    Answers (``from_function``) only for a function whose source file lies inside the
+    toolkit package and only when ``NUMBA_CACHE_DIR`` is not set; the source stamp and
+    the disambiguator are numba's (a hash of the source file, the line number).
+
+    See Also
+    --------
+    install : puts this locator in numba's list.
+    cache_dir : the folder it caches in.
+    """
+
+    def __init__(self, py_func, py_file):
+        super().__init__(py_func, py_file)
+        self._cache_path = os.path.join(cache_dir(), self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        """This locator for ``py_func`` (defined in ``py_file``), or None when the file
+        is outside the toolkit, ``NUMBA_CACHE_DIR`` is set or the folder cannot be
+        written (numba then tries its next locator).
+
+        Parameters
+        ----------
+        py_func : function
+            The Python function being compiled.
+        py_file : str
+            The file it is defined in.
+
+        Returns
+        -------
+        ToolkitCacheLocator or None
+        """
+        from numba.core import config  # numba: only when a kernel is compiled or loaded
+
+        if config.CACHE_DIR or not _inside_package(py_file):
+            return None
+        return super().from_function(py_func, py_file)
+
+
+@keywords
+def install() -> None:
+    """Add :class:`ToolkitCacheLocator` to numba's cache locators, once, right after the
+    locator of a user's ``NUMBA_CACHE_DIR`` (so that one still wins).
+
+    Called when this module is imported; calling it again does nothing.
+
+    See Also
+    --------
+    ToolkitCacheLocator : the locator installed.
+    """
+    locators = CacheImpl._locator_classes
+    if ToolkitCacheLocator in locators:
+        return
+    first = locators.index(UserProvidedCacheLocator) + 1 \
+        if UserProvidedCacheLocator in locators else 0
+    locators.insert(first, ToolkitCacheLocator)
+
+
+install()

@@ -1,0 +1,278 @@
+"""The dither design's entry points: :func:`select_dither` (the choice of amplitude,
+frequency and waveform from linear analysis, with the waveform comparison, a friction
+law's own constraint and the no-dither check) and :func:`dither_needed`.
+
+:mod:`toolkit.design.selection` is their public face.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from toolkit.analysis.limitcycle import predict_limit_cycle, shared_loops
+from toolkit.core.signature import keywords
+from toolkit.core.threads import single_blas
+from toolkit.design.engine import waveform_coefficients
+from toolkit.design.law_validation import design_for_law
+from toolkit.design.predictor import DitherPredictor, friction_of
+from toolkit.design.results import DitherDesign, WaveformVerdict
+from toolkit.design.search import TIE, gaussian_design, periodic_design
+from toolkit.design.settings import DesignSettings, with_options
+from toolkit.linear.averaged import WAVEFORMS
+from toolkit.linear.plant import plant_of
+
+__all__ = ["select_dither", "dither_needed"]
+
+
+@keywords
+@single_blas
+def select_dither(model_or_plant, friction=None, *, rate=None,
+                  settings: DesignSettings | None = None, **options) -> DitherDesign:
+    """Choose dither amplitude and frequency from linear analysis (no simulation).
+
+    Parameters
+    ----------
+    model_or_plant : TelescopeModel or control.StateSpace
+        A model (``.plant``, ``.friction``, ``.sample_rate``, ``.params``) or a plant
+        following the plant convention (docs/conventions.md) with an exogenous input
+        ``dither`` (rad/s, added to the rate command) and the outputs
+        ``cross_elevation_error`` and, if present, ``elevation_error`` (rad).
+    friction : Karnopp, optional
+        Friction law (N m); default the model's. The only other positional argument:
+        everything after it is keyword-only, and a number here (a rate meant as
+        ``select_dither(model, r)``) is a :class:`~toolkit.errors.ParameterTypeError`
+        saying to pass ``rate=`` by name.
+    rate : float
+        Tracking rate at the input ``rate``, rad/s, > 0 (required for a plant with a
+        ``rate`` input).
+    settings : DesignSettings, optional
+        The design's options (waveform, candidate frequencies and amplitudes, budget,
+        margins, sampling, ``check_need``, ``law``); default ``DesignSettings()``.
+    **options
+        Fields of :class:`~toolkit.design.settings.DesignSettings` by keyword
+        (``margin=2.0``, ``waveform="square"``, ...), set on ``settings``; an unknown
+        one is a :class:`~toolkit.errors.ParameterError` naming it. With
+        ``choose_waveform=True`` the sine, triangle, square and held Gaussian designs
+        are compared (see :func:`toolkit.design.search.gaussian_design`), the comparison in
+        ``DitherDesign.waveforms``; with ``check_need`` the answer of
+        :func:`dither_needed` is in ``DitherDesign.needed`` and ``undithered`` (the
+        design is returned either way); with ``law`` a LuGre law adds the
+        ``"lugre_sliding"`` constraint.
+
+    Returns
+    -------
+    DitherDesign
+
+    Notes
+    -----
+    For each candidate (amplitude d0, frequency f0), with friction removed, the loop's
+    responses H at the odd harmonics of f0 from the ``dither`` and ``friction`` inputs to
+    velocity and pointing are evaluated once (one batched complex solve).
+
+    1. *Wheel motion*: the wheel-rate fundamental ``a`` solves
+       ``a |1 + H_fv N(a, v_s)| = |H_dv| |c_1| d0`` (``c_1`` the waveform's fundamental
+       per unit amplitude, N the bias-plus-sinusoid DF of the Coulomb relay, v_s the slow
+       wheel rate of the averaged system); see :func:`toolkit.linear.averaged.averaged_system`.
+    2. *Continuous motion*: the wheel must reverse every dither cycle without sticking.
+       For a wheel that acts as an inertia at f0, driven by an applied torque of
+       amplitude A_T against Coulomb friction Tc, the periodic non-stop motion reverses
+       at a phase where the applied torque is ``sqrt(A_T^2 - (pi Tc / 2)^2)`` (half-period
+       balance of the impulse, after Den Hartog, 1931); it must exceed Ts there, so
+       ``A_T >= sqrt(Ts^2 + (pi Tc / 2)^2)`` (constraint ``breakaway``;
+       :func:`toolkit.friction.reversal_torque`, derived in :mod:`theory.breakaway`).
+       For a general loop the applied torque ``T_a = J v' - T`` (J = 1/(C_v B_f), the
+       continuous form of eq. 7) has the fundamental ``(j w0 J + N) V``, worth
+       ``w0 J a`` where the wheel's oscillation crosses zero; for an inertia the
+       describing-function balance gives ``(w0 J a)^2 = A_T^2 - (4 Tc/pi)^2``, so the
+       constraint compares ``w0 J a`` scaled by ``reversal_torque / reversal_fundamental``
+       (:func:`toolkit.friction.reversal_fundamental`,
+       ``sqrt(Ts^2 + (pi Tc/2)^2 - (4 Tc/pi)^2)``). With the describing function's ``a``
+       this is exactly the bound on ``A_T`` for the inertia, and it also counts the
+       damping of the rate loop and drives, which the held-wheel torque
+       ``|H_dv / H_fv| d0`` does not. And the slow wheel rate must stay in the smooth
+       image's 5 % linear band, ``v_s / a <= linear_band(0.05)`` (``linear_band``).
+    3. *Leakage*: the pointing error is synthesised over one period from the dither's
+       harmonics through ``H_d->y``, the friction's fundamental ``-N V_1`` and its odd
+       harmonics ``-(4 Tc / (pi k)) e^{j k phi}`` (a square wave in phase with the wheel
+       motion) through ``H_f->y`` at ``k f0``, plus the steady output of the averaged
+       system at the tracking rate; the prediction is the maximum of its magnitude.
+    4. *Settling*: the smooth image acts on the slow motion as a viscous gain
+       ``k = linear_gain(Tc, a)`` (eq. 13), large when the wheel amplitude is small. The
+       averaged loop (eq. 15) must be stable (constraint ``settling``), and the error a
+       stick-slip start leaves, estimated as the error when the wheel, held from rest,
+       first breaks away (continuous eq. 6-7), decays with its slowest pole seen by the
+       outputs over ``transient_time``; that remainder is added to the prediction. A
+       dither too weak for this leaves a slow, poorly damped (or growing) error, the
+       left branch of the paper's Fig. 8.
+    5. *Frequency*: ``f0 >= min_mode_ratio`` times the highest significant structural
+       mode (:func:`~toolkit.design.predictor.structural_mode_frequency`), a delivery
+       (roll-off) ``|H_dv(j w0)| / max |H_dv| >= min_delivery``, and
+       ``sample_rate / f0 >= samples_per_period``; a candidate at or above the Nyquist
+       frequency is a ValueError.
+
+    Among the candidates that meet every constraint, the one with the smallest predicted
+    maximum cross-elevation error is chosen (with a budget, the budget is one more
+    constraint); predictions within 1 % of the best are ties, broken towards the
+    smallest amplitude, then the lowest frequency. The predicted error has the shape of
+    the paper's Fig. 8: the start-up transient falls steeply with the amplitude (a
+    larger wheel amplitude, a smaller viscous gain, a faster slow loop) and the leakage
+    grows with it, so the optimum is interior. Assumptions: a single-harmonic wheel
+    motion for the switching of the friction, a slow rate treated as a constant bias,
+    the odd harmonics of an unbiased square wave for the friction torque, and a
+    continuous-time loop (the reference simulator's friction switches are quantised to
+    its step; see :func:`toolkit.design.validation.validate`).
+
+    Raises
+    ------
+    ValueError
+        Unstable linear loop, rate <= 0, a candidate frequency at or above the Nyquist
+        frequency (naming ``frequency``), a plant not following the convention, or an
+        unknown waveform.
+
+    Examples
+    --------
+    >>> from toolkit.design.selection import select_dither
+    >>> from toolkit.models.telescope import gbt
+    >>> from toolkit.core.units import DEG, MDEG
+    >>> d = select_dither(gbt(), rate=0.3 * MDEG)
+    >>> d.feasible, d.waveform, f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
+    (True, 'sine', '0.283 deg/s at 30.7 Hz')
+    >>> [c.name for c in d.constraints]
+    ['breakaway', 'linear_band', 'structure', 'settling', 'delivery', 'sampling']
+
+    See Also
+    --------
+    dither_needed : whether the axis needs a dither at all.
+    toolkit.design.selection.design_chart : the predicted error over a grid around it.
+    toolkit.design.selection.DitherPredictor : the prediction it is made from.
+    toolkit.design.validation.validate : the design against the reference simulator.
+    """
+    friction = friction_of(model_or_plant, friction)
+    settings = with_options(settings, **options)
+    with shared_loops():  # the rate check and the no-dither check split the plant once
+        design = _select_dither(model_or_plant, friction, rate, settings)
+        if settings.law is not None:  # a law that changes the answer (law_validation)
+            design = design_for_law(design, law=settings.law, redesign=lambda amps: (
+                _select_dither(model_or_plant, friction, rate,
+                               replace(settings, amplitudes=amps))))
+        if not settings.check_need:
+            return design
+        needed, verdict = dither_needed(model_or_plant, friction, rate=rate)
+    return replace(design, needed=needed, undithered=verdict)
+
+
+@keywords
+@single_blas
+def dither_needed(model_or_plant, friction=None, *, rate=None) -> tuple[bool | None, str]:
+    """Whether the axis, tracking at ``rate`` without dither, needs one at all.
+
+    Runs the exact stick-slip analysis (:func:`toolkit.analysis.limitcycle.predict_limit_cycle`,
+    from rest, the paper's start) with every exogenous input but ``rate`` at zero.
+
+    Parameters
+    ----------
+    model_or_plant : TelescopeModel or control.StateSpace
+        As for :func:`select_dither`.
+    friction : Karnopp, optional
+        Friction law (N m); default the model's.
+    rate : float, optional
+        Tracking rate at the input ``rate``, rad/s, > 0.
+
+    Returns
+    -------
+    needed : bool or None
+        False when steady sliding attracts; True when the axis stick-slips (a stable
+        cycle, or irregular stick-slip with no stable cycle of few events) or stays
+        stuck; None when the analysis cannot decide (for example a plant without a
+        ``rate`` input, or an orbit that is not found).
+    verdict : str
+        The analysis's verdict in words.
+
+    Notes
+    -----
+    Sliding and stick-slip can coexist below the onset (docs/paper.md, pitfalls): the
+    answer is for the start at rest. A plant whose own limit-cycle analysis rejects it
+    gives ``None`` with the reason, never an exception, so that the design still comes
+    back.
+
+    See Also
+    --------
+    select_dither : records this answer in ``DitherDesign.needed`` (``check_need``).
+    toolkit.analysis.limitcycle.predict_limit_cycle : the analysis behind it.
+    """
+    plant = plant_of(model_or_plant)
+    friction = friction_of(model_or_plant, friction)
+    try:
+        inputs = {"rate": rate} if rate is not None else None
+        # the verdict only: the orbit is not sampled (its samples give the
+        # peak-to-peak figures, which are not used here)
+        lc = predict_limit_cycle(plant, friction, inputs=inputs, samples=None)
+    except ValueError as exc:
+        return None, f"not decided: {exc}"
+    if lc.motion == "sliding":
+        return False, f"no dither needed: {lc.reason}"
+    if lc.motion in ("cycle", "irregular", "stuck"):
+        what = {"cycle": "stick-slip limit cycle", "irregular": "irregular stick-slip",
+                "stuck": "the axis stays stuck"}[lc.motion]
+        detail = f": {lc.reason}" if lc.reason else ""
+        return True, f"dither needed: {what} without it{detail}"
+    return None, f"not decided: {lc.reason}"
+
+
+def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> DitherDesign:
+    """The linear-analysis design behind :func:`select_dither`."""
+    if not settings.choose_waveform:
+        return periodic_design(DitherPredictor(model_or_plant, friction, rate=rate,
+                                               settings=settings))
+    designs, verdicts, predictors = {}, [], {}
+    for wf in WAVEFORMS:
+        if wf == "gaussian":
+            sine = designs.get("sine")
+            scale = sine.amplitude if sine is not None and sine.feasible else 1e-3
+            d = gaussian_design(predictors["sine"], scale=scale)
+            designs[wf] = d
+            verdicts.append(WaveformVerdict(
+                "gaussian", d.feasible, d.amplitude, d.predicted_cross_elevation_error, None,
+                (f"held Gaussian sequence (standard deviation {d.amplitude:.3g} rad/s, "
+                 f"new sample at {d.frequency:.3g} Hz): predicted max cross-elevation error "
+                 f"{d.predicted_cross_elevation_error:.3g} rad (Rice peak of a Gaussian "
+                 f"error); its spectrum A^2/f sinc^2(F/f) reaches 0 Hz, so part of it "
+                 f"passes the loop to the pointing" if d.feasible else d.reason),
+                d.frequency))
+            continue
+        first = next(iter(predictors.values()), None)  # the responses built once
+        predictors[wf] = (DitherPredictor(model_or_plant, friction, rate=rate,
+                                          settings=replace(settings, waveform=wf))
+                          if first is None else first.with_waveform(wf))
+        d = periodic_design(predictors[wf])
+        designs[wf] = d
+        coef = abs(waveform_coefficients(wf)[0])
+        verdicts.append(WaveformVerdict(
+            wf, d.feasible, d.amplitude, d.predicted_cross_elevation_error, coef,
+            (f"fundamental {coef:.3f} of the peak; predicted max cross-elevation error "
+             f"{d.predicted_cross_elevation_error:.3g} rad at {d.amplitude:.3g} rad/s, "
+             f"{d.frequency:.3g} Hz" if d.feasible else d.reason), d.frequency))
+    ok = [d for d in designs.values() if d.feasible]
+    if not ok:
+        return replace(designs["sine"], waveforms=tuple(verdicts))
+    best = min(ok, key=lambda d: d.predicted_cross_elevation_error)
+    sine = designs["sine"]
+    if sine.feasible and sine.predicted_cross_elevation_error <= (
+            best.predicted_cross_elevation_error * TIE):
+        best = sine
+        why = ("sine: the periodic waveforms tie within 1 % in predicted error (only the "
+               "fundamental breaks the wheel free and the wheel's inertia and the structure "
+               "filter the harmonics), so the sine wins by having no harmonics to leak and "
+               "by the simplest smooth image; the Gaussian sequence leaks its low-frequency "
+               "content")
+    else:
+        why = (f"{best.waveform}: smallest predicted maximum cross-elevation error")
+    e_best = best.predicted_cross_elevation_error
+    ratios = ", ".join(
+        f"{v.waveform} {v.predicted_cross_elevation_error / e_best:.4g}x "
+        f"at peak {v.amplitude / best.amplitude:.3g}x"
+        for v in verdicts if v.feasible and v.waveform != best.waveform)
+    if ratios:
+        why += f" (relative error and amplitude: {ratios})"
+    return replace(best, waveforms=tuple(verdicts), reason=best.reason + ". Waveform: " + why)
+

@@ -1,0 +1,221 @@
+"""Why no dither is feasible: the conflicting constraints, each with its limit in units and
+the options that relax it (:func:`conflicts`), and the infeasible design that reports
+them (:func:`infeasible_design`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolkit.core.signature import keywords
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.predictor import DitherPredictor, Evaluation
+from toolkit.design.results import Conflict, DitherDesign, Relaxation
+
+__all__ = ["conflicts", "infeasible_design"]
+
+
+@keywords
+def infeasible_design(predictor: DitherPredictor, grid: Evaluation) -> DitherDesign:
+    """The infeasible design of ``predictor``'s candidates, with its :func:`conflicts`.
+
+    Parameters
+    ----------
+    predictor : DitherPredictor
+        The axis, rate and settings of the design.
+    grid : Evaluation
+        The candidates' evaluation, none of them feasible.
+
+    Returns
+    -------
+    DitherDesign
+        ``feasible=False``, the conflicts' statements as ``reason``.
+
+    See Also
+    --------
+    conflicts : the conflicting constraints.
+    """
+    found = conflicts(predictor, grid)
+    why = "; ".join(c.text for c in found)
+    return DitherDesign(
+        feasible=False, reason=why, amplitude=None, frequency=None,
+        waveform=predictor.settings.waveform, rate=predictor.rate,
+        predicted_cross_elevation_error=None, predicted_elevation_error=None,
+        wheel_amplitude=None, dither_leakage=None, harmonic_leakage=None, residual=None,
+        constraints=(), conflicts=tuple(found), **predictor.recorded())
+
+
+def _g(x: float) -> str:
+    return f"{x:.4g}"
+
+
+@keywords
+def conflicts(predictor: DitherPredictor, grid: Evaluation) -> list[Conflict]:
+    """Why no candidate is feasible: the conflicting constraints with their limits in
+    units and the options that relax each.
+
+    The frequency constraints are checked as intervals first (the structure's lower
+    bound against the sampling's upper bound, independently of the candidate grid),
+    then the constraints that no candidate at an admissible frequency meets, then the
+    budget against the smallest error predicted where every other constraint holds.
+    When each constraint holds somewhere but never all together, the two met least
+    often are named.
+
+    Parameters
+    ----------
+    predictor : DitherPredictor
+        The axis, rate and settings of the design.
+    grid : Evaluation
+        The candidates' evaluation (:meth:`DitherPredictor.evaluate`).
+
+    Returns
+    -------
+    list of Conflict
+
+    See Also
+    --------
+    infeasible_design : the design that reports them.
+    """
+    out = _frequency_conflicts(predictor, grid)
+    if out:
+        return out
+    masks = grid.masks
+    rows = np.ones(grid.frequencies.size, dtype=bool)
+    for name in ("structure", "sampling", "delivery"):
+        if name in masks:
+            rows &= masks[name][:, 0]
+    more = (Relaxation("amplitudes", None,
+                       f"include larger amplitudes (given: at most "
+                       f"{_g(grid.amplitudes.max() / DEG)} deg/s)"),
+            ) if predictor.settings.amplitudes is not None else ()
+    out = _wheel_conflicts(predictor, grid, rows, more)
+    if out:
+        return out
+    return _budget_conflicts(predictor, grid, more)
+
+
+def _structure(pred: DitherPredictor, f_avail, extra=()) -> Conflict:
+    """The structure constraint's lower bound, relaxed by ``min_mode_ratio`` down to
+    ``f_avail`` (Hz)."""
+    mmr, f_mode, f_struct = pred.settings.min_mode_ratio, pred.mode_frequency, pred.f_struct
+    relax = list(extra)
+    if f_avail is not None and f_mode > 0 and f_avail / f_mode >= 1.0:
+        relax.append(Relaxation(
+            "min_mode_ratio", "--min-mode-ratio",
+            f"lower it to <= {_g(f_avail / f_mode)} (now {_g(mmr)}), accepting a dither "
+            f"closer to the structure"))
+    return Conflict("structure", ">=", f_struct, "Hz",
+                    f"structure needs >= {_g(f_struct)} Hz ({_g(mmr)} x the highest "
+                    f"structural mode, {_g(f_mode)} Hz)", tuple(relax))
+
+
+def _sampling(pred: DitherPredictor, f_need, extra=()) -> Conflict:
+    """The sampling constraint's upper bound, relaxed to reach ``f_need`` (Hz)."""
+    sr, spp = pred.sample_rate, pred.settings.samples_per_period
+    relax = list(extra)
+    if sr / f_need >= 2.0:
+        relax.append(Relaxation(
+            "samples_per_period", "--samples-per-period",
+            f"lower it to <= {_g(sr / f_need)} (now {_g(spp)})"))
+    relax.append(Relaxation("sample_rate", "--sample-rate",
+                            f"a controller at >= {_g(spp * f_need)} Hz (now {_g(sr)} Hz)"))
+    return Conflict("sampling", "<=", sr / spp, "Hz",
+                    f"sampling allows <= {_g(sr / spp)} Hz at {_g(sr)} Hz "
+                    f"({_g(spp)} samples per period)", tuple(relax))
+
+
+def _frequency_conflicts(pred: DitherPredictor, grid: Evaluation) -> list[Conflict]:
+    """The structure against the sampling as intervals; then the given candidate
+    frequencies against each, and the delivery."""
+    st, masks, f = pred.settings, grid.masks, grid.frequencies
+    f_struct = pred.f_struct
+    f_samp = None if pred.sample_rate is None else pred.sample_rate / st.samples_per_period
+    if f_samp is not None and f_struct > f_samp:
+        return [_structure(pred, f_samp), _sampling(pred, f_struct)]
+    out: list[Conflict] = []
+    if st.frequencies is not None:
+        if not masks["structure"].any():
+            out.append(_structure(pred, float(f.max()), (Relaxation(
+                "frequencies", "--frequency",
+                f"a frequency >= {_g(f_struct)} Hz (given: at most {_g(f.max())} Hz)"),)))
+        if "sampling" in masks and not masks["sampling"].any():
+            out.append(_sampling(pred, float(f.min()), (Relaxation(
+                "frequencies", "--frequency",
+                f"a frequency <= {_g(f_samp)} Hz (given: at least {_g(f.min())} Hz)"),)))
+    deliv = grid.delivery
+    if not masks["delivery"].any():
+        j = int(np.argmax(deliv))
+        out.append(Conflict(
+            "delivery", ">=", st.min_delivery, "1",
+            f"delivery needs >= {_g(st.min_delivery)} of the rate loop's response; the "
+            f"best candidate frequency, {_g(f[j])} Hz, delivers {_g(deliv[j])}",
+            (Relaxation("min_delivery", "--min-delivery",
+                        f"lower it to <= {_g(deliv[j])} (now {_g(st.min_delivery)})"),)))
+    return out
+
+
+def _wheel_conflicts(pred: DitherPredictor, grid: Evaluation, rows, more) -> list[Conflict]:
+    """The constraints on the wheel's motion (breakaway, linear band, settling) that no
+    candidate at an admissible frequency (``rows``) meets."""
+    masks, margin, torque = grid.masks, pred.settings.margin, pred.torque_required
+    bound = margin * torque
+    needs = (f"breakaway needs >= {_g(bound)} N m at the wheel's reversal ({_g(margin)} x "
+             f"{_g(torque)} N m)")
+    if not masks["valid"][rows].any():
+        return [Conflict(
+            "breakaway", ">=", bound, "N m",
+            f"{needs}; no candidate amplitude reverses the wheel at all (its dither "
+            f"amplitude stays below the slow wheel rate)", more)]
+    out = []
+    if not masks["breakaway"][rows].any():
+        best = float(np.max(grid.breakaway[rows]))
+        relax = list(more)
+        if best >= torque:
+            relax.append(Relaxation("margin", "--margin",
+                                    f"lower it to <= {_g(best / torque)} (now {_g(margin)})"))
+        out.append(Conflict("breakaway", ">=", bound, "N m",
+                            f"{needs}; the candidates reach at most {_g(best)} N m",
+                            tuple(relax)))
+    if not masks["linear_band"][rows].any():
+        best = float(np.min(grid.band_ratio[rows]))
+        out.append(Conflict(
+            "linear_band", "<=", pred.band, "1",
+            f"linear band allows slow / dither wheel rate <= {_g(pred.band)}; the candidates "
+            f"reach at best {_g(best)}", more))
+    if not masks["settling"][rows].any():
+        best = float(np.min(grid.decay[rows]))
+        out.append(Conflict(
+            "settling", "<=", 0.0, "1/s",
+            f"settling needs a stable averaged loop; its slowest pole is at "
+            f"{_g(best)} 1/s or slower on every candidate", more))
+    return out
+
+
+def _budget_conflicts(pred: DitherPredictor, grid: Evaluation, more) -> list[Conflict]:
+    """The budget against the least error of the dithers that meet every other
+    constraint; failing that, the two constraints met least often."""
+    masks, budget = grid.masks, pred.settings.budget
+    others = np.ones(grid.feasible.shape, dtype=bool)
+    for name, m in masks.items():
+        if name != "budget":
+            others &= m
+    if "budget" in masks and others.any():
+        best = float(np.min(grid.cross_elevation_error[others]))
+        if grid.elevation_error is not None:
+            best = float(np.min(np.maximum(grid.cross_elevation_error,
+                                           grid.elevation_error)[others]))
+        return [Conflict(
+            "budget", "<=", budget, "rad",
+            f"budget allows <= {_g(budget / MDEG)} mdeg; the smallest predicted "
+            f"maximum error of a dither meeting every other constraint is "
+            f"{_g(best / MDEG)} mdeg",
+            (Relaxation("budget", "--budget",
+                        f"raise it to >= {_g(best / MDEG)} mdeg (now "
+                        f"{_g(budget / MDEG)} mdeg)"),))]
+    total = grid.feasible.size
+    counts = {k: int(np.count_nonzero(m)) for k, m in masks.items()}
+    least = sorted(counts, key=counts.get)[:2]
+    return [Conflict(
+        k, "", 0.0, "1",
+        f"{k} holds on {counts[k]} of {total} candidates, never together with the others",
+        more) for k in least]
