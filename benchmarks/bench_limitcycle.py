@@ -33,8 +33,8 @@ The accuracy table (``table``, printed and recorded) compares, on five cases, th
 and describing-function predictions with the simulator at dt = 1 ms (settled, last whole
 period): relay feedback of a third-order plant (Ts = Tc), a PID-positioned mass with
 stiction, a telescope-like two-mass axis tracking at 1e-4 rad/s (the plants of
-`toolkit.models.examples`, as in tests/test_limitcycle.py), and the GBT-like model at 0.1 and
-0.3 mdeg/s.
+`toolkit.models.examples`, as in tests/analysis/test_limitcycle.py), and the GBT-like
+model at 0.1 and 0.3 mdeg/s.
 """
 
 from __future__ import annotations

@@ -28,7 +28,7 @@
   as ours), the median ratio over the quiet pairs when 5 exist (up to
   ``BENCH_DASK_PAIRS``, default 12, pairs are run). These clusters (and those of the
   overhead comparison) start with the settings the documentation gives for sweeps,
-  :data:`toolkit.studies.sweeps.DASK_CONFIG` (dask's profiler off, its health tick and memory
+  :data:`toolkit.studies.executors.DASK_CONFIG` (dask's profiler off, its health tick and memory
   and system polls slowed); the same pairs on clusters with dask's default settings
   give ``dask_default_speedup_2_vs_1``, recorded, not judged.
 - ``dither select`` started cold, in a new Python process, as a user would run it (the
@@ -160,7 +160,7 @@ DASK_WANT_QUIET = 5
 def _dask_sweeps(model, grid, real_grid) -> dict:
     """Median wall times of one sweep on the pool and on dask clusters, and the speed-up
     of 2 dask workers on a sweep of realistic cases, with the sweeps' dask settings
-    (:data:`toolkit.studies.sweeps.DASK_CONFIG`) and with dask's defaults (see above)."""
+    (:data:`toolkit.studies.executors.DASK_CONFIG`) and with dask's defaults (see above)."""
     import dask
     from distributed import Client, LocalCluster
 

@@ -39,6 +39,7 @@ extensions = [
     "numpydoc",
     "sphinx_gallery.gen_gallery",
     "citations",
+    "canonical",
     "benchresults",
     "modeltables",
     "clihelp",
@@ -53,12 +54,37 @@ myst_enable_extensions = ["colon_fence", "dollarmath", "deflist"]
 myst_heading_anchors = 3
 
 autosummary_generate = True
+# the tables list what the module pages document: the names in a module's __all__
+autosummary_ignore_module_all = False
 autodoc_default_options = {"members": True, "show-inheritance": False}
 autodoc_typehints = "none"
 autodoc_member_order = "bysource"
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
-numpydoc_validation_checks = set()
+# numpydoc's docstring checks (numpydoc.validate.ERROR_MSGS); a failed check is a warning,
+# so an error of the build. The parameters: every one documented (PR01), none unknown
+# (PR02), in the signature's order (PR03), ``name : type`` with a space (PR10), a type not
+# ending in a period (PR05), the long type names (PR06), a description (PR07) starting with
+# a capital (PR08) and ending with a period (PR09). The returns: a description starting
+# with a capital (RT04) and ending with a period (RT05). The layout: the summary right
+# after the quotes (GL01), no tabs (GL05), known sections (GL06), a deprecation before the
+# extended summary (GL09), directives with two colons (GL10), no leading space in the
+# summary (SS04), See Also descriptions ending with a period (SA02).
+numpydoc_validation_checks = {
+    "PR01", "PR02", "PR03", "PR05", "PR06", "PR07", "PR08", "PR09", "PR10",
+    "RT04", "RT05",
+    "GL01", "GL05", "GL06", "GL09", "GL10",
+    "SS04", "SA02",
+}
+# Not validated: the code generated from theory/ (its docstrings are written by
+# theory/codegen.py), the numba kernels (compiled loops whose arguments are the arrays of
+# their one caller, internal) and private names.
+numpydoc_validation_exclude = {
+    r"^toolkit\.friction\.generated\.",
+    r"^toolkit\.simulation\.kernel(_laws)?\.",
+    r"^toolkit\.linear\.freqresp_kernel\.",
+    r"\._(?!_)",
+}
 # The docstrings list their sources (the paper with its equation numbers) under
 # References without always citing them inline; that is deliberate, not an error.
 suppress_warnings = ["ref.citation"]

@@ -164,7 +164,21 @@ def _save_figure(fig, path: Path) -> None:
 @dataclass
 class BuildResult:
     """What a build wrote: the PDF, its time, the cache use, the sections missing
-    (only with ``allow_missing``) and the step timings."""
+    (only with ``allow_missing``) and the step timings.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The PDF written.
+    seconds : float
+        The build's time, s.
+    cache_hits, cache_misses : int
+        Results read from the cache, and computed.
+    missing : list of str
+        The sections missing, each with its reason (only with ``allow_missing``).
+    timings : list of (str, float)
+        Each step's label and time, s.
+    """
 
     path: Path
     seconds: float

@@ -2,8 +2,8 @@
 and whether a text of a figure (a panel label, an annotation, a legend) covers a data
 line as drawn.
 
-Used by tests/test_report_build.py (the GBT-like document) and
-tests/test_report_layout.py (the 70-m axis of tests/example_axes.py).
+Used by tests/reports/test_report_build.py (the GBT-like document) and
+tests/reports/test_report_layout.py (the 70-m axis of tests/example_axes.py).
 """
 
 from __future__ import annotations

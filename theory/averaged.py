@@ -40,10 +40,19 @@ import sympy as sp
 
 from theory.symbols import state_space
 
+__all__ = ["averaged_rhs_from_eq9", "averaged_rhs_paper", "continuous_plant", "eq15_holds",
+           "feedback_form", "steady_states_agree"]
+
 
 @lru_cache
 def continuous_plant(n: int = 3):
-    """All-symbolic continuous plant of state dimension ``n`` (paper eq. 9)."""
+    """All-symbolic continuous plant of state dimension ``n`` (paper eq. 9).
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
+    """
     Am, Br, Bf, C, x = state_space(n, ("A", "Br", "Bf", "C", "x"))
     r, d = sp.symbols("r d", real=True)
     g = sp.Symbol("g", negative=True)  # dT_hat/dv at 0 (eq. 13), N m s/rad
@@ -52,7 +61,13 @@ def continuous_plant(n: int = 3):
 
 
 def averaged_rhs_paper(n: int = 3) -> sp.Matrix:
-    """``x_a'`` of eq. 15a with ``B_ro = B_r + k_o B_f`` (eq. 15b), ``k_o = g k_r``."""
+    """``x_a'`` of eq. 15a with ``B_ro = B_r + k_o B_f`` (eq. 15b), ``k_o = g k_r``.
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
+    """
     p = continuous_plant(n)
     k_o = p["g"] * p["k_r"]
     B_ro = p["B_r"] + k_o * p["B_f"]
@@ -60,20 +75,38 @@ def averaged_rhs_paper(n: int = 3) -> sp.Matrix:
 
 
 def averaged_rhs_from_eq9(n: int = 3) -> sp.Matrix:
-    """Eq. 9 with ``T`` replaced by its linearised smooth image ``g v``, ``v = k_r r``."""
+    """Eq. 9 with ``T`` replaced by its linearised smooth image ``g v``, ``v = k_r r``.
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
+    """
     p = continuous_plant(n)
     T_hat = p["g"] * p["k_r"] * p["r"]
     return p["A"] * p["x"] + p["B_r"] * (p["r"] + p["d"]) + p["B_f"] * T_hat
 
 
 def eq15_holds(n: int = 3) -> bool:
-    """Eq. 15 follows from eq. 9, 13 and 14 (with ``B_n`` read as ``B_f``)."""
+    """Eq. 15 follows from eq. 9, 13 and 14 (with ``B_n`` read as ``B_f``).
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
+    """
     diff = (averaged_rhs_paper(n) - averaged_rhs_from_eq9(n)).applyfunc(sp.expand)
     return diff == sp.zeros(n, 1)
 
 
 def feedback_form(n: int = 3) -> tuple[sp.Matrix, sp.Matrix]:
-    """``(A + g B_f C, B_r)``: the averaged system with ``T_hat = g C x_a``."""
+    """``(A + g B_f C, B_r)``: the averaged system with ``T_hat = g C x_a``.
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
+    """
     p = continuous_plant(n)
     return p["A"] + p["g"] * p["B_f"] * p["C"], p["B_r"]
 
@@ -83,6 +116,11 @@ def steady_states_agree(n: int = 2) -> sp.Expr:
 
     The paper form is evaluated with the self-consistent
     ``k_r = -C A^-1 B_r / (1 + g C A^-1 B_f)``; both give ``v/r = k_r``.
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
     """
     p = continuous_plant(n)
     Am, Br, Bf, C, g = p["A"], p["B_r"], p["B_f"], p["C"], p["g"]

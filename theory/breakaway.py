@@ -42,7 +42,7 @@ Assumptions
   the rate's fundamental is not in phase with the square wave, and is smaller: at the
   bound the describing function's ``a`` is 1.208 times the exact orbit's fundamental,
   at 1.5 times the bound 1.055 times (Ts = 1.25 Tc; quadrature of :func:`wheel_rate`,
-  tests/test_theory_breakaway.py). Using the describing function's own ``a`` in it gives
+  tests/theory/test_theory_breakaway.py). Using the describing function's own ``a`` in it gives
   back exactly the bound on ``A_T``.
 
 References
@@ -74,6 +74,10 @@ import sympy as sp
 
 from theory.describing import coulomb_describing_function
 from theory.symbols import A, Tc, Ts, theta
+
+__all__ = ["J", "omega", "A_T", "phi", "inertial_fundamental", "proofs", "registry",
+           "relay_fundamental", "reversal_fundamental", "reversal_phase", "reversal_torque",
+           "torque_at_reversal", "wheel_rate"]
 
 #: wheel inertia at the friction point, kg m^2
 J = sp.Symbol("J", positive=True)
@@ -140,8 +144,8 @@ def reversal_torque() -> sp.Expr:
 def relay_fundamental() -> sp.Expr:
     """Amplitude of the fundamental of the Coulomb torque ``Tc sgn(a sin)``, N m.
 
-    ``a N(a)`` with the relay's describing function :func:`theory.describing.
-    coulomb_describing_function`: ``4 Tc / pi``, whatever the amplitude.
+    ``a N(a)`` with the relay's describing function
+    :func:`theory.describing.coulomb_describing_function`: ``4 Tc / pi``, whatever the amplitude.
     """
     return sp.simplify(A * coulomb_describing_function())
 

@@ -21,6 +21,8 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.numpy import SciPyPrinter
 
+__all__ = ["generate", "registry", "write"]
+
 TARGET = Path(__file__).resolve().parent.parent / "toolkit" / "friction" / "generated.py"
 
 
@@ -113,7 +115,7 @@ def registry() -> list[tuple[str, tuple[sp.Symbol, ...], sp.Expr, str]]:
                     f"dT_hat/dv at 0, N m s/rad: theory.linearisation.linear_gain({wf!r})."))
     for wf in si.WAVEFORMS:
         out.append((f"linearisation_error_{wf}", (xp,), lin.relative_error(wf),
-                    f"Relative error of the tangent at x = |v|/d0 > 0: "
+                    f"Relative error of the tangent at ``x = |v|/d0 > 0``: "
                     f"theory.linearisation.relative_error({wf!r})."))
     from theory import describing
 
@@ -153,7 +155,13 @@ def generate() -> str:
 
 
 def write(path: Path = TARGET) -> Path:
-    """Write the generated module to ``path`` (the toolkit's copy by default)."""
+    """Write the generated module to ``path`` (the toolkit's copy by default).
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file written.
+    """
     path.write_text(generate())
     return path
 

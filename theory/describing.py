@@ -39,6 +39,10 @@ from theory.smooth_image import WAVEFORMS
 from theory.special import besseli_scaled, elliptic_d
 from theory.symbols import A, B, Tc, d0, theta
 
+__all__ = ["a", "phi", "c", "m", "bias_describing_function", "coulomb_describing_function",
+           "derivation_checks", "describing_function_peak", "dithered_describing_function",
+           "gaussian_df_decreases", "limits", "registry", "sine_textbook_form", "zero_bias_gain"]
+
 a = sp.Symbol("a", positive=True)  #: amplitude ratio A/d0, dimensionless
 phi = sp.Symbol("phi", real=True)  #: substituted phase, rad
 c = sp.Symbol("c", positive=True)  #: A / (sqrt(2) sigma), dimensionless
@@ -269,6 +273,14 @@ def describing_function_peak(waveform: str = "sine", digits: int = 30):
     peak of ``N(A)`` is below ``1/|H(j w180)|``; the peak is not always the small-signal
     slope of eq. 13.
 
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
+    digits : int
+        Significant digits of the sine's peak, solved numerically.
+
     Returns
     -------
     (A_peak, N_peak) : tuple of sympy.Expr
@@ -371,6 +383,12 @@ def zero_bias_gain(waveform: str = "sine") -> sp.Expr:
     - gaussian: ``sqrt(2/pi) (Tc/d0) e^-z I0(z)``, ``z = A^2/(4 d0^2)``.
 
     ``A -> 0`` gives the eq. 13 slope; ``d0 -> 0`` gives the relay's ``2 Tc/(pi A)``.
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
     """
     if waveform == "sine":
         inner, outer, _ = _mean_slope_steps()

@@ -49,6 +49,12 @@ def linear_gain(waveform: str = "sine") -> sp.Expr:
     sine ``-2 Tc/(pi d0)``; triangle ``-Tc/d0``; square ``0``; gaussian
     ``-sqrt(2/pi) Tc/d0`` (``d0`` = sigma).
 
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
+
     Examples
     --------
     >>> from theory.linearisation import linear_gain
@@ -60,7 +66,14 @@ def linear_gain(waveform: str = "sine") -> sp.Expr:
 
 
 def averaging_gain(waveform: str = "sine") -> sp.Expr:
-    """``k_o`` of paper eq. 14 (N m per rad/s of command): ``k_o = g k_r``."""
+    """``k_o`` of paper eq. 14 (N m per rad/s of command): ``k_o = g k_r``.
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
+    """
     k_r = sp.Symbol("k_r", positive=True)
     return linear_gain(waveform) * k_r
 
@@ -72,6 +85,12 @@ def relative_error(waveform: str = "sine") -> sp.Expr:
     Returns a ``Piecewise`` in :data:`theory.symbols.xp` (inner branch ``x < 1``, the
     edge ``x = 1`` where the image has a separate value there, outer branch beyond); one
     expression for Gaussian dither.
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
     """
     _check(waveform)
     g = linear_gain(waveform)
@@ -96,6 +115,12 @@ def band_equation(waveform: str = "sine") -> sp.Eq:
     """``e(x) = tol`` on the inner branch (all ``x`` for Gaussian dither).
 
     This is the equation :func:`linear_band` solves.
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
     """
     err = relative_error(waveform)
     inner = err.args[0][0] if isinstance(err, sp.Piecewise) else err
@@ -108,6 +133,16 @@ def linear_band(waveform: str = "sine", tolerance=0.05, digits: int = 30):
     Solved with mpmath to ``digits`` digits for sine and Gaussian dither (where ``e``
     rises monotonically on the inner branch; for the sine ``tolerance`` must lie below
     ``e(1) = 1 - 2/pi``); exact for the triangle (``1 + tol``) and the square (``1``).
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
+    tolerance : float
+        The relative error at the band's edge.
+    digits : int
+        Significant digits of the numerical solution (sine and Gaussian).
 
     Returns
     -------

@@ -42,6 +42,11 @@ import sympy as sp
 
 from theory.symbols import Tc, d0, t, t0, theta, v, w, x
 
+__all__ = ["PERIODIC_PIECES", "amplitude_density", "dither_waveform", "inner_branch",
+           "period_average_is_phase_free", "sine_by_amplitude_distribution",
+           "sine_by_time_average", "sine_derivations_agree", "smooth_image",
+           "smooth_image_from_density", "square_by_time_average"]
+
 WAVEFORMS = ("sine", "triangle", "square", "gaussian")
 
 #: the periodic waveforms as monotone pieces ``(w(theta), theta_start, theta_end)`` over one
@@ -95,6 +100,12 @@ def amplitude_density(waveform: str) -> sp.Expr:
     ``theta_k(w)`` contributes ``|d theta_k / dw| / (2 pi)``; the density is their sum.
     For Gaussian dither it is the normal density with standard deviation ``d0``. The
     square wave has no density (two point masses of 1/2 at ``+-d0``).
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
 
     Returns
     -------
@@ -259,7 +270,14 @@ def smooth_image(waveform: str = "sine") -> sp.Expr:
 
 @lru_cache
 def inner_branch(waveform: str = "sine") -> sp.Expr:
-    """The expression of :func:`smooth_image` valid for ``|v| < d0`` (all v for Gaussian)."""
+    """The expression of :func:`smooth_image` valid for ``|v| < d0`` (all v for Gaussian).
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
+    """
     expr = smooth_image(waveform)
     return expr.args[0][0] if isinstance(expr, sp.Piecewise) else expr
 

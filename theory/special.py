@@ -34,13 +34,24 @@ class elliptic_d(sp.Function):  # noqa: N801  (sympy's lower-case naming of spec
     ``D(m) = \int_0^{pi/2} sin(t)**2 / sqrt(1 - m sin(t)**2) dt``; ``D(0) = pi/4``, and it
     has no cancellation near ``m = 0``. Generated code evaluates it as
     ``scipy.special.elliprd(0, 1 - m, 1) / 3``.
+
+    Parameters
+    ----------
+    m : sympy.Expr
+        The parameter ``m = k**2``.
     """
 
     nargs = 1
 
     @classmethod
     def eval(cls, m):
-        """The value at ``m = 0``, ``pi/4``; otherwise left unevaluated."""
+        """The value at ``m = 0``, ``pi/4``; otherwise left unevaluated.
+
+        Parameters
+        ----------
+        m : sympy.Expr
+            The parameter ``m``.
+        """
         if m.is_zero:
             return sp.pi / 4
         return None
@@ -68,13 +79,28 @@ class besseli_scaled(sp.Function):  # noqa: N801
 
     Generated code evaluates it as ``scipy.special.i0e(z)`` (n = 0), ``i1e(z)`` (n = 1) or
     ``ive(n, z)``.
+
+    Parameters
+    ----------
+    n : sympy.Expr
+        The order.
+    z : sympy.Expr
+        The argument, real, >= 0.
     """
 
     nargs = 2
 
     @classmethod
     def eval(cls, n, z):
-        """The value at ``z = 0``, ``I_n(0)``; otherwise left unevaluated."""
+        """The value at ``z = 0``, ``I_n(0)``; otherwise left unevaluated.
+
+        Parameters
+        ----------
+        n : sympy.Expr
+            The order.
+        z : sympy.Expr
+            The argument, >= 0.
+        """
         if z.is_zero:
             return sp.besseli(n, 0)
         return None

@@ -32,10 +32,17 @@ import sympy as sp
 
 from theory.symbols import state_space
 
+__all__ = ["discrete_plant", "general_dimension_check", "next_rate", "stick_torque"]
+
 
 @lru_cache
 def discrete_plant(n: int = 3):
     """All-symbolic discrete plant of state dimension ``n`` (paper eq. 4).
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
 
     Returns
     -------
@@ -51,7 +58,13 @@ def discrete_plant(n: int = 3):
 
 
 def next_rate(n: int = 3) -> sp.Expr:
-    """``v(i+1) = Cd Ad x + Cd Bdr r + Cd Bdf T`` (paper eq. 5), rad/s."""
+    """``v(i+1) = Cd Ad x + Cd Bdr r + Cd Bdf T`` (paper eq. 5), rad/s.
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
+    """
     p = discrete_plant(n)
     return sp.expand((p["Cd"] * (p["Ad"] * p["x"] + p["Bdr"] * p["r"] + p["Bdf"] * p["T"]))[0])
 
@@ -59,6 +72,11 @@ def next_rate(n: int = 3) -> sp.Expr:
 @lru_cache
 def stick_torque(n: int = 3) -> dict[str, sp.Expr]:
     """Solve ``v(i+1) = 0`` for ``T(i)`` (paper eq. 6) and give ``Td = -T`` (eq. 7).
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
 
     Returns
     -------
@@ -81,6 +99,11 @@ def general_dimension_check(n: int = 4) -> sp.Expr:
 
     Uses ``sympy.MatrixSymbol`` so that nothing depends on the entries; ``(Cd Bdf)`` is
     a 1 x 1 matrix, inverted as a scalar.
+
+    Parameters
+    ----------
+    n : int
+        The state dimension.
     """
     Ad = sp.MatrixSymbol("A_d", n, n)
     Bdr = sp.MatrixSymbol("B_dr", n, 1)

@@ -18,7 +18,7 @@ gain sigma2, image sigma2 v); this module derives those of the *Stribeck excess*
 - :func:`excess_smooth_image`: ``E[e(v + w)]`` over the amplitude distribution of the
   dither ``w``, for the triangle (uniform), the square (two points) and the Gaussian;
   the sine's (arcsine distribution) has no elementary closed form and is left to
-  vectorised quadrature in :mod:`toolkit.stribeck`;
+  vectorised quadrature in :func:`toolkit.friction.law_analysis.excess_image`;
 - :func:`lugre_presliding_describing_function`: the LuGre law linearised about rest
   (``z' = v``, the term ``sigma0 |v| z / g`` is of second order), whose describing
   function is a spring and a damper, ``sigma1 + sigma2 + sigma0 / (j omega)``.
@@ -41,6 +41,10 @@ import sympy as sp
 
 from theory.symbols import A, d0, theta, v
 
+__all__ = ["vs", "u", "omega", "sigma0", "sigma1", "sigma2", "excess",
+           "excess_describing_function", "excess_describing_function_raw", "excess_smooth_image",
+           "lugre_presliding_describing_function", "dawsn"]
+
 #: Stribeck speed, rad/s (in the rate coordinate of the law)
 vs = sp.Symbol("v_s", positive=True)
 #: integration variable, rad/s
@@ -54,7 +58,13 @@ EXCESS_WAVEFORMS = ("triangle", "square", "gaussian")
 
 
 class dawsn(sp.Function):  # noqa: N801  (sympy's naming of special functions)
-    """Dawson's integral ``D(x) = exp(-x^2) int_0^x exp(s^2) ds`` (scipy.special.dawsn)."""
+    """Dawson's integral ``D(x) = exp(-x^2) int_0^x exp(s^2) ds`` (scipy.special.dawsn).
+
+    Parameters
+    ----------
+    *args : sympy.Expr
+        The one argument ``x``.
+    """
 
     nargs = 1
 
@@ -67,7 +77,13 @@ class dawsn(sp.Function):  # noqa: N801  (sympy's naming of special functions)
 
 
 def excess(w_expr):
-    """The Stribeck excess ``e(u) = exp(-u^2/vs^2) sgn(u)`` at ``u = w_expr``."""
+    """The Stribeck excess ``e(u) = exp(-u^2/vs^2) sgn(u)`` at ``u = w_expr``.
+
+    Parameters
+    ----------
+    w_expr : sympy.Expr
+        The argument ``u``, a velocity in the unit of ``vs``.
+    """
     return sp.exp(-w_expr**2 / vs**2) * sp.sign(w_expr)
 
 
@@ -107,6 +123,12 @@ def excess_smooth_image(waveform: str) -> sp.Expr:
     - square: ``(e(v + d0) + e(v - d0)) / 2``;
     - gaussian: ``G(v) - G(-v)``, ``G(v) = int_0^oo exp(-u^2/vs^2) N(u; v, d0^2) du``
       (sympy).
+
+    Parameters
+    ----------
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform (for ``"gaussian"``, ``d0`` is the standard
+        deviation).
     """
     if waveform == "triangle":
         up = sp.Symbol("u", positive=True)

@@ -46,7 +46,15 @@ class ParameterError(ValueError):
 
 
 class ParameterTypeError(ParameterError, TypeError):
-    """Bad input of the wrong type (also a ``TypeError``)."""
+    """Bad input of the wrong type (also a ``TypeError``).
+
+    Parameters
+    ----------
+    parameter : str
+        The parameter that is wrong, as for :class:`ParameterError`.
+    message : str
+        The whole message.
+    """
 
 
 class ResourceLimitError(ParameterError):
@@ -54,6 +62,13 @@ class ResourceLimitError(ParameterError):
 
     ``.parameter`` names what sets the size (``"duration"``, ``"n"``, ``"grid"``); the
     message gives the figure, the limit and how to raise it.
+
+    Parameters
+    ----------
+    parameter : str
+        The parameter that is wrong, as for :class:`ParameterError`.
+    message : str
+        The whole message.
     """
 
 

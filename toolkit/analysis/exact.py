@@ -2,7 +2,7 @@
 
 In slip with sign s the flow is ``x' = A x + B_e u_e - Tc s B_f``; a slip ends at the
 first ``t > 0`` with ``v = 0``, where the applied torque decides between a stick and an
-immediate reversal (:class:`toolkit.analysis.orbit.HybridLoop`). The return map from one
+immediate reversal (:class:`toolkit.analysis.hybrid.HybridLoop`). The return map from one
 zero-velocity event to the next, ``k`` times (``k`` <= 12, found by iterating from the
 start until the zero-velocity states repeat; a loose repeat shoots early, and its cycle
 is kept only if it is stable and the iteration approaches it), is solved for its fixed
@@ -25,8 +25,8 @@ import math
 import numpy as np
 
 from toolkit.analysis.harmonic import df_start
+from toolkit.analysis.hybrid import HybridLoop, PhaseEnd, sample_segment
 from toolkit.analysis.loops import friction_gain_class, relative_degree, sliding
-from toolkit.analysis.orbit import HybridLoop, PhaseEnd, sample_segment
 from toolkit.analysis.results import LimitCycle, Motion, Orbit
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
@@ -121,7 +121,14 @@ class ExactSearch:
     # ------------------------------------------------------------------ the search
     def run(self, x0=None) -> LimitCycle:
         """Search from ``x0`` (balanced coordinates; None: rest, or the describing
-        function's cycle for an autonomous loop) and return the verdict."""
+        function's cycle for an autonomous loop) and return the verdict.
+
+        Parameters
+        ----------
+        x0 : ndarray, optional
+            The initial state, in balanced coordinates (default rest, or the
+            describing function's cycle for an autonomous loop).
+        """
         refused = self._switching_verdict()
         if refused is not None:
             return refused
@@ -202,7 +209,15 @@ class ExactSearch:
     def events(self, z, k):
         """``k`` zero-velocity events from the reduced state ``z`` (on the side
         ``side``): ``(state on the section or None if a phase did not end there,
-        segments, side of the last slip)``."""
+        segments, side of the last slip)``.
+
+        Parameters
+        ----------
+        z : ndarray
+            A state on the section, in the reduced coordinates of the search.
+        k : int
+            The number of zero-velocity events.
+        """
         xx = self.xc + self.U @ z
         segs, pv = [], self.side
         for _ in range(k):
@@ -216,7 +231,19 @@ class ExactSearch:
     def gmap(self, z, with_jacobian=False, k=None, same_side=False):
         """The return map over ``k`` events (default the shooting's period), with its
         Jacobian when asked; None when a phase left the section, or (``same_side``) the
-        orbit came back on the other side."""
+        orbit came back on the other side.
+
+        Parameters
+        ----------
+        z : ndarray
+            A state on the section, in the reduced coordinates of the search.
+        with_jacobian : bool
+            Return the map's Jacobian too.
+        k : int, optional
+            The number of events (default the shooting's period).
+        same_side : bool
+            Refuse an orbit that comes back on the other side of the section.
+        """
         xx, segs, pv = self.events(z, self.k if k is None else k)
         if xx is None:
             return (None, None) if with_jacobian else None
@@ -231,7 +258,13 @@ class ExactSearch:
         return U.T @ xx, U.T @ self.hybrid.jacobian(segs) @ U
 
     def jacobian_fd(self, z):
-        """Return-map Jacobian by central differences (a check of the exact one)."""
+        """Return-map Jacobian by central differences (a check of the exact one).
+
+        Parameters
+        ----------
+        z : ndarray
+            A state on the section, in the reduced coordinates of the search.
+        """
         m = self.m
         J = np.empty((m, m))
         dz = 1e-6 * self.scale
@@ -248,7 +281,19 @@ class ExactSearch:
         """Newton on G^k(z) - z = 0 with the exact Jacobian of the return map;
         ``stable_only``: give up at once when the Jacobian at the start has a multiplier
         of modulus >= 1 (a cycle that could not attract). Returns ``(z, J, residual)``,
-        ``J`` None and the residual infinite when it failed."""
+        ``J`` None and the residual infinite when it failed.
+
+        Parameters
+        ----------
+        z : ndarray
+            The starting state on the section, in the reduced coordinates of the
+            search.
+        iterations : int
+            The most Newton steps.
+        stable_only : bool
+            Give up at once when the start's Jacobian has a multiplier of
+            modulus >= 1.
+        """
         m = self.m
         J, err = None, math.inf
         for _it in range(iterations):

@@ -5,7 +5,9 @@ The loop is piecewise affine: in a slip phase the friction is the constant
 the applied torque. With the exogenous inputs held constant, every phase is an affine
 flow ``x' = A x + w`` solved exactly by the matrix exponential of the augmented matrix
 ``[[A, w], [0, 0]]``; event times come from root-finding on that exact solution. There
-is no time stepping anywhere. The public entry points are in :mod:`toolkit.analysis.limitcycle`.
+is no time stepping anywhere. The phases joined into one hybrid flow (stick, slip and
+their switching) are in :mod:`toolkit.analysis.hybrid`; the public entry points are in
+:mod:`toolkit.analysis.limitcycle`.
 
 References
 ----------
@@ -18,7 +20,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
 
 import numpy as np
 from scipy.linalg import expm as _scipy_expm
@@ -27,7 +28,7 @@ from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
 
 __all__ = ["expm", "doubling_powers", "binary_power", "carried_rows", "Loop", "balance",
-           "Flow", "PhaseEnd", "Segment", "HybridLoop", "sample_segment"]
+           "Flow"]
 
 _CHUNK = 256  # grid points tested per vectorised step of the event search
 _SUB = 64  # sub-grid points per grid step when a crossing is bracketed
@@ -139,7 +140,25 @@ def binary_power(powers, *, xa, k):
 @dataclass
 class Loop:
     """The plant's matrices split for the friction law (see
-    :func:`toolkit.analysis.loops.loop_from_plant`)."""
+    :func:`toolkit.analysis.loops.loop_from_plant`).
+
+    Parameters
+    ----------
+    A, B, C, D : ndarray
+        The loop's state-space matrices (balanced realisation).
+    input_names, output_names : list of str
+        The plant's inputs and outputs.
+    i_f : int
+        Index of the friction input.
+    i_v : int
+        Index of the velocity output.
+    u_e : ndarray
+        The constant input vector, its friction entry zero.
+    N0 : ndarray
+        Orthonormal basis of the translation-invariant directions.
+    scale : ndarray, optional
+        Diagonal of the state scaling: the plant's state is ``scale * x``.
+    """
 
     A: np.ndarray
     B: np.ndarray
@@ -182,7 +201,13 @@ class Loop:
         return float(self.D[self.i_v] @ self.u_e)
 
     def applied(self, x):
-        """Applied torque Td (the torque the friction must balance to hold v' = 0)."""
+        """Applied torque Td (the torque the friction must balance to hold v' = 0).
+
+        Parameters
+        ----------
+        x : ndarray
+            A state of the loop, in its balanced coordinates.
+        """
         return (self.c @ (self.A @ x + self.g)) / self.cb
 
     def velocity(self, x):
@@ -198,6 +223,11 @@ class Loop:
 
         Raises ``numpy.linalg.LinAlgError`` when there is none (a zero eigenvalue of A
         outside N0 that ``w`` drives: the velocity itself ramps).
+
+        Parameters
+        ----------
+        w : ndarray
+            The constant forcing of the states.
         """
         n, d0 = self.n, self.N0.shape[1]
         M = np.hstack([self.A, -self.N0]) if d0 else self.A
@@ -273,6 +303,17 @@ class Flow:
     ``h`` of the exact solution (the grid propagates with one precomputed matrix
     exponential, no integration error) and located by Brent's method on the exact
     solution ``expm(M t) [x, 1]``.
+
+    Parameters
+    ----------
+    A : (n, n) ndarray
+        The state matrix.
+    w : (n,) ndarray
+        The constant forcing.
+    rows : (k, n + 1) array_like
+        The event functions' rows, one per event function.
+    h : float
+        The grid step of the event search, s.
     """
 
     def __init__(self, A, w, rows, h):
@@ -338,11 +379,27 @@ class Flow:
         return tau, self.at(xl, tau)
 
     def steps(self, xa, k):
-        """``Eh^k @ xa`` for 0 <= k < _CHUNK grid steps, by the binary digits of k."""
+        """``Eh^k @ xa`` for 0 <= k < _CHUNK grid steps, by the binary digits of k.
+
+        Parameters
+        ----------
+        xa : ndarray
+            An augmented state ``[x, 1]``.
+        k : int
+            The number of grid steps.
+        """
         return binary_power(self.binary, xa=xa, k=k)
 
     def sub_steps(self, xa, k):
-        """``expm(M k delta) @ xa`` for 0 <= k < _SUB sub-steps, by the binary digits of k."""
+        """``expm(M k delta) @ xa`` for 0 <= k < _SUB sub-steps, by the binary digits of k.
+
+        Parameters
+        ----------
+        xa : ndarray
+            An augmented state ``[x, 1]``.
+        k : int
+            The number of sub-steps.
+        """
         return binary_power(self.sub_binary, xa=xa, k=k)
 
     @property
@@ -354,7 +411,15 @@ class Flow:
 
     def taylor(self, xa, tau):
         """``expm(M tau) @ xa`` by its Taylor series, for ``||A|| tau <= 2`` (32 terms
-        leave < 1e-25 of the state)."""
+        leave < 1e-25 of the state).
+
+        Parameters
+        ----------
+        xa : ndarray
+            An augmented state ``[x, 1]``.
+        tau : float
+            The time, s.
+        """
         out = np.array(xa, dtype=float)
         v = out
         for k in range(1, _TAYLOR):
@@ -371,6 +436,13 @@ class Flow:
         then whole sub-steps ``delta`` and the Taylor series of the rest when the
         series converges on a sub-step, or else the binary digits of the remaining
         fraction of a step (resolution h 2**-48).
+
+        Parameters
+        ----------
+        xa : ndarray
+            An augmented state ``[x, 1]``.
+        t : float
+            The time, s, >= 0.
         """
         q = t / self.h
         nfull = int(math.floor(q))
@@ -400,6 +472,13 @@ class Flow:
 
         Returns ``(t, xa_event, i)`` or ``None`` when no event occurs up to ``tmax``
         (searched in whole chunks of the grid, up to the end of the one holding tmax).
+
+        Parameters
+        ----------
+        xa : ndarray
+            An augmented state ``[x, 1]``.
+        tmax : float
+            The longest time searched, s.
         """
         h, t0 = self.h, 0.0
         xa = np.array(xa, dtype=float)
@@ -498,281 +577,3 @@ def carried_rows(rows, *, powers, K):
         s *= 2
         j += 1
     return R
-
-
-class PhaseEnd(Enum):
-    """How one step of the hybrid flow (:meth:`HybridLoop.advance`) ended."""
-
-    #: the slip returned to zero velocity: the state is on the section ``v = 0``
-    SECTION = "section"
-    #: the stick phase never ended: the applied torque stayed within ``Ts``
-    STUCK = "stuck"
-    #: the slip phase never returned to zero velocity
-    SLIDING = "sliding"
-    #: the switching is not transversal: the slip that should follow a zero crossing
-    #: cannot leave ``v = 0`` (a grazing contact or a sliding mode of a loop whose
-    #: friction does not act directly on the velocity)
-    GRAZING = "grazing"
-
-
-@keywords
-@dataclass
-class Segment:
-    kind: str  # "stick" or "slip"
-    sign: int  # slip direction (0 for stick)
-    x0: np.ndarray  # state at the start of the phase
-    duration: float
-
-
-@keywords
-class HybridLoop:
-    """The stick-slip hybrid system of one loop and one friction law.
-
-    Parameters
-    ----------
-    loop : Loop
-        The split loop, its constant inputs included.
-    Tc, Ts : float
-        Coulomb and stiction levels, N m.
-    grid_step : float, optional
-        Grid step (s) on which event functions are bracketed; default pi / (8 w_max)
-        with w_max the fastest oscillation of the slip and stick dynamics, and at most
-        ``0.1 / |lambda|_min``.
-    max_phase_time : float, optional
-        Longest phase, s; default 60 / (slowest decay rate of the dynamics).
-    band : float
-        Velocity band at which a slip ends, rad/s (0: the continuous law).
-    switching : bool
-        True for a relay whose output does not act directly on the velocity: every zero
-        crossing reverses the slip and nothing sticks.
-    """
-
-    def __init__(self, loop: Loop, *, Tc: float, Ts: float, grid_step=None,
-                 max_phase_time=None, band=0.0, switching=False):
-        self.loop = loop
-        self.band = float(band)
-        self.Tc, self.Ts = float(Tc), float(Ts)
-        #: True for a relay whose output does not act directly on the velocity (relative
-        #: degree above one, or ``C_v B_f < 0``): every zero crossing reverses the slip and
-        #: nothing sticks. False: the stick-slip flow of a relative-degree-one loop.
-        self.switching = bool(switching)
-        A, b, c, g = loop.A, loop.b, loop.c, loop.g
-        n = loop.n
-        if self.switching:
-            # no stick phase; the section reset is the orthogonal projection onto v = 0
-            self.reset = np.eye(n) - np.outer(c, c) / (c @ c)
-            self.A_stick, self.w_stick = A, g
-            self.q, self.q0 = np.zeros(n), 0.0
-        else:
-            cb = loop.cb
-            P = np.eye(n) - np.outer(b, c) / cb
-            self.reset = P
-            self.A_stick = P @ A
-            self.w_stick = P @ g
-            self.q = c @ A / cb  # Td = q x + q0
-            self.q0 = float(c @ g) / cb
-        cA, cg = self.q, self.q0
-        lam = np.concatenate([np.linalg.eigvals(A), np.linalg.eigvals(self.A_stick)])
-        mag = np.abs(lam)
-        nz = lam[mag > 1e-9 * max(1.0, mag.max())]
-        if grid_step is None:
-            w_osc = np.abs(nz.imag).max(initial=0.0)
-            slow = np.abs(nz).min(initial=1.0)
-            h = 0.1 / slow
-            if w_osc > 0:
-                h = min(h, np.pi / (8.0 * w_osc))
-            grid_step = h
-        if max_phase_time is None:
-            decay = np.abs(nz.real)
-            decay = decay[decay > 1e-9 * max(1.0, mag.max())]
-            slowest = decay.min() if decay.size else np.abs(nz).min(initial=1.0)
-            max_phase_time = 60.0 / slowest
-        self.h = float(grid_step)
-        self.tmax = float(max_phase_time)
-        # a slip ends when s v falls to the band (0 in the continuous limit)
-        self.slip = {
-            s: Flow(A, g - s * self.Tc * b, np.append(s * c, s * loop.dv - self.band)[None, :],
-                    self.h)
-            for s in (1, -1)
-        }
-        rows = np.array([np.append(-cA, self.Ts - cg), np.append(cA, self.Ts + cg)])
-        self.stick = Flow(self.A_stick, self.w_stick, rows, self.h)
-
-    # --- one event: from a zero-velocity state to the next zero-velocity state ---------
-    def to_section(self, x):
-        """Project onto the section v = 0: along the friction input direction (the stuck
-        manifold of a relative-degree-one loop), orthogonally for a switching relay."""
-        lp = self.loop
-        if self.switching:
-            return x - lp.c * ((lp.velocity(x)) / (lp.c @ lp.c))
-        return x - lp.b * (lp.velocity(x) / lp.cb)
-
-    def leaving_sign(self, x):
-        """Direction of the slip that leaves the section at x (switching relay), or 0.
-
-        The sign s for which the velocity under the flow of slip s starts with the sign
-        s: the first of its time derivatives that is not rounding noise decides (the
-        relative degree of the loop, at most n). 0 when neither or both signs qualify.
-        """
-        lp = self.loop
-        ok = []
-        for s in (1, -1):
-            M = self.slip[s].M
-            y = np.append(x, 1.0)
-            sgn = 0
-            for _ in range(lp.n + 1):
-                y_next = M @ y
-                val = lp.c @ y_next[:-1]
-                noise = np.abs(lp.c) @ (np.abs(M[:-1]) @ np.abs(y))
-                y = y_next
-                if abs(val) > 1e-9 * noise:
-                    sgn = 1 if val > 0 else -1
-                    break
-            if sgn == s:
-                ok.append(s)
-        return ok[0] if len(ok) == 1 else 0
-
-    def advance(self, x, prev=0):
-        """From x on v = 0 to the end of the next slip.
-
-        ``prev`` is the direction of the slip that ended at x (0 if none): a switching
-        relay reverses it. Returns ``(end, x_next, segments)``: ``end`` a
-        :class:`PhaseEnd`; ``x_next`` the state on the section when ``end`` is
-        ``PhaseEnd.SECTION``, else the last state reached.
-        """
-        segs = []
-        xa = np.append(x, 1.0)
-        if self.switching:
-            s = -prev if prev else self.leaving_sign(x)
-            if s == 0:
-                return PhaseEnd.GRAZING, x, segs
-        else:
-            td = self.loop.applied(x)
-            if abs(td) <= self.Ts:
-                ev = self.stick.first_event(xa, self.tmax)
-                if ev is None:
-                    segs.append(Segment("stick", 0, x, self.tmax))
-                    return PhaseEnd.STUCK, x, segs
-                tau, xa_b, _ = ev
-                if tau > 0:
-                    segs.append(Segment("stick", 0, x, tau))
-                xa = xa_b
-                td = self.loop.applied(xa[:-1])
-            s = 1 if td > 0 else -1
-        ev = self.slip[s].first_event(xa, self.tmax)
-        if ev is None:
-            segs.append(Segment("slip", s, xa[:-1], self.tmax))
-            return PhaseEnd.SLIDING, xa[:-1], segs
-        tau, xa_e, _ = ev
-        if self.switching and not tau > 0:
-            return PhaseEnd.GRAZING, xa[:-1], segs
-        segs.append(Segment("slip", s, xa[:-1], tau))
-        return PhaseEnd.SECTION, self.to_section(xa_e[:-1]), segs
-
-    def start(self, x0):
-        """From an arbitrary state to the first zero-velocity state.
-
-        Returns ``(end, x, segments)`` as :meth:`advance`.
-        """
-        v = self.loop.velocity(x0)
-        if v == 0.0:
-            return PhaseEnd.SECTION, x0, []
-        s = 1 if v > 0 else -1
-        ev = self.slip[s].first_event(np.append(x0, 1.0), self.tmax)
-        if ev is None:
-            return PhaseEnd.SLIDING, x0, [Segment("slip", s, x0, self.tmax)]
-        tau, xa_e, _ = ev
-        return PhaseEnd.SECTION, self.to_section(xa_e[:-1]), [Segment("slip", s, x0, tau)]
-
-    def jacobian(self, segs):
-        """Jacobian of the map from the first segment's start to the last one's end.
-
-        Exact (no differencing): each phase contributes its transition matrix
-        ``e^{A_i tau_i}``; each event at which the flow changes contributes the saltation
-        matrix ``S = R + (f+ - R f-) grad g^T / (grad g . f-)`` (``R`` the Jacobian of the
-        reset: the projection onto ``v = 0`` at the end of a slip, the identity at a
-        breakaway; ``f-``, ``f+`` the vector fields before and after; ``g`` the event
-        function). The last event ends the map on the section: there the variation of
-        the event time projects onto it, ``S = R (I - f- grad g^T / (grad g . f-))``.
-        """
-        lp = self.loop
-        n = lp.n
-        Pr = self.reset
-        J = np.eye(n)
-        for i, sg in enumerate(segs):
-            fl = self.flow_of(sg)
-            E = expm(fl.M * sg.duration)
-            A, w = fl.M[:n, :n], fl.M[:n, n]
-            xm = E[:n, :n] @ sg.x0 + E[:n, n]
-            fm = A @ xm + w
-            if sg.kind == "slip":
-                grad, R = sg.sign * lp.c, Pr
-            else:
-                grad, R = (-self.q if self.q @ xm + self.q0 > 0 else self.q), np.eye(n)
-            den = grad @ fm
-            if i + 1 < len(segs):
-                nx = segs[i + 1]
-                fn = self.flow_of(nx)
-                fp = fn.M[:n, :n] @ nx.x0 + fn.M[:n, n]
-                S = R + np.outer(fp - R @ fm, grad) / den
-            else:
-                S = R @ (np.eye(n) - np.outer(fm, grad) / den)
-            J = S @ E[:n, :n] @ J
-        return J
-
-    def flow_of(self, seg):
-        return self.stick if seg.kind == "stick" else self.slip[seg.sign]
-
-    def friction_along(self, seg, X):
-        """Friction torque T along a segment's states X (rows)."""
-        if seg.kind == "slip":
-            return np.full(X.shape[0], -self.Tc * seg.sign)
-        return -(X @ self.q + self.q0)
-
-
-@keywords
-def sample_segment(flow, *, x0, duration, npts):
-    """States at npts evenly spaced times over [0, duration] (exact propagation).
-
-    Parameters
-    ----------
-    flow : Flow
-        The phase's affine flow.
-    x0 : ndarray, shape (n,)
-        State at the start of the phase.
-    duration : float
-        Length of the phase, s.
-    npts : int
-        Samples, both ends included.
-
-    Returns
-    -------
-    tuple
-        ``(t, X)``: the times from the start, s, and the states, one row each.
-    """
-    n1 = x0.size + 1
-    t = np.linspace(0.0, duration, npts)
-    if npts < 2 or duration <= 0:
-        return t[:1], np.append(x0, 1.0)[None, :-1]
-    dt = t[1] - t[0]
-    E = expm(flow.M * dt)
-    # blk powers of E cost blk (n+1)^3, the block starts npts / blk (n+1)^2: balanced
-    # near blk = sqrt(npts / (n+1)); the samples are one product of (n+1)^2 npts
-    blk = int(min(64, max(1, round(math.sqrt(npts / n1)))))
-    pw = np.empty((blk, n1, n1))
-    cur = np.eye(n1)
-    for k in range(blk):
-        pw[k] = cur
-        cur = E @ cur
-    Eblk = cur
-    # the state at the start of every block first (one matrix-vector product each),
-    # then all the samples at once as one matrix-matrix product: E^k x_b for k < blk
-    nb = -(-npts // blk)
-    starts = np.empty((n1, nb))
-    xa = np.append(x0, 1.0)
-    for b in range(nb):
-        starts[:, b] = xa
-        xa = Eblk @ xa
-    out = (pw.reshape(blk * n1, n1) @ starts).reshape(blk, n1, nb)
-    out = out.transpose(2, 0, 1).reshape(nb * blk, n1)[:npts]
-    return t, out[:, :-1]

@@ -24,7 +24,9 @@ from toolkit.core.signature import keywords
 __all__ = ["Motion", "Orbit", "LimitCycle", "CriticalRate"]
 
 
-class Motion(StrEnum):
+# the signature numpydoc reads for an enum is Enum's functional API (value, names,
+# module, ...), not parameters of this class: its members are looked up by value
+class Motion(StrEnum):  # numpydoc ignore=PR01
     """What the hybrid flow does from the start (``LimitCycle.motion``, exact method).
 
     A ``str`` enum: each member compares equal to its value (``Motion.CYCLE ==
@@ -50,6 +52,11 @@ class Motion(StrEnum):
 @dataclass(repr=False)
 class Orbit(_summary.Summary):
     """One period of an exact limit cycle, sampled densely.
+
+    Parameters
+    ----------
+    t, states, outputs, friction, stuck
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -88,6 +95,17 @@ class Orbit(_summary.Summary):
 @dataclass(repr=False)
 class LimitCycle(_summary.Summary):
     """A predicted friction limit cycle, or the verdict that there is none.
+
+    Parameters
+    ----------
+    exists, period, frequency, omega, amplitude, peak_to_peak, stuck_fraction, stable
+        The attributes of the same names.
+    method, reason, intersections, orbit, multipliers, events_per_period, drift
+        The attributes of the same names.
+    sliding_velocity, sliding_stable, motion, notes, name
+        The attributes of the same names.
+    _df
+        The describing-function analysis its plots draw (None unless ``method="df"``).
 
     Attributes
     ----------
@@ -199,6 +217,14 @@ class LimitCycle(_summary.Summary):
         the locus ``-1/N(A)`` of the describing function, zoomed on where they meet;
         each intersection is marked, filled when stable (Loeb), with its amplitude and
         frequency. ``ax``: an axes (a sequence, one per output) to draw on instead.
+
+        Parameters
+        ----------
+        outputs : str or sequence of str
+            The outputs drawn over one period, ``"exact"`` only (default the
+            velocity).
+        ax : matplotlib.axes.Axes or sequence of them, optional
+            Axes to draw on, one per output (default a new figure).
         """
         from toolkit.plotting import figures  # matplotlib: loaded when a figure is drawn
 
@@ -310,6 +336,11 @@ def _zoom_radius(H, points) -> float:
 @dataclass(repr=False)
 class CriticalRate(_summary.Summary):
     """The tracking rate below which a friction limit cycle appears.
+
+    Parameters
+    ----------
+    rate, lower, upper, method, evaluations, sliding_stable, reason
+        The attributes of the same names.
 
     Attributes
     ----------

@@ -25,7 +25,6 @@ from toolkit.analysis.results import LimitCycle
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
-from toolkit.simulation.simulator import simulate
 
 __all__ = ["SimulatedCycle", "compare_with_simulation"]
 
@@ -39,6 +38,13 @@ class SimulatedCycle(_summary.Summary):
     the last stick onset and the one ``events_per_period`` stick onsets before it (for a
     relay, Ts = Tc, which never sticks: between downward zero crossings of the velocity,
     one per period).
+
+    Parameters
+    ----------
+    period, peak_to_peak, stuck_fraction, events_per_period, t_start, t_end, duration, dt
+        The attributes of the same names.
+    settling, period_error, peak_to_peak_error, stuck_fraction_error, t, outputs, prediction
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -109,6 +115,11 @@ class SimulatedCycle(_summary.Summary):
         Returns a dict with ``period`` (relative), ``peak_to_peak`` (dict of relative
         errors, for the outputs both report) and ``stuck_fraction`` (absolute, NaN when
         the prediction has none); NaN throughout when ``prediction.exists`` is False.
+
+        Parameters
+        ----------
+        prediction : LimitCycle
+            The other prediction.
         """
         if not getattr(prediction, "exists", False):
             return {"period": math.nan, "peak_to_peak": {}, "stuck_fraction": math.nan}
@@ -125,6 +136,13 @@ class SimulatedCycle(_summary.Summary):
         The exact orbit is started at whichever of its stick onsets (zero crossings for a
         relay) makes it closest to the simulated one in velocity. Units as in
         :meth:`LimitCycle.plot`; ``ax``: axes to draw on (one per output).
+
+        Parameters
+        ----------
+        outputs : str or sequence of str
+            The measured outputs drawn (default the velocity).
+        ax : matplotlib.axes.Axes or sequence of them, optional
+            Axes to draw on, one per output (default a new figure).
         """
         from toolkit.plotting import figures  # matplotlib: loaded when a figure is drawn
 
@@ -265,6 +283,10 @@ def compare_with_simulation(plant, friction=None, *, prediction, rate=None, inpu
         raise check.ParameterError(
             "dt", f"dt must resolve the cycle (<= period / 20 = {T / 20:.4g} s), "
                   f"got {dt!r}")
+    # imported here, as in the old toolkit.limitcycle: a prediction does not load the
+    # simulator, only this comparison does
+    from toolkit.simulation.simulator import simulate
+
     res = simulate(plant, friction, duration=duration, dt=dt, inputs=inputs, x0=x0)
     names = list(res.outputs) if outputs is None else (
         [outputs] if isinstance(outputs, str) else list(outputs))

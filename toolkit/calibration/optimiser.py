@@ -30,6 +30,11 @@ __all__ = ["FitResult", "fit"]
 class FitResult(_summary.Summary):
     """The outcome of :func:`fit`.
 
+    Parameters
+    ----------
+    values, model, targets, before, after, cost, evaluations
+        The attributes of the same names.
+
     Attributes
     ----------
     values : dict

@@ -117,7 +117,42 @@ TRANSIENT_END = 20.0  # s; sticking after this counts as sticking in steady stat
 @keywords
 @dataclass(repr=False)
 class Evaluation(_summary.Summary):
-    """Every calibration figure of one model (units in the names)."""
+    """Every calibration figure of one model (units in the names).
+
+    Parameters
+    ----------
+    pp_mdeg : float
+        Peak-to-peak cross-elevation error at 0.3 mdeg/s without dither, mdeg.
+    xel_max_mdeg : float
+        Maximum absolute cross-elevation error of the same run, mdeg.
+    el_max_mdeg : float
+        Maximum absolute elevation error of the same run, mdeg.
+    stuck_fraction : dict of float to float
+        Rate (mdeg/s) -> fraction of the steps stuck after the transient, without
+        dither.
+    amplitudes : ndarray
+        Dither amplitudes of the sweep, deg/s.
+    xel_max_dither_mdeg : ndarray
+        Maximum absolute cross-elevation error at each amplitude, mdeg.
+    el_max_dither_mdeg : ndarray
+        Maximum absolute elevation error at each amplitude, mdeg.
+    best_amplitude : float
+        The sweep's amplitude of least cross-elevation error, deg/s (NaN without a
+        sweep).
+    xel_ratio_018 : float
+        Maximum cross-elevation error without dither over that with the paper's 0.18
+        deg/s dither.
+    el_ratio_018 : float
+        The same ratio of the elevation errors.
+    margins : toolkit.models.telescope.Margins, optional
+        The model's loop margins.
+    pinion_max_Nm : float
+        Maximum pinion torque per drive without dither at 0.3 mdeg/s, N m.
+    xel_018_mdeg : float
+        Maximum cross-elevation error with the paper's dither, mdeg.
+    el_018_mdeg : float
+        Maximum elevation error of the same run, mdeg.
+    """
 
     pp_mdeg: float
     xel_max_mdeg: float

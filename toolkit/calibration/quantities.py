@@ -1,6 +1,7 @@
-"""The model's values of the calibration quantities (:data:`~toolkit.calibration.targets.
-QUANTITIES`): window statistics and stuck fractions of batched runs on the reference
-simulator, the stick-slip onset, the breakaway torque and the linear loop's margins.
+"""The model's values of the calibration quantities
+(:data:`~toolkit.calibration.targets.QUANTITIES`): window statistics and stuck fractions
+of batched runs on the reference simulator, the stick-slip onset, the breakaway torque and
+the linear loop's margins.
 """
 
 from __future__ import annotations

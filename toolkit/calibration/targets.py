@@ -51,6 +51,11 @@ DITHERED = ("cross_elevation_pp", "cross_elevation_max", "elevation_max")
 class Target:
     """One measured number of the axis.
 
+    Parameters
+    ----------
+    quantity, value, rate, tolerance, bounds, name, dither_amplitude, dither_frequency
+        The attributes of the same names.
+
     Attributes
     ----------
     quantity : str
@@ -214,10 +219,15 @@ class Target:
 class FreeParameter:
     """A parameter to fit: scalar bounds (SI), or a factor on a per-mode list.
 
+    Parameters
+    ----------
+    name, bounds, values
+        The attributes of the same names.
+
     Attributes
     ----------
     name : str
-        A parameter of :data:`toolkit.models.telescope.SCHEMA`.
+        A parameter of :data:`toolkit.models.schema.SCHEMA`.
     bounds : (float, float) or None
         Search interval, SI (for a list parameter: of the factor on all its entries).
     values : tuple of float or None

@@ -111,7 +111,7 @@ def jsonable(obj):
 
 #: SI unit of the result fields the commands print as JSON, by field name, beside the
 #: signals, table columns and statistics of :data:`toolkit.core.units.SIGNAL_UNITS` and the
-#: model parameters of :data:`toolkit.models.telescope.SCHEMA` ("1": a ratio or a count)
+#: model parameters of :data:`toolkit.models.schema.SCHEMA` ("1": a ratio or a count)
 FIELD_UNITS = {
     # select: the design, its settings and the averaged system
     "predicted_cross_elevation_error": "rad", "predicted_elevation_error": "rad",

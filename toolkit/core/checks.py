@@ -39,7 +39,15 @@ def show_value(value) -> str:
 
 @keywords
 def real_scalar(name: str, value) -> float:
-    """Return ``value`` as a finite float, or raise naming ``name``."""
+    """Return ``value`` as a finite float, or raise naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    """
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise ParameterTypeError(name, f"{name} must be a real number, got {value!r} of "
                                        f"type {type(value).__name__}")
@@ -51,7 +59,15 @@ def real_scalar(name: str, value) -> float:
 
 @keywords
 def positive(name: str, value) -> float:
-    """A finite number > 0."""
+    """A finite number > 0.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    """
     x = real_scalar(name, value)
     if x <= 0.0:
         raise ParameterError(name, f"{name} must be > 0, got {value!r}")
@@ -60,7 +76,15 @@ def positive(name: str, value) -> float:
 
 @keywords
 def nonnegative(name: str, value) -> float:
-    """A finite number >= 0."""
+    """A finite number >= 0.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    """
     x = real_scalar(name, value)
     if x < 0.0:
         raise ParameterError(name, f"{name} must be >= 0, got {value!r}")
@@ -69,7 +93,19 @@ def nonnegative(name: str, value) -> float:
 
 @keywords
 def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=False) -> float:
-    """A finite number in the interval [lo, hi] (ends open where asked)."""
+    """A finite number in the interval [lo, hi] (ends open where asked).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    lo, hi : float
+        The ends of the interval.
+    lo_open, hi_open : bool
+        Whether the lower or upper end is excluded.
+    """
     x = real_scalar(name, value)
     bad_lo = x <= lo if lo_open else x < lo
     bad_hi = x >= hi if hi_open else x > hi
@@ -84,7 +120,17 @@ def in_range(name: str, value, lo: float, hi: float, *, lo_open=False, hi_open=F
 @keywords
 def time_window(name: str, value, start: float, end: float) -> tuple[float, float]:
     """A ``(t_start, t_end)`` pair in s with ``start <= t_start < t_end <= end``; the
-    entries are named ``name[0]`` and ``name[1]``."""
+    entries are named ``name[0]`` and ``name[1]``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    start, end : float
+        The earliest ``t_start`` and the latest ``t_end``, s.
+    """
     if not isinstance(value, tuple | list) or len(value) != 2:
         raise ParameterError(name, f"{name} must be a (t_start, t_end) pair in s, got "
                                    f"{value!r}")
@@ -94,7 +140,17 @@ def time_window(name: str, value, start: float, end: float) -> tuple[float, floa
 
 @keywords
 def choice(name: str, value, allowed: Iterable[str]) -> str:
-    """One of a fixed set of strings."""
+    """One of a fixed set of strings.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    allowed : iterable of str
+        The strings allowed.
+    """
     allowed = tuple(allowed)
     if not isinstance(value, str) or value not in allowed:
         raise ParameterError(name, f"{name} must be one of "
@@ -105,7 +161,17 @@ def choice(name: str, value, allowed: Iterable[str]) -> str:
 @keywords
 def real_array(name: str, value, *, what: str = "a real number or array of them") -> np.ndarray:
     """``value`` as a float array; anything that is not real numbers is a
-    ``ParameterTypeError`` naming ``name`` and ``what`` it must be. NaN and inf pass."""
+    ``ParameterTypeError`` naming ``name`` and ``what`` it must be. NaN and inf pass.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    what : str
+        What the value must be, for the error message.
+    """
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -115,14 +181,34 @@ def real_array(name: str, value, *, what: str = "a real number or array of them"
 @keywords
 def scalar_or_array(value, *, dtype=None):
     """``value`` as an array, or as a numpy scalar when it has no dimension: what a
-    function of a scalar-or-array argument returns."""
+    function of a scalar-or-array argument returns.
+
+    Parameters
+    ----------
+    value : array_like
+        The value.
+    dtype : data-type, optional
+        The array's type (default numpy's choice).
+    """
     arr = np.asarray(value, dtype=dtype)
     return arr[()] if arr.ndim == 0 else arr
 
 
 @keywords
 def finite_array(name: str, value, *, nonneg: bool = False, positive_: bool = False) -> np.ndarray:
-    """A float array with no NaN or inf (and, where asked, no negative or zero entry)."""
+    """A float array with no NaN or inf (and, where asked, no negative or zero entry).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    nonneg : bool
+        Refuse negative entries.
+    positive_ : bool
+        Refuse negative and zero entries.
+    """
     arr = real_array(name, value)
     if not np.all(np.isfinite(arr)):
         raise ParameterError(name, f"{name} must be finite, got {show_value(value)} containing "
@@ -142,6 +228,17 @@ def integer(name: str, value, *, minimum: int | None = None, what: str = "an int
 
     Floats are refused even when whole (``3.0``): a count given as a float is usually a
     unit mistake. ``what`` names the kind in the message (``"a non-negative integer"``).
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    minimum : int, optional
+        The smallest value allowed (default no bound).
+    what : str
+        The kind of integer, for the error message.
 
     Examples
     --------

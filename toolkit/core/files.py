@@ -33,7 +33,15 @@ def atomic_write(path: Path, text: str | bytes) -> None:
     """Write ``text`` to ``path`` through a temporary file in the same folder and
     ``os.replace``, so that a reader never sees a half-written file. The file gets the
     usual permissions (0666 less the umask), not the temporary file's 0600; on any
-    failure the temporary file is removed and the old file, if any, is left as it was."""
+    failure the temporary file is removed and the old file, if any, is left as it was.
+
+    Parameters
+    ----------
+    path : path-like
+        The file written.
+    text : str or bytes
+        Its new contents.
+    """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
@@ -57,6 +65,11 @@ def code_identity(*, packages: tuple[str, ...] = ("toolkit", "theory")) -> str:
 
     Any edit to those sources changes it, as a version number alone would not during
     development; a file added or removed changes it too.
+
+    Parameters
+    ----------
+    packages : tuple of str
+        The packages digested.
     """
     try:
         from importlib.metadata import version

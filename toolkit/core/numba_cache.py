@@ -72,6 +72,13 @@ class ToolkitCacheLocator(UserWideCacheLocator):
     toolkit package and only when ``NUMBA_CACHE_DIR`` is not set; the source stamp and
     the disambiguator are numba's (a hash of the source file, the line number).
 
+    Parameters
+    ----------
+    py_func : function
+        The function compiled.
+    py_file : str
+        Its source file.
+
     See Also
     --------
     install : puts this locator in numba's list.

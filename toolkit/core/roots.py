@@ -6,7 +6,7 @@ model's size; the predictors only need the bracketed root finder. This is the sa
 algorithm as ``scipy.optimize.brentq`` (the C routine ``brentq.c``: inverse quadratic
 interpolation or secant steps, kept when short enough, bisection otherwise, and a step
 of at least the tolerance), with the same tolerance rule and the same arithmetic, so it
-returns the same roots (``tests/test_roots.py`` compares both).
+returns the same roots (``tests/core/test_roots.py`` compares both).
 
 References
 ----------

@@ -59,6 +59,11 @@ def keywords(obj):
     the positional count (its options are checked where they are used). A method
     (first parameter ``self`` or ``cls``) is checked without its instance.
 
+    Parameters
+    ----------
+    obj : function or class
+        What to check: a function, or a class (its ``__init__``).
+
     Examples
     --------
     >>> from toolkit.core.signature import keywords

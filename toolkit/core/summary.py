@@ -36,7 +36,13 @@ Row = tuple[str, object, str]
 @keywords
 def factor(unit: str) -> float:
     """The factor from SI to ``unit`` (one of :data:`toolkit.core.units.UNITS` or ``"%"``; 1 for
-    any other unit, whose values are shown as they are)."""
+    any other unit, whose values are shown as they are).
+
+    Parameters
+    ----------
+    unit : str
+        The display unit.
+    """
     if unit == "%":
         return 0.01
     return UNITS[unit][1] if unit in UNITS else 1.0
@@ -51,6 +57,13 @@ def _number(x: float) -> str:
 @keywords
 def show(value, *, unit: str = "") -> str:
     """A value as the summary prints it, in ``unit`` (``value`` in SI).
+
+    Parameters
+    ----------
+    value : object
+        The value, in SI: a number, bool, None, text, complex number or array.
+    unit : str
+        The display unit (``""``: as it is).
 
     Examples
     --------
@@ -95,7 +108,13 @@ PLANT_UNITS = "plant units"
 
 @keywords
 def display_unit(si_unit: str) -> str:
-    """The unit an SI quantity is shown in: mdeg for rad, mdeg/s for rad/s, else itself."""
+    """The unit an SI quantity is shown in: mdeg for rad, mdeg/s for rad/s, else itself.
+
+    Parameters
+    ----------
+    si_unit : str
+        The quantity's SI unit.
+    """
     return _DISPLAY.get(si_unit, si_unit)
 
 
@@ -103,7 +122,13 @@ def display_unit(si_unit: str) -> str:
 def signal_unit(name: str) -> str:
     """The unit a named signal is shown in: mdeg and mdeg/s for the telescope model's
     angles and rates (:data:`toolkit.core.units.SIGNAL_UNITS`), ``"plant units"`` for the
-    convention's ``velocity`` and ``friction`` and for outputs the toolkit does not know."""
+    convention's ``velocity`` and ``friction`` and for outputs the toolkit does not know.
+
+    Parameters
+    ----------
+    name : str
+        The signal's name.
+    """
     if name in PLANT_OWN or name not in SIGNAL_UNITS:
         return PLANT_UNITS
     return display_unit(SIGNAL_UNITS[name])
@@ -112,7 +137,13 @@ def signal_unit(name: str) -> str:
 @keywords
 def display_name(name) -> str:
     """A system's name as a title may show it: ``""`` for none and for python-control's
-    generated ``sys[7]``, which names nothing."""
+    generated ``sys[7]``, which names nothing.
+
+    Parameters
+    ----------
+    name : str or None
+        The system's name (anything else counts as none).
+    """
     name = name if isinstance(name, str) else ""
     return "" if re.fullmatch(r"sys\[\d+\]", name.strip()) else name.strip()
 
@@ -128,6 +159,18 @@ def _cells(rows: Sequence[Row]) -> list[tuple[str, str, str]]:
 @keywords
 def text(title: str, rows: Sequence[Row]) -> str:
     """The title and one aligned line per row: ``label  value unit``.
+
+    Parameters
+    ----------
+    title : str
+        The first line.
+    rows : sequence of (str, object, str)
+        The rows: label, value (SI, or text, bool, None, array) and display unit;
+        past :data:`MAX_ROWS` the last row counts the rest.
+
+    See Also
+    --------
+    table_html : the same rows as an HTML table.
 
     Examples
     --------
@@ -146,7 +189,20 @@ def text(title: str, rows: Sequence[Row]) -> str:
 
 @keywords
 def table_html(title: str, rows: Sequence[Row]) -> str:
-    """The same rows as an HTML table (caption = title; columns quantity, value, unit)."""
+    """The same rows as an HTML table (caption = title; columns quantity, value, unit).
+
+    Parameters
+    ----------
+    title : str
+        The table's caption.
+    rows : sequence of (str, object, str)
+        The rows: label, value (SI, or text, bool, None, array) and display unit;
+        past :data:`MAX_ROWS` the last row counts the rest.
+
+    See Also
+    --------
+    text : the same rows as aligned text.
+    """
     e = html.escape
     body = "".join(f"<tr><td style=\"text-align:left\">{e(label)}</td>"
                    f"<td style=\"text-align:right\">{e(value)}</td>"

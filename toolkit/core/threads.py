@@ -53,7 +53,13 @@ def _one_thread():
 
 @keywords
 def single_blas(fn):
-    """Run ``fn`` with one BLAS thread (see the module), unless the user set one."""
+    """Run ``fn`` with one BLAS thread (see the module), unless the user set one.
+
+    Parameters
+    ----------
+    fn : callable
+        The function to wrap.
+    """
     if any(os.environ.get(k) for k in _USER_SET):
         return fn
 

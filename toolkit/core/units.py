@@ -83,6 +83,16 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
     Raises ``ValueError`` naming ``name`` when the text has no unit, an unknown unit, or
     a unit of another dimension.
 
+    Parameters
+    ----------
+    text : str
+        A number followed by its unit.
+    dimension : str
+        The dimension the unit must have, as in :data:`UNITS` (``"angle"``,
+        ``"rate"``, ...).
+    name : str
+        What the text is, for the error message.
+
     Examples
     --------
     >>> from toolkit.core.units import MDEG, parse_quantity
@@ -116,6 +126,15 @@ def counted(n, noun: str, *, plural: str | None = None) -> str:
     """``"1 case"``, ``"3 cases"``, ``"1 frequency"`` (with ``plural="frequencies"``): a
     count with its noun in the number it takes.
 
+    Parameters
+    ----------
+    n : int
+        The count.
+    noun : str
+        The noun, singular.
+    plural : str, optional
+        Its plural (default the noun with an ``s``).
+
     Examples
     --------
     >>> from toolkit.core.units import counted
@@ -135,6 +154,13 @@ def display_units(text: str, *, angle: str = "mdeg") -> str:
     ``at 6.7e-04 rad/s``) in mdeg/s, angles (``7.7e-07 rad``) in ``angle``; angular
     frequencies (``frequency 5.5 rad/s``) and compound units (``N m s/rad``) stay as
     they are.
+
+    Parameters
+    ----------
+    text : str
+        The message.
+    angle : str
+        The unit angles are shown in, a key of :data:`UNITS`.
 
     Examples
     --------

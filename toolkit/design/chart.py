@@ -26,6 +26,11 @@ __all__ = ["DesignChart", "design_chart"]
 class DesignChart(_summary.Summary):
     """Predicted maximum cross-elevation error over an (amplitude, frequency) grid.
 
+    Parameters
+    ----------
+    amplitudes, frequencies, cross_elevation_error, predicted, feasible, masks, design
+        The attributes of the same names.
+
     Attributes
     ----------
     amplitudes : numpy.ndarray

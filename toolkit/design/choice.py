@@ -13,7 +13,6 @@ from toolkit.analysis.limitcycle import predict_limit_cycle, shared_loops
 from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
 from toolkit.design.engine import waveform_coefficients
-from toolkit.design.law_validation import design_for_law
 from toolkit.design.predictor import DitherPredictor, friction_of
 from toolkit.design.results import DitherDesign, WaveformVerdict
 from toolkit.design.search import TIE, gaussian_design, periodic_design
@@ -152,6 +151,9 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     with shared_loops():  # the rate check and the no-dither check split the plant once
         design = _select_dither(model_or_plant, friction, rate, settings)
         if settings.law is not None:  # a law that changes the answer (law_validation)
+            # imported here: it loads the simulator, which a design without a law never runs
+            from toolkit.design.law_validation import design_for_law
+
             design = design_for_law(design, law=settings.law, redesign=lambda amps: (
                 _select_dither(model_or_plant, friction, rate,
                                replace(settings, amplitudes=amps))))

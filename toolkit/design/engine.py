@@ -143,7 +143,13 @@ class PredictionEngine:
         self.reversal_required = reversal_fundamental(Tc, Ts)
 
     def with_waveform(self, waveform: str) -> PredictionEngine:
-        """A copy for another waveform: the responses shared, its coefficients new."""
+        """A copy for another waveform: the responses shared, its coefficients new.
+
+        Parameters
+        ----------
+        waveform : {"sine", "triangle", "square"}
+            The other waveform.
+        """
         new = copy.copy(self)
         new.waveform = waveform
         new.coef = waveform_coefficients(waveform)
@@ -158,6 +164,15 @@ class PredictionEngine:
         applied torque reaches Ts. Returns ``(time s, dict of |output| at breakaway)``;
         ``(inf, zeros)`` when it never breaks away within ``horizon`` or the friction
         does not act directly on the velocity (``C_v B_f = 0``).
+
+        Parameters
+        ----------
+        outputs : sequence of str
+            The outputs whose error is returned.
+        horizon : float
+            The longest time searched, s.
+        step : float
+            The step of the search, s.
         """
         loop = self.loop
         Bf = loop.B[:, loop.i_f]
@@ -200,7 +215,13 @@ class PredictionEngine:
     # -- the averaged slow loop ---------------------------------------------------------
     def slowest_decay(self, k) -> np.ndarray:
         """Largest real part (1/s) among the poles of the averaged loop ``T = k v`` that
-        the velocity or pointing outputs see, for each gain in ``k`` (N m s/rad)."""
+        the velocity or pointing outputs see, for each gain in ``k`` (N m s/rad).
+
+        Parameters
+        ----------
+        k : float or array_like
+            Gains of the closed loop ``T = k v``, N m s/rad.
+        """
         loop = self.loop
         k = np.atleast_1d(np.asarray(k, dtype=float))
         Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
@@ -245,7 +266,14 @@ class PredictionEngine:
 
     def decay_on_grid(self, k: np.ndarray) -> np.ndarray:
         """``slowest_decay`` on a whole grid, through 24 gains spanning it (log-spaced,
-        linear interpolation in log |k|)."""
+        linear interpolation in log ``|k|``).
+
+        Parameters
+        ----------
+        k : ndarray
+            Gains of the closed loop ``T = k v`` on the grid, N m s/rad (0: no
+            slow loop, infinite decay).
+        """
         kk = np.abs(k[k != 0])
         if kk.size == 0:
             return np.full(k.shape, -np.inf)
@@ -264,7 +292,7 @@ class PredictionEngine:
         return self.H[:, 0, 0, 1]
 
     def blocked_torque_per_unit(self) -> np.ndarray:
-        """|H_dv / H_fv| |c_1|: fundamental applied torque at the held wheel per d0."""
+        """``|H_dv / H_fv| |c_1|``: fundamental applied torque at the held wheel per d0."""
         return np.abs(self.h_dv / self.h_fv) * abs(self.coef[0])
 
     def balance(self, d0) -> dict:
@@ -272,7 +300,13 @@ class PredictionEngine:
         part: the wheel's amplitude balance and slow loop (``a``, ``v_s``, ``k``,
         ``valid``), the breakaway torque and the band ratio, all the constraints need;
         with the friction's fundamental ``T1`` and the wheel's phase ``phi`` that
-        :meth:`waves` builds the outputs from."""
+        :meth:`waves` builds the outputs from.
+
+        Parameters
+        ----------
+        d0 : array_like
+            Commanded dither amplitudes, rad/s.
+        """
         Tc = self.Tc
         d0 = np.asarray(d0, dtype=float)[None, :]
         h_dv = self.h_dv[:, None]
@@ -319,7 +353,18 @@ class PredictionEngine:
         """Each output's peak over a dither period, the cross-elevation leakages and
         the slow residual, into ``out`` (from :meth:`balance` at the same ``d0``): at
         every grid point, or at the points of the boolean grid ``where`` (NaN
-        elsewhere)."""
+        elsewhere).
+
+        Parameters
+        ----------
+        out : dict
+            The predictions of :meth:`balance` at the same ``d0``, completed in
+            place.
+        d0 : array_like
+            Commanded dither amplitudes, rad/s.
+        where : ndarray of bool, optional
+            The grid points computed (default all).
+        """
         k, v_s, T1, phi = out["k"], out["v_s"], out["T1"], out["phi"]
         shape = k.shape
         K = HARMONICS.size

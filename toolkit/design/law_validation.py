@@ -86,6 +86,15 @@ def friction_variants(model) -> dict:
 class LawCheck(_summary.Summary):
     """Outcome of :func:`check_laws`: one entry per law, SI units (rad, rad/s, s).
 
+    Parameters
+    ----------
+    names, laws, cycling, quenched, max_xel, max_el, max_xel_off, pp_xel, pp_xel_off
+        The attributes of the same names.
+    stuck_on, stuck_off, predicted_xel, predicted_el, wheel_amplitude, sliding_amplitude
+        The attributes of the same names.
+    criteria, duration, dt, window, ramp
+        The attributes of the same names.
+
     Attributes
     ----------
     names : tuple of str
@@ -197,13 +206,18 @@ def check_laws(design, model, *, laws=None, duration: float = PAPER_RUN.duration
         The model; its plant is simulated.
     laws : dict of str to law, optional
         Name -> Karnopp, Stribeck or LuGre law; default :func:`friction_variants`.
-    duration, window, ramp
-        Protocol of :func:`toolkit.design.validation.validate` (s; default the paper's,
-        :data:`toolkit.simulation.protocol.PAPER_RUN`): every run starts at rest, the dither is
-        ramped in over ``ramp`` (0: switched on at t = 0), statistics over ``window``.
+    duration : float, optional
+        Length of every run, s; the protocol of :func:`toolkit.design.validation.validate`
+        (default the paper's, :data:`toolkit.simulation.protocol.PAPER_RUN`): every run
+        starts at rest.
     dt : float, optional
         Step, s; default that of :func:`toolkit.design.validation.validate` (about 320 steps per
         dither period, at most 1 ms).
+    window : (float, float), optional
+        The window the statistics are taken over, s (default the paper's).
+    ramp : float, optional
+        The time the dither is ramped in over, s (0: switched on at t = 0; default the
+        paper's).
     max_stuck_time : float, optional
         Longest stuck stretch of continuous motion, s; default a quarter dither period.
     max_pp_ratio : float

@@ -39,6 +39,15 @@ class Evaluation(_summary.Summary):
     Returned by :meth:`DitherPredictor.evaluate`; every array has the shape
     ``(frequencies.size, amplitudes.size)`` unless stated, and is read-only.
 
+    Parameters
+    ----------
+    amplitudes, frequencies, cross_elevation_error, elevation_error, wheel_amplitude
+        The attributes of the same names.
+    slow_rate, viscous_gain, predicted, dither_leakage, harmonic_leakage, residual
+        The attributes of the same names.
+    transient, breakaway, band_ratio, decay, delivery, masks, feasible
+        The attributes of the same names.
+
     Attributes
     ----------
     amplitudes : numpy.ndarray
@@ -209,7 +218,13 @@ class DitherPredictor:
         """The same predictor for another periodic waveform (``"sine"``,
         ``"triangle"``, ``"square"``): the loop's frequency responses, the start-up error
         and the delivery do not depend on it and are shared; only the waveform's
-        harmonic coefficients change."""
+        harmonic coefficients change.
+
+        Parameters
+        ----------
+        waveform : {"sine", "triangle", "square"}
+            The other waveform.
+        """
         if waveform not in PERIODIC_WAVEFORMS:
             raise check.ParameterError(
                 "waveform", f"waveform must be one of {', '.join(PERIODIC_WAVEFORMS)}, got "
@@ -244,7 +259,13 @@ class DitherPredictor:
 
     def slowest_decay(self, k) -> np.ndarray:
         """Slowest pole (1/s) of the averaged loop for each viscous gain ``k``
-        (N m s/rad) that the outputs see."""
+        (N m s/rad) that the outputs see.
+
+        Parameters
+        ----------
+        k : float or array_like
+            Viscous gains, N m s/rad.
+        """
         return self.engine.slowest_decay(k)
 
     def recorded(self) -> dict:
@@ -257,7 +278,13 @@ class DitherPredictor:
     def at_frequencies(self, frequencies) -> DitherPredictor:
         """The same predictor with ``frequencies`` (Hz, below the controller's Nyquist
         frequency) as its candidates: the loop's responses there are evaluated once, for
-        every :meth:`evaluate` of the copy (the design's refinement at one frequency)."""
+        every :meth:`evaluate` of the copy (the design's refinement at one frequency).
+
+        Parameters
+        ----------
+        frequencies : array_like
+            The candidate frequencies, Hz.
+        """
         new = copy.copy(self)
         new.engine, new.delivery = self._at(frequencies)
         new.frequencies = new.engine.f

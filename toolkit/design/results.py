@@ -25,6 +25,11 @@ __all__ = ["Constraint", "Relaxation", "Conflict", "WaveformVerdict", "DitherDes
 class Constraint(_summary.Summary):
     """One bound on the dither choice, evaluated at the chosen point.
 
+    Parameters
+    ----------
+    name, value, bound, kind, satisfied, explanation, unit
+        The attributes of the same names.
+
     Attributes
     ----------
     name : str
@@ -70,6 +75,11 @@ class Constraint(_summary.Summary):
 class Relaxation:
     """An option that relaxes a constraint of an infeasible design.
 
+    Parameters
+    ----------
+    keyword, flag, advice
+        The attributes of the same names.
+
     Attributes
     ----------
     keyword : str
@@ -89,6 +99,11 @@ class Relaxation:
 @dataclass(frozen=True, repr=False)
 class Conflict(_summary.Summary):
     """One constraint that, with the others, leaves no feasible dither.
+
+    Parameters
+    ----------
+    constraint, kind, limit, unit, text, relax
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -138,6 +153,23 @@ class WaveformVerdict(_summary.Summary):
     ``amplitude`` in rad/s (peak; standard deviation for gaussian), ``frequency`` in Hz
     (the hold rate for gaussian), ``predicted_cross_elevation_error`` in rad,
     ``fundamental_ratio`` the fundamental per unit peak of a periodic waveform.
+
+    Parameters
+    ----------
+    waveform : str
+        The waveform.
+    feasible : bool
+        Whether a dither of this waveform meets every constraint.
+    amplitude : float or None
+        Its best amplitude, rad/s (peak; standard deviation for gaussian).
+    predicted_cross_elevation_error : float or None
+        The predicted maximum cross-elevation error there, rad.
+    fundamental_ratio : float or None
+        The fundamental per unit peak of a periodic waveform.
+    explanation : str
+        Why it fares as it does.
+    frequency : float, optional
+        Its frequency, Hz (the hold rate for gaussian).
     """
 
     waveform: str
@@ -161,6 +193,17 @@ class WaveformVerdict(_summary.Summary):
 @dataclass(frozen=True, repr=False)
 class DitherDesign(_summary.Summary):
     """A chosen dither and the reasoning behind it, as data.
+
+    Parameters
+    ----------
+    feasible, reason, amplitude, frequency, waveform, rate, predicted_cross_elevation_error
+        The attributes of the same names.
+    predicted_elevation_error, wheel_amplitude, dither_leakage, harmonic_leakage, residual
+        The attributes of the same names.
+    transient, constraints, waveforms, averaged, settings, needed, undithered, conflicts
+        The attributes of the same names.
+    binding, mode_frequency, sample_rate
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -262,7 +305,13 @@ class DitherDesign(_summary.Summary):
     def dither(self, *, ramp: float = PAPER_RUN.ramp) -> Dither:
         """The chosen dither as a ``toolkit.friction.dither.Dither`` with a ramp-in of ``ramp`` s
         (default the paper's protocol's, :data:`toolkit.simulation.protocol.PAPER_RUN`: switched on
-        at t = 0)."""
+        at t = 0).
+
+        Parameters
+        ----------
+        ramp : float
+            The ramp-in time, s (0: switched on at t = 0).
+        """
         if not self.feasible:
             raise ValueError(f"design is not feasible ({self.reason}); there is no dither")
         return Dither(self.amplitude, self.frequency, self.waveform, ramp=ramp)

@@ -44,6 +44,23 @@ class Validation(_summary.Summary):
     All errors are maxima of the absolute value over ``window`` (rad); amplitudes are
     commanded dither amplitudes (rad/s) at the design's frequency.
 
+    Parameters
+    ----------
+    amplitudes, simulated_cross_elevation_error, simulated_elevation_error
+        The attributes of the same names.
+    simulated_stuck_fraction, predicted_cross_elevation_error, predicted_feasible
+        The attributes of the same names.
+    chosen_amplitude, frequency, chosen_simulated_cross_elevation_error
+        The attributes of the same names.
+    chosen_simulated_elevation_error, chosen_predicted_cross_elevation_error
+        The attributes of the same names.
+    chosen_predicted_elevation_error, undithered_cross_elevation_error
+        The attributes of the same names.
+    undithered_elevation_error, sweep_minimum, sweep_best_amplitude, ratio_to_sweep_minimum
+        The attributes of the same names.
+    prediction_ratio, window, dt, law
+        The attributes of the same names.
+
     Attributes
     ----------
     amplitudes : numpy.ndarray
@@ -130,6 +147,13 @@ class Validation(_summary.Summary):
         Simulated points, the predicted curve (dashed where a constraint fails) and the
         chosen amplitude, on log scales: amplitudes in deg/s, errors in ``error_unit``
         (``"mdeg"`` or ``"arcsec"``, ``dither --units``). ``ax``: an axes to draw on.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            An axes to draw on (default a new figure).
+        error_unit : {"mdeg", "arcsec"}
+            The unit of the errors drawn.
         """
         from toolkit.plotting import figures  # matplotlib: loaded when a figure is drawn
 
@@ -224,8 +248,8 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
         Simulate with this law instead (:mod:`toolkit.friction.laws`, e.g.
         ``toolkit.friction.laws.lugre_gbt_like(model)``), to check a design made for the paper's
         law under another one; the prediction stays the design's (made with the Tc and
-        Ts of ``friction`` or the model's law). :func:`toolkit.design.law_validation.
-        check_laws` does this over a set of variants.
+        Ts of ``friction`` or the model's law).
+        :func:`toolkit.design.law_validation.check_laws` does this over a set of variants.
 
     Returns
     -------

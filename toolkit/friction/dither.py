@@ -108,7 +108,13 @@ class Dither:
                 f"waveform={self.waveform!r}, ramp={self.ramp!r}, phase={self.phase!r}{extra})")
 
     def envelope(self, t) -> np.ndarray:
-        """Ramp-in envelope in [0, 1] at times ``t`` (s): raised cosine over ``ramp``."""
+        """Ramp-in envelope in [0, 1] at times ``t`` (s): raised cosine over ``ramp``.
+
+        Parameters
+        ----------
+        t : float or array_like
+            Times, s.
+        """
         t = np.atleast_1d(np.asarray(t, dtype=float))
         env = (t >= 0.0).astype(float)
         if self.ramp > 0.0:

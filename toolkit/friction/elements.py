@@ -65,6 +65,11 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
         """First-harmonic gain ``N(A)`` (N m per rad/s) at amplitudes ``A`` (rad/s).
 
         Vectorised; NaN where ``A`` is NaN. Raises ``ValueError`` for ``A < 0``.
+
+        Parameters
+        ----------
+        A : float or array_like
+            Amplitudes of the velocity at the law's input, rad/s, >= 0.
         """
         a = check.real_array("A", A, what="a real amplitude or array of them (rad/s)")
         if np.any(a < 0):
@@ -184,7 +189,15 @@ class DitheredFriction(FrictionElement):
 
     def bias_describing_function(self, A, B):
         """``(N_A, N_B)`` under ``B + A sin`` (quadrature); see
-        :func:`dithered_bias_describing_function`."""
+        :func:`dithered_bias_describing_function`.
+
+        Parameters
+        ----------
+        A : float or array_like
+            Amplitude of the slow sinusoid, rad/s.
+        B : float or array_like
+            Bias (mean rate), rad/s; broadcast with A.
+        """
         return dithered_bias_describing_function(A, B, self.Tc, self.d0, waveform=self.waveform)
 
     def __repr__(self):

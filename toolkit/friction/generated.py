@@ -62,25 +62,25 @@ def linear_gain_gaussian(T_c, d_0):
 
 
 def linearisation_error_sine(x):
-    """Relative error of the tangent at x = |v|/d0 > 0: theory.linearisation.relative_error('sine')."""
+    """Relative error of the tangent at ``x = |v|/d0 > 0``: theory.linearisation.relative_error('sine')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
         return numpy.where(numpy.less(x, 1), abs(x/numpy.arcsin(x) - 1), abs(2*x - numpy.pi)/numpy.pi)
 
 
 def linearisation_error_triangle(x):
-    """Relative error of the tangent at x = |v|/d0 > 0: theory.linearisation.relative_error('triangle')."""
+    """Relative error of the tangent at ``x = |v|/d0 > 0``: theory.linearisation.relative_error('triangle')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
         return numpy.where(numpy.less(x, 1), 0.0, abs(x - 1))
 
 
 def linearisation_error_square(x):
-    """Relative error of the tangent at x = |v|/d0 > 0: theory.linearisation.relative_error('square')."""
+    """Relative error of the tangent at ``x = |v|/d0 > 0``: theory.linearisation.relative_error('square')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
         return numpy.where(numpy.less(x, 1), 0.0, 1.0)
 
 
 def linearisation_error_gaussian(x):
-    """Relative error of the tangent at x = |v|/d0 > 0: theory.linearisation.relative_error('gaussian')."""
+    """Relative error of the tangent at ``x = |v|/d0 > 0``: theory.linearisation.relative_error('gaussian')."""
     with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
         return abs(numpy.sqrt(2)*x - numpy.sqrt(numpy.pi)*scipy.special.erf((1/2)*numpy.sqrt(2)*x))/(numpy.sqrt(numpy.pi)*scipy.special.erf((1/2)*numpy.sqrt(2)*x))
 

@@ -23,9 +23,9 @@ For the Stribeck law (:class:`toolkit.friction.laws.Stribeck`, odd element
 For LuGre (:class:`toolkit.friction.laws.LuGre`):
 
 - :func:`lugre_presliding_describing_function`: the DF at small amplitude, a spring
-  ``sigma0`` with dampers ``sigma1 + sigma2`` (:func:`theory.stribeck.
-  lugre_presliding_describing_function`): a dither in this regime deflects the contact
-  and does not slide it;
+  ``sigma0`` with dampers ``sigma1 + sigma2``
+  (:func:`theory.stribeck.lugre_presliding_describing_function`): a dither in this regime
+  deflects the contact and does not slide it;
 - :func:`lugre_sliding_amplitude`: the velocity amplitude ``omega Ts / sigma0`` at which
   a sinusoid's deflection amplitude ``A / omega`` reaches the breakaway deflection
   ``Ts / sigma0``: well below it the contact is a spring, well above it slides;
@@ -127,7 +127,7 @@ def excess_image(v, vs, d0, *, waveform="sine", delta=2.0):
     the dither phase (sine), value (triangle) or standard score (Gaussian, truncated at
     8 sigma), split where ``v + w = 0`` (the jump of e) and graded towards it in steps of
     ``vs / d0`` (relative error below 1e-9 against the closed forms, and against
-    adaptive quadrature for the sine, tests/test_law_analysis.py).
+    adaptive quadrature for the sine, tests/friction/test_law_analysis.py).
 
     Parameters
     ----------
@@ -184,7 +184,8 @@ def stribeck_describing_function(A, law):
     A : float or array_like
         Velocity amplitude at the law's input, rad/s, > 0.
     law : Stribeck or LuGre
-        (LuGre: its steady-state characteristic, the Stribeck law.)
+        The friction law (a LuGre law stands for its steady-state characteristic, the
+        Stribeck law).
 
     Returns
     -------
@@ -220,6 +221,8 @@ def stribeck_smooth_image(v, law, d0, *, waveform="sine"):
     v : float or array_like
         Slow rate, rad/s.
     law : Stribeck or LuGre
+        The friction law (a LuGre law stands for its steady-state characteristic, the
+        Stribeck law).
     d0 : float
         Dither amplitude at the law's input (sigma for "gaussian"), rad/s, > 0.
     waveform : {"sine", "triangle", "square", "gaussian"}
@@ -264,6 +267,8 @@ def stribeck_dithered_describing_function(A, law, d0, *, waveform="sine"):
     A : float or array_like
         Amplitude of the slow sinusoid, rad/s, > 0.
     law : Stribeck or LuGre
+        The friction law (a LuGre law stands for its steady-state characteristic, the
+        Stribeck law).
     d0 : float
         Dither amplitude at the law's input (sigma for "gaussian"), rad/s, > 0.
     waveform : {"sine", "triangle", "square", "gaussian"}
@@ -285,7 +290,14 @@ def stribeck_dithered_describing_function(A, law, d0, *, waveform="sine"):
 
 @keywords
 class StribeckFriction(ct.DescribingFunctionNonlinearity):
-    """The Stribeck law as an odd static element ``F(u)`` for python-control's DF tools."""
+    """The Stribeck law as an odd static element ``F(u)`` for python-control's DF tools.
+
+    Parameters
+    ----------
+    law : Stribeck or LuGre
+        The friction law (a LuGre law stands for its steady-state characteristic,
+        the Stribeck law).
+    """
 
     def __init__(self, law):
         super().__init__()
@@ -306,7 +318,18 @@ class StribeckFriction(ct.DescribingFunctionNonlinearity):
 
 @keywords
 class DitheredStribeckFriction(ct.DescribingFunctionNonlinearity):
-    """The dithered Stribeck law (its smooth image) as an odd static element."""
+    """The dithered Stribeck law (its smooth image) as an odd static element.
+
+    Parameters
+    ----------
+    law : Stribeck or LuGre
+        The friction law (a LuGre law stands for its steady-state characteristic,
+        the Stribeck law).
+    d0 : float
+        Dither amplitude at the law's input (sigma for "gaussian"), rad/s, > 0.
+    waveform : {"sine", "triangle", "square", "gaussian"}
+        The dither's waveform.
+    """
 
     def __init__(self, law, d0, *, waveform="sine"):
         super().__init__()
@@ -332,9 +355,9 @@ def lugre_presliding_describing_function(omega, law):
     """Small-amplitude describing function of the LuGre law: a spring and a damper.
 
     ``N(omega) = sigma1 + sigma2 + sigma0 / (j omega)`` (complex, N m per rad/s), from
-    the law linearised at rest (:func:`theory.stribeck.
-    lugre_presliding_describing_function`): the friction force responds to the
-    deflection like a spring of stiffness sigma0. Valid for velocity amplitudes well
+    the law linearised at rest
+    (:func:`theory.stribeck.lugre_presliding_describing_function`): the friction force
+    responds to the deflection like a spring of stiffness sigma0. Valid for velocity amplitudes well
     below :func:`lugre_sliding_amplitude`.
 
     Parameters
@@ -342,6 +365,7 @@ def lugre_presliding_describing_function(omega, law):
     omega : float or array_like
         Angular frequency, rad/s, > 0.
     law : LuGre
+        The friction law.
     """
     if not isinstance(law, LuGre):
         raise check.ParameterTypeError(
@@ -360,11 +384,12 @@ def lugre_sliding_amplitude(law, frequency) -> float:
     bristle term ``sigma0 |v| z / g(v)`` is negligible and the contact is the spring of
     :func:`lugre_presliding_describing_function`; well above it the contact slides over
     most of the cycle and the DF approaches that of the Stribeck law
-    (tests/test_law_analysis.py measures both).
+    (tests/friction/test_law_analysis.py measures both).
 
     Parameters
     ----------
     law : LuGre
+        The friction law.
     frequency : float
         Hz, > 0.
     """
@@ -390,8 +415,9 @@ def lugre_describing_function(A, omega, law, *, periods: int = 6, steps: int = 4
     A : float or array_like
         Velocity amplitudes, > 0.
     omega : float
-        rad/s, > 0.
+        Angular frequency, rad/s, > 0.
     law : LuGre
+        The friction law.
     periods, steps : int
         Periods simulated (>= 2) and steps per period (>= 200).
 
@@ -449,6 +475,8 @@ def stribeck_bias_describing_function(A, B, law):
     B : float or array_like
         Bias (mean rate), rad/s; broadcast with A.
     law : Stribeck or LuGre
+        The friction law (a LuGre law stands for its steady-state characteristic, the
+        Stribeck law).
 
     Returns
     -------
@@ -482,10 +510,17 @@ def stribeck_bias_describing_function(A, B, law):
 class StribeckLevel(float):
     """The Coulomb level Tc of a Stribeck law, carrying the law.
 
-    The describing-function limit-cycle method (:func:`toolkit.analysis.limitcycle.
-    predict_limit_cycle` with ``method="df"``) works with the Coulomb level as a number
-    (scales, the sliding equilibrium); given this instead, its bias-plus-sinusoid DF is
-    the Stribeck law's (:func:`stribeck_bias_describing_function`).
+    The describing-function limit-cycle method
+    (:func:`toolkit.analysis.limitcycle.predict_limit_cycle` with ``method="df"``) works
+    with the Coulomb level as a number (scales, the sliding equilibrium); given this
+    instead, its bias-plus-sinusoid DF is the Stribeck law's
+    (:func:`stribeck_bias_describing_function`).
+
+    Parameters
+    ----------
+    law : Stribeck or LuGre
+        The friction law (a LuGre law stands for its steady-state characteristic,
+        the Stribeck law).
     """
 
     def __new__(cls, law):

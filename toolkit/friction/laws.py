@@ -90,7 +90,7 @@ def stribeck_curve(v, Tc, Ts, vs, *, delta=2.0):
     Returns
     -------
     float or ndarray
-        g(v) >= Tc, even in v, g(0) = Ts.
+        The curve ``g(v) >= Tc`` (unit of Tc): even in v, ``g(0) = Ts``.
 
     See Also
     --------
@@ -137,7 +137,7 @@ class Stribeck:
     Assumption made here: after breakaway the friction over the step that leaves the
     band is ``-Ts sgn(Td)``, the curve's value at zero speed (continuous in v, unlike
     the paper's drop to Tc). With ``Ts == Tc`` and ``sigma2 == 0`` the law is the paper's
-    Karnopp law exactly (tests/test_laws.py checks the simulator agrees bit for bit).
+    Karnopp law exactly (tests/friction/test_laws.py checks the simulator agrees bit for bit).
     """
 
     Tc: float
@@ -177,11 +177,27 @@ class Stribeck:
         return Karnopp(self.Tc, self.Ts, self.vc)
 
     def curve(self, v):
-        """Stribeck curve g(v) (N m or N), even in v."""
+        """Stribeck curve g(v) (N m or N), even in v.
+
+        Parameters
+        ----------
+        v : float or array_like
+            Velocity, rad/s or m/s.
+
+        See Also
+        --------
+        toolkit.friction.laws.stribeck_curve : the same curve, of any levels.
+        """
         return stribeck_curve(v, self.Tc, self.Ts, self.vs, delta=self.delta)
 
     def steady(self, v):
-        """Steady sliding friction force ``F(v) = g(v) sgn(v) + sigma2 v`` (T = -F)."""
+        """Steady sliding friction force ``F(v) = g(v) sgn(v) + sigma2 v`` (T = -F).
+
+        Parameters
+        ----------
+        v : float or array_like
+            Velocity, rad/s or m/s.
+        """
         v = check.finite_array("v", v)
         out = self.curve(v) * np.sign(v) + self.sigma2 * v
         return out[()] if np.ndim(out) == 0 else out
@@ -276,28 +292,66 @@ class LuGre:
         return self.Tc / self.sigma0
 
     def curve(self, v):
-        """Stribeck curve g(v) (N m or N)."""
+        """Stribeck curve g(v) (N m or N).
+
+        Parameters
+        ----------
+        v : float or array_like
+            Velocity, rad/s or m/s.
+
+        See Also
+        --------
+        toolkit.friction.laws.stribeck_curve : the same curve, of any levels.
+        """
         return stribeck_curve(v, self.Tc, self.Ts, self.vs, delta=self.delta)
 
     def bristle_rate(self, v, z):
-        """dz/dt of [1]_ eq. (1) (rad/s or m/s)."""
+        """dz/dt of [1]_ eq. (1) (rad/s or m/s).
+
+        Parameters
+        ----------
+        v : float or array_like
+            Velocity, rad/s or m/s.
+        z : float or array_like
+            Bristle deflection, rad or m.
+        """
         v = check.finite_array("v", v)
         z = check.finite_array("z", z)
         return v - self.sigma0 * np.abs(v) * z / self.curve(v)
 
     def force(self, v, z):
-        """Friction force F = sigma0 z + sigma1 dz/dt + sigma2 v (N m or N); T = -F."""
+        """Friction force F = sigma0 z + sigma1 dz/dt + sigma2 v (N m or N); T = -F.
+
+        Parameters
+        ----------
+        v : float or array_like
+            Velocity, rad/s or m/s.
+        z : float or array_like
+            Bristle deflection, rad or m.
+        """
         v = check.finite_array("v", v)
         return self.sigma0 * np.asarray(z) + self.sigma1 * self.bristle_rate(v, z) \
             + self.sigma2 * v
 
     def steady(self, v):
-        """Steady-state friction force ``g(v) sgn(v) + sigma2 v`` ([1]_ eq. 5)."""
+        """Steady-state friction force ``g(v) sgn(v) + sigma2 v`` ([1]_ eq. 5).
+
+        Parameters
+        ----------
+        v : float or array_like
+            Velocity, rad/s or m/s.
+        """
         return self.stribeck.steady(v)
 
     def contact_frequency(self, inertia: float) -> float:
         """Pre-sliding natural frequency ``sqrt(sigma0 / inertia)`` of an inertia (kg m^2
-        or kg) held by the bristles alone, rad/s."""
+        or kg) held by the bristles alone, rad/s.
+
+        Parameters
+        ----------
+        inertia : float
+            The inertia, kg m^2 (or the mass, kg), > 0.
+        """
         J = check.positive("inertia", inertia)
         return math.sqrt(self.sigma0 / J)
 
@@ -413,7 +467,7 @@ def lugre_gbt_like(model, *, microslip: float = GBT_MICROSLIP,
     delta : float
         Stribeck exponent (assumed 2).
     viscous : float
-        sigma2, N m s/rad (assumed 0).
+        The viscous coefficient sigma2, N m s/rad (assumed 0).
 
     See Also
     --------

@@ -160,6 +160,19 @@ class LinearLoop:
 
         Returns an array of shape ``(len(w), len(outputs), len(inputs))``: one complex
         solve per frequency, batched.
+
+        Parameters
+        ----------
+        w : float or array_like
+            Angular frequencies, rad/s.
+        inputs : sequence of str or int
+            The inputs, by name or index.
+        outputs : sequence of str or int
+            The outputs, by name or index.
+        A, B, C, D : ndarray, optional
+            Matrices of another loop with the same inputs and outputs, used
+            instead of this loop's (default this loop's ``A``, ``B``, ``C``,
+            ``D``).
         """
         A = self.A if A is None else A
         B = self.B if B is None else B
@@ -182,6 +195,15 @@ class LinearLoop:
 
         Marginal modes (a rigid-body angle that ramps while tracking) are allowed when
         no watched output sees them; they are split off with an ordered Schur form.
+
+        Parameters
+        ----------
+        u : ndarray
+            The constant value of every plant input, in the plant's units.
+        A, B, C, D : ndarray, optional
+            Matrices of another loop with the same inputs and outputs, used
+            instead of this loop's (default this loop's ``A``, ``B``, ``C``,
+            ``D``).
         """
         A = self.A if A is None else A
         B = self.B if B is None else B
@@ -211,7 +233,16 @@ class LinearLoop:
 
 @keywords
 def as_loop(plant, *, name: str = "plant") -> LinearLoop:
-    """A ``LinearLoop`` from a plant or from a model with a ``.plant`` attribute."""
+    """A ``LinearLoop`` from a plant or from a model with a ``.plant`` attribute.
+
+    Parameters
+    ----------
+    plant : plant or model or LinearLoop
+        A plant of the convention, a model with a ``.plant``, or a loop (returned as
+        it is).
+    name : str
+        The loop's name, for messages.
+    """
     if isinstance(plant, LinearLoop):
         return plant
     return LinearLoop(plant_of(plant), name)
@@ -219,7 +250,15 @@ def as_loop(plant, *, name: str = "plant") -> LinearLoop:
 
 @keywords
 def coulomb_torque(friction, *, name: str = "friction") -> tuple[float, float]:
-    """``(Tc, Ts)`` of a friction law (``Karnopp`` or anything with ``Tc`` and ``Ts``)."""
+    """``(Tc, Ts)`` of a friction law (``Karnopp`` or anything with ``Tc`` and ``Ts``).
+
+    Parameters
+    ----------
+    friction : friction law
+        Anything with ``Tc`` (and optionally ``Ts``; default ``Tc``), plant units.
+    name : str
+        What the law is, for the error message.
+    """
     if not hasattr(friction, "Tc"):
         raise check.ParameterTypeError(
             name, f"{name} must be a friction law with attributes Tc and Ts (for "
@@ -231,7 +270,20 @@ def coulomb_torque(friction, *, name: str = "friction") -> tuple[float, float]:
 
 @keywords
 def exogenous_vector(loop: LinearLoop, *, rate=None, inputs=None, need_rate=False) -> np.ndarray:
-    """Constant input vector from ``rate`` (to the input ``rate``) and ``inputs``."""
+    """Constant input vector from ``rate`` (to the input ``rate``) and ``inputs``.
+
+    Parameters
+    ----------
+    loop : LinearLoop
+        The loop.
+    rate : float, optional
+        The tracking rate, rad/s, > 0, for the input ``rate``.
+    inputs : dict of str to float, optional
+        Constant values of other inputs, in the plant's units (not ``friction``).
+    need_rate : bool
+        Refuse a loop with a ``rate`` input when neither ``rate`` nor ``inputs``
+        gives it.
+    """
     u = np.zeros(len(loop.inputs))
     inputs = {} if inputs is None else dict(inputs)
     if rate is not None:
@@ -308,6 +360,15 @@ def wheel_amplitude_balance(h_dv, h_fv, drive, bias, Tc):
 @dataclass(frozen=True, repr=False)
 class AveragedSystem(_summary.Summary):
     """The averaged linear system of eq. 15 and the quantities it was built from.
+
+    Parameters
+    ----------
+    matrices, valid, reason, commanded_amplitude, wheel_amplitude, wheel_phasor, frequency
+        The attributes of the same names.
+    waveform, k, k_o, slow_wheel_rate, linear_band_ratio, linear_band_limit, in_linear_band
+        The attributes of the same names.
+    roots
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -388,7 +449,16 @@ class AveragedSystem(_summary.Summary):
 
 @keywords
 def dither_parameters(dither, *, name: str = "dither") -> tuple[float, float, str]:
-    """``(amplitude rad/s, frequency Hz, waveform)`` of a dither object."""
+    """``(amplitude rad/s, frequency Hz, waveform)`` of a dither object.
+
+    Parameters
+    ----------
+    dither : Dither
+        Anything with ``amplitude`` (rad/s), ``frequency`` (Hz) and optionally
+        ``waveform`` (default sine).
+    name : str
+        What the dither is, for the error message.
+    """
     for attr in ("amplitude", "frequency"):
         if not hasattr(dither, attr):
             raise check.ParameterTypeError(

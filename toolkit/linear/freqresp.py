@@ -13,7 +13,7 @@ thread whatever the number of frequencies.
 
 The result agrees with the dense solve to 1e-10 of each response's peak, and to about
 1e-5 relatively where a response is 1e-6 of its peak: the dense solve itself moves by
-as much under a change of realisation (``tests/test_freqresp.py`` compares both on
+as much under a change of realisation (``tests/linear/test_freqresp.py`` compares both on
 lightly damped structural models and badly scaled realisations). Scans use it on
 models of ``MIN_STATES`` states or more; a single frequency refined to full precision
 (root finding on the phase) and small models keep the dense solve.
@@ -38,7 +38,15 @@ MIN_FREQUENCIES = 8
 
 @keywords
 def use_hessenberg(n: int, n_frequencies: int) -> bool:
-    """Whether a scan of ``n_frequencies`` on ``n`` states takes the Hessenberg path."""
+    """Whether a scan of ``n_frequencies`` on ``n`` states takes the Hessenberg path.
+
+    Parameters
+    ----------
+    n : int
+        States of the system.
+    n_frequencies : int
+        Frequencies of the scan.
+    """
     return n >= MIN_STATES and n_frequencies >= MIN_FREQUENCIES
 
 
@@ -62,7 +70,15 @@ class HessenbergForm:
         self.H = np.ascontiguousarray(H)
 
     def project(self, B, C):
-        """``(Q^T T^{-1} B, C T Q)``: the input and output matrices in the reduced basis."""
+        """``(Q^T T^{-1} B, C T Q)``: the input and output matrices in the reduced basis.
+
+        Parameters
+        ----------
+        B : (n, m) array_like
+            Input columns.
+        C : (p, n) array_like
+            Output rows.
+        """
         B = np.asarray(B, dtype=float).reshape(self.n, -1)
         C = np.asarray(C, dtype=float).reshape(-1, self.n)
         Bh = self.Q.T @ (B / self.scale[:, None])
@@ -70,7 +86,17 @@ class HessenbergForm:
         return np.ascontiguousarray(Bh), np.ascontiguousarray(Ch)
 
     def response(self, w, B, C) -> np.ndarray:
-        """``C (j w I - A)^{-1} B`` for every ``w`` (rad/s): shape ``(len(w), p, m)``."""
+        """``C (j w I - A)^{-1} B`` for every ``w`` (rad/s): shape ``(len(w), p, m)``.
+
+        Parameters
+        ----------
+        w : array_like
+            Angular frequencies, rad/s.
+        B : (n, m) array_like
+            Input columns.
+        C : (p, n) array_like
+            Output rows.
+        """
         w = np.ascontiguousarray(np.atleast_1d(np.asarray(w, dtype=float)))
         Bh, Ch = self.project(B, C)
         from toolkit.linear.freqresp_kernel import hessenberg_response  # numba, on first use
@@ -120,7 +146,19 @@ def frequency_response(A, B, C, w, *, form: HessenbergForm | None = None) -> np.
 @keywords
 def dense_response(A, B, C, w) -> np.ndarray:
     """The reference: one dense complex LU per frequency (O(n^3) each), in chunks so
-    that memory stays under about 64 MB whatever ``len(w)``."""
+    that memory stays under about 64 MB whatever ``len(w)``.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        State matrix.
+    B : (n, m) array_like
+        Input columns.
+    C : (p, n) array_like
+        Output rows.
+    w : array_like
+        Angular frequencies, rad/s.
+    """
     A = np.asarray(A, dtype=float)
     n = A.shape[0]
     w = np.atleast_1d(np.asarray(w, dtype=float))

@@ -46,6 +46,11 @@ VELOCITY = "velocity"
 class PlantMatrices:
     """A plant that follows the convention, as float arrays and labels.
 
+    Parameters
+    ----------
+    A, B, C, D, inputs, outputs, states, friction, velocity, exogenous, name
+        The attributes of the same names.
+
     Attributes
     ----------
     A, B, C, D : numpy.ndarray
@@ -137,6 +142,11 @@ def plant_of(model_or_plant):
     :class:`toolkit.models.telescope.TelescopeModel` does) gives those, so that no
     python-control object is built; another model gives its ``.plant``; anything else
     (a ``control.StateSpace``, a :class:`PlantMatrices`) is returned as it is.
+
+    Parameters
+    ----------
+    model_or_plant : model or plant
+        A model (anything with a ``plant``), or a plant of the convention.
     """
     pm = getattr(model_or_plant, "plant_matrices", None)
     if isinstance(pm, PlantMatrices):

@@ -29,6 +29,19 @@ def relay_plant(*, p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
     describing function finds two cycles: a stable one and a small unstable one
     (amplitude 0.175 Tc at 0.881 Hz), both real (the exact method finds an unstable
     relay cycle of period 1.24 s beside the stable one of 2.90 s).
+
+    Parameters
+    ----------
+    p : float
+        The real pole, rad/s.
+    wp : float
+        Natural frequency of the complex poles, rad/s.
+    zp : float
+        Damping ratio of the complex poles.
+    wz : float
+        Natural frequency of the complex zeros, rad/s.
+    zz : float
+        Damping ratio of the complex zeros.
     """
     num = [1.0, 2 * zz * wz, wz**2]
     den = np.polymul([1.0, p], [1.0, 2 * zp * wp, wp**2])
@@ -39,7 +52,19 @@ def relay_plant(*, p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
 
 @keywords
 def pid_mass(*, m=1.0, kp=4.0, kd=2.0, ki=2.0):
-    """Mass m (kg) positioned by a PID loop; states position, velocity, error integral."""
+    """Mass m (kg) positioned by a PID loop; states position, velocity, error integral.
+
+    Parameters
+    ----------
+    m : float
+        The mass, kg.
+    kp : float
+        Proportional gain, N/m.
+    kd : float
+        Derivative gain, N s/m.
+    ki : float
+        Integral gain, N/(m s).
+    """
     A = np.array([[0, 1, 0], [-kp / m, -kd / m, -ki / m], [1, 0, 0]], dtype=float)
     B = np.array([[0, 0], [1 / m, kp / m], [0, -1]], dtype=float)
     C = np.array([[0, 1, 0], [1, 0, 0], [-kp, -kd, -ki]], dtype=float)
@@ -55,7 +80,27 @@ def two_mass(*, J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=
     load J2; PI rate loop on the drive rate, PI position loop on the load angle with
     rate feedforward, tracking a constant rate r. States: reference angle, drive angle
     and rate, load angle and rate, rate-loop and position-loop integrals. The absolute
-    angles ramp (one invariant direction); the error output is bounded."""
+    angles ramp (one invariant direction); the error output is bounded.
+
+    Parameters
+    ----------
+    J1 : float
+        Drive inertia, kg m^2.
+    J2 : float
+        Load inertia, kg m^2.
+    k : float
+        Stiffness of the spring between them, N m/rad.
+    cdamp : float
+        Damping of the spring, N m s/rad.
+    kv : float
+        Proportional gain of the rate loop, N m s/rad.
+    ki_v : float
+        Integral gain of the rate loop, N m/rad.
+    kp : float
+        Proportional gain of the position loop, 1/s.
+    ki_p : float
+        Integral gain of the position loop, 1/s^2.
+    """
     n = 7
     I = np.eye(n)
     TR, T1, W1, T2, W2, ZV, ZP = range(n)
@@ -83,6 +128,13 @@ def pulled_mass(*, m=1.0, k=2.0):
     The stick-slip example of the LuGre paper (Canudas de Wit et al., IEEE TAC 40(3),
     1995, section IV: unit mass, k = 2 N/m, pulled at 0.1 m/s). States: spring
     extension e (m) and mass velocity v (m/s); outputs velocity and spring_force = k e.
+
+    Parameters
+    ----------
+    m : float
+        The mass, kg.
+    k : float
+        The spring's stiffness, N/m.
     """
     A = np.array([[0.0, -1.0], [k / m, 0.0]])
     B = np.array([[0.0, 1.0], [1.0 / m, 0.0]])
@@ -104,6 +156,16 @@ def gbt_with_modes(*, n_states: int = 64, f_hi: float = 9.5, damping: float = 0.
     stays stable; their output gains repeat those of the model's modes in turn. The
     extra modes are illustrative, not a model of any telescope. Returns a
     :class:`toolkit.models.telescope.TelescopeModel`.
+
+    Parameters
+    ----------
+    n_states : int
+        The states of the model: at least the built-in model's, more by an even
+        number.
+    f_hi : float
+        Frequency of the highest extra mode, Hz.
+    damping : float
+        Damping ratio of the extra modes.
     """
     base = gbt()
     n_base = base.plant.nstates

@@ -146,6 +146,11 @@ DESCRIPTIONS: Mapping[str, str] = {
 class Parameter:
     """One model parameter with its unit, coordinate and provenance.
 
+    Parameters
+    ----------
+    value, unit, coordinate, provenance, note, origin, given
+        The attributes of the same names.
+
     Attributes
     ----------
     value : float or tuple of float

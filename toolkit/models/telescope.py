@@ -130,8 +130,6 @@ from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-export
     is_built_in,
     state_names,
 )
-from toolkit.simulation.simulator import simulate
-from toolkit.simulation.steps import StepWarning, step_for
 
 if TYPE_CHECKING:
     import control as ct
@@ -145,6 +143,13 @@ __all__ = ["TelescopeModel", "Margins", "gbt", "gbt_dithered", "from_toml", "tem
 @dataclass(frozen=True, repr=False)
 class Margins(_summary.Summary):
     """Stability margins of the friction-free loops.
+
+    Parameters
+    ----------
+    rate_gain_margin, rate_phase_margin, rate_crossover, position_gain_margin
+        The attributes of the same names.
+    position_phase_margin, position_crossover, min_damping, poles, stable
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -216,6 +221,14 @@ class TelescopeModel:
         The file the model was read from (None when built in Python).
     description : str
         The file's ``description`` ("" when none).
+
+    Parameters
+    ----------
+    params : Mapping[str, Parameter]
+        Every parameter of the model, by name.
+    name, path, description
+        The axis's name (not empty), the file the model was read from (optional) and
+        the file's ``description``.
     """
 
     def __init__(self, params: Mapping[str, Parameter], *, name: str = "unnamed axis",
@@ -387,8 +400,8 @@ class TelescopeModel:
         Parameters
         ----------
         **values
-            SI values by parameter name (:data:`SCHEMA`; a sequence per mode for the
-            per-mode parameters).
+            SI values by parameter name (:data:`~toolkit.models.schema.SCHEMA`; a sequence
+            per mode for the per-mode parameters).
 
         Examples
         --------
@@ -401,7 +414,13 @@ class TelescopeModel:
                      description=self.description)
 
     def value(self, name: str):
-        """The SI value of parameter ``name``."""
+        """The SI value of parameter ``name``.
+
+        Parameters
+        ----------
+        name : str
+            The parameter's name, a key of ``params``.
+        """
         if name not in self.params:
             raise check.ParameterError(
                 "name", f"name must be one of {', '.join(self.params)}, got {name!r}")
@@ -425,6 +444,11 @@ class TelescopeModel:
 
         With both integrators the equilibrium is unique: all rates equal
         ``wheel_ratio * rate``, no encoder error, the gear twisted by the Coulomb torque.
+
+        Parameters
+        ----------
+        rate : float
+            Azimuth rate, rad/s (azimuth coordinate).
         """
         rate = check.real_scalar("rate", rate)
         u = np.array([-self.friction.Tc * np.sign(rate), rate, 0.0])
@@ -466,6 +490,11 @@ class TelescopeModel:
         -------
         toolkit.simulation.simulator.SimulationResult
         """
+        # the simulator is imported on first use: a model built for design or analysis
+        # (``dither select``, ``dither limit-cycle``) does not load it
+        from toolkit.simulation.simulator import simulate
+        from toolkit.simulation.steps import StepWarning, step_for
+
         rate = check.real_scalar("rate", rate)
         check.choice("start", start, ("rest", "steady"))
         if x0 is None:
@@ -485,6 +514,15 @@ class TelescopeModel:
         The absolute angle of anything whose output is given relative to the command
         (``pinion_angle``, ``encoder_error``) is ``commanded_angle(t) + output``;
         ``coordinate="wheel"`` gives the commanded wheel (pinion) angle.
+
+        Parameters
+        ----------
+        t : array_like
+            Times, s.
+        rate : float
+            The constant azimuth rate command, rad/s (azimuth coordinate).
+        coordinate : {"azimuth", "wheel"}
+            The coordinate of the angle: the azimuth or the wheel (pinion).
         """
         t = check.finite_array("t", t)
         rate = check.real_scalar("rate", rate)
@@ -498,6 +536,15 @@ class TelescopeModel:
         ``output`` is ``"pinion_angle"`` (wheel coordinate: commanded wheel angle plus the
         deviation) or ``"encoder_error"`` (azimuth: commanded azimuth plus the error);
         ``rate`` is the run's constant azimuth rate (rad/s), the command starting at 0.
+
+        Parameters
+        ----------
+        result : toolkit.simulation.simulator.SimulationResult
+            A run of this model.
+        output : {"pinion_angle", "encoder_error"}
+            The relative output.
+        rate : float
+            The run's constant azimuth rate, rad/s.
         """
         coord = {"pinion_angle": "wheel", "encoder_error": "azimuth"}
         check.choice("output", output, tuple(coord))
@@ -527,6 +574,11 @@ class TelescopeModel:
         coordinate); the position loop ``L_pos = C_pos(s) wheel_ratio T(s)`` is opened at
         the position-PI output with the rate loop closed (``T``: rate-loop command to
         encoder angle). Friction removed. Returns two complex arrays shaped like ``f``.
+
+        Parameters
+        ----------
+        f : array_like
+            Frequencies, Hz, > 0.
         """
         f = check.finite_array("f", f, positive_=True)
         A = self._A
@@ -610,9 +662,9 @@ def from_toml(path, **overrides) -> TelescopeModel:
     path : str or os.PathLike
         The file: either an axis file (``name``, ``base``, ``[parameters]`` with units,
         see :mod:`toolkit.models.axisfile`) or a complete file of the schema of
-        ``toolkit/models/data/gbt.toml`` (each top-level table one parameter of :data:`SCHEMA`
-        with ``value``, ``unit``, ``coordinate``, ``provenance`` and optionally
-        ``source``, ``reason`` or ``target``).
+        ``toolkit/models/data/gbt.toml`` (each top-level table one parameter of
+        :data:`~toolkit.models.schema.SCHEMA` with ``value``, ``unit``, ``coordinate``,
+        ``provenance`` and optionally ``source``, ``reason`` or ``target``).
     **overrides
         Parameter values in SI that replace the file's (see :func:`gbt`).
 
@@ -642,9 +694,9 @@ def gbt(**overrides) -> TelescopeModel:
     Parameters
     ----------
     **overrides
-        Parameter values in SI by name (see :data:`SCHEMA` and ``toolkit/models/data/gbt.toml``),
-        e.g. ``gbt(mu=0.002, a=1.3)``; an overridden parameter's provenance becomes
-        ``"assumed"`` with the note "set by the caller".
+        Parameter values in SI by name (see :data:`~toolkit.models.schema.SCHEMA` and
+        ``toolkit/models/data/gbt.toml``), e.g. ``gbt(mu=0.002, a=1.3)``; an overridden
+        parameter's provenance becomes ``"assumed"`` with the note "set by the caller".
 
     Raises
     ------

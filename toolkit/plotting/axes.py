@@ -195,7 +195,7 @@ def titled(fig: Figure, title: str, ax) -> Figure:
     fig : matplotlib.figure.Figure
         The figure.
     title : str
-        The title (lines separated by ``"\n"``).
+        The title (lines separated by ``"\\n"``).
     ax : matplotlib.axes.Axes, sequence of them, or None
         The caller's axes the plot drew on (None: the plot made the figure).
 

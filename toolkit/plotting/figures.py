@@ -213,6 +213,8 @@ def fig5_pinion_motion(result, *, commanded=None, title: str | None = None) -> F
         error relative to it (as in ``toolkit.models.telescope``: pass
         ``model.commanded_angle(result.t, rate, coordinate="wheel")``); the absolute angle is then
         drawn. Without it the angle is drawn relative to its start.
+    title : str, optional
+        Figure title.
     """
     t = _time(result)
     fig, axes = new_figure(rows=2)
@@ -252,6 +254,8 @@ def fig6_dither_torque(result, *, zoom: float = 0.2, title: str | None = None) -
     zoom : float
         Length of the zoomed window at the end of the run, s (0.2 s shows six periods
         of a 30 Hz dither).
+    title : str, optional
+        Figure title.
     """
     zoom = check.positive("zoom", zoom)
     t = _time(result)
@@ -332,10 +336,15 @@ def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amp
     predicted : array_like, optional
         The predicted statistic, rad, at ``predicted_amplitudes`` (default: the same
         amplitudes).
+    predicted_amplitudes : array_like, optional
+        The amplitudes of ``predicted``, rad/s (default: ``amplitudes``).
     chosen : float, optional
         The amplitude the design selected, rad/s (marked).
     paper : float or None
         The paper's amplitude, rad/s (0.18 deg/s, marked); ``None`` to omit.
+    statistic : str
+        What ``simulated`` and ``predicted`` are: the axes' title, and its part
+        before the first comma the y label.
     """
     a = check.finite_array("amplitudes", amplitudes, nonneg=True)
     s = check.finite_array("simulated", simulated, nonneg=True)
@@ -380,6 +389,8 @@ def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Fig
         ``pinion_angle`` (rad).
     commanded : array_like, optional
         The commanded pinion angle, rad, as for :func:`fig5_pinion_motion`.
+    title : str, optional
+        Figure title.
     """
     t = _time(result)
     fig, axes = new_figure(rows=2)
@@ -510,6 +521,9 @@ def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.
                     output: str = "cross_elevation_error") -> Figure:
     """The settled limit cycle, simulated and exact, and what a short window shows of it.
 
+    Panel a) the wheel rate (mdeg/s) and b) ``output`` (mdeg) over one orbit; c) with
+    ``run``, the run from rest and its window.
+
     Parameters
     ----------
     cycle : toolkit.analysis.limitcycle.SimulatedCycle
@@ -523,8 +537,10 @@ def fig_limit_cycle(cycle, *, run=None, window: tuple[float, float] = (35.0, 40.
     output : str
         The output shown (rad).
 
-    Panel a) the wheel rate (mdeg/s) and b) ``output`` (mdeg) over one orbit; c) with
-    ``run``, the run from rest and its window.
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
     """
     if output not in cycle.outputs or "velocity" not in cycle.outputs:
         raise check.ParameterError(

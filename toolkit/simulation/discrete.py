@@ -38,6 +38,13 @@ class DiscretePlant:
 
     Built by :func:`discretize`, not by hand.
 
+    Parameters
+    ----------
+    dt, Ad, Bdf, Bde, C, De, Df, i_velocity, g, input_labels, exo_labels, output_labels
+        The attributes of the same names.
+    state_labels, name, kernel_arrays, eigenvalues
+        The attributes of the same names.
+
     Attributes
     ----------
     dt : float

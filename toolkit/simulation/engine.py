@@ -36,6 +36,11 @@ BREAKAWAY = ("coulomb", "stiction")
 class RunOutput(NamedTuple):
     """The arrays one run of a compiled loop fills (:func:`run_arrays`).
 
+    Parameters
+    ----------
+    outputs, velocity, friction, applied, stuck, states, inputs, stats, info, bristle
+        The attributes of the same names.
+
     Attributes
     ----------
     outputs : ndarray
@@ -85,11 +90,13 @@ def run_arrays(N: int, *, p: int, n: int, store: int, m: int, iv: int, extra: in
     ----------
     N : int
         Kept samples.
-    p, n, m : int
-        Outputs, states and exogenous inputs of the plant.
+    p, n : int
+        Outputs and states of the plant.
     store : int
         0: nothing stored (one sample of scratch space each, the loop writes none);
         1: the trace; 2: the trace and the states.
+    m : int
+        Exogenous inputs of the plant.
     iv : int
         Row of the velocity among the outputs (the loop writes the exact one there).
     extra : int
@@ -209,12 +216,14 @@ def check_run_memory(dplant: DiscretePlant, *, n: int, states: bool, cases: int,
         The discretised plant.
     n : int
         Steps of each run.
-    states, cases, stored, decimate, array_inputs
+    states, cases
         As for :func:`~toolkit.simulation.discrete.run_memory`.
     max_memory : float or None
         Bytes allowed (None: half of the memory available).
     duration : float
         The run's length, s, for the message.
+    stored, decimate, array_inputs
+        As for :func:`~toolkit.simulation.discrete.run_memory`.
 
     Raises
     ------

@@ -24,6 +24,8 @@ from toolkit.simulation.discrete import DiscretePlant
 __all__ = ["InputProgram", "input_program", "input_samples", "initial_state",
            "count_array_inputs", "with_rate", "cases_with_rate", "MIN_STEPS_PER_DITHER_PERIOD"]
 
+#: fewest steps per dither period a run accepts: a dither input sampled more coarsely
+#: is refused
 MIN_STEPS_PER_DITHER_PERIOD = 8
 
 
@@ -46,6 +48,11 @@ class InputProgram:
     other callables are sampled up front into ``U``, one row each. Built and validated
     by :func:`input_program`; the fields are those of the input program of
     :mod:`toolkit.simulation.kernel`.
+
+    Parameters
+    ----------
+    kinds, par, U, G, dt
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -83,7 +90,15 @@ class InputProgram:
         return max(peaks) if peaks else None
 
     def samples(self, first: int, count: int) -> np.ndarray:
-        """The inputs at steps ``first`` .. ``first + count - 1`` as an (m, count) array."""
+        """The inputs at steps ``first`` .. ``first + count - 1`` as an (m, count) array.
+
+        Parameters
+        ----------
+        first : int
+            The first step.
+        count : int
+            The number of steps.
+        """
         from toolkit.simulation import kernel as _kernel  # numba: loaded once a run is made
 
         out = np.empty((self.kinds.size, count))

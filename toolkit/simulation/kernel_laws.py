@@ -114,7 +114,7 @@ def _lugre_pass(a, e, z, v0, g, dt, s0, s1, s2):
 def lugre_step(a, e, z, v0, g, dt, s0, s1, s2, Tc, Ts, vs, delta):
     """One step of the LuGre law. Returns (T, v_next, z_next, a_next, e_next).
 
-    Over the step the bristle equation dz/dt = v' - a z (a = sigma0 |v'| / g(v')) is
+    Over the step the bristle equation ``dz/dt = v' - a z`` (``a = sigma0 |v'| / g(v')``) is
     solved exactly for the velocity held at its end value v' (exponential update, stable
     for any a dt), and the friction held over the step is the step's average of
     ``sigma0 z + sigma1 dz/dt + sigma2 v'``, which is linear in v'; v' = v0 + g T then

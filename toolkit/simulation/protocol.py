@@ -80,6 +80,11 @@ def ramp_text(ramp: float) -> str:
 class RunProtocol:
     """A tracking run from rest with a dither and its statistics window.
 
+    Parameters
+    ----------
+    rate, duration, window, frequency, amplitude, waveform, ramp, dt, dt_dither
+        The attributes of the same names.
+
     Attributes
     ----------
     rate : float
@@ -139,9 +144,9 @@ class RunProtocol:
         Parameters
         ----------
         amplitude : float, optional
-            rad/s (default the protocol's).
+            Dither amplitude, rad/s (default the protocol's).
         frequency : float, optional
-            Hz (default the protocol's).
+            Dither frequency, Hz (default the protocol's).
         waveform : str, optional
             Default the protocol's.
 

@@ -138,6 +138,17 @@ class SimulationResult(_summary.Summary):
     per kept sample: every step (t_i = i dt), or every ``decimate``-th step (t = 0,
     decimate dt, ...).
 
+    Parameters
+    ----------
+    t, outputs, velocity, friction, applied, stuck, states, dt, inputs, law, state_labels
+        The attributes of the same names.
+    input_labels
+        The attributes of the same names.
+    name
+        The simulated system's name (``""``: none).
+    decimate
+        The attributes of the same names.
+
     Attributes
     ----------
     t : ndarray
@@ -206,7 +217,13 @@ class SimulationResult(_summary.Summary):
         return f"{type(self).__name__}: {duration:.4g} s{f' of {name}' if name else ''}", rows
 
     def signal(self, name: str) -> np.ndarray:
-        """An output by name, or ``"friction"`` / ``"applied"``."""
+        """An output by name, or ``"friction"`` / ``"applied"``.
+
+        Parameters
+        ----------
+        name : str
+            An output's name, or ``"friction"`` or ``"applied"``.
+        """
         if name in self.outputs:
             return self.outputs[name]
         if name == "friction":
@@ -225,16 +242,41 @@ class SimulationResult(_summary.Summary):
         return x[_window(self.t, self.dt, t_start, t_end)]
 
     def peak_to_peak(self, name: str, t_start=None, t_end=None) -> float:
-        """max - min of a signal over samples with t_start <= t < t_end."""
+        """max - min of a signal over samples with t_start <= t < t_end.
+
+        Parameters
+        ----------
+        name : str
+            The signal, as for :meth:`signal`.
+        t_start, t_end : float, optional
+            The window, s: the samples with ``t_start <= t < t_end`` (default
+            the whole run).
+        """
         x = self._sig(name, t_start, t_end)
         return float(x.max() - x.min())
 
     def max_abs(self, name: str, t_start=None, t_end=None) -> float:
-        """max ``|x|`` of a signal over samples with t_start <= t < t_end."""
+        """max ``|x|`` of a signal over samples with t_start <= t < t_end.
+
+        Parameters
+        ----------
+        name : str
+            The signal, as for :meth:`signal`.
+        t_start, t_end : float, optional
+            The window, s: the samples with ``t_start <= t < t_end`` (default
+            the whole run).
+        """
         return float(np.abs(self._sig(name, t_start, t_end)).max())
 
     def stuck_fraction(self, t_start=None, t_end=None) -> float:
-        """Fraction of the (kept) steps in [t_start, t_end) that the law spent stuck."""
+        """Fraction of the (kept) steps in [t_start, t_end) that the law spent stuck.
+
+        Parameters
+        ----------
+        t_start, t_end : float, optional
+            The window, s: the steps with ``t_start <= t < t_end`` (default the
+            whole run).
+        """
         return float(self.stuck[_window(self.t, self.dt, t_start, t_end)].mean())
 
     def plot(self, names: Sequence[str] | None = None, *, scale: Mapping | None = None,
@@ -357,6 +399,11 @@ class WindowSummary(_WindowStatistics):
     :meth:`SimulationResult.max_abs`, :meth:`~SimulationResult.peak_to_peak` and
     :meth:`~SimulationResult.stuck_fraction` give the same numbers), as floats.
 
+    Parameters
+    ----------
+    names, minimum, maximum, stuck_fraction, longest_stuck, t_start, t_end, dt, n_steps
+        The attributes of the same names.
+
     Attributes
     ----------
     names : tuple of str
@@ -389,6 +436,11 @@ class WindowSummary(_WindowStatistics):
 @dataclass(repr=False)
 class BatchSummary(_WindowStatistics):
     """Window statistics of a batch, one entry per case, without time series.
+
+    Parameters
+    ----------
+    names, minimum, maximum, stuck_fraction, longest_stuck, t_start, t_end
+        The attributes of the same names.
 
     Attributes
     ----------

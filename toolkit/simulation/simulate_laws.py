@@ -25,7 +25,7 @@ pre-sliding mode, ``dt <= 2 pi / (steps_per_contact_period * omega_b)`` with
 A coarser step is resolved by sub-stepping: the plant is discretised at ``dt / k`` and
 the result sampled back at ``dt`` (``substeps="auto"``, the default, picks k; an integer
 forces it). First-order accurate in dt (the bristle reads the end-of-step velocity);
-tests/test_laws_simulate.py shows convergence as dt halves and the agreement with an
+tests/simulation/test_laws_simulate.py shows convergence as dt halves and the agreement with an
 independent stiff solution (scipy Radau).
 
 The Stribeck step
@@ -81,6 +81,15 @@ _MAX_SUBSTEPS = 1000
 @dataclass(repr=False)
 class LawSimulationResult(SimulationResult):
     """A :class:`~toolkit.simulation.simulator.SimulationResult` with the LuGre bristle state.
+
+    Parameters
+    ----------
+    t, outputs, velocity, friction, applied, stuck, states, dt, inputs, law, state_labels
+        As for :class:`~toolkit.simulation.simulator.SimulationResult`.
+    input_labels, name, decimate
+        As for :class:`~toolkit.simulation.simulator.SimulationResult`.
+    bristle, substeps
+        The attributes of the same names.
 
     Attributes
     ----------

@@ -55,7 +55,7 @@ stays inside the band after breakaway, so the impulse lost to the band, and with
 result, grows like the square root of vc (the time a slowly loaded axis needs to
 accelerate through the band). In continuous time the band has zero width and the
 friction falls to Tc the instant motion starts; with ``Tb = Tc`` the results do not
-depend on vc once it is below the velocity reached in one step (tests/test_simulate.py
+depend on vc once it is below the velocity reached in one step (tests/simulation/test_simulate.py
 shows it to 1e-12). With ``Tc = Ts`` the two choices coincide.
 
 Consequences that the tests check: ``|T_i| <= Ts``; a stuck step gives v_{i+1} = 0

@@ -39,14 +39,14 @@ dither period):
   1282.5 and 2560.6. At the last the step, 0.012 ms, is shorter than the time the
   wheel takes to cross the law's band ``|v| <= vc`` at a reversal (about 0.057 ms), so
   the band itself starts to hold the wheel: a property of the law, not of the step.
-- The two-mass test axis (tests/test_design_plants.py; Tc = 1e8 N m, 0.2807 deg/s at 100 Hz,
+- The two-mass test axis (tests/design/test_design_plants.py; Tc = 1e8 N m, 0.2807 deg/s at 100 Hz,
   ``a / v_s`` = 283, so rule 2 decides, N = 2832.9): 115.7, 67.7, 38.0, 15.8 and 2.96
   udeg at N = 40.6, 80.6, 160.6, 320.6 and 1282.5; then 1.58, 1.78 and 1.45 udeg at
   N = 2560.6, 5120.6 and 10240.6; predicted 2.26 udeg. With rule 1 alone this axis
   would have been simulated ten times too coarsely. Over 15-20 s of a 20 s run (ramp
   2 s) the default step gives 21.09 udeg against 19.66 udeg at a quarter of it.
 
-The tests (tests/test_steps.py) hold the default to within 10 % of a quarter of it on
+The tests (tests/simulation/test_steps.py) hold the default to within 10 % of a quarter of it on
 the GBT model and the two-mass axis.
 """
 
@@ -199,7 +199,7 @@ def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None,
     Returns
     -------
     float
-        s.
+        The step to run with, s.
 
     See Also
     --------

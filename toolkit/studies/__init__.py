@@ -1,4 +1,5 @@
-"""Studies on the reference simulator: sweeps, Monte Carlo robustness, the mechanism study.
+"""Studies on the reference simulator: sweeps, Monte Carlo robustness, the mechanism and
+ramp studies.
 
 :mod:`toolkit.studies.sweeps` is the sweep's public face; its pieces are
 :mod:`~toolkit.studies.cases`, :mod:`~toolkit.studies.runs`,

@@ -40,6 +40,22 @@ class InlineExecutor(Executor):
     _max_workers = 1
 
     def submit(self, fn, /, *args, **kwargs):
+        """Call ``fn(*args, **kwargs)`` now, in this process.
+
+        Parameters
+        ----------
+        fn : callable
+            The function to call.
+        *args : object
+            Its positional arguments.
+        **kwargs : object
+            Its keyword arguments.
+
+        Returns
+        -------
+        concurrent.futures.Future
+            A future already done, with ``fn``'s value (or the exception it raised).
+        """
         fut = Future()
         fut.set_result(fn(*args, **kwargs))
         return fut

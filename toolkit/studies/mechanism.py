@@ -177,6 +177,15 @@ class MechanismStudy(_summary.Summary):
 
     Arrays have one entry per amplitude (rad/s); errors are rad, maxima over ``window``.
 
+    Parameters
+    ----------
+    amplitudes, frequency, rate, window, dt, dt_frictionless, simulated, stuck_fraction
+        The attributes of the same names.
+    longest_stuck, frictionless, leakage, harmonic, design_transient, design_total
+        The attributes of the same names.
+    averaged_transient, undithered, gains
+        The attributes of the same names.
+
     Attributes
     ----------
     amplitudes : numpy.ndarray

@@ -31,6 +31,11 @@ __all__ = ["RampStudy", "ramp_study", "main"]
 class RampStudy(_summary.Summary):
     """Maxima over several windows of one long run per ramp (:func:`ramp_study`).
 
+    Parameters
+    ----------
+    ramps, windows, max_xel, max_el, stuck_fraction, amplitude, frequency, dt
+        The attributes of the same names.
+
     Attributes
     ----------
     ramps : tuple of float

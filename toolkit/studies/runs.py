@@ -74,8 +74,7 @@ def window_statistics(res, *, t0: float, t1: float) -> dict:
 
     Parameters
     ----------
-    res : toolkit.simulation.simulator.SimulationResult or
-    toolkit.simulation.simulator.WindowSummary
+    res : toolkit.simulation.simulator.SimulationResult or WindowSummary
         A run with outputs ``elevation_error`` and ``cross_elevation_error`` (rad): its
         trace, or its window statistics over the same window (``simulate(...,
         record="window", window=(t0, t1))``), which give the same numbers.

@@ -397,6 +397,16 @@ VC_SCALE = (0.5, 1.5)  #: vc range as multiples of the model's vc (assumed; not 
 class Robustness(_summary.Summary):
     """Outcome of :func:`robustness`: how often a dither quenches the limit cycle.
 
+    Parameters
+    ----------
+    table, quenched_fraction, n_cycling, worst_max_el, worst_max_xel
+        The attributes of the same names.
+    worst_case
+        The table's row of the case with the worst cross-elevation error under the
+        dither (``worst_max_xel``).
+    criteria, dither, n, seed
+        The attributes of the same names.
+
     Attributes
     ----------
     table : Table
@@ -611,16 +621,18 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
         Largest ratio of dithered to undithered p-p cross-elevation error counted as
         quenched: 0.1, "ten times smaller", the GBT model's calibration target after the
         paper's 14 x and 18 x reductions of the maximum errors.
-    executor, cache_dir, progress, duration, window, workers
+    executor, cache_dir, progress, duration
         As for :func:`sweep`.
-    max_cases, max_memory, worker_timeout
-        As for :func:`sweep`; the study has ``2 n`` runs (with and without the dither),
-        checked against ``max_cases`` before any case is drawn.
     dt : float, optional
         Step, s. Default: per case, the step resolving the dither at that case's rate
         and friction (:func:`toolkit.simulation.steps.resolving_step`), used for both of its runs,
         with and without the dither, so that the two compare at one step. The step of
         each case is the table's ``dt`` column.
+    window, workers
+        As for :func:`sweep`.
+    max_cases, max_memory, worker_timeout
+        As for :func:`sweep`; the study has ``2 n`` runs (with and without the dither),
+        checked against ``max_cases`` before any case is drawn.
 
     Returns
     -------

@@ -1,0 +1,79 @@
+"""The compiled kernels cache per user, not in the package folder, and importing the
+toolkit leaves the environment alone (toolkit.core.numba_cache)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+# A fresh process: import the toolkit and a kernel, compile the smallest kernel (one
+# friction step), and load a numba function of its own, outside the toolkit.
+_CHILD = r"""
+import json, os, sys
+import toolkit
+after_toolkit = "NUMBA_CACHE_DIR" in os.environ
+import toolkit.simulation.kernel as k
+import toolkit.linear.freqresp_kernel
+
+k.friction_step(0.0, 0.0, 1.0, 1.0, 1.3, 1e-6, 1.0)
+sys.path.insert(0, sys.argv[1])
+from mine import mine
+print(json.dumps({
+    "after_toolkit": after_toolkit,
+    "after_kernels": "NUMBA_CACHE_DIR" in os.environ,
+    "kernel_cache": k.friction_step._cache._cache_path,
+    "own_locator": type(mine._cache._impl.locator).__name__,
+}))
+"""
+
+
+_MINE = """from numba import njit
+
+
+@njit(cache=True)
+def mine(x):
+    return x + 1
+"""
+
+
+def _run(tmp_path, **env_extra):
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES")}
+    env.update(XDG_CACHE_HOME=str(tmp_path / "xdg"), **env_extra)
+    (tmp_path / "mine.py").write_text(_MINE)
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(tmp_path)], capture_output=True,
+                         text=True, check=True, env=env, cwd=ROOT)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _cache_files(folder: Path, name: str):
+    return sorted(p.suffix for p in folder.rglob(f"kernel.{name}-*"))
+
+
+def test_importing_the_toolkit_leaves_the_environment_alone(tmp_path):
+    r = _run(tmp_path)
+    assert not r["after_toolkit"] and not r["after_kernels"]
+
+
+def test_a_kernel_caches_in_the_user_cache_folder(tmp_path):
+    r = _run(tmp_path)
+    home = tmp_path / "xdg" / "dither-toolkit" / "numba"
+    assert Path(r["kernel_cache"]).parent == home
+    assert _cache_files(home, "friction_step") == [".nbc", ".nbi"]
+    # not under the package (a read-only installation caches too)
+    assert not Path(r["kernel_cache"]).resolve().is_relative_to(ROOT / "toolkit")
+    # a numba function outside the toolkit keeps numba's own locator
+    assert r["own_locator"] != "ToolkitCacheLocator"
+
+
+def test_a_cache_folder_set_by_the_user_wins(tmp_path):
+    mine = tmp_path / "mine"
+    r = _run(tmp_path, NUMBA_CACHE_DIR=str(mine))
+    assert Path(r["kernel_cache"]).parent == mine
+    assert _cache_files(mine, "friction_step") == [".nbc", ".nbi"]
+    assert not (tmp_path / "xdg" / "dither-toolkit").exists()
