@@ -72,6 +72,7 @@ def code_identity(*, packages: tuple[str, ...] = ("toolkit", "theory")) -> str:
         The packages digested.
     """
     try:
+        # lazy: importlib.metadata scans the installed distributions, which only a digest needs
         from importlib.metadata import version
 
         ver = version("dither-toolkit")

@@ -42,6 +42,7 @@ def _one_thread():
         if not outer:
             yield
             return
+        # lazy: threadpoolctl inspects the loaded libraries, needed only inside a limit
         from threadpoolctl import ThreadpoolController
 
         with ThreadpoolController().limit(limits=1, user_api="blas"):
