@@ -611,7 +611,7 @@ def _sample_orbit(hyb, segs, samples):
 def _refined_ptp(t, y):
     """Peak-to-peak with a parabolic refinement of interior extrema."""
 
-    def ext(i, sgn):
+    def ext(i):
         if 0 < i < y.size - 1 and t[i + 1] > t[i] > t[i - 1]:
             y0, y1, y2 = y[i - 1], y[i], y[i + 1]
             den = y0 - 2 * y1 + y2
@@ -619,7 +619,7 @@ def _refined_ptp(t, y):
                 return y1 - 0.125 * (y2 - y0) ** 2 / den
         return y[i]
 
-    return float(ext(int(np.argmax(y)), 1) - ext(int(np.argmin(y)), -1))
+    return float(ext(int(np.argmax(y))) - ext(int(np.argmin(y))))
 
 
 def _reduced_basis(loop):
