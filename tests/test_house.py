@@ -32,6 +32,10 @@ CONVENTION_EXEMPT = {
     "main",  # a command line's entry point: main(argv=None), as argparse has it
     "keywords", "alias",  # the convention's own machinery: each takes one object
 }
+#: functions that build a loop or an input program from ``inputs`` (the analyses that call
+#: them take ``rate=`` and merge it first), or whose ``inputs`` are names, not values
+INPUT_BUILDERS = {"loop_from_plant", "split_loop", "plant_matrices", "count_array_inputs",
+                  "input_program", "input_samples"}
 #: parts of the system that may follow it positionally although they have a default: a
 #: plant's friction (None when the first argument is a model, which carries its own), or
 #: the plant of a function that has a meaning without one (the undithered step)
@@ -166,3 +170,13 @@ def test_an_unknown_keyword_is_a_parameter_error(qualname, obj):
         obj(no_such_option=1)
     assert err.value.parameter == "no_such_option"
     assert "no_such_option" in str(err.value)
+
+
+@pytest.mark.parametrize("qualname,func", FUNCTIONS, ids=[q for q, _ in FUNCTIONS])
+def test_an_analysis_that_takes_inputs_takes_rate_too(qualname, func):
+    params = inspect.signature(func).parameters
+    if func.__name__ in INPUT_BUILDERS:
+        return
+    if "inputs" in params:
+        assert "rate" in params or "rate_input" in params, \
+            f"{qualname} takes inputs= but not rate="

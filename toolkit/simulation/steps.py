@@ -179,7 +179,7 @@ def given_steps():
 
 
 @keywords
-def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None,
+def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None, rate=None,
              stacklevel: int = 3) -> float:
     """The step to run with: ``dt`` if given (with a :class:`StepWarning` naming the
     step needed when it is longer than :func:`resolving_step`), else the resolving step.
@@ -192,6 +192,8 @@ def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None,
         The step given, s (None: the resolving step).
     inputs : dict, optional
         As for :func:`resolving_step`.
+    rate : float, optional
+        The tracking rate, rad/s, as for :func:`resolving_step`.
     stacklevel : int
         Of the warning, counted from this function's caller: 3 names the caller of the
         function that calls this one.
@@ -206,10 +208,10 @@ def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None,
     resolving_step, given_steps
     """
     if dt is None:
-        return resolving_step(plant, friction, inputs=inputs)[0]
+        return resolving_step(plant, friction, inputs=inputs, rate=rate)[0]
     dt = check.positive("dt", dt)
     if _dithers(inputs) and not _UNCHECKED.get():
-        need, rule = resolving_step(plant, friction, inputs=inputs)
+        need, rule = resolving_step(plant, friction, inputs=inputs, rate=rate)
         if dt > need * (1.0 + 1e-9):
             warnings.warn(
                 f"dt={dt!r} s cannot resolve the dither: it needs dt <= {need:.4g} s ({rule}); "
