@@ -42,8 +42,10 @@ from reports import friction_model, sections
 from reports.cache import ROOT, code_identity
 from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, Context, Options, git_commit
 from reports.markup import ReportError, esc
+from toolkit.core.files import check_output_path
 from toolkit.core.resources import ResourceLimitError, parse_bytes
 from toolkit.core.units import MDEG, parse_quantity
+from toolkit.errors import ParameterError
 from toolkit.models.schema import GBT_TOML
 from toolkit.models.size import check_model_memory
 
@@ -54,6 +56,11 @@ __all__ = ["PDF_NAME", "BUILT_IN_STEM", "slug", "document_stem", "remove_outputs
 #: user's is written to ``<slug of its name>.pdf`` beside it (:func:`document_stem`).
 PDF_NAME = "dither-design.pdf"
 BUILT_IN_STEM = "dither-design"
+
+#: the longest slug kept whole in a document's name (a longer one is cut and hashed)
+_MAX_SLUG = 80
+#: the end of a hashed stem: ``-`` and 8 hexadecimal digits of the name's SHA-256
+_HASHED = r"-[0-9a-f]{8}\Z"
 
 
 def slug(text: str) -> str:
@@ -95,6 +102,13 @@ def document_stem(config, model=None) -> str:
     the file's stem); a configuration that cannot be loaded is named by its file's
     ``name`` entry or stem, so that a failed build removes only its own document.
 
+    Two different names never give the same stem: a name that is its own slug
+    (``"70m-azimuth"``) is the stem as it is; any other (``"70-m azimuth"``, ``".."``, a
+    name in other scripts, a name longer than 80 characters, ``"dither-design"`` itself,
+    a name that ends like a hashed stem or in ``.failed``/``.figures``) gets its slug, cut
+    to 80 characters, plus ``-`` and the first 8 hexadecimal digits of the SHA-256 of the
+    exact name (``"70-m-azimuth-a78e0e7a"``; ``"axis-..."`` when nothing of it is left).
+
     Parameters
     ----------
     config : path or None
@@ -114,8 +128,21 @@ def document_stem(config, model=None) -> str:
     if config is None:
         return BUILT_IN_STEM
     name = getattr(model, "name", None) if model is not None else None
-    stem = slug(name or _toml_name(config) or Path(config).stem)
-    return f"axis-{stem}" if stem == BUILT_IN_STEM else stem
+    return _unique_stem(str(name or _toml_name(config) or Path(config).stem))
+
+
+def _unique_stem(name: str) -> str:
+    """The stem of :func:`document_stem` for an axis named ``name``: one to one."""
+    import hashlib
+    import re
+
+    stem = slug(name)
+    if (stem == name and len(stem) <= _MAX_SLUG and stem != BUILT_IN_STEM
+            and not re.search(_HASHED, stem) and not stem.endswith((".failed", ".figures"))):
+        return stem  # the name itself: no other name has this stem
+    stem = stem[:_MAX_SLUG].rstrip("-.") or "axis"
+    digest = hashlib.sha256(name.encode("utf-8", "surrogatepass")).hexdigest()[:8]
+    return f"{stem}-{digest}"
 
 
 def remove_outputs(out: Path, stem: str) -> None:
@@ -193,6 +220,8 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     :class:`ReportError` naming what failed; then neither that PDF nor an earlier
     build's typst source exists under the final names (the source of a failed
     typesetting is kept as ``<stem>.failed.typ``). Other axes' documents are left.
+    ``opts.out`` is never inside the distribution's packages (their output folder
+    ``reports/out`` excepted: :func:`toolkit.core.files.check_output_path`).
 
     Parameters
     ----------
@@ -219,7 +248,7 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     import typst  # noqa: F401 - lazy, and checked before any work: _typeset uses it
 
     t_start = time.perf_counter()
-    out = Path(opts.out)
+    out = check_output_path(opts.out, parameter="out")
     out.mkdir(parents=True, exist_ok=True)
     ctx = Context(opts, progress)
     stem = _open(ctx, out, progress)
@@ -386,6 +415,10 @@ def _parse(argv) -> Options:
                    help="development only: write unavailable sections as notices and mark "
                         "the document incomplete instead of failing")
     a = p.parse_args(argv)
+    try:  # never inside the packages (their output folder reports/out excepted)
+        check_output_path(a.out, parameter="--out")
+    except ParameterError as exc:
+        _usage(str(exc))
     if a.out.exists() and not a.out.is_dir():
         _usage(f"--out: {str(a.out)!r} exists and is not a folder")
     base = a.out

@@ -3,18 +3,24 @@
 A simulation for the report is identified by everything that determines its result:
 the plant matrices and signal names, the friction law, the inputs, the step and the
 duration, and the code that computes it. :func:`fingerprint` turns such inputs into a
-SHA-256 digest; :class:`Cache` stores a pickled result under that digest and returns it
-on the next build with the same inputs, so that an unchanged rebuild skips the
-simulations. The code identity is the installed distribution's version plus a digest of
-the source files of ``toolkit/``, ``theory/`` and ``reports/``, so editing the code
-invalidates every entry, as a version number alone would not during development.
+SHA-256 digest; :class:`Cache` stores a result under that digest and returns it on the
+next build with the same inputs, so that an unchanged rebuild skips the simulations.
+The code identity is the installed distribution's version plus a digest of the source
+files of ``toolkit/``, ``theory/`` and ``reports/``, so editing the code invalidates
+every entry, as a version number alone would not during development.
 
-Entries are written atomically (temporary file, then rename). Each starts with a header
-line holding its full key and the SHA-256 of its pickled payload; an entry whose header,
-key or checksum does not match (or that is not a readable regular file) is reported
-once, as a :class:`CacheEntryWarning` naming the file, and recomputed, never trusted.
-Entries written by other code are deleted when a new one of the same name is stored,
-so the cache does not grow with every edit.
+An entry holds data, never code: the result in the format of :mod:`reports.serial`
+(JSON for the structure, raw bytes for the arrays, only the toolkit's result classes of
+its registry rebuilt), never a pickle. Entries are written atomically (temporary file,
+then rename). Each starts with a header line holding its full key and the HMAC-SHA256 of
+key and payload under the user's cache key (:mod:`toolkit.core.authkey`, kept outside
+the cache folder): an entry whose header, key or HMAC does not verify (an edited entry,
+its checksum recomputed or not, or one written under another key), that is not a
+readable regular file, or whose payload is not of the format, is reported once, as a
+:class:`CacheEntryWarning` naming the file and the reason, and recomputed, never
+trusted. A value the format cannot hold is computed on every build
+(:attr:`Cache.unstorable`). Entries written by other code are deleted when a new one of
+the same name is stored, so the cache does not grow with every edit.
 """
 
 from __future__ import annotations
@@ -22,13 +28,14 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import os
-import pickle
 import warnings
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from reports import serial
+from toolkit.core.authkey import CacheKeyError, load_key, record_mac, verify_mac
 from toolkit.core.files import atomic_write
 from toolkit.core.files import code_identity as _code_identity
 from toolkit.studies.sweeps import CacheRecordWarning
@@ -38,7 +45,10 @@ __all__ = ["ROOT", "CacheEntryWarning", "code_identity", "fingerprint", "default
 ROOT = Path(__file__).resolve().parent.parent
 
 #: first word of every entry's header line (bump the number when the layout changes)
-_SCHEMA = b"dither-report-cache/2"
+_SCHEMA = b"dither-report-cache/3"
+
+#: file name suffix of the entries (``.pkl``: entries of the pickled format, pruned)
+_SUFFIX = ".entry"
 
 
 class CacheEntryWarning(CacheRecordWarning):
@@ -120,7 +130,7 @@ def default_dir() -> Path:
 
 
 class Cache:
-    """Pickled results on disk under ``root``, one file per key.
+    """Results on disk under ``root``, one authenticated data file per key.
 
     Parameters
     ----------
@@ -134,7 +144,7 @@ class Cache:
     hits, misses : int
         Entries found and computed in this process.
     unstorable : list of str
-        Names of values that could not be pickled (computed again on every build).
+        Names of values the format cannot hold (computed again on every build).
     """
 
     def __init__(self, root: str | os.PathLike | None = None, enabled: bool = True):
@@ -143,27 +153,49 @@ class Cache:
         self.hits = 0
         self.misses = 0
         self.unstorable: list[str] = []
+        self._key: bytes | None = None
+        self._key_problem: str | None = None
 
     @staticmethod
     def _code_tag() -> str:
         return hashlib.sha256(code_identity().encode()).hexdigest()[:8]
 
     def path(self, name: str, key: str) -> Path:
-        """``<name>-<code tag>-<key>.pkl``: the code tag lets old entries be pruned."""
-        return self.root / f"{name}-{self._code_tag()}-{key[:24]}.pkl"
+        """``<name>-<code tag>-<key>.entry``: the code tag lets old entries be pruned."""
+        return self.root / f"{name}-{self._code_tag()}-{key[:24]}{_SUFFIX}"
 
     def _prune(self, name: str) -> None:
-        """Remove the entries of ``name`` written by other code: they can never hit."""
+        """Remove the entries of ``name`` written by other code, and those of the old
+        pickled format: they can never hit."""
         keep = f"{name}-{self._code_tag()}-"
-        for old in self.root.glob(f"{name}-*.pkl"):
+        for old in self.root.glob(f"{name}-*{_SUFFIX}"):
             if not old.name.startswith(keep):
                 old.unlink(missing_ok=True)
+        for old in self.root.glob(f"{name}-*.pkl"):
+            old.unlink(missing_ok=True)
 
-    def _read(self, path: Path, key: str):
+    @staticmethod
+    def _signed(key: str, payload: bytes) -> bytes:
+        """What the HMAC covers: the schema, the full key and the payload."""
+        return _SCHEMA + b" " + key.encode() + b"\n" + payload
+
+    def _auth_key(self) -> bytes | None:
+        """The user's cache key; None, reported once, when it cannot be had."""
+        if self._key is None and self._key_problem is None:
+            try:
+                self._key = load_key()
+            except CacheKeyError as exc:
+                self._key_problem = str(exc)
+                warnings.warn(CacheEntryWarning(f"report cache {str(self.root)!r} not used: "
+                                                f"{exc}; every result is computed"),
+                              stacklevel=3)
+        return self._key
+
+    def _read(self, path: Path, key: str, secret: bytes):
         """(True, value) for a valid entry; (False, None) for none; (False, reason) for
         an entry that must not be used. The header line holds the schema, the full key
-        and the SHA-256 of the pickled payload; the payload is unpickled only when both
-        match, so damaged bytes are never unpickled."""
+        and the HMAC of both with the payload under ``secret``; the payload is read
+        (:func:`reports.serial.loads`, which builds data only) only when all verify."""
         try:
             if not path.exists():
                 return False, None
@@ -178,12 +210,33 @@ class Cache:
             return False, "not a cache entry of this format"
         if fields[1].decode("ascii", "replace") != key:
             return False, "holds another key"
-        if fields[2].decode("ascii", "replace") != hashlib.sha256(payload).hexdigest():
-            return False, "checksum does not match its contents"
+        if not verify_mac(self._signed(key, payload), key=secret,
+                          mac=fields[2].decode("ascii", "replace")):
+            return False, ("not authenticated: its checksum, an HMAC under this user's "
+                           "key, does not verify (edited, or written under another key)")
         try:
-            return True, pickle.loads(payload)
-        except Exception as exc:  # written by other code (a class that moved): recompute
-            return False, f"cannot be unpickled ({type(exc).__name__})"
+            return True, serial.loads(payload)
+        except serial.NotLoadable as exc:  # written by other code (a class that moved)
+            return False, f"cannot be read back ({exc})"
+
+    def _store(self, name: str, key: str, path: Path, value, secret: bytes) -> None:
+        """Write ``value`` as the entry at ``path``; a value the format cannot hold is
+        listed in :attr:`unstorable`, a file that cannot be written is reported."""
+        try:
+            payload = serial.dumps(value)
+        except serial.NotStorable:
+            self.unstorable.append(name)  # computed each build; the result is still right
+            return
+        mac = record_mac(self._signed(key, payload), key=secret)
+        record = b" ".join((_SCHEMA, key.encode(), mac.encode()))
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            self._prune(name)
+            atomic_write(path, record + b"\n" + payload)
+        except OSError as exc:
+            warnings.warn(CacheEntryWarning(f"report cache entry {str(path)!r} could not be "
+                                            f"written ({exc.strerror or exc}); not cached"),
+                          stacklevel=3)
 
     def get(self, name: str, parts: tuple, compute: Callable[[], object]):
         """Return the cached value for ``(name, *parts)``, computing and storing it if absent.
@@ -191,13 +244,16 @@ class Cache:
         An entry that fails its checks (see :meth:`_read`) is reported once as a
         :class:`CacheEntryWarning` naming the file, and recomputed; an entry that cannot
         be stored is reported too, and the computed value is returned all the same.
+        Without the user's cache key (it cannot be read or created) nothing is read or
+        stored, and that is reported once.
         """
-        if not self.enabled:
+        secret = self._auth_key() if self.enabled else None
+        if secret is None:
             self.misses += 1
             return compute()
         key = fingerprint(name, *parts)
         path = self.path(name, key)
-        ok, value = self._read(path, key)
+        ok, value = self._read(path, key, secret)
         if ok:
             self.hits += 1
             return value
@@ -206,18 +262,5 @@ class Cache:
                                             f"{value}; recomputed"), stacklevel=2)
         value = compute()
         self.misses += 1
-        try:
-            blob = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
-        except (pickle.PicklingError, TypeError, AttributeError):
-            self.unstorable.append(name)  # computed each build; the result is still right
-            return value
-        record = b" ".join((_SCHEMA, key.encode(), hashlib.sha256(blob).hexdigest().encode()))
-        try:
-            self.root.mkdir(parents=True, exist_ok=True)
-            self._prune(name)
-            atomic_write(path, record + b"\n" + blob)
-        except OSError as exc:
-            warnings.warn(CacheEntryWarning(f"report cache entry {str(path)!r} could not be "
-                                            f"written ({exc.strerror or exc}); not cached"),
-                          stacklevel=2)
+        self._store(name, key, path, value, secret)
         return value

@@ -20,6 +20,7 @@ from toolkit.cli.entry import main as toolkit_main
 from toolkit.cli.parser import COMMANDS as TOOLKIT_COMMANDS
 from toolkit.cli.parser import build_parser as toolkit_parser
 from toolkit.cli.parser import max_memory_option, rate_option, subcommand
+from toolkit.errors import UsageError
 
 __all__ = ["COMMANDS", "build_parser", "main", "add_report", "cmd_report"]
 
@@ -48,7 +49,8 @@ def cmd_report(args) -> int:
 
     loading.check_model_memory(args, LC_SAMPLES, "the design document")
     if args.config is not None:
-        loading.load_model(args)  # a bad configuration is bad input: one line, status 2
+        model = loading.load_model(args)  # a bad configuration: one line, status 2
+        _refuse_unstable(model, args)
     argv = ["--rate", f"{args.rate!r}rad/s"]
     if args.out is not None:
         argv += ["--out", str(args.out.resolve())]
@@ -65,6 +67,18 @@ def cmd_report(args) -> int:
     except SystemExit as exc:  # its bad input (status 2), said on stderr already
         status = exc.code
     return status if status in (0, 2) else 1
+
+
+def _refuse_unstable(model, args) -> None:
+    """An axis whose friction-free loop does not close stably has no design and no
+    margins: bad input of ``--config``, one line naming the loop and its unstable poles,
+    before anything is built."""
+    mg = model.margins()
+    if mg.instability is not None:
+        raise UsageError(f"dither report: error: --config: {str(args.config)!r}: the linear "
+                         f"loop (friction removed) does not close stably: {mg.instability}; "
+                         f"no margins and no design document until it is stabilised (dither "
+                         f"config check {args.config} shows the loop)")
 
 
 def add_report(sub) -> None:

@@ -389,7 +389,7 @@ class Context:
 
 def _storable(result):
     """The result without its plotting handle (a python-control response holding
-    closures, which cannot be pickled); the document reads numbers, not that handle."""
+    closures, which the cache cannot store); the document reads numbers, not that handle."""
     if dataclasses.is_dataclass(result) and any(f.name == "_df" for f in
                                                 dataclasses.fields(result)):
         return dataclasses.replace(result, _df=None)

@@ -98,9 +98,10 @@ def model(ctx) -> Section:
                 label="tab-params", align="(left, right, left, left, left)",
                 columns="(auto, auto, auto, auto, 1fr)")
     mg = m.margins()
-    if not mg.stable:
-        raise ReportError("the linear loop (friction removed) is unstable; no design is "
-                          "possible until it is stabilised")
+    if not mg.stable or mg.unstable_loop is not None:
+        raise ReportError(f"the linear loop (friction removed) does not close stably: "
+                          f"{mg.instability}; no margins and no design until it is "
+                          f"stabilised")
     mrows = [
         ["rate loop (motor tachometer, PI)", _gm(mg.rate_gain_margin),
          num(mg.rate_phase_margin, "deg"), num(mg.rate_crossover, "Hz")],
@@ -147,7 +148,9 @@ smallest damping ratio is {num(mg.min_damping, digits=3)} (@tab-margins).
 
 
 def _gm(g) -> str:
-    if g is None or not np.isfinite(g):
+    if g is None:  # the loop's closure is unstable: no margin (model() refuses it first)
+        raise ReportError("a gain margin is missing: its loop's closure is unstable")
+    if not np.isfinite(g):
         return "∞ (no phase crossover)"
     return f"{num(g, digits=3)} ({num(20 * math.log10(g), 'dB', digits=3)})"
 

@@ -52,3 +52,17 @@ def design(model):
     from toolkit.design.selection import select_dither
 
     return select_dither(model, rate=GBT_RATE)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _cache_key(tmp_path_factory):
+    """The cache records the tests write are signed with a key of the test session
+    (``DITHER_TOOLKIT_KEY_FILE``), never with the user's in ``~/.config``."""
+    name = "DITHER_TOOLKIT_KEY_FILE"
+    before = os.environ.get(name)
+    os.environ[name] = str(tmp_path_factory.mktemp("config") / "cache.key")
+    yield
+    if before is None:
+        os.environ.pop(name, None)
+    else:
+        os.environ[name] = before

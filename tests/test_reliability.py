@@ -85,7 +85,7 @@ def _changed_case_consistently(path: Path):
     """Another case, its checksum recomputed: the full case in the record gives it away."""
     rec = json.loads(path.read_text())
     rec["case"]["mu"] = 0.002
-    rec["sha256"] = records.payload_digest(rec["key"], case=rec["case"], stats=rec["stats"])
+    rec["hmac"] = records.payload_digest(rec["key"], case=rec["case"], stats=rec["stats"])
     path.write_text(json.dumps(rec))
 
 
@@ -157,7 +157,7 @@ def test_cache_record_checks_each_field(tmp_path):
                                 ("pp_xel", True, "not a finite number")):
         rec = json.loads(sw.cache_record(key, case=case, stats=stats))
         rec["stats"][field] = value
-        rec["sha256"] = records.payload_digest(key, case=case, stats=rec["stats"])
+        rec["hmac"] = records.payload_digest(key, case=case, stats=rec["stats"])
         path.write_text(json.dumps(rec))
         got, reason = sw.read_cache_record(path, key=key, case=case)
         assert got is None and words in reason
@@ -177,7 +177,7 @@ def test_garbage_in_the_report_cache_is_recomputed(tmp_path):
 
     c = Cache(tmp_path)
     assert c.get("run", (1,), compute) == {"pp": 1.25}
-    (entry,) = tmp_path.glob("*.pkl")
+    (entry,) = tmp_path.glob("*.entry")
     for damage in (_garbage, _null, _scaled_pickle, _directory):
         damage(entry)
         with pytest.warns(CacheEntryWarning, match=entry.name):
@@ -186,7 +186,7 @@ def test_garbage_in_the_report_cache_is_recomputed(tmp_path):
 
 
 def _scaled_pickle(path: Path):
-    """Flip one byte of the payload (keeping the header): the checksum catches it."""
+    """Flip one byte of the payload (keeping the header): the HMAC catches it."""
     blob = bytearray(path.read_bytes())
     blob[-3] ^= 0x01
     path.write_bytes(bytes(blob))

@@ -138,7 +138,7 @@ def test_cli_writes_calibrated_partial_file(axis, tmp_path, capsys):
     assert_usage_error(status, text, err, "--out", "exists")
     status, text, err = run_main(["calibrate", "--targets", str(targets), "--out",
                                   str(GBT_TOML), "--force"], capsys)
-    assert_usage_error(status, text, err, "--out", "built-in")
+    assert_usage_error(status, text, err, "--out", "inside the package folder")
     bad = tmp_path / "bad.toml"
     bad.write_text(TARGETS.format(pp="1.0").replace('"0.27 Hz"', '"0.1 kg"'))
     status, text, err = run_main(["calibrate", "--targets", str(bad), "--out",

@@ -56,6 +56,13 @@ CASES = {
     "sweep stiction ratio below 1": (["sweep", "--a", "0.9"], ["--a"]),
     "sweep mu not a number": (["sweep", "--mu", "low"], ["--mu"]),
     "sweep zero workers": (["sweep", "--rate", "0.3mdeg/s", "--workers", "0"], ["--workers"]),
+    "sweep workers above the limit": (["sweep", "--rate", "0.3mdeg/s", "--workers",
+                                       "100000"], ["--workers", "must be <=", "per CPU"]),
+    "sweep range count beyond any grid": (
+        ["sweep", "--amplitude", "0:0.3:" + "1" + "0" * 30 + "deg/s"],
+        ["--amplitude", "1e+09", "limit of points"]),
+    "rate with an expression for a number": (["simulate", "--rate", "9**9**9mdeg/s"],
+                                             ["--rate"]),
     "monte carlo of no cases": (["sweep", "--monte-carlo", "0"], ["--monte-carlo"]),
     "monte carlo without a dither": (["sweep", "--monte-carlo", "4"], ["--amplitude"]),
     "monte carlo range reversed": (["sweep", "--monte-carlo", "4", "--amplitude", "0.18deg/s",
@@ -127,3 +134,29 @@ def test_console_script_reports_bad_input_without_traceback(module, tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "--rate" in proc.stderr
     assert "Traceback" not in proc.stderr and proc.stdout == ""
+
+
+def test_workers_limit_is_four_per_cpu(capsys, monkeypatch):
+    from toolkit.core.resources import max_workers
+
+    monkeypatch.setattr(loading, "load_model", _no_model)
+    limit = max_workers()
+    assert limit == 4 * (os.cpu_count() or 1)
+    status, out, err = run_main(["sweep", "--rate", "0.3mdeg/s", "--workers",
+                                 str(limit + 1)], capsys)
+    assert_usage_error(status, out, err, "--workers", f"<= {limit}", f"got {limit + 1}")
+
+
+@pytest.mark.parametrize("text", ["9**9**9 kg", "2**2**2**2**2 kg"])
+def test_config_check_refuses_an_expression_at_once(text, tmp_path):
+    """An axis file whose number is an expression is refused in a fresh process within a
+    few seconds (pint's evaluation of 9**9**9 grew past 1 GB until killed)."""
+    path = tmp_path / "axis.toml"
+    path.write_text(f'name = "x"\nbase = "gbt"\n[parameters]\nmoving_mass = "{text}"\n')
+    proc = subprocess.run([sys.executable, "-m", "reports.cli", "config", "check", str(path)],
+                          capture_output=True, text=True, cwd=tmp_path, timeout=20,
+                          env={**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[1])})
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
+    assert "moving_mass" in proc.stderr and repr(text) in proc.stderr
+    assert "a quantity is a number" in proc.stderr

@@ -293,11 +293,14 @@ def test_document_names_follow_the_axis(tmp_path):
     assert rb.slug("70-m Azimuth (site B)") == "70-m-azimuth-site-b"
     assert rb.document_stem(None) == "dither-design"  # the built-in model's stable name
     cfg = tmp_path / "file-stem.toml"
-    cfg.write_text('name = "70-m azimuth"\nbase = "gbt"\n')
-    assert rb.document_stem(cfg) == "70-m-azimuth"  # read without building the model
+    cfg.write_text('name = "70m-azimuth"\nbase = "gbt"\n')
+    assert rb.document_stem(cfg) == "70m-azimuth"  # read without building the model
+    cfg.write_text('name = "70-m azimuth"\nbase = "gbt"\n')  # the slug loses the space
+    assert rb.document_stem(cfg) == "70-m-azimuth-a78e0e7a"
     assert rb.document_stem(tmp_path / "nosuch.toml") == "nosuch"
-    (tmp_path / "x.toml").write_text('name = "dither design"\n')
-    assert rb.document_stem(tmp_path / "x.toml") == "axis-dither-design"  # never the GBT's
+    for name in ("dither design", "dither-design"):  # never the GBT's
+        (tmp_path / "x.toml").write_text(f'name = "{name}"\n')
+        assert rb.document_stem(tmp_path / "x.toml").startswith("dither-design-")
 
 
 def test_missing_config_removes_only_its_own_stale_outputs(tmp_path):
@@ -321,11 +324,13 @@ def test_failed_model_removes_the_stale_source_too(tmp_path):
     bad.write_text('name = "Bad axis"\nbase = "gbt"\n[parameters]\nmoving_mass = "-1 kg"\n')
     out = tmp_path / "out"
     out.mkdir()
-    for name in ("bad-axis.pdf", "bad-axis.typ", "dither-design.pdf"):
+    stem = rb.document_stem(bad)  # "bad-axis-" and the name's hash
+    for name in (f"{stem}.pdf", f"{stem}.typ", "bad-axis.pdf", "dither-design.pdf"):
         (out / name).write_text("an older build")
     with pytest.raises(ReportError, match="moving_mass"):
         build(Options(config=bad, out=out, quick=True), progress=lambda s: None)
-    assert not (out / "bad-axis.pdf").exists() and not (out / "bad-axis.typ").exists()
+    assert not (out / f"{stem}.pdf").exists() and not (out / f"{stem}.typ").exists()
+    assert (out / "bad-axis.pdf").exists()  # the document of the axis named "bad-axis"
     assert (out / "dither-design.pdf").exists()
 
 

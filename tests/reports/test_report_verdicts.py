@@ -49,7 +49,8 @@ def test_infeasible_design(tmp_path):
                    'sample_rate = "200 Hz"\n')
     out = tmp_path / "out"
     result = build(Options(config=cfg, out=out, quick=True), progress=lambda s: None)
-    assert result.path == out / "slow-controller.pdf"  # named after the axis
+    # named after the axis (its slug, and a hash of the name the slug does not keep)
+    assert result.path.name.startswith("slow-controller-") and result.path.parent == out
     text = _text(result.path)
     _sections_present(text)
     assert "no feasible dither" in text

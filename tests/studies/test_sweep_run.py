@@ -152,6 +152,8 @@ def test_sweep_rejects_bad_arguments(model, tmp_path):
         sw.sweep(model, grid={"rate": [-1e-6]})
     with pytest.raises(ValueError, match="workers"):
         sw.sweep(model, grid={"rate": [1e-6]}, workers=0)
+    with pytest.raises(ValueError, match=r"workers must be <= \d+ \(the limit"):
+        sw.sweep(model, grid={"rate": [1e-6]}, workers=10**6)
     with pytest.raises(TypeError, match="executor"):
         sw.sweep(model, grid={"rate": [1e-6]}, executor="tcp://127.0.0.1:8786", **RUN)
     blocker = tmp_path / "file"

@@ -79,6 +79,7 @@ import numpy as np
 from toolkit.calibration.fitting import FreeParameter, Settings, Target, fit, write_axis_file
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
+from toolkit.core.files import check_output_path
 from toolkit.core.signature import keywords
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.dither import Dither
@@ -221,10 +222,11 @@ class Evaluation(_summary.Summary):
                 f"max el with 0.18 deg/s at 30 Hz {self.el_018_mdeg:.4f} mdeg "
                 f"(paper 0.014, allowed 0.007-0.028); {self.el_ratio_018:.1f} x smaller "
                 f"than without (paper 14 x)"),
-            "linear_loop": (bool(m.stable and m.rate_gain_margin >= 2
+            "linear_loop": (bool(m.instability is None and m.rate_gain_margin >= 2
                                  and m.position_gain_margin >= 2
                                  and m.rate_phase_margin >= 40
                                  and m.position_phase_margin >= 40),
+                            f"unstable: {m.instability}" if m.instability is not None else
                             f"stable={m.stable}, rate loop GM {m.rate_gain_margin:.3g} "
                             f"PM {m.rate_phase_margin:.1f} deg at {m.rate_crossover:.3f} Hz, "
                             f"position loop GM {m.position_gain_margin:.3g} "
@@ -555,6 +557,7 @@ def write(values: dict, *, path) -> None:
         raise check.ParameterError(
             "path", f"path: the package's own {path.name} is never written; "
                     "write a copy or an axis file (--out)")
+    check_output_path(path, parameter="path")
     bad = sorted(set(values) - set(_TARGETS))
     if bad:
         raise check.ParameterError(

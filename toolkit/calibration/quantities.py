@@ -123,10 +123,16 @@ def _key(target: Target) -> tuple:
 
 
 def _linear_value(model, margins, quantity: str) -> float:
-    """A quantity of the friction-free linear loop from the model's margins."""
+    """A quantity of the friction-free linear loop from the model's margins: NaN (a
+    target never met) for a margin or bandwidth of a loop whose closure is unstable; the
+    lowest damping ratio always, from the poles (negative when unstable, so that a fit
+    sees how far from stable a trial is)."""
     loop, what = quantity.split("_", 1)
     if quantity == "min_damping":
-        return margins.min_damping
+        p = margins.poles
+        return float((-p.real / np.abs(p)).min())
+    if getattr(margins, f"{loop}_crossover") is None:
+        return math.nan
     if what == "bandwidth":
         return _crossover(model, loop, getattr(margins, f"{loop}_crossover"))
     if what == "gain_margin":

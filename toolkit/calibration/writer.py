@@ -9,7 +9,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from toolkit.core import checks as check
-from toolkit.core.files import atomic_write
+from toolkit.core.files import atomic_write, check_output_path
 from toolkit.core.signature import keywords
 from toolkit.models.schema import GBT_TOML, SCHEMA, is_built_in
 
@@ -26,7 +26,8 @@ def write_calibrated(result, *, out, base: str | os.PathLike | None = None,
     result : toolkit.calibration.optimiser.FitResult
         The fit.
     out : path
-        The new file. Never the built-in ``toolkit/models/data/gbt.toml``, nor the base itself.
+        The new file. Never the built-in ``toolkit/models/data/gbt.toml``, nor the base
+        itself, nor a file inside the distribution's packages.
     base : path or None
         The calibrated model's file (written relative to ``out``'s folder); None for the
         built-in GBT-like model (``base = "gbt"``).
@@ -60,7 +61,8 @@ def write_axis_file(out, *, values: Mapping, targets: Mapping, base=None, name: 
     """Write ``values`` (SI) as an axis file on ``base`` with provenance "calibrated".
 
     The file is written atomically; the built-in ``toolkit/models/data/gbt.toml`` is
-    never written, nor the base itself.
+    never written, nor the base itself, nor any file inside the distribution's packages
+    (:func:`toolkit.core.files.check_output_path`).
 
     Parameters
     ----------
@@ -94,6 +96,7 @@ def write_axis_file(out, *, values: Mapping, targets: Mapping, base=None, name: 
         raise check.ParameterError(
             "out", f"out: {str(out)!r} is the built-in model file, which is never "
                    f"written; choose another file")
+    check_output_path(out, parameter="out")
     if base is None or Path(base).resolve() == GBT_TOML.resolve():
         base_text = "gbt"
     else:

@@ -16,12 +16,14 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from toolkit.core.resources import parse_bytes
+from toolkit.core.files import check_output_path
+from toolkit.core.resources import check_workers, parse_bytes
 from toolkit.core.units import MDEG, parse_quantity
-from toolkit.errors import UsageError
+from toolkit.errors import ParameterError, UsageError
 from toolkit.friction.waveforms import WAVEFORMS
 
-__all__ = ["HelpFormatter", "Parser", "MAXIMUM", "quantity", "number", "values", "Span",
+__all__ = ["HelpFormatter", "Parser", "MAXIMUM", "MAX_POINTS", "quantity", "number", "values",
+           "Span", "worker_count",
            "waveforms", "config_path", "output_path", "output_dir", "size",
            "monte_carlo_default"]
 
@@ -209,6 +211,9 @@ def values(dimension: str | None, *, minimum: str = "positive", lo=None):
         if ":" in text:
             return _range(text, unit, one)
         items = [p.strip() for p in text.split(",")]
+        if len(items) > MAX_POINTS:
+            raise argparse.ArgumentTypeError(
+                f"{len(items)} values, more than the limit of {MAX_POINTS:.0e} of a list")
         if any(not p for p in items):
             raise argparse.ArgumentTypeError(f"empty value in list {text!r}")
         out = []
@@ -220,6 +225,12 @@ def values(dimension: str | None, *, minimum: str = "positive", lo=None):
 
     parse.__name__ = "list"
     return parse
+
+
+#: the most values of one list of the command line (``start:stop:count``): a list of
+#: 10^9 runs of 13 ms takes 75 days on two cores; the sweep's case limit (``--max-cases``,
+#: 100 000 by default) refuses far fewer, on the product of the lists
+MAX_POINTS = 10**9
 
 
 def _range(text: str, unit: str, one):
@@ -235,6 +246,10 @@ def _range(text: str, unit: str, one):
             f"the count of start:stop:count must be an integer, got {text!r}") from None
     if count < 1:
         raise argparse.ArgumentTypeError(f"the count must be >= 1, got {text!r}")
+    if count > MAX_POINTS:
+        raise argparse.ArgumentTypeError(
+            f"the count must be <= {MAX_POINTS:.0e} (the limit of points of a list), "
+            f"got {text!r}")
     start, stop = (one(p + unit) for p in parts[:2])
     if count == 1:
         return [start]
@@ -270,6 +285,27 @@ class Span(Sequence):
 
     def __repr__(self) -> str:
         return f"{self.start!r}:{self.stop!r}:{self.count}"
+
+
+def worker_count(text: str) -> int:
+    """An argparse type: a number of local worker processes, 1 to
+    :func:`toolkit.core.resources.max_workers` (4 per CPU).
+
+    Parameters
+    ----------
+    text : str
+        The number as written.
+
+    Returns
+    -------
+    int
+        The number of workers.
+    """
+    value = number(lo=1, integer=True)(text)
+    try:
+        return check_workers(value)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("workers ")) from None
 
 
 def waveforms(text: str) -> list[str]:
@@ -339,9 +375,19 @@ def config_path(text: str) -> Path:
     return path
 
 
+def _outside_package(path: Path) -> Path:
+    """``path``, unless it lies inside the distribution's packages
+    (:func:`toolkit.core.files.check_output_path`)."""
+    try:
+        return check_output_path(path, parameter="path")
+    except ParameterError as exc:  # argparse names the option itself
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("path: ")) from None
+
+
 def output_path(suffixes: tuple[str, ...]):
     """An argparse type: a file path to write, with one of ``suffixes``, in an existing,
-    writable folder (checked before any computing).
+    writable folder outside the distribution's packages (checked before any computing;
+    :func:`toolkit.core.files.check_output_path`).
 
     Parameters
     ----------
@@ -370,14 +416,15 @@ def output_path(suffixes: tuple[str, ...]):
             raise argparse.ArgumentTypeError(f"folder {str(parent)!r} does not exist")
         if not os.access(parent, os.W_OK):
             raise argparse.ArgumentTypeError(f"folder {str(parent)!r} is not writable")
-        return path
+        return _outside_package(path)
 
     parse.__name__ = "path"
     return parse
 
 
 def output_dir(text: str) -> Path:
-    """An argparse type: a folder to write into, existing or to be made in a writable one.
+    """An argparse type: a folder to write into, existing or to be made in a writable one,
+    outside the distribution's packages (:func:`toolkit.core.files.check_output_path`).
 
     Parameters
     ----------
@@ -401,4 +448,4 @@ def output_dir(text: str) -> Path:
         raise argparse.ArgumentTypeError(f"folder {str(base)!r} does not exist")
     if not os.access(base, os.W_OK):
         raise argparse.ArgumentTypeError(f"folder {str(base)!r} is not writable")
-    return path
+    return _outside_package(path)

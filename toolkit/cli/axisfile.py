@@ -148,7 +148,8 @@ def cmd_config_check(args) -> int:
             "stiction_torque_per_drive": ts, "margins": m},
             {"value": "the unit of each row", "margins.*_gain_margin": "1",  # as before
              "margins.*_phase_margin": "deg", "margins.*_crossover": "Hz",
-             "margins.poles": "rad/s"})
+             "margins.poles": "rad/s", "margins.unstable_poles": "rad/s",
+             "margins.min_damping": "1"})
         return 0
     _print_parameters(model, rows, args)
     print()
@@ -156,17 +157,32 @@ def cmd_config_check(args) -> int:
           f"friction, all wheels, Tc = {model.friction.Tc:.4g} N m, Ts = "
           f"{model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} N m, "
           f"Ts = {ts:.4g} N m")
-    print(f"linear loop (friction removed): {'stable' if m.stable else 'UNSTABLE'}, "
+    _print_margins(m)
+    return 0
+
+
+def _print_margins(m) -> None:
+    """The linear loop's lines of ``dither config check``: the verdict, then the margins
+    of each loop that closes stably (an unstable loop gets its poles, never margins)."""
+    if not m.stable:
+        print(f"linear loop (friction removed): UNSTABLE, {m.instability}; no margins, "
+              f"crossovers or damping are given for an unstable loop")
+        return
+    print(f"linear loop (friction removed): stable, "
           f"lowest closed-loop damping ratio {m.min_damping:.3g}")
     for loop, gm, pm, fc in (("rate", m.rate_gain_margin, m.rate_phase_margin,
                               m.rate_crossover),
                              ("position", m.position_gain_margin, m.position_phase_margin,
                               m.position_crossover)):
+        if gm is None:
+            print(f"  {loop + ' loop:':<15}no margins: "
+                  + ("unstable when closed alone (position loop open)" if loop == "rate"
+                     else "the rate loop inside is unstable alone"))
+            continue
         gm_text = ("inf (the phase never reaches -180 deg)" if not math.isfinite(gm)
                    else f"{gm:.3g} ({20 * math.log10(gm):.1f} dB)")
         print(f"  {loop + ' loop:':<15}gain margin {gm_text}, phase margin {pm:.1f} deg, "
               f"crossover {fc:.3g} Hz")
-    return 0
 
 
 def _print_parameters(model, rows, args) -> None:

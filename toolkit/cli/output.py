@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np  # loaded by the friction law the parser's waveforms come from anyway
 
-from toolkit.core.files import atomic_write
+from toolkit.core.files import atomic_write, check_output_path
 from toolkit.core.units import ANGLE_UNITS, SIGNAL_UNITS, UNITS
 from toolkit.errors import StepWarning, UsageError
 
@@ -137,7 +137,7 @@ FIELD_UNITS = {
     "stiction_torque_per_drive": "N m", "rate_gain_margin": "1",
     "position_gain_margin": "1", "rate_phase_margin": "deg", "position_phase_margin": "deg",
     "rate_crossover": "Hz", "position_crossover": "Hz", "min_damping": "1",
-    "poles": "rad/s",
+    "poles": "rad/s", "unstable_poles": "rad/s",
 }
 
 
@@ -304,7 +304,8 @@ def atomic_save_npz(path: Path, arrays: dict) -> None:
     Parameters
     ----------
     path : pathlib.Path
-        The file to write.
+        The file to write (never inside the packages:
+        :func:`~toolkit.core.files.check_output_path`).
     arrays : dict
         Name -> array.
 
@@ -312,6 +313,7 @@ def atomic_save_npz(path: Path, arrays: dict) -> None:
     --------
     atomic_save_csv
     """
+    check_output_path(path, parameter="path")
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write(path, buf.getvalue())
@@ -326,7 +328,7 @@ def atomic_save_csv(path: Path, columns: dict) -> None:
     Parameters
     ----------
     path : pathlib.Path
-        The file to write.
+        The file to write (never inside the packages).
     columns : dict
         Name -> values.
 
@@ -337,6 +339,7 @@ def atomic_save_csv(path: Path, columns: dict) -> None:
     # lazy: the sweep module only when a run is written
     from toolkit.studies.sweeps import column_header
 
+    check_output_path(path, parameter="path")
     data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
     buf = io.StringIO()
     header = ",".join(column_header(c, unit=SIGNAL_UNITS.get(c, "")) for c in columns)
@@ -352,8 +355,9 @@ def save_figure(fig, path: Path) -> None:
     fig : matplotlib.figure.Figure
         The figure.
     path : pathlib.Path
-        The file to write.
+        The file to write (never inside the packages).
     """
+    check_output_path(path, parameter="path")
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=120)
     atomic_write(path, buf.getvalue())

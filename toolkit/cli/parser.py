@@ -22,6 +22,7 @@ from toolkit.cli.argtypes import (
     size,
     values,
     waveforms,
+    worker_count,
 )
 from toolkit.cli.axisfile import cmd_calibrate, cmd_config_check, cmd_config_template
 from toolkit.cli.design import cmd_limit_cycle, cmd_select
@@ -258,8 +259,8 @@ def add_sweep(sub) -> None:
     p.add_argument("--ramp", type=quantity("time", minimum="nonnegative"), default=0.0,
                    metavar="T", help="ramp-in time of the dither (default 0s)")
     run_options(p)
-    p.add_argument("--workers", type=number(lo=1, integer=True), default=2,
-                   help="local worker processes (default 2)")
+    p.add_argument("--workers", type=worker_count, default=2,
+                   help="local worker processes (default 2; at most 4 per CPU)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a dask.distributed scheduler, e.g. tcp://127.0.0.1:8786")
     p.add_argument("--cache", type=output_dir, metavar="DIR",

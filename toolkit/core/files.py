@@ -4,6 +4,11 @@
 report's cache entries, benchmark records) reaches the disk, so that a reader never sees
 a half-written file; :func:`code_identity` is what the sweep's and the report's caches
 put in their keys, so that a record written by other code is never reused.
+
+:func:`check_output_path` is the guard every writer of a file the user names (``--out``,
+``--plot``, the report's folder, :func:`toolkit.calibration.writer.write_axis_file`)
+applies first: nothing of the user's is written inside the distribution's own packages
+(:data:`PACKAGE_DIRS`), whose model files the default commands read.
 """
 
 from __future__ import annotations
@@ -15,11 +20,23 @@ import tempfile
 from pathlib import Path
 
 from toolkit.core.signature import keywords
+from toolkit.errors import ParameterError
 
-__all__ = ["ROOT", "atomic_write", "code_identity"]
+__all__ = ["ROOT", "PACKAGE_DIRS", "OUTPUT_DIRS", "atomic_write", "check_output_path",
+           "code_identity"]
 
 #: The checkout (or installation) holding the packages ``toolkit``, ``theory``, ...
 ROOT = Path(__file__).resolve().parents[2]
+
+#: The distribution's packages: the folders ``toolkit``, ``theory`` and ``reports`` beside
+#: each other under :data:`ROOT` that hold an ``__init__.py`` (found on disk, so that the
+#: toolkit protects the report's package without importing it). No output goes inside one.
+PACKAGE_DIRS = tuple(ROOT / name for name in ("toolkit", "theory", "reports")
+                     if (ROOT / name / "__init__.py").is_file())
+
+#: Folders inside a package that exist for output: the report's default output folder
+#: ``reports/out`` (its PDF and cache), which the checks of :func:`check_output_path` allow.
+OUTPUT_DIRS = (ROOT / "reports" / "out",)
 
 
 def _umask() -> int:
@@ -55,6 +72,62 @@ def atomic_write(path: Path, text: str | bytes) -> None:
         except FileNotFoundError:
             pass
         raise
+
+
+def _inside(path: Path, folder: Path) -> bool:
+    return path == folder or folder in path.parents
+
+
+@keywords
+def check_output_path(path, *, parameter: str, protected=(), allowed=()) -> Path:
+    """Refuse an output path inside the distribution's own packages.
+
+    The path is resolved as the write would see it: relative to the working directory,
+    through every symbolic link (of its folders and of the file itself), ``..`` removed.
+    It is refused when it is, or lies inside, one of :data:`PACKAGE_DIRS` or
+    ``protected``, unless it lies inside one of :data:`OUTPUT_DIRS` or ``allowed``.
+    A path that names a folder to write into (the report's ``--out``) is checked the
+    same way.
+
+    Parameters
+    ----------
+    path : path-like
+        The file (or folder) to be written; it need not exist.
+    parameter : str
+        What named it (``"--out"``, ``"out"``): the error's parameter and the head of
+        its message.
+    protected : iterable of path-like
+        More folders to refuse.
+    allowed : iterable of path-like
+        More folders inside a protected one to allow.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``, as a :class:`~pathlib.Path`.
+
+    Raises
+    ------
+    toolkit.errors.ParameterError
+        Naming ``parameter``, the path, what it resolves to and the package folder.
+    """
+    path = Path(path)
+    try:
+        resolved = path.resolve()
+    except (OSError, RuntimeError) as exc:  # a symlink loop: nothing could be written
+        raise ParameterError(parameter, f"{parameter}: cannot resolve {str(path)!r}: "
+                                        f"{exc}") from None
+    if any(_inside(resolved, Path(d).resolve()) for d in (*OUTPUT_DIRS, *allowed)):
+        return path
+    for root in (*PACKAGE_DIRS, *protected):
+        root = Path(root).resolve()
+        if _inside(resolved, root):
+            where = ("" if resolved == path.absolute()
+                     else f" (it resolves to {str(resolved)!r})")
+            raise ParameterError(
+                parameter, f"{parameter}: {str(path)!r}{where} is inside the package folder "
+                           f"{str(root)!r}, which is never written; choose a path outside it")
+    return path
 
 
 @functools.lru_cache(maxsize=8)

@@ -15,7 +15,10 @@ Limits (assumed, not measured):
   Python objects around the arrays, a few MiB);
 - cases: :data:`MAX_CASES` = 100 000 simulation runs per sweep: about 11 minutes on
   two cores for 40-second runs of the GBT-like model at 1 ms, which took 13 ms each
-  on this project's test machine; longer runs or finer steps take proportionally more.
+  on this project's test machine; longer runs or finer steps take proportionally more;
+- local worker processes: :func:`max_workers`, :data:`WORKERS_PER_CPU` = 4 per CPU of
+  the machine (a fixed bound: more processes than that only share the same CPUs, each
+  with its own copy of the libraries).
 
 The check of an axis file's model before it is built is
 :func:`toolkit.models.size.check_model_memory`.
@@ -34,7 +37,8 @@ from toolkit.errors import ResourceLimitError  # noqa: F401 (re-exported)
 
 __all__ = ["MAX_CASES", "ResourceLimitError", "available_memory", "memory_limit",
            "check_memory", "check_cases", "format_bytes", "parse_bytes", "analysis_memory",
-           "ORBIT_BYTES_PER_SAMPLE_STATE", "ANALYSIS_MATRICES", "ANALYSIS_BASE_BYTES"]
+           "ORBIT_BYTES_PER_SAMPLE_STATE", "ANALYSIS_MATRICES", "ANALYSIS_BASE_BYTES",
+           "WORKERS_PER_CPU", "max_workers", "check_workers"]
 
 #: default largest number of simulation runs of one sweep or Monte Carlo study
 MAX_CASES = 100_000
@@ -248,3 +252,49 @@ def check_cases(n: float, *, max_cases: int | None, what: str, parameter: str) -
             parameter, f"{what} has {n:.4g} simulation runs, more than max_cases = {limit} "
                        f"(--max-cases); raise it to run them all")
     return limit
+
+
+#: local worker processes a sweep may start per CPU of the machine
+WORKERS_PER_CPU = 4
+
+
+@keywords
+def max_workers() -> int:
+    """The most local worker processes of a sweep: :data:`WORKERS_PER_CPU` times the CPUs
+    of the machine (``os.cpu_count()``; one when unknown).
+
+    See Also
+    --------
+    check_workers : refuses more.
+    """
+    return WORKERS_PER_CPU * (os.cpu_count() or 1)
+
+
+@keywords
+def check_workers(workers, *, parameter: str = "workers") -> int:
+    """``workers`` as an integer in 1 .. :func:`max_workers`.
+
+    Parameters
+    ----------
+    workers : int
+        The local worker processes asked for.
+    parameter : str
+        The parameter the error names.
+
+    Raises
+    ------
+    ParameterError
+        On a non-integer, one below 1, or one above the limit (named in the message).
+
+    See Also
+    --------
+    max_workers : the limit.
+    """
+    workers = check.integer(parameter, workers, minimum=1)
+    limit = max_workers()
+    if workers > limit:
+        raise ParameterError(
+            parameter, f"{parameter} must be <= {limit} (the limit of local worker "
+                       f"processes: {WORKERS_PER_CPU} per CPU, {os.cpu_count() or 1} CPUs), "
+                       f"got {workers}")
+    return workers

@@ -14,7 +14,9 @@ from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
 __all__ = ["DEG", "MDEG", "ARCSEC", "LBF_IN", "UNITS", "FILE_UNITS", "ANGLE_UNITS",
-           "SIGNAL_UNITS", "parse_quantity", "counted", "display_units"]
+           "SIGNAL_UNITS", "parse_quantity", "split_quantity", "QUANTITY_GRAMMAR",
+           "MAX_QUANTITY_CHARS", "MAX_UNIT_EXPONENT", "MAX_UNIT_NAMES", "MAX_UNIT_NESTING",
+           "counted", "display_units"]
 
 DEG = math.pi / 180.0  #: one degree in rad
 MDEG = DEG * 1e-3  #: one millidegree in rad
@@ -119,6 +121,151 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
         raise ParameterError(
             name, f"{name}: value must be finite, got {text!r}")
     return number * UNITS[unit][1]
+
+
+#: the longest text of a quantity in a file, characters
+MAX_QUANTITY_CHARS = 100
+#: the largest magnitude of a unit's exponent, counting those of enclosing parentheses
+#: (``m^4``, ``(m^2)^2``)
+MAX_UNIT_EXPONENT = 4
+#: the most unit names in one unit (``kg m^2/s^2`` has three)
+MAX_UNIT_NAMES = 8
+#: the deepest nesting of parentheses in a unit
+MAX_UNIT_NESTING = 3
+
+#: what :func:`split_quantity` accepts, for messages and the documentation
+QUANTITY_GRAMMAR = (
+    f"a number (decimal or scientific, optional sign: 2700, -0.5, 8e4) followed by a unit "
+    f"made only of unit names (kg, kN, mdeg, lbf, %), '*', '/', spaces, parentheses and "
+    f"integer exponents ('^2', '**2', '^-1') of at most {MAX_UNIT_EXPONENT} in magnitude, "
+    f"at most {MAX_UNIT_NAMES} names, e.g. '8e4 kN m/rad'")
+
+# a number; inf and nan are read to be refused as not finite
+_NUMBER_HEAD = re.compile(r"\s*([-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+                          r"|(?i:infinity|inf|nan)(?![^\W\d])))")
+_UNIT_TOKEN = re.compile(r"\s*(?:(?P<name>%|[^\W\d]+)|(?P<pow>\*\*|\^)|(?P<op>[*/])"
+                         r"|(?P<open>\()|(?P<close>\))|(?P<int>-?\d+)|(?P<other>\S))")
+
+
+@keywords
+def split_quantity(text: str, *, name: str = "quantity") -> tuple[float, str]:
+    """Split the text of a quantity into its number and its unit, checking both against
+    :data:`QUANTITY_GRAMMAR` without evaluating anything.
+
+    The number is read by ``float`` and the unit is only checked to be unit names joined
+    by ``*``, ``/``, spaces and parentheses with small integer exponents, so that a text
+    such as ``"9**9**9 kg"`` is refused at once instead of being computed; a unit library
+    may then be given the number and the unit separately.
+
+    Parameters
+    ----------
+    text : str
+        The quantity as written, ``"8e4 kN m/rad"``.
+    name : str
+        What the text is, for the error message (``"gear_stiffness"``).
+
+    Returns
+    -------
+    number : float
+        The number, finite.
+    unit : str
+        The unit as written, stripped (``""``: none).
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, the text and what is allowed, on anything else.
+
+    Examples
+    --------
+    >>> from toolkit.core.units import split_quantity
+    >>> split_quantity("8e4 kN m/rad")
+    (80000.0, 'kN m/rad')
+    >>> try:
+    ...     split_quantity("9**9**9 kg", name="moving_mass")
+    ... except ValueError as exc:
+    ...     print(str(exc)[:62])
+    moving_mass = '9**9**9 kg': '**' after the number; a quantity
+    """
+    text = str(text)
+
+    def refuse(reason: str):
+        return ParameterError(name, f"{name} = {text!r}: {reason}; a quantity is "
+                                    f"{QUANTITY_GRAMMAR}")
+
+    if len(text) > MAX_QUANTITY_CHARS:
+        raise refuse(f"longer than {MAX_QUANTITY_CHARS} characters")
+    m = _NUMBER_HEAD.match(text)
+    if not m:
+        raise refuse("no number first")
+    number = float(m.group(1))
+    if not math.isfinite(number):
+        raise ParameterError(name, f"{name} = {text!r}: must be finite")
+    unit = text[m.end():].strip()
+    if unit:
+        _check_unit(unit, refuse)
+    return number, unit
+
+
+def _check_unit(unit: str, refuse) -> None:
+    """Refuse (``refuse(reason)`` is the error) a unit outside the grammar."""
+    tokens, pos = [], 0
+    while pos < len(unit):
+        m = _UNIT_TOKEN.match(unit, pos)
+        if m is None:  # only trailing blanks are left
+            break
+        tokens.append((m.lastgroup, m.group(m.lastgroup)))
+        pos = m.end()
+    tokens.append(("end", ""))
+    state = {"i": 0, "names": 0}
+
+    def peek():
+        return tokens[state["i"]]
+
+    def take():
+        state["i"] += 1
+        return tokens[state["i"] - 1]
+
+    def factor(depth: int) -> int:
+        kind, tok = take()
+        if kind == "name":
+            state["names"] += 1
+            if state["names"] > MAX_UNIT_NAMES:
+                raise refuse(f"more than {MAX_UNIT_NAMES} unit names")
+            power = 1
+        elif kind == "open":
+            if depth >= MAX_UNIT_NESTING:
+                raise refuse(f"parentheses nested deeper than {MAX_UNIT_NESTING}")
+            power = product(depth + 1)
+            if take()[0] != "close":
+                raise refuse("a '(' without its ')'")
+        else:
+            where = "after the number" if state["i"] == 1 else "where a unit name belongs"
+            raise refuse(f"{tok!r} {where}" if tok else "a unit ends with an operator")
+        if peek()[0] == "pow":
+            take()
+            kind, tok = take()
+            if kind != "int":
+                raise refuse(f"the exponent {tok!r} is not an integer")
+            power *= abs(int(tok))
+            if power > MAX_UNIT_EXPONENT:
+                raise refuse(f"an exponent above {MAX_UNIT_EXPONENT} in magnitude")
+        return power
+
+    def product(depth: int) -> int:
+        power = factor(depth)
+        while True:
+            kind = peek()[0]
+            if kind == "op":
+                take()
+            elif kind not in ("name", "open"):
+                return power
+            power = max(power, factor(depth))
+
+    product(0)
+    kind, tok = peek()
+    if kind != "end":
+        raise refuse(f"{tok!r} where a unit name, '*' or '/' belongs")
 
 
 @keywords

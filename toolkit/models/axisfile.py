@@ -17,7 +17,10 @@ expected, raised while the file is read):
   ``description`` (text) and the table ``[parameters]``; nothing else.
 - A parameter is a plain number (in the SI unit of :data:`toolkit.models.schema.SCHEMA`,
   e.g. ``vc = 1.17e-5`` is in rad/s), a text with any unit of the right dimension
-  (``"0.67 mdeg/s"``, ``"2700 t"``, ``"60 lbf ft/rad"``; read with pint), a list of
+  (``"0.67 mdeg/s"``, ``"2700 t"``, ``"60 lbf ft/rad"``; checked against the grammar
+  of :func:`toolkit.core.units.split_quantity`, a number and a unit of unit names,
+  ``*``, ``/``, parentheses and small integer exponents, nothing evaluated, then read
+  with pint), a list of
   either (per-mode parameters, one entry per structural mode), or a table
   ``{ value = ..., unit = ..., provenance = ..., coordinate = ..., source = ...,
   reason = ..., target = ... }`` where only ``value`` is required and ``unit`` applies
@@ -39,6 +42,9 @@ expected, raised while the file is read):
   provenance on unchanged (a calibrated file on the user's own file).
 - Without ``base`` the file must give every parameter. Per-mode lists must keep one
   length: changing the number of modes means giving all six ``mode_*`` lists.
+- Size, refused before the work it would cost: at most :data:`MAX_FILE_BYTES` bytes,
+  :data:`MAX_DEPTH` levels of nested tables and arrays, :data:`MAX_BASE_CHAIN` files in
+  a chain of bases and :data:`MAX_MODES` structural modes.
 
 Files of the earlier schema (one top-level table per parameter with ``value``,
 ``unit``, ``coordinate`` and ``provenance``, as ``toolkit/models/data/gbt.toml`` and files
@@ -52,6 +58,7 @@ from __future__ import annotations
 
 import functools
 import math
+import re
 import tomllib
 from collections.abc import Mapping
 from pathlib import Path
@@ -59,7 +66,7 @@ from pathlib import Path
 from toolkit.core import checks as check
 from toolkit.core.checks import ParameterError, ParameterTypeError
 from toolkit.core.signature import keywords
-from toolkit.core.units import FILE_UNITS, UNITS
+from toolkit.core.units import FILE_UNITS, UNITS, split_quantity
 from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-exported)
     COORDINATE_NAMES,
     COORDINATES,
@@ -75,7 +82,7 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
 # COORDINATES, DESCRIPTIONS and PROVENANCES live in toolkit.models.schema and stay
 # importable from here; the starter file is toolkit.models.telescope.template.
 __all__ = ["load", "builtin_path", "BUILTIN_BASES", "GENERAL", "format_value", "display_unit",
-           "quantity_in_si"]
+           "quantity_in_si", "MAX_FILE_BYTES", "MAX_DEPTH", "MAX_BASE_CHAIN", "MAX_MODES"]
 
 #: names a ``base`` may use for the built-in models
 BUILTIN_BASES = ("gbt",)
@@ -84,6 +91,24 @@ BUILTIN_BASES = ("gbt",)
 #: paper's friction law and standard gravity); a file of another name on a built-in base
 #: inherits every other published or calibrated value as "assumed" (see :func:`load`)
 GENERAL = ("gravity", "mu", "a", "vc")
+
+#: the largest axis file read, bytes (the built-in model's is 7 KiB; a file of
+#: :data:`MAX_MODES` modes with long notes stays far below)
+MAX_FILE_BYTES = 2**20
+
+#: the deepest nesting of tables and arrays in an axis file (an axis file needs 3:
+#: ``[parameters]``, a parameter's table, its per-mode list)
+MAX_DEPTH = 16
+
+#: the most files in a chain of ``base`` files, the file itself included
+MAX_BASE_CHAIN = 32
+
+#: the most structural modes of an axis file (entries of a per-mode list): a model of
+#: 1000 modes has 2008 states, whose design plans 655 MiB and whose exact limit cycle
+#: 2.73 GiB (:func:`toolkit.core.resources.analysis_memory`), so that the memory check
+#: (:func:`toolkit.models.size.check_model_memory`) still decides on a workstation;
+#: a longer list is refused before any of it is read
+MAX_MODES = 1000
 
 _TOP_KEYS = ("name", "base", "description", "parameters")
 _ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target")
@@ -154,29 +179,25 @@ def _registry():
 
 
 def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
-    """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise."""
+    """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise.
+
+    The text is split into a number and a unit by :func:`toolkit.core.units.split_quantity`
+    (nothing is evaluated); pint is given the two separately."""
     pint_unit, rad_exp, what = _SI[si_unit]
     expected = f"expected {what}"
-    stripped = text.strip()
-    # fast path: a number followed by a unit the toolkit knows (no pint import)
-    head, _, tail = stripped.partition(" ")
-    tail = tail.strip()
-    if tail:
-        try:
-            number = float(head)
-        except ValueError:
-            number = None
-        if number is not None:
-            if tail == si_unit:
-                return _finite(key, number, text)
-            kind = {"rad": "angle", "rad/s": "rate"}.get(si_unit)
-            if kind and tail in UNITS and UNITS[tail][0] == kind:
-                return _finite(key, number * UNITS[tail][1], text)
+    number, tail = split_quantity(text, name=key)
+    # fast path: a number, a space and a unit the toolkit knows (no pint import)
+    if tail and text.strip().partition(" ")[2].strip() == tail:
+        if tail == si_unit:
+            return _finite(key, number, text)
+        kind = {"rad": "angle", "rad/s": "rate"}.get(si_unit)
+        if kind and tail in UNITS and UNITS[tail][0] == kind:
+            return _finite(key, number * UNITS[tail][1], text)
     import pint  # pint: only for a unit the toolkit does not know itself
 
     ureg = _registry()
     try:
-        q = ureg.Quantity(stripped)
+        q = ureg.Quantity(number, tail or "dimensionless")
     except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError) as exc:
         raise ParameterError(key, f"{key} = {text!r}: unknown unit ({exc}); {expected}") from None
     except Exception:  # pint's parser raises assorted errors on malformed text
@@ -273,6 +294,9 @@ def _value(key: str, raw, unit: str | None):
     if isinstance(raw, list):
         if not kind.startswith("*"):
             raise ParameterError(key, f"{key} = {raw!r}: takes one value, not a list")
+        if len(raw) > MAX_MODES:
+            raise ParameterError(key, f"{key}: {len(raw)} structural modes, more than the "
+                                      f"limit of MAX_MODES = {MAX_MODES} modes of an axis file")
         vals = [quantity_in_si(f"{key}[{i}]", r, unit, si_unit) for i, r in enumerate(raw)]
         return check_value(key, vals)
     if kind.startswith("*"):
@@ -329,11 +353,56 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
 
 @functools.lru_cache(maxsize=32)
 def _read_toml(path: str, mtime: float) -> dict:
+    size = Path(path).stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise ParameterError("path", f"path: {path} has {size} bytes, more than the limit of "
+                                     f"MAX_FILE_BYTES = {MAX_FILE_BYTES} bytes of an axis file")
     with open(path, "rb") as fh:
-        try:
-            return tomllib.load(fh)
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ParameterError("path", f"path: {path} is not valid TOML ({exc})") from None
+        data = fh.read()
+    deep = f"path: {path} nests tables and arrays deeper than the limit of MAX_DEPTH = " \
+           f"{MAX_DEPTH} levels of an axis file"
+    if _bracket_depth(data.decode("utf-8", errors="replace")) > MAX_DEPTH:
+        raise ParameterError("path", deep)
+    try:
+        table = tomllib.loads(data.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ParameterError("path", f"path: {path} is not valid TOML ({exc})") from None
+    except RecursionError:  # nesting the scan above did not see
+        raise ParameterError("path", deep) from None
+    if _depth(table) > MAX_DEPTH:  # dotted keys (a.b.c = 1) nest without brackets
+        raise ParameterError("path", deep)
+    return table
+
+
+# a string or a comment of TOML (whose brackets do not nest), or a bracket
+_TOML_TOKEN = re.compile(r'"""(?:\\.|[^\\])*?"""|\'\'\'.*?\'\'\'|"(?:\\.|[^"\\\n])*"'
+                         r"|'[^'\n]*'|#[^\n]*|[\[\]{}]", re.S)
+
+
+def _bracket_depth(text: str) -> int:
+    """The deepest nesting of brackets and braces of a TOML text outside its strings and
+    comments (an upper bound of its tables' nesting: ``[[x]]`` counts 2)."""
+    depth = deepest = 0
+    for m in _TOML_TOKEN.finditer(text):
+        c = m.group()
+        if c in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        elif c in "]}":
+            depth = max(depth - 1, 0)
+    return deepest
+
+
+def _depth(value) -> int:
+    """The nesting of tables and arrays of a parsed TOML document (iterative)."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        v, d = stack.pop()
+        if isinstance(v, dict | list):
+            deepest = max(deepest, d)
+            if d <= MAX_DEPTH:
+                stack.extend((c, d + 1) for c in (v.values() if isinstance(v, dict) else v))
+    return deepest
 
 
 @keywords
@@ -391,6 +460,10 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
     p = Path(path).resolve()
     if not p.is_file():
         raise ParameterError("path", f"path must be an existing TOML file, got {str(path)!r}")
+    if len(chain) >= MAX_BASE_CHAIN:
+        raise ParameterError("base", f"base: the chain of bases from {Path(chain[0]).name} is "
+                                     f"longer than the limit of MAX_BASE_CHAIN = "
+                                     f"{MAX_BASE_CHAIN} files")
     if str(p) in chain:
         raise ParameterError("base", f"base: {str(path)!r} is its own base (cycle "
                          + " -> ".join(Path(c).name for c in (*chain, str(p))) + ")")

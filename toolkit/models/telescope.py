@@ -101,7 +101,6 @@ import math
 import os
 import warnings
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING
@@ -109,12 +108,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from toolkit.core import checks as check
-from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.freqresp import frequency_response
 from toolkit.linear.plant import plant_matrices
 from toolkit.models import axisfile
+from toolkit.models.margins import Margins, closure_poles, loop_margins
 from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
     BUILT_IN_FILES,
     COORDINATES,
@@ -137,57 +136,6 @@ if TYPE_CHECKING:
 # SCHEMA, Parameter, GBT_TOML and the other names of the schema live in
 # toolkit.models.schema; they stay importable from here.
 __all__ = ["TelescopeModel", "Margins", "gbt", "gbt_dithered", "from_toml", "template"]
-
-
-@keywords
-@dataclass(frozen=True, repr=False)
-class Margins(_summary.Summary):
-    """Stability margins of the friction-free loops.
-
-    Parameters
-    ----------
-    rate_gain_margin, rate_phase_margin, rate_crossover, position_gain_margin
-        The attributes of the same names.
-    position_phase_margin, position_crossover, min_damping, poles, stable
-        The attributes of the same names.
-
-    Attributes
-    ----------
-    rate_gain_margin, position_gain_margin : float
-        Gain margins (factor; inf when the phase never crosses -180 deg).
-    rate_phase_margin, position_phase_margin : float
-        Phase margins, deg.
-    rate_crossover, position_crossover : float
-        Gain-crossover frequencies, Hz.
-    min_damping : float
-        Smallest damping ratio among the closed-loop poles.
-    poles : numpy.ndarray
-        Closed-loop poles, rad/s.
-    stable : bool
-        True when every closed-loop pole has a negative real part.
-    """
-
-    rate_gain_margin: float
-    rate_phase_margin: float
-    rate_crossover: float
-    position_gain_margin: float
-    position_phase_margin: float
-    position_crossover: float
-    min_damping: float
-    poles: np.ndarray = field(repr=False)
-    stable: bool = True
-
-    def _summary(self):
-        rows = []
-        for loop in ("rate", "position"):
-            rows += [(f"{loop} loop gain margin", getattr(self, f"{loop}_gain_margin"), "1"),
-                     (f"{loop} loop phase margin",  # stored in deg, shown from SI
-                      math.radians(getattr(self, f"{loop}_phase_margin")), "deg"),
-                     (f"{loop} loop crossover", getattr(self, f"{loop}_crossover"), "Hz")]
-        rows += [("lowest damping ratio", self.min_damping, "1"),
-                 ("closed-loop poles", len(self.poles), "")]
-        return (f"Margins of the friction-free loops: {'stable' if self.stable else 'UNSTABLE'}",
-                rows)
 
 
 @keywords
@@ -355,7 +303,8 @@ class TelescopeModel:
         C[6, iWw] = 1.0
         D = np.zeros((len(OUTPUTS), 3))
         self._A, self._B, self._C = A, B, C
-        self._idx = {"motor_rate": iWm, "motor_torque_row": Tm, "enc": enc}
+        self._idx = {"motor_rate": iWm, "motor_torque_row": Tm, "enc": enc,
+                     "angles": (iDm, iDw, iDs)}
         self._D, self._states = D, state_names(nm)
         self._matrices = self._plant = None
 
@@ -551,20 +500,51 @@ class TelescopeModel:
         return self.commanded_angle(result.t, rate, coordinate=coord[output]) + result[output]
 
     def margins(self) -> Margins:
-        """Gain and phase margins of the rate and position loops, and closed-loop poles.
+        """Stability verdict, gain and phase margins of the rate and position loops, and
+        the closed-loop poles.
 
         The rate loop is opened at the motor torque with the position loop open; the
         position loop is opened at the position-PI output with the rate loop closed.
-        Friction is removed (its input held at zero).
+        Friction is removed (its input held at zero). The margins of a loop whose closure
+        is unstable are None, and the result names that loop and the unstable poles
+        (:class:`~toolkit.models.margins.Margins`).
         """
         f = np.logspace(-3, math.log10(300.0), 6000)  # 0.2 % steps in frequency
         L_rate, L_pos = self.loop_responses(f)
-        gm_r, pm_r, wc_r = _margins(f, L_rate)
-        gm_p, pm_p, wc_p = _margins(f, L_pos)
-        poles = np.linalg.eigvals(self._A)
-        zeta = -poles.real / np.abs(poles)
-        return Margins(gm_r, pm_r, wc_r, gm_p, pm_p, wc_p, float(zeta.min()), poles,
-                       bool(np.all(poles.real < 0)))
+        return loop_margins(f, L_rate, L_pos, np.linalg.eigvals(self._A),
+                            self._rate_loop_poles())
+
+    def _rate_loop_poles(self) -> np.ndarray:
+        """Poles of the rate loop closed alone (position loop open), rad/s, without the
+        zero pole of the common angle of the bodies (no rate feedback holds it)."""
+        Am, b, c_motor, _, mech = self._mechanics()
+        Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]
+        n = len(mech)
+        A = np.zeros((n + 1, n + 1))  # states: rate-PI integral, then the mechanics
+        A[0, 1:] = -c_motor  # its error: -motor rate (no command with the position open)
+        A[1:, 0] = Kvi * b
+        A[1:, 1:] = Am - Kv * np.outer(b, c_motor)
+        free = np.zeros(n + 1)  # all angles together (relative to the command)
+        free[[1 + mech.index(i) for i in self._idx["angles"]]] = 1.0
+        return closure_poles(A, free=free)
+
+    def _mechanics(self):
+        """The mechanics without the controllers: state matrix, motor-torque input,
+        motor-rate and encoder rows, and the indices of their states in the loop."""
+        A = self._A
+        nx = A.shape[0]
+        iE, iZ, iWm = 0, 1, 3
+        mech = [i for i in range(nx) if i not in (iE, iZ)]
+        # mechanics alone (the controller's motor torque row taken out)
+        Jm = self.inertias["motor"]
+        Am = A.copy()
+        Am[iWm] = A[iWm] - self._idx["motor_torque_row"] / Jm
+        Am = Am[np.ix_(mech, mech)]
+        b = np.zeros(len(mech))
+        b[mech.index(iWm)] = 1.0 / Jm
+        c_motor = np.zeros(len(mech))
+        c_motor[mech.index(iWm)] = 1.0
+        return Am, b, c_motor, self._idx["enc"][mech], mech
 
     def loop_responses(self, f) -> tuple[np.ndarray, np.ndarray]:
         """Open-loop frequency responses of the rate and position loops at ``f`` (Hz).
@@ -581,22 +561,9 @@ class TelescopeModel:
             Frequencies, Hz, > 0.
         """
         f = check.finite_array("f", f, positive_=True)
-        A = self._A
-        nx = A.shape[0]
-        iE, iZ, iWm = 0, 1, 3
-        Jm = self.inertias["motor"]
         Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]
         Kp, Kpi = self.gains["position_p"], self.gains["position_i"]
-        mech = [i for i in range(nx) if i not in (iE, iZ)]
-        # mechanics alone (the controller's motor torque row taken out)
-        Am = A.copy()
-        Am[iWm] = A[iWm] - self._idx["motor_torque_row"] / Jm
-        Am = Am[np.ix_(mech, mech)]
-        b = np.zeros(len(mech))
-        b[mech.index(iWm)] = 1.0 / Jm
-        c_motor = np.zeros(len(mech))
-        c_motor[mech.index(iWm)] = 1.0
-        c_enc = self._idx["enc"][mech]
+        Am, b, c_motor, c_enc, _ = self._mechanics()
         s = 2j * math.pi * f.reshape(-1)
         G = frequency_response(Am, b, np.vstack([c_motor, c_enc]), s.imag)[:, :, 0]
         G_motor, G_enc = G[:, 0], G[:, 1]
@@ -605,34 +572,6 @@ class TelescopeModel:
         T = C_rate * G_enc / (1.0 + L_rate)
         L_pos = (Kp + Kpi / s) * self.wheel_ratio * T
         return L_rate.reshape(f.shape), L_pos.reshape(f.shape)
-
-
-def _margins(f: np.ndarray, H: np.ndarray):
-    """Worst gain margin, phase margin (deg) and the gain crossover (Hz) of a loop.
-
-    ``H`` is the loop's frequency response on the increasing grid ``f`` (Hz). The loops
-    hold integrators, so the phase tends to -180 deg as f -> 0 where the gain is
-    unbounded; only phase crossings with ``|L| < 1`` count for the gain margin (the ones
-    a gain increase reaches), and the phase margin is the smallest angle between ``L``
-    and -1 over all gain crossovers. The crossover reported is the lowest one (the loop
-    bandwidth).
-    """
-    mag = np.abs(H)
-    ph = np.unwrap(np.angle(H))
-    # phase crossings of -180 deg (mod 360)
-    k = (ph + math.pi) / (2 * math.pi)
-    cross_p = np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]
-    gms = [1.0 / mag[i] for i in cross_p if mag[i] < 1.0]
-    gm = float(min(gms)) if gms else math.inf
-    cross_g = np.nonzero((mag[:-1] >= 1.0) & (mag[1:] < 1.0) | (mag[:-1] < 1.0)
-                         & (mag[1:] >= 1.0))[0]
-    if cross_g.size == 0:
-        return gm, math.inf, math.nan
-    # phase margin: the angle between L(j w_c) and -1 (closed-loop stability itself is
-    # checked on the poles)
-    pm = min(abs(math.degrees((ph[i] + 2 * math.pi) % (2 * math.pi) - math.pi))
-             for i in cross_g)
-    return gm, float(pm), float(f[cross_g[0]])
 
 
 def _rebuild(params, name, path, description) -> TelescopeModel:

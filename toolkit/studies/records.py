@@ -1,20 +1,22 @@
 """The sweep's cache records: one small JSON file per finished case.
 
-Each record carries its full key, its case and a SHA-256 of both with the statistics;
-a record that fails any check (unreadable, not JSON, another key or case, a wrong
-checksum, a statistic that is not finite or out of range) is not used
-(:func:`read_cache_record` says why), and the case is computed again.
+Each record carries its full key, its case and an HMAC-SHA256 of both with the
+statistics under the user's cache key (:mod:`toolkit.core.authkey`, kept outside every
+cache folder); a record that fails any check (unreadable, not JSON, another key or case,
+an HMAC that does not verify, a statistic that is not finite or out of range) is not used
+(:func:`read_cache_record` says why), and the case is computed again. Whoever can write
+the cache folder but not the key can delete records, not make a number of theirs be used.
 """
 
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import time
 import warnings
 from pathlib import Path
 
+from toolkit.core.authkey import CacheKeyError, record_mac, verify_mac
 from toolkit.core.files import atomic_write
 from toolkit.core.signature import keywords
 from toolkit.errors import CacheRecordWarning
@@ -27,9 +29,19 @@ __all__ = ["CACHE_SCHEMA", "payload_digest", "cache_record", "read_cache_record"
 CACHE_SCHEMA = "dither-toolkit sweep case"
 
 
+def _payload(key: str, case: dict, stats: dict) -> bytes:
+    """The canonical JSON of a record's payload, tagged with the schema and version."""
+    text = json.dumps({"schema": CACHE_SCHEMA, "v": CACHE_VERSION, "key": key, "case": case,
+                       "stats": stats}, sort_keys=True, allow_nan=False)
+    return text.encode()
+
+
 @keywords
 def payload_digest(key: str, *, case: dict, stats: dict) -> str:
-    """SHA-256 of the canonical JSON of a record's payload (its key, case and statistics).
+    """HMAC-SHA256, under the user's cache key (:func:`toolkit.core.authkey.load_key`), of
+    the canonical JSON of a record's payload (its schema and version, key, case and
+    statistics): what a record must carry to be used. Without the key it cannot be
+    recomputed, so an edited record is refused whatever checksum it carries.
 
     Parameters
     ----------
@@ -40,20 +52,23 @@ def payload_digest(key: str, *, case: dict, stats: dict) -> str:
     stats : dict
         Its statistics.
 
+    Raises
+    ------
+    toolkit.core.authkey.CacheKeyError
+        When the key cannot be read or created.
+
     See Also
     --------
     cache_record, read_cache_record
     """
-    text = json.dumps({"key": key, "case": case, "stats": stats}, sort_keys=True,
-                      allow_nan=False)
-    return hashlib.sha256(text.encode()).hexdigest()
+    return record_mac(_payload(key, case, stats))
 
 
 @keywords
 def cache_record(key: str, *, case: dict, stats: dict) -> str:
     """The JSON text of the cache record of a finished case: the schema and version, the
-    full key, the full case, the statistics and the SHA-256 of key, case and statistics
-    (:func:`read_cache_record` checks all of them).
+    full key, the full case, the statistics and the HMAC of them all under the user's key
+    (:func:`payload_digest`; :func:`read_cache_record` checks all of them).
 
     Parameters
     ----------
@@ -69,7 +84,7 @@ def cache_record(key: str, *, case: dict, stats: dict) -> str:
     read_cache_record, write_record
     """
     return json.dumps({"schema": CACHE_SCHEMA, "v": CACHE_VERSION, "key": key, "case": case,
-                       "stats": stats, "sha256": payload_digest(key, case=case, stats=stats),
+                       "stats": stats, "hmac": payload_digest(key, case=case, stats=stats),
                        "written": time.time()}, allow_nan=False)
 
 
@@ -92,8 +107,9 @@ def read_cache_record(path: Path, *, key: str, case: dict) -> tuple[dict | None,
         ``(stats, None)`` for a record that passes every check; ``(None, None)`` when
         there is no record; ``(None, reason)`` for a record that must not be used: not
         a regular readable file, not UTF-8 JSON, another schema or version, another key
-        or case, a checksum that does not match the payload, or statistics that are
-        missing, not finite or out of their range (negative, a fraction above 1).
+        or case, an HMAC that does not verify under the user's key (an edited record,
+        or one written under another key), or statistics that are missing, not finite or
+        out of their range (negative, a fraction above 1).
 
     See Also
     --------
@@ -130,11 +146,14 @@ def read_cache_record(path: Path, *, key: str, case: dict) -> tuple[dict | None,
         if v < 0 or (k == "stuck_fraction" and v > 1):
             return None, f"statistic {k} is out of range (got {v!r})"
     try:
-        digest = payload_digest(key, case=case, stats=st)
+        genuine = verify_mac(_payload(key, case, st), mac=data.get("hmac"))
+    except CacheKeyError as exc:
+        return None, f"cannot be authenticated ({exc})"
     except (TypeError, ValueError):
         return None, "payload cannot be checked"
-    if data.get("sha256") != digest:
-        return None, "checksum does not match its contents"
+    if not genuine:
+        return None, ("not authenticated: its checksum, an HMAC under this user's key, "
+                      "does not verify (edited, or written under another key)")
     return {k: float(st[k]) for k in STATISTICS}, None
 
 

@@ -10,10 +10,11 @@ Cases run in parallel on any :class:`concurrent.futures.Executor`: a local proce
 by default, or a ``dask.distributed.Client`` for a cluster (dask is an optional extra,
 imported only when such a client is passed). Finished cases are cached on disk, one
 small JSON file per case keyed by a hash of the case and the model, so an interrupted
-sweep resumes without recomputing. Each record carries its full key, its case and a
-SHA-256 of both with the statistics; a record that fails any check (unreadable, not
-JSON, another key or case, a wrong checksum, a statistic that is not finite or out of
-range) is reported once as a :class:`CacheRecordWarning` naming the file and
+sweep resumes without recomputing. Each record carries its full key, its case and an
+HMAC-SHA256 of both with the statistics under the user's cache key
+(:mod:`toolkit.core.authkey`); a record that fails any check (unreadable, not JSON,
+another key or case, an HMAC that does not verify, a statistic that is not finite or out
+of range) is reported once as a :class:`CacheRecordWarning` naming the file and
 recomputed, never used.
 
 Everything is SI: rad, rad/s, Hz, s. Friction parameters mu and a are dimensionless.
@@ -37,7 +38,7 @@ import numpy as np
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.files import atomic_write
-from toolkit.core.resources import check_cases
+from toolkit.core.resources import check_cases, check_workers
 from toolkit.core.signature import keywords
 from toolkit.core.units import ANGLE_UNITS, MDEG, SIGNAL_UNITS, UNITS, counted
 from toolkit.errors import CacheRecordWarning, NoWorkerError
@@ -246,7 +247,8 @@ def sweep(model, *, grid, executor=None, cache_dir=None, progress=None,
         Ramp-in of the dither, s (0 = switched on at t = 0 as in the paper).
     workers : int
         Size of the default process pool (ignored when ``executor`` is given); 1 runs
-        the cases in this process.
+        the cases in this process; at most
+        :func:`toolkit.core.resources.max_workers` (4 per CPU).
     chunksize : int, optional
         Cases per task; default about 4 tasks per worker, at most 8 cases per task.
     max_cases : int, optional
@@ -307,7 +309,7 @@ def _sweep(model, grid, *, executor, cache_dir, progress, duration, dt, window, 
     """:func:`sweep`; with ``pair_steps`` (:func:`robustness`) each undithered case runs
     at the step of the dithered case before it."""
     settings = run_settings(duration=duration, dt=dt, window=window, ramp=ramp)
-    workers = check.integer("workers", workers, minimum=1)
+    workers = check_workers(workers)
     if chunksize is not None:
         chunksize = check.integer("chunksize", chunksize, minimum=1)
     size = grid_size(grid)

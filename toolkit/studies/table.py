@@ -7,13 +7,12 @@ from __future__ import annotations
 import csv
 import io
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
-from toolkit.core.files import atomic_write
+from toolkit.core.files import atomic_write, check_output_path
 from toolkit.core.signature import keywords
 from toolkit.core.units import SIGNAL_UNITS, UNITS
 
@@ -86,7 +85,9 @@ class Table(_summary.Summary):
         Parameters
         ----------
         path : path, optional
-            The file to write; None writes nothing and only returns the text.
+            The file to write (never inside the distribution's packages:
+            :func:`toolkit.core.files.check_output_path`); None writes nothing and only
+            returns the text.
 
         Returns
         -------
@@ -103,8 +104,8 @@ class Table(_summary.Summary):
         for row in self.rows:
             writer.writerow([_cell(row[c]) for c in self.columns])
         text = buf.getvalue()
-        if path is not None:
-            atomic_write(Path(path), text)
+        if path is not None:  # never inside the distribution's packages
+            atomic_write(check_output_path(path, parameter="path"), text)
         return text
 
     @classmethod
