@@ -21,6 +21,7 @@ import pytest
 from cli_helpers import assert_usage_error, run_main
 
 from reports import cli
+from tests.sweep_helpers import CountingExecutor
 from toolkit.cli import loading
 from toolkit.core.checks import ParameterError
 from toolkit.core.units import DEG, MDEG
@@ -46,18 +47,6 @@ def _axis_file(tmp_path: Path, **parameters) -> Path:
     body = "\n".join(f"{k} = {json.dumps(v)}" for k, v in parameters.items())
     path.write_text(f'name = "test axis"\nbase = "gbt"\n\n[parameters]\n{body}\n')
     return path
-
-
-class CountingExecutor(ThreadPoolExecutor):
-    """One thread; counts the cases it is given."""
-
-    def __init__(self):
-        super().__init__(max_workers=1)
-        self.cases = 0
-
-    def submit(self, fn, parcel, cases):
-        self.cases += len(cases)
-        return super().submit(fn, parcel, cases)
 
 
 # --------------------------------------------------------------------------- cache

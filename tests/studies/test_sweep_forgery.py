@@ -7,27 +7,15 @@ from __future__ import annotations
 import hashlib
 import json
 import warnings
-from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
+from tests.sweep_helpers import CountingExecutor
 from toolkit.core.units import MDEG
 from toolkit.studies import sweeps as sw
 
 RUN = {"duration": 2.0, "dt": 1e-3, "window": (1.0, 2.0)}
 GRID = {"rate": [0.3 * MDEG]}
-
-
-class CountingExecutor(ThreadPoolExecutor):
-    """One thread; counts the cases it is given."""
-
-    def __init__(self):
-        super().__init__(max_workers=1)
-        self.cases = 0
-
-    def submit(self, fn, parcel, cases):
-        self.cases += len(cases)
-        return super().submit(fn, parcel, cases)
 
 
 @pytest.fixture(autouse=True)
