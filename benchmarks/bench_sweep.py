@@ -341,6 +341,27 @@ def _real_grid() -> dict:
             "mu": [0.0012, 0.0015, 0.0018, 0.002], "a": [1.27]}
 
 
+def _estimate_figures(model, grid, measured: float) -> tuple[float, float]:
+    """What the sweep estimates for ``grid`` on 2 workers before running (the figure
+    ``max_time`` is checked against), and its ratio to the measured wall time."""
+    from toolkit.studies import cases as cs
+    from toolkit.studies import executors as ex
+    from toolkit.studies.sweeps import _case_steps, _dithered_steps
+
+    settings = cs.run_settings(duration=40.0, dt=None, window=(35.0, 40.0), ramp=0.0)
+    nominal = cs.nominal_friction(model)
+    cases = [cs.complete_case(c, nominal=nominal, settings=settings)
+             for c in cs.expand_grid(grid)]
+    fingerprint = cs.model_fingerprint(model)
+    pool = ex.InlineExecutor()
+    _case_steps(model, cases, None, _dithered_steps(model, fingerprint, cases, pool, None, 1,
+                                                    30.0))
+    todo = list(range(len(cases)))
+    chunks = ex.case_chunks(cases, todo=todo, n_workers=2, chunksize=None)
+    estimate = ex.estimate_time(model, cases=cases, chunks=chunks, n_workers=2)
+    return estimate, estimate / measured
+
+
 def run() -> dict:
     from toolkit.core.units import DEG, MDEG
     from toolkit.models.telescope import gbt
@@ -366,6 +387,9 @@ def run() -> dict:
           f"{'quiet ' if use_quiet else ''}pairs of {len(runs[1])}, range {min(pairs):.2f}-"
           f"{max(pairs):.2f}; other processes used {min(busy):.2f}-{max(busy):.2f} cores); "
           f"tables identical: {identical}")
+    estimate, est_over_best = _estimate_figures(model, grid, best2)
+    print(f"the sweep's own estimate before running, 2 workers: {estimate:.3f} s, "
+          f"{est_over_best:.2f} x the best measured run")
     from toolkit.design.selection import select_dither
 
     select_dither(model, rate=0.3 * MDEG)  # warm
@@ -397,6 +421,8 @@ def run() -> dict:
         "other_processes_cores_median": statistics.median(busy),
         "worker_processes_used": pids[2],
         "tables_identical": identical,
+        "estimate_2_workers_s": estimate,
+        "estimate_over_measured_2_workers": est_over_best,
         "select_warm_s": select_warm,
         "import_control_cold_s": _import_time("control"),
         "select_cold_first_s": sel_runs[0][0],

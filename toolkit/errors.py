@@ -15,8 +15,8 @@ of the program without reading the message::
 from __future__ import annotations
 
 __all__ = ["ParameterError", "ParameterTypeError", "ResourceLimitError", "PlantTypeError",
-           "DivergenceError", "NoWorkerError", "StepWarning", "CacheRecordWarning",
-           "UsageError"]
+           "DivergenceError", "NoWorkerError", "WriteError", "StepWarning",
+           "CacheRecordWarning", "UsageError"]
 
 
 class ParameterError(ValueError):
@@ -86,6 +86,29 @@ class DivergenceError(ArithmeticError):
 
 class NoWorkerError(RuntimeError):
     """A dask.distributed sweep whose cluster has had no live worker for the timeout."""
+
+
+class WriteError(OSError):
+    """A file the toolkit was asked to write could not be written (a full disk, a folder
+    that refuses files such as ``/proc``, no permission); the message names the path and
+    the system's reason. Nothing was written: the old file, if any, is as it was.
+
+    Parameters
+    ----------
+    path : path-like
+        The file that was to be written.
+    reason : OSError
+        The system's error.
+    """
+
+    def __init__(self, path, reason: OSError):
+        detail = reason.strerror or str(reason)
+        super().__init__(reason.errno, f"cannot write {str(path)!r}: {detail}")
+        self.path = str(path)
+        self.reason = reason
+
+    def __str__(self) -> str:
+        return self.strerror
 
 
 class StepWarning(UserWarning):

@@ -24,6 +24,7 @@ from toolkit.errors import (
     NoWorkerError,
     ParameterError,
     UsageError,
+    WriteError,
 )
 
 __all__ = ["main", "PARAM_OPTIONS", "option_for", "join_negative_values"]
@@ -42,6 +43,7 @@ PARAM_OPTIONS = {
     "n": "--monte-carlo", "workers": "--workers", "cache_dir": "--cache",
     "rate_range": "--rate-range", "mu_range": "--mu-range", "a_range": "--a-range",
     "vc_range": "--vc-range", "max_cases": "--max-cases", "max_memory": "--max-memory",
+    "max_time": "--max-time",
     "grid": "--amplitude/--frequency/--waveform/--rate/--mu/--a/--vc",
     "margin": "--margin", "min_delivery": "--min-delivery", "config": "--config",
 }
@@ -115,11 +117,12 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
 
     Exit status 2 for bad input (a :class:`~toolkit.errors.UsageError` of the command
     line, or a :class:`~toolkit.errors.ParameterError` of the toolkit's input checks,
-    reported with the option it belongs to); 1 for every other failure (a simulation that
-    diverged, an exhausted resource, a bug), in one line unless ``--traceback``; 130
-    when interrupted. Warnings and the logs of dask.distributed stay off stderr unless
-    ``--verbose``; the cache's reports of damaged records are always shown, one line
-    each.
+    reported with the option it belongs to) and for an output that cannot be written
+    (a :class:`~toolkit.errors.WriteError`, naming the path); 1 for every other
+    failure (a simulation that diverged, an exhausted resource, a bug), in one line
+    unless ``--traceback``; 130 when interrupted. Warnings and the logs of
+    dask.distributed stay off stderr unless ``--verbose``; the cache's reports of
+    damaged records are always shown, one line each.
 
     Parameters
     ----------
@@ -162,6 +165,11 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
             # value; say which option of the command line that parameter came from
             opt = option_for(exc)
             error(f"{prog}: error: {opt + ': ' if opt else ''}{one_line(exc)}")
+            return 2
+        except WriteError as exc:
+            # a fault of where the output goes (full disk, /proc, no permission): the
+            # user's to fix, like bad input; the message names the path
+            error(f"{prog}: error: {one_line(exc)}")
             return 2
         except KeyboardInterrupt:
             error(f"{prog}: interrupted")

@@ -271,6 +271,10 @@ def add_sweep(sub) -> None:
                    help="largest number of simulation runs (default 100000); a larger "
                    "study is refused before it starts")
     max_memory_option(p)
+    p.add_argument("--max-time", type=quantity("time"), metavar="T",
+                   help="wall time the runs may take, e.g. 600s: the sweep measures a "
+                   "run's cost first and refuses a longer study before it starts (the "
+                   "estimate is shown when over 10 s)")
     p.add_argument("--out", type=output_path((".csv",)), metavar="FILE.csv",
                    help="write the table as CSV (SI units)")
     units_option(p)

@@ -20,7 +20,7 @@ from toolkit.cli.output import (
     writing,
 )
 from toolkit.core.units import MDEG, UNITS, counted
-from toolkit.errors import UsageError
+from toolkit.errors import NoWorkerError, UsageError
 
 __all__ = ["SWEEP_AXES", "SWEEP_AXIS_NAMES", "sweep_grid", "cmd_sweep", "print_table",
            "dask_client"]
@@ -121,7 +121,7 @@ def cmd_sweep(args) -> int:
                              progress=progress(args), duration=args.duration,
                              dt=args.dt, window=tuple(args.window), ramp=args.ramp,
                              workers=args.workers, max_cases=args.max_cases,
-                             max_memory=args.max_memory)
+                             max_memory=args.max_memory, max_time=args.max_time)
     finally:
         if executor is not None:
             executor.close()
@@ -194,7 +194,7 @@ def _monte_carlo(args, model, executor) -> int:
                                progress=progress(args),
                                duration=args.duration, dt=args.dt, window=tuple(args.window),
                                workers=args.workers, max_cases=args.max_cases,
-                               max_memory=args.max_memory, **kw)
+                               max_memory=args.max_memory, max_time=args.max_time, **kw)
     if args.out is not None:
         with writing(args, "--out", args.out):
             result.table.to_csv(args.out)
@@ -239,8 +239,13 @@ def dask_client(address: str):
     except ImportError:
         raise UsageError("dither sweep: error: --scheduler: dask.distributed is not installed "
                          "(pip install 'dither-toolkit[dask]')") from None
+    from toolkit.studies.executors import probe_dask_scheduler
+
     try:
+        probe_dask_scheduler(address, timeout=5.0)
         return Client(address, timeout=10)
+    except NoWorkerError as exc:
+        raise UsageError(f"dither sweep: error: --scheduler: {exc}") from None
     except (OSError, TimeoutError, ValueError) as exc:
         raise UsageError(f"dither sweep: error: --scheduler: cannot connect to {address!r}: "
                          f"{one_line(exc)}") from None

@@ -13,6 +13,7 @@ applies first: nothing of the user's is written inside the distribution's own pa
 
 from __future__ import annotations
 
+import errno
 import functools
 import hashlib
 import os
@@ -20,7 +21,7 @@ import tempfile
 from pathlib import Path
 
 from toolkit.core.signature import keywords
-from toolkit.errors import ParameterError
+from toolkit.errors import ParameterError, WriteError
 
 __all__ = ["ROOT", "PACKAGE_DIRS", "OUTPUT_DIRS", "atomic_write", "check_output_path",
            "code_identity"]
@@ -58,19 +59,32 @@ def atomic_write(path: Path, text: str | bytes) -> None:
         The file written.
     text : str or bytes
         Its new contents.
+
+    Raises
+    ------
+    toolkit.errors.WriteError
+        The file could not be written (the system's reason in the message; an
+        ``OSError``).
     """
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:  # a folder that takes no files (/proc), no permission, ...
+        if exc.errno == errno.ENOENT and path.parent.is_dir():
+            exc = OSError(exc.errno, f"the folder {str(path.parent)!r} takes no new files")
+        raise WriteError(path, exc) from None
     try:
         with os.fdopen(fd, "wb" if isinstance(text, bytes) else "w") as fh:
             fh.write(text)
         os.chmod(tmp, 0o666 & ~_umask())
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
-        except FileNotFoundError:
+        except OSError:
             pass
+        if isinstance(exc, OSError) and not isinstance(exc, WriteError):
+            raise WriteError(path, exc) from None  # a full disk, a quota, ...
         raise
 
 

@@ -36,7 +36,8 @@ from toolkit.core.signature import keywords
 from toolkit.errors import ResourceLimitError  # noqa: F401 (re-exported)
 
 __all__ = ["MAX_CASES", "ResourceLimitError", "available_memory", "memory_limit",
-           "check_memory", "check_cases", "format_bytes", "parse_bytes", "analysis_memory",
+           "check_memory", "check_cases", "check_time", "format_bytes", "format_seconds",
+           "parse_bytes", "analysis_memory",
            "ORBIT_BYTES_PER_SAMPLE_STATE", "ANALYSIS_MATRICES", "ANALYSIS_BASE_BYTES",
            "WORKERS_PER_CPU", "max_workers", "check_workers"]
 
@@ -108,6 +109,50 @@ def format_bytes(n: float) -> str:
         if n >= _UNITS[unit]:
             return f"{n / _UNITS[unit]:.3g} {unit}"
     return f"{n:.0f} B"
+
+
+@keywords
+def format_seconds(t: float) -> str:
+    """``0.4 s``, ``35 s``, ``4.2 min``, ``1.5 h``: a duration as a person reads it.
+
+    Parameters
+    ----------
+    t : float
+        A duration, s.
+    """
+    if t >= 5400.0:
+        return f"{t / 3600.0:.2g} h"
+    if t >= 90.0:
+        return f"{t / 60.0:.2g} min"
+    return f"{t:.2g} s" if t < 10.0 else f"{t:.0f} s"
+
+
+@keywords
+def check_time(estimate: float, *, max_time: float | None, what: str,
+               parameter: str = "max_time") -> None:
+    """Refuse work whose estimated wall time exceeds ``max_time``, before it starts.
+
+    Parameters
+    ----------
+    estimate : float
+        The estimated wall time, s.
+    max_time : float or None
+        The bound the user gave, s (None: no bound).
+    what : str
+        What would take that long, for the message (``"the sweep's 24 runs"``).
+    parameter : str
+        The parameter the error names.
+
+    Raises
+    ------
+    toolkit.errors.ResourceLimitError
+        When ``estimate`` exceeds ``max_time``.
+    """
+    if max_time is not None and estimate > max_time:
+        raise ResourceLimitError(
+            parameter, f"{what} would take about {format_seconds(estimate)}, more than "
+                       f"max_time (--max-time) {format_seconds(max_time)}; run fewer cases, "
+                       f"shorten them or raise max_time")
 
 
 @keywords

@@ -23,13 +23,16 @@ from concurrent.futures import (
 )
 
 from toolkit.core import checks as check
+from toolkit.core.resources import check_time, format_seconds
 from toolkit.core.signature import keywords
 from toolkit.errors import NoWorkerError
 from toolkit.studies.records import write_record
-from toolkit.studies.runs import pack_model, run_chunk
+from toolkit.studies.runs import pack_model, run_chunk, run_cost
 
 __all__ = ["InlineExecutor", "die_with_parent", "resolve_executor", "dask_client_of",
            "wait_for_workers", "live_threads", "collect", "case_chunks", "run_cases",
+           "stopped_workers", "release_pool", "probe_dask_scheduler", "estimate_time",
+           "ANNOUNCE_SECONDS",
            "DASK_CONFIG", "MAX_CHUNK", "TICK"]
 
 
@@ -294,9 +297,13 @@ def collect(pool, *, client, fn, parcel, tasks, finished, worker_timeout: float)
 
     With a dask ``client``, whenever no task ended for a second the cluster is checked
     for a live worker (:func:`wait_for_workers`, :class:`~toolkit.errors.NoWorkerError`
-    after ``worker_timeout`` without one). A failed task raises its error here; on any
-    error or interrupt the tasks not yet begun are cancelled. The caller shuts an owned
-    ``pool`` down.
+    after ``worker_timeout`` without one). On a local process pool the same second
+    checks the pool's processes: one that has stayed stopped (``SIGSTOP``, a debugger)
+    for ``worker_timeout`` seconds can never finish its chunk, and ends the sweep with
+    :class:`~toolkit.errors.NoWorkerError` naming it (:func:`stopped_workers`); a
+    worker that died breaks the pool, which raises at once. A failed task raises its
+    error here; on any error or interrupt the tasks not yet begun are cancelled. The
+    caller shuts an owned ``pool`` down.
 
     Parameters
     ----------
@@ -320,17 +327,21 @@ def collect(pool, *, client, fn, parcel, tasks, finished, worker_timeout: float)
     try:
         for tag, payload in tasks:
             futures[pool.submit(fn, parcel, payload)] = tag
-        if client is None:
+        if client is None and not hasattr(pool, "_processes"):
             for fut in as_completed(futures):
                 finished(futures[fut], fut.result())
             return
         pending = set(futures)
+        stopped_since: dict[int, float] = {}
         while pending:
             done, pending = wait(pending, timeout=1.0, return_when=FIRST_COMPLETED)
             for fut in done:
                 finished(futures[fut], fut.result())
             if not done and pending:
-                wait_for_workers(client, timeout=worker_timeout)
+                if client is not None:
+                    wait_for_workers(client, timeout=worker_timeout)
+                else:
+                    _check_stopped(pool, stopped_since, timeout=worker_timeout)
     except BaseException:
         for fut in futures:
             fut.cancel()
@@ -338,8 +349,203 @@ def collect(pool, *, client, fn, parcel, tasks, finished, worker_timeout: float)
 
 
 @keywords
+def stopped_workers(pool) -> list[int]:
+    """The process ids of the local pool's workers that are stopped now (state ``T`` or
+    ``t`` in ``/proc/PID/stat``: ``SIGSTOP``, ``SIGTSTP``, a tracer).
+
+    Reads the worker list of a :class:`concurrent.futures.ProcessPoolExecutor` (its
+    ``_processes`` attribute, the only place the standard library keeps it); any other
+    executor, or a system without ``/proc``, gives an empty list: no check, as before.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.Executor
+        The sweep's executor.
+
+    Returns
+    -------
+    list of int
+        The stopped workers' process ids, in increasing order.
+    """
+    processes = getattr(pool, "_processes", None) or {}
+    stopped = []
+    for pid in sorted(processes):
+        try:
+            with open(f"/proc/{pid}/stat", "rb") as f:
+                stat = f.read()
+        except OSError:  # gone (the pool notices by itself) or no /proc
+            continue
+        end = stat.rfind(b")")  # the command name may hold spaces and brackets
+        if end >= 0 and stat[end + 2:end + 3] in (b"T", b"t"):
+            stopped.append(pid)
+    return stopped
+
+
+def _check_stopped(pool, since: dict[int, float], *, timeout: float) -> None:
+    """Raise NoWorkerError once a worker of ``pool`` has stayed stopped for
+    ``timeout`` seconds; ``since`` records when each was first seen stopped."""
+    now = time.monotonic()
+    stopped = stopped_workers(pool)
+    for pid in list(since):
+        if pid not in stopped:
+            del since[pid]  # it went on (SIGCONT)
+    for pid in stopped:
+        since.setdefault(pid, now)
+        if now - since[pid] >= timeout:
+            raise NoWorkerError(
+                f"worker process {pid} of the sweep's pool has been stopped (SIGSTOP or a "
+                f"debugger) for {now - since[pid]:.0f} s (worker_timeout {timeout:g} s): "
+                f"its cases cannot finish (cases finished so far are in the sweep's cache, "
+                f"if it has one)")
+
+
+@keywords
+def release_pool(pool) -> None:
+    """Shut down a pool the sweep owns without waiting on a worker that cannot end.
+
+    A stopped worker (:func:`stopped_workers`) would hold ``shutdown(wait=True)``
+    forever: it is the sweep's own process, holds nothing worth saving (the parent
+    writes every cache record), and is killed first (``SIGKILL`` ends a stopped process
+    too); then the pool is shut down, its cases not yet begun cancelled.
+
+    Parameters
+    ----------
+    pool : concurrent.futures.Executor
+        The executor :func:`resolve_executor` created.
+    """
+    for pid in stopped_workers(pool):
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:  # already gone
+            pass
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
+#: most bytes a dask handshake's first message may announce: the real one is a few
+#: hundred bytes, and a non-dask service's first bytes read as a length are huge
+_DASK_HANDSHAKE_MAX = 1 << 20
+
+
+@keywords
+def probe_dask_scheduler(address: str, *, timeout: float = 5.0) -> None:
+    """Check that ``tcp://HOST:PORT`` answers as a dask scheduler before a client
+    connects to it.
+
+    A dask server writes its handshake as soon as a connection opens: a frame whose
+    first 8 bytes are its length (a native-order unsigned 64-bit integer, as
+    ``distributed.comm.tcp`` reads it). Another service either says nothing (an HTTP
+    server waits for a request) or sends text (an SSH or SMTP banner), whose first 8
+    bytes read as a length of exabytes: dask's own client would try to allocate that,
+    or wait forever. Addresses of other schemes (``tls://``, ``ws://``,
+    ``inproc://``) are not probed.
+
+    Parameters
+    ----------
+    address : str
+        The scheduler's address, ``tcp://HOST:PORT`` or ``HOST:PORT``.
+    timeout : float, optional
+        Seconds to wait for the connection and the handshake's first bytes.
+
+    Raises
+    ------
+    OSError
+        No connection (refused, unreachable, timed out).
+    toolkit.errors.NoWorkerError
+        The service at ``address`` does not answer as a dask scheduler; the message
+        says what it did.
+    """
+    import socket
+    import struct
+
+    text = address.strip()
+    if "://" in text:
+        scheme, _, rest = text.partition("://")
+        if scheme != "tcp":
+            return
+    else:
+        rest = text
+    host, sep, port_text = rest.rpartition(":")
+    if not sep or not port_text.isdigit():
+        return  # dask's own parser reports a malformed address
+    host = host.strip("[]") or "127.0.0.1"
+    with socket.create_connection((host, int(port_text)), timeout=timeout) as sock:
+        deadline = time.monotonic() + timeout
+        head = b""
+        while len(head) < 8:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                break
+            sock.settimeout(left)
+            try:
+                chunk = sock.recv(8 - len(head))
+            except TimeoutError:
+                break
+            if not chunk:
+                break
+            head += chunk
+    if len(head) < 8:
+        said = "closed the connection" if head or time.monotonic() < deadline \
+            else f"sent no dask handshake within {timeout:g} s"
+        raise NoWorkerError(f"{address} is not a dask scheduler: it {said}")
+    (length,) = struct.unpack("Q", head)
+    if not 0 < length <= _DASK_HANDSHAKE_MAX:
+        raise NoWorkerError(f"{address} is not a dask scheduler: its first bytes "
+                            f"{head!r} are not a dask handshake")
+
+
+#: a sweep estimated to take longer than this (s) says so on stderr before it starts,
+#: when it shows its progress
+ANNOUNCE_SECONDS = 10.0
+
+
+@keywords
+def estimate_time(model, *, cases, chunks, n_workers: int) -> float:
+    """The wall time, s, that the ``cases`` of ``model``, in ``chunks`` over ``n_workers``
+    workers, are estimated to take here.
+
+    Each case costs its run's fixed part plus its steps (``duration / dt``) times the
+    step's cost, both measured now on the case with the shortest step
+    (:func:`~toolkit.studies.runs.run_cost`); the chunks go longest first to the first
+    free worker, as :func:`collect` sends them. The workers that run at once are at
+    most the cores that the machine's other work leaves free: ``min(n_workers, cpus -
+    other)``, at least 1, where ``other`` is the one-minute load average less this
+    process's own 1 (it has just been computing; its workers' parent then sleeps).
+    Measured on a 2-core machine at load 5.4: two workers ran no faster than one, and
+    this rule predicted so. Assumed: a running worker is as fast as this process was while it
+    measured, and the pool's start-up and the model's transfer are small beside the
+    runs; the load average lags by about a minute, so the figure is a guide.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The sweep's model.
+    cases : list of dict
+        The completed cases, with their steps.
+    chunks : list of list of int
+        The chunks, as :func:`case_chunks` makes them.
+    n_workers : int
+        Workers of the executor.
+    """
+    if not chunks:
+        return 0.0
+    probe = min((i for ch in chunks for i in ch), key=lambda i: cases[i]["dt"])
+    fixed, per_step = run_cost(model, case=cases[probe])
+    cpus = os.cpu_count() or 1
+    try:
+        free = cpus - max(0.0, os.getloadavg()[0] - 1.0)
+    except OSError:  # no load average on this system
+        free = cpus
+    lanes = [0.0] * max(1, min(n_workers, int(free + 0.5)))
+    for chunk in chunks:
+        cost = sum(fixed + per_step * cases[i]["duration"] / cases[i]["dt"] for i in chunk)
+        k = lanes.index(min(lanes))
+        lanes[k] += cost
+    return max(lanes)
+
+
+@keywords
 def run_cases(model, *, fingerprint, cases, keys, todo, stats, cache, pool, client,
-              workers, chunksize, show, progress, worker_timeout=30.0):
+              workers, chunksize, show, progress, worker_timeout=30.0, max_time=None):
     """Run the cases ``todo`` on ``pool`` (the sweep's executor, shut down by the
     sweep), filling in ``stats`` and writing each finished case to ``cache``.
 
@@ -371,6 +577,9 @@ def run_cases(model, *, fingerprint, cases, keys, todo, stats, cache, pool, clie
         The caller's choice (None: the bar appears after a second).
     worker_timeout : float
         As for :func:`wait_for_workers`.
+    max_time : float, optional
+        Seconds the runs may take: a larger :func:`estimate_time` is refused before any
+        runs (:class:`~toolkit.core.resources.ResourceLimitError`).
     """
     parcel = pack_model(model, fingerprint=fingerprint)
     if client is not None:  # the cluster's own size decides the chunks
@@ -378,6 +587,14 @@ def run_cases(model, *, fingerprint, cases, keys, todo, stats, cache, pool, clie
     n_workers = (sum(client.nthreads().values()) if client is not None else 0) \
         or getattr(pool, "_max_workers", None) or workers
     chunks = case_chunks(cases, todo=todo, n_workers=n_workers, chunksize=chunksize)
+    if max_time is not None or show:
+        estimate = estimate_time(model, cases=cases, chunks=chunks, n_workers=n_workers)
+        runs = f"{len(todo)} run{'s' if len(todo) != 1 else ''}"
+        check_time(estimate, max_time=max_time, what=f"the sweep's {runs}")
+        if show and estimate > ANNOUNCE_SECONDS:
+            print(f"sweep: {runs} on {n_workers} worker{'s' if n_workers != 1 else ''}, "
+                  f"about {format_seconds(estimate)} (estimated here now)",
+                  file=sys.stderr, flush=True)
     bar = stop_ticks = None
     if show:
         from tqdm import tqdm  # only when a bar is shown

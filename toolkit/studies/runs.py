@@ -28,7 +28,11 @@ from toolkit.simulation.steps import given_steps, resolving_step
 from toolkit.studies.cases import case_dither, friction_for, model_fingerprint
 
 __all__ = ["run_case", "window_statistics", "longest_stuck_time", "with_friction",
-           "run_chunk", "pack_model", "unpack_model", "dithered_step", "steps_chunk"]
+           "run_chunk", "pack_model", "unpack_model", "dithered_step", "steps_chunk",
+           "run_cost", "PROBE_SECONDS"]
+
+#: wall time the longer of :func:`run_cost`'s two probe runs aims at, s
+PROBE_SECONDS = 0.05
 
 
 @keywords
@@ -65,6 +69,52 @@ def run_case(model, *, case: dict) -> dict:
         res = run_model.track(case["rate"], dither=dither, duration=case["duration"],
                               dt=case["dt"], record="window", window=(case["t0"], case["t1"]))
     return window_statistics(res, t0=case["t0"], t1=case["t1"])
+
+
+@keywords
+def run_cost(model, *, case: dict) -> tuple[float, float]:
+    """What a case of ``model`` like ``case`` costs here: the wall time of a run's fixed
+    part (the friction law, the exact discretisation of the loop, the run's set-up) and
+    of each step, s, measured on this machine now.
+
+    Two short runs of ``case`` at its own step (``case["dt"]``): 64 steps and enough
+    more steps for about :data:`PROBE_SECONDS`; the fixed part is what the line through
+    the two leaves at zero steps (never below 0), the step's cost its slope. A first
+    run of 16 steps loads the compiled loop, so neither figure holds a compilation. The
+    cost of a run of ``N`` steps is then about ``fixed + N * per_step``; the figures
+    change with the machine's load, so an estimate made from them is a guide, not a
+    promise.
+
+    Parameters
+    ----------
+    model : TelescopeModel
+        The sweep's model.
+    case : dict
+        A completed case with its step (:func:`toolkit.studies.cases.complete_case`).
+
+    Returns
+    -------
+    (fixed, per_step) : (float, float)
+        Seconds.
+    """
+    import time
+
+    def timed(steps: int) -> float:
+        probe = dict(case, duration=steps * case["dt"], t0=0.0, t1=steps * case["dt"])
+        t = time.perf_counter()
+        run_case(model, case=probe)
+        return time.perf_counter() - t
+
+    timed(16)
+    n1, t1 = 64, timed(64)
+    n2 = 64 + 4096
+    t2 = timed(n2)
+    while t2 < PROBE_SECONDS and n2 < 4_000_000:
+        n2 *= 8
+        t2 = timed(n2)
+    per_step = max(t2 - t1, 0.0) / (n2 - n1)
+    fixed = max(t1 - per_step * n1, 0.0)
+    return fixed, per_step
 
 
 @keywords

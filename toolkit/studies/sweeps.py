@@ -71,6 +71,7 @@ from toolkit.studies.executors import (
     collect,
     dask_client_of,
     live_threads,
+    release_pool,
     resolve_executor,
     run_cases,
     wait_for_workers,
@@ -207,7 +208,7 @@ def sweep(model, *, grid, executor=None, cache_dir=None, progress=None,
           duration: float = 40.0, dt: float | None = None, window=(35.0, 40.0),
           ramp: float = 0.0, workers: int = 2, chunksize: int | None = None,
           max_cases: int | None = None, max_memory: float | None = None,
-          worker_timeout: float = 30.0) -> Table:
+          worker_timeout: float = 30.0, max_time: float | None = None) -> Table:
     """Run the reference simulator over a grid of cases in parallel; a tidy table.
 
     Parameters
@@ -258,8 +259,17 @@ def sweep(model, *, grid, executor=None, cache_dir=None, progress=None,
         Bytes that the runs in flight at once (one per worker) may take; default half
         the memory available (:func:`toolkit.core.resources.memory_limit`).
     worker_timeout : float
-        With a dask client: seconds the cluster may have no live worker before the
-        sweep fails with :class:`NoWorkerError` (default 30 s).
+        Seconds the sweep waits on workers that cannot run before it fails with
+        :class:`NoWorkerError` (default 30 s): with a dask client, a cluster with no
+        live worker; on a local process pool, a worker process that stays stopped
+        (``SIGSTOP``).
+    max_time : float, optional
+        Seconds the runs may take: the sweep measures a run's cost here first
+        (:func:`toolkit.studies.executors.estimate_time`) and refuses a larger estimate
+        before running any case (:class:`~toolkit.core.resources.ResourceLimitError`).
+        Default: no bound; an estimate over
+        :data:`~toolkit.studies.executors.ANNOUNCE_SECONDS` is printed on stderr when the
+        progress bar is shown.
 
     Returns
     -------
@@ -301,11 +311,12 @@ def sweep(model, *, grid, executor=None, cache_dir=None, progress=None,
     return _sweep(model, grid, executor=executor, cache_dir=cache_dir, progress=progress,
                   duration=duration, dt=dt, window=window, ramp=ramp, workers=workers,
                   chunksize=chunksize, max_cases=max_cases, max_memory=max_memory,
-                  worker_timeout=worker_timeout, pair_steps=False)
+                  worker_timeout=worker_timeout, max_time=max_time, pair_steps=False)
 
 
 def _sweep(model, grid, *, executor, cache_dir, progress, duration, dt, window, ramp, workers,
-           chunksize, max_cases, max_memory, worker_timeout, pair_steps: bool) -> Table:
+           chunksize, max_cases, max_memory, worker_timeout, max_time,
+           pair_steps: bool) -> Table:
     """:func:`sweep`; with ``pair_steps`` (:func:`robustness`) each undithered case runs
     at the step of the dithered case before it."""
     settings = run_settings(duration=duration, dt=dt, window=window, ramp=ramp)
@@ -315,6 +326,8 @@ def _sweep(model, grid, *, executor, cache_dir, progress, duration, dt, window, 
     size = grid_size(grid)
     check_cases(size, max_cases=max_cases, what="the grid", parameter="grid")
     worker_timeout = check.positive("worker_timeout", worker_timeout)
+    if max_time is not None:
+        max_time = check.positive("max_time", max_time)
     concurrent = workers if executor is None else 1
     check_sweep_memory(model, settings=settings, concurrent=concurrent, n_cases=size,
                        max_memory=max_memory)
@@ -343,10 +356,10 @@ def _sweep(model, grid, *, executor, cache_dir, progress, duration, dt, window, 
             run_cases(model, fingerprint=fingerprint, cases=cases, keys=keys, todo=todo,
                       stats=stats, cache=cache, pool=pool, client=client, workers=workers,
                       chunksize=chunksize, show=show, progress=progress,
-                      worker_timeout=worker_timeout)
+                      worker_timeout=worker_timeout, max_time=max_time)
     finally:
         if owned:
-            pool.shutdown(wait=True, cancel_futures=True)
+            release_pool(pool)
 
     columns = tuple(cases[0]) + tuple(STATISTICS)
     rows = [{**case, **st} for case, st in zip(cases, stats, strict=True)]
@@ -589,7 +602,7 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
                executor=None, cache_dir=None, progress=None, duration: float = 40.0,
                dt: float | None = None, window=(35.0, 40.0), workers: int = 2,
                max_cases: int | None = None, max_memory: float | None = None,
-               worker_timeout: float = 30.0) -> Robustness:
+               worker_timeout: float = 30.0, max_time: float | None = None) -> Robustness:
     """Monte Carlo robustness of one dither over friction uncertainty and tracking rate.
 
     Each of ``n`` cases draws, independently and uniformly, a tracking rate, mu, a and vc
@@ -632,7 +645,7 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
         each case is the table's ``dt`` column.
     window, workers
         As for :func:`sweep`.
-    max_cases, max_memory, worker_timeout
+    max_cases, max_memory, worker_timeout, max_time
         As for :func:`sweep`; the study has ``2 n`` runs (with and without the dither),
         checked against ``max_cases`` before any case is drawn.
 
@@ -695,7 +708,8 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
     table = _sweep(model, cases, executor=executor, cache_dir=cache_dir, progress=progress,
                    duration=duration, dt=dt, window=window, ramp=spec["ramp"], workers=workers,
                    chunksize=None, max_cases=max_cases, max_memory=max_memory,
-                   worker_timeout=worker_timeout, pair_steps=dt is None)
+                   worker_timeout=worker_timeout, max_time=max_time,
+                   pair_steps=dt is None)
     rows = []
     for i, s in enumerate(samples):
         with_d, without = table.rows[2 * i], table.rows[2 * i + 1]
