@@ -192,7 +192,9 @@ def test_unstable_loop_is_refused_unless_asked_for(tmp_path, capsys):
     with pytest.raises(DivergenceError, match=r"t = \d"):
         unstable.track(0.3 * MDEG, duration=40.0, allow_unstable=True)
     # the command line: bad input (the file's loop), one line, status 2, no number printed
-    path = _axis_file(tmp_path, position_bandwidth="50 Hz")
+    path = _axis_file(tmp_path, position_bandwidth="50 Hz")  # beyond real telescopes:
+    path.write_text(path.read_text().replace(  # its plausibility warning is silenced
+        "[parameters]", '[plausibility]\nignore = ["position_bandwidth"]\n[parameters]'))
     status, out, err = run_main(["simulate", "--config", str(path), "--duration", "2s",
                                  "--window", "1s", "2s"], capsys)
     assert status == 2 and out == "" and err.count("\n") == 1 and "unstable" in err

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 __all__ = ["ParameterError", "ParameterTypeError", "ResourceLimitError", "PlantTypeError",
            "DivergenceError", "NoWorkerError", "StepWarning", "CacheRecordWarning",
-           "UsageError"]
+           "PlausibilityWarning", "UsageError"]
 
 
 class ParameterError(ValueError):
@@ -96,6 +96,13 @@ class CacheRecordWarning(UserWarning):
     """A cache record that was not used (unreadable, damaged or not of this case), or
     could not be written; the message names the file and the reason. The case is
     computed again, so the result is right either way."""
+
+
+class PlausibilityWarning(UserWarning):
+    """A value of an axis file outside the range of real telescope axes
+    (:data:`toolkit.models.schema.PLAUSIBLE`): read as written, most often a unit slip;
+    the message names the file, the key, the value and the range, in the file's unit,
+    and how to silence it (``[plausibility] ignore = ["key"]`` in the file)."""
 
 
 class UsageError(Exception):

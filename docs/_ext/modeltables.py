@@ -3,8 +3,10 @@
 ``{model-parameters}`` renders every parameter of the GBT-like model
 (:func:`toolkit.models.telescope.gbt`, from ``toolkit/models/data/gbt.toml``) with its value, unit,
 coordinate, provenance and source; ``{model-margins}`` renders the margins of its
-friction-free loops (:meth:`toolkit.models.telescope.TelescopeModel.margins`). Both are computed
-while the documentation is built, so they always show the committed model.
+friction-free loops (:meth:`toolkit.models.telescope.TelescopeModel.margins`);
+``{plausible-ranges}`` renders the range of real telescope axes of each parameter
+(:data:`toolkit.models.schema.PLAUSIBLE`). All are computed while the documentation is
+built, so they always show the committed model and ranges.
 """
 
 from __future__ import annotations
@@ -73,6 +75,24 @@ def margins_markdown() -> str:
     return "\n".join(lines)
 
 
+def plausible_markdown() -> str:
+    """The plausible range of each parameter (toolkit.models.schema.PLAUSIBLE), as Markdown,
+    in the units `dither config check` shows."""
+    from toolkit.models.axisfile import display_unit
+    from toolkit.models.schema import PLAUSIBLE, SCHEMA
+
+    lines = ["| parameter | from | to | unit | basis |", "|---|---|---|---|---|"]
+    for key in SCHEMA:
+        if key not in PLAUSIBLE:
+            lines.append(f"| `{key}` | | | | none beyond the range the model allows |")
+            continue
+        lo, hi, basis = PLAUSIBLE[key]
+        unit, factor = display_unit(SCHEMA[key][0])
+        lines.append(f"| `{key}` | {lo / factor:.6g} | {hi / factor:.6g} | "
+                     f"{'' if unit == '1' else unit} | {basis.replace('|', '/')} |")
+    return "\n".join(lines)
+
+
 class _Generated(SphinxDirective):
     has_content = False
     render = staticmethod(parameter_markdown)
@@ -92,7 +112,12 @@ class ModelMargins(_Generated):
     render = staticmethod(margins_markdown)
 
 
+class PlausibleRanges(_Generated):
+    render = staticmethod(plausible_markdown)
+
+
 def setup(app):
     app.add_directive("model-parameters", ModelParameters)
     app.add_directive("model-margins", ModelMargins)
+    app.add_directive("plausible-ranges", PlausibleRanges)
     return {"version": "1", "parallel_read_safe": True}

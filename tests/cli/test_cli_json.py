@@ -35,7 +35,7 @@ COMMANDS = {
     "monte carlo": ["sweep", "--monte-carlo", "2", "--amplitude", "0.1deg/s", *SHORT,
                     "--workers", "1", "--no-progress"],
     "calibrate": ["calibrate", "--targets", "TARGETS", "--out", "OUT", "--force"],
-    "config check": ["config", "check", "AXIS"],
+    "config check": ["config", "check", "--config", "AXIS"],
 }
 
 

@@ -13,9 +13,11 @@ from tests.cli_helpers import assert_usage_error, run_main
 from tests.example_axes import AXIS_34M, AXIS_70M
 from toolkit.models.telescope import from_toml
 
-#: a GBT-based axis with a 50 Hz position loop, and a 34-m class axis with a 2 Hz one
+#: a GBT-based axis with a 50 Hz position loop (outside the range of real telescopes, so
+#: its plausibility warning is silenced), and a 34-m class axis with a 2 Hz one
 UNSTABLE = {
-    "gbt50": 'name = "fast position loop"\nbase = "gbt"\n[parameters]\n'
+    "gbt50": 'name = "fast position loop"\nbase = "gbt"\n'
+             '[plausibility]\nignore = ["position_bandwidth"]\n[parameters]\n'
              'position_bandwidth = "50 Hz"\n',
     "34m": AXIS_34M.replace('name = "34-m azimuth"', 'name = "34-m fast"')
            + 'position_bandwidth = "2 Hz"\n',
@@ -38,7 +40,7 @@ def _eigs(path):
 
 
 def test_check_text_unstable(unstable_file, capsys):
-    status, out, err = run_main(["config", "check", str(unstable_file)], capsys)
+    status, out, err = run_main(["config", "check", "--config", str(unstable_file)], capsys)
     assert status == 0, err
     loop = out[out.index("linear loop (friction removed)"):]
     assert "UNSTABLE" in loop and "closing the position loop" in loop
@@ -59,7 +61,8 @@ def test_check_text_unstable(unstable_file, capsys):
 
 
 def test_check_json_unstable(unstable_file, capsys):
-    status, out, err = run_main(["config", "check", str(unstable_file), "--json"], capsys)
+    status, out, err = run_main(["config", "check", "--config", str(unstable_file), "--json"],
+                                capsys)
     assert status == 0, err
     data = json.loads(out)
     m = data["margins"]
@@ -77,14 +80,14 @@ def test_check_json_unstable(unstable_file, capsys):
 def test_check_stable_unchanged(tmp_path, capsys):
     path = tmp_path / "a70.toml"
     path.write_text(AXIS_70M)
-    status, out, _ = run_main(["config", "check", str(path), "--json"], capsys)
+    status, out, _ = run_main(["config", "check", "--config", str(path), "--json"], capsys)
     m = json.loads(out)["margins"]
     assert m["stable"] is True and m["unstable_poles"] == [] and m["unstable_loop"] is None
     assert (m["rate_gain_margin"], m["rate_phase_margin"], m["position_gain_margin"],
             m["position_phase_margin"], m["min_damping"]) == (
         "inf", 79.07962351490852, 8.316841804384074, 50.73534009537969,
         0.021398925984218182)
-    status, out, _ = run_main(["config", "check", str(path)], capsys)
+    status, out, _ = run_main(["config", "check", "--config", str(path)], capsys)
     assert "linear loop (friction removed): stable, lowest closed-loop damping ratio 0.0214" \
         in out
     assert "position loop: gain margin 8.32 (18.4 dB), phase margin 50.7 deg" in out

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from toolkit.core.units import DEG, MDEG
-from toolkit.models.schema import GBT_TOML, SCHEMA
+from toolkit.models.schema import GBT_TOML, SCHEMA, needs_unit
 from toolkit.models.telescope import from_toml, gbt, template
 
 # exact definitions of the units used below (NIST SP 811)
@@ -32,7 +32,9 @@ def _write(path, text: str):
 
 
 def _si_file(tmp_path):
-    body = "\n".join(f"{k} = {v!r}" for k, v in AXIS_70M.items())
+    """Plain SI numbers, except the angles and angular rates, which need their unit."""
+    body = "\n".join(f'{k} = "{v!r} {SCHEMA[k][0]}"' if needs_unit(k) else f"{k} = {v!r}"
+                     for k, v in AXIS_70M.items())
     return _write(tmp_path / "si.toml", f'name = "70-m azimuth"\nbase = "gbt"\n'
                   f"[parameters]\n{body}\n")
 
@@ -132,7 +134,7 @@ def test_complete_file_without_base_on_two_modes(tmp_path):
         v = g.params[k].value
         if isinstance(v, tuple):
             v = list(v[:2])
-        lines.append(f"{k} = {v!r}")
+        lines.append(f'{k} = "{v!r} {SCHEMA[k][0]}"' if needs_unit(k) else f"{k} = {v!r}")
     m = from_toml(_write(tmp_path / "full.toml", "\n".join(lines) + "\n"))
     assert m.plant.nstates == 12 and m.margins().stable
 
@@ -145,9 +147,18 @@ def test_complete_file_without_base_on_two_modes(tmp_path):
     ('elevation = "0.5"', r"elevation = '0.5'.*angle"),
     ('moving_mass = "inf kg"', r"moving_mass = 'inf kg'.*finite"),
     ("moving_mass = nan", r"moving_mass.*finite"),
-    ('moving_mass = "-2 t"', r"moving_mass must be > 0, got -2000"),
-    ('gear_damping = "150 %"', r"gear_damping must lie in \[0, 1\)"),
-    ('elevation = "95 deg"', r"elevation must lie in"),
+    ('moving_mass = "-2 t"', r"moving_mass must be > 0 t, got -2 t$"),
+    ("azimuth_inertia = -3e6", r"azimuth_inertia must be > 0 kg m\^2, got -3e\+06 kg m\^2$"),
+    ('gear_damping = "150 %"', r"gear_damping must lie in \[0, 100\) %, got 150 %$"),
+    ('gear_damping = 1.5', r"gear_damping must lie in \[0, 1\), got 1.5$"),
+    ('elevation = "95 deg"', r"elevation must lie in \[0, 90\) deg, got 95 deg$"),
+    ('elevation = "2 rad"', r"elevation must lie in \[0, 1.5708\) rad, got 2 rad$"),
+    ('elevation = { value = 200000, unit = "mdeg" }', r"must lie in \[0, 90000\) mdeg"),
+    ('mode_frequency = [1.2, 1.9, 3.4, "-7.5 Hz"]', r"mode_frequency\[3\] must be > 0 Hz"),
+    ("elevation = 45", r'elevation = 45: a bare number .* angle .*"45 deg".*"45 rad"'),
+    ("elevation = 0.5", r'elevation = 0.5: a bare number .*"0.5 deg".*"0.5 rad"'),
+    ("elevation = { value = 45 }", r'elevation = 45: a bare number .*"45 deg"'),
+    ("vc = 1.17e-5", r'vc = 1.17e-05: a bare number .* angular rate .*"1.17e-05 mdeg/s"'),
     ('moving_mass = "2.7e6 kilobananas"', r"moving_mass = '2.7e6 kilobananas': unknown unit"),
     ("bogus = 1", r"unknown parameter 'bogus'"),
     ('mu = { value = 0.002, provenance = "guessed" }', r"mu.provenance.*measured"),

@@ -114,12 +114,15 @@ def _print_fit(result, model, args) -> None:
 
 
 def cmd_config_check(args) -> int:
-    """Run ``dither config check FILE``: the resolved parameters and the margins.
+    """Run ``dither config check --config FILE``: the resolved parameters and the margins.
+
+    The file may also be given as the one positional argument, as before ``--config``
+    (deprecated: a note on stderr says so).
 
     Parameters
     ----------
     args : argparse.Namespace
-        The parsed command line (``file``, ``--verbose``, ``--json``).
+        The parsed command line (``--config``, ``file``, ``--verbose``, ``--json``).
 
     Returns
     -------
@@ -131,8 +134,21 @@ def cmd_config_check(args) -> int:
     toolkit.models.telescope.from_toml : the reading of the file.
     cmd_config_template : a starter file.
     """
-    args.config = args.file
+    if args.file is not None and args.config is not None:
+        raise UsageError(f"dither config check: error: the axis file given twice "
+                         f"(--config {args.config} and {args.file}); give --config FILE only")
+    if args.file is None and args.config is None:
+        raise UsageError("dither config check: error: the following arguments are "
+                         "required: --config MODEL.toml")
+    positional = args.file is not None
+    if positional:
+        args.config, args.positional = args.file, True
+    args.file = args.config
     model = loading.load_model(args)
+    if positional:  # after the model: a malformed file's error stays one line
+        print(f"dither config check: note: the file as a positional argument is "
+              f"deprecated; write: dither config check --config {args.file}",
+              file=sys.stderr)
     rows = model.parameter_rows()
     m = model.margins()
     tc, ts = model.pinion_friction
@@ -237,5 +253,5 @@ def cmd_config_template(args) -> int:
         raise UsageError(f"dither config template: error: --out: {str(args.out)!r} exists; "
                          f"choose another name or add --force")
     atomic_write(args.out, text.encode())
-    print(f"wrote {args.out} (check it with: dither config check {args.out})")
+    print(f"wrote {args.out} (check it with: dither config check --config {args.out})")
     return 0

@@ -23,6 +23,7 @@ from toolkit.errors import (
     DivergenceError,
     NoWorkerError,
     ParameterError,
+    PlausibilityWarning,
     UsageError,
 )
 
@@ -118,8 +119,8 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
     reported with the option it belongs to); 1 for every other failure (a simulation that
     diverged, an exhausted resource, a bug), in one line unless ``--traceback``; 130
     when interrupted. Warnings and the logs of dask.distributed stay off stderr unless
-    ``--verbose``; the cache's reports of damaged records are always shown, one line
-    each.
+    ``--verbose``; the cache's reports of damaged records and an axis file's implausible
+    values are always shown, one line each, each message once.
 
     Parameters
     ----------
@@ -143,11 +144,13 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
     verbose = "--verbose" in argv
     VERBOSE[0] = verbose
     prog = f"dither {argv[0]}" if argv and not argv[0].startswith("-") else "dither"
+    if prog == "dither config" and len(argv) > 1 and not argv[1].startswith("-"):
+        prog += f" {argv[1]}"  # the action: dither config check
     with warnings.catch_warnings():
         warnings.simplefilter("always" if verbose else "ignore")
         for category in _REPORTED_WARNINGS:
             warnings.simplefilter("always", category)
-        warnings.showwarning = functools.partial(_show_warning, prog, verbose)
+        warnings.showwarning = functools.partial(_show_warning, prog, verbose, set())
         if not verbose:
             quiet_logs()
         try:
@@ -197,11 +200,16 @@ def _failure(exc: BaseException) -> str:
 
 
 #: warning classes always shown (one line each): the caches' reports of records that
-#: were not used or not stored
-_REPORTED_WARNINGS = (CacheRecordWarning,)
+#: were not used or not stored, and an axis file's values outside the range of real
+#: telescope axes
+_REPORTED_WARNINGS = (CacheRecordWarning, PlausibilityWarning)
 
 
-def _show_warning(prog, verbose, message, category, filename, lineno, file=None,
+def _show_warning(prog, verbose, shown, message, category, filename, lineno, file=None,
                   line=None) -> None:
+    text = f"{prog}: warning: {message}"
+    if text in shown:  # a file read twice (its size, then its model) warns once
+        return
     if verbose or issubclass(category, _REPORTED_WARNINGS):
-        error(f"{prog}: warning: {message}")
+        shown.add(text)
+        error(text)

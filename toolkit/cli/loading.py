@@ -42,7 +42,8 @@ def load_model(args):
         return telescope.gbt()
     prog = f"dither {args.command}: error: --config {args.config}"
     if getattr(args, "action", None) == "check":
-        prog = f"dither config check: error: {args.config}"
+        given = "" if getattr(args, "positional", False) else "--config "
+        prog = f"dither config check: error: {given}{args.config}"
     try:
         return telescope.from_toml(args.config)
     except ParameterError as exc:  # bad input; any other exception is a program failure

@@ -319,7 +319,11 @@ def add_config(sub) -> None:
                         description="Read an axis file (and its base), print every "
                         "parameter with its unit, provenance and where it came from, "
                         "and the friction-free loop's stability and margins.")
-    c.add_argument("file", type=config_path, metavar="FILE.toml", help="the axis file")
+    c.add_argument("--config", type=config_path, metavar="MODEL.toml",
+                   help="the axis file to check")
+    c.add_argument("file", type=config_path, metavar="FILE.toml", nargs="?",
+                   help="the axis file, as before --config (deprecated: write --config "
+                   "FILE.toml)")
     c.add_argument("--verbose", action="store_true",
                    help="also print what each parameter is and its source or reason")
     c.add_argument("--json", action="store_true", help="print machine-readable JSON")

@@ -14,9 +14,10 @@ Rules (each violation is a ``ValueError`` naming the key, the value and what is
 expected, raised while the file is read):
 
 - Top level: ``name`` (text), ``base`` (``"gbt"`` or a path relative to this file),
-  ``description`` (text) and the table ``[parameters]``; nothing else.
+  ``description`` (text), the table ``[parameters]`` and the table ``[plausibility]``
+  (below); nothing else.
 - A parameter is a plain number (in the SI unit of :data:`toolkit.models.schema.SCHEMA`,
-  e.g. ``vc = 1.17e-5`` is in rad/s), a text with any unit of the right dimension
+  e.g. ``moving_mass = 7.7e6`` is in kg), a text with any unit of the right dimension
   (``"0.67 mdeg/s"``, ``"2700 t"``, ``"60 lbf ft/rad"``; checked against the grammar
   of :func:`toolkit.core.units.split_quantity`, a number and a unit of unit names,
   ``*``, ``/``, parentheses and small integer exponents, nothing evaluated, then read
@@ -29,10 +30,22 @@ expected, raised while the file is read):
   given without one is taken as ``assumed``. ``coordinate``, when given, must be the
   parameter's own (:data:`COORDINATES`): a rate written for the azimuth axis where the
   model wants the wheel rate is an error, not a conversion.
-- Angles need an angle unit and frequencies must not carry one: ``Hz`` is cycles per
-  second, so ``"2 rad/s"`` for a bandwidth (or ``"1 Hz"`` for an angular rate) is
-  rejected rather than silently read as the other. A stiffness may be written per
-  radian (``"N m/rad"``) or without the radian (``"N m"``, per radian implied).
+- Angles and angular rates need their unit (:func:`toolkit.models.schema.needs_unit`):
+  a bare number (``elevation = 45``, ``vc = 1.17e-5``) is refused, naming the units to
+  write it in, since it could mean degrees as well as radians. Frequencies must not
+  carry an angle: ``Hz`` is cycles per second, so ``"2 rad/s"`` for a bandwidth (or
+  ``"1 Hz"`` for an angular rate) is rejected rather than silently read as the other.
+  A stiffness may be written per radian (``"N m/rad"``) or without the radian
+  (``"N m"``, per radian implied), and as a plain number in N m/rad.
+- A value outside what the model allows is refused with the range and the value in the
+  unit the file wrote it in (``moving_mass must be > 0 t, got -2 t``).
+- A value outside the range of real telescope axes
+  (:data:`toolkit.models.schema.PLAUSIBLE`) is read as written, with a
+  :class:`toolkit.errors.PlausibilityWarning` naming the file, the key, the value and the
+  range in the file's unit (most such values are unit slips: ``moving_mass = 3000``, in
+  kg, for a 100-m dish). A file silences the warnings of the keys it means with
+  ``[plausibility] ignore = ["mu", ...]``, for the values it sets and those it inherits
+  from its bases.
 - A file on a built-in base whose ``name`` does not start with the built-in model's
   (``"GBT-like azimuth"``; a name that extends it names a variant of the GBT) is
   another axis: what it inherits as published or calibrated *for the GBT* (its mass,
@@ -60,6 +73,7 @@ import functools
 import math
 import re
 import tomllib
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -67,6 +81,7 @@ from toolkit.core import checks as check
 from toolkit.core.checks import ParameterError, ParameterTypeError
 from toolkit.core.signature import keywords
 from toolkit.core.units import FILE_UNITS, UNITS, split_quantity
+from toolkit.errors import PlausibilityWarning
 from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-exported)
     COORDINATE_NAMES,
     COORDINATES,
@@ -75,8 +90,11 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
     PROVENANCES,
     SCHEMA,
     Parameter,
+    Shown,
     check_modes,
     check_value,
+    needs_unit,
+    plausibility,
 )
 
 # COORDINATES, DESCRIPTIONS and PROVENANCES live in toolkit.models.schema and stay
@@ -110,7 +128,7 @@ MAX_BASE_CHAIN = 32
 #: a longer list is refused before any of it is read
 MAX_MODES = 1000
 
-_TOP_KEYS = ("name", "base", "description", "parameters")
+_TOP_KEYS = ("name", "base", "description", "parameters", "plausibility")
 _ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target")
 
 # SI unit of the schema -> (pint unit, allowed exponents of radian, what it is)
@@ -213,7 +231,8 @@ def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
         if si_unit == "Hz":
             hint = " (an angular frequency in rad/s is 2 pi times the frequency in Hz)"
         elif si_unit in ("rad", "rad/s"):
-            hint = " (give the angle unit explicitly)"
+            hint = (" (a bare number is not read for an angle; give the angle unit, "
+                    f"e.g. {_example(si_unit)!r})")
         raise ParameterError(key, f"{key} = {text!r}: unit {str(q.units)!r} is not {what[2:]}; "
                          f"{expected}{hint}")
     try:
@@ -289,7 +308,9 @@ def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
 
 
 def _value(key: str, raw, unit: str | None):
-    """A parameter's value (scalar or per-mode list) in SI, validated by the schema."""
+    """A parameter's value (scalar or per-mode list) in SI, validated by the schema, and
+    the unit it was written in (:class:`toolkit.models.schema.Shown`, one per entry of a
+    list) for the messages about it."""
     si_unit, kind = SCHEMA[key]
     if isinstance(raw, list):
         if not kind.startswith("*"):
@@ -297,12 +318,63 @@ def _value(key: str, raw, unit: str | None):
         if len(raw) > MAX_MODES:
             raise ParameterError(key, f"{key}: {len(raw)} structural modes, more than the "
                                       f"limit of MAX_MODES = {MAX_MODES} modes of an axis file")
-        vals = [quantity_in_si(f"{key}[{i}]", r, unit, si_unit) for i, r in enumerate(raw)]
-        return check_value(key, vals)
+        vals, shown = [], []
+        for i, r in enumerate(raw):
+            _refuse_bare(key, f"{key}[{i}]", r, unit)
+            vals.append(quantity_in_si(f"{key}[{i}]", r, unit, si_unit))
+            shown.append(_shown(f"{key}[{i}]", r, unit, si_unit))
+        return check_value(key, vals, shown=shown), shown
     if kind.startswith("*"):
         raise ParameterError(key, f"{key} = {raw!r}: must be a non-empty list with one entry per "
                          f"structural mode, e.g. [1.2, 1.9] or [\"1.2 Hz\", \"1.9 Hz\"]")
-    return check_value(key, quantity_in_si(key, raw, unit, si_unit))
+    _refuse_bare(key, key, raw, unit)
+    value = quantity_in_si(key, raw, unit, si_unit)
+    shown = _shown(key, raw, unit, si_unit)
+    return check_value(key, value, shown=shown), shown
+
+
+#: units a bare angle or angular rate may have been meant in, for the refusal's example
+_BARE_EXAMPLES = {"rad": (("deg", "degrees"), ("rad", "radians")),
+                  "rad/s": (("mdeg/s", "millidegrees per second"),
+                            ("deg/s", "degrees per second"), ("rad/s", "radians per second"))}
+
+
+def _refuse_bare(key: str, name: str, raw, unit: str | None) -> None:
+    """Refuse a bare number (no unit, in the text or beside it) for a parameter that
+    needs its unit (:func:`toolkit.models.schema.needs_unit`): an angle or an angular
+    rate, whose number alone could mean degrees as well as radians."""
+    if not needs_unit(key) or unit is not None or isinstance(raw, bool):
+        return
+    if isinstance(raw, str):
+        try:
+            number, tail = split_quantity(raw, name=name)
+        except ParameterError:
+            return  # refused, with the grammar, where it is read
+        if tail:
+            return
+        written, text = repr(raw), raw.strip()
+    elif isinstance(raw, int | float):
+        written = text = f"{raw!r}"
+    else:
+        return
+    si_unit = SCHEMA[key][0]
+    examples = " or ".join(f'"{text} {u}" ({what})'
+                           for u, what in _BARE_EXAMPLES.get(si_unit, ((si_unit, si_unit),)))
+    raise ParameterError(
+        name, f"{name} = {written}: a bare number is not read for {_SI[si_unit][2]}, "
+              f"which needs its unit; write, e.g., {key} = {examples}")
+
+
+def _shown(name: str, raw, unit: str | None, si_unit: str) -> Shown:
+    """The unit a value was written in and its size in ``si_unit``, for messages; the SI
+    unit for a bare number."""
+    if isinstance(raw, str):
+        _, tail = split_quantity(raw, name=name)
+    else:
+        tail = (unit or "").strip()
+    if not tail or tail == si_unit or FILE_UNITS.get(tail) == (si_unit, 1.0):
+        return Shown(si_unit, 1.0)
+    return Shown(tail, quantity_in_si(name, 1.0, tail, si_unit))
 
 
 def _given_text(raw, unit: str | None) -> str:
@@ -345,10 +417,10 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
             raise ParameterError(key, f"{key} must be a table with value, unit, coordinate and "
                              f"provenance, got {entry!r}")
         raw, unit, provenance, notes = entry, None, "assumed", []
-    value = _value(key, raw, unit)
+    value, shown = _value(key, raw, unit)
     note = "; ".join(notes) if notes else f"set in {origin}"
     return Parameter(value, si_unit, COORDINATES[key], provenance, note, origin=origin,
-                     given=_given_text(raw, unit))
+                     given=_given_text(raw, unit)), shown
 
 
 @functools.lru_cache(maxsize=32)
@@ -452,11 +524,12 @@ def load(path) -> tuple[str, dict, str]:
     toolkit.models.telescope.from_toml : the model of a file.
     toolkit.models.telescope.template : a starter file.
     """
-    return _load(path, ())
+    return _load(path, (), frozenset())
 
 
-def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
-    """:func:`load`, with the files whose base is being read (a cycle is refused)."""
+def _load(path, chain: tuple[str, ...], ignored: frozenset) -> tuple[str, dict, str]:
+    """:func:`load`, with the files whose base is being read (a cycle is refused) and the
+    keys whose plausibility warning they silence."""
     p = Path(path).resolve()
     if not p.is_file():
         raise ParameterError("path", f"path must be an existing TOML file, got {str(path)!r}")
@@ -476,7 +549,9 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
     if not isinstance(description, str):
         raise ParameterError("description", f"description must be a text, got {description!r}")
     if "parameters" not in table and "base" not in table:
-        return name.strip(), _legacy_params(table, label), description
+        params, shown = _legacy_params(table, label)
+        _warn_implausible(params, shown, label, ignored | _ignored(table, label))
+        return name.strip(), params, description
     unknown = sorted(set(table) - set(_TOP_KEYS))
     if unknown:
         k = unknown[0]
@@ -487,14 +562,59 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
     if not isinstance(body, Mapping):
         raise ParameterError("parameters", f"parameters must be a table, got {body!r}")
     _refuse_stray(body)
-    params = _inherited(table["base"], p, chain, name) if "base" in table else {}
+    ignored = ignored | _ignored(table, label)
+    params = _inherited(table["base"], p, chain, name, ignored) if "base" in table else {}
+    shown = {}
     for k in SCHEMA:
         if k in body:
-            params[k] = _entry(k, body[k], label, legacy=False)
+            params[k], shown[k] = _entry(k, body[k], label, legacy=False)
     _refuse_missing(params)
     params = {k: params[k] for k in SCHEMA}
     check_modes(params)
+    _warn_implausible({k: params[k] for k in shown}, shown, label, ignored)
     return name.strip(), params, description
+
+
+#: what an axis file's ``[plausibility]`` table may hold
+_PLAUSIBILITY_KEYS = ("ignore",)
+
+
+def _ignored(table: Mapping, label: str) -> frozenset:
+    """The keys a file's ``[plausibility] ignore = [...]`` silences (checked)."""
+    section = table.get("plausibility", {})
+    if not isinstance(section, Mapping):
+        raise ParameterError("plausibility", f"plausibility must be a table, e.g. "
+                                             f"[plausibility] ignore = [\"mu\"], got "
+                                             f"{section!r}")
+    extra = sorted(set(section) - set(_PLAUSIBILITY_KEYS))
+    if extra:
+        raise ParameterError(f"plausibility.{extra[0]}",
+                             f"plausibility: unknown key {extra[0]!r}; allowed: "
+                             f"{', '.join(_PLAUSIBILITY_KEYS)}")
+    keys = section.get("ignore", [])
+    if not isinstance(keys, list) or not all(isinstance(k, str) for k in keys):
+        raise ParameterError("plausibility.ignore", f"plausibility.ignore must be a list of "
+                                                    f"parameter names, got {keys!r}")
+    for k in keys:
+        if k not in SCHEMA:
+            raise ParameterError("plausibility.ignore",
+                                 f"plausibility.ignore: unknown parameter {k!r}; allowed: "
+                                 f"{', '.join(SCHEMA)}")
+    return frozenset(keys)
+
+
+def _warn_implausible(params: Mapping, shown: Mapping, label: str, ignored) -> None:
+    """A :class:`toolkit.errors.PlausibilityWarning` for each value a file sets outside
+    the range of real telescope axes (:data:`toolkit.models.schema.PLAUSIBLE`), unless the
+    file (or one based on it) lists its key in ``[plausibility] ignore``."""
+    for k, par in params.items():
+        if k in ignored:
+            continue
+        why = plausibility(k, par.value, shown=shown[k])
+        if why:
+            warnings.warn(f"{label}: {why}; check the value and its unit, or, if it is "
+                          f"right, silence this with [plausibility] ignore = [\"{k}\"] "
+                          f"in {label}", PlausibilityWarning, stacklevel=4)
 
 
 def _refuse_stray(body: Mapping) -> None:
@@ -512,17 +632,20 @@ def _refuse_missing(params: Mapping) -> None:
                         f"every parameter; or start from base = \"gbt\")")
 
 
-def _legacy_params(table: Mapping, label: str) -> dict:
-    """The parameters of a file of the earlier schema (one table per parameter)."""
-    body = {k: v for k, v in table.items() if k not in ("name", "description")}
+def _legacy_params(table: Mapping, label: str) -> tuple[dict, dict]:
+    """The parameters of a file of the earlier schema (one table per parameter), and the
+    unit each was written in."""
+    body = {k: v for k, v in table.items() if k not in ("name", "description",
+                                                         "plausibility")}
     _refuse_stray(body)
     _refuse_missing(body)
-    params = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
+    entries = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
+    params = {k: e[0] for k, e in entries.items()}
     check_modes(params)
-    return params
+    return params, {k: e[1] for k, e in entries.items()}
 
 
-def _inherited(base, p: Path, chain: tuple[str, ...], name: str) -> dict:
+def _inherited(base, p: Path, chain: tuple[str, ...], name: str, ignored) -> dict:
     """The parameters the file ``p`` inherits from its ``base``, with their origin and,
     for another axis on a built-in base, their provenance made ``assumed``."""
     if not isinstance(base, str) or not base.strip():
@@ -538,7 +661,7 @@ def _inherited(base, p: Path, chain: tuple[str, ...], name: str) -> dict:
                 "base", f"base = {base!r}: no such file {str(bpath)!r} (a path is "
                         f"relative to the file that names it; built-in bases: "
                         f"{', '.join(BUILTIN_BASES)})")
-    base_name, inherited, _ = _load(bpath, (*chain, str(p)))
+    base_name, inherited, _ = _load(bpath, (*chain, str(p)), ignored)
     blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
     # a name that extends the base's ("GBT-like azimuth (recalibrated)") names a
     # variant of the same axis; any other name, another axis

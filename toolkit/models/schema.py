@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
+from typing import NamedTuple
 
 import numpy as np
 
@@ -25,7 +26,8 @@ from toolkit.core.signature import keywords
 
 __all__ = ["SCHEMA", "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
-           "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in"]
+           "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in", "PLAUSIBLE",
+           "plausibility", "needs_unit", "Shown"]
 
 #: the built-in GBT-like model's parameter file
 GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
@@ -141,6 +143,99 @@ DESCRIPTIONS: Mapping[str, str] = {
 }
 
 
+_MDEG = math.pi / 180.0e3  # one millidegree in rad (toolkit.core.units.MDEG)
+
+#: name -> (low, high, basis): the range of each parameter in real wheel-and-track
+#: telescope axes, in SI (entry by entry for a per-mode list). A value a file sets
+#: outside it is read, with a :class:`toolkit.errors.PlausibilityWarning` naming the key,
+#: the value and the range in the file's unit, since it is most often a unit slip
+#: (``moving_mass = 3000`` in kg for a 100-m dish, ``mu = 0.5``); a file silences the
+#: warning of a key it means with ``[plausibility] ignore = ["key", ...]``
+#: (:mod:`toolkit.models.axisfile`). The ranges are assumed (not published): they
+#: bracket the built-in GBT-like axis and axes from 12-m to 100-m class by about an
+#: order of magnitude either way; a key without an entry has no plausibility check.
+PLAUSIBLE: Mapping[str, tuple[float, float, str]] = MappingProxyType({
+    "moving_mass": (1.0e4, 2.0e7, "10 t, a 12-m dish, to 20 000 t; the GBT's is 7 700 t"),
+    "gravity": (9.76, 9.84, "at the Earth's surface, equator to poles, any altitude"),
+    "track_radius": (1.0, 50.0, "the GBT's track has a 32 m radius"),
+    "wheel_radius": (0.1, 1.5, "the GBT's wheels have a 0.457 m radius"),
+    "wheels": (3.0, 64.0, "the GBT has 16"),
+    "mu": (2.0e-4, 0.01, "rolling friction of steel wheels on a steel track; the paper "
+                         "gives 0.0012-0.002 for hard steel"),
+    "a": (1.0, 3.0, "breakaway over rolling friction; the paper gives 1.2-1.3 for steel"),
+    "vc": (0.01 * _MDEG, 100.0 * _MDEG, "a wheel rate; the GBT-like model's is 0.67 mdeg/s"),
+    "azimuth_inertia": (1.0e5, 1.0e11, "a 12-m dish's to well above the GBT's 4e9 kg m^2"),
+    "wheel_inertia": (1.0, 1.0e7, "the GBT-like model's is 1.5e5 kg m^2"),
+    "motor_inertia": (1.0e-3, 10.0, "one servo motor's rotor, brake and coupling"),
+    "gear_ratio": (5.0, 5000.0, "the GBT-like model's is 250"),
+    "gear_stiffness": (1.0e5, 1.0e11, "at the wheel; the GBT-like model's is 1e8 N m/rad"),
+    "gear_damping": (1.0e-3, 0.3, "drive-chain modes are damped 0.1 % to 30 %"),
+    "truck_stiffness": (1.0e6, 1.0e11, "at the wheel; the GBT-like model's is 5e8 N m/rad, "
+                                       "its stiff-drive variant's 2e10 N m/rad"),
+    "truck_damping": (1.0e-3, 0.3, "wheel-truck modes are damped 0.1 % to 30 %"),
+    "mode_frequency": (0.2, 100.0, "locked-rotor modes of large dishes; the GBT's lowest "
+                                   "is near 1.2 Hz"),
+    "mode_damping": (1.0e-3, 0.2, "steel structures are damped 0.1 % to 20 %"),
+    "mode_participation": (1.0e-4, 1.0, "a mode's effective inertia is at least the "
+                                        "rigid inertia's 1/10 000 and at most all of it"),
+    "mode_encoder_gain": (-20.0, 20.0, "rotations per rotation, of order 1"),
+    "mode_cross_elevation_gain": (-20.0, 20.0, "rotations per rotation, of order 1"),
+    "mode_elevation_gain": (-20.0, 20.0, "rotations per rotation, of order 1"),
+    "rate_bandwidth": (0.05, 20.0, "rate loops of large telescopes close at 0.1-10 Hz"),
+    "rate_integral": (0.0, 10.0, "below the rate-loop bandwidth"),
+    "position_bandwidth": (0.01, 5.0, "position loops close at 0.1-0.5 Hz, Gawronski"),
+    "position_integral": (0.0, 5.0, "below the position-loop bandwidth"),
+    "sample_rate": (10.0, 1.0e5, "servo controllers sample at 20 Hz to 10 kHz"),
+})
+
+
+@keywords
+def plausibility(key: str, value, *, shown=None) -> str | None:
+    """Why a parameter's value lies outside the range of real telescope axes
+    (:data:`PLAUSIBLE`), or None when it lies inside (or the key has no range).
+
+    Parameters
+    ----------
+    key : str
+        A key of :data:`SCHEMA`.
+    value : float or sequence of float
+        The value in SI (a sequence for a per-mode parameter: each entry is checked).
+    shown : Shown or sequence of Shown, optional
+        The unit the value and the range are shown in (one per entry of a per-mode
+        list); default the SI unit.
+
+    Returns
+    -------
+    str or None
+        ``"mu = 0.5 is above the range of real telescope axes, 0.0002 to 0.01 (...)"``.
+
+    Examples
+    --------
+    >>> from toolkit.models.schema import Shown, plausibility
+    >>> print(plausibility("moving_mass", 3000.0, shown=Shown("kg", 1.0))[:76])
+    moving_mass = 3000 kg is below the range of real telescope axes, 10000 to 2e
+    >>> plausibility("mu", 0.0015) is None
+    True
+    """
+    if key not in PLAUSIBLE:
+        return None
+    lo, hi, basis = PLAUSIBLE[key]
+    many = isinstance(value, list | tuple | np.ndarray)
+    values = list(value) if many else [value]
+    units = (list(shown) if isinstance(shown, list | tuple) and not isinstance(shown, Shown)
+             else [shown] * len(values))
+    for i, (v, u) in enumerate(zip(values, units, strict=False)):
+        if lo <= v <= hi:
+            continue
+        u = u or _si_shown(key)
+        unit = "" if u.unit in ("", "1") else f" {u.unit}"
+        name = f"{key}[{i}]" if many else key
+        side = "below" if v < lo else "above"
+        return (f"{name} = {u.text(v)} is {side} the range of real telescope axes, "
+                f"{lo / u.factor:.6g} to {hi / u.factor:.6g}{unit} ({basis})")
+    return None
+
+
 @keywords
 @dataclass(frozen=True)
 class Parameter:
@@ -184,8 +279,84 @@ class Parameter:
     given: str = ""
 
 
+class Shown(NamedTuple):
+    """The unit a value is shown in by the messages about it, and that unit's size in SI:
+    the unit the file wrote it in (``Shown("t", 1000.0)`` for ``"2700 t"``), or the SI
+    unit itself.
+
+    Parameters
+    ----------
+    unit : str
+        The unit as written (``"t"``, ``"deg"``, ``"%"``); ``""`` or ``"1"`` for a plain
+        number.
+    factor : float
+        One ``unit`` in the parameter's SI unit (``1000.0`` for t in kg).
+    """
+
+    unit: str
+    factor: float
+
+    def text(self, value: float) -> str:
+        """``value`` (SI) as text in this unit, ``"-2 t"``.
+
+        Parameters
+        ----------
+        value : float
+            The value in the parameter's SI unit.
+
+        Returns
+        -------
+        str
+            The number (6 significant digits) and the unit.
+        """
+        number = f"{value / self.factor:.6g}"
+        return number if self.unit in ("", "1") else f"{number} {self.unit}"
+
+
+def _si_shown(key: str) -> Shown:
+    return Shown(SCHEMA[key][0], 1.0)
+
+
+#: the ends of each kind of :data:`SCHEMA` (SI): (low, high, low excluded, high
+#: excluded, why), None where unbounded
+_BOUNDS = {
+    "pos": (0.0, None, True, False, ""),
+    "nonneg": (0.0, None, False, False, ""),
+    "damp": (0.0, 1.0, False, True, ""),
+    "angle": (0.0, math.pi / 2, False, True, ""),
+    "stiction": (1.0, None, False, False, " (stiction at least Coulomb)"),
+    "count": (0.0, None, True, False, ""),
+}
+
+
 @keywords
-def check_value(key: str, value):
+def needs_unit(key: str) -> bool:
+    """Whether a file must write ``key`` with its unit: angles and angular rates (an SI
+    unit with radians above the line, ``rad``, ``rad/s``), whose bare number could as
+    well be meant in degrees or millidegrees as in radians.
+
+    Parameters
+    ----------
+    key : str
+        A key of :data:`SCHEMA`.
+
+    Returns
+    -------
+    bool
+        True for a parameter in radians (or radians per second, ...).
+
+    Examples
+    --------
+    >>> from toolkit.models.schema import needs_unit
+    >>> needs_unit("elevation"), needs_unit("vc"), needs_unit("gear_stiffness")
+    (True, True, False)
+    """
+    above = SCHEMA[key][0].split("/", 1)[0]
+    return "rad" in above.replace("*", " ").split()
+
+
+@keywords
+def check_value(key: str, value, *, shown=None):
     """A parameter's value (already SI) checked against :data:`SCHEMA`.
 
     Parameters
@@ -195,6 +366,9 @@ def check_value(key: str, value):
     value : float or sequence of float
         The value in the parameter's SI unit; a non-empty sequence (one entry per
         structural mode) for the per-mode parameters.
+    shown : Shown or sequence of Shown, optional
+        The unit the messages show the value and the allowed range in: the unit the file
+        wrote it in (one per entry of a per-mode list); default the SI unit.
 
     Returns
     -------
@@ -206,7 +380,7 @@ def check_value(key: str, value):
     ParameterError
         When the value is outside what the schema allows (a negative stiffness, a
         damping outside [0, 1), a fractional wheel count, ...); the message names
-        ``key`` and the value.
+        ``key``, the value and the range, both with their unit.
 
     See Also
     --------
@@ -218,31 +392,40 @@ def check_value(key: str, value):
             raise check.ParameterError(
                 key, f"{key} must be a non-empty list with one entry per mode, "
                      f"got {value!r}")
-        return tuple(_check_scalar(f"{key}[{i}]", v, kind[1:]) for i, v in enumerate(value))
-    return _check_scalar(key, value, kind)
+        units = list(shown) if isinstance(shown, list | tuple) and not isinstance(
+            shown, Shown) else [shown] * len(value)
+        return tuple(_check_scalar(f"{key}[{i}]", v, kind[1:], u or _si_shown(key))
+                     for i, (v, u) in enumerate(zip(value, units, strict=False)))
+    return _check_scalar(key, value, kind, shown or _si_shown(key))
 
 
-def _check_scalar(name: str, value, kind: str) -> float:
-    if kind == "pos":
-        return check.positive(name, value)
-    if kind == "nonneg":
-        return check.nonnegative(name, value)
-    if kind == "damp":
-        return check.in_range(name, value, 0.0, 1.0, hi_open=True)
-    if kind == "angle":
-        return check.in_range(name, value, 0.0, math.pi / 2, hi_open=True)
-    if kind == "stiction":
-        x = check.real_scalar(name, value)
-        if x < 1.0:
-            raise check.ParameterError(
-                name, f"{name} must be >= 1 (stiction at least Coulomb), got {value!r}")
-        return x
+def _range_text(kind: str, shown: Shown) -> str:
+    lo, hi, lo_open, hi_open, why = _BOUNDS[kind]
+    u = "" if shown.unit in ("", "1") else f" {shown.unit}"
+    low = f"{lo / shown.factor:.6g}"
+    if hi is None:
+        return f"{'>' if lo_open else '>='} {low}{u}{why}"
+    return (f"lie in {'(' if lo_open else '['}{low}, {hi / shown.factor:.6g}"
+            f"{')' if hi_open else ']'}{u}{why}")
+
+
+def _check_scalar(name: str, value, kind: str, shown: Shown) -> float:
+    if kind not in _BOUNDS:
+        return check.real_scalar(name, value)
+    x = check.real_scalar(name, value)
+    lo, hi, lo_open, hi_open, _ = _BOUNDS[kind]
+    bad = (x <= lo if lo_open else x < lo) or (
+        hi is not None and (x >= hi if hi_open else x > hi))
+    if bad:
+        raise check.ParameterError(
+            name, f"{name} must {'be ' if hi is None else ''}{_range_text(kind, shown)}, "
+                  f"got {shown.text(x)}")
     if kind == "count":
-        x = check.positive(name, value)
         if x != int(x):
-            raise check.ParameterError(name, f"{name} must be a positive integer, got {value!r}")
+            raise check.ParameterError(
+                name, f"{name} must be a positive integer, got {shown.text(x)}")
         return float(int(x))
-    return check.real_scalar(name, value)
+    return x
 
 
 @keywords
