@@ -3,7 +3,9 @@ key, never a traceback, and nothing computed or written."""
 
 from __future__ import annotations
 
+import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +15,7 @@ import pytest
 from reports import cli
 from tests.cli_helpers import assert_usage_error, run_main
 from toolkit.cli import loading
+from toolkit.models.axisfile import quantity_in_si
 
 GOOD_TOML_KEY = "not_a_parameter"
 
@@ -30,7 +33,10 @@ CASES = {
     "no subcommand": ([], ["COMMAND"]),
     "unknown option": (["simulate", "--speed", "3"], ["--speed"]),
     "abbreviated option": (["simulate", "--amp", "0.18deg/s"], ["--amp"]),
-    "unknown unit": (["simulate", "--rate", "0.3mdeg/h"], ["--rate", "mdeg/h"]),
+    "unknown unit": (["simulate", "--rate", "0.3mdeg/blink"], ["--rate", "mdeg/blink",
+                                                                "unknown unit"]),
+    "angular frequency for a frequency": (["simulate", "--frequency", "30rad/s"],
+                                          ["--frequency", "2 pi"]),
     "unit of another dimension": (["simulate", "--rate", "30Hz"], ["--rate", "Hz"]),
     "number without unit": (["simulate", "--rate", "0.3"], ["--rate"]),
     "negative rate": (["simulate", "--rate=-0.3mdeg/s"], ["--rate", "> 0"]),
@@ -160,3 +166,29 @@ def test_config_check_refuses_an_expression_at_once(text, tmp_path):
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert "moving_mass" in proc.stderr and repr(text) in proc.stderr
     assert "a quantity is a number" in proc.stderr
+
+
+@pytest.mark.parametrize("text, dimension, si", [
+    ("5kHz", "frequency", 5000.0), ("5 kHz", "frequency", 5000.0),
+    ("30Hz", "frequency", 30.0), ("0.5min", "time", 30.0), ("100 us", "time", 1e-4),
+    ("0.3mdeg/s", "rate", 0.3e-3 * math.pi / 180), ("18 mdeg/min", "rate",
+                                                     0.3e-3 * math.pi / 180),
+    ("1.08 arcsec/s", "rate", 0.3e-3 * math.pi / 180), ("2 kN m", "torque", 2000.0),
+    ("1 lb-in", "torque", 4.4482216152605 * 0.0254)])
+def test_the_command_line_reads_units_as_the_axis_files_do(text, dimension, si):
+    """One parser for both: any unit of the dimension, with or without a space; the file
+    reader gives the same number for the same text."""
+    from toolkit.cli.argtypes import quantity
+
+    assert quantity(dimension)(text) == pytest.approx(si, rel=1e-12)
+    if dimension in ("frequency", "rate") and "-" not in text:
+        si_unit = {"frequency": "Hz", "rate": "rad/s"}[dimension]
+        spaced = re.sub(r"^([-+.\deE]+)\s*", r"\1 ", text)
+        assert quantity_in_si("x", spaced, None, si_unit) == pytest.approx(si, rel=1e-12)
+
+
+def test_select_takes_a_frequency_in_khz(capsys):
+    """``--frequency 5kHz`` is read (and then refused by the design for the GBT's 1 kHz
+    controller, naming its Nyquist frequency), where it was refused as 'allowed: Hz'."""
+    status, out, err = run_main(["select", "--frequency", "5kHz"], capsys)
+    assert_usage_error(status, out, err, "--frequency", "5000 Hz", "Nyquist")

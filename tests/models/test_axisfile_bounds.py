@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from toolkit.core import units
 from toolkit.core.checks import ParameterError
 from toolkit.core.units import split_quantity
 from toolkit.models import axisfile
@@ -152,7 +153,7 @@ def test_quoted_quantity_reads_as_pint_read_the_whole_text(text):
     base units, exactly) as pint's parser of the whole text, or refused where it was
     (or where the docs say it is)."""
     pint = pytest.importorskip("pint")
-    ureg = axisfile._registry()  # the loader's own registry (the same definitions)
+    ureg = units._registry()  # the loader's own registry (the same definitions)
 
     def whole():  # pint's expression parser: only on texts without powers of numbers
         q = ureg.Quantity(text)
@@ -177,7 +178,7 @@ def test_documented_quantity_reads_as_pint_read_the_whole_text(key, text):
     """The same value as pint's own parser of the whole text gives (for these texts,
     without expressions, it is safe), and refused where it refused."""
     pytest.importorskip("pint")
-    ureg = axisfile._registry()  # the loader's own registry (the same definitions)
+    ureg = units._registry()  # the loader's own registry (the same definitions)
     pint_unit, rad_exp, _ = axisfile._SI[SCHEMA[key][0]]
     split_quantity(text, name=key)  # in the grammar: pint may parse it whole, safely
     try:

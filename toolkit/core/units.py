@@ -2,19 +2,27 @@
 
 Everything inside is SI: rad, rad/s, N m, N, s, Hz. These helpers convert to and from
 the units servo engineers quote (mdeg, arcsec, deg/s, mdeg/s, lb-in), and parse
-quantities written with their unit, as on the command line (``"0.3mdeg/s"``).
+quantities written with their unit. One parser reads the quantities of the command line
+(``"0.3mdeg/s"``, ``"5kHz"``; :func:`parse_quantity`) and of the axis files
+(``"8e4 kN m/rad"``; :func:`toolkit.models.axisfile.quantity_in_si`): the text is checked
+against :data:`QUANTITY_GRAMMAR` (nothing is evaluated), a unit of :data:`UNITS` is read
+from that table, and any other is read by pint (:func:`to_si`), which is imported only
+then.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import re
+from collections.abc import Mapping
 
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
 __all__ = ["DEG", "MDEG", "ARCSEC", "LBF_IN", "UNITS", "FILE_UNITS", "ANGLE_UNITS",
-           "SIGNAL_UNITS", "parse_quantity", "split_quantity", "QUANTITY_GRAMMAR",
+           "SIGNAL_UNITS", "parse_quantity", "split_quantity", "to_si", "DIMENSIONS",
+           "QUANTITY_GRAMMAR",
            "MAX_QUANTITY_CHARS", "MAX_UNIT_EXPONENT", "MAX_UNIT_NAMES", "MAX_UNIT_NESTING",
            "counted", "display_units"]
 
@@ -77,10 +85,25 @@ SIGNAL_UNITS: dict[str, str] = {
 
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([A-Za-z/\- ]+?)\s*$")
 
+#: the dimensions :func:`parse_quantity` reads: name -> (pint unit of the SI value,
+#: allowed exponents of the radian in the unit's root units, what it is, an example)
+DIMENSIONS: dict[str, tuple[str, tuple[int, ...], str, str]] = {
+    "angle": ("rad", (1,), "an angle (rad, deg, mdeg, arcsec)", "1.4mdeg"),
+    "rate": ("rad/s", (1,), "an angular rate (rad/s, deg/s, mdeg/s, arcsec/s)", "0.3mdeg/s"),
+    "frequency": ("Hz", (0,), "a frequency in cycles per second (Hz, kHz)", "30Hz"),
+    "time": ("s", (0,), "a time (s, ms, min)", "40s"),
+    "torque": ("N*m", (0,), "a torque (N m, kN m, lbf ft, lbf in)", "5642Nm"),
+}
+
 
 @keywords
 def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> float:
     """Parse ``"0.3mdeg/s"``-style text of the given dimension into SI.
+
+    A unit of :data:`UNITS` (``mdeg/s``, ``ms``, ``lb-in``) is read from that table;
+    any other unit of the right dimension (``kHz``, ``min``, ``arcmin/s``, ``kN m``) by
+    pint, as in the axis files (:func:`to_si`). A space between the number and the unit
+    is optional.
 
     Raises ``ValueError`` naming ``name`` when the text has no unit, an unknown unit, or
     a unit of another dimension.
@@ -90,8 +113,8 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
     text : str
         A number followed by its unit.
     dimension : str
-        The dimension the unit must have, as in :data:`UNITS` (``"angle"``,
-        ``"rate"``, ...).
+        The dimension the unit must have, a key of :data:`DIMENSIONS` (``"angle"``,
+        ``"rate"``, ``"frequency"``, ``"time"``, ``"torque"``).
     name : str
         What the text is, for the error message.
 
@@ -100,27 +123,138 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
     >>> from toolkit.core.units import MDEG, parse_quantity
     >>> round(parse_quantity("0.3mdeg/s", "rate") / MDEG, 12)
     0.3
+    >>> parse_quantity("5kHz", "frequency")
+    5000.0
     >>> try:
     ...     parse_quantity("0.3", "rate", name="--rate")
     ... except ValueError as exc:
     ...     print(exc)
     --rate: cannot read '0.3'; write a number followed by its unit, ...
     """
+    pint_unit, radians, what, example = DIMENSIONS[dimension]
     m = _QUANTITY.match(str(text))
-    if not m:
+    if m:  # a unit of the toolkit's own table: no pint
+        number, unit = float(m.group(1)), m.group(2).strip()
+        if unit in UNITS and UNITS[unit][0] == dimension:
+            if not math.isfinite(number):
+                raise ParameterError(name, f"{name}: value must be finite, got {text!r}")
+            return number * UNITS[unit][1]
+    try:
+        number, unit = split_quantity(text, name=name)
+    except ParameterError as exc:
+        if not re.search(r"[^\W\d_]", str(text)):  # no unit at all
+            unit = ""
+        else:  # outside the grammar: the reason, from "name: 'text': ..."
+            raise ParameterError(name, f"{name}: {str(exc)[len(name) + 3:]}") from None
+    if not unit:
         raise ParameterError(
             name, f"{name}: cannot read {text!r}; write a number followed by its unit, "
-                  f"for example {_EXAMPLE.get(dimension, '1s')!r}")
-    number, unit = float(m.group(1)), m.group(2).strip()
-    allowed = sorted(u for u, (dim, _) in UNITS.items() if dim == dimension)
-    if unit not in UNITS or UNITS[unit][0] != dimension:
+                  f"for example {example!r}")
+    return to_si(text, pint_unit, radians=radians, what=what, example=example,
+                 name=name, prefix=f"{name}: {str(text).strip()!r}")
+
+
+@functools.lru_cache(maxsize=1)
+def _registry():
+    import pint  # pint: only for a unit the toolkit does not know itself
+
+    return pint.UnitRegistry()
+
+
+@keywords
+def to_si(text: str, pint_unit: str, *, radians: tuple[int, ...] = (0,), what: str,
+          example: str, name: str, prefix: str | None = None,
+          fast: Mapping[str, float] | None = None) -> float:
+    """The text of a quantity in the SI unit ``pint_unit``, read by pint: the one
+    conversion of the command line's and the axis files' quantities.
+
+    The text is first split into its number and its unit by :func:`split_quantity`
+    (nothing is evaluated), and pint is given the two separately. Radians are
+    dimensionless to pint, so the unit's exponent of the radian is checked apart:
+    ``"2 rad/s"`` is not a frequency, ``"0.67 Hz"`` not an angular rate.
+
+    Parameters
+    ----------
+    text : str
+        The quantity as written, ``"8e4 kN m/rad"``.
+    pint_unit : str
+        The SI unit of the result, as pint spells it (``"N*m/rad"``).
+    radians : tuple of int
+        The exponents of the radian the unit may have (``(1,)`` for an angle or an
+        angular rate, ``(-1, 0)`` for a stiffness per radian or without it).
+    what : str
+        What the quantity is, with its usual units, for messages
+        (``"an angle (rad, deg, mdeg, arcsec)"``).
+    example : str
+        A quantity of the right kind, for messages (``"45 deg"``).
+    name : str
+        The parameter, as :class:`~toolkit.errors.ParameterError` names it.
+    prefix : str, optional
+        How the messages start (default ``name = 'text'``).
+    fast : mapping of str to float, optional
+        Units read without pint: spelling -> its size in ``pint_unit``.
+
+    Returns
+    -------
+    float
+        The value in ``pint_unit``, finite.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name`` and the text: on text outside the grammar, an unknown unit, a
+        unit of another dimension (or with the radian where none belongs), a value
+        that is not finite.
+
+    Examples
+    --------
+    >>> from toolkit.core.units import to_si
+    >>> to_si("8e4 kN m/rad", "N*m/rad", radians=(-1, 0), what="a stiffness",
+    ...       example="8e4 kN m/rad", name="gear_stiffness")
+    80000000.0
+    """
+    prefix = prefix if prefix is not None else f"{name} = {text!r}"
+    expected = f"expected {what}"
+    number, tail = split_quantity(text, name=name)
+
+    def finite(value: float) -> float:
+        if not math.isfinite(value):
+            raise ParameterError(name, f"{prefix}: must be finite")
+        return value
+
+    if fast and tail in fast:
+        return finite(number * fast[tail])
+    import pint  # pint: only for a unit the toolkit does not know itself
+
+    ureg = _registry()
+    try:
+        q = ureg.Quantity(number, tail or "dimensionless")
+    except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError) as exc:
+        raise ParameterError(name, f"{prefix}: unknown unit ({exc}); {expected}") from None
+    except Exception:  # pint's parser raises assorted errors on malformed text
+        raise ParameterError(name, f"{prefix}: cannot read it as a number with a unit; "
+                                   f"{expected}, e.g. {example!r}") from None
+    if not isinstance(q, ureg.Quantity):
+        q = ureg.Quantity(q)
+    if not isinstance(q.magnitude, int | float) or isinstance(q.magnitude, bool):
+        raise ParameterError(name, f"{prefix}: not a single number with a unit; {expected}")
+    root = dict(ureg.get_root_units(q.units)[1]._units)
+    if root.get("radian", 0) not in radians:
+        hint = ""
+        if pint_unit == "Hz":
+            hint = " (an angular frequency in rad/s is 2 pi times the frequency in Hz)"
+        elif radians == (1,) and not tail:
+            hint = (" (a bare number is not read for an angle; give the angle unit, "
+                    f"e.g. {example!r})")
+        raise ParameterError(name, f"{prefix}: unit {str(q.units)!r} is not {what[2:]}"
+                                   f"; {expected}{hint}")
+    try:
+        value = q.to(pint_unit).magnitude
+    except pint.errors.DimensionalityError:
         raise ParameterError(
-            name, f"{name}: unknown unit {unit!r} in {text!r}; "
-                  f"allowed: {', '.join(allowed)}")
-    if not math.isfinite(number):
-        raise ParameterError(
-            name, f"{name}: value must be finite, got {text!r}")
-    return number * UNITS[unit][1]
+            name, f"{prefix}: unit {str(q.units)!r} has the wrong dimension "
+                  f"({q.dimensionality}); {expected}") from None
+    return finite(float(value))
 
 
 #: the longest text of a quantity in a file, characters
@@ -323,6 +457,3 @@ def display_units(text: str, *, angle: str = "mdeg") -> str:
     return re.sub(rf"(?<![\w.])({_NUMBER}) rad\b(?![/\w])",
                   lambda m: shown(float(m[1]), angle), text)
 
-
-_EXAMPLE = {"rate": "0.3mdeg/s", "angle": "1.4mdeg", "frequency": "30Hz", "time": "40s",
-            "torque": "5642Nm"}

@@ -80,7 +80,7 @@ from pathlib import Path
 from toolkit.core import checks as check
 from toolkit.core.checks import ParameterError, ParameterTypeError
 from toolkit.core.signature import keywords
-from toolkit.core.units import FILE_UNITS, UNITS, split_quantity
+from toolkit.core.units import FILE_UNITS, UNITS, split_quantity, to_si
 from toolkit.errors import PlausibilityWarning
 from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-exported)
     COORDINATE_NAMES,
@@ -189,59 +189,18 @@ def format_value(value, si_unit: str) -> str:
     return body if unit == "1" else f"{body} {unit}"
 
 
-@functools.lru_cache(maxsize=1)
-def _registry():
-    import pint  # pint: only for a unit the toolkit does not know itself
-
-    return pint.UnitRegistry()
-
-
 def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
-    """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise.
-
-    The text is split into a number and a unit by :func:`toolkit.core.units.split_quantity`
-    (nothing is evaluated); pint is given the two separately."""
+    """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise
+    (:func:`toolkit.core.units.to_si`, the parser of the command line's quantities too)."""
     pint_unit, rad_exp, what = _SI[si_unit]
-    expected = f"expected {what}"
+    fast = None
     number, tail = split_quantity(text, name=key)
     # fast path: a number, a space and a unit the toolkit knows (no pint import)
     if tail and text.strip().partition(" ")[2].strip() == tail:
-        if tail == si_unit:
-            return _finite(key, number, text)
         kind = {"rad": "angle", "rad/s": "rate"}.get(si_unit)
-        if kind and tail in UNITS and UNITS[tail][0] == kind:
-            return _finite(key, number * UNITS[tail][1], text)
-    import pint  # pint: only for a unit the toolkit does not know itself
-
-    ureg = _registry()
-    try:
-        q = ureg.Quantity(number, tail or "dimensionless")
-    except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError) as exc:
-        raise ParameterError(key, f"{key} = {text!r}: unknown unit ({exc}); {expected}") from None
-    except Exception:  # pint's parser raises assorted errors on malformed text
-        raise ParameterError(key, f"{key} = {text!r}: cannot read it as a number with a unit; "
-                         f"{expected}, e.g. {_example(si_unit)!r}") from None
-    if not isinstance(q, ureg.Quantity):
-        q = ureg.Quantity(q)
-    if not isinstance(q.magnitude, int | float) or isinstance(q.magnitude, bool):
-        raise ParameterError(key, f"{key} = {text!r}: not a single number with a unit; {expected}")
-    root = dict(ureg.get_root_units(q.units)[1]._units)
-    if root.get("radian", 0) not in rad_exp:
-        hint = ""
-        if si_unit == "Hz":
-            hint = " (an angular frequency in rad/s is 2 pi times the frequency in Hz)"
-        elif si_unit in ("rad", "rad/s"):
-            hint = (" (a bare number is not read for an angle; give the angle unit, "
-                    f"e.g. {_example(si_unit)!r})")
-        raise ParameterError(key, f"{key} = {text!r}: unit {str(q.units)!r} is not {what[2:]}; "
-                         f"{expected}{hint}")
-    try:
-        value = q.to(pint_unit).magnitude
-    except pint.errors.DimensionalityError:
-        raise ParameterError(
-            key, f"{key} = {text!r}: unit {str(q.units)!r} has the wrong dimension "
-                 f"({q.dimensionality}); {expected}") from None
-    return _finite(key, float(value), text)
+        fast = {si_unit: 1.0, **{u: f for u, (dim, f) in UNITS.items() if kind and dim == kind}}
+    return to_si(text, pint_unit, radians=rad_exp, what=what, example=_example(si_unit),
+                 name=key, fast=fast)
 
 
 def _finite(key: str, value: float, text) -> float:
