@@ -107,11 +107,35 @@ def test_plot_has_title_labels_and_units(axis, tmp_path, capsys, monkeypatch):
                                str(tmp_path / "run.png")], capsys)
     assert status == 0, err
     (fig,) = figs
-    assert fig._suptitle.get_text().startswith("70-m azimuth: tracking at 0.2 mdeg/s")
+    assert fig._suptitle.get_text().startswith("70-m azimuth\ntracking at 0.2 mdeg/s")
     labels = [ax.get_ylabel() for ax in fig.axes] + [fig.axes[-1].get_xlabel()]
     assert labels[0] == "pointing error [arcsec]" and labels[-1] == "time [s]"
     for text in labels:
         assert "_" not in text and re.search(r"\[[^\]]+\]$", text), text
+
+
+def test_plot_title_fits_the_figure_for_a_long_name(tmp_path, capsys, monkeypatch):
+    """A long axis name and a gaussian dither: the title, drawn as the PNG is (120 dpi),
+    lies inside the figure at both edges."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    path = tmp_path / "long.toml"
+    name = ("70-m azimuth of the observatory's northern site, after the 2026 drive refit, "
+            "with the new wheel trucks and the stiffer pinions")
+    path.write_text(AXIS.replace('name = "70-m azimuth"', f'name = "{name}"'))
+    figs = []
+    monkeypatch.setattr(simulate, "save_figure", lambda fig, path: figs.append(fig))
+    status, _, err = run_main(["simulate", "--config", str(path), *SHORT, "--amplitude",
+                               "0.123456deg/s", "--waveform", "gaussian", "--plot",
+                               str(tmp_path / "run.png")], capsys)
+    assert status == 0, err
+    (fig,) = figs
+    fig.set_dpi(120)
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)
+    box = fig._suptitle.get_window_extent(renderer)
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.width, (box, fig.bbox)
+    assert "northern site" in fig._suptitle.get_text()
 
 
 

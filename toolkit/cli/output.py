@@ -21,6 +21,7 @@ from toolkit.core.units import ANGLE_UNITS, SIGNAL_UNITS, UNITS
 from toolkit.errors import StepWarning, UsageError
 
 __all__ = ["FIELD_UNITS", "VERBOSE", "jsonable", "json_units", "emit_json", "angle_unit",
+           "output_bytes", "size_text",
            "units_option", "fmt", "writing", "atomic_save_npz", "atomic_save_csv",
            "save_figure", "step_notes", "progress", "one_line", "error", "quiet_logs"]
 
@@ -127,7 +128,8 @@ FIELD_UNITS = {
     "period": "s", "bias": "rad/s", "events_per_period": "1", "sliding_velocity": "rad/s",
     "multipliers_abs": "1", "lower": "rad/s", "upper": "rad/s",
     # simulate, sweep
-    "dt_needed": "s", "window": "s", "samples": "1", "cases": "1",
+    "dt_needed": "s", "window": "s", "samples": "1", "cases": "1", "decimate": "1",
+    "samples_run": "1", "out_bytes": "B",
     # the Monte Carlo study
     "n": "1", "n_cycling": "1", "n_quenched": "1", "quenched_fraction": "1",
     "worst_max_el": "rad", "worst_max_xel": "rad", "max_pp_ratio": "1",
@@ -317,6 +319,59 @@ def atomic_save_npz(path: Path, arrays: dict) -> None:
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     atomic_write(path, buf.getvalue())
+
+
+def output_bytes(path: Path, columns: dict) -> int:
+    """The size :func:`atomic_save_csv` or :func:`atomic_save_npz` will write, bytes,
+    before anything is formatted: for a CSV, the rows' mean length measured on up to
+    1000 rows spread over the run (within a few per cent), for an NPZ exact up to the
+    archive's headers.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The file (its suffix says the format).
+    columns : dict
+        Name -> values, of equal length.
+
+    Returns
+    -------
+    int
+        The estimated size.
+    """
+    # lazy: the sweep module only when a run is written
+    from toolkit.studies.sweeps import column_header
+
+    n = len(next(iter(columns.values()))) if columns else 0
+    if path.suffix.lower() == ".npz":
+        return sum(np.asarray(v).nbytes for v in columns.values()) + 200 * len(columns)
+    header = ",".join(column_header(c, unit=SIGNAL_UNITS.get(c, "")) for c in columns)
+    if n == 0:
+        return len(header) + 1
+    rows = np.unique(np.linspace(0, n - 1, min(n, 1000)).astype(int))
+    data = np.column_stack([np.asarray(v, dtype=float)[rows] for v in columns.values()])
+    buf = io.StringIO()
+    np.savetxt(buf, data, fmt="%.17g", delimiter=",")
+    return len(header) + 1 + round(len(buf.getvalue()) / len(rows) * n)
+
+
+def size_text(n: float) -> str:
+    """A size in bytes as text, ``"276 MB"``, ``"3.1 kB"`` (decimal prefixes).
+
+    Parameters
+    ----------
+    n : float
+        The size, bytes.
+
+    Returns
+    -------
+    str
+        Three significant digits and the unit.
+    """
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
 
 
 def atomic_save_csv(path: Path, columns: dict) -> None:

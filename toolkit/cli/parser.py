@@ -216,7 +216,11 @@ def add_simulate(sub) -> None:
     run_options(p)
     p.add_argument("--out", type=output_path((".csv", ".npz")), metavar="FILE",
                    help="write the run: .csv or .npz (t, every output, velocity, "
-                   "friction, applied, stuck; SI)")
+                   "friction, applied, stuck; SI); a file over 50 MB is announced, with "
+                   "its size, before it is written")
+    p.add_argument("--decimate", type=number(lo=1, integer=True), default=1, metavar="N",
+                   help="write every N-th step of the run to --out (default 1: every "
+                   "step); the statistics use every step")
     p.add_argument("--plot", type=output_path((".png",)), metavar="FILE.png",
                    help="draw the run to a PNG file")
     max_memory_option(p)

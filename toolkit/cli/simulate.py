@@ -8,6 +8,7 @@ The simulator and matplotlib are imported when the command runs (matplotlib only
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np  # loaded by the friction law the parser's waveforms come from anyway
@@ -18,14 +19,24 @@ from toolkit.cli.output import (
     atomic_save_csv,
     atomic_save_npz,
     emit_json,
+    error,
     fmt,
+    output_bytes,
     save_figure,
+    size_text,
     writing,
 )
 from toolkit.core.units import MDEG, UNITS, counted
 from toolkit.errors import StepWarning
 
-__all__ = ["cmd_simulate", "plot_run"]
+__all__ = ["cmd_simulate", "plot_run", "LARGE_OUTPUT", "SMALL_OUTPUT"]
+
+#: a ``--out`` file larger than this (bytes) is announced on stderr before it is written,
+#: with the ``--decimate`` that would bring it to :data:`SMALL_OUTPUT` (a 40 s run at the
+#: 0.1 ms step of a 25 Hz dither is 400 000 rows, about 280 MB of CSV)
+LARGE_OUTPUT = 50e6
+#: the size the suggested ``--decimate`` aims at, bytes
+SMALL_OUTPUT = 20e6
 
 
 def cmd_simulate(args) -> int:
@@ -64,7 +75,11 @@ def cmd_simulate(args) -> int:
         if extra not in columns:
             columns[extra] = np.asarray(getattr(res, extra))
     columns["dt"] = np.full(len(columns["t"]), float(res.dt))  # the step, in every row
-    _write(res, model, args, dither, columns)
+    samples_run = int(len(columns["t"]))
+    every = getattr(args, "decimate", 1) or 1
+    if every > 1:  # the file only: the statistics below use every step
+        columns = {k: v[::every] for k, v in columns.items()}
+    out_bytes = _write(res, model, args, dither, columns)
     t0, t1 = args.window
     summary = {
         "rate": args.rate, "amplitude": args.amplitude, "frequency": args.frequency,
@@ -73,8 +88,8 @@ def cmd_simulate(args) -> int:
         "window": [t0, t1],
         **window_statistics(res, t0=t0, t1=t1),
         "start": args.start,
-        "samples": int(len(columns["t"])),
-        "out": None if args.out is None else str(args.out),
+        "samples": int(len(columns["t"])), "samples_run": samples_run, "decimate": every,
+        "out": None if args.out is None else str(args.out), "out_bytes": out_bytes,
         "plot": None if args.plot is None else str(args.plot),
     }
     if args.json:
@@ -114,9 +129,14 @@ def _step(model, dither, args):
     return dt, how, need, note
 
 
-def _write(res, model, args, dither, columns: dict) -> None:
-    """The files of ``--out`` and ``--plot``."""
+def _write(res, model, args, dither, columns: dict) -> int | None:
+    """The files of ``--out`` and ``--plot``; returns the size of ``--out`` (bytes,
+    estimated before writing, None without ``--out``), announced first when large."""
+    size = None
     if args.out is not None:
+        size = output_bytes(args.out, columns)
+        if size > LARGE_OUTPUT:
+            _announce(args, columns, size)
         with writing(args, "--out", args.out):
             if args.out.suffix.lower() == ".npz":
                 atomic_save_npz(args.out, columns)
@@ -130,6 +150,19 @@ def _write(res, model, args, dither, columns: dict) -> None:
         fig = plot_run(res, model, args, dither)
         with writing(args, "--plot", args.plot):
             save_figure(fig, args.plot)
+    return size
+
+
+def _announce(args, columns: dict, size: int) -> None:
+    """One line on stderr before a large ``--out`` is written: its size and the
+    ``--decimate`` (a power of ten) that would make it small."""
+    rows = len(columns["t"])
+    every = getattr(args, "decimate", 1) or 1
+    k = 10 ** math.ceil(math.log10(size / SMALL_OUTPUT))
+    hint = (f"; --decimate {every * k} writes every {every * k}th step of the run "
+            f"(about {size_text(size / k)}), the statistics still use every step")
+    error(f"dither simulate: note: writing {args.out}: {rows} rows x {len(columns)} "
+          f"columns, about {size_text(size)}" + (hint if rows // k >= 2 else ""))
 
 
 def _dither_text(args, dither) -> str:
@@ -152,7 +185,10 @@ def _print_run(summary: dict, res, args, dither, how: str, note: str | None) -> 
     print(f"  stuck fraction               {summary['stuck_fraction']:.3f} (of the steps)")
     print(f"  longest stuck stretch        {1e3 * summary['max_stuck_time']:.4g} ms")
     if args.out is not None:
-        print(f"wrote {args.out} ({counted(summary['samples'], 'sample')})")
+        every = summary["decimate"]
+        kept = (f"every {every}th step of {summary['samples_run']}, " if every > 1 else "")
+        print(f"wrote {args.out} ({counted(summary['samples'], 'sample')}, {kept}"
+              f"{size_text(summary['out_bytes'])})")
     if args.plot is not None:
         print(f"wrote {args.plot}")
 
@@ -199,6 +235,23 @@ def plot_run(res, model, args, dither):
     axes[2].set_xlabel("time [s]")
     for a in axes:
         a.grid(True, alpha=0.3)
-    fig.suptitle(f"{model.name}: tracking at {fmt(args.rate, 'mdeg/s')}, "
-                 f"{_dither_text(args, dither)}, step {res.dt * 1e3:.4g} ms")
+    # two lines, the axis then the run, each shrunk to the figure's width if need be
+    # (a long axis name or dither text no longer runs off both edges)
+    title = fig.suptitle(f"{model.name}\ntracking at {fmt(args.rate, 'mdeg/s')}, "
+                         f"{_dither_text(args, dither)}, step {res.dt * 1e3:.4g} ms")
+    _fit_width(fig, title)
     return fig
+
+
+def _fit_width(fig, text, *, margin: float = 0.96) -> None:
+    """Shrink the font of ``text`` until it spans at most ``margin`` of the figure's
+    width (drawn at the PNG's resolution)."""
+    # lazy: matplotlib only with --plot
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    width = fig.bbox.width * margin
+    for _ in range(20):
+        if text.get_window_extent(renderer).width <= width or text.get_fontsize() <= 6:
+            return
+        text.set_fontsize(text.get_fontsize() * 0.92)
