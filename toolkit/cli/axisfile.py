@@ -110,7 +110,7 @@ def _print_fit(result, model, args) -> None:
     if not result.met:
         print("  some targets are not met: widen the bounds, free another parameter, or "
               "check the measurement")
-    print(f"wrote {args.out} (check it with: dither config check {args.out})")
+    print(f"wrote {args.out} (check it with: dither config check --config {args.out})")
 
 
 def cmd_config_check(args) -> int:

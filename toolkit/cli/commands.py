@@ -7,7 +7,7 @@ Subcommands (each with ``--help``)::
     dither simulate     one reference simulation, written as CSV or NPZ (+ PNG plot)
     dither sweep        a grid or Monte Carlo study on the reference simulator (CSV)
     dither calibrate    fit named parameters of an axis file to measured numbers
-    dither config       check an axis file (``config check FILE``) or write a starter one
+    dither config       check an axis file (``config check --config FILE``) or write one
                         (``config template``)
 
 The installed ``dither`` command (:func:`reports.cli.main`) is this command line with one
