@@ -1,5 +1,6 @@
-"""The commands shown in the documentation, read from its pages and run again, so that no
-output shown there can go stale (tests/test_docs_outputs.py).
+"""The commands shown in the documentation (README.md, docs/*.md, docs/guide/*.md), read
+from its pages and run again, so that no output shown there can go stale
+(tests/test_docs_outputs.py).
 
 A page shows a command as a line ``$ dither ...`` in a fenced block (``console``,
 ``text``, ``shell``), followed by what it printed, up to the next ``$`` line or the end of
@@ -47,7 +48,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 
 #: the pages whose commands are checked
-PAGES = sorted([*DOCS.glob("*.md"), *(DOCS / "guide").glob("*.md")])
+PAGES = sorted([ROOT / "README.md", *DOCS.glob("*.md"), *(DOCS / "guide").glob("*.md")])
 
 _FENCE = re.compile(r"^(`{3,}|~{3,})\s*\{?([\w-]*)\}?")
 _MARK = re.compile(r"^<!--\s*docs-check\s+(file|setup|cwd|skip)\s+(.*?)\s*(-->)?\s*$")

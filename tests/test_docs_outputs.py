@@ -1,5 +1,5 @@
 """Every command output shown in the documentation is what the command prints now: the
-``$ dither ...`` lines of docs/*.md and docs/guide/*.md are run again and compared with
+``$ dither ...`` lines of README.md, docs/*.md and docs/guide/*.md are run again and compared with
 the lines shown after them (tests/docs_check.py says how)."""
 
 from __future__ import annotations
@@ -47,7 +47,7 @@ def test_every_shown_command_is_run_or_marked():
                 if not b.skip for c in b.commands if c.shown and not c.runs]
     assert unmarked == []
     counted = sum(len(b.commands) for p in PAGES.values() for b in p.blocks)
-    assert counted >= 40 and "docs/guide/own-axis.md" in RUN_PAGES
+    assert counted >= 40 and {"README.md", "docs/guide/own-axis.md"} <= set(RUN_PAGES)
     for page in PAGES.values():
         for step in page.steps:
             if step.kind == "setup":
