@@ -67,6 +67,9 @@ def test_decimate_keeps_every_nth_step_and_the_statistics(axis, tmp_path, capsys
     status, text, _ = run_main([*RUN, "--config", axis, "--out", str(thin),
                                 "--decimate", "7"], capsys)
     assert f"every 7th step of {a['samples']}" in text
+    status, text, _ = run_main([*RUN, "--config", axis, "--out", str(thin),
+                                "--decimate", "2"], capsys)
+    assert f"every 2nd step of {a['samples']}" in text
     status, _, err = run_main([*RUN, "--config", axis, "--decimate", "0"], capsys)
     assert status == 2 and "--decimate" in err
 

@@ -159,10 +159,16 @@ def _announce(args, columns: dict, size: int) -> None:
     rows = len(columns["t"])
     every = getattr(args, "decimate", 1) or 1
     k = 10 ** math.ceil(math.log10(size / SMALL_OUTPUT))
-    hint = (f"; --decimate {every * k} writes every {every * k}th step of the run "
+    hint = (f"; --decimate {every * k} writes every {_ordinal(every * k)} step of the run "
             f"(about {size_text(size / k)}), the statistics still use every step")
     error(f"dither simulate: note: writing {args.out}: {rows} rows x {len(columns)} "
           f"columns, about {size_text(size)}" + (hint if rows // k >= 2 else ""))
+
+
+def _ordinal(n: int) -> str:
+    """``2nd``, ``3rd``, ``10th``, ``21st``, ``112th``."""
+    suffix = "th" if n % 100 in (11, 12, 13) else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
 
 
 def _dither_text(args, dither) -> str:
@@ -186,7 +192,8 @@ def _print_run(summary: dict, res, args, dither, how: str, note: str | None) -> 
     print(f"  longest stuck stretch        {1e3 * summary['max_stuck_time']:.4g} ms")
     if args.out is not None:
         every = summary["decimate"]
-        kept = (f"every {every}th step of {summary['samples_run']}, " if every > 1 else "")
+        kept = (f"every {_ordinal(every)} step of {summary['samples_run']}, " if every > 1
+                else "")
         print(f"wrote {args.out} ({counted(summary['samples'], 'sample')}, {kept}"
               f"{size_text(summary['out_bytes'])})")
     if args.plot is not None:
