@@ -144,7 +144,7 @@ def test_the_docs_and_built_in_files_give_many_quantities():
 
 
 #: texts the docs show being refused (pint alone would have read them)
-REFUSED_IN_DOCS = {"1e5*1e5 kg", "2 kg + 1 kg", "2 m^5", "1e400 kg"}
+REFUSED_IN_DOCS = {"1e5*1e5 kg", "2 kg + 1 kg", "2 m^5", "1e400 kg", "9**9**9 kg"}
 
 
 @pytest.mark.parametrize("text", QUOTED)
@@ -180,6 +180,10 @@ def test_documented_quantity_reads_as_pint_read_the_whole_text(key, text):
     pytest.importorskip("pint")
     ureg = units._registry()  # the loader's own registry (the same definitions)
     pint_unit, rad_exp, _ = axisfile._SI[SCHEMA[key][0]]
+    if text in REFUSED_IN_DOCS:  # a file the docs show refused (docs-check markers)
+        with pytest.raises(ParameterError, match="a quantity is"):
+            quantity_in_si(key, text, None, SCHEMA[key][0])
+        return
     split_quantity(text, name=key)  # in the grammar: pint may parse it whole, safely
     try:
         q = ureg.Quantity(text.strip())

@@ -6,7 +6,7 @@ quantities written with their unit. One parser reads the quantities of the comma
 (``"0.3mdeg/s"``, ``"5kHz"``; :func:`parse_quantity`) and of the axis files
 (``"8e4 kN m/rad"``; :func:`toolkit.models.axisfile.quantity_in_si`): the text is checked
 against :data:`QUANTITY_GRAMMAR` (nothing is evaluated), a unit of :data:`UNITS` is read
-from that table, and any other is read by pint (:func:`to_si`), which is imported only
+from that table, and any other is read by pint (:func:`quantity_to_si`), which is imported only
 then.
 """
 
@@ -21,7 +21,7 @@ from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
 __all__ = ["DEG", "MDEG", "ARCSEC", "LBF_IN", "UNITS", "FILE_UNITS", "ANGLE_UNITS",
-           "SIGNAL_UNITS", "parse_quantity", "split_quantity", "to_si", "DIMENSIONS",
+           "SIGNAL_UNITS", "parse_quantity", "split_quantity", "quantity_to_si", "DIMENSIONS",
            "QUANTITY_GRAMMAR",
            "MAX_QUANTITY_CHARS", "MAX_UNIT_EXPONENT", "MAX_UNIT_NAMES", "MAX_UNIT_NESTING",
            "counted", "display_units"]
@@ -102,7 +102,7 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
 
     A unit of :data:`UNITS` (``mdeg/s``, ``ms``, ``lb-in``) is read from that table;
     any other unit of the right dimension (``kHz``, ``min``, ``arcmin/s``, ``kN m``) by
-    pint, as in the axis files (:func:`to_si`). A space between the number and the unit
+    pint, as in the axis files (:func:`quantity_to_si`). A space between the number and the unit
     is optional.
 
     Raises ``ValueError`` naming ``name`` when the text has no unit, an unknown unit, or
@@ -150,7 +150,7 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
         raise ParameterError(
             name, f"{name}: cannot read {text!r}; write a number followed by its unit, "
                   f"for example {example!r}")
-    return to_si(text, pint_unit, radians=radians, what=what, example=example,
+    return quantity_to_si(text, pint_unit, radians=radians, what=what, example=example,
                  name=name, prefix=f"{name}: {str(text).strip()!r}")
 
 
@@ -162,7 +162,7 @@ def _registry():
 
 
 @keywords
-def to_si(text: str, pint_unit: str, *, radians: tuple[int, ...] = (0,), what: str,
+def quantity_to_si(text: str, pint_unit: str, *, radians: tuple[int, ...] = (0,), what: str,
           example: str, name: str, prefix: str | None = None,
           fast: Mapping[str, float] | None = None) -> float:
     """The text of a quantity in the SI unit ``pint_unit``, read by pint: the one
@@ -208,8 +208,8 @@ def to_si(text: str, pint_unit: str, *, radians: tuple[int, ...] = (0,), what: s
 
     Examples
     --------
-    >>> from toolkit.core.units import to_si
-    >>> to_si("8e4 kN m/rad", "N*m/rad", radians=(-1, 0), what="a stiffness",
+    >>> from toolkit.core.units import quantity_to_si
+    >>> quantity_to_si("8e4 kN m/rad", "N*m/rad", radians=(-1, 0), what="a stiffness",
     ...       example="8e4 kN m/rad", name="gear_stiffness")
     80000000.0
     """

@@ -80,7 +80,7 @@ from pathlib import Path
 from toolkit.core import checks as check
 from toolkit.core.checks import ParameterError, ParameterTypeError
 from toolkit.core.signature import keywords
-from toolkit.core.units import FILE_UNITS, UNITS, split_quantity, to_si
+from toolkit.core.units import FILE_UNITS, UNITS, quantity_to_si, split_quantity
 from toolkit.errors import PlausibilityWarning
 from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-exported)
     COORDINATE_NAMES,
@@ -191,7 +191,7 @@ def format_value(value, si_unit: str) -> str:
 
 def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
     """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise
-    (:func:`toolkit.core.units.to_si`, the parser of the command line's quantities too)."""
+    (:func:`toolkit.core.units.quantity_to_si`, the parser of the command line's quantities too)."""
     pint_unit, rad_exp, what = _SI[si_unit]
     fast = None
     number, tail = split_quantity(text, name=key)
@@ -199,7 +199,7 @@ def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
     if tail and text.strip().partition(" ")[2].strip() == tail:
         kind = {"rad": "angle", "rad/s": "rate"}.get(si_unit)
         fast = {si_unit: 1.0, **{u: f for u, (dim, f) in UNITS.items() if kind and dim == kind}}
-    return to_si(text, pint_unit, radians=rad_exp, what=what, example=_example(si_unit),
+    return quantity_to_si(text, pint_unit, radians=rad_exp, what=what, example=_example(si_unit),
                  name=key, fast=fast)
 
 
