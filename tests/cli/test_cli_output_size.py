@@ -72,6 +72,8 @@ def test_decimate_keeps_every_nth_step_and_the_statistics(axis, tmp_path, capsys
     assert f"every 2nd step of {a['samples']}" in text
     status, _, err = run_main([*RUN, "--config", axis, "--decimate", "0"], capsys)
     assert status == 2 and "--decimate" in err
+    status, _, err = run_main([*RUN, "--config", axis, "--decimate", "3"], capsys)
+    assert status == 2 and "--decimate" in err and "--out" in err
 
 
 def test_the_estimate_of_a_csv_is_close_on_uneven_columns(tmp_path):

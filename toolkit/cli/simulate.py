@@ -27,7 +27,7 @@ from toolkit.cli.output import (
     writing,
 )
 from toolkit.core.units import MDEG, UNITS, counted
-from toolkit.errors import StepWarning
+from toolkit.errors import StepWarning, UsageError
 
 __all__ = ["cmd_simulate", "plot_run", "LARGE_OUTPUT", "SMALL_OUTPUT"]
 
@@ -60,6 +60,9 @@ def cmd_simulate(args) -> int:
     # lazy: the sweep module's statistics only when the command runs
     from toolkit.studies.sweeps import window_statistics
 
+    if getattr(args, "decimate", 1) > 1 and args.out is None:
+        raise UsageError("dither simulate: error: --decimate: thins the file of --out; "
+                         "give --out FILE.csv (or .npz) too")
     model = loading.load_model(args)
     dither = _dither(args)
     dt, how, need, note = _step(model, dither, args)
