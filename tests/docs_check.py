@@ -5,8 +5,8 @@ from its pages and run again, so that no output shown there can go stale
 A page shows a command as a line ``$ dither ...`` in a fenced block (``console``,
 ``text``, ``shell``), followed by what it printed, up to the next ``$`` line or the end of
 the block. Each such command is run again, in the order of the page, in one temporary
-folder per page, and what it prints (stderr, then stdout, or the other way round) must
-match what the page shows:
+folder per page, and what it prints (stderr, then stdout: a warning or a note comes
+before the output it concerns) must match what the page shows:
 
 - a line ``...`` stands for any number of lines (the page abridges the output);
 - runs of spaces count as one (the columns of a table move with its numbers);
@@ -272,7 +272,8 @@ SETUPS = {"chain-of-bases": _chain_of_bases, "modes-1000": _modes(1000),
 
 def run_command(cmd: Command, folder: Path, capsys) -> list[str]:
     """Run one ``dither`` command (a pipe into ``python`` too) in ``folder``; its lines,
-    normalised. Candidates: stderr then stdout, and stdout then stderr."""
+    normalised, stderr first (warnings and notes, said before the output they concern;
+    an error, said alone), as the only candidate (a list, for other orders)."""
     from reports import cli
 
     tokens = shlex.split(cmd.text)
@@ -292,7 +293,7 @@ def run_command(cmd: Command, folder: Path, capsys) -> list[str]:
         proc = subprocess.run(right, input=out, capture_output=True, text=True, cwd=folder,
                               timeout=60)
         out, err = proc.stdout, err + proc.stderr
-    return [normalise(err + out, folder).splitlines(), normalise(out + err, folder).splitlines()]
+    return [normalise(err + out, folder).splitlines()]
 
 
 def check_page(page: Page, folder: Path, capsys, monkeypatch) -> list[str]:
