@@ -6,8 +6,8 @@ quantities written with their unit. One parser reads the quantities of the comma
 (``"0.3mdeg/s"``, ``"5kHz"``; :func:`parse_quantity`) and of the axis files
 (``"8e4 kN m/rad"``; :func:`toolkit.models.axisfile.quantity_in_si`): the text is checked
 against :data:`QUANTITY_GRAMMAR` (nothing is evaluated), a unit of :data:`UNITS` is read
-from that table, and any other is read by pint (:func:`quantity_to_si`), which is imported only
-then.
+from that table, and any other is read by pint (:func:`quantity_to_si`), which is
+imported only then.
 """
 
 from __future__ import annotations
@@ -102,8 +102,8 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
 
     A unit of :data:`UNITS` (``mdeg/s``, ``ms``, ``lb-in``) is read from that table;
     any other unit of the right dimension (``kHz``, ``min``, ``arcmin/s``, ``kN m``) by
-    pint, as in the axis files (:func:`quantity_to_si`). A space between the number and the unit
-    is optional.
+    pint, as in the axis files (:func:`quantity_to_si`). A space between the number and
+    the unit is optional.
 
     Raises ``ValueError`` naming ``name`` when the text has no unit, an unknown unit, or
     a unit of another dimension.
@@ -151,7 +151,7 @@ def parse_quantity(text: str, dimension: str, *, name: str = "quantity") -> floa
             name, f"{name}: cannot read {text!r}; write a number followed by its unit, "
                   f"for example {example!r}")
     return quantity_to_si(text, pint_unit, radians=radians, what=what, example=example,
-                 name=name, prefix=f"{name}: {str(text).strip()!r}")
+                          name=name, prefix=f"{name}: {str(text).strip()!r}")
 
 
 @functools.lru_cache(maxsize=1)
@@ -162,9 +162,9 @@ def _registry():
 
 
 @keywords
-def quantity_to_si(text: str, pint_unit: str, *, radians: tuple[int, ...] = (0,), what: str,
-          example: str, name: str, prefix: str | None = None,
-          fast: Mapping[str, float] | None = None) -> float:
+def quantity_to_si(text: str, pint_unit: str, *, radians: tuple[int, ...] = (0,),
+                   what: str, example: str, name: str, prefix: str | None = None,
+                   fast: Mapping[str, float] | None = None) -> float:
     """The text of a quantity in the SI unit ``pint_unit``, read by pint: the one
     conversion of the command line's and the axis files' quantities.
 

@@ -191,7 +191,7 @@ def format_value(value, si_unit: str) -> str:
 
 def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
     """Text with a unit -> float in ``si_unit``; ValueError naming ``key`` otherwise
-    (:func:`toolkit.core.units.quantity_to_si`, the parser of the command line's quantities too)."""
+    (:func:`toolkit.core.units.quantity_to_si`, the command line's parser too)."""
     pint_unit, rad_exp, what = _SI[si_unit]
     fast = None
     number, tail = split_quantity(text, name=key)
@@ -199,8 +199,8 @@ def _quantity_to_si(key: str, text: str, si_unit: str) -> float:
     if tail and text.strip().partition(" ")[2].strip() == tail:
         kind = {"rad": "angle", "rad/s": "rate"}.get(si_unit)
         fast = {si_unit: 1.0, **{u: f for u, (dim, f) in UNITS.items() if kind and dim == kind}}
-    return quantity_to_si(text, pint_unit, radians=rad_exp, what=what, example=_example(si_unit),
-                 name=key, fast=fast)
+    return quantity_to_si(text, pint_unit, radians=rad_exp, what=what,
+                          example=_example(si_unit), name=key, fast=fast)
 
 
 def _finite(key: str, value: float, text) -> float:
@@ -319,8 +319,9 @@ def _refuse_bare(key: str, name: str, raw, unit: str | None) -> None:
     si_unit = SCHEMA[key][0]
     examples = " or ".join(f'"{text} {u}" ({what})'
                            for u, what in _BARE_EXAMPLES.get(si_unit, ((si_unit, si_unit),)))
+    what = _SI[si_unit][2] if si_unit in _SI else f"a quantity in {si_unit}"
     raise ParameterError(
-        name, f"{name} = {written}: a bare number is not read for {_SI[si_unit][2]}, "
+        name, f"{name} = {written}: a bare number is not read for {what}, "
               f"which needs its unit; write, e.g., {key} = {examples}")
 
 
