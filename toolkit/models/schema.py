@@ -23,6 +23,7 @@ import numpy as np
 
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
+from toolkit.core.units import MDEG
 
 __all__ = ["SCHEMA", "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
@@ -143,8 +144,6 @@ DESCRIPTIONS: Mapping[str, str] = {
 }
 
 
-_MDEG = math.pi / 180.0e3  # one millidegree in rad (toolkit.core.units.MDEG)
-
 #: name -> (low, high, basis): the range of each parameter in real wheel-and-track
 #: telescope axes, in SI (entry by entry for a per-mode list). A value a file sets
 #: outside it is read, with a :class:`toolkit.errors.PlausibilityWarning` naming the key,
@@ -163,7 +162,7 @@ PLAUSIBLE: Mapping[str, tuple[float, float, str]] = MappingProxyType({
     "mu": (2.0e-4, 0.01, "rolling friction of steel wheels on a steel track; the paper "
                          "gives 0.0012-0.002 for hard steel"),
     "a": (1.0, 3.0, "breakaway over rolling friction; the paper gives 1.2-1.3 for steel"),
-    "vc": (0.01 * _MDEG, 100.0 * _MDEG, "a wheel rate; the GBT-like model's is 0.67 mdeg/s"),
+    "vc": (0.01 * MDEG, 100.0 * MDEG, "a wheel rate; the GBT-like model's is 0.67 mdeg/s"),
     "azimuth_inertia": (1.0e5, 1.0e11, "a 12-m dish's to well above the GBT's 4e9 kg m^2"),
     "wheel_inertia": (1.0, 1.0e7, "the GBT-like model's is 1.5e5 kg m^2"),
     "motor_inertia": (1.0e-3, 10.0, "one servo motor's rotor, brake and coupling"),
