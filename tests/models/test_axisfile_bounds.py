@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 
+from toolkit.core import units
 from toolkit.core.checks import ParameterError
 from toolkit.core.units import split_quantity
 from toolkit.models import axisfile
@@ -143,7 +144,7 @@ def test_the_docs_and_built_in_files_give_many_quantities():
 
 
 #: texts the docs show being refused (pint alone would have read them)
-REFUSED_IN_DOCS = {"1e5*1e5 kg", "2 kg + 1 kg", "2 m^5", "1e400 kg"}
+REFUSED_IN_DOCS = {"1e5*1e5 kg", "2 kg + 1 kg", "2 m^5", "1e400 kg", "9**9**9 kg"}
 
 
 @pytest.mark.parametrize("text", QUOTED)
@@ -152,7 +153,7 @@ def test_quoted_quantity_reads_as_pint_read_the_whole_text(text):
     base units, exactly) as pint's parser of the whole text, or refused where it was
     (or where the docs say it is)."""
     pint = pytest.importorskip("pint")
-    ureg = axisfile._registry()  # the loader's own registry (the same definitions)
+    ureg = units._registry()  # the loader's own registry (the same definitions)
 
     def whole():  # pint's expression parser: only on texts without powers of numbers
         q = ureg.Quantity(text)
@@ -177,8 +178,12 @@ def test_documented_quantity_reads_as_pint_read_the_whole_text(key, text):
     """The same value as pint's own parser of the whole text gives (for these texts,
     without expressions, it is safe), and refused where it refused."""
     pytest.importorskip("pint")
-    ureg = axisfile._registry()  # the loader's own registry (the same definitions)
+    ureg = units._registry()  # the loader's own registry (the same definitions)
     pint_unit, rad_exp, _ = axisfile._SI[SCHEMA[key][0]]
+    if text in REFUSED_IN_DOCS:  # a file the docs show refused (docs-check markers)
+        with pytest.raises(ParameterError, match="a quantity is"):
+            quantity_in_si(key, text, None, SCHEMA[key][0])
+        return
     split_quantity(text, name=key)  # in the grammar: pint may parse it whole, safely
     try:
         q = ureg.Quantity(text.strip())

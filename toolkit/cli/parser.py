@@ -216,7 +216,11 @@ def add_simulate(sub) -> None:
     run_options(p)
     p.add_argument("--out", type=output_path((".csv", ".npz")), metavar="FILE",
                    help="write the run: .csv or .npz (t, every output, velocity, "
-                   "friction, applied, stuck; SI)")
+                   "friction, applied, stuck; SI); a file over 50 MB is announced, with "
+                   "its size, before it is written")
+    p.add_argument("--decimate", type=number(lo=1, integer=True), default=1, metavar="N",
+                   help="write every N-th step of the run to --out (default 1: every "
+                   "step); the statistics use every step")
     p.add_argument("--plot", type=output_path((".png",)), metavar="FILE.png",
                    help="draw the run to a PNG file")
     max_memory_option(p)
@@ -323,7 +327,11 @@ def add_config(sub) -> None:
                         description="Read an axis file (and its base), print every "
                         "parameter with its unit, provenance and where it came from, "
                         "and the friction-free loop's stability and margins.")
-    c.add_argument("file", type=config_path, metavar="FILE.toml", help="the axis file")
+    c.add_argument("--config", type=config_path, metavar="MODEL.toml",
+                   help="the axis file to check")
+    c.add_argument("file", type=config_path, metavar="FILE.toml", nargs="?",
+                   help="the axis file, as before --config (deprecated: write --config "
+                   "FILE.toml)")
     c.add_argument("--verbose", action="store_true",
                    help="also print what each parameter is and its source or reason")
     c.add_argument("--json", action="store_true", help="print machine-readable JSON")
