@@ -16,7 +16,7 @@ from __future__ import annotations
 
 __all__ = ["ParameterError", "ParameterTypeError", "ResourceLimitError", "PlantTypeError",
            "DivergenceError", "NoWorkerError", "StepWarning", "CacheRecordWarning",
-           "UsageError"]
+           "IdentificationWarning", "UsageError"]
 
 
 class ParameterError(ValueError):
@@ -96,6 +96,11 @@ class CacheRecordWarning(UserWarning):
     """A cache record that was not used (unreadable, damaged or not of this case), or
     could not be written; the message names the file and the reason. The case is
     computed again, so the result is right either way."""
+
+
+class IdentificationWarning(UserWarning):
+    """A parameter that the logs of an identification do not excite (it is reported as
+    not identified, and the axis file's value kept), or a fit that misses a log."""
 
 
 class UsageError(Exception):

@@ -1,0 +1,70 @@
+"""Logs of a non-GBT axis made by an independent simulation: the reference simulator at a
+finer step than the identification's (0.25 ms against its 1 ms and 0.5 ms), sampled at
+1 kHz, with white sensor noise added."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolkit.core.units import ARCSEC, MDEG
+from toolkit.friction.karnopp import Karnopp
+from toolkit.simulation.simulator import simulate
+
+#: a 45-m class axis on the built-in base: lighter, smaller track, stiffer gears, a
+#: faster rate loop; its file gives mu = 0.0015 and a = 1.25 (the base's)
+AXIS_45M = """name = "45-m azimuth"
+base = "gbt"
+[parameters]
+moving_mass = "1.2e6 kg"
+track_radius = "12.5 m"
+gear_stiffness = "5e4 kN m/rad"
+rate_bandwidth = "1.2 Hz"
+"""
+
+#: the friction the logs are made with (the fit is not told)
+TRUE_MU, TRUE_A = 0.0019, 1.4
+#: sensor noise: encoder (rms) and pinion torque (rms)
+ENCODER_NOISE, TORQUE_NOISE = 0.05 * ARCSEC, 5.0
+
+
+def true_law(model, mu=TRUE_MU, a=TRUE_A):
+    return Karnopp.from_rolling(mu, model.value("wheel_radius"), model.normal_force, a=a,
+                                vc=model.friction.vc)
+
+
+def make_log(model, command, *, duration, seed, mu=TRUE_MU, a=TRUE_A, fine=4, x0=None,
+             rate_unit="mdeg/s"):
+    """Columns (``name [unit]`` headers) of a 1 kHz log of ``command`` (a callable of t,
+    rad/s), simulated at 1 ms / ``fine``."""
+    dt = 1e-3 / fine
+    n = int(round(duration / dt))
+    t = np.arange(n + 1) * dt
+    cmd = np.asarray(command(t), dtype=float)
+    res = simulate(model.plant, true_law(model, mu, a), duration, dt=dt,
+                   inputs={"rate": cmd}, x0=x0)
+    rng = np.random.default_rng(seed)
+    ts = np.asarray(res.t)[::fine]
+    enc = np.asarray(res["encoder_error"])[::fine]
+    tq = np.asarray(res["pinion_torque"])[::fine]
+    # the command a logger records at a sample is the one held over the next millisecond
+    cmd_log = cmd[:n][::fine]
+    enc = enc + ENCODER_NOISE * rng.standard_normal(enc.size)
+    tq = tq + TORQUE_NOISE * rng.standard_normal(tq.size)
+    return {"t [s]": ts, f"rate_command [{rate_unit}]": cmd_log / MDEG,
+            "encoder_error [arcsec]": enc / ARCSEC, "pinion_torque [N m]": tq}
+
+
+def slow_track(rate=0.05 * MDEG):
+    return lambda t: np.full_like(t, rate)
+
+
+def breakaway(ramp=0.02 * MDEG, hold=0.08 * MDEG):
+    """A breakaway test: the command ramps up from zero over 4 s, then holds."""
+    return lambda t: np.minimum(t * ramp, hold)
+
+
+def write_csv(path, columns):
+    heads = list(columns)
+    data = np.column_stack([columns[h] for h in heads])
+    np.savetxt(path, data, fmt="%.10g", delimiter=",", header=",".join(heads), comments="")
+    return path

@@ -1,0 +1,6 @@
+"""Friction identified from an axis's own logs: logs read and checked
+(:mod:`toolkit.identification.logs`), replayed through the axis's closed loop
+(:mod:`toolkit.identification.search`), the friction fitted with its uncertainty
+(:mod:`toolkit.identification.fit`) and written as an axis file
+(:mod:`toolkit.identification.writer`). ``dither identify`` is the command line of it.
+"""
