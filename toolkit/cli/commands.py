@@ -7,6 +7,7 @@ Subcommands (each with ``--help``)::
     dither simulate     one reference simulation, written as CSV or NPZ (+ PNG plot)
     dither sweep        a grid or Monte Carlo study on the reference simulator (CSV)
     dither calibrate    fit named parameters of an axis file to measured numbers
+    dither identify     identify the friction from the axis's own logs
     dither config       check an axis file (``config check FILE``) or write a starter one
                         (``config template``)
 

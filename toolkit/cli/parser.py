@@ -26,6 +26,7 @@ from toolkit.cli.argtypes import (
 )
 from toolkit.cli.axisfile import cmd_calibrate, cmd_config_check, cmd_config_template
 from toolkit.cli.design import cmd_limit_cycle, cmd_select
+from toolkit.cli.identify import cmd_identify
 from toolkit.cli.output import units_option
 from toolkit.cli.simulate import cmd_simulate
 from toolkit.cli.sweep import SWEEP_AXES, SWEEP_AXIS_NAMES, cmd_sweep
@@ -36,7 +37,7 @@ from toolkit.friction.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
 __all__ = ["COMMANDS", "build_parser", "check_ranges", "subcommand", "rate_option",
            "run_options", "max_memory_option", "add_select", "add_limit_cycle",
-           "add_simulate", "add_sweep", "add_calibrate", "add_config"]
+           "add_simulate", "add_sweep", "add_calibrate", "add_identify", "add_config"]
 
 
 # ---------------------------------------------------------------------------------------
@@ -301,6 +302,38 @@ def add_calibrate(sub) -> None:
     p.set_defaults(func=cmd_calibrate)
 
 
+def add_identify(sub) -> None:
+    """Add ``dither identify`` (:func:`toolkit.cli.identify.cmd_identify`).
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The subcommands of the ``dither`` parser.
+    """
+    p = subcommand(sub, "identify", "identify the friction from the axis's own logs",
+                   "Replay logs of the axis (CSV with a unit in every header, or Parquet: "
+                   "t, rate_command and any of encoder_error, encoder_angle, "
+                   "pinion_torque, motor_current) through the --config file's closed "
+                   "loop, fit the friction's mu and a, and write an axis file on the "
+                   "--config file with the identified values marked measured, the logs' "
+                   "names and SHA-256 hashes and the 95 % intervals.")
+    p.add_argument("--log", type=config_path, action="append", required=True,
+                   metavar="LOG.csv", help="a log (repeat for more); .parquet for Parquet")
+    p.add_argument("--out", type=output_path((".toml",)), required=True,
+                   metavar="FILE.toml", help="the identified axis file to write")
+    p.add_argument("--plot", type=output_path((".png",)), metavar="FILE.png",
+                   help="measured against simulated traces as PNG")
+    p.add_argument("--start", choices=("rest", "steady"), default="rest",
+                   help="the axis at each log's first sample: at rest on the command "
+                   "(default) or sliding steadily at the first commanded rate")
+    p.add_argument("--torque-constant", type=number(lo=0.0), metavar="NM_PER_A",
+                   help="N m of pinion torque per ampere, for a motor_current column")
+    p.add_argument("--no-step-check", action="store_true",
+                   help="skip the repeat of the fit at half the simulation step")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    p.set_defaults(func=cmd_identify)
+
+
 def add_config(sub) -> None:
     """Add ``dither config check`` and ``dither config template``
     (:mod:`toolkit.cli.axisfile`).
@@ -337,7 +370,8 @@ def add_config(sub) -> None:
 #: function that adds its parser (``add(sub)``)
 COMMANDS: dict[str, Callable] = {
     "select": add_select, "limit-cycle": add_limit_cycle, "simulate": add_simulate,
-    "sweep": add_sweep, "calibrate": add_calibrate, "config": add_config,
+    "sweep": add_sweep, "calibrate": add_calibrate, "identify": add_identify,
+    "config": add_config,
 }
 
 

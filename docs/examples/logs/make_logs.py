@@ -1,0 +1,53 @@
+"""Make the example logs of docs/guide/identify.md (run from the repository's root:
+``python docs/examples/logs/make_logs.py``).
+
+The reference simulator runs the axis of ``axis-45m.toml`` with the friction below at a
+0.25 ms step, four times finer than the identification's; the logs keep every 20th
+sample (200 Hz, as a servo logger might) and add white sensor noise: 0.05 arcsec on the
+encoder, 5 N m on the pinion torque. Two logs: a slow track at 0.05 mdeg/s (stick-slip)
+and a breakaway test (the command ramps from zero at 0.02 mdeg/s per second to
+0.08 mdeg/s, then holds).
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from toolkit.core.units import ARCSEC, MDEG
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.telescope import from_toml
+from toolkit.simulation.simulator import simulate
+
+HERE = Path(__file__).resolve().parent
+#: the friction of the logs (the guide does not say it until the end)
+MU, A = 0.00172, 1.33
+STEP, KEEP = 0.25e-3, 20
+
+
+def log(model, command, duration: float, seed: int) -> str:
+    n = int(round(duration / STEP))
+    t = np.arange(n + 1) * STEP
+    cmd = command(t)
+    law = Karnopp.from_rolling(MU, model.value("wheel_radius"), model.normal_force, a=A,
+                               vc=model.friction.vc)
+    res = simulate(model.plant, law, duration, dt=STEP, inputs={"rate": cmd})
+    rng = np.random.default_rng(seed)
+    ts = np.asarray(res.t)[::KEEP]
+    enc = np.asarray(res["encoder_error"])[::KEEP] + 0.05 * ARCSEC * rng.standard_normal(ts.size)
+    tq = np.asarray(res["pinion_torque"])[::KEEP] + 5.0 * rng.standard_normal(ts.size)
+    lines = ["t [s],rate_command [mdeg/s],encoder_error [arcsec],pinion_torque [N m]"]
+    lines += [f"{a:.3f},{b:.6g},{c:.4f},{d:.2f}"
+              for a, b, c, d in zip(ts, cmd[:n][::KEEP] / MDEG, enc / ARCSEC, tq, strict=True)]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    model = from_toml(HERE / "axis-45m.toml")
+    (HERE / "track.csv").write_text(log(model, lambda t: np.full_like(t, 0.05 * MDEG),
+                                        30.0, seed=11))
+    (HERE / "breakaway.csv").write_text(
+        log(model, lambda t: np.minimum(t * 0.02 * MDEG, 0.08 * MDEG), 10.0, seed=12))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,101 @@
+"""``dither identify``: the friction of an axis identified from its own logs (CSV or
+Parquet), written as an axis file whose identified parameters are marked measured.
+
+The identification (scipy, the simulator) is imported when the command runs.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+
+from toolkit.cli import loading
+from toolkit.cli.output import emit_json, one_line, save_figure, writing
+from toolkit.errors import IdentificationWarning, ParameterError, UsageError
+
+__all__ = ["cmd_identify"]
+
+
+def _check_out(args) -> None:
+    """Refuse an ``--out`` that would overwrite the --config file or an existing file."""
+    out = args.out
+    if args.config is not None and out.resolve() == args.config.resolve():
+        raise UsageError(f"dither identify: error: --out: {str(out)!r} is the --config "
+                         f"file itself; write the identified axis to another file")
+    if out.exists() and not args.force:
+        raise UsageError(f"dither identify: error: --out: {str(out)!r} exists; choose "
+                         f"another name or add --force")
+
+
+def cmd_identify(args) -> int:
+    """Run ``dither identify``: read the logs, fit the friction, write the axis file.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (the options of ``dither identify --help``).
+
+    Returns
+    -------
+    int
+        The exit status, 0.
+
+    See Also
+    --------
+    toolkit.identification.fit.identify : the fit.
+    toolkit.identification.writer.write_identified : the file written.
+    """
+    # lazy: the identification (scipy, the simulator) only when the command runs
+    from toolkit.identification.fit import identify
+    from toolkit.identification.logs import read_log
+    from toolkit.identification.writer import write_identified
+
+    _check_out(args)
+    logs = []
+    for path in args.log:
+        try:
+            logs.append(read_log(path, torque_constant=args.torque_constant))
+        except ParameterError as exc:
+            raise UsageError(f"dither identify: error: --log {path}: {one_line(exc)}") from None
+    model = loading.load_model(args)
+    if not args.json:
+        print(f"identifying the friction of {model.name} ({args.config or 'built-in'}) "
+              f"from {', '.join(lg.name for lg in logs)}")
+        sys.stdout.flush()
+    with warnings.catch_warnings():  # said in the notes of the output
+        warnings.simplefilter("ignore", IdentificationWarning)
+        result = identify(model, logs, start=args.start, step_check=not args.no_step_check)
+    names = " ".join(f"--log {Path(p).name}" for p in args.log)
+    write_identified(result, out=args.out, base=args.config,
+                     command=f"dither identify {names}")
+    if args.plot is not None:
+        import matplotlib  # lazy: matplotlib only with --plot
+
+        matplotlib.use("Agg")
+        fig = result.plot()
+        with writing(args, "--plot", args.plot):
+            save_figure(fig, args.plot)
+    if args.json:
+        emit_json(_json(result, args), {"values": "1", "intervals": "1",
+                                        "errors": "1 (relative, of the value)",
+                                        "Ts": "N m", "Tc": "N m", "residuals": "SI"})
+        return 0
+    for line in result.lines():
+        print(line)
+    print(f"wrote {args.out}")
+    if args.plot is not None:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _json(result, args) -> dict:
+    return {"name": result.model.name, "values": result.values,
+            "intervals": result.intervals, "errors": result.errors,
+            "identified": result.identified, "correlation": result.correlation,
+            "Ts": result.Ts, "Tc": result.Tc, "notes": list(result.notes),
+            "logs": [{"name": lg.name, "sha256": lg.sha256, "samples": int(lg.t.size),
+                      "residuals": res} for lg, res in zip(result.logs, result.residuals,
+                                                           strict=True)],
+            "runs": result.runs, "dt": result.dt, "out": str(args.out),
+            "plot": None if args.plot is None else str(args.plot)}
