@@ -272,14 +272,18 @@ def _polish(ev, theta, free, h, half):
 
 
 def _search(ev, theta0, free, horizon, longest):
-    """Grid on the first horizon, then compass searches (to 2e-5 in ln) on doubling
-    horizons."""
+    """Grid on the first horizon (doubled until the grid's costs differ), then compass
+    searches (to 2e-5 in ln) on doubling horizons."""
     h = min(horizon, longest)
-    theta = grid_start(ev, theta0, free, h)
+    theta, spread = grid_start(ev, theta0, free, h)
+    while spread < 1e-3 and h < longest:  # no breakaway yet: a longer first horizon
+        h = min(2.0 * h, longest)
+        theta, spread = grid_start(ev, theta0, free, h)
+    first = h
     while True:
         full = h >= longest
         theta, _ = compass(ev, theta, free, None if full else h,
-                           step=0.004 if h <= horizon else 0.001,
+                           step=0.004 if h <= first else 0.001,
                            smallest=2e-5)
         if full:
             return theta

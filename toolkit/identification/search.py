@@ -212,13 +212,14 @@ def _residuals(rep: Replay, res, n: int, every: int) -> np.ndarray:
 
 def grid_start(ev: Evaluator, theta0, free, horizon) -> np.ndarray:
     """The best point of a coarse grid about ``theta0`` over the first ``horizon`` s:
-    ln Ts within +-8 % in 0.5 % steps, ln Tc within +-40 % in 5 % steps (Tc <= Ts)."""
+    ln Ts within +-8 % in 0.5 % steps, ln Tc within +-40 % in 5 % steps (Tc <= Ts); and
+    the spread of the grid's costs (0: the horizon does not tell the laws apart)."""
     axes = [np.linspace(-0.08, 0.08, 33) if free[0] else [0.0],
             np.linspace(-0.4, 0.4, 17) if free[1] else [0.0]]
     pts = [np.array(theta0) + [a, b] for a in axes[0] for b in axes[1]]
     pts = [p for p in pts if p[1] <= p[0] + 1e-12] or [np.array(theta0)]
     costs = ev.cost(pts, horizon)
-    return pts[int(np.argmin(costs))]
+    return pts[int(np.argmin(costs))], float(np.ptp(costs))
 
 
 def compass(ev: Evaluator, theta, free, horizon, *, step: float = 0.01,
