@@ -142,3 +142,32 @@ def test_a_bad_log_stops_the_command_with_one_line(axis, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "--log" in err and "'rate_command'" in err and "row 0" in err
     assert not (tmp_path / "o.toml").exists()
+
+
+@pytest.mark.slow
+def test_the_guides_numbers_are_what_the_command_prints(tmp_path, capsys):
+    """docs/guide/identify.md shows the output of `dither identify` on the shipped logs."""
+    import runpy
+    from pathlib import Path
+
+    from toolkit.cli.commands import main
+
+    root = Path(__file__).resolve().parents[2]
+    logs = root / "docs" / "examples" / "logs"
+    page = (root / "docs" / "guide" / "identify.md").read_text()
+    assert sum(f.stat().st_size for f in logs.iterdir()) < 1_000_000
+    assert main(["identify", "--config", str(logs / "axis-45m.toml"),
+                 "--log", str(logs / "track.csv"), "--log", str(logs / "breakaway.csv"),
+                 "--out", str(tmp_path / "identified.toml")]) == 0
+    printed = capsys.readouterr().out.splitlines()
+    for line in printed[1:-1]:  # every line between the heading and the files written
+        assert line in page, line
+    truth = runpy.run_path(str(logs / "make_logs.py"), run_name="logs")
+    name, params, _ = axisfile.load(tmp_path / "identified.toml")
+    text = (tmp_path / "identified.toml").read_text()
+    for key, true in (("mu", truth["MU"]), ("a", truth["A"])):
+        entry = tomllib.loads(text)["parameters"][key]
+        lo, hi = (float(x) for x in entry["source"].split("95 % interval ")[1]
+                  .split(";")[0].split(" to "))
+        assert lo <= true <= hi and params[key].value == pytest.approx(true, rel=0.03)
+    assert f"`mu = {truth['MU']}` and `a = {truth['A']}`" in page

@@ -4,3 +4,5 @@
 (:mod:`toolkit.identification.fit`) and written as an axis file
 (:mod:`toolkit.identification.writer`). ``dither identify`` is the command line of it.
 """
+
+__all__: list[str] = []
