@@ -171,3 +171,23 @@ def test_the_guides_numbers_are_what_the_command_prints(tmp_path, capsys):
                   .split(";")[0].split(" to "))
         assert lo <= true <= hi and params[key].value == pytest.approx(true, rel=0.03)
     assert f"`mu = {truth['MU']}` and `a = {truth['A']}`" in page
+
+
+@pytest.mark.slow
+def test_the_json_output_names_every_unit(model, axis, tmp_path, capsys):
+    import json
+
+    from toolkit.cli.commands import main
+
+    track = write_csv(tmp_path / "short.csv", make_log(model, slow_track(), duration=5.0,
+                                                       seed=6))
+    out = tmp_path / "short.toml"
+    assert main(["identify", "--config", str(axis), "--log", str(track), "--out", str(out),
+                 "--no-step-check", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert set(data["values"]) == {"mu", "a"} and data["out"] == str(out)
+    assert data["logs"][0]["name"] == "short.csv" and len(data["logs"][0]["sha256"]) == 64
+    for key in ("values", "intervals", "errors", "Ts", "Tc", "dt", "residuals"):
+        assert key in data["units"], key
+    assert data["units"]["Ts"] == "N m" and data["units"]["dt"] == "s"
+    assert out.is_file()

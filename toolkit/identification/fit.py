@@ -37,11 +37,13 @@ Uncertainty
 - Likelihood ratio: along each torque, the other held, the smallest change whose rise
   of the sum of squares reaches 3.84 times the residual variance (the chi-square of one
   degree of freedom at 95 %); it holds where the cost is a staircase.
-- Resolution: a stick-slip event is resolved to one simulation step, so the cost is
-  rough on a scale below about 0.1 % and its minimum is found only to that scale;
-  ``resolution`` (default 1e-3, relative) is added to every half-width. It is an
-  assumption of the method, not a measurement: with noise as small as the test logs',
-  the statistical terms alone are a few 1e-5 and smaller than the roughness.
+- Resolution: a stick-slip event is resolved to one simulation step, so a breakaway
+  resolves the stiction only to the torque the load adds in one step, and the cost is
+  a staircase on that scale (its minimum is found only to it). The resolution is
+  measured on the fitted replays: the median, over their breakaways, of the change of
+  the applied torque over the last stuck step, relative to ``Ts``; it is added to every
+  half-width (0 for logs without a breakaway, whose replays are smooth). With noise as
+  small as the test logs', the statistical terms alone are smaller than it.
 
 The 95 % interval of each parameter is, in logarithm around the value,
 ``max(1.96 max(Jacobian, bootstrap), likelihood-ratio bound) + |step shift| +
@@ -171,8 +173,8 @@ class Identification(_summary.Summary):
             out.append(f"{k:3s} {self.values[k]:.6g}  95 % interval {lo:.6g} - {hi:.6g}  "
                        f"(standard error {100 * e['jacobian']:.3g} % Jacobian, "
                        f"{100 * e['bootstrap']:.3g} % bootstrap; likelihood-ratio bound "
-                       f"{100 * e['ratio']:.3g} %; step shift "
-                       f"{100 * e['step']:.3g} %)")
+                       f"{100 * e['ratio']:.3g} %; step shift {100 * e['step']:.3g} %; "
+                       f"event resolution {100 * e['resolution']:.3g} %)")
         if self.correlation is not None:
             out.append(f"correlation of mu and a: {self.correlation:+.3f}")
         out.append(f"Tc {self.Tc:.6g} N m, Ts {self.Ts:.6g} N m (all wheels, wheel "
@@ -330,7 +332,8 @@ def _bootstrap(J, r, blocks, count, rng) -> np.ndarray:
     out = np.empty((count, J.shape[1]))
     for i in range(count):
         c = rng.multinomial(K, np.full(K, 1.0 / K)).astype(float)
-        out[i] = -np.linalg.solve(np.tensordot(c, G, 1), c @ g)
+        # least squares: a replicate whose pieces hold no breakaway leaves Ts free
+        out[i] = -np.linalg.lstsq(np.tensordot(c, G, 1), c @ g, rcond=None)[0]
     return out
 
 
@@ -348,7 +351,7 @@ def _blocks(reps, segments: int) -> np.ndarray:
 @keywords
 def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
              step_check: bool = True, bootstrap: int = 200, segments: int = 8,
-             jacobian_step: float = 2e-4, resolution: float = 1e-3, seed: int = 0,
+             jacobian_step: float = 2e-4, resolution: float | None = None, seed: int = 0,
              workers: int = 2) -> Identification:
     """Identify the friction ``mu`` and ``a`` of ``model`` from logs of the axis.
 
@@ -371,9 +374,9 @@ def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
         Pieces each log is cut into for the bootstrap (>= 2).
     jacobian_step : float
         Central-difference step of the Jacobian, in ln of the torques (> 0).
-    resolution : float
+    resolution : float, optional
         The relative difference the replays resolve, added to each half-width (>= 0;
-        the module docstring).
+        default: measured on the fitted replays, see the module docstring).
     seed : int
         Seed of the bootstrap's resampling.
     workers : int
@@ -393,7 +396,8 @@ def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
         raise check.ParameterError("logs", "logs: at least one log is needed")
     check.positive("horizon", horizon)
     check.positive("jacobian_step", jacobian_step)
-    resolution = check.nonnegative("resolution", resolution)
+    if resolution is not None:
+        resolution = check.nonnegative("resolution", resolution)
     bootstrap = check.integer("bootstrap", bootstrap, minimum=20)
     segments = check.integer("segments", segments, minimum=2)
     reps = replays(model, logs, start=start)
@@ -438,9 +442,12 @@ def _result(model, logs, reps, ev, theta, theta_step, free, r, J, *, bootstrap, 
     if sel:
         dof = max(r.size - len(sel), 1)
         s2 = float(r @ r) / dof
-        cov[np.ix_(sel, sel)] = s2 * np.linalg.inv(J.T @ J)
+        cov[np.ix_(sel, sel)] = s2 * np.linalg.pinv(J.T @ J)
         rng = np.random.default_rng(seed)
         boot[:, sel] = _bootstrap(J, r, _blocks(reps, segments), bootstrap, rng)
+    residuals, traces, runs = _fit_traces(ev, theta, reps, half)
+    if resolution is None:
+        resolution = _event_resolution(runs, math.exp(theta[0]))
     lr = _ratio_bounds(ev, theta, ident_t, half, s2) if sel else np.full(2, np.inf)
     lr_d = np.array([lr[1], lr[0] + lr[1]])  # ln mu = ln Tc, ln a = ln Ts - ln Tc
     cov_d = _derived(cov)
@@ -469,11 +476,10 @@ def _result(model, logs, reps, ev, theta, theta_step, free, r, J, *, bootstrap, 
             lo = max(lo, 1.0)
         values[k], intervals[k] = point[k], (lo, hi)
         errors[k] = {"jacobian": se_j, "bootstrap": se_b, "ratio": float(lr_d[i]),
-                     "step": float(abs(shift_d[i]))}
+                     "step": float(abs(shift_d[i])), "resolution": float(resolution)}
     corr = None
     if identified["mu"] and identified["a"] and cov_d[0, 0] > 0 and cov_d[1, 1] > 0:
         corr = float(cov_d[0, 1] / math.sqrt(cov_d[0, 0] * cov_d[1, 1]))
-    residuals, traces = _fit_traces(ev, theta, reps, half)
     for lg, res in zip(logs, residuals, strict=True):
         worst = max(v["rms"] / v["noise"] for v in res.values())
         if worst > 3.0:
@@ -498,7 +504,22 @@ def _fit_traces(ev, theta, reps, half):
         residuals.append({s: {"rms": float(np.sqrt(np.mean((sims[s] - m) ** 2))),
                               "noise": rep.sigma[s]} for s, m in rep.measured.items()})
         traces.append({s: (m, sims[s]) for s, m in rep.measured.items()})
-    return residuals, traces
+    return residuals, traces, runs
+
+
+def _event_resolution(runs, Ts: float) -> float:
+    """The median change of the applied torque over the last stuck step before each
+    breakaway of the runs, relative to ``Ts`` (0 without a breakaway)."""
+    steps = []
+    for res in runs:
+        stuck = np.asarray(res.stuck, dtype=bool)
+        applied = np.asarray(res.applied)
+        i = np.flatnonzero(stuck[1:-1] & ~stuck[2:]) + 1  # the last stuck step
+        i = i[i >= 1]
+        i = i[stuck[i - 1]]  # stuck over the step before too
+        steps.append(np.abs(applied[i] - applied[i - 1]))
+    steps = np.concatenate(steps) if steps else np.zeros(0)
+    return float(np.median(steps)) / Ts if steps.size else 0.0
 
 
 def _check_logs(logs) -> None:
