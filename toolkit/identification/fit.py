@@ -73,8 +73,8 @@ from scipy.optimize import least_squares
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
+from toolkit.core.units import ARCSEC
 from toolkit.errors import IdentificationWarning
-from toolkit.identification.logs import AxisLog
 from toolkit.identification.search import Evaluator, compass, grid_start, replays
 
 __all__ = ["Identification", "identify", "PARAMETERS"]
@@ -200,7 +200,7 @@ class Identification(_summary.Summary):
         fig = Figure(figsize=(9, 2.4 * len(panels) + 0.6), layout="constrained")
         axes = np.atleast_1d(fig.subplots(len(panels), 1))
         for ax, (lg, s, (meas, sim)) in zip(axes, panels, strict=True):
-            unit, f = ("arcsec", 4.84813681109536e-06) if s == "encoder_error" else ("N m", 1.0)
+            unit, f = ("arcsec", ARCSEC) if s == "encoder_error" else ("N m", 1.0)
             ax.plot(lg.t, meas / f, lw=0.6, color="0.55", label="measured")
             ax.plot(lg.t, sim / f, lw=0.9, color="C3", label="simulated, identified law")
             ax.set_ylabel(f"{s.replace('_', ' ')}\n[{unit}]")
@@ -214,7 +214,7 @@ class Identification(_summary.Summary):
 
 def _shown(signal: str, value: float) -> str:
     if signal == "encoder_error":
-        return f"{value / 4.84813681109536e-06:.4g} arcsec"
+        return f"{value / ARCSEC:.4g} arcsec"
     return f"{value:.4g} N m"
 
 
@@ -500,7 +500,7 @@ def _fit_traces(ev, theta, reps, half):
     residuals, traces = [], []
     for rep, res in zip(reps, runs, strict=True):
         every = rep.every * (2 if half else 1)
-        sims = {s: np.asarray(res[s])[::every] for s in rep.measured}
+        sims = rep.traces(res, every=every)
         residuals.append({s: {"rms": float(np.sqrt(np.mean((sims[s] - m) ** 2))),
                               "noise": rep.sigma[s]} for s, m in rep.measured.items()})
         traces.append({s: (m, sims[s]) for s, m in rep.measured.items()})
@@ -520,10 +520,3 @@ def _event_resolution(runs, Ts: float) -> float:
         steps.append(np.abs(applied[i] - applied[i - 1]))
     steps = np.concatenate(steps) if steps else np.zeros(0)
     return float(np.median(steps)) / Ts if steps.size else 0.0
-
-
-def _check_logs(logs) -> None:
-    for lg in logs:
-        if not isinstance(lg, AxisLog):
-            raise check.ParameterTypeError("logs", f"logs must be AxisLog objects, got "
-                                                   f"{type(lg).__name__}")

@@ -91,15 +91,19 @@ class Replay:
     x_rest: np.ndarray
     x_per_tc: np.ndarray
 
-    def traces(self, result) -> dict:
+    def traces(self, result, *, every: int | None = None) -> dict:
         """The simulated signals at the log's samples, SI, by name.
 
         Parameters
         ----------
         result : toolkit.simulation.simulator.SimulationResult
             A run of the replay.
+        every : int, optional
+            Simulation steps per log sample of the run (default :attr:`every`; twice
+            that for a run at half the step).
         """
-        return {s: np.asarray(result[s])[::self.every] for s in self.measured}
+        k = self.every if every is None else every
+        return {s: np.asarray(result[s])[::k] for s in self.measured}
 
 
 @keywords
