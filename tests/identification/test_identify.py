@@ -162,6 +162,9 @@ def test_the_guides_numbers_are_what_the_command_prints(tmp_path, capsys):
     printed = capsys.readouterr().out.splitlines()
     for line in printed[1:-1]:  # every line between the heading and the files written
         assert line in page, line
+    cli_page = (root / "docs" / "cli.md").read_text()
+    for line in printed[1:3]:  # the command line's page quotes the values and intervals
+        assert line in cli_page, line
     readme = (root / "README.md").read_text()
     for line in printed[1:3]:  # the README quotes the values and intervals
         assert line.split("  (")[0] + "  (...)" in readme, line
