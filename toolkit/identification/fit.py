@@ -309,13 +309,16 @@ def _ratio_bounds(ev, theta, free, half, s2) -> np.ndarray:
     for j in range(2):
         if not free[j]:
             continue
-        pts = [theta + sgn * d * np.eye(2)[j] for d in _LR_STEPS for sgn in (1, -1)]
-        pts = [p if p[1] <= p[0] else theta for p in pts]  # Tc above Ts: not a law
-        res = [r for r, _ in ev.run(pts, None, half=half)]
-        for k, d in enumerate(_LR_STEPS):
-            rise = [(float(r @ r) - ssr0) / s2 for r in res[2 * k:2 * k + 2]]
-            if min(rise) >= _CHI2_95:
-                out[j] = d
+        for pair in range(0, len(_LR_STEPS), 2):  # two changes a batch, smallest first
+            ds = _LR_STEPS[pair:pair + 2]
+            pts = [theta + sgn * d * np.eye(2)[j] for d in ds for sgn in (1, -1)]
+            pts = [p if p[1] <= p[0] else theta for p in pts]  # Tc above Ts: not a law
+            res = [r for r, _ in ev.run(pts, None, half=half)]
+            hit = [d for k, d in enumerate(ds)
+                   if min((float(r @ r) - ssr0) / s2 for r in res[2 * k:2 * k + 2])
+                   >= _CHI2_95]
+            if hit:
+                out[j] = hit[0]
                 break
     return out
 
