@@ -147,3 +147,28 @@ def test_columns_from_python_are_checked_the_same_way():
             "pinion_torque [N m]": np.r_[np.ones(9), np.nan, np.ones(10)]}
     with pytest.raises(ParameterError, match=r"'pinion_torque \[N m\]', row 10: no value"):
         log_from_columns(cols)
+
+
+def test_the_columns_dither_simulate_writes_are_read(tmp_path):
+    """`dither simulate --out` on a non-GBT axis, with the command added as rate_command:
+    its encoder error and pinion torque are read, its other columns are set aside."""
+    from tests.example_axes import AXIS_34M
+    from toolkit.cli.commands import main
+
+    axis = tmp_path / "axis-34m.toml"
+    axis.write_text(AXIS_34M)
+    run = tmp_path / "run.csv"
+    assert main(["simulate", "--config", str(axis), "--rate", "0.02mdeg/s",
+                 "--duration", "0.5s", "--window", "0s", "0.5s", "--out", str(run)]) == 0
+    lines = run.read_text().splitlines()
+    lines = [lines[0] + ",rate_command [mdeg/s]"] + [ln + ",0.02" for ln in lines[1:]]
+    run.write_text("\n".join(lines) + "\n")
+    log = read_log(run)
+    data = np.loadtxt(run, delimiter=",", skiprows=1)
+    heads = lines[0].split(",")
+    assert "encoder_error [rad]" in heads and "pinion_torque [N m]" in heads
+    assert np.allclose(log.signals["encoder_error"], data[:, heads.index("encoder_error [rad]")],
+                       rtol=1e-12, atol=1e-300)
+    assert np.allclose(log.signals["pinion_torque"], data[:, heads.index("pinion_torque [N m]")])
+    assert log.rate_command[0] == pytest.approx(0.02 * MDEG)
+    assert "stuck [0/1]" in log.ignored and "velocity [rad/s]" in log.ignored
