@@ -197,3 +197,20 @@ def test_the_json_output_names_every_unit(model, axis, tmp_path, capsys):
         assert key in data["units"], key
     assert data["units"]["Ts"] == "N m" and data["units"]["dt"] == "s"
     assert out.is_file()
+
+
+@pytest.mark.slow
+def test_nothing_is_identified_from_a_log_that_never_breaks_away(model, tmp_path):
+    # the first 2 s of a breakaway test: the drives load the stuck wheels, nothing moves
+    cols = make_log(model, breakaway(), duration=2.0, seed=9)
+    log = log_from_columns(cols, name="loading.csv")
+    with pytest.warns(IdentificationWarning, match="not identified"):
+        res = identify(model, [log], step_check=False)
+    assert not any(res.identified.values())
+    assert all(v is None for v in res.values.values())
+    from toolkit.identification.writer import write_identified
+
+    out = write_identified(res, out=tmp_path / "none.toml", base=model.path)
+    _, params, _ = axisfile.load(out)
+    assert params["mu"].value == model.value("mu") and params["mu"].provenance != "measured"
+    assert "# mu: not identified" in out.read_text()
