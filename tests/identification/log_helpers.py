@@ -68,3 +68,25 @@ def write_csv(path, columns):
     data = np.column_stack([columns[h] for h in heads])
     np.savetxt(path, data, fmt="%.10g", delimiter=",", header=",".join(heads), comments="")
     return path
+
+
+def make_angle_current_log(model, command, *, duration, seed, mu, a, torque_constant,
+                           keep=8, offset=2.153):
+    """Columns of a 500 Hz log (``keep`` fine steps a sample) that gives the absolute
+    encoder angle (deg, ``offset`` rad at the start) and the motor current (A, at
+    ``torque_constant`` N m of pinion torque per ampere), the clock in ms and the
+    command in arcsec/s; noise 0.05 arcsec and 8 N m."""
+    dt = 0.25e-3
+    n = int(round(duration / dt))
+    t = np.arange(n + 1) * dt
+    cmd = np.asarray(command(t), dtype=float)
+    res = simulate(model.plant, true_law(model, mu, a), duration, dt=dt, inputs={"rate": cmd})
+    rng = np.random.default_rng(seed)
+    ts = np.asarray(res.t)[::keep]
+    commanded = np.concatenate([[0.0], np.cumsum(cmd[:n]) * dt])[:n][::keep]
+    angle = np.asarray(res["encoder_error"])[::keep] + commanded + offset
+    torque = np.asarray(res["pinion_torque"])[::keep]
+    deg = np.pi / 180.0
+    return {"t [ms]": ts * 1e3, "rate_command [arcsec/s]": cmd[:n][::keep] / ARCSEC,
+            "encoder_angle [deg]": (angle + ENCODER_NOISE * rng.standard_normal(ts.size)) / deg,
+            "motor_current [A]": (torque + 8.0 * rng.standard_normal(ts.size)) / torque_constant}

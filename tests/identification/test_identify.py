@@ -214,3 +214,31 @@ def test_nothing_is_identified_from_a_log_that_never_breaks_away(model, tmp_path
     _, params, _ = axisfile.load(out)
     assert params["mu"].value == model.value("mu") and params["mu"].provenance != "measured"
     assert "# mu: not identified" in out.read_text()
+
+
+@pytest.mark.slow
+def test_a_70m_axis_from_encoder_angle_and_motor_current(tmp_path):
+    """Another axis and regime (3 long stick-slip cycles in 40 s), a 500 Hz log of the
+    absolute encoder angle and the motor current: mu and a within 3 % and the fit at the
+    logs' noise. (Its intervals are not checked: on this axis they miss the truth by a
+    step's shift, docs/guide/identify.md, "Limits".)"""
+    from tests.example_axes import AXIS_70M
+    from tests.identification.log_helpers import make_angle_current_log
+
+    path = tmp_path / "axis-70m.toml"
+    path.write_text(AXIS_70M)
+    model = from_toml(path)
+    mu, a, kt = 0.0016, 1.3, 95.0
+    logs = [log_from_columns(make_angle_current_log(
+                model, cmd, duration=dur, seed=seed, mu=mu, a=a, torque_constant=kt),
+                name=name, torque_constant=kt)
+            for name, cmd, dur, seed in (("track", slow_track(0.1 * MDEG), 40.0, 1),
+                                         ("breakaway", breakaway(0.02 * MDEG, 0.1 * MDEG),
+                                          15.0, 2))]
+    assert logs[0].dt == pytest.approx(2e-3, rel=1e-9)
+    res = identify(model, logs)
+    assert res.values["mu"] == pytest.approx(mu, rel=0.03)
+    assert res.values["a"] == pytest.approx(a, rel=0.03)
+    for r in res.residuals:
+        for sig in r.values():
+            assert sig["rms"] < 1.3 * sig["noise"]

@@ -59,6 +59,12 @@ it and says so in :attr:`Identification.notes` (and as an
 Assumptions: the axis file is right about everything but the friction; the friction is
 the Karnopp law (its band ``vc`` kept); the logs' noise is white on the scale of three
 samples; the rate command is held between samples.
+
+Limits: the interval describes the replays at the fit's step. A stick-slip replay still
+moves below it, and the repeat at half the step, a local search from the first fit on a
+rough cost, can miss the shift: on a 70-m axis with long stick-slip cycles, logs made at
+a quarter of the fit's step were fitted 0.11 % off in ``mu``, outside an interval of
++-0.06 % (docs/guide/identify.md, "Limits").
 """
 
 from __future__ import annotations
