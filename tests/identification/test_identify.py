@@ -242,3 +242,9 @@ def test_a_70m_axis_from_encoder_angle_and_motor_current(tmp_path):
     for r in res.residuals:
         for sig in r.values():
             assert sig["rms"] < 1.3 * sig["noise"]
+    # the guide's "Limits" quotes this run
+    from pathlib import Path
+
+    page = (Path(__file__).resolve().parents[2] / "docs" / "guide" / "identify.md").read_text()
+    assert f"`mu = {res.values['mu']:.6g}` ({100 * (res.values['mu'] / mu - 1):+.3f} %)" in page
+    assert f"`a = {res.values['a']:.6g}` ({100 * (res.values['a'] / a - 1):+.3f} %)" in page
