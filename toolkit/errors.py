@@ -16,7 +16,8 @@ from __future__ import annotations
 
 __all__ = ["ParameterError", "ParameterTypeError", "ResourceLimitError", "PlantTypeError",
            "DivergenceError", "NoWorkerError", "WriteError", "StepWarning",
-           "CacheRecordWarning", "PlausibilityWarning", "UsageError"]
+           "CacheRecordWarning", "PlausibilityWarning", "IdentificationWarning",
+           "UsageError"]
 
 
 class ParameterError(ValueError):
@@ -126,6 +127,11 @@ class PlausibilityWarning(UserWarning):
     (:data:`toolkit.models.schema.PLAUSIBLE`): read as written, most often a unit slip;
     the message names the file, the key, the value and the range, in the file's unit,
     and how to silence it (``[plausibility] ignore = ["key"]`` in the file)."""
+
+
+class IdentificationWarning(UserWarning):
+    """A parameter that the logs of an identification do not excite (it is reported as
+    not identified, and the axis file's value kept), or a fit that misses a log."""
 
 
 class UsageError(Exception):

@@ -1,0 +1,78 @@
+"""Identification of the friction from a 60 s log at 1 kHz (60000 samples of a slow
+track with stick-slip on a 45-m class axis, made by the reference simulator at a 0.25 ms
+step with 0.05 arcsec of encoder noise and 5 N m of torque noise), the whole fit as
+``dither identify`` runs it: the growing-horizon search, the repeat at half the step,
+the Jacobian, the likelihood-ratio bounds and the bootstrap.
+
+Target (an absolute bound, the one of the identification's specification, on these
+shared 2-core machines): under 30 s. The accuracy figures are recorded beside it.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+#: an absolute bound, s (not a ratio): the identification of a 60 s log at 1 kHz
+TARGETS = {"identify_60s_log_s": ("<", 30.0)}
+
+#: the axis (as tests/identification/log_helpers.py) and the friction of the log
+AXIS = """name = "45-m azimuth"
+base = "gbt"
+[parameters]
+moving_mass = "1.2e6 kg"
+track_radius = "12.5 m"
+gear_stiffness = "5e4 kN m/rad"
+rate_bandwidth = "1.2 Hz"
+"""
+MU, A = 0.0019, 1.4
+
+
+def _log(model, duration: float, seed: int):
+    """The columns of a 1 kHz log of a 0.05 mdeg/s track, made at 0.25 ms."""
+    from toolkit.core.units import ARCSEC, MDEG
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.identification.logs import log_from_columns
+    from toolkit.simulation.simulator import simulate
+
+    law = Karnopp.from_rolling(MU, model.value("wheel_radius"), model.normal_force, a=A,
+                               vc=model.friction.vc)
+    res = simulate(model.plant, law, duration, dt=0.25e-3, inputs={"rate": 0.05 * MDEG})
+    rng = np.random.default_rng(seed)
+    t = np.asarray(res.t)[::4]
+    enc = np.asarray(res["encoder_error"])[::4] + 0.05 * ARCSEC * rng.standard_normal(t.size)
+    tq = np.asarray(res["pinion_torque"])[::4] + 5.0 * rng.standard_normal(t.size)
+    return log_from_columns({"t [s]": t, "rate_command [mdeg/s]": np.full(t.size, 0.05),
+                             "encoder_error [arcsec]": enc / ARCSEC,
+                             "pinion_torque [N m]": tq}, name=f"track-{duration:g}s.csv")
+
+
+def run() -> dict:
+    from toolkit.errors import IdentificationWarning
+    from toolkit.identification.fit import identify
+    from toolkit.models.telescope import from_toml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "axis-45m.toml"
+        path.write_text(AXIS)
+        model = from_toml(path)
+    log = _log(model, 60.0, seed=7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentificationWarning)
+        identify(model, [_log(model, 3.0, seed=8)], step_check=False, bootstrap=20)  # warm
+        t0 = time.perf_counter()
+        res = identify(model, [log])
+    elapsed = time.perf_counter() - t0
+    out = {"identify_60s_log_s": round(elapsed, 3), "samples": int(log.t.size),
+           "simulations": res.runs,
+           "mu_error_percent": round(100 * (res.values["mu"] / MU - 1), 4),
+           "a_error_percent": round(100 * (res.values["a"] / A - 1), 4),
+           "mu_in_interval": bool(res.intervals["mu"][0] <= MU <= res.intervals["mu"][1]),
+           "a_in_interval": bool(res.intervals["a"][0] <= A <= res.intervals["a"][1])}
+    print(f"identify, 60 s log at 1 kHz: {elapsed:.2f} s, {res.runs} simulations; "
+          f"mu off by {out['mu_error_percent']} %, a by {out['a_error_percent']} %")
+    return out
