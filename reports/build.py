@@ -40,7 +40,7 @@ from pathlib import Path
 
 from reports import friction_model, sections
 from reports.cache import ROOT, code_identity
-from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, Context, Options, git_commit
+from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, PAPER, Context, Options, git_commit
 from reports.markup import ReportError, esc
 from toolkit.core.files import check_output_path
 from toolkit.core.resources import ResourceLimitError, parse_bytes
@@ -49,11 +49,14 @@ from toolkit.errors import ParameterError
 from toolkit.models.schema import GBT_TOML
 from toolkit.models.size import check_model_memory
 
-__all__ = ["PDF_NAME", "BUILT_IN_STEM", "slug", "document_stem", "remove_outputs",
+__all__ = ["PDF_NAME", "BUILT_IN_STEM", "slug", "document_stem", "rate_tag", "document_name",
+           "remove_outputs",
            "SECTIONS", "SECTION_TITLES", "BuildResult", "build", "main"]
 
-#: The document of the built-in GBT-like model keeps this stable name; a model of the
-#: user's is written to ``<slug of its name>.pdf`` beside it (:func:`document_stem`).
+#: The document of the built-in GBT-like model at the default rate keeps this stable
+#: name; a model of the user's is written to ``<slug of its name>.pdf`` beside it
+#: (:func:`document_stem`), another rate or a quick build adds its tag
+#: (:func:`document_name`: ``dither-design_1mdeg-s.pdf``, ``70m-azimuth_0.2mdeg-s_quick.pdf``).
 PDF_NAME = "dither-design.pdf"
 BUILT_IN_STEM = "dither-design"
 
@@ -129,6 +132,66 @@ def document_stem(config, model=None) -> str:
         return BUILT_IN_STEM
     name = getattr(model, "name", None) if model is not None else None
     return _unique_stem(str(name or _toml_name(config) or Path(config).stem))
+
+
+def rate_tag(rate) -> str:
+    """The part of a document's file name that names its tracking rate: ``""`` at the
+    default rate (0.3 mdeg/s, to 1e-9), else ``"_<rate>mdeg-s"`` with the fewest
+    significant digits (3 to 17) that give the rate back to 1e-9 (``"_0.2mdeg-s"``,
+    ``"_1.25mdeg-s"``, ``"_1e-05mdeg-s"``). Axis stems never hold ``_`` (:func:`slug`),
+    so a stem and its tags are read apart unambiguously.
+
+    Parameters
+    ----------
+    rate : float or None
+        The azimuth tracking rate, rad/s (None: the default).
+
+    Returns
+    -------
+    str
+        The tag.
+    """
+    import math
+
+    if rate is None or math.isclose(rate, PAPER["rate"], rel_tol=1e-9):
+        return ""
+    r = float(rate) / MDEG
+    for digits in range(3, 18):
+        text = f"{r:.{digits}g}"
+        if math.isclose(float(text), r, rel_tol=1e-9):
+            break
+    return "_" + text.replace("+", "") + "mdeg-s"
+
+
+def document_name(config, model=None, *, rate=None, quick=False) -> str:
+    """The file name (without suffix) of a document: the axis's stem
+    (:func:`document_stem`), then its rate (:func:`rate_tag`, nothing at the default
+    0.3 mdeg/s), then ``_quick`` for a quick build (shortened runs): every option that
+    changes the content is in the name, so no two documents replace each other.
+    ``dither-design`` is the built-in model's at the default rate; ``70m-azimuth_0.2mdeg-s``
+    the axis ``70m-azimuth`` at 0.2 mdeg/s.
+
+    Parameters
+    ----------
+    config : path or None
+        The model's parameter file (None: the built-in model).
+    model : toolkit.models.telescope.TelescopeModel, optional
+        The model built from it, when it could be built.
+    rate : float, optional
+        The azimuth tracking rate, rad/s (default 0.3 mdeg/s).
+    quick : bool
+        Whether the build is quick (``--quick``).
+
+    Returns
+    -------
+    str
+        The name.
+
+    See Also
+    --------
+    document_stem, rate_tag
+    """
+    return document_stem(config, model) + rate_tag(rate) + ("_quick" if quick else "")
 
 
 def _unique_stem(name: str) -> str:
@@ -216,7 +279,8 @@ class BuildResult:
 
 
 def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult:
-    """Build the PDF ``opts.out / (document_stem + ".pdf")``. Raises
+    """Build the PDF ``opts.out / (document_name + ".pdf")`` (:func:`document_name`: the
+    axis, its rate and ``_quick`` for a quick build; :func:`main` prints its path last). Raises
     :class:`ReportError` naming what failed; then neither that PDF nor an earlier
     build's typst source exists under the final names (the source of a failed
     typesetting is kept as ``<stem>.failed.typ``). Other axes' documents are left.
@@ -276,15 +340,15 @@ def _open(ctx, out: Path, progress) -> str:
     and check the memory of the document's runs; returns the document's file stem,
     whose earlier outputs are removed."""
     opts = ctx.opts
-    progress("[0/8] model")
+    progress(f"[0/{len(_sections())}] model")
     try:
         _ = ctx.model  # a broken configuration fails first, naming the file and key
     except Exception as exc:
-        remove_outputs(out, document_stem(opts.config))
+        remove_outputs(out, document_name(opts.config, rate=opts.rate, quick=opts.quick))
         if isinstance(exc, ReportError):
             raise
         raise ReportError(f"model: {type(exc).__name__}: {exc}") from None
-    stem = document_stem(opts.config, ctx.model)
+    stem = document_name(opts.config, ctx.model, rate=opts.rate, quick=opts.quick)
     remove_outputs(out, stem)  # a failed build must not leave the old one looking current
     try:  # before any simulation: a ResourceLimitError is bad input
         ctx.check_memory()
@@ -334,8 +398,8 @@ def _main_typ(ctx, bodies: list, missing: list) -> str:
     opts = ctx.opts
     draft = None
     if missing:
-        draft = (f"{len(missing)} of 8 sections are missing (built with --allow-missing); "
-                 "this is not a design document.")
+        draft = (f"{len(missing)} of {len(_sections())} sections are missing (built with "
+                 "--allow-missing); this is not a design document.")
     elif opts.quick:
         draft = ("Quick build (shortened runs and sweeps, --quick): numbers are not for "
                  "design.")
@@ -426,16 +490,16 @@ def _parse(argv) -> Options:
         base = base.parent
     if not os.access(base, os.W_OK):
         _usage(f"--out: folder {str(base)!r} is not writable")
-    if a.config is not None and not a.config.is_file():
-        if a.out.is_dir():
-            remove_outputs(a.out, document_stem(a.config))
-        _usage(f"--config: no such file {str(a.config)!r}")
     try:
         rate = parse_quantity(a.rate, "rate", name="--rate")
     except ValueError as exc:
         _usage(str(exc))
     if rate <= 0:
         _usage(f"--rate must be > 0, got {a.rate!r}")
+    if a.config is not None and not a.config.is_file():
+        if a.out.is_dir():
+            remove_outputs(a.out, document_name(a.config, rate=rate, quick=a.quick))
+        _usage(f"--config: no such file {str(a.config)!r}")
     try:  # before the model is built: its size grows with its structural modes
         check_model_memory(a.config or GBT_TOML, max_memory=a.max_memory, samples=LC_SAMPLES,
                            what="the design document")
@@ -473,9 +537,9 @@ def main(argv=None) -> int:
     opts = _parse(sys.argv[1:] if argv is None else argv)
     print(f"building the dither design document in {opts.out}", flush=True)
     try:
-        build(opts, progress=lambda s: print(s, flush=True))
+        result = build(opts, progress=lambda s: print(s, flush=True))
     except ReportError as exc:
-        stem = document_stem(opts.config)
+        stem = document_name(opts.config, rate=opts.rate, quick=opts.quick)
         print(f"report build FAILED: {exc}\nno PDF written ({Path(opts.out) / stem}.pdf and "
               "its source removed, if any)", file=sys.stderr)
         return 1
@@ -483,6 +547,7 @@ def main(argv=None) -> int:
         _usage(f"--max-memory: {exc}")
     except OSError as exc:  # the output folder refused a write
         _usage(f"--out {opts.out}: cannot write: {exc.strerror or exc}")
+    print(f"document: {result.path}", flush=True)
     return 0
 
 

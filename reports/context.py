@@ -23,6 +23,7 @@ import numpy as np
 
 from reports.cache import ROOT, Cache
 from reports.markup import ReportError
+from reports.snippets import window_stats
 from toolkit.analysis.limitcycle import compare_with_simulation, predict_limit_cycle
 from toolkit.core.checks import ParameterError
 from toolkit.core.units import MDEG
@@ -198,9 +199,10 @@ class Context:
     def dither_dt(self, dither, model=None) -> float:
         """Step of a run with ``dither``, s: the one that resolves it
         (:func:`toolkit.simulation.steps.resolving_step`, also the validation's default; at least
-        ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms). At 1 ms a 30 Hz
-        dither has 33 steps per period, and the wheel held for one step at each reversal
-        adds a slow error that is an artefact of the step."""
+        ``STEPS_PER_PERIOD`` steps per dither period, at most 1 ms, finer where the
+        wheel's dither amplitude is large against its slow rate): at a coarser step the
+        wheel held for one step at each reversal adds a slow error that is an artefact
+        of the step (section 8 prints it for the chosen dither)."""
         if dither is None:
             return self.dt
         m = self.model if model is None else model
@@ -237,6 +239,23 @@ class Context:
         """Whether a dither meets every constraint; the document is written either way
         (an infeasible design says which constraints conflict and what relaxes them)."""
         return bool(self.design.feasible)
+
+    @property
+    def needed(self) -> bool:
+        """Whether the document designs, runs and validates a dither: not when the exact
+        analysis finds that the axis slides steadily without one (``design.needed`` is
+        False) and the simulation agrees (no stuck stretch in the window longer than
+        :attr:`stuck_threshold`). Where they disagree the dither is designed and the
+        disagreement shown (section 7)."""
+        if self.design.needed is not False:
+            return True
+        return bool(window_stats(self.run_off, self)["cycling"])
+
+    @property
+    def dithered(self) -> bool:
+        """Whether the document has dithered runs: a dither is needed (:attr:`needed`)
+        and one is feasible (:attr:`feasible`)."""
+        return self.feasible and self.needed
 
     @property
     def paper_case(self) -> bool:

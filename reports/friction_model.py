@@ -37,7 +37,11 @@ def _law_cell(law) -> str:
 
 def _checks(ctx):
     m, d = ctx.model, ctx.design
-    kw = {"duration": ctx.duration, "window": ctx.window, "ramp": RAMP}
+    # the step the document's own rule gives the chosen dither (toolkit.simulation.steps),
+    # as in every other dithered run of the document: the Karnopp row is then the run of
+    # section 6
+    kw = {"duration": ctx.duration, "window": ctx.window, "ramp": RAMP,
+          "dt": ctx.dither_dt(ctx.chosen_dither)}
     key = (m.plant, m.friction, ctx.rate, design_key(d), sorted(kw.items()))
     res = ctx.step("checking the design under Stribeck and LuGre friction (14 runs)",
                    lambda: ctx.cache.get("friction_model", key,
@@ -52,7 +56,10 @@ def _checks(ctx):
 
             def run():  # plain data: the design itself holds unpicklable parts
                 d2 = select_dither(m, m.friction, rate=ctx.rate, law=law, check_need=False)
-                chk = lv.check_laws(d2, m, laws={res.names[k]: law}, **kw) if d2.feasible else None
+                if not d2.feasible:
+                    return (d2.amplitude, d2.reason), None
+                kw2 = {**kw, "dt": ctx.dither_dt(d2.dither(ramp=RAMP))}
+                chk = lv.check_laws(d2, m, laws={res.names[k]: law}, **kw2)
                 return (d2.amplitude, d2.reason), chk
 
             redesign = (res.names[k], *ctx.step(
@@ -75,12 +82,16 @@ def friction_model(ctx) -> Section:
     reports.markup.Section
         The section.
     """
-    if not ctx.feasible:
-        return Section("Friction model", "\nWith no feasible dither (section 6) there is no "
+    if not ctx.dithered:
+        why = ("no dither needed at this rate" if not ctx.needed else "no feasible dither")
+        return Section("Friction model", f"\nWith {why} (section 6) there is no "
                        "chosen dither to check under the Stribeck and LuGre laws.\n")
     lv, res, redesign = _checks(ctx)
     if not np.all(np.isfinite(res.max_xel)):
         raise ReportError("a friction-model run gave no finite cross-elevation error")
+    # the prediction of section 7 (the design's, for the document's protocol): one
+    # prediction of the chosen dither's error in the whole document
+    pred = ctx.validation.chosen_predicted_cross_elevation_error
     rows = []
     for k, nm in enumerate(res.names):
         sl = res.sliding_amplitude[k]
@@ -89,13 +100,14 @@ def friction_model(ctx) -> Section:
         verdict = ("quenched" if res.quenched[k] else "not quenched") if res.cycling[k] \
             else "no cycle"
         rows.append([esc(nm), _law_cell(res.laws[k]), verdict, _udeg(res.max_xel_off[k]),
-                     _udeg(res.max_xel[k]), num(res.prediction_ratio[k], digits=3), slides])
+                     _udeg(res.max_xel[k]), num(pred / res.max_xel[k], digits=3), slides])
     tab = table(["law", "parameters (wheel coordinate)", "without dither",
                  "max xel, no dither", "max xel, dither", "predicted / simulated",
                  "wheel dither / sliding amplitude"], rows,
                 caption="The chosen dither simulated under each friction law (maximum "
                         f"cross-elevation error over {ctx.window[0]:g}-{ctx.window[1]:g} s; "
-                        f"prediction {_udeg(res.predicted_xel)}, made for the paper's law).",
+                        f"prediction {_udeg(pred)}, made for the law of eq. 1 and this "
+                        "document's protocol, as in section 7).",
                 label="tab-friction-model",
                 columns="(1.3fr, 2.2fr, 0.9fr, 0.9fr, 0.9fr, 0.8fr, 0.9fr)")
     n_cyc = int(np.sum(res.cycling))

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from toolkit.core.units import MDEG
 
-__all__ = ["ReportError", "esc", "num", "fmt", "pretty_unit", "mdeg", "table", "equation",
+__all__ = ["ReportError", "esc", "num", "plain", "fmt", "pretty_unit", "mdeg", "table", "equation",
            "Section"]
 
 
@@ -78,7 +78,30 @@ def num(value, unit: str = "", *, digits: int = 3, what: str = "a number",
     if not math.isfinite(x):
         raise ReportError(f"{what} is not finite: {value!r}")
     text = fmt(x, digits)
-    return f"{text} {esc(pretty_unit(unit))}".strip() if unit else text
+    # one box: a line never breaks between the number and its unit, nor inside the unit
+    # ("deg/s" would otherwise break after its slash)
+    return f"#box[{text} {esc(pretty_unit(unit))}]" if unit else text
+
+
+def plain(markup: str) -> str:
+    """The text a piece of this module's markup typesets to (boxes and non-breaking
+    spaces as plain text): what a reader, or a test reading the PDF, sees of it.
+
+    Parameters
+    ----------
+    markup : str
+        Markup of :func:`num`, :func:`fmt` and the like.
+
+    Returns
+    -------
+    str
+        The text.
+    """
+    import re
+
+    text = re.sub(r"#super\[([^\[\]]*)\]", r"\1", markup)
+    text = re.sub(r"#box\[([^\[\]]*)\]", r"\1", text)
+    return text.replace("~", " ").replace("\\/", "/")
 
 
 def fmt(x: float, digits: int = 3) -> str:
@@ -99,7 +122,8 @@ def fmt(x: float, digits: int = 3) -> str:
     """
     if x == 0:
         return "0"
-    e = math.floor(math.log10(abs(x)))
+    # the exponent of the rounded number: 9.9996e8 to 3 digits is 1 × 10^9, not 10 × 10^8
+    e = math.floor(math.log10(abs(float(f"{x:.{max(digits - 1, 0)}e}"))))
     if -4 <= e < 6:
         text = f"{x:.{max(digits - 1 - e, 0)}f}"
         if "." in text:

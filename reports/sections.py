@@ -34,6 +34,7 @@ from reports.snippets import (
     fmt_rate,
     fmt_udeg,
     lc_reason,
+    plural,
     window_stats,
 )
 from reports.summary import summary
@@ -114,7 +115,7 @@ def model(ctx) -> Section:
     nstates = m.plant.nstates
     fr = m.friction
     dithered_step = (f" and at {fmt_ms(ctx.dither_dt(ctx.chosen_dither))} with the chosen "
-                     "dither (section 8 says why)" if ctx.feasible else "")
+                     "dither (section 8 says why)" if ctx.dithered else "")
     n_cal = counts.get("calibrated", 0)
     calibrated_text = (
         "none calibrated" if n_cal == 0 else
@@ -130,7 +131,7 @@ loop on the azimuth encoder with rate feed-forward. The friction law reads the w
 The simulator discretises the system exactly (zero-order hold, the paper's eq. 4) at
 {fmt_ms(ctx.dt)} without dither{dithered_step}.
 
-Of its {len(params)} parameters, {counts.get('published', 0)} are published,
+Of its {len(params)} parameters, {plural(counts.get('published', 0), 'is', 'are')} published,
 {counts.get('measured', 0)} measured, {counts.get('assumed', 0)} assumed (with the reason)
 and {calibrated_text} (@tab-params). The total friction at the wheels is
 $T_c$ = {num(fr.Tc, 'N m', digits=4)} and $T_s$ = {num(fr.Ts, 'N m', digits=4)}, with the
@@ -246,24 +247,30 @@ def without_dither(ctx) -> Section:
     ex, df = pred["exact"], pred["df"]
     cyc, why = ctx.settled
     p_pp, p_el = (" (paper: 1.4 mdeg)", " (paper: 0.19 mdeg)") if ctx.paper_case else ("", "")
+    if off["cycling"]:
+        motion = ("the drives wind up against the stiction, the wheels break away, slip, and "
+                  "stick again")
+    else:
+        motion = ("the wheels break away and slide: over the window no stuck stretch lasts "
+                  f"longer than {num(off['max_stuck_time'] * 1e3, 'ms', digits=3)}")
     body = f"""
-Tracking at {fmt_rate(ctx.rate)} from rest without dither (step {fmt_ms(ctx.dt)}), the drives
-wind up against the stiction, the wheels break away, slip, and stick again (@fig4,
-@fig5). Over {t0:g}-{t1:g} s the wheels are stuck {100 * off['stuck_fraction']:.0f} % of the
-time, the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])}{p_pp}
-and the maximum elevation error {mdeg(off['max_el'])}{p_el}.
+Tracking at {fmt_rate(ctx.rate)} from rest without dither (step {fmt_ms(ctx.dt)}), {motion}
+(@fig4, @fig5). Over {t0:g}-{t1:g} s the wheels are stuck
+{100 * off['stuck_fraction']:.0f} % of the time, the peak-to-peak cross-elevation error is
+{mdeg(off['pp_xel'])}{p_pp} and the maximum elevation error {mdeg(off['max_el'])}{p_el}.
 
 {figure('fig4', f'Tracking at {fmt_rate(ctx.rate)} without dither (Fig. 4 of the paper): a) '
       'cross-elevation pointing error, b) pinion torque.')}
 
 {figure('fig5', 'Tracking without dither (Fig. 5 of the paper): a) pinion angle, b) pinion rate.')}
 
-*The limit cycle.* The stick-slip cycle is predicted without simulation in two ways. The
-exact method finds the periodic orbit of the piecewise-linear system by shooting on the
-return map between zero-velocity events (matrix exponentials, no time stepping); its
-stability is that of the return map (all multipliers inside the unit circle). The
-describing function treats the friction as a relay with the tracking rate as a bias; it
-ignores stiction and the stuck phases (Loeb criterion for stability).
+*The limit cycle.* Whether the axis limit-cycles, and how, is predicted without
+simulation in two ways. The exact method finds the periodic orbit, if there is one, of
+the piecewise-linear system by shooting on the return map between zero-velocity events
+(matrix exponentials, no time stepping); its stability is that of the return map (all
+multipliers inside the unit circle). The describing function treats the friction as a
+relay with the tracking rate as a bias; it ignores stiction and the stuck phases (Loeb
+criterion for stability).
 """
     figures = {"fig4": figs.fig4_no_dither(res),
                "fig5": figs.fig5_pinion_motion(
@@ -275,7 +282,6 @@ ignores stiction and the stuck phases (Loeb criterion for stability).
                  f"{esc(display_units(lc_reason(df)))}.\n")
         body += _window_table(ctx, off, None)
         return Section("Without dither", body, figures)
-    k = cyc.events_per_period
     err_df = cyc.relative_errors(df)
     tab = _limit_cycle_table(ctx, cyc, ex, df, err_df)
     lc_caption = ("The limit cycle without dither: a) wheel rate and b) cross-elevation error "
@@ -284,10 +290,8 @@ ignores stiction and the stuck phases (Loeb criterion for stability).
                   f"(dashed); c) the {num(ctx.duration, 's')} run from rest, with the "
                   "paper's window shaded.")
     body += f"""
-A limit cycle's period and peak-to-peak belong to one whole orbit. On this model the
-orbit holds {k} stick-slips, so the interval between two consecutive breakaways (about
-{num(cyc.period / k, 's', digits=3)}) is not its period, and the paper's {t1 - t0:g} s
-window of a {num(ctx.duration, 's')} run from rest holds
+A limit cycle's period and peak-to-peak belong to one whole orbit. {_orbit_events(cyc)},
+and the paper's {t1 - t0:g} s window of a {num(ctx.duration, 's')} run from rest holds
 {100 * (t1 - t0) / cyc.period:.0f} % of one orbit, still in its start-up transient. The
 predictions are therefore measured against the *settled* simulation: a run from rest long
 enough to hold several orbits, measured over its last whole one (@tab-lc, @fig-lc); that
@@ -314,6 +318,17 @@ settled cycle.
 """
     figures["fig-lc"] = figs.fig_limit_cycle(cyc, run=res, window=ctx.window)
     return Section("Without dither", body, figures)
+
+
+def _orbit_events(cyc) -> str:
+    """How many stick-slips the settled orbit holds, and what that makes of its period."""
+    k = cyc.events_per_period
+    if k == 1:
+        return (f"On this model the orbit holds one stick-slip, so its period, "
+                f"{num(cyc.period, 's', digits=4)}, is the interval between two breakaways")
+    return (f"On this model the orbit holds {k} stick-slips, so the interval between two "
+            f"consecutive breakaways (about {num(cyc.period / k, 's', digits=3)}) is not its "
+            "period")
 
 
 def _limit_cycle_table(ctx, cyc, ex, df, err_df) -> str:
@@ -570,6 +585,26 @@ prediction.
     return Section("Dither design", body)
 
 
+def _dither_design_not_needed(ctx) -> Section:
+    d = ctx.design
+    if ctx.feasible:
+        candidate = (f"Were a dither wanted all the same, the linear analysis's choice would "
+                     f"be a {esc(d.waveform)} of {fmt_amp(d.amplitude)} at "
+                     f"{num(d.frequency, 'Hz', digits=4)}, with a predicted maximum "
+                     f"cross-elevation error of "
+                     f"{fmt_udeg(d.predicted_cross_elevation_error)}; it is not run here.")
+    else:
+        candidate = ("No dither would meet every constraint at this rate either:\n\n"
+                     + conflicts_table(d).replace("<tab-conflicts>", "<tab-conflicts-6>"))
+    body = f"""
+The axis does not limit-cycle at {fmt_rate(ctx.rate)}: the exact analysis finds that
+steady sliding attracts from rest, and the reference simulation agrees (sections 4 and 7).
+No dither is designed: a dither removes stick-slip, and where there is none it only adds
+its own leakage to the pointing. Do not dither at this rate. {candidate}
+"""
+    return Section("Dither design", body)
+
+
 def dither_design(ctx) -> Section:
     """Section 6, the dither design: the constraints of the choice, the design chart,
     the simulated amplitude sweep, and the runs with the chosen dither.
@@ -585,6 +620,8 @@ def dither_design(ctx) -> Section:
         The section.
     """
     d = ctx.design
+    if not ctx.needed:
+        return _dither_design_not_needed(ctx)
     if not ctx.feasible:
         return _dither_design_infeasible(ctx)
     cons = getattr(d, "constraints", None)
@@ -611,6 +648,7 @@ def dither_design(ctx) -> Section:
                                      predicted_amplitudes=_finite_x(
                                          val.amplitudes, val.predicted_cross_elevation_error),
                                      chosen=d.amplitude,
+                                     paper=PAPER["amplitude"] if ctx.paper_case else None,
                                      statistic=f"maximum cross-elevation error, "
                                                f"{t0:g}-{t1:g} s")
     body = f"""
@@ -676,11 +714,47 @@ ERRATA = [
     ("eq. 15b", "$B_n$ is $B_f$, the friction input matrix."),
     ("section III", "the pointing “(-VW)” due to the input $r$ is $y_(a r)$; “rndeg” is mdeg; "
                     "“gee-synchronous” is geosynchronous."),
-    ("units", "the paper gives no coordinates. Here $v$, $v_c$ = 0.67 mdeg/s and $T_c$ are "
-              "wheel quantities; the dither amplitude is an azimuth rate command. Read as an "
-              "azimuth rate, $v_c$ would exceed the 0.3 mdeg/s tracking rate and no limit "
+    ("units", "the paper gives no coordinates. Here $v$, $v_c$ and $T_c$ are wheel "
+              "quantities; the dither amplitude is an azimuth rate command. Read as an "
+              "azimuth rate, the paper's $v_c$ would exceed its tracking rate and no limit "
               "cycle would appear."),
 ]
+
+
+def _dithered_steps(ctx) -> tuple[str, str]:
+    """The steps of the dithered runs: the row of @tab-repro and the paragraph that says
+    why, with this document's dither, step and the rule that set it."""
+    from toolkit.simulation.steps import STEPS_PER_PERIOD, resolving_step
+
+    dither = ctx.chosen_dither
+    dt_on = ctx.dither_dt(dither)
+    coarse, fine = window_stats(ctx.run_on_coarse, ctx), window_stats(ctx.run_on, ctx)
+    pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
+    f = float(dither.frequency)
+    rule = resolving_step(ctx.model.plant, ctx.model.friction,
+                          inputs={"rate": ctx.rate, "dither": dither})[1]
+    paper_runs = (f", {fmt_ms(ctx.dither_dt(ctx.run_paper_dither))} for the paper's"
+                  if ctx.paper_case else "")
+    row = (f"step {fmt_ms(dt_on)} for the chosen dither (validation sweep, Figs. 6, 8-10, "
+           f"friction laws of section 9){paper_runs}; robustness cases each at the step "
+           "resolving the dither at their own rate and friction "
+           "(toolkit.simulation.steps), with and without it alike; "
+           f"{num(ctx.duration, 's')} from rest, the dither {PAPER_RUN.ramp_text()}")
+    text = f"""With a dither, a
+reversal of the wheel inside a step can hold it for that step; at {fmt_ms(ctx.dt)} the
+chosen {num(f, 'Hz', digits=4)} dither has {num(1.0 / (ctx.dt * f), digits=3)} steps per
+period, and these one-step sticks add a slow error that is an artefact of the step (the
+chosen dither in this model: maximum cross-elevation error over
+{ctx.window[0]:g}-{ctx.window[1]:g} s {fmt_udeg(coarse['max_xel'])} at {fmt_ms(ctx.dt)}, against
+{fmt_udeg(fine['max_xel'])} at {fmt_ms(dt_on)} and {fmt_udeg(pred_xel)} predicted). Every
+dithered run therefore uses the step that resolves its dither (toolkit.simulation.steps):
+at least {num(STEPS_PER_PERIOD, digits=6)} steps per dither period
+(toolkit.simulation.steps.STEPS_PER_PERIOD, a golden-ratio fraction so that the reversals
+do not lock to the steps), or more where the wheel's dither amplitude is large against its
+slow rate. Here the step is {fmt_ms(dt_on)}, set by the rule of {esc(rule)}. Each
+robustness case runs at the step its own rate and friction need, the same with and
+without the dither."""
+    return row, text
 
 
 def reproducibility(ctx) -> Section:
@@ -706,31 +780,11 @@ def reproducibility(ctx) -> Section:
     import datetime as _dt
 
     cyc, why = ctx.settled
-    if ctx.feasible:
-        dt_on = ctx.dither_dt(ctx.chosen_dither)
-        coarse, fine = window_stats(ctx.run_on_coarse, ctx), window_stats(ctx.run_on, ctx)
-        pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
-        steps = 1.0 / (dt_on * ctx.chosen_dither.frequency)
-        paper_runs = (f", {fmt_ms(ctx.dither_dt(ctx.run_paper_dither))} for the paper's"
-                      if ctx.paper_case else "")
-        dithered_row = (f"step {fmt_ms(dt_on)} for the chosen dither (validation sweep, "
-                        f"Figs. 6, 8-10){paper_runs}; robustness cases each at the step "
-                        "resolving the dither at their own rate and friction "
-                        "(toolkit.simulation.steps), with and without it alike; "
-                        f"{num(ctx.duration, 's')} from rest, the dither "
-                        f"{PAPER_RUN.ramp_text()}")
-        step_text = f"""With a dither, a
-reversal of the wheel inside a step can hold it for that step; at 1 ms a 30 Hz dither has
-33 steps per period, and these one-step sticks add a slow error that is an artefact of
-the step (the chosen dither in this model: maximum cross-elevation error over
-{ctx.window[0]:g}-{ctx.window[1]:g} s {fmt_udeg(coarse['max_xel'])} at {fmt_ms(ctx.dt)}, against
-{fmt_udeg(fine['max_xel'])} at {fmt_ms(dt_on)} and {fmt_udeg(pred_xel)} predicted). Every
-dithered run therefore uses the validation's step,
-{num(steps, digits=6)} steps per dither period (toolkit.design.validation.STEPS_PER_PERIOD, a
-golden-ratio fraction so that the reversals do not lock to the steps), or finer where the
-wheel's dither amplitude exceeds a tenth of its slow rate times that count
-(toolkit.simulation.steps). Each robustness case runs at the step its own rate and friction need,
-the same with and without the dither."""
+    if ctx.dithered:
+        dithered_row, step_text = _dithered_steps(ctx)
+    elif not ctx.needed:
+        dithered_row = "none (no dither needed at this rate)"
+        step_text = "No dithered run was made (no dither needed at this rate)."
     else:
         dithered_row = "none (no feasible dither)"
         step_text = "No dithered run was made (no feasible dither)."

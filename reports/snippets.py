@@ -12,7 +12,8 @@ from reports.markup import ReportError, esc, num, table
 from toolkit.core.units import DEG, MDEG
 from toolkit.studies.sweeps import window_statistics
 
-__all__ = ["XEL", "EL", "figure", "window_stats", "fmt_ratio", "fmt_rate", "fmt_amp", "moves",
+__all__ = ["XEL", "EL", "figure", "window_stats", "fmt_ratio", "NEGLIGIBLE", "negligible",
+           "compare", "plural", "fmt_rate", "fmt_amp", "moves",
            "fmt_ms", "fmt_udeg", "fmt_pct", "fmt_pct_abs", "lc_exists", "lc_reason",
            "peak_to_peak", "model_name", "conflicts_table"]
 
@@ -80,7 +81,49 @@ def fmt_ratio(a, b) -> str:
     """
     if b is None or a is None or not (b > 0):
         raise ReportError(f"ratio of {a!r} to {b!r} is undefined")
-    return f"{a / b:.3g} ×"
+    return f"{a / b:.3g}~×"
+
+
+#: A pointing error below this, rad, is numerically zero: 1e-6 mdeg (0.001 μdeg,
+#: 3.6 μarcsec), a thousandth of the finest azimuth encoders' resolution (about 0.01
+#: arcsec, 2.8 μdeg) and 50 times below the smallest dithered error of the documents
+#: (0.05 μdeg); what is left of a steadily sliding axis's start from rest, or round-off.
+#: A ratio against it is not an improvement or a deterioration, and is not printed.
+NEGLIGIBLE = 1e-6 * MDEG
+
+
+def negligible(x) -> bool:
+    """Whether a pointing error (rad) is below :data:`NEGLIGIBLE`.
+
+    Parameters
+    ----------
+    x : float
+        The error, rad.
+
+    Returns
+    -------
+    bool
+    """
+    return abs(float(x)) < NEGLIGIBLE
+
+
+def compare(a, b) -> str:
+    """How much smaller ``b`` is than ``a`` (``"706 ×"``), or larger (``"3.1 × larger"``);
+    ``"— (numerically zero)"`` when either is below :data:`NEGLIGIBLE`.
+
+    Parameters
+    ----------
+    a, b : float
+        Two pointing errors, rad (without and with a dither).
+
+    Returns
+    -------
+    str
+        The markup.
+    """
+    if negligible(a) or negligible(b):
+        return "— (numerically zero)"
+    return fmt_ratio(a, b) if a >= b else f"{fmt_ratio(b, a)} larger"
 
 
 def fmt_rate(x) -> str:
@@ -304,3 +347,21 @@ def conflicts_table(d) -> str:
                                "with their limits, and the options that relax each.",
                  label="tab-conflicts", align="(left, left, left)",
                  columns="(auto, 1.2fr, 1fr)")
+
+
+def plural(n: int, one: str, many: str) -> str:
+    """``"1 is"`` or ``"4 are"``: a count with the word that agrees with it.
+
+    Parameters
+    ----------
+    n : int
+        The count.
+    one, many : str
+        The word for one and for any other count.
+
+    Returns
+    -------
+    str
+        The text.
+    """
+    return f"{n} {one if n == 1 else many}"

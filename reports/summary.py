@@ -11,6 +11,7 @@ from reports.context import PAPER
 from reports.markup import Section, esc, mdeg, num, table
 from reports.snippets import (
     XEL,
+    compare,
     conflicts_table,
     fmt_amp,
     fmt_ms,
@@ -22,6 +23,7 @@ from reports.snippets import (
     lc_reason,
     model_name,
     moves,
+    negligible,
     peak_to_peak,
     window_stats,
 )
@@ -29,6 +31,19 @@ from toolkit.core.units import DEG, MDEG, display_units
 from toolkit.simulation.protocol import PAPER_RUN
 
 __all__ = ["summary", "stiff_table"]
+
+
+def _exact_says(ctx) -> str:
+    """What the exact stick-slip analysis says of the need for a dither, as a sentence."""
+    d = ctx.design
+    if not d.undithered:
+        return "Whether a dither is needed was not decided."
+    text = display_units(d.undithered)
+    for prefix in ("no dither needed: ", "dither needed: "):
+        if text.startswith(prefix):
+            text = text[len(prefix):]
+            break
+    return f"The exact stick-slip analysis: {esc(text)}."
 
 
 def _summary_infeasible(ctx) -> Section:
@@ -40,8 +55,7 @@ def _summary_infeasible(ctx) -> Section:
 *Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Without dither* the axis *{moves(off)}* in the reference simulation: over
 {t0:g}-{t1:g} s the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} and the
-wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time.
-{esc(display_units(d.undithered or ''))} \\
+wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time. {_exact_says(ctx)} \\
 *Verdict of the design: no feasible dither.* {esc(display_units(d.reason))}.
 ]
 
@@ -52,6 +66,35 @@ relax each; a rebuild after the change gives the design, its validation and the
 dithered runs.
 
 {conflicts_table(d)}
+"""
+    return Section("Summary", body)
+
+
+def _summary_not_needed(ctx) -> Section:
+    """The summary of an axis that slides steadily without dither at this rate."""
+    d = ctx.design
+    off = window_stats(ctx.run_off, ctx)
+    t0, t1 = ctx.window
+    small = (f"{mdeg(off['max_xel'])}" if not negligible(off["max_xel"]) else
+             f"{mdeg(off['max_xel'])} (numerically zero)")
+    infeasible = ("" if ctx.feasible else
+                  f" No dither would meet every constraint at this rate either: "
+                  f"{esc(display_units(d.reason))} (section 6).")
+    body = f"""
+#keybox[
+*Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
+*Verdict: no dither needed: do not dither at this rate.* Without dither the axis
+*moves continuously* in the reference simulation: over {t0:g}-{t1:g} s the wheels are
+stuck {100 * off['stuck_fraction']:.0f} % of the time (the longest stuck stretch
+{num(off['max_stuck_time'] * 1e3, 'ms', digits=3)}) and the maximum cross-elevation error is
+{small}. {_exact_says(ctx)} \\
+A dither removes stick-slip; where there is none it only adds its own leakage to the
+pointing. This document therefore designs, runs and validates no dither.{infeasible}
+]
+
+It applies the method of Gawronski and Parvin (1997) to this axis: it predicts the
+undithered motion without simulation (section 4) and checks the prediction against the
+reference simulator of the raw friction law (section 7).
 """
     return Section("Summary", body)
 
@@ -123,6 +166,8 @@ def summary(ctx) -> Section:
     reports.markup.Section
         The section.
     """
+    if not ctx.needed:
+        return _summary_not_needed(ctx)
     if not ctx.feasible:
         return _summary_infeasible(ctx)
     if not ctx.paper_case:
@@ -309,21 +354,27 @@ def _calibrated_note(ctx) -> str:
     return " (calibrated to these targets, section 2)" if ctx.calibrated else ""
 
 
+def _binding(d) -> str:
+    """Which constraints bound the choice, as a phrase."""
+    names = [esc(b.replace("_", " ")) for b in d.binding]
+    if not names:
+        return "no constraint is binding (the smallest predicted error lies inside them all)"
+    return ("binding constraint" if len(names) == 1 else "binding constraints") + ": " + \
+        ", ".join(names)
+
+
 def _summary_own_axis(ctx) -> Section:
     """The summary of a model that is not the paper's case: its own numbers only."""
     d = ctx.design
     off, on = window_stats(ctx.run_off, ctx), window_stats(ctx.run_on, ctx)
     t0, t1 = ctx.window
-    needed = display_units(d.undithered) if d.undithered else \
-        "whether a dither is needed is not decided (not asked)"
     rows = []
     for label, key in (("max elevation error (mdeg)", "max_el"),
                        ("max cross-elevation error (mdeg)", "max_xel"),
                        ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
         rows.append([label, num(off[key], factor=MDEG, what=label),
                      num(on[key], factor=MDEG, what=label),
-                     "—" if not on[key] > 0 else fmt_ratio(off[key], on[key])
-                     if off[key] >= on[key] else f"{fmt_ratio(on[key], off[key])} larger"])
+                     compare(off[key], on[key])])
     tab = table(["", "no dither", "chosen dither", "ratio"], rows,
                 caption=(f"Pointing over {t0:g}-{t1:g} s of {num(ctx.duration, 's')} runs "
                          f"from rest at {fmt_rate(ctx.rate)} (steps {fmt_ms(ctx.dt)} without "
@@ -333,21 +384,19 @@ def _summary_own_axis(ctx) -> Section:
 #keybox[
 *Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Without dither* the axis *{moves(off)}* in the reference simulation (wheels stuck
-{100 * off['stuck_fraction']:.0f} % of {t0:g}-{t1:g} s); the exact stick-slip analysis says
-{esc(needed)}. \\
+{100 * off['stuck_fraction']:.0f} % of {t0:g}-{t1:g} s). {_exact_says(ctx)} \\
 *Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
 {num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*,
-added to the azimuth rate command; binding constraint:
-{esc(', '.join(d.binding) or 'none')}. \\
+added to the azimuth rate command; {_binding(d)}. \\
 *Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s is {mdeg(off['max_xel'])}
 without and {fmt_udeg(on['max_xel'])} with the dither; the longest stuck stretch with it is
 {num(on['max_stuck_time'] * 1e3, 'ms')}.
 ]
 
-This document applies the method of Gawronski and Parvin (1997), which the paper showed
-on the Green Bank Telescope, to this axis: it predicts the undithered motion without
-simulation (section 4), chooses the dither from linear analysis (section 6) and checks
-every prediction against the reference simulator of the raw friction law (section 7).
+This document applies the method of Gawronski and Parvin (1997) to this axis: it
+predicts the undithered motion without simulation (section 4), chooses the dither from
+linear analysis (section 6) and checks every prediction against the reference simulator
+of the raw friction law (section 7).
 The paper's own numbers belong to its telescope and are not compared here.
 
 {tab}

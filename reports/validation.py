@@ -29,19 +29,52 @@ from toolkit.simulation.protocol import PAPER_RUN
 __all__ = ["validation"]
 
 
+def _predicted_cell(tag, lc) -> tuple[str, bool | None]:
+    """What a prediction says of stick-slip without dither, and whether that is "yes"
+    (None: undecided). The exact method's irregular stick-slip (no stable orbit of few
+    events) and an axis held stuck are stick-slip too, though not a periodic cycle."""
+    if tag == "exact":
+        motion = str(getattr(lc, "motion", "") or "")
+        if motion == "cycle" or (not motion and lc_exists(lc)):
+            return "yes (a limit cycle)", True
+        if motion == "irregular":
+            return "yes (irregular stick-slip, no stable orbit)", True
+        if motion == "stuck":
+            return "yes (stays stuck)", True
+        if motion == "sliding":
+            return "no (steady sliding)", False
+        return "undecided", None
+    return ("yes (a limit cycle)", True) if lc_exists(lc) else ("no", False)
+
+
+def _verdict_rows(ctx, off) -> list:
+    """The rows of @tab-verdicts: does the axis stick and slip without dither?"""
+    sim_cycle = bool(off["cycling"])
+    rows = []
+    for tag, lc in (("exact", ctx.predictions["exact"]), ("DF", ctx.predictions["df"])):
+        cell, says = _predicted_cell(tag, lc)
+        rows.append([f"stick-slip ({tag})", cell, "yes" if sim_cycle else "no",
+                     "undecided" if says is None else
+                     "agrees" if says == sim_cycle else "*disagrees*"])
+    return rows
+
+
+def _verdicts_table(ctx, rows) -> str:
+    return table(["verdict", "predicted", "simulated", ""], rows,
+                 caption=f"Does the axis stick and slip at {fmt_rate(ctx.rate)} without dither "
+                         f"(simulated: a stuck stretch longer than "
+                         f"{num(ctx.stuck_threshold * 1e3, 'ms', digits=3)} over "
+                         f"{ctx.window[0]:g}-{ctx.window[1]:g} s)?",
+                 label="tab-verdicts")
+
+
 def _validation_infeasible(ctx) -> Section:
     off = window_stats(ctx.run_off, ctx)
-    ex, df = ctx.predictions["exact"], ctx.predictions["df"]
-    sim_cycle = bool(off["cycling"])
-    verdicts = [[f"limit cycle ({tag})", "yes" if lc_exists(lc) else "no",
-                 "yes" if sim_cycle else "no",
-                 "agrees" if lc_exists(lc) == sim_cycle else "*disagrees*"]
-                for tag, lc in (("exact", ex), ("DF", df))]
-    vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
-                 caption=f"Does the axis limit-cycle at {fmt_rate(ctx.rate)} without dither?",
-                 label="tab-verdicts")
+    vtab = _verdicts_table(ctx, _verdict_rows(ctx, off))
+    why = ("With no dither needed at this rate (section 6)" if not ctx.needed else
+           "With no feasible dither (section 6)")
     body = f"""
-With no feasible dither (section 6) there is no dithered prediction to validate; the
+{why} there is no dithered prediction to validate; the
 predictions of the undithered motion are checked against the reference simulator here
 (@tab-verdicts) and, where a cycle exists, over one settled orbit in section 4.
 
@@ -69,26 +102,19 @@ class _Comparisons:
 
 
 def _cycle_rows(ctx, off, comps: _Comparisons) -> list:
-    """The verdicts of @tab-verdicts (does the axis limit-cycle without dither?), and the
-    limit-cycle predictions against one settled orbit where both say it does."""
-    ex = ctx.predictions["exact"]
-    df = ctx.predictions["df"]
+    """The verdicts of @tab-verdicts (does the axis stick and slip without dither?), and
+    the limit-cycle predictions against one settled orbit where both say it cycles."""
     cyc, why = ctx.settled
     sim_cycle = bool(off["cycling"])
     orbit = (f"one whole orbit (last {cyc.events_per_period} stick onsets of a "
              f"{num(cyc.duration, 's', digits=3)} run, {fmt_ms(cyc.dt)})" if cyc is not None
              else "")
-    verdicts = []
-    for tag, lc in (("exact", ex), ("DF", df)):
-        pc = lc_exists(lc)
-        verdicts.append([f"limit cycle ({tag})", "yes" if pc else "no",
-                         "yes" if sim_cycle else "no",
-                         "agrees" if pc == sim_cycle else "*disagrees*"])
-        if pc and sim_cycle and cyc is not None:
+    for tag, lc in (("exact", ctx.predictions["exact"]), ("DF", ctx.predictions["df"])):
+        if lc_exists(lc) and sim_cycle and cyc is not None:
             comps.add(f"limit-cycle period ({tag})", orbit, lc.period, cyc.period, "s", 1.0)
             comps.add(f"limit-cycle p-p cross-elevation error ({tag})", orbit,
                       peak_to_peak(lc, XEL), cyc.peak_to_peak[XEL])
-    return verdicts
+    return _verdict_rows(ctx, off)
 
 
 def _dithered_rows(ctx, on, comps: _Comparisons):
@@ -152,7 +178,7 @@ def validation(ctx) -> Section:
     reports.markup.Section
         The section (only the undithered verdicts when no dither is feasible).
     """
-    if not ctx.feasible:
+    if not ctx.dithered:
         return _validation_infeasible(ctx)
     on, off = window_stats(ctx.run_on, ctx), window_stats(ctx.run_off, ctx)
     comps = _Comparisons()
@@ -166,9 +192,7 @@ def validation(ctx) -> Section:
                         "error = predicted / simulated − 1.",
                 label="tab-validation", columns="(1.5fr, 1.6fr, 0.8fr, 0.8fr, 0.7fr)",
                 align="(left, left, right, right, right)")
-    vtab = table(["verdict", "predicted", "simulated", ""], verdicts,
-                 caption=f"Does the axis limit-cycle at {fmt_rate(ctx.rate)} without dither?",
-                 label="tab-verdicts")
+    vtab = _verdicts_table(ctx, verdicts)
     rob, rob_text = _robustness(ctx)
     fig_pv = figs.fig_prediction_vs_simulation(comps.names, comps.pred,
                                                comps.sim) if comps.names else None

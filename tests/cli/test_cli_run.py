@@ -238,7 +238,7 @@ def test_report_builds_the_pdf_at_the_rate_given(tmp_path, capsys):
     status, _, err = run_main(["report", "--quick", "--rate", "1.08arcsec/s", "--out",
                                str(out)], capsys)
     assert status == 0, err
-    pdf = out / "dither-design.pdf"
+    pdf = out / "dither-design_quick.pdf"  # the default rate, written another way
     assert pdf.read_bytes()[:5] == b"%PDF-"
     first = pypdf.PdfReader(pdf).pages[0].extract_text()
     assert "azimuth tracking at 0.3 mdeg/s" in first

@@ -58,8 +58,9 @@ def quick(tmp_path_factory):
 @pytest.mark.slow
 def test_quick_build_writes_a_pdf_with_every_section(quick):
     result, text, config = quick
-    # a model of the user's is named after the axis (its name: the file's stem here)
-    assert result.path.name == "my-telescope.pdf" and result.path.stat().st_size > 10_000
+    # a model of the user's is named after the axis (its name: the file's stem here),
+    # and a quick build says so
+    assert result.path.name == "my-telescope_quick.pdf" and result.path.stat().st_size > 10_000
     for i, title in enumerate(SECTION_TITLES, start=1):
         assert f"{i} {title}" in text, title
     if not ALLOW_MISSING:
@@ -79,9 +80,10 @@ def test_printed_amplitude_is_what_select_dither_returns(quick):
     m = from_toml(config)
     d = select_dither(m, m.friction, rate=0.3 * MDEG)
     assert d.feasible
-    shown = markup.num(d.amplitude, "deg/s", factor=DEG, digits=4).replace("\\/", "/")
+    shown = markup.plain(markup.num(d.amplitude, "deg/s", factor=DEG, digits=4))
     assert f"amplitude {shown}" in " ".join(text.split()), shown
-    assert f"frequency {markup.num(d.frequency, 'Hz', digits=4)}" in " ".join(text.split())
+    shown = markup.plain(markup.num(d.frequency, "Hz", digits=4))
+    assert f"frequency {shown}" in " ".join(text.split())
 
 
 @pytest.mark.slow
@@ -96,9 +98,9 @@ def test_every_figure_is_present(quick):
     # each figure was drawn (a non-trivial SVG, kept beside the PDF) and placed in the
     # typeset source, one image per figure
     out = result.path.parent
-    svgs = sorted((out / "my-telescope.figures").glob("*.svg"))
+    svgs = sorted((out / "my-telescope_quick.figures").glob("*.svg"))
     assert len(svgs) == N_FIGURES
-    source = (out / "my-telescope.typ").read_text()
+    source = (out / "my-telescope_quick.typ").read_text()
     for svg in svgs:
         assert svg.stat().st_size > 5_000 and "<path" in svg.read_text()
         assert source.count(f'image("{svg.name}"') == 1, svg.name
@@ -175,7 +177,7 @@ def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):
     assert bad.read_text() != good
     out = tmp_path / "out"
     out.mkdir()
-    stale = out / "bad.pdf"  # this axis's document (named after the file's stem)
+    stale = out / "bad_quick.pdf"  # this axis's quick document (named after the file's stem)
     stale.write_bytes(b"%PDF-1.7 an older build")
     gbt_doc = out / "dither-design.pdf"  # another axis's: it stays
     gbt_doc.write_bytes(b"%PDF-1.7 the GBT document")
@@ -205,11 +207,11 @@ def test_failed_typesetting_leaves_no_pdf(tmp_path, monkeypatch):
         lambda ctx: Section("Summary", "#this-function-does-not-exist()")))
     out = tmp_path / "out"
     out.mkdir()
-    (out / "dither-design.pdf").write_bytes(b"%PDF-1.7 an older build")
+    (out / "dither-design_quick.pdf").write_bytes(b"%PDF-1.7 an older build")
     with pytest.raises(ReportError, match="typesetting failed.*unknown variable"):
         build(Options(out=out, quick=True), progress=lambda s: None)
-    assert not (out / "dither-design.pdf").exists()
-    assert (out / "dither-design.failed.typ").exists()  # the source, to find the fault
+    assert not (out / "dither-design_quick.pdf").exists()
+    assert (out / "dither-design_quick.failed.typ").exists()  # the source, to find the fault
 
 
 def test_a_failing_section_fails_the_strict_build(tmp_path, monkeypatch):
@@ -219,7 +221,7 @@ def test_a_failing_section_fails_the_strict_build(tmp_path, monkeypatch):
     monkeypatch.setattr(rb, "_sections", _only(broken))
     with pytest.raises(ReportError, match=r"section 1 \(Summary\): the number of the day"):
         build(Options(out=tmp_path, quick=True), progress=lambda s: None)
-    assert not (tmp_path / "dither-design.pdf").exists()
+    assert not (tmp_path / "dither-design_quick.pdf").exists()
 
 
 def test_an_exception_inside_a_section_is_reported_with_its_place(tmp_path, monkeypatch):
@@ -229,7 +231,7 @@ def test_an_exception_inside_a_section_is_reported_with_its_place(tmp_path, monk
     monkeypatch.setattr(rb, "_sections", _only(broken))
     with pytest.raises(ReportError, match=r"section 1 \(Summary\): KeyError.*test_report_build"):
         build(Options(out=tmp_path, quick=True), progress=lambda s: None)
-    assert not (tmp_path / "dither-design.pdf").exists()
+    assert not (tmp_path / "dither-design_quick.pdf").exists()
 
 
 def test_numbers_never_print_nan():
@@ -237,7 +239,11 @@ def test_numbers_never_print_nan():
         markup.num(float("nan"), "mdeg", what="the error")
     with pytest.raises(ReportError, match="missing"):
         markup.num(None, "mdeg", what="the error")
-    assert markup.num(0.18 * DEG, "deg/s", factor=DEG) == "0.18 deg/s"
+    # number and unit in one box: a line never breaks between them, nor after "deg/"
+    assert markup.num(0.18 * DEG, "deg/s", factor=DEG) == "#box[0.18 deg/s]"
+    assert markup.plain(markup.num(0.18 * DEG, "deg/s", factor=DEG)) == "0.18 deg/s"
+    assert markup.fmt(9.9996e8, 3) == "1 × 10#super[9]"  # never "10 × 10^8"
+    assert markup.fmt(999.96, 3) == "1000"
     assert markup.fmt(51785.58, 4) == "51786"
     assert markup.fmt(-0.0123, 3) == "−0.0123"
     assert markup.fmt(4.0e7, 3) == "4 × 10#super[7]"
@@ -282,7 +288,7 @@ def test_dithered_runs_use_the_validation_step(quick):
     m = from_toml(config)
     d = select_dither(m, m.friction, rate=0.3 * MDEG)
     dt = min(1e-3, 1.0 / (STEPS_PER_PERIOD * d.frequency))
-    shown = markup.num(dt * 1e3, "ms", digits=3)
+    shown = markup.plain(markup.num(dt * 1e3, "ms", digits=3))
     flat = _flat(text)
     assert f"simulated sweep (step {shown})" in flat  # Fig. 8
     assert flat.count(f"Step {shown}.") >= 2  # Figs. 6 and 9
@@ -306,7 +312,7 @@ def test_document_names_follow_the_axis(tmp_path):
 def test_missing_config_removes_only_its_own_stale_outputs(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
-    mine = [out / "nosuch.pdf", out / "nosuch.typ"]
+    mine = [out / "nosuch_quick.pdf", out / "nosuch_quick.typ"]
     other = [out / "dither-design.pdf", out / "dither-design.typ", out / "other-axis.pdf"]
     for p in mine + other:
         p.write_text("an older build")
@@ -324,7 +330,7 @@ def test_failed_model_removes_the_stale_source_too(tmp_path):
     bad.write_text('name = "Bad axis"\nbase = "gbt"\n[parameters]\nmoving_mass = "-1 kg"\n')
     out = tmp_path / "out"
     out.mkdir()
-    stem = rb.document_stem(bad)  # "bad-axis-" and the name's hash
+    stem = rb.document_name(bad, quick=True)  # "bad-axis-", the name's hash, "_quick"
     for name in (f"{stem}.pdf", f"{stem}.typ", "bad-axis.pdf", "dither-design.pdf"):
         (out / name).write_text("an older build")
     with pytest.raises(ReportError, match="moving_mass"):

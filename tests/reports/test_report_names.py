@@ -4,6 +4,7 @@ replace each other's document (reports.build.document_stem)."""
 from __future__ import annotations
 
 import json
+import math
 import re
 
 import pytest
@@ -55,3 +56,33 @@ def test_the_stem_is_stable(tmp_path):
     cfg = tmp_path / "axis.toml"
     cfg.write_text('name = "Axis A"\n')
     assert rb.document_stem(cfg) == "axis-a-f304e2bd"  # read from the file, unbuilt
+
+
+def test_the_rate_and_a_quick_build_are_in_the_name(tmp_path):
+    from toolkit.core.units import MDEG
+
+    cfg = tmp_path / "axis.toml"
+    cfg.write_text('name = "axis-a"\nbase = "gbt"\n')
+    # the default rate keeps the axis's name; another rate, or a quick build, adds a tag
+    assert rb.document_name(None) == rb.document_name(None, rate=0.3 * MDEG) == "dither-design"
+    assert rb.document_name(None, rate=1.0 * MDEG) == "dither-design_1mdeg-s"
+    assert rb.document_name(cfg, rate=0.2 * MDEG) == "axis-a_0.2mdeg-s"
+    assert rb.document_name(cfg, rate=0.2 * MDEG, quick=True) == "axis-a_0.2mdeg-s_quick"
+    assert rb.document_name(cfg, quick=True) == "axis-a_quick"
+    # 1.08 arcsec/s is 0.3 mdeg/s: the same document, however the rate was written
+    assert rb.document_name(cfg, rate=1.08 / 3600 * math.pi / 180) == "axis-a"
+
+
+def test_two_rates_never_share_a_document(tmp_path):
+    from toolkit.core.units import MDEG
+
+    cfg = tmp_path / "axis.toml"
+    cfg.write_text('name = "axis-a"\nbase = "gbt"\n')
+    rates = [0.1, 0.2, 0.3, 0.30001, 0.3000001, 1.0, 1e-5, 1.25, 123456.7, 2e6, 0.1 + 1e-8]
+    names = [rb.document_name(cfg, rate=r * MDEG) for r in rates]
+    assert len(set(names)) == len(names), names
+    for name in names:  # still a plain file name, and never an axis's stem
+        assert re.fullmatch(r"[a-z0-9][a-z0-9.\-]*(_[0-9.e\-]+mdeg-s)?", name), name
+    # a name's stem never holds "_": an axis whose name looks like a tag keeps its own
+    cfg.write_text('name = "axis-a_0.2mdeg-s"\nbase = "gbt"\n')
+    assert rb.document_name(cfg) != "axis-a_0.2mdeg-s"

@@ -46,7 +46,7 @@ def test_rows_hold_the_stiff_model_and_its_ratios(ctx):
         assert r[2] == (snippets.fmt_ratio(PAPER[f"{key}_off"], PAPER[f"{key}_on"])
                         if f"{key}_on" in PAPER else "—")
         assert r[5] == snippets.fmt_ratio(off[key], pap[key])
-        assert float(r[5].split()[0]) == pytest.approx(off[key] / pap[key], rel=5e-3)
+        assert float(r[5].split("~")[0]) == pytest.approx(off[key] / pap[key], rel=5e-3)
     # the dithered run uses the step resolving the paper's dither on this model
     assert f"step {snippets.fmt_ms(ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model))}" in tab
     assert "0.104 ms" in tab  # 320.618 steps per 30 Hz period
@@ -56,4 +56,4 @@ def test_ratios_follow_the_context_not_typed_numbers(ctx, monkeypatch):
     # the same run in both places: every model ratio must read 1 x
     monkeypatch.setitem(ctx.__dict__, "stiff_run_paper", ctx.stiff_run_off)
     rows = _rows(summary.stiff_table(ctx)[0])
-    assert [r[5] for r in rows.values()] == ["1 ×", "1 ×", "1 ×"]
+    assert [r[5] for r in rows.values()] == ["1~×", "1~×", "1~×"]

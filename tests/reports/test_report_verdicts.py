@@ -30,7 +30,8 @@ def test_sliding_axis(tmp_path):
 
     # the built-in model at 1 mdeg/s: steady sliding attracts from rest
     result = build(Options(out=tmp_path, rate=1.0 * MDEG, quick=True), progress=lambda s: None)
-    assert result.path.name == "dither-design.pdf"
+    # the built-in model at another rate, quick: both in the name
+    assert result.path.name == "dither-design_1mdeg-s_quick.pdf"
     text = _text(result.path)
     _sections_present(text)
     assert "moves continuously" in text and "no dither needed" in text
@@ -51,6 +52,7 @@ def test_infeasible_design(tmp_path):
     result = build(Options(config=cfg, out=out, quick=True), progress=lambda s: None)
     # named after the axis (its slug, and a hash of the name the slug does not keep)
     assert result.path.name.startswith("slow-controller-") and result.path.parent == out
+    assert result.path.name.endswith("_quick.pdf")
     text = _text(result.path)
     _sections_present(text)
     assert "no feasible dither" in text

@@ -438,8 +438,11 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
                 lines += trace(ax, tt, y, color=color, lw=0.8,
                                 label=f"{label} (max |e| {peaks[k]:.3g} mdeg)")
         ax.set_ylabel(f"{what}\nerror (mdeg)")
-        ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7.5, loc="best",
-                  framealpha=0.9)
+        # above the panel, right of its letter: "best" places it by the left axis's
+        # trace only and covers the other one's
+        ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7.5, loc="lower right",
+                  bbox_to_anchor=(1.0, 1.0), ncol=2, frameon=False, borderaxespad=0.2,
+                  handlelength=1.5, columnspacing=1.2)
     axes[1, 0].set_xlabel("time (s)")
     for ax, letter in ((axes[0, 0], "a"), (axes[1, 0], "b")):
         _panel_letter(ax, letter)
