@@ -547,7 +547,12 @@ def main(argv=None) -> int:
         _usage(f"--max-memory: {exc}")
     except OSError as exc:  # the output folder refused a write
         _usage(f"--out {opts.out}: cannot write: {exc.strerror or exc}")
-    print(f"document: {result.path}", flush=True)
+    shown = result.path.resolve()
+    try:  # relative to where the command ran (reports/out/... for make report)
+        shown = shown.relative_to(Path.cwd().resolve())
+    except ValueError:
+        pass
+    print(f"document: {shown}", flush=True)
     return 0
 
 

@@ -15,13 +15,23 @@ share (numbers in their units, window statistics, figures) are in
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import sympy as sp
 
 from reports.cache import code_identity
 from reports.context import PAPER, file_sha256, git_commit
-from reports.markup import ReportError, Section, equation, esc, mdeg, num, pretty_unit, table
+from reports.markup import (
+    ReportError,
+    Section,
+    equation,
+    esc,
+    mdeg,
+    num,
+    pretty_unit,
+    table,
+)
 from reports.snippets import (
     EL,
     XEL,
@@ -65,7 +75,17 @@ def _param_value(p) -> str:
         small = all(abs(v) < 0.01 for v in vals)
         unit, f = ("m" if small else "") + "deg" + unit[3:], MDEG if small else DEG
     shown = ", ".join(num(v, digits=4, factor=f) for v in vals)
-    return shown + (f" {esc(pretty_unit(unit))}" if unit not in ("1", "") else "")
+    shown_unit = unit
+    shown += f" {esc(pretty_unit(shown_unit))}" if unit not in ("1", "") else ""
+    given = " ".join(str(getattr(p, "given", "") or "").split())
+    origin = str(getattr(p, "origin", "") or "")
+    # as the user's file wrote it, where that file set it in a unit other than the one shown
+    m = re.match(r"[-+0-9.eE, \[\]]+\s*(.*)", given)
+    given_unit = m.group(1).strip() if m else ""
+    if (given and given_unit and not origin.startswith("base") and origin != "caller"
+            and pretty_unit(given_unit) != pretty_unit(shown_unit)):
+        shown += f" #linebreak() #text(size: 7.5pt)[(file: {esc(pretty_unit(given))})]"
+    return shown
 
 
 def model(ctx) -> Section:
@@ -641,7 +661,8 @@ def dither_design(ctx) -> Section:
     fig_chart = figs.fig_design_chart(chart.amplitudes, chart.frequencies,
                                       chart.cross_elevation_error,
                                       chosen=(d.amplitude, d.frequency),
-                                      feasible=getattr(chart, "feasible", None))
+                                      feasible=getattr(chart, "feasible", None),
+                                      title=f"Design chart, {_axis_title(ctx)}")
     t0, t1 = ctx.window
     fig8 = figs.fig8_amplitude_sweep(val.amplitudes, val.simulated_cross_elevation_error,
                                      predicted=_finite(val.predicted_cross_elevation_error),
@@ -691,6 +712,12 @@ sweep with the reference simulator and draws the prediction on it.
 
 
 _KIND = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}
+
+
+def _axis_title(ctx) -> str:
+    """The axis and its rate, for a figure's title (plain text)."""
+    name = getattr(ctx.model, "name", None) or "the model"
+    return f"{name}, {ctx.design.waveform} dither at {ctx.rate / MDEG:.3g} mdeg/s"
 
 
 def _finite(y):

@@ -199,6 +199,7 @@ def plot_run(res, model, args, dither):
     axes[2].set_xlabel("time [s]")
     for a in axes:
         a.grid(True, alpha=0.3)
-    fig.suptitle(f"{model.name}: tracking at {fmt(args.rate, 'mdeg/s')}, "
-                 f"{_dither_text(args, dither)}, step {res.dt * 1e3:.4g} ms")
-    return fig
+    from toolkit.plotting.axes import titled  # wrapped to the figure's width: never cut off
+
+    return titled(fig, f"{model.name}: tracking at {fmt(args.rate, 'mdeg/s')}, "
+                       f"{_dither_text(args, dither)}, step {res.dt * 1e3:.4g} ms", None)

@@ -434,6 +434,9 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
                                       "axis)")
                 ax2.set_ylabel(f"{what} error\n{label} (μdeg)", color=color)
                 ax2.tick_params(axis="y", colors=color)
+                # the larger trace drawn over the dense small one, not hidden beneath it
+                ax.set_zorder(ax2.get_zorder() + 1)
+                ax.patch.set_visible(False)
             else:
                 lines += trace(ax, tt, y, color=color, lw=0.8,
                                 label=f"{label} (max |e| {peaks[k]:.3g} mdeg)")
@@ -441,8 +444,8 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
         # above the panel, right of its letter: "best" places it by the left axis's
         # trace only and covers the other one's
         ax.legend(lines, [ln.get_label() for ln in lines], fontsize=7.5, loc="lower right",
-                  bbox_to_anchor=(1.0, 1.0), ncol=2, frameon=False, borderaxespad=0.2,
-                  handlelength=1.5, columnspacing=1.2)
+                  bbox_to_anchor=(1.0, 1.0), ncol=1, frameon=False, borderaxespad=0.2,
+                  handlelength=1.5)
     axes[1, 0].set_xlabel("time (s)")
     for ax, letter in ((axes[0, 0], "a"), (axes[1, 0], "b")):
         _panel_letter(ax, letter)
@@ -451,7 +454,8 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
 
 @keywords
 def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, float] | None = None,
-                     feasible=None, budget: float | None = None) -> Figure:
+                     feasible=None, budget: float | None = None,
+                     title: str | None = None) -> Figure:
     """The design chart: predicted maximum cross-elevation error over amplitude and
     frequency, from linear analysis, with the chosen point.
 
@@ -470,6 +474,8 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         Where every constraint holds (the rest is hatched).
     budget : float, optional
         Pointing budget, rad (drawn as a contour).
+    title : str, optional
+        The figure's title, e.g. the axis and its rate (wrapped to the figure's width).
     """
     a = check.finite_array("amplitudes", amplitudes, positive_=True)
     f = check.finite_array("frequencies", frequencies, positive_=True)
@@ -516,7 +522,7 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
     plain_log_ticks(ax.yaxis, f)
     ax.set_xlabel("dither amplitude, commanded (deg/s)")
     ax.set_ylabel("dither frequency (Hz)")
-    return fig
+    return titled(fig, title, None) if title else fig
 
 
 @keywords
