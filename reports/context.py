@@ -213,12 +213,14 @@ class Context:
         """A run of ``model`` (the document's by default) from rest at the document's
         rate and duration, at ``dt`` or the step resolving ``dither``; cached."""
         m = self.model if model is None else model
+        deliberate = dt is not None  # a step chosen by the caller: the step check
         dt = self.dither_dt(dither, m) if dt is None else dt
         key = (m.plant, m.friction, self.rate, dither_key(dither), self.duration, dt)
 
         def run():
-            with warnings.catch_warnings():  # the 1 ms step check is coarse on purpose
-                warnings.simplefilter("ignore", UserWarning)
+            with warnings.catch_warnings():
+                if deliberate:  # the 1 ms step check is coarse on purpose: no warning
+                    warnings.simplefilter("ignore", UserWarning)
                 return m.track(self.rate, dither=dither, duration=self.duration, dt=dt)
 
         return self.step(f"simulating {label}",

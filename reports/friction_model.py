@@ -113,11 +113,17 @@ def friction_model(ctx) -> Section:
     n_cyc = int(np.sum(res.cycling))
     n_q = int(np.sum(res.quenched))
     worst = int(np.argmax(res.max_xel))
-    calm = [esc(nm) for k, nm in enumerate(res.names) if not res.cycling[k]]
-    steady = ("" if not calm else
-              f"{', '.join(calm)} slide steadily from rest even without dither: with a "
-              "Stribeck speed well above the slip rates of the stick-slip, the friction "
-              "hardly drops when the wheels break away.")
+    calm = [k for k in range(len(res.names)) if not res.cycling[k]]
+    steady = ""
+    if calm:
+        steady = (f"{', '.join(esc(res.names[k]) for k in calm)} "
+                  f"{'slides' if len(calm) == 1 else 'slide'} steadily from rest even "
+                  "without dither")
+        if all(isinstance(res.laws[k], Stribeck) and not isinstance(res.laws[k], LuGre)
+               for k in calm):
+            steady += (": with a Stribeck speed well above the slip rates of the "
+                       "stick-slip, the friction hardly drops when the wheels break away")
+        steady += "."
     text_redesign = ""
     if redesign is not None:
         name, (amp2, reason2), chk = redesign

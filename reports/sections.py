@@ -270,9 +270,11 @@ def without_dither(ctx) -> Section:
     if off["cycling"]:
         motion = ("the drives wind up against the stiction, the wheels break away, slip, and "
                   "stick again")
-    else:
+    elif off["max_stuck_time"] > 0:
         motion = ("the wheels break away and slide: over the window no stuck stretch lasts "
                   f"longer than {num(off['max_stuck_time'] * 1e3, 'ms', digits=3)}")
+    else:
+        motion = "the wheels break away and slide: over the window they never stick"
     body = f"""
 Tracking at {fmt_rate(ctx.rate)} from rest without dither (step {fmt_ms(ctx.dt)}), {motion}
 (@fig4, @fig5). Over {t0:g}-{t1:g} s the wheels are stuck

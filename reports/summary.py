@@ -70,6 +70,13 @@ dithered runs.
     return Section("Summary", body)
 
 
+def _longest(off) -> str:
+    """`` (the longest stuck stretch 2 ms)``, or nothing when the wheels never stick."""
+    if not off["max_stuck_time"] > 0:
+        return ""
+    return f" (the longest stuck stretch {num(off['max_stuck_time'] * 1e3, 'ms', digits=3)})"
+
+
 def _summary_not_needed(ctx) -> Section:
     """The summary of an axis that slides steadily without dither at this rate."""
     d = ctx.design
@@ -85,9 +92,8 @@ def _summary_not_needed(ctx) -> Section:
 *Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Verdict: no dither needed: do not dither at this rate.* Without dither the axis
 *moves continuously* in the reference simulation: over {t0:g}-{t1:g} s the wheels are
-stuck {100 * off['stuck_fraction']:.0f} % of the time (the longest stuck stretch
-{num(off['max_stuck_time'] * 1e3, 'ms', digits=3)}) and the maximum cross-elevation error is
-{small}. {_exact_says(ctx)} \\
+stuck {100 * off['stuck_fraction']:.0f} % of the time{_longest(off)} and the maximum
+cross-elevation error is {small}. {_exact_says(ctx)} \\
 A dither removes stick-slip; where there is none it only adds its own leakage to the
 pointing. This document therefore designs, runs and validates no dither.{infeasible}
 ]
