@@ -76,7 +76,8 @@ def _param_value(p) -> str:
         unit, f = ("m" if small else "") + "deg" + unit[3:], MDEG if small else DEG
     shown = ", ".join(num(v, digits=4, factor=f) for v in vals)
     shown_unit = unit
-    shown += f" {esc(pretty_unit(shown_unit))}" if unit not in ("1", "") else ""
+    if unit not in ("1", ""):  # one box: the unit never on a line of its own
+        shown = f"#box[{shown} {esc(pretty_unit(shown_unit))}]"
     given = " ".join(str(getattr(p, "given", "") or "").split())
     origin = str(getattr(p, "origin", "") or "")
     # as the user's file wrote it, where that file set it in a unit other than the one shown

@@ -41,7 +41,7 @@ def _exact_says(ctx) -> str:
     text = display_units(d.undithered)
     for prefix in ("no dither needed: ", "dither needed: "):
         if text.startswith(prefix):
-            text = text[len(prefix):]
+            text = text[len(prefix):].replace(" without it", " without dither", 1)
             break
     return f"The exact stick-slip analysis: {esc(text)}."
 
