@@ -184,3 +184,17 @@ def test_missing_signal_is_named(runs):
 
     with pytest.raises(ValueError, match="cross_elevation_error"):
         F.fig4_no_dither(Bare())
+
+
+def test_a_wrapped_title_never_parts_a_number_from_its_unit():
+    from matplotlib.figure import Figure
+
+    from toolkit.plotting.axes import titled
+
+    fig = Figure(figsize=(8, 7.5))
+    title = ("64-m azimuth, imperial: tracking at 0.3 mdeg/s, sine dither 0.88 deg/s at "
+             "38.3 Hz, step 0.08144 ms")
+    lines = titled(fig, title, None)._suptitle.get_text().split("\n")
+    assert len(lines) == 2 and max(map(len, lines)) <= 12 * 8  # wrapped to the width
+    assert " ".join(lines) == title  # nothing lost, plain spaces
+    assert lines[1] == "0.08144 ms"  # the step moved whole, never "0.08144" / "ms"

@@ -8,6 +8,7 @@ themselves are :mod:`toolkit.plotting.figures`, which re-exports these helpers.
 
 from __future__ import annotations
 
+import re
 import textwrap
 from collections.abc import Sequence
 
@@ -204,7 +205,12 @@ def titled(fig: Figure, title: str, ax) -> Figure:
     result_axes : the figure and axes a plot draws on.
     """
     width = max(int(fig.get_figwidth() * 12), 40)  # characters of 10 pt text per line
-    text = "\n".join(textwrap.fill(line, width) for line in title.split("\n"))
+    # a number and its unit held together while wrapping (textwrap breaks only at ASCII
+    # whitespace, not at a no-break space), then written with a plain space
+    joined = [re.sub(r"(\d) (?=[A-Za-zμ°%×])", "\\1\u00a0", line)
+              for line in title.split("\n")]
+    text = "\n".join(textwrap.fill(line, width, break_on_hyphens=False) for line in joined)
+    text = text.replace("\u00a0", " ")
     if ax is None:
         fig.suptitle(text, fontsize=10)
     else:
