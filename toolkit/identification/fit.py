@@ -31,9 +31,9 @@ Uncertainty
   step from the fit with the pieces weighted by their counts (a linearised moving-block
   bootstrap, which keeps the residuals' correlation within a piece).
 - Step: with ``step_check`` the search is repeated at half the simulation step; the fit
-  at the half step is the one reported and the shift between the two bounds the error of
-  the simulator's first-order resolution of the stick-slip events.
-
+  at the half step is the one reported and the shift between the two estimates the
+  error of the simulator's first-order resolution of the stick-slip events (an
+  estimate that can fall short: see Limits below).
 - Likelihood ratio: along each torque, the other held, the smallest change whose rise
   of the sum of squares reaches 3.84 times the residual variance (the chi-square of one
   degree of freedom at 95 %); it holds where the cost is a staircase.
@@ -54,7 +54,9 @@ its Jacobian column is zero (the stiction never acts in a log without a stick ph
 so small that changing the parameter by its whole value moves the weighted residuals by
 less than one noise level (``|J_j| < 1``). The fit then keeps the axis file's value for
 it and says so in :attr:`Identification.notes` (and as an
-:class:`~toolkit.errors.IdentificationWarning`).
+:class:`~toolkit.errors.IdentificationWarning`). A fit whose rms residual on some log
+exceeds 3 times that log's noise level is noted the same way: the axis file's servo or
+the log's start is then likely wrong, and the intervals mean little.
 
 Assumptions: the axis file is right about everything but the friction; the friction is
 the Karnopp law (its band ``vc`` kept); the logs' noise is white on the scale of three
@@ -254,10 +256,14 @@ def _jacobian(ev, theta, free, h, half):
 
 
 def _excited(ev, theta, h=0.05) -> list[bool]:
-    """Whether each parameter changes the replays at all (a +-5 % change in ln)."""
-    pts = [theta, theta + [h, 0.0], theta - [0.0, h]]
+    """Whether each parameter changes the replays at all: Ts 5 % up or down, Tc 5 % down
+    or up (a change that would put Tc above Ts is left out)."""
+    moves = ([[h, 0.0], [-h, 0.0]], [[0.0, -h], [0.0, h]])
+    pts = [theta] + [theta + m for ms in moves for m in ms]
     res = [r for r, _ in ev.run(pts, None)]
-    return [bool(np.any(res[1] != res[0])), bool(np.any(res[2] != res[0]))]
+    ok = [p[1] <= p[0] + 1e-12 for p in pts]
+    return [bool(any(ok[k] and np.any(res[k] != res[0]) for k in (1, 2))),
+            bool(any(ok[k] and np.any(res[k] != res[0]) for k in (3, 4)))]
 
 
 def _polish(ev, theta, free, h, half):
