@@ -24,6 +24,7 @@ from toolkit.design.selection import design_chart, select_dither
 from toolkit.design.validation import Validation
 from toolkit.friction import CoulombFriction
 from toolkit.friction.karnopp import Karnopp
+from toolkit.identification.fit import Identification
 from toolkit.models.examples import pid_mass, relay_plant, two_mass
 from toolkit.simulation.simulator import simulate, simulate_batch
 from toolkit.studies.sweeps import Robustness, Table
@@ -152,6 +153,13 @@ def _results(bare_design):
             harmonic=k * 1e-8, design_transient=k * 1e-6, design_total=k * 1.1e-5,
             averaged_transient={"cross_elevation_error": k * 1e-6, "elevation_error": k * 0},
             undithered={"cross_elevation_error": 1e-5, "elevation_error": 3e-6}),
+        "Identification": Identification(
+            model=axis, logs=(), values={"mu": 0.0019, "a": None},
+            intervals={"mu": (0.00189, 0.00191), "a": None},
+            errors={"mu": {"jacobian": 1e-5, "bootstrap": 1e-4, "ratio": 2e-5, "step": 1e-4,
+                           "resolution": 1e-3}, "a": None},
+            correlation=None, identified={"mu": True, "a": False}, Ts=2.2e4, Tc=1.9e4,
+            runs=900, dt=5e-4),
         "Evaluation": Evaluation(
             pp_mdeg=1.4, xel_max_mdeg=0.7, el_max_mdeg=0.19, stuck_fraction={0.3: 0.5},
             amplitudes=np.array(AMPLITUDES_DEG_S), xel_max_dither_mdeg=k, el_max_dither_mdeg=k,
@@ -170,7 +178,7 @@ def results(bare_design):
 #: friction laws, settings, parameters, matrices (their dataclass repr is one line)
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
-               "Relaxation", "RunProtocol", "Loop", "Segment"}
+               "Relaxation", "RunProtocol", "Loop", "Segment", "AxisLog", "Replay"}
 
 
 def _public_dataclasses() -> dict[str, type]:

@@ -248,3 +248,16 @@ def test_a_70m_axis_from_encoder_angle_and_motor_current(tmp_path):
     page = (Path(__file__).resolve().parents[2] / "docs" / "guide" / "identify.md").read_text()
     assert f"`mu = {res.values['mu']:.6g}` ({100 * (res.values['mu'] / mu - 1):+.3f} %)" in page
     assert f"`a = {res.values['a']:.6g}` ({100 * (res.values['a'] / a - 1):+.3f} %)" in page
+
+
+@pytest.mark.slow
+def test_the_fit_prints_and_plots_with_units(fitted):
+    from tests.plot_checks import assert_result_figure
+
+    text = repr(fitted)
+    assert text.startswith("Identification of 45-m azimuth") and " N m" in text
+    fig = fitted.plot()
+    assert_result_figure(fig, "45-m azimuth", "identified friction")
+    assert len(fig.axes) == 4  # two logs, two signals each
+    meas, sim = fitted.traces[0]["pinion_torque"]
+    assert meas.shape == sim.shape == fitted.logs[0].t.shape

@@ -164,6 +164,9 @@ class Identification(_summary.Summary):
                 rows.append((f"{k} 95 % interval", f"{lo:.5g} - {hi:.5g}", ""))
             else:
                 rows.append((k, "not identified", ""))
+        rows.append(("Tc, all wheels", self.Tc, "N m"))
+        rows.append(("Ts, all wheels", self.Ts, "N m"))
+        rows.append(("simulation step", self.dt, "ms"))
         rows.append(("logs", ", ".join(lg.name for lg in self.logs), ""))
         rows.append(("simulations", self.runs, ""))
         return f"Identification of {getattr(self.model, 'name', 'the axis')}", rows
