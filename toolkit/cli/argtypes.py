@@ -113,7 +113,9 @@ def quantity(dimension: str, *, minimum: str = "positive"):
             raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
         if minimum == "nonnegative" and not value >= 0.0:
             raise argparse.ArgumentTypeError(f"must be >= 0, got {text.strip()!r}")
-        if dimension in MAXIMUM and abs(value) > MAXIMUM[dimension][0]:
+        # the bound itself is allowed: "1000deg/s" read through its unit lands an ulp
+        # or two either side of the radians the bound was computed in
+        if dimension in MAXIMUM and abs(value) > MAXIMUM[dimension][0] * (1.0 + 1e-12):
             raise argparse.ArgumentTypeError(
                 f"must be <= {MAXIMUM[dimension][1]}, got {text!r}")
         return value

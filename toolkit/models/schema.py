@@ -28,7 +28,7 @@ from toolkit.core.units import MDEG
 __all__ = ["SCHEMA", "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
            "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in", "PLAUSIBLE",
-           "plausibility", "needs_unit", "Shown"]
+           "plausibility", "needs_unit", "Shown", "MAGNITUDES"]
 
 #: the built-in GBT-like model's parameter file
 GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
@@ -408,6 +408,14 @@ def _range_text(kind: str, shown: Shown) -> str:
             f"{')' if hi_open else ']'}{u}{why}")
 
 
+#: the magnitudes (SI) a bounded parameter may have: beyond them the products the
+#: model forms (Tc = mu r F, the loop's gains, the friction's share of the drive
+#: torque) under- or overflow float64 or lose the friction in rounding, so that no
+#: analysis could give a meaningful number; far wider than any real axis (the
+#: plausibility ranges, :data:`PLAUSIBLE`, warn long before)
+MAGNITUDES = (1e-30, 1e30)
+
+
 def _check_scalar(name: str, value, kind: str, shown: Shown) -> float:
     if kind not in _BOUNDS:
         return check.real_scalar(name, value)
@@ -419,6 +427,13 @@ def _check_scalar(name: str, value, kind: str, shown: Shown) -> float:
         raise check.ParameterError(
             name, f"{name} must {'be ' if hi is None else ''}{_range_text(kind, shown)}, "
                   f"got {shown.text(x)}")
+    small, large = MAGNITUDES
+    if x != 0.0 and not small <= abs(x) <= large:
+        u = "" if shown.unit in ("", "1") else f" {shown.unit}"
+        raise check.ParameterError(
+            name, f"{name} = {shown.text(x)} is outside the magnitudes the numerics hold, "
+                  f"{small / shown.factor:.3g} to {large / shown.factor:.3g}{u}; no real "
+                  f"axis comes near them (check the value and its unit)")
     if kind == "count":
         if x != int(x):
             raise check.ParameterError(
