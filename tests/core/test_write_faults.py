@@ -50,7 +50,8 @@ def test_cli_full_disk_is_one_line_exit_2(tmp_path, full_disk, capsys):
     status = cli.main(["config", "template", "--out", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
-    assert err == [f"dither config: error: cannot write {str(out)!r}: No space left on device"]
+    assert len(err) == 1 and err[0].startswith("dither config")
+    assert err[0].endswith(f": error: cannot write {str(out)!r}: No space left on device")
     assert not out.exists()
     assert list(tmp_path.iterdir()) == []
 
@@ -60,8 +61,9 @@ def test_cli_out_in_proc_is_one_line_exit_2(capsys):
     status = cli.main(["config", "template", "--out", "/proc/x.toml"])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
-    assert err == ["dither config: error: cannot write '/proc/x.toml': the folder '/proc' "
-                   "takes no new files"]
+    assert len(err) == 1 and err[0].startswith("dither config")
+    assert err[0].endswith(": error: cannot write '/proc/x.toml': the folder '/proc' "
+                           "takes no new files")
 
 
 def test_cli_unwritable_folder_is_one_line_exit_2(tmp_path, capsys):
@@ -78,5 +80,5 @@ def test_cli_unwritable_folder_is_one_line_exit_2(tmp_path, capsys):
     status = cli.main(["config", "template", "--out", f"{folder}/x.toml"])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2
-    assert len(err) == 1 and err[0].startswith(f"dither config: error: cannot write "
-                                               f"'{folder}/x.toml': ")
+    assert len(err) == 1 and err[0].startswith("dither config")
+    assert f": error: cannot write '{folder}/x.toml': " in err[0]

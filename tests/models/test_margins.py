@@ -54,7 +54,11 @@ def test_stable_margins_unchanged(axis34):
         m = model.margins()
         assert m.stable and m.unstable_loop is None and m.instability is None
         assert m.unstable_poles.size == 0
-        assert tuple(getattr(m, k) for k in MARGIN_FIELDS) == BEFORE[name]
+        # to 1e-12: the crossover is a root found by iteration, whose last digit moves
+        # with the BLAS and LAPACK builds (measured: one unit in the 16th digit)
+        for k, want in zip(MARGIN_FIELDS, BEFORE[name], strict=True):
+            got = getattr(m, k)
+            assert got == want or abs(got - want) <= 1e-12 * abs(want), (name, k, got, want)
 
 
 @pytest.mark.parametrize("over", [{"position_bandwidth": 50.0}, {"position_bandwidth": 3.0},
