@@ -30,7 +30,13 @@ def _quarter_wave(F, A, breaks=()):
 @pytest.mark.parametrize("wave", friction.WAVEFORMS)
 def test_dithered_df_equals_quadrature_of_the_smooth_image(wave):
     law = friction.DitheredFriction(TC, D0, waveform=wave)
-    closed = law.describing_function(AMPS)
+    closed = friction.dithered_describing_function(AMPS, TC, D0, waveform=wave)
+    # the element gives the same, except that an exact zero (the square wave's, A <= d0)
+    # stands as ZERO_GAIN Tc / d0 for python-control's -1/N
+    zero = closed == 0.0
+    assert np.array_equal(law.describing_function(AMPS),
+                          np.where(zero, friction.ZERO_GAIN * TC / D0, closed))
+    assert zero.any() == (wave == "square")
     for A, n in zip(AMPS, closed, strict=True):
         breaks = [math.asin(D0 / A)] if A > D0 else []
         quad = _quarter_wave(lambda u: float(law(u)), A, breaks)
@@ -68,6 +74,9 @@ def test_analytic_df_matches_python_control_numeric_df(name):
     A = np.array([0.23, 0.61, 2.4])
     numeric = ct.describing_function(fast, A, num_points=2001, try_method=False)
     analytic = law.describing_function(A)
+    if name == "square":  # zero below d0: the element's stand-in (ZERO_GAIN Tc / d0)
+        assert analytic[0] == friction.ZERO_GAIN * TC / D0 and numeric[0] == 0.0
+        A, numeric, analytic = A[1:], numeric[1:], analytic[1:]
     assert np.max(np.abs(numeric.imag)) < 1e-12  # static odd law: no phase
     np.testing.assert_allclose(numeric.real, analytic, rtol=PC_TOL[name])
     # and python-control picks up the analytic method by itself

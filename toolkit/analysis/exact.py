@@ -24,8 +24,10 @@ import math
 
 import numpy as np
 
+from toolkit.analysis.curve import RTOL as CURVE_RTOL
+from toolkit.analysis.curve import CurveLoop, curve_sliding
 from toolkit.analysis.harmonic import df_start
-from toolkit.analysis.hybrid import HybridLoop, PhaseEnd, sample_segment
+from toolkit.analysis.hybrid import HybridLoop, PhaseEnd
 from toolkit.analysis.loops import friction_gain_class, relative_degree, sliding
 from toolkit.analysis.results import LimitCycle, Motion, Orbit
 from toolkit.core import checks as check
@@ -73,6 +75,13 @@ class ExactSearch:
     jacobian : {"exact", "fd"}
         The return map's Jacobian: transition and saltation matrices, or central
         differences (a check of the exact one).
+    law : Stribeck, optional
+        A Stribeck law whose slips follow its curve and viscous term
+        (:class:`toolkit.analysis.curve.CurveLoop`); None for the affine slips of
+        Coulomb friction at ``Tc``.
+    hysteresis : float
+        Half-width of a relay's hysteresis, rad/s (0: none; then ``Ts = Tc``): the relay
+        loop's switching orbit, reversals at ``v = -c`` and ``v = +c``.
 
     Attributes
     ----------
@@ -94,16 +103,22 @@ class ExactSearch:
     """
 
     def __init__(self, loop, *, Tc, Ts, max_events, grid_step=None, max_phase_time=None,
-                 samples=ORBIT_SAMPLES, band=0.0, jacobian="exact"):
+                 samples=ORBIT_SAMPLES, band=0.0, jacobian="exact", law=None,
+                 hysteresis=0.0):
         self.loop, self.Tc, self.Ts = loop, Tc, Ts
+        self.hysteresis = float(hysteresis)
         self.max_events, self.grid_step, self.max_phase_time = (max_events, grid_step,
                                                                 max_phase_time)
         self.samples, self.band, self.jacobian = samples, band, jacobian
+        self.law = law
         self.gain = friction_gain_class(loop)
-        self.sliding_velocity, sl_stable = sliding(loop, Tc=Tc)
+        if law is None:
+            self.sliding_velocity, sl_stable = sliding(loop, Tc=Tc)
+        else:
+            self.sliding_velocity, sl_stable = curve_sliding(loop, law=law)
         self.base = dict(method="exact", sliding_velocity=self.sliding_velocity,
                          sliding_stable=sl_stable)
-        self.switching = self.gain <= 0
+        self.switching = self.gain <= 0 or self.hysteresis > 0.0
         self.notes = []
         self.start = "the start x0"
         self.hybrid = self.U = self.xc = None
@@ -133,9 +148,18 @@ class ExactSearch:
         if refused is not None:
             return refused
         loop = self.loop
-        self.hybrid = HybridLoop(loop, Tc=self.Tc, Ts=self.Ts, grid_step=self.grid_step,
-                                 max_phase_time=self.max_phase_time, band=self.band,
-                                 switching=self.switching)
+        if self.law is None:
+            self.hybrid = HybridLoop(loop, Tc=self.Tc, Ts=self.Ts, grid_step=self.grid_step,
+                                     max_phase_time=self.max_phase_time, band=self.band,
+                                     switching=self.switching, hysteresis=self.hysteresis)
+        else:
+            self.hybrid = CurveLoop(loop, law=self.law, grid_step=self.grid_step,
+                                    max_phase_time=self.max_phase_time, band=self.band,
+                                    switching=self.switching)
+            self.notes.append(
+                f"slip phases on the Stribeck curve (vs = {self.law.vs:.6g} rad/s, delta = "
+                f"{self.law.delta:.6g}) with viscous friction sigma2 = {self.law.sigma2:.6g} "
+                f"N m s/rad, integrated (DOP853, relative tolerance {CURVE_RTOL:g})")
         self.U, self.xc = _reduced_basis(loop)
         x = self._start_state(x0)
         end, x, segs = self.hybrid.start(x)
@@ -162,6 +186,10 @@ class ExactSearch:
         what = (f"relative degree {r} from friction to velocity" if self.gain == 0 else
                 "C_v B_f < 0 (the friction's first effect on the velocity it reads is to "
                 "speed it up)")
+        if self.hysteresis > 0.0:
+            self.notes.append(f"relay with hysteresis: a slip reverses when the velocity "
+                              f"crosses -+{self.hysteresis:.6g} rad/s, nothing sticks")
+            return None
         if Ts != Tc:
             return LimitCycle(False, motion=Motion.UNDECIDED, reason=(
                 f"outside the exact method: with {what} the friction cannot hold the "
@@ -219,6 +247,9 @@ class ExactSearch:
             The number of zero-velocity events.
         """
         xx = self.xc + self.U @ z
+        if self.hysteresis:  # the section of the side: v = -side c
+            lp = self.loop
+            xx = xx + lp.c * (self.hybrid.section_level(self.side) / (lp.c @ lp.c))
         segs, pv = [], self.side
         for _ in range(k):
             end, xx, sg = self.hybrid.advance(xx, pv)
@@ -489,7 +520,7 @@ class ExactSearch:
 @keywords
 def predict_exact(loop, *, Tc, Ts, x0=None, max_events=400, grid_step=None,
                   max_phase_time=None, samples=ORBIT_SAMPLES, band=0.0,
-                  jacobian="exact") -> LimitCycle:
+                  jacobian="exact", law=None, hysteresis=0.0) -> LimitCycle:
     """The exact limit cycle of a split loop (``method="exact"``).
 
     Parameters
@@ -513,6 +544,11 @@ def predict_exact(loop, *, Tc, Ts, x0=None, max_events=400, grid_step=None,
         Velocity band at which a slip ends, rad/s.
     jacobian : {"exact", "fd"}
         The return map's Jacobian: exact, or by central differences.
+    law : Stribeck, optional
+        A Stribeck law, whose slips follow its curve and viscous term; None: Coulomb
+        friction ``Tc`` in every slip.
+    hysteresis : float
+        Half-width of a relay's hysteresis, rad/s (0: none).
 
     Returns
     -------
@@ -526,7 +562,7 @@ def predict_exact(loop, *, Tc, Ts, x0=None, max_events=400, grid_step=None,
     """
     return ExactSearch(loop, Tc=Tc, Ts=Ts, max_events=max_events, grid_step=grid_step,
                        max_phase_time=max_phase_time, samples=samples, band=band,
-                       jacobian=jacobian).run(x0)
+                       jacobian=jacobian, law=law, hysteresis=hysteresis).run(x0)
 
 
 def _why(end, v_sl, hyb, start, segs):
@@ -573,7 +609,7 @@ def _sample_orbit(hyb, segs, samples):
     t0 = 0.0
     for sg in segs:
         npts = max(32, int(math.ceil(samples * sg.duration / total)) + 1)
-        t, X = sample_segment(hyb.flow_of(sg), x0=sg.x0, duration=sg.duration, npts=npts)
+        t, X = hyb.sample(sg, npts)
         ts.append(t0 + t)
         Xs.append(X)
         Ts_.append(hyb.friction_along(sg, X))
@@ -585,8 +621,7 @@ def _sample_orbit(hyb, segs, samples):
     Y = X @ loop.C.T + U_in @ loop.D.T
     Y[stuck, loop.i_v] = 0.0  # held at zero (removes rounding of the constrained flow)
     # total shift along the invariant directions over the period (ramping outputs)
-    x_end = sample_segment(hyb.flow_of(segs[-1]), x0=segs[-1].x0, duration=segs[-1].duration,
-                           npts=2)[1][-1]
+    x_end = hyb.sample(segs[-1], 2)[1][-1]
     if loop.N0.size:
         shift = loop.N0 @ (loop.N0.T @ (x_end - segs[0].x0))
     else:

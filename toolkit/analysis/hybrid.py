@@ -89,12 +89,17 @@ class HybridLoop:
     switching : bool
         True for a relay whose output does not act directly on the velocity: every zero
         crossing reverses the slip and nothing sticks.
+    hysteresis : float
+        Half-width ``c`` of a relay's hysteresis, rad/s (0: none). With it the relay
+        (``switching``) reverses a slip of sign ``s`` when ``s v`` falls to ``-c``, not
+        at zero velocity.
     """
 
     def __init__(self, loop: Loop, *, Tc: float, Ts: float, grid_step=None,
-                 max_phase_time=None, band=0.0, switching=False):
+                 max_phase_time=None, band=0.0, switching=False, hysteresis=0.0):
         self.loop = loop
         self.band = float(band)
+        self.hysteresis = float(hysteresis)
         self.Tc, self.Ts = float(Tc), float(Ts)
         #: True for a relay whose output does not act directly on the velocity (relative
         #: degree above one, or ``C_v B_f < 0``): every zero crossing reverses the slip and
@@ -135,7 +140,8 @@ class HybridLoop:
         self.tmax = float(max_phase_time)
         # a slip ends when s v falls to the band (0 in the continuous limit)
         self.slip = {
-            s: Flow(A, g - s * self.Tc * b, np.append(s * c, s * loop.dv - self.band)[None, :],
+            s: Flow(A, g - s * self.Tc * b,
+                    np.append(s * c, s * loop.dv - self.band + self.hysteresis)[None, :],
                     self.h)
             for s in (1, -1)
         }
@@ -143,17 +149,33 @@ class HybridLoop:
         self.stick = Flow(self.A_stick, self.w_stick, rows, self.h)
 
     # --- one event: from a zero-velocity state to the next zero-velocity state ---------
-    def to_section(self, x):
-        """Project onto the section v = 0: along the friction input direction (the stuck
+    def section_level(self, s):
+        """The velocity at which a slip of sign ``s`` ends: 0, or ``-s c`` for a relay
+        with hysteresis ``c``.
+
+        Parameters
+        ----------
+        s : int
+            The slip's direction.
+        """
+        return -s * self.hysteresis
+
+    def to_section(self, x, s=0):
+        """Project onto the section v = 0 (``v = -s c`` for a relay with hysteresis,
+        after a slip of sign ``s``): along the friction input direction (the stuck
         manifold of a relative-degree-one loop), orthogonally for a switching relay.
 
         Parameters
         ----------
         x : ndarray
             A state of the loop, in its balanced coordinates.
+        s : int
+            The direction of the slip that ended at ``x`` (for the hysteresis).
         """
         lp = self.loop
         if self.switching:
+            if self.hysteresis:
+                return x - lp.c * ((lp.velocity(x) - self.section_level(s)) / (lp.c @ lp.c))
             return x - lp.c * ((lp.velocity(x)) / (lp.c @ lp.c))
         return x - lp.b * (lp.velocity(x) / lp.cb)
 
@@ -221,15 +243,15 @@ class HybridLoop:
                 xa = xa_b
                 td = self.loop.applied(xa[:-1])
             s = 1 if td > 0 else -1
-        ev = self.slip[s].first_event(xa, self.tmax)
+        ev = self.slip_event(xa, s)
         if ev is None:
             segs.append(Segment("slip", s, xa[:-1], self.tmax))
             return PhaseEnd.SLIDING, xa[:-1], segs
-        tau, xa_e, _ = ev
+        tau, xa_e = ev
         if self.switching and not tau > 0:
             return PhaseEnd.GRAZING, xa[:-1], segs
         segs.append(Segment("slip", s, xa[:-1], tau))
-        return PhaseEnd.SECTION, self.to_section(xa_e[:-1]), segs
+        return PhaseEnd.SECTION, self.to_section(xa_e[:-1], s), segs
 
     def start(self, x0):
         """From an arbitrary state to the first zero-velocity state.
@@ -245,11 +267,11 @@ class HybridLoop:
         if v == 0.0:
             return PhaseEnd.SECTION, x0, []
         s = 1 if v > 0 else -1
-        ev = self.slip[s].first_event(np.append(x0, 1.0), self.tmax)
+        ev = self.slip_event(np.append(x0, 1.0), s)
         if ev is None:
             return PhaseEnd.SLIDING, x0, [Segment("slip", s, x0, self.tmax)]
-        tau, xa_e, _ = ev
-        return PhaseEnd.SECTION, self.to_section(xa_e[:-1]), [Segment("slip", s, x0, tau)]
+        tau, xa_e = ev
+        return PhaseEnd.SECTION, self.to_section(xa_e[:-1], s), [Segment("slip", s, x0, tau)]
 
     def jacobian(self, segs):
         """Jacobian of the map from the first segment's start to the last one's end.
@@ -272,25 +294,74 @@ class HybridLoop:
         Pr = self.reset
         J = np.eye(n)
         for i, sg in enumerate(segs):
-            fl = self.flow_of(sg)
-            E = expm(fl.M * sg.duration)
-            A, w = fl.M[:n, :n], fl.M[:n, n]
-            xm = E[:n, :n] @ sg.x0 + E[:n, n]
-            fm = A @ xm + w
+            Phi, xm, fm = self.transition(sg)
             if sg.kind == "slip":
                 grad, R = sg.sign * lp.c, Pr
             else:
                 grad, R = (-self.q if self.q @ xm + self.q0 > 0 else self.q), np.eye(n)
             den = grad @ fm
             if i + 1 < len(segs):
-                nx = segs[i + 1]
-                fn = self.flow_of(nx)
-                fp = fn.M[:n, :n] @ nx.x0 + fn.M[:n, n]
+                fp = self.field_at_start(segs[i + 1])
                 S = R + np.outer(fp - R @ fm, grad) / den
             else:
                 S = R @ (np.eye(n) - np.outer(fm, grad) / den)
-            J = S @ E[:n, :n] @ J
+            J = S @ Phi @ J
         return J
+
+    # --- the phase flows: affine here; a subclass may give the slip another law ------
+    def slip_event(self, xa, s):
+        """The end of a slip of sign ``s`` from the augmented state ``xa``: ``(tau,
+        xa_end)``, or None when it does not end within ``tmax``.
+
+        Parameters
+        ----------
+        xa : ndarray
+            The augmented state ``[x, 1]`` at the start of the slip.
+        s : int
+            The slip's direction, +1 or -1.
+        """
+        ev = self.slip[s].first_event(xa, self.tmax)
+        return None if ev is None else ev[:2]
+
+    def transition(self, seg):
+        """``(Phi, x_end, f_end)`` of a phase: its transition matrix, its end state and
+        the vector field there.
+
+        Parameters
+        ----------
+        seg : Segment
+            The phase.
+        """
+        n = self.loop.n
+        fl = self.flow_of(seg)
+        E = expm(fl.M * seg.duration)
+        A, w = fl.M[:n, :n], fl.M[:n, n]
+        xm = E[:n, :n] @ seg.x0 + E[:n, n]
+        return E[:n, :n], xm, A @ xm + w
+
+    def field_at_start(self, seg):
+        """The vector field at the start of a phase.
+
+        Parameters
+        ----------
+        seg : Segment
+            The phase.
+        """
+        n = self.loop.n
+        fn = self.flow_of(seg)
+        return fn.M[:n, :n] @ seg.x0 + fn.M[:n, n]
+
+    def sample(self, seg, npts):
+        """``(t, X)``: the states of a phase at ``npts`` evenly spaced times.
+
+        Parameters
+        ----------
+        seg : Segment
+            The phase.
+        npts : int
+            Samples, both ends included.
+        """
+        return sample_segment(self.flow_of(seg), x0=seg.x0, duration=seg.duration, npts=npts)
 
     def flow_of(self, seg):
         return self.stick if seg.kind == "stick" else self.slip[seg.sign]

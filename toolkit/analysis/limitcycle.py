@@ -86,10 +86,14 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         each method covers). Other inputs are exogenous. A model with ``.plant``
         and ``.friction`` (``toolkit.models.telescope.gbt()``) may be given instead, with
         ``friction`` omitted.
-    friction : Karnopp or CoulombFriction
+    friction : Karnopp, Stribeck or CoulombFriction
         The law: Coulomb level ``Tc`` (N m) and stiction ``Ts`` (N m, ``Ts = Tc`` when
         absent, which makes it a relay). The band ``vc`` of a Karnopp law is not used:
-        the exact method is the continuous limit ``vc -> 0``.
+        the exact method is the continuous limit ``vc -> 0``. A Stribeck law is treated
+        whole by both methods: the exact method integrates its slips on the curve with
+        the viscous term (:mod:`toolkit.analysis.curve`, exponent ``delta >= 1``), the
+        describing function is the curve's. A LuGre law is refused (ParameterError):
+        neither method represents its bristle state.
     rate : float, optional
         The tracking rate, rad/s (> 0), for the plant's input ``rate`` (a telescope
         tracking, e.g. ``5.2e-6``); the same as ``inputs={"rate": rate}``, which it may
@@ -227,7 +231,9 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
     plant, friction = model_parts(plant, friction)
     if feedback == 1:
         plant = flip_friction_input(plant)
-    Tc, Ts = friction_levels(friction)
+    curve = _curve_law(friction, method)
+    hysteresis = _relay_hysteresis(friction, method)
+    Tc, Ts = (friction.b, friction.b) if hysteresis else friction_levels(friction)
     loop = loop_from_plant(plant, inputs=with_rate(inputs, rate=rate))
     check_loop_resolved(loop, Tc=Tc)
     if omega is not None:
@@ -256,6 +262,10 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         max_phase_time = check.positive("max_phase_time", max_phase_time)
     if samples is not None:
         samples = check.integer("samples", samples, minimum=100)
+    if hysteresis and not (isinstance(band, int | float) and band == 0):
+        raise check.ParameterError(
+            "band", f"band must be 0 for a relay with hysteresis (it switches at -+c, "
+                    f"there is no stick band), got {band!r}")
     if isinstance(band, str):
         check.choice("band", band, ("law",))
         band = getattr(friction, "vc", None)
@@ -265,7 +275,51 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
     band = check.nonnegative("band", band)
     return _named(predict_exact(loop, Tc=Tc, Ts=Ts, x0=x0, max_events=max_events,
                                 grid_step=grid_step, max_phase_time=max_phase_time,
-                                samples=samples, band=band), name)
+                                samples=samples, band=band, law=curve,
+                                hysteresis=hysteresis), name)
+
+
+def _relay_hysteresis(friction, method):
+    """The hysteresis half-width of a relay with hysteresis (0.0 for any other law); the
+    relay elements that a method cannot treat are refused by name."""
+    name = type(friction).__name__
+    if name not in ("RelayHysteresis", "DeadZoneRelay"):
+        return 0.0
+    # the elements subclass python-control's class: imported only when one is given
+    from toolkit.friction.elements import DeadZoneRelay, RelayHysteresis
+
+    if isinstance(friction, DeadZoneRelay):
+        raise check.ParameterError(
+            "friction", f"friction: method={method!r} does not treat a relay with a dead zone "
+                        f"({friction!r}: a third, zero-output phase); use its describing "
+                        f"function with control.describing_function_response")
+    if isinstance(friction, RelayHysteresis) and method == "df":
+        raise check.ParameterError(
+            "friction", f"friction: method='df' does not treat a relay with hysteresis "
+                        f"({friction!r}; its bias-plus-sinusoid describing function is not "
+                        f"implemented); use method='exact' or its describing function with "
+                        f"control.describing_function_response")
+    return float(friction.c) if isinstance(friction, RelayHysteresis) else 0.0
+
+
+def _curve_law(friction, method):
+    """The Stribeck law whose curve the exact method integrates (None for a law whose
+    slips are Coulomb friction); a law that a method cannot treat is refused by name."""
+    if isinstance(friction, LuGre):
+        raise check.ParameterError(
+            "friction",
+            f"friction: method={method!r} does not treat the LuGre law (its bristle "
+            f"deflection is a state of the friction, which neither the stick-slip orbit of "
+            f"a static law nor a static describing function has); got {friction!r}. Use "
+            f"the reference simulator (toolkit.simulation.simulator.simulate), or its "
+            f"static steady-state characteristic friction.stribeck")
+    if isinstance(friction, Stribeck) and method == "exact":
+        from toolkit.analysis.curve import check_curve_law
+
+        if friction.Ts == friction.Tc and friction.sigma2 == 0.0:
+            return None  # the curve is the constant Tc: the paper's law exactly
+        return check_curve_law(friction, method=method)
+    return None
 
 
 def _named(result: LimitCycle, name: str) -> LimitCycle:

@@ -25,7 +25,8 @@ from toolkit.friction.formulas import (  # noqa: F401
     smooth_image,
 )
 
-_ELEMENTS = ("FrictionElement", "CoulombFriction", "DitheredFriction")
+_ELEMENTS = ("FrictionElement", "CoulombFriction", "DitheredFriction", "RelayHysteresis",
+             "DeadZoneRelay", "ZERO_GAIN")
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",

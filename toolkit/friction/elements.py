@@ -20,7 +20,20 @@ from toolkit.friction.formulas import (
     linear_gain,
 )
 
-__all__ = ["FrictionElement", "CoulombFriction", "DitheredFriction"]
+__all__ = ["FrictionElement", "CoulombFriction", "DitheredFriction", "RelayHysteresis",
+           "DeadZoneRelay", "ZERO_GAIN"]
+
+#: the gain that stands for an exact zero of a describing function, relative to the
+#: element's gain scale (``Tc / d0``, ``b / d``): ``2**-30``, about 9.3e-10.
+#: python-control's ``describing_function_response`` draws ``-1/N`` and would meet
+#: ``-1/0`` (NaN, which its intersection test lets through as (nan, nan)
+#: intersections); ``-1/N`` of this gain is finite, about 1.1e9 times the element's
+#: scale along the negative real axis (the direction in which ``-1/N`` leaves for
+#: infinity as ``N`` falls to zero), and far enough from the rest of the locus that the
+#: rounding of python-control's segment test (about 1e-16 of the segment's length)
+#: cannot make a crossing of a finite Nyquist curve. A loop would have to have a gain of
+#: about 1e9 at the crossing to tell it from zero.
+ZERO_GAIN = 2.0**-30
 
 
 @keywords
@@ -78,7 +91,19 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
                      f"amplitude at the law's input, rad/s), got {check.show_value(A)} with "
                      f"minimum {np.nanmin(a):g}")
         with np.errstate(invalid="ignore", divide="ignore"):
-            return check.scalar_or_array(self._describing_function(a), dtype=float)
+            N = np.asarray(self._describing_function(a))
+        zero = N == 0
+        if np.any(zero):  # an exact zero: see ZERO_GAIN
+            N = np.where(zero, self._zero_gain(), N)
+        return check.scalar_or_array(N, dtype=complex if np.iscomplexobj(N) else float)
+
+    def _zero_gain(self):
+        """What stands for an exact zero of the describing function (:data:`ZERO_GAIN`
+        times the element's gain scale, in the direction ``-1/N`` leaves in)."""
+        return ZERO_GAIN * self._gain_scale()
+
+    def _gain_scale(self):  # pragma: no cover - only elements whose DF vanishes
+        raise NotImplementedError
 
     def numeric_describing_function(self, A, num_points=10000):
         """First harmonic of ``F(A sin theta)`` by the rectangle rule, vectorised.
@@ -179,6 +204,9 @@ class DitheredFriction(FrictionElement):
     def _describing_function(self, A):
         return self._df(A, self.Tc, self.d0)
 
+    def _gain_scale(self):
+        return self.Tc / self.d0
+
     def linear_gain(self) -> float:
         """``dF_hat/du`` at 0 = ``-linear_gain(Tc, d0, waveform)``, N m per rad/s."""
         return -linear_gain(self.Tc, self.d0, waveform=self.waveform)
@@ -204,6 +232,171 @@ class DitheredFriction(FrictionElement):
         return f"DitheredFriction(Tc={self.Tc!r}, d0={self.d0!r}, waveform={self.waveform!r})"
 
 
-for _cls in (FrictionElement, CoulombFriction, DitheredFriction):
+@keywords
+class RelayHysteresis(FrictionElement):
+    """A relay with hysteresis, as python-control's ``relay_hysteresis_nonlinearity(b, c)``.
+
+    The output is ``b`` once the input has risen above ``c`` and ``-b`` once it has
+    fallen below ``-c``; in between it keeps its branch (the lower one, ``-b``, at first,
+    as python-control's). In the toolkit's loops it stands where the friction does:
+    the plant's ``friction`` input receives ``-F(v)`` (negative feedback), and
+    :func:`toolkit.analysis.limitcycle.predict_limit_cycle` (``method="exact"``) finds its
+    switching orbit exactly (Tsypkin, Hamel: the relay switches at ``v = -c`` and
+    ``v = +c``).
+
+    Parameters
+    ----------
+    b : float
+        Output amplitude (N m, or the unit of the loop's input), > 0.
+    c : float
+        Hysteresis half-width (rad/s, or the unit of the input it reads), > 0.
+
+    Notes
+    -----
+    Describing function: ``N(A) = (4 b / (pi A)) (sqrt(1 - (c/A)^2) - j c/A)`` for
+    ``A >= c``, python-control's expression (FBS2e, example 10.12); ``-1/N`` is the
+    horizontal half-line ``-(pi / 4b) (sqrt(A^2 - c^2) + j c)``, which ends at
+    ``-j pi c / (4 b)`` for ``A = c``. For ``A < c`` the relay never switches (its
+    output's first harmonic is zero, :meth:`first_harmonic`), and there is no locus:
+    python-control's class gives NaN, which its intersection search turns into (nan,
+    nan) intersections. Here ``describing_function`` holds ``N(A) = N(c)`` for
+    ``A < c``: ``-1/N`` stays at the end of the locus, the polyline that
+    ``describing_function_response`` draws is the true locus, and no intersection is
+    found below ``c`` (no cycle exists there). Not static (``_isstatic()`` is False), as
+    python-control's.
+    """
+
+    def __init__(self, b, c):
+        super().__init__()
+        self.b = check.positive("b", b)
+        self.c = check.positive("c", c)
+        self.branch = -1
+
+    def _isstatic(self):
+        return False
+
+    def _law(self, u):
+        """The relay along the inputs ``u`` in order (its branch carried from one to the
+        next and kept)."""
+        flat = np.asarray(u, dtype=float).ravel()
+        out = np.empty(flat.size)
+        br = self.branch
+        for k, x in enumerate(flat):
+            if x > self.c:
+                br = 1
+            elif x < -self.c:
+                br = -1
+            out[k] = br * self.b if x == x else np.nan
+        self.branch = br
+        return out.reshape(np.shape(u))
+
+    def first_harmonic(self, A):
+        """The first-harmonic gain of the relay's output under ``A sin``: the describing
+        function for ``A >= c``, exactly 0 below (the relay does not switch).
+
+        Parameters
+        ----------
+        A : float or array_like
+            Amplitudes, rad/s, >= 0.
+        """
+        a = check.finite_array("A", A, nonneg=True)
+        return check.scalar_or_array(np.where(a < self.c, 0j, self._hysteresis_df(a)),
+                                     dtype=complex)
+
+    def _hysteresis_df(self, A):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r = self.c / A
+            return (4 * self.b / (np.pi * A)) * (np.sqrt(np.maximum(1 - r * r, 0.0)) - 1j * r)
+
+    def _describing_function(self, A):
+        return self._hysteresis_df(np.where(A < self.c, self.c, A))
+
+    def numeric_describing_function(self, A, num_points=10000):
+        """First harmonic of the relay's output over one period of ``A sin theta`` from
+        ``theta = 0``, on the branch the sinusoid settles to (the rectangle rule of
+        ``control.describing_function``).
+
+        Parameters
+        ----------
+        A : float or array_like
+            Amplitudes (rad/s), > 0.
+        num_points : int
+            Phases per period, >= 4.
+
+        Returns
+        -------
+        complex or numpy.ndarray of complex
+            ``N(A)``, shaped like ``A``.
+        """
+        a = check.finite_array("A", A, positive_=True)
+        num_points = check.integer("num_points", num_points, minimum=4)
+        theta, dtheta = np.linspace(0.0, 2 * np.pi, int(num_points), endpoint=False,
+                                    retstep=True)
+        out = np.empty(a.size, dtype=complex)
+        for k, aa in enumerate(a.ravel()):
+            x = aa * np.sin(theta)
+            # a sinusoid that reaches -c first leaves the relay on its lower branch at
+            # theta = 0 (python-control runs one period first for the same reason)
+            y = np.empty_like(x)
+            br = -1
+            for i, xi in enumerate(x):
+                if xi > self.c:
+                    br = 1
+                elif xi < -self.c:
+                    br = -1
+                y[i] = br * self.b
+            proj = (y @ np.stack([np.sin(theta), np.cos(theta)], axis=1)) * dtheta / (
+                np.pi * aa)
+            out[k] = proj[0] + 1j * proj[1]
+        return check.scalar_or_array(out.reshape(a.shape))
+
+    def __repr__(self):
+        return f"RelayHysteresis(b={self.b!r}, c={self.c!r})"
+
+
+@keywords
+class DeadZoneRelay(FrictionElement):
+    """A relay with a dead zone: ``F(u) = b sgn(u)`` for ``|u| > d``, 0 within.
+
+    Parameters
+    ----------
+    b : float
+        Output amplitude (N m), > 0.
+    d : float
+        Dead-zone half-width (rad/s), > 0.
+
+    Notes
+    -----
+    Describing function ``N(A) = (4 b / (pi A)) sqrt(1 - (d/A)^2)`` for ``A > d``, zero
+    for ``A <= d`` (Gelb and Vander Velde 1968), the zero given as :data:`ZERO_GAIN`
+    ``b/d`` (real, the direction in which ``-1/N`` leaves along the negative real axis).
+    The square-dithered Coulomb law (:class:`DitheredFriction` with ``waveform="square"``)
+    is this element with ``b = Tc``, ``d = d0``. The exact limit-cycle method does not
+    treat it (it has a third, zero-output phase).
+    """
+
+    def __init__(self, b, d):
+        super().__init__()
+        self.b = check.positive("b", b)
+        self.d = check.positive("d", d)
+
+    def _law(self, u):
+        return np.where(np.abs(u) > self.d, self.b * np.sign(u), np.where(u == u, 0.0, np.nan))
+
+    def _describing_function(self, A):
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r = self.d / A
+            N = (4 * self.b / (np.pi * A)) * np.sqrt(np.maximum(1 - r * r, 0.0))
+        return np.where(A <= self.d, 0.0, N)
+
+    def _gain_scale(self):
+        return self.b / self.d
+
+    def __repr__(self):
+        return f"DeadZoneRelay(b={self.b!r}, d={self.d!r})"
+
+
+for _cls in (FrictionElement, CoulombFriction, DitheredFriction, RelayHysteresis,
+             DeadZoneRelay):
     _cls.__module__ = "toolkit.friction.formulas"
 del _cls
