@@ -50,11 +50,11 @@ from __future__ import annotations
 import math
 from functools import cache
 
-import control as ct
 import numpy as np
 
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
+from toolkit.friction.elements import FrictionElement
 from toolkit.friction.formulas import (
     WAVEFORMS,
     bias_describing_function,
@@ -289,42 +289,55 @@ def stribeck_dithered_describing_function(A, law, d0, *, waveform="sine"):
 
 
 @keywords
-class StribeckFriction(ct.DescribingFunctionNonlinearity):
+class StribeckFriction(FrictionElement):
     """The Stribeck law as an odd static element ``F(u)`` for python-control's DF tools.
+
+    Follows the conventions of :class:`toolkit.friction.formulas.FrictionElement`
+    (vectorised, NaN in gives NaN out, python-control's error for a negative amplitude).
 
     Parameters
     ----------
     law : Stribeck or LuGre
         The friction law (a LuGre law stands for its steady-state characteristic,
-        the Stribeck law).
+        the Stribeck law: a static element has no bristle state).
     """
 
     def __init__(self, law):
         super().__init__()
         self.law = _law(law)
+        self.Tc = self.law.Tc
 
-    def __call__(self, u):
-        return self.law.steady(u)
+    def _law(self, u):
+        law = self.law
+        au = np.abs(u)
+        g = law.Tc + (law.Ts - law.Tc) * np.exp(-((au / law.vs) ** law.delta))
+        return np.sign(u) * g + law.sigma2 * u
 
-    def _isstatic(self):
-        return True
-
-    def describing_function(self, A):
-        return stribeck_describing_function(A, self.law)
+    def _describing_function(self, A):
+        out = np.full(A.shape, np.nan)
+        ok = np.isfinite(A) & (A > 0)
+        if ok.any():
+            out[ok] = stribeck_describing_function(A[ok], self.law)
+        return np.where(A == 0, np.inf, out)  # the relay at the stiction level
 
     def __repr__(self):
         return f"StribeckFriction({self.law!r})"
 
 
 @keywords
-class DitheredStribeckFriction(ct.DescribingFunctionNonlinearity):
+class DitheredStribeckFriction(FrictionElement):
     """The dithered Stribeck law (its smooth image) as an odd static element.
+
+    Follows the conventions of :class:`toolkit.friction.formulas.FrictionElement`. At
+    ``A = 0`` the describing function is the image's slope at zero, evaluated at
+    ``A = 1e-9 d0`` (its relative change from ``A = 0`` is of order ``(A/d0)^2``, below
+    the rounding of a double).
 
     Parameters
     ----------
     law : Stribeck or LuGre
         The friction law (a LuGre law stands for its steady-state characteristic,
-        the Stribeck law).
+        the Stribeck law: a static element has no bristle state).
     d0 : float
         Dither amplitude at the law's input (sigma for "gaussian"), rad/s, > 0.
     waveform : {"sine", "triangle", "square", "gaussian"}
@@ -334,17 +347,29 @@ class DitheredStribeckFriction(ct.DescribingFunctionNonlinearity):
     def __init__(self, law, d0, *, waveform="sine"):
         super().__init__()
         self.law = _law(law)
+        self.Tc = self.law.Tc
         self.d0 = check.positive("d0", d0)
         self.waveform = check.choice("waveform", waveform, WAVEFORMS)
 
-    def __call__(self, u):
-        return -stribeck_smooth_image(u, self.law, self.d0, waveform=self.waveform)
+    def _law(self, u):
+        out = np.full(np.shape(u), np.nan)
+        ok = np.isfinite(u)
+        if np.any(ok):
+            out[ok] = -np.asarray(stribeck_smooth_image(np.asarray(u)[ok], self.law, self.d0,
+                                                        waveform=self.waveform))
+        return out[()] if out.ndim == 0 else out
 
-    def _isstatic(self):
-        return True
+    def _describing_function(self, A):
+        out = np.full(A.shape, np.nan)
+        ok = np.isfinite(A)
+        if ok.any():
+            a = np.maximum(A[ok], 1e-9 * self.d0)
+            out[ok] = stribeck_dithered_describing_function(a, self.law, self.d0,
+                                                            waveform=self.waveform)
+        return out
 
-    def describing_function(self, A):
-        return stribeck_dithered_describing_function(A, self.law, self.d0, waveform=self.waveform)
+    def _gain_scale(self):
+        return self.Tc / self.d0
 
     def __repr__(self):
         return f"DitheredStribeckFriction({self.law!r}, d0={self.d0!r}, {self.waveform!r})"
