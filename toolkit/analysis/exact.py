@@ -637,7 +637,7 @@ def _sample_orbit(hyb, segs, samples):
             y = y - rate * t
         outputs[nm] = Y[:, j]
         ptp[nm] = _refined_ptp(t, y)
-    states = X * loop.scale[None, :] if loop.scale is not None else X
+    states = loop.to_plant(X)
     orbit = Orbit(t=t, states=states, outputs=outputs, friction=T, stuck=stuck)
     stuck_time = sum(s.duration for s in segs if s.kind == "stick")
     return orbit, ptp, drift, total, stuck_time

@@ -47,12 +47,14 @@ import numpy as np
 from toolkit.analysis.exact import ORBIT_SAMPLES, predict_exact
 from toolkit.analysis.harmonic import predict_df
 from toolkit.analysis.loops import (
+    REALISATIONS,
     check_friction_resolved,
     check_loop_resolved,
     flip_friction_input,
     friction_levels,
     loop_from_plant,
     loop_name,
+    modal_loop,
     model_parts,
     shared_loops,
     with_rate,
@@ -74,7 +76,8 @@ __all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle",
 @single_blas
 def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method="exact",
                         x0=None, max_events=400, grid_step=None, max_phase_time=None,
-                        samples=ORBIT_SAMPLES, omega=None, band=0.0, feedback=-1):
+                        samples=ORBIT_SAMPLES, omega=None, band=0.0, feedback=-1,
+                        realisation="given"):
     """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
 
     Parameters
@@ -142,6 +145,15 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         ``+F(v)`` (a plant that subtracts the friction itself, or a positive-feedback
         loop); the analysis then flips the sign of that input, and every number is that
         of the plant as given.
+    realisation : {"given", "modal"}
+        The coordinates the exact method works in. "given" (default): the plant's own,
+        balanced by a diagonal scaling in powers of two. "modal": the loop's real modal
+        form with each mode balanced (:func:`toolkit.analysis.loops.modal_loop`), which
+        the transfer function fixes: the period, peak-to-peak values and multipliers of
+        a realisation under a dense, ill-conditioned similarity transform then agree
+        with those of a well-conditioned one far more closely (docs/guide/limit-cycles.md
+        gives the measured figures). A loop with repeated modes keeps the given form,
+        with a note.
 
     Returns
     -------
@@ -236,6 +248,10 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
     Tc, Ts = (friction.b, friction.b) if hysteresis else friction_levels(friction)
     loop = loop_from_plant(plant, inputs=with_rate(inputs, rate=rate))
     check_loop_resolved(loop, Tc=Tc)
+    realisation = check.choice("realisation", realisation, REALISATIONS)
+    realisation_note = None
+    if realisation == "modal" and method == "exact":
+        loop, realisation_note = modal_loop(loop)
     if omega is not None:
         omega = np.sort(check.finite_array("omega", omega, positive_=True).ravel())
         if omega.size < 10:
@@ -254,7 +270,7 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
             raise check.ParameterError(
                 "x0", f"x0 must have {loop.n} entries (the plant's states), got "
                       f"{x0.size}")
-        x0 = x0 / loop.scale  # into the balanced coordinates
+        x0 = loop.from_plant(x0)  # into the loop's coordinates
     max_events = check.integer("max_events", max_events, minimum=10)
     if grid_step is not None:
         grid_step = check.positive("grid_step", grid_step)
@@ -273,10 +289,12 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
             raise check.ParameterError(
                 "band", "band='law' needs a friction law with a band vc (Karnopp)")
     band = check.nonnegative("band", band)
-    return _named(predict_exact(loop, Tc=Tc, Ts=Ts, x0=x0, max_events=max_events,
-                                grid_step=grid_step, max_phase_time=max_phase_time,
-                                samples=samples, band=band, law=curve,
-                                hysteresis=hysteresis), name)
+    result = predict_exact(loop, Tc=Tc, Ts=Ts, x0=x0, max_events=max_events,
+                           grid_step=grid_step, max_phase_time=max_phase_time,
+                           samples=samples, band=band, law=curve, hysteresis=hysteresis)
+    if realisation_note is not None:
+        result.notes = (*result.notes, realisation_note)
+    return _named(result, name)
 
 
 def _relay_hysteresis(friction, method):

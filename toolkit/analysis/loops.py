@@ -28,7 +28,7 @@ from toolkit.linear.plant import PlantMatrices, check_plant, plant_of
 __all__ = ["ZERO_TOL", "MAX_DRIVE_RATIO", "FRICTION_SCALE", "model_parts", "friction_levels",
            "loop_name", "with_rate", "flip_friction_input", "shared_loops", "loop_from_plant",
            "split_loop", "check_friction_resolved", "check_loop_resolved", "relative_degree",
-           "friction_gain_class", "sliding"]
+           "friction_gain_class", "sliding", "modal_loop", "REALISATIONS"]
 
 #: relative size below which an eigenvalue of A counts as zero
 ZERO_TOL = 1e-9
@@ -321,6 +321,144 @@ def split_loop(plant, *, inputs=None) -> Loop:
             "plant", f"plant: the linear loop (friction removed) is unstable, "
                      f"eigenvalue {worst:.6g} of A has positive real part")
     return Loop(A, B, C, D, ins, outs, i_f, i_v, u, N0, t)
+
+
+#: the forms in which the exact method may analyse a loop (``realisation=`` of
+#: :func:`toolkit.analysis.limitcycle.predict_limit_cycle`)
+REALISATIONS = ("given", "modal")
+#: eigenvalues closer than this, relative to the spectral radius, count as a cluster,
+#: for which :func:`modal_loop` keeps the given form (their eigenvectors are not
+#: determined to the digits a modal form needs)
+_CLUSTER = 1e-6
+
+
+@keywords
+def modal_loop(loop):
+    """The loop in its real modal form, each mode balanced: a form that the transfer
+    function fixes, whatever realisation it was given in.
+
+    ``A`` becomes block diagonal, a real eigenvalue ``l`` as the entry ``l`` and a
+    complex pair ``s +- j w`` as the block ``[[s, w], [-w, s]]``, built from the
+    eigenvalues themselves (the eigenvalues of a matrix are computed backward-stably,
+    ``W^-1 A W`` would add the rounding of an ill-conditioned product); ``B = W^-1 B``,
+    ``C = C W`` with ``W`` the real eigenvectors, each mode's columns scaled so that its
+    rows of ``B`` and columns of ``C`` have equal norms (the balanced scaling of one
+    mode, which a similarity transform of the given realisation leaves unchanged up to a
+    rotation inside a complex pair's block). A dense, ill-conditioned realisation is
+    thereby brought back to the same well-scaled coordinates as a well-conditioned one,
+    and the tolerances of the event searches and of the shooting, relative to the
+    state's scale, mean the same in every realisation.
+
+    Parameters
+    ----------
+    loop : Loop
+        The split loop (:func:`split_loop`).
+
+    Returns
+    -------
+    tuple
+        ``(loop, note)``: the modal loop (its ``basis`` maps its states to the plant's)
+        and None, or the loop as given and the reason it was kept: eigenvalues in a
+        cluster (closer than 1e-6 of the spectral radius: repeated modes, whose
+        eigenvectors are not determined) or eigenvectors too ill-conditioned (condition
+        above 1e12).
+    """
+    A = loop.A
+    n = A.shape[0]
+    lam, V = np.linalg.eig(A)
+    rho = float(np.abs(lam).max(initial=0.0)) or 1.0
+    gap = np.where(np.eye(n, dtype=bool), np.inf, np.abs(lam[:, None] - lam[None, :]))
+    pair = np.abs(lam[:, None] - np.conj(lam)[None, :])
+    # a complex eigenvalue is apart from its own conjugate: only other clusters count
+    close = (gap <= _CLUSTER * rho) & ~((pair <= _CLUSTER * rho) & (np.abs(lam.imag) >
+                                                                     _CLUSTER * rho)[:, None])
+    if np.any(close):
+        return loop, (f"kept the given realisation: eigenvalues of A closer than "
+                      f"{_CLUSTER:g} of the spectral radius (repeated modes)")
+    AL = A.astype(np.longdouble)
+    cols, blocks = [], []
+    done = np.zeros(n, dtype=bool)
+    for k in np.argsort(lam.real, kind="stable"):
+        if done[k]:
+            continue
+        lk = lam[k]
+        if abs(lk.imag) > _CLUSTER * rho:
+            j = int(np.argmin(np.where(done, np.inf, np.abs(lam - np.conj(lk)))))
+            done[k] = done[j] = True
+            v = V[:, k] if lk.imag > 0 else V[:, j]
+            lk, v = _refined_eigenpair(A, AL, np.conj(lk) if lk.imag < 0 else lk, v)
+            Wb = np.stack([v.real, v.imag], axis=1)
+            blk = (lk.real, lk.imag)
+        else:
+            done[k] = True
+            lk, v = _refined_eigenpair(A, AL, lk.real, V[:, k].real)
+            if abs(lk) <= ZERO_TOL * rho:  # an integrator: exactly zero
+                lk = np.longdouble(0.0)
+            Wb = v[:, None]
+            blk = (lk,)
+        cols.append(Wb)
+        blocks.append(blk)
+    W = np.concatenate(cols, axis=1)
+    cond = np.linalg.cond(W.astype(float))
+    if not np.isfinite(cond) or cond > 1e12:
+        return loop, (f"kept the given realisation: its eigenvectors have condition "
+                      f"{cond:.3g} (a nearly defective A)")
+    # B = W^-1 B and C = C W in extended precision (W is as ill-conditioned as the
+    # realisation; the inverse refined by two Newton-Schulz steps)
+    Wi = np.linalg.inv(W.astype(float)).astype(np.longdouble)
+    eye = np.eye(n, dtype=np.longdouble)
+    for _ in range(2):
+        Wi = Wi @ (2 * eye - W @ Wi)
+    Bm = Wi @ loop.B.astype(np.longdouble)
+    Cm = loop.C.astype(np.longdouble) @ W
+    Am = np.zeros((n, n))
+    i = 0
+    for blk in blocks:  # balance each mode: its B rows and C columns of equal norm
+        m = len(blk)
+        bn = float(np.sqrt(np.sum(Bm[i:i + m] ** 2)))
+        cn = float(np.sqrt(np.sum(Cm[:, i:i + m] ** 2)))
+        if bn > 0.0 and cn > 0.0:
+            f = np.longdouble(math.sqrt(bn / cn))
+            W[:, i:i + m] *= f
+            Bm[i:i + m] /= f
+            Cm[:, i:i + m] *= f
+        if m == 2:
+            Am[i:i + 2, i:i + 2] = [[blk[0], blk[1]], [-blk[1], blk[0]]]
+        else:
+            Am[i, i] = blk[0]
+        i += m
+    Bm, Cm = Bm.astype(float), Cm.astype(float)
+    N0, _, _ = _invariant_directions(Am, Cm[loop.i_v])
+    basis = W.astype(float) * (loop.scale[:, None] if loop.scale is not None else 1.0)
+    return replace(loop, A=Am, B=Bm, C=Cm, N0=N0, basis=basis), None
+
+
+def _refined_eigenpair(A, AL, lam, v, steps=3):
+    """An eigenpair of ``A`` refined by Newton's method with residuals in extended
+    precision (``AL``, A in long double): ``(lambda, v)`` in long double, ``v``
+    normalised to 1 at its largest entry. The correction solves the bordered system
+    ``[[A - lambda I, -v], [e_p^T, 0]]`` in double precision."""
+    cplx = np.iscomplexobj(v) or np.iscomplexobj(lam)
+    ld = np.clongdouble if cplx else np.longdouble
+    p = int(np.argmax(np.abs(v)))
+    vL = (np.asarray(v) / v[p]).astype(ld)
+    lL = ld(lam)
+    n = A.shape[0]
+    for _ in range(steps):
+        r = AL @ vL - lL * vL
+        M = np.zeros((n + 1, n + 1), dtype=complex if cplx else float)
+        M[:n, :n] = A - complex(lL) * np.eye(n) if cplx else A - float(lL) * np.eye(n)
+        M[:n, n] = -vL.astype(complex if cplx else float)
+        M[n, p] = 1.0
+        rhs = np.zeros(n + 1, dtype=M.dtype)
+        rhs[:n] = -r.astype(M.dtype)
+        try:
+            d = np.linalg.solve(M, rhs)
+        except np.linalg.LinAlgError:
+            break
+        vL = vL + d[:n].astype(ld)
+        lL = lL + ld(d[n])
+    return lL, vL
 
 
 #: largest ratio of an input's share of the steady state to the friction's share that

@@ -173,6 +173,34 @@ class Loop:
     #: diagonal of the state scaling: the plant's state is ``scale * x`` (see
     #: :func:`balance`); the loop's matrices are those of the balanced realisation
     scale: np.ndarray | None = None
+    #: the full change of coordinates when the loop is in another form than the
+    #: balanced one (:func:`toolkit.analysis.loops.modal_loop`): the plant's state is
+    #: ``basis @ x``; None: ``scale * x``
+    basis: np.ndarray | None = None
+
+    def to_plant(self, X):
+        """States (rows of ``X``) in the plant's own coordinates.
+
+        Parameters
+        ----------
+        X : ndarray, shape (k, n)
+            States of the loop, one per row.
+        """
+        if self.basis is not None:
+            return X @ self.basis.T
+        return X * self.scale[None, :] if self.scale is not None else X
+
+    def from_plant(self, x):
+        """A state of the plant in the loop's coordinates.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n,)
+            A state in the plant's own coordinates.
+        """
+        if self.basis is not None:
+            return np.linalg.solve(self.basis, x)
+        return x / self.scale if self.scale is not None else x
 
     @property
     def n(self):

@@ -1,0 +1,119 @@
+"""The exact method in the loop's modal form (realisation="modal") under dense,
+ill-conditioned similarity transforms.
+
+The truth for a transformed plant (A', B', C') is the same matrices mapped back by the
+transform in 40-digit arithmetic (mpmath) and rounded: a well-conditioned realisation of
+exactly the transfer function the transformed matrices hold (forming A' = T^-1 A T in
+double precision has already moved that transfer function by about eps cond(T)^2, which
+is why the original plant is not the reference). The transforms: ``U diag(s) V^T`` with
+random orthogonal U, V and singular values s spaced geometrically from 1 to the
+condition, and (as the older sweep of tests/analysis/test_limitcycle_loops.py) a random
+normal matrix times a diagonal spanning the condition.
+"""
+
+from __future__ import annotations
+
+import control as ct
+import mpmath
+import numpy as np
+import pytest
+
+from toolkit.analysis.limitcycle import predict_limit_cycle
+from toolkit.core.units import MDEG
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.examples import pid_mass, two_mass
+from toolkit.models.telescope import gbt
+
+
+def dense(n, cond, rng):
+    U = np.linalg.qr(rng.standard_normal((n, n)))[0]
+    V = np.linalg.qr(rng.standard_normal((n, n)))[0]
+    return U @ np.diag(np.geomspace(1.0, cond, n)) @ V.T
+
+
+def scaled(n, cond, rng):
+    return rng.standard_normal((n, n)) @ np.diag(np.geomspace(1.0, cond, n))
+
+
+def _ss(A, B, C, S):
+    return ct.ss(A, B, C, S.D, inputs=list(S.input_labels), outputs=list(S.output_labels))
+
+
+def transformed(S, T):
+    A, B, C = (np.asarray(M, dtype=float) for M in (S.A, S.B, S.C))
+    return _ss(np.linalg.solve(T, A @ T), np.linalg.solve(T, B), C @ T, S)
+
+
+def mapped_back(P, T):
+    """The transformed plant's own transfer function in the original coordinates."""
+    with mpmath.workdps(40):
+        Tm = mpmath.matrix(T.tolist())
+        Ti = Tm**-1
+        A = Tm * mpmath.matrix(np.asarray(P.A).tolist()) * Ti
+        B = Tm * mpmath.matrix(np.asarray(P.B).tolist())
+        C = mpmath.matrix(np.asarray(P.C).tolist()) * Ti
+        f = lambda M: np.array(M.tolist(), dtype=float)  # noqa: E731
+        return _ss(f(A), f(B), f(C), P)
+
+
+def _differences(S, law, inputs, make, cond, seeds):
+    worst = np.zeros(3)
+    for seed in range(seeds):
+        T = make(S.nstates, cond, np.random.default_rng(seed))
+        P = transformed(S, T)
+        got = predict_limit_cycle(P, law, inputs=inputs, realisation="modal")
+        ref = predict_limit_cycle(mapped_back(P, T), law, inputs=inputs, realisation="modal")
+        assert got.motion == ref.motion == "cycle"
+        assert got.events_per_period == ref.events_per_period
+        assert not got.notes  # the modal form was used
+        ptp = max(abs(got.peak_to_peak[k] / v - 1) for k, v in ref.peak_to_peak.items()
+                  if v != 0.0)
+        r_got, r_ref = (np.abs(x.multipliers).max() for x in (got, ref))
+        worst = np.maximum(worst, [abs(got.period / ref.period - 1), ptp,
+                                   abs(r_got - r_ref) / r_ref])
+    return worst
+
+
+# measured (period, p-p, largest multiplier), relative: PID mass, dense 1e4: 5e-12,
+# 1.6e-10, 5e-11; two-mass axis, scaled 1e4: 1.9e-12, 4.6e-13, 6.3e-12; GBT, dense 80:
+# 1.5e-11, 5.2e-11, 8.3e-11; GBT, scaled 1e4 (cond(T) 6e5): 3.6e-12, 1.2e-11, 9.4e-11.
+# 1e-9 is the stated requirement, 6 to 200 times the largest of these.
+@pytest.mark.parametrize("name, S, law, inputs, make, cond, seeds", [
+    ("PID mass", pid_mass(), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0}, dense, 1e4, 3),
+    ("two-mass axis", two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}, scaled, 1e4, 3),
+    ("two-mass axis", two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}, dense, 1e3, 3),
+])
+def test_modal_form_is_realisation_independent_to_1e9(name, S, law, inputs, make, cond,
+                                                        seeds):
+    assert np.all(_differences(S, law, inputs, make, cond, seeds) <= 1e-9), name
+
+
+@pytest.mark.parametrize("make, cond", [(dense, 80.0), (scaled, 1e4)])
+def test_modal_form_is_realisation_independent_to_1e9_on_the_gbt_model(make, cond):
+    m = gbt()
+    assert np.all(_differences(m.plant, m.friction, {"rate": 0.3 * MDEG}, make, cond, 3)
+                  <= 1e-9)
+
+
+def test_given_realisation_is_the_default_and_modal_agrees_with_it():
+    S, law, inputs = pid_mass(), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0}
+    given = predict_limit_cycle(S, law, inputs=inputs)
+    modal = predict_limit_cycle(S, law, inputs=inputs, realisation="modal")
+    assert given.period == pytest.approx(modal.period, rel=1e-12)
+    for k, v in given.peak_to_peak.items():
+        assert modal.peak_to_peak[k] == pytest.approx(v, rel=1e-9)
+    # orbit states come back in the plant's own coordinates (the orbit may start at
+    # another of its events: compare the ranges of the states)
+    for f in (np.max, np.min):
+        np.testing.assert_allclose(f(modal.orbit.states, axis=0), f(given.orbit.states, axis=0),
+                                   rtol=0, atol=1e-8 * np.abs(given.orbit.states).max())
+
+
+def test_repeated_modes_keep_the_given_realisation_with_a_note():
+    # two identical lags in parallel behind an integral-free loop: a repeated eigenvalue
+    A = np.diag([-1.0, -1.0, -3.0])
+    B = np.array([[1.0], [1.0], [1.0]])
+    C = np.array([[1.0, 0.5, 2.0]])
+    S = ct.ss(A, B, C, [[0.0]], inputs=["friction"], outputs=["velocity"])
+    lc = predict_limit_cycle(S, Karnopp(1.0, 1.0, 1e-6), realisation="modal", samples=None)
+    assert any("kept the given realisation" in n for n in lc.notes)
