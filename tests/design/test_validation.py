@@ -139,3 +139,38 @@ def test_bare_plant_validation():
     assert v.amplitudes.size == 1 and v.frequency == d.frequency
     with pytest.raises(ValueError, match="friction must be given"):
         validate(d, p)
+
+
+# a coarse step on purpose: what the test checks does not need the dither resolved
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
+def test_sweep_minimum_is_refined_about_the_sweeps_minimum(model, design):
+    from toolkit.design.validation import REFINE
+
+    grid = design.amplitude * np.array([0.5, 1.5, 3.0])
+    kw = dict(duration=8.0, window=(6.0, 8.0), ramp=1.0, dt=1e-3)
+    plain = validate(design, model, amplitudes=grid, **kw)
+    # amplitudes given: no refinement unless asked, and nothing reported for it
+    assert plain.refined_amplitudes.size == 0 and np.isnan(plain.minimum_spread)
+    assert plain.sweep_minimum == plain.simulated_cross_elevation_error.min()
+    v = validate(design, model, amplitudes=grid, refine=3, **kw)
+    # the sweep itself is the same runs
+    np.testing.assert_array_equal(v.simulated_cross_elevation_error,
+                                  plain.simulated_cross_elevation_error)
+    j = int(np.argmin(v.simulated_cross_elevation_error))
+    lo, hi = v.amplitudes[max(j - 1, 0)], v.amplitudes[min(j + 1, v.amplitudes.size - 1)]
+    r = v.refined_amplitudes
+    assert r.size == 3 and np.all((r > lo) & (r < hi))
+    assert v.coarse_minimum == plain.sweep_minimum
+    both = np.concatenate([v.simulated_cross_elevation_error, v.refined_cross_elevation_error])
+    assert v.sweep_minimum == both.min() <= v.coarse_minimum
+    assert v.sweep_best_amplitude in np.concatenate([v.amplitudes, r])
+    assert v.ratio_to_sweep_minimum == pytest.approx(
+        v.chosen_simulated_cross_elevation_error / v.sweep_minimum)
+    inside = (v.amplitudes >= lo) & (v.amplitudes <= hi)
+    around = np.concatenate([v.refined_cross_elevation_error,
+                             v.simulated_cross_elevation_error[inside]])
+    assert v.minimum_spread == pytest.approx((around.max() - around.min()) / around.min())
+    assert "refined with 3 amplitudes" in v.table()
+    assert REFINE >= 1
+    with pytest.raises(ValueError, match="refine"):
+        validate(design, model, amplitudes=grid, refine=-1, **kw)

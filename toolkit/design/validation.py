@@ -33,7 +33,7 @@ from toolkit.simulation import steps as _steps
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.simulation.simulator import simulate_batch
 
-__all__ = ["Validation", "validate", "STEPS_PER_PERIOD"]
+__all__ = ["Validation", "validate", "STEPS_PER_PERIOD", "REFINE"]
 
 
 @keywords
@@ -60,6 +60,8 @@ class Validation(_summary.Summary):
         The attributes of the same names.
     prediction_ratio, window, dt, law
         The attributes of the same names.
+    coarse_minimum, minimum_spread, refined_amplitudes, refined_cross_elevation_error
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -84,9 +86,21 @@ class Validation(_summary.Summary):
     undithered_cross_elevation_error, undithered_elevation_error : float
         The same run without dither.
     sweep_minimum : float
-        Smallest simulated cross-elevation error over the sweep.
+        Smallest simulated cross-elevation error over the sweep and its refinement
+        around the minimum (``refined_amplitudes``).
     sweep_best_amplitude : float
         Where it occurs, rad/s.
+    coarse_minimum : float
+        The smallest over the sweep's own amplitudes only (``amplitudes``); NaN when
+        the sweep was not refined.
+    minimum_spread : float
+        ``(max - min) / min`` of the simulated cross-elevation error over the
+        refinement's bracket (the refined amplitudes and the two sweep amplitudes that
+        bracket the minimum): how much the minimum depends on where it is sampled at
+        this step. NaN when the sweep was not refined.
+    refined_amplitudes, refined_cross_elevation_error : numpy.ndarray
+        The amplitudes added around the sweep's minimum (rad/s) and their simulated
+        maximum cross-elevation errors (rad); empty when not refined.
     ratio_to_sweep_minimum : float
         ``chosen_simulated / sweep_minimum`` (>= 1; the target is <= 1.5).
     prediction_ratio : float
@@ -120,6 +134,10 @@ class Validation(_summary.Summary):
     window: tuple = field(default=(35.0, 40.0))
     dt: float = 1e-3
     law: object = None
+    coarse_minimum: float = float("nan")
+    minimum_spread: float = float("nan")
+    refined_amplitudes: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    refined_cross_elevation_error: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def _summary(self):
         w = f"{self.window[0]:g}-{self.window[1]:g} s"
@@ -136,6 +154,7 @@ class Validation(_summary.Summary):
                      "mdeg"),
                     ("sweep minimum", self.sweep_minimum, "mdeg"),
                     ("at amplitude", self.sweep_best_amplitude, "deg/s"),
+                    ("spread about the minimum", self.minimum_spread, "1"),
                     ("ratio to sweep minimum", self.ratio_to_sweep_minimum, "1"),
                     ("step", self.dt, "ms"),
                     ("law", None if self.law is None else type(self.law).__name__, "")])
@@ -168,6 +187,9 @@ class Validation(_summary.Summary):
                label="prediction (constraint not met)")
         a.plot(amp, np.where(self.predicted_feasible, pred_all, np.nan), "-", color="C1",
                lw=2, label="prediction (feasible)")
+        if self.refined_amplitudes.size:
+            a.plot(self.refined_amplitudes / DEG, self.refined_cross_elevation_error / ue, ".",
+                   color="C0", label="refined about the minimum")
         a.plot([self.chosen_amplitude / DEG], [self.chosen_simulated_cross_elevation_error / ue],
                "r*", ms=14, label=f"chosen {self.chosen_amplitude / DEG:.3g} deg/s")
         a.axhline(self.undithered_cross_elevation_error / ue, color="0.5", ls=":",
@@ -201,8 +223,16 @@ class Validation(_summary.Summary):
             f"{self.sweep_best_amplitude / DEG:.4g} deg/s; chosen / minimum = "
             f"{self.ratio_to_sweep_minimum:.3f}; predicted / simulated = "
             f"{self.prediction_ratio:.3f}",
+            *([] if not self.refined_amplitudes.size else [
+                f"refined with {self.refined_amplitudes.size} amplitudes about the minimum "
+                f"(sweep's own {self.coarse_minimum / MDEG:.4g} mdeg); spread of the "
+                f"error there {self.minimum_spread:.3f} (max - min) / min"]),
         ])
 
+
+#: amplitudes added about the default sweep's minimum (``validate(..., refine=)``): six,
+#: a third more simulator runs than the 17-amplitude sweep and the chosen point
+REFINE = 6
 
 #: reference-simulator steps per dither period, at least, when ``dt`` is not given
 #: (:data:`toolkit.simulation.steps.STEPS_PER_PERIOD`)
@@ -213,7 +243,7 @@ STEPS_PER_PERIOD = _steps.STEPS_PER_PERIOD
 @single_blas
 def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=None,
              window=PAPER_RUN.window, friction=None, ramp=PAPER_RUN.ramp, workers=2,
-             law=None) -> Validation:
+             law=None, refine=None) -> Validation:
     """Run the reference simulator at a design's point and over an amplitude sweep.
 
     Parameters
@@ -250,6 +280,13 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
         law under another one; the prediction stays the design's (made with the Tc and
         Ts of ``friction`` or the model's law).
         :func:`toolkit.design.law_validation.check_laws` does this over a set of variants.
+    refine : int, optional
+        Amplitudes added between the two sweep amplitudes that bracket the sweep's
+        minimum (log-spaced), so that the minimum reported does not depend on the
+        sweep's grid: at a fixed step the simulated error is not a smooth function of
+        the amplitude (see Notes), and the sweep's own minimum moves with its grid.
+        Default: :data:`REFINE` for the default sweep, 0 (none) when ``amplitudes`` are
+        given. The result reports the spread of the error about the minimum.
 
     Returns
     -------
@@ -282,6 +319,13 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     their steps evenly; with 160.618 steps (0.203 ms) one of seven GBT variants
     (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
     x).
+
+    *Minimum.* For the same reason the simulated error changes erratically from one
+    amplitude to the next (on the GBT model up to 46 % between amplitudes 0.01 deg/s
+    apart), and a sweep's minimum depends on its grid. The default sweep is therefore
+    refined by ``refine`` amplitudes between the neighbours of its minimum;
+    ``sweep_minimum`` is the smallest over both, ``coarse_minimum`` the sweep's own and
+    ``minimum_spread`` the relative range of the error over the refined bracket.
     """
     _check_design(design)
     plant, law_model = _plant_and_law(model, friction)
@@ -301,12 +345,27 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     if law is not None and not isinstance(law, Karnopp | Stribeck | LuGre):
         raise check.ParameterTypeError(
             "law", f"law must be a Karnopp, Stribeck or LuGre law, got {type(law).__name__}")
+    refine = (REFINE if amplitudes is None else 0) if refine is None else \
+        check.integer("refine", refine, minimum=0)
+    sim_law = law_model if law is None else law
     xel, el, stuck = _simulate(plant, design, amps, duration, dt, (t0, t1), ramp=ramp,
-                               workers=workers, friction=law_model if law is None else law)
+                               workers=workers, friction=sim_law)
     pxel, pel, feasible = _predict(design, model, law_model, amps, t0 - ramp)
     sw = xel[1:]
     j = int(np.argmin(sw))
     c_sim = float(sw[i_chosen])
+    refined = _refine(plant, design, amps, sw, j, refine, duration, dt, (t0, t1), ramp=ramp,
+                      workers=workers, friction=sim_law)
+    best, best_amp = float(sw[j]), float(amps[j])
+    if refined:
+        r_amps, r_err, coarse, spread = refined
+        k = int(np.argmin(r_err))
+        if r_err[k] < best:
+            best, best_amp = float(r_err[k]), float(r_amps[k])
+        refined_fields = dict(coarse_minimum=coarse, minimum_spread=spread,
+                              refined_amplitudes=r_amps, refined_cross_elevation_error=r_err)
+    else:
+        refined_fields = {}
     return Validation(
         amplitudes=amps, simulated_cross_elevation_error=sw, simulated_elevation_error=el[1:],
         simulated_stuck_fraction=stuck[1:], predicted_cross_elevation_error=pxel,
@@ -316,10 +375,28 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
         chosen_predicted_cross_elevation_error=float(pxel[i_chosen]),
         chosen_predicted_elevation_error=float(pel[i_chosen]),
         undithered_cross_elevation_error=float(xel[0]),
-        undithered_elevation_error=float(el[0]), sweep_minimum=float(sw[j]),
-        sweep_best_amplitude=float(amps[j]), ratio_to_sweep_minimum=c_sim / float(sw[j]),
+        undithered_elevation_error=float(el[0]), sweep_minimum=best,
+        sweep_best_amplitude=best_amp, ratio_to_sweep_minimum=c_sim / best,
         prediction_ratio=float(pxel[i_chosen]) / c_sim,
-        window=(t0, t1), dt=dt, law=law)
+        window=(t0, t1), dt=dt, law=law, **refined_fields)
+
+
+def _refine(plant, design, amps, sw, j, refine, duration, dt, window, *, ramp, workers,
+            friction):
+    """``refine`` log-spaced amplitudes strictly between the sweep amplitudes that bracket
+    its minimum ``sw[j]`` (at an end of the sweep: between it and its one neighbour),
+    simulated: ``(amplitudes, errors, coarse minimum, spread)``, or None."""
+    if refine == 0 or amps.size < 2:
+        return None
+    lo, hi = amps[max(j - 1, 0)], amps[min(j + 1, amps.size - 1)]
+    r_amps = np.geomspace(lo, hi, refine + 2)[1:-1]
+    r_amps = r_amps[~np.isin(r_amps, amps)]
+    xel, _, _ = _simulate(plant, design, r_amps, duration, dt, window, ramp=ramp,
+                          workers=workers, friction=friction, undithered=False)
+    inside = (amps >= lo) & (amps <= hi)
+    around = np.concatenate([xel, sw[inside]])
+    m = float(around.min())
+    return r_amps, xel, float(sw[j]), float((around.max() - m) / m)
 
 
 def _check_design(design) -> None:
@@ -353,10 +430,12 @@ def _plant_and_law(model, friction):
     return plant, law
 
 
-def _simulate(plant, design, amps, duration, dt, window, *, ramp, workers, friction):
-    """The reference simulator without dither and at each amplitude of the sweep: max
-    |cross-elevation| and |elevation| errors and the stuck fraction over ``window``."""
-    cases = [{"inputs": {"rate": design.rate}}]
+def _simulate(plant, design, amps, duration, dt, window, *, ramp, workers, friction,
+              undithered=True):
+    """The reference simulator without dither (first, unless ``undithered`` is False) and
+    at each amplitude of the sweep: max |cross-elevation| and |elevation| errors and the
+    stuck fraction over ``window``."""
+    cases = [{"inputs": {"rate": design.rate}}] if undithered else []
     cases += [{"inputs": {"rate": design.rate,
                           "dither": Dither(float(a), design.frequency, design.waveform,
                                            ramp=ramp)}} for a in amps]
