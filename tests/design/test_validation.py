@@ -144,12 +144,10 @@ def test_bare_plant_validation():
 # a coarse step on purpose: what the test checks does not need the dither resolved
 @pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
 def test_sweep_minimum_is_refined_about_the_sweeps_minimum(model, design):
-    from toolkit.design.validation import REFINE
-
     grid = design.amplitude * np.array([0.5, 1.5, 3.0])
     kw = dict(duration=8.0, window=(6.0, 8.0), ramp=1.0, dt=1e-3)
     plain = validate(design, model, amplitudes=grid, **kw)
-    # amplitudes given: no refinement unless asked, and nothing reported for it
+    # no refinement unless asked, and nothing reported for it
     assert plain.refined_amplitudes.size == 0 and np.isnan(plain.minimum_spread)
     assert plain.sweep_minimum == plain.simulated_cross_elevation_error.min()
     v = validate(design, model, amplitudes=grid, refine=3, **kw)
@@ -171,6 +169,5 @@ def test_sweep_minimum_is_refined_about_the_sweeps_minimum(model, design):
                              v.simulated_cross_elevation_error[inside]])
     assert v.minimum_spread == pytest.approx((around.max() - around.min()) / around.min())
     assert "refined with 3 amplitudes" in v.table()
-    assert REFINE >= 1
     with pytest.raises(ValueError, match="refine"):
         validate(design, model, amplitudes=grid, refine=-1, **kw)

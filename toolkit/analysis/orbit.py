@@ -158,6 +158,9 @@ class Loop:
         Orthonormal basis of the translation-invariant directions.
     scale : ndarray, optional
         Diagonal of the state scaling: the plant's state is ``scale * x``.
+    basis : ndarray, optional
+        The full change of coordinates of a loop in another form (the modal form of
+        :func:`toolkit.analysis.loops.modal_loop`): the plant's state is ``basis @ x``.
     """
 
     A: np.ndarray

@@ -230,8 +230,9 @@ class Validation(_summary.Summary):
         ])
 
 
-#: amplitudes added about the default sweep's minimum (``validate(..., refine=)``): six,
-#: a third more simulator runs than the 17-amplitude sweep and the chosen point
+#: a refinement about the sweep's minimum that keeps the cost modest
+#: (``validate(..., refine=REFINE)``): six amplitudes, a third more simulator runs than
+#: the default 17-amplitude sweep and the chosen point
 REFINE = 6
 
 #: reference-simulator steps per dither period, at least, when ``dt`` is not given
@@ -243,7 +244,7 @@ STEPS_PER_PERIOD = _steps.STEPS_PER_PERIOD
 @single_blas
 def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=None,
              window=PAPER_RUN.window, friction=None, ramp=PAPER_RUN.ramp, workers=2,
-             law=None, refine=None) -> Validation:
+             law=None, refine=0) -> Validation:
     """Run the reference simulator at a design's point and over an amplitude sweep.
 
     Parameters
@@ -285,8 +286,9 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
         minimum (log-spaced), so that the minimum reported does not depend on the
         sweep's grid: at a fixed step the simulated error is not a smooth function of
         the amplitude (see Notes), and the sweep's own minimum moves with its grid.
-        Default: :data:`REFINE` for the default sweep, 0 (none) when ``amplitudes`` are
-        given. The result reports the spread of the error about the minimum.
+        Default 0 (none: the sweep's own minimum, as before); :data:`REFINE` (6) adds a
+        third to the cost of the default sweep. The result then reports the spread of
+        the error about the minimum.
 
     Returns
     -------
@@ -322,10 +324,16 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
 
     *Minimum.* For the same reason the simulated error changes erratically from one
     amplitude to the next (on the GBT model up to 46 % between amplitudes 0.01 deg/s
-    apart), and a sweep's minimum depends on its grid. The default sweep is therefore
-    refined by ``refine`` amplitudes between the neighbours of its minimum;
+    apart), and a sweep's minimum depends on its grid. With ``refine`` the sweep is
+    refined by that many amplitudes between the neighbours of its minimum;
     ``sweep_minimum`` is the smallest over both, ``coarse_minimum`` the sweep's own and
     ``minimum_spread`` the relative range of the error over the refined bracket.
+    Measured with ``refine=6`` (24 runs instead of 18, 17.5 s on one core): on the GBT
+    model at 0.3 mdeg/s the sweep's minimum of 0.809 udeg at 0.238 deg/s becomes
+    0.743 udeg at 0.211 deg/s (spread 0.48; the chosen point's ratio 1.30 becomes 1.41);
+    with mu = 0.002 it falls from 1.05 to 0.866 udeg (spread 2.3), and the chosen
+    point's ratio rises from 1.32 to 1.60, beyond the 1.5 x target that the sweep's own
+    grid met.
     """
     _check_design(design)
     plant, law_model = _plant_and_law(model, friction)
@@ -345,8 +353,7 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     if law is not None and not isinstance(law, Karnopp | Stribeck | LuGre):
         raise check.ParameterTypeError(
             "law", f"law must be a Karnopp, Stribeck or LuGre law, got {type(law).__name__}")
-    refine = (REFINE if amplitudes is None else 0) if refine is None else \
-        check.integer("refine", refine, minimum=0)
+    refine = check.integer("refine", refine, minimum=0)
     sim_law = law_model if law is None else law
     xel, el, stuck = _simulate(plant, design, amps, duration, dt, (t0, t1), ramp=ramp,
                                workers=workers, friction=sim_law)
