@@ -133,3 +133,12 @@ def test_stribeck_exponent_below_one_is_refused_by_the_exact_method():
     with pytest.raises(ParameterError, match=r"delta >= 1") as exc:
         predict_limit_cycle(pulled_mass(m=M, k=K), law, inputs={"pull": PULL})
     assert exc.value.parameter == "friction.delta"
+
+
+def test_describing_function_method_says_it_used_the_stribeck_curve():
+    law = Stribeck(TC, TS, VS, delta=2.0, sigma2=SIGMA2, vc=1e-9)
+    df = predict_limit_cycle(pulled_mass(m=M, k=K), law, inputs={"pull": PULL}, method="df")
+    assert len(df.notes) == 1 and "Stribeck curve" in df.notes[0]
+    kdf = predict_limit_cycle(pulled_mass(m=M, k=K), Karnopp(TC, TS, 1e-9),
+                              inputs={"pull": PULL}, method="df")
+    assert "Coulomb level Tc used" in kdf.notes[0]
