@@ -120,11 +120,10 @@ def test_stribeck_without_curve_or_viscous_term_is_the_papers_law_exactly():
     assert (a.motion, a.reason, a.notes) == (b.motion, b.reason, b.notes)
 
 
-@pytest.mark.parametrize("method", ["exact", "df"])
-def test_lugre_is_refused_by_name(method):
+def test_lugre_is_refused_by_name_by_the_describing_function():
     law = LuGre(sigma0=1e5, sigma1=300.0, sigma2=0.4, Tc=TC, Ts=TS, vs=VS)
-    with pytest.raises(ParameterError, match=rf"method='{method}'.*LuGre") as exc:
-        predict_limit_cycle(pulled_mass(m=M, k=K), law, inputs={"pull": PULL}, method=method)
+    with pytest.raises(ParameterError, match=r"method='df'.*LuGre") as exc:
+        predict_limit_cycle(pulled_mass(m=M, k=K), law, inputs={"pull": PULL}, method="df")
     assert exc.value.parameter == "friction"
 
 
@@ -142,3 +141,42 @@ def test_describing_function_method_says_it_used_the_stribeck_curve():
     kdf = predict_limit_cycle(pulled_mass(m=M, k=K), Karnopp(TC, TS, 1e-9),
                               inputs={"pull": PULL}, method="df")
     assert "Coulomb level Tc used" in kdf.notes[0]
+
+
+def _lugre_reference(law, k, pull, t_end=40.0):
+    """Period of the settled LuGre stick-slip cycle of a unit mass on a spring k pulled at
+    ``pull``: Radau (relative tolerance 1e-11) from rest, the period as the time between
+    the last two upward crossings of v = pull."""
+    s0, s1, s2 = law.sigma0, law.sigma1, law.sigma2
+
+    def rhs(_t, y):
+        e, v, z = y
+        g = law.Tc + (law.Ts - law.Tc) * math.exp(-((v / law.vs) ** 2))
+        zd = v - s0 * abs(v) * z / g
+        return [pull - v, k * e - (s0 * z + s1 * zd + s2 * v), zd]
+
+    def cross(_t, y):
+        return y[1] - pull
+
+    cross.direction = 1
+    sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0, 0.0], method="Radau", rtol=1e-11,
+                    atol=[1e-14, 1e-14, 1e-17], events=cross)
+    t = sol.t_events[0]
+    return float(t[-1] - t[-2]), float(t[-2] - t[-3])
+
+
+@pytest.mark.slow
+def test_lugre_cycle_agrees_with_an_independent_radau_reference():
+    """The LuGre paper's stick-slip example (section IV: unit mass, k = 2 N/m, pulled at
+    0.1 m/s, its published parameters), by shooting on the smooth flow, against a long
+    Radau run written here (its last two periods agree to its own accuracy)."""
+    from toolkit.friction.laws import lugre_canudas1995
+
+    law = lugre_canudas1995()
+    p1, p0 = _lugre_reference(law, 2.0, 0.1)
+    assert abs(p1 - p0) <= 1e-8 * p1
+    lc = predict_limit_cycle(pulled_mass(), law, inputs={"pull": 0.1}, samples=2000)
+    assert lc.exists and lc.stable and lc.motion == "cycle"
+    # integration at 1e-10 and 1e-11: 1e-6 is the requirement, measured 1e-9 or better
+    assert lc.period == pytest.approx(p1, rel=1e-6)
+    assert "LuGre" in lc.notes[0]

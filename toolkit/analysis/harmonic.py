@@ -134,13 +134,7 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     resp = dict(A=loop.A, b=loop.b, c=loop.c, Tc=Tc, v_e0=v_e0, h0=h0, biased=B0 != 0,
                 amps=amps, omega=w_plot)  # plain data: the result pickles
     stable_ones = [d for d in inter if d["stable"]]
-    if hasattr(Tc, "bias_df"):  # a Stribeck law: its curve's describing function
-        note = ("the stick phase is not representable in a describing function: the "
-                "Stribeck curve's describing function used (its stiction level Ts = "
-                f"{Ts:.6g} enters as the curve's value at zero speed, the stick does not)")
-    else:
-        note = ("stiction is not representable in a describing function: Coulomb level "
-                f"Tc used (Ts/Tc = {Ts / Tc:.4g} ignored)")
+    note = _stiction_note(Tc, Ts)
     if not stable_ones:
         why = ("no intersection of the Nyquist curve with -1/N" if not inter
                else "no stable intersection (Loeb criterion)")
@@ -158,6 +152,16 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
                       amplitude=a,
                       peak_to_peak=ptp, stable=True, reason=note, intersections=inter,
                       _df=resp, notes=(note,) if Ts != Tc else (), **base)
+
+
+def _stiction_note(Tc, Ts) -> str:
+    """What the describing function did with the stiction of the law."""
+    if hasattr(Tc, "bias_df"):  # a Stribeck law: its curve's describing function
+        return ("the stick phase is not representable in a describing function: the "
+                "Stribeck curve's describing function used (its stiction level Ts = "
+                f"{Ts:.6g} enters as the curve's value at zero speed, the stick does not)")
+    return ("stiction is not representable in a describing function: Coulomb level "
+            f"Tc used (Ts/Tc = {Ts / Tc:.4g} ignored)")
 
 
 @keywords

@@ -95,8 +95,9 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         the exact method is the continuous limit ``vc -> 0``. A Stribeck law is treated
         whole by both methods: the exact method integrates its slips on the curve with
         the viscous term (:mod:`toolkit.analysis.curve`, exponent ``delta >= 1``), the
-        describing function is the curve's. A LuGre law is refused (ParameterError):
-        neither method represents its bristle state.
+        describing function is the curve's. A LuGre law: the exact method shoots on
+        the smooth flow of the loop and the bristle (:mod:`toolkit.analysis.bristle`);
+        the describing function refuses it (ParameterError).
     rate : float, optional
         The tracking rate, rad/s (> 0), for the plant's input ``rate`` (a telescope
         tracking, e.g. ``5.2e-6``); the same as ``inputs={"rate": rate}``, which it may
@@ -282,6 +283,14 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         raise check.ParameterError(
             "band", f"band must be 0 for a relay with hysteresis (it switches at -+c, "
                     f"there is no stick band), got {band!r}")
+    if isinstance(friction, LuGre):
+        from toolkit.analysis.bristle import predict_bristle
+
+        if band != 0.0:
+            raise check.ParameterError(
+                "band", f"band must be 0 for a LuGre law (it has no stick band: its "
+                        f"bristle state is integrated), got {band!r}")
+        return _named(predict_bristle(loop, law=friction, x0=x0, samples=samples), name)
     if isinstance(band, str):
         check.choice("band", band, ("law",))
         band = getattr(friction, "vc", None)
@@ -323,14 +332,14 @@ def _relay_hysteresis(friction, method):
 def _curve_law(friction, method):
     """The Stribeck law whose curve the exact method integrates (None for a law whose
     slips are Coulomb friction); a law that a method cannot treat is refused by name."""
-    if isinstance(friction, LuGre):
+    if isinstance(friction, LuGre) and method == "df":
         raise check.ParameterError(
             "friction",
             f"friction: method={method!r} does not treat the LuGre law (its bristle "
-            f"deflection is a state of the friction, which neither the stick-slip orbit of "
-            f"a static law nor a static describing function has); got {friction!r}. Use "
-            f"the reference simulator (toolkit.simulation.simulator.simulate), or its "
-            f"static steady-state characteristic friction.stribeck")
+            f"deflection is a state of the friction, which a static describing function "
+            f"does not have); got {friction!r}. Use method='exact' (shooting on the smooth "
+            f"flow of the loop and the bristle), or the describing function of its static "
+            f"steady-state characteristic friction.stribeck")
     if isinstance(friction, Stribeck) and method == "exact":
         from toolkit.analysis.curve import check_curve_law
 
