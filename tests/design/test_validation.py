@@ -171,3 +171,20 @@ def test_sweep_minimum_is_refined_about_the_sweeps_minimum(model, design):
     assert "refined with 3 amplitudes" in v.table()
     with pytest.raises(ValueError, match="refine"):
         validate(design, model, amplitudes=grid, refine=-1, **kw)
+
+
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
+def test_sweep_refinement_on_a_bare_two_mass_plant():
+    """The refinement on an axis that is not the GBT model (a coarse step and a short
+    run: only the bookkeeping is checked)."""
+    from tests.design.test_design_plants import two_mass_plant
+    from toolkit.friction.karnopp import Karnopp
+
+    p = two_mass_plant()
+    law = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
+    d = select_dither(p, law, rate=RATE, sample_rate=1000.0)
+    v = validate(d, p, friction=law, amplitudes=[0.5 * d.amplitude, 2 * d.amplitude],
+                 duration=2.0, window=(1.5, 2.0), ramp=1.0, dt=1e-3, refine=2)
+    assert v.refined_amplitudes.size == 2
+    assert v.sweep_minimum <= v.coarse_minimum == v.simulated_cross_elevation_error.min()
+    assert v.minimum_spread >= 0.0 and np.isfinite(v.minimum_spread)
