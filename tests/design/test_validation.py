@@ -139,3 +139,52 @@ def test_bare_plant_validation():
     assert v.amplitudes.size == 1 and v.frequency == d.frequency
     with pytest.raises(ValueError, match="friction must be given"):
         validate(d, p)
+
+
+# a coarse step on purpose: what the test checks does not need the dither resolved
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
+def test_sweep_minimum_is_refined_about_the_sweeps_minimum(model, design):
+    grid = design.amplitude * np.array([0.5, 1.5, 3.0])
+    kw = dict(duration=8.0, window=(6.0, 8.0), ramp=1.0, dt=1e-3)
+    plain = validate(design, model, amplitudes=grid, **kw)
+    # no refinement unless asked, and nothing reported for it
+    assert plain.refined_amplitudes.size == 0 and np.isnan(plain.minimum_spread)
+    assert plain.sweep_minimum == plain.simulated_cross_elevation_error.min()
+    v = validate(design, model, amplitudes=grid, refine=3, **kw)
+    # the sweep itself is the same runs
+    np.testing.assert_array_equal(v.simulated_cross_elevation_error,
+                                  plain.simulated_cross_elevation_error)
+    j = int(np.argmin(v.simulated_cross_elevation_error))
+    lo, hi = v.amplitudes[max(j - 1, 0)], v.amplitudes[min(j + 1, v.amplitudes.size - 1)]
+    r = v.refined_amplitudes
+    assert r.size == 3 and np.all((r > lo) & (r < hi))
+    assert v.coarse_minimum == plain.sweep_minimum
+    both = np.concatenate([v.simulated_cross_elevation_error, v.refined_cross_elevation_error])
+    assert v.sweep_minimum == both.min() <= v.coarse_minimum
+    assert v.sweep_best_amplitude in np.concatenate([v.amplitudes, r])
+    assert v.ratio_to_sweep_minimum == pytest.approx(
+        v.chosen_simulated_cross_elevation_error / v.sweep_minimum)
+    inside = (v.amplitudes >= lo) & (v.amplitudes <= hi)
+    around = np.concatenate([v.refined_cross_elevation_error,
+                             v.simulated_cross_elevation_error[inside]])
+    assert v.minimum_spread == pytest.approx((around.max() - around.min()) / around.min())
+    assert "refined with 3 amplitudes" in v.table()
+    with pytest.raises(ValueError, match="refine"):
+        validate(design, model, amplitudes=grid, refine=-1, **kw)
+
+
+@pytest.mark.filterwarnings("ignore::toolkit.simulation.steps.StepWarning")
+def test_sweep_refinement_on_a_bare_two_mass_plant():
+    """The refinement on an axis that is not the GBT model (a coarse step and a short
+    run: only the bookkeeping is checked)."""
+    from tests.design.test_design_plants import two_mass_plant
+    from toolkit.friction.karnopp import Karnopp
+
+    p = two_mass_plant()
+    law = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
+    d = select_dither(p, law, rate=RATE, sample_rate=1000.0)
+    v = validate(d, p, friction=law, amplitudes=[0.5 * d.amplitude, 2 * d.amplitude],
+                 duration=2.0, window=(1.5, 2.0), ramp=1.0, dt=1e-3, refine=2)
+    assert v.refined_amplitudes.size == 2
+    assert v.sweep_minimum <= v.coarse_minimum == v.simulated_cross_elevation_error.min()
+    assert v.minimum_spread >= 0.0 and np.isfinite(v.minimum_spread)
