@@ -68,6 +68,38 @@ def _checks(ctx):
     return lv, res, redesign
 
 
+def _steady_text(res) -> str:
+    """The sentence on the variants that slide steadily without dither ("" if none)."""
+    calm = [k for k in range(len(res.names)) if not res.cycling[k]]
+    if not calm:
+        return ""
+    steady = (f"{', '.join(esc(res.names[k]) for k in calm)} "
+              f"{'slides' if len(calm) == 1 else 'slide'} steadily from rest even "
+              "without dither")
+    if all(isinstance(res.laws[k], Stribeck) and not isinstance(res.laws[k], LuGre)
+           for k in calm):
+        steady += (": with a Stribeck speed well above the slip rates of the "
+                   "stick-slip, the friction hardly drops when the wheels break away")
+    return steady + "."
+
+
+def _redesign_text(lv, res, redesign) -> str:
+    """The sentence on the dither redesigned for the worst law ("" if none was)."""
+    if redesign is None:
+        return ""
+    name, (amp2, reason2), chk = redesign
+    if chk is None:
+        return (f"No dither meets every constraint when designed for "
+                f"{esc(name)}: {esc(reason2)}.")
+    return (f"Designed for {esc(name)} (`select_dither(..., law=...)`), the amplitude "
+            f"rises to {num(amp2 / (MDEG * 1e3), 'deg/s', digits=3)} so that "
+            f"the wheel's dither is {num(lv.SLIDE_MARGIN, digits=2)} times the sliding "
+            f"amplitude; under that law the maximum cross-elevation error is then "
+            f"{_udeg(chk.max_xel[0])} (predicted {_udeg(chk.predicted_xel)}), against "
+            f"{_udeg(res.max_xel[res.names.index(name)])} with the dither chosen for the "
+            "paper's law.")
+
+
 def friction_model(ctx) -> Section:
     """Section 9, the friction model: the chosen dither under the Stribeck and LuGre
     laws, each redesigned for where it does not quench the cycle.
@@ -113,32 +145,8 @@ def friction_model(ctx) -> Section:
     n_cyc = int(np.sum(res.cycling))
     n_q = int(np.sum(res.quenched))
     worst = int(np.argmax(res.max_xel))
-    calm = [k for k in range(len(res.names)) if not res.cycling[k]]
-    steady = ""
-    if calm:
-        steady = (f"{', '.join(esc(res.names[k]) for k in calm)} "
-                  f"{'slides' if len(calm) == 1 else 'slide'} steadily from rest even "
-                  "without dither")
-        if all(isinstance(res.laws[k], Stribeck) and not isinstance(res.laws[k], LuGre)
-               for k in calm):
-            steady += (": with a Stribeck speed well above the slip rates of the "
-                       "stick-slip, the friction hardly drops when the wheels break away")
-        steady += "."
-    text_redesign = ""
-    if redesign is not None:
-        name, (amp2, reason2), chk = redesign
-        if chk is None:
-            text_redesign = (f"No dither meets every constraint when designed for "
-                             f"{esc(name)}: {esc(reason2)}.")
-        else:
-            text_redesign = (
-                f"Designed for {esc(name)} (`select_dither(..., law=...)`), the amplitude "
-                f"rises to {num(amp2 / (MDEG * 1e3), 'deg/s', digits=3)} so that "
-                f"the wheel's dither is {num(lv.SLIDE_MARGIN, digits=2)} times the sliding "
-                f"amplitude; under that law the maximum cross-elevation error is then "
-                f"{_udeg(chk.max_xel[0])} (predicted {_udeg(chk.predicted_xel)}), against "
-                f"{_udeg(res.max_xel[res.names.index(name)])} with the dither chosen for the "
-                "paper's law.")
+    steady = _steady_text(res)
+    text_redesign = _redesign_text(lv, res, redesign)
     body = f"""
 The design rests on the paper's law (Coulomb friction with stiction). Real rolling
 friction also has a Stribeck curve, $g(v) = T_c + (T_s - T_c) e^(-(v slash v_s)^2)$,

@@ -5,9 +5,10 @@ Each function takes the build's :class:`reports.context.Context` and returns a
 prints from the toolkit's results through the context; a missing result raises
 :class:`reports.markup.ReportError`, which fails the build.
 
-Sections 2-6 and 8 are written here; section 1, the summary, is
-:func:`reports.summary.summary` and section 7, the validation,
-:func:`reports.validation.validation` (both importable from here too); the pieces they
+Sections 2-6 are written here; section 1, the summary, is
+:func:`reports.summary.summary`, section 7, the validation,
+:func:`reports.validation.validation` and section 8, the errata and reproducibility,
+:func:`reports.reproducibility.reproducibility` (all importable from here too); the pieces they
 share (numbers in their units, window statistics, figures) are in
 :mod:`reports.snippets`.
 """
@@ -20,8 +21,7 @@ import re
 import numpy as np
 import sympy as sp
 
-from reports.cache import code_identity
-from reports.context import PAPER, file_sha256, git_commit
+from reports.context import PAPER
 from reports.markup import (
     ReportError,
     Section,
@@ -32,6 +32,7 @@ from reports.markup import (
     pretty_unit,
     table,
 )
+from reports.reproducibility import ERRATA, reproducibility
 from reports.snippets import (
     EL,
     XEL,
@@ -58,7 +59,6 @@ from theory import stick as _stick
 from theory.symbols import Tc, d0, v, w
 from toolkit.core.units import DEG, MDEG, display_units
 from toolkit.plotting import figures as figs
-from toolkit.simulation.protocol import PAPER_RUN
 
 __all__ = ["summary", "model", "friction", "without_dither", "theory", "dither_design",
            "validation", "reproducibility", "ERRATA"]
@@ -730,131 +730,3 @@ def _finite(y):
 
 def _finite_x(x, y):
     return np.asarray(x, dtype=float)[np.isfinite(np.asarray(y, dtype=float))]
-
-
-# ---------------------------------------------------------------------------------------
-# 8. Errata, assumptions, reproducibility
-# ---------------------------------------------------------------------------------------
-ERRATA = [
-    ("eq. 5-7", "the band test reads $|v(i+1)| <= v$; it means $<= v_c$."),
-    ("eq. 6", "divides by the scalar $C_d B_(d f)$; the paper prints it as a matrix fraction."),
-    ("eq. 12", "the average is over one dither period, $1/t_0 integral_t^(t+t_0)$; the "
-               "paper writes $1/T_c integral_(t_0)^(t_0+T_c)$."),
-    ("eq. 14", "$v = k_r r$: the slow wheel rate is proportional to the commanded rate."),
-    ("eq. 15b", "$B_n$ is $B_f$, the friction input matrix."),
-    ("section III", "the pointing “(-VW)” due to the input $r$ is $y_(a r)$; “rndeg” is mdeg; "
-                    "“gee-synchronous” is geosynchronous."),
-    ("units", "the paper gives no coordinates. Here $v$, $v_c$ and $T_c$ are wheel "
-              "quantities; the dither amplitude is an azimuth rate command. Read as an "
-              "azimuth rate, the paper's $v_c$ would exceed its tracking rate and no limit "
-              "cycle would appear."),
-]
-
-
-def _dithered_steps(ctx) -> tuple[str, str]:
-    """The steps of the dithered runs: the row of @tab-repro and the paragraph that says
-    why, with this document's dither, step and the rule that set it."""
-    from toolkit.simulation.steps import STEPS_PER_PERIOD, resolving_step
-
-    dither = ctx.chosen_dither
-    dt_on = ctx.dither_dt(dither)
-    coarse, fine = window_stats(ctx.run_on_coarse, ctx), window_stats(ctx.run_on, ctx)
-    pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
-    f = float(dither.frequency)
-    rule = resolving_step(ctx.model.plant, ctx.model.friction,
-                          inputs={"rate": ctx.rate, "dither": dither})[1]
-    paper_runs = (f", {fmt_ms(ctx.dither_dt(ctx.run_paper_dither))} for the paper's"
-                  if ctx.paper_case else "")
-    row = (f"step {fmt_ms(dt_on)} for the chosen dither (validation sweep, Figs. 6, 8-10, "
-           f"friction laws of section 9){paper_runs}; robustness cases each at the step "
-           "resolving the dither at their own rate and friction "
-           "(toolkit.simulation.steps), with and without it alike; "
-           f"{num(ctx.duration, 's')} from rest, the dither {PAPER_RUN.ramp_text()}")
-    text = f"""With a dither, a
-reversal of the wheel inside a step can hold it for that step; at {fmt_ms(ctx.dt)} the
-chosen {num(f, 'Hz', digits=4)} dither has {num(1.0 / (ctx.dt * f), digits=3)} steps per
-period, and these one-step sticks add a slow error that is an artefact of the step (the
-chosen dither in this model: maximum cross-elevation error over
-{ctx.window[0]:g}-{ctx.window[1]:g} s {fmt_udeg(coarse['max_xel'])} at {fmt_ms(ctx.dt)}, against
-{fmt_udeg(fine['max_xel'])} at {fmt_ms(dt_on)} and {fmt_udeg(pred_xel)} predicted). Every
-dithered run therefore uses the step that resolves its dither (toolkit.simulation.steps):
-at least {num(STEPS_PER_PERIOD, digits=6)} steps per dither period
-(toolkit.simulation.steps.STEPS_PER_PERIOD, a golden-ratio fraction so that the reversals
-do not lock to the steps), or more where the wheel's dither amplitude is large against its
-slow rate. Here the step is {fmt_ms(dt_on)}, set by the rule of {esc(rule)}. Each
-robustness case runs at the step its own rate and friction need, the same with and
-without the dither."""
-    return row, text
-
-
-def reproducibility(ctx) -> Section:
-    """Section 8: the paper's errata, the modelling assumptions, the simulator's
-    steps and how the document was made.
-
-    Parameters
-    ----------
-    ctx : reports.context.Context
-        The build's context.
-
-    Returns
-    -------
-    reports.markup.Section
-        The section.
-    """
-    m = ctx.model
-    n_unpublished = sum(1 for p in m.params.values() if p.provenance != "published")
-    errata = "\n".join(f"- *{esc(where)}*: {what}" for where, what in ERRATA)
-    cfg = ctx.config_path
-    sha = file_sha256(cfg)
-    commit = git_commit()
-    import datetime as _dt
-
-    cyc, why = ctx.settled
-    if ctx.dithered:
-        dithered_row, step_text = _dithered_steps(ctx)
-    elif not ctx.needed:
-        dithered_row = "none (no dither needed at this rate)"
-        step_text = "No dithered run was made (no dither needed at this rate)."
-    else:
-        dithered_row = "none (no feasible dither)"
-        step_text = "No dithered run was made (no feasible dither)."
-    lc_ref = " (@tab-lc)" if cyc is not None else ""
-    rows = [
-        ["toolkit version", esc(code_identity())],
-        ["git commit", esc(commit) if commit else "not in a git checkout"],
-        ["parameter file", esc(str(cfg.name) if cfg else "—")],
-        ["parameter file SHA-256", f"#text(size: 7.5pt)[{esc(sha) if sha else '—'}]"],
-        ["date", esc(_dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M:%S UTC"))],
-        ["runs without dither", f"step {fmt_ms(ctx.dt)}, {num(ctx.duration, 's')} from rest, "
-                                f"statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s"],
-        ["settled limit cycle", (f"step {fmt_ms(cyc.dt)}, {num(cyc.duration, 's', digits=4)} "
-                                 f"from rest, last {cyc.events_per_period} stick onsets")
-         if cyc is not None else esc(display_units(why))],
-        ["runs with a dither", dithered_row],
-        ["rebuild with", f"`{ctx.opts.command}`"],
-    ]
-    rtab = table(["item", "value"], rows, caption="How this document was made.",
-                 label="tab-repro",
-                 align="(left, left)")
-    body = f"""
-*Errata of the paper* and how the toolkit reads them:
-
-{errata}
-
-*Assumptions.* Beyond the {n_unpublished} parameters not published, each with its reason
-in @tab-params: the structure has no significant dynamics above the modes of the model;
-the friction of all wheels is lumped into one law at the wheel rate; the dither is added
-to the rate command of every drive alike; the simulations start from rest on the
-commanded angle.
-
-*Simulator steps.* The reference simulator switches the friction only at its steps. Without
-dither {fmt_ms(ctx.dt)} resolves the stick-slip: its events fall on the steps, so a settled
-cycle carries relative errors of the order of the step over the period{lc_ref}.
-{step_text}
-
-*Reproducibility.* Every number in this document was computed by the build that wrote
-it; the simulations are cached on disk by a hash of their inputs and of the code.
-
-{rtab}
-"""
-    return Section("Errata, assumptions and reproducibility", body)

@@ -229,7 +229,9 @@ def test_chattering_stuck_flag_is_refused():
 
 
 def test_non_finite_model_and_bad_path_are_refused():
-    with pytest.raises(ParameterError, match="not finite") as e:
+    # a value beyond what float64 can carry through the model's products is refused
+    # where it is read, naming it (before, it was caught as a non-finite model)
+    with pytest.raises(ParameterError, match="outside the magnitudes the numerics hold") as e:
         gbt(rate_bandwidth=1e300)
     assert e.value.parameter == "rate_bandwidth"
     with pytest.raises(TypeError, match="path must be a file path") as e:

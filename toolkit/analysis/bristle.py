@@ -24,10 +24,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from toolkit.analysis.results import LimitCycle, Motion, Orbit
 from toolkit.core.signature import keywords
+
+
+def _solve_ivp(*args, **kwargs):
+    """``scipy.integrate.solve_ivp``, imported when a LuGre orbit is integrated."""
+    # lazy: scipy.integrate loads scipy.optimize, which the commands that never meet
+    # this law (the Karnopp design, the limit cycle) must not pay for at start-up
+    from scipy.integrate import solve_ivp as solve
+
+    return solve(*args, **kwargs)
+
 
 __all__ = ["predict_bristle"]
 
@@ -78,7 +87,7 @@ class _Shooting:
         atol = np.concatenate([np.full(n, self.rtol * max(np.abs(y[:n]).max(initial=0.0),
                                                             self.scale_x / self.slow)),
                                [self.rtol]])
-        return solve_ivp(self.rhs, (0.0, t_end), y, method="Radau", rtol=self.rtol, atol=atol,
+        return _solve_ivp(self.rhs, (0.0, t_end), y, method="Radau", rtol=self.rtol, atol=atol,
                          events=events, dense_output=dense, t_eval=t_eval,
                          max_step=self.max_step)
 
@@ -182,7 +191,7 @@ class _Shooting:
         """``(orbit, peak-to-peak, drift, amplitude, stuck fraction)`` over one period."""
         loop, n = self.loop, self.n
         t = np.linspace(0.0, T, samples)
-        X = solve_ivp(self.rhs, (0.0, T), ystar, method="Radau", rtol=self.rtol,
+        X = _solve_ivp(self.rhs, (0.0, T), ystar, method="Radau", rtol=self.rtol,
                       atol=self.rtol * np.concatenate([np.full(n, scale), [1.0]]),
                       t_eval=t).y.T
         Fr = np.array([self.parts(y)[3] for y in X])

@@ -26,7 +26,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from toolkit.analysis.hybrid import HybridLoop
 from toolkit.analysis.loops import ZERO_TOL
@@ -34,6 +33,16 @@ from toolkit.core import checks as check
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
 from toolkit.friction.laws import Stribeck
+
+
+def _solve_ivp(*args, **kwargs):
+    """``scipy.integrate.solve_ivp``, imported when a Stribeck slip is integrated."""
+    # lazy: scipy.integrate loads scipy.optimize, which the commands that never meet
+    # this law (the Karnopp design, the limit cycle) must not pay for at start-up
+    from scipy.integrate import solve_ivp as solve
+
+    return solve(*args, **kwargs)
+
 
 __all__ = ["RTOL", "CurveLoop", "check_curve_law", "curve_sliding"]
 
@@ -185,7 +194,7 @@ class CurveLoop(HybridLoop):
             return s * (c @ x + dv) - band
 
         ev.terminal, ev.direction = True, -1
-        sol = solve_ivp(self._rhs(s), (0.0, self.tmax), x0, events=ev, **self._options(x0))
+        sol = _solve_ivp(self._rhs(s), (0.0, self.tmax), x0, events=ev, **self._options(x0))
         if not sol.t_events[0].size:
             return None
         return float(sol.t_events[0][0]), np.append(sol.y_events[0][0], 1.0)
@@ -195,7 +204,7 @@ class CurveLoop(HybridLoop):
         y0 = np.concatenate([seg.x0, np.eye(n).ravel()])
         opts = self._options(seg.x0)
         opts["atol"] = np.concatenate([np.full(n, opts["atol"]), np.full(n * n, RTOL)])
-        sol = solve_ivp(self._rhs_variational(seg.sign), (0.0, seg.duration), y0, **opts)
+        sol = _solve_ivp(self._rhs_variational(seg.sign), (0.0, seg.duration), y0, **opts)
         y = sol.y[:, -1]
         return y[:n], y[n:].reshape(n, n)
 
@@ -239,7 +248,7 @@ class CurveLoop(HybridLoop):
         t = np.linspace(0.0, seg.duration, npts)
         if npts < 2 or seg.duration <= 0:
             return t[:1], seg.x0[None, :]
-        sol = solve_ivp(self._rhs(seg.sign), (0.0, seg.duration), seg.x0, t_eval=t,
+        sol = _solve_ivp(self._rhs(seg.sign), (0.0, seg.duration), seg.x0, t_eval=t,
                         **self._options(seg.x0))
         return t, sol.y.T
 
