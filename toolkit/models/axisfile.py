@@ -72,11 +72,13 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
     COORDINATES,
     DESCRIPTIONS,
     GBT_TOML,
+    OPTIONAL,
     PROVENANCES,
     SCHEMA,
     Parameter,
     check_modes,
     check_value,
+    default_parameter,
 )
 
 # COORDINATES, DESCRIPTIONS and PROVENANCES live in toolkit.models.schema and stay
@@ -125,10 +127,19 @@ _SI = {
     "rad": ("rad", (1,), "an angle (rad, deg, mdeg, arcsec)"),
     "Hz": ("Hz", (0,), "a frequency in cycles per second (Hz, kHz)"),
     "N m": ("N*m", (0,), "a torque (N m, kN m, lbf ft, lbf in)"),
+    "s": ("s", (0,), "a time (s, ms, us) or a number of samples (\"1 sample\")"),
+    "rad/s/Hz^0.5": ("rad/s", (1,), "a rate noise density, an angular rate per square root "
+                     "of Hz (\"2e-4 deg/s/sqrt(Hz)\", \"1e-5 rad/s/rtHz\")"),
 }
 
+# the ways a rate noise density may write "per square root of hertz"
+_PER_ROOT_HZ = re.compile(r"\s*/\s*(sqrt\(\s*Hz\s*\)|rtHz|Hz\s*\^\s*0?\.5|Hz\s*\*\*\s*0?\.5)\s*$")
+# a number of samples (computation_delay)
+_SAMPLES = re.compile(r"^\s*([0-9]+(?:\.0*)?)\s*samples?\s*$")
+
 #: units shown by `config check` and the template (SI ones except angles)
-_DISPLAY = {"rad/s": ("mdeg/s", UNITS["mdeg/s"][1]), "rad": ("deg", UNITS["deg"][1])}
+_DISPLAY = {"rad/s": ("mdeg/s", UNITS["mdeg/s"][1]), "rad": ("deg", UNITS["deg"][1]),
+            "rad/s/Hz^0.5": ("deg/s/sqrt(Hz)", UNITS["deg"][1])}
 
 
 @keywords
@@ -163,6 +174,8 @@ def format_value(value, si_unit: str) -> str:
     display_unit : the unit shown.
     quantity_in_si : the way back, from text with a unit to SI.
     """
+    if isinstance(value, str):  # controller
+        return value
     unit, factor = display_unit(si_unit)
     if isinstance(value, tuple | list):
         body = "[" + ", ".join(f"{v / factor:.6g}" for v in value) + "]"
@@ -234,7 +247,8 @@ def _finite(key: str, value: float, text) -> float:
 def _example(si_unit: str) -> str:
     return {"kg": "2.7e6 kg", "m/s^2": "9.81 m/s^2", "m": "19.8 m", "1": "0.0015",
             "rad/s": "0.67 mdeg/s", "kg m^2": "4e9 kg m^2", "N m/rad": "8e4 kN m/rad",
-            "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m"}[si_unit]
+            "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m", "s": "4 ms",
+            "rad/s/Hz^0.5": "2e-4 deg/s/sqrt(Hz)"}[si_unit]
 
 
 @keywords
@@ -291,6 +305,12 @@ def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
 def _value(key: str, raw, unit: str | None):
     """A parameter's value (scalar or per-mode list) in SI, validated by the schema."""
     si_unit, kind = SCHEMA[key]
+    if kind == "controller":
+        if unit not in (None, "text"):
+            raise ParameterError(key, f"{key}: takes no unit, got unit = {unit!r}")
+        return check_value(key, raw)
+    if si_unit == "rad/s/Hz^0.5":
+        raw, unit = _per_root_hz(key, raw, unit)
     if isinstance(raw, list):
         if not kind.startswith("*"):
             raise ParameterError(key, f"{key} = {raw!r}: takes one value, not a list")
@@ -303,6 +323,34 @@ def _value(key: str, raw, unit: str | None):
         raise ParameterError(key, f"{key} = {raw!r}: must be a non-empty list with one entry per "
                          f"structural mode, e.g. [1.2, 1.9] or [\"1.2 Hz\", \"1.9 Hz\"]")
     return check_value(key, quantity_in_si(key, raw, unit, si_unit))
+
+
+def _per_root_hz(key: str, raw, unit: str | None):
+    """A rate noise density's number and unit with the "per root hertz" taken off (the
+    rest is read as an angular rate); a plain number is in rad/s/sqrt(Hz)."""
+    if isinstance(raw, str) and unit is None:
+        m = _PER_ROOT_HZ.search(raw)
+        if not m:
+            raise ParameterError(key, f"{key} = {raw!r}: expected {_SI['rad/s/Hz^0.5'][2]}")
+        return raw[:m.start()].strip(), None
+    if unit is not None and unit.strip() != "rad/s/Hz^0.5":
+        m = _PER_ROOT_HZ.search(unit)
+        if not m:
+            raise ParameterError(key, f"{key}: unit {unit!r}: expected "
+                                      f"{_SI['rad/s/Hz^0.5'][2]}")
+        return raw, unit[:m.start()].strip()
+    return raw, None
+
+
+def _delay_samples(params: dict) -> None:
+    """A ``computation_delay`` written as a number of samples, in seconds at the
+    file's ``sample_rate`` (the value is stored in s)."""
+    par = params.get("computation_delay")
+    if par is None or par.unit != "sample":
+        return
+    seconds = par.value / params["sample_rate"].value
+    params["computation_delay"] = Parameter(seconds, "s", par.coordinate, par.provenance,
+                                            par.note, origin=par.origin, given=par.given)
 
 
 def _given_text(raw, unit: str | None) -> str:
@@ -345,8 +393,12 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
             raise ParameterError(key, f"{key} must be a table with value, unit, coordinate and "
                              f"provenance, got {entry!r}")
         raw, unit, provenance, notes = entry, None, "assumed", []
-    value = _value(key, raw, unit)
     note = "; ".join(notes) if notes else f"set in {origin}"
+    if key == "computation_delay" and isinstance(raw, str) and _SAMPLES.match(raw):
+        count = float(_SAMPLES.match(raw).group(1))  # converted to s by _delay_samples
+        return Parameter(count, "sample", COORDINATES[key], provenance, note, origin=origin,
+                         given=raw)
+    value = _value(key, raw, unit)
     return Parameter(value, si_unit, COORDINATES[key], provenance, note, origin=origin,
                      given=_given_text(raw, unit))
 
@@ -492,7 +544,8 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
         if k in body:
             params[k] = _entry(k, body[k], label, legacy=False)
     _refuse_missing(params)
-    params = {k: params[k] for k in SCHEMA}
+    params = {k: params.get(k) or default_parameter(k) for k in SCHEMA}
+    _delay_samples(params)
     check_modes(params)
     return name.strip(), params, description
 
@@ -505,7 +558,7 @@ def _refuse_stray(body: Mapping) -> None:
 
 
 def _refuse_missing(params: Mapping) -> None:
-    missing = [k for k in SCHEMA if k not in params]
+    missing = [k for k in SCHEMA if k not in params and k not in OPTIONAL]
     if missing:
         raise ParameterError(
             missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
@@ -517,7 +570,9 @@ def _legacy_params(table: Mapping, label: str) -> dict:
     body = {k: v for k, v in table.items() if k not in ("name", "description")}
     _refuse_stray(body)
     _refuse_missing(body)
-    params = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
+    params = {k: _entry(k, body[k], label, legacy=True) if k in body
+              else default_parameter(k) for k in SCHEMA}
+    _delay_samples(params)
     check_modes(params)
     return params
 

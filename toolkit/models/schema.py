@@ -23,7 +23,8 @@ import numpy as np
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 
-__all__ = ["SCHEMA", "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
+__all__ = ["SCHEMA", "OPTIONAL", "CONTROLLERS", "default_parameter",
+           "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
            "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in"]
 
@@ -63,7 +64,9 @@ COORDINATE_NAMES = ("azimuth", "wheel", "motor", "none")
 
 #: name -> (SI unit, kind) of every parameter. Kinds: "pos" > 0, "nonneg" >= 0, "damp"
 #: in [0, 1), "count" a positive integer, "stiction" >= 1, "angle" in [0, pi/2), "real"
-#: any finite; a leading "*" means a list with one entry per structural mode.
+#: any finite, "controller" one of :data:`CONTROLLERS` (a text); a leading "*" means a
+#: list with one entry per structural mode. The servo parameters from ``controller``
+#: on are optional in a file (:data:`OPTIONAL`).
 SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "moving_mass": ("kg", "pos"),
     "gravity": ("m/s^2", "pos"),
@@ -93,7 +96,30 @@ SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "position_bandwidth": ("Hz", "pos"),
     "position_integral": ("Hz", "nonneg"),
     "sample_rate": ("Hz", "pos"),
+    "controller": ("text", "controller"),
+    "computation_delay": ("s", "nonneg"),
+    "encoder_resolution": ("rad", "nonneg"),
+    "rate_noise_density": ("rad/s/Hz^0.5", "nonneg"),
+    "rate_noise_bandwidth": ("Hz", "pos"),
+    "wind_torque_rms": ("N m", "nonneg"),
+    "wind_corner_frequency": ("Hz", "pos"),
 })
+
+#: the servo parameters an axis file may leave out, with the value they then take: the
+#: ideal, continuous servo of the model before they existed (no sampling, no sensor
+#: error, no wind), so that a file written without them means what it meant
+OPTIONAL: Mapping[str, float | str] = MappingProxyType({
+    "controller": "continuous",
+    "computation_delay": 0.0,
+    "encoder_resolution": 0.0,
+    "rate_noise_density": 0.0,
+    "rate_noise_bandwidth": 100.0,
+    "wind_torque_rms": 0.0,
+    "wind_corner_frequency": 0.1,
+})
+
+#: the values ``controller`` may take
+CONTROLLERS = ("continuous", "sampled")
 
 #: the coordinate each parameter is written in (see :mod:`toolkit.models.telescope`)
 COORDINATES: Mapping[str, str] = {
@@ -106,6 +132,9 @@ COORDINATES: Mapping[str, str] = {
     "mode_encoder_gain": "azimuth", "mode_cross_elevation_gain": "azimuth",
     "mode_elevation_gain": "azimuth", "rate_bandwidth": "none", "rate_integral": "none",
     "position_bandwidth": "none", "position_integral": "none", "sample_rate": "none",
+    "controller": "none", "computation_delay": "none", "encoder_resolution": "azimuth",
+    "rate_noise_density": "motor", "rate_noise_bandwidth": "none",
+    "wind_torque_rms": "azimuth", "wind_corner_frequency": "none",
 }
 
 #: one line per parameter: what it is (for messages, the template and `config check`)
@@ -138,6 +167,16 @@ DESCRIPTIONS: Mapping[str, str] = {
     "position_bandwidth": "position-loop bandwidth (proportional gain 2 pi f)",
     "position_integral": "position-loop PI corner",
     "sample_rate": "servo controller sample rate",
+    "controller": "position and rate loops: \"continuous\" or \"sampled\" at sample_rate "
+                  "(zero-order hold on the drive command)",
+    "computation_delay": "delay from sampling to the drive command (a time or \"1 sample\"; "
+                         "a whole number of samples, sampled controller only)",
+    "encoder_resolution": "azimuth encoder resolution (quantisation step; 0: ideal encoder)",
+    "rate_noise_density": "rate-sensor (motor tachometer) noise density, motor shaft rate "
+                          "(0: no noise)",
+    "rate_noise_bandwidth": "bandwidth of the rate sensor (first-order corner of its noise)",
+    "wind_torque_rms": "rms of the wind torque about the azimuth axis (0: no wind)",
+    "wind_corner_frequency": "corner frequency of the wind torque's first-order spectrum",
 }
 
 
@@ -153,8 +192,9 @@ class Parameter:
 
     Attributes
     ----------
-    value : float or tuple of float
-        The value in SI (the unit below); a tuple for per-mode parameters.
+    value : float, tuple of float or str
+        The value in SI (the unit below); a tuple for per-mode parameters; a text for
+        ``controller``.
     unit : str
         SI unit of ``value``.
     coordinate : str
@@ -175,7 +215,7 @@ class Parameter:
     toolkit.models.axisfile.load : reads every parameter of a file.
     """
 
-    value: float | tuple[float, ...]
+    value: float | tuple[float, ...] | str
     unit: str
     coordinate: str
     provenance: str
@@ -213,6 +253,12 @@ def check_value(key: str, value):
     check_modes : the check across the per-mode parameters.
     """
     _, kind = SCHEMA[key]
+    if kind == "controller":
+        if not isinstance(value, str):
+            raise check.ParameterTypeError(
+                key, f"{key} must be one of {', '.join(map(repr, CONTROLLERS))}, got "
+                     f"{value!r}")
+        return check.choice(key, value.strip(), CONTROLLERS)
     if kind.startswith("*"):
         if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
             raise check.ParameterError(
@@ -300,3 +346,23 @@ def state_names(n_modes: int) -> list[str]:
     return names
 
 
+
+
+@keywords
+def default_parameter(key: str) -> Parameter:
+    """The parameter an axis file that leaves out one of :data:`OPTIONAL` gets.
+
+    Parameters
+    ----------
+    key : str
+        A key of :data:`OPTIONAL`.
+
+    Returns
+    -------
+    Parameter
+        Its default value, ``assumed``, with a note saying it is the default.
+    """
+    value = OPTIONAL[key]
+    return Parameter(value, SCHEMA[key][0], COORDINATES[key], "assumed",
+                     "not given: the default (an ideal, continuous servo without wind)",
+                     origin="default", given="")

@@ -81,8 +81,13 @@ Assumptions and readings, each also stated in the parameter file:
   shakes the motors against the gear compliance (mode near 11 Hz), the rest reaches the
   wheels, whose local mode (near 20 Hz) lies below 30 Hz, so the wheels move and the
   dish barely does (the paper's explanation of why dither works).
-- No controller sampling: the loops are continuous; ``sample_rate`` (assumed 1 kHz)
-  only bounds the dither frequency a design may choose (Nyquist).
+- No controller sampling in the closed loop of :attr:`plant`: the loops are
+  continuous; ``sample_rate`` (assumed 1 kHz) bounds the dither frequency a design may
+  choose (Nyquist). ``controller = "sampled"`` runs them sampled at ``sample_rate``
+  instead, with a computation delay and a zero-order hold, and an encoder resolution,
+  rate-sensor noise and wind may be set (:mod:`toolkit.models.servo`): the margins and
+  :meth:`TelescopeModel.track` then use that servo, the built-in model keeps the
+  paper's continuous, ideal one.
 
 References
 ----------
@@ -112,10 +117,11 @@ from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.freqresp import frequency_response
 from toolkit.linear.plant import plant_matrices
-from toolkit.models import axisfile
+from toolkit.models import axisfile, servo
 from toolkit.models.margins import Margins, closure_poles, loop_margins
 from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
     BUILT_IN_FILES,
+    CONTROLLERS,
     COORDINATES,
     DESCRIPTIONS,
     GBT_DITHERED_TOML,
@@ -160,8 +166,13 @@ class TelescopeModel:
     wheel_ratio : float
         Wheel rate per azimuth rate, ``track_radius / wheel_radius``.
     sample_rate : float
-        Assumed controller sample rate, Hz (the model itself is continuous; a design
-        keeps its dither below the Nyquist frequency of this rate).
+        Controller sample rate, Hz: the rate of the sampled loops with ``controller =
+        "sampled"`` (:mod:`toolkit.models.servo`); for a continuous controller only the
+        bound a design keeps its dither below (Nyquist).
+    controller : str
+        ``"continuous"`` (the paper's loops, the default) or ``"sampled"``.
+    delay_samples : int
+        The computation delay of the sampled controller, samples (0 when continuous).
     name : str
         The axis's name (an axis file's ``name``; ``"GBT-like azimuth"`` for the
         built-in model).
@@ -190,6 +201,7 @@ class TelescopeModel:
         v = {k: p.value for k, p in self.params.items()}
         self.wheel_ratio = v["track_radius"] / v["wheel_radius"]
         self.sample_rate = v["sample_rate"]
+        self.controller = v.get("controller", "continuous")
         self.drives = int(v["wheels"])
         self.normal_force = v["moving_mass"] * v["gravity"]
         self.friction = Karnopp.from_rolling(v["mu"], v["wheel_radius"], self.normal_force,
@@ -200,6 +212,7 @@ class TelescopeModel:
             except (OverflowError, ZeroDivisionError):  # float arithmetic of Python
                 self._refuse_overflow(["matrices"])
         self._check_finite()
+        self.delay_samples = servo.delay_samples(self) if "computation_delay" in v else 0
 
     def _check_finite(self) -> None:
         """Refuse parameters whose model overflows: the loop gains or the state-space
@@ -507,8 +520,11 @@ class TelescopeModel:
         position loop is opened at the position-PI output with the rate loop closed.
         Friction is removed (its input held at zero). The margins of a loop whose closure
         is unstable are None, and the result names that loop and the unstable poles
-        (:class:`~toolkit.models.margins.Margins`).
+        (:class:`~toolkit.models.margins.Margins`). With ``controller = "sampled"`` these
+        are the sampled loop's (:func:`toolkit.models.servo.sampled_margins`).
         """
+        if self.controller == "sampled":
+            return servo.sampled_margins(self)
         f = np.logspace(-3, math.log10(300.0), 6000)  # 0.2 % steps in frequency
         L_rate, L_pos = self.loop_responses(f)
         return loop_margins(f, L_rate, L_pos, np.linalg.eigvals(self._A),
@@ -711,6 +727,11 @@ def template(*, base: str = "gbt") -> str:
         "source = \"site drawing\" }",
         "# provenance: published, measured, assumed (the default) or calibrated.",
         "# Changing the number of structural modes means giving all six mode_* lists.",
+        "# The servo keys from `controller` on may be left out: the default is the",
+        "# paper's ideal servo (continuous loops, exact sensors, no wind). A sampled",
+        "# controller takes its computation_delay as a time (\"4 ms\") or in samples",
+        "# (\"1 sample\"); a noise density is written per root hertz, \"2e-4",
+        "# deg/s/sqrt(Hz)\".",
         "",
         'name = "my azimuth axis"',
         f'base = "{base}"',
@@ -726,6 +747,9 @@ def _template_lines(key: str, si_unit: str, par: Parameter) -> list[str]:
     """The two lines of one parameter in :func:`template`: what it is, and its value."""
     coord = COORDINATES[key]
     where = "" if coord == "none" else f", {coord} coordinate"
+    if isinstance(par.value, str):  # controller
+        return [f"# {DESCRIPTIONS[key]} [{' or '.join(CONTROLLERS)}]; base: {par.provenance}",
+                f'# {key} = "{par.value}"']
     unit, factor = axisfile.display_unit(si_unit)
     shown = unit.replace("1", "number") if si_unit == "1" else unit
     text = axisfile.format_value(par.value, si_unit)
