@@ -64,7 +64,7 @@ from toolkit.models.margins import Margins, closure_poles
 
 __all__ = ["Mechanics", "mechanics", "delay_samples", "zoh", "controller_matrices",
            "sampled_responses", "sampled_margins", "sampled_closed_loop", "sampled_systems",
-           "uses_servo", "SENSORS", "MECHANICS_INPUTS"]
+           "uses_servo", "track_servo", "SENSORS", "MECHANICS_INPUTS"]
 
 #: the inputs of :func:`mechanics`: friction torque (wheel, N m), drive torque on the
 #: motors (wheel coordinate, N m), the azimuth rate command (rad/s; the states are
@@ -511,3 +511,94 @@ def sampled_systems(model) -> dict:
     closed = ct.ss(A, Bl, Cl, np.zeros((len(OUTPUTS), 2)), Ts, inputs=["rate", "dither"],
                    outputs=list(OUTPUTS), name="sampled_loop")
     return {"mechanics": plant, "controller": ctrl, "closed_loop": closed}
+
+
+@keywords
+def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float | None,
+                x0: np.ndarray, steady: bool, seed=0, **kw):
+    """A run of :meth:`toolkit.models.telescope.TelescopeModel.track` with the model's
+    servo (:func:`uses_servo`): the mechanics, its controller sampled (or at the step,
+    for a continuous one), the sensors and the wind (module docstring).
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis.
+    rate : float
+        The azimuth rate command, rad/s.
+    inputs : dict
+        ``rate`` and optionally ``dither``, as the model's plant takes them.
+    duration : float
+        Simulated time, s.
+    dt : float or None
+        The step, s; None: the step the continuous loop would take, shortened to a
+        whole fraction of the sample period. A sampled controller runs every
+        ``round(1 / (sample_rate dt))`` steps.
+    x0 : numpy.ndarray
+        Initial state of the model's closed loop (its state order).
+    steady : bool
+        The run starts from steady sliding: the delay line holds the steady drive.
+    seed : int
+        Seed of the rate noise and of the wind (independent streams spawned from it).
+    **kw
+        Passed to :func:`toolkit.simulation.servo.simulate_servo`.
+
+    Returns
+    -------
+    toolkit.simulation.servo.ServoResult or WindowSummary
+    """
+    from toolkit.linear.plant import plant_matrices
+    from toolkit.models.schema import OUTPUTS
+    from toolkit.simulation.discrete import n_steps_for
+    from toolkit.simulation.servo import (
+        SampledController,
+        ou_samples,
+        ou_variance,
+        simulate_servo,
+    )
+    from toolkit.simulation.steps import step_for
+
+    mech = mechanics(model)
+    v = {k: p.value for k, p in model.params.items()}
+    sampled = model.controller == "sampled"
+    Ts = mech.sample_period
+    if dt is None:
+        need = step_for(model.plant, model.friction, dt=None, inputs=inputs)
+        dt = Ts / math.ceil(Ts / need - 1e-9) if sampled else need
+    dt = check.positive("dt", dt)
+    M = max(1, round(Ts / dt)) if sampled else 1
+    Ac, Bc, Cc, Dc = controller_matrices(mech, M * dt)
+    n = n_steps_for(duration, dt)
+    streams = np.random.SeedSequence(_seed(seed)).spawn(2)
+    noise = np.zeros(0)
+    if v["rate_noise_density"] > 0.0:
+        dens = v["rate_noise_density"] / v["gear_ratio"]  # motor shaft -> wheel coordinate
+        sigma = math.sqrt(ou_variance(density=dens, corner=v["rate_noise_bandwidth"]))
+        noise = ou_samples(n // M + 2, rms=sigma, corner=v["rate_noise_bandwidth"],
+                           dt=M * dt, seed=streams[0])
+    run_inputs = dict(inputs)
+    if v["wind_torque_rms"] > 0.0:
+        run_inputs["wind"] = ou_samples(n + 1, rms=v["wind_torque_rms"],
+                                        corner=v["wind_corner_frequency"], dt=dt,
+                                        seed=streams[1])
+    drive0 = 0.0
+    if steady:
+        drive0 = float(model._idx["motor_torque_row"] @ x0 + model.gains["rate_p"]
+                       * mech.wheel_ratio * rate)
+    ctrl = SampledController(S=mech.S, Ac=Ac, Bc=Bc, Cc=Cc, Dc=Dc, steps_per_sample=M,
+                             delay=mech.delay if sampled else 0,
+                             encoder_resolution=v["encoder_resolution"], noise=noise,
+                             xc0=x0[:2], drive0=drive0)
+    plant = plant_matrices(mech.A, mech.B, mech.C, np.zeros((mech.C.shape[0], mech.B.shape[1])),
+                           MECHANICS_INPUTS, OUTPUTS, mech.states,
+                           name="gbt_azimuth_mechanics").statespace()
+    x_mech = np.asarray(x0, float)[list(mech.closed_index)]
+    return simulate_servo(plant, model.friction, duration, dt=dt, controller=ctrl,
+                          inputs=run_inputs, x0=x_mech, **kw)
+
+
+def _seed(seed) -> int:
+    """The seed of the servo's random sources, checked (a non-negative integer)."""
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise check.ParameterError("seed", f"seed must be a non-negative integer, got {seed!r}")
+    return int(seed)

@@ -417,7 +417,8 @@ class TelescopeModel:
         return np.linalg.solve(self._A, -self._B @ u)
 
     def track(self, rate: float, *, dither=None, duration: float = 40.0,
-              dt: float | None = None, x0=None, start: str = "rest", **kw):
+              dt: float | None = None, x0=None, start: str = "rest", seed: int = 0,
+              **kw):
         """Simulate tracking at a constant azimuth rate with the reference simulator.
 
         Parameters
@@ -444,6 +445,9 @@ class TelescopeModel:
             ``"steady"``: start from steady sliding (:meth:`steady_state`). Below the
             stick-slip onset both attract: from rest the axis limit-cycles, from steady
             sliding it keeps sliding (the law has no Stribeck drop).
+        seed : int
+            Seed of the rate-sensor noise and the wind (their runs are reproducible:
+            the same seed gives the same run, bit for bit); unused without them.
         **kw
             Passed to :func:`toolkit.simulation.simulator.simulate` (``states=True``,
             ``breakaway=...``).
@@ -451,6 +455,11 @@ class TelescopeModel:
         Returns
         -------
         toolkit.simulation.simulator.SimulationResult
+            With a sampled controller, an encoder resolution, rate noise or wind
+            (:func:`toolkit.models.servo.uses_servo`), a
+            :class:`toolkit.simulation.servo.ServoResult` of the servo's run
+            (:func:`toolkit.models.servo.track_servo`): the mechanics' states, the
+            controller's readings and drive besides.
         """
         # the simulator is imported on first use: a model built for design or analysis
         # (``dither select``, ``dither limit-cycle``) does not load it
@@ -464,6 +473,10 @@ class TelescopeModel:
         inputs = {"rate": rate}
         if dither is not None:
             inputs["dither"] = dither
+        if servo.uses_servo(self):  # a sampled controller, sensors or wind
+            return servo.track_servo(self, rate, inputs=inputs, duration=duration, dt=dt,
+                                     x0=np.asarray(x0, float), steady=start == "steady",
+                                     seed=seed, **kw)
         dt = step_for(self.plant, self.friction, dt=dt, inputs=inputs)  # warns at the caller's line
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StepWarning)

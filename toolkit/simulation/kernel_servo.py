@@ -1,0 +1,191 @@
+"""Compiled step loop of a sampled servo around the mechanics (numba, cached to disk).
+
+The loop of :func:`toolkit.simulation.kernel.run_case` (the Karnopp law on a plant
+discretised with a zero-order hold at the step ``dt``), with the servo's controller
+taken out of the plant and run here, sampled: the plant is the continuous mechanics
+alone, one of whose exogenous inputs (column ``j_drive``) is the drive torque, which
+this loop writes. It stands apart from :mod:`toolkit.simulation.kernel`, whose loops
+it calls but never changes, so that a run without a servo is the same compiled code
+as before.
+
+Every ``M`` steps (a controller sample, at t_i with ``i % M == 0``, sample
+``k = i // M``) the controller:
+
+1. reads its sensors from the state: the encoder error ``e = S[0] x_i`` (relative to the
+   command) and the motor rate ``w = S[1] x_i``;
+2. quantises the encoder: with ``res > 0`` the absolute reading is ``c res``, ``c =
+   floor((theta_i + e) / res + 0.5)`` (an integer count, ``theta_i`` the commanded angle,
+   ``sum_j<i rate_j dt``), and the controller's error is ``c res - theta_i``;
+3. adds the rate sensor's noise ``noise[k]`` (when ``noise`` is not empty) to ``w``;
+4. reads the rate command and the dither (inputs ``j_rate``, ``j_dither``) at t_i;
+5. steps its discrete state-space ``xc+ = Ac xc + Bc q``, ``T = Cc xc + Dc q`` on
+   ``q = [e_read, w_read, rate, dither]``;
+6. pushes ``T`` into a delay line of ``d`` samples: the torque applied (held) over the
+   next ``M`` steps is the one computed ``d`` samples earlier (``T`` itself for d = 0).
+
+Arrays written besides those of :func:`~toolkit.simulation.kernel.run_case`, per kept
+sample: ``READ`` the encoder error the controller last read (rad), ``CNT`` its count
+(``-1`` everywhere without quantisation) and ``DRIVE`` the torque applied.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# installs the toolkit's cache locator before the @njit below (the cache folder)
+import toolkit.core.numba_cache  # noqa: F401
+from toolkit.simulation.kernel import (
+    STUCK,
+    advance,
+    free_velocity,
+    friction_step,
+    input_step,
+    loop_start,
+    stacked_product,
+    step_outputs,
+    store_sample,
+    window_update,
+)
+
+__all__ = ["run_servo", "controller_sample", "NSERVO"]
+
+#: entries of the servo's integer settings ``iset``: M (steps per sample), d (delay,
+#: samples), j_drive, j_rate, j_dither
+NSERVO = 5
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def controller_sample(S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, noise, k,
+                      rate, dither, drive, count):
+    """One sample ``k`` of the controller (steps 1-6 of the module docstring): reads the
+    sensors from the state ``x``, steps ``xc`` (``xn`` scratch) and the delay line
+    ``buf`` (next slot ``pos``). Returns the drive to hold, the encoder error read, its
+    count (``count`` unchanged without quantisation) and the delay line's next slot."""
+    n = x.shape[0]
+    nc = xc.shape[0]
+    nn = noise.shape[0]
+    e = 0.0
+    w = 0.0
+    for j in range(n):
+        e += S[0, j] * x[j]
+        w += S[1, j] * x[j]
+    if res > 0.0:
+        cnt = math.floor((theta + e) / res + 0.5)
+        count = int(cnt)
+        e_read = cnt * res - theta
+    else:
+        e_read = e
+    if nn > 0:
+        w += noise[k if k < nn else nn - 1]
+    q[0] = e_read
+    q[1] = w
+    q[2] = rate
+    q[3] = dither
+    cmd = 0.0
+    for a in range(nc):
+        cmd += Cc[a] * xc[a]
+    for b in range(4):
+        cmd += Dc[b] * q[b]
+    for a in range(nc):
+        acc = 0.0
+        for b in range(nc):
+            acc += Ac[a, b] * xc[b]
+        for b in range(4):
+            acc += Bc[a, b] * q[b]
+        xn[a] = acc
+    for a in range(nc):
+        xc[a] = xn[a]
+    if d == 0:
+        return cmd, e_read, count, pos
+    drive = buf[pos]
+    buf[pos] = cmd
+    return drive, e_read, count, (pos + 1 if pos + 1 < d else 0)
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
+              Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+              S, Ac, Bc, Cc, Dc, xc0, buf0, iset, res, noise, READ, CNT, DRIVE):
+    """Integrate ``N`` steps of one case with a sampled controller (module docstring).
+
+    The arguments up to ``info`` are those of :func:`toolkit.simulation.kernel.run_case`;
+    then the sensor rows ``S`` (2, n), the controller ``Ac`` (nc, nc), ``Bc`` (nc, 4),
+    ``Cc`` (nc,), ``Dc`` (4,) and its initial state ``xc0``, the delay line's initial
+    torques ``buf0`` (d,), oldest first, the integer settings ``iset`` (:data:`NSERVO`),
+    the encoder resolution ``res`` (rad; 0: none) and the rate noise ``noise`` (one
+    value per controller sample, or empty), and the kept samples' ``READ``, ``CNT``
+    and ``DRIVE``.
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = dyf.shape[0]
+    Tc = params[0]
+    Ts = params[1]
+    vc = params[2]
+    Tb = params[3]
+    g = params[4]
+    M = iset[0]
+    d = iset[1]
+    j_drive = iset[2]
+    j_rate = iset[3]
+    j_dither = iset[4]
+    nc = xc0.shape[0]
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    xc = xc0.copy()
+    xn = np.empty(nc)
+    buf = buf0.copy()
+    pos = 0
+    q = np.empty(4)
+    theta = 0.0  # commanded angle at t_i
+    drive = buf[0] if d > 0 else 0.0
+    e_read = 0.0
+    count = -1
+    run = 0
+    last = False
+    flips = 0
+    c = 0
+    due = 0
+    v = params[5]
+    for i in range(N):
+        if i % M == 0:
+            drive, e_read, count, pos = controller_sample(
+                S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, noise, i // M,
+                ua[j_rate], ua[j_dither], drive, count)
+        ua[j_drive] = drive
+        input_step(kinds, par, U, G, i + 1, dt, ub)
+        stacked_product(MT, NT, x, ua, z)
+        v0 = free_velocity(z, n, dv, ub)
+        Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
+        stuck = mode == STUCK
+        if stuck != last and i > 0:
+            flips += 1
+        last = stuck
+        keep = store > 0 and i == due
+        inwin = i >= lo and i < hi
+        if keep or inwin:
+            step_outputs(z, n, dyf, iv, v, Ti, y)
+            if keep:
+                READ[c] = e_read
+                CNT[c] = count
+                DRIVE[c] = drive
+                c = store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
+                                 STUCK_OUT, X, UO)
+                due += every
+            if inwin:
+                run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
+        bad = advance(z, bdf, Ti, x, bound)
+        if bad >= 0:
+            info[0] = 1
+            info[1] = i
+            info[2] = bad
+            info[5] = flips
+            return
+        v = vn
+        theta += ua[j_rate] * dt
+        for j in range(m):
+            ua[j] = ub[j]
+    info[5] = flips
