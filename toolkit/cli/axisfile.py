@@ -145,11 +145,12 @@ def cmd_config_check(args) -> int:
                  "given": model.params[r["name"]].given} for r in rows],
             "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
-            "stiction_torque_per_drive": ts, "margins": m},
+            "stiction_torque_per_drive": ts, "controller": model.controller,
+            "delay_samples": model.delay_samples, "margins": m},
             {"value": "the unit of each row", "margins.*_gain_margin": "1",  # as before
              "margins.*_phase_margin": "deg", "margins.*_crossover": "Hz",
              "margins.poles": "rad/s", "margins.unstable_poles": "rad/s",
-             "margins.min_damping": "1"})
+             "margins.min_damping": "1", "delay_samples": "1 (controller samples)"})
         return 0
     _print_parameters(model, rows, args)
     print()
@@ -158,6 +159,9 @@ def cmd_config_check(args) -> int:
           f"{model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} N m, "
           f"Ts = {ts:.4g} N m")
     _print_margins(m)
+    if model.controller == "sampled":
+        print(f"  (the sampled loops: {model.sample_rate:g} Hz, zero-order hold on the drive, "
+              f"computation delay {counted(model.delay_samples, 'sample')})")
     return 0
 
 

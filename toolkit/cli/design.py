@@ -56,11 +56,23 @@ def cmd_select(args) -> int:
             averaged.pop("matrices", None)
         data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
         data["margin"] = design.settings.margin
+        data["error_budget"] = _budget(model, design).as_dict()
         emit_json(data, {"constraints": "each constraint's own unit field",
-                         "conflicts": "each conflict's own unit field"})
+                         "conflicts": "each conflict's own unit field",
+                         "rms_simulated": "rad", "max_simulated": "rad",
+                         "rms_predicted": "rad"})
         return 0
     _print_design(design, args)
+    print(_budget(model, design).table(unit=angle_unit(args)))
     return 0
+
+
+def _budget(model, design):
+    """The design's error budget from linear theory (no simulation)."""
+    # lazy: the budget module only when the command runs
+    from toolkit.models.budget import predicted_budget
+
+    return predicted_budget(model, design)
 
 
 def _print_design(design, args) -> None:

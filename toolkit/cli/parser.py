@@ -209,7 +209,8 @@ def add_simulate(sub) -> None:
     p.add_argument("--ramp", type=quantity("time", minimum="nonnegative"), default=0.0,
                    metavar="T", help="ramp-in time of the dither, e.g. 2s (default 0s)")
     p.add_argument("--seed", type=number(lo=0, integer=True), default=0,
-                   help="seed of a gaussian dither (default 0)")
+                   help="seed of a gaussian dither, the rate-sensor noise and the wind "
+                        "(default 0)")
     p.add_argument("--start", choices=("rest", "steady"), default="rest",
                    help="initial state: at rest on the commanded angle (default, as in "
                    "the paper) or in steady sliding")

@@ -55,7 +55,8 @@ def cmd_simulate(args) -> int:
     with warnings.catch_warnings():  # said once, as the note below
         warnings.simplefilter("ignore", StepWarning)
         res = model.track(args.rate, dither=dither, duration=args.duration, dt=dt,
-                          start=args.start, max_memory=args.max_memory)
+                          start=args.start, max_memory=args.max_memory, seed=args.seed)
+        budget = _budget(model, dither, args, dt)
     names = list(res.outputs)
     columns = {"t": np.asarray(res.t)}
     for name in names:
@@ -78,10 +79,22 @@ def cmd_simulate(args) -> int:
         "plot": None if args.plot is None else str(args.plot),
     }
     if args.json:
-        emit_json(summary)
+        emit_json({**summary, "error_budget": budget.as_dict(),
+                   "error_budget_output": budget.output},
+                  {"rms_simulated": "rad", "max_simulated": "rad", "rms_predicted": "rad"})
         return 0
     _print_run(summary, res, args, dither, how, note)
+    print(budget.table(unit=angle_unit(args)))
     return 0
+
+
+def _budget(model, dither, args, dt):
+    """The error budget of the run (:func:`toolkit.models.budget.error_budget`)."""
+    # lazy: the budget's runs only when the command runs
+    from toolkit.models.budget import error_budget
+
+    return error_budget(model, rate=args.rate, dither=dither, duration=args.duration, dt=dt,
+                        window=tuple(args.window), seed=args.seed, start=args.start)
 
 
 def _dither(args):
@@ -106,6 +119,12 @@ def _step(model, dither, args):
     note = None
     if args.dt is None:
         dt, how = need, f"chosen to resolve the dither: {rule}" if dither else rule
+        if model.controller == "sampled":  # a whole fraction of the sample period
+            # lazy: the servo module only for a sampled controller
+            from toolkit.models.servo import servo_step
+
+            dt = servo_step(model, inputs=inputs, dt=None)[0]
+            how += f"; {1.0 / model.sample_rate / dt:.0f} steps per controller sample"
     else:
         dt, how = args.dt, "given by --dt"
         if dither is not None and args.dt > need * (1.0 + 1e-9):

@@ -64,7 +64,7 @@ from toolkit.models.margins import Margins, closure_poles
 
 __all__ = ["Mechanics", "mechanics", "delay_samples", "zoh", "controller_matrices",
            "sampled_responses", "sampled_margins", "sampled_closed_loop", "sampled_systems",
-           "uses_servo", "track_servo", "predicted_rms", "PREDICTED", "SENSORS",
+           "uses_servo", "servo_step", "track_servo", "predicted_rms", "PREDICTED", "SENSORS",
            "MECHANICS_INPUTS"]
 
 #: the inputs of :func:`mechanics`: friction torque (wheel, N m), drive torque on the
@@ -515,8 +515,47 @@ def sampled_systems(model) -> dict:
 
 
 @keywords
+def servo_step(model, *, inputs: dict | None = None, rate=None,
+               dt: float | None) -> tuple[float, int]:
+    """The step of a servo run and the controller's period in steps.
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis.
+    inputs : dict, optional
+        The run's ``rate`` and ``dither`` (the step resolves the dither).
+    rate : float, optional
+        The tracking rate, rad/s, as ``inputs["rate"]``.
+    dt : float or None
+        The step given, s; None: the step of the continuous loop
+        (:func:`toolkit.simulation.steps.step_for`), shortened for a sampled controller
+        to a whole fraction of its period.
+
+    Returns
+    -------
+    dt : float
+        The step, s.
+    steps_per_sample : int
+        ``round(1 / (sample_rate dt))`` for a sampled controller (at least 1), 1 for a
+        continuous one (run at the step).
+    """
+    from toolkit.simulation.inputs import with_rate
+    from toolkit.simulation.steps import step_for
+
+    inputs = with_rate(inputs, rate=rate)
+    sampled = model.controller == "sampled"
+    Ts = 1.0 / model.sample_rate
+    if dt is None:
+        need = step_for(model.plant, model.friction, dt=None, inputs=inputs)
+        dt = Ts / math.ceil(Ts / need - 1e-9) if sampled else need
+    dt = check.positive("dt", dt)
+    return dt, (max(1, round(Ts / dt)) if sampled else 1)
+
+
+@keywords
 def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float | None,
-                x0: np.ndarray, steady: bool, seed=0, **kw):
+                x0: np.ndarray, steady: bool, seed=0, friction_free: bool = False, **kw):
     """A run of :meth:`toolkit.models.telescope.TelescopeModel.track` with the model's
     servo (:func:`uses_servo`): the mechanics, its controller sampled (or at the step,
     for a continuous one), the sensors and the wind (module docstring).
@@ -541,6 +580,8 @@ def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float 
         The run starts from steady sliding: the delay line holds the steady drive.
     seed : int
         Seed of the rate noise and of the wind (independent streams spawned from it).
+    friction_free : bool
+        Run without friction (the linear loop), e.g. for the dither's own response.
     **kw
         Passed to :func:`toolkit.simulation.servo.simulate_servo`.
 
@@ -557,17 +598,11 @@ def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float 
         ou_variance,
         simulate_servo,
     )
-    from toolkit.simulation.steps import step_for
 
     mech = mechanics(model)
     v = {k: p.value for k, p in model.params.items()}
     sampled = model.controller == "sampled"
-    Ts = mech.sample_period
-    if dt is None:
-        need = step_for(model.plant, model.friction, dt=None, inputs=inputs)
-        dt = Ts / math.ceil(Ts / need - 1e-9) if sampled else need
-    dt = check.positive("dt", dt)
-    M = max(1, round(Ts / dt)) if sampled else 1
+    dt, M = servo_step(model, inputs=inputs, dt=dt)
     Ac, Bc, Cc, Dc = controller_matrices(mech, M * dt)
     n = n_steps_for(duration, dt)
     streams = np.random.SeedSequence(_seed(seed)).spawn(2)
@@ -594,7 +629,8 @@ def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float 
                            MECHANICS_INPUTS, OUTPUTS, mech.states,
                            name="gbt_azimuth_mechanics").statespace()
     x_mech = np.asarray(x0, float)[list(mech.closed_index)]
-    return simulate_servo(plant, model.friction, duration, dt=dt, controller=ctrl,
+    law = None if friction_free else model.friction
+    return simulate_servo(plant, law, duration, dt=dt, controller=ctrl,
                           inputs=run_inputs, x0=x_mech, **kw)
 
 
@@ -672,7 +708,11 @@ def _loop_at(mech: Mechanics, period: float, delay: int, wind_corner: float | No
 
 def _output_rms(A, Q, C):
     """The stationary rms of ``C s`` for ``s+ = A s + noise`` of covariance ``Q``."""
-    P = scipy.linalg.solve_discrete_lyapunov(A, Q)
+    # balanced first (a diagonal similarity D: the states' scales, angles of 1e-9 rad
+    # beside rates and integrals, span many decades), P = D P' D
+    Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    Qb = Q / np.outer(sc, sc)
+    P = scipy.linalg.solve_discrete_lyapunov(Ab, Qb) * np.outer(sc, sc)
     var = np.einsum("ij,jk,ik->i", C, P, C)
     return np.sqrt(np.maximum(var, 0.0))
 

@@ -222,8 +222,8 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
         The continuous mechanics: inputs ``friction``, ``drive`` and the exogenous ones
         (the controller's ``rate_input`` and ``dither_input`` among them), output
         ``velocity`` (docs/conventions.md). Open loop: it need not be stable alone.
-    friction : toolkit.friction.karnopp.Karnopp
-        The law.
+    friction : toolkit.friction.karnopp.Karnopp or None
+        The law; None: no friction (the linear loop; ``result.friction`` is zero).
     duration : float
         Length of the run, s.
     dt : float
@@ -327,7 +327,11 @@ def _prepare(plant, friction, duration, *, dt, controller, inputs, breakaway, ch
     check_run_memory(dplant, n=n, states=bool(states), cases=1, max_memory=max_memory,
                      duration=duration, stored=record != "window", decimate=every,
                      array_inputs=count_array_inputs(inputs))
-    return dplant, n, every, win, karnopp_params(friction, breakaway)
+    # no friction: Tc = Ts = Tb = 0, so that every branch of the law gives T = 0 (a stuck
+    # step has Td = 0, whose v_next = 0 is then the free velocity itself)
+    law = (np.array([0.0, 0.0, 1.0, 0.0]) if friction is None
+           else karnopp_params(friction, breakaway))
+    return dplant, n, every, win, law
 
 
 def _settings(dplant, controller: SampledController):
