@@ -79,6 +79,7 @@ TARGETS = {
     "window_4e7_added_mb": ("<", 200.0),
     "window_4e7_peak_rss_mb": ("<", 200.0),
     "window_heavy_imports": ("<=", 0),
+    "servo_on_vs_off": ("<=", 1.5),
 }
 
 #: modules a window-mode run has no need of (python-control, plotting, symbolic algebra,
@@ -436,7 +437,129 @@ def _run() -> dict:
     figures["window_4e7_stuck_fraction"] = round(big["stuck_fraction"], 4)
     figures["trace_4e7_mb"] = round(run_memory(discretize(plant, 1e-4), 40_000_000) / 2**20, 1)
 
+    figures.update(servo_figures())
     figures["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     for k, v in figures.items():
         print(f"  {k}: {v}")
     return figures
+
+
+def servo_figures() -> dict:
+    """The sampled servo's loop against the loop of today's continuous one, on the
+    built-in model, 40 s at 0.1 ms with the paper's 30.7 Hz dither, and the error
+    budget's linear prediction against simulation.
+
+    - ``servo_off_kernel_cpu_ms``: the compiled loop with every source off and the
+      continuous controller (:func:`toolkit.simulation.kernel.run_case` on the closed
+      loop, what every run without the new options runs);
+    - ``servo_on_kernel_cpu_ms``: :func:`toolkit.simulation.kernel_servo.run_servo` with
+      every source on: the controller sampled at 1 kHz with a sample of delay, a
+      0.01 arcsec encoder, rate noise and wind; ``servo_on_vs_off`` their ratio
+      (target <= 1.5), the median over nine interleaved rounds of the ratio of their
+      CPU times within each round (the rounds' extremes beside it);
+    - ``budget_wind_rms_ratio``, ``budget_noise_rms_ratio``: simulated rms of the wind's
+      and the rate noise's cross-elevation error over 1000 s of a sliding 34-m class
+      axis (sampled at 100 Hz) over its linear prediction
+      (:func:`toolkit.models.servo.predicted_rms`; ideal: 1).
+
+    Returns
+    -------
+    dict
+        The figures (or a note saying why they were not measured).
+    """
+    try:
+        from toolkit.core.units import ARCSEC, DEG, MDEG
+        from toolkit.models import servo
+        from toolkit.models.telescope import gbt
+        from toolkit.simulation import kernel_servo as ks
+    except Exception as exc:  # the model is optional here; say why it was not timed
+        return {"servo_on_vs_off": f"not measured: {exc!r:.80}"}
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation import kernel as _kernel
+    from toolkit.simulation.servo import simulate_servo
+    from toolkit.simulation.simulator import discretize, input_program
+
+    rate, dt, dur = 0.3 * MDEG, 1e-4, 40.0
+    dither = Dither(0.283 * DEG, 30.7)
+    off = gbt()
+    on = gbt(controller="sampled", computation_delay=1e-3, encoder_resolution=0.01 * ARCSEC,
+             rate_noise_density=1e-4 * DEG, wind_torque_rms=1e4)
+    n = int(round(dur / dt))
+    inputs = {"rate": rate, "dither": dither}
+    # the continuous loop's kernel, as simulate() calls it
+    dp = discretize(off.plant, dt)
+    pr = input_program(dp, inputs, n)
+    MT, NT, bdf, dv, dyf, iv = dp.kernel_arrays
+    x0 = np.zeros(dp.nstates)
+    p, m = dyf.shape[0], NT.shape[0]
+    b = dict(Y=np.empty((p, n)), V=np.empty(n), T=np.empty(n), TD=np.empty(n),
+             S=np.empty(n, dtype=np.bool_), X=np.empty((1, x0.size)), UO=np.empty((m, n)))
+    law = off.friction
+    params = np.array([law.Tc, law.Ts, law.vc, law.Tc, dp.g, 0.0])
+    stats, info = np.empty((p + 2, 2)), np.zeros(_kernel.NINFO, dtype=np.int64)
+
+    def kern_off():
+        _kernel.run_case(MT, NT, bdf, dv, dyf, iv, pr.kinds, pr.par, pr.U, pr.G, dt, n, x0,
+                         params, 1e30, b["Y"], b["V"], b["T"], b["TD"], b["S"], b["X"],
+                         b["UO"], 1, 1, 0, 0, stats, info)
+
+    # the servo's kernel with its arguments as simulate_servo builds them (captured once)
+    captured = {}
+    real = ks.run_servo
+
+    def capture(*args):
+        captured["args"] = args
+        return real(*args)
+
+    ks.run_servo = capture
+    try:
+        on.track(rate, dither=dither, duration=dur, dt=dt, seed=1)
+    finally:
+        ks.run_servo = real
+    args = captured["args"]
+
+    def kern_on():
+        real(*args)
+
+    kern_off()
+    kern_on()
+    t_off, t_on, ratios = [], [], []
+    for _ in range(9):  # interleaved, so that load on the machine hits both alike
+        c_off, c_on = [], []
+        _median_time(kern_off, 3, c_off)
+        _median_time(kern_on, 3, c_on)
+        t_off.append(statistics.median(c_off))
+        t_on.append(statistics.median(c_on))
+        ratios.append(t_on[-1] / t_off[-1])
+    # CPU time (single-threaded loops): the compute cost, whatever else runs
+    figures = {"servo_off_kernel_cpu_ms": round(statistics.median(t_off) * 1e3, 3),
+               "servo_on_kernel_cpu_ms": round(statistics.median(t_on) * 1e3, 3),
+               "servo_on_vs_off": round(statistics.median(ratios), 3),
+               "servo_on_vs_off_rounds_min": round(min(ratios), 3),
+               "servo_on_vs_off_rounds_max": round(max(ratios), 3)}
+    figures.update(_budget_ratios(servo, simulate_servo))
+    return figures
+
+
+def _budget_ratios(servo, simulate_servo) -> dict:
+    """Simulated over predicted rms of the wind's and the noise's error (1000 s)."""
+    from toolkit.core.units import DEG, MDEG
+    from toolkit.models.telescope import gbt
+
+    axis = dict(moving_mass=3.0e5, track_radius=7.6, gear_stiffness=2e7,
+                controller="sampled", sample_rate=100.0)
+    out = {}
+    for key, source in (("budget_wind_rms_ratio", {"wind_torque_rms": 300.0,
+                                                   "wind_corner_frequency": 0.5}),
+                        ("budget_noise_rms_ratio", {"rate_noise_density": 0.05 * DEG,
+                                                    "rate_noise_bandwidth": 50.0})):
+        model = gbt(**axis, **source)
+        kw = {"duration": 1000.0, "dt": 1e-3, "start": "steady"}
+        run = model.track(0.9 * MDEG, seed=11, **kw)["cross_elevation_error"]
+        base = gbt(**axis).track(0.9 * MDEG, **kw)["cross_elevation_error"]
+        part = (run - base)[20_000:]
+        pred = servo.predicted_rms(model, dt=1e-3)
+        src = next(iter(pred))
+        out[key] = round(float(np.sqrt(np.mean(part**2))) / pred[src]["cross_elevation_error"],
+                         4)
+    return out

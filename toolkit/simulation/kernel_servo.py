@@ -3,10 +3,10 @@
 The loop of :func:`toolkit.simulation.kernel.run_case` (the Karnopp law on a plant
 discretised with a zero-order hold at the step ``dt``), with the servo's controller
 taken out of the plant and run here, sampled: the plant is the continuous mechanics
-alone, one of whose exogenous inputs (column ``j_drive``) is the drive torque, which
-this loop writes. It stands apart from :mod:`toolkit.simulation.kernel`, whose loops
-it calls but never changes, so that a run without a servo is the same compiled code
-as before.
+alone, whose drive torque this loop writes (its column ``drv`` of the stacked product
+added after the product of the other inputs). It stands apart from
+:mod:`toolkit.simulation.kernel`, whose loops it calls but never changes, so that a run
+without a servo is the same compiled code as before.
 
 Every ``M`` steps (a controller sample, at t_i with ``i % M == 0``, sample
 ``k = i // M``) the controller:
@@ -17,7 +17,8 @@ Every ``M`` steps (a controller sample, at t_i with ``i % M == 0``, sample
    floor((theta_i + e) / res + 0.5)`` (an integer count, ``theta_i`` the commanded angle,
    ``sum_j<i rate_j dt``), and the controller's error is ``c res - theta_i``;
 3. adds the rate sensor's noise ``noise[k]`` (when ``noise`` is not empty) to ``w``;
-4. reads the rate command and the dither (inputs ``j_rate``, ``j_dither``) at t_i;
+4. reads the rate command and the dither at t_i (its own input program: the dither is
+   generated at the sample rate, and held through the drive);
 5. steps its discrete state-space ``xc+ = Ac xc + Bc q``, ``T = Cc xc + Dc q`` on
    ``q = [e_read, w_read, rate, dither]``;
 6. pushes ``T`` into a delay line of ``d`` samples: the torque applied (held) over the
@@ -44,17 +45,83 @@ from toolkit.simulation.kernel import (
     friction_step,
     input_step,
     loop_start,
-    stacked_product,
     step_outputs,
     store_sample,
     window_update,
 )
 
-__all__ = ["run_servo", "controller_sample", "NSERVO"]
+__all__ = ["run_servo", "controller_sample", "joint_product", "NSERVO"]
 
 #: entries of the servo's integer settings ``iset``: M (steps per sample), d (delay,
-#: samples), j_drive, j_rate, j_dither
-NSERVO = 5
+#: samples), j_rate (the rate command among the plant's inputs, for the commanded angle)
+NSERVO = 3
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def joint_product(W, v, z):
+    """z = W^T v for the stacked matrix ``W`` = [MT; NT] of the state and the inputs
+    and ``v`` = [x; u]: the product of :func:`toolkit.simulation.kernel.stacked_product`
+    with the states and the inputs in one run of fused passes (four columns a pass, the
+    last one to three together), each element summed in the order j = 0 .. n + m - 1.
+
+    The mechanics of a servo has fewer states and more inputs than a closed loop (the
+    drive, the wind); one sequence of passes over both keeps the cost of a step that of
+    the closed loop's."""
+    K = W.shape[0]
+    R = W.shape[1]
+    K4 = K - K % 4
+    for k in range(R):
+        z[k] = 0.0
+    for j in range(0, K4, 4):
+        v0 = v[j]
+        v1 = v[j + 1]
+        v2 = v[j + 2]
+        v3 = v[j + 3]
+        for k in range(R):
+            acc = z[k] + W[j, k] * v0
+            acc = acc + W[j + 1, k] * v1
+            acc = acc + W[j + 2, k] * v2
+            z[k] = acc + W[j + 3, k] * v3
+    rest = K - K4
+    if rest == 3:
+        v0 = v[K4]
+        v1 = v[K4 + 1]
+        v2 = v[K4 + 2]
+        for k in range(R):
+            acc = z[k] + W[K4, k] * v0
+            acc = acc + W[K4 + 1, k] * v1
+            z[k] = acc + W[K4 + 2, k] * v2
+    elif rest == 2:
+        v0 = v[K4]
+        v1 = v[K4 + 1]
+        for k in range(R):
+            z[k] = z[k] + W[K4, k] * v0 + W[K4 + 1, k] * v1
+    elif rest == 1:
+        v0 = v[K4]
+        for k in range(R):
+            z[k] += W[K4, k] * v0
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def joint_start(MT, NT):
+    """The stacked matrix [MT; NT] of :func:`joint_product` and its vector's space."""
+    n = MT.shape[0]
+    W = np.empty((n + NT.shape[0], MT.shape[1]))
+    W[:n] = MT
+    W[n:] = NT
+    return W, np.empty(W.shape[0])
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def joint_load(xu, x, u):
+    """``xu`` = [x; u] (copied: separate arrays keep the other loops' access
+    contiguous); returns it."""
+    n = x.shape[0]
+    for j in range(n):
+        xu[j] = x[j]
+    for j in range(u.shape[0]):
+        xu[n + j] = u[j]
+    return xu
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
@@ -108,16 +175,20 @@ def controller_sample(S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, 
 @njit(cache=True, nogil=True, fastmath=False)
 def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
-              S, Ac, Bc, Cc, Dc, xc0, buf0, iset, res, noise, READ, CNT, DRIVE):
+              S, Ac, Bc, Cc, Dc, xc0, buf0, iset, res, noise, drv, ckinds, cpar, CU, CG,
+              READ, CNT, DRIVE):
     """Integrate ``N`` steps of one case with a sampled controller (module docstring).
 
     The arguments up to ``info`` are those of :func:`toolkit.simulation.kernel.run_case`;
     then the sensor rows ``S`` (2, n), the controller ``Ac`` (nc, nc), ``Bc`` (nc, 4),
     ``Cc`` (nc,), ``Dc`` (4,) and its initial state ``xc0``, the delay line's initial
     torques ``buf0`` (d,), oldest first, the integer settings ``iset`` (:data:`NSERVO`),
-    the encoder resolution ``res`` (rad; 0: none) and the rate noise ``noise`` (one
-    value per controller sample, or empty), and the kept samples' ``READ``, ``CNT``
-    and ``DRIVE``.
+    the encoder resolution ``res`` (rad; 0: none), the rate noise ``noise`` (one
+    value per controller sample, or empty), the drive's column ``drv`` (n + 1,) of the
+    stacked product (the drive is not among the inputs of ``kinds``: it is added to
+    the state and velocity rows after the product), the input program of the
+    controller's references (rate command and dither, evaluated at its samples only)
+    and the kept samples' ``READ``, ``CNT`` and ``DRIVE``.
     """
     n = MT.shape[0]
     R = MT.shape[1]
@@ -130,13 +201,12 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     g = params[4]
     M = iset[0]
     d = iset[1]
-    j_drive = iset[2]
-    j_rate = iset[3]
-    j_dither = iset[4]
-    nc = xc0.shape[0]
+    j_rate = iset[2]
+    ref = np.empty(ckinds.shape[0])
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    W, xu = joint_start(MT, NT)
     xc = xc0.copy()
-    xn = np.empty(nc)
+    xn = np.empty(xc0.shape[0])
     buf = buf0.copy()
     pos = 0
     q = np.empty(4)
@@ -150,14 +220,21 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     c = 0
     due = 0
     v = params[5]
+    left = 1  # steps to the next controller sample
+    k = 0  # the next sample
     for i in range(N):
-        if i % M == 0:
+        left -= 1
+        if left == 0:
+            left = M
+            input_step(ckinds, cpar, CU, CG, i, dt, ref)
             drive, e_read, count, pos = controller_sample(
-                S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, noise, i // M,
-                ua[j_rate], ua[j_dither], drive, count)
-        ua[j_drive] = drive
+                S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, noise, k,
+                ref[0], ref[1], drive, count)
+            k += 1
         input_step(kinds, par, U, G, i + 1, dt, ub)
-        stacked_product(MT, NT, x, ua, z)
+        joint_product(W, joint_load(xu, x, ua), z)
+        for j in range(n + 1):
+            z[j] += drv[j] * drive
         v0 = free_velocity(z, n, dv, ub)
         Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
         stuck = mode == STUCK

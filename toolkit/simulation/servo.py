@@ -262,18 +262,25 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
                                           max_memory=max_memory, decimate=decimate,
                                           record=record, window=window, states=states)
     summary = record == "window"
-    prog = input_program(dplant, inputs, n)
+    # the drive is the controller's, added by the loop from its own column; the
+    # controller's references (rate and dither) are generated at its samples
+    plant_view, ctrl_view, j_drive = _views(dplant, controller, inputs)
+    prog = input_program(plant_view, _only(inputs, plant_view.exo_labels), n)
+    cprog = input_program(ctrl_view, _reference(inputs, controller), n)
     x = initial_state(dplant, x0)
     bound = check_bound(bound)
-    iset, xc0, buf0 = _settings(dplant, controller)
+    iset, xc0, buf0 = _settings(plant_view, controller)
     if summary:
         w = window_steps(n, dplant.dt, *win)
         lo, hi, store = w.start, w.stop, 0
     else:
         lo = hi = 0
         store = 2 if states else 1
-    MT, NT, bdf, dv, dyf, iv = dplant.kernel_arrays
-    nx, p, m = dplant.nstates, len(dplant.output_labels), len(dplant.exo_labels)
+    MT, NT_all, bdf, dv_all, dyf, iv = dplant.kernel_arrays
+    keep = [j for j in range(NT_all.shape[0]) if dplant.exo_labels[j] in plant_view.exo_labels]
+    NT, dv = np.ascontiguousarray(NT_all[keep]), np.ascontiguousarray(dv_all[keep])
+    drv = np.ascontiguousarray(NT_all[j_drive, :dplant.nstates + 1])
+    nx, p, m = dplant.nstates, len(dplant.output_labels), len(keep)
     v_start = float(dplant.C[iv] @ x + dv @ prog.samples(0, 1)[:, 0])
     params = np.concatenate([law, [dplant.g, v_start]])
     kept = kept_samples(n, every)
@@ -290,7 +297,8 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
                   np.ascontiguousarray(controller.Cc, dtype=float),
                   np.ascontiguousarray(controller.Dc, dtype=float), xc0, buf0, iset,
                   float(controller.encoder_resolution),
-                  np.ascontiguousarray(controller.noise, dtype=float), READ, CNT, DRIVE)
+                  np.ascontiguousarray(controller.noise, dtype=float), drv, cprog.kinds,
+                  cprog.par, cprog.U, cprog.G, READ, CNT, DRIVE)
     if info[0] != 0:
         raise_divergence(dplant, info, bound=bound, prog=prog, stable=False)
     if check_step:
@@ -300,7 +308,7 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
         return batch_summary(names, stats=[stats], infos=[info], window=w,
                              dt=dplant.dt).case(0, dplant.dt, n)
     run = RunOutput(Y, V, T, TD, ST, X, UO, stats, info)
-    return build_result(dplant, run, n=n, law=friction, states=states, every=every,
+    return build_result(plant_view, run, n=n, law=friction, states=states, every=every,
                         cls=ServoResult, encoder_reading=READ, encoder_count=CNT,
                         drive=DRIVE, steps_per_sample=int(iset[0]), delay=int(iset[1]),
                         encoder_resolution=float(controller.encoder_resolution))
@@ -334,20 +342,53 @@ def _prepare(plant, friction, duration, *, dt, controller, inputs, breakaway, ch
     return dplant, n, every, win, law
 
 
-def _settings(dplant, controller: SampledController):
-    """The loop's integer settings, the controller's initial state and the delay line."""
+def _views(dplant, controller: SampledController, inputs):
+    """The plant as the loop sees it (its inputs without the drive and, unless the plant
+    itself takes it, without the controller's dither), the controller's references as
+    an input program's plant, and the drive's column among the plant's inputs."""
+    import dataclasses
+
     labels = dplant.exo_labels
     for name in ("drive", controller.rate_input, controller.dither_input):
         if name not in labels:
             raise check.ParameterError("plant", f"plant must have an input named {name!r} "
                                                 f"(the sampled controller's)")
+    for name in inputs or {}:
+        if name not in labels:
+            raise check.ParameterError(
+                "inputs", f"inputs has an unknown input name {name!r}; allowed: "
+                          f"{[k for k in labels if k != 'drive']!r}")
+    j_drive = labels.index("drive")
+    Bde = dplant.Bde
+    skip = {"drive"}
+    jd = labels.index(controller.dither_input)
+    if not np.any(Bde[:, jd]) and not np.any(dplant.De[:, jd]):
+        skip.add(controller.dither_input)  # read by the controller only
+    plant_view = dataclasses.replace(dplant, exo_labels=tuple(k for k in labels
+                                                              if k not in skip))
+    ctrl_view = dataclasses.replace(dplant, exo_labels=(controller.rate_input,
+                                                        controller.dither_input))
+    return plant_view, ctrl_view, j_drive
+
+
+def _only(inputs, labels) -> dict:
+    return {k: v for k, v in (inputs or {}).items() if k in labels}
+
+
+def _reference(inputs, controller: SampledController) -> dict:
+    return {k: v for k, v in (inputs or {}).items()
+            if k in (controller.rate_input, controller.dither_input)}
+
+
+def _settings(plant_view, controller: SampledController):
+    """The loop's integer settings, the controller's initial state and the delay line."""
     M = int(controller.steps_per_sample)
     d = int(controller.delay)
     if M < 1 or d < 0:
         raise check.ParameterError("controller", f"controller: steps_per_sample must be >= 1 "
                                                  f"and delay >= 0, got {M} and {d}")
-    iset = np.array([M, d, labels.index("drive"), labels.index(controller.rate_input),
-                     labels.index(controller.dither_input)], dtype=np.int64)
+    iset = np.array([M, d, plant_view.exo_labels.index(controller.rate_input)],
+                    dtype=np.int64)
     nc = controller.Ac.shape[0]
     xc0 = np.zeros(nc) if controller.xc0 is None else np.asarray(controller.xc0, float)
     return iset, xc0, np.full(d, float(controller.drive0))
