@@ -460,7 +460,7 @@ def servo_figures() -> dict:
     - ``budget_wind_rms_ratio``, ``budget_noise_rms_ratio``: simulated rms of the wind's
       and the rate noise's cross-elevation error over 1000 s of a sliding 34-m class
       axis (sampled at 100 Hz) over its linear prediction
-      (:func:`toolkit.models.servo.predicted_rms`; ideal: 1).
+      (:func:`toolkit.models.servo_predict.predicted_rms`; ideal: 1).
 
     Returns
     -------
@@ -469,14 +469,13 @@ def servo_figures() -> dict:
     """
     try:
         from toolkit.core.units import ARCSEC, DEG, MDEG
-        from toolkit.models import servo
+        from toolkit.models import servo_predict
         from toolkit.models.telescope import gbt
         from toolkit.simulation import kernel_servo as ks
     except Exception as exc:  # the model is optional here; say why it was not timed
         return {"servo_on_vs_off": f"not measured: {exc!r:.80}"}
     from toolkit.friction.dither import Dither
     from toolkit.simulation import kernel as _kernel
-    from toolkit.simulation.servo import simulate_servo
     from toolkit.simulation.simulator import discretize, input_program
 
     rate, dt, dur = 0.3 * MDEG, 1e-4, 40.0
@@ -537,11 +536,11 @@ def servo_figures() -> dict:
                "servo_on_vs_off": round(statistics.median(ratios), 3),
                "servo_on_vs_off_rounds_min": round(min(ratios), 3),
                "servo_on_vs_off_rounds_max": round(max(ratios), 3)}
-    figures.update(_budget_ratios(servo, simulate_servo))
+    figures.update(_budget_ratios(servo_predict))
     return figures
 
 
-def _budget_ratios(servo, simulate_servo) -> dict:
+def _budget_ratios(servo_predict) -> dict:
     """Simulated over predicted rms of the wind's and the noise's error (1000 s)."""
     from toolkit.core.units import DEG, MDEG
     from toolkit.models.telescope import gbt
@@ -558,7 +557,7 @@ def _budget_ratios(servo, simulate_servo) -> dict:
         run = model.track(0.9 * MDEG, seed=11, **kw)["cross_elevation_error"]
         base = gbt(**axis).track(0.9 * MDEG, **kw)["cross_elevation_error"]
         part = (run - base)[20_000:]
-        pred = servo.predicted_rms(model, dt=1e-3)
+        pred = servo_predict.predicted_rms(model, dt=1e-3)
         src = next(iter(pred))
         out[key] = round(float(np.sqrt(np.mean(part**2))) / pred[src]["cross_elevation_error"],
                          4)

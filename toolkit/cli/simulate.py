@@ -121,7 +121,7 @@ def _step(model, dither, args):
         dt, how = need, f"chosen to resolve the dither: {rule}" if dither else rule
         if model.controller == "sampled":  # a whole fraction of the sample period
             # lazy: the servo module only for a sampled controller
-            from toolkit.models.servo import servo_step
+            from toolkit.models.servo_track import servo_step
 
             dt = servo_step(model, inputs=inputs, dt=None)[0]
             how += f"; {1.0 / model.sample_rate / dt:.0f} steps per controller sample"

@@ -127,6 +127,8 @@ _SI = {
     "rad": ("rad", (1,), "an angle (rad, deg, mdeg, arcsec)"),
     "Hz": ("Hz", (0,), "a frequency in cycles per second (Hz, kHz)"),
     "N m": ("N*m", (0,), "a torque (N m, kN m, lbf ft, lbf in)"),
+    "m/s": ("m/s", (0,), "a speed (m/s, km/h, knot)"),
+    "m^2": ("m**2", (0,), "an area (m^2, ft^2)"),
     "s": ("s", (0,), "a time (s, ms, us) or a number of samples (\"1 sample\")"),
     "rad/s/Hz^0.5": ("rad/s", (1,), "a rate noise density, an angular rate per square root "
                      "of Hz (\"2e-4 deg/s/sqrt(Hz)\", \"1e-5 rad/s/rtHz\")"),
@@ -248,7 +250,8 @@ def _example(si_unit: str) -> str:
     return {"kg": "2.7e6 kg", "m/s^2": "9.81 m/s^2", "m": "19.8 m", "1": "0.0015",
             "rad/s": "0.67 mdeg/s", "kg m^2": "4e9 kg m^2", "N m/rad": "8e4 kN m/rad",
             "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m", "s": "4 ms",
-            "rad/s/Hz^0.5": "2e-4 deg/s/sqrt(Hz)"}[si_unit]
+            "rad/s/Hz^0.5": "2e-4 deg/s/sqrt(Hz)", "m/s": "12 m/s",
+            "m^2": "7850 m^2"}[si_unit]
 
 
 @keywords
@@ -305,7 +308,7 @@ def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
 def _value(key: str, raw, unit: str | None):
     """A parameter's value (scalar or per-mode list) in SI, validated by the schema."""
     si_unit, kind = SCHEMA[key]
-    if kind == "controller":
+    if kind in ("controller", "wind_spectrum", "path"):
         if unit not in (None, "text"):
             raise ParameterError(key, f"{key}: takes no unit, got unit = {unit!r}")
         return check_value(key, raw)
@@ -340,6 +343,16 @@ def _per_root_hz(key: str, raw, unit: str | None):
                                       f"{_SI['rad/s/Hz^0.5'][2]}")
         return raw, unit[:m.start()].strip()
     return raw, None
+
+
+def _series_path(par: Parameter, folder: Path) -> Parameter:
+    """``wind_series`` resolved against the axis file's folder ("" stays "": no series;
+    the model reads the file when it is built, :func:`toolkit.models.servo.check_wind`)."""
+    if not par.value:
+        return par
+    path = (folder / par.value).resolve()
+    return Parameter(str(path), par.unit, par.coordinate, par.provenance, par.note,
+                     origin=par.origin, given=par.given)
 
 
 def _delay_samples(params: dict) -> None:
@@ -546,6 +559,8 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
     _refuse_missing(params)
     params = {k: params.get(k) or default_parameter(k) for k in SCHEMA}
     _delay_samples(params)
+    if "wind_series" in body:
+        params["wind_series"] = _series_path(params["wind_series"], p.parent)
     check_modes(params)
     return name.strip(), params, description
 

@@ -23,9 +23,9 @@ largest absolute value over the window; ``rms_predicted`` is the linear predicti
 linear theory gives one: the dither's response from the waveform's Fourier series
 through the friction-free loop (for a sampled controller the discrete loop at the
 sampling instants, the held dither included), and the wind and the noise from their
-spectra (:func:`toolkit.models.servo.predicted_rms`). The friction's part is
+spectra (:func:`toolkit.models.servo_predict.predicted_rms`). The friction's part is
 nonlinear (the stick-slip cycle), and the quantisation's has no linear prediction at
-tracking rates (see :func:`toolkit.models.servo.predicted_rms`); theirs is None.
+tracking rates (see :func:`toolkit.models.servo_predict.predicted_rms`); theirs is None.
 
 Parts are of one output, the cross-elevation error by default (the pointing error the
 design bounds), rad.
@@ -41,7 +41,7 @@ import numpy as np
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
-from toolkit.models import servo
+from toolkit.models import servo, servo_predict, servo_track
 
 __all__ = ["SOURCES", "BudgetPart", "ErrorBudget", "error_budget", "predicted_budget",
            "dither_rms"]
@@ -291,7 +291,7 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
     duration : float
         Length of each run, s.
     dt : float, optional
-        The step, s (default: that of :func:`toolkit.models.servo.servo_step`).
+        The step, s (default: that of :func:`toolkit.models.servo_track.servo_step`).
     window : (t_start, t_end)
         The statistics window, s.
     seed : int
@@ -312,7 +312,7 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
     rate = check.real_scalar("rate", rate)
     t0, t1 = (check.real_scalar("window", w) for w in window)
     inputs = {"rate": rate} if dither is None else {"rate": rate, "dither": dither}
-    dt, _ = servo.servo_step(model, inputs=inputs, dt=dt)
+    dt, _ = servo_track.servo_step(model, inputs=inputs, dt=dt)
     v = {k: p.value for k, p in model.params.items()}
     has = {"quantisation": v["encoder_resolution"] > 0, "sensor_noise":
            v["rate_noise_density"] > 0, "wind": v["wind_torque_rms"] > 0}
@@ -326,7 +326,7 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
     for j, src in enumerate(("quantisation", "sensor_noise", "wind")):
         if has[src]:
             stages.append(stages[-1].with_values(**{keys[j]: v[keys[j]]}))
-    runs = [servo.track_servo(m, rate, **run_kw)[output] for m in stages]
+    runs = [servo_track.track_servo(m, rate, **run_kw)[output] for m in stages]
     t = np.arange(runs[0].size) * dt
     mask = (t >= t0) & (t < t1)
     continuous = model.controller == "continuous"
@@ -342,12 +342,12 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
         leak = _linear_response(model, {"dither": dither}, duration=duration, dt=dt,
                                 x0=np.zeros(model.plant_matrices.n), output=output)
     else:
-        leak = servo.track_servo(stages[0], 0.0, **{**run_kw, "inputs": {"rate": 0.0,
+        leak = servo_track.track_servo(stages[0], 0.0, **{**run_kw, "inputs": {"rate": 0.0,
                                                                           "dither": dither},
                                                      "x0": np.zeros(model.plant_matrices.n),
                                                      "steady": False},
                                  friction_free=True)[output]
-    pred = servo.predicted_rms(model, dt=dt)
+    pred = servo_predict.predicted_rms(model, dt=dt)
     parts = {"friction": BudgetPart(
         source="friction", included=True, **dict(zip(("rms_simulated", "max_simulated"),
                                                      _stats(ideal - leak, mask), strict=True)),
@@ -356,7 +356,7 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
         source="dither", included=dither is not None,
         **dict(zip(("rms_simulated", "max_simulated"), _stats(leak, mask), strict=True)),
         rms_predicted=None if dither is None else dither_rms(
-            model, dither, output=output, substeps=servo.servo_step(
+            model, dither, output=output, substeps=servo_track.servo_step(
                 model, inputs=inputs, dt=dt)[1] if not continuous else 1),
         note="the dither's response through the friction-free loop")
     k = 1
@@ -400,7 +400,7 @@ def predicted_budget(model, design, *, output: str = "cross_elevation_error") ->
     -------
     ErrorBudget
     """
-    pred = servo.predicted_rms(model)
+    pred = servo_predict.predicted_rms(model)
     v = {k: p.value for k, p in model.params.items()}
     has = {"quantisation": v["encoder_resolution"] > 0, "sensor_noise":
            v["rate_noise_density"] > 0, "wind": v["wind_torque_rms"] > 0}

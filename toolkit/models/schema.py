@@ -23,7 +23,8 @@ import numpy as np
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 
-__all__ = ["SCHEMA", "OPTIONAL", "CONTROLLERS", "default_parameter",
+__all__ = ["SCHEMA", "OPTIONAL", "CONTROLLERS", "WIND_SPECTRA", "TEXT_CHOICES",
+           "default_parameter",
            "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
            "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in"]
@@ -64,7 +65,8 @@ COORDINATE_NAMES = ("azimuth", "wheel", "motor", "none")
 
 #: name -> (SI unit, kind) of every parameter. Kinds: "pos" > 0, "nonneg" >= 0, "damp"
 #: in [0, 1), "count" a positive integer, "stiction" >= 1, "angle" in [0, pi/2), "real"
-#: any finite, "controller" one of :data:`CONTROLLERS` (a text); a leading "*" means a
+#: any finite, "controller" and "wind_spectrum" one of :data:`TEXT_CHOICES` (a text),
+#: "path" a file path (a text, relative to the axis file); a leading "*" means a
 #: list with one entry per structural mode. The servo parameters from ``controller``
 #: on are optional in a file (:data:`OPTIONAL`).
 SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
@@ -103,6 +105,13 @@ SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "rate_noise_bandwidth": ("Hz", "pos"),
     "wind_torque_rms": ("N m", "nonneg"),
     "wind_corner_frequency": ("Hz", "pos"),
+    "wind_spectrum": ("text", "wind_spectrum"),
+    "wind_speed": ("m/s", "nonneg"),
+    "wind_area": ("m^2", "nonneg"),
+    "wind_drag_coefficient": ("1", "nonneg"),
+    "wind_arm": ("m", "nonneg"),
+    "wind_surface_drag": ("1", "pos"),
+    "wind_series": ("text", "path"),
 })
 
 #: the servo parameters an axis file may leave out, with the value they then take: the
@@ -116,10 +125,23 @@ OPTIONAL: Mapping[str, float | str] = MappingProxyType({
     "rate_noise_bandwidth": 100.0,
     "wind_torque_rms": 0.0,
     "wind_corner_frequency": 0.1,
+    "wind_spectrum": "first-order",
+    "wind_speed": 0.0,
+    "wind_area": 0.0,
+    "wind_drag_coefficient": 0.0,
+    "wind_arm": 0.0,
+    "wind_surface_drag": 0.005,
+    "wind_series": "",
 })
 
 #: the values ``controller`` may take
 CONTROLLERS = ("continuous", "sampled")
+#: the values ``wind_spectrum`` may take: the first-order torque of ``wind_torque_rms``
+#: and ``wind_corner_frequency``, or Davenport's gust spectrum at ``wind_speed``
+WIND_SPECTRA = ("first-order", "davenport")
+#: the text parameters that take one of a few values
+TEXT_CHOICES: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "controller": CONTROLLERS, "wind_spectrum": WIND_SPECTRA})
 
 #: the coordinate each parameter is written in (see :mod:`toolkit.models.telescope`)
 COORDINATES: Mapping[str, str] = {
@@ -135,6 +157,9 @@ COORDINATES: Mapping[str, str] = {
     "controller": "none", "computation_delay": "none", "encoder_resolution": "azimuth",
     "rate_noise_density": "motor", "rate_noise_bandwidth": "none",
     "wind_torque_rms": "azimuth", "wind_corner_frequency": "none",
+    "wind_spectrum": "none", "wind_speed": "none", "wind_area": "none",
+    "wind_drag_coefficient": "none", "wind_arm": "none", "wind_surface_drag": "none",
+    "wind_series": "azimuth",
 }
 
 #: one line per parameter: what it is (for messages, the template and `config check`)
@@ -177,6 +202,16 @@ DESCRIPTIONS: Mapping[str, str] = {
     "rate_noise_bandwidth": "bandwidth of the rate sensor (first-order corner of its noise)",
     "wind_torque_rms": "rms of the wind torque about the azimuth axis (0: no wind)",
     "wind_corner_frequency": "corner frequency of the wind torque's first-order spectrum",
+    "wind_spectrum": "the wind torque's spectrum: \"first-order\" (wind_torque_rms, "
+                     "wind_corner_frequency) or \"davenport\" (gusts at wind_speed)",
+    "wind_speed": "mean wind speed at 10 m (Davenport spectrum)",
+    "wind_area": "area the wind loads, the dish's aperture (Davenport spectrum)",
+    "wind_drag_coefficient": "drag coefficient of that area (Davenport spectrum)",
+    "wind_arm": "azimuth torque per unit drag force, a moment arm (Davenport spectrum)",
+    "wind_surface_drag": "surface drag coefficient kappa of the terrain (Davenport: 0.005 "
+                         "open country)",
+    "wind_series": "a CSV file of a measured disturbance torque about the azimuth axis "
+                   "(time and torque columns, units in the header; \"\": none)",
 }
 
 
@@ -253,12 +288,17 @@ def check_value(key: str, value):
     check_modes : the check across the per-mode parameters.
     """
     _, kind = SCHEMA[key]
-    if kind == "controller":
+    if kind in ("controller", "wind_spectrum"):
+        allowed = TEXT_CHOICES[key]
         if not isinstance(value, str):
             raise check.ParameterTypeError(
-                key, f"{key} must be one of {', '.join(map(repr, CONTROLLERS))}, got "
-                     f"{value!r}")
-        return check.choice(key, value.strip(), CONTROLLERS)
+                key, f"{key} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+        return check.choice(key, value.strip(), allowed)
+    if kind == "path":
+        if not isinstance(value, str):
+            raise check.ParameterTypeError(key, f"{key} must be a file path (a text), got "
+                                                f"{value!r}")
+        return value.strip()
     if kind.startswith("*"):
         if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
             raise check.ParameterError(

@@ -19,6 +19,9 @@ wheels, trucks, structure: every state but the two controller integrals) and its
   the loop's stability) and, as python-control discrete-time systems,
   :func:`sampled_systems`.
 
+The runs of this servo are in :mod:`toolkit.models.servo_track`, the linear
+prediction of its random errors in :mod:`toolkit.models.servo_predict`.
+
 Assumptions, each stated where it is used:
 
 - *Sampled controller* (``controller = "sampled"``): both PI loops run at ``Ts = 1 /
@@ -64,8 +67,8 @@ from toolkit.models.margins import Margins, closure_poles
 
 __all__ = ["Mechanics", "mechanics", "delay_samples", "zoh", "controller_matrices",
            "sampled_responses", "sampled_margins", "sampled_closed_loop", "sampled_systems",
-           "uses_servo", "servo_step", "track_servo", "predicted_rms", "PREDICTED", "SENSORS",
-           "MECHANICS_INPUTS"]
+           "uses_servo", "check_wind", "first_order_wind", "davenport_wind", "has_wind",
+           "discrete_response", "SENSORS", "MECHANICS_INPUTS"]
 
 #: the inputs of :func:`mechanics`: friction torque (wheel, N m), drive torque on the
 #: motors (wheel coordinate, N m), the azimuth rate command (rad/s; the states are
@@ -135,8 +138,75 @@ def uses_servo(model) -> bool:
     """
     v = {k: p.value for k, p in model.params.items()}
     return (v.get("controller", "continuous") == "sampled"
-            or any(v.get(k, 0.0) > 0.0 for k in ("encoder_resolution", "rate_noise_density",
-                                                 "wind_torque_rms")))
+            or any(v.get(k, 0.0) > 0.0 for k in ("encoder_resolution", "rate_noise_density"))
+            or has_wind(v))
+
+
+@keywords
+def first_order_wind(v) -> bool:
+    """Whether parameters ``v`` (name -> SI value) give a first-order wind torque.
+
+    Parameters
+    ----------
+    v : Mapping
+        Parameter values by name.
+    """
+    return v.get("wind_spectrum", "first-order") == "first-order" and \
+        v.get("wind_torque_rms", 0.0) > 0.0
+
+
+@keywords
+def davenport_wind(v) -> bool:
+    """Whether parameters ``v`` give Davenport's gusts.
+
+    Parameters
+    ----------
+    v : Mapping
+        Parameter values by name.
+    """
+    return v.get("wind_spectrum") == "davenport" and v.get("wind_speed", 0.0) > 0.0
+
+
+@keywords
+def has_wind(v) -> bool:
+    """Whether parameters ``v`` give any wind (first-order, Davenport or a series).
+
+    Parameters
+    ----------
+    v : Mapping
+        Parameter values by name.
+    """
+    return first_order_wind(v) or davenport_wind(v) or bool(v.get("wind_series", ""))
+
+
+@keywords
+def check_wind(model) -> None:
+    """Refuse a Davenport wind without the area, drag coefficient and arm it needs, and
+    a disturbance series that cannot be read.
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis.
+
+    Raises
+    ------
+    ParameterError
+        Naming the first of ``wind_area``, ``wind_drag_coefficient``, ``wind_arm`` that
+        is zero, or ``wind_series``.
+    """
+    v = {k: p.value for k, p in model.params.items()}
+    if v.get("wind_series", ""):
+        from toolkit.models.disturbance import read_series
+
+        read_series(v["wind_series"], key="wind_series")  # a bad file fails here
+    if not davenport_wind(v):
+        return
+    for key in ("wind_area", "wind_drag_coefficient", "wind_arm"):
+        if not v[key] > 0.0:
+            raise check.ParameterError(
+                key, f"{key} = {v[key]!r}: wind_spectrum = \"davenport\" at wind_speed = "
+                     f"{v['wind_speed']:g} m/s needs {key} > 0")
 
 
 @keywords
@@ -272,8 +342,21 @@ def controller_matrices(mech: Mechanics, period: float) -> tuple[np.ndarray, ...
     return Ac, Bc, Cc, Dc
 
 
-def _discrete_response(Ad, Bd, C, z):
-    """``C (z I - Ad)^-1 Bd`` at every ``z`` (dense solves), shape (len(z), rows)."""
+@keywords
+def discrete_response(Ad, Bd, C, z):
+    """``C (z I - Ad)^-1 Bd`` at every ``z`` (dense solves), shape (len(z), rows).
+
+    Parameters
+    ----------
+    Ad : numpy.ndarray
+        Discrete state matrix (n, n).
+    Bd : numpy.ndarray
+        Input column (n,).
+    C : numpy.ndarray
+        Output rows (rows, n).
+    z : numpy.ndarray
+        Points of the z-plane.
+    """
     n = Ad.shape[0]
     M = z[:, None, None] * np.eye(n)[None] - Ad[None]
     X = np.linalg.solve(M, np.broadcast_to(Bd.reshape(n, 1), (len(z), n, 1)))
@@ -307,7 +390,7 @@ def sampled_responses(model, f) -> tuple[np.ndarray, np.ndarray]:
     Ts, d = mech.sample_period, mech.delay
     Ad, Bd = zoh(mech.A, mech.B[:, 1], Ts)
     z = np.exp(2j * math.pi * f.reshape(-1) * Ts)
-    G = _discrete_response(Ad, Bd, mech.S, z)
+    G = discrete_response(Ad, Bd, mech.S, z)
     G_enc, G_motor = G[:, 0], G[:, 1]
     g = mech.gains
     integ = Ts / (z - 1.0)
@@ -512,279 +595,3 @@ def sampled_systems(model) -> dict:
     closed = ct.ss(A, Bl, Cl, np.zeros((len(OUTPUTS), 2)), Ts, inputs=["rate", "dither"],
                    outputs=list(OUTPUTS), name="sampled_loop")
     return {"mechanics": plant, "controller": ctrl, "closed_loop": closed}
-
-
-@keywords
-def servo_step(model, *, inputs: dict | None = None, rate=None,
-               dt: float | None) -> tuple[float, int]:
-    """The step of a servo run and the controller's period in steps.
-
-    Parameters
-    ----------
-    model : toolkit.models.telescope.TelescopeModel
-        The axis.
-    inputs : dict, optional
-        The run's ``rate`` and ``dither`` (the step resolves the dither).
-    rate : float, optional
-        The tracking rate, rad/s, as ``inputs["rate"]``.
-    dt : float or None
-        The step given, s; None: the step of the continuous loop
-        (:func:`toolkit.simulation.steps.step_for`), shortened for a sampled controller
-        to a whole fraction of its period.
-
-    Returns
-    -------
-    dt : float
-        The step, s.
-    steps_per_sample : int
-        ``round(1 / (sample_rate dt))`` for a sampled controller (at least 1), 1 for a
-        continuous one (run at the step).
-    """
-    from toolkit.simulation.inputs import with_rate
-    from toolkit.simulation.steps import step_for
-
-    inputs = with_rate(inputs, rate=rate)
-    sampled = model.controller == "sampled"
-    Ts = 1.0 / model.sample_rate
-    if dt is None:
-        need = step_for(model.plant, model.friction, dt=None, inputs=inputs)
-        dt = Ts / math.ceil(Ts / need - 1e-9) if sampled else need
-    dt = check.positive("dt", dt)
-    return dt, (max(1, round(Ts / dt)) if sampled else 1)
-
-
-@keywords
-def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float | None,
-                x0: np.ndarray, steady: bool, seed=0, friction_free: bool = False, **kw):
-    """A run of :meth:`toolkit.models.telescope.TelescopeModel.track` with the model's
-    servo (:func:`uses_servo`): the mechanics, its controller sampled (or at the step,
-    for a continuous one), the sensors and the wind (module docstring).
-
-    Parameters
-    ----------
-    model : toolkit.models.telescope.TelescopeModel
-        The axis.
-    rate : float
-        The azimuth rate command, rad/s.
-    inputs : dict
-        ``rate`` and optionally ``dither``, as the model's plant takes them.
-    duration : float
-        Simulated time, s.
-    dt : float or None
-        The step, s; None: the step the continuous loop would take, shortened to a
-        whole fraction of the sample period. A sampled controller runs every
-        ``round(1 / (sample_rate dt))`` steps.
-    x0 : numpy.ndarray
-        Initial state of the model's closed loop (its state order).
-    steady : bool
-        The run starts from steady sliding: the delay line holds the steady drive.
-    seed : int
-        Seed of the rate noise and of the wind (independent streams spawned from it).
-    friction_free : bool
-        Run without friction (the linear loop), e.g. for the dither's own response.
-    **kw
-        Passed to :func:`toolkit.simulation.servo.simulate_servo`.
-
-    Returns
-    -------
-    toolkit.simulation.servo.ServoResult or WindowSummary
-    """
-    from toolkit.linear.plant import plant_matrices
-    from toolkit.models.schema import OUTPUTS
-    from toolkit.simulation.discrete import n_steps_for
-    from toolkit.simulation.servo import (
-        SampledController,
-        ou_samples,
-        ou_variance,
-        simulate_servo,
-    )
-
-    mech = mechanics(model)
-    v = {k: p.value for k, p in model.params.items()}
-    sampled = model.controller == "sampled"
-    dt, M = servo_step(model, inputs=inputs, dt=dt)
-    Ac, Bc, Cc, Dc = controller_matrices(mech, M * dt)
-    n = n_steps_for(duration, dt)
-    streams = np.random.SeedSequence(_seed(seed)).spawn(2)
-    noise = np.zeros(0)
-    if v["rate_noise_density"] > 0.0:
-        dens = v["rate_noise_density"] / v["gear_ratio"]  # motor shaft -> wheel coordinate
-        sigma = math.sqrt(ou_variance(density=dens, corner=v["rate_noise_bandwidth"]))
-        noise = ou_samples(n // M + 2, rms=sigma, corner=v["rate_noise_bandwidth"],
-                           dt=M * dt, seed=streams[0])
-    run_inputs = dict(inputs)
-    if v["wind_torque_rms"] > 0.0:
-        run_inputs["wind"] = ou_samples(n + 1, rms=v["wind_torque_rms"],
-                                        corner=v["wind_corner_frequency"], dt=dt,
-                                        seed=streams[1])
-    drive0 = 0.0
-    if steady:
-        drive0 = float(model._idx["motor_torque_row"] @ x0 + model.gains["rate_p"]
-                       * mech.wheel_ratio * rate)
-    ctrl = SampledController(S=mech.S, Ac=Ac, Bc=Bc, Cc=Cc, Dc=Dc, steps_per_sample=M,
-                             delay=mech.delay if sampled else 0,
-                             encoder_resolution=v["encoder_resolution"], noise=noise,
-                             xc0=x0[:2], drive0=drive0)
-    plant = plant_matrices(mech.A, mech.B, mech.C, np.zeros((mech.C.shape[0], mech.B.shape[1])),
-                           MECHANICS_INPUTS, OUTPUTS, mech.states,
-                           name="gbt_azimuth_mechanics").statespace()
-    x_mech = np.asarray(x0, float)[list(mech.closed_index)]
-    law = None if friction_free else model.friction
-    return simulate_servo(plant, law, duration, dt=dt, controller=ctrl,
-                          inputs=run_inputs, x0=x_mech, **kw)
-
-
-def _seed(seed) -> int:
-    """The seed of the servo's random sources, checked (a non-negative integer)."""
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise check.ParameterError("seed", f"seed must be a non-negative integer, got {seed!r}")
-    return int(seed)
-
-
-#: the sources :func:`predicted_rms` predicts, each through the friction-free loop
-PREDICTED = ("wind", "sensor_noise")
-
-
-def _loop_at(mech: Mechanics, period: float, delay: int, wind_corner: float | None):
-    """The friction-free loop at the instants ``k period``: the state matrix over one
-    period with the wind's first-order state appended after the mechanics (when
-    ``wind_corner`` is given), the columns by which an error in the encoder reading and
-    in the rate reading enter the next state, the wind's process-noise covariance per
-    unit variance, and the index of the mechanics' states."""
-    nm = mech.A.shape[0]
-    nw = 0 if wind_corner is None else 1
-    F = np.zeros((nm + nw, nm + nw))
-    F[:nm, :nm] = mech.A
-    Qw = None
-    if nw:
-        wc = 2 * math.pi * wind_corner
-        F[:nm, nm] = mech.B[:, 4]
-        F[nm, nm] = -wc
-        L = np.zeros((nm + 1, 1))
-        L[nm, 0] = math.sqrt(2 * wc)  # unit variance
-        n2 = 2 * (nm + 1)  # Van Loan: the noise covariance over one period
-        VL = np.zeros((n2, n2))
-        VL[:nm + 1, :nm + 1] = -F * period
-        VL[:nm + 1, nm + 1:] = (L @ L.T) * period
-        VL[nm + 1:, nm + 1:] = F.T * period
-        E = scipy.linalg.expm(VL)
-        Phi = E[nm + 1:, nm + 1:].T
-        Qw = Phi @ E[:nm + 1, nm + 1:]
-        Qw = 0.5 * (Qw + Qw.T)
-    Bdrive = np.zeros((nm + nw, 1))
-    Bdrive[:nm, 0] = mech.B[:, 1]
-    Ad, Bd = zoh(F, Bdrive, period)
-    Ac, Bc, Cc, Dc = controller_matrices(mech, period)
-    nx = nm + nw
-    ns = nx + 2 + delay
-    Sx = np.zeros((2, ns))
-    Sx[0, :nm], Sx[1, :nm] = mech.S[0], mech.S[1]
-    A = np.zeros((ns, ns))
-    cmd = np.zeros(ns)
-    cmd[nx:nx + 2] = Cc
-    cmd += Dc[:2] @ Sx
-    applied = cmd if delay == 0 else np.eye(ns)[nx + 2 + delay - 1]
-    A[:nx, :nx] = Ad
-    A[:nx] += np.outer(Bd[:, 0], applied)
-    A[nx:nx + 2, nx:nx + 2] = Ac
-    A[nx:nx + 2] += Bc[:, :2] @ Sx
-    if delay:
-        A[nx + 2] = cmd
-        for j in range(1, delay):
-            A[nx + 2 + j, nx + 2 + j - 1] = 1.0
-    reading = np.zeros((ns, 2))  # an error of the encoder (0) and rate (1) readings
-    for c in (0, 1):
-        reading[nx:nx + 2, c] = Bc[:, c]
-        if delay == 0:
-            reading[:nx, c] += Bd[:, 0] * Dc[c]
-        else:
-            reading[nx + 2, c] += Dc[c]
-    Q = None
-    if nw:
-        Q = np.zeros((ns, ns))
-        Q[:nx, :nx] = Qw
-    return A, reading, Q, nm
-
-
-def _output_rms(A, Q, C):
-    """The stationary rms of ``C s`` for ``s+ = A s + noise`` of covariance ``Q``."""
-    # balanced first (a diagonal similarity D: the states' scales, angles of 1e-9 rad
-    # beside rates and integrals, span many decades), P = D P' D
-    Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
-    Qb = Q / np.outer(sc, sc)
-    P = scipy.linalg.solve_discrete_lyapunov(Ab, Qb) * np.outer(sc, sc)
-    var = np.einsum("ij,jk,ik->i", C, P, C)
-    return np.sqrt(np.maximum(var, 0.0))
-
-
-@keywords
-def predicted_rms(model, *, dt: float | None = None) -> dict:
-    """The linear prediction of the rms each random source adds to every output.
-
-    Through the friction-free loop (the friction's torque held constant, as while the
-    axis slides: the prediction holds while the wheels do not stop), at the
-    controller's instants, each source independent of the others:
-
-    - ``wind``: the first-order wind torque (module docstring), exactly discretised
-      over the period (Van Loan's integral of its covariance);
-    - ``sensor_noise``: the rate sensor's first-order noise, sampled as the controller
-      reads it.
-
-    The encoder's quantisation has no prediction here: at tracking rates the angle
-    crosses a count every few samples, so its error is neither the white noise of the
-    additive model (which overstates the pointing error of the 34-m example axis 5 to
-    20 times) nor a clean sawtooth.
-
-    The loop is the sampled one at ``1 / sample_rate`` (with its delay) for a sampled
-    controller, and for a continuous one the same controller at the simulation step
-    ``dt``, as :func:`track_servo` runs it.
-
-    Parameters
-    ----------
-    model : toolkit.models.telescope.TelescopeModel
-        The axis.
-    dt : float, optional
-        The simulation step of a continuous controller's run, s (default 1 ms); for a
-        sampled controller, the period is its own, ``round(1 / (sample_rate dt))``
-        steps of ``dt`` when given.
-
-    Returns
-    -------
-    dict
-        Source (:data:`PREDICTED`, only those the model has) -> output name
-        (:data:`toolkit.models.schema.OUTPUTS`) -> rms in the output's unit.
-    """
-    from toolkit.models.schema import OUTPUTS
-    from toolkit.simulation.servo import ou_variance
-
-    mech = mechanics(model)
-    v = {k: p.value for k, p in model.params.items()}
-    if model.controller == "sampled":
-        Ts = mech.sample_period
-        period = Ts if dt is None else max(1, round(Ts / dt)) * dt
-        delay = mech.delay
-    else:
-        period, delay = (1e-3 if dt is None else check.positive("dt", dt)), 0
-    out = {}
-    if v["wind_torque_rms"] > 0.0:
-        A, _, Q, nm = _loop_at(mech, period, delay, v["wind_corner_frequency"])
-        C = np.zeros((len(OUTPUTS), A.shape[0]))
-        C[:, :nm] = mech.C
-        out["wind"] = _output_rms(A, Q * v["wind_torque_rms"] ** 2, C)
-    A, reading, _, nm = _loop_at(mech, period, delay, None)
-    C = np.zeros((len(OUTPUTS), A.shape[0]))
-    C[:, :nm] = mech.C
-    if v["rate_noise_density"] > 0.0:
-        fb = v["rate_noise_bandwidth"]
-        dens = v["rate_noise_density"] / v["gear_ratio"]
-        var = ou_variance(density=dens, corner=fb)
-        a = math.exp(-2 * math.pi * fb * period)
-        ns = A.shape[0]
-        An = np.zeros((ns + 1, ns + 1))  # the noise's own state appended
-        An[:ns, :ns] = A
-        An[:ns, ns] = reading[:, 1]
-        An[ns, ns] = a
-        Qn = np.zeros((ns + 1, ns + 1))
-        Qn[ns, ns] = var * (1 - a * a)
-        out["sensor_noise"] = _output_rms(An, Qn, np.hstack([C, np.zeros((len(OUTPUTS), 1))]))
-    return {src: dict(zip(OUTPUTS, map(float, r), strict=True)) for src, r in out.items()}

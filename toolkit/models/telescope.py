@@ -121,7 +121,6 @@ from toolkit.models import axisfile, servo
 from toolkit.models.margins import Margins, closure_poles, loop_margins
 from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
     BUILT_IN_FILES,
-    CONTROLLERS,
     COORDINATES,
     DESCRIPTIONS,
     GBT_DITHERED_TOML,
@@ -129,6 +128,7 @@ from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-export
     INPUTS,
     OUTPUTS,
     SCHEMA,
+    TEXT_CHOICES,
     Parameter,
     check_modes,
     check_value,
@@ -213,6 +213,8 @@ class TelescopeModel:
                 self._refuse_overflow(["matrices"])
         self._check_finite()
         self.delay_samples = servo.delay_samples(self) if "computation_delay" in v else 0
+        if "wind_spectrum" in v:
+            servo.check_wind(self)
 
     def _check_finite(self) -> None:
         """Refuse parameters whose model overflows: the loop gains or the state-space
@@ -458,7 +460,7 @@ class TelescopeModel:
             With a sampled controller, an encoder resolution, rate noise or wind
             (:func:`toolkit.models.servo.uses_servo`), a
             :class:`toolkit.simulation.servo.ServoResult` of the servo's run
-            (:func:`toolkit.models.servo.track_servo`): the mechanics' states, the
+            (:func:`toolkit.models.servo_track.track_servo`): the mechanics' states, the
             controller's readings and drive besides.
         """
         # the simulator is imported on first use: a model built for design or analysis
@@ -474,7 +476,9 @@ class TelescopeModel:
         if dither is not None:
             inputs["dither"] = dither
         if servo.uses_servo(self):  # a sampled controller, sensors or wind
-            return servo.track_servo(self, rate, inputs=inputs, duration=duration, dt=dt,
+            from toolkit.models.servo_track import track_servo
+
+            return track_servo(self, rate, inputs=inputs, duration=duration, dt=dt,
                                      x0=np.asarray(x0, float), steady=start == "steady",
                                      seed=seed, **kw)
         dt = step_for(self.plant, self.friction, dt=dt, inputs=inputs)  # warns at the caller's line
@@ -760,8 +764,10 @@ def _template_lines(key: str, si_unit: str, par: Parameter) -> list[str]:
     """The two lines of one parameter in :func:`template`: what it is, and its value."""
     coord = COORDINATES[key]
     where = "" if coord == "none" else f", {coord} coordinate"
-    if isinstance(par.value, str):  # controller
-        return [f"# {DESCRIPTIONS[key]} [{' or '.join(CONTROLLERS)}]; base: {par.provenance}",
+    if isinstance(par.value, str):  # controller, wind_spectrum, wind_series
+        what = (" or ".join(TEXT_CHOICES[key]) if key in TEXT_CHOICES
+                else "a file path, relative to this file")
+        return [f"# {DESCRIPTIONS[key]} [{what}]; base: {par.provenance}",
                 f'# {key} = "{par.value}"']
     unit, factor = axisfile.display_unit(si_unit)
     shown = unit.replace("1", "number") if si_unit == "1" else unit

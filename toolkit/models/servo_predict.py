@@ -1,0 +1,237 @@
+"""The linear prediction of the random errors of an axis's servo
+(:mod:`toolkit.models.servo`): the wind's and the rate noise's rms in every output,
+through the friction-free loop at the controller's instants.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.linalg
+
+from toolkit.core import checks as check
+from toolkit.core.signature import keywords
+from toolkit.models.servo import (
+    Mechanics,
+    controller_matrices,
+    davenport_wind,
+    discrete_response,
+    first_order_wind,
+    has_wind,
+    mechanics,
+    zoh,
+)
+
+__all__ = ["PREDICTED", "predicted_rms", "loop_at"]
+
+
+#: the sources :func:`predicted_rms` predicts, each through the friction-free loop
+PREDICTED = ("wind", "sensor_noise")
+
+
+@keywords
+def loop_at(mech: Mechanics, period: float, delay: int, wind_corner: float | None):
+    """The friction-free loop at the instants ``k period``.
+
+    Parameters
+    ----------
+    mech : Mechanics
+        The axis's mechanics.
+    period : float
+        The controller's period, s.
+    delay : int
+        Its delay, samples.
+    wind_corner : float or None
+        The first-order wind's corner, Hz (None: no wind state).
+
+    Returns
+    -------
+    A : numpy.ndarray
+        The state matrix over one period, states ``[mechanics, wind (if any), E, Z,
+        delay line]``.
+    reading : numpy.ndarray
+        (states, 2): how an error of the encoder reading and of the rate reading at a
+        sample enters the next state.
+    Q : numpy.ndarray or None
+        The wind's process-noise covariance over one period, per unit variance.
+    nm : int
+        The number of mechanics states (the first ones).
+    """
+    nm = mech.A.shape[0]
+    nw = 0 if wind_corner is None else 1
+    F = np.zeros((nm + nw, nm + nw))
+    F[:nm, :nm] = mech.A
+    Qw = None
+    if nw:
+        wc = 2 * math.pi * wind_corner
+        F[:nm, nm] = mech.B[:, 4]
+        F[nm, nm] = -wc
+        L = np.zeros((nm + 1, 1))
+        L[nm, 0] = math.sqrt(2 * wc)  # unit variance
+        n2 = 2 * (nm + 1)  # Van Loan: the noise covariance over one period
+        VL = np.zeros((n2, n2))
+        VL[:nm + 1, :nm + 1] = -F * period
+        VL[:nm + 1, nm + 1:] = (L @ L.T) * period
+        VL[nm + 1:, nm + 1:] = F.T * period
+        E = scipy.linalg.expm(VL)
+        Phi = E[nm + 1:, nm + 1:].T
+        Qw = Phi @ E[:nm + 1, nm + 1:]
+        Qw = 0.5 * (Qw + Qw.T)
+    Bdrive = np.zeros((nm + nw, 1))
+    Bdrive[:nm, 0] = mech.B[:, 1]
+    Ad, Bd = zoh(F, Bdrive, period)
+    Ac, Bc, Cc, Dc = controller_matrices(mech, period)
+    nx = nm + nw
+    ns = nx + 2 + delay
+    Sx = np.zeros((2, ns))
+    Sx[0, :nm], Sx[1, :nm] = mech.S[0], mech.S[1]
+    A = np.zeros((ns, ns))
+    cmd = np.zeros(ns)
+    cmd[nx:nx + 2] = Cc
+    cmd += Dc[:2] @ Sx
+    applied = cmd if delay == 0 else np.eye(ns)[nx + 2 + delay - 1]
+    A[:nx, :nx] = Ad
+    A[:nx] += np.outer(Bd[:, 0], applied)
+    A[nx:nx + 2, nx:nx + 2] = Ac
+    A[nx:nx + 2] += Bc[:, :2] @ Sx
+    if delay:
+        A[nx + 2] = cmd
+        for j in range(1, delay):
+            A[nx + 2 + j, nx + 2 + j - 1] = 1.0
+    reading = np.zeros((ns, 2))  # an error of the encoder (0) and rate (1) readings
+    for c in (0, 1):
+        reading[nx:nx + 2, c] = Bc[:, c]
+        if delay == 0:
+            reading[:nx, c] += Bd[:, 0] * Dc[c]
+        else:
+            reading[nx + 2, c] += Dc[c]
+    Q = None
+    if nw:
+        Q = np.zeros((ns, ns))
+        Q[:nx, :nx] = Qw
+    return A, reading, Q, nm
+
+
+def _wind_variance(mech: Mechanics, v: dict, period: float, delay: int) -> np.ndarray:
+    """The variance of every output from the model's wind: the first-order part by the
+    discrete Lyapunov equation, Davenport's and a measured series' from their spectra
+    through the loop at ``period`` (the wind held over each period: exact for a
+    continuous controller, run at the step; for a sampled one the wind's frequencies lie
+    far below the sample rate)."""
+    from toolkit.models import disturbance as dist
+    from toolkit.models.schema import OUTPUTS
+
+    var = np.zeros(len(OUTPUTS))
+    if first_order_wind(v):
+        A, _, Q, nm = loop_at(mech, period, delay, v["wind_corner_frequency"])
+        C = np.zeros((len(OUTPUTS), A.shape[0]))
+        C[:, :nm] = mech.C
+        var += _output_rms(A, Q * v["wind_torque_rms"] ** 2, C) ** 2
+    if not (davenport_wind(v) or v.get("wind_series", "")):
+        return var
+    A, _, _, nm = loop_at(mech, period, delay, None)
+    bw = np.zeros(A.shape[0])
+    bw[:nm] = zoh(mech.A, mech.B[:, 4], period)[1][:, 0]
+    C = np.zeros((len(OUTPUTS), A.shape[0]))
+    C[:, :nm] = mech.C
+
+    def gain2(f):  # |H(f)|^2 of every output, (len(f), outputs)
+        z = np.exp(2j * math.pi * f * period)
+        return np.abs(discrete_response(A, bw, C, z)) ** 2
+
+    if davenport_wind(v):
+        f = np.logspace(-5, math.log10(0.45 / period), 4000)
+        var += np.trapezoid(dist.gust_psd_of(v)(f)[:, None] * gain2(f), f, axis=0)
+    if v.get("wind_series", ""):
+        t, T = dist.read_series(v["wind_series"])
+        grid = np.arange(t[0], t[-1], period)
+        x = np.interp(grid, t, T)
+        X = np.fft.rfft(x - x.mean())
+        N = grid.size
+        f = np.arange(X.size) / (N * period)
+        S = 2.0 * np.abs(X) ** 2 * period / N  # one-sided periodogram
+        S[0] = 0.0
+        var += np.sum(S[1:, None] * gain2(f[1:]), axis=0) / (N * period)
+    return var
+
+
+def _output_rms(A, Q, C):
+    """The stationary rms of ``C s`` for ``s+ = A s + noise`` of covariance ``Q``."""
+    # balanced first (a diagonal similarity D: the states' scales, angles of 1e-9 rad
+    # beside rates and integrals, span many decades), P = D P' D
+    Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    Qb = Q / np.outer(sc, sc)
+    P = scipy.linalg.solve_discrete_lyapunov(Ab, Qb) * np.outer(sc, sc)
+    var = np.einsum("ij,jk,ik->i", C, P, C)
+    return np.sqrt(np.maximum(var, 0.0))
+
+
+@keywords
+def predicted_rms(model, *, dt: float | None = None) -> dict:
+    """The linear prediction of the rms each random source adds to every output.
+
+    Through the friction-free loop (the friction's torque held constant, as while the
+    axis slides: the prediction holds while the wheels do not stop), at the
+    controller's instants, each source independent of the others:
+
+    - ``wind``: the first-order wind torque (module docstring), exactly discretised
+      over the period (Van Loan's integral of its covariance);
+    - ``sensor_noise``: the rate sensor's first-order noise, sampled as the controller
+      reads it.
+
+    The encoder's quantisation has no prediction here: at tracking rates the angle
+    crosses a count every few samples, so its error is neither the white noise of the
+    additive model (which overstates the pointing error of the 34-m example axis 5 to
+    20 times) nor a clean sawtooth.
+
+    The loop is the sampled one at ``1 / sample_rate`` (with its delay) for a sampled
+    controller, and for a continuous one the same controller at the simulation step
+    ``dt``, as :func:`track_servo` runs it.
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis.
+    dt : float, optional
+        The simulation step of a continuous controller's run, s (default 1 ms); for a
+        sampled controller, the period is its own, ``round(1 / (sample_rate dt))``
+        steps of ``dt`` when given.
+
+    Returns
+    -------
+    dict
+        Source (:data:`PREDICTED`, only those the model has) -> output name
+        (:data:`toolkit.models.schema.OUTPUTS`) -> rms in the output's unit.
+    """
+    from toolkit.models.schema import OUTPUTS
+    from toolkit.simulation.servo import ou_variance
+
+    mech = mechanics(model)
+    v = {k: p.value for k, p in model.params.items()}
+    if model.controller == "sampled":
+        Ts = mech.sample_period
+        period = Ts if dt is None else max(1, round(Ts / dt)) * dt
+        delay = mech.delay
+    else:
+        period, delay = (1e-3 if dt is None else check.positive("dt", dt)), 0
+    out = {}
+    if has_wind(v):
+        out["wind"] = np.sqrt(_wind_variance(mech, v, period, delay))
+    A, reading, _, nm = loop_at(mech, period, delay, None)
+    C = np.zeros((len(OUTPUTS), A.shape[0]))
+    C[:, :nm] = mech.C
+    if v["rate_noise_density"] > 0.0:
+        fb = v["rate_noise_bandwidth"]
+        dens = v["rate_noise_density"] / v["gear_ratio"]
+        var = ou_variance(density=dens, corner=fb)
+        a = math.exp(-2 * math.pi * fb * period)
+        ns = A.shape[0]
+        An = np.zeros((ns + 1, ns + 1))  # the noise's own state appended
+        An[:ns, :ns] = A
+        An[:ns, ns] = reading[:, 1]
+        An[ns, ns] = a
+        Qn = np.zeros((ns + 1, ns + 1))
+        Qn[ns, ns] = var * (1 - a * a)
+        out["sensor_noise"] = _output_rms(An, Qn, np.hstack([C, np.zeros((len(OUTPUTS), 1))]))
+    return {src: dict(zip(OUTPUTS, map(float, r), strict=True)) for src, r in out.items()}
