@@ -23,7 +23,7 @@ from toolkit.models.axisfile import (
     load,
     quantity_in_si,
 )
-from toolkit.models.schema import SCHEMA
+from toolkit.models.schema import FULL_SCHEMA, SCHEMA
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "toolkit" / "models" / "data"
@@ -198,7 +198,7 @@ def test_documented_quantity_reads_as_pint_read_the_whole_text(key, text):
 @pytest.mark.parametrize("name", sorted(p.name for p in DATA.glob("*.toml")))
 def test_built_in_files_load(name):
     _, params, _ = load(DATA / name)
-    assert set(params) == set(SCHEMA)
+    assert set(params) == set(FULL_SCHEMA)  # the servo's parameters too, at their defaults
 
 
 # ----------------------------------------------------------------------- size bounds

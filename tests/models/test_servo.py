@@ -177,8 +177,11 @@ def test_axis_file_keys(tmp_path):
     assert model.value("encoder_resolution") == pytest.approx(0.01 / 3600 * DEG, rel=1e-12)
     assert model.value("rate_noise_density") == pytest.approx(2e-4 * DEG, rel=1e-12)
     assert model.value("wind_torque_rms") == pytest.approx(3e4, rel=1e-12)
-    assert model.params["wind_torque_rms"].provenance == "measured"
-    assert model.params["computation_delay"].given == "1 sample"
+    assert model.servo_params["wind_torque_rms"].provenance == "measured"
+    assert model.servo_params["computation_delay"].given == "1 sample"
+    # the servo's keys apart: what the analyses, the report and the calibration read
+    # is the parameters they read before
+    assert "controller" not in model.params and len(model.params) == 28
     assert servo.uses_servo(model)
 
 

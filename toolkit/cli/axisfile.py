@@ -133,7 +133,7 @@ def cmd_config_check(args) -> int:
     """
     args.config = args.file
     model = loading.load_model(args)
-    rows = model.parameter_rows()
+    rows = model.parameter_rows(servo=True)
     m = model.margins()
     tc, ts = model.pinion_friction
     if args.json:
@@ -141,8 +141,8 @@ def cmd_config_check(args) -> int:
             "name": model.name, "file": str(args.file), "parameters": [
                 {**{k: r[k] for k in ("name", "value", "unit", "coordinate", "provenance",
                                       "note")},
-                 "origin": model.params[r["name"]].origin,
-                 "given": model.params[r["name"]].given} for r in rows],
+                 "origin": model.all_params[r["name"]].origin,
+                 "given": model.all_params[r["name"]].given} for r in rows],
             "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
             "stiction_torque_per_drive": ts, "controller": model.controller,
@@ -202,7 +202,7 @@ def _print_parameters(model, rows, args) -> None:
     print(head)
     print("-" * len(head))
     for r in rows:
-        p = model.params[r["name"]]
+        p = model.all_params[r["name"]]
         given = "" if p.origin.startswith("base ") else p.given
         print(f"{r['name']:<26} {format_value(r['value'], r['unit']):<34} "
               f"{r['provenance']:<11} {p.origin:<22} {given}")

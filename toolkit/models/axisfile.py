@@ -71,8 +71,8 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
     COORDINATE_NAMES,
     COORDINATES,
     DESCRIPTIONS,
+    FULL_SCHEMA,
     GBT_TOML,
-    OPTIONAL,
     PROVENANCES,
     SCHEMA,
     Parameter,
@@ -307,7 +307,7 @@ def quantity_in_si(key: str, raw, unit: str | None, si_unit: str) -> float:
 
 def _value(key: str, raw, unit: str | None):
     """A parameter's value (scalar or per-mode list) in SI, validated by the schema."""
-    si_unit, kind = SCHEMA[key]
+    si_unit, kind = FULL_SCHEMA[key]
     if kind in ("controller", "wind_spectrum", "path"):
         if unit not in (None, "text"):
             raise ParameterError(key, f"{key}: takes no unit, got unit = {unit!r}")
@@ -377,7 +377,7 @@ def _given_text(raw, unit: str | None) -> str:
 
 def _entry(key: str, entry, origin: str, *, legacy: bool):
     """One parameter of a file -> toolkit.models.schema.Parameter."""
-    si_unit = SCHEMA[key][0]
+    si_unit = FULL_SCHEMA[key][0]
     if isinstance(entry, Mapping):
         extra = sorted(set(entry) - set(_ENTRY_KEYS))
         if extra:
@@ -545,7 +545,7 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
     unknown = sorted(set(table) - set(_TOP_KEYS))
     if unknown:
         k = unknown[0]
-        hint = " (parameters go under [parameters])" if k in SCHEMA else ""
+        hint = " (parameters go under [parameters])" if k in FULL_SCHEMA else ""
         raise ParameterError(k, f"unknown key {k!r} at the top level{hint}; allowed: "
                          f"{', '.join(_TOP_KEYS)}")
     body = table.get("parameters", {})
@@ -553,11 +553,11 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
         raise ParameterError("parameters", f"parameters must be a table, got {body!r}")
     _refuse_stray(body)
     params = _inherited(table["base"], p, chain, name) if "base" in table else {}
-    for k in SCHEMA:
+    for k in FULL_SCHEMA:
         if k in body:
             params[k] = _entry(k, body[k], label, legacy=False)
     _refuse_missing(params)
-    params = {k: params.get(k) or default_parameter(k) for k in SCHEMA}
+    params = {k: params.get(k) or default_parameter(k) for k in FULL_SCHEMA}
     _delay_samples(params)
     if "wind_series" in body:
         params["wind_series"] = _series_path(params["wind_series"], p.parent)
@@ -566,14 +566,14 @@ def _load(path, chain: tuple[str, ...]) -> tuple[str, dict, str]:
 
 
 def _refuse_stray(body: Mapping) -> None:
-    stray = sorted(k for k in body if k not in SCHEMA)
+    stray = sorted(k for k in body if k not in FULL_SCHEMA)
     if stray:
         raise ParameterError(
-            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
+            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(FULL_SCHEMA)}")
 
 
 def _refuse_missing(params: Mapping) -> None:
-    missing = [k for k in SCHEMA if k not in params and k not in OPTIONAL]
+    missing = [k for k in SCHEMA if k not in params]
     if missing:
         raise ParameterError(
             missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
@@ -586,7 +586,7 @@ def _legacy_params(table: Mapping, label: str) -> dict:
     _refuse_stray(body)
     _refuse_missing(body)
     params = {k: _entry(k, body[k], label, legacy=True) if k in body
-              else default_parameter(k) for k in SCHEMA}
+              else default_parameter(k) for k in FULL_SCHEMA}
     _delay_samples(params)
     check_modes(params)
     return params

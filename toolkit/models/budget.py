@@ -313,7 +313,7 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
     t0, t1 = (check.real_scalar("window", w) for w in window)
     inputs = {"rate": rate} if dither is None else {"rate": rate, "dither": dither}
     dt, _ = servo_track.servo_step(model, inputs=inputs, dt=dt)
-    v = {k: p.value for k, p in model.params.items()}
+    v = {k: p.value for k, p in model.all_params.items()}
     has = {"quantisation": v["encoder_resolution"] > 0, "sensor_noise":
            v["rate_noise_density"] > 0, "wind": v["wind_torque_rms"] > 0}
     x0 = model.steady_state(rate) if start == "steady" else np.zeros(model.plant_matrices.n)
@@ -401,7 +401,7 @@ def predicted_budget(model, design, *, output: str = "cross_elevation_error") ->
     ErrorBudget
     """
     pred = servo_predict.predicted_rms(model)
-    v = {k: p.value for k, p in model.params.items()}
+    v = {k: p.value for k, p in model.all_params.items()}
     has = {"quantisation": v["encoder_resolution"] > 0, "sensor_noise":
            v["rate_noise_density"] > 0, "wind": v["wind_torque_rms"] > 0}
     fric = None

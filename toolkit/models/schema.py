@@ -23,8 +23,8 @@ import numpy as np
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 
-__all__ = ["SCHEMA", "OPTIONAL", "CONTROLLERS", "WIND_SPECTRA", "TEXT_CHOICES",
-           "default_parameter",
+__all__ = ["SCHEMA", "SERVO_SCHEMA", "FULL_SCHEMA", "OPTIONAL", "CONTROLLERS",
+           "WIND_SPECTRA", "TEXT_CHOICES", "default_parameter",
            "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
            "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in"]
@@ -67,8 +67,7 @@ COORDINATE_NAMES = ("azimuth", "wheel", "motor", "none")
 #: in [0, 1), "count" a positive integer, "stiction" >= 1, "angle" in [0, pi/2), "real"
 #: any finite, "controller" and "wind_spectrum" one of :data:`TEXT_CHOICES` (a text),
 #: "path" a file path (a text, relative to the axis file); a leading "*" means a
-#: list with one entry per structural mode. The servo parameters from ``controller``
-#: on are optional in a file (:data:`OPTIONAL`).
+#: list with one entry per structural mode.
 SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "moving_mass": ("kg", "pos"),
     "gravity": ("m/s^2", "pos"),
@@ -98,6 +97,13 @@ SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "position_bandwidth": ("Hz", "pos"),
     "position_integral": ("Hz", "nonneg"),
     "sample_rate": ("Hz", "pos"),
+})
+
+#: name -> (SI unit, kind) of the parameters of the axis's real servo: the controller's
+#: sampling and delay, the sensors and the wind (kinds as for :data:`SCHEMA`). Optional
+#: in an axis file (:data:`OPTIONAL`), kept apart from :data:`SCHEMA` so that what every
+#: analysis of the continuous, ideal loop reads stays the same
+SERVO_SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "controller": ("text", "controller"),
     "computation_delay": ("s", "nonneg"),
     "encoder_resolution": ("rad", "nonneg"),
@@ -113,6 +119,9 @@ SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "wind_surface_drag": ("1", "pos"),
     "wind_series": ("text", "path"),
 })
+
+#: every parameter an axis file may give: :data:`SCHEMA`, then :data:`SERVO_SCHEMA`
+FULL_SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({**SCHEMA, **SERVO_SCHEMA})
 
 #: the servo parameters an axis file may leave out, with the value they then take: the
 #: ideal, continuous servo of the model before they existed (no sampling, no sensor
@@ -266,7 +275,7 @@ def check_value(key: str, value):
     Parameters
     ----------
     key : str
-        The parameter's name, a key of :data:`SCHEMA`.
+        The parameter's name, a key of :data:`FULL_SCHEMA`.
     value : float or sequence of float
         The value in the parameter's SI unit; a non-empty sequence (one entry per
         structural mode) for the per-mode parameters.
@@ -287,7 +296,7 @@ def check_value(key: str, value):
     --------
     check_modes : the check across the per-mode parameters.
     """
-    _, kind = SCHEMA[key]
+    _, kind = FULL_SCHEMA[key]
     if kind in ("controller", "wind_spectrum"):
         allowed = TEXT_CHOICES[key]
         if not isinstance(value, str):
@@ -349,7 +358,8 @@ def check_modes(params: Mapping[str, Parameter]) -> None:
     --------
     check_value : the check of one parameter's value.
     """
-    lengths = {k: len(p.value) for k, p in params.items() if SCHEMA[k][1].startswith("*")}
+    lengths = {k: len(p.value) for k, p in params.items()
+               if FULL_SCHEMA[k][1].startswith("*")}
     if len(set(lengths.values())) > 1:
         raise check.ParameterError(
             next(iter(lengths)), "per-mode parameters must all have the same length, got "
@@ -403,6 +413,6 @@ def default_parameter(key: str) -> Parameter:
         Its default value, ``assumed``, with a note saying it is the default.
     """
     value = OPTIONAL[key]
-    return Parameter(value, SCHEMA[key][0], COORDINATES[key], "assumed",
+    return Parameter(value, FULL_SCHEMA[key][0], COORDINATES[key], "assumed",
                      "not given: the default (an ideal, continuous servo without wind)",
                      origin="default", given="")

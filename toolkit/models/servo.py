@@ -136,7 +136,7 @@ def uses_servo(model) -> bool:
     model : toolkit.models.telescope.TelescopeModel
         The axis.
     """
-    v = {k: p.value for k, p in model.params.items()}
+    v = {k: p.value for k, p in model.all_params.items()}
     return (v.get("controller", "continuous") == "sampled"
             or any(v.get(k, 0.0) > 0.0 for k in ("encoder_resolution", "rate_noise_density"))
             or has_wind(v))
@@ -195,7 +195,7 @@ def check_wind(model) -> None:
         Naming the first of ``wind_area``, ``wind_drag_coefficient``, ``wind_arm`` that
         is zero, or ``wind_series``.
     """
-    v = {k: p.value for k, p in model.params.items()}
+    v = {k: p.value for k, p in model.all_params.items()}
     if v.get("wind_series", ""):
         from toolkit.models.disturbance import read_series
 
@@ -229,9 +229,9 @@ def delay_samples(model) -> int:
         ``computation_delay`` not a whole number of samples, or not zero with a
         continuous controller.
     """
-    tau = float(model.params["computation_delay"].value)
+    tau = float(model.all_params["computation_delay"].value)
     fs = model.sample_rate
-    if model.params["controller"].value == "continuous":
+    if model.all_params["controller"].value == "continuous":
         if tau != 0.0:
             raise check.ParameterError(
                 "computation_delay", f"computation_delay = {tau!r} s needs controller = "

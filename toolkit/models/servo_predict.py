@@ -208,7 +208,7 @@ def predicted_rms(model, *, dt: float | None = None) -> dict:
     from toolkit.simulation.servo import ou_variance
 
     mech = mechanics(model)
-    v = {k: p.value for k, p in model.params.items()}
+    v = {k: p.value for k, p in model.all_params.items()}
     if model.controller == "sampled":
         Ts = mech.sample_period
         period = Ts if dt is None else max(1, round(Ts / dt)) * dt

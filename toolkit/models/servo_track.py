@@ -87,7 +87,7 @@ def wind_samples(model, n: int, *, dt: float, seed) -> np.ndarray:
     from toolkit.models import disturbance as dist
     from toolkit.simulation.servo import ou_samples
 
-    v = {k: p.value for k, p in model.params.items()}
+    v = {k: p.value for k, p in model.all_params.items()}
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     first, gust = ss.spawn(2)
     w = np.zeros(n)
@@ -148,7 +148,7 @@ def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float 
     )
 
     mech = mechanics(model)
-    v = {k: p.value for k, p in model.params.items()}
+    v = {k: p.value for k, p in model.all_params.items()}
     sampled = model.controller == "sampled"
     dt, M = servo_step(model, inputs=inputs, dt=dt)
     Ac, Bc, Cc, Dc = controller_matrices(mech, M * dt)

@@ -123,9 +123,11 @@ from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-export
     BUILT_IN_FILES,
     COORDINATES,
     DESCRIPTIONS,
+    FULL_SCHEMA,
     GBT_DITHERED_TOML,
     GBT_TOML,
     INPUTS,
+    OPTIONAL,
     OUTPUTS,
     SCHEMA,
     TEXT_CHOICES,
@@ -154,7 +156,13 @@ class TelescopeModel:
     Attributes
     ----------
     params : Mapping[str, Parameter]
-        Every parameter with value (SI), unit, coordinate and provenance.
+        Every parameter of the axis's structure, drives, friction and loops with value
+        (SI), unit, coordinate and provenance.
+    servo_params : Mapping[str, Parameter]
+        The parameters of its real servo (:data:`toolkit.models.schema.OPTIONAL`: the
+        controller's sampling and delay, the sensors, the wind), the same way.
+    all_params : Mapping[str, Parameter]
+        Both.
     plant : control.StateSpace
         The closed loop with inputs ``friction``, ``rate``, ``dither`` and the outputs
         listed in the module docstring (built on first use).
@@ -197,8 +205,13 @@ class TelescopeModel:
         self.name = name.strip()
         self.path = None if path is None else Path(path)
         self.description = description
-        self.params = MappingProxyType(dict(params))
-        v = {k: p.value for k, p in self.params.items()}
+        # the servo's sensors, sampling and wind apart (servo_params): the parameters
+        # every analysis, report and calibration has read stay those they were
+        self.params = MappingProxyType({k: p for k, p in params.items() if k not in OPTIONAL})
+        self.servo_params = MappingProxyType({k: p for k, p in params.items()
+                                              if k in OPTIONAL})
+        self.all_params = MappingProxyType(dict(params))
+        v = {k: p.value for k, p in self.all_params.items()}
         self.wheel_ratio = v["track_radius"] / v["wheel_radius"]
         self.sample_rate = v["sample_rate"]
         self.controller = v.get("controller", "continuous")
@@ -343,13 +356,20 @@ class TelescopeModel:
     # ------------------------------------------------------------------ API
     def __reduce__(self):
         # rebuilt from its parameters (the mapping proxy itself does not pickle)
-        return (_rebuild, (dict(self.params), self.name, self.path, self.description))
+        return (_rebuild, (dict(self.all_params), self.name, self.path, self.description))
 
-    def parameter_rows(self) -> list[dict]:
+    def parameter_rows(self, *, servo: bool = False) -> list[dict]:
         """One dict per parameter: name, value (SI, as in the file's order), unit,
-        coordinate, provenance and note (source, reason or calibration target)."""
+        coordinate, provenance and note (source, reason or calibration target).
+
+        Parameters
+        ----------
+        servo : bool
+            Add the servo's parameters (:attr:`servo_params`) after the others.
+        """
+        params = self.all_params if servo else self.params
         return [{"name": k, "value": p.value, "unit": p.unit, "coordinate": p.coordinate,
-                 "provenance": p.provenance, "note": p.note} for k, p in self.params.items()]
+                 "provenance": p.provenance, "note": p.note} for k, p in params.items()]
 
     def __repr__(self):
         cal = [k for k, p in self.params.items() if p.provenance == "calibrated"]
@@ -374,7 +394,7 @@ class TelescopeModel:
         >>> stiff.value("truck_stiffness"), stiff.params["truck_stiffness"].provenance
         (20000000000.0, 'assumed')
         """
-        return _make(self.params, values, name=self.name, path=self.path,
+        return _make(self.all_params, values, name=self.name, path=self.path,
                      description=self.description)
 
     def value(self, name: str):
@@ -385,10 +405,10 @@ class TelescopeModel:
         name : str
             The parameter's name, a key of ``params``.
         """
-        if name not in self.params:
+        if name not in self.all_params:
             raise check.ParameterError(
-                "name", f"name must be one of {', '.join(self.params)}, got {name!r}")
-        return self.params[name].value
+                "name", f"name must be one of {', '.join(self.all_params)}, got {name!r}")
+        return self.all_params[name].value
 
     @property
     def pinion_friction(self) -> tuple[float, float]:
@@ -615,9 +635,9 @@ def _rebuild(params, name, path, description) -> TelescopeModel:
 def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeModel:
     params = dict(params)
     for key, val in overrides.items():
-        if key not in SCHEMA:
+        if key not in FULL_SCHEMA:
             raise check.ParameterError(
-                key, f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
+                key, f"unknown parameter {key!r}; allowed: {', '.join(FULL_SCHEMA)}")
         old = params[key]
         params[key] = Parameter(check_value(key, val), old.unit, old.coordinate, "assumed",
                                 "set by the caller", origin="caller")
@@ -755,8 +775,8 @@ def template(*, base: str = "gbt") -> str:
         "",
         "[parameters]",
     ]
-    for key, (si_unit, _kind) in SCHEMA.items():
-        lines += _template_lines(key, si_unit, model.params[key])
+    for key, (si_unit, _kind) in FULL_SCHEMA.items():
+        lines += _template_lines(key, si_unit, model.all_params[key])
     return "\n".join(lines) + "\n"
 
 
@@ -765,8 +785,7 @@ def _template_lines(key: str, si_unit: str, par: Parameter) -> list[str]:
     coord = COORDINATES[key]
     where = "" if coord == "none" else f", {coord} coordinate"
     if isinstance(par.value, str):  # controller, wind_spectrum, wind_series
-        what = (" or ".join(TEXT_CHOICES[key]) if key in TEXT_CHOICES
-                else "a file path, relative to this file")
+        what = " or ".join(TEXT_CHOICES.get(key, ("a file path, relative to this file",)))
         return [f"# {DESCRIPTIONS[key]} [{what}]; base: {par.provenance}",
                 f'# {key} = "{par.value}"']
     unit, factor = axisfile.display_unit(si_unit)
