@@ -38,7 +38,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from reports import friction_model, sections
+from reports import error_budget, friction_model, sections
 from reports.cache import ROOT, code_identity
 from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, Context, Options, git_commit
 from reports.markup import ReportError, esc
@@ -171,6 +171,7 @@ SECTIONS = [
     ("7", "Validation", sections.validation),
     ("8", "Errata, assumptions and reproducibility", sections.reproducibility),
     ("9", "Friction model", friction_model.friction_model),
+    ("10", "Error budget", error_budget.error_budget_section),
 ]
 SECTION_TITLES = [title for _, title, _ in SECTIONS]
 

@@ -1,0 +1,83 @@
+"""Report section "Error budget": the chosen dither's pointing error split by its
+sources, and which sources the model includes.
+
+Every number comes from :func:`toolkit.models.budget.error_budget` (runs of the
+document's model that differ by one source each, the document's protocol) with the
+linear predictions beside them.
+"""
+
+from __future__ import annotations
+
+from reports.markup import Section, esc, num, table
+from toolkit.core.units import MDEG
+from toolkit.models.budget import error_budget
+from toolkit.models.servo import has_wind
+
+__all__ = ["error_budget_section"]
+
+#: how each source reads in the table
+_NAMES = {"friction": "friction (what the dither leaves of the cycle)",
+          "dither": "dither leakage (fundamental and harmonics)",
+          "quantisation": "encoder quantisation", "sensor_noise": "rate-sensor noise",
+          "wind": "wind"}
+
+
+def _udeg(x) -> str:
+    return "—" if x is None else num(x / (1e-3 * MDEG), "μdeg", digits=3)
+
+
+def _sources(model) -> tuple[list[str], list[str]]:
+    """The sources the model includes and those it leaves out, as text."""
+    v = {k: p.value for k, p in model.all_params.items()}
+    servo = (f"loops sampled at {v['sample_rate']:g} Hz with "
+             f"{model.delay_samples} sample(s) of computation delay"
+             if model.controller == "sampled" else "continuous loops")
+    has = {"encoder quantisation": v["encoder_resolution"] > 0,
+           "rate-sensor noise": v["rate_noise_density"] > 0, "wind": has_wind(v)}
+    inc = ["the dry rolling friction", "the dither", servo]
+    inc += [k for k, on in has.items() if on]
+    return inc, [k for k, on in has.items() if not on]
+
+
+def error_budget_section(ctx) -> Section:
+    """Section "Error budget": the chosen dither's error by source.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    reports.markup.Section
+        The section.
+    """
+    m = ctx.model
+    dither = ctx.chosen_dither if ctx.feasible else None
+    budget = error_budget(m, rate=ctx.rate, dither=dither, duration=ctx.duration,
+                          dt=ctx.dither_dt(dither), window=ctx.window)
+    rows = [[esc(_NAMES[p.source]), "yes" if p.included else "no", _udeg(p.rms_simulated),
+             _udeg(p.max_simulated), _udeg(p.rms_predicted)]
+            for p in budget.parts.values()]
+    rows.append(["total", "", _udeg(budget.total_rms), _udeg(budget.total_max), ""])
+    tab = table(["source", "in the model", "rms, simulated", "max, simulated",
+                 "rms, predicted"], rows,
+                caption="The cross-elevation error by source over "
+                        f"{ctx.window[0]:g}-{ctx.window[1]:g} s "
+                        + ("with the chosen dither" if dither is not None else
+                           "without dither (none is feasible)")
+                        + "; each part the difference of two runs that differ by that "
+                          "source alone, the prediction linear theory's where it gives one.",
+                label="tab-error-budget", columns="(2.2fr, 0.8fr, 1fr, 1fr, 1fr)")
+    inc, out = _sources(m)
+    left_out = (f" It leaves out {', '.join(out)}: with them the error would be larger, "
+                f"and an axis file gives them (`encoder_resolution`, "
+                f"`rate_noise_density`, the `wind_*` keys)." if out else "")
+    body = f"""
+The model includes {', '.join(inc)}.{left_out} @tab-error-budget splits the pointing
+error of the run into its sources: the dither's own response through the loop, what the
+friction leaves, and what each sensor and the wind add. A residual below the encoder's
+resolution or the wind's error is one that the axis cannot show.
+
+{tab}"""
+    return Section("Error budget", body)

@@ -1,0 +1,40 @@
+"""The design document's error-budget section: its table and the sources it names."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import pytest
+
+from reports.error_budget import error_budget_section
+from tests.example_axes import AXIS_34M
+from toolkit.core.units import ARCSEC, DEG, MDEG
+from toolkit.friction.dither import Dither
+from toolkit.models.telescope import from_toml, gbt
+
+
+def _ctx(model, dither):
+    return SimpleNamespace(model=model, rate=0.3 * MDEG, feasible=dither is not None,
+                           chosen_dither=dither, duration=20.0, window=(15.0, 20.0),
+                           dither_dt=lambda d: 1e-4 if d is not None else 1e-3)
+
+
+def test_ideal_model_says_what_it_leaves_out():
+    sec = error_budget_section(_ctx(gbt(), Dither(0.283 * DEG, 30.7)))
+    assert sec.title == "Error budget"
+    assert "<tab-error-budget>" in sec.body
+    assert "continuous loops" in sec.body
+    assert "It leaves out encoder quantisation, rate-sensor noise, wind" in sec.body
+    assert sec.body.count("μdeg") >= 8  # the table's numbers, with their unit
+
+
+@pytest.mark.parametrize("sampled", [True, False])
+def test_servo_model_names_its_sources(tmp_path, sampled):
+    path = tmp_path / "a34.toml"
+    path.write_text(AXIS_34M)
+    kw = {"controller": "sampled"} if sampled else {}
+    model = from_toml(path, encoder_resolution=0.05 * ARCSEC, wind_torque_rms=300.0, **kw)
+    sec = error_budget_section(_ctx(model, None))
+    assert "encoder quantisation" in sec.body and "wind" in sec.body
+    assert ("sampled at 100 Hz" in sec.body) == sampled
+    assert "It leaves out rate-sensor noise" in sec.body
