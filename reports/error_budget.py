@@ -39,6 +39,10 @@ def _sources(model) -> tuple[list[str], list[str]]:
     return inc, [k for k, on in has.items() if not on]
 
 
+def _listed(items: list[str]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
+
+
 def error_budget_section(ctx) -> Section:
     """Section "Error budget": the chosen dither's error by source.
 
@@ -70,11 +74,11 @@ def error_budget_section(ctx) -> Section:
                           "source alone, the prediction linear theory's where it gives one.",
                 label="tab-error-budget", columns="(2.2fr, 0.8fr, 1fr, 1fr, 1fr)")
     inc, out = _sources(m)
-    left_out = (f" It leaves out {', '.join(out)}: with them the error would be larger, "
+    left_out = (f" It leaves out {_listed(out)}: with them the error would be larger, "
                 f"and an axis file gives them (`encoder_resolution`, "
                 f"`rate_noise_density`, the `wind_*` keys)." if out else "")
     body = f"""
-The model includes {', '.join(inc)}.{left_out} @tab-error-budget splits the pointing
+The model includes {_listed(inc)}.{left_out} @tab-error-budget splits the pointing
 error of the run into its sources: the dither's own response through the loop, what the
 friction leaves, and what each sensor and the wind add. A residual below the encoder's
 resolution or the wind's error is one that the axis cannot show.

@@ -24,7 +24,7 @@ def test_ideal_model_says_what_it_leaves_out():
     assert sec.title == "Error budget"
     assert "<tab-error-budget>" in sec.body
     assert "continuous loops" in sec.body
-    assert "It leaves out encoder quantisation, rate-sensor noise, wind" in sec.body
+    assert "It leaves out encoder quantisation, rate-sensor noise and wind" in sec.body
     assert sec.body.count("μdeg") >= 8  # the table's numbers, with their unit
 
 
