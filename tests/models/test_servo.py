@@ -198,3 +198,35 @@ def test_axis_file_bad_servo_keys(tmp_path, line, key):
     with pytest.raises(ParameterError) as err:
         from_toml(path)
     assert key in str(err.value)
+
+
+def test_config_check_and_template_show_the_servo_keys(tmp_path, capsys):
+    """``dither config check`` lists the servo's keys with their units, provenance and
+    what was written; ``dither config template`` documents each, and uncommented at the
+    base's values they load as the base."""
+    from toolkit.models.schema import SERVO_SCHEMA
+    from toolkit.models.telescope import template
+
+    text = AXIS_34M.replace('"100 Hz"', '"500 Hz"') + SAMPLED + (
+        'computation_delay = { value = "1 sample", provenance = "measured", '
+        'source = "ACU timing" }\nencoder_resolution = "0.02 arcsec"\n'
+        'rate_noise_density = "5e-4 deg/s/sqrt(Hz)"\n')
+    path = _axis(tmp_path, text, "a34")
+    status, out, _ = run_main(["config", "check", str(path)], capsys)
+    assert status == 0
+    lines = {ln.split()[0]: ln for ln in out.splitlines() if ln.strip()}
+    assert "sampled" in lines["controller"]
+    assert "0.002 s" in lines["computation_delay"] and "measured" in lines["computation_delay"]
+    assert "1 sample" in lines["computation_delay"]
+    assert "deg/s/sqrt(Hz)" in lines["rate_noise_density"]
+    assert "0.02 arcsec" in lines["encoder_resolution"]
+    assert "computation delay 1 sample" in out
+    tpl = template()
+    for key in SERVO_SCHEMA:
+        assert f"# {key} = " in tpl
+    body = [ln[2:] if ln.startswith("# ") and ln[2:].split(" ")[0] in SERVO_SCHEMA else ln
+            for ln in tpl.splitlines()]
+    m = from_toml(_axis(tmp_path, "\n".join(body) + "\n", "tpl"))
+    for key in SERVO_SCHEMA:
+        assert m.servo_params[key].value == gbt().servo_params[key].value
+        assert m.servo_params[key].origin == "tpl.toml"
