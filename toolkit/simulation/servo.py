@@ -122,8 +122,12 @@ class ServoResult(SimulationResult):
 
     Parameters
     ----------
+    t, outputs, velocity, friction, applied, stuck, states, dt, inputs, law, state_labels
+        As for :class:`~toolkit.simulation.simulator.SimulationResult`.
+    input_labels, name, decimate
+        As for :class:`~toolkit.simulation.simulator.SimulationResult`.
     encoder_reading, encoder_count, drive, steps_per_sample, delay, encoder_resolution
-        The attributes of the same names (the others as for SimulationResult).
+        The attributes of the same names.
 
     Attributes
     ----------
