@@ -26,7 +26,7 @@ Every ``M`` steps (a controller sample, at t_i with ``i % M == 0``, sample
 
 Arrays written besides those of :func:`~toolkit.simulation.kernel.run_case`, per kept
 sample: ``READ`` the encoder error the controller last read (rad), ``CNT`` its count
-(``-1`` everywhere without quantisation) and ``DRIVE`` the torque applied.
+(:data:`NO_COUNT` everywhere without quantisation) and ``DRIVE`` the torque applied.
 """
 
 from __future__ import annotations
@@ -50,7 +50,11 @@ from toolkit.simulation.kernel import (
     window_update,
 )
 
-__all__ = ["run_servo", "controller_sample", "joint_product", "NSERVO"]
+__all__ = ["run_servo", "controller_sample", "joint_product", "NSERVO", "NO_COUNT"]
+
+#: the encoder count recorded without quantisation (the most negative int64: no real
+#: count of an axis reaches it)
+NO_COUNT = -(2**63)
 
 #: entries of the servo's integer settings ``iset``: M (steps per sample), d (delay,
 #: samples), j_rate (the rate command among the plant's inputs, for the commanded angle)
@@ -213,7 +217,7 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     theta = 0.0  # commanded angle at t_i
     drive = buf[0] if d > 0 else 0.0
     e_read = 0.0
-    count = -1
+    count = NO_COUNT
     run = 0
     last = False
     flips = 0

@@ -135,8 +135,8 @@ class ServoResult(SimulationResult):
         The encoder error the controller last read at each kept sample (relative to
         the command; quantised when ``encoder_resolution > 0``).
     encoder_count : numpy.ndarray of int64
-        The absolute reading in counts (reading = count x resolution); -1 without
-        quantisation.
+        The absolute reading in counts (reading = count x resolution); without
+        quantisation :data:`toolkit.simulation.kernel_servo.NO_COUNT` (-2^63).
     drive : numpy.ndarray
         The drive torque held over each step.
     steps_per_sample, delay : int
