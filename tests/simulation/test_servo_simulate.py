@@ -120,3 +120,23 @@ def test_ou_samples_statistics():
     rho = np.corrcoef(x[:-1], x[1:])[0, 1]
     assert rho == pytest.approx(np.exp(-2 * np.pi * 5.0 * 1e-3), abs=4 / np.sqrt(200_000))
     assert np.array_equal(x, ou_samples(200_000, rms=2.0, corner=5.0, dt=1e-3, seed=3))
+
+
+def test_sweep_varies_the_servo_seed(axes):
+    """A sweep's seed axis seeds the servo's rate noise and wind: two seeds, two
+    results; the same seed, the same numbers as the model's own run."""
+    from toolkit.studies import sweeps as sw
+    from toolkit.studies.executors import InlineExecutor
+
+    model = axes["70m"](controller="sampled", rate_noise_density=2e-3 * np.pi / 180,
+                        wind_torque_rms=2e4)
+    run = {"duration": 2.0, "dt": 1e-3, "window": (1.0, 2.0)}
+    table = sw.sweep(model, grid={"seed": [1, 2]}, executor=InlineExecutor(), **run)
+    xel = [float(x) for x in table["max_xel"]]
+    assert xel[0] != xel[1]
+    own = model.track(RATE, duration=2.0, dt=1e-3, seed=1)
+    assert xel[0] == own.max_abs("cross_elevation_error", 1.0, 2.0)
+    # the servo is part of what a sweep's cache keys on
+    from toolkit.studies.cases import model_fingerprint
+
+    assert model_fingerprint(model) != model_fingerprint(axes["70m"]())

@@ -25,6 +25,7 @@ from toolkit.errors import ResourceLimitError
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.friction.waveforms import WAVEFORMS
+from toolkit.models.servo import uses_servo
 from toolkit.simulation.discrete import discretize, n_steps_for, run_memory
 from toolkit.simulation.steps import UNDITHERED_STEP
 
@@ -45,7 +46,7 @@ AXES: dict[str, str] = {
     "mu": "rolling friction coefficient, dimensionless (paper eq. 2)",
     "a": "stiction ratio Ts/Tc, dimensionless (paper eq. 3)",
     "vc": "wheel-rate threshold of the friction law, rad/s (paper eq. 1)",
-    "seed": "seed of the gaussian dither, integer",
+    "seed": "seed of the gaussian dither and of a servo's rate noise and wind, integer",
 }
 
 #: statistics recorded per case (all over the window ``t0 <= t <= t1``)
@@ -356,7 +357,8 @@ def run_settings(*, duration, dt, window, ramp) -> dict:
 @keywords
 def model_fingerprint(model) -> str:
     """A hash of what determines a simulation: plant matrices and signal names, the
-    friction law, and the model's parameters. Stable across processes and runs.
+    friction law, and the model's parameters (with its servo's, when it has a sampled
+    controller, sensor errors or wind). Stable across processes and runs.
 
     Parameters
     ----------
@@ -378,6 +380,9 @@ def model_fingerprint(model) -> str:
     h.update(json.dumps([type(fr).__name__, float(fr.Tc), float(fr.Ts), float(fr.vc)]).encode())
     params = getattr(model, "params", None)
     h.update(json.dumps(params, sort_keys=True, default=repr).encode())
+    servo = getattr(model, "servo_params", None)
+    if servo is not None and uses_servo(model):  # a sampled controller, sensors, wind
+        h.update(json.dumps(servo, sort_keys=True, default=repr).encode())
     h.update(type(model).__qualname__.encode())
     return h.hexdigest()
 

@@ -36,7 +36,8 @@ def run_case(model, *, case: dict) -> dict:
     """Simulate one completed case and return its window statistics (SI).
 
     The friction law is the model's with mu, a, vc of the case; the run is the model's
-    own tracking run (``model.track``) at the case's rate and dither, with
+    own tracking run (``model.track``) at the case's rate and dither (and, for a
+    telescope model with a servo's noise or wind, the case's seed), with
     ``record="window"``: the statistics are computed inside the compiled loop
     (:class:`toolkit.simulation.simulator.WindowSummary`), which stores no time series and
     generates the rate and the dither itself, so a case allocates nothing that grows
@@ -63,8 +64,17 @@ def run_case(model, *, case: dict) -> dict:
     with warnings.catch_warnings(), given_steps():
         warnings.simplefilter("ignore", StepWarning)
         res = run_model.track(case["rate"], dither=dither, duration=case["duration"],
-                              dt=case["dt"], record="window", window=(case["t0"], case["t1"]))
+                              dt=case["dt"], record="window", window=(case["t0"], case["t1"]),
+                              **_servo_seed(run_model, case))
     return window_statistics(res, t0=case["t0"], t1=case["t1"])
+
+
+def _servo_seed(model, case: dict) -> dict:
+    """The case's seed for a telescope model's rate noise and wind (its ``track`` takes
+    it; other models' runs do not)."""
+    from toolkit.models.telescope import TelescopeModel
+
+    return {"seed": int(case["seed"])} if isinstance(model, TelescopeModel) else {}
 
 
 @keywords
@@ -212,7 +222,8 @@ def pack_model(model, *, fingerprint: str):
     --------
     unpack_model
     """
-    params = getattr(model, "params", None)
+    # a telescope model's servo parameters travel with the others
+    params = getattr(model, "all_params", getattr(model, "params", None))
     if isinstance(params, Mapping):
         try:
             same = model_fingerprint(type(model)(dict(params))) == fingerprint
