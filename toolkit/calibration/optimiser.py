@@ -103,7 +103,7 @@ def _apply(model, free: Sequence[FreeParameter], x: Sequence[float]) -> dict:
 
 def _rebuild(model, values: Mapping):
     """``model`` with ``values`` (SI) replacing its parameters; name and path kept."""
-    params = dict(model.params)
+    params = dict(getattr(model, "all_params", model.params))  # the servo's too
     for k, v in values.items():
         old = params[k]
         params[k] = type(old)(check_value(k, v), old.unit, old.coordinate, "calibrated",

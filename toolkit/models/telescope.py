@@ -134,6 +134,7 @@ from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-export
     Parameter,
     check_modes,
     check_value,
+    default_parameter,
     is_built_in,
     state_names,
 )
@@ -208,9 +209,9 @@ class TelescopeModel:
         # the servo's sensors, sampling and wind apart (servo_params): the parameters
         # every analysis, report and calibration has read stay those they were
         self.params = MappingProxyType({k: p for k, p in params.items() if k not in OPTIONAL})
-        self.servo_params = MappingProxyType({k: p for k, p in params.items()
-                                              if k in OPTIONAL})
-        self.all_params = MappingProxyType(dict(params))
+        self.servo_params = MappingProxyType({k: params.get(k) or default_parameter(k)
+                                              for k in OPTIONAL})
+        self.all_params = MappingProxyType({**self.params, **self.servo_params})
         v = {k: p.value for k, p in self.all_params.items()}
         self.wheel_ratio = v["track_radius"] / v["wheel_radius"]
         self.sample_rate = v["sample_rate"]
