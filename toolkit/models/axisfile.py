@@ -179,6 +179,9 @@ def format_value(value, si_unit: str) -> str:
     if isinstance(value, str):  # controller
         return value
     unit, factor = display_unit(si_unit)
+    if si_unit == "rad" and not isinstance(value, tuple | list) and \
+            0.0 < abs(value) < 0.01 * UNITS["deg"][1]:
+        unit, factor = "arcsec", UNITS["arcsec"][1]  # an encoder's resolution, say
     if isinstance(value, tuple | list):
         body = "[" + ", ".join(f"{v / factor:.6g}" for v in value) + "]"
     else:
