@@ -140,3 +140,22 @@ def test_sweep_varies_the_servo_seed(axes):
     from toolkit.studies.cases import model_fingerprint
 
     assert model_fingerprint(model) != model_fingerprint(axes["70m"]())
+
+
+def test_simulate_command_output_byte_identical_per_seed(tmp_path, capsys):
+    """``dither simulate --seed`` on an axis with rate noise and wind: the same seed
+    writes the same file byte for byte, another seed another file."""
+    from tests.cli_helpers import run_main
+
+    axis = tmp_path / "a34.toml"
+    axis.write_text(AXIS_34M + 'controller = "sampled"\nwind_torque_rms = "300 N m"\n'
+                    'rate_noise_density = "5e-3 deg/s/sqrt(Hz)"\n')
+    files = []
+    for k, seed in enumerate(("5", "5", "6")):
+        out = tmp_path / f"run{k}.csv"
+        status, _, err = run_main(["simulate", "--config", str(axis), "--rate", "0.3mdeg/s",
+                                   "--duration", "3s", "--window", "1s", "3s", "--seed", seed,
+                                   "--out", str(out)], capsys)
+        assert status == 0, err
+        files.append(out.read_bytes())
+    assert files[0] == files[1] and files[0] != files[2]
