@@ -208,9 +208,6 @@ def test_template_loads_as_the_base(tmp_path):
     m2 = from_toml(_write(tmp_path / "all.toml", "\n".join(lines) + "\n"))
     for k in SCHEMA:
         assert m2.params[k].origin == "all.toml"
-        if isinstance(gbt().params[k].value, str):  # controller
-            assert m2.params[k].value == gbt().params[k].value
-            continue
         np.testing.assert_allclose(m2.params[k].value, gbt().params[k].value, rtol=5e-6)
 
 
