@@ -71,3 +71,19 @@ def test_make_report_passes_a_negative_rate_as_one_argument():
     assert proc.returncode == 0, proc.stderr
     line = [ln for ln in proc.stdout.splitlines() if "reports.build" in ln]
     assert line and "--rate=-1mdeg/s" in line[-1] and "--config=axis.toml" in line[-1]
+
+
+@pytest.mark.parametrize("make, name", [
+    (lambda: __import__("toolkit.friction", fromlist=["CoulombFriction"]).CoulombFriction(5e-320),
+     "Tc"),
+    (lambda: __import__("toolkit.friction.formulas", fromlist=["x"]).reversal_torque(
+        Tc=1e308, Ts=1.7e308), "Tc"),
+    (lambda: __import__("toolkit.friction.karnopp", fromlist=["x"]).Karnopp(1.0, 1e300, 1e-5),
+     "Ts"),
+])
+def test_friction_sizes_beyond_float64_are_refused(make, name):
+    # a subnormal Coulomb level passed the positivity check and an overflow followed;
+    # now the size is refused where it is given, naming it
+    with pytest.raises(ParameterError, match="outside the magnitudes") as info:
+        make()
+    assert info.value.parameter == name

@@ -149,7 +149,7 @@ def cmd_config_check(args) -> int:
         print(f"dither config check: note: the file as a positional argument is "
               f"deprecated; write: dither config check --config {args.file}",
               file=sys.stderr)
-    rows = model.parameter_rows()
+    rows = model.parameter_rows(servo=True)
     m = model.margins()
     tc, ts = model.pinion_friction
     if args.json:
@@ -157,15 +157,16 @@ def cmd_config_check(args) -> int:
             "name": model.name, "file": str(args.file), "parameters": [
                 {**{k: r[k] for k in ("name", "value", "unit", "coordinate", "provenance",
                                       "note")},
-                 "origin": model.params[r["name"]].origin,
-                 "given": model.params[r["name"]].given} for r in rows],
+                 "origin": model.all_params[r["name"]].origin,
+                 "given": model.all_params[r["name"]].given} for r in rows],
             "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
-            "stiction_torque_per_drive": ts, "margins": m},
+            "stiction_torque_per_drive": ts, "controller": model.controller,
+            "delay_samples": model.delay_samples, "margins": m},
             {"value": "the unit of each row", "margins.*_gain_margin": "1",  # as before
              "margins.*_phase_margin": "deg", "margins.*_crossover": "Hz",
              "margins.poles": "rad/s", "margins.unstable_poles": "rad/s",
-             "margins.min_damping": "1"})
+             "margins.min_damping": "1", "delay_samples": "1 (controller samples)"})
         return 0
     _print_parameters(model, rows, args)
     print()
@@ -174,6 +175,9 @@ def cmd_config_check(args) -> int:
           f"{model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} N m, "
           f"Ts = {ts:.4g} N m")
     _print_margins(m)
+    if model.controller == "sampled":
+        print(f"  (the sampled loops: {model.sample_rate:g} Hz, zero-order hold on the drive, "
+              f"computation delay {counted(model.delay_samples, 'sample')})")
     return 0
 
 
@@ -214,7 +218,7 @@ def _print_parameters(model, rows, args) -> None:
     print(head)
     print("-" * len(head))
     for r in rows:
-        p = model.params[r["name"]]
+        p = model.all_params[r["name"]]
         given = "" if p.origin.startswith("base ") else p.given
         print(f"{r['name']:<26} {format_value(r['value'], r['unit']):<34} "
               f"{r['provenance']:<11} {p.origin:<22} {given}")

@@ -18,6 +18,7 @@ from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-exported)
 
 __all__ = ["ParameterError", "ParameterTypeError", "show_value", "real_scalar", "positive",
+           "magnitude", "MAGNITUDES",
            "nonnegative", "in_range", "time_window", "choice", "real_array", "scalar_or_array",
            "finite_array", "integer"]
 
@@ -71,6 +72,36 @@ def positive(name: str, value) -> float:
     x = real_scalar(name, value)
     if x <= 0.0:
         raise ParameterError(name, f"{name} must be > 0, got {value!r}")
+    return x
+
+
+#: the magnitudes (SI) a physical size of the model may have (a torque, a force, a
+#: friction coefficient, an axis file's values): beyond them the products the numerics
+#: form (Tc = mu r F, Ts^2 + (pi Tc / 2)^2, the loop's gains against the friction)
+#: under- or overflow float64, or lose the friction in rounding, so that no analysis
+#: could give a meaningful number; far wider than any real axis or test rig
+MAGNITUDES = (1e-30, 1e30)
+
+
+@keywords
+def magnitude(name: str, value, *, unit: str = "") -> float:
+    """A finite number > 0 within :data:`MAGNITUDES`.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the error message.
+    value : object
+        The value given.
+    unit : str, optional
+        Its SI unit, for the message.
+    """
+    x = positive(name, value)
+    small, large = MAGNITUDES
+    if not small <= x <= large:
+        u = f" {unit}" if unit else ""
+        raise ParameterError(name, f"{name} = {value!r}{u} is outside the magnitudes the "
+                                   f"numerics hold, {small:g} to {large:g}{u}")
     return x
 
 

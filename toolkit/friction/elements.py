@@ -158,7 +158,7 @@ class CoulombFriction(FrictionElement):
 
     def __init__(self, Tc):
         super().__init__()
-        self.Tc = check.positive("Tc", Tc)
+        self.Tc = check.magnitude("Tc", Tc)
 
     def _law(self, u):
         return self.Tc * np.sign(u)
@@ -268,7 +268,7 @@ class RelayHysteresis(FrictionElement):
 
     def __init__(self, b, c):
         super().__init__()
-        self.b = check.positive("b", b)
+        self.b = check.magnitude("b", b)
         self.c = check.positive("c", c)
         self.branch = -1
 
@@ -377,7 +377,7 @@ class DeadZoneRelay(FrictionElement):
 
     def __init__(self, b, d):
         super().__init__()
-        self.b = check.positive("b", b)
+        self.b = check.magnitude("b", b)
         self.d = check.positive("d", d)
 
     def _law(self, u):

@@ -57,8 +57,8 @@ class Karnopp:
     vc: float
 
     def __post_init__(self):
-        Tc = check.positive("Tc", self.Tc)
-        Ts = check.positive("Ts", self.Ts)
+        Tc = check.magnitude("Tc", self.Tc)
+        Ts = check.magnitude("Ts", self.Ts)
         vc = check.positive("vc", self.vc)
         if Ts < Tc:
             raise check.ParameterError(
@@ -91,9 +91,9 @@ class Karnopp:
         vc : float
             Wheel-rate threshold, rad/s; the paper's 0.67 mdeg/s by default.
         """
-        mu = check.positive("mu", mu)
-        r = check.positive("wheel_radius", wheel_radius)
-        F = check.positive("normal_force", normal_force)
+        mu = check.magnitude("mu", mu)
+        r = check.magnitude("wheel_radius", wheel_radius)
+        F = check.magnitude("normal_force", normal_force)
         a = check.real_scalar("a", a)
         if a < 1.0:
             raise check.ParameterError(

@@ -25,7 +25,9 @@ from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.core.units import MDEG
 
-__all__ = ["SCHEMA", "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
+__all__ = ["SCHEMA", "SERVO_SCHEMA", "FULL_SCHEMA", "OPTIONAL", "CONTROLLERS",
+           "WIND_SPECTRA", "TEXT_CHOICES", "default_parameter",
+           "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
            "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in", "PLAUSIBLE",
            "plausibility", "needs_unit", "Shown", "MAGNITUDES"]
@@ -66,7 +68,9 @@ COORDINATE_NAMES = ("azimuth", "wheel", "motor", "none")
 
 #: name -> (SI unit, kind) of every parameter. Kinds: "pos" > 0, "nonneg" >= 0, "damp"
 #: in [0, 1), "count" a positive integer, "stiction" >= 1, "angle" in [0, pi/2), "real"
-#: any finite; a leading "*" means a list with one entry per structural mode.
+#: any finite, "controller" and "wind_spectrum" one of :data:`TEXT_CHOICES` (a text),
+#: "path" a file path (a text, relative to the axis file); a leading "*" means a
+#: list with one entry per structural mode.
 SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "moving_mass": ("kg", "pos"),
     "gravity": ("m/s^2", "pos"),
@@ -98,6 +102,59 @@ SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
     "sample_rate": ("Hz", "pos"),
 })
 
+#: name -> (SI unit, kind) of the parameters of the axis's real servo: the controller's
+#: sampling and delay, the sensors and the wind (kinds as for :data:`SCHEMA`). Optional
+#: in an axis file (:data:`OPTIONAL`), kept apart from :data:`SCHEMA` so that what every
+#: analysis of the continuous, ideal loop reads stays the same
+SERVO_SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({
+    "controller": ("text", "controller"),
+    "computation_delay": ("s", "nonneg"),
+    "encoder_resolution": ("rad", "nonneg"),
+    "rate_noise_density": ("rad/s/Hz^0.5", "nonneg"),
+    "rate_noise_bandwidth": ("Hz", "pos"),
+    "wind_torque_rms": ("N m", "nonneg"),
+    "wind_corner_frequency": ("Hz", "pos"),
+    "wind_spectrum": ("text", "wind_spectrum"),
+    "wind_speed": ("m/s", "nonneg"),
+    "wind_area": ("m^2", "nonneg"),
+    "wind_drag_coefficient": ("1", "nonneg"),
+    "wind_arm": ("m", "nonneg"),
+    "wind_surface_drag": ("1", "pos"),
+    "wind_series": ("text", "path"),
+})
+
+#: every parameter an axis file may give: :data:`SCHEMA`, then :data:`SERVO_SCHEMA`
+FULL_SCHEMA: Mapping[str, tuple[str, str]] = MappingProxyType({**SCHEMA, **SERVO_SCHEMA})
+
+#: the servo parameters an axis file may leave out, with the value they then take: the
+#: ideal, continuous servo of the model before they existed (no sampling, no sensor
+#: error, no wind), so that a file written without them means what it meant
+OPTIONAL: Mapping[str, float | str] = MappingProxyType({
+    "controller": "continuous",
+    "computation_delay": 0.0,
+    "encoder_resolution": 0.0,
+    "rate_noise_density": 0.0,
+    "rate_noise_bandwidth": 100.0,
+    "wind_torque_rms": 0.0,
+    "wind_corner_frequency": 0.1,
+    "wind_spectrum": "first-order",
+    "wind_speed": 0.0,
+    "wind_area": 0.0,
+    "wind_drag_coefficient": 0.0,
+    "wind_arm": 0.0,
+    "wind_surface_drag": 0.005,
+    "wind_series": "",
+})
+
+#: the values ``controller`` may take
+CONTROLLERS = ("continuous", "sampled")
+#: the values ``wind_spectrum`` may take: the first-order torque of ``wind_torque_rms``
+#: and ``wind_corner_frequency``, or Davenport's gust spectrum at ``wind_speed``
+WIND_SPECTRA = ("first-order", "davenport")
+#: the text parameters that take one of a few values
+TEXT_CHOICES: Mapping[str, tuple[str, ...]] = MappingProxyType({
+    "controller": CONTROLLERS, "wind_spectrum": WIND_SPECTRA})
+
 #: the coordinate each parameter is written in (see :mod:`toolkit.models.telescope`)
 COORDINATES: Mapping[str, str] = {
     "moving_mass": "none", "gravity": "none", "track_radius": "none", "wheel_radius": "none",
@@ -109,6 +166,12 @@ COORDINATES: Mapping[str, str] = {
     "mode_encoder_gain": "azimuth", "mode_cross_elevation_gain": "azimuth",
     "mode_elevation_gain": "azimuth", "rate_bandwidth": "none", "rate_integral": "none",
     "position_bandwidth": "none", "position_integral": "none", "sample_rate": "none",
+    "controller": "none", "computation_delay": "none", "encoder_resolution": "azimuth",
+    "rate_noise_density": "motor", "rate_noise_bandwidth": "none",
+    "wind_torque_rms": "azimuth", "wind_corner_frequency": "none",
+    "wind_spectrum": "none", "wind_speed": "none", "wind_area": "none",
+    "wind_drag_coefficient": "none", "wind_arm": "none", "wind_surface_drag": "none",
+    "wind_series": "azimuth",
 }
 
 #: one line per parameter: what it is (for messages, the template and `config check`)
@@ -141,6 +204,26 @@ DESCRIPTIONS: Mapping[str, str] = {
     "position_bandwidth": "position-loop bandwidth (proportional gain 2 pi f)",
     "position_integral": "position-loop PI corner",
     "sample_rate": "servo controller sample rate",
+    "controller": "position and rate loops: \"continuous\" or \"sampled\" at sample_rate "
+                  "(zero-order hold on the drive command)",
+    "computation_delay": "delay from sampling to the drive command (a time or \"1 sample\"; "
+                         "a whole number of samples, sampled controller only)",
+    "encoder_resolution": "azimuth encoder resolution (quantisation step; 0: ideal encoder)",
+    "rate_noise_density": "rate-sensor (motor tachometer) noise density, motor shaft rate "
+                          "(0: no noise)",
+    "rate_noise_bandwidth": "bandwidth of the rate sensor (first-order corner of its noise)",
+    "wind_torque_rms": "rms of the wind torque about the azimuth axis (0: no wind)",
+    "wind_corner_frequency": "corner frequency of the wind torque's first-order spectrum",
+    "wind_spectrum": "the wind torque's spectrum: \"first-order\" (wind_torque_rms, "
+                     "wind_corner_frequency) or \"davenport\" (gusts at wind_speed)",
+    "wind_speed": "mean wind speed at 10 m (Davenport spectrum)",
+    "wind_area": "area the wind loads, the dish's aperture (Davenport spectrum)",
+    "wind_drag_coefficient": "drag coefficient of that area (Davenport spectrum)",
+    "wind_arm": "azimuth torque per unit drag force, a moment arm (Davenport spectrum)",
+    "wind_surface_drag": "surface drag coefficient kappa of the terrain (Davenport: 0.005 "
+                         "open country)",
+    "wind_series": "a CSV file of a measured disturbance torque about the azimuth axis "
+                   "(time and torque columns, units in the header; \"\": none)",
 }
 
 
@@ -247,8 +330,9 @@ class Parameter:
 
     Attributes
     ----------
-    value : float or tuple of float
-        The value in SI (the unit below); a tuple for per-mode parameters.
+    value : float, tuple of float or str
+        The value in SI (the unit below); a tuple for per-mode parameters; a text for
+        ``controller``.
     unit : str
         SI unit of ``value``.
     coordinate : str
@@ -269,7 +353,7 @@ class Parameter:
     toolkit.models.axisfile.load : reads every parameter of a file.
     """
 
-    value: float | tuple[float, ...]
+    value: float | tuple[float, ...] | str
     unit: str
     coordinate: str
     provenance: str
@@ -313,7 +397,7 @@ class Shown(NamedTuple):
 
 
 def _si_shown(key: str) -> Shown:
-    return Shown(SCHEMA[key][0], 1.0)
+    return Shown(FULL_SCHEMA[key][0], 1.0)
 
 
 #: the ends of each kind of :data:`SCHEMA` (SI): (low, high, low excluded, high
@@ -350,7 +434,7 @@ def needs_unit(key: str) -> bool:
     >>> needs_unit("elevation"), needs_unit("vc"), needs_unit("gear_stiffness")
     (True, True, False)
     """
-    above = SCHEMA[key][0].split("/", 1)[0]
+    above = FULL_SCHEMA[key][0].split("/", 1)[0]
     return "rad" in above.replace("*", " ").split()
 
 
@@ -361,7 +445,7 @@ def check_value(key: str, value, *, shown=None):
     Parameters
     ----------
     key : str
-        The parameter's name, a key of :data:`SCHEMA`.
+        The parameter's name, a key of :data:`FULL_SCHEMA`.
     value : float or sequence of float
         The value in the parameter's SI unit; a non-empty sequence (one entry per
         structural mode) for the per-mode parameters.
@@ -385,7 +469,18 @@ def check_value(key: str, value, *, shown=None):
     --------
     check_modes : the check across the per-mode parameters.
     """
-    _, kind = SCHEMA[key]
+    _, kind = FULL_SCHEMA[key]
+    if kind in ("controller", "wind_spectrum"):
+        allowed = TEXT_CHOICES[key]
+        if not isinstance(value, str):
+            raise check.ParameterTypeError(
+                key, f"{key} must be one of {', '.join(map(repr, allowed))}, got {value!r}")
+        return check.choice(key, value.strip(), allowed)
+    if kind == "path":
+        if not isinstance(value, str):
+            raise check.ParameterTypeError(key, f"{key} must be a file path (a text), got "
+                                                f"{value!r}")
+        return value.strip()
     if kind.startswith("*"):
         if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
             raise check.ParameterError(
@@ -408,12 +503,10 @@ def _range_text(kind: str, shown: Shown) -> str:
             f"{')' if hi_open else ']'}{u}{why}")
 
 
-#: the magnitudes (SI) a bounded parameter may have: beyond them the products the
-#: model forms (Tc = mu r F, the loop's gains, the friction's share of the drive
-#: torque) under- or overflow float64 or lose the friction in rounding, so that no
-#: analysis could give a meaningful number; far wider than any real axis (the
-#: plausibility ranges, :data:`PLAUSIBLE`, warn long before)
-MAGNITUDES = (1e-30, 1e30)
+#: the magnitudes (SI) a bounded parameter may have (:data:`toolkit.core.checks.MAGNITUDES`);
+#: far wider than any real axis (the plausibility ranges, :data:`PLAUSIBLE`, warn long
+#: before)
+MAGNITUDES = check.MAGNITUDES
 
 
 def _check_scalar(name: str, value, kind: str, shown: Shown) -> float:
@@ -460,7 +553,8 @@ def check_modes(params: Mapping[str, Parameter]) -> None:
     --------
     check_value : the check of one parameter's value.
     """
-    lengths = {k: len(p.value) for k, p in params.items() if SCHEMA[k][1].startswith("*")}
+    lengths = {k: len(p.value) for k, p in params.items()
+               if FULL_SCHEMA[k][1].startswith("*")}
     if len(set(lengths.values())) > 1:
         raise check.ParameterError(
             next(iter(lengths)), "per-mode parameters must all have the same length, got "
@@ -497,3 +591,23 @@ def state_names(n_modes: int) -> list[str]:
     return names
 
 
+
+
+@keywords
+def default_parameter(key: str) -> Parameter:
+    """The parameter an axis file that leaves out one of :data:`OPTIONAL` gets.
+
+    Parameters
+    ----------
+    key : str
+        A key of :data:`OPTIONAL`.
+
+    Returns
+    -------
+    Parameter
+        Its default value, ``assumed``, with a note saying it is the default.
+    """
+    value = OPTIONAL[key]
+    return Parameter(value, FULL_SCHEMA[key][0], COORDINATES[key], "assumed",
+                     "not given: the default (an ideal, continuous servo without wind)",
+                     origin="default", given="")

@@ -81,8 +81,13 @@ Assumptions and readings, each also stated in the parameter file:
   shakes the motors against the gear compliance (mode near 11 Hz), the rest reaches the
   wheels, whose local mode (near 20 Hz) lies below 30 Hz, so the wheels move and the
   dish barely does (the paper's explanation of why dither works).
-- No controller sampling: the loops are continuous; ``sample_rate`` (assumed 1 kHz)
-  only bounds the dither frequency a design may choose (Nyquist).
+- No controller sampling in the closed loop of :attr:`plant`: the loops are
+  continuous; ``sample_rate`` (assumed 1 kHz) bounds the dither frequency a design may
+  choose (Nyquist). ``controller = "sampled"`` runs them sampled at ``sample_rate``
+  instead, with a computation delay and a zero-order hold, and an encoder resolution,
+  rate-sensor noise and wind may be set (:mod:`toolkit.models.servo`): the margins and
+  :meth:`TelescopeModel.track` then use that servo, the built-in model keeps the
+  paper's continuous, ideal one.
 
 References
 ----------
@@ -112,20 +117,24 @@ from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.freqresp import frequency_response
 from toolkit.linear.plant import plant_matrices
-from toolkit.models import axisfile
+from toolkit.models import axisfile, servo
 from toolkit.models.margins import Margins, closure_poles, loop_margins
 from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
     BUILT_IN_FILES,
     COORDINATES,
     DESCRIPTIONS,
+    FULL_SCHEMA,
     GBT_DITHERED_TOML,
     GBT_TOML,
     INPUTS,
+    OPTIONAL,
     OUTPUTS,
     SCHEMA,
+    TEXT_CHOICES,
     Parameter,
     check_modes,
     check_value,
+    default_parameter,
     is_built_in,
     state_names,
 )
@@ -148,7 +157,13 @@ class TelescopeModel:
     Attributes
     ----------
     params : Mapping[str, Parameter]
-        Every parameter with value (SI), unit, coordinate and provenance.
+        Every parameter of the axis's structure, drives, friction and loops with value
+        (SI), unit, coordinate and provenance.
+    servo_params : Mapping[str, Parameter]
+        The parameters of its real servo (:data:`toolkit.models.schema.OPTIONAL`: the
+        controller's sampling and delay, the sensors, the wind), the same way.
+    all_params : Mapping[str, Parameter]
+        Both.
     plant : control.StateSpace
         The closed loop with inputs ``friction``, ``rate``, ``dither`` and the outputs
         listed in the module docstring (built on first use).
@@ -160,8 +175,13 @@ class TelescopeModel:
     wheel_ratio : float
         Wheel rate per azimuth rate, ``track_radius / wheel_radius``.
     sample_rate : float
-        Assumed controller sample rate, Hz (the model itself is continuous; a design
-        keeps its dither below the Nyquist frequency of this rate).
+        Controller sample rate, Hz: the rate of the sampled loops with ``controller =
+        "sampled"`` (:mod:`toolkit.models.servo`); for a continuous controller only the
+        bound a design keeps its dither below (Nyquist).
+    controller : str
+        ``"continuous"`` (the paper's loops, the default) or ``"sampled"``.
+    delay_samples : int
+        The computation delay of the sampled controller, samples (0 when continuous).
     name : str
         The axis's name (an axis file's ``name``; ``"GBT-like azimuth"`` for the
         built-in model).
@@ -186,10 +206,16 @@ class TelescopeModel:
         self.name = name.strip()
         self.path = None if path is None else Path(path)
         self.description = description
-        self.params = MappingProxyType(dict(params))
-        v = {k: p.value for k, p in self.params.items()}
+        # the servo's sensors, sampling and wind apart (servo_params): the parameters
+        # every analysis, report and calibration has read stay those they were
+        self.params = MappingProxyType({k: p for k, p in params.items() if k not in OPTIONAL})
+        self.servo_params = MappingProxyType({k: params.get(k) or default_parameter(k)
+                                              for k in OPTIONAL})
+        self.all_params = MappingProxyType({**self.params, **self.servo_params})
+        v = {k: p.value for k, p in self.all_params.items()}
         self.wheel_ratio = v["track_radius"] / v["wheel_radius"]
         self.sample_rate = v["sample_rate"]
+        self.controller = v.get("controller", "continuous")
         self.drives = int(v["wheels"])
         self.normal_force = v["moving_mass"] * v["gravity"]
         self.friction = Karnopp.from_rolling(v["mu"], v["wheel_radius"], self.normal_force,
@@ -200,6 +226,9 @@ class TelescopeModel:
             except (OverflowError, ZeroDivisionError):  # float arithmetic of Python
                 self._refuse_overflow(["matrices"])
         self._check_finite()
+        self.delay_samples = servo.delay_samples(self) if "computation_delay" in v else 0
+        if "wind_spectrum" in v:
+            servo.check_wind(self)
 
     def _check_finite(self) -> None:
         """Refuse parameters whose model overflows: the loop gains or the state-space
@@ -328,13 +357,20 @@ class TelescopeModel:
     # ------------------------------------------------------------------ API
     def __reduce__(self):
         # rebuilt from its parameters (the mapping proxy itself does not pickle)
-        return (_rebuild, (dict(self.params), self.name, self.path, self.description))
+        return (_rebuild, (dict(self.all_params), self.name, self.path, self.description))
 
-    def parameter_rows(self) -> list[dict]:
+    def parameter_rows(self, *, servo: bool = False) -> list[dict]:
         """One dict per parameter: name, value (SI, as in the file's order), unit,
-        coordinate, provenance and note (source, reason or calibration target)."""
+        coordinate, provenance and note (source, reason or calibration target).
+
+        Parameters
+        ----------
+        servo : bool
+            Add the servo's parameters (:attr:`servo_params`) after the others.
+        """
+        params = self.all_params if servo else self.params
         return [{"name": k, "value": p.value, "unit": p.unit, "coordinate": p.coordinate,
-                 "provenance": p.provenance, "note": p.note} for k, p in self.params.items()]
+                 "provenance": p.provenance, "note": p.note} for k, p in params.items()]
 
     def __repr__(self):
         cal = [k for k, p in self.params.items() if p.provenance == "calibrated"]
@@ -359,7 +395,7 @@ class TelescopeModel:
         >>> stiff.value("truck_stiffness"), stiff.params["truck_stiffness"].provenance
         (20000000000.0, 'assumed')
         """
-        return _make(self.params, values, name=self.name, path=self.path,
+        return _make(self.all_params, values, name=self.name, path=self.path,
                      description=self.description)
 
     def value(self, name: str):
@@ -370,10 +406,10 @@ class TelescopeModel:
         name : str
             The parameter's name, a key of ``params``.
         """
-        if name not in self.params:
+        if name not in self.all_params:
             raise check.ParameterError(
-                "name", f"name must be one of {', '.join(self.params)}, got {name!r}")
-        return self.params[name].value
+                "name", f"name must be one of {', '.join(self.all_params)}, got {name!r}")
+        return self.all_params[name].value
 
     @property
     def pinion_friction(self) -> tuple[float, float]:
@@ -404,7 +440,8 @@ class TelescopeModel:
         return np.linalg.solve(self._A, -self._B @ u)
 
     def track(self, rate: float, *, dither=None, duration: float = 40.0,
-              dt: float | None = None, x0=None, start: str = "rest", **kw):
+              dt: float | None = None, x0=None, start: str = "rest", seed: int = 0,
+              **kw):
         """Simulate tracking at a constant azimuth rate with the reference simulator.
 
         Parameters
@@ -431,6 +468,9 @@ class TelescopeModel:
             ``"steady"``: start from steady sliding (:meth:`steady_state`). Below the
             stick-slip onset both attract: from rest the axis limit-cycles, from steady
             sliding it keeps sliding (the law has no Stribeck drop).
+        seed : int
+            Seed of the rate-sensor noise and the wind (their runs are reproducible:
+            the same seed gives the same run, bit for bit); unused without them.
         **kw
             Passed to :func:`toolkit.simulation.simulator.simulate` (``states=True``,
             ``breakaway=...``).
@@ -438,6 +478,11 @@ class TelescopeModel:
         Returns
         -------
         toolkit.simulation.simulator.SimulationResult
+            With a sampled controller, an encoder resolution, rate noise or wind
+            (:func:`toolkit.models.servo.uses_servo`), a
+            :class:`toolkit.simulation.servo.ServoResult` of the servo's run
+            (:func:`toolkit.models.servo_track.track_servo`): the mechanics' states, the
+            controller's readings and drive besides.
         """
         # the simulator is imported on first use: a model built for design or analysis
         # (``dither select``, ``dither limit-cycle``) does not load it
@@ -451,6 +496,12 @@ class TelescopeModel:
         inputs = {"rate": rate}
         if dither is not None:
             inputs["dither"] = dither
+        if servo.uses_servo(self):  # a sampled controller, sensors or wind
+            from toolkit.models.servo_track import track_servo
+
+            return track_servo(self, rate, inputs=inputs, duration=duration, dt=dt,
+                                     x0=np.asarray(x0, float), steady=start == "steady",
+                                     seed=seed, **kw)
         dt = step_for(self.plant, self.friction, dt=dt, inputs=inputs)  # warns at the caller's line
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", StepWarning)
@@ -507,8 +558,11 @@ class TelescopeModel:
         position loop is opened at the position-PI output with the rate loop closed.
         Friction is removed (its input held at zero). The margins of a loop whose closure
         is unstable are None, and the result names that loop and the unstable poles
-        (:class:`~toolkit.models.margins.Margins`).
+        (:class:`~toolkit.models.margins.Margins`). With ``controller = "sampled"`` these
+        are the sampled loop's (:func:`toolkit.models.servo.sampled_margins`).
         """
+        if self.controller == "sampled":
+            return servo.sampled_margins(self)
         f = np.logspace(-3, math.log10(300.0), 6000)  # 0.2 % steps in frequency
         L_rate, L_pos = self.loop_responses(f)
         return loop_margins(f, L_rate, L_pos, np.linalg.eigvals(self._A),
@@ -582,9 +636,9 @@ def _rebuild(params, name, path, description) -> TelescopeModel:
 def _make(params: dict[str, Parameter], overrides: Mapping, **kw) -> TelescopeModel:
     params = dict(params)
     for key, val in overrides.items():
-        if key not in SCHEMA:
+        if key not in FULL_SCHEMA:
             raise check.ParameterError(
-                key, f"unknown parameter {key!r}; allowed: {', '.join(SCHEMA)}")
+                key, f"unknown parameter {key!r}; allowed: {', '.join(FULL_SCHEMA)}")
         old = params[key]
         params[key] = Parameter(check_value(key, val), old.unit, old.coordinate, "assumed",
                                 "set by the caller", origin="caller")
@@ -711,14 +765,18 @@ def template(*, base: str = "gbt") -> str:
         "source = \"site drawing\" }",
         "# provenance: published, measured, assumed (the default) or calibrated.",
         "# Changing the number of structural modes means giving all six mode_* lists.",
+        "# The servo keys from `controller` on may be left out: the default is the",
+        "# paper's ideal servo (continuous loops, exact sensors, no wind). A delay is",
+        "# a time (\"4 ms\") or samples (\"1 sample\"); a noise density is written",
+        "# per root hertz, \"2e-4 deg/s/sqrt(Hz)\".",
         "",
         'name = "my azimuth axis"',
         f'base = "{base}"',
         "",
         "[parameters]",
     ]
-    for key, (si_unit, _kind) in SCHEMA.items():
-        lines += _template_lines(key, si_unit, model.params[key])
+    for key, (si_unit, _kind) in FULL_SCHEMA.items():
+        lines += _template_lines(key, si_unit, model.all_params[key])
     return "\n".join(lines) + "\n"
 
 
@@ -726,6 +784,10 @@ def _template_lines(key: str, si_unit: str, par: Parameter) -> list[str]:
     """The two lines of one parameter in :func:`template`: what it is, and its value."""
     coord = COORDINATES[key]
     where = "" if coord == "none" else f", {coord} coordinate"
+    if isinstance(par.value, str):  # controller, wind_spectrum, wind_series
+        what = " or ".join(TEXT_CHOICES.get(key, ("a file path, relative to this file",)))
+        return [f"# {DESCRIPTIONS[key]} [{what}]; base: {par.provenance}",
+                f'# {key} = "{par.value}"']
     unit, factor = axisfile.display_unit(si_unit)
     shown = unit.replace("1", "number") if si_unit == "1" else unit
     text = axisfile.format_value(par.value, si_unit)
