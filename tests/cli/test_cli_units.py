@@ -200,7 +200,7 @@ def test_select_explains_its_constraints_in_the_printed_units(tmp_path, capsys):
     assert status == 0, err
     assert "verdict" not in out  # a feasible design at this controller rate
     settling = next(ln for ln in out.splitlines() if ln.startswith("  settling: "))
-    assert re.search(r"start-up error [0-9.e+-]+ arcsec decays to [0-9.e+-]+ arcsec", settling)
+    assert re.search(r"start-up remainder, [0-9.e+-]+ arcsec at most from", settling)
     # no SI angle or rate is left in the text, only the compound unit of the gain k
     assert not re.search(r"\d rad(/s)?\b(?!/)", out.replace("N m s/rad", "")), out
 

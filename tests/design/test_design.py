@@ -79,13 +79,16 @@ def test_design_is_the_minimum_of_its_own_prediction(model, design):
 def test_start_error_override(model, design):
     # the default start-up error is the first breakaway from rest; a larger one given
     # by the user decays the same way, so the remaining transient scales with it
+    # (the stuck-start model, transient_model="breakaway", is the one that reads it)
     big = select_dither(model, rate=RATE, frequencies=[design.frequency],
-                        amplitudes=[design.amplitude], start_error=1e-3)
+                        amplitudes=[design.amplitude], start_error=1e-3,
+                        transient_model="breakaway")
     base = select_dither(model, rate=RATE, frequencies=[design.frequency],
-                         amplitudes=[design.amplitude])
+                         amplitudes=[design.amplitude], transient_model="breakaway")
     assert base.transient > 0
     first = base.transient / math.exp(
-        next(c.value for c in base.constraints if c.name == "settling") * 30.0)
+        next(c.value for c in base.constraints if c.name == "settling")
+        * base.settings.transient_time)
     assert big.transient == pytest.approx(base.transient * 1e-3 / first, rel=1e-9)
     assert big.predicted_cross_elevation_error > base.predicted_cross_elevation_error
 

@@ -82,19 +82,26 @@ def test_gbt_design_under_every_law(model, design):
     assert res.cycling[s] and res.quenched[s]
     # a Stribeck speed far above the slip rates: the friction hardly drops at breakaway
     assert not res.cycling[by["Stribeck vs=10 mm/s"]]
-    for nm in ("LuGre z=1 um", "LuGre z=5 um"):  # the dither slides these contacts
-        j = by[nm]
-        assert res.wheel_amplitude > SLIDE_MARGIN * res.sliding_amplitude[j]
-        assert 0.5 <= res.prediction_ratio[j] <= 2.0
-    j20 = by["LuGre z=20 um"]  # only about at the sliding amplitude: the error grows
+    j1 = by["LuGre z=1 um"]  # the dither slides this contact
+    assert res.wheel_amplitude > SLIDE_MARGIN * res.sliding_amplitude[j1]
+    assert 0.5 <= res.prediction_ratio[j1] <= 2.0
+    # the 41.9 Hz design slides the 5 um contact only 2 x (measured 2.2 x), the 20 um
+    # one about at its sliding amplitude: below the slide margin the error grows
+    # (measured 0.55, 1.47 and 17.8 udeg for 1, 5 and 20 um)
+    j5, j20 = by["LuGre z=5 um"], by["LuGre z=20 um"]
+    assert res.wheel_amplitude < SLIDE_MARGIN * res.sliding_amplitude[j5]
+    assert res.max_xel[j5] > 2 * res.max_xel[j1]
     assert res.wheel_amplitude < SLIDE_MARGIN * res.sliding_amplitude[j20]
-    assert res.max_xel[j20] > 3 * res.max_xel[by["LuGre z=5 um"]]
+    assert res.max_xel[j20] > 3 * res.max_xel[j5]
     assert "Karnopp" in res.table()
 
 
 def test_gbt_design_for_a_compliant_contact(model, design):
     law = lugre_gbt_like(model, microslip=2e-5)
-    d2 = select_dither(model, rate=RATE, law=law, check_need=False)
+    held = select_dither(model, rate=RATE, law=law, check_need=False)
+    # the compliant contact needs more than the drives' 1 deg/s: said, with the number
+    assert not held.feasible and "LuGre contact needs" in held.reason
+    d2 = select_dither(model, rate=RATE, law=law, check_need=False, max_amplitude=None)
     assert d2.feasible and d2.amplitude > design.amplitude
     both = check_laws(d2, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))
     old = check_laws(design, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))

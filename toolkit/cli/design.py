@@ -38,8 +38,9 @@ def cmd_select(args) -> int:
     loading.check_model_memory(args, 0, "the design")  # its no-dither check samples no orbit
     model = loading.load_model(args)
     kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
-          "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period,
-          "min_delivery": args.min_delivery}
+          "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period}
+    if args.min_delivery is not None:
+        kw["min_delivery"] = args.min_delivery
     if args.margin is not None:
         kw["margin"] = args.margin
     if args.frequency is not None:
@@ -81,9 +82,12 @@ def _print_design(design, args) -> None:
     print(f"  wheel dither amplitude        {fmt(design.wheel_amplitude, 'deg/s')}")
     print(f"  predicted max |cross-elev.|   {fmt(design.predicted_cross_elevation_error, ang)}")
     print(f"  predicted max |elevation|     {fmt(design.predicted_elevation_error, ang)}")
+    for note in design.notes:  # what the design misses or cannot check, with numbers
+        print(f"note: {display_units(note, angle=ang)}")
     print(f"why: {display_units(design.reason, angle=ang)}")
     print(f"binding constraint: {', '.join(design.binding) or 'none'}; design margin "
-          f"{design.settings.margin:g} x on the breakaway bound")
+          f"{design.settings.margin:g} x on the breakaway bound, "
+          f"{design.settings.quench_margin:g} x on the predicted quench amplitude")
     print(design.table())
     for c in design.constraints:
         print(f"  {c.name}: {display_units(c.explanation, angle=ang)}")
@@ -131,12 +135,19 @@ def cmd_limit_cycle(args) -> int:
     crit = None
     if args.critical:
         crit = critical_rate(plant, model.friction, method=methods[0])
+    agreement = None
+    if len(results) == 2:  # which verdict holds when they differ
+        from toolkit.design.agreement import method_agreement
+
+        agreement = method_agreement(exact=results["exact"], df=results["df"])
     if args.json:
         data = {"rate": args.rate}
         for m, lc in results.items():
             d = jsonable({k: getattr(lc, k) for k in _CYCLE_FIELDS})
             d["multipliers_abs"] = [abs(complex(z)) for z in lc.multipliers]
             data[m] = d
+        if agreement is not None:
+            data["agreement"] = agreement
         if crit is not None:
             data["critical_rate"] = jsonable({k: getattr(crit, k) for k in (
                 "rate", "lower", "upper", "method", "sliding_stable", "reason")})
@@ -144,6 +155,8 @@ def cmd_limit_cycle(args) -> int:
                          "peak_to_peak": "each output's own unit, by its name"})
         return 0
     _print_cycles(results, crit, args)
+    if agreement is not None and not agreement["agree"]:
+        print(f"verdict: {display_units(agreement['text'])}")
     return 0
 
 

@@ -122,7 +122,8 @@ FIELD_UNITS = {
     "start_error": "rad", "commanded_amplitude": "rad/s", "wheel_phasor": "rad/s",
     "k": "N m s/rad", "k_o": "N m s/rad", "slow_wheel_rate": "rad/s",
     "linear_band_ratio": "1", "linear_band_limit": "1", "roots": "rad/s",
-    "fundamental_ratio": "1",
+    "fundamental_ratio": "1", "max_amplitude": "rad/s", "quench_margin": "1",
+    "transient_weight": "1", "quench_amplitude": "rad/s",
     # limit-cycle and its critical rate
     "period": "s", "bias": "rad/s", "events_per_period": "1", "sliding_velocity": "rad/s",
     "multipliers_abs": "1", "lower": "rad/s", "upper": "rad/s",

@@ -156,10 +156,11 @@ def add_select(sub) -> None:
                    metavar="N", help="controller samples per dither period (default 10)")
     p.add_argument("--margin", type=number(lo=1.0), metavar="M",
                    help="design margin: factor >= 1 on the breakaway bound (default "
-                   "toolkit.design.selection.MARGIN, 1.5)")
-    p.add_argument("--min-delivery", type=number(lo=0.0), default=0.1, metavar="R",
+                   "toolkit.design.selection.MARGIN, 1; the amplitude margin on the "
+                   "quench is quench_margin)")
+    p.add_argument("--min-delivery", type=number(lo=0.0), default=None, metavar="R",
                    help="smallest delivery of the dither to the wheel, relative to the "
-                   "lowest admissible frequencies (default 0.1)")
+                   "lowest admissible frequencies (default 0.03)")
     max_memory_option(p)
     units_option(p)
     p.set_defaults(func=cmd_select)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import numpy as np
+
 from toolkit.analysis.limitcycle import predict_limit_cycle, shared_loops
 from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
@@ -17,7 +19,7 @@ from toolkit.design.predictor import DitherPredictor, friction_of
 from toolkit.design.results import DitherDesign, WaveformVerdict
 from toolkit.design.search import TIE, gaussian_design, periodic_design
 from toolkit.design.settings import DesignSettings, with_options
-from toolkit.linear.averaged import WAVEFORMS
+from toolkit.linear.averaged import WAVEFORMS, as_loop, coulomb_torque, exogenous_vector
 from toolkit.linear.plant import plant_of
 
 __all__ = ["select_dither", "dither_needed"]
@@ -97,21 +99,32 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
        system at the tracking rate; the prediction is the maximum of its magnitude.
     4. *Settling*: the smooth image acts on the slow motion as a viscous gain
        ``k = linear_gain(Tc, a)`` (eq. 13), large when the wheel amplitude is small. The
-       averaged loop (eq. 15) must be stable (constraint ``settling``), and the error a
-       stick-slip start leaves, estimated as the error when the wheel, held from rest,
-       first breaks away (continuous eq. 6-7), decays with its slowest pole seen by the
-       outputs over ``transient_time``; that remainder is added to the prediction. A
-       dither too weak for this leaves a slow, poorly damped (or growing) error, the
-       left branch of the paper's Fig. 8.
-    5. *Frequency*: ``f0 >= min_mode_ratio`` times the highest significant structural
-       mode (:func:`~toolkit.design.predictor.structural_mode_frequency`), a delivery
-       (roll-off) ``|H_dv(j w0)| / max |H_dv| >= min_delivery``, and
-       ``sample_rate / f0 >= samples_per_period``; a candidate at or above the Nyquist
+       averaged loop (eq. 15) must be stable (constraint ``settling``). The run starts at
+       rest with the dither on at full amplitude (the paper's protocol): the wheel moves
+       from the first cycle, and the slow motion is the averaged loop's step response to
+       the tracking rate; its largest remainder over the assessment window
+       (``transient_time`` to 5 s later) is added to the prediction
+       (``transient_model="averaged"``; ``"breakaway"``: the error of a stuck start
+       decayed with the slowest pole, the earlier model, which overstated the remainder
+       up to ten times). A dither too weak for this leaves a slow, poorly damped (or
+       growing) error, the left branch of the paper's Fig. 8.
+    5. *Quench*: the commanded amplitude must be at least ``quench_margin`` times the
+       predicted quench amplitude at the frequency, the smallest whose wheel motion
+       meets the breakaway bound of 2 (constraint ``quench``; the margin is on the
+       amplitude: the wheel's amplitude rises steeply just above the quench, so a
+       torque margin is a different amplitude margin on every axis).
+    6. *Frequency and drive*: ``f0 >= min_mode_ratio`` times the highest significant
+       structural mode (:func:`~toolkit.design.predictor.structural_mode_frequency`), a
+       delivery (roll-off) ``|H_dv(j w0)| / max |H_dv| >= min_delivery``,
+       ``sample_rate / f0 >= samples_per_period``, and the commanded amplitude at most
+       ``max_amplitude`` (constraint ``drive``); a candidate at or above the Nyquist
        frequency is a ValueError.
 
     Among the candidates that meet every constraint, the one with the smallest predicted
-    maximum cross-elevation error is chosen (with a budget, the budget is one more
-    constraint); predictions within 1 % of the best are ties, broken towards the
+    maximum cross-elevation error, its start-up remainder weighted by
+    ``transient_weight`` (3: near the knee of the error curve the simulated remainder
+    was up to 3 times the predicted), is chosen (with a budget, the budget is one more
+    constraint); scores within 1 % of the best are ties, broken towards the
     smallest amplitude, then the lowest frequency. The predicted error has the shape of
     the paper's Fig. 8: the start-up transient falls steeply with the amplitude (a
     larger wheel amplitude, a smaller viscous gain, a faster slow loop) and the leakage
@@ -119,7 +132,10 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     motion for the switching of the friction, a slow rate treated as a constant bias,
     the odd harmonics of an unbiased square wave for the friction torque, and a
     continuous-time loop (the reference simulator's friction switches are quantised to
-    its step; see :func:`toolkit.design.validation.validate`).
+    its step; see :func:`toolkit.design.validation.validate`). The accuracy of all this
+    against the reference simulator, on the GBT model and twelve other axes, is in
+    docs/guide/design-accuracy.md; ``DitherDesign.notes`` says what a design cannot
+    check or misses.
 
     Raises
     ------
@@ -135,9 +151,10 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     >>> from toolkit.core.units import DEG, MDEG
     >>> d = select_dither(gbt(), rate=0.3 * MDEG)
     >>> d.feasible, d.waveform, f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
-    (True, 'sine', '0.283 deg/s at 30.7 Hz')
+    (True, 'sine', '0.786 deg/s at 41.9 Hz')
     >>> [c.name for c in d.constraints]
-    ['breakaway', 'linear_band', 'structure', 'settling', 'delivery', 'sampling']
+    ['breakaway', 'quench', 'linear_band', 'structure', 'settling', 'delivery', 'drive',
+     'sampling']
 
     See Also
     --------
@@ -158,9 +175,65 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
                 _select_dither(model_or_plant, friction, rate,
                                replace(settings, amplitudes=amps))))
         if not settings.check_need:
-            return design
+            return replace(design, notes=_notes(design, model_or_plant, friction, rate))
         needed, verdict = dither_needed(model_or_plant, friction, rate=rate)
-    return replace(design, needed=needed, undithered=verdict)
+    design = replace(design, needed=needed, undithered=verdict)
+    return replace(design, notes=_notes(design, model_or_plant, friction, rate))
+
+
+#: The design's promise, which it cannot check without the reference simulator: the
+#: chosen dither's simulated maximum error within this factor of the minimum of a
+#: simulated amplitude sweep at the chosen frequency (docs/guide/design-accuracy.md)
+TARGET = 1.5
+
+#: Spread of the predicted quench amplitude against the simulated one on the axes of
+#: docs/guide/design-accuracy.md (largest relative difference, Karnopp and Stribeck
+#: laws): a chosen amplitude closer than this to the predicted quench may still let the
+#: wheel stick
+QUENCH_SPREAD = 0.15
+
+
+def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, ...]:
+    """What the design cannot check or misses, in words with its numbers (rad, rad/s:
+    the command line converts them)."""
+    if not design.feasible:
+        return ()
+    notes = [
+        f"target: the chosen dither's simulated maximum cross-elevation error within "
+        f"{TARGET:g} x the minimum of a simulated amplitude sweep at {design.frequency:.4g} "
+        f"Hz; not checked here (linear analysis, no simulation): the design document "
+        f"(make report) runs the sweep and states whether the target is met"]
+    q = design.quench_amplitude
+    if q is not None and design.amplitude < (1.0 + QUENCH_SPREAD) * q:
+        notes.append(
+            f"the chosen amplitude {design.amplitude:.4g} rad/s is {design.amplitude / q:.3g}"
+            f" x the predicted quench amplitude {q:.4g} rad/s; the simulated quench lies "
+            f"within {QUENCH_SPREAD:.0%} of the predicted on the axes studied, so the wheel "
+            f"may still stick at this amplitude: simulate it (dither simulate)")
+    if design.needed is False:
+        still = _sliding_error(model_or_plant, friction, rate)
+        pred = design.predicted_cross_elevation_error
+        ratio = (f"{pred / still:.3g} x that" if still > 0 else "more than that")
+        notes.append(
+            f"no dither needed at this rate: without one the axis slides steadily (exact "
+            f"method), with a steady cross-elevation error of {still:.3g} rad; the dither's "
+            f"predicted maximum {pred:.3g} rad is {ratio}")
+    return tuple(notes)
+
+
+def _sliding_error(model_or_plant, friction, rate) -> float:
+    """|cross-elevation error| (rad) of steady sliding without dither: the linear loop
+    with the friction at its Coulomb level against the slow wheel rate."""
+    loop = as_loop(model_or_plant, name="model_or_plant")
+    Tc, _ = coulomb_torque(friction)
+    y0 = loop.steady_outputs(exogenous_vector(loop, rate=rate))
+    e_f = np.zeros(len(loop.inputs))
+    e_f[loop.i_f] = 1.0
+    yf = loop.steady_outputs(e_f)
+    v = y0[loop.o_v] - yf[loop.o_v] * Tc  # sliding forward: T = -Tc
+    torque = -Tc if v > 0 else Tc
+    return float(abs(y0[loop.out("cross_elevation_error")]
+                     + yf[loop.out("cross_elevation_error")] * torque))
 
 
 @keywords

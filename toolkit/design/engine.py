@@ -155,6 +155,36 @@ class PredictionEngine:
         new.coef = waveform_coefficients(waveform)
         return new
 
+    def quench_amplitudes(self) -> np.ndarray:
+        """Predicted quench amplitude at each frequency, rad/s: the smallest commanded
+        amplitude whose predicted wheel motion reverses every cycle without sticking
+        (the breakaway bound, :attr:`torque_required`, without margin), searched on 400
+        log-spaced amplitudes from 0.2 to 50 times the held-wheel breakaway amplitude
+        and interpolated in log amplitude at the crossing (to 0.1 %); inf where none
+        does. Computed once per loop, frequencies and waveform (kept in ``loop.memo``).
+        """
+        key = ("quench_amplitudes", tuple(self.f.tolist()), self.Tc, self.Ts,
+               tuple(np.asarray(self.u).tolist()), self.waveform)
+        memo = self.loop.memo  # shared by the predictors of this loop, as the decays
+        if key not in memo:
+            d_break = self.torque_required / self.blocked_torque_per_unit()
+            amps = np.geomspace(0.2 * d_break.min(), 50.0 * d_break.max(), 400)
+            out = self.balance(amps)
+            value = np.where(out["valid"], out["breakaway"], 0.0)
+            ok = value >= self.torque_required
+            q = np.full(self.f.size, np.inf)
+            first = np.argmax(ok, axis=1)
+            for r in np.flatnonzero(ok.any(axis=1)):
+                i = int(first[r])
+                if i == 0:
+                    q[r] = amps[0]
+                    continue
+                lo, hi = value[r, i - 1], value[r, i]
+                t = (self.torque_required - lo) / (hi - lo) if hi > lo else 1.0
+                q[r] = amps[i - 1] * (amps[i] / amps[i - 1]) ** t
+            memo[key] = q
+        return memo[key].copy()
+
     # -- the start: error left by sticking -----------------------------------------------
     def first_breakaway_error(self, outputs, horizon: float = 120.0, step: float = 0.01):
         """Error on ``outputs`` when the wheel, held from rest, first breaks away.
@@ -263,6 +293,87 @@ class PredictionEngine:
             loop.memo["all_seen"] = bool(
                 ((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
         return loop.memo["all_seen"]
+
+    def start_transient(self, k, t0: float, t1: float) -> np.ndarray:
+        """Largest ``|y(t)|`` over ``t0 <= t <= t1`` (s) of each pointing output's
+        start-up transient in the averaged loop ``T = k v``, for each gain in ``k``
+        (N m s/rad); shape ``(k.size, outputs)``, rad.
+
+        The run starts at rest on the commanded trajectory (all states zero) with the
+        dither on at full amplitude, as the paper's: the wheel moves from the first
+        cycle, the smooth image acts on the slow motion as the viscous gain k, and the
+        slow motion is the averaged loop's step response to the tracking inputs,
+        ``y(t) = y_ss + sum_i (C v_i)(w_i B u) e^{lambda_i t} / lambda_i`` (modes of
+        ``A + k B_f C_v``, balanced first); the transient is that sum. Modes the
+        outputs do not see (a marginal rigid-body angle) contribute nothing. A slow
+        loop with a pole at or right of the imaginary axis gives inf.
+
+        Parameters
+        ----------
+        k : float or array_like
+            Gains of the closed loop ``T = k v``, N m s/rad.
+        t0, t1 : float
+            The assessment window, s from the start.
+        """
+        loop = self.loop
+        k = np.atleast_1d(np.asarray(k, dtype=float))
+        Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
+        idx = [loop.out(o) for o in self.outs[1:]]
+        key = ("start_transient", float(t0), float(t1), tuple(np.asarray(self.u).tolist()),
+               tuple(idx))
+        memo = loop.memo.setdefault(key, {})
+        t = np.linspace(t0, t1, 101)
+        bu = loop.B @ self.u
+        Cw = loop.C[idx]
+
+        def peak(ki):
+            Ab, (sc, _) = sla.matrix_balance(loop.A + ki * np.outer(Bf, Cv), permute=False,
+                                             separate=True)
+            lam, V = np.linalg.eig(Ab)
+            if lam.real.max() >= 0.0:
+                seen = np.abs((Cw * sc[None, :]) @ V).max(axis=0) > 1e-9 * max(
+                    np.abs(Cw * sc[None, :]).max(), 1e-300)
+                if np.any(lam.real[seen] >= 0.0):
+                    return np.full(len(idx), np.inf)
+            w = np.linalg.solve(V, bu / sc)  # modal coordinates of B u
+            r = ((Cw * sc[None, :]) @ V) * w[None, :]  # (outputs, modes)
+            stable = lam.real < 0.0
+            r, lam_s = r[:, stable], lam[stable]
+            y = (r / lam_s[None, :]) @ np.exp(lam_s[:, None] * t[None, :])
+            return np.abs(y.real).max(axis=1)
+
+        todo = [ki for ki in dict.fromkeys(k.tolist()) if ki not in memo]
+        memo.update(zip(todo, _map_eigen(peak, todo, loop.n), strict=True))
+        return np.array([memo[ki] for ki in k.tolist()], dtype=float).reshape(
+            k.size, len(idx))
+
+    def transient_on_grid(self, k: np.ndarray, t0: float, t1: float) -> np.ndarray:
+        """:meth:`start_transient` on a whole grid of gains (shape ``k.shape +
+        (outputs,)``), through 48 gains spanning it (log-spaced, linear interpolation of
+        the logarithms); NaN where ``k`` is 0 (no slow loop).
+
+        Parameters
+        ----------
+        k : ndarray
+            Gains of the closed loop ``T = k v`` on the grid, N m s/rad.
+        t0, t1 : float
+            The assessment window, s from the start.
+        """
+        nout = len(self.outs) - 1
+        kk = np.abs(k[k != 0])
+        out = np.full(k.shape + (nout,), np.nan)
+        if kk.size == 0:
+            return out
+        ref = np.geomspace(kk.min(), kk.max(), 48) if kk.max() > kk.min() else kk[:1]
+        pk = self.start_transient(-ref, t0, t1)
+        x = np.log(np.where(k != 0, np.abs(k), kk.min()))
+        with np.errstate(divide="ignore"):
+            lp = np.log(np.maximum(pk, 1e-300))
+        for j in range(nout):
+            v = np.exp(np.interp(x, np.log(ref), lp[:, j])) if ref.size > 1 else np.full(
+                k.shape, pk[0, j])
+            out[..., j] = np.where(k != 0, v, np.nan)
+        return out
 
     def decay_on_grid(self, k: np.ndarray) -> np.ndarray:
         """``slowest_decay`` on a whole grid, through 24 gains spanning it (log-spaced,

@@ -22,7 +22,7 @@ from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
 from toolkit.design.engine import PredictionEngine
-from toolkit.design.settings import DesignSettings, with_options
+from toolkit.design.settings import ASSESSMENT_WINDOW, DesignSettings, with_options
 from toolkit.friction.waveforms import PERIODIC_WAVEFORMS
 from toolkit.linear.averaged import LinearLoop, as_loop, coulomb_torque, exogenous_vector
 from toolkit.linear.plant import plant_of
@@ -184,7 +184,7 @@ class DitherPredictor:
     >>> ev.cross_elevation_error.shape, ev.feasible.tolist()
     ((1, 2), [[False, True]])
     >>> f"{ev.cross_elevation_error[0, 1] / MDEG:.2g} mdeg"
-    '0.0013 mdeg'
+    '0.0011 mdeg'
 
     See Also
     --------
@@ -342,6 +342,7 @@ class DitherPredictor:
         masks = {
             "valid": out["valid"],
             "breakaway": out["breakaway"] >= s.margin * self.torque_required,
+            "quench": amps[None, :] >= s.quench_margin * engine.quench_amplitudes()[:, None],
             "linear_band": out["band_ratio"] <= self.band,
             "structure": np.broadcast_to(f >= self.f_struct, shape),
         }
@@ -353,6 +354,8 @@ class DitherPredictor:
             decay_rate = engine.decay_on_grid(out["k"])
         masks["settling"] = decay_rate < 0.0
         masks["delivery"] = np.broadcast_to(deliv[:, None] >= s.min_delivery, shape)
+        if s.max_amplitude is not None:
+            masks["drive"] = np.broadcast_to(amps[None, :] <= s.max_amplitude, shape)
         if self.sample_rate is not None:
             masks["sampling"] = np.broadcast_to(
                 self.sample_rate / f >= s.samples_per_period, shape)
@@ -362,10 +365,27 @@ class DitherPredictor:
             for m in masks.values():
                 where &= m
         engine.waves(out, amps, where)
+        start = self.start_error
         with np.errstate(over="ignore"):
             decay = np.exp(np.minimum(decay_rate, 0.0) * s.transient_time)
-        start = self.start_error
-        errors = {name: out[name] + start[name] * decay for name in engine.outs[1:]}
+        # the start-up remainder in the window: the stuck start's error decayed with
+        # the slowest pole ("breakaway"), or the averaged loop's own start from rest
+        trans = {name: start[name] * decay for name in engine.outs[1:]}
+        if s.transient_model == "averaged":
+            t0, t1 = s.transient_time, s.transient_time + ASSESSMENT_WINDOW
+            if exact_decay:
+                kk = out["k"]
+                pk = np.full(kk.shape + (len(engine.outs) - 1,), np.nan)
+                nz = kk != 0
+                if np.any(nz):
+                    pk[nz] = engine.start_transient(kk[nz], t0, t1)
+            else:
+                pk = engine.transient_on_grid(out["k"], t0, t1)
+            for j, name in enumerate(engine.outs[1:]):
+                # no slow loop (the wheel does not reverse): the stuck start's error
+                # or a slow loop that does not settle (inf): the stuck start's error
+                trans[name] = np.where(np.isfinite(pk[..., j]), pk[..., j], trans[name])
+        errors = {name: out[name] + trans[name] for name in engine.outs[1:]}
         if s.budget is not None:
             b = errors["cross_elevation_error"] <= s.budget
             if "elevation_error" in errors:
@@ -383,7 +403,7 @@ class DitherPredictor:
             viscous_gain=ro(out["k"]), predicted=ro(out["valid"]),
             dither_leakage=ro(out["dither_leakage"]),
             harmonic_leakage=ro(out["harmonic_leakage"]), residual=ro(out["residual"]),
-            transient=ro(start.get("cross_elevation_error", 0.0) * decay),
+            transient=ro(trans["cross_elevation_error"]),
             breakaway=ro(out["breakaway"]), band_ratio=ro(out["band_ratio"]),
             decay=ro(decay_rate), delivery=ro(deliv),
             masks=MappingProxyType({k: ro(v) for k, v in masks.items()}),

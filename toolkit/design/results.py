@@ -202,7 +202,7 @@ class DitherDesign(_summary.Summary):
         The attributes of the same names.
     transient, constraints, waveforms, averaged, settings, needed, undithered, conflicts
         The attributes of the same names.
-    binding, mode_frequency, sample_rate
+    binding, mode_frequency, sample_rate, quench_amplitude, notes
         The attributes of the same names.
 
     Attributes
@@ -254,6 +254,13 @@ class DitherDesign(_summary.Summary):
         Highest significant structural mode the structure constraint used, Hz.
     sample_rate : float or None
         Controller sample rate the sampling constraint used, Hz (None: not applied).
+    quench_amplitude : float or None
+        Predicted smallest commanded amplitude at the chosen frequency that quenches the
+        stick-slip (the breakaway bound without the design margin), rad/s.
+    notes : tuple of str
+        What the design cannot check or misses, each in words with its numbers: the
+        target it cannot check without a simulation, a dither the axis does not need,
+        a choice close to the predicted quench.
     """
 
     feasible: bool
@@ -279,6 +286,8 @@ class DitherDesign(_summary.Summary):
     binding: tuple = ()
     mode_frequency: float | None = None
     sample_rate: float | None = None
+    quench_amplitude: float | None = None
+    notes: tuple = ()
 
     @property
     def verdict(self) -> str:
@@ -321,7 +330,7 @@ class DitherDesign(_summary.Summary):
         keys = ("feasible", "reason", "amplitude", "frequency", "waveform", "rate",
                 "predicted_cross_elevation_error", "predicted_elevation_error",
                 "wheel_amplitude", "dither_leakage", "harmonic_leakage", "residual",
-                "transient", "needed", "undithered")
+                "transient", "needed", "undithered", "quench_amplitude")
         out = {k: (None if getattr(self, k) is None else
                    getattr(self, k) if isinstance(getattr(self, k), bool | str)
                    else float(getattr(self, k))) for k in keys}
@@ -334,6 +343,7 @@ class DitherDesign(_summary.Summary):
         out["conflicts"] = [c.to_dict() for c in self.conflicts]
         out["binding"] = list(self.binding)
         out["margin"] = self.settings.margin
+        out["notes"] = list(self.notes)
         out["waveforms"] = [
             {"waveform": v.waveform, "feasible": bool(v.feasible),
              "amplitude": None if v.amplitude is None else float(v.amplitude),

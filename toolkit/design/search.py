@@ -21,7 +21,7 @@ from toolkit.design.results import Constraint, DitherDesign
 from toolkit.friction import linear_band, linear_gain
 from toolkit.linear.averaged import averaged_system
 
-__all__ = ["TIE", "periodic_design", "gaussian_design"]
+__all__ = ["TIE", "periodic_design", "gaussian_design", "quench_amplitude"]
 
 #: predictions within this factor of the best count as ties (below the accuracy)
 TIE = 1.01
@@ -178,7 +178,7 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
     feas = grid.feasible
     if not np.any(feas):
         return infeasible_design(predictor, grid)
-    score = np.where(feas, grid.cross_elevation_error, np.inf)
+    score = np.where(feas, _objective(grid, predictor.settings), np.inf)
     i_f, i_a = _pick(score, amps)
     f0 = float(freqs[i_f])
     d0 = float(amps[i_a])
@@ -190,12 +190,14 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
         fine = np.geomspace(lo, hi, 101)
         at_f0 = predictor.at_frequencies([f0])  # one frequency's responses for both
         g1 = at_f0.evaluate(fine, feasible_only=True)
-        s1 = np.where(g1.feasible, g1.cross_elevation_error, np.inf)
+        s1 = np.where(g1.feasible, _objective(g1, predictor.settings), np.inf)
         if np.isfinite(s1.min()):
             d0 = float(fine[_pick(s1, fine)[1]])
         one, row = at_f0.evaluate(np.array([d0])), 0
     else:
         one, row = predictor.evaluate([d0]), i_f
+        at_f0 = predictor.at_frequencies([f0])
+    d_quench = quench_amplitude(at_f0)
     cons = _constraints(predictor, one, row, 0)
     av = None
     if waveform == "sine":
@@ -222,7 +224,33 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
         harmonic_leakage=float(one.harmonic_leakage[row, 0]),
         residual=float(one.residual[row, 0]),
         transient=float(one.transient[row, 0]), constraints=tuple(cons), averaged=av,
-        binding=tuple(binding), **predictor.recorded())
+        binding=tuple(binding), quench_amplitude=d_quench, **predictor.recorded())
+
+
+@keywords
+def quench_amplitude(predictor: DitherPredictor) -> float | None:
+    """Predicted quench amplitude (rad/s) at the predictor's first candidate frequency
+    (:meth:`toolkit.design.engine.PredictionEngine.quench_amplitudes`), None where no
+    amplitude quenches.
+
+    Parameters
+    ----------
+    predictor : DitherPredictor
+        The predictor at the frequency (:meth:`DitherPredictor.at_frequencies`).
+
+    Returns
+    -------
+    float or None
+    """
+    q = float(predictor.engine.quench_amplitudes()[0])
+    return q if np.isfinite(q) else None
+
+
+def _objective(grid: Evaluation, settings) -> np.ndarray:
+    """What the search minimises: the predicted maximum cross-elevation error with its
+    start-up remainder weighted by ``settings.transient_weight``."""
+    return (np.asarray(grid.cross_elevation_error)
+            + (settings.transient_weight - 1.0) * np.asarray(grid.transient))
 
 
 def _nearest(cons) -> str:
@@ -291,6 +319,14 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col) -> list[Const
                     "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 "
                     "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
                     "inertial wheel every cycle without sticking"), "N m"),
+        Constraint("quench", float(one.amplitudes[col]),
+                   st.quench_margin * float(pred.at_frequencies([f0]).engine
+                                            .quench_amplitudes()[0]), ">=",
+                   bool(m["quench"][row, col]),
+                   f"commanded amplitude (rad/s) against {st.quench_margin:g} x the "
+                   f"predicted quench amplitude at {f0:.4g} Hz, the smallest whose "
+                   f"wheel motion meets the breakaway bound (the simulated quench lay "
+                   f"within 0.82-1.36 x the predicted on the axes studied)", "rad/s"),
         Constraint("linear_band", float(one.band_ratio[row, col]), pred.band, "<=",
                    bool(m["linear_band"][row, col]),
                    f"slow wheel rate / wheel dither amplitude ({a:.4g} rad/s): the "
@@ -307,10 +343,13 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col) -> list[Const
         "settling", sig, 0.0, "<", bool(sig < 0.0),
         f"slowest pole of the averaged loop (eq. 15, friction as the viscous gain k = "
         f"{k:.4g} N m s/rad), real part in 1/s: the slow loop must "
-        f"be stable; the start-up error {pred.start_error.get('cross_elevation_error', 0):.3g}"
-        f" rad decays to {float(one.transient[row, col]):.3g} rad in "
-        f"{st.transient_time:g} s, which the prediction includes. Too small a dither "
-        f"makes k so large that it slows or destabilises the position loop", "1/s"))
+        f"be stable; its start-up remainder, {float(one.transient[row, col]):.3g} rad at "
+        f"most from {st.transient_time:g} s on ("
+        + ("the averaged loop's step response from rest" if st.transient_model == "averaged"
+           else f"the stuck start's {pred.start_error.get('cross_elevation_error', 0):.3g}"
+                f" rad decayed with the slowest pole") +
+        "), is part of the prediction. Too small a dither "
+        "makes k so large that it slows or destabilises the position loop", "1/s"))
     if "delivery" in m:
         cons.append(Constraint(
             "delivery", float(one.delivery[row]), st.min_delivery, ">=",
@@ -318,6 +357,12 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col) -> list[Const
             "|H_dv(j w0)| / max |H_dv| over [structural limit, w0]: roll-off of the wheel "
             "rate per commanded dither, i.e. what the rate loop and drives still deliver "
             "at the dither frequency compared with the lowest admissible frequencies", "1"))
+    if "drive" in m:
+        cons.append(Constraint(
+            "drive", float(one.amplitudes[col]), st.max_amplitude, "<=",
+            bool(m["drive"][row, col]),
+            "commanded dither amplitude (rad/s, azimuth rate) against the largest the "
+            "drives are asked to add to the rate command (max_amplitude)", "rad/s"))
     if "sampling" in m:
         cons.append(Constraint(
             "sampling", pred.sample_rate / f0, st.samples_per_period, ">=",

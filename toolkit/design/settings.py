@@ -8,13 +8,16 @@ read them from here.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields, replace
 
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.friction.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
-__all__ = ["MARGIN", "DesignSettings", "with_options"]
+__all__ = ["MARGIN", "QUENCH_MARGIN", "STRIBECK_QUENCH_MARGIN", "TRANSIENT_WEIGHT",
+           "MAX_AMPLITUDE", "ASSESSMENT_WINDOW", "TRANSIENT_MODELS", "DesignSettings",
+           "with_options"]
 
 
 #: Default design margin: the factor on the breakaway bound that a chosen dither must
@@ -22,7 +25,48 @@ __all__ = ["MARGIN", "DesignSettings", "with_options"]
 #: ``sqrt(Ts^2 + (pi Tc/2)^2)`` comes from a one-harmonic (describing-function) wheel
 #: motion, an approximation; 1.5 keeps the choice a clear step inside it. Assumed, not
 #: calibrated.
-MARGIN = 1.5
+MARGIN = 1.0
+
+#: Default factor on the predicted quench amplitude that a chosen dither must meet
+#: (``DesignSettings.quench_margin``; constraint ``"quench"``): the smallest commanded
+#: amplitude at the frequency whose predicted wheel motion meets the breakaway bound,
+#: times this. On the Karnopp axes of docs/guide/design-accuracy.md the simulated quench
+#: lay between 0.93 and 1.36 times the predicted one, below 1 only where the choice is
+#: far from the quench; 1.05 keeps a choice on the quench clear of it. Calibrated on
+#: that family. A margin on the amplitude, not on the torque: the wheel's amplitude
+#: rises steeply just above the quench (the former torque margin of 1.5 was 1.1 x in
+#: amplitude on one axis and 1.4 x on another).
+QUENCH_MARGIN = 1.05
+
+#: The same for a design made for a Stribeck law (``law=`` a Stribeck): on the three
+#: Stribeck axes of the study (Stribeck speed 1 mm/s at the rim) the simulated quench
+#: was 1.18 times the predicted one on each (0.844 the other way round): the friction
+#: stays near Ts while the wheel leaves each reversal slowly, which the Coulomb
+#: describing function does not see. Calibrated on that family.
+STRIBECK_QUENCH_MARGIN = 1.22
+
+#: Default weight of the predicted start-up remainder in the error the design minimises
+#: (``DesignSettings.transient_weight``): near the knee of the error curve the
+#: simulated remainder was up to 3 times the predicted one (the GBT model at 41.9 Hz,
+#: docs/guide/design-accuracy.md), while the leakage was predicted within 20 %; the
+#: choice minimises ``leakage + 3 x remainder`` so that it stays off the knee. The
+#: design's predicted error stays ``leakage + remainder``.
+TRANSIENT_WEIGHT = 3.0
+
+#: Default largest commanded dither amplitude, rad/s (1 deg/s, azimuth rate;
+#: ``DesignSettings.max_amplitude``): about the slew rate of large antennas (the GBT's is
+#: 35.2 deg/min, 0.59 deg/s) and well inside that of small ones, a bound on what the
+#: drives are asked to add to the rate command. Assumed; the models have no drive rate
+#: or torque limit, and without one the simulated error keeps falling with ever larger
+#: amplitudes at ever higher frequencies (docs/guide/design-accuracy.md).
+MAX_AMPLITUDE = math.radians(1.0)
+
+#: Length of the window over which the predicted maximum errors are taken, s: the
+#: paper's 35-40 s (Fig. 10), from ``transient_time`` on.
+ASSESSMENT_WINDOW = 5.0
+
+#: The start-up transient models of ``DesignSettings.transient_model``.
+TRANSIENT_MODELS = ("averaged", "breakaway")
 
 
 @keywords
@@ -71,18 +115,31 @@ class DesignSettings:
         maximum taken over ``w`` from the structural limit (``min_mode_ratio`` x the
         highest mode) up to ``w0``: how far the rate loop and drives have rolled off at
         the dither frequency compared with the lowest admissible frequencies (assumed
-        default 0.1, i.e. -20 dB; the model has no drive torque or rate limit to do
-        better).
+        default 0.03, about -30 dB; 0.1 before the accuracy study of
+        docs/guide/design-accuracy.md, where the simulated error kept falling past it
+        on the GBT model: 0.45 udeg at 35.7 Hz, delivery 0.06, against 0.90 udeg at
+        30.7 Hz).
+    max_amplitude : float or None
+        Largest commanded dither amplitude, rad/s, > 0 (default :data:`MAX_AMPLITUDE`,
+        1 deg/s, assumed; the ``"drive"`` constraint); None: no bound.
     transient_time : float
         Time from the dither reaching full amplitude to the start of the assessment
-        window, s, >= 0 (default 30, assumed: the paper's run,
-        :data:`toolkit.simulation.protocol.PAPER_RUN`, switches the dither on at t = 0 and its
-        window
-        starts at 35 s; the 5 s less is a margin on the start-up remainder. With 35 s one
-        GBT variant, ``gbt(mu=0.002)``, gets an amplitude whose simulated error is 1.505 x
-        the sweep's minimum, at the default simulator step: docs/guide/gbt-dithered.md).
+        window (:data:`ASSESSMENT_WINDOW`, 5 s, long), s, >= 0 (default 35: the paper's
+        run, :data:`toolkit.simulation.protocol.PAPER_RUN`, switches the dither on at
+        t = 0 and its window starts at 35 s).
+    transient_model : {"averaged", "breakaway"}
+        How the start-up remainder in the window is predicted. ``"averaged"`` (default):
+        the run starts at rest with the dither on, the wheel moves from the first cycle
+        and the slow motion is the averaged loop's step response (the smooth image as
+        the viscous gain k), whose largest remainder over the window is added
+        (:meth:`toolkit.design.engine.PredictionEngine.start_transient`).
+        ``"breakaway"``: the error of a stuck start (``start_error``) decayed with the
+        averaged loop's slowest pole over ``transient_time``, the model before the
+        averaged one; on the axes of docs/guide/design-accuracy.md it overstates the
+        remainder up to ten times where the dither is weak or the frequency high.
     start_error : float, optional
-        Cross-elevation error (rad, >= 0) the dither has to remove when it comes on.
+        Cross-elevation error (rad, >= 0) the dither has to remove when it comes on
+        (read by ``transient_model="breakaway"``; the averaged model starts from rest).
         Default: the error at the first breakaway from rest, from linear analysis (on the
         GBT model it equals the stick-slip cycle's peak-to-peak). Where the undithered
         stick-slip cycle grows well beyond the first breakaway, pass its amplitude (for
@@ -92,8 +149,17 @@ class DesignSettings:
         stick-slip analysis without dither; about 0.1 s on the GBT model).
     margin : float
         Design margin, >= 1: the factor on the breakaway bound that the chosen dither
-        must meet (default :data:`MARGIN`, 1.5, assumed), so that the choice stays off
-        that constraint's edge.
+        must meet (default :data:`MARGIN`, 1: the bound itself; the margin is on the
+        amplitude, ``quench_margin``).
+    quench_margin : float, optional
+        Factor, >= 1, on the predicted quench amplitude at the dither frequency that
+        the chosen amplitude must meet (constraint ``"quench"``). Default:
+        :data:`QUENCH_MARGIN` (1.05, calibrated), :data:`STRIBECK_QUENCH_MARGIN` (1.22,
+        calibrated) when ``law`` is a Stribeck law.
+    transient_weight : float
+        Weight, >= 1, of the predicted start-up remainder in the error the search
+        minimises (default :data:`TRANSIENT_WEIGHT`, 3, calibrated); 1: the predicted
+        error itself.
     law : Karnopp, Stribeck or LuGre, optional
         Design for this friction law where it changes the answer
         (:func:`toolkit.design.law_validation.design_for_law`): with a LuGre law the dither
@@ -131,11 +197,15 @@ class DesignSettings:
     samples_per_period: float = 10.0
     sample_rate: float | None = None
     choose_waveform: bool = False
-    min_delivery: float = 0.1
-    transient_time: float = 30.0
+    min_delivery: float = 0.03
+    max_amplitude: float | None = MAX_AMPLITUDE
+    transient_time: float = 35.0
+    transient_model: str = "averaged"
     start_error: float | None = None
     check_need: bool = True
     margin: float = MARGIN
+    quench_margin: float | None = None
+    transient_weight: float = TRANSIENT_WEIGHT
     law: object = None
 
     def __post_init__(self):
@@ -146,6 +216,7 @@ class DesignSettings:
             if not isinstance(getattr(self, name), bool):
                 raise check.ParameterTypeError(
                     name, f"{name} must be True or False, got {getattr(self, name)!r}")
+        check.choice("transient_model", self.transient_model, TRANSIENT_MODELS)
         check.choice("waveform", self.waveform,
                      WAVEFORMS if self.choose_waveform else PERIODIC_WAVEFORMS)
         for name in ("frequencies", "amplitudes"):
@@ -171,9 +242,20 @@ class DesignSettings:
                 "margin", f"margin must be >= 1 (a factor on the breakaway bound), got "
                           f"{self.margin!r}")
         put("margin", margin)
+        if self.quench_margin is None:
+            from toolkit.friction.laws import Stribeck
+
+            put("quench_margin", STRIBECK_QUENCH_MARGIN if isinstance(self.law, Stribeck)
+                else QUENCH_MARGIN)
+        for name in ("quench_margin", "transient_weight"):
+            val = check.real_scalar(name, getattr(self, name))
+            if val < 1.0:
+                raise check.ParameterError(
+                    name, f"{name} must be >= 1, got {getattr(self, name)!r}")
+            put(name, val)
         put("min_delivery", check.in_range("min_delivery", self.min_delivery, 0.0, 1e6))
         put("transient_time", check.nonnegative("transient_time", self.transient_time))
-        for name in ("budget", "sample_rate"):
+        for name in ("budget", "sample_rate", "max_amplitude"):
             if getattr(self, name) is not None:
                 put(name, check.positive(name, getattr(self, name)))
         if self.start_error is not None:

@@ -1,0 +1,254 @@
+"""A family of azimuth axes that are not the GBT model, for the design's accuracy study.
+
+Each member is an axis file (the format a user writes, docs/your-axis.md) on the
+built-in base, a friction law (``"karnopp"``, the paper's; ``"stribeck"`` or
+``"lugre"``, the variants of :mod:`toolkit.friction.laws` built from the axis) and a
+tracking rate. They span 12-100 m, 100 Hz-1 kHz controller sampling, highest
+structural modes from 3 to 20 Hz (lowest 1 Hz) and both sliding and stick-slip rates.
+Every value is assumed: scaled from the GBT-like base by dish size (mass about
+diameter^2.4, radius of gyration about a third of the diameter, fewer and smaller
+wheels on small axes, stiffer and faster drives and structure), to make axes unlike
+the base rather than to describe any real telescope.
+
+``benchmarks/bench_design_family.py`` measures the design against the reference
+simulator on every member; tests/design/test_design_family.py checks the figures.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+from toolkit.core.units import MDEG
+from toolkit.friction.laws import lugre_gbt_like, stribeck_gbt_like
+from toolkit.models.telescope import from_toml, gbt, gbt_dithered
+
+__all__ = ["Member", "FAMILY", "REFERENCE", "member", "build"]
+
+
+@dataclass(frozen=True)
+class Member:
+    """One axis of the family: its axis file, friction law and tracking rate."""
+
+    key: str
+    toml: str
+    law: str = "karnopp"
+    rate: float = 0.3 * MDEG
+    note: str = ""
+
+
+def _modes(freqs, damping, participation, encoder, xel, el) -> str:
+    def lst(v):
+        return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+    return (f'mode_frequency = {lst(freqs)}\nmode_damping = {lst(damping)}\n'
+            f'mode_participation = {lst(participation)}\nmode_encoder_gain = {lst(encoder)}\n'
+            f'mode_cross_elevation_gain = {lst(xel)}\nmode_elevation_gain = {lst(el)}\n')
+
+
+def _axis(name: str, body: str, modes: str) -> str:
+    return f'name = "{name}"\nbase = "gbt"\n[parameters]\n{body.strip()}\n{modes}'
+
+
+#: 64-m class, 250 Hz controller (the dither frequencies up to 25 Hz), slow tracking
+AXIS_64M_250HZ = _axis("64-m azimuth, 250 Hz servo", """
+moving_mass = "3.0e6 kg"
+track_radius = "20 m"
+wheel_radius = "0.4 m"
+wheels = 16
+azimuth_inertia = "7.0e8 kg m^2"
+wheel_inertia = "6.0e4 kg m^2"
+motor_inertia = "0.2 kg m^2"
+gear_ratio = 220
+gear_stiffness = "6e4 kN m/rad"
+truck_stiffness = "3e5 kN m/rad"
+rate_bandwidth = "0.7 Hz"
+rate_integral = "0.1 Hz"
+position_bandwidth = "0.25 Hz"
+position_integral = "0.05 Hz"
+sample_rate = "250 Hz"
+""", _modes([1.6, 2.5, 4.0, 6.0], [0.02] * 4, [0.5, 0.2, 0.1, 0.05],
+            [0.1, 0.1, 0.05, 0.02], [1.5, -1.0, 0.8, 1.5], [1.5, 2.5, -1.5, 0.5]))
+
+#: 20-m class, 1 kHz controller, light and fast
+AXIS_20M_1KHZ = _axis("20-m azimuth, 1 kHz servo", """
+moving_mass = "2.5e5 kg"
+track_radius = "6 m"
+wheel_radius = "0.3 m"
+wheels = 4
+azimuth_inertia = "6.0e6 kg m^2"
+wheel_inertia = "4.0e3 kg m^2"
+motor_inertia = "0.05 kg m^2"
+gear_ratio = 200
+gear_stiffness = "5e4 kN m/rad"
+truck_stiffness = "2.5e5 kN m/rad"
+rate_bandwidth = "2.0 Hz"
+rate_integral = "0.3 Hz"
+position_bandwidth = "0.5 Hz"
+position_integral = "0.1 Hz"
+sample_rate = "1000 Hz"
+""", _modes([4.0, 7.0, 11.0], [0.02] * 3, [0.4, 0.2, 0.1], [0.1, 0.05, 0.02],
+            [1.2, -0.8, 1.0], [1.0, 1.5, -0.8]))
+
+#: 12-m class, 1 kHz, the stiffest structure of the family (20 Hz)
+AXIS_12M_1KHZ = _axis("12-m azimuth, 1 kHz servo", """
+moving_mass = "6.0e4 kg"
+track_radius = "3.5 m"
+wheel_radius = "0.25 m"
+wheels = 4
+azimuth_inertia = "9.0e5 kg m^2"
+wheel_inertia = "1.0e3 kg m^2"
+motor_inertia = "0.02 kg m^2"
+gear_ratio = 150
+gear_stiffness = "2e4 kN m/rad"
+truck_stiffness = "1.5e5 kN m/rad"
+rate_bandwidth = "3.0 Hz"
+rate_integral = "0.5 Hz"
+position_bandwidth = "0.8 Hz"
+position_integral = "0.15 Hz"
+sample_rate = "1000 Hz"
+""", _modes([9.0, 20.0], [0.02] * 2, [0.3, 0.1], [0.05, 0.02], [1.0, 0.6], [0.8, -0.5]))
+
+#: 34-m class, 100 Hz controller: the dither window is 9-10 Hz
+AXIS_34M_100HZ = _axis("34-m azimuth, 100 Hz servo", """
+moving_mass = "3.0e5 kg"
+track_radius = "7.6 m"
+wheel_radius = "0.35 m"
+wheels = 8
+azimuth_inertia = "2.0e7 kg m^2"
+wheel_inertia = "6.0e3 kg m^2"
+motor_inertia = "0.08 kg m^2"
+gear_ratio = 200
+gear_stiffness = "1.5e4 kN m/rad"
+truck_stiffness = "1e5 kN m/rad"
+rate_bandwidth = "1.2 Hz"
+rate_integral = "0.2 Hz"
+position_bandwidth = "0.3 Hz"
+position_integral = "0.06 Hz"
+sample_rate = "100 Hz"
+""", _modes([1.0, 2.0, 3.0], [0.02] * 3, [0.5, 0.2, 0.1], [0.1, 0.05, 0.02],
+            [1.4, -0.9, 0.7], [1.2, 2.0, -1.0]))
+
+#: 70-m class, 200 Hz controller (the 70-m axis of tests/example_axes.py with softer
+#: structure so that a dither fits below the sampling limit)
+AXIS_70M_200HZ = _axis("70-m azimuth, 200 Hz servo", """
+moving_mass = "2.7e6 kg"
+track_radius = "19.8 m"
+gear_stiffness = "8e4 kN m/rad"
+sample_rate = "200 Hz"
+""", _modes([1.0, 1.6, 2.8, 5.5], [0.02] * 4, [0.5, 0.2, 0.1, 0.05],
+            [0.1, 0.1, 0.05, 0.02], [1.5, -1.0, 0.8, 2.0], [1.9, 3.1, -1.9, 0.6]))
+
+#: 45-m class, 400 Hz controller
+AXIS_45M_400HZ = _axis("45-m azimuth, 400 Hz servo", """
+moving_mass = "1.2e6 kg"
+track_radius = "12 m"
+wheel_radius = "0.35 m"
+wheels = 8
+azimuth_inertia = "1.5e8 kg m^2"
+wheel_inertia = "2.0e4 kg m^2"
+motor_inertia = "0.15 kg m^2"
+gear_ratio = 220
+gear_stiffness = "5e4 kN m/rad"
+truck_stiffness = "2e5 kN m/rad"
+rate_bandwidth = "1.0 Hz"
+rate_integral = "0.15 Hz"
+position_bandwidth = "0.3 Hz"
+position_integral = "0.06 Hz"
+sample_rate = "400 Hz"
+""", _modes([2.0, 3.5, 6.0], [0.02] * 3, [0.5, 0.2, 0.1], [0.1, 0.05, 0.02],
+            [1.3, -0.9, 1.1], [1.4, 2.0, -0.9]))
+
+#: 100-m class with a 500 Hz controller and the paper's high friction corner
+AXIS_100M_500HZ = _axis("100-m azimuth, 500 Hz servo", """
+mu = 0.002
+a = 1.3
+sample_rate = "500 Hz"
+rate_bandwidth = "0.6 Hz"
+""", "")
+
+#: 25-m class, 1 kHz, stiff drive chain and a 15 Hz structure
+AXIS_25M_1KHZ = _axis("25-m azimuth, 1 kHz servo, stiff drives", """
+moving_mass = "4.0e5 kg"
+track_radius = "7.5 m"
+wheel_radius = "0.3 m"
+wheels = 4
+azimuth_inertia = "1.4e7 kg m^2"
+wheel_inertia = "5.0e3 kg m^2"
+motor_inertia = "0.06 kg m^2"
+gear_ratio = 200
+gear_stiffness = "1.5e5 kN m/rad"
+truck_stiffness = "1e6 kN m/rad"
+rate_bandwidth = "1.5 Hz"
+rate_integral = "0.25 Hz"
+position_bandwidth = "0.4 Hz"
+position_integral = "0.08 Hz"
+sample_rate = "1000 Hz"
+""", _modes([5.0, 9.0, 15.0], [0.02] * 3, [0.4, 0.2, 0.1], [0.1, 0.05, 0.02],
+            [1.2, -0.7, 0.9], [1.0, 1.4, -0.7]))
+
+#: 15-m class, 250 Hz controller
+AXIS_15M_250HZ = _axis("15-m azimuth, 250 Hz servo", """
+moving_mass = "1.0e5 kg"
+track_radius = "4.5 m"
+wheel_radius = "0.25 m"
+wheels = 4
+azimuth_inertia = "2.0e6 kg m^2"
+wheel_inertia = "1.5e3 kg m^2"
+motor_inertia = "0.03 kg m^2"
+gear_ratio = 160
+gear_stiffness = "1.5e4 kN m/rad"
+truck_stiffness = "1e5 kN m/rad"
+rate_bandwidth = "2.0 Hz"
+rate_integral = "0.3 Hz"
+position_bandwidth = "0.6 Hz"
+position_integral = "0.1 Hz"
+sample_rate = "250 Hz"
+""", _modes([3.0, 6.0], [0.02] * 2, [0.4, 0.15], [0.08, 0.03], [1.2, 0.8], [0.9, -0.6]))
+
+#: the members: axis, law, rate
+FAMILY = (
+    Member("64m-250Hz", AXIS_64M_250HZ, "karnopp", 0.1 * MDEG, "slow tracking"),
+    Member("20m-1kHz", AXIS_20M_1KHZ, "karnopp", 0.3 * MDEG),
+    Member("20m-1kHz-slow", AXIS_20M_1KHZ, "karnopp", 0.05 * MDEG),
+    Member("12m-1kHz-stribeck", AXIS_12M_1KHZ, "stribeck", 0.1 * MDEG),
+    Member("34m-100Hz", AXIS_34M_100HZ, "karnopp", 0.05 * MDEG),
+    Member("70m-200Hz-lugre", AXIS_70M_200HZ, "lugre", 0.1 * MDEG),
+    Member("45m-400Hz-stribeck", AXIS_45M_400HZ, "stribeck", 0.2 * MDEG),
+    Member("100m-500Hz", AXIS_100M_500HZ, "karnopp", 0.3 * MDEG, "the paper's high mu, a"),
+    Member("25m-1kHz-stribeck", AXIS_25M_1KHZ, "stribeck", 0.1 * MDEG),
+    Member("15m-250Hz-lugre", AXIS_15M_250HZ, "lugre", 0.2 * MDEG),
+)
+
+#: the built-in models, for comparison
+REFERENCE = ("gbt", "gbt-stiff")
+
+
+def member(key: str) -> Member:
+    """The member named ``key`` (a :data:`FAMILY` key or one of :data:`REFERENCE`)."""
+    if key == "gbt":
+        return Member("gbt", "", "karnopp", 0.3 * MDEG)
+    if key == "gbt-stiff":
+        return Member("gbt-stiff", "", "karnopp", 0.3 * MDEG)
+    for m in FAMILY:
+        if m.key == key:
+            return m
+    raise KeyError(key)
+
+
+def build(key: str):
+    """``(model, law)`` of the member ``key``: the telescope model read from its axis
+    file, and the friction law the simulator runs (None: the model's Karnopp law)."""
+    m = member(key)
+    if key == "gbt":
+        model = gbt()
+    elif key == "gbt-stiff":
+        model = gbt_dithered()
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "axis.toml"
+            path.write_text(m.toml)
+            model = from_toml(path)
+    law = {"karnopp": None, "stribeck": stribeck_gbt_like,
+           "lugre": lugre_gbt_like}[m.law]
+    return model, (None if law is None else law(model))

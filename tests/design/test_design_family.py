@@ -1,0 +1,154 @@
+"""The design on a family of axes that are not the GBT model (tests/design/family.py):
+what the family spans, the start-up remainder of the averaged loop against the
+reference simulator, the quench and drive constraints, the notes on what the design
+cannot check, and which limit-cycle verdict holds when the methods disagree.
+
+The accuracy figures of the whole family (chosen against simulated sweeps) are the
+benchmark benchmarks/bench_design_family.py (docs/guide/design-accuracy.md).
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from tests.design.family import FAMILY, build, member
+from toolkit.analysis.limitcycle import predict_limit_cycle
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.agreement import method_agreement
+from toolkit.design.predictor import DitherPredictor
+from toolkit.design.selection import DesignSettings, select_dither
+
+
+def test_the_family_spans_what_the_accuracy_claim_covers():
+    """At least eight axes, not the GBT model, with 100 Hz-1 kHz controllers, highest
+    structural modes from 3 to 20 Hz (lowest 1 Hz), the three friction laws and both a
+    sliding and a stick-slipping start; a 64-m axis at 250 Hz and a 20-m axis at 1 kHz."""
+    models = {m.key: build(m.key)[0] for m in FAMILY}
+    assert len({m.toml for m in FAMILY}) >= 8
+    assert not any(mdl.name.startswith("GBT") for mdl in models.values())
+    rates = sorted(mdl.sample_rate for mdl in models.values())
+    assert rates[0] == 100.0 and rates[-1] == 1000.0
+    top = [max(mdl.value("mode_frequency")) for mdl in models.values()]
+    low = [min(mdl.value("mode_frequency")) for mdl in models.values()]
+    assert min(top) <= 3.0 and max(top) >= 20.0 and min(low) <= 1.0
+    assert {m.law for m in FAMILY} == {"karnopp", "stribeck", "lugre"}
+    assert models["64m-250Hz"].sample_rate == 250.0
+    assert models["20m-1kHz"].sample_rate == 1000.0
+    needed = {select_dither(models[k], rate=member(k).rate).needed
+              for k in ("20m-1kHz", "20m-1kHz-slow")}
+    assert needed == {True, False}  # the same axis slides at 0.3 and cycles at 0.05 mdeg/s
+
+
+def test_every_member_gets_a_feasible_design_inside_its_constraints():
+    """Each member's design is feasible and meets the quench margin and the drive limit
+    it states."""
+    for m in FAMILY:
+        model, law = build(m.key)
+        d = select_dither(model, rate=m.rate, law=law, check_need=False)
+        assert d.feasible, (m.key, d.reason)
+        assert d.quench_amplitude is not None
+        assert d.amplitude >= d.settings.quench_margin * d.quench_amplitude * (1 - 1e-9)
+        assert d.amplitude <= d.settings.max_amplitude * (1 + 1e-12)
+        assert all(c.satisfied for c in d.constraints), m.key
+
+
+def test_the_drive_limit_bounds_the_amplitude_and_only_it():
+    """Without the drive limit and the delivery bound the GBT-like design runs off to
+    the sampling limit with a dither of tens of deg/s (the simulated error keeps falling
+    there); the drive limit alone holds it at 1 deg/s or below."""
+    from toolkit.models.telescope import gbt
+
+    free = select_dither(gbt(), rate=0.3 * MDEG, check_need=False, max_amplitude=None,
+                         min_delivery=0.0)
+    held = select_dither(gbt(), rate=0.3 * MDEG, check_need=False, min_delivery=0.0)
+    assert free.amplitude > 5 * DEG and "drive" not in [c.name for c in free.constraints]
+    assert free.frequency == pytest.approx(100.0)  # sample_rate / samples_per_period
+    assert held.amplitude <= 1.0 * DEG
+
+
+@pytest.mark.slow
+def test_the_averaged_start_up_remainder_matches_the_simulator_on_the_knee():
+    """On the stiff-drive GBT variant at 94 Hz and 0.335 deg/s, where the error is the
+    start-up remainder (over 99 % of the predicted error), the averaged loop's step
+    response from rest predicts the simulated window maximum within 40 %, where the
+    stuck-start model (``transient_model="breakaway"``) overstates it more than three
+    times (measured: 299 and 1046 against 323 udeg simulated)."""
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation.protocol import PAPER_RUN
+    from toolkit.simulation.simulator import simulate_batch
+    from toolkit.simulation.steps import step_for
+
+    model, _ = build("gbt-stiff")
+    rate, f0, d0 = 0.3 * MDEG, 93.97, 0.3352 * DEG
+    inputs = {"rate": rate, "dither": Dither(d0, f0, "sine")}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        dt = step_for(model.plant, model.friction, dt=None, inputs=inputs)
+        sim = simulate_batch(model.plant, [{"inputs": inputs}], PAPER_RUN.duration, dt=dt,
+                             workers=1, friction=model.friction,
+                             summary=PAPER_RUN.window).max_abs("cross_elevation_error")[0]
+    new = DitherPredictor(model, rate=rate).evaluate([d0], [f0], exact_decay=True)
+    old = DitherPredictor(model, rate=rate, settings=DesignSettings(
+        transient_model="breakaway")).evaluate([d0], [f0], exact_decay=True)
+    p_new = float(new.cross_elevation_error[0, 0])
+    p_old = float(old.cross_elevation_error[0, 0])
+    assert float(new.transient[0, 0]) > 0.5 * p_new  # the remainder is what is tested
+    assert 1 / 1.4 < p_new / sim < 1.4
+    assert p_old / sim > 3.0
+
+
+def test_a_sliding_axis_is_told_it_needs_no_dither_with_the_numbers():
+    """The 20-m axis at 0.3 mdeg/s slides without a dither: the design says so in its
+    notes, with the steady sliding error and the dither's predicted error, and every
+    design states the target it cannot check without a simulation."""
+    model, law = build("20m-1kHz")
+    d = select_dither(model, rate=member("20m-1kHz").rate)
+    assert d.needed is False
+    text = " ".join(d.notes)
+    assert "no dither needed" in text and "rad" in text
+    assert any(n.startswith("target:") and "1.5 x" in n for n in d.notes)
+    slow = select_dither(model, rate=member("20m-1kHz-slow").rate)
+    assert slow.needed is True
+    assert not any("no dither needed" in n for n in slow.notes)
+
+
+def test_a_choice_near_the_predicted_quench_is_flagged():
+    """With the quench margin at 1 the choice sits at the predicted quench on an axis
+    whose leakage rises steeply above it, and the design says the wheel may still
+    stick; with the default margin it is 1.12 x away and the note names the ratio."""
+    model, _ = build("64m-250Hz")
+    at = select_dither(model, rate=member("64m-250Hz").rate, check_need=False,
+                       quench_margin=1.0)
+    assert at.amplitude / at.quench_amplitude < 1.02
+    assert any("may still stick" in n for n in at.notes)
+
+
+def test_where_the_methods_disagree_the_exact_one_holds():
+    """The 20-m axis at 0.3 mdeg/s: the describing function predicts a stable cycle,
+    the exact method converges on steady sliding; the comparison says the exact
+    method holds. On the GBT model both find the cycle and agree."""
+    model, _ = build("20m-1kHz")
+    rate = member("20m-1kHz").rate
+    ex = predict_limit_cycle(model, rate=rate, method="exact", samples=None)
+    df = predict_limit_cycle(model, rate=rate, method="df", samples=None)
+    assert df.exists and str(ex.motion) == "sliding"
+    a = method_agreement(exact=ex, df=df)
+    assert not a["agree"] and a["holds"] == "exact" and "holds" in a["text"]
+    gbt_model, _ = build("gbt")
+    ex = predict_limit_cycle(gbt_model, rate=0.3 * MDEG, method="exact", samples=None)
+    df = predict_limit_cycle(gbt_model, rate=0.3 * MDEG, method="df", samples=None)
+    assert method_agreement(exact=ex, df=df)["agree"]
+
+
+def test_quench_amplitudes_bracket_the_breakaway_bound():
+    """The predicted quench amplitude is where the breakaway torque crosses its bound:
+    just below it the bound fails, just above it holds."""
+    model, _ = build("45m-400Hz-stribeck")
+    p = DitherPredictor(model, rate=member("45m-400Hz-stribeck").rate)
+    q = p.engine.quench_amplitudes()
+    assert np.all(np.isfinite(q))
+    ev = p.evaluate([0.99 * q[5], 1.01 * q[5]], [p.frequencies[5]])
+    assert np.asarray(ev.breakaway)[0, 0] < p.torque_required <= np.asarray(ev.breakaway)[0, 1]
