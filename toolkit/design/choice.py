@@ -19,6 +19,7 @@ from toolkit.design.predictor import DitherPredictor, friction_of
 from toolkit.design.results import DitherDesign, WaveformVerdict
 from toolkit.design.search import TIE, gaussian_design, periodic_design
 from toolkit.design.settings import DesignSettings, with_options
+from toolkit.friction.laws import Stribeck
 from toolkit.linear.averaged import WAVEFORMS, as_loop, coulomb_torque, exogenous_vector
 from toolkit.linear.plant import plant_of
 
@@ -186,11 +187,12 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
 #: simulated amplitude sweep at the chosen frequency (docs/guide/design-accuracy.md)
 TARGET = 1.5
 
-#: Spread of the predicted quench amplitude against the simulated one on the axes of
-#: docs/guide/design-accuracy.md (largest relative difference, Karnopp and Stribeck
-#: laws): a chosen amplitude closer than this to the predicted quench may still let the
-#: wheel stick
-QUENCH_SPREAD = 0.15
+#: How far above the predicted quench amplitude the simulated one lay on the axes of
+#: docs/guide/design-accuracy.md (largest excess: Karnopp laws 8 %, Stribeck laws 19 %):
+#: a chosen amplitude closer than this to the predicted quench may still let the wheel
+#: stick
+QUENCH_SPREAD = 0.08
+STRIBECK_QUENCH_SPREAD = 0.19
 
 
 def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, ...]:
@@ -204,12 +206,14 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
         f"Hz; not checked here (linear analysis, no simulation): the design document "
         f"(make report) runs the sweep and states whether the target is met"]
     q = design.quench_amplitude
-    if q is not None and design.amplitude < (1.0 + QUENCH_SPREAD) * q:
+    spread = (STRIBECK_QUENCH_SPREAD if isinstance(design.settings.law, Stribeck)
+              else QUENCH_SPREAD)
+    if q is not None and design.amplitude < (1.0 + spread) * q:
         notes.append(
             f"the chosen amplitude {design.amplitude:.4g} rad/s is {design.amplitude / q:.3g}"
-            f" x the predicted quench amplitude {q:.4g} rad/s; the simulated quench lies "
-            f"within {QUENCH_SPREAD:.0%} of the predicted on the axes studied, so the wheel "
-            f"may still stick at this amplitude: simulate it (dither simulate)")
+            f" x the predicted quench amplitude {q:.4g} rad/s; the simulated quench lay up "
+            f"to {spread:.0%} above the predicted on the axes studied, so the wheel may "
+            f"still stick at this amplitude: simulate it (dither simulate)")
     if design.needed is False:
         still = _sliding_error(model_or_plant, friction, rate)
         pred = design.predicted_cross_elevation_error

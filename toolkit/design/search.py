@@ -325,8 +325,9 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col) -> list[Const
                    bool(m["quench"][row, col]),
                    f"commanded amplitude (rad/s) against {st.quench_margin:g} x the "
                    f"predicted quench amplitude at {f0:.4g} Hz, the smallest whose "
-                   f"wheel motion meets the breakaway bound (the simulated quench lay "
-                   f"within 0.82-1.36 x the predicted on the axes studied)", "rad/s"),
+                   f"wheel motion meets the breakaway bound (the predicted quench was "
+                   f"0.85-1.32 x the simulated on the Karnopp and Stribeck axes of the "
+                   f"accuracy study)", "rad/s"),
         Constraint("linear_band", float(one.band_ratio[row, col]), pred.band, "<=",
                    bool(m["linear_band"][row, col]),
                    f"slow wheel rate / wheel dither amplitude ({a:.4g} rad/s): the "

@@ -30,12 +30,13 @@ MARGIN = 1.0
 #: Default factor on the predicted quench amplitude that a chosen dither must meet
 #: (``DesignSettings.quench_margin``; constraint ``"quench"``): the smallest commanded
 #: amplitude at the frequency whose predicted wheel motion meets the breakaway bound,
-#: times this. On the Karnopp axes of docs/guide/design-accuracy.md the simulated quench
-#: lay between 0.93 and 1.36 times the predicted one, below 1 only where the choice is
-#: far from the quench; 1.05 keeps a choice on the quench clear of it. Calibrated on
-#: that family. A margin on the amplitude, not on the torque: the wheel's amplitude
-#: rises steeply just above the quench (the former torque margin of 1.5 was 1.1 x in
-#: amplitude on one axis and 1.4 x on another).
+#: times this. On the Karnopp axes of docs/guide/design-accuracy.md the predicted quench
+#: was 0.93 to 1.32 times the simulated one (the simulated up to 8 % above the
+#: predicted, on an axis whose choice is far from the quench); 1.05 keeps a choice on
+#: the quench clear of it elsewhere. Calibrated on that family. A margin on the
+#: amplitude, not on the torque: the wheel's amplitude rises steeply just above the
+#: quench (where it bound, the former torque margin of 1.5 was 1.08 x in amplitude on
+#: one axis and 1.49 x on another).
 QUENCH_MARGIN = 1.05
 
 #: The same for a design made for a Stribeck law (``law=`` a Stribeck): on the three
