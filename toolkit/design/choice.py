@@ -17,7 +17,7 @@ from toolkit.core.threads import single_blas
 from toolkit.design.engine import waveform_coefficients
 from toolkit.design.predictor import DitherPredictor, friction_of
 from toolkit.design.results import DitherDesign, WaveformVerdict
-from toolkit.design.search import TIE, gaussian_design, periodic_design
+from toolkit.design.search import gaussian_design, periodic_design
 from toolkit.design.settings import DesignSettings, with_options
 from toolkit.friction.laws import Stribeck
 from toolkit.linear.averaged import WAVEFORMS, as_loop, coulomb_torque, exogenous_vector
@@ -152,7 +152,7 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     >>> from toolkit.core.units import DEG, MDEG
     >>> d = select_dither(gbt(), rate=0.3 * MDEG)
     >>> d.feasible, d.waveform, f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
-    (True, 'sine', '0.786 deg/s at 41.9 Hz')
+    (True, 'sine', '0.980 deg/s at 44.6 Hz')
     >>> [c.name for c in d.constraints]
     ['breakaway', 'quench', 'linear_band', 'structure', 'settling', 'delivery', 'drive',
      'sampling']
@@ -181,6 +181,13 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     design = replace(design, needed=needed, undithered=verdict)
     return replace(design, notes=_notes(design, model_or_plant, friction, rate))
 
+
+#: Another waveform replaces the sine only when its predicted error is this many times
+#: smaller: the accuracy study (docs/guide/design-accuracy.md) checked the sine only,
+#: and under the drive limit on the GBT model a square wave predicted at 0.224 udeg
+#: (0.976 deg/s at 47.4 Hz) simulated at 54.1 udeg, where the sine's 0.261 udeg
+#: predicted simulated at 0.549 udeg
+WAVEFORM_TIE = 1.5
 
 #: The design's promise, which it cannot check without the reference simulator: the
 #: chosen dither's simulated maximum error within this factor of the minimum of a
@@ -337,13 +344,13 @@ def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> 
     best = min(ok, key=lambda d: d.predicted_cross_elevation_error)
     sine = designs["sine"]
     if sine.feasible and sine.predicted_cross_elevation_error <= (
-            best.predicted_cross_elevation_error * TIE):
+            best.predicted_cross_elevation_error * WAVEFORM_TIE):
         best = sine
-        why = ("sine: the periodic waveforms tie within 1 % in predicted error (only the "
-               "fundamental breaks the wheel free and the wheel's inertia and the structure "
-               "filter the harmonics), so the sine wins by having no harmonics to leak and "
-               "by the simplest smooth image; the Gaussian sequence leaks its low-frequency "
-               "content")
+        why = (f"sine: the periodic waveforms tie within {WAVEFORM_TIE:g} x in predicted "
+               "error (only the fundamental breaks the wheel free and the wheel's inertia "
+               "and the structure filter the harmonics; the accuracy study checked the sine "
+               "only), so the sine wins by having no harmonics to leak and by the simplest "
+               "smooth image; the Gaussian sequence leaks its low-frequency content")
     else:
         why = (f"{best.waveform}: smallest predicted maximum cross-elevation error")
     e_best = best.predicted_cross_elevation_error

@@ -110,16 +110,19 @@ class DesignSettings:
         the sampling constraints are not applied.
     choose_waveform : bool
         Compare sine, triangle, square and a held Gaussian sequence and pick the
-        smallest predicted error; ties within 1 % go to the sine.
+        smallest predicted error; another waveform replaces the sine only when predicted
+        1.5 times better (:data:`toolkit.design.choice.WAVEFORM_TIE`).
     min_delivery : float
         Smallest allowed delivery ``|H_dv(j w0)| / max |H_dv(j w)|``, in [0, 1e6], the
         maximum taken over ``w`` from the structural limit (``min_mode_ratio`` x the
         highest mode) up to ``w0``: how far the rate loop and drives have rolled off at
-        the dither frequency compared with the lowest admissible frequencies (assumed
-        default 0.03, about -30 dB; 0.1 before the accuracy study of
+        the dither frequency compared with the lowest admissible frequencies (default
+        0.02, about -34 dB, calibrated; 0.1 before the accuracy study of
         docs/guide/design-accuracy.md, where the simulated error kept falling past it
         on the GBT model: 0.45 udeg at 35.7 Hz, delivery 0.06, against 0.90 udeg at
-        30.7 Hz).
+        30.7 Hz; at 0.03 the 100-m axis of that study missed its target, 1.6 x, at 0.02
+        it met it, 1.37 x). With the default the drive limit ``max_amplitude``, not the
+        delivery, ends the search on the axes of that study.
     max_amplitude : float or None
         Largest commanded dither amplitude, rad/s, > 0 (default :data:`MAX_AMPLITUDE`,
         1 deg/s, assumed; the ``"drive"`` constraint); None: no bound.
@@ -198,7 +201,7 @@ class DesignSettings:
     samples_per_period: float = 10.0
     sample_rate: float | None = None
     choose_waveform: bool = False
-    min_delivery: float = 0.03
+    min_delivery: float = 0.02
     max_amplitude: float | None = MAX_AMPLITUDE
     transient_time: float = 35.0
     transient_model: str = "averaged"
