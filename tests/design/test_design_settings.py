@@ -69,7 +69,7 @@ def _same(a, b) -> bool:
 def test_defaults_are_held_once(settings):
     d = DesignSettings()
     assert (d.waveform, d.min_mode_ratio, d.samples_per_period, d.min_delivery,
-            d.transient_time, d.margin, d.check_need) == ("sine", 3.0, 10.0, 0.02, 35.0,
+            d.transient_time, d.margin, d.check_need) == ("sine", 3.0, 10.0, 0.03, 35.0,
                                                           MARGIN, True)
     assert dataclasses.replace(settings, margin=2.0).margin == 2.0
     with pytest.raises(dataclasses.FrozenInstanceError):

@@ -160,7 +160,7 @@ def add_select(sub) -> None:
                    "quench is quench_margin)")
     p.add_argument("--min-delivery", type=number(lo=0.0), default=None, metavar="R",
                    help="smallest delivery of the dither to the wheel, relative to the "
-                   "lowest admissible frequencies (default 0.02)")
+                   "lowest admissible frequencies (default 0.03)")
     max_memory_option(p)
     units_option(p)
     p.set_defaults(func=cmd_select)

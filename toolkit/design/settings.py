@@ -117,12 +117,12 @@ class DesignSettings:
         maximum taken over ``w`` from the structural limit (``min_mode_ratio`` x the
         highest mode) up to ``w0``: how far the rate loop and drives have rolled off at
         the dither frequency compared with the lowest admissible frequencies (default
-        0.02, about -34 dB, calibrated; 0.1 before the accuracy study of
+        0.03, about -30 dB, calibrated; 0.1 before the accuracy study of
         docs/guide/design-accuracy.md, where the simulated error kept falling past it
         on the GBT model: 0.45 udeg at 35.7 Hz, delivery 0.06, against 0.90 udeg at
-        30.7 Hz; at 0.03 the 100-m axis of that study missed its target, 1.6 x, at 0.02
-        it met it, 1.37 x). With the default the drive limit ``max_amplitude``, not the
-        delivery, ends the search on the axes of that study.
+        30.7 Hz; at 0.02 the 100-m axis of that study met its target against the free
+        grid, 1.37 x instead of 1.6 x, but the GBT model's prediction at the chosen
+        point fell to 0.475 of the simulated, below the validation's 1/2).
     max_amplitude : float or None
         Largest commanded dither amplitude, rad/s, > 0 (default :data:`MAX_AMPLITUDE`,
         1 deg/s, assumed; the ``"drive"`` constraint); None: no bound.
@@ -201,7 +201,7 @@ class DesignSettings:
     samples_per_period: float = 10.0
     sample_rate: float | None = None
     choose_waveform: bool = False
-    min_delivery: float = 0.02
+    min_delivery: float = 0.03
     max_amplitude: float | None = MAX_AMPLITUDE
     transient_time: float = 35.0
     transient_model: str = "averaged"
