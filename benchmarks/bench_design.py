@@ -6,8 +6,8 @@ On the GBT model (16 states) tracking at 0.3 mdeg/s:
 - ``select_s``: ``select_dither`` warm (its no-dither check and its frequency search
   included), median of 9 calls (``select_min_s`` the fastest);
 - the feasible set: the (frequency, amplitude) points where every constraint of the
-  design holds (breakaway with its margin, linear band, structure, settling, delivery,
-  sampling), evaluated the way the design evaluates them
+  design holds (breakaway with its margin, quench margin, linear band, structure,
+  settling, delivery, drive limit, sampling), evaluated the way the design evaluates them
   (:meth:`toolkit.design.selection.DitherPredictor.evaluate` with the design's own settings),
   inside the ranges the design searches: frequencies from ``min_mode_ratio`` times
   the highest structural mode to ``sample_rate / samples_per_period``, amplitudes from
@@ -68,7 +68,8 @@ SELECT_CALLS, SWEEP_RUNS, SELECT_PER_ROUND = 9, 5, 3
 
 #: what the sweep searches, for the printed output and the record
 SWEEP_SET = ("the design's feasible set: every constraint of select_dither (breakaway, "
-             "linear_band, structure, settling, delivery, sampling) holds, evaluated by "
+             "quench, linear_band, structure, settling, delivery, drive, sampling) holds, "
+             "evaluated by "
              "DitherPredictor.evaluate with the design's settings")
 
 

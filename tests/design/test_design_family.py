@@ -152,3 +152,32 @@ def test_quench_amplitudes_bracket_the_breakaway_bound():
     assert np.all(np.isfinite(q))
     ev = p.evaluate([0.99 * q[5], 1.01 * q[5]], [p.frequencies[5]])
     assert np.asarray(ev.breakaway)[0, 0] < p.torque_required <= np.asarray(ev.breakaway)[0, 1]
+
+
+def test_the_command_line_says_which_method_holds_and_what_the_design_misses(
+        tmp_path, capsys):
+    """``dither limit-cycle`` on the 20-m axis at 0.3 mdeg/s prints the verdict line and
+    the JSON's ``agreement``; ``dither select`` prints the design's notes with units."""
+    import json
+
+    from tests.cli_helpers import run_main
+
+    path = tmp_path / "axis20.toml"
+    path.write_text(member("20m-1kHz").toml)
+    args = ["--config", str(path), "--rate", "0.3mdeg/s"]
+    status, out, err = run_main(["limit-cycle", *args], capsys)
+    assert status == 0, err
+    verdict = [ln for ln in out.splitlines() if ln.startswith("verdict: ")]
+    assert len(verdict) == 1 and "exact method (steady sliding) holds" in verdict[0]
+    status, out, err = run_main(["limit-cycle", *args, "--json"], capsys)
+    data = json.loads(out)
+    assert data["agreement"]["holds"] == "exact" and not data["agreement"]["agree"]
+    status, out, err = run_main(["select", *args], capsys)
+    assert status == 0, err
+    notes = [ln for ln in out.splitlines() if ln.startswith("note: ")]
+    assert any("no dither needed" in n and "mdeg" in n for n in notes)
+    assert any(n.startswith("note: target:") for n in notes)
+    status, out, err = run_main(["select", *args, "--json"], capsys)
+    data = json.loads(out)
+    assert any("no dither needed" in n for n in data["notes"])
+    assert data["quench_amplitude"] > 0

@@ -198,7 +198,7 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
         one, row = predictor.evaluate([d0]), i_f
         at_f0 = predictor.at_frequencies([f0])
     d_quench = quench_amplitude(at_f0)
-    cons = _constraints(predictor, one, row, 0)
+    cons = _constraints(predictor, one, row, 0, quench=d_quench)
     av = None
     if waveform == "sine":
         av = averaged_system(predictor.loop, predictor.friction, SimpleNamespace(
@@ -299,7 +299,8 @@ def _tight(c: Constraint) -> bool:
     return abs(c.value / c.bound - 1.0) < 0.02
 
 
-def _constraints(pred: DitherPredictor, one: Evaluation, row, col) -> list[Constraint]:
+def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
+                 quench: float | None) -> list[Constraint]:
     st = pred.settings
     m = one.masks
     f0 = float(one.frequencies[row])
@@ -320,8 +321,7 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col) -> list[Const
                     "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
                     "inertial wheel every cycle without sticking"), "N m"),
         Constraint("quench", float(one.amplitudes[col]),
-                   st.quench_margin * float(pred.at_frequencies([f0]).engine
-                                            .quench_amplitudes()[0]), ">=",
+                   st.quench_margin * (math.inf if quench is None else quench), ">=",
                    bool(m["quench"][row, col]),
                    f"commanded amplitude (rad/s) against {st.quench_margin:g} x the "
                    f"predicted quench amplitude at {f0:.4g} Hz, the smallest whose "
