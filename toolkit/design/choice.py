@@ -19,7 +19,7 @@ from toolkit.design.predictor import DitherPredictor, friction_of
 from toolkit.design.results import DitherDesign, WaveformVerdict
 from toolkit.design.search import gaussian_design, periodic_design
 from toolkit.design.settings import DesignSettings, with_options
-from toolkit.friction.laws import Stribeck
+from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.linear.averaged import WAVEFORMS, as_loop, coulomb_torque, exogenous_vector
 from toolkit.linear.plant import plant_of
 
@@ -221,6 +221,14 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
             f" x the predicted quench amplitude {q:.4g} rad/s; the simulated quench lay up "
             f"to {spread:.0%} above the predicted on the axes studied, so the wheel may "
             f"still stick at this amplitude: simulate it (dither simulate)")
+    if isinstance(design.settings.law, LuGre):
+        notes.append(
+            "LuGre law: the quench amplitude and the error curve are predicted from its "
+            "Coulomb and stiction levels; the contact's pre-sliding lets the simulated "
+            "wheel move below that quench (on the two LuGre axes of the accuracy study the "
+            "predicted quench was 2.8 and 3.1 x the simulated), and there the chosen "
+            "dither's simulated error was 5.6 and 7.8 x the minimum of the sweep at its "
+            "frequency: the target is not met for this law; simulate before use")
     if design.needed is False:
         still = _sliding_error(model_or_plant, friction, rate)
         pred = design.predicted_cross_elevation_error
