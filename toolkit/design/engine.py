@@ -294,7 +294,7 @@ class PredictionEngine:
                 ((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
         return loop.memo["all_seen"]
 
-    def start_transient(self, k, t0: float, t1: float) -> np.ndarray:
+    def start_transient(self, k, *, t0: float, t1: float) -> np.ndarray:
         """Largest ``|y(t)|`` over ``t0 <= t <= t1`` (s) of each pointing output's
         start-up transient in the averaged loop ``T = k v``, for each gain in ``k``
         (N m s/rad); shape ``(k.size, outputs)``, rad.
@@ -347,7 +347,7 @@ class PredictionEngine:
         return np.array([memo[ki] for ki in k.tolist()], dtype=float).reshape(
             k.size, len(idx))
 
-    def transient_on_grid(self, k: np.ndarray, t0: float, t1: float) -> np.ndarray:
+    def transient_on_grid(self, k: np.ndarray, *, t0: float, t1: float) -> np.ndarray:
         """:meth:`start_transient` on a whole grid of gains (shape ``k.shape +
         (outputs,)``), through 48 gains spanning it (log-spaced, linear interpolation of
         the logarithms); NaN where ``k`` is 0 (no slow loop).
@@ -365,7 +365,7 @@ class PredictionEngine:
         if kk.size == 0:
             return out
         ref = np.geomspace(kk.min(), kk.max(), 48) if kk.max() > kk.min() else kk[:1]
-        pk = self.start_transient(-ref, t0, t1)
+        pk = self.start_transient(-ref, t0=t0, t1=t1)
         x = np.log(np.where(k != 0, np.abs(k), kk.min()))
         with np.errstate(divide="ignore"):
             lp = np.log(np.maximum(pk, 1e-300))

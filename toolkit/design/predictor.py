@@ -378,9 +378,9 @@ class DitherPredictor:
                 pk = np.full(kk.shape + (len(engine.outs) - 1,), np.nan)
                 nz = kk != 0
                 if np.any(nz):
-                    pk[nz] = engine.start_transient(kk[nz], t0, t1)
+                    pk[nz] = engine.start_transient(kk[nz], t0=t0, t1=t1)
             else:
-                pk = engine.transient_on_grid(out["k"], t0, t1)
+                pk = engine.transient_on_grid(out["k"], t0=t0, t1=t1)
             for j, name in enumerate(engine.outs[1:]):
                 # no slow loop (the wheel does not reverse): the stuck start's error
                 # or a slow loop that does not settle (inf): the stuck start's error
