@@ -118,7 +118,7 @@ def test_a_sliding_axis_is_told_it_needs_no_dither_with_the_numbers():
 def test_a_choice_near_the_predicted_quench_is_flagged():
     """With the quench margin at 1 the choice sits at the predicted quench on an axis
     whose leakage rises steeply above it, and the design says the wheel may still
-    stick; with the default margin it is 1.12 x away and the note names the ratio."""
+    stick."""
     model, _ = build("64m-250Hz")
     at = select_dither(model, rate=member("64m-250Hz").rate, check_need=False,
                        quench_margin=1.0)
@@ -188,6 +188,6 @@ def test_a_lugre_design_says_the_target_is_not_met_for_that_law():
     says so, with the figures; a Karnopp design of the same axis does not."""
     model, law = build("70m-200Hz-lugre")
     d = select_dither(model, rate=member("70m-200Hz-lugre").rate, law=law, check_need=False)
-    assert any("target is not met for this law" in n and "5.6" in n for n in d.notes)
+    assert any("target is not met for this law" in n and "5.9" in n for n in d.notes)
     k = select_dither(model, rate=member("70m-200Hz-lugre").rate, check_need=False)
     assert not any("LuGre" in n for n in k.notes)

@@ -226,8 +226,8 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
             "LuGre law: the quench amplitude and the error curve are predicted from its "
             "Coulomb and stiction levels; the contact's pre-sliding lets the simulated "
             "wheel move below that quench (on the two LuGre axes of the accuracy study the "
-            "predicted quench was 2.8 and 3.1 x the simulated), and there the chosen "
-            "dither's simulated error was 5.6 and 7.8 x the minimum of the sweep at its "
+            "predicted quench was 2.7 and 3.1 x the simulated), and there the chosen "
+            "dither's simulated error was 5.9 and 7.8 x the minimum of the sweep at its "
             "frequency: the target is not met for this law; simulate before use")
     if design.needed is False:
         still = _sliding_error(model_or_plant, friction, rate)

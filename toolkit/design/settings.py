@@ -32,12 +32,13 @@ MARGIN = 1.0
 #: amplitude at the frequency whose predicted wheel motion meets the breakaway bound,
 #: times this. On the Karnopp axes of docs/guide/design-accuracy.md the predicted quench
 #: was 0.93 to 1.32 times the simulated one (the simulated up to 8 % above the
-#: predicted, on an axis whose choice is far from the quench); 1.05 keeps a choice on
-#: the quench clear of it elsewhere. Calibrated on that family. A margin on the
+#: predicted, on an axis whose choice is far from the quench); 1.03 keeps a choice on
+#: the quench clear of it elsewhere (1.05 left the 64-m axis of that study at 1.52 x
+#: the sweep's minimum, 1.03 at 1.43 x). Calibrated on that family. A margin on the
 #: amplitude, not on the torque: the wheel's amplitude rises steeply just above the
 #: quench (where it bound, the former torque margin of 1.5 was 1.08 x in amplitude on
 #: one axis and 1.49 x on another).
-QUENCH_MARGIN = 1.05
+QUENCH_MARGIN = 1.03
 
 #: The same for a design made for a Stribeck law (``law=`` a Stribeck): on the three
 #: Stribeck axes of the study (Stribeck speed 1 mm/s at the rim) the simulated quench
@@ -158,7 +159,7 @@ class DesignSettings:
     quench_margin : float, optional
         Factor, >= 1, on the predicted quench amplitude at the dither frequency that
         the chosen amplitude must meet (constraint ``"quench"``). Default:
-        :data:`QUENCH_MARGIN` (1.05, calibrated), :data:`STRIBECK_QUENCH_MARGIN` (1.22,
+        :data:`QUENCH_MARGIN` (1.03, calibrated), :data:`STRIBECK_QUENCH_MARGIN` (1.22,
         calibrated) when ``law`` is a Stribeck law.
     transient_weight : float
         Weight, >= 1, of the predicted start-up remainder in the error the search
