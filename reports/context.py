@@ -259,6 +259,20 @@ class Context:
         and one is feasible (:attr:`feasible`)."""
         return self.feasible and self.needed
 
+    @cached_property
+    def error_budget(self):
+        """The pointing error of the document's run split by source
+        (:func:`toolkit.models.budget.error_budget`): with the chosen dither when the
+        document has dithered runs (:attr:`dithered`), else without dither; once per
+        build."""
+        from toolkit.models.budget import error_budget
+
+        dither = self.chosen_dither if self.dithered else None
+        return self.step("splitting the pointing error by source",
+                         lambda: error_budget(self.model, rate=self.rate, dither=dither,
+                                              duration=self.duration,
+                                              dt=self.dither_dt(dither), window=self.window))
+
     @property
     def paper_case(self) -> bool:
         """Whether the document is the paper's case, the built-in GBT-like model at the

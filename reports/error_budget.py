@@ -10,7 +10,6 @@ from __future__ import annotations
 
 from reports.markup import Section, esc, num, table
 from toolkit.core.units import MDEG
-from toolkit.models.budget import error_budget
 from toolkit.models.servo import has_wind
 
 __all__ = ["error_budget_section"]
@@ -57,9 +56,9 @@ def error_budget_section(ctx) -> Section:
         The section.
     """
     m = ctx.model
-    dither = ctx.chosen_dither if ctx.feasible else None
-    budget = error_budget(m, rate=ctx.rate, dither=dither, duration=ctx.duration,
-                          dt=ctx.dither_dt(dither), window=ctx.window)
+    budget = ctx.error_budget
+    without = ("without dither (none is needed at this rate)" if not ctx.needed else
+               "without dither (none is feasible)")
     rows = [[esc(_NAMES[p.source]), "yes" if p.included else "no", _udeg(p.rms_simulated),
              _udeg(p.max_simulated), _udeg(p.rms_predicted)]
             for p in budget.parts.values()]
@@ -68,13 +67,12 @@ def error_budget_section(ctx) -> Section:
                  "rms, predicted"], rows,
                 caption="The cross-elevation error by source over "
                         f"{ctx.window[0]:g}-{ctx.window[1]:g} s "
-                        + ("with the chosen dither" if dither is not None else
-                           "without dither (none is feasible)")
+                        + ("with the chosen dither" if ctx.dithered else without)
                         + "; each part the difference of two runs that differ by that "
                           "source alone, the prediction linear theory's where it gives one.",
                 label="tab-error-budget", columns="(2.2fr, 0.8fr, 1fr, 1fr, 1fr)")
     inc, out = _sources(m)
-    left_out = (f" It leaves out {_listed(out)}: with them the error would be larger, "
+    left_out = (f" It leaves out {_listed(out)}: with them the error would grow, "
                 f"and an axis file gives them (`encoder_resolution`, "
                 f"`rate_noise_density`, the `wind_*` keys)." if out else "")
     body = f"""

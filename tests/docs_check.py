@@ -265,9 +265,19 @@ def _modes(n: int):
     return make
 
 
+def _example_logs(folder: Path) -> None:
+    """The worked example's axis file and logs (docs/examples/logs), as a reader who
+    changed into that folder has them."""
+    import shutil
+
+    for f in (ROOT / "docs" / "examples" / "logs").iterdir():
+        if f.suffix in (".toml", ".csv"):
+            shutil.copy(f, folder / f.name)
+
+
 #: the setups a page may name (``<!-- docs-check setup NAME -->``)
 SETUPS = {"chain-of-bases": _chain_of_bases, "modes-1000": _modes(1000),
-          "modes-30000": _modes(30000)}
+          "modes-30000": _modes(30000), "example-logs": _example_logs}
 
 
 def run_command(cmd: Command, folder: Path, capsys) -> list[str]:

@@ -167,7 +167,7 @@ def test_the_guides_numbers_are_what_the_command_prints(tmp_path, capsys):
         assert line in cli_page, line
     readme = (root / "README.md").read_text()
     for line in printed[1:3]:  # the README quotes the values and intervals
-        assert line.split("  (")[0] + "  (...)" in readme, line
+        assert line in readme, line
     truth = runpy.run_path(str(logs / "make_logs.py"), run_name="logs")
     name, params, _ = axisfile.load(tmp_path / "identified.toml")
     text = (tmp_path / "identified.toml").read_text()

@@ -179,6 +179,7 @@ def _held(ctx) -> set:
                   ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model)], vals)
     for res in runs:
         _harvest(window_stats(res, ctx), vals)
+    _harvest(ctx.error_budget, vals)  # the error-budget section's table
     vals.update(LAYOUT)
     return vals
 

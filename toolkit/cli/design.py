@@ -64,7 +64,8 @@ def cmd_select(args) -> int:
                          "rms_predicted": "rad"})
         return 0
     _print_design(design, args)
-    print(_budget(model, design).table(unit=angle_unit(args)))
+    if design.feasible:  # an infeasible design has no dither to split the error of
+        print(_budget(model, design).table(unit=angle_unit(args)))
     return 0
 
 

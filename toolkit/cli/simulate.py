@@ -102,7 +102,9 @@ def cmd_simulate(args) -> int:
                   {"rms_simulated": "rad", "max_simulated": "rad", "rms_predicted": "rad"})
         return 0
     _print_run(summary, res, args, dither, how, note)
-    print(budget.table(unit=angle_unit(args)))
+    if any(p.included for k, p in budget.parts.items() if k != "friction"):
+        # a run of the friction alone is its own budget: the statistics above say it all
+        print(budget.table(unit=angle_unit(args)))
     return 0
 
 
