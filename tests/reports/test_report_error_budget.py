@@ -14,8 +14,16 @@ from toolkit.models.telescope import from_toml, gbt
 
 
 def _ctx(model, dither):
+    """What the section reads of a build's context (reports.context.Context): the
+    budget of the run, with the dither when there is one, as the context makes it."""
+    from toolkit.models.budget import error_budget
+
+    dt = 1e-4 if dither is not None else 1e-3
+    budget = error_budget(model, rate=0.3 * MDEG, dither=dither, duration=20.0, dt=dt,
+                          window=(15.0, 20.0))
     return SimpleNamespace(model=model, rate=0.3 * MDEG, feasible=dither is not None,
-                           chosen_dither=dither, duration=20.0, window=(15.0, 20.0),
+                           needed=True, dithered=dither is not None, chosen_dither=dither,
+                           duration=20.0, window=(15.0, 20.0), error_budget=budget,
                            dither_dt=lambda d: 1e-4 if d is not None else 1e-3)
 
 
