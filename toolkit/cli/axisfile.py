@@ -30,12 +30,7 @@ def _check_out(args) -> None:
     if out.resolve() == GBT_TOML.resolve():
         raise UsageError("dither calibrate: error: --out: the built-in model file is never "
                          "written; choose another file")
-    if args.config is not None and out.resolve() == args.config.resolve():
-        raise UsageError(f"dither calibrate: error: --out: {str(out)!r} is the --config "
-                         f"file itself; write the calibration to another file")
-    if out.exists() and not args.force:
-        raise UsageError(f"dither calibrate: error: --out: {str(out)!r} exists; choose "
-                         f"another name or add --force")
+    loading.check_axis_out(args, command="calibrate", what="the calibration")
 
 
 def cmd_calibrate(args) -> int:

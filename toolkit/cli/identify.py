@@ -17,17 +17,6 @@ from toolkit.errors import IdentificationWarning, ParameterError, UsageError
 __all__ = ["cmd_identify"]
 
 
-def _check_out(args) -> None:
-    """Refuse an ``--out`` that would overwrite the --config file or an existing file."""
-    out = args.out
-    if args.config is not None and out.resolve() == args.config.resolve():
-        raise UsageError(f"dither identify: error: --out: {str(out)!r} is the --config "
-                         f"file itself; write the identified axis to another file")
-    if out.exists() and not args.force:
-        raise UsageError(f"dither identify: error: --out: {str(out)!r} exists; choose "
-                         f"another name or add --force")
-
-
 def cmd_identify(args) -> int:
     """Run ``dither identify``: read the logs, fit the friction, write the axis file.
 
@@ -51,7 +40,7 @@ def cmd_identify(args) -> int:
     from toolkit.identification.logs import read_log
     from toolkit.identification.writer import write_identified
 
-    _check_out(args)
+    loading.check_axis_out(args, command="identify", what="the identified axis")
     logs = []
     for path in args.log:
         try:

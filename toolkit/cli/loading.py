@@ -85,3 +85,30 @@ def check_model_memory(args, samples: int, what: str, extra: float = 0.0) -> Non
     check(path, max_memory=getattr(args, "max_memory", None), samples=samples, what=what,
           extra=extra)
 
+
+
+def check_axis_out(args, *, command: str, what: str) -> None:
+    """Refuse an ``--out`` axis file that would overwrite the ``--config`` file itself or,
+    without ``--force``, an existing file.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``out``, ``config``, ``force``).
+    command : str
+        The subcommand, for the message (``"calibrate"``).
+    what : str
+        What the file would hold, for the message (``"the calibration"``).
+
+    Raises
+    ------
+    toolkit.errors.UsageError
+        Naming ``--out`` and the path.
+    """
+    out = args.out
+    if args.config is not None and out.resolve() == args.config.resolve():
+        raise UsageError(f"dither {command}: error: --out: {str(out)!r} is the --config "
+                         f"file itself; write {what} to another file")
+    if out.exists() and not args.force:
+        raise UsageError(f"dither {command}: error: --out: {str(out)!r} exists; choose "
+                         f"another name or add --force")
