@@ -11,12 +11,7 @@ from tests import docs_check as dc
 PAGES = {str(p.relative_to(dc.ROOT)): dc.read_page(p) for p in dc.PAGES}
 #: pages with outputs known to be stale, which their own change is to rerun: an expected
 #: failure, strict, so that the page passing (rerun) fails here until the entry goes
-KNOWN_STALE = {
-    "docs/guide/design-report.md": "`dither simulate --amplitude 0.2833deg/s ... --dt 1ms` "
-                                   "prints its window statistics after the note shown, and "
-                                   "`dither select --sample-rate 200Hz` is shown abridged "
-                                   "at its start without a '...' line",
-}
+KNOWN_STALE = {}
 #: the pages that show at least one command run here
 RUN_PAGES = sorted(k for k, p in PAGES.items()
                    if any(c.runs and c.shown for b in p.blocks if not b.skip
