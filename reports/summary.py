@@ -28,6 +28,7 @@ from reports.snippets import (
     window_stats,
 )
 from toolkit.core.units import DEG, MDEG, display_units
+from toolkit.design.choice import TARGET
 from toolkit.simulation.protocol import PAPER_RUN
 
 __all__ = ["summary", "stiff_table"]
@@ -305,9 +306,23 @@ the maximum elevation error from {mdeg(off['max_el'])} to {fmt_udeg(on['max_el']
 {"With the dither the wheels still stick and slip" if on["cycling"] else
  "With the dither the wheels move continuously"}: the longest stuck stretch is
 {num(on['max_stuck_time'] * 1e3, 'ms')}{one_step}; without dither it is
-{num(off['max_stuck_time'], 's')}.
+{num(off['max_stuck_time'], 's')}. \\
+{_target_line(ctx)}
 ]
 """
+
+
+def _target_line(ctx) -> str:
+    """The design's promise checked against the validation sweep (section 7): met, or
+    missed with the numbers, on page 1."""
+    val = ctx.validation
+    ratio = float(val.ratio_to_sweep_minimum)
+    met = ratio <= TARGET * (1 + 1e-12)
+    verdict = "met" if met else "*missed*"
+    return (f"*Target:* the chosen dither's simulated maximum cross-elevation error is "
+            f"{num(ratio, digits=3)} times the minimum of the simulated amplitude sweep at "
+            f"its frequency ({fmt_udeg(val.sweep_minimum)}, section 7); the design's target, "
+            f"at most {num(TARGET, digits=2)} times, is {verdict}.")
 
 
 def _reading(ctx, off, on, pap) -> str:
