@@ -13,7 +13,7 @@ from dataclasses import KW_ONLY, dataclass, field
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.core.units import MDEG, UNITS
-from toolkit.models.schema import SCHEMA
+from toolkit.models.schema import SCHEMA, check_value
 from toolkit.simulation.protocol import PAPER_RUN
 
 __all__ = ["QUANTITIES", "KIND_ORDER", "BOUNDS", "DITHERED", "Target", "FreeParameter",
@@ -256,6 +256,23 @@ class FreeParameter:
                     f"parameters.{self.name}",
                     f"parameters.{self.name}: bounds must be finite with "
                     f"lo < hi, got {self.bounds!r}")
+        # every end of the search a value the parameter may take (a bound of 0 on a
+        # positive parameter left the search nowhere to start and the value unchanged)
+        for what, xs in (("scale" if self.is_list else "bounds", self.bounds or ()),
+                         ("values", self.values or ())):
+            for i, x in enumerate(xs):
+                where = f"parameters.{self.name}.{what}[{i}]"
+                if self.is_list and what == "scale":
+                    if not x > 0.0:
+                        raise check.ParameterError(
+                            where, f"{where}: a scale factor must be > 0, got {x!r}")
+                    continue
+                if self.is_list:
+                    continue
+                try:
+                    check_value(self.name, x)
+                except check.ParameterError as exc:
+                    raise check.ParameterError(where, f"{where}: {exc}") from None
 
     @property
     def is_list(self) -> bool:

@@ -19,7 +19,10 @@ __all__ = ["write_calibrated", "write_axis_file"]
 @keywords
 def write_calibrated(result, *, out, base: str | os.PathLike | None = None,
                      name: str | None = None, source: str = "") -> Path:
-    """Write the fitted values as an axis file on ``base``.
+    """Write the fitted values as an axis file on ``base``: with ``provenance =
+    "calibrated"`` when every target is met, else ``"assumed"`` (the header says which
+    targets were missed), so that a fit that misses or worsens is never read as a
+    calibration.
 
     Parameters
     ----------
@@ -49,16 +52,22 @@ def write_calibrated(result, *, out, base: str | os.PathLike | None = None,
     name = name or f"{result.model.name} (calibrated)"
     served = "; ".join(t.describe(measured=v) for t, v in zip(result.targets, result.after,
                                                                 strict=True))
-    header = f"Targets ({'all met' if result.met else 'NOT all met'}): {served}"
+    if result.met:
+        header = f"Targets (all met): {served}"
+    else:  # a fit that misses (or moved away from) a target is no calibration
+        header = (f"Targets NOT all met, so the values are written as assumed, not "
+                  f"calibrated: {served}")
     return write_axis_file(out, values=result.values,
                            targets={k: served for k in result.values},
-                           base=base, name=name, source=source, header=header)
+                           base=base, name=name, source=source, header=header,
+                           provenance="calibrated" if result.met else "assumed")
 
 
 @keywords
 def write_axis_file(out, *, values: Mapping, targets: Mapping, base=None, name: str,
-                    source: str = "", header: str = "") -> Path:
-    """Write ``values`` (SI) as an axis file on ``base`` with provenance "calibrated".
+                    source: str = "", header: str = "",
+                    provenance: str = "calibrated") -> Path:
+    """Write ``values`` (SI) as an axis file on ``base`` with their ``provenance``.
 
     The file is written atomically; the built-in ``toolkit/models/data/gbt.toml`` is
     never written, nor the base itself, nor any file inside the distribution's packages
@@ -81,6 +90,9 @@ def write_axis_file(out, *, values: Mapping, targets: Mapping, base=None, name: 
         How the file was made, recorded with each value.
     header : str
         A comment line under the file's first.
+    provenance : {"calibrated", "assumed"}
+        The provenance every value is written with: "calibrated" only for a fit that met
+        its targets.
 
     Returns
     -------
@@ -91,6 +103,7 @@ def write_axis_file(out, *, values: Mapping, targets: Mapping, base=None, name: 
     --------
     write_calibrated
     """
+    check.choice("provenance", provenance, ("calibrated", "assumed"))
     out = Path(out)
     if is_built_in(out):
         raise check.ParameterError(
@@ -118,7 +131,7 @@ def write_axis_file(out, *, values: Mapping, targets: Mapping, base=None, name: 
             text = repr(float(val))
         else:
             text = _toml_str(f"{float(val)!r} {unit}")
-        lines.append(f"{key} = {{ value = {text}, provenance = \"calibrated\", "
+        lines.append(f"{key} = {{ value = {text}, provenance = \"{provenance}\", "
                      f"target = {_toml_str(targets[key])}"
                      + (f", source = {_toml_str(source)}" if source else "") + " }")
     atomic_write(out, "\n".join(lines) + "\n")
