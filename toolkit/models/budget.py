@@ -326,16 +326,19 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
     for j, src in enumerate(("quantisation", "sensor_noise", "wind")):
         if has[src]:
             stages.append(stages[-1].with_values(**{keys[j]: v[keys[j]]}))
-    runs = [servo_track.track_servo(m, rate, **run_kw)[output] for m in stages]
-    t = np.arange(runs[0].size) * dt
-    mask = (t >= t0) & (t < t1)
     continuous = model.controller == "continuous"
+    # the servo's runs are needed for a sampled controller (its ideal run) or a source's
+    # part; a continuous loop without sources has its ideal run below and nothing more
+    runs = ([servo_track.track_servo(m, rate, **run_kw)[output] for m in stages]
+            if not continuous or len(stages) > 1 else [])
     if continuous:  # the ideal continuous loop: the simulator's exact closed loop
         base = model.with_values(encoder_resolution=0.0, rate_noise_density=0.0,
                                  wind_torque_rms=0.0)
         ideal = base.track(rate, dither=dither, duration=duration, dt=dt, x0=x0)[output]
     else:
         ideal = runs[0]
+    t = np.arange(ideal.size) * dt
+    mask = (t >= t0) & (t < t1)
     if dither is None:
         leak = np.zeros_like(ideal)
     elif continuous:
@@ -370,7 +373,7 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
             source=src, included=has[src], rms_simulated=stat[0], max_simulated=stat[1],
             rms_predicted=pred.get(src, {}).get(output, 0.0 if not has[src] else None),
             note=f"the run with the {src.replace('_', ' ')} minus the run without")
-    total = ideal + (runs[-1] - runs[0])
+    total = ideal + (runs[-1] - runs[0]) if runs else ideal
     rms, mx = _stats(total, mask)
     return ErrorBudget(output=output, window=(t0, t1), parts=parts, total_rms=rms,
                        total_max=mx)
