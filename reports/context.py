@@ -305,24 +305,6 @@ class Context:
         return self.track("tracking with the paper's dither (0.18 deg/s, 30 Hz)",
                           self.run_paper_dither)
 
-    # -- the variant calibrated to the paper's dithered results (the paper's case only) --
-    @cached_property
-    def stiff_model(self):
-        """:func:`toolkit.models.telescope.gbt_dithered`, the GBT-like model with stiff drives
-        calibrated to the paper's dithered numbers as well: its errors with the paper's
-        dither are comparable with the paper's, the built-in model's are not."""
-        return self.step("building the GBT-like model with stiff drives",
-                         telescope.gbt_dithered)
-
-    @cached_property
-    def stiff_run_off(self):
-        return self.track("the stiff-drive model without dither", model=self.stiff_model)
-
-    @cached_property
-    def stiff_run_paper(self):
-        return self.track("the stiff-drive model with the paper's dither",
-                          self.run_paper_dither, model=self.stiff_model)
-
     @cached_property
     def predictions(self):
         m = self.model

@@ -30,7 +30,7 @@ from reports.snippets import (
 from toolkit.core.units import DEG, MDEG, display_units
 from toolkit.simulation.protocol import PAPER_RUN
 
-__all__ = ["summary", "stiff_table"]
+__all__ = ["summary"]
 
 
 def _exact_says(ctx) -> str:
@@ -105,61 +105,11 @@ reference simulator of the raw friction law (section 7).
     return Section("Summary", body)
 
 
-def stiff_table(ctx) -> tuple[str, dict, dict]:
-    """The paper's dithered numbers beside comparable ones: those of
-    :func:`toolkit.models.telescope.gbt_dithered` (stiff drives, calibrated to the paper's
-    dithered results as well), without and with the paper's dither, over the document's
-    window and at the steps the document uses (section 8).
-
-    Parameters
-    ----------
-    ctx : reports.context.Context
-        The build's context.
-
-    Returns
-    -------
-    tab : str
-        The table's typst markup, label ``tab-stiff``.
-    off, pap : dict
-        The window statistics (:func:`reports.snippets.window_stats`) of the variant without
-        and with the paper's dither.
-    """
-    off, pap = window_stats(ctx.stiff_run_off, ctx), window_stats(ctx.stiff_run_paper, ctx)
-    t0, t1 = ctx.window
-    rows = []
-    for label, key in (("max elevation error (mdeg)", "max_el"),
-                       ("max cross-elevation error (mdeg)", "max_xel"),
-                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
-        p_off, p_on = PAPER.get(f"{key}_off"), PAPER.get(f"{key}_on")
-        rows.append([label, num(p_off, factor=MDEG, what=label),
-                     num(p_on, factor=MDEG, what=label) if p_on else "—",
-                     fmt_ratio(p_off, p_on) if p_on else "—",
-                     num(off[key], factor=MDEG, what=label),
-                     num(pap[key], factor=MDEG, what=label), fmt_ratio(off[key], pap[key])])
-    tab = table(
-        ["", "paper, no dither", "paper, 0.18 deg/s", "paper: ratio",
-         "stiff drives, no dither", "stiff drives, paper's dither", "stiff drives: ratio"],
-        rows,
-        caption=(f"The comparable numbers: the paper's errors beside those of the "
-                 f"GBT-like model with stiff drives (`gbt_dithered()`), the same statistic "
-                 f"in each row (max: the largest absolute error; peak-to-peak: largest "
-                 f"minus smallest; the paper prints its 1.4 mdeg as both), over "
-                 f"{t0:g}-{t1:g} s of {num(ctx.duration, 's')} runs from rest at "
-                 f"{fmt_rate(ctx.rate)}, "
-                 f"without dither (step {fmt_ms(ctx.dt)}) and with the paper's dither (sine, "
-                 f"{fmt_amp(PAPER['amplitude'])}, {num(PAPER['frequency'], 'Hz')}, "
-                 f"{PAPER_RUN.ramp_text()}, step "
-                 f"{fmt_ms(ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model))})."),
-        label="tab-stiff", columns="(1.6fr,) + (1fr,) * 6")
-    return tab, off, pap
-
-
 def summary(ctx) -> Section:
     """Section 1, the summary: the verdict, the chosen dither and what it does.
 
-    Against the paper's numbers (and those of the variant with stiff drives) when the
-    model is the paper's case; a model of the user's gets its own numbers only
-    (:func:`_summary_own_axis`), an infeasible design its conflicts
+    Against the paper's numbers when the model is the paper's case; a model of the user's
+    gets its own numbers only (:func:`_summary_own_axis`), an infeasible design its conflicts
     (:func:`_summary_infeasible`).
 
     Parameters
@@ -180,7 +130,6 @@ def summary(ctx) -> Section:
         return _summary_own_axis(ctx)
     off, on, pap = (window_stats(ctx.run_off, ctx), window_stats(ctx.run_on, ctx),
                     window_stats(ctx.run_paper, ctx))
-    stiff_tab, s_off, s_pap = stiff_table(ctx)
     verdict = _verdict(ctx, off)
     keybox = _keybox(ctx, verdict, off, on)
     tab = _paper_table(ctx, off, on, pap)
@@ -192,17 +141,13 @@ cross-elevation error, and that a 30 Hz, 0.18 deg/s sine dither on the rate comm
 reduces the maximum elevation and cross-elevation errors 14 and 18 times. It chose the
 amplitude by a sweep of simulations (its Fig. 8). This document reproduces those results
 on a documented model (@tab-summary; how its numbers compare with the paper's is said
-under the table, and the comparable dithered numbers, of a variant with stiff drives,
-are in @tab-stiff), predicts the limit cycle without simulation
-(section 4), chooses the dither from linear analysis (section 6), and checks every
-prediction against the reference simulator of the raw friction law (section 7).
+under the table), predicts the limit cycle without simulation (section 4), chooses the
+dither from linear analysis (section 6), and checks every prediction against the
+reference simulator of the raw friction law (section 7).
 
 {tab}
 
-""" + _reading(ctx, off, on, pap) + "\n" + _comparable(ctx, s_off, s_pap) + f"""\
-
-{stiff_tab}
-"""
+""" + _reading(ctx, off, on, pap)
     return Section("Summary", body)
 
 
@@ -312,45 +257,29 @@ the maximum elevation error from {mdeg(off['max_el'])} to {fmt_udeg(on['max_el']
 
 def _reading(ctx, off, on, pap) -> str:
     """The paragraph that reads @tab-summary."""
+    t0, t1 = ctx.window
     return f"""\
 *Reading @tab-summary.* Without dither the model reproduces the paper: peak-to-peak
 cross-elevation error {mdeg(off['pp_xel'])} against 1.4 mdeg, maximum elevation error
-{mdeg(off['max_el'])} against 0.19 mdeg{_calibrated_note(ctx)}. The
-paper prints 1.4 mdeg both as the peak-to-peak and as the maximum cross-elevation error;
-this model's error swings about zero, so its maximum, {mdeg(off['max_xel'])}, is half its
-peak-to-peak. With a dither the model's errors, a few μdeg, are far below the paper's
-0.014 and 0.08 mdeg, so its ratios (hundreds) far exceed the paper's 14 and 18. Once the
-dither frees the wheels what is left is the dither's own leakage to the dish (the model has
-no sensor noise, quantisation or wind), and this model's compliant truck attachment
-isolates the dish from the wheels' 30 Hz motion. The ratios of @tab-summary therefore
-compare two models, not two dithers; the dithers are compared
-on one model in the last three columns: with the chosen dither the maximum
+{mdeg(off['max_el'])} against 0.19 mdeg{_calibrated_note(ctx)}. With the paper's dither its
+maximum cross-elevation error is {mdeg(pap['max_xel'])} (paper: 0.08 mdeg) and its maximum
+elevation error {mdeg(pap['max_el'])} (paper: 0.014 mdeg),
+{fmt_ratio(off['max_xel'], pap['max_xel'])} and {fmt_ratio(off['max_el'], pap['max_el'])}
+smaller than without dither, against the paper's 18 × and 14 ×: maxima against maxima,
+the statistic the paper names. The paper prints 1.4 mdeg both as the peak-to-peak and as
+the maximum cross-elevation error without dither; this model's error swings about zero,
+so its maximum, {mdeg(off['max_xel'])}, is about half its peak-to-peak; set against that
+peak-to-peak, the dithered maximum is {fmt_ratio(off['pp_xel'], pap['max_xel'])} smaller.
+What the dither leaves is its own leakage through the stiff drive chain to the dish (the
+model has no sensor noise, quantisation or wind; documentation: what sets the error a
+dither leaves). These runs follow the paper's protocol, that of the model's calibration
+(`python -m toolkit.calibration.paper --check`): the dither {PAPER_RUN.ramp_text()} with
+the rate command, which leaves the window nearest its stationary result; a ramp-in would
+delay the start-up and raise the cross-elevation maximum over {t0:g}-{t1:g} s. The dithers
+are compared on one model in the last three columns: with the chosen dither the maximum
 cross-elevation and elevation errors are {num(on['max_xel'] / pap['max_xel'], digits=3)}
 and {num(on['max_el'] / pap['max_el'], digits=3)} times those with the paper's
 0.18 deg/s (the design minimises the cross-elevation error).
-"""
-
-
-def _comparable(ctx, s_off, s_pap) -> str:
-    """The paragraph of the comparable numbers, @tab-stiff."""
-    t0, t1 = ctx.window
-    return f"""\
-*The comparable numbers* are those of @tab-stiff: the variant with a stiff drive chain
-(`gbt_dithered()`, calibrated to the paper's dithered numbers as well) brings the dish
-into the dither's path. With the paper's dither its maximum cross-elevation error is
-{mdeg(s_pap['max_xel'])} (paper: 0.08 mdeg) and its maximum elevation error
-{mdeg(s_pap['max_el'])} (paper: 0.014 mdeg), {fmt_ratio(s_off['max_xel'], s_pap['max_xel'])}
-and {fmt_ratio(s_off['max_el'], s_pap['max_el'])} smaller than without dither, against the
-paper's 18 × and 14 ×: maxima against maxima, the statistic the paper names. Its 1.4 mdeg
-without dither is also its peak-to-peak, while this model's cross-elevation maximum,
-{mdeg(s_off['max_xel'])}, is about half its peak-to-peak, {mdeg(s_off['pp_xel'])}; set
-against that peak-to-peak, the model's dithered maximum is
-{fmt_ratio(s_off['pp_xel'], s_pap['max_xel'])} smaller. What is left is the dither's leakage
-through the stiff drives to the dish (documentation: what sets the error a dither
-leaves). These runs are the model's calibration runs (`python -m toolkit.calibration.paper
---check`), of one protocol: the dither {PAPER_RUN.ramp_text()} with the rate command,
-which leaves the window nearest its stationary result; a ramp-in would delay the
-start-up and raise the cross-elevation maximum over {t0:g}-{t1:g} s.
 """
 
 

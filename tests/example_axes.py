@@ -1,4 +1,14 @@
-"""Axis files shared by the tests: partial 70-m and 34-m class axes on the built-in base."""
+"""Axis files shared by the tests: partial 70-m and 34-m class axes on the built-in base.
+
+Both give their own drive chain and servo (truck stiffness, loop corners, elevation
+coupling): their behaviour is theirs, not the built-in GBT-like model's calibration."""
+
+#: the compliant drive chain and servo both axes share, not the built-in model's
+_DRIVES = """truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
+mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
+"""
 
 #: a 70-m class azimuth axis with a 200 Hz servo, given only where it differs from the
 #: built-in model, in the units a person writes
@@ -9,7 +19,7 @@ moving_mass = "2.7e6 kg"
 track_radius = { value = "19.8 m", provenance = "measured", source = "site drawing" }
 gear_stiffness = "8e4 kN m/rad"
 sample_rate = "200 Hz"
-"""
+""" + _DRIVES
 
 
 #: a 34-m class axis (light, fast servo) that slides steadily at 0.3 mdeg/s and
@@ -21,4 +31,4 @@ moving_mass = "3.0e5 kg"
 track_radius = "7.6 m"
 gear_stiffness = "2e4 kN m/rad"
 sample_rate = "100 Hz"
-"""
+""" + _DRIVES

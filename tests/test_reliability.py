@@ -27,7 +27,7 @@ from toolkit.core.checks import ParameterError
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.examples import two_mass
-from toolkit.models.telescope import from_toml, gbt
+from toolkit.models.telescope import from_toml, gbt, gbt_soft_drive
 from toolkit.simulation.simulator import DivergenceError, simulate
 from toolkit.studies import cases, records
 from toolkit.studies import sweeps as sw
@@ -185,16 +185,16 @@ def _scaled_pickle(path: Path):
 
 
 def test_unstable_loop_is_refused_unless_asked_for(tmp_path, capsys):
-    unstable = gbt(position_bandwidth=50.0)
+    # a 50 Hz position loop on the GBT-like axis with compliant drives (the built-in
+    # model's stiff drives keep it stable)
+    unstable = gbt_soft_drive(position_bandwidth=50.0)
     with pytest.raises(ParameterError, match=r"unstable: eigenvalue 9\.19\d+\+30\.5\d+j") as e:
         unstable.track(0.3 * MDEG, duration=1.0)
     assert e.value.parameter == "plant" and "allow_unstable=True" in str(e.value)
     with pytest.raises(DivergenceError, match=r"t = \d"):
         unstable.track(0.3 * MDEG, duration=40.0, allow_unstable=True)
     # the command line: bad input (the file's loop), one line, status 2, no number printed
-    path = _axis_file(tmp_path, position_bandwidth="50 Hz")  # beyond real telescopes:
-    path.write_text(path.read_text().replace(  # its plausibility warning is silenced
-        "[parameters]", '[plausibility]\nignore = ["position_bandwidth"]\n[parameters]'))
+    path = _axis_file(tmp_path, position_bandwidth="3 Hz")  # unstable on the built-in base
     status, out, err = run_main(["simulate", "--config", str(path), "--duration", "2s",
                                  "--window", "1s", "2s"], capsys)
     assert status == 2 and out == "" and err.count("\n") == 1 and "unstable" in err

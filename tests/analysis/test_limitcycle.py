@@ -423,15 +423,18 @@ def test_orbit_with_a_negative_multiplier_is_not_reported_twice():
 def _cases_for_early_shooting(tmp_path):
     from tests.example_axes import AXIS_34M
     from toolkit.core.units import MDEG
-    from toolkit.models.telescope import from_toml, gbt
+    from toolkit.models.telescope import from_toml, gbt_soft_drive
 
     path = tmp_path / "a34.toml"
     path.write_text(AXIS_34M)
     a34 = from_toml(path)
     out = [("34-m, 0.02 mdeg/s", a34.plant, a34.friction, {"rate": 0.02 * MDEG})]
+    # the GBT-like axis with compliant drives: its cycles converge slowly, pass by an
+    # unstable cycle or never settle at these values
+    soft = gbt_soft_drive()
     for a, mu, r in ((1.27, None, 0.3), (1.27, 0.002, 0.35), (1.2, 0.002, 0.35),
                      (1.2, 0.002, 0.2)):
-        m = gbt().with_values(a=a) if mu is None else gbt().with_values(a=a, mu=mu)
+        m = soft.with_values(a=a) if mu is None else soft.with_values(a=a, mu=mu)
         out.append((f"GBT a={a} mu={mu} {r} mdeg/s", m.plant, m.friction,
                     {"rate": r * MDEG}))
     for kp, kd, ki, a in ((0.661, 0.554, 0.034, 1.13), (5.121, 0.758, 0.686, 1.419),
@@ -446,8 +449,9 @@ def test_early_shooting_finds_the_cycle_the_iteration_reaches(tmp_path, monkeypa
     # the iteration approaches it; with the early shot switched off it iterates to the
     # strict repeat (1e-6). Both must give the same verdict, period and multipliers
     # (to the shooting's tolerance) on stick-slip cycles that converge slowly (34-m
-    # axis: multiplier 0.94), pass by an unstable cycle first (GBT a = 1.27, mu = 0.002,
-    # 0.35 mdeg/s) or never settle (GBT a = 1.2, mu = 0.002, 0.2 mdeg/s)
+    # axis: multiplier 0.94), pass by an unstable cycle first (GBT-like axis with
+    # compliant drives, a = 1.27, mu = 0.002, 0.35 mdeg/s) or never settle (the same,
+    # a = 1.2, mu = 0.002, 0.2 mdeg/s)
     from toolkit.analysis import exact as exact_method
     from toolkit.analysis import hybrid as _hybrid
 

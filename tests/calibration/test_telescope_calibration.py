@@ -2,9 +2,9 @@
 
 Every run starts at rest at t = 0 (the paper's start) and tracks at a constant azimuth
 rate for 40 s at dt = 1 ms (with dither the step that resolves it, calibrate.DT_DITHER);
-statistics are over 35-40 s unless said otherwise. The calibrated model is
-gbt_dithered() (every target, undithered and dithered); the built-in gbt() keeps the
-undithered ones. The
+statistics are over 35-40 s unless said otherwise. The calibrated model is the
+built-in gbt() (every target, undithered and dithered); its variant with compliant
+drives, gbt_soft_drive(), keeps the undithered ones. The
 tolerances are the ones the model was calibrated to (toolkit/calibration/paper.py): the paper
 gives one simulated number per figure, from a model it does not publish, so a
 representative model can only be asked to land within a stated band of it.
@@ -19,22 +19,23 @@ import pytest
 
 from toolkit.calibration import paper as calibrate
 from toolkit.core.units import DEG, MDEG
-from toolkit.models.telescope import gbt, gbt_dithered
+from toolkit.models.telescope import gbt, gbt_soft_drive
 
 
 @pytest.fixture(scope="module")
 def ev():
-    return calibrate.evaluate(gbt_dithered())
+    return calibrate.evaluate(gbt())
 
 
 @pytest.fixture(scope="module")
-def ev_builtin():
+def ev_quick():
     """The built-in model, without the dither sweep (only the paper's dither is run)."""
     return calibrate.evaluate(gbt(), dither_sweep=False)
 
 
-# the calibrated model's evaluation (fixture ev) is the slow part; ev_builtin is quick
-@pytest.mark.parametrize("which", [pytest.param("ev", marks=pytest.mark.slow), "ev_builtin"])
+# the full evaluation (fixture ev, with the dither sweep) is the slow part; ev_quick is
+# quick
+@pytest.mark.parametrize("which", [pytest.param("ev", marks=pytest.mark.slow), "ev_quick"])
 def test_stick_slip_amplitude_at_0p3(which, request):
     e = request.getfixturevalue(which)
     # paper: 1.4 mdeg peak-to-peak cross-elevation error, within 30 %
@@ -43,7 +44,7 @@ def test_stick_slip_amplitude_at_0p3(which, request):
     assert e.el_max_mdeg == pytest.approx(0.19, rel=0.5)
 
 
-@pytest.mark.parametrize("which", [pytest.param("ev", marks=pytest.mark.slow), "ev_builtin"])
+@pytest.mark.parametrize("which", [pytest.param("ev", marks=pytest.mark.slow), "ev_quick"])
 def test_onset_between_0p3_and_0p5(which, request):
     e = request.getfixturevalue(which)
     for r in calibrate.STICK_RATES_MDEG_S:  # stick-slip: both stuck and slipping
@@ -69,10 +70,22 @@ def test_dithered_targets(ev):
     assert a[0] == 0.03 and a[-1] == 0.45
 
 
-def test_builtin_model_leaks_far_less(ev_builtin):
-    """The built-in model's compliant drives isolate the dish: with the paper's dither
-    it leaves over 20 x less than the paper's 0.08 mdeg (docs/guide/gbt-dithered.md)."""
-    assert ev_builtin.xel_018_mdeg < 0.08 / 20
+def test_paper_dither_errors_of_the_built_in_model(ev_quick):
+    """With the paper's dither (0.18 deg/s, 30 Hz) the built-in model's max errors over
+    35-40 s lie within 2 x of the paper's 0.08 mdeg (cross-elevation; 0.0551 mdeg) and
+    0.014 mdeg (elevation; 0.0140 mdeg), the calibration's bands."""
+    assert 0.04 <= ev_quick.xel_018_mdeg <= 0.16
+    assert 0.007 <= ev_quick.el_018_mdeg <= 0.028
+
+
+@pytest.mark.slow
+def test_compliant_drive_variant_leaks_far_less():
+    """The compliant drives of gbt_soft_drive() isolate the dish: with the paper's dither
+    it leaves over 20 x less than the paper's 0.08 mdeg (docs/guide/gbt-dithered.md),
+    while it keeps the undithered targets (1.4 mdeg peak-to-peak within 30 %)."""
+    e = calibrate.evaluate(gbt_soft_drive(), dither_sweep=False)
+    assert e.xel_018_mdeg < 0.08 / 20
+    assert e.pp_mdeg == pytest.approx(1.4, rel=0.3)
 
 
 @pytest.mark.slow
@@ -132,9 +145,9 @@ def test_write_tags_calibrated(tmp_path):
     assert m.params["mu"].provenance == "published"  # others untouched
     with pytest.raises(ValueError, match="mu"):
         calibrate.write({"mu": 0.001}, path=path)  # not a calibration parameter
-    from toolkit.models.schema import GBT_DITHERED_TOML
+    from toolkit.models.schema import GBT_SOFT_DRIVE_TOML
 
-    for built_in in (GBT_TOML, GBT_DITHERED_TOML):  # the package's own files: never
+    for built_in in (GBT_TOML, GBT_SOFT_DRIVE_TOML):  # the package's own files: never
         with pytest.raises(ValueError, match="never written"):
             calibrate.write({"gear_stiffness": 9e7}, path=built_in)
 
@@ -142,7 +155,7 @@ def test_write_tags_calibrated(tmp_path):
 def test_pinion_torque_below_paper_bound():
     """Paper section IV (Fig. 4b): at 0.3 mdeg/s the torque at the pinion stays below
     5642 N m (50,000 lb-in). The simulated pinion torque per drive, dynamics included,
-    peaks at 4134 N m over the whole run, 2 % above the stiction Ts / 16."""
+    peaks at 4088 N m over the whole run, 1 % above the stiction Ts / 16."""
     m = gbt()
     res = m.track(0.3 * MDEG)
     assert res.max_abs("pinion_torque") < 5642.0

@@ -11,16 +11,20 @@ import pytest
 
 from tests.cli_helpers import assert_usage_error, run_main
 from tests.example_axes import AXIS_34M, AXIS_70M
+from toolkit.models.schema import GBT_SOFT_DRIVE_TOML
 from toolkit.models.telescope import from_toml
 
-#: a GBT-based axis with a 50 Hz position loop (outside the range of real telescopes, so
-#: its plausibility warning is silenced), and a 34-m class axis with a 2 Hz one
+#: a GBT-based axis with a 50 Hz position loop on the compliant-drive variant (outside the
+#: range of real telescopes, so its plausibility warning is silenced), one with a 3 Hz
+#: position loop on the built-in base, and a 34-m class axis with a 2 Hz one
 UNSTABLE = {
-    "gbt50": 'name = "fast position loop"\nbase = "gbt"\n'
+    "gbt50": 'name = "fast position loop"\nbase = "{soft}"\n'
              '[plausibility]\nignore = ["position_bandwidth"]\n[parameters]\n'
              'position_bandwidth = "50 Hz"\n',
+    "gbt3": 'name = "fast position loop"\nbase = "gbt"\n[parameters]\n'
+            'position_bandwidth = "3 Hz"\n',
     "34m": AXIS_34M.replace('name = "34-m azimuth"', 'name = "34-m fast"')
-           + 'position_bandwidth = "2 Hz"\n',
+           .replace('position_bandwidth = "0.18 Hz"', 'position_bandwidth = "2 Hz"'),
 }
 MARGIN_FIELDS = ("rate_gain_margin", "rate_phase_margin", "rate_crossover",
                  "position_gain_margin", "position_phase_margin", "position_crossover",
@@ -30,7 +34,7 @@ MARGIN_FIELDS = ("rate_gain_margin", "rate_phase_margin", "rate_crossover",
 @pytest.fixture(params=sorted(UNSTABLE))
 def unstable_file(request, tmp_path):
     path = tmp_path / f"{request.param}.toml"
-    path.write_text(UNSTABLE[request.param])
+    path.write_text(UNSTABLE[request.param].replace("{soft}", str(GBT_SOFT_DRIVE_TOML)))
     return path
 
 

@@ -16,7 +16,7 @@ from tests.cli.test_cli_json import TARGETS
 from tests.cli_helpers import assert_usage_error, run_main
 from toolkit.core.files import OUTPUT_DIRS, PACKAGE_DIRS, check_output_path
 from toolkit.errors import ParameterError
-from toolkit.models.schema import BUILT_IN_FILES, GBT_DITHERED_TOML, GBT_TOML
+from toolkit.models.schema import BUILT_IN_FILES, GBT_SOFT_DRIVE_TOML, GBT_TOML
 
 PKG = Path(toolkit.__file__).resolve().parent
 REPORTS = Path(reports.__file__).resolve().parent
@@ -31,13 +31,13 @@ def _digests() -> dict:
 
 def test_the_packages_are_the_installed_ones():
     assert PKG in PACKAGE_DIRS and REPORTS in PACKAGE_DIRS
-    assert GBT_TOML.is_relative_to(PKG) and GBT_DITHERED_TOML.is_relative_to(PKG)
+    assert GBT_TOML.is_relative_to(PKG) and GBT_SOFT_DRIVE_TOML.is_relative_to(PKG)
 
 
-#: (command line, option): {gbt}, {dithered}, {pkg}, {reports} are the real paths
+#: (command line, option): {gbt}, {soft}, {pkg}, {reports} are the real paths
 CASES = [
     (["config", "template", "--force", "--out", "{gbt}"], "--out"),
-    (["config", "template", "--force", "--out", "{dithered}"], "--out"),
+    (["config", "template", "--force", "--out", "{soft}"], "--out"),
     (["config", "template", "--out", "{pkg}/" + NEW + ".toml"], "--out"),
     (["config", "template", "--out", "{pkg}/models/data/" + NEW + ".toml"], "--out"),
     (["calibrate", "--targets", "{targets}", "--force", "--out", "{gbt}"], "--out"),
@@ -58,7 +58,7 @@ CASES = [
 @pytest.mark.parametrize("argv, option", CASES)
 def test_an_output_inside_the_package_is_refused(tmp_path, capsys, argv, option):
     (tmp_path / "targets.toml").write_text(TARGETS)
-    fields = {"{gbt}": str(GBT_TOML), "{dithered}": str(GBT_DITHERED_TOML),
+    fields = {"{gbt}": str(GBT_TOML), "{soft}": str(GBT_SOFT_DRIVE_TOML),
               "{pkg}": str(PKG), "{reports}": str(REPORTS),
               "{targets}": str(tmp_path / "targets.toml")}
     for key, value in fields.items():

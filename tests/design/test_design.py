@@ -219,14 +219,16 @@ def test_unstable_loop_and_convention():
 
 @pytest.mark.parametrize(("overrides", "rate_mdeg_s", "needed"), [
     ({}, 0.3, True),                 # the paper's case: stick-slip without dither
-    ({"mu": 0.0012}, 0.3, False),    # the lightest published friction: slides from rest
+    ({"mu": 0.0012}, 0.3, True),     # the lightest published friction: still stick-slip
+    ({"mu": 0.001}, 0.3, False),     # lighter than published: slides from rest
     ({}, 0.5, False),                # above the onset (about 0.35 mdeg/s from rest)
 ])
 def test_dither_needed_agrees_with_the_simulator(overrides, rate_mdeg_s, needed):
     """The design says whether a dither is needed at all, and the reference simulator
     agrees: from rest (the paper's start), with the wheel held for more than 10 % of the
-    time after the 20 s start-up exactly when stick-slip is predicted. (Measured: 0.79
-    stuck at 0.3 mdeg/s on the GBT model, 0 in the sliding cases.)"""
+    time after the 20 s start-up exactly when stick-slip is predicted. (Measured: 0.78
+    stuck at 0.3 mdeg/s on the GBT model, 0.67 with mu = 0.0012, 0 in the sliding
+    cases.)"""
     from toolkit.models.telescope import gbt
 
     m = gbt(**overrides)

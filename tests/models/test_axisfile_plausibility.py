@@ -13,7 +13,7 @@ from tests.cli_helpers import run_main
 from tests.example_axes import AXIS_34M, AXIS_70M
 from toolkit.errors import ParameterError, PlausibilityWarning
 from toolkit.models.schema import (
-    GBT_DITHERED_TOML,
+    GBT_SOFT_DRIVE_TOML,
     PLAUSIBLE,
     SCHEMA,
     Shown,
@@ -169,9 +169,9 @@ def test_a_malformed_plausibility_table_is_refused(tmp_path, extra, match):
 
 
 @pytest.mark.parametrize("text", [AXIS_70M, AXIS_34M, AXIS_20M,
-                                  GBT_DITHERED_TOML.read_text()])
+                                  GBT_SOFT_DRIVE_TOML.read_text()])
 def test_real_axes_raise_no_warning(tmp_path, text):
-    """The built-in axis, its stiff-drive variant and three axes of other sizes lie in
+    """The built-in axis, its compliant-drive variant and three axes of other sizes lie in
     the ranges."""
     _, caught = _load(tmp_path, text)
     assert caught == []

@@ -10,24 +10,25 @@ import pytest
 
 from tests.example_axes import AXIS_34M
 from toolkit.models.margins import Margins, describe_poles, loop_margins
-from toolkit.models.telescope import from_toml, gbt
+from toolkit.models.telescope import from_toml, gbt, gbt_soft_drive
 
 MARGIN_FIELDS = ("rate_gain_margin", "rate_phase_margin", "rate_crossover",
                  "position_gain_margin", "position_phase_margin", "position_crossover",
                  "min_damping")
 
-#: the margins of the stable built-in model and of the 34-m axis as they were computed
-#: before the stability verdict was added (they must not move)
+#: the margins of the GBT-like axis with compliant drives (the built-in model of that
+#: time) and of the 34-m axis as they were computed before the stability verdict was
+#: added (they must not move)
 BEFORE = {
-    "gbt": (math.inf, 79.44253180500338, 0.4269425608593086, 7.752647437323452,
+    "gbt_soft_drive": (math.inf, 79.44253180500338, 0.4269425608593086, 7.752647437323452,
             51.08480497284612, 0.2024195353648984, 0.023782087865520173),
     "34m": (math.inf, 75.77518976756535, 0.31278405499365064, 2.5273366889008866,
             43.63627220965496, 0.2281884976829719, 0.020050404322499143),
 }
 
 #: a 34-m class axis (not the GBT's structure) whose position loop is too fast
-AXIS_34M_FAST = AXIS_34M.replace('name = "34-m azimuth"', 'name = "34-m fast"') + (
-    'position_bandwidth = "2 Hz"\n')
+AXIS_34M_FAST = AXIS_34M.replace('name = "34-m azimuth"', 'name = "34-m fast"').replace(
+    'position_bandwidth = "0.18 Hz"', 'position_bandwidth = "2 Hz"')
 
 
 @pytest.fixture(scope="module")
@@ -50,17 +51,18 @@ def _unstable_eigs(model):
 
 
 def test_stable_margins_unchanged(axis34):
-    for name, model in (("gbt", gbt()), ("34m", axis34)):
+    for name, model in (("gbt_soft_drive", gbt_soft_drive()), ("34m", axis34)):
         m = model.margins()
         assert m.stable and m.unstable_loop is None and m.instability is None
         assert m.unstable_poles.size == 0
         assert tuple(getattr(m, k) for k in MARGIN_FIELDS) == BEFORE[name]
 
 
-@pytest.mark.parametrize("over", [{"position_bandwidth": 50.0}, {"position_bandwidth": 3.0},
-                                  {"rate_bandwidth": 20.0}, {"position_integral": 1.0}])
-def test_unstable_gbt_variants_have_no_margins(over):
-    model = gbt(**over)
+@pytest.mark.parametrize("build, over", [
+    (gbt_soft_drive, {"position_bandwidth": 50.0}), (gbt, {"position_bandwidth": 3.0}),
+    (gbt, {"rate_bandwidth": 20.0}), (gbt, {"position_integral": 1.0})])
+def test_unstable_gbt_variants_have_no_margins(build, over):
+    model = build(**over)
     m = model.margins()
     assert not m.stable
     for k in MARGIN_FIELDS:
@@ -79,7 +81,9 @@ def test_unstable_gbt_variants_have_no_margins(over):
 
 
 def test_fifty_hz_position_loop_poles_and_text():
-    m = gbt(position_bandwidth=50.0).margins()
+    """A 50 Hz position loop on the axis with compliant drives: its drive modes near
+    11-20 Hz go unstable (the stiff drives of the built-in model keep it stable)."""
+    m = gbt_soft_drive(position_bandwidth=50.0).margins()
     # 9.2 +- 30.5j rad/s: 4.86 Hz, growing 9.2 1/s
     assert m.instability == ("closing the position loop (the rate loop alone is stable): "
                              "unstable poles 9.2 +- 30.5j rad/s (4.86 Hz, growing 9.2 1/s)")

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from toolkit.core.units import DEG, LBF_IN, MDEG
+from toolkit.models import telescope
 from toolkit.models.schema import GBT_TOML, INPUTS, OUTPUTS, SCHEMA
-from toolkit.models.telescope import from_toml, gbt
+from toolkit.models.telescope import from_toml, gbt, gbt_soft_drive
 
 
 @pytest.fixture(scope="module")
@@ -220,26 +221,47 @@ def test_loop_responses_against_python_control(model):
     assert np.allclose(L_pos, ref_pos, rtol=1e-9, atol=0)
 
 
-def test_dither_moves_wheels_not_dish(model):
-    """The paper's explanation, as a property of the friction-free loop at 30 Hz: the
-    0.18 deg/s dither moves the wheels at 20 x the slow wheel rate of 0.3 mdeg/s tracking
-    (so they reverse every cycle and the smooth image's linear band v < 0.5 d0 holds), the
-    rigid dish 50 x less than the wheels, the beam by under 0.001 mdeg, and puts about 3 x
-    the stiction torque on each pinion (enough to break away in both directions)."""
+def _response_30hz(model) -> tuple[float, float, dict]:
+    """Amplitudes of the friction-free loop's response to the paper's dither (0.18 deg/s,
+    30 Hz): wheel rate, rigid-dish rate (rad/s) and every output."""
     P = model.plant
     s = 2j * np.pi * 30.0
-    d0 = 0.18 * DEG
-    x = np.linalg.solve(s * np.eye(P.nstates) - P.A, P.B[:, 2]) * d0
+    x = np.linalg.solve(s * np.eye(P.nstates) - P.A, P.B[:, 2]) * (0.18 * DEG)
     lab = list(P.state_labels)
     wheel, dish = abs(x[lab.index("wheel_rate")]), abs(x[lab.index("structure_rate")])
-    slow = model.wheel_ratio * 0.3 * MDEG
-    assert wheel > 10 * slow
+    return wheel, dish, dict(zip(P.output_labels, np.abs(P.C @ x), strict=True))
+
+
+def test_dither_reaches_the_dish_through_the_stiff_drives(model):
+    """The paper's explanation on the built-in model, as a property of the friction-free
+    loop at 30 Hz: the 0.18 deg/s dither moves the wheels at over 5 x the slow wheel rate
+    of 0.3 mdeg/s tracking (9.4 x: they reverse every cycle), puts over 2 x the stiction
+    torque on each pinion (breakaway in both directions), and the stiff truck
+    attachment carries the motion to the dish (its rate above half the wheels'), so the
+    beam's linear leakage is the size of the paper's dithered errors: within 2 x of
+    0.08 mdeg cross-elevation (0.044 mdeg) and of 0.014 mdeg elevation (0.0142 mdeg), the
+    bands of the calibration's targets."""
+    wheel, dish, out = _response_30hz(model)
+    assert wheel > 5 * model.wheel_ratio * 0.3 * MDEG
+    assert dish > wheel / 2
+    assert 0.5 <= out["cross_elevation_error"] / (0.08 * MDEG) <= 2.0
+    assert 0.5 <= out["elevation_error"] / (0.014 * MDEG) <= 2.0
+    assert out["pinion_torque"] > 2 * model.pinion_friction[1]
+
+
+def test_compliant_drives_move_wheels_not_dish():
+    """On the variant with compliant drives (gbt_soft_drive) the local wheel-truck mode
+    lies below 30 Hz: the dither moves the wheels at 20 x the slow wheel rate, the rigid
+    dish 50 x less than the wheels, the beam by under 0.001 mdeg, and puts about 3 x the
+    stiction torque on each pinion: the dish is isolated from the dither, which is why
+    that variant's dithered errors are far below the paper's."""
+    soft = gbt_soft_drive()
+    wheel, dish, out = _response_30hz(soft)
+    assert wheel > 10 * soft.wheel_ratio * 0.3 * MDEG
     assert dish < wheel / 20
-    y = P.C @ x
-    out = dict(zip(P.output_labels, np.abs(y), strict=True))
     assert out["cross_elevation_error"] < 0.001 * MDEG
     assert out["elevation_error"] < 0.001 * MDEG
-    assert out["pinion_torque"] > 2 * model.pinion_friction[1]
+    assert out["pinion_torque"] > 2 * soft.pinion_friction[1]
 
 
 def test_user_model_with_other_modes(tmp_path, table):
@@ -306,3 +328,19 @@ def test_override_mode_lengths_checked():
     m = gbt(mode_frequency=[1.3, 2.0, 3.5, 8.0])
     assert m.params["mode_frequency"].provenance == "assumed"
     assert m.margins().stable
+
+
+def test_one_built_in_model_and_its_compliant_variant():
+    """gbt() is the built-in model (its file is the base of ``base = "gbt"``);
+    gbt_dithered() is its old name, with a deprecation warning; gbt_soft_drive() differs
+    from it only in the compliant drive chain and servo of the undithered calibration."""
+    m = gbt()
+    with pytest.warns(DeprecationWarning, match="gbt_dithered\\(\\) is now gbt\\(\\)"):
+        old = telescope.gbt_dithered(mu=0.002)
+    assert np.array_equal(old.plant.A, gbt(mu=0.002).plant.A) and old.name == m.name
+    soft = gbt_soft_drive()
+    differ = {k for k in SCHEMA if soft.params[k].value != m.params[k].value}
+    assert differ == {"truck_stiffness", "gear_stiffness", "rate_integral",
+                      "position_bandwidth", "mode_elevation_gain"}
+    assert soft.params["truck_stiffness"].value == 5e8 and m.params["truck_stiffness"].value == 2e10
+    assert soft.name == "GBT-like azimuth, compliant drives"

@@ -81,7 +81,7 @@ LAYOUT = (0.2, 1e-3 * MDEG)
 
 #: the paper's telescope and dither, which only the paper's case may name
 PAPER_TEXT = ("GBT", "Green Bank", "0.18 deg/s", "30 Hz dither", "33 steps", "(paper: ",
-              "paper, no dither", "paper's dither", "stiff drives", "gbt_")
+              "paper, no dither", "paper's dither", "stiff drive", "gbt_")
 
 
 def _text(pdf) -> str:
@@ -174,9 +174,8 @@ def _held(ctx) -> set:
         _harvest([d, dt_on, 1.0 / (dt_on * d.frequency), 1.0 / (ctx.dt * d.frequency),
                   ctx.validation, ctx.robustness, friction_model._checks(ctx)], vals)
     if ctx.paper_case:
-        runs += [ctx.run_paper, ctx.stiff_run_off, ctx.stiff_run_paper]
-        _harvest([PAPER, ctx.dither_dt(ctx.run_paper_dither),
-                  ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model)], vals)
+        runs += [ctx.run_paper]
+        _harvest([PAPER, ctx.dither_dt(ctx.run_paper_dither)], vals)
     for res in runs:
         _harvest(window_stats(res, ctx), vals)
     vals.update(LAYOUT)
@@ -278,7 +277,7 @@ def test_no_text_of_the_papers_telescope_outside_its_case(documents, case):
 def test_the_papers_case_sets_its_numbers_beside_the_models(documents):
     _, text, ctx, _, _ = documents["built-in"]
     assert ctx.paper_case
-    assert "paper: 1.4 mdeg" in text and "0.18 deg/s" in text and "stiff drives" in text
+    assert "paper: 1.4 mdeg" in text and "0.18 deg/s" in text and "(paper: 0.08 mdeg)" in text
 
 
 @pytest.mark.parametrize("case", list(CASES))

@@ -41,7 +41,7 @@ def test_sliding_axis(tmp_path):
     assert "rad/s at the friction law" not in " ".join(text.split())
     # not the paper's case (another rate): no comparison with its numbers
     assert "(paper: 1.4 mdeg)" not in text and "paper, no dither" not in text
-    assert "stiff drives" not in text  # the comparable numbers belong to the paper's case
+    assert "(paper: 0.08 mdeg)" not in text  # the dithered comparison: the paper's case
 
 
 def test_infeasible_design(tmp_path):
@@ -59,5 +59,5 @@ def test_infeasible_design(tmp_path):
     assert "structure needs >= 22.5 Hz" in text and "sampling allows <= 20 Hz at 200 Hz" in text
     assert "--sample-rate" in text and "--min-mode-ratio" in text
     assert "reproduces the paper" not in text and "paper, no dither" not in text
-    assert "stiff drives" not in text
+    assert "(paper: 0.08 mdeg)" not in text
     assert "limit-cycles" in text  # the undithered verdict still comes

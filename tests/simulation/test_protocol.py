@@ -1,6 +1,6 @@
 """The paper's dithered run defined once (toolkit.simulation.protocol): its fields reach every
 user, and the choice of no ramp-in (toolkit.studies.ramp) holds on a 70-m class axis and on
-the stiff-drive GBT-like model (the window result nearest the stationary one)."""
+the built-in GBT-like model (the window result nearest the stationary one)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from toolkit.calibration import paper as calibrate
 from toolkit.calibration.fitting import Settings
 from toolkit.core.checks import ParameterError
 from toolkit.core.units import DEG, MDEG
-from toolkit.models.telescope import from_toml, gbt_dithered
+from toolkit.models.telescope import from_toml, gbt
 from toolkit.simulation.protocol import PAPER_RUN, RunProtocol
 from toolkit.studies import ramp
 from toolkit.studies.ramp import ramp_study
@@ -63,13 +63,13 @@ def test_no_ramp_is_stationary_on_the_70m_axis(axis70):
 
 
 @pytest.mark.slow
-def test_no_ramp_nearest_stationary_on_the_stiff_drive_model():
-    """On gbt_dithered() at the paper's 0.18 deg/s every ramp-in leaves more of the slow
+def test_no_ramp_nearest_stationary_on_the_built_in_model():
+    """On gbt() (stiff drives) at the paper's 0.18 deg/s every ramp-in leaves more of the slow
     start-up in 35-40 s than none: the window maximum over the stationary one (115-120 s)
     rises with the ramp (measured 1.28, 1.56, 1.68, 2.54 for 0, 1, 2, 5 s); the elevation
     error, which the structural modes carry, is its stationary value at every ramp
     (within 3 %, measured 2 %): switching on at t = 0 rings nothing that lasts."""
-    st = ramp_study(gbt_dithered())
+    st = ramp_study(gbt())
     r = st.stationary_ratio()
     assert np.all(np.diff(r) > 0.0), r
     assert r[0] < 1.5

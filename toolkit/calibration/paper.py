@@ -1,9 +1,10 @@
 """Calibration of the GBT-like azimuth model to the paper's headline results.
 
-The model calibrated is :func:`toolkit.models.telescope.gbt_dithered`, the GBT-like axis with
-the stiff drive chain that the paper's dithered results need
-(docs/guide/gbt-dithered.md); the built-in :func:`toolkit.models.telescope.gbt` keeps the
-compliant drives of the undithered calibration, and ``--model gbt`` evaluates it. Run
+The model calibrated is the built-in :func:`toolkit.models.telescope.gbt`, the GBT-like axis
+with the stiff drive chain that the paper's dithered results need
+(docs/guide/gbt-dithered.md); ``--model gbt-soft-drive`` evaluates
+:func:`toolkit.models.telescope.gbt_soft_drive`, the variant with the compliant drives of
+the undithered-only calibration. Run
 ``python -m toolkit.calibration.paper`` to rerun the procedure and print every target with
 the value reached; ``--out FILE.toml`` writes the calibrated values as an axis file on
 the built-in base (tagged ``provenance = "calibrated"``; the package's own files in
@@ -84,7 +85,7 @@ from toolkit.core.signature import keywords
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.dither import Dither
 from toolkit.models.schema import is_built_in, state_names
-from toolkit.models.telescope import TelescopeModel, gbt, gbt_dithered
+from toolkit.models.telescope import TelescopeModel, gbt, gbt_soft_drive
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.simulation.simulator import simulate_batch
 
@@ -366,7 +367,7 @@ def stage_a(base: dict, *, verbose=True) -> dict:
             FreeParameter("rate_integral", values=RATE_INTEGRALS),
             FreeParameter("position_bandwidth", values=POSITION_BANDWIDTHS)]
     try:
-        res = fit(gbt_dithered(**base), free=free, targets=stage_a_targets(),
+        res = fit(gbt(**base), free=free, targets=stage_a_targets(),
                   settings=Settings(**STAGE_A_SETTINGS), verbose=verbose)
     except ValueError:
         raise RuntimeError("stage A: no grid point meets the onset and margin "
@@ -407,7 +408,7 @@ def stage_b(base: dict) -> dict:
     """
     from scipy.optimize import brentq  # scipy.optimize: heavy, only for this stage
 
-    m = gbt_dithered(**base)
+    m = gbt(**base)
     g0 = np.asarray(m.value("mode_elevation_gain"), dtype=float)
     Qu = _mode_signals(m) @ np.diag(g0)
     Qd = _mode_signals(m, dither(amplitude_deg_s=PAPER["dither_amplitude_deg_s"])) \
@@ -482,7 +483,7 @@ def stage_c(base: dict, *, verbose=True) -> dict:
     free = [FreeParameter("truck_stiffness", values=TRUCK_STIFFNESSES),
             FreeParameter("gear_stiffness", values=GEAR_STIFFNESSES)]
     try:
-        res = fit(gbt_dithered(**base), free=free, targets=stage_c_targets(),
+        res = fit(gbt(**base), free=free, targets=stage_c_targets(),
                   settings=Settings(**STAGE_C_SETTINGS), verbose=verbose)
     except ValueError:
         raise RuntimeError("stage C: no grid point meets the dithered targets") from None
@@ -723,9 +724,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m toolkit.calibration.paper", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--check", action="store_true", help="only evaluate the current model")
-    ap.add_argument("--model", choices=("gbt-dithered", "gbt"), default="gbt-dithered",
-                    help="with --check: the model evaluated (default gbt-dithered, the one "
-                    "calibrated; gbt: the built-in model with compliant drives)")
+    ap.add_argument("--model", choices=("gbt", "gbt-soft-drive", "gbt-dithered"),
+                    default="gbt",
+                    help="with --check: the model evaluated (default gbt, the built-in model, "
+                    "the one calibrated; gbt-soft-drive: the variant with compliant drives; "
+                    "gbt-dithered: the old name of gbt)")
     ap.add_argument("--out", metavar="FILE.toml",
                     help="write the calibrated values as an axis file on the built-in base "
                     "(the built-in file itself is never written)")
@@ -740,9 +743,9 @@ def main(argv=None) -> int:
         if args.out:
             write_out(values, out=args.out)
             print(f"written to {args.out}")
-        model = gbt_dithered(**values)
+        model = gbt(**values)
     else:
-        model = gbt_dithered() if args.model == "gbt-dithered" else gbt()
+        model = gbt_soft_drive() if args.model == "gbt-soft-drive" else gbt()
     ev = evaluate(model)
     print("targets:")
     report(ev)

@@ -135,7 +135,7 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     >>> from toolkit.core.units import DEG, MDEG
     >>> d = select_dither(gbt(), rate=0.3 * MDEG)
     >>> d.feasible, d.waveform, f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
-    (True, 'sine', '0.283 deg/s at 30.7 Hz')
+    (True, 'sine', '0.589 deg/s at 83.0 Hz')
     >>> [c.name for c in d.constraints]
     ['breakaway', 'linear_band', 'structure', 'settling', 'delivery', 'sampling']
 

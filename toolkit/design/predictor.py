@@ -180,11 +180,11 @@ class DitherPredictor:
     >>> from toolkit.models.telescope import gbt
     >>> from toolkit.core.units import DEG, MDEG
     >>> p = DitherPredictor(gbt(), rate=0.3 * MDEG, settings=DesignSettings(margin=2.0))
-    >>> ev = p.evaluate([0.1 * DEG, 0.3 * DEG], 30.0)  # one frequency, two amplitudes
+    >>> ev = p.evaluate([0.3 * DEG, 0.8 * DEG], 30.0)  # one frequency, two amplitudes
     >>> ev.cross_elevation_error.shape, ev.feasible.tolist()
     ((1, 2), [[False, True]])
     >>> f"{ev.cross_elevation_error[0, 1] / MDEG:.2g} mdeg"
-    '0.0013 mdeg'
+    '0.2 mdeg'
 
     See Also
     --------

@@ -33,7 +33,7 @@ Examples
 >>> from toolkit.models.telescope import gbt
 >>> d = select_dither(gbt(), rate=0.3 * MDEG, check_need=False)
 >>> f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
-'0.283 deg/s at 30.7 Hz'
+'0.589 deg/s at 83.0 Hz'
 """
 
 from toolkit.design.chart import DesignChart, design_chart

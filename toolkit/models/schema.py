@@ -27,16 +27,17 @@ from toolkit.core.units import MDEG
 
 __all__ = ["SCHEMA", "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
-           "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in", "PLAUSIBLE",
+           "GBT_TOML", "GBT_SOFT_DRIVE_TOML", "BUILT_IN_FILES", "is_built_in", "PLAUSIBLE",
            "plausibility", "needs_unit", "Shown"]
 
 #: the built-in GBT-like model's parameter file
 GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
-#: the GBT-like axis with the stiff drive chain calibrated to the paper's dithered
-#: results too (an axis file on the built-in base; docs/guide/gbt-dithered.md)
-GBT_DITHERED_TOML = GBT_TOML.with_name("gbt_dithered.toml")
+#: the GBT-like axis with the compliant drive chain of the undithered-only calibration,
+#: kept for the study of what sets a dither's error (an axis file on the built-in base;
+#: docs/guide/gbt-dithered.md)
+GBT_SOFT_DRIVE_TOML = GBT_TOML.with_name("gbt_soft_drive.toml")
 #: the package's own model files, never written by the toolkit
-BUILT_IN_FILES = (GBT_TOML, GBT_DITHERED_TOML)
+BUILT_IN_FILES = (GBT_TOML, GBT_SOFT_DRIVE_TOML)
 
 
 @keywords
@@ -167,10 +168,10 @@ PLAUSIBLE: Mapping[str, tuple[float, float, str]] = MappingProxyType({
     "wheel_inertia": (1.0, 1.0e7, "the GBT-like model's is 1.5e5 kg m^2"),
     "motor_inertia": (1.0e-3, 10.0, "one servo motor's rotor, brake and coupling"),
     "gear_ratio": (5.0, 5000.0, "the GBT-like model's is 250"),
-    "gear_stiffness": (1.0e5, 1.0e11, "at the wheel; the GBT-like model's is 1e8 N m/rad"),
+    "gear_stiffness": (1.0e5, 1.0e11, "at the wheel; the GBT-like model's is 4.5e8 N m/rad"),
     "gear_damping": (1.0e-3, 0.3, "drive-chain modes are damped 0.1 % to 30 %"),
-    "truck_stiffness": (1.0e6, 1.0e11, "at the wheel; the GBT-like model's is 5e8 N m/rad, "
-                                       "its stiff-drive variant's 2e10 N m/rad"),
+    "truck_stiffness": (1.0e6, 1.0e11, "at the wheel; the GBT-like model's is 2e10 N m/rad, "
+                                       "its compliant-drive variant's 5e8 N m/rad"),
     "truck_damping": (1.0e-3, 0.3, "wheel-truck modes are damped 0.1 % to 30 %"),
     "mode_frequency": (0.2, 100.0, "locked-rotor modes of large dishes; the GBT's lowest "
                                    "is near 1.2 Hz"),

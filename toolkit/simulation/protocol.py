@@ -19,13 +19,13 @@ comes from runs of :data:`PAPER_RUN`, a frozen :class:`RunProtocol`:
 
 Why no ramp (assumed: the paper does not say, and eq. 8 is a plain sine from t = 0). On
 the three axes studied (:func:`toolkit.studies.ramp.ramp_study`,
-docs/guide/gbt-dithered.md: the built-in GBT-like model, its stiff-drive variant and a
-70-m class axis) the dither switched on at t = 0 leaves the window result nearest the
+docs/guide/gbt-dithered.md: the built-in GBT-like model, its compliant-drive variant and
+a 70-m class axis) the dither switched on at t = 0 leaves the window result nearest the
 stationary one (the same run's maximum over a window 40 s and 80 s later). A ramp-in
 prolongs the start: while the dither is weak the wheels stick, the first breakaway comes
 later and the slow start-up transient of eq. 15 has less time to decay before 35 s. On
-the stiff-drive model at 0.18 deg/s the maximum cross-elevation error over 35-40 s grows
-from 1.28 x its stationary value with no ramp to 2.5 x with a 5 s ramp. The structural
+the built-in model (stiff drives) at 0.18 deg/s the maximum cross-elevation error over
+35-40 s grows from 1.28 x its stationary value with no ramp to 2.5 x with a 5 s ramp. The structural
 ringing an abrupt switch-on could excite is not seen: the elevation error, which the
 modes carry, is within 1 % of its stationary value at every ramp. No ramp leaves the
 window stationary either: the averaged system's slowest pole has not decayed by 35 s

@@ -62,7 +62,7 @@ from toolkit.design.selection import DesignSettings, DitherPredictor
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.averaged import as_loop, averaged_system
-from toolkit.models.telescope import from_toml, gbt, gbt_dithered
+from toolkit.models.telescope import from_toml, gbt, gbt_soft_drive
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.simulation.simulator import simulate_batch
 from toolkit.simulation.steps import resolving_step
@@ -510,7 +510,7 @@ def _overrides(items) -> dict:
 @keywords
 def model_arguments(ap, *, default: str = "gbt") -> None:
     """Add the command-line options that choose an axis model to the parser ``ap``:
-    ``--config FILE.toml``, ``--model {gbt,gbt-dithered}`` (default ``default``) and
+    ``--config FILE.toml``, ``--model {gbt,gbt-soft-drive}`` (default ``default``) and
     ``--set NAME=VALUE`` (repeatable); :func:`model_of` builds the model they name.
 
     Parameters
@@ -526,10 +526,11 @@ def model_arguments(ap, *, default: str = "gbt") -> None:
     """
     ap.add_argument("--config", metavar="FILE.toml",
                     help="an axis file (instead of a built-in model)")
-    ap.add_argument("--model", choices=("gbt", "gbt-dithered"), default=default,
-                    help=f"the built-in model without --config: gbt (compliant drives) or "
-                    f"gbt-dithered (calibrated to the dithered results too); default "
-                    f"{default}")
+    ap.add_argument("--model", choices=("gbt", "gbt-soft-drive", "gbt-dithered"),
+                    default=default,
+                    help=f"the built-in model without --config: gbt (every target of the "
+                    f"paper) or gbt-soft-drive (compliant drives, the undithered-only "
+                    f"calibration; gbt-dithered is the old name of gbt); default {default}")
     ap.add_argument("--set", action="append", metavar="NAME=VALUE",
                     help="override a parameter (SI; a comma-separated list per mode)")
 
@@ -550,7 +551,7 @@ def model_of(args) -> tuple:
     if args.config is not None:
         model = from_toml(args.config)
     else:
-        model = gbt() if args.model == "gbt" else gbt_dithered()
+        model = gbt_soft_drive() if args.model == "gbt-soft-drive" else gbt()
     over = _overrides(args.set)
     return (model.with_values(**over) if over else model), over
 

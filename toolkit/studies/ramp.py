@@ -146,7 +146,7 @@ def ramp_study(model, *, ramps=(0.0, 1.0, 2.0, 5.0), amplitude: float | None = N
 
 
 def main(argv=None) -> int:
-    """``python -m toolkit.studies.ramp [--model gbt|gbt-dithered | --config FILE]
+    """``python -m toolkit.studies.ramp [--model gbt|gbt-soft-drive | --config FILE]
     [--set NAME=VALUE ...] [--amplitude DEG_S ...] [--frequency HZ] [--dt S]``: the ramp
     study (:func:`ramp_study`) as Markdown.
 
@@ -163,7 +163,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m toolkit.studies.ramp",
                                  description="The paper's run with each ramp-in of the "
                                  "dither, against the same run's later windows.")
-    model_arguments(ap, default="gbt-dithered")
+    model_arguments(ap)
     ap.add_argument("--amplitude", type=float, nargs="+", default=[PAPER_RUN.amplitude / DEG],
                     metavar="DEG_S", help="dither amplitudes, deg/s (default 0.18)")
     ap.add_argument("--frequency", type=float, default=PAPER_RUN.frequency, metavar="HZ",

@@ -1,6 +1,6 @@
-"""The GBT-like model calibrated to the dithered results too
-(toolkit.models.telescope.gbt_dithered):
-the design method predicts its dithered errors and validates on it and its variants, and
+"""The built-in GBT-like model, calibrated to the paper's dithered results too
+(toolkit.models.telescope.gbt): the design method predicts its dithered errors and
+validates on it and its variants, and
 its Fig. 8 curve has the paper's shape for the reason the mechanism study gives."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import pytest
 from toolkit.core.units import DEG, MDEG
 from toolkit.design.selection import DesignSettings, select_dither
 from toolkit.design.validation import validate
-from toolkit.models.telescope import gbt_dithered
+from toolkit.models.telescope import gbt
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.studies import mechanism as mech
 
@@ -20,12 +20,12 @@ RATE = 0.3 * MDEG
 
 @pytest.mark.slow
 @pytest.mark.parametrize("overrides", [{}, {"mu": 0.002}])
-def test_design_validates_on_the_stiff_drive_model(overrides):
+def test_design_validates_on_the_built_in_model(overrides):
     """The chosen dither's simulated error within 1.5 x of the sweep's minimum, the
     prediction within 2 x of the simulation, and 10 x below the undithered error (the
     targets of tests/design/test_validation.py), on the calibrated model and on a variant with
     the paper's highest friction coefficient."""
-    m = gbt_dithered(**overrides)
+    m = gbt(**overrides)
     d = select_dither(m, rate=RATE)
     assert d.feasible, d.reason
     v = validate(d, m)
@@ -40,7 +40,7 @@ def test_paper_dither_predicted_and_fig8_shape():
     optimum; above it the simulated error is the linear leakage within 10 % (the rising
     branch), and below it the wheel is held at reversals (> 1 % of the window at
     0.12 deg/s) and the error exceeds the leakage by more than 2 x."""
-    st = mech.mechanism_study(gbt_dithered(), amplitudes=np.array([0.12, 0.18, 0.21, 0.36]) * DEG)
+    st = mech.mechanism_study(gbt(), amplitudes=np.array([0.12, 0.18, 0.21, 0.36]) * DEG)
     x = "cross_elevation_error"
     sim, pred, leak = st.simulated[x], st.design_total, st.leakage[x]
     ratio = pred[1:] / sim[1:]
@@ -60,7 +60,7 @@ def test_design_restricted_to_30_hz_finds_the_fig8_optimum():
     0.195 deg/s), and predicts its max cross-elevation error within 2 x of the
     simulation there (measured 1.20 x); the sweep is that of the calibration's target,
     0.09-0.45 deg/s in steps of 0.015 deg/s (the optimum's resolution)."""
-    m = gbt_dithered()
+    m = gbt()
     d = select_dither(m, rate=PAPER_RUN.rate,
                       settings=DesignSettings(frequencies=(PAPER_RUN.frequency,),
                                               transient_time=PAPER_RUN.transient_time))
