@@ -79,8 +79,9 @@ class DesignSettings:
         :data:`toolkit.simulation.protocol.PAPER_RUN`, switches the dither on at t = 0 and its
         window
         starts at 35 s; the 5 s less is a margin on the start-up remainder. With 35 s one
-        GBT variant, ``gbt(mu=0.002)``, gets an amplitude whose simulated error is 1.505 x
-        the sweep's minimum, at the default simulator step: docs/guide/gbt-dithered.md).
+        GBT variant, ``gbt_soft_drive(mu=0.002)``, gets an amplitude whose simulated error
+        is 1.505 x the sweep's minimum, at the default simulator step:
+        docs/guide/gbt-dithered.md).
     start_error : float, optional
         Cross-elevation error (rad, >= 0) the dither has to remove when it comes on.
         Default: the error at the first breakaway from rest, from linear analysis (on the

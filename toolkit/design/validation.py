@@ -270,7 +270,8 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     change within a step as reaching zero (eq. 5-7): at each of the dither's velocity
     reversals the wheel may then be held for one step, depending on where in the step
     the reversal falls. At 1 ms and 30 Hz (33 steps per period) these one-step sticks
-    add a slow, erratic error that is an artefact of the step: on the GBT model at 0.3
+    add a slow, erratic error that is an artefact of the step: on the GBT-like model with
+    compliant drives (:func:`~toolkit.models.telescope.gbt_soft_drive`) at 0.3
     mdeg/s and 0.28 deg/s, 30.7 Hz, the maximum cross-elevation error over 35-40 s was
     2.80, 2.13, 1.14 and 1.10 udeg at dt = 1, 0.5, 0.25 and 0.1 ms, against 1.09 udeg
     predicted. When a whole number of steps nearly fits one dither period, the reversals
@@ -279,8 +280,8 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     same case gave 5.24 udeg, against 1.18 and 1.22 udeg at 166.8 and 320.04 steps per
     period. The default step therefore resolves the period with about 320 steps and a
     golden-ratio fraction (320.618), so that the reversals sample every position in
-    their steps evenly; with 160.618 steps (0.203 ms) one of seven GBT variants
-    (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
+    their steps evenly; with 160.618 steps (0.203 ms) one of seven variants of that
+    model (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
     x).
     """
     _check_design(design)

@@ -3,7 +3,7 @@
 The paper [1]_ rests on a model of the Green Bank Telescope (GBT) azimuth servo that it
 never publishes. This module builds a representative one from published GBT facts, from
 Gawronski's standard antenna servo [2]_ and from assumptions stated parameter by
-parameter; five free parameters are calibrated (:mod:`toolkit.calibration.paper`) so that the
+parameter; six free parameters are calibrated (:mod:`toolkit.calibration.paper`) so that the
 paper's headline numbers come out of the reference simulator. The parameters live in
 ``toolkit/models/data/gbt.toml``; :func:`from_toml` loads a user's model of the same schema.
 

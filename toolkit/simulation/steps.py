@@ -30,10 +30,11 @@ Measured (max cross-elevation error over 35-40 s of a 40 s run from rest at 0.3 
 the dither designed by :func:`toolkit.design.selection.select_dither`, ramp 5 s; ``N`` steps per
 dither period):
 
-- GBT-like model, 0.2833 deg/s at 30.70 Hz (``a / v_s`` = 25.6, so rule 1 decides):
+- GBT-like model with compliant drives (:func:`toolkit.models.telescope.gbt_soft_drive`),
+  0.2833 deg/s at 30.70 Hz (``a / v_s`` = 25.6, so rule 1 decides):
   4.006, 2.239, 1.661, 1.214, 1.080 and 1.069 udeg at N = 32.6 (1 ms), 65.1, 130.3,
   160.6, 320.6 (the default, 0.1016 ms) and 1282.5; predicted 1.091 udeg.
-- The GBT model with a 2.7e6 kg moving mass on a 19.8 m track, 0.0706 deg/s at
+- That model with a 2.7e6 kg moving mass on a 19.8 m track, 0.0706 deg/s at
   32.67 Hz (``a / v_s`` = 8.9, rule 1): 0.668, 0.336, 0.229, 0.163, 0.146, 0.154,
   0.155 and 0.102 udeg at N = 30.6 (1 ms), 61.2, 80.6, 160.6, 320.6 (default), 640.6,
   1282.5 and 2560.6. At the last the step, 0.012 ms, is shorter than the time the
