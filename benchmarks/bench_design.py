@@ -93,6 +93,7 @@ class FeasibleSet:
             raise RuntimeError("the design has no feasible point in its own ranges")
         self.frequency_range = (float(freqs[rows].min()), float(freqs[rows].max()))
         self.map_frequencies = int(rows.sum())
+        self._feasible_freqs = freqs[rows]
         self._amps: dict[float, tuple[float, float]] = {}
 
     def amplitude_range(self, f: float) -> tuple[float, float]:
@@ -111,7 +112,11 @@ class FeasibleSet:
         """The points of an ``nf x na`` sweep of the set (each checked feasible)."""
         pts = []
         for f in _grid(*self.frequency_range, nf):
-            f = float(f)
+            # the set need not be connected in frequency (a drive mode can exclude a
+            # band): each grid frequency snaps to the nearest fine one with a feasible
+            # amplitude
+            ff = self._feasible_freqs
+            f = float(ff[np.argmin(np.abs(np.log(ff / f)))])
             amps = _grid(*self.amplitude_range(f), na)
             if not self.feasible(f, amps).all():
                 raise RuntimeError(f"a sweep point at {f:g} Hz is outside the feasible set")

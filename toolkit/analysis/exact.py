@@ -37,8 +37,8 @@ _KMAX = 12  # longest cycle searched, in zero-velocity events per period
 #: a repeat of the zero-velocity states within this fraction of their scale starts an
 #: early shooting (the detection proper wants 1e-6): its cycle is kept when it is stable
 #: and the next period of the plain iteration approaches it by at least half the way its
-#: largest multiplier says; on the GBT model at 0.3 mdeg/s (multiplier -0.586) this saves
-#: about 13 periods of plain iteration
+#: largest multiplier says; on the GBT-like axis with compliant drives at 0.3 mdeg/s (multiplier
+#: -0.586) this saves about 13 periods of plain iteration
 _EARLY_SHOT = 1e-3
 _EARLY_ITERATIONS = 6  #: Newton steps an early shooting may take (quadratic near a cycle)
 _EARLY_TRIES = 2  #: early shootings per analysis, at most
