@@ -10,8 +10,9 @@ from toolkit.core.units import ARCSEC, MDEG
 from toolkit.friction.karnopp import Karnopp
 from toolkit.simulation.simulator import simulate
 
-#: a 45-m class axis on the built-in base: lighter, smaller track, stiffer gears, a
-#: faster rate loop; its file gives mu = 0.0015 and a = 1.25 (the base's)
+#: a 45-m class axis on the built-in base: lighter, smaller track, softer gears, a
+#: faster rate loop, its own compliant drive chain and servo corners (those of
+#: docs/examples/logs/axis-45m.toml); its file gives mu = 0.0015 and a = 1.25 (the base's)
 AXIS_45M = """name = "45-m azimuth"
 base = "gbt"
 [parameters]
@@ -19,6 +20,10 @@ moving_mass = "1.2e6 kg"
 track_radius = "12.5 m"
 gear_stiffness = "5e4 kN m/rad"
 rate_bandwidth = "1.2 Hz"
+truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
+mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
 """
 
 #: the friction the logs are made with (the fit is not told)
