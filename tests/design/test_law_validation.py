@@ -82,13 +82,13 @@ def test_gbt_design_under_every_law(model, design):
     assert res.cycling[s] and res.quenched[s]
     # a Stribeck speed far above the slip rates: the friction hardly drops at breakaway
     assert not res.cycling[by["Stribeck vs=10 mm/s"]]
-    for nm in ("LuGre z=1 um", "LuGre z=5 um"):  # the dither slides these contacts
-        j = by[nm]
-        assert res.wheel_amplitude > SLIDE_MARGIN * res.sliding_amplitude[j]
-        assert 0.5 <= res.prediction_ratio[j] <= 2.0
-    j20 = by["LuGre z=20 um"]  # only about at the sliding amplitude: the error grows
-    assert res.wheel_amplitude < SLIDE_MARGIN * res.sliding_amplitude[j20]
-    assert res.max_xel[j20] > 3 * res.max_xel[by["LuGre z=5 um"]]
+    j1 = by["LuGre z=1 um"]  # the dither slides this contact: the prediction holds
+    assert res.wheel_amplitude > SLIDE_MARGIN * res.sliding_amplitude[j1]
+    assert 0.5 <= res.prediction_ratio[j1] <= 2.0
+    for nm in ("LuGre z=5 um", "LuGre z=20 um"):  # at 83 Hz only about at (5 um) or below
+        j = by[nm]  # (20 um) the sliding amplitude: the contact deflects, the error grows
+        assert res.wheel_amplitude < SLIDE_MARGIN * res.sliding_amplitude[j]
+        assert res.max_xel[j] > 3 * res.max_xel[j1]
     assert "Karnopp" in res.table()
 
 
@@ -98,10 +98,9 @@ def test_gbt_design_for_a_compliant_contact(model, design):
     assert d2.feasible and d2.amplitude > design.amplitude
     both = check_laws(d2, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))
     old = check_laws(design, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))
-    # measured here (15-20 s of 20 s runs, the dither switched on at t = 0): 6.43 udeg
-    # against 31.7 udeg, the sliding contact settles sooner; by 35-40 s of the paper's
-    # run both have settled and the redesign's larger leakage leaves more (2.84 against
-    # 2.55 udeg, docs/guide/friction-laws.md)
+    # over 15-20 s of 20 s runs (the dither switched on at t = 0) the sliding contact
+    # settles sooner; by 35-40 s of the paper's run both have settled and the redesign's
+    # larger leakage leaves more (18.5 against 9.37 udeg, docs/guide/friction-laws.md)
     assert both.max_xel[0] < 0.7 * old.max_xel[0]
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from tests.example_axes import AXIS_70M
 from toolkit.core.units import DEG, MDEG
-from toolkit.models.telescope import from_toml
+from toolkit.models.telescope import from_toml, gbt_soft_drive
 from toolkit.studies import mechanism as mech
 
 
@@ -79,14 +79,16 @@ def test_bad_input_named():
 
 
 @pytest.mark.slow
-def test_gbt_fig8_branches(model):
-    """On the GBT-like model: below the quench residual sticking and the slowed start
+def test_gbt_fig8_branches():
+    """On the GBT-like model with compliant drives (gbt_soft_drive, the guide's study of
+    what sets a dither's error; the built-in model's curve is checked in
+    tests/models/test_gbt_dither.py): below the quench residual sticking and the slowed start
     (eq. 15) dominate (at 0.12 deg/s the error is over 50 x the leakage, the wheel held
     > 1 % of the window and the averaged system's start-up remainder alone exceeds 10 x
     the leakage); well above the optimum (0.36 deg/s) the error is the leakage within
     10 %, and at the optimum (0.18 deg/s) the leakage plus a start-up remainder of the
     order of the averaged system's (0.3 udeg on 0.75): between 1 and 1.5 x the leakage."""
-    st = mech.mechanism_study(model, amplitudes=np.array([0.12, 0.18, 0.36]) * DEG)
+    st = mech.mechanism_study(gbt_soft_drive(), amplitudes=np.array([0.12, 0.18, 0.36]) * DEG)
     x = "cross_elevation_error"
     assert st.simulated[x][0] > 50 * st.leakage[x][0]
     assert st.stuck_fraction[0] > 0.01
