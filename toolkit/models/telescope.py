@@ -673,8 +673,8 @@ def gbt_soft_drive(**overrides) -> TelescopeModel:
 
     Its truck attachment (5e8 N m/rad) and gears (1e8 N m/rad) are compliant enough for
     the local wheel-truck mode to lie near 20 Hz, below the 30 Hz dither: the dither
-    moves the wheels and barely the dish, and its dithered errors are about a hundred
-    times below the paper's 0.08 and 0.014 mdeg, while the undithered targets are met.
+    moves the wheels and barely the dish, and its dithered errors are 20 to 100 times
+    below the paper's 0.08 and 0.014 mdeg, while the undithered targets are met.
     Kept for the study of what sets the error a dither leaves
     (``python -m toolkit.studies.mechanism --model gbt-soft-drive``,
     docs/guide/gbt-dithered.md); everything else uses :func:`gbt`. The parameters are
