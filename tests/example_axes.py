@@ -3,8 +3,9 @@
 Both give their own drive chain and servo (truck stiffness, loop corners, elevation
 coupling): their behaviour is theirs, not the built-in GBT-like model's calibration."""
 
-#: the compliant drive chain and servo both axes share, not the built-in model's
-_DRIVES = """truck_stiffness = "5e8 N m/rad"
+#: the compliant drive chain and servo these axes share (and other tests' axes on the
+#: built-in base that keep their own), not the built-in model's
+OWN_DRIVES = """truck_stiffness = "5e8 N m/rad"
 rate_integral = "0.08 Hz"
 position_bandwidth = "0.18 Hz"
 mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
@@ -19,7 +20,7 @@ moving_mass = "2.7e6 kg"
 track_radius = { value = "19.8 m", provenance = "measured", source = "site drawing" }
 gear_stiffness = "8e4 kN m/rad"
 sample_rate = "200 Hz"
-""" + _DRIVES
+""" + OWN_DRIVES
 
 
 #: a 34-m class axis (light, fast servo) that slides steadily at 0.3 mdeg/s and
@@ -31,4 +32,4 @@ moving_mass = "3.0e5 kg"
 track_radius = "7.6 m"
 gear_stiffness = "2e4 kN m/rad"
 sample_rate = "100 Hz"
-""" + _DRIVES
+""" + OWN_DRIVES

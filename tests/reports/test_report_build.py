@@ -263,7 +263,9 @@ def test_limit_cycle_is_compared_over_one_settled_orbit(quick):
     sixth of the period on this model) must not be taken for the period."""
     _, text, _ = quick
     flat = _flat(text)
-    m = re.search(r"The exact period differs from the settled simulation.s by "
+    # (without its first word: a figure placed at the page's end may split the sentence
+    # in the extracted text)
+    m = re.search(r"exact period differs from the settled simulation.s by "
                   r"([-+]?[\d.]+) %", flat)
     assert m, "the exact-vs-simulated period error is not printed"
     assert abs(float(m.group(1))) < 2.0

@@ -34,13 +34,14 @@ from reports import friction_model
 from reports.build import Options, build
 from reports.context import PAPER, Context
 from reports.snippets import negligible, window_stats
+from tests.example_axes import OWN_DRIVES
 from toolkit.core.units import DEG, MDEG, display_units
 
 pytestmark = pytest.mark.slow
 
 #: axes of this test's own (not tests/example_axes.py): a 64-m and a 20-m class axis on
 #: the built-in base, with servos fast enough for a dither, and the 20-m one with a slow
-#: controller
+#: controller; both with their own compliant drive chain and servo (OWN_DRIVES)
 AXIS_64M = """name = "64-m azimuth"
 base = "gbt"
 [parameters]
@@ -48,7 +49,7 @@ moving_mass = "2.5e6 kg"
 track_radius = "18 m"
 gear_stiffness = "6e4 kN m/rad"
 sample_rate = "500 Hz"
-"""
+""" + OWN_DRIVES
 AXIS_20M = """name = "20-m azimuth"
 base = "gbt"
 [parameters]
@@ -56,7 +57,7 @@ moving_mass = "1.5e5 kg"
 track_radius = "6 m"
 gear_stiffness = "1e4 kN m/rad"
 sample_rate = "400 Hz"
-"""
+""" + OWN_DRIVES
 AXIS_20M_SLOW = AXIS_20M.replace('"20-m azimuth"', '"20-m azimuth, 150 Hz servo"').replace(
     '"400 Hz"', '"150 Hz"')
 
