@@ -280,7 +280,7 @@ def _no_model(args):
 
 def test_step_too_long_for_the_model_names_dt(capsys):
     status, out, err = run_main(["simulate", "--dt", "1s"], capsys)
-    assert_usage_error(status, out, err, "--dt", "fastest mode", "0.01175 s")
+    assert_usage_error(status, out, err, "--dt", "fastest mode", "0.003344 s")
 
 
 def test_a_bug_is_a_program_failure_not_bad_input(capsys, monkeypatch):
