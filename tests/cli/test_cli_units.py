@@ -15,6 +15,7 @@ from toolkit.cli import simulate
 from toolkit.core.units import ARCSEC, MDEG, display_units
 from toolkit.studies import sweeps as sw
 
+#: the 70-m axis of the own-axis guide (with its own drive chain and servo)
 AXIS = """name = "70-m azimuth"
 base = "gbt"
 [parameters]
@@ -25,6 +26,9 @@ azimuth_inertia = "1.1e9 kg m^2"
 wheel_inertia = "6e4 kg m^2"
 gear_stiffness = "8e4 kN m/rad"
 truck_stiffness = "3e5 kN m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
+mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
 sample_rate = "200 Hz"
 """
 SHORT = ["--rate", "0.2mdeg/s", "--duration", "10s", "--window", "5s", "10s"]
