@@ -24,6 +24,7 @@ from toolkit.design.selection import design_chart, select_dither
 from toolkit.design.validation import Validation
 from toolkit.friction import CoulombFriction
 from toolkit.friction.karnopp import Karnopp
+from toolkit.identification.fit import Identification
 from toolkit.models.examples import pid_mass, relay_plant, two_mass
 from toolkit.simulation.simulator import simulate, simulate_batch
 from toolkit.studies.sweeps import Robustness, Table
@@ -39,6 +40,21 @@ def bare_design():
     Tc = 1e8
     law = Karnopp(Tc, 1.25 * Tc, 0.67 * MDEG / 50)
     return two_mass_plant(), law
+
+
+def _budget():
+    """An error budget as ``dither simulate`` gives one (built directly: a simulated
+    budget takes runs of several seconds)."""
+    from toolkit.models.budget import SOURCES, BudgetPart, ErrorBudget
+
+    parts = {src: BudgetPart(source=src, included=src != "quantisation",
+                             rms_simulated=None if src == "quantisation" else 1e-7 * (i + 1),
+                             max_simulated=None if src == "quantisation" else 3e-7 * (i + 1),
+                             rms_predicted=1.1e-7 * (i + 1) if src in ("dither", "wind")
+                             else None, note=f"{src} as a difference of runs")
+             for i, src in enumerate(SOURCES)}
+    return ErrorBudget(output="cross_elevation_error", window=(35.0, 40.0), parts=parts,
+                       total_rms=5e-7, total_max=1.4e-6)
 
 
 def _results(bare_design):
@@ -97,6 +113,8 @@ def _results(bare_design):
         path = Path(tmp) / "axis70.toml"
         path.write_text(AXIS_70M)
         axis = from_toml(path)
+    path_70m = Path(tempfile.mkdtemp()) / "axis70.toml"  # the sampled servo's run
+    path_70m.write_text(AXIS_70M)
     pred = DitherPredictor(plant, law, rate=RATE, settings=DesignSettings(sample_rate=1000.0))
     fit = FitResult(values={"mu": 0.0015, "vc": 0.67 * MDEG, "mode_damping": [0.01, 0.02]},
                     model=None, targets=[], before=[], after=[], cost=0.1, evaluations=12)
@@ -152,6 +170,16 @@ def _results(bare_design):
             harmonic=k * 1e-8, design_transient=k * 1e-6, design_total=k * 1.1e-5,
             averaged_transient={"cross_elevation_error": k * 1e-6, "elevation_error": k * 0},
             undithered={"cross_elevation_error": 1e-5, "elevation_error": 3e-6}),
+        "Identification": Identification(
+            model=axis, logs=(), values={"mu": 0.0019, "a": None},
+            intervals={"mu": (0.00189, 0.00191), "a": None},
+            errors={"mu": {"jacobian": 1e-5, "bootstrap": 1e-4, "ratio": 2e-5, "step": 1e-4,
+                           "resolution": 1e-3}, "a": None},
+            correlation=None, identified={"mu": True, "a": False}, Ts=2.2e4, Tc=1.9e4,
+            runs=900, dt=5e-4),
+        "ErrorBudget": _budget(),
+        "ServoResult": from_toml(path_70m, controller="sampled", sample_rate=250.0,
+                                 computation_delay=1 / 250).track(RATE, duration=0.5, dt=1e-4),
         "Evaluation": Evaluation(
             pp_mdeg=1.4, xel_max_mdeg=0.7, el_max_mdeg=0.19, stuck_fraction={0.3: 0.5},
             amplitudes=np.array(AMPLITUDES_DEG_S), xel_max_dither_mdeg=k, el_max_dither_mdeg=k,
@@ -170,7 +198,8 @@ def results(bare_design):
 #: friction laws, settings, parameters, matrices (their dataclass repr is one line)
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
-               "Relaxation", "RunProtocol", "Loop", "Segment"}
+               "Relaxation", "RunProtocol", "Loop", "Segment", "AxisLog", "Replay",
+               "BudgetPart", "Mechanics", "SampledController"}
 
 
 def _public_dataclasses() -> dict[str, type]:

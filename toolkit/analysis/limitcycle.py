@@ -47,12 +47,14 @@ import numpy as np
 from toolkit.analysis.exact import ORBIT_SAMPLES, predict_exact
 from toolkit.analysis.harmonic import predict_df
 from toolkit.analysis.loops import (
+    REALISATIONS,
     check_friction_resolved,
     check_loop_resolved,
     flip_friction_input,
     friction_levels,
     loop_from_plant,
     loop_name,
+    modal_loop,
     model_parts,
     shared_loops,
     with_rate,
@@ -74,7 +76,8 @@ __all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle",
 @single_blas
 def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method="exact",
                         x0=None, max_events=400, grid_step=None, max_phase_time=None,
-                        samples=ORBIT_SAMPLES, omega=None, band=0.0, feedback=-1):
+                        samples=ORBIT_SAMPLES, omega=None, band=0.0, feedback=-1,
+                        realisation="given"):
     """Predict the friction limit cycle of a linear loop with constant exogenous inputs.
 
     Parameters
@@ -86,10 +89,15 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         each method covers). Other inputs are exogenous. A model with ``.plant``
         and ``.friction`` (``toolkit.models.telescope.gbt()``) may be given instead, with
         ``friction`` omitted.
-    friction : Karnopp or CoulombFriction
+    friction : Karnopp, Stribeck or CoulombFriction
         The law: Coulomb level ``Tc`` (N m) and stiction ``Ts`` (N m, ``Ts = Tc`` when
         absent, which makes it a relay). The band ``vc`` of a Karnopp law is not used:
-        the exact method is the continuous limit ``vc -> 0``.
+        the exact method is the continuous limit ``vc -> 0``. A Stribeck law is treated
+        whole by both methods: the exact method integrates its slips on the curve with
+        the viscous term (:mod:`toolkit.analysis.curve`, exponent ``delta >= 1``), the
+        describing function is the curve's. A LuGre law: the exact method shoots on
+        the smooth flow of the loop and the bristle (:mod:`toolkit.analysis.bristle`);
+        the describing function refuses it (ParameterError).
     rate : float, optional
         The tracking rate, rad/s (> 0), for the plant's input ``rate`` (a telescope
         tracking, e.g. ``5.2e-6``); the same as ``inputs={"rate": rate}``, which it may
@@ -138,6 +146,15 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         ``+F(v)`` (a plant that subtracts the friction itself, or a positive-feedback
         loop); the analysis then flips the sign of that input, and every number is that
         of the plant as given.
+    realisation : {"given", "modal"}
+        The coordinates the exact method works in. "given" (default): the plant's own,
+        balanced by a diagonal scaling in powers of two. "modal": the loop's real modal
+        form with each mode balanced (:func:`toolkit.analysis.loops.modal_loop`), which
+        the transfer function fixes: the period, peak-to-peak values and multipliers of
+        a realisation under a dense, ill-conditioned similarity transform then agree
+        with those of a well-conditioned one far more closely (docs/guide/limit-cycles.md
+        gives the measured figures). A loop with repeated modes keeps the given form,
+        with a note.
 
     Returns
     -------
@@ -227,9 +244,15 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
     plant, friction = model_parts(plant, friction)
     if feedback == 1:
         plant = flip_friction_input(plant)
-    Tc, Ts = friction_levels(friction)
+    curve = _curve_law(friction, method)
+    hysteresis = _relay_hysteresis(friction, method)
+    Tc, Ts = (friction.b, friction.b) if hysteresis else friction_levels(friction)
     loop = loop_from_plant(plant, inputs=with_rate(inputs, rate=rate))
     check_loop_resolved(loop, Tc=Tc)
+    realisation = check.choice("realisation", realisation, REALISATIONS)
+    realisation_note = None
+    if realisation == "modal" and method == "exact":
+        loop, realisation_note = modal_loop(loop)
     if omega is not None:
         omega = np.sort(check.finite_array("omega", omega, positive_=True).ravel())
         if omega.size < 10:
@@ -248,7 +271,7 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
             raise check.ParameterError(
                 "x0", f"x0 must have {loop.n} entries (the plant's states), got "
                       f"{x0.size}")
-        x0 = x0 / loop.scale  # into the balanced coordinates
+        x0 = loop.from_plant(x0)  # into the loop's coordinates
     max_events = check.integer("max_events", max_events, minimum=10)
     if grid_step is not None:
         grid_step = check.positive("grid_step", grid_step)
@@ -256,6 +279,18 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
         max_phase_time = check.positive("max_phase_time", max_phase_time)
     if samples is not None:
         samples = check.integer("samples", samples, minimum=100)
+    if hysteresis and not (isinstance(band, int | float) and band == 0):
+        raise check.ParameterError(
+            "band", f"band must be 0 for a relay with hysteresis (it switches at -+c, "
+                    f"there is no stick band), got {band!r}")
+    if isinstance(friction, LuGre):
+        from toolkit.analysis.bristle import predict_bristle
+
+        if band != 0.0:
+            raise check.ParameterError(
+                "band", f"band must be 0 for a LuGre law (it has no stick band: its "
+                        f"bristle state is integrated), got {band!r}")
+        return _named(predict_bristle(loop, law=friction, x0=x0, samples=samples), name)
     if isinstance(band, str):
         check.choice("band", band, ("law",))
         band = getattr(friction, "vc", None)
@@ -263,9 +298,55 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
             raise check.ParameterError(
                 "band", "band='law' needs a friction law with a band vc (Karnopp)")
     band = check.nonnegative("band", band)
-    return _named(predict_exact(loop, Tc=Tc, Ts=Ts, x0=x0, max_events=max_events,
-                                grid_step=grid_step, max_phase_time=max_phase_time,
-                                samples=samples, band=band), name)
+    result = predict_exact(loop, Tc=Tc, Ts=Ts, x0=x0, max_events=max_events,
+                           grid_step=grid_step, max_phase_time=max_phase_time,
+                           samples=samples, band=band, law=curve, hysteresis=hysteresis)
+    if realisation_note is not None:
+        result.notes = (*result.notes, realisation_note)
+    return _named(result, name)
+
+
+def _relay_hysteresis(friction, method):
+    """The hysteresis half-width of a relay with hysteresis (0.0 for any other law); the
+    relay elements that a method cannot treat are refused by name."""
+    name = type(friction).__name__
+    if name not in ("RelayHysteresis", "DeadZoneRelay"):
+        return 0.0
+    # the elements subclass python-control's class: imported only when one is given
+    from toolkit.friction.elements import DeadZoneRelay, RelayHysteresis
+
+    if isinstance(friction, DeadZoneRelay):
+        raise check.ParameterError(
+            "friction", f"friction: method={method!r} does not treat a relay with a dead zone "
+                        f"({friction!r}: a third, zero-output phase); use its describing "
+                        f"function with control.describing_function_response")
+    if isinstance(friction, RelayHysteresis) and method == "df":
+        raise check.ParameterError(
+            "friction", f"friction: method='df' does not treat a relay with hysteresis "
+                        f"({friction!r}; its bias-plus-sinusoid describing function is not "
+                        f"implemented); use method='exact' or its describing function with "
+                        f"control.describing_function_response")
+    return float(friction.c) if isinstance(friction, RelayHysteresis) else 0.0
+
+
+def _curve_law(friction, method):
+    """The Stribeck law whose curve the exact method integrates (None for a law whose
+    slips are Coulomb friction); a law that a method cannot treat is refused by name."""
+    if isinstance(friction, LuGre) and method == "df":
+        raise check.ParameterError(
+            "friction",
+            f"friction: method={method!r} does not treat the LuGre law (its bristle "
+            f"deflection is a state of the friction, which a static describing function "
+            f"does not have); got {friction!r}. Use method='exact' (shooting on the smooth "
+            f"flow of the loop and the bristle), or the describing function of its static "
+            f"steady-state characteristic friction.stribeck")
+    if isinstance(friction, Stribeck) and method == "exact":
+        from toolkit.analysis.curve import check_curve_law
+
+        if friction.Ts == friction.Tc and friction.sigma2 == 0.0:
+            return None  # the curve is the constant Tc: the paper's law exactly
+        return check_curve_law(friction, method=method)
+    return None
 
 
 def _named(result: LimitCycle, name: str) -> LimitCycle:

@@ -157,10 +157,11 @@ def add_select(sub) -> None:
                    metavar="N", help="controller samples per dither period (default 10)")
     p.add_argument("--margin", type=number(lo=1.0), metavar="M",
                    help="design margin: factor >= 1 on the breakaway bound (default "
-                   "toolkit.design.selection.MARGIN, 1.5)")
-    p.add_argument("--min-delivery", type=number(lo=0.0), default=0.1, metavar="R",
+                   "toolkit.design.selection.MARGIN, 1; the amplitude margin on the "
+                   "quench is quench_margin)")
+    p.add_argument("--min-delivery", type=number(lo=0.0), default=None, metavar="R",
                    help="smallest delivery of the dither to the wheel, relative to the "
-                   "lowest admissible frequencies (default 0.1)")
+                   "lowest admissible frequencies (default 0.03)")
     max_memory_option(p)
     units_option(p)
     p.set_defaults(func=cmd_select)
@@ -210,7 +211,8 @@ def add_simulate(sub) -> None:
     p.add_argument("--ramp", type=quantity("time", minimum="nonnegative"), default=0.0,
                    metavar="T", help="ramp-in time of the dither, e.g. 2s (default 0s)")
     p.add_argument("--seed", type=number(lo=0, integer=True), default=0,
-                   help="seed of a gaussian dither (default 0)")
+                   help="seed of a gaussian dither, the rate-sensor noise and the wind "
+                        "(default 0)")
     p.add_argument("--start", choices=("rest", "steady"), default="rest",
                    help="initial state: at rest on the commanded angle (default, as in "
                    "the paper) or in steady sliding")

@@ -62,7 +62,7 @@ def check_dithered(Tc, d0, waveform) -> tuple[float, float, str]:
     waveform : str
         One of :data:`WAVEFORMS`.
     """
-    return check.positive("Tc", Tc), check.positive("d0", d0), _waveform(waveform)
+    return check.magnitude("Tc", Tc), check.positive("d0", d0), _waveform(waveform)
 
 
 def _out(arr):
@@ -257,7 +257,7 @@ def coulomb_describing_function(A, Tc):
     :func:`theory.describing.coulomb_describing_function`.
     """
     A = check.finite_array("A", A, nonneg=True)
-    Tc = check.positive("Tc", Tc)
+    Tc = check.magnitude("Tc", Tc)
     return _out(gen.describing_function_coulomb(A, Tc))
 
 
@@ -385,7 +385,7 @@ def bias_describing_function(A, B, Tc):
     """
     A = check.finite_array("A", A, nonneg=True)
     B = check.finite_array("B", B)
-    Tc = check.positive("Tc", Tc)
+    Tc = check.magnitude("Tc", Tc)
     A, B = np.broadcast_arrays(A, B)
     n_a = gen.bias_describing_function_amplitude(A, B, Tc)
     n_b = gen.bias_describing_function_bias(A, B, Tc)
@@ -517,8 +517,8 @@ def dithered_bias_describing_function(A, B, Tc, d0, *, waveform="sine"):
 
 # ------------------------------------------------------------ reversal without sticking
 def _coulomb_and_stiction(Tc, Ts) -> tuple[float, float]:
-    Tc = check.positive("Tc", Tc)
-    Ts = check.positive("Ts", Ts)
+    Tc = check.magnitude("Tc", Tc)
+    Ts = check.magnitude("Ts", Ts)
     if Ts < Tc:
         raise check.ParameterError(
             "Ts", f"Ts must be >= Tc (paper eq. 3, Ts = a Tc with a >= 1), got "

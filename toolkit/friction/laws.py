@@ -61,8 +61,8 @@ GBT_STRIBECK_SPEED = 1e-3
 
 
 def _common(Tc, Ts, vs, delta, sigma2):
-    Tc = check.positive("Tc", Tc)
-    Ts = check.positive("Ts", Ts)
+    Tc = check.magnitude("Tc", Tc)
+    Ts = check.magnitude("Ts", Ts)
     if Ts < Tc:
         raise check.ParameterError("Ts", f"Ts must be >= Tc (stiction at least Coulomb), got "
                                          f"Ts={Ts!r} < Tc={Tc!r}")

@@ -86,6 +86,7 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
     COORDINATE_NAMES,
     COORDINATES,
     DESCRIPTIONS,
+    FULL_SCHEMA,
     GBT_TOML,
     PROVENANCES,
     SCHEMA,
@@ -93,6 +94,7 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
     Shown,
     check_modes,
     check_value,
+    default_parameter,
     needs_unit,
     plausibility,
 )
@@ -143,10 +145,21 @@ _SI = {
     "rad": ("rad", (1,), "an angle (rad, deg, mdeg, arcsec)"),
     "Hz": ("Hz", (0,), "a frequency in cycles per second (Hz, kHz)"),
     "N m": ("N*m", (0,), "a torque (N m, kN m, lbf ft, lbf in)"),
+    "m/s": ("m/s", (0,), "a speed (m/s, km/h, knot)"),
+    "m^2": ("m**2", (0,), "an area (m^2, ft^2)"),
+    "s": ("s", (0,), "a time (s, ms, us) or a number of samples (\"1 sample\")"),
+    "rad/s/Hz^0.5": ("rad/s", (1,), "a rate noise density, an angular rate per square root "
+                     "of Hz (\"2e-4 deg/s/sqrt(Hz)\", \"1e-5 rad/s/rtHz\")"),
 }
 
+# the ways a rate noise density may write "per square root of hertz"
+_PER_ROOT_HZ = re.compile(r"\s*/\s*(sqrt\(\s*Hz\s*\)|rtHz|Hz\s*\^\s*0?\.5|Hz\s*\*\*\s*0?\.5)\s*$")
+# a number of samples (computation_delay)
+_SAMPLES = re.compile(r"^\s*([0-9]+(?:\.0*)?)\s*samples?\s*$")
+
 #: units shown by `config check` and the template (SI ones except angles)
-_DISPLAY = {"rad/s": ("mdeg/s", UNITS["mdeg/s"][1]), "rad": ("deg", UNITS["deg"][1])}
+_DISPLAY = {"rad/s": ("mdeg/s", UNITS["mdeg/s"][1]), "rad": ("deg", UNITS["deg"][1]),
+            "rad/s/Hz^0.5": ("deg/s/sqrt(Hz)", UNITS["deg"][1])}
 
 
 @keywords
@@ -181,7 +194,12 @@ def format_value(value, si_unit: str) -> str:
     display_unit : the unit shown.
     quantity_in_si : the way back, from text with a unit to SI.
     """
+    if isinstance(value, str):  # controller
+        return value
     unit, factor = display_unit(si_unit)
+    if si_unit == "rad" and not isinstance(value, tuple | list) and \
+            0.0 < abs(value) < 0.01 * UNITS["deg"][1]:
+        unit, factor = "arcsec", UNITS["arcsec"][1]  # an encoder's resolution, say
     if isinstance(value, tuple | list):
         body = "[" + ", ".join(f"{v / factor:.6g}" for v in value) + "]"
     else:
@@ -212,7 +230,9 @@ def _finite(key: str, value: float, text) -> float:
 def _example(si_unit: str) -> str:
     return {"kg": "2.7e6 kg", "m/s^2": "9.81 m/s^2", "m": "19.8 m", "1": "0.0015",
             "rad/s": "0.67 mdeg/s", "kg m^2": "4e9 kg m^2", "N m/rad": "8e4 kN m/rad",
-            "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m"}[si_unit]
+            "rad": "45 deg", "Hz": "200 Hz", "N m": "1400 N m", "s": "4 ms",
+            "rad/s/Hz^0.5": "2e-4 deg/s/sqrt(Hz)", "m/s": "12 m/s",
+            "m^2": "7850 m^2"}[si_unit]
 
 
 @keywords
@@ -270,7 +290,13 @@ def _value(key: str, raw, unit: str | None):
     """A parameter's value (scalar or per-mode list) in SI, validated by the schema, and
     the unit it was written in (:class:`toolkit.models.schema.Shown`, one per entry of a
     list) for the messages about it."""
-    si_unit, kind = SCHEMA[key]
+    si_unit, kind = FULL_SCHEMA[key]
+    if kind in ("controller", "wind_spectrum", "path"):
+        if unit not in (None, "text"):
+            raise ParameterError(key, f"{key}: takes no unit, got unit = {unit!r}")
+        return check_value(key, raw), Shown("", 1.0)
+    if si_unit == "rad/s/Hz^0.5":
+        raw, unit = _per_root_hz(key, raw, unit)
     if isinstance(raw, list):
         if not kind.startswith("*"):
             raise ParameterError(key, f"{key} = {raw!r}: takes one value, not a list")
@@ -294,6 +320,8 @@ def _value(key: str, raw, unit: str | None):
 
 #: units a bare angle or angular rate may have been meant in, for the refusal's example
 _BARE_EXAMPLES = {"rad": (("deg", "degrees"), ("rad", "radians")),
+                  "rad/s/Hz^0.5": (("deg/s/sqrt(Hz)", "degrees per second per root hertz"),
+                                   ("rad/s/sqrt(Hz)", "radians per second per root hertz")),
                   "rad/s": (("mdeg/s", "millidegrees per second"),
                             ("deg/s", "degrees per second"), ("rad/s", "radians per second"))}
 
@@ -316,7 +344,12 @@ def _refuse_bare(key: str, name: str, raw, unit: str | None) -> None:
         written = text = f"{raw!r}"
     else:
         return
-    si_unit = SCHEMA[key][0]
+    try:
+        if float(text) == 0.0:
+            return  # zero is zero in every unit of the dimension (no source, no offset)
+    except ValueError:
+        pass
+    si_unit = FULL_SCHEMA[key][0]
     examples = " or ".join(f'"{text} {u}" ({what})'
                            for u, what in _BARE_EXAMPLES.get(si_unit, ((si_unit, si_unit),)))
     what = _SI[si_unit][2] if si_unit in _SI else f"a quantity in {si_unit}"
@@ -337,6 +370,44 @@ def _shown(name: str, raw, unit: str | None, si_unit: str) -> Shown:
     return Shown(tail, quantity_in_si(name, 1.0, tail, si_unit))
 
 
+def _per_root_hz(key: str, raw, unit: str | None):
+    """A rate noise density's number and unit with the "per root hertz" taken off (the
+    rest is read as an angular rate); a plain number is in rad/s/sqrt(Hz)."""
+    if isinstance(raw, str) and unit is None:
+        m = _PER_ROOT_HZ.search(raw)
+        if not m:
+            raise ParameterError(key, f"{key} = {raw!r}: expected {_SI['rad/s/Hz^0.5'][2]}")
+        return raw[:m.start()].strip(), None
+    if unit is not None and unit.strip() != "rad/s/Hz^0.5":
+        m = _PER_ROOT_HZ.search(unit)
+        if not m:
+            raise ParameterError(key, f"{key}: unit {unit!r}: expected "
+                                      f"{_SI['rad/s/Hz^0.5'][2]}")
+        return raw, unit[:m.start()].strip()
+    return raw, None
+
+
+def _series_path(par: Parameter, folder: Path) -> Parameter:
+    """``wind_series`` resolved against the axis file's folder ("" stays "": no series;
+    the model reads the file when it is built, :func:`toolkit.models.servo.check_wind`)."""
+    if not par.value:
+        return par
+    path = (folder / par.value).resolve()
+    return Parameter(str(path), par.unit, par.coordinate, par.provenance, par.note,
+                     origin=par.origin, given=par.given)
+
+
+def _delay_samples(params: dict) -> None:
+    """A ``computation_delay`` written as a number of samples, in seconds at the
+    file's ``sample_rate`` (the value is stored in s)."""
+    par = params.get("computation_delay")
+    if par is None or par.unit != "sample":
+        return
+    seconds = par.value / params["sample_rate"].value
+    params["computation_delay"] = Parameter(seconds, "s", par.coordinate, par.provenance,
+                                            par.note, origin=par.origin, given=par.given)
+
+
 def _given_text(raw, unit: str | None) -> str:
     if isinstance(raw, list):
         return "[" + ", ".join(_given_text(r, None) for r in raw) + "]" + (
@@ -348,7 +419,7 @@ def _given_text(raw, unit: str | None) -> str:
 
 def _entry(key: str, entry, origin: str, *, legacy: bool):
     """One parameter of a file -> toolkit.models.schema.Parameter."""
-    si_unit = SCHEMA[key][0]
+    si_unit = FULL_SCHEMA[key][0]
     if isinstance(entry, Mapping):
         extra = sorted(set(entry) - set(_ENTRY_KEYS))
         if extra:
@@ -377,8 +448,12 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
             raise ParameterError(key, f"{key} must be a table with value, unit, coordinate and "
                              f"provenance, got {entry!r}")
         raw, unit, provenance, notes = entry, None, "assumed", []
-    value, shown = _value(key, raw, unit)
     note = "; ".join(notes) if notes else f"set in {origin}"
+    if key == "computation_delay" and isinstance(raw, str) and _SAMPLES.match(raw):
+        count = float(_SAMPLES.match(raw).group(1))  # converted to s by _delay_samples
+        return Parameter(count, "sample", COORDINATES[key], provenance, note, origin=origin,
+                         given=raw), Shown("sample", 1.0)
+    value, shown = _value(key, raw, unit)
     return Parameter(value, si_unit, COORDINATES[key], provenance, note, origin=origin,
                      given=_given_text(raw, unit)), shown
 
@@ -515,7 +590,7 @@ def _load(path, chain: tuple[str, ...], ignored: frozenset) -> tuple[str, dict, 
     unknown = sorted(set(table) - set(_TOP_KEYS))
     if unknown:
         k = unknown[0]
-        hint = " (parameters go under [parameters])" if k in SCHEMA else ""
+        hint = " (parameters go under [parameters])" if k in FULL_SCHEMA else ""
         raise ParameterError(k, f"unknown key {k!r} at the top level{hint}; allowed: "
                          f"{', '.join(_TOP_KEYS)}")
     body = table.get("parameters", {})
@@ -525,11 +600,14 @@ def _load(path, chain: tuple[str, ...], ignored: frozenset) -> tuple[str, dict, 
     ignored = ignored | _ignored(table, label)
     params = _inherited(table["base"], p, chain, name, ignored) if "base" in table else {}
     shown = {}
-    for k in SCHEMA:
+    for k in FULL_SCHEMA:
         if k in body:
             params[k], shown[k] = _entry(k, body[k], label, legacy=False)
     _refuse_missing(params)
-    params = {k: params[k] for k in SCHEMA}
+    params = {k: params.get(k) or default_parameter(k) for k in FULL_SCHEMA}
+    _delay_samples(params)
+    if "wind_series" in body:
+        params["wind_series"] = _series_path(params["wind_series"], p.parent)
     check_modes(params)
     _warn_implausible({k: params[k] for k in shown}, shown, label, ignored)
     return name.strip(), params, description
@@ -568,7 +646,7 @@ def _warn_implausible(params: Mapping, shown: Mapping, label: str, ignored) -> N
     the range of real telescope axes (:data:`toolkit.models.schema.PLAUSIBLE`), unless the
     file (or one based on it) lists its key in ``[plausibility] ignore``."""
     for k, par in params.items():
-        if k in ignored:
+        if k in ignored or k not in shown:  # a default the file does not set
             continue
         why = plausibility(k, par.value, shown=shown[k])
         if why:
@@ -578,10 +656,10 @@ def _warn_implausible(params: Mapping, shown: Mapping, label: str, ignored) -> N
 
 
 def _refuse_stray(body: Mapping) -> None:
-    stray = sorted(k for k in body if k not in SCHEMA)
+    stray = sorted(k for k in body if k not in FULL_SCHEMA)
     if stray:
         raise ParameterError(
-            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(SCHEMA)}")
+            stray[0], f"unknown parameter {stray[0]!r}; allowed: {', '.join(FULL_SCHEMA)}")
 
 
 def _refuse_missing(params: Mapping) -> None:
@@ -599,8 +677,9 @@ def _legacy_params(table: Mapping, label: str) -> tuple[dict, dict]:
                                                          "plausibility")}
     _refuse_stray(body)
     _refuse_missing(body)
-    entries = {k: _entry(k, body[k], label, legacy=True) for k in SCHEMA}
-    params = {k: e[0] for k, e in entries.items()}
+    entries = {k: _entry(k, body[k], label, legacy=True) for k in FULL_SCHEMA if k in body}
+    params = {k: entries[k][0] if k in entries else default_parameter(k) for k in FULL_SCHEMA}
+    _delay_samples(params)
     check_modes(params)
     return params, {k: e[1] for k, e in entries.items()}
 
