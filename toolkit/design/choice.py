@@ -152,7 +152,7 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     >>> from toolkit.core.units import DEG, MDEG
     >>> d = select_dither(gbt(), rate=0.3 * MDEG)
     >>> d.feasible, d.waveform, f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
-    (True, 'sine', '0.786 deg/s at 41.9 Hz')
+    (True, 'sine', '0.988 deg/s at 94.0 Hz')
     >>> [c.name for c in d.constraints]
     ['breakaway', 'quench', 'linear_band', 'structure', 'settling', 'delivery', 'drive',
      'sampling']
@@ -184,9 +184,10 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
 
 #: Another waveform replaces the sine only when its predicted error is this many times
 #: smaller: the accuracy study (docs/guide/design-accuracy.md) checked the sine only,
-#: and under the drive limit on the GBT model (with ``min_delivery=0.02``) a square wave
-#: predicted at 0.224 udeg (0.976 deg/s at 47.4 Hz) simulated at 54.1 udeg, where the
-#: sine's 0.261 udeg predicted simulated at 0.549 udeg
+#: and under the drive limit on the compliant-drive GBT variant (``gbt_soft_drive()``,
+#: with ``min_delivery=0.02``) a square wave predicted at 0.224 udeg (0.976 deg/s at
+#: 47.4 Hz) simulated at 54.1 udeg, where the sine's 0.261 udeg predicted simulated at
+#: 0.549 udeg
 WAVEFORM_TIE = 1.5
 
 #: The design's promise, which it cannot check without the reference simulator: the

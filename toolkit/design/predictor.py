@@ -184,7 +184,7 @@ class DitherPredictor:
     >>> ev.cross_elevation_error.shape, ev.feasible.tolist()
     ((1, 2), [[False, True]])
     >>> f"{ev.cross_elevation_error[0, 1] / MDEG:.2g} mdeg"
-    '0.0011 mdeg'
+    '0.2 mdeg'
 
     See Also
     --------

@@ -33,7 +33,7 @@ Examples
 >>> from toolkit.models.telescope import gbt
 >>> d = select_dither(gbt(), rate=0.3 * MDEG, check_need=False)
 >>> f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
-'0.786 deg/s at 41.9 Hz'
+'0.988 deg/s at 94.0 Hz'
 """
 
 from toolkit.design.chart import DesignChart, design_chart

@@ -49,7 +49,8 @@ STRIBECK_QUENCH_MARGIN = 1.22
 
 #: Default weight of the predicted start-up remainder in the error the design minimises
 #: (``DesignSettings.transient_weight``): near the knee of the error curve the
-#: simulated remainder was up to 3 times the predicted one (the GBT model at 41.9 Hz,
+#: simulated remainder was up to 3 times the predicted one (the compliant-drive GBT
+#: variant, :func:`~toolkit.models.telescope.gbt_soft_drive`, at 41.9 Hz,
 #: docs/guide/design-accuracy.md), while the leakage was predicted within 20 %; the
 #: choice minimises ``leakage + 3 x remainder`` so that it stays off the knee. The
 #: design's predicted error stays ``leakage + remainder``.
@@ -120,10 +121,11 @@ class DesignSettings:
         the dither frequency compared with the lowest admissible frequencies (default
         0.03, about -30 dB, calibrated; 0.1 before the accuracy study of
         docs/guide/design-accuracy.md, where the simulated error kept falling past it
-        on the GBT model: 0.45 udeg at 35.7 Hz, delivery 0.06, against 0.90 udeg at
-        30.7 Hz; at 0.02 the 100-m axis of that study met its target against the free
-        grid, 1.37 x instead of 1.6 x, but the GBT model's prediction at the chosen
-        point fell to 0.475 of the simulated, below the validation's 1/2).
+        on the compliant-drive GBT variant (``gbt_soft_drive()``): 0.45 udeg at
+        35.7 Hz, delivery 0.06, against 0.90 udeg at 30.7 Hz; at 0.02 the 100-m axis
+        of that study met its target against the free grid, 1.37 x instead of 1.6 x,
+        but that variant's prediction at the chosen point fell to 0.475 of the
+        simulated, below the validation's 1/2).
     max_amplitude : float or None
         Largest commanded dither amplitude, rad/s, > 0 (default :data:`MAX_AMPLITUDE`,
         1 deg/s, assumed; the ``"drive"`` constraint); None: no bound.

@@ -324,13 +324,13 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     x).
 
     *Minimum.* For the same reason the simulated error changes erratically from one
-    amplitude to the next (on the GBT model up to 46 % between amplitudes 0.01 deg/s
-    apart), and a sweep's minimum depends on its grid. With ``refine`` the sweep is
-    refined by that many amplitudes between the neighbours of its minimum;
-    ``sweep_minimum`` is the smallest over both, ``coarse_minimum`` the sweep's own and
+    amplitude to the next (on the compliant-drive GBT variant up to 46 % between
+    amplitudes 0.01 deg/s apart), and a sweep's minimum depends on its grid. With
+    ``refine`` the sweep is refined by that many amplitudes between the neighbours of
+    its minimum; ``sweep_minimum`` is the smallest over both, ``coarse_minimum`` the sweep's own and
     ``minimum_spread`` the relative range of the error over the refined bracket.
-    Measured with ``refine=6`` (24 runs instead of 18, 17.5 s on one core): on the GBT
-    model at 0.3 mdeg/s the sweep's minimum of 0.809 udeg at 0.238 deg/s becomes
+    Measured with ``refine=6`` (24 runs instead of 18, 17.5 s on one core): on that
+    variant at 0.3 mdeg/s the sweep's minimum of 0.809 udeg at 0.238 deg/s becomes
     0.743 udeg at 0.211 deg/s (spread 0.48; the chosen point's ratio 1.30 becomes 1.41);
     with mu = 0.002 it falls from 1.05 to 0.866 udeg (spread 2.3), and the chosen
     point's ratio rises from 1.32 to 1.60, beyond the 1.5 x target that the sweep's own
