@@ -82,17 +82,16 @@ def test_gbt_design_under_every_law(model, design):
     assert res.cycling[s] and res.quenched[s]
     # a Stribeck speed far above the slip rates: the friction hardly drops at breakaway
     assert not res.cycling[by["Stribeck vs=10 mm/s"]]
-    j1 = by["LuGre z=1 um"]  # the dither slides this contact
-    assert res.wheel_amplitude > SLIDE_MARGIN * res.sliding_amplitude[j1]
-    assert 0.5 <= res.prediction_ratio[j1] <= 2.0
-    # the 41.9 Hz design slides the 5 um contact only 2 x (measured 2.2 x), the 20 um
-    # one about at its sliding amplitude: below the slide margin the error grows
-    # (measured 0.55, 1.47 and 17.8 udeg for 1, 5 and 20 um)
-    j5, j20 = by["LuGre z=5 um"], by["LuGre z=20 um"]
-    assert res.wheel_amplitude < SLIDE_MARGIN * res.sliding_amplitude[j5]
-    assert res.max_xel[j5] > 2 * res.max_xel[j1]
-    assert res.wheel_amplitude < SLIDE_MARGIN * res.sliding_amplitude[j20]
-    assert res.max_xel[j20] > 3 * res.max_xel[j5]
+    j1 = by["LuGre z=1 um"]  # the dither slides this contact (measured 4.3 x its
+    assert res.wheel_amplitude > SLIDE_MARGIN * res.sliding_amplitude[j1]  # sliding
+    assert 0.5 <= res.prediction_ratio[j1] <= 2.0  # amplitude; prediction 0.514 x)
+    # at 94 Hz the design moves the 5 um contact below (0.86 x) and the 20 um one well
+    # below (0.21 x) its sliding amplitude: the contact deflects and the error grows
+    # (measured 2.06, 22.5 and 29.4 udeg for 1, 5 and 20 um)
+    for nm in ("LuGre z=5 um", "LuGre z=20 um"):
+        j = by[nm]
+        assert res.wheel_amplitude < SLIDE_MARGIN * res.sliding_amplitude[j]
+        assert res.max_xel[j] > 3 * res.max_xel[j1]
     assert "Karnopp" in res.table()
 
 
@@ -106,8 +105,8 @@ def test_gbt_design_for_a_compliant_contact(model, design):
     both = check_laws(d2, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))
     old = check_laws(design, model, laws={"LuGre": law}, duration=20.0, window=(15.0, 20.0))
     # over 15-20 s of 20 s runs (the dither switched on at t = 0) the sliding contact
-    # settles sooner; by 35-40 s of the paper's run both have settled and the redesign's
-    # larger leakage leaves more (18.5 against 9.37 udeg, docs/guide/friction-laws.md)
+    # settles sooner; over 35-40 s of the paper's run the redesign (20.2 deg/s at
+    # 100 Hz) leaves 11.5 against 29.4 udeg (docs/guide/friction-laws.md)
     assert both.max_xel[0] < 0.7 * old.max_xel[0]
 
 

@@ -56,9 +56,9 @@ def test_paper_dither_predicted_and_fig8_shape():
 @pytest.mark.slow
 def test_design_restricted_to_30_hz_finds_the_fig8_optimum():
     """The design held to the paper's 30 Hz chooses an amplitude within 1.5 x of the
-    simulated Fig. 8 optimum of the paper's protocol (measured 0.231 deg/s against
+    simulated Fig. 8 optimum of the paper's protocol (measured 0.221 deg/s against
     0.195 deg/s), and predicts its max cross-elevation error within 2 x of the
-    simulation there (measured 1.20 x); the sweep is that of the calibration's target,
+    simulation there (measured 0.98 x); the sweep is that of the calibration's target,
     0.09-0.45 deg/s in steps of 0.015 deg/s (the optimum's resolution)."""
     m = gbt()
     d = select_dither(m, rate=PAPER_RUN.rate,
