@@ -81,7 +81,7 @@ def test_paper_dither_errors_of_the_built_in_model(ev_quick):
 @pytest.mark.slow
 def test_compliant_drive_variant_leaks_far_less():
     """The compliant drives of gbt_soft_drive() isolate the dish: with the paper's dither
-    it leaves over 20 x less than the paper's 0.08 mdeg (docs/guide/gbt-dithered.md),
+    it leaves over 20 x less than the paper's 0.08 mdeg (docs/guide/dither-error.md),
     while it keeps the undithered targets (1.4 mdeg peak-to-peak within 30 %)."""
     e = calibrate.evaluate(gbt_soft_drive(), dither_sweep=False)
     assert e.xel_018_mdeg < 0.08 / 20

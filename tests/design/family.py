@@ -135,6 +135,9 @@ AXIS_70M_200HZ = _axis("70-m azimuth, 200 Hz servo", """
 moving_mass = "2.7e6 kg"
 track_radius = "19.8 m"
 gear_stiffness = "8e4 kN m/rad"
+truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
 sample_rate = "200 Hz"
 """, _modes([1.0, 1.6, 2.8, 5.5], [0.02] * 4, [0.5, 0.2, 0.1, 0.05],
             [0.1, 0.1, 0.05, 0.02], [1.5, -1.0, 0.8, 2.0], [1.9, 3.1, -1.9, 0.6]))
@@ -159,12 +162,19 @@ sample_rate = "400 Hz"
 """, _modes([2.0, 3.5, 6.0], [0.02] * 3, [0.5, 0.2, 0.1], [0.1, 0.05, 0.02],
             [1.3, -0.9, 1.1], [1.4, 2.0, -0.9]))
 
-#: 100-m class with a 500 Hz controller and the paper's high friction corner
+#: 100-m class with a 500 Hz controller and the paper's high friction corner; the
+#: compliant drive chain and servo of the GBT-like variant gbt_soft_drive(), not the
+#: built-in model's stiff one
 AXIS_100M_500HZ = _axis("100-m azimuth, 500 Hz servo", """
 mu = 0.002
 a = 1.3
 sample_rate = "500 Hz"
 rate_bandwidth = "0.6 Hz"
+gear_stiffness = "1e8 N m/rad"
+truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
+mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
 """, "")
 
 #: 25-m class, 1 kHz, stiff drive chain and a 15 Hz structure

@@ -80,8 +80,12 @@ def test_budget_conflict_on_a_non_gbt_plant():
 def test_feasible_design_says_what_binds_and_applies_the_margin(model, design):
     assert design.settings.margin == MARGIN
     br = next(c for c in design.constraints if c.name == "breakaway")
-    # the GBT optimum lies inside the region: nothing binds, the reason names the nearest
-    assert design.binding == () and "nearest:" in design.reason
+    # on the built-in model the drive limit binds, and the reason says so; with the
+    # paper's highest friction coefficient the optimum lies inside the region: nothing
+    # binds, and the reason names the nearest constraint
+    assert design.binding == ("drive",) and "binds: drive" in design.reason
+    inside = select_dither(gbt(mu=0.002), rate=RATE, check_need=False)
+    assert inside.binding == () and "nearest:" in inside.reason
     assert br.value >= br.bound and br.unit == "N m"
     # a margin above the optimum's breakaway ratio pushes the choice onto that edge
     ratio = br.value / (br.bound / MARGIN)

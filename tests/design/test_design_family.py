@@ -56,17 +56,20 @@ def test_every_member_gets_a_feasible_design_inside_its_constraints():
 
 
 def test_the_drive_limit_bounds_the_amplitude_and_only_it():
-    """Without the drive limit and the delivery bound the GBT-like design runs off to
-    the sampling limit with a dither of tens of deg/s (the simulated error keeps falling
-    there); the drive limit alone holds it at 1 deg/s or below."""
-    from toolkit.models.telescope import gbt
+    """Without the drive limit and the delivery bound the design runs off to the
+    sampling limit, where the simulated error keeps falling: with a dither of over
+    5 deg/s on the compliant-drive GBT variant (measured 14.9 deg/s) and above the
+    limit on the built-in model (1.45 deg/s); the drive limit alone holds each at
+    1 deg/s or below."""
+    from toolkit.models.telescope import gbt, gbt_soft_drive
 
-    free = select_dither(gbt(), rate=0.3 * MDEG, check_need=False, max_amplitude=None,
-                         min_delivery=0.0)
-    held = select_dither(gbt(), rate=0.3 * MDEG, check_need=False, min_delivery=0.0)
-    assert free.amplitude > 5 * DEG and "drive" not in [c.name for c in free.constraints]
-    assert free.frequency == pytest.approx(100.0)  # sample_rate / samples_per_period
-    assert held.amplitude <= 1.0 * DEG
+    for model, least in ((gbt_soft_drive(), 5 * DEG), (gbt(), 1 * DEG)):
+        free = select_dither(model, rate=0.3 * MDEG, check_need=False, max_amplitude=None,
+                             min_delivery=0.0)
+        held = select_dither(model, rate=0.3 * MDEG, check_need=False, min_delivery=0.0)
+        assert free.amplitude > least and "drive" not in [c.name for c in free.constraints]
+        assert free.frequency == pytest.approx(100.0)  # sample_rate / samples_per_period
+        assert held.amplitude <= 1.0 * DEG
 
 
 @pytest.mark.slow

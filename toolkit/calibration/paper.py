@@ -2,7 +2,7 @@
 
 The model calibrated is the built-in :func:`toolkit.models.telescope.gbt`, the GBT-like axis
 with the stiff drive chain that the paper's dithered results need
-(docs/guide/gbt-dithered.md); ``--model gbt-soft-drive`` evaluates
+(docs/guide/dither-error.md); ``--model gbt-soft-drive`` evaluates
 :func:`toolkit.models.telescope.gbt_soft_drive`, the variant with the compliant drives of
 the undithered-only calibration. Run
 ``python -m toolkit.calibration.paper`` to rerun the procedure and print every target with

@@ -36,7 +36,7 @@ __all__ = ["SCHEMA", "SERVO_SCHEMA", "FULL_SCHEMA", "OPTIONAL", "CONTROLLERS",
 GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
 #: the GBT-like axis with the compliant drive chain of the undithered-only calibration,
 #: kept for the study of what sets a dither's error (an axis file on the built-in base;
-#: docs/guide/gbt-dithered.md)
+#: docs/guide/dither-error.md)
 GBT_SOFT_DRIVE_TOML = GBT_TOML.with_name("gbt_soft_drive.toml")
 #: the package's own model files, never written by the toolkit
 BUILT_IN_FILES = (GBT_TOML, GBT_SOFT_DRIVE_TOML)

@@ -81,7 +81,7 @@ Assumptions and readings, each also stated in the parameter file:
   shakes the motors against the gear compliance (the motors-against-axis mode near
   26 Hz), the rest reaches the wheels, which the stiff truck attachment (local mode near
   75 Hz) holds to the dish, so a small part of the dither leaks to the beam: the error
-  the paper's dither leaves (docs/guide/gbt-dithered.md; :func:`gbt_soft_drive` is the
+  the paper's dither leaves (docs/guide/dither-error.md; :func:`gbt_soft_drive` is the
   compliant variant whose dish barely moves).
 - No controller sampling in the closed loop of :attr:`plant`: the loops are
   continuous; ``sample_rate`` (assumed 1 kHz) bounds the dither frequency a design may
@@ -691,7 +691,7 @@ def gbt(**overrides) -> TelescopeModel:
     dithered: the stick-slip amplitude and onset, the undithered elevation error, the
     Fig. 8 optimum near 0.18 deg/s and the errors the paper's 30 Hz dither leaves; its
     stiff drive chain (truck attachment and gears) brings the dish into the dither's path
-    (docs/guide/gbt-dithered.md). ``toolkit/models/data/gbt.toml`` holds the parameters;
+    (docs/guide/dither-error.md). ``toolkit/models/data/gbt.toml`` holds the parameters;
     an axis file's ``base = "gbt"`` starts from them.
 
     Parameters
@@ -731,7 +731,7 @@ def gbt_soft_drive(**overrides) -> TelescopeModel:
     below the paper's 0.08 and 0.014 mdeg, while the undithered targets are met.
     Kept for the study of what sets the error a dither leaves
     (``python -m toolkit.studies.mechanism --model gbt-soft-drive``,
-    docs/guide/gbt-dithered.md); everything else uses :func:`gbt`. The parameters are
+    docs/guide/dither-error.md); everything else uses :func:`gbt`. The parameters are
     ``toolkit/models/data/gbt_soft_drive.toml``, an axis file on the built-in base.
 
     Parameters

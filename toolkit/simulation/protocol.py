@@ -19,7 +19,7 @@ comes from runs of :data:`PAPER_RUN`, a frozen :class:`RunProtocol`:
 
 Why no ramp (assumed: the paper does not say, and eq. 8 is a plain sine from t = 0). On
 the three axes studied (:func:`toolkit.studies.ramp.ramp_study`,
-docs/guide/gbt-dithered.md: the built-in GBT-like model, its compliant-drive variant and
+docs/guide/dither-error.md: the built-in GBT-like model, its compliant-drive variant and
 a 70-m class axis) the dither switched on at t = 0 leaves the window result nearest the
 stationary one (the same run's maximum over a window 40 s and 80 s later). A ramp-in
 prolongs the start: while the dither is weak the wheels stick, the first breakaway comes
@@ -34,7 +34,7 @@ design's prediction includes it, :attr:`RunProtocol.transient_time`, which
 :func:`toolkit.design.validation.validate` uses). The design's own default
 ``transient_time`` stays 30 s, 5 s short of this protocol's: with 35 s one GBT variant's
 design misses its validation target by 0.3 %, through an artefact of the default step
-during the start-up (docs/guide/gbt-dithered.md).
+during the start-up (docs/guide/dither-error.md).
 
 References
 ----------
