@@ -731,8 +731,10 @@ def gbt_soft_drive(**overrides) -> TelescopeModel:
     below the paper's 0.08 and 0.014 mdeg, while the undithered targets are met.
     Kept for the study of what sets the error a dither leaves
     (``python -m toolkit.studies.mechanism --model gbt-soft-drive``,
-    docs/guide/dither-error.md); everything else uses :func:`gbt`. The parameters are
-    ``toolkit/models/data/gbt_soft_drive.toml``, an axis file on the built-in base.
+    docs/guide/dither-error.md) and as one of the reference axes of the design's accuracy
+    study (docs/guide/design-accuracy.md); everything else uses :func:`gbt`. The
+    parameters are ``toolkit/models/data/gbt_soft_drive.toml``, an axis file on the
+    built-in base.
 
     Parameters
     ----------

@@ -47,8 +47,14 @@ dither period):
   would have been simulated ten times too coarsely. Over 15-20 s of a 20 s run (ramp
   2 s) the default step gives 21.09 udeg against 19.66 udeg at a quarter of it.
 
+- The built-in GBT-like model (:func:`toolkit.models.telescope.gbt`, stiff drives),
+  0.988 deg/s at 93.97 Hz (``a / v_s`` = 19, rule 1): 1.300, 1.352, 1.874 and
+  1.926 udeg at N = 320.6 (default), 641.2, 1282.5 and 2565; without the ramp (the
+  paper's run) 1.036, 1.028, 1.293 and 1.186 udeg: here the default resolves the
+  error to about 25 %, not 10 %.
+
 The tests (tests/simulation/test_steps.py) hold the default to within 10 % of a quarter of it on
-the GBT model and the two-mass axis.
+the compliant-drive GBT variant and the two-mass axis.
 """
 
 from __future__ import annotations
