@@ -153,7 +153,7 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     >>> d = select_dither(gbt(), rate=0.3 * MDEG)
     >>> d.feasible, d.waveform, f"{d.amplitude / DEG:.3f} deg/s at {d.frequency:.1f} Hz"
     (True, 'sine', '0.988 deg/s at 94.0 Hz')
-    >>> [c.name for c in d.constraints]
+    >>> [c.name for c in d.constraints]  # doctest: +NORMALIZE_WHITESPACE
     ['breakaway', 'quench', 'linear_band', 'structure', 'settling', 'delivery', 'drive',
      'sampling']
 
