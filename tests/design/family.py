@@ -22,7 +22,7 @@ from pathlib import Path
 
 from toolkit.core.units import MDEG
 from toolkit.friction.laws import lugre_gbt_like, stribeck_gbt_like
-from toolkit.models.telescope import from_toml, gbt, gbt_dithered
+from toolkit.models.telescope import from_toml, gbt, gbt_soft_drive
 
 __all__ = ["Member", "FAMILY", "REFERENCE", "member", "build"]
 
@@ -135,6 +135,9 @@ AXIS_70M_200HZ = _axis("70-m azimuth, 200 Hz servo", """
 moving_mass = "2.7e6 kg"
 track_radius = "19.8 m"
 gear_stiffness = "8e4 kN m/rad"
+truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
 sample_rate = "200 Hz"
 """, _modes([1.0, 1.6, 2.8, 5.5], [0.02] * 4, [0.5, 0.2, 0.1, 0.05],
             [0.1, 0.1, 0.05, 0.02], [1.5, -1.0, 0.8, 2.0], [1.9, 3.1, -1.9, 0.6]))
@@ -159,12 +162,19 @@ sample_rate = "400 Hz"
 """, _modes([2.0, 3.5, 6.0], [0.02] * 3, [0.5, 0.2, 0.1], [0.1, 0.05, 0.02],
             [1.3, -0.9, 1.1], [1.4, 2.0, -0.9]))
 
-#: 100-m class with a 500 Hz controller and the paper's high friction corner
+#: 100-m class with a 500 Hz controller and the paper's high friction corner; the
+#: compliant drive chain and servo of the GBT-like variant gbt_soft_drive(), not the
+#: built-in model's stiff one
 AXIS_100M_500HZ = _axis("100-m azimuth, 500 Hz servo", """
 mu = 0.002
 a = 1.3
 sample_rate = "500 Hz"
 rate_bandwidth = "0.6 Hz"
+gear_stiffness = "1e8 N m/rad"
+truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
+mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
 """, "")
 
 #: 25-m class, 1 kHz, stiff drive chain and a 15 Hz structure
@@ -221,15 +231,15 @@ FAMILY = (
 )
 
 #: the built-in models, for comparison
-REFERENCE = ("gbt", "gbt-stiff")
+REFERENCE = ("gbt", "gbt-soft-drive")
 
 
 def member(key: str) -> Member:
     """The member named ``key`` (a :data:`FAMILY` key or one of :data:`REFERENCE`)."""
     if key == "gbt":
         return Member("gbt", "", "karnopp", 0.3 * MDEG)
-    if key == "gbt-stiff":
-        return Member("gbt-stiff", "", "karnopp", 0.3 * MDEG)
+    if key == "gbt-soft-drive":
+        return Member("gbt-soft-drive", "", "karnopp", 0.3 * MDEG)
     for m in FAMILY:
         if m.key == key:
             return m
@@ -242,8 +252,8 @@ def build(key: str):
     m = member(key)
     if key == "gbt":
         model = gbt()
-    elif key == "gbt-stiff":
-        model = gbt_dithered()
+    elif key == "gbt-soft-drive":
+        model = gbt_soft_drive()
     else:
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / "axis.toml"

@@ -34,13 +34,14 @@ from reports import friction_model
 from reports.build import Options, build
 from reports.context import PAPER, Context
 from reports.snippets import negligible, window_stats
+from tests.example_axes import OWN_DRIVES
 from toolkit.core.units import DEG, MDEG, display_units
 
 pytestmark = pytest.mark.slow
 
 #: axes of this test's own (not tests/example_axes.py): a 64-m and a 20-m class axis on
 #: the built-in base, with servos fast enough for a dither, and the 20-m one with a slow
-#: controller
+#: controller; both with their own compliant drive chain and servo (OWN_DRIVES)
 AXIS_64M = """name = "64-m azimuth"
 base = "gbt"
 [parameters]
@@ -48,7 +49,7 @@ moving_mass = "2.5e6 kg"
 track_radius = "18 m"
 gear_stiffness = "6e4 kN m/rad"
 sample_rate = "500 Hz"
-"""
+""" + OWN_DRIVES
 AXIS_20M = """name = "20-m azimuth"
 base = "gbt"
 [parameters]
@@ -56,7 +57,7 @@ moving_mass = "1.5e5 kg"
 track_radius = "6 m"
 gear_stiffness = "1e4 kN m/rad"
 sample_rate = "400 Hz"
-"""
+""" + OWN_DRIVES
 AXIS_20M_SLOW = AXIS_20M.replace('"20-m azimuth"', '"20-m azimuth, 150 Hz servo"').replace(
     '"400 Hz"', '"150 Hz"')
 
@@ -81,7 +82,7 @@ LAYOUT = (0.2, 1e-3 * MDEG)
 
 #: the paper's telescope and dither, which only the paper's case may name
 PAPER_TEXT = ("GBT", "Green Bank", "0.18 deg/s", "30 Hz dither", "33 steps", "(paper: ",
-              "paper, no dither", "paper's dither", "stiff drives", "gbt_")
+              "paper, no dither", "paper's dither", "stiff drive", "gbt_")
 
 
 def _text(pdf) -> str:
@@ -174,9 +175,8 @@ def _held(ctx) -> set:
         _harvest([d, dt_on, 1.0 / (dt_on * d.frequency), 1.0 / (ctx.dt * d.frequency),
                   ctx.validation, ctx.robustness, friction_model._checks(ctx)], vals)
     if ctx.paper_case:
-        runs += [ctx.run_paper, ctx.stiff_run_off, ctx.stiff_run_paper]
-        _harvest([PAPER, ctx.dither_dt(ctx.run_paper_dither),
-                  ctx.dither_dt(ctx.run_paper_dither, ctx.stiff_model)], vals)
+        runs += [ctx.run_paper]
+        _harvest([PAPER, ctx.dither_dt(ctx.run_paper_dither)], vals)
     for res in runs:
         _harvest(window_stats(res, ctx), vals)
     _harvest(ctx.error_budget, vals)  # the error-budget section's table
@@ -279,7 +279,7 @@ def test_no_text_of_the_papers_telescope_outside_its_case(documents, case):
 def test_the_papers_case_sets_its_numbers_beside_the_models(documents):
     _, text, ctx, _, _ = documents["built-in"]
     assert ctx.paper_case
-    assert "paper: 1.4 mdeg" in text and "0.18 deg/s" in text and "stiff drives" in text
+    assert "paper: 1.4 mdeg" in text and "0.18 deg/s" in text and "(paper: 0.08 mdeg)" in text
 
 
 @pytest.mark.parametrize("case", list(CASES))

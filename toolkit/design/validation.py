@@ -309,7 +309,8 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     change within a step as reaching zero (eq. 5-7): at each of the dither's velocity
     reversals the wheel may then be held for one step, depending on where in the step
     the reversal falls. At 1 ms and 30 Hz (33 steps per period) these one-step sticks
-    add a slow, erratic error that is an artefact of the step: on the GBT model at 0.3
+    add a slow, erratic error that is an artefact of the step: on the GBT-like model with
+    compliant drives (:func:`~toolkit.models.telescope.gbt_soft_drive`) at 0.3
     mdeg/s and 0.28 deg/s, 30.7 Hz, the maximum cross-elevation error over 35-40 s was
     2.80, 2.13, 1.14 and 1.10 udeg at dt = 1, 0.5, 0.25 and 0.1 ms, against 1.09 udeg
     predicted. When a whole number of steps nearly fits one dither period, the reversals
@@ -318,18 +319,18 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     same case gave 5.24 udeg, against 1.18 and 1.22 udeg at 166.8 and 320.04 steps per
     period. The default step therefore resolves the period with about 320 steps and a
     golden-ratio fraction (320.618), so that the reversals sample every position in
-    their steps evenly; with 160.618 steps (0.203 ms) one of seven GBT variants
-    (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
+    their steps evenly; with 160.618 steps (0.203 ms) one of seven variants of that
+    model (mu = 0.002) still missed the 1.5 x target (1.58 x), with 0.1 ms it met it (1.19
     x).
 
     *Minimum.* For the same reason the simulated error changes erratically from one
-    amplitude to the next (on the GBT model up to 46 % between amplitudes 0.01 deg/s
-    apart), and a sweep's minimum depends on its grid. With ``refine`` the sweep is
-    refined by that many amplitudes between the neighbours of its minimum;
-    ``sweep_minimum`` is the smallest over both, ``coarse_minimum`` the sweep's own and
+    amplitude to the next (on the compliant-drive GBT variant up to 46 % between
+    amplitudes 0.01 deg/s apart), and a sweep's minimum depends on its grid. With
+    ``refine`` the sweep is refined by that many amplitudes between the neighbours of
+    its minimum; ``sweep_minimum`` is the smallest over both, ``coarse_minimum`` the sweep's own and
     ``minimum_spread`` the relative range of the error over the refined bracket.
-    Measured with ``refine=6`` (24 runs instead of 18, 17.5 s on one core): on the GBT
-    model at 0.3 mdeg/s the sweep's minimum of 0.809 udeg at 0.238 deg/s becomes
+    Measured with ``refine=6`` (24 runs instead of 18, 17.5 s on one core): on that
+    variant at 0.3 mdeg/s the sweep's minimum of 0.809 udeg at 0.238 deg/s becomes
     0.743 udeg at 0.211 deg/s (spread 0.48; the chosen point's ratio 1.30 becomes 1.41);
     with mu = 0.002 it falls from 1.05 to 0.866 udeg (spread 2.3), and the chosen
     point's ratio rises from 1.32 to 1.60, beyond the 1.5 x target that the sweep's own
