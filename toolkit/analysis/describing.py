@@ -25,7 +25,7 @@ from toolkit.friction import bias_describing_function
 from toolkit.linear.freqresp import frequency_response
 
 __all__ = ["loop_response", "bias_df", "coulomb_bias_df", "dc_bias", "dc_balance_problem",
-           "loeb", "biased_coulomb"]
+           "loeb", "biased_coulomb", "SampledLoop", "sampled_loop"]
 
 
 @keywords
@@ -255,3 +255,104 @@ def biased_coulomb(Tc, *, v_e0, h0):
             return np.vectorize(one, otypes=[float])(A)
 
     return _BiasedCoulomb(Tc, v_e0, h0)
+
+
+@keywords
+class SampledLoop:
+    """The friction loop of an axis whose controller is sampled, as the describing
+    function reads it: its response from the friction to the velocity (and to each
+    output) on ``z = exp(j w Ts)`` with the zero-order hold and the computation delay
+    (:func:`toolkit.models.servo.hybrid_response`, whose assumption it shares: the
+    friction's fundamental only, the held drive's images left out of the balance), and
+    the Loeb test on the sampled equivalent-gain loop.
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis (``controller = "sampled"``).
+
+    Attributes
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis.
+    sample_period : float
+        ``1 / sample_rate``, s.
+    nyquist : float
+        ``pi / sample_period``, rad/s: the highest frequency the scan for the phase
+        crossovers reaches (a cycle of the sampled loop above it is an alias).
+    """
+
+    def __init__(self, model):
+        self.model = model
+        self.sample_period = 1.0 / model.sample_rate
+        self.nyquist = math.pi / self.sample_period
+
+    def response(self, omega) -> np.ndarray:
+        """The response from the friction to the velocity at ``omega``.
+
+        Parameters
+        ----------
+        omega : array_like
+            Angular frequencies, rad/s, > 0.
+        """
+        from toolkit.models.servo import hybrid_response
+
+        return hybrid_response(self.model, np.atleast_1d(omega), inputs=["friction"],
+                               outputs=["velocity"])[:, 0, 0]
+
+    def outputs(self, omega: float, names) -> np.ndarray:
+        """The responses from the friction to the outputs ``names`` at ``omega``.
+
+        Parameters
+        ----------
+        omega : float
+            Angular frequency, rad/s.
+        names : sequence of str
+            Output names.
+        """
+        from toolkit.models.servo import hybrid_response
+
+        return hybrid_response(self.model, [omega], inputs=["friction"],
+                               outputs=list(names))[0, :, 0]
+
+    def loeb(self, *, amplitude, omega, Tc, bias) -> bool:
+        """Loeb criterion on the sampled equivalent-gain loop (friction ``-N_A v``
+        closed in the continuous mechanics, then sampled, :func:`loeb`'s test on its
+        poles ``log(z) / Ts`` near ``j omega``).
+
+        Parameters
+        ----------
+        amplitude : float
+            Velocity amplitude of the harmonic-balance solution, rad/s.
+        omega : float
+            Its angular frequency, rad/s.
+        Tc : float or StribeckLevel
+            Coulomb level, N m.
+        bias : callable
+            The bias at an amplitude.
+        """
+        from toolkit.models.servo import s_poles, sampled_closed_loop
+
+        re = []
+        for f in (1 + 1e-4, 1 - 1e-4):
+            aa = amplitude * f
+            N = coulomb_bias_df(aa, bias(aa), Tc=Tc)[0]
+            A, _ = sampled_closed_loop(self.model, friction_gain=N)
+            lam = s_poles(np.linalg.eigvals(A), self.sample_period)
+            re.append(lam[np.argmin(np.abs(lam - 1j * omega))].real)
+        return bool(re[0] < 0 < re[1])
+
+
+@keywords
+def sampled_loop(model) -> SampledLoop | None:
+    """The :class:`SampledLoop` of a model whose controller is sampled, else None.
+
+    Parameters
+    ----------
+    model : object
+        A model (``toolkit.models.telescope.TelescopeModel``) or a plant; anything
+        without ``controller == "sampled"`` gives None.
+    """
+    if getattr(model, "controller", "continuous") != "sampled":
+        return None
+    return SampledLoop(model)

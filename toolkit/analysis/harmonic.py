@@ -37,7 +37,7 @@ from toolkit.linear.freqresp import frequency_response
 __all__ = ["predict_df", "df_start"]
 
 @keywords
-def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
+def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
     """The describing function's limit cycle of a split loop (``method="df"``).
 
     Parameters
@@ -51,7 +51,13 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
         Stiction level, N m: not representable, named in the result's note.
     omega : ndarray, optional
         Frequency grid (rad/s, sorted) scanned for the phase crossovers; default 4000
-        points from 1e-3 times the slowest to 1e3 times the fastest mode.
+        points from 1e-3 times the slowest to 1e3 times the fastest mode (at most
+        0.999 times the Nyquist frequency of a sampled loop).
+    sampled : SampledLoop, optional
+        The axis's sampled loop (:func:`toolkit.analysis.describing.sampled_loop`): the
+        balance, the Loeb test and the outputs' fundamentals are then those of the loop
+        on ``z = exp(j w Ts)`` with the hold and the delay; the DC balance is the
+        continuous loop's (the same at ``z = 1``). None (default): the continuous loop.
 
     Returns
     -------
@@ -92,9 +98,14 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     mag = np.abs(lam[np.abs(lam) > ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
     wlo = 1e-3 * (mag.min() if mag.size else 1.0)
     whi = 1e3 * (mag.max() if mag.size else 1.0)
+    if sampled is not None:
+        whi = min(whi, 0.999 * sampled.nyquist)
+        wlo = min(wlo, 1e-3 * whi)
     w = np.geomspace(wlo, whi, 4000) if omega is None else omega
 
     def Hjw(ww):
+        if sampled is not None:
+            return sampled.response(np.atleast_1d(ww))
         return loop_response(loop.A, loop.b, loop.c, omega=ww)
 
     im = Hjw(w).imag
@@ -123,7 +134,8 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
             a = brentq(lambda aa, Nreq=Nreq: coulomb_bias_df(aa, bias(aa), Tc=Tc)[0] - Nreq,
                        grid[i], grid[i + 1], xtol=1e-15 * grid[i], rtol=1e-14)
             B = bias(a)
-            st = loeb(loop, amplitude=a, omega=wc, Tc=Tc, bias=bias)
+            st = (loeb(loop, amplitude=a, omega=wc, Tc=Tc, bias=bias) if sampled is None
+                  else sampled.loeb(amplitude=a, omega=wc, Tc=Tc, bias=bias))
             inter.append(dict(amplitude=a, frequency=wc / (2 * math.pi), omega=wc, bias=B,
                               stable=st))
     # python-control's describing-function response draws the curves in .plot() (built
@@ -145,13 +157,20 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     NA = coulomb_bias_df(a, best["bias"], Tc=Tc)[0]
     # fundamental of each output: y1 = G_y(jw) * T1, T1 = -N_A * v1, |v1| = a
     ptp = {}
-    Gw = frequency_response(loop.A, loop.B, loop.C, [wc])[0] + loop.D
+    if sampled is None:
+        Gf = (frequency_response(loop.A, loop.B, loop.C, [wc])[0] + loop.D)[:, loop.i_f]
+    else:
+        Gf = sampled.outputs(wc, loop.output_names)
     for j, nm in enumerate(loop.output_names):
-        ptp[nm] = float(2 * a * NA * abs(Gw[j, loop.i_f])) if nm != "velocity" else 2 * a
+        ptp[nm] = float(2 * a * NA * abs(Gf[j])) if nm != "velocity" else 2 * a
+    notes = (note,) if Ts != Tc else ()
+    if sampled is not None:
+        notes = (*notes, f"sampled loop: the balance on z = exp(j w Ts) at "
+                         f"{1.0 / sampled.sample_period:g} Hz with the hold and the delay")
     return LimitCycle(True, period=2 * math.pi / wc, frequency=wc / (2 * math.pi), omega=wc,
                       amplitude=a,
                       peak_to_peak=ptp, stable=True, reason=note, intersections=inter,
-                      _df=resp, notes=(note,) if Ts != Tc else (), **base)
+                      _df=resp, notes=notes, **base)
 
 
 def _stiction_note(Tc, Ts) -> str:

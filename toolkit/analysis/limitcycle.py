@@ -44,6 +44,7 @@ import math
 
 import numpy as np
 
+from toolkit.analysis.describing import sampled_loop
 from toolkit.analysis.exact import ORBIT_SAMPLES, predict_exact
 from toolkit.analysis.harmonic import predict_df
 from toolkit.analysis.loops import (
@@ -241,6 +242,7 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
             "feedback", f"feedback must be -1 (the input receives T = -F(v)) or 1 (it "
                         f"receives +F(v)), got {feedback!r}")
     name = loop_name(plant)
+    sampled = sampled_loop(plant) if method == "df" and feedback == -1 else None
     plant, friction = model_parts(plant, friction)
     if feedback == 1:
         plant = flip_friction_input(plant)
@@ -264,7 +266,7 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
             from toolkit.friction.law_analysis import StribeckLevel
 
             Tc = StribeckLevel(friction)
-        return _named(predict_df(loop, Tc=Tc, Ts=Ts, omega=omega), name)
+        return _named(predict_df(loop, Tc=Tc, Ts=Ts, omega=omega, sampled=sampled), name)
     if x0 is not None:
         x0 = check.finite_array("x0", x0).ravel()
         if x0.size != loop.n:

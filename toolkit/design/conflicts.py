@@ -9,6 +9,7 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 from toolkit.core.units import DEG, MDEG
+from toolkit.design.held import MAX_IMAGE_SHARE
 from toolkit.design.predictor import DitherPredictor, Evaluation
 from toolkit.design.results import Conflict, DitherDesign, Relaxation
 
@@ -113,6 +114,14 @@ def _sampling(pred: DitherPredictor, f_need, extra=()) -> Conflict:
     """The sampling constraint's upper bound, relaxed to reach ``f_need`` (Hz)."""
     sr, spp = pred.sample_rate, pred.settings.samples_per_period
     relax = list(extra)
+    if pred.sampling_rule == "held":  # the held waveform's delivery of a sampled loop
+        lim = pred.sampling_limit
+        relax.append(Relaxation("sample_rate", "sample_rate",
+                                f"a controller at about >= {_g(sr * f_need / lim)} Hz (now "
+                                f"{_g(sr)} Hz; the images scale with f0 / fs)"))
+        return Conflict("sampling", "<=", lim, "Hz",
+                        f"sampling allows <= {_g(lim)} Hz at {_g(sr)} Hz (held-waveform "
+                        f"images <= {_g(MAX_IMAGE_SHARE)} of the wheel's dither)", tuple(relax))
     if sr / f_need >= 2.0:
         relax.append(Relaxation(
             "samples_per_period", "--samples-per-period",
@@ -129,7 +138,7 @@ def _frequency_conflicts(pred: DitherPredictor, grid: Evaluation) -> list[Confli
     frequencies against each, and the delivery."""
     st, masks, f = pred.settings, grid.masks, grid.frequencies
     f_struct = pred.f_struct
-    f_samp = None if pred.sample_rate is None else pred.sample_rate / st.samples_per_period
+    f_samp = pred.sampling_limit
     if f_samp is not None and f_struct > f_samp:
         return [_structure(pred, f_samp), _sampling(pred, f_struct)]
     out: list[Conflict] = []

@@ -21,6 +21,7 @@ from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
+from toolkit.design import held
 from toolkit.design.engine import PredictionEngine
 from toolkit.design.settings import ASSESSMENT_WINDOW, DesignSettings, with_options
 from toolkit.friction.waveforms import PERIODIC_WAVEFORMS
@@ -203,9 +204,18 @@ class DitherPredictor:
         self.sample_rate = _sample_rate(model_or_plant, settings.sample_rate)
         self.mode_frequency, self.mode_source = structural_mode_frequency(model_or_plant)
         sr, spp = self.sample_rate, settings.samples_per_period
+        #: the sampling rule: "held" (a sampled controller: the held waveform's delivery,
+        #: :mod:`toolkit.design.held`), "samples" (samples per period) or None
+        self.sampling_rule = None if sr is None else (
+            "held" if held.uses_held_rule(model_or_plant, settings.sample_rate) else "samples")
+        self._held_model = model_or_plant if self.sampling_rule == "held" else None
+        self._shares = {}  # image share by (waveform, frequencies), shared by copies
+        #: the sampling constraint's highest frequency, Hz (None without a sample rate)
+        self.sampling_limit = None if sr is None else (
+            held.held_limit(model_or_plant, max(self.f_struct, 1e-3))
+            if self.sampling_rule == "held" else sr / spp)
         self.frequencies = _frequency_grid(
-            settings.frequencies, max(self.f_struct, 1e-3), None if sr is None else sr / spp,
-            self.nyquist)
+            settings.frequencies, max(self.f_struct, 1e-3), self.sampling_limit, self.nyquist)
         self.engine = PredictionEngine(loop, Tc=Tc, Ts=Ts, u=u, frequencies=self.frequencies,
                                        waveform=settings.waveform)
         self.start_error = _start_error(self.engine, settings.start_error)
@@ -251,6 +261,27 @@ class DitherPredictor:
     def nyquist(self) -> float | None:
         """Half the controller's sample rate, Hz (None without one)."""
         return None if self.sample_rate is None else self.sample_rate / 2.0
+
+    def image_share(self, frequencies=None, *, waveform: str | None = None) -> np.ndarray:
+        """The held waveform's image share at the wheel
+        (:func:`toolkit.design.held.image_share`); NaN without the held rule.
+
+        Parameters
+        ----------
+        frequencies : array_like, optional
+            Dither frequencies, Hz; default the candidates.
+        waveform : str, optional
+            Default the settings' waveform.
+        """
+        f = self.frequencies if frequencies is None else np.atleast_1d(
+            np.asarray(frequencies, dtype=float))
+        waveform = self.settings.waveform if waveform is None else waveform
+        if self.sampling_rule != "held":
+            return np.full(f.size, np.nan)
+        key = (waveform, f.tobytes())
+        if key not in self._shares:
+            self._shares[key] = held.image_share(self._held_model, f, waveform=waveform)
+        return self._shares[key]
 
     def breakaway_amplitudes(self) -> np.ndarray:
         """Commanded amplitude, rad/s, whose held-wheel torque reaches the reversal
@@ -356,7 +387,11 @@ class DitherPredictor:
         masks["delivery"] = np.broadcast_to(deliv[:, None] >= s.min_delivery, shape)
         if s.max_amplitude is not None:
             masks["drive"] = np.broadcast_to(amps[None, :] <= s.max_amplitude, shape)
-        if self.sample_rate is not None:
+        if self.sampling_rule == "held":
+            masks["sampling"] = np.broadcast_to(
+                self.image_share(engine.f, waveform=engine.waveform)[:, None]
+                <= held.MAX_IMAGE_SHARE, shape)
+        elif self.sample_rate is not None:
             masks["sampling"] = np.broadcast_to(
                 self.sample_rate / f >= s.samples_per_period, shape)
         where = None

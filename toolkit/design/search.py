@@ -15,6 +15,7 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 from toolkit.core.units import counted
+from toolkit.design import held
 from toolkit.design.conflicts import infeasible_design
 from toolkit.design.predictor import DitherPredictor, Evaluation
 from toolkit.design.results import Constraint, DitherDesign
@@ -364,7 +365,17 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
             bool(m["drive"][row, col]),
             "commanded dither amplitude (rad/s, azimuth rate) against the largest the "
             "drives are asked to add to the rate command (max_amplitude)", "rad/s"))
-    if "sampling" in m:
+    if "sampling" in m and pred.sampling_rule == "held":
+        share = float(pred.image_share([f0])[0])
+        cons.append(Constraint(
+            "sampling", share, held.MAX_IMAGE_SHARE, "<=", bool(m["sampling"][row, col]),
+            f"rule: {held.RULE['held']}. Rms share of the wheel's dither motion in the "
+            f"images at k fs +- n f0 of the waveform the sampled loop holds at "
+            f"{pred.sample_rate:g} Hz (its fundamental and harmonics, after the hold's sinc "
+            f"and the delay, are in the predictions); met up to {pred.sampling_limit:.4g} "
+            f"Hz. The samples-per-period rule ({pred.sample_rate / f0:.3g} samples) is not "
+            f"applied", "1"))
+    elif "sampling" in m:
         cons.append(Constraint(
             "sampling", pred.sample_rate / f0, st.samples_per_period, ">=",
             bool(m["sampling"][row, col]),

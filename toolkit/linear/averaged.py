@@ -64,6 +64,14 @@ class LinearLoop:
         rad/s); every other input is exogenous.
     name : str
         The parameter name used in error messages.
+    sampled : callable, optional
+        For an axis whose controller is sampled: ``sampled(w, inputs, outputs)``, the
+        fundamental responses (shape as :meth:`freqresp`) from the inputs ``friction``
+        and ``dither`` (names) of the loop on ``z = exp(j w Ts)`` with the hold and the
+        delay (:func:`toolkit.models.servo.hybrid_response`); :meth:`freqresp` of this
+        loop's own matrices then gives them. The steady state and the loops closed with
+        another ``A`` stay the continuous plant's (the same at ``z = 1``, and the slow
+        averaged loop's poles are far below the sample rate). None: the continuous loop.
 
     Raises
     ------
@@ -77,8 +85,11 @@ class LinearLoop:
         sees.
     """
 
-    def __init__(self, plant, name: str = "plant"):
+    def __init__(self, plant, name: str = "plant", *, sampled=None):
         pm = check_plant(plant, name=name)
+        #: the responses of the loop's sampled controller (a callable ``(w, inputs,
+        #: outputs) -> H`` by names, as :meth:`freqresp`), or None for a continuous one
+        self.sampled = sampled
         self.inputs, self.outputs = pm.inputs, pm.outputs
         self.A, self.B, self.C, self.D = pm.A, pm.B, pm.C, pm.D
         self.i_f, self.o_v = pm.friction, pm.velocity
@@ -174,6 +185,7 @@ class LinearLoop:
             instead of this loop's (default this loop's ``A``, ``B``, ``C``,
             ``D``).
         """
+        own = A is None and B is None and C is None and D is None
         A = self.A if A is None else A
         B = self.B if B is None else B
         C = self.C if C is None else C
@@ -181,6 +193,8 @@ class LinearLoop:
         w = np.atleast_1d(np.asarray(w, dtype=float))
         ii = [self.inp(i) if isinstance(i, str) else i for i in inputs]
         oo = [self.out(o) if isinstance(o, str) else o for o in outputs]
+        if own and self.sampled is not None:
+            return self.sampled(w, [self.inputs[i] for i in ii], [self.outputs[o] for o in oo])
         form = None
         if A is self.A and use_hessenberg(self.n, w.size):
             if self._hessenberg is None:
@@ -239,13 +253,22 @@ def as_loop(plant, *, name: str = "plant") -> LinearLoop:
     ----------
     plant : plant or model or LinearLoop
         A plant of the convention, a model with a ``.plant``, or a loop (returned as
-        it is).
+        it is). A model with ``controller == "sampled"`` and a ``hybrid_response``
+        (:meth:`toolkit.models.telescope.TelescopeModel.hybrid_response`) gives the loop
+        whose responses are the sampled loop's (``LinearLoop(sampled=...)``).
     name : str
         The loop's name, for messages.
     """
     if isinstance(plant, LinearLoop):
         return plant
-    return LinearLoop(plant_of(plant), name)
+    sampled = None
+    if getattr(plant, "controller", None) == "sampled" and hasattr(plant, "hybrid_response"):
+        model = plant
+
+        def sampled(w, inputs, outputs):
+            return model.hybrid_response(w, inputs=inputs, outputs=outputs)
+
+    return LinearLoop(plant_of(plant), name, sampled=sampled)
 
 
 @keywords

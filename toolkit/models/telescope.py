@@ -600,6 +600,21 @@ class TelescopeModel:
         c_motor[mech.index(iWm)] = 1.0
         return Am, b, c_motor, self._idx["enc"][mech], mech
 
+    def hybrid_response(self, omega, *, inputs=servo.HYBRID_INPUTS, outputs=None) -> np.ndarray:
+        """The fundamental responses of the sampled loop from the friction and the dither
+        (:func:`toolkit.models.servo.hybrid_response`).
+
+        Parameters
+        ----------
+        omega : array_like
+            Angular frequencies, rad/s, > 0.
+        inputs : sequence of str
+            Among ``"friction"``, ``"dither"``.
+        outputs : sequence of str, optional
+            Output names (default all).
+        """
+        return servo.hybrid_response(self, omega, inputs=inputs, outputs=outputs)
+
     def loop_responses(self, f) -> tuple[np.ndarray, np.ndarray]:
         """Open-loop frequency responses of the rate and position loops at ``f`` (Hz).
 
@@ -608,12 +623,16 @@ class TelescopeModel:
         coordinate); the position loop ``L_pos = C_pos(s) wheel_ratio T(s)`` is opened at
         the position-PI output with the rate loop closed (``T``: rate-loop command to
         encoder angle). Friction removed. Returns two complex arrays shaped like ``f``.
+        With ``controller = "sampled"`` the sampled loops' responses on ``z = exp(j 2 pi f
+        Ts)`` (:func:`toolkit.models.servo.sampled_responses`).
 
         Parameters
         ----------
         f : array_like
             Frequencies, Hz, > 0.
         """
+        if self.controller == "sampled":  # the loops on z = exp(j 2 pi f Ts)
+            return servo.sampled_responses(self, f)
         f = check.finite_array("f", f, positive_=True)
         Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]
         Kp, Kpi = self.gains["position_p"], self.gains["position_i"]
