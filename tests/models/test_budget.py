@@ -78,7 +78,7 @@ def test_sampled_budget_parts_add_up(axes, name):
     assert d.rms_simulated == pytest.approx(d.rms_predicted, rel=1e-3)
     if name == "a20":
         assert all(b.parts[s].included for s in ("quantisation", "sensor_noise", "wind"))
-        assert b.parts["wind"].rms_predicted > 0 and b.parts["quantisation"].rms_predicted is None
+        assert b.parts["wind"].rms_predicted > 0 and b.parts["quantisation"].rms_predicted > 0
 
 
 def test_budget_reproducible(axes):

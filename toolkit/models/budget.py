@@ -23,9 +23,13 @@ largest absolute value over the window; ``rms_predicted`` is the linear predicti
 linear theory gives one: the dither's response from the waveform's Fourier series
 through the friction-free loop (for a sampled controller the discrete loop at the
 sampling instants, the held dither included), and the wind and the noise from their
-spectra (:func:`toolkit.models.servo_predict.predicted_rms`). The friction's part is
-nonlinear (the stick-slip cycle), and the quantisation's has no linear prediction at
-tracking rates (see :func:`toolkit.models.servo_predict.predicted_rms`); theirs is None.
+spectra (:func:`toolkit.models.servo_predict.predicted_rms`), and the quantisation
+from the uniform white model of the encoder's rounding, variance ``res^2 / 12`` per
+sample, through the loop from the encoder reading
+(:func:`toolkit.models.servo_predict.quantisation_rms`, its assumption and its measured
+ratios to the simulated part stated there: it gave 2 to 28 times the simulated part
+on the example axes, an estimate on the safe side). The friction's part is nonlinear
+(the stick-slip cycle); its prediction is None.
 
 Parts are of one output, the cross-elevation error by default (the pointing error the
 design bounds), rad.
@@ -362,6 +366,8 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
             model, dither, output=output, substeps=servo_track.servo_step(
                 model, inputs=inputs, dt=dt)[1] if not continuous else 1),
         note="the dither's response through the friction-free loop")
+    if has["quantisation"]:
+        pred["quantisation"] = servo_predict.quantisation_rms(model, rate=rate, dt=dt)
     k = 1
     for src in ("quantisation", "sensor_noise", "wind"):
         if has[src]:
@@ -387,7 +393,8 @@ def predicted_budget(model, design, *, output: str = "cross_elevation_error") ->
     harmonics' response (:class:`toolkit.design.results.DitherDesign`: ``residual`` and
     ``harmonic_leakage``; the rms of a steady offset plus a sinusoid of that
     amplitude), the dither's the waveform's response (:func:`dither_rms`), the wind's
-    and the noise's those of their spectra; ``rms_simulated`` and ``max_simulated``
+    and the noise's those of their spectra, the quantisation's the white model
+    (:func:`toolkit.models.servo_predict.quantisation_rms`); ``rms_simulated`` and ``max_simulated``
     are None (``dither simulate`` gives them).
 
     Parameters
@@ -407,6 +414,8 @@ def predicted_budget(model, design, *, output: str = "cross_elevation_error") ->
     v = {k: p.value for k, p in model.all_params.items()}
     has = {"quantisation": v["encoder_resolution"] > 0, "sensor_noise":
            v["rate_noise_density"] > 0, "wind": v["wind_torque_rms"] > 0}
+    if has["quantisation"] and design.rate:
+        pred["quantisation"] = servo_predict.quantisation_rms(model, rate=design.rate)
     fric = None
     if design.feasible and design.residual is not None:
         fric = math.sqrt(design.residual**2 + 0.5 * (design.harmonic_leakage or 0.0) ** 2)

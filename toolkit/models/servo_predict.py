@@ -23,7 +23,11 @@ from toolkit.models.servo import (
     zoh,
 )
 
-__all__ = ["PREDICTED", "predicted_rms", "loop_at"]
+__all__ = ["PREDICTED", "QUANTISATION_MODELS", "predicted_rms", "loop_at",
+           "quantisation_rms"]
+
+#: the linear models of the encoder's quantisation :func:`quantisation_rms` gives
+QUANTISATION_MODELS = ("white", "ramp")
 
 
 #: the sources :func:`predicted_rms` predicts, each through the friction-free loop
@@ -180,10 +184,8 @@ def predicted_rms(model, *, dt: float | None = None) -> dict:
     - ``sensor_noise``: the rate sensor's first-order noise, sampled as the controller
       reads it.
 
-    The encoder's quantisation has no prediction here: at tracking rates the angle
-    crosses a count every few samples, so its error is neither the white noise of the
-    additive model (which overstates the pointing error of the 34-m example axis 5 to
-    20 times) nor a clean sawtooth.
+    The encoder's quantisation is predicted by :func:`quantisation_rms` (it needs the
+    rate and, for its ramp model, the dither and the window).
 
     The loop is the sampled one at ``1 / sample_rate`` (with its delay) for a sampled
     controller, and for a continuous one the same controller at the simulation step
@@ -235,3 +237,132 @@ def predicted_rms(model, *, dt: float | None = None) -> dict:
         Qn[ns, ns] = var * (1 - a * a)
         out["sensor_noise"] = _output_rms(An, Qn, np.hstack([C, np.zeros((len(OUTPUTS), 1))]))
     return {src: dict(zip(OUTPUTS, map(float, r), strict=True)) for src, r in out.items()}
+
+
+@keywords
+def quantisation_rms(model, *, rate: float, dither=None, window: tuple = (35.0, 40.0),
+                     dt: float | None = None, method: str = "white") -> dict:
+    """The linear prediction of the rms the encoder's quantisation adds to every output
+    over ``window``, through the friction-free loop from the encoder reading to the
+    outputs at the controller's instants (the loop of :func:`predicted_rms`).
+
+    The quantisation is an additive error of the reading, ``e_q = res round((theta +
+    e) / res) - (theta + e)`` (``theta`` the commanded angle, ``e`` the encoder error),
+    fed through the closed loop. Two models of ``e_q``, each with its assumption:
+
+    - ``"ramp"``: the error of rounding the
+      commanded ramp plus the dither's own encoder motion, ``e_q[k] = res round(x_k /
+      res) - x_k``, ``x_k = rate t_k + e_d(t_k)`` (``e_d`` the dither's linear steady
+      response in the encoder error, :func:`toolkit.models.servo.hybrid_response` or
+      the continuous loop's; zero without a dither): a sawtooth of period ``res /
+      rate`` modulated by the dither, read at the samples, run through the loop from
+      rest (as the simulation starts) and its rms taken over ``window``. Assumed: the
+      rest of the encoder error (what the friction leaves, the quantisation's own
+      feedback) is small against the resolution, so that it moves no rounding edge,
+      and the loop is linear (the friction's torque as a constant: the wheels do not
+      stick).
+    - ``"white"`` (what the error budget reports): the classic additive model, ``e_q``
+      white and uniform over one count, variance ``res^2 / 12`` at every sample,
+      independent of the motion (the stationary rms, by the discrete Lyapunov
+      equation). Assumed: the reading's rounding errors at successive samples are
+      independent (the reading moves through many counts between samples in an
+      uncorrelated way: a fast slew, or motion much larger than a count). At tracking
+      rates they are not: the error is close to the sawtooth above, whose lines at
+      ``rate / res`` and its harmonics the loop filters. Measured on the 70-m and 34-m
+      example axes (0.3 mdeg/s, a 0.3 deg/s dither at 40 Hz, 0.01 and 0.05 arcsec,
+      sampled and continuous controllers; the simulated part the difference of two
+      runs with friction): the white model gave 2.0 to 28 times the simulated part in
+      all eight cases, the ramp model 0.008 to 2.0 times (it misses the quantisation's
+      interplay with the friction, which moves the stick and slip of the dithered
+      wheel). The white model is the budget's: an estimate on the safe side in every
+      case measured, not a bound that theory guarantees.
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis (its ``encoder_resolution`` > 0; zero gives zeros).
+    rate : float
+        The azimuth rate command, rad/s.
+    dither : toolkit.friction.dither.Dither, optional
+        The dither (sine, triangle or square: its fundamental's encoder motion enters
+        the ramp model; None: none).
+    window : (t_start, t_end)
+        The statistics window of the ramp model, s, from the start of tracking.
+    dt : float, optional
+        As for :func:`predicted_rms`: the step of a continuous controller's run, s
+        (default 1 ms), and for a sampled one whose period is a whole number of steps.
+    method : {"white", "ramp"}
+        The model (default ``"white"``).
+
+    Returns
+    -------
+    dict
+        Output name (:data:`toolkit.models.schema.OUTPUTS`) -> rms in the output's unit.
+    """
+    from toolkit.models.schema import OUTPUTS
+
+    method = check.choice("method", method, QUANTISATION_MODELS)
+    rate = check.real_scalar("rate", rate)
+    t0, t1 = (check.real_scalar("window", w) for w in window)
+    if not 0.0 <= t0 < t1:
+        raise check.ParameterError("window", f"window = {window!r}: allowed 0 <= t_start "
+                                             f"< t_end, s")
+    res = float(model.all_params["encoder_resolution"].value)
+    if res <= 0.0:
+        return dict.fromkeys(OUTPUTS, 0.0)
+    mech = mechanics(model)
+    if model.controller == "sampled":
+        Ts = mech.sample_period
+        period = Ts if dt is None else max(1, round(Ts / check.positive("dt", dt))) * dt
+        delay = mech.delay
+    else:
+        period, delay = (1e-3 if dt is None else check.positive("dt", dt)), 0
+    A, reading, _, nm = loop_at(mech, period, delay, None)
+    C = np.zeros((len(OUTPUTS), A.shape[0]))
+    C[:, :nm] = mech.C
+    b = reading[:, 0]
+    if method == "white":
+        rms = _output_rms(A, np.outer(b, b) * res**2 / 12.0, C)
+        return dict(zip(OUTPUTS, map(float, rms), strict=True))
+    n = int(math.floor(t1 / period)) + 1
+    t = np.arange(n) * period
+    theta = rate * t
+    if dither is not None and dither.waveform != "gaussian" and dither.amplitude > 0:
+        w0 = 2 * math.pi * dither.frequency
+        if model.controller == "sampled":
+            from toolkit.models.servo import hybrid_response
+
+            H = complex(hybrid_response(model, [w0], inputs=["dither"],
+                                        outputs=["encoder_error"])[0, 0, 0])
+        else:
+            from toolkit.linear.freqresp import frequency_response
+
+            k = OUTPUTS.index("encoder_error")
+            H = complex(frequency_response(model._A, model._B[:, 2:3], model._C[k:k + 1],
+                                           [w0])[0, 0, 0])
+        c1 = _fundamental_of(dither)
+        theta = theta + np.imag(H * c1 * np.exp(1j * w0 * t))
+    x = theta / res
+    e = res * (np.floor(x + 0.5) - x)
+    # the loop's response from rest, in balanced coordinates (the states span decades)
+    Ab, (sc, _) = scipy.linalg.matrix_balance(A, permute=False, separate=True)
+    bb, Cb = b / sc, C * sc[None, :]
+    s = np.zeros(A.shape[0])
+    first = int(math.ceil(t0 / period))
+    acc = np.zeros(len(OUTPUTS))
+    for k in range(n):
+        if k >= first:
+            y = Cb @ s
+            acc += y * y
+        s = Ab @ s + bb * e[k]
+    rms = np.sqrt(acc / max(n - first, 1))
+    return dict(zip(OUTPUTS, map(float, rms), strict=True))
+
+
+def _fundamental_of(dither) -> complex:
+    """The complex amplitude ``c1`` of a periodic dither's fundamental, ``Im(c1 exp(j
+    w0 t))`` (sine: ``a``; square ``4 a / pi``; triangle ``8 a / pi^2`` in the waveform's
+    own phase, from its series)."""
+    t = np.arange(4096) / 4096.0
+    x = dither(t / dither.frequency)
+    return complex(2j * np.fft.rfft(x)[1] / 4096)
