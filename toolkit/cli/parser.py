@@ -262,7 +262,9 @@ def add_sweep(sub) -> None:
         p.add_argument(f"--{name}-range", type=values(dimension, lo=lo), metavar="LO,HI",
                        help=f"Monte Carlo range of the {one} (default {{monte_carlo}})")
     p.add_argument("--seed", type=number(lo=0, integer=True), default=0,
-                   help="seed of the Monte Carlo draw and of a gaussian dither (default 0)")
+                   help="seed of the Monte Carlo draw and of a gaussian dither; on an axis "
+                   "with rate-sensor noise or wind, case i runs with the noise and wind of "
+                   "seed SEED + i (default 0)")
     p.add_argument("--ramp", type=quantity("time", minimum="nonnegative"), default=0.0,
                    metavar="T", help="ramp-in time of the dither (default 0s)")
     run_options(p)

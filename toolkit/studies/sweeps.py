@@ -574,6 +574,18 @@ def _range(name, value, lo_min=None):
     return lo, hi
 
 
+def _random_sources(model) -> bool:
+    """Whether a model's runs hold random sources a seed draws: a telescope model with
+    a rate sensor's noise or a stochastic wind (first-order or Davenport's)."""
+    from toolkit.models.servo import davenport_wind, first_order_wind
+    from toolkit.models.telescope import TelescopeModel
+
+    if not isinstance(model, TelescopeModel):
+        return False
+    v = {k: p.value for k, p in model.all_params.items()}
+    return v["rate_noise_density"] > 0.0 or first_order_wind(v) or davenport_wind(v)
+
+
 def _dither_spec(design_or_dither) -> dict:
     d = design_or_dither
     if callable(getattr(d, "dither", None)):  # a DitherDesign: its own Dither (with ramp)
@@ -620,7 +632,12 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
     seed : int
         Seed of the draw (``numpy.random.default_rng``). Case ``i`` depends only on
         ``seed`` and ``i``, so a larger ``n`` extends a smaller study (and reuses its
-        cache).
+        cache). On an axis with random sources (a rate sensor's noise or wind,
+        :func:`_random_sources`), case ``i`` also runs with the noise and wind of seed
+        ``seed + i`` (both of its runs, with and without the dither, the same; the
+        table's ``seed`` column), the run ``dither simulate --seed`` gives for that
+        seed; a gaussian dither then takes that seed too. Without them every case keeps
+        the dither's own seed, as before.
     rate_range : (float, float)
         Azimuth tracking rate, rad/s; default 0.06-0.4 mdeg/s.
     mu_range, a_range : (float, float)
@@ -691,6 +708,7 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
             "model", "model: its params state no friction coefficient mu, so mu_range "
                      "cannot be applied")
 
+    random_sources = _random_sources(model)
     samples = []
     for i in range(int(n)):
         rng = np.random.default_rng([int(seed), i])
@@ -699,11 +717,13 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
                         "mu": mu_lo + (mu_hi - mu_lo) * u[1],
                         "a": a_lo + (a_hi - a_lo) * u[2],
                         "vc": vc_lo + (vc_hi - vc_lo) * u[3]})
+        if random_sources:  # the noise and the wind of case i: seed + i, both runs
+            samples[-1]["seed"] = int(seed) + i
     on = {"amplitude": spec["amplitude"], "frequency": spec["frequency"],
           "waveform": spec["waveform"], "seed": spec["seed"]}
     cases = []
     for s in samples:
-        cases.append({**s, **on})
+        cases.append({**s, **on, **({"seed": s["seed"]} if random_sources else {})})
         cases.append({**s, "amplitude": 0.0, "frequency": spec["frequency"]})
     table = _sweep(model, cases, executor=executor, cache_dir=cache_dir, progress=progress,
                    duration=duration, dt=dt, window=window, ramp=spec["ramp"], workers=workers,
