@@ -3,16 +3,68 @@ sources, and which sources the model includes.
 
 Every number comes from :func:`toolkit.models.budget.error_budget` (runs of the
 document's model that differ by one source each, the document's protocol) with the
-linear predictions beside them.
+linear predictions beside them. Its figure draws each part's linear prediction against
+the commanded amplitude at the chosen frequency (:func:`budget_curves`) with the
+simulated parts at the chosen dither.
 """
 
 from __future__ import annotations
 
+import numpy as np
+
 from reports.markup import Section, esc, num, table
+from reports.snippets import figure
 from toolkit.core.units import MDEG
 from toolkit.models.servo import has_wind
 
-__all__ = ["error_budget_section"]
+__all__ = ["error_budget_section", "budget_curves"]
+
+#: the amplitudes of the figure, as multiples of the chosen one
+SPAN = np.geomspace(0.25, 4.0, 17)
+
+
+def budget_curves(model, design, *, rate: float) -> tuple[np.ndarray, dict]:
+    """The budget's linear predictions against the commanded amplitude at the design's
+    frequency: the friction's part (the design's predicted residual and friction
+    harmonics, :func:`toolkit.models.budget.predicted_budget`'s, NaN where the
+    prediction does not apply), the dither's (linear in the amplitude,
+    :func:`toolkit.models.budget.dither_rms`) and the sensors' and the wind's (which do
+    not depend on the dither).
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis.
+    design : toolkit.design.results.DitherDesign
+        A feasible design.
+    rate : float
+        The tracking rate, rad/s.
+
+    Returns
+    -------
+    amplitudes : numpy.ndarray
+        Rad/s, :data:`SPAN` times the design's.
+    parts : dict
+        Source -> rms, rad (an array over the amplitudes, or one number).
+    """
+    from toolkit.design.selection import DitherPredictor
+    from toolkit.friction.dither import Dither
+    from toolkit.models.budget import dither_rms, predicted_budget
+
+    amps = design.amplitude * SPAN
+    ev = DitherPredictor(model, model.friction, rate=rate,
+                         settings=design.settings).evaluate(amps, design.frequency)
+    fric = np.sqrt(ev.residual[0] ** 2 + 0.5 * ev.harmonic_leakage[0] ** 2)
+    fric = np.where(ev.predicted[0], fric, np.nan)
+    one = dither_rms(model, Dither(design.amplitude, design.frequency,
+                                   waveform=design.waveform))
+    parts = {"friction": fric, "dither": SPAN * one}
+    pred = predicted_budget(model, design)
+    for src in ("quantisation", "sensor_noise", "wind"):
+        p = pred.parts[src]
+        if p.included and p.rms_predicted:
+            parts[src] = float(p.rms_predicted)
+    return amps, parts
 
 #: how each source reads in the table
 _NAMES = {"friction": "friction (what the dither leaves of the cycle)",
@@ -75,11 +127,27 @@ def error_budget_section(ctx) -> Section:
     left_out = (f" It leaves out {_listed(out)}: with them the error would grow, "
                 f"and an axis file gives them (`encoder_resolution`, "
                 f"`rate_noise_density`, the `wind_*` keys)." if out else "")
+    figures, fig_text = {}, ""
+    design = getattr(ctx, "design", None)
+    if ctx.dithered and design is not None:
+        from toolkit.plotting.budget import fig_error_budget
+
+        amps, parts = budget_curves(m, design, rate=ctx.rate)
+        sim = {k: p.rms_simulated for k, p in budget.parts.items() if p.included}
+        figures["fig-budget"] = fig_error_budget(amps, parts, chosen=design.amplitude,
+                                                 simulated=sim, frequency=design.frequency)
+        fig_text = "\n\n" + figure(
+            "fig-budget", "The error budget's parts against the commanded dither amplitude "
+            f"at the chosen {num(design.frequency, 'Hz', digits=4)}: lines the linear "
+            "predictions (the friction's from the design's prediction, where it applies; "
+            "the dither's leakage through the friction-free loop; the sensors' and the "
+            "wind's from their models, which the dither does not change), circles the "
+            "simulated parts at the chosen dither (the dashed line).")
     body = f"""
 The model includes {_listed(inc)}.{left_out} @tab-error-budget splits the pointing
 error of the run into its sources: the dither's own response through the loop, what the
 friction leaves, and what each sensor and the wind add. A residual below the encoder's
 resolution or the wind's error is one that the axis cannot show.
 
-{tab}"""
-    return Section("Error budget", body)
+{tab}{fig_text}"""
+    return Section("Error budget", body, figures)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
+import numpy as np
 import pytest
 
 from reports.error_budget import error_budget_section
@@ -46,3 +47,38 @@ def test_servo_model_names_its_sources(tmp_path, sampled):
     assert "encoder quantisation" in sec.body and "wind" in sec.body
     assert ("sampled at 100 Hz" in sec.body) == sampled
     assert "It leaves out rate-sensor noise" in sec.body
+
+
+def test_budget_figure_parts_against_amplitude(tmp_path):
+    """A dithered document's budget has one figure of the parts against the commanded
+    amplitude: the dither's leakage predicted linear in it (at the chosen dither the
+    budget's own prediction), the sensors' flat, the friction's falling."""
+    from reports.error_budget import SPAN, budget_curves
+    from toolkit.design.selection import select_dither
+
+    path = tmp_path / "a34.toml"
+    path.write_text(AXIS_34M)
+    model = from_toml(path, controller="sampled", encoder_resolution=0.05 * ARCSEC)
+    design = select_dither(model, model.friction, rate=0.3 * MDEG)
+    assert design.feasible
+    ctx = _ctx(model, design.dither())
+    ctx.design = design
+    sec = error_budget_section(ctx)
+    assert list(sec.figures) == ["fig-budget"] and "<fig-budget>" in sec.body
+    fig = sec.figures["fig-budget"]
+    assert "amplitude" in fig.axes[0].get_xlabel() and "μdeg" in fig.axes[0].get_ylabel()
+    amps, parts = budget_curves(model, design, rate=0.3 * MDEG)
+    assert amps == pytest.approx(design.amplitude * SPAN)
+    d = parts["dither"]
+    assert d[-1] / d[0] == pytest.approx(SPAN[-1] / SPAN[0], rel=1e-12)
+    chosen = int(np.argmin(np.abs(SPAN - 1.0)))
+    assert d[chosen] == pytest.approx(ctx.error_budget.parts["dither"].rms_predicted,
+                                      rel=1e-9)
+    assert isinstance(parts["quantisation"], float) and parts["quantisation"] > 0
+    fr = parts["friction"][np.isfinite(parts["friction"])]
+    assert fr.size > 5 and fr[-1] < fr[0]
+
+
+def test_no_budget_figure_without_dither():
+    sec = error_budget_section(_ctx(gbt(), None))
+    assert sec.figures == {}
