@@ -345,15 +345,20 @@ class Context:
         # and the default 4000 points miss 3 % of its peak-to-peak (the pointing outputs
         # are the same to 1e-5 either way)
         opts = {"exact": {"samples": LC_SAMPLES}, "df": {}}
+        # a sampled controller's describing function is the sampled loop's: the model
+        # itself is analysed, its sampling part of the cache's key
+        sampled = getattr(m, "controller", "continuous") == "sampled"
         for method in ("exact", "df"):
+            whole = sampled and method == "df"
+            extra = (("sampled", m.sample_rate, m.delay_samples),) if whole else ()
             out[method] = self.step(
                 f"predicting the limit cycle ({method})",
-                lambda method=method: self.cache.get(
+                lambda method=method, whole=whole, extra=extra: self.cache.get(
                     "limitcycle", (m.plant, m.friction, self.rate, method,
-                                   sorted(opts[method].items())),
+                                   sorted(opts[method].items()), *extra),
                     lambda: _storable(predict_limit_cycle(
-                        m.plant, m.friction, rate=self.rate, method=method,
-                        **opts[method]))))
+                        m if whole else m.plant, None if whole else m.friction,
+                        rate=self.rate, method=method, **opts[method]))))
         return out
 
     @cached_property

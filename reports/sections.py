@@ -574,6 +574,10 @@ _CONDITION = {
     "delivery": ("$|H_(d v)(j omega_0)| \\/ max|H_(d v)| >= delta$",
                  "the rate loop still delivers the dither to the wheel"),
     "sampling": ("$f_s \\/ f_0 >= N$", "controller samples per dither period"),
+    # a sampled controller's rule (toolkit.design.held): the held waveform's images
+    "sampling_held": ("$sqrt(I \\/ (P + I)) <= s$",
+                      "rule: held-waveform delivery (sampled controller), the share of the "
+                      "wheel's dither in the hold's images"),
     "budget": ("$max |e| <= E$", "the predicted pointing error meets the budget"),
 }
 
@@ -581,11 +585,23 @@ _CONDITION = {
 def _constraint_cells(c) -> list[str]:
 
     value, bound, unit = c.in_display_units()
-    math_, words = _CONDITION.get(c.name, (esc(c.kind), esc(c.explanation)))
+    key = "sampling_held" if c.name == "sampling" and c.kind == "<=" else c.name
+    math_, words = _CONDITION.get(key, (esc(c.kind), esc(c.explanation)))
     return [esc(c.name.replace("_", " ")), f"{math_} #text(size: 7.5pt)[{words}]",
             num(value, digits=4, what=c.name),
             f"{_KIND.get(c.kind, esc(c.kind))} {num(bound, digits=4, what=c.name + ' bound')}",
             esc(pretty_unit(unit)) if unit != "1" else "—", "yes" if c.satisfied else "*no*"]
+
+
+def _sampling_words(ctx, s) -> str:
+    """How the design's frequencies are bounded by the sampling, in words."""
+    if getattr(ctx.model, "controller", "continuous") == "sampled":
+        from toolkit.design.held import MAX_IMAGE_SHARE
+
+        return (f"as far as the held waveform's images stay within "
+                f"{num(MAX_IMAGE_SHARE, digits=3)} of the wheel's dither (the controller is "
+                f"sampled and holds the dither)")
+    return f"over {num(s.samples_per_period, digits=3)} samples per period"
 
 
 def _dither_design_infeasible(ctx) -> Section:
@@ -595,7 +611,7 @@ def _dither_design_infeasible(ctx) -> Section:
 The design searches dither frequencies from {num(s.min_mode_ratio, digits=3)} times the
 highest structural mode ({num(d.mode_frequency, 'Hz', digits=4)}) up to the controller's sample
 rate ({'no sampling limit' if d.sample_rate is None else num(d.sample_rate, 'Hz', digits=4)})
-over {num(s.samples_per_period, digits=3)} samples per period, and amplitudes
+{_sampling_words(ctx, s)}, and amplitudes
 around the breakaway amplitude, with the design margin {num(s.margin, digits=3)} on the
 breakaway bound. At {fmt_rate(ctx.rate)} no candidate meets every constraint:
 

@@ -143,6 +143,9 @@ def cmd_limit_cycle(args) -> int:
     methods = ("exact", "df") if args.method == "both" else (args.method,)
     results = {}
     for m in methods:
+        if m == "df" and model.controller == "sampled":  # the sampled loop's balance
+            results[m] = predict_limit_cycle(model, inputs={"rate": args.rate}, method=m)
+            continue
         results[m] = predict_limit_cycle(plant, model.friction,
                                          inputs={"rate": args.rate}, method=m)
     crit = None
