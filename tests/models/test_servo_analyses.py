@@ -192,8 +192,9 @@ def test_sampled_describing_function_against_the_sampled_simulator(axes, axis):
 @pytest.mark.parametrize("axis", ["70m", "45m"])
 def test_averaged_loop_on_the_sampled_loop(axes, axis):
     """The averaged system of a sampled axis reads the sampled loop's responses at the
-    dither frequency: at 100 kHz it is the continuous one's to 1e-3, at the axis's own
-    rate with a sample of delay it differs (the hold's sinc and the delay at 30 Hz)."""
+    dither frequency and gives its loop at the sampling instants: at 100 kHz both are
+    the continuous one's to 1e-3, at the axis's own rate with a sample of delay the
+    wheel amplitude differs (the hold's sinc and the delay at 30 Hz)."""
     dither = Dither(0.2 * math.pi / 180, 30.0, "sine")
     rate = 0.3 * MDEG
 
@@ -205,6 +206,16 @@ def test_averaged_loop_on_the_sampled_loop(axes, axis):
     a_c, k_c = wheel(axes[axis]())
     a_h, k_h = wheel(axes[axis](controller="sampled", sample_rate=1e5))
     assert a_h == pytest.approx(a_c, rel=1e-3) and k_h == pytest.approx(k_c, rel=1e-3)
+    # the averaged loop at the sampling instants, a python-control discrete-time system:
+    # its slowest pole (log z / Ts) that of the continuous averaged loop at 100 kHz
+    cont = averaged_system(axes[axis](), axes[axis]().friction, dither, rate=rate)
+    assert cont.discrete is None
+    fast = axes[axis](controller="sampled", sample_rate=1e5)
+    av = averaged_system(fast, fast.friction, dither, rate=rate)
+    assert av.discrete.dt == 1e-5
+    slow_d = servo.s_poles(np.linalg.eigvals(np.asarray(av.discrete.A)), 1e-5).real.max()
+    slow_c = np.linalg.eigvals(cont.matrices.A).real.max()
+    assert slow_d < 0 and slow_d == pytest.approx(slow_c, rel=1e-3)
     model = axes[axis](controller="sampled")
     model = axes[axis](controller="sampled", computation_delay=1 / model.sample_rate)
     a_s, _ = wheel(model)

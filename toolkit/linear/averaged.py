@@ -263,12 +263,24 @@ def as_loop(plant, *, name: str = "plant") -> LinearLoop:
         return plant
     sampled = None
     if getattr(plant, "controller", None) == "sampled" and hasattr(plant, "hybrid_response"):
-        model = plant
-
-        def sampled(w, inputs, outputs):
-            return model.hybrid_response(w, inputs=inputs, outputs=outputs)
-
+        sampled = _SampledResponses(plant)
     return LinearLoop(plant_of(plant), name, sampled=sampled)
+
+
+class _SampledResponses:
+    """The sampled loop of a model as :class:`LinearLoop` reads it: called, its responses
+    (``model.hybrid_response``); :meth:`averaged`, the averaged loop at the sampling
+    instants (``model.sampled_systems``)."""
+
+    def __init__(self, model):
+        self.model = model
+
+    def __call__(self, w, inputs, outputs):
+        return self.model.hybrid_response(w, inputs=inputs, outputs=outputs)
+
+    def averaged(self, k: float):
+        """The loop with the viscous friction ``T = k v`` (``k`` N m s/rad), sampled."""
+        return self.model.sampled_systems(friction_gain=-k)["closed_loop"]
 
 
 @keywords
@@ -432,6 +444,13 @@ class AveragedSystem(_summary.Summary):
         ``linear_band_ratio <= linear_band_limit``.
     roots : tuple of float
         All wheel amplitudes satisfying the harmonic balance (one when unambiguous).
+    discrete : control.StateSpace or None
+        For an axis whose controller is sampled: the averaged loop at its sampling
+        instants, a python-control discrete-time system (``dt = 1 / sample_rate``; the
+        smooth image's viscous gain closed in the continuous mechanics, then the
+        mechanics held and sampled with the controller and its delay,
+        :func:`toolkit.models.servo.sampled_systems`; inputs ``rate`` and ``dither``);
+        None for a continuous controller or an invalid averaging.
     """
 
     matrices: PlantMatrices | None = field(repr=False)
@@ -449,6 +468,7 @@ class AveragedSystem(_summary.Summary):
     linear_band_limit: float
     in_linear_band: bool
     roots: tuple = field(default=())
+    discrete: object = field(default=None, repr=False)
 
     @cached_property
     def sys(self):
@@ -598,11 +618,13 @@ def averaged_system(plant, friction, dither, *, rate=None, inputs=None) -> Avera
               f"{band:.3g}: the linearised smooth image is off by more than 5 %")
     if len(roots) > 1:
         reason += f"; the harmonic balance has {len(roots)} roots, the smallest is used"
+    discrete = None if loop.sampled is None or not hasattr(loop.sampled, "averaged") \
+        else loop.sampled.averaged(k)
     return AveragedSystem(
         matrices=averaged, valid=True, reason=reason, commanded_amplitude=d0, wheel_amplitude=a,
         wheel_phasor=phasor, frequency=f0, waveform=wf, k=k, k_o=k_o, slow_wheel_rate=v_s,
         linear_band_ratio=ratio, linear_band_limit=band, in_linear_band=inside,
-        roots=tuple(roots))
+        roots=tuple(roots), discrete=discrete)
 
 
 def _close(loop: LinearLoop, k: float):

@@ -565,13 +565,18 @@ def _refined(f, H, response):
 
 
 @keywords
-def sampled_systems(model) -> dict:
+def sampled_systems(model, *, friction_gain: float = 0.0) -> dict:
     """The sampled loop's parts as python-control discrete-time systems (``dt = Ts``).
 
     Parameters
     ----------
     model : toolkit.models.telescope.TelescopeModel
         The axis.
+    friction_gain : float
+        A viscous friction ``T = -friction_gain v`` (N m s/rad) closed in the continuous
+        mechanics first (:func:`sampled_closed_loop`): with the averaged friction's
+        gain, the averaged loop of a dithered axis at its sampling instants; 0 (default)
+        the friction-free loop.
 
     Returns
     -------
@@ -589,7 +594,10 @@ def sampled_systems(model) -> dict:
 
     mech = mechanics(model)
     Ts = mech.sample_period
-    Ad, Bd = zoh(mech.A, mech.B, Ts)
+    Am = mech.A
+    if friction_gain:
+        Am = Am - friction_gain * np.outer(mech.B[:, 0], mech.C[OUTPUTS.index("velocity")])
+    Ad, Bd = zoh(Am, mech.B, Ts)
     Cm = np.vstack([mech.C, mech.S])
     plant = ct.ss(Ad, Bd, Cm, np.zeros((Cm.shape[0], Bd.shape[1])), Ts,
                   inputs=list(MECHANICS_INPUTS), outputs=[*OUTPUTS, *SENSORS],
@@ -598,7 +606,7 @@ def sampled_systems(model) -> dict:
     ctrl = ct.ss(Ac, Bc, Cc.reshape(1, 2), Dc.reshape(1, 4), Ts,
                  inputs=["encoder", "motor_rate", "rate", "dither"], outputs=["drive"],
                  states=["position_integral", "rate_integral"], name="controller")
-    A, _ = sampled_closed_loop(model)
+    A, _ = sampled_closed_loop(model, friction_gain=friction_gain)
     nm = Ad.shape[0]
     Cl = np.zeros((len(OUTPUTS), A.shape[0]))
     Cl[:, :nm] = mech.C

@@ -615,6 +615,17 @@ class TelescopeModel:
         """
         return servo.hybrid_response(self, omega, inputs=inputs, outputs=outputs)
 
+    def sampled_systems(self, *, friction_gain: float = 0.0) -> dict:
+        """The sampled loop's parts as python-control discrete-time systems
+        (:func:`toolkit.models.servo.sampled_systems`).
+
+        Parameters
+        ----------
+        friction_gain : float
+            A viscous friction ``T = -friction_gain v``, N m s/rad, closed first.
+        """
+        return servo.sampled_systems(self, friction_gain=friction_gain)
+
     def loop_responses(self, f) -> tuple[np.ndarray, np.ndarray]:
         """Open-loop frequency responses of the rate and position loops at ``f`` (Hz).
 
