@@ -280,3 +280,25 @@ def test_loop_responses_of_a_sampled_axis(axes):
     L = model.loop_responses(f)
     ref = servo.sampled_responses(model, f)
     assert np.array_equal(L[0], ref[0]) and np.array_equal(L[1], ref[1])
+
+
+def test_sampled_describing_function_draws_the_sampled_curve(axes):
+    """The sampled describing function's Nyquist curve (its plot and python-control's
+    describing-function response) is the sampled loop's, not the continuous one's."""
+    from toolkit.analysis.describing import SampledLoop
+
+    model = axes["70m"](controller="sampled", sample_rate=50.0, computation_delay=0.02)
+    s = predict_limit_cycle(model, rate=DF_RATE["70m"], method="df")
+    H, _, _ = s._df_curves()
+    w = s._df["omega_sampled"]
+    assert np.array_equal(H, SampledLoop(model).response(w))
+    best = max((x for x in s.intersections if x["stable"]), key=lambda x: x["amplitude"])
+    assert best["response"].imag == pytest.approx(0.0, abs=1e-9 * abs(best["response"]))
+    nyq = s.describing_function_response().response  # python-control's Nyquist data
+    c = np.asarray(nyq.contour)
+    on = c.imag > 0
+    ref = SampledLoop(model).response(c.imag[on])
+    assert on.sum() > 100
+    assert np.allclose(np.asarray(nyq.response)[on], ref, rtol=1e-6, atol=0.0)
+    fig = s.plot()
+    assert len(fig.axes[0].lines) >= 3

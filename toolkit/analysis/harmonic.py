@@ -138,6 +138,8 @@ def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
                   else sampled.loeb(amplitude=a, omega=wc, Tc=Tc, bias=bias))
             inter.append(dict(amplitude=a, frequency=wc / (2 * math.pi), omega=wc, bias=B,
                               stable=st))
+            if sampled is not None:  # where the sampled loop's curve crosses the axis
+                inter[-1]["response"] = complex(Hjw(wc)[0])
     # python-control's describing-function response draws the curves in .plot() (built
     # there, as its polyline intersection search costs more than the analysis above)
     amps = (np.geomspace(abs(B0) * 1.0001, abs(B0) * 1e4, 60) if B0 != 0 else
@@ -145,6 +147,9 @@ def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
     w_plot = np.geomspace(wlo, whi, 400) if omega is None else w
     resp = dict(A=loop.A, b=loop.b, c=loop.c, Tc=Tc, v_e0=v_e0, h0=h0, biased=B0 != 0,
                 amps=amps, omega=w_plot)  # plain data: the result pickles
+    if sampled is not None:  # the sampled loop's curve, which no (A, b, c) gives
+        w_curve = np.geomspace(w_plot.min(), w_plot.max(), max(w_plot.size, 4000))
+        resp.update(omega_sampled=w_curve, H_sampled=Hjw(w_curve))
     stable_ones = [d for d in inter if d["stable"]]
     note = _stiction_note(Tc, Ts)
     if not stable_ones:

@@ -262,21 +262,29 @@ class LimitCycle(_summary.Summary):
         from toolkit.friction import CoulombFriction  # its element imports python-control
 
         d = self._df
-        H = ct.ss(d["A"], d["b"][:, None], d["c"][None, :], np.zeros((1, 1)),
-                  name=self.name or "friction loop")
+        omega = d["omega"]
+        if "H_sampled" in d:  # a sampled loop: its response on z = exp(j w Ts), as data
+            omega = d["omega_sampled"]
+            H = ct.frd(d["H_sampled"], omega, name=self.name or "friction loop")
+        else:
+            H = ct.ss(d["A"], d["b"][:, None], d["c"][None, :], np.zeros((1, 1)),
+                      name=self.name or "friction loop")
         nl = (biased_coulomb(d["Tc"], v_e0=d["v_e0"], h0=d["h0"]) if d["biased"]
               else CoulombFriction(d["Tc"]))
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return ct.describing_function_response(H, nl, d["amps"], omega=d["omega"],
+            return ct.describing_function_response(H, nl, d["amps"], omega=omega,
                                                    refine=False)
 
     def _df_curves(self):
         """``H(j w)`` over the frequencies drawn, the amplitudes and ``-1/N`` at each."""
         d = self._df
-        w = np.asarray(d["omega"], dtype=float)
-        w = np.geomspace(w.min(), w.max(), max(w.size, 4000))  # smooth at resonances
-        H = loop_response(d["A"], d["b"], d["c"], omega=w)
+        if "H_sampled" in d:  # a sampled loop: the curve the prediction computed
+            H = np.asarray(d["H_sampled"])
+        else:
+            w = np.asarray(d["omega"], dtype=float)
+            w = np.geomspace(w.min(), w.max(), max(w.size, 4000))  # smooth at resonances
+            H = loop_response(d["A"], d["b"], d["c"], omega=w)
         N = np.array([coulomb_bias_df(a, dc_bias(a, Tc=d["Tc"], v_e0=d["v_e0"], h0=d["h0"]),
                                       Tc=d["Tc"])[0] for a in d["amps"]])
         return H, d["amps"], -1.0 / N
@@ -297,7 +305,8 @@ class LimitCycle(_summary.Summary):
         pts = []
         # unstable ones first and larger: a stable one at the same point stays visible
         for x in sorted(self.intersections, key=lambda x: bool(x["stable"])):
-            p = complex(loop_response(d["A"], d["b"], d["c"], omega=np.array([x["omega"]]))[0])
+            p = (complex(x["response"]) if "response" in x else
+                 complex(loop_response(d["A"], d["b"], d["c"], omega=np.array([x["omega"]]))[0]))
             pts.append(p)
             st = bool(x["stable"])
             a.plot([p.real], [p.imag], "o", ms=7 if st else 11, color="C3",
