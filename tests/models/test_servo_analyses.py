@@ -19,8 +19,8 @@ from toolkit.design.selection import select_dither
 from toolkit.friction.dither import Dither
 from toolkit.linear.averaged import as_loop, averaged_system
 from toolkit.linear.freqresp import frequency_response
-from toolkit.models import servo
-from toolkit.models.telescope import TelescopeModel, from_toml
+from toolkit.models import servo, servo_response
+from toolkit.models.telescope import from_toml
 
 #: an invented 45-m class axis (none of the example files): heavier than the 34-m,
 #: lighter than the 70-m, a 500 Hz servo
@@ -76,7 +76,7 @@ def test_hybrid_response_converges_to_continuous(axes, axis):
     scale = np.abs(ref).max(axis=0, keepdims=True)
     errs = []
     for fs in (1e3, 1e4, 1e5):
-        H = servo.hybrid_response(axes[axis](controller="sampled", sample_rate=fs), w)
+        H = servo_response.hybrid_response(axes[axis](controller="sampled", sample_rate=fs), w)
         errs.append(float(np.max(np.abs(H - ref) / scale)))
     assert errs[1] < 0.15 * errs[0] and errs[2] < 0.15 * errs[1]
     assert errs[2] < 1e-3
@@ -97,7 +97,7 @@ def test_hybrid_dither_response_matches_the_sampled_simulator(axes, axis):
         keep = run.t >= 6.0
         sim, _ = _fundamental(run.t[keep], run["velocity"][keep], f0)
         w0 = [2 * np.pi * f0]
-        H = servo.hybrid_response(model, w0, inputs=["dither"], outputs=["velocity"])
+        H = servo_response.hybrid_response(model, w0, input_names=["dither"], outputs=["velocity"])
         pred = complex(H[0, 0, 0]) * d0
         assert abs(sim / pred - 1) < 3e-4, f0
         cont = complex(_continuous(axes[axis](), w0, ("dither",))[0, 0, 0]) * d0
@@ -223,7 +223,7 @@ def test_averaged_loop_on_the_sampled_loop(axes, axis):
     # the same balance through the loop's own (sampled) responses
     loop = as_loop(model)
     H = loop.freqresp([2 * math.pi * 30.0], ["dither", "friction"], ["velocity"])[0, 0]
-    ref = servo.hybrid_response(model, [2 * math.pi * 30.0], outputs=["velocity"])[0, 0]
+    ref = servo_response.hybrid_response(model, [2 * math.pi * 30.0], outputs=["velocity"])[0, 0]
     assert np.array_equal(H, ref[::-1])
 
 
@@ -239,8 +239,8 @@ def test_continuous_controller_is_untouched(axes, monkeypatch):
     def fail(*a, **k):
         raise AssertionError("the sampled loop evaluated for a continuous controller")
 
-    monkeypatch.setattr(TelescopeModel, "hybrid_response", fail)
-    monkeypatch.setattr(servo, "hybrid_response", fail)
+    monkeypatch.setattr(servo_response, "hybrid_response", fail)
+    monkeypatch.setattr(servo_response, "held_images", fail)
     assert as_loop(model).sampled is None
     again = predict_limit_cycle(model, rate=DF_RATE["70m"], method="df")
     assert (again.frequency, again.amplitude, again.peak_to_peak) == \

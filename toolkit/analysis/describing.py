@@ -262,7 +262,7 @@ class SampledLoop:
     """The friction loop of an axis whose controller is sampled, as the describing
     function reads it: its response from the friction to the velocity (and to each
     output) on ``z = exp(j w Ts)`` with the zero-order hold and the computation delay
-    (:func:`toolkit.models.servo.hybrid_response`, whose assumption it shares: the
+    (:func:`toolkit.models.servo_response.hybrid_response`, whose assumption it shares: the
     friction's fundamental only, the held drive's images left out of the balance), and
     the Loeb test on the sampled equivalent-gain loop.
 
@@ -295,9 +295,9 @@ class SampledLoop:
         omega : array_like
             Angular frequencies, rad/s, > 0.
         """
-        from toolkit.models.servo import hybrid_response
+        from toolkit.models.servo_response import hybrid_response
 
-        return hybrid_response(self.model, np.atleast_1d(omega), inputs=["friction"],
+        return hybrid_response(self.model, np.atleast_1d(omega), input_names=["friction"],
                                outputs=["velocity"])[:, 0, 0]
 
     def outputs(self, omega: float, names) -> np.ndarray:
@@ -310,9 +310,9 @@ class SampledLoop:
         names : sequence of str
             Output names.
         """
-        from toolkit.models.servo import hybrid_response
+        from toolkit.models.servo_response import hybrid_response
 
-        return hybrid_response(self.model, [omega], inputs=["friction"],
+        return hybrid_response(self.model, [omega], input_names=["friction"],
                                outputs=list(names))[0, :, 0]
 
     def loeb(self, *, amplitude, omega, Tc, bias) -> bool:

@@ -94,27 +94,8 @@ def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
         return LimitCycle(False, reason=f"describing function undecided: {problem}", **base)
 
     # phase crossovers: Im H(jw) = 0 with Re H(jw) < 0
-    lam = np.linalg.eigvals(loop.A)
-    mag = np.abs(lam[np.abs(lam) > ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
-    wlo = 1e-3 * (mag.min() if mag.size else 1.0)
-    whi = 1e3 * (mag.max() if mag.size else 1.0)
-    if sampled is not None:
-        whi = min(whi, 0.999 * sampled.nyquist)
-        wlo = min(wlo, 1e-3 * whi)
-    w = np.geomspace(wlo, whi, 4000) if omega is None else omega
-
-    def Hjw(ww):
-        if sampled is not None:
-            return sampled.response(np.atleast_1d(ww))
-        return loop_response(loop.A, loop.b, loop.c, omega=ww)
-
-    im = Hjw(w).imag
-    cands = []
-    for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
-        wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])
-        Hc = Hjw(wc)[0]
-        if Hc.real < 0:
-            cands.append((wc, -1.0 / Hc.real))  # required N_A
+    w, wlo, whi, Hjw = _scan(loop, sampled, omega)
+    cands = _crossovers(Hjw, w)
     const_bias = abs(h0) < 1e-14 or v_e0 == 0.0
     B0 = bias(1.0)
 
@@ -176,6 +157,40 @@ def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
                       amplitude=a,
                       peak_to_peak=ptp, stable=True, reason=note, intersections=inter,
                       _df=resp, notes=notes, **base)
+
+
+def _scan(loop, sampled, omega):
+    """The grid scanned for the phase crossovers (given, or 4000 points from 1e-3 times
+    the slowest to 1e3 times the fastest mode, below a sampled loop's Nyquist
+    frequency), its ends, and the loop's response from friction to velocity."""
+    lam = np.linalg.eigvals(loop.A)
+    mag = np.abs(lam[np.abs(lam) > ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
+    wlo = 1e-3 * (mag.min() if mag.size else 1.0)
+    whi = 1e3 * (mag.max() if mag.size else 1.0)
+    if sampled is not None:
+        whi = min(whi, 0.999 * sampled.nyquist)
+        wlo = min(wlo, 1e-3 * whi)
+    w = np.geomspace(wlo, whi, 4000) if omega is None else omega
+
+    def Hjw(ww):
+        if sampled is not None:
+            return sampled.response(np.atleast_1d(ww))
+        return loop_response(loop.A, loop.b, loop.c, omega=ww)
+
+    return w, wlo, whi, Hjw
+
+
+def _crossovers(Hjw, w) -> list:
+    """(frequency, required N_A) of each phase crossover with ``Re H < 0`` on ``w``,
+    located by Brent's method."""
+    im = Hjw(w).imag
+    cands = []
+    for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
+        wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])
+        Hc = Hjw(wc)[0]
+        if Hc.real < 0:
+            cands.append((wc, -1.0 / Hc.real))  # required N_A
+    return cands
 
 
 def _stiction_note(Tc, Ts) -> str:

@@ -6,7 +6,7 @@ mechanics attenuated by the hold's sinc ``sin(pi n f0 Ts) / (pi n f0 Ts)``, dela
 half a sample and by the computation delay (the phase ``-pi n f0 Ts - 2 pi n f0 d Ts``),
 and with images at ``k fs +- n f0``. The design's predictions already hold the first
 part: the loop's responses to the dither are those of the sampled loop
-(:func:`toolkit.models.servo.hybrid_response`: the sinc, the phase and the closed loop
+(:func:`toolkit.models.servo_response.hybrid_response`: the sinc, the phase and the closed loop
 at ``z = exp(j w Ts)``). What they do not hold are the images. So, where the axis is
 sampled, the constraint is the *image share* of the wheel's dither motion::
 
@@ -15,7 +15,7 @@ sampled, the constraint is the *image share* of the wheel's dither motion::
 
 with ``c_n`` the waveform's harmonics, ``V_0`` the wheel rate's response at the
 harmonic (what the design predicts) and ``V_k`` its images
-(:func:`toolkit.models.servo.held_images`, :data:`IMAGES` on each side): the share of
+(:func:`toolkit.models.servo_response.held_images`, :data:`IMAGES` on each side): the share of
 the wheel's dither motion (rms) that the predictions do not describe. It replaces the fixed
 samples-per-period rule, which applies only where the controller is continuous (there
 the dither is generated outside the loop and the rule is a stand-in for the generator's
@@ -40,7 +40,7 @@ from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 
 __all__ = ["MAX_IMAGE_SHARE", "IMAGES", "RULE", "uses_held_rule", "image_share",
-           "held_limit"]
+           "held_limit", "constraint"]
 
 #: the largest image share a design on a sampled controller accepts (module docstring;
 #: assumed)
@@ -102,7 +102,7 @@ def image_share(model, frequencies, *, waveform: str = "sine") -> np.ndarray:
         Shaped like ``frequencies``.
     """
     from toolkit.design.engine import HARMONICS, waveform_coefficients
-    from toolkit.models.servo import held_images, hybrid_response
+    from toolkit.models.servo_response import held_images, hybrid_response
 
     f = check.finite_array("frequencies", frequencies, positive_=True)
     coef = np.abs(waveform_coefficients(waveform))
@@ -111,7 +111,7 @@ def image_share(model, frequencies, *, waveform: str = "sine") -> np.ndarray:
     image = np.zeros(f.size)
     for n, c in zip(HARMONICS[keep], coef[keep], strict=True):
         w = 2.0 * math.pi * n * f.reshape(-1)
-        V0 = hybrid_response(model, w, inputs=["dither"], outputs=["velocity"])[:, 0, 0]
+        V0 = hybrid_response(model, w, input_names=["dither"], outputs=["velocity"])[:, 0, 0]
         Vk = held_images(model, w, images=IMAGES)
         P += (c * np.abs(V0)) ** 2
         image += c ** 2 * np.sum(np.abs(Vk) ** 2, axis=1)
@@ -141,3 +141,32 @@ def held_limit(model, f_lo: float, *, points: int = 200) -> float:
         return float(top)
     bad = int(np.argmin(ok))
     return float(grid[max(bad - 1, 0)])
+
+
+@keywords
+def constraint(pred, f0: float, satisfied: bool):
+    """The design table's row of the held rule at the chosen frequency.
+
+    Parameters
+    ----------
+    pred : toolkit.design.predictor.DitherPredictor
+        The design's predictor (its ``sampling_rule`` ``"held"``).
+    f0 : float
+        The chosen frequency, Hz.
+    satisfied : bool
+        Whether the constraint holds there.
+
+    Returns
+    -------
+    toolkit.design.results.Constraint
+    """
+    from toolkit.design.results import Constraint
+
+    share = float(pred.image_share([f0])[0])
+    return Constraint(
+        "sampling", share, MAX_IMAGE_SHARE, "<=", satisfied,
+        f"rule: {RULE['held']}. Rms share of the wheel's dither motion in the images at "
+        f"k fs +- n f0 of the waveform the sampled loop holds at {pred.sample_rate:g} Hz "
+        f"(its fundamental and harmonics, after the hold's sinc and the delay, are in the "
+        f"predictions); met up to {pred.sampling_limit:.4g} Hz. The samples-per-period "
+        f"rule ({pred.sample_rate / f0:.3g} samples) is not applied", "1")

@@ -366,15 +366,7 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
             "commanded dither amplitude (rad/s, azimuth rate) against the largest the "
             "drives are asked to add to the rate command (max_amplitude)", "rad/s"))
     if "sampling" in m and pred.sampling_rule == "held":
-        share = float(pred.image_share([f0])[0])
-        cons.append(Constraint(
-            "sampling", share, held.MAX_IMAGE_SHARE, "<=", bool(m["sampling"][row, col]),
-            f"rule: {held.RULE['held']}. Rms share of the wheel's dither motion in the "
-            f"images at k fs +- n f0 of the waveform the sampled loop holds at "
-            f"{pred.sample_rate:g} Hz (its fundamental and harmonics, after the hold's sinc "
-            f"and the delay, are in the predictions); met up to {pred.sampling_limit:.4g} "
-            f"Hz. The samples-per-period rule ({pred.sample_rate / f0:.3g} samples) is not "
-            f"applied", "1"))
+        cons.append(held.constraint(pred, f0, bool(m["sampling"][row, col])))
     elif "sampling" in m:
         cons.append(Constraint(
             "sampling", pred.sample_rate / f0, st.samples_per_period, ">=",

@@ -41,6 +41,7 @@ from toolkit.friction.formulas import (
 from toolkit.friction.waveforms import WAVEFORMS
 from toolkit.linear.freqresp import HessenbergForm, frequency_response, use_hessenberg
 from toolkit.linear.plant import PlantMatrices, check_plant, plant_matrices, plant_of
+from toolkit.linear.sampled import sampled_of
 
 __all__ = ["POINTING_OUTPUTS", "LinearLoop", "as_loop", "coulomb_torque", "exogenous_vector",
            "wheel_amplitude_balance", "AveragedSystem", "dither_parameters", "averaged_system"]
@@ -68,7 +69,7 @@ class LinearLoop:
         For an axis whose controller is sampled: ``sampled(w, inputs, outputs)``, the
         fundamental responses (shape as :meth:`freqresp`) from the inputs ``friction``
         and ``dither`` (names) of the loop on ``z = exp(j w Ts)`` with the hold and the
-        delay (:func:`toolkit.models.servo.hybrid_response`); :meth:`freqresp` of this
+        delay (:func:`toolkit.models.servo_response.hybrid_response`); :meth:`freqresp` of this
         loop's own matrices then gives them. The steady state and the loops closed with
         another ``A`` stay the continuous plant's (the same at ``z = 1``, and the slow
         averaged loop's poles are far below the sample rate). None: the continuous loop.
@@ -253,34 +254,15 @@ def as_loop(plant, *, name: str = "plant") -> LinearLoop:
     ----------
     plant : plant or model or LinearLoop
         A plant of the convention, a model with a ``.plant``, or a loop (returned as
-        it is). A model with ``controller == "sampled"`` and a ``hybrid_response``
-        (:meth:`toolkit.models.telescope.TelescopeModel.hybrid_response`) gives the loop
-        whose responses are the sampled loop's (``LinearLoop(sampled=...)``).
+        it is). A model with ``controller == "sampled"`` gives the loop whose responses
+        are the sampled loop's (``LinearLoop(sampled=...)``, from
+        :func:`toolkit.linear.sampled.sampled_of`).
     name : str
         The loop's name, for messages.
     """
     if isinstance(plant, LinearLoop):
         return plant
-    sampled = None
-    if getattr(plant, "controller", None) == "sampled" and hasattr(plant, "hybrid_response"):
-        sampled = _SampledResponses(plant)
-    return LinearLoop(plant_of(plant), name, sampled=sampled)
-
-
-class _SampledResponses:
-    """The sampled loop of a model as :class:`LinearLoop` reads it: called, its responses
-    (``model.hybrid_response``); :meth:`averaged`, the averaged loop at the sampling
-    instants (``model.sampled_systems``)."""
-
-    def __init__(self, model):
-        self.model = model
-
-    def __call__(self, w, inputs, outputs):
-        return self.model.hybrid_response(w, inputs=inputs, outputs=outputs)
-
-    def averaged(self, k: float):
-        """The loop with the viscous friction ``T = k v`` (``k`` N m s/rad), sampled."""
-        return self.model.sampled_systems(friction_gain=-k)["closed_loop"]
+    return LinearLoop(plant_of(plant), name, sampled=sampled_of(plant))
 
 
 @keywords

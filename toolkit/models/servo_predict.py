@@ -253,7 +253,7 @@ def quantisation_rms(model, *, rate: float, dither=None, window: tuple = (35.0, 
     - ``"ramp"``: the error of rounding the
       commanded ramp plus the dither's own encoder motion, ``e_q[k] = res round(x_k /
       res) - x_k``, ``x_k = rate t_k + e_d(t_k)`` (``e_d`` the dither's linear steady
-      response in the encoder error, :func:`toolkit.models.servo.hybrid_response` or
+      response in the encoder error, :func:`toolkit.models.servo_response.hybrid_response` or
       the continuous loop's; zero without a dither): a sawtooth of period ``res /
       rate`` modulated by the dither, read at the samples, run through the loop from
       rest (as the simulation starts) and its rms taken over ``window``. Assumed: the
@@ -330,9 +330,9 @@ def quantisation_rms(model, *, rate: float, dither=None, window: tuple = (35.0, 
     if dither is not None and dither.waveform != "gaussian" and dither.amplitude > 0:
         w0 = 2 * math.pi * dither.frequency
         if model.controller == "sampled":
-            from toolkit.models.servo import hybrid_response
+            from toolkit.models.servo_response import hybrid_response
 
-            H = complex(hybrid_response(model, [w0], inputs=["dither"],
+            H = complex(hybrid_response(model, [w0], input_names=["dither"],
                                         outputs=["encoder_error"])[0, 0, 0])
         else:
             from toolkit.linear.freqresp import frequency_response

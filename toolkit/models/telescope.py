@@ -117,7 +117,7 @@ from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.freqresp import frequency_response
 from toolkit.linear.plant import plant_matrices
-from toolkit.models import axisfile, servo
+from toolkit.models import axisfile, servo, servo_response  # noqa: F401 (registers the loop)
 from toolkit.models.margins import Margins, closure_poles, loop_margins
 from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
     BUILT_IN_FILES,
@@ -600,49 +600,19 @@ class TelescopeModel:
         c_motor[mech.index(iWm)] = 1.0
         return Am, b, c_motor, self._idx["enc"][mech], mech
 
-    def hybrid_response(self, omega, *, inputs=servo.HYBRID_INPUTS, outputs=None) -> np.ndarray:
-        """The fundamental responses of the sampled loop from the friction and the dither
-        (:func:`toolkit.models.servo.hybrid_response`).
-
-        Parameters
-        ----------
-        omega : array_like
-            Angular frequencies, rad/s, > 0.
-        inputs : sequence of str
-            Among ``"friction"``, ``"dither"``.
-        outputs : sequence of str, optional
-            Output names (default all).
-        """
-        return servo.hybrid_response(self, omega, inputs=inputs, outputs=outputs)
-
-    def sampled_systems(self, *, friction_gain: float = 0.0) -> dict:
-        """The sampled loop's parts as python-control discrete-time systems
-        (:func:`toolkit.models.servo.sampled_systems`).
-
-        Parameters
-        ----------
-        friction_gain : float
-            A viscous friction ``T = -friction_gain v``, N m s/rad, closed first.
-        """
-        return servo.sampled_systems(self, friction_gain=friction_gain)
-
     def loop_responses(self, f) -> tuple[np.ndarray, np.ndarray]:
         """Open-loop frequency responses of the rate and position loops at ``f`` (Hz).
 
-        The rate loop ``L_rate = C_rate(s) G_motor(s)`` is opened at the motor torque with
-        the position loop open (``G_motor``: motor torque to motor rate, wheel
-        coordinate); the position loop ``L_pos = C_pos(s) wheel_ratio T(s)`` is opened at
-        the position-PI output with the rate loop closed (``T``: rate-loop command to
-        encoder angle). Friction removed. Returns two complex arrays shaped like ``f``.
-        With ``controller = "sampled"`` the sampled loops' responses on ``z = exp(j 2 pi f
-        Ts)`` (:func:`toolkit.models.servo.sampled_responses`).
+        Two complex arrays: ``L_rate = C_rate G_motor`` (motor torque to motor rate, wheel
+        coordinate) opened at the motor torque; ``L_pos = C_pos wheel_ratio T`` (``T``: rate
+        command to encoder angle) at the position-PI output; friction removed; sampled: z-plane.
 
         Parameters
         ----------
         f : array_like
             Frequencies, Hz, > 0.
         """
-        if self.controller == "sampled":  # the loops on z = exp(j 2 pi f Ts)
+        if self.controller == "sampled":  # :func:`toolkit.models.servo.sampled_responses`
             return servo.sampled_responses(self, f)
         f = check.finite_array("f", f, positive_=True)
         Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]

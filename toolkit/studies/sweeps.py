@@ -574,6 +574,20 @@ def _range(name, value, lo_min=None):
     return lo, hi
 
 
+def _draw(n: int, seed: int, ranges, *, seeded: bool) -> list[dict]:
+    """The Monte Carlo cases: rate, mu, a, vc of case ``i`` uniform in ``ranges`` from
+    ``default_rng([seed, i])``; with ``seeded`` (random sources) its noise and wind
+    seed ``seed + i``, for both of its runs."""
+    samples = []
+    for i in range(n):
+        u = np.random.default_rng([seed, i]).random(4)
+        samples.append({k: lo + (hi - lo) * x for k, (lo, hi), x
+                        in zip(("rate", "mu", "a", "vc"), ranges, u, strict=True)})
+        if seeded:
+            samples[-1]["seed"] = seed + i
+    return samples
+
+
 def _random_sources(model) -> bool:
     """Whether a model's runs hold random sources a seed draws: a telescope model with
     a rate sensor's noise or a stochastic wind (first-order or Davenport's)."""
@@ -709,16 +723,8 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
                      "cannot be applied")
 
     random_sources = _random_sources(model)
-    samples = []
-    for i in range(int(n)):
-        rng = np.random.default_rng([int(seed), i])
-        u = rng.random(4)
-        samples.append({"rate": rate_lo + (rate_hi - rate_lo) * u[0],
-                        "mu": mu_lo + (mu_hi - mu_lo) * u[1],
-                        "a": a_lo + (a_hi - a_lo) * u[2],
-                        "vc": vc_lo + (vc_hi - vc_lo) * u[3]})
-        if random_sources:  # the noise and the wind of case i: seed + i, both runs
-            samples[-1]["seed"] = int(seed) + i
+    samples = _draw(int(n), int(seed), ((rate_lo, rate_hi), (mu_lo, mu_hi), (a_lo, a_hi),
+                                        (vc_lo, vc_hi)), seeded=random_sources)
     on = {"amplitude": spec["amplitude"], "frequency": spec["frequency"],
           "waveform": spec["waveform"], "seed": spec["seed"]}
     cases = []
