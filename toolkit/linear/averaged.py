@@ -384,7 +384,7 @@ class AveragedSystem(_summary.Summary):
         The attributes of the same names.
     waveform, k, k_o, slow_wheel_rate, linear_band_ratio, linear_band_limit, in_linear_band
         The attributes of the same names.
-    roots
+    roots, discrete
         The attributes of the same names.
 
     Attributes
