@@ -25,8 +25,9 @@ ALLOW_MISSING = False
 
 #: The figures of the document: the paper's Figs. 2 and 4-10 and the document's own.
 PAPER_FIGURES = (2, 4, 5, 6, 7, 8, 9, 10)
-#: + the limit cycle, the design chart, the parity plot, the robustness study
-N_FIGURES = len(PAPER_FIGURES) + 4
+#: + the limit cycle, the design chart, the parity plot, the robustness study and the
+#: error budget's parts against the dither amplitude (the quick build's axis is dithered)
+N_FIGURES = len(PAPER_FIGURES) + 5
 
 
 def _text(pdf: Path) -> str:
