@@ -37,7 +37,7 @@ from toolkit.linear.freqresp import frequency_response
 __all__ = ["predict_df", "df_start"]
 
 @keywords
-def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
+def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
     """The describing function's limit cycle of a split loop (``method="df"``).
 
     Parameters
@@ -51,7 +51,13 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
         Stiction level, N m: not representable, named in the result's note.
     omega : ndarray, optional
         Frequency grid (rad/s, sorted) scanned for the phase crossovers; default 4000
-        points from 1e-3 times the slowest to 1e3 times the fastest mode.
+        points from 1e-3 times the slowest to 1e3 times the fastest mode (at most
+        0.999 times the Nyquist frequency of a sampled loop).
+    sampled : SampledLoop, optional
+        The axis's sampled loop (:func:`toolkit.analysis.describing.sampled_loop`): the
+        balance, the Loeb test and the outputs' fundamentals are then those of the loop
+        on ``z = exp(j w Ts)`` with the hold and the delay; the DC balance is the
+        continuous loop's (the same at ``z = 1``). None (default): the continuous loop.
 
     Returns
     -------
@@ -88,22 +94,8 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
         return LimitCycle(False, reason=f"describing function undecided: {problem}", **base)
 
     # phase crossovers: Im H(jw) = 0 with Re H(jw) < 0
-    lam = np.linalg.eigvals(loop.A)
-    mag = np.abs(lam[np.abs(lam) > ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
-    wlo = 1e-3 * (mag.min() if mag.size else 1.0)
-    whi = 1e3 * (mag.max() if mag.size else 1.0)
-    w = np.geomspace(wlo, whi, 4000) if omega is None else omega
-
-    def Hjw(ww):
-        return loop_response(loop.A, loop.b, loop.c, omega=ww)
-
-    im = Hjw(w).imag
-    cands = []
-    for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
-        wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])
-        Hc = Hjw(wc)[0]
-        if Hc.real < 0:
-            cands.append((wc, -1.0 / Hc.real))  # required N_A
+    w, wlo, whi, Hjw = _scan(loop, sampled, omega)
+    cands = _crossovers(Hjw, w)
     const_bias = abs(h0) < 1e-14 or v_e0 == 0.0
     B0 = bias(1.0)
 
@@ -123,9 +115,12 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
             a = brentq(lambda aa, Nreq=Nreq: coulomb_bias_df(aa, bias(aa), Tc=Tc)[0] - Nreq,
                        grid[i], grid[i + 1], xtol=1e-15 * grid[i], rtol=1e-14)
             B = bias(a)
-            st = loeb(loop, amplitude=a, omega=wc, Tc=Tc, bias=bias)
+            st = (loeb(loop, amplitude=a, omega=wc, Tc=Tc, bias=bias) if sampled is None
+                  else sampled.loeb(amplitude=a, omega=wc, Tc=Tc, bias=bias))
             inter.append(dict(amplitude=a, frequency=wc / (2 * math.pi), omega=wc, bias=B,
                               stable=st))
+            if sampled is not None:  # where the sampled loop's curve crosses the axis
+                inter[-1]["response"] = complex(Hjw(wc)[0])
     # python-control's describing-function response draws the curves in .plot() (built
     # there, as its polyline intersection search costs more than the analysis above)
     amps = (np.geomspace(abs(B0) * 1.0001, abs(B0) * 1e4, 60) if B0 != 0 else
@@ -133,6 +128,9 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     w_plot = np.geomspace(wlo, whi, 400) if omega is None else w
     resp = dict(A=loop.A, b=loop.b, c=loop.c, Tc=Tc, v_e0=v_e0, h0=h0, biased=B0 != 0,
                 amps=amps, omega=w_plot)  # plain data: the result pickles
+    if sampled is not None:  # the sampled loop's curve, which no (A, b, c) gives
+        w_curve = np.geomspace(w_plot.min(), w_plot.max(), max(w_plot.size, 4000))
+        resp.update(omega_sampled=w_curve, H_sampled=Hjw(w_curve))
     stable_ones = [d for d in inter if d["stable"]]
     note = _stiction_note(Tc, Ts)
     if not stable_ones:
@@ -145,13 +143,54 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     NA = coulomb_bias_df(a, best["bias"], Tc=Tc)[0]
     # fundamental of each output: y1 = G_y(jw) * T1, T1 = -N_A * v1, |v1| = a
     ptp = {}
-    Gw = frequency_response(loop.A, loop.B, loop.C, [wc])[0] + loop.D
+    if sampled is None:
+        Gf = (frequency_response(loop.A, loop.B, loop.C, [wc])[0] + loop.D)[:, loop.i_f]
+    else:
+        Gf = sampled.outputs(wc, loop.output_names)
     for j, nm in enumerate(loop.output_names):
-        ptp[nm] = float(2 * a * NA * abs(Gw[j, loop.i_f])) if nm != "velocity" else 2 * a
+        ptp[nm] = float(2 * a * NA * abs(Gf[j])) if nm != "velocity" else 2 * a
+    notes = (note,) if Ts != Tc else ()
+    if sampled is not None:
+        notes = (*notes, f"sampled loop: the balance on z = exp(j w Ts) at "
+                         f"{1.0 / sampled.sample_period:g} Hz with the hold and the delay")
     return LimitCycle(True, period=2 * math.pi / wc, frequency=wc / (2 * math.pi), omega=wc,
                       amplitude=a,
                       peak_to_peak=ptp, stable=True, reason=note, intersections=inter,
-                      _df=resp, notes=(note,) if Ts != Tc else (), **base)
+                      _df=resp, notes=notes, **base)
+
+
+def _scan(loop, sampled, omega):
+    """The grid scanned for the phase crossovers (given, or 4000 points from 1e-3 times
+    the slowest to 1e3 times the fastest mode, below a sampled loop's Nyquist
+    frequency), its ends, and the loop's response from friction to velocity."""
+    lam = np.linalg.eigvals(loop.A)
+    mag = np.abs(lam[np.abs(lam) > ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
+    wlo = 1e-3 * (mag.min() if mag.size else 1.0)
+    whi = 1e3 * (mag.max() if mag.size else 1.0)
+    if sampled is not None:
+        whi = min(whi, 0.999 * sampled.nyquist)
+        wlo = min(wlo, 1e-3 * whi)
+    w = np.geomspace(wlo, whi, 4000) if omega is None else omega
+
+    def Hjw(ww):
+        if sampled is not None:
+            return sampled.response(np.atleast_1d(ww))
+        return loop_response(loop.A, loop.b, loop.c, omega=ww)
+
+    return w, wlo, whi, Hjw
+
+
+def _crossovers(Hjw, w) -> list:
+    """(frequency, required N_A) of each phase crossover with ``Re H < 0`` on ``w``,
+    located by Brent's method."""
+    im = Hjw(w).imag
+    cands = []
+    for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
+        wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])
+        Hc = Hjw(wc)[0]
+        if Hc.real < 0:
+            cands.append((wc, -1.0 / Hc.real))  # required N_A
+    return cands
 
 
 def _stiction_note(Tc, Ts) -> str:

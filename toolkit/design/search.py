@@ -15,6 +15,7 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 from toolkit.core.units import counted
+from toolkit.design import held
 from toolkit.design.conflicts import infeasible_design
 from toolkit.design.predictor import DitherPredictor, Evaluation
 from toolkit.design.results import Constraint, DitherDesign
@@ -364,7 +365,9 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
             bool(m["drive"][row, col]),
             "commanded dither amplitude (rad/s, azimuth rate) against the largest the "
             "drives are asked to add to the rate command (max_amplitude)", "rad/s"))
-    if "sampling" in m:
+    if "sampling" in m and pred.sampling_rule == "held":
+        cons.append(held.constraint(pred, f0, bool(m["sampling"][row, col])))
+    elif "sampling" in m:
         cons.append(Constraint(
             "sampling", pred.sample_rate / f0, st.samples_per_period, ">=",
             bool(m["sampling"][row, col]),

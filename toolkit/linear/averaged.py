@@ -41,6 +41,7 @@ from toolkit.friction.formulas import (
 from toolkit.friction.waveforms import WAVEFORMS
 from toolkit.linear.freqresp import HessenbergForm, frequency_response, use_hessenberg
 from toolkit.linear.plant import PlantMatrices, check_plant, plant_matrices, plant_of
+from toolkit.linear.sampled import sampled_of
 
 __all__ = ["POINTING_OUTPUTS", "LinearLoop", "as_loop", "coulomb_torque", "exogenous_vector",
            "wheel_amplitude_balance", "AveragedSystem", "dither_parameters", "averaged_system"]
@@ -64,6 +65,14 @@ class LinearLoop:
         rad/s); every other input is exogenous.
     name : str
         The parameter name used in error messages.
+    sampled : callable, optional
+        For an axis whose controller is sampled: ``sampled(w, inputs, outputs)``, the
+        fundamental responses (shape as :meth:`freqresp`) from the inputs ``friction``
+        and ``dither`` (names) of the loop on ``z = exp(j w Ts)`` with the hold and the
+        delay (:func:`toolkit.models.servo_response.hybrid_response`); :meth:`freqresp` of this
+        loop's own matrices then gives them. The steady state and the loops closed with
+        another ``A`` stay the continuous plant's (the same at ``z = 1``, and the slow
+        averaged loop's poles are far below the sample rate). None: the continuous loop.
 
     Raises
     ------
@@ -77,8 +86,11 @@ class LinearLoop:
         sees.
     """
 
-    def __init__(self, plant, name: str = "plant"):
+    def __init__(self, plant, name: str = "plant", *, sampled=None):
         pm = check_plant(plant, name=name)
+        #: the responses of the loop's sampled controller (a callable ``(w, inputs,
+        #: outputs) -> H`` by names, as :meth:`freqresp`), or None for a continuous one
+        self.sampled = sampled
         self.inputs, self.outputs = pm.inputs, pm.outputs
         self.A, self.B, self.C, self.D = pm.A, pm.B, pm.C, pm.D
         self.i_f, self.o_v = pm.friction, pm.velocity
@@ -174,6 +186,7 @@ class LinearLoop:
             instead of this loop's (default this loop's ``A``, ``B``, ``C``,
             ``D``).
         """
+        own = A is None and B is None and C is None and D is None
         A = self.A if A is None else A
         B = self.B if B is None else B
         C = self.C if C is None else C
@@ -181,6 +194,8 @@ class LinearLoop:
         w = np.atleast_1d(np.asarray(w, dtype=float))
         ii = [self.inp(i) if isinstance(i, str) else i for i in inputs]
         oo = [self.out(o) if isinstance(o, str) else o for o in outputs]
+        if own and self.sampled is not None:
+            return self.sampled(w, [self.inputs[i] for i in ii], [self.outputs[o] for o in oo])
         form = None
         if A is self.A and use_hessenberg(self.n, w.size):
             if self._hessenberg is None:
@@ -239,13 +254,15 @@ def as_loop(plant, *, name: str = "plant") -> LinearLoop:
     ----------
     plant : plant or model or LinearLoop
         A plant of the convention, a model with a ``.plant``, or a loop (returned as
-        it is).
+        it is). A model with ``controller == "sampled"`` gives the loop whose responses
+        are the sampled loop's (``LinearLoop(sampled=...)``, from
+        :func:`toolkit.linear.sampled.sampled_of`).
     name : str
         The loop's name, for messages.
     """
     if isinstance(plant, LinearLoop):
         return plant
-    return LinearLoop(plant_of(plant), name)
+    return LinearLoop(plant_of(plant), name, sampled=sampled_of(plant))
 
 
 @keywords
@@ -367,7 +384,7 @@ class AveragedSystem(_summary.Summary):
         The attributes of the same names.
     waveform, k, k_o, slow_wheel_rate, linear_band_ratio, linear_band_limit, in_linear_band
         The attributes of the same names.
-    roots
+    roots, discrete
         The attributes of the same names.
 
     Attributes
@@ -409,6 +426,13 @@ class AveragedSystem(_summary.Summary):
         ``linear_band_ratio <= linear_band_limit``.
     roots : tuple of float
         All wheel amplitudes satisfying the harmonic balance (one when unambiguous).
+    discrete : control.StateSpace or None
+        For an axis whose controller is sampled: the averaged loop at its sampling
+        instants, a python-control discrete-time system (``dt = 1 / sample_rate``; the
+        smooth image's viscous gain closed in the continuous mechanics, then the
+        mechanics held and sampled with the controller and its delay,
+        :func:`toolkit.models.servo.sampled_systems`; inputs ``rate`` and ``dither``);
+        None for a continuous controller or an invalid averaging.
     """
 
     matrices: PlantMatrices | None = field(repr=False)
@@ -426,6 +450,7 @@ class AveragedSystem(_summary.Summary):
     linear_band_limit: float
     in_linear_band: bool
     roots: tuple = field(default=())
+    discrete: object = field(default=None, repr=False)
 
     @cached_property
     def sys(self):
@@ -575,11 +600,13 @@ def averaged_system(plant, friction, dither, *, rate=None, inputs=None) -> Avera
               f"{band:.3g}: the linearised smooth image is off by more than 5 %")
     if len(roots) > 1:
         reason += f"; the harmonic balance has {len(roots)} roots, the smallest is used"
+    discrete = None if loop.sampled is None or not hasattr(loop.sampled, "averaged") \
+        else loop.sampled.averaged(k)
     return AveragedSystem(
         matrices=averaged, valid=True, reason=reason, commanded_amplitude=d0, wheel_amplitude=a,
         wheel_phasor=phasor, frequency=f0, waveform=wf, k=k, k_o=k_o, slow_wheel_rate=v_s,
         linear_band_ratio=ratio, linear_band_limit=band, in_linear_band=inside,
-        roots=tuple(roots))
+        roots=tuple(roots), discrete=discrete)
 
 
 def _close(loop: LinearLoop, k: float):

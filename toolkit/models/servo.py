@@ -68,7 +68,7 @@ from toolkit.models.margins import Margins, closure_poles
 __all__ = ["Mechanics", "mechanics", "delay_samples", "zoh", "controller_matrices",
            "sampled_responses", "sampled_margins", "sampled_closed_loop", "sampled_systems",
            "uses_servo", "check_wind", "first_order_wind", "davenport_wind", "has_wind",
-           "discrete_response", "SENSORS", "MECHANICS_INPUTS"]
+           "discrete_response", "SENSORS", "MECHANICS_INPUTS", "s_poles"]
 
 #: the inputs of :func:`mechanics`: friction torque (wheel, N m), drive torque on the
 #: motors (wheel coordinate, N m), the azimuth rate command (rad/s; the states are
@@ -404,7 +404,8 @@ def sampled_responses(model, f) -> tuple[np.ndarray, np.ndarray]:
 
 
 @keywords
-def sampled_closed_loop(model, *, position: bool = True) -> tuple[np.ndarray, np.ndarray]:
+def sampled_closed_loop(model, *, position: bool = True,
+                        friction_gain: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """The friction-free sampled loop at the sampling instants.
 
     States ``[mechanics, E, Z, delay line]`` (the delay line holds the last ``d`` drive
@@ -417,6 +418,11 @@ def sampled_closed_loop(model, *, position: bool = True) -> tuple[np.ndarray, np
         The axis.
     position : bool
         Close the position loop too (default); False: the rate loop alone.
+    friction_gain : float
+        A viscous friction ``T = -friction_gain v`` (N m s/rad, continuous, on the
+        friction input and the velocity the law reads) closed in the mechanics before
+        they are sampled: the equivalent-gain loop of a describing function; 0 (default)
+        leaves the loop friction-free.
 
     Returns
     -------
@@ -428,7 +434,12 @@ def sampled_closed_loop(model, *, position: bool = True) -> tuple[np.ndarray, np
     """
     mech = mechanics(model)
     Ts, d = mech.sample_period, mech.delay
-    Ad, Bd = zoh(mech.A, mech.B[:, 1], Ts)
+    Am = mech.A
+    if friction_gain:
+        from toolkit.models.schema import OUTPUTS
+
+        Am = Am - friction_gain * np.outer(mech.B[:, 0], mech.C[OUTPUTS.index("velocity")])
+    Ad, Bd = zoh(Am, mech.B[:, 1], Ts)
     Ac, Bc, Cc, Dc = controller_matrices(mech, Ts)
     nm = Ad.shape[0]
     # the controller's inputs on the closed-loop states: e = S[0] x, w = S[1] x
@@ -460,9 +471,18 @@ def sampled_closed_loop(model, *, position: bool = True) -> tuple[np.ndarray, np
     return A, free
 
 
-def _s_poles(zpoles: np.ndarray, Ts: float) -> np.ndarray:
+@keywords
+def s_poles(zpoles: np.ndarray, Ts: float) -> np.ndarray:
     """Discrete poles as their continuous equivalents ``log(z) / Ts`` (rad/s); a pole
-    at z = 0 (the delay line) at -log(1e300) / Ts."""
+    at z = 0 (the delay line) at -log(1e300) / Ts.
+
+    Parameters
+    ----------
+    zpoles : numpy.ndarray
+        Poles in the z-plane.
+    Ts : float
+        The sample period, s.
+    """
     z = np.where(np.abs(zpoles) < 1e-300, 1e-300, zpoles).astype(complex)
     return np.log(z) / Ts
 
@@ -493,8 +513,8 @@ def sampled_margins(model) -> Margins:
     Ar, free = sampled_closed_loop(model, position=False)
     n_r = Ar.shape[0]
     rate_alone = closure_poles(Ar - np.eye(n_r), free=free) + 1.0
-    poles = _s_poles(np.linalg.eigvals(A), Ts)
-    rate_poles = _s_poles(rate_alone, Ts)
+    poles = s_poles(np.linalg.eigvals(A), Ts)
+    rate_poles = s_poles(rate_alone, Ts)
     f_top = min(300.0, 0.4999 * model.sample_rate)
     f = np.logspace(-3, math.log10(f_top), 6000)
     L_rate, L_pos = sampled_responses(model, f)
@@ -544,13 +564,18 @@ def _refined(f, H, response):
 
 
 @keywords
-def sampled_systems(model) -> dict:
+def sampled_systems(model, *, friction_gain: float = 0.0) -> dict:
     """The sampled loop's parts as python-control discrete-time systems (``dt = Ts``).
 
     Parameters
     ----------
     model : toolkit.models.telescope.TelescopeModel
         The axis.
+    friction_gain : float
+        A viscous friction ``T = -friction_gain v`` (N m s/rad) closed in the continuous
+        mechanics first (:func:`sampled_closed_loop`): with the averaged friction's
+        gain, the averaged loop of a dithered axis at its sampling instants; 0 (default)
+        the friction-free loop.
 
     Returns
     -------
@@ -568,7 +593,10 @@ def sampled_systems(model) -> dict:
 
     mech = mechanics(model)
     Ts = mech.sample_period
-    Ad, Bd = zoh(mech.A, mech.B, Ts)
+    Am = mech.A
+    if friction_gain:
+        Am = Am - friction_gain * np.outer(mech.B[:, 0], mech.C[OUTPUTS.index("velocity")])
+    Ad, Bd = zoh(Am, mech.B, Ts)
     Cm = np.vstack([mech.C, mech.S])
     plant = ct.ss(Ad, Bd, Cm, np.zeros((Cm.shape[0], Bd.shape[1])), Ts,
                   inputs=list(MECHANICS_INPUTS), outputs=[*OUTPUTS, *SENSORS],
@@ -577,7 +605,7 @@ def sampled_systems(model) -> dict:
     ctrl = ct.ss(Ac, Bc, Cc.reshape(1, 2), Dc.reshape(1, 4), Ts,
                  inputs=["encoder", "motor_rate", "rate", "dither"], outputs=["drive"],
                  states=["position_integral", "rate_integral"], name="controller")
-    A, _ = sampled_closed_loop(model)
+    A, _ = sampled_closed_loop(model, friction_gain=friction_gain)
     nm = Ad.shape[0]
     Cl = np.zeros((len(OUTPUTS), A.shape[0]))
     Cl[:, :nm] = mech.C

@@ -119,7 +119,7 @@ from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.freqresp import frequency_response
 from toolkit.linear.plant import plant_matrices
-from toolkit.models import axisfile, servo
+from toolkit.models import axisfile, servo, servo_response  # noqa: F401 (registers the loop)
 from toolkit.models.margins import Margins, closure_poles, loop_margins
 from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
     BUILT_IN_FILES,
@@ -606,17 +606,17 @@ class TelescopeModel:
     def loop_responses(self, f) -> tuple[np.ndarray, np.ndarray]:
         """Open-loop frequency responses of the rate and position loops at ``f`` (Hz).
 
-        The rate loop ``L_rate = C_rate(s) G_motor(s)`` is opened at the motor torque with
-        the position loop open (``G_motor``: motor torque to motor rate, wheel
-        coordinate); the position loop ``L_pos = C_pos(s) wheel_ratio T(s)`` is opened at
-        the position-PI output with the rate loop closed (``T``: rate-loop command to
-        encoder angle). Friction removed. Returns two complex arrays shaped like ``f``.
+        Two complex arrays: ``L_rate = C_rate G_motor`` (motor torque to motor rate, wheel
+        coordinate) opened at the motor torque; ``L_pos = C_pos wheel_ratio T`` (``T``: rate
+        command to encoder angle) at the position-PI output; friction removed; sampled: z-plane.
 
         Parameters
         ----------
         f : array_like
             Frequencies, Hz, > 0.
         """
+        if self.controller == "sampled":  # :func:`toolkit.models.servo.sampled_responses`
+            return servo.sampled_responses(self, f)
         f = check.finite_array("f", f, positive_=True)
         Kv, Kvi = self.gains["rate_p"], self.gains["rate_i"]
         Kp, Kpi = self.gains["position_p"], self.gains["position_i"]
