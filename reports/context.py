@@ -30,6 +30,7 @@ from toolkit.core.units import MDEG
 from toolkit.design.selection import design_chart, select_dither
 from toolkit.design.validation import validate
 from toolkit.models import telescope
+from toolkit.models.ranges import friction_ranges
 from toolkit.simulation import steps
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.studies import sweeps as sweep
@@ -404,8 +405,9 @@ class Context:
         m, d = self.model, self.chosen_dither
         # the published ranges (paper eq. 2-3, the low rates of its introduction) and
         # +-50 % of the model's vc, passed explicitly so the document prints what ran
-        ranges = {"rate_range": sw.RATE_RANGE, "mu_range": sw.MU_RANGE,
-                  "a_range": sw.A_RANGE,
+        given = friction_ranges(m)  # an axis file's own ranges first
+        ranges = {"rate_range": sw.RATE_RANGE, "mu_range": given.get("mu", sw.MU_RANGE),
+                  "a_range": given.get("a", sw.A_RANGE),
                   "vc_range": tuple(f * m.friction.vc for f in sw.VC_SCALE)}
         # dt unset: each case at the step resolving the dither at its own rate and
         # friction (toolkit.simulation.steps), with and without the dither alike

@@ -684,7 +684,7 @@ loop. The chosen dither is *{esc(d.waveform)}, {fmt_amp(d.amplitude)} at
 {num(d.frequency, 'Hz')}*; @tab-constraints lists what bounds it.
 
 {ctab}
-
+{_robust_design(d)}
 {figure('fig-chart', 'Design chart: predicted maximum cross-elevation error over commanded '
       'amplitude and frequency, from linear analysis; hatched where a constraint fails; the '
       'star is the chosen dither.')}
@@ -715,6 +715,31 @@ sweep with the reference simulator and draws the prediction on it.
 
 
 _KIND = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}
+
+
+def _robust_design(d) -> str:
+    """With the friction given as a range: the worst case of the chosen dither over it,
+    the case that sets it and the quench margin of each case (a short table); "" without
+    a range."""
+    r = getattr(d, "robust", None)
+    if r is None:
+        return ""
+    rows = [[esc(c.label), esc(c.kind), fmt_udeg(c.predicted_cross_elevation_error),
+             "—" if c.quench_margin is None else num(c.quench_margin, digits=3),
+             "yes" if c.satisfied else "no"] for c in r.cases]
+    tab = table(["friction", "case", "predicted max cross-el.", "quench margin", "met"], rows,
+                caption="The chosen dither at each case of the friction's range (linear "
+                        "analysis); quench margin = amplitude / predicted quench amplitude "
+                        "there.", label="tab-robust",
+                align="(left, left, right, right, center)",
+                columns="(1.6fr, auto, auto, auto, auto)")
+    lines = " ".join(esc(display_units(x, angle="mdeg")) + "." for x in r.lines())
+    return f"""
+*Friction range.* The axis file gives the friction as a range: the dither minimises the
+worst predicted error over it (@tab-robust). {lines}
+
+{tab}
+"""
 
 
 def _axis_title(ctx) -> str:

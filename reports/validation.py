@@ -23,6 +23,7 @@ from reports.snippets import (
     window_stats,
 )
 from toolkit.core.units import MDEG
+from toolkit.models.ranges import friction_ranges
 from toolkit.plotting import figures as figs
 from toolkit.simulation.protocol import PAPER_RUN
 
@@ -227,7 +228,8 @@ dither period; at 1 ms the step itself adds a slow error, section 8).
 
 {figure('fig-pv', 'Predicted against simulated pointing errors.') if fig_pv else ''}
 
-*Robustness over friction uncertainty.* The friction is known only within the paper's
+*Robustness over friction uncertainty.* The friction is known only within
+{"the axis file's" if friction_ranges(ctx.model) else "the paper's"}
 ranges. {rob_text} A case counts as limit-cycling when without dither its wheels stay
 stuck longer than {num(rob.criteria['max_stuck_time'] * 1e3, 'ms')} at a stretch in the
 window, and as quenched when with the dither no stuck stretch is that long and the

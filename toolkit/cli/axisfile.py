@@ -144,6 +144,8 @@ def cmd_config_check(args) -> int:
         print(f"dither config check: note: the file as a positional argument is "
               f"deprecated; write: dither config check --config {args.file}",
               file=sys.stderr)
+    from toolkit.models.ranges import friction_ranges  # lazy, as the model
+
     rows = model.parameter_rows(servo=True)
     m = model.margins()
     tc, ts = model.pinion_friction
@@ -153,7 +155,11 @@ def cmd_config_check(args) -> int:
                 {**{k: r[k] for k in ("name", "value", "unit", "coordinate", "provenance",
                                       "note")},
                  "origin": model.all_params[r["name"]].origin,
-                 "given": model.all_params[r["name"]].given} for r in rows],
+                 "given": model.all_params[r["name"]].given,
+                 **({"min": model.all_params[r["name"]].low,
+                     "max": model.all_params[r["name"]].high}
+                    if model.all_params[r["name"]].ranged else {})} for r in rows],
+            "friction_ranges": {k: list(v) for k, v in friction_ranges(model).items()},
             "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
             "stiction_torque_per_drive": ts, "controller": model.controller,
@@ -169,11 +175,34 @@ def cmd_config_check(args) -> int:
           f"friction, all wheels, Tc = {model.friction.Tc:.4g} N m, Ts = "
           f"{model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} N m, "
           f"Ts = {ts:.4g} N m")
+    _print_ranges(model)
     _print_margins(m)
     if model.controller == "sampled":
         print(f"  (the sampled loops: {model.sample_rate:g} Hz, zero-order hold on the drive, "
               f"computation delay {counted(model.delay_samples, 'sample')})")
     return 0
+
+
+def _print_ranges(model) -> None:
+    """The friction parameters given as ranges, and what the design does with them."""
+    from toolkit.models.axisfile import format_value
+    from toolkit.models.ranges import friction_at, friction_ranges
+
+    ranges = friction_ranges(model)
+    if not ranges:
+        return
+    parts = []
+    for k, (lo, hi) in ranges.items():
+        unit = model.params[k].unit
+        parts.append(f"{k} {format_value(lo, unit)} to {format_value(hi, unit)} (nominal "
+                     f"{format_value(model.params[k].value, unit)})")
+    lows = friction_at(model, **{k: lo for k, (lo, _) in ranges.items()})
+    highs = friction_at(model, **{k: hi for k, (_, hi) in ranges.items()})
+    print(f"friction ranges: {'; '.join(parts)}; all wheels Tc {lows.Tc:.4g} to "
+          f"{highs.Tc:.4g} N m, Ts {lows.Ts:.4g} to {highs.Ts:.4g} N m. The model is "
+          f"built at the nominal values; dither select chooses the dither with the least "
+          f"worst-case predicted error over the range (corners of mu x a; vc does not "
+          f"enter the prediction)")
 
 
 def _print_margins(m) -> None:

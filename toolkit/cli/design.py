@@ -55,6 +55,8 @@ def cmd_select(args) -> int:
         averaged = data.get("averaged")
         if isinstance(averaged, dict):  # its scalars; the averaged system stays in Python
             averaged.pop("matrices", None)
+        if design.robust is not None:  # the worst case over the friction's range
+            data["robust"] = jsonable(design.robust.to_dict())
         data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
         data["margin"] = design.settings.margin
         data["error_budget"] = _budget(model, design).as_dict()
@@ -95,6 +97,9 @@ def _print_design(design, args) -> None:
     print(f"  wheel dither amplitude        {fmt(design.wheel_amplitude, 'deg/s')}")
     print(f"  predicted max |cross-elev.|   {fmt(design.predicted_cross_elevation_error, ang)}")
     print(f"  predicted max |elevation|     {fmt(design.predicted_elevation_error, ang)}")
+    if design.robust is not None:  # the worst case over the friction's range
+        for line in design.robust.lines():
+            print(f"robust: {display_units(line, angle=ang)}")
     for note in design.notes:  # what the design misses or cannot check, with numbers
         print(f"note: {display_units(note, angle=ang)}")
     print(f"why: {display_units(design.reason, angle=ang)}")

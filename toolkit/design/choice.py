@@ -19,9 +19,11 @@ from toolkit.design.predictor import DitherPredictor, friction_of
 from toolkit.design.results import DitherDesign, WaveformVerdict
 from toolkit.design.search import gaussian_design, periodic_design
 from toolkit.design.settings import DesignSettings, with_options
+from toolkit.errors import ParameterError
 from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.linear.averaged import WAVEFORMS, as_loop, coulomb_torque, exogenous_vector
 from toolkit.linear.plant import plant_of
+from toolkit.models.ranges import friction_ranges as model_ranges
 
 __all__ = ["select_dither", "dither_needed"]
 
@@ -212,15 +214,20 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
         f"{TARGET:g} x the minimum of a simulated amplitude sweep at {design.frequency:.4g} "
         f"Hz; not checked here (linear analysis, no simulation): the design document "
         f"(make report) runs the sweep and states whether the target is met"]
-    q = design.quench_amplitude
+    q, where = design.quench_amplitude, ""
+    if design.robust is not None:  # the case of the range nearest its quench
+        least = min((c for c in design.robust.cases if c.quench_amplitude is not None),
+                    key=lambda c: c.quench_margin, default=None)
+        if least is not None:
+            q, where = least.quench_amplitude, f" at {least.label}"
     spread = (STRIBECK_QUENCH_SPREAD if isinstance(design.settings.law, Stribeck)
               else QUENCH_SPREAD)
     if q is not None and design.amplitude < (1.0 + spread) * q:
         notes.append(
             f"the chosen amplitude {design.amplitude:.4g} rad/s is {design.amplitude / q:.3g}"
-            f" x the predicted quench amplitude {q:.4g} rad/s; the simulated quench lay up "
-            f"to {spread:.0%} above the predicted on the axes studied, so the wheel may "
-            f"still stick at this amplitude: simulate it (dither simulate)")
+            f" x the predicted quench amplitude {q:.4g} rad/s{where}; the simulated quench "
+            f"lay up to {spread:.0%} above the predicted on the axes studied, so the wheel "
+            f"may still stick at this amplitude: simulate it (dither simulate)")
     if isinstance(design.settings.law, LuGre):
         notes.append(
             "LuGre law: the quench amplitude and the error curve are predicted from its "
@@ -313,8 +320,49 @@ def dither_needed(model_or_plant, friction=None, *, rate=None) -> tuple[bool | N
     return None, f"not decided: {lc.reason}"
 
 
+def friction_ranges(model_or_plant, settings: DesignSettings) -> tuple:
+    """The friction's ranges a design takes the worst case over: ``settings.
+    friction_range``, or (None there) the model's axis file's; ``(name, low, high)`` SI.
+
+    Parameters
+    ----------
+    model_or_plant : TelescopeModel or control.StateSpace
+        The axis.
+    settings : DesignSettings
+        The design's options.
+
+    Returns
+    -------
+    tuple of (str, float, float)
+        Empty without ranges.
+    """
+    if settings.friction_range is not None:
+        ranges = settings.friction_range
+    else:
+        given = model_ranges(model=model_or_plant)
+        ranges = tuple((k, float(lo), float(hi)) for k, (lo, hi) in given.items())
+    if ranges and not hasattr(model_or_plant, "normal_force"):
+        raise ParameterError(
+            "friction_range", "friction_range needs a telescope model (its mu, a and vc "
+                              "set the friction at a point of the range), got a plant")
+    if ranges and settings.choose_waveform:
+        raise ParameterError(
+            "choose_waveform", "choose_waveform=True is not available with a friction "
+                               "range (the robust design is made for one waveform): give "
+                               "waveform= instead, or friction_range={} for the nominal "
+                               "friction")
+    return ranges
+
+
 def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> DitherDesign:
     """The linear-analysis design behind :func:`select_dither`."""
+    ranges = friction_ranges(model_or_plant, settings)
+    if ranges:
+        from toolkit.design.robust import robust_design
+
+        return robust_design(DitherPredictor(model_or_plant, friction, rate=rate,
+                                             settings=settings), model_or_plant,
+                             ranges=ranges)
     if not settings.choose_waveform:
         return periodic_design(DitherPredictor(model_or_plant, friction, rate=rate,
                                                settings=settings))

@@ -155,6 +155,23 @@ class PredictionEngine:
         new.coef = waveform_coefficients(waveform)
         return new
 
+    def with_friction(self, *, Tc: float, Ts: float) -> PredictionEngine:
+        """A copy for other Coulomb and static friction levels: the loop's responses
+        shared (they are those of the friction-free loop), what the levels set new.
+
+        Parameters
+        ----------
+        Tc, Ts : float
+            Coulomb and static friction torque, N m.
+        """
+        new = copy.copy(self)
+        new.Tc, new.Ts = float(Tc), float(Ts)
+        new.relay = float(bias_describing_function(1.0, 0.0, new.Tc)[0])
+        new.friction_harmonics = -new.Tc * waveform_coefficients("square")
+        new.torque_required = reversal_torque(new.Tc, new.Ts)
+        new.reversal_required = reversal_fundamental(new.Tc, new.Ts)
+        return new
+
     def quench_amplitudes(self) -> np.ndarray:
         """Predicted quench amplitude at each frequency, rad/s: the smallest commanded
         amplitude whose predicted wheel motion reverses every cycle without sticking

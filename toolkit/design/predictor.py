@@ -234,6 +234,25 @@ class DitherPredictor:
         new.engine = self.engine.with_waveform(waveform)
         return new
 
+    def with_friction(self, friction) -> DitherPredictor:
+        """The same predictor for another friction law of the same axis (a corner of its
+        friction's range, :mod:`toolkit.design.robust`): the loop's frequency responses
+        and the delivery are shared; the friction levels, the start-up error and the
+        quench amplitudes are the law's.
+
+        Parameters
+        ----------
+        friction : Karnopp, Stribeck or LuGre
+            The law (its ``Tc`` and ``Ts`` are what the prediction reads).
+        """
+        Tc, Ts = coulomb_torque(friction)
+        new = copy.copy(self)
+        new.friction, new.Tc, new.Ts = friction, Tc, Ts
+        new.engine = self.engine.with_friction(Tc=Tc, Ts=Ts)
+        new.start_error = _start_error(new.engine, self.settings.start_error)
+        new.torque_required = new.engine.torque_required
+        return new
+
     def __repr__(self) -> str:
         rate = ("no rate" if self.rate is None
                 else f"rate {_summary.show(self.rate, unit='mdeg/s')} mdeg/s")

@@ -202,7 +202,7 @@ class DitherDesign(_summary.Summary):
         The attributes of the same names.
     transient, constraints, waveforms, averaged, settings, needed, undithered, conflicts
         The attributes of the same names.
-    binding, mode_frequency, sample_rate, quench_amplitude, notes
+    binding, mode_frequency, sample_rate, quench_amplitude, notes, robust
         The attributes of the same names.
 
     Attributes
@@ -261,6 +261,11 @@ class DitherDesign(_summary.Summary):
         What the design cannot check or misses, each in words with its numbers: the
         target it cannot check without a simulation, a dither the axis does not need,
         a choice close to the predicted quench.
+    robust : RobustDesign or None
+        With the friction given as a range: the worst case over it, the case that
+        sets it and the quench margin there (:mod:`toolkit.design.robust`); the other
+        fields are then the nominal friction's at the chosen dither. None without a
+        range.
     """
 
     feasible: bool
@@ -288,6 +293,7 @@ class DitherDesign(_summary.Summary):
     sample_rate: float | None = None
     quench_amplitude: float | None = None
     notes: tuple = ()
+    robust: object = None
 
     @property
     def verdict(self) -> str:
@@ -344,6 +350,7 @@ class DitherDesign(_summary.Summary):
         out["binding"] = list(self.binding)
         out["margin"] = self.settings.margin
         out["notes"] = list(self.notes)
+        out["robust"] = None if self.robust is None else self.robust.to_dict()
         out["waveforms"] = [
             {"waveform": v.waveform, "feasible": bool(v.feasible),
              "amplitude": None if v.amplitude is None else float(v.amplitude),

@@ -21,7 +21,8 @@ from toolkit.design.results import Constraint, DitherDesign
 from toolkit.friction import linear_band, linear_gain
 from toolkit.linear.averaged import averaged_system
 
-__all__ = ["TIE", "periodic_design", "gaussian_design", "quench_amplitude"]
+__all__ = ["TIE", "periodic_design", "gaussian_design", "quench_amplitude",
+           "chosen_design"]
 
 #: predictions within this factor of the best count as ties (below the accuracy)
 TIE = 1.01
@@ -165,7 +166,7 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
     gaussian_design : the same for a held Gaussian sequence.
     toolkit.design.selection.select_dither : the design with every option.
     """
-    waveform, freqs = predictor.settings.waveform, predictor.frequencies
+    freqs = predictor.frequencies
     d_break = predictor.breakaway_amplitudes()
     if predictor.settings.amplitudes is not None:
         amps = np.unique(predictor.settings.amplitudes)
@@ -197,6 +198,40 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
     else:
         one, row = predictor.evaluate([d0]), i_f
         at_f0 = predictor.at_frequencies([f0])
+    head = (f"minimum predicted cross-elevation error over "
+            f"{counted(freqs.size, 'frequency', plural='frequencies')} x "
+            f"{counted(amps.size, 'amplitude')}")
+    return chosen_design(predictor, at_f0, one, row, d0=d0, f0=f0, head=head, bounds=bounds)
+
+
+@keywords
+def chosen_design(predictor: DitherPredictor, at_f0: DitherPredictor, one: Evaluation,
+                  row: int, *, d0: float, f0: float, head: str, bounds: str) -> DitherDesign:
+    """The design of a chosen dither: its constraints, the binding ones and the averaged
+    system.
+
+    Parameters
+    ----------
+    predictor : DitherPredictor
+        The predictor the dither was chosen with.
+    at_f0 : DitherPredictor
+        The same at the chosen frequency alone (its quench amplitude is the design's).
+    one : Evaluation
+        The prediction at the chosen dither (column 0).
+    row : int
+        The row of ``one`` at the chosen frequency.
+    d0, f0 : float
+        The chosen amplitude (rad/s) and frequency (Hz).
+    head : str
+        The start of the design's ``reason`` (what was searched).
+    bounds : str
+        What excludes the chosen point's grid neighbours.
+
+    Returns
+    -------
+    DitherDesign
+    """
+    waveform = predictor.settings.waveform
     d_quench = quench_amplitude(at_f0)
     cons = _constraints(predictor, one, row, 0, quench=d_quench)
     av = None
@@ -212,10 +247,7 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
         near = _nearest(cons)
         binds = ("no constraint binds (the minimum of the predicted error lies inside the "
                  "feasible region)" + (f"; nearest: {near}" if near else ""))
-    reason = (f"minimum predicted cross-elevation error over "
-              f"{counted(freqs.size, 'frequency', plural='frequencies')} x "
-              f"{counted(amps.size, 'amplitude')}; {binds}; "
-              f"neighbouring candidates excluded by: {bounds or 'none'}")
+    reason = f"{head}; {binds}; neighbouring candidates excluded by: {bounds or 'none'}"
     return DitherDesign(
         feasible=True, reason=reason, amplitude=d0, frequency=f0, waveform=waveform,
         rate=predictor.rate, predicted_cross_elevation_error=xel, predicted_elevation_error=el,

@@ -9,6 +9,7 @@ read them from here.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 
 from toolkit.core import checks as check
@@ -171,6 +172,14 @@ class DesignSettings:
         must also slide the contact (a ``"lugre_sliding"`` constraint: wheel amplitude
         at least 3 times ``2 pi f Ts / sigma0``), and the amplitude is raised when it
         does not. The linear analysis itself uses the Tc and Ts of the friction law.
+    friction_range : mapping, optional
+        The friction parameters known only within a range, ``{"mu": (0.0012, 0.002),
+        "a": (1.2, 1.3)}`` (SI, keys of :data:`toolkit.models.schema.RANGED`, each
+        ``low < high``; stored as a tuple of ``(name, low, high)``): the design then
+        minimises the worst predicted error over the range
+        (:func:`toolkit.design.robust.robust_design`). Default None: the ranges the
+        model's axis file gives (:func:`toolkit.models.ranges.friction_ranges`), none for a model
+        without; an empty mapping designs at the nominal friction alone.
 
     Examples
     --------
@@ -212,6 +221,7 @@ class DesignSettings:
     quench_margin: float | None = None
     transient_weight: float = TRANSIENT_WEIGHT
     law: object = None
+    friction_range: object = None
 
     def __post_init__(self):
         def put(name, value):
@@ -265,6 +275,41 @@ class DesignSettings:
                 put(name, check.positive(name, getattr(self, name)))
         if self.start_error is not None:
             put("start_error", check.nonnegative("start_error", self.start_error))
+        if self.friction_range is not None:
+            put("friction_range", _friction_range(self.friction_range))
+
+
+def _friction_range(value) -> tuple:
+    """``friction_range`` checked: a mapping (or pairs) of RANGED names to
+    ``(low, high)`` -> a tuple of ``(name, low, high)`` in RANGED order."""
+    from toolkit.models.schema import RANGED, check_value
+
+    if isinstance(value, tuple) and all(isinstance(v, tuple) and len(v) == 3 for v in value):
+        value = {k: (lo, hi) for k, lo, hi in value}
+    if not isinstance(value, Mapping):
+        raise check.ParameterTypeError(
+            "friction_range", f"friction_range must be a mapping such as {{'mu': (0.0012, "
+                              f"0.002)}}, got {value!r}")
+    out = []
+    for k in value:
+        if k not in RANGED:
+            raise check.ParameterError(
+                "friction_range", f"friction_range: {k!r} is not a friction parameter; "
+                                  f"allowed: {', '.join(RANGED)}")
+    for k in RANGED:
+        if k not in value:
+            continue
+        pair = value[k]
+        if not isinstance(pair, tuple | list) or len(pair) != 2:
+            raise check.ParameterError(
+                "friction_range", f"friction_range[{k!r}] must be (low, high), got {pair!r}")
+        lo, hi = check_value(k, pair[0]), check_value(k, pair[1])
+        if not lo < hi:
+            raise check.ParameterError(
+                "friction_range", f"friction_range[{k!r}]: low {lo!r} must be below high "
+                                  f"{hi!r}")
+        out.append((k, float(lo), float(hi)))
+    return tuple(out)
 
 
 @keywords

@@ -26,6 +26,12 @@ expected, raised while the file is read):
   ``{ value = ..., unit = ..., provenance = ..., coordinate = ..., source = ...,
   reason = ..., target = ... }`` where only ``value`` is required and ``unit`` applies
   to a plain-number ``value``.
+- A friction parameter known only within a range (:data:`toolkit.models.schema.RANGED`:
+  ``mu``, ``a``, ``vc``) is a table with ``min`` and ``max``, ``mu = { min = 0.0012,
+  max = 0.002 }``, and optionally the nominal ``value`` inside it (default the middle
+  of the range); both ends are checked as a value is. The model is built at the nominal
+  value; the range is kept (``Parameter.low``, ``high``) for the robust design
+  (:mod:`toolkit.design.robust`). A range on any other key is refused.
 - ``provenance``: ``published``, ``measured``, ``assumed`` or ``calibrated``; a value
   given without one is taken as ``assumed``. ``coordinate``, when given, must be the
   parameter's own (:data:`COORDINATES`): a rate written for the azimuth axis where the
@@ -89,6 +95,7 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
     FULL_SCHEMA,
     GBT_TOML,
     PROVENANCES,
+    RANGED,
     SCHEMA,
     Parameter,
     Shown,
@@ -101,8 +108,20 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
 
 # COORDINATES, DESCRIPTIONS and PROVENANCES live in toolkit.models.schema and stay
 # importable from here; the starter file is toolkit.models.telescope.template.
-__all__ = ["load", "builtin_path", "BUILTIN_BASES", "GENERAL", "format_value", "display_unit",
-           "quantity_in_si", "MAX_FILE_BYTES", "MAX_DEPTH", "MAX_BASE_CHAIN", "MAX_MODES"]
+__all__ = ["load", "builtin_path", "BUILTIN_BASES", "RANGE_TEMPLATE", "GENERAL",
+           "format_value", "display_unit", "quantity_in_si", "MAX_FILE_BYTES", "MAX_DEPTH",
+           "MAX_BASE_CHAIN", "MAX_MODES"]
+
+#: the lines of the starter axis file (:func:`toolkit.models.telescope.template`) on
+#: the range form of the friction parameters
+RANGE_TEMPLATE = (
+    "# The friction parameters mu, a and vc may be given as a range, with an",
+    "# optional nominal value inside it (default: the middle):",
+    "#   mu = { min = 0.0012, max = 0.002 }",
+    "#   a = { min = 1.2, max = 1.3, value = 1.25 }",
+    "# `dither select` then chooses the dither with the least worst-case",
+    "# predicted error over the range, and reports the corner that sets it.",
+)
 
 #: names a ``base`` may use for the built-in models
 BUILTIN_BASES = ("gbt",)
@@ -131,7 +150,8 @@ MAX_BASE_CHAIN = 32
 MAX_MODES = 1000
 
 _TOP_KEYS = ("name", "base", "description", "parameters", "plausibility")
-_ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target")
+_ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target",
+               "min", "max")
 
 # SI unit of the schema -> (pint unit, allowed exponents of radian, what it is)
 _SI = {
@@ -425,13 +445,17 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
         if extra:
             raise ParameterError(key, f"{key}: unknown field {extra[0]!r}; allowed: "
                              f"{', '.join(_ENTRY_KEYS)}")
-        required = ("value", "unit", "coordinate", "provenance") if legacy else ("value",)
+        ranged = "min" in entry or "max" in entry
+        required = ("value", "unit", "coordinate", "provenance") if legacy else (
+            () if ranged else ("value",))
         for fld in required:
             if fld not in entry:
                 raise ParameterError(key, f"{key}: missing {fld!r}")
         unit = entry.get("unit")
         if unit is not None and not isinstance(unit, str):
             raise ParameterError(key, f"{key}: unit must be a text, got {unit!r}")
+        if ranged:
+            return _ranged_entry(key, entry, unit, origin)
         raw = entry["value"]
         provenance = check.choice(f"{key}.provenance", entry.get("provenance", "assumed"),
                                   PROVENANCES)
@@ -456,6 +480,46 @@ def _entry(key: str, entry, origin: str, *, legacy: bool):
     value, shown = _value(key, raw, unit)
     return Parameter(value, si_unit, COORDINATES[key], provenance, note, origin=origin,
                      given=_given_text(raw, unit)), shown
+
+
+def _ranged_entry(key: str, entry: Mapping, unit: str | None, origin: str):
+    """A friction parameter of :data:`toolkit.models.schema.RANGED` given as a range,
+    ``{ min = ..., max = ..., value = ... }`` (``value``, the nominal, optional: the
+    middle of the range by default) -> Parameter with ``low`` and ``high``."""
+    if key not in RANGED:
+        raise ParameterError(key, f"{key}: a range (min, max) is read only for the friction "
+                                  f"parameters {', '.join(RANGED)}; give {key} one value")
+    for fld in ("min", "max"):
+        if fld not in entry:
+            raise ParameterError(key, f"{key}: a range needs both 'min' and 'max', got only "
+                                      f"{'max' if fld == 'min' else 'min'!r}")
+    lo, shown = _value(f"{key}", entry["min"], unit)
+    hi, _ = _value(f"{key}", entry["max"], unit)
+    if not lo < hi:
+        raise ParameterError(
+            key, f"{key}: min = {shown.text(lo)} must be below max = {shown.text(hi)} (a "
+                 f"parameter known exactly is written with value alone)")
+    if "value" in entry:
+        value, _ = _value(key, entry["value"], unit)
+        if not lo <= value <= hi:
+            raise ParameterError(
+                key, f"{key}: value = {shown.text(value)} must lie in its range "
+                     f"[{shown.text(lo)}, {shown.text(hi)}]")
+        nominal = "the file's value"
+    else:
+        value, nominal = 0.5 * (lo + hi), "the middle of the range"
+    provenance = check.choice(f"{key}.provenance", entry.get("provenance", "assumed"),
+                              PROVENANCES)
+    if entry.get("coordinate", COORDINATES[key]) != COORDINATES[key]:
+        raise ParameterError(
+            f"{key}.coordinate", f"{key}.coordinate = {entry['coordinate']!r}: {key} is given "
+                                 f"in the {COORDINATES[key]!r} coordinate; convert the value")
+    notes = [str(entry[k]) for k in ("source", "reason", "target") if k in entry]
+    note = "; ".join(notes + [f"range {shown.text(lo)} to {shown.text(hi)}, nominal {nominal}"])
+    given = (f"{_given_text(entry['min'], unit)} to {_given_text(entry['max'], unit)}"
+             + (f" (nominal {_given_text(entry['value'], unit)})" if "value" in entry else ""))
+    return Parameter(value, FULL_SCHEMA[key][0], COORDINATES[key], provenance, note,
+                     origin=origin, given=given, low=lo, high=hi), shown
 
 
 @functools.lru_cache(maxsize=32)
@@ -714,5 +778,6 @@ def _inherited(base, p: Path, chain: tuple[str, ...], name: str, ignored) -> dic
             # assumptions
             provenance, note = "assumed", f"GBT-like value ({provenance} for the GBT: {note})"
         params[k] = Parameter(par.value, par.unit, par.coordinate, provenance,
-                              note, origin=origin, given=par.given)
+                              note, origin=origin, given=par.given, low=par.low,
+                              high=par.high)
     return params

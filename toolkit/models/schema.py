@@ -30,7 +30,7 @@ __all__ = ["SCHEMA", "SERVO_SCHEMA", "FULL_SCHEMA", "OPTIONAL", "CONTROLLERS",
            "Parameter", "check_value", "check_modes", "state_names", "INPUTS",
            "OUTPUTS", "PROVENANCES", "COORDINATES", "COORDINATE_NAMES", "DESCRIPTIONS",
            "GBT_TOML", "GBT_DITHERED_TOML", "BUILT_IN_FILES", "is_built_in", "PLAUSIBLE",
-           "plausibility", "needs_unit", "Shown", "MAGNITUDES"]
+           "plausibility", "needs_unit", "Shown", "MAGNITUDES", "RANGED"]
 
 #: the built-in GBT-like model's parameter file
 GBT_TOML = Path(__file__).resolve().parent / "data" / "gbt.toml"
@@ -145,6 +145,11 @@ OPTIONAL: Mapping[str, float | str] = MappingProxyType({
     "wind_surface_drag": 0.005,
     "wind_series": "",
 })
+
+#: the parameters an axis file may give as a range, ``mu = { min = 0.0012, max = 0.002 }``
+#: (the friction law's: the paper gives mu 0.0012-0.002 and a 1.2-1.3 for hard steel);
+#: the robust design (:mod:`toolkit.design.robust`) takes the worst case over it
+RANGED = ("mu", "a", "vc")
 
 #: the values ``controller`` may take
 CONTROLLERS = ("continuous", "sampled")
@@ -325,7 +330,7 @@ class Parameter:
 
     Parameters
     ----------
-    value, unit, coordinate, provenance, note, origin, given
+    value, unit, coordinate, provenance, note, origin, given, low, high
         The attributes of the same names.
 
     Attributes
@@ -346,6 +351,11 @@ class Parameter:
         from a base, or ``"caller"`` for an override in Python ("" when unknown).
     given : str
         The value as written in the file, with its unit (e.g. ``"8e4 kN m/rad"``).
+    low, high : float or None
+        The range the parameter is known within, SI (a friction parameter of
+        :data:`RANGED` written ``{ min = ..., max = ... }``); None for a value known
+        exactly. ``value`` is then the nominal value (the file's ``value``, or the
+        middle of the range).
 
     See Also
     --------
@@ -360,6 +370,13 @@ class Parameter:
     note: str = ""
     origin: str = ""
     given: str = ""
+    low: float | None = None
+    high: float | None = None
+
+    @property
+    def ranged(self) -> bool:
+        """Whether the parameter is given as a range (``low`` and ``high``)."""
+        return self.low is not None and self.high is not None
 
 
 class Shown(NamedTuple):

@@ -768,7 +768,7 @@ def template(*, base: str = "gbt") -> str:
         "# The servo keys from `controller` on may be left out: the default is the",
         "# paper's ideal servo (continuous loops, exact sensors, no wind). A delay is",
         "# a time (\"4 ms\") or samples (\"1 sample\"); a noise density is written",
-        "# per root hertz, \"2e-4 deg/s/sqrt(Hz)\".",
+        "# per root hertz, \"2e-4 deg/s/sqrt(Hz)\".", *axisfile.RANGE_TEMPLATE,
         "",
         'name = "my azimuth axis"',
         f'base = "{base}"',
