@@ -21,7 +21,9 @@ steel):
   of the sweep, counting only the amplitudes that quench the stick-slip at every corner
   (the wheel sticks for less than ``STICK_LIMIT`` of the window there and at every
   larger amplitude, as in benchmarks/bench_design_family.py: a sticking point's window
-  maximum depends on where the slow cycle is at 35 s);
+  maximum depends on where the slow cycle is at 35 s); ``chosen_quenched`` says whether
+  the chosen dither itself quenches at every corner (``chosen_stuck_max``: its largest
+  stuck fraction over them), a ratio below 1 that it does not;
 - the nominal design (at the nominal friction alone) simulated at the same corners:
   ``nominal_worst_mdeg``, ``nominal_stuck_corners`` (corners where the wheel still
   sticks for ``STICK_LIMIT`` or more of the window) and ``nominal_ratio`` against the same
@@ -171,6 +173,7 @@ def study_axis(key: str, cache: _Cache, *, amplitudes: int = AMPLITUDES) -> dict
         "simulated_worst_corner": "mu={mu:.4g}, a={a:.4g}".format(
             **cs[int(np.argmax(err[i_c]))]),
         "chosen_stuck_max": float(stuck[i_c].max()),
+        "chosen_quenched": bool(ok[i_c]),
         "best_worst_mdeg": best / MDEG if np.isfinite(best) else None,
         "best_worst_amplitude_deg_s": float(amps[j_best]) / DEG,
         "ratio": float(worst[i_c]) / best if np.isfinite(best) else None,
@@ -196,7 +199,8 @@ def axes() -> list[str]:
 #: the per-axis figures of the recorded table
 TABLE = ("axis", "law", "rate_mdeg_s", "chosen_amplitude_deg_s", "chosen_frequency_hz",
          "predicted_worst_mdeg", "predicted_worst_corner", "least_quench_margin",
-         "simulated_worst_mdeg", "simulated_worst_corner", "best_worst_mdeg", "ratio",
+         "simulated_worst_mdeg", "simulated_worst_corner", "chosen_stuck_max",
+         "chosen_quenched", "best_worst_mdeg", "ratio",
          "nominal_amplitude_deg_s", "nominal_worst_mdeg", "nominal_stuck_corners",
          "select_s", "nominal_select_s")
 

@@ -391,8 +391,12 @@ def robust_design(predictor: DitherPredictor, model_or_plant, *, ranges: tuple
         scan_worst=scan["worst"], scan_worst_label=scan["worst_label"],
         quench_monotone=scan["monotone"], added=tuple(added),
         nominal_design=_nominal_worst(nominal, cases, predictor), searches=search)
-    return replace(design, robust=robust, reason=(
-        f"worst case over the friction's range ({len(rows)} cases): " + design.reason))
+    # what binds at any case (the quench at the high-friction corner, most often)
+    binding = tuple(dict.fromkeys(b for r in rows for b in r.binding))
+    where = "; ".join(f"{', '.join(r.binding)} at {r.label}" for r in rows if r.binding)
+    return replace(design, robust=robust, binding=binding, reason=(
+        f"worst case over the friction's range ({len(rows)} cases): " + design.reason
+        + (f"; over the range binds: {where}" if where else "")))
 
 
 def _amplitudes(predictor, preds) -> np.ndarray:
