@@ -161,15 +161,18 @@ def test_the_worst_case_simulated_at_the_corners_is_near_the_best_of_a_sweep():
     """On at least eight axes of the family (not the GBT model): the chosen dither's
     simulated worst case over the four corners of the paper's range is within 1.5 x of
     the smallest simulated worst case of an amplitude sweep at the chosen frequency
-    (7 amplitudes, a quarter to four times the chosen one, each at the four corners;
-    benchmarks/bench_design_robust.py)."""
+    (11 amplitudes, a quarter to four times the chosen one, each at the four corners:
+    benchmarks/bench_design_robust.py; about 500 runs, 20 minutes on a loaded machine,
+    or the cache that ``DITHER_ROBUST_CACHE`` names). The nominal design is worse at
+    the corners on most of them: it sticks at a corner on at least five."""
     import os
 
     from benchmarks import bench_design_robust as B
 
     cache = B._Cache(os.environ.get("DITHER_ROBUST_CACHE"))
-    recs = [B.study_axis(m.key, cache, amplitudes=7) for m in FAMILY]
+    recs = [B.study_axis(m.key, cache) for m in FAMILY]
     ratios = {r["axis"]: r.get("ratio") for r in recs}
     within = [k for k, v in ratios.items() if v is not None and v <= B.TARGET]
     assert len(within) >= 8, ratios
     assert all(np.isfinite(r["simulated_worst_mdeg"]) for r in recs if r["feasible"])
+    assert sum(r["nominal_stuck_corners"] > 0 for r in recs) >= 5
