@@ -183,11 +183,11 @@ def test_the_command_line_says_which_method_holds_and_what_the_design_misses(
     assert data["quench_amplitude"] > 0
 
 
-def test_a_lugre_design_says_the_target_is_not_met_for_that_law():
-    """The LuGre axes missed the target in the accuracy study: a design for a LuGre law
+def test_a_lugre_design_says_the_target_is_not_assured_for_that_law():
+    """One LuGre axis missed the target in the accuracy study: a design for a LuGre law
     says so, with the figures; a Karnopp design of the same axis does not."""
     model, law = build("70m-200Hz-lugre")
     d = select_dither(model, rate=member("70m-200Hz-lugre").rate, law=law, check_need=False)
-    assert any("target is not met for this law" in n and "5.9" in n for n in d.notes)
+    assert any("target is not assured for this law" in n and "7.82" in n for n in d.notes)
     k = select_dither(model, rate=member("70m-200Hz-lugre").rate, check_need=False)
     assert not any("LuGre" in n for n in k.notes)

@@ -174,9 +174,14 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
             # imported here: it loads the simulator, which a design without a law never runs
             from toolkit.design.law_validation import design_for_law
 
+            def wheel(amps, f):  # the predicted wheel amplitude at the frequency
+                return DitherPredictor(model_or_plant, friction, rate=rate,
+                                       settings=settings).at_frequencies(
+                    [f]).engine.balance(amps)["a"][0]
+
             design = design_for_law(design, law=settings.law, redesign=lambda amps: (
                 _select_dither(model_or_plant, friction, rate,
-                               replace(settings, amplitudes=amps))))
+                               replace(settings, amplitudes=amps))), wheel_amplitudes=wheel)
         if not settings.check_need:
             return replace(design, notes=_notes(design, model_or_plant, friction, rate))
         needed, verdict = dither_needed(model_or_plant, friction, rate=rate)
@@ -233,9 +238,11 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
             "LuGre law: the quench amplitude and the error curve are predicted from its "
             "Coulomb and stiction levels; the contact's pre-sliding lets the simulated "
             "wheel move below that quench (on the two LuGre axes of the accuracy study the "
-            "predicted quench was 2.7 and 3.1 x the simulated), and there the chosen "
-            "dither's simulated error was 5.9 and 7.8 x the minimum of the sweep at its "
-            "frequency: the target is not met for this law; simulate before use")
+            "predicted quench was 5.4 and 3.2 x the simulated). The chosen dither's "
+            "simulated error was 1.33 x the minimum of the sweep at its frequency on one "
+            "(where the check that the dither slides the contact binds) and 7.82 x on the "
+            "other (where the predicted quench binds, on an axis that slides without a "
+            "dither): the target is not assured for this law; simulate before use")
     if design.needed is False:
         still = _sliding_error(model_or_plant, friction, rate)
         pred = design.predicted_cross_elevation_error

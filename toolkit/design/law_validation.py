@@ -312,16 +312,19 @@ SLIDE_MARGIN = 3.0
 
 
 @keywords
-def design_for_law(design, *, law, redesign, max_rounds: int = 4):
+def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitudes=None):
     """Adapt a dither design to a friction law where the law changes the answer.
 
     For a :class:`~toolkit.friction.laws.LuGre` law the dither must slide the contact: the design's
     predicted wheel amplitude must be at least :data:`SLIDE_MARGIN` times
     :func:`toolkit.friction.law_analysis.lugre_sliding_amplitude` at the design's frequency. The
     check is added to ``design.constraints`` as ``"lugre_sliding"``; when it fails the
-    design is made again over amplitudes from the one that meets it (the wheel amplitude
-    scales with the commanded one), at most ``max_rounds`` times. Other laws leave the
-    design as it is (the linear analysis uses only Tc and Ts).
+    design is made again over amplitudes from the smallest that meets it at the design's
+    frequency (from ``wheel_amplitudes``; without it, the amplitude scaled by the ratio of
+    the wheel amplitudes, which near the quench, where the wheel's amplitude rises
+    steeply, overshoots: on the 70-m LuGre axis of docs/guide/design-accuracy.md it
+    gave 9.5 times the sliding amplitude for the 3 asked), at most ``max_rounds`` times.
+    Other laws leave the design as it is (the linear analysis uses only Tc and Ts).
 
     Parameters
     ----------
@@ -334,6 +337,9 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4):
         amplitudes (rad/s).
     max_rounds : int
         Most redesigns.
+    wheel_amplitudes : callable, optional
+        ``wheel_amplitudes(amplitudes, frequency) -> array``: the predicted wheel
+        amplitude (rad/s) of each commanded amplitude (rad/s) at the frequency (Hz).
 
     Returns
     -------
@@ -370,6 +376,12 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4):
             return replace(d, constraints=tuple(d.constraints) + (con,),
                            reason=d.reason + note)
         start = float(d.amplitude) * need / float(d.wheel_amplitude) * 1.01
+        if wheel_amplitudes is not None:  # the smallest that meets it, on a 0.25 % grid
+            grid = float(d.amplitude) * np.geomspace(1.0, 30.0, 1400)
+            meets = np.flatnonzero(np.asarray(wheel_amplitudes(grid, d.frequency))
+                                   >= need * (1 + 1e-9))
+            if meets.size:
+                start = float(grid[meets[0]])
         d = redesign(start * np.geomspace(1.0, 30.0, 61))
         if not d.feasible:
             return replace(d, reason=f"{d.reason}; the LuGre contact needs a wheel dither "
