@@ -63,12 +63,22 @@ def cmd_select(args) -> int:
         emit_json(data, {"constraints": "each constraint's own unit field",
                          "conflicts": "each conflict's own unit field",
                          "rms_simulated": "rad", "max_simulated": "rad",
-                         "rms_predicted": "rad"})
+                         "rms_predicted": "rad",
+                         **(_ROBUST_UNITS if design.robust is not None else {})})
         return 0
     _print_design(design, args)
     if design.feasible:  # an infeasible design has no dither to split the error of
         print(_budget(model, design).table(unit=angle_unit(args)))
     return 0
+
+
+#: the units of the worst case over a friction range (``robust`` of the JSON)
+_ROBUST_UNITS = {"worst_case_error": "rad", "worst_case_quench_margin": "1",
+                 "Tc": "N m", "Ts": "N m", "objective": "rad", "scan_worst_error": "rad",
+                 "least_quench_margin": "1", "worst_error": "rad", "scanned": "1",
+                 "searches": "1", "ranges": "each parameter's SI unit (mu, a: 1; vc: rad/s)",
+                 "friction_range": "each parameter's SI unit (mu, a: 1; vc: rad/s)",
+                 "values": "each parameter's SI unit (mu, a: 1; vc: rad/s)"}
 
 
 def _budget(model, design):
