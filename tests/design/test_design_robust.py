@@ -102,6 +102,20 @@ def test_a_range_the_drive_cannot_cover_is_infeasible_with_the_reason():
     assert not bad.feasible and "every corner" in bad.reason
 
 
+def test_a_range_of_one_parameter_or_of_vc_alone():
+    """A range of mu alone has two corners; a range of vc alone, which the prediction
+    does not read, only the nominal point, and the design is the nominal one."""
+    model, d = _design("20m-1kHz-slow")
+    _, one = _design("20m-1kHz-slow", friction_range={"mu": (0.0012, 0.002)})
+    assert [c.kind for c in one.robust.cases] == ["nominal", "corner", "corner"]
+    assert one.robust.scanned == SCAN
+    vc = model.value("vc")
+    _, only_vc = _design("20m-1kHz-slow", friction_range={"vc": (0.5 * vc, 2 * vc)})
+    assert [c.kind for c in only_vc.robust.cases] == ["nominal"]
+    assert only_vc.amplitude == d.amplitude and only_vc.frequency == d.frequency
+    assert "vc does not enter the prediction" in only_vc.robust.lines()[0]
+
+
 def test_a_law_s_levels_are_scaled_to_the_corner():
     """A Stribeck law at a corner keeps its Stribeck speed and takes the corner's Tc and
     Ts (those of the model's Karnopp law there)."""
@@ -143,6 +157,8 @@ def test_the_file_s_range_reaches_the_command_line_and_its_json(tmp_path, capsys
     assert data["worst_case"] in [c["label"] for c in data["cases"]]
     assert data["worst_case_quench_margin"] > 1.0
     assert set(data["ranges"]) == {"mu", "a"}
+    units = json.loads(out)["units"]
+    assert units["worst_case_error"] == "rad" and units["Tc"] == "N m"
 
 
 def test_the_design_document_has_a_table_of_the_cases():

@@ -240,10 +240,16 @@ class RobustDesign(_summary.Summary):
         rng = ", ".join(f"{k} {lo:.4g} to {hi:.4g}" for k, lo, hi in self.ranges)
         least = min((c for c in self.cases if c.quench_margin is not None),
                     key=lambda c: c.quench_margin, default=None)
+        corners = sum(c.kind == "corner" for c in self.cases)
+        moved = [k for k, _, _ in self.ranges if k in _PREDICTED]
         out = [f"friction range: {rng}; the dither minimises the worst predicted error over "
-               f"{len(self.cases)} cases (the corners of the mu x a box, the nominal point"
+               f"{len(self.cases)} cases ("
+               + (f"the {corners} corners of the range of {' and '.join(moved)}, "
+                  if corners else "") + "the nominal point"
                + (f", {len(self.added)} interior point(s) the scan found worse"
-                  if self.added else "") + ")",
+                  if self.added else "") + ")"
+               + ("; vc does not enter the prediction" if any(
+                   k == "vc" for k, _, _ in self.ranges) else ""),
                f"worst case: predicted max cross-elevation error "
                f"{w.predicted_cross_elevation_error:.4g} rad at {w.label} ({w.kind}); "
                f"quench margin there {_margin(w.quench_margin)} (amplitude over the "
@@ -300,7 +306,7 @@ def friction_cases(model_or_plant, friction, *, ranges: tuple) -> list[tuple]:
     axes = [(k, (lo, hi)) for k, lo, hi in ranges if k in _PREDICTED]
     out = [("nominal " + _label(nominal), "nominal", tuple(nominal.items()),
             friction)]
-    for ends in itertools.product(*(e for _, e in axes)):
+    for ends in (itertools.product(*(e for _, e in axes)) if axes else ()):
         vals = {**nominal, **{k: v for (k, _), v in zip(axes, ends, strict=True)}}
         out.append((_label(vals), "corner", tuple(vals.items()),
                     law_at(model_or_plant, friction, vals)))
