@@ -126,6 +126,21 @@ def test_a_law_s_levels_are_scaled_to_the_corner():
     assert at.Tc == pytest.approx(k.Tc, rel=1e-12) and at.Ts == pytest.approx(k.Ts, rel=1e-12)
 
 
+def test_a_lugre_design_slides_the_contact_at_the_hardest_corner():
+    """With a range, the LuGre sliding check is made at the corner of the largest mu and
+    a (the largest Ts, the smallest wheel amplitude), which asks a larger dither than
+    the nominal check."""
+    model, law = build("70m-200Hz-lugre")
+    rate = member("70m-200Hz-lugre").rate
+    nominal = select_dither(model, rate=rate, law=law, check_need=False)
+    ranged = select_dither(model, rate=rate, law=law, check_need=False, friction_range=PAPER)
+    c = next(c for c in ranged.constraints if c.name == "lugre_sliding")
+    assert c.satisfied and "corner mu=0.002, a=1.3" in c.explanation
+    c0 = next(c for c in nominal.constraints if c.name == "lugre_sliding")
+    assert c0.satisfied and "corner" not in c0.explanation
+    assert c.bound > c0.bound and ranged.amplitude > nominal.amplitude
+
+
 def test_the_range_option_is_checked():
     for bad in ({"mass": (1, 2)}, {"mu": (0.002, 0.001)}, {"a": (0.5, 1.2)}, {"mu": 0.001}):
         with pytest.raises(ParameterError):

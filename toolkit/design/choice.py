@@ -174,14 +174,17 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
             # imported here: it loads the simulator, which a design without a law never runs
             from toolkit.design.law_validation import design_for_law
 
+            law, fr, where = _hardest_slide(model_or_plant, friction, settings)
+
             def wheel(amps, f):  # the predicted wheel amplitude at the frequency
-                return DitherPredictor(model_or_plant, friction, rate=rate,
+                return DitherPredictor(model_or_plant, fr, rate=rate,
                                        settings=settings).at_frequencies(
                     [f]).engine.balance(amps)["a"][0]
 
-            design = design_for_law(design, law=settings.law, redesign=lambda amps: (
+            design = design_for_law(design, law=law, redesign=lambda amps: (
                 _select_dither(model_or_plant, friction, rate,
-                               replace(settings, amplitudes=amps))), wheel_amplitudes=wheel)
+                               replace(settings, amplitudes=amps))), wheel_amplitudes=wheel,
+                where=where)
         if not settings.check_need:
             return replace(design, notes=_notes(design, model_or_plant, friction, rate))
         needed, verdict = dither_needed(model_or_plant, friction, rate=rate)
@@ -359,6 +362,24 @@ def friction_ranges(model_or_plant, settings: DesignSettings) -> tuple:
                                "waveform= instead, or friction_range={} for the nominal "
                                "friction")
     return ranges
+
+
+def _hardest_slide(model_or_plant, friction, settings: DesignSettings):
+    """The law, design friction and place where a LuGre design's sliding check is
+    hardest: the law itself without a friction range; with one, the corner of the
+    largest mu and a (the sliding amplitude ``2 pi f Ts / sigma0`` grows with Ts, and the
+    wheel's amplitude falls as the friction grows)."""
+    law = settings.law
+    ranges = friction_ranges(model_or_plant, settings)
+    if not isinstance(law, LuGre) or not any(k in ("mu", "a") for k, _, _ in ranges):
+        return law, friction, ""
+    from toolkit.design.robust import law_at  # the robust design's own rule
+
+    values = {k: model_or_plant.params[k].value for k in ("mu", "a")}
+    values.update({k: hi for k, _, hi in ranges if k in values})
+    where = ", ".join(f"{k}={v:.4g}" for k, v in values.items())
+    return (law_at(model_or_plant, law, values), law_at(model_or_plant, friction, values),
+            f"the range's corner {where}")
 
 
 def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> DitherDesign:

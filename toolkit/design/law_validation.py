@@ -312,7 +312,8 @@ SLIDE_MARGIN = 3.0
 
 
 @keywords
-def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitudes=None):
+def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitudes=None,
+                   where: str = ""):
     """Adapt a dither design to a friction law where the law changes the answer.
 
     For a :class:`~toolkit.friction.laws.LuGre` law the dither must slide the contact: the design's
@@ -340,6 +341,11 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitud
     wheel_amplitudes : callable, optional
         ``wheel_amplitudes(amplitudes, frequency) -> array``: the predicted wheel
         amplitude (rad/s) of each commanded amplitude (rad/s) at the frequency (Hz).
+    where : str
+        When given, ``law`` and ``wheel_amplitudes`` are those of a friction other
+        than the design's own (the corner of a friction range where the check is
+        hardest, named by ``where``): the wheel amplitude checked is then
+        ``wheel_amplitudes`` at the design's dither, not ``design.wheel_amplitude``.
 
     Returns
     -------
@@ -363,19 +369,21 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitud
     d = design
     for _ in range(max_rounds):
         need = SLIDE_MARGIN * lugre_sliding_amplitude(law, d.frequency)
-        ok = d.wheel_amplitude >= need * (1 - 1e-9)
+        wheel = (float(d.wheel_amplitude) if not where else float(
+            np.asarray(wheel_amplitudes(np.array([d.amplitude]), d.frequency))[0]))
+        ok = wheel >= need * (1 - 1e-9)
         con = Constraint(
-            "lugre_sliding", float(d.wheel_amplitude), float(need), ">=", bool(ok),
+            "lugre_sliding", wheel, float(need), ">=", bool(ok),
             f"dither amplitude at the wheel against {SLIDE_MARGIN:g} times the amplitude "
-            f"that slides the LuGre contact at {d.frequency:.4g} Hz (2 pi f Ts / sigma0); "
-            f"rad/s", "rad/s")
+            f"that slides the LuGre contact at {d.frequency:.4g} Hz (2 pi f Ts / sigma0)"
+            + (f", at {where}" if where else "") + "; rad/s", "rad/s")
         if ok:
             note = ("" if d is design else
                     f"; amplitude raised from {design.amplitude:.4g} rad/s so that the dither "
                     f"slides the LuGre contact")
             return replace(d, constraints=tuple(d.constraints) + (con,),
                            reason=d.reason + note)
-        start = float(d.amplitude) * need / float(d.wheel_amplitude) * 1.01
+        start = float(d.amplitude) * need / max(wheel, 1e-300) * 1.01
         if wheel_amplitudes is not None:  # the smallest that meets it, on a 0.25 % grid
             grid = float(d.amplitude) * np.geomspace(1.0, 30.0, 1400)
             meets = np.flatnonzero(np.asarray(wheel_amplitudes(grid, d.frequency))

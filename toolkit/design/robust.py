@@ -31,7 +31,9 @@ The search is that of :func:`toolkit.design.search.periodic_design` on the same 
 candidates, with the objective the largest over the cases and the feasible set the
 intersection of theirs. A corner's law is the given law with ``Tc`` and ``Ts`` set to the
 corner's (the Stribeck and LuGre laws keep their other parameters: their Stribeck speed
-and bristle stiffness, which the linear prediction does not read).
+and bristle stiffness, which the linear prediction does not read). A LuGre law's sliding
+check (:func:`toolkit.design.law_validation.design_for_law`) is made at the corner of the
+largest mu and a, where it is hardest.
 
 The error sources of the real servo (the rate sensor's noise, the wind:
 :mod:`toolkit.models.budget`) are not in the objective: their linear prediction runs
