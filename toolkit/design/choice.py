@@ -61,7 +61,8 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
         ``DitherDesign.waveforms``; with ``check_need`` the answer of
         :func:`dither_needed` is in ``DitherDesign.needed`` and ``undithered`` (the
         design is returned either way); with ``law`` a LuGre law adds the
-        ``"lugre_sliding"`` constraint.
+        ``"lugre_sliding"`` constraint; with ``friction_range`` (or ranges in the model's
+        axis file) the design minimises the worst predicted error over the range.
 
     Returns
     -------
@@ -122,6 +123,15 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
        ``sample_rate / f0 >= samples_per_period``, and the commanded amplitude at most
        ``max_amplitude`` (constraint ``drive``); a candidate at or above the Nyquist
        frequency is a ValueError.
+
+    7. *Friction range*: with the friction known only within a range
+       (``friction_range``, or an axis file's ``mu = { min = ..., max = ... }``), the
+       prediction is made at the corners of the (mu, a) box and the nominal point;
+       a candidate must meet every constraint at each, the score is the worst over
+       them, the range is scanned at the choice for a worse interior point, and
+       ``DitherDesign.robust`` has the worst case, its corner and the quench margin
+       there (:mod:`toolkit.design.robust`, which says what is checked and why); a
+       LuGre law's sliding check is made at the corner of the largest mu and a.
 
     Among the candidates that meet every constraint, the one with the smallest predicted
     maximum cross-elevation error, its start-up remainder weighted by
@@ -331,8 +341,8 @@ def dither_needed(model_or_plant, friction=None, *, rate=None) -> tuple[bool | N
 
 
 def friction_ranges(model_or_plant, settings: DesignSettings) -> tuple:
-    """The friction's ranges a design takes the worst case over: ``settings.
-    friction_range``, or (None there) the model's axis file's; ``(name, low, high)`` SI.
+    """The friction's ranges a design takes the worst case over: the settings'
+    ``friction_range``, or (None there) the model's axis file's.
 
     Parameters
     ----------
