@@ -100,6 +100,7 @@ def test_a_range_the_drive_cannot_cover_is_infeasible_with_the_reason():
     _, bad = _design("64m-250Hz", friction_range=PAPER, max_amplitude=0.5 * (q_low + q_high),
                      frequencies=[d.frequency])
     assert not bad.feasible and "every corner" in bad.reason
+    assert "quench at mu=0.002, a=1.3" in bad.reason  # what the nominal choice fails
 
 
 def test_a_range_of_one_parameter_or_of_vc_alone():

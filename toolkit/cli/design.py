@@ -99,6 +99,8 @@ def _print_design(design, args) -> None:
         print("verdict: no feasible dither"
               + (" (none is needed at this rate)" if design.needed is False else ""))
         print(design.table())
+        if design.settings.friction_range or "friction's range" in design.reason:
+            print(f"why: {display_units(design.reason, angle=ang)}")
         return
     print(f"chosen dither: {design.waveform}, {fmt(design.amplitude, 'deg/s')} at "
           f"{design.frequency:.4g} Hz (commanded, azimuth rate)"

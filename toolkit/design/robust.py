@@ -380,8 +380,19 @@ def robust_design(predictor: DitherPredictor, model_or_plant, *, ranges: tuple
         if found is None:
             design = infeasible_design(predictor, predictor.evaluate(
                 _amplitudes(predictor, preds), feasible_only=True))
-            return replace(design, reason=design.reason + "; with the friction's range, "
-                           "no candidate meets every constraint at every corner")
+            why = "no candidate meets every constraint at every corner"
+            if nominal.feasible:  # what the nominal friction's own choice fails, where
+                fails = []
+                for case, p in zip(cases, preds, strict=True):
+                    c = _case(case, p.at_frequencies([nominal.frequency]), nominal.amplitude)
+                    if c.failed:
+                        fails.append(f"{', '.join(c.failed)} at {c.label}")
+                why += (f" (the conflicts above are the nominal friction's; the nominal "
+                        f"friction alone admits a dither of amplitude "
+                        f"{nominal.amplitude:.4g} rad/s at "
+                        f"{nominal.frequency:.4g} Hz, which fails "
+                        + ("; ".join(fails) or "nothing") + ")")
+            return replace(design, reason=design.reason + "; with the friction's range, " + why)
         design, d0, f0 = found
         at_f0 = [p.at_frequencies([f0]) for p in preds]
         rows = [_case(c, p, d0) for c, p in zip(cases, at_f0, strict=True)]
