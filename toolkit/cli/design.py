@@ -55,18 +55,30 @@ def cmd_select(args) -> int:
         averaged = data.get("averaged")
         if isinstance(averaged, dict):  # its scalars; the averaged system stays in Python
             averaged.pop("matrices", None)
+        if design.robust is not None:  # the worst case over the friction's range
+            data["robust"] = jsonable(design.robust.to_dict())
         data["verdict"] = design.verdict  # a decided verdict either way: exit status 0
         data["margin"] = design.settings.margin
         data["error_budget"] = _budget(model, design).as_dict()
         emit_json(data, {"constraints": "each constraint's own unit field",
                          "conflicts": "each conflict's own unit field",
                          "rms_simulated": "rad", "max_simulated": "rad",
-                         "rms_predicted": "rad"})
+                         "rms_predicted": "rad",
+                         **(_ROBUST_UNITS if design.robust is not None else {})})
         return 0
     _print_design(design, args)
     if design.feasible:  # an infeasible design has no dither to split the error of
         print(_budget(model, design).table(unit=angle_unit(args)))
     return 0
+
+
+#: the units of the worst case over a friction range (``robust`` of the JSON)
+_ROBUST_UNITS = {"worst_case_error": "rad", "worst_case_quench_margin": "1",
+                 "Tc": "N m", "Ts": "N m", "objective": "rad", "scan_worst_error": "rad",
+                 "least_quench_margin": "1", "worst_error": "rad", "scanned": "1",
+                 "searches": "1", "ranges": "each parameter's SI unit (mu, a: 1; vc: rad/s)",
+                 "friction_range": "each parameter's SI unit (mu, a: 1; vc: rad/s)",
+                 "values": "each parameter's SI unit (mu, a: 1; vc: rad/s)"}
 
 
 def _budget(model, design):
@@ -87,6 +99,8 @@ def _print_design(design, args) -> None:
         print("verdict: no feasible dither"
               + (" (none is needed at this rate)" if design.needed is False else ""))
         print(design.table())
+        if design.settings.friction_range or "friction's range" in design.reason:
+            print(f"why: {display_units(design.reason, angle=ang)}")
         return
     print(f"chosen dither: {design.waveform}, {fmt(design.amplitude, 'deg/s')} at "
           f"{design.frequency:.4g} Hz (commanded, azimuth rate)"
@@ -95,6 +109,9 @@ def _print_design(design, args) -> None:
     print(f"  wheel dither amplitude        {fmt(design.wheel_amplitude, 'deg/s')}")
     print(f"  predicted max |cross-elev.|   {fmt(design.predicted_cross_elevation_error, ang)}")
     print(f"  predicted max |elevation|     {fmt(design.predicted_elevation_error, ang)}")
+    if design.robust is not None:  # the worst case over the friction's range
+        for line in design.robust.lines():
+            print(f"robust: {display_units(line, angle=ang)}")
     for note in design.notes:  # what the design misses or cannot check, with numbers
         print(f"note: {display_units(note, angle=ang)}")
     print(f"why: {display_units(design.reason, angle=ang)}")

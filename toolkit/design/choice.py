@@ -19,9 +19,11 @@ from toolkit.design.predictor import DitherPredictor, friction_of
 from toolkit.design.results import DitherDesign, WaveformVerdict
 from toolkit.design.search import gaussian_design, periodic_design
 from toolkit.design.settings import DesignSettings, with_options
+from toolkit.errors import ParameterError
 from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.linear.averaged import WAVEFORMS, as_loop, coulomb_torque, exogenous_vector
 from toolkit.linear.plant import plant_of
+from toolkit.models.ranges import friction_ranges as model_ranges
 
 __all__ = ["select_dither", "dither_needed"]
 
@@ -59,7 +61,8 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
         ``DitherDesign.waveforms``; with ``check_need`` the answer of
         :func:`dither_needed` is in ``DitherDesign.needed`` and ``undithered`` (the
         design is returned either way); with ``law`` a LuGre law adds the
-        ``"lugre_sliding"`` constraint.
+        ``"lugre_sliding"`` constraint; with ``friction_range`` (or ranges in the model's
+        axis file) the design minimises the worst predicted error over the range.
 
     Returns
     -------
@@ -121,6 +124,15 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
        ``max_amplitude`` (constraint ``drive``); a candidate at or above the Nyquist
        frequency is a ValueError.
 
+    7. *Friction range*: with the friction known only within a range
+       (``friction_range``, or an axis file's ``mu = { min = ..., max = ... }``), the
+       prediction is made at the corners of the (mu, a) box and the nominal point;
+       a candidate must meet every constraint at each, the score is the worst over
+       them, the range is scanned at the choice for a worse interior point, and
+       ``DitherDesign.robust`` has the worst case, its corner and the quench margin
+       there (:mod:`toolkit.design.robust`, which says what is checked and why); a
+       LuGre law's sliding check is made at the corner of the largest mu and a.
+
     Among the candidates that meet every constraint, the one with the smallest predicted
     maximum cross-elevation error, its start-up remainder weighted by
     ``transient_weight`` (3: near the knee of the error curve the simulated remainder
@@ -172,9 +184,17 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
             # imported here: it loads the simulator, which a design without a law never runs
             from toolkit.design.law_validation import design_for_law
 
-            design = design_for_law(design, law=settings.law, redesign=lambda amps: (
+            law, fr, where = _hardest_slide(model_or_plant, friction, settings)
+
+            def wheel(amps, f):  # the predicted wheel amplitude at the frequency
+                return DitherPredictor(model_or_plant, fr, rate=rate,
+                                       settings=settings).at_frequencies(
+                    [f]).engine.balance(amps)["a"][0]
+
+            design = design_for_law(design, law=law, redesign=lambda amps: (
                 _select_dither(model_or_plant, friction, rate,
-                               replace(settings, amplitudes=amps))))
+                               replace(settings, amplitudes=amps))), wheel_amplitudes=wheel,
+                where=where)
         if not settings.check_need:
             return replace(design, notes=_notes(design, model_or_plant, friction, rate))
         needed, verdict = dither_needed(model_or_plant, friction, rate=rate)
@@ -213,23 +233,30 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
         f"{TARGET:g} x the minimum of a simulated amplitude sweep at {design.frequency:.4g} "
         f"Hz; not checked here (linear analysis, no simulation): the design document "
         f"(make report) runs the sweep and states whether the target is met"]
-    q = design.quench_amplitude
+    q, where = design.quench_amplitude, ""
+    if design.robust is not None:  # the case of the range nearest its quench
+        least = min((c for c in design.robust.cases if c.quench_amplitude is not None),
+                    key=lambda c: c.quench_margin, default=None)
+        if least is not None:
+            q, where = least.quench_amplitude, f" at {least.label}"
     spread = (STRIBECK_QUENCH_SPREAD if isinstance(design.settings.law, Stribeck)
               else QUENCH_SPREAD)
     if q is not None and design.amplitude < (1.0 + spread) * q:
         notes.append(
             f"the chosen amplitude {design.amplitude:.4g} rad/s is {design.amplitude / q:.3g}"
-            f" x the predicted quench amplitude {q:.4g} rad/s; the simulated quench lay up "
-            f"to {spread:.0%} above the predicted on the axes studied, so the wheel may "
-            f"still stick at this amplitude: simulate it (dither simulate)")
+            f" x the predicted quench amplitude {q:.4g} rad/s{where}; the simulated quench "
+            f"lay up to {spread:.0%} above the predicted on the axes studied, so the wheel "
+            f"may still stick at this amplitude: simulate it (dither simulate)")
     if isinstance(design.settings.law, LuGre):
         notes.append(
             "LuGre law: the quench amplitude and the error curve are predicted from its "
             "Coulomb and stiction levels; the contact's pre-sliding lets the simulated "
             "wheel move below that quench (on the two LuGre axes of the accuracy study the "
-            "predicted quench was 2.7 and 3.1 x the simulated), and there the chosen "
-            "dither's simulated error was 5.9 and 7.8 x the minimum of the sweep at its "
-            "frequency: the target is not met for this law; simulate before use")
+            "predicted quench was 5.4 and 3.2 x the simulated). The chosen dither's "
+            "simulated error was 1.33 x the minimum of the sweep at its frequency on one "
+            "(where the check that the dither slides the contact binds) and 7.82 x on the "
+            "other (where the predicted quench binds, on an axis that slides without a "
+            "dither): the target is not assured for this law; simulate before use")
     if design.needed is False:
         still = _sliding_error(model_or_plant, friction, rate)
         pred = design.predicted_cross_elevation_error
@@ -314,8 +341,67 @@ def dither_needed(model_or_plant, friction=None, *, rate=None) -> tuple[bool | N
     return None, f"not decided: {lc.reason}"
 
 
+def friction_ranges(model_or_plant, settings: DesignSettings) -> tuple:
+    """The friction's ranges a design takes the worst case over: the settings'
+    ``friction_range``, or (None there) the model's axis file's.
+
+    Parameters
+    ----------
+    model_or_plant : TelescopeModel or control.StateSpace
+        The axis.
+    settings : DesignSettings
+        The design's options.
+
+    Returns
+    -------
+    tuple of (str, float, float)
+        Empty without ranges.
+    """
+    if settings.friction_range is not None:
+        ranges = settings.friction_range
+    else:
+        given = model_ranges(model=model_or_plant)
+        ranges = tuple((k, float(lo), float(hi)) for k, (lo, hi) in given.items())
+    if ranges and not hasattr(model_or_plant, "normal_force"):
+        raise ParameterError(
+            "friction_range", "friction_range needs a telescope model (its mu, a and vc "
+                              "set the friction at a point of the range), got a plant")
+    if ranges and settings.choose_waveform:
+        raise ParameterError(
+            "choose_waveform", "choose_waveform=True is not available with a friction "
+                               "range (the robust design is made for one waveform): give "
+                               "waveform= instead, or friction_range={} for the nominal "
+                               "friction")
+    return ranges
+
+
+def _hardest_slide(model_or_plant, friction, settings: DesignSettings):
+    """The law, design friction and place where a LuGre design's sliding check is
+    hardest: the law itself without a friction range; with one, the corner of the
+    largest mu and a (the sliding amplitude ``2 pi f Ts / sigma0`` grows with Ts, and the
+    wheel's amplitude falls as the friction grows)."""
+    law = settings.law
+    ranges = friction_ranges(model_or_plant, settings)
+    if not isinstance(law, LuGre) or not any(k in ("mu", "a") for k, _, _ in ranges):
+        return law, friction, ""
+    from toolkit.design.robust import law_at  # the robust design's own rule
+
+    values = {k: model_or_plant.params[k].value for k in ("mu", "a")}
+    values.update({k: hi for k, _, hi in ranges if k in values})
+    where = ", ".join(f"{k}={v:.4g}" for k, v in values.items())
+    return (law_at(model_or_plant, law, values), law_at(model_or_plant, friction, values),
+            f"the range's corner {where}")
+
+
 def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> DitherDesign:
     """The linear-analysis design behind :func:`select_dither`."""
+    ranges = friction_ranges(model_or_plant, settings)
+    if ranges:
+        from toolkit.design.robust import robust_design
+
+        return robust_design(DitherPredictor(model_or_plant, friction, rate=rate,
+                                             settings=settings), model_or_plant,
+                             ranges=ranges)
     if not settings.choose_waveform:
         return periodic_design(DitherPredictor(model_or_plant, friction, rate=rate,
                                                settings=settings))
