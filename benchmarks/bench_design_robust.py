@@ -207,8 +207,10 @@ TABLE = ("axis", "law", "rate_mdeg_s", "chosen_amplitude_deg_s", "chosen_frequen
 
 def summarise(recs) -> dict:
     """The recorded figures of the axes ``recs``."""
+    from tests.design.family import REFERENCE
+
     ok = [r for r in recs if r.get("feasible")]
-    fam = [r for r in ok if r["axis"] not in ("gbt", "gbt-stiff")]
+    fam = [r for r in ok if r["axis"] not in REFERENCE]
     return {
         "axes": [{k: r.get(k) for k in TABLE} for r in ok],
         "worst_ratio": max((r["ratio"] for r in ok if r.get("ratio") is not None),
