@@ -6,6 +6,10 @@ the Jacobian, the likelihood-ratio bounds and the bootstrap.
 
 Target (an absolute bound, the one of the identification's specification, on these
 shared 2-core machines): under 30 s. The accuracy figures are recorded beside it.
+
+Recorded beside it, without a target: the LuGre law's identification
+(:func:`toolkit.identification.laws_fit.identify_law`) from a 60 s log at 1 kHz of rate
+steps (0.2 to 1.6 mdeg/s, 15 s each) made with a LuGre law, its Karnopp start included.
 """
 
 from __future__ import annotations
@@ -51,6 +55,31 @@ def _log(model, duration: float, seed: int):
                              "pinion_torque [N m]": tq}, name=f"track-{duration:g}s.csv")
 
 
+def _lugre_log(model, seed: int):
+    """The columns of a 1 kHz log of rate steps with a LuGre law, made at 0.25 ms."""
+    from toolkit.core.units import ARCSEC, MDEG
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.friction.laws import LuGre, lugre_gbt_like
+    from toolkit.identification.logs import log_from_columns
+    from toolkit.simulation.simulator import simulate
+
+    k = Karnopp.from_rolling(MU, model.value("wheel_radius"), model.normal_force, a=A,
+                             vc=model.friction.vc)
+    g = lugre_gbt_like(model)
+    law = LuGre(sigma0=2 * g.sigma0, sigma1=g.sigma1, sigma2=0.0, Tc=k.Tc, Ts=k.Ts,
+                vs=2e-4)
+    t = np.arange(240001) * 0.25e-3
+    cmd = MDEG * np.select([t < 15, t < 30, t < 45], [0.2, 0.4, 0.8], 1.6)
+    res = simulate(model.plant, law, 60.0, dt=0.25e-3, inputs={"rate": cmd})
+    rng = np.random.default_rng(seed)
+    ts = np.asarray(res.t)[::4]
+    enc = np.asarray(res["encoder_error"])[::4] + 0.05 * ARCSEC * rng.standard_normal(ts.size)
+    tq = np.asarray(res["pinion_torque"])[::4] + 5.0 * rng.standard_normal(ts.size)
+    return log_from_columns({"t [s]": ts, "rate_command [mdeg/s]": cmd[:-1][::4] / MDEG,
+                             "encoder_error [arcsec]": enc / ARCSEC,
+                             "pinion_torque [N m]": tq}, name="steps-60s.csv"), law
+
+
 def run() -> dict:
     from toolkit.errors import IdentificationWarning
     from toolkit.identification.fit import identify
@@ -75,4 +104,20 @@ def run() -> dict:
            "a_in_interval": bool(res.intervals["a"][0] <= A <= res.intervals["a"][1])}
     print(f"identify, 60 s log at 1 kHz: {elapsed:.2f} s, {res.runs} simulations; "
           f"mu off by {out['mu_error_percent']} %, a by {out['a_error_percent']} %")
+    from toolkit.identification.laws_fit import identify_law
+
+    lugre_log, truth = _lugre_log(model, seed=9)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentificationWarning)
+        t0 = time.perf_counter()
+        lres = identify_law(model, [lugre_log], law="lugre")
+    lugre_s = time.perf_counter() - t0
+    out["identify_lugre_60s_log_s"] = round(lugre_s, 3)
+    out["lugre_simulations"] = lres.runs
+    for key in ("Ts", "Tc", "vs", "sigma0"):
+        v = lres.values[key]
+        out[f"lugre_{key}_error_percent"] = (None if v is None else
+                                             round(100 * (v / getattr(truth, key) - 1), 4))
+    print(f"identify the LuGre law, 60 s log at 1 kHz: {lugre_s:.2f} s, {lres.runs} "
+          f"simulations")
     return out

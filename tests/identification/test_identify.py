@@ -219,9 +219,9 @@ def test_nothing_is_identified_from_a_log_that_never_breaks_away(model, tmp_path
 @pytest.mark.slow
 def test_a_70m_axis_from_encoder_angle_and_motor_current(tmp_path):
     """Another axis and regime (3 long stick-slip cycles in 40 s), a 500 Hz log of the
-    absolute encoder angle and the motor current: mu and a within 3 % and the fit at the
-    logs' noise. (Its intervals are not checked: on this axis they miss the truth by a
-    step's shift, docs/guide/identify.md, "Limits".)"""
+    absolute encoder angle and the motor current: mu and a within their 95 % intervals
+    and 3 %, and the fit at the logs' noise. (A search without the basins' grid ended
+    0.11 % off in mu here, outside its interval; docs/guide/identify.md, "Limits".)"""
     from tests.example_axes import AXIS_70M
     from tests.identification.log_helpers import make_angle_current_log
 
@@ -237,8 +237,10 @@ def test_a_70m_axis_from_encoder_angle_and_motor_current(tmp_path):
                                           15.0, 2))]
     assert logs[0].dt == pytest.approx(2e-3, rel=1e-9)
     res = identify(model, logs)
-    assert res.values["mu"] == pytest.approx(mu, rel=0.03)
-    assert res.values["a"] == pytest.approx(a, rel=0.03)
+    for key, true in (("mu", mu), ("a", a)):
+        lo, hi = res.intervals[key]
+        assert lo <= true <= hi, (key, lo, true, hi)
+        assert res.values[key] == pytest.approx(true, rel=0.03)
     for r in res.residuals:
         for sig in r.values():
             assert sig["rms"] < 1.3 * sig["noise"]

@@ -37,6 +37,7 @@ def cmd_identify(args) -> int:
     """
     # lazy: the identification (scipy, the simulator) only when the command runs
     from toolkit.identification.fit import identify
+    from toolkit.identification.laws_fit import identify_law
     from toolkit.identification.logs import read_log
     from toolkit.identification.writer import write_identified
 
@@ -55,22 +56,37 @@ def cmd_identify(args) -> int:
     with warnings.catch_warnings():  # said in the notes of the output
         warnings.simplefilter("ignore", IdentificationWarning)
         result = identify(model, logs, start=args.start, step_check=not args.no_step_check)
+        law = getattr(args, "law", "karnopp")
+        other = None if law == "karnopp" else identify_law(model, logs, law=law,
+                                                           start=args.start, karnopp=result)
     names = " ".join(f"--log {Path(p).name}" for p in args.log)
+    extra = "" if other is None else f" --law {law}"
     write_identified(result, out=args.out, base=args.config,
-                     command=f"dither identify {names}")
+                     command=f"dither identify {names}{extra}", law=other)
     if args.plot is not None:
         import matplotlib  # lazy: matplotlib only with --plot
 
         matplotlib.use("Agg")
-        fig = result.plot()
+        fig = (result if other is None else other).plot()
         with writing(args, "--plot", args.plot):
             save_figure(fig, args.plot)
     if args.json:
-        emit_json(_json(result, args), {"values": "1", "intervals": "1",
+        data = _json(result, args)
+        if other is not None:
+            data["law"] = {"kind": other.kind, "values": other.values,
+                           "intervals": other.intervals, "identified": other.identified,
+                           "notes": list(other.notes),
+                           "correlation": {f"{p}-{q}": c for (p, q), c
+                                           in other.correlation.items()}}
+        emit_json(data, {"values": "1", "intervals": "1",
                                         "errors": "1 (relative, of the value)",
-                                        "Ts": "N m", "Tc": "N m", "residuals": "SI"})
+                                        "Ts": "N m", "Tc": "N m", "residuals": "SI",
+                                        "law": "SI (wheel coordinate: N m, rad/s, "
+                                               "N m/rad, N m s/rad)"})
         return 0
     for line in result.lines():
+        print(line)
+    for line in ([] if other is None else other.lines()):
         print(line)
     print(f"wrote {args.out}")
     if args.plot is not None:

@@ -340,6 +340,9 @@ def add_identify(sub) -> None:
                    help="N m of pinion torque per ampere, for a motor_current column")
     p.add_argument("--no-step-check", action="store_true",
                    help="skip the repeat of the fit at half the simulation step")
+    p.add_argument("--law", choices=("karnopp", "stribeck", "lugre"), default="karnopp",
+                   help="also fit the Stribeck or LuGre law's parameters from the Karnopp "
+                   "fit (reported, and recorded in the written file's comments)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
     p.set_defaults(func=cmd_identify)
 

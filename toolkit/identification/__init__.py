@@ -1,7 +1,8 @@
 """Friction identified from an axis's own logs: logs read and checked
 (:mod:`toolkit.identification.logs`), replayed through the axis's closed loop
 (:mod:`toolkit.identification.search`), the friction fitted with its uncertainty
-(:mod:`toolkit.identification.fit`) and written as an axis file
+(:mod:`toolkit.identification.fit`; the Stribeck and LuGre laws,
+:mod:`toolkit.identification.laws_fit`) and written as an axis file
 (:mod:`toolkit.identification.writer`). ``dither identify`` is the command line of it.
 """
 

@@ -25,7 +25,10 @@ Uncertainty
 -----------
 - Jacobian: ``s^2 (J^T J)^-1`` with the secant Jacobian (central differences of
   ``jacobian_step`` in ln) and ``s^2`` the mean squared weighted residual per degree of
-  freedom.
+  freedom times the residuals' integrated autocorrelation time in samples
+  (:func:`toolkit.identification.search.autocorrelation_time`; 1 for white residuals):
+  the residuals are worth the effective sample count, the count over that time. The
+  likelihood-ratio bound below uses the same ``s^2``.
 - Bootstrap over log segments: each log cut into ``segments`` consecutive pieces,
   resampled with replacement ``bootstrap`` times; each replicate is one Gauss-Newton
   step from the fit with the pieces weighted by their counts (a linearised moving-block
@@ -45,9 +48,20 @@ Uncertainty
   half-width (0 for logs without a breakaway, whose replays are smooth). With noise as
   small as the test logs', the statistical terms alone are smaller than it.
 
+- Basins: the cost of a stick-slip replay is not only a staircase but rippled, with
+  basins a few event resolutions apart whose depths differ by many times the noise
+  (on the 70-m axis of the tests, along a line of 1e-3 in ln Tc, five basins with
+  mean squared residuals from 1.07 to 1.25 and ridges up to 2.4 between them). A
+  local search stays in its basin: a fit that ends one or two basins from the deepest
+  lands 0.1 % off, outside the statistical terms. The search therefore ends with a
+  grid of the neighbouring basins (:data:`BASIN_GRID`) and descends the lowest; the
+  offset of the second deepest minimum found from the deepest is the *basin spacing*,
+  the scale to which the replays at this step place the torques (the truth's basin
+  at a finer step can be the neighbour), and it is added to the half-width.
+
 The 95 % interval of each parameter is, in logarithm around the value,
 ``max(1.96 max(Jacobian, bootstrap), likelihood-ratio bound) + |step shift| +
-resolution``.
+resolution + basin spacing``.
 
 A parameter is *not identified*, and given no value, when the logs do not excite it:
 its Jacobian column is zero (the stiction never acts in a log without a stick phase) or
@@ -62,11 +76,10 @@ Assumptions: the axis file is right about everything but the friction; the frict
 the Karnopp law (its band ``vc`` kept); the logs' noise is white on the scale of three
 samples; the rate command is held between samples.
 
-Limits: the interval describes the replays at the fit's step. A stick-slip replay still
-moves below it, and the repeat at half the step, a local search from the first fit on a
-rough cost, can miss the shift: on a 70-m axis with long stick-slip cycles, logs made at
-a quarter of the fit's step were fitted 0.11 % off in ``mu``, outside an interval of
-+-0.06 % (docs/guide/identify.md, "Limits").
+Limits: the interval describes the replays at the fit's step and the basins searched
+(+-4 grid spacings of 2.5e-4 in ln about the first fit); a first fit farther from the
+deepest basin than that is not corrected. docs/guide/identify.md ("Limits") gives the
+coverage measured on two axes.
 """
 
 from __future__ import annotations
@@ -83,7 +96,13 @@ from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.core.units import ARCSEC
 from toolkit.errors import IdentificationWarning
-from toolkit.identification.search import Evaluator, compass, grid_start, replays
+from toolkit.identification.search import (
+    Evaluator,
+    autocorrelation_time,
+    compass,
+    grid_start,
+    replays,
+)
 
 __all__ = ["Identification", "identify", "PARAMETERS"]
 
@@ -115,8 +134,10 @@ class Identification(_summary.Summary):
     intervals : dict
         Their 95 % intervals ``(low, high)`` (None: not identified).
     errors : dict
-        Per parameter: ``"jacobian"``, ``"bootstrap"`` (standard errors, relative) and
-        ``"step"`` (relative shift at half the step).
+        Per parameter: ``"jacobian"``, ``"bootstrap"`` (standard errors, relative),
+        ``"ratio"`` (the likelihood-ratio bound), ``"step"`` (relative shift at half the
+        step), ``"resolution"`` (the event resolution) and ``"basins"`` (the spacing of
+        the cost's basins), the terms of the interval (module docstring).
     correlation : float or None
         The correlation of the estimates of ``mu`` and ``a`` (Jacobian), None unless
         both are identified.
@@ -185,7 +206,8 @@ class Identification(_summary.Summary):
                        f"(standard error {100 * e['jacobian']:.3g} % Jacobian, "
                        f"{100 * e['bootstrap']:.3g} % bootstrap; likelihood-ratio bound "
                        f"{100 * e['ratio']:.3g} %; step shift {100 * e['step']:.3g} %; "
-                       f"event resolution {100 * e['resolution']:.3g} %)")
+                       f"event resolution {100 * e['resolution']:.3g} %; basin spacing "
+                       f"{100 * e['basins']:.3g} %)")
         if self.correlation is not None:
             out.append(f"correlation of mu and a: {self.correlation:+.3f}")
         out.append(f"Tc {self.Tc:.6g} N m, Ts {self.Ts:.6g} N m (all wheels, wheel "
@@ -288,6 +310,36 @@ def _polish(ev, theta, free, h, half):
     return np.array(theta, dtype=float)
 
 
+#: the basin search: a square grid of (2 k + 1)^2 points ``spacing`` apart in ln Ts and
+#: ln Tc about the fit, then compass searches from the ``best`` lowest of them
+BASIN_GRID = {"k": 4, "spacing": 2.5e-4, "best": 3}
+
+
+def _basins(ev, theta, free, half):
+    """The deepest minimum among the basins about ``theta``, and the basins' spacing.
+
+    A stick-slip replay's cost is rippled on the scale of a step's shift of an event (a
+    few 1e-4 in ln of a torque, of depth many times the noise), so that a local search
+    stays in the basin it starts in; the grid of :data:`BASIN_GRID` samples the
+    neighbouring ones and compass searches descend the lowest. The spacing, per
+    torque, is the offset of the second deepest distinct minimum from the deepest (0
+    if they all agree): the replays at this step place the torques only to about it."""
+    k, g = BASIN_GRID["k"], BASIN_GRID["spacing"]
+    ax = [np.arange(-k, k + 1) * g if free[j] else np.zeros(1) for j in range(2)]
+    pts = [np.asarray(theta) + [a, b] for a in ax[0] for b in ax[1]]
+    pts = [p for p in pts if p[1] <= p[0] + 1e-12]
+    costs = ev.cost(pts, None, half=half)
+    found = [(float(ev.cost([theta], None, half=half)[0]), np.array(theta, dtype=float))]
+    for i in np.argsort(costs)[:BASIN_GRID["best"]]:
+        th, c = compass(ev, pts[i], free, None, step=g / 2, smallest=2e-5, half=half)
+        found.append((c, th))
+    found.sort(key=lambda f: f[0])
+    best = found[0][1]
+    others = [th for _, th in found[1:] if np.max(np.abs(th - best)) > 2e-5]
+    spacing = np.abs(others[0] - best) if others else np.zeros(2)
+    return best, spacing
+
+
 def _search(ev, theta0, free, horizon, longest):
     """Grid on the first horizon (doubled until the grid's costs differ), then compass
     searches (to 2e-5 in ln) on doubling horizons."""
@@ -370,7 +422,7 @@ def _blocks(reps, segments: int) -> np.ndarray:
 def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
              step_check: bool = True, bootstrap: int = 200, segments: int = 8,
              jacobian_step: float = 2e-4, resolution: float | None = None, seed: int = 0,
-             workers: int = 2) -> Identification:
+             basins: bool = True, workers: int = 2) -> Identification:
     """Identify the friction ``mu`` and ``a`` of ``model`` from logs of the axis.
 
     Parameters
@@ -397,6 +449,9 @@ def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
         default: measured on the fitted replays, see the module docstring).
     seed : int
         Seed of the bootstrap's resampling.
+    basins : bool
+        Search the neighbouring basins of the cost at the reported step
+        (:data:`BASIN_GRID`) and keep the deepest minimum found.
     workers : int
         Threads running the simulations.
 
@@ -432,11 +487,14 @@ def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
     theta_step = theta
     if step_check:
         theta, _ = compass(ev, theta, free, None, step=5e-4, half=True)
+    spacing = np.zeros(2)
+    if basins:
+        theta, spacing = _basins(ev, theta, free, step_check)
     theta = _polish(ev, theta, free, jacobian_step, step_check) if any(free) else theta
     r, J = _jacobian(ev, theta, free, jacobian_step, step_check)
     return _result(model, logs, reps, ev, theta, theta_step if step_check else theta,
                    free, r, J, bootstrap=bootstrap, segments=segments, seed=seed,
-                   start=start, half=step_check, resolution=resolution)
+                   start=start, half=step_check, resolution=resolution, spacing=spacing)
 
 
 def _derived(cov2) -> np.ndarray:
@@ -446,7 +504,7 @@ def _derived(cov2) -> np.ndarray:
 
 
 def _result(model, logs, reps, ev, theta, theta_step, free, r, J, *, bootstrap, segments,
-            seed, start, half, resolution) -> Identification:
+            seed, start, half, resolution, spacing) -> Identification:
     idx = [j for j in range(2) if free[j]]
     norms = np.zeros(2)
     norms[idx] = np.linalg.norm(J, axis=0)
@@ -459,7 +517,8 @@ def _result(model, logs, reps, ev, theta, theta_step, free, r, J, *, bootstrap, 
     s2 = 1.0
     if sel:
         dof = max(r.size - len(sel), 1)
-        s2 = float(r @ r) / dof
+        tau = autocorrelation_time(r, reps)  # the effective sample count is n / tau
+        s2 = tau * float(r @ r) / dof
         cov[np.ix_(sel, sel)] = s2 * np.linalg.pinv(J.T @ J)
         rng = np.random.default_rng(seed)
         boot[:, sel] = _bootstrap(J, r, _blocks(reps, segments), bootstrap, rng)
@@ -472,6 +531,7 @@ def _result(model, logs, reps, ev, theta, theta_step, free, r, J, *, bootstrap, 
     boot_d = boot @ np.array([[0.0, 1.0], [1.0, -1.0]]).T
     shift = np.asarray(theta) - np.asarray(theta_step)
     shift_d = np.array([shift[1], shift[0] - shift[1]])
+    spacing_d = np.array([spacing[1], spacing[0] + spacing[1]])  # the bound of a difference
     Ts, Tc = math.exp(theta[0]), math.exp(theta[1])
     rn = model.value("wheel_radius") * model.normal_force
     point = {"mu": Tc / rn, "a": max(Ts / Tc, 1.0)}
@@ -487,14 +547,16 @@ def _result(model, logs, reps, ev, theta, theta_step, free, r, J, *, bootstrap, 
                          f"{model.value(k):.6g} is kept")
             continue
         se_j, se_b = math.sqrt(cov_d[i, i]), float(np.std(boot_d[:, i]))
-        half_w = max(_Z95 * max(se_j, se_b), lr_d[i]) + abs(shift_d[i]) + resolution
+        half_w = (max(_Z95 * max(se_j, se_b), lr_d[i]) + abs(shift_d[i]) + resolution
+                  + spacing_d[i])
         lo = point[k] * math.exp(-half_w)
         hi = point[k] * math.exp(half_w)
         if k == "a":
             lo = max(lo, 1.0)
         values[k], intervals[k] = point[k], (lo, hi)
         errors[k] = {"jacobian": se_j, "bootstrap": se_b, "ratio": float(lr_d[i]),
-                     "step": float(abs(shift_d[i])), "resolution": float(resolution)}
+                     "step": float(abs(shift_d[i])), "resolution": float(resolution),
+                     "basins": float(spacing_d[i])}
     corr = None
     if identified["mu"] and identified["a"] and cov_d[0, 0] > 0 and cov_d[1, 1] > 0:
         corr = float(cov_d[0, 1] / math.sqrt(cov_d[0, 0] * cov_d[1, 1]))

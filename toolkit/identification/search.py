@@ -21,7 +21,7 @@ from toolkit.friction.karnopp import Karnopp
 from toolkit.identification.logs import AxisLog
 from toolkit.simulation.batch import simulate_batch
 
-__all__ = ["Replay", "replays", "noise_level", "MAX_SIM_STEP"]
+__all__ = ["Replay", "replays", "noise_level", "autocorrelation_time", "MAX_SIM_STEP"]
 
 #: the longest simulation step of a replay, s: the toolkit's converged step without
 #: dither (:func:`toolkit.simulation.steps.resolving_step`); a log sampled more slowly
@@ -212,6 +212,52 @@ def _residuals(rep: Replay, res, n: int, every: int) -> np.ndarray:
     parts = [(np.asarray(res[s])[::every][:n] - m[:n]) / rep.sigma[s]
              for s, m in rep.measured.items()]
     return np.concatenate(parts)
+
+
+@keywords
+def autocorrelation_time(r, reps, *, horizon: int = 200) -> float:
+    """The integrated autocorrelation time of weighted residuals, in samples.
+
+    ``1 + 2 sum rho_k`` over the lags k up to the first non-positive autocorrelation
+    (at most ``horizon``), the autocorrelation pooled over the logs' signals: 1 for
+    white residuals, and the factor by which correlated residuals are worth fewer
+    samples (the effective sample count is the count over it).
+
+    Parameters
+    ----------
+    r : ndarray
+        The weighted residuals of the replays, concatenated as
+        :meth:`Evaluator.run` gives them (per log, per signal, every sample).
+    reps : sequence of Replay
+        The replays.
+    horizon : int
+        The largest lag, samples.
+
+    Returns
+    -------
+    float
+        At least 1.
+    """
+    num = np.zeros(horizon + 1)
+    den = 0.0
+    k0 = 0
+    for rep in reps:
+        n = rep.log.t.size
+        for _ in rep.measured:
+            x = r[k0:k0 + n] - np.mean(r[k0:k0 + n])
+            k0 += n
+            m = min(horizon, n - 1)
+            f = np.fft.rfft(x, 2 * n)
+            ac = np.fft.irfft(f * np.conj(f))[:m + 1]
+            num[:m + 1] += ac
+            den += ac[0]
+    rho = num / den if den > 0 else np.zeros_like(num)
+    tau = 1.0
+    for k in range(1, horizon + 1):
+        if rho[k] <= 0:
+            break
+        tau += 2.0 * rho[k]
+    return float(tau)
 
 
 def grid_start(ev: Evaluator, theta0, free, horizon) -> np.ndarray:

@@ -17,6 +17,8 @@ from toolkit.models.schema import GBT_TOML, is_built_in
 
 __all__ = ["write_identified"]
 
+_LAW_NAMES = {"stribeck": "Stribeck", "lugre": "LuGre"}
+
 
 def _toml_str(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
@@ -38,7 +40,7 @@ def _logs_text(result) -> str:
 
 @keywords
 def write_identified(result, *, out, base=None, name: str | None = None,
-                     command: str = "") -> Path:
+                     command: str = "", law=None) -> Path:
     """Write the identified friction as an axis file on ``base``.
 
     Parameters
@@ -55,6 +57,10 @@ def write_identified(result, *, out, base=None, name: str | None = None,
         The new axis's name (default the model's name + " (identified)").
     command : str
         How the file was made, recorded in its first comment.
+    law : toolkit.identification.laws_fit.LawIdentification, optional
+        A Stribeck or LuGre fit of the same logs, recorded in the file's comments; where
+        it identifies ``Tc`` and ``Ts``, the file's ``mu`` and ``a`` (the levels of an
+        axis file's Karnopp law) are its, with its intervals, instead of ``result``'s.
 
     Returns
     -------
@@ -74,11 +80,22 @@ def write_identified(result, *, out, base=None, name: str | None = None,
     if command:
         lines.append(f"# Made by: {command}")
     lines += [f"# {ln}" for ln in result.lines()]
+    if law is not None:
+        lines += [f"# {ln}" for ln in law.lines()]
     description = (f"friction identified from {', '.join(lg.name for lg in result.logs)} "
                    f"(start: {result.start}; simulation step {result.dt * 1e3:.4g} ms)")
     lines += ["", f"name = {_toml_str(name)}", f"base = {_toml_str(base_text)}",
               f"description = {_toml_str(description)}", "", "[parameters]"]
+    levels = {} if law is None else law.levels
     for key in PARAMETERS:
+        if key in levels:
+            value, (lo, hi), se = levels[key]
+            source = (f"identified from logs {logs} as the level of the fitted "
+                      f"{_LAW_NAMES[law.kind]} law; 95 % interval {lo:.6g} to {hi:.6g}; "
+                      f"standard error {100 * se:.3g} % (the larger of Jacobian and bootstrap)")
+            lines.append(f"{key} = {{ value = {float(value)!r}, "
+                         f"provenance = \"measured\", source = {_toml_str(source)} }}")
+            continue
         if not result.identified[key]:
             lines.append(f"# {key}: not identified, kept from the base "
                          f"({result.model.value(key):.6g}); " + "; ".join(

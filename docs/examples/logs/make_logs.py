@@ -7,6 +7,10 @@ sample (200 Hz, as a servo logger might) and add white sensor noise: 0.05 arcsec
 encoder, 5 N m on the pinion torque. Two logs: a slow track at 0.05 mdeg/s (stick-slip)
 and a breakaway test (the command ramps from zero at 0.02 mdeg/s per second to
 0.08 mdeg/s, then holds).
+
+A third, ``steps-lugre.csv``, is made with a LuGre law (the guide's LuGre example): rate
+steps of 0.2, 0.4, 0.8 and 1.6 mdeg/s, 5 s each, from rest; its friction is
+``LUGRE`` below, with the same levels as the Karnopp logs'.
 """
 
 from pathlib import Path
@@ -15,6 +19,7 @@ import numpy as np
 
 from toolkit.core.units import ARCSEC, MDEG
 from toolkit.friction.karnopp import Karnopp
+from toolkit.friction.laws import LuGre, lugre_gbt_like
 from toolkit.models.telescope import from_toml
 from toolkit.simulation.simulator import simulate
 
@@ -22,14 +27,27 @@ HERE = Path(__file__).resolve().parent
 #: the friction of the logs (the guide does not say it until the end)
 MU, A = 0.00172, 1.33
 STEP, KEEP = 0.25e-3, 20
+#: the LuGre law of steps-lugre.csv, as factors on the assumed preset
+#: (toolkit.friction.laws.lugre_gbt_like) and a Stribeck speed in rad/s of the wheels
+LUGRE = {"sigma0": 1.5, "sigma1": 0.8, "vs": 3e-4}
 
 
-def log(model, command, duration: float, seed: int) -> str:
+def karnopp(model) -> Karnopp:
+    return Karnopp.from_rolling(MU, model.value("wheel_radius"), model.normal_force, a=A,
+                                vc=model.friction.vc)
+
+
+def lugre(model) -> LuGre:
+    k, g = karnopp(model), lugre_gbt_like(model)
+    return LuGre(sigma0=LUGRE["sigma0"] * g.sigma0, sigma1=LUGRE["sigma1"] * g.sigma1,
+                 sigma2=0.0, Tc=k.Tc, Ts=k.Ts, vs=LUGRE["vs"])
+
+
+def log(model, command, duration: float, seed: int, law=None) -> str:
     n = int(round(duration / STEP))
     t = np.arange(n + 1) * STEP
     cmd = command(t)
-    law = Karnopp.from_rolling(MU, model.value("wheel_radius"), model.normal_force, a=A,
-                               vc=model.friction.vc)
+    law = karnopp(model) if law is None else law
     res = simulate(model.plant, law, duration, dt=STEP, inputs={"rate": cmd})
     rng = np.random.default_rng(seed)
     ts = np.asarray(res.t)[::KEEP]
@@ -47,6 +65,10 @@ def main() -> None:
                                         30.0, seed=11))
     (HERE / "breakaway.csv").write_text(
         log(model, lambda t: np.minimum(t * 0.02 * MDEG, 0.08 * MDEG), 10.0, seed=12))
+    steps = [0.2, 0.4, 0.8]
+    (HERE / "steps-lugre.csv").write_text(
+        log(model, lambda t: MDEG * np.select([t < 5, t < 10, t < 15], steps, 1.6), 20.0,
+            seed=13, law=lugre(model)))
 
 
 if __name__ == "__main__":
