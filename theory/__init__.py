@@ -21,6 +21,8 @@ averaged
     Averaged linear system (eq. 9, 14-15).
 breakaway
     Torque that keeps an inertial wheel moving through every reversal (section III).
+backlash
+    Describing function of friction-dominated backlash (a gear's play).
 special
     Stable special-function combinations (Carlson D, scaled Bessel I) for code generation.
 codegen

@@ -123,6 +123,9 @@ def registry() -> list[tuple[str, tuple[sp.Symbol, ...], sp.Expr, str]]:
     from theory import breakaway
 
     out.extend(breakaway.registry())
+    from theory import backlash
+
+    out.extend(backlash.registry())
     return out
 
 

@@ -20,7 +20,7 @@ _FORMULAS = ("WAVEFORMS", "Karnopp", "bias_amplitude_gain", "bias_describing_fun
              "reversal_torque", "smooth_image")
 
 _ELEMENTS = ("FrictionElement", "CoulombFriction", "DitheredFriction", "RelayHysteresis",
-             "DeadZoneRelay", "ZERO_GAIN")
+             "DeadZoneRelay", "Backlash", "ZERO_GAIN")
 
 __all__ = ["Karnopp", "WAVEFORMS", "smooth_image", "linear_gain", "linearisation_error",
            "linear_band", "coulomb_describing_function", "dithered_describing_function",

@@ -21,7 +21,7 @@ from toolkit.friction.formulas import (
 )
 
 __all__ = ["FrictionElement", "CoulombFriction", "DitheredFriction", "RelayHysteresis",
-           "DeadZoneRelay", "ZERO_GAIN"]
+           "DeadZoneRelay", "Backlash", "ZERO_GAIN"]
 
 #: the gain that stands for an exact zero of a describing function, relative to the
 #: element's gain scale (``Tc / d0``, ``b / d``): ``2**-30``, about 9.3e-10.
@@ -396,7 +396,130 @@ class DeadZoneRelay(FrictionElement):
         return f"DeadZoneRelay(b={self.b!r}, d={self.d!r})"
 
 
+@keywords
+class Backlash(FrictionElement):
+    """Friction-dominated backlash of play ``b``, as python-control's
+    ``friction_backlash_nonlinearity(b)``.
+
+    The element reads the driving side's position ``x`` (rad) and gives the driven
+    side's ``y``: ``y`` stays while ``|x - y| <= b/2`` (the teeth are apart: the gear
+    transmits no torque) and follows ``x - b/2`` or ``x + b/2`` once the play is taken
+    up. ``y`` starts at 0 (python-control's ``center``) and is carried from one call to
+    the next. Modelling assumption: the driven side does not move on its own while the
+    teeth are apart (friction-dominated load, no inertia); the loop of a load with
+    inertia behind a gear with backlash is :mod:`toolkit.analysis.backlash`.
+
+    Parameters
+    ----------
+    b : float
+        The whole play of the gear (twice the dead zone's half-width), rad, > 0.
+
+    Notes
+    -----
+    Describing function (:mod:`theory.backlash`, generated):
+    ``Re N = (1 + f(1 - b/A))/2`` with ``f(u) = (2/pi)(asin u + u sqrt(1 - u^2))`` and
+    ``Im N = -(2 b/A - (b/A)^2)/pi`` for ``A > b/2``; the output does not move for
+    ``A <= b/2``, where ``N`` is exactly 0 (:meth:`first_harmonic`) and
+    ``describing_function`` gives :data:`ZERO_GAIN` (dimensionless; the direction in
+    which ``-1/N`` leaves along the negative real axis as ``A`` falls to ``b/2``).
+    Not static (``_isstatic()`` is False), as python-control's.
+    """
+
+    def __init__(self, b):
+        super().__init__()
+        self.b = check.magnitude("b", b, unit="rad")
+        self.center = 0.0
+
+    def _isstatic(self):
+        return False
+
+    def __call__(self, x):
+        """The driven side's position ``y`` (rad) after the inputs ``x`` (rad) in order:
+        float or array like ``x``.
+
+        Parameters
+        ----------
+        x : float or array_like
+            Positions of the driving side, rad.
+        """
+        u = check.real_array("x", x, what="a real number or array of them (a position, rad)")
+        y = self._law(u)
+        return float(y) if y.ndim == 0 else y
+
+    def _law(self, u):
+        """Backlash along the inputs ``u`` in order (the center carried and kept)."""
+        flat = np.asarray(u, dtype=float).ravel()
+        out = np.empty(flat.size)
+        half = self.b / 2
+        c = self.center
+        for k, x in enumerate(flat):
+            if x - c > half:
+                c = x - half
+            elif x - c < -half:
+                c = x + half
+            out[k] = c if x == x else np.nan
+        self.center = c
+        return out.reshape(np.shape(u))
+
+    def _describing_function(self, A):
+        return (gen.describing_function_backlash_real(A, self.b)
+                + 1j * gen.describing_function_backlash_imag(A, self.b))
+
+    def _gain_scale(self):
+        return 1.0
+
+    def first_harmonic(self, A):
+        """The first-harmonic gain of the output under ``A sin``: the describing function
+        for ``A > b/2``, exactly 0 for ``A <= b/2`` (the play is never taken up).
+
+        Parameters
+        ----------
+        A : float or array_like
+            Amplitudes, rad, >= 0.
+        """
+        a = check.finite_array("A", A, nonneg=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            N = self._describing_function(a)
+        return check.scalar_or_array(np.asarray(N, dtype=complex), dtype=complex)
+
+    def numeric_describing_function(self, A, num_points=10000):
+        """First harmonic of the output over one period of ``A sin theta`` from
+        ``theta = 0``, after one period that settles the play (the rectangle rule of
+        ``control.describing_function``, which also runs a period first).
+
+        Parameters
+        ----------
+        A : float or array_like
+            Amplitudes (rad), > 0.
+        num_points : int
+            Phases per period, >= 4.
+
+        Returns
+        -------
+        complex or numpy.ndarray of complex
+            ``N(A)``, shaped like ``A``.
+        """
+        a = check.finite_array("A", A, positive_=True)
+        num_points = check.integer("num_points", num_points, minimum=4)
+        theta, dtheta = np.linspace(0.0, 2 * np.pi, int(num_points), endpoint=False,
+                                    retstep=True)
+        sc = np.stack([np.sin(theta), np.cos(theta)], axis=1)
+        out = np.empty(a.size, dtype=complex)
+        saved = self.center
+        for k, aa in enumerate(a.ravel()):
+            self.center = 0.0
+            x = aa * np.sin(theta)
+            self._law(x)  # one period settles the play
+            proj = (self._law(x) @ sc) * dtheta / (np.pi * aa)
+            out[k] = proj[0] + 1j * proj[1]
+        self.center = saved
+        return check.scalar_or_array(out.reshape(a.shape))
+
+    def __repr__(self):
+        return f"Backlash(b={self.b!r})"
+
+
 for _cls in (FrictionElement, CoulombFriction, DitheredFriction, RelayHysteresis,
-             DeadZoneRelay):
+             DeadZoneRelay, Backlash):
     _cls.__module__ = "toolkit.friction.formulas"
 del _cls

@@ -211,6 +211,18 @@ def reversal_fundamental(T_c, T_s):
         return numpy.sqrt(-16*T_c**2/numpy.pi**2 + (1/4)*numpy.pi**2*T_c**2 + T_s**2)
 
 
+def describing_function_backlash_real(A, b):
+    """Re N of backlash of play b, dimensionless: theory.backlash.backlash_describing_function()[0]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.where(numpy.less_equal(A, (1/2)*b), 0.0, ((1 - b/A)*numpy.sqrt(1 - (1 - b/A)**2) + numpy.arcsin(1 - b/A))/numpy.pi + 1/2)
+
+
+def describing_function_backlash_imag(A, b):
+    """Im N of backlash of play b, dimensionless: theory.backlash.backlash_describing_function()[1]."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return numpy.where(numpy.less_equal(A, (1/2)*b), 0.0, (-2*b/A + b**2/A**2)/numpy.pi)
+
+
 __all__ = [
     "WAVEFORMS",
     "smooth_image_sine",
@@ -246,4 +258,6 @@ __all__ = [
     "describing_function_peak_gaussian",
     "reversal_torque",
     "reversal_fundamental",
+    "describing_function_backlash_real",
+    "describing_function_backlash_imag",
 ]
