@@ -17,13 +17,8 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from toolkit.analysis.backlash import (
-    Drive,
-    GearedAxis,
-    Servo,
-    backlash_orbit,
-    simulate_backlash,
-)
+from toolkit.analysis.backlash import Drive, GearedAxis, Servo, simulate_backlash
+from toolkit.analysis.backlash_orbit import backlash_orbit
 from toolkit.errors import ParameterError
 
 # (motor inertia, load inertia, stiffness, damping, play, kp, ki, kv): a unit loop, and a

@@ -30,10 +30,10 @@ mode (slip in either sense, stick) is such a flow; it is propagated exactly by m
 exponentials and its end found by root-finding on the exact solution
 (:class:`toolkit.analysis.orbit.Flow`): there is no time stepping.
 :func:`simulate_backlash` runs the hybrid system from a state;
-:func:`backlash_orbit` finds the periodic orbit (a limit cycle of the loop with
-backlash) as the fixed point of the return map to the section where drive 0's mesh
-closes on its positive flank, by Newton's method with the exact Jacobian (transition and
-saltation matrices).
+:func:`toolkit.analysis.backlash_orbit.backlash_orbit` finds the periodic orbit (a limit
+cycle of the loop with backlash) as the fixed point of the return map to the section
+where drive 0's mesh closes on its positive flank, by Newton's method with the exact
+Jacobian (transition and saltation matrices).
 
 References
 ----------
@@ -51,13 +51,12 @@ from itertools import product
 
 import numpy as np
 
-from toolkit.analysis.orbit import Flow, expm
+from toolkit.analysis.orbit import Flow
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
-__all__ = ["Drive", "Servo", "GearedAxis", "BacklashRun", "BacklashOrbit",
-           "simulate_backlash", "backlash_orbit"]
+__all__ = ["Drive", "Servo", "GearedAxis", "BacklashRun", "simulate_backlash"]
 
 _FEEDBACKS = ("position", "rate")
 
@@ -135,6 +134,10 @@ class Servo:
     dither : tuple of float, optional
         ``(d0, f)``: a sine dither of amplitude ``d0`` (rad/s) and frequency ``f`` (Hz)
         added to the rate command; rate loop only.
+    kpp, kip : float
+        A PI position loop over the rate loop (rate loop only): the rate command is
+        ``rate + d(t) + kpp e + kip int e`` with the pointing error ``e = theta_cmd -
+        theta``, ``theta_cmd' = rate`` (1/s and 1/s^2, >= 0; 0 and 0: no position loop).
     """
 
     kp: float
@@ -144,10 +147,17 @@ class Servo:
     setpoint: float = 0.0
     rate: float = 0.0
     dither: tuple | None = None
+    kpp: float = 0.0
+    kip: float = 0.0
 
     def __post_init__(self):
         set_ = object.__setattr__
         set_(self, "kp", check.positive("kp", self.kp))
+        set_(self, "kpp", check.nonnegative("kpp", self.kpp))
+        set_(self, "kip", check.nonnegative("kip", self.kip))
+        if self.feedback == "position" and (self.kpp or self.kip):
+            raise ParameterError("kpp", "the position loop over a rate loop needs "
+                                        "feedback='rate'")
         set_(self, "ki", check.nonnegative("ki", self.ki))
         set_(self, "kv", check.nonnegative("kv", self.kv))
         set_(self, "feedback", check.choice("feedback", self.feedback, _FEEDBACKS))
@@ -231,29 +241,37 @@ class GearedAxis:
         return self.servo.dither is not None and self.servo.dither[0] > 0.0
 
     @property
+    def state_names(self) -> list:
+        """The states in order: ``theta_m``, ``omega_m`` of each drive (``theta_m0``,
+        ``omega_m0``, ...), ``theta``, ``omega``, the rate or position integral ``z``; for
+        the rate loop the pointing error ``e`` and its integral ``zp``; the dither
+        oscillator's sine and cosine ``p``, ``q``."""
+        names = [f"{k}{i}" for i in range(self.n_drives) for k in ("theta_m", "omega_m")]
+        names += ["theta", "omega", "z"]
+        if self.servo.feedback == "rate":
+            names += ["e", "zp"]
+        if self.has_dither:
+            names += ["p", "q"]
+        return names
+
+    @property
     def n_states(self) -> int:
-        """States: ``theta_m, omega_m`` per drive, ``theta, omega, z``, the dither's two."""
-        return 2 * self.n_drives + 3 + (2 if self.has_dither else 0)
+        """Number of states (:attr:`state_names`)."""
+        return len(self.state_names)
 
     def index(self, name: str, i: int = 0) -> int:
         """Position of a state in the state vector.
 
         Parameters
         ----------
-        name : {"theta_m", "omega_m", "theta", "omega", "z", "p", "q"}
-            The state: a motor's angle or rate (drive ``i``), the axis' angle or rate,
-            the servo's integral, the dither oscillator's sine and cosine.
+        name : str
+            One of :attr:`state_names` without the drive's number (``theta_m``,
+            ``omega_m``: drive ``i``).
         i : int
             The drive, for ``theta_m`` and ``omega_m``.
         """
-        n = self.n_drives
-        fixed = {"theta": 2 * n, "omega": 2 * n + 1, "z": 2 * n + 2, "p": 2 * n + 3,
-                 "q": 2 * n + 4}
-        if name == "theta_m":
-            return 2 * i
-        if name == "omega_m":
-            return 2 * i + 1
-        return fixed[name]
+        key = f"{name}{i}" if name in ("theta_m", "omega_m") else name
+        return self.state_names.index(key)
 
     def modes(self):
         """Every mode: ``(contacts, slip)``, ``contacts`` a tuple of -1, 0, 1 per drive,
@@ -286,20 +304,32 @@ class GearedAxis:
         r[self.index("omega")] -= d.damping
         return r
 
+    def rate_command_row(self) -> np.ndarray:
+        """Row of the rate loop's command ``rate + d + kpp e + kip zp`` (rate loop)."""
+        sv = self.servo
+        r = self._row()
+        r[-1] += sv.rate
+        r[self.index("e")] += sv.kpp
+        r[self.index("zp")] += sv.kip
+        if self.has_dither:
+            r[self.index("p")] += sv.dither[0]
+        return r
+
     def command_row(self) -> np.ndarray:
         """Row of the servo's torque ``u`` (before its share and the biases)."""
         sv, n = self.servo, self.n_drives
         r = self._row()
-        for i in range(n):
-            r[self.index("omega_m", i)] -= (sv.kv if sv.feedback == "position" else sv.kp) / n
         r[self.index("z")] += sv.ki
         if sv.feedback == "position":
+            for i in range(n):
+                r[self.index("omega_m", i)] -= sv.kv / n
             r[self.index("theta")] -= sv.kp
             r[-1] += sv.kp * sv.setpoint
         else:
-            r[-1] += sv.kp * sv.rate
-            if self.has_dither:
-                r[self.index("p")] += sv.kp * sv.dither[0]
+            err = self.rate_command_row()
+            for i in range(n):
+                err[self.index("omega_m", i)] -= 1.0 / n
+            r += sv.kp * err
         return r
 
     def motor_torque_row(self, i: int) -> np.ndarray:
@@ -347,9 +377,12 @@ class GearedAxis:
             M[z, th] = -1.0
             M[z, -1] = sv.setpoint
         else:
+            M[z] = self.rate_command_row()
             for i in range(n):
-                M[z, self.index("omega_m", i)] = -1.0 / n
-            M[z, -1] = sv.rate
+                M[z, self.index("omega_m", i)] -= 1.0 / n
+            M[self.index("e"), om] = -1.0
+            M[self.index("e"), -1] = sv.rate
+            M[self.index("zp"), self.index("e")] = 1.0
             if self.has_dither:
                 wd = 2 * math.pi * sv.dither[1]
                 M[self.index("p"), self.index("q")] = wd
@@ -430,6 +463,76 @@ class GearedAxis:
             rows, kinds = self.event_rows(mode)
             self._flows[mode] = (Flow(A, w, rows, self.grid_step()), kinds)
         return self._flows[mode]
+
+    def closed_contacts(self) -> tuple:
+        """The flank each mesh rests on with the servo idle: that of its bias (the
+        positive flank for no bias)."""
+        return tuple(-1 if d.bias < 0 else 1 for d in self.drives)
+
+    def linear_plant(self):
+        """The loop with every mesh closed on the flank of its bias, as a plant in the
+        toolkit's convention (docs/conventions.md), rate loop only.
+
+        Valid while no mesh opens (the design's backlash constraint keeps it so): the
+        play and the biases then shift the motors' angles by constants and drop out of
+        the deviations. The dither oscillator is replaced by the input ``dither``.
+
+        Returns
+        -------
+        control.StateSpace
+            Inputs ``friction`` (N m at the axis), ``rate``, ``dither`` (rad/s, added to
+            the rate command); outputs ``velocity`` (the axis rate the bearing friction
+            reads, rad/s), ``cross_elevation_error`` (the pointing error ``e``, rad),
+            ``mesh_torque{i}`` and ``motor_torque{i}`` (N m, deviations from the biases).
+        """
+        import control as ct
+
+        if self.servo.feedback != "rate":
+            raise ParameterError("servo", "servo: the linear plant is the rate loop's (feedback="
+                                          "'rate'), with a rate and a dither input")
+        from dataclasses import replace
+
+        def variant(rate, d0):
+            sv = replace(self.servo, rate=rate, dither=(d0, 1.0) if d0 else None)
+            return GearedAxis(drives=self.drives, inertia=self.inertia, servo=sv,
+                              damping=self.damping)
+
+        mode = (self.closed_contacts(), None)
+        base = variant(0.0, 0.0)
+        A, w0 = base.matrices(mode)
+        N = base.n_states
+        w1 = variant(1.0, 0.0).matrices(mode)[1]
+        dith = variant(0.0, 1.0)
+        Ad = dith.matrices(mode)[0][:N, dith.index("p")]
+        B = np.zeros((N, 3))
+        B[base.index("omega"), 0] = 1.0 / self.inertia
+        B[:, 1] = w1 - w0
+        B[:, 2] = Ad
+        rows, D, names = [], [], []
+        e_v = np.zeros(N)
+        e_v[base.index("omega")] = 1.0
+        rows.append(e_v)
+        D.append([0.0, 0.0, 0.0])
+        names.append("velocity")
+        e_e = np.zeros(N)
+        e_e[base.index("e")] = 1.0
+        rows.append(e_e)
+        D.append([0.0, 0.0, 0.0])
+        names.append("cross_elevation_error")
+        for i in range(self.n_drives):
+            rows.append(base.mesh_torque_row(i, mode[0][i])[:N])
+            D.append([0.0, 0.0, 0.0])
+            names.append(f"mesh_torque{i}")
+        for i in range(self.n_drives):
+            u0 = base.motor_torque_row(i)
+            u1 = variant(1.0, 0.0).motor_torque_row(i)
+            ud = dith.motor_torque_row(i)
+            rows.append(u0[:N])
+            # the rate's feedthrough: the constant of u1 less u0's (the bias cancels)
+            D.append([0.0, u1[-1] - u0[-1], ud[dith.index("p")]])
+            names.append(f"motor_torque{i}")
+        return ct.ss(A, B, np.array(rows), np.array(D), inputs=["friction", "rate", "dither"],
+                     outputs=names, states=base.state_names, name="geared axis")
 
     # ------------------------------------------------------------------ states
     def initial_state(self, *, theta=0.0, omega=0.0, deltas=None):
@@ -623,149 +726,3 @@ def simulate_backlash(axis, *, t_end, x0=None, max_events=100000):
     raise ParameterError("max_events", f"more than max_events = {max_events} contact or "
                                        f"friction events before t_end = {t_end:g} s (the "
                                        f"contact chatters); raise max_events")
-
-
-@keywords
-@dataclass
-class BacklashOrbit:
-    """A periodic orbit of a loop with backlash (:func:`backlash_orbit`).
-
-    Parameters
-    ----------
-    period : float
-        The period, s.
-    state : numpy.ndarray
-        The state where drive 0's mesh closes on its positive flank (the section).
-    phases : list of tuple
-        ``(mode, duration s)`` of each phase of one period, from the section.
-    multipliers : numpy.ndarray
-        Eigenvalues of the return map's Jacobian on the section (stable when all have
-        modulus < 1).
-    residual : float
-        ``|P(x) - x|`` at the fixed point, in the state's units.
-    iterations : int
-        Newton steps taken.
-    """
-
-    period: float
-    state: np.ndarray
-    phases: list
-    multipliers: np.ndarray
-    residual: float
-    iterations: int
-
-    @property
-    def stable(self) -> bool:
-        """Whether every multiplier lies inside the unit circle."""
-        return bool(np.all(np.abs(self.multipliers) < 1.0))
-
-
-def _return_map(axis, x, *, tmax, max_events):
-    """From ``x`` on the section (mode: drive 0 just closed on its positive flank) to
-    the next arrival there: ``(x_next, period, phases, jacobian)``."""
-    N = axis.n_states
-    mode = axis.mode_of(x)
-    c = list(mode[0])
-    c[0] = 1
-    mode = (tuple(c), mode[1])
-    xa = np.append(x, 1.0)
-    t, phases, J = 0.0, [], np.eye(N)
-    for _ in range(max_events):
-        fl, kk = axis.flow(mode)
-        ev = fl.first_event(xa, tmax - t)
-        if ev is None:
-            raise ParameterError("x0", f"no return to the section within {tmax:g} s: the "
-                                       f"loop has no limit cycle through this start")
-        dt, xe, i = ev
-        kind = kk[i]
-        if kind[0] == "limit":
-            raise ParameterError("axis", "a motor reaches its torque limit on the orbit "
-                                         "(the model does not saturate)")
-        A, w = axis.matrices(mode)
-        Phi = expm(A * dt)
-        J = Phi @ J
-        g = fl.rows[i][:N]
-        f_minus = A @ xe[:N] + w
-        gf = g @ f_minus
-        t += dt
-        phases.append((mode, dt))
-        new = axis.next_mode(mode, kind, xe)
-        closing = kind == ("mesh", 0) and mode[0][0] == 0 and new[0][0] == 1
-        if closing:
-            J = (np.eye(N) - np.outer(f_minus, g) / gf) @ J
-            return xe[:N], t, phases, J
-        A2, w2 = axis.matrices(new)
-        if new[1] == 0:
-            xe[axis.index("omega")] = 0.0
-        f_plus = A2 @ xe[:N] + w2
-        J = (np.eye(N) + np.outer(f_plus - f_minus, g) / gf) @ J
-        mode, xa = new, xe
-    raise ParameterError("max_events", f"more than max_events = {max_events} events in one "
-                                       f"period")
-
-
-@keywords
-def backlash_orbit(axis, *, x0=None, settle=200.0, tol=1e-12, max_iterations=30,
-                   max_events=1000):
-    """The periodic orbit through the section where drive 0's mesh closes on its
-    positive flank: the fixed point of the exact return map.
-
-    Parameters
-    ----------
-    axis : GearedAxis
-        The loop (no dither: the return map is that of an autonomous system).
-    x0 : array_like, optional
-        Start of the settling run (default :meth:`GearedAxis.initial_state`).
-    settle : float
-        Seconds run from ``x0`` before the first arrival at the section is taken as
-        Newton's start, s, > 0.
-    tol : float
-        Newton stops when a step changes the state by less than ``tol`` times its
-        scale, > 0.
-    max_iterations : int
-        Newton steps allowed, >= 1.
-    max_events : int
-        Events per period allowed, >= 1.
-
-    Returns
-    -------
-    BacklashOrbit
-        The orbit; its period, phases, multipliers and the fixed point's residual.
-    """
-    if not isinstance(axis, GearedAxis):
-        raise ParameterError("axis", f"axis must be a GearedAxis, got {axis!r}")
-    if axis.has_dither:
-        raise ParameterError("axis", "the return map is taken without dither (a dithered "
-                                     "loop is periodic only at the dither's multiples)")
-    settle = check.positive("settle", settle)
-    tol = check.positive("tol", tol)
-    max_iterations = check.integer("max_iterations", max_iterations, minimum=1)
-    run = simulate_backlash(axis, t_end=settle, x0=x0, max_events=100 * max_events)
-    closings = [k for k in range(1, len(run.modes))
-                if run.kinds[k] == ("mesh", 0) and run.modes[k][0][0] == 1
-                and run.modes[k - 1][0][0] == 0]
-    if not closings:
-        raise ParameterError("settle", f"drive 0's mesh never closed on its positive flank "
-                                       f"within settle = {settle:g} s: no cycle through the "
-                                       f"section")
-    x = run.states[closings[-1]].copy()
-    tmax = 10 * settle
-    # the section's row (drive 0's delta = play/2) and coordinates on it
-    g = np.zeros(axis.n_states)
-    g[axis.index("theta_m", 0)], g[axis.index("theta")] = 1.0, -1.0
-    Q = np.linalg.svd(g[None, :])[2][1:].T  # orthonormal basis of g's null space
-    scale = max(1.0, float(np.max(np.abs(x))))
-    it = 0
-    while it < max_iterations:
-        it += 1
-        xn, T, phases, J = _return_map(axis, x, tmax=tmax, max_events=max_events)
-        F = Q.T @ (xn - x)
-        Jr = Q.T @ (J - np.eye(axis.n_states)) @ Q
-        step = np.linalg.solve(Jr, -F)
-        x = x + Q @ step
-        if np.max(np.abs(step)) <= tol * scale:
-            break
-    xn, T, phases, J = _return_map(axis, x, tmax=tmax, max_events=max_events)
-    mult = np.linalg.eigvals(Q.T @ J @ Q)
-    return BacklashOrbit(period=T, state=x, phases=phases, multipliers=mult,
-                         residual=float(np.max(np.abs(xn - x))), iterations=it)

@@ -1,0 +1,157 @@
+"""The dither's constraints on an axis with counter-torqued drives: keep every mesh closed,
+stay within the motors' torque limits.
+
+A counter-torque pair keeps its two pinions on opposite flanks of the bull gear by the
+bias torques ``+Tb`` and ``-Tb``; a mesh opens (its pinion crosses the play: the gears
+clatter) once the torque through it changes sign. With every mesh closed the loop is
+linear (:meth:`toolkit.analysis.backlash.GearedAxis.linear_plant`), and the torque
+through mesh ``i`` under the dither ``d0 sin(2 pi f t)`` (rad/s, added to the rate
+command) is bounded by
+
+    |tau_i - bias_i| <= d0 |H_d,i(j w)| + sum_k (4 Ts / (pi k)) |H_f,i(j k w)| + Tc |H_f,i(0)|,
+
+``w = 2 pi f``, ``k`` odd up to :data:`HARMONICS`: the dither's own torque, the friction
+that the dither reverses every half period (a square wave of height at most ``Ts``,
+bounded by the sum of its harmonics' magnitudes) and the friction of the tracking (at
+most ``Tc``, through the steady gain). The mesh stays closed while that bound is below
+``|bias_i|``: the *backlash margin* ``|bias_i| / bound`` must exceed 1, and the largest
+dither amplitude at frequency ``f`` is ``d0_max = (|bias_i| - friction terms) /
+|H_d,i(j w)|``. The same bound on the motor torque, plus ``|bias_i|``, must stay within
+the drive's ``torque_limit`` (the *torque margin*). The bound is an upper bound
+(triangle inequality over the harmonics; the friction taken at its stiction level
+throughout): a design that meets it keeps the meshes closed, one above ``d0_max`` may
+still keep them closed by the bound's slack; :func:`toolkit.analysis.backlash.simulate_backlash`
+decides.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from toolkit.analysis.backlash import GearedAxis
+from toolkit.core import checks as check
+from toolkit.core.signature import keywords
+from toolkit.errors import ParameterError
+
+__all__ = ["HARMONICS", "DriveMargins", "drive_margins"]
+
+#: odd harmonics of the reversing friction summed in the bound (up to the 31st; the
+#: loop's torque transfers fall off beyond the mesh modes, so the sum has converged to
+#: well within the margins' precision)
+HARMONICS = 31
+
+
+@keywords
+@dataclass(frozen=True)
+class DriveMargins:
+    """The backlash and torque margins of one drive under a dither.
+
+    Parameters
+    ----------
+    drive : int
+        The drive's index.
+    bias : float
+        Its bias torque, N m.
+    mesh_demand : float
+        Bound on the mesh torque's excursion from the bias, N m.
+    backlash_margin : float
+        ``|bias| / mesh_demand`` (> 1: the mesh stays closed; 0 for a drive without
+        bias, whose mesh the dither reverses).
+    amplitude_limit : float
+        The largest dither amplitude at this frequency that keeps the mesh closed, rad/s
+        (0 where the friction alone opens it).
+    motor_peak : float
+        Bound on the motor torque's magnitude, bias included, N m.
+    torque_limit : float
+        The drive's torque limit, N m (inf: none).
+    torque_margin : float
+        ``torque_limit / motor_peak`` (> 1: within the limit).
+    """
+
+    drive: int
+    bias: float
+    mesh_demand: float
+    backlash_margin: float
+    amplitude_limit: float
+    motor_peak: float
+    torque_limit: float
+    torque_margin: float
+
+    @property
+    def closed(self) -> bool:
+        """Whether the bound keeps the mesh closed."""
+        return self.backlash_margin > 1.0
+
+    @property
+    def within_limit(self) -> bool:
+        """Whether the bound keeps the motor within its torque limit."""
+        return self.torque_margin > 1.0
+
+
+def _gain(plant, out, inp, w):
+    """``|H(j w)|`` from input ``inp`` to output ``out`` of a StateSpace."""
+    i = plant.input_labels.index(inp)
+    o = plant.output_labels.index(out)
+    A, B, C, D = plant.A, plant.B[:, i], plant.C[o], plant.D[o, i]
+    if w == 0.0:  # the steady gain; the invariant translation of the axis has no input
+        x = np.linalg.lstsq(-A, B, rcond=None)[0]
+        return abs(float(C @ x + D))
+    n = A.shape[0]
+    x = np.linalg.solve(1j * w * np.eye(n) - A, B)
+    return abs(complex(C @ x + D))
+
+
+@keywords
+def drive_margins(axis, *, amplitude, frequency, coulomb=None, stiction=None):
+    """The backlash and torque margins of every drive under a sine dither (module text).
+
+    Parameters
+    ----------
+    axis : GearedAxis
+        The axis, its drives (biases, torque limits) and its rate loop.
+    amplitude : float
+        Dither amplitude at the rate command, rad/s, >= 0.
+    frequency : float
+        Dither frequency, Hz, > 0.
+    coulomb, stiction : float, optional
+        The friction levels, N m (default the axis'; a corner of a friction range).
+
+    Returns
+    -------
+    list of DriveMargins
+        One per drive.
+    """
+    if not isinstance(axis, GearedAxis):
+        raise ParameterError("axis", f"axis must be a GearedAxis, got {axis!r}")
+    d0 = check.nonnegative("amplitude", amplitude)
+    f = check.positive("frequency", frequency)
+    Tc = axis.coulomb if coulomb is None else check.nonnegative("coulomb", coulomb)
+    Ts = axis.stiction if stiction is None else check.nonnegative("stiction", stiction)
+    if Ts < Tc:
+        raise ParameterError("stiction", f"stiction must be >= coulomb ({Tc!r} N m), got "
+                                         f"{Ts!r}")
+    plant = axis.linear_plant()
+    w = 2 * math.pi * f
+    out = []
+    for i, d in enumerate(axis.drives):
+        terms = {}
+        for name in (f"mesh_torque{i}", f"motor_torque{i}"):
+            fric = sum(4 * Ts / (math.pi * k) * _gain(plant, name, "friction", k * w)
+                       for k in range(1, HARMONICS + 1, 2))
+            fric += Tc * _gain(plant, name, "friction", 0.0)
+            terms[name] = (_gain(plant, name, "dither", w), fric)
+        hd, fric = terms[f"mesh_torque{i}"]
+        demand = d0 * hd + fric
+        bias = abs(d.bias)
+        margin = bias / demand if demand > 0 else math.inf
+        limit = max(0.0, (bias - fric) / hd) if hd > 0 else math.inf
+        ud, ufric = terms[f"motor_torque{i}"]
+        peak = bias + d0 * ud + ufric
+        out.append(DriveMargins(drive=i, bias=d.bias, mesh_demand=demand,
+                                backlash_margin=margin, amplitude_limit=limit,
+                                motor_peak=peak, torque_limit=d.torque_limit,
+                                torque_margin=d.torque_limit / peak if peak > 0 else math.inf))
+    return out
