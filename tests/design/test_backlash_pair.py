@@ -119,3 +119,26 @@ def test_unbiased_drives_have_no_backlash_margin_and_bad_input_is_named():
         drive_margins(_axis(), amplitude=1e-3, frequency=30.0, coulomb=2.0, stiction=1.0)
     with pytest.raises(ParameterError, match="servo"):
         replace(_axis(), servo=Servo(kp=1.0, ki=0.0)).linear_plant()
+
+
+@pytest.mark.slow
+def test_geared_design_keeps_its_margin_or_is_refused_by_the_backlash(design):
+    from toolkit.design.backlash import select_geared_dither
+
+    law = Karnopp(TC, TS, 1e-9)
+    ok = select_geared_dither(_axis(), law, rate=RATE, corners=CORNERS, margin=1.1)
+    assert ok.feasible and ok.bound_by == ""
+    assert ok.design.amplitude == design.amplitude  # the constraint did not bind
+    assert min(m.backlash_margin for ms in ok.margins for m in ms) >= 1.1
+    # a smaller bias: the design's dither breaks the bound at the high corners; capped
+    # at the limit over 1.1 no dither meets the design's other targets
+    weak = select_geared_dither(_axis(bias=4e4), law, rate=RATE, corners=CORNERS,
+                                margin=1.1)
+    assert not weak.feasible and weak.bound_by == "backlash"
+    assert weak.max_amplitude < design.amplitude
+    plain = drive_margins(_axis(bias=4e4), amplitude=design.amplitude,
+                          frequency=design.frequency, coulomb=CORNERS[-1][0],
+                          stiction=CORNERS[-1][1])
+    assert min(m.backlash_margin for m in plain) < 1.0
+    assert weak.max_amplitude == pytest.approx(
+        min(m.amplitude_limit for m in plain) / 1.1, rel=0.02)

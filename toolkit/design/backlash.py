@@ -36,7 +36,8 @@ from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
-__all__ = ["HARMONICS", "DriveMargins", "drive_margins"]
+__all__ = ["HARMONICS", "DriveMargins", "GearedDesign", "drive_margins",
+           "select_geared_dither"]
 
 #: odd harmonics of the reversing friction summed in the bound (up to the 31st; the
 #: loop's torque transfers fall off beyond the mesh modes, so the sum has converged to
@@ -69,6 +70,9 @@ class DriveMargins:
         The drive's torque limit, N m (inf: none).
     torque_margin : float
         ``torque_limit / motor_peak`` (> 1: within the limit).
+    torque_amplitude_limit : float
+        The largest dither amplitude at this frequency within the torque limit, rad/s
+        (inf without a limit).
     """
 
     drive: int
@@ -79,6 +83,7 @@ class DriveMargins:
     motor_peak: float
     torque_limit: float
     torque_margin: float
+    torque_amplitude_limit: float = math.inf
 
     @property
     def closed(self) -> bool:
@@ -150,8 +155,142 @@ def drive_margins(axis, *, amplitude, frequency, coulomb=None, stiction=None):
         limit = max(0.0, (bias - fric) / hd) if hd > 0 else math.inf
         ud, ufric = terms[f"motor_torque{i}"]
         peak = bias + d0 * ud + ufric
+        tlim = (max(0.0, (d.torque_limit - bias - ufric) / ud)
+                if ud > 0 and math.isfinite(d.torque_limit) else math.inf)
         out.append(DriveMargins(drive=i, bias=d.bias, mesh_demand=demand,
                                 backlash_margin=margin, amplitude_limit=limit,
                                 motor_peak=peak, torque_limit=d.torque_limit,
-                                torque_margin=d.torque_limit / peak if peak > 0 else math.inf))
+                                torque_margin=d.torque_limit / peak if peak > 0 else math.inf,
+                                torque_amplitude_limit=tlim))
     return out
+
+
+@keywords
+@dataclass(frozen=True)
+class GearedDesign:
+    """A dither designed for an axis with counter-torqued drives (:func:`select_geared_dither`).
+
+    Parameters
+    ----------
+    design : toolkit.design.results.DitherDesign
+        The design of the loop with every mesh closed, under the amplitude cap below.
+    margins : tuple of tuple of DriveMargins
+        The drives' margins at each friction corner, in the order of ``corners`` (empty
+        when the design is infeasible).
+    corners : tuple of tuple of float
+        The friction corners ``(Tc, Ts)``, N m.
+    max_amplitude : float
+        The amplitude cap the design ran with, rad/s (the backlash and torque limits at
+        the design's frequency, divided by ``margin``, where they bind).
+    bound_by : str
+        ``"backlash"``, ``"torque"`` or ``""``: what lowered the cap, if anything.
+    margin : float
+        The backlash and torque margins required, > 1.
+    """
+
+    design: object
+    margins: tuple
+    corners: tuple
+    max_amplitude: float
+    bound_by: str
+    margin: float = 1.0
+
+    @property
+    def closed(self) -> bool:
+        """Whether every mesh stays closed at every corner with the required margin;
+        False without a feasible design."""
+        return bool(self.margins) and all(m.backlash_margin >= self.margin
+                                          for ms in self.margins for m in ms)
+
+    @property
+    def within_limits(self) -> bool:
+        """Whether every motor stays within its torque limit at every corner with the
+        required margin."""
+        return bool(self.margins) and all(m.torque_margin >= self.margin
+                                          for ms in self.margins for m in ms)
+
+    @property
+    def feasible(self) -> bool:
+        """A feasible design that keeps the meshes closed and the motors within limits."""
+        return bool(self.design.feasible) and self.closed and self.within_limits
+
+
+@keywords
+def select_geared_dither(axis, friction, *, rate, corners=None, margin=1.1, rounds=6,
+                         **options):
+    """Choose the dither of an axis with counter-torqued drives: the design of its loop
+    with every mesh closed, its amplitude capped so that no mesh opens and no motor
+    exceeds its limit at any friction corner.
+
+    :func:`~toolkit.design.choice.select_dither` runs on
+    :meth:`~toolkit.analysis.backlash.GearedAxis.linear_plant`; where the chosen dither
+    breaks the bound of :func:`drive_margins` at a corner (a margin below ``margin``),
+    the amplitude cap is lowered
+    to the smallest limit at the chosen frequency divided by ``margin`` and the design
+    is run again (the design may then move to another frequency), ``rounds`` times at
+    most.
+
+    Parameters
+    ----------
+    axis : GearedAxis
+        The axis, its drives and its rate loop.
+    friction : toolkit.friction.karnopp.Karnopp
+        The friction law the design uses (the nominal one).
+    rate : float
+        Tracking rate, rad/s, > 0.
+    corners : sequence of (float, float), optional
+        Friction corners ``(Tc, Ts)``, N m, at which the margins must hold (default the
+        axis' own friction).
+    margin : float
+        The backlash and torque margins required at every corner, > 1; the amplitude
+        cap is a limit divided by it.
+    rounds : int
+        Designs run at most, >= 1.
+    **options
+        Further options of :func:`~toolkit.design.choice.select_dither` (an option
+        ``max_amplitude`` is the starting cap).
+
+    Returns
+    -------
+    GearedDesign
+        The design, its margins at every corner and the cap it ran with.
+    """
+    from toolkit.design.choice import select_dither
+    from toolkit.design.settings import MAX_AMPLITUDE
+
+    if not isinstance(axis, GearedAxis):
+        raise ParameterError("axis", f"axis must be a GearedAxis, got {axis!r}")
+    margin = check.positive("margin", margin)
+    if margin <= 1.0:
+        raise ParameterError("margin", f"margin must be > 1, got {margin!r}")
+    rounds = check.integer("rounds", rounds, minimum=1)
+    if corners is None:
+        corners = [(axis.coulomb, axis.stiction)]
+    corners = tuple((check.nonnegative("corners", c), check.nonnegative("corners", s))
+                    for c, s in corners)
+    cap = options.pop("max_amplitude", MAX_AMPLITUDE)
+    plant = axis.linear_plant()
+    bound_by = ""
+    for _ in range(rounds):
+        design = select_dither(plant, friction, rate=rate, max_amplitude=cap, **options)
+        if not design.feasible:
+            break
+        margins = tuple(tuple(drive_margins(axis, amplitude=design.amplitude,
+                                            frequency=design.frequency, coulomb=c,
+                                            stiction=s)) for c, s in corners)
+        result = GearedDesign(design=design, margins=margins, corners=corners,
+                              max_amplitude=cap, bound_by=bound_by, margin=margin)
+        if result.closed and result.within_limits:
+            return result
+        flat = [m for ms in margins for m in ms]
+        lash = min(m.amplitude_limit for m in flat)
+        torque = min(m.torque_amplitude_limit for m in flat)
+        bound_by = "backlash" if lash <= torque else "torque"
+        cap = min(lash, torque) / margin
+        if cap <= 0.0:
+            break
+    margins = () if not design.feasible else tuple(
+        tuple(drive_margins(axis, amplitude=design.amplitude, frequency=design.frequency,
+                            coulomb=c, stiction=s)) for c, s in corners)
+    return GearedDesign(design=design, margins=margins, corners=corners, max_amplitude=cap,
+                        bound_by=bound_by, margin=margin)
