@@ -118,3 +118,27 @@ def test_a_loop_without_a_cycle_and_bad_input_are_refused_by_name():
     with pytest.raises(ParameterError, match="stiction"):
         GearedAxis(drives=[Drive(inertia=1.0, stiffness=1.0, play=0.1)], inertia=1.0,
                    servo=Servo(kp=1.0, ki=0.0), coulomb=2.0, stiction=1.0)
+
+
+def test_exact_jacobian_of_the_return_map_equals_central_differences():
+    from toolkit.analysis.backlash_orbit import _return_map
+
+    Jm, J, k, c, b, kp, ki, kv = CASES["unit"]
+    axis = GearedAxis(drives=[Drive(inertia=Jm, stiffness=k, play=b, damping=c)], inertia=J,
+                      servo=Servo(kp=kp, ki=ki, kv=kv))
+    orbit = backlash_orbit(axis, x0=axis.initial_state(theta=5 * b, deltas=[-5 * b]),
+                           settle=10.0)
+    x = orbit.state
+    _, _, _, jac = _return_map(axis, x, tmax=100.0, max_events=100)
+    g = np.zeros(axis.n_states)
+    g[axis.index("theta_m", 0)], g[axis.index("theta")] = 1.0, -1.0
+    Q = np.linalg.svd(g[None, :])[2][1:].T  # directions within the section
+    h = 1e-7  # central differences: error O(h^2) of the smooth map, rounding 1e-16/h
+    fd = np.column_stack([
+        (_return_map(axis, x + h * q, tmax=100.0, max_events=100)[0]
+         - _return_map(axis, x - h * q, tmax=100.0, max_events=100)[0]) / (2 * h)
+        for q in Q.T])
+    assert np.max(np.abs(jac @ Q - fd)) < 1e-8 * max(1.0, np.max(np.abs(fd)))
+    # the multipliers are those of that Jacobian on the section
+    np.testing.assert_allclose(np.sort(np.abs(np.linalg.eigvals(Q.T @ jac @ Q))),
+                               np.sort(np.abs(orbit.multipliers)), rtol=1e-12)
