@@ -180,7 +180,7 @@ class Servo:
 
 
 @keywords
-@dataclass
+@dataclass(frozen=True)
 class GearedAxis:
     """An axis of inertia ``J`` driven through the meshes of its drives (module text).
 
@@ -206,20 +206,21 @@ class GearedAxis:
     damping: float = 0.0
     coulomb: float = 0.0
     stiction: float = 0.0
-    _flows: dict = field(default_factory=dict, init=False, repr=False)
+    _flows: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         drives = tuple(self.drives) if not isinstance(self.drives, Drive) else (self.drives,)
         if not drives or not all(isinstance(d, Drive) for d in drives):
             raise ParameterError("drives", f"drives must be one or more Drive, got "
                                            f"{self.drives!r}")
-        self.drives = drives
-        self.inertia = check.magnitude("inertia", self.inertia, unit="kg m^2")
+        set_ = object.__setattr__  # frozen: the flows made from the fields are kept
+        set_(self, "drives", drives)
+        set_(self, "inertia", check.magnitude("inertia", self.inertia, unit="kg m^2"))
         if not isinstance(self.servo, Servo):
             raise ParameterError("servo", f"servo must be a Servo, got {self.servo!r}")
-        self.damping = check.nonnegative("damping", self.damping)
-        self.coulomb = check.nonnegative("coulomb", self.coulomb)
-        self.stiction = check.nonnegative("stiction", self.stiction)
+        set_(self, "damping", check.nonnegative("damping", self.damping))
+        set_(self, "coulomb", check.nonnegative("coulomb", self.coulomb))
+        set_(self, "stiction", check.nonnegative("stiction", self.stiction))
         if self.stiction < self.coulomb:
             raise ParameterError("stiction", f"stiction must be >= coulomb "
                                              f"({self.coulomb!r} N m), got {self.stiction!r}")
