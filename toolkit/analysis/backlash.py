@@ -46,7 +46,7 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import KW_ONLY, dataclass, field
 from itertools import product
 
 import numpy as np
@@ -88,6 +88,7 @@ class Drive:
 
     inertia: float
     stiffness: float
+    _: KW_ONLY
     play: float
     damping: float = 0.0
     bias: float = 0.0
@@ -103,7 +104,8 @@ class Drive:
         set_(self, "bias", check.real_scalar("bias", self.bias))
         set_(self, "motor_damping", check.nonnegative("motor_damping", self.motor_damping))
         lim = self.torque_limit
-        if not (isinstance(lim, int | float) and not isinstance(lim, bool)
+        if not (isinstance(lim, int | float | np.integer | np.floating)
+                and not isinstance(lim, bool | np.bool_)
                 and (lim == math.inf or (math.isfinite(lim) and lim > 0))):
             raise ParameterError("torque_limit", f"torque_limit must be > 0 N m or inf (no "
                                                  f"limit), got {lim!r}")
@@ -142,6 +144,7 @@ class Servo:
 
     kp: float
     ki: float
+    _: KW_ONLY
     kv: float = 0.0
     feedback: str = "position"
     setpoint: float = 0.0
@@ -196,12 +199,14 @@ class GearedAxis:
     damping : float
         Viscous torque of the axis per unit rate, N m s/rad, >= 0.
     coulomb, stiction : float
-        Coulomb and stiction torques of the axis bearings, N m, ``0 <= Tc <= Ts``; 0 for
-        an axis without dry friction.
+        Coulomb and stiction torques of the axis bearings, N m, ``0 <= Tc <= Ts``;
+        ``coulomb = 0`` for an axis without dry friction (its stiction is then not
+        used: the axis never sticks).
     """
 
     drives: tuple
     inertia: float
+    _: KW_ONLY
     servo: Servo
     damping: float = 0.0
     coulomb: float = 0.0
@@ -646,6 +651,7 @@ class BacklashRun:
 
     times: np.ndarray
     states: np.ndarray
+    _: KW_ONLY
     modes: list
     kinds: list
     limit: tuple | None = None
@@ -708,7 +714,7 @@ def simulate_backlash(axis, *, t_end, x0=None, max_events=100000):
             states.append(xa[:-1].copy())
             modes.append(mode)
             kinds.append(("end",))
-            return BacklashRun(np.array(times), np.array(states), modes, kinds)
+            return BacklashRun(np.array(times), np.array(states), modes=modes, kinds=kinds)
         dt, xa, i = ev
         t += dt
         kind = kk[i]
@@ -717,7 +723,7 @@ def simulate_backlash(axis, *, t_end, x0=None, max_events=100000):
         if kind[0] == "limit":
             modes.append(mode)
             kinds.append(kind)
-            return BacklashRun(np.array(times), np.array(states), modes, kinds,
+            return BacklashRun(np.array(times), np.array(states), modes=modes, kinds=kinds,
                                limit=(t, kind[1]))
         mode = axis.next_mode(mode, kind, xa)
         if mode[1] == 0:

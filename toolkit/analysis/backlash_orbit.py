@@ -13,7 +13,7 @@ friction on the axis, whose stick phases would need that projection.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 
 import numpy as np
 
@@ -50,6 +50,7 @@ class BacklashOrbit:
 
     period: float
     state: np.ndarray
+    _: KW_ONLY
     phases: list
     multipliers: np.ndarray
     residual: float

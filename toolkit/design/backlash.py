@@ -27,7 +27,7 @@ decides.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import KW_ONLY, dataclass
 
 import numpy as np
 
@@ -77,6 +77,7 @@ class DriveMargins:
 
     drive: int
     bias: float
+    _: KW_ONLY
     mesh_demand: float
     backlash_margin: float
     amplitude_limit: float
@@ -190,6 +191,7 @@ class GearedDesign:
 
     design: object
     margins: tuple
+    _: KW_ONLY
     corners: tuple
     max_amplitude: float
     bound_by: str
