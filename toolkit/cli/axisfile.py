@@ -154,6 +154,7 @@ def cmd_config_check(args) -> int:
                                       "note")},
                  "origin": model.all_params[r["name"]].origin,
                  "given": model.all_params[r["name"]].given} for r in rows],
+            "kind": getattr(model, "kind", "azimuth"),
             "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
             "stiction_torque_per_drive": ts, "controller": model.controller,
@@ -165,6 +166,10 @@ def cmd_config_check(args) -> int:
         return 0
     _print_parameters(model, rows, args)
     print()
+    if getattr(model, "kind", "azimuth") == "elevation":
+        _print_elevation(model, tc, ts)
+        _print_margins(m)
+        return 0
     print(f"derived: wheel ratio {model.wheel_ratio:.4g} (wheel rate per azimuth rate); "
           f"friction, all wheels, Tc = {model.friction.Tc:.4g} N m, Ts = "
           f"{model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} N m, "
@@ -174,6 +179,16 @@ def cmd_config_check(args) -> int:
         print(f"  (the sampled loops: {model.sample_rate:g} Hz, zero-order hold on the drive, "
               f"computation delay {counted(model.delay_samples, 'sample')})")
     return 0
+
+
+def _print_elevation(model, tc: float, ts: float) -> None:
+    """The derived line of ``dither config check`` for an elevation axis."""
+    print(f"derived (elevation axis): pinion ratio {model.pinion_ratio:.4g} (pinion rate per "
+          f"elevation rate); bearing friction, all bearings, Tc = {model.friction.Tc:.4g} "
+          f"N m, Ts = {model.friction.Ts:.4g} N m; per drive at the pinion Tc = {tc:.4g} "
+          f"N m, Ts = {ts:.4g} N m; gravity unbalance bias {model.gravity_bias:.4g} N m "
+          f"per drive at the pinion, its linearised negative stiffness "
+          f"{model.gravity_stiffness:.4g} N m/rad at the elevation axis")
 
 
 def _print_margins(m) -> None:
@@ -204,6 +219,7 @@ def _print_parameters(model, rows, args) -> None:
     """The table of ``dither config check``: every parameter, its provenance and origin."""
     # lazy: the model package only when the command runs
     from toolkit.models.axisfile import format_value
+    from toolkit.models.elevation import ELEVATION_SCHEMA
     from toolkit.models.schema import DESCRIPTIONS
 
     print(f"axis: {model.name}  ({args.file})")
@@ -220,7 +236,8 @@ def _print_parameters(model, rows, args) -> None:
     if args.verbose:
         print()
         for r in rows:
-            print(f"{r['name']}: {DESCRIPTIONS[r['name']]}; {r['note']}")
+            what = DESCRIPTIONS.get(r["name"]) or ELEVATION_SCHEMA[r["name"]][3]
+            print(f"{r['name']}: {what}; {r['note']}")
 
 
 def cmd_config_template(args) -> int:
@@ -242,9 +259,10 @@ def cmd_config_template(args) -> int:
     cmd_config_check
     """
     # lazy: the model module only when the command runs
+    from toolkit.models import elevation
     from toolkit.models.telescope import template
 
-    text = template()
+    text = elevation.template() if getattr(args, "kind", "azimuth") == "elevation" else template()
     if args.out is None:
         sys.stdout.write(text)
         return 0

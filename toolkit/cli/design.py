@@ -9,7 +9,7 @@ The analyses are imported when a command runs, not when the parser is built, so 
 from __future__ import annotations
 
 from toolkit.cli import loading
-from toolkit.cli.output import angle_unit, emit_json, fmt, jsonable
+from toolkit.cli.output import angle_unit, axis_terms, emit_json, fmt, jsonable
 from toolkit.core.units import display_units
 
 __all__ = ["cmd_select", "cmd_limit_cycle"]
@@ -74,7 +74,7 @@ def _budget(model, design):
     # lazy: the budget module only when the command runs
     from toolkit.models.budget import predicted_budget
 
-    return predicted_budget(model, design)
+    return predicted_budget(model, design, output=design.error_output)
 
 
 def _print_design(design, args) -> None:
@@ -88,13 +88,16 @@ def _print_design(design, args) -> None:
               + (" (none is needed at this rate)" if design.needed is False else ""))
         print(design.table())
         return
+    terms = axis_terms("elevation" if design.error_output == "elevation_error" else "azimuth")
     print(f"chosen dither: {design.waveform}, {fmt(design.amplitude, 'deg/s')} at "
-          f"{design.frequency:.4g} Hz (commanded, azimuth rate)"
+          f"{design.frequency:.4g} Hz (commanded, {terms['axis']} rate)"
           + (" (not needed at this rate: the design if one is wanted)"
              if design.needed is False else ""))
-    print(f"  wheel dither amplitude        {fmt(design.wheel_amplitude, 'deg/s')}")
-    print(f"  predicted max |cross-elev.|   {fmt(design.predicted_cross_elevation_error, ang)}")
-    print(f"  predicted max |elevation|     {fmt(design.predicted_elevation_error, ang)}")
+    print(f"  {terms['rate'].split()[0] + ' dither amplitude':<30}"
+          f"{fmt(design.wheel_amplitude, 'deg/s')}")
+    for key, label in terms["errors"]:  # the error the design minimised first
+        label = {"cross-elevation": "|cross-elev.|", "elevation": "|elevation|"}[label]
+        print(f"  {'predicted max ' + label:<30}{fmt(getattr(design, 'predicted_' + key), ang)}")
     for note in design.notes:  # what the design misses or cannot check, with numbers
         print(f"note: {display_units(note, angle=ang)}")
     print(f"why: {display_units(design.reason, angle=ang)}")
@@ -167,14 +170,15 @@ def cmd_limit_cycle(args) -> int:
         emit_json(data, {"frequency": "Hz", "omega": "rad/s", "amplitude": "rad/s (wheel)",
                          "peak_to_peak": "each output's own unit, by its name"})
         return 0
-    _print_cycles(results, crit, args)
+    _print_cycles(results, crit, args, kind=getattr(model, "kind", "azimuth"))
     if agreement is not None and not agreement["agree"]:
         print(f"verdict: {display_units(agreement['text'])}")
     return 0
 
 
-def _print_cycles(results: dict, crit, args) -> None:
+def _print_cycles(results: dict, crit, args, *, kind: str = "azimuth") -> None:
     """The text of ``dither limit-cycle``: each method's cycle, then the critical rate."""
+    terms = axis_terms(kind)
     print(f"tracking at {fmt(args.rate, 'mdeg/s')}")
     for m, lc in results.items():
         name = {"exact": "exact stick-slip orbit", "df": "describing function"}[m]
@@ -187,14 +191,14 @@ def _print_cycles(results: dict, crit, args) -> None:
         pp = lc.peak_to_peak
         stable = {True: "stable", False: "unstable", None: "stability undecided"}[lc.stable]
         print(f"{name}: limit cycle, period {lc.period:.4g} s, {stable}")
-        for key, label in (("cross_elevation_error", "p-p cross-elevation error"),
-                           ("elevation_error", "p-p elevation error")):
+        for key, label in terms["errors"]:  # the axis's error output first
             if key in pp:
-                print(f"  {label:<28}{fmt(pp[key], angle_unit(args))}")
+                print(f"  {'p-p ' + label + ' error':<28}{fmt(pp[key], angle_unit(args))}")
         if m == "exact":
             print(f"  {'stuck fraction':<28}{lc.stuck_fraction:.3f} (of the period)")
         else:
-            print(f"  {'wheel-rate amplitude':<28}{fmt(lc.amplitude, 'mdeg/s')}")
+            print(f"  {terms['rate'].replace(' ', '-') + ' amplitude':<28}"
+                  f"{fmt(lc.amplitude, 'mdeg/s')}")
         for note in lc.notes:
             print(f"  note: {note}")
     if crit is not None:

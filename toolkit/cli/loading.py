@@ -36,7 +36,7 @@ def load_model(args):
     check_model_memory : the check made before the model is built.
     """
     # lazy: the model module (numpy, the friction law) only when a command runs
-    from toolkit.models import telescope
+    from toolkit.models import elevation, telescope
 
     if getattr(args, "config", None) is None:
         return telescope.gbt()
@@ -45,7 +45,7 @@ def load_model(args):
         given = "" if getattr(args, "positional", False) else "--config "
         prog = f"dither config check: error: {given}{args.config}"
     try:
-        return telescope.from_toml(args.config)
+        return elevation.load_axis(args.config)  # an azimuth or an elevation file
     except ParameterError as exc:  # bad input; any other exception is a program failure
         raise UsageError(f"{prog}: {one_line(exc)}") from None
     except OSError as exc:

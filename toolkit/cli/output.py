@@ -23,7 +23,26 @@ from toolkit.errors import StepWarning, UsageError
 __all__ = ["FIELD_UNITS", "VERBOSE", "jsonable", "json_units", "emit_json", "angle_unit",
            "output_bytes", "size_text",
            "units_option", "fmt", "writing", "atomic_save_npz", "atomic_save_csv",
-           "save_figure", "step_notes", "progress", "one_line", "error", "quiet_logs"]
+           "save_figure", "step_notes", "progress", "one_line", "error", "quiet_logs",
+           "axis_terms"]
+
+
+def axis_terms(kind: str) -> dict:
+    """The words of an axis's kind in the commands' text: the axis, its error output
+    first and the other pointing error, where the friction acts and what it reads.
+
+    Parameters
+    ----------
+    kind : str
+        ``"azimuth"`` or ``"elevation"`` (a model's ``kind``; azimuth when it has none).
+    """
+    if kind == "elevation":
+        return {"axis": "elevation", "errors": (("elevation_error", "elevation"),
+                                                ("cross_elevation_error", "cross-elevation")),
+                "rate": "bearing rate", "friction": "all bearings"}
+    return {"axis": "azimuth", "errors": (("cross_elevation_error", "cross-elevation"),
+                                          ("elevation_error", "elevation")),
+            "rate": "wheel rate", "friction": "all wheels"}
 
 
 def one_line(exc: BaseException) -> str:

@@ -377,6 +377,9 @@ def add_config(sub) -> None:
     t.add_argument("--out", type=output_path((".toml",)), metavar="FILE.toml",
                    help="write here (default: print to the terminal)")
     t.add_argument("--force", action="store_true", help="overwrite an existing --out")
+    t.add_argument("--kind", choices=("azimuth", "elevation"), default="azimuth",
+                   help="the axis kind: azimuth (on the built-in GBT-like base, the default) "
+                        "or elevation (on the built-in 100-m class elevation axis)")
     t.set_defaults(func=cmd_config_template)
 
 

@@ -18,6 +18,7 @@ from toolkit.cli.output import (
     angle_unit,
     atomic_save_csv,
     atomic_save_npz,
+    axis_terms,
     emit_json,
     error,
     fmt,
@@ -101,7 +102,7 @@ def cmd_simulate(args) -> int:
                    "error_budget_output": budget.output},
                   {"rms_simulated": "rad", "max_simulated": "rad", "rms_predicted": "rad"})
         return 0
-    _print_run(summary, res, args, dither, how, note)
+    _print_run(summary, res, args, dither, how, note, kind=getattr(model, "kind", "azimuth"))
     if any(p.included for k, p in budget.parts.items() if k != "friction"):
         # a run of the friction alone is its own budget: the statistics above say it all
         print(budget.table(unit=angle_unit(args)))
@@ -114,7 +115,8 @@ def _budget(model, dither, args, dt):
     from toolkit.models.budget import error_budget
 
     return error_budget(model, rate=args.rate, dither=dither, duration=args.duration, dt=dt,
-                        window=tuple(args.window), seed=args.seed, start=args.start)
+                        window=tuple(args.window), seed=args.seed, start=args.start,
+                        output=getattr(model, "error_output", "cross_elevation_error"))
 
 
 def _dither(args):
@@ -200,7 +202,8 @@ def _dither_text(args, dither) -> str:
             f"{args.waveform} dither {fmt(args.amplitude, 'deg/s')} at {args.frequency:g} Hz")
 
 
-def _print_run(summary: dict, res, args, dither, how: str, note: str | None) -> None:
+def _print_run(summary: dict, res, args, dither, how: str, note: str | None, *,
+               kind: str = "azimuth") -> None:
     """The text of ``dither simulate``."""
     t0, t1 = args.window
     print(f"tracking at {fmt(args.rate, 'mdeg/s')}, {_dither_text(args, dither)}, "
@@ -209,9 +212,14 @@ def _print_run(summary: dict, res, args, dither, how: str, note: str | None) -> 
         print(note)
     print(f"window {t0:g}-{t1:g} s:")
     ang = angle_unit(args)
-    print(f"  max |elevation error|        {fmt(summary['max_el'], ang)}")
-    print(f"  max |cross-elevation error|  {fmt(summary['max_xel'], ang)}")
-    print(f"  p-p cross-elevation error    {fmt(summary['pp_xel'], ang)}")
+    if kind == "elevation":  # the axis's error output first, its p-p
+        print(f"  max |elevation error|        {fmt(summary['max_el'], ang)}")
+        print(f"  p-p elevation error          {fmt(summary['pp_el'], ang)}")
+        print(f"  max |cross-elevation error|  {fmt(summary['max_xel'], ang)}")
+    else:
+        print(f"  max |elevation error|        {fmt(summary['max_el'], ang)}")
+        print(f"  max |cross-elevation error|  {fmt(summary['max_xel'], ang)}")
+        print(f"  p-p cross-elevation error    {fmt(summary['pp_xel'], ang)}")
     print(f"  stuck fraction               {summary['stuck_fraction']:.3f} (of the steps)")
     print(f"  longest stuck stretch        {1e3 * summary['max_stuck_time']:.4g} ms")
     if args.out is not None:
@@ -260,9 +268,10 @@ def plot_run(res, model, args, dither):
     ax.set_ylabel(f"pointing error [{ang}]")
     ax.legend(loc="upper right")
     axes[1].plot(t, np.asarray(res.velocity) / MDEG, color="C2")
-    axes[1].set_ylabel("wheel rate [mdeg/s]")
+    terms = axis_terms(getattr(model, "kind", "azimuth"))
+    axes[1].set_ylabel(f"{terms['rate']} [mdeg/s]")
     axes[2].plot(t, np.asarray(res.friction) / 1e3, color="C3")
-    axes[2].set_ylabel("friction torque,\nall wheels [kN m]")
+    axes[2].set_ylabel(f"friction torque,\n{terms['friction']} [kN m]")
     axes[2].set_xlabel("time [s]")
     for a in axes:
         a.grid(True, alpha=0.3)

@@ -231,7 +231,7 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
             "frequency: the target is not met for this law; simulate before use")
     if design.needed is False:
         still = _sliding_error(model_or_plant, friction, rate)
-        pred = design.predicted_cross_elevation_error
+        pred = design.predicted_error
         ratio = (f"{pred / still:.3g} x that" if still > 0 else "more than that")
         notes.append(
             f"no dither needed at this rate: without one the axis slides steadily (exact "
@@ -251,8 +251,8 @@ def _sliding_error(model_or_plant, friction, rate) -> float:
     yf = loop.steady_outputs(e_f)
     v = y0[loop.o_v] - yf[loop.o_v] * Tc  # sliding forward: T = -Tc
     torque = -Tc if v > 0 else Tc
-    return float(abs(y0[loop.out("cross_elevation_error")]
-                     + yf[loop.out("cross_elevation_error")] * torque))
+    e = loop.out(loop.error_output)  # cross-elevation for an azimuth axis
+    return float(abs(y0[e] + yf[e] * torque))
 
 
 @keywords
@@ -326,10 +326,10 @@ def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> 
             d = gaussian_design(predictors["sine"], scale=scale)
             designs[wf] = d
             verdicts.append(WaveformVerdict(
-                "gaussian", d.feasible, d.amplitude, d.predicted_cross_elevation_error, None,
+                "gaussian", d.feasible, d.amplitude, d.predicted_error, None,
                 (f"held Gaussian sequence (standard deviation {d.amplitude:.3g} rad/s, "
                  f"new sample at {d.frequency:.3g} Hz): predicted max cross-elevation error "
-                 f"{d.predicted_cross_elevation_error:.3g} rad (Rice peak of a Gaussian "
+                 f"{d.predicted_error:.3g} rad (Rice peak of a Gaussian "
                  f"error); its spectrum A^2/f sinc^2(F/f) reaches 0 Hz, so part of it "
                  f"passes the loop to the pointing" if d.feasible else d.reason),
                 d.frequency))
@@ -342,17 +342,17 @@ def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> 
         designs[wf] = d
         coef = abs(waveform_coefficients(wf)[0])
         verdicts.append(WaveformVerdict(
-            wf, d.feasible, d.amplitude, d.predicted_cross_elevation_error, coef,
+            wf, d.feasible, d.amplitude, d.predicted_error, coef,
             (f"fundamental {coef:.3f} of the peak; predicted max cross-elevation error "
-             f"{d.predicted_cross_elevation_error:.3g} rad at {d.amplitude:.3g} rad/s, "
+             f"{d.predicted_error:.3g} rad at {d.amplitude:.3g} rad/s, "
              f"{d.frequency:.3g} Hz" if d.feasible else d.reason), d.frequency))
     ok = [d for d in designs.values() if d.feasible]
     if not ok:
         return replace(designs["sine"], waveforms=tuple(verdicts))
-    best = min(ok, key=lambda d: d.predicted_cross_elevation_error)
+    best = min(ok, key=lambda d: d.predicted_error)
     sine = designs["sine"]
-    if sine.feasible and sine.predicted_cross_elevation_error <= (
-            best.predicted_cross_elevation_error * WAVEFORM_TIE):
+    if sine.feasible and sine.predicted_error <= (
+            best.predicted_error * WAVEFORM_TIE):
         best = sine
         why = (f"sine: the periodic waveforms tie within {WAVEFORM_TIE:g} x in predicted "
                "error (only the fundamental breaks the wheel free and the wheel's inertia "
@@ -360,8 +360,9 @@ def _select_dither(model_or_plant, friction, rate, settings: DesignSettings) -> 
                "only), so the sine wins by having no harmonics to leak and by the simplest "
                "smooth image; the Gaussian sequence leaks its low-frequency content")
     else:
-        why = (f"{best.waveform}: smallest predicted maximum cross-elevation error")
-    e_best = best.predicted_cross_elevation_error
+        why = (f"{best.waveform}: smallest predicted maximum "
+               f"{best.error_output.removesuffix('_error').replace('_', '-')} error")
+    e_best = best.predicted_error
     ratios = ", ".join(
         f"{v.waveform} {v.predicted_cross_elevation_error / e_best:.4g}x "
         f"at peak {v.amplitude / best.amplitude:.3g}x"

@@ -114,8 +114,8 @@ class PredictionEngine:
         self.f = np.asarray(frequencies, dtype=float)
         self.waveform = waveform
         self.coef = waveform_coefficients(waveform)
-        outs = ["velocity"] + [o for o in ("cross_elevation_error", "elevation_error")
-                               if o in loop.outputs]
+        # the error output first (toolkit.linear.averaged.LinearLoop.pointing_outputs)
+        outs = ["velocity"] + loop.pointing_outputs()
         self.outs = outs
         w = 2.0 * math.pi * self.f[:, None] * HARMONICS[None, :]
         H = loop.freqresp(w.ravel(), ["dither", "friction"], outs)
@@ -510,7 +510,7 @@ class PredictionEngine:
             flat = np.concatenate([Y.real.reshape(-1, K), Y.imag.reshape(-1, K)], axis=1)
             wave = (flat @ W).reshape(k_.shape + (N_PHASE,)) + dc[..., None]
             res[name] = np.abs(wave).max(axis=-1)
-            if name == "cross_elevation_error":
+            if name == self.outs[1]:  # the parts of the error output
                 res["dither_leakage"] = np.abs(Y[..., 0])
                 hk = np.r_[1:K, K + 1:2 * K]  # the harmonics above the fundamental
                 harm = (flat[:, hk] @ W[hk]).reshape(k_.shape + (N_PHASE,))

@@ -273,7 +273,7 @@ class DitherPredictor:
         ``settings``, ``mode_frequency`` and ``sample_rate`` fields of
         :class:`~toolkit.design.results.DitherDesign`."""
         return {"settings": self.settings, "mode_frequency": self.mode_frequency,
-                "sample_rate": self.sample_rate}
+                "sample_rate": self.sample_rate, "error_output": self.loop.error_output}
 
     def at_frequencies(self, frequencies) -> DitherPredictor:
         """The same predictor with ``frequencies`` (Hz, below the controller's Nyquist
@@ -403,7 +403,7 @@ class DitherPredictor:
             viscous_gain=ro(out["k"]), predicted=ro(out["valid"]),
             dither_leakage=ro(out["dither_leakage"]),
             harmonic_leakage=ro(out["harmonic_leakage"]), residual=ro(out["residual"]),
-            transient=ro(trans["cross_elevation_error"]),
+            transient=ro(trans[engine.outs[1]]),  # of the error output
             breakaway=ro(out["breakaway"]), band_ratio=ro(out["band_ratio"]),
             decay=ro(decay_rate), delivery=ro(deliv),
             masks=MappingProxyType({k: ro(v) for k, v in masks.items()}),
@@ -558,10 +558,10 @@ def _resolve(model_or_plant, friction, rate):
         raise check.ParameterError(
             "model_or_plant", f"model_or_plant must have an input named 'dither', got inputs "
                               f"{list(loop.inputs)}")
-    if "cross_elevation_error" not in loop.outputs:
+    if loop.error_output is None:
         raise check.ParameterError(
             "model_or_plant", f"model_or_plant must have an output named 'cross_elevation_error' "
-                              f"(rad), got outputs {list(loop.outputs)}")
+                              f"or 'elevation_error' (rad), got outputs {list(loop.outputs)}")
     if rate is None and "rate" in loop.inputs:
         raise check.ParameterError("rate", "rate must be given (tracking rate, rad/s, > 0)")
     u = exogenous_vector(loop, rate=rate)
@@ -616,7 +616,7 @@ def _start_error(pred: PredictionEngine, given) -> dict:
     first = pred.first_breakaway_error(pred.outs[1:])[1]
     if given is None:
         return first
-    ref = first.get("cross_elevation_error", 0.0)
+    ref = first.get(pred.outs[1], 0.0)  # the error output
     if ref > 0.0:
         return {k: v * given / ref for k, v in first.items()}
     return {k: given for k in first}

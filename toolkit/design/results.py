@@ -163,7 +163,8 @@ class WaveformVerdict(_summary.Summary):
     amplitude : float or None
         Its best amplitude, rad/s (peak; standard deviation for gaussian).
     predicted_cross_elevation_error : float or None
-        The predicted maximum cross-elevation error there, rad.
+        The predicted maximum of the design's error output there (cross-elevation for
+        an azimuth axis, elevation for an elevation axis), rad.
     fundamental_ratio : float or None
         The fundamental per unit peak of a periodic waveform.
     explanation : str
@@ -202,7 +203,7 @@ class DitherDesign(_summary.Summary):
         The attributes of the same names.
     transient, constraints, waveforms, averaged, settings, needed, undithered, conflicts
         The attributes of the same names.
-    binding, mode_frequency, sample_rate, quench_amplitude, notes
+    binding, mode_frequency, sample_rate, quench_amplitude, notes, error_output
         The attributes of the same names.
 
     Attributes
@@ -261,6 +262,9 @@ class DitherDesign(_summary.Summary):
         What the design cannot check or misses, each in words with its numbers: the
         target it cannot check without a simulation, a dither the axis does not need,
         a choice close to the predicted quench.
+    error_output : str
+        The plant's error output the design minimised (``"cross_elevation_error"`` for
+        an azimuth axis, ``"elevation_error"`` for an elevation axis).
     """
 
     feasible: bool
@@ -288,6 +292,13 @@ class DitherDesign(_summary.Summary):
     sample_rate: float | None = None
     quench_amplitude: float | None = None
     notes: tuple = ()
+    error_output: str = "cross_elevation_error"
+
+    @property
+    def predicted_error(self) -> float | None:
+        """The predicted maximum of the error the design minimised, rad
+        (:attr:`error_output`)."""
+        return getattr(self, f"predicted_{self.error_output}")
 
     @property
     def verdict(self) -> str:

@@ -67,8 +67,7 @@ def gaussian_design(predictor: DitherPredictor, *, scale: float) -> DitherDesign
     periodic_design : the same for a periodic waveform.
     """
     loop, Tc = predictor.loop, predictor.Tc
-    outs = ["velocity"] + [o for o in ("cross_elevation_error", "elevation_error")
-                           if o in loop.outputs]
+    outs = ["velocity"] + loop.pointing_outputs()  # the error output first
     freqs = predictor.frequencies[::3]
     n_unit = -float(linear_gain(Tc, 1.0, waveform="gaussian"))  # N = n_unit / sigma_w
     pred = predictor.engine
@@ -121,7 +120,7 @@ def gaussian_design(predictor: DitherPredictor, *, scale: float) -> DitherDesign
                 res[name] = (math.sqrt(var) * crest
                              + start[name] * math.exp(
                                  decay * predictor.settings.transient_time))
-            xel = res["cross_elevation_error"]
+            xel = res[outs[1]]
             if best is None or xel < best[0]:
                 best = (xel, float(A), float(f_h), float(sig_w), res)
     if best is None:
@@ -135,7 +134,7 @@ def gaussian_design(predictor: DitherPredictor, *, scale: float) -> DitherDesign
     return DitherDesign(
         feasible=True, reason="equivalent-gain prediction of a held Gaussian dither",
         amplitude=float(A), frequency=float(f_h), waveform="gaussian", rate=predictor.rate,
-        predicted_cross_elevation_error=float(xel),
+        predicted_cross_elevation_error=res.get("cross_elevation_error"),
         predicted_elevation_error=res.get("elevation_error"), wheel_amplitude=sig_w,
         dither_leakage=None, harmonic_leakage=None, residual=None, **predictor.recorded())
 
@@ -178,7 +177,7 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
     feas = grid.feasible
     if not np.any(feas):
         return infeasible_design(predictor, grid)
-    score = np.where(feas, _objective(grid, predictor.settings), np.inf)
+    score = np.where(feas, _objective(grid, predictor.settings, predictor.loop), np.inf)
     i_f, i_a = _pick(score, amps)
     f0 = float(freqs[i_f])
     d0 = float(amps[i_a])
@@ -190,7 +189,7 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
         fine = np.geomspace(lo, hi, 101)
         at_f0 = predictor.at_frequencies([f0])  # one frequency's responses for both
         g1 = at_f0.evaluate(fine, feasible_only=True)
-        s1 = np.where(g1.feasible, _objective(g1, predictor.settings), np.inf)
+        s1 = np.where(g1.feasible, _objective(g1, predictor.settings, predictor.loop), np.inf)
         if np.isfinite(s1.min()):
             d0 = float(fine[_pick(s1, fine)[1]])
         one, row = at_f0.evaluate(np.array([d0])), 0
@@ -212,7 +211,8 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
         near = _nearest(cons)
         binds = ("no constraint binds (the minimum of the predicted error lies inside the "
                  "feasible region)" + (f"; nearest: {near}" if near else ""))
-    reason = (f"minimum predicted cross-elevation error over "
+    what = predictor.loop.error_output.removesuffix("_error").replace("_", "-")
+    reason = (f"minimum predicted {what} error over "
               f"{counted(freqs.size, 'frequency', plural='frequencies')} x "
               f"{counted(amps.size, 'amplitude')}; {binds}; "
               f"neighbouring candidates excluded by: {bounds or 'none'}")
@@ -246,10 +246,11 @@ def quench_amplitude(predictor: DitherPredictor) -> float | None:
     return q if np.isfinite(q) else None
 
 
-def _objective(grid: Evaluation, settings) -> np.ndarray:
-    """What the search minimises: the predicted maximum cross-elevation error with its
-    start-up remainder weighted by ``settings.transient_weight``."""
-    return (np.asarray(grid.cross_elevation_error)
+def _objective(grid: Evaluation, settings, loop) -> np.ndarray:
+    """What the search minimises: the predicted maximum of the loop's error output
+    (cross-elevation for an azimuth axis) with its start-up remainder weighted by
+    ``settings.transient_weight``."""
+    return (np.asarray(getattr(grid, loop.error_output))
             + (settings.transient_weight - 1.0) * np.asarray(grid.transient))
 
 
@@ -347,7 +348,7 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
         f"be stable; its start-up remainder, {float(one.transient[row, col]):.3g} rad at "
         f"most from {st.transient_time:g} s on ("
         + ("the averaged loop's step response from rest" if st.transient_model == "averaged"
-           else f"the stuck start's {pred.start_error.get('cross_elevation_error', 0):.3g}"
+           else f"the stuck start's {pred.start_error.get(pred.loop.error_output, 0):.3g}"
                 f" rad decayed with the slowest pole") +
         "), is part of the prediction. Too small a dither "
         "makes k so large that it slows or destabilises the position loop", "1/s"))

@@ -40,7 +40,13 @@ from toolkit.friction.formulas import (
 )
 from toolkit.friction.waveforms import WAVEFORMS
 from toolkit.linear.freqresp import HessenbergForm, frequency_response, use_hessenberg
-from toolkit.linear.plant import PlantMatrices, check_plant, plant_matrices, plant_of
+from toolkit.linear.plant import (
+    PlantMatrices,
+    check_plant,
+    error_output,
+    plant_matrices,
+    plant_of,
+)
 
 __all__ = ["POINTING_OUTPUTS", "LinearLoop", "as_loop", "coulomb_torque", "exogenous_vector",
            "wheel_amplitude_balance", "AveragedSystem", "dither_parameters", "averaged_system"]
@@ -82,6 +88,8 @@ class LinearLoop:
         self.inputs, self.outputs = pm.inputs, pm.outputs
         self.A, self.B, self.C, self.D = pm.A, pm.B, pm.C, pm.D
         self.i_f, self.o_v = pm.friction, pm.velocity
+        #: the pointing output a dither design minimises (toolkit.linear.plant.error_output)
+        self.error_output = error_output(plant)
         self.name = name
         self.plant = plant
         self.states = pm.states
@@ -107,6 +115,13 @@ class LinearLoop:
                 "outputs", f"{self.name} has no output named {label!r}; outputs are "
                            f"{list(self.outputs)}")
         return self.outputs.index(label)
+
+    def pointing_outputs(self) -> list[str]:
+        """The error output first, then the other pointing errors the plant has
+        (``cross_elevation_error``, ``elevation_error``): the outputs a design bounds."""
+        first = [self.error_output] if self.error_output else []
+        return first + [o for o in ("cross_elevation_error", "elevation_error")
+                        if o in self.outputs and o not in first]
 
     def watched_outputs(self) -> list[int]:
         """Velocity and the pointing outputs that the plant has."""

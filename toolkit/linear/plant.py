@@ -24,6 +24,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +34,7 @@ from toolkit.core.signature import keywords
 from toolkit.errors import PlantTypeError  # noqa: F401 (re-exported)
 
 __all__ = ["FRICTION", "VELOCITY", "PlantMatrices", "plant_matrices", "plant_of", "check_plant",
+           "error_output",
            "PlantTypeError"]
 
 #: name of the plant input that the friction law drives
@@ -48,7 +50,7 @@ class PlantMatrices:
 
     Parameters
     ----------
-    A, B, C, D, inputs, outputs, states, friction, velocity, exogenous, name
+    A, B, C, D, inputs, outputs, states, friction, velocity, exogenous, name, error_output
         The attributes of the same names.
 
     Attributes
@@ -66,6 +68,9 @@ class PlantMatrices:
         Indices of the other inputs, in order.
     name : str
         The system's name (``""`` if it has none).
+    error_output : str
+        The pointing output the plant declares as its error, the one a dither design
+        minimises (``""``: none declared, :func:`error_output` chooses).
     """
 
     A: np.ndarray
@@ -79,6 +84,7 @@ class PlantMatrices:
     velocity: int
     exogenous: tuple[int, ...]
     name: str = ""
+    error_output: str = ""
 
     @property
     def n(self) -> int:
@@ -100,7 +106,7 @@ class PlantMatrices:
 
 @keywords
 def plant_matrices(A, B, C, D, inputs, outputs, states, *, name: str = "",
-                   parameter: str = "plant") -> PlantMatrices:
+                   parameter: str = "plant", error_output: str = "") -> PlantMatrices:
     """A continuous plant given by its matrices and labels, checked against the plant
     convention as :func:`check_plant` checks a ``control.StateSpace`` (without building
     one, so without importing python-control).
@@ -115,6 +121,8 @@ def plant_matrices(A, B, C, D, inputs, outputs, states, *, name: str = "",
         The system's name.
     parameter : str
         The parameter name used in error messages.
+    error_output : str
+        The output declared as the plant's error (``""``: none declared).
 
     Returns
     -------
@@ -131,7 +139,37 @@ def plant_matrices(A, B, C, D, inputs, outputs, states, *, name: str = "",
                        f"B (n, m), C (p, n), D (p, m), m inputs, p outputs, n states; got "
                        f"A {A.shape}, B {B.shape}, C {C.shape}, D {D.shape}, {len(ins)} "
                        f"inputs, {len(outs)} outputs, {len(sts)} states")
-    return _checked(A, B, C, D, ins, outs, sts, str(name or ""), parameter)
+    pm = _checked(A, B, C, D, ins, outs, sts, str(name or ""), parameter)
+    if error_output:
+        if error_output not in outs:
+            raise ParameterError("error_output", f"error_output must be one of the outputs "
+                                                 f"{list(outs)}, got {error_output!r}")
+        pm = dataclasses.replace(pm, error_output=error_output)
+    return pm
+
+
+@keywords
+def error_output(plant) -> str | None:
+    """The pointing error a plant's dither design minimises: the output the plant
+    declares (``error_output`` of a :class:`PlantMatrices` or of a model), else
+    ``cross_elevation_error`` (an azimuth axis), else ``elevation_error`` (an elevation
+    axis), else None.
+
+    Parameters
+    ----------
+    plant : plant or model
+        A plant of the convention, a :class:`PlantMatrices` or a model.
+    """
+    declared = getattr(plant, "error_output", "") or getattr(
+        getattr(plant, "plant_matrices", None), "error_output", "")
+    outputs = tuple(getattr(plant_of(plant), "output_labels", None)
+                    or getattr(plant_of(plant), "outputs", ()) or ())
+    if isinstance(declared, str) and declared in outputs:
+        return declared
+    for name in ("cross_elevation_error", "elevation_error"):
+        if name in outputs:
+            return name
+    return None
 
 
 @keywords

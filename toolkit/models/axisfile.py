@@ -13,7 +13,9 @@ An axis file names the axis, may start from a base model and gives only what dif
 Rules (each violation is a ``ValueError`` naming the key, the value and what is
 expected, raised while the file is read):
 
-- Top level: ``name`` (text), ``base`` (``"gbt"`` or a path relative to this file),
+- Top level: ``name`` (text), ``kind`` (``"azimuth"``, the default; a file with
+  ``kind = "elevation"`` is an elevation axis, read by :mod:`toolkit.models.elevation`),
+  ``base`` (``"gbt"`` or a path relative to this file),
   ``description`` (text), the table ``[parameters]`` and the table ``[plausibility]``
   (below); nothing else.
 - A parameter is a plain number (in the SI unit of :data:`toolkit.models.schema.SCHEMA`,
@@ -130,7 +132,7 @@ MAX_BASE_CHAIN = 32
 #: a longer list is refused before any of it is read
 MAX_MODES = 1000
 
-_TOP_KEYS = ("name", "base", "description", "parameters", "plausibility")
+_TOP_KEYS = ("name", "kind", "base", "description", "parameters", "plausibility")
 _ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target")
 
 # SI unit of the schema -> (pint unit, allowed exponents of radian, what it is)
@@ -593,6 +595,11 @@ def _load(path, chain: tuple[str, ...], ignored: frozenset) -> tuple[str, dict, 
         hint = " (parameters go under [parameters])" if k in FULL_SCHEMA else ""
         raise ParameterError(k, f"unknown key {k!r} at the top level{hint}; allowed: "
                          f"{', '.join(_TOP_KEYS)}")
+    kind = check.choice("kind", table.get("kind", "azimuth"), ("azimuth", "elevation"))
+    if kind != "azimuth":  # another topology: toolkit.models.elevation reads it
+        raise ParameterError("kind", f"kind = {kind!r} in {label}: not an azimuth axis; load "
+                                     f"it with toolkit.models.elevation.from_toml (or "
+                                     f"load_axis, which reads either kind)")
     body = table.get("parameters", {})
     if not isinstance(body, Mapping):
         raise ParameterError("parameters", f"parameters must be a table, got {body!r}")

@@ -207,8 +207,10 @@ def predicted_rms(model, *, dt: float | None = None) -> dict:
     from toolkit.models.schema import OUTPUTS
     from toolkit.simulation.servo import ou_variance
 
-    mech = mechanics(model)
     v = {k: p.value for k, p in model.all_params.items()}
+    if not has_wind(v) and not v["rate_noise_density"] > 0.0:
+        return {}  # no source to predict (and no servo mechanics to build for one)
+    mech = mechanics(model)
     if model.controller == "sampled":
         Ts = mech.sample_period
         period = Ts if dt is None else max(1, round(Ts / dt)) * dt
