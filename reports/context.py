@@ -29,7 +29,7 @@ from toolkit.core.checks import ParameterError
 from toolkit.core.units import MDEG
 from toolkit.design.selection import design_chart, select_dither
 from toolkit.design.validation import validate
-from toolkit.models import telescope
+from toolkit.models import elevation, telescope
 from toolkit.simulation import steps
 from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.studies import sweeps as sweep
@@ -146,7 +146,8 @@ class Context:
             return self.step("building the built-in GBT model", telescope.gbt)
         path = self.opts.config
         try:
-            return self.step(f"loading the model {path}", lambda: telescope.from_toml(path))
+            # an axis file of either kind (azimuth, or kind = "elevation")
+            return self.step(f"loading the model {path}", lambda: elevation.load_axis(path))
         except (ParameterError, OSError) as exc:  # bad input; anything else is a bug
             raise ReportError(f"configuration {path}: {exc}") from None
 

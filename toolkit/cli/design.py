@@ -9,7 +9,7 @@ The analyses are imported when a command runs, not when the parser is built, so 
 from __future__ import annotations
 
 from toolkit.cli import loading
-from toolkit.cli.output import angle_unit, axis_terms, emit_json, fmt, jsonable
+from toolkit.cli.output import angle_unit, axis_terms, emit_json, fmt, for_axis, jsonable
 from toolkit.core.units import display_units
 
 __all__ = ["cmd_select", "cmd_limit_cycle"]
@@ -80,15 +80,16 @@ def _budget(model, design):
 def _print_design(design, args) -> None:
     """The text of ``dither select``."""
     ang = angle_unit(args)
+    kind = "elevation" if design.error_output == "elevation_error" else "azimuth"
     print(f"tracking at {fmt(args.rate, 'mdeg/s')}")
     if design.undithered:
-        print(f"without dither: {display_units(design.undithered, angle=ang)}")
+        print(f"without dither: {for_axis(display_units(design.undithered, angle=ang), kind)}")
     if not design.feasible:
         print("verdict: no feasible dither"
               + (" (none is needed at this rate)" if design.needed is False else ""))
         print(design.table())
         return
-    terms = axis_terms("elevation" if design.error_output == "elevation_error" else "azimuth")
+    terms = axis_terms(kind)
     print(f"chosen dither: {design.waveform}, {fmt(design.amplitude, 'deg/s')} at "
           f"{design.frequency:.4g} Hz (commanded, {terms['axis']} rate)"
           + (" (not needed at this rate: the design if one is wanted)"
@@ -99,16 +100,16 @@ def _print_design(design, args) -> None:
         label = {"cross-elevation": "|cross-elev.|", "elevation": "|elevation|"}[label]
         print(f"  {'predicted max ' + label:<30}{fmt(getattr(design, 'predicted_' + key), ang)}")
     for note in design.notes:  # what the design misses or cannot check, with numbers
-        print(f"note: {display_units(note, angle=ang)}")
-    print(f"why: {display_units(design.reason, angle=ang)}")
+        print(f"note: {for_axis(display_units(note, angle=ang), kind)}")
+    print(f"why: {for_axis(display_units(design.reason, angle=ang), kind)}")
     print(f"binding constraint: {', '.join(design.binding) or 'none'}; design margin "
           f"{design.settings.margin:g} x on the breakaway bound, "
           f"{design.settings.quench_margin:g} x on the predicted quench amplitude")
     print(design.table())
     for c in design.constraints:
-        print(f"  {c.name}: {display_units(c.explanation, angle=ang)}")
+        print(f"  {c.name}: {for_axis(display_units(c.explanation, angle=ang), kind)}")
     for w in design.waveforms:
-        print(f"  waveform {w.waveform}: {display_units(w.explanation, angle=ang)}")
+        print(f"  waveform {w.waveform}: {for_axis(display_units(w.explanation, angle=ang), kind)}")
 
 
 #: the fields of a limit cycle that ``dither limit-cycle --json`` prints
@@ -200,7 +201,7 @@ def _print_cycles(results: dict, crit, args, *, kind: str = "azimuth") -> None:
             print(f"  {terms['rate'].replace(' ', '-') + ' amplitude':<28}"
                   f"{fmt(lc.amplitude, 'mdeg/s')}")
         for note in lc.notes:
-            print(f"  note: {note}")
+            print(f"  note: {for_axis(note, kind)}")
     if crit is not None:
         print(f"critical rate ({crit.method}): {fmt(crit.rate, 'mdeg/s')}, "
               f"stick-slip below it: {display_units(crit.reason)}")

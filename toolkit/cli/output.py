@@ -24,7 +24,27 @@ __all__ = ["FIELD_UNITS", "VERBOSE", "jsonable", "json_units", "emit_json", "ang
            "output_bytes", "size_text",
            "units_option", "fmt", "writing", "atomic_save_npz", "atomic_save_csv",
            "save_figure", "step_notes", "progress", "one_line", "error", "quiet_logs",
-           "axis_terms"]
+           "axis_terms", "for_axis"]
+
+
+def for_axis(text: str, kind: str) -> str:
+    """A design's or an analysis's text in the words of the axis's kind: for an
+    elevation axis the friction body is the structure on its bearings, so the azimuth's
+    wheel (and its rate) reads as the bearing, its azimuth rate as the elevation rate.
+
+    Parameters
+    ----------
+    text : str
+        The text, written for an azimuth axis.
+    kind : str
+        ``"azimuth"`` (returned as it is) or ``"elevation"``.
+    """
+    if kind != "elevation":
+        return text
+    for old, new in (("wheels", "bearings"), ("wheel", "bearing"), ("Wheel", "Bearing"),
+                     ("azimuth rate", "elevation rate")):
+        text = text.replace(old, new)
+    return text
 
 
 def axis_terms(kind: str) -> dict:

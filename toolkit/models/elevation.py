@@ -478,6 +478,24 @@ class ElevationModel(TelescopeModel):
         return ElevationModel(params, name=self.name, path=self.path,
                               description=self.description)
 
+    #: the azimuth model's names of the friction body's geometry, answered by
+    #: :meth:`value` with this kind's: the friction laws built from a model
+    #: (:func:`toolkit.friction.laws.stribeck_gbt_like`, ``lugre_gbt_like``) read the
+    #: contact radius and the inertia that carries the friction by those names
+    FRICTION_BODY = MappingProxyType({"wheel_radius": "bearing_radius",
+                                      "wheel_inertia": "elevation_inertia"})
+
+    def value(self, name: str):
+        """The SI value of parameter ``name`` (``wheel_radius`` and ``wheel_inertia``
+        answer with the bearing radius and the elevation inertia, :data:`FRICTION_BODY`).
+
+        Parameters
+        ----------
+        name : str
+            The parameter's name, a key of ``params``.
+        """
+        return super().value(self.FRICTION_BODY.get(name, name))
+
     def parameter_rows(self, *, servo: bool = False) -> list[dict]:
         """One dict per parameter (see :meth:`TelescopeModel.parameter_rows`); the
         servo's keys are not modelled for this kind and never listed.
