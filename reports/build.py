@@ -405,6 +405,7 @@ def _main_typ(ctx, bodies: list, missing: list) -> str:
         draft = ("Quick build (shortened runs and sweeps, --quick): numbers are not for "
                  "design.")
     meta = [esc(x) for x in _meta(ctx)]
+    bodies = _in_axis_words(ctx, bodies)
     main = (
         '#import "template.typ": report, keybox\n'
         f'#show: report.with(title: [Dither design for low-rate tracking], '
@@ -414,6 +415,34 @@ def _main_typ(ctx, bodies: list, missing: list) -> str:
         f'mark: "{"INCOMPLETE" if missing else "QUICK BUILD"}")\n\n'
         + "\n".join(bodies))
     return main
+
+
+#: for an elevation axis, the words of the sections written for an azimuth's wheels
+#: (the friction body of an elevation axis is its structure on the bearings)
+_ELEVATION_WORDS = (("wheels", "bearings"), ("Wheels", "Bearings"), ("wheel", "bearing"),
+                    ("Wheel", "Bearing"), ("azimuth rate", "elevation rate"))
+
+
+def _in_axis_words(ctx, bodies: list) -> list:
+    """The sections in the words of the model's axis: unchanged for an azimuth; for an
+    elevation axis every section, but for the errata of the paper (on its own azimuth
+    axis), reads bearing for wheel."""
+    try:
+        if ctx.axis != "elevation":
+            return bodies
+    except ReportError:  # no model: the sections say so already
+        return bodies
+    errata = "= Errata, assumptions and reproducibility\n"
+    out = []
+    for body in bodies:
+        kept = ""
+        if body.startswith(errata):  # the paper's errata as they are; the rest is ours
+            kept, sep, body = body.partition("*Assumptions.*")
+            kept += sep
+        for old, new in _ELEVATION_WORDS:
+            body = body.replace(old, new)
+        out.append(kept + body)
+    return out
 
 
 def _typeset(work: Path, out: Path, stem: str, figdir: Path, target: Path,
@@ -450,7 +479,11 @@ def _subtitle(ctx) -> str:
             "built-in GBT model" if ctx.opts.config is None else Path(ctx.opts.config).name)
     except ReportError:
         name = "model not available"
-    return f"{name}, azimuth tracking at {ctx.rate / MDEG:.3g} mdeg/s"
+    try:
+        axis = ctx.axis
+    except ReportError:
+        axis = "azimuth"
+    return f"{name}, {axis} tracking at {ctx.rate / MDEG:.3g} mdeg/s"
 
 
 def _meta(ctx) -> list[str]:

@@ -140,6 +140,11 @@ class Context:
         return value
 
     # -- the model ---------------------------------------------------------------------
+    @property
+    def axis(self) -> str:
+        """The model's axis kind, ``"azimuth"`` or ``"elevation"``, for the text."""
+        return getattr(self.model, "kind", "azimuth")
+
     @cached_property
     def model(self):
         if self.opts.config is None:

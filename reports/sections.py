@@ -127,7 +127,7 @@ def model(ctx) -> Section:
     mrows = [
         ["rate loop (motor tachometer, PI)", _gm(mg.rate_gain_margin),
          num(mg.rate_phase_margin, "deg"), num(mg.rate_crossover, "Hz")],
-        ["position loop (azimuth encoder, PI)", _gm(mg.position_gain_margin),
+        [f"position loop ({ctx.axis} encoder, PI)", _gm(mg.position_gain_margin),
          num(mg.position_phase_margin, "deg"), num(mg.position_crossover, "Hz")],
     ]
     mtab = table(["loop", "gain margin", "phase margin", "crossover"], mrows,
@@ -143,6 +143,9 @@ def model(ctx) -> Section:
         f"{n_cal} calibrated so that the reference simulator reproduces the paper's headline "
         "numbers" if ctx.paper_case else
         f"{n_cal} calibrated (each to the target named in its row)")
+    if ctx.axis == "elevation":
+        return _elevation_model(ctx, counts=counts, calibrated=calibrated_text,
+                                dithered_step=dithered_step, tables=(mtab, tab))
     body = f"""
 The model is the azimuth axis of a wheel-and-track telescope as one continuous
 state-space system with {nstates} states: the structure in modal coordinates, the drives
@@ -158,6 +161,39 @@ and {calibrated_text} (@tab-params). The total friction at the wheels is
 $T_c$ = {num(fr.Tc, 'N m', digits=4)} and $T_s$ = {num(fr.Ts, 'N m', digits=4)}, with the
 band $v_c$ = {fmt_rate(fr.vc)} of wheel rate; one wheel rate is
 {num(getattr(m, 'wheel_ratio', float('nan')), digits=4)} times the azimuth rate.
+
+The linear loop is stable: every closed-loop pole lies in the left half-plane, the
+smallest damping ratio is {num(mg.min_damping, digits=3)} (@tab-margins).
+
+{mtab}
+
+{tab}
+"""
+    return Section("The model", body)
+
+
+def _elevation_model(ctx, *, counts, calibrated, dithered_step, tables) -> Section:
+    """Section 2 for an elevation axis (:mod:`toolkit.models.elevation`)."""
+    m, (mtab, tab) = ctx.model, tables
+    fr, mg = m.friction, m.margins()
+    body = f"""
+The model is the elevation axis of a telescope as one continuous state-space system with
+{m.plant.nstates} states: the tipping structure on its elevation bearings, which carry the
+friction, with its elevation modes in modal coordinates; {m.drives} drives (motors and
+gearboxes) whose pinions mesh with the bull gear through their stiffness; the gravity
+unbalance, linearised about the operating elevation; a PI rate loop on the motor
+tachometers into whose command the dither is added, and a PI position loop on the
+elevation encoder with rate feed-forward. The friction law reads the bearing rate, the
+elevation rate of the structure. The simulator discretises the system exactly (zero-order
+hold) at {fmt_ms(ctx.dt)} without dither{dithered_step}.
+
+Of its {len(m.params)} parameters, {plural(counts.get('published', 0), 'is', 'are')}
+published, {counts.get('measured', 0)} measured, {counts.get('assumed', 0)} assumed (with
+the reason) and {calibrated} (@tab-params). The total friction at the bearings is
+$T_c$ = {num(fr.Tc, 'N m', digits=4)} and $T_s$ = {num(fr.Ts, 'N m', digits=4)}, with the
+band $v_c$ = {fmt_rate(fr.vc)} of elevation rate. The gravity unbalance loads each pinion
+with {num(m.gravity_bias, 'N m', digits=4)} on one flank at the operating elevation; its
+gradient is a negative stiffness of {num(m.gravity_stiffness, 'N m/rad', digits=4)}.
 
 The linear loop is stable: every closed-loop pole lies in the left half-plane, the
 smallest damping ratio is {num(mg.min_damping, digits=3)} (@tab-margins).

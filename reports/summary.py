@@ -53,7 +53,7 @@ def _summary_infeasible(ctx) -> Section:
     t0, t1 = ctx.window
     body = f"""
 #keybox[
-*Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
+*Axis:* {ctx.axis} of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Without dither* the axis *{moves(off)}* in the reference simulation: over
 {t0:g}-{t1:g} s the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} and the
 wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time. {_exact_says(ctx)} \\
@@ -90,7 +90,7 @@ def _summary_not_needed(ctx) -> Section:
                   f"{esc(display_units(d.reason))} (section 6).")
     body = f"""
 #keybox[
-*Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
+*Axis:* {ctx.axis} of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Verdict: no dither needed: do not dither at this rate.* Without dither the axis
 *moves continuously* in the reference simulation: over {t0:g}-{t1:g} s the wheels are
 stuck {100 * off['stuck_fraction']:.0f} % of the time{_longest(off)} and the maximum
@@ -294,11 +294,11 @@ def _keybox(ctx, verdict: str, off, on) -> str:
         on["max_stuck_time"], ctx.dither_dt(ctx.chosen_dither), rel_tol=1e-6) else "")
     return f"""
 #keybox[
-*Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
+*Axis:* {ctx.axis} of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Verdict:* {verdict} \\
 *Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
 {num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*
-({num(d.amplitude, 'rad/s', digits=4)} peak), added to the azimuth rate command. \\
+({num(d.amplitude, 'rad/s', digits=4)} peak), added to the {ctx.axis} rate command. \\
 *Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s falls from
 {mdeg(off['max_xel'])} to {fmt_udeg(on['max_xel'])} ({fmt_ratio(off['max_xel'], on['max_xel'])}),
 the maximum elevation error from {mdeg(off['max_el'])} to {fmt_udeg(on['max_el'])}
@@ -403,12 +403,12 @@ def _summary_own_axis(ctx) -> Section:
                 label="tab-summary", columns="(2fr, 1fr, 1fr, 0.8fr)")
     body = f"""
 #keybox[
-*Axis:* azimuth of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
+*Axis:* {ctx.axis} of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Without dither* the axis *{moves(off)}* in the reference simulation (wheels stuck
 {100 * off['stuck_fraction']:.0f} % of {t0:g}-{t1:g} s). {_exact_says(ctx)} \\
 *Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
 {num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*,
-added to the azimuth rate command; {_binding(d)}. \\
+added to the {ctx.axis} rate command; {_binding(d)}. \\
 *Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s is {mdeg(off['max_xel'])}
 without and {fmt_udeg(on['max_xel'])} with the dither; the longest stuck stretch with it is
 {num(on['max_stuck_time'] * 1e3, 'ms')}.

@@ -363,7 +363,9 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
         cons.append(Constraint(
             "drive", float(one.amplitudes[col]), st.max_amplitude, "<=",
             bool(m["drive"][row, col]),
-            "commanded dither amplitude (rad/s, azimuth rate) against the largest the "
+            f"commanded dither amplitude (rad/s, "
+            f"{'elevation' if pred.loop.error_output == 'elevation_error' else 'azimuth'} "
+            f"rate) against the largest the "
             "drives are asked to add to the rate command (max_amplitude)", "rad/s"))
     if "sampling" in m:
         cons.append(Constraint(
