@@ -172,3 +172,14 @@ def test_an_azimuth_file_may_say_its_kind(tmp_path):
     p = tmp_path / "az.toml"
     p.write_text('name = "GBT-like azimuth"\nkind = "azimuth"\nbase = "gbt"\n[parameters]\n')
     assert np.array_equal(load_axis(p)._A, gbt()._A)
+
+
+def test_the_example_file_states_what_its_numbers_give():
+    # the reasons in data/elevation100.toml quote the drive's locked mode and motor speed
+    m = elevation100()
+    locked = math.sqrt(m.stiffnesses["gear"] / m.inertias["motor"]) / (2 * math.pi)
+    assert f"{locked:.1f} Hz" == "4.0 Hz" and "at 4.0 Hz" in m.params["gear_stiffness"].note
+    rpm = math.radians(18.0 / 60.0) * m.value("gear_ratio") * m.pinion_ratio * 60 / (2 * math.pi)
+    assert rpm == pytest.approx(900.0, rel=1e-12) and "900 rpm" in m.params["gear_ratio"].note
+    # 3e6 kg at a 26 m radius of gyration, within 2 %
+    assert m.value("elevation_inertia") == pytest.approx(3.0e6 * 26.0**2, rel=0.02)
