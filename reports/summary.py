@@ -401,6 +401,9 @@ def _summary_own_axis(ctx) -> Section:
                          f"from rest at {fmt_rate(ctx.rate)} (steps {fmt_ms(ctx.dt)} without "
                          f"dither, {fmt_ms(ctx.dither_dt(ctx.chosen_dither))} with it)."),
                 label="tab-summary", columns="(2fr, 1fr, 1fr, 0.8fr)")
+    # the axis's own error first: cross-elevation for an azimuth, elevation for an
+    # elevation axis
+    err = ("max_el", "elevation") if ctx.axis == "elevation" else ("max_xel", "cross-elevation")
     body = f"""
 #keybox[
 *Axis:* {ctx.axis} of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
@@ -409,8 +412,8 @@ def _summary_own_axis(ctx) -> Section:
 *Chosen dither* (linear analysis, no simulation sweep): *{esc(d.waveform)}, amplitude
 {num(d.amplitude, 'deg/s', factor=DEG, digits=4)}, frequency {num(d.frequency, 'Hz', digits=4)}*,
 added to the {ctx.axis} rate command; {_binding(d)}. \\
-*Result:* the maximum cross-elevation error over {t0:g}-{t1:g} s is {mdeg(off['max_xel'])}
-without and {fmt_udeg(on['max_xel'])} with the dither; the longest stuck stretch with it is
+*Result:* the maximum {err[1]} error over {t0:g}-{t1:g} s is {mdeg(off[err[0]])}
+without and {fmt_udeg(on[err[0]])} with the dither; the longest stuck stretch with it is
 {num(on['max_stuck_time'] * 1e3, 'ms')}.
 ]
 
