@@ -134,7 +134,8 @@ def gaussian_design(predictor: DitherPredictor, *, scale: float) -> DitherDesign
     return DitherDesign(
         feasible=True, reason="equivalent-gain prediction of a held Gaussian dither",
         amplitude=float(A), frequency=float(f_h), waveform="gaussian", rate=predictor.rate,
-        predicted_cross_elevation_error=res.get("cross_elevation_error"),
+        predicted_cross_elevation_error=(None if res.get("cross_elevation_error") is None
+                                         else float(res["cross_elevation_error"])),
         predicted_elevation_error=res.get("elevation_error"), wheel_amplitude=sig_w,
         dither_leakage=None, harmonic_leakage=None, residual=None, **predictor.recorded())
 
