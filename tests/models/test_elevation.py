@@ -183,3 +183,22 @@ def test_the_example_file_states_what_its_numbers_give():
     assert rpm == pytest.approx(900.0, rel=1e-12) and "900 rpm" in m.params["gear_ratio"].note
     # 3e6 kg at a 26 m radius of gyration, within 2 %
     assert m.value("elevation_inertia") == pytest.approx(3.0e6 * 26.0**2, rel=0.02)
+
+
+def test_exact_limit_cycle_matches_the_reference_simulation():
+    # the exact stick-slip orbit of the built-in example at 0.03 mdeg/s against the
+    # reference simulator's settled cycle at 1 ms: the period to within one step, the
+    # p-p elevation error to 0.2 % (measured: the stick onsets 6.288 s apart against
+    # 6.2877 s, p-p 5e-4 apart, both the step's resolution)
+    m = elevation100()
+    rate = 0.03 * MDEG
+    lc = predict_limit_cycle(m, rate=rate)
+    res = m.track(rate, duration=55.0)  # settled from 30 s on (multiplier 0.156)
+    t, stuck = np.asarray(res.t), np.asarray(res.stuck)
+    onsets = t[1:][stuck[1:] & ~stuck[:-1] & (t[1:] > 30.0)]
+    assert len(onsets) >= 3
+    assert np.all(np.abs(np.diff(onsets) - lc.period) <= 1.5e-3)
+    pp = res.peak_to_peak("elevation_error", 30.0, 55.0)
+    assert pp == pytest.approx(lc.peak_to_peak["elevation_error"], rel=2e-3)
+    # the elevation error is the axis's: the cross-coupling is far smaller
+    assert lc.peak_to_peak["cross_elevation_error"] < 0.01 * lc.peak_to_peak["elevation_error"]
