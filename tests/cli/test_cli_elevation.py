@@ -32,7 +32,9 @@ def test_template_kind_elevation_writes_a_file_that_checks(starter, capsys):
     assert "stable" in out
     assert "azimuth" not in out and "wheel" not in out
     status, out, _ = run_main(["config", "check", "--config", str(starter), "--json"], capsys)
-    assert json.loads(out)["kind"] == "elevation"
+    data = json.loads(out)
+    assert data["kind"] == "elevation" and data["pinion_ratio"] == 60.0
+    assert data["units"]["gravity_bias_per_drive"] == "N m"
 
 
 def test_limit_cycle_names_the_elevation_error_first(starter, capsys):

@@ -158,8 +158,13 @@ def cmd_config_check(args) -> int:
             "wheel_ratio": model.wheel_ratio, "coulomb_torque_total": model.friction.Tc,
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
             "stiction_torque_per_drive": ts, "controller": model.controller,
-            "delay_samples": model.delay_samples, "margins": m},
-            {"value": "the unit of each row", "margins.*_gain_margin": "1",  # as before
+            "delay_samples": model.delay_samples, "margins": m,
+            **({"pinion_ratio": model.pinion_ratio, "gravity_bias_per_drive":
+                model.gravity_bias, "gravity_stiffness": model.gravity_stiffness}
+               if getattr(model, "kind", "azimuth") == "elevation" else {})},
+            {"value": "the unit of each row", "pinion_ratio": "1",
+             "gravity_bias_per_drive": "N m", "gravity_stiffness": "N m/rad",
+             "margins.*_gain_margin": "1",  # as before
              "margins.*_phase_margin": "deg", "margins.*_crossover": "Hz",
              "margins.poles": "rad/s", "margins.unstable_poles": "rad/s",
              "margins.min_damping": "1", "delay_samples": "1 (controller samples)"})

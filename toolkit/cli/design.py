@@ -168,7 +168,8 @@ def cmd_limit_cycle(args) -> int:
         if crit is not None:
             data["critical_rate"] = jsonable({k: getattr(crit, k) for k in (
                 "rate", "lower", "upper", "method", "sliding_stable", "reason")})
-        emit_json(data, {"frequency": "Hz", "omega": "rad/s", "amplitude": "rad/s (wheel)",
+        where = axis_terms(getattr(model, "kind", "azimuth"))["rate"].split()[0]
+        emit_json(data, {"frequency": "Hz", "omega": "rad/s", "amplitude": f"rad/s ({where})",
                          "peak_to_peak": "each output's own unit, by its name"})
         return 0
     _print_cycles(results, crit, args, kind=getattr(model, "kind", "azimuth"))
