@@ -83,8 +83,10 @@ def _summary_not_needed(ctx) -> Section:
     d = ctx.design
     off = window_stats(ctx.run_off, ctx)
     t0, t1 = ctx.window
-    small = (f"{mdeg(off['max_xel'])}" if not negligible(off["max_xel"]) else
-             f"{mdeg(off['max_xel'])} (numerically zero)")
+    # the axis's own error: cross-elevation for an azimuth, elevation for an elevation axis
+    err = ("max_el", "elevation") if ctx.axis == "elevation" else ("max_xel", "cross-elevation")
+    small = (f"{mdeg(off[err[0]])}" if not negligible(off[err[0]]) else
+             f"{mdeg(off[err[0]])} (numerically zero)")
     infeasible = ("" if ctx.feasible else
                   f" No dither would meet every constraint at this rate either: "
                   f"{esc(display_units(d.reason))} (section 6).")
@@ -94,7 +96,7 @@ def _summary_not_needed(ctx) -> Section:
 *Verdict: no dither needed: do not dither at this rate.* Without dither the axis
 *moves continuously* in the reference simulation: over {t0:g}-{t1:g} s the wheels are
 stuck {100 * off['stuck_fraction']:.0f} % of the time{_longest(off)} and the maximum
-cross-elevation error is {small}. {_exact_says(ctx)} \\
+{err[1]} error is {small}. {_exact_says(ctx)} \\
 A dither removes stick-slip; where there is none it only adds its own leakage to the
 pointing. This document therefore designs, runs and validates no dither.{infeasible}
 ]

@@ -38,3 +38,17 @@ def test_sections_read_bearing_for_wheel_but_the_errata_keep_the_paper(ctx):
                       "elevation rate")
     assert out[1] == ("= Errata, assumptions and reproducibility\n\nthe paper's wheel rate"
                       "\n\n*Assumptions.* the friction of all bearings")
+
+
+def test_summary_of_an_elevation_axis_that_slides_states_its_elevation_error(tmp_path):
+    from reports import summary
+    from tests.models.test_elevation import AXIS_40M_EL
+
+    path = tmp_path / "el40.toml"
+    path.write_text(AXIS_40M_EL)
+    ctx40 = Context(Options(config=path, out=tmp_path / "out", rate=0.02 * MDEG, quick=True),
+                    progress=lambda s: None)
+    assert not ctx40.needed  # the 40-m axis slides steadily at 0.02 mdeg/s
+    body = summary.summary(ctx40).body
+    assert "*Axis:* elevation of 40-m elevation" in body
+    assert "maximum\nelevation error is" in body and "cross-elevation" not in body
