@@ -259,7 +259,8 @@ $|T_d| > T_s$ the wheels break away and the friction falls at once to the Coulom
 $-T_c op("sgn") T_d$ (the continuous-time reading: eq. 1a read literally would hold $T_s$
 while the rate is still inside the band, which makes the result depend on $v_c$).
 """
-    return Section("Friction", body, {"fig2": figs.fig2_friction(fr)})
+    where = "bearing" if ctx.axis == "elevation" else "wheel"  # the rate the law reads
+    return Section("Friction", body, {"fig2": figs.fig2_friction(fr, coordinate=where)})
 
 
 def _stick_equations(stick) -> str:
