@@ -202,6 +202,11 @@ def test_documented_quantity_reads_as_pint_read_the_whole_text(key, text):
 
 @pytest.mark.parametrize("name", sorted(p.name for p in DATA.glob("*.toml")))
 def test_built_in_files_load(name):
+    from toolkit.models import elevation
+
+    if elevation.axis_kind(DATA / name) == "elevation":  # its own schema, no servo keys
+        assert set(elevation.from_toml(DATA / name).params) == set(elevation.ELEVATION_SCHEMA)
+        return
     _, params, _ = load(DATA / name)
     assert set(params) == set(FULL_SCHEMA)  # the servo's parameters too, at their defaults
 
