@@ -23,7 +23,46 @@ from toolkit.errors import StepWarning, UsageError
 __all__ = ["FIELD_UNITS", "VERBOSE", "jsonable", "json_units", "emit_json", "angle_unit",
            "output_bytes", "size_text",
            "units_option", "fmt", "writing", "atomic_save_npz", "atomic_save_csv",
-           "save_figure", "step_notes", "progress", "one_line", "error", "quiet_logs"]
+           "save_figure", "step_notes", "progress", "one_line", "error", "quiet_logs",
+           "axis_terms", "for_axis"]
+
+
+def for_axis(text: str, kind: str) -> str:
+    """A design's or an analysis's text in the words of the axis's kind: for an
+    elevation axis the friction body is the structure on its bearings, so the azimuth's
+    wheel (and its rate) reads as the bearing, its azimuth rate as the elevation rate.
+
+    Parameters
+    ----------
+    text : str
+        The text, written for an azimuth axis.
+    kind : str
+        ``"azimuth"`` (returned as it is) or ``"elevation"``.
+    """
+    if kind != "elevation":
+        return text
+    for old, new in (("wheels", "bearings"), ("wheel", "bearing"), ("Wheel", "Bearing"),
+                     ("azimuth rate", "elevation rate")):
+        text = text.replace(old, new)
+    return text
+
+
+def axis_terms(kind: str) -> dict:
+    """The words of an axis's kind in the commands' text: the axis, its error output
+    first and the other pointing error, where the friction acts and what it reads.
+
+    Parameters
+    ----------
+    kind : str
+        ``"azimuth"`` or ``"elevation"`` (a model's ``kind``; azimuth when it has none).
+    """
+    if kind == "elevation":
+        return {"axis": "elevation", "errors": (("elevation_error", "elevation"),
+                                                ("cross_elevation_error", "cross-elevation")),
+                "rate": "bearing rate", "friction": "all bearings"}
+    return {"axis": "azimuth", "errors": (("cross_elevation_error", "cross-elevation"),
+                                          ("elevation_error", "elevation")),
+            "rate": "wheel rate", "friction": "all wheels"}
 
 
 def one_line(exc: BaseException) -> str:

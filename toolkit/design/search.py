@@ -69,8 +69,7 @@ def gaussian_design(predictor: DitherPredictor, *, scale: float) -> DitherDesign
     periodic_design : the same for a periodic waveform.
     """
     loop, Tc = predictor.loop, predictor.Tc
-    outs = ["velocity"] + [o for o in ("cross_elevation_error", "elevation_error")
-                           if o in loop.outputs]
+    outs = ["velocity"] + loop.pointing_outputs()  # the error output first
     freqs = predictor.frequencies[::3]
     n_unit = -float(linear_gain(Tc, 1.0, waveform="gaussian"))  # N = n_unit / sigma_w
     pred = predictor.engine
@@ -123,7 +122,7 @@ def gaussian_design(predictor: DitherPredictor, *, scale: float) -> DitherDesign
                 res[name] = (math.sqrt(var) * crest
                              + start[name] * math.exp(
                                  decay * predictor.settings.transient_time))
-            xel = res["cross_elevation_error"]
+            xel = res[outs[1]]
             if best is None or xel < best[0]:
                 best = (xel, float(A), float(f_h), float(sig_w), res)
     if best is None:
@@ -137,7 +136,8 @@ def gaussian_design(predictor: DitherPredictor, *, scale: float) -> DitherDesign
     return DitherDesign(
         feasible=True, reason="equivalent-gain prediction of a held Gaussian dither",
         amplitude=float(A), frequency=float(f_h), waveform="gaussian", rate=predictor.rate,
-        predicted_cross_elevation_error=float(xel),
+        predicted_cross_elevation_error=(None if res.get("cross_elevation_error") is None
+                                         else float(res["cross_elevation_error"])),
         predicted_elevation_error=res.get("elevation_error"), wheel_amplitude=sig_w,
         dither_leakage=None, harmonic_leakage=None, residual=None, **predictor.recorded())
 
@@ -180,7 +180,7 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
     feas = grid.feasible
     if not np.any(feas):
         return infeasible_design(predictor, grid)
-    score = np.where(feas, _objective(grid, predictor.settings), np.inf)
+    score = np.where(feas, _objective(grid, predictor.settings, predictor.loop), np.inf)
     i_f, i_a = _pick(score, amps)
     f0 = float(freqs[i_f])
     d0 = float(amps[i_a])
@@ -192,14 +192,15 @@ def periodic_design(predictor: DitherPredictor) -> DitherDesign:
         fine = np.geomspace(lo, hi, 101)
         at_f0 = predictor.at_frequencies([f0])  # one frequency's responses for both
         g1 = at_f0.evaluate(fine, feasible_only=True)
-        s1 = np.where(g1.feasible, _objective(g1, predictor.settings), np.inf)
+        s1 = np.where(g1.feasible, _objective(g1, predictor.settings, predictor.loop), np.inf)
         if np.isfinite(s1.min()):
             d0 = float(fine[_pick(s1, fine)[1]])
         one, row = at_f0.evaluate(np.array([d0])), 0
     else:
         one, row = predictor.evaluate([d0]), i_f
         at_f0 = predictor.at_frequencies([f0])
-    head = (f"minimum predicted cross-elevation error over "
+    what = predictor.loop.error_output.removesuffix("_error").replace("_", "-")
+    head = (f"minimum predicted {what} error over "
             f"{counted(freqs.size, 'frequency', plural='frequencies')} x "
             f"{counted(amps.size, 'amplitude')}")
     return chosen_design(predictor, at_f0, one, row, d0=d0, f0=f0, head=head, bounds=bounds)
@@ -279,10 +280,11 @@ def quench_amplitude(predictor: DitherPredictor) -> float | None:
     return q if np.isfinite(q) else None
 
 
-def _objective(grid: Evaluation, settings) -> np.ndarray:
-    """What the search minimises: the predicted maximum cross-elevation error with its
-    start-up remainder weighted by ``settings.transient_weight``."""
-    return (np.asarray(grid.cross_elevation_error)
+def _objective(grid: Evaluation, settings, loop) -> np.ndarray:
+    """What the search minimises: the predicted maximum of the loop's error output
+    (cross-elevation for an azimuth axis) with its start-up remainder weighted by
+    ``settings.transient_weight``."""
+    return (np.asarray(getattr(grid, loop.error_output))
             + (settings.transient_weight - 1.0) * np.asarray(grid.transient))
 
 
@@ -380,7 +382,7 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
         f"be stable; its start-up remainder, {float(one.transient[row, col]):.3g} rad at "
         f"most from {st.transient_time:g} s on ("
         + ("the averaged loop's step response from rest" if st.transient_model == "averaged"
-           else f"the stuck start's {pred.start_error.get('cross_elevation_error', 0):.3g}"
+           else f"the stuck start's {pred.start_error.get(pred.loop.error_output, 0):.3g}"
                 f" rad decayed with the slowest pole") +
         "), is part of the prediction. Too small a dither "
         "makes k so large that it slows or destabilises the position loop", "1/s"))
@@ -395,7 +397,9 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
         cons.append(Constraint(
             "drive", float(one.amplitudes[col]), st.max_amplitude, "<=",
             bool(m["drive"][row, col]),
-            "commanded dither amplitude (rad/s, azimuth rate) against the largest the "
+            f"commanded dither amplitude (rad/s, "
+            f"{'elevation' if pred.loop.error_output == 'elevation_error' else 'azimuth'} "
+            f"rate) against the largest the "
             "drives are asked to add to the rate command (max_amplitude)", "rad/s"))
     if "sampling" in m and pred.sampling_rule == "held":
         cons.append(held.constraint(pred, f0, bool(m["sampling"][row, col])))
