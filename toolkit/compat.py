@@ -46,7 +46,8 @@ MOVED = {
 #: old module path -> {name: the module that holds it now}, for the names that did not
 #: move with their module
 LEFT = {
-    "toolkit.axisfile": {"template": "toolkit.models.telescope"},
+    "toolkit.axisfile": {"template": "toolkit.models.starter"},
+    "toolkit.telescope": {"template": "toolkit.models.starter"},
     "toolkit.protocol": {"ramp_study": "toolkit.studies.ramp",
                          "RampStudy": "toolkit.studies.ramp"},
     "toolkit.resources": {"check_model_memory": "toolkit.models.size",

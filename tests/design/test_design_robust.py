@@ -179,7 +179,7 @@ def test_the_file_s_range_reaches_the_command_line_and_its_json(tmp_path, capsys
 
 def test_the_design_document_has_a_table_of_the_cases():
     """The design section's lines of the worst case: one row per case."""
-    from reports.sections import _robust_design
+    from reports.robust import robust_design as _robust_design
 
     _, d = _design("64m-250Hz", friction_range=PAPER)
     text = _robust_design(d)

@@ -9,7 +9,8 @@ import pytest
 
 from toolkit.core.units import DEG, MDEG
 from toolkit.models.schema import GBT_TOML, SCHEMA, needs_unit
-from toolkit.models.telescope import from_toml, gbt, template
+from toolkit.models.starter import template
+from toolkit.models.telescope import from_toml, gbt
 
 # exact definitions of the units used below (NIST SP 811)
 LB = 0.45359237  # kg

@@ -14,7 +14,8 @@ from toolkit.core.checks import ParameterError
 from toolkit.core.units import MDEG
 from toolkit.models.ranges import friction_at, friction_ranges
 from toolkit.models.schema import RANGED
-from toolkit.models.telescope import from_toml, template
+from toolkit.models.starter import template
+from toolkit.models.telescope import from_toml
 
 RANGE = 'mu = { min = 0.0012, max = 0.002 }\na = { min = 1.2, max = 1.3, value = 1.22 }\n'
 

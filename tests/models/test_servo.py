@@ -205,7 +205,7 @@ def test_config_check_and_template_show_the_servo_keys(tmp_path, capsys):
     what was written; ``dither config template`` documents each, and uncommented at the
     base's values they load as the base."""
     from toolkit.models.schema import SERVO_SCHEMA
-    from toolkit.models.telescope import template
+    from toolkit.models.starter import template
 
     text = AXIS_34M.replace('"100 Hz"', '"500 Hz"') + SAMPLED + (
         'computation_delay = { value = "1 sample", provenance = "measured", '

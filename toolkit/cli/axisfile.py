@@ -289,12 +289,12 @@ def cmd_config_template(args) -> int:
 
     See Also
     --------
-    toolkit.models.telescope.template : the text.
+    toolkit.models.starter.template : the text.
     cmd_config_check
     """
     # lazy: the model module only when the command runs
     from toolkit.models import elevation
-    from toolkit.models.telescope import template
+    from toolkit.models.starter import template
 
     text = elevation.template() if getattr(args, "kind", "azimuth") == "elevation" else template()
     if args.out is None:

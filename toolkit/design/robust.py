@@ -428,14 +428,14 @@ def _amplitudes(predictor, preds) -> np.ndarray:
     return np.geomspace(0.5 * lo, 30.0 * hi, 120)
 
 
-def _worst_of(grids, settings):
+def _worst_of(grids, settings, loop):
     """The feasible set (every case's) and the worst objective over the cases there."""
     feas = np.ones(grids[0].feasible.shape, dtype=bool)
     for g in grids:
         feas &= g.feasible
     score = np.full(feas.shape, -np.inf)
     for g in grids:
-        score = np.maximum(score, np.where(feas, _objective(g, settings), -np.inf))
+        score = np.maximum(score, np.where(feas, _objective(g, settings, loop), -np.inf))
     return feas, np.where(feas, score, np.inf)
 
 
@@ -445,7 +445,7 @@ def _search(predictor, preds):
     s = predictor.settings
     amps = _amplitudes(predictor, preds)
     grids = [p.evaluate(amps, feasible_only=True) for p in preds]
-    feas, score = _worst_of(grids, s)
+    feas, score = _worst_of(grids, s, predictor.loop)
     if not np.any(feas):
         return None
     i_f, i_a = _pick(score, amps)
@@ -455,7 +455,8 @@ def _search(predictor, preds):
     at = [p.at_frequencies([f0]) for p in preds]
     if s.amplitudes is None:
         fine = np.geomspace(amps[max(i_a - 1, 0)], amps[min(i_a + 1, amps.size - 1)], 101)
-        f_feas, f_score = _worst_of([p.evaluate(fine, feasible_only=True) for p in at], s)
+        f_feas, f_score = _worst_of([p.evaluate(fine, feasible_only=True) for p in at], s,
+                                    predictor.loop)
         if np.any(f_feas):
             d0 = float(fine[_pick(f_score, fine)[1]])
     one = at[0].evaluate(np.array([d0]))
@@ -474,7 +475,7 @@ def _case(case, at_f0: DitherPredictor, d0: float) -> FrictionCase:
     return FrictionCase(
         label=label, kind=kind, values=values, Tc=at_f0.Tc, Ts=at_f0.Ts,
         predicted_cross_elevation_error=float(one.cross_elevation_error[0, 0]),
-        objective=float(_objective(one, at_f0.settings)[0, 0]),
+        objective=float(_objective(one, at_f0.settings, at_f0.loop)[0, 0]),
         quench_amplitude=q, quench_margin=None if q is None else d0 / q,
         satisfied=all(c.satisfied for c in cons),
         failed=tuple(c.name for c in cons if not c.satisfied),
@@ -509,7 +510,7 @@ def _scan(model_or_plant, predictor, at_nominal: DitherPredictor, d0: float,
         quench[idx] = math.inf if q is None else q
         points.append({"label": label, "values": vals, "law": law,
                        "error": float(one.cross_elevation_error[0, 0]),
-                       "objective": float(_objective(one, p.settings)[0, 0]),
+                       "objective": float(_objective(one, p.settings, p.loop)[0, 0]),
                        "ok": bool(one.feasible[0, 0])})
     monotone = True
     for idx, q in quench.items():

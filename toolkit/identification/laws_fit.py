@@ -415,6 +415,95 @@ def _start(model, kind, karnopp, initial):
     return p
 
 
+def _fit(rp, x0, names, logs, horizon, max_evaluations):
+    """The search of :func:`identify_law` on growing horizons; ``(x, steps, free)``."""
+    # a grid of vs over two decades and Tc from 30 % below to 10 % above the Karnopp
+    # fit's on the first horizon (Ts and the rest held), the best kept; then
+    # Levenberg-Marquardt on horizons doubled up to the whole logs
+    j_vs, j_tc = names.index("vs"), names.index("Tc")
+    longest = max(lg.duration for lg in logs)
+    hz = min(horizon, longest)
+    grid = [x0 + np.eye(x0.size)[j_vs] * dv + np.eye(x0.size)[j_tc] * dc
+            for dv in np.log(10.0) * np.linspace(-1, 1, 9)
+            for dc in np.linspace(-0.3, 0.1, 9)]
+    costs = [float(r @ r) for r, _ in rp.run(grid, hz)]
+    x = _feasible(grid[int(np.argmin(costs))], names)
+    h = _steps(names)
+    free = list(range(x.size))
+    while True:
+        full = hz >= longest
+        x = _levenberg_marquardt(rp, x, free, h, names, horizon=None if full else hz,
+                                 iterations=max_evaluations if full else 4)
+        if full:
+            break
+        hz = min(2.0 * hz, longest)
+    return x, h, free
+
+
+def _errors(rp, x, free, h, reps, *, segments, bootstrap, seed):
+    """The Jacobian, the excited parameters and their standard errors (Jacobian with the
+    effective sample count, and a bootstrap over log segments) of :func:`identify_law`."""
+    from toolkit.identification.fit import _blocks, _bootstrap  # same floor
+
+    r, J = _jacobian(rp, x, free, h)
+    norms = np.linalg.norm(J, axis=0)
+    excited = [bool(norms[j] >= 1.0) for j in free]
+    tau = autocorrelation_time(r, reps)
+    blocks = _blocks(reps, segments)
+    cov = boot = se_j = se_b = None
+    rng = np.random.default_rng(seed)
+    # drop what is not excited, then what the bootstrap cannot place, and refit errors
+    for _ in range(x.size):
+        sel = [j for j in free if excited[j]]
+        if not sel:
+            break
+        Js = J[:, sel]
+        s2 = float(r @ r) / max(r.size - len(sel), 1)  # per degree of freedom
+        cov = tau * s2 * np.linalg.pinv(Js.T @ Js)  # the effective sample count n / tau
+        boot = _bootstrap(Js, r, blocks, bootstrap, rng)
+        se_b = np.std(boot, axis=0)
+        se_j = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        bad = [sel[k] for k in range(len(sel)) if max(se_j[k], se_b[k]) > 1.0
+               and rp.names[sel[k]] != "sigma2"]
+        if not bad:
+            break
+        for j in bad:
+            excited[j] = False
+    sel = [j for j in free if excited[j]]
+    return r, J, norms, sel, tau, cov, boot, se_j, se_b
+
+
+def _levels(model, params, identified, sel, names, cov, boot, se_j, se_b) -> dict:
+    """The axis file's ``mu`` and ``a`` from the fitted Tc and Ts, with their 95 %
+    intervals and standard errors; {} when either is not identified."""
+    levels = {}
+    if identified["Tc"] and identified["Ts"]:
+        rn = model.value("wheel_radius") * model.normal_force
+        mu, a = params["Tc"] / rn, params["Ts"] / params["Tc"]
+        its, itc = sel.index(names.index("Ts")), sel.index(names.index("Tc"))
+        d = np.zeros(len(sel))
+        d[its], d[itc] = 1.0, -1.0  # ln a = ln Ts - ln Tc
+        se_a = max(math.sqrt(max(float(d @ cov @ d), 0.0)), float(np.std(boot @ d)))
+        se_mu = max(se_j[itc], se_b[itc])
+        levels = {"mu": (mu, (mu * math.exp(-_Z95 * se_mu), mu * math.exp(_Z95 * se_mu)),
+                         float(se_mu)),
+                  "a": (a, (max(a * math.exp(-_Z95 * se_a), 1.0), a * math.exp(_Z95 * se_a)),
+                        float(se_a))}
+    return levels
+
+
+def _correlation(cov, sel, names) -> dict:
+    """The correlation of each pair of identified parameters, from their covariance."""
+    corr = {}
+    if sel:
+        d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+        c = cov / np.outer(d, d)
+        for a_ in range(len(sel)):
+            for b_ in range(a_ + 1, len(sel)):
+                corr[(names[sel[a_]], names[sel[b_]])] = float(c[a_, b_])
+    return corr
+
+
 @keywords
 def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
                  karnopp=None, initial: dict | None = None, horizon: float = 4.0,
@@ -462,7 +551,7 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
     ParameterError
         No logs, a bad option, an ``initial`` that is not a parameter of the law.
     """
-    from toolkit.identification.fit import _blocks, _bootstrap, identify  # same floor
+    from toolkit.identification.fit import identify  # same floor
 
     check.choice("law", law, tuple(LAW_PARAMETERS))
     logs = tuple(logs) if isinstance(logs, list | tuple) else (logs,)
@@ -488,26 +577,7 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
     rp = _Replayer(model, reps, law, names, fixed, vref, workers)
     x0 = np.array([p0[k] * vref / p0["Tc"] if k == "sigma2" else math.log(p0[k])
                    for k in names])
-    # a grid of vs over two decades and Tc from 30 % below to 10 % above the Karnopp
-    # fit's on the first horizon (Ts and the rest held), the best kept; then
-    # Levenberg-Marquardt on horizons doubled up to the whole logs
-    j_vs, j_tc = names.index("vs"), names.index("Tc")
-    longest = max(lg.duration for lg in logs)
-    hz = min(horizon, longest)
-    grid = [x0 + np.eye(x0.size)[j_vs] * dv + np.eye(x0.size)[j_tc] * dc
-            for dv in np.log(10.0) * np.linspace(-1, 1, 9)
-            for dc in np.linspace(-0.3, 0.1, 9)]
-    costs = [float(r @ r) for r, _ in rp.run(grid, hz)]
-    x = _feasible(grid[int(np.argmin(costs))], names)
-    h = _steps(names)
-    free = list(range(x.size))
-    while True:
-        full = hz >= longest
-        x = _levenberg_marquardt(rp, x, free, h, names, horizon=None if full else hz,
-                                 iterations=max_evaluations if full else 4)
-        if full:
-            break
-        hz = min(2.0 * hz, longest)
+    x, h, free = _fit(rp, x0, names, logs, horizon, max_evaluations)
     # the replays at half the step: a fit whose replays move by more than the noise
     # when the step is halved describes the simulator's step, not the axis
     half = _Replayer(model, replays(model, logs, start=start, dt=reps[0].dt / 2), law,
@@ -516,31 +586,9 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
     rp.runs += half.runs
     if moved > 1.0:
         return _unconverged(model, logs, law, rp, x, reps, moved, start)
-    r, J = _jacobian(rp, x, free, h)
-    norms = np.linalg.norm(J, axis=0)
-    excited = [bool(norms[j] >= 1.0) for j in free]
-    tau = autocorrelation_time(r, reps)
+    r, J, norms, sel, tau, cov, boot, se_j, se_b = _errors(
+        rp, x, free, h, reps, segments=segments, bootstrap=bootstrap, seed=seed)
     notes: list[str] = []
-    blocks = _blocks(reps, segments)
-    rng = np.random.default_rng(seed)
-    # drop what is not excited, then what the bootstrap cannot place, and refit errors
-    for _ in range(x.size):
-        sel = [j for j in free if excited[j]]
-        if not sel:
-            break
-        Js = J[:, sel]
-        s2 = float(r @ r) / max(r.size - len(sel), 1)  # per degree of freedom
-        cov = tau * s2 * np.linalg.pinv(Js.T @ Js)  # the effective sample count n / tau
-        boot = _bootstrap(Js, r, blocks, bootstrap, rng)
-        se_b = np.std(boot, axis=0)
-        se_j = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-        bad = [sel[k] for k in range(len(sel)) if max(se_j[k], se_b[k]) > 1.0
-               and names[sel[k]] != "sigma2"]
-        if not bad:
-            break
-        for j in bad:
-            excited[j] = False
-    sel = [j for j in free if excited[j]]
     params = rp.params(x)
     values, intervals, errors, identified = {}, {}, {}, {}
     for j, k in enumerate(names):
@@ -564,13 +612,7 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
             lo, hi = val * math.exp(-_Z95 * se), val * math.exp(_Z95 * se)
         values[k], intervals[k] = val, (lo, hi)
         errors[k] = {"jacobian": float(se_j[m]), "bootstrap": float(se_b[m]), "tau": tau}
-    corr = {}
-    if sel:
-        d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
-        c = cov / np.outer(d, d)
-        for a_ in range(len(sel)):
-            for b_ in range(a_ + 1, len(sel)):
-                corr[(names[sel[a_]], names[sel[b_]])] = float(c[a_, b_])
+    corr = _correlation(cov, sel, names)
     residuals, traces = _traces(rp, x, reps)
     for lg, res in zip(logs, residuals, strict=True):
         worst = max(v["rms"] / v["noise"] for v in res.values())
@@ -579,26 +621,14 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
                          f"levels (rms); check the axis file's servo and the log's start")
     for n in notes:
         warnings.warn(n, IdentificationWarning, stacklevel=2)
-    mu = a = None
-    levels = {}
-    if identified["Tc"] and identified["Ts"]:
-        rn = model.value("wheel_radius") * model.normal_force
-        mu, a = params["Tc"] / rn, params["Ts"] / params["Tc"]
-        its, itc = sel.index(names.index("Ts")), sel.index(names.index("Tc"))
-        d = np.zeros(len(sel))
-        d[its], d[itc] = 1.0, -1.0  # ln a = ln Ts - ln Tc
-        se_a = max(math.sqrt(max(float(d @ cov @ d), 0.0)), float(np.std(boot @ d)))
-        se_mu = max(se_j[itc], se_b[itc])
-        levels = {"mu": (mu, (mu * math.exp(-_Z95 * se_mu), mu * math.exp(_Z95 * se_mu)),
-                         float(se_mu)),
-                  "a": (a, (max(a * math.exp(-_Z95 * se_a), 1.0), a * math.exp(_Z95 * se_a)),
-                        float(se_a))}
+    levels = _levels(model, params, identified, sel, names, cov, boot, se_j, se_b)
     return LawIdentification(model=model, logs=logs, kind=law, law=rp.law(x), values=values,
                              levels=levels, intervals=intervals, errors=errors,
                              correlation=corr,
                              identified=identified, notes=tuple(notes), residuals=residuals,
                              traces=traces, runs=rp.runs, dt=reps[0].dt, start=start,
-                             mu=mu, a=a)
+                             mu=levels["mu"][0] if levels else None,
+                             a=levels["a"][0] if levels else None)
 
 
 def _traces(rp, x, reps):

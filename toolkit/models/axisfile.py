@@ -109,12 +109,12 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
 )
 
 # COORDINATES, DESCRIPTIONS and PROVENANCES live in toolkit.models.schema and stay
-# importable from here; the starter file is toolkit.models.telescope.template.
+# importable from here; the starter file is toolkit.models.starter.template.
 __all__ = ["load", "builtin_path", "BUILTIN_BASES", "RANGE_TEMPLATE", "GENERAL",
            "format_value", "display_unit", "quantity_in_si", "MAX_FILE_BYTES", "MAX_DEPTH",
            "MAX_BASE_CHAIN", "MAX_MODES"]
 
-#: the lines of the starter axis file (:func:`toolkit.models.telescope.template`) on
+#: the lines of the starter axis file (:func:`toolkit.models.starter.template`) on
 #: the range form of the friction parameters
 RANGE_TEMPLATE = (
     "# The friction parameters mu, a and vc may be given as a range, with an",
@@ -623,7 +623,7 @@ def load(path) -> tuple[str, dict, str]:
     See Also
     --------
     toolkit.models.telescope.from_toml : the model of a file.
-    toolkit.models.telescope.template : a starter file.
+    toolkit.models.starter.template : a starter file.
     """
     return _load(path, (), frozenset())
 
