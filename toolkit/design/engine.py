@@ -30,6 +30,7 @@ from toolkit.friction import (
 )
 from toolkit.friction.dither import Dither
 from toolkit.linear.averaged import LinearLoop
+from toolkit.linear.rankone import RankOneLoops
 
 __all__ = ["HARMONICS", "N_PHASE", "PredictionEngine", "waveform_coefficients",
            "bracketed_roots"]
@@ -258,7 +259,12 @@ class PredictionEngine:
         memo = loop.memo.setdefault("slowest_decay", {})  # per gain, shared by predictors
         todo = [ki for ki in dict.fromkeys(k.tolist()) if ki not in memo]
         if todo and self._all_seen():
+            family = self._rank_one()
+
             def decay(ki):
+                mu = family.poles(ki)  # O(n^2) from one eigendecomposition, else dense
+                if mu is not None:
+                    return mu.real.max()
                 return np.linalg.eigvals(loop.A + ki * np.outer(Bf, Cv)).real.max()
         elif todo:
             Cw = loop.C[loop.watched_outputs()]
@@ -272,6 +278,15 @@ class PredictionEngine:
         if todo:
             memo.update(zip(todo, _map_eigen(decay, todo, loop.n), strict=True))
         return np.array([memo[ki] for ki in k.tolist()], dtype=float)
+
+    def _rank_one(self) -> RankOneLoops:
+        """The closed loops ``A + k B_f C_v`` from one eigendecomposition of the open
+        loop (:class:`toolkit.linear.rankone.RankOneLoops`), kept in ``loop.memo``."""
+        loop = self.loop
+        if "rank_one" not in loop.memo:
+            loop.memo["rank_one"] = RankOneLoops(loop.A, loop.B[:, loop.i_f],
+                                                 loop.C[loop.o_v])
+        return loop.memo["rank_one"]
 
     def _all_seen(self) -> bool:
         """Whether the watched outputs see every mode of the open loop clearly
@@ -325,8 +340,15 @@ class PredictionEngine:
         t = np.linspace(t0, t1, 101)
         bu = loop.B @ self.u
         Cw = loop.C[idx]
+        family = self._rank_one()
 
         def peak(ki):
+            mu = family.poles(ki) if family.usable else None
+            if mu is not None and mu.real.max() < 0.0:
+                # every mode stable: the same modal sum from the closed-form eigenvectors
+                cv, wx = family.modes(ki, mu, Cw, bu)
+                y = ((cv * wx[None, :]) / mu[None, :]) @ np.exp(mu[:, None] * t[None, :])
+                return np.abs(y.real).max(axis=1)
             Ab, (sc, _) = sla.matrix_balance(loop.A + ki * np.outer(Bf, Cv), permute=False,
                                              separate=True)
             lam, V = np.linalg.eig(Ab)

@@ -1,0 +1,141 @@
+"""Closed loops that are rank-one updates of one matrix: ``A + k b c^T`` for many gains k.
+
+Closing a scalar loop ``u = k y`` around ``(A, b, c)`` changes ``A`` by the rank-one
+matrix ``k b c^T``. A dense eigenvalue problem per gain costs O(n^3); here ``A`` is
+diagonalised once, ``A = V diag(lam) V^{-1}`` (O(n^3), once), and in its modal
+coordinates every closed loop is ``diag(lam) + k p q^T`` with ``p = V^{-1} b`` and
+``q = c V``. Its eigenvalues are the roots of the secular equation
+
+    ``f(s) = 1 - k sum_i r_i / (s - lam_i) = 0``,   ``r_i = p_i q_i``
+
+(``det(sI - A - k b c^T) = det(sI - A) f(s)``), found for all roots at once by the
+Aberth-Ehrlich iteration started from first-order perturbation of each pole, O(n) per
+root and iteration, each root kept as an offset from its own pole so that a root that
+hardly moves (a structural mode the loop barely excites) keeps its relative precision.
+The eigenvectors follow in closed form, ``(mu - diag(lam))^{-1} p`` (right) and
+``q^T (mu - diag(lam))^{-1}`` (left), so that the modal expansions of the closed loop's
+responses cost O(n) per mode too: O(n^2) per gain in all, memory O(n^2).
+
+The diagonalisation is refused (:attr:`RankOneLoops.usable` false; callers then use a
+dense eigenvalue problem per gain) when ``A`` is far from normal (eigenvector basis of
+1-norm condition above 1e8), has eigenvalues that nearly coincide, or when the iteration does
+not converge for a gain (:meth:`RankOneLoops.poles` returns None). Every root is also
+checked against the trace of the closed loop.
+
+The eigenvalues agree with those of the dense problem to about 1e-12 of the largest
+(``tests/linear/test_rankone.py`` compares both on lightly damped structural models and
+small example axes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolkit.core.signature import keywords
+
+__all__ = ["RankOneLoops"]
+
+#: largest condition number of the eigenvector basis of A accepted
+MAX_CONDITION = 1e8
+#: relative change of a root's offset at which it is converged
+_TOL = 1e-14
+_MAXITER = 100
+
+
+@keywords
+class RankOneLoops:
+    """The closed loops ``A + k b c^T`` from one eigendecomposition of ``A``.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        Real state matrix of the open loop.
+    b : (n,) array_like
+        Input column of the loop closed.
+    c : (n,) array_like
+        Output row of the loop closed.
+
+    Notes
+    -----
+    Assumption (checked): ``A`` is diagonalisable with a well-conditioned eigenvector basis
+    and distinct eigenvalues; otherwise :attr:`usable` is false.
+    """
+
+    def __init__(self, A, b, c):
+        A = np.asarray(A, dtype=float)
+        self.n = n = A.shape[0]
+        self.usable = False
+        if n < 2 or not np.all(np.isfinite(A)):
+            return
+        lam, V = np.linalg.eig(A)
+        try:
+            W = np.linalg.inv(V)
+        except np.linalg.LinAlgError:
+            return
+        cond = np.linalg.norm(V, 1) * np.linalg.norm(W, 1)  # the 1-norm condition, O(n^2)
+        gaps = np.abs(lam[:, None] - lam[None, :]) + np.diag(np.full(n, np.inf))
+        scale = max(np.abs(lam).max(), 1e-300)
+        if not np.isfinite(cond) or cond > MAX_CONDITION or gaps.min() <= 1e-10 * scale:
+            return
+        self.lam, self.V, self.W = lam, V, W
+        self.p = W @ np.asarray(b, dtype=float)
+        self.q = np.asarray(c, dtype=float) @ V
+        self.r = np.ascontiguousarray(self.p * self.q)
+        self.trace = float(np.trace(A))
+        self._offsets = {}
+        self.usable = True
+
+    def poles(self, k: float) -> np.ndarray | None:
+        """Eigenvalues of ``A + k b c^T`` (in the order of the poles of ``A`` they start
+        from), or None when the iteration does not settle (use a dense problem then).
+
+        Parameters
+        ----------
+        k : float
+            The loop gain.
+        """
+        if not self.usable:
+            return None
+        from toolkit.linear.rankone_kernel import secular_offsets  # numba, on first use
+
+        delta, ok = secular_offsets(self.lam, self.r, float(k), _TOL, _MAXITER)
+        mu = self.lam + delta
+        if not ok or not np.all(np.isfinite(mu)):
+            return None
+        # the sum of the roots is the closed loop's trace, trace(A) + k c^T b
+        expect = self.trace + k * float(np.sum(self.r).real)
+        if abs(mu.sum().real - expect) > 1e-9 * (np.abs(mu).sum() + abs(expect)):
+            return None
+        self._offsets[float(k)] = delta  # for modes(): one entry per gain (thread-safe)
+        return mu
+
+    def modes(self, k: float, mu: np.ndarray, C, x):
+        """Modal factors of ``A + k b c^T`` at its eigenvalues ``mu`` (from :meth:`poles`):
+        ``(C v_j)`` and ``(w_j x)`` with right and left eigenvectors normalised so that
+        ``w_j v_j = 1``; shapes ``(p, n)`` and ``(n,)``.
+
+        Parameters
+        ----------
+        k : float
+            The loop gain.
+        mu : ndarray
+            The closed loop's eigenvalues, from :meth:`poles` at this ``k``.
+        C : (p, n) array_like
+            Output rows.
+        x : (n,) array_like
+            A vector in the original coordinates.
+        """
+        lam = self.lam
+        delta = self._offsets.get(float(k))
+        if delta is not None and np.array_equal(lam + delta, mu):
+            # differences kept from each root's anchor pole, to full relative precision
+            diff = (lam[:, None] - lam[None, :]) + delta[:, None]
+        else:
+            diff = mu[:, None] - lam[None, :]
+        E = 1.0 / diff  # E[j, i] = 1 / (mu_j - lam_i)
+        CV = np.asarray(C, dtype=float) @ self.V
+        Wx = self.W @ np.asarray(x, dtype=float)
+        Cv = (E * self.p[None, :]) @ CV.T  # (n, p): C v_j, v_j = V (mu_j - lam)^-1 p
+        wx = (E * self.q[None, :]) @ Wx    # w_j x, w_j = q^T (mu_j - lam)^-1 W
+        norm = (E * E) @ self.r            # w_j v_j = sum_i r_i / (mu_j - lam_i)^2
+        return Cv.T, wx / norm

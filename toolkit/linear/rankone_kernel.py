@@ -1,0 +1,70 @@
+"""Compiled kernel of :mod:`toolkit.linear.rankone`: the roots of the secular equation of
+a diagonal matrix plus a rank-one update (see there). Imported on first use."""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# installs the toolkit's cache locator before the @njit below (the cache folder)
+import toolkit.core.numba_cache  # noqa: F401
+
+__all__ = ["secular_offsets"]
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def secular_offsets(lam, r, k, tol, maxiter):  # pragma: no cover - compiled
+    """Offsets ``delta_j`` of the roots ``lam_j + delta_j`` of
+    ``1 - k sum_i r_i / (s - lam_i) = 0`` (Aberth-Ehrlich, in place, each root anchored
+    at its own pole so that a root close to its pole keeps its relative precision), and
+    whether every root converged."""
+    n = lam.size
+    delta = np.empty(n, dtype=np.complex128)
+    active = np.ones(n, dtype=np.bool_)
+    # first-order start: delta_j = k r_j / F_j(lam_j), F_j the secular function without
+    # the j-th pole
+    for j in range(n):
+        F = 1.0 + 0j
+        for i in range(n):
+            if i != j:
+                F -= k * r[i] / (lam[j] - lam[i])
+        delta[j] = k * r[j] / F if F != 0 else k * r[j]
+        if r[j] == 0:
+            active[j] = False  # the pole itself stays a root
+    for _ in range(maxiter):
+        left = 0
+        for j in range(n):
+            if not active[j]:
+                continue
+            dj = delta[j]
+            F = 1.0 + 0j
+            Fp = 0j
+            s1 = 0j
+            ab = 0j
+            for i in range(n):
+                if i == j:
+                    continue
+                base = lam[j] - lam[i]
+                inv = 1.0 / (base + dj)
+                t = k * r[i] * inv
+                F -= t
+                Fp += t * inv
+                s1 += inv
+                ab += 1.0 / (base + dj - delta[i])
+            # P'/P of the characteristic polynomial P = prod(s - lam) f, with the j-th
+            # pole's terms combined: 1/d + f'/f = (F + d F') / (d F - k r_j)
+            den = dj * F - k * r[j]
+            if den == 0:
+                active[j] = False
+                continue
+            g = s1 + (F + dj * Fp) / den
+            N = 1.0 / g
+            corr = N / (1.0 - N * ab)
+            delta[j] = dj - corr
+            if abs(corr) <= tol * abs(delta[j]) or abs(corr) <= 1e-300:
+                active[j] = False
+            else:
+                left += 1
+        if left == 0:
+            return delta, True
+    return delta, False
