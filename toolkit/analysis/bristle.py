@@ -27,6 +27,7 @@ import numpy as np
 
 from toolkit.analysis.results import LimitCycle, Motion, Orbit
 from toolkit.core.signature import keywords
+from toolkit.linear.eigen import eigenvalues
 
 
 def _solve_ivp(*args, **kwargs):
@@ -74,7 +75,7 @@ class _Shooting:
         self.loop, self.law, self.rtol = loop, law, rtol
         self.n = loop.n
         self.rhs, self.parts = _flow(loop, law)
-        mag = np.abs(np.linalg.eigvals(loop.A))
+        mag = np.abs(eigenvalues(loop.A))
         nz = mag[mag > 1e-9 * max(1.0, mag.max(initial=0.0))]
         self.slow = float(nz.min()) if nz.size else 1.0
         self.max_step = math.pi / max(float(mag.max(initial=0.0)), self.slow)
@@ -263,7 +264,7 @@ def predict_bristle(loop, *, law, x0=None, samples=40000, rtol=1e-10, settle_tim
         return LimitCycle(False, motion=Motion.IRREGULAR, stable=None, reason=(
             f"orbit not found: shooting on the LuGre loop did not converge (residual "
             f"{err:.3g} of the state scale {scale:.3g})"), **base)
-    mult = np.linalg.eigvals(J)
+    mult = eigenvalues(J)
     mult = mult[np.argsort(-np.abs(mult))]
     rho = float(np.abs(mult).max(initial=0.0))
     stable = rho < 1.0

@@ -33,6 +33,7 @@ from toolkit.core import checks as check
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
 from toolkit.friction.laws import Stribeck
+from toolkit.linear.eigen import eigenvalues
 
 
 def _solve_ivp(*args, **kwargs):
@@ -297,7 +298,7 @@ def curve_sliding(loop, *, law):
         return math.nan, False
     v0 = loop.velocity(xg)
     k = -float(loop.c @ xb)  # v = v0 - k F
-    lam0 = np.linalg.eigvals(loop.A)
+    lam0 = eigenvalues(loop.A)
     rho = float(np.abs(lam0).max(initial=0.0)) or 1.0
     for s in (1, -1):
         def resid(u, s=s):
@@ -316,7 +317,7 @@ def curve_sliding(loop, *, law):
         u = brentq(resid, 0.0, top, xtol=1e-15 * top, rtol=4 * np.finfo(float).eps)
         v = s * u
         dF = _force(law, v, s)[1]
-        lam = np.linalg.eigvals(loop.A - dF * np.outer(loop.b, loop.c))
+        lam = eigenvalues(loop.A - dF * np.outer(loop.b, loop.c))
         nz = lam[np.abs(lam) > ZERO_TOL * rho]
         stable = bool(nz.size == 0 or nz.real.max() < 0)
         return v, stable and int(np.sum(np.abs(lam) <= ZERO_TOL * rho)) == loop.N0.shape[1]

@@ -22,6 +22,7 @@ import numpy as np
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
 from toolkit.friction import bias_describing_function
+from toolkit.linear.eigen import eigenvalues
 from toolkit.linear.freqresp import frequency_response
 
 __all__ = ["loop_response", "bias_df", "coulomb_bias_df", "dc_bias", "dc_balance_problem",
@@ -29,9 +30,10 @@ __all__ = ["loop_response", "bias_df", "coulomb_bias_df", "dc_bias", "dc_balance
 
 
 @keywords
-def loop_response(A, b, c, *, omega):
+def loop_response(A, b, c, *, omega, form=None):
     """``c (j w I - A)^{-1} b`` for every ``w`` in ``omega``: O(n^2) Hessenberg solves for a
-    scan, a dense solve for a few frequencies (the refinement steps).
+    scan, a dense solve for a few frequencies (the refinement steps) unless a reduction
+    of ``A`` is given, which then serves them too (O(n^2) each instead of O(n^3)).
 
     Parameters
     ----------
@@ -43,13 +45,15 @@ def loop_response(A, b, c, *, omega):
         Output row of the velocity.
     omega : array_like
         Angular frequencies, rad/s.
+    form : toolkit.linear.freqresp.HessenbergForm, optional
+        A reduction of ``A`` made earlier, used for every frequency.
 
     Returns
     -------
     ndarray of complex
         The loop's response from friction to velocity at each frequency.
     """
-    return frequency_response(A, b, c, omega)[:, 0, 0]
+    return frequency_response(A, b, c, omega, form=form)[:, 0, 0]
 
 
 @keywords
@@ -212,7 +216,7 @@ def loeb(loop, *, amplitude, omega, Tc, bias) -> bool:
     for f in (1 + 1e-4, 1 - 1e-4):
         aa = amplitude * f
         N = coulomb_bias_df(aa, bias(aa), Tc=Tc)[0]
-        lam = np.linalg.eigvals(loop.A - N * np.outer(loop.b, loop.c))
+        lam = eigenvalues(loop.A - N * np.outer(loop.b, loop.c))
         re.append(lam[np.argmin(np.abs(lam - 1j * omega))].real)
     return bool(re[0] < 0 < re[1])
 

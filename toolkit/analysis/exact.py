@@ -32,6 +32,7 @@ from toolkit.analysis.loops import friction_gain_class, relative_degree, sliding
 from toolkit.analysis.results import LimitCycle, Motion, Orbit
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
+from toolkit.linear.eigen import eigenvalues
 
 __all__ = ["ORBIT_SAMPLES", "ExactSearch", "predict_exact"]
 
@@ -331,7 +332,7 @@ class ExactSearch:
             gz, J = self.gmap(z, with_jacobian=True)
             if gz is None or J is None or not np.all(np.isfinite(J)):
                 return z, None, math.inf
-            if stable_only and _it == 0 and np.abs(np.linalg.eigvals(J)).max() >= 1.0:
+            if stable_only and _it == 0 and np.abs(eigenvalues(J)).max() >= 1.0:
                 return z, None, math.inf
             F = gz - z
             err = np.linalg.norm(F)
@@ -427,7 +428,7 @@ class ExactSearch:
         scale = self.scale
         zz, JJ, ee = self.newton(zs[-1], iterations=_EARLY_ITERATIONS, stable_only=True)
         if JJ is not None and ee <= 1e-8 * scale:
-            rho = float(np.abs(np.linalg.eigvals(JJ)).max(initial=0.0))
+            rho = float(np.abs(eigenvalues(JJ)).max(initial=0.0))
             d0 = float(np.linalg.norm(zs[-1] - zz))
             if rho < 1.0 and d0 <= 1e-2 * scale:
                 self.early = {"k": loose, "prev0": sides[-1], "scale": scale, "z": zz,
@@ -483,7 +484,7 @@ class ExactSearch:
                 f"orbit not found: shooting did not converge (residual {err:.3g} relative "
                 f"to state scale {self.scale:.3g})"), stable=None, motion=Motion.IRREGULAR,
                 notes=tuple(self.notes), **self.base)
-        mult = np.linalg.eigvals(J)
+        mult = eigenvalues(J)
         mult = mult[np.argsort(-np.abs(mult))]
         stable = bool(np.abs(mult).max(initial=0.0) < 1.0)
         # one period: that of the last shooting evaluation when it started at the orbit

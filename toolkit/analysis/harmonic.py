@@ -32,7 +32,8 @@ from toolkit.analysis.loops import ZERO_TOL, sliding
 from toolkit.analysis.results import LimitCycle
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
-from toolkit.linear.freqresp import frequency_response
+from toolkit.linear.eigen import eigenvalues
+from toolkit.linear.freqresp import HessenbergForm, frequency_response, use_hessenberg
 
 __all__ = ["predict_df", "df_start"]
 
@@ -88,14 +89,17 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
         return LimitCycle(False, reason=f"describing function undecided: {problem}", **base)
 
     # phase crossovers: Im H(jw) = 0 with Re H(jw) < 0
-    lam = np.linalg.eigvals(loop.A)
+    lam = eigenvalues(loop.A)
     mag = np.abs(lam[np.abs(lam) > ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
     wlo = 1e-3 * (mag.min() if mag.size else 1.0)
     whi = 1e3 * (mag.max() if mag.size else 1.0)
     w = np.geomspace(wlo, whi, 4000) if omega is None else omega
 
+    # one Hessenberg reduction for the scan and every refinement step of a large loop
+    form = HessenbergForm(loop.A) if use_hessenberg(loop.A.shape[0], w.size) else None
+
     def Hjw(ww):
-        return loop_response(loop.A, loop.b, loop.c, omega=ww)
+        return loop_response(loop.A, loop.b, loop.c, omega=ww, form=form)
 
     im = Hjw(w).imag
     cands = []
@@ -145,7 +149,7 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     NA = coulomb_bias_df(a, best["bias"], Tc=Tc)[0]
     # fundamental of each output: y1 = G_y(jw) * T1, T1 = -N_A * v1, |v1| = a
     ptp = {}
-    Gw = frequency_response(loop.A, loop.B, loop.C, [wc])[0] + loop.D
+    Gw = frequency_response(loop.A, loop.B, loop.C, [wc], form=form)[0] + loop.D
     for j, nm in enumerate(loop.output_names):
         ptp[nm] = float(2 * a * NA * abs(Gw[j, loop.i_f])) if nm != "velocity" else 2 * a
     return LimitCycle(True, period=2 * math.pi / wc, frequency=wc / (2 * math.pi), omega=wc,

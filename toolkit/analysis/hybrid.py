@@ -24,6 +24,7 @@ import numpy as np
 
 from toolkit.analysis.orbit import Flow, Loop, expm
 from toolkit.core.signature import keywords
+from toolkit.linear.eigen import eigenvalues
 
 __all__ = ["PhaseEnd", "Segment", "HybridLoop", "sample_segment"]
 
@@ -121,7 +122,7 @@ class HybridLoop:
             self.q = c @ A / cb  # Td = q x + q0
             self.q0 = float(c @ g) / cb
         cA, cg = self.q, self.q0
-        lam = np.concatenate([np.linalg.eigvals(A), np.linalg.eigvals(self.A_stick)])
+        lam = np.concatenate([eigenvalues(A), eigenvalues(self.A_stick)])
         mag = np.abs(lam)
         nz = lam[mag > 1e-9 * max(1.0, mag.max())]
         if grid_step is None:

@@ -23,6 +23,7 @@ from toolkit.analysis.orbit import Loop, balance
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
+from toolkit.linear.eigen import eigenvalues
 from toolkit.linear.plant import PlantMatrices, check_plant, plant_of
 
 __all__ = ["ZERO_TOL", "MAX_DRIVE_RATIO", "FRICTION_SCALE", "model_parts", "friction_levels",
@@ -590,7 +591,7 @@ def _invariant_directions(A, c):
         integrators, e.g. a double integrator of the torque).
     """
     n = A.shape[0]
-    lam = np.linalg.eigvals(A)
+    lam = eigenvalues(A)
     rho = float(np.abs(lam).max(initial=0.0)) or 1.0
     n_zero = int(np.sum(np.abs(lam) <= ZERO_TOL * rho))
     if n_zero == 0:
@@ -640,7 +641,7 @@ def sliding(loop, *, Tc):
             return math.nan, False
         v = loop.velocity(x)
         if s * v > 1e-9 * (np.linalg.norm(loop.c) * np.linalg.norm(x) + abs(loop.dv)):
-            lam = np.linalg.eigvals(loop.A)
+            lam = eigenvalues(loop.A)
             rho = np.abs(lam).max(initial=0.0)
             nz = lam[np.abs(lam) > ZERO_TOL * rho]
             stable = bool(nz.size == 0 or nz.real.max() < 0)

@@ -5,7 +5,7 @@ Hessenberg scan (small models, single frequencies) do not import numba."""
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 import toolkit.core.numba_cache  # noqa: F401
@@ -13,28 +13,33 @@ import toolkit.core.numba_cache  # noqa: F401
 __all__ = ["hessenberg_response"]
 
 
-@njit(cache=True, parallel=True, fastmath=False)
+@njit(cache=True, fastmath=False, nogil=True)
 def hessenberg_response(H, Bh, Ch, w):  # pragma: no cover - compiled
     n = H.shape[0]
     m = Bh.shape[1]
     p = Ch.shape[0]
     out = np.empty((w.size, p, m), dtype=np.complex128)
-    for k in prange(w.size):
+    # one workspace for every frequency (a serial loop: threads bought nothing here, and
+    # a matrix per frequency cost its allocation and its cache misses); only the
+    # Hessenberg part j >= i - 1 of each row is written and read
+    M = np.empty((n, n), dtype=np.complex128)
+    X = np.empty((n, m), dtype=np.complex128)
+    swap = np.zeros(n, dtype=np.bool_)
+    mult = np.zeros(n, dtype=np.complex128)
+    for k in range(w.size):
         jw = 1j * w[k]
-        M = np.empty((n, n), dtype=np.complex128)
         for i in range(n):
-            for j in range(n):
+            for j in range(max(i - 1, 0), n):
                 M[i, j] = -H[i, j]
             M[i, i] += jw
-        X = np.empty((n, m), dtype=np.complex128)
         for i in range(n):
             for c in range(m):
                 X[i, c] = Bh[i, c]
         # LU of the Hessenberg matrix: the subdiagonal eliminated, pivoting between rows
         # i and i + 1 (swap[i]), multipliers mult[i] kept for the forward substitution
-        swap = np.zeros(n, dtype=np.bool_)
-        mult = np.zeros(n, dtype=np.complex128)
         for i in range(n - 1):
+            swap[i] = False
+            mult[i] = 0.0
             if abs(M[i + 1, i]) > abs(M[i, i]):
                 swap[i] = True
                 for j in range(i, n):

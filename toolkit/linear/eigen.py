@@ -1,0 +1,62 @@
+"""Eigenvalues of a matrix, computed once and shared by the analyses that ask again.
+
+The analyses of one loop ask for the eigenvalues of the same matrices several times
+(the friction-free loop, its sliding and stuck flows: by the limit-cycle search, its
+stability checks and its result). :func:`eigenvalues` keeps the last few answers, keyed
+by the matrix's exact contents (a digest of its bytes, confirmed by comparing the
+stored copy), so a repeated question costs a digest instead of an O(n^3) problem; the
+answer is that of ``numpy.linalg.eigvals`` on the same matrix, bit for bit.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import threading
+from collections import OrderedDict
+
+import numpy as np
+
+from toolkit.core.signature import keywords
+
+__all__ = ["eigenvalues"]
+
+#: matrices whose eigenvalues are kept (the least recently used one leaves first)
+_KEEP = 8
+#: below this many entries a digest costs about what the problem does: not kept
+_MIN_SIZE = 16 * 16
+
+_store: OrderedDict = OrderedDict()
+_lock = threading.Lock()
+
+
+@keywords
+def eigenvalues(A) -> np.ndarray:
+    """``numpy.linalg.eigvals(A)``, shared between calls on the same matrix.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        The matrix.
+
+    Returns
+    -------
+    ndarray
+        Its eigenvalues (a copy the caller may change).
+    """
+    A = np.asarray(A)
+    if A.size < _MIN_SIZE:
+        return np.linalg.eigvals(A)
+    data = np.ascontiguousarray(A)
+    key = (data.shape, data.dtype.str, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
+    with _lock:
+        hit = _store.get(key)
+        if hit is not None:
+            _store.move_to_end(key)
+    if hit is not None and np.array_equal(hit[0], data):
+        return hit[1].copy()
+    lam = np.linalg.eigvals(data)
+    with _lock:
+        _store[key] = (data.copy(), lam.copy())
+        while len(_store) > _KEEP:
+            _store.popitem(last=False)
+    return lam
