@@ -35,3 +35,25 @@ def test_refinement_on_the_reduction_equals_the_dense_solve():
             got = loop_response(A, b, c, omega=[w], form=form)[0]
             ref = dense_response(A, b, c, [w])[0, 0, 0]
             assert abs(got - ref) <= 1e-10 * abs(ref)
+
+
+def test_averaged_slow_rate_equals_the_closed_loop_steady_state(tmp_path):
+    # the slow wheel rate from the open loop's steady states (v_exo / (1 - k h_f)) is the
+    # steady state of the closed averaged loop solved directly, on the GBT-like model and
+    # on a 34-m class axis
+    from tests.example_axes import AXIS_34M
+    from toolkit.core.units import MDEG
+    from toolkit.friction.dither import Dither
+    from toolkit.linear.averaged import _close, averaged_system, exogenous_vector
+    from toolkit.models.telescope import from_toml, gbt
+
+    path = tmp_path / "axis.toml"
+    path.write_text(AXIS_34M)
+    for model in (gbt(), from_toml(path)):
+        av = averaged_system(model.plant, model.friction, Dither(0.8 * np.pi / 180, 20.0, "sine"),
+                             rate=0.3 * MDEG)
+        assert av.valid
+        loop = as_loop(model.plant)
+        u = exogenous_vector(loop, rate=0.3 * MDEG)
+        direct = loop.steady_outputs(u, *_close(loop, av.k))[loop.o_v]
+        assert abs(av.slow_wheel_rate - direct) <= 1e-12 * abs(direct)

@@ -134,8 +134,23 @@ class LinearLoop:
                 raise np.linalg.LinAlgError(f"Schur reordering failed (ztrsen info={info})")
         return T, Z, k, tol
 
+    def _open_split(self):
+        """The balanced open loop and its ordered Schur form, made once (shared by the
+        stability check and the steady states)."""
+        if self._steady_split is None:
+            Ab, (sc, _) = sla.matrix_balance(self.A, permute=False, separate=True)
+            T, Z, k, tol = self._marginal_split(Ab)
+            self._steady_split = (Ab, sc, T, Z, k, tol)
+        return self._steady_split
+
     def _check_stable(self):
         if self.n == 0:
+            return
+        # the balanced loop's Schur form (needed for the steady states anyway) has the
+        # same eigenvalues to rounding: when every one is clear of the tolerance (twice
+        # over) the loop is stable and the check is done; otherwise it is made on A itself
+        T, _, _, _, _, tol = self._open_split()
+        if np.all(np.diag(T).real < -2.0 * tol):
             return
         T, Z, k, tol = self._marginal_split(self.A)
         if k == 0:
@@ -214,10 +229,7 @@ class LinearLoop:
         # balance first: telescope matrices mix torques of 1e10 N m with rates of 1e-5
         # rad/s, and the Schur form loses digits on the unbalanced matrix
         if A is self.A:  # the open loop's split, made once
-            if self._steady_split is None:
-                Ab, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
-                self._steady_split = (Ab, sc) + self._marginal_split(Ab)[:3]
-            Ab, sc, T, Z, k = self._steady_split
+            Ab, sc, T, Z, k, _ = self._open_split()
         else:
             Ab, (sc, _) = sla.matrix_balance(A, permute=False, separate=True)
             T, Z, k, _ = self._marginal_split(Ab)
@@ -538,6 +550,12 @@ def averaged_system(plant, friction, dither, *, rate=None, inputs=None) -> Avera
 
     # slow wheel rate and wheel amplitude depend on each other through k; iterate
     v_s = float(loop.steady_outputs(u)[loop.o_v])
+    # the closed loop's steady wheel rate from the open loop's: closing T = k v on a
+    # steady state v = v_exo + h_f T gives v = v_exo / (1 - k h_f) (one steady state of
+    # the open loop per unit friction instead of an ordered Schur form per iteration)
+    e_f = np.zeros(len(loop.inputs))
+    e_f[loop.i_f] = 1.0
+    v_exo, h_f = v_s, float(loop.steady_outputs(e_f)[loop.o_v])
     a, roots, k, closed = 0.0, [], 0.0, None
     for _ in range(50):
         a, roots = wheel_amplitude_balance(h_dv, h_fv, d0, v_s, Tc)
@@ -545,7 +563,7 @@ def averaged_system(plant, friction, dither, *, rate=None, inputs=None) -> Avera
             break
         k = float(linear_gain(Tc, a, waveform="sine"))
         closed = _close(loop, k)
-        v_new = float(loop.steady_outputs(u, *closed)[loop.o_v])
+        v_new = v_exo / (1.0 - k * h_f)
         if abs(v_new - v_s) <= 1e-12 * max(abs(v_new), a):
             v_s = v_new
             break

@@ -127,15 +127,12 @@ class RankOneLoops:
         """
         lam = self.lam
         delta = self._offsets.get(float(k))
-        if delta is not None and np.array_equal(lam + delta, mu):
-            # differences kept from each root's anchor pole, to full relative precision
-            diff = (lam[:, None] - lam[None, :]) + delta[:, None]
-        else:
-            diff = mu[:, None] - lam[None, :]
-        E = 1.0 / diff  # E[j, i] = 1 / (mu_j - lam_i)
-        CV = np.asarray(C, dtype=float) @ self.V
+        if delta is None or not np.array_equal(lam + delta, mu):
+            delta = mu - lam  # roots from elsewhere: their offsets from the poles
+        from toolkit.linear.rankone_kernel import modal_factors  # numba, on first use
+
+        CVt = np.ascontiguousarray((np.asarray(C, dtype=float) @ self.V).T)
         Wx = self.W @ np.asarray(x, dtype=float)
-        Cv = (E * self.p[None, :]) @ CV.T  # (n, p): C v_j, v_j = V (mu_j - lam)^-1 p
-        wx = (E * self.q[None, :]) @ Wx    # w_j x, w_j = q^T (mu_j - lam)^-1 W
-        norm = (E * E) @ self.r            # w_j v_j = sum_i r_i / (mu_j - lam_i)^2
-        return Cv.T, wx / norm
+        # the offsets kept from each root's anchor pole give 1 / (mu_j - lam_j) to full
+        # relative precision
+        return modal_factors(lam, np.ascontiguousarray(delta), self.p, self.q, CVt, Wx)

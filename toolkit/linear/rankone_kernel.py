@@ -68,3 +68,28 @@ def secular_offsets(lam, r, k, tol, maxiter):  # pragma: no cover - compiled
         if left == 0:
             return delta, True
     return delta, False
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def modal_factors(lam, delta, p, q, CVt, Wx):  # pragma: no cover - compiled
+    """``(C v_j, w_j x / (w_j v_j))`` of ``diag(lam) + k p q^T`` at its roots
+    ``lam_j + delta_j``, in one pass over ``1 / (mu_j - lam_i)`` (no n x n array):
+    ``v_j = (mu_j - lam)^{-1} p``, ``w_j = q^T (mu_j - lam)^{-1}``, ``CVt = (C V)^T``
+    and ``Wx = V^{-1} x``."""
+    n = lam.size
+    no = CVt.shape[1]
+    cv = np.zeros((no, n), dtype=np.complex128)
+    wx = np.empty(n, dtype=np.complex128)
+    for j in range(n):
+        s_wx = 0j
+        s_nrm = 0j
+        for i in range(n):
+            e = 1.0 / ((lam[j] - lam[i]) + delta[j])
+            ep = e * p[i]
+            for o in range(no):
+                cv[o, j] += ep * CVt[i, o]
+            eq = e * q[i]
+            s_wx += eq * Wx[i]
+            s_nrm += eq * ep
+        wx[j] = s_wx / s_nrm
+    return cv, wx
