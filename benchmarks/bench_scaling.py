@@ -1,7 +1,7 @@
 """Scaling with the size of the structural model: time and peak memory against n.
 
 The GBT-like model with extra lightly damped structural modes
-(`toolkit.models.examples.gbt_with_modes`), n = 16 to 256 states, tracking at 0.3 mdeg/s. For
+(`toolkit.models.examples.gbt_with_modes`), n = 16 to 512 states, tracking at 0.3 mdeg/s. For
 each n, one fresh process (so that its peak resident memory is the step's own) measures,
 after one warm-up call:
 
@@ -12,7 +12,12 @@ after one warm-up call:
 - ``scan_dense`` / ``scan_hessenberg``: the describing-function method's frequency scan
   (4000 frequencies, velocity per friction) by one dense LU per frequency and by the
   Hessenberg reduction of `toolkit.linear.freqresp`, on the same matrices; their ratio
-  ``scan_speedup`` is measured in the same process.
+  ``scan_speedup`` is measured in the same process (up to 256 states: the dense scan
+  at 512 takes minutes).
+
+Each step also records its processor time (``*_cpu_s``, all threads of the process):
+on a shared machine the wall time of a step grows with the load, its processor time
+far less.
 
 Peak memory (``*_mb``) is the process's largest resident set during the step's calls
 (its high-water mark ``VmHWM``, restarted from the resident set just before them with
@@ -33,21 +38,25 @@ import sys
 
 import numpy as np
 
-SIZES = (16, 32, 64, 128, 256)
+SIZES = (16, 32, 64, 128, 256, 512)
+#: the largest size at which the dense scan (one complex LU per frequency) is timed
+DENSE_SCAN_UP_TO = 256
 STEPS = ("simulate", "exact", "df", "select")
 
-# ratios of the same run, and the absolute bounds at 256 states (a figure of an idle
-# machine): df under 2 s, exact and select_dither under 3 s, the largest resident set
-# under 1 GB; at 16 states no step slower than the dense implementation this replaced
-# measured (simulate 0.012 s, exact 0.26 s, df 0.11 s, select_dither 0.49 s)
+# ratios of the same run, and the absolute bounds (figures of an idle machine): at 512
+# states df under 2 s, exact and select_dither under 3 s, the largest resident set
+# under 1 GB; at 256 states select_dither under 1 s; at 16 states no step slower than
+# the dense implementation this replaced measured (simulate 0.012 s, exact 0.26 s, df
+# 0.11 s, select_dither 0.49 s)
 BEFORE_16 = {"simulate": 0.012, "exact": 0.26, "df": 0.11, "select": 0.49}
 TARGETS = {
     "scan_speedup_256": (">=", 5.0),
     "df_over_dense_scan_256": ("<", 0.5),
-    "df_256_s": ("<", 2.0),
-    "exact_256_s": ("<", 3.0),
-    "select_256_s": ("<", 3.0),
-    "peak_mb_256": ("<", 1024.0),
+    "df_512_s": ("<", 2.0),
+    "exact_512_s": ("<", 3.0),
+    "select_512_s": ("<", 3.0),
+    "peak_mb_512": ("<", 1024.0),
+    "select_256_s": ("<", 1.0),
     **{f"{s}_16_over_before": ("<=", 1.0) for s in BEFORE_16},
 }
 
@@ -96,11 +105,13 @@ except OSError:
     own_peak = False
 rss0 = status_kb("VmRSS")
 call()
-ts = []
+ts, cs = [], []
 for _ in range(int(sys.argv[3])):
-    t0 = time.perf_counter(); call(); ts.append(time.perf_counter() - t0)
+    t0 = time.perf_counter(); c0 = time.process_time(); call()
+    ts.append(time.perf_counter() - t0); cs.append(time.process_time() - c0)
 peak = status_kb("VmHWM") if own_peak else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"time": statistics.median(ts), "peak_mb": max(peak - rss0, 0) / 1024,
+print(json.dumps({"time": statistics.median(ts), "cpu": statistics.median(cs),
+                  "peak_mb": max(peak - rss0, 0) / 1024,
                   "rss_mb": peak / 1024, "own_peak": own_peak}))
 """
 
@@ -125,11 +136,14 @@ def run() -> dict:
     for n in SIZES:
         repeat = 3 if n <= 64 else 1
         row = {"n": n}
-        for step in STEPS + ("scan_dense", "scan_hessenberg"):
+        scans = ("scan_dense", "scan_hessenberg") if n <= DENSE_SCAN_UP_TO else ("scan_hessenberg",)
+        for step in STEPS + scans:
             r = _measure(n, step, repeat)
             row[f"{step}_s"] = r["time"]
+            row[f"{step}_cpu_s"] = r["cpu"]
             row[f"{step}_mb"] = r["peak_mb"]
             row[f"{step}_rss_mb"] = r["rss_mb"]
+        row.setdefault("scan_dense_s", math.nan)
         row["scan_speedup"] = row["scan_dense_s"] / row["scan_hessenberg_s"]
         rows.append(row)
         print(f"{n:>5} " + " ".join(f"{row[s + '_s']:>12.4g} {row[s + '_mb']:>11.1f}"
@@ -137,21 +151,31 @@ def run() -> dict:
               + f" {row['scan_dense_s']:>13.4g} {row['scan_hessenberg_s']:>12.4g}",
               flush=True)
     figures["table"] = rows
-    for step in STEPS + ("scan_dense", "scan_hessenberg"):
+    for step in STEPS + ("scan_hessenberg",):
         figures[f"{step}_exponent"] = _slope(SIZES, [r[f"{step}_s"] for r in rows])
-    last = rows[-1]
-    figures["scan_speedup_256"] = last["scan_speedup"]
-    figures["df_over_dense_scan_256"] = last["df_s"] / last["scan_dense_s"]
-    figures["peak_mb_256"] = max(last[f"{s}_rss_mb"] for s in STEPS)
-    figures["select_256_s"] = last["select_s"]
-    figures["df_256_s"] = last["df_s"]
-    figures["exact_256_s"] = last["exact_s"]
+    dense_rows = [r for r in rows if r["n"] <= DENSE_SCAN_UP_TO]
+    figures["scan_dense_exponent"] = _slope([r["n"] for r in dense_rows],
+                                            [r["scan_dense_s"] for r in dense_rows])
+    by_n = {r["n"]: r for r in rows}
+    mid, last = by_n[256], rows[-1]
+    figures["scan_speedup_256"] = mid["scan_speedup"]
+    figures["df_over_dense_scan_256"] = mid["df_s"] / mid["scan_dense_s"]
+    for r in (mid, last):
+        k = r["n"]
+        figures[f"peak_mb_{k}"] = max(r[f"{s}_rss_mb"] for s in STEPS)
+        for s_ in STEPS:
+            figures[f"{s_}_{k}_s"] = r[f"{s_}_s"]
+            figures[f"{s_}_{k}_cpu_s"] = r[f"{s_}_cpu_s"]
     for s_, before in BEFORE_16.items():
         figures[f"{s_}_16_over_before"] = rows[0][f"{s_}_s"] / before
     print("fitted exponents (n >= 64): " + ", ".join(
         f"{s} {figures[f'{s}_exponent']:.2f}" for s in STEPS + ("scan_dense", "scan_hessenberg")))
-    print(f"n = 256: Hessenberg scan {last['scan_speedup']:.1f} x faster than the dense one; "
+    print(f"n = 256: Hessenberg scan {mid['scan_speedup']:.1f} x faster than the dense one; "
           f"the whole df method takes {figures['df_over_dense_scan_256']:.2f} x the dense "
           f"scan alone; largest resident set {figures['peak_mb_256']:.0f} MB")
-    assert all(math.isfinite(r["scan_speedup"]) for r in rows)
+    n_last = last["n"]
+    print(f"n = {n_last}: " + ", ".join(
+        f"{s} {last[s + '_s']:.3g} s (processor {last[s + '_cpu_s']:.3g} s)" for s in STEPS)
+        + f"; largest resident set {figures[f'peak_mb_{n_last}']:.0f} MB")
+    assert all(math.isfinite(r["scan_speedup"]) for r in dense_rows)
     return figures

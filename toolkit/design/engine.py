@@ -30,6 +30,7 @@ from toolkit.friction import (
 )
 from toolkit.friction.dither import Dither
 from toolkit.linear.averaged import LinearLoop
+from toolkit.linear.eigen import eigenvectors
 from toolkit.linear.rankone import RankOneLoops
 
 __all__ = ["HARMONICS", "N_PHASE", "PredictionEngine", "waveform_coefficients",
@@ -303,7 +304,7 @@ class PredictionEngine:
         if "all_seen" not in loop.memo:
             Cw = loop.C[loop.watched_outputs()]
             norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
-            lam, V = np.linalg.eig(loop.A)
+            lam, V = eigenvectors(loop.A)  # shared with the closed loops' family
             V = V / np.linalg.norm(V, axis=0)
             loop.memo["all_seen"] = bool(
                 ((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())

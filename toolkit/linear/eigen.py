@@ -18,7 +18,7 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 
-__all__ = ["eigenvalues"]
+__all__ = ["eigenvalues", "eigenvectors"]
 
 #: matrices whose eigenvalues are kept (the least recently used one leaves first)
 _KEEP = 8
@@ -27,6 +27,46 @@ _MIN_SIZE = 16 * 16
 
 _store: OrderedDict = OrderedDict()
 _lock = threading.Lock()
+
+
+def _shared(A, what, solve):
+    """``solve(A)``, kept under the matrix's contents and ``what``."""
+    data = np.ascontiguousarray(A)
+    key = (what, data.shape, data.dtype.str,
+           hashlib.blake2b(data.tobytes(), digest_size=16).digest())
+    with _lock:
+        hit = _store.get(key)
+        if hit is not None:
+            _store.move_to_end(key)
+    if hit is not None and np.array_equal(hit[0], data):
+        return tuple(x.copy() for x in hit[1])
+    out = solve(data)
+    with _lock:
+        _store[key] = (data.copy(), tuple(x.copy() for x in out))
+        while len(_store) > _KEEP:
+            _store.popitem(last=False)
+    return out
+
+
+@keywords
+def eigenvectors(A) -> tuple[np.ndarray, np.ndarray]:
+    """``numpy.linalg.eig(A)`` (eigenvalues and unit right eigenvectors), shared between
+    calls on the same matrix.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        The matrix.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(lam, V)``: copies the caller may change.
+    """
+    A = np.asarray(A)
+    if A.size < _MIN_SIZE:
+        return tuple(np.linalg.eig(A))
+    return _shared(A, "eig", lambda M: tuple(np.linalg.eig(M)))
 
 
 @keywords
@@ -46,17 +86,4 @@ def eigenvalues(A) -> np.ndarray:
     A = np.asarray(A)
     if A.size < _MIN_SIZE:
         return np.linalg.eigvals(A)
-    data = np.ascontiguousarray(A)
-    key = (data.shape, data.dtype.str, hashlib.blake2b(data.tobytes(), digest_size=16).digest())
-    with _lock:
-        hit = _store.get(key)
-        if hit is not None:
-            _store.move_to_end(key)
-    if hit is not None and np.array_equal(hit[0], data):
-        return hit[1].copy()
-    lam = np.linalg.eigvals(data)
-    with _lock:
-        _store[key] = (data.copy(), lam.copy())
-        while len(_store) > _KEEP:
-            _store.popitem(last=False)
-    return lam
+    return _shared(A, "eigvals", lambda M: (np.linalg.eigvals(M),))[0]

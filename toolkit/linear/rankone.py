@@ -32,6 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from toolkit.core.signature import keywords
+from toolkit.linear.eigen import eigenvectors
 
 __all__ = ["RankOneLoops"]
 
@@ -67,7 +68,7 @@ class RankOneLoops:
         self.usable = False
         if n < 2 or not np.all(np.isfinite(A)):
             return
-        lam, V = np.linalg.eig(A)
+        lam, V = eigenvectors(A)  # shared with the other analyses of this matrix
         try:
             W = np.linalg.inv(V)
         except np.linalg.LinAlgError:
@@ -82,6 +83,17 @@ class RankOneLoops:
         self.q = np.asarray(c, dtype=float) @ V
         self.r = np.ascontiguousarray(self.p * self.q)
         self.trace = float(np.trace(A))
+        # conjugate pairs: the pole of positive imaginary part leads, its conjugate
+        # (where the eigensolver put it next, and exactly conjugate) follows
+        self.partner = np.full(n, -1, dtype=np.int64)
+        self.follower = np.zeros(n, dtype=np.bool_)
+        for j in range(n - 1):
+            if (lam[j].imag > 0 and not self.follower[j] and lam[j + 1] == np.conj(lam[j])
+                    and self.r[j + 1] == np.conj(self.r[j])
+                    and self.p[j + 1] == np.conj(self.p[j])
+                    and self.q[j + 1] == np.conj(self.q[j])):
+                self.partner[j], self.partner[j + 1] = j + 1, j
+                self.follower[j + 1] = True
         self._offsets = {}
         self.usable = True
 
@@ -98,7 +110,8 @@ class RankOneLoops:
             return None
         from toolkit.linear.rankone_kernel import secular_offsets  # numba, on first use
 
-        delta, ok = secular_offsets(self.lam, self.r, float(k), _TOL, _MAXITER)
+        delta, ok = secular_offsets(self.lam, self.r, float(k), self.partner, self.follower,
+                                    _TOL, _MAXITER)
         mu = self.lam + delta
         if not ok or not np.all(np.isfinite(mu)):
             return None
@@ -135,4 +148,5 @@ class RankOneLoops:
         Wx = self.W @ np.asarray(x, dtype=float)
         # the offsets kept from each root's anchor pole give 1 / (mu_j - lam_j) to full
         # relative precision
-        return modal_factors(lam, np.ascontiguousarray(delta), self.p, self.q, CVt, Wx)
+        return modal_factors(lam, np.ascontiguousarray(delta), self.p, self.q, CVt, Wx,
+                             self.partner, self.follower)

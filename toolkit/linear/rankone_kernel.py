@@ -1,5 +1,12 @@
-"""Compiled kernel of :mod:`toolkit.linear.rankone`: the roots of the secular equation of
-a diagonal matrix plus a rank-one update (see there). Imported on first use."""
+"""Compiled kernels of :mod:`toolkit.linear.rankone`: the roots of the secular equation of
+a diagonal matrix plus a rank-one update and the closed loop's modal factors (see
+there). Imported on first use.
+
+The poles of a real matrix come in conjugate pairs, and so do the roots anchored at
+them: each kernel computes the root (and factors) of one pole of a pair and takes the
+conjugate for its partner (``partner[j]``, -1 for a real pole or a pole computed on its
+own), halving the work.
+"""
 
 from __future__ import annotations
 
@@ -9,28 +16,43 @@ from numba import njit
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 import toolkit.core.numba_cache  # noqa: F401
 
-__all__ = ["secular_offsets"]
+__all__ = ["secular_offsets", "modal_factors"]
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _inv(z):  # pragma: no cover - compiled
+    """1 / z with one real division (the arguments here are far from overflow)."""
+    zr, zi = z.real, z.imag
+    s = 1.0 / (zr * zr + zi * zi)
+    return complex(zr * s, -zi * s)
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def secular_offsets(lam, r, k, tol, maxiter):  # pragma: no cover - compiled
+def secular_offsets(lam, r, k, partner, follower, tol, maxiter):  # pragma: no cover
     """Offsets ``delta_j`` of the roots ``lam_j + delta_j`` of
     ``1 - k sum_i r_i / (s - lam_i) = 0`` (Aberth-Ehrlich, in place, each root anchored
     at its own pole so that a root close to its pole keeps its relative precision), and
-    whether every root converged."""
+    whether every root converged. ``follower[j]`` marks the second pole of a conjugate
+    pair, whose root is the conjugate of its partner's."""
     n = lam.size
     delta = np.empty(n, dtype=np.complex128)
     active = np.ones(n, dtype=np.bool_)
     # first-order start: delta_j = k r_j / F_j(lam_j), F_j the secular function without
     # the j-th pole
     for j in range(n):
+        if follower[j]:
+            continue
         F = 1.0 + 0j
         for i in range(n):
             if i != j:
-                F -= k * r[i] / (lam[j] - lam[i])
+                F -= k * r[i] * _inv(lam[j] - lam[i])
         delta[j] = k * r[j] / F if F != 0 else k * r[j]
         if r[j] == 0:
             active[j] = False  # the pole itself stays a root
+    for j in range(n):
+        if follower[j]:
+            delta[j] = np.conj(delta[partner[j]])
+            active[j] = False
     for _ in range(maxiter):
         left = 0
         for j in range(n):
@@ -45,12 +67,12 @@ def secular_offsets(lam, r, k, tol, maxiter):  # pragma: no cover - compiled
                 if i == j:
                     continue
                 base = lam[j] - lam[i]
-                inv = 1.0 / (base + dj)
+                inv = _inv(base + dj)
                 t = k * r[i] * inv
                 F -= t
                 Fp += t * inv
                 s1 += inv
-                ab += 1.0 / (base + dj - delta[i])
+                ab += _inv(base + dj - delta[i])
             # P'/P of the characteristic polynomial P = prod(s - lam) f, with the j-th
             # pole's terms combined: 1/d + f'/f = (F + d F') / (d F - k r_j)
             den = dj * F - k * r[j]
@@ -61,6 +83,8 @@ def secular_offsets(lam, r, k, tol, maxiter):  # pragma: no cover - compiled
             N = 1.0 / g
             corr = N / (1.0 - N * ab)
             delta[j] = dj - corr
+            if partner[j] >= 0:
+                delta[partner[j]] = np.conj(delta[j])
             if abs(corr) <= tol * abs(delta[j]) or abs(corr) <= 1e-300:
                 active[j] = False
             else:
@@ -71,20 +95,22 @@ def secular_offsets(lam, r, k, tol, maxiter):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def modal_factors(lam, delta, p, q, CVt, Wx):  # pragma: no cover - compiled
+def modal_factors(lam, delta, p, q, CVt, Wx, partner, follower):  # pragma: no cover
     """``(C v_j, w_j x / (w_j v_j))`` of ``diag(lam) + k p q^T`` at its roots
     ``lam_j + delta_j``, in one pass over ``1 / (mu_j - lam_i)`` (no n x n array):
     ``v_j = (mu_j - lam)^{-1} p``, ``w_j = q^T (mu_j - lam)^{-1}``, ``CVt = (C V)^T``
-    and ``Wx = V^{-1} x``."""
+    and ``Wx = V^{-1} x`` (C and x real: a conjugate root has conjugate factors)."""
     n = lam.size
     no = CVt.shape[1]
     cv = np.zeros((no, n), dtype=np.complex128)
     wx = np.empty(n, dtype=np.complex128)
     for j in range(n):
+        if follower[j]:
+            continue
         s_wx = 0j
         s_nrm = 0j
         for i in range(n):
-            e = 1.0 / ((lam[j] - lam[i]) + delta[j])
+            e = _inv((lam[j] - lam[i]) + delta[j])
             ep = e * p[i]
             for o in range(no):
                 cv[o, j] += ep * CVt[i, o]
@@ -92,4 +118,10 @@ def modal_factors(lam, delta, p, q, CVt, Wx):  # pragma: no cover - compiled
             s_wx += eq * Wx[i]
             s_nrm += eq * ep
         wx[j] = s_wx / s_nrm
+    for j in range(n):
+        if follower[j]:
+            m = partner[j]
+            wx[j] = np.conj(wx[m])
+            for o in range(no):
+                cv[o, j] = np.conj(cv[o, m])
     return cv, wx
