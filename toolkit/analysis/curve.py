@@ -209,16 +209,18 @@ class CurveLoop(HybridLoop):
         y = sol.y[:, -1]
         return y[:n], y[n:].reshape(n, n)
 
-    def transition(self, seg):
+    def transition(self, seg, *, modal=False):
         """``(Phi, x_end, f_end)`` of a phase (the slip's from the variational equation).
 
         Parameters
         ----------
         seg : Segment
             The phase.
+        modal : bool
+            For a stick phase: as :meth:`toolkit.analysis.hybrid.HybridLoop.transition`.
         """
         if seg.kind != "slip":
-            return super().transition(seg)
+            return super().transition(seg, modal=modal)
         xm, Phi = self._slip_transition(seg)
         return Phi, xm, self._rhs(seg.sign)(0.0, xm)
 

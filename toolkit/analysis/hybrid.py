@@ -274,7 +274,7 @@ class HybridLoop:
         tau, xa_e = ev
         return PhaseEnd.SECTION, self.to_section(xa_e[:-1], s), [Segment("slip", s, x0, tau)]
 
-    def jacobian(self, segs):
+    def jacobian(self, segs, *, modal=True):
         """Jacobian of the map from the first segment's start to the last one's end.
 
         Exact (no differencing): each phase contributes its transition matrix
@@ -289,13 +289,17 @@ class HybridLoop:
         ----------
         segs : list of Segment
             The phases, in order, each starting where the one before ended.
+        modal : bool
+            Whether large flows propagate by their eigendecomposition
+            (:meth:`toolkit.analysis.orbit.Flow.propagator`: one per flow for every
+            phase) or every transition by :func:`toolkit.analysis.orbit.expm`.
         """
         lp = self.loop
         n = lp.n
         Pr = self.reset
         J = np.eye(n)
         for i, sg in enumerate(segs):
-            Phi, xm, fm = self.transition(sg)
+            Phi, xm, fm = self.transition(sg, modal=modal)
             if sg.kind == "slip":
                 grad, R = sg.sign * lp.c, Pr
             else:
@@ -324,7 +328,7 @@ class HybridLoop:
         ev = self.slip[s].first_event(xa, self.tmax)
         return None if ev is None else ev[:2]
 
-    def transition(self, seg):
+    def transition(self, seg, *, modal=False):
         """``(Phi, x_end, f_end)`` of a phase: its transition matrix, its end state and
         the vector field there.
 
@@ -332,10 +336,13 @@ class HybridLoop:
         ----------
         seg : Segment
             The phase.
+        modal : bool
+            Propagate a large flow by its eigendecomposition (one per flow, serving
+            every phase) instead of a matrix exponential per phase.
         """
         n = self.loop.n
         fl = self.flow_of(seg)
-        E = expm(fl.M * seg.duration)
+        E = fl.propagator(seg.duration) if modal else expm(fl.M * seg.duration)
         A, w = fl.M[:n, :n], fl.M[:n, n]
         xm = E[:n, :n] @ seg.x0 + E[:n, n]
         return E[:n, :n], xm, A @ xm + w

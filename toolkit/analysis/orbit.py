@@ -26,6 +26,7 @@ from scipy.linalg import expm as _scipy_expm
 
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
+from toolkit.linear.eigen import eigenvectors
 
 __all__ = ["expm", "doubling_powers", "binary_power", "carried_rows", "Loop", "balance",
            "Flow"]
@@ -35,6 +36,9 @@ _SUB = 64  # sub-grid points per grid step when a crossing is bracketed
 _TAYLOR = 32  # Taylor terms of the exact solution on a sub-interval
 _BITS = 48  # binary digits of a fraction of the grid step (resolution h / 2**48)
 _PADE_FROM = 64  # states from which expm uses scipy's Pade approximant
+#: largest 1-norm condition of the eigenvector basis for which a large flow propagates
+#: by its eigendecomposition (Flow.propagator)
+_MODAL_COND = 1e6
 
 
 @keywords
@@ -386,6 +390,58 @@ class Flow:
             for k in range(1, _TAYLOR):
                 rt[:, k] = (rt[:, k - 1] @ M) / k
             self.row_taylor = rt
+
+    def propagator(self, t):
+        """``expm(M t)``, the flow over ``t`` seconds, for any number of different ``t``.
+
+        For a large flow (more than ``_PADE_FROM`` states) whose ``A`` has a
+        well-conditioned eigenvector basis (1-norm condition at most ``_MODAL_COND``)
+        and distinct eigenvalues, ``A = V diag(lam) V^{-1}`` is computed once and every
+        ``t`` costs two real matrix products: ``e^{A t} = V diag(e^{lam t}) V^{-1}`` and
+        the forcing column ``V diag((e^{lam t} - 1) / lam) V^{-1} w``, instead of a Pade
+        approximant with a dozen squarings for a long phase. Otherwise (a stick phase,
+        whose held velocity makes ``A`` defective, or a small flow) it is
+        :func:`expm`. The two agree to about ``1e-16`` times that condition number.
+
+        Parameters
+        ----------
+        t : float
+            The duration, s.
+        """
+        modal = self._modal()
+        if modal is None:
+            return expm(self.M * t)
+        lam, V, W, Ww = modal
+        n = lam.size
+        lt = lam * t
+        e = np.exp(lt)
+        small = np.abs(lt) < 1e-8
+        g = np.where(small, t * (1.0 + 0.5 * lt),
+                     np.expm1(lt) / np.where(small, 1.0, lam))
+        Ve = V * e[None, :]
+        E = np.zeros((n + 1, n + 1))
+        E[:n, :n] = Ve.real @ W.real - Ve.imag @ W.imag
+        E[:n, n] = (V @ (g * Ww)).real
+        E[n, n] = 1.0
+        return E
+
+    def _modal(self):
+        if not hasattr(self, "_modal_form"):
+            self._modal_form = None
+            n = self.M.shape[0] - 1
+            if n > _PADE_FROM:
+                A = self.M[:n, :n]
+                lam, V = eigenvectors(A)
+                try:
+                    W = np.linalg.inv(V)
+                except np.linalg.LinAlgError:
+                    return None
+                cond = np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max()
+                gaps = np.abs(lam[:, None] - lam[None, :]) + np.diag(np.full(n, np.inf))
+                if (np.isfinite(cond) and cond <= _MODAL_COND
+                        and gaps.min() > 1e-8 * max(np.abs(lam).max(), 1e-300)):
+                    self._modal_form = (lam, V, W, W @ self.M[:n, n])
+        return self._modal_form
 
     def _root_in(self, xl, i, width):
         """First root of event ``i``, rows[i] @ x(tau), in (0, width] from state xl, where

@@ -1,0 +1,105 @@
+"""The reusable propagator of a large affine flow (one eigendecomposition for every
+duration) against the matrix exponential of each duration, and the exact orbit's
+return-map Jacobian built from it against the one built from matrix exponentials.
+
+Both are e^{M t} in double precision: they agree to about 1e-16 times the eigenvector
+basis's condition (1e4 here) times the growth of the squarings, within 1e-10 of the
+largest entry for one phase and 1e-9 for a product of a few phases. The orbit found
+(period, amplitude, peak-to-peak outputs) agrees to 1e-9 relative, the multipliers to
+1e-9 of the spectral radius (the small ones are the least well-conditioned figures of
+the search: they move by about 1e-12 of it under any change at rounding level).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from toolkit.analysis.orbit import Flow, expm
+
+
+def _chain(n_masses, seed=7):
+    # masses and springs, lightly damped, velocity feedback at the first mass: not GBT
+    rng = np.random.default_rng(seed)
+    m = rng.uniform(0.5, 2.0, n_masses)
+    k = rng.uniform(50.0, 500.0, n_masses)
+    c = 0.01 * k
+    K = np.diag(k + np.r_[k[1:], 0.0]) - np.diag(k[1:], 1) - np.diag(k[1:], -1)
+    Cd = np.diag(c + np.r_[c[1:], 0.0]) - np.diag(c[1:], 1) - np.diag(c[1:], -1)
+    n = 2 * n_masses
+    A = np.zeros((n, n))
+    A[:n_masses, n_masses:] = np.eye(n_masses)
+    A[n_masses:, :n_masses] = -K / m[:, None]
+    A[n_masses:, n_masses:] = -Cd / m[:, None]
+    A[n_masses, n_masses] -= 5.0
+    return A, rng.standard_normal(n)
+
+
+@pytest.mark.parametrize("n_masses", [40, 60])
+def test_propagator_equals_the_matrix_exponential(n_masses):
+    A, w = _chain(n_masses)
+    flow = Flow(A, w, np.ones((1, A.shape[0] + 1)), 0.01)
+    assert flow._modal() is not None  # the large flow propagates by its modes
+    for t in (1e-3, 0.37, 5.0, 40.0):
+        E = flow.propagator(t)
+        ref = expm(flow.M * t)
+        assert np.abs(E - ref).max() <= 1e-10 * np.abs(ref).max()
+
+
+def test_a_defective_flow_keeps_the_matrix_exponential():
+    # a held velocity: A with a Jordan block at 0 (the stick phase's structure)
+    n = 70
+    A = np.diag(np.full(n, -1.0))
+    A[0, 0] = A[1, 1] = 0.0
+    A[0, 1] = 1.0
+    flow = Flow(A, np.ones(n), np.ones((1, n + 1)), 0.01)
+    assert flow._modal() is None
+    np.testing.assert_array_equal(flow.propagator(2.0), expm(flow.M * 2.0))
+
+
+def test_exact_jacobian_by_modes_equals_the_one_by_exponentials():
+    from toolkit.analysis.hybrid import HybridLoop
+    from toolkit.analysis.loops import loop_from_plant
+    from toolkit.core.units import MDEG
+    from toolkit.models.examples import gbt_with_modes
+
+    model = gbt_with_modes(n_states=80)
+    loop = loop_from_plant(model.plant, inputs={"rate": 0.3 * MDEG})
+    Tc, Ts = model.friction.Tc, model.friction.Ts
+    hyb = HybridLoop(loop, Tc=Tc, Ts=Ts)
+    x = np.zeros(loop.n)
+    segs = []
+    side = 1
+    for _ in range(4):
+        end, x, sg = hyb.advance(x, side)
+        segs += sg
+        side = sg[-1].sign
+    assert any(s.kind == "slip" for s in segs)
+    J_modal = hyb.jacobian(segs)
+    J_expm = hyb.jacobian(segs, modal=False)
+    assert np.abs(J_modal - J_expm).max() <= 1e-9 * np.abs(J_expm).max()
+
+
+def test_exact_orbit_equals_the_one_by_exponentials(monkeypatch):
+    import toolkit.analysis.orbit as orbit
+    from toolkit.analysis.limitcycle import predict_limit_cycle
+    from toolkit.core.units import MDEG
+    from toolkit.models.examples import gbt_with_modes
+
+    model = gbt_with_modes(n_states=80)
+
+    def run():
+        return predict_limit_cycle(model.plant, model.friction, inputs={"rate": 0.3 * MDEG},
+                                   method="exact")
+
+    fast = run()
+    monkeypatch.setattr(orbit, "_MODAL_COND", 0.0)  # no flow propagates by its modes
+    ref = run()
+    assert fast.exists and ref.exists
+    for name in ("period", "amplitude", "stuck_fraction"):
+        assert abs(getattr(fast, name) - getattr(ref, name)) <= 1e-9 * abs(getattr(ref, name))
+    for k, v in ref.peak_to_peak.items():
+        assert abs(fast.peak_to_peak[k] - v) <= 1e-9 * abs(v)
+    mf, mr = np.asarray(fast.multipliers), np.asarray(ref.multipliers)
+    assert mf.shape == mr.shape
+    assert np.abs(np.sort(np.abs(mf)) - np.sort(np.abs(mr))).max() <= 1e-9 * np.abs(mr).max()
