@@ -57,3 +57,22 @@ def test_averaged_slow_rate_equals_the_closed_loop_steady_state(tmp_path):
         u = exogenous_vector(loop, rate=0.3 * MDEG)
         direct = loop.steady_outputs(u, *_close(loop, av.k))[loop.o_v]
         assert abs(av.slow_wheel_rate - direct) <= 1e-12 * abs(direct)
+
+
+def test_modal_scan_equals_the_solves_and_bounds_its_rounding():
+    # the describing-function scan reads the sign of Im H from the modal sum where it is
+    # beyond the sum's rounding scale; there the sum equals the Hessenberg solves to
+    # 1e-9 of that scale, so the signs agree
+    from toolkit.linear.freqresp import ModalForm
+
+    loop = as_loop(gbt_with_modes(n_states=96).plant)
+    A, b, c = loop.A, loop.B[:, loop.i_f], loop.C[loop.o_v]
+    modal = ModalForm(A)
+    assert modal.usable
+    w = np.geomspace(1e-3, 1e4, 3000)
+    H, scale = modal.response(w, b, c)
+    ref = HessenbergForm(A).response(w, b, c)[:, 0, 0]
+    assert np.all(np.abs(H - ref) <= 1e-9 * scale)
+    sure = np.abs(H.imag) > 1e-13 * modal.MAX_CONDITION * scale
+    assert sure.mean() > 0.9
+    assert np.array_equal(np.sign(H.imag[sure]), np.sign(ref.imag[sure]))

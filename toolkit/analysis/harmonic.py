@@ -33,7 +33,12 @@ from toolkit.analysis.results import LimitCycle
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
 from toolkit.linear.eigen import eigenvalues
-from toolkit.linear.freqresp import HessenbergForm, frequency_response, use_hessenberg
+from toolkit.linear.freqresp import (
+    HessenbergForm,
+    ModalForm,
+    frequency_response,
+    use_hessenberg,
+)
 
 __all__ = ["predict_df", "df_start"]
 
@@ -101,7 +106,19 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     def Hjw(ww):
         return loop_response(loop.A, loop.b, loop.c, omega=ww, form=form)
 
-    im = Hjw(w).imag
+    # the scan only brackets the sign changes of Im H, each refined by solves below: a
+    # large loop's scan takes the modal sum (O(n) per frequency) when its eigenvector
+    # basis is well conditioned, and the solve wherever the sum's sign is not beyond its
+    # rounding (1e-16 x condition x the terms' moduli, with a margin of 1e3)
+    modal = ModalForm(loop.A) if form is not None else None
+    if modal is not None and modal.usable:
+        Hm, scale = modal.response(w, loop.b, loop.c)
+        im = Hm.imag
+        unsure = np.flatnonzero(np.abs(im) <= 1e-13 * modal.MAX_CONDITION * scale)
+        if unsure.size:
+            im[unsure] = Hjw(w[unsure]).imag
+    else:
+        im = Hjw(w).imag
     cands = []
     for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
         wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])

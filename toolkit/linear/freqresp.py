@@ -28,7 +28,7 @@ from scipy.linalg import hessenberg, matrix_balance
 from toolkit.core.signature import keywords
 
 __all__ = ["MIN_STATES", "MIN_FREQUENCIES", "use_hessenberg", "HessenbergForm",
-           "frequency_response", "dense_response"]
+           "ModalForm", "frequency_response", "dense_response"]
 
 # The dense solve is kept for small models (up to 31 states, where it is fast and
 # the numbers stay those of the dense path) and for a few frequencies at a time (the
@@ -103,6 +103,65 @@ class HessenbergForm:
         from toolkit.linear.freqresp_kernel import hessenberg_response  # numba, on first use
 
         return hessenberg_response(self.H, Bh.astype(complex), Ch.astype(complex), w)
+
+
+@keywords
+class ModalForm:
+    """``A`` diagonalised once, ``A = V diag(lam) V^{-1}``: a scalar response is then the
+    modal sum ``sum_i (c V)_i (V^{-1} b)_i / (j w - lam_i)``, O(n) per frequency.
+
+    Its rounding error is about 1e-16 times the eigenvector basis's condition times the
+    sum of the moduli of the terms, so it serves where only the sign pattern of a
+    response over a scan is read (the brackets of the describing-function method's
+    crossovers, refined afterwards by solves); :attr:`usable` is false when the basis
+    is worse conditioned than ``MAX_CONDITION`` (1-norm) or ``A`` is not diagonalisable.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        Real state matrix.
+    """
+
+    MAX_CONDITION = 1e6
+
+    def __init__(self, A):
+        from toolkit.linear.eigen import eigenvectors
+
+        A = np.asarray(A, dtype=float)
+        self.usable = False
+        lam, V = eigenvectors(A)
+        try:
+            W = np.linalg.inv(V)
+        except np.linalg.LinAlgError:
+            return
+        cond = np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max()
+        if not np.isfinite(cond) or cond > self.MAX_CONDITION:
+            return
+        self.lam, self.V, self.W = lam, V, W
+        self.usable = True
+
+    def response(self, w, b, c) -> tuple[np.ndarray, np.ndarray]:
+        """``c (j w I - A)^{-1} b`` for every ``w`` (rad/s), one input and one output, and
+        the sum of the moduli of its modal terms at each (the scale of its rounding).
+
+        Parameters
+        ----------
+        w : array_like
+            Angular frequencies, rad/s.
+        b : (n,) array_like
+            Input column.
+        c : (n,) array_like
+            Output row.
+        """
+        w = np.atleast_1d(np.asarray(w, dtype=float))
+        r = (np.asarray(c, dtype=float) @ self.V) * (self.W @ np.asarray(b, dtype=float))
+        out = np.empty(w.size, dtype=complex)
+        scale = np.empty(w.size)
+        for s in range(0, w.size, 512):  # 512 frequencies at a time: memory O(512 n)
+            E = 1.0 / (1j * w[s:s + 512, None] - self.lam[None, :])
+            out[s:s + 512] = E @ r
+            scale[s:s + 512] = np.abs(E) @ np.abs(r)
+        return out, scale
 
 
 @keywords
