@@ -106,13 +106,16 @@ def test_design_decay_and_transient_equal_the_dense_path(case, tmp_path):
     u = exogenous_vector(loop, rate=0.3 * MDEG)
     eng = PredictionEngine(loop, Tc=1.0, Ts=1.3, u=u, frequencies=np.array([20.0]),
                            waveform="sine")
-    ks = -np.geomspace(1e-2, 1e6, 12)
+    # negative gains damp the slow loop; positive ones (negative damping) make it
+    # unstable, where the transient is infinite when the outputs see the unstable mode
+    ks = np.r_[-np.geomspace(1e-2, 1e6, 12), np.geomspace(1e5, 1e9, 5)]
     fast_decay = eng.slowest_decay(ks)
     fast_peak = eng.start_transient(ks, t0=0.0, t1=30.0)
     assert isinstance(loop.memo["rank_one"], RankOneLoops) and loop.memo["rank_one"].usable
     _disabled(loop)
     dense_decay = eng.slowest_decay(ks)
     dense_peak = eng.start_transient(ks, t0=0.0, t1=30.0)
-    assert np.all(np.isfinite(dense_peak)) and np.all(dense_peak > 0)
+    assert np.all(np.isfinite(dense_peak[:12])) and np.all(dense_peak[:12] > 0)
+    assert np.isinf(dense_peak[12:]).any()
     np.testing.assert_allclose(fast_decay, dense_decay, rtol=1e-9, atol=0.0)
     np.testing.assert_allclose(fast_peak, dense_peak, rtol=1e-9, atol=0.0)

@@ -345,11 +345,11 @@ class PredictionEngine:
 
         def peak(ki):
             mu = family.poles(ki) if family.usable else None
-            if mu is not None and mu.real.max() < 0.0:
-                # every mode stable: the same modal sum from the closed-form eigenvectors
-                cv, wx = family.modes(ki, mu, Cw, bu)
-                y = ((cv * wx[None, :]) / mu[None, :]) @ np.exp(mu[:, None] * t[None, :])
-                return np.abs(y.real).max(axis=1)
+            if mu is not None:
+                y = _modal_transient(family, ki, mu, loop.A + ki * np.outer(Bf, Cv), Cw,
+                                     bu, t)
+                if y is not None:
+                    return y
             Ab, (sc, _) = sla.matrix_balance(loop.A + ki * np.outer(Bf, Cv), permute=False,
                                              separate=True)
             lam, V = np.linalg.eig(Ab)
@@ -546,6 +546,33 @@ class PredictionEngine:
                 full = np.full(shape, np.nan)
                 full[pick] = v[0]
                 out[name] = full
+
+
+def _modal_transient(family, k, mu, Acl, Cw, bu, t):
+    """:meth:`PredictionEngine.start_transient`'s peak of one gain from the closed loop's
+    roots ``mu`` (:class:`toolkit.linear.rankone.RankOneLoops`), or None when the dense
+    problem must decide: a root within 1e-9 of the spectral radius of the imaginary axis
+    (its side is rounding), or an unstable one whose share in the outputs is near the
+    1e-9 threshold of the dense test (between 1e-12 and 1e-6)."""
+    radius = max(np.abs(mu).max(), 1e-300)
+    if np.any(np.abs(mu.real) <= 1e-9 * radius):
+        return None
+    unstable = np.flatnonzero(mu.real >= 0.0)
+    if unstable.size:
+        # the dense test's share of each unstable mode, in the balanced coordinates
+        _, (sc, _) = sla.matrix_balance(Acl, permute=False, separate=True)
+        Cs = Cw * sc[None, :]
+        share = np.abs(Cs @ family.vectors(k, mu, unstable, scale=sc)).max(axis=0) / max(
+            np.abs(Cs).max(), 1e-300)
+        if np.any(share > 1e-6):
+            return np.full(Cw.shape[0], np.inf)  # an unstable mode the outputs see
+        if np.any(share > 1e-12):
+            return None
+    cv, wx = family.modes(k, mu, Cw, bu)
+    stable = mu.real < 0.0
+    r, lam_s = (cv * wx[None, :])[:, stable], mu[stable]
+    y = (r / lam_s[None, :]) @ np.exp(lam_s[:, None] * t[None, :])
+    return np.abs(y.real).max(axis=1)
 
 
 #: steps of the held wheel tested at once for the breakaway (one matrix-vector product)

@@ -150,3 +150,30 @@ class RankOneLoops:
         # relative precision
         return modal_factors(lam, np.ascontiguousarray(delta), self.p, self.q, CVt, Wx,
                              self.partner, self.follower)
+
+    def vectors(self, k: float, mu: np.ndarray, which, scale=None) -> np.ndarray:
+        """Unit right eigenvectors of ``A + k b c^T`` at the roots ``mu[which]``, in the
+        coordinates ``x / scale`` (a balancing's, default the original), one per column.
+
+        Parameters
+        ----------
+        k : float
+            The loop gain.
+        mu : ndarray
+            The closed loop's eigenvalues, from :meth:`poles` at this ``k``.
+        which : array_like of int
+            The roots wanted.
+        scale : (n,) array_like, optional
+            A diagonal similarity: the vectors are those of ``diag(scale)^{-1} (A + k b
+            c^T) diag(scale)``.
+        """
+        which = np.atleast_1d(np.asarray(which, dtype=int))
+        delta = self._offsets.get(float(k))
+        if delta is None or not np.array_equal(self.lam + delta, mu):
+            delta = mu - self.lam
+        diff = (self.lam[which, None] - self.lam[None, :]) + delta[which, None]
+        X = self.V @ (self.p[:, None] / diff.T)  # (n, len(which))
+        if scale is not None:
+            X = X / np.asarray(scale, dtype=float)[:, None]
+        return X / np.linalg.norm(X, axis=0)[None, :]
+
