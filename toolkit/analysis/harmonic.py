@@ -106,19 +106,7 @@ def predict_df(loop, *, Tc, Ts, omega=None) -> LimitCycle:
     def Hjw(ww):
         return loop_response(loop.A, loop.b, loop.c, omega=ww, form=form)
 
-    # the scan only brackets the sign changes of Im H, each refined by solves below: a
-    # large loop's scan takes the modal sum (O(n) per frequency) when its eigenvector
-    # basis is well conditioned, and the solve wherever the sum's sign is not beyond its
-    # rounding (1e-16 x condition x the terms' moduli, with a margin of 1e3)
-    modal = ModalForm(loop.A) if form is not None else None
-    if modal is not None and modal.usable:
-        Hm, scale = modal.response(w, loop.b, loop.c)
-        im = Hm.imag
-        unsure = np.flatnonzero(np.abs(im) <= 1e-13 * modal.MAX_CONDITION * scale)
-        if unsure.size:
-            im[unsure] = Hjw(w[unsure]).imag
-    else:
-        im = Hjw(w).imag
+    im = _scan_imag(loop, w, Hjw, large=form is not None)
     cands = []
     for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
         wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])
@@ -225,3 +213,20 @@ def df_start(loop, *, Tc, Ts):
     x0 = np.imag(X * (-NA * a))
     return x0 - loop.c * (loop.velocity(x0) / (loop.c @ loop.c)), a, w
 
+
+def _scan_imag(loop, w, Hjw, *, large):
+    """Im H over the scan ``w``, read only for its sign changes (each refined by solves).
+
+    A large loop's scan takes the modal sum (O(n) per frequency) when its eigenvector
+    basis is well conditioned, and the solve ``Hjw`` wherever the sum's sign is not
+    beyond its rounding (1e-16 x condition x the terms' moduli, with a margin of 1e3).
+    """
+    modal = ModalForm(loop.A) if large else None
+    if modal is None or not modal.usable:
+        return Hjw(w).imag
+    Hm, scale = modal.response(w, loop.b, loop.c)
+    im = Hm.imag
+    unsure = np.flatnonzero(np.abs(im) <= 1e-13 * modal.MAX_CONDITION * scale)
+    if unsure.size:
+        im[unsure] = Hjw(w[unsure]).imag
+    return im
