@@ -149,7 +149,7 @@ class LinearLoop:
         # the balanced loop's Schur form (needed for the steady states anyway) has the
         # same eigenvalues to rounding: when every one is clear of the tolerance (twice
         # over) the loop is stable and the check is done; otherwise it is made on A itself
-        T, _, _, _, _, tol = self._open_split()
+        _, _, T, _, _, tol = self._open_split()
         if np.all(np.diag(T).real < -2.0 * tol):
             return
         T, Z, k, tol = self._marginal_split(self.A)
