@@ -40,6 +40,7 @@ def test_propagator_equals_the_matrix_exponential(n_masses):
     A, w = _chain(n_masses)
     flow = Flow(A, w, np.ones((1, A.shape[0] + 1)), 0.01)
     assert flow._modal() is not None  # the large flow propagates by its modes
+    assert flow._modal()[4] is not None  # in the real modal basis
     for t in (1e-3, 0.37, 5.0, 40.0):
         E = flow.propagator(t)
         ref = expm(flow.M * t)

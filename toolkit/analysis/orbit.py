@@ -82,6 +82,38 @@ def expm(M):
     return E
 
 
+def _real_basis(lam, V):
+    """The real modal basis ``Q`` of a real matrix (``A Q = Q B``, ``B`` block diagonal:
+    ``[[s, w], [-w, s]]`` for each pair ``s +- j w``, the real part and imaginary part
+    of the eigenvector of ``s + j w`` as its columns) and ``Q^{-1}``, with the columns of
+    the real eigenvalues and of each pair; None unless every complex eigenvalue is
+    followed by its exact conjugate with the conjugate eigenvector (LAPACK's order)."""
+    n = lam.size
+    re, lead = [], []
+    j = 0
+    while j < n:
+        if lam[j].imag == 0.0:
+            re.append(j)
+            j += 1
+        elif (j + 1 < n and lam[j].imag > 0 and lam[j + 1] == np.conj(lam[j])
+              and np.array_equal(V[:, j + 1], np.conj(V[:, j]))):
+            lead.append(j)
+            j += 2
+        else:
+            return None
+    re, lead = np.array(re, dtype=int), np.array(lead, dtype=int)
+    follow = lead + 1
+    Q = np.empty((n, n))
+    Q[:, re] = V[:, re].real
+    Q[:, lead] = V[:, lead].real
+    Q[:, follow] = V[:, lead].imag
+    try:
+        Qinv = np.linalg.inv(Q)
+    except np.linalg.LinAlgError:
+        return None
+    return Q, Qinv, re, lead, follow
+
+
 @keywords
 def doubling_powers(E, *, K):
     """``[E, E^2, E^4, ...]`` up to ``E^(K/2)`` (``K`` a power of two): the powers for
@@ -411,16 +443,27 @@ class Flow:
         modal = self._modal()
         if modal is None:
             return expm(self.M * t)
-        lam, V, W, Ww = modal
+        lam, V, W, Ww, real = modal
         n = lam.size
         lt = lam * t
-        e = np.exp(lt)
         small = np.abs(lt) < 1e-8
         g = np.where(small, t * (1.0 + 0.5 * lt),
                      np.expm1(lt) / np.where(small, 1.0, lam))
-        Ve = V * e[None, :]
         E = np.zeros((n + 1, n + 1))
-        E[:n, :n] = Ve.real @ W.real - Ve.imag @ W.imag
+        if real is None:
+            Ve = V * np.exp(lt)[None, :]
+            E[:n, :n] = Ve.real @ W.real - Ve.imag @ W.imag
+        else:
+            # the real modal basis Q: e^{A t} = (Q e^{B t}) Q^{-1}, one real product
+            Q, Qinv, re, lead, follow = real
+            QE = np.empty_like(Q)
+            QE[:, re] = Q[:, re] * np.exp(lam[re].real * t)[None, :]
+            m = np.exp(lam[lead].real * t)
+            c, sn = m * np.cos(lam[lead].imag * t), m * np.sin(lam[lead].imag * t)
+            a, b = Q[:, lead], Q[:, follow]
+            QE[:, lead] = a * c[None, :] - b * sn[None, :]
+            QE[:, follow] = a * sn[None, :] + b * c[None, :]
+            E[:n, :n] = QE @ Qinv
         E[:n, n] = (V @ (g * Ww)).real
         E[n, n] = 1.0
         return E
@@ -440,7 +483,7 @@ class Flow:
                 gaps = np.abs(lam[:, None] - lam[None, :]) + np.diag(np.full(n, np.inf))
                 if (np.isfinite(cond) and cond <= _MODAL_COND
                         and gaps.min() > 1e-8 * max(np.abs(lam).max(), 1e-300)):
-                    self._modal_form = (lam, V, W, W @ self.M[:n, n])
+                    self._modal_form = (lam, V, W, W @ self.M[:n, n], _real_basis(lam, V))
         return self._modal_form
 
     def _root_in(self, xl, i, width):
