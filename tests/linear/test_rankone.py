@@ -95,7 +95,12 @@ def test_a_gain_that_does_not_settle_is_refused():
 
 
 @pytest.mark.parametrize("case", ["34m", "gbt_with_modes"])
-def test_design_decay_and_transient_equal_the_dense_path(case, tmp_path):
+def test_design_decay_and_transient_equal_the_dense_path(case, tmp_path, monkeypatch):
+    # the design takes the rank-one path from 32 states; the 16-state axis is made to
+    # take it too, so that the method is checked on an axis that is not the GBT model
+    import toolkit.design.engine as engine
+
+    monkeypatch.setattr(engine, "_RANK_ONE_FROM", 2)
     if case == "34m":
         path = tmp_path / "axis.toml"
         path.write_text(AXIS_34M)
@@ -119,3 +124,14 @@ def test_design_decay_and_transient_equal_the_dense_path(case, tmp_path):
     assert np.isinf(dense_peak[12:]).any()
     np.testing.assert_allclose(fast_decay, dense_decay, rtol=1e-9, atol=0.0)
     np.testing.assert_allclose(fast_peak, dense_peak, rtol=1e-9, atol=0.0)
+
+
+def test_small_loops_keep_the_dense_problem(tmp_path):
+    path = tmp_path / "axis.toml"
+    path.write_text(AXIS_34M)
+    loop = as_loop(from_toml(path).plant)
+    eng = PredictionEngine(loop, Tc=1.0, Ts=1.3, u=np.zeros(len(loop.inputs)),
+                           frequencies=np.array([20.0]), waveform="sine")
+    eng.slowest_decay([-10.0])
+    assert not loop.memo["rank_one"].usable
+

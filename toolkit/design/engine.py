@@ -285,8 +285,11 @@ class PredictionEngine:
         loop (:class:`toolkit.linear.rankone.RankOneLoops`), kept in ``loop.memo``."""
         loop = self.loop
         if "rank_one" not in loop.memo:
-            loop.memo["rank_one"] = RankOneLoops(loop.A, loop.B[:, loop.i_f],
-                                                 loop.C[loop.o_v])
+            # small loops keep one dense problem per gain: fast there, the numbers those
+            # of the dense path, and no compiled kernel to load
+            A = loop.A if loop.n >= _RANK_ONE_FROM else np.zeros((0, 0))
+            loop.memo["rank_one"] = RankOneLoops(A, loop.B[:, loop.i_f][:A.shape[0]],
+                                                 loop.C[loop.o_v][:A.shape[0]])
         return loop.memo["rank_one"]
 
     def _all_seen(self) -> bool:
@@ -574,6 +577,10 @@ def _modal_transient(family, k, mu, Acl, Cw, bu, t):
     y = (r / lam_s[None, :]) @ np.exp(lam_s[:, None] * t[None, :])
     return np.abs(y.real).max(axis=1)
 
+
+#: states from which the closed loops of all gains are solved from one eigendecomposition
+#: (toolkit.linear.rankone) instead of a dense eigenvalue problem per gain
+_RANK_ONE_FROM = 32
 
 #: steps of the held wheel tested at once for the breakaway (one matrix-vector product)
 _BREAKAWAY_CHUNK = 256
