@@ -33,6 +33,7 @@ from toolkit.core import checks as check
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
 from toolkit.friction.laws import Stribeck
+from toolkit.linear.eigen import eigenvalues
 
 
 def _solve_ivp(*args, **kwargs):
@@ -208,16 +209,18 @@ class CurveLoop(HybridLoop):
         y = sol.y[:, -1]
         return y[:n], y[n:].reshape(n, n)
 
-    def transition(self, seg):
+    def transition(self, seg, *, modal=False):
         """``(Phi, x_end, f_end)`` of a phase (the slip's from the variational equation).
 
         Parameters
         ----------
         seg : Segment
             The phase.
+        modal : bool
+            For a stick phase: as :meth:`toolkit.analysis.hybrid.HybridLoop.transition`.
         """
         if seg.kind != "slip":
-            return super().transition(seg)
+            return super().transition(seg, modal=modal)
         xm, Phi = self._slip_transition(seg)
         return Phi, xm, self._rhs(seg.sign)(0.0, xm)
 
@@ -297,7 +300,7 @@ def curve_sliding(loop, *, law):
         return math.nan, False
     v0 = loop.velocity(xg)
     k = -float(loop.c @ xb)  # v = v0 - k F
-    lam0 = np.linalg.eigvals(loop.A)
+    lam0 = eigenvalues(loop.A)
     rho = float(np.abs(lam0).max(initial=0.0)) or 1.0
     for s in (1, -1):
         def resid(u, s=s):
@@ -316,7 +319,7 @@ def curve_sliding(loop, *, law):
         u = brentq(resid, 0.0, top, xtol=1e-15 * top, rtol=4 * np.finfo(float).eps)
         v = s * u
         dF = _force(law, v, s)[1]
-        lam = np.linalg.eigvals(loop.A - dF * np.outer(loop.b, loop.c))
+        lam = eigenvalues(loop.A - dF * np.outer(loop.b, loop.c))
         nz = lam[np.abs(lam) > ZERO_TOL * rho]
         stable = bool(nz.size == 0 or nz.real.max() < 0)
         return v, stable and int(np.sum(np.abs(lam) <= ZERO_TOL * rho)) == loop.N0.shape[1]

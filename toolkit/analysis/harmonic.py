@@ -32,7 +32,13 @@ from toolkit.analysis.loops import ZERO_TOL, sliding
 from toolkit.analysis.results import LimitCycle
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
-from toolkit.linear.freqresp import frequency_response
+from toolkit.linear.eigen import eigenvalues
+from toolkit.linear.freqresp import (
+    HessenbergForm,
+    ModalForm,
+    frequency_response,
+    use_hessenberg,
+)
 
 __all__ = ["predict_df", "df_start"]
 
@@ -94,8 +100,8 @@ def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
         return LimitCycle(False, reason=f"describing function undecided: {problem}", **base)
 
     # phase crossovers: Im H(jw) = 0 with Re H(jw) < 0
-    w, wlo, whi, Hjw = _scan(loop, sampled, omega)
-    cands = _crossovers(Hjw, w)
+    w, wlo, whi, Hjw, form = _scan(loop, sampled, omega)
+    cands = _crossovers(Hjw, w, _scan_imag(loop, w, Hjw, large=form is not None))
     const_bias = abs(h0) < 1e-14 or v_e0 == 0.0
     B0 = bias(1.0)
 
@@ -144,7 +150,8 @@ def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
     # fundamental of each output: y1 = G_y(jw) * T1, T1 = -N_A * v1, |v1| = a
     ptp = {}
     if sampled is None:
-        Gf = (frequency_response(loop.A, loop.B, loop.C, [wc])[0] + loop.D)[:, loop.i_f]
+        Gf = (frequency_response(loop.A, loop.B, loop.C, [wc], form=form)[0]
+              + loop.D)[:, loop.i_f]
     else:
         Gf = sampled.outputs(wc, loop.output_names)
     for j, nm in enumerate(loop.output_names):
@@ -162,8 +169,10 @@ def predict_df(loop, *, Tc, Ts, omega=None, sampled=None) -> LimitCycle:
 def _scan(loop, sampled, omega):
     """The grid scanned for the phase crossovers (given, or 4000 points from 1e-3 times
     the slowest to 1e3 times the fastest mode, below a sampled loop's Nyquist
-    frequency), its ends, and the loop's response from friction to velocity."""
-    lam = np.linalg.eigvals(loop.A)
+    frequency), its ends, the loop's response from friction to velocity and the
+    Hessenberg form a large continuous loop's scan and refinements share (None
+    otherwise)."""
+    lam = eigenvalues(loop.A)
     mag = np.abs(lam[np.abs(lam) > ZERO_TOL * (np.abs(lam).max(initial=0.0) or 1.0)])
     wlo = 1e-3 * (mag.min() if mag.size else 1.0)
     whi = 1e3 * (mag.max() if mag.size else 1.0)
@@ -171,19 +180,21 @@ def _scan(loop, sampled, omega):
         whi = min(whi, 0.999 * sampled.nyquist)
         wlo = min(wlo, 1e-3 * whi)
     w = np.geomspace(wlo, whi, 4000) if omega is None else omega
+    # one Hessenberg reduction for the scan and every refinement step of a large loop
+    form = (HessenbergForm(loop.A) if sampled is None and use_hessenberg(loop.A.shape[0],
+                                                                          w.size) else None)
 
     def Hjw(ww):
         if sampled is not None:
             return sampled.response(np.atleast_1d(ww))
-        return loop_response(loop.A, loop.b, loop.c, omega=ww)
+        return loop_response(loop.A, loop.b, loop.c, omega=ww, form=form)
 
-    return w, wlo, whi, Hjw
+    return w, wlo, whi, Hjw, form
 
 
-def _crossovers(Hjw, w) -> list:
-    """(frequency, required N_A) of each phase crossover with ``Re H < 0`` on ``w``,
-    located by Brent's method."""
-    im = Hjw(w).imag
+def _crossovers(Hjw, w, im) -> list:
+    """(frequency, required N_A) of each phase crossover with ``Re H < 0`` on ``w``
+    (``im``: Im H there), located by Brent's method."""
     cands = []
     for i in np.flatnonzero(np.sign(im[:-1]) * np.sign(im[1:]) < 0):
         wc = brentq(lambda ww: Hjw(ww)[0].imag, w[i], w[i + 1], xtol=1e-14 * w[i])
@@ -243,3 +254,20 @@ def df_start(loop, *, Tc, Ts):
     x0 = np.imag(X * (-NA * a))
     return x0 - loop.c * (loop.velocity(x0) / (loop.c @ loop.c)), a, w
 
+
+def _scan_imag(loop, w, Hjw, *, large):
+    """Im H over the scan ``w``, read only for its sign changes (each refined by solves).
+
+    A large loop's scan takes the modal sum (O(n) per frequency) when its eigenvector
+    basis is well conditioned, and the solve ``Hjw`` wherever the sum's sign is not
+    beyond its rounding (1e-16 x condition x the terms' moduli, with a margin of 1e3).
+    """
+    modal = ModalForm(loop.A) if large else None
+    if modal is None or not modal.usable:
+        return Hjw(w).imag
+    Hm, scale = modal.response(w, loop.b, loop.c)
+    im = Hm.imag
+    unsure = np.flatnonzero(np.abs(im) <= 1e-13 * modal.MAX_CONDITION * scale)
+    if unsure.size:
+        im[unsure] = Hjw(w[unsure]).imag
+    return im

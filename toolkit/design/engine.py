@@ -30,6 +30,8 @@ from toolkit.friction import (
 )
 from toolkit.friction.dither import Dither
 from toolkit.linear.averaged import LinearLoop
+from toolkit.linear.eigen import eigenvectors
+from toolkit.linear.rankone import RankOneLoops
 
 __all__ = ["HARMONICS", "N_PHASE", "PredictionEngine", "waveform_coefficients",
            "bracketed_roots"]
@@ -275,7 +277,12 @@ class PredictionEngine:
         memo = loop.memo.setdefault("slowest_decay", {})  # per gain, shared by predictors
         todo = [ki for ki in dict.fromkeys(k.tolist()) if ki not in memo]
         if todo and self._all_seen():
+            family = self._rank_one()
+
             def decay(ki):
+                mu = family.poles(ki)  # O(n^2) from one eigendecomposition, else dense
+                if mu is not None:
+                    return mu.real.max()
                 return np.linalg.eigvals(loop.A + ki * np.outer(Bf, Cv)).real.max()
         elif todo:
             Cw = loop.C[loop.watched_outputs()]
@@ -289,6 +296,18 @@ class PredictionEngine:
         if todo:
             memo.update(zip(todo, _map_eigen(decay, todo, loop.n), strict=True))
         return np.array([memo[ki] for ki in k.tolist()], dtype=float)
+
+    def _rank_one(self) -> RankOneLoops:
+        """The closed loops ``A + k B_f C_v`` from one eigendecomposition of the open
+        loop (:class:`toolkit.linear.rankone.RankOneLoops`), kept in ``loop.memo``."""
+        loop = self.loop
+        if "rank_one" not in loop.memo:
+            # small loops keep one dense problem per gain: fast there, the numbers those
+            # of the dense path, and no compiled kernel to load
+            A = loop.A if loop.n >= _RANK_ONE_FROM else np.zeros((0, 0))
+            loop.memo["rank_one"] = RankOneLoops(A, loop.B[:, loop.i_f][:A.shape[0]],
+                                                 loop.C[loop.o_v][:A.shape[0]])
+        return loop.memo["rank_one"]
 
     def _all_seen(self) -> bool:
         """Whether the watched outputs see every mode of the open loop clearly
@@ -305,7 +324,7 @@ class PredictionEngine:
         if "all_seen" not in loop.memo:
             Cw = loop.C[loop.watched_outputs()]
             norms = np.maximum(np.linalg.norm(Cw, axis=1), 1e-300)
-            lam, V = np.linalg.eig(loop.A)
+            lam, V = eigenvectors(loop.A)  # shared with the closed loops' family
             V = V / np.linalg.norm(V, axis=0)
             loop.memo["all_seen"] = bool(
                 ((np.abs(Cw @ V) / norms[:, None]).max(axis=0) > 1e-6).all())
@@ -342,8 +361,15 @@ class PredictionEngine:
         t = np.linspace(t0, t1, 101)
         bu = loop.B @ self.u
         Cw = loop.C[idx]
+        family = self._rank_one()
 
         def peak(ki):
+            mu = family.poles(ki) if family.usable else None
+            if mu is not None:
+                y = _modal_transient(family, ki, mu, loop.A + ki * np.outer(Bf, Cv), Cw,
+                                     bu, t)
+                if y is not None:
+                    return y
             Ab, (sc, _) = sla.matrix_balance(loop.A + ki * np.outer(Bf, Cv), permute=False,
                                              separate=True)
             lam, V = np.linalg.eig(Ab)
@@ -541,6 +567,37 @@ class PredictionEngine:
                 full[pick] = v[0]
                 out[name] = full
 
+
+def _modal_transient(family, k, mu, Acl, Cw, bu, t):
+    """:meth:`PredictionEngine.start_transient`'s peak of one gain from the closed loop's
+    roots ``mu`` (:class:`toolkit.linear.rankone.RankOneLoops`), or None when the dense
+    problem must decide: a root within 1e-9 of the spectral radius of the imaginary axis
+    (its side is rounding), or an unstable one whose share in the outputs is near the
+    1e-9 threshold of the dense test (between 1e-12 and 1e-6)."""
+    radius = max(np.abs(mu).max(), 1e-300)
+    if np.any(np.abs(mu.real) <= 1e-9 * radius):
+        return None
+    unstable = np.flatnonzero(mu.real >= 0.0)
+    if unstable.size:
+        # the dense test's share of each unstable mode, in the balanced coordinates
+        _, (sc, _) = sla.matrix_balance(Acl, permute=False, separate=True)
+        Cs = Cw * sc[None, :]
+        share = np.abs(Cs @ family.vectors(k, mu, unstable, scale=sc)).max(axis=0) / max(
+            np.abs(Cs).max(), 1e-300)
+        if np.any(share > 1e-6):
+            return np.full(Cw.shape[0], np.inf)  # an unstable mode the outputs see
+        if np.any(share > 1e-12):
+            return None
+    cv, wx = family.modes(k, mu, Cw, bu)
+    stable = mu.real < 0.0
+    r, lam_s = (cv * wx[None, :])[:, stable], mu[stable]
+    y = (r / lam_s[None, :]) @ np.exp(lam_s[:, None] * t[None, :])
+    return np.abs(y.real).max(axis=1)
+
+
+#: states from which the closed loops of all gains are solved from one eigendecomposition
+#: (toolkit.linear.rankone) instead of a dense eigenvalue problem per gain
+_RANK_ONE_FROM = 32
 
 #: steps of the held wheel tested at once for the breakaway (one matrix-vector product)
 _BREAKAWAY_CHUNK = 256
