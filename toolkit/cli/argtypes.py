@@ -10,16 +10,18 @@ into a :class:`~toolkit.errors.UsageError` of one line.
 from __future__ import annotations
 
 import argparse
+import errno
 import math
 import os
 import re
 from collections.abc import Sequence
 from pathlib import Path
 
+from toolkit.core.checks import MAGNITUDES
 from toolkit.core.files import check_output_path
 from toolkit.core.resources import check_workers, parse_bytes
 from toolkit.core.units import MDEG, parse_quantity
-from toolkit.errors import ParameterError, UsageError
+from toolkit.errors import ParameterError, UsageError, WriteError
 from toolkit.friction.waveforms import WAVEFORMS
 
 __all__ = ["HelpFormatter", "Parser", "MAXIMUM", "MAX_POINTS", "quantity", "number", "values",
@@ -118,6 +120,7 @@ def quantity(dimension: str, *, minimum: str = "positive"):
         if dimension in MAXIMUM and abs(value) > MAXIMUM[dimension][0] * (1.0 + 1e-12):
             raise argparse.ArgumentTypeError(
                 f"must be <= {MAXIMUM[dimension][1]}, got {text!r}")
+        _check_magnitude(value, text, unit=_SI_UNIT.get(dimension, ""))
         return value
 
     parse.__name__ = dimension
@@ -130,6 +133,22 @@ def quantity(dimension: str, *, minimum: str = "positive"):
 #: magnitude below the drive torques, is lost in rounding and the predictions divide
 #: by zero (the GBT-like model's exact predictor fails between 1e15 and 1e18 deg/s).
 MAXIMUM = {"rate": (1000.0 * math.pi / 180.0, "1000deg/s")}
+
+#: the SI unit of each dimension of :func:`quantity`, for the messages
+_SI_UNIT = {"rate": "rad/s", "time": "s", "frequency": "Hz", "angle": "rad"}
+
+
+def _check_magnitude(value: float, text: str, *, unit: str = "") -> None:
+    """Refuse a number other than 0 outside :data:`toolkit.core.checks.MAGNITUDES` (SI):
+    beyond them the products of the numerics overflow or underflow (a step of 5e-324 s
+    has no friction impulse, a sample rate of 1e300 Hz no finite amplitude), and no
+    telescope axis or its servo comes near them."""
+    small, large = MAGNITUDES
+    if value != 0.0 and not small <= abs(value) <= large:
+        u = f" {unit}" if unit else ""
+        raise argparse.ArgumentTypeError(
+            f"{text.strip()!r} is outside the magnitudes the numerics hold, {small:g} to "
+            f"{large:g}{u} (or 0 where 0 is allowed)")
 
 
 def _strip(msg: str) -> str:
@@ -168,6 +187,8 @@ def number(*, lo: float | None = None, hi: float | None = None, integer: bool = 
             raise argparse.ArgumentTypeError(f"must be >= {lo:g}, got {text!r}")
         if hi is not None and value > hi:
             raise argparse.ArgumentTypeError(f"must be <= {hi:g}, got {text!r}")
+        if not integer:
+            _check_magnitude(value, text)
         return value
 
     parse.__name__ = "integer" if integer else "number"
@@ -368,13 +389,45 @@ def config_path(text: str) -> Path:
         The path.
     """
     path = Path(text)
-    if not path.exists():
-        raise argparse.ArgumentTypeError(f"no such file {text!r}")
-    if not path.is_file():
-        raise argparse.ArgumentTypeError(f"not a file: {text!r}")
+    try:
+        if not path.exists():
+            raise argparse.ArgumentTypeError(f"no such file {text!r}")
+        if not path.is_file():
+            raise argparse.ArgumentTypeError(f"not a file: {text!r}")
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte, a symlink loop
+        raise argparse.ArgumentTypeError(f"cannot read {text!r}: {_reason(exc)}") from None
     if not os.access(path, os.R_OK):
         raise argparse.ArgumentTypeError(f"cannot read {text!r} (permission denied)")
     return path
+
+
+def _reason(exc: BaseException) -> str:
+    """The system's reason of a failed file operation, without the path it repeats."""
+    if isinstance(exc, OSError) and exc.strerror:
+        return exc.strerror
+    return str(exc)
+
+
+def _takes_files(folder: Path) -> OSError | None:
+    """None when a new file can be made in ``folder``, else the system's error, worded as
+    :func:`toolkit.core.files.atomic_write` words it.
+
+    Tried by making (and at once removing) an empty temporary file there: permission
+    bits do not tell (root passes them, /proc and read-only mounts refuse anyway)."""
+    import tempfile
+
+    try:
+        fd, name = tempfile.mkstemp(prefix=".dither-probe-", dir=folder)
+    except OSError as exc:
+        if exc.errno == errno.ENOENT and folder.is_dir():
+            return OSError(exc.errno, f"the folder {str(folder)!r} takes no new files")
+        return exc
+    os.close(fd)
+    try:
+        os.unlink(name)
+    except OSError:
+        pass
+    return None
 
 
 def _outside_package(path: Path) -> Path:
@@ -411,14 +464,26 @@ def output_path(suffixes: tuple[str, ...]):
         if suffixes and path.suffix.lower() not in suffixes:
             raise argparse.ArgumentTypeError(
                 f"must end in {' or '.join(suffixes)}, got {text!r}")
-        if path.is_dir():
-            raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file")
-        parent = path.parent if str(path.parent) else Path(".")
-        if not parent.is_dir():
-            raise argparse.ArgumentTypeError(f"folder {str(parent)!r} does not exist")
-        if not os.access(parent, os.W_OK):
-            raise argparse.ArgumentTypeError(f"folder {str(parent)!r} is not writable")
-        return _outside_package(path)
+        try:
+            if path.is_dir():
+                raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file")
+            if path.exists() and not path.is_file():  # a FIFO, a device: never replaced
+                raise argparse.ArgumentTypeError(
+                    f"{text!r} exists and is not a regular file (a device, a FIFO or a "
+                    f"socket is never replaced); choose a file path")
+            parent = path.parent if str(path.parent) else Path(".")
+            if not parent.is_dir():
+                raise argparse.ArgumentTypeError(f"folder {str(parent)!r} does not exist")
+            if not os.access(parent, os.W_OK):
+                raise argparse.ArgumentTypeError(f"folder {str(parent)!r} is not writable")
+            checked = _outside_package(path)
+            _name_fits(path, text)
+            why = _takes_files(parent)
+        except (OSError, ValueError) as exc:  # a name too long, a NUL byte, a loop
+            raise argparse.ArgumentTypeError(f"cannot write {text!r}: {_reason(exc)}") from None
+        if why is not None:  # a fault of the place, as a failed write says it (exit 2)
+            raise WriteError(text, why)
+        return checked
 
     parse.__name__ = "path"
     return parse
@@ -443,11 +508,36 @@ def output_dir(text: str) -> Path:
     output_path : a file to write.
     """
     path = Path(text)
-    if path.exists() and not path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
-    base = path if path.exists() else path.parent
-    if not base.exists():
-        raise argparse.ArgumentTypeError(f"folder {str(base)!r} does not exist")
-    if not os.access(base, os.W_OK):
-        raise argparse.ArgumentTypeError(f"folder {str(base)!r} is not writable")
-    return _outside_package(path)
+    try:
+        if path.exists() and not path.is_dir():
+            raise argparse.ArgumentTypeError(f"{text!r} exists and is not a folder")
+        base = path if path.exists() else path.parent
+        if not base.exists():
+            raise argparse.ArgumentTypeError(f"folder {str(base)!r} does not exist")
+        if not base.is_dir():
+            raise argparse.ArgumentTypeError(f"{str(base)!r} is not a folder")
+        if not os.access(base, os.W_OK):
+            raise argparse.ArgumentTypeError(f"folder {str(base)!r} is not writable")
+        checked = _outside_package(path)
+        _name_fits(path, text)
+        why = _takes_files(base)
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte, a loop
+        raise argparse.ArgumentTypeError(f"cannot write {text!r}: {_reason(exc)}") from None
+    if why is not None:  # a fault of the place, as a failed write says it (exit 2)
+        raise WriteError(text, why)
+    return checked
+
+
+def _name_fits(path: Path, text: str) -> None:
+    """Refuse a file name longer than its folder's file system takes (``NAME_MAX``), so
+    that the write fails here, not after the work."""
+    parent = path.parent if str(path.parent) else Path(".")
+    try:
+        limit = os.pathconf(parent, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        limit = 255
+    # the temporary file of toolkit.core.files.atomic_write: "." + name + "." + 8 + ".tmp"
+    if len(os.fsencode(path.name)) + 14 > limit:
+        raise argparse.ArgumentTypeError(
+            f"cannot write {text!r}: its file name is {len(os.fsencode(path.name))} bytes, "
+            f"more than the {limit - 14} the folder's file system takes")

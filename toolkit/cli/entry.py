@@ -47,6 +47,8 @@ PARAM_OPTIONS = {
     "max_time": "--max-time",
     "grid": "--amplitude/--frequency/--waveform/--rate/--mu/--a/--vc",
     "margin": "--margin", "min_delivery": "--min-delivery", "config": "--config",
+    # the loop the axis file describes (an unstable one): the file is the user's input
+    "plant": "--config", "model_or_plant": "--config",
 }
 
 

@@ -68,9 +68,20 @@ def atomic_write(path: Path, text: str | bytes) -> None:
     """
     path = Path(path)
     try:
+        special = path.exists() and not path.is_file() and not path.is_dir()
+    except (OSError, ValueError) as exc:  # a name too long, a NUL byte, a symlink loop
+        raise WriteError(path, exc if isinstance(exc, OSError) else OSError(
+            errno.EINVAL, str(exc))) from None
+    if special:  # a device, a FIFO or a socket: os.replace would put a file in its place
+        raise WriteError(path, OSError(errno.EEXIST, "it exists and is not a regular file "
+                                                     "(a device, a FIFO or a socket is never "
+                                                     "replaced)"))
+    try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:  # a folder that takes no files (/proc), no permission, ...
-        if exc.errno == errno.ENOENT and path.parent.is_dir():
+    except (OSError, ValueError) as exc:  # a folder that takes no files (/proc), ...
+        if not isinstance(exc, OSError):
+            exc = OSError(errno.EINVAL, str(exc))
+        elif exc.errno == errno.ENOENT and path.parent.is_dir():
             exc = OSError(exc.errno, f"the folder {str(path.parent)!r} takes no new files")
         raise WriteError(path, exc) from None
     try:

@@ -234,19 +234,19 @@ class DesignSettings:
         if mmr < 1.0:
             raise check.ParameterError(
                 "min_mode_ratio", f"min_mode_ratio must be >= 1, got {self.min_mode_ratio!r}")
-        put("min_mode_ratio", mmr)
+        put("min_mode_ratio", check.magnitude("min_mode_ratio", mmr))
         spp = check.real_scalar("samples_per_period", self.samples_per_period)
         if spp < 2.0:
             raise check.ParameterError(
                 "samples_per_period",
                 f"samples_per_period must be >= 2, got {self.samples_per_period!r}")
-        put("samples_per_period", spp)
+        put("samples_per_period", check.magnitude("samples_per_period", spp))
         margin = check.real_scalar("margin", self.margin)
         if margin < 1.0:
             raise check.ParameterError(
                 "margin", f"margin must be >= 1 (a factor on the breakaway bound), got "
                           f"{self.margin!r}")
-        put("margin", margin)
+        put("margin", check.magnitude("margin", margin))
         if self.quench_margin is None:
             from toolkit.friction.laws import Stribeck
 
@@ -257,12 +257,14 @@ class DesignSettings:
             if val < 1.0:
                 raise check.ParameterError(
                     name, f"{name} must be >= 1, got {getattr(self, name)!r}")
-            put(name, val)
+            put(name, check.magnitude(name, val))
         put("min_delivery", check.in_range("min_delivery", self.min_delivery, 0.0, 1e6))
         put("transient_time", check.nonnegative("transient_time", self.transient_time))
-        for name in ("budget", "sample_rate", "max_amplitude"):
+        # within the magnitudes the numerics hold: a sample rate of 1e300 Hz has no
+        # finite dither amplitude
+        for name, unit in (("budget", "rad"), ("sample_rate", "Hz"), ("max_amplitude", "rad/s")):
             if getattr(self, name) is not None:
-                put(name, check.positive(name, getattr(self, name)))
+                put(name, check.magnitude(name, getattr(self, name), unit=unit))
         if self.start_error is not None:
             put("start_error", check.nonnegative("start_error", self.start_error))
 

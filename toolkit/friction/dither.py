@@ -88,7 +88,7 @@ class Dither:
     def __init__(self, amplitude: float, frequency: float, waveform: str = "sine",
                  ramp: float = 0.0, seed: int | None = None, phase: float = 0.0):
         self.amplitude = check.nonnegative("amplitude", amplitude)
-        self.frequency = check.positive("frequency", frequency)
+        self.frequency = check.magnitude("frequency", frequency, unit="Hz")
         self.waveform = check.choice("waveform", waveform, WAVEFORMS)
         self.ramp = check.nonnegative("ramp", ramp)
         self.phase = check.real_scalar("phase", phase)

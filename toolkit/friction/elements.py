@@ -84,13 +84,16 @@ class FrictionElement(ct.DescribingFunctionNonlinearity):
         A : float or array_like
             Amplitudes of the velocity at the law's input, rad/s, >= 0.
         """
-        a = check.real_array("A", A, what="a real amplitude or array of them (rad/s)")
+        # + 0.0: an amplitude of -0.0 is 0 (its describing function +inf, not -inf)
+        a = check.real_array("A", A, what="a real amplitude or array of them (rad/s)") + 0.0
         if np.any(a < 0):
             raise check.ParameterError(
                 "A", f"cannot evaluate describing function for A < 0: A must be >= 0 (the "
                      f"amplitude at the law's input, rad/s), got {check.show_value(A)} with "
                      f"minimum {np.nanmin(a):g}")
-        with np.errstate(invalid="ignore", divide="ignore"):
+        # an amplitude near the largest double overflows on the way to a gain that
+        # underflows: the exact zero below stands for it
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             N = np.asarray(self._describing_function(a))
         zero = N == 0
         if np.any(zero):  # an exact zero: see ZERO_GAIN
@@ -167,6 +170,15 @@ class CoulombFriction(FrictionElement):
         """``4 Tc/(pi A)``; ``inf`` at 0 (paper-independent; Gelb and Vander Velde)."""
         return gen.describing_function_coulomb(A, self.Tc)
 
+    def _gain_scale(self):
+        """Never reached for an amplitude within the magnitudes of a rate: ``4 Tc/(pi A)``
+        is exactly 0 only where ``A / Tc`` exceeds about 1e308, and no gain can stand for
+        it (the relay has no scale of its own), so that amplitude is refused."""
+        raise check.ParameterError(
+            "A", f"A: the describing function 4 Tc/(pi A) of Tc = {self.Tc:g} N m "
+                 f"underflows to 0 at this amplitude; allowed: amplitudes within the "
+                 f"magnitudes the numerics hold (A <= 1e+30 rad/s)")
+
     def __repr__(self):
         return f"CoulombFriction(Tc={self.Tc!r})"
 
@@ -209,7 +221,7 @@ class DitheredFriction(FrictionElement):
 
     def linear_gain(self) -> float:
         """``dF_hat/du`` at 0 = ``-linear_gain(Tc, d0, waveform)``, N m per rad/s."""
-        return -linear_gain(self.Tc, self.d0, waveform=self.waveform)
+        return -linear_gain(self.Tc, self.d0, waveform=self.waveform) + 0.0  # never -0.0
 
     def peak(self) -> tuple[float, float]:
         """``(A_peak, N_peak)`` of the DF; see :func:`describing_function_peak`."""
@@ -269,11 +281,14 @@ class RelayHysteresis(FrictionElement):
     def __init__(self, b, c):
         super().__init__()
         self.b = check.magnitude("b", b)
-        self.c = check.positive("c", c)
+        self.c = check.magnitude("c", c)
         self.branch = -1
 
     def _isstatic(self):
         return False
+
+    def _gain_scale(self):
+        return self.b / self.c
 
     def _law(self, u):
         """The relay along the inputs ``u`` in order (its branch carried from one to the
@@ -378,7 +393,7 @@ class DeadZoneRelay(FrictionElement):
     def __init__(self, b, d):
         super().__init__()
         self.b = check.magnitude("b", b)
-        self.d = check.positive("d", d)
+        self.d = check.magnitude("d", d)
 
     def _law(self, u):
         return np.where(np.abs(u) > self.d, self.b * np.sign(u), np.where(u == u, 0.0, np.nan))

@@ -23,6 +23,7 @@ References
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 
@@ -51,7 +52,9 @@ def _waveform(waveform) -> str:
 
 @keywords
 def check_dithered(Tc, d0, waveform) -> tuple[float, float, str]:
-    """``(Tc, d0, waveform)`` of a dithered law, checked: Tc > 0, d0 > 0, a known shape.
+    """``(Tc, d0, waveform)`` of a dithered law, checked: Tc within the magnitudes the
+    numerics hold (:func:`toolkit.core.checks.magnitude`), d0 > 0 a normal float with a
+    finite linear gain ``Tc/d0`` (a subnormal d0 makes it infinite), a known shape.
 
     Parameters
     ----------
@@ -62,7 +65,12 @@ def check_dithered(Tc, d0, waveform) -> tuple[float, float, str]:
     waveform : str
         One of :data:`WAVEFORMS`.
     """
-    return check.magnitude("Tc", Tc), check.positive("d0", d0), _waveform(waveform)
+    Tc, d0 = check.magnitude("Tc", Tc), check.positive("d0", d0)
+    if d0 < 2.2250738585072014e-308 or not math.isfinite(Tc / d0):
+        raise check.ParameterError(
+            "d0", f"d0 = {d0!r} rad/s is too small for Tc = {Tc!r} N m: the linear gain "
+                  f"Tc/d0 overflows; allowed: d0 >= Tc / 1e308 and >= 2.2e-308 rad/s")
+    return Tc, d0, _waveform(waveform)
 
 
 def _out(arr):

@@ -59,7 +59,7 @@ class Karnopp:
     def __post_init__(self):
         Tc = check.magnitude("Tc", self.Tc)
         Ts = check.magnitude("Ts", self.Ts)
-        vc = check.positive("vc", self.vc)
+        vc = check.magnitude("vc", self.vc)
         if Ts < Tc:
             raise check.ParameterError(
                 "Ts", f"Ts must be >= Tc (stiction at least Coulomb), got Ts={self.Ts!r} "

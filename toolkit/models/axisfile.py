@@ -695,12 +695,27 @@ def _inherited(base, p: Path, chain: tuple[str, ...], name: str, ignored) -> dic
         bpath = builtin_path(base)
     else:
         bpath = (p.parent / base)
-        if not bpath.is_file():
+        try:
+            found = bpath.is_file()
+        except (OSError, ValueError) as exc:  # a name too long, a NUL byte
+            raise ParameterError("base", f"base = {base!r}: cannot read it: "
+                                         f"{getattr(exc, 'strerror', None) or exc}") from None
+        if not found:
             raise ParameterError(
                 "base", f"base = {base!r}: no such file {str(bpath)!r} (a path is "
                         f"relative to the file that names it; built-in bases: "
                         f"{', '.join(BUILTIN_BASES)})")
-    base_name, inherited, _ = _load(bpath, (*chain, str(p)), ignored)
+    try:
+        base_name, inherited, _ = _load(bpath, (*chain, str(p)), ignored)
+    except ParameterError as exc:
+        if exc.parameter != "path":  # an error of a key of the base file names that key
+            raise
+        # the base file itself cannot be read: the user's key is base
+        raise ParameterError("base", f"base = {base!r}: "
+                                     f"{str(exc).removeprefix('path: ')}") from None
+    except OSError as exc:
+        raise ParameterError("base", f"base = {base!r}: cannot read {str(bpath)!r}: "
+                                     f"{exc.strerror or exc}") from None
     blabel = "gbt (built-in)" if base in BUILTIN_BASES else base
     # a name that extends the base's ("GBT-like azimuth (recalibrated)") names a
     # variant of the same axis; any other name, another axis

@@ -122,7 +122,7 @@ def discretize(plant, dt: float) -> DiscretePlant:
     32 discretisations are kept, keyed by the matrices, the labels and dt, so that a sweep
     over inputs or laws on one plant pays for the matrix exponential once.
     """
-    dt = check.positive("dt", dt)
+    dt = check.magnitude("dt", dt, unit="s")  # a subnormal step holds no friction impulse
     pm = check_plant(plant, name="plant")
     A, B, C, D = pm.A, pm.B, pm.C, pm.D
     ins, outs, sts = pm.inputs, pm.outputs, pm.states
