@@ -218,6 +218,38 @@ axis_case("modes", "a mode at nan Hz", 'mode_frequency = { value = [nan, 1.9, 3.
 axis_case("modes", "a mode at 1e300 Hz", 'mode_frequency = { value = [1e300, 1.9, 3.4, 7.5],'
           ' unit = "Hz" }\n', ("mode_frequency",))
 
+# ------------------------------------------------------------------ time of a command
+# a file of many modes is timed before its model is built (toolkit.models.size): over
+# the default bound it is refused naming the file, over --max-time naming that
+
+TIMED = {"config check": ("config", "check"), "select": ("select",),
+         "limit-cycle": ("limit-cycle",), "simulate": ("simulate",)}
+
+
+def _default_bound(seconds: float):
+    """A setup giving the default bound of a command's time (10 min) as ``seconds``, so
+    that the refusal does not hang on this machine's speed."""
+
+    def setup(w: Path, monkeypatch) -> None:
+        from toolkit.models import size
+
+        monkeypatch.setattr(size, "DEFAULT_MAX_TIME", seconds)
+
+    return setup
+
+
+for _cmd, _argv in TIMED.items():
+    add("time", f"{_cmd} of 1000 modes over the default bound", Case(
+        (*_argv, "--config", "{w}/axis.toml"), ("--config", "2008 states", "bound of 1 s"),
+        {"axis.toml": HEAD + _modes(1000)}, _default_bound(1.0)))
+    add("time", f"{_cmd} of 100 modes over --max-time 1s", Case(
+        (*_argv, "--config", "{w}/axis.toml", "--max-time", "1s"),
+        ("--max-time", "208 states"), {"axis.toml": HEAD + _modes(100)}))
+    for _v in ("0s", "-1s", "nans", "1e300s", "1kg"):
+        add("time", f"{_cmd} --max-time {_v}", Case(
+            (*_argv, "--config", "{w}/axis.toml", "--max-time", _v), ("--max-time",),
+            {"axis.toml": AXIS_34M}))
+
 # ------------------------------------------------------------------------------ grids
 
 GRID_OPTIONS = {"--amplitude": "deg/s", "--frequency": "Hz", "--rate": "mdeg/s", "--mu": "",
@@ -603,7 +635,7 @@ def test_the_table_is_the_audit_size():
     assert len(CASES) >= 600, len(CASES)
     assert {"bad unit", "magnitude", "nesting", "base chain", "modes", "grid", "workers",
             "unwritable", "full disk", "package path", "unstable loop",
-            "calibration bounds", "option", "long name"} <= families
+            "calibration bounds", "option", "long name", "time"} <= families
 
 
 # ---------------------------------------------------- attacks whose answer is a recompute

@@ -62,7 +62,9 @@ def outcome(call, *, allow=()):
             name = exc.parameter
             assert isinstance(name, str) and name, exc
             base = name.split("[")[0].split(".")[-1]
-            assert base in str(exc) or name in str(exc), (name, str(exc))
+            # the parameter, or its singular ("frequency" of frequencies)
+            forms = (name, base, base.removesuffix("s"), base.removesuffix("ies") + "y")
+            assert any(f and f in str(exc) for f in forms), (name, str(exc))
             assert "\n" not in str(exc).strip() or len(str(exc)) < 2000
             return None
 

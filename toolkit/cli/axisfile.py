@@ -139,6 +139,7 @@ def cmd_config_check(args) -> int:
     if positional:
         args.config, args.positional = args.file, True
     args.file = args.config
+    loading.check_model_time(args, "config check", "the margins")
     model = loading.load_model(args)
     if positional:  # after the model: a malformed file's error stays one line
         print(f"dither config check: note: the file as a positional argument is "

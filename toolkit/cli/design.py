@@ -36,6 +36,7 @@ def cmd_select(args) -> int:
     from toolkit.design.selection import select_dither
 
     loading.check_model_memory(args, 0, "the design")  # its no-dither check samples no orbit
+    loading.check_model_time(args, "select", "the design")
     model = loading.load_model(args)
     kw = {"waveform": args.waveform, "choose_waveform": args.choose_waveform,
           "min_mode_ratio": args.min_mode_ratio, "samples_per_period": args.samples_per_period}
@@ -138,6 +139,7 @@ def cmd_limit_cycle(args) -> int:
 
     loading.check_model_memory(args, ORBIT_SAMPLES if args.method != "df" else 0,
                                "the limit-cycle prediction")
+    loading.check_model_time(args, "limit-cycle", "the limit-cycle prediction")
     model = loading.load_model(args)
     plant = plant_of(model)  # the model's matrices: no python-control object needed
     methods = ("exact", "df") if args.method == "both" else (args.method,)

@@ -10,7 +10,7 @@ from __future__ import annotations
 from toolkit.cli.output import one_line
 from toolkit.errors import ParameterError, UsageError
 
-__all__ = ["load_model", "check_model_memory"]
+__all__ = ["load_model", "check_model_memory", "check_model_time"]
 
 
 def load_model(args):
@@ -85,6 +85,46 @@ def check_model_memory(args, samples: int, what: str, extra: float = 0.0) -> Non
     check(path, max_memory=getattr(args, "max_memory", None), samples=samples, what=what,
           extra=extra)
 
+
+
+def check_model_time(args, command: str, what: str, *, steps: float = 40_000.0) -> None:
+    """Refuse, before the model is built, a command on a large model whose estimated
+    wall time exceeds ``--max-time`` (default
+    :data:`toolkit.models.size.DEFAULT_MAX_TIME`); say the estimate on stderr when it is
+    10 s or more.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``config``, ``command`` and ``max_time``.
+    command : str
+        The command's key in :data:`toolkit.models.size.COMMAND_COST`.
+    what : str
+        What it computes, for the messages (``"the margins"``).
+    steps : float
+        Steps of its run (``simulate``).
+
+    Raises
+    ------
+    toolkit.errors.ResourceLimitError
+        A command over the bound.
+
+    See Also
+    --------
+    check_model_memory
+    """
+    import sys
+
+    from toolkit.core.resources import format_seconds
+    from toolkit.models.size import check_model_time as check
+
+    if getattr(args, "config", None) is None:  # the built-in model: 16 states, not timed
+        return
+    estimate = check(args.config, command=command, max_time=getattr(args, "max_time", None),
+                     what=what, steps=steps)
+    if estimate is not None and estimate >= 10.0:
+        print(f"dither {command}: note: estimated here now, at most about "
+              f"{format_seconds(estimate)} for {what} of this model", file=sys.stderr)
 
 
 def check_axis_out(args, *, command: str, what: str) -> None:

@@ -36,6 +36,7 @@ from toolkit.errors import UsageError
 from toolkit.friction.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
 __all__ = ["COMMANDS", "build_parser", "check_ranges", "subcommand", "rate_option",
+           "max_time_option",
            "run_options", "max_memory_option", "add_select", "add_limit_cycle",
            "add_simulate", "add_sweep", "add_calibrate", "add_identify", "add_config"]
 
@@ -55,6 +56,22 @@ def max_memory_option(p) -> None:
     p.add_argument("--max-memory", type=size, metavar="SIZE",
                    help="memory the runs may take, e.g. 4GiB (default: half of what is "
                    "available); a larger run is refused before it starts")
+
+
+def max_time_option(p) -> None:
+    """Add ``--max-time``, the wall time a single command on a large model may take, to a
+    parser (:func:`toolkit.models.size.check_model_time`).
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser.
+    """
+    p.add_argument("--max-time", type=quantity("time"), metavar="T",
+                   help="wall time the command may take, e.g. 20min (default 10 min); an "
+                   "axis file of many structural modes is timed before its model is built "
+                   "and refused when its estimate is longer (a model of 64 states or more "
+                   "is timed, the estimate shown when over 10 s)")
 
 
 def _common(p, *, json_: bool = True) -> None:
@@ -163,6 +180,7 @@ def add_select(sub) -> None:
                    help="smallest delivery of the dither to the wheel, relative to the "
                    "lowest admissible frequencies (default 0.03)")
     max_memory_option(p)
+    max_time_option(p)
     units_option(p)
     p.set_defaults(func=cmd_select)
 
@@ -184,6 +202,7 @@ def add_limit_cycle(sub) -> None:
     p.add_argument("--critical", action="store_true",
                    help="also find the critical rate below which stick-slip appears")
     max_memory_option(p)
+    max_time_option(p)
     units_option(p)
     p.set_defaults(func=cmd_limit_cycle)
 
@@ -227,6 +246,7 @@ def add_simulate(sub) -> None:
     p.add_argument("--plot", type=output_path((".png",)), metavar="FILE.png",
                    help="draw the run to a PNG file")
     max_memory_option(p)
+    max_time_option(p)
     units_option(p)
     p.set_defaults(func=cmd_simulate)
 
@@ -370,6 +390,7 @@ def add_config(sub) -> None:
     c.add_argument("--verbose", action="store_true",
                    help="also print what each parameter is and its source or reason")
     c.add_argument("--json", action="store_true", help="print machine-readable JSON")
+    max_time_option(c)
     c.set_defaults(func=cmd_config_check)
     t = csub.add_parser("template", help="write an annotated starter axis file",
                         description="Write a starter axis file on the built-in base: "

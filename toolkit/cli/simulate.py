@@ -63,6 +63,9 @@ def cmd_simulate(args) -> int:
     if getattr(args, "decimate", 1) > 1 and args.out is None:
         raise UsageError("dither simulate: error: --decimate: thins the file of --out; "
                          "give --out FILE.csv (or .npz) too")
+    # its steps before the model is built: --dt, else the 1 ms of a run without dither
+    loading.check_model_time(args, "simulate", "the simulation",
+                             steps=args.duration / (args.dt or 1e-3))
     model = loading.load_model(args)
     dither = _dither(args)
     dt, how, need, note = _step(model, dither, args)
