@@ -791,3 +791,16 @@ def test_names_that_slug_alike_get_two_documents(a, b, tmp_path):
     for n in names:  # a file name any file system takes, never a path
         assert "/" not in n and "\0" not in n and 0 < len(n.encode()) <= 120, n
         assert n == slug(n) or n.endswith(tuple("0123456789abcdef")), n
+
+
+def test_the_writer_never_replaces_a_fifo(tmp_path):
+    """Below the command line: toolkit.core.files.atomic_write refuses a FIFO in place
+    of the file (its rename would put a file where the FIFO was)."""
+    from toolkit.errors import WriteError
+
+    fifo = tmp_path / "out.csv"
+    os.mkfifo(fifo)
+    with pytest.raises(WriteError, match="not a regular file") as info:
+        files.atomic_write(fifo, "a,b\n")
+    assert info.value.path == str(fifo)
+    assert fifo.is_fifo() and [p.name for p in tmp_path.iterdir()] == ["out.csv"]
