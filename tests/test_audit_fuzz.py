@@ -320,25 +320,35 @@ def axis34():
         return from_toml(path)
 
 
-OPTIONAL = st.one_of(st.none(), NUMBER)
+#: the design's options, each with values a servo engineer gives
+DESIGN_OPTIONS = {"budget": st.floats(1e-7, 1e-4), "margin": st.floats(1.0, 3.0),
+                  "frequencies": st.floats(5.0, 200.0), "samples_per_period":
+                  st.floats(2.0, 20.0), "sample_rate": st.floats(50.0, 2000.0),
+                  "min_mode_ratio": st.floats(1.0, 10.0), "min_delivery": st.floats(0.0, 1.0)}
+#: tracking rates of a telescope (1e-7 to 1e-3 rad/s) twice as often as any number
+RATE = st.one_of(st.floats(1e-7, 1e-3), st.floats(1e-7, 1e-3), NUMBER)
+
+
+@st.composite
+def design_options(draw):
+    """At most two options, each a value an engineer gives or any number."""
+    out = {}
+    for name in draw(st.lists(st.sampled_from(sorted(DESIGN_OPTIONS)), max_size=2,
+                              unique=True)):
+        out[name] = draw(st.one_of(DESIGN_OPTIONS[name], NUMBER))
+    if "frequencies" in out:
+        out["frequencies"] = [out["frequencies"]]
+    return out
 
 
 @pytest.mark.slow
 @FUZZ
-@given(rate=NUMBER, budget=OPTIONAL, margin=OPTIONAL, frequency=OPTIONAL,
-       samples=OPTIONAL, sample_rate=OPTIONAL, mode_ratio=OPTIONAL, delivery=OPTIONAL,
-       which=st.booleans())
-def test_fuzz_select_dither(rate, budget, margin, frequency, samples, sample_rate,
-                            mode_ratio, delivery, which, model, axis34):
+@given(rate=RATE, kw=design_options(), which=st.booleans())
+def test_fuzz_select_dither(rate, kw, which, model, axis34):
     from toolkit.design.selection import select_dither
 
     axis = model if which else axis34
-    kw = {k: v for k, v in (("budget", budget), ("margin", margin),
-                            ("samples_per_period", samples), ("sample_rate", sample_rate),
-                            ("min_mode_ratio", mode_ratio), ("min_delivery", delivery))
-          if v is not None}
-    if frequency is not None:
-        kw["frequencies"] = [frequency]
+    frequency = kw.get("frequencies", [None])[0]
     d = outcome(lambda: select_dither(axis, rate=rate, **kw))
     event("refused" if d is None else "feasible" if d.feasible else "infeasible")
     if d is None or not d.feasible:

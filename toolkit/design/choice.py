@@ -12,6 +12,7 @@ from dataclasses import replace
 import numpy as np
 
 from toolkit.analysis.limitcycle import predict_limit_cycle, shared_loops
+from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
 from toolkit.design.engine import waveform_coefficients
@@ -45,8 +46,8 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
         ``select_dither(model, r)``) is a :class:`~toolkit.errors.ParameterTypeError`
         saying to pass ``rate=`` by name.
     rate : float
-        Tracking rate at the input ``rate``, rad/s, > 0 (required for a plant with a
-        ``rate`` input).
+        Tracking rate at the input ``rate``, rad/s, within the magnitudes the numerics
+        hold, 1e-30 to 1e30 (required for a plant with a ``rate`` input).
     settings : DesignSettings, optional
         The design's options (waveform, candidate frequencies and amplitudes, budget,
         margins, sampling, ``check_need``, ``law``); default ``DesignSettings()``.
@@ -164,6 +165,8 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
     toolkit.design.selection.DitherPredictor : the prediction it is made from.
     toolkit.design.validation.validate : the design against the reference simulator.
     """
+    if rate is not None:  # a rate below 1e-30 rad/s makes the loop's transients singular
+        rate = check.magnitude("rate", rate, unit="rad/s")
     friction = friction_of(model_or_plant, friction)
     settings = with_options(settings, **options)
     with shared_loops():  # the rate check and the no-dither check split the plant once
