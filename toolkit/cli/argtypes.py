@@ -442,7 +442,11 @@ def _outside_package(path: Path) -> Path:
 def output_path(suffixes: tuple[str, ...]):
     """An argparse type: a file path to write, with one of ``suffixes``, in an existing,
     writable folder outside the distribution's packages (checked before any computing;
-    :func:`toolkit.core.files.check_output_path`).
+    :func:`toolkit.core.files.check_output_path`). The folder is tried (an empty
+    temporary file made and removed there), the file name must fit its file system, and
+    an existing FIFO, device or socket is refused, so that the write cannot fail there
+    after the work; a folder that takes no files raises
+    :class:`~toolkit.errors.WriteError` from the type (exit status 2, naming the path).
 
     Parameters
     ----------
@@ -491,7 +495,8 @@ def output_path(suffixes: tuple[str, ...]):
 
 def output_dir(text: str) -> Path:
     """An argparse type: a folder to write into, existing or to be made in a writable one,
-    outside the distribution's packages (:func:`toolkit.core.files.check_output_path`).
+    outside the distribution's packages (:func:`toolkit.core.files.check_output_path`);
+    tried as :func:`output_path` tries the folder of a file.
 
     Parameters
     ----------
