@@ -412,7 +412,7 @@ for _writer, (_argv, _opt, _suffix) in WRITERS.items():
 # ---------------------------------------------------------------------- package paths
 
 PACKAGE_PLACES = {
-    "the built-in model": "{gbt}", "the dithered model": "{dithered}",
+    "the built-in model": "{gbt}", "the compliant-drive model": "{dithered}",
     "a new file in the package": "{pkg}/" + NEW + "{suffix}",
     "a new file in the model data": "{pkg}/models/data/" + NEW + "{suffix}",
     "the report package": "{reports}/" + NEW + "{suffix}",
@@ -571,10 +571,10 @@ for _what, _name in (("empty", '""'), ("a number", "3"), ("a list", '["a"]')):
 
 
 def _fill(text: str, w: Path) -> str:
-    from toolkit.models.schema import GBT_DITHERED_TOML, GBT_TOML
+    from toolkit.models.schema import GBT_SOFT_DRIVE_TOML, GBT_TOML
 
     return (text.replace("{w}", str(w)).replace("{gbt}", str(GBT_TOML))
-            .replace("{dithered}", str(GBT_DITHERED_TOML)).replace("{pkg}", str(PKG))
+            .replace("{dithered}", str(GBT_SOFT_DRIVE_TOML)).replace("{pkg}", str(PKG))
             .replace("{reports}", str(REPORTS))
             .replace("{theory}", str(PKG.parent / "theory")))
 

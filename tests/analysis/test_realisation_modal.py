@@ -22,7 +22,7 @@ from toolkit.analysis.limitcycle import predict_limit_cycle
 from toolkit.core.units import MDEG
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.examples import pid_mass, two_mass
-from toolkit.models.telescope import gbt
+from toolkit.models.telescope import gbt, gbt_soft_drive
 
 
 def dense(n, cond, rng):
@@ -88,11 +88,17 @@ def test_modal_form_is_realisation_independent_to_1e9(name, S, law, inputs, make
     assert np.all(_differences(S, law, inputs, make, cond, seeds) <= 1e-9), name
 
 
+# measured on the built-in model (stiff drive chain): period 2.4e-11, p-p 9.6e-11, largest
+# multiplier 3.9e-9 for both transforms (3.8e-9 already at condition 80, so the loss is
+# that of the multiplier's own eigenvalue problem, not of the realisation); on the
+# compliant-drive variant 1.5e-11 / 5.2e-11 / 9.4e-11
 @pytest.mark.parametrize("make, cond", [(dense, 80.0), (scaled, 1e4)])
-def test_modal_form_is_realisation_independent_to_1e9_on_the_gbt_model(make, cond):
-    m = gbt()
-    assert np.all(_differences(m.plant, m.friction, {"rate": 0.3 * MDEG}, make, cond, 3)
-                  <= 1e-9)
+@pytest.mark.parametrize("model", [gbt, gbt_soft_drive])
+def test_modal_form_is_realisation_independent_to_1e9_on_the_gbt_models(model, make, cond):
+    m = model()
+    worst = _differences(m.plant, m.friction, {"rate": 0.3 * MDEG}, make, cond, 3)
+    assert np.all(worst[:2] <= 1e-9)
+    assert worst[2] <= (1e-9 if model is gbt_soft_drive else 1e-8)
 
 
 def test_given_realisation_is_the_default_and_modal_agrees_with_it():

@@ -38,7 +38,7 @@ _BITS = 48  # binary digits of a fraction of the grid step (resolution h / 2**48
 _PADE_FROM = 64  # states from which expm uses scipy's Pade approximant
 #: largest 1-norm condition of the eigenvector basis for which a large flow propagates
 #: by its eigendecomposition (Flow.propagator)
-_MODAL_COND = 1e6
+_MODAL_COND = 1e4
 
 
 @keywords
