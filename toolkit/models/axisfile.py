@@ -110,20 +110,9 @@ from toolkit.models.schema import (  # noqa: F401 (COORDINATES and the rest re-e
 
 # COORDINATES, DESCRIPTIONS and PROVENANCES live in toolkit.models.schema and stay
 # importable from here; the starter file is toolkit.models.starter.template.
-__all__ = ["load", "builtin_path", "BUILTIN_BASES", "RANGE_TEMPLATE", "GENERAL",
+__all__ = ["load", "builtin_path", "BUILTIN_BASES", "GENERAL",
            "format_value", "display_unit", "quantity_in_si", "MAX_FILE_BYTES", "MAX_DEPTH",
            "MAX_BASE_CHAIN", "MAX_MODES"]
-
-#: the lines of the starter axis file (:func:`toolkit.models.starter.template`) on
-#: the range form of the friction parameters
-RANGE_TEMPLATE = (
-    "# The friction parameters mu, a and vc may be given as a range, with an",
-    "# optional nominal value inside it (default: the middle):",
-    "#   mu = { min = 0.0012, max = 0.002 }",
-    "#   a = { min = 1.2, max = 1.3, value = 1.25 }",
-    "# `dither select` then chooses the dither with the least worst-case",
-    "# predicted error over the range, and reports the corner that sets it.",
-)
 
 #: names a ``base`` may use for the built-in models
 BUILTIN_BASES = ("gbt",)

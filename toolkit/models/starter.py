@@ -10,7 +10,18 @@ from toolkit.models import axisfile
 from toolkit.models.schema import COORDINATES, DESCRIPTIONS, FULL_SCHEMA, TEXT_CHOICES, Parameter
 from toolkit.models.telescope import from_toml
 
-__all__ = ["template"]
+__all__ = ["template", "RANGE_TEMPLATE"]
+
+#: the lines of the starter axis file (:func:`template`) on
+#: the range form of the friction parameters
+RANGE_TEMPLATE = (
+    "# The friction parameters mu, a and vc may be given as a range, with an",
+    "# optional nominal value inside it (default: the middle):",
+    "#   mu = { min = 0.0012, max = 0.002 }",
+    "#   a = { min = 1.2, max = 1.3, value = 1.25 }",
+    "# `dither select` then chooses the dither with the least worst-case",
+    "# predicted error over the range, and reports the corner that sets it.",
+)
 
 
 @keywords
@@ -51,7 +62,7 @@ def template(*, base: str = "gbt") -> str:
         "# The servo keys from `controller` on may be left out: the default is the",
         "# paper's ideal servo (continuous loops, exact sensors, no wind). A delay is",
         "# a time (\"4 ms\") or samples (\"1 sample\"); a noise density is written",
-        "# per root hertz, \"2e-4 deg/s/sqrt(Hz)\".", *axisfile.RANGE_TEMPLATE,
+        "# per root hertz, \"2e-4 deg/s/sqrt(Hz)\".", *RANGE_TEMPLATE,
         "",
         'name = "my azimuth axis"',
         f'base = "{base}"',
