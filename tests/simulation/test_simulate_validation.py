@@ -128,28 +128,33 @@ def test_pid_hunting_matches_event_driven_solver(pid_reference):
     assert 0.5 < r.stuck_fraction(30, 60) < 0.9
 
 
-def test_pid_hunting_converges_first_order(pid_reference):
-    """Convergence as dt halves: the hunting amplitude changes by < 1 %, order ~ 1.
+@pytest.mark.parametrize("events, order", [(False, (0.6, 1.6)), (True, (1.7, 2.4))])
+def test_pid_hunting_converges(pid_reference, events, order):
+    """Convergence as dt halves: the hunting amplitude changes by < 1 %, at the order of
+    the event handling.
 
     The mean position error against the event-driven reference over 0-12 s at
-    dt = 8e-4 .. 1e-4 falls as dt^q; the least-squares q is the observed order (about
-    1.0: the law is exact between events and resolves each event to one step). The
-    errors are irregular (the event phase within the step is arbitrary), hence the
-    accepted band 0.6 < q < 1.6 rather than a tight value.
+    dt = 8e-4 .. 1e-4 falls as dt^q; the least-squares q is the observed order. With the
+    events at the step boundaries (``events=False``) it is about 1.0 (the law is exact
+    between events and resolves each event to one step; the errors are irregular, the
+    event phase within the step being arbitrary, hence the band 0.6 < q < 1.6). With the
+    events located inside their steps (the default) it was measured at 2.00: what is
+    left is the stuck phase's friction held constant over each step, second order.
     """
     t_ref, x_ref, _ = pid_reference
     law = Karnopp(TC, TS, 1e-9)
     dts = [8e-4, 4e-4, 2e-4, 1e-4]
     amps, errs = [], []
     for dt in dts:
-        r = simulate(pid_mass(), law, 60.0, dt=dt, inputs={"setpoint": SETPOINT})
+        r = simulate(pid_mass(), law, 60.0, dt=dt, inputs={"setpoint": SETPOINT},
+                     events=events)
         amps.append(r.peak_to_peak("position", 30.0, 60.0))
         early = r.t < 12.0
         errs.append(np.mean(np.abs(r["position"][early] - np.interp(r.t[early], t_ref, x_ref))))
     amps = np.array(amps)
     assert np.all(np.abs(np.diff(amps)) / amps[1:] < 0.01)
     q = np.polyfit(np.log(dts), np.log(errs), 1)[0]
-    assert 0.6 < q < 1.6, f"observed order {q:.2f}"
+    assert order[0] < q < order[1], f"observed order {q:.2f}"
 
 
 # ----------------------------------------------------------------- relay limit cycle
@@ -214,12 +219,15 @@ def test_relay_feedback_reproduces_exact_limit_cycle(Tc):
     assert r.max_abs("velocity", 25.0, 40.0) == pytest.approx(vpk, rel=2e-3)
 
 
-def test_relay_cycle_error_is_first_order():
-    """From the exact cycle's state, the period error shrinks ~10 x per decade of dt."""
+def test_relay_cycle_error_is_first_order_with_events_at_step_ends():
+    """From the exact cycle's state, with the switches at the step boundaries
+    (``events=False``), the period error shrinks ~10 x per decade of dt (the located
+    switches: tests/simulation/test_events.py)."""
     P, vpk, x0 = relay_cycle(1.0)
     errs = []
     for dt in (1e-2, 1e-3):
-        r = simulate(relay_plant(), Karnopp(1.0, 1.0, 1e-9), 12.0, dt=dt, x0=x0)
+        r = simulate(relay_plant(), Karnopp(1.0, 1.0, 1e-9), 12.0, dt=dt, x0=x0,
+                     events=False)
         v = r.velocity
         up = np.flatnonzero((v[:-1] <= 0) & (v[1:] > 0))
         errs.append(abs(np.diff(r.t[up])[-1] - P))

@@ -152,7 +152,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
                    summary: tuple | None = None, states: bool = False,
                    breakaway: str = "coulomb", bound: float = 1e30,
                    allow_unstable: bool = False, check_step: bool = True,
-                   max_memory: float | None = None):
+                   max_memory: float | None = None, events: bool = True):
     """Run many parameter sets on one plant, on ``workers`` threads.
 
     Parameters
@@ -194,6 +194,9 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
         test of ``check_step`` only on full results).
     max_memory : float, optional
         Bytes the arrays of all cases together may take.
+    events : bool
+        As for :func:`toolkit.simulation.simulator.simulate`: locate the friction's
+        events inside their steps (default; the Karnopp law).
 
     Returns
     -------
@@ -223,7 +226,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
         return simulate_law_batch(plant, cases, duration, dt=dt, x0=x0, workers=workers,
                                   friction=friction, summary=summary, bound=bound)
     dplant = discretize(plant, dt)
-    check_flags(allow_unstable=allow_unstable, check_step=check_step)
+    check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
     workers = check.integer("workers", workers, minimum=1)
@@ -248,12 +251,15 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
                 needs[c] = _case_step(plant, cases[c], friction)
             _, law, U, x = prepared[c]
             out[c] = run_karnopp(dplant, U, n=n, x0=x, law=law, bound=bound, store=store,
-                                 every=1, lo=lo, hi=hi)
+                                 every=1, lo=lo, hi=hi, events=events)
 
-    from toolkit.simulation import kernel as _kernel  # numba: loaded once a run is made
-
-    run_threaded(work, cases=len(prepared), workers=workers,
-                 compiled=bool(_kernel.run_case.signatures))
+    if events and dplant.substep is not None:  # numba: loaded once a run is made
+        from toolkit.simulation import kernel_events as _kernel
+        compiled = bool(_kernel.run_events.signatures)
+    else:
+        from toolkit.simulation import kernel as _kernel
+        compiled = bool(_kernel.run_case.signatures)
+    run_threaded(work, cases=len(prepared), workers=workers, compiled=compiled)
     if given is not None:
         _batch_step(plant, cases, given, friction, needs)
     return _finish(dplant, out, prepared, n=n, bound=bound, window=w, states=states,

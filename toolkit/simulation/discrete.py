@@ -20,6 +20,7 @@ import scipy.linalg
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.linear.plant import check_plant
+from toolkit.simulation.substep import substep_series
 
 __all__ = ["DiscretePlant", "discretize", "check_loop", "unstable_mode", "refuse_unstable",
            "check_stick_events", "n_steps_for", "run_memory", "kept_samples",
@@ -42,7 +43,7 @@ class DiscretePlant:
     ----------
     dt, Ad, Bdf, Bde, C, De, Df, i_velocity, g, input_labels, exo_labels, output_labels
         The attributes of the same names.
-    state_labels, name, kernel_arrays, eigenvalues
+    state_labels, name, kernel_arrays, eigenvalues, substep
         The attributes of the same names.
 
     Attributes
@@ -66,6 +67,9 @@ class DiscretePlant:
         The stacked matrices of :mod:`toolkit.simulation.kernel`.
     eigenvalues : ndarray
         Eigenvalues of the continuous ``A``, rad/s.
+    substep : SubstepSeries or None
+        The motion inside a step (:mod:`toolkit.simulation.substep`), by which the
+        simulator locates its events; None where the series does not converge.
     """
 
     dt: float
@@ -84,6 +88,7 @@ class DiscretePlant:
     name: str = ""
     kernel_arrays: tuple = field(default=(), repr=False)
     eigenvalues: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
+    substep: object = field(default=None, repr=False)
 
     @property
     def nstates(self) -> int:
@@ -180,10 +185,12 @@ def _discretize(A, B, C, D, dt, ins, outs, sts, jf, iv, name) -> DiscretePlant:
     stacked[n + 1:n + 1 + p, :n], stacked[n + 1:n + 1 + p, n:] = C, De
     karr = (np.ascontiguousarray(stacked[:, :n].T), np.ascontiguousarray(stacked[:, n:].T),
             Bdf, np.ascontiguousarray(De[iv]), Df, iv)
+    series = substep_series(A, B, C[iv], jf=jf, exo=exo, dt=dt)
     return DiscretePlant(dt=dt, Ad=Ad, Bdf=Bdf, Bde=Bde, C=C, De=De, Df=Df, i_velocity=iv,
                          g=g, input_labels=ins, exo_labels=tuple(ins[k] for k in exo),
                          output_labels=outs, state_labels=sts,
-                         name=name, kernel_arrays=karr, eigenvalues=np.linalg.eigvals(A))
+                         name=name, kernel_arrays=karr, eigenvalues=np.linalg.eigvals(A),
+                         substep=series)
 
 
 

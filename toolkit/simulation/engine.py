@@ -119,8 +119,11 @@ def run_arrays(N: int, *, p: int, n: int, store: int, m: int, iv: int, extra: in
 @keywords
 def run_karnopp(dplant: DiscretePlant, prog: InputProgram, *, n: int, x0: np.ndarray,
                 law: np.ndarray, bound: float, store: int, every: int = 1, lo: int = 0,
-                hi: int = 0) -> RunOutput:
-    """One run of the Karnopp loop (:func:`toolkit.simulation.kernel.run_case`).
+                hi: int = 0, events: bool = True) -> RunOutput:
+    """One run of the Karnopp loop: :func:`toolkit.simulation.kernel_events.run_events`
+    (events located inside the steps), or :func:`toolkit.simulation.kernel.run_case`
+    (events at the step boundaries) with ``events=False`` or for a plant without the
+    series of :mod:`toolkit.simulation.substep`.
 
     Parameters
     ----------
@@ -142,6 +145,8 @@ def run_karnopp(dplant: DiscretePlant, prog: InputProgram, *, n: int, x0: np.nda
         Steps per kept sample.
     lo, hi : int
         Steps of the statistics window (``store=0``).
+    events : bool
+        Locate the stick, slip and reversal events inside their steps (default).
 
     Returns
     -------
@@ -157,9 +162,18 @@ def run_karnopp(dplant: DiscretePlant, prog: InputProgram, *, n: int, x0: np.nda
                                           m=m, iv=iv)
     stats = np.empty((p + 2, 2))
     info = np.zeros(_kernel.NINFO, dtype=np.int64)
-    _kernel.run_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
-                     prog.dt, n, x0, params, bound, Y, V, T, TD, S, X, UO, store, every,
-                     lo, hi, stats, info)
+    ser = dplant.substep if events else None
+    if ser is None:
+        _kernel.run_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
+                         prog.dt, n, x0, params, bound, Y, V, T, TD, S, X, UO, store, every,
+                         lo, hi, stats, info)
+    else:
+        from toolkit.simulation import kernel_events as _events
+
+        _events.run_events(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
+                           prog.dt, n, x0, params, bound, Y, V, T, TD, S, X, UO, store,
+                           every, lo, hi, stats, info, ser.vx, ser.vu, ser.w, ser.g, ser.gd,
+                           ser.dvx, ser.dvu, ser.dg)
     return RunOutput(Y, V, T, TD, S, X, UO, stats, info)
 
 
@@ -238,15 +252,16 @@ def check_run_memory(dplant: DiscretePlant, *, n: int, states: bool, cases: int,
 
 
 @keywords
-def check_flags(*, allow_unstable, check_step) -> None:
-    """Refuse ``allow_unstable`` or ``check_step`` other than True or False.
+def check_flags(*, allow_unstable, check_step, events=True) -> None:
+    """Refuse ``allow_unstable``, ``check_step`` or ``events`` other than True or False.
 
     Parameters
     ----------
-    allow_unstable, check_step : bool
+    allow_unstable, check_step, events : bool
         As for :func:`toolkit.simulation.simulator.simulate`.
     """
-    for name, value in (("allow_unstable", allow_unstable), ("check_step", check_step)):
+    for name, value in (("allow_unstable", allow_unstable), ("check_step", check_step),
+                        ("events", events)):
         if not isinstance(value, bool | np.bool_):
             raise check.ParameterTypeError(name, f"{name} must be True or False, got "
                                                  f"{value!r}")

@@ -151,6 +151,7 @@ from toolkit.simulation.inputs import (
     input_samples,
     with_rate,
 )
+from toolkit.simulation.relays import is_relay, simulate_relay
 from toolkit.simulation.results import (
     EXTRA_SIGNALS,
     RECORDS,
@@ -179,7 +180,8 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
              bound: float = 1e30, allow_unstable: bool = False,
              check_step: bool = True, max_memory: float | None = None,
              decimate: int = 1, record: str = "trace",
-             window: tuple | None = None) -> SimulationResult | WindowSummary:
+             window: tuple | None = None,
+             events: bool = True) -> SimulationResult | WindowSummary:
     """Simulate ``plant`` with the raw friction law (paper eq. 1, 4-7).
 
     Parameters
@@ -187,9 +189,11 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     plant : control.StateSpace
         Continuous plant with input ``friction`` and output ``velocity`` (module
         docstring). Units are the plant's; SI (rad, rad/s, N m) throughout the toolkit.
-    friction : Karnopp, Stribeck or LuGre
+    friction : Karnopp, Stribeck, LuGre, RelayHysteresis or DeadZoneRelay
         The law: Coulomb torque Tc, stiction Ts, band vc, in the coordinate of the
-        plant's ``friction`` input and ``velocity`` output. A
+        plant's ``friction`` input and ``velocity`` output. A relay element
+        (:class:`toolkit.friction.RelayHysteresis`, :class:`toolkit.friction.DeadZoneRelay`)
+        is run by :func:`toolkit.simulation.relays.simulate_relay` (a full trace). A
         :class:`~toolkit.friction.laws.Stribeck` or :class:`~toolkit.friction.laws.LuGre` law
         is run by
         :func:`toolkit.simulation.simulate_laws.simulate_law` (``breakaway`` then does not apply).
@@ -240,6 +244,10 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     window : (t_start, t_end), optional
         With ``record="window"``: the samples ``t_start <= t < t_end`` (s; either end
         may be None; default the whole run).
+    events : bool
+        Locate each stick, slip and reversal of the Karnopp law at its instant inside
+        the step (default; module docstring, "Events"). ``False`` takes them at the step
+        boundaries, as eq. 5-7 do (first-order in the step).
 
     Returns
     -------
@@ -281,6 +289,16 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     inputs = with_rate(inputs, rate=rate)
     dt = step_for(plant, friction, dt=dt, inputs=inputs, stacklevel=4)
     check.positive("duration", duration)  # before any work on the plant
+    if is_relay(friction):  # a relay element: toolkit.simulation.relays
+        check.choice("breakaway", breakaway, BREAKAWAY)
+        if record != "trace" or decimate != 1:
+            raise check.ParameterError(
+                "record", f"a relay element ({type(friction).__name__}) is simulated as a "
+                          f"full trace: record='trace' and decimate=1 only, got "
+                          f"record={record!r}, decimate={decimate!r}")
+        return simulate_relay(plant, friction, duration, dt=dt, inputs=inputs, x0=x0,
+                              states=states, bound=bound, allow_unstable=allow_unstable,
+                              check_step=check_step, max_memory=max_memory, events=events)
     if is_other_law(friction):  # Stribeck or LuGre: toolkit.simulation.simulate_laws
         check.choice("breakaway", breakaway, BREAKAWAY)
         check_flags(allow_unstable=allow_unstable, check_step=check_step)
@@ -290,7 +308,7 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
                             states=states, bound=bound, decimate=decimate, record=record,
                             window=window)
     dplant = discretize(plant, dt)
-    check_flags(allow_unstable=allow_unstable, check_step=check_step)
+    check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
     if not isinstance(states, bool | np.bool_):
@@ -311,7 +329,7 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
         lo = hi = 0
         store = 2 if states else 1
     run = run_karnopp(dplant, prog, n=n, x0=x, law=law, bound=bound, store=store,
-                      every=every, lo=lo, hi=hi)
+                      every=every, lo=lo, hi=hi, events=events)
     if run.info[0] != 0:
         raise_divergence(dplant, run.info, bound=bound, prog=prog, stable=not allow_unstable)
     if check_step:

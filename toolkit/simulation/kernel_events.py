@@ -1,0 +1,428 @@
+"""Compiled step loops that locate the friction's events inside their steps (numba,
+cached, fastmath off).
+
+The loop of :func:`toolkit.simulation.kernel.run_case` (the same stacked product, the
+same law, the same arrays and counters), with each stick, slip and relay switch placed
+at its instant inside the step instead of at a step boundary. The velocity inside step
+i under a friction T held from t_i is the Chebyshev series of
+:mod:`toolkit.simulation.substep` (the exact zero-order-hold propagation over a partial
+step), the exogenous feedthrough into the velocity being interpolated linearly from
+u_i to u_{i+1} (so that the series ends at the law's v_{i+1} of eq. 5). An event at the
+fraction ``th`` of the step splits it: friction T1 over ``[t_i, t_i + th dt)``, T2
+after, and the state at t_{i+1} is exactly ``Ad x_i + Bde u_i + Bdf T1 + w((1 - th) dt)
+(T2 - T1)``. The events (:func:`located_step`):
+
+- *Arrival at zero* (a sliding step whose velocity would reach or cross zero): the
+  instant the sliding velocity ``v(th)`` under ``-Tc sgn v_i`` is zero (Newton's method
+  on the series, safeguarded by bisection); over the rest of the step the law of eq.
+  5-7 decides as at a step start in the band: stuck (T2 holds v_{i+1} = 0) when the
+  torque needed over the rest of the step is within Ts, otherwise a reversal (T2 =
+  ``-Tb sgn Td``).
+- *Breakaway* (a stuck step): the instant at which the velocity's rate under the full
+  stiction ``-Ts sgn Td`` held from t_i turns to the direction of the applied torque,
+  i.e. at which the applied torque reaches Ts (tested at every stuck step by one dot
+  product, the rate at the step's end); T1 holds v = 0 up to it, T2 = ``-Tb sgn Td``.
+
+An event within 1e-9 of a step's end, or one the series cannot bracket, is taken at
+the step boundary as :mod:`toolkit.simulation.kernel` does. One event is located per
+step. The friction reported for a step (``T``) is the friction at its end (T2), the
+one that acts on v_{i+1}, so that the invariants of :mod:`toolkit.simulation.simulator`
+hold as they do without event location; the outputs at t_i take T1 through their
+friction feedthrough.
+
+:func:`run_relay` is the same loop for a relay with hysteresis and for a dead-zone
+relay (:class:`toolkit.friction.RelayHysteresis`, :class:`toolkit.friction.DeadZoneRelay`),
+switching at the instants the velocity crosses their thresholds.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# installs the toolkit's cache locator before the @njit below (the cache folder)
+import toolkit.core.numba_cache  # noqa: F401
+from toolkit.simulation.kernel import (
+    BREAKAWAY,
+    SLIDING,
+    STUCK,
+    advance,
+    free_velocity,
+    friction_step,
+    input_step,
+    loop_start,
+    stacked_product,
+    step_outputs,
+    store_sample,
+    window_update,
+)
+
+__all__ = ["EDGE", "cheb", "series_derivative", "velocity_series", "series_root",
+           "located_step", "split_advance", "run_events", "run_relay", "RELAY_HYSTERESIS",
+           "RELAY_DEAD_ZONE"]
+
+#: an event closer than this fraction of a step to its end is taken at the boundary
+EDGE = 1e-9
+#: relay kinds of :func:`run_relay`
+RELAY_HYSTERESIS = 1
+RELAY_DEAD_ZONE = 2
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def cheb(c, x):
+    """The Chebyshev series ``sum c[k] T_k(x)`` (Clenshaw)."""
+    b1 = 0.0
+    b2 = 0.0
+    for k in range(c.shape[0] - 1, 0, -1):
+        b0 = 2.0 * x * b1 - b2 + c[k]
+        b2 = b1
+        b1 = b0
+    return x * b1 - b2 + c[0]
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def series_derivative(c, d):
+    """``d`` = the coefficients of the derivative in theta = (x + 1) / 2 of series ``c``
+    (the last one zero)."""
+    K = c.shape[0] - 1
+    for k in range(K + 1):
+        d[k] = 0.0
+    if K == 0:
+        return
+    hi = 0.0  # d_{k+1}
+    hi2 = 0.0  # d_{k+2}
+    for k in range(K, 0, -1):
+        dk = hi2 + 2.0 * k * c[k]  # d_{k-1} in x
+        hi2 = hi
+        hi = dk
+        d[k - 1] = dk
+    d[0] *= 0.5
+    for k in range(K):
+        d[k] *= 2.0
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def velocity_series(vx, vu, gs, x, ua, ub, dv, T, c):
+    """``c`` = the series of the velocity inside the step under friction ``T`` held
+    from t_i: the state ``x`` and inputs ``ua`` at t_i, the feedthrough ``dv`` of the
+    inputs interpolated linearly to ``ub`` at t_{i+1}."""
+    n = x.shape[0]
+    m = ua.shape[0]
+    for k in range(vx.shape[0]):
+        acc = gs[k] * T
+        for j in range(n):
+            acc += vx[k, j] * x[j]
+        for j in range(m):
+            acc += vu[k, j] * ua[j]
+        c[k] = acc
+    fa = 0.0
+    fb = 0.0
+    for j in range(m):
+        fa += dv[j] * ua[j]
+        fb += dv[j] * ub[j]
+    c[0] += 0.5 * (fa + fb)
+    if c.shape[0] > 1:
+        c[1] += 0.5 * (fb - fa)
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def series_root(c, d, fa, fb):
+    """The root in (0, 1) of the series ``c`` (derivative ``d``), given its values ``fa``
+    at theta = 0 and ``fb`` at 1 of opposite signs: Newton's method kept inside the
+    bracket by bisection, to 1e-15 of the step."""
+    a = 0.0
+    b = 1.0
+    t = fa / (fa - fb)
+    for _ in range(60):
+        f = cheb(c, 2.0 * t - 1.0)
+        if f == 0.0:
+            return t
+        if (f > 0.0) == (fa > 0.0):
+            a = t
+            fa = f
+        else:
+            b = t
+            fb = f
+        fp = cheb(d, 2.0 * t - 1.0)
+        tn = t - f / fp if fp != 0.0 else -1.0
+        if not (tn > a and tn < b):
+            tn = 0.5 * (a + b)
+        if abs(tn - t) <= 1e-15 or b - a <= 1e-15:
+            return tn
+        t = tn
+    return t
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def split_advance(z, bdf, wc, th, T1, T2, x, bound):
+    """``x`` = the state at t_{i+1} with T1 over the fraction ``th`` of the step and T2
+    after (``wc`` the series of w); returns the first state beyond ``bound`` (or NaN),
+    -1 if none."""
+    n = x.shape[0]
+    dT = T2 - T1
+    xr = 2.0 * (1.0 - th) - 1.0
+    bad = -1
+    for k in range(n):
+        b1 = 0.0
+        b2 = 0.0
+        for q in range(wc.shape[0] - 1, 0, -1):
+            b0 = 2.0 * xr * b1 - b2 + wc[q, k]
+            b2 = b1
+            b1 = b0
+        wk = xr * b1 - b2 + wc[0, k]
+        xk = z[k] + bdf[k] * T1 + wk * dT
+        x[k] = xk
+        if bad < 0 and not abs(xk) <= bound:
+            bad = k
+    return bad
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg,
+                 c, d, e):
+    """One step of the law with its event located (module docstring).
+
+    Returns (T1, T2, Td, v_next, mode, th): the friction before and after the event at
+    the fraction ``th`` of the step (1.0 and T1 = T2 when there is none), the applied
+    torque of eq. 7, the velocity at t_{i+1} and the branch (that of the step's end).
+    ``c``, ``d``, ``e`` are scratch arrays of the series' length.
+    """
+    T, Td, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
+    if mode == SLIDING:
+        return T, T, Td, vn, mode, 1.0
+    if abs(v) > vc:  # sliding at t_i, at zero within the step
+        s = 1.0 if v > 0.0 else -1.0
+        T1 = -Tc * s
+        vs = v0 + g * T1
+        if vs == 0.0:
+            return T, T, Td, vn, mode, 1.0
+        velocity_series(vx, vu, gs, x, ua, ub, dv, T1, c)
+        series_derivative(c, d)
+        th = series_root(c, d, v, vs)
+        if not (th > 0.0 and th < 1.0 - EDGE):
+            return T, T, Td, vn, mode, 1.0
+        gr = cheb(gs, 1.0 - 2.0 * th)  # g over the rest of the step
+        if not gr > 0.0:
+            return T, T, Td, vn, mode, 1.0
+        Tdr = (vs - gr * T1) / gr
+        if abs(Tdr) <= Ts:
+            return T1, -Tdr, Td, 0.0, STUCK, th
+        T2 = -Tb if Tdr > 0.0 else Tb
+        return T1, T2, Td, vs + gr * (T2 - T1), BREAKAWAY, th
+    # at zero at t_i: does the applied torque reach Ts within the step?
+    s = 1.0 if Td > 0.0 else -1.0
+    du = 0.0
+    for j in range(ua.shape[0]):
+        du += dv[j] * (ub[j] - ua[j])
+    rate_end = du - Ts * s * dg
+    for j in range(x.shape[0]):
+        rate_end += dvx[j] * x[j]
+    for j in range(ua.shape[0]):
+        rate_end += dvu[j] * ua[j]
+    fb = s * rate_end  # the velocity's rate at t_{i+1} under -Ts sgn Td, along sgn Td
+    if not fb > 0.0:
+        return T, T, Td, vn, mode, 1.0
+    velocity_series(vx, vu, gs, x, ua, ub, dv, 0.0, c)  # free velocity
+    series_derivative(c, d)
+    for k in range(c.shape[0]):
+        d[k] = s * d[k] - Ts * gd[k]  # rate along sgn Td under -Ts sgn Td
+    series_derivative(d, e)
+    fa = cheb(d, -1.0)
+    if not fa < 0.0:
+        return T, T, Td, vn, mode, 1.0
+    th = series_root(d, e, fa, fb)
+    if not (th > EDGE and th < 1.0 - EDGE):
+        return T, T, Td, vn, mode, 1.0
+    gth = cheb(gs, 2.0 * th - 1.0)
+    if not gth > 0.0:
+        return T, T, Td, vn, mode, 1.0
+    T1 = -cheb(c, 2.0 * th - 1.0) / gth  # holds v = 0 up to the breakaway
+    if T1 > Ts:
+        T1 = Ts
+    elif T1 < -Ts:
+        T1 = -Ts
+    T2 = -Tb * s
+    gr = cheb(gs, 1.0 - 2.0 * th)
+    vnew = v0 + g * T1 + gr * (T2 - T1)
+    if not vnew * s > 0.0:
+        return T, T, Td, vn, mode, 1.0
+    return T1, T2, Td, vnew, BREAKAWAY, th
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
+               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+               vx, vu, wc, gs, gd, dvx, dvu, dg):
+    """Integrate ``N`` steps of one case, its events located inside the steps.
+
+    The arguments up to ``info`` are those of :func:`toolkit.simulation.kernel.run_case`;
+    then the series of :class:`toolkit.simulation.substep.SubstepSeries` (``vx``, ``vu``,
+    ``wc`` = w, ``gs`` = g, ``gd``, ``dvx``, ``dvu``, ``dg``).
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = dyf.shape[0]
+    Tc = params[0]
+    Ts = params[1]
+    vc = params[2]
+    Tb = params[3]
+    g = params[4]
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    K1 = vx.shape[0]
+    c = np.empty(K1)
+    d = np.empty(K1)
+    e = np.empty(K1)
+    run = 0
+    last = False
+    flips = 0
+    cs = 0
+    due = 0
+    v = params[5]
+    for i in range(N):
+        input_step(kinds, par, U, G, i + 1, dt, ub)
+        stacked_product(MT, NT, x, ua, z)
+        v0 = free_velocity(z, n, dv, ub)
+        T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv,
+                                                 vx, vu, gs, gd, dvx, dvu, dg, c, d, e)
+        stuck = mode == STUCK
+        if stuck != last and i > 0:
+            flips += 1
+        last = stuck
+        keep = store > 0 and i == due
+        inwin = i >= lo and i < hi
+        if keep or inwin:
+            step_outputs(z, n, dyf, iv, v, T1, y)
+            if keep:
+                cs = store_sample(cs, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
+                                  STUCK_OUT, X, UO)
+                due += every
+            if inwin:
+                run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
+        if th < 1.0:
+            bad = split_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        else:
+            bad = advance(z, bdf, Ti, x, bound)  # no event: as kernel.run_case
+        if bad >= 0:
+            info[0] = 1
+            info[1] = i
+            info[2] = bad
+            info[5] = flips
+            return
+        v = vn
+        for j in range(m):
+            ua[j] = ub[j]
+    info[5] = flips
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def relay_level(kind, br, v, c):
+    """The relay's branch after reading ``v`` on branch ``br``: with hysteresis, +1
+    above ``c`` and -1 below ``-c`` (kept in between); with a dead zone, ``sgn v``
+    beyond ``c`` and 0 within."""
+    if kind == RELAY_HYSTERESIS:
+        if v > c:
+            return 1.0
+        if v < -c:
+            return -1.0
+        return br
+    if v > c:
+        return 1.0
+    if v < -c:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def relay_threshold(kind, br, vend, c):
+    """The threshold crossed on the way from branch ``br`` to the branch of ``vend``."""
+    if kind == RELAY_HYSTERESIS:
+        return -c if br > 0.0 else c
+    if br > 0.0:
+        return c
+    if br < 0.0:
+        return -c
+    return c if vend > c else -c
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
+              Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+              vx, vu, wc, gs, located):
+    """Integrate ``N`` steps of a relay loop: friction ``-b r`` with the branch r of
+    :func:`relay_level`.
+
+    Arguments as :func:`run_events`; ``params`` = (kind, b, c, g, v at t_0, r at t_0).
+    With ``located`` the switch is placed at the instant the velocity inside the step
+    crosses the threshold (one switch per step); without, at the end of the step in
+    which it does. ``TD`` receives the applied torque of eq. 7 (``v0 / g``) and
+    ``STUCK_OUT`` is False (a relay does not stick).
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = dyf.shape[0]
+    kind = int(params[0])
+    b = params[1]
+    cw = params[2]
+    g = params[3]
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    K1 = vx.shape[0]
+    cc = np.empty(K1)
+    d = np.empty(K1)
+    run = 0
+    cs = 0
+    due = 0
+    v = params[4]
+    br = params[5]
+    for i in range(N):
+        input_step(kinds, par, U, G, i + 1, dt, ub)
+        stacked_product(MT, NT, x, ua, z)
+        v0 = free_velocity(z, n, dv, ub)
+        T1 = -b * br
+        vs = v0 + g * T1
+        T2 = T1
+        th = 1.0
+        nb = relay_level(kind, br, vs, cw)
+        if nb != br:
+            if located:
+                L = relay_threshold(kind, br, vs, cw)
+                velocity_series(vx, vu, gs, x, ua, ub, dv, T1, cc)
+                cc[0] -= L
+                series_derivative(cc, d)
+                fa = v - L
+                fb = vs - L
+                if fa != 0.0 and fb != 0.0 and (fa > 0.0) != (fb > 0.0):
+                    th = series_root(cc, d, fa, fb)
+                    if not (th > 0.0 and th < 1.0 - EDGE):
+                        th = 1.0
+                    elif kind == RELAY_DEAD_ZONE and br != 0.0:
+                        nb = 0.0  # out of +-1 into the dead zone first
+            T2 = -b * nb
+            if th < 1.0:
+                vs = vs + cheb(gs, 1.0 - 2.0 * th) * (T2 - T1)
+            br = nb
+        keep = store > 0 and i == due
+        inwin = i >= lo and i < hi
+        if keep or inwin:
+            step_outputs(z, n, dyf, iv, v, T1, y)
+            if keep:
+                cs = store_sample(cs, store, y, v, T1 if th >= 1.0 else T2, v0 / g, False,
+                                  ua, x, Y, V, T, TD, STUCK_OUT, X, UO)
+                due += every
+            if inwin:
+                run = window_update(stats, info, y, p, T1 if th >= 1.0 else T2, v0 / g,
+                                    False, run)
+        if th < 1.0:
+            bad = split_advance(z, bdf, wc, th, T1, T2, x, bound)
+        else:
+            bad = advance(z, bdf, T1, x, bound)  # the switch, if any, at t_{i+1}
+        if bad >= 0:
+            info[0] = 1
+            info[1] = i
+            info[2] = bad
+            return
+        v = vs
+        for j in range(m):
+            ua[j] = ub[j]
+    info[5] = 0
