@@ -60,6 +60,15 @@ Figures, all measured in the same run:
   compile the loops first needs more, the compiler's working memory.
   ``trace_4e7_mb`` is what the stored trace would need
   (:func:`toolkit.simulation.simulator.run_memory`), for scale.
+- ``events_vs_boundary_kernel``: the compiled loop that locates the stick, slip and
+  reversal events inside their steps (:func:`toolkit.simulation.kernel_events.run_events`,
+  the default) over the loop that takes them at the step boundaries
+  (:func:`toolkit.simulation.kernel.run_case`, ``events=False``), CPU time, the median
+  over nine interleaved rounds of the ratio within each round (target <= 1.5): on the
+  benchmark plant (40 s at 1 ms, the stick-slip above) and, as
+  ``events_vs_boundary_kernel_gbt``, on the built-in model (16 states, 40 s at 0.1 ms,
+  0.3 mdeg/s with a 0.283 deg/s, 30.7 Hz dither: a reversal at every half period).
+  ``events_per_step`` is the fraction of steps that locate an event.
 """
 
 from __future__ import annotations
@@ -80,6 +89,8 @@ TARGETS = {
     "window_4e7_peak_rss_mb": ("<", 200.0),
     "window_heavy_imports": ("<=", 0),
     "servo_on_vs_off": ("<=", 1.5),
+    "events_vs_boundary_kernel_gbt": ("<=", 1.5),
+    "events_vs_boundary_kernel": ("<=", 1.5),
 }
 
 #: modules a window-mode run has no need of (python-control, plotting, symbolic algebra,
@@ -437,11 +448,100 @@ def _run() -> dict:
     figures["window_4e7_stuck_fraction"] = round(big["stuck_fraction"], 4)
     figures["trace_4e7_mb"] = round(run_memory(discretize(plant, 1e-4), 40_000_000) / 2**20, 1)
 
+    figures.update(events_figures(plant, law, inputs))
     figures.update(servo_figures())
     figures["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     for k, v in figures.items():
         print(f"  {k}: {v}")
     return figures
+
+
+def _kernel_pair(plant, law, inputs, dt, duration):
+    """The two compiled Karnopp loops on one case, with their arguments bound: (boundary,
+    located, the located run's stuck flags)."""
+    from toolkit.simulation import kernel as _kernel
+    from toolkit.simulation import kernel_events as _events
+    from toolkit.simulation.simulator import discretize, input_program
+
+    dp = discretize(plant, dt)
+    n = int(round(duration / dt))
+    pr = input_program(dp, inputs, n)
+    MT, NT, bdf, dv, dyf, iv = dp.kernel_arrays
+    x0 = np.zeros(dp.nstates)
+    p, m = dyf.shape[0], NT.shape[0]
+    b = dict(Y=np.empty((p, n)), V=np.empty(n), T=np.empty(n), TD=np.empty(n),
+             S=np.empty(n, dtype=np.bool_), X=np.empty((1, x0.size)), UO=np.empty((m, n)))
+    params = np.array([law.Tc, law.Ts, law.vc, law.Tc, dp.g, 0.0])
+    stats, info = np.empty((p + 2, 2)), np.zeros(_kernel.NINFO, dtype=np.int64)
+    ser = dp.substep
+    common = (MT, NT, bdf, dv, dyf, iv, pr.kinds, pr.par, pr.U, pr.G, dt, n, x0, params,
+              1e30, b["Y"], b["V"], b["T"], b["TD"], b["S"], b["X"], b["UO"], 1, 1, 0, 0,
+              stats, info)
+
+    def boundary():
+        _kernel.run_case(*common)
+
+    def located():
+        _events.run_events(*common, ser.vx, ser.vu, ser.w, ser.g, ser.gd, ser.dvx, ser.dvu,
+                           ser.dg)
+
+    return boundary, located, b
+
+
+def _ratio_rounds(a, b, rounds=9, repeats=3):
+    """Median over interleaved rounds of the ratio of the CPU times of ``b`` and ``a``
+    within each round, and the rounds' extremes."""
+    ratios = []
+    for _ in range(rounds):
+        ca, cb = [], []
+        _median_time(a, repeats, ca)
+        _median_time(b, repeats, cb)
+        ratios.append(statistics.median(cb) / statistics.median(ca))
+    return statistics.median(ratios), min(ratios), max(ratios)
+
+
+def events_figures(plant, law, inputs) -> dict:
+    """The located events' loop against the boundary loop (module docstring).
+
+    Parameters
+    ----------
+    plant : control.StateSpace
+        The benchmark plant.
+    law : Karnopp
+        Its law.
+    inputs : dict
+        Its inputs.
+
+    Returns
+    -------
+    dict
+        The figures.
+    """
+    out = {}
+    cases = [("", plant, law, inputs, DT)]
+    try:
+        from toolkit.core.units import DEG, MDEG
+        from toolkit.friction.dither import Dither
+        from toolkit.models.telescope import gbt
+
+        model = gbt()
+        cases.append(("_gbt", model.plant, model.friction,
+                      {"rate": 0.3 * MDEG, "dither": Dither(0.283 * DEG, 30.7)}, 1e-4))
+    except Exception as exc:  # the model is optional here; say why it was not timed
+        out["events_vs_boundary_kernel_gbt"] = f"not measured: {exc!r:.80}"
+    for tag, pl, lw, ins, dt in cases:
+        boundary, located, arrays = _kernel_pair(pl, lw, ins, dt, DURATION)
+        boundary()
+        located()
+        s = arrays["S"]
+        out[f"events_stuck_fraction{tag}"] = round(float(s.mean()), 4)
+        out[f"boundary_kernel_cpu_ms{tag}"] = round(_median_time(boundary, 3, []) * 1e3, 3)
+        out[f"events_kernel_cpu_ms{tag}"] = round(_median_time(located, 3, []) * 1e3, 3)
+        med, lo, hi = _ratio_rounds(boundary, located)
+        out[f"events_vs_boundary_kernel{tag}"] = round(med, 3)
+        out[f"events_vs_boundary_kernel{tag}_rounds_min"] = round(lo, 3)
+        out[f"events_vs_boundary_kernel{tag}_rounds_max"] = round(hi, 3)
+    return out
 
 
 def servo_figures() -> dict:

@@ -283,8 +283,22 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
         input_step(kinds, par, U, G, i + 1, dt, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
-        T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv,
-                                                 vx, vu, gs, gd, dvx, dvu, dg, c, d, e)
+        Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
+        T1 = Ti
+        th = 1.0
+        if mode != SLIDING:
+            event = True  # at zero within a sliding step
+            if not abs(v) > vc:  # at zero at t_i: the applied torque's rate test
+                rate_end = -Ts * dg if Tdi > 0.0 else Ts * dg
+                for j in range(n):
+                    rate_end += dvx[j] * x[j]
+                for j in range(m):
+                    rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
+                event = rate_end > 0.0 if Tdi > 0.0 else rate_end < 0.0
+            if event:
+                T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua,
+                                                         ub, dv, vx, vu, gs, gd, dvx, dvu,
+                                                         dg, c, d, e)
         stuck = mode == STUCK
         if stuck != last and i > 0:
             flips += 1
