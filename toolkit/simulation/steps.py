@@ -1,13 +1,18 @@
 """The simulator step that resolves a dither: the default of every dithered run.
 
-The reference simulator (:mod:`toolkit.simulation.simulator`) switches the friction only at its
-steps and treats a sign change of the wheel rate within a step as reaching zero
-(paper eq. 5-7). Under a dither the wheel reverses twice per period, and at each
-reversal it may be held for up to one step, depending on where in the step the reversal
-falls. These one-step sticks are first-order in the step: over a period they replace
-the sliding friction ``-Tc sgn v`` by the stick torque for a fraction ``2 dt f`` of the
-time, which biases the averaged friction, and a biased smooth image is a slow error
-that is an artefact of the step. Two rules keep it small:
+The reference simulator (:mod:`toolkit.simulation.simulator`) locates each stick, slip
+and reversal of the wheel inside its step by default (``events=True``,
+:mod:`toolkit.simulation.kernel_events`); with ``events=False`` it switches the friction
+only at its steps and treats a sign change of the wheel rate within a step as reaching
+zero (paper eq. 5-7). Under a dither the wheel reverses twice per period, and with the
+switches at the step boundaries it may be held for up to one step at each reversal,
+depending on where in the step the reversal falls. These one-step sticks are
+first-order in the step: over a period they replace the sliding friction ``-Tc sgn v``
+by the stick torque for a fraction ``2 dt f`` of the time, which biases the averaged
+friction, and a biased smooth image is a slow error that is an artefact of the step.
+The rules below were made for that law and keep it small; with the events located the
+one-step sticks are gone, and the same rules leave a step far finer than the accuracy
+needs (measured below). Two rules:
 
 1. *Steps per period.* At least :data:`STEPS_PER_PERIOD` (320.618) steps per dither
    period, a golden-ratio fraction so that the reversals sample every position within
@@ -26,9 +31,27 @@ Without a dither the default step is :data:`UNDITHERED_STEP` (1 ms), which resol
 the stick-slip of the GBT-like model (halving it moves the peak-to-peak error by
 0.03 %); a dithered step is never longer than that.
 
-Measured (max cross-elevation error over 35-40 s of a 40 s run from rest at 0.3 mdeg/s,
-the dither designed by :func:`toolkit.design.selection.select_dither`, ramp 5 s; ``N`` steps per
+Measured with the events located (the default; the max cross-elevation error over 35-40
+s of a 40 s run from rest at 0.3 mdeg/s, dither switched on at t = 0, ``N`` steps per
 dither period):
+
+- GBT-like model (16 states), the design of
+  :func:`toolkit.design.selection.select_dither`, 0.7859 deg/s at 41.89 Hz: 0.5223,
+  0.5274, 0.5018, 0.5015 (the default, N = 320.618, 0.0745 ms), 0.4960 and 0.5090 udeg
+  at N = 32.6, 80.6, 160.6, 320.6, 640.6 and 1280.6; with the events at the step
+  boundaries 1.3801, 0.5952, 0.6613, 0.5153, 0.5093 and 0.4693 udeg. The step and half
+  of it: 0.5015 and 0.4937 udeg (1.6 %; 3.3 % with the boundary law). The error itself
+  moves by about 1 % when the dither amplitude changes by 1e-6 of itself at N = 2565,
+  so a few per cent is the resolution of the quantity, not of the step: any N >= 32
+  gives it to about 4 % with the events located.
+- The two-mass test axis (tests/design/test_design_plants.py; 0.2807 deg/s at 100 Hz,
+  rule 2 decides, N = 2832.9; over 15-20 s of a 20 s run, ramp 2 s): 19.97, 19.62,
+  18.95, 19.30, 19.52 and 19.39 udeg at N = 40.6, 160.6, 320.6, 1280.6, 2832.9 (the
+  default) and 11331.6 with the events located; 19.02 udeg at the default with them at
+  the step boundaries.
+
+Measured with the events at the step boundaries (``events=False``; the same protocol,
+the dither of an earlier design with a 5 s ramp):
 
 - GBT-like model, 0.2833 deg/s at 30.70 Hz (``a / v_s`` = 25.6, so rule 1 decides):
   4.006, 2.239, 1.661, 1.214, 1.080 and 1.069 udeg at N = 32.6 (1 ms), 65.1, 130.3,
@@ -47,7 +70,9 @@ dither period):
   2 s) the default step gives 21.09 udeg against 19.66 udeg at a quarter of it.
 
 The tests (tests/simulation/test_steps.py) hold the default to within 10 % of a quarter of it on
-the GBT model and the two-mass axis.
+the GBT model and the two-mass axis; tests/simulation/test_events.py holds the GBT
+model's default within 2 % of half of it. The rules are kept as they are for the law
+with its events at the step boundaries (``events=False``), which needs them.
 """
 
 from __future__ import annotations
