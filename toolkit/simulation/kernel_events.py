@@ -179,13 +179,16 @@ def split_advance(z, bdf, wc, th, T1, T2, x, bound):
 
 @njit(cache=True, nogil=True, fastmath=False)
 def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg,
-                 c, d, e):
+                 c, d, e, off, off_end):
     """One step of the law with its event located (module docstring).
 
     Returns (T1, T2, Td, v_next, mode, th): the friction before and after the event at
     the fraction ``th`` of the step (1.0 and T1 = T2 when there is none), the applied
     torque of eq. 7, the velocity at t_{i+1} and the branch (that of the step's end).
-    ``c``, ``d``, ``e`` are scratch arrays of the series' length.
+    ``c``, ``d``, ``e`` are scratch arrays of the series' length; ``off`` is a series
+    added to the velocity's (an input held over the step that is not among ``ua``, as
+    the sampled controller's drive; zeros otherwise) and ``off_end`` its rate at the
+    step's end.
     """
     T, Td, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
     if mode == SLIDING:
@@ -197,6 +200,8 @@ def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, d
         if vs == 0.0:
             return T, T, Td, vn, mode, 1.0
         velocity_series(vx, vu, gs, x, ua, ub, dv, T1, c)
+        for k in range(c.shape[0]):
+            c[k] += off[k]
         series_derivative(c, d)
         th = series_root(c, d, v, vs)
         if not (th > 0.0 and th < 1.0 - EDGE):
@@ -214,7 +219,7 @@ def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, d
     du = 0.0
     for j in range(ua.shape[0]):
         du += dv[j] * (ub[j] - ua[j])
-    rate_end = du - Ts * s * dg
+    rate_end = du - Ts * s * dg + off_end
     for j in range(x.shape[0]):
         rate_end += dvx[j] * x[j]
     for j in range(ua.shape[0]):
@@ -223,6 +228,8 @@ def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, d
     if not fb > 0.0:
         return T, T, Td, vn, mode, 1.0
     velocity_series(vx, vu, gs, x, ua, ub, dv, 0.0, c)  # free velocity
+    for k in range(c.shape[0]):
+        c[k] += off[k]
     series_derivative(c, d)
     for k in range(c.shape[0]):
         d[k] = s * d[k] - Ts * gd[k]  # rate along sgn Td under -Ts sgn Td
@@ -273,6 +280,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
     c = np.empty(K1)
     d = np.empty(K1)
     e = np.empty(K1)
+    off = np.zeros(K1)
     run = 0
     last = False
     flips = 0
@@ -298,7 +306,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
             if event:
                 T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua,
                                                          ub, dv, vx, vu, gs, gd, dvx, dvu,
-                                                         dg, c, d, e)
+                                                         dg, c, d, e, off, 0.0)
         stuck = mode == STUCK
         if stuck != last and i > 0:
             flips += 1

@@ -39,6 +39,7 @@ from numba import njit
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 import toolkit.core.numba_cache  # noqa: F401
 from toolkit.simulation.kernel import (
+    SLIDING,
     STUCK,
     advance,
     free_velocity,
@@ -49,6 +50,7 @@ from toolkit.simulation.kernel import (
     store_sample,
     window_update,
 )
+from toolkit.simulation.kernel_events import located_step, split_advance
 
 __all__ = ["run_servo", "controller_sample", "joint_product", "NSERVO", "NO_COUNT"]
 
@@ -180,7 +182,7 @@ def controller_sample(S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, 
 def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
               S, Ac, Bc, Cc, Dc, xc0, buf0, iset, res, noise, drv, ckinds, cpar, CU, CG,
-              READ, CNT, DRIVE):
+              READ, CNT, DRIVE, vx, vu, wc, gs, gd, dvx, dvu, dg, vdrv, dvdrv, located):
     """Integrate ``N`` steps of one case with a sampled controller (module docstring).
 
     The arguments up to ``info`` are those of :func:`toolkit.simulation.kernel.run_case`;
@@ -192,7 +194,13 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     stacked product (the drive is not among the inputs of ``kinds``: it is added to
     the state and velocity rows after the product), the input program of the
     controller's references (rate command and dither, evaluated at its samples only)
-    and the kept samples' ``READ``, ``CNT`` and ``DRIVE``.
+    and the kept samples' ``READ``, ``CNT`` and ``DRIVE``; then the series of
+    :class:`toolkit.simulation.substep.SubstepSeries` for the inputs of ``kinds``
+    (``vx``, ``vu``, ``wc`` = w, ``gs`` = g, ``gd``, ``dvx``, ``dvu``, ``dg``), the drive's
+    velocity series ``vdrv`` and its rate at the step's end ``dvdrv``, and ``located``:
+    locate the stick, slip and reversal events inside their steps
+    (:func:`toolkit.simulation.kernel_events.located_step`), else take them at the step
+    boundaries.
     """
     n = MT.shape[0]
     R = MT.shape[1]
@@ -224,6 +232,11 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     c = 0
     due = 0
     v = params[5]
+    K1 = vx.shape[0]
+    cs1 = np.empty(K1)
+    cs2 = np.empty(K1)
+    cs3 = np.empty(K1)
+    off = np.zeros(K1)
     left = 1  # steps to the next controller sample
     k = 0  # the next sample
     for i in range(N):
@@ -241,6 +254,24 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
             z[j] += drv[j] * drive
         v0 = free_velocity(z, n, dv, ub)
         Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
+        T1 = Ti
+        th = 1.0
+        if located and mode != SLIDING:
+            event = True  # at zero within a sliding step
+            if not abs(v) > vc:  # at zero at t_i: the applied torque's rate test
+                rate_end = (-Ts * dg if Tdi > 0.0 else Ts * dg) + dvdrv * drive
+                for j in range(n):
+                    rate_end += dvx[j] * x[j]
+                for j in range(m):
+                    rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
+                event = rate_end > 0.0 if Tdi > 0.0 else rate_end < 0.0
+            if event:
+                for k in range(K1):
+                    off[k] = vdrv[k] * drive
+                T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua,
+                                                         ub, dv, vx, vu, gs, gd, dvx, dvu,
+                                                         dg, cs1, cs2, cs3, off,
+                                                         dvdrv * drive)
         stuck = mode == STUCK
         if stuck != last and i > 0:
             flips += 1
@@ -248,7 +279,7 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
         keep = store > 0 and i == due
         inwin = i >= lo and i < hi
         if keep or inwin:
-            step_outputs(z, n, dyf, iv, v, Ti, y)
+            step_outputs(z, n, dyf, iv, v, T1, y)
             if keep:
                 READ[c] = e_read
                 CNT[c] = count
@@ -258,7 +289,10 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        bad = advance(z, bdf, Ti, x, bound)
+        if th < 1.0:
+            bad = split_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        else:
+            bad = advance(z, bdf, Ti, x, bound)
         if bad >= 0:
             info[0] = 1
             info[1] = i

@@ -217,7 +217,8 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
                    inputs: Mapping | None = None, rate=None, x0=None, states: bool = False,
                    breakaway: str = "coulomb", bound: float = 1e30, check_step: bool = True,
                    max_memory: float | None = None, decimate: int = 1,
-                   record: str = "trace", window: tuple | None = None):
+                   record: str = "trace", window: tuple | None = None,
+                   events: bool = True):
     """Simulate ``plant`` with the Karnopp law and a sampled controller on its ``drive``.
 
     Parameters
@@ -241,7 +242,7 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
         The tracking rate, rad/s: the plant's ``"rate"`` input, as ``inputs["rate"]``.
     x0 : array_like, optional
         Initial state of the plant.
-    states, breakaway, bound, check_step, max_memory, decimate, record, window
+    states, breakaway, bound, check_step, max_memory, decimate, record, window, events
         As for :func:`toolkit.simulation.simulator.simulate`.
 
     Returns
@@ -302,7 +303,8 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
                   np.ascontiguousarray(controller.Dc, dtype=float), xc0, buf0, iset,
                   float(controller.encoder_resolution),
                   np.ascontiguousarray(controller.noise, dtype=float), drv, cprog.kinds,
-                  cprog.par, cprog.U, cprog.G, READ, CNT, DRIVE)
+                  cprog.par, cprog.U, cprog.G, READ, CNT, DRIVE,
+                  *_servo_series(dplant, keep, j_drive, events))
     if info[0] != 0:
         raise_divergence(dplant, info, bound=bound, prog=prog, stable=False)
     if check_step:
@@ -317,6 +319,23 @@ def simulate_servo(plant, friction, duration: float, *, dt: float,
                         drive=DRIVE, steps_per_sample=int(iset[0]), delay=int(iset[1]),
                         encoder_resolution=float(controller.encoder_resolution))
 
+
+
+def _servo_series(dplant, keep, j_drive, events):
+    """The sub-step series of the servo loop's inputs (``keep``) and of its drive, and
+    whether the events are located (:func:`toolkit.simulation.kernel_servo.run_servo`)."""
+    ser = dplant.substep
+    if not isinstance(events, bool | np.bool_):
+        raise check.ParameterTypeError("events", f"events must be True or False, got "
+                                                 f"{events!r}")
+    if ser is None:  # no series: the events at the step boundaries need none of it
+        nx = dplant.nstates
+        z1, zm = np.zeros((1, nx)), np.zeros((1, len(keep)))
+        return (z1, zm, z1, np.zeros(1), np.zeros(1), np.zeros(nx), np.zeros(len(keep)),
+                0.0, np.zeros(1), 0.0, False)
+    c = np.ascontiguousarray
+    return (ser.vx, c(ser.vu[:, keep]), ser.w, ser.g, ser.gd, ser.dvx, c(ser.dvu[keep]),
+            ser.dg, c(ser.vu[:, j_drive]), float(ser.dvu[j_drive]), bool(events))
 
 
 def _prepare(plant, friction, duration, *, dt, controller, inputs, breakaway, check_step,
