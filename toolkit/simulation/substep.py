@@ -15,9 +15,11 @@ with ``Gamma(tau) = int_0^tau e^{A s} ds`` (``[e^{A tau} Gamma(tau) B; 0 I] = ex
 Chebyshev interpolant of degree K on ``x = 2 theta - 1``, fitted once per plant and step
 from the matrix exponential at the K + 1 Chebyshev points and checked at K points
 between them against the exponential itself: K is the smallest degree (from 6 up to
-:data:`MAX_DEGREE`) whose error is below :data:`FIT_TOLERANCE` of each function's
-largest value. With the step the simulator allows (at least four steps per period of
-the fastest mode, ``|lambda| dt <= pi / 2``) K is about 10 to 16. A plant whose fit
+:data:`MAX_DEGREE`) whose error, beyond 16 times the exponential's own rounding (about
+``eps ||E||`` in every entry of the block exponential), is below :data:`FIT_TOLERANCE`
+of the size of the terms each value is computed from. With the step the simulator allows (at least four steps
+per period of the fastest mode, ``|lambda| dt <= pi / 2``) K is small: 8 on the
+GBT-like model at 1 ms, 6 on it at 0.1 ms. A plant whose fit
 does not converge (a step far beyond its fastest mode, run with ``check_step=False``)
 has no series, and its runs step the friction at the step boundaries (the law of
 :mod:`toolkit.simulation.kernel`).
@@ -38,8 +40,7 @@ import scipy.linalg
 __all__ = ["SubstepSeries", "substep_series", "FIT_TOLERANCE", "MAX_DEGREE",
            "chebyshev_values", "derivative_coefficients"]
 
-#: relative error of the fitted series (against each function's largest value); the
-#: exponential itself carries about 1e-13 of it in the input columns of the GBT-like model
+#: error of the fitted series, relative to the size of the terms of each value
 FIT_TOLERANCE = 1e-11
 #: the highest degree tried
 MAX_DEGREE = 40
@@ -74,7 +75,9 @@ class SubstepSeries(NamedTuple):
     degree : int
         K.
     error : float
-        The largest relative error of the fit at the check points.
+        The largest error of the fit at the check points beyond 16 times the
+        exponential's own rounding, relative to the size of the terms each value is
+        computed from.
     """
 
     vx: np.ndarray
@@ -129,15 +132,31 @@ def derivative_coefficients(coef: np.ndarray) -> np.ndarray:
 
 def _samples(A, B, Cv, jf, exo, dt, thetas):
     n, m = A.shape[0], B.shape[1]
+    # each input column scaled to the size of A, so that the exponential of the block
+    # matrix keeps the digits of a small column beside a large one (a drive torque in
+    # N m beside a rate in rad/s: 1e-5 of the largest column lost without it)
+    size = max(float(np.abs(A).sum(axis=0).max(initial=0.0)), 1.0 / dt)
+    cols = np.abs(B).sum(axis=0)
+    scale = np.where(cols > 0.0, size / np.where(cols > 0.0, cols, 1.0), 1.0)
     M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A, B
-    rows = []
+    M[:n, :n], M[:n, n:] = A, B * scale
+    rows, mags = [], []
+    ac = np.abs(Cv)
+    cv1 = float(ac.sum())
     for th in thetas:
         E = scipy.linalg.expm(M * (th * dt))
-        ea, gb = E[:n, :n], E[:n, n:]
+        ea, gb = E[:n, :n], E[:n, n:] / scale
         w = gb[:, jf]
         rows.append(np.concatenate([Cv @ ea, Cv @ gb[:, exo], w, [Cv @ w]]))
-    return np.array(rows)
+        # the size of each value's terms, and the exponential's own rounding (normwise:
+        # about eps ||E|| in every entry of the scaled block), as a floor
+        e_norm = float(np.abs(E).max()) * np.finfo(float).eps * (n + m)
+        mags.append(np.concatenate([
+            ac @ np.abs(ea), ac @ np.abs(gb[:, exo]),
+            np.full(n, float(np.abs(w).max(initial=0.0))), [float(ac @ np.abs(w))],
+            np.full(n, e_norm * cv1), e_norm * cv1 / scale[exo],
+            np.full(n, e_norm / scale[jf]), [e_norm * cv1 / scale[jf]]]))
+    return np.array(rows), np.array(mags)
 
 
 def substep_series(A, B, Cv, *, jf: int, exo, dt: float) -> SubstepSeries | None:
@@ -169,22 +188,23 @@ def substep_series(A, B, Cv, *, jf: int, exo, dt: float) -> SubstepSeries | None
     with np.errstate(all="ignore"):
         while K <= MAX_DEGREE:
             xk = np.cos(np.pi * np.arange(K + 1) / K)  # Chebyshev points, 1 .. -1
-            vals = _samples(A, B, Cv, jf, exo, dt, (xk + 1.0) / 2.0)
+            vals, mags = _samples(A, B, Cv, jf, exo, dt, (xk + 1.0) / 2.0)
             if not np.all(np.isfinite(vals)):
                 return None
             coef = np.polynomial.chebyshev.chebfit(xk, vals, K)
             xm = np.cos(np.pi * (np.arange(K) + 0.5) / K)
-            check = _samples(A, B, Cv, jf, exo, dt, (xm + 1.0) / 2.0)
+            check, cmags = _samples(A, B, Cv, jf, exo, dt, (xm + 1.0) / 2.0)
             err = np.abs(chebyshev_values(coef, xm) - check)
-            groups = (slice(0, n), slice(n, n + m), slice(n + m, 2 * n + m),
-                      slice(2 * n + m, 2 * n + m + 1))
-            worst = 0.0
-            for gs in groups:
-                if gs.stop == gs.start:
-                    continue
-                scale = float(np.abs(vals[:, gs]).max(initial=0.0))
-                if scale > 0.0:
-                    worst = max(worst, float(err[:, gs].max()) / scale)
+            # each value against the size of its terms (a value that is zero but for
+            # rounding, an input without a path to the velocity, is measured against
+            # the terms it is rounded from, or against the exponential's rounding)
+            q = vals.shape[1]
+            terms = np.maximum(np.abs(vals).max(axis=0),
+                               np.maximum(mags[:, :q].max(axis=0), cmags[:, :q].max(axis=0)))
+            floor = np.maximum(mags[:, q:].max(axis=0), cmags[:, q:].max(axis=0))
+            over = np.maximum(err.max(axis=0) - 16.0 * floor, 0.0)
+            live = terms > 0.0
+            worst = float((over[live] / terms[live]).max(initial=0.0))
             if worst <= FIT_TOLERANCE:
                 break
             K += 2
