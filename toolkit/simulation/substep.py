@@ -17,10 +17,10 @@ from the matrix exponential at the K + 1 Chebyshev points and checked at K point
 between them against the exponential itself: K is the smallest degree (from 6 up to
 :data:`MAX_DEGREE`) whose error, beyond 16 times the exponential's own rounding (about
 ``eps ||E||`` in every entry of the block exponential), is below :data:`FIT_TOLERANCE`
-of the size of the terms each value is computed from. With the step the simulator allows (at least four steps
-per period of the fastest mode, ``|lambda| dt <= pi / 2``) K is small: 8 on the
-GBT-like model at 1 ms, 6 on it at 0.1 ms. A plant whose fit
-does not converge (a step far beyond its fastest mode, run with ``check_step=False``)
+of the size of the terms each value is computed from. With the step the simulator
+allows (at least four steps per period of the fastest mode, ``|lambda| dt <= pi / 2``)
+K is small: 8 on the GBT-like model at 1 ms, 6 on it at 0.1 ms. A plant whose fit does
+not converge (a step far beyond its fastest mode, run with ``check_step=False``)
 has no series, and its runs step the friction at the step boundaries (the law of
 :mod:`toolkit.simulation.kernel`).
 
