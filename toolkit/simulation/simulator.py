@@ -61,9 +61,23 @@ shows it to 1e-12). With ``Tc = Ts`` the two choices coincide.
 Consequences that the tests check: ``|T_i| <= Ts``; a stuck step gives v_{i+1} = 0
 exactly; ``T_i v_{i+1} <= 0`` at every step (the friction impulse opposes the motion it
 leaves, as in an implicit time-stepping scheme); ``T_i v_i <= 0`` at every step with
-``|v_i| > vc`` and no zero crossing in it; the friction does no net positive work. The
-step is first-order accurate at the stick-slip events (their instants are resolved to
-one step) and exact between them.
+``|v_i| > vc`` and no zero crossing in it; the friction does no net positive work.
+
+Events
+------
+By default (``events=True``) each event is placed at its instant inside the step
+(:mod:`toolkit.simulation.kernel_events`): the arrival at zero of a sliding step where
+the sliding velocity is zero, the breakaway of a stuck step where the applied torque
+reaches Ts, each found as the root of the exact zero-order-hold propagation over the
+partial step (:mod:`toolkit.simulation.substep`); the friction switches there, the
+law above decides the rest of the step, and the state at t_{i+1} is exact for the
+friction so switched. ``T_i`` is then the friction at the step's end, so that the
+properties above hold as stated. What is left of the step's error is the stuck phase's
+friction held constant over each step: second order (the PID-positioned mass of
+tests/simulation/test_simulate_validation.py converges as dt^2.00, against dt^1 with
+``events=False``, which switches only at the step boundaries and resolves each event to
+one step); a relay's period at 1 ms is within 1e-4 step of the exact orbit where the
+boundary law is 1.75 to 3.75 steps short.
 
 Arrays and lengths
 ------------------
