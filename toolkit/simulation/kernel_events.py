@@ -58,8 +58,9 @@ from toolkit.simulation.kernel import (
 )
 
 __all__ = ["EDGE", "cheb", "series_derivative", "velocity_series", "series_root",
-           "located_step", "split_advance", "run_events", "run_relay", "RELAY_HYSTERESIS",
-           "RELAY_DEAD_ZONE"]
+           "located_step", "event_step", "split_advance", "step_advance", "scratch",
+           "run_events", "run_relay",
+           "RELAY_HYSTERESIS", "RELAY_DEAD_ZONE"]
 
 #: an event closer than this fraction of a step to its end is taken at the boundary
 EDGE = 1e-9
@@ -177,18 +178,34 @@ def split_advance(z, bdf, wc, th, T1, T2, x, bound):
     return bad
 
 
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def step_advance(z, bdf, wc, th, T1, T2, x, bound):
+    """The state at t_{i+1}: :func:`split_advance` for an event at ``th`` < 1, else
+    :func:`toolkit.simulation.kernel.advance` with T2 (no event: as
+    :func:`toolkit.simulation.kernel.run_case`)."""
+    if th < 1.0:
+        return split_advance(z, bdf, wc, th, T1, T2, x, bound)
+    return advance(z, bdf, T2, x, bound)
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def scratch(k):
+    """Three work arrays of length ``k`` (the series' scratch space)."""
+    return np.empty(k), np.empty(k), np.empty(k)
+
+
 @njit(cache=True, nogil=True, fastmath=False)
 def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg,
-                 c, d, e, off, off_end):
+                 c, d, e, off, q, off_end):
     """One step of the law with its event located (module docstring).
 
     Returns (T1, T2, Td, v_next, mode, th): the friction before and after the event at
     the fraction ``th`` of the step (1.0 and T1 = T2 when there is none), the applied
     torque of eq. 7, the velocity at t_{i+1} and the branch (that of the step's end).
-    ``c``, ``d``, ``e`` are scratch arrays of the series' length; ``off`` is a series
-    added to the velocity's (an input held over the step that is not among ``ua``, as
-    the sampled controller's drive; zeros otherwise) and ``off_end`` its rate at the
-    step's end.
+    ``c``, ``d``, ``e`` are scratch arrays of the series' length; ``q off`` is a series
+    added to the velocity's (an input ``q`` held over the step that is not among ``ua``,
+    as the sampled controller's drive, with its velocity series ``off``; ``q`` = 0
+    otherwise) and ``off_end`` its rate at the step's end.
     """
     T, Td, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
     if mode == SLIDING:
@@ -201,7 +218,7 @@ def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, d
             return T, T, Td, vn, mode, 1.0
         velocity_series(vx, vu, gs, x, ua, ub, dv, T1, c)
         for k in range(c.shape[0]):
-            c[k] += off[k]
+            c[k] += q * off[k]
         series_derivative(c, d)
         th = series_root(c, d, v, vs)
         if not (th > 0.0 and th < 1.0 - EDGE):
@@ -229,7 +246,7 @@ def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, d
         return T, T, Td, vn, mode, 1.0
     velocity_series(vx, vu, gs, x, ua, ub, dv, 0.0, c)  # free velocity
     for k in range(c.shape[0]):
-        c[k] += off[k]
+        c[k] += q * off[k]
     series_derivative(c, d)
     for k in range(c.shape[0]):
         d[k] = s * d[k] - Ts * gd[k]  # rate along sgn Td under -Ts sgn Td
@@ -254,6 +271,30 @@ def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, d
     if not vnew * s > 0.0:
         return T, T, Td, vn, mode, 1.0
     return T1, T2, Td, vnew, BREAKAWAY, th
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def event_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg, c, d, e,
+               off, q, off_end, located):
+    """One step of the law, its event located where one may lie: the law of
+    :func:`toolkit.simulation.kernel.friction_step`, and (with ``located``)
+    :func:`located_step` for a step that reaches zero or, stuck, whose applied torque's
+    rate test (one dot product, the velocity's rate at the step's end under the full
+    stiction) says it may break away. Returns what :func:`located_step` does; arguments
+    as there. Inlined into the loops (no call per step)."""
+    T, Td, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
+    if mode == SLIDING or not located:
+        return T, T, Td, vn, mode, 1.0
+    if not abs(v) > vc:  # at zero at t_i: the applied torque's rate test
+        rate_end = (-Ts * dg if Td > 0.0 else Ts * dg) + q * off_end
+        for j in range(x.shape[0]):
+            rate_end += dvx[j] * x[j]
+        for j in range(ua.shape[0]):
+            rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
+        if not (rate_end > 0.0 if Td > 0.0 else rate_end < 0.0):
+            return T, T, Td, vn, mode, 1.0
+    return located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg,
+                        c, d, e, off, q, q * off_end)
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -291,22 +332,9 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
         input_step(kinds, par, U, G, i + 1, dt, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
-        Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
-        T1 = Ti
-        th = 1.0
-        if mode != SLIDING:
-            event = True  # at zero within a sliding step
-            if not abs(v) > vc:  # at zero at t_i: the applied torque's rate test
-                rate_end = -Ts * dg if Tdi > 0.0 else Ts * dg
-                for j in range(n):
-                    rate_end += dvx[j] * x[j]
-                for j in range(m):
-                    rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
-                event = rate_end > 0.0 if Tdi > 0.0 else rate_end < 0.0
-            if event:
-                T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua,
-                                                         ub, dv, vx, vu, gs, gd, dvx, dvu,
-                                                         dg, c, d, e, off, 0.0)
+        T1, Ti, Tdi, vn, mode, th = event_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx,
+                                               vu, gs, gd, dvx, dvu, dg, c, d, e, off, 0.0,
+                                               0.0, True)
         stuck = mode == STUCK
         if stuck != last and i > 0:
             flips += 1
@@ -321,10 +349,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        if th < 1.0:
-            bad = split_advance(z, bdf, wc, th, T1, Ti, x, bound)
-        else:
-            bad = advance(z, bdf, Ti, x, bound)  # no event: as kernel.run_case
+        bad = step_advance(z, bdf, wc, th, T1, Ti, x, bound)
         if bad >= 0:
             info[0] = 1
             info[1] = i

@@ -39,18 +39,15 @@ from numba import njit
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 import toolkit.core.numba_cache  # noqa: F401
 from toolkit.simulation.kernel import (
-    SLIDING,
     STUCK,
-    advance,
     free_velocity,
-    friction_step,
     input_step,
     loop_start,
     step_outputs,
     store_sample,
     window_update,
 )
-from toolkit.simulation.kernel_events import located_step, split_advance
+from toolkit.simulation.kernel_events import event_step, scratch, step_advance
 
 __all__ = ["run_servo", "controller_sample", "joint_product", "NSERVO", "NO_COUNT"]
 
@@ -206,11 +203,7 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
-    Tc = params[0]
-    Ts = params[1]
-    vc = params[2]
-    Tb = params[3]
-    g = params[4]
+    Tc, Ts, vc, Tb, g = params[0], params[1], params[2], params[3], params[4]
     M = iset[0]
     d = iset[1]
     j_rate = iset[2]
@@ -232,11 +225,7 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     c = 0
     due = 0
     v = params[5]
-    K1 = vx.shape[0]
-    cs1 = np.empty(K1)
-    cs2 = np.empty(K1)
-    cs3 = np.empty(K1)
-    off = np.zeros(K1)
+    cs1, cs2, cs3 = scratch(vx.shape[0])
     left = 1  # steps to the next controller sample
     k = 0  # the next sample
     for i in range(N):
@@ -253,25 +242,9 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
         for j in range(n + 1):
             z[j] += drv[j] * drive
         v0 = free_velocity(z, n, dv, ub)
-        Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
-        T1 = Ti
-        th = 1.0
-        if located and mode != SLIDING:
-            event = True  # at zero within a sliding step
-            if not abs(v) > vc:  # at zero at t_i: the applied torque's rate test
-                rate_end = (-Ts * dg if Tdi > 0.0 else Ts * dg) + dvdrv * drive
-                for j in range(n):
-                    rate_end += dvx[j] * x[j]
-                for j in range(m):
-                    rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
-                event = rate_end > 0.0 if Tdi > 0.0 else rate_end < 0.0
-            if event:
-                for k in range(K1):
-                    off[k] = vdrv[k] * drive
-                T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua,
-                                                         ub, dv, vx, vu, gs, gd, dvx, dvu,
-                                                         dg, cs1, cs2, cs3, off,
-                                                         dvdrv * drive)
+        T1, Ti, Tdi, vn, mode, th = event_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu,
+                                               gs, gd, dvx, dvu, dg, cs1, cs2, cs3, vdrv,
+                                               drive, dvdrv, located)
         stuck = mode == STUCK
         if stuck != last and i > 0:
             flips += 1
@@ -289,10 +262,7 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        if th < 1.0:
-            bad = split_advance(z, bdf, wc, th, T1, Ti, x, bound)
-        else:
-            bad = advance(z, bdf, Ti, x, bound)
+        bad = step_advance(z, bdf, wc, th, T1, Ti, x, bound)
         if bad >= 0:
             info[0] = 1
             info[1] = i

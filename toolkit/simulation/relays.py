@@ -30,7 +30,7 @@ from toolkit.simulation.engine import (
     raise_divergence,
     run_arrays,
 )
-from toolkit.simulation.inputs import count_array_inputs, initial_state, input_program
+from toolkit.simulation.inputs import count_array_inputs, initial_state, input_program, with_rate
 from toolkit.simulation.results import SimulationResult
 
 __all__ = ["is_relay", "relay_params", "simulate_relay"]
@@ -88,7 +88,8 @@ def relay_params(element, v_start: float, g: float) -> np.ndarray:
 
 
 @keywords
-def simulate_relay(plant, element, duration: float, *, dt: float, inputs=None, x0=None,
+def simulate_relay(plant, element, duration: float, *, dt: float, inputs=None, rate=None,
+                   x0=None,
                    states: bool = False, bound: float = 1e30, allow_unstable: bool = False,
                    check_step: bool = True, max_memory: float | None = None,
                    events: bool = True) -> SimulationResult:
@@ -106,6 +107,8 @@ def simulate_relay(plant, element, duration: float, *, dt: float, inputs=None, x
         Step, s.
     inputs : dict, optional
         Exogenous inputs, as for :func:`toolkit.simulation.simulator.simulate`.
+    rate : float, array, callable or Dither, optional
+        The plant's ``"rate"`` input, rad/s, as ``inputs["rate"]`` (not both).
     x0 : array_like, optional
         Initial state.
     states : bool
@@ -128,6 +131,7 @@ def simulate_relay(plant, element, duration: float, *, dt: float, inputs=None, x
     from toolkit.simulation import kernel_events as ke
     from toolkit.simulation.kernel import NINFO
 
+    inputs = with_rate(inputs, rate=rate)
     dplant = discretize(plant, dt)
     check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)

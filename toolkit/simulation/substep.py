@@ -37,6 +37,8 @@ from typing import NamedTuple
 import numpy as np
 import scipy.linalg
 
+from toolkit.core.signature import keywords
+
 __all__ = ["SubstepSeries", "substep_series", "FIT_TOLERANCE", "MAX_DEGREE",
            "chebyshev_values", "derivative_coefficients"]
 
@@ -92,6 +94,7 @@ class SubstepSeries(NamedTuple):
     error: float
 
 
+@keywords
 def chebyshev_values(coef: np.ndarray, x) -> np.ndarray:
     """Values of the Chebyshev series with coefficients ``coef`` (rows: degree) at ``x``.
 
@@ -112,6 +115,7 @@ def chebyshev_values(coef: np.ndarray, x) -> np.ndarray:
     return np.tensordot(T, coef, axes=(-1, 0))
 
 
+@keywords
 def derivative_coefficients(coef: np.ndarray) -> np.ndarray:
     """Coefficients of the derivative in ``theta = (x + 1) / 2`` (twice that in ``x``).
 
@@ -159,6 +163,7 @@ def _samples(A, B, Cv, jf, exo, dt, thetas):
     return np.array(rows), np.array(mags)
 
 
+@keywords
 def substep_series(A, B, Cv, *, jf: int, exo, dt: float) -> SubstepSeries | None:
     """Fit the series of the module docstring for one plant and step.
 
