@@ -259,9 +259,12 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
         With ``record="window"``: the samples ``t_start <= t < t_end`` (s; either end
         may be None; default the whole run).
     events : bool
-        Locate each stick, slip and reversal of the Karnopp law at its instant inside
-        the step (default; module docstring, "Events"). ``False`` takes them at the step
-        boundaries, as eq. 5-7 do (first-order in the step).
+        Locate each stick, slip and reversal of the Karnopp law, and each switch of a
+        relay element, at its instant inside the step (default; module docstring,
+        "Events"). ``False`` takes them at the step boundaries, as eq. 5-7 do
+        (first-order in the step). The Stribeck and LuGre loops
+        (:mod:`toolkit.simulation.simulate_laws`) do not locate their events; for them
+        this option changes nothing.
 
     Returns
     -------
