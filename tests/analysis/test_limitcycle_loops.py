@@ -284,10 +284,12 @@ def test_typed_verdicts():
 
 
 def test_simulator_relay_period_is_within_four_steps_of_the_exact_one():
-    """The simulator holds the friction over each step, so a relay switches at a step
-    boundary: its discrete cycles have whole-step periods, and two of them coexist on
-    8/(s+1)^3 (measured at dt = 1 ms: -1.75 dt and -3.75 dt from twelve random starts;
-    docs/guide/limit-cycles.md). Four steps bound both; O(dt), not O(dt^2)."""
+    """With its events at the step boundaries (``events=False``) the simulator switches a
+    relay at a step boundary: its discrete cycles have whole-step periods, and two of
+    them coexist on 8/(s+1)^3 (measured at dt = 1 ms: -1.75 dt and -3.75 dt from twelve
+    random starts; docs/guide/limit-cycles.md). Four steps bound both; O(dt), not
+    O(dt^2). The default, the switches located inside their steps, is held within 0.1
+    step by tests/simulation/test_events.py."""
     from toolkit.simulation.simulator import simulate
 
     P, law = cubic(), Karnopp(1.0, 1.0, 1e-9)
@@ -295,7 +297,7 @@ def test_simulator_relay_period_is_within_four_steps_of_the_exact_one():
     rng = np.random.default_rng(0)
     dt, errors = 1e-3, set()
     for _ in range(6):
-        r = simulate(P, law, 40.0, dt=dt, x0=0.5 * rng.standard_normal(3))
+        r = simulate(P, law, 40.0, dt=dt, x0=0.5 * rng.standard_normal(3), events=False)
         v = r.velocity
         up = np.flatnonzero((v[:-1] <= 0) & (v[1:] > 0))
         errors.update(np.round((np.diff(r.t[up])[-4:] - exact) / dt, 6))
