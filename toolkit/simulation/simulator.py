@@ -61,9 +61,23 @@ shows it to 1e-12). With ``Tc = Ts`` the two choices coincide.
 Consequences that the tests check: ``|T_i| <= Ts``; a stuck step gives v_{i+1} = 0
 exactly; ``T_i v_{i+1} <= 0`` at every step (the friction impulse opposes the motion it
 leaves, as in an implicit time-stepping scheme); ``T_i v_i <= 0`` at every step with
-``|v_i| > vc`` and no zero crossing in it; the friction does no net positive work. The
-step is first-order accurate at the stick-slip events (their instants are resolved to
-one step) and exact between them.
+``|v_i| > vc`` and no zero crossing in it; the friction does no net positive work.
+
+Events
+------
+By default (``events=True``) each event is placed at its instant inside the step
+(:mod:`toolkit.simulation.kernel_events`): the arrival at zero of a sliding step where
+the sliding velocity is zero, the breakaway of a stuck step where the applied torque
+reaches Ts, each found as the root of the exact zero-order-hold propagation over the
+partial step (:mod:`toolkit.simulation.substep`); the friction switches there, the
+law above decides the rest of the step, and the state at t_{i+1} is exact for the
+friction so switched. ``T_i`` is then the friction at the step's end, so that the
+properties above hold as stated. What is left of the step's error is the stuck phase's
+friction held constant over each step: second order (the PID-positioned mass of
+tests/simulation/test_simulate_validation.py converges as dt^2.00, against dt^1 with
+``events=False``, which switches only at the step boundaries and resolves each event to
+one step); a relay's period at 1 ms is within 1e-4 step of the exact orbit where the
+boundary law is 1.75 to 3.75 steps short.
 
 Arrays and lengths
 ------------------
@@ -151,6 +165,7 @@ from toolkit.simulation.inputs import (
     input_samples,
     with_rate,
 )
+from toolkit.simulation.relays import is_relay, simulate_relay
 from toolkit.simulation.results import (
     EXTRA_SIGNALS,
     RECORDS,
@@ -179,7 +194,8 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
              bound: float = 1e30, allow_unstable: bool = False,
              check_step: bool = True, max_memory: float | None = None,
              decimate: int = 1, record: str = "trace",
-             window: tuple | None = None) -> SimulationResult | WindowSummary:
+             window: tuple | None = None,
+             events: bool = True) -> SimulationResult | WindowSummary:
     """Simulate ``plant`` with the raw friction law (paper eq. 1, 4-7).
 
     Parameters
@@ -187,9 +203,11 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     plant : control.StateSpace
         Continuous plant with input ``friction`` and output ``velocity`` (module
         docstring). Units are the plant's; SI (rad, rad/s, N m) throughout the toolkit.
-    friction : Karnopp, Stribeck or LuGre
+    friction : Karnopp, Stribeck, LuGre, RelayHysteresis or DeadZoneRelay
         The law: Coulomb torque Tc, stiction Ts, band vc, in the coordinate of the
-        plant's ``friction`` input and ``velocity`` output. A
+        plant's ``friction`` input and ``velocity`` output. A relay element
+        (:class:`toolkit.friction.RelayHysteresis`, :class:`toolkit.friction.DeadZoneRelay`)
+        is run by :func:`toolkit.simulation.relays.simulate_relay` (a full trace). A
         :class:`~toolkit.friction.laws.Stribeck` or :class:`~toolkit.friction.laws.LuGre` law
         is run by
         :func:`toolkit.simulation.simulate_laws.simulate_law` (``breakaway`` then does not apply).
@@ -240,6 +258,13 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     window : (t_start, t_end), optional
         With ``record="window"``: the samples ``t_start <= t < t_end`` (s; either end
         may be None; default the whole run).
+    events : bool
+        Locate each stick, slip and reversal of the Karnopp law, and each switch of a
+        relay element, at its instant inside the step (default; module docstring,
+        "Events"). ``False`` takes them at the step boundaries, as eq. 5-7 do
+        (first-order in the step). The Stribeck and LuGre loops
+        (:mod:`toolkit.simulation.simulate_laws`) do not locate their events; for them
+        this option changes nothing.
 
     Returns
     -------
@@ -281,6 +306,16 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     inputs = with_rate(inputs, rate=rate)
     dt = step_for(plant, friction, dt=dt, inputs=inputs, stacklevel=4)
     check.positive("duration", duration)  # before any work on the plant
+    if is_relay(friction):  # a relay element: toolkit.simulation.relays
+        check.choice("breakaway", breakaway, BREAKAWAY)
+        if record != "trace" or decimate != 1:
+            raise check.ParameterError(
+                "record", f"a relay element ({type(friction).__name__}) is simulated as a "
+                          f"full trace: record='trace' and decimate=1 only, got "
+                          f"record={record!r}, decimate={decimate!r}")
+        return simulate_relay(plant, friction, duration, dt=dt, inputs=inputs, x0=x0,
+                              states=states, bound=bound, allow_unstable=allow_unstable,
+                              check_step=check_step, max_memory=max_memory, events=events)
     if is_other_law(friction):  # Stribeck or LuGre: toolkit.simulation.simulate_laws
         check.choice("breakaway", breakaway, BREAKAWAY)
         check_flags(allow_unstable=allow_unstable, check_step=check_step)
@@ -290,7 +325,7 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
                             states=states, bound=bound, decimate=decimate, record=record,
                             window=window)
     dplant = discretize(plant, dt)
-    check_flags(allow_unstable=allow_unstable, check_step=check_step)
+    check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
     n = n_steps_for(duration, dplant.dt)
     if not isinstance(states, bool | np.bool_):
@@ -311,7 +346,7 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
         lo = hi = 0
         store = 2 if states else 1
     run = run_karnopp(dplant, prog, n=n, x0=x, law=law, bound=bound, store=store,
-                      every=every, lo=lo, hi=hi)
+                      every=every, lo=lo, hi=hi, events=events)
     if run.info[0] != 0:
         raise_divergence(dplant, run.info, bound=bound, prog=prog, stable=not allow_unstable)
     if check_step:
