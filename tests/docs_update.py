@@ -3,7 +3,8 @@
 ``python -m tests.docs_update [PAGE ...]`` runs each page's commands as
 :mod:`tests.docs_check` does and, where a shown output no longer matches, replaces each
 shown line by the printed line of the same shape (the same text between the numbers),
-keeping the page's abridgements (``...``). A shown output without abridgement whose
+keeping the page's abridgements (``...``); a line whose shape changed is replaced by the
+printed line that starts with the same word. A shown output without abridgement whose
 shape changed is replaced whole. A line whose shape is no longer printed is left alone
 and reported, for the page's author to rewrite by hand; so is the prose around an
 output, which this tool never reads. The test (tests/test_docs_outputs.py) stays the
@@ -54,6 +55,9 @@ def updated(shown: list[str], printed: list[str]) -> tuple[list[str], list[str]]
             out.append(s)
             continue
         k = next((k for k in range(j, len(printed)) if _shape(printed[k]) == _shape(s)), None)
+        if k is None and s.split():  # the same line grown a column or lost one
+            k = next((k for k in range(j, len(printed))
+                      if printed[k].split()[:1] == s.split()[:1]), None)
         if k is None:
             out.append(s)
             lost.append(s)

@@ -281,14 +281,25 @@ def _jacobian(ev, theta, free, h, half):
 
 
 def _excited(ev, theta, h=0.05) -> list[bool]:
-    """Whether each parameter changes the replays at all: Ts 5 % up or down, Tc 5 % down
-    or up (a change that would put Tc above Ts is left out)."""
+    """Whether each parameter changes the replays: Ts 5 % up or down, Tc 5 % down or up
+    (a change that would put Tc above Ts is left out) moves the noise-weighted residuals
+    by at least :data:`EXCITED` in norm. A smaller change is rounding (the simulator's
+    located events put a parameter that never acts into the last bits of a run), not
+    information."""
     moves = ([[h, 0.0], [-h, 0.0]], [[0.0, -h], [0.0, h]])
     pts = [theta] + [theta + m for ms in moves for m in ms]
     res = [r for r, _ in ev.run(pts, None)]
     ok = [p[1] <= p[0] + 1e-12 for p in pts]
-    return [bool(any(ok[k] and np.any(res[k] != res[0]) for k in (1, 2))),
-            bool(any(ok[k] and np.any(res[k] != res[0]) for k in (3, 4)))]
+
+    def moved(k):
+        return ok[k] and float(np.linalg.norm(res[k] - res[0])) >= EXCITED
+
+    return [bool(moved(1) or moved(2)), bool(moved(3) or moved(4))]
+
+
+#: the least change of the noise-weighted residuals (their norm, in noise levels) that a
+#: 5 % change of a parameter must make for the logs to excite it
+EXCITED = 1e-2
 
 
 def _polish(ev, theta, free, h, half):
@@ -549,6 +560,16 @@ def _result(model, logs, reps, ev, theta, theta_step, free, r, J, *, bootstrap, 
         se_j, se_b = math.sqrt(cov_d[i, i]), float(np.std(boot_d[:, i]))
         half_w = (max(_Z95 * max(se_j, se_b), lr_d[i]) + abs(shift_d[i]) + resolution
                   + spacing_d[i])
+        if k == "a" and not (math.isfinite(half_w) and max(se_j, se_b) <= 1.0):
+            # the stiction acts on too little of the logs (e.g. only the first breakaway
+            # of a log that starts at rest): no number rather than 1 to infinity
+            identified[k] = False
+            values[k] = intervals[k] = errors[k] = None
+            notes.append(f"{k} not identified: the logs barely excite it (standard error "
+                         f"{100 * max(se_j, se_b):.3g} %, above a factor e), so the "
+                         f"stiction acts too little in them; the axis file's value "
+                         f"{model.value(k):.6g} is kept")
+            continue
         lo = point[k] * math.exp(-half_w)
         hi = point[k] * math.exp(half_w)
         if k == "a":
