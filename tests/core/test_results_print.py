@@ -57,6 +57,37 @@ def _budget():
                        total_rms=5e-7, total_max=1.4e-6)
 
 
+def _geared():
+    """The results of an axis driven through gears with backlash: the exact run of a
+    dithered counter-torque pair with bearing friction, the periodic orbit of a PI
+    position loop through one mesh, and the dither design of a 25-m class pair (the axes
+    of tests/analysis/test_backlash_*.py and tests/design/test_backlash_pair.py)."""
+    from tests.design.test_backlash_pair import CORNERS, TC, TS
+    from tests.design.test_backlash_pair import RATE as PAIR_RATE
+    from tests.design.test_backlash_pair import _axis as pair_axis
+    from toolkit.analysis.backlash import Drive, GearedAxis, Servo, simulate_backlash
+    from toolkit.analysis.backlash_orbit import backlash_orbit
+    from toolkit.design.backlash import select_geared_dither
+
+    drives = (Drive(inertia=0.1, stiffness=400.0, play=2e-3, damping=0.5, bias=0.6),
+              Drive(inertia=0.15, stiffness=300.0, play=3e-3, damping=0.2, bias=-0.25))
+    dithered = GearedAxis(drives=drives, inertia=1.0, coulomb=0.3, stiction=0.45,
+                          servo=Servo(kp=8.0, ki=20.0, feedback="rate", rate=0.01, kpp=2.0,
+                                      kip=1.0, dither=(0.1, 3.0)))
+    loop = GearedAxis(drives=[Drive(inertia=1.0, stiffness=100.0, play=0.01, damping=1.0)],
+                      inertia=1.0, servo=Servo(kp=24.0, ki=16.0, kv=12.0))
+    geared = select_geared_dither(pair_axis(), Karnopp(TC, TS, 1e-9), rate=PAIR_RATE,
+                                  corners=CORNERS[:2])
+    return {
+        "BacklashRun": simulate_backlash(dithered, t_end=2.0),
+        "BacklashOrbit": backlash_orbit(loop, x0=loop.initial_state(theta=0.05,
+                                                                    deltas=[-0.05]),
+                                        settle=10.0),
+        "GearedDesign": geared,
+        "DriveMargins": geared.margins[0][1],
+    }
+
+
 def _results(bare_design):
     """One of every public result class, from non-GBT plants (or built directly where a
     run would take long: the printing does not depend on how the numbers were made)."""
@@ -96,6 +127,7 @@ def _results(bare_design):
         ratio_to_sweep_minimum=1.0, prediction_ratio=1.2)
     from tests.example_axes import AXIS_70M
     from toolkit.analysis.limitcycle import compare_with_simulation
+    from toolkit.design.robust import FrictionCase, RobustDesign
     from toolkit.design.selection import (
         Conflict,
         DesignSettings,
@@ -104,6 +136,7 @@ def _results(bare_design):
         WaveformVerdict,
     )
     from toolkit.friction.laws import Stribeck
+    from toolkit.identification.laws_fit import LawIdentification
     from toolkit.models.telescope import from_toml
     from toolkit.simulation.simulate_laws import simulate_law
     from toolkit.studies.mechanism import MechanismStudy
@@ -124,6 +157,11 @@ def _results(bare_design):
                     max_xel=k * 1e-5, max_el=k * 1e-6, max_xel_off=k * 1e-4, pp_xel=k * 1e-5,
                     pp_xel_off=k * 1e-4, stuck_on=k * 1e-3, stuck_off=k, predicted_xel=1e-5,
                     predicted_el=1e-6, wheel_amplitude=1e-2, sliding_amplitude=k * np.nan)
+    corner = FrictionCase(label="mu=0.0018, a=1.6", kind="corner",
+                          values=(("mu", 0.0018), ("a", 1.6)), Tc=2.4e4, Ts=3.8e4,
+                          predicted_cross_elevation_error=2.1e-3 * MDEG,
+                          objective=2.2e-3 * MDEG, quench_amplitude=0.15 * DEG,
+                          quench_margin=1.2, satisfied=True)
     return {
         "LimitCycle exact": lc,
         "LimitCycle df": predict_limit_cycle(two_mass(), Karnopp(1.0, 1.3, 1e-7),
@@ -184,6 +222,23 @@ def _results(bare_design):
             pp_mdeg=1.4, xel_max_mdeg=0.7, el_max_mdeg=0.19, stuck_fraction={0.3: 0.5},
             amplitudes=np.array(AMPLITUDES_DEG_S), xel_max_dither_mdeg=k, el_max_dither_mdeg=k,
             best_amplitude=0.18, xel_ratio_018=18.0, el_ratio_018=14.0),
+        "FrictionCase": corner,
+        "RobustDesign": RobustDesign(
+            ranges=(("mu", 0.0012, 0.0018), ("a", 1.2, 1.6)), cases=(corner,), worst=corner,
+            scanned=9, scan_worst=2.1e-3 * MDEG, scan_worst_label=corner.label,
+            quench_monotone=True),
+        "LawIdentification": LawIdentification(
+            model=axis, logs=(), kind="stribeck", law=Stribeck(2e4, 3e4, 1e-3),
+            values={"Ts": 3e4, "Tc": 2e4, "vs": 1e-3, "sigma2": None},
+            intervals={"Ts": (2.9e4, 3.1e4), "Tc": (1.95e4, 2.05e4), "vs": (8e-4, 1.2e-3),
+                       "sigma2": None},
+            errors={"Ts": {"jacobian": 0.01, "bootstrap": 0.02, "tau": 1.0},
+                    "Tc": {"jacobian": 0.01, "bootstrap": 0.01, "tau": 1.0},
+                    "vs": {"jacobian": 0.1, "bootstrap": 0.12, "tau": 1.0}, "sigma2": None},
+            correlation={("Ts", "Tc"): 0.3},
+            identified={"Ts": True, "Tc": True, "vs": True, "sigma2": False},
+            runs=120, dt=5e-4),
+        **_geared(),
     }
 
 
@@ -199,7 +254,7 @@ def results(bare_design):
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
                "Relaxation", "RunProtocol", "Loop", "Segment", "AxisLog", "Replay",
-               "BudgetPart", "Mechanics", "SampledController"}
+               "BudgetPart", "Mechanics", "SampledController", "Drive", "Servo", "GearedAxis"}
 
 
 def _public_dataclasses() -> dict[str, type]:

@@ -53,6 +53,7 @@ import numpy as np
 
 from toolkit.analysis.orbit import Flow
 from toolkit.core import checks as check
+from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
@@ -630,8 +631,8 @@ class GearedAxis:
 
 
 @keywords
-@dataclass
-class BacklashRun:
+@dataclass(repr=False)
+class BacklashRun(_summary.Summary):
     """The events of a run of :func:`simulate_backlash`.
 
     Parameters
@@ -655,6 +656,19 @@ class BacklashRun:
     modes: list
     kinds: list
     limit: tuple | None = None
+
+    def _summary(self):
+        n_drives = len(self.modes[0][0]) if self.modes else 0
+        end = "stopped at a torque limit" if self.limit is not None else "ran to its end"
+        rows = [("duration", float(self.times[-1]), "s"),
+                ("events", len(self.times) - 1, ""),
+                ("friction reversals and stops", sum(1 for k in self.kinds if k == ("slip",)),
+                 "")]
+        rows += [(f"mesh openings, drive {i}", self.openings(i), "") for i in range(n_drives)]
+        if self.limit is not None:
+            rows += [("torque limit reached at", float(self.limit[0]), "s"),
+                     ("by drive", int(self.limit[1]), "")]
+        return f"BacklashRun: {n_drives} drive(s), {end}", rows
 
     def openings(self, i: int, *, after: float = 0.0) -> int:
         """How often drive ``i``'s mesh left contact after time ``after`` (s).

@@ -20,6 +20,7 @@ import numpy as np
 from toolkit.analysis.backlash import GearedAxis, simulate_backlash
 from toolkit.analysis.orbit import expm
 from toolkit.core import checks as check
+from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
@@ -27,8 +28,8 @@ __all__ = ["BacklashOrbit", "backlash_orbit"]
 
 
 @keywords
-@dataclass
-class BacklashOrbit:
+@dataclass(repr=False)
+class BacklashOrbit(_summary.Summary):
     """A periodic orbit of a loop with backlash (:func:`backlash_orbit`).
 
     Parameters
@@ -60,6 +61,19 @@ class BacklashOrbit:
     def stable(self) -> bool:
         """Whether every multiplier lies inside the unit circle."""
         return bool(np.all(np.abs(self.multipliers) < 1.0))
+
+    def _summary(self):
+        apart = sum(dt for (contacts, _), dt in self.phases if contacts[0] == 0)
+        mult = np.abs(np.asarray(self.multipliers))
+        return (f"BacklashOrbit: {'stable' if self.stable else 'unstable'} periodic orbit", [
+            ("period", self.period, "s"),
+            ("frequency", 1.0 / self.period if self.period > 0 else float("nan"), "Hz"),
+            ("phases per period", len(self.phases), ""),
+            ("drive 0's mesh apart", apart / self.period if self.period > 0
+             else float("nan"), "%"),
+            ("largest |multiplier|", float(mult.max()) if mult.size else None, "1"),
+            ("residual |P(x) - x|, state units", self.residual, ""),
+            ("Newton steps", self.iterations, "")])
 
 
 def _return_map(axis, x, *, tmax, max_events):

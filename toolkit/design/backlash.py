@@ -33,6 +33,7 @@ import numpy as np
 
 from toolkit.analysis.backlash import GearedAxis
 from toolkit.core import checks as check
+from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
@@ -46,8 +47,8 @@ HARMONICS = 31
 
 
 @keywords
-@dataclass(frozen=True)
-class DriveMargins:
+@dataclass(frozen=True, repr=False)
+class DriveMargins(_summary.Summary):
     """The backlash and torque margins of one drive under a dither.
 
     Parameters
@@ -95,6 +96,19 @@ class DriveMargins:
     def within_limit(self) -> bool:
         """Whether the bound keeps the motor within its torque limit."""
         return self.torque_margin > 1.0
+
+    def _summary(self):
+        mesh = "mesh stays closed" if self.closed else "mesh may open"
+        motor = "within its torque limit" if self.within_limit else "over its torque limit"
+        return (f"DriveMargins drive {self.drive}: {mesh}, {motor}", [
+            ("bias", self.bias, "N m"),
+            ("mesh torque excursion bound", self.mesh_demand, "N m"),
+            ("backlash margin", self.backlash_margin, "1"),
+            ("amplitude limit (mesh closed)", self.amplitude_limit, "deg/s"),
+            ("motor torque bound", self.motor_peak, "N m"),
+            ("torque limit", self.torque_limit, "N m"),
+            ("torque margin", self.torque_margin, "1"),
+            ("amplitude limit (torque)", self.torque_amplitude_limit, "deg/s")])
 
 
 def _gain(plant, out, inp, w):
@@ -167,8 +181,8 @@ def drive_margins(axis, *, amplitude, frequency, coulomb=None, stiction=None):
 
 
 @keywords
-@dataclass(frozen=True)
-class GearedDesign:
+@dataclass(frozen=True, repr=False)
+class GearedDesign(_summary.Summary):
     """A dither designed for an axis with counter-torqued drives (:func:`select_geared_dither`).
 
     Parameters
@@ -215,6 +229,23 @@ class GearedDesign:
     def feasible(self) -> bool:
         """A feasible design that keeps the meshes closed and the motors within limits."""
         return bool(self.design.feasible) and self.closed and self.within_limits
+
+    def _summary(self):
+        flat = [m for ms in self.margins for m in ms]
+        d = self.design
+        return (f"GearedDesign: {'feasible' if self.feasible else 'NOT feasible'}", [
+            ("amplitude", getattr(d, "amplitude", None), "deg/s"),
+            ("frequency", getattr(d, "frequency", None), "Hz"),
+            ("amplitude cap", self.max_amplitude, "deg/s"),
+            ("cap lowered by", self.bound_by or "nothing", ""),
+            ("margin required", self.margin, "1"),
+            ("friction corners", len(self.corners), ""),
+            ("smallest backlash margin", min((m.backlash_margin for m in flat),
+                                             default=None), "1"),
+            ("smallest torque margin", min((m.torque_margin for m in flat), default=None),
+             "1"),
+            ("meshes stay closed", self.closed, ""),
+            ("motors within limits", self.within_limits, "")])
 
 
 @keywords

@@ -180,7 +180,8 @@ class LawIdentification(_summary.Summary):
                 rows.append((k, "not excited", ""))
         rows.append(("simulation step", self.dt, "ms"))
         rows.append(("logs", ", ".join(lg.name for lg in self.logs), ""))
-        return f"{_NAMES[self.kind]} law of {getattr(self.model, 'name', 'the axis')}", rows
+        return (f"LawIdentification: {_NAMES[self.kind]} law of "
+                f"{getattr(self.model, 'name', 'the axis')}", rows)
 
     def lines(self) -> list[str]:
         """The result as text lines, every number with its unit."""
