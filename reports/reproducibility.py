@@ -99,7 +99,8 @@ def reproducibility(ctx) -> Section:
     else:
         dithered_row = "none (no feasible dither)"
         step_text = "No dithered run was made (no feasible dither)."
-    lc_ref = " (@tab-lc)" if cyc is not None else ""
+    lc_ref = (" (the settled cycle against the exact orbit: @tab-lc)" if cyc is not None
+              else "")
     rows = [
         ["toolkit version", esc(code_identity())],
         ["git commit", esc(commit) if commit else "not in a git checkout"],
@@ -128,9 +129,9 @@ the friction of all wheels is lumped into one law at the wheel rate; the dither 
 to the rate command of every drive alike; the simulations start from rest on the
 commanded angle.
 
-*Simulator steps.* The reference simulator switches the friction only at its steps. Without
-dither {fmt_ms(ctx.dt)} resolves the stick-slip: its events fall on the steps, so a settled
-cycle carries relative errors of the order of the step over the period{lc_ref}.
+*Simulator steps.* The reference simulator locates each stick, slip and reversal inside
+its step (root finding on the exactly propagated state) and restarts there. Without
+dither {fmt_ms(ctx.dt)} resolves the stick-slip{lc_ref}.
 {step_text}
 
 *Reproducibility.* Every number in this document was computed by the build that wrote

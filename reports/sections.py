@@ -360,7 +360,7 @@ orbit differs from the one before it by at most {fmt_pct_abs(cyc.settling)}, so 
 settled. The exact period differs from the settled simulation's by
 {fmt_pct(cyc.period_error)}, its peak-to-peak cross-elevation error by
 {fmt_pct(cyc.peak_to_peak_error.get(XEL, math.nan))}: the simulator's own discretisation
-error (its stick-slip events fall on {fmt_ms(cyc.dt)} steps). The describing function, which
+error at its {fmt_ms(cyc.dt)} step. The describing function, which
 cannot represent the stuck phases, is off by
 {fmt_pct(err_df['period']) if df.exists else '—'} in period and
 {fmt_pct(err_df['peak_to_peak'].get(XEL, math.nan)) if df.exists else '—'} in

@@ -441,12 +441,20 @@ add("package path", "sweep cache through a symlink", Case(
 
 # ---------------------------------------------------------------------- unstable loops
 
+def _without(text: str, key: str) -> str:
+    """An axis file's text without its line of ``key`` (so that a case can give its own)."""
+    return "".join(ln for ln in text.splitlines(keepends=True)
+                   if not ln.startswith(f"{key} ="))
+
+
 UNSTABLE = {
-    "gbt with a 50 Hz position loop": HEAD.replace("[parameters]", '[plausibility]\nignore = '
-                                                   '["position_bandwidth"]\n[parameters]')
-    + 'position_bandwidth = "50 Hz"\n',
-    "34-m axis with a 2 Hz position loop": AXIS_34M + 'position_bandwidth = "2 Hz"\n',
-    "70-m axis with a 3 Hz position loop": AXIS_70M + 'position_bandwidth = "3 Hz"\n',
+    "gbt with a 5 Hz position loop": HEAD.replace("[parameters]", '[plausibility]\nignore = '
+                                                  '["position_bandwidth"]\n[parameters]')
+    + 'position_bandwidth = "5 Hz"\n',
+    "34-m axis with a 2 Hz position loop": _without(AXIS_34M, "position_bandwidth")
+    + 'position_bandwidth = "2 Hz"\n',
+    "70-m axis with a 3 Hz position loop": _without(AXIS_70M, "position_bandwidth")
+    + 'position_bandwidth = "3 Hz"\n',
 }
 UNSTABLE_COMMANDS = {
     "select": ("select",), "limit-cycle": ("limit-cycle",), "limit-cycle df":

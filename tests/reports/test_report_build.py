@@ -272,8 +272,9 @@ def test_limit_cycle_is_compared_over_one_settled_orbit(quick):
     assert abs(float(m.group(1))) < 2.0
     # the DF error is stated against the same orbit, and the window statistic is labelled
     # as a different one
+    # (a line may break in "cross-elevation" after its hyphen)
     assert re.search(r"is off by [-+]?[\d.]+ % in period and [-+]?[\d.]+ % in peak-to-peak "
-                     r"cross-elevation error against the same orbit", flat)
+                     r"cross- ?elevation error against the same orbit", flat)
     assert "a different statistic" in flat
     assert re.search(r"measured over its last \d+ stick onsets", flat)
 

@@ -255,8 +255,9 @@ def compare_with_simulation(plant, friction=None, *, prediction, rate=None, inpu
 
     Notes
     -----
-    The simulator's events fall on its steps, so the period and peak-to-peak carry
-    errors of order ``dt / period``; ``settling`` (the change from the previous orbit)
+    The simulator locates its events inside its steps (the default, ``events=True``);
+    the period and peak-to-peak are read at its output samples, so they carry errors of
+    up to about ``dt / period``; ``settling`` (the change from the previous orbit)
     shows whether the start-up transient has died out.
 
     References

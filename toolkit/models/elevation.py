@@ -61,7 +61,6 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
@@ -191,16 +190,9 @@ def _entry(key: str, entry, origin: str) -> Parameter:
 
 
 def _read(path: Path) -> dict:
-    if path.stat().st_size > axisfile.MAX_FILE_BYTES:
-        raise check.ParameterError("path", f"path: {path} is larger than "
-                                           f"{axisfile.MAX_FILE_BYTES} bytes")
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
-        raise check.ParameterError("path", f"path: {path} is not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise check.ParameterError("path", f"path: {path} is not UTF-8 text") from None
+    """The file's table, through the axis files' own reader: its size, nesting and
+    encoding limits, each refused naming the limit."""
+    return axisfile._read_toml(str(path.resolve()), path.stat().st_mtime)
 
 
 @keywords
