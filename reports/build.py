@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import datetime as _dt
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -405,7 +406,7 @@ def _main_typ(ctx, bodies: list, missing: list) -> str:
         draft = ("Quick build (shortened runs and sweeps, --quick): numbers are not for "
                  "design.")
     meta = [esc(x) for x in _meta(ctx)]
-    bodies = _in_axis_words(ctx, bodies)
+    bodies = [_KEEP_SEMICOLON.sub(r"\1\\;", b) for b in _in_axis_words(ctx, bodies)]
     main = (
         '#import "template.typ": report, keybox\n'
         f'#show: report.with(title: [Dither design for low-rate tracking], '
@@ -415,6 +416,12 @@ def _main_typ(ctx, bodies: list, missing: list) -> str:
         f'mark: "{"INCOMPLETE" if missing else "QUICK BUILD"}")\n\n'
         + "\n".join(bodies))
     return main
+
+
+#: a number with its unit (:func:`reports.markup.num`'s ``#box[...]``) right before a
+#: semicolon: Typst takes that semicolon for the end of the embedded expression and drops
+#: it, so it is escaped
+_KEEP_SEMICOLON = re.compile(r"(#box\[[^\[\]]*\]);")
 
 
 #: for an elevation axis, the words of the sections written for an azimuth's wheels
