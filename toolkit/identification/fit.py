@@ -94,7 +94,6 @@ from scipy.optimize import least_squares
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
-from toolkit.core.units import ARCSEC
 from toolkit.errors import IdentificationWarning
 from toolkit.identification.search import (
     Evaluator,
@@ -103,6 +102,7 @@ from toolkit.identification.search import (
     grid_start,
     replays,
 )
+from toolkit.identification.traces import plot_traces, residual_lines
 
 __all__ = ["Identification", "identify", "PARAMETERS"]
 
@@ -212,10 +212,7 @@ class Identification(_summary.Summary):
             out.append(f"correlation of mu and a: {self.correlation:+.3f}")
         out.append(f"Tc {self.Tc:.6g} N m, Ts {self.Ts:.6g} N m (all wheels, wheel "
                    f"coordinate); simulation step {self.dt * 1e3:.4g} ms, {self.runs} runs")
-        for lg, res in zip(self.logs, self.residuals, strict=True):
-            parts = [f"{s} rms {_shown(s, r['rms'])} (noise {_shown(s, r['noise'])})"
-                     for s, r in res.items()]
-            out.append(f"residual {lg.name}: " + "; ".join(parts))
+        out += residual_lines(self.logs, self.residuals)
         out += [f"note: {n}" for n in self.notes]
         return out
 
@@ -226,29 +223,8 @@ class Identification(_summary.Summary):
         -------
         matplotlib.figure.Figure
         """
-        from matplotlib.figure import Figure  # lazy: matplotlib only for a plot
-
-        panels = [(lg, s, tr) for lg, trs in zip(self.logs, self.traces, strict=True)
-                  for s, tr in trs.items()]
-        fig = Figure(figsize=(9, 2.4 * len(panels) + 0.6), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(len(panels), 1))
-        for ax, (lg, s, (meas, sim)) in zip(axes, panels, strict=True):
-            unit, f = ("arcsec", ARCSEC) if s == "encoder_error" else ("N m", 1.0)
-            ax.plot(lg.t, meas / f, lw=0.6, color="0.55", label="measured")
-            ax.plot(lg.t, sim / f, lw=0.9, color="C3", label="simulated, identified law")
-            ax.set_ylabel(f"{s.replace('_', ' ')}\n[{unit}]")
-            ax.set_title(lg.name, fontsize=9, loc="left")
-            ax.grid(True, alpha=0.3)
-        axes[0].legend(loc="upper right", fontsize=8)
-        axes[-1].set_xlabel("time [s]")
-        fig.suptitle(f"{self.model.name}: identified friction against the logs")
-        return fig
-
-
-def _shown(signal: str, value: float) -> str:
-    if signal == "encoder_error":
-        return f"{value / ARCSEC:.4g} arcsec"
-    return f"{value:.4g} N m"
+        return plot_traces(self.logs, self.traces, label="simulated, identified law",
+                           title=f"{self.model.name}: identified friction against the logs")
 
 
 def _breakaway_guess(model, reps) -> float:

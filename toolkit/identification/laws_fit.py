@@ -77,10 +77,10 @@ import numpy as np
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
-from toolkit.core.units import ARCSEC
 from toolkit.errors import IdentificationWarning
 from toolkit.friction.laws import LuGre, Stribeck, lugre_gbt_like, stribeck_gbt_like
 from toolkit.identification.search import autocorrelation_time, replays
+from toolkit.identification.traces import plot_traces, residual_lines
 from toolkit.simulation.engine import run_threaded
 from toolkit.simulation.simulator import simulate
 
@@ -212,10 +212,7 @@ class LawIdentification(_summary.Summary):
         tau = max((e["tau"] for e in self.errors.values() if e), default=1.0)
         out.append(f"simulation step {self.dt * 1e3:.4g} ms, {self.runs} runs; residual "
                    f"autocorrelation time {tau:.3g} samples")
-        for lg, res in zip(self.logs, self.residuals, strict=True):
-            parts = [f"{s} rms {_shown(s, r['rms'])} (noise {_shown(s, r['noise'])})"
-                     for s, r in res.items()]
-            out.append(f"residual {lg.name}: " + "; ".join(parts))
+        out += residual_lines(self.logs, self.residuals)
         out += [f"note: {n}" for n in self.notes]
         return out
 
@@ -226,30 +223,9 @@ class LawIdentification(_summary.Summary):
         -------
         matplotlib.figure.Figure
         """
-        from matplotlib.figure import Figure  # lazy: matplotlib only for a plot
-
-        panels = [(lg, s, tr) for lg, trs in zip(self.logs, self.traces, strict=True)
-                  for s, tr in trs.items()]
-        fig = Figure(figsize=(9, 2.4 * len(panels) + 0.6), layout="constrained")
-        axes = np.atleast_1d(fig.subplots(len(panels), 1))
-        for ax, (lg, s, (meas, sim)) in zip(axes, panels, strict=True):
-            unit, f = ("arcsec", ARCSEC) if s == "encoder_error" else ("N m", 1.0)
-            ax.plot(lg.t, meas / f, lw=0.6, color="0.55", label="measured")
-            ax.plot(lg.t, sim / f, lw=0.9, color="C3", label=f"simulated, identified "
-                                                             f"{_NAMES[self.kind]} law")
-            ax.set_ylabel(f"{s.replace('_', ' ')}\n[{unit}]")
-            ax.set_title(lg.name, fontsize=9, loc="left")
-            ax.grid(True, alpha=0.3)
-        axes[0].legend(loc="upper right", fontsize=8)
-        axes[-1].set_xlabel("time [s]")
-        fig.suptitle(f"{self.model.name}: identified {_NAMES[self.kind]} law against the logs")
-        return fig
-
-
-def _shown(signal: str, value: float) -> str:
-    if signal == "encoder_error":
-        return f"{value / ARCSEC:.4g} arcsec"
-    return f"{value:.4g} N m"
+        law = _NAMES[self.kind]
+        return plot_traces(self.logs, self.traces, label=f"simulated, identified {law} law",
+                           title=f"{self.model.name}: identified {law} law against the logs")
 
 
 class _Replayer:
