@@ -5,20 +5,47 @@ from __future__ import annotations
 
 import numpy as np
 
+from toolkit.core.signature import keywords
 from toolkit.core.units import ARCSEC
 
 __all__ = ["shown", "residual_lines", "plot_traces"]
 
 
+@keywords
 def shown(signal: str, value: float) -> str:
-    """A value of a logged signal in the unit it is read in (arcsec, N m)."""
+    """A value of a logged signal in the unit it is read in (arcsec, N m).
+
+    Parameters
+    ----------
+    signal : str
+        The signal's name (``"encoder_error"`` in arcsec, any other in N m).
+    value : float
+        Its value, SI.
+
+    Returns
+    -------
+    str
+    """
     if signal == "encoder_error":
         return f"{value / ARCSEC:.4g} arcsec"
     return f"{value:.4g} N m"
 
 
+@keywords
 def residual_lines(logs, residuals) -> list[str]:
-    """One line per log: each signal's residual rms against its noise level."""
+    """One line per log: each signal's residual rms against its noise level.
+
+    Parameters
+    ----------
+    logs : sequence of AxisLog
+        The logs.
+    residuals : sequence of dict
+        Per log, ``{signal: {"rms": ..., "noise": ...}}``, SI.
+
+    Returns
+    -------
+    list of str
+    """
     out = []
     for lg, res in zip(logs, residuals, strict=True):
         parts = [f"{s} rms {shown(s, r['rms'])} (noise {shown(s, r['noise'])})"
@@ -27,6 +54,7 @@ def residual_lines(logs, residuals) -> list[str]:
     return out
 
 
+@keywords
 def plot_traces(logs, traces, *, label: str, title: str):
     """Measured against simulated traces, one panel per log and signal.
 
