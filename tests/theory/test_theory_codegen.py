@@ -1,5 +1,6 @@
 """The generated numeric module is exactly what the derivations print, and evaluates them."""
 
+import functools
 import itertools
 from pathlib import Path
 
@@ -31,13 +32,24 @@ def test_regenerating_gives_identical_bytes():
     assert codegen.generate() == GENERATED.read_text()
 
 
-def _cases():
-    for name, args, expr, _doc in codegen.registry():
-        yield pytest.param(name, args, expr, id=name)
+# The cases are named from the generated module (a cheap read at collection); the sympy
+# expressions are derived once, when the first case runs, not while the suite collects.
+NAMES = sorted(n for n in vars(gen) if not n.startswith("_") and callable(getattr(gen, n))
+               and getattr(getattr(gen, n), "__module__", "") == gen.__name__)
 
 
-@pytest.mark.parametrize(("name", "args", "expr"), list(_cases()))
-def test_generated_numerics_equal_sympy_evaluation(name, args, expr):
+@functools.cache
+def _registry() -> dict:
+    return {name: (args, expr) for name, args, expr, _doc in codegen.registry()}
+
+
+def test_every_derivation_has_a_generated_function():
+    assert sorted(_registry()) == NAMES
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_generated_numerics_equal_sympy_evaluation(name):
+    args, expr = _registry()[name]
     fn = getattr(gen, name)
     names = [str(a) for a in args]
     grid = list(itertools.product(*[SAMPLES[n] for n in names]))
