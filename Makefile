@@ -7,7 +7,7 @@ DOCS_STAMP := $(VENV)/.docs-installed
 CONFIG ?=
 RATE ?=
 
-.PHONY: install test test-fast report bench lint docs clean
+.PHONY: install test test-slow report bench lint docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -25,13 +25,13 @@ $(DOCS_STAMP): $(STAMP) pyproject.toml
 # simulator's batch threads) already use both cores.
 export OPENBLAS_NUM_THREADS ?= 1
 
-# The whole suite, slow validation runs included.
+# The suite without the slow validation runs (what a change is checked with first).
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 tests
-
-# The quick suite, without the slow validation runs.
-test-fast: $(STAMP)
 	$(PY) -m pytest -q -n 2 -m "not slow" tests
+
+# The slow validation runs (long simulations, whole-document builds); CI runs both.
+test-slow: $(STAMP)
+	$(PY) -m pytest -q -n 2 -m slow tests
 
 report: $(STAMP)
 	$(PY) -m reports.build $(if $(CONFIG),--config=$(CONFIG),) $(if $(RATE),--rate=$(RATE),)
