@@ -23,6 +23,7 @@ import errno
 import hashlib
 import json
 import os
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -353,14 +354,14 @@ def _fault(errnum: int, where: str):
             return
         if not os.path.exists("/dev/full"):
             pytest.skip("no /dev/full on this system")
-        real = files.tempfile.mkstemp
+        real = tempfile.mkstemp
 
         def mkstemp(*a, **kw):
             fd, name = real(*a, **kw)
             os.close(fd)
             return os.open("/dev/full", os.O_WRONLY), name
 
-        monkeypatch.setattr(files.tempfile, "mkstemp", mkstemp)
+        monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
 
     return setup
 

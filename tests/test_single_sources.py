@@ -16,6 +16,7 @@ from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.examples import pid_mass
 from toolkit.studies import sweeps as sweep
+from toolkit.studies import uncertainty
 
 
 @pytest.mark.parametrize("value", [3, np.int64(3), np.int32(3), np.uint8(3)])
@@ -74,8 +75,10 @@ def test_monte_carlo_help_is_generated_from_the_sweep_ranges(capsys, monkeypatch
     assert f"default {lo:g},{hi:g}mdeg/s" in out
     assert f"default {sweep.MU_RANGE[0]:g},{sweep.MU_RANGE[1]:g}" in out
     # a changed range shows in the help without editing the command line
-    monkeypatch.setattr(sweep, "A_RANGE", (1.05, 1.45))
-    monkeypatch.setattr(sweep, "VC_SCALE", (0.25, 2.0))
+    # (their one definition, which the sweep re-exports and the help reads)
+    assert sweep.A_RANGE is uncertainty.A_RANGE and sweep.VC_SCALE is uncertainty.VC_SCALE
+    monkeypatch.setattr(uncertainty, "A_RANGE", (1.05, 1.45))
+    monkeypatch.setattr(uncertainty, "VC_SCALE", (0.25, 2.0))
     _, out, _ = run_main(["sweep", "--help"], capsys)
     out = " ".join(out.split())
     assert "default 1.05,1.45" in out and "0.25 to 2 x the" in out

@@ -29,7 +29,7 @@ def full_disk(monkeypatch, tmp_path):
         made.append(name)
         return os.open("/dev/full", os.O_WRONLY), name
 
-    monkeypatch.setattr(files.tempfile, "mkstemp", mkstemp)
+    monkeypatch.setattr(tempfile, "mkstemp", mkstemp)
     return made
 
 

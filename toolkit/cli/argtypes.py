@@ -17,8 +17,8 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from toolkit.core.checks import MAGNITUDES
 from toolkit.core.files import check_output_path
+from toolkit.core.magnitudes import MAGNITUDES
 from toolkit.core.resources import check_workers, parse_bytes
 from toolkit.core.units import MDEG, parse_quantity
 from toolkit.errors import ParameterError, UsageError, WriteError
@@ -32,8 +32,8 @@ __all__ = ["HelpFormatter", "Parser", "MAXIMUM", "MAX_POINTS", "quantity", "numb
 
 class HelpFormatter(argparse.HelpFormatter):
     """Help whose ``{monte_carlo}`` field is the default range of the option's Monte Carlo
-    axis, read from :mod:`toolkit.studies.sweeps` when help is printed (so that the defaults
-    have one source and a plain command never loads the sweep module)."""
+    axis, read from :mod:`toolkit.studies.uncertainty` when help is printed (so that the
+    defaults have one source and no help loads numpy or the sweep module)."""
 
     def _get_help_string(self, action):
         text = super()._get_help_string(action)
@@ -56,15 +56,15 @@ def monte_carlo_default(dest: str) -> str:
     str
         The range, e.g. ``"0.05,0.5mdeg/s"``.
     """
-    # lazy: the sweep module (numpy and more) only when the sweep's help is printed
-    from toolkit.studies import sweeps as sweep
+    # lazy: the study's defaults (no numpy, not the sweep) only when the help is printed
+    from toolkit.studies import uncertainty as mc
 
     if dest == "rate_range":
-        lo, hi = (x / MDEG for x in sweep.RATE_RANGE)
+        lo, hi = (x / MDEG for x in mc.RATE_RANGE)
         return f"{lo:g},{hi:g}mdeg/s"
     if dest == "vc_range":
-        return f"{sweep.VC_SCALE[0]:g} to {sweep.VC_SCALE[1]:g} x the model's"
-    lo, hi = {"mu_range": sweep.MU_RANGE, "a_range": sweep.A_RANGE}[dest]
+        return f"{mc.VC_SCALE[0]:g} to {mc.VC_SCALE[1]:g} x the model's"
+    lo, hi = {"mu_range": mc.MU_RANGE, "a_range": mc.A_RANGE}[dest]
     return f"{lo:g},{hi:g}"
 
 
@@ -139,7 +139,7 @@ _SI_UNIT = {"rate": "rad/s", "time": "s", "frequency": "Hz", "angle": "rad"}
 
 
 def _check_magnitude(value: float, text: str, *, unit: str = "") -> None:
-    """Refuse a number other than 0 outside :data:`toolkit.core.checks.MAGNITUDES` (SI):
+    """Refuse a number other than 0 outside :data:`toolkit.core.magnitudes.MAGNITUDES` (SI):
     beyond them the products of the numerics overflow or underflow (a step of 5e-324 s
     has no friction impulse, a sample rate of 1e300 Hz no finite amplitude), and no
     telescope axis or its servo comes near them."""

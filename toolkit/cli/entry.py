@@ -16,6 +16,7 @@ import sys
 import warnings
 from collections.abc import Callable
 
+from toolkit.cli import loading
 from toolkit.cli import parser as cli_parser
 from toolkit.cli.output import VERBOSE, error, one_line, quiet_logs
 from toolkit.errors import (
@@ -157,11 +158,12 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
         for category in _REPORTED_WARNINGS:
             warnings.simplefilter("always", category)
         warnings.showwarning = functools.partial(_show_warning, prog, verbose, set())
-        if not verbose:
-            quiet_logs()
         try:
             args = (cli_parser.build_parser if build is None else build)().parse_args(argv)
+            if not verbose:  # after the parse: a help has no logs (nor imports logging)
+                quiet_logs()
             cli_parser.check_ranges(args)
+            loading.check_config(args)  # the axis file, before the analyses are imported
             return args.func(args)
         except UsageError as exc:
             error(str(exc))

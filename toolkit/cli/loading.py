@@ -10,7 +10,49 @@ from __future__ import annotations
 from toolkit.cli.output import one_line
 from toolkit.errors import ParameterError, UsageError
 
-__all__ = ["load_model", "check_model_memory", "check_model_time"]
+__all__ = ["check_config", "load_model", "check_model_memory", "check_model_time"]
+
+
+def _prog(args, *, positional: bool) -> str:
+    """The head of a message about the ``--config`` file (or ``config check``'s file)."""
+    path = args.config if args.config is not None else getattr(args, "file", None)
+    if getattr(args, "action", None) == "check":
+        return f"dither config check: error: {'' if positional else '--config '}{path}"
+    return f"dither {args.command}: error: --config {path}"
+
+
+def check_config(args) -> None:
+    """Read and check the command's axis file before anything it runs is imported
+    (:func:`toolkit.models.filecheck.check_axis_file`): bad input in the file is refused
+    in the time the file takes to read, not after the imports of the analyses
+    (scipy, python-control, the compiled kernels, the sweep).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line: ``config`` (a path or None), ``command``, and for
+        ``config check`` its positional ``file``.
+
+    Raises
+    ------
+    toolkit.errors.UsageError
+        A file that cannot be read or is malformed, in the words of :func:`load_model`.
+    """
+    config, file = getattr(args, "config", None), getattr(args, "file", None)
+    if getattr(args, "action", None) != "check":
+        file = None  # only config check takes the file as an argument
+    if (config is None) == (file is None):
+        return  # none (the built-in model), or given twice (the command says so)
+    # lazy: the axis files' reader (numpy, the schema), still none of the analyses
+    from toolkit.models.filecheck import check_axis_file
+
+    try:
+        check_axis_file(config if config is not None else file)
+    except ParameterError as exc:
+        raise UsageError(f"{_prog(args, positional=config is None)}: {one_line(exc)}") from None
+    except OSError as exc:
+        raise UsageError(f"{_prog(args, positional=config is None)}: "
+                         f"{exc.strerror or exc}") from None
 
 
 def load_model(args):
@@ -40,10 +82,7 @@ def load_model(args):
 
     if getattr(args, "config", None) is None:
         return telescope.gbt()
-    prog = f"dither {args.command}: error: --config {args.config}"
-    if getattr(args, "action", None) == "check":
-        given = "" if getattr(args, "positional", False) else "--config "
-        prog = f"dither config check: error: {given}{args.config}"
+    prog = _prog(args, positional=getattr(args, "positional", False))
     try:
         return elevation.load_axis(args.config)  # an azimuth or an elevation file
     except ParameterError as exc:  # bad input; any other exception is a program failure

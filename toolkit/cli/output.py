@@ -5,16 +5,11 @@ messages on stderr.
 
 from __future__ import annotations
 
-import dataclasses
 import io
-import json
-import logging
 import math
 import sys
 import warnings
 from pathlib import Path
-
-import numpy as np  # loaded by the friction law the parser's waveforms come from anyway
 
 from toolkit.core.files import atomic_write, check_output_path
 from toolkit.core.units import ANGLE_UNITS, SIGNAL_UNITS, UNITS
@@ -103,6 +98,8 @@ VERBOSE = [False]
 def quiet_logs() -> None:
     """dask.distributed logs (connection retries, worker deaths) off stderr: the sweep
     reports the failure that matters itself."""
+    import logging  # lazy: not for the help of the command line
+
     prefixes = ("distributed", "tornado", "asyncio", "bokeh")
     names = [n for n in logging.root.manager.loggerDict if n.split(".", 1)[0] in prefixes]
     for name in (*prefixes, *names):
@@ -131,6 +128,8 @@ def jsonable(obj):
     --------
     emit_json : print one as JSON with its units.
     """
+    import dataclasses  # lazy: not for the help of the command line
+
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         return {f.name: jsonable(getattr(obj, f.name)) for f in dataclasses.fields(obj)
                 if not f.name.startswith("_")}
@@ -249,6 +248,8 @@ def emit_json(data: dict, units: dict | None = None) -> None:
     """
     data = jsonable(data)
     data["units"] = {**json_units(data, units), **data.get("units", {})}
+    import json  # lazy: not for the help of the command line
+
     sys.stdout.write(json.dumps(data, indent=2) + "\n")
 
 
@@ -355,6 +356,8 @@ def atomic_save_npz(path: Path, arrays: dict) -> None:
     --------
     atomic_save_csv
     """
+    import numpy as np  # lazy: not for the help of the command line
+
     check_output_path(path, parameter="path")
     buf = io.BytesIO()
     np.savez(buf, **arrays)
@@ -379,6 +382,8 @@ def output_bytes(path: Path, columns: dict) -> int:
     int
         The estimated size.
     """
+    import numpy as np  # lazy: not for the help of the command line
+
     # lazy: the sweep module only when a run is written
     from toolkit.studies.sweeps import column_header
 
@@ -431,6 +436,8 @@ def atomic_save_csv(path: Path, columns: dict) -> None:
     --------
     atomic_save_npz
     """
+    import numpy as np  # lazy: not for the help of the command line
+
     # lazy: the sweep module only when a run is written
     from toolkit.studies.sweeps import column_header
 

@@ -11,8 +11,6 @@ from __future__ import annotations
 import math
 import warnings
 
-import numpy as np  # loaded by the friction law the parser's waveforms come from anyway
-
 from toolkit.cli import loading
 from toolkit.cli.output import (
     angle_unit,
@@ -58,6 +56,8 @@ def cmd_simulate(args) -> int:
     toolkit.models.telescope.TelescopeModel.track : the run.
     plot_run : the figure of ``--plot``.
     """
+    import numpy as np  # lazy: not for the help of the command line
+
     # lazy: the sweep module's statistics only when the command runs
     from toolkit.studies.sweeps import window_statistics
 
@@ -257,6 +257,8 @@ def plot_run(res, model, args, dither):
     matplotlib.figure.Figure
         The figure.
     """
+    import numpy as np  # lazy: not for the help of the command line
+
     # lazy: matplotlib only with --plot
     from matplotlib.figure import Figure
 

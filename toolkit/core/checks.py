@@ -14,6 +14,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
+from toolkit.core.magnitudes import MAGNITUDES  # noqa: F401 (re-exported)
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-exported)
 
@@ -75,12 +76,6 @@ def positive(name: str, value) -> float:
     return x
 
 
-#: the magnitudes (SI) a physical size of the model may have (a torque, a force, a
-#: friction coefficient, an axis file's values): beyond them the products the numerics
-#: form (Tc = mu r F, Ts^2 + (pi Tc / 2)^2, the loop's gains against the friction)
-#: under- or overflow float64, or lose the friction in rounding, so that no analysis
-#: could give a meaningful number; far wider than any real axis or test rig
-MAGNITUDES = (1e-30, 1e30)
 
 
 @keywords

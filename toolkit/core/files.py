@@ -15,9 +15,7 @@ from __future__ import annotations
 
 import errno
 import functools
-import hashlib
 import os
-import tempfile
 from pathlib import Path
 
 from toolkit.core.signature import keywords
@@ -77,6 +75,8 @@ def atomic_write(path: Path, text: str | bytes) -> None:
                                                      "(a device, a FIFO or a socket is never "
                                                      "replaced)"))
     try:
+        import tempfile  # lazy: the command line's start does not need it
+
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     except (OSError, ValueError) as exc:  # a folder that takes no files (/proc), ...
         if not isinstance(exc, OSError):
@@ -176,6 +176,8 @@ def code_identity(*, packages: tuple[str, ...] = ("toolkit", "theory")) -> str:
         ver = version("dither-toolkit")
     except Exception:  # not installed: the source digest still identifies the code
         ver = "unknown"
+    import hashlib  # lazy: the command line's start does not need it
+
     h = hashlib.sha256()
     for pkg in packages:
         for path in sorted((ROOT / pkg).rglob("*.py")):

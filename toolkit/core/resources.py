@@ -30,10 +30,11 @@ import math
 import os
 import re
 
-from toolkit.core import checks as check
-from toolkit.core.checks import ParameterError
 from toolkit.core.signature import keywords
-from toolkit.errors import ResourceLimitError  # noqa: F401 (re-exported)
+from toolkit.errors import (
+    ParameterError,
+    ResourceLimitError,  # noqa: F401 (re-exported)
+)
 
 __all__ = ["MAX_CASES", "ResourceLimitError", "available_memory", "memory_limit",
            "check_memory", "check_cases", "check_time", "format_bytes", "format_seconds",
@@ -291,6 +292,8 @@ def check_cases(n: float, *, max_cases: int | None, what: str, parameter: str) -
     check_memory : the same check for memory.
     """
     limit = MAX_CASES if max_cases is None else max_cases
+    from toolkit.core import checks as check  # lazy: numpy only when a count is checked
+
     limit = check.integer("max_cases", limit, minimum=1)
     if n > limit:
         raise ResourceLimitError(
@@ -335,6 +338,8 @@ def check_workers(workers, *, parameter: str = "workers") -> int:
     --------
     max_workers : the limit.
     """
+    from toolkit.core import checks as check  # lazy: numpy only when a count is checked
+
     workers = check.integer(parameter, workers, minimum=1)
     limit = max_workers()
     if workers > limit:

@@ -10,28 +10,64 @@ about an internal ``__init__``.
 from __future__ import annotations
 
 import functools
-import inspect
 
 from toolkit.errors import ParameterError, ParameterTypeError
 
 __all__ = ["keywords"]
 
 
+#: flags of a code object: it takes ``*args``, ``**kwargs`` (:mod:`inspect`'s CO_VARARGS,
+#: CO_VARKEYWORDS, which the language fixes)
+_VARARGS, _VARKEYWORDS = 0x04, 0x08
+
+
+def _parameters(func) -> list[tuple[str, str]]:
+    """``func``'s parameters as ``(name, kind)``, in the order of its signature; kind one
+    of ``"positional"`` (positional-only or positional-or-keyword, flagged
+    ``"positional only"`` for the former), ``"varargs"``, ``"keyword"``, ``"varkw"``.
+
+    Read from the code object (``inspect`` is not imported: it costs the command line's
+    start a module it otherwise never needs); a callable without one (a builtin) goes
+    through :func:`inspect.signature`, as does one that sets its ``__signature__``."""
+    f = func
+    while hasattr(f, "__wrapped__"):  # as inspect.signature: the wrapped function's
+        f = f.__wrapped__
+    code = getattr(f, "__code__", None)
+    if code is None or getattr(func, "__signature__", None) is not None:
+        import inspect
+
+        kinds = {inspect.Parameter.POSITIONAL_ONLY: "positional only",
+                 inspect.Parameter.POSITIONAL_OR_KEYWORD: "positional",
+                 inspect.Parameter.VAR_POSITIONAL: "varargs",
+                 inspect.Parameter.KEYWORD_ONLY: "keyword",
+                 inspect.Parameter.VAR_KEYWORD: "varkw"}
+        return [(p.name, kinds[p.kind]) for p in inspect.signature(func).parameters.values()]
+    names = code.co_varnames
+    n_pos, n_kw = code.co_argcount, code.co_kwonlyargcount
+    out = [(n, "positional only" if i < code.co_posonlyargcount else "positional")
+           for i, n in enumerate(names[:n_pos])]
+    i = n_pos + n_kw
+    if code.co_flags & _VARARGS:
+        out.append((names[i], "varargs"))
+        i += 1
+    out += [(n, "keyword") for n in names[n_pos:n_pos + n_kw]]
+    if code.co_flags & _VARKEYWORDS:
+        out.append((names[i], "varkw"))
+    return out
+
+
 def _refuser(func, label: str):
     """A check of a call's keywords and positional count against ``func``'s signature."""
-    sig = inspect.signature(func)
-    params = list(sig.parameters.values())
-    if params and params[0].name == "self":
+    params = _parameters(func)
+    if params and params[0][0] == "self":
         params = params[1:]
-    if any(p.kind is p.VAR_KEYWORD for p in params):
+    if any(kind == "varkw" for _, kind in params):
         named = None  # a **kw function hands its options on: the callee checks them
     else:
-        named = frozenset(p.name for p in params
-                          if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY))
-    positional = [p.name for p in params
-                  if p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
-    varargs = any(p.kind is p.VAR_POSITIONAL for p in params)
-    allowed = ", ".join(p.name for p in params if p.kind is not p.VAR_KEYWORD)
+        named = frozenset(n for n, kind in params if kind in ("positional", "keyword"))
+    positional = [n for n, kind in params if kind.startswith("positional")]
+    varargs = any(kind == "varargs" for _, kind in params)
+    allowed = ", ".join(n for n, kind in params if kind != "varkw")
 
     def check(args, kwargs):
         if named is not None:
@@ -77,7 +113,7 @@ def keywords(obj):
     ...     print(err.parameter, "|", err)
     durration | track() has no parameter 'durration'; its parameters are: model, rate, duration
     """
-    if inspect.isclass(obj):
+    if isinstance(obj, type):
         init = obj.__init__
         check = _refuser(init, obj.__name__)
 
@@ -89,7 +125,7 @@ def keywords(obj):
         obj.__init__ = __init__
         return obj
     check = _refuser(obj, obj.__name__)
-    first = next(iter(inspect.signature(obj).parameters), None)
+    first = next(iter(_parameters(obj)), (None, None))[0]
     bound = 1 if first in ("self", "cls") else 0  # a method: its instance is not counted
 
     @functools.wraps(obj)

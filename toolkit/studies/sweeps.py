@@ -85,6 +85,7 @@ from toolkit.studies.runs import (
     window_statistics,
 )
 from toolkit.studies.table import Table, column_header, split_header
+from toolkit.studies.uncertainty import A_RANGE, MU_RANGE, RATE_RANGE, VC_SCALE
 
 __all__ = [
     # the sweep and the Monte Carlo study
@@ -400,11 +401,8 @@ def _cached_stats(cache: Path | None, keys: list[str], cases: list[dict]) -> lis
 # Monte Carlo robustness
 # ---------------------------------------------------------------------------------------
 
-#: default uncertainty of the Monte Carlo study (paper eq. 2-3 and section IV)
-MU_RANGE = (0.0012, 0.002)  #: hard steel on steel, paper eq. 2 (published range)
-A_RANGE = (1.2, 1.3)  #: stiction ratio, paper eq. 3 (published range)
-RATE_RANGE = (0.06 * MDEG, 0.4 * MDEG)  #: low tracking rates, rad/s (paper section I, IV)
-VC_SCALE = (0.5, 1.5)  #: vc range as multiples of the model's vc (assumed; not published)
+# the default uncertainty of the Monte Carlo study (paper eq. 2-3 and section IV):
+# MU_RANGE, A_RANGE, RATE_RANGE, VC_SCALE of toolkit.studies.uncertainty (imported above)
 
 
 @keywords
