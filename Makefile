@@ -34,7 +34,8 @@ test-fast: $(STAMP)
 	$(PY) -m pytest -q -n 2 -m "not slow" tests
 
 report: $(STAMP)
-	$(PY) -m reports.build $(if $(CONFIG),--config=$(CONFIG),) $(if $(RATE),--rate=$(RATE),)
+	$(PY) -m reports.build $(if $(CONFIG),--config=$(CONFIG),) $(if $(RATE),--rate=$(RATE),) \
+		$(if $(MAX_TIME),--max-time=$(MAX_TIME),)
 
 bench: $(STAMP)
 	$(PY) -m benchmarks.run

@@ -21,7 +21,8 @@ figure succeeded.
 Usage::
 
     python -m reports.build [--config model.toml] [--out DIR] [--rate 0.3mdeg/s]
-                            [--quick] [--no-cache] [--allow-missing]
+                            [--quick] [--no-cache] [--max-memory SIZE] [--max-time T]
+                            [--allow-missing]
 """
 
 from __future__ import annotations
@@ -42,13 +43,14 @@ from pathlib import Path
 from reports import error_budget, friction_model, sections
 from reports.cache import ROOT, code_identity
 from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, PAPER, Context, Options, git_commit
+from reports.estimate import DOCUMENT_MAX_TIME, check_document_time
 from reports.markup import ReportError, esc
 from toolkit.core.files import check_output_path
 from toolkit.core.resources import ResourceLimitError, parse_bytes
 from toolkit.core.units import MDEG, parse_quantity
 from toolkit.errors import ParameterError
 from toolkit.models.schema import GBT_TOML
-from toolkit.models.size import check_model_memory
+from toolkit.models.size import check_model_memory, check_model_time
 
 __all__ = ["PDF_NAME", "BUILT_IN_STEM", "slug", "document_stem", "rate_tag", "document_name",
            "remove_outputs",
@@ -354,6 +356,8 @@ def _open(ctx, out: Path, progress) -> str:
     remove_outputs(out, stem)  # a failed build must not leave the old one looking current
     try:  # before any simulation: a ResourceLimitError is bad input
         ctx.check_memory()
+        _, line = check_document_time(ctx, max_time=opts.max_time)
+        progress(f"  {line}")
     except ResourceLimitError:
         raise
     except Exception:  # noqa: S110 - the sections report their own failures, named
@@ -516,6 +520,10 @@ def _parse(argv) -> Options:
     p.add_argument("--max-memory", type=parse_bytes, default=None, metavar="SIZE",
                    help="memory the build may take, e.g. 4GiB (default: half of what is "
                         "available); a larger build is refused before it starts")
+    p.add_argument("--max-time", default=None, metavar="T",
+                   help="wall time the build may take, e.g. 20min (default 1 h); its "
+                        "estimate is printed before the first run, and a longer build is "
+                        "refused")
     p.add_argument("--allow-missing", action="store_true",
                    help="development only: write unavailable sections as notices and mark "
                         "the document incomplete instead of failing")
@@ -541,14 +549,30 @@ def _parse(argv) -> Options:
         if a.out.is_dir():
             remove_outputs(a.out, document_name(a.config, rate=rate, quick=a.quick))
         _usage(f"--config: no such file {str(a.config)!r}")
+    max_time = None
+    if a.max_time is not None:
+        try:
+            max_time = parse_quantity(a.max_time, "time", name="--max-time")
+        except ValueError as exc:
+            _usage(str(exc))
+        if not max_time > 0:
+            _usage(f"--max-time must be > 0, got {a.max_time!r}")
     try:  # before the model is built: its size grows with its structural modes
         check_model_memory(a.config or GBT_TOML, max_memory=a.max_memory, samples=LC_SAMPLES,
                            what="the design document")
+        if a.config is not None:  # the design alone, before the runs are known
+            check_model_time(a.config, command="select", max_time=max_time,
+                             what="the design document's dither design",
+                             default=DOCUMENT_MAX_TIME)
     except ResourceLimitError as exc:
-        _usage(f"--max-memory: {exc}")
+        _usage(f"{_LIMIT_OPTIONS.get(exc.parameter, '--max-memory')}: {exc}")
     return Options(config=a.config, out=a.out, rate=rate, quick=a.quick,
                    cache=not a.no_cache, allow_missing=a.allow_missing,
-                   max_memory=a.max_memory)
+                   max_memory=a.max_memory, max_time=max_time)
+
+
+#: the option a refusal of a resource limit names, by its ``parameter``
+_LIMIT_OPTIONS = {"max_memory": "--max-memory", "max_time": "--max-time", "config": "--config"}
 
 
 def _usage(message: str):
@@ -585,7 +609,7 @@ def main(argv=None) -> int:
               "its source removed, if any)", file=sys.stderr)
         return 1
     except ResourceLimitError as exc:  # refused before any simulation: bad input
-        _usage(f"--max-memory: {exc}")
+        _usage(f"{_LIMIT_OPTIONS.get(exc.parameter, '--max-memory')}: {exc}")
     except OSError as exc:  # the output folder refused a write
         _usage(f"--out {opts.out}: cannot write: {exc.strerror or exc}")
     shown = result.path.resolve()

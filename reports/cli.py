@@ -12,10 +12,11 @@ as ``python -m toolkit``.
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 
 from toolkit.cli import loading
-from toolkit.cli.argtypes import output_dir
+from toolkit.cli.argtypes import output_dir, quantity
 from toolkit.cli.entry import main as toolkit_main
 from toolkit.cli.parser import COMMANDS as TOOLKIT_COMMANDS
 from toolkit.cli.parser import build_parser as toolkit_parser
@@ -43,6 +44,19 @@ def cmd_report(args) -> int:
     --------
     reports.build.build : the build.
     """
+    from reports.estimate import DOCUMENT_MAX_TIME  # no more than the toolkit's sizes
+    from toolkit.core.resources import format_seconds
+    from toolkit.models.size import check_model_time
+
+    if args.config is not None:  # the design alone, before anything heavy is imported
+        estimate = check_model_time(args.config, command="select", max_time=args.max_time,
+                                    what="the design document's dither design",
+                                    default=DOCUMENT_MAX_TIME)
+        if estimate is not None and estimate >= 10.0:
+            print(f"dither report: note: estimated here now, at most about "
+                  f"{format_seconds(estimate)} for the design document's dither design of "
+                  f"this model (the whole document's estimate follows the design)",
+                  file=sys.stderr)
     # lazy: the report builder (sympy, matplotlib, typst) only when the command runs
     from reports.build import main as build_report
     from reports.context import LC_SAMPLES
@@ -62,6 +76,8 @@ def cmd_report(args) -> int:
         argv.append("--no-cache")
     if args.max_memory is not None:
         argv += ["--max-memory", f"{args.max_memory!r}"]
+    if args.max_time is not None:
+        argv += ["--max-time", f"{args.max_time!r}s"]
     try:  # the entry point of `make report`, in this process
         status = build_report(argv)
     except SystemExit as exc:  # its bad input (status 2), said on stderr already
@@ -99,6 +115,11 @@ def add_report(sub) -> None:
                    help="shortened runs and sweeps (a draft; marked in the document)")
     p.add_argument("--no-cache", action="store_true", help="recompute every simulation")
     max_memory_option(p)
+    p.add_argument("--max-time", type=quantity("time"), metavar="T",
+                   help="wall time the build may take, e.g. 20min (default 1 h): its "
+                   "estimate (the model's size, the document's runs and analyses, timed "
+                   "here and now) is printed before the first run, and a longer build is "
+                   "refused")
     p.set_defaults(func=cmd_report)
 
 
@@ -117,9 +138,15 @@ def _with_report(commands: dict[str, Callable]) -> dict[str, Callable]:
 COMMANDS = _with_report(TOOLKIT_COMMANDS)
 
 
-def build_parser():
+def build_parser(*, only: str | None = None):
     """The argument parser of the installed ``dither``: the toolkit's subcommands and
     ``report``.
+
+    Parameters
+    ----------
+    only : str, optional
+        The subcommand whose options are added (``""``: none); default every
+        subcommand's (:func:`toolkit.cli.parser.build_parser`).
 
     Returns
     -------
@@ -130,7 +157,7 @@ def build_parser():
     --------
     toolkit.cli.parser.build_parser : the toolkit's parser it extends.
     """
-    return toolkit_parser(commands=COMMANDS)
+    return toolkit_parser(commands=COMMANDS, only=only)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -84,6 +84,10 @@ class Options:
         The cache folder (default ``<out>/cache``).
     max_memory : float, optional
         The memory the build may take, bytes (default half of what is available).
+    max_time : float, optional
+        The wall time the build may take, s (default
+        :data:`toolkit.models.size.DEFAULT_MAX_TIME`): a document estimated longer is
+        refused before its first run (:mod:`reports.estimate`).
     """
 
     config: Path | None = None
@@ -94,6 +98,7 @@ class Options:
     allow_missing: bool = False
     cache_dir: Path | None = None  # default: <out>/cache
     max_memory: float | None = None  # bytes; default half of the memory available
+    max_time: float | None = None  # s; default toolkit.models.size.DEFAULT_MAX_TIME
 
     @property
     def command(self) -> str:

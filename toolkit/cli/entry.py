@@ -134,7 +134,8 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
     argv : list of str, optional
         The command line without the program (default ``sys.argv[1:]``).
     build : callable, optional
-        Builds the parser (no arguments); default
+        Builds the parser (``build(only=NAME)``: the options of that subcommand only, as
+        :func:`toolkit.cli.parser.build_parser`); default
         :func:`toolkit.cli.parser.build_parser`, the toolkit's subcommands.
 
     Returns
@@ -159,7 +160,10 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
             warnings.simplefilter("always", category)
         warnings.showwarning = functools.partial(_show_warning, prog, verbose, set())
         try:
-            args = (cli_parser.build_parser if build is None else build)().parse_args(argv)
+            # the options of the subcommand that runs only (a help lists the others)
+            only = cli_parser.command_of(argv)
+            args = (cli_parser.build_parser if build is None else build)(
+                only=only).parse_args(argv)
             if not verbose:  # after the parse: a help has no logs (nor imports logging)
                 quiet_logs()
             cli_parser.check_ranges(args)
@@ -172,7 +176,11 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
             # the toolkit's boundary checks: the message names the parameter and its
             # value; say which option of the command line that parameter came from
             opt = option_for(exc)
-            error(f"{prog}: error: {opt + ': ' if opt else ''}{one_line(exc)}")
+            text = one_line(exc)
+            if exc.parameter in _LOOP_PARAMETERS:  # the API's name of what the file made
+                for name in _LOOP_PARAMETERS:
+                    text = text.removeprefix(f"{name}: ")
+            error(f"{prog}: error: {opt + ': ' if opt else ''}{text}")
             return 2
         except WriteError as exc:
             # a fault of where the output goes (full disk, /proc, no permission): the
@@ -196,6 +204,11 @@ def main(argv: list[str] | None = None, *, build: Callable | None = None) -> int
                 raise
             error(f"{prog}: {_failure(exc)} (rerun with --traceback for details)")
             return 1
+
+
+#: the toolkit's names of the loop an axis file describes: a refusal of it (an unstable
+#: loop) names --config, not these
+_LOOP_PARAMETERS = ("plant", "model_or_plant")
 
 
 def _failure(exc: BaseException) -> str:

@@ -35,7 +35,7 @@ from toolkit.core.units import MDEG
 from toolkit.errors import UsageError
 from toolkit.friction.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
-__all__ = ["COMMANDS", "build_parser", "check_ranges", "subcommand", "rate_option",
+__all__ = ["COMMANDS", "build_parser", "command_of", "check_ranges", "subcommand", "rate_option",
            "max_time_option",
            "run_options", "max_memory_option", "add_select", "add_limit_cycle",
            "add_simulate", "add_sweep", "add_calibrate", "add_identify", "add_config"]
@@ -418,8 +418,47 @@ COMMANDS: dict[str, Callable] = {
 }
 
 
+class _Listed:
+    """The subcommands action as a subcommand that is not run sees it: its parser is
+    made with its name, help line and description (all the top-level help and a parse
+    of another subcommand read), and its options are not added (argparse formats each
+    option's metavar as it is added, which is most of the time a parser takes to build)."""
+
+    def __init__(self, sub):
+        self._sub = sub
+
+    def add_parser(self, name, **kwargs):
+        self._sub.add_parser(name, **kwargs)
+        return _Unused()
+
+
+class _Unused:
+    """A parser whose options are not needed: every call is accepted and ignored."""
+
+    def __getattr__(self, name):
+        return lambda *args, **kwargs: _Unused()
+
+
+def command_of(argv) -> str:
+    """The subcommand a command line runs (its first word that is not an option), or
+    ``""`` for none (``dither --help``).
+
+    Parameters
+    ----------
+    argv : list of str
+        The command line, without the program.
+
+    Returns
+    -------
+    str
+        The subcommand's name as written.
+    """
+    return next((a for a in argv if not a.startswith("-")), "")
+
+
 @keywords
-def build_parser(*, commands: Mapping[str, Callable] | None = None) -> argparse.ArgumentParser:
+def build_parser(*, commands: Mapping[str, Callable] | None = None,
+                 only: str | None = None) -> argparse.ArgumentParser:
     """The argument parser of ``dither``.
 
     Parameters
@@ -427,6 +466,10 @@ def build_parser(*, commands: Mapping[str, Callable] | None = None) -> argparse.
     commands : mapping, optional
         The subcommands, name -> the function that adds its parser to the subcommands
         action (``add(sub)``), in the order of the help; default :data:`COMMANDS`.
+    only : str, optional
+        The subcommand whose options are added (``""``: none, for the top-level help);
+        the others get their name, help line and description only. Default: every
+        subcommand's options (:func:`command_of` gives the one a command line runs).
 
     Returns
     -------
@@ -445,8 +488,8 @@ def build_parser(*, commands: Mapping[str, Callable] | None = None) -> argparse.
     parser.add_argument("--verbose", action="store_true",
                         help="show warnings and the logs of dask.distributed on stderr")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for add in (COMMANDS if commands is None else commands).values():
-        add(sub)
+    for name, add in (COMMANDS if commands is None else commands).items():
+        add(sub if only is None or name == only else _Listed(sub))
     return parser
 
 

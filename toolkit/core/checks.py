@@ -10,18 +10,40 @@ bad input from a failure of the program without reading the message.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Iterable
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from toolkit.core.magnitudes import MAGNITUDES  # noqa: F401 (re-exported)
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError, ParameterTypeError  # noqa: F401 (re-exported)
 
-__all__ = ["ParameterError", "ParameterTypeError", "show_value", "real_scalar", "positive",
-           "magnitude", "MAGNITUDES",
+if TYPE_CHECKING:  # numpy is imported by the checks of arrays only, when they run
+    import numpy as np
+
+__all__ = ["ParameterError", "ParameterTypeError", "numpy_types", "show_value", "real_scalar",
+           "positive", "magnitude", "MAGNITUDES",
            "nonnegative", "in_range", "time_window", "choice", "real_array", "scalar_or_array",
            "finite_array", "integer"]
+
+
+def numpy_types(*names: str) -> tuple:
+    """numpy's types of these names while numpy is loaded, else none: a value can be of a
+    numpy type only once numpy is imported, so that a check of a scalar (an axis file's
+    value, a command-line option) need not import it.
+
+    Parameters
+    ----------
+    *names : str
+        The types' names in numpy (``"integer"``, ``"floating"``, ``"ndarray"``).
+
+    Returns
+    -------
+    tuple of type
+        The types, for ``isinstance``; empty while numpy is not loaded.
+    """
+    np_ = sys.modules.get("numpy")
+    return () if np_ is None else tuple(getattr(np_, n) for n in names)
 
 
 @keywords
@@ -33,6 +55,8 @@ def show_value(value) -> str:
     value : object
         The value refused.
     """
+    import numpy as np  # lazy: an error message of an array only
+
     arr = np.asarray(value)
     if arr.ndim == 0:
         return repr(value)
@@ -50,7 +74,8 @@ def real_scalar(name: str, value) -> float:
     value : object
         The value given.
     """
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+    if isinstance(value, bool) or not (isinstance(value, int | float) or isinstance(
+            value, numpy_types("integer", "floating"))):
         raise ParameterTypeError(name, f"{name} must be a real number, got {value!r} of "
                                        f"type {type(value).__name__}")
     x = float(value)
@@ -198,6 +223,8 @@ def real_array(name: str, value, *, what: str = "a real number or array of them"
     what : str
         What the value must be, for the error message.
     """
+    import numpy as np  # lazy: the checks of scalars need no numpy
+
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -216,6 +243,8 @@ def scalar_or_array(value, *, dtype=None):
     dtype : data-type, optional
         The array's type (default numpy's choice).
     """
+    import numpy as np  # lazy: the checks of scalars need no numpy
+
     arr = np.asarray(value, dtype=dtype)
     return arr[()] if arr.ndim == 0 else arr
 
@@ -235,6 +264,8 @@ def finite_array(name: str, value, *, nonneg: bool = False, positive_: bool = Fa
     positive_ : bool
         Refuse negative and zero entries.
     """
+    import numpy as np  # lazy: the checks of scalars need no numpy
+
     arr = real_array(name, value)
     if not np.all(np.isfinite(arr)):
         raise ParameterError(name, f"{name} must be finite, got {show_value(value)} containing "
@@ -278,7 +309,8 @@ def integer(name: str, value, *, minimum: int | None = None, what: str = "an int
     ...     print(exc)
     workers must be an integer >= 1, got True of type bool
     """
-    if isinstance(value, bool) or not isinstance(value, int | np.integer):
+    if isinstance(value, bool) or not (isinstance(value, int)
+                                       or isinstance(value, numpy_types("integer"))):
         bound = "" if minimum is None or what != "an integer" else f" >= {minimum}"
         raise ParameterTypeError(name, f"{name} must be {what}{bound}, got {value!r} of type "
                                        f"{type(value).__name__}")

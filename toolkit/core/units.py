@@ -46,6 +46,8 @@ UNITS: dict[str, tuple[str, float]] = {
     "rad/s_freq": ("angular_frequency", 1.0),
     "s": ("time", 1.0),
     "ms": ("time", 1e-3),
+    "min": ("time", 60.0),
+    "h": ("time", 3600.0),
     "Nm": ("torque", 1.0),
     "N m": ("torque", 1.0),
     "kNm": ("torque", 1e3),

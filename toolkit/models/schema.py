@@ -19,8 +19,6 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import NamedTuple
 
-import numpy as np
-
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.core.units import MDEG
@@ -308,7 +306,7 @@ def plausibility(key: str, value, *, shown=None) -> str | None:
     if key not in PLAUSIBLE:
         return None
     lo, hi, basis = PLAUSIBLE[key]
-    many = isinstance(value, list | tuple | np.ndarray)
+    many = isinstance(value, (list, tuple, *check.numpy_types("ndarray")))
     values = list(value) if many else [value]
     units = (list(shown) if isinstance(shown, list | tuple) and not isinstance(shown, Shown)
              else [shown] * len(values))
@@ -500,7 +498,8 @@ def check_value(key: str, value, *, shown=None):
                                                 f"{value!r}")
         return value.strip()
     if kind.startswith("*"):
-        if not isinstance(value, list | tuple | np.ndarray) or len(value) == 0:
+        if (not isinstance(value, (list, tuple, *check.numpy_types("ndarray")))
+                or len(value) == 0):
             raise check.ParameterError(
                 key, f"{key} must be a non-empty list with one entry per mode, "
                      f"got {value!r}")
