@@ -15,7 +15,6 @@ from __future__ import annotations
 import sys
 from collections.abc import Callable
 
-from toolkit.cli import loading
 from toolkit.cli.argtypes import output_dir, quantity
 from toolkit.cli.entry import main as toolkit_main
 from toolkit.cli.parser import COMMANDS as TOOLKIT_COMMANDS
@@ -45,6 +44,7 @@ def cmd_report(args) -> int:
     reports.build.build : the build.
     """
     from reports.estimate import DOCUMENT_MAX_TIME  # no more than the toolkit's sizes
+    from toolkit.cli import loading
     from toolkit.core.resources import format_seconds
     from toolkit.models.size import check_model_time
 

@@ -1,8 +1,11 @@
 """The argument parser of the ``dither`` command line: one function per subcommand adds
 its parser and options (:data:`COMMANDS`), and :func:`build_parser` puts them together.
 
-Building the parser imports the subcommands' runners but none of the analyses they run
-(those are imported when a command runs), so that ``dither --help`` stays fast.
+Building the parser imports neither the subcommands' runners nor the analyses they run
+(each is imported when its command runs), and a command line's parser holds the options
+of the subcommand it runs only (:func:`build_parser`'s ``only``), so that ``dither
+--help`` imports no numpy and takes little more than the interpreter's start
+(``benchmarks/bench_cli.py``).
 """
 
 from __future__ import annotations
@@ -24,12 +27,7 @@ from toolkit.cli.argtypes import (
     waveforms,
     worker_count,
 )
-from toolkit.cli.axisfile import cmd_calibrate, cmd_config_check, cmd_config_template
-from toolkit.cli.design import cmd_limit_cycle, cmd_select
-from toolkit.cli.identify import cmd_identify
 from toolkit.cli.output import units_option
-from toolkit.cli.simulate import cmd_simulate
-from toolkit.cli.sweep import SWEEP_AXES, SWEEP_AXIS_NAMES, cmd_sweep
 from toolkit.core.signature import keywords
 from toolkit.core.units import MDEG
 from toolkit.errors import UsageError
@@ -39,6 +37,58 @@ __all__ = ["COMMANDS", "build_parser", "command_of", "check_ranges", "subcommand
            "max_time_option",
            "run_options", "max_memory_option", "add_select", "add_limit_cycle",
            "add_simulate", "add_sweep", "add_calibrate", "add_identify", "add_config"]
+
+
+# ---------------------------------------------------------------------------------------
+# the runners, imported when their subcommand runs (a help imports none of them)
+# ---------------------------------------------------------------------------------------
+
+def _cmd_select(args) -> int:  # toolkit.cli.design.cmd_select
+    from toolkit.cli.design import cmd_select as run
+
+    return run(args)
+
+
+def _cmd_limit_cycle(args) -> int:  # toolkit.cli.design.cmd_limit_cycle
+    from toolkit.cli.design import cmd_limit_cycle as run
+
+    return run(args)
+
+
+def _cmd_simulate(args) -> int:  # toolkit.cli.simulate.cmd_simulate
+    from toolkit.cli.simulate import cmd_simulate as run
+
+    return run(args)
+
+
+def _cmd_sweep(args) -> int:  # toolkit.cli.sweep.cmd_sweep
+    from toolkit.cli.sweep import cmd_sweep as run
+
+    return run(args)
+
+
+def _cmd_calibrate(args) -> int:  # toolkit.cli.axisfile.cmd_calibrate
+    from toolkit.cli.axisfile import cmd_calibrate as run
+
+    return run(args)
+
+
+def _cmd_identify(args) -> int:  # toolkit.cli.identify.cmd_identify
+    from toolkit.cli.identify import cmd_identify as run
+
+    return run(args)
+
+
+def _cmd_config_check(args) -> int:  # toolkit.cli.axisfile.cmd_config_check
+    from toolkit.cli.axisfile import cmd_config_check as run
+
+    return run(args)
+
+
+def _cmd_config_template(args) -> int:  # toolkit.cli.axisfile's
+    from toolkit.cli.axisfile import cmd_config_template as run
+
+    return run(args)
 
 
 # ---------------------------------------------------------------------------------------
@@ -182,7 +232,7 @@ def add_select(sub) -> None:
     max_memory_option(p)
     max_time_option(p)
     units_option(p)
-    p.set_defaults(func=cmd_select)
+    p.set_defaults(func=_cmd_select)
 
 
 def add_limit_cycle(sub) -> None:
@@ -204,7 +254,7 @@ def add_limit_cycle(sub) -> None:
     max_memory_option(p)
     max_time_option(p)
     units_option(p)
-    p.set_defaults(func=cmd_limit_cycle)
+    p.set_defaults(func=_cmd_limit_cycle)
 
 
 def add_simulate(sub) -> None:
@@ -248,7 +298,7 @@ def add_simulate(sub) -> None:
     max_memory_option(p)
     max_time_option(p)
     units_option(p)
-    p.set_defaults(func=cmd_simulate)
+    p.set_defaults(func=_cmd_simulate)
 
 
 def add_sweep(sub) -> None:
@@ -272,6 +322,8 @@ def add_sweep(sub) -> None:
     p.add_argument("--waveform", type=waveforms, metavar="LIST",
                    help="dither waveforms, e.g. sine,square (default sine; one with "
                    "--monte-carlo)")
+    from toolkit.cli.sweep import SWEEP_AXES  # lazy: the runner's module, for its axes
+
     for name, dimension, lo, listed, _, example in SWEEP_AXES:
         p.add_argument(f"--{name}", type=values(dimension, lo=lo), metavar="LIST",
                        help=f"{listed}, e.g. {example}")
@@ -307,7 +359,7 @@ def add_sweep(sub) -> None:
     p.add_argument("--out", type=output_path((".csv",)), metavar="FILE.csv",
                    help="write the table as CSV (SI units)")
     units_option(p)
-    p.set_defaults(func=cmd_sweep)
+    p.set_defaults(func=_cmd_sweep)
 
 
 def add_calibrate(sub) -> None:
@@ -331,7 +383,7 @@ def add_calibrate(sub) -> None:
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
     p.add_argument("--verbose", action="store_true", help="print every model evaluated")
     units_option(p)
-    p.set_defaults(func=cmd_calibrate)
+    p.set_defaults(func=_cmd_calibrate)
 
 
 def add_identify(sub) -> None:
@@ -366,7 +418,7 @@ def add_identify(sub) -> None:
                    help="also fit the Stribeck or LuGre law's parameters from the Karnopp "
                    "fit (reported, and recorded in the written file's comments)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
-    p.set_defaults(func=cmd_identify)
+    p.set_defaults(func=_cmd_identify)
 
 
 def add_config(sub) -> None:
@@ -396,7 +448,7 @@ def add_config(sub) -> None:
                    help="also print what each parameter is and its source or reason")
     c.add_argument("--json", action="store_true", help="print machine-readable JSON")
     max_time_option(c)
-    c.set_defaults(func=cmd_config_check)
+    c.set_defaults(func=_cmd_config_check)
     t = csub.add_parser("template", help="write an annotated starter axis file",
                         description="Write a starter axis file on the built-in base: "
                         "every parameter listed, commented out, with its unit.")
@@ -406,7 +458,7 @@ def add_config(sub) -> None:
     t.add_argument("--kind", choices=("azimuth", "elevation"), default="azimuth",
                    help="the axis kind: azimuth (on the built-in GBT-like base, the default) "
                         "or elevation (on the built-in 100-m class elevation axis)")
-    t.set_defaults(func=cmd_config_template)
+    t.set_defaults(func=_cmd_config_template)
 
 
 #: the subcommands of the toolkit's ``dither``, in the order of its help: name -> the
@@ -509,6 +561,8 @@ def check_ranges(args) -> None:
     toolkit.errors.UsageError
         The first check that fails, naming its option.
     """
+    from toolkit.cli.sweep import SWEEP_AXIS_NAMES  # lazy: the runner's module
+
     for name in (f"{axis}_range" for axis in SWEEP_AXIS_NAMES):
         rng = getattr(args, name, None)
         if rng is not None and (len(rng) != 2 or not rng[0] <= rng[1]):
