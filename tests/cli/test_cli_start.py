@@ -112,3 +112,15 @@ def test_a_good_file_still_runs_after_the_check(tmp_path):
     assert res.returncode == 0, res.stderr
     rows = {r["name"]: r for r in json.loads(res.stdout)["parameters"]}
     assert rows["moving_mass"]["value"] == pytest.approx(2.7e6, rel=1e-12)
+
+
+def test_an_elevation_file_of_too_many_modes_is_refused_before_its_model(tmp_path):
+    """The mode limit of an axis file (MAX_MODES) holds for an elevation file too, checked
+    on the list's length before any entry is read and before the model's module loads."""
+    path = tmp_path / "el.toml"
+    path.write_text(ELEVATION + "mode_frequency = [" + ", ".join(["3.0"] * 1001) + "]\n")
+    (r,) = _run(BOMB_FORBIDDEN, [["config", "check", "--config", str(path)]])
+    lines = r["stderr"].strip().splitlines()
+    assert r["code"] == 2 and len(lines) == 1, r
+    assert "mode_frequency: 1001 structural modes" in lines[0] and "MAX_MODES" in lines[0]
+    assert r["loaded"] == [], r
