@@ -182,7 +182,7 @@ def command_time(n: int, *, command: str, steps: float = 40_000.0,
 @keywords
 def check_model_time(path, *, command: str, max_time: float | None, what: str,
                      steps: float = 40_000.0,
-                     default: float = DEFAULT_MAX_TIME) -> float | None:
+                     default: float | None = None) -> float | None:
     """Refuse, before the model of the axis file ``path`` is built, a command whose
     estimated wall time (:func:`command_time`) exceeds ``max_time`` (default
     :data:`DEFAULT_MAX_TIME`).
@@ -199,9 +199,9 @@ def check_model_time(path, *, command: str, max_time: float | None, what: str,
         What the command computes, for the message (``"the margins"``).
     steps : float
         Steps of the run (``simulate``).
-    default : float
-        The bound when ``max_time`` is None, s (:data:`DEFAULT_MAX_TIME`; the design
-        document's is longer, :data:`reports.estimate.DOCUMENT_MAX_TIME`).
+    default : float, optional
+        The bound when ``max_time`` is None, s (default :data:`DEFAULT_MAX_TIME`; the
+        design document's is longer, :data:`reports.estimate.DOCUMENT_MAX_TIME`).
 
     Returns
     -------
@@ -224,7 +224,7 @@ def check_model_time(path, *, command: str, max_time: float | None, what: str,
         return None
     estimate = command_time(n, command=command, steps=steps)
     given = max_time is not None
-    bound = max_time if given else default
+    bound = max_time if given else DEFAULT_MAX_TIME if default is None else default
     if estimate > bound:
         limit = (f"--max-time {format_seconds(bound)}" if given else
                  f"the default bound of {format_seconds(bound)} (--max-time)")
