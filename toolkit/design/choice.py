@@ -104,7 +104,9 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
        system at the tracking rate; the prediction is the maximum of its magnitude.
     4. *Settling*: the smooth image acts on the slow motion as a viscous gain
        ``k = linear_gain(Tc, a)`` (eq. 13), large when the wheel amplitude is small. The
-       averaged loop (eq. 15) must be stable (constraint ``settling``). The run starts at
+       averaged loop (eq. 15) must be stable (constraint ``settling``; for a sampled
+       controller the averaged loop at its sampling instants, hold and delay included,
+       its poles ``z`` read as ``log |z| / Ts``). The run starts at
        rest with the dither on at full amplitude (the paper's protocol): the wheel moves
        from the first cycle, and the slow motion is the averaged loop's step response to
        the tracking rate; its largest remainder over the assessment window

@@ -264,7 +264,9 @@ class PredictionEngine:
     # -- the averaged slow loop ---------------------------------------------------------
     def slowest_decay(self, k) -> np.ndarray:
         """Largest real part (1/s) among the poles of the averaged loop ``T = k v`` that
-        the velocity or pointing outputs see, for each gain in ``k`` (N m s/rad).
+        the velocity or pointing outputs see, for each gain in ``k`` (N m s/rad); for a
+        sampled controller, the largest ``log |z| / Ts`` among the sampled loop's poles
+        ``z`` (:func:`toolkit.models.servo_response.sampled_decay`).
 
         Parameters
         ----------
@@ -276,6 +278,13 @@ class PredictionEngine:
         Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
         memo = loop.memo.setdefault("slowest_decay", {})  # per gain, shared by predictors
         todo = [ki for ki in dict.fromkeys(k.tolist()) if ki not in memo]
+        sampled = getattr(loop.sampled, "slowest_decay", None)
+        if todo and sampled is not None:
+            # a sampled controller: the poles of the loop at its sampling instants, with
+            # the hold and the delay, as log|z| / Ts (toolkit.models.servo_response)
+            names = [loop.outputs[i] for i in loop.watched_outputs()]
+            memo.update({ki: float(sampled(ki, names)) for ki in todo})
+            todo = []
         if todo and self._all_seen():
             family = self._rank_one()
 

@@ -17,11 +17,13 @@ from toolkit.models.servo import (
     controller_matrices,
     discrete_response,
     mechanics,
+    sampled_closed_loop,
     sampled_systems,
     zoh,
 )
 
-__all__ = ["HYBRID_INPUTS", "hybrid_response", "held_images", "SampledResponses"]
+__all__ = ["HYBRID_INPUTS", "hybrid_response", "held_images", "sampled_decay",
+           "SampledResponses"]
 
 
 #: the inputs :func:`hybrid_response` gives the responses to
@@ -166,6 +168,58 @@ def held_images(model, omega, *, images: int = 20, output: str = "velocity") -> 
 
 
 @keywords
+def sampled_decay(model, k: float, *, outputs=None) -> float:
+    """The slowest decay of the sampled averaged loop ``T = k v``: the largest
+    ``log |z| / Ts`` (1/s; negative: every mode the outputs see decays) among the poles
+    ``z`` of the loop at the sampling instants with the viscous friction closed in the
+    continuous mechanics (:func:`toolkit.models.servo.sampled_closed_loop`, hold and
+    delay included) that ``outputs`` see.
+
+    A pole ``z`` of the sampled loop decays as ``|z|^(t / Ts) = exp(t log|z| / Ts)``:
+    the rate is that of a continuous pole of real part ``log |z| / Ts``, so that the
+    design's settling constraint (rate < 0) and its start-up decay read the sampled loop
+    as they read the continuous one. A mode counts as seen when its unit eigenvector's
+    share in an output row exceeds 1e-9 of the row's norm (the continuous loop's test);
+    the delay line's poles at ``z = 0`` (no decay rate) and modes no output sees do
+    not count.
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis, its controller sampled.
+    k : float
+        The viscous gain, N m s/rad (negative: the friction opposes the rate).
+    outputs : sequence of str, optional
+        Among :data:`toolkit.models.schema.OUTPUTS` (default all of them).
+
+    Returns
+    -------
+    float
+        The rate, 1/s (``-inf`` when no output sees any mode).
+    """
+    from toolkit.models.schema import OUTPUTS
+
+    outputs = OUTPUTS if outputs is None else tuple(outputs)
+    for x in outputs:
+        if x not in OUTPUTS:
+            raise check.ParameterError(
+                "outputs", f"outputs holds {x!r}; allowed: {', '.join(OUTPUTS)}")
+    k = check.real_scalar("k", k)
+    mech = mechanics(model)
+    A, _ = sampled_closed_loop(model, friction_gain=-k)
+    nm = mech.C.shape[1]
+    C = np.zeros((len(outputs), A.shape[0]))
+    C[:, :nm] = mech.C[[OUTPUTS.index(o) for o in outputs]]
+    lam, V = np.linalg.eig(A)
+    V = V / np.linalg.norm(V, axis=0)
+    norms = np.maximum(np.linalg.norm(C, axis=1), 1e-300)
+    seen = ((np.abs(C @ V) / norms[:, None]).max(axis=0) > 1e-9) & (np.abs(lam) > 1e-300)
+    if not np.any(seen):
+        return -math.inf
+    return float(np.log(np.abs(lam[seen])).max() / mech.sample_period)
+
+
+@keywords
 class SampledResponses:
     """A model's sampled loop as :class:`toolkit.linear.averaged.LinearLoop` reads it
     (registered in :mod:`toolkit.linear.sampled`): called ``(w, inputs, outputs)``, its
@@ -194,6 +248,19 @@ class SampledResponses:
             The viscous gain, N m s/rad (negative: the friction opposes the rate).
         """
         return sampled_systems(self.model, friction_gain=-k)["closed_loop"]
+
+    def slowest_decay(self, k: float, outputs) -> float:
+        """The slowest decay of the sampled averaged loop ``T = k v`` that ``outputs``
+        see, 1/s (:func:`sampled_decay`).
+
+        Parameters
+        ----------
+        k : float
+            The viscous gain, N m s/rad.
+        outputs : sequence of str
+            The outputs whose modes count.
+        """
+        return sampled_decay(self.model, k, outputs=outputs)
 
 
 _sampled_registry.register(SampledResponses)
