@@ -361,9 +361,17 @@ class Context:
         m = self.model
         key = (m.plant, m.friction, self.rate, self.dt, float(ex.period),
                int(ex.events_per_period), LC_SAMPLES)
+        # a sampled controller's settled cycle is the sampled simulator's: the exact
+        # orbit (of the continuous loop) is measured against the loop as it runs
+        sampled = getattr(m, "controller", "continuous") == "sampled"
+        if sampled:
+            key = (*key, ("sampled", m.sample_rate, m.delay_samples))
 
         def run():
             try:
+                if sampled:
+                    return compare_with_simulation(m, prediction=ex, rate=self.rate,
+                                                   dt=self.dt), ""
                 return compare_with_simulation(m.plant, m.friction, prediction=ex, rate=self.rate,
                                                dt=self.dt), ""
             except ValueError as exc:

@@ -38,6 +38,7 @@ from reports.snippets import (
     EL,
     XEL,
     conflicts_table,
+    exact_error_cause,
     figure,
     fmt_amp,
     fmt_ms,
@@ -359,9 +360,8 @@ enough to hold several orbits, measured over its last whole one (@tab-lc, @fig-l
 orbit differs from the one before it by at most {fmt_pct_abs(cyc.settling)}, so the run has
 settled. The exact period differs from the settled simulation's by
 {fmt_pct(cyc.period_error)}, its peak-to-peak cross-elevation error by
-{fmt_pct(cyc.peak_to_peak_error.get(XEL, math.nan))}: the simulator's own discretisation
-error at its {fmt_ms(cyc.dt)} step. The describing function, which
-cannot represent the stuck phases, is off by
+{fmt_pct(cyc.peak_to_peak_error.get(XEL, math.nan))}: {exact_error_cause(ctx, cyc)}.
+The describing function, which cannot represent the stuck phases, is off by
 {fmt_pct(err_df['period']) if df.exists else '—'} in period and
 {fmt_pct(err_df['peak_to_peak'].get(XEL, math.nan)) if df.exists else '—'} in
 peak-to-peak cross-elevation error against the same orbit.

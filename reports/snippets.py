@@ -15,7 +15,7 @@ from toolkit.studies.sweeps import window_statistics
 __all__ = ["XEL", "EL", "figure", "window_stats", "fmt_ratio", "NEGLIGIBLE", "negligible",
            "compare", "plural", "fmt_rate", "fmt_amp", "moves",
            "fmt_ms", "fmt_udeg", "fmt_pct", "fmt_pct_abs", "lc_exists", "lc_reason",
-           "peak_to_peak", "model_name", "conflicts_table"]
+           "peak_to_peak", "model_name", "conflicts_table", "exact_error_cause"]
 
 #: the outputs the document reports: the cross-elevation and the elevation pointing errors
 XEL, EL = "cross_elevation_error", "elevation_error"
@@ -365,3 +365,32 @@ def plural(n: int, one: str, many: str) -> str:
         The text.
     """
     return f"{n} {one if n == 1 else many}"
+
+
+def exact_error_cause(ctx, cyc) -> str:
+    """What the exact orbit's error against the settled simulation is: the simulator's
+    step alone for a continuous controller; for a sampled one, the sampling, which the
+    exact orbit (of the continuous loop) does not model, as well.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context (its model).
+    cyc : toolkit.analysis.simulated.SimulatedCycle
+        The settled cycle.
+
+    Returns
+    -------
+    str
+        The clause.
+    """
+    if getattr(cyc, "simulator", "continuous") != "sampled":
+        return f"the simulator's own discretisation error at its {fmt_ms(cyc.dt)} step"
+    m = ctx.model
+    d = m.delay_samples
+    return (f"this axis's controller is sampled at {num(m.sample_rate, 'Hz', digits=4)} "
+            f"with {d} sample{'s' if d != 1 else ''} of computation delay and a hold, and "
+            "the settled simulation runs it so, while the exact orbit is that of the "
+            "continuous loop (its method does not model the sampling): the difference is "
+            "mostly the sampling's effect on the cycle, the simulator's step adding its own "
+            f"at {fmt_ms(cyc.dt)}")

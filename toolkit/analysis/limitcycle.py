@@ -70,7 +70,7 @@ from toolkit.linear.plant import PlantMatrices
 
 __all__ = ["Motion", "LimitCycle", "Orbit", "CriticalRate", "SimulatedCycle",
            "predict_limit_cycle", "critical_rate", "compare_with_simulation",
-           "check_friction_resolved", "shared_loops", "ORBIT_SAMPLES"]
+           "check_friction_resolved", "shared_loops", "sampled_exact_note", "ORBIT_SAMPLES"]
 
 
 @keywords
@@ -243,6 +243,7 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
                         f"receives +F(v)), got {feedback!r}")
     name = loop_name(plant)
     sampled = sampled_loop(plant) if method == "df" and feedback == -1 else None
+    continuous_note = sampled_exact_note(plant) if method == "exact" else None
     plant, friction = model_parts(plant, friction)
     if feedback == 1:
         plant = flip_friction_input(plant)
@@ -292,7 +293,8 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
             raise check.ParameterError(
                 "band", f"band must be 0 for a LuGre law (it has no stick band: its "
                         f"bristle state is integrated), got {band!r}")
-        return _named(predict_bristle(loop, law=friction, x0=x0, samples=samples), name)
+        return _named(predict_bristle(loop, law=friction, x0=x0, samples=samples), name,
+                      continuous_note)
     if isinstance(band, str):
         check.choice("band", band, ("law",))
         band = getattr(friction, "vc", None)
@@ -305,7 +307,7 @@ def predict_limit_cycle(plant, friction=None, *, rate=None, inputs=None, method=
                            samples=samples, band=band, law=curve, hysteresis=hysteresis)
     if realisation_note is not None:
         result.notes = (*result.notes, realisation_note)
-    return _named(result, name)
+    return _named(result, name, continuous_note)
 
 
 def _relay_hysteresis(friction, method):
@@ -351,9 +353,37 @@ def _curve_law(friction, method):
     return None
 
 
-def _named(result: LimitCycle, name: str) -> LimitCycle:
+def _named(result: LimitCycle, name: str, note: str | None = None) -> LimitCycle:
     result.name = name
+    if note is not None:
+        result.notes = (*result.notes, note)
     return result
+
+
+@keywords
+def sampled_exact_note(model) -> str | None:
+    """What the exact method's result says on an axis whose controller is sampled, or
+    None for any other model or plant.
+
+    The exact orbit is that of the continuous loop: its flows are matrix exponentials of
+    one continuous system between the friction's events, and a sampled controller (its
+    zero-order hold and computation delay) is not one. What holds for the sampled loop
+    is its describing function (``method="df"``, on ``z = exp(j w Ts)``) and the
+    sampled simulator, which :func:`compare_with_simulation` runs for such a model.
+
+    Parameters
+    ----------
+    model : object
+        A model (``controller == "sampled"``) or a plant.
+    """
+    if getattr(model, "controller", "continuous") != "sampled":
+        return None
+    d = int(getattr(model, "delay_samples", 0))
+    return (f"the exact orbit is the continuous loop's: this axis's controller is sampled "
+            f"at {model.sample_rate:g} Hz with {d} sample{'s' if d != 1 else ''} of "
+            f"computation delay and a zero-order hold, which the orbit does not model; for "
+            f"the sampled loop the describing function (method \"df\", on z = exp(j w Ts)) "
+            f"and the sampled simulator (compare_with_simulation) hold")
 
 
 @keywords

@@ -45,6 +45,8 @@ class SimulatedCycle(_summary.Summary):
         The attributes of the same names.
     settling, period_error, peak_to_peak_error, stuck_fraction_error, t, outputs, prediction
         The attributes of the same names.
+    simulator
+        The attribute of the same name.
 
     Attributes
     ----------
@@ -77,6 +79,10 @@ class SimulatedCycle(_summary.Summary):
         The measured outputs along the last orbit (not detrended).
     prediction : LimitCycle
         The prediction measured against.
+    simulator : {"continuous", "sampled"}
+        The loop simulated: ``"sampled"`` for an axis whose controller is sampled (the
+        sampled servo's run, :meth:`toolkit.models.telescope.TelescopeModel.track`),
+        else the continuous loop's.
     """
 
     period: float
@@ -94,6 +100,7 @@ class SimulatedCycle(_summary.Summary):
     t: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     outputs: dict = field(repr=False, default_factory=dict)
     prediction: LimitCycle | None = field(repr=False, default=None)
+    simulator: str = "continuous"
 
     def _summary(self):
         rows = [("period", self.period, "s"), ("period error", self.period_error, "%"),
@@ -215,7 +222,12 @@ def compare_with_simulation(plant, friction=None, *, prediction, rate=None, inpu
     ----------
     plant : control.StateSpace or TelescopeModel
         The loop the prediction was made for (toolkit convention: inputs ``friction``,
-        outputs ``velocity``), or a model with ``.plant`` and ``.friction``.
+        outputs ``velocity``), or a model with ``.plant`` and ``.friction``. A model
+        whose controller is sampled (``controller = "sampled"``) is run by its sampled
+        servo (:meth:`~toolkit.models.telescope.TelescopeModel.track` from rest: the
+        controller sampled with its hold and delay), so that the continuous loop's exact
+        orbit is measured against the sampled loop (``SimulatedCycle.simulator``); its
+        ``friction`` must be the model's own, ``inputs`` the rate alone and ``x0`` None.
     friction : Karnopp, optional
         The law (the simulator reads its band ``vc``); default the model's.
     prediction : LimitCycle
@@ -266,6 +278,7 @@ def compare_with_simulation(plant, friction=None, *, prediction, rate=None, inpu
        JPL / AIAA 1997, section II and Fig. 4 (the stick-slip cycle at 0.3 mdeg/s,
        simulated with eq. 1, 4-7).
     """
+    servo_axis = plant if getattr(plant, "controller", "continuous") == "sampled" else None
     plant, friction = model_parts(plant, friction)
     inputs = with_rate(inputs, rate=rate)
     if not isinstance(prediction, LimitCycle):
@@ -286,9 +299,13 @@ def compare_with_simulation(plant, friction=None, *, prediction, rate=None, inpu
                   f"got {dt!r}")
     # imported here, as in the old toolkit.limitcycle: a prediction does not load the
     # simulator, only this comparison does
-    from toolkit.simulation.simulator import simulate
+    if servo_axis is not None:
+        res = _sampled_run(servo_axis, friction, inputs=inputs, x0=x0, duration=duration,
+                           dt=dt)
+    else:
+        from toolkit.simulation.simulator import simulate
 
-    res = simulate(plant, friction, duration=duration, dt=dt, inputs=inputs, x0=x0)
+        res = simulate(plant, friction, duration=duration, dt=dt, inputs=inputs, x0=x0)
     names = list(res.outputs) if outputs is None else (
         [outputs] if isinstance(outputs, str) else list(outputs))
     for nm in names:
@@ -335,9 +352,29 @@ def compare_with_simulation(plant, friction=None, *, prediction, rate=None, inpu
         settling=float(max(changes)), period_error=math.nan, peak_to_peak_error={},
         stuck_fraction_error=math.nan, t=res.t[i0:i1 + 1] - res.t[i0],
         outputs={n: np.array(res[n][i0:i1 + 1]) for n in names}, prediction=prediction)
+    out.simulator = "sampled" if servo_axis is not None else "continuous"
     err = out.relative_errors(prediction)
     out.period_error = err["period"]
     out.peak_to_peak_error = err["peak_to_peak"]
     out.stuck_fraction_error = err["stuck_fraction"]
     return out
 
+
+def _sampled_run(model, friction, *, inputs, x0, duration, dt):
+    """The sampled servo's run of ``model`` from rest (its ``track``: the controller
+    sampled at its rate with its delay and hold, the mechanics integrated exactly between
+    samples) for :func:`compare_with_simulation`."""
+    if x0 is not None:
+        raise check.ParameterError(
+            "x0", "x0 must be None for an axis whose controller is sampled: its run starts "
+                  "from rest (the controller's states are not the plant's)")
+    extra = sorted(set(inputs) - {"rate"})
+    if extra or "rate" not in inputs:
+        raise check.ParameterError(
+            "inputs", f"inputs must hold the tracking rate alone for an axis whose "
+                      f"controller is sampled, got {sorted(inputs)}")
+    if friction is not model.friction:
+        raise check.ParameterError(
+            "friction", "friction must be the axis's own for an axis whose controller is "
+                        "sampled (its sampled run uses the model's law)")
+    return model.track(float(inputs["rate"]), duration=duration, dt=dt, start="rest")

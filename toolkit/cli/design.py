@@ -165,12 +165,15 @@ def cmd_limit_cycle(args) -> int:
     plant = plant_of(model)  # the model's matrices: no python-control object needed
     methods = ("exact", "df") if args.method == "both" else (args.method,)
     results = {}
+    sampled = model.controller == "sampled"
     for m in methods:
-        if m == "df" and model.controller == "sampled":  # the sampled loop's balance
+        if sampled:  # the sampled loop's balance; the exact orbit says it is continuous
             results[m] = predict_limit_cycle(model, inputs={"rate": args.rate}, method=m)
             continue
         results[m] = predict_limit_cycle(plant, model.friction,
                                          inputs={"rate": args.rate}, method=m)
+    # a sampled axis's exact orbit is the continuous loop's: the sampled simulator checks it
+    check_run = _sampled_check(model, results.get("exact"), args.rate) if sampled else None
     crit = None
     if args.critical:
         crit = critical_rate(plant, model.friction, method=methods[0])
@@ -184,6 +187,11 @@ def cmd_limit_cycle(args) -> int:
         for m, lc in results.items():
             d = jsonable({k: getattr(lc, k) for k in _CYCLE_FIELDS})
             d["multipliers_abs"] = [abs(complex(z)) for z in lc.multipliers]
+            if sampled and m == "exact":
+                d["loop"] = "continuous"
+                d["sampled_simulation"] = check_run
+            elif sampled:
+                d["loop"] = "sampled"
             data[m] = d
         if agreement is not None:
             data["agreement"] = agreement
@@ -191,13 +199,60 @@ def cmd_limit_cycle(args) -> int:
             data["critical_rate"] = jsonable({k: getattr(crit, k) for k in (
                 "rate", "lower", "upper", "method", "sliding_stable", "reason")})
         where = axis_terms(getattr(model, "kind", "azimuth"))["rate"].split()[0]
-        emit_json(data, {"frequency": "Hz", "omega": "rad/s", "amplitude": f"rad/s ({where})",
-                         "peak_to_peak": "each output's own unit, by its name"})
+        units = {"frequency": "Hz", "omega": "rad/s", "amplitude": f"rad/s ({where})",
+                 "peak_to_peak": "each output's own unit, by its name"}
+        if sampled:  # the sampled simulator's run and the exact orbit's relative errors
+            units.update({"duration": "s", "dt": "s",
+                          "exact_period_error": "1 (relative)",
+                          "exact_peak_to_peak_error": "1 (relative)"})
+        emit_json(data, units)
         return 0
     _print_cycles(results, crit, args, kind=getattr(model, "kind", "azimuth"))
+    if check_run is not None:
+        _print_sampled_check(check_run, kind=getattr(model, "kind", "azimuth"), args=args)
     if agreement is not None and not agreement["agree"]:
         print(f"verdict: {display_units(agreement['text'])}")
     return 0
+
+
+def _sampled_check(model, exact, rate: float) -> dict | None:
+    """The sampled simulator's settled cycle against a sampled axis's exact orbit (of the
+    continuous loop): period, peak-to-peak and stuck fraction of the last whole orbit of
+    a run from rest, and the exact orbit's errors against them; or why there is none."""
+    if exact is None:
+        return None
+    if not exact.exists:
+        return {"measured": False, "reason": "no exact cycle to check"}
+    from toolkit.analysis.limitcycle import compare_with_simulation
+
+    try:
+        cyc = compare_with_simulation(model, prediction=exact, rate=rate)
+    except ValueError as exc:
+        return {"measured": False, "reason": str(exc)}
+    return jsonable({"measured": True, "simulator": cyc.simulator, "period": cyc.period,
+                     "peak_to_peak": cyc.peak_to_peak, "stuck_fraction": cyc.stuck_fraction,
+                     "duration": cyc.duration, "dt": cyc.dt, "settling": cyc.settling,
+                     "exact_period_error": cyc.period_error,
+                     "exact_peak_to_peak_error": cyc.peak_to_peak_error})
+
+
+def _print_sampled_check(check_run: dict, *, kind: str, args) -> None:
+    """The sampled simulator's cycle beside the continuous loop's exact orbit."""
+    if not check_run["measured"]:
+        print(f"sampled simulator: no settled cycle ({display_units(check_run['reason'])})")
+        return
+    terms = axis_terms(kind)
+    print(f"sampled simulator (the loop as sampled, {fmt(check_run['duration'], 's')} run "
+          f"from rest at {fmt(check_run['dt'], 'ms')}): period "
+          f"{check_run['period']:.4g} s "
+          f"(exact orbit {100 * check_run['exact_period_error']:+.3g} %)")
+    pp, err = check_run["peak_to_peak"], check_run["exact_peak_to_peak_error"]
+    for key, label in terms["errors"]:
+        if key in pp:
+            e = err.get(key)
+            tail = f" (exact orbit {100 * e:+.3g} %)" if e is not None else ""
+            print(f"  {'p-p ' + label + ' error':<28}{fmt(pp[key], angle_unit(args))}{tail}")
+    print(f"  {'stuck fraction':<28}{check_run['stuck_fraction']:.3f} (of the period)")
 
 
 def _print_cycles(results: dict, crit, args, *, kind: str = "azimuth") -> None:
