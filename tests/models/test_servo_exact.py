@@ -115,3 +115,20 @@ def test_limit_cycle_cli_on_a_continuous_axis_is_unchanged(capsys):
     data = json.loads(out)
     assert "loop" not in data["exact"] and "sampled_simulation" not in data["exact"]
     assert "exact_period_error" not in data["units"]
+
+
+def test_document_says_what_the_exact_orbits_error_is():
+    """The design document's sentence on the exact orbit's error against the settled
+    cycle: the simulator's step for a continuous axis (as before), the sampling the
+    orbit does not model for a sampled one."""
+    from types import SimpleNamespace
+
+    from reports.snippets import exact_error_cause
+
+    model = gbt(controller="sampled", sample_rate=250.0, computation_delay=1 / 250)
+    ctx = SimpleNamespace(model=model)
+    cont = SimpleNamespace(simulator="continuous", dt=1e-3)
+    assert exact_error_cause(ctx, cont).startswith("the simulator's own discretisation error")
+    text = exact_error_cause(ctx, SimpleNamespace(simulator="sampled", dt=1e-3))
+    assert "sampled at #box[250 Hz]" in text and "1 sample of computation delay" in text
+    assert "continuous loop" in text
