@@ -143,11 +143,18 @@ def error_budget_section(ctx) -> Section:
             "the dither's leakage through the friction-free loop; the sensors' and the "
             "wind's from their models, which the dither does not change), circles the "
             "simulated parts at the chosen dither (the dashed line).")
+    q = budget.parts.get("quantisation")
+    q_text = ""
+    if q is not None and q.included and q.rms_predicted is None:
+        why = q.note.split("predicted: ", 1)[-1]
+        q_text = (f" The encoder quantisation's part has no prediction: {esc(why)} (the "
+                  "white model of the rounding holds only where the encoder's input moves "
+                  "a count or more per reading).")
     body = f"""
 The model includes {_listed(inc)}.{left_out} @tab-error-budget splits the pointing
 error of the run into its sources: the dither's own response through the loop, what the
 friction leaves, and what each sensor and the wind add. A residual below the encoder's
-resolution or the wind's error is one that the axis cannot show.
+resolution or the wind's error is one that the axis cannot show.{q_text}
 
 {tab}{fig_text}"""
     return Section("Error budget", body, figures)

@@ -78,7 +78,12 @@ def test_sampled_budget_parts_add_up(axes, name):
     assert d.rms_simulated == pytest.approx(d.rms_predicted, rel=1e-3)
     if name == "a20":
         assert all(b.parts[s].included for s in ("quantisation", "sensor_noise", "wind"))
-        assert b.parts["wind"].rms_predicted > 0 and b.parts["quantisation"].rms_predicted > 0
+        assert b.parts["wind"].rms_predicted > 0
+        # the 20-m axis's 0.02 arcsec encoder at 250 Hz reads an input moving under a
+        # count per reading: its rounding is deterministic and not predicted linearly
+        q = b.parts["quantisation"]
+        assert q.rms_predicted is None and "not predicted linearly" in q.note
+        assert "quantisation: not predicted linearly" in b.table(unit="arcsec")
 
 
 def test_budget_reproducible(axes):

@@ -74,7 +74,16 @@ def test_budget_figure_parts_against_amplitude(tmp_path):
     chosen = int(np.argmin(np.abs(SPAN - 1.0)))
     assert d[chosen] == pytest.approx(ctx.error_budget.parts["dither"].rms_predicted,
                                       rel=1e-9)
-    assert isinstance(parts["quantisation"], float) and parts["quantisation"] > 0
+    # the quantisation's line only where the budget predicts it (the encoder's input
+    # moving a count or more per reading); the section says why when it does not
+    from toolkit.models.budget import predicted_budget
+
+    q = predicted_budget(model, design).parts["quantisation"]
+    if q.rms_predicted is None:
+        assert "quantisation" not in parts
+        assert "quantisation's part has no prediction" in sec.body
+    else:
+        assert parts["quantisation"] == pytest.approx(q.rms_predicted, rel=1e-12)
     fr = parts["friction"][np.isfinite(parts["friction"])]
     assert fr.size > 5 and fr[-1] < fr[0]
 

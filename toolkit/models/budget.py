@@ -52,6 +52,10 @@ __all__ = ["SOURCES", "BudgetPart", "ErrorBudget", "error_budget", "predicted_bu
 
 #: the sources of the budget, in the order of :mod:`toolkit.models.budget`'s table
 SOURCES = ("friction", "dither", "quantisation", "sensor_noise", "wind")
+#: the stuck share of the budget's window (in the run without the encoder's rounding)
+#: above which the wheels count as sticking and slipping: the quantisation's part is
+#: then not predicted linearly (:func:`toolkit.models.servo_predict.quantisation_verdict`)
+STICK_SLIP_FRACTION = 0.5
 
 #: harmonics of a square or triangle dither summed in its prediction (odd ones; the
 #: square wave's 199th carries 0.5 % of its fundamental's amplitude)
@@ -153,6 +157,9 @@ class ErrorBudget(_summary.Summary):
             lines.append(f"{name:<20}{cell(p.rms_simulated):>15}{cell(p.max_simulated):>15}"
                          f"{cell(p.rms_predicted):>15}")
         lines.append(f"{'total':<20}{cell(self.total_rms):>15}{cell(self.total_max):>15}")
+        for p in self.parts.values():  # the parts linear theory does not predict, and why
+            if p.included and p.rms_predicted is None and "not predicted linearly" in p.note:
+                lines.append(f"{p.source}: {p.note.split('predicted: ', 1)[-1]}")
         return "\n".join(lines)
 
     def _summary(self):
@@ -333,14 +340,16 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
     continuous = model.controller == "continuous"
     # the servo's runs are needed for a sampled controller (its ideal run) or a source's
     # part; a continuous loop without sources has its ideal run below and nothing more
-    runs = ([servo_track.track_servo(m, rate, **run_kw)[output] for m in stages]
+    full = ([servo_track.track_servo(m, rate, **run_kw) for m in stages]
             if not continuous or len(stages) > 1 else [])
+    runs = [r[output] for r in full]
     if continuous:  # the ideal continuous loop: the simulator's exact closed loop
         base = model.with_values(encoder_resolution=0.0, rate_noise_density=0.0,
                                  wind_torque_rms=0.0)
-        ideal = base.track(rate, dither=dither, duration=duration, dt=dt, x0=x0)[output]
+        first = base.track(rate, dither=dither, duration=duration, dt=dt, x0=x0)
     else:
-        ideal = runs[0]
+        first = full[0]
+    ideal = first[output]
     t = np.arange(ideal.size) * dt
     mask = (t >= t0) & (t < t1)
     if dither is None:
@@ -366,8 +375,15 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
             model, dither, output=output, substeps=servo_track.servo_step(
                 model, inputs=inputs, dt=dt)[1] if not continuous else 1),
         note="the dither's response through the friction-free loop")
+    notes = {}
     if has["quantisation"]:
-        pred["quantisation"] = servo_predict.quantisation_rms(model, rate=rate, dt=dt)
+        # the run without the rounding sticks and slips: more than half its window stuck
+        stuck = np.asarray(first.stuck, dtype=bool)[mask]
+        ok, notes["quantisation"] = servo_predict.quantisation_verdict(
+            model, rate=rate, dither=dither, dt=dt,
+            stick_slip=bool(stuck.size and stuck.mean() > STICK_SLIP_FRACTION))
+        if ok:
+            pred["quantisation"] = servo_predict.quantisation_rms(model, rate=rate, dt=dt)
     k = 1
     for src in ("quantisation", "sensor_noise", "wind"):
         if has[src]:
@@ -375,10 +391,11 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
             k += 1
         else:
             stat = (0.0, 0.0)
+        note = f"the run with the {src.replace('_', ' ')} minus the run without"
         parts[src] = BudgetPart(
             source=src, included=has[src], rms_simulated=stat[0], max_simulated=stat[1],
             rms_predicted=pred.get(src, {}).get(output, 0.0 if not has[src] else None),
-            note=f"the run with the {src.replace('_', ' ')} minus the run without")
+            note=note + (f"; predicted: {notes[src]}" if src in notes else ""))
     total = ideal + (runs[-1] - runs[0]) if runs else ideal
     rms, mx = _stats(total, mask)
     return ErrorBudget(output=output, window=(t0, t1), parts=parts, total_rms=rms,
@@ -414,8 +431,17 @@ def predicted_budget(model, design, *, output: str = "cross_elevation_error") ->
     v = {k: p.value for k, p in model.all_params.items()}
     has = {"quantisation": v["encoder_resolution"] > 0, "sensor_noise":
            v["rate_noise_density"] > 0, "wind": v["wind_torque_rms"] > 0}
+    qnote = ""
     if has["quantisation"] and design.rate:
-        pred["quantisation"] = servo_predict.quantisation_rms(model, rate=design.rate)
+        from toolkit.friction.dither import Dither
+
+        dith_q = Dither(design.amplitude, design.frequency, waveform=design.waveform) \
+            if design.feasible and design.frequency else None
+        # without a feasible dither the wheels stick and slip (the design's premise)
+        ok, qnote = servo_predict.quantisation_verdict(model, rate=design.rate, dither=dith_q,
+                                                       stick_slip=dith_q is None)
+        if ok:
+            pred["quantisation"] = servo_predict.quantisation_rms(model, rate=design.rate)
     fric = None
     if design.feasible and design.residual is not None:
         fric = math.sqrt(design.residual**2 + 0.5 * (design.harmonic_leakage or 0.0) ** 2)
@@ -437,6 +463,7 @@ def predicted_budget(model, design, *, output: str = "cross_elevation_error") ->
                                 max_simulated=None,
                                 rms_predicted=pred.get(src, {}).get(
                                     output, None if has[src] else 0.0),
-                                note="linear prediction from its spectrum"
-                                     if src in pred else "")
+                                note=("linear prediction from its spectrum"
+                                      if src in pred else "") if src != "quantisation"
+                                else qnote)
     return ErrorBudget(output=output, window=None, parts=parts)

@@ -24,7 +24,17 @@ from toolkit.models.servo import (
 )
 
 __all__ = ["PREDICTED", "QUANTISATION_MODELS", "predicted_rms", "loop_at",
-           "quantisation_rms"]
+           "quantisation_rms", "quantisation_motion", "quantisation_verdict",
+           "WHITE_FROM", "WHITE_FACTOR"]
+
+#: the quantiser's input motion (rms counts per controller sample) from which the
+#: white model of the rounding is the budget's prediction (:func:`quantisation_verdict`)
+WHITE_FROM = 1.0
+#: the factor within which the white model's rms is the simulated part where it is the
+#: prediction (measured: the simulated part 0.11 to 2.8 times the prediction, a factor
+#: 9.5, in the 15 of 48 cases of the built-in model and the 34-m and 70-m example axes
+#: where the input moves at least a count per reading: benchmarks/bench_budget.py)
+WHITE_FACTOR = 10.0
 
 #: the linear models of the encoder's quantisation :func:`quantisation_rms` gives
 QUANTISATION_MODELS = ("white", "ramp")
@@ -276,8 +286,10 @@ def quantisation_rms(model, *, rate: float, dither=None, window: tuple = (35.0, 
       runs with friction): the white model gave 2.0 to 28 times the simulated part in
       all eight cases, the ramp model 0.008 to 2.0 times (it misses the quantisation's
       interplay with the friction, which moves the stick and slip of the dithered
-      wheel). The white model is the budget's: an estimate on the safe side in every
-      case measured, not a bound that theory guarantees.
+      wheel). The budget reports the white model only where
+      :func:`quantisation_verdict` finds its assumption met (the input moves a count or
+      more per reading, the wheels do not stick and slip), within a factor
+      :data:`WHITE_FACTOR` as measured there; elsewhere it predicts none.
 
     Parameters
     ----------
@@ -331,17 +343,7 @@ def quantisation_rms(model, *, rate: float, dither=None, window: tuple = (35.0, 
     theta = rate * t
     if dither is not None and dither.waveform != "gaussian" and dither.amplitude > 0:
         w0 = 2 * math.pi * dither.frequency
-        if model.controller == "sampled":
-            from toolkit.models.servo_response import hybrid_response
-
-            H = complex(hybrid_response(model, [w0], input_names=["dither"],
-                                        outputs=["encoder_error"])[0, 0, 0])
-        else:
-            from toolkit.linear.freqresp import frequency_response
-
-            k = OUTPUTS.index("encoder_error")
-            H = complex(frequency_response(model._A, model._B[:, 2:3], model._C[k:k + 1],
-                                           [w0])[0, 0, 0])
+        H = _encoder_phasor(model, w0)
         c1 = _fundamental_of(dither)
         theta = theta + np.imag(H * c1 * np.exp(1j * w0 * t))
     x = theta / res
@@ -368,3 +370,117 @@ def _fundamental_of(dither) -> complex:
     t = np.arange(4096) / 4096.0
     x = dither(t / dither.frequency)
     return complex(2j * np.fft.rfft(x)[1] / 4096)
+
+
+@keywords
+def quantisation_motion(model, *, rate: float, dither=None, dt: float | None = None) -> float:
+    """How far the quantiser's input moves between two readings, rms counts per
+    controller sample: ``sqrt((rate T / res)^2 + (w0 A_e T / res)^2 / 2)``, the
+    commanded ramp's advance and the dither's encoder motion (``A_e`` its linear
+    amplitude in the encoder error, as the ramp model of :func:`quantisation_rms`
+    reads it; ``w0 A_e`` its peak rate, rms ``1 / sqrt 2`` of it) over the period ``T``
+    at which the encoder is read (``1 / sample_rate``, or the step ``dt`` of a
+    continuous controller's run, default 1 ms).
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis (its ``encoder_resolution`` > 0; zero gives inf: no rounding).
+    rate : float
+        The azimuth rate command, rad/s.
+    dither : toolkit.friction.dither.Dither, optional
+        The dither (None: none).
+    dt : float, optional
+        As for :func:`quantisation_rms`.
+
+    Returns
+    -------
+    float
+        Counts per sample, rms.
+    """
+    rate = check.real_scalar("rate", rate)
+    res = float(model.all_params["encoder_resolution"].value)
+    if res <= 0.0:
+        return math.inf
+    if model.controller == "sampled":
+        Ts = 1.0 / model.sample_rate
+        period = Ts if dt is None else max(1, round(Ts / check.positive("dt", dt))) * dt
+    else:
+        period = 1e-3 if dt is None else check.positive("dt", dt)
+    ramp = abs(rate) * period / res
+    if dither is None or dither.waveform == "gaussian" or not dither.amplitude > 0:
+        return ramp
+    w0 = 2 * math.pi * dither.frequency
+    amp = abs(_encoder_phasor(model, w0) * _fundamental_of(dither))
+    return math.sqrt(ramp**2 + 0.5 * (w0 * amp * period / res) ** 2)
+
+
+@keywords
+def quantisation_verdict(model, *, rate: float, dither=None, dt: float | None = None,
+                         stick_slip: bool = False) -> tuple[bool, str]:
+    """Whether the budget predicts the encoder's quantisation linearly, and why.
+
+    The white model (:func:`quantisation_rms`) assumes the rounding errors of successive
+    readings independent. They are when the quantiser's input moves by a count or more
+    between readings (:func:`quantisation_motion` >= :data:`WHITE_FROM`); then the white
+    model is the prediction, within :data:`WHITE_FACTOR` of the simulated part (measured
+    0.11 to 2.8 times the prediction, 15 cases). Below it the rounding error is
+    deterministic (a sawtooth of the slow ramp and the dither's small motion, the same
+    at every pass of a count) and its part of the error is mostly the friction's
+    reaction to it, not a linear response: the simulated part was 0.04 to 7.0 times the
+    white model's value (29 cases), so it is not predicted. Nor is it where the wheels
+    stick and slip (``stick_slip``): the rounding then moves the stick-slip cycle itself
+    (35 and 43 times the white model on the built-in model at 0.3 mdeg/s). Measured by
+    ``python -m benchmarks.run budget`` on the built-in model and the 34-m and 70-m
+    example axes (sampled and continuous controllers, 0.01 and 0.05 arcsec, 0.3 and
+    3 mdeg/s, with a 40 Hz dither and without).
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis.
+    rate : float
+        The azimuth rate command, rad/s.
+    dither : toolkit.friction.dither.Dither, optional
+        The dither.
+    dt : float, optional
+        As for :func:`quantisation_rms`.
+    stick_slip : bool
+        The wheels stick and slip over the window (from a run, or no dither reverses
+        them).
+
+    Returns
+    -------
+    predicted : bool
+        Whether the white model is the prediction.
+    note : str
+        The verdict in words, for the budget's note.
+    """
+    motion = quantisation_motion(model, rate=rate, dither=dither, dt=dt)
+    if stick_slip:
+        return False, ("not predicted linearly: the wheels stick and slip, and the "
+                       "encoder's rounding moves their stick-slip cycle itself")
+    if motion < WHITE_FROM:
+        return False, (f"not predicted linearly: the encoder's input moves "
+                       f"{motion:.3g} counts per reading (rms), under one, so its rounding "
+                       f"is deterministic and its part the friction's reaction to it")
+    return True, (f"the white model (the rounding uniform and independent at each reading: "
+                  f"the input moves {motion:.3g} counts per reading), within a factor "
+                  f"{WHITE_FACTOR:g} of the run's part on the safe side as measured")
+
+
+def _encoder_phasor(model, w0: float) -> complex:
+    """The linear response of the encoder error to a unit dither at ``w0`` (rad/s): the
+    sampled loop's for a sampled controller, else the continuous loop's."""
+    from toolkit.models.schema import OUTPUTS
+
+    if model.controller == "sampled":
+        from toolkit.models.servo_response import hybrid_response
+
+        return complex(hybrid_response(model, [w0], input_names=["dither"],
+                                       outputs=["encoder_error"])[0, 0, 0])
+    from toolkit.linear.freqresp import frequency_response
+
+    k = OUTPUTS.index("encoder_error")
+    return complex(frequency_response(model._A, model._B[:, 2:3], model._C[k:k + 1],
+                                      [w0])[0, 0, 0])
