@@ -549,14 +549,21 @@ def servo_figures() -> dict:
     built-in model, 40 s at 0.1 ms with the paper's 30.7 Hz dither, and the error
     budget's linear prediction against simulation.
 
-    - ``servo_off_kernel_cpu_ms``: the compiled loop with every source off and the
-      continuous controller (:func:`toolkit.simulation.kernel.run_case` on the closed
-      loop, what every run without the new options runs);
+    - ``servo_off_kernel_cpu_ms``: the compiled loop that a run with every source off
+      and the continuous controller calls today, with the arguments ``track`` gives it
+      (captured: :func:`toolkit.simulation.kernel_events.run_events`, the events
+      located inside the steps, the simulator's default);
     - ``servo_on_kernel_cpu_ms``: :func:`toolkit.simulation.kernel_servo.run_servo` with
       every source on: the controller sampled at 1 kHz with a sample of delay, a
-      0.01 arcsec encoder, rate noise and wind; ``servo_on_vs_off`` their ratio
-      (target <= 1.5), the median over nine interleaved rounds of the ratio of their
-      CPU times within each round (the rounds' extremes beside it);
+      0.01 arcsec encoder, rate noise and wind, its events located as well;
+      ``servo_on_vs_off`` their ratio (target <= 1.5), the median over nine interleaved
+      rounds of the ratio of their CPU times within each round (the rounds' extremes
+      beside it);
+    - ``servo_boundary_vs_boundary``: the same two loops with the events taken at the
+      step boundaries (``run_servo(..., located=False)`` over
+      :func:`toolkit.simulation.kernel.run_case`): the servo's own cost without the
+      event location's; ``servo_on_vs_boundary``: the located servo loop over the
+      boundary loop (the comparison recorded before the simulator located its events);
     - ``budget_wind_rms_ratio``, ``budget_noise_rms_ratio``: simulated rms of the wind's
       and the rate noise's cross-elevation error over 1000 s of a sliding 34-m class
       axis (sampled at 100 Hz) over its linear prediction
@@ -576,68 +583,67 @@ def servo_figures() -> dict:
         return {"servo_on_vs_off": f"not measured: {exc!r:.80}"}
     from toolkit.friction.dither import Dither
     from toolkit.simulation import kernel as _kernel
-    from toolkit.simulation.simulator import discretize, input_program
+    from toolkit.simulation import kernel_events as _events
 
     rate, dt, dur = 0.3 * MDEG, 1e-4, 40.0
     dither = Dither(0.283 * DEG, 30.7)
     off = gbt()
     on = gbt(controller="sampled", computation_delay=1e-3, encoder_resolution=0.01 * ARCSEC,
              rate_noise_density=1e-4 * DEG, wind_torque_rms=1e4)
-    n = int(round(dur / dt))
-    inputs = {"rate": rate, "dither": dither}
-    # the continuous loop's kernel, as simulate() calls it
-    dp = discretize(off.plant, dt)
-    pr = input_program(dp, inputs, n)
-    MT, NT, bdf, dv, dyf, iv = dp.kernel_arrays
-    x0 = np.zeros(dp.nstates)
-    p, m = dyf.shape[0], NT.shape[0]
-    b = dict(Y=np.empty((p, n)), V=np.empty(n), T=np.empty(n), TD=np.empty(n),
-             S=np.empty(n, dtype=np.bool_), X=np.empty((1, x0.size)), UO=np.empty((m, n)))
-    law = off.friction
-    params = np.array([law.Tc, law.Ts, law.vc, law.Tc, dp.g, 0.0])
-    stats, info = np.empty((p + 2, 2)), np.zeros(_kernel.NINFO, dtype=np.int64)
-
-    def kern_off():
-        _kernel.run_case(MT, NT, bdf, dv, dyf, iv, pr.kinds, pr.par, pr.U, pr.G, dt, n, x0,
-                         params, 1e30, b["Y"], b["V"], b["T"], b["TD"], b["S"], b["X"],
-                         b["UO"], 1, 1, 0, 0, stats, info)
-
-    # the servo's kernel with its arguments as simulate_servo builds them (captured once)
-    captured = {}
-    real = ks.run_servo
-
-    def capture(*args):
-        captured["args"] = args
-        return real(*args)
-
-    ks.run_servo = capture
-    try:
-        on.track(rate, dither=dither, duration=dur, dt=dt, seed=1)
-    finally:
-        ks.run_servo = real
-    args = captured["args"]
-
-    def kern_on():
-        real(*args)
-
-    kern_off()
-    kern_on()
-    t_off, t_on, ratios = [], [], []
-    for _ in range(9):  # interleaved, so that load on the machine hits both alike
-        c_off, c_on = [], []
-        _median_time(kern_off, 3, c_off)
-        _median_time(kern_on, 3, c_on)
-        t_off.append(statistics.median(c_off))
-        t_on.append(statistics.median(c_on))
-        ratios.append(t_on[-1] / t_off[-1])
+    # each loop with its arguments as the simulator builds them (captured once)
+    off_args = _captured(_events, "run_events",
+                         lambda: off.track(rate, dither=dither, duration=dur, dt=dt))
+    on_args = _captured(ks, "run_servo",
+                        lambda: on.track(rate, dither=dither, duration=dur, dt=dt, seed=1))
+    if off_args is None or on_args is None:
+        return {"servo_on_vs_off": "not measured: the simulator called another loop"}
+    boundary_args = off_args[:28]  # run_case takes run_events' arguments up to info
+    on_boundary = (*on_args[:-1], False)
+    loops = {"off": lambda: _events.run_events(*off_args),
+             "on": lambda: ks.run_servo(*on_args),
+             "boundary": lambda: _kernel.run_case(*boundary_args),
+             "on_boundary": lambda: ks.run_servo(*on_boundary)}
+    for fn in loops.values():
+        fn()
+    cpu = {name: [] for name in loops}
+    for _ in range(9):  # interleaved, so that load on the machine hits all alike
+        for name, fn in loops.items():
+            c = []
+            _median_time(fn, 3, c)
+            cpu[name].append(statistics.median(c))
     # CPU time (single-threaded loops): the compute cost, whatever else runs
-    figures = {"servo_off_kernel_cpu_ms": round(statistics.median(t_off) * 1e3, 3),
-               "servo_on_kernel_cpu_ms": round(statistics.median(t_on) * 1e3, 3),
-               "servo_on_vs_off": round(statistics.median(ratios), 3),
-               "servo_on_vs_off_rounds_min": round(min(ratios), 3),
-               "servo_on_vs_off_rounds_max": round(max(ratios), 3)}
+
+    def ratio(a, b):
+        r = [x / y for x, y in zip(cpu[a], cpu[b], strict=True)]
+        return round(statistics.median(r), 3), round(min(r), 3), round(max(r), 3)
+
+    med, lo, hi = ratio("on", "off")
+    figures = {"servo_off_kernel_cpu_ms": round(statistics.median(cpu["off"]) * 1e3, 3),
+               "servo_on_kernel_cpu_ms": round(statistics.median(cpu["on"]) * 1e3, 3),
+               "servo_on_vs_off": med, "servo_on_vs_off_rounds_min": lo,
+               "servo_on_vs_off_rounds_max": hi,
+               "servo_boundary_vs_boundary": ratio("on_boundary", "boundary")[0],
+               "servo_on_vs_boundary": ratio("on", "boundary")[0]}
     figures.update(_budget_ratios(servo_predict))
     return figures
+
+
+def _captured(module, name, run):
+    """The arguments of the first call of ``module.name`` during ``run()`` (None when
+    it was not called)."""
+    real = getattr(module, name)
+    seen = []
+
+    def capture(*args):
+        seen.append(args)
+        return real(*args)
+
+    setattr(module, name, capture)
+    try:
+        run()
+    finally:
+        setattr(module, name, real)
+    return seen[0] if seen else None
 
 
 def _budget_ratios(servo_predict) -> dict:
