@@ -151,3 +151,41 @@ def test_unstable_sampled_loop_has_no_settling_design(tmp_path):
     ok = from_toml(path, computation_delay=0.0)
     assert ok.margins().stable
     assert select_dither(ok, rate=0.3 * MDEG).feasible
+
+
+def test_sampled_start_transient_is_the_sampled_step_response():
+    """The design's start-up transient of a sampled axis is the sampled averaged loop's
+    step response to the tracking rate less its steady state, as python-control's
+    forced response of the same discrete system gives it (to 1e-6 relative: a modal
+    sum against 10 000 recursions), over the design's window."""
+    model = gbt(controller="sampled", sample_rate=250.0, computation_delay=1 / 250)
+    rate, k, t0, t1 = 0.3 * MDEG, -1e6, 35.0, 40.0
+    peak = servo_response.sampled_start_transient(model, k, rate=rate,
+                                                  outputs=["cross_elevation_error"],
+                                                  t0=t0, t1=t1)[0]
+    sysd = servo.sampled_systems(model, friction_gain=-k)["closed_loop"]
+    n = int(round(t1 * 250)) + 1
+    T = np.arange(n) / 250.0
+    resp = ct.forced_response(sysd, T, np.vstack([np.full(n, rate), np.zeros(n)]))
+    y = np.asarray(resp.outputs)[OUTPUTS.index("cross_elevation_error")]
+    ss = np.asarray(ct.dcgain(sysd))[OUTPUTS.index("cross_elevation_error"), 0] * rate
+    idx = np.unique(np.round(np.linspace(t0, t1, 101) * 250)).astype(int)
+    ref = np.abs(y[idx] - ss).max()
+    assert peak == pytest.approx(ref, rel=1e-6)
+
+
+def test_sampled_start_transient_converges_to_continuous():
+    """Without delay, the design's start transient on the sampled loop tends to the
+    continuous loop's as the sample rate grows, tenfold per decade (the hold's lag and
+    the sampled PI's error are first order in Ts): the largest relative difference over
+    the grid measured 1.2e-2 and 1.2e-3 at 10 and 100 kHz on the built-in model."""
+    amps = np.geomspace(0.05, 1.0, 3) * DEG
+    cont = DitherPredictor(gbt(), rate=0.3 * MDEG).evaluate(amps, [20.0, 30.0],
+                                                            exact_decay=True)
+    ref = np.asarray(cont.transient)
+    errs = []
+    for fs in (1e4, 1e5):
+        ev = DitherPredictor(gbt(controller="sampled", sample_rate=fs), rate=0.3 * MDEG
+                             ).evaluate(amps, [20.0, 30.0], exact_decay=True)
+        errs.append(float(np.max(np.abs(np.asarray(ev.transient) - ref) / ref)))
+    assert errs[1] < errs[0] / 5 and errs[1] < 2e-3

@@ -351,7 +351,10 @@ class PredictionEngine:
         ``y(t) = y_ss + sum_i (C v_i)(w_i B u) e^{lambda_i t} / lambda_i`` (modes of
         ``A + k B_f C_v``, balanced first); the transient is that sum. Modes the
         outputs do not see (a marginal rigid-body angle) contribute nothing. A slow
-        loop with a pole at or right of the imaginary axis gives inf.
+        loop with a pole at or right of the imaginary axis gives inf. For a sampled
+        controller (the tracking rate its only input): the same transient of the
+        averaged loop at its sampling instants, hold and delay included
+        (:func:`toolkit.models.servo_response.sampled_start_transient`).
 
         Parameters
         ----------
@@ -371,8 +374,11 @@ class PredictionEngine:
         bu = loop.B @ self.u
         Cw = loop.C[idx]
         family = self._rank_one()
+        sampled = self._sampled_transient(idx, t0, t1)
 
         def peak(ki):
+            if sampled is not None:
+                return sampled(ki)
             mu = family.poles(ki) if family.usable else None
             if mu is not None:
                 y = _modal_transient(family, ki, mu, loop.A + ki * np.outer(Bf, Cv), Cw,
@@ -398,6 +404,21 @@ class PredictionEngine:
         memo.update(zip(todo, _map_eigen(peak, todo, loop.n), strict=True))
         return np.array([memo[ki] for ki in k.tolist()], dtype=float).reshape(
             k.size, len(idx))
+
+    def _sampled_transient(self, idx, t0, t1):
+        """For a sampled controller whose only exogenous input is the tracking rate: the
+        start-up transient of the sampled averaged loop at a gain
+        (:func:`toolkit.models.servo_response.sampled_start_transient`), else None."""
+        loop = self.loop
+        fn = getattr(loop.sampled, "start_transient", None)
+        if fn is None or "rate" not in loop.inputs:
+            return None
+        u = np.asarray(self.u, dtype=float)
+        j = loop.inputs.index("rate")
+        if np.any(np.delete(u, j) != 0.0):
+            return None
+        names = [loop.outputs[i] for i in idx]
+        return lambda ki: fn(ki, rate=float(u[j]), outputs=names, t0=t0, t1=t1)
 
     def transient_on_grid(self, k: np.ndarray, *, t0: float, t1: float) -> np.ndarray:
         """:meth:`start_transient` on a whole grid of gains (shape ``k.shape +

@@ -23,7 +23,7 @@ from toolkit.models.servo import (
 )
 
 __all__ = ["HYBRID_INPUTS", "hybrid_response", "held_images", "sampled_decay",
-           "SampledResponses"]
+           "sampled_start_transient", "SampledResponses"]
 
 
 #: the inputs :func:`hybrid_response` gives the responses to
@@ -220,6 +220,57 @@ def sampled_decay(model, k: float, *, outputs=None) -> float:
 
 
 @keywords
+def sampled_start_transient(model, k: float, *, rate: float, outputs, t0: float,
+                            t1: float) -> np.ndarray:
+    """Largest ``|y - y_ss|`` over ``t0 <= t <= t1`` (s) of each output's start-up
+    transient in the sampled averaged loop ``T = k v``: the loop at its sampling
+    instants (:func:`toolkit.models.servo.sampled_systems`, hold and delay included)
+    from rest with the tracking rate on, ``x_n = (I - A^n)(I - A)^-1 B r``, so that the
+    transient is ``-C A^n (I - A)^-1 B r`` at the samples ``n = t / Ts`` (101 points
+    over the window, rounded to samples); inf when a pole the outputs see lies on or
+    outside the unit circle (as the continuous loop's ``Re >= 0``).
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        The axis, its controller sampled.
+    k : float
+        The viscous gain, N m s/rad.
+    rate : float
+        The tracking rate, rad/s.
+    outputs : sequence of str
+        Among :data:`toolkit.models.schema.OUTPUTS`.
+    t0, t1 : float
+        The window, s from the start.
+
+    Returns
+    -------
+    numpy.ndarray
+        One peak per output, in the output's unit.
+    """
+    from toolkit.models.schema import OUTPUTS
+
+    k = check.real_scalar("k", k)
+    sysd = sampled_systems(model, friction_gain=-k)["closed_loop"]
+    A, B = np.asarray(sysd.A), np.asarray(sysd.B)[:, 0] * float(rate)
+    C = np.asarray(sysd.C)[[OUTPUTS.index(o) for o in outputs]]
+    Ts = float(sysd.dt)
+    lam, V = np.linalg.eig(A)
+    w = np.linalg.solve(V, np.linalg.solve(np.eye(A.shape[0]) - A, B))  # modal (I-A)^-1 B r
+    CV = C @ V
+    Vn = V / np.linalg.norm(V, axis=0)
+    seen = (np.abs(C @ Vn) / np.maximum(np.linalg.norm(C, axis=1), 1e-300)[:, None]
+            ).max(axis=0) > 1e-9
+    if np.any(seen & (np.abs(lam) >= 1.0)):
+        return np.full(len(outputs), np.inf)
+    n = np.unique(np.round(np.linspace(t0, t1, 101) / Ts))
+    with np.errstate(under="ignore"):
+        powers = lam[:, None] ** n[None, :]  # (modes, samples)
+    y = -(CV * w[None, :]) @ powers
+    return np.abs(y.real).max(axis=1)
+
+
+@keywords
 class SampledResponses:
     """A model's sampled loop as :class:`toolkit.linear.averaged.LinearLoop` reads it
     (registered in :mod:`toolkit.linear.sampled`): called ``(w, inputs, outputs)``, its
@@ -248,6 +299,25 @@ class SampledResponses:
             The viscous gain, N m s/rad (negative: the friction opposes the rate).
         """
         return sampled_systems(self.model, friction_gain=-k)["closed_loop"]
+
+    def start_transient(self, k: float, *, rate: float, outputs, t0: float,
+                        t1: float) -> np.ndarray:
+        """The sampled averaged loop's start-up transient peaks
+        (:func:`sampled_start_transient`).
+
+        Parameters
+        ----------
+        k : float
+            The viscous gain, N m s/rad.
+        rate : float
+            The tracking rate, rad/s.
+        outputs : sequence of str
+            The outputs.
+        t0, t1 : float
+            The window, s.
+        """
+        return sampled_start_transient(self.model, k, rate=rate, outputs=outputs, t0=t0,
+                                       t1=t1)
 
     def slowest_decay(self, k: float, outputs) -> float:
         """The slowest decay of the sampled averaged loop ``T = k v`` that ``outputs``
