@@ -33,7 +33,19 @@ The Stribeck step
 As the Karnopp step of :mod:`toolkit.simulation.simulator` (stick test with Ts, a motion reaching
 zero within a step enters the band), with the sliding friction ``g(v_i) sgn(v_i) +
 sigma2 v_{i+1}`` (curve at the start of the step, viscous term implicit) and the
-breakaway friction ``Ts`` (the curve's value at zero speed).
+breakaway friction ``Ts`` (the curve's value at zero speed). First order in the step:
+the curve read at the step's start is an explicit step on its negative damping, and
+each event is resolved to one step.
+
+The Stribeck step with its events located
+-----------------------------------------
+With ``events=True`` (:mod:`toolkit.simulation.kernel_stribeck`): the sliding friction
+at the step's mean velocity (the curve linearised about v_i, the viscous term at the
+midpoint while ``g sigma2 <= 1``), and each arrival at zero, stick and breakaway placed
+at its instant inside the step on the exact zero-order-hold propagation
+(:mod:`toolkit.simulation.substep`), as the Karnopp law's events are. Second order in
+the step: tests/simulation/test_stribeck_events.py measures the order against an
+event-driven reference written there.
 """
 
 from __future__ import annotations
@@ -165,8 +177,10 @@ def _resolve_substeps(plant, law, dt, substeps):
     return dplant, k
 
 
-def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1) -> RunOutput:
-    """One run of the Stribeck or LuGre loop (:mod:`toolkit.simulation.kernel_laws`)."""
+def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1,
+         events=False) -> RunOutput:
+    """One run of the Stribeck or LuGre loop (:mod:`toolkit.simulation.kernel_laws`, or
+    with ``events`` for the Stribeck law :mod:`toolkit.simulation.kernel_stribeck`)."""
     from toolkit.simulation import kernel as _kernel  # numba: loaded once a run is made
     from toolkit.simulation import kernel_laws as _kernel_laws  # numba, as above
 
@@ -179,6 +193,16 @@ def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1) -> 
     Z = extra[0]  # the bristle deflection
     stats = np.empty((p + 2, 2))
     info = np.zeros(_kernel.NINFO, dtype=np.int64)
+    ser = dfine.substep if events and kind == 1 and sub == 1 else None
+    if ser is not None:
+        from toolkit.simulation import kernel_stribeck as _stribeck  # numba, as above
+
+        Z[:] = 0.0
+        _stribeck.run_stribeck_events(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U,
+                                      prog.G, prog.dt, nf, x0, params, bound, Y, V, T, TD, Z,
+                                      S, X, UO, store, every, lo, hi, stats, info, ser.vx,
+                                      ser.vu, ser.w, ser.g, ser.gd, ser.dvx, ser.dvu, ser.dg)
+        return RunOutput(Y, V, T, TD, S, X, UO, stats, info, bristle=Z)
     _kernel_laws.run_law_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
                               prog.dt, nf, x0, kind, params, float(z0), bound, Y, V, T, TD, Z,
                               S, X, UO, store, sub, every, lo, hi, stats, info)
@@ -203,7 +227,7 @@ def _z0(law, z0):
 def simulate_law(plant, friction, duration: float, *, dt: float | None = None, inputs=None,
                  rate=None, x0=None, states: bool = False, z0=None, substeps="auto",
                  bound: float = 1e30, decimate: int = 1, record: str = "trace",
-                 window=None) -> LawSimulationResult | WindowSummary:
+                 window=None, events: bool = False) -> LawSimulationResult | WindowSummary:
     """Simulate ``plant`` with a Stribeck or LuGre law (module docstring).
 
     Parameters
@@ -230,6 +254,13 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
     decimate, record, window
         As for :func:`toolkit.simulation.simulator.simulate`: keep every ``decimate``-th reported
         step, or return only the window statistics of the reported steps.
+    events : bool
+        Stribeck: locate each stick, slip and reversal inside its step and take the
+        sliding friction at the step's mean velocity (module docstring, "The Stribeck
+        step with its events located"; second order in the step). Default False: the
+        step of :mod:`toolkit.simulation.kernel_laws` (first order), whose numbers it
+        keeps. LuGre: the friction is a continuous function of the bristle state, with
+        no switch to locate; the option changes nothing.
 
     Returns
     -------
@@ -255,6 +286,9 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
         raise check.ParameterTypeError(
             "states", f"states must be True or False, got {states!r}")
     every, win = check_record(record, decimate=decimate, window=window, states=states)
+    if not isinstance(events, bool | np.bool_):
+        raise check.ParameterTypeError(
+            "events", f"events must be True or False, got {events!r}")
     zi = _z0(law, z0)
     dfine = dplant if k == 1 else discretize(plant, dplant.dt / k)
     # constants, dithers and callables at the fine steps, arrays held over a coarse step
@@ -262,14 +296,16 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
     x = initial_state(dplant, x0)
     if record == "window":
         w = window_steps(n, dplant.dt, *win)
-        run = _run(dfine, prog, n * k, x, law, zi, bound, 0, w.start * k, w.stop * k, k)
+        run = _run(dfine, prog, n * k, x, law, zi, bound, 0, w.start * k, w.stop * k, k,
+                   events=bool(events))
         if run.info[0] != 0:
             raise_divergence(dfine, run.info, bound=bound)
         names = (*dplant.output_labels, *EXTRA_SIGNALS)
         return batch_summary(names, stats=[run.stats], infos=[run.info], window=w,
                              dt=dplant.dt).case(0, dplant.dt, n)
     store = 2 if states else 1
-    run = _run(dfine, prog, n * k, x, law, zi, bound, store, 0, 0, k, k * every)
+    run = _run(dfine, prog, n * k, x, law, zi, bound, store, 0, 0, k, k * every,
+               events=bool(events))
     if run.info[0] != 0:
         raise_divergence(dfine, run.info, bound=bound)
     return build_result(dplant, run, n=n, law=law, states=states, every=every,

@@ -195,7 +195,7 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
              check_step: bool = True, max_memory: float | None = None,
              decimate: int = 1, record: str = "trace",
              window: tuple | None = None,
-             events: bool = True) -> SimulationResult | WindowSummary:
+             events: bool | None = None) -> SimulationResult | WindowSummary:
     """Simulate ``plant`` with the raw friction law (paper eq. 1, 4-7).
 
     Parameters
@@ -258,12 +258,14 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     window : (t_start, t_end), optional
         With ``record="window"``: the samples ``t_start <= t < t_end`` (s; either end
         may be None; default the whole run).
-    events : bool
-        Locate each stick, slip and reversal of the Karnopp law, and each switch of a
-        relay element, at its instant inside the step (default; module docstring,
-        "Events"). ``False`` takes them at the step boundaries, as eq. 5-7 do
-        (first-order in the step). The Stribeck and LuGre loops
-        (:mod:`toolkit.simulation.simulate_laws`) do not locate their events; for them
+    events : bool, optional
+        Locate each stick, slip and reversal of the law, and each switch of a relay
+        element, at its instant inside the step (module docstring, "Events"). ``False``
+        takes them at the step boundaries, as eq. 5-7 do (first-order in the step).
+        Default (None): located for the Karnopp law and the relays; at the step
+        boundaries for the Stribeck law, whose numbers that keeps (``True`` locates
+        them: :func:`toolkit.simulation.simulate_laws.simulate_law`). The LuGre law has
+        no switch to locate (its friction is continuous in the bristle state); for it
         this option changes nothing.
 
     Returns
@@ -304,6 +306,8 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     (1.0, 0.0)
     """
     inputs = with_rate(inputs, rate=rate)
+    law_events = events is True
+    events = True if events is None else events
     dt = step_for(plant, friction, dt=dt, inputs=inputs, stacklevel=4)
     check.positive("duration", duration)  # before any work on the plant
     if is_relay(friction):  # a relay element: toolkit.simulation.relays
@@ -318,12 +322,12 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
                               check_step=check_step, max_memory=max_memory, events=events)
     if is_other_law(friction):  # Stribeck or LuGre: toolkit.simulation.simulate_laws
         check.choice("breakaway", breakaway, BREAKAWAY)
-        check_flags(allow_unstable=allow_unstable, check_step=check_step)
+        check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
         if not allow_unstable:  # the step of these laws is sub-divided: stability only
             refuse_unstable(np.linalg.eigvals(check_plant(plant, name="plant").A))
         return simulate_law(plant, friction, duration, dt=dt, inputs=inputs, x0=x0,
                             states=states, bound=bound, decimate=decimate, record=record,
-                            window=window)
+                            window=window, events=law_events)
     dplant = discretize(plant, dt)
     check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)

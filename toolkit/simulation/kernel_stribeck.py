@@ -1,0 +1,201 @@
+"""Compiled step loop of the Stribeck law with its events located inside the steps
+(numba, cached, fastmath off).
+
+The loop of :func:`toolkit.simulation.kernel_laws.run_law_case` for the Stribeck law
+(the same stacked product, arrays and counters) with the law's step made second order:
+
+- *Sliding*: the friction held over the step is the law's value at the step's mean
+  velocity ``v_m = (1 - w) v_i + w v_{i+1}``, the curve linearised about ``|v_i|``
+  (``g(|v_m|) ~ g(|v_i|) + g'(|v_i|) sgn(v_i) (v_m - v_i)``), so that ``v_{i+1} = v0 + g
+  T`` is linear in ``v_{i+1}`` and solved in closed form. ``w = 1/2`` (the midpoint:
+  second order) while the step resolves the viscous time, ``g sigma2 <= 1``; beyond
+  that ``w = 1`` (the implicit viscous term of :mod:`toolkit.simulation.kernel_laws`:
+  stable for any sigma2, first order). Where the curve falls so steeply that the linear
+  solve would lose its damping (``1 + w g (g' + sigma2) < 1/2``) the curve is read at
+  ``|v_i|`` alone.
+- *Arrival at zero* (a sliding step whose end velocity would reach or cross zero): the
+  instant the velocity under the friction of the motion's last part (the law at
+  ``v_i / 2``, the mean of a velocity falling linearly to zero) is zero, found on the
+  series of :mod:`toolkit.simulation.substep` as in
+  :func:`toolkit.simulation.kernel_events.located_step`; over the rest of the step the
+  stick test with Ts decides: stuck, or a reversal under ``-Ts sgn Td`` (the curve's
+  value at zero speed, the law's breakaway friction).
+- *Breakaway* (a stuck step): the instant the applied torque reaches Ts, located as for
+  the Karnopp law with ``Tc = Tb = Ts``
+  (:func:`toolkit.simulation.kernel_events.event_step`).
+
+An event the series cannot bracket is taken at the step boundary, by the law of
+:func:`toolkit.simulation.kernel_laws.stribeck_step`. The friction reported for a step
+is the friction at its end (as in :mod:`toolkit.simulation.kernel_events`); the outputs
+at t_i take the friction at the step's start through their feedthrough. With ``Ts =
+Tc`` and ``sigma2 = 0`` (a flat curve) every branch reduces to the Karnopp law's with
+its events located, operation for operation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# installs the toolkit's cache locator before the @njit below (the cache folder)
+import toolkit.core.numba_cache  # noqa: F401
+from toolkit.simulation.kernel import (
+    BREAKAWAY,
+    SLIDING,
+    STUCK,
+    free_velocity,
+    input_step,
+    loop_start,
+    stacked_product,
+    step_outputs,
+    store_sample,
+    window_update,
+)
+from toolkit.simulation.kernel_events import (
+    EDGE,
+    cheb,
+    event_step,
+    series_derivative,
+    series_root,
+    step_advance,
+    velocity_series,
+)
+from toolkit.simulation.kernel_laws import curve
+
+__all__ = ["curve_slope", "sliding_step", "stribeck_event_step", "run_stribeck_events"]
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def curve_slope(av, Tc, Ts, vs, delta):
+    """The Stribeck curve g at speed ``av`` > 0 and its slope dg/d|v|."""
+    r = av / vs
+    if delta == 2.0:
+        e = r * r
+    else:
+        e = r ** delta
+    if e > 745.0 or not r > 0.0:
+        return (Tc if e > 745.0 else Ts), 0.0
+    x = math.exp(-e)
+    return Tc + (Ts - Tc) * x, -(Ts - Tc) * x * delta * e / av
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def sliding_step(v, v0, g, Tc, Ts, vs, delta, s2):
+    """The sliding branch of the module docstring: returns (T, v_next)."""
+    s = 1.0 if v > 0.0 else -1.0
+    gs, dgs = curve_slope(abs(v), Tc, Ts, vs, delta)
+    w = 0.5 if g * s2 <= 1.0 else 1.0
+    den = 1.0 + g * w * (dgs + s2)
+    if den < 0.5:
+        dgs = 0.0
+        den = 1.0 + g * w * s2
+    vn = (v0 - g * s * gs + g * w * dgs * v - g * s2 * (1.0 - w) * v) / den
+    vm = (1.0 - w) * v + w * vn
+    return -(s * (gs + dgs * s * (vm - v)) + s2 * vm), vn
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc, x, ua, ub, dv, vx, vu, gs, gd,
+                        dvx, dvu, dg, c, d, e, off):
+    """One step of the Stribeck law, its event located (module docstring).
+
+    Returns (T1, T2, Td, v_next, mode, th) as
+    :func:`toolkit.simulation.kernel_events.located_step`: the friction before and
+    after the event at the fraction ``th`` of the step (1.0 when there is none), the
+    applied torque, the velocity at t_{i+1} and the branch at the step's end.
+    """
+    if not abs(v) > vc:  # in the band at t_i: stick or break away, as Karnopp with Ts
+        return event_step(v, v0, g, Ts, Ts, vc, Ts, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu,
+                          dg, c, d, e, off, 0.0, 0.0, True)
+    Td = v0 / g
+    s = 1.0 if v > 0.0 else -1.0
+    T, vn = sliding_step(v, v0, g, Tc, Ts, vs, delta, s2)
+    if vn * s > 0.0:
+        return T, T, Td, vn, SLIDING, 1.0
+    # the motion reaches zero within the step
+    T1 = -(s * curve(0.5 * abs(v), Tc, Ts, vs, delta) + s2 * 0.5 * v)
+    vsl = v0 + g * T1
+    if vsl * s < 0.0:
+        velocity_series(vx, vu, gs, x, ua, ub, dv, T1, c)
+        series_derivative(c, d)
+        th = series_root(c, d, v, vsl)
+        if th > 0.0 and th < 1.0 - EDGE:
+            gr = cheb(gs, 1.0 - 2.0 * th)  # g over the rest of the step
+            if gr > 0.0:
+                Tdr = (vsl - gr * T1) / gr
+                if abs(Tdr) <= Ts:
+                    return T1, -Tdr, Td, 0.0, STUCK, th
+                T2 = -Ts if Tdr > 0.0 else Ts
+                return T1, T2, Td, vsl + gr * (T2 - T1), BREAKAWAY, th
+    # not bracketed: the band's law at the step boundary
+    if abs(Td) <= Ts:
+        return -Td, -Td, Td, 0.0, STUCK, 1.0
+    T = -Ts if Td > 0.0 else Ts
+    return T, T, Td, v0 + g * T, BREAKAWAY, 1.0
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def run_stribeck_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params,
+                        bound, Y, V, T, TD, Z, STUCK_OUT, X, UO, store, every, lo, hi, stats,
+                        info, vx, vu, wc, gs, gd, dvx, dvu, dg):
+    """Integrate ``N`` steps of one case with the Stribeck law, its events located.
+
+    Arguments as :func:`toolkit.simulation.kernel_laws.run_law_case` with one law step
+    per reported step (``params`` the Stribeck row there; ``Z`` is left zero), then the
+    series of :class:`toolkit.simulation.substep.SubstepSeries` as for
+    :func:`toolkit.simulation.kernel_events.run_events`. ``info[5]`` counts the changes
+    of the stuck flag.
+    """
+    n = MT.shape[0]
+    R = MT.shape[1]
+    m = NT.shape[0]
+    p = dyf.shape[0]
+    Tc, Ts, vs, delta, s2, vc, g = (params[0], params[1], params[2], params[3], params[4],
+                                    params[5], params[6])
+    v = params[7]
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    K1 = vx.shape[0]
+    c = np.empty(K1)
+    d = np.empty(K1)
+    e = np.empty(K1)
+    off = np.zeros(K1)
+    run = 0
+    last = False
+    flips = 0
+    cs = 0
+    due = 0
+    for i in range(N):
+        input_step(kinds, par, U, G, i + 1, dt, ub)
+        stacked_product(MT, NT, x, ua, z)
+        v0 = free_velocity(z, n, dv, ub)
+        T1, Ti, Tdi, vn, mode, th = stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc,
+                                                        x, ua, ub, dv, vx, vu, gs, gd, dvx,
+                                                        dvu, dg, c, d, e, off)
+        stuck = mode == STUCK
+        if stuck != last and i > 0:
+            flips += 1
+        last = stuck
+        keep = store > 0 and i == due
+        inwin = i >= lo and i < hi
+        if keep or inwin:
+            step_outputs(z, n, dyf, iv, v, T1, y)
+            if keep:
+                Z[cs] = 0.0
+                cs = store_sample(cs, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
+                                  STUCK_OUT, X, UO)
+                due += every
+            if inwin:
+                run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
+        bad = step_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        if bad >= 0:
+            info[0] = 1
+            info[1] = i
+            info[2] = bad
+            info[5] = flips
+            return
+        v = vn
+        for j in range(m):
+            ua[j] = ub[j]
+    info[5] = flips
