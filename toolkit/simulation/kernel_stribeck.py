@@ -45,6 +45,7 @@ from toolkit.simulation.kernel import (
     BREAKAWAY,
     SLIDING,
     STUCK,
+    advance,
     free_velocity,
     input_step,
     loop_start,
@@ -59,12 +60,13 @@ from toolkit.simulation.kernel_events import (
     event_step,
     series_derivative,
     series_root,
-    step_advance,
+    split_advance,
     velocity_series,
 )
 from toolkit.simulation.kernel_laws import curve
 
-__all__ = ["curve_slope", "sliding_step", "stribeck_event_step", "run_stribeck_events"]
+__all__ = ["curve_slope", "sliding_step", "arrival_step", "stribeck_event_step",
+           "located_advance", "run_stribeck_events"]
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
@@ -97,24 +99,12 @@ def sliding_step(v, v0, g, Tc, Ts, vs, delta, s2):
 
 
 @njit(cache=True, nogil=True, fastmath=False)
-def stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc, x, ua, ub, dv, vx, vu, gs, gd,
-                        dvx, dvu, dg, c, d, e, off):
-    """One step of the Stribeck law, its event located (module docstring).
-
-    Returns (T1, T2, Td, v_next, mode, th) as
-    :func:`toolkit.simulation.kernel_events.located_step`: the friction before and
-    after the event at the fraction ``th`` of the step (1.0 when there is none), the
-    applied torque, the velocity at t_{i+1} and the branch at the step's end.
-    """
-    if not abs(v) > vc:  # in the band at t_i: stick or break away, as Karnopp with Ts
-        return event_step(v, v0, g, Ts, Ts, vc, Ts, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu,
-                          dg, c, d, e, off, 0.0, 0.0, True)
+def arrival_step(v, v0, g, Tc, Ts, vs, delta, s2, x, ua, ub, dv, vx, vu, gs, c, d):
+    """A sliding step whose motion reaches zero within it: the arrival located (module
+    docstring). Returns what :func:`stribeck_event_step` does. Called only for such
+    steps (not inlined)."""
     Td = v0 / g
     s = 1.0 if v > 0.0 else -1.0
-    T, vn = sliding_step(v, v0, g, Tc, Ts, vs, delta, s2)
-    if vn * s > 0.0:
-        return T, T, Td, vn, SLIDING, 1.0
-    # the motion reaches zero within the step
     T1 = -(s * curve(0.5 * abs(v), Tc, Ts, vs, delta) + s2 * 0.5 * v)
     vsl = v0 + g * T1
     if vsl * s < 0.0:
@@ -134,6 +124,33 @@ def stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc, x, ua, ub, dv, vx, 
         return -Td, -Td, Td, 0.0, STUCK, 1.0
     T = -Ts if Td > 0.0 else Ts
     return T, T, Td, v0 + g * T, BREAKAWAY, 1.0
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc, x, ua, ub, dv, vx, vu, gs, gd,
+                        dvx, dvu, dg, c, d, e, off):
+    """One step of the Stribeck law, its event located (module docstring).
+
+    Returns (T1, T2, Td, v_next, mode, th) as
+    :func:`toolkit.simulation.kernel_events.located_step`: the friction before and
+    after the event at the fraction ``th`` of the step (1.0 when there is none), the
+    applied torque, the velocity at t_{i+1} and the branch at the step's end. The
+    sliding step is inlined into the loop; the event steps are calls.
+    """
+    if not abs(v) > vc:  # in the band at t_i: the rate test inlined, the location a call
+        return event_step(v, v0, g, Ts, Ts, vc, Ts, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu,
+                          dg, c, d, e, off, 0.0, 0.0, True)
+    T, vn = sliding_step(v, v0, g, Tc, Ts, vs, delta, s2)
+    if vn * v > 0.0:
+        return T, T, v0 / g, vn, SLIDING, 1.0
+    return arrival_step(v, v0, g, Tc, Ts, vs, delta, s2, x, ua, ub, dv, vx, vu, gs, c, d)
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def located_advance(z, bdf, wc, th, T1, T2, x, bound):
+    """:func:`toolkit.simulation.kernel_events.split_advance`, as a call (for the event
+    steps only)."""
+    return split_advance(z, bdf, wc, th, T1, T2, x, bound)
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -188,7 +205,10 @@ def run_stribeck_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, p
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        bad = step_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        if th < 1.0:
+            bad = located_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        else:
+            bad = advance(z, bdf, Ti, x, bound)
         if bad >= 0:
             info[0] = 1
             info[1] = i

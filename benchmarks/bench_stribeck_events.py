@@ -1,0 +1,84 @@
+"""Cost of locating the Stribeck law's events inside the steps.
+
+Figures, measured in the same run, in CPU time of the calling process (single-threaded
+calls; CPU time keeps the ratio meaningful on a shared machine), median of repeated
+warm calls:
+
+- ``boundary_ms``, ``located_ms``: ``simulate()`` on the GBT-like model
+  (``toolkit.models.telescope.gbt()``, 16 states), 40 s at dt = 1 ms, tracking
+  0.3 mdeg/s with the paper's 30 Hz, 0.18 deg/s dither (2 s ramp), with the model's
+  Stribeck variant (``toolkit.friction.laws.stribeck_gbt_like``), its events at the
+  step boundaries (``events=False``) and located inside the steps (``events=True``).
+  ``located_vs_boundary`` = located_ms / boundary_ms (target <= 1.5).
+  ``karnopp_boundary_ms``: the same run with the model's Karnopp law at the step
+  boundaries (the 16-state kernel of :mod:`toolkit.simulation.kernel`), and
+  ``located_vs_karnopp_boundary`` = located_ms / karnopp_boundary_ms (recorded).
+- ``pid_boundary_ms``, ``pid_located_ms``, ``pid_located_vs_boundary``: the same on
+  the 3-state PID-positioned mass of tests/simulation/test_stribeck_events.py hunting
+  for 60 s at 0.1 ms (recorded, no target: on 3 states the event location's fixed cost
+  per event weighs more against the step's few operations).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+import warnings
+
+TARGETS = {"located_vs_boundary": ("<=", 1.5)}
+
+
+def _median_ms(fn, repeat=9):
+    fn()  # warm: compilation and caches
+    times = []
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        times.append(time.process_time() - t0)
+    return 1e3 * statistics.median(times)
+
+
+def _pid_mass():
+    import control as ct
+
+    A = [[0, -1, 0], [0, 0, 1], [6.0, -4.0, -2.0]]
+    B = [[0, 1], [0, 0], [1.0, 4.0]]
+    C = [[0, 1, 0], [0, 0, 1]]
+    return ct.ss(A, B, C, 0, inputs=["friction", "setpoint"],
+                 outputs=["position", "velocity"], states=["z", "x", "v"])
+
+
+def run() -> dict:
+    from toolkit.core.units import DEG, MDEG
+    from toolkit.friction.dither import Dither
+    from toolkit.friction.laws import Stribeck, stribeck_gbt_like
+    from toolkit.models.telescope import gbt
+    from toolkit.simulation.simulator import simulate
+
+    warnings.simplefilter("ignore")  # the 1 ms step warns that it does not resolve the dither
+    model = gbt()
+    law = stribeck_gbt_like(model)
+    inputs = {"rate": 0.3 * MDEG, "dither": Dither(0.18 * DEG, 30.0, ramp=2.0)}
+    fig = {}
+    for name, ev in (("boundary", False), ("located", True)):
+        fig[f"{name}_ms"] = _median_ms(lambda ev=ev: simulate(
+            model.plant, law, 40.0, dt=1e-3, inputs=inputs, events=ev))
+        print(f"  GBT Stribeck 40 s at 1 ms, events={ev}: {fig[f'{name}_ms']:.1f} ms",
+              flush=True)
+    fig["karnopp_boundary_ms"] = _median_ms(lambda: simulate(
+        model.plant, model.friction, 40.0, dt=1e-3, inputs=inputs, events=False))
+    print(f"  GBT Karnopp 40 s at 1 ms, events=False: {fig['karnopp_boundary_ms']:.1f} ms")
+    fig["located_vs_boundary"] = fig["located_ms"] / fig["boundary_ms"]
+    fig["located_vs_karnopp_boundary"] = fig["located_ms"] / fig["karnopp_boundary_ms"]
+    print(f"  located / boundary = {fig['located_vs_boundary']:.3f}, located / Karnopp "
+          f"boundary = {fig['located_vs_karnopp_boundary']:.3f}")
+    pid = _pid_mass()
+    pl = Stribeck(Tc=1.0, Ts=1.5, vs=0.1, sigma2=0.2, vc=1e-9)
+    for name, ev in (("pid_boundary", False), ("pid_located", True)):
+        fig[f"{name}_ms"] = _median_ms(lambda ev=ev: simulate(
+            pid, pl, 60.0, dt=1e-4, inputs={"setpoint": 1.0}, events=ev))
+        print(f"  PID mass Stribeck 60 s at 0.1 ms, events={ev}: {fig[f'{name}_ms']:.1f} ms",
+              flush=True)
+    fig["pid_located_vs_boundary"] = fig["pid_located_ms"] / fig["pid_boundary_ms"]
+    print(f"  PID located / boundary = {fig['pid_located_vs_boundary']:.3f}")
+    return fig
