@@ -38,16 +38,16 @@ def true_law(model, mu=TRUE_MU, a=TRUE_A):
 
 
 def make_log(model, command, *, duration, seed, mu=TRUE_MU, a=TRUE_A, fine=4, x0=None,
-             rate_unit="mdeg/s", law=None):
+             rate_unit="mdeg/s", law=None, events=None):
     """Columns (``name [unit]`` headers) of a 1 kHz log of ``command`` (a callable of t,
     rad/s), simulated at 1 ms / ``fine`` with ``law`` (default the Karnopp law of
-    ``mu`` and ``a``)."""
+    ``mu`` and ``a``); ``events`` as for ``simulate`` (None: the law's default)."""
     dt = 1e-3 / fine
     n = int(round(duration / dt))
     t = np.arange(n + 1) * dt
     cmd = np.asarray(command(t), dtype=float)
     res = simulate(model.plant, true_law(model, mu, a) if law is None else law, duration,
-                   dt=dt, inputs={"rate": cmd}, x0=x0)
+                   dt=dt, inputs={"rate": cmd}, x0=x0, events=events)
     rng = np.random.default_rng(seed)
     ts = np.asarray(res.t)[::fine]
     enc = np.asarray(res["encoder_error"])[::fine]

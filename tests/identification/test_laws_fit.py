@@ -105,7 +105,13 @@ def test_a_log_without_sliding_excites_no_sliding_parameter(model):
 
 
 @pytest.mark.slow
-def test_stribeck_replays_that_do_not_converge_give_no_numbers(model):
+def test_stribeck_replays_that_do_not_converge_give_no_numbers(model, monkeypatch):
+    """Replays at the step boundaries at 1 ms (the simulator's Stribeck loop without its
+    events located) move by more than the noise when the step is halved: no numbers."""
+    from toolkit.identification import laws_fit
+
+    monkeypatch.setattr(laws_fit, "REPLAY_STEP", {})
+    monkeypatch.setattr(laws_fit, "REPLAY_EVENTS", {})
     k = true_law(model)
     truth = Stribeck(Tc=k.Tc, Ts=k.Ts, vs=VS, vc=k.vc)
     with pytest.warns(IdentificationWarning, match="when the step is halved"):
@@ -113,6 +119,60 @@ def test_stribeck_replays_that_do_not_converge_give_no_numbers(model):
                            max_evaluations=2)
     assert not any(res.identified.values())
     assert all(v is None for v in res.values.values())
+
+
+def located_logs(model, law, seed):
+    """The logs of :func:`logs_of`, made at 0.125 ms with the events located."""
+    return [log_from_columns(make_log(model, rate_steps, duration=20.0, seed=seed, law=law,
+                                      fine=8, events=True), name="steps.csv"),
+            log_from_columns(make_log(model, breakaway(0.05 * MDEG, 0.4 * MDEG),
+                                      duration=10.0, seed=seed + 1, law=law, fine=8,
+                                      events=True), name="breakaway.csv")]
+
+
+def test_stribeck_replays_converge_in_the_step(model):
+    """The true Stribeck law replayed as the fit replays it (events located, at
+    REPLAY_STEP) misses the logs by the noise alone: mean squared weighted residual
+    below 1.1 noise variances on every signal (measured 0.998 - 1.32 at 0.5 ms; 1.03 -
+    1.65 at 0.25 ms), where the step-boundary loop at 1 ms misses them by more than
+    100 (measured 1086 and 1333)."""
+    from toolkit.identification.laws_fit import REPLAY_EVENTS, REPLAY_STEP
+    from toolkit.identification.search import replays
+    from toolkit.simulation.simulator import simulate
+
+    k = true_law(model)
+    truth = Stribeck(Tc=k.Tc, Ts=k.Ts, vs=VS, vc=k.vc)
+    logs = located_logs(model, truth, 1)
+
+    def misfit(dt, events):
+        out = []
+        for rep in replays(model, logs, dt=dt):
+            res = simulate(model.plant, truth, rep.command.size * rep.dt, dt=rep.dt,
+                           inputs={"rate": rep.command},
+                           x0=rep.x_rest + truth.Tc * rep.x_per_tc, events=events)
+            sims = rep.traces(res)
+            out += [float(np.mean(((sims[s] - m) / rep.sigma[s]) ** 2))
+                    for s, m in rep.measured.items()]
+        return np.array(out)
+
+    located = misfit(REPLAY_STEP["stribeck"], REPLAY_EVENTS["stribeck"])
+    assert located.max() < 1.5 and np.median(located) < 1.1, located
+    boundary = misfit(1e-3, False)
+    assert boundary.max() > 100.0, boundary
+
+
+@pytest.mark.slow
+def test_a_stribeck_search_that_misses_its_logs_gives_no_numbers(model):
+    """The Stribeck search on the located logs ends in a local minimum of the stick-slip
+    cost (measured: 42 noise levels rms, the truth's replays 1.04): no value, no
+    interval, and the note says why."""
+    k = true_law(model)
+    truth = Stribeck(Tc=k.Tc, Ts=k.Ts, vs=VS, vc=k.vc)
+    with pytest.warns(IdentificationWarning, match="local minimum"):
+        res = identify_law(model, located_logs(model, truth, 1), law="stribeck")
+    assert not any(res.identified.values())
+    assert all(v is None for v in res.values.values())
+    assert all(v is None for v in res.intervals.values())
 
 
 @pytest.mark.slow

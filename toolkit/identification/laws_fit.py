@@ -7,8 +7,9 @@ The method
 The replays are those of :mod:`toolkit.identification.search` (the axis file's closed
 loop, the logged rate command as input, the same start and weights), run by the
 reference simulator with the law (:func:`toolkit.simulation.simulator.simulate`, which
-runs these laws with :mod:`toolkit.simulation.kernel_laws`). The parameters fitted, all
-in the wheel coordinate and in total over the wheels:
+runs LuGre with :mod:`toolkit.simulation.kernel_laws` and the Stribeck law with its
+events located, :mod:`toolkit.simulation.kernel_stribeck`, at :data:`REPLAY_STEP`). The
+parameters fitted, all in the wheel coordinate and in total over the wheels:
 
 - Stribeck: ``Ts``, ``Tc`` (N m), the Stribeck speed ``vs`` (rad/s of the wheels) and
   the viscous coefficient ``sigma2`` (N m s/rad); the exponent ``delta`` is kept at 2
@@ -45,12 +46,23 @@ the positive parameters (in the viscous torque's scale for ``sigma2``, cut at 0)
 
 Convergence: the fitted law is replayed at half the step too; where the replays move by
 more than one noise level (rms of the weighted residuals' change), no parameter is
-given a number and the note says why. The Stribeck law's replays converge slowly (its
-curve is read at the start of each step, an explicit step on the negative damping of
-the curve): on the 45-m axis of the tests, logs made at 0.125 ms with ``vs = 2e-4``
-rad/s are missed by the replays of the true law at 1, 0.5 and 0.25 ms by mean squared
-residuals of 531, 877 and 157 noise variances (a rate-step log) and 6.9, 3.8 and 1.4
-(a slow track); LuGre's, whose bristle step is implicit, by 1.01 at every step.
+given a number and the note says why. The Stribeck law's replays at the step
+boundaries converge slowly (its curve is read at the start of each step, an explicit
+step on the negative damping of the curve): on the 45-m axis of the tests, logs made
+at 0.125 ms with ``vs = 2e-4`` rad/s (events located) are missed by the replays of the
+true law at 1, 0.5 and 0.25 ms by mean squared torque residuals of 1333, 1605 and 948
+noise variances (a rate-step log); located, by 7.9, 1.07 and 1.03, hence the replays
+at 0.5 ms; LuGre's, whose bristle step is implicit, by 1.01 at every step.
+
+A fit whose replays still miss the logs by more than :data:`MISS_LIMIT` noise levels
+(rms, the worst signal of any log) gives no number either: its search ended in a local
+minimum of the stick-slip cost. On the tests' 45-m logs (rate steps of 0.2 to 1.6
+mdeg/s and a breakaway test, made at 0.125 ms with the events located) the Stribeck
+search, started from the Karnopp fit (``Ts`` 25 % above the truth), ends at ``Ts`` +21
+%, ``Tc`` -20 %, ``vs`` -29 % and a misfit of 42 noise levels, where the true law's
+replays miss the same logs by 1.04; a change of 15 % in ``vs`` or 5 % in ``Tc`` about
+the truth multiplies the cost by 100 to 400 on the first 4 s, too narrow a basin for
+the search's grid.
 
 A parameter is *not excited*, and given no number, when moving it by its whole value
 (by ``Tc`` of viscous torque at the top speed for ``sigma2``) moves the weighted
@@ -277,7 +289,8 @@ class _Replayer:
                 rep = self.reps[r]
                 cmd = np.repeat(rep.log.rate_command[:ns[r]], rep.every)
                 res = simulate(self.model.plant, laws[i], cmd.size * rep.dt, dt=rep.dt,
-                               inputs={"rate": cmd}, x0=rep.x_rest + laws[i].Tc * rep.x_per_tc)
+                               inputs={"rate": cmd}, x0=rep.x_rest + laws[i].Tc * rep.x_per_tc,
+                               events=REPLAY_EVENTS.get(self.kind))
                 out[j] = res
 
         if jobs:
@@ -294,6 +307,23 @@ class _Replayer:
             self.cache[keys[i]] = (np.concatenate(per), kept)
         return [self.cache[k] for k in keys]
 
+
+#: the replays' simulation step of a law, s (None: the log's interval, at most
+#: :data:`toolkit.identification.search.MAX_SIM_STEP`). The Stribeck law's replays
+#: locate their events (second order in the step) at 0.5 ms: on the 45-m axis of the
+#: tests its replays at 1 ms move by 2.6 torque-noise levels (rms) against a 0.0625 ms
+#: run, at 0.5 ms by 0.20 (rate steps) and 0.35 (a breakaway test)
+REPLAY_STEP = {"stribeck": 5e-4}
+#: the replays' ``events`` option of :func:`toolkit.simulation.simulator.simulate`, per
+#: law (None: the simulator's default for the law)
+REPLAY_EVENTS = {"stribeck": True}
+
+#: the largest rms misfit of the fitted law's replays, in noise levels, above which a
+#: law's fit gives no numbers: its search ended in a local minimum of the stick-slip
+#: cost (the Stribeck law's, measured on the tests' 45-m logs at 42 noise levels with
+#: the truth's replays at 1.04), where a value and an interval would not describe the
+#: axis
+MISS_LIMIT = {"stribeck": 3.0}
 
 #: central-difference step of the Jacobian, in ln of the positive parameters (of ``Tc``
 #: at the top wheel speed for ``sigma2``): wide enough that the secant spans many of the
@@ -546,7 +576,7 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
                                bootstrap=20, workers=workers)
     names = LAW_PARAMETERS[law]
     p0 = _start(model, law, karnopp, initial)
-    reps = replays(model, logs, start=start)
+    reps = replays(model, logs, start=start, dt=REPLAY_STEP.get(law))
     vmax = max(float(np.max(np.abs(np.asarray(res.velocity))))
                for res in _karnopp_runs(model, reps, karnopp))
     vref = max(vmax, 10.0 * p0["vc"])
@@ -591,6 +621,9 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
         errors[k] = {"jacobian": float(se_j[m]), "bootstrap": float(se_b[m]), "tau": tau}
     corr = _correlation(cov, sel, names)
     residuals, traces = _traces(rp, x, reps)
+    missed = max(v["rms"] / v["noise"] for res in residuals for v in res.values())
+    if law in MISS_LIMIT and missed > MISS_LIMIT[law]:
+        return _unconverged(model, logs, law, rp, x, reps, missed, start, why="missed")
     for lg, res in zip(logs, residuals, strict=True):
         worst = max(v["rms"] / v["noise"] for v in res.values())
         if worst > 3.0:
@@ -619,12 +652,20 @@ def _traces(rp, x, reps):
     return residuals, traces
 
 
-def _unconverged(model, logs, kind, rp, x, reps, moved, start) -> LawIdentification:
-    """The result of a fit whose replays do not converge in the step: no values."""
+def _unconverged(model, logs, kind, rp, x, reps, moved, start,
+                 why="step") -> LawIdentification:
+    """The result of a fit whose replays do not converge in the step (``why="step"``)
+    or whose search ended where its replays miss the logs (``"missed"``): no values."""
     names = LAW_PARAMETERS[kind]
-    note = (f"no parameter identified: the replays of the {kind} law at "
-            f"{reps[0].dt * 1e3:.4g} ms move by {moved:.3g} noise levels (rms) when the "
-            f"step is halved, so a fit would describe the simulation step, not the axis")
+    if why == "step":
+        note = (f"no parameter identified: the replays of the {kind} law at "
+                f"{reps[0].dt * 1e3:.4g} ms move by {moved:.3g} noise levels (rms) when the "
+                f"step is halved, so a fit would describe the simulation step, not the axis")
+    else:
+        note = (f"no parameter identified: the search for the {kind} law ended where its "
+                f"replays miss the logs by {moved:.3g} noise levels (rms), a local minimum "
+                f"of the stick-slip cost, so its values and intervals would not describe "
+                f"the axis")
     warnings.warn(note, IdentificationWarning, stacklevel=3)
     residuals, traces = _traces(rp, x, reps)
     none = dict.fromkeys(names)
