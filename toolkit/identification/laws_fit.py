@@ -621,14 +621,9 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
         errors[k] = {"jacobian": float(se_j[m]), "bootstrap": float(se_b[m]), "tau": tau}
     corr = _correlation(cov, sel, names)
     residuals, traces = _traces(rp, x, reps)
-    missed = max(v["rms"] / v["noise"] for res in residuals for v in res.values())
+    missed = _misfit_notes(logs, residuals, notes)
     if law in MISS_LIMIT and missed > MISS_LIMIT[law]:
         return _unconverged(model, logs, law, rp, x, reps, missed, start, why="missed")
-    for lg, res in zip(logs, residuals, strict=True):
-        worst = max(v["rms"] / v["noise"] for v in res.values())
-        if worst > 3.0:
-            notes.append(f"{lg.name}: the identified law misses the log by {worst:.3g} noise "
-                         f"levels (rms); check the axis file's servo and the log's start")
     for n in notes:
         warnings.warn(n, IdentificationWarning, stacklevel=2)
     levels = _levels(model, params, identified, sel, names, cov, boot, se_j, se_b)
@@ -639,6 +634,19 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
                              traces=traces, runs=rp.runs, dt=reps[0].dt, start=start,
                              mu=levels["mu"][0] if levels else None,
                              a=levels["a"][0] if levels else None)
+
+
+def _misfit_notes(logs, residuals, notes) -> float:
+    """Append a note for each log the fitted law misses by more than 3 noise levels;
+    return the worst misfit (rms, in noise levels)."""
+    worst_all = 0.0
+    for lg, res in zip(logs, residuals, strict=True):
+        worst = max(v["rms"] / v["noise"] for v in res.values())
+        worst_all = max(worst_all, worst)
+        if worst > 3.0:
+            notes.append(f"{lg.name}: the identified law misses the log by {worst:.3g} noise "
+                         f"levels (rms); check the axis file's servo and the log's start")
+    return worst_all
 
 
 def _traces(rp, x, reps):
