@@ -60,9 +60,9 @@ minimum of the stick-slip cost. On the tests' 45-m logs (rate steps of 0.2 to 1.
 mdeg/s and a breakaway test, made at 0.125 ms with the events located) the Stribeck
 search, started from the Karnopp fit (``Ts`` 25 % above the truth), ends at ``Ts`` +21
 %, ``Tc`` -20 %, ``vs`` -29 % and a misfit of 42 noise levels, where the true law's
-replays miss the same logs by 1.04; a change of 15 % in ``vs`` or 5 % in ``Tc`` about
-the truth multiplies the cost by 100 to 400 on the first 4 s, too narrow a basin for
-the search's grid.
+replays miss the same logs by 1.04; a change of 15 to 20 % in ``vs`` or 5 % in ``Tc``
+about the truth multiplies the cost by 280 to 450 on the first 4 s, too narrow a basin
+for the search's grid.
 
 A parameter is *not excited*, and given no number, when moving it by its whole value
 (by ``Tc`` of viscous torque at the top speed for ``sigma2``) moves the weighted
