@@ -5,7 +5,11 @@ step with 0.05 arcsec of encoder noise and 5 N m of torque noise), the whole fit
 the Jacobian, the likelihood-ratio bounds and the bootstrap.
 
 Target (an absolute bound, the one of the identification's specification, on these
-shared 2-core machines): under 30 s. The accuracy figures are recorded beside it.
+shared 2-core machines): under 30 s. The accuracy figures are recorded beside it, and,
+as a yardstick of the machine's load measured in the same run, the time of one replay
+of the whole log at the fit's half step (one simulation of 120000 steps on one thread)
+and the identification's time in such replays (``identify_in_replays``: about the
+simulations' work over the two threads, whatever the load).
 
 Recorded beside it, without a target: the LuGre law's identification
 (:func:`toolkit.identification.laws_fit.identify_law`) from a 60 s log at 1 kHz of rate
@@ -24,7 +28,9 @@ import numpy as np
 #: an absolute bound, s (not a ratio): the identification of a 60 s log at 1 kHz
 TARGETS = {"identify_60s_log_s": ("<", 30.0)}
 
-#: the axis (as tests/identification/log_helpers.py) and the friction of the log
+#: the axis (as tests/identification/log_helpers.py: its own drive chain and servo
+#: corners, with which a 0.05 mdeg/s track sticks and slips throughout) and the friction
+#: of the log
 AXIS = """name = "45-m azimuth"
 base = "gbt"
 [parameters]
@@ -32,6 +38,10 @@ moving_mass = "1.2e6 kg"
 track_radius = "12.5 m"
 gear_stiffness = "5e4 kN m/rad"
 rate_bandwidth = "1.2 Hz"
+truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
+mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
 """
 MU, A = 0.0019, 1.4
 
@@ -80,6 +90,24 @@ def _lugre_log(model, seed: int):
                              "pinion_torque [N m]": tq}, name="steps-60s.csv"), law
 
 
+def _replay_seconds(model, log) -> float:
+    """The time of one replay of ``log`` at the fit's half step (0.5 ms), s: the median
+    of three, measured beside the identification as the load's yardstick."""
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.simulation.batch import simulate_batch
+
+    law = Karnopp.from_rolling(MU, model.value("wheel_radius"), model.normal_force, a=A,
+                               vc=model.friction.vc)
+    cmd = np.repeat(log.rate_command, 2)
+    times = []
+    for _ in range(3):
+        t0 = time.perf_counter()
+        simulate_batch(model.plant, [{"friction": law, "inputs": {"rate": cmd}}],
+                       cmd.size * 0.5e-3, dt=0.5e-3, workers=1)
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times))
+
+
 def run() -> dict:
     from toolkit.errors import IdentificationWarning
     from toolkit.identification.fit import identify
@@ -93,17 +121,21 @@ def run() -> dict:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", IdentificationWarning)
         identify(model, [_log(model, 3.0, seed=8)], step_check=False, bootstrap=20)  # warm
+        replay = _replay_seconds(model, log)
         t0 = time.perf_counter()
         res = identify(model, [log])
     elapsed = time.perf_counter() - t0
     out = {"identify_60s_log_s": round(elapsed, 3), "samples": int(log.t.size),
-           "simulations": res.runs,
-           "mu_error_percent": round(100 * (res.values["mu"] / MU - 1), 4),
-           "a_error_percent": round(100 * (res.values["a"] / A - 1), 4),
-           "mu_in_interval": bool(res.intervals["mu"][0] <= MU <= res.intervals["mu"][1]),
-           "a_in_interval": bool(res.intervals["a"][0] <= A <= res.intervals["a"][1])}
-    print(f"identify, 60 s log at 1 kHz: {elapsed:.2f} s, {res.runs} simulations; "
-          f"mu off by {out['mu_error_percent']} %, a by {out['a_error_percent']} %")
+           "simulations": res.runs, "replay_60s_half_step_s": round(replay, 4),
+           "identify_in_replays": round(elapsed / replay, 1)}
+    for k, truth in (("mu", MU), ("a", A)):
+        v, iv = res.values[k], res.intervals[k]
+        out[f"{k}_error_percent"] = None if v is None else round(100 * (v / truth - 1), 4)
+        out[f"{k}_in_interval"] = None if iv is None else bool(iv[0] <= truth <= iv[1])
+    print(f"identify, 60 s log at 1 kHz: {elapsed:.2f} s ({out['identify_in_replays']} "
+          f"replays of the whole log at the half step, {replay:.3f} s each), {res.runs} "
+          f"simulations; mu off by {out['mu_error_percent']} %, a by "
+          f"{out['a_error_percent']} %")
     from toolkit.identification.laws_fit import identify_law
 
     lugre_log, truth = _lugre_log(model, seed=9)

@@ -329,7 +329,7 @@ def _basins(ev, theta, free, half):
 
 def _search(ev, theta0, free, horizon, longest):
     """Grid on the first horizon (doubled until the grid's costs differ), then compass
-    searches (to 2e-5 in ln) on doubling horizons."""
+    searches on doubling horizons (to 1e-4 in ln, the whole logs' to 2e-5)."""
     h = min(horizon, longest)
     theta, spread = grid_start(ev, theta0, free, h)
     while spread < 1e-3 and h < longest:  # no breakaway yet: a longer first horizon
@@ -338,9 +338,11 @@ def _search(ev, theta0, free, horizon, longest):
     first = h
     while True:
         full = h >= longest
+        # a horizon short of the whole logs only starts the next one's search (whose
+        # step starts at 1e-3 again): it is searched to 1e-4
         theta, _ = compass(ev, theta, free, None if full else h,
                            step=0.004 if h <= first else 0.001,
-                           smallest=2e-5)
+                           smallest=2e-5 if full else 1e-4)
         if full:
             return theta
         h *= 2.0
@@ -472,7 +474,7 @@ def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
     longest = max(lg.duration for lg in logs)
     theta = _search(ev, theta0, free, horizon, longest)
     theta_step = theta
-    if step_check:
+    if step_check and not basins:  # with basins, their compass searches descend at half
         theta, _ = compass(ev, theta, free, None, step=5e-4, half=True)
     spacing = np.zeros(2)
     if basins:
