@@ -137,6 +137,7 @@ def _results(bare_design):
     )
     from toolkit.friction.laws import Stribeck
     from toolkit.identification.laws_fit import LawIdentification
+    from toolkit.identification.servo_fit import ServoIdentification
     from toolkit.models.telescope import from_toml
     from toolkit.simulation.simulate_laws import simulate_law
     from toolkit.studies.mechanism import MechanismStudy
@@ -227,6 +228,15 @@ def _results(bare_design):
             ranges=(("mu", 0.0012, 0.0018), ("a", 1.2, 1.6)), cases=(corner,), worst=corner,
             scanned=9, scan_worst=2.1e-3 * MDEG, scan_worst_label=corner.label,
             quench_monotone=True),
+        "ServoIdentification": ServoIdentification(
+            model=axis, logs=(), parameters=("position_bandwidth", "rate_integral"),
+            values={"position_bandwidth": 0.22, "rate_integral": None},
+            intervals={"position_bandwidth": (0.219, 0.221), "rate_integral": None},
+            errors={"position_bandwidth": {"jacobian": 1e-3, "bootstrap": 2e-3, "step": 0.0},
+                    "rate_integral": None},
+            correlation={("position_bandwidth", "Tc"): 0.01},
+            identified={"position_bandwidth": True, "rate_integral": False}, Tc=1.0e4,
+            Ts=1.4e4, runs=31, dt=5e-4),
         "LawIdentification": LawIdentification(
             model=axis, logs=(), kind="stribeck", law=Stribeck(2e4, 3e4, 1e-3),
             values={"Ts": 3e4, "Tc": 2e4, "vs": 1e-3, "sigma2": None},

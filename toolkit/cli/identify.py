@@ -1,5 +1,6 @@
-"""``dither identify``: the friction of an axis identified from its own logs (CSV or
-Parquet), written as an axis file whose identified parameters are marked measured.
+"""``dither identify``: the friction of an axis (and with ``--fit`` its servo's gains or
+bandwidths) identified from its own logs (CSV or Parquet), written as an axis file
+whose identified parameters are marked measured.
 
 The identification (scipy, the simulator) is imported when the command runs.
 """
@@ -39,9 +40,16 @@ def cmd_identify(args) -> int:
     from toolkit.identification.fit import identify
     from toolkit.identification.laws_fit import identify_law
     from toolkit.identification.logs import read_log
+    from toolkit.identification.servo_fit import identify_servo, parse_servo_names
     from toolkit.identification.writer import write_identified
 
     loading.check_axis_out(args, command="identify", what="the identified axis")
+    names = None
+    if getattr(args, "fit", None) is not None:
+        try:
+            names = parse_servo_names(args.fit)
+        except ParameterError as exc:
+            raise UsageError(f"dither identify: error: --fit: {one_line(exc)}") from None
     logs = []
     for path in args.log:
         try:
@@ -55,14 +63,20 @@ def cmd_identify(args) -> int:
         sys.stdout.flush()
     with warnings.catch_warnings():  # said in the notes of the output
         warnings.simplefilter("ignore", IdentificationWarning)
+        servo = None
+        if names:  # the servo first (from the file's friction), then the friction on it
+            servo = identify_servo(model, logs, parameters=names, start=args.start,
+                                   step_check=not args.no_step_check)
+            model = servo.fitted_model()
         result = identify(model, logs, start=args.start, step_check=not args.no_step_check)
         law = getattr(args, "law", "karnopp")
         other = None if law == "karnopp" else identify_law(model, logs, law=law,
                                                            start=args.start, karnopp=result)
-    names = " ".join(f"--log {Path(p).name}" for p in args.log)
-    extra = "" if other is None else f" --law {law}"
+    made = " ".join(f"--log {Path(p).name}" for p in args.log)
+    extra = ("" if other is None else f" --law {law}") + (
+        "" if servo is None else f" --fit {','.join(servo.parameters)}")
     write_identified(result, out=args.out, base=args.config,
-                     command=f"dither identify {names}{extra}", law=other)
+                     command=f"dither identify {made}{extra}", law=other, servo=servo)
     if args.plot is not None:
         import matplotlib  # lazy: matplotlib only with --plot
 
@@ -78,15 +92,25 @@ def cmd_identify(args) -> int:
                            "notes": list(other.notes),
                            "correlation": {f"{p}-{q}": c for (p, q), c
                                            in other.correlation.items()}}
+        if servo is not None:
+            data["servo"] = {"values": servo.values, "intervals": servo.intervals,
+                             "errors": servo.errors, "identified": servo.identified,
+                             "notes": list(servo.notes), "Tc": servo.Tc,
+                             "correlation": {f"{p}-{q}": c for (p, q), c
+                                             in servo.correlation.items()}}
         emit_json(data, {"values": "1", "intervals": "1",
                                         "errors": "1 (relative, of the value)",
                                         "Ts": "N m", "Tc": "N m", "residuals": "SI",
                                         "law": "SI (wheel coordinate: N m, rad/s, "
-                                               "N m/rad, N m s/rad)"})
+                                               "N m/rad, N m s/rad)",
+                                        "servo": "Hz (values, intervals); errors 1 "
+                                                 "(relative); Tc N m"})
         return 0
     for line in result.lines():
         print(line)
     for line in ([] if other is None else other.lines()):
+        print(line)
+    for line in ([] if servo is None else servo.lines()):
         print(line)
     print(f"wrote {args.out}")
     if args.plot is not None:

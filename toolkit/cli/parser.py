@@ -365,6 +365,11 @@ def add_identify(sub) -> None:
     p.add_argument("--law", choices=("karnopp", "stribeck", "lugre"), default="karnopp",
                    help="also fit the Stribeck or LuGre law's parameters from the Karnopp "
                    "fit (reported, and recorded in the written file's comments)")
+    p.add_argument("--fit", metavar="NAMES",
+                   help="also fit these servo parameters of the --config file, comma-"
+                   "separated (rate_bandwidth, rate_integral, position_bandwidth, "
+                   "position_integral), by replaying the logs, then the friction on the "
+                   "fitted servo; written measured with their intervals")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
     p.set_defaults(func=cmd_identify)
 

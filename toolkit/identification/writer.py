@@ -1,5 +1,6 @@
-"""An identification as an axis file: the identified ``mu`` and ``a`` on the axis file
-the logs were replayed on, each with ``provenance = "measured"``, the logs' names and
+"""An identification as an axis file: the identified ``mu`` and ``a`` (and any servo
+parameters identified) on the axis file the logs were replayed on, each with
+``provenance = "measured"``, the logs' names and
 SHA-256 hashes and the fit's 95 % interval in its ``source``; a parameter not
 identified is left to the base, with a comment saying why.
 """
@@ -38,9 +39,29 @@ def _logs_text(result) -> str:
     return ", ".join(f"{lg.name} (sha256 {lg.sha256})" for lg in result.logs)
 
 
+def _servo_lines(servo, logs: str) -> list[str]:
+    """The ``[parameters]`` lines of a servo identification's parameters."""
+    lines = []
+    for key in servo.parameters:
+        if not servo.identified[key]:
+            lines.append(f"# {key}: not identified, kept from the base "
+                         f"({servo.model.value(key):.6g} Hz); " + "; ".join(
+                             n for n in servo.notes if n.startswith(key)))
+            continue
+        lo, hi = servo.intervals[key]
+        e = servo.errors[key]
+        source = (f"identified from logs {logs} by replaying them with the servo fitted; "
+                  f"95 % interval {lo:.6g} Hz to {hi:.6g} Hz; standard error "
+                  f"{100 * e['jacobian']:.3g} % (Jacobian), {100 * e['bootstrap']:.3g} % "
+                  f"(bootstrap over log segments)")
+        lines.append(f"{key} = {{ value = \"{float(servo.values[key])!r} Hz\", "
+                     f"provenance = \"measured\", source = {_toml_str(source)} }}")
+    return lines
+
+
 @keywords
 def write_identified(result, *, out, base=None, name: str | None = None,
-                     command: str = "", law=None) -> Path:
+                     command: str = "", law=None, servo=None) -> Path:
     """Write the identified friction as an axis file on ``base``.
 
     Parameters
@@ -61,6 +82,10 @@ def write_identified(result, *, out, base=None, name: str | None = None,
         A Stribeck or LuGre fit of the same logs, recorded in the file's comments; where
         it identifies ``Tc`` and ``Ts``, the file's ``mu`` and ``a`` (the levels of an
         axis file's Karnopp law) are its, with its intervals, instead of ``result``'s.
+    servo : toolkit.identification.servo_fit.ServoIdentification, optional
+        A servo fit of the same logs: its identified parameters are written (in Hz,
+        provenance "measured", with their intervals), and its lines recorded in the
+        file's comments.
 
     Returns
     -------
@@ -82,6 +107,8 @@ def write_identified(result, *, out, base=None, name: str | None = None,
     lines += [f"# {ln}" for ln in result.lines()]
     if law is not None:
         lines += [f"# {ln}" for ln in law.lines()]
+    if servo is not None:
+        lines += [f"# {ln}" for ln in servo.lines()]
     description = (f"friction identified from {', '.join(lg.name for lg in result.logs)} "
                    f"(start: {result.start}; simulation step {result.dt * 1e3:.4g} ms)")
     lines += ["", f"name = {_toml_str(name)}", f"base = {_toml_str(base_text)}",
@@ -110,5 +137,7 @@ def write_identified(result, *, out, base=None, name: str | None = None,
             source += f"; correlation of mu and a {result.correlation:+.3f}"
         lines.append(f"{key} = {{ value = {float(result.values[key])!r}, "
                      f"provenance = \"measured\", source = {_toml_str(source)} }}")
+    if servo is not None:
+        lines += _servo_lines(servo, logs)
     atomic_write(out, "\n".join(lines) + "\n")
     return out
