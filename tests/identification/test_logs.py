@@ -133,6 +133,9 @@ def test_a_clock_that_goes_back_is_refused(tmp_path):
     rows[30], rows[31] = rows[31], rows[30]
     text = _refusal(tmp_path, rows=rows)
     assert "'t [s]'" in text and "row 32 (line 33)" in text and "must increase" in text
+    # the times as a person reads them (rows 31 and 32 of a 1 ms clock swapped), no numpy repr
+    assert "time 0.03 s is not after the previous row's 0.031 s" in text
+    assert "np." not in text
 
 
 def test_a_non_number_is_refused(tmp_path):

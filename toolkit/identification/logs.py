@@ -366,8 +366,8 @@ def _clock(name: str, header: str, t: np.ndarray, line0: int | None) -> float:
     if bad.size:
         i = int(bad[0]) + 1
         raise ParameterError(
-            header, f"{_where(name, header, i + 1, line0)}: time {t[i]!r} s is not after the "
-                    f"previous row's {t[i - 1]!r} s; the clock must increase")
+            header, f"{_where(name, header, i + 1, line0)}: time {float(t[i])!r} s is not "
+                    f"after the previous row's {float(t[i - 1])!r} s; the clock must increase")
     step = float(np.median(d))
     gap = np.flatnonzero(d > MAX_GAP * step)
     if gap.size:

@@ -109,7 +109,8 @@ def write_identified(result, *, out, base=None, name: str | None = None,
         lines += [f"# {ln}" for ln in law.lines()]
     if servo is not None:
         lines += [f"# {ln}" for ln in servo.lines()]
-    description = (f"friction identified from {', '.join(lg.name for lg in result.logs)} "
+    what = "friction" if servo is None else f"friction and {', '.join(servo.parameters)}"
+    description = (f"{what} identified from {', '.join(lg.name for lg in result.logs)} "
                    f"(start: {result.start}; simulation step {result.dt * 1e3:.4g} ms)")
     lines += ["", f"name = {_toml_str(name)}", f"base = {_toml_str(base_text)}",
               f"description = {_toml_str(description)}", "", "[parameters]"]
