@@ -11,7 +11,9 @@ of the whole log at the fit's half step (one simulation of 120000 steps on one t
 and the identification's time in such replays (``identify_in_replays``: about the
 simulations' work over the two threads, whatever the load).
 
-Recorded beside it, without a target: the LuGre law's identification
+Recorded beside it, without a target: the servo fit
+(:func:`toolkit.identification.servo_fit.identify_servo`) of the position loop's
+bandwidth from a 20 s log at 1 kHz of rate steps, and the LuGre law's identification
 (:func:`toolkit.identification.laws_fit.identify_law`) from a 60 s log at 1 kHz of rate
 steps (0.2 to 1.6 mdeg/s, 15 s each) made with a LuGre law, its Karnopp start included.
 """
@@ -152,4 +154,40 @@ def run() -> dict:
                                              round(100 * (v / getattr(truth, key) - 1), 4))
     print(f"identify the LuGre law, 60 s log at 1 kHz: {lugre_s:.2f} s, {lres.runs} "
           f"simulations")
+    out.update(_servo(model))
     return out
+
+
+def _servo(model) -> dict:
+    """The servo fit of a 20 s log at 1 kHz of rate steps (0.4 to 1.4 mdeg/s, sliding)
+    made on the axis with a position loop of 0.22 Hz (the file's 0.18 Hz)."""
+    from toolkit.core.units import ARCSEC, MDEG
+    from toolkit.friction.karnopp import Karnopp
+    from toolkit.identification.logs import log_from_columns
+    from toolkit.identification.servo_fit import identify_servo
+    from toolkit.simulation.simulator import simulate
+
+    truth = model.with_values(position_bandwidth=0.22)
+    law = Karnopp.from_rolling(MU, model.value("wheel_radius"), model.normal_force, a=A,
+                               vc=model.friction.vc)
+    pm = truth.plant_matrices
+    x0 = np.linalg.solve(pm.A, -pm.B @ np.array([-law.Tc, 0.4 * MDEG, 0.0]))
+    t = np.arange(80001) * 0.25e-3
+    cmd = MDEG * np.select([t < 5, t < 10, t < 15], [0.4, 1.0, 0.6], 1.4)
+    res = simulate(truth.plant, law, 20.0, dt=0.25e-3, inputs={"rate": cmd}, x0=x0)
+    rng = np.random.default_rng(10)
+    ts = np.asarray(res.t)[::4]
+    enc = np.asarray(res["encoder_error"])[::4] + 0.05 * ARCSEC * rng.standard_normal(ts.size)
+    tq = np.asarray(res["pinion_torque"])[::4] + 5.0 * rng.standard_normal(ts.size)
+    log = log_from_columns({"t [s]": ts, "rate_command [mdeg/s]": cmd[:-1][::4] / MDEG,
+                            "encoder_error [arcsec]": enc / ARCSEC,
+                            "pinion_torque [N m]": tq}, name="steps-20s.csv")
+    t0 = time.perf_counter()
+    fit = identify_servo(model, [log], parameters=["position_bandwidth"], start="steady")
+    elapsed = time.perf_counter() - t0
+    v, (lo, hi) = fit.values["position_bandwidth"], fit.intervals["position_bandwidth"]
+    print(f"identify the servo's position_bandwidth, 20 s log at 1 kHz: {elapsed:.2f} s, "
+          f"{fit.runs} simulations; off by {100 * (v / 0.22 - 1):.3g} %")
+    return {"identify_servo_20s_log_s": round(elapsed, 3), "servo_simulations": fit.runs,
+            "position_bandwidth_error_percent": round(100 * (v / 0.22 - 1), 4),
+            "position_bandwidth_in_interval": bool(lo <= 0.22 <= hi)}

@@ -139,6 +139,7 @@ def test_the_command_writes_the_servo_measured_and_the_file_loads(tmp_path, caps
                  "--json"])
     assert code == 0
     data = json.loads(capsys.readouterr().out)
+    assert data["units"]["servo"].startswith("Hz")
     lo, hi = data["servo"]["intervals"]["position_bandwidth"]
     assert lo <= 0.22 <= hi
     loaded = from_toml(out)
