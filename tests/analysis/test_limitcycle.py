@@ -455,17 +455,30 @@ def test_early_shooting_finds_the_cycle_the_iteration_reaches(tmp_path, monkeypa
     from toolkit.analysis import exact as exact_method
     from toolkit.analysis import hybrid as _hybrid
 
-    events = []
+    # the events of the plain iteration (the shootings' own, whose chord steps trade
+    # transition matrices for events of the map, are not what an early shot saves)
+    events, shooting = [], []
     advance = _hybrid.HybridLoop.advance
     monkeypatch.setattr(_hybrid.HybridLoop, "advance",
-                        lambda self, *a, **k: events.append(1) or advance(self, *a, **k))
+                        lambda self, *a, **k: (None if shooting else events.append(1))
+                        or advance(self, *a, **k))
+    newton = exact_method.ExactSearch.newton
+
+    def counted_newton(self, *a, **k):
+        shooting.append(1)
+        try:
+            return newton(self, *a, **k)
+        finally:
+            shooting.pop()
+
+    monkeypatch.setattr(exact_method.ExactSearch, "newton", counted_newton)
     cases = _cases_for_early_shooting(tmp_path)
     early = [predict_limit_cycle(P, law, inputs=u, samples=None) for _, P, law, u in cases]
     n_early = len(events)
     monkeypatch.setattr(exact_method, "_EARLY_SHOT", 0.0)
     strict = [predict_limit_cycle(P, law, inputs=u, samples=None) for _, P, law, u in cases]
     n_strict = len(events) - n_early
-    assert n_early < 0.9 * n_strict  # the early shots save events (and so time)
+    assert n_early < 0.9 * n_strict  # the early shots save the iteration's events
     motions = set()
     for (name, *_), a, b in zip(cases, early, strict, strict=True):
         assert (a.motion, a.exists, a.events_per_period) == \

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg import lu_factor, lu_solve
 
 from toolkit.analysis.curve import RTOL as CURVE_RTOL
 from toolkit.analysis.curve import CurveLoop, curve_sliding
@@ -45,6 +46,12 @@ _KMAX = 12  # longest cycle searched, in zero-velocity events per period
 _EARLY_SHOT = 1e-3
 _EARLY_ITERATIONS = 6  #: Newton steps an early shooting may take (quadratic near a cycle)
 _EARLY_TRIES = 2  #: early shootings per analysis, at most
+#: Newton's method keeps its Jacobian for the next step while each step shrinks the
+#: residual at least this many times (the map's own convergence near a cycle is far
+#: faster: 1e-3 -> 4e-5 -> 2e-8 -> 1e-12 of the state scale on the GBT-like axis)
+_CHORD_RATE = 0.25
+#: chord steps (the map without its Jacobian) at most after one evaluation of it
+_CHORD_STEPS = 12
 #: default number of samples of an exact orbit (predict_limit_cycle's ``samples``)
 ORBIT_SAMPLES = 40000
 
@@ -315,34 +322,76 @@ class ExactSearch:
         of modulus >= 1 (a cycle that could not attract). Returns ``(z, J, residual)``,
         ``J`` None and the residual infinite when it failed.
 
+        After each Newton step the same Jacobian serves further steps (chord steps: the
+        map alone, its events and no transition matrix, which cost O(n^3) per phase)
+        while each shrinks the residual at least ``1 / _CHORD_RATE`` times; where one
+        does not, the Jacobian is evaluated afresh there. Once the residual is within
+        the tolerance the chord steps go on while they still halve it (down to its
+        rounding floor), and the Jacobian is evaluated at the best state: ``J`` is the
+        Jacobian at the ``z`` returned, as in Newton's method.
+
         Parameters
         ----------
         z : ndarray
             The starting state on the section, in the reduced coordinates of the
             search.
         iterations : int
-            The most Newton steps.
+            The most Newton steps (evaluations of the Jacobian), besides the one at
+            the fixed point found.
         stable_only : bool
             Give up at once when the start's Jacobian has a multiplier of
             modulus >= 1.
         """
-        m = self.m
+        tol = 1e-11 * self.scale
         J, err = None, math.inf
-        for _it in range(iterations):
+        evaluations, converged = 0, False
+        while evaluations < iterations or converged:
             gz, J = self.gmap(z, with_jacobian=True)
             if gz is None or J is None or not np.all(np.isfinite(J)):
                 return z, None, math.inf
-            if stable_only and _it == 0 and np.abs(eigenvalues(J)).max() >= 1.0:
+            if stable_only and evaluations == 0 and np.abs(eigenvalues(J)).max() >= 1.0:
                 return z, None, math.inf
+            evaluations += 1
             F = gz - z
-            err = np.linalg.norm(F)
-            if err <= 1e-11 * self.scale:
+            err = float(np.linalg.norm(F))
+            if err <= tol or converged:
                 break
             try:
-                z = z - np.linalg.solve(J - np.eye(m), F)
-            except np.linalg.LinAlgError:
+                lu = lu_factor(J - np.eye(self.m), check_finite=False)
+            except (np.linalg.LinAlgError, ValueError):
+                return z, None, math.inf
+            if not np.all(np.isfinite(lu[0])) or np.any(np.diag(lu[0]) == 0.0):
+                return z, None, math.inf
+            z, converged, ok = self._chord(z - lu_solve(lu, F), lu, err, tol)
+            if not ok:
                 return z, None, math.inf
         return z, J, err
+
+    def _chord(self, z, lu, err, tol):
+        """Chord steps from ``z`` with the factored ``J - I`` of an earlier state whose
+        residual was ``err``: ``(z, converged, ok)``, the state at which to evaluate the
+        Jacobian next (the best one once converged), ``ok`` False when the map left the
+        section at the Newton step's own state."""
+        best, prev = None, None
+        for _ in range(_CHORD_STEPS):
+            gz = self.gmap(z)
+            if gz is None:
+                if best is not None:
+                    return best[0], True, True
+                return (prev, False, True) if prev is not None else (z, False, False)
+            F = gz - z
+            e = float(np.linalg.norm(F))
+            if best is not None and e >= 0.5 * best[1]:
+                break  # at the rounding floor
+            if e <= tol:
+                best = (z, e)
+            elif e > _CHORD_RATE * err:
+                return z, False, True  # too slow: a Newton step from here
+            prev, err = z, e
+            z = z - lu_solve(lu, F)
+        if best is not None:
+            return best[0], True, True
+        return prev if prev is not None else z, False, True
 
     def window_scale(self):
         """The state scale of the last ``2 kmax + 2`` zero-velocity states."""
@@ -606,23 +655,39 @@ def _why(end, v_sl, hyb, start, segs):
 def _sample_orbit(hyb, segs, samples):
     loop = hyb.loop
     total = sum(s.duration for s in segs)
-    ts, Xs, Ts_, stk = [], [], [], []
-    t0 = 0.0
-    for sg in segs:
-        npts = max(32, int(math.ceil(samples * sg.duration / total)) + 1)
-        t, X = hyb.sample(sg, npts)
-        ts.append(t0 + t)
-        Xs.append(X)
-        Ts_.append(hyb.friction_along(sg, X))
-        stk.append(np.full(t.size, sg.kind == "stick"))
-        t0 += sg.duration
-    t, X, T, stuck = (np.concatenate(a) for a in (ts, Xs, Ts_, stk))
-    U_in = np.tile(loop.u_e, (t.size, 1))
-    U_in[:, loop.i_f] = T
-    Y = X @ loop.C.T + U_in @ loop.D.T
+    sizes = [max(32, int(math.ceil(samples * sg.duration / total)) + 1) for sg in segs]
+    # each phase's samples go straight into the orbit's arrays (plant coordinates,
+    # outputs, friction), one phase at a time: no array of every state in the loop's
+    # coordinates is kept beside the plant's
+    N = sum(sizes)
+    t = np.empty(N)
+    T = np.empty(N)
+    stuck = np.empty(N, dtype=bool)
+    Y = np.empty((N, loop.C.shape[0]))
+    states = None
+    a, t0 = 0, 0.0
+    for sg, npts in zip(segs, sizes, strict=True):
+        ts, X = hyb.sample(sg, npts)
+        b = a + ts.size
+        t[a:b] = t0 + ts
+        T[a:b] = hyb.friction_along(sg, X)
+        stuck[a:b] = sg.kind == "stick"
+        U_in = np.tile(loop.u_e, (ts.size, 1))
+        U_in[:, loop.i_f] = T[a:b]
+        Y[a:b] = X @ loop.C.T + U_in @ loop.D.T
+        if states is None:
+            states = np.empty((N, X.shape[1]))
+        if loop.basis is None and loop.scale is not None:
+            np.multiply(X, loop.scale[None, :], out=states[a:b])
+        else:
+            states[a:b] = loop.to_plant(X)
+        a, t0 = b, t0 + sg.duration
+    t, T, stuck, Y, states = t[:a], T[:a], stuck[:a], Y[:a], states[:a]
     Y[stuck, loop.i_v] = 0.0  # held at zero (removes rounding of the constrained flow)
-    # total shift along the invariant directions over the period (ramping outputs)
-    x_end = hyb.sample(segs[-1], 2)[1][-1]
+    # total shift along the invariant directions over the period (ramping outputs); the
+    # end of the period is the last phase's last sample (its end: the samples include
+    # both ends)
+    x_end = X[-1]
     if loop.N0.size:
         shift = loop.N0 @ (loop.N0.T @ (x_end - segs[0].x0))
     else:
@@ -638,7 +703,6 @@ def _sample_orbit(hyb, segs, samples):
             y = y - rate * t
         outputs[nm] = Y[:, j]
         ptp[nm] = _refined_ptp(t, y)
-    states = loop.to_plant(X)
     orbit = Orbit(t=t, states=states, outputs=outputs, friction=T, stuck=stuck)
     stuck_time = sum(s.duration for s in segs if s.kind == "stick")
     return orbit, ptp, drift, total, stuck_time

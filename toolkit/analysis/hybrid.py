@@ -111,12 +111,15 @@ class HybridLoop:
         if self.switching:
             # no stick phase; the section reset is the orthogonal projection onto v = 0
             self.reset = np.eye(n) - np.outer(c, c) / (c @ c)
+            #: ``(u, v)`` with ``reset = I - outer(u, v)`` (a rank-one projection)
+            self.reset_factors = (c / (c @ c), c)
             self.A_stick, self.w_stick = A, g
             self.q, self.q0 = np.zeros(n), 0.0
         else:
             cb = loop.cb
             P = np.eye(n) - np.outer(b, c) / cb
             self.reset = P
+            self.reset_factors = (b / cb, c)
             self.A_stick = P @ A
             self.w_stick = P @ g
             self.q = c @ A / cb  # Td = q x + q0
@@ -296,22 +299,31 @@ class HybridLoop:
         """
         lp = self.loop
         n = lp.n
-        Pr = self.reset
-        J = np.eye(n)
+        u_r, v_r = self.reset_factors
+        J = None
         for i, sg in enumerate(segs):
             Phi, xm, fm = self.transition(sg, modal=modal)
             if sg.kind == "slip":
-                grad, R = sg.sign * lp.c, Pr
+                grad, reset = sg.sign * lp.c, True
             else:
-                grad, R = (-self.q if self.q @ xm + self.q0 > 0 else self.q), np.eye(n)
+                grad, reset = (-self.q if self.q @ xm + self.q0 > 0 else self.q), False
             den = grad @ fm
+            # S @ (Phi @ J) without forming S: the reset R = I - u_r v_r^T (a slip's end)
+            # or I, and S a rank-one update of it: O(n^2) on the product, one matrix
+            # product per phase
+            X = Phi if J is None else Phi @ J
+            gX = grad @ X
             if i + 1 < len(segs):
                 fp = self.field_at_start(segs[i + 1])
-                S = R + np.outer(fp - R @ fm, grad) / den
+                Rfm = fm - u_r * (v_r @ fm) if reset else fm
+                out = X - np.outer(u_r, v_r @ X) if reset else X.copy()
+                out += np.outer((fp - Rfm) / den, gX)
             else:
-                S = R @ (np.eye(n) - np.outer(fm, grad) / den)
-            J = S @ Phi @ J
-        return J
+                out = X - np.outer(fm / den, gX)
+                if reset:
+                    out -= np.outer(u_r, v_r @ out)
+            J = out
+        return np.eye(n) if J is None else J
 
     # --- the phase flows: affine here; a subclass may give the slip another law ------
     def slip_event(self, xa, s):
@@ -416,22 +428,27 @@ def sample_segment(flow, *, x0, duration, npts):
     dt = t[1] - t[0]
     E = expm(flow.M * dt)
     # blk powers of E cost blk (n+1)^3, the block starts npts / blk (n+1)^2: balanced
-    # near blk = sqrt(npts / (n+1)); the samples are one product of (n+1)^2 npts
-    blk = int(min(64, max(1, round(math.sqrt(npts / n1)))))
-    pw = np.empty((blk, n1, n1))
+    # near blk = sqrt(npts / (n+1)), three times that for the starts' matrix-vector
+    # products, which run about three times slower per operation than a matrix product
+    # (memory-bound); the samples are one product of (n+1)^2 npts
+    blk = int(min(64, max(1, round(math.sqrt(3.0 * npts / n1)))))
+    # the transposed powers side by side, (E^k)^T as columns k n1 .. (k+1) n1: the
+    # samples of a block start x_b are the row x_b^T [E^0^T, E^1^T, ...], so that one
+    # product of the starts (rows) with them lays the samples out in time order, row
+    # by row, with no copy
+    pwT = np.empty((n1, blk, n1))
     cur = np.eye(n1)
     for k in range(blk):
-        pw[k] = cur
+        pwT[:, k, :] = cur.T
         cur = E @ cur
     Eblk = cur
     # the state at the start of every block first (one matrix-vector product each),
-    # then all the samples at once as one matrix-matrix product: E^k x_b for k < blk
+    # then all the samples at once as one matrix-matrix product: x_b^T (E^k)^T
     nb = -(-npts // blk)
-    starts = np.empty((n1, nb))
+    starts = np.empty((nb, n1))
     xa = np.append(x0, 1.0)
     for b in range(nb):
-        starts[:, b] = xa
+        starts[b] = xa
         xa = Eblk @ xa
-    out = (pw.reshape(blk * n1, n1) @ starts).reshape(blk, n1, nb)
-    out = out.transpose(2, 0, 1).reshape(nb * blk, n1)[:npts]
-    return t, out[:, :-1]
+    out = (starts @ pwT.reshape(n1, blk * n1)).reshape(nb * blk, n1)
+    return t, out[:npts, :-1]

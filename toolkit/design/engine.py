@@ -366,8 +366,8 @@ class PredictionEngine:
         def peak(ki):
             mu = family.poles(ki) if family.usable else None
             if mu is not None:
-                y = _modal_transient(family, ki, mu, loop.A + ki * np.outer(Bf, Cv), Cw,
-                                     bu, t)
+                y = _modal_transient(family, ki, mu, lambda: loop.A + ki * np.outer(Bf, Cv),
+                                     Cw, bu, t)
                 if y is not None:
                     return y
             Ab, (sc, _) = sla.matrix_balance(loop.A + ki * np.outer(Bf, Cv), permute=False,
@@ -568,19 +568,20 @@ class PredictionEngine:
                 out[name] = full
 
 
-def _modal_transient(family, k, mu, Acl, Cw, bu, t):
+def _modal_transient(family, k, mu, closed, Cw, bu, t):
     """:meth:`PredictionEngine.start_transient`'s peak of one gain from the closed loop's
     roots ``mu`` (:class:`toolkit.linear.rankone.RankOneLoops`), or None when the dense
     problem must decide: a root within 1e-9 of the spectral radius of the imaginary axis
     (its side is rounding), or an unstable one whose share in the outputs is near the
-    1e-9 threshold of the dense test (between 1e-12 and 1e-6)."""
+    1e-9 threshold of the dense test (between 1e-12 and 1e-6). ``closed()`` gives the
+    closed loop's matrix, built only when an unstable root needs its balancing."""
     radius = max(np.abs(mu).max(), 1e-300)
     if np.any(np.abs(mu.real) <= 1e-9 * radius):
         return None
     unstable = np.flatnonzero(mu.real >= 0.0)
     if unstable.size:
         # the dense test's share of each unstable mode, in the balanced coordinates
-        _, (sc, _) = sla.matrix_balance(Acl, permute=False, separate=True)
+        _, (sc, _) = sla.matrix_balance(closed(), permute=False, separate=True)
         Cs = Cw * sc[None, :]
         share = np.abs(Cs @ family.vectors(k, mu, unstable, scale=sc)).max(axis=0) / max(
             np.abs(Cs).max(), 1e-300)

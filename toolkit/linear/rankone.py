@@ -144,12 +144,24 @@ class RankOneLoops:
             delta = mu - lam  # roots from elsewhere: their offsets from the poles
         from toolkit.linear.rankone_kernel import modal_factors  # numba, on first use
 
-        CVt = np.ascontiguousarray((np.asarray(C, dtype=float) @ self.V).T)
-        Wx = self.W @ np.asarray(x, dtype=float)
+        CVt, Wx = self._projections(C, x)
         # the offsets kept from each root's anchor pole give 1 / (mu_j - lam_j) to full
         # relative precision
         return modal_factors(lam, np.ascontiguousarray(delta), self.p, self.q, CVt, Wx,
                              self.partner, self.follower)
+
+    def _projections(self, C, x):
+        """``((C V)^T, V^{-1} x)``, the same for every gain: O(n^2) products kept for
+        the last ``(C, x)`` asked (compared by value)."""
+        C = np.asarray(C, dtype=float)
+        x = np.asarray(x, dtype=float)
+        kept = self.__dict__.get("_kept")
+        if kept is not None and np.array_equal(kept[0], C) and np.array_equal(kept[1], x):
+            return kept[2], kept[3]
+        CVt = np.ascontiguousarray((C @ self.V).T)
+        Wx = self.W @ x
+        self._kept = (C.copy(), x.copy(), CVt, Wx)
+        return CVt, Wx
 
     def vectors(self, k: float, mu: np.ndarray, which, scale=None) -> np.ndarray:
         """Unit right eigenvectors of ``A + k b c^T`` at the roots ``mu[which]``, in the
