@@ -143,12 +143,11 @@ class HybridLoop:
         self.h = float(grid_step)
         self.tmax = float(max_phase_time)
         # a slip ends when s v falls to the band (0 in the continuous limit)
-        self.slip = {
-            s: Flow(A, g - s * self.Tc * b,
-                    np.append(s * c, s * loop.dv - self.band + self.hysteresis)[None, :],
-                    self.h)
-            for s in (1, -1)
-        }
+        # (one A: the grid powers of both directions from one augmented exponential)
+        self.slip = dict(zip((1, -1), Flow.pair(
+            A, [g - s * self.Tc * b for s in (1, -1)],
+            [np.append(s * c, s * loop.dv - self.band + self.hysteresis)[None, :]
+             for s in (1, -1)], self.h), strict=True))
         rows = np.array([np.append(-cA, self.Ts - cg), np.append(cA, self.Ts + cg)])
         self.stick = Flow(self.A_stick, self.w_stick, rows, self.h)
 

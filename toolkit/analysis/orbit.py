@@ -381,9 +381,12 @@ class Flow:
         The event functions' rows, one per event function.
     h : float
         The grid step of the event search, s.
+    powers : tuple, optional
+        The grid's powers of the flow, as :meth:`pair` makes them for flows that share
+        ``A`` (default: computed here).
     """
 
-    def __init__(self, A, w, rows, h):
+    def __init__(self, A, w, rows, h, *, powers=None):
         n = A.shape[0]
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = A
@@ -391,23 +394,20 @@ class Flow:
         self.M = M
         self.h = float(h)
         self.rows = np.atleast_2d(np.asarray(rows, dtype=float))
-        Eh = expm(M * h)
         self._fine = None  # expm(M h 2^-j), j = 1.._BITS: made when first needed
-        # Eh^(2^j) for the binary digits of a whole number of grid steps below _CHUNK,
-        # and Eh^_CHUNK; the event rows are carried along the grid on their own
-        # (rows @ Eh^(k+1), m rows of n + 1), so no power of Eh is stored for each step
-        bp = doubling_powers(Eh, K=_CHUNK)
+        # Eh^(2^j) (Eh = expm(M h)) for the binary digits of a whole number of grid steps
+        # below _CHUNK, and Eh^_CHUNK; the event rows are carried along the grid on their
+        # own (rows @ Eh^(k+1), m rows of n + 1), so no power of Eh is stored for each
+        # step. Ed^(2^j) (Ed = expm(M delta)) for the binary digits of a whole number of
+        # sub-steps below _SUB (a few squarings instead of every power: n^3 each)
+        bp, EK, sp = _grid_powers(M, h) if powers is None else powers
         self.binary = np.array(bp)
-        self.EK = bp[-1] @ bp[-1]
+        self.EK = EK
         # R[k] = rows @ Eh^(k+1), kept as one (K m, n + 1) matrix: a single matrix-vector
         # product gives every grid value (a stack of K small products costs 4 x more)
         self.R = carried_rows(self.rows, powers=bp, K=_CHUNK).reshape(-1, n + 1)
         self.delta = h / _SUB
-        Ed = expm(M * self.delta)
-        # Ed^(2^j) for the binary digits of a whole number of sub-steps below _SUB (a few
-        # squarings instead of every power: n^3 each), and the event rows carried along
-        # the sub-grid on their own, as on the grid
-        sp = doubling_powers(Ed, K=_SUB)
+        # the event rows carried along the sub-grid on their own, as on the grid
         self.sub_binary = np.array(sp)
         # Rsub[k] = rows @ expm(M (k+1) delta), as one (_SUB m, n + 1) matrix
         self.Rsub = carried_rows(self.rows, powers=sp, K=_SUB).reshape(-1, n + 1)
@@ -422,6 +422,42 @@ class Flow:
             for k in range(1, _TAYLOR):
                 rt[:, k] = (rt[:, k - 1] @ M) / k
             self.row_taylor = rt
+
+    @classmethod
+    def pair(cls, A, ws, rows, h):
+        """Flows ``x' = A x + w`` of one ``A`` and several forcings ``ws`` (the slips of
+        both directions), whose grid powers come from one augmented matrix
+        ``[[A, w_1, w_2, ...], [0, 0, ...]]``: its exponential holds each flow's (the
+        block of ``A`` and the column of its ``w``), so that the squarings are shared.
+
+        Parameters
+        ----------
+        A : (n, n) ndarray
+            The state matrix.
+        ws : list of (n,) ndarray
+            The constant forcings, one per flow.
+        rows : list of (k, n + 1) array_like
+            The event functions' rows of each flow.
+        h : float
+            The grid step of the event search, s.
+
+        Returns
+        -------
+        list of Flow
+            One per forcing, in order.
+        """
+        n, m = A.shape[0], len(ws)
+        M = np.zeros((n + m, n + m))
+        M[:n, :n] = A
+        for i, w in enumerate(ws):
+            M[:n, n + i] = w
+        bp, EK, sp = _grid_powers(M, h)
+        out = []
+        for i, (w, r) in enumerate(zip(ws, rows, strict=True)):
+            ix = np.ix_(np.r_[:n, n + i], np.r_[:n, n + i])
+            out.append(cls(A, w, r, h, powers=([E[ix] for E in bp], EK[ix],
+                                               [E[ix] for E in sp])))
+        return out
 
     def propagator(self, t):
         """``expm(M t)``, the flow over ``t`` seconds, for any number of different ``t``.
@@ -663,6 +699,15 @@ class Flow:
             xa = self.EK @ xa
             t0 += _CHUNK * h
         return None
+
+
+def _grid_powers(M, h):
+    """The powers of a flow's exponentials that its event search uses (see
+    :class:`Flow`): ``([Eh^(2^j)], Eh^_CHUNK, [Ed^(2^j)])``, ``Eh = expm(M h)`` and
+    ``Ed = expm(M h / _SUB)``."""
+    bp = doubling_powers(expm(M * h), K=_CHUNK)
+    sp = doubling_powers(expm(M * (h / _SUB)), K=_SUB)
+    return bp, bp[-1] @ bp[-1], sp
 
 
 def _bracketed_root(f, width, xtol):
