@@ -28,7 +28,7 @@ from scipy.linalg import lu_factor, lu_solve
 from toolkit.analysis.curve import RTOL as CURVE_RTOL
 from toolkit.analysis.curve import CurveLoop, curve_sliding
 from toolkit.analysis.harmonic import df_start
-from toolkit.analysis.hybrid import HybridLoop, PhaseEnd
+from toolkit.analysis.hybrid import HybridLoop, PhaseEnd, phase_map
 from toolkit.analysis.loops import friction_gain_class, relative_degree, sliding
 from toolkit.analysis.results import LimitCycle, Motion, Orbit
 from toolkit.core import checks as check
@@ -666,8 +666,11 @@ def _sample_orbit(hyb, segs, samples):
     Y = np.empty((N, loop.C.shape[0]))
     states = None
     a, t0 = 0, 0.0
-    for sg, npts in zip(segs, sizes, strict=True):
-        ts, X = hyb.sample(sg, npts)
+    # the phases are sampled two at a time for a large loop of the affine flows
+    affine = type(hyb).sample is HybridLoop.sample
+    sampled = phase_map(lambda job: hyb.sample(*job), zip(segs, sizes, strict=True),
+                        n=loop.n if affine else 0)
+    for sg, (ts, X) in zip(segs, sampled, strict=True):
         b = a + ts.size
         t[a:b] = t0 + ts
         T[a:b] = hyb.friction_along(sg, X)

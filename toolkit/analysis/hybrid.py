@@ -17,6 +17,8 @@ References
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from enum import Enum
 
@@ -26,7 +28,34 @@ from toolkit.analysis.orbit import Flow, Loop, expm
 from toolkit.core.signature import keywords
 from toolkit.linear.eigen import eigenvalues
 
-__all__ = ["PhaseEnd", "Segment", "HybridLoop", "sample_segment"]
+__all__ = ["PhaseEnd", "Segment", "HybridLoop", "sample_segment", "phase_map"]
+
+#: states from which the phases' transition matrices (:meth:`HybridLoop.jacobian`) and
+#: samples (the exact orbit's) are computed on two threads: each is a few O(n^3) matrix
+#: products, which numpy and LAPACK run without the interpreter's lock
+_THREADED_FROM = 64
+
+
+def phase_map(fn, items, *, n):
+    """``fn(item)`` for each item, in order (an iterator): on two threads for a loop of
+    ``n >= _THREADED_FROM`` states and a machine of two cores or more, else in turn.
+    Each call is the same computation either way: the results do not depend on it.
+
+    Parameters
+    ----------
+    fn : callable
+        The work of one item (a phase).
+    items : iterable
+        The items.
+    n : int
+        The loop's states.
+    """
+    items = list(items)
+    if n < _THREADED_FROM or len(items) < 2 or (os.cpu_count() or 1) < 2:
+        yield from map(fn, items)
+        return
+    with ThreadPoolExecutor(2) as pool:
+        yield from pool.map(fn, items)
 
 
 # the signature numpydoc reads for an enum is Enum's functional API (value, names,
@@ -300,8 +329,12 @@ class HybridLoop:
         n = lp.n
         u_r, v_r = self.reset_factors
         J = None
-        for i, sg in enumerate(segs):
-            Phi, xm, fm = self.transition(sg, modal=modal)
+        # the phases' transitions are independent of each other: two at a time for a
+        # large loop of the affine flows (a subclass's may hold state: in turn)
+        affine = type(self).transition is HybridLoop.transition
+        trans = phase_map(lambda sg: self.transition(sg, modal=modal), segs,
+                          n=n if affine else 0)
+        for i, (sg, (Phi, xm, fm)) in enumerate(zip(segs, trans, strict=True)):
             if sg.kind == "slip":
                 grad, reset = sg.sign * lp.c, True
             else:
