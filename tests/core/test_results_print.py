@@ -85,7 +85,24 @@ def _geared():
                                         settle=10.0),
         "GearedDesign": geared,
         "DriveMargins": geared.margins[0][1],
+        "DriveReport": _drive_report(),
     }
+
+
+def _drive_report():
+    """The margins of the paired-drive 70-m axis file of tests/models/test_drives.py."""
+    import tempfile
+    from pathlib import Path
+
+    from tests.models.test_drives import PAIRED
+    from toolkit.design.drives import drive_report
+    from toolkit.models.telescope import from_toml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "paired.toml"
+        path.write_text(PAIRED)
+        model = from_toml(path)
+    return drive_report(model, amplitude=0.01, frequency=90.0)
 
 
 def _results(bare_design):
@@ -254,7 +271,8 @@ def results(bare_design):
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
                "Relaxation", "RunProtocol", "Loop", "Segment", "AxisLog", "Replay",
-               "BudgetPart", "Mechanics", "SampledController", "Drive", "Servo", "GearedAxis"}
+               "BudgetPart", "Mechanics", "SampledController", "Drive", "Servo", "GearedAxis",
+               "DriveGroup", "DriveArrangement"}
 
 
 def _public_dataclasses() -> dict[str, type]:

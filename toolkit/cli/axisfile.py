@@ -166,6 +166,7 @@ def cmd_config_check(args) -> int:
             "stiction_torque_total": model.friction.Ts, "coulomb_torque_per_drive": tc,
             "stiction_torque_per_drive": ts, "controller": model.controller,
             "delay_samples": model.delay_samples, "margins": m,
+            **_drives_json(model),
             **({"pinion_ratio": model.pinion_ratio, "gravity_bias_per_drive":
                 model.gravity_bias, "gravity_stiffness": model.gravity_stiffness}
                if getattr(model, "kind", "azimuth") == "elevation" else {})},
@@ -174,7 +175,13 @@ def cmd_config_check(args) -> int:
              "margins.*_gain_margin": "1",  # as before
              "margins.*_phase_margin": "deg", "margins.*_crossover": "Hz",
              "margins.poles": "rad/s", "margins.unstable_poles": "rad/s",
-             "margins.min_damping": "1", "delay_samples": "1 (controller samples)"})
+             "margins.min_damping": "1", "delay_samples": "1 (controller samples)",
+             **({"drives.groups.gear_stiffness": "N m/rad", "drives.groups.backlash": "rad",
+                 "drives.groups.bias": "N m", "drives.groups.torque_limit": "N m",
+                 "drives.rate": "rad/s", "drives.dither.amplitude": "rad/s",
+                 "drives.dither.frequency": "Hz", "drives.margins.*_margin": "1",
+                 "drives.margins.amplitude_limit_*": "rad/s"}
+                if model.drive_arrangement is not None else {})})
         return 0
     _print_parameters(model, rows, args)
     print()
@@ -191,7 +198,20 @@ def cmd_config_check(args) -> int:
     if model.controller == "sampled":
         print(f"  (the sampled loops: {model.sample_rate:g} Hz, zero-order hold on the drive, "
               f"computation delay {counted(model.delay_samples, 'sample')})")
+    if model.drive_arrangement is not None:
+        from toolkit.cli.drives import print_drives  # lazy: runs the design
+
+        print_drives(model)
     return 0
+
+
+def _drives_json(model) -> dict:
+    """The ``drives`` key of ``dither config check --json`` (none for one lumped drive)."""
+    if getattr(model, "drive_arrangement", None) is None:
+        return {}
+    from toolkit.cli.drives import drives_data  # lazy: runs the design
+
+    return {"drives": drives_data(model)}
 
 
 def _print_ranges(model) -> None:

@@ -17,7 +17,7 @@ expected, raised while the file is read):
   ``kind = "elevation"`` is an elevation axis, read by :mod:`toolkit.models.elevation`),
   ``base`` (``"gbt"`` or a path relative to this file),
   ``description`` (text), the table ``[parameters]`` and the table ``[plausibility]``
-  (below); nothing else.
+  (below), the ``[[drives]]`` tables (:mod:`toolkit.models.drives`); nothing else.
 - A parameter is a plain number (in the SI unit of :data:`toolkit.models.schema.SCHEMA`,
   e.g. ``moving_mass = 7.7e6`` is in kg), a text with any unit of the right dimension
   (``"0.67 mdeg/s"``, ``"2700 t"``, ``"60 lbf ft/rad"``; checked against the grammar
@@ -140,7 +140,8 @@ MAX_BASE_CHAIN = 32
 #: a longer list is refused before any of it is read
 MAX_MODES = 1000
 
-_TOP_KEYS = ("name", "kind", "base", "description", "parameters", "plausibility")
+_TOP_KEYS = ("name", "kind", "base", "description", "parameters", "plausibility",
+             "drives")
 _ENTRY_KEYS = ("value", "unit", "coordinate", "provenance", "source", "reason", "target",
                "min", "max")
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.models import axisfile
+from toolkit.models.drives import TEMPLATE as DRIVES_TEMPLATE
 from toolkit.models.schema import COORDINATES, DESCRIPTIONS, FULL_SCHEMA, TEXT_CHOICES, Parameter
 from toolkit.models.telescope import from_toml
 
@@ -71,6 +72,7 @@ def template(*, base: str = "gbt") -> str:
     ]
     for key, (si_unit, _kind) in FULL_SCHEMA.items():
         lines += _template_lines(key, si_unit, model.all_params[key])
+    lines += ["", *DRIVES_TEMPLATE]
     return "\n".join(lines) + "\n"
 
 

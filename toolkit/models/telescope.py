@@ -119,7 +119,7 @@ from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.freqresp import frequency_response
 from toolkit.linear.plant import plant_matrices
-from toolkit.models import axisfile, servo, servo_response  # noqa: F401 (registers the loop)
+from toolkit.models import axisfile, drives, servo, servo_response  # noqa: F401 (registers the loop)
 from toolkit.models.margins import Margins, closure_poles, loop_margins
 from toolkit.models.schema import (  # noqa: F401 (SCHEMA and the rest re-exported)
     BUILT_IN_FILES,
@@ -192,6 +192,8 @@ class TelescopeModel:
         The file the model was read from (None when built in Python).
     description : str
         The file's ``description`` ("" when none).
+    drive_arrangement : toolkit.models.drives.DriveArrangement or None
+        The drives of the file's ``[[drives]]`` tables (None: one lumped drive).
 
     Parameters
     ----------
@@ -201,6 +203,9 @@ class TelescopeModel:
         The axis's name (not empty), the file the model was read from (optional) and
         the file's ``description``.
     """
+
+    #: the drives of an axis file's ``[[drives]]`` tables (:mod:`toolkit.models.drives`)
+    drive_arrangement = None
 
     def __init__(self, params: Mapping[str, Parameter], *, name: str = "unnamed axis",
                  path: Path | None = None, description: str = ""):
@@ -398,8 +403,11 @@ class TelescopeModel:
         >>> stiff.value("truck_stiffness"), stiff.params["truck_stiffness"].provenance
         (20000000000.0, 'assumed')
         """
-        return _make(self.all_params, values, name=self.name, path=self.path,
-                     description=self.description)
+        model = _make(self.all_params, values, name=self.name, path=self.path,
+                      description=self.description)
+        if not {"wheels", "gear_stiffness", "mu"} & set(values):  # the drives still hold
+            model.drive_arrangement = self.drive_arrangement
+        return model
 
     def value(self, name: str):
         """The SI value of parameter ``name``.
@@ -413,6 +421,22 @@ class TelescopeModel:
             raise check.ParameterError(
                 "name", f"name must be one of {', '.join(self.all_params)}, got {name!r}")
         return self.all_params[name].value
+
+    def motor_torque_output(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows of the total motor torque (all drives, wheel coordinate, N m) on the
+        plant's states and on its inputs ``friction``, ``rate``, ``dither``.
+
+        Returns
+        -------
+        c : numpy.ndarray
+            Its coefficients on the state.
+        d : numpy.ndarray
+            Its feedthrough from the three inputs (the rate loop's proportional gain on
+            the rate command and the dither).
+        """
+        c = np.array(self._idx["motor_torque_row"], dtype=float)
+        k = self.gains["rate_p"] * self.wheel_ratio
+        return c, np.array([0.0, k, k])
 
     @property
     def pinion_friction(self) -> tuple[float, float]:
@@ -680,7 +704,11 @@ def from_toml(path, **overrides) -> TelescopeModel:
         raise check.ParameterError(
             "path", f"path must be an existing TOML file, got {str(path)!r}")
     name, params, description = axisfile.load(p)
-    return _make(params, overrides, name=name, path=p.resolve(), description=description)
+    arrangement = drives.read_drives(p, params)
+    model = _make(drives.apply_drives(params, arrangement), overrides, name=name,
+                  path=p.resolve(), description=description)
+    model.drive_arrangement = arrangement
+    return model
 
 
 @keywords
