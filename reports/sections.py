@@ -22,6 +22,7 @@ import numpy as np
 import sympy as sp
 
 from reports.context import PAPER
+from reports.drives import drive_arrangement
 from reports.markup import (
     ReportError,
     Section,
@@ -739,6 +740,7 @@ loop. The chosen dither is *{esc(d.waveform)}, {fmt_amp(d.amplitude)} at
 
 {ctab}
 {_robust_design(d)}
+{drive_arrangement(ctx)}
 {figure('fig-chart', 'Design chart: predicted maximum cross-elevation error over commanded '
       'amplitude and frequency, from linear analysis; hatched where a constraint fails; the '
       'star is the chosen dither.')}

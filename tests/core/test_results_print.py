@@ -67,6 +67,7 @@ def _geared():
     from tests.design.test_backlash_pair import _axis as pair_axis
     from toolkit.analysis.backlash import Drive, GearedAxis, Servo, simulate_backlash
     from toolkit.analysis.backlash_orbit import backlash_orbit
+    from toolkit.analysis.backlash_reference import reference_contacts
     from toolkit.design.backlash import select_geared_dither
 
     drives = (Drive(inertia=0.1, stiffness=400.0, play=2e-3, damping=0.5, bias=0.6),
@@ -86,6 +87,8 @@ def _geared():
         "GearedDesign": geared,
         "DriveMargins": geared.margins[0][1],
         "DriveReport": _drive_report(),
+        "ContactRun": reference_contacts(pair_axis(dither=(0.01, 30.0)), t_end=0.2,
+                                         dt=5e-5),
     }
 
 

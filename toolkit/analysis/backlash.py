@@ -60,6 +60,8 @@ from toolkit.errors import ParameterError
 __all__ = ["Drive", "Servo", "GearedAxis", "BacklashRun", "simulate_backlash"]
 
 _FEEDBACKS = ("position", "rate")
+#: grid points per shortest period of the event search (:meth:`GearedAxis.grid_step`)
+GRID_PER_PERIOD = 160
 
 
 @keywords
@@ -446,8 +448,15 @@ class GearedAxis:
         return np.array(rows), kinds
 
     def grid_step(self) -> float:
-        """The event search's grid step, s: 1/40 of the shortest period among the flows'
-        eigenvalues and the dither's."""
+        """The event search's grid step, s: 1/:data:`GRID_PER_PERIOD` of the shortest
+        period among the flows' eigenvalues and the dither's.
+
+        An event function that dips below zero and back between two grid points is not
+        seen (:class:`toolkit.analysis.orbit.Flow` brackets on the grid): with 40 points
+        a period, the stuck wheel of the counter-torqued test pair at its stickiest
+        friction corner missed three breakaways in 4 s, dips of 0.7 ms under the 0.84
+        ms grid that the reference simulator found
+        (tests/analysis/test_backlash_reference.py); with 160 the two agree."""
         fastest = 0.0
         for mode in [((1,) * self.n_drives, 1 if self.has_friction else None),
                      ((0,) * self.n_drives, 1 if self.has_friction else None)]:
@@ -455,7 +464,7 @@ class GearedAxis:
             fastest = max(fastest, float(np.max(np.abs(np.linalg.eigvals(A)))))
         if self.has_dither:
             fastest = max(fastest, 2 * math.pi * self.servo.dither[1])
-        return 2 * math.pi / fastest / 40 if fastest > 0 else 1e-2
+        return 2 * math.pi / fastest / GRID_PER_PERIOD if fastest > 0 else 1e-2
 
     def flow(self, mode) -> Flow:
         """The exact flow of ``mode`` with its event rows (made once, then kept).
