@@ -275,10 +275,13 @@ class Context:
         from toolkit.models.budget import error_budget
 
         dither = self.chosen_dither if self.dithered else None
+        # an elevation axis's own error, the elevation error
+        own = ({"output": "elevation_error"} if self.axis == "elevation" else {})
         return self.step("splitting the pointing error by source",
                          lambda: error_budget(self.model, rate=self.rate, dither=dither,
                                               duration=self.duration,
-                                              dt=self.dither_dt(dither), window=self.window))
+                                              dt=self.dither_dt(dither), window=self.window,
+                                              **own))
 
     @property
     def paper_case(self) -> bool:

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from reports.markup import Section, esc, num, table
-from reports.snippets import figure
+from reports.snippets import errors, figure
 from toolkit.core.units import MDEG
 from toolkit.models.servo import has_wind
 
@@ -117,7 +117,7 @@ def error_budget_section(ctx) -> Section:
     rows.append(["total", "", _udeg(budget.total_rms), _udeg(budget.total_max), ""])
     tab = table(["source", "in the model", "rms, simulated", "max, simulated",
                  "rms, predicted"], rows,
-                caption="The cross-elevation error by source over "
+                caption=f"The {errors(ctx).name} error by source over "
                         f"{ctx.window[0]:g}-{ctx.window[1]:g} s "
                         + ("with the chosen dither" if ctx.dithered else without)
                         + "; each part the difference of two runs that differ by that "

@@ -12,6 +12,7 @@ import numpy as np
 
 from reports.context import RAMP, design_key
 from reports.markup import ReportError, Section, esc, num, table
+from reports.snippets import errors
 from toolkit.core.units import MDEG
 from toolkit.design import law_validation as lv
 from toolkit.design.selection import select_dither
@@ -83,8 +84,19 @@ def _steady_text(res) -> str:
     return steady + "."
 
 
+def _own(res):
+    """The judged maxima of a law check (cross-elevation; an elevation axis's elevation)."""
+    return getattr(res, "judged_max", res.max_xel)
+
+
+def _own_pred(res):
+    """The judged prediction of a law check."""
+    return getattr(res, "judged_predicted", res.predicted_xel)
+
+
 def _redesign_text(lv, res, redesign) -> str:
     """The sentence on the dither redesigned for the worst law ("" if none was)."""
+    name_err = "elevation" if getattr(res, "on_elevation", False) else "cross-elevation"
     if redesign is None:
         return ""
     name, (amp2, reason2), chk = redesign
@@ -94,9 +106,9 @@ def _redesign_text(lv, res, redesign) -> str:
     return (f"Designed for {esc(name)} (`select_dither(..., law=...)`), the amplitude "
             f"rises to {num(amp2 / (MDEG * 1e3), 'deg/s', digits=3)} so that "
             f"the wheel's dither is {num(lv.SLIDE_MARGIN, digits=2)} times the sliding "
-            f"amplitude; under that law the maximum cross-elevation error is then "
-            f"{_udeg(chk.max_xel[0])} (predicted {_udeg(chk.predicted_xel)}), against "
-            f"{_udeg(res.max_xel[res.names.index(name)])} with the dither chosen for the "
+            f"amplitude; under that law the maximum {name_err} error is then "
+            f"{_udeg(_own(chk)[0])} (predicted {_udeg(_own_pred(chk))}), against "
+            f"{_udeg(_own(res)[res.names.index(name)])} with the dither chosen for the "
             "paper's law.")
 
 
@@ -119,11 +131,13 @@ def friction_model(ctx) -> Section:
         return Section("Friction model", f"\nWith {why} (section 6) there is no "
                        "chosen dither to check under the Stribeck and LuGre laws.\n")
     lv, res, redesign = _checks(ctx)
-    if not np.all(np.isfinite(res.max_xel)):
-        raise ReportError("a friction-model run gave no finite cross-elevation error")
+    er = errors(ctx)
+    own, own_off = _own(res), getattr(res, "judged_max_off", res.max_xel_off)
+    if not np.all(np.isfinite(own)):
+        raise ReportError(f"a friction-model run gave no finite {er.name} error")
     # the prediction of section 7 (the design's, for the document's protocol): one
     # prediction of the chosen dither's error in the whole document
-    pred = ctx.validation.chosen_predicted_cross_elevation_error
+    pred = ctx.validation.chosen_predicted_error
     rows = []
     for k, nm in enumerate(res.names):
         sl = res.sliding_amplitude[k]
@@ -131,20 +145,21 @@ def friction_model(ctx) -> Section:
                                                      digits=2)
         verdict = ("quenched" if res.quenched[k] else "not quenched") if res.cycling[k] \
             else "no cycle"
-        rows.append([esc(nm), _law_cell(res.laws[k]), verdict, _udeg(res.max_xel_off[k]),
-                     _udeg(res.max_xel[k]), num(pred / res.max_xel[k], digits=3), slides])
+        rows.append([esc(nm), _law_cell(res.laws[k]), verdict, _udeg(own_off[k]),
+                     _udeg(own[k]), num(pred / own[k], digits=3), slides])
+    short = "el" if er.key == "el" else "xel"
     tab = table(["law", "parameters (wheel coordinate)", "without dither",
-                 "max xel, no dither", "max xel, dither", "predicted / simulated",
+                 f"max {short}, no dither", f"max {short}, dither", "predicted / simulated",
                  "wheel dither / sliding amplitude"], rows,
                 caption="The chosen dither simulated under each friction law (maximum "
-                        f"cross-elevation error over {ctx.window[0]:g}-{ctx.window[1]:g} s; "
+                        f"{er.name} error over {ctx.window[0]:g}-{ctx.window[1]:g} s; "
                         f"prediction {_udeg(pred)}, made for the law of eq. 1 and this "
                         "document's protocol, as in section 7).",
                 label="tab-friction-model",
                 columns="(1.3fr, 2.2fr, 0.9fr, 0.9fr, 0.9fr, 0.8fr, 0.9fr)")
     n_cyc = int(np.sum(res.cycling))
     n_q = int(np.sum(res.quenched))
-    worst = int(np.argmax(res.max_xel))
+    worst = int(np.argmax(own))
     steady = _steady_text(res)
     text_redesign = _redesign_text(lv, res, redesign)
     body = f"""
@@ -166,7 +181,7 @@ dither amplitude over $2 pi f T_s slash sigma_0$.
 
 Without dither {n_cyc} of the {len(res.names)} variants limit-cycle from rest; the chosen
 dither quenches {n_q} of them. {steady} The largest error with the dither,
-{_udeg(res.max_xel[worst])}, is under {esc(res.names[worst])}. {text_redesign}
+{_udeg(own[worst])}, is under {esc(res.names[worst])}. {text_redesign}
 Runs: {num(res.duration, 's')} from rest at {num(res.dt * 1e3, 'ms', digits=3)}, the
 dither {ramp_text(res.ramp)}; a cycle is a stuck stretch longer than
 {num(res.criteria['max_stuck_time'] * 1e3, 'ms', digits=3)} without dither, quenched

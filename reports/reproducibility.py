@@ -8,7 +8,7 @@ import datetime as _dt
 from reports.cache import code_identity
 from reports.context import file_sha256, git_commit
 from reports.markup import Section, esc, num, table
-from reports.snippets import fmt_ms, fmt_udeg, window_stats
+from reports.snippets import errors, fmt_ms, fmt_udeg, window_stats
 from toolkit.core.units import display_units
 from toolkit.simulation.protocol import PAPER_RUN
 
@@ -42,7 +42,8 @@ def _dithered_steps(ctx) -> tuple[str, str]:
     dither = ctx.chosen_dither
     dt_on = ctx.dither_dt(dither)
     coarse, fine = window_stats(ctx.run_on_coarse, ctx), window_stats(ctx.run_on, ctx)
-    pred_xel = ctx.validation.chosen_predicted_cross_elevation_error
+    er = errors(ctx)
+    pred_xel = ctx.validation.chosen_predicted_error
     f = float(dither.frequency)
     rule = resolving_step(ctx.model.plant, ctx.model.friction,
                           inputs={"rate": ctx.rate, "dither": dither})[1]
@@ -57,9 +58,10 @@ def _dithered_steps(ctx) -> tuple[str, str]:
 reversal of the wheel inside a step can hold it for that step; at {fmt_ms(ctx.dt)} the
 chosen {num(f, 'Hz', digits=4)} dither has {num(1.0 / (ctx.dt * f), digits=3)} steps per
 period, and these one-step sticks add a slow error that is an artefact of the step (the
-chosen dither in this model: maximum cross-elevation error over
-{ctx.window[0]:g}-{ctx.window[1]:g} s {fmt_udeg(coarse['max_xel'])} at {fmt_ms(ctx.dt)}, against
-{fmt_udeg(fine['max_xel'])} at {fmt_ms(dt_on)} and {fmt_udeg(pred_xel)} predicted). Every
+chosen dither in this model: maximum {er.name} error over
+{ctx.window[0]:g}-{ctx.window[1]:g} s {fmt_udeg(coarse['max_' + er.key])} at {fmt_ms(ctx.dt)},
+against {fmt_udeg(fine['max_' + er.key])} at {fmt_ms(dt_on)} and {fmt_udeg(pred_xel)}
+predicted). Every
 dithered run therefore uses the step that resolves its dither (toolkit.simulation.steps):
 at least {num(STEPS_PER_PERIOD, digits=6)} steps per dither period
 (toolkit.simulation.steps.STEPS_PER_PERIOD, a golden-ratio fraction so that the reversals

@@ -39,6 +39,7 @@ from reports.snippets import (
     EL,
     XEL,
     conflicts_table,
+    errors,
     figure,
     fmt_amp,
     fmt_ms,
@@ -307,6 +308,7 @@ def without_dither(ctx) -> Section:
     ex, df = pred["exact"], pred["df"]
     cyc, why = ctx.settled
     p_pp, p_el = (" (paper: 1.4 mdeg)", " (paper: 0.19 mdeg)") if ctx.paper_case else ("", "")
+    er = errors(ctx)
     if off["cycling"]:
         motion = ("the drives wind up against the stiction, the wheels break away, slip, and "
                   "stick again")
@@ -318,11 +320,12 @@ def without_dither(ctx) -> Section:
     body = f"""
 Tracking at {fmt_rate(ctx.rate)} from rest without dither (step {fmt_ms(ctx.dt)}), {motion}
 (@fig4, @fig5). Over {t0:g}-{t1:g} s the wheels are stuck
-{100 * off['stuck_fraction']:.0f} % of the time, the peak-to-peak cross-elevation error is
-{mdeg(off['pp_xel'])}{p_pp} and the maximum elevation error {mdeg(off['max_el'])}{p_el}.
+{100 * off['stuck_fraction']:.0f} % of the time, the peak-to-peak {er.name} error is
+{mdeg(off['pp_' + er.key])}{p_pp} and the maximum {er.other_name} error{er.coupling} \
+{mdeg(off['max_' + er.other_key])}{p_el}.
 
 {figure('fig4', f'Tracking at {fmt_rate(ctx.rate)} without dither (Fig. 4 of the paper): a) '
-      'cross-elevation pointing error, b) pinion torque.')}
+      f'{er.name} pointing error, b) pinion torque.')}
 
 {figure('fig5', 'Tracking without dither (Fig. 5 of the paper): a) pinion angle, b) pinion rate.')}
 
@@ -334,7 +337,7 @@ multipliers inside the unit circle). The describing function treats the friction
 relay with the tracking rate as a bias; it ignores stiction and the stuck phases (Loeb
 criterion for stability).
 """
-    figures = {"fig4": figs.fig4_no_dither(res),
+    figures = {"fig4": figs.fig4_no_dither(res, output=er.own),
                "fig5": figs.fig5_pinion_motion(
                    res,
                    commanded=ctx.model.commanded_angle(res.t, ctx.rate, coordinate="wheel"))}
@@ -346,7 +349,7 @@ criterion for stability).
         return Section("Without dither", body, figures)
     err_df = cyc.relative_errors(df)
     tab = _limit_cycle_table(ctx, cyc, ex, df, err_df)
-    lc_caption = ("The limit cycle without dither: a) wheel rate and b) cross-elevation error "
+    lc_caption = (f"The limit cycle without dither: a) wheel rate and b) {er.name} error "
                   "over the last whole orbit of the settled "
                   f"{num(cyc.duration, 's', digits=4)} run (solid) and the exact orbit "
                   f"(dashed); c) the {num(ctx.duration, 's')} run from rest, with the "
@@ -359,13 +362,13 @@ predictions are therefore measured against the *settled* simulation: a run from 
 enough to hold several orbits, measured over its last whole one (@tab-lc, @fig-lc); that
 orbit differs from the one before it by at most {fmt_pct_abs(cyc.settling)}, so the run has
 settled. The exact period differs from the settled simulation's by
-{fmt_pct(cyc.period_error)}, its peak-to-peak cross-elevation error by
-{fmt_pct(cyc.peak_to_peak_error.get(XEL, math.nan))}: the simulator's own discretisation
+{fmt_pct(cyc.period_error)}, its peak-to-peak {er.name} error by
+{fmt_pct(cyc.peak_to_peak_error.get(er.own, math.nan))}: the simulator's own discretisation
 error at its {fmt_ms(cyc.dt)} step. The describing function, which
 cannot represent the stuck phases, is off by
 {fmt_pct(err_df['period']) if df.exists else '—'} in period and
-{fmt_pct(err_df['peak_to_peak'].get(XEL, math.nan)) if df.exists else '—'} in
-peak-to-peak cross-elevation error against the same orbit.
+{fmt_pct(err_df['peak_to_peak'].get(er.own, math.nan)) if df.exists else '—'} in
+peak-to-peak {er.name} error against the same orbit.
 
 {tab}
 
@@ -378,7 +381,7 @@ settled cycle.
 
 {_window_table(ctx, off, cyc)}
 """
-    figures["fig-lc"] = figs.fig_limit_cycle(cyc, run=res, window=ctx.window)
+    figures["fig-lc"] = figs.fig_limit_cycle(cyc, run=res, window=ctx.window, output=er.own)
     return Section("Without dither", body, figures)
 
 
@@ -401,7 +404,9 @@ def _limit_cycle_table(ctx, cyc, ex, df, err_df) -> str:
              fmt_pct(cyc.period_error), _df_cell(df, df.period, "s"),
              fmt_pct(err_df["period"]) if df.exists else "—"],
             ["stick-slips per period", str(k), str(ex.events_per_period), "", "—", ""]]
-    for name, label in ((XEL, "p-p cross-elevation error"), (EL, "p-p elevation error"),
+    er = errors(ctx)
+    for name, label in ((er.own, f"p-p {er.name} error"),
+                        (er.other, f"p-p {er.other_name} error{er.coupling}"),
                         ("encoder_error", "p-p encoder error")):
         if name not in cyc.peak_to_peak or name not in ex.peak_to_peak:
             continue
@@ -449,6 +454,9 @@ def _window_table(ctx, off, cyc) -> str:
              if default else "—", mdeg(off["max_xel"]), "—"],
             ["stuck fraction", "—", f"{100 * off['stuck_fraction']:.1f} %",
              f"{100 * cyc.stuck_fraction:.1f} %" if cyc is not None else "—"]]
+    if ctx.axis == "elevation":  # its own error first; the other is its cross-coupling
+        rows = [rows[1], rows[2], [rows[0][0] + ", its cross-coupling", *rows[0][1:]],
+                [rows[3][0] + ", its cross-coupling", *rows[3][1:]], rows[4]]
     head = ["statistic", f"paper, {t0:g}-{t1:g} s", f"this model, {t0:g}-{t1:g} s",
             "settled orbit (for contrast)"]
     keep = [i for i in range(4) if (i != 1 or ctx.paper_case) and (i != 3 or cyc is not None)]
@@ -669,8 +677,8 @@ def _dither_design_not_needed(ctx) -> Section:
         candidate = (f"Were a dither wanted all the same, the linear analysis's choice would "
                      f"be a {esc(d.waveform)} of {fmt_amp(d.amplitude)} at "
                      f"{num(d.frequency, 'Hz', digits=4)}, with a predicted maximum "
-                     f"cross-elevation error of "
-                     f"{fmt_udeg(d.predicted_cross_elevation_error)}; it is not run here.")
+                     f"{errors(ctx).name} error of "
+                     f"{fmt_udeg(d.predicted_error)}; it is not run here.")
     else:
         candidate = ("No dither would meet every constraint at this rate either:\n\n"
                      + conflicts_table(d).replace("<tab-conflicts>", "<tab-conflicts-6>"))
@@ -716,19 +724,22 @@ def dither_design(ctx) -> Section:
     chart = ctx.chart
     val = ctx.validation
     dt_on = ctx.dither_dt(ctx.chosen_dither)
+    er = errors(ctx)
+    fig10 = " (its own error and its cross-coupling)" if ctx.axis == "elevation" else ""
     fig_chart = figs.fig_design_chart(chart.amplitudes, chart.frequencies,
-                                      chart.cross_elevation_error,
+                                      getattr(chart, "error", chart.cross_elevation_error),
                                       chosen=(d.amplitude, d.frequency),
                                       feasible=getattr(chart, "feasible", None),
-                                      title=f"Design chart, {_axis_title(ctx)}")
+                                      title=f"Design chart, {_axis_title(ctx)}",
+                                      output=er.own)
     t0, t1 = ctx.window
-    fig8 = figs.fig8_amplitude_sweep(val.amplitudes, val.simulated_cross_elevation_error,
-                                     predicted=_finite(val.predicted_cross_elevation_error),
+    fig8 = figs.fig8_amplitude_sweep(val.amplitudes, val.simulated_error,
+                                     predicted=_finite(val.predicted_error),
                                      predicted_amplitudes=_finite_x(
-                                         val.amplitudes, val.predicted_cross_elevation_error),
+                                         val.amplitudes, val.predicted_error),
                                      chosen=d.amplitude,
                                      paper=PAPER["amplitude"] if ctx.paper_case else None,
-                                     statistic=f"maximum cross-elevation error, "
+                                     statistic=f"maximum {er.name} error, "
                                                f"{t0:g}-{t1:g} s")
     body = f"""
 The dither is chosen from linear analysis, without a simulation sweep: the friction is
@@ -741,32 +752,34 @@ loop. The chosen dither is *{esc(d.waveform)}, {fmt_amp(d.amplitude)} at
 {ctab}
 {_robust_design(d)}
 {drive_arrangement(ctx)}
-{figure('fig-chart', 'Design chart: predicted maximum cross-elevation error over commanded '
+{figure('fig-chart', f'Design chart: predicted maximum {er.name} error over commanded '
       'amplitude and frequency, from linear analysis; hatched where a constraint fails; the '
       'star is the chosen dither.')}
 
 The paper chose its amplitude from a sweep of simulations (its Fig. 8); @fig8 repeats that
 sweep with the reference simulator and draws the prediction on it.
 
-{figure('fig8', f'Maximum cross-elevation error over {t0:g}-{t1:g} s against commanded dither '
+{figure('fig8', f'Maximum {er.name} error over {t0:g}-{t1:g} s against commanded dither '
       f'amplitude (Fig. 8 of the paper): simulated sweep (step {fmt_ms(val.dt)}) and '
       'prediction.')}
 
 {figure('fig6', 'Pinion torque with the chosen dither (Fig. 6 of the paper): a) the run, '
       f'b) its last 0.2 s. Step {fmt_ms(dt_on)}.')}
 
-{figure('fig9', 'Tracking with the chosen dither (Fig. 9 of the paper): a) cross-elevation '
+{figure('fig9', f'Tracking with the chosen dither (Fig. 9 of the paper): a) {er.name} '
       f'error, b) pinion angle. Step {fmt_ms(dt_on)}.')}
 
-{figure('fig10', f'Elevation and cross-elevation errors over {t0:g}-{t1:g} s without and with '
-      f'the chosen dither (Fig. 10 of the paper); steps {fmt_ms(ctx.dt)} and {fmt_ms(dt_on)}.')}
+{figure('fig10', f'Elevation and cross-elevation errors{fig10} over {t0:g}-{t1:g} s without '
+      f'and with the chosen dither (Fig. 10 of the paper); steps {fmt_ms(ctx.dt)} and '
+      f'{fmt_ms(dt_on)}.')}
 """
     return Section("Dither design", body, {
         "fig-chart": fig_chart, "fig8": fig8,
         "fig6": figs.fig6_dither_torque(ctx.run_on),
         "fig9": figs.fig9_with_dither(
             ctx.run_on,
-            commanded=ctx.model.commanded_angle(ctx.run_on.t, ctx.rate, coordinate="wheel")),
+            commanded=ctx.model.commanded_angle(ctx.run_on.t, ctx.rate, coordinate="wheel"),
+            output=er.own),
         "fig10": figs.fig10_window(ctx.run_off, ctx.run_on, t0=t0, t1=t1)})
 
 
@@ -780,8 +793,7 @@ def _axis_title(ctx) -> str:
 
 
 def _finite(y):
-    y = np.asarray(y, dtype=float)
-    return y[np.isfinite(y)]
+    return np.asarray(y, dtype=float)[np.isfinite(np.asarray(y, dtype=float))]
 
 
 def _finite_x(x, y):

@@ -6,6 +6,8 @@ limit-cycle prediction, the model's name and the table of a design's conflicts.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from reports.markup import ReportError, esc, num, table
@@ -15,7 +17,7 @@ from toolkit.studies.sweeps import window_statistics
 __all__ = ["XEL", "EL", "figure", "window_stats", "fmt_ratio", "NEGLIGIBLE", "negligible",
            "compare", "plural", "fmt_rate", "fmt_amp", "moves",
            "fmt_ms", "fmt_udeg", "fmt_pct", "fmt_pct_abs", "lc_exists", "lc_reason",
-           "peak_to_peak", "model_name", "conflicts_table"]
+           "peak_to_peak", "model_name", "conflicts_table", "Errors", "errors"]
 
 #: the outputs the document reports: the cross-elevation and the elevation pointing errors
 XEL, EL = "cross_elevation_error", "elevation_error"
@@ -365,3 +367,50 @@ def plural(n: int, one: str, many: str) -> str:
         The text.
     """
     return f"{n} {one if n == 1 else many}"
+
+
+class Errors(NamedTuple):
+    """The pointing errors of a document: the one the design minimises (``own``) and
+    the other one, with the keys of :func:`window_stats` and their names in the text.
+
+    Parameters
+    ----------
+    own, other : str
+        The outputs (:data:`XEL` or :data:`EL`).
+    name, other_name : str
+        Their names in the text (``"cross-elevation"``, ``"elevation"``).
+    key, other_key : str
+        Their :func:`window_stats` stem (``"xel"``, ``"el"``): ``max_xel``, ``pp_xel``.
+    coupling : str
+        How the text calls the other error ("" for an azimuth axis; ", its
+        cross-coupling" for an elevation axis).
+    """
+
+    own: str
+    other: str
+    name: str
+    other_name: str
+    key: str
+    other_key: str
+    coupling: str
+
+
+def errors(ctx) -> Errors:
+    """The document's pointing errors: an azimuth axis's cross-elevation error (beside
+    its elevation error), an elevation axis's elevation error (beside the
+    cross-elevation error, its cross-coupling).
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    Errors
+        The two errors, the document's own first.
+    """
+    if ctx.axis == "elevation":
+        return Errors(EL, XEL, "elevation", "cross-elevation", "el", "xel",
+                      " (its cross-coupling)")
+    return Errors(XEL, EL, "cross-elevation", "elevation", "xel", "el", "")

@@ -13,6 +13,7 @@ from reports.snippets import (
     XEL,
     compare,
     conflicts_table,
+    errors,
     fmt_amp,
     fmt_ms,
     fmt_pct_abs,
@@ -51,11 +52,12 @@ def _summary_infeasible(ctx) -> Section:
     d = ctx.design
     off = window_stats(ctx.run_off, ctx)
     t0, t1 = ctx.window
+    er = errors(ctx)
     body = f"""
 #keybox[
 *Axis:* {ctx.axis} of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
 *Without dither* the axis *{moves(off)}* in the reference simulation: over
-{t0:g}-{t1:g} s the peak-to-peak cross-elevation error is {mdeg(off['pp_xel'])} and the
+{t0:g}-{t1:g} s the peak-to-peak {er.name} error is {mdeg(off['pp_' + er.key])} and the
 wheels are stuck {100 * off['stuck_fraction']:.0f} % of the time. {_exact_says(ctx)} \\
 *Verdict of the design: no feasible dither.* {esc(display_units(d.reason))}.
 ]
@@ -266,7 +268,7 @@ def _target_line(ctx) -> str:
     ratio = float(val.ratio_to_sweep_minimum)
     met = ratio <= TARGET * (1 + 1e-12)
     verdict = "met" if met else "*missed*"
-    return (f"*Target:* the chosen dither's simulated maximum cross-elevation error is "
+    return (f"*Target:* the chosen dither's simulated maximum {errors(ctx).name} error is "
             f"{num(ratio, digits=3)} times the minimum of the simulated amplitude sweep at "
             f"its frequency ({fmt_udeg(val.sweep_minimum)}, section 7); the design's target, "
             f"at most {num(TARGET, digits=2)} times, is {verdict}.")
@@ -321,9 +323,14 @@ def _summary_own_axis(ctx) -> Section:
     off, on = window_stats(ctx.run_off, ctx), window_stats(ctx.run_on, ctx)
     t0, t1 = ctx.window
     rows = []
-    for label, key in (("max elevation error (mdeg)", "max_el"),
-                       ("max cross-elevation error (mdeg)", "max_xel"),
-                       ("peak-to-peak cross-elevation error (mdeg)", "pp_xel")):
+    rows_of = ((("max elevation error (mdeg)", "max_el"),
+                ("max cross-elevation error (mdeg)", "max_xel"),
+                ("peak-to-peak cross-elevation error (mdeg)", "pp_xel"))
+               if ctx.axis != "elevation" else
+               (("max elevation error (mdeg)", "max_el"),
+                ("peak-to-peak elevation error (mdeg)", "pp_el"),
+                ("max cross-elevation error, its cross-coupling (mdeg)", "max_xel")))
+    for label, key in rows_of:
         rows.append([label, num(off[key], factor=MDEG, what=label),
                      num(on[key], factor=MDEG, what=label),
                      compare(off[key], on[key])])
@@ -335,6 +342,8 @@ def _summary_own_axis(ctx) -> Section:
     # the axis's own error first: cross-elevation for an azimuth, elevation for an
     # elevation axis
     err = ("max_el", "elevation") if ctx.axis == "elevation" else ("max_xel", "cross-elevation")
+    # an elevation axis's validation judged by its elevation error, on page 1
+    target = f" \\\n{_target_line(ctx)}" if ctx.axis == "elevation" else ""
     body = f"""
 #keybox[
 *Axis:* {ctx.axis} of {esc(model_name(ctx))}, tracking at {fmt_rate(ctx.rate)}. \\
@@ -345,7 +354,7 @@ def _summary_own_axis(ctx) -> Section:
 added to the {ctx.axis} rate command; {_binding(d)}. \\
 *Result:* the maximum {err[1]} error over {t0:g}-{t1:g} s is {mdeg(off[err[0]])}
 without and {fmt_udeg(on[err[0]])} with the dither; the longest stuck stretch with it is
-{num(on['max_stuck_time'] * 1e3, 'ms')}.
+{num(on['max_stuck_time'] * 1e3, 'ms')}.{target}
 ]
 
 This document applies the method of Gawronski and Parvin (1997) to this axis: it

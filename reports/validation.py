@@ -11,7 +11,7 @@ import numpy as np
 
 from reports.markup import ReportError, Section, esc, num, table
 from reports.snippets import (
-    XEL,
+    errors,
     figure,
     fmt_amp,
     fmt_ms,
@@ -113,8 +113,9 @@ def _cycle_rows(ctx, off, comps: _Comparisons) -> list:
     for tag, lc in (("exact", ctx.predictions["exact"]), ("DF", ctx.predictions["df"])):
         if lc_exists(lc) and sim_cycle and cyc is not None:
             comps.add(f"limit-cycle period ({tag})", orbit, lc.period, cyc.period, "s", 1.0)
-            comps.add(f"limit-cycle p-p cross-elevation error ({tag})", orbit,
-                      peak_to_peak(lc, XEL), cyc.peak_to_peak[XEL])
+            er = errors(ctx)
+            comps.add(f"limit-cycle p-p {er.name} error ({tag})", orbit,
+                      peak_to_peak(lc, er.own), cyc.peak_to_peak[er.own])
     return _verdict_rows(ctx, off)
 
 
@@ -129,20 +130,22 @@ def _dithered_rows(ctx, on, comps: _Comparisons):
     t0, t1 = ctx.window
     window = (f"max over {t0:g}-{t1:g} s of a {num(ctx.duration, 's')} run from rest, "
               f"{fmt_ms(dt_on)}")
-    for p, key, label in ((val.chosen_predicted_cross_elevation_error, "max_xel",
-                           "max cross-elevation error, chosen dither"),
-                          (val.chosen_predicted_elevation_error, "max_el",
-                           "max elevation error, chosen dither")):
+    er = errors(ctx)
+    pred = {"xel": val.chosen_predicted_cross_elevation_error,
+            "el": val.chosen_predicted_elevation_error}
+    for key, name in ((er.key, f"{er.name} error"),
+                      (er.other_key, f"{er.other_name} error{er.coupling}")):
+        label = f"max {name}, chosen dither"
+        p = pred[key]
         if p is None or not np.isfinite(p):
             raise ReportError(f"the validation has no predicted {label}")
-        comps.add(label, window, p, on[key], "μdeg", MDEG * 1e-3)
+        comps.add(label, window, p, on[f"max_{key}"], "μdeg", MDEG * 1e-3)
     # the validation sweep simulates the chosen point itself: it must agree with ours
-    if not math.isclose(val.chosen_simulated_cross_elevation_error, on["max_xel"],
-                        rel_tol=1e-9):
+    if not math.isclose(val.chosen_simulated_error, on[f"max_{er.key}"], rel_tol=1e-9):
         raise ReportError(f"the validation sweep's run at the chosen dither "
-                          f"({val.chosen_simulated_cross_elevation_error!r} rad) differs from "
-                          f"the document's ({on['max_xel']!r} rad): the two runs are not the "
-                          "same protocol")
+                          f"({val.chosen_simulated_error!r} rad) differs from "
+                          f"the document's ({on[f'max_{er.key}']!r} rad): the two runs are "
+                          "not the same protocol")
     return val
 
 
@@ -160,8 +163,12 @@ def _robustness(ctx):
         "without dither; the chosen dither quenches "
         + (f"{rsum['n_quenched']} of them ({100 * qf:.0f} %)" if qf is not None else
            "— (no case limit-cycles)")
-        + f". The worst maximum cross-elevation error with the dither is "
-        f"{fmt_udeg(rob.worst_max_xel)}, the worst elevation error {fmt_udeg(rob.worst_max_el)}.")
+        + (f". The worst maximum cross-elevation error with the dither is "
+           f"{fmt_udeg(rob.worst_max_xel)}, the worst elevation error "
+           f"{fmt_udeg(rob.worst_max_el)}." if ctx.axis != "elevation" else
+           f". The worst maximum elevation error with the dither is "
+           f"{fmt_udeg(rob.worst_max_el)}; in that case the cross-elevation error, its "
+           f"cross-coupling, reaches {fmt_udeg(rob.worst_max_xel)}."))
     return rob, rob_text
 
 
@@ -198,6 +205,9 @@ def validation(ctx) -> Section:
     fig_pv = figs.fig_prediction_vs_simulation(comps.names, comps.pred,
                                                comps.sim) if comps.names else None
     tb = rob.table
+    er = errors(ctx)
+    other_pred = (val.chosen_predicted_cross_elevation_error if er.other_key == "xel"
+                  else val.chosen_predicted_elevation_error)
     fig_rob = figs.fig_robustness(tb["rate"], tb["mu"], tb["cycling"], tb["quenched"])
     body = f"""
 @tab-validation sets every prediction of the linear and stick-slip analyses beside the
@@ -212,14 +222,14 @@ agree that there is a cycle.
 
 *Without a sweep, how good is the chosen amplitude?* The simulated sweep of @fig8
 ({len(val.amplitudes)} amplitudes at {num(val.frequency, 'Hz', digits=4)}) has its smallest
-maximum cross-elevation error, {fmt_udeg(val.sweep_minimum)}, at
+maximum {er.name} error, {fmt_udeg(val.sweep_minimum)}, at
 {fmt_amp(val.sweep_best_amplitude)}; at the chosen {fmt_amp(val.chosen_amplitude)} the simulated
-error is {fmt_udeg(val.chosen_simulated_cross_elevation_error)},
+error is {fmt_udeg(val.chosen_simulated_error)},
 {num(val.ratio_to_sweep_minimum, digits=3)} times the sweep's minimum (the design target:
 at most 1.5 times). The predicted error at the chosen point is
 {num(val.prediction_ratio, digits=3)} times the simulated one (the design target: within
-a factor of 2); for the maximum elevation error, which the design does not minimise, the
-ratio is {num(val.chosen_predicted_elevation_error / on['max_el'], digits=3)}. The
+a factor of 2); for the maximum {er.other_name} error{er.coupling}, which the design does
+not minimise, the ratio is {num(other_pred / on[f'max_{er.other_key}'], digits=3)}. The
 predictions for the
 chosen dither are made for this document's protocol: runs from rest, the dither
 {PAPER_RUN.ramp_text()}, statistics over {ctx.window[0]:g}-{ctx.window[1]:g} s, the
@@ -233,7 +243,7 @@ dither period; at 1 ms the step itself adds a slow error, section 8).
 ranges. {rob_text} A case counts as limit-cycling when without dither its wheels stay
 stuck longer than {num(rob.criteria['max_stuck_time'] * 1e3, 'ms')} at a stretch in the
 window, and as quenched when with the dither no stuck stretch is that long and the
-peak-to-peak cross-elevation error is at most {num(rob.criteria['max_pp_ratio'])} times the
+peak-to-peak {er.name} error is at most {num(rob.criteria['max_pp_ratio'])} times the
 undithered one (@fig-rob).
 
 {figure('fig-rob', 'Robustness of the chosen dither over friction uncertainty and tracking '

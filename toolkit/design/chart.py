@@ -30,6 +30,8 @@ class DesignChart(_summary.Summary):
     ----------
     amplitudes, frequencies, cross_elevation_error, predicted, feasible, masks, design
         The attributes of the same names.
+    elevation_error
+        The attribute of the same name.
 
     Attributes
     ----------
@@ -47,6 +49,9 @@ class DesignChart(_summary.Summary):
         Each constraint's own region.
     design : DitherDesign
         The chosen point.
+    elevation_error : numpy.ndarray or None
+        The predicted maximum elevation error, rad, as ``cross_elevation_error``; kept
+        for a design of the elevation error (an elevation axis), else None.
     """
 
     amplitudes: np.ndarray
@@ -56,6 +61,16 @@ class DesignChart(_summary.Summary):
     feasible: np.ndarray
     masks: dict
     design: DitherDesign
+    elevation_error: np.ndarray | None = None
+
+    @property
+    def error(self) -> np.ndarray:
+        """The predicted error the design minimises (its ``error_output``: the
+        elevation error of an elevation axis, where it is kept), rad."""
+        if (getattr(self.design, "error_output", "") == "elevation_error"
+                and self.elevation_error is not None):
+            return self.elevation_error
+        return self.cross_elevation_error
 
     def _summary(self):
         finite = self.cross_elevation_error[np.isfinite(self.cross_elevation_error)]
@@ -174,8 +189,12 @@ def design_chart(model_or_plant, friction=None, *, rate=None, amplitudes=None,
         amps = np.unique(check.finite_array("amplitudes", amplitudes, positive_=True).ravel())
     grid = pred.evaluate(amps)
     xel = np.where(grid.predicted, grid.cross_elevation_error, np.nan)
+    el = None
+    if getattr(design, "error_output", "") == "elevation_error" and \
+            grid.elevation_error is not None:
+        el = np.where(grid.predicted, grid.elevation_error, np.nan)
     return DesignChart(amplitudes=amps, frequencies=pred.frequencies,
                        cross_elevation_error=xel, predicted=np.asarray(grid.predicted),
                        feasible=np.asarray(grid.feasible),
                        masks={k: np.asarray(v) for k, v in grid.masks.items()},
-                       design=design)
+                       design=design, elevation_error=el)

@@ -232,7 +232,8 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
     if not design.feasible:
         return ()
     notes = [
-        f"target: the chosen dither's simulated maximum cross-elevation error within "
+        f"target: the chosen dither's simulated maximum "
+        f"{design.error_output.removesuffix('_error').replace('_', '-')} error within "
         f"{TARGET:g} x the minimum of a simulated amplitude sweep at {design.frequency:.4g} "
         f"Hz; not checked here (linear analysis, no simulation): the design document "
         f"(make report) runs the sweep and states whether the target is met"]

@@ -92,7 +92,7 @@ class LawCheck(_summary.Summary):
         The attributes of the same names.
     stuck_on, stuck_off, predicted_xel, predicted_el, wheel_amplitude, sliding_amplitude
         The attributes of the same names.
-    criteria, duration, dt, window, ramp
+    criteria, duration, dt, window, ramp, error_output, max_el_off
         The attributes of the same names.
 
     Attributes
@@ -105,7 +105,8 @@ class LawCheck(_summary.Summary):
         Max ``|cross-elevation|`` and ``|elevation|`` error with the dither over the window, rad.
     max_xel_off, pp_xel, pp_xel_off : numpy.ndarray
         Without the dither: max ``|cross-elevation|`` error; peak-to-peak cross-elevation
-        error with and without the dither, rad.
+        error with and without the dither, rad (the peak-to-peak of the judged error,
+        ``error_output``: an elevation axis's elevation error).
     stuck_on, stuck_off : numpy.ndarray
         Longest stuck stretch in the window with and without the dither, s.
     predicted_xel, predicted_el : float
@@ -119,6 +120,11 @@ class LawCheck(_summary.Summary):
         ``max_stuck_time`` (s) and ``max_pp_ratio``.
     duration, dt, window, ramp
         The protocol.
+    error_output : str
+        The error judged: the design's (``"elevation_error"`` for an elevation axis).
+    max_el_off : numpy.ndarray
+        Max ``|elevation|`` error without the dither, rad (empty where not kept: an
+        azimuth axis's check).
     """
 
     names: tuple
@@ -141,11 +147,34 @@ class LawCheck(_summary.Summary):
     dt: float = PAPER_RUN.dt
     window: tuple = PAPER_RUN.window
     ramp: float = PAPER_RUN.ramp
+    error_output: str = "cross_elevation_error"
+    max_el_off: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def on_elevation(self) -> bool:
+        """Whether the elevation error is judged (an elevation axis)."""
+        return self.error_output == "elevation_error"
+
+    @property
+    def judged_max(self) -> np.ndarray:
+        """Max judged error with the dither, per law, rad."""
+        return self.max_el if self.on_elevation else self.max_xel
+
+    @property
+    def judged_max_off(self) -> np.ndarray:
+        """Max judged error without the dither, per law, rad."""
+        return self.max_el_off if self.on_elevation else self.max_xel_off
+
+    @property
+    def judged_predicted(self) -> float:
+        """The design's predicted maximum judged error, rad."""
+        return self.predicted_el if self.on_elevation else self.predicted_xel
 
     @property
     def prediction_ratio(self) -> np.ndarray:
-        """Predicted / simulated max cross-elevation error with the dither, per law."""
-        return self.predicted_xel / self.max_xel
+        """Predicted / simulated max judged error (cross-elevation; an elevation axis's
+        elevation) with the dither, per law."""
+        return self.judged_predicted / self.judged_max
 
     def _summary(self):
         n = len(self.names)
@@ -285,8 +314,13 @@ def check_laws(design, model, *, laws=None, duration: float = PAPER_RUN.duration
     max_xel = np.array([stat(c, "max_abs", "cross_elevation_error") for c in on])
     max_el = np.array([stat(c, "max_abs", "elevation_error") for c in on])
     max_xel_off = np.array([stat(c, "max_abs", "cross_elevation_error") for c in off])
-    pp_on = np.array([stat(c, "peak_to_peak", "cross_elevation_error") for c in on])
-    pp_off = np.array([stat(c, "peak_to_peak", "cross_elevation_error") for c in off])
+    # the error judged: the design's own (an elevation axis's elevation error)
+    judged = getattr(design, "error_output", "cross_elevation_error")
+    on_el = judged == "elevation_error"
+    pp_on = np.array([stat(c, "peak_to_peak", judged) for c in on])
+    pp_off = np.array([stat(c, "peak_to_peak", judged) for c in off])
+    max_el_off = (np.array([stat(c, "max_abs", "elevation_error") for c in off]) if on_el
+                  else np.zeros(0))
     st_on = np.array([stat(c, "longest_stuck") for c in on])
     st_off = np.array([stat(c, "longest_stuck") for c in off])
     cycling = st_off > stuck_max
@@ -301,7 +335,7 @@ def check_laws(design, model, *, laws=None, duration: float = PAPER_RUN.duration
         predicted_el=float(design.predicted_elevation_error),
         wheel_amplitude=float(design.wheel_amplitude), sliding_amplitude=slide,
         criteria={"max_stuck_time": stuck_max, "max_pp_ratio": ppr}, duration=duration,
-        dt=dt, window=(t0, t1), ramp=ramp)
+        dt=dt, window=(t0, t1), ramp=ramp, error_output=judged, max_el_off=max_el_off)
 
 
 #: a design for a LuGre law needs the wheel's dither amplitude at least this many times

@@ -62,6 +62,8 @@ class Validation(_summary.Summary):
         The attributes of the same names.
     coarse_minimum, minimum_spread, refined_amplitudes, refined_cross_elevation_error
         The attributes of the same names.
+    error_output, predicted_elevation_error
+        The attributes of the same names.
 
     Attributes
     ----------
@@ -86,8 +88,9 @@ class Validation(_summary.Summary):
     undithered_cross_elevation_error, undithered_elevation_error : float
         The same run without dither.
     sweep_minimum : float
-        Smallest simulated cross-elevation error over the sweep and its refinement
-        around the minimum (``refined_amplitudes``).
+        Smallest simulated judged error (``error_output``: the cross-elevation error of
+        an azimuth axis, the elevation error of an elevation axis) over the sweep and
+        its refinement around the minimum (``refined_amplitudes``).
     sweep_best_amplitude : float
         Where it occurs, rad/s.
     coarse_minimum : float
@@ -100,11 +103,20 @@ class Validation(_summary.Summary):
         this step. NaN when the sweep was not refined.
     refined_amplitudes, refined_cross_elevation_error : numpy.ndarray
         The amplitudes added around the sweep's minimum (rad/s) and their simulated
-        maximum cross-elevation errors (rad); empty when not refined.
+        maximum judged errors (rad; the elevation error of an elevation axis, despite
+        the name); empty when not refined.
     ratio_to_sweep_minimum : float
-        ``chosen_simulated / sweep_minimum`` (>= 1; the target is <= 1.5).
+        ``chosen_simulated / sweep_minimum`` of the judged error (>= 1; the target is
+        <= 1.5).
     prediction_ratio : float
-        ``chosen_predicted / chosen_simulated`` (the target is within [1/2, 2]).
+        ``chosen_predicted / chosen_simulated`` of the judged error (the target is
+        within [1/2, 2]).
+    error_output : str
+        The error judged: the design's ``error_output`` (``"cross_elevation_error"``
+        or ``"elevation_error"``).
+    predicted_elevation_error : numpy.ndarray
+        The predicted elevation error over the sweep, rad (empty when not kept: an
+        azimuth axis's validation).
     window : tuple of float
     dt : float
         The simulator step used, s.
@@ -138,20 +150,68 @@ class Validation(_summary.Summary):
     minimum_spread: float = float("nan")
     refined_amplitudes: np.ndarray = field(default_factory=lambda: np.zeros(0))
     refined_cross_elevation_error: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    error_output: str = "cross_elevation_error"
+    predicted_elevation_error: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    # the judged error: the design's (cross-elevation for an azimuth axis, elevation for
+    # an elevation axis, whose cross-elevation error is its cross-coupling)
+    @property
+    def judged(self) -> str:
+        """The error the sweep judges, ``"cross_elevation"`` or ``"elevation"``."""
+        return self.error_output.removesuffix("_error")
+
+    @property
+    def other(self) -> str:
+        """The other pointing error, reported beside it."""
+        return "elevation" if self.judged == "cross_elevation" else "cross_elevation"
+
+    def _pick(self, stem: str, which: str):
+        return getattr(self, stem.format(getattr(self, which)))
+
+    @property
+    def simulated_error(self) -> np.ndarray:
+        """The simulated judged error over the sweep, rad."""
+        return self._pick("simulated_{}_error", "judged")
+
+    @property
+    def predicted_error(self) -> np.ndarray:
+        """The predicted judged error over the sweep, rad (NaN where none applies)."""
+        if self.judged == "cross_elevation":
+            return self.predicted_cross_elevation_error
+        if self.predicted_elevation_error.size != self.amplitudes.size:
+            return np.full(self.amplitudes.shape, np.nan)
+        return self.predicted_elevation_error
+
+    @property
+    def chosen_simulated_error(self) -> float:
+        """The judged error simulated at the chosen amplitude, rad."""
+        return self._pick("chosen_simulated_{}_error", "judged")
+
+    @property
+    def chosen_predicted_error(self) -> float:
+        """The judged error predicted at the chosen amplitude, rad."""
+        return self._pick("chosen_predicted_{}_error", "judged")
+
+    @property
+    def undithered_error(self) -> float:
+        """The judged error without dither, rad."""
+        return self._pick("undithered_{}_error", "judged")
+
+    def _label(self, which: str) -> str:
+        return {"cross_elevation": "cross-el", "elevation": "elevation"}[getattr(self, which)]
 
     def _summary(self):
         w = f"{self.window[0]:g}-{self.window[1]:g} s"
+        own, other = self._label("judged"), self._label("other")
         return (f"Validation: max errors over {w}, {self.amplitudes.size} amplitudes at "
                 f"{self.frequency:.4g} Hz", [
                     ("chosen amplitude", self.chosen_amplitude, "deg/s"),
-                    ("simulated max |cross-el|", self.chosen_simulated_cross_elevation_error,
-                     "mdeg"),
-                    ("predicted max |cross-el|", self.chosen_predicted_cross_elevation_error,
-                     "mdeg"),
+                    (f"simulated max |{own}|", self.chosen_simulated_error, "mdeg"),
+                    (f"predicted max |{own}|", self.chosen_predicted_error, "mdeg"),
                     ("prediction ratio", self.prediction_ratio, "1"),
-                    ("simulated max |elevation|", self.chosen_simulated_elevation_error, "mdeg"),
-                    ("without dither, max |cross-el|", self.undithered_cross_elevation_error,
-                     "mdeg"),
+                    (f"simulated max |{other}|", self._pick("chosen_simulated_{}_error",
+                                                            "other"), "mdeg"),
+                    (f"without dither, max |{own}|", self.undithered_error, "mdeg"),
                     ("sweep minimum", self.sweep_minimum, "mdeg"),
                     ("at amplitude", self.sweep_best_amplitude, "deg/s"),
                     ("spread about the minimum", self.minimum_spread, "1"),
@@ -160,7 +220,8 @@ class Validation(_summary.Summary):
                     ("law", None if self.law is None else type(self.law).__name__, "")])
 
     def plot(self, ax=None, *, error_unit: str = "mdeg"):
-        """The paper's Fig. 8: max cross-elevation error against dither amplitude;
+        """The paper's Fig. 8: max judged error (cross-elevation; elevation for an
+        elevation axis) against dither amplitude;
         returns a ``matplotlib.figure.Figure``.
 
         Simulated points, the predicted curve (dashed where a constraint fails) and the
@@ -179,10 +240,11 @@ class Validation(_summary.Summary):
         ue = figures.unit_factor("error_unit", error_unit, ANGLE_UNITS)
         fig, (a,) = figures.result_axes(ax, 1, height=4.0)
         amp = self.amplitudes / DEG
-        a.plot(amp, self.simulated_cross_elevation_error / ue, "o-", color="C0",
+        own = self.judged.replace("_", "-")
+        a.plot(amp, self.simulated_error / ue, "o-", color="C0",
                label="reference simulator")
-        pred_all = np.where(np.isfinite(self.predicted_cross_elevation_error),
-                            self.predicted_cross_elevation_error / ue, np.nan)
+        pred_all = np.where(np.isfinite(self.predicted_error),
+                            self.predicted_error / ue, np.nan)
         a.plot(amp, pred_all, "--", color="C1", alpha=0.6,
                label="prediction (constraint not met)")
         a.plot(amp, np.where(self.predicted_feasible, pred_all, np.nan), "-", color="C1",
@@ -190,20 +252,20 @@ class Validation(_summary.Summary):
         if self.refined_amplitudes.size:
             a.plot(self.refined_amplitudes / DEG, self.refined_cross_elevation_error / ue, ".",
                    color="C0", label="refined about the minimum")
-        a.plot([self.chosen_amplitude / DEG], [self.chosen_simulated_cross_elevation_error / ue],
+        a.plot([self.chosen_amplitude / DEG], [self.chosen_simulated_error / ue],
                "r*", ms=14, label=f"chosen {self.chosen_amplitude / DEG:.3g} deg/s")
-        a.axhline(self.undithered_cross_elevation_error / ue, color="0.5", ls=":",
+        a.axhline(self.undithered_error / ue, color="0.5", ls=":",
                   label="no dither")
         a.set_xscale("log")
         a.set_yscale("log")
         figures.plain_log_ticks(a.xaxis, amp)
         a.set_xlabel("commanded dither amplitude [deg/s]")
-        a.set_ylabel(f"max |cross-elevation error| [{error_unit}]")
+        a.set_ylabel(f"max |{own} error| [{error_unit}]")
         a.grid(True, which="both", alpha=0.3)
         a.legend(fontsize=8)
         w = f"{self.window[0]:g}-{self.window[1]:g} s"
         return figures.titled(fig, f"Validation at {self.frequency:.3g} Hz: max "
-                                   f"cross-elevation error over {w}, predicted against "
+                                   f"{own} error over {w}, predicted against "
                                    f"simulated (step {self.dt * 1e3:.3g} ms)", ax)
 
     def table(self) -> str:
@@ -219,7 +281,8 @@ class Validation(_summary.Summary):
             f"{self.chosen_predicted_elevation_error / MDEG:>12.4g}"
             f"{self.chosen_simulated_elevation_error / MDEG:>12.4g}"
             f"{self.undithered_elevation_error / MDEG:>12.4g}",
-            f"sweep minimum {self.sweep_minimum / MDEG:.4g} mdeg at "
+            f"sweep minimum{'' if self.judged == 'cross_elevation' else ' (elevation)'} "
+            f"{self.sweep_minimum / MDEG:.4g} mdeg at "
             f"{self.sweep_best_amplitude / DEG:.4g} deg/s; chosen / minimum = "
             f"{self.ratio_to_sweep_minimum:.3f}; predicted / simulated = "
             f"{self.prediction_ratio:.3f}",
@@ -359,11 +422,15 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     xel, el, stuck = _simulate(plant, design, amps, duration, dt, (t0, t1), ramp=ramp,
                                workers=workers, friction=sim_law)
     pxel, pel, feasible = _predict(design, model, law_model, amps, t0 - ramp)
-    sw = xel[1:]
+    # the error judged: the design's own (an elevation axis's elevation error)
+    judged = getattr(design, "error_output", "cross_elevation_error")
+    on_el = judged == "elevation_error"
+    sw = (el if on_el else xel)[1:]
+    p_judged = pel if on_el else pxel
     j = int(np.argmin(sw))
     c_sim = float(sw[i_chosen])
     refined = _refine(plant, design, amps, sw, j, refine, duration, dt, (t0, t1), ramp=ramp,
-                      workers=workers, friction=sim_law)
+                      workers=workers, friction=sim_law, judged=1 if on_el else 0)
     best, best_amp = float(sw[j]), float(amps[j])
     if refined:
         r_amps, r_err, coarse, spread = refined
@@ -375,7 +442,8 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
     else:
         refined_fields = {}
     return Validation(
-        amplitudes=amps, simulated_cross_elevation_error=sw, simulated_elevation_error=el[1:],
+        amplitudes=amps, simulated_cross_elevation_error=xel[1:],
+        simulated_elevation_error=el[1:],
         simulated_stuck_fraction=stuck[1:], predicted_cross_elevation_error=pxel,
         predicted_feasible=feasible, chosen_amplitude=d_chosen,
         frequency=float(design.frequency), chosen_simulated_cross_elevation_error=c_sim,
@@ -385,22 +453,25 @@ def validate(design, model, *, amplitudes=None, duration=PAPER_RUN.duration, dt=
         undithered_cross_elevation_error=float(xel[0]),
         undithered_elevation_error=float(el[0]), sweep_minimum=best,
         sweep_best_amplitude=best_amp, ratio_to_sweep_minimum=c_sim / best,
-        prediction_ratio=float(pxel[i_chosen]) / c_sim,
-        window=(t0, t1), dt=dt, law=law, **refined_fields)
+        prediction_ratio=float(p_judged[i_chosen]) / c_sim,
+        window=(t0, t1), dt=dt, law=law, error_output=judged,
+        predicted_elevation_error=np.asarray(pel, dtype=float) if on_el else np.zeros(0),
+        **refined_fields)
 
 
 def _refine(plant, design, amps, sw, j, refine, duration, dt, window, *, ramp, workers,
-            friction):
+            friction, judged=0):
     """``refine`` log-spaced amplitudes strictly between the sweep amplitudes that bracket
     its minimum ``sw[j]`` (at an end of the sweep: between it and its one neighbour),
-    simulated: ``(amplitudes, errors, coarse minimum, spread)``, or None."""
+    simulated: ``(amplitudes, errors, coarse minimum, spread)``, or None; ``judged`` 0
+    for the cross-elevation error, 1 for the elevation error."""
     if refine == 0 or amps.size < 2:
         return None
     lo, hi = amps[max(j - 1, 0)], amps[min(j + 1, amps.size - 1)]
     r_amps = np.geomspace(lo, hi, refine + 2)[1:-1]
     r_amps = r_amps[~np.isin(r_amps, amps)]
-    xel, _, _ = _simulate(plant, design, r_amps, duration, dt, window, ramp=ramp,
-                          workers=workers, friction=friction, undithered=False)
+    xel = _simulate(plant, design, r_amps, duration, dt, window, ramp=ramp,
+                    workers=workers, friction=friction, undithered=False)[judged]
     inside = (amps >= lo) & (amps <= hi)
     around = np.concatenate([xel, sw[inside]])
     m = float(around.min())

@@ -165,8 +165,14 @@ def fig2_friction(friction, *, v_max: float | None = None, coordinate: str = "wh
     return fig
 
 
+def _error_name(output: str) -> str:
+    """``"cross_elevation_error"`` -> ``"cross-elevation"`` (a panel's label)."""
+    return output.removesuffix("_error").replace("_", "-")
+
+
 @keywords
-def fig4_no_dither(result, *, title: str | None = None) -> Figure:
+def fig4_no_dither(result, *, title: str | None = None,
+                   output: str = "cross_elevation_error") -> Figure:
     """Fig. 4: (a) cross-elevation pointing error and (b) pinion torque, without dither.
 
     Parameters
@@ -176,12 +182,15 @@ def fig4_no_dither(result, *, title: str | None = None) -> Figure:
         (N m).
     title : str, optional
         Figure title.
+    output : str
+        The pointing error drawn in panel a (``"elevation_error"`` for an elevation
+        axis).
     """
     t = _time(result)
     fig, axes = new_figure(rows=2)
-    xel = _signal(result, "cross_elevation_error")
+    xel = _signal(result, output)
     trace(axes[0, 0], t, xel / MDEG, color=_NO, lw=0.8)
-    axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
+    axes[0, 0].set_ylabel(f"{_error_name(output)}\nerror (mdeg)")
     trace(axes[1, 0], t, _signal(result, "pinion_torque"), color=_NO, lw=0.8)
     axes[1, 0].set_ylabel("pinion torque (N m)")
     return _finish_two_panels(fig, axes, title)
@@ -379,7 +388,8 @@ def fig8_amplitude_sweep(amplitudes, simulated, *, predicted=None, predicted_amp
 
 
 @keywords
-def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Figure:
+def fig9_with_dither(result, *, commanded=None, title: str | None = None,
+                     output: str = "cross_elevation_error") -> Figure:
     """Fig. 9: (a) cross-elevation error and (b) pinion angle with the chosen dither.
 
     Parameters
@@ -391,11 +401,14 @@ def fig9_with_dither(result, *, commanded=None, title: str | None = None) -> Fig
         The commanded pinion angle, rad, as for :func:`fig5_pinion_motion`.
     title : str, optional
         Figure title.
+    output : str
+        The pointing error drawn in panel a (``"elevation_error"`` for an elevation
+        axis).
     """
     t = _time(result)
     fig, axes = new_figure(rows=2)
-    trace(axes[0, 0], t, _signal(result, "cross_elevation_error") / MDEG, color=_YES, lw=0.6)
-    axes[0, 0].set_ylabel("cross-elevation\nerror (mdeg)")
+    trace(axes[0, 0], t, _signal(result, output) / MDEG, color=_YES, lw=0.6)
+    axes[0, 0].set_ylabel(f"{_error_name(output)}\nerror (mdeg)")
     _pinion_angle_panel(axes[1, 0], t, result, commanded, _YES)
     return _finish_two_panels(fig, axes, title)
 
@@ -455,7 +468,8 @@ def fig10_window(without, with_dither, *, t0: float = 35.0, t1: float = 40.0) ->
 @keywords
 def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, float] | None = None,
                      feasible=None, budget: float | None = None,
-                     title: str | None = None) -> Figure:
+                     title: str | None = None,
+                     output: str = "cross_elevation_error") -> Figure:
     """The design chart: predicted maximum cross-elevation error over amplitude and
     frequency, from linear analysis, with the chosen point.
 
@@ -476,6 +490,9 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
         Pointing budget, rad (drawn as a contour).
     title : str, optional
         The figure's title, e.g. the axis and its rate (wrapped to the figure's width).
+    output : str
+        The pointing error ``error`` is (``"elevation_error"`` for an elevation axis),
+        for the colour bar's label.
     """
     a = check.finite_array("amplitudes", amplitudes, positive_=True)
     f = check.finite_array("frequencies", frequencies, positive_=True)
@@ -498,7 +515,7 @@ def fig_design_chart(amplitudes, frequencies, error, *, chosen: tuple[float, flo
     cs = ax.contourf(a / DEG, f, np.ma.maximum(emd, lo), levels=levels, cmap="viridis",
                      norm=LogNorm(lo, levels[-1]))
     cb = fig.colorbar(cs, ax=ax, format="%.2g")
-    cb.set_label("predicted max cross-elevation\nerror (mdeg)", fontsize=8)
+    cb.set_label(f"predicted max {_error_name(output)}\nerror (mdeg)", fontsize=8)
     if feasible is not None:
         ok = np.asarray(feasible, dtype=bool)
         if ok.shape != e.shape:

@@ -436,9 +436,13 @@ class Robustness(_summary.Summary):
         Cases in which the undithered axis limit-cycles (see Notes).
     worst_max_el, worst_max_xel : float
         Largest max ``|elevation|`` and ``|cross-elevation|`` error with the dither over all
-        cases, rad; ``worst_case`` is the row of the worst cross-elevation error.
+        cases, rad; ``worst_case`` is the row of the worst cross-elevation error. For an
+        elevation axis (``error_output`` ``"elevation_error"``) the judged error is the
+        elevation error: ``worst_case`` is its worst case and ``worst_max_xel`` that
+        case's cross-elevation error (its cross-coupling).
     criteria : dict
-        The thresholds used: ``max_stuck_time`` (s), ``max_pp_ratio``.
+        The thresholds used: ``max_stuck_time`` (s), ``max_pp_ratio``; ``error``:
+        ``"elevation_error"`` where the elevation error is judged.
     dither : dict
         amplitude (rad/s), frequency (Hz), waveform, ramp (s) of the dither tested.
     n, seed : int
@@ -450,8 +454,8 @@ class Robustness(_summary.Summary):
     ``max_stuck_time`` at a stretch somewhere in the window (stick-slip after the
     transient). It is *quenched* when, with the dither, no stuck stretch in the window
     is longer than ``max_stuck_time`` (the wheels reverse with the dither instead of
-    sticking) **and** the peak-to-peak cross-elevation error is at most
-    ``max_pp_ratio`` times that without dither.
+    sticking) **and** the peak-to-peak cross-elevation error (an elevation axis's
+    elevation error) is at most ``max_pp_ratio`` times that without dither.
 
     The stuck *fraction* does not serve here: at every reversal under dither the law
     holds the wheel for about a step, so a 30 Hz dither at dt = 1 ms gives a stuck
@@ -736,6 +740,9 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
                    chunksize=None, max_cases=max_cases, max_memory=max_memory,
                    worker_timeout=worker_timeout, max_time=max_time,
                    pair_steps=dt is None)
+    # the error judged: the axis's own (the elevation error of an elevation axis, whose
+    # cross-elevation error is its cross-coupling)
+    own = "el" if getattr(model, "error_output", "") == "elevation_error" else "xel"
     rows = []
     for i, s in enumerate(samples):
         with_d, without = table.rows[2 * i], table.rows[2 * i + 1]
@@ -744,7 +751,7 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
         row.update({f"{k}_off": without[k] for k in STATISTICS})
         cycling = without["max_stuck_time"] > max_stuck_time
         quenched = bool(cycling and with_d["max_stuck_time"] <= max_stuck_time
-                        and with_d["pp_xel"] <= max_pp_ratio * without["pp_xel"])
+                        and with_d[f"pp_{own}"] <= max_pp_ratio * without[f"pp_{own}"])
         row["cycling"] = bool(cycling)
         row["quenched"] = quenched
         rows.append(row)
@@ -754,12 +761,13 @@ def robustness(model, *, design_or_dither, n: int = 100, seed: int = 0,
     out = Table(rows=rows, columns=columns, units=units)
     n_cycling = int(np.sum(out["cycling"]))
     n_quenched = int(np.sum(out["quenched"]))
-    worst = int(np.argmax(out["max_xel"]))
+    worst = int(np.argmax(out[f"max_{own}"]))
     return Robustness(
         table=out,
         quenched_fraction=None if n_cycling == 0 else n_quenched / n_cycling,
         n_cycling=n_cycling, worst_max_el=float(np.max(out["max_el"])),
         worst_max_xel=float(out["max_xel"][worst]), worst_case=dict(rows[worst]),
-        criteria={"max_stuck_time": max_stuck_time, "max_pp_ratio": max_pp_ratio},
+        criteria={"max_stuck_time": max_stuck_time, "max_pp_ratio": max_pp_ratio,
+                  **({"error": "elevation_error"} if own == "el" else {})},
         dither={k: spec[k] for k in ("amplitude", "frequency", "waveform", "ramp")},
         n=int(n), seed=int(seed))
