@@ -199,3 +199,20 @@ def test_template_documents_drives_and_still_loads(tmp_path):
         lines.append(line)
     m = from_toml(_write(tmp_path, "\n".join(lines)))
     assert m.drive_arrangement.paired and m.drive_arrangement.count == 16
+
+
+def test_a_groups_own_friction_enters_the_lumped_law_by_its_count(tmp_path):
+    text = PAIRED.replace('pair = "west"\n', 'pair = "west"\nmu = 0.001\n').replace(
+        'pair = "east"\n', 'pair = "east"\nmu = { value = 0.002, provenance = "measured" }\n')
+    m = from_toml(_write(tmp_path, text))
+    base = from_toml(_write(tmp_path, PAIRED, "base.toml"))
+    assert m.params["mu"].value == pytest.approx(0.0015, rel=1e-15)
+    assert m.params["mu"].origin.startswith("drives")
+    assert m.friction.Tc == pytest.approx(base.friction.Tc, rel=1e-12)  # mean of 1 and 2
+    lopsided = from_toml(_write(tmp_path, text.replace("mu = 0.001", "mu = 0.0015"),
+                                "lop.toml"))
+    assert lopsided.friction.Tc == pytest.approx(base.friction.Tc * 0.00175 / 0.0015,
+                                                 rel=1e-12)
+    with pytest.raises(ParameterError, match="mu range"):
+        from_toml(_write(tmp_path, text.replace('[parameters]\n', '[parameters]\nmu = '
+                                                '{ min = 0.0012, max = 0.002 }\n'), "r.toml"))
