@@ -67,6 +67,7 @@ def _geared():
     from tests.design.test_backlash_pair import _axis as pair_axis
     from toolkit.analysis.backlash import Drive, GearedAxis, Servo, simulate_backlash
     from toolkit.analysis.backlash_orbit import backlash_orbit
+    from toolkit.analysis.backlash_reference import reference_contacts
     from toolkit.design.backlash import select_geared_dither
 
     drives = (Drive(inertia=0.1, stiffness=400.0, play=2e-3, damping=0.5, bias=0.6),
@@ -85,7 +86,26 @@ def _geared():
                                         settle=10.0),
         "GearedDesign": geared,
         "DriveMargins": geared.margins[0][1],
+        "DriveReport": _drive_report(),
+        "ContactRun": reference_contacts(pair_axis(dither=(0.01, 30.0)), t_end=0.2,
+                                         dt=5e-5),
     }
+
+
+def _drive_report():
+    """The margins of the paired-drive 70-m axis file of tests/models/test_drives.py."""
+    import tempfile
+    from pathlib import Path
+
+    from tests.models.test_drives import PAIRED
+    from toolkit.design.drives import drive_report
+    from toolkit.models.telescope import from_toml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "paired.toml"
+        path.write_text(PAIRED)
+        model = from_toml(path)
+    return drive_report(model, amplitude=0.01, frequency=90.0)
 
 
 def _results(bare_design):
@@ -264,7 +284,8 @@ def results(bare_design):
 NOT_RESULTS = {"Karnopp", "Stribeck", "LuGre", "DesignSettings", "Settings", "FreeParameter",
                "Target", "Parameter", "PlantMatrices", "DiscretePlant", "InputProgram",
                "Relaxation", "RunProtocol", "Loop", "Segment", "AxisLog", "Replay",
-               "BudgetPart", "Mechanics", "SampledController", "Drive", "Servo", "GearedAxis"}
+               "BudgetPart", "Mechanics", "SampledController", "Drive", "Servo", "GearedAxis",
+               "DriveGroup", "DriveArrangement"}
 
 
 def _public_dataclasses() -> dict[str, type]:
