@@ -33,10 +33,11 @@ Uncertainty
   resampled with replacement ``bootstrap`` times; each replicate is one Gauss-Newton
   step from the fit with the pieces weighted by their counts (a linearised moving-block
   bootstrap, which keeps the residuals' correlation within a piece).
-- Step: with ``step_check`` the search is repeated at half the simulation step; the fit
-  at the half step is the one reported and the shift between the two estimates the
-  error of the simulator's first-order resolution of the stick-slip events (an
-  estimate that can fall short: see Limits below).
+- Step: with ``step_check`` the search is repeated at half the simulation step (with
+  ``basins``, by the basin search's grid and compass descents at the half step, about
+  the fit at the full step); the fit at the half step is the one reported and the
+  shift between the two estimates the error of the simulator's first-order resolution
+  of the stick-slip events (an estimate that can fall short: see Limits below).
 - Likelihood ratio: along each torque, the other held, the smallest change whose rise
   of the sum of squares reaches 3.84 times the residual variance (the chi-square of one
   degree of freedom at 95 %); it holds where the cost is a staircase.
@@ -426,7 +427,8 @@ def identify(model, logs, *, start: str = "rest", horizon: float = 4.0,
         The first search horizon, s (> 0): long enough for a few breakaways.
     step_check : bool
         Repeat the search at half the simulation step and report that fit, with the
-        shift as the step's share of the interval.
+        shift as the step's share of the interval (with ``basins``, the basin search
+        is that repeat).
     bootstrap : int
         Bootstrap replicates (>= 20).
     segments : int
