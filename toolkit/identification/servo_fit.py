@@ -178,7 +178,8 @@ class ServoIdentification(_summary.Summary):
         rows.append(("simulation step", self.dt, "ms"))
         rows.append(("logs", ", ".join(lg.name for lg in self.logs), ""))
         rows.append(("simulations", self.runs, ""))
-        return f"Servo identification of {getattr(self.model, 'name', 'the axis')}", rows
+        return (f"ServoIdentification: the servo of {getattr(self.model, 'name', 'the axis')}",
+                rows)
 
     def lines(self) -> list[str]:
         """The result as text lines, every number with its unit."""
