@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import matplotlib
 import numpy as np
 import pytest
@@ -188,3 +190,29 @@ def test_sweep_refinement_on_a_bare_two_mass_plant():
     assert v.refined_amplitudes.size == 2
     assert v.sweep_minimum <= v.coarse_minimum == v.simulated_cross_elevation_error.min()
     assert v.minimum_spread >= 0.0 and np.isfinite(v.minimum_spread)
+
+
+@pytest.mark.slow
+def test_refined_sweep_minimum_does_not_depend_on_the_grid():
+    """Two sweeps on different grids (9 amplitudes over 0.25-4 x the design, 8 over
+    0.3-3.6 x), each refined by 6 amplitudes about its minimum, at the step rule's step
+    on the bare two-mass plant: their minima agree within the spread each reports
+    (measured 3.2187e-6 and 3.2496e-6 rad, 0.96 % apart, spreads 0.268 and
+    0.233)."""
+    from tests.design.test_design_plants import two_mass_plant
+    from toolkit.friction.karnopp import Karnopp
+
+    p = two_mass_plant()
+    law = Karnopp(1e8, 1.25e8, 0.67 * MDEG / 50)
+    d = select_dither(p, law, rate=RATE, sample_rate=1000.0)
+    runs = []
+    for grid in (np.geomspace(0.25, 4.0, 9), np.geomspace(0.3, 3.6, 8)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            runs.append(validate(d, p, friction=law, amplitudes=d.amplitude * grid,
+                                 duration=4.0, window=(2.0, 4.0), ramp=1.0, refine=6))
+    a, b = runs
+    assert np.isfinite(a.minimum_spread) and np.isfinite(b.minimum_spread)
+    gap = abs(a.sweep_minimum - b.sweep_minimum) / min(a.sweep_minimum, b.sweep_minimum)
+    assert gap <= min(a.minimum_spread, b.minimum_spread), (gap, a.minimum_spread,
+                                                            b.minimum_spread)
