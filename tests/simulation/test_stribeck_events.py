@@ -189,3 +189,21 @@ def test_events_flag_is_checked():
     with pytest.raises(TypeError, match="events"):
         simulate_law(pid_mass(), law(2.0), 1.0, dt=1e-3, inputs={"setpoint": 1.0},
                      events="yes")
+
+
+def test_batch_summary_with_located_events_matches_single_runs():
+    """simulate_batch(..., summary=..., events=True) runs the located loop for the
+    Stribeck law: its window statistics are those of the single located runs."""
+    from toolkit.simulation.simulator import simulate_batch
+
+    plant = pid_mass()
+    cases = [{"inputs": {"setpoint": sp}} for sp in (0.5, 1.0)]
+    summ = simulate_batch(plant, cases, 10.0, dt=1e-3, friction=law(2.0), summary=(5, 10),
+                          events=True)
+    plain = simulate_batch(plant, cases, 10.0, dt=1e-3, friction=law(2.0), summary=(5, 10))
+    for c, case in enumerate(cases):
+        r = simulate(plant, law(2.0), 10.0, dt=1e-3, inputs=case["inputs"], events=True)
+        x = r["position"][r.t >= 5.0 - 1e-9]
+        assert summ.maximum["position"][c] == pytest.approx(x.max(), rel=1e-12)
+        assert summ.minimum["position"][c] == pytest.approx(x.min(), rel=1e-12)
+        assert summ.maximum["position"][c] != plain.maximum["position"][c]

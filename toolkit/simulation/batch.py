@@ -152,7 +152,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
                    summary: tuple | None = None, states: bool = False,
                    breakaway: str = "coulomb", bound: float = 1e30,
                    allow_unstable: bool = False, check_step: bool = True,
-                   max_memory: float | None = None, events: bool = True):
+                   max_memory: float | None = None, events: bool | None = None):
     """Run many parameter sets on one plant, on ``workers`` threads.
 
     Parameters
@@ -194,9 +194,10 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
         test of ``check_step`` only on full results).
     max_memory : float, optional
         Bytes the arrays of all cases together may take.
-    events : bool
+    events : bool, optional
         As for :func:`toolkit.simulation.simulator.simulate`: locate the friction's
-        events inside their steps (default; the Karnopp law).
+        events inside their steps (default None: located for the Karnopp law, at the
+        step boundaries for the Stribeck law, which ``True`` locates).
 
     Returns
     -------
@@ -213,6 +214,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
     toolkit.simulation.simulate_laws.simulate_law_batch : the Stribeck and LuGre laws.
     """
     cases = cases_with_rate(cases, rate=rate)
+    law_events = events is True
+    events = True if events is None else events
     other_laws = _other_laws(cases, friction, summary)
     # A given step is checked against the dithers on the threads, beside the runs (the
     # check costs about a quarter of a short run, and it only warns)
@@ -220,11 +223,12 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
     dt = check.positive("dt", dt) if given is not None else _batch_step(plant, cases, dt,
                                                                           friction)
     if other_laws:  # Stribeck or LuGre laws: toolkit.simulation.simulate_laws
-        check_flags(allow_unstable=allow_unstable, check_step=check_step)
+        check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
         if not allow_unstable:
             refuse_unstable(np.linalg.eigvals(check_plant(plant, name="plant").A))
         return simulate_law_batch(plant, cases, duration, dt=dt, x0=x0, workers=workers,
-                                  friction=friction, summary=summary, bound=bound)
+                                  friction=friction, summary=summary, bound=bound,
+                                  events=law_events)
     dplant = discretize(plant, dt)
     check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)

@@ -316,7 +316,7 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
 def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, *, dt: float,
                        x0=None, workers: int = 2, friction=None, rate=None,
                        summary=(None, None), substeps="auto",
-                       bound: float = 1e30) -> BatchSummary:
+                       bound: float = 1e30, events: bool = False) -> BatchSummary:
     """Window statistics of many cases with Stribeck or LuGre laws, on threads.
 
     Parameters
@@ -332,7 +332,7 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, *, dt: 
         As for :func:`toolkit.simulation.simulator.simulate_batch`.
     summary : (t_start, t_end)
         Window of the statistics, s (either end may be None).
-    substeps, bound
+    substeps, bound, events
         As for :func:`simulate_law` (``"auto"``: each case its own count).
 
     Returns
@@ -356,6 +356,9 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, *, dt: 
         raise check.ParameterError(
             "summary", f"summary must be a (t_start, t_end) pair, got {summary!r}")
     bound = check.positive("bound", bound)
+    if not isinstance(events, bool | np.bool_):
+        raise check.ParameterTypeError(
+            "events", f"events must be True or False, got {events!r}")
     laws = []
     for c, case in enumerate(cases):
         if not isinstance(case, Mapping):
@@ -390,12 +393,16 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, *, dt: 
             U, x = prepared[c]
             k = ks[c]
             out[c] = _run(fine[k], U, n * k, x, laws[c], 0.0, bound, 0, w.start * k,
-                          w.stop * k, k)
+                          w.stop * k, k, events=bool(events))
 
     from toolkit.simulation import kernel_laws as _kernel_laws  # numba: loaded for a run
 
-    run_threaded(work, cases=len(cases), workers=workers,
-                 compiled=bool(_kernel_laws.run_law_case.signatures))
+    compiled = bool(_kernel_laws.run_law_case.signatures)
+    if events:
+        from toolkit.simulation import kernel_stribeck as _stribeck  # numba, as above
+
+        compiled = compiled and bool(_stribeck.run_stribeck_events.signatures)
+    run_threaded(work, cases=len(cases), workers=workers, compiled=compiled)
     for c, res in enumerate(out):
         if res.info[0] != 0:
             raise_divergence(fine[ks[c]], res.info, bound=bound, where=f"cases[{c}]: ")
