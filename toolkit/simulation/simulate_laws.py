@@ -259,8 +259,8 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
         sliding friction at the step's mean velocity (module docstring, "The Stribeck
         step with its events located"; second order in the step). Default False: the
         step of :mod:`toolkit.simulation.kernel_laws` (first order), whose numbers it
-        keeps. LuGre: the friction is a continuous function of the bristle state, with
-        no switch to locate; the option changes nothing.
+        keeps. LuGre: its velocity reversals (the kink of the bristle's relaxation rate
+        in ``|v|``) are not located; the option changes nothing.
 
     Returns
     -------

@@ -264,9 +264,9 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
         takes them at the step boundaries, as eq. 5-7 do (first-order in the step).
         Default (None): located for the Karnopp law and the relays; at the step
         boundaries for the Stribeck law, whose numbers that keeps (``True`` locates
-        them: :func:`toolkit.simulation.simulate_laws.simulate_law`). The LuGre law has
-        no switch to locate (its friction is continuous in the bristle state); for it
-        this option changes nothing.
+        them: :func:`toolkit.simulation.simulate_laws.simulate_law`). The LuGre loop does
+        not locate its velocity reversals (where the bristle's relaxation rate, in
+        ``|v|``, has a kink); for it this option changes nothing.
 
     Returns
     -------
