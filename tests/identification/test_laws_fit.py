@@ -173,6 +173,8 @@ def test_a_stribeck_search_that_misses_its_logs_gives_no_numbers(model):
     assert not any(res.identified.values())
     assert all(v is None for v in res.values.values())
     assert all(v is None for v in res.intervals.values())
+    assert any("search ended where the replays miss the logs" in line
+               for line in res.lines())
 
 
 @pytest.mark.slow

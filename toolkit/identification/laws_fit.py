@@ -202,8 +202,10 @@ class LawIdentification(_summary.Summary):
             u = UNITS[k]
             if not self.identified[k]:
                 if any(n.startswith("no parameter identified") for n in self.notes):
-                    out.append(f"{k:6s} not identified (no number: the replays do not "
-                               f"converge in the step, see the note)")
+                    why = ("the search ended where the replays miss the logs"
+                           if any("local minimum" in n for n in self.notes) else
+                           "the replays do not converge in the step")
+                    out.append(f"{k:6s} not identified (no number: {why}, see the note)")
                 else:
                     out.append(f"{k:6s} not excited by the logs (no number; kept at "
                                f"{getattr(self.law, k):.4g} {u} in the replays)")
