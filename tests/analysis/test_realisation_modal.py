@@ -89,9 +89,15 @@ def test_modal_form_is_realisation_independent_to_1e9(name, S, law, inputs, make
 
 
 # measured on the built-in model (stiff drive chain): period 2.4e-11, p-p 9.6e-11, largest
-# multiplier 3.9e-9 for both transforms (3.8e-9 already at condition 80, so the loss is
-# that of the multiplier's own eigenvalue problem, not of the realisation); on the
-# compliant-drive variant 1.5e-11 / 5.2e-11 / 9.4e-11
+# multiplier 3.9e-9 for both transforms; on the compliant-drive variant 1.5e-11 / 5.2e-11
+# / 9.4e-11. On the built-in model the multiplier's difference is 144 to 162 times the
+# period's for each of the six transforms (dense 80 and scaled 1e4, seeds 0-2; 19 times
+# where both are smallest), and 166 to 186 times between the mapped-back plants and the
+# original: the largest multiplier (0.577, eigenvalue condition 2.5, |J| 1.47) is that
+# much more sensitive to the plant's matrices than the period, and the return map's
+# Jacobian agrees to the same digits when the fixed point is polished to a residual of
+# 1e-15 or the end-of-phase vector fields are propagated instead of re-evaluated. The
+# 1e-9 asks for the realisation's own error (the period's) at about 6e-12.
 @pytest.mark.parametrize("make, cond", [(dense, 80.0), (scaled, 1e4)])
 @pytest.mark.parametrize("model", [gbt, gbt_soft_drive])
 def test_modal_form_is_realisation_independent_to_1e9_on_the_gbt_models(model, make, cond):
