@@ -78,6 +78,7 @@ def test_sampled_comparison_refuses_what_the_servo_cannot_run():
                                 x0=[0.0] * model.plant.nstates)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis,rate", [("gbt", 0.3 * MDEG), ("70m", 0.02 * MDEG)])
 def test_limit_cycle_cli_on_a_sampled_axis(tmp_path, capsys, axis, rate):
     """``dither limit-cycle`` on a sampled axis: the exact orbit's note in the text, the
@@ -132,3 +133,15 @@ def test_document_says_what_the_exact_orbits_error_is():
     text = exact_error_cause(ctx, SimpleNamespace(simulator="sampled", dt=1e-3))
     assert "sampled at #box[250 Hz]" in text and "1 sample of computation delay" in text
     assert "continuous loop" in text
+
+
+@pytest.mark.slow
+def test_critical_rate_of_a_sampled_axis_says_it_is_continuous(tmp_path, capsys):
+    """``--critical`` on a sampled axis bisects the continuous plant and says so."""
+    path = tmp_path / "gbt.toml"
+    path.write_text(GBT_250)
+    argv = ["limit-cycle", "--config", str(path), "--method", "exact", "--critical"]
+    status, out, _ = run_main(argv, capsys)
+    assert status == 0 and "the critical rate is the continuous loop's" in out
+    status, out, _ = run_main([*argv, "--json"], capsys)
+    assert status == 0 and json.loads(out)["critical_rate"]["loop"] == "continuous"

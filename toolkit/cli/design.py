@@ -198,6 +198,8 @@ def cmd_limit_cycle(args) -> int:
         if crit is not None:
             data["critical_rate"] = jsonable({k: getattr(crit, k) for k in (
                 "rate", "lower", "upper", "method", "sliding_stable", "reason")})
+            if sampled:  # bisected on the continuous plant, as the exact orbit is
+                data["critical_rate"]["loop"] = "continuous"
         where = axis_terms(getattr(model, "kind", "azimuth"))["rate"].split()[0]
         units = {"frequency": "Hz", "omega": "rad/s", "amplitude": f"rad/s ({where})",
                  "peak_to_peak": "each output's own unit, by its name"}
@@ -210,6 +212,9 @@ def cmd_limit_cycle(args) -> int:
     _print_cycles(results, crit, args, kind=getattr(model, "kind", "azimuth"))
     if check_run is not None:
         _print_sampled_check(check_run, kind=getattr(model, "kind", "azimuth"), args=args)
+    if crit is not None and sampled:
+        print("  (the critical rate is the continuous loop's: it is bisected on the "
+              "continuous plant, without the sampling)")
     if agreement is not None and not agreement["agree"]:
         print(f"verdict: {display_units(agreement['text'])}")
     return 0
