@@ -377,13 +377,10 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
         note="the dither's response through the friction-free loop")
     notes = {}
     if has["quantisation"]:
-        # the run without the rounding sticks and slips: more than half its window stuck
-        stuck = np.asarray(first.stuck, dtype=bool)[mask]
-        ok, notes["quantisation"] = servo_predict.quantisation_verdict(
-            model, rate=rate, dither=dither, dt=dt,
-            stick_slip=bool(stuck.size and stuck.mean() > STICK_SLIP_FRACTION))
-        if ok:
-            pred["quantisation"] = servo_predict.quantisation_rms(model, rate=rate, dt=dt)
+        q, notes["quantisation"] = _quantisation(model, first, mask, rate=rate,
+                                                 dither=dither, dt=dt)
+        if q is not None:
+            pred["quantisation"] = q
     k = 1
     for src in ("quantisation", "sensor_noise", "wind"):
         if has[src]:
@@ -400,6 +397,17 @@ def error_budget(model, *, rate: float, dither=None, duration: float = 40.0,
     rms, mx = _stats(total, mask)
     return ErrorBudget(output=output, window=(t0, t1), parts=parts, total_rms=rms,
                        total_max=mx)
+
+
+def _quantisation(model, run, mask, *, rate, dither, dt):
+    """The white model's prediction of the quantisation where the budget makes one (None
+    elsewhere) and the verdict's note: the run without the rounding sticks and slips
+    when more than :data:`STICK_SLIP_FRACTION` of its window is stuck."""
+    stuck = np.asarray(run.stuck, dtype=bool)[mask]
+    ok, note = servo_predict.quantisation_verdict(
+        model, rate=rate, dither=dither, dt=dt,
+        stick_slip=bool(stuck.size and stuck.mean() > STICK_SLIP_FRACTION))
+    return (servo_predict.quantisation_rms(model, rate=rate, dt=dt) if ok else None), note
 
 
 @keywords
