@@ -251,6 +251,32 @@ for _cmd, _argv in TIMED.items():
             (*_argv, "--config", "{w}/axis.toml", "--max-time", _v), ("--max-time",),
             {"axis.toml": AXIS_34M}))
 
+
+def _document_bound(seconds: float):
+    """A setup giving the design document's default bound (an hour) as ``seconds``."""
+
+    def setup(w: Path, monkeypatch) -> None:
+        from reports import estimate
+
+        monkeypatch.setattr(estimate, "DOCUMENT_MAX_TIME", seconds)
+
+    return setup
+
+
+# the design document: its design timed before the model is built (the whole document
+# once the dither is chosen: tests/reports/test_report_estimate.py)
+REPORT = ("report", "--quick", "--out", "{w}/doc")
+add("time", "report of 1000 modes over the default bound", Case(
+    (*REPORT, "--config", "{w}/axis.toml"), ("--config", "2008 states", "bound of 1 s"),
+    {"axis.toml": HEAD + _modes(1000)}, _document_bound(1.0)))
+add("time", "report of 100 modes over --max-time 1s", Case(
+    (*REPORT, "--config", "{w}/axis.toml", "--max-time", "1s"),
+    ("--max-time", "208 states"), {"axis.toml": HEAD + _modes(100)}))
+for _v in ("0s", "-1s", "nans", "1e300s", "1kg"):
+    add("time", f"report --max-time {_v}", Case(
+        (*REPORT, "--config", "{w}/axis.toml", "--max-time", _v), ("--max-time",),
+        {"axis.toml": AXIS_34M}))
+
 # ------------------------------------------------------------------------------ grids
 
 GRID_OPTIONS = {"--amplitude": "deg/s", "--frequency": "Hz", "--rate": "mdeg/s", "--mu": "",
