@@ -12,8 +12,8 @@ start included), measured in the same run as the interpreter's own start:
   imports; ``unit_bomb_over_import_argparse`` the same as a ratio. Its target, under one
   second, is the one absolute bound of this module (the wall time a user waits for the
   refusal of bad input);
-- ``unit_bomb_over_import_numpy``: that refusal against a fresh ``import numpy`` (the
-  axis files' reader stands on numpy).
+- ``unit_bomb_over_import_numpy``: that refusal against a fresh ``import numpy``, which
+  it does not need (the axis files' reader imports numpy only for numpy's own values).
 
 Each figure is the median of interleaved rounds, so that a drift of the machine's speed
 affects all alike. The processes run with the bytecode of the toolkit's modules cached

@@ -72,6 +72,9 @@ def document_runs(ctx) -> list[tuple[str, int, int]]:
     ----------
     ctx : reports.context.Context
         The build's context; its design is made (the dithered runs' step follows from it).
+        A document whose design finds no cycle to remove is counted without dithered
+        runs (as the document is written unless its undithered run finds one; then it
+        adds them, beyond this count).
 
     Returns
     -------
@@ -87,7 +90,9 @@ def document_runs(ctx) -> list[tuple[str, int, int]]:
     undithered = n_steps_for(ctx.duration, ctx.dt)
     runs = [("undithered", 1, undithered),
             ("settled limit cycle", 1, n_steps_for(SETTLED_DURATION, ctx.dt))]
-    if not ctx.dithered:
+    # the design's verdict, not the document's (which runs the undithered axis first
+    # when the analysis finds no cycle): estimated before any run
+    if not (ctx.feasible and ctx.design.needed is not False):
         return [*runs, ("error budget", BUDGET_RUNS, undithered)]
     d = ctx.chosen_dither
     on = n_steps_for(ctx.duration, ctx.dither_dt(d))

@@ -66,10 +66,11 @@ def test_the_runs_are_those_the_document_makes(axis, tmp_path):
     quick = Context(Options(config=config, out=tmp_path, quick=True), progress=lambda s: None)
     runs, qruns = dict(((w, (c, s)) for w, c, s in estimate.document_runs(full))), \
         dict(((w, (c, s)) for w, c, s in estimate.document_runs(quick)))
+    assert "run_off" not in full.__dict__  # counted before any run
     assert runs["undithered"] == (1, 40_000)  # 40 s at 1 ms
     assert qruns["undithered"] == (1, 16_000)  # the quick build's 16 s
     assert runs["settled limit cycle"] == (1, 200_000)
-    if full.dithered:
+    if full.feasible and full.design.needed is not False:
         # the study's 48 cases (8 quick), with and without the dither; the validation's
         # 17 amplitudes and the chosen one (7 and the chosen one quick)
         assert runs["robustness"][0] == 96 and qruns["robustness"][0] == 16
@@ -78,7 +79,7 @@ def test_the_runs_are_those_the_document_makes(axis, tmp_path):
         assert on == round(40.0 / full.dither_dt(full.chosen_dither))
         # the robustness cases at the finest step any of them takes: the slowest rate
         assert runs["robustness"][1] >= on
-    else:  # a document without a dithered run (34-m: it slides steadily)
+    else:  # a document without a dithered run (its design finds no cycle to remove)
         assert "robustness" not in runs
     # the document's estimate, printed with its unit, under the default bound
     secs, line = estimate.check_document_time(quick, max_time=None)

@@ -43,7 +43,7 @@ def check_config(args) -> None:
         file = None  # only config check takes the file as an argument
     if (config is None) == (file is None):
         return  # none (the built-in model), or given twice (the command says so)
-    # lazy: the axis files' reader (numpy, the schema), still none of the analyses
+    # lazy: the axis files' reader and schema (no numpy, none of the analyses)
     from toolkit.models.filecheck import check_axis_file
 
     try:

@@ -27,6 +27,7 @@ __all__ = ["ParameterError", "ParameterTypeError", "numpy_types", "show_value", 
            "finite_array", "integer"]
 
 
+@keywords
 def numpy_types(*names: str) -> tuple:
     """numpy's types of these names while numpy is loaded, else none: a value can be of a
     numpy type only once numpy is imported, so that a check of a scalar (an axis file's

@@ -4,7 +4,7 @@ the model needs (scipy, python-control, the compiled kernels).
 The command line checks its ``--config`` file here first, so that bad input (a unit
 that is an expression, a file nested too deep, too many structural modes) is refused in
 the time it takes to read the file, not after the analyses' imports. An azimuth file is
-read in full by the loader of :mod:`toolkit.models.axisfile` (numpy and the schema only):
+read in full by the loader of :mod:`toolkit.models.axisfile` (the schema; no numpy):
 every refusal is the one building its model would give. An elevation file's loader stands
 on the model's module, which does import those; of such a file this module checks what
 could make the reading itself unbounded: the text of each quantity
