@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import lu_factor, lu_solve
 
 from toolkit.analysis.curve import RTOL as CURVE_RTOL
 from toolkit.analysis.curve import CurveLoop, curve_sliding
@@ -326,9 +325,10 @@ class ExactSearch:
         map alone, its events and no transition matrix, which cost O(n^3) per phase)
         while each shrinks the residual at least ``1 / _CHORD_RATE`` times; where one
         does not, the Jacobian is evaluated afresh there. Once the residual is within
-        the tolerance the chord steps go on while they still halve it (down to its
-        rounding floor), and the Jacobian is evaluated at the best state: ``J`` is the
-        Jacobian at the ``z`` returned, as in Newton's method.
+        the tolerance the chord steps go on while they still halve it (to its rounding
+        floor, where Newton's quadratic steps also end), and the Jacobian is evaluated
+        at the best state: ``J`` is the Jacobian at the ``z`` returned, as in Newton's
+        method.
 
         Parameters
         ----------
@@ -356,19 +356,17 @@ class ExactSearch:
             err = float(np.linalg.norm(F))
             if err <= tol or converged:
                 break
+            K = J - np.eye(self.m)
             try:
-                lu = lu_factor(J - np.eye(self.m), check_finite=False)
-            except (np.linalg.LinAlgError, ValueError):
+                z, converged, ok = self._chord(z - np.linalg.solve(K, F), K, err, tol)
+            except np.linalg.LinAlgError:
                 return z, None, math.inf
-            if not np.all(np.isfinite(lu[0])) or np.any(np.diag(lu[0]) == 0.0):
-                return z, None, math.inf
-            z, converged, ok = self._chord(z - lu_solve(lu, F), lu, err, tol)
             if not ok:
                 return z, None, math.inf
         return z, J, err
 
-    def _chord(self, z, lu, err, tol):
-        """Chord steps from ``z`` with the factored ``J - I`` of an earlier state whose
+    def _chord(self, z, K, err, tol):
+        """Chord steps from ``z`` with ``K = J - I`` of an earlier state whose
         residual was ``err``: ``(z, converged, ok)``, the state at which to evaluate the
         Jacobian next (the best one once converged), ``ok`` False when the map left the
         section at the Newton step's own state."""
@@ -388,7 +386,7 @@ class ExactSearch:
             elif e > _CHORD_RATE * err:
                 return z, False, True  # too slow: a Newton step from here
             prev, err = z, e
-            z = z - lu_solve(lu, F)
+            z = z - np.linalg.solve(K, F)
         if best is not None:
             return best[0], True, True
         return prev if prev is not None else z, False, True
