@@ -36,6 +36,7 @@ __all__ = ["PhaseEnd", "Segment", "HybridLoop", "sample_segment", "phase_map"]
 _THREADED_FROM = 64
 
 
+@keywords
 def phase_map(fn, items, *, n):
     """``fn(item)`` for each item, in order (an iterator): on two threads for a loop of
     ``n >= _THREADED_FROM`` states and a machine of two cores or more, else in turn.
