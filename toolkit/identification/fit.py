@@ -115,6 +115,44 @@ _Z95 = 1.959964
 
 @keywords
 @dataclass(frozen=True, repr=False)
+def summary_rows(result, names, *, unit: str, torques: tuple) -> list:
+    """The rows of an identification's summary: each fitted parameter with its 95 %
+    interval (or "not identified"), the friction torques, the step, the logs and the
+    number of simulations.
+
+    Parameters
+    ----------
+    result : Identification or toolkit.identification.servo_fit.ServoIdentification
+        The fit (its ``identified``, ``values``, ``intervals``, torques, ``dt``,
+        ``logs`` and ``runs``).
+    names : sequence of str
+        The fitted parameters, in order.
+    unit : str
+        Their unit in the summary ("1" for a dimensionless one).
+    torques : tuple of str
+        The torque attributes shown ("Tc", "Ts"), all wheels, N m.
+
+    Returns
+    -------
+    list of tuple
+        ``(label, value, unit)`` rows for :class:`toolkit.core.summary.Summary`.
+    """
+    shown = "" if unit == "1" else f" {unit}"
+    rows = []
+    for k in names:
+        if result.identified[k]:
+            lo, hi = result.intervals[k]
+            rows.append((k, result.values[k], unit))
+            rows.append((f"{k} 95 % interval", f"{lo:.5g} - {hi:.5g}{shown}", ""))
+        else:
+            rows.append((k, "not identified", ""))
+    rows.extend((f"{t}, all wheels", getattr(result, t), "N m") for t in torques)
+    rows.append(("simulation step", result.dt, "ms"))
+    rows.append(("logs", ", ".join(lg.name for lg in result.logs), ""))
+    rows.append(("simulations", result.runs, ""))
+    return rows
+
+
 class Identification(_summary.Summary):
     """The friction identified from logs (:func:`identify`).
 
@@ -178,20 +216,8 @@ class Identification(_summary.Summary):
     start: str = "rest"
 
     def _summary(self):
-        rows = []
-        for k in PARAMETERS:
-            if self.identified[k]:
-                lo, hi = self.intervals[k]
-                rows.append((k, self.values[k], "1"))
-                rows.append((f"{k} 95 % interval", f"{lo:.5g} - {hi:.5g}", ""))
-            else:
-                rows.append((k, "not identified", ""))
-        rows.append(("Tc, all wheels", self.Tc, "N m"))
-        rows.append(("Ts, all wheels", self.Ts, "N m"))
-        rows.append(("simulation step", self.dt, "ms"))
-        rows.append(("logs", ", ".join(lg.name for lg in self.logs), ""))
-        rows.append(("simulations", self.runs, ""))
-        return f"Identification of {getattr(self.model, 'name', 'the axis')}", rows
+        return (f"Identification of {getattr(self.model, 'name', 'the axis')}",
+                summary_rows(self, PARAMETERS, unit="1", torques=("Tc", "Ts")))
 
     def lines(self) -> list[str]:
         """The result as text lines, every number with its unit."""

@@ -56,7 +56,7 @@ from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.friction.karnopp import Karnopp
-from toolkit.identification.fit import _blocks, _bootstrap
+from toolkit.identification.fit import _blocks, _bootstrap, summary_rows
 from toolkit.identification.search import _residuals, autocorrelation_time, replays
 from toolkit.identification.traces import plot_traces, residual_lines
 from toolkit.simulation.batch import simulate_batch
@@ -166,20 +166,8 @@ class ServoIdentification(_summary.Summary):
     start: str = "rest"
 
     def _summary(self):
-        rows = []
-        for k in self.parameters:
-            if self.identified[k]:
-                lo, hi = self.intervals[k]
-                rows.append((k, self.values[k], "Hz"))
-                rows.append((f"{k} 95 % interval", f"{lo:.5g} - {hi:.5g} Hz", ""))
-            else:
-                rows.append((k, "not identified", ""))
-        rows.append(("Tc, all wheels", self.Tc, "N m"))
-        rows.append(("simulation step", self.dt, "ms"))
-        rows.append(("logs", ", ".join(lg.name for lg in self.logs), ""))
-        rows.append(("simulations", self.runs, ""))
         return (f"ServoIdentification: the servo of {getattr(self.model, 'name', 'the axis')}",
-                rows)
+                summary_rows(self, self.parameters, unit="Hz", torques=("Tc",)))
 
     def lines(self) -> list[str]:
         """The result as text lines, every number with its unit."""
