@@ -113,8 +113,6 @@ PARAMETERS = ("mu", "a")
 _Z95 = 1.959964
 
 
-@keywords
-@dataclass(frozen=True, repr=False)
 def summary_rows(result, names, *, unit: str, torques: tuple) -> list:
     """The rows of an identification's summary: each fitted parameter with its 95 %
     interval (or "not identified"), the friction torques, the step, the logs and the
@@ -153,6 +151,8 @@ def summary_rows(result, names, *, unit: str, torques: tuple) -> list:
     return rows
 
 
+@keywords
+@dataclass(frozen=True, repr=False)
 class Identification(_summary.Summary):
     """The friction identified from logs (:func:`identify`).
 
