@@ -32,10 +32,9 @@ from __future__ import annotations
 from dataclasses import KW_ONLY, dataclass
 
 import numpy as np
-import scipy.linalg
-import scipy.optimize
 
 from toolkit.analysis.backlash import GearedAxis
+from toolkit.analysis.backlash_stepped import locate_in_step
 from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
@@ -87,27 +86,6 @@ class ContactRun(_summary.Summary):
                  for i, f in enumerate(self.least_flank_torque)]
         verdict = "every contact stayed closed" if self.closed else "a contact opened"
         return f"ContactRun: {verdict}", rows
-
-
-def _locate(P, x, u, row, bias_sign, dt):
-    """The fraction of the step from ``x`` (held inputs ``u``, friction included) at
-    which the flank torque ``bias_sign * (row[0] @ x(th) + row[1] @ u + row[2])`` is
-    zero (it is positive at 0, not at 1)."""
-    A, B = np.asarray(P.A), np.asarray(P.B)
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A, B
-    c, d, bias = row
-
-    def flank(th):
-        E = scipy.linalg.expm(M * (th * dt))
-        xt = E[:n, :n] @ x + E[:n, n:] @ u
-        return bias_sign * (bias + c @ xt + d @ u)
-
-    lo, hi = flank(0.0), flank(1.0)
-    if not (lo > 0 >= hi):  # the sample said so; the exact flow may differ by rounding
-        return 1.0
-    return scipy.optimize.brentq(flank, 0.0, 1.0, xtol=1e-14, rtol=1e-12)
 
 
 @keywords
@@ -176,9 +154,10 @@ def reference_contacts(axis, *, t_end, dt, vc=1e-9) -> ContactRun:
     first = None
     if k < res.t.size:  # the first contact to open; the loop holds up to there only
         i = firsts.index(k)
-        th = 0.0 if k == 0 else _locate(P, res.states[k - 1], u_all[k - 1],
-                                        (rows[i][0], np.zeros(len(names)),
-                                         axis.drives[i].bias), rows[i][1], dt)
+        c, sgn = rows[i]
+        row = np.append(sgn * c, sgn * axis.drives[i].bias)  # the flank torque, affine
+        th = 0.0 if k == 0 else locate_in_step(P, res.states[k - 1], u=u_all[k - 1],
+                                               row=row, dt=dt)[0]
         first = (float(res.t[max(k - 1, 0)] + th * dt), i)
     return ContactRun(first_opening=first, least_flank_torque=least, dt=dt,
                       duration=t_end, result=res)

@@ -40,7 +40,7 @@ from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.errors import ParameterError
 
-__all__ = ["simulate_backlash_stepped", "CHUNK_STEPS"]
+__all__ = ["simulate_backlash_stepped", "locate_in_step", "CHUNK_STEPS"]
 
 #: steps run per call of the reference simulator between contact checks (a switch
 #: restarts it; the steps after a switch in a chunk are discarded)
@@ -68,9 +68,33 @@ def _contact_rows(axis, mode):
     return rows[keep], [kinds[i] for i in keep]
 
 
-def _locate(P, x, u, row, dt):
-    """The fraction of the step from ``x`` (inputs ``u`` held) at which ``row @ [x, 1]``
-    reaches zero, and the state there."""
+@keywords
+def locate_in_step(P, x, *, u, row, dt):
+    """The fraction of a step of ``P`` from the state ``x`` (its inputs ``u`` held) at
+    which the affine ``row @ [x, 1]``, positive at the start and not at the end, reaches
+    zero (the exact zero-order-hold propagation over the partial step), and the state
+    there.
+
+    Parameters
+    ----------
+    P : control.StateSpace
+        The plant.
+    x : numpy.ndarray
+        The state at the step's start.
+    u : numpy.ndarray
+        Its inputs, held over the step.
+    row : numpy.ndarray
+        ``n + 1`` coefficients: on the state, then the constant.
+    dt : float
+        The step, s.
+
+    Returns
+    -------
+    th : float
+        The fraction of the step (1: taken at its end, where rounding leaves no bracket).
+    x_th : numpy.ndarray
+        The state there.
+    """
     A, B = np.asarray(P.A), np.asarray(P.B)
     n, m = B.shape
     M = np.zeros((n + m, n + m))
@@ -158,7 +182,7 @@ def simulate_backlash_stepped(axis, *, t_end, dt, x0=None, vc=1e-9,
         k = int(hit[0])  # the switch lies in step k (from xs[k] to xs[k + 1])
         j = int(np.argmin(G[k + 1]))
         u = np.array([res.friction[k], 1.0])
-        th, xe = _locate(P, xs[k], u, rows[j], dt)
+        th, xe = locate_in_step(P, xs[k], u=u, row=rows[j], dt=dt)
         t += (k + th) * dt
         x = xe
         new = axis.next_mode(mode, rkinds[j], np.append(xe, 1.0))
