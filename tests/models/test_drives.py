@@ -216,3 +216,66 @@ def test_a_groups_own_friction_enters_the_lumped_law_by_its_count(tmp_path):
     with pytest.raises(ParameterError, match="mu range"):
         from_toml(_write(tmp_path, text.replace('[parameters]\n', '[parameters]\nmu = '
                                                 '{ min = 0.0012, max = 0.002 }\n'), "r.toml"))
+
+
+ELEVATION_PAIRED = """name = "100-m elevation, paired pinions"
+kind = "elevation"
+base = "elevation100"
+
+[[drives]]
+name = "left"
+count = 4
+backlash = "2 mdeg"
+bias = "3000 N m"
+pair = "right"
+torque_limit = "2e4 N m"
+
+[[drives]]
+name = "right"
+count = 4
+backlash = "2 mdeg"
+bias = "-3000 N m"
+pair = "left"
+torque_limit = "2e4 N m"
+"""
+
+
+def test_an_elevation_file_has_drives_preloaded_by_gravity(tmp_path, capsys):
+    from toolkit.models.elevation import elevation100
+    from toolkit.models.elevation import from_toml as elevation_file
+
+    plain = elevation100()
+    one = elevation_file(_write(tmp_path, 'name = "100-m class elevation"\nkind = '
+                                          '"elevation"\nbase = "elevation100"\n[[drives]]\n'
+                                          'count = 8\nbacklash = "2 mdeg"\n', "one.toml"))
+    _same_plant(plain, one)  # one plain group: the lumped drive, bit for bit
+    m = elevation_file(_write(tmp_path, ELEVATION_PAIRED))
+    assert m.drive_arrangement.count == 8
+    kw = {"amplitude": 1e-3, "frequency": 24.0}
+    left, right = axis_drive_margins(m, **kw)
+    # the static torque of each mesh is its bias plus the gravity preload
+    assert left.bias == pytest.approx(3000.0 + m.gravity_bias, rel=1e-15)
+    assert right.bias == pytest.approx(-3000.0 + m.gravity_bias, rel=1e-15)
+    assert left.backlash_margin > right.backlash_margin  # gravity helps the left flank
+    assert left.backlash_margin == pytest.approx(left.bias / left.mesh_demand, rel=1e-15)
+    # without a counter-torque bias gravity alone holds the meshes on one flank
+    free = elevation_file(_write(tmp_path, ELEVATION_PAIRED.replace('bias = "3000 N m"\n', "")
+                                 .replace('bias = "-3000 N m"\n', "").replace(
+                                     'pair = "right"\n', "").replace('pair = "left"\n', ""),
+                                 "free.toml"))
+    a, _ = axis_drive_margins(free, **kw)
+    assert a.bias == free.gravity_bias and a.backlash_margin == pytest.approx(
+        free.gravity_bias / a.mesh_demand, rel=1e-15)
+    for edit, name in (((("count = 4", "count = 3"),), "drives"),
+                       ((('backlash = "2 mdeg"\nbias = "-3000', 'mu = 0.002\nbacklash = "2 '
+                          'mdeg"\nbias = "-3000'),), "drives")):
+        text = ELEVATION_PAIRED
+        for e in edit:
+            text = text.replace(*e)
+        with pytest.raises(ParameterError) as exc:
+            elevation_file(_write(tmp_path, text, "bad.toml"))
+        assert exc.value.parameter == name
+    status, out, err = run_main(["config", "check", "--config",
+                                 str(tmp_path / "axis.toml")], capsys)
+    assert status == 0, err
+    assert "gravity preload" in out and "left: backlash margin" in out

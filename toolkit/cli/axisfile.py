@@ -188,6 +188,7 @@ def cmd_config_check(args) -> int:
     if getattr(model, "kind", "azimuth") == "elevation":
         _print_elevation(model, tc, ts)
         _print_margins(m)
+        _print_drives(model)
         return 0
     print(f"derived: wheel ratio {model.wheel_ratio:.4g} (wheel rate per azimuth rate); "
           f"friction, all wheels, Tc = {model.friction.Tc:.4g} N m, Ts = "
@@ -198,11 +199,16 @@ def cmd_config_check(args) -> int:
     if model.controller == "sampled":
         print(f"  (the sampled loops: {model.sample_rate:g} Hz, zero-order hold on the drive, "
               f"computation delay {counted(model.delay_samples, 'sample')})")
+    _print_drives(model)
+    return 0
+
+
+def _print_drives(model) -> None:
+    """The drives' lines of ``dither config check`` (none for one lumped drive)."""
     if model.drive_arrangement is not None:
         from toolkit.cli.drives import print_drives  # lazy: runs the design
 
         print_drives(model)
-    return 0
 
 
 def _drives_json(model) -> dict:

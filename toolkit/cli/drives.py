@@ -98,6 +98,9 @@ def print_drives(model) -> None:
     if arr is None:
         return
     print(f"drives ({arr.origin}): {arr.describe()}")
+    if hasattr(model, "gravity_bias"):  # an elevation axis: every mesh preloaded alike
+        print(f"  gravity preload {model.gravity_bias:.4g} N m per drive at the pinion, "
+              f"added to each bias")
     for i, g in enumerate(arr.groups):
         lash = "backlash not given" if g.backlash is None else \
             f"backlash {g.backlash.given or format_value(g.backlash.value, 'rad')}"

@@ -15,8 +15,12 @@ at the rate command)
 while the bound is below ``|bias_i|`` (backlash margin ``|bias_i| / bound > 1``), and
 the motor's ``|bias_i| + |Tm| / n`` bound stays within its ``torque_limit`` (torque
 margin). A bias on a linear schedule is taken at the largest servo torque of the bound
-(the smallest bias it falls to). The loop is the model's continuous one (its
-:attr:`~toolkit.models.telescope.TelescopeModel.plant`); the bound is an upper bound
+(the smallest bias it falls to). On an elevation axis the torques are at the pinions and
+every mesh also carries the gravity unbalance's preload
+(:attr:`toolkit.models.elevation.ElevationModel.gravity_bias`, per drive): the static
+torque of a mesh, ``bias_i`` above, is its bias plus that preload. The loop is the
+model's continuous one (its :attr:`~toolkit.models.telescope.TelescopeModel.plant`); the
+bound is an upper bound
 (triangle inequality over the harmonics, friction at stiction throughout).
 """
 
@@ -84,7 +88,8 @@ def axis_drive_margins(model, *, amplitude, frequency, coulomb=None, stiction=No
     Returns
     -------
     list of toolkit.design.backlash.DriveMargins
-        One per group (``drive`` its index), per drive of the group.
+        One per group (``drive`` its index), per drive of the group; its ``bias`` is
+        the mesh's static torque (the bias, plus an elevation axis's gravity preload).
     """
     arr = getattr(model, "drive_arrangement", None)
     if arr is None:
@@ -102,11 +107,15 @@ def axis_drive_margins(model, *, amplitude, frequency, coulomb=None, stiction=No
     g_d, g_f, g_unit = _bound(A, bf, bd, idx, gear, w, d0, Tc, Ts)
     m_d, m_f, m_unit = _bound(A, bf, bd, idx, motor, w, d0, Tc, Ts)
     n = model.drives
+    # an elevation axis's gravity unbalance loads every pinion alike (its mesh torque at
+    # rest, per drive at the pinion), beside the counter-torque bias
+    preload = float(getattr(model, "gravity_bias", 0.0))
     out = []
     for i, grp in enumerate(arr.groups):
         s = arr.share(i)
         u_peak = (m_d + m_f) / n  # the drive's share of the servo torque, bound
-        bias = abs(grp.scheduled_bias(u_peak))
+        static = grp.scheduled_bias(u_peak) + preload
+        bias = abs(static)
         demand = s * (g_d + g_f)
         margin = bias / demand if demand > 0 else math.inf
         limit = max(0.0, (bias - s * g_f) / (s * g_unit)) if g_unit > 0 else math.inf
@@ -114,7 +123,7 @@ def axis_drive_margins(model, *, amplitude, frequency, coulomb=None, stiction=No
         lim = grp.limit
         tlim = (max(0.0, (n * (lim - bias) - m_f) / m_unit)
                 if m_unit > 0 and math.isfinite(lim) else math.inf)
-        out.append(DriveMargins(drive=i, bias=grp.scheduled_bias(u_peak), mesh_demand=demand,
+        out.append(DriveMargins(drive=i, bias=static, mesh_demand=demand,
                                 backlash_margin=margin, amplitude_limit=limit,
                                 motor_peak=peak, torque_limit=lim,
                                 torque_margin=lim / peak if peak > 0 else math.inf,

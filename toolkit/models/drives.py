@@ -1,7 +1,8 @@
-"""The drives of an azimuth axis file: several drives, their gears, backlash and
+"""The drives of an axis file: several drives, their gears, backlash and
 counter-torque pairs (the ``[[drives]]`` tables).
 
-An azimuth axis file may describe its drives one group at a time::
+An axis file (azimuth, or ``kind = "elevation"``) may describe its drives one group at a
+time::
 
     [[drives]]
     name = "east"                 # a name, unique in the file
@@ -24,7 +25,9 @@ the axis has today's single lumped drive, and every number of the model is what 
 
 What the model does with them (assumptions, stated here where they are made):
 
-- The counts must add up to the axis' ``wheels`` (one drive per wheel, as the model has).
+- The counts must add up to the axis' ``wheels`` (one drive per wheel, as the model has;
+  an elevation axis's ``pinions``, whose ``gear_stiffness`` and torques are at the
+  pinion, and whose groups give no ``mu``: its friction is the bearings').
 - The motors of every drive move together (one lumped motor inertia, as the model's):
   every mesh has the same deflection, so the lumped gear stiffness is the drives' total
   (``gear_stiffness`` of the model becomes their mean, origin ``drives``) and drive
@@ -331,8 +334,8 @@ def _tables(path: Path, depth: int = 0):
 
 
 @keywords
-def read_drives(path, params: Mapping) -> DriveArrangement | None:
-    """The drives of an azimuth axis file (module text), checked against its parameters.
+def read_drives(path, params: Mapping, *, count_key: str = "wheels") -> DriveArrangement | None:
+    """The drives of an axis file (module text), checked against its parameters.
 
     Parameters
     ----------
@@ -341,6 +344,10 @@ def read_drives(path, params: Mapping) -> DriveArrangement | None:
     params : mapping of str -> Parameter
         Its resolved parameters (``wheels``, ``gear_stiffness`` and ``mu`` are the
         defaults and the check of the counts).
+    count_key : str
+        The parameter the counts must add up to: ``"wheels"`` (an azimuth axis, one
+        drive a wheel) or ``"pinions"`` (an elevation axis, whose friction is its
+        bearings': a group may not give its own ``mu``).
 
     Returns
     -------
@@ -354,11 +361,15 @@ def read_drives(path, params: Mapping) -> DriveArrangement | None:
     groups = tuple(_group(t, n, origin, params) for n, t in enumerate(raw))
     _check_pairs(groups)
     total = sum(g.count for g in groups)
-    wheels = int(params["wheels"].value)
+    wheels = int(params[count_key].value)
     if total != wheels:
         raise ParameterError("drives", f"drives: the groups' counts add up to {total}, the "
-                                       f"axis has wheels = {wheels} (one drive per wheel); "
-                                       f"make them agree")
+                                       f"axis has {count_key} = {wheels} (one drive per "
+                                       f"{count_key.removesuffix('s')}); make them agree")
+    if count_key == "pinions" and any(g.mu is not params["mu"] for g in groups):
+        raise ParameterError("drives", "drives: an elevation axis's friction is its "
+                                       "bearings' (mu in [parameters]); a drive group "
+                                       "gives no mu of its own")
     if any(g.mu is not params["mu"] for g in groups) and params["mu"].ranged:
         raise ParameterError("drives", "drives: a group's own mu cannot be combined with a "
                                        "mu range in [parameters]; give one or the other")

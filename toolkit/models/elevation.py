@@ -127,7 +127,7 @@ ELEVATION_SCHEMA: Mapping[str, tuple[str, str, str, str]] = MappingProxyType({
 })
 
 _MODE_KEYS = tuple(k for k, s in ELEVATION_SCHEMA.items() if s[1].startswith("*"))
-_TOP_KEYS = ("name", "kind", "base", "description", "parameters")
+_TOP_KEYS = ("name", "kind", "base", "description", "parameters", "drives")
 _ENTRY_KEYS = ("value", "unit", "provenance", "source", "reason", "target")
 _ANGULAR = ("rad", "rad/s")
 
@@ -467,8 +467,11 @@ class ElevationModel(TelescopeModel):
                                     old.coordinate, "assumed", "set by the caller",
                                     origin="caller")
         _check_modes(params)
-        return ElevationModel(params, name=self.name, path=self.path,
-                              description=self.description)
+        model = ElevationModel(params, name=self.name, path=self.path,
+                               description=self.description)
+        if not {"pinions", "gear_stiffness"} & set(values):  # the drives still hold
+            model.drive_arrangement = self.drive_arrangement
+        return model
 
     #: the azimuth model's names of the friction body's geometry, answered by
     #: :meth:`value` with this kind's: the friction laws built from a model
@@ -506,6 +509,21 @@ class ElevationModel(TelescopeModel):
         s = self.drives * self.pinion_ratio
         return self.friction.Tc / s, self.friction.Ts / s
 
+    def motor_torque_output(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows of the total motor torque, referred to the pinions (all drives, N m),
+        on the plant's states and on its inputs ``friction``, ``rate``, ``dither``.
+
+        Returns
+        -------
+        c : numpy.ndarray
+            Its coefficients on the state.
+        d : numpy.ndarray
+            Its feedthrough from the three inputs.
+        """
+        c = np.array(self._idx["motor_torque_row"], dtype=float) / self.pinion_ratio
+        k = self.gains["rate_p"] / self.pinion_ratio
+        return c, np.array([0.0, k, k])
+
 
 def _rebuild(params, name, path, description) -> ElevationModel:
     return ElevationModel(params, name=name, path=path, description=description)
@@ -535,9 +553,14 @@ def from_toml(path, **overrides) -> ElevationModel:
         Naming the key, for an unknown or missing parameter, a unit of the wrong
         dimension, a value out of range or mode lists of unequal length.
     """
+    from toolkit.models import drives
+
     p = _existing(path)
     name, params, description = _load(p, ())
-    model = ElevationModel(params, name=name, path=p.resolve(), description=description)
+    arrangement = drives.read_drives(p, params, count_key="pinions")
+    model = ElevationModel(drives.apply_drives(params, arrangement), name=name,
+                           path=p.resolve(), description=description)
+    model.drive_arrangement = arrangement
     return model.with_values(**overrides) if overrides else model
 
 
