@@ -240,8 +240,19 @@ class Context:
     @cached_property
     def design(self):
         m = self.model
+        if getattr(m, "drive_arrangement", None) is not None:  # capped by the drives
+            return self.drives_design.design
         return self.step("selecting the dither (linear analysis, no simulation)",
                          lambda: select_dither(m, m.friction, rate=self.rate))
+
+    @cached_property
+    def drives_design(self):
+        """The design of an axis file with ``[[drives]]``, its amplitude capped by their
+        backlash and torque limits (:func:`toolkit.design.drives.select_for_drives`)."""
+        from toolkit.design.drives import select_for_drives
+
+        return self.step("selecting the dither within the drives' limits (linear analysis)",
+                         lambda: select_for_drives(self.model, rate=self.rate))
 
     @property
     def feasible(self) -> bool:

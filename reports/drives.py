@@ -57,10 +57,24 @@ def drive_arrangement(ctx) -> str:
     d = ctx.design
     if arr is None or not getattr(d, "feasible", False):
         return ""
-    from toolkit.design.drives import drive_report
+    from toolkit.design.drives import drive_report  # a design that stopped before one
 
-    rep = ctx.step("the drives' margins", lambda: drive_report(
-        ctx.model, amplitude=d.amplitude, frequency=d.frequency))
+    dd = ctx.drives_design
+    rep = dd.report if dd.report is not None else ctx.step(
+        "the drives' margins", lambda: drive_report(ctx.model, amplitude=d.amplitude,
+                                                    frequency=d.frequency))
+    if not dd.bound_by:
+        cap = ""
+    elif dd.max_amplitude > 0:
+        cap = (f" The design ran with its amplitude capped at {fmt_amp(dd.max_amplitude)}, "
+               f"the {dd.bound_by} limit over {num(dd.margin, digits=3)}.")
+    else:
+        cap = (" No amplitude keeps every biased mesh closed at every corner: the friction "
+               "the dither reverses opens one alone (its amplitude limit is 0), and the "
+               "design shown is the last one run.")
+    preload = ("" if not hasattr(ctx.model, "gravity_bias") else
+               f" Every mesh also carries the gravity unbalance's preload of "
+               f"{num(ctx.model.gravity_bias, 'N m', digits=4)} per drive.")
     tab = table(["drives", "count", "gear stiffness", "backlash", "bias", "torque limit",
                  "backlash margin", "closed up to", "torque margin"], _rows(arr, rep),
                 caption="The drives of the axis file and the chosen dither's margins, the "
@@ -87,7 +101,7 @@ def drive_arrangement(ctx) -> str:
     return f"""
 *Drives.* The axis file describes {esc(arr.describe())}. With every mesh closed a drive
 carries its stiffness's share of the gear torque and the servo's torque shared equally,
-each drive adding its bias (@tab-drives). Under the chosen dither
+each drive adding its bias (@tab-drives).{preload}{cap} Under the chosen dither
 ({fmt_amp(d.amplitude)} at {num(d.frequency, 'Hz')}) {verdict}.
 
 {tab}

@@ -86,7 +86,8 @@ def _geared():
                                         settle=10.0),
         "GearedDesign": geared,
         "DriveMargins": geared.margins[0][1],
-        "DriveReport": _drive_report(),
+        "DriveReport": _drive_report()[0],
+        "DrivesDesign": _drives_design(),
         "ContactRun": reference_contacts(pair_axis(dither=(0.01, 30.0)), t_end=0.2,
                                          dt=5e-5),
     }
@@ -105,7 +106,14 @@ def _drive_report():
         path = Path(tmp) / "paired.toml"
         path.write_text(PAIRED)
         model = from_toml(path)
-    return drive_report(model, amplitude=0.01, frequency=90.0)
+    return drive_report(model, amplitude=0.01, frequency=90.0), model
+
+
+def _drives_design():
+    """The design of that axis within its drives' limits."""
+    from toolkit.design.drives import select_for_drives
+
+    return select_for_drives(_drive_report()[1], rate=RATE)
 
 
 def _results(bare_design):

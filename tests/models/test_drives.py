@@ -278,4 +278,40 @@ def test_an_elevation_file_has_drives_preloaded_by_gravity(tmp_path, capsys):
     status, out, err = run_main(["config", "check", "--config",
                                  str(tmp_path / "axis.toml")], capsys)
     assert status == 0, err
-    assert "gravity preload" in out and "left: backlash margin" in out
+    # motors limited to 2e4 N m cannot take any dither that meets the design's targets
+    assert "gravity preload 866.8 N m per drive" in out
+    assert "no feasible dither at 0.3 mdeg/s within the drives' limits" in out
+    strong = _write(tmp_path, ELEVATION_PAIRED.replace("2e4 N m", "2e6 N m").replace(
+        '"3000 N m"', '"2e4 N m"').replace('"-3000 N m"', '"-2e4 N m"'), "strong.toml")
+    status, out, err = run_main(["config", "check", "--config", str(strong)], capsys)
+    assert status == 0, err
+    assert "left: backlash margin" in out and "right: backlash margin" in out
+
+
+def test_the_design_of_a_file_with_drives_keeps_within_their_limits(tmp_path):
+    from toolkit.design.drives import select_for_drives
+
+    gbt_mass = PAIRED.replace('moving_mass = "5e6 kg"\n', "")
+    m = from_toml(_write(tmp_path, gbt_mass, "ok.toml"))
+    ok = select_for_drives(m, rate=0.3 * MDEG)
+    plain = select_dither(m, rate=0.3 * MDEG)
+    assert ok.safe and ok.bound_by == ""
+    assert (ok.design.amplitude, ok.design.frequency) == (plain.amplitude, plain.frequency)
+    # a weaker bias: the lumped design's dither would open the meshes; capped at the
+    # backlash limit over 1.1 the design moves (0.287 deg/s at 73.3 Hz) and keeps them
+    weak_m = from_toml(_write(tmp_path, gbt_mass.replace("4e4 N m", "2.5e4 N m"), "w.toml"))
+    lumped = select_dither(weak_m, rate=0.3 * MDEG)
+    before = axis_drive_margins(weak_m, amplitude=lumped.amplitude,
+                                frequency=lumped.frequency)
+    assert min(x.backlash_margin for x in before) < 1.0
+    weak = select_for_drives(weak_m, rate=0.3 * MDEG)
+    assert weak.safe and weak.bound_by == "backlash" and weak.design.feasible
+    assert weak.design.amplitude <= weak.max_amplitude < lumped.amplitude
+    after = axis_drive_margins(weak_m, amplitude=weak.design.amplitude,
+                               frequency=weak.design.frequency)
+    assert all(x.closed and x.within_limit for x in after)
+    assert all(weak.design.amplitude <= x.amplitude_limit / 1.1 * (1 + 1e-12) for x in after)
+    with pytest.raises(ParameterError, match="margin"):
+        select_for_drives(m, rate=0.3 * MDEG, margin=1.0)
+    with pytest.raises(ParameterError, match="drives"):
+        select_for_drives(gbt(), rate=0.3 * MDEG)

@@ -40,9 +40,17 @@ def test_the_drives_table_states_the_margins_of_the_chosen_dither(tmp_path):
         assert f"[{num(lash, digits=3)}]" in text and f"[{num(torque, digits=3)}]" in text
     assert rep.closed and rep.torque_margin > 1
     assert "every biased mesh stays closed" in text
-    # a weaker bias breaks the bound: the document says the design is not safe to try
+    # a weaker bias: the design is capped at the backlash limit over 1.1 and keeps the
+    # meshes closed; a bias the reversing friction alone overcomes: no dither can, and
+    # the document says the design is not safe to try
+    capped = _ctx(tmp_path / "capped", PAIRED_GBT.replace("4e4 N m", "2.5e4 N m"))
+    text = drive_arrangement(capped)
+    assert capped.drives_design.bound_by == "backlash" and capped.drives_design.safe
+    assert "capped at" in text and "every biased mesh stays closed" in text
     weak = _ctx(tmp_path / "weak", PAIRED_GBT.replace("4e4 N m", "1e4 N m"))
-    assert "a mesh may open" in drive_arrangement(weak)
+    text = drive_arrangement(weak)
+    assert not weak.drives_design.safe
+    assert "a mesh may open" in text and "opens one alone" in text
 
 
 @pytest.mark.parametrize("text", [AXIS_70M, 'name = "GBT-like azimuth"\nbase = "gbt"\n'])

@@ -178,7 +178,8 @@ def cmd_config_check(args) -> int:
              "margins.min_damping": "1", "delay_samples": "1 (controller samples)",
              **({"drives.groups.gear_stiffness": "N m/rad", "drives.groups.backlash": "rad",
                  "drives.groups.bias": "N m", "drives.groups.torque_limit": "N m",
-                 "drives.rate": "rad/s", "drives.dither.amplitude": "rad/s",
+                 "drives.rate": "rad/s", "drives.amplitude_cap": "rad/s",
+                 "drives.dither.amplitude": "rad/s",
                  "drives.dither.frequency": "Hz", "drives.margins.*_margin": "1",
                  "drives.margins.amplitude_limit_*": "rad/s"}
                 if model.drive_arrangement is not None else {})})

@@ -1,6 +1,7 @@
 """The drives' lines of ``dither config check``: the arrangement of an axis file's
 ``[[drives]]``, the biases, and the backlash and torque margins under the dither the
-design chooses at the tracking rate.
+design chooses at the tracking rate within the drives' limits
+(:func:`toolkit.design.drives.select_for_drives`).
 
 Imported when the command runs (the design is run only for a file with drives).
 """
@@ -19,14 +20,11 @@ DRIVES_RATE = 0.3 * MDEG
 
 
 def _report(model):
-    from toolkit.design.drives import drive_report
-    from toolkit.design.selection import select_dither
+    """The design within the drives' limits and its margins (None: no feasible dither)."""
+    from toolkit.design.drives import select_for_drives
 
-    design = select_dither(model, rate=DRIVES_RATE)
-    if not design.feasible:
-        return design, None
-    return design, drive_report(model, amplitude=design.amplitude,
-                                frequency=design.frequency)
+    dd = select_for_drives(model, rate=DRIVES_RATE)
+    return dd, dd.report
 
 
 def _fmt(x: float) -> str:
@@ -47,14 +45,17 @@ def drives_data(model) -> dict | None:
     dict or None
         ``groups`` (name, count, gear stiffness N m/rad, backlash rad, bias N m,
         schedule, release N m, torque limit N m, pair, share, provenance of each
-        quantity), ``rate`` (rad/s), ``dither`` (amplitude rad/s, frequency Hz, or None
-        when no dither is feasible) and ``margins`` (per group: the smallest backlash
-        and torque margins over the friction corners, the amplitude limits rad/s).
+        quantity), ``rate`` (rad/s), the design's ``amplitude_cap`` (rad/s) and what
+        lowered it (``cap_lowered_by``), ``dither`` (amplitude rad/s, frequency Hz, or
+        None when no dither is feasible) and ``margins`` (per group: the smallest
+        backlash and torque margins over the friction corners, the amplitude limits
+        rad/s).
     """
     arr = getattr(model, "drive_arrangement", None)
     if arr is None:
         return None
-    design, rep = _report(model)
+    dd, rep = _report(model)
+    design = dd.design
     groups = []
     for i, g in enumerate(arr.groups):
         groups.append({
@@ -78,6 +79,7 @@ def drives_data(model) -> dict | None:
                                                   for c in rep.margins)}
                    for i, g in enumerate(arr.groups)]
     return {"arrangement": arr.describe(), "groups": groups, "rate": DRIVES_RATE,
+            "amplitude_cap": dd.max_amplitude, "cap_lowered_by": dd.bound_by or None,
             "dither": None if rep is None else {"amplitude": design.amplitude,
                                                 "frequency": design.frequency},
             "friction_corners": None if rep is None else len(rep.corners),
@@ -112,12 +114,19 @@ def print_drives(model) -> None:
         print(f"  {g.name} x{g.count}: gear {g.gear_stiffness.value:.4g} N m/rad "
               f"({100 * arr.share(i):.3g} % of the gear torque per drive), {lash}, {bias}, "
               f"{limit} (per drive, at the pinion)")
-    design, rep = _report(model)
+    dd, rep = _report(model)
+    design = dd.design
     if rep is None:
-        print(f"  no feasible dither at {DRIVES_RATE / MDEG:g} mdeg/s: no margins")
+        print(f"  no feasible dither at {DRIVES_RATE / MDEG:g} mdeg/s within the drives' "
+              f"limits: no margins")
         return
+    capped = ("" if not dd.bound_by else
+              f"; capped at {dd.max_amplitude / DEG:.4g} deg/s, the {dd.bound_by} limit "
+              f"over {dd.margin:g}" if dd.max_amplitude > 0 else
+              "; no amplitude keeps the meshes closed: the reversing friction alone opens "
+              "one, the design shown is the last one run")
     print(f"  under the design's dither at {DRIVES_RATE / MDEG:g} mdeg/s "
-          f"({design.amplitude / DEG:.4g} deg/s at {design.frequency:.4g} Hz), "
+          f"({design.amplitude / DEG:.4g} deg/s at {design.frequency:.4g} Hz{capped}), "
           f"worst of {len(rep.corners)} friction corner(s):")
     for i, g in enumerate(arr.groups):
         lash, torque = rep.worst(i)

@@ -37,7 +37,8 @@ from toolkit.core.signature import keywords
 from toolkit.design.backlash import HARMONICS, DriveMargins
 from toolkit.errors import ParameterError
 
-__all__ = ["axis_drive_margins", "friction_corners", "DriveReport", "drive_report"]
+__all__ = ["axis_drive_margins", "friction_corners", "DriveReport", "drive_report",
+           "DrivesDesign", "select_for_drives"]
 
 
 def _gain(A, B, c, d, w):
@@ -241,3 +242,124 @@ def drive_report(model, *, amplitude, frequency) -> DriveReport:
                                              coulomb=c, stiction=s)) for c, s in corners)
     return DriveReport(arrangement=model.drive_arrangement, amplitude=float(amplitude),
                        frequency=float(frequency), corners=corners, margins=margins)
+
+
+@keywords
+@dataclass(frozen=True, repr=False)
+class DrivesDesign(_summary.Summary):
+    """A dither designed for an axis file's drives (:func:`select_for_drives`).
+
+    Parameters
+    ----------
+    design : toolkit.design.results.DitherDesign
+        The design of the lumped axis, under the amplitude cap below.
+    report : DriveReport or None
+        Its drives' margins at every friction corner (None without a feasible design).
+    max_amplitude : float
+        The amplitude cap the design ran with, rad/s.
+    bound_by : str
+        ``"backlash"``, ``"torque"`` or ``""``: what lowered the cap, if anything.
+    margin : float
+        The factor by which the dither's amplitude stays below the backlash and torque
+        limits at every corner.
+    """
+
+    design: object
+    report: object
+    _: KW_ONLY
+    max_amplitude: float
+    bound_by: str
+    margin: float
+
+    @property
+    def safe(self) -> bool:
+        """Whether the design is feasible, its amplitude at most the backlash and torque
+        limits over ``margin`` at every corner (every biased mesh closed, every motor
+        within its limit, by the bound)."""
+        r = self.report
+        if not self.design.feasible or r is None:
+            return False
+        lash, torque = _caps(r, self.margin)
+        return self.design.amplitude <= min(lash, torque) * (1 + 1e-12)
+
+    def _summary(self):
+        d, r = self.design, self.report
+        return (f"DrivesDesign: {'safe on the drives' if self.safe else 'NOT safe'}", [
+            ("amplitude", getattr(d, "amplitude", None), "deg/s"),
+            ("frequency", getattr(d, "frequency", None), "Hz"),
+            ("amplitude cap", self.max_amplitude, "deg/s"),
+            ("cap lowered by", self.bound_by or "nothing", ""),
+            ("margin required", self.margin, "1"),
+            ("smallest backlash margin", None if r is None else r.backlash_margin, "1"),
+            ("smallest torque margin", None if r is None else r.torque_margin, "1")])
+
+
+def _caps(report, margin: float) -> tuple:
+    """The amplitude limits over ``margin`` (backlash, torque; rad/s) of a report: the
+    backlash limits of the meshes with a static torque (bias or preload) only."""
+    lash = [m.amplitude_limit for ms in report.margins for m in ms if m.bias != 0.0]
+    torque = [m.torque_amplitude_limit for ms in report.margins for m in ms]
+    return min(lash, default=math.inf) / margin, min(torque, default=math.inf) / margin
+
+
+@keywords
+def select_for_drives(model, *, rate, margin=1.1, rounds=6, **options) -> DrivesDesign:
+    """Choose the dither of an axis file with drives: the lumped axis' design, its
+    amplitude capped so that no biased mesh opens and no motor exceeds its limit at any
+    friction corner (the bound of :func:`axis_drive_margins`), ``margin`` times below
+    the limits.
+
+    As :func:`toolkit.design.backlash.select_geared_dither` does for a geared axis:
+    where the design's dither breaks a margin, the cap is lowered to the smallest
+    amplitude limit at the chosen frequency over ``margin`` and the design run again
+    (it may then move to another frequency), ``rounds`` times at most. Unbiased meshes
+    (no counter-torque, no gravity preload) have no backlash limit to keep: the dither
+    reverses them whatever its amplitude, which their margin of 0 says.
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        An axis with ``[[drives]]``.
+    rate : float
+        Tracking rate, rad/s, > 0.
+    margin : float
+        The factor the amplitude stays below the limits, > 1.
+    rounds : int
+        Designs run at most, >= 1.
+    **options
+        Further options of :func:`~toolkit.design.selection.select_dither` (an option
+        ``max_amplitude`` is the starting cap).
+
+    Returns
+    -------
+    DrivesDesign
+        The design, its drives' margins and the cap it ran with.
+    """
+    from toolkit.design.selection import select_dither
+    from toolkit.design.settings import MAX_AMPLITUDE
+
+    if getattr(model, "drive_arrangement", None) is None:
+        raise ParameterError("model", f"model {getattr(model, 'name', model)!r} has no "
+                                      f"[[drives]]: use select_dither")
+    margin = check.positive("margin", margin)
+    if margin <= 1.0:
+        raise ParameterError("margin", f"margin must be > 1, got {margin!r}")
+    rounds = check.integer("rounds", rounds, minimum=1)
+    cap = options.pop("max_amplitude", MAX_AMPLITUDE)
+    bound_by, report = "", None
+    for _ in range(rounds):
+        design = select_dither(model, rate=rate, max_amplitude=cap, **options)
+        if not design.feasible:
+            report = None
+            break
+        report = drive_report(model, amplitude=design.amplitude,
+                              frequency=design.frequency)
+        lash, torque = _caps(report, margin)
+        if design.amplitude <= min(lash, torque) * (1 + 1e-12):
+            break
+        bound_by = "backlash" if lash <= torque else "torque"
+        cap = min(lash, torque)
+        if cap <= 0.0:
+            break
+    return DrivesDesign(design=design, report=report, max_amplitude=cap,
+                        bound_by=bound_by, margin=margin)
