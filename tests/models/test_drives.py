@@ -311,7 +311,20 @@ def test_the_design_of_a_file_with_drives_keeps_within_their_limits(tmp_path):
                                frequency=weak.design.frequency)
     assert all(x.closed and x.within_limit for x in after)
     assert all(weak.design.amplitude <= x.amplitude_limit / 1.1 * (1 + 1e-12) for x in after)
-    with pytest.raises(ParameterError, match="margin"):
-        select_for_drives(m, rate=0.3 * MDEG, margin=1.0)
+    with pytest.raises(ParameterError, match="drive_margin"):
+        select_for_drives(m, rate=0.3 * MDEG, drive_margin=1.0)
     with pytest.raises(ParameterError, match="drives"):
         select_for_drives(gbt(), rate=0.3 * MDEG)
+
+
+def test_dither_select_of_a_file_with_drives_is_the_capped_design(tmp_path, capsys):
+    from toolkit.design.drives import select_for_drives
+
+    p = _write(tmp_path, PAIRED.replace('moving_mass = "5e6 kg"\n', "").replace(
+        "4e4 N m", "2.5e4 N m"))
+    d = select_for_drives(from_toml(p), rate=0.3 * MDEG).design
+    status, out, err = run_main(["select", "--config", str(p), "--json"], capsys)
+    assert status == 0, err
+    data = json.loads(out)
+    assert data["amplitude"] == d.amplitude and data["frequency"] == d.frequency
+    assert "drive" in data["binding"]

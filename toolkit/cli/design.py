@@ -50,7 +50,12 @@ def cmd_select(args) -> int:
         kw["budget"] = args.budget
     if args.sample_rate is not None:
         kw["sample_rate"] = args.sample_rate
-    design = select_dither(model, rate=args.rate, **kw)
+    if getattr(model, "drive_arrangement", None) is not None:  # within the drives' limits
+        from toolkit.design.drives import select_for_drives
+
+        design = select_for_drives(model, rate=args.rate, **kw).design
+    else:
+        design = select_dither(model, rate=args.rate, **kw)
     if args.json:
         data = jsonable(design)
         averaged = data.get("averaged")

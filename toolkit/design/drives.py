@@ -303,15 +303,15 @@ def _caps(report, margin: float) -> tuple:
 
 
 @keywords
-def select_for_drives(model, *, rate, margin=1.1, rounds=6, **options) -> DrivesDesign:
+def select_for_drives(model, *, rate, drive_margin=1.1, rounds=6, **options) -> DrivesDesign:
     """Choose the dither of an axis file with drives: the lumped axis' design, its
     amplitude capped so that no biased mesh opens and no motor exceeds its limit at any
-    friction corner (the bound of :func:`axis_drive_margins`), ``margin`` times below
-    the limits.
+    friction corner (the bound of :func:`axis_drive_margins`), ``drive_margin`` times
+    below the limits.
 
     As :func:`toolkit.design.backlash.select_geared_dither` does for a geared axis:
     where the design's dither breaks a margin, the cap is lowered to the smallest
-    amplitude limit at the chosen frequency over ``margin`` and the design run again
+    amplitude limit at the chosen frequency over ``drive_margin`` and the design run again
     (it may then move to another frequency), ``rounds`` times at most. Unbiased meshes
     (no counter-torque, no gravity preload) have no backlash limit to keep: the dither
     reverses them whatever its amplitude, which their margin of 0 says.
@@ -322,7 +322,7 @@ def select_for_drives(model, *, rate, margin=1.1, rounds=6, **options) -> Drives
         An axis with ``[[drives]]``.
     rate : float
         Tracking rate, rad/s, > 0.
-    margin : float
+    drive_margin : float
         The factor the amplitude stays below the limits, > 1.
     rounds : int
         Designs run at most, >= 1.
@@ -341,9 +341,9 @@ def select_for_drives(model, *, rate, margin=1.1, rounds=6, **options) -> Drives
     if getattr(model, "drive_arrangement", None) is None:
         raise ParameterError("model", f"model {getattr(model, 'name', model)!r} has no "
                                       f"[[drives]]: use select_dither")
-    margin = check.positive("margin", margin)
+    margin = check.positive("drive_margin", drive_margin)
     if margin <= 1.0:
-        raise ParameterError("margin", f"margin must be > 1, got {margin!r}")
+        raise ParameterError("drive_margin", f"drive_margin must be > 1, got {margin!r}")
     rounds = check.integer("rounds", rounds, minimum=1)
     cap = options.pop("max_amplitude", MAX_AMPLITUDE)
     bound_by, report = "", None
