@@ -410,7 +410,7 @@ def errors(ctx) -> Errors:
     Errors
         The two errors, the document's own first.
     """
-    if ctx.axis == "elevation":
+    if getattr(ctx, "axis", "azimuth") == "elevation":
         return Errors(EL, XEL, "elevation", "cross-elevation", "el", "xel",
                       " (its cross-coupling)")
     return Errors(XEL, EL, "cross-elevation", "elevation", "xel", "el", "")
