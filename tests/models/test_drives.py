@@ -216,3 +216,115 @@ def test_a_groups_own_friction_enters_the_lumped_law_by_its_count(tmp_path):
     with pytest.raises(ParameterError, match="mu range"):
         from_toml(_write(tmp_path, text.replace('[parameters]\n', '[parameters]\nmu = '
                                                 '{ min = 0.0012, max = 0.002 }\n'), "r.toml"))
+
+
+ELEVATION_PAIRED = """name = "100-m elevation, paired pinions"
+kind = "elevation"
+base = "elevation100"
+
+[[drives]]
+name = "left"
+count = 4
+backlash = "2 mdeg"
+bias = "3000 N m"
+pair = "right"
+torque_limit = "2e4 N m"
+
+[[drives]]
+name = "right"
+count = 4
+backlash = "2 mdeg"
+bias = "-3000 N m"
+pair = "left"
+torque_limit = "2e4 N m"
+"""
+
+
+def test_an_elevation_file_has_drives_preloaded_by_gravity(tmp_path, capsys):
+    from toolkit.models.elevation import elevation100
+    from toolkit.models.elevation import from_toml as elevation_file
+
+    plain = elevation100()
+    one = elevation_file(_write(tmp_path, 'name = "100-m class elevation"\nkind = '
+                                          '"elevation"\nbase = "elevation100"\n[[drives]]\n'
+                                          'count = 8\nbacklash = "2 mdeg"\n', "one.toml"))
+    _same_plant(plain, one)  # one plain group: the lumped drive, bit for bit
+    m = elevation_file(_write(tmp_path, ELEVATION_PAIRED))
+    assert m.drive_arrangement.count == 8
+    kw = {"amplitude": 1e-3, "frequency": 24.0}
+    left, right = axis_drive_margins(m, **kw)
+    # the static torque of each mesh is its bias plus the gravity preload
+    assert left.bias == pytest.approx(3000.0 + m.gravity_bias, rel=1e-15)
+    assert right.bias == pytest.approx(-3000.0 + m.gravity_bias, rel=1e-15)
+    assert left.backlash_margin > right.backlash_margin  # gravity helps the left flank
+    assert left.backlash_margin == pytest.approx(left.bias / left.mesh_demand, rel=1e-15)
+    # without a counter-torque bias gravity alone holds the meshes on one flank
+    free = elevation_file(_write(tmp_path, ELEVATION_PAIRED.replace('bias = "3000 N m"\n', "")
+                                 .replace('bias = "-3000 N m"\n', "").replace(
+                                     'pair = "right"\n', "").replace('pair = "left"\n', ""),
+                                 "free.toml"))
+    a, _ = axis_drive_margins(free, **kw)
+    assert a.bias == free.gravity_bias and a.backlash_margin == pytest.approx(
+        free.gravity_bias / a.mesh_demand, rel=1e-15)
+    for edit, name in (((("count = 4", "count = 3"),), "drives"),
+                       ((('backlash = "2 mdeg"\nbias = "-3000', 'mu = 0.002\nbacklash = "2 '
+                          'mdeg"\nbias = "-3000'),), "drives")):
+        text = ELEVATION_PAIRED
+        for e in edit:
+            text = text.replace(*e)
+        with pytest.raises(ParameterError) as exc:
+            elevation_file(_write(tmp_path, text, "bad.toml"))
+        assert exc.value.parameter == name
+    status, out, err = run_main(["config", "check", "--config",
+                                 str(tmp_path / "axis.toml")], capsys)
+    assert status == 0, err
+    # motors limited to 2e4 N m cannot take any dither that meets the design's targets
+    assert "gravity preload 866.8 N m per drive" in out
+    assert "no feasible dither at 0.3 mdeg/s within the drives' limits" in out
+    strong = _write(tmp_path, ELEVATION_PAIRED.replace("2e4 N m", "2e6 N m").replace(
+        '"3000 N m"', '"2e4 N m"').replace('"-3000 N m"', '"-2e4 N m"'), "strong.toml")
+    status, out, err = run_main(["config", "check", "--config", str(strong)], capsys)
+    assert status == 0, err
+    assert "left: backlash margin" in out and "right: backlash margin" in out
+
+
+def test_the_design_of_a_file_with_drives_keeps_within_their_limits(tmp_path):
+    from toolkit.design.drives import select_for_drives
+
+    gbt_mass = PAIRED.replace('moving_mass = "5e6 kg"\n', "")
+    m = from_toml(_write(tmp_path, gbt_mass, "ok.toml"))
+    ok = select_for_drives(m, rate=0.3 * MDEG)
+    plain = select_dither(m, rate=0.3 * MDEG)
+    assert ok.safe and ok.bound_by == ""
+    assert (ok.design.amplitude, ok.design.frequency) == (plain.amplitude, plain.frequency)
+    # a weaker bias: the lumped design's dither would open the meshes; capped at the
+    # backlash limit over 1.1 the design moves (0.287 deg/s at 73.3 Hz) and keeps them
+    weak_m = from_toml(_write(tmp_path, gbt_mass.replace("4e4 N m", "2.5e4 N m"), "w.toml"))
+    lumped = select_dither(weak_m, rate=0.3 * MDEG)
+    before = axis_drive_margins(weak_m, amplitude=lumped.amplitude,
+                                frequency=lumped.frequency)
+    assert min(x.backlash_margin for x in before) < 1.0
+    weak = select_for_drives(weak_m, rate=0.3 * MDEG)
+    assert weak.safe and weak.bound_by == "backlash" and weak.design.feasible
+    assert weak.design.amplitude <= weak.max_amplitude < lumped.amplitude
+    after = axis_drive_margins(weak_m, amplitude=weak.design.amplitude,
+                               frequency=weak.design.frequency)
+    assert all(x.closed and x.within_limit for x in after)
+    assert all(weak.design.amplitude <= x.amplitude_limit / 1.1 * (1 + 1e-12) for x in after)
+    with pytest.raises(ParameterError, match="drive_margin"):
+        select_for_drives(m, rate=0.3 * MDEG, drive_margin=1.0)
+    with pytest.raises(ParameterError, match="drives"):
+        select_for_drives(gbt(), rate=0.3 * MDEG)
+
+
+def test_dither_select_of_a_file_with_drives_is_the_capped_design(tmp_path, capsys):
+    from toolkit.design.drives import select_for_drives
+
+    p = _write(tmp_path, PAIRED.replace('moving_mass = "5e6 kg"\n', "").replace(
+        "4e4 N m", "2.5e4 N m"))
+    d = select_for_drives(from_toml(p), rate=0.3 * MDEG).design
+    status, out, err = run_main(["select", "--config", str(p), "--json"], capsys)
+    assert status == 0, err
+    data = json.loads(out)
+    assert data["amplitude"] == d.amplitude and data["frequency"] == d.frequency
+    assert "drive" in data["binding"]

@@ -178,7 +178,8 @@ def cmd_config_check(args) -> int:
              "margins.min_damping": "1", "delay_samples": "1 (controller samples)",
              **({"drives.groups.gear_stiffness": "N m/rad", "drives.groups.backlash": "rad",
                  "drives.groups.bias": "N m", "drives.groups.torque_limit": "N m",
-                 "drives.rate": "rad/s", "drives.dither.amplitude": "rad/s",
+                 "drives.rate": "rad/s", "drives.amplitude_cap": "rad/s",
+                 "drives.dither.amplitude": "rad/s",
                  "drives.dither.frequency": "Hz", "drives.margins.*_margin": "1",
                  "drives.margins.amplitude_limit_*": "rad/s"}
                 if model.drive_arrangement is not None else {})})
@@ -188,6 +189,7 @@ def cmd_config_check(args) -> int:
     if getattr(model, "kind", "azimuth") == "elevation":
         _print_elevation(model, tc, ts)
         _print_margins(m)
+        _print_drives(model)
         return 0
     print(f"derived: wheel ratio {model.wheel_ratio:.4g} (wheel rate per azimuth rate); "
           f"friction, all wheels, Tc = {model.friction.Tc:.4g} N m, Ts = "
@@ -198,11 +200,16 @@ def cmd_config_check(args) -> int:
     if model.controller == "sampled":
         print(f"  (the sampled loops: {model.sample_rate:g} Hz, zero-order hold on the drive, "
               f"computation delay {counted(model.delay_samples, 'sample')})")
+    _print_drives(model)
+    return 0
+
+
+def _print_drives(model) -> None:
+    """The drives' lines of ``dither config check`` (none for one lumped drive)."""
     if model.drive_arrangement is not None:
         from toolkit.cli.drives import print_drives  # lazy: runs the design
 
         print_drives(model)
-    return 0
 
 
 def _drives_json(model) -> dict:
