@@ -117,8 +117,10 @@ def print_drives(model) -> None:
     dd, rep = _report(model)
     design = dd.design
     if rep is None:
-        print(f"  no feasible dither at {DRIVES_RATE / MDEG:g} mdeg/s within the drives' "
-              f"limits: no margins")
+        why = ("within the drives' limits" if dd.bound_by else
+               "under the design's own constraints, before the drives' limits "
+               f"(dither select --rate {DRIVES_RATE / MDEG:g}mdeg/s says which)")
+        print(f"  no feasible dither at {DRIVES_RATE / MDEG:g} mdeg/s {why}: no margins")
         return
     capped = ("" if not dd.bound_by else
               f"; capped at {dd.max_amplitude / DEG:.4g} deg/s, the {dd.bound_by} limit "
