@@ -90,7 +90,20 @@ def _geared():
         "DrivesDesign": _drives_design(),
         "ContactRun": reference_contacts(pair_axis(dither=(0.01, 30.0)), t_end=0.2,
                                          dt=5e-5),
+        "MeshContact": _mesh_contact(),
     }
+
+
+def _mesh_contact():
+    from tests.models.test_drives import PAIRED
+    from toolkit.models.contacts import simulated_contacts
+    from toolkit.models.telescope import from_toml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "paired.toml"
+        p.write_text(PAIRED)
+        m = from_toml(p)
+    return simulated_contacts(m, t=[0.0, 1.0, 2.0], pinion_torque=[0.0, 1e5, -1e5])[0]
 
 
 def _drive_report():

@@ -100,16 +100,42 @@ def cmd_simulate(args) -> int:
         "out": None if args.out is None else str(args.out), "out_bytes": out_bytes,
         "plot": None if args.plot is None else str(args.plot),
     }
+    contacts = _contacts(model, res)
     if args.json:
+        extra = {} if contacts is None else {"drive_contacts": [
+            {"name": c.name, "static": c.static, "margin": c.margin,
+             "first_open": c.first_open, "last_open": c.last_open,
+             "openings": c.openings, "checked": c.checked}
+            for c in contacts]}
         emit_json({**summary, "error_budget": budget.as_dict(),
-                   "error_budget_output": budget.output},
-                  {"rms_simulated": "rad", "max_simulated": "rad", "rms_predicted": "rad"})
+                   "error_budget_output": budget.output, **extra},
+                  {"rms_simulated": "rad", "max_simulated": "rad", "rms_predicted": "rad",
+                   **({} if contacts is None else {"static": "N m", "margin": "1",
+                                                    "first_open": "s", "last_open": "s"})})
         return 0
     _print_run(summary, res, args, dither, how, note, kind=getattr(model, "kind", "azimuth"))
+    if contacts is not None:
+        print("drives (the model's meshes are closed; the run says whether they stay so):")
+        for c in contacts:
+            print(f"  {c.text()}")
+        if dither is not None and not args.ramp > 0 and any(
+                c.checked and not c.closed for c in contacts):
+            print("  the dither is switched on abruptly (--ramp 0 s): its start-up transient "
+                  "can open a mesh that the steady dither keeps closed; a ramp (e.g. "
+                  "--ramp 1s) avoids it")
     if any(p.included for k, p in budget.parts.items() if k != "friction"):
         # a run of the friction alone is its own budget: the statistics above say it all
         print(budget.table(unit=angle_unit(args)))
     return 0
+
+
+def _contacts(model, res):
+    """The meshes of an axis file's drives over the run (None: one lumped drive)."""
+    if getattr(model, "drive_arrangement", None) is None:
+        return None
+    from toolkit.models.contacts import simulated_contacts  # lazy: files with drives only
+
+    return simulated_contacts(model, t=res.t, pinion_torque=res["pinion_torque"])
 
 
 def _budget(model, dither, args, dt):
