@@ -22,7 +22,7 @@ from toolkit.models.telescope import from_toml, gbt
 RATE = 0.3 * MDEG
 RUN = {"duration": 6.0}
 #: the dither's ramp-in, s: switched on abruptly, its start-up transient opens the meshes
-#: of this axis in the first 25 ms although the steady dither keeps them closed
+#: of this axis in the first 71 ms although the steady dither keeps them closed
 RAMP = 1.0
 
 
