@@ -158,8 +158,9 @@ def _quenched(amps, stuck) -> np.ndarray:
     return ok
 
 
-def study_axis(key: str, cache: _Cache) -> dict:
-    """Every figure of one axis (see the module docstring)."""
+def study_axis(key: str, cache: _Cache, **options) -> dict:
+    """Every figure of one axis (see the module docstring); ``options`` go to the
+    design (``select_dither``), for example ``lugre_contact=True``."""
     from tests.design.family import build, member
     from toolkit.design.predictor import DitherPredictor
     from toolkit.design.selection import select_dither
@@ -167,7 +168,7 @@ def study_axis(key: str, cache: _Cache) -> dict:
     m = member(key)
     model, law = build(key)
     t = time.perf_counter()
-    d = select_dither(model, rate=m.rate, law=law)
+    d = select_dither(model, rate=m.rate, law=law, **options)
     t_select = time.perf_counter() - t
     rec = {"axis": key, "name": model.name, "law": m.law, "rate_mdeg_s": m.rate / MDEG,
            "states": model.plant.nstates, "sample_rate_hz": model.sample_rate,
@@ -289,8 +290,10 @@ if __name__ == "__main__":
     import sys
 
     cache = _Cache(os.environ.get("DITHER_STUDY_CACHE"))
-    for k in (sys.argv[1:] or axes()):
-        r = study_axis(k, cache)
+    args = sys.argv[1:]
+    opts = {"lugre_contact": True} if "--lugre-contact" in args else {}
+    for k in ([a for a in args if not a.startswith("--")] or axes()):
+        r = study_axis(k, cache, **opts)
         print(json.dumps({x: r[x] for x in r if not x.startswith(("fine_", "grid_"))
                           or x in ("fine_min_mdeg", "grid_min_mdeg", "grid_best_deg_s_hz")},
                          default=str))

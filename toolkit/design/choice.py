@@ -196,10 +196,14 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
                                        settings=settings).at_frequencies(
                     [f]).engine.balance(amps)["a"][0]
 
+            def share(f):  # the contact's share of the held-wheel torque there
+                return float(DitherPredictor(model_or_plant, fr, rate=rate,
+                                             settings=settings).contact_ratio([f])[0])
+
             design = design_for_law(design, law=law, redesign=lambda amps: (
                 _select_dither(model_or_plant, friction, rate,
                                replace(settings, amplitudes=amps))), wheel_amplitudes=wheel,
-                where=where)
+                where=where, contact_ratio=share if settings.lugre_contact else None)
         if not settings.check_need:
             return replace(design, notes=_notes(design, model_or_plant, friction, rate))
         needed, verdict = dither_needed(model_or_plant, friction, rate=rate)

@@ -347,7 +347,7 @@ SLIDE_MARGIN = 3.0
 
 @keywords
 def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitudes=None,
-                   where: str = ""):
+                   where: str = "", contact_ratio=None):
     """Adapt a dither design to a friction law where the law changes the answer.
 
     For a :class:`~toolkit.friction.laws.LuGre` law the dither must slide the contact: the design's
@@ -380,6 +380,11 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitud
         than the design's own (the corner of a friction range where the check is
         hardest, named by ``where``): the wheel amplitude checked is then
         ``wheel_amplitudes`` at the design's dither, not ``design.wheel_amplitude``.
+    contact_ratio : callable, optional
+        ``contact_ratio(frequency) -> float``: the share of the held-wheel torque the
+        contact takes at the frequency (Hz)
+        (:meth:`toolkit.design.predictor.DitherPredictor.contact_ratio`); the amplitude
+        asked is scaled by it. Without it: 1 (a contact as stiff as a held wheel).
 
     Returns
     -------
@@ -402,7 +407,8 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitud
         return design
     d = design
     for _ in range(max_rounds):
-        need = SLIDE_MARGIN * lugre_sliding_amplitude(law, d.frequency)
+        share = 1.0 if contact_ratio is None else float(contact_ratio(d.frequency))
+        need = SLIDE_MARGIN * share * lugre_sliding_amplitude(law, d.frequency)
         wheel = (float(d.wheel_amplitude) if not where else float(
             np.asarray(wheel_amplitudes(np.array([d.amplitude]), d.frequency))[0]))
         ok = wheel >= need * (1 - 1e-9)
@@ -410,6 +416,7 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitud
             "lugre_sliding", wheel, float(need), ">=", bool(ok),
             f"dither amplitude at the wheel against {SLIDE_MARGIN:g} times the amplitude "
             f"that slides the LuGre contact at {d.frequency:.4g} Hz (2 pi f Ts / sigma0)"
+            + ("" if share == 1.0 else f" times the contact's torque share {share:.3g}")
             + (f", at {where}" if where else "") + "; rad/s", "rad/s")
         if ok:
             note = ("" if d is design else

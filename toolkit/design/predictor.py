@@ -307,6 +307,29 @@ class DitherPredictor:
         torque, at each candidate frequency: where the candidate amplitudes start."""
         return self.torque_required / self.engine.blocked_torque_per_unit()
 
+    def contact_ratio(self, frequencies=None) -> np.ndarray:
+        """The LuGre contact's share of the held-wheel torque at each frequency (ones
+        without a LuGre ``settings.law`` or with ``settings.lugre_contact`` off).
+
+        A held Karnopp wheel takes the whole torque that the dither applies to it
+        (``|H_dv / H_fv|`` per unit amplitude). A LuGre contact below breakaway is the
+        spring-damper ``Z = sigma0 / (j w) + sigma1 + sigma2`` (its bristles, linearised
+        about rest); against the axis's mobility at the wheel ``H_fv`` it takes the share
+        ``r = |Z H_fv / (1 + Z H_fv)|`` (at most 1). On the two LuGre axes of
+        docs/guide/design-accuracy.md the knee of the simulated error curve lay at r
+        times the Karnopp quench amplitude (r = 0.15 on a contact as compliant as the
+        axis at the wheel, 0.92 on a stiff one), and the design's quench and sliding
+        check are scaled by it. Modelling assumption: the bristle parameters are the
+        law's (assumed: :func:`toolkit.friction.laws.lugre_gbt_like`).
+
+        Parameters
+        ----------
+        frequencies : array_like, optional
+            Hz; default the predictor's candidates.
+        """
+        engine = self.engine if frequencies is None else self._at(frequencies)[0]
+        return _contact_ratio(engine, self.settings)
+
     def slowest_decay(self, k) -> np.ndarray:
         """Slowest pole (1/s) of the averaged loop for each viscous gain ``k``
         (N m s/rad) that the outputs see.
@@ -389,10 +412,12 @@ class DitherPredictor:
         # the wheel's balance, then every constraint but the budget, then the waves
         out = engine.balance(amps)
         shape = out["a"].shape
+        share = _contact_ratio(engine, s)[:, None]  # ones but for a LuGre contact
         masks = {
             "valid": out["valid"],
-            "breakaway": out["breakaway"] >= s.margin * self.torque_required,
-            "quench": amps[None, :] >= s.quench_margin * engine.quench_amplitudes()[:, None],
+            "breakaway": out["breakaway"] >= s.margin * self.torque_required * share,
+            "quench": amps[None, :] >= s.quench_margin * (
+                engine.quench_amplitudes()[:, None] * share),
             "linear_band": out["band_ratio"] <= self.band,
             "structure": np.broadcast_to(f >= self.f_struct, shape),
         }
@@ -462,6 +487,17 @@ class DitherPredictor:
             decay=ro(decay_rate), delivery=ro(deliv),
             masks=MappingProxyType({k: ro(v) for k, v in masks.items()}),
             feasible=ro(feas))
+
+
+def _contact_ratio(engine: PredictionEngine, settings: DesignSettings) -> np.ndarray:
+    """:meth:`DitherPredictor.contact_ratio` of ``engine``'s frequencies."""
+    law = settings.law
+    if not settings.lugre_contact or law is None or not hasattr(law, "sigma0"):
+        return np.ones(engine.f.size)
+    w = 2.0 * math.pi * engine.f
+    z = law.sigma0 / (1j * w) + law.sigma1 + law.sigma2
+    zh = z * engine.h_fv
+    return np.minimum(np.abs(zh / (1.0 + zh)), 1.0)
 
 
 @keywords

@@ -276,7 +276,7 @@ def quench_amplitude(predictor: DitherPredictor) -> float | None:
     -------
     float or None
     """
-    q = float(predictor.engine.quench_amplitudes()[0])
+    q = float(predictor.engine.quench_amplitudes()[0] * predictor.contact_ratio()[0])
     return q if np.isfinite(q) else None
 
 
@@ -341,9 +341,9 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
     f0 = float(one.frequencies[row])
     a = float(one.wheel_amplitude[row, col])
     margin = st.margin
-    cons = [
+    cons = [  # the breakaway bound scaled by a LuGre contact's share (else 1)
         Constraint("breakaway", float(one.breakaway[row, col]),
-                   margin * pred.torque_required, ">=",
+                   margin * pred.torque_required * float(pred.contact_ratio([f0])[0]), ">=",
                    bool(m["breakaway"][row, col]),
                    (f"design margin {margin:g} x: " if margin != 1.0 else "") + (
                     "torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "

@@ -182,6 +182,13 @@ class DesignSettings:
         (:func:`toolkit.design.robust.robust_design`). Default None: the ranges the
         model's axis file gives (:func:`toolkit.models.ranges.friction_ranges`), none for a model
         without; an empty mapping designs at the nominal friction alone.
+    lugre_contact : bool
+        With a LuGre ``law``: scale the predicted quench amplitude, the breakaway bound
+        and the sliding check by the share of the held-wheel torque the compliant contact
+        takes (:meth:`toolkit.design.predictor.DitherPredictor.contact_ratio`). Default
+        False: the Karnopp quench and the full sliding check. Measured on two LuGre axes
+        only (docs/guide/design-accuracy.md): it brought one within the target and not
+        the other, so it is not the default.
 
     Examples
     --------
@@ -224,12 +231,13 @@ class DesignSettings:
     transient_weight: float = TRANSIENT_WEIGHT
     law: object = None
     friction_range: object = None
+    lugre_contact: bool = False
 
     def __post_init__(self):
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        for name in ("choose_waveform", "check_need"):
+        for name in ("choose_waveform", "check_need", "lugre_contact"):
             if not isinstance(getattr(self, name), bool):
                 raise check.ParameterTypeError(
                     name, f"{name} must be True or False, got {getattr(self, name)!r}")
