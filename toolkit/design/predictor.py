@@ -317,10 +317,13 @@ class DitherPredictor:
         about rest); against the axis's mobility at the wheel ``H_fv`` it takes the share
         ``r = |Z H_fv / (1 + Z H_fv)|`` (at most 1). On the two LuGre axes of
         docs/guide/design-accuracy.md the knee of the simulated error curve lay at r
-        times the Karnopp quench amplitude (r = 0.15 on a contact as compliant as the
-        axis at the wheel, 0.92 on a stiff one), and the design's quench and sliding
-        check are scaled by it. Modelling assumption: the bristle parameters are the
-        law's (assumed: :func:`toolkit.friction.laws.lugre_gbt_like`).
+        times the Karnopp quench amplitude at the frequency studied (r = 0.149 at 18 Hz
+        on one, 0.923 at 20 Hz on the other); with ``lugre_contact=True`` the design's
+        quench, breakaway bound and sliding check are scaled by it (measured there: one
+        axis within the target, the other not, so it is off by default). Modelling
+        assumptions: the contact linearised about rest (no sliding), the bristle
+        parameters the law's (assumed: :func:`toolkit.friction.laws.lugre_gbt_like`),
+        the share capped at 1.
 
         Parameters
         ----------
