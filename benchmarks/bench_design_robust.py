@@ -126,19 +126,23 @@ def _quenched(amps, stuck) -> np.ndarray:
     return ok
 
 
-def study_axis(key: str, cache: _Cache, *, amplitudes: int = AMPLITUDES) -> dict:
-    """Every figure of one axis (see the module docstring)."""
+def study_axis(key: str, cache: _Cache, *, amplitudes: int = AMPLITUDES,
+               **options) -> dict:
+    """Every figure of one axis (see the module docstring); ``options`` go to both
+    designs (``select_dither``), for example ``lugre_contact=True``."""
     from tests.design.family import build, member
     from toolkit.design.selection import select_dither
 
     m = member(key)
     model, law = build(key)
-    select_dither(model, rate=m.rate, law=law, check_need=False, friction_range=RANGES)
+    select_dither(model, rate=m.rate, law=law, check_need=False, friction_range=RANGES,
+                  **options)
     t = time.perf_counter()
-    d = select_dither(model, rate=m.rate, law=law, check_need=False, friction_range=RANGES)
+    d = select_dither(model, rate=m.rate, law=law, check_need=False, friction_range=RANGES,
+                      **options)
     t_robust = time.perf_counter() - t
     t = time.perf_counter()
-    nom = select_dither(model, rate=m.rate, law=law, check_need=False)
+    nom = select_dither(model, rate=m.rate, law=law, check_need=False, **options)
     t_nominal = time.perf_counter() - t
     rec = {"axis": key, "law": m.law, "rate_mdeg_s": m.rate / MDEG, "feasible": d.feasible,
            "select_s": t_robust, "nominal_select_s": t_nominal}
@@ -236,7 +240,9 @@ if __name__ == "__main__":
     import sys
 
     cache = _Cache(os.environ.get("DITHER_ROBUST_CACHE"))
-    for k in (sys.argv[1:] or axes()):
-        r = study_axis(k, cache)
+    args = sys.argv[1:]
+    opts = {"lugre_contact": True} if "--lugre-contact" in args else {}
+    for k in ([a for a in args if not a.startswith("--")] or axes()):
+        r = study_axis(k, cache, **opts)
         print(json.dumps({x: r[x] for x in r if not x.startswith("sweep_")}, default=str),
               flush=True)
