@@ -92,6 +92,7 @@ from toolkit.core.signature import keywords
 from toolkit.errors import IdentificationWarning
 from toolkit.friction.laws import LuGre, Stribeck, lugre_gbt_like, stribeck_gbt_like
 from toolkit.identification.search import autocorrelation_time, replays
+from toolkit.identification.stribeck_curve import curve_start, polish, start_grid
 from toolkit.identification.traces import plot_traces, residual_lines
 from toolkit.simulation.engine import run_threaded
 from toolkit.simulation.simulator import simulate
@@ -320,6 +321,9 @@ REPLAY_STEP = {"stribeck": 5e-4}
 #: law (None: the simulator's default for the law)
 REPLAY_EVENTS = {"stribeck": True}
 
+#: the starts of the Stribeck search (:func:`identify_law`'s ``stage``)
+STAGES = ("curve", "karnopp")
+
 #: the largest rms misfit of the fitted law's replays, in noise levels, above which a
 #: law's fit gives no numbers: its search ended in a local minimum of the stick-slip
 #: cost (the Stribeck law's, measured on the tests' 45-m logs at 42 noise levels with
@@ -424,17 +428,18 @@ def _start(model, kind, karnopp, initial):
     return p
 
 
-def _fit(rp, x0, names, logs, horizon, max_evaluations):
+def _fit(rp, x0, names, logs, horizon, max_evaluations, grid=None):
     """The search of :func:`identify_law` on growing horizons; ``(x, steps, free)``."""
-    # a grid of vs over two decades and Tc from 30 % below to 10 % above the Karnopp
-    # fit's on the first horizon (Ts and the rest held), the best kept; then
+    # a grid on the first horizon, the best kept (default: vs over two decades and Tc
+    # from 30 % below to 10 % above the Karnopp fit's, Ts and the rest held); then
     # Levenberg-Marquardt on horizons doubled up to the whole logs
     j_vs, j_tc = names.index("vs"), names.index("Tc")
     longest = max(lg.duration for lg in logs)
     hz = min(horizon, longest)
-    grid = [x0 + np.eye(x0.size)[j_vs] * dv + np.eye(x0.size)[j_tc] * dc
-            for dv in np.log(10.0) * np.linspace(-1, 1, 9)
-            for dc in np.linspace(-0.3, 0.1, 9)]
+    if grid is None:
+        grid = [x0 + np.eye(x0.size)[j_vs] * dv + np.eye(x0.size)[j_tc] * dc
+                for dv in np.log(10.0) * np.linspace(-1, 1, 9)
+                for dc in np.linspace(-0.3, 0.1, 9)]
     costs = [float(r @ r) for r, _ in rp.run(grid, hz)]
     x = _feasible(grid[int(np.argmin(costs))], names)
     h = _steps(names)
@@ -447,6 +452,31 @@ def _fit(rp, x0, names, logs, horizon, max_evaluations):
             break
         hz = min(2.0 * hz, longest)
     return x, h, free
+
+
+def _staged(model, rp, reps, p0, names, logs, *, horizon, start):
+    """The staged Stribeck search of :func:`identify_law`: the curve read off the logs
+    (:func:`toolkit.identification.stribeck_curve.curve_start`), a grid about it on the
+    first ``horizon`` s, then compass searches on horizons growing by 1.5 up to the
+    whole logs (``sigma2`` held at the curve's: the replays' oscillations trade it
+    against ``Tc``, the steady slides do not); ``(x, steps, free)``."""
+    curve = curve_start(model, reps, p0, breakaway=start == "rest")
+    p = dict(p0, **curve.values)
+    x0 = np.array([p[k] * rp.vref / p["Tc"] if k == "sigma2" else math.log(p[k])
+                   for k in names])
+    longest = max(lg.duration for lg in logs)
+    hz = min(horizon, longest)
+    grid = [_feasible(g, names) for g in start_grid(x0, names, curve.read)]
+    costs = [float(r @ r) for r, _ in rp.run(grid, hz)]
+    x = grid[int(np.argmin(costs))]
+    horizons = []
+    while hz < longest:
+        horizons.append(hz)
+        hz *= 1.5
+    free = [j for j, k in enumerate(names) if k != "sigma2"]
+    x = polish(lambda xs, t: [r for r, _ in rp.run(xs, t)], x,
+               lambda v: _feasible(v, names), free=free, horizons=[*horizons, None])
+    return x, _steps(names), list(range(x.size))
 
 
 def _errors(rp, x, free, h, reps, *, segments, bootstrap, seed):
@@ -518,7 +548,7 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
                  karnopp=None, initial: dict | None = None, horizon: float = 4.0,
                  bootstrap: int = 200,
                  segments: int = 8, seed: int = 0, max_evaluations: int = 15,
-                 workers: int = 2) -> LawIdentification:
+                 workers: int = 2, stage: str = "curve") -> LawIdentification:
     """Identify the parameters of a Stribeck or LuGre law of ``model`` from its logs.
 
     Parameters
@@ -550,6 +580,10 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
         Jacobians of the Levenberg-Marquardt search, at most (>= 1).
     workers : int
         Threads running the simulations.
+    stage : {"curve", "karnopp"}
+        The Stribeck search's start: the curve read off the logs' steady slides and
+        breakaways (:mod:`toolkit.identification.stribeck_curve`), or the Karnopp fit's
+        torques and the assumed others (the LuGre search always starts there).
 
     Returns
     -------
@@ -562,7 +596,7 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
     """
     from toolkit.identification.fit import identify  # same floor
 
-    check.choice("law", law, tuple(LAW_PARAMETERS))
+    check.choice("law", law, tuple(LAW_PARAMETERS)), check.choice("stage", stage, STAGES)
     logs = tuple(logs) if isinstance(logs, list | tuple) else (logs,)
     if not logs:
         raise check.ParameterError("logs", "logs: at least one log is needed")
@@ -586,7 +620,9 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
     rp = _Replayer(model, reps, law, names, fixed, vref, workers)
     x0 = np.array([p0[k] * vref / p0["Tc"] if k == "sigma2" else math.log(p0[k])
                    for k in names])
-    x, h, free = _fit(rp, x0, names, logs, horizon, max_evaluations)
+    x, h, free = (_staged(model, rp, reps, p0, names, logs, horizon=horizon, start=start)
+                  if law == "stribeck" and stage == "curve" else
+                  _fit(rp, x0, names, logs, horizon, max_evaluations))
     # the replays at half the step: a fit whose replays move by more than the noise
     # when the step is halved describes the simulator's step, not the axis
     half = _Replayer(model, replays(model, logs, start=start, dt=reps[0].dt / 2), law,

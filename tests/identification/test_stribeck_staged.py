@@ -1,0 +1,95 @@
+"""The staged Stribeck fit: the curve read off the logs' steady slides and breakaways,
+then polished by the replays (toolkit/identification/stribeck_curve.py), on logs of a
+non-GBT axis made by an independent simulation (the reference simulator at 0.125 ms with
+the events located, four times finer than the fit's 0.5 ms, sampled at 1 kHz, with
+sensor noise; tests/identification/log_helpers.py)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from tests.identification.log_helpers import AXIS_45M, breakaway, make_log, true_law
+from toolkit.core.units import MDEG
+from toolkit.errors import IdentificationWarning
+from toolkit.friction.laws import Stribeck
+from toolkit.identification.laws_fit import identify_law
+from toolkit.identification.logs import log_from_columns
+from toolkit.identification.search import replays
+from toolkit.identification.stribeck_curve import curve_start, steady_points
+from toolkit.models.telescope import from_toml
+
+#: the Stribeck speed of the logs, rad/s of the wheels (0.42 mdeg/s of azimuth on this
+#: axis: the rate steps below cross it)
+VS = 2e-4
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory):
+    path = tmp_path_factory.mktemp("axis") / "axis-45m.toml"
+    path.write_text(AXIS_45M)
+    return from_toml(path)
+
+
+def truth_of(model):
+    """Not the search's start: mu 0.0019 and a 1.4 (the axis file: 0.0015, 1.25), and a
+    Stribeck speed ten times below the assumed one."""
+    k = true_law(model)
+    return Stribeck(Tc=k.Tc, Ts=k.Ts, vs=VS, vc=k.vc)
+
+
+def steps(t):
+    """0.2, 0.4, 0.8 mdeg/s for 4 s each (across vs, where the axis oscillates), then
+    steady slides at 1.6 and 3.2 mdeg/s for 6 s each (wheel rates 3.8 and 7.6 vs)."""
+    return MDEG * np.select([t < 4, t < 8, t < 12, t < 18], [0.2, 0.4, 0.8, 1.6], 3.2)
+
+
+def staged_logs(model, law, seed):
+    return [log_from_columns(make_log(model, steps, duration=24.0, seed=seed, law=law,
+                                      fine=8, events=True), name="steps.csv"),
+            log_from_columns(make_log(model, breakaway(0.05 * MDEG, 0.4 * MDEG),
+                                      duration=10.0, seed=seed + 1, law=law, fine=8,
+                                      events=True), name="breakaway.csv")]
+
+
+@pytest.mark.slow
+def test_the_steady_slides_give_the_coulomb_level(model):
+    """Karnopp friction, slid at 1.6 and 3.2 mdeg/s from rest for 8 s each (the
+    loop's ringing after each step lasts 3 to 4 s, the windows of it refused): one point
+    per held command, at its wheel rate, the Coulomb level within 1 % (the loop's slow
+    swing of the torque, about 1 %, averaged over the windows); vs not read (every
+    slide is far above any Stribeck speed the points could bound)."""
+    k = true_law(model)
+    cols = make_log(model, lambda t: MDEG * np.where(t < 8, 1.6, 3.2), duration=16.0,
+                    seed=4)
+    reps = replays(model, [log_from_columns(cols, name="slides.csv")])
+    pts = steady_points(model, reps)
+    assert pts.shape[0] == 2
+    rates = model.wheel_ratio * MDEG * np.array([1.6, 3.2])
+    assert pts[:, 0] == pytest.approx(rates, rel=0.02)
+    assert pts[:, 1] == pytest.approx([k.Tc, k.Tc], rel=0.01)
+    start = {"Ts": 1.1 * k.Ts, "Tc": 0.8 * k.Tc, "vs": 1e-3, "sigma2": 0.0}
+    curve = curve_start(model, reps, start, breakaway=False)
+    assert curve.read == {"Ts": False, "Tc": True, "vs": False, "sigma2": False}
+    assert curve.values["Tc"] == pytest.approx(k.Tc, rel=0.01)
+    assert curve.values["vs"] == start["vs"] and curve.values["Ts"] == start["Ts"]
+
+
+@pytest.mark.slow
+def test_the_staged_stribeck_fit_recovers_the_law(model):
+    truth = truth_of(model)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IdentificationWarning)  # a good fit, all told
+        res = identify_law(model, staged_logs(model, truth, 1), law="stribeck")
+    rn = model.value("wheel_radius") * model.normal_force
+    for key, true in (("mu", truth.Tc / rn), ("a", truth.Ts / truth.Tc)):
+        value, (lo, hi), _ = res.levels[key]
+        assert lo <= true <= hi, (key, lo, true, hi)
+        assert value == pytest.approx(true, rel=0.03), key
+    lo, hi = res.intervals["vs"]
+    assert lo <= VS <= hi and res.values["vs"] == pytest.approx(VS, rel=0.03)
+    for r in res.residuals:
+        for sig in r.values():
+            assert sig["rms"] < 1.5 * sig["noise"]
