@@ -116,7 +116,7 @@ def test_stribeck_replays_that_do_not_converge_give_no_numbers(model, monkeypatc
     truth = Stribeck(Tc=k.Tc, Ts=k.Ts, vs=VS, vc=k.vc)
     with pytest.warns(IdentificationWarning, match="when the step is halved"):
         res = identify_law(model, logs_of(model, truth, 1), law="stribeck",
-                           max_evaluations=2)
+                           max_evaluations=2, stage="karnopp")
     assert not any(res.identified.values())
     assert all(v is None for v in res.values.values())
 
@@ -163,13 +163,14 @@ def test_stribeck_replays_converge_in_the_step(model):
 
 @pytest.mark.slow
 def test_a_stribeck_search_that_misses_its_logs_gives_no_numbers(model):
-    """The Stribeck search on the located logs ends in a local minimum of the stick-slip
-    cost (measured: 42 noise levels rms, the truth's replays 1.04): no value, no
-    interval, and the note says why."""
+    """The Stribeck search started from the Karnopp fit on the located logs ends in a
+    local minimum of the stick-slip cost (measured: 42 noise levels rms, the truth's
+    replays 1.04): no value, no interval, and the note says why."""
     k = true_law(model)
     truth = Stribeck(Tc=k.Tc, Ts=k.Ts, vs=VS, vc=k.vc)
     with pytest.warns(IdentificationWarning, match="local minimum"):
-        res = identify_law(model, located_logs(model, truth, 1), law="stribeck")
+        res = identify_law(model, located_logs(model, truth, 1), law="stribeck",
+                           stage="karnopp")
     assert not any(res.identified.values())
     assert all(v is None for v in res.values.values())
     assert all(v is None for v in res.intervals.values())

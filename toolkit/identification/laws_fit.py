@@ -17,7 +17,15 @@ parameters fitted, all in the wheel coordinate and in total over the wheels:
 - LuGre: the same and the bristle stiffness ``sigma0`` (N m/rad) and damping
   ``sigma1`` (N m s/rad).
 
-The search starts from the Karnopp fit's ``Ts`` and ``Tc``
+The Stribeck search (``stage="curve"``, the default) is staged as a servo engineer
+reads a Stribeck curve: ``Tc`` (and ``sigma2``, where it stands out) from the logs'
+steady slides and ``Ts`` from their first breakaways, without simulation
+(:mod:`toolkit.identification.stribeck_curve`); then a grid of ``Ts`` and ``vs`` about
+them on the first ``horizon`` s, and compass searches of ``Ts``, ``Tc`` and ``vs`` on
+horizons from half that, growing by 1.5, up to the whole logs (``sigma2`` held).
+
+With ``stage="karnopp"``, and for LuGre, the search starts from the Karnopp fit's
+``Ts`` and ``Tc``
 (:func:`toolkit.identification.fit.identify`) and the law's assumed values of the
 others (:func:`toolkit.friction.laws.stribeck_gbt_like`, :func:`lugre_gbt_like`, on the
 axis file unless ``initial`` gives them), scans ``vs`` over two decades and ``Tc`` from
@@ -457,8 +465,8 @@ def _fit(rp, x0, names, logs, horizon, max_evaluations, grid=None):
 def _staged(model, rp, reps, p0, names, logs, *, horizon, start):
     """The staged Stribeck search of :func:`identify_law`: the curve read off the logs
     (:func:`toolkit.identification.stribeck_curve.curve_start`), a grid about it on the
-    first ``horizon`` s, then compass searches on horizons growing by 1.5 up to the
-    whole logs (``sigma2`` held at the curve's: the replays' oscillations trade it
+    first ``horizon`` s, then compass searches on horizons from half that growing by 1.5
+    up to the whole logs (``sigma2`` held at the curve's: the replays' oscillations trade it
     against ``Tc``, the steady slides do not); ``(x, steps, free)``."""
     curve = curve_start(model, reps, p0, breakaway=start == "rest")
     p = dict(p0, **curve.values)
@@ -469,6 +477,9 @@ def _staged(model, rp, reps, p0, names, logs, *, horizon, start):
     grid = [_feasible(g, names) for g in start_grid(x0, names, curve.read)]
     costs = [float(r @ r) for r, _ in rp.run(grid, hz)]
     x = grid[int(np.argmin(costs))]
+    # the compass from half the grid's horizon: on the tests' 45-m logs, from the grid's
+    # best, it ends 1.08 noise variances from its logs on the first 2 s, 5.4 on 4 s
+    hz /= 2.0
     horizons = []
     while hz < longest:
         horizons.append(hz)
