@@ -329,6 +329,10 @@ REPLAY_STEP = {"stribeck": 5e-4}
 #: law (None: the simulator's default for the law)
 REPLAY_EVENTS = {"stribeck": True}
 
+#: the growth of the staged Stribeck search's horizons from one compass search to the
+#: next
+GROWTH = 1.5
+
 #: the starts of the Stribeck search (:func:`identify_law`'s ``stage``)
 STAGES = ("curve", "karnopp")
 
@@ -483,7 +487,7 @@ def _staged(model, rp, reps, p0, names, logs, *, horizon, start):
     horizons = []
     while hz < longest:
         horizons.append(hz)
-        hz *= 1.5
+        hz *= GROWTH
     free = [j for j, k in enumerate(names) if k != "sigma2"]
     x = polish(lambda xs, t: [r for r, _ in rp.run(xs, t)], x,
                lambda v: _feasible(v, names), free=free, horizons=[*horizons, None])

@@ -26,7 +26,8 @@ The method, as a servo engineer reads a Stribeck curve off a drive's logs
   fit is a one-dimensional scan of a smooth cost and a linear solve. ``vs`` is *read*
   off the curve only where the scan's cost rises by more than 4 (in noise variances of
   the points' means) from its least on both sides of it; otherwise the points do
-  not see it (no point slides near ``vs``) and the replay fit must find it. ``sigma2``
+  not see it (no point slides near ``vs``: they are all on the Coulomb level, and
+  ``Tc`` is fitted so) and the replay fit must find it. ``sigma2``
   needs two speeds of steady sliding at least and a slope above twice its standard
   error (roughly, the points' errors over their speed span), else it starts at 0;
   ``Tc`` needs one point.
@@ -182,14 +183,15 @@ def breakaway_torque(model, reps) -> float | None:
     return model.drives * float(np.median(peaks)) if peaks else None
 
 
-def _linear(points, ts, vs):
+def _linear(points, ts, vs, viscous=True):
     """Least squares ``Tc``, ``sigma2`` of the points at ``(Ts, vs)``, and the cost (sum
-    of squared weighted residuals); ``sigma2`` only from two speeds or more."""
+    of squared weighted residuals); ``sigma2`` only from two speeds or more and with
+    ``viscous``."""
     v, T, se = points.T
     g = np.exp(-(v / vs) ** 2)
     y = (T - ts * g) / se
     distinct = np.unique(np.round(np.log(v), 2)).size
-    cols = [(1.0 - g) / se] + ([v / se] if distinct >= 2 else [])
+    cols = [(1.0 - g) / se] + ([v / se] if distinct >= 2 and viscous else [])
     A = np.column_stack(cols)
     coef = np.linalg.lstsq(A, y, rcond=None)[0]
     r = y - A @ coef
@@ -228,7 +230,12 @@ def curve_start(model, reps, start: dict, *, breakaway: bool = True) -> CurveSta
     fits = [_linear(pts, values["Ts"], vs) for vs in grid]
     costs = np.array([c for _, _, c in fits])
     best = int(np.argmin(costs))
-    tc, s2, _ = fits[best]
+    # vs is bounded by the points only where the cost rises on both sides of its
+    # least (slower vs: the points all on the Coulomb level; faster: all on Ts)
+    bounded = 0 < best < grid.size - 1 and min(
+        float(np.max(costs[:best])), float(np.max(costs[best + 1:]))) - costs[best] > 4.0
+    # unbounded: the points slide far above vs, on the Coulomb level (the slowest vs)
+    tc, s2, _ = fits[best if bounded else 0]
     if 0.0 < tc <= values["Ts"]:
         values["Tc"], read["Tc"] = tc, True
         if np.unique(np.round(np.log(pts[:, 0]), 2)).size >= 2:
@@ -237,11 +244,10 @@ def curve_start(model, reps, start: dict, *, breakaway: bool = True) -> CurveSta
             se_s2 = float(np.sqrt(np.sum(se ** 2)) / np.ptp(v))
             if s2 > 2.0 * se_s2:
                 values["sigma2"], read["sigma2"] = s2, True
-        # vs is bounded by the points only where the cost rises on both sides of its
-        # least (slower vs: the points all on the Coulomb level; faster: all on Ts)
-        if 0 < best < grid.size - 1 and min(float(np.max(costs[:best])),
-                                            float(np.max(costs[best + 1:]))) \
-                - costs[best] > 4.0:
+            else:  # no slope: Tc without it
+                values["Tc"] = _linear(pts, values["Ts"], grid[best if bounded else 0],
+                                       viscous=False)[0]
+        if bounded:
             values["vs"], read["vs"] = float(grid[best]), True
     return CurveStart(values=values, read=read, points=pts)
 
