@@ -98,3 +98,30 @@ def test_the_staged_stribeck_fit_recovers_the_law(model):
     # each of the curve's parameters is given a number
     assert all(res.identified[k] for k in ("Ts", "Tc", "vs"))
 
+
+@pytest.mark.slow
+def test_slides_far_above_vs_do_not_excite_vs_or_ts(model):
+    """A log cut from steady slides at 3.2 and 4.8 mdeg/s, 3 s each (wheel rates 7.6
+    and 11 vs, started sliding): the wheels never pass near vs nor stick, so vs and Ts are
+    reported as not excited, with no number, and Tc is identified (measured: +0.001 %,
+    inside its 95 % interval of +-0.085 %)."""
+    import numpy.linalg as la
+
+    truth = truth_of(model)
+    pm = model.plant_matrices
+    r0 = 3.2 * MDEG
+    B = pm.B[:, [pm.friction, *pm.exogenous]]
+    x0 = la.solve(pm.A, -B[:, 1] * r0) + truth.Tc * la.solve(pm.A, B[:, 0])
+    cmd = lambda t: MDEG * np.where(t < 3, 3.2, 4.8)  # noqa: E731
+    cols = make_log(model, cmd, duration=6.0, seed=7, law=truth, fine=8, events=True,
+                    x0=x0)
+    with pytest.warns(IdentificationWarning, match="not excited"):
+        res = identify_law(model, [log_from_columns(cols, name="slides.csv")],
+                           law="stribeck", start="steady", bootstrap=50)
+    for key in ("vs", "Ts"):
+        assert not res.identified[key] and res.values[key] is None, key
+        assert any(n.startswith(f"{key} not excited") for n in res.notes)
+    assert res.identified["Tc"]
+    assert res.values["Tc"] == pytest.approx(truth.Tc, rel=0.01)
+    lo, hi = res.intervals["Tc"]
+    assert lo <= truth.Tc <= hi
