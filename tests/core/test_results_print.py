@@ -137,6 +137,7 @@ def _results(bare_design):
     )
     from toolkit.friction.laws import Stribeck
     from toolkit.identification.laws_fit import LawIdentification
+    from toolkit.identification.stribeck_curve import CurveStart
     from toolkit.models.telescope import from_toml
     from toolkit.simulation.simulate_laws import simulate_law
     from toolkit.studies.mechanism import MechanismStudy
@@ -238,6 +239,10 @@ def _results(bare_design):
             correlation={("Ts", "Tc"): 0.3},
             identified={"Ts": True, "Tc": True, "vs": True, "sigma2": False},
             runs=120, dt=5e-4),
+        "CurveStart": CurveStart(
+            values={"Ts": 3e4, "Tc": 2e4, "vs": 1e-3, "sigma2": 0.0},
+            read={"Ts": True, "Tc": True, "vs": False, "sigma2": False},
+            points=np.array([[1e-3, 2e4, 5.0], [2e-3, 2.01e4, 6.0]])),
         **_geared(),
     }
 

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 
 __all__ = ["CurveStart", "steady_points", "breakaway_torque", "curve_start", "start_grid",
@@ -66,8 +67,8 @@ VS_GRID = 61
 
 
 @keywords
-@dataclass(frozen=True)
-class CurveStart:
+@dataclass(frozen=True, repr=False)
+class CurveStart(_summary.Summary):
     """The Stribeck curve read off logs (:func:`curve_start`).
 
     Parameters
@@ -83,6 +84,13 @@ class CurveStart:
     values: dict
     read: dict
     points: np.ndarray
+
+    def _summary(self):
+        units = {"Ts": "N m", "Tc": "N m", "vs": "rad/s", "sigma2": "N m s/rad"}
+        rows = [(k, v, units[k]) if self.read[k] else (k, f"{v:.5g} (kept)", units[k])
+                for k, v in self.values.items()]
+        rows.append(("steady points", self.points.shape[0], ""))
+        return "CurveStart: the Stribeck curve read off the logs", rows
 
 
 @keywords
