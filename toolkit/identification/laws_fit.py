@@ -342,6 +342,10 @@ STAGES = ("curve", "karnopp")
 #: the truth's replays at 1.04), where a value and an interval would not describe the
 #: axis
 MISS_LIMIT = {"stribeck": 3.0}
+#: a fit of the right law that has converged misses its logs by about one noise level
+#: (the true Stribeck law: 1.04 on the 45-m axis's simulated logs); above this the
+#: Stribeck fit's note says its intervals may not hold the truth
+CONVERGED_MISS = 1.25
 
 #: central-difference step of the Jacobian, in ln of the positive parameters (of ``Tc``
 #: at the top wheel speed for ``sigma2``): wide enough that the secant spans many of the
@@ -677,6 +681,13 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
     missed = _misfit_notes(logs, residuals, notes)
     if law in MISS_LIMIT and missed > MISS_LIMIT[law]:
         return _unconverged(model, logs, law, rp, x, reps, missed, start, why="missed")
+    if law in MISS_LIMIT and missed > CONVERGED_MISS:
+        notes.append(f"the fit misses its logs by {missed:.3g} noise levels (rms), more than "
+                     f"the {CONVERGED_MISS:g} a converged fit of the right law stays within: "
+                     "the search ended short of the least cost, and the intervals, those of a "
+                     "quadratic cost about the point found, may not hold the true values "
+                     "(read the values as good to about 0.5 %, vs to 3 %, as measured on "
+                     "simulated logs)")
     for n in notes:
         warnings.warn(n, IdentificationWarning, stacklevel=2)
     levels = _levels(model, params, identified, sel, names, cov, boot, se_j, se_b)
