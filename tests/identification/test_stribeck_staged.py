@@ -6,8 +6,6 @@ sensor noise; tests/identification/log_helpers.py)."""
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 
@@ -85,9 +83,10 @@ def test_the_staged_stribeck_fit_recovers_the_law(model):
     levels, the truth's by 1.04), so the 95 % intervals, those of a quadratic cost
     about the point found, do not hold the truth and are not checked here."""
     truth = truth_of(model)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", IdentificationWarning)  # a fit that gives numbers
+    # a fit that gives numbers, and says that its intervals may not hold the truth
+    with pytest.warns(IdentificationWarning, match="may not hold the true values"):
         res = identify_law(model, staged_logs(model, truth, 1), law="stribeck")
+    assert not any("not excited" in n for n in res.notes)
     rn = model.value("wheel_radius") * model.normal_force
     assert res.mu == pytest.approx(truth.Tc / rn, rel=0.03)
     assert res.a == pytest.approx(truth.Ts / truth.Tc, rel=0.03)
