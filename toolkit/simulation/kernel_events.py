@@ -109,13 +109,19 @@ def velocity_series(vx, vu, gs, x, ua, ub, dv, T, c):
     inputs interpolated linearly to ``ub`` at t_{i+1}."""
     n = x.shape[0]
     m = ua.shape[0]
-    for k in range(vx.shape[0]):
-        acc = gs[k] * T
-        for j in range(n):
-            acc += vx[k, j] * x[j]
-        for j in range(m):
-            acc += vu[k, j] * ua[j]
-        c[k] = acc
+    K1 = vx.shape[0]
+    # column by column (each c[k] summed in the order j = 0 .. n-1, then the inputs):
+    # the K + 1 sums are independent, so they proceed side by side
+    for k in range(K1):
+        c[k] = gs[k] * T
+    for j in range(n):
+        xj = x[j]
+        for k in range(K1):
+            c[k] += vx[k, j] * xj
+    for j in range(m):
+        uj = ua[j]
+        for k in range(K1):
+            c[k] += vu[k, j] * uj
     fa = 0.0
     fb = 0.0
     for j in range(m):

@@ -30,6 +30,13 @@ is the friction at its end (as in :mod:`toolkit.simulation.kernel_events`); the 
 at t_i take the friction at the step's start through their feedthrough. With ``Ts =
 Tc`` and ``sigma2 = 0`` (a flat curve) every branch reduces to the Karnopp law's with
 its events located, operation for operation.
+
+Cost: the loop inlines the sliding step and the band's stick test (scalars, and the
+rate test's one dot product) and calls out for the located events only (an arrival at
+zero, a breakaway the rate test admits). No array is handed on through a function
+inlined into the loop's branches to a call: on the GBT-like model a branch that is
+never taken but hands the arrays on that way made the loop 40 % slower (measured),
+as numba then keeps their references at every step.
 """
 
 from __future__ import annotations
@@ -57,7 +64,7 @@ from toolkit.simulation.kernel import (
 from toolkit.simulation.kernel_events import (
     EDGE,
     cheb,
-    event_step,
+    located_step,
     series_derivative,
     series_root,
     split_advance,
@@ -65,8 +72,8 @@ from toolkit.simulation.kernel_events import (
 )
 from toolkit.simulation.kernel_laws import curve
 
-__all__ = ["curve_slope", "sliding_step", "arrival_step", "stribeck_event_step",
-           "located_advance", "run_stribeck_events"]
+__all__ = ["curve_slope", "sliding_step", "arrival_step", "band_step", "may_break_away",
+           "stribeck_event_step", "located_advance", "run_stribeck_events"]
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
@@ -126,7 +133,29 @@ def arrival_step(v, v0, g, Tc, Ts, vs, delta, s2, x, ua, ub, dv, vx, vu, gs, c, 
     return T, T, Td, v0 + g * T, BREAKAWAY, 1.0
 
 
+@njit(cache=True, nogil=True, fastmath=False)
+def band_step(v, v0, g, Ts, vc, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg, c, d, e, off):
+    """A step that starts in the band whose applied torque's rate test says that it may
+    break away: :func:`toolkit.simulation.kernel_events.located_step` with ``Tc = Tb =
+    Ts``. Returns what :func:`stribeck_event_step` does. A call (not inlined)."""
+    return located_step(v, v0, g, Ts, Ts, vc, Ts, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg,
+                        c, d, e, off, 0.0, 0.0)
+
+
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
+def may_break_away(Td, Ts, dg, x, ua, ub, dv, dvx, dvu):
+    """The rate test of :func:`toolkit.simulation.kernel_events.event_step`: does the
+    velocity's rate at the step's end under the full stiction ``-Ts sgn Td`` point along
+    the applied torque (one dot product)?"""
+    rate_end = -Ts * dg if Td > 0.0 else Ts * dg
+    for j in range(x.shape[0]):
+        rate_end += dvx[j] * x[j]
+    for j in range(ua.shape[0]):
+        rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
+    return rate_end > 0.0 if Td > 0.0 else rate_end < 0.0
+
+
+@njit(cache=True, nogil=True, fastmath=False)
 def stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc, x, ua, ub, dv, vx, vu, gs, gd,
                         dvx, dvu, dg, c, d, e, off):
     """One step of the Stribeck law, its event located (module docstring).
@@ -134,15 +163,22 @@ def stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc, x, ua, ub, dv, vx, 
     Returns (T1, T2, Td, v_next, mode, th) as
     :func:`toolkit.simulation.kernel_events.located_step`: the friction before and
     after the event at the fraction ``th`` of the step (1.0 when there is none), the
-    applied torque, the velocity at t_{i+1} and the branch at the step's end. The
-    sliding step is inlined into the loop; the event steps are calls.
+    applied torque, the velocity at t_{i+1} and the branch at the step's end. The loop
+    of :func:`run_stribeck_events` takes the same branches, written out in it (module
+    docstring, "Cost").
     """
-    if not abs(v) > vc:  # in the band at t_i: the rate test inlined, the location a call
-        return event_step(v, v0, g, Ts, Ts, vc, Ts, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu,
-                          dg, c, d, e, off, 0.0, 0.0, True)
+    Td = v0 / g
+    if not abs(v) > vc:
+        if may_break_away(Td, Ts, dg, x, ua, ub, dv, dvx, dvu):
+            return band_step(v, v0, g, Ts, vc, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg,
+                             c, d, e, off)
+        if abs(Td) <= Ts:
+            return -Td, -Td, Td, 0.0, STUCK, 1.0
+        T = -Ts if Td > 0.0 else Ts
+        return T, T, Td, v0 + g * T, BREAKAWAY, 1.0
     T, vn = sliding_step(v, v0, g, Tc, Ts, vs, delta, s2)
     if vn * v > 0.0:
-        return T, T, v0 / g, vn, SLIDING, 1.0
+        return T, T, Td, vn, SLIDING, 1.0
     return arrival_step(v, v0, g, Tc, Ts, vs, delta, s2, x, ua, ub, dv, vx, vu, gs, c, d)
 
 
@@ -187,9 +223,26 @@ def run_stribeck_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, p
         input_step(kinds, par, U, G, i + 1, dt, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
-        T1, Ti, Tdi, vn, mode, th = stribeck_event_step(v, v0, g, Tc, Ts, vs, delta, s2, vc,
-                                                        x, ua, ub, dv, vx, vu, gs, gd, dvx,
-                                                        dvu, dg, c, d, e, off)
+        # the branches of stribeck_event_step, the events called
+        Tdi = v0 / g
+        th = 1.0
+        Ti = 0.0
+        mode = SLIDING
+        if abs(v) > vc:
+            T1, vn = sliding_step(v, v0, g, Tc, Ts, vs, delta, s2)
+            if not vn * v > 0.0:
+                T1, Ti, Tdi, vn, mode, th = arrival_step(v, v0, g, Tc, Ts, vs, delta, s2, x,
+                                                         ua, ub, dv, vx, vu, gs, c, d)
+        elif may_break_away(Tdi, Ts, dg, x, ua, ub, dv, dvx, dvu):
+            T1, Ti, Tdi, vn, mode, th = band_step(v, v0, g, Ts, vc, x, ua, ub, dv, vx, vu,
+                                                  gs, gd, dvx, dvu, dg, c, d, e, off)
+        elif abs(Tdi) <= Ts:
+            T1, vn, mode = -Tdi, 0.0, STUCK
+        else:
+            T1 = -Ts if Tdi > 0.0 else Ts
+            vn, mode = v0 + g * T1, BREAKAWAY
+        if th >= 1.0:
+            Ti = T1
         stuck = mode == STUCK
         if stuck != last and i > 0:
             flips += 1
