@@ -186,13 +186,14 @@ def test_stribeck_bias_df_reduces_to_coulomb_and_matches_quadrature():
                                                                               rel=1e-7)
 
 
-@pytest.mark.parametrize("vs, simulated", [(3.0, 15.39), (10.0, 16.91), (30.0, 20.91)])
+@pytest.mark.parametrize("vs, simulated", [(3.0, 15.42), (10.0, 16.93), (30.0, 20.92)])
 def test_df_limit_cycle_with_the_stribeck_curve(vs, simulated):
     """Relay feedback of toolkit.models.examples.relay_plant with a Stribeck law (Tc = 1,
     Ts = 1.5): predict_limit_cycle(method="df") with the Stribeck DF against the
     simulated cycle amplitude (200 s at 1 ms from v = 15; the velocity extremes after
-    100 s, listed here and re-simulated below). Measured errors 1.0-1.5 %, where the
-    Coulomb DF, blind to vs, gives 15.48 for all three (up to 26 % off)."""
+    100 s, listed here and re-simulated below, the events located). Measured errors
+    0.9-1.3 %, where the Coulomb DF, blind to vs, gives 15.48 for all three (up to 26 %
+    off)."""
     from toolkit.analysis.limitcycle import predict_limit_cycle
     from toolkit.models.examples import relay_plant
     from toolkit.simulation.simulator import simulate

@@ -112,12 +112,12 @@ def test_lugre_coarse_step_is_stable_and_keeps_the_bristle_bound():
 
 def test_stribeck_reduces_to_the_paper_law_bitwise():
     """Ts = Tc (flat curve) and no viscous friction: the Karnopp kernel's numbers with its
-    events at the step boundaries (the Stribeck loop does not locate them)."""
+    events at the step boundaries, as the Stribeck loop's with ``events=False``."""
     plant, inputs = hunting_plant(), {"setpoint": 1.0}
     k = Karnopp(Tc=1.0, Ts=1.0, vc=1e-6)
     s = Stribeck(Tc=1.0, Ts=1.0, vs=1e-3, vc=1e-6)
     a = simulate(plant, k, 20.0, dt=1e-3, inputs=inputs, events=False)
-    b = simulate(plant, s, 20.0, dt=1e-3, inputs=inputs)
+    b = simulate(plant, s, 20.0, dt=1e-3, inputs=inputs, events=False)
     np.testing.assert_array_equal(a.velocity, b.velocity)
     np.testing.assert_array_equal(a.friction, b.friction)
     np.testing.assert_array_equal(a.stuck, b.stuck)

@@ -131,13 +131,17 @@ def test_flat_curve_is_the_located_karnopp_law_bitwise():
     np.testing.assert_array_equal(a.stuck, b.stuck)
 
 
-def test_default_keeps_the_boundary_law():
-    """Without ``events=True`` the Stribeck numbers are those of the step-boundary loop."""
+def test_default_locates_the_events():
+    """By default (``events`` None in simulate, True in simulate_law) the Stribeck
+    numbers are those of the located loop; ``events=False`` gives the step-boundary
+    loop's, which differ."""
     plant, inputs = pid_mass(), {"setpoint": 1.0}
     a = simulate(plant, law(2.0), 5.0, dt=1e-3, inputs=inputs)
-    b = simulate(plant, law(2.0), 5.0, dt=1e-3, inputs=inputs, events=False)
-    c = simulate(plant, law(2.0), 5.0, dt=1e-3, inputs=inputs, events=True)
+    b = simulate(plant, law(2.0), 5.0, dt=1e-3, inputs=inputs, events=True)
+    c = simulate(plant, law(2.0), 5.0, dt=1e-3, inputs=inputs, events=False)
+    d = simulate_law(plant, law(2.0), 5.0, dt=1e-3, inputs=inputs)
     np.testing.assert_array_equal(a.velocity, b.velocity)
+    np.testing.assert_array_equal(a.velocity, d.velocity)
     assert not np.array_equal(a.velocity, c.velocity)
 
 
@@ -192,15 +196,20 @@ def test_events_flag_is_checked():
 
 
 def test_batch_summary_with_located_events_matches_single_runs():
-    """simulate_batch(..., summary=..., events=True) runs the located loop for the
-    Stribeck law: its window statistics are those of the single located runs."""
+    """simulate_batch(..., summary=...) runs the located loop for the Stribeck law (by
+    default and with events=True): its window statistics are those of the single
+    located runs, and differ from the step-boundary loop's (events=False)."""
     from toolkit.simulation.simulator import simulate_batch
 
     plant = pid_mass()
     cases = [{"inputs": {"setpoint": sp}} for sp in (0.5, 1.0)]
     summ = simulate_batch(plant, cases, 10.0, dt=1e-3, friction=law(2.0), summary=(5, 10),
                           events=True)
-    plain = simulate_batch(plant, cases, 10.0, dt=1e-3, friction=law(2.0), summary=(5, 10))
+    default = simulate_batch(plant, cases, 10.0, dt=1e-3, friction=law(2.0),
+                             summary=(5, 10))
+    plain = simulate_batch(plant, cases, 10.0, dt=1e-3, friction=law(2.0), summary=(5, 10),
+                           events=False)
+    np.testing.assert_array_equal(summ.maximum["position"], default.maximum["position"])
     for c, case in enumerate(cases):
         r = simulate(plant, law(2.0), 10.0, dt=1e-3, inputs=case["inputs"], events=True)
         x = r["position"][r.t >= 5.0 - 1e-9]

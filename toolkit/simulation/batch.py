@@ -196,8 +196,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
         Bytes the arrays of all cases together may take.
     events : bool, optional
         As for :func:`toolkit.simulation.simulator.simulate`: locate the friction's
-        events inside their steps (default None: located for the Karnopp law, at the
-        step boundaries for the Stribeck law, which ``True`` locates).
+        events inside their steps (default None: located).
 
     Returns
     -------
@@ -214,7 +213,6 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
     toolkit.simulation.simulate_laws.simulate_law_batch : the Stribeck and LuGre laws.
     """
     cases = cases_with_rate(cases, rate=rate)
-    law_events = events is True
     events = True if events is None else events
     other_laws = _other_laws(cases, friction, summary)
     # A given step is checked against the dithers on the threads, beside the runs (the
@@ -228,7 +226,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
             refuse_unstable(np.linalg.eigvals(check_plant(plant, name="plant").A))
         return simulate_law_batch(plant, cases, duration, dt=dt, x0=x0, workers=workers,
                                   friction=friction, summary=summary, bound=bound,
-                                  events=law_events)
+                                  events=events)
     dplant = discretize(plant, dt)
     check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)

@@ -28,10 +28,11 @@ forces it). First-order accurate in dt (the bristle reads the end-of-step veloci
 tests/simulation/test_laws_simulate.py shows convergence as dt halves and the agreement with an
 independent stiff solution (scipy Radau).
 
-The Stribeck step
------------------
-As the Karnopp step of :mod:`toolkit.simulation.simulator` (stick test with Ts, a motion reaching
-zero within a step enters the band), with the sliding friction ``g(v_i) sgn(v_i) +
+The Stribeck step at the step boundaries
+----------------------------------------
+With ``events=False``: as the Karnopp step of :mod:`toolkit.simulation.simulator`
+(stick test with Ts, a motion reaching zero within a step enters the band), with the
+sliding friction ``g(v_i) sgn(v_i) +
 sigma2 v_{i+1}`` (curve at the start of the step, viscous term implicit) and the
 breakaway friction ``Ts`` (the curve's value at zero speed). First order in the step:
 the curve read at the step's start is an explicit step on its negative damping, and
@@ -39,8 +40,8 @@ each event is resolved to one step.
 
 The Stribeck step with its events located
 -----------------------------------------
-With ``events=True`` (:mod:`toolkit.simulation.kernel_stribeck`): the sliding friction
-at the step's mean velocity (the curve linearised about v_i, the viscous term at the
+The default (``events=True``; :mod:`toolkit.simulation.kernel_stribeck`): the sliding
+friction at the step's mean velocity (the curve linearised about v_i, the viscous term at the
 midpoint while ``g sigma2 <= 1``), and each arrival at zero, stick and breakaway placed
 at its instant inside the step on the exact zero-order-hold propagation
 (:mod:`toolkit.simulation.substep`), as the Karnopp law's events are. Second order in
@@ -227,7 +228,7 @@ def _z0(law, z0):
 def simulate_law(plant, friction, duration: float, *, dt: float | None = None, inputs=None,
                  rate=None, x0=None, states: bool = False, z0=None, substeps="auto",
                  bound: float = 1e30, decimate: int = 1, record: str = "trace",
-                 window=None, events: bool = False) -> LawSimulationResult | WindowSummary:
+                 window=None, events: bool = True) -> LawSimulationResult | WindowSummary:
     """Simulate ``plant`` with a Stribeck or LuGre law (module docstring).
 
     Parameters
@@ -257,10 +258,11 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
     events : bool
         Stribeck: locate each stick, slip and reversal inside its step and take the
         sliding friction at the step's mean velocity (module docstring, "The Stribeck
-        step with its events located"; second order in the step). Default False: the
-        step of :mod:`toolkit.simulation.kernel_laws` (first order), whose numbers it
-        keeps. LuGre: its velocity reversals (the kink of the bristle's relaxation rate
-        in ``|v|``) are not located; the option changes nothing.
+        step with its events located"; second order in the step), the default.
+        False: the step of :mod:`toolkit.simulation.kernel_laws` (first order, events
+        at the step boundaries). LuGre: its velocity reversals (the kink of the
+        bristle's relaxation rate in ``|v|``) are not located; the option changes
+        nothing.
 
     Returns
     -------
@@ -316,7 +318,7 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
 def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, *, dt: float,
                        x0=None, workers: int = 2, friction=None, rate=None,
                        summary=(None, None), substeps="auto",
-                       bound: float = 1e30, events: bool = False) -> BatchSummary:
+                       bound: float = 1e30, events: bool = True) -> BatchSummary:
     """Window statistics of many cases with Stribeck or LuGre laws, on threads.
 
     Parameters

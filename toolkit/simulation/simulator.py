@@ -262,9 +262,9 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
         Locate each stick, slip and reversal of the law, and each switch of a relay
         element, at its instant inside the step (module docstring, "Events"). ``False``
         takes them at the step boundaries, as eq. 5-7 do (first-order in the step).
-        Default (None): located for the Karnopp law and the relays; at the step
-        boundaries for the Stribeck law, whose numbers that keeps (``True`` locates
-        them: :func:`toolkit.simulation.simulate_laws.simulate_law`). The LuGre loop does
+        Default (None): located, for the Karnopp and Stribeck laws and the relays
+        (the Stribeck law's located step:
+        :func:`toolkit.simulation.simulate_laws.simulate_law`). The LuGre loop does
         not locate its velocity reversals (where the bristle's relaxation rate, in
         ``|v|``, has a kink); for it this option changes nothing.
 
@@ -306,7 +306,6 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     (1.0, 0.0)
     """
     inputs = with_rate(inputs, rate=rate)
-    law_events = events is True
     events = True if events is None else events
     dt = step_for(plant, friction, dt=dt, inputs=inputs, stacklevel=4)
     check.positive("duration", duration)  # before any work on the plant
@@ -327,7 +326,7 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
             refuse_unstable(np.linalg.eigvals(check_plant(plant, name="plant").A))
         return simulate_law(plant, friction, duration, dt=dt, inputs=inputs, x0=x0,
                             states=states, bound=bound, decimate=decimate, record=record,
-                            window=window, events=law_events)
+                            window=window, events=events)
     dplant = discretize(plant, dt)
     check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
     check_loop(dplant, allow_unstable=allow_unstable, check_step=check_step)
