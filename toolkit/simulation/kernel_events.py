@@ -58,8 +58,8 @@ from toolkit.simulation.kernel import (
 )
 
 __all__ = ["EDGE", "cheb", "series_derivative", "velocity_series", "series_root",
-           "located_step", "event_step", "split_advance", "step_advance", "scratch",
-           "run_events", "run_relay",
+           "located_step", "may_break_away", "event_step", "split_advance", "step_advance",
+           "scratch", "run_events", "run_relay",
            "RELAY_HYSTERESIS", "RELAY_DEAD_ZONE"]
 
 #: an event closer than this fraction of a step to its end is taken at the boundary
@@ -280,6 +280,19 @@ def located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, d
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
+def may_break_away(Td, Ts, dg, x, ua, ub, dv, dvx, dvu):
+    """The rate test of :func:`event_step`: does the
+    velocity's rate at the step's end under the full stiction ``-Ts sgn Td`` point along
+    the applied torque (one dot product)?"""
+    rate_end = -Ts * dg if Td > 0.0 else Ts * dg
+    for j in range(x.shape[0]):
+        rate_end += dvx[j] * x[j]
+    for j in range(ua.shape[0]):
+        rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
+    return rate_end > 0.0 if Td > 0.0 else rate_end < 0.0
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
 def event_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg, c, d, e,
                off, q, off_end, located):
     """One step of the law, its event located where one may lie: the law of
@@ -338,9 +351,16 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
         input_step(kinds, par, U, G, i + 1, dt, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
-        T1, Ti, Tdi, vn, mode, th = event_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx,
-                                               vu, gs, gd, dvx, dvu, dg, c, d, e, off, 0.0,
-                                               0.0, True)
+        # event_step written out: the law inlined, the location a call (an array handed
+        # through an inlined function to a call costs at every step)
+        T1, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)
+        Ti = T1
+        th = 1.0
+        if mode != SLIDING and (abs(v) > vc or may_break_away(Tdi, Ts, dg, x, ua, ub, dv,
+                                                              dvx, dvu)):
+            T1, Ti, Tdi, vn, mode, th = located_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv,
+                                                     vx, vu, gs, gd, dvx, dvu, dg, c, d, e,
+                                                     off, 0.0, 0.0)
         stuck = mode == STUCK
         if stuck != last and i > 0:
             flips += 1

@@ -65,6 +65,7 @@ from toolkit.simulation.kernel_events import (
     EDGE,
     cheb,
     located_step,
+    may_break_away,
     series_derivative,
     series_root,
     split_advance,
@@ -72,8 +73,8 @@ from toolkit.simulation.kernel_events import (
 )
 from toolkit.simulation.kernel_laws import curve
 
-__all__ = ["curve_slope", "sliding_step", "arrival_step", "band_step", "may_break_away",
-           "stribeck_event_step", "located_advance", "run_stribeck_events"]
+__all__ = ["curve_slope", "sliding_step", "arrival_step", "band_step", "stribeck_event_step",
+           "located_advance", "run_stribeck_events"]
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
@@ -140,19 +141,6 @@ def band_step(v, v0, g, Ts, vc, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg, c, 
     Ts``. Returns what :func:`stribeck_event_step` does. A call (not inlined)."""
     return located_step(v, v0, g, Ts, Ts, vc, Ts, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu, dg,
                         c, d, e, off, 0.0, 0.0)
-
-
-@njit(cache=True, nogil=True, fastmath=False, inline="always")
-def may_break_away(Td, Ts, dg, x, ua, ub, dv, dvx, dvu):
-    """The rate test of :func:`toolkit.simulation.kernel_events.event_step`: does the
-    velocity's rate at the step's end under the full stiction ``-Ts sgn Td`` point along
-    the applied torque (one dot product)?"""
-    rate_end = -Ts * dg if Td > 0.0 else Ts * dg
-    for j in range(x.shape[0]):
-        rate_end += dvx[j] * x[j]
-    for j in range(ua.shape[0]):
-        rate_end += dvu[j] * ua[j] + dv[j] * (ub[j] - ua[j])
-    return rate_end > 0.0 if Td > 0.0 else rate_end < 0.0
 
 
 @njit(cache=True, nogil=True, fastmath=False)
