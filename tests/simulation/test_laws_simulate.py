@@ -96,6 +96,34 @@ def test_lugre_converges_as_dt_halves():
         # against a reference only 4x finer than the finest run)
 
 
+@pytest.mark.slow
+def test_lugre_error_falls_at_least_as_the_step_against_a_stiff_reference():
+    """The LuGre step's error against the independent Radau solution (rtol 1e-10) of the
+    spring-pulled mass over 12 s (pre-sliding, then the first slip at 7.87 s), at dt =
+    0.8 .. 0.1 ms without sub-steps: the mean spring-force error and the error in the
+    time of the first slip fall at least as dt (the documented first order; measured
+    slopes 1.48 and 1.66: the velocity reversals, where the bristle's relaxation rate
+    has its kink in |v|, are not located, and the step reads the bristle at the step's
+    end velocity)."""
+    plant, T = pulled_mass(), 12.0
+    sol, C, labels = radau_reference(plant, LAW, T, inputs={"pull": 0.1}, rtol=1e-10,
+                                     atol=1e-13)
+    tt = np.arange(0.0, T, 1e-6)
+    v_ref = (C @ sol.sol(tt)[:-1])[labels.index("velocity")]
+    slip_ref = tt[np.argmax(v_ref > 0.2)]
+    dts = [8e-4, 4e-4, 2e-4, 1e-4]
+    force_err, slip_err = [], []
+    for dt in dts:
+        r = simulate_law(plant, LAW, T, dt=dt, inputs={"pull": 0.1}, substeps=1)
+        ref = (C @ sol.sol(r.t)[:-1])[labels.index("spring_force")]
+        force_err.append(np.mean(np.abs(r.outputs["spring_force"] - ref)))
+        slip_err.append(abs(up_crossings(r.t, r.velocity, 0.2)[0] - slip_ref))
+    for errs in (force_err, slip_err):
+        q = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+        assert 0.9 < q < 2.5, (q, errs)  # at least first order, and not a reference floor
+    assert slip_err[-1] < 2e-4  # 0.1 ms: within two steps of the reference's slip (s)
+
+
 def test_lugre_coarse_step_is_stable_and_keeps_the_bristle_bound():
     """At dt = 10 ms the pre-sliding mode (316 rad/s) has omega dt = 3.2; forced to one
     sub-step the implicit contact still neither blows up nor breaks |z| <= Ts / sigma0."""
