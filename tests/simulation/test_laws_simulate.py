@@ -96,6 +96,34 @@ def test_lugre_converges_as_dt_halves():
         # against a reference only 4x finer than the finest run)
 
 
+@pytest.mark.slow
+def test_lugre_error_falls_at_least_as_the_step_against_a_stiff_reference():
+    """The LuGre step's error against the independent Radau solution (rtol 1e-10) of the
+    spring-pulled mass over 12 s (pre-sliding, then the first slip at 7.87 s), at dt =
+    0.8 .. 0.1 ms without sub-steps: the mean spring-force error and the error in the
+    time of the first slip fall at least as dt (the documented first order; measured
+    slopes 1.48 and 1.66: the velocity reversals, where the bristle's relaxation rate
+    has its kink in |v|, are not located, and the step reads the bristle at the step's
+    end velocity)."""
+    plant, T = pulled_mass(), 12.0
+    sol, C, labels = radau_reference(plant, LAW, T, inputs={"pull": 0.1}, rtol=1e-10,
+                                     atol=1e-13)
+    tt = np.arange(0.0, T, 1e-6)
+    v_ref = (C @ sol.sol(tt)[:-1])[labels.index("velocity")]
+    slip_ref = tt[np.argmax(v_ref > 0.2)]
+    dts = [8e-4, 4e-4, 2e-4, 1e-4]
+    force_err, slip_err = [], []
+    for dt in dts:
+        r = simulate_law(plant, LAW, T, dt=dt, inputs={"pull": 0.1}, substeps=1)
+        ref = (C @ sol.sol(r.t)[:-1])[labels.index("spring_force")]
+        force_err.append(np.mean(np.abs(r.outputs["spring_force"] - ref)))
+        slip_err.append(abs(up_crossings(r.t, r.velocity, 0.2)[0] - slip_ref))
+    for errs in (force_err, slip_err):
+        q = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+        assert 0.9 < q < 2.5, (q, errs)  # at least first order, and not a reference floor
+    assert slip_err[-1] < 2e-4  # 0.1 ms: within two steps of the reference's slip (s)
+
+
 def test_lugre_coarse_step_is_stable_and_keeps_the_bristle_bound():
     """At dt = 10 ms the pre-sliding mode (316 rad/s) has omega dt = 3.2; forced to one
     sub-step the implicit contact still neither blows up nor breaks |z| <= Ts / sigma0."""
@@ -112,12 +140,12 @@ def test_lugre_coarse_step_is_stable_and_keeps_the_bristle_bound():
 
 def test_stribeck_reduces_to_the_paper_law_bitwise():
     """Ts = Tc (flat curve) and no viscous friction: the Karnopp kernel's numbers with its
-    events at the step boundaries (the Stribeck loop does not locate them)."""
+    events at the step boundaries, as the Stribeck loop's with ``events=False``."""
     plant, inputs = hunting_plant(), {"setpoint": 1.0}
     k = Karnopp(Tc=1.0, Ts=1.0, vc=1e-6)
     s = Stribeck(Tc=1.0, Ts=1.0, vs=1e-3, vc=1e-6)
     a = simulate(plant, k, 20.0, dt=1e-3, inputs=inputs, events=False)
-    b = simulate(plant, s, 20.0, dt=1e-3, inputs=inputs)
+    b = simulate(plant, s, 20.0, dt=1e-3, inputs=inputs, events=False)
     np.testing.assert_array_equal(a.velocity, b.velocity)
     np.testing.assert_array_equal(a.friction, b.friction)
     np.testing.assert_array_equal(a.stuck, b.stuck)
