@@ -291,7 +291,8 @@ def test_a_bug_is_a_program_failure_not_bad_input(capsys, monkeypatch):
 
     monkeypatch.setattr(loading, "load_model", _no_model)
     parser = cli.build_parser
-    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", broken))
+    monkeypatch.setattr(cli, "build_parser",
+                        lambda **kw: _with_func(parser(**kw), "select", broken))
     status, out, err = run_main(["select"], capsys)
     assert status == 1 and out == ""
     assert err.count("\n") == 1 and "internal error: ValueError: math domain error" in err
@@ -312,7 +313,8 @@ def test_lost_dask_cluster_is_one_line_and_status_1(capsys, monkeypatch):
         raise CancelledError()
 
     parser = cli.build_parser
-    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", cancelled))
+    monkeypatch.setattr(cli, "build_parser",
+                        lambda **kw: _with_func(parser(**kw), "select", cancelled))
     status, out, err = run_main(["select"], capsys)
     assert status == 1 and out == "" and err.count("\n") == 1
     assert "dask cluster went away" in err and "internal error" not in err
@@ -323,7 +325,8 @@ def test_parameter_error_maps_to_its_option_by_name(capsys, monkeypatch):
         raise ParameterError("samples_per_period", "no words here name the option")
 
     parser = cli.build_parser
-    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", reject))
+    monkeypatch.setattr(cli, "build_parser",
+                        lambda **kw: _with_func(parser(**kw), "select", reject))
     status, out, err = run_main(["select"], capsys)
     assert_usage_error(status, out, err, "--samples-per-period", "no words here")
 
@@ -336,7 +339,8 @@ def test_warnings_stay_off_stderr_unless_verbose(capsys, monkeypatch):
         return 0
 
     parser = cli.build_parser
-    monkeypatch.setattr(cli, "build_parser", lambda: _with_func(parser(), "select", noisy))
+    monkeypatch.setattr(cli, "build_parser",
+                        lambda **kw: _with_func(parser(**kw), "select", noisy))
     status, _, err = run_main(["select"], capsys)
     assert status == 0 and err.splitlines() == [
         "dither select: warning: cache record 'x.json' not used: null"]
