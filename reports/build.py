@@ -44,6 +44,7 @@ from reports import error_budget, friction_model, sections
 from reports.cache import ROOT, code_identity
 from reports.context import DEFAULT_OUT, HERE, LC_SAMPLES, PAPER, Context, Options, git_commit
 from reports.estimate import DOCUMENT_MAX_TIME, check_document_time
+from reports.figcache import figure_svg, render_svg
 from reports.markup import ReportError, esc
 from toolkit.core.files import check_output_path
 from toolkit.core.resources import ResourceLimitError, parse_bytes
@@ -250,9 +251,13 @@ def _sections():
 # ---------------------------------------------------------------------------------------
 # the build
 # ---------------------------------------------------------------------------------------
-def _save_figure(fig, path: Path) -> None:
-    fig.savefig(path, format="svg")
-    fig.clear()
+def _save_figure(fig, path: Path, cache=None) -> None:
+    """Write a figure's SVG: drawn now, or the one an earlier build drew from the same
+    data with the same code (:func:`reports.figcache.figure_svg`) when ``cache`` holds it."""
+    if cache is None:
+        path.write_bytes(render_svg(fig))
+        return
+    path.write_bytes(figure_svg(path.stem, fig, cache))
 
 
 @dataclass
@@ -307,12 +312,6 @@ def build(opts: Options, progress: Callable[[str], None] = print) -> BuildResult
     --------
     main : the command line of it.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    matplotlib.rcParams.update({"svg.fonttype": "path", "font.size": 9,
-                                "axes.titlesize": 9, "axes.labelsize": 9,
-                                "legend.fontsize": 8})
     import typst  # noqa: F401 - lazy, and checked before any work: _typeset uses it
 
     t_start = time.perf_counter()
@@ -391,7 +390,7 @@ def _write_sections(ctx, work: Path, progress) -> tuple[list, list]:
         for name, fig in sec.figures.items():
             if fig is None:
                 raise ReportError(f"section {number} ({title}): figure {name} is missing")
-            _save_figure(fig, work / f"{name}.svg")
+            _save_figure(fig, work / f"{name}.svg", ctx.cache)
         # no place.flush() before the next section: a float that does not fit the
         # rest of a page then lets the next section's text fill it (the page checks
         # of tests/report_layout.py), at the cost of a figure following its section

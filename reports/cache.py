@@ -64,8 +64,14 @@ def code_identity() -> str:
     return _code_identity(packages=("toolkit", "theory", "reports"))
 
 
-def _feed(h, obj) -> None:
-    """Feed a canonical byte form of ``obj`` to the hash ``h``."""
+def _feed(h, obj, known=None) -> None:
+    """Feed a canonical byte form of ``obj`` to the hash ``h``; an object of ``known``
+    (a value the cache returned, by ``id``) is fed as the key it was stored under."""
+    if known is not None:
+        entry = known.get(id(obj))
+        if entry is not None and entry[0] is obj:
+            h.update(f"cached:{entry[1]};".encode())
+            return
     if obj is None or isinstance(obj, bool | int | str):
         h.update(f"{type(obj).__name__}:{obj!r};".encode())
     elif isinstance(obj, float | np.floating):
@@ -81,17 +87,17 @@ def _feed(h, obj) -> None:
     elif isinstance(obj, list | tuple):
         h.update(f"{type(obj).__name__}[{len(obj)}];".encode())
         for item in obj:
-            _feed(h, item)
+            _feed(h, item, known)
     elif isinstance(obj, dict):
         h.update(f"dict[{len(obj)}];".encode())
         for key in sorted(obj, key=repr):
-            _feed(h, key)
-            _feed(h, obj[key])
+            _feed(h, key, known)
+            _feed(h, obj[key], known)
     elif dataclasses.is_dataclass(obj) and not isinstance(obj, type):
         h.update(f"dataclass:{type(obj).__qualname__};".encode())
         for f in dataclasses.fields(obj):
-            _feed(h, f.name)
-            _feed(h, getattr(obj, f.name))
+            _feed(h, f.name, known)
+            _feed(h, getattr(obj, f.name), known)
     elif _is_statespace(obj):
         h.update(b"StateSpace;")
         for m in (obj.A, obj.B, obj.C, obj.D):
@@ -108,9 +114,13 @@ def _is_statespace(obj) -> bool:
     return all(hasattr(obj, a) for a in ("A", "B", "C", "D", "input_labels", "output_labels"))
 
 
-def fingerprint(*parts) -> str:
+def fingerprint(*parts, known: dict | None = None) -> str:
     """SHA-256 hex digest of ``parts`` (numbers, strings, arrays, containers, dataclasses,
     ``control.StateSpace``) together with :func:`code_identity`.
+
+    ``known`` (:attr:`Cache.derived`) names values the cache returned by the key they
+    were stored under, which determines them (code and inputs): a figure of a long run
+    is then keyed without hashing the run's arrays again.
 
     Raises
     ------
@@ -120,7 +130,7 @@ def fingerprint(*parts) -> str:
     h = hashlib.sha256()
     _feed(h, code_identity())
     for part in parts:
-        _feed(h, part)
+        _feed(h, part, known)
     return h.hexdigest()
 
 
@@ -145,6 +155,9 @@ class Cache:
         Entries found and computed in this process.
     unstorable : list of str
         Names of values the format cannot hold (computed again on every build).
+    derived : dict
+        The values this cache returned (read or computed and stored), by ``id``, each
+        with its key: ``fingerprint(..., known=cache.derived)`` names them by that key.
     """
 
     def __init__(self, root: str | os.PathLike | None = None, enabled: bool = True):
@@ -153,6 +166,7 @@ class Cache:
         self.hits = 0
         self.misses = 0
         self.unstorable: list[str] = []
+        self.derived: dict[int, tuple[object, str]] = {}
         self._key: bytes | None = None
         self._key_problem: str | None = None
 
@@ -219,14 +233,15 @@ class Cache:
         except serial.NotLoadable as exc:  # written by other code (a class that moved)
             return False, f"cannot be read back ({exc})"
 
-    def _store(self, name: str, key: str, path: Path, value, secret: bytes) -> None:
+    def _store(self, name: str, key: str, path: Path, value, secret: bytes) -> bool:
         """Write ``value`` as the entry at ``path``; a value the format cannot hold is
-        listed in :attr:`unstorable`, a file that cannot be written is reported."""
+        listed in :attr:`unstorable`, a file that cannot be written is reported. Returns
+        whether the value is one of the format (stored or not)."""
         try:
             payload = serial.dumps(value)
         except serial.NotStorable:
             self.unstorable.append(name)  # computed each build; the result is still right
-            return
+            return False
         mac = record_mac(self._signed(key, payload), key=secret)
         record = b" ".join((_SCHEMA, key.encode(), mac.encode()))
         try:
@@ -237,6 +252,34 @@ class Cache:
             warnings.warn(CacheEntryWarning(f"report cache entry {str(path)!r} could not be "
                                             f"written ({exc.strerror or exc}); not cached"),
                           stacklevel=3)
+        return True
+
+    def holds(self, name: str, parts: tuple) -> bool:
+        """Whether an entry for ``(name, *parts)`` of this format and key is on disk, its
+        header read only: what the build's time estimate counts as served (reading it,
+        :meth:`get` still verifies its HMAC and refuses it when it does not verify).
+
+        Parameters
+        ----------
+        name : str
+            The kind of value.
+        parts : tuple
+            Its inputs (as given to :meth:`get`).
+
+        Returns
+        -------
+        bool
+            False when the cache is off, or the entry absent or of another key.
+        """
+        if not self.enabled:
+            return False
+        try:
+            key = fingerprint(name, *parts)
+            with open(self.path(name, key), "rb") as fh:
+                head = fh.readline(4096).split(b" ")
+        except (OSError, TypeError):
+            return False
+        return len(head) == 3 and head[0] == _SCHEMA and head[1] == key.encode()
 
     def get(self, name: str, parts: tuple, compute: Callable[[], object]):
         """Return the cached value for ``(name, *parts)``, computing and storing it if absent.
@@ -247,20 +290,52 @@ class Cache:
         Without the user's cache key (it cannot be read or created) nothing is read or
         stored, and that is reported once.
         """
+        if not self.enabled or self._auth_key() is None:
+            self.misses += 1
+            return compute()
+        return self.get_keyed(name, fingerprint(name, *parts), compute)
+
+    def get_keyed(self, name: str, key: str, compute: Callable[[], object]):
+        """:meth:`get` for a key already computed (``fingerprint(name, *parts)``), so that
+        a caller that needs the key first does not hash its inputs twice.
+
+        Parameters
+        ----------
+        name : str
+            The kind of value (the first part of its file name).
+        key : str
+            Its :func:`fingerprint`.
+        compute : callable
+            Computes the value when no valid entry holds it.
+
+        Returns
+        -------
+        object
+            The value.
+        """
         secret = self._auth_key() if self.enabled else None
         if secret is None:
             self.misses += 1
             return compute()
-        key = fingerprint(name, *parts)
         path = self.path(name, key)
         ok, value = self._read(path, key, secret)
         if ok:
             self.hits += 1
+            self._derive(value, key)
             return value
         if value is not None:
             warnings.warn(CacheEntryWarning(f"report cache entry {str(path)!r} not used: "
                                             f"{value}; recomputed"), stacklevel=2)
         value = compute()
         self.misses += 1
-        self._store(name, key, path, value, secret)
+        if self._store(name, key, path, value, secret):
+            self._derive(value, key)
         return value
+
+    def _derive(self, value, key: str) -> None:
+        """Name ``value`` (and the items of a tuple of it) by ``key`` in :attr:`derived`."""
+        self.derived[id(value)] = (value, key)
+        if isinstance(value, tuple):
+            for i, item in enumerate(value):
+                if item is not None and not isinstance(item, bool | int | float | str):
+                    self.derived[id(item)] = (item, f"{key}[{i}]")

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reports.cache import ROOT, Cache
+from reports.cache import ROOT, Cache, fingerprint
 from reports.markup import ReportError
 from reports.snippets import window_stats
 from toolkit.analysis.limitcycle import compare_with_simulation, predict_limit_cycle
@@ -36,7 +36,7 @@ from toolkit.simulation.protocol import PAPER_RUN
 from toolkit.studies import sweeps as sweep
 
 __all__ = ["HERE", "DEFAULT_OUT", "RAMP", "LC_SAMPLES", "PAPER", "Options", "Context",
-           "dither_key", "design_key", "git_commit", "file_sha256"]
+           "plant_of", "model_key", "dither_key", "design_key", "git_commit", "file_sha256"]
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_OUT = HERE / "out"
@@ -187,10 +187,10 @@ class Context:
             d = self.chosen_dither
             for rate in (self.rate, sweep.RATE_RANGE[0]):
                 inputs = {"rate": rate, "dither": d}
-                dt = min(dt, steps.resolving_step(m.plant, m.friction, inputs=inputs)[0])
+                dt = min(dt, steps.resolving_step(plant_of(m), m.friction, inputs=inputs)[0])
         runs = self.CONCURRENT_RUNS
-        need = (analysis_memory(m.plant.nstates, samples=LC_SAMPLES)
-                + runs * run_memory(discretize(m.plant, dt), n_steps_for(self.duration, dt)))
+        need = (analysis_memory(plant_of(m).n, samples=LC_SAMPLES)
+                + runs * run_memory(discretize(plant_of(m), dt), n_steps_for(self.duration, dt)))
         check_memory(need, max_memory=self.opts.max_memory,
                      what=f"the design document ({runs} runs at once of {self.duration:g} s "
                           f"at dt={dt:.4g} s, and its analyses)", parameter="max_memory")
@@ -218,7 +218,7 @@ class Context:
         if dither is None:
             return self.dt
         m = self.model if model is None else model
-        return steps.resolving_step(m.plant, m.friction,
+        return steps.resolving_step(plant_of(m), m.friction,
                                     inputs={"rate": self.rate, "dither": dither})[0]
 
     def track(self, label: str, dither=None, dt=None, model=None):
@@ -227,7 +227,7 @@ class Context:
         m = self.model if model is None else model
         deliberate = dt is not None  # a step chosen by the caller: the step check
         dt = self.dither_dt(dither, m) if dt is None else dt
-        key = (m.plant, m.friction, self.rate, dither_key(dither), self.duration, dt)
+        key = self.track_key(dither, dt, m)
 
         def run():
             with warnings.catch_warnings():
@@ -237,6 +237,11 @@ class Context:
 
         return self.step(f"simulating {label}",
                          lambda: self.cache.get("track", key, run))
+
+    def track_key(self, dither, dt: float, model=None) -> tuple:
+        """The cache key's parts of :meth:`track`'s run with ``dither`` at step ``dt``."""
+        m = self.model if model is None else model
+        return (plant_of(m), m.friction, self.rate, dither_key(dither), self.duration, dt)
 
     @cached_property
     def run_off(self):
@@ -290,14 +295,28 @@ class Context:
         build."""
         from toolkit.models.budget import error_budget
 
+        dither, dt, own, key = self.error_budget_key()
+
+        def run():
+            return error_budget(self.model, rate=self.rate, dither=dither,
+                                duration=self.duration, dt=dt, window=self.window, **own)
+
+        try:
+            fingerprint(*key)
+        except TypeError:  # a model the key cannot name (drives' arrangement): computed
+            return self.step("splitting the pointing error by source", run)
+        return self.step("splitting the pointing error by source",
+                         lambda: self.cache.get("error_budget", key, run))
+
+    def error_budget_key(self) -> tuple:
+        """The dither, step and output of :attr:`error_budget`'s runs, and its cache key's
+        parts."""
         dither = self.chosen_dither if self.dithered else None
         # an elevation axis's own error, the elevation error
         own = ({"output": "elevation_error"} if self.axis == "elevation" else {})
-        return self.step("splitting the pointing error by source",
-                         lambda: error_budget(self.model, rate=self.rate, dither=dither,
-                                              duration=self.duration,
-                                              dt=self.dither_dt(dither), window=self.window,
-                                              **own))
+        dt = self.dither_dt(dither)
+        return dither, dt, own, (model_key(self.model), self.rate, dither_key(dither),
+                                 self.duration, dt, self.window, sorted(own.items()))
 
     @property
     def paper_case(self) -> bool:
@@ -362,7 +381,7 @@ class Context:
             out[method] = self.step(
                 f"predicting the limit cycle ({method})",
                 lambda method=method, whole=whole, extra=extra: self.cache.get(
-                    "limitcycle", (m.plant, m.friction, self.rate, method,
+                    "limitcycle", (plant_of(m), m.friction, self.rate, method,
                                    sorted(opts[method].items()), *extra),
                     lambda: _storable(predict_limit_cycle(
                         m if whole else m.plant, None if whole else m.friction,
@@ -378,7 +397,7 @@ class Context:
         if not getattr(ex, "exists", False):
             return None, f"no exact cycle to compare ({getattr(ex, 'reason', '')})"
         m = self.model
-        key = (m.plant, m.friction, self.rate, self.dt, float(ex.period),
+        key = (plant_of(m), m.friction, self.rate, self.dt, float(ex.period),
                int(ex.events_per_period), LC_SAMPLES)
         # a sampled controller's settled cycle is the sampled simulator's: the exact
         # orbit (of the continuous loop) is measured against the loop as it runs
@@ -405,21 +424,26 @@ class Context:
         return self.step("design chart (linear analysis)",
                          lambda: design_chart(m, m.friction, rate=self.rate))
 
-    @cached_property
-    def validation(self):
+    def validation_key(self) -> tuple:
+        """The keyword arguments of :attr:`validation`'s sweep and its cache key's parts."""
         m, d = self.model, self.design
         # dt not given: the validation's own step (STEPS_PER_PERIOD per dither period)
         kwargs = {"duration": self.duration, "window": self.window, "ramp": RAMP}
         if self.opts.quick:
             kwargs["amplitudes"] = d.amplitude * np.geomspace(0.25, 4.0, 7)
-        key = (m.plant, m.friction, self.rate, design_key(d),
-               sorted((k, v) for k, v in kwargs.items()))
+        return kwargs, (plant_of(m), m.friction, self.rate, design_key(d),
+                        sorted((k, v) for k, v in kwargs.items()))
+
+    @cached_property
+    def validation(self):
+        m, d = self.model, self.design
+        kwargs, key = self.validation_key()
         label = "validating the design: simulated amplitude sweep (Fig. 8)"
         return self.step(label, lambda: self.cache.get("validation", key,
                                                        lambda: validate(d, m, **kwargs)))
 
-    @cached_property
-    def robustness(self):
+    def robustness_key(self) -> tuple:
+        """The cases, ranges and cache key's parts of :attr:`robustness`'s study."""
         sw = sweep
         n = 8 if self.opts.quick else 48
         m, d = self.model, self.chosen_dither
@@ -431,10 +455,17 @@ class Context:
                   "vc_range": tuple(f * m.friction.vc for f in sw.VC_SCALE)}
         # dt unset: each case at the step resolving the dither at its own rate and
         # friction (toolkit.simulation.steps), with and without the dither alike
-        dt = None
-        key = (m.plant, m.friction, dither_key(d), n, 1, self.duration, "resolving",
+        key = (plant_of(m), m.friction, dither_key(d), n, 1, self.duration, "resolving",
                self.window,
                sorted(ranges.items()))
+        return n, ranges, key
+
+    @cached_property
+    def robustness(self):
+        sw = sweep
+        m, d = self.model, self.chosen_dither
+        n, ranges, key = self.robustness_key()
+        dt = None
         result = self.step(
             f"robustness over friction uncertainty ({n} cases, {2 * n} runs)",
             lambda: self.cache.get("robustness", key, lambda: sw.robustness(
@@ -451,6 +482,55 @@ def _storable(result):
                                                 dataclasses.fields(result)):
         return dataclasses.replace(result, _df=None)
     return result
+
+
+def plant_of(m):
+    """A model's plant as its matrices and labels
+    (:class:`toolkit.linear.plant.PlantMatrices`, which the step rules, the memory
+    estimate and the cache keys read without importing python-control), or its
+    ``plant`` when it keeps no matrices.
+
+    Parameters
+    ----------
+    m : toolkit.models.telescope.TelescopeModel
+        The model.
+
+    Returns
+    -------
+    toolkit.linear.plant.PlantMatrices or control.StateSpace
+        The plant.
+    """
+    pm = getattr(m, "plant_matrices", None)
+    return pm if pm is not None else m.plant
+
+
+def model_key(m) -> tuple:
+    """What determines a model's runs beyond its plant and friction law (the servo's
+    sampling, quantisation, noise and wind of :func:`toolkit.models.budget.error_budget`),
+    as a cache key: the plant, the law, every parameter's value, the controller's kind,
+    rate and delay, and the SHA-256 of the files it was read from (its axis file and a
+    wind series named in it).
+
+    Parameters
+    ----------
+    m : toolkit.models.telescope.TelescopeModel
+        The model.
+
+    Returns
+    -------
+    tuple
+        The key's parts.
+    """
+    params = getattr(m, "all_params", None) or getattr(m, "params", {})
+    values = sorted((k, getattr(p, "value", p)) for k, p in params.items())
+    files = []
+    for name in (getattr(m, "path", None), dict(values).get("wind_series")):
+        if isinstance(name, str | Path) and str(name) and Path(name).is_file():
+            files.append(file_sha256(Path(name)))
+    drives = getattr(m, "drive_arrangement", None)
+    return (plant_of(m), m.friction, values, str(getattr(m, "controller", "continuous")),
+            getattr(m, "sample_rate", None), getattr(m, "delay_samples", None),
+            str(getattr(m, "kind", "azimuth")), files, drives)
 
 
 def dither_key(d):

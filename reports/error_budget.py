@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from reports.figcache import lazy
 from reports.markup import Section, esc, num, table
 from reports.snippets import errors, figure
 from toolkit.core.units import MDEG
@@ -130,12 +131,11 @@ def error_budget_section(ctx) -> Section:
     figures, fig_text = {}, ""
     design = getattr(ctx, "design", None)
     if ctx.dithered and design is not None:
-        from toolkit.plotting.budget import fig_error_budget
-
         amps, parts = budget_curves(m, design, rate=ctx.rate)
         sim = {k: p.rms_simulated for k, p in budget.parts.items() if p.included}
-        figures["fig-budget"] = fig_error_budget(amps, parts, chosen=design.amplitude,
-                                                 simulated=sim, frequency=design.frequency)
+        figures["fig-budget"] = lazy("toolkit.plotting.budget:fig_error_budget", amps, parts,
+                                     chosen=design.amplitude, simulated=sim,
+                                     frequency=design.frequency)
         fig_text = "\n\n" + figure(
             "fig-budget", "The error budget's parts against the commanded dither amplitude "
             f"at the chosen {num(design.frequency, 'Hz', digits=4)}: lines the linear "

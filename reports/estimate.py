@@ -15,9 +15,12 @@ the figure, as for the single commands (:data:`toolkit.models.size.COMMAND_COST`
 - :data:`BUILD_COST` for the rest (the imports, the derivations, twelve figures, the
   typesetting).
 
-The figure is an upper one: results cached by an earlier build are not run again, and the
-robustness cases are counted at the finest step any of them takes (the slowest rate of
-the study). ``--max-time`` bounds it as it bounds a single command, by default at
+The figure is an upper one: the robustness cases are counted at the finest step any of
+them takes (the slowest rate of the study). Results the cache of an earlier build holds
+for this document (:func:`served_runs`, read from the entries' headers) are not counted;
+when it holds them all the build is counted at :data:`WARM_BUILD_COST`, and the line
+printed says how many of the runs the cache serves. ``--max-time`` bounds it as it
+bounds a single command, by default at
 :data:`DOCUMENT_MAX_TIME` (a document is hundreds of runs: the built-in model's first
 full build is estimated at about a quarter of an hour on a loaded 2-core machine, where
 a single command's default bound is 10 minutes): a longer document is refused before its
@@ -26,12 +29,14 @@ first run.
 
 from __future__ import annotations
 
+from reports.context import plant_of
 from toolkit.core.resources import format_seconds
 from toolkit.errors import ResourceLimitError
 from toolkit.models.size import COMMAND_COST, PROBE_STATES, probe_seconds
 
-__all__ = ["DOCUMENT_MAX_TIME", "STEP_COST", "BUILD_COST", "SETTLED_DURATION", "BUDGET_RUNS",
-           "LAW_RUNS", "document_runs", "document_time", "check_document_time"]
+__all__ = ["DOCUMENT_MAX_TIME", "STEP_COST", "BUILD_COST", "WARM_BUILD_COST", "SETTLED_DURATION",
+           "BUDGET_RUNS", "LAW_RUNS", "document_runs", "served_runs", "document_time",
+           "check_document_time"]
 
 #: the wall time a document may take unless ``--max-time`` says otherwise, s
 DOCUMENT_MAX_TIME = 3600.0
@@ -50,6 +55,15 @@ STEP_COST = (2.6e-5, COMMAND_COST["simulate"][0] / 40_000.0)
 #: quick build above took 118.4 s, of which 59.7 s were runs and 2.1 s the analyses:
 #: 56.6 s, 476 probes, raised to 1.5 times
 BUILD_COST = 700.0
+
+#: the fixed part of a build whose runs the cache serves, probe units: reading the
+#: entries, the figures' SVG from their records, the sections' text and the typesetting.
+#: The built-in model's second build with nothing changed took 4.37 s (the whole process)
+#: with the probe at 0.128 s (inferred from the estimate it printed; load 8.5 on the
+#: 2-core machine): 34 probes, raised to 1.5 times. It is a figure "about", not an upper
+#: one: a warm build is mostly reading files and typesetting, which a loaded machine
+#: slows less than it slows the probe
+WARM_BUILD_COST = 50.0
 
 #: the settled limit cycle's run, s: at least 200 s (and five periods:
 #: :func:`toolkit.analysis.limitcycle.compare_with_simulation`), at the undithered step
@@ -96,7 +110,7 @@ def document_runs(ctx) -> list[tuple[str, int, int]]:
         return [*runs, ("error budget", BUDGET_RUNS, undithered)]
     d = ctx.chosen_dither
     on = n_steps_for(ctx.duration, ctx.dither_dt(d))
-    slowest = steps.resolving_step(m.plant, m.friction,
+    slowest = steps.resolving_step(plant_of(m), m.friction,
                                    inputs={"rate": min(RATE_RANGE[0], ctx.rate), "dither": d})[0]
     n_cases = 8 if quick else 48  # as Context.robustness
     return [*runs,
@@ -108,7 +122,50 @@ def document_runs(ctx) -> list[tuple[str, int, int]]:
             ("robustness", 2 * n_cases, n_steps_for(ctx.duration, slowest))]
 
 
-def document_time(n: int, runs, *, probe: float | None = None) -> float:
+def served_runs(ctx) -> set[str]:
+    """The kinds of :func:`document_runs` whose results the cache of an earlier build
+    holds for this document (the runs, the validation sweep, the robustness study).
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context (its model built, its design made).
+
+    Returns
+    -------
+    set of str
+        The ``what`` of each kind served (none without the cache, ``--no-cache``).
+    """
+    cache = ctx.cache
+    if not cache.enabled:
+        return set()
+    wanted = {"undithered": ("track", ctx.track_key(None, ctx.dt))}
+    if ctx.feasible and ctx.design.needed is not False:
+        d, paper = ctx.chosen_dither, ctx.run_paper_dither
+        wanted.update({
+            "chosen dither, and at 1 ms": ("track", ctx.track_key(d, ctx.dither_dt(d))),
+            "chosen dither at 1 ms": ("track", ctx.track_key(d, ctx.dt)),
+            "paper's dither": ("track", ctx.track_key(paper, ctx.dither_dt(paper))),
+            "validation sweep": ("validation", ctx.validation_key()[1]),
+            "robustness": ("robustness", ctx.robustness_key()[2])})
+        from reports.friction_model import law_key  # lazy: the sections' modules
+
+        wanted["other friction laws"] = ("friction_model", law_key(ctx)[1])
+    try:  # the budget's key reads the undithered run's verdict when the design needs none
+        wanted["error budget"] = ("error_budget", ctx.error_budget_key()[3])
+    except Exception:  # noqa: S110 - counted as not served
+        pass
+    return {what for what, (name, parts) in wanted.items() if cache.holds(name, parts)}
+
+
+def _served_sets(runs, served) -> tuple[list, bool]:
+    """The runs not served, and whether every run the cache can hold is served."""
+    left = [r for r in runs if r[0] not in served]
+    return left, bool(served) and all(w in served for w, _, _ in runs
+                                      if w != "settled limit cycle")
+
+
+def document_time(n: int, runs, *, probe: float | None = None, served=()) -> float:
     """The estimated wall time, s, of a document of a model of ``n`` states.
 
     Parameters
@@ -119,6 +176,10 @@ def document_time(n: int, runs, *, probe: float | None = None) -> float:
         Its runs (:func:`document_runs`).
     probe : float, optional
         :func:`toolkit.models.size.probe_seconds` measured already, s (default: now).
+    served : collection of str
+        The kinds of runs the cache serves (:func:`served_runs`): not counted; when every
+        kind the cache holds is served, the fixed part is :data:`WARM_BUILD_COST` and the
+        analyses (cached with them) are not counted either.
 
     Returns
     -------
@@ -126,6 +187,10 @@ def document_time(n: int, runs, *, probe: float | None = None) -> float:
         The estimate, s.
     """
     p = probe_seconds() if probe is None else probe
+    runs, warm = _served_sets(runs, served)
+    if warm:
+        per_step = STEP_COST[0] + STEP_COST[1] * (n / PROBE_STATES) ** 2
+        return p * (WARM_BUILD_COST + sum(c * e for _, c, e in runs) * per_step)
     x = n / PROBE_STATES
     analyses = sum(k * (a * x * x + b * x ** 3) for k, (a, b, _) in
                    ((2, COMMAND_COST["select"]), (1, COMMAND_COST["limit-cycle"])))
@@ -159,8 +224,9 @@ def check_document_time(ctx, *, max_time: float | None) -> tuple[float, str]:
         else ``"config"`` (a model that size).
     """
     runs = document_runs(ctx)
-    n = ctx.model.plant.nstates
-    estimate = document_time(n, runs)
+    served = served_runs(ctx)
+    n = plant_of(ctx.model).n
+    estimate = document_time(n, runs, served=served)
     count = sum(c for _, c, _ in runs)
     steps = sum(c * s for _, c, s in runs)
     what = (f"the design document of a model of {n} states ({count} runs, {steps:.3g} "
@@ -175,5 +241,9 @@ def check_document_time(ctx, *, max_time: float | None) -> tuple[float, str]:
             f"{what} would take about {format_seconds(estimate)} here (estimated now), more "
             f"than {limit}; give fewer structural modes, build a --quick draft, or give a "
             f"larger --max-time to build it anyway")
+    if served:
+        cached = sum(c for w, c, _ in runs if w in served)
+        return estimate, (f"estimated here now: about {format_seconds(estimate)} for {what}; "
+                          f"the cache of an earlier build serves {cached} of the {count} runs")
     return estimate, (f"estimated here now: at most about {format_seconds(estimate)} for "
                       f"{what}; results cached by an earlier build take less")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from reports.context import RAMP, design_key
+from reports.context import RAMP, design_key, plant_of
 from reports.markup import ReportError, Section, esc, num, table
 from reports.snippets import errors
 from toolkit.core.units import MDEG
@@ -19,7 +19,7 @@ from toolkit.design.selection import select_dither
 from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.simulation.protocol import ramp_text
 
-__all__ = ["friction_model"]
+__all__ = ["friction_model", "law_key"]
 
 
 def _udeg(x) -> str:
@@ -36,14 +36,32 @@ def _law_cell(law) -> str:
     return f"$T_c$ = {num(law.Tc, 'N m', digits=4)}, $T_s$ = {num(law.Ts, 'N m', digits=4)}"
 
 
-def _checks(ctx):
+def law_key(ctx) -> tuple:
+    """The keyword arguments of the checks under other friction laws and their cache
+    key's parts.
+
+    Parameters
+    ----------
+    ctx : reports.context.Context
+        The build's context.
+
+    Returns
+    -------
+    tuple
+        ``(kwargs, key)``.
+    """
     m, d = ctx.model, ctx.design
     # the step the document's own rule gives the chosen dither (toolkit.simulation.steps),
     # as in every other dithered run of the document: the Karnopp row is then the run of
     # section 6
     kw = {"duration": ctx.duration, "window": ctx.window, "ramp": RAMP,
           "dt": ctx.dither_dt(ctx.chosen_dither)}
-    key = (m.plant, m.friction, ctx.rate, design_key(d), sorted(kw.items()))
+    return kw, (plant_of(m), m.friction, ctx.rate, design_key(d), sorted(kw.items()))
+
+
+def _checks(ctx):
+    m, d = ctx.model, ctx.design
+    kw, key = law_key(ctx)
     res = ctx.step("checking the design under Stribeck and LuGre friction (14 runs)",
                    lambda: ctx.cache.get("friction_model", key,
                                          lambda: lv.check_laws(d, m, **kw)))

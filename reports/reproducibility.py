@@ -6,7 +6,7 @@ from __future__ import annotations
 import datetime as _dt
 
 from reports.cache import code_identity
-from reports.context import file_sha256, git_commit
+from reports.context import file_sha256, git_commit, plant_of
 from reports.markup import Section, esc, num, table
 from reports.snippets import errors, fmt_ms, fmt_udeg, window_stats
 from toolkit.core.units import display_units
@@ -45,7 +45,7 @@ def _dithered_steps(ctx) -> tuple[str, str]:
     er = errors(ctx)
     pred_xel = ctx.validation.chosen_predicted_error
     f = float(dither.frequency)
-    rule = resolving_step(ctx.model.plant, ctx.model.friction,
+    rule = resolving_step(plant_of(ctx.model), ctx.model.friction,
                           inputs={"rate": ctx.rate, "dither": dither})[1]
     paper_runs = (f", {fmt_ms(ctx.dither_dt(ctx.run_paper_dither))} for the paper's"
                   if ctx.paper_case else "")

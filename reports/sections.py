@@ -19,14 +19,13 @@ import math
 import re
 
 import numpy as np
-import sympy as sp
 
-from reports.context import PAPER
+from reports.context import PAPER, plant_of
 from reports.drives import drive_arrangement
+from reports.figcache import lazy
 from reports.markup import (
     ReportError,
     Section,
-    equation,
     esc,
     mdeg,
     num,
@@ -53,16 +52,8 @@ from reports.snippets import (
     window_stats,
 )
 from reports.summary import summary
-from reports.typstmath import typst_math
 from reports.validation import validation
-from theory import averaged as _averaged
-from theory import describing as _describing
-from theory import linearisation as _linearisation
-from theory import smooth_image as _smooth_image
-from theory import stick as _stick
-from theory.symbols import Tc, d0, v, w
 from toolkit.core.units import DEG, MDEG, display_units
-from toolkit.plotting import figures as figs
 
 __all__ = ["summary", "model", "friction", "without_dither", "theory", "dither_design",
            "validation", "reproducibility", "ERRATA"]
@@ -71,6 +62,17 @@ __all__ = ["summary", "model", "friction", "without_dither", "theory", "dither_d
 # ---------------------------------------------------------------------------------------
 # 2. The model
 # ---------------------------------------------------------------------------------------
+def _derived(name: str):
+    """The function of :mod:`reports.derivations` named ``name``, imported (with sympy)
+    only when the cache does not hold its markup."""
+    def run():
+        from reports import derivations
+
+        return getattr(derivations, name)()
+
+    return run
+
+
 def _param_value(p) -> str:
     """The value in the unit an engineer reads: small angles and rates in mdeg."""
     vals = p.value if isinstance(p.value, tuple) else (p.value,)
@@ -137,7 +139,7 @@ def model(ctx) -> Section:
     mtab = table(["loop", "gain margin", "phase margin", "crossover"], mrows,
                  caption="Stability margins of the linear loops (friction removed).",
                  label="tab-margins")
-    nstates = m.plant.nstates
+    nstates = plant_of(m).n
     fr = m.friction
     dithered_step = (f" and at {fmt_ms(ctx.dither_dt(ctx.chosen_dither))} with the chosen "
                      "dither (section 8 says why)" if ctx.dithered else "")
@@ -182,7 +184,7 @@ def _elevation_model(ctx, *, counts, calibrated, dithered_step, tables) -> Secti
     fr, mg = m.friction, m.margins()
     body = f"""
 The model is the elevation axis of a telescope as one continuous state-space system with
-{m.plant.nstates} states: the tipping structure on its elevation bearings, which carry the
+{plant_of(m).n} states: the tipping structure on its elevation bearings, which carry the
 friction, with its elevation modes in modal coordinates; {m.drives} drives (motors and
 gearboxes) whose pinions mesh with the bull gear through their stiffness; the gravity
 unbalance, linearised about the operating elevation; a PI rate loop on the motor
@@ -235,9 +237,8 @@ def friction(ctx) -> Section:
         The section.
     """
     fr = ctx.model.friction
-    stick = _stick
     eqs = ctx.step("deriving the stick torque (sympy)",
-                   lambda: ctx.cache.get("stick", (), lambda: _stick_equations(stick)))
+                   lambda: ctx.cache.get("stick", (), _derived("stick_equations")))
     pin_c, pin_s = getattr(ctx.model, "pinion_friction", (None, None))
     paper_bound = (f"; the paper bounds it by {num(PAPER['friction_bound'], 'N m', digits=4)} "
                    "(50,000 lb-in) for its telescope" if ctx.paper_case else "")
@@ -264,25 +265,7 @@ $-T_c op("sgn") T_d$ (the continuous-time reading: eq. 1a read literally would h
 while the rate is still inside the band, which makes the result depend on $v_c$).
 """
     where = "bearing" if ctx.axis == "elevation" else "wheel"  # the rate the law reads
-    return Section("Friction", body, {"fig2": figs.fig2_friction(fr, coordinate=where)})
-
-
-def _stick_equations(stick) -> str:
-    """Eq. 6-7 as theory/ derives them (a two-state plant written out), checked here."""
-    st = stick.stick_torque(2)
-    if sp.simplify(st["T"] - st["paper"]) != 0:
-        raise ReportError("theory.stick: the solution of v(i+1) = 0 differs from eq. 6")
-    if sp.simplify(stick.general_dimension_check(4)) != 0:
-        raise ReportError("theory.stick: eq. 6 does not give v(i+1) = 0 for n = 4")
-    T, Td = sp.Symbol("T"), sp.Symbol("T_d")
-    return (equation(typst_math(sp.Eq(T, st["paper"], evaluate=False)), "eq-stick", "eq. 6")
-            + equation(typst_math(sp.Eq(Td, -st["paper"], evaluate=False)), "eq-applied",
-                       "eq. 7")
-            + f"with divisor $C_d B_(d f) = {typst_math(st['divisor'])}$, written out for a "
-            "two-state plant ($a_(i j)$, $b_(r i)$, $b_(f i)$, $c_j$ the entries of $A_d$, "
-            "$B_(d r)$, $B_(d f)$, $C_d$). sympy's solution of $v(i+1) = 0$ equals the "
-            "paper's eq. 6, and substituting eq. 6 with matrix symbols of a four-state plant "
-            "gives $v(i+1) = 0$ identically; both checks ran for this document.\n")
+    return Section("Friction", body, {"fig2": lazy("fig2_friction", fr, coordinate=where)})
 
 
 # ---------------------------------------------------------------------------------------
@@ -338,9 +321,9 @@ multipliers inside the unit circle). The describing function treats the friction
 relay with the tracking rate as a bias; it ignores stiction and the stuck phases (Loeb
 criterion for stability).
 """
-    figures = {"fig4": figs.fig4_no_dither(res, output=er.own),
-               "fig5": figs.fig5_pinion_motion(
-                   res,
+    figures = {"fig4": lazy("fig4_no_dither", res, output=er.own),
+               "fig5": lazy(
+                   "fig5_pinion_motion", res,
                    commanded=ctx.model.commanded_angle(res.t, ctx.rate, coordinate="wheel"))}
     if cyc is None:
         body += (f"\nNo settled cycle to compare. The exact method: "
@@ -381,7 +364,7 @@ settled cycle.
 
 {_window_table(ctx, off, cyc)}
 """
-    figures["fig-lc"] = figs.fig_limit_cycle(cyc, run=res, window=ctx.window, output=er.own)
+    figures["fig-lc"] = lazy("fig_limit_cycle", cyc, run=res, window=ctx.window, output=er.own)
     return Section("Without dither", body, figures)
 
 
@@ -485,63 +468,6 @@ def _df_cell(df, value, unit) -> str:
 # ---------------------------------------------------------------------------------------
 # 5. Theory
 # ---------------------------------------------------------------------------------------
-def _theory_markup() -> dict:
-    """The theory section's equations as typst markup, from theory/'s sympy expressions,
-    with the proofs the text claims run here (a failed one fails the build)."""
-    si, li, avg = _smooth_image, _linearisation, _averaged
-    if not si.sine_derivations_agree():
-        raise ReportError("theory.smooth_image: the time average and the amplitude "
-                          "distribution give different smooth images of the sine")
-    if not avg.eq15_holds(3):
-        raise ReportError("theory.averaged: eq. 15 does not follow from eq. 9 and 13-14")
-    parts = []
-    for wf in si.WAVEFORMS:
-        img = si.smooth_image(wf)
-        g = li.linear_gain(wf)
-        if wf == "gaussian":
-            how = ("a Gaussian dither of standard deviation $d_0$ has the amplitude density "
-                   f"$p(w) = {typst_math(si.amplitude_density(wf))}$")
-            lim = (w, -sp.oo, sp.oo)
-        elif wf == "square":
-            how = (f"the dither $w = {typst_math(si.dither_waveform(wf))}$ takes the values "
-                   "$plus.minus d_0$ half of the time each; averaged over its two half periods")
-            lim = None
-        else:
-            shape = (f"$w = {typst_math(si.dither_waveform(wf))}$, $theta = 2 pi t slash t_0$,"
-                     if wf == "sine" else "of amplitude $d_0$ (a symmetric triangle wave)")
-            how = (f"the dither {shape} has the amplitude density "
-                   f"$p(w) = {typst_math(si.amplitude_density(wf))}$ on $|w| < d_0$")
-            lim = (w, -d0, d0)
-        integral = ("" if lim is None else typst_math(sp.Integral(
-            -Tc * sp.sign(v + w) * si.amplitude_density(wf), lim)) + " = ")
-        parts.append(f"*{wf.capitalize()} dither*: {how},\n"
-                     + equation(f"hat(T)(v) = {integral}" + typst_math(img), f"eq-si-{wf}",
-                                "eq. 12" if wf == "sine" else "derived")
-                     + f"Its slope at $v = 0$ is ${typst_math(g)}$.\n\n")
-    de = _describing
-    n_a, n_b = de.bias_describing_function()
-    N, NA, NB = sp.Symbol("N"), sp.Symbol("N_A"), sp.Symbol("N_B")
-    df = (equation(typst_math(sp.Eq(N, de.coulomb_describing_function(), evaluate=False)),
-                   "eq-df", "relay")
-          + "With the tracking rate as a bias $B$ under a sinusoid $A sin theta$ the "
-          "friction's fundamental and mean have the gains\n"
-          + equation(typst_math(sp.Eq(NA, n_a, evaluate=False)), "eq-df-a", "bias, A")
-          + equation(typst_math(sp.Eq(NB, n_b, evaluate=False)), "eq-df-b", "bias, B")
-          + "and under a sine dither of amplitude $d_0$ (the smooth image under a sinusoid) "
-          "the gain is, in complete elliptic integrals $K$, $E$ and $D = (K - E) \\/ m$,\n"
-          + equation(typst_math(sp.Eq(N, de.dithered_describing_function("sine"),
-                                      evaluate=False)), "eq-df-sine", "sine dither"))
-    A_fb, _ = avg.feedback_form(2)
-    eq15 = (equation("dot(x)_a = " + typst_math(avg.averaged_rhs_paper(2)), "eq-15", "eq. 15")
-            + "and, keeping the slow rate as $v = C x_a$ instead of $v = k_r r$, the feedback "
-            "form the toolkit builds, with system matrix\n"
-            + equation("A + g B_f C = " + typst_math(A_fb), "eq-15-fb"))
-    return {"parts": "".join(parts), "df": df, "b5": float(li.linear_band("sine", 0.05)),
-            "b10": float(li.linear_band("sine", 0.10)), "eq15": eq15,
-            "time_avg": typst_math(si.sine_by_time_average().args[0][0]),
-            "waveforms": tuple(si.WAVEFORMS)}
-
-
 def theory(ctx) -> Section:
     """Section 5, theory: the smooth image of dry friction under each dither waveform,
     its linearisation, the averaged system (eq. 15) and the describing functions.
@@ -558,7 +484,7 @@ def theory(ctx) -> Section:
     """
     # cached: the key holds the digest of theory/'s sources, so an edit there re-derives
     tm = ctx.step("deriving the theory's equations (sympy)",
-                  lambda: ctx.cache.get("theory", (), _theory_markup))
+                  lambda: ctx.cache.get("theory", (), _derived("theory_markup")))
     parts, b5, b10, eq15, time_avg = (tm["parts"], tm["b5"], tm["b10"], tm["eq15"],
                                       tm["time_avg"])
     body = f"""
@@ -602,7 +528,7 @@ sinusoidal-input gain
 {tm["df"]}
 all derived by sympy in theory/ (Gelb and Vander Velde, 1968).
 """
-    fig7 = figs.fig7_smooth_image(tm["waveforms"], band=b10)
+    fig7 = lazy("fig7_smooth_image", tm["waveforms"], band=b10)
     return Section("Theory", body, {"fig7": fig7})
 
 
@@ -726,14 +652,14 @@ def dither_design(ctx) -> Section:
     dt_on = ctx.dither_dt(ctx.chosen_dither)
     er = errors(ctx)
     fig10 = " (its own error and its cross-coupling)" if ctx.axis == "elevation" else ""
-    fig_chart = figs.fig_design_chart(chart.amplitudes, chart.frequencies,
+    fig_chart = lazy("fig_design_chart", chart.amplitudes, chart.frequencies,
                                       getattr(chart, "error", chart.cross_elevation_error),
                                       chosen=(d.amplitude, d.frequency),
                                       feasible=getattr(chart, "feasible", None),
                                       title=f"Design chart, {_axis_title(ctx)}",
                                       output=er.own)
     t0, t1 = ctx.window
-    fig8 = figs.fig8_amplitude_sweep(val.amplitudes, val.simulated_error,
+    fig8 = lazy("fig8_amplitude_sweep", val.amplitudes, val.simulated_error,
                                      predicted=_finite(val.predicted_error),
                                      predicted_amplitudes=_finite_x(
                                          val.amplitudes, val.predicted_error),
@@ -775,12 +701,12 @@ sweep with the reference simulator and draws the prediction on it.
 """
     return Section("Dither design", body, {
         "fig-chart": fig_chart, "fig8": fig8,
-        "fig6": figs.fig6_dither_torque(ctx.run_on),
-        "fig9": figs.fig9_with_dither(
-            ctx.run_on,
+        "fig6": lazy("fig6_dither_torque", ctx.run_on),
+        "fig9": lazy(
+            "fig9_with_dither", ctx.run_on,
             commanded=ctx.model.commanded_angle(ctx.run_on.t, ctx.rate, coordinate="wheel"),
             output=er.own),
-        "fig10": figs.fig10_window(ctx.run_off, ctx.run_on, t0=t0, t1=t1)})
+        "fig10": lazy("fig10_window", ctx.run_off, ctx.run_on, t0=t0, t1=t1)})
 
 
 _KIND = {">=": "≥", "<=": "≤", ">": ">", "<": "<"}

@@ -42,6 +42,7 @@ from toolkit.design.results import (
 from toolkit.design.validation import Validation
 from toolkit.friction.karnopp import Karnopp
 from toolkit.friction.laws import LuGre, Stribeck
+from toolkit.models.budget import BudgetPart, ErrorBudget
 from toolkit.simulation.results import BatchSummary, SimulationResult, WindowSummary
 from toolkit.studies.sweeps import Robustness
 from toolkit.studies.table import Table
@@ -58,7 +59,7 @@ def qualified_name(cls: type) -> str:
 REGISTRY: dict[str, type] = {qualified_name(c): c for c in (
     Motion, Orbit, LimitCycle, CriticalRate, SimulatedCycle, SimulationResult, WindowSummary,
     BatchSummary, Constraint, Relaxation, Conflict, WaveformVerdict, DitherDesign, Validation,
-    LawCheck, Karnopp, Stribeck, LuGre, Robustness, Table)}
+    LawCheck, Karnopp, Stribeck, LuGre, Robustness, Table, BudgetPart, ErrorBudget)}
 
 #: numpy kinds stored: boolean, signed and unsigned integer, float, complex
 _KINDS = "biufc"

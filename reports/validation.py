@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 
+from reports.figcache import lazy
 from reports.markup import ReportError, Section, esc, num, table
 from reports.snippets import (
     errors,
@@ -24,7 +25,6 @@ from reports.snippets import (
 )
 from toolkit.core.units import MDEG
 from toolkit.models.ranges import friction_ranges
-from toolkit.plotting import figures as figs
 from toolkit.simulation.protocol import PAPER_RUN
 
 __all__ = ["validation"]
@@ -202,13 +202,13 @@ def validation(ctx) -> Section:
                 align="(left, left, right, right, right)")
     vtab = _verdicts_table(ctx, verdicts)
     rob, rob_text = _robustness(ctx)
-    fig_pv = figs.fig_prediction_vs_simulation(comps.names, comps.pred,
+    fig_pv = lazy("fig_prediction_vs_simulation", comps.names, comps.pred,
                                                comps.sim) if comps.names else None
     tb = rob.table
     er = errors(ctx)
     other_pred = (val.chosen_predicted_cross_elevation_error if er.other_key == "xel"
                   else val.chosen_predicted_elevation_error)
-    fig_rob = figs.fig_robustness(tb["rate"], tb["mu"], tb["cycling"], tb["quenched"])
+    fig_rob = lazy("fig_robustness", tb["rate"], tb["mu"], tb["cycling"], tb["quenched"])
     body = f"""
 @tab-validation sets every prediction of the linear and stick-slip analyses beside the
 reference simulation, each with the statistic it is: a limit cycle is compared over one
