@@ -33,8 +33,8 @@ ROOT = Path(__file__).resolve().parent.parent
 TARGETS = {"warm_s": ("<", 4.0),  # absolute: the bound make report is held to
            "warm_over_cold": ("<", 0.1)}
 
-#: the build's date, the one line of the document that changes between builds
-_DATE = re.compile(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2} UTC")
+#: the build's date and time, the one thing of the document that changes between builds
+_DATE = re.compile(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2}(:\d{2})? UTC")
 
 
 def _build(out: Path, quick: bool) -> tuple[float, str]:

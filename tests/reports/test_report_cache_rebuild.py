@@ -30,7 +30,7 @@ def _axis(folder: Path, elevation: float) -> Path:
 def pdf_text(path: Path) -> str:
     """A PDF's text without the build's date (the one line two builds may differ in)."""
     text = "\n".join(p.extract_text() for p in pypdf.PdfReader(path).pages)
-    return re.sub(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2} UTC", "<date>",
+    return re.sub(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2}(:\d{2})? UTC", "<date>",
                   unicodedata.normalize("NFKC", text))
 
 
