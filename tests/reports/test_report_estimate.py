@@ -123,3 +123,20 @@ def test_a_file_of_many_modes_is_refused_before_its_model_is_built(tmp_path, cap
     err = "\n".join(x for x in err.splitlines() if "warning" not in x)
     assert_usage_error(status, out, err, "--max-time", "2008 states", "would take about")
     assert not (tmp_path / "doc").exists()
+
+
+def test_runs_the_cache_serves_are_not_counted():
+    """Served kinds are left out; with every kind the cache holds served, the fixed part
+    is the warm build's and only the settled cycle's run (not looked up) is counted."""
+    runs = [("undithered", 1, 40_000), ("settled limit cycle", 1, 200_000),
+            ("robustness", 96, 400_000)]
+    p = 0.05
+    per_step = estimate.STEP_COST[0] + estimate.STEP_COST[1] * (16 / PROBE_STATES) ** 2
+    cold = estimate.document_time(16, runs, probe=p)
+    assert estimate.document_time(16, runs, probe=p, served=()) == cold
+    part = estimate.document_time(16, runs, probe=p, served={"robustness"})
+    assert part == pytest.approx(cold - p * 96 * 400_000 * per_step, rel=1e-12)
+    warm = estimate.document_time(16, runs, probe=p, served={"undithered", "robustness"})
+    assert warm == pytest.approx(p * (estimate.WARM_BUILD_COST + 200_000 * per_step),
+                                 rel=1e-12)
+    assert warm < cold / 10  # the cold build counts 3.8e7 steps and BUILD_COST
