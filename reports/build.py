@@ -257,7 +257,7 @@ def _save_figure(fig, path: Path, cache=None) -> None:
     if cache is None:
         path.write_bytes(render_svg(fig))
         return
-    path.write_bytes(figure_svg(path.stem, fig, cache))
+    path.write_bytes(figure_svg(path.stem, fig, cache=cache))
 
 
 @dataclass

@@ -293,9 +293,9 @@ class Cache:
         if not self.enabled or self._auth_key() is None:
             self.misses += 1
             return compute()
-        return self.get_keyed(name, fingerprint(name, *parts), compute)
+        return self.get_keyed(name, fingerprint(name, *parts), compute=compute)
 
-    def get_keyed(self, name: str, key: str, compute: Callable[[], object]):
+    def get_keyed(self, name: str, key: str, *, compute: Callable[[], object]):
         """:meth:`get` for a key already computed (``fingerprint(name, *parts)``), so that
         a caller that needs the key first does not hash its inputs twice.
 

@@ -163,7 +163,7 @@ def _checked(record) -> bytes | None:
     return svg
 
 
-def figure_svg(name: str, fig, cache) -> bytes:
+def figure_svg(name: str, fig, *, cache) -> bytes:
     """The SVG of the document's figure ``name``: the one an earlier build drew from the
     same data with the same code when the cache holds it, else drawn now and stored.
 
@@ -193,7 +193,7 @@ def figure_svg(name: str, fig, cache) -> bytes:
         cache.unstorable.append(f"figure {name}")
         cache.misses += 1
         return render_svg(fig)
-    svg = _checked(cache.get_keyed(kind, key, lambda: _record(render_svg(fig))))
+    svg = _checked(cache.get_keyed(kind, key, compute=lambda: _record(render_svg(fig))))
     if svg is None:  # authenticated, yet not of this form: drawn, never trusted
         warnings.warn(CacheEntryWarning(f"report cache record of figure {name!r} does not "
                                         "hold the SVG hashed into it; drawn again"),

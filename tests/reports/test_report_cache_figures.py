@@ -42,29 +42,29 @@ def _count():
 
 def test_a_figure_is_drawn_once_for_its_data_and_reused_byte_for_byte(tmp_path):
     y = np.linspace(0.0, 1.0, 50)
-    first = figure_svg("fig-a", lazy(_plot, y), Cache(tmp_path))
+    first = figure_svg("fig-a", lazy(_plot, y), cache=Cache(tmp_path))
     assert len(DRAWN) == 1 and first.startswith(b"<?xml") and b"<path" in first
     again = Cache(tmp_path)
-    second = figure_svg("fig-a", lazy(_plot, y.copy()), again)
+    second = figure_svg("fig-a", lazy(_plot, y.copy()), cache=again)
     assert second == first and len(DRAWN) == 1 and again.hits == 1
     # a changed input (the last sample by one ulp, or a keyword) draws it again
     y2 = y.copy()
     y2[-1] = np.nextafter(1.0, 2.0)
-    figure_svg("fig-a", lazy(_plot, y2), Cache(tmp_path))
-    figure_svg("fig-a", lazy(_plot, y, label="rate (mdeg/s)"), Cache(tmp_path))
+    figure_svg("fig-a", lazy(_plot, y2), cache=Cache(tmp_path))
+    figure_svg("fig-a", lazy(_plot, y, label="rate (mdeg/s)"), cache=Cache(tmp_path))
     assert len(DRAWN) == 3
 
 
 def test_without_the_cache_every_figure_is_drawn(tmp_path):
     c = Cache(tmp_path, enabled=False)
     for _ in range(2):
-        figure_svg("fig-a", lazy(_plot, [1.0, 2.0]), c)
+        figure_svg("fig-a", lazy(_plot, [1.0, 2.0]), cache=c)
     assert len(DRAWN) == 2 and not list(tmp_path.glob("*.entry"))
 
 
 def test_an_edited_svg_with_its_hash_redone_is_not_used(tmp_path):
     y = [0.0, 1.0, 0.5]
-    true_svg = figure_svg("fig-a", lazy(_plot, y), Cache(tmp_path))
+    true_svg = figure_svg("fig-a", lazy(_plot, y), cache=Cache(tmp_path))
     (entry,) = tmp_path.glob("figure.fig-a-*.entry")
     head, _, payload = entry.read_bytes().partition(b"\n")
     # a forger's record: their SVG with its SHA-256 and size inside the payload, the
@@ -82,10 +82,10 @@ def test_an_edited_svg_with_its_hash_redone_is_not_used(tmp_path):
     entry.write_bytes(head + b"\n" + forged)
     c = Cache(tmp_path)
     with pytest.warns(CacheEntryWarning, match="not authenticated"):
-        svg = figure_svg("fig-a", lazy(_plot, y), c)
+        svg = figure_svg("fig-a", lazy(_plot, y), cache=c)
     # drawn again (the same file: the ids are salted, the date left out), and stored
     assert svg == true_svg and b"data-forged" not in svg and len(DRAWN) == 2
-    assert figure_svg("fig-a", lazy(_plot, y), Cache(tmp_path)) == true_svg
+    assert figure_svg("fig-a", lazy(_plot, y), cache=Cache(tmp_path)) == true_svg
     assert len(DRAWN) == 2
 
 
@@ -97,9 +97,9 @@ def test_an_authenticated_record_whose_svg_is_not_its_hash_is_drawn_again(tmp_pa
     c = Cache(tmp_path)
     key = fingerprint("figure.fig-b", *fig.key_parts(), known=c.derived)
     good = figcache._record(b"<svg>the figure</svg>")
-    c.get_keyed("figure.fig-b", key, lambda: {**good, "svg": b"<svg>another</svg>"})
+    c.get_keyed("figure.fig-b", key, compute=lambda: {**good, "svg": b"<svg>another</svg>"})
     with pytest.warns(CacheEntryWarning, match="does not hold the SVG hashed into it"):
-        svg = figure_svg("fig-b", lazy(_plot, y), Cache(tmp_path))
+        svg = figure_svg("fig-b", lazy(_plot, y), cache=Cache(tmp_path))
     assert b"<path" in svg and len(DRAWN) == 1
 
 
@@ -110,7 +110,7 @@ def test_data_the_key_cannot_name_is_drawn_on_every_build(tmp_path):
 
     for _ in range(2):
         c = Cache(tmp_path)
-        figure_svg("fig-c", lazy(_plot, Opaque()), c)
+        figure_svg("fig-c", lazy(_plot, Opaque()), cache=c)
         assert c.unstorable == ["figure fig-c"]
     assert len(DRAWN) == 2 and not list(tmp_path.glob("figure.fig-c-*"))
 
