@@ -58,12 +58,13 @@ BUILD_COST = 700.0
 
 #: the fixed part of a build whose runs the cache serves, probe units: reading the
 #: entries, the figures' SVG from their records, the sections' text and the typesetting.
-#: The built-in model's second build with nothing changed took 4.37 s (the whole process)
-#: with the probe at 0.128 s (inferred from the estimate it printed; load 8.5 on the
-#: 2-core machine): 34 probes, raised to 1.5 times. It is a figure "about", not an upper
-#: one: a warm build is mostly reading files and typesetting, which a loaded machine
-#: slows less than it slows the probe
-WARM_BUILD_COST = 50.0
+#: The built-in model's second build with nothing changed, the whole process, took 4.37 s
+#: with the probe at about 0.128 s (34 probes; load 8.5 on the 2-core machine) and 3.78 to
+#: 4.07 s with it at about 0.034 s (111 to 120 probes; load 4.7 to 4.9), the probes
+#: inferred from the estimates the builds printed: the larger, raised to 1.5 times. A
+#: warm build is mostly reading files and typesetting, which a loaded machine slows less
+#: than it slows the probe, so on a loaded machine the figure is well above the time
+WARM_BUILD_COST = 180.0
 
 #: the settled limit cycle's run, s: at least 200 s (and five periods:
 #: :func:`toolkit.analysis.limitcycle.compare_with_simulation`), at the undithered step
