@@ -139,4 +139,4 @@ def test_runs_the_cache_serves_are_not_counted():
     warm = estimate.document_time(16, runs, probe=p, served={"undithered", "robustness"})
     assert warm == pytest.approx(p * (estimate.WARM_BUILD_COST + 200_000 * per_step),
                                  rel=1e-12)
-    assert warm < cold / 10  # the cold build counts 3.8e7 steps and BUILD_COST
+    assert warm < part < cold  # serving more never counts more
