@@ -364,6 +364,10 @@ def _open(ctx, out: Path, progress) -> str:
     return stem
 
 
+class _MissingFigure(ReportError):
+    """A section that names a figure it did not make: a bug, never a notice."""
+
+
 def _write_sections(ctx, work: Path, progress) -> tuple[list, list]:
     """Write every section (its markup, its figures as SVG in ``work``); returns the
     markup of each and the sections missing (only with ``allow_missing``)."""
@@ -373,6 +377,14 @@ def _write_sections(ctx, work: Path, progress) -> tuple[list, list]:
         progress(f"[{number}/{len(SECTIONS)}] {title}")
         try:
             sec = fn(ctx)
+            for name, fig in sec.figures.items():
+                if fig is None:
+                    raise _MissingFigure(f"section {number} ({title}): figure {name} is "
+                                         "missing")
+                # drawn here unless the cache holds it (a failed drawing is the section's)
+                _save_figure(fig, work / f"{name}.svg", ctx.cache)
+        except _MissingFigure:
+            raise
         except Exception as exc:  # any failure of a section fails the build, named
             if isinstance(exc, ReportError):
                 msg = f"section {number} ({title}): {exc}"
@@ -387,10 +399,6 @@ def _write_sections(ctx, work: Path, progress) -> tuple[list, list]:
             bodies.append(f"= {title}\n\n#block(fill: red.lighten(85%), inset: 8pt, "
                           f"width: 100%)[*Not yet available.* {esc(msg)}]\n")
             continue
-        for name, fig in sec.figures.items():
-            if fig is None:
-                raise ReportError(f"section {number} ({title}): figure {name} is missing")
-            _save_figure(fig, work / f"{name}.svg", ctx.cache)
         # no place.flush() before the next section: a float that does not fit the
         # rest of a page then lets the next section's text fill it (the page checks
         # of tests/report_layout.py), at the cost of a figure following its section

@@ -140,3 +140,21 @@ def test_a_lazy_figure_is_the_figure_for_whoever_reads_it():
                  np.array([True, False]), np.array([False, True]))
     assert named.key_parts()[0] == "toolkit.plotting.figures.fig_robustness"
     assert named.axes
+
+
+def _failing_plot(y):
+    raise ValueError(f"cannot draw {len(y)} samples")
+
+
+def test_a_figure_that_fails_to_draw_fails_its_section(tmp_path, monkeypatch):
+    """Drawn after its section returned, a figure's failure is still that section's."""
+    from reports import build as rb
+    from reports.markup import ReportError, Section
+
+    def section(ctx):
+        return Section("Summary", "text", {"fig-x": lazy(_failing_plot, [1.0, 2.0])})
+
+    monkeypatch.setattr(rb, "_sections", lambda: [("1", "Summary", section)])
+    with pytest.raises(ReportError, match=r"section 1 \(Summary\): ValueError: cannot draw 2"):
+        rb.build(rb.Options(out=tmp_path, quick=True), progress=lambda s: None)
+    assert not (tmp_path / "dither-design_quick.pdf").exists()
