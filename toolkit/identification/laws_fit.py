@@ -681,15 +681,7 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
     missed = _misfit_notes(logs, residuals, notes)
     if law in MISS_LIMIT and missed > MISS_LIMIT[law]:
         return _unconverged(model, logs, law, rp, x, reps, missed, start, why="missed")
-    if law in MISS_LIMIT and missed > CONVERGED_MISS:
-        notes.append(f"the fit misses its logs by {missed:.3g} noise levels (rms), more than "
-                     f"the {CONVERGED_MISS:g} a converged fit of the right law stays within: "
-                     "the search ended short of the least cost, and the intervals, those of a "
-                     "quadratic cost about the point found, may not hold the true values "
-                     "(read the values as good to about 0.5 %, vs to 3 %, as measured on "
-                     "simulated logs)")
-    for n in notes:
-        warnings.warn(n, IdentificationWarning, stacklevel=2)
+    _warn_notes(law, missed, notes)
     levels = _levels(model, params, identified, sel, names, cov, boot, se_j, se_b)
     return LawIdentification(model=model, logs=logs, kind=law, law=rp.law(x), values=values,
                              levels=levels, intervals=intervals, errors=errors,
@@ -698,6 +690,20 @@ def identify_law(model, logs, *, law: str = "stribeck", start: str = "rest",
                              traces=traces, runs=rp.runs, dt=reps[0].dt, start=start,
                              mu=levels["mu"][0] if levels else None,
                              a=levels["a"][0] if levels else None)
+
+
+def _warn_notes(law: str, missed: float, notes: list) -> None:
+    """Append the note of a fit that ended short of the least cost (see
+    :data:`CONVERGED_MISS`), then warn each note (to the caller of ``identify_law``)."""
+    if law in MISS_LIMIT and missed > CONVERGED_MISS:
+        notes.append(f"the fit misses its logs by {missed:.3g} noise levels (rms), more than "
+                     f"the {CONVERGED_MISS:g} a converged fit of the right law stays within: "
+                     "the search ended short of the least cost, and the intervals, those of a "
+                     "quadratic cost about the point found, may not hold the true values "
+                     "(read the values as good to about 0.5 %, vs to 3 %, as measured on "
+                     "simulated logs)")
+    for n in notes:
+        warnings.warn(n, IdentificationWarning, stacklevel=3)
 
 
 def _misfit_notes(logs, residuals, notes) -> float:
