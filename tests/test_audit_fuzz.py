@@ -178,6 +178,7 @@ def test_fuzz_reversal_bounds(tc, ratio):
     assert a1 is not None and math.isfinite(a1) and a1 > 0
 
 
+@pytest.mark.slow
 @FUZZ
 @given(tc=NUMBER, d0=NUMBER, wf=WAVE, a=ARRAY, b=ARRAY)
 def test_fuzz_friction_formulas(tc, d0, wf, a, b):

@@ -24,6 +24,7 @@ def test_numpys_blas_runs_one_thread_here():
     assert blas and all(n == 1 for n in blas), blas
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", [["-p", "no:xdist"], ["-n", "1"]],
                          ids=["one-process", "xdist-worker"])
 def test_a_pytest_started_without_the_variables_gets_one_blas_thread(workers):

@@ -37,6 +37,7 @@ def _run(args):
     return json.loads(res.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("command", [["select"], ["limit-cycle", "--method", "both"]],
                          ids=["select", "limit-cycle"])
 @pytest.mark.parametrize("axis", ["gbt", "70m"])

@@ -11,6 +11,7 @@ import pytest
 from toolkit.compat import LEFT, MOVED
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("old", sorted(MOVED))
 def test_an_old_path_warns_and_gives_the_module_at_its_new_place(old):
     code = (

@@ -612,6 +612,7 @@ def _check_outcome(argv, status, out, err):
                 assert isinstance(row[k], float | int), (argv, k, row[k])
 
 
+@pytest.mark.slow
 @FUZZ
 @given(argv=st.one_of(_simulate_argv(), _simulate_argv(), _limit_cycle_argv(),
                       _sweep_argv()))
@@ -835,6 +836,7 @@ def test_fuzz_predict_limit_cycle_extreme_floats(tc, ratio, rate, method):
         assert all(math.isfinite(x) and x >= 0 for x in numbers), (tc, rate, numbers)
 
 
+@pytest.mark.slow
 @API_FUZZ
 @given(rate=_ANY, budget=st.one_of(st.none(), _ANY), margin=st.one_of(st.none(), _ANY),
        frequency=st.one_of(st.none(), _ANY), samples=st.one_of(st.none(), _ANY))
@@ -906,6 +908,7 @@ class SlowExecutor(ThreadPoolExecutor):
         return super().submit(slow, parcel, cases)
 
 
+@pytest.mark.slow
 def test_progress_of_one_slow_case_shows_while_it_runs(small_axis, capsys):
     # tqdm draws a bar only when a case finishes; the sweep redraws it every 0.5 s from
     # its first second on, so a single 2.5 s case shows "0/1" with its elapsed time

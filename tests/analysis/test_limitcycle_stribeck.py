@@ -68,6 +68,7 @@ def _reference_cycle(delta, cycles=4):
     return period, spans[-1], periods
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delta, expected", [(1.0, 3.478947), (2.0, 3.590415)])
 def test_stribeck_cycle_agrees_with_an_event_driven_radau_reference(delta, expected):
     period, span, periods = _reference_cycle(delta)

@@ -130,6 +130,7 @@ def test_version(capsys):
     assert status == 0 and __version__ in out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("module", ["reports.cli", "toolkit"])
 def test_console_script_reports_bad_input_without_traceback(module, tmp_path):
     """The installed entry point (reports.cli) and ``python -m toolkit``, in a fresh

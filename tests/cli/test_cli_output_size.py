@@ -25,6 +25,7 @@ def axis(tmp_path):
     return str(path)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".csv", ".npz"])
 def test_the_size_is_estimated_before_writing(axis, tmp_path, capsys, monkeypatch, suffix):
     """Above LARGE_OUTPUT a note on stderr gives the rows, the columns and the size (the
@@ -49,6 +50,7 @@ def test_the_size_is_estimated_before_writing(axis, tmp_path, capsys, monkeypatc
     assert status == 0 and err == ""
 
 
+@pytest.mark.slow
 def test_decimate_keeps_every_nth_step_and_the_statistics(axis, tmp_path, capsys):
     full, thin = tmp_path / "full.npz", tmp_path / "thin.npz"
     status, a, err = run_main([*RUN, "--config", axis, "--out", str(full), "--json"], capsys)

@@ -102,6 +102,7 @@ def test_unit_bombs_are_refused_before_the_analyses_are_imported(command, tmp_pa
         assert r["loaded"] == [], (what, r)
 
 
+@pytest.mark.slow
 def test_a_good_file_still_runs_after_the_check(tmp_path):
     """The check reads the file without building the model; the command then builds it
     (numbers unchanged: the same loader)."""

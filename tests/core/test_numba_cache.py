@@ -9,6 +9,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 # A fresh process: import the toolkit and a kernel, compile the smallest kernel (one
@@ -55,11 +57,13 @@ def _cache_files(folder: Path, name: str):
     return sorted(p.suffix for p in folder.rglob(f"kernel.{name}-*"))
 
 
+@pytest.mark.slow
 def test_importing_the_toolkit_leaves_the_environment_alone(tmp_path):
     r = _run(tmp_path)
     assert not r["after_toolkit"] and not r["after_kernels"]
 
 
+@pytest.mark.slow
 def test_a_kernel_caches_in_the_user_cache_folder(tmp_path):
     r = _run(tmp_path)
     home = tmp_path / "xdg" / "dither-toolkit" / "numba"
@@ -71,6 +75,7 @@ def test_a_kernel_caches_in_the_user_cache_folder(tmp_path):
     assert r["own_locator"] != "ToolkitCacheLocator"
 
 
+@pytest.mark.slow
 def test_a_cache_folder_set_by_the_user_wins(tmp_path):
     mine = tmp_path / "mine"
     r = _run(tmp_path, NUMBA_CACHE_DIR=str(mine))

@@ -43,6 +43,7 @@ def _two_mass_with_pointing():
                  outputs=["velocity", "cross_elevation_error", "angle"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("plant", [_two_mass_with_pointing(), gbt_with_modes(n_states=48).plant],
                          ids=["two-mass", "gbt-48"])
 def test_seen_block_matches_direct_eigenvectors(plant):

@@ -31,6 +31,7 @@ def plant_design():
     return p, select_dither(p, KARNOPP, rate=RATE, sample_rate=1000.0, check_need=False)
 
 
+@pytest.mark.slow
 def test_validate_with_a_law_runs_that_law(plant_design):
     """The chosen point of validate(law=) is the simulator's run of that law (same
     protocol), on a plant that is not the GBT model."""
@@ -95,6 +96,7 @@ def test_gbt_design_under_every_law(model, design):
     assert "Karnopp" in res.table()
 
 
+@pytest.mark.slow
 def test_gbt_design_for_a_compliant_contact(model, design):
     law = lugre_gbt_like(model, microslip=2e-5)
     held = select_dither(model, rate=RATE, law=law, check_need=False)

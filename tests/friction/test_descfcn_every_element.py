@@ -52,6 +52,7 @@ IDS = (["coulomb"] + [f"dithered-{w}" for w in WAVEFORMS] + ["relay-hysteresis",
        "stribeck-delta2", "stribeck-delta1"] + [f"dithered-stribeck-{w}" for w in WAVEFORMS])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fcn, amin", ELEMENTS, ids=IDS)
 def test_describing_function(fcn, amin):
     # python-control's test_describing_function: amplitudes amin..10

@@ -50,6 +50,7 @@ def _stuck_runs(res, dt, f):
     return [len(r) for r in np.split(idx, np.nonzero(np.diff(idx) > 1)[0] + 1)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("Tc", "Ts", "J", "f"), CASES)
 def test_slightly_above_the_bound_the_wheel_never_sticks(Tc, Ts, J, f):
     # 0.5 % above: the reversal instant is resolved to one step (w dt = 2 pi 1e-4), which

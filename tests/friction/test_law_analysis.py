@@ -49,6 +49,7 @@ def test_dawson_derivative_is_consistent():
     assert sp.simplify(d.rewrite(sp.erfi)) == 0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("wf", ["triangle", "gaussian"])
 def test_excess_image_closed_forms_against_their_definitions(wf):
     expr = th.excess_smooth_image(wf)
@@ -186,6 +187,7 @@ def test_stribeck_bias_df_reduces_to_coulomb_and_matches_quadrature():
                                                                               rel=1e-7)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("vs, simulated", [(3.0, 15.42), (10.0, 16.93), (30.0, 20.92)])
 def test_df_limit_cycle_with_the_stribeck_curve(vs, simulated):
     """Relay feedback of toolkit.models.examples.relay_plant with a Stribeck law (Tc = 1,

@@ -75,6 +75,7 @@ def test_matches_python_control():
     _agree(H, ref)
 
 
+@pytest.mark.slow
 def test_dense_chunks_agree_with_one_batched_solve():
     A, B, C = _modal_chain(30, seed=3)
     w = np.geomspace(1e-2, 1e3, 5000)    # more than one chunk at 60 states

@@ -94,6 +94,7 @@ def test_a_gain_that_does_not_settle_is_refused():
     assert fam.poles(-1e7) is None
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", ["34m", "gbt_with_modes"])
 def test_design_decay_and_transient_equal_the_dense_path(case, tmp_path, monkeypatch):
     # the design takes the rank-one path from 32 states; the 16-state axis is made to

@@ -64,6 +64,7 @@ def test_ideal_budget_is_the_run(axes):
     assert nod.parts["friction"].max_simulated == nod.total_max > 10 * b.total_max
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["a70", "a20"])
 def test_sampled_budget_parts_add_up(axes, name):
     """On a sampled axis the parts are differences of runs that add up to the total:

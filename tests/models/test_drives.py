@@ -240,6 +240,7 @@ torque_limit = "2e4 N m"
 """
 
 
+@pytest.mark.slow
 def test_an_elevation_file_has_drives_preloaded_by_gravity(tmp_path, capsys):
     from toolkit.models.elevation import elevation100
     from toolkit.models.elevation import from_toml as elevation_file

@@ -34,6 +34,7 @@ def test_design_validates_on_the_built_in_model(overrides):
     assert v.chosen_simulated_cross_elevation_error < 0.1 * v.undithered_cross_elevation_error
 
 
+@pytest.mark.slow
 def test_paper_dither_predicted_and_fig8_shape():
     """With the paper's 30 Hz dither the design's prediction (leakage, friction harmonics
     and the eq. 15 start-up remainder) is within 2 x of the simulation at and above the

@@ -70,6 +70,7 @@ def _independent_margins(model):
     return pm(L_rate), pm(L_pos), L_rate
 
 
+@pytest.mark.slow
 def test_delay_destabilises_a_fast_rate_loop(tmp_path):
     """The 34-m axis's rate loop, stable continuous and sampled at 100 Hz without delay,
     goes unstable with one sample of delay (its 12 Hz gear mode): the verdict names the

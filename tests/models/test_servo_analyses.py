@@ -82,6 +82,7 @@ def test_hybrid_response_converges_to_continuous(axes, axis):
     assert errs[2] < 1e-3
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis", ["70m", "34m"])
 def test_hybrid_dither_response_matches_the_sampled_simulator(axes, axis):
     """At 250 Hz with one sample of delay, the wheel rate's fundamental in a
@@ -122,6 +123,7 @@ def test_held_image_share_matches_the_sampled_simulator(axes, axis):
     assert held.image_share(model, [20.0])[0] < 0.1 * held.image_share(model, [97.0])[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis", ["70m", "34m", "45m"])
 def test_sampled_describing_function_converges_to_continuous(axes, axis):
     """The describing function's cycle of the sampled loop (the balance on z = exp(j w

@@ -40,6 +40,7 @@ def axes(tmp_path_factory):
             "gbt": lambda **kw: gbt(**kw)}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("axis", ["70m", "34m"])
 def test_white_model_is_the_linear_loop_driven_by_uniform_rounding(axes, axis):
     """The white model's rms (the discrete Lyapunov equation) is that of the same loop

@@ -171,6 +171,7 @@ def test_model_section_prints_parameters_with_provenance(quick):
     assert "my-telescope.toml" in text
 
 
+@pytest.mark.slow
 def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):
     good = (ROOT / "toolkit" / "models" / "data" / "gbt.toml").read_text()
     bad = tmp_path / "bad.toml"
@@ -192,6 +193,7 @@ def test_broken_configuration_fails_with_a_clear_message_and_no_pdf(tmp_path):
     assert [p.name for p in out.glob("*.pdf")] == ["dither-design.pdf"]
 
 
+@pytest.mark.slow
 def test_bad_command_line_is_refused(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "reports.build", "--rate", "0.3 parsec",
                            "--out", str(tmp_path)], cwd=ROOT, capture_output=True, text=True,
@@ -313,6 +315,7 @@ def test_document_names_follow_the_axis(tmp_path):
         assert rb.document_stem(tmp_path / "x.toml").startswith("dither-design-")
 
 
+@pytest.mark.slow
 def test_missing_config_removes_only_its_own_stale_outputs(tmp_path):
     out = tmp_path / "out"
     out.mkdir()
@@ -344,6 +347,7 @@ def test_failed_model_removes_the_stale_source_too(tmp_path):
     assert (out / "dither-design.pdf").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("where", ["file", "unwritable"])
 def test_unwritable_output_folder_is_bad_input(tmp_path, where):
     if where == "file":

@@ -52,6 +52,7 @@ CASES = [(cube_plant, Karnopp(1.0, 1.0, 1e-9)), (mixed_plant, Karnopp(1.0, 1.0, 
          (mixed_plant, RelayHysteresis(1.0, 0.1))]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make, law", CASES)
 def test_relay_period_within_a_tenth_of_a_step(make, law):
     """Started off the cycle and attracted to it: the last three periods at 1 ms within

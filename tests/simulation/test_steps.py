@@ -37,6 +37,7 @@ def _chosen(design, ramp=5.0):
     return Dither(design.amplitude, design.frequency, design.waveform, ramp=ramp)
 
 
+@pytest.mark.slow
 def test_default_step_matches_a_fine_reference_on_gbt():
     """On the compliant-drive GBT variant with its design (0.786 deg/s at 41.9 Hz), a
     run at the default step is within 10 % of one at a quarter of it (measured 0.586

@@ -25,6 +25,7 @@ def study70(axis70):
     return mech.mechanism_study(axis70, amplitudes=np.array([0.18, 0.8]) * DEG)
 
 
+@pytest.mark.slow
 def test_leakage_agrees_with_friction_free_simulation_70m(study70):
     """|H_d->xel(j w0)| d0 is the steady 30 Hz error of the friction-free loop; the
     simulator at the resolving step (about 900 steps per period) reproduces it to well

@@ -29,6 +29,7 @@ def _worker_pids(pool):
     return sorted(pool._processes)
 
 
+@pytest.mark.slow
 def test_stopped_worker_ends_collect_and_pool_is_released():
     pool = ProcessPoolExecutor(max_workers=1)
     try:

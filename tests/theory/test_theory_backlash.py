@@ -1,11 +1,13 @@
 """Symbolic checks of the backlash describing function."""
 
+import pytest
 import sympy as sp
 
 from theory import backlash as bl
 from theory.symbols import A
 
 
+@pytest.mark.slow
 def test_every_derivation_step_has_zero_residual():
     checks = bl.derivation_checks()
     assert len(checks) == 8

@@ -27,6 +27,7 @@ SAMPLES = {
 }
 
 
+@pytest.mark.slow
 def test_regenerating_gives_identical_bytes():
     # the committed numerics cannot drift from the sympy derivations
     assert codegen.generate() == GENERATED.read_text()
