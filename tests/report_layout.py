@@ -127,6 +127,10 @@ def text_line_overlaps(fig) -> list[str]:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.transforms import Bbox
 
+    from reports.figcache import LazyFigure
+
+    if isinstance(fig, LazyFigure):  # a figure the document names: drawn here
+        fig = fig.figure
     if not hasattr(fig.canvas, "get_renderer"):
         FigureCanvasAgg(fig)
     fig.canvas.draw()

@@ -6,6 +6,8 @@ minutes) and recorded in the docs, not timed here."""
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
@@ -84,8 +86,11 @@ def test_the_runs_are_those_the_document_makes(axis, tmp_path):
     # the document's estimate, printed with its unit, under the default bound
     secs, line = estimate.check_document_time(quick, max_time=None)
     assert 0 < secs < estimate.DOCUMENT_MAX_TIME
-    assert "at most about " in line and line.split("at most about ")[1].split()[1] in (
-        "s", "min", "h")
+    # an upper figure for what must run; "about" a range where an earlier build's cache
+    # (the user's, shared by the suite's builds) serves some of the runs, and says so
+    m = re.search(r"(at most )?about ([\d.e+]+)(-[\d.e+]+)? (s|min|h)\b", line)
+    assert m, line
+    assert m.group(1) or "the cache of an earlier build serves" in line, line
 
 
 def test_over_the_bound_is_refused_naming_the_bound(tmp_path, monkeypatch):
