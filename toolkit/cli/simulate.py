@@ -8,6 +8,7 @@ The simulator and matplotlib are imported when the command runs (matplotlib only
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 
@@ -102,11 +103,8 @@ def cmd_simulate(args) -> int:
     }
     contacts = _contacts(model, res)
     if args.json:
-        extra = {} if contacts is None else {"drive_contacts": [
-            {"name": c.name, "static": c.static, "margin": c.margin,
-             "first_open": c.first_open, "last_open": c.last_open,
-             "openings": c.openings, "checked": c.checked}
-            for c in contacts]}
+        extra = {} if contacts is None else {
+            "drive_contacts": [dataclasses.asdict(c) for c in contacts]}
         emit_json({**summary, "error_budget": budget.as_dict(),
                    "error_budget_output": budget.output, **extra},
                   {"rms_simulated": "rad", "max_simulated": "rad", "rms_predicted": "rad",
