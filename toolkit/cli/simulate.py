@@ -71,11 +71,16 @@ def cmd_simulate(args) -> int:
     model = loading.load_model(args)
     dither = _dither(args)
     dt, how, need, note = _step(model, dither, args)
+    gaps = None
     with warnings.catch_warnings():  # said once, as the note below
         warnings.simplefilter("ignore", StepWarning)
-        res = model.track(args.rate, dither=dither, duration=args.duration, dt=dt,
-                          start=args.start, max_memory=args.max_memory, seed=args.seed)
-        budget = _budget(model, dither, args, dt)
+        if getattr(args, "backlash", "closed") == "exact":
+            gaps = _gap_run(model, dither, args, dt)
+            res, budget = gaps.result, None
+        else:
+            res = model.track(args.rate, dither=dither, duration=args.duration, dt=dt,
+                              start=args.start, max_memory=args.max_memory, seed=args.seed)
+            budget = _budget(model, dither, args, dt)
     names = list(res.outputs)
     columns = {"t": np.asarray(res.t)}
     for name in names:
@@ -101,30 +106,82 @@ def cmd_simulate(args) -> int:
         "out": None if args.out is None else str(args.out), "out_bytes": out_bytes,
         "plot": None if args.plot is None else str(args.plot),
     }
-    contacts = _contacts(model, res)
+    contacts = None if gaps is not None else _contacts(model, res)
     if args.json:
-        extra = {} if contacts is None else {
-            "drive_contacts": [dataclasses.asdict(c) for c in contacts]}
-        emit_json({**summary, "error_budget": budget.as_dict(),
-                   "error_budget_output": budget.output, **extra},
+        emit_json({**summary, **_json_extra(budget, contacts, gaps)},
                   {"rms_simulated": "rad", "max_simulated": "rad", "rms_predicted": "rad",
                    **({} if contacts is None else {"static": "N m", "margin": "1",
-                                                    "first_open": "s", "last_open": "s"})})
+                                                    "first_open": "s", "last_open": "s"}),
+                   **({} if gaps is None else GAP_UNITS)})
         return 0
     _print_run(summary, res, args, dither, how, note, kind=getattr(model, "kind", "azimuth"))
-    if contacts is not None:
-        print("drives (the model's meshes are closed; the run says whether they stay so):")
-        for c in contacts:
-            print(f"  {c.text()}")
-        if dither is not None and not args.ramp > 0 and any(
-                c.checked and not c.closed for c in contacts):
-            print("  the dither is switched on abruptly (--ramp 0 s): its start-up transient "
-                  "can open a mesh that the steady dither keeps closed; a ramp (e.g. "
-                  "--ramp 1s) avoids it")
-    if any(p.included for k, p in budget.parts.items() if k != "friction"):
+    _print_drives(contacts, gaps, args, dither)
+    if budget is not None and any(p.included for k, p in budget.parts.items()
+                                  if k != "friction"):
         # a run of the friction alone is its own budget: the statistics above say it all
         print(budget.table(unit=angle_unit(args)))
     return 0
+
+
+#: the units of the ``drive_gaps`` records of ``--backlash exact --json``
+GAP_UNITS = {"bias": "N m", "first_open": "s", "last_open": "s", "open_time": "s",
+             "margin": "1", "peak_motor_torque": "N m", "torque_limit": "N m",
+             "limit_time": "s"}
+
+
+def _gap_run(model, dither, args, dt):
+    """The run of ``--backlash exact``: every mesh's play treated exactly
+    (:func:`toolkit.analysis.gap_run.track_gaps`)."""
+    from toolkit.analysis.gap_run import track_gaps  # lazy: with --backlash exact only
+
+    if getattr(model, "drive_arrangement", None) is None:
+        raise UsageError("dither simulate: error: --backlash exact: the axis has one lumped "
+                         "drive (no [[drives]] in its file): it has no meshes to open")
+    return track_gaps(model, args.rate, dither=dither, duration=args.duration, dt=dt,
+                      start=args.start)
+
+
+def _json_extra(budget, contacts, gaps) -> dict:
+    """The error budget (None with ``--backlash exact``: its runs are the lumped model's)
+    and the drives' records of ``--json``."""
+    out = {"backlash": "closed" if gaps is None else "exact",
+           "error_budget": None if budget is None else budget.as_dict(),
+           "error_budget_output": None if budget is None else budget.output}
+    if gaps is None:
+        del out["backlash"]  # the closed run's JSON as it was
+    if contacts is not None:
+        out["drive_contacts"] = [dataclasses.asdict(c) for c in contacts]
+    if gaps is not None:
+        out["drive_gaps"] = [{k: (None if isinstance(v, float) and not math.isfinite(v)
+                                  else v) for k, v in dataclasses.asdict(g).items()}
+                             for g in gaps.groups]
+        out["contact_switches"] = len(gaps.switches)
+    return out
+
+
+def _print_drives(contacts, gaps, args, dither) -> None:
+    """The drives' lines of the text output (none for a lumped drive)."""
+    if gaps is not None:
+        print("drives (--backlash exact: every mesh's play simulated, its contact switches "
+              f"located; {len(gaps.switches)} switches):")
+        for g in gaps.groups:
+            print(f"  {g.text()}")
+        print("error budget: not computed with --backlash exact (its runs are the lumped "
+              "drive's)")
+        return
+    if contacts is None:
+        return
+    print("drives (the model's meshes are closed; the run says whether they stay so):")
+    for c in contacts:
+        print(f"  {c.text()}")
+    opened = any(c.checked and not c.closed for c in contacts)
+    if dither is not None and not args.ramp > 0 and opened:
+        print("  the dither is switched on abruptly (--ramp 0 s): its start-up transient "
+              "can open a mesh that the steady dither keeps closed; a ramp (e.g. "
+              "--ramp 1s) avoids it")
+    if opened:
+        print("  --backlash exact runs the axis with every mesh's play (the motion after "
+              "an opening)")
 
 
 def _contacts(model, res):

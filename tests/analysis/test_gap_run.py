@@ -1,0 +1,246 @@
+"""An azimuth axis file run with its drives' meshes free to open (``--backlash exact``):
+the same run as the lumped model while every mesh is closed, the design's dither keeping
+every mesh closed at every friction corner, a dither above the backlash limit opening
+them, the switches located independently of the step, and what the command line prints.
+
+The axis is invented (not GBT data): a 34-m class azimuth (3e5 kg, track radius 7.6 m)
+with its own drive chain and servo, four wheels driven by two groups of two drives in a
+counter-torque pair, 8e7 and 6.4e7 N m/rad per drive, 2 mdeg of play per mesh, biases of
++-6e3 N m, motors limited to 1e6 N m, and a friction range (mu 0.0012-0.002, a
+1.2-1.4). At 0.05 mdeg/s it sticks without dither.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from tests.cli_helpers import assert_usage_error, run_main
+from tests.models.test_drives import ELEVATION_PAIRED
+from toolkit.analysis.axis_gears import AxisGears
+from toolkit.analysis.gap_run import track_gaps
+from toolkit.core.units import DEG, MDEG
+from toolkit.design.drives import friction_corners, select_for_drives
+from toolkit.errors import ParameterError
+from toolkit.friction.dither import Dither
+from toolkit.friction.karnopp import Karnopp
+from toolkit.models.telescope import from_toml, gbt
+from toolkit.simulation.steps import resolving_step
+
+RATE = 0.05 * MDEG
+#: the dither's ramp-in, s (switched on abruptly, a start-up transient is its own matter)
+RAMP = 1.0
+
+PAIR = """name = "34-m azimuth, counter-torqued drive pair"
+base = "gbt"
+
+[parameters]
+moving_mass = "3.0e5 kg"
+track_radius = "7.6 m"
+wheels = 4
+gear_stiffness = "8e7 N m/rad"
+sample_rate = "1000 Hz"
+truck_stiffness = "5e8 N m/rad"
+rate_integral = "0.08 Hz"
+position_bandwidth = "0.18 Hz"
+mode_elevation_gain = [1.882, 3.1367, -1.882, 0.6273]
+mu = { min = 0.0012, max = 0.002 }
+a = { min = 1.2, max = 1.4 }
+
+[[drives]]
+name = "cw"
+count = 2
+backlash = "2 mdeg"
+bias = "6e3 N m"
+pair = "ccw"
+torque_limit = "1e6 N m"
+
+[[drives]]
+name = "ccw"
+count = 2
+gear_stiffness = "6.4e7 N m/rad"
+backlash = "2 mdeg"
+bias = "-6e3 N m"
+pair = "cw"
+torque_limit = "1e6 N m"
+"""
+
+#: the same pair with equal stiffnesses (the groups' motors then stay together)
+EQUAL = PAIR.replace('gear_stiffness = "6.4e7 N m/rad"\n', "")
+
+
+def _axis(tmp_path_factory, text, name):
+    p = tmp_path_factory.mktemp("gap") / name
+    p.write_text(text)
+    return p, from_toml(p)
+
+
+@pytest.fixture(scope="module")
+def pair(tmp_path_factory):
+    return _axis(tmp_path_factory, PAIR, "pair.toml")
+
+
+@pytest.fixture(scope="module")
+def design(pair):
+    _, m = pair
+    dd = select_for_drives(m, rate=RATE)
+    assert dd.safe and dd.design.feasible
+    return dd
+
+
+def _step(m, law, d):
+    return resolving_step(m.plant, law, inputs={"rate": RATE, "dither": d})[0]
+
+
+def _lumped_and_gaps(m, d, duration):
+    dt = _step(m, m.friction, d)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        lumped = m.track(RATE, dither=d, duration=duration, dt=dt)
+    return lumped, track_gaps(m, RATE, dither=d, duration=duration, dt=dt)
+
+
+def _rel(a, b, name):
+    x, y = np.asarray(a[name]), np.asarray(b[name])
+    assert x.shape == y.shape
+    return float(np.max(np.abs(x - y)) / np.max(np.abs(x)))
+
+
+def test_equal_groups_with_closed_meshes_are_the_lumped_run(tmp_path_factory):
+    """Groups of equal stiffness keep their motors together: with every mesh closed the
+    loop is the lumped one row for row, the motors' angles shifted by the play and the
+    bias (measured 7.3e-12 of the largest error over 1.5 s; rounding of 48 000 steps)."""
+    _, m = _axis(tmp_path_factory, EQUAL, "equal.toml")
+    lumped, run = _lumped_and_gaps(m, Dither(0.14 * DEG, 100.0, ramp=RAMP), 1.5)
+    assert run.switches == [] and all(g.closed for g in run.groups)
+    for name in ("cross_elevation_error", "elevation_error", "pinion_torque", "velocity"):
+        assert _rel(lumped, run.result, name) < 1e-9, name
+    assert np.array_equal(lumped.stuck, run.result.stuck)
+
+
+def test_unequal_groups_with_closed_meshes_differ_by_the_gears_compliance(pair):
+    """With 8e7 and 6.4e7 N m/rad the groups' motors move apart by the difference of
+    their springs' compliances under the 100 Hz dither, which the lumped model's one
+    motor does not: 0.27 % of the largest cross-elevation error, 0.027 % of the gear
+    torque (measured over 3 s; within 1 % and 0.1 %, and well above rounding)."""
+    _, m = pair
+    lumped, run = _lumped_and_gaps(m, Dither(0.14 * DEG, 100.0, ramp=RAMP), 1.5)
+    assert run.switches == []
+    xel = _rel(lumped, run.result, "cross_elevation_error")
+    tg = _rel(lumped, run.result, "pinion_torque")
+    assert 1e-6 < xel < 1e-2 and 1e-7 < tg < 1e-3
+
+
+@pytest.mark.slow
+def test_the_designs_dither_keeps_every_mesh_closed_and_above_its_limit_opens(pair, design):
+    """At every corner of the friction range the design's dither (0.1428 deg/s at
+    100 Hz, backlash margins 1.198 to 1.595) leaves both meshes on their flanks; twice the
+    smallest backlash limit (0.1762 deg/s) opens both, once a dither period."""
+    _, m = pair
+    d0, f = design.design.amplitude, design.design.frequency
+    limit = min(x.amplitude_limit for ms in design.report.margins for x in ms)
+    assert d0 < limit
+    corners = friction_corners(m)
+    assert len(corners) == 4
+    for Tc, Ts in corners:
+        law = Karnopp(Tc, Ts, m.friction.vc)
+        for amplitude, opens in ((d0, False), (2.0 * limit, True)):
+            d = Dither(amplitude, f, ramp=RAMP)
+            run = track_gaps(m, RATE, dither=d, duration=2.0, dt=_step(m, law, d),
+                             friction=law)
+            if not opens:
+                assert run.switches == [] and all(g.closed for g in run.groups)
+                # the design's bound holds: the flank torque stays above 1 - 1/margin
+                assert all(g.margin > 1.0 - 1.0 / design.report.backlash_margin
+                           for g in run.groups)
+            else:
+                assert all(g.openings > 50 for g in run.groups), (Tc, Ts)
+                # a dither period apart (100 Hz), after the ramp brings the dither up
+                cw = run.groups[0]
+                assert cw.openings / (2.0 - cw.first_open) == pytest.approx(f, rel=0.1)
+            assert all(g.limit_time is None for g in run.groups)
+
+
+@pytest.mark.slow
+def test_the_switches_do_not_depend_on_the_step(pair):
+    """The contact switches are located inside the steps: at 1, 1/2 and 1/4 of the
+    resolving step the run has the same 178 switches in 1.2 s, their times within half
+    a step of those at 1/8 (the dither held over each step: first order in the step)."""
+    _, m = pair
+    d = Dither(0.3524 * DEG, 100.0, ramp=RAMP)
+    dt = _step(m, m.friction, d)
+    ref = track_gaps(m, RATE, dither=d, duration=1.2, dt=dt / 8)
+    t_ref = np.array([s[0] for s in ref.switches])
+    assert len(t_ref) > 100
+    for h in (1, 2, 4):
+        run = track_gaps(m, RATE, dither=d, duration=1.2, dt=dt / h)
+        assert [s[1:] for s in run.switches] == [s[1:] for s in ref.switches]
+        t = np.array([s[0] for s in run.switches])
+        assert np.max(np.abs(t - t_ref)) < 0.5 * dt / h
+
+
+def test_one_group_without_play_is_the_lumped_drive(tmp_path_factory):
+    """A single group of all the drives, no bias, no backlash: one motor behind a spring,
+    the lumped model itself (to rounding)."""
+    body = PAIR.split("[[drives]]")[0]
+    _, m = _axis(tmp_path_factory, body + '[[drives]]\nname = "all"\ncount = 4\n',
+                 "one.toml")
+    g = AxisGears(m)
+    assert g.n_groups == 1 and g.play[0] == 0.0 and g.n_states == m.plant_matrices.n
+    lumped, run = _lumped_and_gaps(m, Dither(0.14 * DEG, 100.0), 0.5)
+    assert _rel(lumped, run.result, "cross_elevation_error") < 1e-9
+
+
+def test_what_the_gap_run_refuses_by_name(tmp_path_factory):
+    with pytest.raises(ParameterError) as exc:
+        AxisGears(gbt())
+    assert exc.value.parameter == "model"
+    sched = PAIR.replace('pair = "ccw"\n', 'pair = "ccw"\nbias_schedule = "linear"\n'
+                         'bias_release = "5e4 N m"\n', 1)
+    _, m = _axis(tmp_path_factory, sched, "sched.toml")
+    with pytest.raises(ParameterError) as exc:
+        AxisGears(m)
+    assert exc.value.parameter == "drives[0].bias_schedule"
+    from toolkit.models.elevation import from_toml as elevation_file
+
+    p = tmp_path_factory.mktemp("gap") / "el.toml"
+    p.write_text(ELEVATION_PAIRED)
+    with pytest.raises(ParameterError) as exc:
+        AxisGears(elevation_file(p))
+    assert exc.value.parameter == "kind"
+    _, m = _axis(tmp_path_factory, PAIR, "p.toml")
+    with pytest.raises(ParameterError) as exc:
+        track_gaps(m, RATE, duration=0.1, dt=0.0)
+    assert exc.value.parameter == "dt"
+
+
+def test_simulate_backlash_exact_prints_and_writes_the_gaps(pair, capsys):
+    p, _ = pair
+    argv = ["simulate", "--config", str(p), "--rate", "0.05mdeg/s", "--amplitude",
+            "0.3524deg/s", "--frequency", "100Hz", "--duration", "1.2s", "--window", "1s",
+            "1.2s", "--ramp", "1s"]
+    status, closed, err = run_main(argv, capsys)
+    assert status == 0, err
+    assert "cw: mesh OPENS" in closed and "--backlash exact" in closed
+    status, out, err = run_main([*argv, "--backlash", "exact"], capsys)
+    assert status == 0, err
+    assert "cw: mesh opened" in out and "play crossed exactly" in out
+    assert "N m limit" in out and "error budget: not computed" in out
+    status, out, err = run_main([*argv, "--backlash", "exact", "--json"], capsys)
+    data = json.loads(out)
+    assert data["backlash"] == "exact" and data["error_budget"] is None
+    assert [g["name"] for g in data["drive_gaps"]] == ["cw", "ccw"]
+    assert all(g["openings"] > 0 for g in data["drive_gaps"])
+    assert data["units"]["open_time"] == "s" and data["units"]["peak_motor_torque"] == "N m"
+    # the default is the closed run, as it was
+    status, same, err = run_main([*argv, "--backlash", "closed"], capsys)
+    assert status == 0 and same == closed
+
+
+def test_simulate_backlash_exact_needs_drives(capsys):
+    status, out, err = run_main(["simulate", "--rate", "0.3mdeg/s", "--duration", "0.1s",
+                                 "--window", "0s", "0.1s", "--backlash", "exact"], capsys)
+    assert_usage_error(status, out, err, "--backlash")

@@ -1,0 +1,350 @@
+"""An azimuth axis file tracking with its drives' meshes free to open: the reference
+simulator on each contact mode of :class:`toolkit.analysis.axis_gears.AxisGears`, every
+contact switch located inside its step.
+
+:func:`track_gaps` runs the axis as ``TelescopeModel.track`` does (the same friction law
+at the wheels, rate command, dither at the rate command, step, start), but on the loop
+with one motor per drive group and each mesh a dead zone. Within a contact mode the loop
+is linear and the reference simulator (:func:`toolkit.simulation.simulator.simulate`)
+runs it with the raw friction law, its stick and slip located inside the steps. After
+every run of steps the mode's contact rows (:meth:`AxisGears.contact_rows`: a mesh's
+deflection at its flank, or across its play) are read at the steps' ends; the first step
+at whose end one has crossed zero holds a switch, located there as the root of that row
+on the exact zero-order-hold propagation over the partial step
+(:func:`toolkit.analysis.backlash_stepped.locate_in_step`, the step's inputs and friction
+held). The rest of the step is propagated in the new mode with the same inputs and
+friction (a second switch in it is located the same way), and the run goes on from the
+step's end: the trace keeps the model's sample grid ``t_i = i dt``, the dither sampled
+where the lumped run samples it.
+
+What is exact and what is not: between switches the reference simulator's own accuracy
+(second order in the step where the wheels stick, the zero-order hold of the inputs
+otherwise, as the lumped run); each switch located for the friction and inputs held
+over its step; a contact row that dips below zero and back within one step is not seen.
+The motors' torque limits are watched, not imposed: saturation is not modelled, and the
+run says when a motor's torque first exceeds its limit (beyond it the run is not the
+axis's motion).
+
+While every mesh stays closed the run is the lumped model's run plus the dynamics the
+lumped model leaves out: with groups of equal stiffness it is the same run to rounding;
+with different stiffnesses the motors of the groups move apart by the difference of the
+springs' compliances (tests/analysis/test_gap_run.py gives the figures).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import KW_ONLY, dataclass, field
+
+import numpy as np
+
+from toolkit.analysis.axis_gears import AxisGears
+from toolkit.analysis.backlash_stepped import locate_in_step
+from toolkit.core import checks as check
+from toolkit.core import summary as _summary
+from toolkit.core.signature import keywords
+from toolkit.errors import ParameterError
+
+__all__ = ["GroupGaps", "GapRun", "track_gaps", "FIRST_CHUNK", "LARGEST_CHUNK"]
+
+#: steps of the first run of the reference simulator between contact checks; a run
+#: without a switch doubles the next, up to :data:`LARGEST_CHUNK`; after a switch the next
+#: is twice the steps the last one took (at least the first chunk's)
+FIRST_CHUNK = 256
+#: the longest run of the reference simulator between contact checks, steps
+LARGEST_CHUNK = 32768
+
+
+@keywords
+@dataclass(frozen=True, repr=False)
+class GroupGaps(_summary.Summary):
+    """What one drive group's mesh did in a :func:`track_gaps` run.
+
+    Parameters
+    ----------
+    name : str
+        The group.
+    bias : float
+        Its bias per drive, N m (signed).
+    openings : int
+        Times its mesh left contact (located switches).
+    first_open, last_open : float or None
+        Times of the first and last opening, s (None: closed throughout).
+    open_time : float
+        Time its mesh spent apart, s (from the located switches).
+    margin : float
+        The smallest ``sign(bias) tau(t) / |bias|`` over the samples, ``tau`` one
+        drive's mesh torque (1: the load never moved it; <= 0: the mesh reached its
+        play); nan for a group without bias.
+    peak_motor_torque : float
+        The largest ``|motor torque|`` of one drive over the samples, N m.
+    torque_limit : float
+        One motor's limit, N m (inf: none).
+    limit_time : float or None
+        The first sample where ``|motor torque|`` exceeds the limit, s (None: never).
+    """
+
+    name: str
+    bias: float
+    _: KW_ONLY
+    openings: int
+    first_open: float | None
+    last_open: float | None
+    open_time: float
+    margin: float
+    peak_motor_torque: float
+    torque_limit: float
+    limit_time: float | None = None
+
+    @property
+    def closed(self) -> bool:
+        """True when the mesh never left contact."""
+        return self.openings == 0
+
+    def _summary(self):
+        state = ("closed throughout" if self.closed else
+                 f"opened {self.openings} time(s), first at {self.first_open:.6g} s")
+        return f"GroupGaps of drive group {self.name}: {state}", [
+            ("bias per drive", self.bias, "N m"), ("openings", self.openings, ""),
+            ("time apart", self.open_time, "s"), ("margin", self.margin, "1"),
+            ("peak motor torque", self.peak_motor_torque, "N m"),
+            ("torque limit", self.torque_limit, "N m")]
+
+    def text(self) -> str:
+        """One line: the group's mesh and motor over the run (units named)."""
+        if self.closed:
+            mesh = (f"mesh closed throughout (bias {self.bias:.4g} N m, smallest torque on "
+                    f"its flank {self.margin:.3g} of it)" if self.bias else
+                    "mesh closed throughout")
+            if self.margin < 0.0:  # the dead zone's damping, its deflection on the flank
+                mesh += " (the damped mesh pulls; its deflection stays past the flank)"
+        else:
+            mesh = (f"mesh opened {self.openings} time(s), first at {self.first_open:.6g} "
+                    f"s, last at {self.last_open:.6g} s, apart {1e3 * self.open_time:.4g} ms "
+                    f"in all (play crossed exactly)")
+        motor = f"motor peak {self.peak_motor_torque:.4g} N m"
+        if math.isfinite(self.torque_limit):
+            motor += (f" of its {self.torque_limit:.4g} N m limit" if self.limit_time is None
+                      else f", OVER its {self.torque_limit:.4g} N m limit from "
+                           f"{self.limit_time:.6g} s (saturation not modelled)")
+        return f"{self.name}: {mesh}; {motor}"
+
+
+@keywords
+@dataclass(repr=False)
+class GapRun(_summary.Summary):
+    """A :func:`track_gaps` run: its trace and what each mesh did.
+
+    Parameters
+    ----------
+    result : toolkit.simulation.results.SimulationResult
+        The trace on the model's grid, with the model's outputs and per group
+        ``mesh_torque[name]``, ``motor_torque[name]`` (one drive's, N m).
+    groups : list of GroupGaps
+        One per drive group, in file order.
+    switches : list of tuple
+        ``(t, group, contacts)`` at each located switch: time (s), the group that
+        switched and every mesh's contact after it (-1, 0, 1).
+    """
+
+    result: object
+    groups: list
+    _: KW_ONLY
+    switches: list = field(default_factory=list)
+
+    def _summary(self):
+        rows = [("duration", float(self.result.t[-1] + self.result.dt), "s"),
+                ("step", float(self.result.dt), "ms"),
+                ("contact switches", len(self.switches), "")]
+        rows += [(f"openings, {g.name}", g.openings, "") for g in self.groups]
+        return f"GapRun: {len(self.groups)} drive group(s)", rows
+
+
+def _held(P, rows, x, u, dt):
+    """Locate the first row of ``rows`` to reach zero over one step from ``x`` (inputs
+    ``u`` held): ``(fraction, state, row index)``, or None."""
+    from scipy.linalg import expm
+
+    A, B = np.asarray(P.A), np.asarray(P.B)
+    n, m = B.shape
+    M = np.zeros((n + m, n + m))
+    M[:n, :n], M[:n, n:] = A, B
+    E = expm(M * dt)
+    xe = E[:n, :n] @ x + E[:n, n:] @ u
+    if rows.shape[0] == 0:
+        return None, xe
+    g = rows[:, :-1] @ xe + rows[:, -1]
+    if not np.any(g <= 0.0):
+        return None, xe
+    best = None
+    for j in np.flatnonzero(g <= 0.0):
+        th, xs = locate_in_step(P, x, u=u, row=rows[j], dt=dt)
+        if best is None or th < best[0]:
+            best = (th, xs, int(j))
+    return best, xe
+
+
+def _finish_step(gears, contacts, x, u, dt, t, switches, max_switches):
+    """Propagate the rest of a step (``dt`` s, inputs ``u`` held) from the switch state
+    ``x`` at ``t``, locating any further switch in it; the state at the step's end and
+    the contacts then."""
+    left = dt
+    while True:
+        P = gears.plant(contacts)
+        rows, groups = gears.contact_rows(contacts)
+        hit, xe = _held(P, rows, x, u, left)
+        if hit is None:
+            return xe, contacts
+        th, xs, j = hit
+        t += th * left
+        contacts = gears.next_contacts(contacts, groups[j], xs)
+        switches.append((t, groups[j], contacts))
+        if len(switches) > max_switches:
+            _chatter(max_switches, t)
+        x, left = xs, left * (1.0 - th)
+        if left <= 0.0:
+            return x, contacts
+
+
+def _chatter(max_switches, t):
+    raise ParameterError("max_switches", f"more than max_switches = {max_switches} contact "
+                                         f"switches by t = {t:g} s (a mesh chatters); "
+                                         f"raise max_switches")
+
+
+def _chunk(gears, contacts, law, x, *, k0, m, dt, rate, dither):
+    """``m + 1`` steps of the reference simulator from step ``k0`` in ``contacts``."""
+    from toolkit.simulation.simulator import simulate
+
+    tk = (k0 + np.arange(m + 2)) * dt
+    inputs = {"rate": rate, "one": 1.0}
+    if dither is not None:
+        inputs["dither"] = np.asarray(dither(tk), dtype=float)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the step is the caller's (StepWarning)
+        return simulate(gears.plant(contacts), law, (m + 1) * dt, dt=dt, inputs=inputs,
+                        x0=x, states=True, allow_unstable=True, check_step=False)
+
+
+@keywords
+def track_gaps(model, rate, *, dither=None, duration=40.0, dt, friction=None,
+               start="rest", x0=None, max_switches=200000) -> GapRun:
+    """Track at a constant azimuth rate with every mesh's play (module text).
+
+    Parameters
+    ----------
+    model : toolkit.models.telescope.TelescopeModel
+        An azimuth axis file with ``[[drives]]`` (:class:`AxisGears`).
+    rate : float
+        Azimuth rate command, rad/s.
+    dither : toolkit.friction.dither.Dither, optional
+        Added to the rate command (azimuth rate, rad/s), sampled at the steps.
+    duration : float
+        Simulated time, s, > 0.
+    dt : float
+        The step, s, > 0 (``dither simulate`` gives the lumped run's).
+    friction : toolkit.friction.karnopp.Karnopp, optional
+        The wheels' law (all wheels, wheel coordinate); default the model's.
+    start : {"rest", "steady"}
+        The lumped model's start (:meth:`TelescopeModel.track`), each mesh closed on the
+        flank of its bias and pressed by it.
+    x0 : array_like, optional
+        A state of the lumped model to start from instead (lifted the same way).
+    max_switches : int
+        Contact switches allowed, >= 1 (more: a chattering mesh, refused by name).
+
+    Returns
+    -------
+    GapRun
+        The trace and each group's mesh and motor.
+    """
+    from toolkit.simulation.results import SimulationResult
+
+    gears = AxisGears(model)
+    rate = check.real_scalar("rate", rate)
+    duration = check.positive("duration", duration)
+    dt = check.positive("dt", dt)
+    max_switches = check.integer("max_switches", max_switches, minimum=1)
+    check.choice("start", start, ("rest", "steady"))
+    law = model.friction if friction is None else friction
+    if x0 is None:
+        x0 = model.steady_state(rate) if start == "steady" else np.zeros(gears.model._A.shape[0])
+    x = gears.lift(check.finite_array("x0", x0))
+    n = max(1, int(math.floor(duration / dt + 1e-9)))
+    contacts = gears.contacts_of(x)
+    pieces, switches = [], []
+    k0, chunk = 0, FIRST_CHUNK
+    while k0 < n:
+        m = min(chunk, n - k0)
+        res = _chunk(gears, contacts, law, x, k0=k0, m=m, dt=dt, rate=rate, dither=dither)
+        xs = res.states
+        rows, groups = gears.contact_rows(contacts)
+        G = xs[1:m + 1] @ rows[:, :-1].T + rows[:, -1] if rows.size else np.zeros((m, 0))
+        hit = np.flatnonzero(np.any(G <= 0.0, axis=1)) if G.size else np.empty(0, int)
+        if hit.size == 0:
+            pieces.append((res, m, contacts))
+            k0, x, chunk = k0 + m, xs[m].copy(), min(2 * chunk, LARGEST_CHUNK)
+            continue
+        k = int(hit[0])  # the switch lies in step k (xs[k] to xs[k + 1])
+        pieces.append((res, k + 1, contacts))
+        u = np.array([res.friction[k], rate, res.inputs["dither"][k], 1.0])
+        before = len(switches)
+        x, contacts = _finish_step(gears, contacts, xs[k], u, dt, (k0 + k) * dt,
+                                   switches, max_switches)
+        if len(switches) == before:  # the held friction misses the crossing the
+            j = int(np.argmin(G[k]))  # simulator's located friction made: at the step's end
+            x = xs[k + 1].copy()
+            contacts = gears.next_contacts(contacts, groups[j], x)
+            switches.append(((k0 + k + 1) * dt, groups[j], contacts))
+        k0, chunk = k0 + k + 1, max(FIRST_CHUNK, min(2 * (k + 1), LARGEST_CHUNK))
+    trace = _join(pieces, dt, law, gears, SimulationResult)
+    return GapRun(trace, _groups(gears, trace, switches, duration), switches=switches)
+
+
+def _join(pieces, dt, law, gears, cls):
+    """The pieces' samples as one trace on the grid ``t_i = i dt``."""
+    names = list(pieces[0][0].outputs)
+    outs = {nm: np.concatenate([r.outputs[nm][:k] for r, k, _ in pieces]) for nm in names}
+    cat = {a: np.concatenate([getattr(r, a)[:k] for r, k, _ in pieces])
+           for a in ("velocity", "friction", "applied", "stuck", "states")}
+    inputs = {nm: np.concatenate([r.inputs[nm][:k] for r, k, _ in pieces])
+              for nm in pieces[0][0].inputs}
+    n = cat["velocity"].size
+    return cls(np.arange(n) * dt, outs, cat["velocity"], cat["friction"], cat["applied"],
+               cat["stuck"], cat["states"], dt, inputs, law=law,
+               state_labels=tuple(gears.state_names), input_labels=tuple(inputs),
+               name=f"{gears.model.name}, meshes with play")
+
+
+def _groups(gears, trace, switches, duration):
+    """Each group's :class:`GroupGaps` from the located switches and the trace."""
+    out = []
+    t = np.asarray(trace.t)
+    for g, nm in enumerate(gears.names):
+        opens, spans, was, since = [], 0.0, True, None
+        for ts, grp, contacts in switches:
+            if grp != g:
+                continue
+            now = contacts[g] != 0
+            if was and not now:
+                opens.append(ts)
+                since = ts
+            elif not was and now and since is not None:
+                spans += ts - since
+            was = now
+        if not was and since is not None:
+            spans += duration - since
+        tau = np.asarray(trace[f"mesh_torque[{nm}]"])
+        b = float(gears.bias[g])
+        margin = float(np.min(math.copysign(1.0, b) * tau)) / abs(b) if b else math.nan
+        motor = np.abs(np.asarray(trace[f"motor_torque[{nm}]"]))
+        lim = float(gears.torque_limit[g])
+        over = np.flatnonzero(motor > lim)
+        out.append(GroupGaps(name=nm, bias=b, openings=len(opens),
+                             first_open=opens[0] if opens else None,
+                             last_open=opens[-1] if opens else None, open_time=spans,
+                             margin=margin, peak_motor_torque=float(motor.max()),
+                             torque_limit=lim,
+                             limit_time=float(t[over[0]]) if over.size else None))
+    return out
