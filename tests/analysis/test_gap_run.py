@@ -122,16 +122,22 @@ def test_equal_groups_with_closed_meshes_are_the_lumped_run(tmp_path_factory):
 
 
 def test_unequal_groups_with_closed_meshes_differ_by_the_gears_compliance(pair):
-    """With 8e7 and 6.4e7 N m/rad the groups' motors move apart by the difference of
-    their springs' compliances under the 100 Hz dither, which the lumped model's one
-    motor does not: 0.27 % of the largest cross-elevation error, 0.027 % of the gear
-    torque (measured over 3 s; within 1 % and 0.1 %, and well above rounding)."""
+    """With 8e7 and 6.4e7 N m/rad the groups' motors move apart: the rate loop's mean
+    motor sees the springs' compliances averaged (their harmonic mean stiffness), the
+    lumped model's one motor their stiffnesses averaged (the arithmetic mean), 1.25 %
+    stiffer. That ratio less 1 bounds the difference; measured over 1.5 s: 0.10 % of the
+    largest cross-elevation error, 0.21 % elevation, 0.026 % gear torque, 0.12 % wheel
+    rate (the loops' transfers differ by at most 0.61 %, near 1 Hz)."""
     _, m = pair
+    g = AxisGears(m)
+    k = g.stiffness / np.array(g.counts)  # one drive's
+    w = np.array(g.counts) / sum(g.counts)
+    bound = float(w @ k * (w @ (1.0 / k))) - 1.0
+    assert bound == pytest.approx(0.0125, rel=1e-12)
     lumped, run = _lumped_and_gaps(m, Dither(0.14 * DEG, 100.0, ramp=RAMP), 1.5)
     assert run.switches == []
-    xel = _rel(lumped, run.result, "cross_elevation_error")
-    tg = _rel(lumped, run.result, "pinion_torque")
-    assert 1e-6 < xel < 1e-2 and 1e-7 < tg < 1e-3
+    for name in ("cross_elevation_error", "elevation_error", "pinion_torque", "velocity"):
+        assert 1e-6 < _rel(lumped, run.result, name) < bound, name
 
 
 @pytest.mark.slow
@@ -217,6 +223,7 @@ def test_what_the_gap_run_refuses_by_name(tmp_path_factory):
     assert exc.value.parameter == "dt"
 
 
+@pytest.mark.slow
 def test_simulate_backlash_exact_prints_and_writes_the_gaps(pair, capsys):
     p, _ = pair
     argv = ["simulate", "--config", str(p), "--rate", "0.05mdeg/s", "--amplitude",
@@ -227,6 +234,7 @@ def test_simulate_backlash_exact_prints_and_writes_the_gaps(pair, capsys):
     assert "cw: mesh OPENS" in closed and "--backlash exact" in closed
     status, out, err = run_main([*argv, "--backlash", "exact"], capsys)
     assert status == 0, err
+    out_exact = out
     assert "cw: mesh opened" in out and "play crossed exactly" in out
     assert "N m limit" in out and "error budget: not computed" in out
     status, out, err = run_main([*argv, "--backlash", "exact", "--json"], capsys)
@@ -238,6 +246,16 @@ def test_simulate_backlash_exact_prints_and_writes_the_gaps(pair, capsys):
     # the default is the closed run, as it was
     status, same, err = run_main([*argv, "--backlash", "closed"], capsys)
     assert status == 0 and same == closed
+    # auto: the closed run opened a mesh, so the run shown is the one with the play
+    status, auto, err = run_main([*argv, "--backlash", "auto"], capsys)
+    assert status == 0, err
+    assert "--backlash auto: the closed run opened a mesh" in auto
+    assert auto.split("drives (")[0] == out_exact.split("drives (")[0]
+    # and where the meshes stay closed, auto is the closed run
+    calm = [a if a != "0.3524deg/s" else "0.1deg/s" for a in argv]
+    status, calm_closed, err = run_main(calm, capsys)
+    status, calm_auto, err = run_main([*calm, "--backlash", "auto"], capsys)
+    assert status == 0 and calm_auto == calm_closed and "mesh closed throughout" in calm_auto
 
 
 def test_simulate_backlash_exact_needs_drives(capsys):

@@ -91,7 +91,25 @@ def _geared():
         "ContactRun": reference_contacts(pair_axis(dither=(0.01, 30.0)), t_end=0.2,
                                          dt=5e-5),
         "MeshContact": _mesh_contact(),
+        **_gap_run(),
     }
+
+
+def _gap_run():
+    """A short run of the counter-torqued 34-m pair of tests/analysis/test_gap_run.py
+    with its meshes' play, under a dither that opens them."""
+    from tests.analysis.test_gap_run import PAIR
+    from toolkit.analysis.gap_run import track_gaps
+    from toolkit.friction.dither import Dither
+    from toolkit.models.telescope import from_toml
+
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "pair.toml"
+        p.write_text(PAIR)
+        m = from_toml(p)
+    run = track_gaps(m, 0.05 * MDEG, dither=Dither(0.35 * DEG, 100.0), duration=0.1,
+                     dt=3e-5)
+    return {"GapRun": run, "GroupGaps": run.groups[0]}
 
 
 def _mesh_contact():

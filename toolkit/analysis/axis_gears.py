@@ -58,6 +58,7 @@ __all__ = ["AxisGears", "INPUTS"]
 INPUTS = ("friction", "rate", "dither", "one")
 
 
+@keywords
 class AxisGears:
     """The loop of an azimuth axis file with its drives' meshes (module text).
 

@@ -285,10 +285,11 @@ def add_simulate(sub) -> None:
     p.add_argument("--start", choices=("rest", "steady"), default="rest",
                    help="initial state: at rest on the commanded angle (default, as in "
                    "the paper) or in steady sliding")
-    p.add_argument("--backlash", choices=("closed", "exact"), default="closed",
+    p.add_argument("--backlash", choices=("closed", "exact", "auto"), default="closed",
                    help="an axis file with [[drives]]: 'closed' (default) runs the lumped "
                    "drive, its meshes closed, and says whether they stay so; 'exact' "
-                   "runs one motor per drive group, each mesh's play crossed exactly")
+                   "runs one motor per drive group, each mesh's play crossed exactly; "
+                   "'auto' runs closed, and exact where the closed run opens a mesh")
     run_options(p)
     p.add_argument("--out", type=output_path((".csv", ".npz")), metavar="FILE",
                    help="write the run: .csv or .npz (t, every output, velocity, "

@@ -71,16 +71,9 @@ def cmd_simulate(args) -> int:
     model = loading.load_model(args)
     dither = _dither(args)
     dt, how, need, note = _step(model, dither, args)
-    gaps = None
     with warnings.catch_warnings():  # said once, as the note below
         warnings.simplefilter("ignore", StepWarning)
-        if getattr(args, "backlash", "closed") == "exact":
-            gaps = _gap_run(model, dither, args, dt)
-            res, budget = gaps.result, None
-        else:
-            res = model.track(args.rate, dither=dither, duration=args.duration, dt=dt,
-                              start=args.start, max_memory=args.max_memory, seed=args.seed)
-            budget = _budget(model, dither, args, dt)
+        res, budget, gaps, auto_note = _run(model, dither, args, dt)
     names = list(res.outputs)
     columns = {"t": np.asarray(res.t)}
     for name in names:
@@ -116,6 +109,8 @@ def cmd_simulate(args) -> int:
         return 0
     _print_run(summary, res, args, dither, how, note, kind=getattr(model, "kind", "azimuth"))
     _print_drives(contacts, gaps, args, dither)
+    if auto_note:
+        print(auto_note)
     if budget is not None and any(p.included for k, p in budget.parts.items()
                                   if k != "friction"):
         # a run of the friction alone is its own budget: the statistics above say it all
@@ -141,6 +136,35 @@ def _gap_run(model, dither, args, dt):
                       start=args.start)
 
 
+def _run(model, dither, args, dt):
+    """The run of ``--backlash``: the trace, the error budget (None for a run with the
+    meshes' play), the :class:`~toolkit.analysis.gap_run.GapRun` (None for the closed
+    run) and, for ``auto`` where the play cannot be simulated, a note saying so."""
+    backlash = getattr(args, "backlash", "closed")
+    if backlash == "exact":
+        gaps = _gap_run(model, dither, args, dt)
+        return gaps.result, None, gaps, None
+    res = model.track(args.rate, dither=dither, duration=args.duration, dt=dt,
+                      start=args.start, max_memory=args.max_memory, seed=args.seed)
+    if backlash == "auto" and _opens(model, res):  # the run with the gaps instead
+        from toolkit.errors import ParameterError
+
+        try:
+            gaps = _gap_run(model, dither, args, dt)
+        except ParameterError as exc:  # an axis the play is not simulated on
+            note = (f"--backlash auto: the meshes' play is not simulated on this axis "
+                    f"({exc}); the closed run is shown")
+            return res, _budget(model, dither, args, dt), None, note
+        return gaps.result, None, gaps, None
+    return res, _budget(model, dither, args, dt), None, None
+
+
+def _opens(model, res) -> bool:
+    """Whether the closed run of an axis file with drives opens a checked mesh."""
+    contacts = _contacts(model, res)
+    return contacts is not None and any(c.checked and not c.closed for c in contacts)
+
+
 def _json_extra(budget, contacts, gaps) -> dict:
     """The error budget (None with ``--backlash exact``: its runs are the lumped model's)
     and the drives' records of ``--json``."""
@@ -162,7 +186,9 @@ def _json_extra(budget, contacts, gaps) -> dict:
 def _print_drives(contacts, gaps, args, dither) -> None:
     """The drives' lines of the text output (none for a lumped drive)."""
     if gaps is not None:
-        print("drives (--backlash exact: every mesh's play simulated, its contact switches "
+        why = ("--backlash auto: the closed run opened a mesh, so the run above" if
+               getattr(args, "backlash", "exact") == "auto" else "--backlash exact:")
+        print(f"drives ({why} every mesh's play simulated, its contact switches "
               f"located; {len(gaps.switches)} switches):")
         for g in gaps.groups:
             print(f"  {g.text()}")
@@ -180,8 +206,8 @@ def _print_drives(contacts, gaps, args, dither) -> None:
               "can open a mesh that the steady dither keeps closed; a ramp (e.g. "
               "--ramp 1s) avoids it")
     if opened:
-        print("  --backlash exact runs the axis with every mesh's play (the motion after "
-              "an opening)")
+        print("  --backlash exact (or auto) runs the axis with every mesh's play (the "
+              "motion after an opening)")
 
 
 def _contacts(model, res):
