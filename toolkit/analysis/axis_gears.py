@@ -1,10 +1,11 @@
-"""An azimuth axis file's drives as meshes with their play: the model's loop with one
-motor per drive group and each group's mesh a dead zone.
+"""An axis file's drives as meshes with their play: the model's loop with one motor per
+drive group and each group's mesh a dead zone.
 
 The axis model of a file with ``[[drives]]`` (:class:`toolkit.models.telescope.TelescopeModel`,
-:mod:`toolkit.models.drives`) lumps every motor into one, behind one gear spring whose
-mesh never opens. :class:`AxisGears` takes that loop apart at the gears: drive group
-``g`` (``n_g`` identical drives of stiffness ``k_g`` and play ``b_g`` per mesh, bias
+or :class:`toolkit.models.elevation.ElevationModel`; :mod:`toolkit.models.drives`) lumps
+every motor into one, behind one gear spring whose mesh never opens.
+:class:`AxisGears` takes that loop apart at the gears: drive group ``g`` (``n_g``
+identical drives of stiffness ``k_g`` and play ``b_g`` per mesh, bias
 ``B_g`` per drive) gets its own motor, of inertia ``Jm n_g / N`` (``Jm`` the lumped
 motors', ``N`` the drives), and its own mesh, whose torque on the wheels is the dead zone
 of :mod:`toolkit.analysis.backlash`,
@@ -12,11 +13,19 @@ of :mod:`toolkit.analysis.backlash`,
     tau_g = n_g k_g (delta_g - s_g b_g/2) + c_g (omega_m,g - omega_w)   on flank s_g = +-1,
     tau_g = 0                                                          while |delta_g| < b_g/2,
 
-``delta_g`` the motor's angle less the wheels' (wheel coordinate). The motor of group ``g``
-gets the share ``n_g / N`` of the servo's torque plus its biases ``n_g B_g``; the rate
-loop reads the motors' count-weighted mean rate (the lumped motor's rate). Everything
-else (wheels, truck compliance, structure and its modes, the encoder, the position and
-rate loops, the friction input at the wheels) is the model's own loop, row for row.
+``delta_g`` the motor's angle less the load side of the lumped mesh (the wheels' angle of
+an azimuth axis; the structure's and its modes' at the bull gear of an elevation axis),
+in the model's coordinate (the wheels'; the elevation axis's, into which an elevation
+file's pinion stiffness, play and torques are referred by the pinion ratio ``r``). The
+motor of group ``g`` gets the share ``n_g / N`` of the servo's torque plus its biases
+``n_g r B_g``; the rate loop reads the motors' count-weighted mean rate (the lumped
+motor's rate). Everything else (wheels, truck compliance, structure and its modes, the
+encoder, the position and rate loops, the friction input) is the model's own loop, row
+for row. On an elevation axis every mesh also carries the gravity unbalance's preload
+(:attr:`~toolkit.models.elevation.ElevationModel.gravity_bias`): the lumped loop's
+deviations leave out the static gear torque ``N r`` times it, which the integrators
+hold; here it is carried by the motors (their share of it) and balanced on the
+structure, so that each mesh is pressed by its bias plus the preload.
 
 Assumptions, stated where they are made:
 
@@ -35,9 +44,9 @@ Assumptions, stated where they are made:
 - The continuous servo only: a sampled controller, encoder quantisation, rate noise or
   wind are refused (their loop is :mod:`toolkit.models.servo`'s).
 
-With every mesh closed on the flank of its bias, the loop is the lumped model's when all
+With every mesh closed on the flank of its static torque, the loop is the lumped model's when all
 groups have the same stiffness (the motors then stay together): the states are the
-model's, each motor angle shifted by ``s_g b_g/2 + B_g/k_g``. With different stiffnesses
+model's, each motor angle shifted by :meth:`AxisGears.offsets`. With different stiffnesses
 the motors of the groups move apart by the difference of their springs' compliances, a
 dynamics the lumped model does not have (module text of :mod:`toolkit.analysis.gap_run`
 gives the figure).
@@ -60,7 +69,7 @@ INPUTS = ("friction", "rate", "dither", "one")
 
 @keywords
 class AxisGears:
-    """The loop of an azimuth axis file with its drives' meshes (module text).
+    """The loop of an axis file with its drives' meshes (module text).
 
     Attributes
     ----------
@@ -71,13 +80,19 @@ class AxisGears:
     counts : tuple of int
         Drives per group.
     stiffness : numpy.ndarray
-        Each group's meshes together, ``n_g k_g``, N m/rad (wheel coordinate).
+        Each group's meshes together, ``n_g k_g r^2``, N m/rad (the model's coordinate).
     damping : numpy.ndarray
-        Each group's mesh damping, N m s/rad.
+        Each group's mesh damping, N m s/rad (the model's coordinate).
     play : numpy.ndarray
-        Each mesh's whole play, rad (0: a group without backlash).
+        Each mesh's whole play, rad (the model's coordinate; 0: a group without
+        backlash).
     bias : numpy.ndarray
-        Each drive's bias torque, N m (signed: its flank).
+        Each drive's bias torque, N m at the pinion (signed: its flank).
+    ratio : float
+        The model's angle per pinion angle (1 for an azimuth axis, whose pinions are
+        taken in the wheel coordinate; the pinion ratio of an elevation axis).
+    preload : float
+        The gravity preload of every mesh, N m per drive at the pinion (0: azimuth).
     torque_limit : numpy.ndarray
         Each motor's torque limit, N m (inf: none).
     state_names : list of str
@@ -86,8 +101,8 @@ class AxisGears:
 
     Parameters
     ----------
-    model : toolkit.models.telescope.TelescopeModel
-        An azimuth axis read from a file with ``[[drives]]``, continuous servo.
+    model : toolkit.models.telescope.TelescopeModel or toolkit.models.elevation.ElevationModel
+        An axis read from a file with ``[[drives]]``, continuous servo.
     """
 
     def __init__(self, model):
@@ -97,17 +112,21 @@ class AxisGears:
         groups = arr.groups
         self.names = tuple(g.name for g in groups)
         self.counts = tuple(g.count for g in groups)
-        n_total = float(model.drives)
-        k_total = model.stiffnesses["gear"]
-        lumped_damping = _gear_damping(model)
-        self.stiffness = np.array([g.count * float(g.gear_stiffness.value) for g in groups])
-        self.damping = lumped_damping * self.stiffness / k_total
-        self.play = np.array([0.0 if g.backlash is None else float(g.backlash.value)
+        #: axis angle per pinion angle (1: an azimuth's pinions are in the wheel coordinate)
+        self.ratio = float(getattr(model, "pinion_ratio", 1.0))
+        #: the gravity preload of every mesh, per drive at the pinion, N m (elevation)
+        self.preload = float(getattr(model, "gravity_bias", 0.0))
+        r = self.ratio
+        self.stiffness = np.array([g.count * float(g.gear_stiffness.value) * r**2
+                                   for g in groups])
+        self.play = np.array([0.0 if g.backlash is None else float(g.backlash.value) / r
                               for g in groups])
         self.bias = np.array([float(g.bias.value) for g in groups])
         self.torque_limit = np.array([g.limit for g in groups])
-        self.share = np.array(self.counts, dtype=float) / n_total
+        self.share = np.array(self.counts, dtype=float) / float(model.drives)
         self._layout(model)
+        kg = model.stiffnesses["gear"]
+        self.damping = self._gear_damping() * self.stiffness / kg
         self._plants = {}
 
     # ------------------------------------------------------------------ layout
@@ -116,8 +135,6 @@ class AxisGears:
         self.lumped_names = lumped
         self._im = lumped.index("motor_angle")
         self._iw = lumped.index("motor_rate")
-        self._wheel = lumped.index("wheel_angle")
-        self._wheel_rate = lumped.index("wheel_rate")
         names = []
         for k, nm in enumerate(lumped):
             if k == self._im:
@@ -127,6 +144,30 @@ class AxisGears:
                 names.append(nm)
         self.state_names = names
         self._map = {nm: names.index(nm) for nm in lumped if nm in names}
+        A = model._A
+        # the lumped gear torque (all meshes, at the axis; the per-drive pinion torque
+        # output times the drives and the pinion ratio) and its load side
+        C = np.asarray(model.plant_matrices.C)
+        row = C[list(model.plant_matrices.outputs).index("pinion_torque")]
+        self._gear = row * (float(model.drives) * self.ratio)
+        self._load = self._gear.copy()
+        self._load[[self._im, self._iw]] = 0.0
+        # the load's angles: the states whose derivative is the next state alone
+        angles = [j for j in range(A.shape[0] - 1) if j != self._im and A[j, j + 1] == 1.0
+                  and np.count_nonzero(A[j]) == 1]
+        self._load_angle = np.zeros(len(lumped))
+        self._load_angle[angles] = -self._load[angles] / model.stiffnesses["gear"]
+
+    def _gear_damping(self) -> float:
+        """The lumped gear damping, N m s/rad: the gear torque's coefficient on the motor
+        rate."""
+        return float(self._gear[self._iw])
+
+    @property
+    def statics(self) -> np.ndarray:
+        """Each drive's static mesh torque, N m at the pinion: its bias plus the gravity
+        preload (an elevation axis's)."""
+        return self.bias + self.preload
 
     @property
     def n_groups(self) -> int:
@@ -150,14 +191,18 @@ class AxisGears:
         return i, i + 1
 
     def closed_contacts(self) -> tuple:
-        """The flank each mesh rests on: that of its bias (the positive for none)."""
-        return tuple(-1 if b < 0 else 1 for b in self.bias)
+        """The flank each mesh rests on: that of its static torque (bias and preload; the
+        positive flank for none)."""
+        return tuple(-1 if b < 0 else 1 for b in self.statics)
 
     def offsets(self) -> np.ndarray:
         """Each group's motor angle less the lumped motor's with its mesh closed on the
-        flank of its bias and pressed by it, rad: ``s_g b_g/2 + B_g/k_g``."""
+        flank of its static torque and pressed by it, rad (axis coordinate):
+        ``s_g b_g/2 + r n_g S_g / K_g``, ``S_g`` the static torque per drive at the
+        pinion, ``K_g`` the group's stiffness at the axis, ``r`` the pinion ratio."""
         s = np.array(self.closed_contacts(), dtype=float)
-        return s * self.play / 2 + self.bias * np.array(self.counts) / self.stiffness
+        return (s * self.play / 2
+                + self.ratio * self.statics * np.array(self.counts) / self.stiffness)
 
     def lift(self, x) -> np.ndarray:
         """The state of this loop from a state of the model's lumped loop: each group's
@@ -199,9 +244,8 @@ class AxisGears:
         g : int
             The group.
         """
-        r = np.zeros(self.n_states + 1)
+        r = self._lift_row(-self._load_angle)
         r[self.motor(g)[0]] = 1.0
-        r[self._map["wheel_angle"]] = -1.0
         return r
 
     def mesh_row(self, g: int, contact: int) -> np.ndarray:
@@ -215,14 +259,14 @@ class AxisGears:
         contact : {-1, 0, 1}
             Its mesh's state.
         """
-        r = np.zeros(self.n_states + 1)
         if contact == 0:
-            return r
-        r += self.stiffness[g] * self.deflection_row(g)
-        r[-1] -= contact * self.stiffness[g] * self.play[g] / 2
+            return np.zeros(self.n_states + 1)
+        # the lumped mesh's load side, scaled to the group's stiffness (its damping with it)
+        r = self._lift_row(self._load * (self.stiffness[g] / self.model.stiffnesses["gear"]))
         ia, ir = self.motor(g)
+        r[ia] += self.stiffness[g]
         r[ir] += self.damping[g]
-        r[self._map["wheel_rate"]] -= self.damping[g]
+        r[-1] -= contact * self.stiffness[g] * self.play[g] / 2
         return r
 
     def contact_rows(self, contacts):
@@ -319,69 +363,64 @@ class AxisGears:
 
         m = self.model
         A_l, B_l = m._A, m._B
-        C_l = np.asarray(m.plant_matrices.C)
-        n, N = self.n_states, float(m.drives)
-        gear_l = C_l[list(m.plant_matrices.outputs).index("pinion_torque")] * N
+        n = self.n_states
+        Jm = m.inertias["motor"]
         kg = m.stiffnesses["gear"]
         tau = [self.mesh_row(g, c) for g, c in enumerate(contacts)]
         total = sum(tau)
+        # the lumped loop's static gear torque (the gravity preload of every mesh, at the
+        # axis), held by its integrators: its deviations leave it out
+        static = float(m.drives) * self.ratio * self.preload
         M = np.zeros((n, n + 4))  # on [x, friction, rate, dither, one]
         for i, nm in enumerate(self.lumped_names):
             if i in (self._im, self._iw):
                 continue
             alpha = A_l[i, self._im] / kg  # the row's share of the lumped gear torque
-            row = self._lift_row(A_l[i] - alpha * gear_l) + alpha * total
+            row = self._lift_row(A_l[i] - alpha * self._gear) + alpha * total
             k = self._map[nm]
             M[k, :n] = row[:-1]
             M[k, n:n + 3] = B_l[i]
-            M[k, n + 3] = row[-1]
+            M[k, n + 3] = row[-1] - alpha * static
         tm = self._lift_row(m._idx["motor_torque_row"])
-        _, dm = m.motor_torque_output()
+        dm = B_l[self._iw] * Jm  # the motor torque's feedthrough (rate, dither)
         for g in range(self.n_groups):
             ia, ir = self.motor(g)
             M[ia, ir] = 1.0
             M[ia, n:n + 3] = B_l[self._im]
-            J = m.inertias["motor"] * self.share[g]
+            J = Jm * self.share[g]
             acc = self.share[g] * tm - tau[g]
-            acc[-1] += self.counts[g] * self.bias[g]
+            acc[-1] += self.counts[g] * self.ratio * self.bias[g] + self.share[g] * static
             M[ir, :n] = acc[:-1] / J
             M[ir, n:n + 3] = self.share[g] * dm / J
             M[ir, n + 3] = acc[-1] / J
-        outs, C, D = self._outputs(tau, total, tm, dm, C_l)
+        outs, C, D = self._outputs(tau, total - np.eye(1, n + 1, n)[0] * static, tm, dm)
         return ct.ss(M[:, :n], M[:, n:], C, D, inputs=list(INPUTS), outputs=outs,
                      states=self.state_names, name=f"{m.name}, meshes {contacts}")
 
-    def _outputs(self, tau, total, tm, dm, C_l):
+    def _outputs(self, tau, total, tm, dm):
+        """The model's outputs (``pinion_torque`` from the meshes' deviation ``total``),
+        then each group's mesh and motor torque per drive at the pinion."""
         m = self.model
-        n, N = self.n_states, float(m.drives)
+        n, N, r = self.n_states, float(m.drives), self.ratio
+        C_l = np.asarray(m.plant_matrices.C)
         labels = list(m.plant_matrices.outputs)
         rows, D = [], []
         for j, nm in enumerate(labels):
-            r = total / N if nm == "pinion_torque" else self._lift_row(C_l[j])
-            rows.append(r)
-            D.append(np.append(np.asarray(m.plant_matrices.D)[j], r[-1]))
+            row = total / (N * r) if nm == "pinion_torque" else self._lift_row(C_l[j])
+            rows.append(row)
+            D.append(np.append(np.asarray(m.plant_matrices.D)[j], row[-1]))
         outs = list(labels)
         for g, nm in enumerate(self.names):
-            r = tau[g] / self.counts[g]
-            rows.append(r)
-            D.append([0.0, 0.0, 0.0, r[-1]])
+            row = tau[g] / (self.counts[g] * r)
+            rows.append(row)
+            D.append([0.0, 0.0, 0.0, row[-1]])
             outs.append(f"mesh_torque[{nm}]")
         for g, nm in enumerate(self.names):
-            r = tm / N
-            rows.append(r)
-            D.append([0.0, dm[1] / N, dm[2] / N, self.bias[g]])
+            rows.append(tm / (N * r))
+            D.append([0.0, dm[1] / (N * r), dm[2] / (N * r), self.statics[g]])
             outs.append(f"motor_torque[{nm}]")
-        C = np.array([r[:n] for r in rows])
+        C = np.array([row[:n] for row in rows])
         return outs, C, np.array(D)
-
-
-def _gear_damping(model) -> float:
-    """The lumped gear damping of the model, N m s/rad: its gear torque's coefficient on
-    the motor rate."""
-    m = model
-    C = np.asarray(m.plant_matrices.C)
-    row = C[list(m.plant_matrices.outputs).index("pinion_torque")] * m.drives
-    return float(row[list(m.plant_matrices.states).index("motor_rate")])
 
 
 @keywords
@@ -392,11 +431,6 @@ def _refuse(model) -> None:
         raise ParameterError("model", f"model {getattr(model, 'name', model)!r} has one "
                                       f"lumped drive (no [[drives]] in its file): it has "
                                       f"no meshes to open")
-    kind = getattr(model, "kind", "azimuth")
-    if kind != "azimuth":
-        raise ParameterError("kind", f"kind = {kind!r}: the meshes' play is simulated "
-                                     f"on azimuth axes only (an elevation axis's pinion "
-                                     f"ratio and gravity preload are not in this loop)")
     from toolkit.models.servo import uses_servo
 
     if uses_servo(model):

@@ -1,4 +1,4 @@
-"""An azimuth axis file tracking with its drives' meshes free to open: the reference
+"""An axis file tracking with its drives' meshes free to open: the reference
 simulator on each contact mode of :class:`toolkit.analysis.axis_gears.AxisGears`, every
 contact switch located inside its step.
 
@@ -65,8 +65,9 @@ class GroupGaps(_summary.Summary):
     ----------
     name : str
         The group.
-    bias : float
-        Its bias per drive, N m (signed).
+    static : float
+        Its static torque per drive at the pinion, N m (signed: its flank): the bias
+        plus an elevation axis's gravity preload.
     openings : int
         Times its mesh left contact (located switches).
     first_open, last_open : float or None
@@ -74,9 +75,9 @@ class GroupGaps(_summary.Summary):
     open_time : float
         Time its mesh spent apart, s (from the located switches).
     margin : float
-        The smallest ``sign(bias) tau(t) / |bias|`` over the samples, ``tau`` one
-        drive's mesh torque (1: the load never moved it; <= 0: the mesh reached its
-        play); nan for a group without bias.
+        The smallest ``sign(static) tau(t) / |static|`` over the samples, ``tau`` one
+        drive's mesh torque (1: the load never moved it; <= 0: the mesh reached or
+        pulled past zero); nan for a group without a static torque.
     peak_motor_torque : float
         The largest ``|motor torque|`` of one drive over the samples, N m.
     torque_limit : float
@@ -86,7 +87,7 @@ class GroupGaps(_summary.Summary):
     """
 
     name: str
-    bias: float
+    static: float
     _: KW_ONLY
     openings: int
     first_open: float | None
@@ -106,7 +107,7 @@ class GroupGaps(_summary.Summary):
         state = ("closed throughout" if self.closed else
                  f"opened {self.openings} time(s), first at {self.first_open:.6g} s")
         return f"GroupGaps of drive group {self.name}: {state}", [
-            ("bias per drive", self.bias, "N m"), ("openings", self.openings, ""),
+            ("static torque per drive", self.static, "N m"), ("openings", self.openings, ""),
             ("time apart", self.open_time, "s"), ("margin", self.margin, "1"),
             ("peak motor torque", self.peak_motor_torque, "N m"),
             ("torque limit", self.torque_limit, "N m")]
@@ -114,8 +115,8 @@ class GroupGaps(_summary.Summary):
     def text(self) -> str:
         """One line: the group's mesh and motor over the run (units named)."""
         if self.closed:
-            mesh = (f"mesh closed throughout (bias {self.bias:.4g} N m, smallest torque on "
-                    f"its flank {self.margin:.3g} of it)" if self.bias else
+            mesh = (f"mesh closed throughout (static {self.static:.4g} N m, smallest torque "
+                    f"on its flank {self.margin:.3g} of it)" if self.static else
                     "mesh closed throughout")
             if self.margin < 0.0:  # the dead zone's damping, its deflection on the flank
                 mesh += " (the damped mesh pulls; its deflection stays past the flank)"
@@ -230,22 +231,23 @@ def _chunk(gears, contacts, law, x, *, k0, m, dt, rate, dither):
 @keywords
 def track_gaps(model, rate, *, dither=None, duration=40.0, dt, friction=None,
                start="rest", x0=None, max_switches=200000) -> GapRun:
-    """Track at a constant azimuth rate with every mesh's play (module text).
+    """Track at a constant rate with every mesh's play (module text).
 
     Parameters
     ----------
-    model : toolkit.models.telescope.TelescopeModel
-        An azimuth axis file with ``[[drives]]`` (:class:`AxisGears`).
+    model : toolkit.models.telescope.TelescopeModel or toolkit.models.elevation.ElevationModel
+        An axis file with ``[[drives]]`` (:class:`~toolkit.analysis.axis_gears.AxisGears`).
     rate : float
-        Azimuth rate command, rad/s.
+        Rate command, rad/s (the axis's).
     dither : toolkit.friction.dither.Dither, optional
-        Added to the rate command (azimuth rate, rad/s), sampled at the steps.
+        Added to the rate command (rad/s), sampled at the steps.
     duration : float
         Simulated time, s, > 0.
     dt : float
         The step, s, > 0 (``dither simulate`` gives the lumped run's).
     friction : toolkit.friction.karnopp.Karnopp, optional
-        The wheels' law (all wheels, wheel coordinate); default the model's.
+        The law at the model's friction input (all wheels, or the bearings); default
+        the model's.
     start : {"rest", "steady"}
         The lumped model's start (:meth:`TelescopeModel.track`), each mesh closed on the
         flank of its bias and pressed by it.
@@ -336,12 +338,12 @@ def _groups(gears, trace, switches, duration):
         if not was and since is not None:
             spans += duration - since
         tau = np.asarray(trace[f"mesh_torque[{nm}]"])
-        b = float(gears.bias[g])
+        b = float(gears.statics[g])
         margin = float(np.min(math.copysign(1.0, b) * tau)) / abs(b) if b else math.nan
         motor = np.abs(np.asarray(trace[f"motor_torque[{nm}]"]))
         lim = float(gears.torque_limit[g])
         over = np.flatnonzero(motor > lim)
-        out.append(GroupGaps(name=nm, bias=b, openings=len(opens),
+        out.append(GroupGaps(name=nm, static=b, openings=len(opens),
                              first_open=opens[0] if opens else None,
                              last_open=opens[-1] if opens else None, open_time=spans,
                              margin=margin, peak_motor_torque=float(motor.max()),

@@ -119,7 +119,7 @@ def cmd_simulate(args) -> int:
 
 
 #: the units of the ``drive_gaps`` records of ``--backlash exact --json``
-GAP_UNITS = {"bias": "N m", "first_open": "s", "last_open": "s", "open_time": "s",
+GAP_UNITS = {"static": "N m", "first_open": "s", "last_open": "s", "open_time": "s",
              "margin": "1", "peak_motor_torque": "N m", "torque_limit": "N m",
              "limit_time": "s"}
 

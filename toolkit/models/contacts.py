@@ -13,7 +13,8 @@ A bias on a linear schedule falls with the servo torque, which the run does not 
 per drive: such a group is not checked (said so), rather than checked at a bias it may
 not have. Where a mesh opens, the run after that instant is not the axis's motion with
 backlash; the geared-axis simulator (:mod:`toolkit.analysis.backlash_stepped`) treats the
-play exactly.
+play exactly, and :mod:`toolkit.analysis.gap_run` runs an axis file with it (``dither
+simulate --backlash exact``).
 """
 
 from __future__ import annotations
