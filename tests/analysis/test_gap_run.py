@@ -24,7 +24,7 @@ from toolkit.analysis.axis_gears import AxisGears
 from toolkit.analysis.gap_run import track_gaps
 from toolkit.core.units import DEG, MDEG
 from toolkit.design.drives import friction_corners, select_for_drives
-from toolkit.errors import ParameterError
+from toolkit.errors import ParameterError, ResourceLimitError
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.telescope import from_toml, gbt
@@ -214,6 +214,11 @@ def test_what_the_gap_run_refuses_by_name(tmp_path_factory):
     with pytest.raises(ParameterError) as exc:
         track_gaps(m, RATE, duration=0.1, dt=0.0)
     assert exc.value.parameter == "dt"
+    with pytest.raises(ResourceLimitError) as exc:  # before it starts: 1e6 steps, 1 MB
+        track_gaps(m, RATE, duration=10.0, dt=1e-5, max_memory=1e6)
+    assert exc.value.parameter == "duration"
+    run = track_gaps(m, RATE, duration=0.05, dt=1e-4, states=True)
+    assert run.result.states.shape == (500, AxisGears(m).n_states)
 
 
 @pytest.mark.slow

@@ -230,7 +230,8 @@ def _chunk(gears, contacts, law, x, *, k0, m, dt, rate, dither):
 
 @keywords
 def track_gaps(model, rate, *, dither=None, duration=40.0, dt, friction=None,
-               start="rest", x0=None, max_switches=200000) -> GapRun:
+               start="rest", x0=None, states=False, max_memory=None,
+               max_switches=200000) -> GapRun:
     """Track at a constant rate with every mesh's play (module text).
 
     Parameters
@@ -253,6 +254,11 @@ def track_gaps(model, rate, *, dither=None, duration=40.0, dt, friction=None,
         flank of its bias and pressed by it.
     x0 : array_like, optional
         A state of the lumped model to start from instead (lifted the same way).
+    states : bool
+        Keep the state trajectory in the trace (:attr:`AxisGears.state_names`).
+    max_memory : float, optional
+        Bytes the trace may take (default half of the memory available); a longer run
+        is refused, naming ``duration``, before it starts.
     max_switches : int
         Contact switches allowed, >= 1 (more: a chattering mesh, refused by name).
 
@@ -274,6 +280,7 @@ def track_gaps(model, rate, *, dither=None, duration=40.0, dt, friction=None,
         x0 = model.steady_state(rate) if start == "steady" else np.zeros(gears.model._A.shape[0])
     x = gears.lift(check.finite_array("x0", x0))
     n = max(1, int(math.floor(duration / dt + 1e-9)))
+    _check_memory(gears, n, dt, states=states, max_memory=max_memory)
     contacts = gears.contacts_of(x)
     pieces, switches = [], []
     k0, chunk = 0, FIRST_CHUNK
@@ -285,11 +292,11 @@ def track_gaps(model, rate, *, dither=None, duration=40.0, dt, friction=None,
         G = xs[1:m + 1] @ rows[:, :-1].T + rows[:, -1] if rows.size else np.zeros((m, 0))
         hit = np.flatnonzero(np.any(G <= 0.0, axis=1)) if G.size else np.empty(0, int)
         if hit.size == 0:
-            pieces.append((res, m, contacts))
+            pieces.append(_piece(res, m, states))
             k0, x, chunk = k0 + m, xs[m].copy(), min(2 * chunk, LARGEST_CHUNK)
             continue
         k = int(hit[0])  # the switch lies in step k (xs[k] to xs[k + 1])
-        pieces.append((res, k + 1, contacts))
+        pieces.append(_piece(res, k + 1, states))
         u = np.array([res.friction[k], rate, res.inputs["dither"][k], 1.0])
         before = len(switches)
         x, contacts = _finish_step(gears, contacts, xs[k], u, dt, (k0 + k) * dt,
@@ -304,17 +311,39 @@ def track_gaps(model, rate, *, dither=None, duration=40.0, dt, friction=None,
     return GapRun(trace, _groups(gears, trace, switches, duration), switches=switches)
 
 
+def _check_memory(gears, n, dt, *, states, max_memory):
+    """Refuse a trace larger than the memory limit (its arrays, and their joining)."""
+    from toolkit.core.resources import check_memory
+    from toolkit.core.units import counted
+
+    P = gears.plant(gears.closed_contacts())
+    per_step = len(P.output_labels) + len(P.input_labels) + 4 + (gears.n_states if states
+                                                                  else 0)
+    check_memory(2.0 * 8.0 * per_step * n, max_memory=max_memory, parameter="duration",
+                 what=f"a run with the meshes' play of {counted(n, 'step')} at dt={dt!r} s")
+
+
+def _piece(res, k, states):
+    """The first ``k`` samples of a run of the reference simulator, copied."""
+    out = {"outputs": {nm: np.array(v[:k]) for nm, v in res.outputs.items()},
+           "inputs": {nm: np.array(v[:k]) for nm, v in res.inputs.items()}}
+    for a in ("velocity", "friction", "applied", "stuck"):
+        out[a] = np.array(getattr(res, a)[:k])
+    out["states"] = np.array(res.states[:k]) if states else None
+    return out
+
+
 def _join(pieces, dt, law, gears, cls):
     """The pieces' samples as one trace on the grid ``t_i = i dt``."""
-    names = list(pieces[0][0].outputs)
-    outs = {nm: np.concatenate([r.outputs[nm][:k] for r, k, _ in pieces]) for nm in names}
-    cat = {a: np.concatenate([getattr(r, a)[:k] for r, k, _ in pieces])
-           for a in ("velocity", "friction", "applied", "stuck", "states")}
-    inputs = {nm: np.concatenate([r.inputs[nm][:k] for r, k, _ in pieces])
-              for nm in pieces[0][0].inputs}
-    n = cat["velocity"].size
-    return cls(np.arange(n) * dt, outs, cat["velocity"], cat["friction"], cat["applied"],
-               cat["stuck"], cat["states"], dt, inputs, law=law,
+    def cat(key, sub=None):
+        return np.concatenate([p[key] if sub is None else p[key][sub] for p in pieces])
+
+    outs = {nm: cat("outputs", nm) for nm in pieces[0]["outputs"]}
+    inputs = {nm: cat("inputs", nm) for nm in pieces[0]["inputs"]}
+    X = cat("states") if pieces[0]["states"] is not None else None
+    v = cat("velocity")
+    return cls(np.arange(v.size) * dt, outs, v, cat("friction"), cat("applied"),
+               cat("stuck"), X, dt, inputs, law=law,
                state_labels=tuple(gears.state_names), input_labels=tuple(inputs),
                name=f"{gears.model.name}, meshes with play")
 

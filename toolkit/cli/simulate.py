@@ -133,7 +133,7 @@ def _gap_run(model, dither, args, dt):
         raise UsageError("dither simulate: error: --backlash exact: the axis has one lumped "
                          "drive (no [[drives]] in its file): it has no meshes to open")
     return track_gaps(model, args.rate, dither=dither, duration=args.duration, dt=dt,
-                      start=args.start)
+                      start=args.start, max_memory=args.max_memory)
 
 
 def _run(model, dither, args, dt):
