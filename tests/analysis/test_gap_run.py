@@ -241,6 +241,12 @@ def test_simulate_backlash_exact_prints_and_writes_the_gaps(pair, capsys):
     assert [g["name"] for g in data["drive_gaps"]] == ["cw", "ccw"]
     assert all(g["openings"] > 0 for g in data["drive_gaps"])
     assert data["units"]["open_time"] == "s" and data["units"]["peak_motor_torque"] == "N m"
+    out_file = p.parent / "gaps.csv"
+    status, out, err = run_main([*argv, "--backlash", "exact", "--out", str(out_file)],
+                                capsys)
+    assert status == 0, err
+    header = out_file.read_text().splitlines()[0].split(",")
+    assert "mesh_torque[cw] [N m]" in header and "motor_torque[ccw] [N m]" in header
     # the default is the closed run, as it was
     status, same, err = run_main([*argv, "--backlash", "closed"], capsys)
     assert status == 0 and same == closed

@@ -16,7 +16,7 @@ from toolkit.core.units import ANGLE_UNITS, SIGNAL_UNITS, UNITS
 from toolkit.errors import StepWarning, UsageError
 
 __all__ = ["FIELD_UNITS", "VERBOSE", "jsonable", "json_units", "emit_json", "angle_unit",
-           "output_bytes", "size_text",
+           "output_bytes", "size_text", "column_unit",
            "units_option", "fmt", "writing", "atomic_save_npz", "atomic_save_csv",
            "save_figure", "step_notes", "progress", "one_line", "error", "quiet_logs",
            "axis_terms", "for_axis"]
@@ -390,7 +390,7 @@ def output_bytes(path: Path, columns: dict) -> int:
     n = len(next(iter(columns.values()))) if columns else 0
     if path.suffix.lower() == ".npz":
         return sum(np.asarray(v).nbytes for v in columns.values()) + 200 * len(columns)
-    header = ",".join(column_header(c, unit=SIGNAL_UNITS.get(c, "")) for c in columns)
+    header = ",".join(column_header(c, unit=column_unit(c)) for c in columns)
     if n == 0:
         return len(header) + 1
     rows = np.unique(np.linspace(0, n - 1, min(n, 1000)).astype(int))
@@ -398,6 +398,19 @@ def output_bytes(path: Path, columns: dict) -> int:
     buf = io.StringIO()
     np.savetxt(buf, data, fmt="%.17g", delimiter=",")
     return len(header) + 1 + round(len(buf.getvalue()) / len(rows) * n)
+
+
+def column_unit(name: str) -> str:
+    """The SI unit of a run's column (:data:`toolkit.core.units.SIGNAL_UNITS`); a signal
+    of one drive group, ``mesh_torque[east]``, has its kind's (``""``: none known).
+
+    Parameters
+    ----------
+    name : str
+        The column's name.
+    """
+    return SIGNAL_UNITS.get(name, SIGNAL_UNITS.get(name.split("[", 1)[0], "")
+                            if name.endswith("]") else "")
 
 
 def size_text(n: float) -> str:
@@ -444,7 +457,7 @@ def atomic_save_csv(path: Path, columns: dict) -> None:
     check_output_path(path, parameter="path")
     data = np.column_stack([np.asarray(v, dtype=float) for v in columns.values()])
     buf = io.StringIO()
-    header = ",".join(column_header(c, unit=SIGNAL_UNITS.get(c, "")) for c in columns)
+    header = ",".join(column_header(c, unit=column_unit(c)) for c in columns)
     np.savetxt(buf, data, fmt="%.17g", delimiter=",", header=header, comments="")
     atomic_write(path, buf.getvalue())
 

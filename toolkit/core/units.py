@@ -76,6 +76,8 @@ SIGNAL_UNITS: dict[str, str] = {
     # outputs of the telescope model
     "elevation_error": "rad", "cross_elevation_error": "rad", "encoder_error": "rad",
     "pinion_torque": "N m", "pinion_angle": "rad", "pinion_rate": "rad/s",
+    # one drive group's signals of a run with the meshes' play (``mesh_torque[east]``)
+    "mesh_torque": "N m", "motor_torque": "N m",
     # sweep parameters
     "amplitude": "rad/s", "frequency": "Hz", "waveform": "", "rate": "rad/s", "mu": "1",
     "a": "1", "vc": "rad/s", "seed": "1",
