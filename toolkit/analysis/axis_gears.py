@@ -127,7 +127,7 @@ class AxisGears:
         self._layout(model)
         kg = model.stiffnesses["gear"]
         self.damping = self._gear_damping() * self.stiffness / kg
-        self._plants = {}
+        self._plants, self._rows = {}, {}
 
     # ------------------------------------------------------------------ layout
     def _layout(self, model):
@@ -278,6 +278,9 @@ class AxisGears:
         contacts : tuple of {-1, 0, 1}
             Each group's mesh.
         """
+        contacts = tuple(int(c) for c in contacts)
+        if contacts in self._rows:
+            return self._rows[contacts]
         rows, groups = [], []
         for g, c in enumerate(contacts):
             if self.play[g] == 0.0:
@@ -295,7 +298,8 @@ class AxisGears:
                 r[-1] -= half
                 rows.append(r)
                 groups.append(g)
-        return np.array(rows).reshape(len(rows), self.n_states + 1), groups
+        self._rows[contacts] = (np.array(rows).reshape(len(rows), self.n_states + 1), groups)
+        return self._rows[contacts]
 
     def next_contacts(self, contacts, g: int, x) -> tuple:
         """The contacts after group ``g``'s mesh switches at the state ``x``.
