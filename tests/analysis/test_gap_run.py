@@ -302,3 +302,58 @@ def test_an_elevation_file_with_its_pinions_play(tmp_path_factory):
     run = track_gaps(m, rate, dither=loud, duration=2.0, dt=dt)
     assert all(x.openings > 10 for x in run.groups)
     assert all(x.limit_time is not None for x in run.groups)
+
+
+def _event_driven(gears, rate, d, t_end):
+    """The contact switches of the same loop integrated independently: scipy's DOP853
+    (rtol 1e-11) on each mode's equations with the dither continuous, every contact row
+    a terminal event; without friction at the wheels."""
+    from scipy.integrate import solve_ivp
+
+    x = gears.lift(np.zeros(gears.model.plant_matrices.n))
+    c, t, out = gears.contacts_of(x), 0.0, []
+    while t < t_end:
+        P = gears.plant(c)
+        A, B = np.asarray(P.A), np.asarray(P.B)
+        rows, groups = gears.contact_rows(c)
+
+        def f(tt, xx, A=A, B=B):
+            return A @ xx + B @ np.array([0.0, rate, float(d(tt)), 1.0])
+
+        events = []
+        for j in range(rows.shape[0]):
+            def ev(tt, xx, r=rows[j]):
+                return r[:-1] @ xx + r[-1]
+            ev.terminal, ev.direction = True, -1
+            events.append(ev)
+        sol = solve_ivp(f, (t, t_end), x, method="DOP853", rtol=1e-11, atol=1e-16,
+                        events=events, max_step=1e-3)
+        hits = [(sol.t_events[j][0], j) for j in range(len(events)) if sol.t_events[j].size]
+        if not hits:
+            return out
+        t, j = min(hits)
+        x = sol.y_events[j][0]
+        c = gears.next_contacts(c, groups[j], x)
+        out.append((t, groups[j], c))
+    return out
+
+
+@pytest.mark.slow
+def test_the_switches_are_those_of_an_event_driven_integration(pair):
+    """Against DOP853 on the same modes (wheels without friction, 1e-6 N m in the
+    reference simulator): the same 96 switches in 1 s at twice the backlash limit, in the
+    same order, their times 0.509 and 0.502 of a step late at most at the resolving step
+    and at a quarter of it, 0.49999 on average: the simulator holds the dither over each
+    step, which delays it by half a step; the switches themselves are located."""
+    _, m = pair
+    d = Dither(0.3524 * DEG, 100.0, ramp=RAMP)
+    dt = _step(m, m.friction, d)
+    law = Karnopp(1e-6, 1e-6, m.friction.vc)
+    ref = _event_driven(AxisGears(m), RATE, d, 1.0)
+    assert len(ref) > 50
+    t_ref = np.array([s[0] for s in ref])
+    for h in (1, 4):
+        run = track_gaps(m, RATE, dither=d, duration=1.0, dt=dt / h, friction=law)
+        assert [s[1:] for s in run.switches] == [s[1:] for s in ref]
+        t = np.array([s[0] for s in run.switches])
+        assert np.max(np.abs(t - t_ref)) < 0.6 * dt / h
