@@ -357,3 +357,18 @@ def test_the_switches_are_those_of_an_event_driven_integration(pair):
         assert [s[1:] for s in run.switches] == [s[1:] for s in ref]
         t = np.array([s[0] for s in run.switches])
         assert np.max(np.abs(t - t_ref)) < 0.6 * dt / h
+
+
+def test_an_axis_without_drives_runs_as_it_did(capsys):
+    """The lumped drive (no [[drives]]): --backlash closed and auto are the run it was,
+    its JSON without the new keys."""
+    argv = ["simulate", "--rate", "0.3mdeg/s", "--duration", "0.5s", "--window", "0s",
+            "0.5s", "--amplitude", "0.18deg/s", "--frequency", "30Hz"]
+    status, plain, err = run_main(argv, capsys)
+    assert status == 0, err
+    for mode in ("closed", "auto"):
+        status, out, err = run_main([*argv, "--backlash", mode], capsys)
+        assert status == 0 and out == plain
+    status, out, err = run_main([*argv, "--json"], capsys)
+    data = json.loads(out)
+    assert "backlash" not in data and "drive_gaps" not in data and data["error_budget"]
