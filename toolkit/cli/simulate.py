@@ -186,14 +186,15 @@ def _json_extra(budget, contacts, gaps) -> dict:
 def _print_drives(contacts, gaps, args, dither) -> None:
     """The drives' lines of the text output (none for a lumped drive)."""
     if gaps is not None:
-        why = ("--backlash auto: the closed run opened a mesh, so the run above" if
-               getattr(args, "backlash", "exact") == "auto" else "--backlash exact:")
+        why = ("--backlash auto: the closed run opened a mesh, so the run above is the one "
+               "with" if getattr(args, "backlash", "exact") == "auto" else
+               "--backlash exact:")
         print(f"drives ({why} every mesh's play simulated, its contact switches "
               f"located; {len(gaps.switches)} switches):")
         for g in gaps.groups:
             print(f"  {g.text()}")
-        print("error budget: not computed with --backlash exact (its runs are the lumped "
-              "drive's)")
+        print("error budget: not computed for the run with the meshes' play (its runs "
+              "are the lumped drive's)")
         return
     if contacts is None:
         return
