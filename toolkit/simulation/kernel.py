@@ -49,8 +49,9 @@ from numba import njit
 import toolkit.core.numba_cache  # noqa: F401
 
 __all__ = ["SLIDING", "STUCK", "BREAKAWAY", "IN_ARRAY", "IN_CONSTANT", "IN_SINE",
-           "IN_TRIANGLE", "IN_SQUARE", "IN_GAUSSIAN", "NPAR", "NINFO", "friction_step",
-           "input_value", "input_step", "input_table", "window_reset", "window_update",
+           "IN_TRIANGLE", "IN_SQUARE", "IN_GAUSSIAN", "NPAR", "NINFO", "INPUT_BLOCK",
+           "friction_step", "input_envelope", "cyclic_wave", "input_value", "input_step",
+           "input_block", "block_inputs", "input_table", "window_reset", "window_update",
            "stacked_product", "free_velocity", "loop_start", "step_outputs", "store_sample",
            "advance", "run_case", "run_linear"]
 
@@ -70,6 +71,9 @@ IN_GAUSSIAN = 5  #: ``par[j, 0] G[par[j, 6], k]``, k the hold interval
 NPAR = 8
 #: entries of ``info``
 NINFO = 6
+#: steps of the exogenous inputs generated at a time by the loops (:func:`input_block`):
+#: a block's kind dispatch and waveform loops cost a fraction of one call per step
+INPUT_BLOCK = 256
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -95,6 +99,34 @@ def friction_step(v, v0, g, Tc, Ts, vc, Tb):
     return T, Td, v0 + g * T, BREAKAWAY
 
 
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def input_envelope(par, t):
+    """The raised-cosine envelope of a waveform at ``t`` (s): 0 before t = 0, ``0.5 (1 -
+    cos(pi t / ramp))`` for ``0 <= t < ramp`` (``par[5]``), 1 after."""
+    env = 1.0 if t >= 0.0 else 0.0
+    ramp = par[5]
+    if ramp > 0.0 and t >= 0.0 and t < ramp:
+        env = 0.5 * (1.0 - math.cos(math.pi * (t / ramp)))
+    return env
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def cyclic_wave(kind, par, G, t):
+    """The triangle, square or Gaussian wave (before amplitude and envelope) at ``t``."""
+    cycles = par[2] * t + par[3]
+    if kind == IN_GAUSSIAN:
+        k = int(math.floor(cycles))
+        return G[int(par[6]), k if k > 0 else 0]
+    s = cycles - math.floor(cycles)
+    if kind == IN_SQUARE:
+        return 1.0 if s < 0.5 else -1.0
+    if s < 0.25:
+        return 4.0 * s
+    if s < 0.75:
+        return 2.0 - 4.0 * s
+    return 4.0 * s - 4.0
+
+
 @njit(cache=True, nogil=True, fastmath=False)
 def input_value(kind, par, U, G, i, t):
     """Value of one exogenous input at step ``i`` (time ``t = i dt``, s).
@@ -111,25 +143,8 @@ def input_value(kind, par, U, G, i, t):
     if kind == IN_SINE:
         wave = math.sin(par[1] * t + par[4])
     else:
-        cycles = par[2] * t + par[3]
-        if kind == IN_GAUSSIAN:
-            k = int(math.floor(cycles))
-            wave = G[int(par[6]), k if k > 0 else 0]
-        else:
-            s = cycles - math.floor(cycles)
-            if kind == IN_SQUARE:
-                wave = 1.0 if s < 0.5 else -1.0
-            elif s < 0.25:
-                wave = 4.0 * s
-            elif s < 0.75:
-                wave = 2.0 - 4.0 * s
-            else:
-                wave = 4.0 * s - 4.0
-    env = 1.0 if t >= 0.0 else 0.0
-    ramp = par[5]
-    if ramp > 0.0 and t >= 0.0 and t < ramp:
-        env = 0.5 * (1.0 - math.cos(math.pi * (t / ramp)))
-    return par[0] * wave * env
+        wave = cyclic_wave(kind, par, G, t)
+    return par[0] * wave * input_envelope(par, t)
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -138,6 +153,53 @@ def input_step(kinds, par, U, G, i, dt, u):
     t = i * dt
     for j in range(kinds.shape[0]):
         u[j] = input_value(kinds[j], par[j], U, G, i, t)
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def input_block(kinds, par, U, G, dt, first, count, out):
+    """``out[:, c]`` = the inputs at step ``first + c``, ``c < count``: a block of the input
+    program, each input's kind looked at once per block (the values are those of
+    :func:`input_value`, bitwise: the same operations in the same order)."""
+    for j in range(kinds.shape[0]):
+        kind = kinds[j]
+        pj = par[j]
+        a = pj[0]
+        if kind == IN_CONSTANT:
+            for c in range(count):
+                out[j, c] = a
+        elif kind == IN_ARRAY:
+            row = int(pj[6])
+            hold = int(pj[7])
+            for c in range(count):
+                out[j, c] = U[row, (first + c) // hold]
+        elif kind == IN_SINE:
+            w = pj[1]
+            ph = pj[4]
+            for c in range(count):
+                t = (first + c) * dt
+                out[j, c] = a * math.sin(w * t + ph) * input_envelope(pj, t)
+        else:
+            for c in range(count):
+                t = (first + c) * dt
+                out[j, c] = a * cyclic_wave(kind, pj, G, t) * input_envelope(pj, t)
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def block_inputs(kinds, par, U, G, dt, i, last, ib, start, u):
+    """``u`` = the inputs at step ``i`` read from the block ``ib`` (steps ``start`` ..
+    ``start + INPUT_BLOCK - 1``), the block refilled from step ``i`` (up to step
+    ``last``) when ``i`` is past its end; returns the block's first step. Inlined into
+    the loops (no call per step)."""
+    c = i - start
+    if c >= ib.shape[1]:
+        count = last + 1 - i
+        input_block(kinds, par, U, G, dt, i, count if count < ib.shape[1] else ib.shape[1],
+                    ib)
+        start = i
+        c = 0
+    for j in range(u.shape[0]):
+        u[j] = ib[j, c]
+    return start
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -320,6 +382,8 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
     Tb = params[3]
     g = params[4]  # Cv Bdf
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    ib = np.empty((m, INPUT_BLOCK))
+    start = -INPUT_BLOCK
     run = 0
     last = False  # the stuck flag of the previous step
     flips = 0
@@ -327,7 +391,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
     due = 0  # step of the next stored sample
     v = params[5]  # velocity at t_0
     for i in range(N):
-        input_step(kinds, par, U, G, i + 1, dt, ub)
+        start = block_inputs(kinds, par, U, G, dt, i + 1, N, ib, start, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
         Ti, Tdi, vn, mode = friction_step(v, v0, g, Tc, Ts, vc, Tb)

@@ -44,12 +44,13 @@ from numba import njit
 import toolkit.core.numba_cache  # noqa: F401
 from toolkit.simulation.kernel import (
     BREAKAWAY,
+    INPUT_BLOCK,
     SLIDING,
     STUCK,
     advance,
+    block_inputs,
     free_velocity,
     friction_step,
-    input_step,
     loop_start,
     stacked_product,
     step_outputs,
@@ -58,7 +59,8 @@ from toolkit.simulation.kernel import (
 )
 
 __all__ = ["EDGE", "cheb", "series_derivative", "velocity_series", "series_root",
-           "located_step", "may_break_away", "event_step", "split_advance", "step_advance",
+           "located_step", "may_break_away", "event_step", "split_advance", "split_state",
+           "step_advance",
            "scratch", "run_events", "run_relay",
            "RELAY_HYSTERESIS", "RELAY_DEAD_ZONE"]
 
@@ -182,6 +184,15 @@ def split_advance(z, bdf, wc, th, T1, T2, x, bound):
         if bad < 0 and not abs(xk) <= bound:
             bad = k
     return bad
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def split_state(z, bdf, wc, th, T1, T2, x, bound):
+    """:func:`split_advance` as a call: the loops branch to it at the steps with an event
+    and inline :func:`toolkit.simulation.kernel.advance` for the others (the series loops
+    inlined into a loop's body cost at every step, event or not: 1.3 x the loop's time
+    on the built-in model at its dithered step)."""
+    return split_advance(z, bdf, wc, th, T1, T2, x, bound)
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
@@ -336,6 +347,8 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
     Tb = params[3]
     g = params[4]
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    ib = np.empty((m, INPUT_BLOCK))
+    start = -INPUT_BLOCK
     K1 = vx.shape[0]
     c = np.empty(K1)
     d = np.empty(K1)
@@ -348,7 +361,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
     due = 0
     v = params[5]
     for i in range(N):
-        input_step(kinds, par, U, G, i + 1, dt, ub)
+        start = block_inputs(kinds, par, U, G, dt, i + 1, N, ib, start, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
         # event_step written out: the law inlined, the location a call (an array handed
@@ -375,7 +388,10 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        bad = step_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        if th < 1.0:  # an event inside the step: the series (a call)
+            bad = split_state(z, bdf, wc, th, T1, Ti, x, bound)
+        else:
+            bad = advance(z, bdf, Ti, x, bound)
         if bad >= 0:
             info[0] = 1
             info[1] = i
@@ -440,6 +456,8 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     cw = params[2]
     g = params[3]
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    ib = np.empty((m, INPUT_BLOCK))
+    start = -INPUT_BLOCK
     K1 = vx.shape[0]
     cc = np.empty(K1)
     d = np.empty(K1)
@@ -449,7 +467,7 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     v = params[4]
     br = params[5]
     for i in range(N):
-        input_step(kinds, par, U, G, i + 1, dt, ub)
+        start = block_inputs(kinds, par, U, G, dt, i + 1, N, ib, start, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
         T1 = -b * br
@@ -487,7 +505,7 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                 run = window_update(stats, info, y, p, T1 if th >= 1.0 else T2, v0 / g,
                                     False, run)
         if th < 1.0:
-            bad = split_advance(z, bdf, wc, th, T1, T2, x, bound)
+            bad = split_state(z, bdf, wc, th, T1, T2, x, bound)
         else:
             bad = advance(z, bdf, T1, x, bound)  # the switch, if any, at t_{i+1}
         if bad >= 0:

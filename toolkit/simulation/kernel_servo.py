@@ -39,7 +39,10 @@ from numba import njit
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 import toolkit.core.numba_cache  # noqa: F401
 from toolkit.simulation.kernel import (
+    INPUT_BLOCK,
     STUCK,
+    advance,
+    block_inputs,
     free_velocity,
     input_step,
     loop_start,
@@ -47,7 +50,7 @@ from toolkit.simulation.kernel import (
     store_sample,
     window_update,
 )
-from toolkit.simulation.kernel_events import event_step, scratch, step_advance
+from toolkit.simulation.kernel_events import event_step, scratch, split_state
 
 __all__ = ["run_servo", "controller_sample", "joint_product", "NSERVO", "NO_COUNT"]
 
@@ -204,11 +207,10 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     m = NT.shape[0]
     p = dyf.shape[0]
     Tc, Ts, vc, Tb, g = params[0], params[1], params[2], params[3], params[4]
-    M = iset[0]
-    d = iset[1]
-    j_rate = iset[2]
+    M, d, j_rate = iset[0], iset[1], iset[2]
     ref = np.empty(ckinds.shape[0])
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
+    ib, start = np.empty((m, INPUT_BLOCK)), -INPUT_BLOCK  # the inputs' block
     W, xu = joint_start(MT, NT)
     xc = xc0.copy()
     xn = np.empty(xc0.shape[0])
@@ -237,7 +239,7 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                 S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, noise, k,
                 ref[0], ref[1], drive, count)
             k += 1
-        input_step(kinds, par, U, G, i + 1, dt, ub)
+        start = block_inputs(kinds, par, U, G, dt, i + 1, N, ib, start, ub)
         joint_product(W, joint_load(xu, x, ua), z)
         for j in range(n + 1):
             z[j] += drv[j] * drive
@@ -262,7 +264,9 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        bad = step_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        # an event inside the step: the series (a call); else the plain update, inlined
+        bad = (split_state(z, bdf, wc, th, T1, Ti, x, bound) if th < 1.0
+               else advance(z, bdf, Ti, x, bound))
         if bad >= 0:
             info[0] = 1
             info[1] = i
