@@ -79,3 +79,32 @@ def test_split_state_is_split_advance():
         b2 = E.step_advance(z, bdf, wc, th, 0.4, -0.6, x2, bound)
         assert b1 == b2
         assert np.array_equal(x1, x2)
+
+
+def test_a_dithered_track_works_out_its_step_once(tmp_path, monkeypatch):
+    """``track`` checks the step of a dithered run (one averaged-system analysis) and
+    the simulator takes it as it is: one analysis per run, not two, on the 34-m class
+    axis of tests/example_axes.py, whether the step is given or not."""
+    import toolkit.linear.averaged
+    from tests.example_axes import AXIS_34M
+    from toolkit.core.units import DEG, MDEG
+    from toolkit.friction.dither import Dither
+    from toolkit.models.telescope import from_toml
+
+    path = tmp_path / "axis34.toml"
+    path.write_text(AXIS_34M)
+    axis = from_toml(path)
+    calls = []
+    original = toolkit.linear.averaged.averaged_system
+
+    def counted(*args, **kwargs):
+        calls.append(args)
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(toolkit.linear.averaged, "averaged_system", counted)
+    dither = Dither(0.2 * DEG, 35.0)
+    run = axis.track(0.3 * MDEG, dither=dither, duration=0.05)
+    assert len(calls) == 1
+    again = axis.track(0.3 * MDEG, dither=dither, duration=0.05, dt=run.dt)
+    assert len(calls) == 2
+    assert np.array_equal(again.velocity, run.velocity)

@@ -514,7 +514,7 @@ class TelescopeModel:
         # the simulator is imported on first use: a model built for design or analysis
         # (``dither select``, ``dither limit-cycle``) does not load it
         from toolkit.simulation.simulator import simulate
-        from toolkit.simulation.steps import StepWarning, step_for
+        from toolkit.simulation.steps import StepWarning, given_steps, step_for
 
         rate = check.real_scalar("rate", rate)
         check.choice("start", start, ("rest", "steady"))
@@ -530,7 +530,8 @@ class TelescopeModel:
                                      x0=np.asarray(x0, float), steady=start == "steady",
                                      seed=seed, **kw)
         dt = step_for(self.plant, self.friction, dt=dt, inputs=inputs)  # warns at the caller's line
-        with warnings.catch_warnings():
+        # the step is checked: simulate takes it as it is (no second averaged system)
+        with warnings.catch_warnings(), given_steps():
             warnings.simplefilter("ignore", StepWarning)
             return simulate(self.plant, self.friction, duration, dt=dt, inputs=inputs, x0=x0,
                             **kw)
