@@ -53,7 +53,7 @@ __all__ = ["SLIDING", "STUCK", "BREAKAWAY", "IN_ARRAY", "IN_CONSTANT", "IN_SINE"
            "friction_step", "input_envelope", "cyclic_wave", "input_value", "input_step",
            "input_block", "block_inputs", "input_table", "window_reset", "window_update",
            "stacked_product", "free_velocity", "loop_start", "step_outputs", "store_sample",
-           "advance", "run_case", "run_linear"]
+           "advance", "run_case", "case_loop", "run_linear"]
 
 SLIDING = 0
 STUCK = 1
@@ -370,10 +370,27 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
     every) into Y (p, .), V, T, TD, STUCK_OUT and the inputs UO (m, .); 2 also X (., n);
     0 stores nothing. ``stats`` (p + 2, 2) receives min and max over the steps lo <= i <
     hi of every output (velocity being the exact carried one), of T and of Td, and
-    ``info`` the counters of the module docstring.
+    ``info`` the counters of the module docstring. The work arrays are made here and
+    the steps run in :func:`case_loop`.
+    """
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
+                                 info)
+    case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, Y, V, T, TD,
+              STUCK_OUT, X, UO, store, every, lo, hi, stats, info, x, z, y, ua, ub,
+              np.empty((NT.shape[0], INPUT_BLOCK)))
+
+
+@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+def case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, Y, V, T, TD,
+              STUCK_OUT, X, UO, store, every, lo, hi, stats, info, x, z, y, ua, ub, ib):
+    """The steps of :func:`run_case`, given its work arrays (:func:`loop_start`'s and the
+    inputs' block ``ib``).
+
+    Compiled without numba's reference counts (``_nrt=False``), as
+    :func:`toolkit.simulation.kernel_events.events_loop` is: the loop allocates nothing,
+    and every array it is handed is owned by its caller for the length of the call.
     """
     n = MT.shape[0]
-    R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
     Tc = params[0]
@@ -381,8 +398,6 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
     vc = params[2]
     Tb = params[3]
     g = params[4]  # Cv Bdf
-    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
-    ib = np.empty((m, INPUT_BLOCK))
     start = -INPUT_BLOCK
     run = 0
     last = False  # the stuck flag of the previous step

@@ -61,7 +61,7 @@ from toolkit.simulation.kernel import (
 __all__ = ["EDGE", "cheb", "series_derivative", "velocity_series", "series_root",
            "located_step", "may_break_away", "event_step", "split_advance", "split_state",
            "step_advance",
-           "scratch", "run_events", "run_relay",
+           "scratch", "run_events", "events_loop", "run_relay",
            "RELAY_HYSTERESIS", "RELAY_DEAD_ZONE"]
 
 #: an event closer than this fraction of a step to its end is taken at the boundary
@@ -335,10 +335,34 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
 
     The arguments up to ``info`` are those of :func:`toolkit.simulation.kernel.run_case`;
     then the series of :class:`toolkit.simulation.substep.SubstepSeries` (``vx``, ``vu``,
-    ``wc`` = w, ``gs`` = g, ``gd``, ``dvx``, ``dvu``, ``dg``).
+    ``wc`` = w, ``gs`` = g, ``gd``, ``dvx``, ``dvu``, ``dg``). The work arrays are made
+    here and the steps run in :func:`events_loop`.
+    """
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
+                                 info)
+    K1 = vx.shape[0]
+    events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+                Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+                vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub,
+                np.empty((NT.shape[0], INPUT_BLOCK)), np.empty(K1), np.empty(K1),
+                np.empty(K1), np.zeros(K1))
+
+
+@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+                Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+                vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub, ib, c, d, e, off):
+    """The steps of :func:`run_events`, given its work arrays (:func:`loop_start`'s, the
+    inputs' block ``ib`` and the series' scratch ``c``, ``d``, ``e``, ``off``).
+
+    Compiled without numba's reference counts (``_nrt=False``): with them, every array
+    handed to a helper, inlined or called, has its count raised and lowered at every
+    step, a third of the loop's time on the built-in model at its dithered step (15
+    arrays handed on per step). The loop allocates nothing, and every array it is
+    handed is owned by its caller for the length of the call; the compiled functions
+    it calls count as usual.
     """
     n = MT.shape[0]
-    R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
     Tc = params[0]
@@ -346,14 +370,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
     vc = params[2]
     Tb = params[3]
     g = params[4]
-    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
-    ib = np.empty((m, INPUT_BLOCK))
     start = -INPUT_BLOCK
-    K1 = vx.shape[0]
-    c = np.empty(K1)
-    d = np.empty(K1)
-    e = np.empty(K1)
-    off = np.zeros(K1)
     run = 0
     last = False
     flips = 0
