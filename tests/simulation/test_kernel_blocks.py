@@ -17,12 +17,11 @@ import math
 import numpy as np
 import pytest
 
-from toolkit.simulation import kernel as K
-from toolkit.simulation import kernel_events as E
-
 
 def _program(kinds, n_steps, hold=3):
     """An input program of the given kinds (one row of U and of G where needed)."""
+    from toolkit.simulation import kernel as K
+
     m = len(kinds)
     par = np.zeros((m, K.NPAR))
     rng = np.random.default_rng(7)
@@ -37,13 +36,16 @@ def _program(kinds, n_steps, hold=3):
     return np.array(kinds, dtype=np.int64), par, U, G
 
 
-KINDS = (K.IN_ARRAY, K.IN_CONSTANT, K.IN_SINE, K.IN_TRIANGLE, K.IN_SQUARE, K.IN_GAUSSIAN)
-
-
-@pytest.mark.parametrize("n_steps", [1, K.INPUT_BLOCK - 1, K.INPUT_BLOCK, 3 * K.INPUT_BLOCK + 5])
-def test_block_inputs_equal_the_per_step_inputs(n_steps):
+# (blocks, extra): runs of blocks * INPUT_BLOCK + extra steps (the compiled loops are
+# imported by the tests, not when they are collected)
+@pytest.mark.parametrize("blocks, extra", [(0, 1), (1, -1), (1, 0), (3, 5)])
+def test_block_inputs_equal_the_per_step_inputs(blocks, extra):
     """Steps 1 .. n_steps read through the block equal input_step's, bit for bit."""
-    kinds, par, U, G = _program(KINDS, n_steps + 1)
+    from toolkit.simulation import kernel as K
+
+    n_steps = blocks * K.INPUT_BLOCK + extra
+    kinds, par, U, G = _program((K.IN_ARRAY, K.IN_CONSTANT, K.IN_SINE, K.IN_TRIANGLE,
+                                 K.IN_SQUARE, K.IN_GAUSSIAN), n_steps + 1)
     dt = 1.0159e-4
     u = np.empty(len(kinds))
     ref = np.empty(len(kinds))
@@ -58,6 +60,8 @@ def test_block_inputs_equal_the_per_step_inputs(n_steps):
 def test_input_block_stops_at_its_count():
     """A block asked for ``count`` steps writes those columns only (the last block of a
     run reads no input sample beyond the run)."""
+    from toolkit.simulation import kernel as K
+
     kinds, par, U, G = _program((K.IN_ARRAY, K.IN_SINE), 10)
     out = np.full((2, 8), 12345.0)
     K.input_block(kinds, par, U, G, 1e-3, 4, 3, out)
@@ -69,6 +73,8 @@ def test_input_block_stops_at_its_count():
 
 def test_split_state_is_split_advance():
     """The called split update gives the inlined one's state and status, bit for bit."""
+    from toolkit.simulation import kernel_events as E
+
     rng = np.random.default_rng(3)
     n = 11
     z, bdf = rng.standard_normal(n), rng.standard_normal(n)
