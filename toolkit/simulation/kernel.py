@@ -21,7 +21,8 @@ reassociating any sum: every element is summed in the same order, j = 0 .. n-1):
   feedthrough into the outputs; ``iv``: index of the velocity among the outputs (its
   value is replaced by the law's exact one).
 - The exogenous inputs u_0 .. u_N (the stick prediction at step i needs the input at
-  i + 1) are generated step by step from an *input program* (:func:`input_value`):
+  i + 1) are generated from an *input program* (:func:`input_value`), by the loops a
+  block of :data:`INPUT_BLOCK` steps at a time (:func:`input_block`, the same values):
   ``kinds`` (m,) says what each input is (:data:`IN_ARRAY` samples of ``U``, a
   constant, or one of the dither waveforms of :class:`toolkit.friction.dither.Dither`), ``par``
   (m, NPAR) its parameters, ``U`` (rows, columns) the sampled inputs (arbitrary
