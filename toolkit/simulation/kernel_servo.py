@@ -52,7 +52,7 @@ from toolkit.simulation.kernel import (
 )
 from toolkit.simulation.kernel_events import event_step, scratch, split_state
 
-__all__ = ["run_servo", "controller_sample", "joint_product", "NSERVO", "NO_COUNT"]
+__all__ = ["run_servo", "servo_loop", "controller_sample", "joint_product", "NSERVO", "NO_COUNT"]
 
 #: the encoder count recorded without quantisation (the most negative int64: no real
 #: count of an axis reaches it)
@@ -202,21 +202,37 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     (:func:`toolkit.simulation.kernel_events.located_step`), else take them at the step
     boundaries.
     """
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
+                                 info)
+    W, xu = joint_start(MT, NT)
+    cs1, cs2, cs3 = scratch(vx.shape[0])
+    servo_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+               S, Ac, Bc, Cc, Dc, xc0.copy(), buf0.copy(), iset, res, noise, drv, ckinds,
+               cpar, CU, CG, READ, CNT, DRIVE, vx, vu, wc, gs, gd, dvx, dvu, dg, vdrv,
+               dvdrv, located, x, z, y, ua, ub, np.empty((NT.shape[0], INPUT_BLOCK)), W, xu,
+               np.empty(ckinds.shape[0]), np.empty(xc0.shape[0]), np.empty(4), cs1, cs2, cs3)
+
+
+@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+def servo_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+               S, Ac, Bc, Cc, Dc, xc, buf, iset, res, noise, drv, ckinds, cpar, CU, CG,
+               READ, CNT, DRIVE, vx, vu, wc, gs, gd, dvx, dvu, dg, vdrv, dvdrv, located,
+               x, z, y, ua, ub, ib, W, xu, ref, xn, q, cs1, cs2, cs3):
+    """The steps of :func:`run_servo`, given its work arrays (those of
+    :func:`toolkit.simulation.kernel.loop_start`, the inputs' block ``ib``, the joint
+    product's ``W`` and ``xu``, the references ``ref``, the controller's ``xc`` and
+    ``xn``, the delay line ``buf``, ``q`` and the series' scratch); compiled without
+    numba's reference counts, as :func:`toolkit.simulation.kernel_events.events_loop`
+    is."""
     n = MT.shape[0]
-    R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
     Tc, Ts, vc, Tb, g = params[0], params[1], params[2], params[3], params[4]
     M, d, j_rate = iset[0], iset[1], iset[2]
-    ref = np.empty(ckinds.shape[0])
-    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
-    ib, start = np.empty((m, INPUT_BLOCK)), -INPUT_BLOCK  # the inputs' block
-    W, xu = joint_start(MT, NT)
-    xc = xc0.copy()
-    xn = np.empty(xc0.shape[0])
-    buf = buf0.copy()
+    start = -INPUT_BLOCK
     pos = 0
-    q = np.empty(4)
     theta = 0.0  # commanded angle at t_i
     drive = buf[0] if d > 0 else 0.0
     e_read = 0.0
@@ -227,7 +243,6 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     c = 0
     due = 0
     v = params[5]
-    cs1, cs2, cs3 = scratch(vx.shape[0])
     left = 1  # steps to the next controller sample
     k = 0  # the next sample
     for i in range(N):
