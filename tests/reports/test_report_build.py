@@ -8,7 +8,6 @@ import sys
 import unicodedata
 from pathlib import Path
 
-import pypdf
 import pytest
 
 from reports import build as rb
@@ -31,6 +30,8 @@ N_FIGURES = len(PAPER_FIGURES) + 5
 
 
 def _text(pdf: Path) -> str:
+    import pypdf
+
     reader = pypdf.PdfReader(pdf)
     text = "\n".join(p.extract_text() for p in reader.pages)
     return unicodedata.normalize("NFKC", text)

@@ -8,7 +8,6 @@ import re
 import unicodedata
 from pathlib import Path
 
-import pypdf
 import pytest
 
 from reports.build import Options, build
@@ -29,6 +28,8 @@ def _axis(folder: Path, elevation: float) -> Path:
 
 def pdf_text(path: Path) -> str:
     """A PDF's text without the build's date (the one line two builds may differ in)."""
+    import pypdf
+
     text = "\n".join(p.extract_text() for p in pypdf.PdfReader(path).pages)
     return re.sub(r"\d{4}-\d{2}-\d{2} \d{2}:\d{2}(:\d{2})? UTC", "<date>",
                   unicodedata.normalize("NFKC", text))

@@ -27,7 +27,6 @@ import unicodedata
 import warnings
 
 import numpy as np
-import pypdf
 import pytest
 
 from reports import friction_model
@@ -86,6 +85,8 @@ PAPER_TEXT = ("GBT", "Green Bank", "0.18 deg/s", "30 Hz dither", "33 steps", "(p
 
 
 def _text(pdf) -> str:
+    import pypdf
+
     reader = pypdf.PdfReader(pdf)
     text = "\n".join(p.extract_text() for p in reader.pages)
     return " ".join(unicodedata.normalize("NFKC", text).split())

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import unicodedata
 
-import pypdf
 import pytest
 import sympy as sp
 import typst
@@ -50,6 +49,8 @@ CASES = [
 
 
 def _render(markups: list[str], tmp_path) -> str:
+    import pypdf
+
     src = "#set page(width: 16cm, height: auto, margin: 1cm)\n" + "\n".join(
         f"$ {m} $ #parbreak()" for m in markups)
     (tmp_path / "m.typ").write_text(src)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import unicodedata
 
-import pypdf
 import pytest
 
 from reports.build import SECTION_TITLES, Options, build
@@ -15,6 +14,8 @@ pytestmark = pytest.mark.slow
 
 
 def _text(pdf) -> str:
+    import pypdf
+
     reader = pypdf.PdfReader(pdf)
     text = "\n".join(p.extract_text() for p in reader.pages)
     return " ".join(unicodedata.normalize("NFKC", text).split()).replace("−", "-")

@@ -11,7 +11,13 @@ from toolkit.models.telescope import gbt
 from toolkit.studies import sweeps as sw
 from toolkit.studies.sweeps import Table
 
-distributed = pytest.importorskip("dask.distributed")
+
+@pytest.fixture(scope="module")
+def distributed():
+    """dask.distributed, imported when a test here runs, not when the suite is collected
+    (the tests are skipped without it)."""
+    return pytest.importorskip("dask.distributed")
+
 
 RUN = {"duration": 6.0, "window": (4.0, 6.0)}  # the default step, as the CLI's
 GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG],
@@ -19,7 +25,7 @@ GRID = {"amplitude": [0.0, 0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG],
 
 
 @pytest.mark.slow
-def test_dask_local_cluster_equals_local_pool(tmp_path):
+def test_dask_local_cluster_equals_local_pool(tmp_path, distributed):
     model = gbt()
     local = sw.sweep(model, grid=GRID, workers=2, progress=False, **RUN)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
@@ -43,7 +49,7 @@ def test_dask_local_cluster_equals_local_pool(tmp_path):
     assert Table.from_csv(out_csv).rows == local.rows
 
 
-def test_dask_config_names_settings_dask_knows():
+def test_dask_config_names_settings_dask_knows(distributed):
     # every key of the sweeps' dask settings is one of dask.distributed's own (a
     # misspelt key would be accepted by dask.config.set and do nothing), and a cluster
     # started under them has them in its workers
