@@ -61,7 +61,7 @@ from toolkit.simulation.kernel import (
 __all__ = ["EDGE", "cheb", "series_derivative", "velocity_series", "series_root",
            "located_step", "may_break_away", "event_step", "split_advance", "split_state",
            "step_advance",
-           "scratch", "run_events", "events_loop", "run_relay",
+           "scratch", "run_events", "events_loop", "run_relay", "relay_loop",
            "RELAY_HYSTERESIS", "RELAY_DEAD_ZONE"]
 
 #: an event closer than this fraction of a step to its end is taken at the boundary
@@ -462,22 +462,33 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     With ``located`` the switch is placed at the instant the velocity inside the step
     crosses the threshold (one switch per step); without, at the end of the step in
     which it does. ``TD`` receives the applied torque of eq. 7 (``v0 / g``) and
-    ``STUCK_OUT`` is False (a relay does not stick).
+    ``STUCK_OUT`` is False (a relay does not stick). The work arrays are made here and
+    the steps run in :func:`relay_loop`.
     """
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
+                                 info)
+    relay_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+               vx, vu, wc, gs, located, x, z, y, ua, ub, np.empty((NT.shape[0], INPUT_BLOCK)),
+               np.empty(vx.shape[0]), np.empty(vx.shape[0]))
+
+
+@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+def relay_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+               vx, vu, wc, gs, located, x, z, y, ua, ub, ib, cc, d):
+    """The steps of :func:`run_relay`, given its work arrays (those of
+    :func:`toolkit.simulation.kernel.loop_start`, the inputs' block ``ib`` and the
+    series' scratch ``cc``, ``d``); compiled without numba's reference counts, as
+    :func:`events_loop` is."""
     n = MT.shape[0]
-    R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
     kind = int(params[0])
     b = params[1]
     cw = params[2]
     g = params[3]
-    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
-    ib = np.empty((m, INPUT_BLOCK))
     start = -INPUT_BLOCK
-    K1 = vx.shape[0]
-    cc = np.empty(K1)
-    d = np.empty(K1)
     run = 0
     cs = 0
     due = 0
