@@ -44,12 +44,13 @@ from numba import njit
 import toolkit.core.numba_cache  # noqa: F401
 from toolkit.simulation.kernel import (
     BREAKAWAY,
+    INPUT_BLOCK,
     SLIDING,
     STUCK,
     advance,
+    block_inputs,
     free_velocity,
     friction_step,
-    input_step,
     loop_start,
     stacked_product,
     step_outputs,
@@ -58,8 +59,9 @@ from toolkit.simulation.kernel import (
 )
 
 __all__ = ["EDGE", "cheb", "series_derivative", "velocity_series", "series_root",
-           "located_step", "may_break_away", "event_step", "split_advance", "step_advance",
-           "scratch", "run_events", "run_relay",
+           "located_step", "may_break_away", "event_step", "split_advance", "split_state",
+           "step_advance",
+           "scratch", "run_events", "events_loop", "run_relay", "relay_loop",
            "RELAY_HYSTERESIS", "RELAY_DEAD_ZONE"]
 
 #: an event closer than this fraction of a step to its end is taken at the boundary
@@ -182,6 +184,15 @@ def split_advance(z, bdf, wc, th, T1, T2, x, bound):
         if bad < 0 and not abs(xk) <= bound:
             bad = k
     return bad
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def split_state(z, bdf, wc, th, T1, T2, x, bound):
+    """:func:`split_advance` as a call: the loops branch to it at the steps with an event
+    and inline :func:`toolkit.simulation.kernel.advance` for the others (the series loops
+    inlined into a loop's body cost at every step, event or not: 1.3 x the loop's time
+    on the built-in model at its dithered step)."""
+    return split_advance(z, bdf, wc, th, T1, T2, x, bound)
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
@@ -324,10 +335,34 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
 
     The arguments up to ``info`` are those of :func:`toolkit.simulation.kernel.run_case`;
     then the series of :class:`toolkit.simulation.substep.SubstepSeries` (``vx``, ``vu``,
-    ``wc`` = w, ``gs`` = g, ``gd``, ``dvx``, ``dvu``, ``dg``).
+    ``wc`` = w, ``gs`` = g, ``gd``, ``dvx``, ``dvu``, ``dg``). The work arrays are made
+    here and the steps run in :func:`events_loop`.
+    """
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
+                                 info)
+    K1 = vx.shape[0]
+    events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+                Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+                vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub,
+                np.empty((NT.shape[0], INPUT_BLOCK)), np.empty(K1), np.empty(K1),
+                np.empty(K1), np.zeros(K1))
+
+
+@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+                Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+                vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub, ib, c, d, e, off):
+    """The steps of :func:`run_events`, given its work arrays (:func:`loop_start`'s, the
+    inputs' block ``ib`` and the series' scratch ``c``, ``d``, ``e``, ``off``).
+
+    Compiled without numba's reference counts (``_nrt=False``): with them, every array
+    handed to a helper, inlined or called, has its count raised and lowered at every
+    step, a third of the loop's time on the built-in model at its dithered step (15
+    arrays handed on per step). The loop allocates nothing, and every array it is
+    handed is owned by its caller for the length of the call; the compiled functions
+    it calls count as usual.
     """
     n = MT.shape[0]
-    R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
     Tc = params[0]
@@ -335,12 +370,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
     vc = params[2]
     Tb = params[3]
     g = params[4]
-    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
-    K1 = vx.shape[0]
-    c = np.empty(K1)
-    d = np.empty(K1)
-    e = np.empty(K1)
-    off = np.zeros(K1)
+    start = -INPUT_BLOCK
     run = 0
     last = False
     flips = 0
@@ -348,7 +378,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
     due = 0
     v = params[5]
     for i in range(N):
-        input_step(kinds, par, U, G, i + 1, dt, ub)
+        start = block_inputs(kinds, par, U, G, dt, i + 1, N, ib, start, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
         # event_step written out: the law inlined, the location a call (an array handed
@@ -375,7 +405,10 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
                 due += every
             if inwin:
                 run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
-        bad = step_advance(z, bdf, wc, th, T1, Ti, x, bound)
+        if th < 1.0:  # an event inside the step: the series (a call)
+            bad = split_state(z, bdf, wc, th, T1, Ti, x, bound)
+        else:
+            bad = advance(z, bdf, Ti, x, bound)
         if bad >= 0:
             info[0] = 1
             info[1] = i
@@ -429,27 +462,40 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     With ``located`` the switch is placed at the instant the velocity inside the step
     crosses the threshold (one switch per step); without, at the end of the step in
     which it does. ``TD`` receives the applied torque of eq. 7 (``v0 / g``) and
-    ``STUCK_OUT`` is False (a relay does not stick).
+    ``STUCK_OUT`` is False (a relay does not stick). The work arrays are made here and
+    the steps run in :func:`relay_loop`.
     """
+    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
+                                 info)
+    relay_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+               vx, vu, wc, gs, located, x, z, y, ua, ub, np.empty((NT.shape[0], INPUT_BLOCK)),
+               np.empty(vx.shape[0]), np.empty(vx.shape[0]))
+
+
+@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+def relay_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
+               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
+               vx, vu, wc, gs, located, x, z, y, ua, ub, ib, cc, d):
+    """The steps of :func:`run_relay`, given its work arrays (those of
+    :func:`toolkit.simulation.kernel.loop_start`, the inputs' block ``ib`` and the
+    series' scratch ``cc``, ``d``); compiled without numba's reference counts, as
+    :func:`events_loop` is."""
     n = MT.shape[0]
-    R = MT.shape[1]
     m = NT.shape[0]
     p = dyf.shape[0]
     kind = int(params[0])
     b = params[1]
     cw = params[2]
     g = params[3]
-    x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, R, p, stats, info)
-    K1 = vx.shape[0]
-    cc = np.empty(K1)
-    d = np.empty(K1)
+    start = -INPUT_BLOCK
     run = 0
     cs = 0
     due = 0
     v = params[4]
     br = params[5]
     for i in range(N):
-        input_step(kinds, par, U, G, i + 1, dt, ub)
+        start = block_inputs(kinds, par, U, G, dt, i + 1, N, ib, start, ub)
         stacked_product(MT, NT, x, ua, z)
         v0 = free_velocity(z, n, dv, ub)
         T1 = -b * br
@@ -487,7 +533,7 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                 run = window_update(stats, info, y, p, T1 if th >= 1.0 else T2, v0 / g,
                                     False, run)
         if th < 1.0:
-            bad = split_advance(z, bdf, wc, th, T1, T2, x, bound)
+            bad = split_state(z, bdf, wc, th, T1, T2, x, bound)
         else:
             bad = advance(z, bdf, T1, x, bound)  # the switch, if any, at t_{i+1}
         if bad >= 0:
