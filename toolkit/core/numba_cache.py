@@ -26,10 +26,19 @@ import os
 from pathlib import Path
 
 from numba.core.caching import CacheImpl, UserProvidedCacheLocator, UserWideCacheLocator
+from numba.core.cpu import CPUTargetOptions
 
 from toolkit.core.signature import keywords
 
-__all__ = ["ToolkitCacheLocator", "cache_dir", "install"]
+__all__ = ["ToolkitCacheLocator", "cache_dir", "install", "LOOP_OPTIONS"]
+
+#: compile options of the step loops that allocate nothing and only use arrays their
+#: caller owns for the length of the call: without numba's reference counts
+#: (``_nrt=False``; with them every array handed to an inlined helper is counted up and
+#: down at every step). ``_nrt`` is an option of numba's CPU target, not of its public
+#: interface: where a numba release no longer has it, the loops compile with the
+#: reference counts (the same results, slower).
+LOOP_OPTIONS = {"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {}
 
 #: the toolkit package folder: the functions defined below it are cached by the locator
 PACKAGE_DIR = Path(__file__).resolve().parents[1]

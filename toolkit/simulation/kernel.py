@@ -47,7 +47,7 @@ import numpy as np
 from numba import njit
 
 # installs the toolkit's cache locator before the @njit below (the cache folder)
-import toolkit.core.numba_cache  # noqa: F401
+from toolkit.core.numba_cache import LOOP_OPTIONS
 
 __all__ = ["SLIDING", "STUCK", "BREAKAWAY", "IN_ARRAY", "IN_CONSTANT", "IN_SINE",
            "IN_TRIANGLE", "IN_SQUARE", "IN_GAUSSIAN", "NPAR", "NINFO", "INPUT_BLOCK",
@@ -381,7 +381,7 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
               np.empty((NT.shape[0], INPUT_BLOCK)))
 
 
-@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+@njit(cache=True, nogil=True, fastmath=False, **LOOP_OPTIONS)
 def case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, Y, V, T, TD,
               STUCK_OUT, X, UO, store, every, lo, hi, stats, info, x, z, y, ua, ub, ib):
     """The steps of :func:`run_case`, given its work arrays (:func:`loop_start`'s and the

@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 # installs the toolkit's cache locator before the @njit below (the cache folder)
-import toolkit.core.numba_cache  # noqa: F401
+from toolkit.core.numba_cache import LOOP_OPTIONS
 from toolkit.simulation.kernel import (
     BREAKAWAY,
     INPUT_BLOCK,
@@ -348,7 +348,7 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
                 np.empty(K1), np.zeros(K1))
 
 
-@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+@njit(cache=True, nogil=True, fastmath=False, **LOOP_OPTIONS)
 def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
                 Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
                 vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub, ib, c, d, e, off):
@@ -473,7 +473,7 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                np.empty(vx.shape[0]), np.empty(vx.shape[0]))
 
 
-@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+@njit(cache=True, nogil=True, fastmath=False, **LOOP_OPTIONS)
 def relay_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
                Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
                vx, vu, wc, gs, located, x, z, y, ua, ub, ib, cc, d):

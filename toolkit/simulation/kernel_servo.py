@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 # installs the toolkit's cache locator before the @njit below (the cache folder)
-import toolkit.core.numba_cache  # noqa: F401
+from toolkit.core.numba_cache import LOOP_OPTIONS
 from toolkit.simulation.kernel import (
     INPUT_BLOCK,
     STUCK,
@@ -214,7 +214,7 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
                np.empty(ckinds.shape[0]), np.empty(xc0.shape[0]), np.empty(4), cs1, cs2, cs3)
 
 
-@njit(cache=True, nogil=True, fastmath=False, _nrt=False)
+@njit(cache=True, nogil=True, fastmath=False, **LOOP_OPTIONS)
 def servo_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
                Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
                S, Ac, Bc, Cc, Dc, xc, buf, iset, res, noise, drv, ckinds, cpar, CU, CG,
