@@ -51,6 +51,7 @@ from toolkit.simulation.protocol import PAPER_RUN
 FINE = 17  #: amplitudes of the fine sweep at the chosen frequency
 QUENCH = 8  #: more amplitudes of that sweep, 0.7-1.4 x the predicted quench amplitude
 GRID = 6  #: frequencies and amplitudes of the free grid
+SLOW = 13  #: amplitudes (0.5-2 x the predicted quench) of a LuGre axis's slow-cycle sweep
 STICK_LIMIT = 0.05  #: stuck fraction of the window below which the stick-slip is quenched
 TARGET = 1.5  #: the design's promise: within 1.5 x of the simulated minimum
 QUENCH_TOLERANCE = 0.25  #: predicted quench amplitude within 25 % of the simulated
@@ -158,6 +159,45 @@ def _quenched(amps, stuck) -> np.ndarray:
     return ok
 
 
+def slow_growth(member, model, law, freq, amps, *, cache: _Cache, dt) -> np.ndarray:
+    """Growth of the slow part of the cross-elevation error over the paper's run at each
+    amplitude (Hz, rad/s): its largest magnitude over 30-40 s over that over 20-30 s,
+    the slow part being the error averaged over one dither period (a full trace each)."""
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation.simulator import simulate
+
+    out = []
+    for a in amps:
+        k = "slow|" + _key(member, a, freq, dt)
+        if k not in cache.data:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                r = simulate(model.plant, law, PAPER_RUN.duration, dt=dt, inputs={
+                    "rate": member.rate, "dither": Dither(float(a), float(freq), "sine")})
+            x, t = np.asarray(r["cross_elevation_error"]), np.asarray(r.t)
+            n = max(1, int(round(1.0 / (freq * dt))))
+            slow = np.convolve(x, np.ones(n) / n, mode="same")
+            late = np.abs(slow[(t >= 30.0) & (t < 40.0 - 1.0 / freq)]).max()
+            early = np.abs(slow[(t >= 20.0) & (t < 30.0)]).max()
+            cache.data[k] = float(late / early)
+            cache.save()
+        out.append(cache.data[k])
+    return np.asarray(out)
+
+
+def slow_quench(amps, growth) -> float:
+    """Smallest amplitude from which on the slow part of the error decays (growth below
+    1 there and at every larger amplitude): the geometric midpoint between the last
+    amplitude where it does not and the next (NaN when even the largest does not)."""
+    amps, growth = np.asarray(amps), np.asarray(growth)
+    bad = np.flatnonzero(growth >= 1.0)
+    if bad.size == 0:
+        return float("nan")  # decays everywhere: the sweep does not bracket it
+    if bad[-1] == amps.size - 1:
+        return float("nan")
+    return float(np.sqrt(amps[bad[-1]] * amps[bad[-1] + 1]))
+
+
 def study_axis(key: str, cache: _Cache, **options) -> dict:
     """Every figure of one axis (see the module docstring); ``options`` go to the
     design (``select_dither``), for example ``lugre_contact=True``."""
@@ -217,6 +257,15 @@ def study_axis(key: str, cache: _Cache, **options) -> dict:
     all_err = np.concatenate([q_fine, q_grid])
     g = int(np.argmin(all_err)) if np.isfinite(all_err).any() else i_c
     sq = simulated_quench(fine, stuck_fine)
+    slow = {}
+    if m.law == "lugre" and np.isfinite(pq):
+        # a LuGre contact hardly sticks: its quench is where the slow cycle decays
+        amps_q = pq * np.geomspace(0.5, 2.0, SLOW)
+        growth = slow_growth(m, model, law, d.frequency, amps_q, cache=cache,
+                             dt=dt_of(d.frequency))
+        sq = slow_quench(amps_q, growth)
+        slow = {"slow_amplitudes_deg_s": (amps_q / DEG).tolist(),
+                "slow_growth": growth.tolist()}
     pc = DitherPredictor(model, rate=m.rate, settings=d.settings).evaluate(
         fine, [d.frequency], exact_decay=True)
     rec.update({
@@ -242,6 +291,7 @@ def study_axis(key: str, cache: _Cache, **options) -> dict:
         "grid_stuck": stuck_grid.reshape(GRID, GRID).tolist(),
         "grid_amplitudes_deg_s": [[a / DEG for a, f in grid_pts[i * GRID:(i + 1) * GRID]]
                                   for i in range(GRID)],
+        **slow,
     })
     rec["simulated_mdeg"] = chosen / MDEG
     return rec
@@ -281,7 +331,7 @@ def run() -> dict:
                                   for r in ok),
         "axes_studied": len(ok),
         "infeasible": [r["axis"] for r in recs if not r.get("feasible")],
-        "curves": {r["axis"]: {k: r[k] for k in r if k.startswith(("fine_", "grid_"))}
+        "curves": {r["axis"]: {k: r[k] for k in r if k.startswith(("fine_", "grid_", "slow_"))}
                    for r in ok},
     }
 
@@ -291,9 +341,10 @@ if __name__ == "__main__":
 
     cache = _Cache(os.environ.get("DITHER_STUDY_CACHE"))
     args = sys.argv[1:]
-    opts = {"lugre_contact": True} if "--lugre-contact" in args else {}
+    opts = {k.replace("-", "_"): True for k in ("lugre-contact", "lugre-presliding")
+            if f"--{k}" in args}
     for k in ([a for a in args if not a.startswith("--")] or axes()):
         r = study_axis(k, cache, **opts)
-        print(json.dumps({x: r[x] for x in r if not x.startswith(("fine_", "grid_"))
+        print(json.dumps({x: r[x] for x in r if not x.startswith(("fine_", "grid_", "slow_"))
                           or x in ("fine_min_mdeg", "grid_min_mdeg", "grid_best_deg_s_hz")},
                          default=str))

@@ -241,7 +241,8 @@ if __name__ == "__main__":
 
     cache = _Cache(os.environ.get("DITHER_ROBUST_CACHE"))
     args = sys.argv[1:]
-    opts = {"lugre_contact": True} if "--lugre-contact" in args else {}
+    opts = {k.replace("-", "_"): True for k in ("lugre-contact", "lugre-presliding")
+            if f"--{k}" in args}
     for k in ([a for a in args if not a.startswith("--")] or axes()):
         r = study_axis(k, cache, **opts)
         print(json.dumps({x: r[x] for x in r if not x.startswith("sweep_")}, default=str),

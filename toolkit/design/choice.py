@@ -187,7 +187,11 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
         design = _select_dither(model_or_plant, friction, rate, settings)
         if settings.law is not None:  # a law that changes the answer (law_validation)
             # imported here: it loads the simulator, which a design without a law never runs
-            from toolkit.design.law_validation import design_for_law
+            from toolkit.design.law_validation import (
+                PRESLIDING_SLIDE_MARGIN,
+                SLIDE_MARGIN,
+                design_for_law,
+            )
 
             law, fr, where = _hardest_slide(model_or_plant, friction, settings)
 
@@ -203,7 +207,9 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
             design = design_for_law(design, law=law, redesign=lambda amps: (
                 _select_dither(model_or_plant, friction, rate,
                                replace(settings, amplitudes=amps))), wheel_amplitudes=wheel,
-                where=where, contact_ratio=share if settings.lugre_contact else None)
+                where=where, contact_ratio=share if settings.lugre_contact else None,
+                slide_margin=(PRESLIDING_SLIDE_MARGIN if settings.lugre_presliding
+                              else SLIDE_MARGIN))
         if not settings.check_need:
             return replace(design, notes=_notes(design, model_or_plant, friction, rate))
         needed, verdict = dither_needed(model_or_plant, friction, rate=rate)

@@ -42,7 +42,7 @@ from toolkit.simulation.simulate_laws import simulate_law_batch
 from toolkit.simulation.simulator import simulate_batch
 
 __all__ = ["friction_variants", "check_laws", "design_for_law", "LawCheck", "STRIBECK_SPEEDS",
-           "MICROSLIPS", "SLIDE_MARGIN"]
+           "MICROSLIPS", "SLIDE_MARGIN", "PRESLIDING_SLIDE_MARGIN"]
 
 #: Stribeck speeds at the wheel rim, m/s, of the variants (assumed plausible range for
 #: steel on steel, dry to boundary-lubricated: 0.1-10 mm/s, survey of Armstrong-Helouvry
@@ -343,11 +343,17 @@ def check_laws(design, model, *, laws=None, duration: float = PAPER_RUN.duration
 #: GBT-like model (docs/guide/friction-laws.md): at 3.6 times the simulated error was the
 #: predicted one (ratio 1.00), at 0.89 times it was 5.9 times larger.
 SLIDE_MARGIN = 3.0
+#: the same with the presliding prediction (``DesignSettings.lugre_presliding``): a dither
+#: below the sliding amplitude is predicted as presliding (toolkit.design.presliding),
+#: so a sliding one need only slide. On the 70-m LuGre axis of
+#: docs/guide/design-accuracy.md the predicted (Karnopp) error was 1.1-1.8 times the
+#: simulated from 2.6 to 3 times the sliding amplitude (0.0197-0.0253 deg/s at 20 Hz)
+PRESLIDING_SLIDE_MARGIN = 1.0
 
 
 @keywords
 def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitudes=None,
-                   where: str = "", contact_ratio=None):
+                   where: str = "", contact_ratio=None, slide_margin: float = SLIDE_MARGIN):
     """Adapt a dither design to a friction law where the law changes the answer.
 
     For a :class:`~toolkit.friction.laws.LuGre` law the dither must slide the contact: the design's
@@ -385,6 +391,9 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitud
         contact takes at the frequency (Hz)
         (:meth:`toolkit.design.predictor.DitherPredictor.contact_ratio`); the amplitude
         asked is scaled by it. Without it: 1 (a contact as stiff as a held wheel).
+    slide_margin : float
+        The wheel amplitude asked, in sliding amplitudes (default :data:`SLIDE_MARGIN`;
+        :data:`PRESLIDING_SLIDE_MARGIN` with the presliding prediction).
 
     Returns
     -------
@@ -405,16 +414,20 @@ def design_for_law(design, *, law, redesign, max_rounds: int = 4, wheel_amplitud
                    f"{type(law).__name__}")
     if not isinstance(law, LuGre) or not design.feasible:
         return design
+    if any(c.name == "presliding" and c.satisfied for c in design.constraints):
+        # a dither that does not slide the contact, predicted as such
+        # (toolkit.design.presliding): the sliding check does not apply
+        return design
     d = design
     for _ in range(max_rounds):
         share = 1.0 if contact_ratio is None else float(contact_ratio(d.frequency))
-        need = SLIDE_MARGIN * share * lugre_sliding_amplitude(law, d.frequency)
+        need = slide_margin * share * lugre_sliding_amplitude(law, d.frequency)
         wheel = (float(d.wheel_amplitude) if not where else float(
             np.asarray(wheel_amplitudes(np.array([d.amplitude]), d.frequency))[0]))
         ok = wheel >= need * (1 - 1e-9)
         con = Constraint(
             "lugre_sliding", wheel, float(need), ">=", bool(ok),
-            f"dither amplitude at the wheel against {SLIDE_MARGIN:g} times the amplitude "
+            f"dither amplitude at the wheel against {slide_margin:g} times the amplitude "
             f"that slides the LuGre contact at {d.frequency:.4g} Hz (2 pi f Ts / sigma0)"
             + ("" if share == 1.0 else f" times the contact's torque share {share:.3g}")
             + (f", at {where}" if where else "") + "; rad/s", "rad/s")

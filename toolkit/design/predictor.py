@@ -21,8 +21,9 @@ from toolkit.core import checks as check
 from toolkit.core import summary as _summary
 from toolkit.core.signature import keywords
 from toolkit.core.threads import single_blas
-from toolkit.design import held
+from toolkit.design import held, presliding
 from toolkit.design.engine import PredictionEngine
+from toolkit.design.presliding import presliding_terms
 from toolkit.design.settings import ASSESSMENT_WINDOW, DesignSettings, with_options
 from toolkit.friction.waveforms import PERIODIC_WAVEFORMS
 from toolkit.linear.averaged import LinearLoop, as_loop, coulomb_torque, exogenous_vector
@@ -467,6 +468,10 @@ class DitherPredictor:
                 # no slow loop (the wheel does not reverse): the stuck start's error
                 # or a slow loop that does not settle (inf): the stuck start's error
                 trans[name] = np.where(np.isfinite(pk[..., j]), pk[..., j], trans[name])
+        terms = presliding_terms(engine, s, Ts=self.Ts, start=start)  # a LuGre contact's
+        if terms is not None:
+            decay_rate, _ = presliding.apply(terms, out=out, masks=masks, trans=trans,
+                                             decay_rate=decay_rate, amps=amps, settings=s)
         errors = {name: out[name] + trans[name] for name in engine.outs[1:]}
         if s.budget is not None:
             b = errors["cross_elevation_error"] <= s.budget

@@ -15,7 +15,7 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 from toolkit.core.units import counted
-from toolkit.design import held
+from toolkit.design import held, presliding
 from toolkit.design.conflicts import infeasible_design
 from toolkit.design.predictor import DitherPredictor, Evaluation
 from toolkit.design.results import Constraint, DitherDesign
@@ -235,7 +235,9 @@ def chosen_design(predictor: DitherPredictor, at_f0: DitherPredictor, one: Evalu
     """
     waveform = predictor.settings.waveform
     d_quench = quench_amplitude(at_f0)
-    cons = _constraints(predictor, one, row, 0, quench=d_quench)
+    cons = presliding.constraints(predictor, one=one, row=row, col=0, cons=_constraints(
+        predictor, one, row, 0, quench=quench_amplitude(at_f0, contact=False)),
+        quench=d_quench)
     av = None
     if waveform == "sine":
         av = averaged_system(predictor.loop, predictor.friction, SimpleNamespace(
@@ -262,7 +264,7 @@ def chosen_design(predictor: DitherPredictor, at_f0: DitherPredictor, one: Evalu
 
 
 @keywords
-def quench_amplitude(predictor: DitherPredictor) -> float | None:
+def quench_amplitude(predictor: DitherPredictor, *, contact: bool = True) -> float | None:
     """Predicted quench amplitude (rad/s) at the predictor's first candidate frequency
     (:meth:`toolkit.design.engine.PredictionEngine.quench_amplitudes`), None where no
     amplitude quenches.
@@ -271,12 +273,22 @@ def quench_amplitude(predictor: DitherPredictor) -> float | None:
     ----------
     predictor : DitherPredictor
         The predictor at the frequency (:meth:`DitherPredictor.at_frequencies`).
+    contact : bool
+        With the presliding prediction of a LuGre contact
+        (``settings.lugre_presliding``): its presliding quench
+        (:class:`toolkit.design.presliding.PreslidingTerms`) where one lies below the
+        sliding amplitude; False, or no such quench: the wheel's breakaway quench.
 
     Returns
     -------
     float or None
     """
-    q = float(predictor.engine.quench_amplitudes()[0] * predictor.contact_ratio()[0])
+    terms = (presliding.presliding_terms(predictor.engine, predictor.settings,
+                                           Ts=predictor.Ts)
+             if contact else None)
+    q = math.inf if terms is None else float(terms.quench[0])
+    if not np.isfinite(q):  # no presliding quench below the sliding amplitude
+        q = float(predictor.engine.quench_amplitudes()[0] * predictor.contact_ratio()[0])
     return q if np.isfinite(q) else None
 
 

@@ -189,6 +189,11 @@ class DesignSettings:
         False: the Karnopp quench and the full sliding check. Measured on two LuGre axes
         only (docs/guide/design-accuracy.md): it brought one within the target and not
         the other, so it is not the default.
+    lugre_presliding : bool
+        With a LuGre ``law``: where the dither does not slide the contact, predict with
+        the contact's presliding spring-damper and the slow loop with its smooth image
+        under the dither (:mod:`toolkit.design.presliding`); such a dither needs no
+        sliding check, and the design's quench amplitude is the presliding quench.
 
     Examples
     --------
@@ -232,12 +237,13 @@ class DesignSettings:
     law: object = None
     friction_range: object = None
     lugre_contact: bool = False
+    lugre_presliding: bool = False
 
     def __post_init__(self):
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        for name in ("choose_waveform", "check_need", "lugre_contact"):
+        for name in ("choose_waveform", "check_need", "lugre_contact", "lugre_presliding"):
             if not isinstance(getattr(self, name), bool):
                 raise check.ParameterTypeError(
                     name, f"{name} must be True or False, got {getattr(self, name)!r}")
