@@ -24,7 +24,13 @@ the simulator runs that law, the design gets it as ``law=``):
   ``quench_ratio``: predicted over simulated quench amplitude, the simulated quench
   being the smallest swept amplitude from which on the wheel never sticks for more
   than ``STICK_LIMIT`` of the window's steps (the dither's own reversals hold the
-  simulated wheel for about one step each).
+  simulated wheel for about one step each). A LuGre contact hardly sticks (its stuck
+  fraction stays below the limit over the whole sweep on both LuGre axes), so for a
+  LuGre law the simulated quench is where the slow cycle stops growing: the smallest
+  amplitude of a ``SLOW``-point sweep at the chosen frequency (0.5-2 x the predicted
+  quench) from which on the slow part of the cross-elevation error (averaged over a
+  dither period) is not larger over 30-40 s than over 20-30 s (by more than
+  ``SLOW_FLOOR``; ``slow_growth``).
 
 Shorter runs do not give the same statistic: on the GBT model at the design's dither a
 20 s run (window 15-20 s) gives 5 times the 40 s run's maximum (the slow start-up
@@ -51,13 +57,18 @@ from toolkit.simulation.protocol import PAPER_RUN
 FINE = 17  #: amplitudes of the fine sweep at the chosen frequency
 QUENCH = 8  #: more amplitudes of that sweep, 0.7-1.4 x the predicted quench amplitude
 GRID = 6  #: frequencies and amplitudes of the free grid
-SLOW = 13  #: amplitudes (0.5-2 x the predicted quench) of a LuGre axis's slow-cycle sweep
+SLOW = 13  #: amplitudes (0.5-2 x the predicted quench; 1/16-0.5 x more where the slow
+#: cycle decays at all of them) of a LuGre axis's slow-cycle sweep
+#: growth of the slow part (30-40 s over 20-30 s) above 1 that counts as growing: where
+#: the slow cycle has died out its ratio is 1.000 to 3 digits (the dither's ripple left
+#: in the one-period average; 15-m LuGre axis, 0.044-0.12 deg/s at 18 Hz)
+SLOW_FLOOR = 0.01
 STICK_LIMIT = 0.05  #: stuck fraction of the window below which the stick-slip is quenched
 TARGET = 1.5  #: the design's promise: within 1.5 x of the simulated minimum
 QUENCH_TOLERANCE = 0.25  #: predicted quench amplitude within 25 % of the simulated
 
-#: the promise on every axis (the LuGre axes' quench, whose stuck fraction the contact's
-#: pre-sliding blurs, is recorded apart: ``worst_quench_error_lugre``)
+#: the promise on every axis (the LuGre axes' quench, measured by the slow cycle's
+#: growth since the contact hardly sticks, is recorded apart: ``worst_quench_error_lugre``)
 TARGETS = {"worst_ratio_fine": ("<=", TARGET), "worst_ratio_grid": ("<=", TARGET),
            "worst_quench_error": ("<=", QUENCH_TOLERANCE)}
 
@@ -186,11 +197,12 @@ def slow_growth(member, model, law, freq, amps, *, cache: _Cache, dt) -> np.ndar
 
 
 def slow_quench(amps, growth) -> float:
-    """Smallest amplitude from which on the slow part of the error decays (growth below
-    1 there and at every larger amplitude): the geometric midpoint between the last
-    amplitude where it does not and the next (NaN when even the largest does not)."""
+    """Smallest amplitude from which on the slow part of the error does not grow (growth
+    at most ``1 + SLOW_FLOOR`` there and at every larger amplitude): the geometric
+    midpoint between the last amplitude where it grows and the next (NaN when even the
+    largest grows, or none does)."""
     amps, growth = np.asarray(amps), np.asarray(growth)
-    bad = np.flatnonzero(growth >= 1.0)
+    bad = np.flatnonzero(growth > 1.0 + SLOW_FLOOR)
     if bad.size == 0:
         return float("nan")  # decays everywhere: the sweep does not bracket it
     if bad[-1] == amps.size - 1:
@@ -263,6 +275,11 @@ def study_axis(key: str, cache: _Cache, **options) -> dict:
         amps_q = pq * np.geomspace(0.5, 2.0, SLOW)
         growth = slow_growth(m, model, law, d.frequency, amps_q, cache=cache,
                              dt=dt_of(d.frequency))
+        if np.all(growth <= 1.0 + SLOW_FLOOR):  # no growth over the sweep: extend it down
+            low = pq * np.geomspace(1 / 16, 0.5, SLOW)[:-1]
+            growth = np.concatenate([slow_growth(m, model, law, d.frequency, low,
+                                                 cache=cache, dt=dt_of(d.frequency)), growth])
+            amps_q = np.concatenate([low, amps_q])
         sq = slow_quench(amps_q, growth)
         slow = {"slow_amplitudes_deg_s": (amps_q / DEG).tolist(),
                 "slow_growth": growth.tolist()}

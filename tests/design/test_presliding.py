@@ -154,3 +154,13 @@ def test_simulated_slow_cycle_grows_below_the_quench_and_decays_above(axis15):
         growth.append(late / early)
     assert growth[0] > 1.0 > growth[1]
     assert math.isfinite(q)
+
+
+def test_a_presliding_design_says_what_was_checked(axis15):
+    """With the option the LuGre note gives the study's figures for the presliding
+    prediction, not the miss of the Karnopp one."""
+    model, law, rate = axis15
+    d = select_dither(model, rate=rate, law=law, lugre_presliding=True, check_need=False)
+    note = [n for n in d.notes if n.startswith("LuGre law")]
+    assert len(note) == 1 and "presliding prediction" in note[0] and "1.33" in note[0]
+    assert "not assured" not in note[0]

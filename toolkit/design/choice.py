@@ -263,7 +263,16 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
             f" x the predicted quench amplitude {q:.4g} rad/s{where}; the simulated quench "
             f"lay up to {spread:.0%} above the predicted on the axes studied, so the wheel "
             f"may still stick at this amplitude: simulate it (dither simulate)")
-    if isinstance(design.settings.law, LuGre):
+    if isinstance(design.settings.law, LuGre) and design.settings.lugre_presliding:
+        notes.append(
+            "LuGre law, presliding prediction: the quench is where the averaged loop with "
+            "the contact's smooth image turns stable, the dither's response below the "
+            "sliding amplitude that of the contact's spring-damper. On the two LuGre axes "
+            "of the accuracy study the chosen dither's simulated error was 1.00 and 1.02 x "
+            "the minimum of the sweep at its frequency and the predicted quench 1.33 and "
+            "1.06 x the simulated; on the GBT-like model it was not checked against a "
+            "sweep: simulate before use")
+    elif isinstance(design.settings.law, LuGre):
         notes.append(
             "LuGre law: the quench amplitude and the error curve are predicted from its "
             "Coulomb and stiction levels; the contact's pre-sliding lets the simulated "

@@ -18,14 +18,20 @@ wheel of :class:`toolkit.design.engine.PredictionEngine`:
   ``pi Ts / (2 |V|)``. The averaged loop with that element in place of the friction is
   unstable for small dithers (the damper holds the wheel and the servo's integrators
   wind against the spring: a slow cycle of about 0.1 Hz) and stable above an amplitude,
-  the **presliding quench**. Above it the start-up remainder decays with the element's
-  slowest pole ``sigma``: the stuck start's error times ``exp(sigma t)`` from
-  ``transient_time`` on.
+  the **presliding quench**. Above it the start-up remainder is the largest value over
+  the window of that loop's step response from rest to the tracking rate
+  (``transient_model="averaged"``, the default), or the stuck start's error times
+  ``exp(sigma t)`` (``"breakaway"``), ``sigma`` its slowest pole.
+
+A dither that slides the contact (the Karnopp wheel breaks away) keeps the Karnopp
+prediction of its own response; its slow loop is the same smooth image at the wheel's
+amplitude.
 
 Measured on the two LuGre axes of docs/guide/design-accuracy.md (simulated sweeps):
 the linear response matched the simulated error above the knee within 10 % on the 15-m
-axis (48.0 against 45.3 udeg at 0.0178 deg/s and 14.4 Hz), and the slow cycle grew
-below the presliding quench and decayed above it. Modelling assumptions: the contact
+axis (48.0 against 45.3 udeg at 0.0178 deg/s and 14.4 Hz), the remainder within 20 %
+(at 18 Hz and 0.0108 deg/s, 11 + 26 udeg against 34.3 simulated), and the predicted
+quench was 1.06 and 1.33 times where the simulated slow cycle stops growing. Modelling assumptions: the contact
 linearised about rest for the dither (no sliding, checked by the ``presliding``
 constraint: ``|V| <= 2 pi f Ts / sigma0``), ``g = Ts``, the averaged loop continuous
 (its slow poles, about 0.1 Hz, lie far below any controller's sampling), the bristle

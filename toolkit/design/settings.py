@@ -191,9 +191,16 @@ class DesignSettings:
         the other, so it is not the default.
     lugre_presliding : bool
         With a LuGre ``law``: where the dither does not slide the contact, predict with
-        the contact's presliding spring-damper and the slow loop with its smooth image
-        under the dither (:mod:`toolkit.design.presliding`); such a dither needs no
-        sliding check, and the design's quench amplitude is the presliding quench.
+        the contact's presliding spring-damper, and the slow loop everywhere with its
+        smooth image under the dither (:mod:`toolkit.design.presliding`); a presliding
+        dither needs no sliding check, a sliding one need only slide
+        (:data:`toolkit.design.law_validation.PRESLIDING_SLIDE_MARGIN`), and the
+        design's quench amplitude is the presliding quench. Measured on the two LuGre
+        axes of docs/guide/design-accuracy.md: both within the target (1.00 and 1.02 x
+        the fine sweep's minimum, robust worst case 1.00 x), predicted quench 1.06 and
+        1.33 x the simulated. Default False: on the GBT-like model it moves the design
+        and was not checked against a sweep there. Laws other than LuGre are not
+        affected.
 
     Examples
     --------
