@@ -31,11 +31,12 @@ Measured on the two LuGre axes of docs/guide/design-accuracy.md (simulated sweep
 the linear response matched the simulated error above the knee within 10 % on the 15-m
 axis (48.0 against 45.3 udeg at 0.0178 deg/s and 14.4 Hz), the remainder within 20 %
 (at 18 Hz and 0.0108 deg/s, 11 + 26 udeg against 34.3 simulated), and the predicted
-quench was 1.06 and 1.33 times where the simulated slow cycle stops growing. Modelling assumptions: the contact
-linearised about rest for the dither (no sliding, checked by the ``presliding``
-constraint: ``|V| <= 2 pi f Ts / sigma0``), ``g = Ts``, the averaged loop continuous
-(its slow poles, about 0.1 Hz, lie far below any controller's sampling), the bristle
-parameters the law's (assumed: :func:`toolkit.friction.laws.lugre_gbt_like`).
+quench was 1.06 and 1.33 times where the simulated slow cycle stops growing.
+Modelling assumptions: the contact linearised about rest for the dither (no sliding,
+checked by the ``presliding`` constraint: ``|V| <= 2 pi f Ts / sigma0``), ``g = Ts``,
+the averaged loop continuous (its slow poles, about 0.1 Hz, lie far below any
+controller's sampling), the bristle parameters the law's (assumed:
+:func:`toolkit.friction.laws.lugre_gbt_like`).
 """
 
 from __future__ import annotations
