@@ -328,16 +328,25 @@ TABLE = ("axis", "law", "rate_mdeg_s", "needed", "chosen_amplitude_deg_s",
          "simulated_quench_deg_s", "quench_ratio")
 
 
+def _row(r) -> dict:
+    return {k: (", ".join(r[k]) if k == "binding" else
+                ", ".join(f"{x:.4g}" for x in r[k]) if k == "grid_best_deg_s_hz"
+                else r.get(k)) for k in TABLE}
+
+
 def run() -> dict:
+    from tests.design.family import FAMILY
+
     cache = _Cache(os.environ.get("DITHER_STUDY_CACHE"))
     recs = [study_axis(k, cache) for k in axes()]
     ok = [r for r in recs if r.get("feasible")]
     karnopp = [r for r in ok if r["law"] != "lugre" and r.get("quench_ratio") is not None]
     qe = [abs(r["quench_ratio"] - 1.0) for r in karnopp]
+    # the LuGre axes again with the presliding prediction (the option, off by default)
+    pre = [study_axis(m.key, cache, lugre_presliding=True) for m in FAMILY if m.law == "lugre"]
     return {
-        "axes": [{k: (", ".join(r[k]) if k == "binding" else
-                      ", ".join(f"{x:.4g}" for x in r[k]) if k == "grid_best_deg_s_hz"
-                      else r.get(k)) for k in TABLE} for r in ok],
+        "axes": [_row(r) for r in ok],
+        "lugre_presliding": [_row(r) for r in pre if r.get("feasible")],
         "worst_ratio_fine": max(r["ratio_fine"] for r in ok),
         "worst_ratio_grid": max(r["ratio_grid"] for r in ok),
         "worst_quench_error": max(qe) if qe else None,

@@ -303,7 +303,9 @@ def apply(terms: PreslidingTerms, *, out: dict, masks: dict, trans: dict, decay_
     stable = sig < 0.0
     for name in ("valid", "breakaway", "linear_band"):
         masks[name] = np.where(pre, True, masks[name])
-    masks["settling"] = np.where(pre | slides, stable, masks["settling"])
+    # a sliding dither needs both slow loops settled: the waves were computed where the
+    # Karnopp regions hold, so no region may grow there
+    masks["settling"] = np.where(pre, stable, masks["settling"] & (stable | ~slides))
     masks["quench"] = np.where(pre, stable & (amps[None, :] >= terms.quench[:, None]),
                                masks["quench"] & slides)
     t0 = settings.transient_time
