@@ -347,7 +347,9 @@ SLIDE_MARGIN = 3.0
 #: below the sliding amplitude is predicted as presliding (toolkit.design.presliding),
 #: so a sliding one need only slide. On the 70-m LuGre axis of
 #: docs/guide/design-accuracy.md the predicted (Karnopp) error was 1.1-1.8 times the
-#: simulated from 2.6 to 3 times the sliding amplitude (0.0197-0.0253 deg/s at 20 Hz)
+#: simulated from 0.0197 to 0.0253 deg/s at 20 Hz (the latter 3.0 times the sliding
+#: amplitude at the wheel), and the design with this margin (0.02138 deg/s, 1.98 times)
+#: simulated at the minimum of its sweeps
 PRESLIDING_SLIDE_MARGIN = 1.0
 
 
