@@ -233,13 +233,24 @@ FAMILY = (
 #: the built-in models, for comparison
 REFERENCE = ("gbt", "gbt-soft-drive")
 
+#: axes with a LuGre contact studied apart (not in the recorded family run): key ->
+#: (the member whose axis and rate it takes, micro-slip distance at the wheel rim, m;
+#: assumed, the range of :func:`toolkit.friction.laws.lugre_gbt_like`)
+LUGRE_CHECKS = {"gbt-lugre-1um": ("gbt", 1e-6), "gbt-lugre-5um": ("gbt", 5e-6),
+                "64m-250Hz-lugre": ("64m-250Hz", 5e-6),
+                "45m-400Hz-lugre": ("45m-400Hz-stribeck", 5e-6)}
+
 
 def member(key: str) -> Member:
-    """The member named ``key`` (a :data:`FAMILY` key or one of :data:`REFERENCE`)."""
+    """The member named ``key`` (a :data:`FAMILY` key, one of :data:`REFERENCE` or of
+    :data:`LUGRE_CHECKS`)."""
     if key == "gbt":
         return Member("gbt", "", "karnopp", 0.3 * MDEG)
     if key == "gbt-soft-drive":
         return Member("gbt-soft-drive", "", "karnopp", 0.3 * MDEG)
+    if key in LUGRE_CHECKS:
+        base = member(LUGRE_CHECKS[key][0])
+        return Member(key, base.toml, "lugre", base.rate)
     for m in FAMILY:
         if m.key == key:
             return m
@@ -250,6 +261,10 @@ def build(key: str):
     """``(model, law)`` of the member ``key``: the telescope model read from its axis
     file, and the friction law the simulator runs (None: the model's Karnopp law)."""
     m = member(key)
+    if key in LUGRE_CHECKS:
+        base, microslip = LUGRE_CHECKS[key]
+        model, _ = build(base)
+        return model, lugre_gbt_like(model, microslip=microslip)
     if key == "gbt":
         model = gbt()
     elif key == "gbt-soft-drive":

@@ -194,3 +194,20 @@ def test_a_lugre_design_says_the_target_is_not_assured_for_that_law():
     assert any("target is not assured for this law" in n and "7.82" in n for n in d.notes)
     k = select_dither(model, rate=member("70m-200Hz-lugre").rate, check_need=False)
     assert not any("LuGre" in n for n in k.notes)
+
+
+def test_the_lugre_checks_are_their_base_axis_with_the_stated_contact():
+    """The axes studied apart with a LuGre contact (the presliding prediction's check)
+    are their base member's axis and rate with the named micro-slip: sigma0 = Tc r /
+    microslip, so the 1 um contact on the built-in model is 5 times the 5 um one's."""
+    from tests.design.family import LUGRE_CHECKS
+    from toolkit.friction.laws import LuGre
+
+    stiff = {}
+    for key, (base, microslip) in LUGRE_CHECKS.items():
+        model, law = build(key)
+        base_model, _ = build(base)
+        assert isinstance(law, LuGre) and member(key).law == "lugre"
+        assert member(key).rate == member(base).rate and model.name == base_model.name
+        stiff[key] = law.sigma0 * microslip
+    assert stiff["gbt-lugre-1um"] == pytest.approx(stiff["gbt-lugre-5um"], rel=1e-12)

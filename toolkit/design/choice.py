@@ -270,8 +270,9 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
             "sliding amplitude that of the contact's spring-damper. On the two LuGre axes "
             "of the accuracy study the chosen dither's simulated error was 1.00 and 1.02 x "
             "the minimum of the sweep at its frequency and the predicted quench 1.33 and "
-            "1.06 x the simulated; on the GBT-like model it was not checked against a "
-            "sweep: simulate before use")
+            "1.06 x the simulated; on the GBT-like model 1.69 x with a 1 um contact (the "
+            "default prediction 1.60 x) and 1.00 x with 5 um, on a 64-m axis 1.13 x: "
+            "simulate before use")
     elif isinstance(design.settings.law, LuGre):
         notes.append(
             "LuGre law: the quench amplitude and the error curve are predicted from its "

@@ -198,9 +198,10 @@ class DesignSettings:
         design's quench amplitude is the presliding quench. Measured on the two LuGre
         axes of docs/guide/design-accuracy.md: both within the target (1.00 and 1.02 x
         the fine sweep's minimum, robust worst case 1.00 x), predicted quench 1.06 and
-        1.33 x the simulated. Default False: on the GBT-like model it moves the design
-        and was not checked against a sweep there. Laws other than LuGre are not
-        affected.
+        1.33 x the simulated; on the GBT-like model with a 5 um contact 1.00 x, on a
+        64-m axis 1.13 x (the default 1.35 x). Default False: on the GBT-like model with
+        a 1 um contact it is 1.69 x its sweep's minimum where the default is 1.60 x.
+        Laws other than LuGre are not affected.
 
     Examples
     --------
