@@ -24,7 +24,13 @@ the simulator runs that law, the design gets it as ``law=``):
   ``quench_ratio``: predicted over simulated quench amplitude, the simulated quench
   being the smallest swept amplitude from which on the wheel never sticks for more
   than ``STICK_LIMIT`` of the window's steps (the dither's own reversals hold the
-  simulated wheel for about one step each).
+  simulated wheel for about one step each). A LuGre contact hardly sticks (its stuck
+  fraction stays below the limit over the whole sweep on both LuGre axes), so for a
+  LuGre law the simulated quench is where the slow cycle stops growing: the smallest
+  amplitude of a ``SLOW``-point sweep at the chosen frequency (0.5-2 x the predicted
+  quench) from which on the slow part of the cross-elevation error (averaged over a
+  dither period) is not larger over 30-40 s than over 20-30 s (by more than
+  ``SLOW_FLOOR``; ``slow_growth``).
 
 Shorter runs do not give the same statistic: on the GBT model at the design's dither a
 20 s run (window 15-20 s) gives 5 times the 40 s run's maximum (the slow start-up
@@ -51,12 +57,18 @@ from toolkit.simulation.protocol import PAPER_RUN
 FINE = 17  #: amplitudes of the fine sweep at the chosen frequency
 QUENCH = 8  #: more amplitudes of that sweep, 0.7-1.4 x the predicted quench amplitude
 GRID = 6  #: frequencies and amplitudes of the free grid
+SLOW = 13  #: amplitudes (0.5-2 x the predicted quench; 1/16-0.5 x more where the slow
+#: cycle decays at all of them) of a LuGre axis's slow-cycle sweep
+#: growth of the slow part (30-40 s over 20-30 s) above 1 that counts as growing: where
+#: the slow cycle has died out its ratio is 1.000 to 3 digits (the dither's ripple left
+#: in the one-period average; 15-m LuGre axis, 0.044-0.12 deg/s at 18 Hz)
+SLOW_FLOOR = 0.01
 STICK_LIMIT = 0.05  #: stuck fraction of the window below which the stick-slip is quenched
 TARGET = 1.5  #: the design's promise: within 1.5 x of the simulated minimum
 QUENCH_TOLERANCE = 0.25  #: predicted quench amplitude within 25 % of the simulated
 
-#: the promise on every axis (the LuGre axes' quench, whose stuck fraction the contact's
-#: pre-sliding blurs, is recorded apart: ``worst_quench_error_lugre``)
+#: the promise on every axis (the LuGre axes' quench, measured by the slow cycle's
+#: growth since the contact hardly sticks, is recorded apart: ``worst_quench_error_lugre``)
 TARGETS = {"worst_ratio_fine": ("<=", TARGET), "worst_ratio_grid": ("<=", TARGET),
            "worst_quench_error": ("<=", QUENCH_TOLERANCE)}
 
@@ -158,6 +170,46 @@ def _quenched(amps, stuck) -> np.ndarray:
     return ok
 
 
+def slow_growth(member, model, law, freq, amps, *, cache: _Cache, dt) -> np.ndarray:
+    """Growth of the slow part of the cross-elevation error over the paper's run at each
+    amplitude (Hz, rad/s): its largest magnitude over 30-40 s over that over 20-30 s,
+    the slow part being the error averaged over one dither period (a full trace each)."""
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation.simulator import simulate
+
+    out = []
+    for a in amps:
+        k = "slow|" + _key(member, a, freq, dt)
+        if k not in cache.data:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                r = simulate(model.plant, law, PAPER_RUN.duration, dt=dt, inputs={
+                    "rate": member.rate, "dither": Dither(float(a), float(freq), "sine")})
+            x, t = np.asarray(r["cross_elevation_error"]), np.asarray(r.t)
+            n = max(1, int(round(1.0 / (freq * dt))))
+            slow = np.convolve(x, np.ones(n) / n, mode="same")
+            late = np.abs(slow[(t >= 30.0) & (t < 40.0 - 1.0 / freq)]).max()
+            early = np.abs(slow[(t >= 20.0) & (t < 30.0)]).max()
+            cache.data[k] = float(late / early)
+            cache.save()
+        out.append(cache.data[k])
+    return np.asarray(out)
+
+
+def slow_quench(amps, growth) -> float:
+    """Smallest amplitude from which on the slow part of the error does not grow (growth
+    at most ``1 + SLOW_FLOOR`` there and at every larger amplitude): the geometric
+    midpoint between the last amplitude where it grows and the next (NaN when even the
+    largest grows, or none does)."""
+    amps, growth = np.asarray(amps), np.asarray(growth)
+    bad = np.flatnonzero(growth > 1.0 + SLOW_FLOOR)
+    if bad.size == 0:
+        return float("nan")  # decays everywhere: the sweep does not bracket it
+    if bad[-1] == amps.size - 1:
+        return float("nan")
+    return float(np.sqrt(amps[bad[-1]] * amps[bad[-1] + 1]))
+
+
 def study_axis(key: str, cache: _Cache, **options) -> dict:
     """Every figure of one axis (see the module docstring); ``options`` go to the
     design (``select_dither``), for example ``lugre_contact=True``."""
@@ -217,6 +269,20 @@ def study_axis(key: str, cache: _Cache, **options) -> dict:
     all_err = np.concatenate([q_fine, q_grid])
     g = int(np.argmin(all_err)) if np.isfinite(all_err).any() else i_c
     sq = simulated_quench(fine, stuck_fine)
+    slow = {}
+    if m.law == "lugre" and np.isfinite(pq):
+        # a LuGre contact hardly sticks: its quench is where the slow cycle decays
+        amps_q = pq * np.geomspace(0.5, 2.0, SLOW)
+        growth = slow_growth(m, model, law, d.frequency, amps_q, cache=cache,
+                             dt=dt_of(d.frequency))
+        if np.all(growth <= 1.0 + SLOW_FLOOR):  # no growth over the sweep: extend it down
+            low = pq * np.geomspace(1 / 16, 0.5, SLOW)[:-1]
+            growth = np.concatenate([slow_growth(m, model, law, d.frequency, low,
+                                                 cache=cache, dt=dt_of(d.frequency)), growth])
+            amps_q = np.concatenate([low, amps_q])
+        sq = slow_quench(amps_q, growth)
+        slow = {"slow_amplitudes_deg_s": (amps_q / DEG).tolist(),
+                "slow_growth": growth.tolist()}
     pc = DitherPredictor(model, rate=m.rate, settings=d.settings).evaluate(
         fine, [d.frequency], exact_decay=True)
     rec.update({
@@ -242,6 +308,7 @@ def study_axis(key: str, cache: _Cache, **options) -> dict:
         "grid_stuck": stuck_grid.reshape(GRID, GRID).tolist(),
         "grid_amplitudes_deg_s": [[a / DEG for a, f in grid_pts[i * GRID:(i + 1) * GRID]]
                                   for i in range(GRID)],
+        **slow,
     })
     rec["simulated_mdeg"] = chosen / MDEG
     return rec
@@ -261,16 +328,25 @@ TABLE = ("axis", "law", "rate_mdeg_s", "needed", "chosen_amplitude_deg_s",
          "simulated_quench_deg_s", "quench_ratio")
 
 
+def _row(r) -> dict:
+    return {k: (", ".join(r[k]) if k == "binding" else
+                ", ".join(f"{x:.4g}" for x in r[k]) if k == "grid_best_deg_s_hz"
+                else r.get(k)) for k in TABLE}
+
+
 def run() -> dict:
+    from tests.design.family import FAMILY
+
     cache = _Cache(os.environ.get("DITHER_STUDY_CACHE"))
     recs = [study_axis(k, cache) for k in axes()]
     ok = [r for r in recs if r.get("feasible")]
     karnopp = [r for r in ok if r["law"] != "lugre" and r.get("quench_ratio") is not None]
     qe = [abs(r["quench_ratio"] - 1.0) for r in karnopp]
+    # the LuGre axes again with the presliding prediction (the option, off by default)
+    pre = [study_axis(m.key, cache, lugre_presliding=True) for m in FAMILY if m.law == "lugre"]
     return {
-        "axes": [{k: (", ".join(r[k]) if k == "binding" else
-                      ", ".join(f"{x:.4g}" for x in r[k]) if k == "grid_best_deg_s_hz"
-                      else r.get(k)) for k in TABLE} for r in ok],
+        "axes": [_row(r) for r in ok],
+        "lugre_presliding": [_row(r) for r in pre if r.get("feasible")],
         "worst_ratio_fine": max(r["ratio_fine"] for r in ok),
         "worst_ratio_grid": max(r["ratio_grid"] for r in ok),
         "worst_quench_error": max(qe) if qe else None,
@@ -281,7 +357,7 @@ def run() -> dict:
                                   for r in ok),
         "axes_studied": len(ok),
         "infeasible": [r["axis"] for r in recs if not r.get("feasible")],
-        "curves": {r["axis"]: {k: r[k] for k in r if k.startswith(("fine_", "grid_"))}
+        "curves": {r["axis"]: {k: r[k] for k in r if k.startswith(("fine_", "grid_", "slow_"))}
                    for r in ok},
     }
 
@@ -291,9 +367,10 @@ if __name__ == "__main__":
 
     cache = _Cache(os.environ.get("DITHER_STUDY_CACHE"))
     args = sys.argv[1:]
-    opts = {"lugre_contact": True} if "--lugre-contact" in args else {}
+    opts = {k.replace("-", "_"): True for k in ("lugre-contact", "lugre-presliding")
+            if f"--{k}" in args}
     for k in ([a for a in args if not a.startswith("--")] or axes()):
         r = study_axis(k, cache, **opts)
-        print(json.dumps({x: r[x] for x in r if not x.startswith(("fine_", "grid_"))
+        print(json.dumps({x: r[x] for x in r if not x.startswith(("fine_", "grid_", "slow_"))
                           or x in ("fine_min_mdeg", "grid_min_mdeg", "grid_best_deg_s_hz")},
                          default=str))

@@ -187,7 +187,11 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
         design = _select_dither(model_or_plant, friction, rate, settings)
         if settings.law is not None:  # a law that changes the answer (law_validation)
             # imported here: it loads the simulator, which a design without a law never runs
-            from toolkit.design.law_validation import design_for_law
+            from toolkit.design.law_validation import (
+                PRESLIDING_SLIDE_MARGIN,
+                SLIDE_MARGIN,
+                design_for_law,
+            )
 
             law, fr, where = _hardest_slide(model_or_plant, friction, settings)
 
@@ -203,7 +207,9 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
             design = design_for_law(design, law=law, redesign=lambda amps: (
                 _select_dither(model_or_plant, friction, rate,
                                replace(settings, amplitudes=amps))), wheel_amplitudes=wheel,
-                where=where, contact_ratio=share if settings.lugre_contact else None)
+                where=where, contact_ratio=share if settings.lugre_contact else None,
+                slide_margin=(PRESLIDING_SLIDE_MARGIN if settings.lugre_presliding
+                              else SLIDE_MARGIN))
         if not settings.check_need:
             return replace(design, notes=_notes(design, model_or_plant, friction, rate))
         needed, verdict = dither_needed(model_or_plant, friction, rate=rate)
@@ -257,7 +263,17 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
             f" x the predicted quench amplitude {q:.4g} rad/s{where}; the simulated quench "
             f"lay up to {spread:.0%} above the predicted on the axes studied, so the wheel "
             f"may still stick at this amplitude: simulate it (dither simulate)")
-    if isinstance(design.settings.law, LuGre):
+    if isinstance(design.settings.law, LuGre) and design.settings.lugre_presliding:
+        notes.append(
+            "LuGre law, presliding prediction: the quench is where the averaged loop with "
+            "the contact's smooth image turns stable, the dither's response below the "
+            "sliding amplitude that of the contact's spring-damper. On the two LuGre axes "
+            "of the accuracy study the chosen dither's simulated error was 1.00 and 1.02 x "
+            "the minimum of the sweep at its frequency and the predicted quench 1.33 and "
+            "1.06 x the simulated; on the GBT-like model 1.69 x with a 1 um contact (the "
+            "default prediction 1.60 x) and 1.00 x with 5 um, on a 64-m axis 1.13 x: "
+            "simulate before use")
+    elif isinstance(design.settings.law, LuGre):
         notes.append(
             "LuGre law: the quench amplitude and the error curve are predicted from its "
             "Coulomb and stiction levels; the contact's pre-sliding lets the simulated "

@@ -189,6 +189,19 @@ class DesignSettings:
         False: the Karnopp quench and the full sliding check. Measured on two LuGre axes
         only (docs/guide/design-accuracy.md): it brought one within the target and not
         the other, so it is not the default.
+    lugre_presliding : bool
+        With a LuGre ``law``: where the dither does not slide the contact, predict with
+        the contact's presliding spring-damper, and the slow loop everywhere with its
+        smooth image under the dither (:mod:`toolkit.design.presliding`); a presliding
+        dither needs no sliding check, a sliding one need only slide
+        (:data:`toolkit.design.law_validation.PRESLIDING_SLIDE_MARGIN`), and the
+        design's quench amplitude is the presliding quench. Measured on the two LuGre
+        axes of docs/guide/design-accuracy.md: both within the target (1.00 and 1.02 x
+        the fine sweep's minimum, robust worst case 1.00 x), predicted quench 1.06 and
+        1.33 x the simulated; on the GBT-like model with a 5 um contact 1.00 x, on a
+        64-m axis 1.13 x (the default 1.35 x). Default False: on the GBT-like model with
+        a 1 um contact it is 1.69 x its sweep's minimum where the default is 1.60 x.
+        Laws other than LuGre are not affected.
 
     Examples
     --------
@@ -232,12 +245,13 @@ class DesignSettings:
     law: object = None
     friction_range: object = None
     lugre_contact: bool = False
+    lugre_presliding: bool = False
 
     def __post_init__(self):
         def put(name, value):
             object.__setattr__(self, name, value)
 
-        for name in ("choose_waveform", "check_need", "lugre_contact"):
+        for name in ("choose_waveform", "check_need", "lugre_contact", "lugre_presliding"):
             if not isinstance(getattr(self, name), bool):
                 raise check.ParameterTypeError(
                     name, f"{name} must be True or False, got {getattr(self, name)!r}")
