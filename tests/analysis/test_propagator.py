@@ -1,6 +1,9 @@
 """The reusable propagator of a large affine flow (one eigendecomposition for every
 duration) against the matrix exponential of each duration, and the exact orbit's
-return-map Jacobian built from it against the one built from matrix exponentials.
+return-map Jacobian built from it against the one built from matrix exponentials. The
+looser forms of the Newton steps (``rough``: the held block of a stick flow, defective
+at zero) agree with the exponential to 1e-10 of the largest entry; an orbit found with
+them, to 1e-9 in its period, amplitude and peak-to-peak outputs.
 
 Both are e^{M t} in double precision: they agree to about 1e-16 times the eigenvector
 basis's condition (1e4 here) times the growth of the squarings, within 1e-10 of the
@@ -104,3 +107,42 @@ def test_exact_orbit_equals_the_one_by_exponentials(monkeypatch):
     mf, mr = np.asarray(fast.multipliers), np.asarray(ref.multipliers)
     assert mf.shape == mr.shape
     assert np.abs(np.sort(np.abs(mf)) - np.sort(np.abs(mr))).max() <= 1e-9 * np.abs(mr).max()
+
+
+@pytest.mark.parametrize("n_masses", [70, 90])
+def test_a_held_velocity_propagates_by_its_modes_and_a_small_block(n_masses):
+    # the stick phase's flow of a chain that is not GBT: the velocity of the first mass
+    # held (A_stick = P A, P the projection along the friction input onto v = 0) and a
+    # position integrator on the held mass, so that A_stick is defective at zero
+    import toolkit.analysis.orbit as orbit
+
+    A0, w = _chain(n_masses)
+    n = A0.shape[0] + 1
+    A = np.zeros((n, n))
+    A[:-1, :-1] = A0
+    A[-1, 0] = 1.0  # the integral of the first mass's position
+    b = np.zeros(n)
+    b[n_masses] = 1.0  # the friction acts on the first mass
+    c = b.copy()  # the velocity it reads
+    P = np.eye(n) - np.outer(b, c) / (c @ b)
+    flow = Flow(P @ A, P @ np.append(w, 0.5), np.ones((1, n + 1)), 0.01)
+    assert flow._modal() is None  # defective: no eigenvector basis
+    held = flow._held()
+    assert held is not None and 0 < held[6].shape[0] <= orbit._HELD_MAX
+    np.testing.assert_array_equal(flow.propagator(2.0), expm(flow.M * 2.0))  # strict
+    for t in (1e-3, 0.37, 5.0, 40.0):
+        E = flow.propagator(t, rough=True)  # by the held form
+        ref = expm(flow.M * t)
+        assert not np.array_equal(E, ref)
+        assert np.abs(E - ref).max() <= 1e-10 * np.abs(ref).max()
+
+
+def test_a_flow_whose_near_zero_eigenvalues_are_not_apart_keeps_the_exponential():
+    # eigenvalues spread evenly down to zero: no gap between a held block and the rest
+    n = 140
+    A = np.diag(-np.geomspace(1e-7, 1.0, n))
+    A[0, 0] = A[1, 1] = 0.0
+    A[0, 1] = 1.0
+    flow = Flow(A, np.ones(n), np.ones((1, n + 1)), 0.01)
+    assert flow._modal() is None and flow._held() is None
+    np.testing.assert_array_equal(flow.propagator(2.0, rough=True), expm(flow.M * 2.0))

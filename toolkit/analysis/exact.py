@@ -266,7 +266,7 @@ class ExactSearch:
             pv = sg[-1].sign
         return xx, segs, pv
 
-    def gmap(self, z, with_jacobian=False, k=None, same_side=False):
+    def gmap(self, z, with_jacobian=False, k=None, same_side=False, rough=False):
         """The return map over ``k`` events (default the shooting's period), with its
         Jacobian when asked; None when a phase left the section, or (``same_side``) the
         orbit came back on the other side.
@@ -281,6 +281,10 @@ class ExactSearch:
             The number of events (default the shooting's period).
         same_side : bool
             Refuse an orbit that comes back on the other side of the section.
+        rough : bool
+            The Jacobian of a Newton step, not of the fixed point: its phases'
+            transitions by the propagators' looser forms
+            (:meth:`toolkit.analysis.orbit.Flow.propagator`).
         """
         xx, segs, pv = self.events(z, self.k if k is None else k)
         if xx is None:
@@ -293,7 +297,7 @@ class ExactSearch:
         self.shot["z"], self.shot["segs"] = z, segs
         if self.jacobian == "fd":
             return U.T @ xx, self.jacobian_fd(z)
-        return U.T @ xx, U.T @ self.hybrid.jacobian(segs) @ U
+        return U.T @ xx, U.T @ self.hybrid.jacobian(segs, modal="rough" if rough else True) @ U
 
     def jacobian_fd(self, z):
         """Return-map Jacobian by central differences (a check of the exact one).
@@ -346,7 +350,9 @@ class ExactSearch:
         J, err = None, math.inf
         evaluations, converged = 0, False
         while evaluations < iterations or converged:
-            gz, J = self.gmap(z, with_jacobian=True)
+            # a Newton step's Jacobian only steers (the map decides the fixed point): by
+            # the looser propagators; the one at the fixed point (its multipliers) not
+            gz, J = self.gmap(z, with_jacobian=True, rough=not converged)
             if gz is None or J is None or not np.all(np.isfinite(J)):
                 return z, None, math.inf
             if stable_only and evaluations == 0 and np.abs(eigenvalues(J)).max() >= 1.0:
@@ -354,6 +360,8 @@ class ExactSearch:
             evaluations += 1
             F = gz - z
             err = float(np.linalg.norm(F))
+            if err <= tol and not converged and self.jacobian != "fd":
+                J = self.U.T @ self.hybrid.jacobian(self.shot["segs"]) @ self.U
             if err <= tol or converged:
                 break
             K = J - np.eye(self.m)

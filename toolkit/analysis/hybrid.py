@@ -321,10 +321,12 @@ class HybridLoop:
         ----------
         segs : list of Segment
             The phases, in order, each starting where the one before ended.
-        modal : bool
+        modal : bool or {"rough"}
             Whether large flows propagate by their eigendecomposition
             (:meth:`toolkit.analysis.orbit.Flow.propagator`: one per flow for every
-            phase) or every transition by :func:`toolkit.analysis.orbit.expm`.
+            phase) or every transition by :func:`toolkit.analysis.orbit.expm`;
+            ``"rough"``: by the propagator's looser forms too (a Newton step's
+            Jacobian).
         """
         lp = self.loop
         n = lp.n
@@ -381,13 +383,15 @@ class HybridLoop:
         ----------
         seg : Segment
             The phase.
-        modal : bool
+        modal : bool or {"rough"}
             Propagate a large flow by its eigendecomposition (one per flow, serving
-            every phase) instead of a matrix exponential per phase.
+            every phase) instead of a matrix exponential per phase; ``"rough"``: by the
+            propagator's looser forms too.
         """
         n = self.loop.n
         fl = self.flow_of(seg)
-        E = fl.propagator(seg.duration) if modal else expm(fl.M * seg.duration)
+        E = (fl.propagator(seg.duration, rough=modal == "rough") if modal
+             else expm(fl.M * seg.duration))
         A, w = fl.M[:n, :n], fl.M[:n, n]
         xm = E[:n, :n] @ seg.x0 + E[:n, n]
         return E[:n, :n], xm, A @ xm + w
@@ -459,7 +463,9 @@ def sample_segment(flow, *, x0, duration, npts):
     if npts < 2 or duration <= 0:
         return t[:1], np.append(x0, 1.0)[None, :-1]
     dt = t[1] - t[0]
-    E = expm(flow.M * dt)
+    # one sample step: for a large flow its reusable propagator (its modes, once per
+    # flow; about 1e-12 of the largest entry), else the matrix exponential
+    E = flow.propagator(dt, rough=True) if x0.size > flow.rough_from else expm(flow.M * dt)
     # blk powers of E cost blk (n+1)^3, the block starts npts / blk (n+1)^2: balanced
     # near blk = sqrt(npts / (n+1)), three times that for the starts' matrix-vector
     # products, which run about three times slower per operation than a matrix product

@@ -6,11 +6,15 @@ stability checks and its result). :func:`eigenvalues` keeps the last few answers
 by the matrix's exact contents (a digest of its bytes, confirmed by comparing the
 stored copy), so a repeated question costs a digest instead of an O(n^3) problem; the
 answer is that of ``numpy.linalg.eigvals`` on the same matrix, bit for bit.
+:func:`eigenvectors` and :func:`split_schur` (a real Schur form whose eigenvalues near
+zero come last, for the flows whose held velocity makes them defective there) are kept
+the same way.
 """
 
 from __future__ import annotations
 
 import hashlib
+import math
 import threading
 from collections import OrderedDict
 
@@ -18,10 +22,10 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 
-__all__ = ["eigenvalues", "eigenvectors"]
+__all__ = ["eigenvalues", "eigenvectors", "split_schur"]
 
 #: matrices whose eigenvalues are kept (the least recently used one leaves first)
-_KEEP = 8
+_KEEP = 12
 #: below this many entries a digest costs about what the problem does: not kept
 _MIN_SIZE = 16 * 16
 
@@ -87,3 +91,36 @@ def eigenvalues(A) -> np.ndarray:
     if A.size < _MIN_SIZE:
         return np.linalg.eigvals(A)
     return _shared(A, "eigvals", lambda M: (np.linalg.eigvals(M),))[0]
+
+
+@keywords
+def split_schur(A, *, small) -> tuple[np.ndarray, np.ndarray, int]:
+    """The real Schur form ``A = Z T Z^T`` with the eigenvalues of modulus above ``small``
+    first (``scipy.linalg.schur``'s ordering), shared between calls on the same matrix
+    and threshold.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        The matrix (real).
+    small : float
+        The modulus up to which an eigenvalue goes to the trailing block.
+
+    Returns
+    -------
+    tuple
+        ``(T, Z, s)``: ``T`` quasi upper triangular, ``Z`` orthogonal, ``s`` the number
+        of eigenvalues above ``small`` (the leading block ``T[:s, :s]``); copies the
+        caller may change.
+    """
+    from scipy.linalg import schur
+
+    small = float(small)
+
+    def solve(M):
+        T, Z, s = schur(M, output="real",
+                        sort=lambda re, im: math.hypot(re, im) > small)
+        return T, Z, np.array(s)
+
+    T, Z, s = _shared(np.asarray(A, dtype=float), ("schur", small), solve)
+    return T, Z, int(s)
