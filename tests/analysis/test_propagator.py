@@ -114,7 +114,7 @@ def test_a_held_velocity_propagates_by_its_modes_and_a_small_block(n_masses):
     # the stick phase's flow of a chain that is not GBT: the velocity of the first mass
     # held (A_stick = P A, P the projection along the friction input onto v = 0) and a
     # position integrator on the held mass, so that A_stick is defective at zero
-    import toolkit.analysis.orbit as orbit
+    from toolkit.analysis import _propagators as propagators
 
     A0, w = _chain(n_masses)
     n = A0.shape[0] + 1
@@ -128,7 +128,7 @@ def test_a_held_velocity_propagates_by_its_modes_and_a_small_block(n_masses):
     flow = Flow(P @ A, P @ np.append(w, 0.5), np.ones((1, n + 1)), 0.01)
     assert flow._modal() is None  # defective: no eigenvector basis
     held = flow._held()
-    assert held is not None and 0 < held[6].shape[0] <= orbit._HELD_MAX
+    assert held is not None and 0 < held[6].shape[0] <= propagators.HELD_MAX
     np.testing.assert_array_equal(flow.propagator(2.0), expm(flow.M * 2.0))  # strict
     for t in (1e-3, 0.37, 5.0, 40.0):
         E = flow.propagator(t, rough=True)  # by the held form

@@ -24,9 +24,18 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm as _scipy_expm
 
+from toolkit.analysis._propagators import (
+    Kept,
+    distinct,
+    held_form,
+    held_propagator,
+    integral_factor,
+    modal_columns,
+    real_basis,
+)
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
-from toolkit.linear.eigen import eigenvalues, eigenvectors, split_schur
+from toolkit.linear.eigen import eigenvectors
 
 __all__ = ["expm", "doubling_powers", "binary_power", "carried_rows", "Loop", "balance",
            "Flow"]
@@ -41,17 +50,11 @@ _PADE_FROM = 64  # states from which expm uses scipy's Pade approximant
 _MODAL_COND = 1e4
 #: the same for the Newton steps of a search (``Flow.propagator(rough=True)``)
 _ROUGH_COND = 1e8
-#: a large flow's eigenvalues of modulus at most this fraction of the largest form the
-#: small block that propagates by its own exponential (:func:`_held_form`), when all the
-#: others are at least ``_HELD_GAP`` of it and they are at most ``_HELD_MAX``
-_HELD_SMALL = 1e-6
 #: states from which the looser propagators of ``Flow.propagator(rough=True)`` serve
 #: (below, the matrix exponential costs little, and a stick flow's is about 100 x more
 #: accurate than that form: 3e-14 against 4e-12 of the largest entry, measured on the
 #: structural models); smaller flows keep the strict forms
 _ROUGH_FROM = 128
-_HELD_GAP = 1e-5
-_HELD_MAX = 16
 
 
 @keywords
@@ -93,38 +96,6 @@ def expm(M):
     for _ in range(s):
         E = E @ E
     return E
-
-
-def _real_basis(lam, V):
-    """The real modal basis ``Q`` of a real matrix (``A Q = Q B``, ``B`` block diagonal:
-    ``[[s, w], [-w, s]]`` for each pair ``s +- j w``, the real part and imaginary part
-    of the eigenvector of ``s + j w`` as its columns) and ``Q^{-1}``, with the columns of
-    the real eigenvalues and of each pair; None unless every complex eigenvalue is
-    followed by its exact conjugate with the conjugate eigenvector (LAPACK's order)."""
-    n = lam.size
-    re, lead = [], []
-    j = 0
-    while j < n:
-        if lam[j].imag == 0.0:
-            re.append(j)
-            j += 1
-        elif (j + 1 < n and lam[j].imag > 0 and lam[j + 1] == np.conj(lam[j])
-              and np.array_equal(V[:, j + 1], np.conj(V[:, j]))):
-            lead.append(j)
-            j += 2
-        else:
-            return None
-    re, lead = np.array(re, dtype=int), np.array(lead, dtype=int)
-    follow = lead + 1
-    Q = np.empty((n, n))
-    Q[:, re] = V[:, re].real
-    Q[:, lead] = V[:, lead].real
-    Q[:, follow] = V[:, lead].imag
-    try:
-        Qinv = np.linalg.inv(Q)
-    except np.linalg.LinAlgError:
-        return None
-    return Q, Qinv, re, lead, follow
 
 
 @keywords
@@ -492,8 +463,8 @@ class Flow:
         decides): the eigendecomposition serves up to a condition of ``_ROUGH_COND``,
         and a large flow (over ``_ROUGH_FROM`` states) defective only at a few
         eigenvalues near zero (a stick phase) propagates the same way by the
-        block-diagonal form of :func:`_held_form` (its modes, and that small block by
-        its own exponential): about ``1e-12`` of the
+        block-diagonal form of ``toolkit.analysis._propagators.held_form`` (its
+        modes, and that small block by its own exponential): about ``1e-12`` of the
         largest entry instead of ``1e-14`` (measured on the structural models), each
         duration one matrix product instead of a Pade approximant.
 
@@ -510,11 +481,11 @@ class Flow:
         modal = self._modal(rough=rough)
         if modal is None:
             held = self._held() if rough else None
-            return expm(self.M * t) if held is None else _held_propagator(held, t)
+            return expm(self.M * t) if held is None else held_propagator(held, t)
         lam, V, W, Ww, real = modal
         n = lam.size
         lt = lam * t
-        g = _integral_factor(lam, t)
+        g = integral_factor(lam, t)
         E = np.zeros((n + 1, n + 1))
         if real is None:
             Ve = V * np.exp(lt)[None, :]
@@ -522,7 +493,7 @@ class Flow:
         else:
             # the real modal basis Q: e^{A t} = (Q e^{B t}) Q^{-1}, one real product
             Q, Qinv, re, lead, follow = real
-            E[:n, :n] = _modal_columns(Q, lam, re, lead, follow, t) @ Qinv
+            E[:n, :n] = modal_columns(Q, lam, re, lead, follow, t) @ Qinv
         E[:n, n] = (V @ (g * Ww)).real
         E[n, n] = 1.0
         return E
@@ -541,20 +512,20 @@ class Flow:
                 except np.linalg.LinAlgError:
                     return None
                 cond = np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max()
-                if np.isfinite(cond) and cond <= _ROUGH_COND and _distinct(lam):
-                    self._modal_form = (lam, V, W, W @ self.M[:n, n], _real_basis(lam, V))
+                if np.isfinite(cond) and cond <= _ROUGH_COND and distinct(lam):
+                    self._modal_form = (lam, V, W, W @ self.M[:n, n], real_basis(lam, V))
                     self._modal_cond = cond
         return self._modal_form if self._modal_cond <= (
             _ROUGH_COND if rough else _MODAL_COND) else None
 
     def _held(self):
         """The form of a large flow whose eigenvalues near zero are defective (a stick
-        phase: the held velocity): :func:`_held_form`, made once; None when it does not
-        apply."""
+        phase: the held velocity): ``toolkit.analysis._propagators.held_form``, made
+        once; None when it does not apply."""
         if not hasattr(self, "_held_form"):
             n = self.M.shape[0] - 1
-            self._held_form = _held_form(self.M[:n, :n], self.M[:n, n]) if n > _ROUGH_FROM \
-                else None
+            self._held_form = (held_form(self.M[:n, :n], self.M[:n, n], max_cond=_MODAL_COND)
+                               if n > _ROUGH_FROM else None)
         return self._held_form
 
     def _root_in(self, xl, i, width):
@@ -736,116 +707,24 @@ class Flow:
         return None
 
 
-def _distinct(lam):
-    """Whether the eigenvalues ``lam`` are apart by more than ``1e-8`` of the largest."""
-    n = lam.size
-    gaps = np.abs(lam[:, None] - lam[None, :]) + np.diag(np.full(n, np.inf))
-    return n < 2 or gaps.min() > 1e-8 * max(np.abs(lam).max(), 1e-300)
-
-
-def _integral_factor(lam, t):
-    """``(e^{lam t} - 1) / lam`` (``t`` where ``lam t`` vanishes): the factor of a
-    constant forcing over ``t`` seconds in the mode of ``lam``."""
-    lt = lam * t
-    small = np.abs(lt) < 1e-8
-    return np.where(small, t * (1.0 + 0.5 * lt), np.expm1(lt) / np.where(small, 1.0, lam))
-
-
-def _modal_columns(Q, lam, re, lead, follow, t):
-    """``Q e^{B t}``: the real modal basis ``Q`` (columns ``re`` of the real eigenvalues,
-    ``lead`` and ``follow`` the real and imaginary parts of each pair's eigenvector)
-    carried ``t`` seconds along its block-diagonal ``B``."""
-    QE = np.empty_like(Q)
-    QE[:, re] = Q[:, re] * np.exp(lam[re].real * t)[None, :]
-    m = np.exp(lam[lead].real * t)
-    c, sn = m * np.cos(lam[lead].imag * t), m * np.sin(lam[lead].imag * t)
-    a, b = Q[:, lead], Q[:, follow]
-    QE[:, lead] = a * c[None, :] - b * sn[None, :]
-    QE[:, follow] = a * sn[None, :] + b * c[None, :]
-    return QE
-
-
-def _held_form(A, w):
-    """``A = Q diag(B, H) Q^{-1}`` for a matrix whose eigenvalues near zero (modulus at
-    most ``_HELD_SMALL`` of the largest, a few of them, possibly defective: the held
-    velocity of a stick phase) are apart from all others (at least ``_HELD_GAP`` of the
-    largest): ``B`` the real block-diagonal modal form of the others, ``H`` the small
-    quasi-triangular block of those near zero.
-
-    From the real Schur form with those eigenvalues last (:func:`split_schur`), ``[[T1,
-    T12], [0, H]]``: the Sylvester equation ``T1 Y - Y H = -T12`` (the blocks' spectra
-    apart: well posed) decouples the blocks, and ``T1``'s eigenvectors give ``B``. Used
-    when the basis ``Q`` has a 1-norm condition of at most ``_MODAL_COND``, the
-    eigenvalues of ``T1`` are distinct and each pair comes with its conjugate; else
-    None (the flow keeps the matrix exponential). Returns ``(Q, Qinv, lam, re, lead,
-    follow, H, p)``: ``lam`` the eigenvalues of ``B``, ``re``/``lead``/``follow`` its
-    columns (:func:`_real_basis`) and ``p = Q^{-1} w``."""
-    from scipy.linalg import lapack
-
-    n = A.shape[0]
-    lam_all = eigenvalues(A)
-    mag = np.abs(lam_all)
-    top = mag.max(initial=0.0)
-    near = mag <= _HELD_SMALL * top
-    k = int(near.sum())
-    if top == 0.0 or not 0 < k <= _HELD_MAX or np.any(mag[~near] < _HELD_GAP * top):
-        return None
-    T, Z, s = split_schur(A, small=_HELD_SMALL * top)
-    if s != n - k:
-        return None
-    T1, T12, H = T[:s, :s], T[:s, s:], T[s:, s:]
-    Y, scale, info = lapack.dtrsyl(T1, H, -T12, isgn=-1)
-    if info != 0 or scale != 1.0 or not np.all(np.isfinite(Y)):
-        return None
-    lam, V = eigenvectors(T1)
-    real = _real_basis(lam, V) if _distinct(lam) else None
-    if real is None:
-        return None
-    Q1, Q1inv, re, lead, follow = real
-    Zs, Zk = Z[:, :s], Z[:, s:]
-    Q = np.hstack([Zs @ Q1, Zs @ Y + Zk])
-    Qinv = np.vstack([Q1inv @ (Zs.T - Y @ Zk.T), Zk.T])
-    cond = np.abs(Q).sum(axis=0).max() * np.abs(Qinv).sum(axis=0).max()
-    if not (np.isfinite(cond) and cond <= _MODAL_COND):
-        return None
-    return Q, Qinv, lam, re, lead, follow, H, Qinv @ w
-
-
-def _held_propagator(form, t):
-    """``expm(M t)`` of an affine flow from its :func:`_held_form`: one real matrix
-    product, the modes' exponentials and the small block's own exponential (with its
-    forcing, by the augmented block ``[[H, p_H], [0, 0]]``)."""
-    Q, Qinv, lam, re, lead, follow, H, p = form
-    n, s = Q.shape[0], lam.size
-    k = n - s
-    Hw = np.zeros((k + 1, k + 1))
-    Hw[:k, :k] = H
-    Hw[:k, k] = p[s:]
-    EH = expm(Hw * t)
-    QE = np.empty_like(Q)
-    QE[:, :s] = _modal_columns(Q[:, :s], lam, re, lead, follow, t)
-    QE[:, s:] = Q[:, s:] @ EH[:k, :k]
-    # the forcing column in modal coordinates: (e^{lam t} - 1) / lam on each mode (for a
-    # pair, the real and imaginary parts of that factor mix its two columns)
-    g = _integral_factor(lam, t)
-    r = np.empty(n)
-    r[re] = g[re].real * p[re]
-    gr, gi = g[lead].real, g[lead].imag
-    pl, pf = p[lead], p[follow]
-    r[lead] = gr * pl + gi * pf
-    r[follow] = gr * pf - gi * pl
-    r[s:] = EH[:k, k]
-    E = np.zeros((n + 1, n + 1))
-    E[:n, :n] = QE @ Qinv
-    E[:n, n] = Q @ r
-    E[n, n] = 1.0
-    return E
+#: the grid powers of this many large flows are kept (the least recently used leaves
+#: first): a search made again on the same loop and inputs finds them
+_POWERS = Kept(3)
 
 
 def _grid_powers(M, h):
     """The powers of a flow's exponentials that its event search uses (see
     :class:`Flow`): ``([Eh^(2^j)], Eh^_CHUNK, [Ed^(2^j)])``, ``Eh = expm(M h)`` and
-    ``Ed = expm(M h / _SUB)``."""
+    ``Ed = expm(M h / _SUB)``. For a large flow (over ``_PADE_FROM`` states) they are
+    kept (``toolkit.analysis._propagators.Kept``, read-only), so that a search made
+    again on the same loop does not repeat their O(n^3) products; the same numbers
+    either way."""
+    if M.shape[0] - 1 <= _PADE_FROM:
+        return _grid_powers_of(M, h)
+    return _POWERS.get(M, float(h), lambda: _grid_powers_of(M, h))
+
+
+def _grid_powers_of(M, h):
     bp = doubling_powers(expm(M * h), K=_CHUNK)
     sp = doubling_powers(expm(M * (h / _SUB)), K=_SUB)
     return bp, bp[-1] @ bp[-1], sp

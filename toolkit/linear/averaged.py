@@ -39,6 +39,7 @@ from toolkit.friction.formulas import (
     linear_gain,
 )
 from toolkit.friction.waveforms import WAVEFORMS
+from toolkit.linear.eigen import complex_schur
 from toolkit.linear.freqresp import HessenbergForm, frequency_response, use_hessenberg
 from toolkit.linear.plant import (
     PlantMatrices,
@@ -148,7 +149,7 @@ class LinearLoop:
         relative to the largest), and the marginal ones are moved to the front by
         reordering it (LAPACK ``trsen``, what a sorted ``schur`` does internally).
         """
-        T, Z = sla.schur(A.astype(complex), output="complex")
+        T, Z = complex_schur(A)  # shared by the loops of the same matrix
         lam = np.diag(T)
         scale = max(1.0, float(np.max(np.abs(lam)))) if self.n else 1.0
         tol = 1e-9 * scale

@@ -6,9 +6,9 @@ stability checks and its result). :func:`eigenvalues` keeps the last few answers
 by the matrix's exact contents (a digest of its bytes, confirmed by comparing the
 stored copy), so a repeated question costs a digest instead of an O(n^3) problem; the
 answer is that of ``numpy.linalg.eigvals`` on the same matrix, bit for bit.
-:func:`eigenvectors` and :func:`split_schur` (a real Schur form whose eigenvalues near
-zero come last, for the flows whose held velocity makes them defective there) are kept
-the same way.
+:func:`eigenvectors`, :func:`complex_schur` (the stability checks' Schur form) and
+:func:`split_schur` (a real Schur form whose eigenvalues near zero come last, for the
+flows whose held velocity makes them defective there) are kept the same way.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 
-__all__ = ["eigenvalues", "eigenvectors", "split_schur"]
+__all__ = ["eigenvalues", "eigenvectors", "split_schur", "complex_schur"]
 
 #: matrices whose eigenvalues are kept (the least recently used one leaves first)
 _KEEP = 12
@@ -124,3 +124,31 @@ def split_schur(A, *, small) -> tuple[np.ndarray, np.ndarray, int]:
 
     T, Z, s = _shared(np.asarray(A, dtype=float), ("schur", small), solve)
     return T, Z, int(s)
+
+
+@keywords
+def complex_schur(A) -> tuple[np.ndarray, np.ndarray]:
+    """``scipy.linalg.schur(A.astype(complex), output="complex")``, shared between calls
+    on the same matrix.
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        The matrix.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(T, Z)``: ``A = Z T Z^H``, ``T`` upper triangular; copies the caller may
+        change.
+    """
+    from scipy.linalg import schur
+
+    A = np.asarray(A)
+
+    def solve(M):
+        return tuple(schur(M.astype(complex), output="complex"))
+
+    if A.size < _MIN_SIZE:
+        return solve(A)
+    return _shared(A, "complex_schur", solve)
