@@ -107,12 +107,31 @@ rss0 = status_kb("VmRSS")
 call()
 ts, cs = [], []
 for _ in range(int(sys.argv[3])):
-    t0 = time.perf_counter(); c0 = time.process_time(); call()
+    t0 = time.perf_counter(); c0 = time.process_time(); res = call()
     ts.append(time.perf_counter() - t0); cs.append(time.process_time() - c0)
 peak = status_kb("VmHWM") if own_peak else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+
+def figures(r):
+    # the result's numbers (for the comparison with another revision): its float fields,
+    # the peak-to-peak outputs and the multipliers' moduli
+    import dataclasses
+    out = {}
+    if not dataclasses.is_dataclass(r):
+        return out
+    for f in dataclasses.fields(r):
+        v = getattr(r, f.name)
+        if isinstance(v, float) and v == v:
+            out[f.name] = v
+        elif f.name == "peak_to_peak" and isinstance(v, dict):
+            out.update({"ptp " + k: float(x) for k, x in v.items()})
+        elif f.name == "multipliers" and v is not None and len(v):
+            out.update({f"|multiplier {i}|": float(x)
+                        for i, x in enumerate(sorted(np.abs(v), reverse=True)[:3])})
+    return out
+
 print(json.dumps({"time": statistics.median(ts), "cpu": statistics.median(cs),
                   "peak_mb": max(peak - rss0, 0) / 1024,
-                  "rss_mb": peak / 1024, "own_peak": own_peak}))
+                  "rss_mb": peak / 1024, "own_peak": own_peak, "result": figures(res)}))
 """
 
 

@@ -10,6 +10,12 @@ repository (``git archive`` of ``DITHER_BENCH_BASE`` into a temporary folder), f
 are the medians of each side and their ratio ``*_over_base`` (wall time and processor
 time), with the largest resident set of each side. Without ``DITHER_BENCH_BASE`` (a
 commit, branch or tag) nothing is measured and the record says so.
+
+The results are compared too: ``*_result_rel`` is the largest relative difference
+between the two sides' figures of the result (its float fields: period, amplitude,
+frequency, the design's amplitude, frequency and predicted errors; the peak-to-peak
+outputs), ``*_multiplier_rel`` that of the three largest multipliers' moduli relative
+to the largest (the exact method's), each over the last round.
 """
 
 from __future__ import annotations
@@ -74,7 +80,20 @@ def run() -> dict:
         figures[f"{key}_over_base"] = figures[f"{key}_this_s"] / figures[f"{key}_base_s"]
         figures[f"{key}_cpu_over_base"] = (figures[f"{key}_this_cpu_s"]
                                            / figures[f"{key}_base_cpu_s"])
+        this_r, base_r = (got[(n, step, side)][-1].get("result", {}) for side in trees)
+        common = [k for k in this_r if k in base_r]
+        mult = [k for k in common if k.startswith("|multiplier")]
+        rel = [abs(this_r[k] - base_r[k]) / abs(base_r[k]) for k in common
+               if k not in mult and base_r[k] != 0.0]
+        figures[f"{key}_result_rel"] = max(rel, default=0.0)
+        figures[f"{key}_result_figures"] = len(rel)
+        if mult:
+            top = max(abs(base_r[k]) for k in mult) or 1.0
+            figures[f"{key}_multiplier_rel"] = max(abs(this_r[k] - base_r[k]) / top
+                                                   for k in mult)
         print(f"n = {n} {step}: {figures[f'{key}_this_s']:.3g} s against "
               f"{figures[f'{key}_base_s']:.3g} s ({figures[f'{key}_over_base']:.2f} x; "
-              f"processor {figures[f'{key}_cpu_over_base']:.2f} x)")
+              f"processor {figures[f'{key}_cpu_over_base']:.2f} x); results "
+              f"{figures[f'{key}_result_rel']:.2g} relative over {len(rel)} figures"
+              + (f", multipliers {figures[f'{key}_multiplier_rel']:.2g}" if mult else ""))
     return figures

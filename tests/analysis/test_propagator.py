@@ -146,3 +146,38 @@ def test_a_flow_whose_near_zero_eigenvalues_are_not_apart_keeps_the_exponential(
     flow = Flow(A, np.ones(n), np.ones((1, n + 1)), 0.01)
     assert flow._modal() is None and flow._held() is None
     np.testing.assert_array_equal(flow.propagator(2.0, rough=True), expm(flow.M * 2.0))
+
+
+@pytest.mark.parametrize("held", [False, True])
+def test_the_samples_of_a_large_phase_by_its_modes_equal_the_stepped_exponential(held):
+    # a chain that is not GBT (141 states, above the size from which the samples are
+    # drawn mode by mode), free or with the first mass's velocity held (the stick form)
+    from toolkit.analysis.hybrid import sample_segment
+
+    n_masses = 70
+    A0, w = _chain(n_masses)
+    n = A0.shape[0] + 1
+    A = np.zeros((n, n))
+    A[:-1, :-1] = A0
+    A[-1, 0] = 1.0
+    w = np.append(w, 0.5)
+    b = np.zeros(n)
+    b[n_masses] = 1.0
+    if held:
+        P = np.eye(n) - np.outer(b, b)
+        A, w = P @ A, P @ w
+    else:
+        A[-1, -1] = -0.3  # a leaky integral: no eigenvalue at zero
+    flow = Flow(A, w, np.ones((1, n + 1)), 0.01)
+    assert flow.sample_form() is not None
+    x0 = np.random.default_rng(3).standard_normal(n)
+    if held:
+        x0[n_masses] = 0.0  # on the section
+    t, X = sample_segment(flow, x0=x0, duration=4.0, npts=500)
+    E = expm(flow.M * (t[1] - t[0]))
+    ref = np.empty_like(X)
+    xa = np.append(x0, 1.0)
+    for j in range(t.size):
+        ref[j] = xa[:-1]
+        xa = E @ xa
+    assert np.abs(X - ref).max() <= 1e-10 * np.abs(ref).max()

@@ -13,6 +13,7 @@ modes of the others (:func:`held_propagator`).
 from __future__ import annotations
 
 import hashlib
+import math
 import threading
 from collections import OrderedDict
 
@@ -22,7 +23,7 @@ from scipy.linalg import expm as _scipy_expm
 from toolkit.linear.eigen import eigenvalues, eigenvectors, split_schur
 
 __all__ = ["Kept", "real_basis", "distinct", "integral_factor", "modal_columns",
-           "held_form", "held_propagator"]
+           "held_form", "held_propagator", "modal_samples"]
 
 #: a large flow's eigenvalues of modulus at most this fraction of the largest form the
 #: small block that propagates by its own exponential (:func:`held_form`), when all the
@@ -222,3 +223,69 @@ def held_propagator(form, t):
     E[:n, n] = Q @ r
     E[n, n] = 1.0
     return E
+
+
+def modal_samples(form, x0, t):
+    """The states ``x(t_j)`` of an affine flow from ``x0`` at the evenly spaced times
+    ``t`` (``t[0] = 0``), one row each, from its modal form (as :func:`held_form`
+    returns it; an empty held block for a flow with an eigenvector basis): each mode
+    evolves on its own, ``e^{lam t} (y_0 + p / lam) - p / lam`` (a pair as one complex
+    coordinate; ``y_0 + (e^{lam t} - 1) / lam p`` where ``lam t`` stays below 1e-3,
+    against the cancellation), the exponentials of the grid as products of those of
+    its blocks and block starts; the held block by the powers of its one-step
+    exponential; and one matrix product of the modal coordinates with the basis gives
+    every state. O(n) per sample besides that product, instead of the powers of the
+    step's exponential (O(n^3) each) and a matrix-vector product per block of
+    samples."""
+    Q, Qinv, lam, re, lead, follow, H, p = form
+    n, s = Q.shape[0], lam.size
+    k = n - s
+    y0 = Qinv @ x0
+    m = t.size
+    dt = t[1] - t[0] if m > 1 else 0.0
+    parts, order = [], []
+    for idx, pair in ((re, False), (lead, True)):
+        if idx.size == 0:
+            continue
+        lm = lam[idx] if pair else lam[idx].real
+        c0 = y0[idx] - 1j * y0[follow] if pair else y0[idx]
+        cp = p[idx] - 1j * p[follow] if pair else p[idx]
+        tiny = np.abs(lm) * t[-1] < 1e-3
+        safe = np.where(tiny, 1.0, lm)
+        Z = _exp_grid(lm, dt, m) * np.where(tiny, c0, c0 + cp / safe) - np.where(
+            tiny, 0.0, cp / safe)
+        if np.any(tiny):
+            Z[:, tiny] = c0[tiny] + integral_factor(lm[tiny], t[:, None]) * cp[tiny]
+        if pair:
+            parts += [Z.real, -Z.imag]
+            order += [lead, follow]
+        else:
+            parts.append(Z)
+            order.append(re)
+    if k:
+        Hw = np.zeros((k + 1, k + 1))
+        Hw[:k, :k] = H
+        Hw[:k, k] = p[s:]
+        step = _scipy_expm(Hw * dt)
+        Yh = np.empty((m, k))
+        v = np.append(y0[s:], 1.0)
+        for j in range(m):
+            Yh[j] = v[:k]
+            v = step @ v
+        parts.append(Yh)
+        order.append(np.arange(s, n))
+    # the modal coordinates side by side in the order of their blocks, the basis's
+    # columns in the same order: one contiguous product
+    order = np.concatenate(order)
+    return np.concatenate(parts, axis=1) @ Q[:, order].T
+
+
+def _exp_grid(lam, dt, m):
+    """``e^{lam j dt}`` for ``j < m``, shape ``(m, lam.size)``: the products of the
+    exponentials of about ``sqrt(m)`` offsets and of as many block starts (two
+    exponentials per entry's rounding instead of one exponential per entry)."""
+    B = max(1, math.isqrt(m))
+    nb = -(-m // B)
+    head = np.exp(np.outer(np.arange(B) * dt, lam))
+    starts = np.exp(np.outer(np.arange(nb) * (B * dt), lam))
+    return (starts[:, None, :] * head[None, :, :]).reshape(nb * B, -1)[:m]

@@ -24,6 +24,7 @@ from enum import Enum
 
 import numpy as np
 
+from toolkit.analysis._propagators import modal_samples
 from toolkit.analysis.orbit import Flow, Loop, expm
 from toolkit.core.signature import keywords
 from toolkit.linear.eigen import eigenvalues
@@ -462,10 +463,11 @@ def sample_segment(flow, *, x0, duration, npts):
     t = np.linspace(0.0, duration, npts)
     if npts < 2 or duration <= 0:
         return t[:1], np.append(x0, 1.0)[None, :-1]
+    form = flow.sample_form() if isinstance(flow, Flow) else None
+    if form is not None:  # a large flow: its modes, each on its own (about 1e-12)
+        return t, modal_samples(form, x0, t)
     dt = t[1] - t[0]
-    # one sample step: for a large flow its reusable propagator (its modes, once per
-    # flow; about 1e-12 of the largest entry), else the matrix exponential
-    E = flow.propagator(dt, rough=True) if x0.size > flow.rough_from else expm(flow.M * dt)
+    E = expm(flow.M * dt)
     # blk powers of E cost blk (n+1)^3, the block starts npts / blk (n+1)^2: balanced
     # near blk = sqrt(npts / (n+1)), three times that for the starts' matrix-vector
     # products, which run about three times slower per operation than a matrix product

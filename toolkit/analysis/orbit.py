@@ -518,6 +518,25 @@ class Flow:
         return self._modal_form if self._modal_cond <= (
             _ROUGH_COND if rough else _MODAL_COND) else None
 
+    def sample_form(self):
+        """The modal form the samples of a phase are drawn from
+        (``toolkit.analysis._propagators.modal_samples``): the eigenvector basis of a
+        flow of more than ``rough_from`` states (up to the condition ``_ROUGH_COND``),
+        or its held form; None for a smaller flow or when neither applies."""
+        n = self.M.shape[0] - 1
+        if n <= self.rough_from:
+            return None
+        modal = self._modal(rough=True)
+        if modal is None:
+            return self._held()
+        lam, _, _, _, real = modal
+        if real is None:
+            return None
+        Q, Qinv, re, lead, follow = real
+        if not hasattr(self, "_sample_p"):
+            self._sample_p = Qinv @ self.M[:n, n]
+        return Q, Qinv, lam, re, lead, follow, np.zeros((0, 0)), self._sample_p
+
     def _held(self):
         """The form of a large flow whose eigenvalues near zero are defective (a stick
         phase: the held velocity): ``toolkit.analysis._propagators.held_form``, made
