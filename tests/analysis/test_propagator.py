@@ -173,7 +173,7 @@ def test_the_samples_of_a_large_phase_by_its_modes_equal_the_stepped_exponential
     x0 = np.random.default_rng(3).standard_normal(n)
     if held:
         x0[n_masses] = 0.0  # on the section
-    t, X = sample_segment(flow, x0=x0, duration=4.0, npts=500)
+    t, X = sample_segment(flow, x0=x0, duration=4.0, npts=2500)  # three blocks of rows
     E = expm(flow.M * (t[1] - t[0]))
     ref = np.empty_like(X)
     xa = np.append(x0, 1.0)

@@ -13,7 +13,6 @@ modes of the others (:func:`held_propagator`).
 from __future__ import annotations
 
 import hashlib
-import math
 import threading
 from collections import OrderedDict
 
@@ -31,6 +30,9 @@ __all__ = ["Kept", "real_basis", "distinct", "integral_factor", "modal_columns",
 HELD_SMALL = 1e-6
 HELD_GAP = 1e-5
 HELD_MAX = 16
+#: samples :func:`modal_samples` draws per block (its work space: one block's modal
+#: coordinates, 8 MB at 512 states)
+SAMPLE_ROWS = 1024
 
 
 class Kept:
@@ -231,19 +233,20 @@ def modal_samples(form, x0, t):
     returns it; an empty held block for a flow with an eigenvector basis): each mode
     evolves on its own, ``e^{lam t} (y_0 + p / lam) - p / lam`` (a pair as one complex
     coordinate; ``y_0 + (e^{lam t} - 1) / lam p`` where ``lam t`` stays below 1e-3,
-    against the cancellation), the exponentials of the grid as products of those of
-    its blocks and block starts; the held block by the powers of its one-step
-    exponential; and one matrix product of the modal coordinates with the basis gives
-    every state. O(n) per sample besides that product, instead of the powers of the
-    step's exponential (O(n^3) each) and a matrix-vector product per block of
-    samples."""
+    against the cancellation), the exponentials of a block of ``SAMPLE_ROWS`` samples
+    as those of its offsets times that of its start; the held block by the powers of
+    its one-step exponential; one matrix product of a block's modal coordinates with
+    the basis gives its states. O(n) per sample besides that product, instead of the
+    powers of the step's exponential (O(n^3) each) and a matrix-vector product per
+    block of samples; the work space is one block's."""
     Q, Qinv, lam, re, lead, follow, H, p = form
     n, s = Q.shape[0], lam.size
     k = n - s
     y0 = Qinv @ x0
     m = t.size
     dt = t[1] - t[0] if m > 1 else 0.0
-    parts, order = [], []
+    rows = min(m, SAMPLE_ROWS)
+    groups, order = [], []
     for idx, pair in ((re, False), (lead, True)):
         if idx.size == 0:
             continue
@@ -252,40 +255,34 @@ def modal_samples(form, x0, t):
         cp = p[idx] - 1j * p[follow] if pair else p[idx]
         tiny = np.abs(lm) * t[-1] < 1e-3
         safe = np.where(tiny, 1.0, lm)
-        Z = _exp_grid(lm, dt, m) * np.where(tiny, c0, c0 + cp / safe) - np.where(
-            tiny, 0.0, cp / safe)
-        if np.any(tiny):
-            Z[:, tiny] = c0[tiny] + integral_factor(lm[tiny], t[:, None]) * cp[tiny]
-        if pair:
-            parts += [Z.real, -Z.imag]
-            order += [lead, follow]
-        else:
-            parts.append(Z)
-            order.append(re)
+        groups.append((pair, lm, np.where(tiny, c0, c0 + cp / safe),
+                       np.where(tiny, 0.0, cp / safe), tiny, c0, cp,
+                       np.exp(np.outer(np.arange(rows) * dt, lm))))
+        order += [lead, follow] if pair else [re]
     if k:
+        order.append(np.arange(s, n))
         Hw = np.zeros((k + 1, k + 1))
         Hw[:k, :k] = H
         Hw[:k, k] = p[s:]
         step = _scipy_expm(Hw * dt)
-        Yh = np.empty((m, k))
         v = np.append(y0[s:], 1.0)
-        for j in range(m):
-            Yh[j] = v[:k]
-            v = step @ v
-        parts.append(Yh)
-        order.append(np.arange(s, n))
-    # the modal coordinates side by side in the order of their blocks, the basis's
-    # columns in the same order: one contiguous product
-    order = np.concatenate(order)
-    return np.concatenate(parts, axis=1) @ Q[:, order].T
-
-
-def _exp_grid(lam, dt, m):
-    """``e^{lam j dt}`` for ``j < m``, shape ``(m, lam.size)``: the products of the
-    exponentials of about ``sqrt(m)`` offsets and of as many block starts (two
-    exponentials per entry's rounding instead of one exponential per entry)."""
-    B = max(1, math.isqrt(m))
-    nb = -(-m // B)
-    head = np.exp(np.outer(np.arange(B) * dt, lam))
-    starts = np.exp(np.outer(np.arange(nb) * (B * dt), lam))
-    return (starts[:, None, :] * head[None, :, :]).reshape(nb * B, -1)[:m]
+    # the modal coordinates side by side in the order of their groups, the basis's
+    # columns in the same order: one contiguous product per block
+    basis = np.ascontiguousarray(Q[:, np.concatenate(order)].T)
+    out = np.empty((m, n))
+    for a in range(0, m, rows):
+        b = min(m, a + rows)
+        parts = []
+        for pair, lm, amp, shift, tiny, c0, cp, offsets in groups:
+            Z = (offsets[:b - a] * np.exp(lm * (a * dt))) * amp - shift
+            if np.any(tiny):
+                Z[:, tiny] = c0[tiny] + integral_factor(lm[tiny], t[a:b, None]) * cp[tiny]
+            parts += [Z.real, -Z.imag] if pair else [Z]
+        if k:
+            Yh = np.empty((b - a, k))
+            for j in range(b - a):
+                Yh[j] = v[:k]
+                v = step @ v
+            parts.append(Yh)
+        np.matmul(np.concatenate(parts, axis=1), basis, out=out[a:b])
+    return out
