@@ -24,6 +24,7 @@ from enum import Enum
 
 import numpy as np
 
+from toolkit.analysis._propagators import modal_samples
 from toolkit.analysis.orbit import Flow, Loop, expm
 from toolkit.core.signature import keywords
 from toolkit.linear.eigen import eigenvalues
@@ -321,10 +322,12 @@ class HybridLoop:
         ----------
         segs : list of Segment
             The phases, in order, each starting where the one before ended.
-        modal : bool
+        modal : bool or {"rough"}
             Whether large flows propagate by their eigendecomposition
             (:meth:`toolkit.analysis.orbit.Flow.propagator`: one per flow for every
-            phase) or every transition by :func:`toolkit.analysis.orbit.expm`.
+            phase) or every transition by :func:`toolkit.analysis.orbit.expm`;
+            ``"rough"``: by the propagator's looser forms too (a Newton step's
+            Jacobian).
         """
         lp = self.loop
         n = lp.n
@@ -381,13 +384,15 @@ class HybridLoop:
         ----------
         seg : Segment
             The phase.
-        modal : bool
+        modal : bool or {"rough"}
             Propagate a large flow by its eigendecomposition (one per flow, serving
-            every phase) instead of a matrix exponential per phase.
+            every phase) instead of a matrix exponential per phase; ``"rough"``: by the
+            propagator's looser forms too.
         """
         n = self.loop.n
         fl = self.flow_of(seg)
-        E = fl.propagator(seg.duration) if modal else expm(fl.M * seg.duration)
+        E = (fl.propagator(seg.duration, rough=modal == "rough") if modal
+             else expm(fl.M * seg.duration))
         A, w = fl.M[:n, :n], fl.M[:n, n]
         xm = E[:n, :n] @ seg.x0 + E[:n, n]
         return E[:n, :n], xm, A @ xm + w
@@ -458,6 +463,9 @@ def sample_segment(flow, *, x0, duration, npts):
     t = np.linspace(0.0, duration, npts)
     if npts < 2 or duration <= 0:
         return t[:1], np.append(x0, 1.0)[None, :-1]
+    form = flow.sample_form() if isinstance(flow, Flow) else None
+    if form is not None:  # a large flow: its modes, each on its own (about 1e-12)
+        return t, modal_samples(form, x0, t)
     dt = t[1] - t[0]
     E = expm(flow.M * dt)
     # blk powers of E cost blk (n+1)^3, the block starts npts / blk (n+1)^2: balanced

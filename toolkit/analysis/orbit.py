@@ -24,6 +24,15 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm as _scipy_expm
 
+from toolkit.analysis._propagators import (
+    Kept,
+    distinct,
+    held_form,
+    held_propagator,
+    integral_factor,
+    modal_columns,
+    real_basis,
+)
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
 from toolkit.linear.eigen import eigenvectors
@@ -39,6 +48,13 @@ _PADE_FROM = 64  # states from which expm uses scipy's Pade approximant
 #: largest 1-norm condition of the eigenvector basis for which a large flow propagates
 #: by its eigendecomposition (Flow.propagator)
 _MODAL_COND = 1e4
+#: the same for the Newton steps of a search (``Flow.propagator(rough=True)``)
+_ROUGH_COND = 1e8
+#: states from which the looser propagators of ``Flow.propagator(rough=True)`` serve
+#: (below, the matrix exponential costs little, and a stick flow's is about 100 x more
+#: accurate than that form: 3e-14 against 4e-12 of the largest entry, measured on the
+#: structural models); smaller flows keep the strict forms
+_ROUGH_FROM = 128
 
 
 @keywords
@@ -80,38 +96,6 @@ def expm(M):
     for _ in range(s):
         E = E @ E
     return E
-
-
-def _real_basis(lam, V):
-    """The real modal basis ``Q`` of a real matrix (``A Q = Q B``, ``B`` block diagonal:
-    ``[[s, w], [-w, s]]`` for each pair ``s +- j w``, the real part and imaginary part
-    of the eigenvector of ``s + j w`` as its columns) and ``Q^{-1}``, with the columns of
-    the real eigenvalues and of each pair; None unless every complex eigenvalue is
-    followed by its exact conjugate with the conjugate eigenvector (LAPACK's order)."""
-    n = lam.size
-    re, lead = [], []
-    j = 0
-    while j < n:
-        if lam[j].imag == 0.0:
-            re.append(j)
-            j += 1
-        elif (j + 1 < n and lam[j].imag > 0 and lam[j + 1] == np.conj(lam[j])
-              and np.array_equal(V[:, j + 1], np.conj(V[:, j]))):
-            lead.append(j)
-            j += 2
-        else:
-            return None
-    re, lead = np.array(re, dtype=int), np.array(lead, dtype=int)
-    follow = lead + 1
-    Q = np.empty((n, n))
-    Q[:, re] = V[:, re].real
-    Q[:, lead] = V[:, lead].real
-    Q[:, follow] = V[:, lead].imag
-    try:
-        Qinv = np.linalg.inv(Q)
-    except np.linalg.LinAlgError:
-        return None
-    return Q, Qinv, re, lead, follow
 
 
 @keywords
@@ -386,6 +370,9 @@ class Flow:
         ``A`` (default: computed here).
     """
 
+    #: states above which the looser propagators (``propagator(rough=True)``) serve
+    rough_from = _ROUGH_FROM
+
     def __init__(self, A, w, rows, h, *, powers=None):
         n = A.shape[0]
         M = np.zeros((n + 1, n + 1))
@@ -459,7 +446,7 @@ class Flow:
                                                [E[ix] for E in sp])))
         return out
 
-    def propagator(self, t):
+    def propagator(self, t, *, rough=False):
         """``expm(M t)``, the flow over ``t`` seconds, for any number of different ``t``.
 
         For a large flow (more than ``_PADE_FROM`` states) whose ``A`` has a
@@ -467,24 +454,38 @@ class Flow:
         and distinct eigenvalues, ``A = V diag(lam) V^{-1}`` is computed once and every
         ``t`` costs two real matrix products: ``e^{A t} = V diag(e^{lam t}) V^{-1}`` and
         the forcing column ``V diag((e^{lam t} - 1) / lam) V^{-1} w``, instead of a Pade
-        approximant with a dozen squarings for a long phase. Otherwise (a stick phase,
-        whose held velocity makes ``A`` defective, or a small flow) it is
-        :func:`expm`. The two agree to about ``1e-16`` times that condition number.
+        approximant with a dozen squarings for a long phase. Otherwise (a small flow,
+        a stick phase whose held velocity makes ``A`` defective) it is :func:`expm`.
+        The two agree to about ``1e-16`` times that condition number times the growth
+        of the exponential's squarings (``tests/analysis/test_propagator.py``).
+
+        ``rough`` (for the Newton steps of a search, whose fixed point the map alone
+        decides): the eigendecomposition serves up to a condition of ``_ROUGH_COND``,
+        and a large flow (over ``_ROUGH_FROM`` states) defective only at a few
+        eigenvalues near zero (a stick phase) propagates the same way by the
+        block-diagonal form of ``toolkit.analysis._propagators.held_form`` (its
+        modes, and that small block by its own exponential): about ``1e-12`` of the
+        largest entry instead of ``1e-14`` (measured on the structural models), each
+        duration one matrix product instead of a Pade approximant.
 
         Parameters
         ----------
         t : float
             The duration, s.
+        rough : bool
+            Accept the looser forms above (Newton steps), not only the eigenvector
+            basis of condition up to ``_MODAL_COND``; for flows of more than
+            ``_ROUGH_FROM`` states (smaller ones keep the strict forms).
         """
-        modal = self._modal()
+        rough = rough and self.M.shape[0] - 1 > self.rough_from
+        modal = self._modal(rough=rough)
         if modal is None:
-            return expm(self.M * t)
+            held = self._held() if rough else None
+            return expm(self.M * t) if held is None else held_propagator(held, t)
         lam, V, W, Ww, real = modal
         n = lam.size
         lt = lam * t
-        small = np.abs(lt) < 1e-8
-        g = np.where(small, t * (1.0 + 0.5 * lt),
-                     np.expm1(lt) / np.where(small, 1.0, lam))
+        g = integral_factor(lam, t)
         E = np.zeros((n + 1, n + 1))
         if real is None:
             Ve = V * np.exp(lt)[None, :]
@@ -492,21 +493,16 @@ class Flow:
         else:
             # the real modal basis Q: e^{A t} = (Q e^{B t}) Q^{-1}, one real product
             Q, Qinv, re, lead, follow = real
-            QE = np.empty_like(Q)
-            QE[:, re] = Q[:, re] * np.exp(lam[re].real * t)[None, :]
-            m = np.exp(lam[lead].real * t)
-            c, sn = m * np.cos(lam[lead].imag * t), m * np.sin(lam[lead].imag * t)
-            a, b = Q[:, lead], Q[:, follow]
-            QE[:, lead] = a * c[None, :] - b * sn[None, :]
-            QE[:, follow] = a * sn[None, :] + b * c[None, :]
-            E[:n, :n] = QE @ Qinv
+            E[:n, :n] = modal_columns(Q, lam, re, lead, follow, t) @ Qinv
         E[:n, n] = (V @ (g * Ww)).real
         E[n, n] = 1.0
         return E
 
-    def _modal(self):
+    def _modal(self, rough=False):
+        """The eigendecomposition of a large flow (made once) when its basis's 1-norm
+        condition is at most ``_MODAL_COND`` (``_ROUGH_COND`` if ``rough``), else None."""
         if not hasattr(self, "_modal_form"):
-            self._modal_form = None
+            self._modal_form, self._modal_cond = None, math.inf
             n = self.M.shape[0] - 1
             if n > _PADE_FROM:
                 A = self.M[:n, :n]
@@ -516,11 +512,40 @@ class Flow:
                 except np.linalg.LinAlgError:
                     return None
                 cond = np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max()
-                gaps = np.abs(lam[:, None] - lam[None, :]) + np.diag(np.full(n, np.inf))
-                if (np.isfinite(cond) and cond <= _MODAL_COND
-                        and gaps.min() > 1e-8 * max(np.abs(lam).max(), 1e-300)):
-                    self._modal_form = (lam, V, W, W @ self.M[:n, n], _real_basis(lam, V))
-        return self._modal_form
+                if np.isfinite(cond) and cond <= _ROUGH_COND and distinct(lam):
+                    self._modal_form = (lam, V, W, W @ self.M[:n, n], real_basis(lam, V))
+                    self._modal_cond = cond
+        return self._modal_form if self._modal_cond <= (
+            _ROUGH_COND if rough else _MODAL_COND) else None
+
+    def sample_form(self):
+        """The modal form the samples of a phase are drawn from
+        (``toolkit.analysis._propagators.modal_samples``): the eigenvector basis of a
+        flow of more than ``rough_from`` states (up to the condition ``_ROUGH_COND``),
+        or its held form; None for a smaller flow or when neither applies."""
+        n = self.M.shape[0] - 1
+        if n <= self.rough_from:
+            return None
+        modal = self._modal(rough=True)
+        if modal is None:
+            return self._held()
+        lam, _, _, _, real = modal
+        if real is None:
+            return None
+        Q, Qinv, re, lead, follow = real
+        if not hasattr(self, "_sample_p"):
+            self._sample_p = Qinv @ self.M[:n, n]
+        return Q, Qinv, lam, re, lead, follow, np.zeros((0, 0)), self._sample_p
+
+    def _held(self):
+        """The form of a large flow whose eigenvalues near zero are defective (a stick
+        phase: the held velocity): ``toolkit.analysis._propagators.held_form``, made
+        once; None when it does not apply."""
+        if not hasattr(self, "_held_form"):
+            n = self.M.shape[0] - 1
+            self._held_form = (held_form(self.M[:n, :n], self.M[:n, n], max_cond=_MODAL_COND)
+                               if n > _ROUGH_FROM else None)
+        return self._held_form
 
     def _root_in(self, xl, i, width):
         """First root of event ``i``, rows[i] @ x(tau), in (0, width] from state xl, where
@@ -701,10 +726,24 @@ class Flow:
         return None
 
 
+#: the grid powers of this many large flows are kept (the least recently used leaves
+#: first): a search made again on the same loop and inputs finds them
+_POWERS = Kept(3)
+
+
 def _grid_powers(M, h):
     """The powers of a flow's exponentials that its event search uses (see
     :class:`Flow`): ``([Eh^(2^j)], Eh^_CHUNK, [Ed^(2^j)])``, ``Eh = expm(M h)`` and
-    ``Ed = expm(M h / _SUB)``."""
+    ``Ed = expm(M h / _SUB)``. For a large flow (over ``_PADE_FROM`` states) they are
+    kept (``toolkit.analysis._propagators.Kept``, read-only), so that a search made
+    again on the same loop does not repeat their O(n^3) products; the same numbers
+    either way."""
+    if M.shape[0] - 1 <= _PADE_FROM:
+        return _grid_powers_of(M, h)
+    return _POWERS.get(M, float(h), lambda: _grid_powers_of(M, h))
+
+
+def _grid_powers_of(M, h):
     bp = doubling_powers(expm(M * h), K=_CHUNK)
     sp = doubling_powers(expm(M * (h / _SUB)), K=_SUB)
     return bp, bp[-1] @ bp[-1], sp
