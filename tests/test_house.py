@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 import toolkit
+from tests import house_walk
 from toolkit.compat import MOVED
 from toolkit.errors import ParameterError
 
@@ -91,19 +92,45 @@ def test_the_size_checks_can_fail(tmp_path):
     assert _code_lines(src.splitlines(), node) == 3
 
 
-def _public_modules() -> list[str]:
+def _import_walk_modules() -> list[str]:
+    """The public modules as an import finds them (pkgutil imports each package)."""
     names = []
     for info in pkgutil.walk_packages(toolkit.__path__, "toolkit."):
-        parts = info.name.split(".")
-        if info.name in MOVED or any(p.startswith("_") for p in parts):
-            continue
-        if parts[:2] == ["toolkit", "cli"] and len(parts) > 2:
-            continue  # the command line's own modules: its API is its arguments and toolkit.cli
-        names.append(info.name)
+        if _is_public(info.name):
+            names.append(info.name)
     return names
 
 
-PUBLIC = _public_modules()
+def _is_public(name: str) -> bool:
+    parts = name.split(".")
+    if name in MOVED or any(p.startswith("_") for p in parts):
+        return False
+    # the command line's own modules: its API is its arguments and toolkit.cli
+    return not (parts[:2] == ["toolkit", "cli"] and len(parts) > 2)
+
+
+def _import_walk_objects(modules):
+    """``(qualname, object)`` of every public callable, found by importing each module."""
+    seen = {}
+    for name in modules:
+        mod = importlib.import_module(name)
+        for n in getattr(mod, "__all__", ()):
+            obj = getattr(mod, n, None)
+            if (callable(obj) and getattr(obj, "__module__", "").startswith("toolkit")
+                    and id(obj) not in seen):
+                seen[id(obj)] = (f"{obj.__module__}.{n}", obj)
+    return sorted(seen.values(), key=lambda t: t[0])
+
+
+# The parametrisations below are found from the source (tests/house_walk.py), so that
+# collecting this module imports none of toolkit's modules; each test imports the object
+# it checks, and test_the_walk_finds_the_api proves the source walk finds exactly what
+# the import walk finds.
+PUBLIC = [m for m in house_walk.modules(ROOT / "toolkit", "toolkit") if _is_public(m)]
+_WALK = house_walk.public_objects(ROOT, PUBLIC)
+#: (qualname, (module that exports it, the name it is exported as))
+FUNCTIONS = [(o.qualname, (o.module, o.name)) for o in _WALK if o.kind == "function"]
+CLASSES = [(o.qualname, (o.module, o.name)) for o in _WALK if o.kind == "class"]
 
 
 @pytest.mark.parametrize("name", PUBLIC)
@@ -114,30 +141,29 @@ def test_every_public_module_declares_its_api(name):
     assert not missing, f"{name}.__all__ names what it lacks: {missing}"
 
 
-def _public_objects():
-    seen = {}
-    for name in PUBLIC:
-        mod = importlib.import_module(name)
-        for n in getattr(mod, "__all__", ()):
-            obj = getattr(mod, n, None)
-            if (callable(obj) and getattr(obj, "__module__", "").startswith("toolkit")
-                    and id(obj) not in seen):
-                seen[id(obj)] = (f"{obj.__module__}.{n}", obj)
-    return sorted(seen.values(), key=lambda t: t[0])
-
-
-OBJECTS = _public_objects()
-FUNCTIONS = [(q, o) for q, o in OBJECTS if inspect.isfunction(o)]
-CLASSES = [(q, o) for q, o in OBJECTS
-           if inspect.isclass(o) and not issubclass(o, (BaseException, Warning, enum.Enum))]
+def _load(where):
+    module, name = where
+    return getattr(importlib.import_module(module), name)
 
 
 def test_the_walk_finds_the_api():
     assert len(FUNCTIONS) > 50 and len(CLASSES) > 20
+    # the source walk finds the modules, functions and classes an import walk finds, as
+    # the same objects under the same names, in the same order
+    assert PUBLIC == _import_walk_modules()
+    objects = _import_walk_objects(PUBLIC)
+    functions = [(q, o) for q, o in objects if inspect.isfunction(o)]
+    classes = [(q, o) for q, o in objects if inspect.isclass(o)
+               and not issubclass(o, (BaseException, Warning, enum.Enum))]
+    assert [q for q, _ in FUNCTIONS] == [q for q, _ in functions]
+    assert [q for q, _ in CLASSES] == [q for q, _ in classes]
+    for (q, where), (_, obj) in zip(FUNCTIONS + CLASSES, functions + classes, strict=True):
+        assert _load(where) is obj, q
 
 
-@pytest.mark.parametrize("qualname,func", FUNCTIONS, ids=[q for q, _ in FUNCTIONS])
-def test_options_are_keyword_only(qualname, func):
+@pytest.mark.parametrize("qualname,where", FUNCTIONS, ids=[q for q, _ in FUNCTIONS])
+def test_options_are_keyword_only(qualname, where):
+    func = _load(where)
     if func.__name__ in CONVENTION_EXEMPT:
         return
     sig = inspect.signature(func)
@@ -156,9 +182,10 @@ def _accepts_any_keyword(obj) -> bool:
     return any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
 
 
-@pytest.mark.parametrize("qualname,obj", FUNCTIONS + CLASSES,
+@pytest.mark.parametrize("qualname,where", FUNCTIONS + CLASSES,
                          ids=[q for q, _ in FUNCTIONS + CLASSES])
-def test_an_unknown_keyword_is_a_parameter_error(qualname, obj):
+def test_an_unknown_keyword_is_a_parameter_error(qualname, where):
+    obj = _load(where)
     if obj.__module__ == "toolkit.friction.generated":
         return  # sympy's formulas, positional symbols and no options; toolkit.friction checks
     if obj.__name__ in CONVENTION_EXEMPT or _accepts_any_keyword(obj):
@@ -172,8 +199,9 @@ def test_an_unknown_keyword_is_a_parameter_error(qualname, obj):
     assert "no_such_option" in str(err.value)
 
 
-@pytest.mark.parametrize("qualname,func", FUNCTIONS, ids=[q for q, _ in FUNCTIONS])
-def test_an_analysis_that_takes_inputs_takes_rate_too(qualname, func):
+@pytest.mark.parametrize("qualname,where", FUNCTIONS, ids=[q for q, _ in FUNCTIONS])
+def test_an_analysis_that_takes_inputs_takes_rate_too(qualname, where):
+    func = _load(where)
     params = inspect.signature(func).parameters
     if func.__name__ in INPUT_BUILDERS:
         return
