@@ -66,6 +66,39 @@ def modules(path: Path, prefix: str) -> list[str]:
     return out
 
 
+def _header_end(lines: list[str], start: int) -> int:
+    """The index of the line that ends the ``def``/``class`` header starting at ``start``."""
+    depth = 0
+    for i in range(start, len(lines)):
+        code = lines[i].split("#", 1)[0].rstrip()
+        depth += sum(code.count(c) for c in "([{") - sum(code.count(c) for c in ")]}")
+        if depth <= 0 and code.endswith(":"):
+            return i
+    return len(lines) - 1
+
+
+def skeleton(text: str) -> str:
+    """The module's source with the bodies of its top-level functions and classes cut to
+    ``...`` (``__getattr__`` kept whole): what the walk reads, parsed in a fraction of the
+    time the whole source takes (a function body is most of a module)."""
+    lines = text.splitlines()
+    out, i = [], 0
+    while i < len(lines):
+        line = lines[i]
+        head = line.startswith(("def ", "class ", "async def "))
+        if not head or line.startswith("def __getattr__"):
+            out.append(line)
+            i += 1
+            continue
+        end = _header_end(lines, i)
+        out.extend(lines[i:end + 1])
+        out.append("    ...")
+        i = end + 1
+        while i < len(lines) and (not lines[i].strip() or lines[i][0] in " \t#"):
+            i += 1  # the body: every line up to the next one at the margin
+    return "\n".join(out) + "\n"
+
+
 class _Source:
     def __init__(self, root: Path):
         self.root = root
@@ -79,7 +112,13 @@ class _Source:
     @cache  # noqa: B019 (one walk per process)
     def tree(self, module: str):
         f = self.file(module)
-        return None if f is None else ast.parse(f.read_text())
+        if f is None:
+            return None
+        text = f.read_text()
+        try:
+            return ast.parse(skeleton(text))
+        except SyntaxError:  # a layout the skeleton does not know: the whole source
+            return ast.parse(text)
 
     def is_package(self, module: str) -> bool:
         f = self.file(module)
