@@ -9,7 +9,6 @@ import pytest
 from tests.example_axes import AXIS_34M, AXIS_70M
 from toolkit.core.units import ARCSEC, MDEG
 from toolkit.models.telescope import from_toml, gbt
-from toolkit.simulation.kernel_servo import NO_COUNT
 from toolkit.simulation.servo import ServoResult, ou_samples
 
 RATE = 0.3 * MDEG
@@ -61,6 +60,8 @@ def test_drive_is_held_and_delayed(axes, axis):
     # the command computed at sample 0 (from rest, e = 0, w = 0) is the feedforward
     assert drive[2 * M] == pytest.approx(model.gains["rate_p"] * model.wheel_ratio * RATE,
                                          rel=1e-12)
+    from toolkit.simulation.kernel_servo import NO_COUNT  # numba: when the test runs
+
     assert np.all(run.encoder_count == NO_COUNT)  # no quantisation: no count
 
 
