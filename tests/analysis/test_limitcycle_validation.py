@@ -32,18 +32,21 @@ def simulated_cycle(lc, plant, law, inputs, duration, names, x0=None):
     return sim.period, sim.peak_to_peak, sim.stuck_fraction
 
 
+#: name -> (the plant's builder, law, inputs, x0, duration, outputs); a plant is built
+#: when its test runs, not when the suite is collected
 CASES = {
-    "relay": (relay_plant(), Karnopp(0.7, 0.7, 1e-7), {}, RELAY_X0, 60.0, ["velocity"]),
-    "pid": (pid_mass(), Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0}, None, 400.0,
+    "relay": (relay_plant, Karnopp(0.7, 0.7, 1e-7), {}, RELAY_X0, 60.0, ["velocity"]),
+    "pid": (pid_mass, Karnopp(0.5, 0.8, 1e-7), {"setpoint": 1.0}, None, 400.0,
             ["velocity", "position", "control"]),
-    "two_mass": (two_mass(), Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4}, None, 200.0,
+    "two_mass": (two_mass, Karnopp(1.0, 1.3, 1e-7), {"rate": 1e-4}, None, 200.0,
                  ["velocity", "error"]),
 }
 
 
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_exact_against_simulator(name):
-    plant, law, inputs, x0, duration, names = CASES[name]
+    make, law, inputs, x0, duration, names = CASES[name]
+    plant = make()
     lc = predict_limit_cycle(plant, law, inputs=inputs, x0=x0)
     assert lc.exists and lc.stable
     T, ptp, stuck = simulated_cycle(lc, plant, law, inputs, duration, names, x0)

@@ -13,6 +13,8 @@ normal matrix times a diagonal spanning the condition.
 
 from __future__ import annotations
 
+from functools import partial
+
 import control as ct
 import mpmath
 import numpy as np
@@ -78,14 +80,19 @@ def _differences(S, law, inputs, make, cond, seeds):
 # 1.6e-10, 5e-11; two-mass axis, scaled 1e4: 1.9e-12, 4.6e-13, 6.3e-12; GBT, dense 80:
 # 1.5e-11, 5.2e-11, 8.3e-11; GBT, scaled 1e4 (cond(T) 6e5): 3.6e-12, 1.2e-11, 9.4e-11.
 # 1e-9 is the stated requirement, 6 to 200 times the largest of these.
+# S: the plant's builder (a partial, so that the test's id names it S0, S1, ...), called
+# when the test runs, not when the suite is collected
 @pytest.mark.parametrize("name, S, law, inputs, make, cond, seeds", [
-    ("PID mass", pid_mass(), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0}, dense, 1e4, 3),
-    ("two-mass axis", two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}, scaled, 1e4, 3),
-    ("two-mass axis", two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}, dense, 1e3, 3),
+    ("PID mass", partial(pid_mass), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0}, dense, 1e4,
+     3),
+    ("two-mass axis", partial(two_mass), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}, scaled,
+     1e4, 3),
+    ("two-mass axis", partial(two_mass), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}, dense,
+     1e3, 3),
 ])
 def test_modal_form_is_realisation_independent_to_1e9(name, S, law, inputs, make, cond,
                                                         seeds):
-    assert np.all(_differences(S, law, inputs, make, cond, seeds) <= 1e-9), name
+    assert np.all(_differences(S(), law, inputs, make, cond, seeds) <= 1e-9), name
 
 
 # measured on the built-in model (stiff drive chain): period 2.4e-11, p-p 9.6e-11, largest

@@ -44,9 +44,12 @@ def _two_mass_with_pointing():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("plant", [_two_mass_with_pointing(), gbt_with_modes(n_states=48).plant],
+# the plants are built when the test runs, not when the suite is collected
+@pytest.mark.parametrize("make", [_two_mass_with_pointing,
+                                  lambda: gbt_with_modes(n_states=48).plant],
                          ids=["two-mass", "gbt-48"])
-def test_seen_block_matches_direct_eigenvectors(plant):
+def test_seen_block_matches_direct_eigenvectors(make):
+    plant = make()
     loop = as_loop(plant)
     u = np.zeros(len(loop.inputs))
     pred = PredictionEngine(loop, Tc=1.0, Ts=1.2, u=u, frequencies=np.array([30.0]),

@@ -15,6 +15,7 @@ dead zone below their half-widths) or where the relay with hysteresis does not s
 from __future__ import annotations
 
 import math
+from functools import cache, partial
 
 import control as ct
 import numpy as np
@@ -38,23 +39,25 @@ STRIBECK1 = Stribeck(1.0, 1.5, 0.3, delta=1.0, sigma2=0.0, vc=1e-6)
 # near A = 0, and -1/N passes through infinity between two amplitudes)
 DITHERED = Stribeck(1.0, 1.5, 3.0, delta=2.0, sigma2=0.2, vc=1e-6)
 
-# (element, smallest amplitude of the numeric-DF premise)
+# (the element's builder, smallest amplitude of the numeric-DF premise); each test builds
+# its element when it runs, not when the suite is collected
 ELEMENTS = [
-    (CoulombFriction(1.0), 0.0),
-    *[(DitheredFriction(1.0, 1.0, waveform=w), 0.0) for w in WAVEFORMS],
-    (RelayHysteresis(1.0, 1.0), 3.0),
-    (DeadZoneRelay(1.0, 1.0), 0.0),
-    (StribeckFriction(STRIBECK), 0.0),
-    (StribeckFriction(STRIBECK1), 0.0),
-    *[(DitheredStribeckFriction(DITHERED, 1.0, waveform=w), 0.0) for w in WAVEFORMS],
+    (partial(CoulombFriction, 1.0), 0.0),
+    *[(partial(DitheredFriction, 1.0, 1.0, waveform=w), 0.0) for w in WAVEFORMS],
+    (partial(RelayHysteresis, 1.0, 1.0), 3.0),
+    (partial(DeadZoneRelay, 1.0, 1.0), 0.0),
+    (partial(StribeckFriction, STRIBECK), 0.0),
+    (partial(StribeckFriction, STRIBECK1), 0.0),
+    *[(partial(DitheredStribeckFriction, DITHERED, 1.0, waveform=w), 0.0) for w in WAVEFORMS],
 ]
 IDS = (["coulomb"] + [f"dithered-{w}" for w in WAVEFORMS] + ["relay-hysteresis", "dead-zone",
        "stribeck-delta2", "stribeck-delta1"] + [f"dithered-stribeck-{w}" for w in WAVEFORMS])
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("fcn, amin", ELEMENTS, ids=IDS)
-def test_describing_function(fcn, amin):
+@pytest.mark.parametrize("make, amin", ELEMENTS, ids=IDS)
+def test_describing_function(make, amin):
+    fcn = make()
     # python-control's test_describing_function: amplitudes amin..10
     amprange = np.linspace(max(amin, 1.0), 10, 100)
     df_anal = [fcn.describing_function(a) for a in amprange]
@@ -66,8 +69,9 @@ def test_describing_function(fcn, amin):
         ct.describing_function(fcn, -1)
 
 
-@pytest.mark.parametrize("fcn, amin", ELEMENTS, ids=IDS)
-def test_describing_function_is_finite_where_defined_and_nan_only_for_nan(fcn, amin):
+@pytest.mark.parametrize("make, amin", ELEMENTS, ids=IDS)
+def test_describing_function_is_finite_where_defined_and_nan_only_for_nan(make, amin):
+    fcn = make()
     amps = np.concatenate([[0.0], np.geomspace(1e-6, 1e3, 200), [1.0]])
     N = np.asarray(fcn.describing_function(amps))
     assert not np.any(np.isnan(N))  # no NaN for any amplitude >= 0
@@ -76,15 +80,19 @@ def test_describing_function_is_finite_where_defined_and_nan_only_for_nan(fcn, a
     assert np.isnan(fcn(np.nan))
 
 
-H_SIMPLE = ct.tf([1], [1, 2, 2, 1])  # crosses the negative real axis at -1/3, w = sqrt(2)
+@cache
+def _h_simple():
+    """``1/(s^3 + 2 s^2 + 2 s + 1)``: crosses the negative real axis at -1/3, w = sqrt(2)."""
+    return ct.tf([1], [1, 2, 2, 1])
 
 
 @pytest.mark.parametrize("gain", [1.0, 8.0])
-@pytest.mark.parametrize("fcn, amin", ELEMENTS, ids=IDS)
-def test_describing_function_response_has_no_nan_and_true_intersections(fcn, amin, gain):
+@pytest.mark.parametrize("make, amin", ELEMENTS, ids=IDS)
+def test_describing_function_response_has_no_nan_and_true_intersections(make, amin, gain):
+    fcn = make()
     # python-control's test_describing_function_response, with amplitudes that reach
     # below every element's half-width (its zeros) and two loop gains
-    H = H_SIMPLE * gain
+    H = _h_simple() * gain
     omega = np.logspace(-1, 2, 100)
     amp = np.linspace(0.05, 4, 40)
     N = ct.describing_function(fcn, amp)
@@ -106,11 +114,11 @@ def test_the_square_dither_example_has_no_intersection():
     """The square dither's DF is zero at A <= d0; the locus -1/N lies left of -pi d0 /
     (2 Tc) = -1.57 and H crosses at -1/3: no intersection (python-control used to see
     99, all NaN)."""
-    r = ct.describing_function_response(H_SIMPLE, DitheredFriction(1, 1, waveform="square"),
+    r = ct.describing_function_response(_h_simple(), DitheredFriction(1, 1, waveform="square"),
                                         np.linspace(1, 4, 10), np.logspace(-1, 2, 100))
     assert len(r.intersections) == 0
     # at eight times the gain the two true ones, where N = 3/8
-    r = ct.describing_function_response(8 * H_SIMPLE, DitheredFriction(1, 1, waveform="square"),
+    r = ct.describing_function_response(8 * _h_simple(), DitheredFriction(1, 1, waveform="square"),
                                         np.linspace(0.5, 4, 30), np.logspace(-1, 2, 100))
     amps = sorted(a for a, _ in r.intersections)
     assert len(amps) == 2

@@ -11,6 +11,7 @@ negative amplitude with python-control's message, NaN handling, the intersection
 from __future__ import annotations
 
 import math
+from functools import partial
 
 import control as ct
 import matplotlib
@@ -21,7 +22,9 @@ from toolkit.friction import WAVEFORMS, CoulombFriction, DitheredFriction
 
 matplotlib.use("Agg")
 
-LAWS = [CoulombFriction(2.0)] + [DitheredFriction(1.0, 0.5, waveform=w) for w in WAVEFORMS]
+#: the laws' builders; each test builds its laws when it runs, not when the suite is collected
+LAWS = [partial(CoulombFriction, 2.0)] + [partial(DitheredFriction, 1.0, 0.5, waveform=w)
+                                          for w in WAVEFORMS]
 IDS = ["coulomb"] + [f"dithered-{w}" for w in WAVEFORMS]
 
 
@@ -39,8 +42,9 @@ def test_static_nonlinear_call():
     np.testing.assert_allclose(G(u), np.vectorize(G)(u), rtol=0, atol=0)
 
 
-@pytest.mark.parametrize("fcn", LAWS, ids=IDS)
-def test_describing_function(fcn):
+@pytest.mark.parametrize("make", LAWS, ids=IDS)
+def test_describing_function(make):
+    fcn = make()
     # python-control's amplitudes for its friction/relay classes: 1..10, 100 of them
     amprange = np.linspace(1, 10, 100)
     df_anal = [fcn.describing_function(a) for a in amprange]
@@ -62,8 +66,9 @@ def test_describing_function(fcn):
     assert ct.describing_function(fcn, 0.0, try_method=False) == 1.0
 
 
-@pytest.mark.parametrize("fcn", LAWS, ids=IDS)
-def test_numeric_describing_function_converges_to_the_analytic_one(fcn):
+@pytest.mark.parametrize("make", LAWS, ids=IDS)
+def test_numeric_describing_function_converges_to_the_analytic_one(make):
+    fcn = make()
     # N = 10^4 phases. A jump of the law (the relay at 0, the square dither's image at
     # +-d0) misplaces at most one sample of weight dtheta / (pi A) = 2 / (N A) per
     # crossing, an error <= (jump <= 2 Tc) x 2 / (N A) each, four crossings a period at
@@ -84,7 +89,7 @@ def test_nan_amplitude_gives_nan_as_python_controls_classes():
     # python-control's refinement may probe a NaN amplitude; its own classes answer NaN
     ref = ct.saturation_nonlinearity(1)
     assert np.isnan(ref.describing_function(np.nan)) and np.isnan(ref(np.nan))
-    for F in LAWS:
+    for F in (make() for make in LAWS):
         assert np.isnan(F.describing_function(np.nan)), F
         assert np.isnan(F(np.nan)), F
         got = F.describing_function([1.0, np.nan])

@@ -3,6 +3,8 @@ window statistics without a trace, on plants that are not the GBT model."""
 
 from __future__ import annotations
 
+import functools
+
 import control as ct
 import numpy as np
 import pytest
@@ -20,10 +22,16 @@ from toolkit.simulation.simulator import (
     simulate_batch,
 )
 
-AXIS = two_mass()  # drive + load, PI rate and position loops, tracking a rate
 LAW = Karnopp(Tc=20.0, Ts=25.0, vc=1e-7)
 DT = 1e-4
 RATE = 2e-4  # rad/s: stick-slip on this axis without dither
+
+
+@functools.cache
+def _axis():
+    """The two-mass axis (drive + load, PI rate and position loops, tracking a rate),
+    built once, when the first test needs it."""
+    return two_mass()
 
 
 def _dither(waveform="sine"):
@@ -35,7 +43,7 @@ def test_loop_inputs_equal_the_dither_bitwise(waveform):
     """The loop's own dither (evaluated from its parameters) is Dither.__call__ at the
     same times, bit for bit, before and after the ramp and across the Gaussian holds."""
     d = _dither(waveform)
-    dp = discretize(AXIS, DT)
+    dp = discretize(_axis(), DT)
     n = 9000  # 0.9 s: through the 0.3 s ramp and 36 periods
     np.testing.assert_array_equal(input_samples(dp, {"rate": RATE}, n)[0], RATE)
     prog = input_program(dp, {"rate": d}, n)
@@ -61,8 +69,8 @@ def test_arrays_and_callables_keep_their_samples():
 def test_decimated_trace_is_the_full_trace_at_its_samples(decimate):
     d = _dither("triangle")
     inputs = {"rate": lambda t: RATE + d(t)}  # a callable: sampled up front
-    full = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs, states=True)
-    dec = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs, states=True, decimate=decimate)
+    full = simulate(_axis(), LAW, 1.5, dt=DT, inputs=inputs, states=True)
+    dec = simulate(_axis(), LAW, 1.5, dt=DT, inputs=inputs, states=True, decimate=decimate)
     k = slice(None, None, decimate)
     assert dec.decimate == decimate and dec.dt == full.dt == DT
     assert dec.t.size == -(-full.t.size // decimate)
@@ -118,13 +126,13 @@ def _assert_summary_matches(summ, res, t0, t1):
                          ids=["stick-slip", "gaussian dither"])
 def test_window_statistics_equal_those_of_the_full_trace(inputs):
     t0, t1 = 0.7, 1.45
-    res = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs)
-    summ = simulate(AXIS, LAW, 1.5, dt=DT, inputs=inputs, record="window", window=(t0, t1))
+    res = simulate(_axis(), LAW, 1.5, dt=DT, inputs=inputs)
+    summ = simulate(_axis(), LAW, 1.5, dt=DT, inputs=inputs, record="window", window=(t0, t1))
     assert res.stuck.any() and summ.longest_stuck > 0
     _assert_summary_matches(summ, res, t0, t1)
     assert summ.t_start == pytest.approx(t0) and summ.t_end == pytest.approx(t1)
     # the batch's summary mode gives the same figures
-    batch = simulate_batch(AXIS, [{"inputs": inputs}], 1.5, dt=DT, friction=LAW,
+    batch = simulate_batch(_axis(), [{"inputs": inputs}], 1.5, dt=DT, friction=LAW,
                            summary=(t0, t1), workers=1)
     assert batch.case(0, DT, summ.n_steps) == summ
 
@@ -171,14 +179,14 @@ def test_window_mode_keeps_the_stick_chatter_check():
 ])
 def test_bad_recording_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match) as err:
-        simulate(AXIS, LAW, 0.5, dt=DT, inputs={"rate": RATE}, **kwargs)
+        simulate(_axis(), LAW, 0.5, dt=DT, inputs={"rate": RATE}, **kwargs)
     assert err.value.parameter in ("decimate", "record", "window", "states")
 
 
 def test_summaries_share_their_figures_and_name_an_unknown_signal():
     inputs = {"rate": RATE}
-    one = simulate(AXIS, LAW, 0.5, dt=DT, inputs=inputs, record="window", window=(0.2, None))
-    batch = simulate_batch(AXIS, [{"inputs": inputs}] * 2, 0.5, dt=DT, friction=LAW,
+    one = simulate(_axis(), LAW, 0.5, dt=DT, inputs=inputs, record="window", window=(0.2, None))
+    batch = simulate_batch(_axis(), [{"inputs": inputs}] * 2, 0.5, dt=DT, friction=LAW,
                            summary=(0.2, None))
     # the scalar summary returns floats, the batch one array per case, of the same values
     assert type(one.max_abs("error")) is float and type(one.peak_to_peak("error")) is float
@@ -193,8 +201,8 @@ def test_summaries_share_their_figures_and_name_an_unknown_signal():
 
 
 def test_a_decimated_trace_prints_samples_and_its_decimation():
-    full = simulate(AXIS, LAW, 0.5, dt=DT, inputs={"rate": RATE})
-    kept = simulate(AXIS, LAW, 0.5, dt=DT, inputs={"rate": RATE}, decimate=10)
+    full = simulate(_axis(), LAW, 0.5, dt=DT, inputs={"rate": RATE})
+    kept = simulate(_axis(), LAW, 0.5, dt=DT, inputs={"rate": RATE}, decimate=10)
     rows = {ln.strip().split("  ")[0]: ln for ln in repr(kept).splitlines()[1:]}
     assert "steps" not in rows  # 500 samples of a 5000-step run are not 500 steps
     assert rows["samples"].split()[-1] == str(kept.t.size) == "500"
