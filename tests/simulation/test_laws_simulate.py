@@ -53,10 +53,11 @@ def reference(plant, inputs, duration, name, window):
 @pytest.mark.parametrize("case", ["hunting", "spring"])
 def test_lugre_examples_match_stiff_reference(case):
     """Within 0.5 % in period, extremes and peak velocity at dt = 1 ms (the documented
-    step; the default sub-stepping halves it for these plants). The scheme is first
-    order: measured errors at 1 ms were -0.114 % (period), 0.010 % (extremes) and
-    0.064 % (peak velocity) for the hunting, 0.052 %, 0.023 % and 0.027 % for the
-    spring (docs/guide/friction-laws.md)."""
+    step; the default sub-stepping halves it for these plants). Measured errors at 1 ms
+    with the default second-order step were 0.0025 % (period), 0.0003 % (extremes) and
+    0.0038 % (peak velocity) for the hunting, 0.0018 %, 0.0011 % and 0.0022 % for the
+    spring; with the first-order step (``events=False``) -0.114 %, 0.010 % and 0.064 %,
+    0.052 %, 0.023 % and 0.027 % (docs/guide/friction-laws.md)."""
     if case == "hunting":
         # the cycle settles within ~60 s (period 24.4 s); two periods in the window
         plant, inputs, T, name, win = hunting_plant(), {"setpoint": 1.0}, 110.0, "position", \
@@ -78,11 +79,15 @@ def test_lugre_examples_match_stiff_reference(case):
         assert ref["high"] == pytest.approx(LAW.Ts, rel=0.01)
 
 
-def test_lugre_converges_as_dt_halves():
-    """First order: each halving of dt about halves the error (against dt = 1/16 of the
-    coarsest), in spring-force peak and in the time of the first slip."""
+@pytest.mark.parametrize("events", [False, True])
+def test_lugre_converges_as_dt_halves(events):
+    """Each halving of dt cuts the error (against dt = 1/16 of the coarsest), in
+    spring-force peak and in the time of the first slip: by about 2 for the first-order
+    step-boundary loop (``events=False``), by about 4 for the default second-order loop
+    (tests/simulation/test_lugre_located.py measures its order)."""
     plant, T = pulled_mass(), 12.0
-    runs = {dt: simulate_law(plant, LAW, T, dt=dt, inputs={"pull": 0.1}, substeps=1)
+    runs = {dt: simulate_law(plant, LAW, T, dt=dt, inputs={"pull": 0.1}, substeps=1,
+                             events=events)
             for dt in (4e-4, 2e-4, 1e-4, 2.5e-5)}
     fine = runs[2.5e-5]
 
@@ -91,20 +96,23 @@ def test_lugre_converges_as_dt_halves():
                          up_crossings(r.t, r.velocity, 0.2)[0]])
 
     errs = [np.abs(figures(runs[dt]) - figures(fine)) for dt in (4e-4, 2e-4, 1e-4)]
+    # first order would be 2 (Richardson: 2.67 against a reference only 4x finer than
+    # the finest run), second order 4 (4.2)
+    cut = 3.0 if events else 1.5
     for a, b in zip(errs[:-1], errs[1:], strict=True):
-        assert np.all(b < a / 1.5), (a, b)  # first order would be 2 (Richardson: 2.67
-        # against a reference only 4x finer than the finest run)
+        assert np.all(b < a / cut), (a, b)
 
 
 @pytest.mark.slow
 def test_lugre_error_falls_at_least_as_the_step_against_a_stiff_reference():
-    """The LuGre step's error against the independent Radau solution (rtol 1e-10) of the
-    spring-pulled mass over 12 s (pre-sliding, then the first slip at 7.87 s), at dt =
-    0.8 .. 0.1 ms without sub-steps: the mean spring-force error and the error in the
-    time of the first slip fall at least as dt (the documented first order; measured
-    slopes 1.48 and 1.66: the velocity reversals, where the bristle's relaxation rate
-    has its kink in |v|, are not located, and the step reads the bristle at the step's
-    end velocity)."""
+    """The step-boundary LuGre step's (``events=False``) error against the independent
+    Radau solution (rtol 1e-10) of the spring-pulled mass over 12 s (pre-sliding, then
+    the first slip at 7.87 s), at dt = 0.8 .. 0.1 ms without sub-steps: the mean
+    spring-force error and the error in the time of the first slip fall at least as dt
+    (the documented first order; measured slopes 1.48 and 1.66: the velocity reversals,
+    where the bristle's relaxation rate has its kink in |v|, are not located, and the
+    step reads the bristle at the step's end velocity; the default loop's second order
+    is tests/simulation/test_lugre_located.py's)."""
     plant, T = pulled_mass(), 12.0
     sol, C, labels = radau_reference(plant, LAW, T, inputs={"pull": 0.1}, rtol=1e-10,
                                      atol=1e-13)
@@ -114,7 +122,8 @@ def test_lugre_error_falls_at_least_as_the_step_against_a_stiff_reference():
     dts = [8e-4, 4e-4, 2e-4, 1e-4]
     force_err, slip_err = [], []
     for dt in dts:
-        r = simulate_law(plant, LAW, T, dt=dt, inputs={"pull": 0.1}, substeps=1)
+        r = simulate_law(plant, LAW, T, dt=dt, inputs={"pull": 0.1}, substeps=1,
+                         events=False)
         ref = (C @ sol.sol(r.t)[:-1])[labels.index("spring_force")]
         force_err.append(np.mean(np.abs(r.outputs["spring_force"] - ref)))
         slip_err.append(abs(up_crossings(r.t, r.velocity, 0.2)[0] - slip_ref))

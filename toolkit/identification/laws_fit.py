@@ -7,8 +7,9 @@ The method
 The replays are those of :mod:`toolkit.identification.search` (the axis file's closed
 loop, the logged rate command as input, the same start and weights), run by the
 reference simulator with the law (:func:`toolkit.simulation.simulator.simulate`, which
-runs LuGre with :mod:`toolkit.simulation.kernel_laws` and the Stribeck law with its
-events located, :mod:`toolkit.simulation.kernel_stribeck`, at :data:`REPLAY_STEP`). The
+runs LuGre with its reversals located, :mod:`toolkit.simulation.kernel_lugre`, and the
+Stribeck law with its events located, :mod:`toolkit.simulation.kernel_stribeck`, at
+:data:`REPLAY_STEP`). The
 parameters fitted, all in the wheel coordinate and in total over the wheels:
 
 - Stribeck: ``Ts``, ``Tc`` (N m), the Stribeck speed ``vs`` (rad/s of the wheels) and

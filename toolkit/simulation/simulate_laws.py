@@ -2,7 +2,8 @@
 
 The plant side is that of :mod:`toolkit.simulation.simulator` (exact zero-order-hold
 discretisation, eq. 4; the friction held over each step; the same inputs, results and
-batch summaries); only the law differs (:mod:`toolkit.simulation.kernel_laws`).
+batch summaries); only the law differs (:mod:`toolkit.simulation.kernel_laws`,
+:mod:`toolkit.simulation.kernel_stribeck`, :mod:`toolkit.simulation.kernel_lugre`).
 :func:`toolkit.simulation.simulator.simulate` and
 :func:`toolkit.simulation.simulator.simulate_batch` call
 these functions when given a :class:`~toolkit.friction.laws.Stribeck` or
@@ -13,20 +14,26 @@ The LuGre step
 LuGre is stiff: the bristle relaxes at a rate ``sigma0 |v| / g(v)`` and the contact is
 a spring ``sigma0`` against the inertia (for the LuGre paper's unit mass a 50 Hz mode
 and a relaxation rate of 1e5 1/s at 1 m/s). Over each step the bristle equation is
-solved exactly for the velocity held at its end value (exponential update of z: stable
-for any relaxation rate), and the friction held over the step is the step's average of
-``sigma0 z + sigma1 dz/dt + sigma2 v``, linear in that end velocity, which the plant's
-one-step response ``v_{i+1} = v0 + g T_i`` then fixes in closed form. The contact
-spring and dampers are therefore implicit (for a mass on the bristle spring the step is
-dissipative at any dt: the update matrix has determinant ``1 / (1 + dt^2 sigma0 / 2m)``
-without damping), so no step blows up; accuracy needs the step to resolve the
-pre-sliding mode, ``dt <= 2 pi / (steps_per_contact_period * omega_b)`` with
-``omega_b = sqrt(sigma0 g / dt)`` (g / dt is the inverse inertia seen by the friction).
-A coarser step is resolved by sub-stepping: the plant is discretised at ``dt / k`` and
-the result sampled back at ``dt`` (``substeps="auto"``, the default, picks k; an integer
-forces it). First-order accurate in dt (the bristle reads the end-of-step velocity);
-tests/simulation/test_laws_simulate.py shows convergence as dt halves and the agreement with an
-independent stiff solution (scipy Radau).
+solved exactly (exponential update of z: stable for any relaxation rate), and the
+friction held over the step is the step's average of ``sigma0 z + sigma1 dz/dt + sigma2
+v``, linear in the end velocity, which the plant's one-step response ``v_{i+1} = v0 + g
+T_i`` then fixes in closed form. The contact spring and dampers are therefore implicit
+(for a mass on the bristle spring the step is dissipative at any dt: the update matrix
+has determinant ``1 / (1 + dt^2 sigma0 / 2m)`` without damping), so no step blows up;
+accuracy needs the step to resolve the pre-sliding mode, ``dt <= 2 pi /
+(steps_per_contact_period * omega_b)`` with ``omega_b = sqrt(sigma0 g / dt)`` (g / dt
+is the inverse inertia seen by the friction). A coarser step is resolved by
+sub-stepping: the plant is discretised at ``dt / k`` and the result sampled back at
+``dt`` (``substeps="auto"``, the default, picks k; an integer forces it).
+
+By default (``events=True``; :mod:`toolkit.simulation.kernel_lugre`) the velocity is
+taken linear over the step, the relaxation rate is read at the step's mean speed, and
+a step whose velocity changes sign is split at the reversal (the kink of the rate in
+``|v|``), each part with its own rate: second order in the step
+(tests/simulation/test_lugre_located.py measures the order against an independent
+stiff solution, scipy Radau). With ``events=False`` the step of
+:mod:`toolkit.simulation.kernel_laws`: the velocity held at its end value for the
+bristle, the reversals not located, first order (tests/simulation/test_laws_simulate.py).
 
 The Stribeck step at the step boundaries
 ----------------------------------------
@@ -181,7 +188,8 @@ def _resolve_substeps(plant, law, dt, substeps):
 def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1,
          events=False) -> RunOutput:
     """One run of the Stribeck or LuGre loop (:mod:`toolkit.simulation.kernel_laws`, or
-    with ``events`` for the Stribeck law :mod:`toolkit.simulation.kernel_stribeck`)."""
+    with ``events`` :mod:`toolkit.simulation.kernel_stribeck` for the Stribeck law and
+    :mod:`toolkit.simulation.kernel_lugre` for LuGre)."""
     from toolkit.simulation import kernel as _kernel  # numba: loaded once a run is made
     from toolkit.simulation import kernel_laws as _kernel_laws  # numba, as above
 
@@ -203,6 +211,13 @@ def _run(dfine, prog, nf, x0, law, z0, bound, store, lo, hi, sub=1, every=1,
                                       prog.G, prog.dt, nf, x0, params, bound, Y, V, T, TD, Z,
                                       S, X, UO, store, every, lo, hi, stats, info, ser.vx,
                                       ser.vu, ser.w, ser.g, ser.gd, ser.dvx, ser.dvu, ser.dg)
+        return RunOutput(Y, V, T, TD, S, X, UO, stats, info, bristle=Z)
+    if events and kind == 2:
+        from toolkit.simulation import kernel_lugre as _lugre  # numba, as above
+
+        _lugre.run_lugre_located(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U,
+                                 prog.G, prog.dt, nf, x0, params, float(z0), bound, Y, V, T,
+                                 TD, Z, S, X, UO, store, sub, every, lo, hi, stats, info)
         return RunOutput(Y, V, T, TD, S, X, UO, stats, info, bristle=Z)
     _kernel_laws.run_law_case(MT, NT, bdf, dv, dyf, iv, prog.kinds, prog.par, prog.U, prog.G,
                               prog.dt, nf, x0, kind, params, float(z0), bound, Y, V, T, TD, Z,
@@ -260,9 +275,10 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
         sliding friction at the step's mean velocity (module docstring, "The Stribeck
         step with its events located"; second order in the step), the default.
         False: the step of :mod:`toolkit.simulation.kernel_laws` (first order, events
-        at the step boundaries). LuGre: its velocity reversals (the kink of the
-        bristle's relaxation rate in ``|v|``) are not located; the option changes
-        nothing.
+        at the step boundaries). LuGre: the second-order step with its velocity
+        reversals (the kink of the bristle's relaxation rate in ``|v|``) located
+        (module docstring, "The LuGre step"), the default; False: the first-order
+        step of :mod:`toolkit.simulation.kernel_laws`.
 
     Returns
     -------
@@ -401,9 +417,11 @@ def simulate_law_batch(plant, cases: Sequence[Mapping], duration: float, *, dt: 
 
     compiled = bool(_kernel_laws.run_law_case.signatures)
     if events:
+        from toolkit.simulation import kernel_lugre as _lugre  # numba, as above
         from toolkit.simulation import kernel_stribeck as _stribeck  # numba, as above
 
-        compiled = compiled and bool(_stribeck.run_stribeck_events.signatures)
+        compiled = (compiled and bool(_stribeck.run_stribeck_events.signatures)
+                    and bool(_lugre.run_lugre_located.signatures))
     run_threaded(work, cases=len(cases), workers=workers, compiled=compiled)
     for c, res in enumerate(out):
         if res.info[0] != 0:

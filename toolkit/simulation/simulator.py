@@ -262,11 +262,10 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
         Locate each stick, slip and reversal of the law, and each switch of a relay
         element, at its instant inside the step (module docstring, "Events"). ``False``
         takes them at the step boundaries, as eq. 5-7 do (first-order in the step).
-        Default (None): located, for the Karnopp and Stribeck laws and the relays
-        (the Stribeck law's located step:
-        :func:`toolkit.simulation.simulate_laws.simulate_law`). The LuGre loop does
-        not locate its velocity reversals (where the bristle's relaxation rate, in
-        ``|v|``, has a kink); for it this option changes nothing.
+        Default (None): located, for the Karnopp, Stribeck and LuGre laws and the
+        relays (the Stribeck law's located step and LuGre's second-order step, its
+        velocity reversals, where the bristle's relaxation rate has a kink in
+        ``|v|``, located: :func:`toolkit.simulation.simulate_laws.simulate_law`).
 
     Returns
     -------
