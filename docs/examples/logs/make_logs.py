@@ -56,7 +56,10 @@ def log(model, command, duration: float, seed: int, law=None, x0=None) -> str:
     t = np.arange(n + 1) * STEP
     cmd = command(t)
     law = karnopp(model) if law is None else law
-    res = simulate(model.plant, law, duration, dt=STEP, inputs={"rate": cmd}, x0=x0)
+    # steps-lugre.csv was made with the LuGre law's first-order step (events=False),
+    # before the second-order step became the default
+    res = simulate(model.plant, law, duration, dt=STEP, inputs={"rate": cmd}, x0=x0,
+                   events=not isinstance(law, LuGre))
     rng = np.random.default_rng(seed)
     ts = np.asarray(res.t)[::KEEP]
     enc = np.asarray(res["encoder_error"])[::KEEP] + 0.05 * ARCSEC * rng.standard_normal(ts.size)
