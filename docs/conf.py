@@ -81,7 +81,7 @@ numpydoc_validation_checks = {
 # their one caller, internal) and private names.
 numpydoc_validation_exclude = {
     r"^toolkit\.friction\.generated\.",
-    r"^toolkit\.simulation\.kernel(_laws|_servo|_stribeck)?\.",
+    r"^toolkit\.simulation\.kernel(_laws|_servo|_stribeck|_lugre)?\.",
     r"^toolkit\.linear\.freqresp_kernel\.",
     r"\._(?!_)",
 }

@@ -29,7 +29,8 @@ solve above, by Newton's method from the linear extrapolation ``2 v_i - v_{i-1}`
 the secant of its last two passes). The passes end when the error of the last one,
 estimated as ``rho h / (1 - rho)`` (``h`` its correction, ``rho`` its derivative), is
 below :data:`TOLERANCE` of ``g Ts`` (at most :data:`PASSES`); on the built-in model
-under the paper's dither a step takes three passes on average. The bristle is kept
+under the paper's dither a step takes 3.04 passes on average
+(``benchmarks/bench_lugre_events.py``). The bristle is kept
 within the continuous model's bound ``|z| <= Ts / sigma0`` ([1] of
 :mod:`toolkit.friction.laws`, property 1), which the exponential update with a linear
 forcing may exceed by rounding or, at steps far beyond the contact's time scales, by
