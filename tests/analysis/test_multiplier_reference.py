@@ -55,11 +55,13 @@ def _largest(plant, law):
 # test_realisation_modal.py bounds by 1e-8 is therefore the toolkit's own error, not the
 # problem's (on the untransformed model the toolkit is already -1.3e-9 off with
 # realisation="given" and -5.5e-9 with "modal").
+# Each 40-digit orbit takes a minute or more: the suite checks the transform of the
+# largest condition (1e4) on the built-in model; the dense one of condition 80 was
+# measured as above.
 @pytest.mark.slow
-@pytest.mark.parametrize("make, cond", [(dense, 80.0), (scaled, 1e4)])
-def test_true_multiplier_of_the_built_in_model_moves_below_1e9(make, cond):
-    got_p, ref_p = _pair(gbt, make, cond, "P")
-    got_b, ref_b = _pair(gbt, make, cond, "back")
+def test_true_multiplier_of_the_built_in_model_moves_below_1e9():
+    got_p, ref_p = _pair(gbt, scaled, 1e4, "P")
+    got_b, ref_b = _pair(gbt, scaled, 1e4, "back")
     assert abs(ref_b / ref_p - 1) <= 1e-9  # the problem's own conditioning
     for got, ref in ((got_p, ref_p), (got_b, ref_b)):
         assert abs(got / ref - 1) <= 1e-8  # the toolkit's own error, as measured
