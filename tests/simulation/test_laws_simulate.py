@@ -79,6 +79,7 @@ def test_lugre_examples_match_stiff_reference(case):
         assert ref["high"] == pytest.approx(LAW.Ts, rel=0.01)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("events", [False, True])
 def test_lugre_converges_as_dt_halves(events):
     """Each halving of dt cuts the error (against dt = 1/16 of the coarsest), in
