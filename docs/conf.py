@@ -82,7 +82,7 @@ numpydoc_validation_checks = {
 numpydoc_validation_exclude = {
     r"^toolkit\.friction\.generated\.",
     r"^toolkit\.simulation\.kernel(_laws|_servo|_stribeck|_lugre)?\.",
-    r"^toolkit\.linear\.freqresp_kernel\.",
+    r"^toolkit\.linear\.(freqresp|rankone)_kernel\.",
     r"\._(?!_)",
 }
 # The docstrings list their sources (the paper with its equation numbers) under

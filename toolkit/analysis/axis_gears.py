@@ -8,7 +8,7 @@ every motor into one, behind one gear spring whose mesh never opens.
 identical drives of stiffness ``k_g`` and play ``b_g`` per mesh, bias
 ``B_g`` per drive) gets its own motor, of inertia ``Jm n_g / N`` (``Jm`` the lumped
 motors', ``N`` the drives), and its own mesh, whose torque on the wheels is the dead zone
-of :mod:`toolkit.analysis.backlash`,
+of :mod:`toolkit.analysis.backlash`::
 
     tau_g = n_g k_g (delta_g - s_g b_g/2) + c_g (omega_m,g - omega_w)   on flank s_g = +-1,
     tau_g = 0                                                          while |delta_g| < b_g/2,

@@ -4,7 +4,7 @@ The load (the axis, inertia ``J``) is driven by one or more drives; drive ``i`` 
 of inertia ``Jm_i`` whose pinion meshes with the bull gear through a mesh of stiffness
 ``k_i``, damping ``c_i`` and play ``b_i`` (all referred to the axis: the gear ratio is
 folded into the motor's inertia, torque and angle; an assumption of the model). With
-``delta_i = theta_m,i - theta`` the mesh's torque on the load is the dead zone
+``delta_i = theta_m,i - theta`` the mesh's torque on the load is the dead zone::
 
     tau_i = k_i (delta_i - s_i b_i/2) + c_i (omega_m,i - omega)   in contact, s_i = sgn(delta_i),
     tau_i = 0                                                    while |delta_i| < b_i/2,

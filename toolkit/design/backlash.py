@@ -6,7 +6,7 @@ bias torques ``+Tb`` and ``-Tb``; a mesh opens (its pinion crosses the play: the
 clatter) once the torque through it changes sign. With every mesh closed the loop is
 linear (:meth:`toolkit.analysis.backlash.GearedAxis.linear_plant`), and the torque
 through mesh ``i`` under the dither ``d0 sin(2 pi f t)`` (rad/s, added to the rate
-command) is bounded by
+command) is bounded by::
 
     |tau_i - bias_i| <= d0 |H_d,i(j w)| + sum_k (4 Ts / (pi k)) |H_f,i(j k w)| + Tc |H_f,i(0)|,
 

@@ -6,7 +6,7 @@ with ``s_i = k_i / sum k`` (every mesh deflects as the lumped one: assumed, the 
 move together), and its motor torque ``Tm`` equally, ``u_i = bias_i + Tm / n``. With
 every mesh closed the model is linear and the bound of :mod:`toolkit.design.backlash`
 applies to the model's own loop: under the dither ``d0 sin(2 pi f t)`` (rad/s, azimuth,
-at the rate command)
+at the rate command)::
 
     |tau_i - bias_i| <= s_i (d0 |H_d(j w)| + sum_k (4 Ts / (pi k)) |H_f(j k w)| + Tc |H_f(0)|),
 

@@ -45,7 +45,7 @@ __all__ = ["MAX_IMAGE_SHARE", "IMAGES", "RULE", "uses_held_rule", "image_share",
 #: the largest image share a design on a sampled controller accepts (module docstring;
 #: assumed)
 MAX_IMAGE_SHARE = 0.1
-#: images of the held waveform on each side, ``k = +-1 .. +-IMAGES``: their sum is
+#: images of the held waveform on each side, ``k = +-1`` to ``+-IMAGES``: their sum is
 #: within 1 % of that with 40 on the built-in model at 250 Hz (the hold's images fall
 #: as ``1 / k`` and the mechanics' response as ``1 / k`` or faster)
 IMAGES = 12

@@ -48,13 +48,13 @@ class MeshContact(_summary.Summary):
         not checked.
     first_open : float or None
         The first time the mesh's torque reached zero, s (None: closed throughout).
-    last_open : float or None
-        The last time it did, s (an opening only in a run's start-up, e.g. of a dither
-        switched on abruptly, ends early; one the steady dither causes lasts to the end).
     openings : int
         How many times it reached zero from its flank over the run.
     checked : bool
         False for a group on a linear bias schedule (not checked: see the module text).
+    last_open : float or None
+        The last time it did, s (an opening only in a run's start-up, e.g. of a dither
+        switched on abruptly, ends early; one the steady dither causes lasts to the end).
     """
 
     name: str

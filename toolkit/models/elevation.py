@@ -87,8 +87,8 @@ KINDS = ("azimuth", "elevation")
 BUILTIN_BASE = "elevation100"
 
 #: parameter -> (SI unit, what it may be: "positive", "nonnegative", "count",
-#: "damping" in [0, 1), "angle" in [0, 90 deg], "ratio" > 0; "*..." one per mode,
-#: "*real" any finite number), coordinate and description
+#: "damping" in [0, 1), "angle" in [0, 90 deg], "ratio" > 0; ``"*..."`` one per mode,
+#: ``"*real"`` any finite number), coordinate and description
 ELEVATION_SCHEMA: Mapping[str, tuple[str, str, str, str]] = MappingProxyType({
     "elevating_mass": ("kg", "positive", "none",
                        "mass of the tipping structure (dish, counterweight, bull gear)"),

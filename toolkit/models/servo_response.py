@@ -125,8 +125,8 @@ def hybrid_response(model, omega, *, input_names=HYBRID_INPUTS, outputs=None) ->
 @keywords
 def held_images(model, omega, *, images: int = 20, output: str = "velocity") -> np.ndarray:
     """The images of a held, sampled dither at ``omega`` (rad/s) on an output: per unit
-    dither amplitude, the output's phasors at ``w + m 2 pi / Ts`` for ``m = +-1 ..
-    +-images`` (the held drive's components there, ``hold(w_m) U_d``, through the
+    dither amplitude, the output's phasors at ``w + m 2 pi / Ts`` for ``m = +-1`` to
+    ``+-images`` (the held drive's components there, ``hold(w_m) U_d``, through the
     continuous mechanics; :func:`hybrid_response` gives the fundamental, ``m = 0``).
 
     Parameters
@@ -222,7 +222,9 @@ def sampled_decay(model, k: float, *, outputs=None) -> float:
 @keywords
 def sampled_start_transient(model, k: float, *, rate: float, outputs, t0: float,
                             t1: float) -> np.ndarray:
-    """Largest ``|y - y_ss|`` over ``t0 <= t <= t1`` (s) of each output's start-up
+    """The largest start-up transient of each output in the sampled averaged loop.
+
+    Largest ``|y - y_ss|`` over ``t0 <= t <= t1`` (s) of each output's start-up
     transient in the sampled averaged loop ``T = k v``: the loop at its sampling
     instants (:func:`toolkit.models.servo.sampled_systems`, hold and delay included)
     from rest with the tracking rate on, ``x_n = (I - A^n)(I - A)^-1 B r``, so that the
