@@ -1,6 +1,7 @@
 """Reusable propagators of large affine flows: the modal forms behind
 :meth:`toolkit.analysis.orbit.Flow.propagator`, computed once per flow, and the
-content-keyed store of the products an event search makes again on the same loop.
+content-keyed store of the products an event search makes again on the same loop, and
+of the steady states the checks of a prediction solve again (:func:`steady_ramp`).
 
 A flow ``x' = A x + w`` whose ``A`` has a well-conditioned eigenvector basis propagates
 over any ``t`` by its real modal form (:func:`real_basis`, :func:`modal_columns`): one
@@ -21,7 +22,7 @@ from scipy.linalg import expm as _scipy_expm
 
 from toolkit.linear.eigen import eigenvalues, eigenvectors, split_schur
 
-__all__ = ["Kept", "real_basis", "distinct", "integral_factor", "modal_columns",
+__all__ = ["Kept", "steady_ramp", "real_basis", "distinct", "integral_factor", "modal_columns",
            "held_form", "held_propagator", "modal_samples"]
 
 #: a large flow's eigenvalues of modulus at most this fraction of the largest form the
@@ -79,6 +80,41 @@ class Kept:
             while len(self._store) > self.keep:
                 self._store.popitem(last=False)
         return out
+
+
+#: the least-squares steady states kept (:func:`steady_ramp`)
+_RAMPS = Kept(8)
+
+
+def steady_ramp(A, N0, w):
+    """``(x, x')`` of :meth:`toolkit.analysis.orbit.Loop.steady_ramp`: the least-squares
+    solution of ``A x - N0 r = -w``, kept under the matrices' contents and ``w`` (read-only
+    arrays); raises ``numpy.linalg.LinAlgError`` when there is none (nothing kept).
+
+    Parameters
+    ----------
+    A : (n, n) ndarray
+        The loop's state matrix.
+    N0 : (n, d) ndarray
+        Orthonormal basis of its translation-invariant directions.
+    w : (n,) ndarray
+        The constant forcing of the states.
+    """
+    n, d0 = A.shape[0], N0.shape[1]
+    M = np.hstack([A, -N0]) if d0 else A
+
+    def solve():
+        sol = np.linalg.lstsq(M, -w, rcond=None)[0]
+        resid = M @ sol + w
+        if np.abs(resid).max(initial=0.0) > 1e-9 * (
+                np.abs(M) @ np.abs(sol) + np.abs(w)).max():
+            raise np.linalg.LinAlgError("no steady state: the input drives an integrator")
+        x = sol[:n]
+        if d0 == 0:
+            return x, np.zeros(n)
+        return x - N0 @ (N0.T @ x), N0 @ sol[n:]
+
+    return _RAMPS.get(M, ("steady_ramp", d0, w.tobytes()), solve)
 
 
 def _freeze(out):

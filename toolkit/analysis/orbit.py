@@ -32,10 +32,11 @@ from toolkit.analysis._propagators import (
     integral_factor,
     modal_columns,
     real_basis,
+    steady_ramp,
 )
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
-from toolkit.linear.eigen import eigenvectors
+from toolkit.linear.eigen import eigenbasis
 
 __all__ = ["expm", "doubling_powers", "binary_power", "carried_rows", "Loop", "balance",
            "Flow"]
@@ -280,17 +281,9 @@ class Loop:
         w : ndarray
             The constant forcing of the states.
         """
-        n, d0 = self.n, self.N0.shape[1]
-        M = np.hstack([self.A, -self.N0]) if d0 else self.A
-        sol = np.linalg.lstsq(M, -w, rcond=None)[0]
-        resid = M @ sol + w
-        if np.abs(resid).max(initial=0.0) > 1e-9 * (np.abs(M) @ np.abs(sol) + np.abs(w)).max():
-            raise np.linalg.LinAlgError("no steady state: the input drives an integrator")
-        x = sol[:n]
-        if d0 == 0:
-            return x, np.zeros(n)
-        x = x - self.N0 @ (self.N0.T @ x)
-        return x, self.N0 @ sol[n:]
+        # the checks of one prediction ask for the same forcings again: solved once
+        x, xd = steady_ramp(self.A, self.N0, np.asarray(w, dtype=float))
+        return x.copy(), xd.copy()
 
 
 @keywords
@@ -506,9 +499,8 @@ class Flow:
             n = self.M.shape[0] - 1
             if n > _PADE_FROM:
                 A = self.M[:n, :n]
-                lam, V = eigenvectors(A)
                 try:
-                    W = np.linalg.inv(V)
+                    lam, V, W = eigenbasis(A)  # kept between the runs on this matrix
                 except np.linalg.LinAlgError:
                     return None
                 cond = np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max()

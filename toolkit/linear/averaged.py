@@ -109,6 +109,9 @@ class LinearLoop:
         self.n = pm.n
         self._hessenberg = None     # reduction of A for frequency scans, made on first use
         self._steady_split = None   # balanced A and its ordered Schur form, on first use
+        #: the Hessenberg scans' responses already computed, per (input, output) index
+        #: pair: angular frequency (rad/s) -> complex response (no D term)
+        self._responses = {}
         #: results of the design's eigenvalue analyses of this loop, by their arguments
         #: (see toolkit.design.engine.PredictionEngine), shared by every predictor made on it
         self.memo = {}
@@ -232,8 +235,31 @@ class LinearLoop:
             if self._hessenberg is None:
                 self._hessenberg = HessenbergForm(A)
             form = self._hessenberg
+            if B is self.B and C is self.C:
+                return self._scan(form, w, ii, oo) + D[np.ix_(oo, ii)][None]
         H = frequency_response(A, B[:, ii], C[oo], w, form=form)
         return H + D[np.ix_(oo, ii)][None]
+
+    def _scan(self, form, w, ii, oo):
+        """The Hessenberg scan of the loop's own matrices at ``w`` for the inputs ``ii``
+        and outputs ``oo`` (indices), each frequency and pair solved once per loop: the
+        design asks for the same frequencies again (the candidates' fundamentals, the
+        delivery's grid of every predictor). A frequency's response depends on nothing
+        else in its scan (:class:`~toolkit.linear.freqresp.HessenbergForm` projects each
+        input and output on its own), so the kept values are those a new scan gives."""
+        pairs = [(i, o) for o in oo for i in ii]
+        kept = [self._responses.setdefault(pq, {}) for pq in pairs]
+        wl = w.tolist()
+        missing = list(dict.fromkeys(x for x in wl if any(x not in d for d in kept)))
+        if missing:
+            H = form.response(np.array(missing), self.B[:, ii], self.C[oo])
+            for (i, o), d in zip(pairs, kept, strict=True):
+                col = H[:, oo.index(o), ii.index(i)].tolist()
+                d.update(zip(missing, col, strict=True))
+        out = np.empty((w.size, len(oo), len(ii)), dtype=complex)
+        for (i, o), d in zip(pairs, kept, strict=True):
+            out[:, oo.index(o), ii.index(i)] = [d[x] for x in wl]
+        return out
 
     # -- steady state ------------------------------------------------------------------
     def steady_outputs(self, u: np.ndarray, A=None, B=None, C=None, D=None) -> np.ndarray:

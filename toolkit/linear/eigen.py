@@ -6,7 +6,9 @@ stability checks and its result). :func:`eigenvalues` keeps the last few answers
 by the matrix's exact contents (a digest of its bytes, confirmed by comparing the
 stored copy), so a repeated question costs a digest instead of an O(n^3) problem; the
 answer is that of ``numpy.linalg.eigvals`` on the same matrix, bit for bit.
-:func:`eigenvectors`, :func:`complex_schur` (the stability checks' Schur form) and
+:func:`eigenvectors`, :func:`eigenbasis` (with the inverse of the basis: the modal
+forms of the flows and of the closed loops), :func:`complex_schur` (the stability
+checks' Schur form) and
 :func:`split_schur` (a real Schur form whose eigenvalues near zero come last, for the
 flows whose held velocity makes them defective there) are kept the same way.
 """
@@ -22,10 +24,12 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 
-__all__ = ["eigenvalues", "eigenvectors", "split_schur", "complex_schur"]
+__all__ = ["eigenvalues", "eigenvectors", "eigenbasis", "split_schur", "complex_schur"]
 
-#: matrices whose eigenvalues are kept (the least recently used one leaves first)
-_KEEP = 12
+#: answers kept (the least recently used one leaves first): a design on a large loop
+#: asks for about 14 (eigenvalues, eigenvectors, inverse bases, Schur forms of the loop
+#: and of its flows), kept for the next design on it
+_KEEP = 16
 #: below this many entries a digest costs about what the problem does: not kept
 _MIN_SIZE = 16 * 16
 
@@ -71,6 +75,36 @@ def eigenvectors(A) -> tuple[np.ndarray, np.ndarray]:
     if A.size < _MIN_SIZE:
         return tuple(np.linalg.eig(A))
     return _shared(A, "eig", lambda M: tuple(np.linalg.eig(M)))
+
+
+@keywords
+def eigenbasis(A) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`eigenvectors` and the inverse of the basis, ``numpy.linalg.inv(V)``, shared
+    between calls on the same matrix (the modal forms of the analyses of one loop are
+    made again by every prediction on it).
+
+    Parameters
+    ----------
+    A : (n, n) array_like
+        The matrix.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(lam, V, W)``, ``W = V^{-1}``: copies the caller may change.
+
+    Raises
+    ------
+    numpy.linalg.LinAlgError
+        When the eigenvector basis is singular (nothing is kept then).
+    """
+    A = np.asarray(A)
+    lam, V = eigenvectors(A)
+    if A.size < _MIN_SIZE:
+        return lam, V, np.linalg.inv(V)
+    # only the inverse under its own entry (the eigenvectors have theirs)
+    W = _shared(A, "inverse_basis", lambda M: (np.linalg.inv(eigenvectors(M)[1]),))[0]
+    return lam, V, W
 
 
 @keywords

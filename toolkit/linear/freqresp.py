@@ -82,9 +82,15 @@ class HessenbergForm:
         """
         B = np.asarray(B, dtype=float).reshape(self.n, -1)
         C = np.asarray(C, dtype=float).reshape(-1, self.n)
-        Bh = self.Q.T @ (B / self.scale[:, None])
-        Ch = (C * self.scale[None, :]) @ self.Q
-        return np.ascontiguousarray(Bh), np.ascontiguousarray(Ch)
+        # column by column and row by row: each input's and output's projection the
+        # same whichever others come with it (a scan of a subset gives the same numbers)
+        Bh = np.empty(B.shape)
+        Ch = np.empty(C.shape)
+        for j in range(B.shape[1]):
+            Bh[:, j] = self.Q.T @ (B[:, j] / self.scale)
+        for j in range(C.shape[0]):
+            Ch[j] = (C[j] * self.scale) @ self.Q
+        return Bh, Ch
 
     def response(self, w, B, C) -> np.ndarray:
         """``C (j w I - A)^{-1} B`` for every ``w`` (rad/s): shape ``(len(w), p, m)``.

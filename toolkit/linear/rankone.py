@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from toolkit.core.signature import keywords
-from toolkit.linear.eigen import eigenvectors
+from toolkit.linear.eigen import eigenbasis
 
 __all__ = ["RankOneLoops"]
 
@@ -68,9 +68,9 @@ class RankOneLoops:
         self.usable = False
         if n < 2 or not np.all(np.isfinite(A)):
             return
-        lam, V = eigenvectors(A)  # shared with the other analyses of this matrix
         try:
-            W = np.linalg.inv(V)
+            # shared with the other analyses of this matrix, the inverse too
+            lam, V, W = eigenbasis(A)
         except np.linalg.LinAlgError:
             return
         cond = np.linalg.norm(V, 1) * np.linalg.norm(W, 1)  # the 1-norm condition, O(n^2)
