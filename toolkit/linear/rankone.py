@@ -9,8 +9,9 @@ coordinates every closed loop is ``diag(lam) + k p q^T`` with ``p = V^{-1} b`` a
     ``f(s) = 1 - k sum_i r_i / (s - lam_i) = 0``,   ``r_i = p_i q_i``
 
 (``det(sI - A - k b c^T) = det(sI - A) f(s)``), found for all roots at once by the
-Aberth-Ehrlich iteration started from first-order perturbation of each pole, O(n) per
-root and iteration, each root kept as an offset from its own pole so that a root that
+Aberth-Ehrlich iteration started from first-order perturbation of each pole (its
+gain-free sums ``sum_{i != j} r_i / (lam_j - lam_i)`` computed once for all gains), O(n)
+per root and iteration, each root kept as an offset from its own pole so that a root that
 hardly moves (a structural mode the loop barely excites) keeps its relative precision.
 The eigenvectors follow in closed form, ``(mu - diag(lam))^{-1} p`` (right) and
 ``q^T (mu - diag(lam))^{-1}`` (left), so that the modal expansions of the closed loop's
@@ -95,6 +96,7 @@ class RankOneLoops:
                 self.partner[j], self.partner[j + 1] = j + 1, j
                 self.follower[j + 1] = True
         self._offsets = {}
+        self._sums = None
         self.usable = True
 
     def poles(self, k: float) -> np.ndarray | None:
@@ -108,10 +110,12 @@ class RankOneLoops:
         """
         if not self.usable:
             return None
-        from toolkit.linear.rankone_kernel import secular_offsets  # numba, on first use
+        from toolkit.linear.rankone_kernel import secular_offsets, start_sums  # numba
 
-        delta, ok = secular_offsets(self.lam, self.r, float(k), self.partner, self.follower,
-                                    _TOL, _MAXITER)
+        if self._sums is None:  # the gain-free part of every gain's start, once
+            self._sums = start_sums(self.lam, self.r, self.follower)
+        delta, ok = secular_offsets(self.lam, self.r, self._sums, float(k), self.partner,
+                                    self.follower, _TOL, _MAXITER)
         mu = self.lam + delta
         if not ok or not np.all(np.isfinite(mu)):
             return None

@@ -16,7 +16,7 @@ from numba import njit
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 import toolkit.core.numba_cache  # noqa: F401
 
-__all__ = ["secular_offsets", "modal_factors"]
+__all__ = ["start_sums", "secular_offsets", "modal_factors"]
 
 
 @njit(cache=True, fastmath=False, inline="always")
@@ -28,24 +28,38 @@ def _inv(z):  # pragma: no cover - compiled
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def secular_offsets(lam, r, k, partner, follower, tol, maxiter):  # pragma: no cover
+def start_sums(lam, r, follower):  # pragma: no cover - compiled
+    """``S_j = sum_{i != j} r_i / (lam_j - lam_i)``, the same for every gain: the
+    first-order start of the secular roots is ``k r_j / (1 - k S_j)``."""
+    n = lam.size
+    S = np.zeros(n, dtype=np.complex128)
+    for j in range(n):
+        if follower[j]:
+            continue
+        acc = 0j
+        for i in range(n):
+            if i != j:
+                acc += r[i] * _inv(lam[j] - lam[i])
+        S[j] = acc
+    return S
+
+
+@njit(cache=True, fastmath=False, nogil=True)
+def secular_offsets(lam, r, S, k, partner, follower, tol, maxiter):  # pragma: no cover
     """Offsets ``delta_j`` of the roots ``lam_j + delta_j`` of
     ``1 - k sum_i r_i / (s - lam_i) = 0`` (Aberth-Ehrlich, in place, each root anchored
     at its own pole so that a root close to its pole keeps its relative precision), and
     whether every root converged. ``follower[j]`` marks the second pole of a conjugate
-    pair, whose root is the conjugate of its partner's."""
+    pair, whose root is the conjugate of its partner's; ``S`` is :func:`start_sums`."""
     n = lam.size
     delta = np.empty(n, dtype=np.complex128)
     active = np.ones(n, dtype=np.bool_)
-    # first-order start: delta_j = k r_j / F_j(lam_j), F_j the secular function without
-    # the j-th pole
+    # first-order start: delta_j = k r_j / F_j(lam_j), F_j = 1 - k S_j the secular
+    # function without the j-th pole (O(n) per gain: S from start_sums, once)
     for j in range(n):
         if follower[j]:
             continue
-        F = 1.0 + 0j
-        for i in range(n):
-            if i != j:
-                F -= k * r[i] * _inv(lam[j] - lam[i])
+        F = 1.0 - k * S[j]
         delta[j] = k * r[j] / F if F != 0 else k * r[j]
         if r[j] == 0:
             active[j] = False  # the pole itself stays a root
