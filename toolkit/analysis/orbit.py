@@ -494,19 +494,23 @@ class Flow:
     def _modal(self, rough=False):
         """The eigendecomposition of a large flow (made once) when its basis's 1-norm
         condition is at most ``_MODAL_COND`` (``_ROUGH_COND`` if ``rough``), else None."""
-        if not hasattr(self, "_modal_form"):
-            self._modal_form, self._modal_cond = None, math.inf
+        if "_modal_form" not in self.__dict__:
+            # made in locals and stored whole at the end (the condition first): a phase
+            # on the other thread that asks meanwhile makes the same form, instead of
+            # finding a half-made one and taking another propagator
+            form, best = None, math.inf
             n = self.M.shape[0] - 1
-            if n > _PADE_FROM:
-                A = self.M[:n, :n]
-                try:
-                    lam, V, W = eigenbasis(A)  # kept between the runs on this matrix
-                except np.linalg.LinAlgError:
-                    return None
+            try:
+                # kept between the runs on this matrix
+                lam, V, W = eigenbasis(self.M[:n, :n]) if n > _PADE_FROM else (None,) * 3
+            except np.linalg.LinAlgError:
+                lam = None
+            if lam is not None:
                 cond = np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max()
                 if np.isfinite(cond) and cond <= _ROUGH_COND and distinct(lam):
-                    self._modal_form = (lam, V, W, W @ self.M[:n, n], real_basis(lam, V))
-                    self._modal_cond = cond
+                    form, best = (lam, V, W, W @ self.M[:n, n], real_basis(lam, V)), cond
+            self._modal_cond = best
+            self._modal_form = form
         return self._modal_form if self._modal_cond <= (
             _ROUGH_COND if rough else _MODAL_COND) else None
 
