@@ -32,10 +32,11 @@ from toolkit.analysis._propagators import (
     integral_factor,
     modal_columns,
     real_basis,
+    steady_ramp,
 )
 from toolkit.core.roots import brentq
 from toolkit.core.signature import keywords
-from toolkit.linear.eigen import eigenvectors
+from toolkit.linear.eigen import eigenbasis
 
 __all__ = ["expm", "doubling_powers", "binary_power", "carried_rows", "Loop", "balance",
            "Flow"]
@@ -280,17 +281,9 @@ class Loop:
         w : ndarray
             The constant forcing of the states.
         """
-        n, d0 = self.n, self.N0.shape[1]
-        M = np.hstack([self.A, -self.N0]) if d0 else self.A
-        sol = np.linalg.lstsq(M, -w, rcond=None)[0]
-        resid = M @ sol + w
-        if np.abs(resid).max(initial=0.0) > 1e-9 * (np.abs(M) @ np.abs(sol) + np.abs(w)).max():
-            raise np.linalg.LinAlgError("no steady state: the input drives an integrator")
-        x = sol[:n]
-        if d0 == 0:
-            return x, np.zeros(n)
-        x = x - self.N0 @ (self.N0.T @ x)
-        return x, self.N0 @ sol[n:]
+        # the checks of one prediction ask for the same forcings again: solved once
+        x, xd = steady_ramp(self.A, self.N0, np.asarray(w, dtype=float))
+        return x.copy(), xd.copy()
 
 
 @keywords
@@ -501,20 +494,23 @@ class Flow:
     def _modal(self, rough=False):
         """The eigendecomposition of a large flow (made once) when its basis's 1-norm
         condition is at most ``_MODAL_COND`` (``_ROUGH_COND`` if ``rough``), else None."""
-        if not hasattr(self, "_modal_form"):
-            self._modal_form, self._modal_cond = None, math.inf
+        if "_modal_form" not in self.__dict__:
+            # made in locals and stored whole at the end (the condition first): a phase
+            # on the other thread that asks meanwhile makes the same form, instead of
+            # finding a half-made one and taking another propagator
+            form, best = None, math.inf
             n = self.M.shape[0] - 1
-            if n > _PADE_FROM:
-                A = self.M[:n, :n]
-                lam, V = eigenvectors(A)
-                try:
-                    W = np.linalg.inv(V)
-                except np.linalg.LinAlgError:
-                    return None
+            try:
+                # kept between the runs on this matrix
+                lam, V, W = eigenbasis(self.M[:n, :n]) if n > _PADE_FROM else (None,) * 3
+            except np.linalg.LinAlgError:
+                lam = None
+            if lam is not None:
                 cond = np.abs(V).sum(axis=0).max() * np.abs(W).sum(axis=0).max()
                 if np.isfinite(cond) and cond <= _ROUGH_COND and distinct(lam):
-                    self._modal_form = (lam, V, W, W @ self.M[:n, n], real_basis(lam, V))
-                    self._modal_cond = cond
+                    form, best = (lam, V, W, W @ self.M[:n, n], real_basis(lam, V)), cond
+            self._modal_cond = best
+            self._modal_form = form
         return self._modal_form if self._modal_cond <= (
             _ROUGH_COND if rough else _MODAL_COND) else None
 
