@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import warnings
 
-from benchmarks.bench_stribeck_events import _interleaved_ms
+from benchmarks.bench_stribeck_events import located_pair
 
 TARGETS = {"located_vs_boundary": ("<=", 1.5)}
 
@@ -64,24 +64,14 @@ def run() -> dict:
     law = lugre_gbt_like(model)
     inputs = {"rate": 0.3 * MDEG, "dither": Dither(0.18 * DEG, 30.0, ramp=2.0)}
     fig = {}
-    fig["boundary_ms"], fig["located_ms"], fig["located_vs_boundary"] = _interleaved_ms(
-        *(lambda ev=ev: simulate(model.plant, law, 40.0, dt=1e-3, inputs=inputs, events=ev)
-          for ev in (False, True)))
-    for name, ev in (("boundary", False), ("located", True)):
-        print(f"  GBT LuGre 40 s at 1 ms, events={ev}: {fig[f'{name}_ms']:.1f} ms",
-              flush=True)
+    located_pair(fig, "", "GBT LuGre 40 s at 1 ms", lambda ev: simulate(
+        model.plant, law, 40.0, dt=1e-3, inputs=inputs, events=ev))
     print(f"  located / boundary = {fig['located_vs_boundary']:.3f}")
     fig["passes_per_step"] = _passes_per_step(lambda: simulate(
         model.plant, law, 40.0, dt=1e-3, inputs=inputs, events=True))
     print(f"  passes per step: {fig['passes_per_step']:.3f}")
     plant, pl = pulled_mass(), lugre_canudas1995()
-    fig["pulled_boundary_ms"], fig["pulled_located_ms"], fig["pulled_located_vs_boundary"] = (
-        _interleaved_ms(*(lambda ev=ev: simulate_law(plant, pl, 30.0, dt=1e-4,
-                                                     inputs={"pull": 0.1}, substeps=1,
-                                                     events=ev)
-                          for ev in (False, True)), repeat=7))
-    for name, ev in (("pulled_boundary", False), ("pulled_located", True)):
-        print(f"  pulled mass LuGre 30 s at 0.1 ms, events={ev}: {fig[f'{name}_ms']:.1f} ms",
-              flush=True)
+    located_pair(fig, "pulled_", "pulled mass LuGre 30 s at 0.1 ms", lambda ev: simulate_law(
+        plant, pl, 30.0, dt=1e-4, inputs={"pull": 0.1}, substeps=1, events=ev), repeat=7)
     print(f"  pulled mass located / boundary = {fig['pulled_located_vs_boundary']:.3f}")
     return fig

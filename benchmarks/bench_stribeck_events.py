@@ -58,6 +58,19 @@ def _interleaved_ms(fa, fb, repeat=15):
     return 1e3 * statistics.median(ta), 1e3 * statistics.median(tb), statistics.median(ratios)
 
 
+def located_pair(fig, prefix, label, run, *, repeat=15):
+    """Time ``run(False)`` (the step-boundary loop) against ``run(True)`` (the located
+    one) in alternating rounds (:func:`_interleaved_ms`), record them in ``fig`` as
+    ``<prefix>boundary_ms``, ``<prefix>located_ms`` and ``<prefix>located_vs_boundary``,
+    and print the two times under ``label``."""
+    times = _interleaved_ms(lambda: run(False), lambda: run(True), repeat=repeat)
+    for key, t in zip(("boundary_ms", "located_ms", "located_vs_boundary"), times,
+                      strict=True):
+        fig[prefix + key] = t
+    for name, ev in (("boundary", False), ("located", True)):
+        print(f"  {label}, events={ev}: {fig[f'{prefix}{name}_ms']:.1f} ms", flush=True)
+
+
 def _pid_mass():
     import control as ct
 
@@ -80,12 +93,8 @@ def run() -> dict:
     law = stribeck_gbt_like(model)
     inputs = {"rate": 0.3 * MDEG, "dither": Dither(0.18 * DEG, 30.0, ramp=2.0)}
     fig = {}
-    fig["boundary_ms"], fig["located_ms"], fig["located_vs_boundary"] = _interleaved_ms(
-        *(lambda ev=ev: simulate(model.plant, law, 40.0, dt=1e-3, inputs=inputs, events=ev)
-          for ev in (False, True)))
-    for name, ev in (("boundary", False), ("located", True)):
-        print(f"  GBT Stribeck 40 s at 1 ms, events={ev}: {fig[f'{name}_ms']:.1f} ms",
-              flush=True)
+    located_pair(fig, "", "GBT Stribeck 40 s at 1 ms", lambda ev: simulate(
+        model.plant, law, 40.0, dt=1e-3, inputs=inputs, events=ev))
     fig["karnopp_boundary_ms"] = _median_ms(lambda: simulate(
         model.plant, model.friction, 40.0, dt=1e-3, inputs=inputs, events=False))
     print(f"  GBT Karnopp 40 s at 1 ms, events=False: {fig['karnopp_boundary_ms']:.1f} ms")
@@ -94,12 +103,7 @@ def run() -> dict:
           f"boundary = {fig['located_vs_karnopp_boundary']:.3f}")
     pid = _pid_mass()
     pl = Stribeck(Tc=1.0, Ts=1.5, vs=0.1, sigma2=0.2, vc=1e-9)
-    fig["pid_boundary_ms"], fig["pid_located_ms"], fig["pid_located_vs_boundary"] = (
-        _interleaved_ms(*(lambda ev=ev: simulate(pid, pl, 60.0, dt=1e-4,
-                                                 inputs={"setpoint": 1.0}, events=ev)
-                          for ev in (False, True)), repeat=7))
-    for name, ev in (("pid_boundary", False), ("pid_located", True)):
-        print(f"  PID mass Stribeck 60 s at 0.1 ms, events={ev}: {fig[f'{name}_ms']:.1f} ms",
-              flush=True)
+    located_pair(fig, "pid_", "PID mass Stribeck 60 s at 0.1 ms", lambda ev: simulate(
+        pid, pl, 60.0, dt=1e-4, inputs={"setpoint": 1.0}, events=ev), repeat=7)
     print(f"  PID located / boundary = {fig['pid_located_vs_boundary']:.3f}")
     return fig
