@@ -1,4 +1,4 @@
-"""The largest Floquet multiplier of a Karnopp stick-slip orbit in 40-digit arithmetic
+"""The largest Floquet multiplier of a Karnopp stick-slip orbit in 30-digit arithmetic
 (mpmath): an independent reference for the exact method's multipliers.
 
 It shares nothing with :mod:`toolkit.analysis` but the orbit's phase sequence and a
@@ -42,9 +42,18 @@ def phases_of(orbit):
     return [p for p in out if p[3] > p[2]]  # an event's samples repeat its instant
 
 
-def multipliers(plant, law, inputs, orbit, *, dps=40, newton=2):
+def multipliers(plant, law, inputs, orbit, *, dps=30, newton=1):
     """Moduli of the return map's multipliers (descending), the period (s) and the
     relative residuals of the fixed point before and after each Newton step.
+
+    Each phase's exponential is formed once, at the computed orbit's duration; its event
+    time is then located by Newton's method on the Taylor series of the solution about
+    that time (the shift is about 1e-10 s, so that a few vector terms reach the working
+    precision), and the transition matrix at the event is that exponential times the
+    exponential of the shift (a small argument: few squarings). 30 digits leave the
+    multipliers good to far below the 1e-9 the tests ask (the fixed point's residual
+    reaches about 1e-21 after one Newton step from the orbit's 1e-11, and the largest
+    multiplier moves about 12 times its residual).
 
     Parameters
     ----------
@@ -77,20 +86,45 @@ def multipliers(plant, law, inputs, orbit, *, dps=40, newton=2):
         cvbf = (cv * bf)[0]
         Pm = mpmath.eye(n) - bf * cv / cvbf
         Tc, Ts = mpmath.mpf(law.Tc), mpmath.mpf(law.Ts)
+        tiny = mpmath.mpf(10) ** (-dps)
 
-        def field(kind, s, x):
-            return Pm * (Am * x + be) if kind == "stick" else Am * x + be - Tc * s * bf
-
-        def flow(kind, s, x, t):
+        def augmented(kind, s):  # [[A_k, b_k], [0, 0]] of the phase's affine flow
             Ak = Pm * Am if kind == "stick" else Am
             bk = Pm * be if kind == "stick" else be - Tc * s * bf
             M = mpmath.zeros(n + 1)
             for r in range(n):
                 for c in range(n):
-                    M[r, c] = Ak[r, c] * t
-                M[r, n] = bk[r] * t
-            E = mpmath.expm(M)
-            return E[:n, :n] * x + E[:n, n], E[:n, :n]
+                    M[r, c] = Ak[r, c]
+                M[r, n] = bk[r]
+            return M
+
+        flows = {key: augmented(*key) for key in {(k, s) for k, s, _, _ in phases}}
+
+        def shifted(M, y, d):
+            """exp(M d) y and M exp(M d) y by the Taylor series in d (a small shift)."""
+            term, out, dout = y, y, M * y
+            k = 0
+            while True:
+                k += 1
+                term = (M * term) * (d / k)
+                out = out + term
+                dout = dout + M * term
+                if mpmath.norm(term) <= tiny * mpmath.norm(out):
+                    return out, dout
+
+        def event(M, xa, tau, nrm):
+            """(tau, E(tau)): the first zero of nrm . exp(M t) xa near the guess tau
+            (nrm over the augmented state)."""
+            E = mpmath.expm(M * tau)
+            y = E * xa
+            d = mpmath.mpf(0)
+            for _ in range(30):
+                yd, fd = shifted(M, y, d)
+                step = (nrm.T * yd)[0] / (nrm.T * fd)[0]
+                d -= step
+                if abs(step) < mpmath.mpf(10) ** (5 - dps) * abs(tau):
+                    break
+            return tau + d, E * mpmath.expm(M * d)
 
         def period_map(x):
             J, taus = mpmath.eye(n), []
@@ -100,21 +134,20 @@ def multipliers(plant, law, inputs, orbit, *, dps=40, newton=2):
                     nrm, g_off, off = (cv * Am / cvbf).T, (cv * be)[0] / cvbf, nxt[1] * Ts
                 else:  # the velocity reaches zero
                     nrm, g_off, off = cv.T, 0, 0
-                tau = mpmath.mpf(t1 - t0)
-                for _ in range(30):  # Newton's method on the event function
-                    y, _phi = flow(kind, s, x, tau)
-                    step = ((nrm.T * y)[0] + g_off - off) / (nrm.T * field(kind, s, y))[0]
-                    tau -= step
-                    if abs(step) < mpmath.mpf(10) ** (5 - dps) * abs(tau):
-                        break
-                y, Phi = flow(kind, s, x, tau)
+                M = flows[kind, s]
+                xa = mpmath.matrix(list(x) + [1])
+                nrm_a = mpmath.matrix(list(nrm) + [g_off - off])
+                tau, E = event(M, xa, mpmath.mpf(t1 - t0), nrm_a)
+                ya = E * xa
+                y, Phi = ya[:n, 0], E[:n, :n]
                 taus.append(tau)
-                fm = field(kind, s, y)
+                fm = (M * ya)[:n, 0]
                 den = (nrm.T * fm)[0]
                 if q == len(phases) - 1:  # the map ends on the section
                     S = mpmath.eye(n) - fm * nrm.T / den
                 else:
-                    S = mpmath.eye(n) + (field(nxt[0], nxt[1], y) - fm) * nrm.T / den
+                    fp = (flows[nxt[0], nxt[1]] * ya)[:n, 0]
+                    S = mpmath.eye(n) + (fp - fm) * nrm.T / den
                 J = S * Phi * J
                 x = y
             return x, J, taus

@@ -1,4 +1,4 @@
-"""The exact method's largest Floquet multiplier against a 40-digit reference computed on
+"""The exact method's largest Floquet multiplier against a 30-digit reference computed on
 the same float matrices (tests/analysis/stickslip_mp.py), under the dense similarity
 transforms of tests/analysis/test_realisation_modal.py.
 
@@ -26,10 +26,9 @@ INPUTS = {"rate": 0.3 * MDEG}
 
 
 @functools.cache
-def _pair(model, make, cond, which):
-    """(toolkit's, 40-digit) largest multiplier of the model (``which`` "model"), of it
-    under a transform (seed 0; "P"), or of that mapped back ("back"); kept for the run,
-    the 40-digit orbit taking a minute or more."""
+def _plant(model, make, cond, which):
+    """The model's plant (``which`` "model"), it under a transform (seed 0; "P"), or
+    that mapped back ("back"), and its friction law."""
     m = model()
     plant = m.plant
     if which != "model":
@@ -37,50 +36,78 @@ def _pair(model, make, cond, which):
         plant = transformed(m.plant, T)
         if which == "back":
             plant = mapped_back(plant, T)
-    return _largest(plant, m.friction)
+    return plant, m.friction
 
 
-def _largest(plant, law):
+@functools.cache
+def _reference(model, make, cond, which):
+    """The 30-digit largest multiplier of the plant (kept for the run: 15 to 45 s
+    each), from the phases and start of the toolkit's orbit."""
+    plant, law = _plant(model, make, cond, which)
     lc = predict_limit_cycle(plant, law, inputs=INPUTS, realisation="modal")
     assert lc.motion == "cycle"
     ref, period, res = multipliers(plant, law, INPUTS, lc.orbit)
-    assert res[-1] < 1e-30  # the 40-digit fixed point converged
+    # the fixed point after one Newton step from the orbit's 1e-11: the multiplier moves
+    # about 12 times its residual (measured), so 1e-18 leaves it good to 1e-17
+    assert res[-1] < 1e-18
     assert period == pytest.approx(lc.period, rel=1e-9)  # the same orbit
-    return float(np.abs(lc.multipliers).max()), ref[0]
+    return ref[0]
 
 
-# measured on the built-in model, seed 0: dense 80, the true multipliers of P and of the
-# mapped-back plant 1.2e-10 apart, the toolkit's -1.3e-9 off on P and +2.3e-9 on the
-# mapped-back plant; scaled 1e4: 3.0e-11, -3.2e-9, -5.8e-9. The movement of 3.9e-9 that
-# test_realisation_modal.py bounds by 1e-8 is therefore the toolkit's own error, not the
-# problem's (on the untransformed model the toolkit is already -1.3e-9 off with
-# realisation="given" and -5.5e-9 with "modal").
-# Each 40-digit orbit takes a minute or more: the suite checks the transform of the
-# largest condition (1e4) on the built-in model; the dense one of condition 80 was
-# measured as above.
+def _toolkit(model, make, cond, which, realisation):
+    plant, law = _plant(model, make, cond, which)
+    lc = predict_limit_cycle(plant, law, inputs=INPUTS, realisation=realisation,
+                             samples=None)
+    assert lc.motion == "cycle"
+    return float(np.abs(lc.multipliers).max())
+
+
+def _pair(model, make, cond, which, realisation="modal"):
+    """(toolkit's, 30-digit) largest multiplier."""
+    return (_toolkit(model, make, cond, which, realisation),
+            _reference(model, make, cond, which))
+
+
+# measured on the built-in model, seed 0: the true multipliers of the transformed plant
+# and of the mapped-back plant 3.0e-11 apart for the scaled transform of condition 1e4
+# (1.2e-10 for the dense one of condition 80): the problem's own conditioning.
 @pytest.mark.slow
 def test_true_multiplier_of_the_built_in_model_moves_below_1e9():
     got_p, ref_p = _pair(gbt, scaled, 1e4, "P")
     got_b, ref_b = _pair(gbt, scaled, 1e4, "back")
     assert abs(ref_b / ref_p - 1) <= 1e-9  # the problem's own conditioning
     for got, ref in ((got_p, ref_p), (got_b, ref_b)):
-        assert abs(got / ref - 1) <= 1e-8  # the toolkit's own error, as measured
+        assert abs(got / ref - 1) <= 1e-9  # the toolkit's own error
 
 
+# The toolkit's own error, relative, measured (in brackets: before the multipliers'
+# Jacobian was formed in extended precision at a polished fixed point): the model,
+# realisation "given" 6.2e-14 (-1.3e-9), "modal" -5.2e-13 (-5.5e-9); the scaled
+# transform of condition 1e4, modal 2.1e-11 (-3.2e-9), mapped back, given -3.0e-13
+# (6.2e-9); the dense transform of condition 80, modal -7.2e-10 (-1.3e-9). The
+# requirement is 1e-9. The dense transform is the hardest case: what is left is the
+# modal form's own rounding (its eigenvalues have condition about 2e5 there;
+# tests/analysis/test_realisation_modal.py).
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="the exact method's multiplier on the built-in "
-                   "model errs by 1.3e-9 to 5.8e-9 against the 40-digit multiplier of the "
-                   "same matrices (measured); the requirement is 1e-9")
-def test_toolkit_multiplier_of_the_built_in_model_within_1e9_of_the_true_one():
-    got, ref = _pair(gbt, scaled, 1e4, "P")
+@pytest.mark.parametrize("make, cond, which, realisation", [
+    (None, 0.0, "model", "given"),
+    (None, 0.0, "model", "modal"),
+    (scaled, 1e4, "P", "modal"),
+    (scaled, 1e4, "back", "given"),
+    (dense, 80.0, "P", "modal"),
+])
+def test_toolkit_multiplier_of_the_built_in_model_within_1e9_of_the_true_one(
+        make, cond, which, realisation):
+    got, ref = _pair(gbt, make, cond, which, realisation)
     assert abs(got / ref - 1) <= 1e-9
 
 
 @pytest.mark.slow
 def test_compliant_drive_variant_multiplier_within_1e9_of_the_true_one():
     """The compliant-drive variant (not the built-in model's stiff chain): the toolkit's
-    largest multiplier within 1e-9 of the 40-digit one, on the model (measured 5.3e-11)
-    and under a dense transform of condition 80 (-7.1e-11)."""
-    for which in ("model", "P"):
-        got, ref = _pair(gbt_soft_drive, dense, 80.0, which)
-        assert abs(got / ref - 1) <= 1e-9, which
+    largest multiplier within 1e-9 of the 30-digit one, on the model in both
+    realisations (measured 6.9e-15 given, -5.3e-14 modal) and under a dense transform of
+    condition 80 (-3.3e-11)."""
+    for which, realisation in (("model", "given"), ("model", "modal"), ("P", "modal")):
+        got, ref = _pair(gbt_soft_drive, dense, 80.0, which, realisation)
+        assert abs(got / ref - 1) <= 1e-9, (which, realisation)

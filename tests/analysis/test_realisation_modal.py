@@ -96,22 +96,23 @@ def test_modal_form_is_realisation_independent_to_1e9(name, S, law, inputs, make
 
 
 # measured on the built-in model (stiff drive chain): period 2.4e-11, p-p 9.6e-11, largest
-# multiplier 3.9e-9 for both transforms; on the compliant-drive variant 1.5e-11 / 5.2e-11
-# / 9.4e-11. On the built-in model the multiplier's difference is 144 to 162 times the
-# period's for each of the six transforms (dense 80 and scaled 1e4, seeds 0-2; 19 times
-# where both are smallest), and 166 to 186 times between the mapped-back plants and the
-# original: the largest multiplier (0.577, eigenvalue condition 2.5, |J| 1.47) is that
-# much more sensitive to the plant's matrices than the period, and the return map's
-# Jacobian agrees to the same digits when the fixed point is polished to a residual of
-# 1e-15 or the end-of-phase vector fields are propagated instead of re-evaluated. The
-# 1e-9 asks for the realisation's own error (the period's) at about 6e-12.
+# multiplier 8.4e-10 (dense 80) and 9.3e-10 (scaled 1e4); on the compliant-drive variant
+# 1.5e-11 / 5.2e-11 / 7.7e-11. The multipliers come from the return map's Jacobian formed
+# in extended precision at a fixed point polished there
+# (toolkit.analysis._extended.extended_jacobian): before, the built-in model's differed by
+# 3.7e-9 / 4.0e-9, the double-precision phases' own error (the true multipliers of the
+# transformed and the mapped-back plants are 1.2e-10 and 3.0e-11 apart,
+# tests/analysis/test_multiplier_reference.py). What is left on the built-in model is the
+# modal form's: its eigenvalues, refined to residuals of 5e-20 in extended precision, are
+# ill-conditioned enough (about 2e5) under a dense transform to keep errors of 1e-14, and
+# the toolkit's multiplier of the dense transform of condition 80 is 7.2e-10 from the
+# 30-digit one (5e-13 with the modal form computed in 40 digits).
 @pytest.mark.parametrize("make, cond", [(dense, 80.0), (scaled, 1e4)])
 @pytest.mark.parametrize("model", [gbt, gbt_soft_drive])
 def test_modal_form_is_realisation_independent_to_1e9_on_the_gbt_models(model, make, cond):
     m = model()
     worst = _differences(m.plant, m.friction, {"rate": 0.3 * MDEG}, make, cond, 3)
-    assert np.all(worst[:2] <= 1e-9)
-    assert worst[2] <= (1e-9 if model is gbt_soft_drive else 1e-8)
+    assert np.all(worst <= 1e-9)
 
 
 def test_given_realisation_is_the_default_and_modal_agrees_with_it():

@@ -297,7 +297,12 @@ class ExactSearch:
         self.shot["z"], self.shot["segs"] = z, segs
         if self.jacobian == "fd":
             return U.T @ xx, self.jacobian_fd(z)
-        return U.T @ xx, U.T @ self.hybrid.jacobian(segs, modal="rough" if rough else True) @ U
+        # at a fixed point (not a Newton step's Jacobian): in extended precision, for the
+        # multipliers (HybridLoop.fixed_point_jacobian), where it applies
+        J = None if rough else self.hybrid.fixed_point_jacobian(segs, U)
+        if J is None:
+            J = self.hybrid.jacobian(segs, modal="rough" if rough else True)
+        return U.T @ xx, U.T @ J @ U
 
     def jacobian_fd(self, z):
         """Return-map Jacobian by central differences (a check of the exact one).
@@ -361,7 +366,9 @@ class ExactSearch:
             F = gz - z
             err = float(np.linalg.norm(F))
             if err <= tol and not converged and self.jacobian != "fd":
-                J = self.U.T @ self.hybrid.jacobian(self.shot["segs"]) @ self.U
+                segs = self.shot["segs"]
+                Jx = self.hybrid.fixed_point_jacobian(segs, self.U)
+                J = self.U.T @ (self.hybrid.jacobian(segs) if Jx is None else Jx) @ self.U
             if err <= tol or converged:
                 break
             K = J - np.eye(self.m)

@@ -24,6 +24,7 @@ from enum import Enum
 
 import numpy as np
 
+from toolkit.analysis._extended import EXTENDED_UPTO, extended_jacobian
 from toolkit.analysis._propagators import modal_samples
 from toolkit.analysis.orbit import Flow, Loop, expm
 from toolkit.core.signature import keywords
@@ -360,6 +361,26 @@ class HybridLoop:
                     out -= np.outer(u_r, v_r @ out)
             J = out
         return np.eye(n) if J is None else J
+
+    def fixed_point_jacobian(self, segs, U):
+        """The Jacobian of the map over ``segs`` at its fixed point, for the
+        multipliers: the phases propagated again in extended precision, the fixed
+        point polished there by a Newton step on the section's coordinates ``U``
+        (:func:`toolkit.analysis._extended.extended_jacobian`). None for a loop of more
+        than ``EXTENDED_UPTO`` states, for phases that are not affine (a subclass's),
+        or when an event time would not polish: then :meth:`jacobian` serves.
+
+        Parameters
+        ----------
+        segs : list of Segment
+            The phases of one period, from a state on the section to the next.
+        U : ndarray, shape (n, m)
+            Orthonormal coordinates on the section (modulo the invariant directions).
+        """
+        if (type(self).transition is not HybridLoop.transition or not segs
+                or self.loop.n > EXTENDED_UPTO):
+            return None
+        return extended_jacobian(self, segs, U)
 
     # --- the phase flows: affine here; a subclass may give the slip another law ------
     def slip_event(self, xa, s):
