@@ -26,7 +26,8 @@ from ``-1.3e-9`` and ``-5.5e-9``.
 
 The orbit's period, samples and figures are left as the double-precision search found
 them; only the multipliers come from here. Where ``numpy.longdouble`` is no more precise
-than double (some platforms), the same arithmetic runs in double and gains nothing.
+than double (some platforms), the double-precision Jacobian serves
+(``EXTENDED_AVAILABLE``).
 """
 
 from __future__ import annotations
@@ -36,12 +37,15 @@ import math
 import numpy as np
 from scipy.linalg import matrix_balance
 
-__all__ = ["EXTENDED_UPTO", "expm_extended", "extended_jacobian"]
+__all__ = ["EXTENDED_UPTO", "EXTENDED_AVAILABLE", "expm_extended", "extended_jacobian"]
 
-#: loops of at most this many states get the extended-precision phases (an exponential
-#: in ``longdouble`` runs outside BLAS: about 0.7 ms for 17 x 17, growing as n^3)
+#: loops of at most this many states get the extended-precision Jacobian (an exponential
+#: in ``longdouble`` runs outside BLAS: about 1 ms for 17 x 17, growing as n^3)
 EXTENDED_UPTO = 32
 _LD = np.longdouble
+#: whether ``numpy.longdouble`` is more precise than double here (x86-64: 64-bit
+#: mantissa); where it is not, the double-precision Jacobian serves
+EXTENDED_AVAILABLE = bool(np.finfo(_LD).eps < 1e-18)
 #: Taylor coefficients 1/k!, k = 0..16, of the scaled exponential (norm <= 1/2: the
 #: remainder is below 2e-20 of it)
 _COEF = [_LD(1) / _LD(math.factorial(k)) for k in range(17)]

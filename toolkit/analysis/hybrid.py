@@ -24,7 +24,7 @@ from enum import Enum
 
 import numpy as np
 
-from toolkit.analysis._extended import EXTENDED_UPTO, extended_jacobian
+from toolkit.analysis._extended import EXTENDED_AVAILABLE, EXTENDED_UPTO, extended_jacobian
 from toolkit.analysis._propagators import modal_samples
 from toolkit.analysis.orbit import Flow, Loop, expm
 from toolkit.core.signature import keywords
@@ -368,7 +368,8 @@ class HybridLoop:
         point polished there by a Newton step on the section's coordinates ``U``
         (:func:`toolkit.analysis._extended.extended_jacobian`). None for a loop of more
         than ``EXTENDED_UPTO`` states, for phases that are not affine (a subclass's),
-        or when an event time would not polish: then :meth:`jacobian` serves.
+        where ``numpy.longdouble`` is no more precise than double, or when an event
+        time would not polish: then :meth:`jacobian` serves.
 
         Parameters
         ----------
@@ -378,7 +379,7 @@ class HybridLoop:
             Orthonormal coordinates on the section (modulo the invariant directions).
         """
         if (type(self).transition is not HybridLoop.transition or not segs
-                or self.loop.n > EXTENDED_UPTO):
+                or self.loop.n > EXTENDED_UPTO or not EXTENDED_AVAILABLE):
             return None
         return extended_jacobian(self, segs, U)
 
