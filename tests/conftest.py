@@ -29,6 +29,11 @@ if not any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 
         _BLAS_LIMIT = threadpool_limits(limits=1, user_api="blas")  # the whole session
 
+# figures are drawn off screen, by every test process (the workers inherit it): the
+# variable, read when matplotlib is first imported, instead of ``matplotlib.use("Agg")``
+# at the top of the test modules, so that collecting them does not import matplotlib
+os.environ["MPLBACKEND"] = "Agg"
+
 import pytest  # noqa: E402
 
 from toolkit.core.units import MDEG  # noqa: E402

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import re
 
-from matplotlib.figure import Figure
-
 _UNIT = re.compile(r"\[[^\]]+\]$")
 
 
 def assert_result_figure(fig, *title_words):
     """A matplotlib Figure whose title holds ``title_words`` and whose labelled axes end
     their labels with a unit in brackets; returns the title."""
+    from matplotlib.figure import Figure  # matplotlib: when a test draws
+
     assert isinstance(fig, Figure), type(fig)
     raw = fig._suptitle.get_text() if fig._suptitle is not None else fig.axes[0].get_title()
     # wrapped to the figure's width (about 12 characters of 10 pt text per inch)

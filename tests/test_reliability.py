@@ -15,12 +15,12 @@ import warnings
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-import control as ct
 import numpy as np
 import pytest
 from cli_helpers import assert_usage_error, run_main
 
 from reports import cli
+from tests.lazy import ct
 from tests.sweep_helpers import CountingExecutor
 from toolkit.cli import loading
 from toolkit.core.checks import ParameterError

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 import scipy.linalg as la
@@ -19,6 +18,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
+from tests.lazy import ct
 from toolkit.analysis.limitcycle import critical_rate, predict_limit_cycle
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.examples import pid_mass, relay_plant, two_mass

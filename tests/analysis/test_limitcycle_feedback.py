@@ -4,16 +4,18 @@ written in the toolkit's convention (the input receives T = -F(v))."""
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 import pytest
 from test_limitcycle_loops import cubic, numbers
 
+from tests.lazy import ct, deferred
 from toolkit.analysis.limitcycle import predict_limit_cycle
 from toolkit.core.checks import ParameterError
-from toolkit.friction import CoulombFriction
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.examples import pid_mass
+
+# subclasses of python-control's nonlinearity: imported on a test's first call
+CoulombFriction = deferred("toolkit.friction", "CoulombFriction")
 
 
 def assert_same(a, b, label):

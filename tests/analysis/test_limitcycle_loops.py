@@ -15,17 +15,20 @@ of the switching time), and the multipliers of the full period are the eigenvalu
 from __future__ import annotations
 
 import math
+from functools import partial
 
-import control as ct
 import numpy as np
 import pytest
 import scipy.linalg as la
 
 from tests.analysis.test_limitcycle import exact_relay_cycles
+from tests.lazy import ct, deferred
 from toolkit.analysis.limitcycle import Motion, predict_limit_cycle
-from toolkit.friction import CoulombFriction
 from toolkit.friction.karnopp import Karnopp
 from toolkit.models.examples import pid_mass, relay_plant, two_mass
+
+# subclasses of python-control's nonlinearity: imported on a test's first call
+CoulombFriction = deferred("toolkit.friction", "CoulombFriction")
 
 
 def _named(S, inputs=("friction",), outputs=("velocity",)):
@@ -194,12 +197,15 @@ def _siso_forms(P):
     return forms
 
 
+#: the cases' plants and laws as builders: each test builds them when it runs, not when
+#: the suite is collected
 @pytest.mark.parametrize("name, plant, law", [
-    ("relay 3rd order", relay_plant(), Karnopp(0.7, 0.7, 1e-6)),
-    ("Pade[6/6] lag", delay_loop(6), CoulombFriction(1.0)),
-    ("Pade[7/7] lag", delay_loop(7), CoulombFriction(1.0)),
+    ("relay 3rd order", partial(relay_plant), partial(Karnopp, 0.7, 0.7, 1e-6)),
+    ("Pade[6/6] lag", partial(delay_loop, 6), partial(CoulombFriction, 1.0)),
+    ("Pade[7/7] lag", partial(delay_loop, 7), partial(CoulombFriction, 1.0)),
 ])
 def test_realisation_sweep_siso_relay(name, plant, law):
+    plant, law = plant(), law()
     ref = predict_limit_cycle(plant, law)
     assert ref.exists, name
     ref_df = predict_limit_cycle(plant, law, method="df")
@@ -212,10 +218,11 @@ def test_realisation_sweep_siso_relay(name, plant, law):
 
 
 @pytest.mark.parametrize("name, plant, law, inputs", [
-    ("PID mass", pid_mass(), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0}),
-    ("two-mass axis", two_mass(), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}),
+    ("PID mass", partial(pid_mass), Karnopp(0.5, 0.8, 1e-6), {"setpoint": 1.0}),
+    ("two-mass axis", partial(two_mass), Karnopp(1.0, 1.3, 1e-6), {"rate": 1e-4}),
 ])
 def test_realisation_sweep_stick_slip(name, plant, law, inputs):
+    plant = plant()  # built when the test runs
     ins, outs = plant.input_labels, plant.output_labels
     ref = predict_limit_cycle(plant, law, inputs=inputs)
     ref_df = predict_limit_cycle(plant, law, inputs=inputs, method="df")

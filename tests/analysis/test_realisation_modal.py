@@ -15,11 +15,11 @@ from __future__ import annotations
 
 from functools import partial
 
-import control as ct
 import mpmath
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.analysis.limitcycle import predict_limit_cycle
 from toolkit.core.units import MDEG
 from toolkit.friction.karnopp import Karnopp

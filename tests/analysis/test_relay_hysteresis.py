@@ -14,15 +14,18 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 from scipy.linalg import expm
 from scipy.optimize import brentq, minimize_scalar
 
+from tests.lazy import ct, deferred
 from toolkit.analysis.limitcycle import predict_limit_cycle
 from toolkit.errors import ParameterError
-from toolkit.friction import DeadZoneRelay, RelayHysteresis
+
+# subclasses of python-control's nonlinearity: imported on a test's first call
+DeadZoneRelay = deferred("toolkit.friction", "DeadZoneRelay")
+RelayHysteresis = deferred("toolkit.friction", "RelayHysteresis")
 
 B_OUT, C_HYST = 1.0, 0.1
 

@@ -8,11 +8,11 @@ import tempfile
 import warnings
 from pathlib import Path
 
-import control as ct
 import numpy as np
 import pytest
 
 from tests.design.test_design_plants import two_mass_plant
+from tests.lazy import ct, deferred
 from tests.plot_checks import assert_result_figure
 from toolkit.analysis.limitcycle import critical_rate, predict_limit_cycle
 from toolkit.calibration.fitting import FitResult
@@ -22,12 +22,14 @@ from toolkit.core.units import DEG, MDEG
 from toolkit.design.law_validation import LawCheck
 from toolkit.design.selection import design_chart, select_dither
 from toolkit.design.validation import Validation
-from toolkit.friction import CoulombFriction
 from toolkit.friction.karnopp import Karnopp
 from toolkit.identification.fit import Identification
 from toolkit.models.examples import pid_mass, relay_plant, two_mass
 from toolkit.simulation.simulator import simulate, simulate_batch
 from toolkit.studies.sweeps import Robustness, Table
+
+# subclasses of python-control's nonlinearity: imported on a test's first call
+CoulombFriction = deferred("toolkit.friction", "CoulombFriction")
 
 LAW = Karnopp(0.5, 0.8, 1e-7)
 RATE = 0.3 * MDEG

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import math
 
-import control as ct
-import matplotlib
 import numpy as np
 import pytest
 
 from tests.design.test_design_plants import two_mass_plant
+from tests.lazy import ct
 from toolkit.core.units import DEG, MDEG
 from toolkit.design.selection import (
     MARGIN,
@@ -22,7 +21,6 @@ from toolkit.design.selection import (
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 
-matplotlib.use("Agg")
 RATE = 0.3 * MDEG
 
 

@@ -10,10 +10,10 @@ the spectral radius).
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.design.engine import PredictionEngine
 from toolkit.linear.averaged import as_loop
 from toolkit.models.examples import gbt_with_modes, two_mass

@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
+
+from tests.lazy import ct
 
 TWO_PI = 2.0 * math.pi
 

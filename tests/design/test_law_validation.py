@@ -5,14 +5,17 @@ import numpy as np
 import pytest
 
 from tests.design.test_design_plants import two_mass_plant
+from tests.lazy import deferred
 from toolkit.core.units import MDEG
 from toolkit.design.law_validation import SLIDE_MARGIN, check_laws, friction_variants
 from toolkit.design.selection import select_dither
 from toolkit.design.validation import validate
 from toolkit.friction.karnopp import Karnopp
-from toolkit.friction.law_analysis import lugre_sliding_amplitude
 from toolkit.friction.laws import LuGre, lugre_gbt_like
 from toolkit.simulation.simulator import simulate
+
+# the module subclasses python-control's nonlinearity: imported on a test's first call
+lugre_sliding_amplitude = deferred("toolkit.friction.law_analysis", "lugre_sliding_amplitude")
 
 RATE = 0.3 * MDEG
 #: the two-mass plant's law (azimuth coordinate, as in tests/design/test_validation.py)

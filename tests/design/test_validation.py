@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import warnings
 
-import matplotlib
 import numpy as np
 import pytest
 
@@ -14,7 +13,6 @@ from toolkit.design.selection import select_dither
 from toolkit.design.validation import Validation, validate
 from toolkit.models.telescope import gbt
 
-matplotlib.use("Agg")
 RATE = 0.3 * MDEG
 
 

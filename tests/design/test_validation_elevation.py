@@ -5,7 +5,6 @@ invented 64-m elevation axis (on its base, lighter, four pinions, its own modes)
 
 from __future__ import annotations
 
-import matplotlib
 import numpy as np
 import pytest
 
@@ -13,8 +12,6 @@ from toolkit.core.units import ARCSEC, MDEG
 from toolkit.design.selection import select_dither
 from toolkit.design.validation import validate
 from toolkit.models.elevation import elevation100, from_toml
-
-matplotlib.use("Agg")
 
 RATE = 0.03 * MDEG
 

@@ -6,12 +6,14 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct, deferred
 from toolkit.core.checks import ParameterError
-from toolkit.friction import ZERO_GAIN, Backlash
+
+# subclasses of python-control's nonlinearity: imported on a test's first call
+Backlash = deferred("toolkit.friction", "Backlash")
 
 PLAYS = [1e-4, 0.37, 2.0, 35.0]  # rad: a real gear's arc-minutes to a test case's 35
 
@@ -38,6 +40,8 @@ def test_describing_function_equals_python_controls_to_1e_12(b):
 
 @pytest.mark.parametrize("b", PLAYS)
 def test_zero_below_half_the_play_stands_as_zero_gain(b):
+    from toolkit.friction import ZERO_GAIN  # with python-control: when the test runs
+
     ours = Backlash(b)
     theirs = ct.friction_backlash_nonlinearity(b)
     amps = b / 2 * np.array([0.0, 1e-9, 0.3, 0.999999, 1.0])

@@ -17,19 +17,22 @@ from __future__ import annotations
 import math
 from functools import cache, partial
 
-import control as ct
 import numpy as np
 import pytest
 
-from toolkit.friction import (
-    WAVEFORMS,
-    CoulombFriction,
-    DeadZoneRelay,
-    DitheredFriction,
-    RelayHysteresis,
-)
-from toolkit.friction.law_analysis import DitheredStribeckFriction, StribeckFriction
+from tests.lazy import ct, deferred
+from toolkit.friction import WAVEFORMS
 from toolkit.friction.laws import Stribeck
+
+# the module subclasses python-control's nonlinearity: imported on a test's first call
+DitheredStribeckFriction = deferred("toolkit.friction.law_analysis", "DitheredStribeckFriction")
+StribeckFriction = deferred("toolkit.friction.law_analysis", "StribeckFriction")
+
+# subclasses of python-control's nonlinearity: imported on a test's first call
+CoulombFriction = deferred("toolkit.friction", "CoulombFriction")
+DeadZoneRelay = deferred("toolkit.friction", "DeadZoneRelay")
+DitheredFriction = deferred("toolkit.friction", "DitheredFriction")
+RelayHysteresis = deferred("toolkit.friction", "RelayHysteresis")
 
 STRIBECK = Stribeck(1.0, 1.5, 0.3, delta=2.0, sigma2=0.05, vc=1e-6)
 STRIBECK1 = Stribeck(1.0, 1.5, 0.3, delta=1.0, sigma2=0.0, vc=1e-6)

@@ -13,14 +13,15 @@ from __future__ import annotations
 import math
 from functools import partial
 
-import control as ct
-import matplotlib
 import numpy as np
 import pytest
 
-from toolkit.friction import WAVEFORMS, CoulombFriction, DitheredFriction
+from tests.lazy import ct, deferred
+from toolkit.friction import WAVEFORMS
 
-matplotlib.use("Agg")
+# subclasses of python-control's nonlinearity: imported on a test's first call
+CoulombFriction = deferred("toolkit.friction", "CoulombFriction")
+DitheredFriction = deferred("toolkit.friction", "DitheredFriction")
 
 #: the laws' builders; each test builds its laws when it runs, not when the suite is collected
 LAWS = [partial(CoulombFriction, 2.0)] + [partial(DitheredFriction, 1.0, 0.5, waveform=w)

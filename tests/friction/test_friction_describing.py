@@ -2,13 +2,13 @@
 
 import math
 
-import control as ct
 import mpmath
 import numpy as np
 import pytest
 from scipy import integrate, special
 from scipy.optimize import brentq
 
+from tests.lazy import ct
 from toolkit import friction
 from toolkit.friction import generated
 

@@ -6,10 +6,10 @@ simulator (raw law of paper eq. 1, 4-7, no averaging) with 10^4 steps per period
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.friction import (
     coulomb_describing_function,
     reversal_fundamental,

@@ -2,29 +2,30 @@
 
 import math
 
-import control as ct
 import mpmath
 import numpy as np
 import pytest
-import sympy as sp
 
-from theory import stribeck as th
-from theory.symbols import A as A_sym
-from theory.symbols import d0 as d0_sym
-from theory.symbols import v as v_sym
+from tests.lazy import LazyModule, ct, deferred
 from toolkit.friction import dithered_describing_function, smooth_image
-from toolkit.friction.law_analysis import (
-    DitheredStribeckFriction,
-    StribeckFriction,
-    excess_image,
-    lugre_describing_function,
-    lugre_presliding_describing_function,
-    lugre_sliding_amplitude,
-    stribeck_describing_function,
-    stribeck_dithered_describing_function,
-    stribeck_smooth_image,
-)
 from toolkit.friction.laws import Stribeck, lugre_canudas1995
+
+# sympy and the derivations: imported when a test first uses them, not at collection
+sp = LazyModule("sympy")
+th = LazyModule("theory.stribeck")
+sym = LazyModule("theory.symbols")
+
+# the module subclasses python-control's nonlinearity: imported on a test's first call
+_LA = "toolkit.friction.law_analysis"
+DitheredStribeckFriction = deferred(_LA, "DitheredStribeckFriction")
+StribeckFriction = deferred(_LA, "StribeckFriction")
+excess_image = deferred(_LA, "excess_image")
+lugre_describing_function = deferred(_LA, "lugre_describing_function")
+lugre_presliding_describing_function = deferred(_LA, "lugre_presliding_describing_function")
+lugre_sliding_amplitude = deferred(_LA, "lugre_sliding_amplitude")
+stribeck_describing_function = deferred(_LA, "stribeck_describing_function")
+stribeck_dithered_describing_function = deferred(_LA, "stribeck_dithered_describing_function")
+stribeck_smooth_image = deferred(_LA, "stribeck_smooth_image")
 
 LAW = lugre_canudas1995()
 V = np.array([-3e-3, -1e-4, 0.0, 2e-4, 1e-3, 2e-3, 4e-3, 1e-2])
@@ -36,9 +37,9 @@ def test_excess_df_closed_form_matches_its_integral():
     expr = th.excess_describing_function()
     raw = th.excess_describing_function_raw()
     for a, s in [(1e-3, 1e-3), (0.3, 2.0), (5.0, 0.1)]:
-        closed = float(expr.subs({A_sym: a, th.vs: s}).rewrite(sp.erfi).evalf(30))
+        closed = float(expr.subs({sym.A: a, th.vs: s}).rewrite(sp.erfi).evalf(30))
         (integral,) = raw.atoms(sp.Integral)
-        f = sp.lambdify(th.theta, integral.function.subs({A_sym: a, th.vs: s}), "mpmath")
+        f = sp.lambdify(th.theta, integral.function.subs({sym.A: a, th.vs: s}), "mpmath")
         ref = float(4 / (math.pi * a) * mpmath.quad(f, [0, mpmath.pi / 2]))
         assert closed == pytest.approx(ref, rel=1e-12)
 
@@ -54,7 +55,7 @@ def test_dawson_derivative_is_consistent():
 def test_excess_image_closed_forms_against_their_definitions(wf):
     expr = th.excess_smooth_image(wf)
     for vv in (-2.5e-3, 0.0, 7e-4, 5e-3):
-        closed = float(expr.subs({v_sym: vv, d0_sym: 2e-3, th.vs: 1e-3}))
+        closed = float(expr.subs({sym.v: vv, sym.d0: 2e-3, th.vs: 1e-3}))
         if wf == "triangle":
             ref = mpmath.quad(lambda w, vv=vv: mpmath.exp(-((vv + w) / 1e-3) ** 2)
                               * mpmath.sign(vv + w) / 4e-3, [-2e-3, -vv, 2e-3])

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
 from tests.design.test_design_plants import two_mass_plant
+from tests.lazy import ct
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp

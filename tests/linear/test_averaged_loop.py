@@ -3,11 +3,11 @@ and steady state of toolkit.linear.averaged.LinearLoop."""
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 import pytest
 
 from tests.design.test_design_plants import two_mass_plant
+from tests.lazy import ct
 from toolkit.linear.averaged import LinearLoop, as_loop, exogenous_vector
 
 

@@ -10,10 +10,10 @@ system is given in a realisation scaled by 1e6 (measured on the two-mass axis).
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.linear.freqresp import HessenbergForm, dense_response, frequency_response
 from toolkit.models.examples import gbt_with_modes, two_mass
 

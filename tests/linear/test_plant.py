@@ -1,10 +1,10 @@
 """The plant convention check shared by the simulator, the linear loop and the
 limit-cycle predictor (toolkit.linear.plant.check_plant)."""
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.analysis.limitcycle import predict_limit_cycle
 from toolkit.friction.karnopp import Karnopp
 from toolkit.linear.averaged import LinearLoop

@@ -9,11 +9,11 @@ and on the 70-m axis file through the model.
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 import pytest
 
 from tests.example_axes import AXIS_70M
+from tests.lazy import ct
 from toolkit.analysis.limitcycle import critical_rate, predict_limit_cycle
 from toolkit.core.units import MDEG
 from toolkit.friction.dither import Dither

@@ -8,9 +8,9 @@ counts check that the repeated work is really skipped.
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
+from tests.lazy import ct
 from tests.linear.test_freqresp import _modal_chain
 from toolkit.analysis.orbit import Loop
 from toolkit.linear import freqresp

@@ -6,13 +6,13 @@ from __future__ import annotations
 import json
 import math
 
-import control as ct
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
 from tests.cli_helpers import run_main
 from tests.example_axes import AXIS_34M, AXIS_70M
+from tests.lazy import ct
 from toolkit.core.units import DEG
 from toolkit.errors import ParameterError
 from toolkit.models import servo

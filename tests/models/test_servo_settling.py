@@ -5,11 +5,11 @@ design reading them instead of the continuous loop's."""
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 import pytest
 
 from tests.example_axes import AXIS_34M, AXIS_70M
+from tests.lazy import ct
 from toolkit.core.units import DEG, MDEG
 from toolkit.design.predictor import DitherPredictor
 from toolkit.design.selection import select_dither

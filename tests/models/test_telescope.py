@@ -5,10 +5,10 @@ from __future__ import annotations
 import math
 import tomllib
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.core.units import DEG, LBF_IN, MDEG
 from toolkit.models import telescope
 from toolkit.models.schema import GBT_TOML, INPUTS, OUTPUTS, SCHEMA

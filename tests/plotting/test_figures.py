@@ -3,20 +3,22 @@
 from __future__ import annotations
 
 import re
-
-import matplotlib
-
-matplotlib.use("Agg")
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
-from matplotlib.figure import Figure
 
+from tests.lazy import LazyModule
 from toolkit.core.units import DEG, MDEG
 from toolkit.friction.dither import Dither
 from toolkit.models.telescope import gbt
-from toolkit.plotting import figures as F
 from toolkit.simulation.steps import StepWarning
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+#: the figures' module (with matplotlib), imported when a test first draws
+F = LazyModule("toolkit.plotting.figures")
 
 UNIT = re.compile(r"\((mdeg|mdeg/s|deg/s|deg|μdeg|N m|s|Hz|1)\)")
 
@@ -35,6 +37,8 @@ def runs():
 
 def _labelled(fig: Figure, xunits: set[str], yunits: set[str]) -> None:
     """Every axes of ``fig`` with data has x and y labels carrying one of the units."""
+    from matplotlib.figure import Figure
+
     assert isinstance(fig, Figure)
     axes = [ax for ax in fig.axes if ax.get_label() != "<colorbar>"]
     assert axes

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 
-import control as ct
 import numpy as np
 import pytest
 
 from reports.cache import Cache, CacheEntryWarning, fingerprint
+from tests.lazy import ct
 
 
 @pytest.fixture(autouse=True)

@@ -8,7 +8,6 @@ import hashlib
 
 import numpy as np
 import pytest
-from matplotlib.figure import Figure
 
 from reports import figcache
 from reports.cache import Cache, CacheEntryWarning, fingerprint
@@ -27,6 +26,8 @@ DRAWN: list = []
 
 def _plot(y, *, label="torque (N m)"):
     """A small figure of ``y``; each drawing is counted in DRAWN."""
+    from matplotlib.figure import Figure  # matplotlib: when a test draws
+
     DRAWN.append(1)
     fig = Figure(figsize=(2, 1.5))
     ax = fig.add_subplot()
@@ -131,6 +132,8 @@ def test_a_cached_run_is_keyed_by_its_entry_not_its_arrays(tmp_path):
 
 
 def test_a_lazy_figure_is_the_figure_for_whoever_reads_it():
+    from matplotlib.figure import Figure
+
     fig = lazy(_plot, [1.0, 2.0], label="error (mdeg)")
     assert isinstance(fig, LazyFigure) and not DRAWN
     assert fig.axes[0].get_ylabel() == "error (mdeg)" and len(DRAWN) == 1

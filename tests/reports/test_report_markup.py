@@ -8,9 +8,12 @@ from __future__ import annotations
 import numpy as np
 
 from reports import markup, sections, snippets
+from tests.lazy import LazyModule
 from toolkit.core.units import DEG, MDEG
 from toolkit.models.schema import Parameter
-from toolkit.plotting import figures as figs
+
+#: the figures' module (with matplotlib), imported when a test first draws
+figs = LazyModule("toolkit.plotting.figures")
 
 
 def test_a_number_and_its_unit_are_one_box():

@@ -13,16 +13,20 @@
 """
 
 import warnings
+from functools import partial
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct, deferred
 from toolkit.analysis.limitcycle import predict_limit_cycle
-from toolkit.friction import DeadZoneRelay, RelayHysteresis
 from toolkit.friction.karnopp import Karnopp
 from toolkit.simulation.simulator import simulate
 from toolkit.simulation.substep import chebyshev_values, substep_series
+
+# subclasses of python-control's nonlinearity: imported on a test's first call
+DeadZoneRelay = deferred("toolkit.friction", "DeadZoneRelay")
+RelayHysteresis = deferred("toolkit.friction", "RelayHysteresis")
 
 
 def cube_plant():
@@ -48,8 +52,10 @@ def periods(r):
     return np.diff(t[up] + r.dt * (-v[up]) / (v[up + 1] - v[up]))
 
 
-CASES = [(cube_plant, Karnopp(1.0, 1.0, 1e-9)), (mixed_plant, Karnopp(1.0, 1.0, 1e-9)),
-         (mixed_plant, RelayHysteresis(1.0, 0.1))]
+#: (the plant's builder, the law's builder): built when the test runs, not at collection
+CASES = [(cube_plant, partial(Karnopp, 1.0, 1.0, 1e-9)),
+         (mixed_plant, partial(Karnopp, 1.0, 1.0, 1e-9)),
+         (mixed_plant, partial(RelayHysteresis, 1.0, 0.1))]
 
 
 @pytest.mark.slow
@@ -58,7 +64,7 @@ def test_relay_period_within_a_tenth_of_a_step(make, law):
     """Started off the cycle and attracted to it: the last three periods at 1 ms within
     0.1 step of the exact orbit (observed within 2e-4 step); with the switches at the
     step ends more than a step off."""
-    plant, dt = make(), 1e-3
+    plant, law, dt = make(), law(), 1e-3
     exact = predict_limit_cycle(plant, law, method="exact").period
     located = periods(simulate(plant, law, 40.0, dt=dt, x0=[0.1, 0.0, 0.0]))[-3:]
     np.testing.assert_allclose(located, exact, rtol=0, atol=0.1 * dt)

@@ -9,15 +9,18 @@ velocity reverses twice per cycle), and a mass driven through a compliant belt (
 own law, invented here). None is the GBT model.
 """
 
-import control as ct
 import mpmath
 import numpy as np
 import pytest
 
+from tests.lazy import ct, deferred
 from toolkit.friction.laws import LuGre, lugre_canudas1995
 from toolkit.models.examples import pid_mass, pulled_mass
-from toolkit.simulation.kernel_lugre import lugre_pass, phi_functions
 from toolkit.simulation.simulate_laws import radau_reference, simulate_law
+
+# compiled loops (numba): imported when a test first calls them
+lugre_pass = deferred("toolkit.simulation.kernel_lugre", "lugre_pass")
+phi_functions = deferred("toolkit.simulation.kernel_lugre", "phi_functions")
 
 LAW = lugre_canudas1995()
 DTS = [8e-4, 4e-4, 2e-4, 1e-4]

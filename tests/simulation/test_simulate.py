@@ -7,11 +7,10 @@ errors are those of resolving the stick-slip instants to one step, bounded in ea
 
 import math
 
-import control as ct
-import matplotlib
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.simulation.simulator import (
@@ -21,8 +20,6 @@ from toolkit.simulation.simulator import (
     simulate,
     simulate_batch,
 )
-
-matplotlib.use("Agg")
 
 
 def mass(m=2.0):

@@ -18,11 +18,11 @@ properties hold exactly, step by step, whatever the plant:
 - no sliding step carries the velocity across zero (never jumps over the band).
 """
 
-import control as ct
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.lazy import ct
 from toolkit.friction.karnopp import Karnopp
 from toolkit.simulation.simulator import simulate
 

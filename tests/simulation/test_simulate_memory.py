@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import functools
 
-import control as ct
 import numpy as np
 import pytest
 
+from tests.lazy import ct
 from toolkit.friction.dither import WAVEFORMS, Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.friction.laws import Stribeck, lugre_canudas1995

@@ -10,13 +10,13 @@
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 import scipy.linalg
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq, minimize_scalar
 
+from tests.lazy import ct
 from toolkit.friction.karnopp import Karnopp
 from toolkit.simulation.simulator import simulate
 

@@ -10,11 +10,11 @@ the stepped law.
 
 import math
 
-import control as ct
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from tests.lazy import ct
 from toolkit.friction.dither import Dither
 from toolkit.friction.karnopp import Karnopp
 from toolkit.friction.laws import Stribeck

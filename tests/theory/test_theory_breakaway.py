@@ -1,10 +1,13 @@
 """The reversal bound of an inertial wheel (theory.breakaway): symbolic proofs."""
 
 import pytest
-import sympy as sp
 
-from theory import breakaway as bk
-from theory.symbols import Tc, Ts
+from tests.lazy import LazyModule
+
+# sympy and the derivations: imported when a test first uses them, not at collection
+sp = LazyModule("sympy")
+bk = LazyModule("theory.breakaway")
+sym = LazyModule("theory.symbols")
 
 
 @pytest.mark.parametrize("name", ["ode", "half_period", "torque", "bound", "bound_closed_form",
@@ -17,7 +20,7 @@ def test_reversal_phase_is_forward_and_in_first_quadrant():
     # at the reversal the applied torque pushes the wheel the way it is about to move
     phase = bk.reversal_phase()
     for at, tc in [(2, 1), (5, 1), (1.6, 1)]:
-        val = float(phase.subs({bk.A_T: at, Tc: tc}))
+        val = float(phase.subs({bk.A_T: at, sym.Tc: tc}))
         assert 0.0 < val < float(sp.pi / 2)
 
 
@@ -25,7 +28,7 @@ def test_forward_half_period_has_positive_rate():
     # the orbit moves forward between the reversals at 0 and pi (Notes of the module);
     # sampled at a bound-exceeding amplitude, the rate is positive strictly inside
     v = bk.wheel_rate().subs(bk.phi, bk.reversal_phase())
-    vals = {bk.A_T: 2.1, Tc: 1, bk.J: 1, bk.omega: 1}
+    vals = {bk.A_T: 2.1, sym.Tc: 1, bk.J: 1, bk.omega: 1}
     f = sp.lambdify(bk.theta, v.subs(vals))
     assert all(f(k * 3.14159265 / 200) > 0 for k in range(1, 200))
 
@@ -33,20 +36,21 @@ def test_forward_half_period_has_positive_rate():
 def test_bound_exceeds_the_papers_words_and_reduces_to_them_without_coulomb():
     # "exceeds the friction torque" (section III) is A_T > Ts only when Tc -> 0
     bound = bk.reversal_torque()
-    assert sp.simplify(bound.subs(Tc, 0) - Ts) == 0
-    assert sp.simplify(bound ** 2 - Ts ** 2 - (sp.pi * Tc / 2) ** 2) == 0
+    assert sp.simplify(bound.subs(sym.Tc, 0) - sym.Ts) == 0
+    assert sp.simplify(bound ** 2 - sym.Ts ** 2 - (sp.pi * sym.Tc / 2) ** 2) == 0
 
 
 def test_reversal_fundamental_is_real_for_every_positive_friction():
     # Ts >= Tc > 0: the radicand Ts^2 + Tc^2 (pi^2/4 - 16/pi^2) is positive
     radicand = sp.expand(bk.reversal_fundamental() ** 2)
+    Tc, Ts = sym.Tc, sym.Ts
     assert sp.simplify(radicand - Ts ** 2 - Tc ** 2 * (sp.pi ** 2 / 4 - 16 / sp.pi ** 2)) == 0
     assert sp.pi ** 2 / 4 - 16 / sp.pi ** 2 > 0
 
 
 def test_registry_names_and_arguments():
     names = {name: args for name, args, _e, _d in bk.registry()}
-    assert names == {"reversal_torque": (Tc, Ts), "reversal_fundamental": (Tc, Ts)}
+    assert names == {"reversal_torque": (sym.Tc, sym.Ts), "reversal_fundamental": (sym.Tc, sym.Ts)}
 
 
 @pytest.mark.parametrize(("factor", "ratio"), [(1.0, 1.208), (1.5, 1.055)])
@@ -59,7 +63,7 @@ def test_describing_function_overestimates_the_exact_orbits_fundamental(factor, 
 
     import numpy as np
 
-    vals = {Tc: 1.0, Ts: 1.25, bk.J: 2.0, bk.omega: 2 * math.pi}
+    vals = {sym.Tc: 1.0, sym.Ts: 1.25, bk.J: 2.0, bk.omega: 2 * math.pi}
     A = factor * float(bk.reversal_torque().subs(vals))
     vals[bk.A_T] = A
     v = sp.lambdify(bk.theta, bk.wheel_rate().subs(bk.phi, bk.reversal_phase()).subs(vals))

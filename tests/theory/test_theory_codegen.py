@@ -6,10 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import sympy as sp
 
-from theory import codegen
+from tests.lazy import LazyModule
 from toolkit.friction import generated as gen
+
+# sympy and the derivations: imported when a test first uses them, not at collection
+sp = LazyModule("sympy")
+codegen = LazyModule("theory.codegen")
 
 GENERATED = Path(__file__).resolve().parents[2] / "toolkit" / "friction" / "generated.py"
 

@@ -1,9 +1,13 @@
 """Symbolic checks of the stick torque (eq. 5-7) and the averaged system (eq. 15)."""
 
 import pytest
-import sympy as sp
 
-from theory import averaged, stick
+from tests.lazy import LazyModule
+
+# sympy and the derivations: imported when a test first uses them, not at collection
+sp = LazyModule("sympy")
+averaged = LazyModule("theory.averaged")
+stick = LazyModule("theory.stick")
 
 
 def test_stick_torque_solves_eq5_with_scalar_divisor():

@@ -5,11 +5,12 @@ try the toolkit on: relay feedback of a third-order plant, a PID-positioned mass
 telescope-like two-mass axis tracking a constant rate. Each returns a continuous
 ``control.StateSpace`` with an input named ``friction`` and an output named
 ``velocity``. Their parameters are illustrative (SI units, no published source).
+python-control is imported by the builders that return its systems, on first use, so
+that importing this module (for :func:`gbt_with_modes`, say) does not load it.
 """
 
 from __future__ import annotations
 
-import control as ct
 import numpy as np
 
 from toolkit.core import checks as check
@@ -43,6 +44,8 @@ def relay_plant(*, p=1.0, wp=2.0, zp=0.1, wz=6.0, zz=0.3):
     zz : float
         Damping ratio of the complex zeros.
     """
+    import control as ct  # on first use (see the module's docstring)
+
     num = [1.0, 2 * zz * wz, wz**2]
     den = np.polymul([1.0, p], [1.0, 2 * zp * wp, wp**2])
     s = ct.tf2ss(ct.tf(num, den))
@@ -65,6 +68,8 @@ def pid_mass(*, m=1.0, kp=4.0, kd=2.0, ki=2.0):
     ki : float
         Integral gain, N/(m s).
     """
+    import control as ct  # on first use (see the module's docstring)
+
     A = np.array([[0, 1, 0], [-kp / m, -kd / m, -ki / m], [1, 0, 0]], dtype=float)
     B = np.array([[0, 0], [1 / m, kp / m], [0, -1]], dtype=float)
     C = np.array([[0, 1, 0], [1, 0, 0], [-kp, -kd, -ki]], dtype=float)
@@ -101,6 +106,8 @@ def two_mass(*, J1=1.0, J2=10.0, k=4000.0, cdamp=40.0, kv=50.0, ki_v=1000.0, kp=
     ki_p : float
         Integral gain of the position loop, 1/s^2.
     """
+    import control as ct  # on first use (see the module's docstring)
+
     n = 7
     I = np.eye(n)
     TR, T1, W1, T2, W2, ZV, ZP = range(n)
@@ -136,6 +143,8 @@ def pulled_mass(*, m=1.0, k=2.0):
     k : float
         The spring's stiffness, N/m.
     """
+    import control as ct  # on first use (see the module's docstring)
+
     A = np.array([[0.0, -1.0], [k / m, 0.0]])
     B = np.array([[0.0, 1.0], [1.0 / m, 0.0]])
     C = np.array([[0.0, 1.0], [k, 0.0]])
