@@ -2,20 +2,21 @@
 
 ``from tests.lazy import ct`` stands for ``import control as ct`` at the top of a test
 module: the name is bound when the module is imported (at collection), python-control
-(about 1.6 s with the scipy submodules it loads) only when a test first reads an
-public attribute of it (``ct.ss``, ``ct.StateSpace``; a private or special name
-read before that, as pytest's collection probes every module-level object for, is
-missing, and loads nothing). The collection of the suite then does not
-load it, and a test run that selects none of its users never does. Attribute access,
-assignment (``monkeypatch.setattr(ct, ...)``) and deletion go to the real module, so a
-test sees exactly what ``import control as ct`` gives it; :data:`sys.modules` holds the
-real module only once it is loaded, so a test that checks what an import loaded is not
-fooled.
+(about 1.6 s with the scipy submodules it loads) only when a test first reads a public
+attribute of it (``ct.ss``, ``ct.StateSpace``; a private or special name read before
+that, as pytest's collection probes every module-level object for, is missing and
+loads nothing). ``LazyModule(name)`` does the same for any module (sympy and the
+derivations of ``theory/``, the figures' module with matplotlib). The collection of the
+suite then loads none of them, and a test run that selects none of their users never
+does. Attribute access, assignment (``monkeypatch.setattr(ct, ...)``) and deletion go
+to the real module, so a test sees exactly what the import gives it;
+:data:`sys.modules` holds the real module only once it is loaded, so a test that checks
+what an import loaded is not fooled.
 
 ``deferred(module, name)`` does the same for one callable that a test module names at
 its top (a friction element's class, to build its parametrize cases with
 ``functools.partial``): calling it imports ``module`` and calls ``module.name``, so
-the test gets an instance of the real class.
+the test gets what the real callable returns (an instance of the real class).
 """
 
 from __future__ import annotations
@@ -52,6 +53,8 @@ class LazyModule(types.ModuleType):
         delattr(self._module(), attr)
 
     def __dir__(self):
+        if self.__name__ not in sys.modules:
+            return super().__dir__()
         return dir(self._module())
 
     def __repr__(self) -> str:
