@@ -126,17 +126,47 @@ def _quenched(amps, stuck) -> np.ndarray:
     return ok
 
 
+def _sweep(m, model, law, amps, cs, frequency, dt, cache, i_c, decisive) -> np.ndarray:
+    """``(max |xel| rad, stuck fraction)`` of each amplitude at each corner, shape
+    ``(amplitudes, corners, 2)``. With ``decisive``, only the amplitudes that can set the
+    best worst case: from the largest down to the first that sticks at some corner (it
+    and every smaller amplitude then cannot count, :func:`_quenched`), and the chosen one
+    (index ``i_c``) in any case; the others are NaN."""
+    if not decisive:
+        pts = [(c, float(a), float(frequency)) for a in amps for c in cs]
+        return np.array(_simulate(m, model, law, pts, dt, cache)).reshape(amps.size, len(cs), 2)
+    res = np.full((amps.size, len(cs), 2), np.nan)
+
+    def at(k):
+        res[k] = _simulate(m, model, law, [(c, float(amps[k]), float(frequency)) for c in cs],
+                           dt, cache)
+
+    for k in np.argsort(amps)[::-1]:
+        at(k)
+        if np.any(res[k, :, 1] >= STICK_LIMIT):
+            break
+    if np.isnan(res[i_c]).any():
+        at(i_c)
+    return res
+
+
 def study_axis(key: str, cache: _Cache, *, amplitudes: int = AMPLITUDES,
-               **options) -> dict:
+               decisive: bool = False, **options) -> dict:
     """Every figure of one axis (see the module docstring); ``options`` go to both
-    designs (``select_dither``), for example ``lugre_contact=True``."""
+    designs (``select_dither``), for example ``lugre_contact=True``.
+
+    ``decisive=True`` (the slow test's check) simulates only the sweep's amplitudes that
+    can set its best worst case (:func:`_sweep`) and times the designs without a first
+    warm-up call: every figure is the same but the timings and the sweep's curve
+    (``sweep_worst_mdeg`` NaN at the amplitudes left out)."""
     from tests.design.family import build, member
     from toolkit.design.selection import select_dither
 
     m = member(key)
     model, law = build(key)
-    select_dither(model, rate=m.rate, law=law, check_need=False, friction_range=RANGES,
-                  **options)
+    if not decisive:
+        select_dither(model, rate=m.rate, law=law, check_need=False, friction_range=RANGES,
+                      **options)
     t = time.perf_counter()
     d = select_dither(model, rate=m.rate, law=law, check_need=False, friction_range=RANGES,
                       **options)
@@ -154,12 +184,11 @@ def study_axis(key: str, cache: _Cache, *, amplitudes: int = AMPLITUDES,
                                d.amplitude))
     cs = corners()
     dt = _step(model, law, m.rate, d.amplitude, d.frequency)
-    pts = [(c, float(a), float(d.frequency)) for a in amps for c in cs]
-    res = np.array(_simulate(m, model, law, pts, dt, cache)).reshape(amps.size, len(cs), 2)
+    i_c = int(np.argmin(np.abs(amps - d.amplitude)))
+    res = _sweep(m, model, law, amps, cs, d.frequency, dt, cache, i_c, decisive)
     err, stuck = res[..., 0], res[..., 1]
     worst = err.max(axis=1)
     ok = np.logical_and.reduce([_quenched(amps, stuck[:, j]) for j in range(len(cs))])
-    i_c = int(np.argmin(np.abs(amps - d.amplitude)))
     best = float(np.min(np.where(ok, worst, np.inf)))
     j_best = int(np.argmin(np.where(ok, worst, np.inf))) if np.isfinite(best) else i_c
     dt_n = _step(model, law, m.rate, nom.amplitude, nom.frequency)

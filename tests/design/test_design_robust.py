@@ -194,15 +194,20 @@ def test_the_worst_case_simulated_at_the_corners_is_near_the_best_of_a_sweep():
     simulated worst case over the four corners of the paper's range is within 1.5 x of
     the smallest simulated worst case of an amplitude sweep at the chosen frequency
     (11 amplitudes, a quarter to four times the chosen one, each at the four corners:
-    benchmarks/bench_design_robust.py; about 500 runs, 20 minutes on a loaded machine,
-    or the cache that ``DITHER_ROBUST_CACHE`` names). The nominal design is worse at
-    the corners on most of them: it sticks at a corner on at least five."""
+    benchmarks/bench_design_robust.py, or the cache that ``DITHER_ROBUST_CACHE`` names).
+    Only the amplitudes that can set the sweep's best worst case are simulated, from the
+    largest down to the first that sticks at a corner (``decisive=True``: the same
+    ratios, 364 runs instead of the whole sweep's 480 at the recorded figures). The
+    nominal design is worse at the corners on most of them: it sticks at a corner on at
+    least five."""
     import os
 
     from benchmarks import bench_design_robust as B
 
     cache = B._Cache(os.environ.get("DITHER_ROBUST_CACHE"))
-    recs = [B.study_axis(m.key, cache) for m in FAMILY]
+    # only the sweep's amplitudes that can set its best worst case are simulated: the
+    # ratios and the nominal design's figures are those of the whole sweep
+    recs = [B.study_axis(m.key, cache, decisive=True) for m in FAMILY]
     ratios = {r["axis"]: r.get("ratio") for r in recs}
     within = [k for k, v in ratios.items() if v is not None and v <= B.TARGET]
     assert len(within) >= 8, ratios
