@@ -14,7 +14,7 @@ from toolkit.friction.karnopp import Karnopp
 from toolkit.friction.laws import LuGre, lugre_gbt_like
 from toolkit.simulation.simulator import simulate
 
-# the module subclasses python-control's nonlinearity: imported on a test's first call
+# law_analysis subclasses python-control's nonlinearity: imported on a test's first call
 lugre_sliding_amplitude = deferred("toolkit.friction.law_analysis", "lugre_sliding_amplitude")
 
 RATE = 0.3 * MDEG

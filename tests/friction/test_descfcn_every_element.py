@@ -24,7 +24,7 @@ from tests.lazy import ct, deferred
 from toolkit.friction import WAVEFORMS
 from toolkit.friction.laws import Stribeck
 
-# the module subclasses python-control's nonlinearity: imported on a test's first call
+# law_analysis subclasses python-control's nonlinearity: imported on a test's first call
 DitheredStribeckFriction = deferred("toolkit.friction.law_analysis", "DitheredStribeckFriction")
 StribeckFriction = deferred("toolkit.friction.law_analysis", "StribeckFriction")
 

@@ -15,7 +15,7 @@ sp = LazyModule("sympy")
 th = LazyModule("theory.stribeck")
 sym = LazyModule("theory.symbols")
 
-# the module subclasses python-control's nonlinearity: imported on a test's first call
+# law_analysis subclasses python-control's nonlinearity: imported on a test's first call
 _LA = "toolkit.friction.law_analysis"
 DitheredStribeckFriction = deferred(_LA, "DitheredStribeckFriction")
 StribeckFriction = deferred(_LA, "StribeckFriction")
