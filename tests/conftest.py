@@ -17,6 +17,7 @@ loaded libraries through ``threadpoolctl`` instead.
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 
@@ -71,3 +72,10 @@ def _cache_key(tmp_path_factory):
         os.environ.pop(name, None)
     else:
         os.environ[name] = before
+
+
+def pytest_collection_finish(session):
+    """The collected modules' objects live until the session ends: frozen, the garbage
+    collector no longer walks them (in every full collection of the run and in pytest's
+    collections at its end)."""
+    gc.freeze()
