@@ -17,6 +17,7 @@ loaded libraries through ``threadpoolctl`` instead.
 
 from __future__ import annotations
 
+import gc
 import os
 import sys
 
@@ -28,6 +29,11 @@ if not any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
         from threadpoolctl import threadpool_limits
 
         _BLAS_LIMIT = threadpool_limits(limits=1, user_api="blas")  # the whole session
+
+# figures are drawn off screen, by every test process (the workers inherit it): the
+# variable, read when matplotlib is first imported, instead of ``matplotlib.use("Agg")``
+# at the top of the test modules, so that collecting them does not import matplotlib
+os.environ["MPLBACKEND"] = "Agg"
 
 import pytest  # noqa: E402
 
@@ -66,3 +72,10 @@ def _cache_key(tmp_path_factory):
         os.environ.pop(name, None)
     else:
         os.environ[name] = before
+
+
+def pytest_collection_finish(session):
+    """The collected modules' objects live until the session ends: frozen, the garbage
+    collector no longer walks them (in every full collection of the run and in pytest's
+    collections at its end)."""
+    gc.freeze()
