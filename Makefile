@@ -25,13 +25,18 @@ $(DOCS_STAMP): $(STAMP) pyproject.toml
 # simulator's batch threads) already use both cores.
 export OPENBLAS_NUM_THREADS ?= 1
 
+# pytest keeps each test module's rewritten bytecode between runs unless the shell
+# forbids bytecode files (PYTHONDONTWRITEBYTECODE): then every run rewrites all of them
+# again, several seconds of processor time per test worker. The test targets allow it.
+PYTEST := env -u PYTHONDONTWRITEBYTECODE $(PY) -m pytest
+
 # The suite without the slow validation runs (what a change is checked with first).
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 -m "not slow" tests
+	$(PYTEST) -q -n 2 -m "not slow" tests
 
 # The slow validation runs (long simulations, whole-document builds); CI runs both.
 test-slow: $(STAMP)
-	$(PY) -m pytest -q -n 2 -m slow tests
+	$(PYTEST) -q -n 2 -m slow tests
 
 report: $(STAMP)
 	$(PY) -m reports.build $(if $(CONFIG),--config=$(CONFIG),) $(if $(RATE),--rate=$(RATE),) \
