@@ -136,3 +136,53 @@ def test_small_loops_keep_the_dense_problem(tmp_path):
     eng.slowest_decay([-10.0])
     assert not loop.memo["rank_one"].usable
 
+
+
+def _unpaired(fam):
+    """The same family with every root iterated on its own (no conjugate pairs)."""
+    import copy
+
+    other = copy.copy(fam)
+    other.partner = np.full(fam.n, -1, dtype=np.int64)
+    other.follower = np.zeros(fam.n, dtype=np.bool_)
+    other._sums, other._offsets = None, {}
+    return other
+
+
+@pytest.mark.parametrize("case", ["chain", "gbt_with_modes"])
+def test_conjugate_pairs_halve_the_work_and_split_onto_the_real_axis(case):
+    # the eigensolver's conjugate eigenvectors are exact, the inverse basis's rows only
+    # to rounding: the family makes them exact, so every complex pole pairs up; a pair of
+    # slow poles that a large gain pulls onto the real axis is split and its two real
+    # roots found on their own. Roots and modal factors equal those found without
+    # pairs to rounding (1e-10 of the spectral radius, 1e-9 of the largest factor)
+    if case == "chain":
+        A, b, c = _chain()
+        gains = -np.geomspace(1e-2, 1e3, 12)
+    else:
+        loop = as_loop(gbt_with_modes(n_states=96).plant)
+        A, b, c = loop.A, loop.B[:, loop.i_f], loop.C[loop.o_v]
+        gains = -np.geomspace(1e2, 1e8, 12)
+    fam = RankOneLoops(A, b, c)
+    assert fam.usable
+    lam = fam.lam
+    assert fam.follower.sum() == np.sum(lam.imag < 0)  # every pair
+    ref = _unpaired(fam)
+    rng = np.random.default_rng(1)
+    C, x = rng.standard_normal((2, fam.n)), rng.standard_normal(fam.n)
+    split = 0
+    for k in gains:
+        mu, mu0 = fam.poles(k), ref.poles(k)
+        assert mu is not None and mu0 is not None
+        radius = np.abs(mu0).max()
+        assert _matched(mu, mu0) <= 1e-10 * radius
+        dense = np.linalg.eigvals(A + k * np.outer(b, c))
+        assert _matched(mu, dense) <= 1e-10 * np.abs(dense).max()
+        split += int(fam._pairs_at(mu)[1].sum() < fam.follower.sum())
+        # the modal factors, matched root by root
+        cv, wx = fam.modes(k, mu, C, x)
+        cv0, wx0 = ref.modes(k, mu0, C, x)
+        j = np.abs(mu[:, None] - mu0[None, :]).argmin(axis=1)
+        top = np.abs(cv0 * wx0[None, :]).max()
+        assert np.abs(cv * wx[None, :] - (cv0 * wx0[None, :])[:, j]).max() <= 1e-9 * top
+    assert split > 0  # the gains reach the split of a pair

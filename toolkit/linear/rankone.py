@@ -79,6 +79,7 @@ class RankOneLoops:
         scale = max(np.abs(lam).max(), 1e-300)
         if not np.isfinite(cond) or cond > MAX_CONDITION or gaps.min() <= 1e-10 * scale:
             return
+        _conjugate_rows(lam, V, W)
         self.lam, self.V, self.W = lam, V, W
         self.p = W @ np.asarray(b, dtype=float)
         self.q = np.asarray(c, dtype=float) @ V
@@ -149,10 +150,29 @@ class RankOneLoops:
         from toolkit.linear.rankone_kernel import modal_factors  # numba, on first use
 
         CVt, Wx = self._projections(C, x)
+        partner, follower = self._pairs_at(lam + delta)
         # the offsets kept from each root's anchor pole give 1 / (mu_j - lam_j) to full
         # relative precision
         return modal_factors(lam, np.ascontiguousarray(delta), self.p, self.q, CVt, Wx,
-                             self.partner, self.follower)
+                             partner, follower)
+
+    def _pairs_at(self, mu):
+        """The conjugate pairs of the poles whose roots ``mu`` are exact conjugates too
+        (``partner``, ``follower`` as the kernels read them): the secular iteration
+        splits a pair whose roots are two real ones."""
+        f = self.follower
+        if not f.any():
+            return self.partner, f
+        lead = self.partner[f]
+        keep = mu[f] == np.conj(mu[lead])
+        if keep.all():
+            return self.partner, f
+        partner, follower = self.partner.copy(), f.copy()
+        gone = np.flatnonzero(f)[~keep]
+        partner[gone] = -1
+        partner[lead[~keep]] = -1
+        follower[gone] = False
+        return partner, follower
 
     def _projections(self, C, x):
         """``((C V)^T, V^{-1} x)``, the same for every gain: O(n^2) products kept for
@@ -192,4 +212,27 @@ class RankOneLoops:
         if scale is not None:
             X = X / np.asarray(scale, dtype=float)[:, None]
         return X / np.linalg.norm(X, axis=0)[None, :]
+
+
+def _conjugate_rows(lam, V, W) -> None:
+    """Make the rows of ``W = V^{-1}`` of each conjugate pair of poles exact conjugates,
+    in place.
+
+    The eigensolver returns a real matrix's complex eigenvalues and eigenvectors in
+    exactly conjugate adjacent pairs, but the inverse of the basis, computed by an LU
+    solve, has the rows of a pair conjugate only to rounding (1e-14 relative on the
+    structural models). Exact conjugates let the secular roots, the modal factors and
+    their sums be computed for one pole of each pair and conjugated for the other, half
+    the work (:mod:`toolkit.linear.rankone_kernel`); the row of the pole of positive
+    imaginary part is kept, its partner's replaced by the conjugate, a change within the
+    rounding of the inverse itself.
+    """
+    n = lam.size
+    j = np.flatnonzero((lam[:-1].imag > 0) & (lam[1:] == np.conj(lam[:-1])))
+    if j.size == 0:
+        return
+    # a pole that leads one pair cannot follow another (its imaginary part is positive)
+    same = np.all(V[:, j + 1] == np.conj(V[:, j]), axis=0)
+    j = j[same & (j + 1 < n)]
+    W[j + 1] = np.conj(W[j])
 

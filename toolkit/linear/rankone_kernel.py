@@ -50,10 +50,19 @@ def secular_offsets(lam, r, S, k, partner, follower, tol, maxiter):  # pragma: n
     ``1 - k sum_i r_i / (s - lam_i) = 0`` (Aberth-Ehrlich, in place, each root anchored
     at its own pole so that a root close to its pole keeps its relative precision), and
     whether every root converged. ``follower[j]`` marks the second pole of a conjugate
-    pair, whose root is the conjugate of its partner's; ``S`` is :func:`start_sums`."""
+    pair, whose root is the conjugate of its partner's; ``S`` is :func:`start_sums`.
+
+    A pair whose roots are still moving after ``PAIRED_PASSES`` passes is split: the two
+    roots of a conjugate pair of poles may be two real ones (a pair of slow poles
+    pulled onto the real axis by a large gain), which a conjugate iterate cannot reach.
+    Its two roots then start again from their first-order starts and are iterated on
+    their own, as every root is without pairs: the in-place (Gauss-Seidel) updates make
+    the second one's iterate differ from the first's conjugate."""
     n = lam.size
     delta = np.empty(n, dtype=np.complex128)
     active = np.ones(n, dtype=np.bool_)
+    partner = partner.copy()  # the pairs split below are this gain's own
+    follower = follower.copy()
     # first-order start: delta_j = k r_j / F_j(lam_j), F_j = 1 - k S_j the secular
     # function without the j-th pole (O(n) per gain: S from start_sums, once)
     for j in range(n):
@@ -67,7 +76,7 @@ def secular_offsets(lam, r, S, k, partner, follower, tol, maxiter):  # pragma: n
         if follower[j]:
             delta[j] = np.conj(delta[partner[j]])
             active[j] = False
-    for _ in range(maxiter):
+    for it in range(maxiter):
         left = 0
         for j in range(n):
             if not active[j]:
@@ -105,7 +114,31 @@ def secular_offsets(lam, r, S, k, partner, follower, tol, maxiter):  # pragma: n
                 left += 1
         if left == 0:
             return delta, True
+        if it + 1 == PAIRED_PASSES:
+            _split_pairs(delta, active, r, S, k, partner, follower)
     return delta, False
+
+
+#: passes of :func:`secular_offsets` after which a conjugate pair still moving is split
+PAIRED_PASSES = 4
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _split_pairs(delta, active, r, S, k, partner, follower):  # pragma: no cover
+    """Split every conjugate pair whose leading root is still active, in place: both
+    roots restart from their first-order starts (the follower's sum the conjugate of
+    its partner's) and are iterated on their own from then on."""
+    for j in range(delta.size):
+        m = partner[j]
+        if m < 0 or follower[j] or not active[j]:
+            continue
+        partner[j] = -1
+        partner[m] = -1
+        follower[m] = False
+        F = 1.0 - k * S[j]
+        delta[j] = k * r[j] / F if F != 0 else k * r[j]
+        delta[m] = np.conj(delta[j])
+        active[m] = r[m] != 0
 
 
 @njit(cache=True, fastmath=False, nogil=True)
