@@ -7,10 +7,11 @@ models) and reduced once to upper Hessenberg form ``H = Q^T A Q`` (O(n^3), once)
 frequency then needs only the solve of the Hessenberg system ``(j w I - H) X = Q^T B``:
 an elimination of the single subdiagonal, with the larger of the two rows as pivot
 (partial pivoting restricted to the two candidate rows, which is what pivoting reduces
-to on a Hessenberg matrix), and a back substitution, O(n^2) in all. The compiled loop runs the
-frequencies one after another in one workspace (threads bought nothing on these
-machines, and a fresh matrix per frequency cost its allocation), so memory is O(n^2)
-whatever the number of frequencies.
+to on a Hessenberg matrix), and the triangular solve of the outputs' rows, accumulated
+row by row as the elimination makes them, O(n^2) in all and no n x n work space
+(:mod:`toolkit.linear.freqresp_kernel`). The compiled loop runs the frequencies one
+after another (threads bought nothing on these machines), so memory is O(n^2) whatever
+the number of frequencies.
 
 The result agrees with the dense solve to 1e-10 of each response's peak, and to about
 1e-5 relatively where a response is 1e-6 of its peak: the dense solve itself moves by
@@ -108,7 +109,7 @@ class HessenbergForm:
         Bh, Ch = self.project(B, C)
         from toolkit.linear.freqresp_kernel import hessenberg_response  # numba, on first use
 
-        return hessenberg_response(self.H, Bh.astype(complex), Ch.astype(complex), w)
+        return hessenberg_response(self.H, np.ascontiguousarray(Bh), np.ascontiguousarray(Ch), w)
 
 
 @keywords
