@@ -178,7 +178,7 @@ def test_conjugate_pairs_halve_the_work_and_split_onto_the_real_axis(case):
         assert _matched(mu, mu0) <= 1e-10 * radius
         dense = np.linalg.eigvals(A + k * np.outer(b, c))
         assert _matched(mu, dense) <= 1e-10 * np.abs(dense).max()
-        split += int(fam._pairs_at(mu)[1].sum() < fam.follower.sum())
+        split += int(fam.pairs_at(mu)[1].sum() < fam.follower.sum())
         # the modal factors, matched root by root
         cv, wx = fam.modes(k, mu, C, x)
         cv0, wx0 = ref.modes(k, mu0, C, x)

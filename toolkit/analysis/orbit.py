@@ -381,14 +381,14 @@ class Flow:
         # step. Ed^(2^j) (Ed = expm(M delta)) for the binary digits of a whole number of
         # sub-steps below _SUB (a few squarings instead of every power: n^3 each)
         bp, EK, sp = _grid_powers(M, h) if powers is None else powers
-        self.binary = np.array(bp)
+        self.binary = tuple(bp)  # the powers themselves (kept read-only), not a copy
         self.EK = EK
         # R[k] = rows @ Eh^(k+1), kept as one (K m, n + 1) matrix: a single matrix-vector
         # product gives every grid value (a stack of K small products costs 4 x more)
         self.R = carried_rows(self.rows, powers=bp, K=_CHUNK).reshape(-1, n + 1)
         self.delta = h / _SUB
         # the event rows carried along the sub-grid on their own, as on the grid
-        self.sub_binary = np.array(sp)
+        self.sub_binary = tuple(sp)
         # Rsub[k] = rows @ expm(M (k+1) delta), as one (_SUB m, n + 1) matrix
         self.Rsub = carried_rows(self.rows, powers=sp, K=_SUB).reshape(-1, n + 1)
         # Taylor series on a sub-interval: with ||A|| delta <= 2, 32 terms leave < 1e-25

@@ -620,8 +620,12 @@ def _modal_transient(family, k, mu, closed, Cw, bu, t):
         if np.any(share > 1e-12):
             return None
     cv, wx = family.modes(k, mu, Cw, bu)
-    stable = mu.real < 0.0
-    r, lam_s = (cv * wx[None, :])[:, stable], mu[stable]
+    # a conjugate pair of roots has conjugate factors (toolkit.linear.rankone): its two
+    # terms are twice the real part of the first's, one exponential per pair
+    _, follower = family.pairs_at(mu)
+    keep = (mu.real < 0.0) & ~follower
+    twice = np.where(np.roll(follower, -1)[keep], 2.0, 1.0)
+    r, lam_s = (cv * wx[None, :])[:, keep] * twice[None, :], mu[keep]
     y = (r / lam_s[None, :]) @ np.exp(lam_s[:, None] * t[None, :])
     return np.abs(y.real).max(axis=1)
 

@@ -150,16 +150,29 @@ class RankOneLoops:
         from toolkit.linear.rankone_kernel import modal_factors  # numba, on first use
 
         CVt, Wx = self._projections(C, x)
-        partner, follower = self._pairs_at(lam + delta)
+        partner, follower = self.pairs_at(lam + delta)
         # the offsets kept from each root's anchor pole give 1 / (mu_j - lam_j) to full
         # relative precision
         return modal_factors(lam, np.ascontiguousarray(delta), self.p, self.q, CVt, Wx,
                              partner, follower)
 
-    def _pairs_at(self, mu):
-        """The conjugate pairs of the poles whose roots ``mu`` are exact conjugates too
-        (``partner``, ``follower`` as the kernels read them): the secular iteration
-        splits a pair whose roots are two real ones."""
+    def pairs_at(self, mu):
+        """The conjugate pairs of poles whose roots are exact conjugates too, at one
+        gain: the secular iteration splits a pair whose roots are two real ones.
+
+        Parameters
+        ----------
+        mu : ndarray
+            The closed loop's eigenvalues, from :meth:`poles`.
+
+        Returns
+        -------
+        partner : ndarray of int
+            The other pole of each pair (-1 for a pole on its own).
+        follower : ndarray of bool
+            The second pole of each pair, whose root and modal factors are the
+            conjugates of its partner's (the partner is the pole before it).
+        """
         f = self.follower
         if not f.any():
             return self.partner, f
