@@ -597,7 +597,10 @@ def delivery(loop: LinearLoop, *, frequencies, f_struct: float, points: int = 40
     h = np.abs(loop.freqresp(2 * math.pi * fine, ["dither"], ["velocity"])[:, 0, 0])
     run = np.maximum.accumulate(h)
     ref = np.interp(f, fine, run, left=h[0], right=run[-1])
-    h0 = np.abs(loop.freqresp(2 * math.pi * f, ["dither"], ["velocity"])[:, 0, 0])
+    # the candidates above f_struct are points of the fine grid: their responses are
+    # the scan's (no solve of their own); at and below it the delivery is 1
+    at = dict(zip(fine.tolist(), h.tolist(), strict=True))
+    h0 = np.array([at.get(x, 1.0) for x in f.tolist()])
     return np.where(f <= lo, 1.0, h0 / np.maximum(ref, 1e-300))
 
 

@@ -109,6 +109,7 @@ class LinearLoop:
         self.n = pm.n
         self._hessenberg = None     # reduction of A for frequency scans, made on first use
         self._steady_split = None   # balanced A and its ordered Schur form, on first use
+        self._steady_lu = None      # LU of the balanced A for the steady states, on first use
         #: the Hessenberg scans' responses already computed, per (input, output) index
         #: pair: angular frequency (rad/s) -> complex response (no D term)
         self._responses = {}
@@ -292,7 +293,12 @@ class LinearLoop:
             T, Z, k, _ = self._marginal_split(Ab)
         bu = (B @ u) / sc
         if k == 0:
-            xb = np.linalg.solve(Ab, -bu)
+            if A is self.A:  # the open loop's LU, made once: O(n^2) per forcing
+                if self._steady_lu is None:
+                    self._steady_lu = sla.lu_factor(Ab)
+                xb = sla.lu_solve(self._steady_lu, -bu)
+            else:
+                xb = np.linalg.solve(Ab, -bu)
             return C @ (sc * xb) + D @ u
         z = Z.conj().T @ bu
         z2 = np.linalg.solve(T[k:, k:], -z[k:]) if k < self.n else np.zeros(0)
