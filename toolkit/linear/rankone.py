@@ -23,6 +23,12 @@ dense eigenvalue problem per gain) when ``A`` is far from normal (eigenvector ba
 not converge for a gain (:meth:`RankOneLoops.poles` returns None). Every root is also
 checked against the trace of the closed loop.
 
+A real ``A``'s complex poles come in conjugate pairs, and so do the roots and modal
+factors anchored at them: each pair is solved once (the inverse basis's rows of a pair
+made exact conjugates first, :func:`_conjugate_rows`), and a pair whose roots are two
+real ones (slow poles pulled onto the real axis by a large gain) is split and its roots
+found on their own (:meth:`RankOneLoops.pairs_at` says which pairs hold at a gain).
+
 The eigenvalues agree with those of the dense problem to about 1e-12 of the largest
 (``tests/linear/test_rankone.py`` compares both on lightly damped structural models and
 small example axes).
@@ -240,12 +246,9 @@ def _conjugate_rows(lam, V, W) -> None:
     imaginary part is kept, its partner's replaced by the conjugate, a change within the
     rounding of the inverse itself.
     """
-    n = lam.size
     j = np.flatnonzero((lam[:-1].imag > 0) & (lam[1:] == np.conj(lam[:-1])))
     if j.size == 0:
         return
     # a pole that leads one pair cannot follow another (its imaginary part is positive)
-    same = np.all(V[:, j + 1] == np.conj(V[:, j]), axis=0)
-    j = j[same & (j + 1 < n)]
+    j = j[np.all(V[:, j + 1] == np.conj(V[:, j]), axis=0)]
     W[j + 1] = np.conj(W[j])
-
