@@ -231,9 +231,10 @@ class PredictionEngine:
         if cb == 0.0:
             return math.inf, {o: 0.0 for o in outputs}
         # held wheel: T = -(Cv A x + Cv B u) / cb; applied torque Td = -T
-        P = np.eye(loop.n) - np.outer(Bf, Cv) / cb
-        As = P @ loop.A
-        bs = P @ (loop.B @ self.u)
+        # P = I - Bf Cv / cb, applied as the rank-one update it is: O(n^2), not a product
+        bu = loop.B @ self.u
+        As = loop.A - np.outer(Bf, (Cv @ loop.A) / cb)
+        bs = bu - Bf * (float(Cv @ bu) / cb)
         n = loop.n
         M = np.zeros((n + 1, n + 1))
         M[:n, :n] = As * step
@@ -245,7 +246,7 @@ class PredictionEngine:
         K = _BREAKAWAY_CHUNK
         powers = doubling_powers(E, K=K)
         R = carried_rows(row[None, :], powers=powers, K=K).reshape(K, n + 1)
-        EK = powers[-1] @ powers[-1]
+        EK = None  # E^K, made when a first chunk passes without the breakaway
         xa = np.append(np.zeros(n), 1.0)
         steps = int(horizon / step)
         for i0 in range(0, steps, K):
@@ -258,6 +259,8 @@ class PredictionEngine:
                 y = loop.C[idx] @ xb + loop.D[idx] @ self.u
                 return (i0 + j + 0.5) * step, {o: float(abs(v))
                                                for o, v in zip(outputs, y, strict=True)}
+            if EK is None:
+                EK = powers[-1] @ powers[-1]
             xa = EK @ xa
         return math.inf, {o: 0.0 for o in outputs}
 
