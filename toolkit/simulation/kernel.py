@@ -28,6 +28,13 @@ reassociating any sum: every element is summed in the same order, j = 0 .. n-1):
   (m, NPAR) its parameters, ``U`` (rows, columns) the sampled inputs (arbitrary
   arrays and callables, the only inputs stored as arrays) and ``G`` (rows, K) the
   Gaussian dither sequences. Time is t_i = i dt.
+- A stored trace is gathered a block of :data:`RECORD_BLOCK` samples at a time, one
+  contiguous row per sample (:func:`record_sample`: the stacked product ``z``, the
+  velocity, the frictions, the applied torque, the inputs), and written to the output
+  arrays when the block is full or the run ends (:func:`flush_records`, which adds the
+  friction feedthrough to the product's output rows with the operations of
+  :func:`step_outputs`: bitwise the same samples as writing each step's values
+  directly).
 - ``params`` (6,): Tc, Ts, vc, Tb (friction after breakaway from the band), g = Cv Bdf
   (> 0) and the velocity at t_0.
 
@@ -54,6 +61,7 @@ __all__ = ["SLIDING", "STUCK", "BREAKAWAY", "IN_ARRAY", "IN_CONSTANT", "IN_SINE"
            "friction_step", "input_envelope", "cyclic_wave", "input_value", "input_step",
            "input_block", "block_inputs", "input_table", "window_reset", "window_update",
            "stacked_product", "free_velocity", "loop_start", "step_outputs", "store_sample",
+           "RECORD_BLOCK", "record_width", "record_sample", "flush_records",
            "advance", "run_case", "case_loop", "run_linear"]
 
 SLIDING = 0
@@ -75,6 +83,9 @@ NINFO = 6
 #: steps of the exogenous inputs generated at a time by the loops (:func:`input_block`):
 #: a block's kind dispatch and waveform loops cost a fraction of one call per step
 INPUT_BLOCK = 256
+#: samples of a stored trace a loop gathers before it writes them to the output arrays
+#: (:func:`record_sample`, :func:`flush_records`)
+RECORD_BLOCK = 64
 
 
 @njit(cache=True, nogil=True, fastmath=False)
@@ -256,21 +267,43 @@ def window_update(stats, info, y, p, Ti, Tdi, stuck, run):
     return run
 
 
-@njit(cache=True, nogil=True, fastmath=False)
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
 def stacked_product(MT, NT, x, u, z):
     """z = M x + N u, column by column in the order j = 0 .. n-1, then the inputs.
 
-    Four columns are fused per pass (each element keeps its running sum in a register
-    across them); the additions are the same, in the same order, as one axpy per
-    column, so the result is bitwise that of the plain loop.
+    Eight columns are fused per pass (then four, then one at a time for the last ones,
+    and the inputs two at a time): each element keeps its running sum in a register
+    across the fused columns. The additions are the same, in the same order, as one
+    axpy per column, so the result is bitwise that of the plain loop; the fewer passes
+    write ``z`` fewer times per step. Inlined into the loops (a call per step costs
+    the loops more than the product's arithmetic on the built-in model).
     """
     n = MT.shape[0]
     R = MT.shape[1]
     m = NT.shape[0]
+    n8 = n - n % 8
     n4 = n - n % 4
     for k in range(R):
         z[k] = 0.0
-    for j in range(0, n4, 4):
+    for j in range(0, n8, 8):
+        x0 = x[j]
+        x1 = x[j + 1]
+        x2 = x[j + 2]
+        x3 = x[j + 3]
+        x4 = x[j + 4]
+        x5 = x[j + 5]
+        x6 = x[j + 6]
+        x7 = x[j + 7]
+        for k in range(R):
+            acc = z[k] + MT[j, k] * x0
+            acc = acc + MT[j + 1, k] * x1
+            acc = acc + MT[j + 2, k] * x2
+            acc = acc + MT[j + 3, k] * x3
+            acc = acc + MT[j + 4, k] * x4
+            acc = acc + MT[j + 5, k] * x5
+            acc = acc + MT[j + 6, k] * x6
+            z[k] = acc + MT[j + 7, k] * x7
+    for j in range(n8, n4, 4):
         x0 = x[j]
         x1 = x[j + 1]
         x2 = x[j + 2]
@@ -284,7 +317,14 @@ def stacked_product(MT, NT, x, u, z):
         xj = x[j]
         for k in range(R):
             z[k] += MT[j, k] * xj
-    for j in range(m):
+    m2 = m - m % 2
+    for j in range(0, m2, 2):
+        u0 = u[j]
+        u1 = u[j + 1]
+        for k in range(R):
+            acc = z[k] + NT[j, k] * u0
+            z[k] = acc + NT[j + 1, k] * u1
+    for j in range(m2, m):
         uj = u[j]
         for k in range(R):
             z[k] += NT[j, k] * uj
@@ -345,6 +385,75 @@ def store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD, STUCK_OUT, 
 
 
 @njit(cache=True, nogil=True, fastmath=False, inline="always")
+def record_width(R, m):
+    """Columns of a record of :func:`record_sample`: the ``R`` rows of the stacked
+    product, the velocity, the friction at the step's start and over the step, the
+    applied torque and the ``m`` inputs."""
+    return R + 4 + m
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def record_sample(rec, sb, cb, z, v, T1, Ti, Tdi, stuck, ua):
+    """Write what a stored sample is made of into row ``cb`` of the block ``rec``
+    (:data:`RECORD_BLOCK` rows, :func:`record_width` columns) and the stuck flag into
+    ``sb[cb]``; returns ``cb + 1``.
+
+    The row holds the stacked product ``z`` whole (its output rows give the outputs),
+    the velocity ``v``, the friction ``T1`` that acts on the outputs at t_i (through
+    their feedthrough), the friction ``Ti`` held over the step, the applied torque
+    ``Tdi`` and the inputs ``ua``: a few wide copies into one row kept in the cache,
+    where writing each value into its own output row took the loop 1.3 x to 1.4 x as
+    long on the built-in model at its dithered step. :func:`flush_records` makes the
+    samples from a full block. Inlined into the loops (no call per step).
+    """
+    R = z.shape[0]
+    for k in range(R):
+        rec[cb, k] = z[k]
+    rec[cb, R] = v
+    rec[cb, R + 1] = T1
+    rec[cb, R + 2] = Ti
+    rec[cb, R + 3] = Tdi
+    for j in range(ua.shape[0]):
+        rec[cb, R + 4 + j] = ua[j]
+    sb[cb] = stuck
+    return cb + 1
+
+
+@njit(cache=True, nogil=True, fastmath=False)
+def flush_records(rec, sb, count, first, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO):
+    """Samples ``first`` .. ``first + count - 1`` of the stored trace from the first
+    ``count`` rows of the block ``rec`` (and flags ``sb``) of :func:`record_sample`.
+
+    The outputs ``Y`` are those of :func:`step_outputs` (the product's output rows plus
+    the friction feedthrough ``dyf`` times the friction at t_i, the same operations:
+    bitwise the same values), the velocity's row ``iv`` the law's velocity; then the
+    velocity ``V`` (which may be that row of ``Y``), the friction ``T`` held over each
+    step, the applied torque ``TD``, the stuck flags and the inputs ``UO``. ``n`` is the
+    number of states (the product's output rows start at ``n + 1``).
+    """
+    R = rec.shape[1] - 4 - UO.shape[0]
+    for k in range(dyf.shape[0]):
+        fk = dyf[k]
+        if k == iv:
+            for c in range(count):
+                Y[k, first + c] = rec[c, R]
+        else:
+            for c in range(count):
+                Y[k, first + c] = rec[c, n + 1 + k] + fk * rec[c, R + 1]
+    for c in range(count):
+        V[first + c] = rec[c, R]
+    for c in range(count):
+        T[first + c] = rec[c, R + 2]
+    for c in range(count):
+        TD[first + c] = rec[c, R + 3]
+    for j in range(UO.shape[0]):
+        for c in range(count):
+            UO[j, first + c] = rec[c, R + 4 + j]
+    for c in range(count):
+        STUCK_OUT[first + c] = sb[c]
+
+
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
 def advance(z, bdf, Ti, x, bound):
     """``x`` = the state at t_{i+1}, ``z[:n] + Bdf Ti``; returns the index of the first
     state beyond ``bound`` in magnitude (or NaN), -1 if none is. Inlined into the loops
@@ -378,14 +487,18 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
                                  info)
     case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, Y, V, T, TD,
               STUCK_OUT, X, UO, store, every, lo, hi, stats, info, x, z, y, ua, ub,
-              np.empty((NT.shape[0], INPUT_BLOCK)))
+              np.empty((NT.shape[0], INPUT_BLOCK)),
+              np.empty((RECORD_BLOCK, record_width(MT.shape[1], NT.shape[0]))),
+              np.empty(RECORD_BLOCK, dtype=np.bool_))
 
 
 @njit(cache=True, nogil=True, fastmath=False, **LOOP_OPTIONS)
 def case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, Y, V, T, TD,
-              STUCK_OUT, X, UO, store, every, lo, hi, stats, info, x, z, y, ua, ub, ib):
-    """The steps of :func:`run_case`, given its work arrays (:func:`loop_start`'s and the
-    inputs' block ``ib``).
+              STUCK_OUT, X, UO, store, every, lo, hi, stats, info, x, z, y, ua, ub, ib, rec,
+              sb):
+    """The steps of :func:`run_case`, given its work arrays (:func:`loop_start`'s, the
+    inputs' block ``ib`` and the block of stored samples ``rec``, ``sb`` of
+    :func:`record_sample`).
 
     Compiled without numba's reference counts (``_nrt=False``), as
     :func:`toolkit.simulation.kernel_events.events_loop` is: the loop allocates nothing,
@@ -403,7 +516,8 @@ def case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, 
     run = 0
     last = False  # the stuck flag of the previous step
     flips = 0
-    c = 0  # next stored sample
+    c = 0  # samples written to the outputs
+    cb = 0  # samples in the block rec
     due = 0  # step of the next stored sample
     v = params[5]  # velocity at t_0
     for i in range(N):
@@ -415,26 +529,29 @@ def case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, 
         if stuck != last and i > 0:
             flips += 1
         last = stuck
-        keep = store > 0 and i == due
-        inwin = i >= lo and i < hi
-        if keep or inwin:
+        if store > 0 and i == due:
+            if store > 1:
+                for k in range(n):
+                    X[c + cb, k] = x[k]
+            cb = record_sample(rec, sb, cb, z, v, Ti, Ti, Tdi, stuck, ua)
+            if cb == RECORD_BLOCK:
+                flush_records(rec, sb, cb, c, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
+                c += cb
+                cb = 0
+            due += every
+        if i >= lo and i < hi:
             step_outputs(z, n, dyf, iv, v, Ti, y)
-            if keep:
-                c = store_sample(c, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
-                                 STUCK_OUT, X, UO)
-                due += every
-            if inwin:
-                run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
+            run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
         bad = advance(z, bdf, Ti, x, bound)  # the state at t_{i+1}
         if bad >= 0:
             info[0] = 1
             info[1] = i
             info[2] = bad
-            info[5] = flips
-            return
+            break
         v = vn
         for j in range(m):
             ua[j] = ub[j]
+    flush_records(rec, sb, cb, c, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
     info[5] = flips
 
 

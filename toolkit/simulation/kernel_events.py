@@ -45,13 +45,17 @@ from toolkit.core.numba_cache import LOOP_OPTIONS
 from toolkit.simulation.kernel import (
     BREAKAWAY,
     INPUT_BLOCK,
+    RECORD_BLOCK,
     SLIDING,
     STUCK,
     advance,
     block_inputs,
+    flush_records,
     free_velocity,
     friction_step,
     loop_start,
+    record_sample,
+    record_width,
     stacked_product,
     step_outputs,
     store_sample,
@@ -345,15 +349,18 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
                 Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
                 vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub,
                 np.empty((NT.shape[0], INPUT_BLOCK)), np.empty(K1), np.empty(K1),
-                np.empty(K1), np.zeros(K1))
+                np.empty(K1), np.zeros(K1),
+                np.empty((RECORD_BLOCK, record_width(MT.shape[1], NT.shape[0]))),
+                np.empty(RECORD_BLOCK, dtype=np.bool_))
 
 
 @njit(cache=True, nogil=True, fastmath=False, **LOOP_OPTIONS)
 def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound,
                 Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
-                vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub, ib, c, d, e, off):
+                vx, vu, wc, gs, gd, dvx, dvu, dg, x, z, y, ua, ub, ib, c, d, e, off, rec, sb):
     """The steps of :func:`run_events`, given its work arrays (:func:`loop_start`'s, the
-    inputs' block ``ib`` and the series' scratch ``c``, ``d``, ``e``, ``off``).
+    inputs' block ``ib``, the series' scratch ``c``, ``d``, ``e``, ``off`` and the block
+    of stored samples ``rec``, ``sb`` of :func:`toolkit.simulation.kernel.record_sample`).
 
     Compiled without numba's reference counts (``_nrt=False``): with them, every array
     handed to a helper, inlined or called, has its count raised and lowered at every
@@ -374,7 +381,8 @@ def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound
     run = 0
     last = False
     flips = 0
-    cs = 0
+    cs = 0  # samples written to the outputs
+    cb = 0  # samples in the block rec
     due = 0
     v = params[5]
     for i in range(N):
@@ -395,16 +403,19 @@ def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound
         if stuck != last and i > 0:
             flips += 1
         last = stuck
-        keep = store > 0 and i == due
-        inwin = i >= lo and i < hi
-        if keep or inwin:
+        if store > 0 and i == due:
+            if store > 1:
+                for k in range(n):
+                    X[cs + cb, k] = x[k]
+            cb = record_sample(rec, sb, cb, z, v, T1, Ti, Tdi, stuck, ua)
+            if cb == RECORD_BLOCK:
+                flush_records(rec, sb, cb, cs, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
+                cs += cb
+                cb = 0
+            due += every
+        if i >= lo and i < hi:
             step_outputs(z, n, dyf, iv, v, T1, y)
-            if keep:
-                cs = store_sample(cs, store, y, v, Ti, Tdi, stuck, ua, x, Y, V, T, TD,
-                                  STUCK_OUT, X, UO)
-                due += every
-            if inwin:
-                run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
+            run = window_update(stats, info, y, p, Ti, Tdi, stuck, run)
         if th < 1.0:  # an event inside the step: the series (a call)
             bad = split_state(z, bdf, wc, th, T1, Ti, x, bound)
         else:
@@ -413,11 +424,11 @@ def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound
             info[0] = 1
             info[1] = i
             info[2] = bad
-            info[5] = flips
-            return
+            break
         v = vn
         for j in range(m):
             ua[j] = ub[j]
+    flush_records(rec, sb, cb, cs, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
     info[5] = flips
 
 
