@@ -48,6 +48,7 @@ from toolkit.simulation.kernel import (
     RECORD_BLOCK,
     SLIDING,
     STUCK,
+    _store_fence,
     advance,
     block_inputs,
     flush_records,
@@ -429,6 +430,7 @@ def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound
         for j in range(m):
             ua[j] = ub[j]
     flush_records(rec, sb, cb, cs, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
+    _store_fence()
     info[5] = flips
 
 
