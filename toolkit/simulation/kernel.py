@@ -277,8 +277,9 @@ def stacked_product(MT, NT, x, u, z):
     and the inputs two at a time): each element keeps its running sum in a register
     across the fused columns. The additions are the same, in the same order, as one
     axpy per column, so the result is bitwise that of the plain loop; the fewer passes
-    write ``z`` fewer times per step. Inlined into the loops (a call per step costs
-    the loops more than the product's arithmetic on the built-in model).
+    write ``z`` fewer times per step. Inlined into the loops (called instead, the
+    located loop storing nothing took 1.13 x as long on the built-in model at its
+    dithered step).
     """
     n = MT.shape[0]
     R = MT.shape[1]
@@ -395,10 +396,10 @@ def _stream_store(typingctx, arr, index, value):
     The value stored is the same bits; only the way to memory differs (on x86-64 a
     ``movnti``, elsewhere what the target does with LLVM's ``nontemporal`` hint, an
     ordinary store at worst). The stores are weakly ordered: a loop that makes them
-    ends with :func:`_store_fence`. Writing a block of samples to the output arrays so
-    took 0.25 x the time of ordinary stores on the benchmark machine (the output
-    arrays of a long run do not fit in the cache, and each ordinary store first reads
-    its line).
+    ends with :func:`_store_fence`. Copying blocks of 64 samples into 12 rows of
+    393 718 so took 1.0 ms against 3.9 ms with ordinary stores on the benchmark
+    machine (the output arrays of a long run do not fit in the cache, and an ordinary
+    store first reads its line).
     """
     if not (isinstance(arr, types.Array) and arr.dtype == types.float64):
         return None
@@ -461,9 +462,9 @@ def record_sample(rec, sb, cb, z, v, T1, Ti, Tdi, stuck, ua):
     The row holds the stacked product ``z`` whole (its output rows give the outputs),
     the velocity ``v``, the friction ``T1`` that acts on the outputs at t_i (through
     their feedthrough), the friction ``Ti`` held over the step, the applied torque
-    ``Tdi`` and the inputs ``ua``: a few wide copies into one row kept in the cache,
-    where writing each value into its own output row took the loop 1.3 x to 1.4 x as
-    long on the built-in model at its dithered step. :func:`flush_records` makes the
+    ``Tdi`` and the inputs ``ua``: a few wide copies into one row kept in the cache
+    (writing each value into its own output row instead, the located loop took 1.1 x
+    as long on the built-in model at its dithered step). :func:`flush_records` makes the
     samples from a full block. Inlined into the loops (no call per step).
     """
     R = z.shape[0]
@@ -492,7 +493,7 @@ def flush_records(rec, sb, count, first, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
     number of states (the product's output rows start at ``n + 1``). The values go to
     memory with :func:`_stream_store` (the output arrays of a long run do not fit in the
     cache): the loop calls :func:`_store_fence` after its last block (a fence after each
-    block cost a quarter of the copy's time).
+    block of 64 samples doubled the copy's time).
     """
     R = rec.shape[1] - 4 - UO.shape[0]
     for k in range(dyf.shape[0]):
