@@ -82,3 +82,25 @@ def test_a_cache_folder_set_by_the_user_wins(tmp_path):
     assert Path(r["kernel_cache"]).parent == mine
     assert _cache_files(mine, "friction_step") == [".nbc", ".nbi"]
     assert not (tmp_path / "xdg" / "dither-toolkit").exists()
+
+
+def test_the_stamp_covers_every_kernel_source_not_only_the_kernels_own(tmp_path):
+    """A kernel inlines compiled helpers of other files: its cache entry must go stale
+    when one of them changes, and only then (a file without numba changes nothing)."""
+    from toolkit.core import numba_cache as nc
+
+    (tmp_path / "sub").mkdir()
+    helper = tmp_path / "sub" / "helper.py"
+    plain = tmp_path / "plain.py"
+    helper.write_text("from numba import njit\n")
+    plain.write_text("X = 1\n")
+    first = nc._digest_of(tmp_path)
+    plain.write_text("X = 2\n")
+    assert nc._digest_of(tmp_path) == first
+    helper.write_text("from numba import njit  # changed\n")
+    assert nc._digest_of(tmp_path) != first
+
+    import toolkit.simulation.kernel as k
+
+    stamp = nc.ToolkitCacheLocator(k.friction_step.py_func, k.__file__).get_source_stamp()
+    assert stamp[1] == nc.kernel_sources_digest() == nc._digest_of(nc.PACKAGE_DIR)

@@ -6,7 +6,10 @@ their source files: a read-only installation caches too. Under that folder each
 source folder of the toolkit has its own subfolder (named after the folder and a hash
 of its path, as numba names them), so two installations never overwrite each other's
 entries; numba checks each entry against a hash of the source file's contents and
-compiles afresh when they differ.
+compiles afresh when they differ; the toolkit adds to that hash one of every toolkit
+source file that uses numba (:func:`kernel_sources_digest`), because a kernel inlines
+the compiled helpers of other modules and numba alone would keep a kernel compiled with
+an older helper when only the helper's file changed.
 
 This is done without touching the environment: :func:`install` adds
 :class:`ToolkitCacheLocator` to numba's list of cache locators, and that locator answers
@@ -22,6 +25,8 @@ module imports this one (which installs the locator) before its first ``@njit``.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 from pathlib import Path
 
@@ -30,7 +35,7 @@ from numba.core.cpu import CPUTargetOptions
 
 from toolkit.core.signature import keywords
 
-__all__ = ["ToolkitCacheLocator", "cache_dir", "install", "LOOP_OPTIONS"]
+__all__ = ["ToolkitCacheLocator", "cache_dir", "install", "kernel_sources_digest", "LOOP_OPTIONS"]
 
 #: compile options of the step loops that allocate nothing and only use arrays their
 #: caller owns for the length of the call: without numba's reference counts
@@ -65,6 +70,33 @@ def cache_dir() -> str:
     return os.path.join(base, "dither-toolkit", "numba")
 
 
+@functools.cache
+def kernel_sources_digest() -> str:
+    """SHA-256 of the contents of every toolkit source file that mentions numba, in the
+    order of their paths: the compiled kernels and every compiled helper they inline.
+
+    Computed once per process (the files of an installation do not change while it
+    runs). A module-level constant that a kernel reads from a file without numba is
+    frozen into the compiled code too and is not covered: the kernels take their
+    parameters as arguments.
+
+    Returns
+    -------
+    str
+        The hexadecimal digest.
+    """
+    return _digest_of(PACKAGE_DIR)
+
+
+def _digest_of(folder: Path) -> str:
+    digest = hashlib.sha256()
+    for path in sorted(folder.rglob("*.py")):
+        text = path.read_bytes()
+        if b"numba" in text:
+            digest.update(path.relative_to(folder).as_posix().encode() + b"\0" + text + b"\0")
+    return digest.hexdigest()
+
+
 def _inside_package(py_file: str) -> bool:
     try:
         Path(py_file).resolve().relative_to(PACKAGE_DIR)
@@ -78,8 +110,9 @@ class ToolkitCacheLocator(UserWideCacheLocator):
     """numba cache locator for the toolkit's own functions, in :func:`cache_dir`.
 
     Answers (``from_function``) only for a function whose source file lies inside the
-    toolkit package and only when ``NUMBA_CACHE_DIR`` is not set; the source stamp and
-    the disambiguator are numba's (a hash of the source file, the line number).
+    toolkit package and only when ``NUMBA_CACHE_DIR`` is not set; the disambiguator is
+    numba's (the line number), the source stamp numba's (the source file's time and
+    size) together with :func:`kernel_sources_digest`.
 
     Parameters
     ----------
@@ -97,6 +130,17 @@ class ToolkitCacheLocator(UserWideCacheLocator):
     def __init__(self, py_func, py_file):
         super().__init__(py_func, py_file)
         self._cache_path = os.path.join(cache_dir(), self.get_suitable_cache_subpath(py_file))
+
+    def get_source_stamp(self):
+        """numba's stamp of the source file with the digest of every kernel source.
+
+        Returns
+        -------
+        tuple
+            ``(numba's stamp, kernel_sources_digest())``: an entry compiled from other
+            kernel sources no longer matches and is compiled afresh.
+        """
+        return (super().get_source_stamp(), kernel_sources_digest())
 
     @classmethod
     def from_function(cls, py_func, py_file):
