@@ -46,12 +46,17 @@ import math
 import numpy as np
 
 from toolkit.core.signature import keywords
+from toolkit.design.lugre_cycle import balance_wheel, cycle_tables, mean_relaxation, scaled_law
 
 __all__ = ["PreslidingTerms", "presliding_terms", "maxwell_decay"]
 
 #: wheel dither amplitudes (rad/s) of the tabulated slowest pole, per decade from
 #: 1e-7 to 1 rad/s; interpolated linearly in log amplitude
 _GRID = np.geomspace(1e-7, 1.0, 57)
+#: shares ``phi`` of the bristle spring in the smooth image
+#: (:mod:`toolkit.design.lugre_cycle`: from 1, a dither that does not slide the contact,
+#: to 4 / pi^2 times Tc / Ts and below, one that slides it far), interpolated linearly
+_PHI = np.linspace(0.3, 1.05, 16)
 
 
 def _law_of(settings):
@@ -60,25 +65,48 @@ def _law_of(settings):
     return law if law is not None and hasattr(law, "sigma0") else None
 
 
-def _matrix(loop, law, Ts: float, wheel: float) -> np.ndarray:
-    """The averaged loop with the contact's smooth image at one wheel dither amplitude:
-    states ``[x, z]`` (the loop's and the bristles' averaged deflection)."""
+def _matrix(loop, law, rate: float, phi: float) -> np.ndarray:
+    """The averaged loop with the contact's smooth image (states ``[x, z]``, the loop's
+    and the bristles' averaged deflection): ``z' = phi v - rate z``, the slow friction
+    ``sigma0 z + sigma1 z' + sigma2 v``."""
     A = loop.A
     n = A.shape[0]
     Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
-    rate = law.sigma0 * 2.0 * wheel / (math.pi * Ts)  # 1 / the element's time constant
     M = np.zeros((n + 1, n + 1))
-    M[:n, :n] = A - (law.sigma1 + law.sigma2) * np.outer(Bf, Cv)
+    M[:n, :n] = A - (law.sigma1 * phi + law.sigma2) * np.outer(Bf, Cv)
     M[:n, n] = -Bf * (law.sigma0 - law.sigma1 * rate)
-    M[n, :n] = Cv
+    M[n, :n] = phi * Cv
     M[n, n] = -rate
     return M
 
 
+def _rates(law, Ts: float) -> np.ndarray:
+    """The bristles' mean relaxation rate (1/s) at every tabulated wheel amplitude."""
+    return law.sigma0 * mean_relaxation(scaled_law(law, Ts), _GRID)
+
+
+def _cell(wheel, phi):
+    """Indices and weights of the table cells of ``(wheel, phi)``."""
+    lg = np.log(_GRID)
+    x = np.clip(np.log(np.maximum(np.asarray(wheel, dtype=float), _GRID[0])), lg[0], lg[-1])
+    y = np.clip(np.asarray(phi, dtype=float), _PHI[0], _PHI[-1])
+    i = np.clip(np.searchsorted(lg, x) - 1, 0, lg.size - 2)
+    j = np.clip(np.searchsorted(_PHI, y) - 1, 0, _PHI.size - 2)
+    return i, j, (x - lg[i]) / (lg[i + 1] - lg[i]), (y - _PHI[j]) / (_PHI[j + 1] - _PHI[j])
+
+
+def _interp(table, cell):
+    i, j, tx, ty = cell
+    return ((1 - tx) * (1 - ty) * table[i, j] + tx * (1 - ty) * table[i + 1, j]
+            + (1 - tx) * ty * table[i, j + 1] + tx * ty * table[i + 1, j + 1])
+
+
 def _tables(loop, law, Ts: float, u, idx, t0: float, t1: float):
     """Slowest pole (1/s) and each output's start-up remainder over ``t0-t1`` (rad; inf
-    where a pole the outputs see is not stable) at every wheel amplitude of the table."""
+    where a pole the outputs see is not stable) at every tabulated wheel amplitude and
+    spring share."""
     key = ("maxwell", float(law.sigma0), float(law.sigma1), float(law.sigma2), float(Ts),
+           float(law.Tc / law.Ts), float(law.vs), float(law.delta),
            tuple(np.asarray(u, dtype=float).tolist()), tuple(idx), float(t0), float(t1))
     memo = loop.memo.setdefault("presliding", {})
     if key in memo:
@@ -86,25 +114,28 @@ def _tables(loop, law, Ts: float, u, idx, t0: float, t1: float):
     bu = np.append(loop.B @ np.asarray(u, dtype=float), 0.0)
     Cw = np.hstack([loop.C[list(idx)], np.zeros((len(idx), 1))])
     t = np.linspace(t0, t1, 101)
-    sig = np.empty(_GRID.size)
-    rem = np.empty((_GRID.size, len(idx)))
-    for i, v in enumerate(_GRID):
-        lam, V = np.linalg.eig(_matrix(loop, law, Ts, float(v)))
-        sig[i] = lam.real.max()
-        r = (Cw @ V) * np.linalg.solve(V, bu)[None, :]  # (outputs, modes)
-        seen = np.abs(Cw @ V).max(axis=0) > 1e-9 * max(np.abs(Cw).max(), 1e-300)
-        if np.any(lam.real[seen] >= 0.0):
-            rem[i] = np.inf
-            continue
-        stable = lam.real < 0.0
-        y = (r[:, stable] / lam[stable][None, :]) @ np.exp(lam[stable][:, None] * t[None, :])
-        rem[i] = np.abs(y.real).max(axis=1)
+    rates = _rates(law, Ts)
+    sig = np.empty((_GRID.size, _PHI.size))
+    rem = np.empty((_GRID.size, _PHI.size, len(idx)))
+    for i in range(_GRID.size):
+        for j, phi in enumerate(_PHI):
+            lam, V = np.linalg.eig(_matrix(loop, law, float(rates[i]), float(phi)))
+            sig[i, j] = lam.real.max()
+            r = (Cw @ V) * np.linalg.solve(V, bu)[None, :]  # (outputs, modes)
+            seen = np.abs(Cw @ V).max(axis=0) > 1e-9 * max(np.abs(Cw).max(), 1e-300)
+            if np.any(lam.real[seen] >= 0.0):
+                rem[i, j] = np.inf
+                continue
+            stable = lam.real < 0.0
+            y = (r[:, stable] / lam[stable][None, :]) @ np.exp(
+                lam[stable][:, None] * t[None, :])
+            rem[i, j] = np.abs(y.real).max(axis=1)
     memo[key] = (sig, rem)
     return memo[key]
 
 
 @keywords
-def maxwell_decay(loop, law, *, Ts: float, wheel) -> np.ndarray:
+def maxwell_decay(loop, law, *, Ts: float, wheel, phi=1.0) -> np.ndarray:
     """Largest real part (1/s) of the averaged loop's poles with the contact's smooth
     image (the Maxwell element of the module docstring) at each wheel dither amplitude.
 
@@ -113,19 +144,24 @@ def maxwell_decay(loop, law, *, Ts: float, wheel) -> np.ndarray:
     loop : toolkit.linear.averaged.LinearLoop
         The friction-free loop (its continuous matrices).
     law : toolkit.friction.laws.LuGre
-        The contact (``sigma0``, ``sigma1``, ``sigma2``).
+        The contact (``sigma0``, ``sigma1``, ``sigma2`` and its Stribeck curve).
     Ts : float
-        Static friction, N m (the Stribeck curve's value at the slow rate).
+        Static friction, N m (the law's curve scaled to it).
     wheel : array_like
         Wheel dither amplitudes ``|V|``, rad/s, > 0.
+    phi : float or array_like
+        The smooth image's share of the bristle spring at each (1 where the dither does
+        not slide the contact; :func:`toolkit.design.lugre_cycle.cycle_tables`).
     """
     wheel = np.asarray(wheel, dtype=float)
     memo = loop.memo.setdefault("maxwell_decay", {})
-    key = (float(law.sigma0), float(law.sigma1), float(law.sigma2), float(Ts))
+    key = (float(law.sigma0), float(law.sigma1), float(law.sigma2), float(Ts),
+           float(law.Tc / law.Ts), float(law.vs), float(law.delta))
     if key not in memo:
-        memo[key] = np.array([np.linalg.eigvals(_matrix(loop, law, Ts, float(v))).real.max()
-                              for v in _GRID])
-    return np.interp(np.log(np.maximum(wheel, _GRID[0])), np.log(_GRID), memo[key])
+        rates = _rates(law, Ts)
+        memo[key] = np.array([[np.linalg.eigvals(_matrix(loop, law, float(r), float(p))
+                                                 ).real.max() for p in _PHI] for r in rates])
+    return _interp(memo[key], _cell(wheel, np.broadcast_to(phi, wheel.shape)))
 
 
 @keywords
@@ -170,6 +206,38 @@ class PreslidingTerms:
         self.sliding = 2.0 * math.pi * engine.f * self.Ts / law.sigma0
         self.quench = self._quench()
 
+    def phi(self, wheel) -> np.ndarray:
+        """The smooth image's share of the bristle spring at wheel dither amplitudes
+        ``wheel`` (rad/s, shape ``(frequencies, ...)``), from the bristle cycle at each
+        frequency (:func:`toolkit.design.lugre_cycle.cycle_tables`).
+
+        Parameters
+        ----------
+        wheel : array_like
+            Wheel dither amplitudes, rad/s, one row per frequency.
+        """
+        wheel = np.asarray(wheel, dtype=float)
+        w = 2.0 * math.pi * self.engine.f.reshape((-1,) + (1,) * (wheel.ndim - 1))
+        return cycle_tables(scaled_law(self.law, self.Ts), np.maximum(wheel, 1e-300),
+                            omega=w)[2]
+
+    def sliding_wheel(self, amplitudes) -> np.ndarray:
+        """Wheel dither amplitude (rad/s) on the grid frequencies x ``amplitudes``
+        (commanded, rad/s) from the balance with the contact's describing function
+        (:func:`toolkit.design.lugre_cycle.balance_wheel`): the presliding spring's
+        below the sliding amplitude, the bristle cycle's above.
+
+        Parameters
+        ----------
+        amplitudes : array_like
+            Commanded amplitudes, rad/s.
+        """
+        eng = self.engine
+        w = 2.0 * math.pi * eng.f[:, None]
+        N = cycle_tables(scaled_law(self.law, self.Ts), _GRID[None, :], omega=w)[0]
+        gain = np.stack([eng.h_dv * abs(eng.coef[0]), eng.h_fv], axis=1)
+        return balance_wheel(gain, N, grid=_GRID, d0=np.asarray(amplitudes, dtype=float))
+
     def decay(self, amplitudes) -> np.ndarray:
         """The averaged loop's slowest pole (1/s) on the grid frequencies x amplitudes.
 
@@ -179,56 +247,61 @@ class PreslidingTerms:
             Commanded amplitudes, rad/s.
         """
         wheel = self.wheel[:, None] * np.asarray(amplitudes, dtype=float)[None, :]
-        return maxwell_decay(self.engine.loop, self.law, Ts=self.Ts, wheel=wheel)
+        return maxwell_decay(self.engine.loop, self.law, Ts=self.Ts, wheel=wheel,
+                             phi=self.phi(wheel))
 
-    def remainder(self, wheel, *, t0: float, t1: float) -> dict:
+    def remainder(self, wheel, *, phi, t0: float, t1: float) -> dict:
         """Each pointing output's start-up remainder over ``t0-t1`` (s), rad: the
         largest ``|y(t)|`` there of the averaged loop's step response from rest to the
         tracking inputs, with the contact's smooth image at the wheel dither amplitudes
-        ``wheel`` (rad/s, any shape); inf where that loop is not stable.
+        ``wheel`` (rad/s, any shape) and spring shares ``phi``; inf where that loop is
+        not stable.
 
         Parameters
         ----------
         wheel : array_like
             Wheel dither amplitudes, rad/s.
+        phi : array_like
+            The smooth image's share of the bristle spring at each (:meth:`phi`).
         t0, t1 : float
             The window, s from the start.
         """
         eng = self.engine
         idx = [eng.loop.out(o) for o in eng.outs[1:]]
         _, rem = _tables(eng.loop, self.law, self.Ts, eng.u, idx, t0, t1)
-        x = np.log(np.maximum(np.asarray(wheel, dtype=float), _GRID[0]))
+        wheel = np.asarray(wheel, dtype=float)
+        cell = _cell(wheel, np.broadcast_to(phi, wheel.shape))
+        i, j = cell[0], cell[1]
         out = {}
-        for j, name in enumerate(eng.outs[1:]):
-            finite = np.isfinite(rem[:, j])
+        for k, name in enumerate(eng.outs[1:]):
+            r = rem[:, :, k]
+            finite = (np.isfinite(r[i, j]) & np.isfinite(r[i + 1, j])
+                      & np.isfinite(r[i, j + 1]) & np.isfinite(r[i + 1, j + 1]))
             with np.errstate(divide="ignore"):
-                lr = np.log(np.where(finite, np.maximum(rem[:, j], 1e-300), 1.0))
-            val = np.exp(np.interp(x, np.log(_GRID), lr))
-            # inf where the nearest tabulated amplitude below is not stable
-            i = np.clip(np.searchsorted(np.log(_GRID), x, side="right") - 1, 0,
-                        _GRID.size - 1)
-            out[name] = np.where(finite[i] & finite[np.minimum(i + 1, _GRID.size - 1)],
-                                 val, np.inf)
+                lr = np.log(np.where(np.isfinite(r), np.maximum(r, 1e-300), 1.0))
+            out[name] = np.where(finite, np.exp(_interp(lr, cell)), np.inf)
         return out
 
     def _quench(self) -> np.ndarray:
-        sig = maxwell_decay(self.engine.loop, self.law, Ts=self.Ts, wheel=_GRID)
-        out = np.full(self.engine.f.size, np.inf)
-        stable = sig < 0.0
-        # the smallest wheel amplitude from which on the loop stays stable
-        bad = np.flatnonzero(~stable)
-        if bad.size == 0:
-            v_q = _GRID[0]
-        elif bad[-1] == _GRID.size - 1:
-            return out
-        else:
-            i = bad[-1]
-            s0, s1 = sig[i], sig[i + 1]
-            t = s0 / (s0 - s1)  # the zero crossing, linear in log amplitude
-            v_q = math.exp(math.log(_GRID[i]) + t * (math.log(_GRID[i + 1])
-                                                     - math.log(_GRID[i])))
-        q = v_q / np.maximum(self.wheel, 1e-300)
-        return np.where(v_q <= self.sliding, q, np.inf)
+        nf = self.engine.f.size
+        grid = np.broadcast_to(_GRID, (nf, _GRID.size))
+        sig = maxwell_decay(self.engine.loop, self.law, Ts=self.Ts, wheel=grid,
+                            phi=self.phi(grid))
+        out = np.full(nf, np.inf)
+        lg = np.log(_GRID)
+        for r in range(nf):
+            bad = np.flatnonzero(sig[r] >= 0.0)
+            if bad.size == 0:
+                v_q = _GRID[0]
+            elif bad[-1] == _GRID.size - 1:
+                continue
+            else:
+                i = bad[-1]
+                s0, s1 = sig[r, i], sig[r, i + 1]
+                v_q = math.exp(lg[i] + s0 / (s0 - s1) * (lg[i + 1] - lg[i]))
+            if v_q <= self.sliding[r]:  # the zero crossing, linear in log amplitude
+                out[r] = v_q / max(float(self.wheel[r]), 1e-300)
+        return out
 
 
 def _harmonics(engine):
@@ -297,9 +370,13 @@ def apply(terms: PreslidingTerms, *, out: dict, masks: dict, trans: dict, decay_
     slides = masks["valid"] & masks["breakaway"]
     lin = terms.wheel[:, None] * amps[None, :]
     pre = ~slides & (lin <= terms.sliding[:, None])
-    wheel = np.where(pre, lin, np.where(slides, out["a"], lin))
+    # a sliding dither's wheel amplitude from the contact's describing function (the
+    # bristle cycle; the Karnopp balance's ``a`` overestimates it where the bristles'
+    # compliance matters), its slow loop with the bristle cycle's smooth image
+    wheel = np.where(pre, lin, np.where(slides, terms.sliding_wheel(amps), lin))
+    phi = terms.phi(wheel)
     loop = terms.engine.loop
-    sig = maxwell_decay(loop, terms.law, Ts=terms.Ts, wheel=wheel)
+    sig = maxwell_decay(loop, terms.law, Ts=terms.Ts, wheel=wheel, phi=phi)
     stable = sig < 0.0
     for name in ("valid", "breakaway", "linear_band"):
         masks[name] = np.where(pre, True, masks[name])
@@ -310,7 +387,7 @@ def apply(terms: PreslidingTerms, *, out: dict, masks: dict, trans: dict, decay_
                                masks["quench"] & slides)
     t0 = settings.transient_time
     if settings.transient_model == "averaged":
-        rem = terms.remainder(wheel, t0=t0, t1=t0 + ASSESSMENT_WINDOW)
+        rem = terms.remainder(wheel, phi=phi, t0=t0, t1=t0 + ASSESSMENT_WINDOW)
     else:  # the stuck start's error (the predictor's, on the terms) decayed
         with np.errstate(over="ignore"):
             decay = np.exp(np.minimum(sig, 0.0) * t0)
@@ -364,8 +441,9 @@ def constraints(pred, *, one, row: int, col: int, cons: list, quench) -> list:
     slide = float(terms.sliding[0])
     if wheel > slide or float(one.viscous_gain[row, col]) != 0.0:
         # a dither that slides the contact: its slow loop is the smooth image's
-        a = float(one.wheel_amplitude[row, col])
-        sig = float(maxwell_decay(eng.loop, terms.law, Ts=terms.Ts, wheel=[a])[0])
+        a = float(terms.sliding_wheel([d0])[0, 0])
+        sig = float(maxwell_decay(eng.loop, terms.law, Ts=terms.Ts, wheel=[a],
+                                  phi=terms.phi([a]))[0])
         return [c if c.name != "settling" else Constraint(
             "settling", sig, 0.0, "<", bool(sig < 0.0),
             f"slowest pole of the averaged loop with the LuGre contact's smooth image at "
