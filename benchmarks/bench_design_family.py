@@ -32,6 +32,11 @@ the simulator runs that law, the design gets it as ``law=``):
   dither period) is not larger over 30-40 s than over 20-30 s (by more than
   ``SLOW_FLOOR``; ``slow_growth``).
 
+The LuGre axes are designed with the presliding prediction (the default); they and the
+axes with a LuGre contact studied apart (``tests.design.family.LUGRE_CHECKS``, recorded
+as ``lugre_checks``) are designed again with it off (``lugre_presliding=False``,
+recorded as ``lugre_presliding_off``).
+
 Shorter runs do not give the same statistic: on the GBT model at the design's dither a
 20 s run (window 15-20 s) gives 5 times the 40 s run's maximum (the slow start-up
 transient), so every run is the paper's 40 s.
@@ -68,9 +73,12 @@ TARGET = 1.5  #: the design's promise: within 1.5 x of the simulated minimum
 QUENCH_TOLERANCE = 0.25  #: predicted quench amplitude within 25 % of the simulated
 
 #: the promise on every axis (the LuGre axes' quench, measured by the slow cycle's
-#: growth since the contact hardly sticks, is recorded apart: ``worst_quench_error_lugre``)
+#: growth since the contact hardly sticks, is recorded apart: ``worst_quench_error_lugre``;
+#: the axes with a LuGre contact studied apart: ``worst_ratio_lugre_checks``)
 TARGETS = {"worst_ratio_fine": ("<=", TARGET), "worst_ratio_grid": ("<=", TARGET),
-           "worst_quench_error": ("<=", QUENCH_TOLERANCE)}
+           "worst_quench_error": ("<=", QUENCH_TOLERANCE),
+           "worst_quench_error_lugre": ("<=", QUENCH_TOLERANCE),
+           "worst_ratio_lugre_checks": ("<=", TARGET)}
 
 
 class _Cache:
@@ -335,20 +343,27 @@ def _row(r) -> dict:
 
 
 def run() -> dict:
-    from tests.design.family import FAMILY
+    from tests.design.family import FAMILY, LUGRE_CHECKS
 
     cache = _Cache(os.environ.get("DITHER_STUDY_CACHE"))
     recs = [study_axis(k, cache) for k in axes()]
     ok = [r for r in recs if r.get("feasible")]
     karnopp = [r for r in ok if r["law"] != "lugre" and r.get("quench_ratio") is not None]
     qe = [abs(r["quench_ratio"] - 1.0) for r in karnopp]
-    # the LuGre axes again with the presliding prediction (the option, off by default)
-    pre = [study_axis(m.key, cache, lugre_presliding=True) for m in FAMILY if m.law == "lugre"]
+    lugre = [m.key for m in FAMILY if m.law == "lugre"]
+    # the axes with a LuGre contact studied apart, and every LuGre axis again with the
+    # presliding prediction off (DesignSettings(lugre_presliding=False))
+    checks = [study_axis(k, cache) for k in LUGRE_CHECKS]
+    off = [study_axis(k, cache, lugre_presliding=False) for k in lugre + list(LUGRE_CHECKS)]
     return {
         "axes": [_row(r) for r in ok],
-        "lugre_presliding": [_row(r) for r in pre if r.get("feasible")],
+        "lugre_checks": [_row(r) for r in checks if r.get("feasible")],
+        "lugre_presliding_off": [_row(r) for r in off if r.get("feasible")],
+        "lugre_presliding_off_infeasible": [r["axis"] for r in off if not r.get("feasible")],
         "worst_ratio_fine": max(r["ratio_fine"] for r in ok),
         "worst_ratio_grid": max(r["ratio_grid"] for r in ok),
+        "worst_ratio_lugre_checks": max((max(r["ratio_fine"], r["ratio_grid"])
+                                         for r in checks if r.get("feasible")), default=None),
         "worst_quench_error": max(qe) if qe else None,
         "worst_quench_error_lugre": max(
             (abs(r["quench_ratio"] - 1.0) for r in ok
@@ -367,8 +382,9 @@ if __name__ == "__main__":
 
     cache = _Cache(os.environ.get("DITHER_STUDY_CACHE"))
     args = sys.argv[1:]
-    opts = {k.replace("-", "_"): True for k in ("lugre-contact", "lugre-presliding")
-            if f"--{k}" in args}
+    opts = {k.replace("-", "_"): True for k in ("lugre-contact",) if f"--{k}" in args}
+    if "--no-lugre-presliding" in args:  # the Karnopp prediction for a LuGre law
+        opts["lugre_presliding"] = False
     for k in ([a for a in args if not a.startswith("--")] or axes()):
         r = study_axis(k, cache, **opts)
         print(json.dumps({x: r[x] for x in r if not x.startswith(("fine_", "grid_", "slow_"))

@@ -232,8 +232,16 @@ def summarise(recs) -> dict:
 
 
 def run() -> dict:
+    from tests.design.family import FAMILY
+
     cache = _Cache(os.environ.get("DITHER_ROBUST_CACHE"))
-    return summarise([study_axis(k, cache) for k in axes()])
+    out = summarise([study_axis(k, cache) for k in axes()])
+    # the LuGre axes again with the presliding prediction off (lugre_presliding=False)
+    off = [study_axis(m.key, cache, lugre_presliding=False) for m in FAMILY
+           if m.law == "lugre"]
+    out["lugre_presliding_off"] = [{k: r.get(k) for k in TABLE} for r in off
+                                   if r.get("feasible")]
+    return out
 
 
 if __name__ == "__main__":
@@ -241,8 +249,9 @@ if __name__ == "__main__":
 
     cache = _Cache(os.environ.get("DITHER_ROBUST_CACHE"))
     args = sys.argv[1:]
-    opts = {k.replace("-", "_"): True for k in ("lugre-contact", "lugre-presliding")
-            if f"--{k}" in args}
+    opts = {k.replace("-", "_"): True for k in ("lugre-contact",) if f"--{k}" in args}
+    if "--no-lugre-presliding" in args:  # the Karnopp prediction for a LuGre law
+        opts["lugre_presliding"] = False
     for k in ([a for a in args if not a.startswith("--")] or axes()):
         r = study_axis(k, cache, **opts)
         print(json.dumps({x: r[x] for x in r if not x.startswith("sweep_")}, default=str),

@@ -74,7 +74,9 @@ def _checks(ctx):
             law = res.laws[k]
 
             def run():  # plain data: the design itself holds unpicklable parts
-                d2 = select_dither(m, m.friction, rate=ctx.rate, law=law, check_need=False)
+                # the sliding check's design (SLIDE_MARGIN), as the text below says
+                d2 = select_dither(m, m.friction, rate=ctx.rate, law=law, check_need=False,
+                                   lugre_presliding=False)
                 if not d2.feasible:
                     return (d2.amplitude, d2.reason), None
                 kw2 = {**kw, "dt": ctx.dither_dt(d2.dither(ramp=RAMP))}

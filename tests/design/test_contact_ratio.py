@@ -63,8 +63,10 @@ def test_lugre_contact_scales_the_quench_and_is_off_by_default():
     m = member("70m-200Hz-lugre")
     model, law = build(m.key)
     assert DesignSettings().lugre_contact is False
-    off = select_dither(model, rate=m.rate, law=law, check_need=False)
-    on = select_dither(model, rate=m.rate, law=law, check_need=False, lugre_contact=True)
+    # the option scales the Karnopp prediction's bounds: the presliding prediction off
+    off = select_dither(model, rate=m.rate, law=law, check_need=False, lugre_presliding=False)
+    on = select_dither(model, rate=m.rate, law=law, check_need=False, lugre_contact=True,
+                       lugre_presliding=False)
     assert on.feasible and off.feasible
     p = DitherPredictor(model, rate=m.rate, settings=on.settings)
     share = float(p.contact_ratio([on.frequency])[0])

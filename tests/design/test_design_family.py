@@ -187,11 +187,16 @@ def test_the_command_line_says_which_method_holds_and_what_the_design_misses(
 
 
 def test_a_lugre_design_says_the_target_is_not_assured_for_that_law():
-    """One LuGre axis missed the target in the accuracy study: a design for a LuGre law
-    says so, with the figures; a Karnopp design of the same axis does not."""
+    """With the presliding prediction off, one LuGre axis missed the target in the
+    accuracy study: such a design says so, with the figures; by default the note gives
+    the presliding prediction's figures; a Karnopp design of the same axis has neither."""
     model, law = build("70m-200Hz-lugre")
-    d = select_dither(model, rate=member("70m-200Hz-lugre").rate, law=law, check_need=False)
+    rate = member("70m-200Hz-lugre").rate
+    d = select_dither(model, rate=rate, law=law, check_need=False, lugre_presliding=False)
     assert any("target is not assured for this law" in n and "7.82" in n for n in d.notes)
+    d = select_dither(model, rate=rate, law=law, check_need=False)
+    assert any(n.startswith("LuGre law, presliding prediction") and "1.36" in n
+               for n in d.notes)
     k = select_dither(model, rate=member("70m-200Hz-lugre").rate, check_need=False)
     assert not any("LuGre" in n for n in k.notes)
 

@@ -50,6 +50,8 @@ def test_validate_with_a_law_runs_that_law(plant_design):
 
 
 def test_select_dither_slides_the_lugre_contact_on_a_small_plant(plant_design):
+    """Without the presliding prediction (``lugre_presliding=False``) a LuGre design
+    must slide the contact by SLIDE_MARGIN."""
     p, d = plant_design
     # a contact compliant enough that the paper-law design's wheel amplitude is half of
     # what sliding it needs: SLIDE_MARGIN 2 pi f Ts z / Tc = 2 wheel_amplitude
@@ -59,7 +61,7 @@ def test_select_dither_slides_the_lugre_contact_on_a_small_plant(plant_design):
     need = SLIDE_MARGIN * lugre_sliding_amplitude(law, d.frequency)
     assert d.wheel_amplitude < need  # the paper-law design would only deflect it
     d2 = select_dither(p, KARNOPP, rate=RATE, sample_rate=1000.0, check_need=False,
-                       law=law)
+                       law=law, lugre_presliding=False)
     assert d2.feasible, d2.reason
     con = {c.name: c for c in d2.constraints}["lugre_sliding"]
     assert con.satisfied and d2.wheel_amplitude >= SLIDE_MARGIN * lugre_sliding_amplitude(
@@ -67,7 +69,7 @@ def test_select_dither_slides_the_lugre_contact_on_a_small_plant(plant_design):
     assert d2.amplitude > d.amplitude and "slides the LuGre contact" in d2.reason
     # a stiff contact changes nothing but the recorded check
     d3 = select_dither(p, KARNOPP, rate=RATE, sample_rate=1000.0, check_need=False,
-                       law=plant_lugre(z=1e-9))
+                       law=plant_lugre(z=1e-9), lugre_presliding=False)
     assert d3.amplitude == d.amplitude and d3.constraints[-1].name == "lugre_sliding"
 
 

@@ -33,15 +33,17 @@ def _predictor(plant, law, **opts):
         None, law=law, **opts))
 
 
-def test_off_without_the_option_or_a_lugre_law():
-    """No terms without the option or without a LuGre law: the design is the Karnopp
-    prediction's, number for number."""
+def test_off_with_the_option_off_or_without_a_lugre_law():
+    """On by default with a LuGre law; no terms with the option off or without a LuGre
+    law: the design is then the Karnopp prediction's, number for number."""
     plant = two_mass_plant()
-    p = _predictor(plant, plant_lugre())
+    p = _predictor(plant, plant_lugre(), lugre_presliding=False)
     assert presliding_terms(p.engine, p.settings, Ts=p.Ts) is None
     p = _predictor(plant, None, lugre_presliding=True)
     assert presliding_terms(p.engine, p.settings, Ts=p.Ts) is None
-    assert DesignSettings().lugre_presliding is False
+    assert DesignSettings().lugre_presliding is True
+    assert presliding_terms(_predictor(plant, plant_lugre()).engine,
+                            DesignSettings(law=plant_lugre()), Ts=p.Ts) is not None
 
 
 def test_a_stiff_contact_holds_the_wheel_and_a_soft_one_frees_it():
@@ -98,9 +100,8 @@ def test_quench_is_where_the_image_loop_turns_stable(axis15):
 def test_design_on_the_15m_axis_does_not_slide_the_contact(axis15):
     """With the option the design on the 15-m LuGre axis is a presliding dither (its
     wheel amplitude below the sliding one, no sliding check), above its quench, and
-    its predicted error is the linear response plus the decayed remainder; without it
-    the design is the one recorded before the option (the sliding check's 0.1546 deg/s
-    at 18 Hz)."""
+    its predicted error is the linear response plus the decayed remainder; with it off
+    the design is the Karnopp prediction's (the sliding check's 0.1546 deg/s at 18 Hz)."""
     model, law, rate = axis15
     d = select_dither(model, rate=rate, law=law, lugre_presliding=True, check_need=False)
     names = {c.name: c for c in d.constraints}
@@ -113,7 +114,7 @@ def test_design_on_the_15m_axis_does_not_slide_the_contact(axis15):
     t = presliding_terms(p.engine, p.settings, Ts=p.Ts)
     fast = float(t.outputs["cross_elevation_error"][0]) * d.amplitude
     assert d.predicted_cross_elevation_error == pytest.approx(fast + d.transient, rel=1e-9)
-    off = select_dither(model, rate=rate, law=law, check_need=False)
+    off = select_dither(model, rate=rate, law=law, check_need=False, lugre_presliding=False)
     assert off.amplitude / DEG == pytest.approx(0.1546, rel=1e-3)
     assert off.frequency == pytest.approx(18.0)
 
@@ -162,5 +163,5 @@ def test_a_presliding_design_says_what_was_checked(axis15):
     model, law, rate = axis15
     d = select_dither(model, rate=rate, law=law, lugre_presliding=True, check_need=False)
     note = [n for n in d.notes if n.startswith("LuGre law")]
-    assert len(note) == 1 and "presliding prediction" in note[0] and "1.33" in note[0]
+    assert len(note) == 1 and "presliding prediction" in note[0] and "1.19" in note[0]
     assert "not assured" not in note[0]

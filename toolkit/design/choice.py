@@ -266,12 +266,12 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
     if isinstance(design.settings.law, LuGre) and design.settings.lugre_presliding:
         notes.append(
             "LuGre law, presliding prediction: the quench is where the averaged loop with "
-            "the contact's smooth image turns stable, the dither's response below the "
-            "sliding amplitude that of the contact's spring-damper. On the two LuGre axes "
-            "of the accuracy study the chosen dither's simulated error was 1.00 and 1.02 x "
-            "the minimum of the sweep at its frequency and the predicted quench 1.33 and "
-            "1.06 x the simulated; on the GBT-like model 1.69 x with a 1 um contact (the "
-            "default prediction 1.60 x) and 1.00 x with 5 um, on a 64-m axis 1.13 x: "
+            "the contact's smooth image under the dither turns stable, the dither's "
+            "response below the sliding amplitude that of the contact's spring-damper, a "
+            "sliding dither's wheel amplitude from the contact's describing function. On "
+            "the six LuGre axes of the accuracy study the chosen dither's simulated error "
+            "was 1.00 to 1.36 x the minimum of the sweep at its frequency and the "
+            "predicted quench 1.06 and 1.19 x the simulated on the two family axes: "
             "simulate before use")
     elif isinstance(design.settings.law, LuGre):
         notes.append(

@@ -191,16 +191,20 @@ class DesignSettings:
         the other, so it is not the default.
     lugre_presliding : bool
         With a LuGre ``law``: where the dither does not slide the contact, predict with
-        the contact's presliding spring-damper, and the slow loop everywhere with its
-        smooth image under the dither (:mod:`toolkit.design.presliding`); a presliding
-        dither needs no sliding check, a sliding one need only slide
+        the contact's presliding spring-damper; where it slides it, the wheel's dither
+        amplitude from the contact's describing function; and the slow loop everywhere
+        with the contact's smooth image under the dither of its frequency
+        (:mod:`toolkit.design.presliding`, :mod:`toolkit.design.lugre_cycle`). A
+        presliding dither needs no sliding check, a sliding one need only slide
         (:data:`toolkit.design.law_validation.PRESLIDING_SLIDE_MARGIN`), and the
-        design's quench amplitude is the presliding quench. Measured on the two LuGre
-        axes of docs/guide/design-accuracy.md: both within the target (1.00 and 1.02 x
-        the fine sweep's minimum, robust worst case 1.00 x), predicted quench 1.06 and
-        1.33 x the simulated; on the GBT-like model with a 5 um contact 1.00 x, on a
-        64-m axis 1.13 x (the default 1.35 x). Default False: on the GBT-like model with
-        a 1 um contact it is 1.69 x its sweep's minimum where the default is 1.60 x.
+        design's quench amplitude is the presliding quench. Measured against simulated
+        sweeps (docs/guide/design-accuracy.md): 1.00 and 1.00 x the fine sweep's minimum
+        on the family's 70-m and 15-m LuGre axes (1.00 and 1.10 x the free grid's),
+        predicted quench 1.19 and 1.06 x the simulated, robust worst case 1.00 x on
+        both; on the GBT-like model 1.00 x with a 1 um contact and 1.01 x with 5 um, on
+        the 64-m and 45-m axes with a 5 um contact 1.00 and 1.36 x. Default True; False
+        gives the Karnopp prediction with the full sliding check (1.33, 7.82, 1.60,
+        none, 1.35 and 3.70 x on the same six).
         Laws other than LuGre are not affected.
 
     Examples
@@ -245,7 +249,7 @@ class DesignSettings:
     law: object = None
     friction_range: object = None
     lugre_contact: bool = False
-    lugre_presliding: bool = False
+    lugre_presliding: bool = True
 
     def __post_init__(self):
         def put(name, value):
