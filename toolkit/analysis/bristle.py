@@ -41,6 +41,9 @@ def _solve_ivp(*args, **kwargs):
 
 __all__ = ["predict_bristle"]
 
+#: relative tolerance of the integration that settles the motion before the section
+SETTLE_RTOL = 1e-8
+
 
 def _flow(loop, law):
     """The right-hand side of the loop with the law, in the states ``[x, zeta]`` with
@@ -65,7 +68,27 @@ def _flow(loop, law):
         out[n] = zd / zs
         return out
 
-    return rhs, parts
+    def jac(_t, y):
+        # the flow's Jacobian: F and z' depend on the states through v = c x and z only
+        z = y[n] * zs
+        v = float(c @ y[:n]) + dv
+        av = abs(v)
+        e = math.exp(-((av / vs) ** delta))
+        gv = Tc + (Ts - Tc) * e
+        dg = -(Ts - Tc) * e * delta * (av / vs) ** (delta - 1.0) / vs if av > 0 else 0.0
+        dzd_dv = 1.0 - s0 * z * math.copysign(1.0, v) * (1.0 / gv - av * dg / gv ** 2) \
+            if av > 0 else 1.0
+        dzd_dz = -s0 * av / gv
+        dF_dv = s1 * dzd_dv + s2
+        dF_dz = s0 + s1 * dzd_dz
+        J = np.empty((n + 1, n + 1))
+        J[:n, :n] = A - dF_dv * np.outer(b, c)
+        J[:n, n] = -b * dF_dz * zs
+        J[n, :n] = c * (dzd_dv / zs)
+        J[n, n] = dzd_dz
+        return J
+
+    return rhs, parts, jac
 
 
 class _Shooting:
@@ -74,7 +97,7 @@ class _Shooting:
     def __init__(self, loop, law, rtol):
         self.loop, self.law, self.rtol = loop, law, rtol
         self.n = loop.n
-        self.rhs, self.parts = _flow(loop, law)
+        self.rhs, self.parts, self.jac = _flow(loop, law)
         mag = np.abs(eigenvalues(loop.A))
         nz = mag[mag > 1e-9 * max(1.0, mag.max(initial=0.0))]
         self.slow = float(nz.min()) if nz.size else 1.0
@@ -83,14 +106,17 @@ class _Shooting:
         self.vsec = 0.0
         self.t_guess = 1.0
 
-    def integrate(self, y, t_end, events=None, dense=False, t_eval=None):
+    def integrate(self, y, t_end, events=None, dense=False, t_eval=None, rtol=None,
+                  max_step=None):
         n = self.n
-        atol = np.concatenate([np.full(n, self.rtol * max(np.abs(y[:n]).max(initial=0.0),
-                                                            self.scale_x / self.slow)),
-                               [self.rtol]])
-        return _solve_ivp(self.rhs, (0.0, t_end), y, method="Radau", rtol=self.rtol, atol=atol,
+        rtol = self.rtol if rtol is None else rtol
+        atol = np.concatenate([np.full(n, rtol * max(np.abs(y[:n]).max(initial=0.0),
+                                                       self.scale_x / self.slow)),
+                               [rtol]])
+        return _solve_ivp(self.rhs, (0.0, t_end), y, method="Radau", rtol=rtol, atol=atol,
                          events=events, dense_output=dense, t_eval=t_eval,
-                         max_step=self.max_step)
+                         max_step=self.max_step if max_step is None else max_step,
+                         jac=self.jac)
 
     def velocity(self, y):
         return float(self.loop.c @ y[:self.n]) + self.loop.dv
@@ -105,7 +131,13 @@ class _Shooting:
     def settle(self, y0, settle_time):
         """The settled motion from ``y0``: ``(start on the section, None)``, or ``(None,
         verdict)`` when there is no cycle to shoot for."""
-        sol = self.integrate(y0, settle_time, dense=True)
+        # the settling only decides steady motion and places the section (the shooting
+        # refines the orbit at the full tolerance): SETTLE_RTOL, 100 times below the
+        # steady-motion test's 1e-6, and the step set by the error control alone (the
+        # test reads the dense output; the fastest mode's period, the shooting's step
+        # bound, made a 16-state axis take 20 000 steps to settle)
+        sol = self.integrate(y0, settle_time, dense=True, rtol=max(self.rtol, SETTLE_RTOL),
+                             max_step=math.inf)
         if sol.status != 0:
             return None, (Motion.UNDECIDED, f"undecided: the integration of the LuGre loop "
                                             f"failed ({sol.message})")

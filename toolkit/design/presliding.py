@@ -80,9 +80,32 @@ def _matrix(loop, law, rate: float, phi: float) -> np.ndarray:
     return M
 
 
+_RATES: dict = {}
+
+
 def _rates(law, Ts: float) -> np.ndarray:
     """The bristles' mean relaxation rate (1/s) at every tabulated wheel amplitude."""
-    return law.sigma0 * mean_relaxation(scaled_law(law, Ts), _GRID)
+    key = (float(law.sigma0), float(law.Tc / law.Ts), float(law.vs), float(law.delta),
+           float(Ts))
+    if key not in _RATES:
+        _RATES[key] = law.sigma0 * mean_relaxation(scaled_law(law, Ts), _GRID)
+    return _RATES[key]
+
+
+def _matrices(loop, law, Ts: float) -> np.ndarray:
+    """:func:`_matrix` at every tabulated wheel amplitude and spring share, stacked
+    ``(amplitudes, shares, n + 1, n + 1)``."""
+    A = loop.A
+    n = A.shape[0]
+    Bf, Cv = loop.B[:, loop.i_f], loop.C[loop.o_v]
+    rates = _rates(law, Ts)[:, None]
+    phi = _PHI[None, :]
+    M = np.zeros((_GRID.size, _PHI.size, n + 1, n + 1))
+    M[..., :n, :n] = A - (law.sigma1 * phi[..., None, None] + law.sigma2) * np.outer(Bf, Cv)
+    M[..., :n, n] = -Bf * (law.sigma0 - law.sigma1 * rates[..., None])
+    M[..., n, :n] = phi[..., None] * Cv
+    M[..., n, n] = -rates
+    return M
 
 
 def _cell(wheel, phi):
@@ -114,22 +137,18 @@ def _tables(loop, law, Ts: float, u, idx, t0: float, t1: float):
     bu = np.append(loop.B @ np.asarray(u, dtype=float), 0.0)
     Cw = np.hstack([loop.C[list(idx)], np.zeros((len(idx), 1))])
     t = np.linspace(t0, t1, 101)
-    rates = _rates(law, Ts)
-    sig = np.empty((_GRID.size, _PHI.size))
-    rem = np.empty((_GRID.size, _PHI.size, len(idx)))
-    for i in range(_GRID.size):
-        for j, phi in enumerate(_PHI):
-            lam, V = np.linalg.eig(_matrix(loop, law, float(rates[i]), float(phi)))
-            sig[i, j] = lam.real.max()
-            r = (Cw @ V) * np.linalg.solve(V, bu)[None, :]  # (outputs, modes)
-            seen = np.abs(Cw @ V).max(axis=0) > 1e-9 * max(np.abs(Cw).max(), 1e-300)
-            if np.any(lam.real[seen] >= 0.0):
-                rem[i, j] = np.inf
-                continue
-            stable = lam.real < 0.0
-            y = (r[:, stable] / lam[stable][None, :]) @ np.exp(
-                lam[stable][:, None] * t[None, :])
-            rem[i, j] = np.abs(y.real).max(axis=1)
+    lam, V = np.linalg.eig(_matrices(loop, law, Ts))  # every table point at once
+    sig = lam.real.max(axis=-1)
+    CV = Cw @ V  # (..., outputs, modes)
+    w = np.linalg.solve(V, np.broadcast_to(bu, V.shape[:-1])[..., None])[..., 0]
+    seen = np.abs(CV).max(axis=-2) > 1e-9 * max(np.abs(Cw).max(), 1e-300)
+    unstable = np.any(seen & (lam.real >= 0.0), axis=-1)
+    stable = lam.real < 0.0
+    coef = np.where(stable, w / np.where(stable, lam, 1.0), 0.0)[..., None, :] * CV
+    with np.errstate(under="ignore", over="ignore", invalid="ignore"):
+        ex = np.exp(np.where(stable, lam, 0.0)[..., :, None] * t)  # (..., modes, times)
+    y = np.abs((coef @ ex).real).max(axis=-1)  # (..., outputs)
+    rem = np.where(unstable[..., None], np.inf, y)
     memo[key] = (sig, rem)
     return memo[key]
 
@@ -158,9 +177,7 @@ def maxwell_decay(loop, law, *, Ts: float, wheel, phi=1.0) -> np.ndarray:
     key = (float(law.sigma0), float(law.sigma1), float(law.sigma2), float(Ts),
            float(law.Tc / law.Ts), float(law.vs), float(law.delta))
     if key not in memo:
-        rates = _rates(law, Ts)
-        memo[key] = np.array([[np.linalg.eigvals(_matrix(loop, law, float(r), float(p))
-                                                 ).real.max() for p in _PHI] for r in rates])
+        memo[key] = np.linalg.eigvals(_matrices(loop, law, Ts)).real.max(axis=-1)
     return _interp(memo[key], _cell(wheel, np.broadcast_to(phi, wheel.shape)))
 
 
