@@ -24,16 +24,24 @@ wheel of :class:`toolkit.design.engine.PredictionEngine`:
   ``exp(sigma t)`` (``"breakaway"``), ``sigma`` its slowest pole.
 
 A dither that slides the contact (the Karnopp wheel breaks away) keeps the Karnopp
-prediction of its own response; its slow loop is the same smooth image at the wheel's
-amplitude.
+prediction of its own response; its wheel amplitude for the slow loop is the balance
+with the contact's describing function (the bristle cycle of
+:mod:`toolkit.design.lugre_cycle`; the Karnopp balance overestimated it by 27-33 % on the
+GBT-like model with a 1 um contact). Everywhere the smooth image is that of the bristle
+cycle at the dither's frequency: the spring ``phi sigma0`` in series with the damper
+``phi sigma0 / rate``, ``rate = sigma0 <|v| / g(v)>`` and ``phi`` from 1 (the dither
+does not slide the contact: the element above) to ``4 / pi^2`` (it slides it far).
 
 Measured on the two LuGre axes of docs/guide/design-accuracy.md (simulated sweeps):
 the linear response matched the simulated error above the knee within 10 % on the 15-m
 axis (48.0 against 45.3 udeg at 0.0178 deg/s and 14.4 Hz), the remainder within 20 %
-(at 18 Hz and 0.0108 deg/s, 11 + 26 udeg against 34.3 simulated), and the predicted
-quench was 1.06 and 1.33 times where the simulated slow cycle stops growing.
-Modelling assumptions: the contact linearised about rest for the dither (no sliding,
-checked by the ``presliding`` constraint: ``|V| <= 2 pi f Ts / sigma0``), ``g = Ts``,
+(at 18 Hz and 0.0108 deg/s, 11 + 26 udeg against 34.3 simulated); with the bristle
+cycle the predicted quench is 1.06 and 1.19 times where the simulated slow cycle stops
+growing (benchmarks/bench_design_family.py). Modelling assumptions: the contact
+linearised about rest for the dither's response (no sliding, checked by the
+``presliding`` constraint: ``|V| <= 2 pi f Ts / sigma0``), the bristle cycle about zero
+slow rate (at the tracking rate's operating point its damper is 10 % weaker at the
+70-m axis's quench, not modelled), the law's curve scaled to the predictor's ``Ts``,
 the averaged loop continuous (its slow poles, about 0.1 Hz, lie far below any
 controller's sampling), the bristle parameters the law's (assumed:
 :func:`toolkit.friction.laws.lugre_gbt_like`).

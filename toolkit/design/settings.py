@@ -203,7 +203,7 @@ class DesignSettings:
         predicted quench 1.19 and 1.06 x the simulated, robust worst case 1.00 x on
         both; on the GBT-like model 1.00 x with a 1 um contact and 1.01 x with 5 um, on
         the 64-m and 45-m axes with a 5 um contact 1.00 and 1.36 x. Default True; False
-        gives the Karnopp prediction with the full sliding check (1.33, 7.82, 1.60,
+        gives the Karnopp prediction with the full sliding check (1.33, 7.82, 1.59,
         none, 1.35 and 3.70 x on the same six).
         Laws other than LuGre are not affected.
 
