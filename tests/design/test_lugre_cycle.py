@@ -104,3 +104,42 @@ def test_balance_wheel_solves_the_amplitude_balance():
         Ni = cycle_tables(law, V[i], omega=np.full(d0.size, w[i]))[0]
         lhs = np.abs(gain[i, 0] * d0 / (1.0 + gain[i, 1] * Ni))
         assert np.allclose(lhs, V[i], rtol=0.02)
+
+
+@pytest.mark.slow
+def test_a_sliding_dithers_wheel_amplitude_is_the_simulated_one():
+    """On the 64-m axis with a 5 um LuGre contact (not the GBT model), at 25 Hz and
+    0.0534 deg/s (the dither slides the contact, rho about 1.4), the wheel amplitude of
+    the balance with the bristle cycle's describing function is the simulated wheel
+    rate's fundamental (over 8-12 s of a run from rest) within 6 % (the start-up still
+    moves it by a few %, the table's interpolation 1 %); the Karnopp balance, which the
+    prediction used before, is more than 30 % off (measured 1.72 x)."""
+    import warnings
+
+    from tests.design.family import member
+    from toolkit.core.units import DEG
+    from toolkit.design.predictor import DitherPredictor
+    from toolkit.design.presliding import presliding_terms
+    from toolkit.design.settings import with_options
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation import steps
+    from toolkit.simulation.simulator import simulate
+
+    key, f, amp = "64m-250Hz-lugre", 25.0, 0.0534 * DEG
+    model, law = build(key)
+    rate = member(key).rate
+    p = DitherPredictor(model, rate=rate, settings=with_options(None, law=law)
+                        ).at_frequencies([f])
+    terms = presliding_terms(p.engine, p.settings, Ts=p.Ts)
+    balance = float(terms.sliding_wheel([amp])[0, 0])
+    karnopp = float(p.evaluate([amp], [f], exact_decay=True).wheel_amplitude[0, 0])
+    inputs = {"rate": rate, "dither": Dither(amp, f, "sine")}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        dt = steps.step_for(model.plant, law, dt=None, inputs=inputs)
+        r = simulate(model.plant, law, 12.0, dt=dt, inputs=inputs)
+    t, v = np.asarray(r.t), np.asarray(r.velocity)
+    w = t >= 8.0
+    sim = abs(2.0 * np.mean((v[w] - v[w].mean()) * np.exp(-2j * math.pi * f * t[w])))
+    assert balance == pytest.approx(sim, rel=0.06)
+    assert abs(karnopp / sim - 1.0) > 0.3
