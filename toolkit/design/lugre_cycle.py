@@ -29,9 +29,12 @@ Measured against the simulator (GBT-like model, 1 um contact, 94 Hz): the balanc
 wheel amplitude is 3.37e-3 and 5.48e-3 rad/s at 0.699 and 0.988 deg/s where the
 simulated wheel rate's fundamental is 3.48e-3 and 5.48e-3 rad/s (the Karnopp wheel
 balance: 4.64e-3 and 6.94e-3). Modelling assumptions: the wheel rate a sine at the
-dither frequency (over a period its mean absolute value was 1.01 times the sine's in
-the same runs), the slow rate far below the dither frequency, the law's curve scaled to
-the predictor's static friction ``Ts`` (its ``Tc / Ts`` kept).
+dither frequency (its mean absolute value was 1.01-1.02 times the sine's in those runs
+and on the family's 70-m LuGre axis), the slow rate far below the dither frequency and
+linearised about zero (about the tracking rate's operating point the damper is 10 %
+weaker at the 70-m axis's quench, with the dither amplitude balanced again: not
+modelled), the law's curve scaled to the predictor's static friction ``Ts`` (its
+``Tc / Ts`` kept).
 """
 
 from __future__ import annotations
@@ -231,7 +234,7 @@ def balance_wheel(gain, N, *, grid, d0):
     """
     G = np.abs(gain[:, :1] / (1.0 + gain[:, 1:] * N))  # wheel per unit command
     need = grid[None, :] / np.maximum(G, 1e-300)  # the command that gives each wheel
-    need = np.maximum.accumulate(need, axis=1)  # the largest root where several
+    need = np.maximum.accumulate(need, axis=1)  # non-decreasing: the first root from rest
     d0 = np.broadcast_to(np.asarray(d0, dtype=float), (G.shape[0],) + np.shape(d0)[-1:])
     lg = np.log(grid)
     out = np.empty(d0.shape)
