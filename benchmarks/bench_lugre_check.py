@@ -12,7 +12,7 @@ loop's smooth flow, :func:`toolkit.analysis.bristle.predict_bristle`).
 
 Target: the GBT-like check in under 3 s (it took 8.0 s at a load of about 2 before the
 settling run was given the flow's Jacobian and a step set by its error control alone,
-and 0.9-1.3 s after, in the same session).
+and 0.9-1.3 s after, measured the same hour).
 """
 
 from __future__ import annotations
