@@ -104,6 +104,8 @@ class PredictionEngine:
         Dither frequencies, Hz.
     waveform : {"sine", "triangle", "square"}
         The dither waveform.
+    quench_rule : {"breakaway", "dwell"}
+        How :meth:`quench_amplitudes` judges the quench (default "breakaway").
 
     See Also
     --------
@@ -111,8 +113,11 @@ class PredictionEngine:
     """
 
     def __init__(self, loop: LinearLoop, *, Tc: float, Ts: float, u: np.ndarray,
-                 frequencies: np.ndarray, waveform: str):
+                 frequencies: np.ndarray, waveform: str, quench_rule: str = "breakaway"):
         self.loop, self.Tc, self.Ts, self.u = loop, Tc, Ts, u
+        #: how :meth:`quench_amplitudes` judges the quench: "breakaway" or "dwell"
+        #: (:mod:`toolkit.design.dwell`)
+        self.quench_rule = quench_rule
         self.f = np.asarray(frequencies, dtype=float)
         self.waveform = waveform
         self.coef = waveform_coefficients(waveform)
@@ -175,19 +180,31 @@ class PredictionEngine:
         return new
 
     def quench_amplitudes(self) -> np.ndarray:
-        """Predicted quench amplitude at each frequency, rad/s: the smallest commanded
-        amplitude whose predicted wheel motion reverses every cycle without sticking
-        (the breakaway bound, :attr:`torque_required`, without margin), searched on 400
-        log-spaced amplitudes from 0.2 to 50 times the held-wheel breakaway amplitude
-        and interpolated in log amplitude at the crossing (to 0.1 %); inf where none
-        does. Computed once per loop, frequencies and waveform (kept in ``loop.memo``).
+        """Predicted quench amplitude at each frequency, rad/s: with the "breakaway"
+        rule the smallest commanded amplitude whose predicted wheel motion reverses
+        every cycle without sticking (the breakaway bound, :attr:`torque_required`,
+        without margin); with the "dwell" rule the smallest whose wheel is held at its
+        reversals for at most :data:`toolkit.design.dwell.QUENCH_DWELL` of the period
+        (:func:`toolkit.design.dwell.dwell_quench`; the breakaway rule for a sampled
+        controller or a friction not acting directly on the wheel rate). Searched on
+        400 log-spaced amplitudes from 0.2 to 50 times the held-wheel breakaway
+        amplitude and interpolated in log amplitude at the crossing (to 0.1 %); inf
+        where none does. Computed once per loop, frequencies, waveform and rule (kept in
+        ``loop.memo``).
         """
+        dwell = (self.quench_rule == "dwell" and self.loop.sampled is None
+                 and self.inertia is not None)
         key = ("quench_amplitudes", tuple(self.f.tolist()), self.Tc, self.Ts,
-               tuple(np.asarray(self.u).tolist()), self.waveform)
+               tuple(np.asarray(self.u).tolist()), self.waveform, dwell)
         memo = self.loop.memo  # shared by the predictors of this loop, as the decays
         if key not in memo:
             d_break = self.torque_required / self.blocked_torque_per_unit()
             amps = np.geomspace(0.2 * d_break.min(), 50.0 * d_break.max(), 400)
+            if dwell:
+                from toolkit.design.dwell import dwell_quench  # it imports this module
+
+                memo[key] = dwell_quench(self, amps)
+                return memo[key].copy()
             out = self.balance(amps)
             value = np.where(out["valid"], out["breakaway"], 0.0)
             ok = value >= self.torque_required
@@ -203,6 +220,22 @@ class PredictionEngine:
                 q[r] = amps[i - 1] * (amps[i] / amps[i - 1]) ** t
             memo[key] = q
         return memo[key].copy()
+
+    def breakaway_bounds(self) -> np.ndarray:
+        """The torque at the wheel's reversal (the ``breakaway`` value of :meth:`balance`)
+        that the breakaway constraint asks for at margin 1, per frequency, N m: with the
+        "breakaway" rule :attr:`torque_required`; with the "dwell" rule the value at the
+        predicted quench amplitude there (the no-hold bound is not what quenches;
+        :attr:`torque_required` where nothing quenches)."""
+        q = self.quench_amplitudes()
+        out = np.full(self.f.size, self.torque_required)
+        if self.quench_rule != "dwell":
+            return out
+        ok = np.isfinite(q)
+        if ok.any():
+            b = self.balance(q[ok])["breakaway"]  # (frequencies, quenches): the diagonal
+            out[ok] = np.diagonal(b[ok])
+        return out
 
     # -- the start: error left by sticking -----------------------------------------------
     def first_breakaway_error(self, outputs, horizon: float = 120.0, step: float = 0.01):

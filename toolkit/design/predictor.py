@@ -218,7 +218,8 @@ class DitherPredictor:
         self.frequencies = _frequency_grid(
             settings.frequencies, max(self.f_struct, 1e-3), self.sampling_limit, self.nyquist)
         self.engine = PredictionEngine(loop, Tc=Tc, Ts=Ts, u=u, frequencies=self.frequencies,
-                                       waveform=settings.waveform)
+                                       waveform=settings.waveform,
+                                       quench_rule=settings.quench_rule)
         self.start_error = _start_error(self.engine, settings.start_error)
         self.delivery = delivery(loop, frequencies=self.frequencies, f_struct=self.f_struct)
         self.torque_required = self.engine.torque_required
@@ -406,7 +407,8 @@ class DitherPredictor:
             return self.engine, self.delivery
         f = _frequency_grid(np.atleast_1d(frequencies), None, None, self.nyquist)
         engine = PredictionEngine(self.loop, Tc=self.Tc, Ts=self.Ts, u=self.u, frequencies=f,
-                                  waveform=self.settings.waveform)
+                                  waveform=self.settings.waveform,
+                                  quench_rule=self.settings.quench_rule)
         return engine, delivery(self.loop, frequencies=f, f_struct=self.f_struct)
 
     def _grid(self, engine, deliv, amps, exact_decay, feasible_only) -> Evaluation:
@@ -419,7 +421,8 @@ class DitherPredictor:
         share = _contact_ratio(engine, s)[:, None]  # ones but for a LuGre contact
         masks = {
             "valid": out["valid"],
-            "breakaway": out["breakaway"] >= s.margin * self.torque_required * share,
+            "breakaway": out["breakaway"] >= s.margin * (
+                engine.breakaway_bounds()[:, None] * share),
             "quench": amps[None, :] >= s.quench_margin * (
                 engine.quench_amplitudes()[:, None] * share),
             "linear_band": out["band_ratio"] <= self.band,

@@ -353,28 +353,35 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
     f0 = float(one.frequencies[row])
     a = float(one.wheel_amplitude[row, col])
     margin = st.margin
+    dwell = pred.engine.quench_rule == "dwell"
+    bound = (float(pred.at_frequencies([f0]).engine.breakaway_bounds()[0]) if dwell
+             else pred.torque_required)
+    against = ("its value at the predicted quench amplitude (dwell rule)" if dwell else
+               "sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an inertial wheel "
+               "every cycle without sticking")
     cons = [  # the breakaway bound scaled by a LuGre contact's share (else 1)
         Constraint("breakaway", float(one.breakaway[row, col]),
-                   margin * pred.torque_required * float(pred.contact_ratio([f0])[0]), ">=",
+                   margin * bound * float(pred.contact_ratio([f0])[0]), ">=",
                    bool(m["breakaway"][row, col]),
                    (f"design margin {margin:g} x: " if margin != 1.0 else "") + (
                     "torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "
                     "amplitude), scaled by sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2"
                     " - (4 Tc/pi)^2) to the applied-torque amplitude of an inertial wheel "
-                    "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
-                    "inertial wheel every cycle without sticking"
+                    f"(N m), against {against}"
                     if pred.inertia is not None else
                     "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 "
-                    "(N m), against sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an "
-                    "inertial wheel every cycle without sticking"), "N m"),
+                    f"(N m), against {against}"), "N m"),
         Constraint("quench", float(one.amplitudes[col]),
                    st.quench_margin * (math.inf if quench is None else quench), ">=",
                    bool(m["quench"][row, col]),
                    f"commanded amplitude (rad/s) against {st.quench_margin:g} x the "
-                   f"predicted quench amplitude at {f0:.4g} Hz, the smallest whose "
-                   f"wheel motion meets the breakaway bound (the predicted quench was "
-                   f"0.85-1.32 x the simulated on the Karnopp and Stribeck axes of the "
-                   f"accuracy study)", "rad/s"),
+                   f"predicted quench amplitude at {f0:.4g} Hz, " + (
+                       "the smallest whose wheel is held at its reversals for at most 5 % "
+                       "of the period (the predicted quench was 0.84-1.13 x the simulated "
+                       "on the Karnopp and Stribeck axes of the accuracy study)" if dwell
+                       else "the smallest whose wheel motion meets the breakaway bound "
+                       "(the predicted quench was 0.85-1.33 x the simulated on the "
+                       "Karnopp and Stribeck axes of the accuracy study)"), "rad/s"),
         Constraint("linear_band", float(one.band_ratio[row, col]), pred.band, "<=",
                    bool(m["linear_band"][row, col]),
                    f"slow wheel rate / wheel dither amplitude ({a:.4g} rad/s): the "

@@ -16,7 +16,8 @@ from toolkit.core import checks as check
 from toolkit.core.signature import keywords
 from toolkit.friction.waveforms import PERIODIC_WAVEFORMS, WAVEFORMS
 
-__all__ = ["MARGIN", "QUENCH_MARGIN", "STRIBECK_QUENCH_MARGIN", "TRANSIENT_WEIGHT",
+__all__ = ["MARGIN", "QUENCH_MARGIN", "STRIBECK_QUENCH_MARGIN", "BREAKAWAY_QUENCH_MARGIN",
+           "BREAKAWAY_STRIBECK_QUENCH_MARGIN", "QUENCH_RULES", "TRANSIENT_WEIGHT",
            "MAX_AMPLITUDE", "ASSESSMENT_WINDOW", "TRANSIENT_MODELS", "DesignSettings",
            "with_options"]
 
@@ -28,25 +29,38 @@ __all__ = ["MARGIN", "QUENCH_MARGIN", "STRIBECK_QUENCH_MARGIN", "TRANSIENT_WEIGH
 #: calibrated.
 MARGIN = 1.0
 
+#: The rules of the predicted quench amplitude (``DesignSettings.quench_rule``):
+#: ``"dwell"``, the smallest amplitude whose wheel is held at its reversals for at most
+#: 5 % of the dither period (:mod:`toolkit.design.dwell`), and ``"breakaway"``, the
+#: smallest whose one-harmonic wheel motion meets the breakaway bound (no hold at all)
+QUENCH_RULES = ("dwell", "breakaway")
+
 #: Default factor on the predicted quench amplitude that a chosen dither must meet
-#: (``DesignSettings.quench_margin``; constraint ``"quench"``): the smallest commanded
-#: amplitude at the frequency whose predicted wheel motion meets the breakaway bound,
-#: times this. On the Karnopp axes of docs/guide/design-accuracy.md the predicted quench
-#: was 0.93 to 1.32 times the simulated one (the simulated up to 8 % above the
-#: predicted, on an axis whose choice is far from the quench); 1.03 keeps a choice on
-#: the quench clear of it elsewhere (1.05 left the 64-m axis of that study at 1.52 x
-#: the sweep's minimum, 1.03 at 1.43 x). Calibrated on that family. A margin on the
-#: amplitude, not on the torque: the wheel's amplitude rises steeply just above the
-#: quench (where it bound, the former torque margin of 1.5 was 1.08 x in amplitude on
-#: one axis and 1.49 x on another).
-QUENCH_MARGIN = 1.03
+#: (``DesignSettings.quench_margin``; constraint ``"quench"``) with the dwell rule. On
+#: the Karnopp axes of docs/guide/design-accuracy.md the dwell rule's quench was 0.98 to
+#: 1.00 times the simulated one on six axes and 1.13 times on the 34-m axis; where the
+#: quench binds the simulated error rises steeply below it (the 20-m axis at 100 Hz:
+#: stuck 9.4 % of the window and 2.5 times the error at 0.96 times its simulated
+#: quench), and 1.05 keeps the choice clear of that. Calibrated on that family. A margin
+#: on the amplitude, not on the torque: the wheel's amplitude rises steeply just above
+#: the quench (where it bound, the former torque margin of 1.5 was 1.08 x in amplitude
+#: on one axis and 1.49 x on another).
+QUENCH_MARGIN = 1.05
 
 #: The same for a design made for a Stribeck law (``law=`` a Stribeck): on the three
 #: Stribeck axes of the study (Stribeck speed 1 mm/s at the rim) the simulated quench
-#: was 1.18 times the predicted one on each (0.844 the other way round): the friction
-#: stays near Ts while the wheel leaves each reversal slowly, which the Coulomb
-#: describing function does not see. Calibrated on that family.
-STRIBECK_QUENCH_MARGIN = 1.22
+#: was 1.19 times the dwell rule's on each (0.838 to 0.842 the other way round): the
+#: friction stays near Ts while the wheel leaves each reversal slowly, which the Coulomb
+#: square wave does not see. Calibrated on that family.
+STRIBECK_QUENCH_MARGIN = 1.23
+
+#: The quench margins of the breakaway rule (``quench_rule="breakaway"``, the rule
+#: before the dwell rule): its predicted quench was 0.93 to 1.33 times the simulated on
+#: the Karnopp axes of the study (1.03; 1.05 left the 64-m axis at 1.52 x the sweep's
+#: minimum, 1.03 at 1.43 x) and 0.845 to 0.90 times on the Stribeck axes (1.22).
+#: Calibrated on that family.
+BREAKAWAY_QUENCH_MARGIN = 1.03
+BREAKAWAY_STRIBECK_QUENCH_MARGIN = 1.22
 
 #: Default weight of the predicted start-up remainder in the error the design minimises
 #: (``DesignSettings.transient_weight``): near the knee of the error curve the
@@ -162,8 +176,17 @@ class DesignSettings:
     quench_margin : float, optional
         Factor, >= 1, on the predicted quench amplitude at the dither frequency that
         the chosen amplitude must meet (constraint ``"quench"``). Default:
-        :data:`QUENCH_MARGIN` (1.03, calibrated), :data:`STRIBECK_QUENCH_MARGIN` (1.22,
-        calibrated) when ``law`` is a Stribeck law.
+        :data:`QUENCH_MARGIN` (1.05, calibrated), :data:`STRIBECK_QUENCH_MARGIN` (1.23,
+        calibrated) when ``law`` is a Stribeck law; with ``quench_rule="breakaway"``
+        :data:`BREAKAWAY_QUENCH_MARGIN` (1.03) and
+        :data:`BREAKAWAY_STRIBECK_QUENCH_MARGIN` (1.22).
+    quench_rule : {"dwell", "breakaway"}, optional
+        How the quench amplitude is predicted (:data:`QUENCH_RULES`): "dwell", the
+        smallest amplitude whose wheel is held at its reversals for at most 5 % of the
+        dither period (:mod:`toolkit.design.dwell`; a sampled controller keeps the
+        breakaway rule), or "breakaway", the smallest that reverses the one-harmonic
+        wheel without any hold. Default: "dwell", "breakaway" for a LuGre ``law`` (its
+        contact hardly sticks; the dwell rule was not measured there).
     transient_weight : float
         Weight, >= 1, of the predicted start-up remainder in the error the search
         minimises (default :data:`TRANSIENT_WEIGHT`, 3, calibrated); 1: the predicted
@@ -241,6 +264,7 @@ class DesignSettings:
     check_need: bool = True
     margin: float = MARGIN
     quench_margin: float | None = None
+    quench_rule: str | None = None
     transient_weight: float = TRANSIENT_WEIGHT
     law: object = None
     friction_range: object = None
@@ -281,11 +305,18 @@ class DesignSettings:
                 "margin", f"margin must be >= 1 (a factor on the breakaway bound), got "
                           f"{self.margin!r}")
         put("margin", check.magnitude("margin", margin))
-        if self.quench_margin is None:
-            from toolkit.friction.laws import Stribeck
+        from toolkit.friction.laws import LuGre, Stribeck
 
-            put("quench_margin", STRIBECK_QUENCH_MARGIN if isinstance(self.law, Stribeck)
-                else QUENCH_MARGIN)
+        if self.quench_rule is None:
+            put("quench_rule", "breakaway" if isinstance(self.law, LuGre) else "dwell")
+        check.choice("quench_rule", self.quench_rule, QUENCH_RULES)
+        if self.quench_margin is None:
+            stribeck = isinstance(self.law, Stribeck)
+            if self.quench_rule == "dwell":
+                put("quench_margin", STRIBECK_QUENCH_MARGIN if stribeck else QUENCH_MARGIN)
+            else:
+                put("quench_margin", BREAKAWAY_STRIBECK_QUENCH_MARGIN if stribeck
+                    else BREAKAWAY_QUENCH_MARGIN)
         for name in ("quench_margin", "transient_weight"):
             val = check.real_scalar(name, getattr(self, name))
             if val < 1.0:
