@@ -15,6 +15,7 @@ from toolkit.design.selection import (
     MARGIN,
     DesignChart,
     DitherDesign,
+    DitherPredictor,
     design_chart,
     select_dither,
     structural_mode_frequency,
@@ -37,16 +38,22 @@ def test_gbt_design_meets_every_constraint(model, design):
     assert design.frequency >= 3.0 * f_mode
     assert model.sample_rate / design.frequency >= 10.0
     # the breakaway record is consistent with its own definition: w J a, scaled to the
-    # applied-torque amplitude of an inertial wheel, against the design margin times
-    # sqrt(Ts^2 + (pi Tc / 2)^2)
+    # applied-torque amplitude of an inertial wheel, against the design margin times its
+    # value at the predicted quench amplitude (the dwell rule, the default), or times
+    # sqrt(Ts^2 + (pi Tc / 2)^2) with the breakaway rule
     br = next(c for c in design.constraints if c.name == "breakaway")
     Tc, Ts = model.friction.Tc, model.friction.Ts
     margin = design.settings.margin
-    assert margin == MARGIN
-    assert br.bound == pytest.approx(margin * math.hypot(Ts, math.pi * Tc / 2), rel=1e-12)
+    assert margin == MARGIN and design.settings.quench_rule == "dwell"
+    at_q = DitherPredictor(model, rate=RATE).evaluate([design.quench_amplitude],
+                                                      [design.frequency])
+    assert br.bound == pytest.approx(margin * float(at_q.breakaway[0, 0]), rel=1e-9)
+    old = select_dither(model, rate=RATE, check_need=False, quench_rule="breakaway")
+    br_old = next(c for c in old.constraints if c.name == "breakaway")
+    assert br_old.bound == pytest.approx(margin * math.hypot(Ts, math.pi * Tc / 2), rel=1e-12)
     J = 1.0 / float(model.plant.C[0] @ model.plant.B[:, 0])  # velocity row, friction column
     w = 2 * math.pi * design.frequency
-    bare = br.bound / margin
+    bare = math.hypot(Ts, math.pi * Tc / 2)
     scale = bare / math.sqrt(bare ** 2 - (4 * Tc / math.pi) ** 2)
     assert br.value == pytest.approx(w * J * design.wheel_amplitude * scale, rel=1e-9)
     # predicted errors are positive, finite and far below the stick-slip error

@@ -119,14 +119,17 @@ def test_a_sliding_axis_is_told_it_needs_no_dither_with_the_numbers():
 
 
 def test_a_choice_near_the_predicted_quench_is_flagged():
-    """With the quench margin at 1 the choice sits at the predicted quench on an axis
-    whose leakage rises steeply above it, and the design says the wheel may still
-    stick."""
+    """With the quench margin at 1 the choice sits within the measured spread of the
+    predicted quench on an axis whose leakage rises steeply above it, and the design
+    says the wheel may still stick; at the default margin it does not."""
+    from toolkit.design.choice import QUENCH_SPREAD
+
     model, _ = build("64m-250Hz")
-    at = select_dither(model, rate=member("64m-250Hz").rate, check_need=False,
-                       quench_margin=1.0)
-    assert at.amplitude / at.quench_amplitude < 1.02
-    assert any("may still stick" in n for n in at.notes)
+    for rule in ("dwell", "breakaway"):
+        at = select_dither(model, rate=member("64m-250Hz").rate, check_need=False,
+                           quench_margin=1.0, quench_rule=rule)
+        assert at.amplitude / at.quench_amplitude < 1.0 + QUENCH_SPREAD[rule]
+        assert any("may still stick" in n for n in at.notes)
 
 
 def test_where_the_methods_disagree_the_exact_one_holds():
@@ -147,14 +150,74 @@ def test_where_the_methods_disagree_the_exact_one_holds():
 
 
 def test_quench_amplitudes_bracket_the_breakaway_bound():
-    """The predicted quench amplitude is where the breakaway torque crosses its bound:
-    just below it the bound fails, just above it holds."""
+    """With the breakaway rule the predicted quench amplitude is where the breakaway
+    torque crosses its bound: just below it the bound fails, just above it holds."""
     model, _ = build("45m-400Hz-stribeck")
-    p = DitherPredictor(model, rate=member("45m-400Hz-stribeck").rate)
+    p = DitherPredictor(model, rate=member("45m-400Hz-stribeck").rate,
+                        settings=DesignSettings(quench_rule="breakaway"))
     q = p.engine.quench_amplitudes()
     assert np.all(np.isfinite(q))
     ev = p.evaluate([0.99 * q[5], 1.01 * q[5]], [p.frequencies[5]])
     assert np.asarray(ev.breakaway)[0, 0] < p.torque_required <= np.asarray(ev.breakaway)[0, 1]
+
+
+def test_dwell_quench_brackets_the_held_fraction():
+    """With the dwell rule (the default) the predicted quench amplitude is where the
+    wheel's predicted hold at its reversals falls to 5 % of the period: just below it
+    the hold is longer, just above it shorter, at every candidate frequency; the hold
+    falls with the amplitude."""
+    from toolkit.design.dwell import QUENCH_DWELL, held_fractions
+
+    model, _ = build("34m-100Hz")
+    p = DitherPredictor(model, rate=member("34m-100Hz").rate)
+    assert p.settings.quench_rule == "dwell"
+    q = p.engine.quench_amplitudes()
+    assert np.all(np.isfinite(q))
+    for r in range(p.frequencies.size):
+        one = p.at_frequencies([p.frequencies[r]]).engine
+        lo, hi = held_fractions(one, [0.99 * q[r], 1.01 * q[r]])[0]
+        assert lo > QUENCH_DWELL >= hi
+    held = held_fractions(p.at_frequencies([9.0]).engine, q.min() * np.geomspace(0.3, 2, 9))[0]
+    assert np.all(np.diff(held) <= 0) and held[0] > 2 * QUENCH_DWELL and held[-1] == 0.0
+
+
+@pytest.mark.slow
+def test_the_dwell_rule_predicts_the_simulated_hold_and_quench_on_the_34m_axis():
+    """On the 34-m, 100 Hz axis at 9 Hz (the dither frequency below the wheel's own
+    resonance on its mounting) the simulated wheel is held briefly at every reversal
+    over a wide range of amplitudes: the dwell rule's held fraction is the simulated
+    stuck fraction within 0.025 (absolute; measured 0.065 against 0.048 at 0.09 deg/s,
+    0.014 against 0.012 at 0.12 deg/s), and its quench lies within 25 % of the
+    simulated one (the amplitude where the stuck fraction falls to 5 %, between the
+    two runs), where the breakaway rule's lies above both (measured 1.33 x)."""
+    from toolkit.design.dwell import QUENCH_DWELL, held_fractions
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation.protocol import PAPER_RUN
+    from toolkit.simulation.simulator import simulate_batch
+    from toolkit.simulation.steps import step_for
+
+    model, _ = build("34m-100Hz")
+    rate = member("34m-100Hz").rate
+    p = DitherPredictor(model, rate=rate).at_frequencies([9.0])
+    amps = np.array([0.075, 0.1202]) * DEG
+    stuck = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for a in amps:
+            inputs = {"rate": rate, "dither": Dither(float(a), 9.0, "sine")}
+            dt = step_for(model.plant, model.friction, dt=None, inputs=inputs)
+            stuck.append(float(simulate_batch(
+                model.plant, [{"inputs": inputs}], PAPER_RUN.duration, dt=dt, workers=1,
+                friction=model.friction, summary=PAPER_RUN.window).stuck_fraction[0]))
+    held = held_fractions(p.engine, amps)[0]
+    assert np.all(np.abs(held - np.array(stuck)) < 0.025), (held, stuck)
+    assert stuck[0] > QUENCH_DWELL > stuck[1]  # the simulated quench lies between them
+    q = float(p.engine.quench_amplitudes()[0])
+    assert 0.75 * amps[0] < q < 1.25 * amps[1]  # within 25 % of any point between
+    old = DitherPredictor(model, rate=rate, settings=DesignSettings(
+        quench_rule="breakaway")).at_frequencies([9.0])
+    assert float(old.engine.quench_amplitudes()[0]) > 1.25 * float(
+        np.sqrt(amps[0] * amps[1]))
 
 
 def test_the_command_line_says_which_method_holds_and_what_the_design_misses(

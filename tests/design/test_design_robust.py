@@ -9,6 +9,7 @@ the benchmark benchmarks/bench_design_robust.py.
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import replace
 
 import numpy as np
@@ -96,11 +97,15 @@ def test_a_range_the_drive_cannot_cover_is_infeasible_with_the_reason():
     corner, and the design says the range is why."""
     _, d = _design("64m-250Hz", friction_range=PAPER)
     q_high = max(c.quench_amplitude for c in d.robust.cases)
-    q_low = min(c.quench_amplitude for c in d.robust.cases)
-    _, bad = _design("64m-250Hz", friction_range=PAPER, max_amplitude=0.5 * (q_low + q_high),
+    q_nominal = d.robust.cases[0].quench_amplitude  # the nominal case comes first
+    # a drive limit between the nominal choice's least amplitude and the high corner's
+    # quench: the nominal friction alone admits a dither, the range does not
+    limit = 0.5 * (d.settings.quench_margin * q_nominal + q_high)
+    _, bad = _design("64m-250Hz", friction_range=PAPER, max_amplitude=limit,
                      frequencies=[d.frequency])
     assert not bad.feasible and "every corner" in bad.reason
-    assert "quench at mu=0.002, a=1.3" in bad.reason  # what the nominal choice fails
+    # what the nominal choice fails, and where
+    assert re.search(r"quench(, \w+)* at mu=0\.002, a=1\.3", bad.reason), bad.reason
 
 
 def test_a_range_of_one_parameter_or_of_vc_alone():

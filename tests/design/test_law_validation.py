@@ -65,9 +65,10 @@ def test_select_dither_slides_the_lugre_contact_on_a_small_plant(plant_design):
     assert con.satisfied and d2.wheel_amplitude >= SLIDE_MARGIN * lugre_sliding_amplitude(
         law, d2.frequency) * (1 - 1e-9)
     assert d2.amplitude > d.amplitude and "slides the LuGre contact" in d2.reason
-    # a stiff contact changes nothing but the recorded check
+    # a stiff contact changes nothing but the recorded check (with the Karnopp design's
+    # quench rule: a LuGre law's default is the breakaway rule)
     d3 = select_dither(p, KARNOPP, rate=RATE, sample_rate=1000.0, check_need=False,
-                       law=plant_lugre(z=1e-9))
+                       law=plant_lugre(z=1e-9), quench_rule=d.settings.quench_rule)
     assert d3.amplitude == d.amplitude and d3.constraints[-1].name == "lugre_sliding"
 
 

@@ -116,10 +116,16 @@ def select_dither(model_or_plant, friction=None, *, rate=None,
        up to ten times). A dither too weak for this leaves a slow, poorly damped (or
        growing) error, the left branch of the paper's Fig. 8.
     5. *Quench*: the commanded amplitude must be at least ``quench_margin`` times the
-       predicted quench amplitude at the frequency, the smallest whose wheel motion
-       meets the breakaway bound of 2 (constraint ``quench``; the margin is on the
-       amplitude: the wheel's amplitude rises steeply just above the quench, so a
-       torque margin is a different amplitude margin on every axis).
+       predicted quench amplitude at the frequency (constraint ``quench``): by default
+       (``quench_rule="dwell"``) the smallest whose wheel is held at its reversals for
+       at most 5 % of the dither period, the hold predicted from the loop's own
+       reversal with the friction's square wave and the rise of the held wheel's
+       torque (:mod:`toolkit.design.dwell`); with ``quench_rule="breakaway"`` (a LuGre
+       law's default) the smallest whose wheel motion meets the breakaway bound of 2,
+       which then bounds the torque itself (with the dwell rule the breakaway bound is
+       the torque at the quench amplitude). The margin is on the amplitude: the
+       wheel's amplitude rises steeply just above the quench, so a torque margin is a
+       different amplitude margin on every axis.
     6. *Frequency and drive*: ``f0 >= min_mode_ratio`` times the highest significant
        structural mode (:func:`~toolkit.design.predictor.structural_mode_frequency`), a
        delivery (roll-off) ``|H_dv(j w0)| / max |H_dv| >= min_delivery``,
@@ -231,11 +237,11 @@ WAVEFORM_TIE = 1.5
 TARGET = 1.5
 
 #: How far above the predicted quench amplitude the simulated one lay on the axes of
-#: docs/guide/design-accuracy.md (largest excess: Karnopp laws 8 %, Stribeck laws 19 %):
-#: a chosen amplitude closer than this to the predicted quench may still let the wheel
-#: stick
-QUENCH_SPREAD = 0.08
-STRIBECK_QUENCH_SPREAD = 0.19
+#: docs/guide/design-accuracy.md, per quench rule (largest excess; the dwell rule:
+#: Karnopp laws 5 %, Stribeck laws 20 %; the breakaway rule: 8 % and 19 %): a chosen
+#: amplitude closer than this to the predicted quench may still let the wheel stick
+QUENCH_SPREAD = {"dwell": 0.05, "breakaway": 0.08}
+STRIBECK_QUENCH_SPREAD = {"dwell": 0.20, "breakaway": 0.19}
 
 
 def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, ...]:
@@ -256,7 +262,7 @@ def _notes(design: DitherDesign, model_or_plant, friction, rate) -> tuple[str, .
         if least is not None:
             q, where = least.quench_amplitude, f" at {least.label}"
     spread = (STRIBECK_QUENCH_SPREAD if isinstance(design.settings.law, Stribeck)
-              else QUENCH_SPREAD)
+              else QUENCH_SPREAD)[design.settings.quench_rule]
     if q is not None and design.amplitude < (1.0 + spread) * q:
         notes.append(
             f"the chosen amplitude {design.amplitude:.4g} rad/s is {design.amplitude / q:.3g}"

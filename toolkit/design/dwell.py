@@ -52,6 +52,7 @@ import math
 
 import numpy as np
 
+from toolkit.core.signature import keywords
 from toolkit.linear.freqresp import HessenbergForm, frequency_response
 
 __all__ = ["NH", "QUENCH_DWELL", "held_fractions", "dwell_quench"]
@@ -103,6 +104,7 @@ class _Reversal:
         self.w = w
 
 
+@keywords
 def held_fractions(engine, amps) -> np.ndarray:
     """Predicted fraction of each dither period that the wheel is held at its reversals,
     on the grid ``engine.f x amps`` (the module docstring's dwell rule).
@@ -159,7 +161,8 @@ def held_fractions(engine, amps) -> np.ndarray:
     return out
 
 
-def dwell_quench(engine, amps, limit: float = QUENCH_DWELL) -> np.ndarray:
+@keywords
+def dwell_quench(engine, amps, *, limit: float = QUENCH_DWELL) -> np.ndarray:
     """Smallest amplitude of ``amps`` (ascending, rad/s) at each frequency whose held
     fraction is at most ``limit``, interpolated in log amplitude at the crossing; inf
     where none is.

@@ -421,8 +421,7 @@ class DitherPredictor:
         share = _contact_ratio(engine, s)[:, None]  # ones but for a LuGre contact
         masks = {
             "valid": out["valid"],
-            "breakaway": out["breakaway"] >= s.margin * (
-                engine.breakaway_bounds()[:, None] * share),
+            "breakaway": out["breakaway"] >= s.margin * engine.breakaway_bounds()[:, None] * share,
             "quench": amps[None, :] >= s.quench_margin * (
                 engine.quench_amplitudes()[:, None] * share),
             "linear_band": out["band_ratio"] <= self.band,

@@ -346,31 +346,41 @@ def _tight(c: Constraint) -> bool:
     return abs(c.value / c.bound - 1.0) < 0.02
 
 
+def _breakaway_constraint(pred: DitherPredictor, one: Evaluation, row, col, *,
+                          dwell: bool) -> Constraint:
+    """The breakaway record: the torque at the wheel's reversal against the margin times
+    its bound (the no-hold bound, or with the dwell rule its value at the predicted
+    quench), scaled by a LuGre contact's share (else 1)."""
+    margin = pred.settings.margin
+    f0 = float(one.frequencies[row])
+    bound = (float(pred.at_frequencies([f0]).engine.breakaway_bounds()[0]) if dwell
+             else pred.torque_required)
+    against = ("its value at the predicted quench amplitude (dwell rule)" if dwell else
+               "sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an inertial wheel "
+               "every cycle without sticking")
+    return Constraint(
+        "breakaway", float(one.breakaway[row, col]),
+        margin * bound * float(pred.contact_ratio([f0])[0]), ">=",
+        bool(one.masks["breakaway"][row, col]),
+        (f"design margin {margin:g} x: " if margin != 1.0 else "") + (
+            "torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "
+            "amplitude), scaled by sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2"
+            " - (4 Tc/pi)^2) to the applied-torque amplitude of an inertial wheel "
+            f"(N m), against {against}"
+            if pred.inertia is not None else
+            "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 "
+            f"(N m), against {against}"), "N m")
+
+
 def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
                  quench: float | None) -> list[Constraint]:
     st = pred.settings
     m = one.masks
     f0 = float(one.frequencies[row])
     a = float(one.wheel_amplitude[row, col])
-    margin = st.margin
     dwell = pred.engine.quench_rule == "dwell"
-    bound = (float(pred.at_frequencies([f0]).engine.breakaway_bounds()[0]) if dwell
-             else pred.torque_required)
-    against = ("its value at the predicted quench amplitude (dwell rule)" if dwell else
-               "sqrt(Ts^2 + (pi Tc/2)^2), the torque that reverses an inertial wheel "
-               "every cycle without sticking")
-    cons = [  # the breakaway bound scaled by a LuGre contact's share (else 1)
-        Constraint("breakaway", float(one.breakaway[row, col]),
-                   margin * bound * float(pred.contact_ratio([f0])[0]), ">=",
-                   bool(m["breakaway"][row, col]),
-                   (f"design margin {margin:g} x: " if margin != 1.0 else "") + (
-                    "torque at the wheel's reversal, w J a (J = 1/(C_v B_f), a the wheel "
-                    "amplitude), scaled by sqrt(Ts^2 + (pi Tc/2)^2) / sqrt(Ts^2 + (pi Tc/2)^2"
-                    " - (4 Tc/pi)^2) to the applied-torque amplitude of an inertial wheel "
-                    f"(N m), against {against}"
-                    if pred.inertia is not None else
-                    "fundamental applied torque on the held wheel, |H_dv/H_fv| |c1| d0 "
-                    f"(N m), against {against}"), "N m"),
+    cons = [
+        _breakaway_constraint(pred, one, row, col, dwell=dwell),
         Constraint("quench", float(one.amplitudes[col]),
                    st.quench_margin * (math.inf if quench is None else quench), ">=",
                    bool(m["quench"][row, col]),
