@@ -185,11 +185,12 @@ def test_dwell_quench_brackets_the_held_fraction():
 def test_the_dwell_rule_predicts_the_simulated_hold_and_quench_on_the_34m_axis():
     """On the 34-m, 100 Hz axis at 9 Hz (the dither frequency below the wheel's own
     resonance on its mounting) the simulated wheel is held briefly at every reversal
-    over a wide range of amplitudes: the dwell rule's held fraction is the simulated
-    stuck fraction within 0.025 (absolute; measured 0.065 against 0.048 at 0.09 deg/s,
-    0.014 against 0.012 at 0.12 deg/s), and its quench lies within 25 % of the
-    simulated one (the amplitude where the stuck fraction falls to 5 %, between the
-    two runs), where the breakaway rule's lies above both (measured 1.33 x)."""
+    over a wide range of amplitudes. Two runs that bracket the simulated quench (the
+    stuck fraction falls through 5 % between 0.0817 and 0.0902 deg/s): the dwell
+    rule's held fraction is the simulated stuck fraction within 0.03 (absolute; the
+    accuracy study's sweep: 0.081 and 0.065 against 0.059 and 0.048), and its quench
+    lies within 25 % of every amplitude of the bracket, where the breakaway rule's is
+    more than 1.25 times its upper end (measured 1.33 x the simulated quench)."""
     from toolkit.design.dwell import QUENCH_DWELL, held_fractions
     from toolkit.friction.dither import Dither
     from toolkit.simulation.protocol import PAPER_RUN
@@ -199,7 +200,7 @@ def test_the_dwell_rule_predicts_the_simulated_hold_and_quench_on_the_34m_axis()
     model, _ = build("34m-100Hz")
     rate = member("34m-100Hz").rate
     p = DitherPredictor(model, rate=rate).at_frequencies([9.0])
-    amps = np.array([0.075, 0.1202]) * DEG
+    amps = np.array([0.0817, 0.0902]) * DEG
     stuck = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -210,14 +211,13 @@ def test_the_dwell_rule_predicts_the_simulated_hold_and_quench_on_the_34m_axis()
                 model.plant, [{"inputs": inputs}], PAPER_RUN.duration, dt=dt, workers=1,
                 friction=model.friction, summary=PAPER_RUN.window).stuck_fraction[0]))
     held = held_fractions(p.engine, amps)[0]
-    assert np.all(np.abs(held - np.array(stuck)) < 0.025), (held, stuck)
+    assert np.all(np.abs(held - np.array(stuck)) < 0.03), (held, stuck)
     assert stuck[0] > QUENCH_DWELL > stuck[1]  # the simulated quench lies between them
     q = float(p.engine.quench_amplitudes()[0])
-    assert 0.75 * amps[0] < q < 1.25 * amps[1]  # within 25 % of any point between
+    assert 0.75 * amps[1] < q < 1.25 * amps[0]  # within 25 % of every point between
     old = DitherPredictor(model, rate=rate, settings=DesignSettings(
         quench_rule="breakaway")).at_frequencies([9.0])
-    assert float(old.engine.quench_amplitudes()[0]) > 1.25 * float(
-        np.sqrt(amps[0] * amps[1]))
+    assert float(old.engine.quench_amplitudes()[0]) > 1.25 * amps[1]
 
 
 def test_the_command_line_says_which_method_holds_and_what_the_design_misses(

@@ -227,15 +227,20 @@ class PredictionEngine:
         "breakaway" rule :attr:`torque_required`; with the "dwell" rule the value at the
         predicted quench amplitude there (the no-hold bound is not what quenches;
         :attr:`torque_required` where nothing quenches)."""
-        q = self.quench_amplitudes()
         out = np.full(self.f.size, self.torque_required)
         if self.quench_rule != "dwell":
             return out
-        ok = np.isfinite(q)
-        if ok.any():
-            b = self.balance(q[ok])["breakaway"]  # (frequencies, quenches): the diagonal
-            out[ok] = np.diagonal(b[ok])
-        return out
+        q = self.quench_amplitudes()
+        key = ("breakaway_bounds", tuple(self.f.tolist()), tuple(q.tolist()), self.Tc,
+               self.Ts, tuple(np.asarray(self.u).tolist()), self.waveform)
+        memo = self.loop.memo
+        if key not in memo:
+            ok = np.isfinite(q)
+            if ok.any():
+                b = self.balance(q[ok])["breakaway"]  # (frequencies, quenches): diagonal
+                out[ok] = np.diagonal(b[ok])
+            memo[key] = out
+        return memo[key].copy()
 
     # -- the start: error left by sticking -----------------------------------------------
     def first_breakaway_error(self, outputs, horizon: float = 120.0, step: float = 0.01):

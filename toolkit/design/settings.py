@@ -49,10 +49,13 @@ QUENCH_MARGIN = 1.05
 
 #: The same for a design made for a Stribeck law (``law=`` a Stribeck): on the three
 #: Stribeck axes of the study (Stribeck speed 1 mm/s at the rim) the simulated quench
-#: was 1.19 times the dwell rule's on each (0.838 to 0.842 the other way round): the
-#: friction stays near Ts while the wheel leaves each reversal slowly, which the Coulomb
-#: square wave does not see. Calibrated on that family.
-STRIBECK_QUENCH_MARGIN = 1.23
+#: was 1.19 times the dwell rule's on each (0.841 the other way round): the friction
+#: stays near Ts while the wheel leaves each reversal slowly, which the Coulomb square
+#: wave does not see. 1.25 is that offset times the Karnopp margin (1.23 left the 25-m
+#: Stribeck axis at 1.38 x its sweep's minimum, where the simulated error falls steeply
+#: just above the quench: 0.83 udeg at 1.23 and 0.60 udeg at 1.27 times the predicted
+#: quench). Calibrated on that family.
+STRIBECK_QUENCH_MARGIN = 1.25
 
 #: The quench margins of the breakaway rule (``quench_rule="breakaway"``, the rule
 #: before the dwell rule): its predicted quench was 0.93 to 1.33 times the simulated on
@@ -176,7 +179,7 @@ class DesignSettings:
     quench_margin : float, optional
         Factor, >= 1, on the predicted quench amplitude at the dither frequency that
         the chosen amplitude must meet (constraint ``"quench"``). Default:
-        :data:`QUENCH_MARGIN` (1.05, calibrated), :data:`STRIBECK_QUENCH_MARGIN` (1.23,
+        :data:`QUENCH_MARGIN` (1.05, calibrated), :data:`STRIBECK_QUENCH_MARGIN` (1.25,
         calibrated) when ``law`` is a Stribeck law; with ``quench_rule="breakaway"``
         :data:`BREAKAWAY_QUENCH_MARGIN` (1.03) and
         :data:`BREAKAWAY_STRIBECK_QUENCH_MARGIN` (1.22).
