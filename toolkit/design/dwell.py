@@ -31,13 +31,14 @@ The **dwell rule** predicts that hold, to first order in its length:
 The **quench amplitude** is the smallest commanded amplitude whose predicted held
 fraction is at most :data:`QUENCH_DWELL`, the threshold at which the accuracy study
 counts a simulated dither as quenching (the stuck fraction of the window, 5 %). Against
-the reference simulator (the fine sweeps of that study, nine Karnopp and Stribeck axes):
-the held fraction was predicted within 0.02 (absolute) where it is below 0.25 on the
-Karnopp axes (for example 0.166, 0.074 and 0.011 against 0.194, 0.070 and 0.009 on the
-64-m axis at 24.7 Hz; 0.065 against 0.048 on the 34-m axis at 0.09 deg/s), and the
-quench amplitude within 2 % on six Karnopp axes and 13 % high on the 34-m one, 16 % low
-on the three Stribeck axes (whose friction stays near Ts while the wheel leaves each
-reversal slowly, which a Coulomb square wave does not see).
+the reference simulator (the fine sweeps of that study): the held fraction was within
+0.03 (absolute) of the simulated stuck fraction wherever that is below 0.1 on the seven
+Karnopp axes (for example 0.074 and 0.011 against 0.070 and 0.009 on the 64-m axis at
+24.7 Hz), 1.2 to 1.4 times it on the 34-m axis (0.065 against 0.048 at 0.09 deg/s);
+the quench amplitude within the sweep's resolution (4 %) on six Karnopp axes, 13 %
+high on the 34-m one and 16.5 % low on the three Stribeck axes (whose friction stays
+near Ts while the wheel leaves each reversal slowly, which a Coulomb square wave does
+not see).
 
 Assumptions: a continuous-time loop (a sampled controller keeps the breakaway rule),
 the friction acting directly on the wheel rate (``C_v B_f > 0``), a slow tracking rate

@@ -387,7 +387,7 @@ def _constraints(pred: DitherPredictor, one: Evaluation, row, col, *,
                    f"commanded amplitude (rad/s) against {st.quench_margin:g} x the "
                    f"predicted quench amplitude at {f0:.4g} Hz, " + (
                        "the smallest whose wheel is held at its reversals for at most 5 % "
-                       "of the period (the predicted quench was 0.84-1.13 x the simulated "
+                       "of the period (the predicted quench was 0.83-1.13 x the simulated "
                        "on the Karnopp and Stribeck axes of the accuracy study)" if dwell
                        else "the smallest whose wheel motion meets the breakaway bound "
                        "(the predicted quench was 0.85-1.33 x the simulated on the "

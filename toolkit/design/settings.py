@@ -37,8 +37,9 @@ QUENCH_RULES = ("dwell", "breakaway")
 
 #: Default factor on the predicted quench amplitude that a chosen dither must meet
 #: (``DesignSettings.quench_margin``; constraint ``"quench"``) with the dwell rule. On
-#: the Karnopp axes of docs/guide/design-accuracy.md the dwell rule's quench was 0.98 to
-#: 1.00 times the simulated one on six axes and 1.13 times on the 34-m axis; where the
+#: the Karnopp axes of docs/guide/design-accuracy.md the dwell rule's quench was the
+#: simulated one within the sweep's resolution (4 %) on six axes and 1.13 times it on
+#: the 34-m axis; where the
 #: quench binds the simulated error rises steeply below it (the 20-m axis at 100 Hz:
 #: stuck 9.4 % of the window and 2.5 times the error at 0.96 times its simulated
 #: quench), and 1.05 keeps the choice clear of that. Calibrated on that family. A margin
