@@ -181,6 +181,26 @@ def test_dwell_quench_brackets_the_held_fraction():
     assert np.all(np.diff(held) <= 0) and held[0] > 2 * QUENCH_DWELL and held[-1] == 0.0
 
 
+def test_the_breakaway_rule_gives_the_former_designs():
+    """With ``quench_rule="breakaway"`` the designs are those recorded before the dwell
+    rule (benchmarks/results/design_family.json of that run, to the last digit), its
+    margins 1.03 and 1.22; a LuGre law keeps that rule by default."""
+    recorded = {  # chosen deg/s, Hz, predicted quench deg/s
+        "34m-100Hz": (0.12024298487476118, 9.0, 0.11669959662055805),
+        "64m-250Hz": (0.04414638261746031, 24.6601395186561, 0.04283943702139263),
+        "25m-1kHz-stribeck": (0.10722030042685943, 96.72762431953439, 0.08782644197521816),
+    }
+    for key, (amp, freq, quench) in recorded.items():
+        model, law = build(key)
+        d = select_dither(model, rate=member(key).rate, law=law, check_need=False,
+                          quench_rule="breakaway")
+        assert (d.amplitude / DEG, d.frequency, d.quench_amplitude / DEG) == pytest.approx(
+            (amp, freq, quench), rel=1e-12, abs=0.0), key
+        assert DesignSettings(law=law).quench_rule == "dwell"  # the default for these laws
+    model, law = build("70m-200Hz-lugre")
+    assert DesignSettings(law=law).quench_rule == "breakaway"
+
+
 @pytest.mark.slow
 def test_the_dwell_rule_predicts_the_simulated_hold_and_quench_on_the_34m_axis():
     """On the 34-m, 100 Hz axis at 9 Hz (the dither frequency below the wheel's own
