@@ -102,8 +102,15 @@ class FeasibleSet:
             ok = self.predictor.evaluate(self.amplitudes, [f]).feasible[0]
             if not ok.any():
                 raise RuntimeError(f"no feasible amplitude at {f:g} Hz")
-            self._amps[f] = (float(self.amplitudes[ok].min()),
-                             float(self.amplitudes[ok].max()))
+            # the ends checked alone: on the fine map the settling bound is interpolated
+            # between gains, and an end on that bound can fall just outside it
+            idx = np.flatnonzero(ok)
+            lo, hi = int(idx[0]), int(idx[-1])
+            while lo < hi and not self.feasible(f, [self.amplitudes[lo]])[0]:
+                lo += 1
+            while hi > lo and not self.feasible(f, [self.amplitudes[hi]])[0]:
+                hi -= 1
+            self._amps[f] = (float(self.amplitudes[lo]), float(self.amplitudes[hi]))
         return self._amps[f]
 
     def feasible(self, f: float, amps) -> np.ndarray:
