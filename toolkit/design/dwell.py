@@ -15,7 +15,8 @@ breakaway rule's quench, with the error the quenched prediction's to 0.3 %.
 The **dwell rule** predicts that hold, to first order in its length:
 
 1. the wheel's periodic motion without a hold, the friction a square wave of ``Tc``
-   that switches where the wheel rate crosses zero (``NH`` odd harmonics of it through
+   that switches where the wheel rate crosses zero (:data:`NH` odd harmonics of it and
+   the asymptote of the rest through
    the loop's mobility ``H_fv``, the dither through ``H_dv``, half-wave symmetric): the
    switching phase is where the dither's part of the rate cancels the friction's part
    (the friction's part at its own switch does not depend on the phase);
@@ -58,9 +59,11 @@ from toolkit.linear.freqresp import HessenbergForm, frequency_response
 
 __all__ = ["NH", "QUENCH_DWELL", "held_fractions", "dwell_quench"]
 
-#: odd harmonics of the friction's square wave carried in the reversal's state (the
-#: 34-m axis's reversal torque moved by 0.5 % between 32 and 128 harmonics)
-NH = 64
+#: odd harmonics of the friction's square wave carried exactly in the reversal's state,
+#: the rest by their high-frequency asymptote (the first Markov parameter): with 16 the
+#: quench amplitudes of the accuracy study's Karnopp and Stribeck axes are those of 256
+#: within 1.5e-4 (8: 1.2e-3)
+NH = 16
 
 #: Held fraction of the dither period at or below which the dither counts as quenching
 #: the stick-slip: the accuracy study's simulated threshold (the stuck fraction of the
@@ -95,6 +98,12 @@ class _Reversal:
         # the friction -Tc sgn(sin(theta + phi)) at its switch theta + phi = pi: each
         # harmonic -Tc 4 / (pi k) e^{j k pi} = Tc 4 / (pi k), whatever phi
         self.fric = (Gf * (4.0 / (math.pi * H))[None, :, None]).imag.sum(axis=1)  # per Tc
+        # the harmonics above: each row's response is m1 / (j k w) + m2 / (j k w)^2 + ...
+        # (m the Markov parameters, rows @ A^i @ B_f); the second term is real, so the
+        # imaginary parts sum to -(4 m1 / (pi w)) sum_{odd k > K} 1 / k^2 to O(1 / K^3)
+        m1 = rows @ Bf
+        tail = math.pi ** 2 / 8.0 - float(np.sum(1.0 / H.astype(float) ** 2))
+        self.fric -= (4.0 / math.pi) * tail * m1[None, :] / w[:, None]
         self.kd = np.flatnonzero(np.abs(engine.coef) > 1e-12 * np.abs(engine.coef).max())
         Hd = (2 * np.arange(engine.coef.size) + 1)[self.kd]  # the engine's odd harmonics
         Gd = frequency_response(A, Bd[:, None], rows, (w[:, None] * Hd[None, :]).ravel(),
