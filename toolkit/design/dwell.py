@@ -55,7 +55,6 @@ import math
 import numpy as np
 
 from toolkit.core.signature import keywords
-from toolkit.linear.freqresp import HessenbergForm, frequency_response
 
 __all__ = ["NH", "QUENCH_DWELL", "held_fractions", "dwell_quench"]
 
@@ -88,13 +87,14 @@ class _Reversal:
         rows = np.vstack([Cv, Cv @ A / cb, Cv @ A @ P @ A / cb])
         self.g = float(Cv @ Bd) / cb                 # T_a's direct part per unit dither
         self.gd = float(Cv @ A @ P @ Bd) / cb       # dT_a/dt's part per unit dither
-        form = loop.memo.get("dwell_form")
-        if form is None:
-            form = loop.memo["dwell_form"] = HessenbergForm(A)
+        zero = np.zeros((3, B.shape[1]))
+
+        def response(i, ww):  # the rows' responses to input i, on the loop's own reduction
+            return loop.freqresp(ww, [i], [0, 1, 2], C=rows, D=zero)[:, :, 0]
+
         w = 2.0 * math.pi * engine.f
         H = np.arange(1, 2 * NH, 2)
-        Gf = frequency_response(A, Bf[:, None], rows, (w[:, None] * H[None, :]).ravel(),
-                                form=form).reshape(w.size, H.size, 3)
+        Gf = response(i_f, (w[:, None] * H[None, :]).ravel()).reshape(w.size, H.size, 3)
         # the friction -Tc sgn(sin(theta + phi)) at its switch theta + phi = pi: each
         # harmonic -Tc 4 / (pi k) e^{j k pi} = Tc 4 / (pi k), whatever phi
         self.fric = (Gf * (4.0 / (math.pi * H))[None, :, None]).imag.sum(axis=1)  # per Tc
@@ -106,8 +106,7 @@ class _Reversal:
         self.fric -= (4.0 / math.pi) * tail * m1[None, :] / w[:, None]
         self.kd = np.flatnonzero(np.abs(engine.coef) > 1e-12 * np.abs(engine.coef).max())
         Hd = (2 * np.arange(engine.coef.size) + 1)[self.kd]  # the engine's odd harmonics
-        Gd = frequency_response(A, Bd[:, None], rows, (w[:, None] * Hd[None, :]).ravel(),
-                                form=form).reshape(w.size, Hd.size, 3)
+        Gd = response(i_d, (w[:, None] * Hd[None, :]).ravel()).reshape(w.size, Hd.size, 3)
         self.Gd = Gd * engine.coef[self.kd][None, :, None]  # per unit commanded amplitude
         self.cd = engine.coef[self.kd]
         self.Hd = Hd
