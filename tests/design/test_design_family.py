@@ -208,7 +208,7 @@ def test_the_dwell_rule_predicts_the_simulated_hold_and_quench_on_the_34m_axis()
     over a wide range of amplitudes. Two runs that bracket the simulated quench (the
     stuck fraction falls through 5 % between 0.0817 and 0.0902 deg/s): the dwell
     rule's held fraction is the simulated stuck fraction within 0.03 (absolute; the
-    accuracy study's sweep: 0.081 and 0.065 against 0.059 and 0.048), and its quench
+    accuracy study's sweep: 0.083 and 0.067 against 0.059 and 0.048), and its quench
     lies within 25 % of every amplitude of the bracket, where the breakaway rule's is
     more than 1.25 times its upper end (measured 1.33 x the simulated quench)."""
     from toolkit.design.dwell import QUENCH_DWELL, held_fractions

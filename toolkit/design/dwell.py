@@ -33,9 +33,9 @@ The **quench amplitude** is the smallest commanded amplitude whose predicted hel
 fraction is at most :data:`QUENCH_DWELL`, the threshold at which the accuracy study
 counts a simulated dither as quenching (the stuck fraction of the window, 5 %). Against
 the reference simulator (the fine sweeps of that study): the held fraction was within
-0.03 (absolute) of the simulated stuck fraction wherever that is below 0.1 on the seven
-Karnopp axes (for example 0.074 and 0.011 against 0.070 and 0.009 on the 64-m axis at
-24.7 Hz), 1.2 to 1.4 times it on the 34-m axis (0.065 against 0.048 at 0.09 deg/s);
+0.021 (absolute) of the simulated stuck fraction wherever that is below 0.1 on six
+Karnopp axes (for example 0.073 and 0.010 against 0.070 and 0.009 on the 64-m axis at
+24.66 Hz), 1.2 to 1.4 times it on the 34-m axis (0.067 against 0.048 at 0.09 deg/s);
 the quench amplitude within the sweep's resolution (4 %) on six Karnopp axes, 13 %
 high on the 34-m one and 16.5 % low on the three Stribeck axes (whose friction stays
 near Ts while the wheel leaves each reversal slowly, which a Coulomb square wave does
