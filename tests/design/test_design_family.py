@@ -119,14 +119,17 @@ def test_a_sliding_axis_is_told_it_needs_no_dither_with_the_numbers():
 
 
 def test_a_choice_near_the_predicted_quench_is_flagged():
-    """With the quench margin at 1 the choice sits at the predicted quench on an axis
-    whose leakage rises steeply above it, and the design says the wheel may still
-    stick."""
+    """With the quench margin at 1 the choice sits within the measured spread of the
+    predicted quench on an axis whose leakage rises steeply above it, and the design
+    says the wheel may still stick; at the default margin it does not."""
+    from toolkit.design.choice import QUENCH_SPREAD
+
     model, _ = build("64m-250Hz")
-    at = select_dither(model, rate=member("64m-250Hz").rate, check_need=False,
-                       quench_margin=1.0)
-    assert at.amplitude / at.quench_amplitude < 1.02
-    assert any("may still stick" in n for n in at.notes)
+    for rule in ("dwell", "breakaway"):
+        at = select_dither(model, rate=member("64m-250Hz").rate, check_need=False,
+                           quench_margin=1.0, quench_rule=rule)
+        assert at.amplitude / at.quench_amplitude < 1.0 + QUENCH_SPREAD[rule]
+        assert any("may still stick" in n for n in at.notes)
 
 
 def test_where_the_methods_disagree_the_exact_one_holds():
@@ -147,14 +150,94 @@ def test_where_the_methods_disagree_the_exact_one_holds():
 
 
 def test_quench_amplitudes_bracket_the_breakaway_bound():
-    """The predicted quench amplitude is where the breakaway torque crosses its bound:
-    just below it the bound fails, just above it holds."""
+    """With the breakaway rule the predicted quench amplitude is where the breakaway
+    torque crosses its bound: just below it the bound fails, just above it holds."""
     model, _ = build("45m-400Hz-stribeck")
-    p = DitherPredictor(model, rate=member("45m-400Hz-stribeck").rate)
+    p = DitherPredictor(model, rate=member("45m-400Hz-stribeck").rate,
+                        settings=DesignSettings(quench_rule="breakaway"))
     q = p.engine.quench_amplitudes()
     assert np.all(np.isfinite(q))
     ev = p.evaluate([0.99 * q[5], 1.01 * q[5]], [p.frequencies[5]])
     assert np.asarray(ev.breakaway)[0, 0] < p.torque_required <= np.asarray(ev.breakaway)[0, 1]
+
+
+def test_dwell_quench_brackets_the_held_fraction():
+    """With the dwell rule (the default) the predicted quench amplitude is where the
+    wheel's predicted hold at its reversals falls to 5 % of the period: just below it
+    the hold is longer, just above it shorter, at every candidate frequency; the hold
+    falls with the amplitude."""
+    from toolkit.design.dwell import QUENCH_DWELL, held_fractions
+
+    model, _ = build("34m-100Hz")
+    p = DitherPredictor(model, rate=member("34m-100Hz").rate)
+    assert p.settings.quench_rule == "dwell"
+    q = p.engine.quench_amplitudes()
+    assert np.all(np.isfinite(q))
+    for r in range(p.frequencies.size):
+        one = p.at_frequencies([p.frequencies[r]]).engine
+        lo, hi = held_fractions(one, [0.99 * q[r], 1.01 * q[r]])[0]
+        assert lo > QUENCH_DWELL >= hi
+    held = held_fractions(p.at_frequencies([9.0]).engine, q.min() * np.geomspace(0.3, 2, 9))[0]
+    assert np.all(np.diff(held) <= 0) and held[0] > 2 * QUENCH_DWELL and held[-1] == 0.0
+
+
+def test_the_breakaway_rule_gives_the_former_designs():
+    """With ``quench_rule="breakaway"`` the designs are those recorded before the dwell
+    rule (benchmarks/results/design_family.json of that run, to the last digit), its
+    margins 1.03 and 1.22; a LuGre law keeps that rule by default."""
+    recorded = {  # chosen deg/s, Hz, predicted quench deg/s
+        "34m-100Hz": (0.12024298487476118, 9.0, 0.11669959662055805),
+        "64m-250Hz": (0.04414638261746031, 24.6601395186561, 0.04283943702139263),
+        "25m-1kHz-stribeck": (0.10722030042685943, 96.72762431953439, 0.08782644197521816),
+    }
+    for key, (amp, freq, quench) in recorded.items():
+        model, law = build(key)
+        d = select_dither(model, rate=member(key).rate, law=law, check_need=False,
+                          quench_rule="breakaway")
+        assert (d.amplitude / DEG, d.frequency, d.quench_amplitude / DEG) == pytest.approx(
+            (amp, freq, quench), rel=1e-12, abs=0.0), key
+        assert DesignSettings(law=law).quench_rule == "dwell"  # the default for these laws
+    model, law = build("70m-200Hz-lugre")
+    assert DesignSettings(law=law).quench_rule == "breakaway"
+
+
+@pytest.mark.slow
+def test_the_dwell_rule_predicts_the_simulated_hold_and_quench_on_the_34m_axis():
+    """On the 34-m, 100 Hz axis at 9 Hz (the dither frequency below the wheel's own
+    resonance on its mounting) the simulated wheel is held briefly at every reversal
+    over a wide range of amplitudes. Two runs that bracket the simulated quench (the
+    stuck fraction falls through 5 % between 0.0817 and 0.0902 deg/s): the dwell
+    rule's held fraction is the simulated stuck fraction within 0.03 (absolute; the
+    accuracy study's sweep: 0.083 and 0.067 against 0.059 and 0.048), and its quench
+    lies within 25 % of every amplitude of the bracket, where the breakaway rule's is
+    more than 1.25 times its upper end (measured 1.33 x the simulated quench)."""
+    from toolkit.design.dwell import QUENCH_DWELL, held_fractions
+    from toolkit.friction.dither import Dither
+    from toolkit.simulation.protocol import PAPER_RUN
+    from toolkit.simulation.simulator import simulate_batch
+    from toolkit.simulation.steps import step_for
+
+    model, _ = build("34m-100Hz")
+    rate = member("34m-100Hz").rate
+    p = DitherPredictor(model, rate=rate).at_frequencies([9.0])
+    amps = np.array([0.0817, 0.0902]) * DEG
+    stuck = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for a in amps:
+            inputs = {"rate": rate, "dither": Dither(float(a), 9.0, "sine")}
+            dt = step_for(model.plant, model.friction, dt=None, inputs=inputs)
+            stuck.append(float(simulate_batch(
+                model.plant, [{"inputs": inputs}], PAPER_RUN.duration, dt=dt, workers=1,
+                friction=model.friction, summary=PAPER_RUN.window).stuck_fraction[0]))
+    held = held_fractions(p.engine, amps)[0]
+    assert np.all(np.abs(held - np.array(stuck)) < 0.03), (held, stuck)
+    assert stuck[0] > QUENCH_DWELL > stuck[1]  # the simulated quench lies between them
+    q = float(p.engine.quench_amplitudes()[0])
+    assert 0.75 * amps[1] < q < 1.25 * amps[0]  # within 25 % of every point between
+    old = DitherPredictor(model, rate=rate, settings=DesignSettings(
+        quench_rule="breakaway")).at_frequencies([9.0])
+    assert float(old.engine.quench_amplitudes()[0]) > 1.25 * amps[1]
 
 
 def test_the_command_line_says_which_method_holds_and_what_the_design_misses(
