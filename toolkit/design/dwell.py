@@ -56,7 +56,7 @@ import numpy as np
 
 from toolkit.core.signature import keywords
 
-__all__ = ["NH", "QUENCH_DWELL", "held_fractions", "dwell_quench"]
+__all__ = ["NH", "QUENCH_DWELL", "held_fractions", "dwell_quench", "first_crossing"]
 
 #: odd harmonics of the friction's square wave carried exactly in the reversal's state,
 #: the rest by their high-frequency asymptote (the first Markov parameter): with 16 the
@@ -191,15 +191,40 @@ def dwell_quench(engine, amps, *, limit: float = QUENCH_DWELL) -> np.ndarray:
         Per frequency, rad/s.
     """
     held = held_fractions(engine, amps)
-    ok = held <= limit
-    q = np.full(engine.f.size, np.inf)
+    return first_crossing(held <= limit, held, limit, amps, rising=False)
+
+
+def first_crossing(ok, values, level, amps, *, rising):
+    """Per row, the smallest amplitude of the geometric grid ``amps`` from which a
+    criterion holds, interpolated in log amplitude between the grid's neighbours.
+
+    Parameters
+    ----------
+    ok : numpy.ndarray of bool
+        Rows x amplitudes: where the criterion holds; the first True of a row is taken.
+    values : numpy.ndarray
+        The criterion's value at the same points, compared with ``level``.
+    level : float
+        The value at which the criterion starts to hold.
+    amps : numpy.ndarray
+        The amplitudes, increasing geometrically.
+    rising : bool
+        Whether the criterion holds above ``level`` (``values`` rising through it) or
+        below it; a pair of neighbours that does not cross it gives the upper one.
+
+    Returns
+    -------
+    numpy.ndarray
+        Per row; ``amps[0]`` where it holds already there, inf where it never does.
+    """
+    q = np.full(ok.shape[0], np.inf)
     first = np.argmax(ok, axis=1)
     for r in np.flatnonzero(ok.any(axis=1)):
         i = int(first[r])
         if i == 0:
             q[r] = amps[0]
             continue
-        a, b = held[r, i - 1], held[r, i]
-        t = (a - limit) / (a - b) if a > b else 1.0
+        lo, hi = values[r, i - 1], values[r, i]
+        t = (level - lo) / (hi - lo) if (hi > lo if rising else lo > hi) else 1.0
         q[r] = amps[i - 1] * (amps[i] / amps[i - 1]) ** t
     return q

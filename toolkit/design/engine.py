@@ -20,6 +20,7 @@ import scipy.linalg as sla
 
 from toolkit.analysis.orbit import binary_power, carried_rows, doubling_powers
 from toolkit.core.signature import keywords
+from toolkit.design.dwell import dwell_quench, first_crossing
 from toolkit.friction import (
     bias_amplitude_gain,
     bias_describing_function,
@@ -201,23 +202,12 @@ class PredictionEngine:
             d_break = self.torque_required / self.blocked_torque_per_unit()
             amps = np.geomspace(0.2 * d_break.min(), 50.0 * d_break.max(), 400)
             if dwell:
-                from toolkit.design.dwell import dwell_quench  # it imports this module
-
                 memo[key] = dwell_quench(self, amps)
                 return memo[key].copy()
             out = self.balance(amps)
             value = np.where(out["valid"], out["breakaway"], 0.0)
-            ok = value >= self.torque_required
-            q = np.full(self.f.size, np.inf)
-            first = np.argmax(ok, axis=1)
-            for r in np.flatnonzero(ok.any(axis=1)):
-                i = int(first[r])
-                if i == 0:
-                    q[r] = amps[0]
-                    continue
-                lo, hi = value[r, i - 1], value[r, i]
-                t = (self.torque_required - lo) / (hi - lo) if hi > lo else 1.0
-                q[r] = amps[i - 1] * (amps[i] / amps[i - 1]) ** t
+            q = first_crossing(value >= self.torque_required, value, self.torque_required,
+                               amps, rising=True)
             memo[key] = q
         return memo[key].copy()
 
