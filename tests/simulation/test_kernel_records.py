@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import functools
 
-import control as ct
 import numpy as np
 import pytest
+
+from tests.lazy import ct
 
 
 @functools.cache
