@@ -7,6 +7,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from tests.cli_helpers import assert_usage_error, run_main
@@ -130,3 +131,45 @@ def test_cli_feasible_reports_binding_and_margin(capsys):
 def test_cli_bad_margin_is_bad_input(capsys):
     status, out, err = run_main(["select", "--margin", "0.5"], capsys)
     assert_usage_error(status, out, err, "--margin")
+
+
+@pytest.mark.parametrize("key", ["gbt", "64m-250Hz"])
+def test_a_breakaway_conflict_quotes_the_bound_the_dwell_rule_uses(key):
+    """With the dwell rule the breakaway bound at margin 1 is the torque at the wheel's
+    reversal at the predicted quench amplitude, one value per frequency: the conflict
+    quotes those values (not the no-hold torque of the breakaway rule), and its advised
+    margin makes the same candidates feasible."""
+    from tests.design.family import build, member
+    from toolkit.core.units import DEG
+    from toolkit.design.predictor import DitherPredictor
+
+    model, law = build(key)
+    rate = member(key).rate
+    d0 = select_dither(model, rate=rate, law=law, check_need=False)
+    # two frequencies around the nominal choice, one amplitude just above its quench
+    f = [0.8 * d0.frequency, d0.frequency]
+    amp = [1.2 * d0.quench_amplitude]
+    ok = select_dither(model, rate=rate, law=law, frequencies=f, amplitudes=amp,
+                       check_need=False)
+    assert ok.feasible, ok.reason
+    br = next(c for c in ok.constraints if c.name == "breakaway")
+    ratio = br.value / br.bound  # the chosen candidate's breakaway ratio at margin 1
+    d = select_dither(model, rate=rate, law=law, frequencies=f, amplitudes=amp,
+                      margin=1.5 * ratio, check_need=False)
+    assert not d.feasible
+    (c,) = [c for c in d.conflicts if c.constraint == "breakaway"]
+    pred = DitherPredictor(model, rate=rate, settings=d.settings).at_frequencies(f)
+    bounds = pred.engine.breakaway_bounds()
+    assert np.max(np.abs(bounds / pred.torque_required - 1.0)) > 0.05  # the rules differ
+    assert "dwell rule" in c.text and f"{bounds.min():.4g}" in c.text
+    assert c.limit == pytest.approx(1.5 * ratio * bounds.min(), rel=1e-12)
+    (m,) = [r for r in c.relax if r.keyword == "margin"]
+    advised = float(m.advice.split("<= ")[1].split(" ")[0])
+    assert advised >= ratio * (1 - 1e-3)  # the chosen candidate's own ratio, to 4 digits
+    relaxed = select_dither(model, rate=rate, law=law, frequencies=f, amplitudes=amp,
+                            margin=advised * (1 - 1e-3), check_need=False)
+    assert relaxed.feasible, relaxed.reason
+    # the breakaway rule quotes its no-hold torque, as before
+    b = select_dither(model, rate=rate, law=law, frequencies=f, amplitudes=[1e-6 * DEG],
+                      quench_rule="breakaway", check_need=False)
+    assert f"{pred.torque_required:.4g} N m" in b.reason and "dwell" not in b.reason

@@ -163,13 +163,39 @@ def _frequency_conflicts(pred: DitherPredictor, grid: Evaluation) -> list[Confli
     return out
 
 
+def _breakaway_bounds(pred: DitherPredictor, grid: Evaluation, rows) -> np.ndarray:
+    """The breakaway bound at margin 1 at each admissible frequency (``rows``), N m, as
+    the candidates' mask takes it: with the dwell rule the torque at the wheel's reversal
+    at the predicted quench amplitude there (the no-hold torque where nothing quenches),
+    with the breakaway rule the no-hold torque ``sqrt(Ts^2 + (pi Tc/2)^2)``; scaled by a
+    LuGre contact's share (ones without one)."""
+    f = grid.frequencies[rows]
+    if f.size == 0:
+        return np.full(0, pred.torque_required)
+    if pred.engine.quench_rule == "dwell":
+        bounds = pred.at_frequencies(f).engine.breakaway_bounds()
+    else:
+        bounds = np.full(f.size, pred.torque_required)
+    return bounds * pred.contact_ratio(f)
+
+
 def _wheel_conflicts(pred: DitherPredictor, grid: Evaluation, rows, more) -> list[Conflict]:
     """The constraints on the wheel's motion (breakaway, linear band, settling) that no
     candidate at an admissible frequency (``rows``) meets."""
     masks, margin, torque = grid.masks, pred.settings.margin, pred.torque_required
-    bound = margin * torque
-    needs = (f"breakaway needs >= {_g(bound)} N m at the wheel's reversal ({_g(margin)} x "
-             f"{_g(torque)} N m)")
+    dwell = pred.engine.quench_rule == "dwell"
+    bounds = _breakaway_bounds(pred, grid, rows)
+    if dwell and bounds.size:
+        lo, hi = float(bounds.min()), float(bounds.max())
+        span = _g(lo) if _g(lo) == _g(hi) else f"{_g(lo)}-{_g(hi)}"
+        bound = margin * lo
+        needs = (f"breakaway needs >= {_g(margin)} x the torque at the wheel's reversal "
+                 f"at the predicted quench amplitude (dwell rule: {span} N m over the "
+                 f"admissible frequencies)")
+    else:
+        bound = margin * torque
+        needs = (f"breakaway needs >= {_g(bound)} N m at the wheel's reversal "
+                 f"({_g(margin)} x {_g(torque)} N m)")
     if not masks["valid"][rows].any():
         return [Conflict(
             "breakaway", ">=", bound, "N m",
@@ -177,13 +203,17 @@ def _wheel_conflicts(pred: DitherPredictor, grid: Evaluation, rows, more) -> lis
             f"amplitude stays below the slow wheel rate)", more)]
     out = []
     if not masks["breakaway"][rows].any():
-        best = float(np.max(grid.breakaway[rows]))
+        reach = np.max(grid.breakaway[rows], axis=1)
+        ratio = reach / bounds  # at margin 1, per admissible frequency
+        j = int(np.argmax(ratio))
         relax = list(more)
-        if best >= torque:
+        if ratio[j] >= 1.0:
             relax.append(Relaxation("margin", "--margin",
-                                    f"lower it to <= {_g(best / torque)} (now {_g(margin)})"))
-        out.append(Conflict("breakaway", ">=", bound, "N m",
-                            f"{needs}; the candidates reach at most {_g(best)} N m",
+                                    f"lower it to <= {_g(ratio[j])} (now {_g(margin)})"))
+        reached = (f"the candidates reach at most {_g(ratio[j])} x it ({_g(reach[j])} N m "
+                   f"at {_g(grid.frequencies[rows][j])} Hz)" if dwell else
+                   f"the candidates reach at most {_g(float(np.max(reach)))} N m")
+        out.append(Conflict("breakaway", ">=", bound, "N m", f"{needs}; {reached}",
                             tuple(relax)))
     if not masks["linear_band"][rows].any():
         best = float(np.min(grid.band_ratio[rows]))
