@@ -5,10 +5,12 @@ Per axis, at its tracking rate and with its friction law (Karnopp, Stribeck or L
 the simulator runs that law, the design gets it as ``law=``):
 
 - the design (:func:`toolkit.design.selection.select_dither`): chosen amplitude and
-  frequency, predicted maximum cross-elevation error, predicted quench amplitude (the
-  smallest amplitude at the chosen frequency whose predicted wheel motion reverses
-  every cycle without sticking: the breakaway torque at margin 1) and the predicted
-  error curve over the fine sweep;
+  frequency, predicted maximum cross-elevation error, predicted quench amplitude
+  (``DitherDesign.quench_amplitude`` at the chosen frequency: for the Karnopp and
+  Stribeck laws the dwell rule's, the smallest amplitude whose predicted wheel is held
+  at its reversals for at most 5 % of the period; for a LuGre law the presliding
+  prediction's, where its slow loop turns stable) and the predicted error curve over
+  the fine sweep;
 - a fine simulated amplitude sweep at the chosen frequency and waveform
   (``FINE`` amplitudes from 1/8 to 4 times the chosen one) and a coarse free grid
   (``GRID`` frequencies from ``0.8`` times the structure limit, ``min_mode_ratio`` x

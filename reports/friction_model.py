@@ -2,8 +2,10 @@
 
 Every number comes from :func:`toolkit.design.law_validation.check_laws` (the reference
 simulator with each law, the document's protocol) and, for a LuGre variant whose
-contact the chosen dither barely slides, from a design made for that law
-(``select_dither(..., law=...)``) checked the same way.
+contact the chosen dither barely slides, from the design made for that law
+(``select_dither(..., law=...)`` with its default, the presliding prediction of
+:mod:`toolkit.design.presliding` and :mod:`toolkit.design.lugre_cycle`) checked the same
+way.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from reports.snippets import errors
 from toolkit.core.units import MDEG
 from toolkit.design import law_validation as lv
 from toolkit.design.selection import select_dither
+from toolkit.friction.law_analysis import lugre_sliding_amplitude
 from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.simulation.protocol import ramp_text
 
@@ -65,7 +68,9 @@ def _checks(ctx):
     res = ctx.step("checking the design under Stribeck and LuGre friction (14 runs)",
                    lambda: ctx.cache.get("friction_model", key,
                                          lambda: lv.check_laws(d, m, **kw)))
-    # the most compliant LuGre variant the chosen dither slides least: design for it
+    # the most compliant LuGre variant the chosen dither slides least, when it slides it
+    # less than SLIDE_MARGIN times (below which the Karnopp prediction was measured to
+    # miss, toolkit.design.law_validation): design for it
     lugre = [k for k, s in enumerate(res.sliding_amplitude) if np.isfinite(s)]
     redesign = None
     if lugre:
@@ -74,14 +79,16 @@ def _checks(ctx):
             law = res.laws[k]
 
             def run():  # plain data: the design itself holds unpicklable parts
-                # the sliding check's design (SLIDE_MARGIN), as the text below says
-                d2 = select_dither(m, m.friction, rate=ctx.rate, law=law, check_need=False,
-                                   lugre_presliding=False)
+                # the design's default for a LuGre law (the presliding prediction)
+                d2 = select_dither(m, m.friction, rate=ctx.rate, law=law, check_need=False)
                 if not d2.feasible:
                     return (d2.amplitude, d2.reason), None
+                ratio = float(d2.wheel_amplitude
+                              / lugre_sliding_amplitude(law, d2.frequency))
                 kw2 = {**kw, "dt": ctx.dither_dt(d2.dither(ramp=RAMP))}
                 chk = lv.check_laws(d2, m, laws={res.names[k]: law}, **kw2)
-                return (d2.amplitude, d2.reason), chk
+                return (d2.amplitude, d2.reason, float(d2.frequency), ratio,
+                        int(np.sign(d2.amplitude - d.amplitude))), chk
 
             redesign = (res.names[k], *ctx.step(
                 f"designing for {res.names[k]}",
@@ -119,15 +126,20 @@ def _redesign_text(lv, res, redesign) -> str:
     name_err = "elevation" if getattr(res, "on_elevation", False) else "cross-elevation"
     if redesign is None:
         return ""
-    name, (amp2, reason2), chk = redesign
+    name, (amp2, reason2, *more), chk = redesign
     if chk is None:
         return (f"No dither meets every constraint when designed for "
                 f"{esc(name)}: {esc(reason2)}.")
-    return (f"Designed for {esc(name)} (`select_dither(..., law=...)`), the amplitude "
-            f"rises to {num(amp2 / (MDEG * 1e3), 'deg/s', digits=3)} so that "
-            f"the wheel's dither is {num(lv.SLIDE_MARGIN, digits=2)} times the sliding "
-            f"amplitude; under that law the maximum {name_err} error is then "
-            f"{_udeg(_own(chk)[0])} (predicted {_udeg(_own_pred(chk))}), against "
+    f2, ratio, moves = more
+    return (f"Designed for {esc(name)} (`select_dither(..., law=...)`, which predicts "
+            "that contact under the dither: its pre-sliding spring below the sliding "
+            "amplitude, the bristles' periodic cycle above it), the amplitude "
+            f"{ {1: 'rises to', -1: 'falls to'}.get(moves, 'stays at')} "
+            f"{num(amp2 / (MDEG * 1e3), 'deg/s', digits=3)} at "
+            f"{num(f2, 'Hz', digits=3)}, where the wheel's dither is "
+            f"{num(ratio, digits=2)} times the sliding amplitude; under that law the "
+            f"maximum {name_err} error is then {_udeg(_own(chk)[0])} (predicted "
+            f"{_udeg(_own_pred(chk))}), against "
             f"{_udeg(_own(res)[res.names.index(name)])} with the dither chosen for the "
             "paper's law.")
 
