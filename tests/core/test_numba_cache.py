@@ -104,3 +104,32 @@ def test_the_stamp_covers_every_kernel_source_not_only_the_kernels_own(tmp_path)
 
     stamp = nc.ToolkitCacheLocator(k.friction_step.py_func, k.__file__).get_source_stamp()
     assert stamp[1] == nc.kernel_sources_digest() == nc._digest_of(nc.PACKAGE_DIR)
+
+
+def test_two_checkouts_of_the_same_sources_share_their_compiled_kernels(tmp_path):
+    """The subfolder is named after the package folder and the kernels' digest, not the
+    installation's path: a second checkout of the same sources loads the first one's
+    kernels (numba's stamp, the file contents, is the same too)."""
+    import shutil
+
+    from toolkit.core import numba_cache as nc
+
+    copy = tmp_path / "copy"
+    shutil.copytree(ROOT / "toolkit", copy / "toolkit",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    here = nc.ToolkitCacheLocator.get_suitable_cache_subpath(
+        str(ROOT / "toolkit" / "simulation" / "kernel.py"))
+    assert here == f"simulation-{nc.kernel_sources_digest()[:16]}"
+    assert nc._digest_of(copy / "toolkit") == nc.kernel_sources_digest()
+    # compiled in one checkout, loaded (not compiled) in the other
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("NUMBA_CACHE_DIR", "NUMBA_CACHE_LOCATOR_CLASSES")}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
+    probe = ("import toolkit.simulation.kernel as k;"
+             "k.friction_step(0.0, 0.0, 1.0, 1.0, 1.3, 1e-6, 1.0);"
+             "print(k.__file__, sum(k.friction_step.stats.cache_hits.values()))")
+    for where, hits in ((ROOT, "0"), (copy, "1")):
+        out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                             check=True, env={**env, "PYTHONPATH": str(where)},
+                             cwd=where).stdout.split()
+        assert Path(out[-2]).is_relative_to(where) and out[-1] == hits, (where, out)

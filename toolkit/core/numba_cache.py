@@ -2,14 +2,18 @@
 
 The kernels are cached per user, in ``$XDG_CACHE_HOME/dither-toolkit/numba``
 (``~/.cache/dither-toolkit/numba`` when ``XDG_CACHE_HOME`` is not set), not next to
-their source files: a read-only installation caches too. Under that folder each
-source folder of the toolkit has its own subfolder (named after the folder and a hash
-of its path, as numba names them), so two installations never overwrite each other's
-entries; numba checks each entry against a hash of the source file's contents and
-compiles afresh when they differ; the toolkit adds to that hash one of every toolkit
-source file that uses numba (:func:`kernel_sources_digest`), because a kernel inlines
-the compiled helpers of other modules and numba alone would keep a kernel compiled with
-an older helper when only the helper's file changed.
+their source files: a read-only installation caches too. numba checks each entry
+against a hash of the source file's contents and compiles afresh when they differ; the
+toolkit adds to that hash one of every toolkit source file that uses numba
+(:func:`kernel_sources_digest`), because a kernel inlines the compiled helpers of other
+modules and numba alone would keep a kernel compiled with an older helper when only the
+helper's file changed. Under the folder each source folder of the toolkit has its own
+subfolder named after the folder and that digest, not after where the toolkit is
+installed: another checkout or environment of the same sources loads the kernels
+compiled by the first (numba's index still checks its own version and the processor),
+and two installations of different sources never overwrite each other's entries. Each
+version of the kernels adds its own subfolders (a few tens of MB); deleting the folder
+is always safe.
 
 This is done without touching the environment: :func:`install` adds
 :class:`ToolkitCacheLocator` to numba's list of cache locators, and that locator answers
@@ -130,6 +134,24 @@ class ToolkitCacheLocator(UserWideCacheLocator):
     def __init__(self, py_func, py_file):
         super().__init__(py_func, py_file)
         self._cache_path = os.path.join(cache_dir(), self.get_suitable_cache_subpath(py_file))
+
+    @classmethod
+    def get_suitable_cache_subpath(cls, py_file):
+        """The subfolder of a toolkit source folder: its path inside the package and the
+        first 16 digits of :func:`kernel_sources_digest` (``simulation-<digest>``), the
+        same for every installation of the same sources.
+
+        Parameters
+        ----------
+        py_file : str
+            A source file of the toolkit.
+
+        Returns
+        -------
+        str
+        """
+        folder = Path(py_file).resolve().parent.relative_to(PACKAGE_DIR).as_posix()
+        return f"{folder.replace('/', '-') or 'toolkit'}-{kernel_sources_digest()[:16]}"
 
     def get_source_stamp(self):
         """numba's stamp of the source file with the digest of every kernel source.
