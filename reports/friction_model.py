@@ -18,7 +18,6 @@ from reports.snippets import errors
 from toolkit.core.units import MDEG
 from toolkit.design import law_validation as lv
 from toolkit.design.selection import select_dither
-from toolkit.friction.law_analysis import lugre_sliding_amplitude
 from toolkit.friction.laws import LuGre, Stribeck
 from toolkit.simulation.protocol import ramp_text
 
@@ -79,6 +78,9 @@ def _checks(ctx):
             law = res.laws[k]
 
             def run():  # plain data: the design itself holds unpicklable parts
+                # python-control (law_analysis) only when the redesign is made
+                from toolkit.friction.law_analysis import lugre_sliding_amplitude
+
                 # the design's default for a LuGre law (the presliding prediction)
                 d2 = select_dither(m, m.friction, rate=ctx.rate, law=law, check_need=False)
                 if not d2.feasible:

@@ -194,6 +194,7 @@ def dwell_quench(engine, amps, *, limit: float = QUENCH_DWELL) -> np.ndarray:
     return first_crossing(held <= limit, held, limit, amps, rising=False)
 
 
+@keywords
 def first_crossing(ok, values, level, amps, *, rising):
     """Per row, the smallest amplitude of the geometric grid ``amps`` from which a
     criterion holds, interpolated in log amplitude between the grid's neighbours.
