@@ -82,12 +82,10 @@ def test_true_multiplier_of_the_built_in_model_moves_below_1e9():
 
 # The toolkit's own error, relative, measured (in brackets: before the multipliers'
 # Jacobian was formed in extended precision at a polished fixed point): the model,
-# realisation "given" 6.2e-14 (-1.3e-9), "modal" -5.2e-13 (-5.5e-9); the scaled
-# transform of condition 1e4, modal 2.1e-11 (-3.2e-9), mapped back, given -3.0e-13
-# (6.2e-9); the dense transform of condition 80, modal -7.2e-10 (-1.3e-9). The
-# requirement is 1e-9. The dense transform is the hardest case: what is left is the
-# modal form's own rounding (its eigenvalues have condition about 2e5 there;
-# tests/analysis/test_realisation_modal.py).
+# realisation "given" 6.2e-14 (-1.3e-9), "modal" -1.4e-12 (-5.5e-9); the scaled
+# transform of condition 1e4, modal -1.3e-12 (-3.2e-9), mapped back, given -3.0e-13
+# (6.2e-9); the dense transform of condition 80, modal -7.6e-13 (-1.3e-9; -7.2e-10 with
+# the modal form in long double instead of 40 digits). The requirement is 1e-9.
 @pytest.mark.slow
 @pytest.mark.parametrize("make, cond, which, realisation", [
     (None, 0.0, "model", "given"),
@@ -106,8 +104,8 @@ def test_toolkit_multiplier_of_the_built_in_model_within_1e9_of_the_true_one(
 def test_compliant_drive_variant_multiplier_within_1e9_of_the_true_one():
     """The compliant-drive variant (not the built-in model's stiff chain): the toolkit's
     largest multiplier within 1e-9 of the 30-digit one, on the model in both
-    realisations (measured 6.9e-15 given, -5.3e-14 modal) and under a dense transform of
-    condition 80 (-3.3e-11)."""
+    realisations (measured 6.9e-15 given, 3.5e-14 modal) and under a dense transform of
+    condition 80 (-1.4e-14)."""
     for which, realisation in (("model", "given"), ("model", "modal"), ("P", "modal")):
         got, ref = _pair(gbt_soft_drive, dense, 80.0, which, realisation)
         assert abs(got / ref - 1) <= 1e-9, (which, realisation)

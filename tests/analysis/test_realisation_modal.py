@@ -76,10 +76,10 @@ def _differences(S, law, inputs, make, cond, seeds):
     return worst
 
 
-# measured (period, p-p, largest multiplier), relative: PID mass, dense 1e4: 5e-12,
-# 1.6e-10, 5e-11; two-mass axis, scaled 1e4: 1.9e-12, 4.6e-13, 6.3e-12; GBT, dense 80:
-# 1.5e-11, 5.2e-11, 8.3e-11; GBT, scaled 1e4 (cond(T) 6e5): 3.6e-12, 1.2e-11, 9.4e-11.
-# 1e-9 is the stated requirement, 6 to 200 times the largest of these.
+# measured (period, p-p, largest multiplier), relative: PID mass, dense 1e4: 5.9e-14,
+# 2.3e-10, 1.3e-13; two-mass axis, scaled 1e4: 3.2e-12, 1.9e-13, 1.2e-14; dense 1e3:
+# 2.5e-12, 2.7e-13, 8.2e-15.
+# 1e-9 is the stated requirement, 4 times the largest of these.
 # S: the plant's builder (a partial, so that the test's id names it S0, S1, ...), called
 # when the test runs, not when the suite is collected
 @pytest.mark.parametrize("name, S, law, inputs, make, cond, seeds", [
@@ -95,18 +95,15 @@ def test_modal_form_is_realisation_independent_to_1e9(name, S, law, inputs, make
     assert np.all(_differences(S(), law, inputs, make, cond, seeds) <= 1e-9), name
 
 
-# measured on the built-in model (stiff drive chain): period 2.4e-11, p-p 9.6e-11, largest
-# multiplier 8.4e-10 (dense 80) and 9.3e-10 (scaled 1e4); on the compliant-drive variant
-# 1.5e-11 / 5.2e-11 / 7.7e-11. The multipliers come from the return map's Jacobian formed
-# in extended precision at a fixed point polished there
-# (toolkit.analysis._extended.extended_jacobian): before, the built-in model's differed by
-# 3.7e-9 / 4.0e-9, the double-precision phases' own error (the true multipliers of the
-# transformed and the mapped-back plants are 1.2e-10 and 3.0e-11 apart,
-# tests/analysis/test_multiplier_reference.py). What is left on the built-in model is the
-# modal form's: its eigenvalues, refined to residuals of 5e-20 in extended precision, are
-# ill-conditioned enough (about 2e5) under a dense transform to keep errors of 1e-14, and
-# the toolkit's multiplier of the dense transform of condition 80 is 7.2e-10 from the
-# 30-digit one (5e-13 with the modal form computed in 40 digits).
+# measured on the built-in model (stiff drive chain), worst of seeds 0-2 (period, p-p,
+# largest multiplier): dense 80 1.4e-11 / 1.1e-10 / 1.2e-10, scaled 1e4 4.2e-11 /
+# 1.5e-10 / 8.1e-11; on the compliant-drive variant dense 80 9.4e-12 / 3.2e-11 /
+# 5.3e-13, scaled 1e4 7.1e-12 / 2.4e-11 / 7.7e-13. The modal form is computed in 40
+# digits (toolkit.analysis.loops.MODAL_WIDE_DIGITS): in long double the eigenvectors of
+# the scaled transform (condition about 6e7 for seed 1) left the built-in model's
+# multiplier 8.0e-9 from the mapped-back plant's and its friction-to-velocity response
+# at 0.01 rad/s 4.4e-7 off; in 40 digits 4.0e-11, the rounding of the modal form to
+# double, the same as the mapped-back plant's own modal form has.
 @pytest.mark.parametrize("make, cond", [(dense, 80.0), (scaled, 1e4)])
 @pytest.mark.parametrize("model", [gbt, gbt_soft_drive])
 def test_modal_form_is_realisation_independent_to_1e9_on_the_gbt_models(model, make, cond):

@@ -327,6 +327,16 @@ def split_loop(plant, *, inputs=None) -> Loop:
 #: the forms in which the exact method may analyse a loop (``realisation=`` of
 #: :func:`toolkit.analysis.limitcycle.predict_limit_cycle`)
 REALISATIONS = ("given", "modal")
+#: loops of at most this many states get their modal form in :data:`MODAL_WIDE_DIGITS`
+#: decimal digits (mpmath), larger ones in long double. Measured on the built-in model
+#: under a random dense transform of condition 1e4 (that of its eigenvectors then about
+#: 6e7): in long double the modal form's friction-to-velocity response at 0.01 rad/s is
+#: 4.4e-7 off and the largest multiplier 8.0e-9 from that of the plant mapped back in
+#: 40 digits; in 40 digits 4.0e-11 (the modal form's rounding to double) and 8.1e-11.
+#: The wide form costs about 0.1 s at 16 states and 0.35 s at 32 (long double: 5 ms).
+MODAL_WIDE_STATES = 32
+#: decimal digits of the wide modal form
+MODAL_WIDE_DIGITS = 40
 #: eigenvalues closer than this, relative to the spectral radius, count as a cluster,
 #: for which :func:`modal_loop` keeps the given form (their eigenvectors are not
 #: determined to the digits a modal form needs)
@@ -376,7 +386,50 @@ def modal_loop(loop):
     if np.any(close):
         return loop, (f"kept the given realisation: eigenvalues of A closer than "
                       f"{_CLUSTER:g} of the spectral radius (repeated modes)")
-    AL = A.astype(np.longdouble)
+    import mpmath  # only here: the other analyses do not load it
+
+    wide = n <= MODAL_WIDE_STATES
+    with mpmath.workdps(MODAL_WIDE_DIGITS):
+        W, Bm, Cm, blocks = _modal_columns(A, lam, V, rho, loop.B, loop.C, wide)
+        cond = np.linalg.cond(W.astype(float))
+        if not np.isfinite(cond) or cond > 1e12:
+            return loop, (f"kept the given realisation: its eigenvectors have condition "
+                          f"{cond:.3g} (a nearly defective A)")
+        Am = np.zeros((n, n))
+        i = 0
+        for blk in blocks:  # balance each mode: its B rows and C columns of equal norm
+            m = len(blk)
+            bn = math.sqrt(float(np.sum(Bm[i:i + m] ** 2)))
+            cn = math.sqrt(float(np.sum(Cm[:, i:i + m] ** 2)))
+            if bn > 0.0 and cn > 0.0:
+                f = math.sqrt(bn / cn)
+                W[:, i:i + m] *= f
+                Bm[i:i + m] /= f
+                Cm[:, i:i + m] *= f
+            if m == 2:
+                Am[i:i + 2, i:i + 2] = [[float(blk[0]), float(blk[1])],
+                                        [-float(blk[1]), float(blk[0])]]
+            else:
+                Am[i, i] = float(blk[0])
+            i += m
+    Bm, Cm = Bm.astype(float), Cm.astype(float)
+    N0, _, _ = _invariant_directions(Am, Cm[loop.i_v])
+    basis = W.astype(float) * (loop.scale[:, None] if loop.scale is not None else 1.0)
+    return replace(loop, A=Am, B=Bm, C=Cm, N0=N0, basis=basis), None
+
+
+def _modal_columns(A, lam, V, rho, B, C, wide):
+    """The real eigenvectors ``W`` of ``A`` (column blocks in the order of ``lam``'s real
+    parts), ``W^-1 B``, ``C W`` and the modes' blocks (an eigenvalue, or a complex pair's
+    real and imaginary parts), each eigenpair refined by :func:`_refined_eigenpair`.
+
+    ``wide``: in the digits of the enclosing ``mpmath.workdps`` (object arrays of mpmath
+    numbers, ``W^-1 B`` by iterative refinement with residuals in those digits);
+    otherwise in long double (``W^-1``
+    from double precision refined by two Newton-Schulz steps).
+    """
+    n = A.shape[0]
+    AL = _wide(A) if wide else A.astype(np.longdouble)
     cols, blocks = [], []
     done = np.zeros(n, dtype=bool)
     for k in np.argsort(lam.real, kind="stable"):
@@ -387,78 +440,89 @@ def modal_loop(loop):
             j = int(np.argmin(np.where(done, np.inf, np.abs(lam - np.conj(lk)))))
             done[k] = done[j] = True
             v = V[:, k] if lk.imag > 0 else V[:, j]
-            lk, v = _refined_eigenpair(A, AL, np.conj(lk) if lk.imag < 0 else lk, v)
-            Wb = np.stack([v.real, v.imag], axis=1)
-            blk = (lk.real, lk.imag)
+            lk, v = _refined_eigenpair(A, AL, np.conj(lk) if lk.imag < 0 else lk, v, wide)
+            cols.append(np.stack([_real(v), _imag(v)], axis=1))
+            blocks.append((_real(lk), _imag(lk)))
         else:
             done[k] = True
-            lk, v = _refined_eigenpair(A, AL, lk.real, V[:, k].real)
+            lk, v = _refined_eigenpair(A, AL, lk.real, V[:, k].real, wide)
+            lk = _real(lk)
             if abs(lk) <= ZERO_TOL * rho:  # an integrator: exactly zero
-                lk = np.longdouble(0.0)
-            Wb = v[:, None]
-            blk = (lk,)
-        cols.append(Wb)
-        blocks.append(blk)
+                lk = 0 * lk
+            cols.append(_real(v)[:, None])
+            blocks.append((lk,))
     W = np.concatenate(cols, axis=1)
-    cond = np.linalg.cond(W.astype(float))
-    if not np.isfinite(cond) or cond > 1e12:
-        return loop, (f"kept the given realisation: its eigenvectors have condition "
-                      f"{cond:.3g} (a nearly defective A)")
-    # B = W^-1 B and C = C W in extended precision (W is as ill-conditioned as the
-    # realisation; the inverse refined by two Newton-Schulz steps)
+    if wide:  # W^-1 B by iterative refinement: residuals in the wide digits
+        Wf, BL = W.astype(float), _wide(B)
+        X = _wide(np.linalg.solve(Wf, B))
+        for _ in range(3):
+            X = X + _wide(np.linalg.solve(Wf, (BL - W @ X).astype(float)))
+        return W, X, _wide(C) @ W, blocks
     Wi = np.linalg.inv(W.astype(float)).astype(np.longdouble)
     eye = np.eye(n, dtype=np.longdouble)
     for _ in range(2):
         Wi = Wi @ (2 * eye - W @ Wi)
-    Bm = Wi @ loop.B.astype(np.longdouble)
-    Cm = loop.C.astype(np.longdouble) @ W
-    Am = np.zeros((n, n))
-    i = 0
-    for blk in blocks:  # balance each mode: its B rows and C columns of equal norm
-        m = len(blk)
-        bn = float(np.sqrt(np.sum(Bm[i:i + m] ** 2)))
-        cn = float(np.sqrt(np.sum(Cm[:, i:i + m] ** 2)))
-        if bn > 0.0 and cn > 0.0:
-            f = np.longdouble(math.sqrt(bn / cn))
-            W[:, i:i + m] *= f
-            Bm[i:i + m] /= f
-            Cm[:, i:i + m] *= f
-        if m == 2:
-            Am[i:i + 2, i:i + 2] = [[blk[0], blk[1]], [-blk[1], blk[0]]]
-        else:
-            Am[i, i] = blk[0]
-        i += m
-    Bm, Cm = Bm.astype(float), Cm.astype(float)
-    N0, _, _ = _invariant_directions(Am, Cm[loop.i_v])
-    basis = W.astype(float) * (loop.scale[:, None] if loop.scale is not None else 1.0)
-    return replace(loop, A=Am, B=Bm, C=Cm, N0=N0, basis=basis), None
+    return W, Wi @ B.astype(np.longdouble), C.astype(np.longdouble) @ W, blocks
 
 
-def _refined_eigenpair(A, AL, lam, v, steps=3):
-    """An eigenpair of ``A`` refined by Newton's method with residuals in extended
-    precision (``AL``, A in long double): ``(lambda, v)`` in long double, ``v``
-    normalised to 1 at its largest entry. The correction solves the bordered system
-    ``[[A - lambda I, -v], [e_p^T, 0]]`` in double precision."""
+def _wide(M):
+    """``M`` as an object array of mpmath numbers (exactly its double values)."""
+    import mpmath
+
+    M = np.asarray(M)
+    make = mpmath.mpc if np.iscomplexobj(M) else mpmath.mpf
+    return np.array([make(x) for x in M.ravel().tolist()], dtype=object).reshape(M.shape)
+
+
+def _real(x):
+    import mpmath
+
+    if isinstance(x, np.ndarray) and x.dtype == object:
+        return np.array([mpmath.re(e) for e in x.ravel()], dtype=object).reshape(x.shape)
+    return mpmath.re(x) if isinstance(x, (mpmath.mpf, mpmath.mpc)) else np.real(x)
+
+
+def _imag(x):
+    import mpmath
+
+    if isinstance(x, np.ndarray) and x.dtype == object:
+        return np.array([mpmath.im(e) for e in x.ravel()], dtype=object).reshape(x.shape)
+    return mpmath.im(x) if isinstance(x, (mpmath.mpf, mpmath.mpc)) else np.imag(x)
+
+
+def _refined_eigenpair(A, AL, lam, v, wide, steps=3):
+    """An eigenpair of ``A`` refined by Newton's method with residuals in wider
+    arithmetic (``AL``: A as mpmath numbers with ``wide``, else in long double):
+    ``(lambda, v)`` in that arithmetic, ``v`` normalised to 1 at its largest entry. The
+    correction solves the bordered system ``[[A - lambda I, -v], [e_p^T, 0]]`` in double
+    precision: each step gains the digits that system's condition leaves (about 8 on a
+    dense transform of condition 1e4), to the wider arithmetic's."""
+    import mpmath
+
     cplx = np.iscomplexobj(v) or np.iscomplexobj(lam)
-    ld = np.clongdouble if cplx else np.longdouble
     p = int(np.argmax(np.abs(v)))
-    vL = (np.asarray(v) / v[p]).astype(ld)
-    lL = ld(lam)
+    v = np.asarray(v) / v[p]
+    if wide:
+        vL, lL = _wide(v), (mpmath.mpc(lam) if cplx else mpmath.mpf(lam))
+    else:
+        ld = np.clongdouble if cplx else np.longdouble
+        vL, lL = v.astype(ld), ld(lam)
     n = A.shape[0]
+    dt = complex if cplx else float
     for _ in range(steps):
         r = AL @ vL - lL * vL
-        M = np.zeros((n + 1, n + 1), dtype=complex if cplx else float)
-        M[:n, :n] = A - complex(lL) * np.eye(n) if cplx else A - float(lL) * np.eye(n)
-        M[:n, n] = -vL.astype(complex if cplx else float)
+        M = np.zeros((n + 1, n + 1), dtype=dt)
+        M[:n, :n] = A - dt(lL) * np.eye(n)
+        M[:n, n] = -vL.astype(dt)
         M[n, p] = 1.0
-        rhs = np.zeros(n + 1, dtype=M.dtype)
-        rhs[:n] = -r.astype(M.dtype)
+        rhs = np.zeros(n + 1, dtype=dt)
+        rhs[:n] = -r.astype(dt)
         try:
             d = np.linalg.solve(M, rhs)
         except np.linalg.LinAlgError:
             break
-        vL = vL + d[:n].astype(ld)
-        lL = lL + ld(d[n])
+        vL = vL + (_wide(d[:n]) if wide else d[:n].astype(vL.dtype))
+        lL = lL + (_wide(d[n:])[0] if wide else vL.dtype.type(d[n]))
     return lL, vL
 
 
