@@ -15,10 +15,12 @@ dither, 0.283 deg/s at 30.7 Hz, for 40 s at the step that resolves it
   (``x <- Ad x + Bde u + Bdf T``, ``v`` from the velocity row), the Karnopp law at the
   step boundaries, the constant rate and the sine dither written into the loop, only
   the velocity stored, compiled with ``fastmath`` (numba, not cached).
-- ``kernel_vs_floor``: the median over nine interleaved rounds of the ratio of the CPU
-  times within each round (the rounds' extremes beside it); ``boundary_vs_floor`` the
-  same for the boundary loop. Target: ``kernel_vs_floor <= 1.3`` (recorded as missed
-  where it is).
+- ``kernel_vs_floor``: the median over fifteen interleaved rounds of the ratio of the
+  CPU times within each round (the rounds' extremes beside it); ``boundary_vs_floor``
+  the same for the boundary loop. Target: ``kernel_vs_floor <= 1.3`` (recorded as
+  missed where it is). ``kernel_vs_floor_of_minima``: the ratio of the two loops'
+  fastest rounds, the estimate least moved by other work on a shared machine (its
+  interruptions only ever add time).
 - ``track_ms``: the whole ``track`` call (step check, discretisation from the cache,
   input program, the loop, the result), wall time, median of five.
 - ``floor_velocity_rel_diff``: the largest difference between the floor's velocity and
@@ -37,7 +39,7 @@ import numpy as np
 
 TARGETS = {"kernel_vs_floor": ("<=", 1.3)}
 
-ROUNDS = 9
+ROUNDS = 15
 DURATION = 40.0
 
 
@@ -151,6 +153,7 @@ def run() -> dict:
         figures[f"{name}_vs_floor"] = round(statistics.median(r), 3)
         figures[f"{name}_vs_floor_rounds_min"] = round(min(r), 3)
         figures[f"{name}_vs_floor_rounds_max"] = round(max(r), 3)
+        figures[f"{name}_vs_floor_of_minima"] = round(min(cpu[name]) / min(cpu["floor"]), 3)
     figures["steps"] = int(N)
     figures["dt_ms"] = round(dt * 1e3, 6)
     figures["states"] = int(dp.nstates)

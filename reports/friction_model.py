@@ -139,11 +139,17 @@ def _redesign_text(lv, res, redesign) -> str:
             f"{ {1: 'rises to', -1: 'falls to'}.get(moves, 'stays at')} "
             f"{num(amp2 / (MDEG * 1e3), 'deg/s', digits=3)} at "
             f"{num(f2, 'Hz', digits=3)}, where the wheel's dither is "
-            f"{num(ratio, digits=2)} times the sliding amplitude; under that law the "
+            f"{_times(ratio)} the sliding amplitude; under that law the "
             f"maximum {name_err} error is then {_udeg(_own(chk)[0])} (predicted "
             f"{_udeg(_own_pred(chk))}), against "
             f"{_udeg(_own(res)[res.names.index(name)])} with the dither chosen for the "
             "paper's law.")
+
+
+def _times(ratio) -> str:
+    """"2.3 times" (two digits), or "as large as" where that rounds to 1."""
+    text = num(ratio, digits=2)
+    return "as large as" if text == "1" else f"{text} times"
 
 
 def friction_model(ctx) -> Section:
