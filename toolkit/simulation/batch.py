@@ -257,10 +257,10 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
 
     if events and dplant.substep is not None:  # numba: loaded once a run is made
         from toolkit.simulation import kernel_events as _kernel
-        compiled = bool(_kernel.run_events.signatures)
+        compiled = bool(_kernel.events_loop.signatures)
     else:
         from toolkit.simulation import kernel as _kernel
-        compiled = bool(_kernel.run_case.signatures)
+        compiled = bool(_kernel.case_loop.signatures)
     run_threaded(work, cases=len(prepared), workers=workers, compiled=compiled)
     if given is not None:
         _batch_step(plant, cases, given, friction, needs)

@@ -38,6 +38,16 @@ reassociating any sum: every element is summed in the same order, j = 0 .. n-1):
 - ``params`` (6,): Tc, Ts, vc, Tb (friction after breakaway from the band), g = Cv Bdf
   (> 0) and the velocity at t_0.
 
+The entry points that make a loop's work arrays (:func:`run_case` here,
+:func:`toolkit.simulation.kernel_events.run_events`,
+:func:`~toolkit.simulation.kernel_events.run_relay`,
+:func:`toolkit.simulation.kernel_servo.run_servo`) are Python functions that call the
+compiled loop (:func:`case_loop` and the like): compiled themselves, numba built and
+optimised the whole loop a second time inside each of them. Measured with an empty
+cache on the benchmark machine, a dithered ``track``'s first run took 23.9 s to compile
+with a compiled entry point and 13.9 s without; the Python call costs some tens of
+microseconds per run.
+
 Status codes written to ``info[0]`` (an int64 array of :data:`NINFO`): 0 finished; 1 a
 state left ``[-bound, bound]`` or became NaN, at step ``info[1]`` (the state at
 t_{info[1] + 1}), state index ``info[2]``. ``info[3]`` counts the stuck steps in the
@@ -57,6 +67,7 @@ from numba.extending import intrinsic
 
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 from toolkit.core.numba_cache import LOOP_OPTIONS
+from toolkit.core.signature import keywords
 
 __all__ = ["SLIDING", "STUCK", "BREAKAWAY", "IN_ARRAY", "IN_CONSTANT", "IN_SINE",
            "IN_TRIANGLE", "IN_SQUARE", "IN_GAUSSIAN", "NPAR", "NINFO", "INPUT_BLOCK",
@@ -535,7 +546,7 @@ def advance(z, bdf, Ti, x, bound):
     return -1
 
 
-@njit(cache=True, nogil=True, fastmath=False)
+@keywords
 def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
              Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info):
     """Integrate ``N`` steps of one case.
@@ -544,8 +555,8 @@ def run_case(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, boun
     every) into Y (p, .), V, T, TD, STUCK_OUT and the inputs UO (m, .); 2 also X (., n);
     0 stores nothing. ``stats`` (p + 2, 2) receives min and max over the steps lo <= i <
     hi of every output (velocity being the exact carried one), of T and of Td, and
-    ``info`` the counters of the module docstring. The work arrays are made here and
-    the steps run in :func:`case_loop`.
+    ``info`` the counters of the module docstring. The work arrays are made here (in
+    Python: module docstring) and the steps run in :func:`case_loop`.
     """
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
                                  info)

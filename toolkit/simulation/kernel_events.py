@@ -42,6 +42,7 @@ from numba import njit
 
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 from toolkit.core.numba_cache import LOOP_OPTIONS
+from toolkit.core.signature import keywords
 from toolkit.simulation.kernel import (
     BREAKAWAY,
     INPUT_BLOCK,
@@ -332,7 +333,7 @@ def event_step(v, v0, g, Tc, Ts, vc, Tb, x, ua, ub, dv, vx, vu, gs, gd, dvx, dvu
                         c, d, e, off, q, q * off_end)
 
 
-@njit(cache=True, nogil=True, fastmath=False)
+@keywords
 def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
                Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
                vx, vu, wc, gs, gd, dvx, dvu, dg):
@@ -341,7 +342,8 @@ def run_events(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bo
     The arguments up to ``info`` are those of :func:`toolkit.simulation.kernel.run_case`;
     then the series of :class:`toolkit.simulation.substep.SubstepSeries` (``vx``, ``vu``,
     ``wc`` = w, ``gs`` = g, ``gd``, ``dvx``, ``dvu``, ``dg``). The work arrays are made
-    here and the steps run in :func:`events_loop`.
+    here (in Python, as :func:`toolkit.simulation.kernel.run_case`) and the steps run in
+    :func:`events_loop`.
     """
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
                                  info)
@@ -464,7 +466,7 @@ def relay_threshold(kind, br, vend, c):
     return c if vend > c else -c
 
 
-@njit(cache=True, nogil=True, fastmath=False)
+@keywords
 def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
               vx, vu, wc, gs, located):
@@ -475,8 +477,9 @@ def run_relay(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     With ``located`` the switch is placed at the instant the velocity inside the step
     crosses the threshold (one switch per step); without, at the end of the step in
     which it does. ``TD`` receives the applied torque of eq. 7 (``v0 / g``) and
-    ``STUCK_OUT`` is False (a relay does not stick). The work arrays are made here and
-    the steps run in :func:`relay_loop`.
+    ``STUCK_OUT`` is False (a relay does not stick). The work arrays are made here (in
+    Python, as :func:`toolkit.simulation.kernel.run_case`) and the steps run in
+    :func:`relay_loop`.
     """
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
                                  info)

@@ -38,6 +38,7 @@ from numba import njit
 
 # installs the toolkit's cache locator before the @njit below (the cache folder)
 from toolkit.core.numba_cache import LOOP_OPTIONS
+from toolkit.core.signature import keywords
 from toolkit.simulation.kernel import (
     INPUT_BLOCK,
     STUCK,
@@ -178,7 +179,7 @@ def controller_sample(S, Ac, Bc, Cc, Dc, xc, xn, buf, pos, d, q, x, theta, res, 
     return drive, e_read, count, (pos + 1 if pos + 1 < d else 0)
 
 
-@njit(cache=True, nogil=True, fastmath=False)
+@keywords
 def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bound,
               Y, V, T, TD, STUCK_OUT, X, UO, store, every, lo, hi, stats, info,
               S, Ac, Bc, Cc, Dc, xc0, buf0, iset, res, noise, drv, ckinds, cpar, CU, CG,
@@ -200,7 +201,8 @@ def run_servo(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, x0, params, bou
     velocity series ``vdrv`` and its rate at the step's end ``dvdrv``, and ``located``:
     locate the stick, slip and reversal events inside their steps
     (:func:`toolkit.simulation.kernel_events.located_step`), else take them at the step
-    boundaries.
+    boundaries. The work arrays are made here (in Python, as
+    :func:`toolkit.simulation.kernel.run_case`) and the steps run in :func:`servo_loop`.
     """
     x, z, y, ua, ub = loop_start(kinds, par, U, G, dt, x0, MT.shape[1], dyf.shape[0], stats,
                                  info)
