@@ -134,3 +134,64 @@ def test_repeated_modes_keep_the_given_realisation_with_a_note():
     S = ct.ss(A, B, C, [[0.0]], inputs=["friction"], outputs=["velocity"])
     lc = predict_limit_cycle(S, Karnopp(1.0, 1.0, 1e-6), realisation="modal", samples=None)
     assert any("kept the given realisation" in n for n in lc.notes)
+
+
+def _friction_to_velocity(loop, w):
+    n = loop.A.shape[0]
+    return np.array([loop.C[loop.i_v] @ np.linalg.solve(1j * x * np.eye(n) - loop.A,
+                                                        loop.B[:, loop.i_f]) for x in w])
+
+
+def _true_friction_to_velocity(loop, w):
+    """The same response of the loop's own float matrices, in 40 digits."""
+    with mpmath.workdps(40):
+        n = loop.A.shape[0]
+        A = mpmath.matrix(loop.A.tolist())
+        b = mpmath.matrix(loop.B[:, loop.i_f].tolist())
+        c = mpmath.matrix([loop.C[loop.i_v].tolist()])
+        return np.array([complex((c * mpmath.lu_solve(mpmath.mpc(0, x) * mpmath.eye(n) - A,
+                                                      b))[0]) for x in w])
+
+
+def test_the_wide_modal_form_keeps_the_low_frequency_response_long_double_loses(monkeypatch):
+    """The built-in model under the scaled transform of condition 1e4, seed 1 (its
+    eigenvectors' condition about 6e7): the friction-to-velocity response of the modal
+    form at 0.01-1 rad/s against the transformed loop's own in 40 digits. Measured: the
+    40-digit modal form 4.0e-11 off at 0.01 rad/s (its rounding to double, which the
+    loop's integral action amplifies there), the long-double one (the form above
+    MODAL_WIDE_STATES states) 4.4e-7; asserted 1e-9 and 1e-8."""
+    from toolkit.analysis import loops
+
+    m = gbt()
+    T = scaled(m.plant.nstates, 1e4, np.random.default_rng(1))
+    loop = loops.split_loop(transformed(m.plant, T), inputs={"rate": 0.3 * MDEG})
+    w = np.array([0.01, 0.1, 1.0])
+    truth = _true_friction_to_velocity(loop, w)
+    wide, note = loops.modal_loop(loop)
+    assert note is None
+    assert np.abs(_friction_to_velocity(wide, w) / truth - 1).max() <= 1e-9
+    monkeypatch.setattr(loops, "MODAL_WIDE_STATES", 0)  # as a loop of more states
+    narrow, note = loops.modal_loop(loop)
+    assert note is None
+    assert np.abs(_friction_to_velocity(narrow, w) / truth - 1).max() > 1e-8
+
+
+def test_the_long_double_modal_form_of_a_well_conditioned_loop_is_its_transfer_function(
+        monkeypatch):
+    """The form loops above MODAL_WIDE_STATES states get (long double): on the built-in
+    model as given, at 0.01-300 rad/s, its friction-to-velocity response agrees with the
+    loop's own in 40 digits as the 40-digit modal form's does. Measured: long double
+    4.5e-11, 40 digits 1.3e-10 (both the rounding of a modal form to double, largest at
+    0.01 rad/s where the integral action cancels the modes' shares; the given form
+    1.0e-12); asserted 1e-9."""
+    from toolkit.analysis import loops
+
+    loop = loops.split_loop(gbt().plant, inputs={"rate": 0.3 * MDEG})
+    w = np.geomspace(0.01, 300.0, 12)
+    wide, _ = loops.modal_loop(loop)
+    monkeypatch.setattr(loops, "MODAL_WIDE_STATES", 0)
+    narrow, note = loops.modal_loop(loop)
+    assert note is None
+    truth = _true_friction_to_velocity(loop, w)
+    for form in (wide, narrow):
+        assert np.abs(_friction_to_velocity(form, w) / truth - 1).max() <= 1e-9
