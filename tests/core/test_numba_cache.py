@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from toolkit.errors import ParameterError
+
 ROOT = Path(__file__).resolve().parents[2]
 
 # A fresh process: import the toolkit and a kernel, compile the smallest kernel (one
@@ -133,3 +135,32 @@ def test_two_checkouts_of_the_same_sources_share_their_compiled_kernels(tmp_path
                              check=True, env={**env, "PYTHONPATH": str(where)},
                              cwd=where).stdout.split()
         assert Path(out[-2]).is_relative_to(where) and out[-1] == hits, (where, out)
+
+
+def test_prune_deletes_only_other_versions_unused_for_the_kept_days(tmp_path):
+    """A version's subfolders go once unused for KEEP_DAYS; this version's, a recently
+    used one's and anything that is not a version subfolder stay; this version's are
+    marked as used."""
+    from toolkit.core import numba_cache as nc
+
+    now = 1.0e9
+    day = 86400.0
+    mine = f"simulation-{nc.kernel_sources_digest()[:16]}"
+    folders = {mine: 400, "simulation-0123456789abcdef": 40, "linear-0123456789abcdef": 40,
+               "simulation-fedcba9876543210": 5, "notes": 400, "simulation-xyz": 400}
+    for name, age in folders.items():
+        (tmp_path / name).mkdir()
+        f = tmp_path / name / "k.nbi"
+        f.write_text("x")
+        for p in (f, tmp_path / name):
+            os.utime(p, (now - age * day, now - age * day))
+    # a file used recently inside an old folder keeps it
+    (tmp_path / "linear-0123456789abcdef" / "k.nbi").touch()
+    os.utime(tmp_path / "linear-0123456789abcdef" / "k.nbi", (now - day, now - day))
+    assert nc.prune(folder=tmp_path, now=now) == ["simulation-0123456789abcdef"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        set(folders) - {"simulation-0123456789abcdef"})
+    assert (tmp_path / mine).stat().st_mtime == now
+    assert nc.prune(folder=tmp_path / "missing", now=now) == []
+    with pytest.raises(ParameterError, match="keep_days"):
+        nc.prune(folder=tmp_path, keep_days=0)

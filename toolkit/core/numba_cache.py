@@ -12,8 +12,10 @@ subfolder named after the folder and that digest, not after where the toolkit is
 installed: another checkout or environment of the same sources loads the kernels
 compiled by the first (numba's index still checks its own version and the processor),
 and two installations of different sources never overwrite each other's entries. Each
-version of the kernels adds its own subfolders (a few tens of MB); deleting the folder
-is always safe.
+version of the kernels adds its own subfolders (5-15 MB): a process that loads the
+kernels marks its version's subfolders as used (their time), and deletes those of other
+versions unused for :data:`KEEP_DAYS` days (:func:`prune`). Deleting the folder is always
+safe.
 
 This is done without touching the environment: :func:`install` adds
 :class:`ToolkitCacheLocator` to numba's list of cache locators, and that locator answers
@@ -32,14 +34,24 @@ from __future__ import annotations
 import functools
 import hashlib
 import os
+import re
+import shutil
+import time
 from pathlib import Path
 
 from numba.core.caching import CacheImpl, UserProvidedCacheLocator, UserWideCacheLocator
 from numba.core.cpu import CPUTargetOptions
 
 from toolkit.core.signature import keywords
+from toolkit.errors import ParameterError
 
-__all__ = ["ToolkitCacheLocator", "cache_dir", "install", "kernel_sources_digest", "LOOP_OPTIONS"]
+__all__ = ["ToolkitCacheLocator", "cache_dir", "install", "kernel_sources_digest", "prune",
+           "KEEP_DAYS", "LOOP_OPTIONS"]
+
+#: a version's cache subfolders unused for this many days are deleted (:func:`prune`)
+KEEP_DAYS = 30
+#: the name of a version's subfolder: the source folder, a dash, 16 digits of the digest
+_SUBFOLDER = re.compile(r"^(?P<folder>[A-Za-z0-9_-]+)-(?P<digest>[0-9a-f]{16})$")
 
 #: compile options of the step loops that allocate nothing and only use arrays their
 #: caller owns for the length of the call: without numba's reference counts
@@ -115,8 +127,8 @@ class ToolkitCacheLocator(UserWideCacheLocator):
 
     Answers (``from_function``) only for a function whose source file lies inside the
     toolkit package and only when ``NUMBA_CACHE_DIR`` is not set; the disambiguator is
-    numba's (the line number), the source stamp numba's (the source file's time and
-    size) together with :func:`kernel_sources_digest`.
+    numba's (the line number), the source stamp numba's (a hash of the source file's
+    contents) together with :func:`kernel_sources_digest`.
 
     Parameters
     ----------
@@ -164,6 +176,12 @@ class ToolkitCacheLocator(UserWideCacheLocator):
         """
         return (super().get_source_stamp(), kernel_sources_digest())
 
+    def ensure_cache_path(self):
+        """numba's check that the folder can be written, then, once per process,
+        :func:`prune` of the other versions' subfolders."""
+        super().ensure_cache_path()
+        _prune_once()
+
     @classmethod
     def from_function(cls, py_func, py_file):
         """This locator for ``py_func`` (defined in ``py_file``), or None when the file
@@ -186,6 +204,64 @@ class ToolkitCacheLocator(UserWideCacheLocator):
         if config.CACHE_DIR or not _inside_package(py_file):
             return None
         return super().from_function(py_func, py_file)
+
+
+@keywords
+def prune(*, folder=None, keep_days=KEEP_DAYS, now=None) -> list:
+    """Mark this version's cache subfolders as used and delete the other versions' that
+    have not been used for ``keep_days`` days.
+
+    A subfolder is one of :meth:`ToolkitCacheLocator.get_suitable_cache_subpath`'s
+    (``<source folder>-<16 hexadecimal digits>``); its last use is the newest time of
+    the folder and the files in it. Nothing else in ``folder`` is touched, and a
+    subfolder that cannot be read or deleted is left as it is.
+
+    Parameters
+    ----------
+    folder : str or Path, optional
+        The cache folder (default :func:`cache_dir`).
+    keep_days : float
+        Days a version's subfolders are kept after their last use (> 0).
+    now : float, optional
+        The time to compare with (seconds since the epoch; default the present).
+
+    Returns
+    -------
+    list of str
+        The names of the subfolders deleted.
+    """
+    if not (isinstance(keep_days, (int, float)) and keep_days > 0):
+        raise ParameterError("keep_days", f"keep_days must be a number of days > 0, got "
+                                          f"{keep_days!r}")
+    root = Path(cache_dir() if folder is None else folder)
+    now = time.time() if now is None else now
+    mine = kernel_sources_digest()[:16]
+    removed = []
+    try:
+        entries = list(root.iterdir())
+    except OSError:
+        return removed
+    for path in entries:
+        match = _SUBFOLDER.match(path.name)
+        if match is None or not path.is_dir():
+            continue
+        try:
+            if match["digest"] == mine:
+                os.utime(path, (now, now))  # in use
+                continue
+            last = max([path.stat().st_mtime] + [f.stat().st_mtime for f in path.iterdir()])
+        except OSError:
+            continue
+        if now - last > keep_days * 86400.0:
+            shutil.rmtree(path, ignore_errors=True)
+            if not path.exists():
+                removed.append(path.name)
+    return sorted(removed)
+
+
+@functools.cache
+def _prune_once() -> None:
+    prune()
 
 
 @keywords
