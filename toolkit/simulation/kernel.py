@@ -74,7 +74,7 @@ __all__ = ["SLIDING", "STUCK", "BREAKAWAY", "IN_ARRAY", "IN_CONSTANT", "IN_SINE"
            "friction_step", "input_envelope", "cyclic_wave", "input_value", "input_step",
            "input_block", "block_inputs", "input_table", "window_reset", "window_update",
            "stacked_product", "free_velocity", "loop_start", "step_outputs", "store_sample",
-           "RECORD_BLOCK", "record_width", "record_sample", "flush_records",
+           "RECORD_BLOCK", "record_width", "record_sample", "keep_sample", "flush_records",
            "advance", "run_case", "case_loop", "run_linear"]
 
 SLIDING = 0
@@ -491,6 +491,25 @@ def record_sample(rec, sb, cb, z, v, T1, Ti, Tdi, stuck, ua):
     return cb + 1
 
 
+@njit(cache=True, nogil=True, fastmath=False, inline="always")
+def keep_sample(store, x, X, rec, sb, cb, cs, z, v, T1, Ti, Tdi, stuck, ua, n, dyf, iv, Y, V,
+                T, TD, STUCK_OUT, UO):
+    """A stored sample of a loop that gathers its trace in blocks: with ``store`` 2 the
+    state ``x`` into row ``cs + cb`` of ``X``, the rest into row ``cb`` of the block
+    (:func:`record_sample`, arguments as there), and a full block written to the outputs
+    (:func:`flush_records`). Returns ``(cb, cs)``: the samples in the block and those
+    written. Inlined into the loops (no call per step)."""
+    if store > 1:
+        for k in range(n):
+            X[cs + cb, k] = x[k]
+    cb = record_sample(rec, sb, cb, z, v, T1, Ti, Tdi, stuck, ua)
+    if cb == RECORD_BLOCK:
+        flush_records(rec, sb, cb, cs, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
+        cs += cb
+        cb = 0
+    return cb, cs
+
+
 @njit(cache=True, nogil=True, fastmath=False)
 def flush_records(rec, sb, count, first, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO):
     """Samples ``first`` .. ``first + count - 1`` of the stored trace from the first
@@ -605,14 +624,8 @@ def case_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound, 
             flips += 1
         last = stuck
         if store > 0 and i == due:
-            if store > 1:
-                for k in range(n):
-                    X[c + cb, k] = x[k]
-            cb = record_sample(rec, sb, cb, z, v, Ti, Ti, Tdi, stuck, ua)
-            if cb == RECORD_BLOCK:
-                flush_records(rec, sb, cb, c, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
-                c += cb
-                cb = 0
+            cb, c = keep_sample(store, x, X, rec, sb, cb, c, z, v, Ti, Ti, Tdi, stuck, ua, n,
+                                dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
             due += every
         if i >= lo and i < hi:
             step_outputs(z, n, dyf, iv, v, Ti, y)

@@ -55,8 +55,8 @@ from toolkit.simulation.kernel import (
     flush_records,
     free_velocity,
     friction_step,
+    keep_sample,
     loop_start,
-    record_sample,
     record_width,
     stacked_product,
     step_outputs,
@@ -407,14 +407,8 @@ def events_loop(MT, NT, bdf, dv, dyf, iv, kinds, par, U, G, dt, N, params, bound
             flips += 1
         last = stuck
         if store > 0 and i == due:
-            if store > 1:
-                for k in range(n):
-                    X[cs + cb, k] = x[k]
-            cb = record_sample(rec, sb, cb, z, v, T1, Ti, Tdi, stuck, ua)
-            if cb == RECORD_BLOCK:
-                flush_records(rec, sb, cb, cs, n, dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
-                cs += cb
-                cb = 0
+            cb, cs = keep_sample(store, x, X, rec, sb, cb, cs, z, v, T1, Ti, Tdi, stuck, ua, n,
+                                 dyf, iv, Y, V, T, TD, STUCK_OUT, UO)
             due += every
         if i >= lo and i < hi:
             step_outputs(z, n, dyf, iv, v, T1, y)
