@@ -58,7 +58,9 @@ def _independent_margins(model):
             return complex(L(np.exp(1j * 2 * math.pi * math.exp(x) * Ts)))
 
         f = np.logspace(-3, math.log10(min(300.0, 0.4999 * model.sample_rate)), 3000)
-        mag = np.array([abs(at(math.log(x))) for x in f])
+        # the grid in one call of python-control's evaluation (the crossings refined
+        # point by point below)
+        mag = np.abs(np.asarray(L(np.exp(1j * 2 * math.pi * f * Ts))).ravel())
         idx = np.nonzero((mag[:-1] >= 1.0) != (mag[1:] >= 1.0))[0]
         out = []
         for i in idx:

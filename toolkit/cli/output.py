@@ -103,7 +103,9 @@ def quiet_logs() -> None:
     prefixes = ("distributed", "tornado", "asyncio", "bokeh")
     names = [n for n in logging.root.manager.loggerDict if n.split(".", 1)[0] in prefixes]
     for name in (*prefixes, *names):
-        logging.getLogger(name).setLevel(logging.CRITICAL)
+        logger = logging.getLogger(name)
+        if logger.level != logging.CRITICAL:  # each setLevel clears every logger's cache
+            logger.setLevel(logging.CRITICAL)
 
 
 # ---------------------------------------------------------------------------------------

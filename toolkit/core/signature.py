@@ -57,7 +57,9 @@ def _parameters(func) -> list[tuple[str, str]]:
 
 
 def _refuser(func, label: str):
-    """A check of a call's keywords and positional count against ``func``'s signature."""
+    """A check of a call's keywords and positional count against ``func``'s signature:
+    ``check(args, kwargs)`` returns the refusal (a :class:`~toolkit.errors.ParameterError`)
+    of a wrong call, None for a right one."""
     params = _parameters(func)
     if params and params[0][0] == "self":
         params = params[1:]
@@ -73,17 +75,27 @@ def _refuser(func, label: str):
         if named is not None:
             unknown = [k for k in kwargs if k not in named]
             if unknown:
-                raise ParameterError(
+                return ParameterError(
                     unknown[0], f"{label}() has no parameter {unknown[0]!r}; its "
                                 f"parameters are: {allowed}")
         if not varargs and len(args) > len(positional):
-            raise ParameterTypeError(
+            return ParameterTypeError(
                 positional[-1] if positional else label,
                 f"{label}() takes {len(positional)} positional argument"
                 f"{'s' if len(positional) != 1 else ''} ({', '.join(positional) or 'none'}) "
                 f"but was given {len(args)}; pass the others by name")
+        return None
 
     return check
+
+
+def _refused(check, args, kwargs) -> None:
+    """Raise the refusal of a call that raised ``TypeError``, if the call itself was
+    wrong; otherwise return (the caller raises its error again: a ``TypeError`` from
+    inside the function is not the call's)."""
+    refusal = check(args, kwargs)
+    if refusal is not None:
+        raise refusal from None
 
 
 def keywords(obj):
@@ -93,7 +105,10 @@ def keywords(obj):
 
     The signature, docstring and name are kept; a function with ``**kw`` checks only
     the positional count (its options are checked where they are used). A method
-    (first parameter ``self`` or ``cls``) is checked without its instance.
+    (first parameter ``self`` or ``cls``) is checked without its instance. The check
+    runs only when the call raises ``TypeError`` (a call Python refuses raises it before
+    the function's body runs), so that a right call costs one frame more and nothing
+    else: the checked helpers are called millions of times in a design run.
 
     Parameters
     ----------
@@ -119,8 +134,11 @@ def keywords(obj):
 
         @functools.wraps(init)
         def __init__(self, *args, **kwargs):
-            check(args, kwargs)
-            init(self, *args, **kwargs)
+            try:
+                init(self, *args, **kwargs)
+            except TypeError:
+                _refused(check, args, kwargs)
+                raise
 
         obj.__init__ = __init__
         return obj
@@ -130,7 +148,10 @@ def keywords(obj):
 
     @functools.wraps(obj)
     def wrapper(*args, **kwargs):
-        check(args[bound:], kwargs)
-        return obj(*args, **kwargs)
+        try:
+            return obj(*args, **kwargs)
+        except TypeError:
+            _refused(check, args[bound:], kwargs)
+            raise
 
     return wrapper
