@@ -626,6 +626,13 @@ def _snapshot(folder: Path) -> dict:
     return out
 
 
+def _strays(*folders: Path) -> list[str]:
+    """The files and folders named ``NEW...`` anywhere under ``folders`` (a walk of the
+    package: os.walk, several times quicker than Path.rglob over its hundreds of files)."""
+    return [os.path.join(top, n) for folder in folders for top, dirs, names in os.walk(folder)
+            for n in (*dirs, *names) if n.startswith(NEW)]
+
+
 def _package_digests() -> dict:
     return {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in BUILT_IN_FILES}
 
@@ -661,7 +668,7 @@ def test_directed_attack_is_refused_in_one_line(key, tmp_path, capsys, monkeypat
         assert out == "", out[-2000:]
     assert _snapshot(tmp_path) == before  # nothing written, nothing half-written
     assert _package_digests() == package_before
-    assert not list(PKG.rglob(NEW + "*")) and not list(REPORTS.glob(NEW + "*"))
+    assert not _strays(PKG, REPORTS)
 
 
 def test_the_table_is_the_audit_size():

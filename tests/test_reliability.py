@@ -984,3 +984,16 @@ def test_report_refuses_its_runs_before_any_simulation(tmp_path, capsys):
     assert "--max-memory" in err and "runs at once" in err and err.count("\n") == 1
     assert "simulating" not in out
     assert not list((tmp_path / "out").glob("*.pdf"))
+
+
+@pytest.mark.parametrize("waveform", ["sine", "triangle", "square", "gaussian"])
+def test_a_dither_amplitude_whose_peak_overflows_is_refused(waveform):
+    """d0 up to 1e300 keeps the amplitude where the describing function peaks (up to
+    sqrt(2) d0) and the peak finite and the peak above zero; a larger one (1.6e308:
+    1.1 d0 overflows for the sine, pi d0 for the square) is refused by name."""
+    from toolkit.friction.elements import DitheredFriction
+
+    a_peak, n_peak = DitheredFriction(1.0, 1e300, waveform=waveform).peak()
+    assert math.isfinite(a_peak) and math.isfinite(n_peak) and n_peak > 0
+    with pytest.raises(ParameterError, match=r"d0 = 1\.6e\+308 rad/s is too large.*1e300"):
+        DitheredFriction(1.0, 1.6e308, waveform=waveform)

@@ -54,7 +54,9 @@ def _waveform(waveform) -> str:
 def check_dithered(Tc, d0, waveform) -> tuple[float, float, str]:
     """``(Tc, d0, waveform)`` of a dithered law, checked: Tc within the magnitudes the
     numerics hold (:func:`toolkit.core.checks.magnitude`), d0 > 0 a normal float with a
-    finite linear gain ``Tc/d0`` (a subnormal d0 makes it infinite), a known shape.
+    finite linear gain ``Tc/d0`` (a subnormal d0 makes it infinite) and at most 1e300
+    (the describing function peaks at up to ``sqrt(2) d0``, and its formulas multiply d0
+    by pi: all must stay finite), a known shape.
 
     Parameters
     ----------
@@ -70,6 +72,11 @@ def check_dithered(Tc, d0, waveform) -> tuple[float, float, str]:
         raise check.ParameterError(
             "d0", f"d0 = {d0!r} rad/s is too small for Tc = {Tc!r} N m: the linear gain "
                   f"Tc/d0 overflows; allowed: d0 >= Tc / 1e308 and >= 2.2e-308 rad/s")
+    if d0 > 1e300:
+        raise check.ParameterError(
+            "d0", f"d0 = {d0!r} rad/s is too large: the amplitude where the describing "
+                  f"function peaks (up to sqrt(2) d0) or pi d0 overflows; allowed: "
+                  f"d0 <= 1e300 rad/s")
     return Tc, d0, _waveform(waveform)
 
 

@@ -631,7 +631,8 @@ def _load(path, chain: tuple[str, ...], ignored: frozenset) -> tuple[str, dict, 
     if str(p) in chain:
         raise ParameterError("base", f"base: {str(path)!r} is its own base (cycle "
                          + " -> ".join(Path(c).name for c in (*chain, str(p))) + ")")
-    table = _read_toml(str(p), p.stat().st_mtime)
+    mtime = p.stat().st_mtime
+    table = _read_toml(str(p), mtime)
     label = "gbt (built-in)" if p == GBT_TOML.resolve() else p.name
     name = table.get("name", "GBT-like azimuth" if p == GBT_TOML.resolve() else p.stem)
     if not isinstance(name, str) or not name.strip():
@@ -640,7 +641,7 @@ def _load(path, chain: tuple[str, ...], ignored: frozenset) -> tuple[str, dict, 
     if not isinstance(description, str):
         raise ParameterError("description", f"description must be a text, got {description!r}")
     if "parameters" not in table and "base" not in table:
-        params, shown = _legacy_params(table, label)
+        params, shown = _legacy_file_params(str(p), mtime, label)
         _warn_implausible(params, shown, label, ignored | _ignored(table, label))
         return name.strip(), params, description
     unknown = sorted(set(table) - set(_TOP_KEYS))
@@ -729,6 +730,19 @@ def _refuse_missing(params: Mapping) -> None:
         raise ParameterError(
             missing[0], f"missing parameter {missing[0]!r} (a file without base must give "
                         f"every parameter; or start from base = \"gbt\")")
+
+
+def _legacy_file_params(path: str, mtime: float, label: str) -> tuple[dict, dict]:
+    """:func:`_legacy_params` of the file ``path`` as read at ``mtime``: new dicts of
+    the same (frozen) parameters each call, read once per process and file version (the
+    built-in model's file is read by every file on ``base = "gbt"``)."""
+    params, shown = _legacy_params_cached(path, mtime, label)
+    return dict(params), dict(shown)
+
+
+@functools.lru_cache(maxsize=32)
+def _legacy_params_cached(path: str, mtime: float, label: str) -> tuple[dict, dict]:
+    return _legacy_params(_read_toml(path, mtime), label)
 
 
 def _legacy_params(table: Mapping, label: str) -> tuple[dict, dict]:
