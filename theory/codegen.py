@@ -9,7 +9,8 @@ code cannot drift from the derivations.
 Special functions map to scipy.special with the same conventions as sympy:
 ``elliptic_k(m)``, ``elliptic_e(m)`` -> ``ellipk(m)``, ``ellipe(m)`` (parameter
 ``m = k**2``); :class:`theory.special.elliptic_d` -> ``elliprd(0, 1 - m, 1)/3``;
-:class:`theory.special.besseli_scaled` -> ``i0e``, ``i1e``; ``erf`` -> ``erf``.
+:class:`theory.special.besseli_scaled` -> ``i0e``, ``i1e``; ``erf`` -> ``erf``;
+:class:`theory.stribeck.dawsn` -> ``dawsn``.
 
 Usage: ``python -m theory.codegen`` (writes the file), or :func:`generate` for the text.
 """
@@ -59,6 +60,9 @@ class _Printer(SciPyPrinter):
         if n == 1:
             return f"scipy.special.i1e({self._print(z)})"
         return f"scipy.special.ive({self._print(n)}, {self._print(z)})"
+
+    def _print_dawsn(self, expr):
+        return f"scipy.special.dawsn({self._print(expr.args[0])})"
 
     def _print_Exp1(self, expr):
         return "numpy.e"
@@ -126,6 +130,9 @@ def registry() -> list[tuple[str, tuple[sp.Symbol, ...], sp.Expr, str]]:
     from theory import backlash
 
     out.extend(backlash.registry())
+    from theory import stribeck
+
+    out.extend(stribeck.registry())
     return out
 
 

@@ -43,7 +43,7 @@ from theory.symbols import A, d0, theta, v
 
 __all__ = ["vs", "u", "omega", "sigma0", "sigma1", "sigma2", "excess",
            "excess_describing_function", "excess_describing_function_raw", "excess_smooth_image",
-           "lugre_presliding_describing_function", "dawsn"]
+           "lugre_presliding_describing_function", "dawsn", "registry"]
 
 #: Stribeck speed, rad/s (in the rate coordinate of the law)
 vs = sp.Symbol("v_s", positive=True)
@@ -74,6 +74,12 @@ class dawsn(sp.Function):  # noqa: N801  (sympy's naming of special functions)
 
     def _eval_rewrite_as_erfi(self, x, **kwargs):
         return sp.sqrt(sp.pi) / 2 * sp.exp(-x**2) * sp.erfi(x)
+
+    def _eval_evalf(self, prec):
+        # numerically through its erfi form (exact in sympy's arbitrary precision)
+        if self.args[0].is_number:
+            return self.rewrite(sp.erfi)._eval_evalf(prec)
+        return None
 
 
 def excess(w_expr):
@@ -159,3 +165,26 @@ def lugre_presliding_describing_function() -> sp.Expr:
     s = sp.I * omega
     z_over_v = 1 / s  # z' = v
     return sp.simplify(sigma0 * z_over_v + sigma1 * s * z_over_v + sigma2)
+
+
+def registry():
+    """Generated functions of this module for :mod:`theory.codegen`: the excess's
+    describing function (exponent 2), its smooth images with a closed form, and the
+    real and imaginary parts of the LuGre pre-sliding describing function (the
+    generated module's functions are real)."""
+    out = [("stribeck_excess_describing_function", (A, vs), excess_describing_function(),
+            "DF of the Stribeck excess exp(-u^2/vs^2) sgn(u), per rad/s: "
+            "theory.stribeck.excess_describing_function().")]
+    for wf in EXCESS_WAVEFORMS:
+        out.append((f"stribeck_excess_image_{wf}", (v, d0, vs), excess_smooth_image(wf),
+                    f"E[e(v + w)] of the Stribeck excess under the {wf} dither: "
+                    f"theory.stribeck.excess_smooth_image({wf!r})."))
+    n = lugre_presliding_describing_function()
+    args = (omega, sigma0, sigma1, sigma2)
+    out.append(("lugre_presliding_describing_function_real", args, sp.re(n),
+                "Real part of the LuGre pre-sliding DF, sigma1 + sigma2, N m s/rad: "
+                "theory.stribeck.lugre_presliding_describing_function()."))
+    out.append(("lugre_presliding_describing_function_imag", args, sp.im(n),
+                "Imaginary part of the LuGre pre-sliding DF, -sigma0/omega, N m s/rad: "
+                "theory.stribeck.lugre_presliding_describing_function()."))
+    return out

@@ -182,7 +182,13 @@ def test_describing_function_response_with_dither_and_quenching():
     # a dither whose peak DF is below 1/|H(j w180)| = 1 leaves no intersection (quenched)
     big = friction.DitheredFriction(TC, 10.0)
     assert big.describing_function(amps).max() < 1.0
-    assert len(ct.describing_function_response(_plant(), big, amps, omega=omega)
+    # python-control tests each segment of the -1/N polyline (the 400 amplitudes) against
+    # each of the Nyquist curve's: 100 frequencies instead of 400 (a quarter of the
+    # pairs) discriminate as well: the sampled curve still crosses the negative real
+    # axis once, next to -1 (at -0.9997, 50 points a decade), and the locus here lies
+    # left of -1 / max N = -6.2, so no grid of H finds a crossing unless N is wrong
+    assert len(ct.describing_function_response(_plant(), big, amps,
+                                               omega=np.logspace(-1, 1, 100))
                .intersections) == 0
 
 

@@ -77,11 +77,22 @@ def test_excess_image_quadrature_is_accurate(wf, d0):
     else:
         for vv, g in zip(V, got, strict=True):
             ts = math.asin(max(-1.0, min(1.0, -vv / d0)))
-            ref = mpmath.quad(lambda t, vv=vv: mpmath.exp(-((vv + d0 * mpmath.sin(t)) / 1e-3)
-                                                          ** 2)
-                              * mpmath.sign(vv + d0 * mpmath.sin(t)),
+            ref = mpmath.quad(_sine_excess_integrand(vv, d0),
                               [-mpmath.pi / 2, ts, mpmath.pi / 2]) / mpmath.pi
             assert g == pytest.approx(float(ref), abs=1e-9)
+
+
+def _sine_excess_integrand(vv, d0):
+    """``t -> e(vv + d0 sin t)`` (vs = 1e-3) in mpmath, for the reference above.
+
+    The argument ``vv + d0 sin t`` is computed once per node (the same mpmath operations
+    on the same numbers as writing it out twice, so the same reference value, with one
+    mpmath sine per node instead of two).
+    """
+    def f(t):
+        u = vv + d0 * mpmath.sin(t)
+        return mpmath.exp(-(u / 1e-3) ** 2) * mpmath.sign(u)
+    return f
 
 
 @pytest.mark.parametrize("wf", ["sine", "triangle", "square", "gaussian"])

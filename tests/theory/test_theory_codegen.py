@@ -27,6 +27,11 @@ SAMPLES = {
     "B": [-2.0, -0.4, 0.0, 0.25, 0.9, 3.5],
     "T_s": [1.1, 3.0, 7.5],
     "b": [0.05, 0.9, 2.5],  # backlash play, rad (A <= b/2 and A > b/2 among the A)
+    "v_s": [0.07, 0.6, 2.4],  # Stribeck speed: A and v on both sides of it
+    "omega": [0.3, 12.0],
+    "sigma_0": [1e3, 4e6],
+    "sigma_1": [0.0, 25.0],
+    "sigma_2": [0.2],
 }
 
 

@@ -223,6 +223,42 @@ def describing_function_backlash_imag(A, b):
         return numpy.where(numpy.less_equal(A, (1/2)*b), 0.0, (-2*b/A + b**2/A**2)/numpy.pi)
 
 
+def stribeck_excess_describing_function(A, v_s):
+    """DF of the Stribeck excess exp(-u^2/vs^2) sgn(u), per rad/s: theory.stribeck.excess_describing_function()."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return 4*v_s*scipy.special.dawsn(A/v_s)/(numpy.pi*A**2)
+
+
+def stribeck_excess_image_triangle(v, d_0, v_s):
+    """E[e(v + w)] of the Stribeck excess under the triangle dither: theory.stribeck.excess_smooth_image('triangle')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return (1/4)*numpy.sqrt(numpy.pi)*v_s*(-scipy.special.erf(abs(d_0 - v)/v_s) + scipy.special.erf(abs(d_0 + v)/v_s))/d_0
+
+
+def stribeck_excess_image_square(v, d_0, v_s):
+    """E[e(v + w)] of the Stribeck excess under the square dither: theory.stribeck.excess_smooth_image('square')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return (1/2)*numpy.exp(-(d_0 + v)**2/v_s**2)*numpy.sign(d_0 + v) + (1/2)*numpy.exp(-(-d_0 + v)**2/v_s**2)*numpy.sign(-d_0 + v)
+
+
+def stribeck_excess_image_gaussian(v, d_0, v_s):
+    """E[e(v + w)] of the Stribeck excess under the gaussian dither: theory.stribeck.excess_smooth_image('gaussian')."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return v_s*numpy.exp((1/2)*v**2*(v_s**2/(2*d_0**2 + v_s**2) - 1)/d_0**2)*scipy.special.erf((1/2)*numpy.sqrt(2)*v*v_s/(d_0*numpy.sqrt(2*d_0**2 + v_s**2)))/numpy.sqrt(2*d_0**2 + v_s**2)
+
+
+def lugre_presliding_describing_function_real(omega, sigma_0, sigma_1, sigma_2):
+    """Real part of the LuGre pre-sliding DF, sigma1 + sigma2, N m s/rad: theory.stribeck.lugre_presliding_describing_function()."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return sigma_1 + sigma_2
+
+
+def lugre_presliding_describing_function_imag(omega, sigma_0, sigma_1, sigma_2):
+    """Imaginary part of the LuGre pre-sliding DF, -sigma0/omega, N m s/rad: theory.stribeck.lugre_presliding_describing_function()."""
+    with numpy.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        return -sigma_0/omega
+
+
 __all__ = [
     "WAVEFORMS",
     "smooth_image_sine",
@@ -260,4 +296,10 @@ __all__ = [
     "reversal_fundamental",
     "describing_function_backlash_real",
     "describing_function_backlash_imag",
+    "stribeck_excess_describing_function",
+    "stribeck_excess_image_triangle",
+    "stribeck_excess_image_square",
+    "stribeck_excess_image_gaussian",
+    "lugre_presliding_describing_function_real",
+    "lugre_presliding_describing_function_imag",
 ]

@@ -32,8 +32,9 @@ For LuGre (:class:`toolkit.friction.laws.LuGre`):
 - :func:`lugre_describing_function`: the complex DF computed from the bristle equation
   under an imposed ``v = A sin(omega t)``, which checks both limits.
 
-The closed forms are derived once in :mod:`theory.stribeck` and lambdified here on first
-use (sympy is imported then, not at ``import toolkit``).
+The closed forms are derived in :mod:`theory.stribeck` and printed as numpy code into
+:mod:`toolkit.friction.generated` (``python -m theory.codegen``; a test checks the file
+is what the derivations print), so that no sympy runs here.
 
 References
 ----------
@@ -48,12 +49,12 @@ References
 from __future__ import annotations
 
 import math
-from functools import cache
 
 import numpy as np
 
 from toolkit.core import checks as check
 from toolkit.core.signature import keywords
+from toolkit.friction import generated as gen
 from toolkit.friction.elements import FrictionElement
 from toolkit.friction.formulas import (
     WAVEFORMS,
@@ -80,24 +81,6 @@ def _law(law, name="law") -> Stribeck:
             name, f"{name} must be a toolkit.friction.laws.Stribeck or LuGre law, got "
                   f"{type(law).__name__}")
     return law
-
-
-@cache
-def _lambdified(what: str):
-    # sympy and theory/ only when a Stribeck formula is first evaluated
-    import scipy.special
-    import sympy as sp
-
-    from theory import stribeck as th
-    from theory.symbols import A, d0, v
-
-    mods = [{"dawsn": scipy.special.dawsn, "erf": scipy.special.erf}, "numpy"]
-    if what == "df":
-        return sp.lambdify((A, th.vs), th.excess_describing_function(), modules=mods)
-    if what == "presliding":
-        return sp.lambdify((th.omega, th.sigma0, th.sigma1, th.sigma2),
-                           th.lugre_presliding_describing_function(), modules=mods)
-    return sp.lambdify((v, d0, th.vs), th.excess_smooth_image(what), modules=mods)
 
 
 def _excess(u, vs, delta):
@@ -150,7 +133,8 @@ def excess_image(v, vs, d0, *, waveform="sine", delta=2.0):
         return check.scalar_or_array(0.5 * (_excess(v + d0, vs, delta)
                                             + _excess(v - d0, vs, delta)))
     if delta == 2.0 and wf != "sine":
-        return check.scalar_or_array(np.asarray(_lambdified(wf)(v, d0, vs), dtype=float))
+        image = getattr(gen, f"stribeck_excess_image_{wf}")
+        return check.scalar_or_array(np.asarray(image(v, d0, vs), dtype=float))
     vv = np.atleast_1d(v).astype(float)
     r = vs / d0
     steps = np.array([-16.0, -4.0, -1.0, -0.25, 0.25, 1.0, 4.0, 16.0]) * r
@@ -196,7 +180,7 @@ def stribeck_describing_function(A, law):
     law = _law(law)
     A = check.finite_array("A", A, positive_=True)
     if law.delta == 2.0:
-        Ne = np.asarray(_lambdified("df")(A, law.vs), dtype=float)
+        Ne = np.asarray(gen.stribeck_excess_describing_function(A, law.vs), dtype=float)
     else:
         a = np.atleast_1d(A).ravel()
         # e(A sin) varies over theta ~ vs / A near 0: breakpoints graded there
@@ -396,8 +380,10 @@ def lugre_presliding_describing_function(omega, law):
         raise check.ParameterTypeError(
             "law", f"law must be a toolkit.friction.laws.LuGre law, got {type(law).__name__}")
     w = check.finite_array("omega", omega, positive_=True)
-    return check.scalar_or_array(
-        _lambdified("presliding")(w, law.sigma0, law.sigma1, law.sigma2), dtype=complex)
+    args = (w, law.sigma0, law.sigma1, law.sigma2)
+    return check.scalar_or_array(gen.lugre_presliding_describing_function_real(*args)
+                                 + 1j * gen.lugre_presliding_describing_function_imag(*args),
+                                 dtype=complex)
 
 
 @keywords
@@ -462,20 +448,30 @@ def lugre_describing_function(A, omega, law, *, periods: int = 6, steps: int = 4
     shape = np.shape(A)
     a = np.ravel(A)
     h = 2 * math.pi / w / steps
+    n = periods * steps
+    # the velocity, the curve and the exponential update do not depend on z: they are
+    # computed for a block of steps at once (one call of law.curve per block instead of
+    # one per step; the same elementwise operations, so the same numbers), and only the
+    # recursion in z is stepped; the block holds at most 2^16 values per array
+    block = max(1, min(n, 2**16 // max(a.size, 1)))
     z = np.zeros_like(a)
     F1 = np.zeros(a.shape, dtype=complex)
-    for k in range(periods * steps):
-        tm = (k + 0.5) * h  # the velocity held over the step at its midpoint value
-        vk = a * math.sin(w * tm)
-        g = law.curve(vk)
-        rate = law.sigma0 * np.abs(vk) / g
-        e = np.exp(-rate * h)
-        zss = np.sign(vk) * g / law.sigma0
-        zn = np.where(rate * h > 1e-12, zss + (z - zss) * e, z + vk * h)
-        if k >= (periods - 1) * steps:
-            F = law.sigma0 * 0.5 * (z + zn) + law.sigma1 * (zn - z) / h + law.sigma2 * vk
-            F1 += F * np.exp(-1j * w * tm) * h
-        z = zn
+    for k0 in range(0, n, block):
+        # the velocity held over each step at its midpoint value
+        tms = [(k + 0.5) * h for k in range(k0, min(k0 + block, n))]
+        vks = np.array([math.sin(w * tm) for tm in tms])[:, None] * a
+        gs = law.curve(vks)
+        rates = law.sigma0 * np.abs(vks) / gs
+        es = np.exp(-rates * h)
+        zsss = np.sign(vks) * gs / law.sigma0
+        slides = rates * h > 1e-12
+        for j, tm in enumerate(tms):
+            vk, zss = vks[j], zsss[j]
+            zn = np.where(slides[j], zss + (z - zss) * es[j], z + vk * h)
+            if k0 + j >= (periods - 1) * steps:
+                F = law.sigma0 * 0.5 * (z + zn) + law.sigma1 * (zn - z) / h + law.sigma2 * vk
+                F1 += F * np.exp(-1j * w * tm) * h
+            z = zn
     T = 2 * math.pi / w
     # v = A sin = Im(A e^{j w t}): its first harmonic coefficient is -j A
     N = (2 / T) * F1 / (-1j * a)
