@@ -32,11 +32,11 @@ PYTEST := env -u PYTHONDONTWRITEBYTECODE $(PY) -m pytest
 
 # The suite without the slow validation runs (what a change is checked with first).
 test: $(STAMP)
-	$(PYTEST) -q -n 2 -m "not slow" tests
+	$(PYTEST) -q -n 2 --dist loadgroup -m "not slow" tests
 
 # The slow validation runs (long simulations, whole-document builds); CI runs both.
 test-slow: $(STAMP)
-	$(PYTEST) -q -n 2 -m slow tests
+	$(PYTEST) -q -n 2 --dist loadgroup -m slow tests
 
 report: $(STAMP)
 	$(PY) -m reports.build $(if $(CONFIG),--config=$(CONFIG),) $(if $(RATE),--rate=$(RATE),) \

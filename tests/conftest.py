@@ -20,6 +20,7 @@ from __future__ import annotations
 import gc
 import os
 import sys
+import types
 
 # the BLAS thread variables: when the user set one, none is touched
 if not any(os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
@@ -72,6 +73,34 @@ def _cache_key(tmp_path_factory):
         os.environ.pop(name, None)
     else:
         os.environ[name] = before
+
+
+#: the top-level packages whose users derive with sympy (the theory's derivations are
+#: cached per process: about 10 s when a process needs them all)
+_DERIVING = ("sympy", "theory")
+
+
+def _derives(module) -> bool:
+    """Whether the test module imports sympy or a module of ``theory/`` (a lazy stand-in
+    of :mod:`tests.lazy` counts: it is a module of that name)."""
+    return any(isinstance(value, types.ModuleType)
+               and value.__name__.split(".")[0] in _DERIVING for value in vars(module).values())
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests of the modules that derive with sympy share one pytest-xdist group
+    (``make test`` distributes with ``--dist loadgroup``): one worker derives the theory
+    once, where two would each spend the same seconds on it. Without xdist the mark does
+    nothing."""
+    seen: dict = {}
+    for item in items:
+        module = getattr(item, "module", None)
+        if module is None:
+            continue
+        if module not in seen:
+            seen[module] = _derives(module)
+        if seen[module]:
+            item.add_marker(pytest.mark.xdist_group("derivations"))
 
 
 def pytest_collection_finish(session):

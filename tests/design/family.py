@@ -24,7 +24,7 @@ from toolkit.core.units import MDEG
 from toolkit.friction.laws import lugre_gbt_like, stribeck_gbt_like
 from toolkit.models.telescope import from_toml, gbt, gbt_soft_drive
 
-__all__ = ["Member", "FAMILY", "REFERENCE", "member", "build"]
+__all__ = ["Member", "FAMILY", "REFERENCE", "member", "build", "design"]
 
 
 @dataclass(frozen=True)
@@ -277,3 +277,28 @@ def build(key: str):
     law = {"karnopp": None, "stribeck": stribeck_gbt_like,
            "lugre": lugre_gbt_like}[m.law]
     return model, (None if law is None else law(model))
+
+
+#: the designs :func:`design` made, by member key and options
+_DESIGNS: dict = {}
+
+
+def design(key: str, **options):
+    """``(model, design)`` of the member ``key``: its model (:func:`build`) and
+    ``select_dither(model, rate=<the member's rate>, law=<its law>, **options)``.
+
+    Made once per test process and options: several tests read the same design (the
+    64-m axis over the paper's friction range, each member's nominal design), which
+    costs up to a second each time. The tests only read them (a design is a frozen
+    dataclass; the model keeps its parameters in a read-only mapping). The options are
+    told apart by their ``repr`` (numbers, strings, None and tuples, lists and dicts of
+    them: floats print to the last digit); a design that raises is not kept.
+    """
+    # imported here: collecting the modules that only build the axes stays light
+    from toolkit.design.selection import select_dither
+
+    k = (key, repr(sorted(options.items())))
+    if k not in _DESIGNS:
+        model, law = build(key)
+        _DESIGNS[k] = model, select_dither(model, rate=member(key).rate, law=law, **options)
+    return _DESIGNS[k]

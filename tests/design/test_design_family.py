@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 import pytest
 
-from tests.design.family import FAMILY, build, member
+from tests.design.family import FAMILY, build, design, member
 from toolkit.analysis.limitcycle import predict_limit_cycle
 from toolkit.core.units import DEG, MDEG
 from toolkit.design.agreement import method_agreement
@@ -37,17 +37,16 @@ def test_the_family_spans_what_the_accuracy_claim_covers():
     assert {m.law for m in FAMILY} == {"karnopp", "stribeck", "lugre"}
     assert models["64m-250Hz"].sample_rate == 250.0
     assert models["20m-1kHz"].sample_rate == 1000.0
-    needed = {select_dither(models[k], rate=member(k).rate).needed
-              for k in ("20m-1kHz", "20m-1kHz-slow")}
+    # each at its member's rate (the designs test_a_sliding_axis_... reads)
+    needed = {design(k)[1].needed for k in ("20m-1kHz", "20m-1kHz-slow")}
     assert needed == {True, False}  # the same axis slides at 0.3 and cycles at 0.05 mdeg/s
 
 
 def test_every_member_gets_a_feasible_design_inside_its_constraints():
     """Each member's design is feasible and meets the quench margin and the drive limit
     it states."""
-    for m in FAMILY:
-        model, law = build(m.key)
-        d = select_dither(model, rate=m.rate, law=law, check_need=False)
+    for m in FAMILY:  # the nominal designs test_design_robust reads too
+        _, d = design(m.key, check_need=False)
         assert d.feasible, (m.key, d.reason)
         assert d.quench_amplitude is not None
         assert d.amplitude >= d.settings.quench_margin * d.quench_amplitude * (1 - 1e-9)
@@ -107,13 +106,12 @@ def test_a_sliding_axis_is_told_it_needs_no_dither_with_the_numbers():
     """The 20-m axis at 0.3 mdeg/s slides without a dither: the design says so in its
     notes, with the steady sliding error and the dither's predicted error, and every
     design states the target it cannot check without a simulation."""
-    model, law = build("20m-1kHz")
-    d = select_dither(model, rate=member("20m-1kHz").rate)
+    _, d = design("20m-1kHz")  # at the member's rate, 0.3 mdeg/s
     assert d.needed is False
     text = " ".join(d.notes)
     assert "no dither needed" in text and "rad" in text
     assert any(n.startswith("target:") and "1.5 x" in n for n in d.notes)
-    slow = select_dither(model, rate=member("20m-1kHz-slow").rate)
+    _, slow = design("20m-1kHz-slow")  # the same axis file at 0.05 mdeg/s
     assert slow.needed is True
     assert not any("no dither needed" in n for n in slow.notes)
 
@@ -277,7 +275,7 @@ def test_a_lugre_design_says_the_target_is_not_assured_for_that_law():
     rate = member("70m-200Hz-lugre").rate
     d = select_dither(model, rate=rate, law=law, check_need=False, lugre_presliding=False)
     assert any("target is not assured for this law" in n and "7.82" in n for n in d.notes)
-    d = select_dither(model, rate=rate, law=law, check_need=False)
+    _, d = design("70m-200Hz-lugre", check_need=False)  # the same law, axis and rate
     assert any(n.startswith("LuGre law, presliding prediction") and "1.36" in n
                for n in d.notes)
     k = select_dither(model, rate=member("70m-200Hz-lugre").rate, check_need=False)

@@ -15,19 +15,20 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from tests.design.family import FAMILY, build, member
+from tests.design.family import FAMILY, build, design, member
 from toolkit.core.checks import ParameterError
 from toolkit.design.robust import SCAN, law_at
 from toolkit.design.search import TIE
-from toolkit.design.selection import DesignSettings, select_dither
+from toolkit.design.selection import DesignSettings
 from toolkit.models.ranges import friction_at, friction_ranges
 
 PAPER = {"mu": (0.0012, 0.002), "a": (1.2, 1.3)}
 
 
 def _design(key, **kw):
-    model, law = build(key)
-    return model, select_dither(model, rate=member(key).rate, law=law, check_need=False, **kw)
+    # made once per options and shared (tests.design.family.design): the 64-m axis over
+    # the paper's range is read by four tests, the nominal designs by test_design_family
+    return design(key, check_need=False, **kw)
 
 
 def test_without_a_range_the_design_is_the_nominal_one():
@@ -136,10 +137,9 @@ def test_a_lugre_design_slides_the_contact_at_the_hardest_corner():
     """With a range, the LuGre sliding check is made at the corner of the largest mu and
     a (the largest Ts, the smallest wheel amplitude), which asks a larger dither than
     the nominal check."""
-    model, law = build("70m-200Hz-lugre")
-    rate = member("70m-200Hz-lugre").rate
-    nominal = select_dither(model, rate=rate, law=law, check_need=False)
-    ranged = select_dither(model, rate=rate, law=law, check_need=False, friction_range=PAPER)
+    # the member's law and rate (the nominal design is test_design_family's too)
+    _, nominal = _design("70m-200Hz-lugre")
+    _, ranged = _design("70m-200Hz-lugre", friction_range=PAPER)
     c = next(c for c in ranged.constraints if c.name == "lugre_sliding")
     assert c.satisfied and "corner mu=0.002, a=1.3" in c.explanation
     c0 = next(c for c in nominal.constraints if c.name == "lugre_sliding")

@@ -588,11 +588,29 @@ def delivery(loop: LinearLoop, *, frequencies, f_struct: float, points: int = 40
     numpy.ndarray
         The delivery at each of ``frequencies``, in [0, 1].
 
+    Notes
+    -----
+    Computed once per loop, frequencies, ``f_struct`` and ``points`` (kept in
+    ``loop.memo``; each call returns its own copy): the design asks for the same
+    roll-off again and again (every friction case of a robust design at the chosen
+    frequency, each refinement there), and the friction-free loop's responses it reads
+    depend on nothing else. Below 32 states the scan is a dense solve at each of its
+    400-odd frequencies, which the loop does not keep.
+
     See Also
     --------
     DitherPredictor : its delivery constraint, ``delivery >= min_delivery``.
     """
     f = np.asarray(frequencies, dtype=float)
+    memo = loop.memo.setdefault("delivery", {})
+    key = (f.shape, f.tobytes(), float(f_struct), int(points))
+    if key not in memo:
+        memo[key] = _delivery(loop, f, f_struct, points)
+    return memo[key].copy()
+
+
+def _delivery(loop: LinearLoop, f: np.ndarray, f_struct: float, points: int) -> np.ndarray:
+    """:func:`delivery` computed (``f`` the candidates as a float array, Hz)."""
     lo = max(f_struct, 1e-3)
     top = max(f.max(), lo)
     fine = np.unique(np.concatenate([np.geomspace(lo, top, points), f[f >= lo]]))

@@ -641,7 +641,7 @@ def _load(path, chain: tuple[str, ...], ignored: frozenset) -> tuple[str, dict, 
     if not isinstance(description, str):
         raise ParameterError("description", f"description must be a text, got {description!r}")
     if "parameters" not in table and "base" not in table:
-        params, shown = _legacy_file_params(str(p), mtime, label)
+        params, shown = map(dict, _legacy_params(str(p), mtime, label))
         _warn_implausible(params, shown, label, ignored | _ignored(table, label))
         return name.strip(), params, description
     unknown = sorted(set(table) - set(_TOP_KEYS))
@@ -732,22 +732,13 @@ def _refuse_missing(params: Mapping) -> None:
                         f"every parameter; or start from base = \"gbt\")")
 
 
-def _legacy_file_params(path: str, mtime: float, label: str) -> tuple[dict, dict]:
-    """:func:`_legacy_params` of the file ``path`` as read at ``mtime``: new dicts of
-    the same (frozen) parameters each call, read once per process and file version (the
-    built-in model's file is read by every file on ``base = "gbt"``)."""
-    params, shown = _legacy_params_cached(path, mtime, label)
-    return dict(params), dict(shown)
-
-
 @functools.lru_cache(maxsize=32)
-def _legacy_params_cached(path: str, mtime: float, label: str) -> tuple[dict, dict]:
-    return _legacy_params(_read_toml(path, mtime), label)
-
-
-def _legacy_params(table: Mapping, label: str) -> tuple[dict, dict]:
-    """The parameters of a file of the earlier schema (one table per parameter), and the
-    unit each was written in."""
+def _legacy_params(path: str, mtime: float, label: str) -> tuple[dict, dict]:
+    """The parameters of a file of the earlier schema (one table per parameter) read at
+    ``mtime``, and the unit each was written in: once per process and file version
+    (every file on ``base = "gbt"`` reads the built-in model's); the caller copies the
+    dicts, whose parameters are frozen."""
+    table = _read_toml(path, mtime)
     body = {k: v for k, v in table.items() if k not in ("name", "description",
                                                          "plausibility")}
     _refuse_stray(body)
