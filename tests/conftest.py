@@ -90,8 +90,10 @@ def _derives(module) -> bool:
 def pytest_collection_modifyitems(config, items):
     """The tests of the modules that derive with sympy share one pytest-xdist group
     (``make test`` distributes with ``--dist loadgroup``): one worker derives the theory
-    once, where two would each spend the same seconds on it. Without xdist the mark does
-    nothing."""
+    once, where two would each spend the same seconds on it. Without xdist (``-p
+    no:xdist``, which also leaves its mark unregistered) nothing is marked."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
     seen: dict = {}
     for item in items:
         module = getattr(item, "module", None)

@@ -444,6 +444,7 @@ def _cases_for_early_shooting(tmp_path):
     return out
 
 
+@pytest.mark.slow
 def test_early_shooting_finds_the_cycle_the_iteration_reaches(tmp_path, monkeypatch):
     # the exact method shoots from a loose repeat (1e-3) and keeps the cycle only when
     # the iteration approaches it; with the early shot switched off it iterates to the

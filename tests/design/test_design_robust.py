@@ -133,6 +133,7 @@ def test_a_law_s_levels_are_scaled_to_the_corner():
     assert at.Tc == pytest.approx(k.Tc, rel=1e-12) and at.Ts == pytest.approx(k.Ts, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_a_lugre_design_slides_the_contact_at_the_hardest_corner():
     """With a range, the LuGre sliding check is made at the corner of the largest mu and
     a (the largest Ts, the smallest wheel amplitude), which asks a larger dither than

@@ -142,6 +142,7 @@ def _theory_cases():
     return cases
 
 
+@pytest.mark.slow
 def test_theory_expressions_compile_and_render(tmp_path):
     cases = _theory_cases()
     markups = [typst_math(e) for e, _ in cases]
