@@ -1,6 +1,5 @@
 """The generated numeric module is exactly what the derivations print, and evaluates them."""
 
-import functools
 import itertools
 from pathlib import Path
 
@@ -47,18 +46,20 @@ NAMES = sorted(n for n in vars(gen) if not n.startswith("_") and callable(getatt
                and getattr(getattr(gen, n), "__module__", "") == gen.__name__)
 
 
-@functools.cache
-def _registry() -> dict:
+@pytest.fixture(scope="module")
+def derived() -> dict:
+    """Every generated function's arguments and expression, derived once for the module
+    (the whole theory: several seconds of sympy, charged to the module's set-up)."""
     return {name: (args, expr) for name, args, expr, _doc in codegen.registry()}
 
 
-def test_every_derivation_has_a_generated_function():
-    assert sorted(_registry()) == NAMES
+def test_every_derivation_has_a_generated_function(derived):
+    assert sorted(derived) == NAMES
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_generated_numerics_equal_sympy_evaluation(name):
-    args, expr = _registry()[name]
+def test_generated_numerics_equal_sympy_evaluation(name, derived):
+    args, expr = derived[name]
     fn = getattr(gen, name)
     names = [str(a) for a in args]
     grid = list(itertools.product(*[SAMPLES[n] for n in names]))
