@@ -9,7 +9,7 @@ process, with the kernel cache as the machine has it.
   its set-up, ``--durations``), ``tests_over_10_s``: how many exceed 10 s;
 - ``loop_s``: ten million additions of the interpreter (``for i in range(10**7): s +=
   i``), timed before and after the suite (the median of five each): the speed of this
-  machine in this run, which moved by a factor of 1.8 over one day on these shared
+  machine in this run, which moved by a factor of 1.8 within an hour on these shared
   machines; ``suite_over_loop``: ``suite_s / loop_s``, the suite in units of it, to
   compare runs on machines of different speed.
 
