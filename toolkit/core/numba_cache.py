@@ -42,8 +42,8 @@ from pathlib import Path
 from numba.core.caching import CacheImpl, UserProvidedCacheLocator, UserWideCacheLocator
 from numba.core.cpu import CPUTargetOptions
 
+from toolkit.core import checks as check
 from toolkit.core.signature import keywords
-from toolkit.errors import ParameterError
 
 __all__ = ["ToolkitCacheLocator", "cache_dir", "install", "kernel_sources_digest", "prune",
            "KEEP_DAYS", "LOOP_OPTIONS"]
@@ -221,7 +221,7 @@ def prune(*, folder=None, keep_days=KEEP_DAYS, now=None) -> list:
     folder : str or Path, optional
         The cache folder (default :func:`cache_dir`).
     keep_days : float
-        Days a version's subfolders are kept after their last use (> 0).
+        Days a version's subfolders are kept after their last use (finite, > 0).
     now : float, optional
         The time to compare with (seconds since the epoch; default the present).
 
@@ -230,9 +230,7 @@ def prune(*, folder=None, keep_days=KEEP_DAYS, now=None) -> list:
     list of str
         The names of the subfolders deleted.
     """
-    if not (isinstance(keep_days, (int, float)) and keep_days > 0):
-        raise ParameterError("keep_days", f"keep_days must be a number of days > 0, got "
-                                          f"{keep_days!r}")
+    keep_days = check.positive("keep_days", keep_days)
     root = Path(cache_dir() if folder is None else folder)
     now = time.time() if now is None else now
     mine = kernel_sources_digest()[:16]
