@@ -88,10 +88,12 @@ def test_split_state_is_split_advance():
 
 
 def test_a_dithered_track_works_out_its_step_once(tmp_path, monkeypatch):
-    """``track`` checks the step of a dithered run (one averaged-system analysis) and
-    the simulator takes it as it is: one analysis per run, not two, on the 34-m class
-    axis of tests/example_axes.py, whether the step is given or not."""
+    """``track`` works out the step of a dithered run once and the simulator takes it as
+    it is, on the 34-m class axis of tests/example_axes.py, whether the step is given or
+    not. With the events located the step needs no averaged-system analysis; with them
+    at the step boundaries it needs one (the band-ratio rule), once per run."""
     import toolkit.linear.averaged
+    import toolkit.simulation.steps as steps
     from tests.example_axes import AXIS_34M
     from toolkit.core.units import DEG, MDEG
     from toolkit.friction.dither import Dither
@@ -100,17 +102,25 @@ def test_a_dithered_track_works_out_its_step_once(tmp_path, monkeypatch):
     path = tmp_path / "axis34.toml"
     path.write_text(AXIS_34M)
     axis = from_toml(path)
-    calls = []
-    original = toolkit.linear.averaged.averaged_system
+    calls, steps_calls = [], []
+    original, original_step = toolkit.linear.averaged.averaged_system, steps.resolving_step
 
     def counted(*args, **kwargs):
         calls.append(args)
         return original(*args, **kwargs)
 
+    def counted_step(*args, **kwargs):
+        steps_calls.append(args)
+        return original_step(*args, **kwargs)
+
     monkeypatch.setattr(toolkit.linear.averaged, "averaged_system", counted)
+    monkeypatch.setattr(steps, "resolving_step", counted_step)
     dither = Dither(0.2 * DEG, 35.0)
     run = axis.track(0.3 * MDEG, dither=dither, duration=0.05)
-    assert len(calls) == 1
+    assert len(steps_calls) == 1 and calls == []
     again = axis.track(0.3 * MDEG, dither=dither, duration=0.05, dt=run.dt)
-    assert len(calls) == 2
+    assert len(steps_calls) == 2 and calls == []
     assert np.array_equal(again.velocity, run.velocity)
+    boundary = axis.track(0.3 * MDEG, dither=dither, duration=0.05, events=False)
+    assert len(steps_calls) == 3 and len(calls) == 1
+    assert boundary.dt <= run.dt

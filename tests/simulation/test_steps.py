@@ -62,16 +62,21 @@ def test_default_step_matches_a_fine_reference_on_gbt():
 
 @pytest.mark.slow
 def test_default_step_matches_a_fine_reference_on_the_two_mass_axis():
+    """This axis's wheel swings 283 times its slow rate. With the events located the
+    default is rule 1 (320.6 steps per period), within 10 % of a run at a quarter of it;
+    with them at the step boundaries the band-ratio rule decides (over 8 x as many
+    steps)."""
     p = two_mass_plant()
     amp, freq = TWO_MASS_DITHER
     inputs = {"rate": RATE, "dither": Dither(amp, freq, ramp=2.0)}
     run = simulate(p, TWO_MASS_LAW, 20.0, inputs=inputs)
-    # this axis's wheel swings 283 times its slow rate: the band-ratio rule decides
-    assert 1.0 / (run.dt * freq) > 8 * STEPS_PER_PERIOD
+    assert 1.0 / (run.dt * freq) == pytest.approx(STEPS_PER_PERIOD, rel=1e-12)
+    boundary = resolving_step(p, TWO_MASS_LAW, inputs=inputs, events=False)[0]
+    assert 1.0 / (boundary * freq) > 8 * STEPS_PER_PERIOD
     fine = simulate(p, TWO_MASS_LAW, 20.0, dt=run.dt / 4, inputs=inputs)
     a = run.max_abs("cross_elevation_error", 15.0, 20.0)
     b = fine.max_abs("cross_elevation_error", 15.0, 20.0)
-    assert abs(a / b - 1) < 0.10  # measured 21.09 against 19.66 udeg (7 %)
+    assert abs(a / b - 1) < 0.10
 
 
 def test_the_rule(model, design):
@@ -85,13 +90,18 @@ def test_the_rule(model, design):
     slow = Dither(design.amplitude, 0.1)
     assert resolving_step(model.plant, model.friction,
                           inputs={"dither": slow})[0] == UNDITHERED_STEP
-    # the two-mass axis: at least BAND_STEPS x a / v_s steps per period
+    # the two-mass axis, with the events at the step boundaries: at least BAND_STEPS x
+    # a / v_s steps per period; with them located (the default), rule 1 alone
     from toolkit.linear.averaged import averaged_system
     p = two_mass_plant()
     for amp, freq in (TWO_MASS_DITHER, (10 * TWO_MASS_DITHER[0], 100.0)):
         d2 = Dither(amp, freq)
         av = averaged_system(p, TWO_MASS_LAW, d2, rate=RATE)
-        dt2, rule2 = resolving_step(p, TWO_MASS_LAW, inputs={"rate": RATE, "dither": d2})
+        located, why = resolving_step(p, TWO_MASS_LAW, inputs={"rate": RATE, "dither": d2})
+        assert located == pytest.approx(1 / (STEPS_PER_PERIOD * freq), rel=1e-12)
+        assert "slow rate" not in why
+        dt2, rule2 = resolving_step(p, TWO_MASS_LAW, inputs={"rate": RATE, "dither": d2},
+                                    events=False)
         n = 1.0 / (dt2 * freq)
         ratio = av.wheel_amplitude / abs(av.slow_wheel_rate)
         if BAND_STEPS * ratio < MAX_STEPS_PER_PERIOD:

@@ -36,20 +36,18 @@ def axis34(tmp_path_factory):
 
 @pytest.fixture
 def client_steps(monkeypatch):
-    """The averaged-system analyses (what a resolving step costs) done in this process
-    (a forked worker appends to its own copy of the list, which is not this one)."""
-    import toolkit.linear.averaged
-
+    """The resolving steps worked out in this process (a forked worker appends to its
+    own copy of the list, which is not this one)."""
     here = os.getpid()
     calls = []
-    original = toolkit.linear.averaged.averaged_system
+    original = runs.resolving_step
 
     def counted(*args, **kwargs):
         if os.getpid() == here:
             calls.append(args)
         return original(*args, **kwargs)
 
-    monkeypatch.setattr(toolkit.linear.averaged, "averaged_system", counted)
+    monkeypatch.setattr(runs, "resolving_step", counted)
     return calls
 
 

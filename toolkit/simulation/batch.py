@@ -55,12 +55,14 @@ __all__ = ["simulate_batch", "CASE_KEYS"]
 CASE_KEYS = ("friction", "inputs", "x0")
 
 
-def _case_step(plant, case: Mapping, friction) -> float:
+def _case_step(plant, case: Mapping, friction, events: bool) -> float:
     """The step one case of a batch needs, s (:func:`toolkit.simulation.steps.resolving_step`)."""
-    return resolving_step(plant, case.get("friction", friction), inputs=case.get("inputs"))[0]
+    return resolving_step(plant, case.get("friction", friction), inputs=case.get("inputs"),
+                          events=events)[0]
 
 
-def _batch_step(plant, cases, dt, friction, needs: Sequence[float] | None = None):
+def _batch_step(plant, cases, dt, friction, needs: Sequence[float] | None = None, *,
+                events: bool = True):
     """The step of a batch: ``dt``, or the shortest step resolving every case's dither;
     one warning for the case that needs the shortest when ``dt`` is longer. ``needs``:
     the steps the cases need (:func:`_case_step`), computed here when not given."""
@@ -68,12 +70,13 @@ def _batch_step(plant, cases, dt, friction, needs: Sequence[float] | None = None
             or not all(isinstance(case, Mapping) for case in cases):
         return step_for(dt=dt)  # the case checks give the error
     if needs is None:
-        needs = [_case_step(plant, case, friction) for case in cases]
+        needs = [_case_step(plant, case, friction, events) for case in cases]
     c = int(np.argmin(needs))
     if dt is None:
         return float(needs[c])
     law = cases[c].get("friction", friction)
-    return step_for(plant, law, dt=dt, inputs=cases[c].get("inputs"), stacklevel=5)
+    return step_for(plant, law, dt=dt, inputs=cases[c].get("inputs"), events=events,
+                    stacklevel=5)
 
 
 def _is_case_list(cases) -> bool:
@@ -218,8 +221,8 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
     # A given step is checked against the dithers on the threads, beside the runs (the
     # check costs about a quarter of a short run, and it only warns)
     given = dt if dt is not None and not other_laws else None
-    dt = check.positive("dt", dt) if given is not None else _batch_step(plant, cases, dt,
-                                                                          friction)
+    dt = check.positive("dt", dt) if given is not None else _batch_step(
+        plant, cases, dt, friction, events=bool(events))
     if other_laws:  # Stribeck or LuGre laws: toolkit.simulation.simulate_laws
         check_flags(allow_unstable=allow_unstable, check_step=check_step, events=events)
         if not allow_unstable:
@@ -250,7 +253,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
     def work(indices):
         for c in indices:
             if given is not None:
-                needs[c] = _case_step(plant, cases[c], friction)
+                needs[c] = _case_step(plant, cases[c], friction, bool(events))
             _, law, U, x = prepared[c]
             out[c] = run_karnopp(dplant, U, n=n, x0=x, law=law, bound=bound, store=store,
                                  every=1, lo=lo, hi=hi, events=events)
@@ -263,7 +266,7 @@ def simulate_batch(plant, cases: Sequence[Mapping], duration: float, *,
         compiled = bool(_kernel.case_loop.signatures)
     run_threaded(work, cases=len(prepared), workers=workers, compiled=compiled)
     if given is not None:
-        _batch_step(plant, cases, given, friction, needs)
+        _batch_step(plant, cases, given, friction, needs, events=bool(events))
     return _finish(dplant, out, prepared, n=n, bound=bound, window=w, states=states,
                    stable=not allow_unstable, check_step=check_step)
 

@@ -295,8 +295,11 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
     """
     inputs = with_rate(inputs, rate=rate)
     law = _check_law(friction)
+    if not isinstance(events, bool | np.bool_):
+        raise check.ParameterTypeError(
+            "events", f"events must be True or False, got {events!r}")
     if dt is None:
-        dt = resolving_step(plant, law, inputs=inputs)[0]
+        dt = resolving_step(plant, law, inputs=inputs, events=bool(events))[0]
     dplant, k = _resolve_substeps(plant, law, dt, substeps)
     n = n_steps_for(duration, dplant.dt)
     bound = check.positive("bound", bound)
@@ -304,9 +307,6 @@ def simulate_law(plant, friction, duration: float, *, dt: float | None = None, i
         raise check.ParameterTypeError(
             "states", f"states must be True or False, got {states!r}")
     every, win = check_record(record, decimate=decimate, window=window, states=states)
-    if not isinstance(events, bool | np.bool_):
-        raise check.ParameterTypeError(
-            "events", f"events must be True or False, got {events!r}")
     zi = _z0(law, z0)
     dfine = dplant if k == 1 else discretize(plant, dplant.dt / k)
     # constants, dithers and callables at the fine steps, arrays held over a coarse step

@@ -10,9 +10,9 @@ depending on where in the step the reversal falls. These one-step sticks are
 first-order in the step: over a period they replace the sliding friction ``-Tc sgn v``
 by the stick torque for a fraction ``2 dt f`` of the time, which biases the averaged
 friction, and a biased smooth image is a slow error that is an artefact of the step.
-The rules below were made for that law and keep it small; with the events located the
-one-step sticks are gone, and the same rules leave a step far finer than the accuracy
-needs (measured below). Two rules:
+The rules below keep it small. With the events located the one-step sticks are gone:
+rule 1 alone applies, and rule 2, which exists only for them, applies to runs with
+``events=False`` (measured below). The rules:
 
 1. *Steps per period.* At least :data:`STEPS_PER_PERIOD` (320.618) steps per dither
    period, a golden-ratio fraction so that the reversals sample every position within
@@ -25,7 +25,19 @@ needs (measured below). Two rules:
    ``v_s`` come from the averaged system (:func:`toolkit.linear.averaged.averaged_system`) at
    the run's constant ``rate``; where that analysis does not apply (no constant rate
    input, a non-sine waveform, a plant it rejects) only rule 1 is used. The rule asks
-   for at most :data:`MAX_STEPS_PER_PERIOD` (10260) steps per period.
+   for at most :data:`MAX_STEPS_PER_PERIOD` (10260) steps per period. With the events
+   at the step boundaries only (``events=False``).
+
+Rule 2 left out with the events located, measured (``python -m benchmarks.run
+step_rule``, benchmarks/bench_step_rule.py): on the ten axes of the design family
+(tests/design/family.py, none the GBT model) at their nominal designs, under the
+protocol below, the error at rule 1's step is within 2.2 % of the error at the step of
+both rules (rule 2 decided on five of them, on the 34-m axis with ten times as many
+steps: 695.70 against 695.72 udeg) and within 13 % of a reference at half that step,
+as the step of both rules is. A plant whose motion in a step has no series
+(:mod:`toolkit.simulation.substep`: a step far beyond its fastest mode, run with
+``check_step=False``) switches at the step boundaries even with ``events=True``, at
+rule 1's step.
 
 Without a dither the default step is :data:`UNDITHERED_STEP` (1 ms), which resolves
 the stick-slip of the GBT-like model (halving it moves the peak-to-peak error by
@@ -46,10 +58,10 @@ dither period):
   so a few per cent is the resolution of the quantity, not of the step: any N >= 32
   gives it to about 4 % with the events located.
 - The two-mass test axis (tests/design/test_design_plants.py; 0.2807 deg/s at 100 Hz,
-  rule 2 decides, N = 2832.9; over 15-20 s of a 20 s run, ramp 2 s): 19.97, 19.62,
-  18.95, 19.30, 19.52 and 19.39 udeg at N = 40.6, 160.6, 320.6, 1280.6, 2832.9 (the
-  default) and 11331.6 with the events located; 19.02 udeg at the default with them at
-  the step boundaries.
+  where rule 2 asks for N = 2832.9; over 15-20 s of a 20 s run, ramp 2 s): 19.97, 19.62,
+  18.95 (the default, rule 1), 19.30, 19.52 and 19.39 udeg at N = 40.6, 160.6, 320.6,
+  1280.6, 2832.9 and 11331.6 with the events located; 19.02 udeg at N = 2832.9 with them
+  at the step boundaries.
 
 Measured with the events at the step boundaries (``events=False``; the same protocol,
 the dither of an earlier design with a 5 s ramp):
@@ -78,8 +90,8 @@ the dither of an earlier design with a 5 s ramp):
 
 The tests (tests/simulation/test_steps.py) hold the default to within 10 % of a quarter of it on
 the compliant-drive GBT variant and the two-mass axis; tests/simulation/test_events.py holds
-the built-in model's default within 2 % of half of it. The rules are kept as they are for
-the law with its events at the step boundaries (``events=False``), which needs them.
+the built-in model's default within 2 % of half of it. Both rules are kept for the law
+with its events at the step boundaries (``events=False``), which needs them.
 """
 
 from __future__ import annotations
@@ -134,7 +146,7 @@ def _band_ratio(plant, friction, dither, rate) -> float | None:
 
 @keywords
 def resolving_step(plant=None, friction=None, *, inputs: Mapping | None = None,
-                   rate=None) -> tuple[float, str]:
+                   rate=None, events: bool = True) -> tuple[float, str]:
     """The step a run needs, s, and the rule that set it.
 
     Parameters
@@ -149,12 +161,15 @@ def resolving_step(plant=None, friction=None, *, inputs: Mapping | None = None,
         ``"rate"`` (rad/s) enables the band-ratio rule.
     rate : float, optional
         The tracking rate, rad/s, as ``inputs["rate"]`` (not both).
+    events : bool
+        Whether the run locates its events inside the steps (the simulator's default,
+        True: rule 1 alone) or switches at the step boundaries (False: rules 1 and 2).
 
     Returns
     -------
     dt : float
-        :data:`UNDITHERED_STEP` without a dither, else the smallest of it and the two
-        rules of the module docstring over every dither.
+        :data:`UNDITHERED_STEP` without a dither, else the smallest of it and the rules
+        of the module docstring that apply, over every dither.
     rule : str
         Which rule decided, with its numbers.
 
@@ -179,7 +194,8 @@ def resolving_step(plant=None, friction=None, *, inputs: Mapping | None = None,
         f = float(d.frequency)
         n = STEPS_PER_PERIOD
         why = f"{STEPS_PER_PERIOD:.6g} steps per period of the {f:.4g} Hz dither"
-        ratio = _band_ratio(plant, friction, d, rate) if plant is not None else None
+        ratio = (_band_ratio(plant, friction, d, rate)
+                 if plant is not None and not events else None)
         if ratio is not None and BAND_STEPS * ratio > n:
             n = min(math.floor(BAND_STEPS * ratio) + STEPS_PER_PERIOD % 1.0,
                     MAX_STEPS_PER_PERIOD)
@@ -212,7 +228,7 @@ def given_steps():
 
 @keywords
 def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None, rate=None,
-             stacklevel: int = 3) -> float:
+             events: bool = True, stacklevel: int = 3) -> float:
     """The step to run with: ``dt`` if given (with a :class:`StepWarning` naming the
     step needed when it is longer than :func:`resolving_step`), else the resolving step.
 
@@ -226,6 +242,9 @@ def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None, ra
         As for :func:`resolving_step`.
     rate : float, optional
         The tracking rate, rad/s, as for :func:`resolving_step`.
+    events : bool
+        Whether the run locates its events inside the steps, as for
+        :func:`resolving_step`.
     stacklevel : int
         Of the warning, counted from this function's caller: 3 names the caller of the
         function that calls this one.
@@ -240,10 +259,10 @@ def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None, ra
     resolving_step, given_steps
     """
     if dt is None:
-        return resolving_step(plant, friction, inputs=inputs, rate=rate)[0]
+        return resolving_step(plant, friction, inputs=inputs, rate=rate, events=events)[0]
     dt = check.positive("dt", dt)
     if _dithers(inputs) and not _UNCHECKED.get():
-        need, rule = resolving_step(plant, friction, inputs=inputs, rate=rate)
+        need, rule = resolving_step(plant, friction, inputs=inputs, rate=rate, events=events)
         if dt > need * (1.0 + 1e-9):
             warnings.warn(
                 f"dt={dt!r} s cannot resolve the dither: it needs dt <= {need:.4g} s ({rule}); "
