@@ -24,6 +24,7 @@ import hashlib
 import json
 import os
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -633,6 +634,41 @@ def _strays(*folders: Path) -> list[str]:
             for n in (*dirs, *names) if n.startswith(NEW)]
 
 
+class _StrayWatch:
+    """:func:`_strays` of the package, walked again only when a folder of it changed
+    since the last walk that found none (a new file or folder changes the time of the
+    folder that holds it; the folders are listed once)."""
+
+    def __init__(self, *folders: Path):
+        self.folders = folders
+        self.dirs = [top for folder in folders for top, _, _ in os.walk(folder)]
+        self.times = None
+
+    def _times(self):
+        out = {}
+        for d in self.dirs:
+            try:
+                out[d] = os.stat(d).st_mtime_ns
+            except OSError:
+                out[d] = None
+        return out
+
+    def strays(self) -> list[str]:
+        now = self._times()
+        if now == self.times:
+            return []
+        found = _strays(*self.folders)
+        if not found:
+            self.dirs = [top for folder in self.folders for top, _, _ in os.walk(folder)]
+            self.times = self._times()
+            # a folder's time has the clock's coarse tick: one changed in the last 0.1 s
+            # could change again within its tick unseen, so the next call walks again
+            recent = time.time_ns() - 100_000_000
+            if any(t is None or t > recent for t in self.times.values()):
+                self.times = None
+        return found
+
+
 def _package_digests() -> dict:
     return {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in BUILT_IN_FILES}
 
@@ -642,9 +678,14 @@ def package_before():
     return _package_digests()
 
 
+@pytest.fixture(scope="module")
+def stray_watch():
+    return _StrayWatch(PKG, REPORTS)
+
+
 @pytest.mark.parametrize("key", list(CASES))
 def test_directed_attack_is_refused_in_one_line(key, tmp_path, capsys, monkeypatch,
-                                                package_before):
+                                                package_before, stray_watch):
     family, case = CASES[key]
     w = tmp_path / "w"
     w.mkdir()
@@ -668,7 +709,23 @@ def test_directed_attack_is_refused_in_one_line(key, tmp_path, capsys, monkeypat
         assert out == "", out[-2000:]
     assert _snapshot(tmp_path) == before  # nothing written, nothing half-written
     assert _package_digests() == package_before
-    assert not _strays(PKG, REPORTS)
+    assert not stray_watch.strays()
+
+
+def test_the_stray_watch_sees_a_new_file(tmp_path):
+    """A file named NEW... made in a folder the watch lists, or in a folder made after
+    its walk, is found."""
+    (tmp_path / "sub").mkdir()
+    watch = _StrayWatch(tmp_path)
+    assert watch.strays() == [] and watch.strays() == []
+    (tmp_path / "sub" / f"{NEW}x").write_text("")
+    assert watch.strays() == [str(tmp_path / "sub" / f"{NEW}x")]
+    (tmp_path / "sub" / f"{NEW}x").unlink()
+    assert watch.strays() == []
+    (tmp_path / "later").mkdir()
+    assert watch.strays() == []
+    (tmp_path / "later" / f"{NEW}y").write_text("")
+    assert watch.strays() == [str(tmp_path / "later" / f"{NEW}y")]
 
 
 def test_the_table_is_the_audit_size():

@@ -18,8 +18,6 @@ import inspect
 import pkgutil
 from pathlib import Path
 
-import pytest
-
 import toolkit
 from tests import house_walk
 from toolkit.compat import MOVED
@@ -133,12 +131,24 @@ FUNCTIONS = [(o.qualname, (o.module, o.name)) for o in _WALK if o.kind == "funct
 CLASSES = [(o.qualname, (o.module, o.name)) for o in _WALK if o.kind == "class"]
 
 
-@pytest.mark.parametrize("name", PUBLIC)
-def test_every_public_module_declares_its_api(name):
+def _violations(items, check) -> list[str]:
+    """What ``check(*item)`` says of each item (None: nothing), every item checked: one
+    test per house rule, which names every object that breaks it."""
+    return [msg for item in items if (msg := check(*item)) is not None]
+
+
+def _declares_its_api(name):
     mod = importlib.import_module(name)
-    assert hasattr(mod, "__all__"), f"{name} has no __all__"
+    if not hasattr(mod, "__all__"):
+        return f"{name} has no __all__"
     missing = [n for n in mod.__all__ if not hasattr(mod, n)]
-    assert not missing, f"{name}.__all__ names what it lacks: {missing}"
+    return f"{name}.__all__ names what it lacks: {missing}" if missing else None
+
+
+def test_every_public_module_declares_its_api():
+    assert len(PUBLIC) > 50
+    bad = _violations([(name,) for name in PUBLIC], _declares_its_api)
+    assert not bad, "\n".join(bad)
 
 
 def _load(where):
@@ -161,16 +171,21 @@ def test_the_walk_finds_the_api():
         assert _load(where) is obj, q
 
 
-@pytest.mark.parametrize("qualname,where", FUNCTIONS, ids=[q for q, _ in FUNCTIONS])
-def test_options_are_keyword_only(qualname, where):
+def _keyword_only(qualname, where):
     func = _load(where)
     if func.__name__ in CONVENTION_EXEMPT:
-        return
+        return None
     sig = inspect.signature(func)
     positional_options = [p.name for p in sig.parameters.values()
                           if p.default is not p.empty and p.name not in SYSTEM_PARTS
                           and p.kind in (p.POSITIONAL_ONLY, p.POSITIONAL_OR_KEYWORD)]
-    assert not positional_options, f"{qualname}: options not keyword-only: {positional_options}"
+    return (f"{qualname}: options not keyword-only: {positional_options}"
+            if positional_options else None)
+
+
+def test_options_are_keyword_only():
+    bad = _violations(FUNCTIONS, _keyword_only)
+    assert not bad, "\n".join(bad)
 
 
 def _accepts_any_keyword(obj) -> bool:
@@ -182,29 +197,54 @@ def _accepts_any_keyword(obj) -> bool:
     return any(p.kind is p.VAR_KEYWORD for p in sig.parameters.values())
 
 
-@pytest.mark.parametrize("qualname,where", FUNCTIONS + CLASSES,
-                         ids=[q for q, _ in FUNCTIONS + CLASSES])
-def test_an_unknown_keyword_is_a_parameter_error(qualname, where):
+def _refuses_an_unknown_keyword(qualname, where):
     obj = _load(where)
     if obj.__module__ == "toolkit.friction.generated":
-        return  # sympy's formulas, positional symbols and no options; toolkit.friction checks
+        return None  # sympy's formulas, positional symbols, no options; toolkit.friction checks
     if obj.__name__ in CONVENTION_EXEMPT or _accepts_any_keyword(obj):
-        return  # a **kw callable hands its options on; they are checked where used
+        return None  # a **kw callable hands its options on; they are checked where used
     if inspect.isclass(obj) and not dataclasses.is_dataclass(obj) and \
             obj.__init__ is object.__init__:
-        return  # no constructor of its own
-    with pytest.raises(ParameterError) as err:
+        return None  # no constructor of its own
+    try:
         obj(no_such_option=1)
-    assert err.value.parameter == "no_such_option"
-    assert "no_such_option" in str(err.value)
+    except ParameterError as err:
+        if err.parameter != "no_such_option" or "no_such_option" not in str(err):
+            return f"{qualname}: the error names {err.parameter!r}: {err}"
+        return None
+    except Exception as err:  # noqa: BLE001 - the rule's breach, reported with the rest
+        return f"{qualname}: {type(err).__name__} instead of a ParameterError: {err}"
+    return f"{qualname}: accepted no_such_option=1"
 
 
-@pytest.mark.parametrize("qualname,where", FUNCTIONS, ids=[q for q, _ in FUNCTIONS])
-def test_an_analysis_that_takes_inputs_takes_rate_too(qualname, where):
+def test_an_unknown_keyword_is_a_parameter_error():
+    bad = _violations(FUNCTIONS + CLASSES, _refuses_an_unknown_keyword)
+    assert not bad, "\n".join(bad)
+
+
+def _takes_rate_with_inputs(qualname, where):
     func = _load(where)
     params = inspect.signature(func).parameters
-    if func.__name__ in INPUT_BUILDERS:
-        return
-    if "inputs" in params:
-        assert "rate" in params or "rate_input" in params, \
-            f"{qualname} takes inputs= but not rate="
+    if func.__name__ in INPUT_BUILDERS or "inputs" not in params:
+        return None
+    if "rate" in params or "rate_input" in params:
+        return None
+    return f"{qualname} takes inputs= but not rate="
+
+
+def test_an_analysis_that_takes_inputs_takes_rate_too():
+    bad = _violations(FUNCTIONS, _takes_rate_with_inputs)
+    assert not bad, "\n".join(bad)
+
+
+def _breaks_every_rule(x, y=1, inputs=None):  # an object for the rules' own test
+    return x, y, inputs
+
+
+def test_the_rules_can_fail():
+    """Each rule names an object that breaks it, and the module that lacks its API."""
+    where = ("tests.test_house", "_breaks_every_rule")
+    assert "not keyword-only: ['y', 'inputs']" in _keyword_only("bad", where)
+    assert "instead of a ParameterError" in _refuses_an_unknown_keyword("bad", where)
+    assert "takes inputs= but not rate=" in _takes_rate_with_inputs("bad", where)
+    assert _declares_its_api("tests.cli_helpers") == "tests.cli_helpers has no __all__"
