@@ -87,10 +87,21 @@ def _derives(module) -> bool:
                and value.__name__.split(".")[0] in _DERIVING for value in vars(module).values())
 
 
+def _group(module) -> str | None:
+    """The pytest-xdist group of a test module's tests: "derivations" for the modules
+    that derive with sympy, the module's name for one that says ``ONE_WORKER`` (a module
+    fixture that costs seconds: its tests on two workers would build it twice), else
+    None."""
+    if _derives(module):
+        return "derivations"
+    return module.__name__ if getattr(module, "ONE_WORKER", False) else None
+
+
 def pytest_collection_modifyitems(config, items):
     """The tests of the modules that derive with sympy share one pytest-xdist group
     (``make test`` distributes with ``--dist loadgroup``): one worker derives the theory
-    once, where two would each spend the same seconds on it. Without xdist (``-p
+    once, where two would each spend the same seconds on it; so do the tests of each
+    module that sets ``ONE_WORKER`` (its module fixture built once). Without xdist (``-p
     no:xdist``, which also leaves its mark unregistered) nothing is marked."""
     if not config.pluginmanager.hasplugin("xdist"):
         return
@@ -100,9 +111,9 @@ def pytest_collection_modifyitems(config, items):
         if module is None:
             continue
         if module not in seen:
-            seen[module] = _derives(module)
-        if seen[module]:
-            item.add_marker(pytest.mark.xdist_group("derivations"))
+            seen[module] = _group(module)
+        if seen[module] is not None:
+            item.add_marker(pytest.mark.xdist_group(seen[module]))
 
 
 def pytest_collection_finish(session):

@@ -38,3 +38,20 @@ def test_collecting_the_suite_imports_no_heavy_library():
     assert report["rc"] == 0, res.stdout[-2000:]
     assert report["tests"] > 1000
     assert report["loaded"] == [], report["loaded"]
+
+
+def test_the_modules_that_share_a_worker_are_one_xdist_group():
+    """A module that derives (holds sympy or theory) is in the "derivations" group, one
+    that sets ``ONE_WORKER`` in a group of its own, any other in none."""
+    import types
+
+    from tests.conftest import _group
+
+    one = types.ModuleType("tests.fake_one")
+    one.ONE_WORKER = True
+    deriving = types.ModuleType("tests.fake_deriving")
+    deriving.sp = types.ModuleType("sympy")  # a module named so: nothing is imported
+    deriving.ONE_WORKER = True
+    assert _group(one) == "tests.fake_one"
+    assert _group(deriving) == "derivations"
+    assert _group(types.ModuleType("tests.fake_plain")) is None

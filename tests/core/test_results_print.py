@@ -28,6 +28,10 @@ from toolkit.models.examples import pid_mass, relay_plant, two_mass
 from toolkit.simulation.simulator import simulate, simulate_batch
 from toolkit.studies.sweeps import Robustness, Table
 
+#: one pytest-xdist worker runs this module (tests/conftest.py): every result instance is
+#  one module fixture
+ONE_WORKER = True
+
 # subclasses of python-control's nonlinearity: imported on a test's first call
 CoulombFriction = deferred("toolkit.friction", "CoulombFriction")
 

@@ -17,6 +17,10 @@ from reports.context import Context, file_sha256
 from reports.markup import ReportError, Section
 from toolkit.core.units import DEG
 
+#: one pytest-xdist worker runs this module (tests/conftest.py): the quick build its tests
+#  read is a module fixture
+ONE_WORKER = True
+
 ROOT = Path(__file__).resolve().parents[2]
 
 #: Every piece of the toolkit exists, so the default (strict) build is what is tested.

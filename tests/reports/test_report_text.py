@@ -36,6 +36,10 @@ from reports.snippets import negligible, window_stats
 from tests.example_axes import OWN_DRIVES
 from toolkit.core.units import DEG, MDEG, display_units
 
+#: one pytest-xdist worker runs this module (tests/conftest.py): both documents are one
+#  module fixture, a quick build each
+ONE_WORKER = True
+
 pytestmark = pytest.mark.slow
 
 #: axes of this test's own (not tests/example_axes.py): a 64-m and a 20-m class axis on
