@@ -23,6 +23,9 @@ from toolkit.core.units import MDEG
 from toolkit.models.telescope import gbt, gbt_soft_drive
 
 INPUTS = {"rate": 0.3 * MDEG}
+#: one pytest-xdist worker runs this module (tests/conftest.py): its tests share the
+#  30-digit references (:func:`_reference`), 15 to 45 s each
+ONE_WORKER = True
 
 
 @functools.cache
