@@ -102,8 +102,8 @@ def excess_describing_function() -> sp.Expr:
     which sympy integrates to an erfi; rewritten with Dawson's integral.
     """
     c = sp.Symbol("c", positive=True)
-    inner = sp.integrate(sp.exp(-A**2 * (1 - c**2) / vs**2), (c, 0, 1))
-    raw = sp.simplify(4 / (sp.pi * A) * inner)
+    inner = sp.integrate(sp.exp(A**2 * c**2 / vs**2), (c, 0, 1))
+    raw = sp.simplify(4 / (sp.pi * A) * sp.exp(-A**2 / vs**2) * inner)
     # sqrt(pi)/2 exp(-x^2) erfi(x) = D(x), x = A / vs
     x = A / vs
     dform = 4 * vs / (sp.pi * A**2) * dawsn(x)
