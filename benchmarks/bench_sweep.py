@@ -352,10 +352,7 @@ def _estimate_figures(model, grid, measured: float) -> tuple[float, float]:
     nominal = cs.nominal_friction(model)
     cases = [cs.complete_case(c, nominal=nominal, settings=settings)
              for c in cs.expand_grid(grid)]
-    fingerprint = cs.model_fingerprint(model)
-    pool = ex.InlineExecutor()
-    _case_steps(model, cases, None, _dithered_steps(model, fingerprint, cases, pool, None, 1,
-                                                    30.0))
+    _case_steps(model, cases, None, _dithered_steps(model, cases))
     todo = list(range(len(cases)))
     chunks = ex.case_chunks(cases, todo=todo, n_workers=2, chunksize=None)
     estimate = ex.estimate_time(model, cases=cases, chunks=chunks, n_workers=2)

@@ -1,6 +1,7 @@
-"""The sweep's step pass: the default step of each dithered case is worked out on the
-executor's workers when there are many, once per distinct dither, rate and friction,
-and gives the steps and the table of the same sweep worked out in this process."""
+"""The sweep's steps: the default step of each dithered case is worked out in this
+process before any case runs, once per distinct dither, rate and friction (rule 1 of
+toolkit.simulation.steps: no analysis), whatever executor runs the cases, and gives the
+same steps and table on every executor."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from toolkit.studies import executors, runs
 from toolkit.studies import sweeps as sw
 
 RUN = {"duration": 0.5, "window": (0.25, 0.5), "progress": False}
-#: 12 distinct dithered steps (more than sw.PARALLEL_STEPS) and 6 undithered cases
+#: 12 distinct dithered steps and 6 undithered cases
 GRID = {"amplitude": [0.0, 0.1 * DEG, 0.18 * DEG], "rate": [0.1 * MDEG, 0.2 * MDEG, 0.3 * MDEG],
         "mu": [0.0012, 0.002]}
 N_KEYS = 12
@@ -64,19 +65,17 @@ def _recording_step(path):
     return step
 
 
-def test_a_pool_works_out_the_steps_in_its_workers(axis34, client_steps, monkeypatch,
-                                                   tmp_path):
+def test_the_steps_are_worked_out_here_once_per_key(axis34, client_steps, monkeypatch,
+                                                    tmp_path):
     pids = tmp_path / "pids"
     monkeypatch.setattr(runs, "dithered_step", _recording_step(pids))
     pool = sw.sweep(axis34, grid=GRID, workers=2, **RUN)
-    # each distinct step once, all in the pool's worker processes, none here
-    ran_in = [int(line) for line in pids.read_text().split()]
-    assert len(ran_in) == N_KEYS and os.getpid() not in ran_in
-    assert client_steps == []
+    # each distinct step once, all in this process, none in the pool's workers
+    assert [int(line) for line in pids.read_text().split()] == [os.getpid()] * N_KEYS
+    assert len(client_steps) == N_KEYS
     pids.unlink()
     here = sw.sweep(axis34, grid=GRID, workers=1, **RUN)
     assert [int(line) for line in pids.read_text().split()] == [os.getpid()] * N_KEYS
-    assert client_steps  # the count above does see this process's analyses
     assert pool.rows == here.rows  # bitwise: the same steps, the same runs
     for row in pool:
         if row["amplitude"] == 0.0:
@@ -101,29 +100,16 @@ class _Recording(ThreadPoolExecutor):
         return super().submit(fn, *args, **kwargs)
 
 
-def test_one_executor_serves_the_steps_and_the_runs_and_a_cached_sweep(axis34, tmp_path):
+def test_the_executor_runs_the_cases_only_and_a_cached_sweep_nothing(axis34, tmp_path):
     first = _Recording()
     table = sw.sweep(axis34, grid=GRID, executor=first, cache_dir=tmp_path, **RUN)
-    assert "steps_chunk" in first.submitted and "run_chunk" in first.submitted
-    # about 3 chunks of steps per worker, all before the first run
-    assert first.submitted.index("run_chunk") == first.submitted.count("steps_chunk") == 6
+    assert set(first.submitted) == {"run_chunk"}
     again = _Recording()
     cached = sw.sweep(axis34, grid=GRID, executor=again, cache_dir=tmp_path, **RUN)
-    assert set(again.submitted) == {"steps_chunk"}  # the keys need the steps, no run
+    assert again.submitted == []  # the keys need the steps, worked out here; no run
     assert cached.rows == table.rows
     for ex in (first, again):
         ex.shutdown()
-
-
-def test_few_steps_are_worked_out_here(axis34, monkeypatch, tmp_path):
-    pids = tmp_path / "pids"
-    monkeypatch.setattr(runs, "dithered_step", _recording_step(pids))
-    grid = {"amplitude": [0.18 * DEG], "rate": [0.1 * MDEG, 0.3 * MDEG]}
-    ex = _Recording()
-    sw.sweep(axis34, grid=grid, executor=ex, **RUN)
-    assert set(ex.submitted) == {"run_chunk"}
-    assert [int(line) for line in pids.read_text().split()] == [os.getpid()] * 2
-    ex.shutdown()
 
 
 class _Shutdowns(ProcessPoolExecutor):
@@ -137,15 +123,14 @@ class _Shutdowns(ProcessPoolExecutor):
 
 
 def _failing_step(model, case):
-    raise RuntimeError("step failed in a worker")
+    raise RuntimeError("step failed")
 
 
-def test_a_failed_step_in_a_worker_surfaces_and_the_pool_shuts_down_once(axis34,
-                                                                          monkeypatch):
+def test_a_failed_step_surfaces_and_the_pool_shuts_down_once(axis34, monkeypatch):
     monkeypatch.setattr(executors, "ProcessPoolExecutor", _Shutdowns)
     monkeypatch.setattr(runs, "dithered_step", _failing_step)
     _Shutdowns.count = 0
-    with pytest.raises(RuntimeError, match="step failed in a worker"):
+    with pytest.raises(RuntimeError, match="step failed"):
         sw.sweep(axis34, grid=GRID, workers=2, **RUN)
     assert _Shutdowns.count == 1
 
@@ -163,12 +148,12 @@ def test_a_given_step_warns_once_at_the_callers_line(axis34):
 
 
 @pytest.mark.slow
-def test_a_dask_cluster_works_out_the_steps_on_its_workers(axis34, client_steps, tmp_path):
+def test_a_dask_cluster_gets_the_steps_worked_out_here(axis34, client_steps, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=":0",
                                   local_directory=str(tmp_path)) as cluster, \
             distributed.Client(cluster) as client:
         on_dask = sw.sweep(axis34, grid=GRID, executor=client, **RUN)
-    assert client_steps == []
+    assert len(client_steps) == N_KEYS
     assert on_dask.rows == sw.sweep(axis34, grid=GRID, workers=1, **RUN).rows

@@ -312,8 +312,7 @@ def collect(pool, *, client, fn, parcel, tasks, finished, worker_timeout: float)
     client : dask.distributed.Client or None
         The dask client behind ``pool``, if any.
     fn : callable
-        The task (:func:`~toolkit.studies.runs.run_chunk` or
-        :func:`~toolkit.studies.runs.steps_chunk`).
+        The task (:func:`~toolkit.studies.runs.run_chunk`).
     parcel : tuple
         The model (:func:`~toolkit.studies.runs.pack_model`).
     tasks : iterable of (tag, payload)

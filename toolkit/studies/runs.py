@@ -28,7 +28,7 @@ from toolkit.simulation.steps import given_steps, resolving_step
 from toolkit.studies.cases import case_dither, friction_for, model_fingerprint
 
 __all__ = ["run_case", "window_statistics", "longest_stuck_time", "with_friction",
-           "run_chunk", "pack_model", "unpack_model", "dithered_step", "steps_chunk",
+           "run_chunk", "pack_model", "unpack_model", "dithered_step",
            "run_cost", "PROBE_SECONDS"]
 
 #: wall time the longer of :func:`run_cost`'s two probe runs aims at, s
@@ -328,28 +328,7 @@ def dithered_step(model, *, case: dict) -> float:
         The sweep's model.
     case : dict
         A completed case with a dither.
-
-    See Also
-    --------
-    steps_chunk
     """
     law = friction_for(model, mu=case["mu"], a=case["a"], vc=case["vc"])
     return resolving_step(model.plant, law, inputs={"rate": case["rate"],
                                                     "dither": case_dither(case)})[0]
-
-
-@keywords
-def steps_chunk(parcel, cases: list[dict]) -> list[float]:
-    """The resolving steps of dithered cases (:func:`dithered_step`) on the parcel's
-    model: the task of a worker in the sweep's step pass (an executor's task, as
-    :func:`run_chunk`).
-
-    Parameters
-    ----------
-    parcel : tuple
-        The model, as :func:`pack_model` makes it.
-    cases : list of dict
-        Completed dithered cases.
-    """
-    model = unpack_model(parcel)
-    return [dithered_step(model, case=case) for case in cases]

@@ -68,20 +68,15 @@ from toolkit.studies.executors import (
     DASK_CONFIG,
     MAX_CHUNK,
     TICK,
-    collect,
     dask_client_of,
-    live_threads,
     release_pool,
     resolve_executor,
     run_cases,
-    wait_for_workers,
 )
 from toolkit.studies.records import CACHE_SCHEMA, cache_record, read_cache_record
 from toolkit.studies.runs import (
     longest_stuck_time,
-    pack_model,
     run_case,
-    steps_chunk,
     window_statistics,
 )
 from toolkit.studies.table import Table, column_header, split_header
@@ -89,7 +84,7 @@ from toolkit.studies.uncertainty import A_RANGE, MU_RANGE, RATE_RANGE, VC_SCALE
 
 __all__ = [
     # the sweep and the Monte Carlo study
-    "sweep", "robustness", "Robustness", "Table", "PARALLEL_STEPS",
+    "sweep", "robustness", "Robustness", "Table",
     "MU_RANGE", "A_RANGE", "RATE_RANGE", "VC_SCALE",
     # re-exported from the pieces
     "AXES", "STATISTICS", "CACHE_VERSION", "CACHE_SCHEMA", "CASE_BYTES", "MAX_CASE_STEPS",
@@ -101,79 +96,24 @@ __all__ = [
 
 
 # ---------------------------------------------------------------------------------------
-# the step pass
+# the steps
 # ---------------------------------------------------------------------------------------
 
-#: distinct dithered steps above which a sweep works them out on its executor's workers
-#: (about 6 ms each on the GBT model; fewer are not worth the round trips)
-PARALLEL_STEPS = 8
-
-
-def _dithered_steps(model, fingerprint: str, cases: list[dict], pool, client, workers: int,
-                    worker_timeout: float) -> dict:
+def _dithered_steps(model, cases: list[dict]) -> dict:
     """The resolving step of every distinct :func:`~toolkit.studies.cases.step_key` of
-    the dithered ``cases``, each worked out once (from the first case that has it).
+    the dithered ``cases``, each worked out once (from the first case that has it), s.
 
-    Parameters
-    ----------
-    model : TelescopeModel
-        The sweep's model.
-    fingerprint : str
-        Its :func:`model_fingerprint`.
-    cases : list of dict
-        The completed cases.
-    pool : concurrent.futures.Executor
-        The sweep's executor (:func:`~toolkit.studies.executors.resolve_executor`).
-    client : dask.distributed.Client or None
-        The dask client behind ``pool``, if any.
-    workers : int
-        Size of the default pool, for an executor that does not tell its own.
-    worker_timeout : float
-        As for :func:`sweep`.
-
-    Returns
-    -------
-    dict
-        Step key to step, s. More than :data:`PARALLEL_STEPS` keys on an executor of
-        several workers (a dask cluster: several live worker threads now) are sent to
-        the workers, about 3 chunks per worker, with the model as a parcel
-        (:func:`~toolkit.studies.runs.pack_model`), and collected as the runs are
-        (:func:`~toolkit.studies.executors.collect`); otherwise (the one-worker
-        :class:`~toolkit.studies.executors.InlineExecutor`, a model that cannot travel)
-        they are worked out here. The steps are the same either way: the same
-        deterministic function of the same case.
+    The sweep's runs locate their events inside the steps, so each step is rule 1 of
+    :mod:`toolkit.simulation.steps` (a division, no analysis): they are worked out here,
+    before any case runs.
     """
     first = {}
     for case in cases:
         key = step_key(case)
         if key is not None and key not in first:
             first[key] = case
-    # a dask cluster's live threads; the pool's size (1 for the in-process executor)
-    n_workers = live_threads(client) if client is not None \
-        else getattr(pool, "_max_workers", None) or workers
-    parcel = None
-    if len(first) > PARALLEL_STEPS and n_workers >= 2:
-        try:
-            parcel = pack_model(model, fingerprint=fingerprint)
-        except check.ParameterTypeError:  # a model that cannot travel: its runs say so
-            pass
-    if parcel is None:
-        # through the module, where the workers' steps_chunk finds it too
-        return {key: runs.dithered_step(model, case=case) for key, case in first.items()}
-    keys = list(first)
-    size = -(-len(keys) // (3 * n_workers))  # ceiling: about 3 chunks per worker
-    chunks = [keys[k:k + size] for k in range(0, len(keys), size)]
-    steps = {}
-
-    def finished(chunk, results):
-        steps.update(zip(chunk, results, strict=True))
-
-    if client is not None:
-        wait_for_workers(client, timeout=worker_timeout)
-    collect(pool, client=client, fn=steps_chunk, parcel=parcel,
-            tasks=[(chunk, [first[key] for key in chunk]) for chunk in chunks],
-            finished=finished, worker_timeout=worker_timeout)
-    return steps
+    # through the module, where a test can watch it
+    return {key: runs.dithered_step(model, case=case) for key, case in first.items()}
 
 
 def _case_steps(model, cases: list[dict], dt, steps: dict) -> None:
@@ -293,10 +233,9 @@ def sweep(model, *, grid, executor=None, cache_dir=None, progress=None,
     angle (``model.track``), and the statistics cover the samples with t0 <= t < t1.
 
     The default steps are worked out before any case runs (the cache keys hold them),
-    once per distinct dither, rate and friction, and on the executor's workers, in
-    parallel, when there are more than :data:`PARALLEL_STEPS` of them and more than one
-    worker; the same executor then runs the cases. A given ``dt`` still needs them, for
-    its :class:`toolkit.simulation.steps.StepWarning`.
+    once per distinct dither, rate and friction, in this process (each is rule 1 of
+    :mod:`toolkit.simulation.steps`, a division); the executor runs the cases. A given
+    ``dt`` still needs them, for its :class:`toolkit.simulation.steps.StepWarning`.
 
     Results do not depend on the executor or the chunking: each case is one
     deterministic call of the simulator, so a dask cluster and the local pool give
@@ -335,12 +274,11 @@ def _sweep(model, grid, *, executor, cache_dir, progress, duration, dt, window, 
     nominal = nominal_friction(model)
     cases = [complete_case(c, nominal=nominal, settings=settings) for c in expand_grid(grid)]
     fingerprint = model_fingerprint(model)
-    # one executor for the step pass and the runs; an owned pool is shut down once, here
+    # an owned pool is shut down once, here
     pool, owned = resolve_executor(executor, workers=workers)
     client = dask_client_of(executor)
     try:
-        steps = _dithered_steps(model, fingerprint, cases, pool, client, workers,
-                                worker_timeout)
+        steps = _dithered_steps(model, cases)
         _case_steps(model, cases, dt, steps)
         if pair_steps:  # robustness: each undithered run at its dithered partner's step
             for k in range(0, len(cases) - 1, 2):
