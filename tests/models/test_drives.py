@@ -23,6 +23,10 @@ from toolkit.design.selection import select_dither
 from toolkit.errors import ParameterError
 from toolkit.models.telescope import from_toml, gbt
 
+#: one pytest-xdist worker runs this module (tests/conftest.py): two tests read the
+#  weak-bias design of the ``weak_bias`` fixture
+ONE_WORKER = True
+
 PAIRED = """name = "70-m azimuth, paired drives"
 base = "gbt"
 
@@ -289,7 +293,19 @@ def test_an_elevation_file_has_drives_preloaded_by_gravity(tmp_path, capsys):
     assert "left: backlash margin" in out and "right: backlash margin" in out
 
 
-def test_the_design_of_a_file_with_drives_keeps_within_their_limits(tmp_path):
+@pytest.fixture(scope="module")
+def weak_bias(tmp_path_factory):
+    """The paired-drive file on the GBT mass with a weak bias (2.5e4 N m), its model
+    and its drive-capped design, made once for the tests that read them."""
+    from toolkit.design.drives import select_for_drives
+
+    text = PAIRED.replace('moving_mass = "5e6 kg"\n', "").replace("4e4 N m", "2.5e4 N m")
+    path = _write(tmp_path_factory.mktemp("weak"), text, "w.toml")
+    model = from_toml(path)
+    return path, model, select_for_drives(model, rate=0.3 * MDEG)
+
+
+def test_the_design_of_a_file_with_drives_keeps_within_their_limits(tmp_path, weak_bias):
     from toolkit.design.drives import select_for_drives
 
     gbt_mass = PAIRED.replace('moving_mass = "5e6 kg"\n', "")
@@ -300,12 +316,11 @@ def test_the_design_of_a_file_with_drives_keeps_within_their_limits(tmp_path):
     assert (ok.design.amplitude, ok.design.frequency) == (plain.amplitude, plain.frequency)
     # a weaker bias: the lumped design's dither would open the meshes; capped at the
     # backlash limit over 1.1 the design moves (0.287 deg/s at 73.3 Hz) and keeps them
-    weak_m = from_toml(_write(tmp_path, gbt_mass.replace("4e4 N m", "2.5e4 N m"), "w.toml"))
+    _, weak_m, weak = weak_bias
     lumped = select_dither(weak_m, rate=0.3 * MDEG)
     before = axis_drive_margins(weak_m, amplitude=lumped.amplitude,
                                 frequency=lumped.frequency)
     assert min(x.backlash_margin for x in before) < 1.0
-    weak = select_for_drives(weak_m, rate=0.3 * MDEG)
     assert weak.safe and weak.bound_by == "backlash" and weak.design.feasible
     assert weak.design.amplitude <= weak.max_amplitude < lumped.amplitude
     after = axis_drive_margins(weak_m, amplitude=weak.design.amplitude,
@@ -318,12 +333,9 @@ def test_the_design_of_a_file_with_drives_keeps_within_their_limits(tmp_path):
         select_for_drives(gbt(), rate=0.3 * MDEG)
 
 
-def test_dither_select_of_a_file_with_drives_is_the_capped_design(tmp_path, capsys):
-    from toolkit.design.drives import select_for_drives
-
-    p = _write(tmp_path, PAIRED.replace('moving_mass = "5e6 kg"\n', "").replace(
-        "4e4 N m", "2.5e4 N m"))
-    d = select_for_drives(from_toml(p), rate=0.3 * MDEG).design
+def test_dither_select_of_a_file_with_drives_is_the_capped_design(capsys, weak_bias):
+    p, _, capped = weak_bias
+    d = capped.design
     status, out, err = run_main(["select", "--config", str(p), "--json"], capsys)
     assert status == 0, err
     data = json.loads(out)

@@ -92,6 +92,11 @@ def pid_event_solver(t_end, t_grid):
     return x, np.array(breakaways)
 
 
+#: one pytest-xdist worker runs this module (tests/conftest.py): its tests share the
+#  event-driven reference of ``pid_reference``
+ONE_WORKER = True
+
+
 @pytest.fixture(scope="module")
 def pid_reference():
     t = np.arange(0.0, 60.0, 1e-4)

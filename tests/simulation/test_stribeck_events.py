@@ -89,6 +89,11 @@ def stribeck_event_solver(delta, t_end, t_grid):
     return x
 
 
+#: one pytest-xdist worker runs this module (tests/conftest.py): its tests share the
+#  event-driven reference of ``references``
+ONE_WORKER = True
+
+
 @pytest.fixture(scope="module")
 def references():
     t = np.arange(0.0, 12.0, 5e-5)
