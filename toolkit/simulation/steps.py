@@ -216,9 +216,9 @@ _UNCHECKED = contextvars.ContextVar("toolkit_steps_unchecked", default=False)
 @contextlib.contextmanager
 def given_steps():
     """Within this block :func:`step_for` takes a given step as it is, without working
-    out the resolving step to compare it with (an averaged-system analysis per dithered
-    run): for callers that chose the step themselves and have warned already, as a
-    sweep does for each of its cases."""
+    out the resolving step to compare it with (with the events at the step boundaries,
+    an averaged-system analysis per dithered run): for callers that chose the step
+    themselves and have warned already, as a sweep does for each of its cases."""
     token = _UNCHECKED.set(True)
     try:
         yield
