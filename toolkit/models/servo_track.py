@@ -26,7 +26,7 @@ __all__ = ["servo_step", "wind_samples", "track_servo"]
 
 @keywords
 def servo_step(model, *, inputs: dict | None = None, rate=None,
-               dt: float | None, events: bool = True) -> tuple[float, int]:
+               dt: float | None, events: bool | None = True) -> tuple[float, int]:
     """The step of a servo run and the controller's period in steps.
 
     Parameters
@@ -41,9 +41,9 @@ def servo_step(model, *, inputs: dict | None = None, rate=None,
         The step given, s; None: the step of the continuous loop
         (:func:`toolkit.simulation.steps.step_for`), shortened for a sampled controller
         to a whole fraction of its period.
-    events : bool
+    events : bool or None
         Whether the run locates the friction's events inside its steps (as for
-        :func:`toolkit.simulation.steps.resolving_step`).
+        :func:`toolkit.simulation.steps.resolving_step`; None: located).
 
     Returns
     -------
@@ -60,8 +60,7 @@ def servo_step(model, *, inputs: dict | None = None, rate=None,
     sampled = model.controller == "sampled"
     Ts = 1.0 / model.sample_rate
     if dt is None:
-        need = step_for(model.plant, model.friction, dt=None, inputs=inputs,
-                        events=bool(events))
+        need = step_for(model.plant, model.friction, dt=None, inputs=inputs, events=events)
         dt = Ts / math.ceil(Ts / need - 1e-9) if sampled else need
     dt = check.positive("dt", dt)
     return dt, (max(1, round(Ts / dt)) if sampled else 1)
@@ -154,8 +153,7 @@ def track_servo(model, rate: float, *, inputs: dict, duration: float, dt: float 
     mech = mechanics(model)
     v = {k: p.value for k, p in model.all_params.items()}
     sampled = model.controller == "sampled"
-    ev = kw.get("events")
-    dt, M = servo_step(model, inputs=inputs, dt=dt, events=True if ev is None else bool(ev))
+    dt, M = servo_step(model, inputs=inputs, dt=dt, events=kw.get("events"))
     Ac, Bc, Cc, Dc = controller_matrices(mech, M * dt)
     n = n_steps_for(duration, dt)
     streams = np.random.SeedSequence(_seed(seed)).spawn(2)

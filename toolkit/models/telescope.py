@@ -529,9 +529,8 @@ class TelescopeModel:
             return track_servo(self, rate, inputs=inputs, duration=duration, dt=dt,
                                      x0=np.asarray(x0, float), steady=start == "steady",
                                      seed=seed, **kw)
-        ev = kw.get("events")  # located (the default) or at the step boundaries
         dt = step_for(self.plant, self.friction, dt=dt, inputs=inputs,  # warns at the caller's line
-                      events=True if ev is None else bool(ev))
+                      events=kw.get("events"))
         # the step is checked: simulate takes it as it is (no second check)
         with warnings.catch_warnings(), given_steps():
             warnings.simplefilter("ignore", StepWarning)

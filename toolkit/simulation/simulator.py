@@ -306,7 +306,7 @@ def simulate(plant, friction: Karnopp, duration: float, *, dt: float | None = No
     """
     inputs = with_rate(inputs, rate=rate)
     events = True if events is None else events
-    dt = step_for(plant, friction, dt=dt, inputs=inputs, events=bool(events), stacklevel=4)
+    dt = step_for(plant, friction, dt=dt, inputs=inputs, events=events, stacklevel=4)
     check.positive("duration", duration)  # before any work on the plant
     if is_relay(friction):  # a relay element: toolkit.simulation.relays
         check.choice("breakaway", breakaway, BREAKAWAY)

@@ -146,7 +146,7 @@ def _band_ratio(plant, friction, dither, rate) -> float | None:
 
 @keywords
 def resolving_step(plant=None, friction=None, *, inputs: Mapping | None = None,
-                   rate=None, events: bool = True) -> tuple[float, str]:
+                   rate=None, events: bool | None = True) -> tuple[float, str]:
     """The step a run needs, s, and the rule that set it.
 
     Parameters
@@ -161,9 +161,10 @@ def resolving_step(plant=None, friction=None, *, inputs: Mapping | None = None,
         ``"rate"`` (rad/s) enables the band-ratio rule.
     rate : float, optional
         The tracking rate, rad/s, as ``inputs["rate"]`` (not both).
-    events : bool
+    events : bool or None
         Whether the run locates its events inside the steps (the simulator's default,
-        True: rule 1 alone) or switches at the step boundaries (False: rules 1 and 2).
+        True or None: rule 1 alone) or switches at the step boundaries (False: rules 1
+        and 2).
 
     Returns
     -------
@@ -194,8 +195,9 @@ def resolving_step(plant=None, friction=None, *, inputs: Mapping | None = None,
         f = float(d.frequency)
         n = STEPS_PER_PERIOD
         why = f"{STEPS_PER_PERIOD:.6g} steps per period of the {f:.4g} Hz dither"
+        boundary = events is not None and not events  # the one-step holds: rule 2
         ratio = (_band_ratio(plant, friction, d, rate)
-                 if plant is not None and not events else None)
+                 if plant is not None and boundary else None)
         if ratio is not None and BAND_STEPS * ratio > n:
             n = min(math.floor(BAND_STEPS * ratio) + STEPS_PER_PERIOD % 1.0,
                     MAX_STEPS_PER_PERIOD)
@@ -228,7 +230,7 @@ def given_steps():
 
 @keywords
 def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None, rate=None,
-             events: bool = True, stacklevel: int = 3) -> float:
+             events: bool | None = True, stacklevel: int = 3) -> float:
     """The step to run with: ``dt`` if given (with a :class:`StepWarning` naming the
     step needed when it is longer than :func:`resolving_step`), else the resolving step.
 
@@ -242,9 +244,9 @@ def step_for(plant=None, friction=None, *, dt, inputs: Mapping | None = None, ra
         As for :func:`resolving_step`.
     rate : float, optional
         The tracking rate, rad/s, as for :func:`resolving_step`.
-    events : bool
+    events : bool or None
         Whether the run locates its events inside the steps, as for
-        :func:`resolving_step`.
+        :func:`resolving_step` (None: the simulator's default, located).
     stacklevel : int
         Of the warning, counted from this function's caller: 3 names the caller of the
         function that calls this one.
